@@ -1,0 +1,191 @@
+"""Command registry, parsing and execution: one code path for the console, scripts and the GUI.
+
+A command is a function ``fn(ctx, args) -> result`` registered with ``@command``.  ``args`` is
+the list of tokens after the command name (shell-like quoting).  It returns any
+JSON-serialisable value, or a ``Reply(data, text)`` when the plain-text form should differ
+from the JSON one.  It raises ``CommandError`` for bad input; ``run_line`` turns that into a
+one-line message followed by the usage.  Commands that change the document are registered
+with ``mutates=True`` and run inside a store transaction (undoable, all-or-nothing).
+"""
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import shlex
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..store import MotionEntry, MotionStore, StoreError
+
+
+class CommandError(Exception):
+    pass
+
+
+class NotAvailable(CommandError):
+    """The command exists and its arguments are valid, but its computation has not landed."""
+
+    def __init__(self, what: str = ""):
+        super().__init__(f"not available yet{': ' + what if what else ''}")
+
+
+@dataclass
+class Reply:
+    data: Any
+    text: str | None = None
+
+
+@dataclass
+class Command:
+    name: str
+    fn: Callable
+    usage: str
+    help: str
+    example: str = ""
+    mutates: bool | Callable = False  # or a function of the args (e.g. setter vs. query form)
+    aliases: tuple[str, ...] = ()
+    complete: tuple[str, ...] = ()  # per-argument completion kinds: motion, joint, part, averaged, file, dof
+
+
+COMMANDS: dict[str, Command] = {}
+ALIASES: dict[str, str] = {}
+
+
+def command(name: str, usage: str, help: str, example: str = "", *, mutates: bool | Callable = False,
+            aliases: tuple[str, ...] = (), complete: tuple[str, ...] = ()):
+    def deco(fn):
+        cmd = Command(name, fn, usage, help, example, mutates, tuple(aliases), tuple(complete))
+        COMMANDS[name] = cmd
+        for a in aliases:
+            ALIASES[a] = name
+        return fn
+    return deco
+
+
+def lookup(name: str) -> Command:
+    key = ALIASES.get(name, name)
+    if key in COMMANDS:
+        return COMMANDS[key]
+    near = difflib.get_close_matches(name, list(COMMANDS) + list(ALIASES), n=1, cutoff=0.5)
+    hint = f" (did you mean {near[0]!r}?)" if near else " (type 'help' for the list)"
+    raise CommandError(f"unknown command {name!r}{hint}")
+
+
+@dataclass
+class Context:
+    """What a command sees: the store, plus hooks the GUI may provide (e.g. to play)."""
+    store: MotionStore
+    gui: Any = None  # the running app, when there is one
+    cwd: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    # argument helpers shared by all commands -------------------------------------------
+    def entry(self, name: str) -> MotionEntry:
+        try:
+            return self.store.get(name)
+        except StoreError as exc:
+            raise CommandError(str(exc)) from None
+
+
+def to_int(tok: str, what: str = "value") -> int:
+    try:
+        return int(tok)
+    except (ValueError, TypeError):
+        raise CommandError(f"expected a whole number for {what}, found {tok!r}") from None
+
+
+def to_float(tok: str, what: str = "value") -> float:
+    try:
+        v = float(tok)
+    except (ValueError, TypeError):
+        raise CommandError(f"expected a number for {what}, found {tok!r}") from None
+    if not math.isfinite(v):
+        raise CommandError(f"expected a finite number for {what}, found {tok!r}")
+    return v
+
+
+def to_frame(entry: MotionEntry, tok: str) -> int:
+    f = to_int(tok, "a frame")
+    n = entry.motion.n_frames
+    if not 0 <= f < n:
+        raise CommandError(f"frame {f} is outside {entry.name} (frames 0..{n - 1})")
+    return f
+
+
+def to_ratio(tok: str) -> float:
+    r = to_float(tok, "the ratio")
+    if not 0.0 <= r <= 1.0:
+        raise CommandError(f"ratio {tok} is outside [0, 1]")
+    return r
+
+
+def jsonable(x):
+    if isinstance(x, Reply):
+        x = x.data
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.floating,)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def as_text(result) -> str:
+    if isinstance(result, Reply):
+        if result.text is not None:
+            return result.text
+        result = result.data
+    if result is None:
+        return "ok"
+    if isinstance(result, str):
+        return result
+    return json.dumps(jsonable(result))
+
+
+def split_line(line: str) -> list[str]:
+    try:
+        return shlex.split(line, comments=True, posix=True)
+    except ValueError as exc:
+        raise CommandError(f"cannot split the line: {exc}") from None
+
+
+def execute(ctx: Context, line: str):
+    """Run one command line; returns its result or raises CommandError (store unchanged)."""
+    toks = split_line(line)
+    if not toks:
+        return None
+    cmd = lookup(toks[0])
+    args = toks[1:]
+    try:
+        if cmd.mutates(args) if callable(cmd.mutates) else cmd.mutates:
+            with ctx.store.transaction(line.strip()):
+                return cmd.fn(ctx, args)
+        return cmd.fn(ctx, args)
+    except CommandError as exc:
+        raise CommandError(f"{exc}\nusage: {cmd.usage}") from None
+    except StoreError as exc:
+        raise CommandError(f"{exc}\nusage: {cmd.usage}") from None
+
+
+def run_line(ctx: Context, line: str) -> dict:
+    """Run a line and always return ``{"command", "ok", "result"|"error"}`` (never raises for
+    a command's own failure; an unexpected exception is reported as an internal error)."""
+    cmdname = line.strip()
+    try:
+        result = execute(ctx, line)
+        return {"command": cmdname, "ok": True, "result": jsonable(result), "text": as_text(result)}
+    except CommandError as exc:
+        return {"command": cmdname, "ok": False, "error": str(exc)}
+    except Exception as exc:  # a bug: report it, keep the store as the transaction left it
+        return {"command": cmdname, "ok": False, "error": f"internal error: {type(exc).__name__}: {exc}"}

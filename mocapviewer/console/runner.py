@@ -1,0 +1,47 @@
+"""Headless script runner: ``mocapviewer run SCRIPT`` (or ``-`` for standard input)."""
+from __future__ import annotations
+
+import json
+import sys
+
+from ..store import MotionStore
+from .registry import Context, run_line
+
+
+def run_script(lines, *, store: MotionStore | None = None, json_out: bool = False, keep_going: bool = False,
+               out=None, err=None, cwd: str | None = None, source: str = "<script>") -> int:
+    """Run commands one per line ('#' comments and blank lines skipped).
+
+    Stops at the first failing command with status 2 (naming the line) unless ``keep_going``;
+    with ``json_out`` every command prints exactly one JSON object on its own line.
+    Returns the exit status: 0 when every command succeeded, 2 otherwise."""
+    out = out or sys.stdout
+    err = err or sys.stderr
+    ctx = Context(store or MotionStore(), cwd=cwd)
+    status = 0
+    for no, raw in enumerate(lines, start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        res = run_line(ctx, line)
+        if json_out:
+            obj = {"command": res["command"], "ok": res["ok"]}
+            if res["ok"]:
+                obj["result"] = res["result"]
+            else:
+                obj["error"] = res["error"]
+                obj["line"] = no
+            out.write(json.dumps(obj) + "\n")
+        elif res["ok"]:
+            out.write(res["text"] + "\n")
+        if not res["ok"]:
+            status = 2
+            if not json_out:
+                first, *rest = res["error"].split("\n")
+                err.write(f"error: {source}:{no}: {first}\n")
+                for r in rest:
+                    err.write(f"  {r}\n")
+            if not keep_going:
+                break
+        out.flush()
+    return status

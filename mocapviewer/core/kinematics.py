@@ -1,0 +1,126 @@
+"""Forward kinematics for all frames at once.
+
+For joint j with axis rotation C (from the ASF ``axis`` angles in their order) and the
+dof-ordered Euler rotation M (first listed dof applied first):
+
+    L_j = C M C^-1,   G_j = G_parent L_j,   p_j = p_parent + (length + l) * G_j d
+
+(column vectors; d is the bone's rest direction in world coordinates).  A bone's ``tx ty
+tz`` dofs move its start point by G_parent C t (a translation in the bone's axis frame);
+``l`` adds to its length.  The root's rotation uses the order of its ``axis`` line and its
+``orientation`` as C; its position is the AMC's TX TY TZ.
+
+Every step is vectorized over frames; the only Python loop is over the ~31 joints.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .rotations import euler_matrices
+from .skeleton import TRANS_DOFS, Skeleton
+
+
+@dataclass
+class FKResult:
+    rotations: np.ndarray  # (F, J, 3, 3) global rotation matrices
+    positions: np.ndarray  # (F, J, 3) root position / bone end points, file units
+    starts: np.ndarray  # (F, J, 3) bone start points (parent's end, shifted by tx ty tz)
+
+    def quaternions(self) -> np.ndarray:
+        """(F, J, 4) global rotations as scalar-last unit quaternions (scipy convention)."""
+        F, J = self.rotations.shape[:2]
+        return Rotation.from_matrix(self.rotations.reshape(-1, 3, 3)).as_quat().reshape(F, J, 4)
+
+
+def _rot_plan(skel: Skeleton):
+    """Per joint: (euler order, channel indices) of its rotation dofs; cached on the skeleton."""
+    plan = getattr(skel, "_fk_plan", None)
+    if plan is not None:
+        return plan
+    groups: dict[str, list[tuple[int, list[int]]]] = {}
+    trans, length = {}, {}
+    for i, j in enumerate(skel.joints):
+        o = int(skel.channel_offset[i])
+        order = j.rotation_order
+        if order:
+            cols = [o + j.dofs.index("r" + c) for c in order]
+            groups.setdefault(order, []).append((i, cols))
+        t = [(k, o + j.dofs.index(d)) for k, d in enumerate(TRANS_DOFS) if d in j.dofs]
+        if t:
+            trans[i] = t
+        if "l" in j.dofs:
+            length[i] = o + j.dofs.index("l")
+    plan = (groups, trans, length)
+    skel._fk_plan = plan
+    return plan
+
+
+def dof_rotations(skel: Skeleton, channels: np.ndarray) -> np.ndarray:
+    """(F, J, 3, 3) Euler rotations M of every joint (identity for joints without rotation dofs)."""
+    channels = np.asarray(channels, dtype=np.float64)
+    F = channels.shape[0]
+    J = skel.n_joints
+    groups, _, _ = _rot_plan(skel)
+    M = np.zeros((F, J, 3, 3))
+    M[:, :, 0, 0] = M[:, :, 1, 1] = M[:, :, 2, 2] = 1.0
+    # One call per distinct Euler order (all joints and frames of that order at once).
+    for order, members in groups.items():
+        ids = [i for i, _ in members]
+        cols = np.array([c for _, c in members])  # (n, len(order))
+        angles = channels[:, cols]  # (F, n, k)
+        M[:, ids] = euler_matrices(order, angles.reshape(-1, len(order))).reshape(F, len(ids), 3, 3)
+    return M
+
+
+def local_rotations(skel: Skeleton, channels: np.ndarray) -> np.ndarray:
+    """(F, J, 3, 3) local rotations C M C^-1 for every joint and frame."""
+    M = dof_rotations(skel, channels)
+    return np.matmul(np.matmul(skel.C[None], M), skel.Cinv[None])
+
+
+def forward_kinematics(skel: Skeleton, channels: np.ndarray) -> FKResult:
+    channels = np.asarray(channels, dtype=np.float64)
+    if channels.ndim != 2 or channels.shape[1] != skel.n_channels:
+        raise ValueError(f"channels must be (frames, {skel.n_channels}), got {channels.shape}")
+    F = channels.shape[0]
+    J = skel.n_joints
+    _, trans, length = _rot_plan(skel)
+    # Joint-major work arrays so that each joint's (F, 3, 3) block is contiguous: numpy's
+    # batched matmul is several times slower on strided blocks.
+    M = np.ascontiguousarray(dof_rotations(skel, channels).transpose(1, 0, 2, 3))
+    G = np.empty((J, F, 3, 3))
+    pos = np.empty((J, F, 3))
+    start = np.empty((J, F, 3))
+    G[0] = skel.C[0] @ M[0] @ skel.Cinv[0]
+    rp = np.zeros((F, 3))
+    for k, c in trans.get(0, []):
+        rp[:, k] = channels[:, c]
+    pos[0] = rp
+    start[0] = rp
+    parents = skel.parents
+    for i in range(1, J):
+        p = parents[i]
+        joint = skel.joints[i]
+        # G_i = (G_p C_i) M_i C_i^-1; H = G_p C_i M_i carries the bone in its axis frame.
+        GpC = G[p] @ skel.C[i]
+        H = np.matmul(GpC, M[i])
+        np.matmul(H, skel.Cinv[i], out=G[i])
+        s = pos[p]
+        if i in trans:
+            t = np.zeros((F, 3))
+            for k, c in trans[i]:
+                t[:, k] = channels[:, c]
+            s = s + np.einsum("fij,fj->fi", GpC, t)
+        start[i] = s
+        d_axis = skel.Cinv[i] @ joint.direction  # the direction in the bone's axis frame
+        if i in length:
+            seg = (joint.length + channels[:, length[i]])[:, None] * (H @ d_axis)
+        else:
+            seg = H @ (joint.length * d_axis)
+        np.add(s, seg, out=pos[i])
+    return FKResult(rotations=np.ascontiguousarray(G.transpose(1, 0, 2, 3)),
+                    positions=np.ascontiguousarray(pos.transpose(1, 0, 2)),
+                    starts=np.ascontiguousarray(start.transpose(1, 0, 2)))

@@ -1,0 +1,298 @@
+"""Acclaim Motion Capture (AMC) reading and writing.
+
+Reading has two paths that give identical results:
+
+* a fast path for the common regular file (every frame lists the same bones in the same
+  order, no comments between frames): the structure of every line is checked with numpy
+  (name bytes and token count per line), the bone names are blanked out and all numbers are
+  parsed in one ``np.fromstring`` call.  No Python loop over frames or lines.
+* an exact line-by-line path for everything else (bones missing in a frame, an incomplete
+  last frame, bone lines in varying order, comments, errors).  It is also what produces the
+  error message whenever the fast path finds anything wrong.
+
+Channels come back in degrees (rotations) and file units (translations), in the skeleton's
+channel order.
+"""
+from __future__ import annotations
+
+import math
+import re
+import warnings as _pywarnings
+from pathlib import Path
+
+import numpy as np
+
+from ..core.skeleton import ROT_DOFS, Skeleton
+from .atomic import atomic_write_text
+from .errors import ParseError, ParseWarning, read_text
+
+_WS = np.zeros(256, bool)
+_WS[[9, 10, 11, 12, 13, 32]] = True
+
+
+def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
+    """Read an AMC for ``skel``.  Returns (channels (frames, n_channels) float64, warnings)."""
+    path = str(path)
+    data, text = read_text(path)
+    header_end, header_lines, radians, warnings = _header(path, text, skel)
+    if header_end is None:
+        raise ParseError(path, len(text.splitlines()) or 1, "no frames (expected a frame number line after the header)")
+    fast = _fast(data, header_end, skel, radians)
+    if fast is not None:
+        return fast, warnings
+    return _slow(path, text, header_lines, skel, radians, warnings)
+
+
+def _header(path, text, skel):
+    """Parse the header; returns the byte offset of the first frame line (None if absent)."""
+    warnings: list[ParseWarning] = []
+    radians = skel.angle_unit == "rad"
+    pos = 0
+    no = 0
+    while pos < len(text):
+        nl = text.find("\n", pos)
+        end = len(text) if nl < 0 else nl + 1
+        line = text[pos:end].strip()
+        no += 1
+        if line and not line.startswith("#"):
+            if line.startswith(":"):
+                kw = line.split()[0].upper()
+                if kw == ":DEGREES":
+                    radians = False
+                elif kw == ":RADIANS":
+                    radians = True
+                elif kw != ":FULLY-SPECIFIED":
+                    warnings.append(ParseWarning(path, no, f"unknown header keyword {line.split()[0]!r} ignored"))
+            else:
+                return pos, no - 1, radians, warnings
+        pos = end
+    return None, no, radians, warnings
+
+
+def _fast(data: bytes, start: int, skel: Skeleton, radians: bool):
+    """Vectorized reader for regular files; returns None whenever the file is not regular."""
+    buf = np.frombuffer(data, dtype=np.uint8)[start:]
+    if len(buf) == 0:
+        return None
+    nl = np.flatnonzero(buf == 10)
+    ends = nl if buf[-1] == 10 else np.append(nl, len(buf))
+    starts = np.concatenate(([0], ends[:-1] + 1))
+    if np.any(ends <= starts):  # empty line
+        return None
+    first = buf[starts]
+    is_frame = (first >= 48) & (first <= 57)
+    frame_lines = np.flatnonzero(is_frame)
+    n_frames = len(frame_lines)
+    if n_frames == 0 or frame_lines[0] != 0:
+        return None
+    per = (len(starts)) // n_frames
+    if per * n_frames != len(starts) or np.any(frame_lines != np.arange(n_frames) * per):
+        return None
+    k = per - 1  # bone lines per frame
+    if k == 0:
+        return None
+    # Bone names of the first frame define the layout.
+    names = []
+    for i in range(1, per):
+        s, e = starts[i], ends[i]
+        tok = bytes(buf[s:e]).split(None, 1)
+        if not tok:
+            return None
+        names.append(tok[0])
+    try:
+        joints = [skel.index(n.decode("latin-1")) for n in names]
+    except KeyError:
+        return None
+    if len(set(joints)) != len(joints):
+        return None
+    counts = np.array([len(skel.joints[j].dofs) for j in joints], dtype=np.int64)
+    # Check every line's name: gather the first L bytes of every bone line and compare them
+    # with the first frame's names, then check that a blank follows each name.
+    name_len = np.array([len(n) for n in names], dtype=np.int64)
+    L = int(name_len.max()) + 1
+    bone_rows = np.flatnonzero(~is_frame)
+    idx = starts[bone_rows][:, None] + np.arange(L)[None, :]
+    np.minimum(idx, len(buf) - 1, out=idx)
+    got = buf[idx].reshape(n_frames, k, L)
+    expect = np.zeros((k, L), dtype=np.uint8)
+    in_name = np.arange(L)[None, :] < name_len[:, None]
+    for i, n in enumerate(names):
+        expect[i, :len(n)] = np.frombuffer(n, np.uint8)
+    if not np.all((got == expect[None]) | ~in_name[None]):
+        return None
+    if not _WS[got[:, np.arange(k), name_len]].all():
+        return None
+    # Token count of every line (tokens start where a non-blank follows a blank or a line start).
+    nonblank = ~_WS[buf]
+    tok_start = nonblank.copy()
+    tok_start[1:] &= ~nonblank[:-1]
+    ntok = np.add.reduceat(tok_start.astype(np.int32), starts)
+    expect_tok = np.concatenate(([1], counts + 1))
+    if not np.array_equal(ntok.reshape(n_frames, per), np.broadcast_to(expect_tok, (n_frames, per))):
+        return None
+    # Blank out the names and parse every number in one call.
+    work = buf.copy()
+    work[idx.reshape(n_frames, k, L)[:, in_name]] = 32
+    with _pywarnings.catch_warnings():
+        _pywarnings.simplefilter("ignore")
+        try:
+            values = np.fromstring(work.tobytes(), sep=" ")
+        except ValueError:
+            return None
+    width = 1 + int(counts.sum())
+    if values.size != n_frames * width:
+        return None
+    values = values.reshape(n_frames, width)
+    if not np.all(np.isfinite(values)):
+        return None
+    if not np.array_equal(values[:, 0], np.arange(1, n_frames + 1)):
+        return None
+    out = np.zeros((n_frames, skel.n_channels))
+    col = 1
+    for j, c in zip(joints, counts):
+        o = skel.channel_offset[j]
+        out[:, o:o + c] = values[:, col:col + c]
+        col += c
+    if len(set(joints)) != sum(1 for j in skel.joints if j.dofs):
+        # some bones with dofs never appear: they stay at zero (rest pose); the slow path
+        # reports that as a warning, so let it handle the file.
+        return None
+    if radians:
+        _to_degrees(out, skel)
+    return out
+
+
+def _to_degrees(out, skel):
+    for i, j in enumerate(skel.joints):
+        for r, d in enumerate(j.dofs):
+            if d in ROT_DOFS:
+                c = skel.channel_offset[i] + r
+                out[:, c] = np.degrees(out[:, c])
+
+
+def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: list):
+    lines = text.splitlines()
+    frames: list[np.ndarray] = []
+    filled: list[np.ndarray] = []
+    cur = None
+    cur_fill = None
+    cur_no = None
+    cur_line = None
+    expected_frame = None
+    first_frame = None
+    n_ch = skel.n_channels
+    dof_bones = np.array([len(j.dofs) > 0 for j in skel.joints])
+
+    def close():
+        if cur is not None:
+            frames.append(cur)
+            filled.append(cur_fill)
+
+    for no in range(header_lines + 1, len(lines) + 1):
+        raw = lines[no - 1]
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        if line.startswith(":"):
+            raise ParseError(path, no, f"expected a frame number or a bone line, found header keyword {line.split()[0]!r}")
+        toks = line.split()
+        if len(toks) == 1 and toks[0].isdigit():
+            n = int(toks[0])
+            if expected_frame is not None and n != expected_frame:
+                raise ParseError(path, no, f"expected frame number {expected_frame}, found {n}")
+            if first_frame is None:
+                first_frame = n
+            close()
+            cur = np.zeros(n_ch)
+            cur_fill = np.zeros(skel.n_joints, bool)
+            cur_no, cur_line = n, no
+            expected_frame = n + 1
+            continue
+        name = toks[0]
+        if cur is None:
+            raise ParseError(path, no, f"expected a frame number before the first bone line, found {name!r}")
+        if name[0].isdigit() or name[0] in "+-.":
+            raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {line!r}")
+        if not skel.has_joint(name):
+            raise ParseError(path, no, f"unknown bone {name!r} (expected a bone of the skeleton {skel.name or skel.source})")
+        j = skel.index(name)
+        dofs = skel.joints[j].dofs
+        if len(toks) - 1 != len(dofs):
+            raise ParseError(path, no, f"bone {name}: expected {len(dofs)} values ({' '.join(dofs) or 'no dofs'}), found {len(toks) - 1}")
+        if cur_fill[j]:
+            raise ParseError(path, no, f"bone {name} appears twice in frame {cur_no}")
+        o = skel.channel_offset[j]
+        for r, t in enumerate(toks[1:]):
+            try:
+                v = float(t)
+            except ValueError:
+                raise ParseError(path, no, f"bone {name}: expected a number, found {t!r}") from None
+            if not math.isfinite(v):
+                raise ParseError(path, no, f"bone {name}: expected a finite number, found {t!r}")
+            cur[o + r] = v
+        cur_fill[j] = True
+    close()
+    if not frames:
+        raise ParseError(path, len(lines) or 1, "no frames (expected a frame number line after the header)")
+    ch = np.array(frames)
+    fill = np.array(filled)
+    # Missing bones keep the previous frame's value (a bone absent from the very first frame
+    # keeps the rest pose, zero).  Vectorized over frames: forward-fill by the index of the last
+    # frame where each joint was present.
+    missing = dof_bones[None, :] & ~fill
+    if missing.any():
+        F = len(frames)
+        idx = np.where(fill, np.arange(F)[:, None], 0)
+        np.maximum.accumulate(idx, axis=0, out=idx)
+        for j in np.flatnonzero(missing.any(0)):
+            o, c = skel.channel_offset[j], skel.channel_count[j]
+            src = idx[:, j]
+            ch[:, o:o + c] = ch[src, o:o + c]
+            never = ~fill[:, j].any()
+            if never:
+                ch[:, o:o + c] = 0.0
+        never = [skel.joints[j].name for j in np.flatnonzero(missing.all(0))]
+        if never:
+            warnings.append(ParseWarning(path, None, f"bones never given in any frame, kept at rest pose: {', '.join(never)}"))
+        partial = np.flatnonzero(missing[:, ~missing.all(0)].any(1)) if (~missing.all(0)).any() else []
+        for f in partial[:20]:
+            names = [skel.joints[j].name for j in np.flatnonzero(missing[f] & ~missing.all(0))]
+            warnings.append(ParseWarning(path, None, f"frame {f} (file frame {first_frame + f}): "
+                                         f"bones missing, previous values kept: {', '.join(names)}"))
+        if len(partial) > 20:
+            warnings.append(ParseWarning(path, None, f"... and {len(partial) - 20} more frames with missing bones"))
+    if radians:
+        _to_degrees(ch, skel)
+    return ch, warnings
+
+
+def _fmt_block(values: np.ndarray) -> np.ndarray:
+    """Shortest round-trip repr of every value (exact: nothing lost)."""
+    return np.array([repr(float(v)) for v in values.ravel()], dtype=object).reshape(values.shape)
+
+
+def format_amc(skel: Skeleton, channels: np.ndarray) -> str:
+    """AMC text (:FULLY-SPECIFIED, :DEGREES) for channels in the skeleton's layout.
+
+    Values are printed with Python's shortest round-trip representation, so reading the file
+    back gives the same float64 values bit for bit."""
+    channels = np.asarray(channels, dtype=np.float64)
+    F = channels.shape[0]
+    parts = ["#!OML:ASF written by mocapviewer", ":FULLY-SPECIFIED", ":DEGREES"]
+    cols = []  # one column of strings per line position within a frame
+    cols.append(np.array([str(f + 1) for f in range(F)], dtype=object))
+    strs = _fmt_block(channels) if F else np.zeros((0, skel.n_channels), dtype=object)
+    for i, j in enumerate(skel.joints):
+        if not j.dofs:
+            continue
+        o = skel.channel_offset[i]
+        line = np.full(F, j.name, dtype=object)
+        for c in range(len(j.dofs)):
+            line = line + " " + strs[:, o + c]
+        cols.append(line)
+    body = np.stack(cols, axis=1).ravel() if F else np.array([], dtype=object)
+    return "\n".join(parts + list(body)) + "\n"
+
+
+def write_amc(skel: Skeleton, channels: np.ndarray, path, *, protect: tuple = (), overwrite_source: bool = False) -> Path:
+    return atomic_write_text(path, format_amc(skel, channels), protect=protect, overwrite_source=overwrite_source)

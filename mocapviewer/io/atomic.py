@@ -1,0 +1,43 @@
+"""Atomic file writing: write to a temporary file beside the target, then rename over it."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+class OverwriteError(Exception):
+    """Refused to replace a file that the caller did not allow to be replaced."""
+
+
+def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source: bool = False) -> Path:
+    """Write ``text`` to ``path`` atomically.
+
+    ``protect`` lists source files (e.g. the ASF/AMC a motion was loaded from); writing over
+    one of them raises OverwriteError unless ``overwrite_source`` is True.  A reader never sees
+    a half-written file: the data goes to a temporary file in the same folder, is flushed and
+    fsynced, then renamed over the target.
+    """
+    path = Path(path)
+    target = path.resolve()
+    if not overwrite_source:
+        for p in protect:
+            if p and Path(p).resolve() == target:
+                raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
+                                     "(save under another name, or ask to overwrite the source)")
+    folder = target.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
