@@ -1,0 +1,77 @@
+"""Shared test fixtures: data locations and an on-demand Xvfb display for GUI tests."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+ASSETS = ROOT / "assets"
+DATA = ROOT / "tests" / "data"
+SHARED = ROOT.parent / "shared" / "data"
+HAVE_SHARED = SHARED.is_dir()
+
+needs_shared = pytest.mark.skipif(not HAVE_SHARED, reason="../shared/data is not present")
+
+
+def shared_pairs():
+    """Every (asf, amc) pair in ../shared/data (AMCs with their subject's ASF; odd/ files with 07.asf)."""
+    if not HAVE_SHARED:
+        return []
+    pairs = []
+    for amc in sorted(SHARED.rglob("*.amc")):
+        if amc.parent.name == "dart-deepmimic" or amc.parent.name == "dm_control":
+            asf = SHARED / "cmu" / "07" / "07.asf"
+        else:
+            asfs = sorted(amc.parent.glob("*.asf"))
+            subj = amc.stem.split("_")[0]
+            named = [a for a in asfs if a.stem == subj]
+            asf = named[0] if named else asfs[0]
+        pairs.append((asf, amc))
+    return pairs
+
+
+def shared_file(rel: str) -> Path:
+    p = SHARED / rel
+    if not p.exists():
+        pytest.skip(f"{rel} is not in ../shared/data")
+    return p
+
+
+@pytest.fixture(scope="session")
+def xdisplay():
+    """A virtual X display (Xvfb) for the GUI tests; reuses $DISPLAY when it is already set."""
+    if os.environ.get("DISPLAY"):
+        yield os.environ["DISPLAY"]
+        return
+    xvfb = shutil.which("Xvfb")
+    if not xvfb:
+        pytest.fail("Xvfb is not installed (the README's test command installs it)")
+    r, w = os.pipe()
+    proc = subprocess.Popen([xvfb, "-displayfd", str(w), "-screen", "0", "1280x800x24", "-nolisten", "tcp",
+                             "-noreset"], pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    buf = b""
+    with os.fdopen(r, "rb") as fh:
+        while not buf.endswith(b"\n"):
+            ch = fh.read(1)
+            if not ch:
+                break
+            buf += ch
+    if not buf.strip():
+        proc.terminate()
+        pytest.fail("Xvfb did not start")
+    display = f":{buf.decode().strip()}"
+    os.environ["DISPLAY"] = display
+    try:
+        yield display
+    finally:
+        os.environ.pop("DISPLAY", None)
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
