@@ -51,6 +51,8 @@ def cmd_load(ctx: Context, args):
         raise CommandError(str(exc)) from None
     entry = ctx.store.add_motion(motion, name or Path(amc).name, asf_path=asf, amc_path=amc)
     ctx.store.selected = entry.name
+    from . import cmd_footplants
+    cmd_footplants.on_load(ctx, entry)  # automatic foot-plant detection
     if ctx.extra.get("after_load"):
         ctx.extra["after_load"](ctx, entry)
     w = [str(x) for x in motion.warnings]

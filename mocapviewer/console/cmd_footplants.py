@@ -6,6 +6,11 @@ from .registry import CommandError, NotAvailable, command
 METHODS = ("threshold", "knee", "auto")
 
 
+def on_load(ctx, entry) -> None:
+    """Called by `load` for every new motion: detect its foot plants (not yet available)."""
+    return None
+
+
 @command("detect_footplants", "detect_footplants MOTION [threshold|knee|auto]",
          "Detect heel and toe plant intervals (user overrides still win).", "detect_footplants 07_01.amc auto",
          mutates=True, complete=("motion",))

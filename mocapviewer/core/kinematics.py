@@ -124,3 +124,34 @@ def forward_kinematics(skel: Skeleton, channels: np.ndarray) -> FKResult:
     return FKResult(rotations=np.ascontiguousarray(G.transpose(1, 0, 2, 3)),
                     positions=np.ascontiguousarray(pos.transpose(1, 0, 2)),
                     starts=np.ascontiguousarray(start.transpose(1, 0, 2)))
+
+
+def channels_from_local_rotations(skel: Skeleton, L: np.ndarray, template: np.ndarray,
+                                  joints=None) -> np.ndarray:
+    """Write local rotations back into Euler channels (the inverse of ``local_rotations``).
+
+    ``L`` is (F, J, 3, 3) local rotations C M C^-1; ``template`` (F, n_channels) supplies every
+    channel that is not rewritten (translations, joints not in ``joints``) and the branch of
+    each angle: results are shifted by multiples of 360 degrees to lie nearest the template, so
+    root angles past +-1000 degrees and other unwrapped curves stay continuous.  A joint with
+    fewer than three rotation dofs keeps only its own angles of the Euler decomposition in
+    (its order + the missing axes): exact when L is reachable with those dofs, a projection
+    otherwise.
+    """
+    out = np.array(template, dtype=np.float64, copy=True)
+    F = out.shape[0]
+    groups, _, _ = _rot_plan(skel)
+    wanted = set(range(skel.n_joints)) if joints is None else set(int(j) for j in joints)
+    for order, members in groups.items():
+        ids = [i for i, _ in members if i in wanted]
+        if not ids:
+            continue
+        cols = np.array([c for i, c in members if i in wanted])
+        full = order + "".join(c for c in "xyz" if c not in order)
+        M = np.matmul(np.matmul(skel.Cinv[ids][None], L[:, ids]), skel.C[ids][None])
+        ang = Rotation.from_matrix(M.reshape(-1, 3, 3)).as_euler(full, degrees=True)
+        ang = ang.reshape(F, len(ids), 3)[:, :, :len(order)]
+        ref = out[:, cols]
+        ang = ang + 360.0 * np.round((ref - ang) / 360.0)
+        out[:, cols] = ang
+    return out
