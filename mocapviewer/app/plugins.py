@@ -1,0 +1,216 @@
+"""The viewer's extension API: feature panels, 3D overlays, scene mouse tools, curve decorations.
+
+This module is the CONTRACT between the viewer (``mocapviewer/app/``) and the feature panels
+written by other engineers in their own files ``mocapviewer/app/panel_<feature>.py``.  The app
+imports every ``mocapviewer/app/panel_*.py`` module at start-up (``discover()``, pkgutil); a module
+registers what it provides with the decorators below at import time.  A module that fails to
+import, or a function that raises while drawing, never crashes the app: the error is shown in
+the console panel (and the failing panel shows it in its window; a failing overlay, tool or
+decorator is disabled after its first error until the next ``reload``).
+
+Rules for feature code
+----------------------
+* The GUI holds no data.  Read ``app.store`` (the ``MotionStore``) freely; change it ONLY by
+  running console commands: ``app.run("root_path 07_01.amc")``.  ``app.run`` echoes the line
+  and its result (or its error, in red) in the console panel and returns the ``run_line``
+  dict ``{"command", "ok", "result" | "error", "text"}``.  (The transport clock
+  ``app.store.transport["time"]`` is not undoable and may be set directly.)
+* Coordinates: the 3D scene is in METRES, y up.  A motion's file units become world metres by
+  ``world = file_units * app.world_scale(entry) + app.world_offset(entry)``;
+  ``app.world_positions(entry)`` gives the (F, J, 3) joint positions already in world metres
+  (cached; the root position and each bone's end point, like ``Motion.global_positions``).
+* Frames are 0-based; ``app.frame_of(name)`` is the frame a motion shows now.
+
+Registering things
+------------------
+``@panel(title, menu="Edit", default_open=False)``
+    ``fn(app)`` is called every frame inside its own ImGui window titled ``title`` (the app
+    calls ``imgui.begin``/``imgui.end``; just emit widgets).  The window is toggled from the
+    main menu ``menu`` (created if needed, e.g. "Edit", "Analysis") and from View > Panels.
+    ``app.panel_open(title)`` / ``app.set_panel_open(title, bool)`` read and set the toggle.
+
+``@overlay``
+    ``fn(app) -> list[dict]`` is called every frame; each dict is one primitive drawn in the
+    3D scene::
+
+        {"kind": "lines",    # a polyline through the points (consecutive points joined)
+         "points": (N, 3) float array, world metres,
+         "color": (r, g, b, a) floats 0..1,
+         "width": 2.0}       # pixels (optional)
+        {"kind": "segments", ...}  # like lines but pairs (p0,p1), (p2,p3)... (N even)
+        {"kind": "points", "points": (N, 3), "color": (...), "size": 8.0}  # size in pixels
+
+    Optional ``"depth": False`` draws on top of the characters.  Cache-friendly: the renderer
+    keeps the GPU buffer of a primitive as long as you return the SAME numpy array object
+    (identity), so keep your arrays around (e.g. in a dict keyed by motion) instead of
+    rebuilding them every frame.
+
+``@scene_tool``
+    ``fn(app, event: SceneEvent) -> bool`` receives the mouse events of the 3D view (not the
+    ones over ImGui windows) BEFORE the camera; return True to consume the event (the camera
+    then ignores it, and after a consumed "press" the tool receives the "drag"s and the
+    "release" of that gesture).  See ``SceneEvent`` for the fields (``ray`` and
+    ``ground_point`` are in world metres; use ``app.to_file_units(entry, xyz)`` to go back).
+
+``@curve_decorator``
+    ``fn(app, entry, joint: str, dof: str)`` is called inside every DOF curve plot (between
+    ``implot.begin_plot`` and ``implot.end_plot``) after the curves are drawn.  The plot's x
+    axis is the frame index (0-based) and y is the channel value (degrees or file units).
+    ``shade_spans(spans, color, label)`` below draws shaded vertical spans; any implot call works.
+
+``@menu_item(menu, label)``
+    ``fn(app)`` is called when the main-menu item ``menu > label`` is chosen.
+
+The app object (what ``app`` is in all callbacks)
+-------------------------------------------------
+``app.store`` MotionStore, ``app.ctx`` the console Context (``Context(store, gui=app)``),
+``app.run(line) -> dict``, ``app.log(text, error=False)`` (a line in the console panel),
+``app.selected_entry() -> MotionEntry | None``, ``app.frame_of(name) -> int``,
+``app.world_scale(entry) -> float`` (metres per file unit), ``app.world_offset(entry) ->
+np.ndarray (3,)`` (metres), ``app.world_positions(entry) -> (F, J, 3)``,
+``app.to_file_units(entry, world_xyz) -> array``, ``app.camera`` (``Camera``: ``target``,
+``distance``, ``yaw``, ``pitch``; ``view_matrix()``, ``proj_matrix(aspect)``),
+``app.panel_open(title)``, ``app.set_panel_open(title, on)``, ``app.frame_time`` (s).
+"""
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+
+@dataclass
+class PanelSpec:
+    title: str
+    fn: Callable
+    menu: str = "Edit"
+    default_open: bool = False
+    module: str = ""
+    error: str | None = None  # last drawing error (shown in the panel window)
+
+
+@dataclass
+class SceneEvent:
+    """A mouse event in the 3D view.
+
+    kind: "press" | "drag" | "release" | "double_click" | "move"
+    button: 0 left, 1 right, 2 middle
+    pos: (x, y) mouse position in window pixels (origin top-left)
+    delta: (dx, dy) since the last event (for "drag")
+    ray: (origin (3,), direction (3,) unit) in world metres
+    ground_point: (x, z) where the ray meets the ground y=0, or None when it points up
+    shift, ctrl, alt: modifier keys held
+    """
+    kind: str
+    button: int
+    pos: tuple
+    ray: tuple
+    ground_point: tuple | None
+    delta: tuple = (0.0, 0.0)
+    shift: bool = False
+    ctrl: bool = False
+    alt: bool = False
+
+
+PANELS: dict[str, PanelSpec] = {}
+OVERLAYS: list[Callable] = []
+SCENE_TOOLS: list[Callable] = []
+CURVE_DECORATORS: list[Callable] = []
+MENU_ITEMS: list[tuple[str, str, Callable]] = []
+LOAD_ERRORS: dict[str, str] = {}  # module name -> traceback text
+
+
+def panel(title: str, menu: str = "Edit", default_open: bool = False):
+    """Register ``fn(app)`` as the body of an ImGui window ``title`` (toggle in menu ``menu``)."""
+    def deco(fn):
+        PANELS[title] = PanelSpec(title, fn, menu, default_open, getattr(fn, "__module__", ""))
+        return fn
+    return deco
+
+
+def overlay(fn):
+    """Register ``fn(app) -> list[dict]`` drawing lines/points in the 3D scene (see module doc)."""
+    if fn not in OVERLAYS:
+        OVERLAYS.append(fn)
+    return fn
+
+
+def scene_tool(fn):
+    """Register ``fn(app, event) -> bool`` handling 3D-view mouse events before the camera."""
+    if fn not in SCENE_TOOLS:
+        SCENE_TOOLS.append(fn)
+    return fn
+
+
+def curve_decorator(fn):
+    """Register ``fn(app, entry, joint, dof)`` drawing inside each DOF curve plot (implot)."""
+    if fn not in CURVE_DECORATORS:
+        CURVE_DECORATORS.append(fn)
+    return fn
+
+
+def menu_item(menu: str, label: str):
+    """Register ``fn(app)`` run when the main-menu item ``menu > label`` is chosen."""
+    def deco(fn):
+        MENU_ITEMS.append((menu, label, fn))
+        return fn
+    return deco
+
+
+def discover(package: str = "mocapviewer.app") -> dict[str, str]:
+    """Import every ``<package>.panel_*`` module; returns {module: error text} of the failures."""
+    pkg = importlib.import_module(package)
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if not info.name.startswith("panel_"):
+            continue
+        modname = f"{package}.{info.name}"
+        try:
+            importlib.import_module(modname)
+            LOAD_ERRORS.pop(modname, None)
+        except BaseException as exc:  # noqa: BLE001  (a broken panel must not stop the app)
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            LOAD_ERRORS[modname] = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+    return dict(LOAD_ERRORS)
+
+
+# ------------------------------------------------------------------ helpers for feature code
+def shade_spans(spans, color=(0.2, 0.8, 0.3, 0.25), label: str = "##spans", y_range=None) -> None:
+    """Inside an implot plot: shade each [start, end] frame span (inclusive) as a vertical band.
+
+    ``y_range`` (lo, hi) defaults to the plot's current y limits."""
+    from imgui_bundle import implot
+    spans = [s for s in spans if s is not None and len(s) == 2]
+    if not spans:
+        return
+    if y_range is None:
+        lim = implot.get_plot_limits()
+        lo, hi = lim.y.min, lim.y.max
+    else:
+        lo, hi = y_range
+    from imgui_bundle import imgui
+    spec = implot.Spec(fill_color=imgui.ImVec4(*color[:3], 1.0), fill_alpha=float(color[3]) if len(color) > 3 else 0.25)
+    for s, e in spans:
+        xs = np.array([s - 0.5, e + 0.5], dtype=np.float64)
+        implot.plot_shaded(label, xs, np.array([hi, hi], dtype=np.float64), np.array([lo, lo], dtype=np.float64),
+                           spec)
+
+
+def polyline_dict(points, color=(1.0, 1.0, 0.0, 1.0), width: float = 2.0, kind: str = "lines") -> dict:
+    """Convenience: an overlay primitive dict (points converted to float32 (N, 3))."""
+    return {"kind": kind, "points": np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3),
+            "color": tuple(color), "width": width}
+
+
+def report_error(where: str, exc: BaseException) -> str:
+    """One-line description of a plugin error (the app logs it in the console)."""
+    return f"{where}: {type(exc).__name__}: {exc}"
+
+
+__all__ = ["panel", "overlay", "scene_tool", "curve_decorator", "menu_item", "discover", "shade_spans",
+           "polyline_dict", "SceneEvent", "PanelSpec", "PANELS", "OVERLAYS", "SCENE_TOOLS",
+           "CURVE_DECORATORS", "MENU_ITEMS", "LOAD_ERRORS"]
