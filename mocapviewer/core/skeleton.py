@@ -33,6 +33,7 @@ class Joint:
     limits: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (len(dofs), 2), degrees for rotations
     bone_id: int | None = None
     extra: dict = field(default_factory=dict)  # unparsed ASF fields kept for writing back
+    direction_file: np.ndarray | None = None  # the direction as written in the file (before normalising)
 
     @property
     def rotation_order(self) -> str:

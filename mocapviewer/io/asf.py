@@ -223,6 +223,7 @@ def _parse_bonedata(path, lines, bones, warnings):
         for f in ("name", "direction", "length"):
             if bone[f] is None:
                 raise ParseError(path, no, f"bone has no '{f}' line")
+        bone["direction_file"] = bone["direction"]
         n = np.linalg.norm(bone["direction"])
         if n > 0:
             bone["direction"] = bone["direction"] / n
@@ -336,7 +337,7 @@ def _build(path, version, name, units, doc, root, bones, hierarchy, rad, hier_no
                     lim[r] = np.degrees(lim[r])
         joints.append(Joint(name=n, parent=index[parent_of[n][0]], dofs=b["dofs"], direction=b["direction"],
                             length=b["length"], axis=ang(b["axis"]), axis_order=b["axis_order"], limits=lim,
-                            bone_id=b["id"], extra=b["extra"]))
+                            bone_id=b["id"], extra=b["extra"], direction_file=b["direction_file"]))
     skel = Skeleton(joints, name=name, units=units, version=version, documentation=doc,
                     root_position=root["position"], root_orientation=ang(root["orientation"]),
                     source=path, angle_unit=units["angle"])
@@ -373,7 +374,8 @@ def format_asf(skel: Skeleton) -> str:
         out.append("  begin")
         out.append(f"    id {j.bone_id if j.bone_id is not None else i}")
         out.append(f"    name {j.name}")
-        out.append("    direction " + " ".join(_fmt(v) for v in j.direction))
+        d = j.direction if j.direction_file is None else j.direction_file
+        out.append("    direction " + " ".join(_fmt(v) for v in d))
         out.append(f"    length {_fmt(j.length)}")
         out.append("    axis " + " ".join(_fmt(v) for v in j.axis) + f" {j.axis_order}")
         for k, v in j.extra.items():

@@ -1,0 +1,226 @@
+"""ASF/AMC reading and writing on real files, their quirks, and bad input."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mocapviewer as mv
+from mocapviewer.io.amc import format_amc, read_amc, write_amc
+from mocapviewer.io.asf import format_asf, parse_asf, read_asf
+from mocapviewer.io.atomic import OverwriteError
+
+from conftest import ASSETS, DATA, HAVE_SHARED, SHARED, needs_shared, shared_pairs
+
+LOCAL = [(ASSETS / "07.asf", ASSETS / "07_01.amc"), (ASSETS / "07.asf", ASSETS / "07_02.amc"),
+         (ASSETS / "09.asf", ASSETS / "09_01.amc"), (ASSETS / "137.asf", ASSETS / "137_16.amc"),
+         (ASSETS / "07.asf", DATA / "07_12.amc"), (DATA / "HDM_mm.asf", DATA / "HDM_mm_sneak2StepsLStart_011_120.amc"),
+         (DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc"),
+         (ASSETS / "07.asf", DATA / "odd" / "07_02_missing_bones.amc"), (ASSETS / "07.asf", DATA / "odd" / "zeros.amc")]
+
+
+def _same_skeleton(a, b):
+    assert a.joint_names == b.joint_names
+    assert list(a.parents) == list(b.parents)
+    for ja, jb in zip(a.joints, b.joints):
+        assert ja.dofs == jb.dofs
+        assert ja.axis_order == jb.axis_order
+        np.testing.assert_array_equal(ja.direction, jb.direction)
+        assert ja.length == jb.length
+        np.testing.assert_array_equal(ja.axis, jb.axis)
+        np.testing.assert_array_equal(ja.limits, jb.limits)
+    assert a.units == b.units
+
+
+def _round_trip(asf, amc, tmp_path):
+    m = mv.load(asf, amc)
+    asf2, amc2 = tmp_path / "rt.asf", tmp_path / "rt.amc"
+    asf2.write_text(format_asf(m.skeleton))
+    write_amc(m.skeleton, m.channels, amc2)
+    m2 = mv.load(asf2, amc2)
+    _same_skeleton(m.skeleton, m2.skeleton)
+    np.testing.assert_array_equal(m2.channels, m.channels)  # bit-exact: shortest repr round-trips
+    np.testing.assert_allclose(m2.global_positions(), m.global_positions(), atol=1e-12)
+
+
+@pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
+def test_round_trip_local(asf, amc, tmp_path):
+    _round_trip(asf, amc, tmp_path)
+
+
+@needs_shared
+@pytest.mark.parametrize("asf,amc", shared_pairs(), ids=lambda p: p.name)
+def test_every_shared_file_loads_and_round_trips(asf, amc, tmp_path):
+    m = mv.load(asf, amc)
+    assert m.n_frames > 0 and np.isfinite(m.channels).all()
+    _round_trip(asf, amc, tmp_path)
+
+
+@needs_shared
+def test_every_shared_asf_loads():
+    for asf in SHARED.rglob("*.asf"):
+        sk, _ = read_asf(asf)
+        assert sk.n_joints >= 2
+
+
+def test_frame_counts_and_quirks():
+    assert mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc").n_frames == 316
+    m = mv.load(ASSETS / "07.asf", DATA / "07_12.amc")  # last frame lacks ltoes
+    assert m.n_frames == 245
+    c = m.skeleton.channel_index("ltoes", "rx")
+    assert m.channels[-1, c] == m.channels[-2, c]
+    assert any("frame 244" in str(w) and "ltoes" in str(w) for w in m.warnings)
+    m = mv.load(ASSETS / "07.asf", DATA / "odd" / "07_02_missing_bones.amc")
+    assert any("lfingers" in str(w) for w in m.warnings)
+    m = mv.load(DATA / "HDM_mm.asf", DATA / "HDM_mm_sneak2StepsLStart_011_120.amc")  # mixed CRLF/LF
+    assert m.n_frames == 219 and not m.warnings
+    m = mv.load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")  # alphabetical bones
+    assert m.n_frames == 1741 and m.skeleton.n_joints == 34
+    assert abs(m.skeleton.metres_per_unit - 1.0) < 1e-12  # endorphin writes metres
+
+
+def test_fast_and_slow_paths_agree(tmp_path):
+    """Shuffling bone lines forces the exact line-by-line reader; it must give the same array."""
+    skel, _ = read_asf(ASSETS / "07.asf")
+    fast, _ = read_amc(ASSETS / "07_01.amc", skel)
+    lines = (ASSETS / "07_01.amc").read_text().splitlines()
+    out, block = [], []
+    rng = np.random.default_rng(0)
+    for ln in lines:
+        if ln.strip().isdigit():
+            rng.shuffle(block); out += block; block = []
+            out.append(ln)
+        elif ln[:1].isalpha():
+            block.append(ln)
+        else:
+            out.append(ln)
+    rng.shuffle(block); out += block
+    p = tmp_path / "shuffled.amc"
+    p.write_text("\r\n".join(out) + "\r\n")
+    slow, _ = read_amc(p, skel)
+    np.testing.assert_array_equal(slow, fast)
+
+
+def test_cmu_units():
+    sk, _ = read_asf(ASSETS / "07.asf")
+    assert sk.metres_per_unit == pytest.approx(0.0254 / 0.45)
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    h = m.global_positions(metres=True)[0, :, 1]
+    assert 1.4 < h.max() - h.min() < 2.0  # a person, in metres
+
+
+# ------------------------------------------------------------------ bad input
+ASF_TEXT = (ASSETS / "07.asf").read_text()
+AMC_HEAD = ":FULLY-SPECIFIED\n:DEGREES\n"
+
+
+def _frame(root="root 1 2 3 4 5 6", extra=()):
+    return "\n".join(["1", root] + list(extra)) + "\n"
+
+
+@pytest.mark.parametrize("body,line,words", [
+    (_frame(extra=["nosuchbone 1 2"]), 5, "unknown bone"),
+    (_frame(extra=["lfemur 1 2"]), 5, "expected 3 values"),
+    (_frame(extra=["lfemur 1 x 2"]), 5, "expected a number"),
+    (_frame(extra=["lfemur 1 nan 2"]), 5, "finite"),
+    (_frame(extra=["lfemur 1 inf 2"]), 5, "finite"),
+    ("1\nroot 1 2 3 4 5 6\n3\nroot 1 2 3 4 5 6\n", 5, "expected frame number 2"),
+    ("lfemur 1 2 3\n", 3, "frame number"),
+    ("", 2, "no frames"),
+])
+def test_amc_errors_name_file_line_and_expectation(tmp_path, body, line, words):
+    skel, _ = parse_asf(ASF_TEXT, "07.asf")
+    p = tmp_path / "bad.amc"
+    p.write_text(AMC_HEAD + body)
+    with pytest.raises(mv.ParseError) as ei:
+        read_amc(p, skel)
+    e = ei.value
+    assert e.path == str(p) and e.line == line and words in e.message, str(e)
+
+
+def test_empty_and_binary_files(tmp_path):
+    skel, _ = parse_asf(ASF_TEXT, "07.asf")
+    (tmp_path / "empty.amc").write_bytes(b"")
+    (tmp_path / "bin.amc").write_bytes(b":DEGREES\n1\nroot \x00\x01\x02\n")
+    for name, words in (("empty.amc", "empty"), ("bin.amc", "binary")):
+        with pytest.raises(mv.ParseError, match=words):
+            read_amc(tmp_path / name, skel)
+    with pytest.raises(mv.ParseError, match="empty"):
+        read_asf(tmp_path / "empty.amc")
+
+
+def _asf_with(old, new):
+    assert old in ASF_TEXT
+    return ASF_TEXT.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("text,words", [
+    (_asf_with(":hierarchy", ":nothing"), "missing section :hierarchy"),
+    (ASF_TEXT.split(":bonedata")[0], "missing section :bonedata"),
+    (_asf_with("    lfemur ltibia", "    lfemur ltibia\n    ltibia lfemur"), "two parents"),
+    (_asf_with("    root lhipjoint rhipjoint lowerback", "    root rhipjoint lowerback\n    ltibia lhipjoint"), "cycle"),
+    (_asf_with("    lfemur ltibia", "    lfemur ltibiaX"), "unknown bone"),
+    (_asf_with("length 6.92462", "length six"), "expected a number"),
+    (_asf_with("dof rx ry rz", "dof rx ry qq"), "expected dofs"),
+    (_asf_with("limits (-160.0 20.0)", "limits (-160.0 20.0 3)"), "limit pair"),
+    (_asf_with("direction 0.34202 -0.939693 0", "direction 0.34202 -0.939693"), "expected 3 numbers"),
+])
+def test_asf_errors(text, words):
+    with pytest.raises(mv.ParseError) as ei:
+        parse_asf(text, "x.asf")
+    assert words in str(ei.value) and ei.value.path == "x.asf"
+
+
+def test_asf_limits_inf_and_several_children():
+    sk, _ = read_asf(DATA / "endorphin" / "skeleton.asf")
+    assert np.isinf(sk.limits_array()).any()
+    assert len(sk.children(0)) == 3
+
+
+def test_asf_sections_in_any_order():
+    head, rest = ASF_TEXT.split(":root", 1)
+    root, rest2 = rest.split(":bonedata", 1)
+    bones, hier = rest2.split(":hierarchy", 1)
+    text = head + ":hierarchy" + hier + ":bonedata" + bones + ":root" + root
+    a, _ = parse_asf(text, "reordered.asf")
+    b, _ = parse_asf(ASF_TEXT, "07.asf")
+    _same_skeleton(a, b)
+
+
+def test_root_order_any_permutation(tmp_path):
+    text = _asf_with("order TX TY TZ RX RY RZ", "order RZ TX RY TY RX TZ")
+    sk, _ = parse_asf(text, "perm.asf")
+    ref_sk, _ = parse_asf(ASF_TEXT, "07.asf")
+    ref, _ = read_amc(ASSETS / "07_01.amc", ref_sk)
+    # rewrite the root lines in the permuted order
+    perm = [5, 0, 4, 1, 3, 2]  # rz tx ry ty rx tz taken from tx ty tz rx ry rz
+    lines = []
+    for ln in (ASSETS / "07_01.amc").read_text().splitlines():
+        if ln.startswith("root "):
+            v = ln.split()[1:]
+            ln = "root " + " ".join(v[k] for k in perm)
+        lines.append(ln)
+    p = tmp_path / "perm.amc"
+    p.write_text("\n".join(lines) + "\n")
+    m = mv.Motion(sk, read_amc(p, sk)[0])
+    m_ref = mv.Motion(ref_sk, ref)
+    np.testing.assert_allclose(m.global_positions(), m_ref.global_positions(), atol=1e-12)
+
+
+def test_writes_are_atomic_and_never_replace_sources(tmp_path):
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    src = tmp_path / "src.amc"
+    src.write_bytes((ASSETS / "07_01.amc").read_bytes())
+    before = src.read_bytes()
+    with pytest.raises(OverwriteError):
+        write_amc(m.skeleton, m.channels, src, protect=(str(src),))
+    assert src.read_bytes() == before
+    write_amc(m.skeleton, m.channels, src, protect=(str(src),), overwrite_source=True)
+    assert src.read_bytes() != before
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_format_amc_prints_enough_digits():
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    ch = m.channels + np.pi * 1e-7  # values with many significant digits
+    text = format_amc(m.skeleton, ch)
+    assert repr(float(ch[0, 0])) in text

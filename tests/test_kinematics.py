@@ -1,0 +1,174 @@
+"""Forward kinematics: the fast vectorized version against the per-frame reference, and poses
+computed by hand."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import mocapviewer as mv
+from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
+from mocapviewer.core.rotations import euler_matrices
+from mocapviewer.io.amc import read_amc
+from mocapviewer.io.asf import parse_asf
+
+from conftest import ASSETS, DATA, needs_shared, shared_pairs
+from reference_fk import reference_positions
+
+LOCAL = [(ASSETS / "07.asf", ASSETS / "07_01.amc"), (ASSETS / "09.asf", ASSETS / "09_01.amc"),
+         (DATA / "HDM_mm.asf", DATA / "HDM_mm_hopBothLegs1hops_031_120.amc"),
+         (DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")]
+
+
+def _check(asf, amc, n_frames=60):
+    m = mv.load(asf, amc)
+    fast = m.global_positions()
+    idx = np.unique(np.linspace(0, m.n_frames - 1, min(n_frames, m.n_frames)).astype(int))
+    ref = reference_positions(m.skeleton, m.channels, idx)
+    scale = m.skeleton.size()
+    dev = np.abs(fast[idx] - ref).max() / scale
+    assert dev < 1e-9, f"{amc}: max deviation {dev:.3g} of the skeleton size"
+
+
+@pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
+def test_fast_fk_matches_reference_local(asf, amc):
+    _check(asf, amc)
+
+
+@needs_shared
+@pytest.mark.parametrize("asf,amc", shared_pairs(), ids=lambda p: p.name)
+def test_fast_fk_matches_reference_shared(asf, amc):
+    _check(asf, amc, n_frames=25)
+
+
+def _tiny(bones: str, hierarchy: str, angle="deg", root_axis="XYZ"):
+    text = f""":version 1.10
+:name tiny
+:units
+  mass 1.0
+  length 1.0
+  angle {angle}
+:root
+  order TX TY TZ RX RY RZ
+  axis {root_axis}
+  position 0 0 0
+  orientation 0 0 0
+:bonedata
+{bones}
+:hierarchy
+  begin
+{hierarchy}
+  end
+"""
+    return parse_asf(text, "tiny.asf")[0]
+
+
+def _amc(tmp_path, skel, lines, radians=False):
+    p = tmp_path / "t.amc"
+    p.write_text(":FULLY-SPECIFIED\n" + (":RADIANS\n" if radians else ":DEGREES\n") + "1\n" + "\n".join(lines) + "\n")
+    ch, _ = read_amc(p, skel)
+    return mv.Motion(skel, ch)
+
+
+LEG = """  begin
+    id 1
+    name femur
+    direction 0 -1 0
+    length 1
+    axis 0 0 0 XYZ
+    dof rx
+  end
+  begin
+    id 2
+    name tibia
+    direction 0 -1 0
+    length 1
+    axis 0 0 0 XYZ
+    dof rx
+  end"""
+
+
+def test_single_bent_knee(tmp_path):
+    sk = _tiny(LEG, "    root femur\n    femur tibia")
+    m = _amc(tmp_path, sk, ["root 0 0 0 0 0 0", "femur 0", "tibia 90"])
+    p = m.global_positions()[0]
+    np.testing.assert_allclose(p[sk.index("femur")], [0, -1, 0], atol=1e-12)
+    np.testing.assert_allclose(p[sk.index("tibia")], [0, -1, -1], atol=1e-12)
+
+
+def test_dof_order_rz_rx_applies_rz_first(tmp_path):
+    bone = """  begin
+    id 1
+    name arm
+    direction 1 0 0
+    length 2
+    axis 0 0 0 XYZ
+    dof rz rx
+  end"""
+    sk = _tiny(bone, "    root arm")
+    m = _amc(tmp_path, sk, ["root 0 0 0 0 0 0", "arm 90 90"])
+    # Rx(90) Rz(90) (1,0,0) = Rx(90) (0,1,0) = (0,0,1)
+    np.testing.assert_allclose(m.global_positions()[0, 1], [0, 0, 2], atol=1e-12)
+
+
+def test_radian_file_gives_same_pose(tmp_path):
+    sk_deg = _tiny(LEG, "    root femur\n    femur tibia")
+    sk_rad = _tiny(LEG, "    root femur\n    femur tibia", angle="rad")
+    a = _amc(tmp_path, sk_deg, ["root 1 2 3 10 20 30", "femur -30", "tibia 60"])
+    b = _amc(tmp_path, sk_rad, ["root 1 2 3 " + " ".join(str(np.radians(v)) for v in (10, 20, 30)),
+                                f"femur {np.radians(-30)}", f"tibia {np.radians(60)}"], radians=True)
+    np.testing.assert_allclose(b.channels, a.channels, atol=1e-9)
+    np.testing.assert_allclose(b.global_positions(), a.global_positions(), atol=1e-12)
+
+
+def test_axis_rotation_is_conjugated(tmp_path):
+    bone = """  begin
+    id 1
+    name b
+    direction 1 0 0
+    length 1
+    axis 0 0 90 XYZ
+    dof rx
+  end"""
+    sk = _tiny(bone, "    root b")
+    m = _amc(tmp_path, sk, ["root 0 0 0 0 0 0", "b 90"])
+    # C = Rz(90): the bone's local x axis is world y, so rx=90 turns (1,0,0) about y to (0,0,-1)
+    np.testing.assert_allclose(m.global_positions()[0, 1], [0, 0, -1], atol=1e-12)
+
+
+def test_translation_and_length_dofs(tmp_path):
+    bone = """  begin
+    id 1
+    name b
+    direction 0 1 0
+    length 1
+    axis 0 0 0 XYZ
+    dof tx ty tz l
+  end"""
+    sk = _tiny(bone, "    root b")
+    m = _amc(tmp_path, sk, ["root 0 0 0 0 0 0", "b 1 2 3 0.5"])
+    np.testing.assert_allclose(m.global_positions()[0, 1], [1, 2 + 1.5, 3], atol=1e-12)
+    ref = reference_positions(sk, m.channels)
+    np.testing.assert_allclose(m.global_positions(), ref, atol=1e-12)
+
+
+@pytest.mark.parametrize("order", ["xyz", "zyx", "zx", "y", "yzx"])
+def test_euler_matrices_match_scipy(order):
+    rng = np.random.default_rng(1)
+    a = rng.uniform(-720, 720, (50, len(order)))
+    np.testing.assert_allclose(euler_matrices(order, a), Rotation.from_euler(order, a, degrees=True).as_matrix(),
+                               atol=1e-12)
+
+
+def test_channels_round_trip_through_local_rotations():
+    m = mv.load(DATA / "HDM_mm.asf", DATA / "HDM_mm_hopBothLegs1hops_031_120.amc")  # root angles past 1000 deg
+    L = local_rotations(m.skeleton, m.channels)
+    back = channels_from_local_rotations(m.skeleton, L, np.zeros_like(m.channels) + m.channels)
+    np.testing.assert_allclose(back, m.channels, atol=1e-9)
+
+
+def test_quaternions_match_matrices():
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    q = m.global_quaternions()
+    R = Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(m.global_rotations().shape)
+    np.testing.assert_allclose(R, m.global_rotations(), atol=1e-12)
