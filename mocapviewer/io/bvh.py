@@ -137,7 +137,7 @@ class BVH:
                 if ch.endswith("position"):
                     t[:, "XYZ".index(ch[0].upper())] = v
                 else:
-                    R = R @ Rotation.from_euler(ch[0].lower(), v, degrees=True).as_matrix()
+                    R = R @ Rotation.from_euler(ch[0].lower(), v[:, None], degrees=True).as_matrix()
             p = self.parents[i]
             if p < 0:
                 G[:, i] = R

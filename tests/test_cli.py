@@ -1,0 +1,123 @@
+"""The command line: info, positions, convert, run, and one-line errors with status 2."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import mocapviewer as mv
+from mocapviewer.io.bvh import read_bvh
+
+from conftest import ASSETS, DATA
+
+A07, M0701 = str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc")
+
+
+def cli(*args, stdin=None):
+    r = subprocess.run([sys.executable, "-m", "mocapviewer.cli", *args], capture_output=True, text=True,
+                       input=stdin, timeout=120)
+    return r.returncode, r.stdout, r.stderr
+
+
+def test_info_json():
+    rc, out, err = cli("info", A07, M0701, "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert d["frames"] == 316 and d["fps"] == 120 and d["bones"] == 30 and d["channels"] == 62
+    assert d["units"]["length"] == 0.45 and d["units"]["angle"] == "deg"
+    assert abs(d["duration"] - 316 / 120) < 1e-12
+
+
+def test_info_reports_warnings():
+    rc, out, _ = cli("info", A07, str(DATA / "07_12.amc"), "--json")
+    assert rc == 0 and any("ltoes" in w for w in json.loads(out)["warnings"])
+
+
+def test_positions_json_matches_api():
+    rc, out, err = cli("positions", A07, M0701, "--frame", "10", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    m = mv.load(A07, M0701)
+    assert d["frame"] == 10 and list(d["joints"]) == m.joint_names
+    np.testing.assert_allclose(np.array(list(d["joints"].values())), m.global_positions()[10], atol=1e-12)
+    rc, out, _ = cli("positions", A07, M0701, "--frame", "10", "--metres", "--json")
+    np.testing.assert_allclose(json.loads(out)["joints"]["root"], m.global_positions(metres=True)[10, 0])
+
+
+def test_positions_frame_out_of_range():
+    rc, out, err = cli("positions", A07, M0701, "--frame", "316", "--json")
+    assert rc == 2 and err.startswith("error: ") and "Traceback" not in err and "0..315" in err
+
+
+def test_parse_error_is_one_line(tmp_path):
+    bad = tmp_path / "bad.amc"
+    bad.write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 4 5 6\nlfemur 1 2\n")
+    rc, out, err = cli("info", A07, str(bad))
+    assert rc == 2
+    assert err.strip() == f"error: {bad}:5: bone lfemur: expected 3 values (rx ry rz), found 2"
+
+
+def test_convert_amc_and_bvh(tmp_path):
+    rc, _, err = cli("convert", A07, M0701, str(tmp_path / "o.amc"))
+    assert rc == 0, err
+    m, m2 = mv.load(A07, M0701), mv.load(A07, tmp_path / "o.amc")
+    np.testing.assert_array_equal(m.channels, m2.channels)
+    rc, _, err = cli("convert", A07, M0701, str(tmp_path / "o.bvh"))
+    assert rc == 0, err
+    assert read_bvh(tmp_path / "o.bvh").data.shape[0] == 316
+
+
+def test_convert_refuses_to_overwrite_source(tmp_path):
+    src = tmp_path / "07_01.amc"
+    src.write_bytes((ASSETS / "07_01.amc").read_bytes())
+    rc, _, err = cli("convert", A07, str(src), str(src))
+    assert rc == 2 and "refusing to overwrite" in err
+    assert src.read_bytes() == (ASSETS / "07_01.amc").read_bytes()
+
+
+@pytest.mark.parametrize("motion", [(A07, M0701), (str(DATA / "endorphin" / "skeleton.asf"),
+                                                     str(DATA / "endorphin" / "walking.amc"))])
+def test_bvh_export_reproduces_joint_positions(tmp_path, motion):
+    m = mv.load(*motion)
+    from mocapviewer.io.bvh import write_bvh
+    write_bvh(m, tmp_path / "x.bvh")
+    b = read_bvh(tmp_path / "x.bvh")
+    assert b.names == m.joint_names
+    assert abs(b.frame_time - 1 / m.fps) < 1e-9
+    P, _ = b.fk()
+    ours = m.fk()
+    # a BVH joint sits at the start of its bone: our bone start points
+    np.testing.assert_allclose(P, ours.starts, atol=1e-9 * m.skeleton.size())
+    # end sites close the leaves at our end points
+    for i, off in b.end_sites.items():
+        _, G = b.fk()
+        end = P[:, i] + G[:, i] @ np.array(off)
+        np.testing.assert_allclose(end, ours.positions[:, i], atol=1e-9 * m.skeleton.size())
+
+
+def test_run_script_json_and_exit_status(tmp_path):
+    script = tmp_path / "s.txt"
+    script.write_text(f"# a comment\n\nload {A07} {M0701}\nlist\nselect nosuch.amc\nlist\n")
+    rc, out, err = cli("run", str(script), "--json")
+    objs = [json.loads(x) for x in out.splitlines()]
+    assert rc == 2 and len(objs) == 3  # stops at the first error
+    assert objs[0]["ok"] and objs[0]["result"]["name"] == "07_01.amc"
+    assert objs[2] == {"command": "select nosuch.amc", "ok": False, "error": objs[2]["error"], "line": 5}
+    assert "unknown motion" in objs[2]["error"]
+    rc, out, err = cli("run", str(script), "--json", "--keep-going")
+    assert rc == 2 and len(out.splitlines()) == 4
+    rc, out, err = cli("run", str(script))
+    assert rc == 2 and f"{script}:5:" in err
+
+
+def test_run_from_stdin():
+    rc, out, err = cli("run", "-", stdin=f"load {A07} {M0701}\nframe 10\n")
+    assert rc == 0 and "frame 10" in out, err
+
+
+def test_no_traceback_on_missing_file():
+    rc, out, err = cli("info", A07, "/nonexistent/x.amc")
+    assert rc == 2 and err.startswith("error: /nonexistent/x.amc") and "Traceback" not in err
