@@ -1,0 +1,165 @@
+"""Console commands through the headless runner: results, errors that leave the store
+unchanged, and exact undo/redo."""
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pytest
+
+from mocapviewer.console import Context, run_line, run_script
+from mocapviewer.console.registry import COMMANDS
+from mocapviewer.store import MotionStore
+
+from conftest import ASSETS
+
+A07, M0701, M0702 = ASSETS / "07.asf", ASSETS / "07_01.amc", ASSETS / "07_02.amc"
+
+
+@pytest.fixture
+def ctx():
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M0701}")["ok"]
+    assert run_line(c, f"load {A07} {M0702}")["ok"]
+    return c
+
+
+def state(store):
+    """Everything the document holds, comparable with ==."""
+    return json.dumps({
+        "motions": {n: {"ch": e.motion.channels.tolist(), "orig": e.original.channels.tolist(), "fps": e.motion.fps,
+                        "fp": e.footplants, "ov": e.footplant_overrides, "disp": e.display,
+                        "state": repr(sorted(e.state))} for n, e in store.motions.items()},
+        "averaged": {i: (a.name, a.source) for i, a in store.averaged.items()},
+        "selected": store.selected,
+    }, sort_keys=True, default=str)
+
+
+def test_load_names_and_duplicate_suffix(ctx):
+    r = run_line(ctx, f"load {A07} {M0701}")
+    assert r["ok"] and r["result"]["name"] == "07_01(2).amc"
+    r = run_line(ctx, f"load {M0701} as walk")
+    assert r["ok"] and r["result"]["name"] == "walk"  # the ASF beside it (07.asf) is found
+    assert [x["name"] for x in run_line(ctx, "list")["result"]] == ["07_01.amc", "07_02.amc", "07_01(2).amc", "walk"]
+
+
+def test_strikes_set_print_and_undo(ctx):
+    before = state(ctx.store)
+    r = run_line(ctx, "left_heel_strikes 07_01.amc 0 30 105 135")
+    assert r["ok"] and r["result"]["intervals"] == [[0, 30], [105, 135]]
+    r = run_line(ctx, "left_heel_strike 07_01.amc")  # singular spelling, print form
+    assert r["result"]["intervals"] == [[0, 30], [105, 135]] and r["result"]["source"] == "user"
+    n_undo = len(ctx.store.history())
+    assert run_line(ctx, "right_toe_strikes 07_01.amc")["ok"] and len(ctx.store.history()) == n_undo  # a query is not a step
+    assert run_line(ctx, "undo")["ok"]
+    assert state(ctx.store) == before
+    assert run_line(ctx, "redo")["ok"]
+    assert ctx.store.get("07_01.amc").footplant_overrides["left_heel"] == [[0, 30], [105, 135]]
+
+
+@pytest.mark.parametrize("line,words", [
+    ("left_heel_strikes 07_01.amc 0 30 105", "odd number"),
+    ("left_heel_strikes 07_01.amc 30 0", "reversed"),
+    ("left_heel_strikes 07_01.amc 0 30 20 40", "overlap"),
+    ("left_heel_strikes 07_01.amc 0 316", "outside"),
+    ("left_heel_strikes 07_01.amc 0 x", "whole number"),
+    ("left_heel_strikes nosuch.amc 0 3", "unknown motion"),
+    ("blend_motion 07_01.amc 1 ALL 0.5", "unknown averaged"),
+    ("frame 999", "outside"),
+    ("lef_heel_strikes 07_01.amc", "did you mean 'left_heel_strikes'"),
+    ("speed 9", "outside"),
+    ("load /nonexistent.asf /nonexistent.amc", "cannot open"),
+])
+def test_errors_leave_store_unchanged(ctx, line, words):
+    run_line(ctx, "left_toe_strikes 07_01.amc 1 5")
+    before, hist = state(ctx.store), ctx.store.history()
+    r = run_line(ctx, line)
+    assert not r["ok"] and words in r["error"], r
+    assert "\n" not in r["error"].split("\nusage:")[0]  # one line, then the usage
+    assert state(ctx.store) == before and ctx.store.history() == hist
+
+
+def test_command_failing_midway_does_not_half_apply(ctx):
+    from mocapviewer.console.registry import CommandError, command
+
+    @command("_test_half", "_test_half", "test", mutates=True)
+    def half(c, args):
+        c.store.get("07_01.amc").footplant_overrides["left_heel"] = [[1, 2]]
+        c.store.remove_motion("07_02.amc")
+        raise CommandError("boom")
+    try:
+        before = state(ctx.store)
+        assert not run_line(ctx, "_test_half")["ok"]
+        assert state(ctx.store) == before
+    finally:
+        COMMANDS.pop("_test_half")
+
+
+def test_undo_round_trips_for_every_state_change(ctx):
+    lines = ["close 07_02.amc", "set_fps 07_01.amc 60", "show 07_01.amc off", "offset 07_01.amc 1 2",
+             "left_toe_strikes 07_01.amc 3 9", "clear_strikes 07_01.amc", f"load {A07} {M0701} as third"]
+    snaps = [state(ctx.store)]
+    for ln in lines:
+        r = run_line(ctx, ln)
+        assert r["ok"], r
+        snaps.append(state(ctx.store))
+    for k in range(len(lines), 0, -1):
+        assert run_line(ctx, "undo")["ok"]
+        assert state(ctx.store) == snaps[k - 1]
+    for k in range(1, len(lines) + 1):
+        assert run_line(ctx, "redo")["ok"]
+        assert state(ctx.store) == snaps[k]
+    assert not run_line(ctx, "redo")["ok"]  # nothing left to redo
+
+
+def test_channel_arrays_equal_after_undo(ctx):
+    e = ctx.store.get("07_01.amc")
+    orig = e.motion.channels.copy()
+    run_line(ctx, "set_fps 07_01.amc 30")
+    run_line(ctx, "undo")
+    np.testing.assert_array_equal(ctx.store.get("07_01.amc").motion.channels, orig)
+    assert ctx.store.get("07_01.amc").motion.fps == 120
+
+
+def test_help_lists_and_describes_commands(ctx):
+    r = run_line(ctx, "help")
+    for name in ("load", "close", "list", "select", "save", "export_bvh", "undo", "redo", "frame", "play",
+                 "pause", "left_heel_strikes", "left_stances", "set_name", "print_averaged_motions",
+                 "blend_motion", "root_path", "display_root_path"):
+        assert name in r["result"], name
+    r = run_line(ctx, "help blend_motion")
+    assert "usage: blend_motion MOTION AVERAGED BODY_PART RATIO" in r["text"] and "example:" in r["text"]
+
+
+def test_save_and_export(ctx, tmp_path):
+    assert run_line(ctx, f"save 07_01.amc {tmp_path / 'a.amc'}")["ok"]
+    assert run_line(ctx, f"export_bvh 07_01.amc {tmp_path / 'a.bvh'}")["ok"]
+    r = run_line(ctx, f"save 07_01.amc {M0701}")
+    assert not r["ok"] and "refusing" in r["error"]
+
+
+def test_frame_play_pause(ctx):
+    assert run_line(ctx, "frame 60 07_01.amc")["result"]["frame"] == 60
+    assert ctx.store.frame_of("07_01.amc") == 60
+    run_line(ctx, "play")
+    assert ctx.store.transport["playing"]
+    run_line(ctx, "pause")
+    assert not ctx.store.transport["playing"]
+
+
+def test_runner_json_is_one_object_per_command():
+    out = io.StringIO()
+    rc = run_script([f"load {A07} {M0701}", "# comment", "", "list", "nosuch", "list"], json_out=True,
+                    keep_going=True, out=out)
+    objs = [json.loads(x) for x in out.getvalue().splitlines()]
+    assert rc == 2 and len(objs) == 4
+    assert [o["ok"] for o in objs] == [True, True, False, True]
+    assert set(objs[0]) == {"command", "ok", "result"} and objs[2]["line"] == 5
+
+
+def test_notifications(ctx):
+    seen = []
+    ctx.store.subscribe(lambda kind, name: seen.append((kind, name)))
+    run_line(ctx, "left_heel_strikes 07_01.amc 0 3")
+    assert ("footplants", "07_01.amc") in seen and ("changed", None) in seen
