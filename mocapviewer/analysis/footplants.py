@@ -1,0 +1,538 @@
+"""Foot-plant detection: heel and toe plant intervals of each foot (thesis section 4.1).
+
+Four interval lists per motion -- ``left_heel``, ``left_toe``, ``right_heel``, ``right_toe`` --
+each a sorted list of 0-based inclusive ``[start, end]`` frame intervals, plus the merged
+per-foot stances (:func:`stances`).
+
+Points (the ASF has no heel or ball joint; see docs/footplants.md)
+------------------------------------------------------------------
+* **toe** = the end of the foot bone (``lfoot``/``rfoot``: the ball of the foot, where the
+  CMU/HDM05 toe marker sits).  Without a foot bone, the end of the shin.
+* **heel** = a point rigidly attached to the foot bone: the ankle (end of the shin bone,
+  ``ltibia``/``rtibia``) plus the foot's global rotation applied to the rest-pose vector
+  that goes straight down from the ankle to the level of the sole (the lower of the ball and
+  the toe tip in the rest pose).  In the rest pose (identity global rotations, standing) the
+  heel lies right under the ankle at sole level; it follows the foot as it rolls.
+
+Ground
+------
+A horizontal plane ``y = g`` found from the motion: ``g`` is the lowest of the four points'
+3rd-percentile heights.  Each point gets its own contact level (its own 3rd percentile, but
+never more than ``max_level_offset`` above ``g``), because the heel and the ball are not the
+same height above the floor when the foot is flat.
+
+Methods
+-------
+``threshold`` -- height above the contact level and speed, both against thresholds in metres
+and m/s scaled by the skeleton's size (relative to a 1.70 m reference), then the thesis'
+window clean-up (fill a gap frame when 30 % of a 30-frame window around it is marked and
+marked frames lie on both sides), drop intervals shorter than a few frames, drop heel/toe
+intervals whose foot has no support in the other point (see ``_cleanup``).
+
+``knee`` -- the knee (tibia rx) curves low-passed with the FFT (components under 10 % of the
+fundamental's magnitude dropped), maxima (swing flexion) and minima found with a moving
+window of a fraction of the period, paired and kept when significant; each swing (from the
+rise of the knee flexion to the extension minimum after its peak) is a phase where the foot
+cannot be planted, so the stance windows are the complements; inside them the plant bounds
+are taken from the height/speed marks (relaxed thresholds).  Only for cyclic gaits: when no
+clear fundamental between 0.3 and 3 Hz exists or fewer than two swings per knee are found,
+the method does not apply (``KneeNotApplicable``; ``auto`` falls back to ``threshold``).
+
+``auto`` -- ``threshold`` (the most general one); see docs/footplants.md for the evaluation.
+
+Everything is vectorised over frames (numpy / scipy.ndimage / numpy.fft); the only Python
+loops run over the four points, the intervals or the knee extrema.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import ndimage
+
+FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
+METHODS = ("threshold", "knee", "auto")
+REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
+
+
+class FootplantError(ValueError):
+    """The motion has no legs/feet that foot-plant detection can use."""
+
+
+class KneeNotApplicable(FootplantError):
+    """The knee method needs a cyclic gait with a clear fundamental."""
+
+
+@dataclass(frozen=True)
+class Params:
+    """Detection parameters (metres, m/s and seconds for a 1.70 m skeleton; scaled by size)."""
+    height: float = 0.035          # max height above the point's contact level (m)
+    speed: float = 0.40            # max speed of a planted point (m/s)
+    max_level_offset: float = 0.06  # a point's contact level is at most this above the ground (m)
+    smooth: float = 1.0            # gaussian sigma (frames at 120 Hz) applied to the positions
+    window: int = 30               # clean-up window (frames at 120 Hz)
+    window_ratio: float = 0.30     # fill a gap frame when this share of its window is marked
+    max_gap: float = 0.10          # never fill gaps longer than this (s)
+    min_length: float = 0.05       # drop intervals shorter than this (s)
+    fft_keep: float = 0.10         # knee method: keep FFT components >= this * fundamental
+    relax: float = 1.6             # knee method: threshold factor inside the knee's stance windows
+
+    def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
+        s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
+        k = fps / 120.0
+        return _Scaled(self.height * s, self.speed * s, self.max_level_offset * s, self.smooth * k,
+                       max(3, int(round(self.window * k))), self.window_ratio,
+                       max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))))
+
+
+@dataclass(frozen=True)
+class _Scaled:
+    height: float
+    speed: float
+    max_level_offset: float
+    smooth: float
+    window: int
+    window_ratio: float
+    max_gap: int
+    min_length: int
+
+
+DEFAULT_PARAMS = Params()
+
+
+# ------------------------------------------------------------------ geometry
+_NAMES = {
+    "left": {"shin": ("ltibia", "LeftLeg", "lknee", "ltibia_l"), "foot": ("lfoot", "LeftFoot"),
+             "toes": ("ltoes", "LeftToeBase", "LeftToe")},
+    "right": {"shin": ("rtibia", "RightLeg", "rknee"), "foot": ("rfoot", "RightFoot"),
+              "toes": ("rtoes", "RightToeBase", "RightToe")},
+}
+
+
+def _first(skel, names):
+    for n in names:
+        if skel.has_joint(n):
+            return skel.index(n)
+    return None
+
+
+def leg_joints(skel) -> dict:
+    """{side: {"shin": i, "foot": i or None, "toes": i or None}} joint indices of the legs.
+
+    CMU/HDM05 names first; otherwise the leg chains of :mod:`mocapviewer.core.bodyparts`
+    (shin = the second-to-last bone... see docs): the chain's bones below the hip in order,
+    the shin being the bone whose end is the ankle (third from the hip for 5-bone legs)."""
+    out = {}
+    for side in ("left", "right"):
+        shin = _first(skel, _NAMES[side]["shin"])
+        foot = _first(skel, _NAMES[side]["foot"])
+        toes = _first(skel, _NAMES[side]["toes"])
+        if shin is None:
+            from ..core.bodyparts import body_part_joints
+            try:
+                chain = list(body_part_joints(skel, "LEFT_LEG" if side == "left" else "RIGHT_LEG"))
+            except Exception:  # noqa: BLE001 - an exotic skeleton: say so below
+                chain = []
+            chain = [j for j in chain if j != 0]
+            # follow the single-child chain down from the top of the leg
+            if len(chain) >= 3:
+                ordered = sorted(chain)
+                # the last three bones of the chain: shin, foot, toes (or shin, foot)
+                if len(ordered) >= 4:
+                    shin, foot, toes = ordered[-3], ordered[-2], ordered[-1]
+                else:
+                    shin, foot, toes = ordered[-2], ordered[-1], None
+        if shin is None:
+            raise FootplantError(f"skeleton {skel.name!r} has no recognisable {side} leg")
+        out[side] = {"shin": shin, "foot": foot, "toes": toes}
+    return out
+
+
+def _heel_offsets(skel, legs) -> dict:
+    """Rest-pose vector (world = foot-local at rest) from the ankle down to sole level."""
+    rest = skel.rest_positions()
+    out = {}
+    for side, lj in legs.items():
+        ankle = rest[lj["shin"]]
+        low = [rest[j, 1] for j in (lj["foot"], lj["toes"]) if j is not None]
+        drop = ankle[1] - min(low) if low else 0.0
+        out[side] = np.array([0.0, -max(drop, 0.0), 0.0])
+    return out
+
+
+def foot_points(motion) -> dict:
+    """{part: (F, 3)} world positions (file units) of the heel and toe points (see module doc)."""
+    skel = motion.skeleton
+    legs = leg_joints(skel)
+    offs = _heel_offsets(skel, legs)
+    fk = motion.fk()
+    P, R = fk.positions, fk.rotations
+    out = {}
+    for side, lj in legs.items():
+        ankle = P[:, lj["shin"]]
+        rot_j = lj["foot"] if lj["foot"] is not None else lj["shin"]
+        out[f"{side}_heel"] = ankle + R[:, rot_j] @ offs[side]
+        out[f"{side}_toe"] = P[:, lj["foot"]] if lj["foot"] is not None else ankle.copy()
+    return out
+
+
+def skeleton_height_m(skel) -> float:
+    return float(skel.size() * skel.metres_per_unit)
+
+
+# ------------------------------------------------------------------ intervals
+def mask_to_intervals(mask) -> list[list[int]]:
+    m = np.asarray(mask, dtype=bool)
+    if m.size == 0:
+        return []
+    d = np.diff(np.concatenate(([0], m.view(np.int8), [0])))
+    starts = np.flatnonzero(d == 1)
+    ends = np.flatnonzero(d == -1) - 1
+    return [[int(s), int(e)] for s, e in zip(starts, ends)]
+
+
+def intervals_to_mask(intervals, n: int) -> np.ndarray:
+    d = np.zeros(n + 1, dtype=np.int32)
+    for s, e in intervals or []:
+        s, e = max(0, int(s)), min(n - 1, int(e))
+        if e >= s:
+            d[s] += 1
+            d[e + 1] -= 1
+    return np.cumsum(d[:-1]) > 0
+
+
+def _run_lengths(mask: np.ndarray, value: bool) -> np.ndarray:
+    """Per frame: the length of the run of ``value`` it belongs to (0 for the other value)."""
+    m = mask == value
+    lab, n = ndimage.label(m)
+    if n == 0:
+        return np.zeros(mask.shape, dtype=np.int64)
+    sizes = np.bincount(lab.ravel())
+    sizes[0] = 0
+    return sizes[lab]
+
+
+def _interior_gaps(mask: np.ndarray) -> np.ndarray:
+    """Unmarked frames with marked frames on both sides (not touching the clip's ends)."""
+    n = mask.size
+    idx = np.arange(n)
+    prev = np.maximum.accumulate(np.where(mask, idx, -1))
+    nxt = np.minimum.accumulate(np.where(mask, idx, n)[::-1])[::-1]
+    return (~mask) & (prev >= 0) & (nxt < n)
+
+
+def window_cleanup(mask: np.ndarray, sp: "_Scaled") -> np.ndarray:
+    """The thesis' window clean-up, vectorised: fill short interior gaps whose window is
+    marked at >= window_ratio, then drop marked runs shorter than min_length."""
+    m = np.asarray(mask, dtype=bool).copy()
+    if not m.any():
+        return m
+    frac = ndimage.uniform_filter1d(m.astype(np.float64), size=sp.window, mode="nearest")
+    gaps = _interior_gaps(m) & (_run_lengths(m, False) <= sp.max_gap) & (frac >= sp.window_ratio - 1e-9)
+    # fill a gap only as a whole (all of its frames qualify)
+    lab, n = ndimage.label(~m)
+    if n:
+        gap_lab = np.where(~m, lab, 0)
+        counts = np.bincount(gap_lab.ravel(), minlength=n + 1)
+        ok = np.bincount(gap_lab.ravel(), weights=gaps.astype(np.float64), minlength=n + 1)
+        whole = (counts == ok) & (counts > 0)
+        whole[0] = False
+        m |= whole[gap_lab] & ~m
+    m &= _run_lengths(m, True) >= sp.min_length
+    return m
+
+
+# ------------------------------------------------------------------ signals
+@dataclass
+class Signals:
+    """Per-point height above its contact level (m) and speed (m/s), (F,) each."""
+    height: dict
+    speed: dict
+    ground: float  # the ground plane's height (file units)
+    levels: dict   # per-point contact level (file units)
+    fps: float
+    scaled: "_Scaled"
+    points: dict = field(repr=False, default_factory=dict)
+
+
+def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None) -> Signals:
+    skel = motion.skeleton
+    mpu = skel.metres_per_unit
+    fps = motion.fps
+    sp = params.scaled(skeleton_height_m(skel), fps)
+    pts = foot_points(motion) if points is None else points
+    n = motion.n_frames
+    lows = {p: float(np.percentile(pts[p][:, 1], 3)) if n else 0.0 for p in FOOT_PARTS}
+    ground = min(lows.values())
+    cap = sp.max_level_offset / mpu
+    levels = {p: min(lows[p], ground + cap) for p in FOOT_PARTS}
+    height, speed = {}, {}
+    for p in FOOT_PARTS:
+        x = pts[p]
+        if sp.smooth > 0 and n > 3:
+            x = ndimage.gaussian_filter1d(x, sp.smooth, axis=0, mode="nearest")
+        height[p] = (x[:, 1] - levels[p]) * mpu
+        if n >= 2:
+            v = np.gradient(x, axis=0) * fps * mpu
+            speed[p] = np.linalg.norm(v, axis=1)
+        else:
+            speed[p] = np.zeros(n)
+    return Signals(height, speed, ground, levels, fps, sp, pts)
+
+
+def _marks(sig: Signals, factor: float = 1.0) -> dict:
+    sp = sig.scaled
+    return {p: (sig.height[p] < sp.height * factor) & (sig.speed[p] < sp.speed * factor) for p in FOOT_PARTS}
+
+
+# ------------------------------------------------------------------ threshold method
+def _threshold_from_marks(marks: dict, sig: Signals) -> dict:
+    sp = sig.scaled
+    out = {}
+    for p in FOOT_PARTS:
+        out[p] = window_cleanup(marks[p], sp)
+    return out
+
+
+def _gait_cleanup(masks: dict, sig: Signals) -> dict:
+    """Drop plants that contradict the foot: a heel (toe) interval that does not overlap any
+    stance of the same foot longer than itself is kept; very short isolated intervals, whose
+    foot never gets below twice the height threshold, are dropped."""
+    sp = sig.scaled
+    out = dict(masks)
+    for side in ("left", "right"):
+        h, t = f"{side}_heel", f"{side}_toe"
+        foot_low = np.minimum(sig.height[h], sig.height[t])
+        for p in (h, t):
+            m = out[p].copy()
+            lab, n = ndimage.label(m)
+            if n == 0:
+                continue
+            # minimum foot height inside each interval: an interval where the foot never comes
+            # near the ground is not a plant
+            mins = ndimage.minimum(foot_low, lab, index=np.arange(1, n + 1))
+            bad = np.concatenate(([False], np.asarray(mins) > sp.height))
+            m[bad[lab]] = False
+            out[p] = m
+    return out
+
+
+def detect_threshold(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
+                     seeds: dict | None = None) -> dict:
+    sig = signals(motion, params) if sig is None else sig
+    if seeds:
+        sig = _calibrate(sig, seeds)
+    masks = _threshold_from_marks(_marks(sig), sig)
+    masks = _gait_cleanup(masks, sig)
+    return {p: masks[p] for p in FOOT_PARTS}
+
+
+def _calibrate(sig: Signals, seeds: dict) -> Signals:
+    """Adapt the height and speed thresholds to the user's seed intervals (thesis: predict the
+    thresholds from examples): the 90th percentile of the seeded points' height and speed
+    inside their intervals, never below half nor above twice the defaults."""
+    hs, vs = [], []
+    n = sig.height[FOOT_PARTS[0]].size
+    for p, ivs in seeds.items():
+        if p not in sig.height or not ivs:
+            continue
+        m = intervals_to_mask(ivs, n)
+        if m.sum() >= 3:
+            hs.append(sig.height[p][m])
+            vs.append(sig.speed[p][m])
+    if not hs:
+        return sig
+    sp = sig.scaled
+    h = float(np.clip(np.percentile(np.concatenate(hs), 90) * 1.1, sp.height * 0.5, sp.height * 2.0))
+    v = float(np.clip(np.percentile(np.concatenate(vs), 90) * 1.1, sp.speed * 0.5, sp.speed * 2.0))
+    return replace(sig, scaled=replace(sp, height=h, speed=v))
+
+
+# ------------------------------------------------------------------ knee method
+def knee_angles(motion) -> dict:
+    """{side: (F,) knee flexion in degrees}: the tibia's rx channel when it has one, else the
+    angle between the thigh and shin bones' global directions."""
+    skel = motion.skeleton
+    legs = leg_joints(skel)
+    out = {}
+    for side, lj in legs.items():
+        shin = lj["shin"]
+        j = skel.joints[shin]
+        if "rx" in j.dofs:
+            out[side] = np.asarray(motion.channels[:, skel.channel_index(j.name, "rx")], dtype=np.float64)
+        else:
+            fk = motion.fk()
+            a = fk.positions[:, shin] - fk.starts[:, shin]
+            par = j.parent
+            b = fk.positions[:, par] - fk.starts[:, par]
+            c = np.sum(a * b, axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
+            out[side] = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    return out
+
+
+def fft_lowpass(x: np.ndarray, fps: float, keep: float = 0.10, fmin: float = 0.3, fmax: float = 3.0):
+    """Low-pass a curve by keeping only the FFT components whose magnitude is at least
+    ``keep`` times the fundamental's (the strongest component between fmin and fmax Hz), and
+    none above 4 times the fundamental.  Returns (filtered, fundamental_hz, concentration)
+    where concentration is the fundamental's share of the non-DC spectral energy."""
+    x = np.asarray(x, dtype=np.float64)
+    n = x.size
+    if n < 8:
+        raise KneeNotApplicable("the motion is too short for the knee method")
+    # remove the linear trend so the periodic extension has no jump
+    t = np.arange(n)
+    a, b = np.polyfit(t, x, 1)
+    trend = a * t + b
+    y = x - trend
+    spec = np.fft.rfft(y)
+    freqs = np.fft.rfftfreq(n, 1.0 / fps)
+    mag = np.abs(spec)
+    band = (freqs >= fmin) & (freqs <= fmax)
+    if not band.any():
+        raise KneeNotApplicable(f"the motion is too short to hold a {fmin} Hz cycle")
+    k0 = int(np.flatnonzero(band)[np.argmax(mag[band])])
+    f0 = float(freqs[k0])
+    keepm = (mag >= keep * mag[k0]) & (freqs <= 4.0 * f0 + 1e-9)
+    keepm[0] = True
+    out = np.fft.irfft(np.where(keepm, spec, 0), n) + trend
+    energy = np.sum(mag[1:] ** 2)
+    conc = float(np.sum(mag[max(1, k0 - 1):k0 + 2] ** 2) / energy) if energy > 0 else 0.0
+    return out, f0, conc
+
+
+def _extrema(x: np.ndarray, size: int, kind: str) -> np.ndarray:
+    f = ndimage.maximum_filter1d if kind == "max" else ndimage.minimum_filter1d
+    ext = f(x, size=size, mode="nearest")
+    idx = np.flatnonzero(x == ext)
+    if idx.size == 0:
+        return idx
+    # plateaus: keep one frame per run
+    keep = np.concatenate(([True], np.diff(idx) > 1))
+    return idx[keep]
+
+
+def knee_swings(angle: np.ndarray, fps: float, keep: float = 0.10):
+    """Swing phases of one leg from its knee flexion: list of (rise_start, peak, end) frames,
+    where the peak is a significant maximum of the low-passed curve, rise_start the minimum
+    before it and end the extension minimum after it.  Returns (swings, f0, filtered)."""
+    filt, f0, conc = fft_lowpass(angle, fps, keep)
+    period = fps / f0
+    win = max(3, int(round(0.5 * period)))
+    maxs = _extrema(filt, win, "max")
+    mins = _extrema(filt, max(3, int(round(0.3 * period))), "min")
+    swings = []
+    for pk in maxs:
+        before = mins[mins < pk]
+        after = mins[mins > pk]
+        lo_b = int(before[-1]) if before.size else 0
+        lo_a = int(after[0]) if after.size else angle.size - 1
+        swings.append((lo_b, int(pk), lo_a, float(filt[pk] - max(filt[lo_b], filt[lo_a]))))
+    if not swings:
+        return [], f0, filt
+    amps = np.array([s[3] for s in swings])
+    thr = 0.5 * float(np.mean(amps))
+    sig = [s[:3] for s in swings if s[3] >= max(thr, 10.0)]
+    return sig, f0, filt
+
+
+def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
+                seeds: dict | None = None) -> dict:
+    """Knee-angle method (see module doc).  Raises KneeNotApplicable for non-cyclic motions."""
+    sig = signals(motion, params) if sig is None else sig
+    if seeds:
+        sig = _calibrate(sig, seeds)
+    n = motion.n_frames
+    angles = knee_angles(motion)
+    relaxed = _marks(sig, params.relax)
+    out = {}
+    for side in ("left", "right"):
+        swings, f0, filt = knee_swings(angles[side], motion.fps, params.fft_keep)
+        if len(swings) < 2:
+            raise KneeNotApplicable(f"fewer than two swings of the {side} knee were found: not a cyclic gait")
+        lo = float(np.percentile(filt, 5))
+        # the foot is in the air from toe-off (knee flexion rising past half of the swing's
+        # amplitude above its stance level) to the extension minimum after the peak
+        air = np.zeros(n, dtype=bool)
+        for a, pk, b in swings:
+            level = filt[a] + 0.5 * (filt[pk] - filt[a])
+            seg = filt[a:pk + 1]
+            up = a + int(np.argmax(seg >= level))
+            down_seg = filt[pk:b + 1]
+            level_b = max(lo, filt[b]) + 0.25 * (filt[pk] - filt[b])
+            down = pk + int(np.argmax(down_seg <= level_b))
+            air[up:down + 1] = True
+        for what in ("heel", "toe"):
+            p = f"{side}_{what}"
+            m = relaxed[p] & ~air
+            out[p] = window_cleanup(m, sig.scaled)
+    return _gait_cleanup(out, sig)
+
+
+# ------------------------------------------------------------------ entry points
+def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
+                      params: Params = DEFAULT_PARAMS) -> dict:
+    """Detect the heel and toe plant intervals of a motion.
+
+    Returns ``{"left_heel": [[s, e], ...], "left_toe": ..., "right_heel": ..., "right_toe":
+    ..., "method": the method actually used, "frames": F}``: 0-based inclusive intervals.
+    ``seeds`` ({part: intervals}) are user overrides: they are returned as given for their
+    parts and calibrate the thresholds used for the other parts.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown foot-plant method {method!r} (expected one of {', '.join(METHODS)})")
+    seeds = {p: [[int(s), int(e)] for s, e in ivs] for p, ivs in (seeds or {}).items() if p in FOOT_PARTS}
+    n = motion.n_frames
+    used = method
+    if n == 0:
+        masks = {p: np.zeros(0, dtype=bool) for p in FOOT_PARTS}
+        used = "threshold" if method == "auto" else method
+    else:
+        sig = signals(motion, params)
+        if method == "knee":
+            masks = detect_knee(motion, params, sig, seeds)
+        else:
+            masks = detect_threshold(motion, params, sig, seeds)
+            used = "threshold"
+    out = {p: mask_to_intervals(masks[p]) for p in FOOT_PARTS}
+    for p, ivs in seeds.items():
+        out[p] = sorted(ivs)
+    out["method"] = used
+    out["frames"] = int(n)
+    return out
+
+
+def stances(footplants: dict) -> dict:
+    """{"left": [[s, e], ...], "right": [...]}: heel and toe intervals merged per foot
+    (overlapping or touching intervals join)."""
+    out = {}
+    for side in ("left", "right"):
+        ivs = sorted([list(map(int, iv)) for p in (f"{side}_heel", f"{side}_toe")
+                      for iv in footplants.get(p, [])])
+        merged: list[list[int]] = []
+        for s, e in ivs:
+            if merged and s <= merged[-1][1] + 1:
+                merged[-1][1] = max(merged[-1][1], e)
+            else:
+                merged.append([s, e])
+        out[side] = merged
+    return out
+
+
+def ensure_footplants(entry) -> dict:
+    """The effective foot plants of a store entry, detecting them first (automatic method,
+    no undo step) when detection has not run yet."""
+    if entry.footplants is None:
+        entry.footplants = detect_footplants(entry.motion, "auto", seeds=entry.footplant_overrides or None)
+    return entry.effective_footplants()
+
+
+def format_table(fp: dict, name: str = "") -> str:
+    """Plain text like the thesis tables: one row per part with its intervals."""
+    lines = []
+    head = f"{name}: " if name else ""
+    lines.append(f"{head}{fp.get('frames', 0)} frames, method {fp.get('method', '?')}")
+    w = max(len(p) for p in FOOT_PARTS)
+    for p in FOOT_PARTS:
+        ivs = fp.get(p, [])
+        lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-"))
+    return "\n".join(lines)
