@@ -100,6 +100,23 @@ def test_fast_and_slow_paths_agree(tmp_path):
     np.testing.assert_array_equal(slow, fast)
 
 
+@pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
+def test_compiled_numpy_and_exact_readers_agree(asf, amc):
+    """The three AMC readers give bit-identical channels."""
+    from mocapviewer.io import amc as amc_mod
+    from mocapviewer.io.errors import read_text
+    skel, _ = read_asf(asf)
+    data, text = read_text(amc)
+    start, hl, rad, w = amc_mod._header(str(amc), text, skel)
+    exact, _ = amc_mod._slow(str(amc), text, hl, skel, rad, list(w))
+    for fn in (amc_mod._fast_jit, amc_mod._fast):
+        got = fn(data, start, skel, rad)
+        if got is not None:  # irregular files are left to the exact reader
+            np.testing.assert_array_equal(got, exact)
+    assert amc_mod._fast_jit(data, start, skel, rad) is not None or amc.name in (
+        "07_12.amc", "07_02_missing_bones.amc", "walking.amc")
+
+
 def test_cmu_units():
     sk, _ = read_asf(ASSETS / "07.asf")
     assert sk.metres_per_unit == pytest.approx(0.0254 / 0.45)

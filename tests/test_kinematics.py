@@ -35,6 +35,15 @@ def test_fast_fk_matches_reference_local(asf, amc):
     _check(asf, amc)
 
 
+@pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
+def test_numpy_fk_matches_compiled(asf, amc):
+    from mocapviewer.core.kinematics import forward_kinematics, forward_kinematics_numpy
+    m = mv.load(asf, amc)
+    a, b = forward_kinematics(m.skeleton, m.channels), forward_kinematics_numpy(m.skeleton, m.channels)
+    for x, y in ((a.positions, b.positions), (a.rotations, b.rotations), (a.starts, b.starts)):
+        np.testing.assert_allclose(x, y, atol=1e-10 * m.skeleton.size())
+
+
 @needs_shared
 @pytest.mark.parametrize("asf,amc", shared_pairs(), ids=lambda p: p.name)
 def test_fast_fk_matches_reference_shared(asf, amc):

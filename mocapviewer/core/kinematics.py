@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from . import _jit
 from .rotations import euler_matrices
 from .skeleton import TRANS_DOFS, Skeleton
 
@@ -81,10 +82,50 @@ def local_rotations(skel: Skeleton, channels: np.ndarray) -> np.ndarray:
     return np.matmul(np.matmul(skel.C[None], M), skel.Cinv[None])
 
 
+def _jit_plan(skel: Skeleton):
+    plan = getattr(skel, "_fk_jit_plan", None)
+    if plan is not None:
+        return plan
+    J = skel.n_joints
+    rot_axis = np.full((J, 3), -1, dtype=np.int64)
+    rot_col = np.zeros((J, 3), dtype=np.int64)
+    trans_col = np.full((J, 3), -1, dtype=np.int64)
+    len_col = np.full(J, -1, dtype=np.int64)
+    for i, j in enumerate(skel.joints):
+        o = int(skel.channel_offset[i])
+        for m, c in enumerate(j.rotation_order):
+            rot_axis[i, m] = "xyz".index(c)
+            rot_col[i, m] = o + j.dofs.index("r" + c)
+        for k, d in enumerate(TRANS_DOFS):
+            if d in j.dofs:
+                trans_col[i, k] = o + j.dofs.index(d)
+        if "l" in j.dofs and i > 0:
+            len_col[i] = o + j.dofs.index("l")
+    lengths = np.array([j.length for j in skel.joints], dtype=np.float64)
+    dirs = np.array([j.direction for j in skel.joints], dtype=np.float64)
+    plan = (np.asarray(skel.parents, dtype=np.int64), rot_axis, rot_col, np.ascontiguousarray(skel.C),
+            np.ascontiguousarray(skel.Cinv), trans_col, len_col, lengths, dirs)
+    skel._fk_jit_plan = plan
+    return plan
+
+
 def forward_kinematics(skel: Skeleton, channels: np.ndarray) -> FKResult:
+    """Global rotations, end points and start points of every joint for all frames."""
     channels = np.asarray(channels, dtype=np.float64)
     if channels.ndim != 2 or channels.shape[1] != skel.n_channels:
         raise ValueError(f"channels must be (frames, {skel.n_channels}), got {channels.shape}")
+    if _jit.AVAILABLE:
+        try:
+            G, P, S = _jit.fk_kernel(np.ascontiguousarray(channels), *_jit_plan(skel))
+            return FKResult(rotations=G, positions=P, starts=S)
+        except Exception:  # compilation problem: the numpy version gives the same result
+            pass
+    return forward_kinematics_numpy(skel, channels)
+
+
+def forward_kinematics_numpy(skel: Skeleton, channels: np.ndarray) -> FKResult:
+    """The same as ``forward_kinematics`` in plain numpy (vectorized over frames)."""
+    channels = np.asarray(channels, dtype=np.float64)
     F = channels.shape[0]
     J = skel.n_joints
     _, trans, length = _rot_plan(skel)

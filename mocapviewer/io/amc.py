@@ -2,7 +2,8 @@
 
 Reading has two paths that give identical results:
 
-* a fast path for the common regular file (every frame lists the same bones in the same
+* a fast path for the common regular file, compiled with numba (core/_jit.py) when available,
+  else in numpy:  (every frame lists the same bones in the same
   order, no comments between frames): the structure of every line is checked with numpy
   (name bytes and token count per line), the bone names are blanked out and all numbers are
   parsed in one ``np.fromstring`` call.  No Python loop over frames or lines.
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core import _jit
 from ..core.skeleton import ROT_DOFS, Skeleton
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, read_text
@@ -37,7 +39,7 @@ def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     header_end, header_lines, radians, warnings = _header(path, text, skel)
     if header_end is None:
         raise ParseError(path, len(text.splitlines()) or 1, "no frames (expected a frame number line after the header)")
-    fast = _fast(data, header_end, skel, radians)
+    fast = _fast_jit(data, header_end, skel, radians) if _jit.AVAILABLE else _fast(data, header_end, skel, radians)
     if fast is not None:
         return fast, warnings
     return _slow(path, text, header_lines, skel, radians, warnings)
@@ -67,6 +69,59 @@ def _header(path, text, skel):
                 return pos, no - 1, radians, warnings
         pos = end
     return None, no, radians, warnings
+
+
+def _first_frame_layout(data: bytes, start: int, skel: Skeleton):
+    """Bone names (bytes) of the first frame, in file order, or None if it is not simple."""
+    names = []
+    pos = data.find(b"\n", start) + 1
+    while 0 < pos < len(data):
+        end = data.find(b"\n", pos)
+        end = len(data) if end < 0 else end
+        line = data[pos:end]
+        tok = line.split(None, 1)
+        if not tok or tok[0][:1].isdigit():
+            break
+        names.append(tok[0])
+        pos = end + 1
+    try:
+        joints = [skel.index(n.decode("latin-1")) for n in names]
+    except KeyError:
+        return None
+    if not names or len(set(joints)) != len(joints):
+        return None
+    return names, joints
+
+
+def _fast_jit(data: bytes, start: int, skel: Skeleton, radians: bool):
+    """Compiled reader for regular files (see core/_jit.py); None when the file is not regular."""
+    lay = _first_frame_layout(data, start, skel)
+    if lay is None:
+        return None
+    names, joints = lay
+    if len(joints) != sum(1 for j in skel.joints if j.dofs):
+        return None  # bones missing from the frames: the exact reader warns about them
+    counts = np.array([len(skel.joints[j].dofs) for j in joints], dtype=np.int64)
+    name_bytes = np.frombuffer(b"".join(names), dtype=np.uint8)
+    name_start = np.concatenate(([0], np.cumsum([len(n) for n in names]))).astype(np.int64)
+    max_frames = data.count(b"\n", start) // (len(names) + 1) + 1
+    buf = np.frombuffer(data, dtype=np.uint8)
+    try:
+        values, n, ok = _jit.parse_regular(buf, start, name_bytes, name_start, counts, max_frames, _jit.P10)
+    except Exception:  # compilation problem: use the exact reader
+        return None
+    if not ok or n == 0:
+        return None
+    values = values[:n]
+    out = np.empty((n, skel.n_channels))
+    col = 1
+    for j, c in zip(joints, counts):
+        o = skel.channel_offset[j]
+        out[:, o:o + c] = values[:, col:col + c]
+        col += c
+    if radians:
+        _to_degrees(out, skel)
+    return out
 
 
 def _fast(data: bytes, start: int, skel: Skeleton, radians: bool):
