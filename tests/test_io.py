@@ -241,3 +241,20 @@ def test_format_amc_prints_enough_digits():
     ch = m.channels + np.pi * 1e-7  # values with many significant digits
     text = format_amc(m.skeleton, ch)
     assert repr(float(ch[0, 0])) in text
+
+
+def test_bones_in_any_order():
+    """Bones listed children-first in :bonedata give the same skeleton (joints sorted topologically)."""
+    head, rest = ASF_TEXT.split(":bonedata", 1)
+    bones, hier = rest.split(":hierarchy", 1)
+    blocks = ["  begin" + b for b in bones.split("  begin")[1:]]
+    text = head + ":bonedata\n" + "".join(reversed(blocks)) + ":hierarchy" + hier
+    a, _ = parse_asf(text, "reversed.asf")
+    b, _ = parse_asf(ASF_TEXT, "07.asf")
+    assert all(0 <= j.parent < i for i, j in enumerate(a.joints) if i)
+    assert sorted(a.joint_names) == sorted(b.joint_names)
+    ma = mv.Motion(a, read_amc(ASSETS / "07_01.amc", a)[0])
+    mb = mv.Motion(b, read_amc(ASSETS / "07_01.amc", b)[0])
+    pa, pb = ma.global_positions(), mb.global_positions()
+    for n in b.joint_names:
+        np.testing.assert_allclose(pa[:, a.index(n)], pb[:, b.index(n)], atol=1e-12)

@@ -147,11 +147,13 @@ class Skeleton:
         rest skeleton implausibly tall (over 3 m or under 0.3 m) while taking the values as
         metres gives a human size, the values are taken as metres.
         """
-        inch_rule = INCH / self.length_unit if self.length_unit > 0 else INCH
-        h = self.rest_height()
-        if h > 0 and not (0.3 <= h * inch_rule <= 3.0) and 0.3 <= h <= 3.0:
-            return 1.0
-        return inch_rule
+        cached = getattr(self, "_mpu", None)
+        if cached is None:
+            inch_rule = INCH / self.length_unit if self.length_unit > 0 else INCH
+            h = self.rest_height()
+            cached = 1.0 if (h > 0 and not (0.3 <= h * inch_rule <= 3.0) and 0.3 <= h <= 3.0) else inch_rule
+            self._mpu = cached
+        return cached
 
     def rest_height(self) -> float:
         """Vertical (y) extent of the rest pose, in file units."""
