@@ -253,6 +253,61 @@ class Signals:
     fps: float
     scaled: "_Scaled"
     points: dict = field(repr=False, default_factory=dict)
+    slope: tuple = (0.0, 0.0)  # ground plane: y = level + b x + c z
+
+
+def fit_ground(pts: dict, speed: dict, mpu: float, sp: "_Scaled"):
+    """Fit the ground: a plane ``y = level_p + b x + c z`` with one shared slope (b, c) and
+    one contact level per point, to the samples where the points are slow and low (the lower
+    envelope of the foot's resting positions, by iterative trimming).  A floor tilted by a
+    degree or two (common in capture volumes) is followed; slopes over 8 degrees, or too few
+    samples, give a flat plane through the low percentiles.  Returns (levels {part: level at
+    x = z = 0}, (b, c)) in file units."""
+    parts = list(FOOT_PARTS)
+    lows = {p: float(np.percentile(pts[p][:, 1], 3)) for p in parts}
+    g0 = min(lows.values())
+    cap = sp.max_level_offset / mpu
+    rows, ys, ids = [], [], []
+    for k, p in enumerate(parts):
+        sel = (speed[p] < sp.speed) & (pts[p][:, 1] < g0 + 2.0 * cap)
+        if sel.sum():
+            X = pts[p][sel]
+            rows.append(X[:, [0, 2]])
+            ys.append(X[:, 1])
+            ids.append(np.full(len(X), k))
+    flat = ({p: min(lows[p], g0 + cap) for p in parts}, (0.0, 0.0))
+    if not rows:
+        return flat
+    XZ, Y, I = np.concatenate(rows), np.concatenate(ys), np.concatenate(ids)
+    if Y.size < 20:
+        return flat
+    A = np.zeros((Y.size, len(parts) + 2))
+    A[np.arange(Y.size), I] = 1.0
+    A[:, len(parts):] = XZ - XZ.mean(0)
+    ridge = np.zeros((2, A.shape[1]))
+    lam = np.sqrt(Y.size) * 1e-2 * (1.0 / mpu)  # keeps the slope at 0 when x, z hardly vary
+    ridge[0, len(parts)] = ridge[1, len(parts) + 1] = lam
+    keep = np.ones(Y.size, dtype=bool)
+    tol = 0.01 / mpu
+    coef = None
+    for _ in range(4):
+        if keep.sum() < 10:
+            break
+        coef = np.linalg.lstsq(np.vstack([A[keep], ridge]), np.concatenate([Y[keep], np.zeros(2)]), rcond=None)[0]
+        r = Y - A @ coef
+        keep = r < tol
+    if coef is None:
+        return flat
+    b, c = coef[len(parts):]
+    if np.degrees(np.arctan(np.hypot(b, c))) > 8.0:
+        return flat
+    x0, z0 = XZ.mean(0)
+    lev = {p: float(coef[k] - b * x0 - c * z0) for k, p in enumerate(parts)}
+    present = [k for k in range(len(parts)) if np.any(I == k)]
+    base = min(lev[parts[k]] for k in present)
+    for k, p in enumerate(parts):
+        lev[p] = min(lev[p], base + cap) if k in present else base + cap
+    return lev, (float(b), float(c))
 
 
 def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None) -> Signals:
@@ -262,22 +317,24 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     sp = params.scaled(skeleton_height_m(skel), fps)
     pts = foot_points(motion) if points is None else points
     n = motion.n_frames
-    lows = {p: float(np.percentile(pts[p][:, 1], 3)) if n else 0.0 for p in FOOT_PARTS}
-    ground = min(lows.values())
-    cap = sp.max_level_offset / mpu
-    levels = {p: min(lows[p], ground + cap) for p in FOOT_PARTS}
-    height, speed = {}, {}
+    sm = {}
+    speed = {}
     for p in FOOT_PARTS:
         x = pts[p]
         if sp.smooth > 0 and n > 3:
             x = ndimage.gaussian_filter1d(x, sp.smooth, axis=0, mode="nearest")
-        height[p] = (x[:, 1] - levels[p]) * mpu
+        sm[p] = x
         if n >= 2:
-            v = np.gradient(x, axis=0) * fps * mpu
-            speed[p] = np.linalg.norm(v, axis=1)
+            speed[p] = np.linalg.norm(np.gradient(x, axis=0), axis=1) * fps * mpu
         else:
             speed[p] = np.zeros(n)
-    return Signals(height, speed, ground, levels, fps, sp, pts)
+    if n:
+        levels, (b, c) = fit_ground(sm, speed, mpu, sp)
+    else:
+        levels, (b, c) = {p: 0.0 for p in FOOT_PARTS}, (0.0, 0.0)
+    height = {p: (sm[p][:, 1] - levels[p] - b * sm[p][:, 0] - c * sm[p][:, 2]) * mpu for p in FOOT_PARTS}
+    ground = min(levels.values())
+    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c))
 
 
 def _marks(sig: Signals, factor: float = 1.0) -> dict:
@@ -536,3 +593,51 @@ def format_table(fp: dict, name: str = "") -> str:
         ivs = fp.get(p, [])
         lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-"))
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------ evaluation
+def compare(detected: dict, labels: dict, segment=None) -> dict:
+    """Compare detected intervals with hand labels, per part and overall.
+
+    Intervals are clipped to ``segment`` ([a, b], default the whole labelled range); a label
+    and a detection match when they overlap (one-to-one, largest overlap first).  Bound
+    errors are |start difference| and |end difference| in frames, leaving out bounds that
+    lie on a segment cut (where the clip was cut, not where the foot moved) unless it is
+    also the clip's own end.  Returns {"mean", "max", "missed", "extra", "bounds",
+    "parts": {part: {...}}}."""
+    n = int(labels.get("frames", detected.get("frames", 0)))
+    a, b = segment if segment is not None else labels.get("segment", [0, n - 1])
+    cut_lo, cut_hi = a > 0, b < n - 1
+
+    def clip(ivs):
+        return [[max(int(s), a), min(int(e), b)] for s, e in ivs if e >= a and s <= b]
+
+    errs_all, parts = [], {}
+    missed = extra = 0
+    for p in FOOT_PARTS:
+        L, D = clip(labels.get(p, [])), clip(detected.get(p, []))
+        pairs = []
+        for i, (ls, le) in enumerate(L):
+            for j, (ds, de) in enumerate(D):
+                ov = min(le, de) - max(ls, ds) + 1
+                if ov > 0:
+                    pairs.append((ov, i, j))
+        pairs.sort(reverse=True)
+        used_l, used_d, match = set(), set(), []
+        for ov, i, j in pairs:
+            if i not in used_l and j not in used_d:
+                used_l.add(i); used_d.add(j); match.append((i, j))
+        errs = []
+        for i, j in match:
+            (ls, le), (ds, de) = L[i], D[j]
+            if not (cut_lo and ls == a):
+                errs.append(abs(ls - ds))
+            if not (cut_hi and le == b):
+                errs.append(abs(le - de))
+        m, x = len(L) - len(used_l), len(D) - len(used_d)
+        missed += m; extra += x
+        errs_all += errs
+        parts[p] = {"mean": float(np.mean(errs)) if errs else 0.0, "max": int(max(errs)) if errs else 0,
+                    "missed": m, "extra": x}
+    return {"mean": float(np.mean(errs_all)) if errs_all else 0.0, "max": int(max(errs_all)) if errs_all else 0,
+            "missed": missed, "extra": extra, "bounds": len(errs_all), "parts": parts}
