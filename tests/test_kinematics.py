@@ -181,3 +181,35 @@ def test_quaternions_match_matrices():
     q = m.global_quaternions()
     R = Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(m.global_rotations().shape)
     np.testing.assert_allclose(R, m.global_rotations(), atol=1e-12)
+
+
+# Bones whose direction can be compared with the independent cgspeed BVH conversions of the same
+# trials: (BVH start joint, BVH end joint) -> (our bone's parent, our bone)
+CGSPEED_SEGMENTS = [
+    (("LeftUpLeg", "LeftLeg"), ("lhipjoint", "lfemur")), (("LeftLeg", "LeftFoot"), ("lfemur", "ltibia")),
+    (("LeftFoot", "LeftToeBase"), ("ltibia", "lfoot")), (("RightUpLeg", "RightLeg"), ("rhipjoint", "rfemur")),
+    (("RightLeg", "RightFoot"), ("rfemur", "rtibia")), (("LeftArm", "LeftForeArm"), ("lclavicle", "lhumerus")),
+    (("LeftForeArm", "LeftHand"), ("lhumerus", "lradius")), (("RightArm", "RightForeArm"), ("rclavicle", "rhumerus")),
+    (("Neck1", "Head"), ("lowerneck", "upperneck")),
+]
+
+
+@needs_shared
+@pytest.mark.parametrize("trial", ["02/02_01", "05/05_13", "49/49_08", "01/01_01"])
+def test_bone_directions_match_independent_bvh_conversion(trial):
+    """cgspeed's BVH (made with other software, frame 1 an added T-pose) must give the same bone
+    directions in every frame: an independent check of the axis/dof-order/Euler conventions."""
+    from conftest import SHARED
+    from mocapviewer.io.bvh import read_bvh
+    subj, name = trial.split("/")
+    b = read_bvh(SHARED / "cmu-bvh-cgspeed" / subj / f"{name}.bvh")
+    m = mv.load(SHARED / "cmu" / subj / f"{subj}.asf", SHARED / "cmu" / subj / f"{name}.amc")
+    P, _ = b.fk()
+    p = m.global_positions()
+    assert P.shape[0] == m.n_frames + 1
+    for (ba, bb), (ma, mb) in CGSPEED_SEGMENTS:
+        x = P[1:, b.names.index(bb)] - P[1:, b.names.index(ba)]
+        y = p[:, m.skeleton.index(mb)] - p[:, m.skeleton.index(ma)]
+        cos = (x * y).sum(-1) / np.linalg.norm(x, axis=-1) / np.linalg.norm(y, axis=-1)
+        worst = np.degrees(np.arccos(np.clip(cos, -1, 1))).max()
+        assert worst < 0.05, f"{trial} {mb}: bone direction differs by up to {worst:.3f} degrees"
