@@ -1,10 +1,15 @@
-"""The GUI (imgui-bundle + moderngl).  Until the viewer lands, ``run_app`` prints a summary."""
+"""The GUI (imgui-bundle + moderngl): ``run_app(pairs)`` opens the viewer on ASF/AMC pairs.
+
+Modules: ``viewer`` (the App and the runner callbacks), ``scene`` (camera, per-motion GPU
+arrays, renderer shared with ``render``), ``render`` (EGL offscreen: ``mocapviewer render``),
+``ui_panels`` / ``ui_console`` / ``ui_curves`` (the viewer's own panels), ``plugins`` (the
+extension API for ``panel_*.py`` feature modules), ``config`` (per-user files).
+"""
 from __future__ import annotations
 
 
 def run_app(pairs) -> int:
-    from ..core.motion import load
-    for asf, amc in pairs:
-        m = load(asf, amc)
-        print(f"{m.name}: {m.n_frames} frames, {m.duration:.2f} s, {m.skeleton.n_joints - 1} bones")
-    return 0
+    """Open the viewer with the given (asf, amc) pairs; returns the exit status."""
+    from .viewer import App  # imports imgui_bundle (before glfw)
+    app = App(list(pairs))
+    return app.run_forever()

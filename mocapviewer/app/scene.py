@@ -1,0 +1,513 @@
+"""The 3D scene shared by the GUI and the headless renderer: camera, per-motion GPU-ready
+arrays, and a moderngl renderer (instanced bones and joints, ground grid, contact shadow,
+overlay lines and points).
+
+Per motion, ``MotionArrays`` precomputes ONCE (vectorized over frames) the (F, B, 16) bone
+instance matrices (a unit cylinder scaled to the bone and placed in world metres), the
+(F, J, 16) joint-sphere matrices and the (F, J, 3) joint positions in metres.  Per displayed
+frame the renderer only picks one frame of every character, adds its offset and colour, and
+uploads one small array per mesh type: two instanced draw calls for all characters (plus two
+for their shadows), no Python work per bone.
+"""
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+BONE_RADIUS = 0.022  # metres
+JOINT_RADIUS = 0.03
+
+
+def shader_dir() -> Path:
+    here = Path(__file__).resolve()
+    for cand in (here.parent.parent / "shaders", here.parent.parent.parent / "shaders"):
+        if (cand / "mesh.vert").exists():
+            return cand
+    raise FileNotFoundError("cannot find the shaders/ folder (mesh.vert) beside the mocapviewer package")
+
+
+def load_shader(name: str) -> str:
+    return (shader_dir() / name).read_text(encoding="utf-8")
+
+
+# ---------------------------------------------------------------------------------- camera
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
+    f = target - eye
+    f /= np.linalg.norm(f) or 1.0
+    if abs(np.dot(f, up)) > 0.999:
+        up = np.array([0.0, 0.0, -1.0]) if f[1] < 0 else np.array([0.0, 0.0, 1.0])
+    s = np.cross(f, up)
+    s /= np.linalg.norm(s)
+    u = np.cross(s, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m
+
+
+def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
+    f = 1.0 / math.tan(math.radians(fovy_deg) / 2)
+    m = np.zeros((4, 4))
+    m[0, 0] = f / max(aspect, 1e-6)
+    m[1, 1] = f
+    m[2, 2] = (far + near) / (near - far)
+    m[2, 3] = 2 * far * near / (near - far)
+    m[3, 2] = -1.0
+    return m
+
+
+@dataclass
+class Camera:
+    """Orbit camera around ``target`` (metres); yaw 0 looks from +z (front), pitch > 0 from above."""
+    target: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.9, 0.0]))
+    distance: float = 5.0
+    yaw: float = 20.0  # degrees
+    pitch: float = 15.0
+    fovy: float = 45.0
+
+    def eye(self) -> np.ndarray:
+        y, p = math.radians(self.yaw), math.radians(self.pitch)
+        d = np.array([math.sin(y) * math.cos(p), math.sin(p), math.cos(y) * math.cos(p)])
+        return np.asarray(self.target, dtype=np.float64) + self.distance * d
+
+    def view_matrix(self) -> np.ndarray:
+        return look_at(self.eye(), self.target)
+
+    def proj_matrix(self, aspect: float) -> np.ndarray:
+        return perspective(self.fovy, aspect, max(0.01, self.distance * 0.01), max(200.0, self.distance * 20))
+
+    def view_proj(self, aspect: float) -> np.ndarray:
+        return self.proj_matrix(aspect) @ self.view_matrix()
+
+    # interaction -------------------------------------------------------------------------
+    def orbit(self, dx: float, dy: float) -> None:
+        self.yaw = (self.yaw - dx * 0.3) % 360.0
+        self.pitch = float(np.clip(self.pitch + dy * 0.3, -89.0, 89.0))
+
+    def pan(self, dx: float, dy: float, height_px: float) -> None:
+        v = self.view_matrix()
+        right, up = v[0, :3], v[1, :3]
+        scale = 2 * self.distance * math.tan(math.radians(self.fovy) / 2) / max(height_px, 1.0)
+        self.target = np.asarray(self.target, dtype=np.float64) + (-dx * right + dy * up) * scale
+
+    def zoom(self, steps: float) -> None:
+        self.distance = float(np.clip(self.distance * (0.88 ** steps), 0.2, 500.0))
+
+    def set_view(self, name: str) -> None:
+        self.yaw, self.pitch = {"front": (0.0, 5.0), "side": (90.0, 5.0), "top": (0.0, 89.0),
+                                "back": (180.0, 5.0)}.get(name, (self.yaw, self.pitch))
+
+    def frame_box(self, lo, hi, aspect: float = 16 / 9) -> None:
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        self.target = (lo + hi) / 2
+        radius = max(0.5, float(np.linalg.norm(hi - lo)) / 2)
+        half = math.radians(self.fovy) / 2
+        half = min(half, math.atan(math.tan(half) * max(aspect, 1e-3)))
+        self.distance = radius / math.sin(half) * 1.1
+
+    def ray(self, x: float, y: float, width: float, height: float):
+        """World-space ray (origin, unit direction) through window pixel (x, y) (top-left origin)."""
+        aspect = width / max(height, 1.0)
+        inv = np.linalg.inv(self.view_proj(aspect))
+        nx, ny = 2 * x / max(width, 1.0) - 1, 1 - 2 * y / max(height, 1.0)
+        a = inv @ np.array([nx, ny, -1.0, 1.0])
+        b = inv @ np.array([nx, ny, 1.0, 1.0])
+        a, b = a[:3] / a[3], b[:3] / b[3]
+        d = b - a
+        return a, d / np.linalg.norm(d)
+
+    def project(self, pts, width: float, height: float):
+        """Window pixels (N, 2) and a visibility mask of world points (N, 3)."""
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 3)
+        vp = self.view_proj(width / max(height, 1.0))
+        h = np.c_[pts, np.ones(len(pts))] @ vp.T
+        w = h[:, 3]
+        ok = w > 1e-6
+        ndc = h[:, :2] / np.where(ok, w, 1.0)[:, None]
+        px = np.c_[(ndc[:, 0] + 1) * 0.5 * width, (1 - ndc[:, 1]) * 0.5 * height]
+        return px, ok
+
+
+def ground_point(origin, direction):
+    """(x, z) where a ray meets y = 0, or None."""
+    if direction[1] >= -1e-9:
+        return None
+    t = -origin[1] / direction[1]
+    p = origin + t * direction
+    return float(p[0]), float(p[2])
+
+
+# ---------------------------------------------------------------------------------- per-motion arrays
+def _basis_from_y(d: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation whose y column is the unit vector d."""
+    d = d / (np.linalg.norm(d) or 1.0)
+    a = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(d, a)
+    x /= np.linalg.norm(x)
+    z = np.cross(x, d)
+    return np.stack([x, d, z], axis=1)
+
+
+class MotionArrays:
+    """GPU-ready arrays of one Motion (immutable, so computed once per Motion object)."""
+
+    def __init__(self, motion):
+        sk = motion.skeleton
+        s = float(sk.metres_per_unit or 1.0)
+        self.scale = s
+        fk = motion.fk()
+        G = fk.rotations  # (F, J, 3, 3)
+        starts = fk.starts * s
+        ends = fk.positions * s
+        F, J = ends.shape[:2]
+        lengths = np.array([j.length for j in sk.joints], dtype=np.float64) * s
+        bones = np.array([i for i in range(1, J) if lengths[i] > 1e-9], dtype=np.int64)
+        self.bone_joints = bones
+        A = np.stack([_basis_from_y(np.asarray(sk.joints[i].direction, dtype=np.float64)) for i in bones]) \
+            if len(bones) else np.zeros((0, 3, 3))
+        # actual segment lengths per frame (bones with an 'l' dof stretch)
+        seg = ends[:, bones] - starts[:, bones]
+        seglen = np.linalg.norm(seg, axis=-1) if len(bones) else np.zeros((F, 0))
+        R = np.einsum("fbij,bjk->fbik", G[:, bones], A)  # (F, B, 3, 3), y column along the bone
+        M = np.zeros((F, len(bones), 4, 4), dtype=np.float64)
+        M[..., :3, 0] = R[..., :, 0] * BONE_RADIUS
+        M[..., :3, 1] = R[..., :, 1] * seglen[..., None]
+        M[..., :3, 2] = R[..., :, 2] * BONE_RADIUS
+        M[..., :3, 3] = starts[:, bones]
+        M[..., 3, 3] = 1.0
+        # column-major flattening: element [row, col] at col*4 + row
+        self.bone_mats = np.ascontiguousarray(M.transpose(0, 1, 3, 2).reshape(F, len(bones), 16), dtype=np.float32)
+        Jm = np.zeros((F, J, 16), dtype=np.float32)
+        Jm[..., 0] = Jm[..., 5] = Jm[..., 10] = JOINT_RADIUS
+        Jm[..., 0][:, 0] = Jm[..., 5][:, 0] = Jm[..., 10][:, 0] = JOINT_RADIUS * 1.4  # root
+        Jm[..., 12:15] = ends
+        Jm[..., 15] = 1.0
+        self.joint_mats = Jm
+        self.positions = ends  # (F, J, 3) metres, without the character offset
+        self.starts = starts
+        self.n_frames = F
+        lo = ends.min(axis=(0, 1))
+        hi = ends.max(axis=(0, 1))
+        self.bounds = (lo, hi)
+
+
+class ArrayCache:
+    """MotionArrays per Motion object (weak keys: dropped when the Motion is gone)."""
+
+    def __init__(self):
+        self._cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+        self.computed = 0
+
+    def get(self, motion) -> MotionArrays:
+        a = self._cache.get(motion)
+        if a is None:
+            a = MotionArrays(motion)
+            self._cache[motion] = a
+            self.computed += 1
+        return a
+
+    def clear(self) -> None:
+        self._cache.clear()
+
+
+@dataclass
+class CharacterDraw:
+    arrays: MotionArrays
+    frame: int
+    offset: np.ndarray
+    color: tuple
+    highlight: float = 0.0
+
+
+def gather_instances(chars: list[CharacterDraw]):
+    """(bone instances (N, 20), joint instances (M, 20)) float32 for one displayed frame."""
+    nb = sum(len(c.arrays.bone_joints) for c in chars)
+    nj = sum(c.arrays.joint_mats.shape[1] for c in chars)
+    bones = np.empty((nb, 20), dtype=np.float32)
+    joints = np.empty((nj, 20), dtype=np.float32)
+    kb = kj = 0
+    for c in chars:
+        a = c.arrays
+        f = min(max(int(c.frame), 0), a.n_frames - 1)
+        b = a.bone_mats.shape[1]
+        j = a.joint_mats.shape[1]
+        col = (c.color[0], c.color[1], c.color[2], c.highlight)
+        bones[kb:kb + b, :16] = a.bone_mats[f]
+        bones[kb:kb + b, 12:15] += c.offset
+        bones[kb:kb + b, 16:20] = col
+        joints[kj:kj + j, :16] = a.joint_mats[f]
+        joints[kj:kj + j, 12:15] += c.offset
+        jc = (min(1.0, c.color[0] * 0.6 + 0.4), min(1.0, c.color[1] * 0.6 + 0.4), min(1.0, c.color[2] * 0.6 + 0.4),
+              c.highlight)
+        joints[kj:kj + j, 16:20] = jc
+        kb += b
+        kj += j
+    return bones, joints
+
+
+# ---------------------------------------------------------------------------------- meshes
+def cylinder_mesh(n: int = 12):
+    """Unit cylinder (radius 1, y 0..1), open ends: (vertices (V, 6) pos+normal, indices)."""
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    c, s = np.cos(a), np.sin(a)
+    verts = []
+    for y in (0.0, 1.0):
+        verts.append(np.c_[c, np.full(n, y), s, c, np.zeros(n), s])
+    v = np.concatenate(verts)
+    idx = []
+    for i in range(n):
+        k = (i + 1) % n
+        idx += [i, k, n + i, k, n + k, n + i]
+    return v.astype(np.float32), np.array(idx, dtype=np.int32)
+
+
+def sphere_mesh(nu: int = 12, nv: int = 8):
+    th = np.linspace(0, np.pi, nv + 1)
+    ph = np.linspace(0, 2 * np.pi, nu + 1)
+    T, P = np.meshgrid(th, ph, indexing="ij")
+    x, y, z = np.sin(T) * np.cos(P), np.cos(T), np.sin(T) * np.sin(P)
+    pos = np.stack([x, y, z], -1).reshape(-1, 3)
+    v = np.c_[pos, pos]
+    idx = []
+    for i in range(nv):
+        for j in range(nu):
+            a = i * (nu + 1) + j
+            b = a + nu + 1
+            idx += [a, b, a + 1, a + 1, b, b + 1]
+    return v.astype(np.float32), np.array(idx, dtype=np.int32)
+
+
+# ---------------------------------------------------------------------------------- renderer
+class SceneRenderer:
+    """Draws the scene with a moderngl context (the app's window context or an EGL one)."""
+
+    CLEAR = (0.20, 0.22, 0.25)
+
+    def __init__(self, ctx):
+        import moderngl
+        self.mgl = moderngl
+        self.ctx = ctx
+        self.mesh_prog = ctx.program(vertex_shader=load_shader("mesh.vert"), fragment_shader=load_shader("mesh.frag"))
+        self.ground_prog = ctx.program(vertex_shader=load_shader("ground.vert"),
+                                       fragment_shader=load_shader("ground.frag"))
+        self.line_prog = ctx.program(vertex_shader=load_shader("line.vert"), fragment_shader=load_shader("line.frag"))
+        self._meshes = {}
+        for name, (v, i) in (("bone", cylinder_mesh()), ("joint", sphere_mesh())):
+            vbo = ctx.buffer(v.tobytes())
+            ibo = ctx.buffer(i.tobytes())
+            inst = ctx.buffer(reserve=20 * 4 * 64)
+            vao = ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_pos", "in_normal"),
+                                                    (inst, "16f 4f/i", "in_model", "in_color")], ibo)
+            self._meshes[name] = {"vbo": vbo, "ibo": ibo, "inst": inst, "vao": vao, "cap": 64}
+        quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype=np.float32)
+        self._ground_vbo = ctx.buffer(quad.tobytes())
+        self._ground_vao = ctx.vertex_array(self.ground_prog, [(self._ground_vbo, "2f", "in_xz")])
+        self._line_cache: dict = {}  # id(points) -> (points ref, vbo, vao)
+        self.show_ground = True
+        self.show_shadows = True
+
+    # ------------------------------------------------------------------ instances
+    def _upload(self, name: str, data: np.ndarray) -> int:
+        m = self._meshes[name]
+        n = len(data)
+        if n == 0:
+            return 0
+        if n > m["cap"]:
+            cap = max(n, m["cap"] * 2)
+            m["inst"].orphan(cap * 80)
+            m["cap"] = cap
+        m["inst"].write(data.tobytes())
+        return n
+
+    def _overlay_vao(self, pts: np.ndarray):
+        key = id(pts)
+        hit = self._line_cache.get(key)
+        if hit is not None and hit[0] is pts:
+            hit[3] = True
+            return hit[2], hit[4]
+        data = np.ascontiguousarray(pts, dtype=np.float32).reshape(-1, 3)
+        vbo = self.ctx.buffer(data.tobytes())
+        vao = self.ctx.vertex_array(self.line_prog, [(vbo, "3f", "in_pos")])
+        self._line_cache[key] = [pts, vbo, vao, True, len(data)]
+        return vao, len(data)
+
+    def _sweep_overlays(self) -> None:
+        for key in [k for k, v in self._line_cache.items() if not v[3]]:
+            _, vbo, vao, _, _ = self._line_cache.pop(key)
+            vao.release()
+            vbo.release()
+        for v in self._line_cache.values():
+            v[3] = False
+
+    # ------------------------------------------------------------------ draw
+    def render(self, camera: Camera, size: tuple, chars: list[CharacterDraw], overlays=(), clear=True,
+               errors: list | None = None, origin=(0, 0)) -> None:
+        """Draw into the currently bound framebuffer, in the viewport of ``size`` = (w, h) pixels
+        whose lower-left corner is ``origin`` (GL window coordinates)."""
+        ctx, mgl = self.ctx, self.mgl
+        w, h = int(size[0]), int(size[1])
+        if clear:
+            ctx.clear(*self.CLEAR, 1.0, depth=1.0)
+        ctx.viewport = (int(origin[0]), int(origin[1]), w, h)
+        vp = camera.view_proj(w / max(h, 1)).astype("f4")
+        vp_bytes = vp.T.tobytes()  # column-major
+        eye = tuple(float(x) for x in camera.eye())
+        ctx.enable(mgl.DEPTH_TEST)
+        ctx.depth_func = "<"
+        ctx.disable(mgl.CULL_FACE | mgl.BLEND)
+        if self.show_ground:
+            self.ground_prog["u_view_proj"].write(vp_bytes)
+            self.ground_prog["u_eye"].value = eye
+            self.ground_prog["u_extent"].value = 80.0
+            tgt = np.asarray(camera.target)
+            self.ground_prog["u_center"].value = (float(round(tgt[0])), float(round(tgt[2])))
+            self._ground_vao.render()
+        bones, joints = gather_instances(chars)
+        nb = self._upload("bone", bones)
+        nj = self._upload("joint", joints)
+        self.mesh_prog["u_view_proj"].write(vp_bytes)
+        self.mesh_prog["u_eye"].value = eye
+        if self.show_shadows and (nb or nj):
+            # contact shadow: the characters flattened onto the ground, drawn opaque and dark
+            self.mesh_prog["u_shadow"].value = 1.0
+            if nb:
+                self._meshes["bone"]["vao"].render(instances=nb)
+            if nj:
+                self._meshes["joint"]["vao"].render(instances=nj)
+        self.mesh_prog["u_shadow"].value = 0.0
+        if nb:
+            self._meshes["bone"]["vao"].render(instances=nb)
+        if nj:
+            self._meshes["joint"]["vao"].render(instances=nj)
+        ctx.depth_func = "<"
+        if overlays:
+            self._draw_overlays(vp_bytes, overlays, errors)
+        self._sweep_overlays()
+
+    def _draw_overlays(self, vp_bytes, overlays, errors) -> None:
+        ctx, mgl = self.ctx, self.mgl
+        self.line_prog["u_view_proj"].write(vp_bytes)
+        ctx.enable(mgl.BLEND | mgl.PROGRAM_POINT_SIZE)
+        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
+        for prim in overlays:
+            try:
+                kind = prim.get("kind", "lines")
+                pts = prim["points"]
+                if pts is None or len(pts) == 0:
+                    continue
+                vao, n = self._overlay_vao(pts)
+                col = tuple(float(c) for c in prim.get("color", (1, 1, 0, 1)))
+                if len(col) == 3:
+                    col = col + (1.0,)
+                self.line_prog["u_color"].value = col
+                if prim.get("depth", True):
+                    ctx.enable(mgl.DEPTH_TEST)
+                else:
+                    ctx.disable(mgl.DEPTH_TEST)
+                if kind == "points":
+                    self.line_prog["u_point_size"].value = float(prim.get("size", 6.0))
+                    self.line_prog["u_round"].value = 1.0
+                    vao.render(mgl.POINTS, vertices=n)
+                else:
+                    self.line_prog["u_point_size"].value = 1.0
+                    self.line_prog["u_round"].value = 0.0
+                    try:
+                        ctx.line_width = float(prim.get("width", 2.0))
+                    except Exception:
+                        pass
+                    mode = mgl.LINES if kind == "segments" else mgl.LINE_STRIP
+                    vao.render(mode, vertices=n - (n % 2) if kind == "segments" else n)
+            except Exception as exc:  # a bad primitive from a plugin never breaks the frame
+                if errors is not None:
+                    errors.append(f"overlay primitive: {type(exc).__name__}: {exc}")
+        try:
+            ctx.line_width = 1.0
+        except Exception:
+            pass
+        ctx.enable(mgl.DEPTH_TEST)
+        ctx.disable(mgl.BLEND | mgl.PROGRAM_POINT_SIZE)
+
+
+# ---------------------------------------------------------------------------------- store -> draw list
+def root_path_points(arrays: MotionArrays, offset) -> np.ndarray:
+    """(F, 3) root trajectory on the ground (y = 0.005) in world metres."""
+    p = arrays.positions[:, 0, :].astype(np.float32).copy()
+    p += np.asarray(offset, dtype=np.float32)
+    p[:, 1] = 0.005
+    return p
+
+
+def entry_offset(entry) -> np.ndarray:
+    off = entry.display.get("offset", (0.0, 0.0, 0.0))
+    return np.asarray(off, dtype=np.float32).reshape(3)
+
+
+def characters_from_store(store, cache: ArrayCache, time: float | None = None,
+                          highlight_selected: bool = True) -> list[CharacterDraw]:
+    out = []
+    for name, e in store.motions.items():
+        if not e.display.get("visible", True):
+            continue
+        a = cache.get(e.motion)
+        out.append(CharacterDraw(a, store.frame_of(name, time), entry_offset(e),
+                                 tuple(e.display.get("color", (0.8, 0.8, 0.8))),
+                                 1.0 if (highlight_selected and name == store.selected) else 0.0))
+    return out
+
+
+def scene_bounds(chars: list[CharacterDraw], whole_clip: bool = False):
+    """(lo, hi) world box of the characters at their frames (or over their whole motion)."""
+    if not chars:
+        return np.array([-1.0, 0.0, -1.0]), np.array([1.0, 1.8, 1.0])
+    los, his = [], []
+    for c in chars:
+        if whole_clip:
+            lo, hi = c.arrays.bounds
+        else:
+            p = c.arrays.positions[min(c.frame, c.arrays.n_frames - 1)]
+            lo, hi = p.min(0), p.max(0)
+        los.append(lo + c.offset)
+        his.append(hi + c.offset)
+    lo, hi = np.min(los, 0), np.max(his, 0)
+    lo[1] = min(lo[1], 0.0)
+    return lo, hi
+
+
+def pick(chars: list[CharacterDraw], names: list[str], origin, direction, tol: float = 0.06):
+    """The name of the character whose bone segment passes nearest the ray (within tol metres)."""
+    best, best_d = None, tol
+    for c, name in zip(chars, names):
+        a = c.arrays
+        f = min(c.frame, a.n_frames - 1)
+        P0 = a.starts[f, a.bone_joints] + c.offset
+        P1 = a.positions[f, a.bone_joints] + c.offset
+        if len(P0) == 0:
+            continue
+        d = dist_ray_segments(np.asarray(origin), np.asarray(direction), P0, P1)
+        m = float(d.min())
+        if m < best_d:
+            best, best_d = name, m
+    return best
+
+
+def dist_ray_segments(o, u, P0, P1) -> np.ndarray:
+    """Distance between a ray (o, unit u) and each segment [P0, P1] (vectorized)."""
+    v = P1 - P0
+    w0 = o - P0
+    a = 1.0
+    b = v @ u
+    c = np.einsum("ij,ij->i", v, v)
+    d = w0 @ u
+    e = np.einsum("ij,ij->i", v, w0)
+    den = a * c - b * b
+    sc = np.where(den > 1e-12, (b * e - c * d) / np.where(den > 1e-12, den, 1), 0.0)
+    tc = np.where(den > 1e-12, (a * e - b * d) / np.where(den > 1e-12, den, 1), e / np.maximum(c, 1e-12))
+    tc = np.clip(tc, 0.0, 1.0)
+    sc = np.maximum((tc * b - d), 0.0)  # re-solve the ray parameter for the clamped segment point
+    diff = (o + sc[:, None] * u) - (P0 + tc[:, None] * v)
+    return np.linalg.norm(diff, axis=1)

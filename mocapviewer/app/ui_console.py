@@ -1,0 +1,184 @@
+"""The console panel: input line with history (kept across runs) and tab completion, scrollback
+(plain results, red errors).  Every line goes through ``app.run`` -> ``console.run_line``."""
+from __future__ import annotations
+
+import glob
+import os
+
+from ..console.registry import ALIASES, COMMANDS
+from ..core.bodyparts import BODY_PARTS
+from ..store import FOOT_PARTS
+from . import config
+
+MAX_SCROLLBACK = 2000
+
+
+class ConsoleState:
+    def __init__(self, history: list[str] | None = None):
+        self.lines: list[tuple[str, str]] = []  # (text, kind: cmd | out | err | info)
+        self.input = ""
+        self.history: list[str] = list(history or [])
+        self.hist_pos: int | None = None
+        self.scroll_to_bottom = False
+        self.focus_input = False
+
+    def add(self, text: str, kind: str = "out") -> None:
+        for ln in str(text).splitlines() or [""]:
+            self.lines.append((ln, kind))
+        if len(self.lines) > MAX_SCROLLBACK:
+            del self.lines[: len(self.lines) - MAX_SCROLLBACK]
+        self.scroll_to_bottom = True
+
+    def remember(self, line: str) -> None:
+        if line.strip() and (not self.history or self.history[-1] != line):
+            self.history.append(line)
+            config.append_history(line)
+        self.hist_pos = None
+
+    def history_step(self, direction: int) -> str | None:
+        """direction -1 = older (up), +1 = newer (down); returns the text to show."""
+        if not self.history:
+            return None
+        if self.hist_pos is None:
+            if direction > 0:
+                return None
+            self.hist_pos = len(self.history) - 1
+        else:
+            self.hist_pos += direction
+            if self.hist_pos >= len(self.history):
+                self.hist_pos = None
+                return ""
+            self.hist_pos = max(0, self.hist_pos)
+        return self.history[self.hist_pos]
+
+
+# ------------------------------------------------------------------ completion
+def _keywords_part() -> list[str]:
+    return sorted(set(BODY_PARTS) | set(FOOT_PARTS))
+
+
+def candidates(store, tokens: list[str], index: int, prefix: str) -> list[str]:
+    """Completion candidates for token ``index`` of a line (0 = the command name)."""
+    if index == 0:
+        return sorted(n for n in set(COMMANDS) | set(ALIASES) if n.startswith(prefix))
+    cmd = COMMANDS.get(ALIASES.get(tokens[0], tokens[0])) if tokens else None
+    kinds = cmd.complete if cmd else ()
+    kind = kinds[index - 1] if index - 1 < len(kinds) else None
+    motions = list(store.motions)
+    if kind == "file":
+        pat = os.path.expanduser(prefix) + "*"
+        out = []
+        for p in sorted(glob.glob(pat))[:200]:
+            out.append(p + ("/" if os.path.isdir(p) else ""))
+        return out
+    pool: list[str] = []
+    if kind in (None, "", "motion"):
+        pool += motions
+    if kind in (None, "", "joint", "dof"):
+        # joints of the motion named earlier on the line, else of the selected one
+        ent = None
+        for t in tokens[1:index]:
+            if t in store.motions:
+                ent = store.motions[t]
+        if ent is None and store.selected in store.motions:
+            ent = store.motions[store.selected]
+        if ent is not None:
+            if kind == "dof":
+                pool += ["rx", "ry", "rz", "tx", "ty", "tz", "l"]
+            else:
+                pool += list(ent.motion.joint_names)
+    if kind in (None, "", "part"):
+        pool += _keywords_part() + [p.upper() for p in BODY_PARTS]
+    if kind == "averaged":
+        pool += [str(i) for i in store.averaged] + [e.name for e in store.averaged.values()]
+    if kind == "scope":
+        pool += ["all", "selected"]
+    seen, out = set(), []
+    for p in pool:
+        if p.startswith(prefix) and p not in seen:
+            seen.add(p)
+            out.append(p)
+    return out
+
+
+def complete_line(store, text: str) -> tuple[str, list[str]]:
+    """(new text, candidates) for a tab press at the end of ``text``."""
+    ends_space = text.endswith(" ") or not text
+    tokens = text.split()
+    if ends_space:
+        index, prefix = len(tokens), ""
+    else:
+        index, prefix = len(tokens) - 1, tokens[-1]
+    cands = candidates(store, tokens, index, prefix)
+    if not cands:
+        return text, []
+    common = os.path.commonprefix(cands)
+    head = text[: len(text) - len(prefix)]
+    if len(cands) == 1:
+        add = "" if cands[0].endswith("/") else " "
+        return head + cands[0] + add, cands
+    return head + common, cands
+
+
+# ------------------------------------------------------------------ drawing
+def draw_console(app) -> None:
+    from imgui_bundle import imgui
+    st: ConsoleState = app.console
+    foot = imgui.get_frame_height_with_spacing() + 4
+    imgui.begin_child("scrollback", imgui.ImVec2(0, -foot), imgui.ChildFlags_.borders)
+    red = imgui.ImVec4(1.0, 0.42, 0.38, 1.0)
+    grey = imgui.ImVec4(0.62, 0.75, 0.95, 1.0)
+    dim = imgui.ImVec4(0.7, 0.7, 0.7, 1.0)
+    clipper = imgui.ListClipper()
+    clipper.begin(len(st.lines))
+    while clipper.step():
+        for i in range(clipper.display_start, clipper.display_end):
+            text, kind = st.lines[i]
+            if kind == "err":
+                imgui.text_colored(red, text)
+            elif kind == "cmd":
+                imgui.text_colored(grey, text)
+            elif kind == "info":
+                imgui.text_colored(dim, text)
+            else:
+                imgui.text_unformatted(text)
+    clipper.end()
+    if st.scroll_to_bottom:
+        imgui.set_scroll_here_y(1.0)
+        st.scroll_to_bottom = False
+    imgui.end_child()
+
+    def callback(data) -> int:
+        try:
+            if data.event_flag & imgui.InputTextFlags_.callback_history:
+                new = st.history_step(-1 if data.event_key == imgui.Key.up_arrow else 1)
+                if new is not None:
+                    data.delete_chars(0, data.buf_text_len)
+                    data.insert_chars(0, new)
+            elif data.event_flag & imgui.InputTextFlags_.callback_completion:
+                cur = data.buf if isinstance(getattr(data, "buf", None), str) else st.input
+                cur = cur[: data.cursor_pos] if isinstance(cur, str) else st.input
+                new, cands = complete_line(app.store, cur)
+                if len(cands) > 1:
+                    st.add("  ".join(cands[:60]) + ("  ..." if len(cands) > 60 else ""), "info")
+                if new != cur:
+                    data.delete_chars(0, data.buf_text_len)
+                    data.insert_chars(0, new)
+        except Exception as exc:  # completion must never break typing
+            st.add(f"completion: {exc}", "err")
+        return 0
+
+    flags = (imgui.InputTextFlags_.enter_returns_true | imgui.InputTextFlags_.callback_history
+             | imgui.InputTextFlags_.callback_completion)
+    imgui.set_next_item_width(-1)
+    if st.focus_input:
+        imgui.set_keyboard_focus_here()
+        st.focus_input = False
+    entered, st.input = imgui.input_text("##console_input", st.input, flags, callback)
+    if entered:
+        line = st.input.strip()
+        st.input = ""
+        if line:
+            st.remember(line)
+            app.run(line)
+        st.focus_input = True

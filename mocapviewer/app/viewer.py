@@ -1,0 +1,637 @@
+"""The viewer application: imgui-bundle's runner (hello_imgui + implot) with moderngl drawing
+the 3D scene behind a docking layout whose central node is transparent.
+
+The app holds no document data: it reads the ``MotionStore`` and changes it only through
+console commands (``App.run``).  It keeps UI state only (camera, open windows, console
+scrollback) and GPU caches that are rebuilt when the store notifies a change.
+"""
+from __future__ import annotations
+
+import os
+import shlex
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+# imgui_bundle must be imported before glfw (it points glfw at its own libglfw)
+from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
+
+from ..console.registry import COMMANDS, CommandError, Context, command, run_line
+from ..store import MotionStore
+from . import config, plugins
+from .scene import (ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store, ground_point,
+                    pick, root_path_points, scene_bounds)
+from .ui_console import ConsoleState, draw_console
+from .ui_curves import CurveWindow, draw_curve_window
+
+TITLE = "mocapviewer"
+
+
+# A display-only command the GUI needs (colour of a character); the core may take it over.
+if "color" not in COMMANDS:
+    @command("color", "color MOTION R G B", "Set a character's colour (0..1 each).", "color 07_01.amc 1 0.5 0.2",
+             mutates=True, complete=("motion",))
+    def _cmd_color(ctx, args):
+        from ..console.registry import to_float
+        if len(args) != 4:
+            raise CommandError("expected MOTION R G B")
+        e = ctx.entry(args[0])
+        rgb = [to_float(a, "a colour component") for a in args[1:]]
+        if not all(0.0 <= c <= 1.0 for c in rgb):
+            raise CommandError("colour components must be in 0..1")
+        e.display["color"] = rgb
+        ctx.store.notify("display", e.name)
+        return f"{e.name} colour {rgb[0]:.3g} {rgb[1]:.3g} {rgb[2]:.3g}"
+
+
+def pair_files(paths: list[str]) -> list[list[str]]:
+    """Console lines loading dropped/chosen files: ASF+AMCs pair up; a lone AMC finds its ASF."""
+    asfs = [p for p in paths if p.lower().endswith(".asf")]
+    amcs = [p for p in paths if p.lower().endswith(".amc")]
+    lines = []
+    for amc in amcs:
+        stem = Path(amc).stem.split("_")[0]
+        same = [a for a in asfs if Path(a).stem == stem]
+        asf = same[0] if same else (asfs[0] if len(asfs) == 1 else None)
+        lines.append(["load", asf, amc] if asf else ["load", amc])
+    return lines
+
+
+def quote(p: str) -> str:
+    return shlex.quote(str(p))
+
+
+class App:
+    def __init__(self, pairs=(), *, settings: dict | None = None, remote: bool | None = None):
+        self.store = MotionStore()
+        self.ctx = Context(self.store, gui=self)
+        self.settings = config.load_settings()
+        if settings:
+            self.settings.update(settings)
+        self.want_remote = self.settings.get("remote", True) if remote is None else remote
+        self.camera = Camera()
+        self.cache = ArrayCache()
+        self.console = ConsoleState(config.load_history())
+        self.recent = config.load_recent()
+        self.curves: list[CurveWindow] = []
+        self._next_curve = 1
+        self.renderer: SceneRenderer | None = None
+        self.mgl = None
+        self.remote = None
+        self.load_error: str | None = None
+        self._popup_pending = False
+        self.frame_time = 0.0
+        self.cpu_ms = 0.0
+        self._gesture = None  # (button, owner: "tool"/"camera")
+        self._tool_owner = None
+        self._pending_pairs = list(pairs)
+        self._dialog = None
+        self.export = None  # ExportJob
+        self._screenshot_path: str | None = None
+        self.last_screenshot: str | None = None
+        self.follow = bool(self.settings.get("follow", False))
+        self.show_joint_names = bool(self.settings.get("show_joint_names", False))
+        self.overlay_errors: list[str] = []
+        self.panel_state = {}
+        self._framed_once = False
+        self._last_t = None
+        self.frames_drawn = 0
+        self._root_paths = {}  # (id(motion), offset tuple) -> points
+        self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
+        self._unsub = self.store.subscribe(self._on_store)
+        errs = plugins.discover()
+        for mod, err in errs.items():
+            self.log(f"panel module {mod} failed to import: {err}", error=True)
+        for title, spec in plugins.PANELS.items():
+            self.panel_state[title] = spec.default_open
+
+    # ------------------------------------------------------------------ plugin-facing API
+    def run(self, line: str, echo: bool = True) -> dict:
+        """Run a console command; echo it and its result or error in the console panel."""
+        res = run_line(self.ctx, line)
+        if echo:
+            self.console.add("> " + line.strip(), "cmd")
+            if res["ok"]:
+                txt = res.get("text", "")
+                if txt:
+                    self.console.add(txt, "out")
+            else:
+                self.console.add(res["error"], "err")
+        tok = line.strip().split(" ", 1)[0]
+        if tok == "load":
+            if res["ok"]:
+                e = self.store.motions.get(res["result"]["name"]) if isinstance(res.get("result"), dict) else None
+                if e is not None and e.asf_path and e.amc_path:
+                    self.recent = config.add_recent(e.asf_path, e.amc_path)
+                if len(self.store.motions) == 1:
+                    self._framed_once = False
+            else:
+                self.load_error = res["error"]
+                self._popup_pending = True
+        return res
+
+    def log(self, text: str, error: bool = False) -> None:
+        self.console.add(text, "err" if error else "info")
+
+    def selected_entry(self):
+        s = self.store.selected
+        return self.store.motions.get(s) if s else None
+
+    def frame_of(self, name: str) -> int:
+        return self.store.frame_of(name)
+
+    def world_scale(self, entry) -> float:
+        return float(entry.motion.skeleton.metres_per_unit or 1.0)
+
+    def world_offset(self, entry) -> np.ndarray:
+        return np.asarray(entry.display.get("offset", (0, 0, 0)), dtype=np.float64).reshape(3)
+
+    def world_positions(self, entry) -> np.ndarray:
+        return self.cache.get(entry.motion).positions + self.world_offset(entry)
+
+    def to_file_units(self, entry, world_xyz) -> np.ndarray:
+        return (np.asarray(world_xyz, dtype=np.float64) - self.world_offset(entry)) / self.world_scale(entry)
+
+    def panel_open(self, title: str) -> bool:
+        return bool(self.panel_state.get(title, False))
+
+    def set_panel_open(self, title: str, on: bool) -> None:
+        self.panel_state[title] = bool(on)
+
+    # ------------------------------------------------------------------ store and time
+    def _on_store(self, kind, name) -> None:
+        # motions are immutable: the array cache is keyed by Motion object, so edits simply
+        # produce new cache entries; drop the derived overlay buffers
+        if kind in ("edited", "removed", "undo", "redo", "changed", "display", "added"):
+            self._root_paths.clear()
+
+    def scrub_to(self, name: str, frame: int) -> None:
+        e = self.store.motions.get(name)
+        if e is None:
+            return
+        self.store.transport["time"] = frame / e.motion.fps
+        self.store.notify("time", name)
+
+    def step(self, delta: int) -> None:
+        e = self.selected_entry()
+        if e is None:
+            return
+        f = self.store.frame_of(e.name) + delta
+        f = max(0, min(e.motion.n_frames - 1, f))
+        self.scrub_to(e.name, f)
+
+    def go_start(self) -> None:
+        self.store.transport["time"] = 0.0
+
+    def go_end(self) -> None:
+        e = self.selected_entry()
+        self.store.transport["time"] = ((e.motion.n_frames - 1) / e.motion.fps) if e else self.store.duration()
+
+    def toggle_play(self) -> None:
+        self.run("pause" if self.store.transport["playing"] else "play", echo=False)
+
+    def advance(self, dt: float) -> None:
+        tr = self.store.transport
+        if not tr["playing"] or not self.store.motions:
+            return
+        dur = self.store.duration()
+        t = tr["time"] + dt * tr["speed"]
+        if t > dur:
+            if tr["loop"] and dur > 0:
+                t = t % dur if dur > 0 else 0.0
+            else:
+                t = dur
+                tr["playing"] = False
+        tr["time"] = t
+
+    # ------------------------------------------------------------------ camera helpers
+    def characters(self) -> list[CharacterDraw]:
+        return characters_from_store(self.store, self.cache)
+
+    def frame_all(self) -> None:
+        chars = self.characters()
+        self.camera.frame_box(*scene_bounds(chars), self._aspect())
+
+    def frame_selected(self) -> None:
+        e = self.selected_entry()
+        if e is None or not e.display.get("visible", True):
+            return self.frame_all()
+        p = self.world_positions(e)[self.store.frame_of(e.name)]
+        lo, hi = p.min(0), p.max(0)
+        lo[1] = 0.0
+        self.camera.frame_box(lo, hi, self._aspect())
+
+    def set_view(self, name: str) -> None:
+        self.camera.set_view(name)
+
+    def _aspect(self) -> float:
+        return self.view_rect[2] / max(self.view_rect[3], 1.0)
+
+    def _update_view_rect(self) -> None:
+        io = imgui.get_io()
+        rect = (0.0, 0.0, float(io.display_size.x), float(io.display_size.y))
+        try:
+            dsid = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name("MainDockSpace")
+            if dsid is not None:
+                node = imgui.internal.dock_builder_get_central_node(dsid)
+                if node is not None and node.size.x > 8 and node.size.y > 8:
+                    rect = (float(node.pos.x), float(node.pos.y), float(node.size.x), float(node.size.y))
+        except Exception:
+            pass
+        self.view_rect = rect
+
+    def view_ray(self, x: float, y: float):
+        vx, vy, vw, vh = self.view_rect
+        return self.camera.ray(x - vx, y - vy, vw, vh)
+
+    def project(self, pts):
+        vx, vy, vw, vh = self.view_rect
+        px, ok = self.camera.project(pts, vw, vh)
+        return px + np.array([vx, vy]), ok
+
+    # ------------------------------------------------------------------ overlays
+    def collect_overlays(self) -> list[dict]:
+        out = []
+        for name, e in self.store.motions.items():
+            if e.display.get("show_path") and e.display.get("visible", True):
+                off = tuple(e.display.get("offset", (0, 0, 0)))
+                key = (id(e.motion), off)
+                pts = self._root_paths.get(key)
+                if pts is None:
+                    pts = root_path_points(self.cache.get(e.motion), off)
+                    self._root_paths[key] = pts
+                c = e.display.get("color", (1, 1, 1))
+                out.append({"kind": "lines", "points": pts, "color": (c[0], c[1], c[2], 0.9), "width": 2.0})
+        for fn in list(plugins.OVERLAYS):
+            if getattr(fn, "_mv_disabled", False):
+                continue
+            try:
+                prims = fn(self) or []
+                out.extend(p for p in prims if isinstance(p, dict))
+            except Exception as exc:
+                fn._mv_disabled = True
+                self.log(plugins.report_error(f"overlay {getattr(fn, '__name__', fn)}", exc), error=True)
+        return out
+
+    # ------------------------------------------------------------------ runner callbacks
+    def post_init(self) -> None:
+        import moderngl
+        self.mgl = moderngl.create_context()
+        self.renderer = SceneRenderer(self.mgl)
+        self.renderer.show_shadows = bool(self.settings.get("show_shadows", True))
+        io = imgui.get_io()
+        io.config_flags &= ~imgui.ConfigFlags_.nav_enable_keyboard
+        try:
+            im = implot.get_input_map()
+            im.pan = imgui.MouseButton_.middle
+            im.select = imgui.MouseButton_.right
+            im.select_cancel = imgui.MouseButton_.middle
+        except Exception:
+            pass
+        self._install_drop()
+        for asf, amc in self._pending_pairs:
+            self.run(f"load {quote(asf)} {quote(amc)}")
+        self._pending_pairs = []
+        if self.want_remote:
+            try:
+                from ..remote import RemoteServer
+                self.remote = RemoteServer(lambda line: self.run(line))
+                self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
+            except Exception as exc:
+                self.log(f"remote control is off: {exc}", error=True)
+        if self.store.motions:
+            self.frame_all()
+
+    def _install_drop(self) -> None:
+        try:
+            import glfw
+            from imgui_bundle import glfw_utils
+            win = glfw_utils.glfw_window_hello_imgui()
+
+            def on_drop(_win, paths):
+                self._dropped = list(paths)
+            self._dropped = None
+            self._drop_cb = on_drop  # keep a reference
+            glfw.set_drop_callback(win, on_drop)
+        except Exception as exc:  # drag-and-drop is a convenience
+            self.log(f"drag-and-drop unavailable: {exc}", error=True)
+
+    def open_files(self, paths: list[str]) -> None:
+        for toks in pair_files(paths):
+            self.run(" ".join([toks[0]] + [quote(t) for t in toks[1:]]))
+        bad = [p for p in paths if not p.lower().endswith((".asf", ".amc"))]
+        for p in bad:
+            self.log(f"not an ASF/AMC file: {p}", error=True)
+
+    def before_exit(self) -> None:
+        if self.remote is not None:
+            self.remote.close()
+            self.remote = None
+        if self.export is not None:
+            self.export.cancel()
+        s = dict(self.settings)
+        s["follow"] = self.follow
+        s["show_joint_names"] = self.show_joint_names
+        try:
+            ds = imgui.get_io().display_size
+            s["window_size"] = [int(ds.x), int(ds.y)]
+        except Exception:
+            pass
+        config.save_settings(s)
+
+    def custom_background(self) -> None:
+        t0 = time.perf_counter()
+        if self.renderer is None:
+            return
+        io = imgui.get_io()
+        w = int(io.display_size.x * io.display_framebuffer_scale.x)
+        h = int(io.display_size.y * io.display_framebuffer_scale.y)
+        if w <= 0 or h <= 0:
+            return
+        if not self._framed_once and self.store.motions and self.frames_drawn > 1:
+            self.frame_all()
+            self._framed_once = True
+        if self.follow:
+            e = self.selected_entry()
+            if e is not None:
+                p = self.world_positions(e)[self.store.frame_of(e.name), 0]
+                self.camera.target = np.array([p[0], self.camera.target[1], p[2]])
+        self.mgl.screen.use()
+        chars = self.characters()
+        self.overlay_errors = []
+        sx, sy = io.display_framebuffer_scale.x, io.display_framebuffer_scale.y
+        vx, vy, vw, vh = self.view_rect
+        vw, vh = max(1, int(vw * sx)), max(1, int(vh * sy))
+        origin = (int(vx * sx), int(h - (vy * sy + vh)))
+        self.renderer.render(self.camera, (vw, vh), chars, self.collect_overlays(), errors=self.overlay_errors,
+                             origin=origin)
+        self.frames_drawn += 1
+        self.cpu_ms = (time.perf_counter() - t0) * 1000
+
+    def before_swap(self) -> None:
+        if self._screenshot_path:
+            path, self._screenshot_path = self._screenshot_path, None
+            try:
+                io = imgui.get_io()
+                w = int(io.display_size.x * io.display_framebuffer_scale.x)
+                h = int(io.display_size.y * io.display_framebuffer_scale.y)
+                data = self.mgl.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
+                _ = self.mgl.error
+                from PIL import Image
+                img = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
+                Path(path).parent.mkdir(parents=True, exist_ok=True)
+                Image.fromarray(img).save(path)
+                self.last_screenshot = path
+                self.log(f"screenshot saved to {path}")
+            except Exception as exc:
+                self.log(f"screenshot failed: {exc}", error=True)
+
+    def screenshot(self, path: str | None = None) -> str:
+        if path is None:
+            d = Path(os.path.expanduser("~")) / "Pictures"
+            d = d if d.is_dir() else Path(os.path.expanduser("~"))
+            path = str(d / time.strftime("mocapviewer_%Y%m%d_%H%M%S.png"))
+        self._screenshot_path = path
+        return path
+
+    # ------------------------------------------------------------------ per-frame GUI
+    def show_gui(self) -> None:
+        t0 = time.perf_counter()
+        io = imgui.get_io()
+        now = time.perf_counter()
+        dt = 0.0 if self._last_t is None else min(0.25, now - self._last_t)
+        self._last_t = now
+        self.frame_time = dt
+        self.advance(dt)
+        try:
+            hello_imgui.get_runner_params().fps_idling.enable_idling = not (
+                self.store.transport["playing"] or self.export is not None)
+        except Exception:
+            pass
+        if self.remote is not None:
+            self.remote.pump()
+        if getattr(self, "_dropped", None):
+            paths, self._dropped = self._dropped, None
+            self.open_files(paths)
+        self._poll_dialog()
+        self._update_view_rect()
+        self._keyboard(io)
+        self._mouse(io)
+        from . import ui_panels
+        ui_panels.draw_popups(self)
+        for cw in list(self.curves):
+            if not cw.open:
+                self.curves.remove(cw)
+                continue
+            imgui.set_next_window_size(imgui.ImVec2(520, 300), imgui.Cond_.first_use_ever)
+            imgui.set_next_window_pos(imgui.ImVec2(300 + 30 * (cw.id % 5), 80 + 30 * (cw.id % 5)),
+                                      imgui.Cond_.first_use_ever)
+            expanded, cw.open = imgui.begin(cw.title, cw.open)
+            if expanded:
+                try:
+                    draw_curve_window(self, cw)
+                except Exception as exc:
+                    imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), f"error: {exc}")
+                    self.log(f"curve window: {traceback.format_exc(limit=2)}", error=True)
+            imgui.end()
+        for title, spec in list(plugins.PANELS.items()):
+            if not self.panel_state.get(title):
+                continue
+            imgui.set_next_window_size(imgui.ImVec2(360, 300), imgui.Cond_.first_use_ever)
+            expanded, keep = imgui.begin(title, True)
+            if not keep:
+                self.panel_state[title] = False
+            if expanded:
+                if spec.error:
+                    imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), spec.error)
+                    if imgui.button("retry"):
+                        spec.error = None
+                else:
+                    try:
+                        spec.fn(self)
+                    except Exception as exc:
+                        spec.error = plugins.report_error(f"panel {title}", exc)
+                        self.log(spec.error, error=True)
+            imgui.end()
+        if self.export is not None:
+            self.export.step(self)
+        if self.show_joint_names:
+            self._draw_joint_names()
+        self.cpu_ms_gui = (time.perf_counter() - t0) * 1000
+
+    def _draw_joint_names(self) -> None:
+        e = self.selected_entry()
+        if e is None:
+            return
+        io = imgui.get_io()
+        pts = self.world_positions(e)[self.store.frame_of(e.name)]
+        px, ok = self.project(pts)
+        dl = imgui.get_background_draw_list()
+        for (x, y), v, n in zip(px, ok, e.motion.joint_names):
+            if v:
+                dl.add_text(imgui.ImVec2(float(x) + 4, float(y) - 6), 0xFFFFFFFF, n)
+
+    def _keyboard(self, io) -> None:
+        if io.want_text_input:
+            return
+        K = imgui.Key
+        if imgui.is_key_pressed(K.space, False):
+            self.toggle_play()
+        if imgui.is_key_pressed(K.right_arrow):
+            self.step(1)
+        if imgui.is_key_pressed(K.left_arrow):
+            self.step(-1)
+        if imgui.is_key_pressed(K.home, False):
+            self.go_start()
+        if imgui.is_key_pressed(K.end, False):
+            self.go_end()
+        if imgui.is_key_pressed(K.f, False):
+            self.frame_selected()
+        if imgui.is_key_pressed(K.a, False) and not io.key_ctrl:
+            self.frame_all()
+        for key, view in ((K._1, "front"), (K._3, "side"), (K._7, "top"),
+                          (K.keypad1, "front"), (K.keypad3, "side"), (K.keypad7, "top")):
+            if imgui.is_key_pressed(key, False):
+                self.set_view(view)
+        if io.key_ctrl and imgui.is_key_pressed(K.z, False):
+            self.run("redo" if io.key_shift else "undo")
+        if io.key_ctrl and imgui.is_key_pressed(K.o, False):
+            self.open_dialog()
+
+    def scene_event(self, kind, button, io, delta=(0.0, 0.0)):
+        x, y = io.mouse_pos.x, io.mouse_pos.y
+        o, d = self.view_ray(x, y)
+        return plugins.SceneEvent(kind=kind, button=button, pos=(x, y), ray=(o, d), ground_point=ground_point(o, d),
+                                  delta=delta, shift=io.key_shift, ctrl=io.key_ctrl, alt=io.key_alt)
+
+    def _dispatch_tools(self, ev, only=None) -> bool:
+        tools = [only] if only is not None else list(plugins.SCENE_TOOLS)
+        for fn in tools:
+            if getattr(fn, "_mv_disabled", False):
+                continue
+            try:
+                if fn(self, ev):
+                    return fn
+            except Exception as exc:
+                fn._mv_disabled = True
+                self.log(plugins.report_error(f"scene tool {getattr(fn, '__name__', fn)}", exc), error=True)
+        return None
+
+    def _mouse(self, io) -> None:
+        over_ui = io.want_capture_mouse
+        if self._gesture is None and not over_ui:
+            if imgui.is_mouse_double_clicked(0):
+                self.pick_at(io.mouse_pos.x, io.mouse_pos.y)
+            for b in (0, 1, 2):
+                if imgui.is_mouse_clicked(b):
+                    tool = self._dispatch_tools(self.scene_event("press", b, io))
+                    self._gesture = (b, tool)
+                    break
+            if io.mouse_wheel and self._gesture is None:
+                self.camera.zoom(io.mouse_wheel)
+        if self._gesture is not None:
+            b, tool = self._gesture
+            dx, dy = io.mouse_delta.x, io.mouse_delta.y
+            if imgui.is_mouse_down(b):
+                if dx or dy:
+                    if tool is not None:
+                        self._dispatch_tools(self.scene_event("drag", b, io, (dx, dy)), only=tool)
+                    elif b == 2 or (b == 0 and io.key_shift) or b == 1:
+                        self.camera.pan(dx, dy, self.view_rect[3])
+                    else:
+                        self.camera.orbit(dx, dy)
+            else:
+                if tool is not None:
+                    self._dispatch_tools(self.scene_event("release", b, io), only=tool)
+                self._gesture = None
+
+    def pick_at(self, x: float, y: float) -> str | None:
+        o, d = self.view_ray(x, y)
+        chars, names = [], []
+        for name, e in self.store.motions.items():
+            if e.display.get("visible", True):
+                chars.append(CharacterDraw(self.cache.get(e.motion), self.store.frame_of(name),
+                                           self.world_offset(e).astype(np.float32), (1, 1, 1)))
+                names.append(name)
+        hit = pick(chars, names, o, d, tol=max(0.06, self.camera.distance * 0.012))
+        if hit and hit != self.store.selected:
+            self.run(f"select {quote(hit)}")
+        return hit
+
+    # ------------------------------------------------------------------ files
+    def open_dialog(self) -> None:
+        try:
+            from imgui_bundle import portable_file_dialogs as pfd
+            self._dialog = pfd.open_file("Open ASF/AMC files", str(Path.cwd()),
+                                         ["Motion capture (ASF, AMC)", "*.asf *.amc *.ASF *.AMC", "All files", "*"],
+                                         pfd.opt.multiselect)
+        except Exception as exc:
+            self.log(f"file dialog unavailable: {exc} (type: load ASF AMC)", error=True)
+
+    def _poll_dialog(self) -> None:
+        if self._dialog is None:
+            return
+        try:
+            if not self._dialog.ready(0):
+                return
+            files = self._dialog.result()
+        except Exception as exc:
+            self.log(f"file dialog failed: {exc}", error=True)
+            files = []
+        self._dialog = None
+        if files:
+            self.open_files(list(files))
+
+    def new_curve_window(self, motion: str | None = None, joint: str | None = None) -> CurveWindow:
+        cw = CurveWindow(self._next_curve, motion, joint or "root")
+        self._next_curve += 1
+        self.curves.append(cw)
+        return cw
+
+    # ------------------------------------------------------------------ runner setup
+    def runner_params(self) -> hello_imgui.RunnerParams:
+        from . import ui_panels
+        rp = hello_imgui.RunnerParams()
+        rp.app_window_params.window_title = TITLE
+        ws = self.settings.get("window_size") or [1280, 800]
+        rp.app_window_params.window_geometry.size = (int(ws[0]), int(ws[1]))
+        rp.app_window_params.restore_previous_geometry = False
+        rp.ini_folder_type = hello_imgui.IniFolderType.absolute_path
+        rp.ini_filename = str(config.ini_path())
+        rp.imgui_window_params.default_imgui_window_type = \
+            hello_imgui.DefaultImGuiWindowType.provide_full_screen_dock_space
+        rp.imgui_window_params.enable_viewports = False
+        rp.imgui_window_params.show_menu_bar = True
+        rp.imgui_window_params.show_menu_app = False
+        rp.imgui_window_params.show_menu_view_themes = False
+        rp.imgui_window_params.show_menu_view = False
+        rp.imgui_window_params.show_status_bar = True
+        rp.imgui_window_params.show_status_fps = False
+        rp.imgui_window_params.background_color = imgui.ImVec4(*SceneRenderer.CLEAR, 1.0)
+        rp.docking_params.main_dock_space_node_flags = imgui.DockNodeFlags_.passthru_central_node
+        rp.fps_idling.fps_idle = 10.0
+        try:
+            rp.renderer_backend_options.open_gl_options = hello_imgui.OpenGlOptions()
+            rp.renderer_backend_options.open_gl_options.anti_aliasing_samples = int(self.settings.get("msaa", 0))
+        except Exception:
+            pass
+        ui_panels.setup_docking(self, rp)
+        rp.callbacks.post_init = self.post_init
+        rp.callbacks.custom_background = self.custom_background
+        rp.callbacks.show_gui = self.show_gui
+        rp.callbacks.show_menus = lambda: ui_panels.show_menus(self)
+        rp.callbacks.show_status = lambda: ui_panels.show_status(self)
+        rp.callbacks.before_exit = self.before_exit
+        rp.callbacks.before_swap = self.before_swap
+        self._rp = rp  # keep it alive
+        return rp
+
+    @staticmethod
+    def addons() -> immapp.AddOnsParams:
+        return immapp.AddOnsParams(with_implot=True)
+
+    def run_forever(self) -> int:
+        immapp.run(self.runner_params(), self.addons())
+        return 0
