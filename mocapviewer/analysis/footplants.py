@@ -66,8 +66,11 @@ class KneeNotApplicable(FootplantError):
 @dataclass(frozen=True)
 class Params:
     """Detection parameters (metres, m/s and seconds for a 1.70 m skeleton; scaled by size)."""
-    height: float = 0.035          # max height above the point's contact level (m)
-    speed: float = 0.40            # max speed of a planted point (m/s)
+    height: float = 0.035          # toe: max height above the point's contact level (m)
+    speed: float = 0.40            # toe: max speed of a planted point (m/s)
+    heel_height: float = 0.015     # heel: max height above its contact level (m)
+    heel_speed: float = 0.50       # heel: max speed (m/s)
+    shape: str = "box"             # "box": height < h and speed < v; "ellipse": (h/H)^2 + (v/V)^2 < 1
     max_level_offset: float = 0.06  # a point's contact level is at most this above the ground (m)
     smooth: float = 1.0            # gaussian sigma (frames at 120 Hz) applied to the positions
     window: int = 30               # clean-up window (frames at 120 Hz)
@@ -75,12 +78,12 @@ class Params:
     max_gap: float = 0.10          # never fill gaps longer than this (s)
     min_length: float = 0.05       # drop intervals shorter than this (s)
     fft_keep: float = 0.10         # knee method: keep FFT components >= this * fundamental
-    relax: float = 1.6             # knee method: threshold factor inside the knee's stance windows
 
     def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
         k = fps / 120.0
-        return _Scaled(self.height * s, self.speed * s, self.max_level_offset * s, self.smooth * k,
+        return _Scaled(self.height * s, self.speed * s, self.heel_height * s, self.heel_speed * s, self.shape,
+                       self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
                        max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))))
 
@@ -89,6 +92,9 @@ class Params:
 class _Scaled:
     height: float
     speed: float
+    heel_height: float
+    heel_speed: float
+    shape: str
     max_level_offset: float
     smooth: float
     window: int
@@ -101,51 +107,50 @@ DEFAULT_PARAMS = Params()
 
 
 # ------------------------------------------------------------------ geometry
-_NAMES = {
-    "left": {"shin": ("ltibia", "LeftLeg", "lknee", "ltibia_l"), "foot": ("lfoot", "LeftFoot"),
-             "toes": ("ltoes", "LeftToeBase", "LeftToe")},
-    "right": {"shin": ("rtibia", "RightLeg", "rknee"), "foot": ("rfoot", "RightFoot"),
-              "toes": ("rtoes", "RightToeBase", "RightToe")},
-}
-
-
-def _first(skel, names):
-    for n in names:
-        if skel.has_joint(n):
-            return skel.index(n)
-    return None
+_CMU = {"left": ("ltibia", "lfoot", "ltoes"), "right": ("rtibia", "rfoot", "rtoes")}
 
 
 def leg_joints(skel) -> dict:
-    """{side: {"shin": i, "foot": i or None, "toes": i or None}} joint indices of the legs.
+    """{side: {"shin": i, "foot": [i, ...]}}: per leg, the shin bone (whose end is the ankle)
+    and the foot bones below it, in order.
 
-    CMU/HDM05 names first; otherwise the leg chains of :mod:`mocapviewer.core.bodyparts`
-    (shin = the second-to-last bone... see docs): the chain's bones below the hip in order,
-    the shin being the bone whose end is the ankle (third from the hip for 5-bone legs)."""
+    CMU/HDM05 names (``ltibia``, ``lfoot``, ``ltoes``) when present; otherwise the leg chains
+    of :mod:`mocapviewer.core.bodyparts`, where the shin is the last mostly vertical bone
+    (rest direction |y| >= 0.6) and the foot the bones after it."""
     out = {}
     for side in ("left", "right"):
-        shin = _first(skel, _NAMES[side]["shin"])
-        foot = _first(skel, _NAMES[side]["foot"])
-        toes = _first(skel, _NAMES[side]["toes"])
-        if shin is None:
-            from ..core.bodyparts import body_part_joints
-            try:
-                chain = list(body_part_joints(skel, "LEFT_LEG" if side == "left" else "RIGHT_LEG"))
-            except Exception:  # noqa: BLE001 - an exotic skeleton: say so below
-                chain = []
-            chain = [j for j in chain if j != 0]
-            # follow the single-child chain down from the top of the leg
-            if len(chain) >= 3:
-                ordered = sorted(chain)
-                # the last three bones of the chain: shin, foot, toes (or shin, foot)
-                if len(ordered) >= 4:
-                    shin, foot, toes = ordered[-3], ordered[-2], ordered[-1]
-                else:
-                    shin, foot, toes = ordered[-2], ordered[-1], None
-        if shin is None:
+        names = _CMU[side]
+        if skel.has_joint(names[0]):
+            out[side] = {"shin": skel.index(names[0]), "foot": [skel.index(n) for n in names[1:] if skel.has_joint(n)]}
+            continue
+        from ..core.bodyparts import body_part_joints
+        try:
+            chain = sorted(j for j in body_part_joints(skel, "LEFT_LEG" if side == "left" else "RIGHT_LEG") if j != 0)
+        except Exception:  # noqa: BLE001 - an exotic skeleton: reported below
+            chain = []
+        # follow the first child down the chain from its top
+        path = []
+        cur = chain[0] if chain else None
+        while cur is not None:
+            path.append(cur)
+            kids = [k for k in skel.children(cur) if k in chain]
+            cur = kids[0] if kids else None
+        vertical = [k for k, j in enumerate(path)
+                    if skel.joints[j].length > 0 and abs(skel.joints[j].direction[1]) >= 0.6 * np.linalg.norm(skel.joints[j].direction)]
+        if not vertical:
             raise FootplantError(f"skeleton {skel.name!r} has no recognisable {side} leg")
-        out[side] = {"shin": shin, "foot": foot, "toes": toes}
+        k = vertical[-1]
+        out[side] = {"shin": path[k], "foot": [j for j in path[k + 1:] if skel.joints[j].length > 0]}
     return out
+
+
+def _toe_joint(lj) -> int:
+    """The joint whose end is the toe point: the ball (end of the foot bone before the toe
+    tip bone) when the foot has 2+ bones, else the single foot bone's end, else the ankle."""
+    f = lj["foot"]
+    if len(f) >= 2:
+        return f[-2]
+    return f[0] if f else lj["shin"]
 
 
 def _heel_offsets(skel, legs) -> dict:
@@ -154,7 +159,7 @@ def _heel_offsets(skel, legs) -> dict:
     out = {}
     for side, lj in legs.items():
         ankle = rest[lj["shin"]]
-        low = [rest[j, 1] for j in (lj["foot"], lj["toes"]) if j is not None]
+        low = [rest[j, 1] for j in lj["foot"]]
         drop = ankle[1] - min(low) if low else 0.0
         out[side] = np.array([0.0, -max(drop, 0.0), 0.0])
     return out
@@ -170,9 +175,9 @@ def foot_points(motion) -> dict:
     out = {}
     for side, lj in legs.items():
         ankle = P[:, lj["shin"]]
-        rot_j = lj["foot"] if lj["foot"] is not None else lj["shin"]
+        rot_j = lj["foot"][0] if lj["foot"] else lj["shin"]
         out[f"{side}_heel"] = ankle + R[:, rot_j] @ offs[side]
-        out[f"{side}_toe"] = P[:, lj["foot"]] if lj["foot"] is not None else ankle.copy()
+        out[f"{side}_toe"] = P[:, _toe_joint(lj)].copy()
     return out
 
 
@@ -337,9 +342,21 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     return Signals(height, speed, ground, levels, fps, sp, pts, (b, c))
 
 
+def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
+    """(height m, speed m/s) thresholds of a point."""
+    return (sp.heel_height, sp.heel_speed) if part.endswith("heel") else (sp.height, sp.speed)
+
+
 def _marks(sig: Signals, factor: float = 1.0) -> dict:
-    sp = sig.scaled
-    return {p: (sig.height[p] < sp.height * factor) & (sig.speed[p] < sp.speed * factor) for p in FOOT_PARTS}
+    out = {}
+    for p in FOOT_PARTS:
+        h, v = part_thresholds(sig.scaled, p)
+        hh, vv = sig.height[p] / (h * factor), sig.speed[p] / (v * factor)
+        if sig.scaled.shape == "box":
+            out[p] = (hh < 1.0) & (vv < 1.0)
+        else:  # an ellipse: the lower the point, the faster it may move (rolling onto the floor)
+            out[p] = (np.maximum(hh, 0.0) ** 2 + vv ** 2) < 1.0
+    return out
 
 
 # ------------------------------------------------------------------ threshold method
@@ -384,25 +401,35 @@ def detect_threshold(motion, params: Params = DEFAULT_PARAMS, sig: Signals | Non
     return {p: masks[p] for p in FOOT_PARTS}
 
 
+CALIBRATION_FACTORS = (0.5, 0.63, 0.79, 1.0, 1.26, 1.59, 2.0)
+
+
 def _calibrate(sig: Signals, seeds: dict) -> Signals:
-    """Adapt the height and speed thresholds to the user's seed intervals (thesis: predict the
-    thresholds from examples): the 90th percentile of the seeded points' height and speed
-    inside their intervals, never below half nor above twice the defaults."""
-    hs, vs = [], []
+    """Adapt the thresholds to the user's seed intervals (the thesis' "predict the threshold
+    from examples"): try height and speed factors from CALIBRATION_FACTORS on all four
+    points' thresholds, detect the seeded points with them, and keep the pair whose result
+    is closest to the seeds (fewest missed + extra intervals, then the smallest mean bound
+    error, then the factors closest to 1).  The seeded parts themselves are returned as
+    given by :func:`detect_footplants`; the calibration only changes the other parts."""
     n = sig.height[FOOT_PARTS[0]].size
-    for p, ivs in seeds.items():
-        if p not in sig.height or not ivs:
-            continue
-        m = intervals_to_mask(ivs, n)
-        if m.sum() >= 3:
-            hs.append(sig.height[p][m])
-            vs.append(sig.speed[p][m])
-    if not hs:
+    seeded = {p: ivs for p, ivs in seeds.items() if p in sig.height and ivs}
+    if not seeded or n == 0:
         return sig
-    sp = sig.scaled
-    h = float(np.clip(np.percentile(np.concatenate(hs), 90) * 1.1, sp.height * 0.5, sp.height * 2.0))
-    v = float(np.clip(np.percentile(np.concatenate(vs), 90) * 1.1, sp.speed * 0.5, sp.speed * 2.0))
-    return replace(sig, scaled=replace(sp, height=h, speed=v))
+    labels = {"frames": n, "segment": [0, n - 1], **{p: seeded.get(p, []) for p in FOOT_PARTS}}
+    sp0 = sig.scaled
+    best = None
+    for kh in CALIBRATION_FACTORS:
+        for kv in CALIBRATION_FACTORS:
+            sp = replace(sp0, height=sp0.height * kh, heel_height=sp0.heel_height * kh,
+                         speed=sp0.speed * kv, heel_speed=sp0.heel_speed * kv)
+            s2 = replace(sig, scaled=sp)
+            marks = _marks(s2)
+            det = {p: mask_to_intervals(window_cleanup(marks[p], sp)) if p in seeded else [] for p in FOOT_PARTS}
+            r = compare(det, labels)
+            key = (r["missed"] + r["extra"], round(r["mean"], 3), abs(np.log(kh)) + abs(np.log(kv)))
+            if best is None or key < best[0]:
+                best = (key, s2)
+    return best[1]
 
 
 # ------------------------------------------------------------------ knee method
@@ -427,101 +454,134 @@ def knee_angles(motion) -> dict:
     return out
 
 
-def fft_lowpass(x: np.ndarray, fps: float, keep: float = 0.10, fmin: float = 0.3, fmax: float = 3.0):
-    """Low-pass a curve by keeping only the FFT components whose magnitude is at least
-    ``keep`` times the fundamental's (the strongest component between fmin and fmax Hz), and
-    none above 4 times the fundamental.  Returns (filtered, fundamental_hz, concentration)
-    where concentration is the fundamental's share of the non-DC spectral energy."""
+def gait_frequency(left: np.ndarray, right: np.ndarray, fps: float, fmin: float = 0.3, fmax: float = 3.0):
+    """The gait (stride) frequency in Hz from the two knee curves, and how clear it is.
+
+    One knee's flexion has two bumps per stride (loading response and swing), so its
+    strongest harmonic is often the second.  The right knee is the left one half a stride
+    later, so their difference keeps only the odd harmonics: its strongest component is the
+    stride frequency.  Returns (f0, concentration): the share of the difference's non-DC
+    energy within one bin of f0 (near 1 for a clean cyclic gait, small for anything else)."""
+    d = np.asarray(left, float) - np.asarray(right, float)
+    n = d.size
+    if n < 16:
+        raise KneeNotApplicable("the motion is too short for the knee method")
+    t = np.arange(n)
+    d = d - np.polyval(np.polyfit(t, d, 1), t)
+    mag = np.abs(np.fft.rfft(d * np.hanning(n)))
+    freqs = np.fft.rfftfreq(n, 1.0 / fps)
+    band = (freqs >= max(fmin, 1.5 * fps / n)) & (freqs <= fmax)
+    if not band.any():
+        raise KneeNotApplicable(f"the motion is too short to hold two strides at {fmin} Hz")
+    k0 = int(np.flatnonzero(band)[np.argmax(mag[band])])
+    e = mag[1:] ** 2
+    conc = float(np.sum(mag[max(1, k0 - 1):k0 + 2] ** 2) / e.sum()) if e.sum() > 0 else 0.0
+    return float(freqs[k0]), conc
+
+
+def fft_lowpass(x: np.ndarray, fps: float, f0: float, keep: float = 0.10, harmonics: int = 4) -> np.ndarray:
+    """Low-pass a curve with the FFT: keep the components whose magnitude is at least ``keep``
+    times the magnitude at the fundamental ``f0`` (Hz) and whose frequency is at most
+    ``harmonics`` * f0; drop the others (the thesis' 10 % rule).  The linear trend is removed
+    first and put back, so the periodic extension has no jump."""
     x = np.asarray(x, dtype=np.float64)
     n = x.size
-    if n < 8:
-        raise KneeNotApplicable("the motion is too short for the knee method")
-    # remove the linear trend so the periodic extension has no jump
     t = np.arange(n)
-    a, b = np.polyfit(t, x, 1)
-    trend = a * t + b
-    y = x - trend
-    spec = np.fft.rfft(y)
+    coef = np.polyfit(t, x, 1)
+    trend = np.polyval(coef, t)
+    spec = np.fft.rfft(x - trend)
     freqs = np.fft.rfftfreq(n, 1.0 / fps)
     mag = np.abs(spec)
-    band = (freqs >= fmin) & (freqs <= fmax)
-    if not band.any():
-        raise KneeNotApplicable(f"the motion is too short to hold a {fmin} Hz cycle")
-    k0 = int(np.flatnonzero(band)[np.argmax(mag[band])])
-    f0 = float(freqs[k0])
-    keepm = (mag >= keep * mag[k0]) & (freqs <= 4.0 * f0 + 1e-9)
+    k0 = int(np.argmin(np.abs(freqs - f0)))
+    ref = mag[max(1, k0 - 1):k0 + 2].max()
+    keepm = (mag >= keep * ref) & (freqs <= harmonics * f0 + 1e-9)
     keepm[0] = True
-    out = np.fft.irfft(np.where(keepm, spec, 0), n) + trend
-    energy = np.sum(mag[1:] ** 2)
-    conc = float(np.sum(mag[max(1, k0 - 1):k0 + 2] ** 2) / energy) if energy > 0 else 0.0
-    return out, f0, conc
+    return np.fft.irfft(np.where(keepm, spec, 0), n) + trend
 
 
 def _extrema(x: np.ndarray, size: int, kind: str) -> np.ndarray:
+    """Frames that are the extremum of a centred moving window of ``size`` frames (the
+    thesis' window test), one per plateau, not at the clip's ends."""
     f = ndimage.maximum_filter1d if kind == "max" else ndimage.minimum_filter1d
     ext = f(x, size=size, mode="nearest")
     idx = np.flatnonzero(x == ext)
     if idx.size == 0:
         return idx
-    # plateaus: keep one frame per run
-    keep = np.concatenate(([True], np.diff(idx) > 1))
-    return idx[keep]
+    idx = idx[np.concatenate(([True], np.diff(idx) > 1))]
+    return idx[(idx > 0) & (idx < x.size - 1)]
 
 
-def knee_swings(angle: np.ndarray, fps: float, keep: float = 0.10):
-    """Swing phases of one leg from its knee flexion: list of (rise_start, peak, end) frames,
-    where the peak is a significant maximum of the low-passed curve, rise_start the minimum
-    before it and end the extension minimum after it.  Returns (swings, f0, filtered)."""
-    filt, f0, conc = fft_lowpass(angle, fps, keep)
+def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
+    """Swing phases of one leg from its knee flexion.
+
+    The curve is low-passed (``fft_lowpass``); maxima are frames that are the largest in a
+    window of 0.9 stride (the swing flexion, not the smaller loading-response bump), minima
+    the smallest in a window of 0.3 stride.  Each maximum is paired with the minimum before
+    and after it; a pair is significant when its rise is at least half the mean rise and
+    at least 15 degrees.  Returns ([(min_before, peak, min_after), ...], filtered)."""
+    filt = fft_lowpass(angle, fps, f0, keep)
     period = fps / f0
-    win = max(3, int(round(0.5 * period)))
-    maxs = _extrema(filt, win, "max")
+    maxs = _extrema(filt, max(3, int(round(0.9 * period))), "max")
     mins = _extrema(filt, max(3, int(round(0.3 * period))), "min")
-    swings = []
+    n = filt.size
+    cand = []
     for pk in maxs:
-        before = mins[mins < pk]
-        after = mins[mins > pk]
-        lo_b = int(before[-1]) if before.size else 0
-        lo_a = int(after[0]) if after.size else angle.size - 1
-        swings.append((lo_b, int(pk), lo_a, float(filt[pk] - max(filt[lo_b], filt[lo_a]))))
-    if not swings:
-        return [], f0, filt
-    amps = np.array([s[3] for s in swings])
-    thr = 0.5 * float(np.mean(amps))
-    sig = [s[:3] for s in swings if s[3] >= max(thr, 10.0)]
-    return sig, f0, filt
+        before, after = mins[mins < pk], mins[mins > pk]
+        lo_b = int(before[-1]) if before.size else int(np.argmin(filt[:pk + 1]))
+        lo_a = int(after[0]) if after.size else pk + int(np.argmin(filt[pk:]))
+        rise = float(filt[pk] - min(filt[lo_b], filt[lo_a]))
+        cand.append((lo_b, int(pk), lo_a, rise))
+    if not cand:
+        return [], filt
+    mean_rise = float(np.mean([c[3] for c in cand]))
+    del n
+    return [c[:3] for c in cand if c[3] >= max(0.5 * mean_rise, 15.0)], filt
+
+
+def knee_air(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10, level: float = 0.5):
+    """(F,) bool: the frames where the knee says the foot is in the air -- around each
+    significant swing peak, while the low-passed flexion is above ``level`` of the way from
+    the neighbouring minima to the peak.  Also returns the number of swings."""
+    swings, filt = knee_swings(angle, fps, f0, keep)
+    air = np.zeros(filt.size, dtype=bool)
+    for a, pk, b in swings:
+        up = filt[a] + level * (filt[pk] - filt[a])
+        down = filt[b] + level * (filt[pk] - filt[b])
+        i0 = a + int(np.argmax(filt[a:pk + 1] >= up))
+        i1 = pk + int(np.argmax(filt[pk:b + 1] <= down))
+        if filt[b] > down or i1 <= pk:  # the curve never comes back down: to the clip's end
+            i1 = b
+        air[i0:i1 + 1] = True
+    return air, len(swings)
 
 
 def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
-                seeds: dict | None = None) -> dict:
-    """Knee-angle method (see module doc).  Raises KneeNotApplicable for non-cyclic motions."""
+                seeds: dict | None = None, min_concentration: float = 0.25) -> dict:
+    """Knee-angle method (thesis 4.1.2).  Raises KneeNotApplicable for non-cyclic motions.
+
+    The stride frequency comes from the two knees (``gait_frequency``); when it is not clear
+    (concentration under ``min_concentration``) or a knee shows fewer than two swings, the
+    method does not apply.  Each knee's swings (``knee_air``) mark the frames its foot cannot
+    be planted; the stance windows are the rest, and inside them the plant bounds come from
+    the height/speed marks.  So, unlike the threshold method alone, a foot near the floor in
+    mid-swing (a scuff, a shuffle) is never taken for a plant."""
     sig = signals(motion, params) if sig is None else sig
     if seeds:
         sig = _calibrate(sig, seeds)
-    n = motion.n_frames
     angles = knee_angles(motion)
-    relaxed = _marks(sig, params.relax)
+    f0, conc = gait_frequency(angles["left"], angles["right"], motion.fps)
+    if conc < min_concentration:
+        raise KneeNotApplicable(f"no clear stride frequency (the strongest, {f0:.2f} Hz, holds only "
+                                f"{100 * conc:.0f} % of the knees' energy): not a cyclic gait")
+    marks = _marks(sig)
     out = {}
     for side in ("left", "right"):
-        swings, f0, filt = knee_swings(angles[side], motion.fps, params.fft_keep)
-        if len(swings) < 2:
-            raise KneeNotApplicable(f"fewer than two swings of the {side} knee were found: not a cyclic gait")
-        lo = float(np.percentile(filt, 5))
-        # the foot is in the air from toe-off (knee flexion rising past half of the swing's
-        # amplitude above its stance level) to the extension minimum after the peak
-        air = np.zeros(n, dtype=bool)
-        for a, pk, b in swings:
-            level = filt[a] + 0.5 * (filt[pk] - filt[a])
-            seg = filt[a:pk + 1]
-            up = a + int(np.argmax(seg >= level))
-            down_seg = filt[pk:b + 1]
-            level_b = max(lo, filt[b]) + 0.25 * (filt[pk] - filt[b])
-            down = pk + int(np.argmax(down_seg <= level_b))
-            air[up:down + 1] = True
+        air, nsw = knee_air(angles[side], motion.fps, f0, params.fft_keep)
+        if nsw < 2:
+            raise KneeNotApplicable(f"fewer than two swings of the {side} knee: not a cyclic gait")
         for what in ("heel", "toe"):
             p = f"{side}_{what}"
-            m = relaxed[p] & ~air
-            out[p] = window_cleanup(m, sig.scaled)
+            out[p] = window_cleanup(marks[p] & ~air, sig.scaled)
     return _gait_cleanup(out, sig)
 
 
