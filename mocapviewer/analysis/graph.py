@@ -289,23 +289,24 @@ def _halo(r0, r1, n):
     return lo, hi, r0 - lo, hi - r1  # range, pad before/after present
 
 
-def block_candidates(feat: Features, r0: int, r1: int, c0: int, c1: int, threshold: float,
-                     min_gap: int, stance: np.ndarray | None = None, also_transpose: bool = False):
-    """Candidates (rows i, cols j, distance) whose row lies in [r0, r1) and column in [c0, c1).
-
-    Computes the block with a one-row/column halo so that minima on block edges are exact.
-    With ``also_transpose`` the mirrored candidates (j, i) are returned too (for symmetric
-    off-diagonal blocks)."""
+def _block_with_halo(feat: Features, r0: int, r1: int, c0: int, c1: int):
+    """The distances of rows [r0, r1) x columns [c0, c1) with a one-cell halo (inf outside the
+    matrix) and the motion ids of the halo'd rows/columns (-1 outside)."""
     n = feat.n
     lo_r, hi_r = max(0, r0 - 1), min(n, r1 + 1)
     lo_c, hi_c = max(0, c0 - 1), min(n, c1 + 1)
     D = block_distance(feat, slice(lo_r, hi_r), feat, slice(lo_c, hi_c))
+    pr, pc = 1 - (r0 - lo_r), 1 - (c0 - lo_c)
     Dx = np.full((r1 - r0 + 2, c1 - c0 + 2), np.inf, np.float32)
-    Dx[1 - (r0 - lo_r):1 - (r0 - lo_r) + D.shape[0], 1 - (c0 - lo_c):1 - (c0 - lo_c) + D.shape[1]] = D
+    Dx[pr:pr + D.shape[0], pc:pc + D.shape[1]] = D
     mrow = np.full(r1 - r0 + 2, -1)
     mcol = np.full(c1 - c0 + 2, -1)
-    mrow[1 - (r0 - lo_r):1 - (r0 - lo_r) + (hi_r - lo_r)] = feat.motion[lo_r:hi_r]
-    mcol[1 - (c0 - lo_c):1 - (c0 - lo_c) + (hi_c - lo_c)] = feat.motion[lo_c:hi_c]
+    mrow[pr:pr + (hi_r - lo_r)] = feat.motion[lo_r:hi_r]
+    mcol[pc:pc + (hi_c - lo_c)] = feat.motion[lo_c:hi_c]
+    return Dx, mrow, mcol
+
+
+def _candidates_in(feat, Dx, mrow, mcol, r0, c0, threshold, min_gap, stance, also_transpose):
     C = Dx[1:-1, 1:-1]
     mask = C < threshold
     if not mask.any():
@@ -322,6 +323,51 @@ def block_candidates(feat: Features, r0: int, r1: int, c0: int, c1: int, thresho
     if also_transpose:
         gi, gj, d = np.concatenate([gi, gj]), np.concatenate([gj, gi]), np.concatenate([d, d])
     return gi, gj, d
+
+
+def block_candidates(feat: Features, r0: int, r1: int, c0: int, c1: int, threshold: float,
+                     min_gap: int, stance: np.ndarray | None = None, also_transpose: bool = False):
+    """Candidates (rows i, cols j, distance) whose row lies in [r0, r1) and column in [c0, c1).
+
+    Computes the block with a one-row/column halo so that minima on block edges are exact.
+    With ``also_transpose`` the mirrored candidates (j, i) are returned too (for symmetric
+    off-diagonal blocks)."""
+    Dx, mrow, mcol = _block_with_halo(feat, r0, r1, c0, c1)
+    return _candidates_in(feat, Dx, mrow, mcol, r0, c0, threshold, min_gap, stance, also_transpose)
+
+
+def block_summary(feat: Features, r0: int, r1: int, c0: int, c1: int, threshold: float = DEFAULT_THRESHOLD,
+                  min_gap: int | None = None) -> list[dict]:
+    """Per pair of motions met in one block: the smallest distance and where it is (frames),
+    and the number of transition candidates (local minima below ``threshold``).  The unit of
+    work of the distributed all-pairs computation (``mocapviewer batch --task graph-distances``)."""
+    min_gap = feat.window if min_gap is None else min_gap
+    Dx, mrow, mcol = _block_with_halo(feat, r0, r1, c0, c1)
+    gi, gj, _ = _candidates_in(feat, Dx, mrow, mcol, r0, c0, threshold, min_gap, None, False)
+    up = gi < gj  # count each unordered pair once (diagonal blocks hold both orders)
+    gi, gj = gi[up], gj[up]
+    C = np.array(Dx[1:-1, 1:-1])
+    mr, mc = feat.motion[r0:r1], feat.motion[c0:c1]
+    fr, fc = feat.frame[r0:r1], feat.frame[c0:c1]
+    out = []
+    ur = np.unique(mr)
+    uc = np.unique(mc)
+    for a in ur:  # loop over motions met in the block, not frames
+        ra = np.flatnonzero(mr == a)
+        for b in uc:
+            cb = np.flatnonzero(mc == b)
+            sub = C[ra[0]:ra[-1] + 1, cb[0]:cb[-1] + 1]
+            if a == b:
+                sub = np.where(np.abs(fr[ra][:, None] - fc[cb][None, :]) > min_gap, sub, np.inf)
+            ncand = int(np.sum((feat.motion[gi] == a) & (feat.motion[gj] == b)))
+            if not np.isfinite(sub).any():
+                out.append({"a": int(a), "b": int(b), "min": math.inf, "fa": -1, "fb": -1, "candidates": ncand})
+                continue
+            k = int(np.argmin(sub))
+            i, j = divmod(k, sub.shape[1])
+            out.append({"a": int(a), "b": int(b), "min": float(sub[i, j]), "fa": int(fr[ra[0] + i]),
+                        "fb": int(fc[cb[0] + j]), "candidates": ncand})
+    return out
 
 
 def find_candidates(feat: Features, threshold: float = DEFAULT_THRESHOLD, block: int = DEFAULT_BLOCK,
