@@ -1,0 +1,338 @@
+"""GUI tests: the real viewer driven like a person with the ImGui Test Engine under Xvfb.
+
+Each test starts the app (imgui-bundle runner + moderngl on llvmpipe), runs a test function
+that clicks, drags, types and presses keys, and asserts on the store and the camera.
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from conftest import ASSETS
+
+pytest.importorskip("imgui_bundle")
+
+A07 = str(ASSETS / "07.asf")
+M1 = str(ASSETS / "07_01.amc")
+M2 = str(ASSETS / "07_02.amc")
+
+
+@pytest.fixture
+def user_dirs(tmp_path, monkeypatch):
+    """Config and runtime folders of a fresh user (never the working directory)."""
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    return cfg, run
+
+
+def run_app(app, test_fn):
+    from imgui_bundle.immapp import testing
+    testing.run(test_function=test_fn, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+
+
+def type_command(ctx, line):
+    from imgui_bundle import imgui
+    ctx.item_click("//Console/##console_input")
+    ctx.key_chars(line)
+    ctx.key_press(imgui.Key.enter)
+    ctx.yield_(2)
+
+
+def bone_screen_point(app, name, joint="lfemur"):
+    """Window pixel of the middle of a bone of a character at its current frame."""
+    e = app.store.motions[name]
+    arr = app.cache.get(e.motion)
+    f = app.store.frame_of(name)
+    j = e.motion.skeleton.index(joint)
+    mid = (arr.starts[f, j] + arr.positions[f, j]) / 2 + app.world_offset(e)
+    px, ok = app.project(mid[None])
+    assert ok[0]
+    return float(px[0, 0]), float(px[0, 1])
+
+
+def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        store = app.store
+        assert list(store.motions) == ["07_01.amc"]
+        # open a second motion by typing the command into the console
+        type_command(ctx, f"load {A07} {M2}")
+        assert list(store.motions) == ["07_01.amc", "07_02.amc"]
+        assert store.selected == "07_02.amc"
+        # play, then pause
+        ctx.item_click("//Transport/Play")
+        ctx.yield_(15)
+        assert store.transport["playing"]
+        t_play = store.transport["time"]
+        assert t_play > 0
+        ctx.item_click("//Transport/Pause")
+        assert not store.transport["playing"]
+        t_paused = store.transport["time"]
+        ctx.yield_(5)
+        assert store.transport["time"] == t_paused
+        # scrub with the slider: a real mouse drag, then a typed value
+        ctx.item_click("//Transport/|<")
+        assert store.transport["time"] == 0
+        ctx.item_drag_with_delta("//Transport/frame", (300, 0))
+        f_drag = app.frame_of("07_02.amc")
+        assert 0 < f_drag < 415
+        ctx.item_input_value("//Transport/frame", 100)
+        assert app.frame_of("07_02.amc") == 100
+        # step with the keys (the mouse over the 3D view, nothing focused)
+        ctx.mouse_move_to_pos((app.view_rect[0] + 40, app.view_rect[1] + 40))
+        ctx.mouse_click(0)
+        ctx.key_press(imgui.Key.right_arrow)
+        ctx.key_press(imgui.Key.right_arrow)
+        ctx.key_press(imgui.Key.right_arrow)
+        assert app.frame_of("07_02.amc") == 103
+        ctx.key_press(imgui.Key.left_arrow)
+        assert app.frame_of("07_02.amc") == 102
+        ctx.key_press(imgui.Key.end)
+        assert app.frame_of("07_02.amc") == 414
+        ctx.key_press(imgui.Key.home)
+        assert app.frame_of("07_02.amc") == 0
+        ctx.key_press(imgui.Key.space)
+        ctx.yield_(3)
+        assert store.transport["playing"]
+        ctx.key_press(imgui.Key.space)
+        assert not store.transport["playing"]
+        # a typed command changes the store; a bad one is red and changes nothing
+        type_command(ctx, "frame 42")
+        assert app.frame_of("07_02.amc") == 42
+        type_command(ctx, "offset 07_01.amc 1.5 -0.5")
+        assert store.motions["07_01.amc"].display["offset"] == [1.5, 0.0, -0.5]
+        before = list(store.motions)
+        type_command(ctx, "close no_such.amc")
+        assert list(store.motions) == before
+        assert app.console.lines[-1][1] == "err" or any(k == "err" for _, k in app.console.lines[-3:])
+        type_command(ctx, "undo")
+        assert store.motions["07_01.amc"].display["offset"] == [0.0, 0.0, 0.0]
+        # tab completion of a command name, then of a motion name; history with the up arrow
+        ctx.item_click("//Console/##console_input")
+        ctx.key_chars("sel")
+        ctx.key_press(imgui.Key.tab)
+        ctx.yield_(1)
+        seen["completed"] = app.console.input
+        ctx.key_chars("07_0")
+        ctx.key_press(imgui.Key.tab)  # ambiguous: lists the candidates
+        ctx.key_chars("1")
+        ctx.key_press(imgui.Key.tab)
+        ctx.yield_(1)
+        seen["completed2"] = app.console.input
+        ctx.key_press(imgui.Key.enter)
+        ctx.yield_(2)
+        assert store.selected == "07_01.amc"
+        ctx.item_click("//Console/##console_input")
+        ctx.key_press(imgui.Key.up_arrow)
+        ctx.yield_(1)
+        seen["history"] = app.console.input
+        ctx.key_press(imgui.Key.escape)
+
+    run_app(app, test)
+    assert seen["completed"] == "select "
+    assert seen["completed2"] == "select 07_01.amc "
+    assert seen["history"].strip() == "select 07_01.amc"
+    from mocapviewer.app import config
+    hist = config.load_history()
+    assert "frame 42" in hist and hist[-1] == "select 07_01.amc"  # kept for the next run
+    assert (user_dirs[0] / "mocapviewer" / "mocapviewer.ini").exists()
+
+
+def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    bad = tmp_path / "broken.asf"
+    bad.write_text(":version 1.10\n:name x\n:units\n  mass 1\n:root\n  order TX TY\n:bonedata\n begin\n id\n")
+    app = App([(A07, M1), (A07, M2)], remote=False)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        store = app.store
+        type_command(ctx, "offset 07_02.amc 1.2 0")
+        type_command(ctx, "select 07_01.amc")
+        # front view, frame all, then double-click the second character
+        ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
+        ctx.mouse_click(0)
+        ctx.key_press(imgui.Key._1)
+        ctx.key_press(imgui.Key.a)
+        ctx.yield_(2)
+        assert app.camera.yaw == 0.0
+        x, y = bone_screen_point(app, "07_02.amc")
+        ctx.mouse_move_to_pos((x, y))
+        ctx.mouse_double_click(0)
+        ctx.yield_(2)
+        seen["picked"] = store.selected
+        x, y = bone_screen_point(app, "07_01.amc", "rfemur")
+        ctx.mouse_move_to_pos((x, y))
+        ctx.mouse_double_click(0)
+        ctx.yield_(2)
+        seen["picked2"] = store.selected
+        # orbit with a left drag over empty ground: the camera turns, nothing is selected
+        yaw0, pitch0 = app.camera.yaw, app.camera.pitch
+        vx, vy, vw, vh = app.view_rect
+        ctx.mouse_move_to_pos((vx + vw * 0.85, vy + vh * 0.8))
+        ctx.mouse_drag_with_delta((120, -40))
+        ctx.yield_(2)
+        seen["orbit"] = (yaw0, app.camera.yaw, pitch0, app.camera.pitch)
+        assert store.selected == "07_01.amc"
+        # wheel zoom
+        d0 = app.camera.distance
+        ctx.mouse_wheel_y(2)
+        ctx.yield_(2)
+        seen["zoom"] = (d0, app.camera.distance)
+        # open a DOF curve window and drag in its plot: the clock follows the mouse
+        ctx.item_click("//Motions/DOF curves")
+        ctx.yield_(3)
+        win = ctx.get_window_by_ref("//###curves1")
+        cx, cy = win.pos.x + win.size.x * 0.3, win.pos.y + win.size.y * 0.65
+        f0 = app.frame_of("07_01.amc")
+        ctx.mouse_move_to_pos((cx, cy))
+        ctx.mouse_down(0)
+        ctx.yield_(2)
+        f_press = app.frame_of("07_01.amc")
+        ctx.mouse_move_to_pos((cx + 150, cy))
+        ctx.yield_(2)
+        f_drag = app.frame_of("07_01.amc")
+        ctx.mouse_up(0)
+        seen["curve"] = (f0, f_press, f_drag)
+        # a second curve window may be open at the same time
+        ctx.item_click("//Motions/DOF curves")
+        ctx.yield_(2)
+        seen["n_curves"] = len(app.curves)
+        # load a broken file: an error popup, everything else untouched
+        motions = {n: e.motion for n, e in store.motions.items()}
+        type_command(ctx, f"load {bad} {M1}")
+        ctx.yield_(3)
+        seen["popup"] = ctx.item_exists("//Load error/OK")
+        assert {n: e.motion for n, e in store.motions.items()} == motions
+        ctx.item_click("//Load error/OK")
+        ctx.yield_(2)
+        seen["popup_after"] = ctx.item_exists("//Load error/OK")
+        # close a motion from its panel row
+        ctx.item_click("//Motions/**/07_02.amc/x")
+        ctx.yield_(2)
+        seen["after_close"] = list(store.motions)
+
+    run_app(app, test)
+    assert seen["picked"] == "07_02.amc"
+    assert seen["picked2"] == "07_01.amc"
+    yaw0, yaw1, p0, p1 = seen["orbit"]
+    assert abs(((yaw1 - yaw0 + 180) % 360) - 180) > 10 and p1 != p0
+    assert seen["zoom"][1] < seen["zoom"][0]
+    f0, f_press, f_drag = seen["curve"]
+    assert f_press != f0 or f_drag != f0
+    assert f_drag > f_press  # dragging to the right moves later in time
+    assert seen["n_curves"] == 2
+    assert seen["popup"] and not seen["popup_after"]
+    assert app.load_error is None
+    errs = [t for t, k in app.console.lines if k == "err"]
+    assert any("broken.asf" in t or "asf" in t.lower() for t in errs)
+    assert seen["after_close"] == ["07_01.amc"]
+
+
+def test_gui_plugins_never_crash_the_app(xdisplay, user_dirs):
+    from mocapviewer.app import plugins
+    from mocapviewer.app.viewer import App
+    calls = {"panel": 0, "overlay": 0, "tool": [], "bad": 0}
+
+    @plugins.panel("Test panel", menu="Analysis", default_open=True)
+    def good_panel(app):
+        from imgui_bundle import imgui
+        calls["panel"] += 1
+        if imgui.button("run frame 10"):
+            app.run("frame 10")
+
+    @plugins.panel("Broken panel", default_open=True)
+    def broken_panel(app):
+        calls["bad"] += 1
+        raise ValueError("boom in draw")
+
+    pts = np.array([[0, 0.01, 0], [1, 0.01, 0], [1, 0.01, 1]], dtype=np.float32)
+
+    @plugins.overlay
+    def good_overlay(app):
+        calls["overlay"] += 1
+        return [{"kind": "lines", "points": pts, "color": (1, 1, 0, 1), "width": 3},
+                {"kind": "points", "points": pts, "color": (1, 0, 0, 1), "size": 8}]
+
+    @plugins.overlay
+    def broken_overlay(app):
+        raise RuntimeError("overlay boom")
+
+    @plugins.scene_tool
+    def tool(app, ev):
+        calls["tool"].append((ev.kind, ev.ground_point is not None, ev.shift))
+        return ev.shift  # consume shift-drags only
+
+    app = App([(A07, M1)], remote=False)
+
+    def test(ctx):
+        ctx.yield_(5)
+        ctx.item_click("//Test panel/run frame 10")
+        assert app.frame_of("07_01.amc") == 10
+        vx, vy, vw, vh = app.view_rect
+        yaw0 = app.camera.yaw
+        from imgui_bundle import imgui
+        ctx.mouse_move_to_pos((vx + vw * 0.5, vy + vh * 0.85))
+        ctx.key_down(imgui.Key.left_shift)
+        ctx.mouse_drag_with_delta((60, 0))
+        ctx.key_up(imgui.Key.left_shift)
+        calls["yaw_after_tool"] = (yaw0, app.camera.yaw)
+        ctx.yield_(3)
+
+    try:
+        run_app(app, test)
+    finally:
+        for t in ("Test panel", "Broken panel"):
+            plugins.PANELS.pop(t, None)
+        for fn in (good_overlay, broken_overlay):
+            plugins.OVERLAYS.remove(fn)
+        plugins.SCENE_TOOLS.remove(tool)
+    assert calls["panel"] > 3 and calls["overlay"] > 3
+    assert calls["bad"] == 1  # failed once, then shows its error instead of running again
+    errs = "\n".join(t for t, k in app.console.lines if k == "err")
+    assert "boom in draw" in errs and "overlay boom" in errs
+    kinds = [k for k, _, _ in calls["tool"]]
+    assert "press" in kinds and "drag" in kinds and "release" in kinds
+    assert all(g for _, g, _ in calls["tool"] if _ is not None)
+    y0, y1 = calls["yaw_after_tool"]
+    assert y0 == y1  # the tool consumed the shift-drag; the camera did not orbit
+
+
+def test_gui_remote_send(xdisplay, user_dirs):
+    from mocapviewer import remote
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=True)
+    res = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        th = threading.Thread(target=lambda: res.update(ok=remote.send("frame 77"), bad=remote.send("frame 99999"),
+                                                        refused=remote.send("frame 5", token="wrong")))
+        th.start()
+        for _ in range(400):
+            if not th.is_alive():
+                break
+            ctx.yield_()
+        th.join(5)
+        res["frame"] = app.frame_of("07_01.amc")
+
+    run_app(app, test)
+    assert res["ok"]["ok"] and res["ok"]["result"]["frame"] == 77
+    assert not res["bad"]["ok"] and "outside" in res["bad"]["error"]
+    assert not res["refused"]["ok"] and "refused" in res["refused"]["error"]
+    assert res["frame"] == 77
+    assert any("> frame 77" in t for t, _ in app.console.lines)  # echoed in the console
+    assert not remote.endpoint_file().exists()  # removed when the viewer closed
