@@ -71,6 +71,8 @@ class Params:
     heel_height: float = 0.015     # heel: max height above its contact level (m)
     heel_speed: float = 0.50       # heel: max speed (m/s)
     shape: str = "box"             # "box": height < h and speed < v; "ellipse": (h/H)^2 + (v/V)^2 < 1
+    relative: float = 0.10         # also planted: low and slower than this * the other foot
+    relative_cap: float = 1.3      # ... but never faster than this * the speed threshold
     max_level_offset: float = 0.06  # a point's contact level is at most this above the ground (m)
     smooth: float = 1.0            # gaussian sigma (frames at 120 Hz) applied to the positions
     window: int = 30               # clean-up window (frames at 120 Hz)
@@ -82,7 +84,9 @@ class Params:
     def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
         k = fps / 120.0
-        return _Scaled(self.height * s, self.speed * s, self.heel_height * s, self.heel_speed * s, self.shape,
+        sv = np.sqrt(s)  # speeds scale like sqrt(size) (dynamic similarity: Froude number)
+        return _Scaled(self.height * s, self.speed * sv, self.heel_height * s, self.heel_speed * sv, self.shape,
+                       self.relative, self.relative_cap,
                        self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
                        max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))))
@@ -95,6 +99,8 @@ class _Scaled:
     heel_height: float
     heel_speed: float
     shape: str
+    relative: float
+    relative_cap: float
     max_level_offset: float
     smooth: float
     window: int
@@ -348,14 +354,25 @@ def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
 
 
 def _marks(sig: Signals, factor: float = 1.0) -> dict:
+    """Per point, the frames under its height and speed thresholds.  The thesis' relative
+    speed test extends the speed limit: a point that is low and slower than ``relative``
+    times the other foot's slower point is also marked, up to ``relative_cap`` times the
+    speed threshold (a planted foot slides a little in fast motions and on retargeted
+    skeletons while the other foot swings at metres per second)."""
+    sp = sig.scaled
     out = {}
     for p in FOOT_PARTS:
-        h, v = part_thresholds(sig.scaled, p)
+        h, v = part_thresholds(sp, p)
+        other = "right" if p.startswith("left") else "left"
+        vo = np.minimum(sig.speed[f"{other}_heel"], sig.speed[f"{other}_toe"])
         hh, vv = sig.height[p] / (h * factor), sig.speed[p] / (v * factor)
-        if sig.scaled.shape == "box":
-            out[p] = (hh < 1.0) & (vv < 1.0)
+        if sp.shape == "box":
+            m = (hh < 1.0) & (vv < 1.0)
         else:  # an ellipse: the lower the point, the faster it may move (rolling onto the floor)
-            out[p] = (np.maximum(hh, 0.0) ** 2 + vv ** 2) < 1.0
+            m = (np.maximum(hh, 0.0) ** 2 + vv ** 2) < 1.0
+        if sp.relative > 0:
+            m |= (hh < 1.0) & (vv < sp.relative_cap) & (sig.speed[p] < sp.relative * vo)
+        out[p] = m
     return out
 
 
