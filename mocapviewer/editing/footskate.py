@@ -1,0 +1,401 @@
+"""Footskate clean-up (Kovar, Schreiner, Gleicher, "Footskate cleanup for motion capture
+editing", SCA 2002; thesis section 4.3).
+
+Input: a motion and its foot-plant intervals ``{"left_heel": [[s, e], ...], "left_toe",
+"right_heel", "right_toe"}`` (0-based, inclusive; from detection or the user).  The heel and
+toe points are those of :func:`mocapviewer.analysis.footplants.foot_points` (the heel a point
+rigid in the foot under the ankle, the toe the end of the foot bone).
+
+1. Targets: one per plant, the average of the point's positions over the plant.  Heel first:
+   a toe plant that overlaps a heel plant of the same foot gets its target moved along the
+   heel-toe line to the foot's heel-toe distance, so both can hold at once.
+2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
+   smallest rotation turning the foot's heel-toe line onto the targets' one; this adjustment
+   is blended in and out around those frames.  It gives the ankle target (heel target minus
+   the rotated heel offset, or for a toe-only plant the toe target minus the toe offset).
+3. Root placement: the smallest root translation putting each constrained hip within reach
+   of its ankle target (intersection of the reach spheres; the gap's middle when they do
+   not meet).  Reach = the straight leg, but never less extended than the input already is
+   or ``margin`` of the straight leg.  The translation is smoothed (gaussian) a few times,
+   each time re-projected, and a last projection guarantees reach.
+4. Each constrained leg is solved analytically (:mod:`mocapviewer.editing.ik`): knee by the
+   law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
+   target (2-dof CMU foot: exactly; the ankle target absorbs the twist that a 2-dof foot
+   cannot make, a few fixed-point steps).  Bones stretch by at most ``max_stretch`` only when
+   the skeleton has ``l`` dofs on the thigh and shin, which the AMC stores; CMU skeletons
+   have none, so there is no stretch and nothing is lost when saving (the needed stretch is
+   reported instead).
+5. The joint-angle adjustments (femur as a quaternion, knee and foot angles as channel
+   deltas) and the root translation are blended in and out over ``blend`` seconds around
+   each plant (smoothstep), so nothing pops.
+
+The result is written back with ``channels_from_local_rotations`` (continuous branches).
+Everything is vectorised over frames; Python loops run over the legs, the plants and the
+few solver iterations.  On a motion whose planted points already stay on their targets
+(a clean walk) the result equals the input to rounding.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from ..core.kinematics import channels_from_local_rotations
+from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
+from .ik import IKError, leg_chains, solve_foot, solve_leg, swing, unit, reach
+
+PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
+DEFAULT_STRETCH = 0.03
+DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
+DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
+DEFAULT_MARGIN = 0.985   # the leg may be this extended (share of the straight leg) at least
+ITERATIONS = 10
+
+
+class FootskateError(ValueError):
+    pass
+
+
+@dataclass
+class CleanupResult:
+    motion: object
+    report: dict = field(default_factory=dict)
+    root_offset: np.ndarray | None = None  # (F, 3) file units
+
+
+# --------------------------------------------------------------------------- helpers
+def plants_mask(intervals, n: int) -> np.ndarray:
+    d = np.zeros(n + 1, dtype=np.int64)
+    for iv in intervals or []:
+        s, e = max(0, int(iv[0])), min(n - 1, int(iv[1]))
+        if e >= s:
+            d[s] += 1
+            d[e + 1] -= 1
+    return np.cumsum(d[:-1]) > 0
+
+
+def _clean_intervals(intervals, n):
+    out = []
+    for iv in intervals or []:
+        s, e = max(0, int(iv[0])), min(n - 1, int(iv[1]))
+        if e >= s:
+            out.append((s, e))
+    return out
+
+
+def _interval_means(x: np.ndarray, ivs) -> list:
+    c = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
+    return [(c[e + 1] - c[s]) / (e - s + 1) for s, e in ivs]
+
+
+def _smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def blend_weights(mask: np.ndarray, width: int):
+    """For every frame: (index of the previous constrained frame, its weight, index of the
+    next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away."""
+    n = mask.size
+    idx = np.arange(n)
+    prev = np.maximum.accumulate(np.where(mask, idx, -1))
+    nxt = np.minimum.accumulate(np.where(mask, idx, n)[::-1])[::-1]
+    wp = np.where(prev >= 0, _smoothstep(1.0 - (idx - prev) / (width + 1.0)), 0.0)
+    wn = np.where(nxt < n, _smoothstep(1.0 - (nxt - idx) / (width + 1.0)), 0.0)
+    tot = wp + wn
+    over = tot > 1.0
+    wp = np.where(over, wp / np.maximum(tot, 1e-300), wp)
+    wn = np.where(over, wn / np.maximum(tot, 1e-300), wn)
+    wp = np.where(mask, 1.0, wp)
+    wn = np.where(mask, 0.0, wn)
+    return np.clip(prev, 0, n - 1), wp, np.clip(nxt, 0, n - 1), wn
+
+
+def blend_values(values: np.ndarray, mask: np.ndarray, width: int, identity=None) -> np.ndarray:
+    """Values known where ``mask`` (F, ...) eased to ``identity`` (default 0) away from it."""
+    ip, wp, inx, wn = blend_weights(mask, width)
+    sh = (-1,) + (1,) * (values.ndim - 1)
+    wp, wn = wp.reshape(sh), wn.reshape(sh)
+    ident = np.zeros(values.shape[1:]) if identity is None else np.asarray(identity, float)
+    return values[ip] * wp + values[inx] * wn + ident * (1.0 - wp - wn)
+
+
+def blend_quats(q: np.ndarray, mask: np.ndarray, width: int) -> np.ndarray:
+    """Delta quaternions (F, 4) known where ``mask`` eased to the identity away from it."""
+    q = hemisphere_align(q, np.array([0.0, 0.0, 0.0, 1.0]))
+    out = blend_values(q, mask, width, identity=[0.0, 0.0, 0.0, 1.0])
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+
+
+def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
+    """(F, 3) the smallest vector d with |d - c_i| <= r_i for the active constraints (1 or 2
+    per frame); when two balls do not meet, the point splitting their gap in proportion to
+    the radii.  Inactive frames give 0."""
+    def proj(c, r):
+        n = np.linalg.norm(c, axis=1)
+        return c * np.maximum(0.0, 1.0 - r / np.maximum(n, 1e-300))[:, None]
+
+    def inside(p, c, r):
+        return np.linalg.norm(p - c, axis=1) <= r + tol * (1.0 + r)
+
+    p1, p2 = proj(c1, r1), proj(c2, r2)
+    out = np.zeros_like(c1)
+    only1, only2, both = a1 & ~a2, a2 & ~a1, a1 & a2
+    out[only1] = p1[only1]
+    out[only2] = p2[only2]
+    if both.any():
+        b = np.flatnonzero(both)
+        C1, C2, R1, R2, P1, P2 = c1[b], c2[b], r1[b], r2[b], p1[b], p2[b]
+        ok1, ok2 = inside(P1, C2, R2), inside(P2, C1, R1)
+        n1, n2 = np.linalg.norm(P1, axis=1), np.linalg.norm(P2, axis=1)
+        res = np.where((ok1 & (~ok2 | (n1 <= n2)))[:, None], P1, P2)
+        circ = ~ok1 & ~ok2
+        if circ.any():
+            k = np.flatnonzero(circ)
+            A, B, RA, RB = C1[k], C2[k], R1[k], R2[k]
+            dv = B - A
+            dl = np.maximum(np.linalg.norm(dv, axis=1), 1e-300)
+            n = dv / dl[:, None]
+            gap = dl >= RA + RB
+            a = (dl * dl + RA * RA - RB * RB) / (2.0 * dl)
+            h = np.sqrt(np.maximum(RA * RA - a * a, 0.0))
+            m = A + a[:, None] * n
+            w = -m - np.sum(-m * n, axis=1)[:, None] * n
+            wl = np.linalg.norm(w, axis=1)
+            perp = np.cross(n, np.array([0.0, 1.0, 0.0]))
+            perp = np.where((np.linalg.norm(perp, axis=1) > 1e-9)[:, None], perp,
+                            np.cross(n, np.array([1.0, 0.0, 0.0])))
+            w = np.where((wl > 1e-12)[:, None], w, perp)
+            on_circle = m + h[:, None] * unit(w)
+            mid = A + n * (dl * RA / np.maximum(RA + RB, 1e-300))[:, None]
+            res[k] = np.where(gap[:, None], mid, on_circle)
+        out[b] = res
+    return out
+
+
+def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
+    """Horizontal slide of a point within each interval: the largest horizontal distance
+    between two of its positions (metres when given ``metres_per_unit``)."""
+    out = []
+    for s, e in intervals:
+        xz = points[s:e + 1][:, [0, 2]]
+        if len(xz) < 2:
+            out.append(0.0)
+            continue
+        dd = np.linalg.norm(xz[:, None] - xz[None], axis=-1)
+        out.append(float(dd.max() * metres_per_unit))
+    return out
+
+
+def foot_slides(motion, plants: dict) -> dict:
+    """{part: [slide in metres per plant]} of a motion (foot points of footplants.foot_points)."""
+    from ..analysis.footplants import foot_points
+    pts = foot_points(motion)
+    n = motion.n_frames
+    mpu = motion.skeleton.metres_per_unit
+    return {p: slide(pts[p], _clean_intervals(plants.get(p, []), n), mpu) for p in PARTS}
+
+
+# --------------------------------------------------------------------------- the clean-up
+def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
+                      blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
+                      margin: float = DEFAULT_MARGIN) -> CleanupResult:
+    """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
+    motion (same skeleton, same frames) and a report."""
+    if not 0.0 <= max_stretch <= 0.2:
+        raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
+    skel = motion.skeleton
+    F = motion.n_frames
+    try:
+        chains = leg_chains(motion)
+    except IKError as exc:
+        raise FootskateError(str(exc)) from None
+    fk = motion.fk()
+    P, G, S = fk.positions, fk.rotations, fk.starts
+    ch_in = motion.channels
+    fps = motion.fps
+    W = max(1, int(round(blend * fps)))
+    sigma = max(0.0, smooth * fps)
+    tol = 1e-9 * max(skel.size(), 1e-9)
+    has_l = {c.side: ("l" in skel.joints[c.femur].dofs and "l" in skel.joints[c.tibia].dofs) for c in chains}
+    legs = []
+    for c in chains:
+        foot_rot = c.foot if c.foot is not None else c.tibia
+        Gf = G[:, foot_rot]
+        A = P[:, c.tibia]
+        heel = A + Gf @ c.heel_offset
+        toe = A + Gf @ c.toe_offset
+        hiv = _clean_intervals(plants.get(f"{c.side}_heel", []), F)
+        tiv = _clean_intervals(plants.get(f"{c.side}_toe", []), F)
+        mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
+        Th = np.full((F, 3), np.nan)
+        Tt = np.full((F, 3), np.nan)
+        h_means = _interval_means(heel, hiv)
+        for (s, e), m in zip(hiv, h_means):
+            Th[s:e + 1] = m
+        ht = np.linalg.norm(c.toe_offset - c.heel_offset)
+        for (s, e), m in zip(tiv, _interval_means(toe, tiv)):
+            # heel first: move the toe target to the foot's heel-toe distance of an
+            # overlapping heel plant's target (the one overlapping most)
+            best, ov = None, 0
+            for (hs, he), hm in zip(hiv, h_means):
+                o = min(e, he) - max(s, hs) + 1
+                if o > ov:
+                    best, ov = hm, o
+            if best is not None:
+                m = best + ht * unit((m - best)[None])[0]
+            Tt[s:e + 1] = m
+        both = mh & mt
+        # the wanted foot orientation: heel-toe line onto the targets' line, blended
+        qd = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
+        if both.any():
+            b = np.flatnonzero(both)
+            cur = (toe - heel)[b]
+            qd[b] = matrices_to_quats(swing(cur, (Tt - Th)[b]))
+            Qb = quats_to_matrices(blend_quats(qd, both, W))
+            Gdes = np.matmul(Qb, Gf)
+        else:
+            Gdes = Gf
+        Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
+        cons = mh | mt
+        H = S[:, c.femur]
+        Dnow = np.linalg.norm(A - H, axis=1)
+        if c.knee_kind == "hinge":
+            Dmax = reach(skel, c, ch_in[:, c.knee_col])
+        else:
+            Dmax = reach(skel, c, np.zeros(F))
+        Dcap = Dmax * (1.0 + (max_stretch if has_l[c.side] else 0.0))
+        R = np.minimum(Dmax, np.maximum(margin * Dmax, Dnow))
+        legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
+                         Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
+    # ---------------------------------------------------------------- root placement
+    Lg, Rg = legs[0], legs[1]
+
+    def need(d, radius_key="R"):
+        c1 = np.where(Lg["cons"][:, None], Lg["Astar"] - Lg["H"] - d, 0.0)
+        c2 = np.where(Rg["cons"][:, None], Rg["Astar"] - Rg["H"] - d, 0.0)
+        return min_norm_in_balls(c1, Lg[radius_key], Lg["cons"], c2, Rg[radius_key], Rg["cons"])
+
+    d = need(np.zeros((F, 3)))
+    anycons = Lg["cons"] | Rg["cons"]
+    if sigma > 0 and np.any(d):
+        for _ in range(4):
+            d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
+            d = d + need(d)
+        d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
+    d = d + need(d, "Dmax")
+    # ease the translation out where no foot is constrained
+    if not anycons.all() and anycons.any():
+        ip, wp, inx, wn = blend_weights(anycons, W)
+        d = d * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
+    elif not anycons.any():
+        d = np.zeros((F, 3))
+    # ---------------------------------------------------------------- legs
+    out = np.array(ch_in)
+    root = skel.joints[0]
+    for k, dof in enumerate(("tx", "ty", "tz")):
+        if dof in root.dofs:
+            out[:, skel.channel_index(root.name, dof)] += d[:, k]
+    report_legs = {}
+    L_full = np.empty((F, skel.n_joints, 3, 3))
+    femurs = []
+    for lg in legs:
+        c = lg["chain"]
+        idx = np.flatnonzero(lg["cons"])
+        info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "iterations": 0,
+                "max_error_m": 0.0}
+        report_legs[c.side] = info
+        if idx.size == 0:
+            continue
+        hipR = G[idx, c.hip]
+        Gfe = G[idx, c.femur]
+        L_f_e = np.matmul(np.transpose(hipR, (0, 2, 1)), Gfe)
+        Gte = G[idx, c.tibia]
+        if c.knee_kind == "hinge":
+            knee_in = ch_in[idx, c.knee_col]
+        else:
+            knee_in = np.matmul(np.transpose(Gfe, (0, 2, 1)), Gte)
+        foot_rot = c.foot if c.foot is not None else c.tibia
+        L_foot_e = np.matmul(np.transpose(Gte, (0, 2, 1)), lg["Gf"][idx])
+        foot_in = ch_in[idx][:, list(c.foot_cols)] if c.foot_cols else np.zeros((idx.size, 0))
+        Hn = lg["H"][idx] + d[idx]
+        mh, mt = lg["mh"][idx], lg["mt"][idx]
+        both = mh & mt
+        Th, Tt = lg["Th"][idx], lg["Tt"][idx]
+        A = lg["Astar"][idx].copy()
+        that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
+        v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
+        tl = np.linalg.norm(c.toe_offset)
+        if both.any():
+            v[both] = unit(Tt[both] - A[both])
+        Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
+        info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
+        ms = max_stretch if has_l[c.side] else 0.0
+        for it in range(ITERATIONS):
+            sol = solve_leg(skel, c, hipR, Hn, L_f_e, knee_in, A, ms)
+            fo, Gfoot = solve_foot(skel, c, sol.G_tibia, L_foot_e, foot_in, v)
+            heel = sol.ankle + Gfoot @ c.heel_offset
+            toe = sol.ankle + Gfoot @ c.toe_offset
+            eh = np.where(mh[:, None], Th - heel, 0.0)
+            et = np.where((mt & ~mh)[:, None], Tt - toe, 0.0)
+            eb = np.where(both[:, None], Tt - toe, 0.0)
+            err = np.sqrt(np.max(np.sum(eh * eh + et * et + eb * eb, axis=1)))
+            info["iterations"] = it + 1
+            info["max_error_m"] = float(err * skel.metres_per_unit)
+            if err <= tol * 10:
+                break
+            A = A + eh + et
+            if both.any():
+                A[both] = Tt[both] - tl * unit(Tt[both] - A[both])
+                v[both] = unit(Tt[both] - A[both])
+        info["stretch_used_max"] = float(sol.stretch.max())
+        # deltas at the constrained frames, eased out around them
+        mask = lg["cons"]
+        qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
+        qf[idx] = matrices_to_quats(np.matmul(np.transpose(L_f_e, (0, 2, 1)), sol.L_femur))
+        qf = blend_quats(qf, mask, W)
+        ip, wp, inx, wn = blend_weights(mask, W)
+        touched = (wp + wn) > 0
+        allhip = G[:, c.hip]
+        L_f_all = np.matmul(np.transpose(allhip, (0, 2, 1)), G[:, c.femur])
+        L_full[:, c.femur] = np.matmul(L_f_all, quats_to_matrices(qf))
+        femurs.append((c.femur, touched))
+        if c.knee_kind == "hinge":
+            dk = np.zeros(F)
+            dk[idx] = sol.knee - knee_in
+            out[:, c.knee_col] = ch_in[:, c.knee_col] + blend_values(dk, mask, W)
+        else:
+            qk = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
+            qk[idx] = matrices_to_quats(np.matmul(np.transpose(knee_in, (0, 2, 1)), sol.knee))
+            L_t_all = np.matmul(np.transpose(G[:, c.femur], (0, 2, 1)), G[:, c.tibia])
+            L_full[:, c.tibia] = np.matmul(L_t_all, quats_to_matrices(blend_quats(qk, mask, W)))
+            femurs.append((c.tibia, touched))
+        if c.foot is not None and c.foot_kind == "two":
+            df = np.zeros((F, len(c.foot_cols)))
+            df[idx] = fo - foot_in
+            out[:, list(c.foot_cols)] = ch_in[:, list(c.foot_cols)] + blend_values(df, mask, W)
+        elif c.foot is not None and c.foot_kind == "ball":
+            qo = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
+            qo[idx] = matrices_to_quats(np.matmul(np.transpose(L_foot_e, (0, 2, 1)), fo))
+            L_o_all = np.matmul(np.transpose(G[:, c.tibia], (0, 2, 1)), G[:, c.foot])
+            L_full[:, c.foot] = np.matmul(L_o_all, quats_to_matrices(blend_quats(qo, mask, W)))
+            femurs.append((c.foot, touched))
+        if ms > 0 and sol.stretch.max() > 1.0:
+            for j in (c.femur, c.tibia):
+                col = skel.channel_index(skel.joints[j].name, "l")
+                ext = np.zeros(F)
+                ext[idx] = (sol.stretch - 1.0) * skel.joints[j].length
+                out[:, col] = ch_in[:, col] + blend_values(ext, mask, W)
+    if femurs:
+        joints = [j for j, _ in femurs]
+        conv = channels_from_local_rotations(skel, L_full, out, joints=joints)
+        for j, touched in femurs:
+            o, n = int(skel.channel_offset[j]), int(skel.channel_count[j])
+            cols = [o + k for k, dof in enumerate(skel.joints[j].dofs) if dof in ("rx", "ry", "rz")]
+            out[np.ix_(touched, cols)] = conv[np.ix_(touched, cols)]
+    result = motion.with_channels(out)
+    rep = {"legs": report_legs, "root_offset_max_m": float(np.linalg.norm(d, axis=1).max() * skel.metres_per_unit)
+           if F else 0.0, "blend_frames": W, "stretch_stored": any(has_l.values()),
+           "stretch_limit": max_stretch}
+    return CleanupResult(result, rep, d)

@@ -1,0 +1,310 @@
+"""Analytic leg inverse kinematics for footskate clean-up (Kovar, Schreiner, Gleicher 2002).
+
+A leg is hip (the femur's parent, rigid with the root) -> femur (3 rotation dofs, the hip
+ball joint) -> tibia (the knee: a 1-dof hinge such as CMU's ``rx``, or 3 dofs) -> foot
+(CMU: ``rx rz``) -> toes.  Given the hip position and a target for the ankle:
+
+* the knee angle follows from the law of cosines on the hip-ankle distance, written for a
+  hinge of any axis (|A - H|^2 = l1^2 + l2^2 + 2 l1 l2 (gamma + rho cos(theta - phi)));
+  the solution on the input's side of the straight leg is kept (the branch nearest the
+  input angle), with a dead zone of 1e-9 leg lengths so an unchanged target leaves the
+  angle bit for bit;
+* the hip turns by the smallest rotation that carries the ankle onto the target, which
+  keeps the swivel (the knee's angle about the hip-ankle axis) of the input;
+* a target still out of reach stretches both bones by the same factor, at most
+  ``1 + max_stretch``;
+* the foot is pointed so that its toe vector points along a wanted direction: analytic for
+  a 2-dof foot (two Euler angles; the missing third dof is a twist that the caller absorbs
+  by moving the ankle target), a smallest rotation for a 3-dof foot.
+
+Everything is vectorised over frames (arrays with a leading frame axis).  Positions are in
+file units, angles of channels in degrees.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.rotations import euler_matrices
+
+_AXIS = {"x": 0, "y": 1, "z": 2}
+
+
+class IKError(ValueError):
+    pass
+
+
+# --------------------------------------------------------------------------- small maths
+def unit(v: np.ndarray, eps: float = 1e-300) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.maximum(n, eps)
+
+
+def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) smallest rotations taking the directions a to b (N, 3); identity for a = b."""
+    a, b = unit(a), unit(b)
+    v = np.cross(a, b)
+    c = np.sum(a * b, axis=-1)
+    K = np.zeros(a.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2] = -v[..., 2], v[..., 1]
+    K[..., 1, 0], K[..., 1, 2] = v[..., 2], -v[..., 0]
+    K[..., 2, 0], K[..., 2, 1] = -v[..., 1], v[..., 0]
+    f = 1.0 / np.maximum(1.0 + c, 1e-12)
+    R = np.eye(3) + K + np.matmul(K, K) * f[..., None, None]
+    return R
+
+
+def axis_angle(axis: np.ndarray, ang: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations by ang (radians, (N,)) about unit axes ((3,) or (N, 3))."""
+    axis = np.broadcast_to(np.asarray(axis, dtype=np.float64), ang.shape + (3,))
+    c, s = np.cos(ang), np.sin(ang)
+    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
+    C = 1.0 - c
+    R = np.empty(ang.shape + (3, 3))
+    R[..., 0, 0] = c + x * x * C
+    R[..., 0, 1] = x * y * C - z * s
+    R[..., 0, 2] = x * z * C + y * s
+    R[..., 1, 0] = y * x * C + z * s
+    R[..., 1, 1] = c + y * y * C
+    R[..., 1, 2] = y * z * C - x * s
+    R[..., 2, 0] = z * x * C - y * s
+    R[..., 2, 1] = z * y * C + x * s
+    R[..., 2, 2] = c + z * z * C
+    return R
+
+
+def wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def point_two_axis(order: str, d: np.ndarray, v: np.ndarray, ref_deg: np.ndarray) -> np.ndarray:
+    """Angles (N, 2) in degrees of an extrinsic two-axis rotation R = R_q(c) R_p(a) (``order``
+    = p q, p applied first) that carries the unit vector ``d`` (3,) onto the unit vectors ``v``
+    (N, 3): the rotation about p keeps d's p-component, so c solves
+    (R_q(-c) v)_p = d_p, then a turns d onto R_q(-c) v about p.  Of the two solutions the one
+    nearest ``ref_deg`` (N, 2) is returned.  When v cannot be reached (|d_p| larger than
+    what R_q can bring into the p-component) the nearest direction is used."""
+    p, q = _AXIS[order[0]], _AXIS[order[1]]
+    ep = np.zeros(3); ep[p] = 1.0
+    eq = np.zeros(3); eq[q] = 1.0
+    # (R_q(-c) v)_p = v_p cos c - ((e_q x v) . e_p) sin c   (e_p perpendicular to e_q)
+    A = v[:, p]
+    B = -np.cross(eq, v)[:, p]
+    r = np.hypot(A, B)
+    base = np.arctan2(B, A)
+    dev = np.arccos(np.clip(d[p] / np.maximum(r, 1e-12), -1.0, 1.0))
+    ref = np.radians(ref_deg)
+    out = []
+    for sgn in (1.0, -1.0):
+        c = base + sgn * dev
+        w = np.einsum("nij,nj->ni", axis_angle(eq, -c), v)
+        # signed angle about e_p from d to w (components perpendicular to e_p)
+        dperp = d - d[p] * ep
+        wperp = w - w[:, p:p + 1] * ep
+        a = np.arctan2(np.sum(np.cross(dperp, wperp) * ep, axis=1), np.sum(dperp * wperp, axis=1))
+        out.append(np.stack([a, c], axis=1))
+    s1, s2 = out
+    # branch nearest the reference (angles compared modulo 2 pi)
+    e1 = np.sum(wrap(s1 - ref) ** 2, axis=1)
+    e2 = np.sum(wrap(s2 - ref) ** 2, axis=1)
+    sol = np.where((e1 <= e2)[:, None], s1, s2)
+    sol = ref + wrap(sol - ref)
+    return np.degrees(sol)
+
+
+# --------------------------------------------------------------------------- leg chains
+@dataclass
+class LegChain:
+    side: str
+    hip: int          # the femur's parent (rigid with the root for CMU: lhipjoint)
+    femur: int
+    tibia: int
+    foot: int | None
+    toes: int | None
+    heel_offset: np.ndarray  # heel point - ankle, in the foot's frame (world = G_foot @ offset)
+    toe_offset: np.ndarray   # toe point - ankle, in the foot's frame
+    knee_kind: str           # "hinge" (1 rotation dof) or "ball" (3)
+    knee_axis: str | None    # the hinge's dof axis letter ("x" for CMU rx)
+    knee_col: int | None     # the hinge's channel index
+    flex_sign: float         # which side of straight the knee bends to (from its limits)
+    foot_kind: str           # "two" (2 rotation dofs), "ball" (3) or "fixed"
+    foot_cols: tuple         # channel indices of the foot's rotation dofs, in rotation order
+    foot_order: str
+
+    def lengths(self, skel):
+        return skel.joints[self.femur].length, skel.joints[self.tibia].length
+
+
+def _rot_dofs(j):
+    return [d for d in j.dofs if d in ("rx", "ry", "rz")]
+
+
+def leg_chains(motion) -> list[LegChain]:
+    """The two leg chains of a motion's skeleton, with the heel and toe points of
+    :func:`mocapviewer.analysis.footplants.foot_points` expressed in the foot's frame (they
+    are rigid there; checked)."""
+    from ..analysis.footplants import foot_points, leg_joints
+    skel = motion.skeleton
+    try:
+        legs = leg_joints(skel)
+    except Exception as exc:  # noqa: BLE001
+        raise IKError(str(exc)) from None
+    pts = foot_points(motion)
+    fk = motion.fk()
+    out = []
+    for side in ("left", "right"):
+        lj = legs[side]
+        tib = lj["shin"]
+        feet = lj.get("foot")
+        feet = [] if feet is None else ([feet] if isinstance(feet, (int, np.integer)) else list(feet))
+        foot = int(feet[0]) if feet else None
+        toes = lj.get("toes", feet[1] if len(feet) > 1 else None)
+        femur = skel.joints[tib].parent
+        if femur <= 0:
+            raise IKError(f"the {side} leg has no thigh bone above its shin")
+        hip = skel.joints[femur].parent
+        jf, jt = skel.joints[femur], skel.joints[tib]
+        if len(_rot_dofs(jf)) != 3:
+            raise IKError(f"{jf.name} needs 3 rotation dofs for leg IK (it has {' '.join(jf.dofs) or 'none'})")
+        if any(d in jf.dofs or d in jt.dofs for d in ("tx", "ty", "tz")):
+            raise IKError("leg IK does not support translating hip or knee joints")
+        rt = _rot_dofs(jt)
+        if len(rt) == 1:
+            kind, axis, col = "hinge", rt[0][1], skel.channel_index(jt.name, rt[0])
+            lo, hi = jt.limits[jt.dofs.index(rt[0])] if len(jt.limits) else (-1.0, 1.0)
+            flex = 1.0 if (np.isinf(hi) or np.isinf(lo) or hi + lo >= 0) else -1.0
+        elif len(rt) == 3:
+            kind, axis, col, flex = "ball", None, None, 1.0
+        else:
+            raise IKError(f"{jt.name}: a knee with {len(rt)} rotation dofs is not supported")
+        rot_j = foot if foot is not None else tib
+        G = fk.rotations[:, rot_j]
+        ankle = fk.positions[:, tib]
+        offs = []
+        for what in ("heel", "toe"):
+            rel = np.einsum("fji,fj->fi", G, pts[f"{side}_{what}"] - ankle)
+            o = rel.mean(axis=0)
+            if np.max(np.linalg.norm(rel - o, axis=1)) > 1e-6 * max(skel.size(), 1e-9):
+                raise IKError(f"the {side} {what} point is not rigid in the foot's frame")
+            offs.append(o)
+        if foot is not None:
+            jfo = skel.joints[foot]
+            order = jfo.rotation_order
+            cols = tuple(skel.channel_index(jfo.name, "r" + a) for a in order)
+            fkind = {2: "two", 3: "ball"}.get(len(order), "fixed")
+        else:
+            order, cols, fkind = "", (), "fixed"
+        out.append(LegChain(side, hip, femur, tib, foot, toes, offs[0], offs[1], kind, axis, col, flex,
+                            fkind, cols, order))
+    return out
+
+
+# --------------------------------------------------------------------------- the leg solver
+@dataclass
+class LegSolution:
+    L_femur: np.ndarray   # (N, 3, 3) new local femur rotations
+    G_femur: np.ndarray
+    knee: np.ndarray      # (N,) hinge angle (degrees) or (N, 3, 3) local knee rotation (ball)
+    G_tibia: np.ndarray
+    ankle: np.ndarray     # (N, 3) reached ankle position
+    stretch: np.ndarray   # (N,) length factor used (1 = none)
+
+
+def solve_leg(skel, ch: LegChain, G_hip, H, L_f, knee_in, T, max_stretch: float = 0.03) -> LegSolution:
+    """Put the ankle of ``ch`` on targets ``T`` (N, 3) with the hip at ``H`` (N, 3).
+
+    ``G_hip`` (N,3,3) is the femur's parent's global rotation, ``L_f`` (N,3,3) the input local
+    femur rotation and ``knee_in`` the input knee (hinge angle in degrees (N,), or local
+    rotation (N,3,3) for a 3-dof knee)."""
+    jf, jt = skel.joints[ch.femur], skel.joints[ch.tibia]
+    l1, l2 = jf.length, jt.length
+    df, dt = jf.direction, jt.direction
+    Ct = skel.C[ch.tibia]
+    N = len(T)
+    if ch.knee_kind == "hinge":
+        a = np.broadcast_to(Ct[:, _AXIS[ch.knee_axis]], (N, 3))
+        e = np.broadcast_to(dt, (N, 3))
+        th_e = np.radians(knee_in)
+    else:
+        e = np.einsum("nij,j->ni", knee_in, dt)
+        a = np.cross(np.broadcast_to(df, (N, 3)), e)
+        na = np.linalg.norm(a, axis=1)
+        fallback = np.broadcast_to(Ct[:, 0], (N, 3))
+        a = np.where((na > 1e-9)[:, None], a / np.maximum(na, 1e-300)[:, None], fallback)
+        th_e = np.zeros(N)
+    ad, ae = a @ df, np.sum(a * e, axis=1)
+    alpha = e @ df - ad * ae
+    beta = np.sum(np.cross(a, e) * df, axis=1)
+    gamma = ad * ae
+    rho = np.maximum(np.hypot(alpha, beta), 1e-12)
+    phi = np.arctan2(beta, alpha)
+    K = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * gamma
+    Dmax = np.sqrt(np.maximum(K + 2.0 * l1 * l2 * rho, 0.0))
+    G_f = np.matmul(G_hip, L_f)
+    w = T - H
+    D = np.linalg.norm(w, axis=1)
+    # the input's hip-ankle distance, from the same model
+    b_e = wrap(th_e - phi)
+    D_e = np.sqrt(np.maximum(K + 2.0 * l1 * l2 * rho * np.cos(b_e), 0.0))
+    s = np.clip(D / np.maximum(Dmax, 1e-12), 1.0, 1.0 + max_stretch)
+    kap = np.clip((D * D / (s * s) - K) / (2.0 * l1 * l2 * rho), -1.0, 1.0)
+    mag = np.arccos(kap)
+    sgn = np.where(np.abs(b_e) > 1e-12, np.sign(b_e), ch.flex_sign)
+    th_new = np.where(np.abs(D - D_e) <= 1e-9 * (l1 + l2), th_e, phi + sgn * mag)
+    # keep the input's angle branch (phi + b_e == th_e up to 2 pi)
+    th_new = th_e + wrap(th_new - th_e)
+    # ankle vector in the femur frame with the new knee, then the smallest hip rotation
+    if ch.knee_kind == "hinge":
+        Lt_new = np.matmul(np.matmul(Ct[None], euler_matrices(ch.knee_axis, np.degrees(th_new)[:, None])),
+                           skel.Cinv[ch.tibia][None])
+    else:
+        Lt_new = np.matmul(axis_angle(a, th_new), knee_in)
+    v_local = l1 * df + l2 * np.einsum("nij,j->ni", Lt_new, dt)
+    u = np.einsum("nij,nj->ni", G_f, v_local)
+    Q = swing(u, w)
+    G_f_new = np.matmul(Q, G_f)
+    L_f_new = np.matmul(np.transpose(G_hip, (0, 2, 1)), G_f_new)
+    G_t_new = np.matmul(G_f_new, Lt_new)
+    ankle = H + s[:, None] * (l1 * G_f_new @ df + l2 * G_t_new @ dt)
+    knee_out = np.degrees(th_new) if ch.knee_kind == "hinge" else Lt_new
+    return LegSolution(L_f_new, G_f_new, knee_out, G_t_new, ankle, s)
+
+
+def reach(skel, ch: LegChain, knee_in) -> np.ndarray:
+    """(N,) the largest hip-ankle distance of the leg (straight knee; (N,) for a 3-dof knee)."""
+    jf, jt = skel.joints[ch.femur], skel.joints[ch.tibia]
+    l1, l2 = jf.length, jt.length
+    if ch.knee_kind == "hinge":
+        a = skel.C[ch.tibia][:, _AXIS[ch.knee_axis]]
+        e = jt.direction
+        ad, ae = a @ jf.direction, a @ e
+        alpha = e @ jf.direction - ad * ae
+        beta = np.cross(a, e) @ jf.direction
+        val = np.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * (ad * ae + np.hypot(alpha, beta)))
+        return np.full(len(knee_in), val)
+    return np.full(len(knee_in), l1 + l2)
+
+
+def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[np.ndarray, np.ndarray]:
+    """Point the foot's toe vector along the unit directions v (N, 3) under the new tibia.
+
+    Returns (new foot channel values (N, k) degrees or local rotations (N,3,3) for a 3-dof
+    foot, new global foot rotations (N,3,3))."""
+    if ch.foot is None or ch.foot_kind == "fixed":
+        return foot_in_deg, np.matmul(G_tibia, L_foot_in)
+    C, Ci = skel.C[ch.foot], skel.Cinv[ch.foot]
+    dhat = ch.toe_offset / max(np.linalg.norm(ch.toe_offset), 1e-300)
+    if ch.foot_kind == "two":
+        d_loc = Ci @ dhat
+        Gt_T = np.transpose(G_tibia, (0, 2, 1))
+        v_loc = np.einsum("ij,njk,nk->ni", Ci, Gt_T, v)
+        ang = point_two_axis(ch.foot_order, d_loc, v_loc, foot_in_deg)
+        M = euler_matrices(ch.foot_order, ang)
+        L = np.matmul(np.matmul(C[None], M), Ci[None])
+        return ang, np.matmul(G_tibia, L)
+    G_in = np.matmul(G_tibia, L_foot_in)
+    cur = np.einsum("nij,j->ni", G_in, dhat)
+    G_new = np.matmul(swing(cur, v), G_in)
+    L = np.matmul(np.transpose(G_tibia, (0, 2, 1)), G_new)
+    return L, G_new

@@ -1,0 +1,350 @@
+"""Motion path editing (Gleicher, "Motion Path Editing", I3D 2001; thesis section 4.3).
+
+The root's ground trajectory (x, z; y is up) is fitted with a least-squares cubic B-spline
+over the frame parameter ``u`` (0 .. F-1, clamped uniform knots).  Its coefficients are the
+control points the user drags: a cubic B-spline is local (moving one control point bends at
+most four knot spans) and stays well conditioned however long the motion is, unlike the one
+high-degree Bezier curve of the thesis.  The density is settable (control points per second).
+
+The motion is represented relative to the path: per frame ``f`` the path point ``p0(f)``,
+its tangent heading ``theta0(f)`` (radians about +y, 0 = +z, ``atan2(dx, dz)``), and the
+root's residual offset ``r(f) = Ry(-theta0) (root_xz - p0)`` and residual yaw
+``yaw - theta0`` in the path's moving frame.  When the control points move, the root is
+rebuilt on the new path at the matching arc length:
+
+    u1(f)      = S1^-1( S0(f) * L1 / L0 )             (arc-length parametrisation)
+    root_xz'   = p1(u1) + Ry(dtheta) (root_xz - p0)    dtheta = theta1(u1) - theta0(f)
+    G_root'    = Ry(dtheta) G_root                     (about the vertical only: pitch, roll kept)
+
+``mode="duration"`` keeps the number of frames (strides stretch or shrink with the path);
+``mode="speed"`` keeps the speed along the path: the motion is resampled in time by the
+factor L1 / L0 (a longer path takes longer; rotations are interpolated as quaternions).
+With unchanged control points both give the input motion back (to rounding).
+
+Where the path hardly moves (a dance in place) the tangent heading is noise; the heading
+change is computed as ``angle(P1' conj(P0') + eps^2)`` with ``eps`` = 0.1 m/s, which is the
+plain angle between the tangents for any walk or run and tends to "no turn" where both
+tangents are near zero, so a motion in place is only carried along the new path.
+
+Everything is vectorised over frames.  Units: file units (the caller converts to metres
+with ``skeleton.metres_per_unit``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import BSpline, make_lsq_spline
+
+from ..core.kinematics import channels_from_local_rotations, local_rotations
+from ..core.rotations import euler_matrices, hemisphere_align, matrices_to_quats, quats_to_matrices
+
+MODES = ("duration", "speed")
+DEFAULT_PER_SECOND = 1.5  # control points per second of motion (thesis: 5 per 400 frames = 1.5/s)
+HEADING_EPS_MPS = 0.1     # speed (m/s) under which a tangent stops defining a heading change
+MAX_TIME_SCALE = 4.0      # "speed" mode: the duration changes at most by this factor
+
+
+class PathError(ValueError):
+    pass
+
+
+# --------------------------------------------------------------------------- the curve
+@dataclass(frozen=True)
+class PathCurve:
+    """A clamped cubic B-spline ground path (x, z) over the frame parameter u in [0, F-1]."""
+    knots: np.ndarray  # full knot vector (n + 4,)
+    ctrl: np.ndarray   # (n, 2) control points (x, z), file units
+    degree: int = 3
+
+    def __post_init__(self):
+        k = np.array(self.knots, dtype=np.float64)
+        c = np.array(self.ctrl, dtype=np.float64).reshape(-1, 2)
+        k.setflags(write=False)
+        c.setflags(write=False)
+        object.__setattr__(self, "knots", k)
+        object.__setattr__(self, "ctrl", c)
+        if len(k) != len(c) + self.degree + 1:
+            raise PathError(f"{len(c)} control points need {len(c) + self.degree + 1} knots, got {len(k)}")
+
+    def __deepcopy__(self, memo):  # immutable: snapshots share it
+        return self
+
+    @property
+    def n_ctrl(self) -> int:
+        return len(self.ctrl)
+
+    @property
+    def u_max(self) -> float:
+        return float(self.knots[-1])
+
+    def spline(self) -> BSpline:
+        return BSpline(self.knots, self.ctrl, self.degree, extrapolate=False)
+
+    def __call__(self, u, nu: int = 0) -> np.ndarray:
+        u = np.clip(np.asarray(u, dtype=np.float64), self.knots[0], self.knots[-1])
+        return BSpline(self.knots, self.ctrl, self.degree, extrapolate=True)(u, nu)
+
+    def with_ctrl(self, ctrl) -> "PathCurve":
+        ctrl = np.asarray(ctrl, dtype=np.float64)
+        if ctrl.shape != self.ctrl.shape:
+            raise PathError(f"expected {self.ctrl.shape} control points, got {ctrl.shape}")
+        if not np.all(np.isfinite(ctrl)):
+            raise PathError("control points must be finite")
+        return PathCurve(self.knots, ctrl, self.degree)
+
+    def moved(self, index: int, xz) -> "PathCurve":
+        if not -self.n_ctrl <= index < self.n_ctrl:
+            raise PathError(f"control point {index} does not exist (0..{self.n_ctrl - 1})")
+        c = np.array(self.ctrl)
+        c[index] = np.asarray(xz, dtype=np.float64)
+        return self.with_ctrl(c)
+
+    def control_frames(self) -> np.ndarray:
+        """The frame parameter each control point mostly acts on (its Greville abscissa)."""
+        k = self.degree
+        return np.array([self.knots[i + 1:i + k + 1].mean() for i in range(self.n_ctrl)])
+
+    def polyline(self, samples_per_span: int = 8) -> np.ndarray:
+        """(N, 2) points along the curve for drawing."""
+        n = max(2, (self.n_ctrl - self.degree) * samples_per_span + 1)
+        return self(np.linspace(self.knots[0], self.knots[-1], n))
+
+    def inserted(self, u: float) -> "PathCurve":
+        """The same curve with one more control point (knot insertion at parameter u)."""
+        from scipy.interpolate import insert
+        lo, hi = self.knots[0], self.knots[-1]
+        if not lo < u < hi:
+            raise PathError(f"the new control point must lie inside the path (u in ({lo:g}, {hi:g}))")
+        if np.min(np.abs(self.knots - u)) < 1e-6 * (hi - lo):
+            raise PathError("a knot already lies there")
+        t, c, k = insert(u, (self.knots, self.ctrl.T, self.degree))
+        c = np.asarray(c).T[:len(t) - k - 1]
+        return PathCurve(t, c, k)
+
+    def removed(self, index: int) -> "PathCurve":
+        """The curve with control point ``index`` removed (refit: one interior knot fewer)."""
+        if self.n_ctrl <= self.degree + 1:
+            raise PathError(f"a path keeps at least {self.degree + 1} control points")
+        if not 0 <= index < self.n_ctrl:
+            raise PathError(f"control point {index} does not exist (0..{self.n_ctrl - 1})")
+        k = self.degree
+        interior = list(self.knots[k + 1:-(k + 1)])
+        # the interior knot nearest the control point's Greville abscissa goes
+        g = self.control_frames()[index]
+        drop = int(np.argmin(np.abs(np.array(interior) - g)))
+        del interior[drop]
+        t = np.concatenate([[self.knots[0]] * (k + 1), interior, [self.knots[-1]] * (k + 1)])
+        u = np.linspace(self.knots[0], self.knots[-1], max(200, 20 * self.n_ctrl))
+        sp = make_lsq_spline(u, self(u), t, k)
+        return PathCurve(t, sp.c, k)
+
+
+def n_control_points(n_frames: int, fps: float, per_second: float = DEFAULT_PER_SECOND) -> int:
+    if not per_second > 0:
+        raise PathError(f"the control-point density must be positive, got {per_second}")
+    return int(max(4, min(n_frames // 4, round(n_frames / fps * per_second) + 1)))
+
+
+def root_xz(motion) -> np.ndarray:
+    skel = motion.skeleton
+    root = skel.joints[0]
+    if "tx" not in root.dofs or "tz" not in root.dofs:
+        raise PathError("the root has no TX/TZ channels: the motion has no ground path")
+    return np.stack([motion.channels[:, skel.channel_index(root.name, "tx")],
+                     motion.channels[:, skel.channel_index(root.name, "tz")]], axis=1)
+
+
+def fit_path(motion, per_second: float = DEFAULT_PER_SECOND, n_ctrl: int | None = None) -> PathCurve:
+    """Least-squares cubic B-spline through the root's ground trajectory (frame parameter)."""
+    F = motion.n_frames
+    if F < 8:
+        raise PathError(f"a path needs at least 8 frames, the motion has {F}")
+    n = n_control_points(F, motion.fps, per_second) if n_ctrl is None else int(n_ctrl)
+    n = max(4, min(n, F // 2))
+    k = 3
+    interior = np.linspace(0.0, F - 1.0, n - k + 1)[1:-1]
+    t = np.concatenate([[0.0] * (k + 1), interior, [F - 1.0] * (k + 1)])
+    u = np.arange(F, dtype=np.float64)
+    sp = make_lsq_spline(u, root_xz(motion), t, k)
+    return PathCurve(t, sp.c, k)
+
+
+# --------------------------------------------------------------------------- arc length
+def arc_length_table(path: PathCurve, u: np.ndarray, eps: float) -> np.ndarray:
+    """Cumulative arc length S(u) at the (sorted) samples u: trapezoid rule on |P'(u)|, plus
+    ``eps * u`` so that S is strictly increasing even where the path stands still."""
+    speed = np.linalg.norm(path(u, 1), axis=1) + eps
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u))])
+    return s
+
+
+def _heading(d: np.ndarray) -> np.ndarray:
+    return np.arctan2(d[:, 0], d[:, 1])
+
+
+def _rot2(xz: np.ndarray, ang: np.ndarray) -> np.ndarray:
+    """Rotate ground vectors (x, z) about +y by ang (radians): Ry(ang) applied to (x, 0, z)."""
+    c, s = np.cos(ang), np.sin(ang)
+    return np.stack([c * xz[:, 0] + s * xz[:, 1], -s * xz[:, 0] + c * xz[:, 1]], axis=1)
+
+
+def ry_matrices(ang: np.ndarray) -> np.ndarray:
+    c, s = np.cos(ang), np.sin(ang)
+    out = np.zeros((len(ang), 3, 3))
+    out[:, 0, 0] = c
+    out[:, 0, 2] = s
+    out[:, 1, 1] = 1.0
+    out[:, 2, 0] = -s
+    out[:, 2, 2] = c
+    return out
+
+
+def root_yaw(motion) -> np.ndarray:
+    """(F,) heading of the root (radians about +y, unwrapped): the direction its local +z
+    axis points to on the ground."""
+    G = motion.global_rotations()[:, 0]
+    fwd = G[:, :, 2]
+    return np.unwrap(np.arctan2(fwd[:, 0], fwd[:, 2]))
+
+
+@dataclass
+class PathFrame:
+    """The motion relative to its path, per frame (file units, radians)."""
+    u: np.ndarray         # (F,) path parameter of each frame
+    point: np.ndarray     # (F, 2) path point p0(u)
+    heading: np.ndarray   # (F,) tangent heading theta0 (unwrapped)
+    offset: np.ndarray    # (F, 2) residual root offset in the path frame (x: side, z: forward)
+    yaw: np.ndarray       # (F,) residual root yaw (root heading - path heading)
+    arc: np.ndarray       # (F,) arc length from the path's start
+
+
+def decompose(motion, path: PathCurve, u: np.ndarray | None = None) -> PathFrame:
+    """Represent the motion's root relative to ``path`` (frame f at parameter u[f], default f)."""
+    u = np.arange(motion.n_frames, dtype=np.float64) if u is None else np.asarray(u, float)
+    p = path(u)
+    th = np.unwrap(_heading(path(u, 1)))
+    off = _rot2(root_xz(motion) - p, -th)
+    eps = _eps(motion)
+    grid = np.linspace(0.0, path.u_max, max(2, 2 * int(path.u_max) + 1))
+    s = np.interp(u, grid, arc_length_table(path, grid, eps))
+    return PathFrame(u, p, th, off, root_yaw(motion) - th, s)
+
+
+def _eps(motion) -> float:
+    """HEADING_EPS_MPS in file units per frame (the tangent's units)."""
+    return HEADING_EPS_MPS / motion.skeleton.metres_per_unit / motion.fps
+
+
+# --------------------------------------------------------------------------- resampling
+def resample_motion(motion, u: np.ndarray):
+    """The motion sampled at fractional frames u (sorted, within 0..F-1): translations
+    linear, rotations by normalised quaternion interpolation between the two neighbours,
+    written back with continuous angle branches."""
+    from ..core.motion import Motion  # noqa: F401 (type only)
+    skel = motion.skeleton
+    F = motion.n_frames
+    u = np.clip(np.asarray(u, dtype=np.float64), 0.0, F - 1.0)
+    i0 = np.minimum(np.floor(u).astype(np.int64), F - 2) if F > 1 else np.zeros(len(u), np.int64)
+    w = (u - i0)[:, None]
+    ch = motion.channels
+    lin = ch[i0] * (1.0 - w) + ch[np.minimum(i0 + 1, F - 1)] * w
+    L = local_rotations(skel, ch)
+    q = matrices_to_quats(L)  # (F, J, 4)
+    q = hemisphere_align(q)
+    qa, qb = q[i0], q[np.minimum(i0 + 1, F - 1)]
+    qi = qa * (1.0 - w[:, :, None]) + qb * w[:, :, None]
+    qi /= np.linalg.norm(qi, axis=-1, keepdims=True)
+    out = channels_from_local_rotations(skel, quats_to_matrices(qi), lin)
+    return motion.with_channels(out)
+
+
+# --------------------------------------------------------------------------- editing
+@dataclass
+class PathEdit:
+    motion: object              # the edited Motion
+    source_u: np.ndarray        # (F',) frame of the input each output frame shows (fractional)
+    path_u: np.ndarray          # (F',) parameter on the NEW path of each output frame
+    dtheta: np.ndarray          # (F',) heading change applied (radians)
+    length0: float              # arc length of the old path (file units)
+    length1: float              # arc length of the new path
+    mode: str = "duration"
+    info: dict = field(default_factory=dict)
+
+    def map_intervals(self, intervals):
+        """Foot-plant intervals of the input -> intervals of the output (frames it shows)."""
+        n = len(self.source_u)
+        out = []
+        for s, e in intervals:
+            a = int(np.searchsorted(self.source_u, s - 1e-9, side="left"))
+            b = int(np.searchsorted(self.source_u, e + 1e-9, side="right")) - 1
+            a, b = max(0, a), min(n - 1, b)
+            if b >= a:
+                out.append([a, b])
+        return out
+
+    def map_footplants(self, plants: dict) -> dict:
+        if self.mode == "duration":
+            return {p: [list(iv) for iv in ivs] for p, ivs in plants.items() if isinstance(ivs, list)}
+        return {p: self.map_intervals(ivs) for p, ivs in plants.items() if isinstance(ivs, list)}
+
+
+def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration") -> PathEdit:
+    """Rebuild the root of ``motion`` (whose path is ``old``) to follow ``new``.
+
+    Joint angles other than the root's yaw are untouched; see the module doc for the maths.
+    """
+    if mode not in MODES:
+        raise PathError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
+    F = motion.n_frames
+    if abs(old.u_max - (F - 1)) > 1e-9 or old.knots.shape != new.knots.shape or \
+            not np.allclose(old.knots, new.knots):
+        raise PathError("the paths do not belong to this motion (fit the path again)")
+    skel = motion.skeleton
+    eps = _eps(motion)
+    ngrid = max(2, 2 * (F - 1) + 1)
+    grid = np.linspace(0.0, F - 1.0, ngrid)
+    S0 = arc_length_table(old, grid, eps)
+    S1 = arc_length_table(new, grid, eps)
+    L0, L1 = float(S0[-1]), float(S1[-1])
+    if mode == "speed":
+        scale = float(np.clip(L1 / L0, 1.0 / MAX_TIME_SCALE, MAX_TIME_SCALE))
+        n_out = max(2, int(round((F - 1) * scale)) + 1)
+        if n_out == F:
+            src_u = np.arange(F, dtype=np.float64)
+            base = motion
+        else:
+            src_u = np.linspace(0.0, F - 1.0, n_out)
+            base = resample_motion(motion, src_u)
+    else:
+        src_u = np.arange(F, dtype=np.float64)
+        base = motion
+    s0 = np.interp(src_u, grid, S0)
+    u1 = np.interp(s0 * (L1 / L0), S1, grid)
+    p0, d0 = old(src_u), old(src_u, 1)
+    p1, d1 = new(u1), new(u1, 1)
+    # heading change: angle of P1' conj(P0') (+eps^2), as complex numbers z + i x
+    c0 = d0[:, 1] + 1j * d0[:, 0]
+    c1 = d1[:, 1] + 1j * d1[:, 0]
+    dth = np.angle(c1 * np.conj(c0) + eps * eps)
+    rx = root_xz(base)
+    new_xz = p1 + _rot2(rx - p0, dth)
+    ch = np.array(base.channels)
+    root = skel.joints[0]
+    ch[:, skel.channel_index(root.name, "tx")] = new_xz[:, 0]
+    ch[:, skel.channel_index(root.name, "tz")] = new_xz[:, 1]
+    order = root.rotation_order
+    if order:
+        cols = [int(skel.channel_offset[0]) + root.dofs.index("r" + a) for a in order]
+        L = skel.C[0] @ euler_matrices(order, base.channels[:, cols]) @ skel.Cinv[0]
+        Lnew = np.matmul(ry_matrices(dth), L)
+        ch = channels_from_local_rotations(skel, Lnew[:, None], ch, joints=[0])
+    out = base.with_channels(ch)
+    return PathEdit(out, src_u, u1, dth, L0, L1, mode,
+                    {"length0_m": L0 * skel.metres_per_unit, "length1_m": L1 * skel.metres_per_unit,
+                     "frames": out.n_frames})
+
+
+def path_intent(edit: PathEdit, new: PathCurve) -> np.ndarray:
+    """(F', 2) where the edited path puts the path point of each output frame."""
+    return new(edit.path_u)
