@@ -99,7 +99,7 @@ def setup_camera(camera: Camera, mode: str, chars, aspect: float, whole_clip: bo
             lo, hi = p.min(0), p.max(0)
             lo[1] = 0.0
             camera.frame_box(lo, hi, aspect)
-            camera.distance = max(camera.distance, 3.5)
+            camera.distance = max(camera.distance, 3.2)
         return
     camera.set_view(mode)
     lo, hi = scene_bounds(chars, whole_clip=whole_clip)

@@ -108,7 +108,7 @@ class Camera:
         radius = max(0.5, float(np.linalg.norm(hi - lo)) / 2)
         half = math.radians(self.fovy) / 2
         half = min(half, math.atan(math.tan(half) * max(aspect, 1e-3)))
-        self.distance = radius / math.sin(half) * 1.1
+        self.distance = radius / math.sin(half) * 1.3
 
     def ray(self, x: float, y: float, width: float, height: float):
         """World-space ray (origin, unit direction) through window pixel (x, y) (top-left origin)."""
