@@ -126,8 +126,8 @@ def quat_exp(v: np.ndarray) -> np.ndarray:
 
 def quat_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle (radians) of the rotation between two unit quaternions."""
-    d = np.abs(np.sum(a * b, axis=-1))
-    return 2.0 * np.arccos(np.clip(d, 0.0, 1.0))
+    r = quat_mul(quat_conj(a), b)  # atan2 form: accurate for tiny angles too
+    return 2.0 * np.arctan2(np.linalg.norm(r[..., :3], axis=-1), np.abs(r[..., 3]))
 
 
 def yaw_quat(theta: np.ndarray) -> np.ndarray:
@@ -253,10 +253,26 @@ def smooth(x: np.ndarray, window: int) -> np.ndarray:
     return y[pad:pad + len(x)]
 
 
+def smooth_cyclic(x: np.ndarray, period: int) -> np.ndarray:
+    """Moving average over one ``period`` with the ends padded by periodic continuation plus
+    the trend (x[F + k] = x[F + k - P] + (x[F-1] - x[F-1-P])): exact for a cyclic signal on
+    a linear trend, so the ends carry no ramp from a half-averaged oscillation."""
+    x = np.asarray(x, dtype=np.float64)
+    P = int(period)
+    F = len(x)
+    if P <= 1 or F < P + 2:
+        return smooth(x, P)
+    pre = x[:P] - (x[P] - x[0])
+    post = x[F - P:] + (x[F - 1] - x[F - 1 - P])
+    xp = np.concatenate([pre, x, post])
+    y = ndimage.uniform_filter1d(xp, size=P, axis=0, mode="nearest")
+    return y[P:P + F]
+
+
 def smoothed_heading(yaw: np.ndarray, cycle_frames: float) -> np.ndarray:
     """The heading of the walk: the facing angle averaged over one gait cycle (removes the
     pelvis' own swing at the cycle frequency, keeps the turns of the path)."""
-    return smooth(yaw, int(round(cycle_frames)) | 1)
+    return smooth_cyclic(yaw, int(round(cycle_frames)))
 
 
 def tilt(root_matrices: np.ndarray) -> np.ndarray:

@@ -93,12 +93,26 @@ def step_phase(strikes: dict, n_frames: int, default_step: float | None = None) 
         raise BlendError("no foot strike inside the motion: give left_stances/right_stances or detect its foot plants")
     real = np.ones(len(fr), dtype=bool)
     if len(fr) >= 2:
-        same = np.flatnonzero(sd[1:] == sd[:-1])
-        if len(same):  # a missed strike of the other foot: insert it at the midpoint
-            mids = 0.5 * (fr[same] + fr[same + 1])
-            fr = np.insert(fr, same + 1, mids)
-            sd = np.insert(sd, same + 1, 1 - sd[same])
-            real = np.insert(real, same + 1, False)
+        # Missed strikes: a gap of about m+1 median steps gets m strikes, equally spaced, with
+        # the parity that makes the feet alternate (two strikes of one foot in a row: m odd).
+        gaps = np.diff(fr)
+        alt = sd[1:] != sd[:-1]
+        d0 = float(np.median(gaps[alt])) if alt.any() else float(np.median(gaps))
+        want = gaps / max(d0, 1.0) - 1.0
+        m = np.where(alt, 2 * np.round(want / 2), 2 * np.round((want - 1) / 2) + 1)
+        m = np.maximum(m, np.where(alt, 0, 1)).astype(int)
+        if m.any():
+            nf, ns, nr = [fr[:1]], [sd[:1]], [real[:1]]
+            for i in range(len(gaps)):  # a loop over the strikes, not the frames
+                if m[i]:
+                    t = fr[i] + gaps[i] * np.arange(1, m[i] + 1) / (m[i] + 1)
+                    nf.append(t)
+                    ns.append((sd[i] + np.arange(1, m[i] + 1)) % 2)
+                    nr.append(np.zeros(m[i], bool))
+                nf.append(fr[i + 1:i + 2])
+                ns.append(sd[i + 1:i + 2])
+                nr.append(real[i + 1:i + 2])
+            fr, sd, real = np.concatenate(nf), np.concatenate(ns).astype(np.int64), np.concatenate(nr)
     d = float(np.median(np.diff(fr))) if len(fr) >= 2 else float(default_step or 60.0)
     d = max(d, 2.0)
     n_pre = int(math.ceil(fr[0] / d)) + 1
@@ -290,7 +304,7 @@ def footskate_cleanup(motion: Motion, footplants: dict | None):
     except ImportError:
         return motion, "foot-skate clean-up not available (mocapviewer.editing.footskate is missing): feet may slide"
     fn = None
-    for nm in ("clean_footskate", "cleanup_footskate", "fix_footskate", "footskate_cleanup", "clean", "cleanup"):
+    for nm in ("footskate_cleanup", "clean_footskate", "cleanup_footskate", "fix_footskate"):
         fn = getattr(footskate, nm, None)
         if callable(fn):
             break
@@ -302,6 +316,8 @@ def footskate_cleanup(motion: Motion, footplants: dict | None):
         return motion, f"foot-skate clean-up failed ({type(exc).__name__}: {exc}); result left uncleaned"
     if isinstance(res, tuple):
         res = res[0]
+    if not isinstance(res, (Motion, np.ndarray)) and isinstance(getattr(res, "motion", None), Motion):
+        res = res.motion  # footskate.CleanupResult
     if isinstance(res, Motion):
         return res, "foot-skate clean-up applied"
     if isinstance(res, np.ndarray) and res.shape == motion.channels.shape:
@@ -385,9 +401,11 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     phi_b0 = float(pb.continuous(frame_b))
     ta = np.clip(pa.frame_at(phi_a0 + dphi), 0, Fa - 1)
     tb = np.clip(pb.frame_at(phi_b0 + dphi), 0, Fb - 1)
-    # the tail of B after the window, at its own speed
-    t_end = tb[-1]
-    tail = t_end + np.arange(1, int(np.floor(Fb - 1 - t_end)) + 1, dtype=np.float64)
+    # land the window's end on a whole frame of B (a sub-frame warp spread over the window),
+    # so the tail plays B's own frames, exactly
+    t_end = float(min(np.round(tb[-1]), Fb - 1))
+    tb = np.clip(tb + (t_end - tb[-1]) * k / length, 0, Fb - 1)
+    tail = t_end + np.arange(1, int(Fb - 1 - t_end) + 1, dtype=np.float64)
     # spatial alignment of B: heading and ground position at the aligned frames
     dyaw = float(np.interp(frame_a, np.arange(Fa), ga.heading) - np.interp(frame_b, np.arange(Fb), gb.heading))
     rq = yaw_quat(np.array(dyaw))
