@@ -426,13 +426,17 @@ def _calibrate(sig: Signals, seeds: dict) -> Signals:
     from examples"): try height and speed factors from CALIBRATION_FACTORS on all four
     points' thresholds, detect the seeded points with them, and keep the pair whose result
     is closest to the seeds (fewest missed + extra intervals, then the smallest mean bound
-    error, then the factors closest to 1).  The seeded parts themselves are returned as
+    error, then the factors closest to 1), judged from half a second before the first seed
+    to half a second after the last.  The seeded parts themselves are returned as
     given by :func:`detect_footplants`; the calibration only changes the other parts."""
     n = sig.height[FOOT_PARTS[0]].size
     seeded = {p: ivs for p, ivs in seeds.items() if p in sig.height and ivs}
     if not seeded or n == 0:
         return sig
-    labels = {"frames": n, "segment": [0, n - 1], **{p: seeded.get(p, []) for p in FOOT_PARTS}}
+    # judge only around the seeds: a user may seed the first steps of a long motion
+    lo = max(0, min(s for ivs in seeded.values() for s, _ in ivs) - int(sig.fps // 2))
+    hi = min(n - 1, max(e for ivs in seeded.values() for _, e in ivs) + int(sig.fps // 2))
+    labels = {"frames": n, "segment": [lo, hi], **{p: seeded.get(p, []) for p in FOOT_PARTS}}
     sp0 = sig.scaled
     best = None
     for kh in CALIBRATION_FACTORS:

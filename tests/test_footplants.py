@@ -1,0 +1,354 @@
+"""Foot-plant detection: against hand labels (tests/data/labels/), invariances, robustness on
+jumps/hops/cartwheels, user seeds, and the console commands / CLI."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import mocapviewer
+from mocapviewer.analysis import footplants as fp
+from mocapviewer.console import Context, run_line
+from mocapviewer.store import MotionStore
+
+from conftest import ASSETS, DATA, ROOT, shared_file
+
+LABELS = DATA / "labels"
+
+
+def label(name):
+    return json.loads((LABELS / f"{name}.json").read_text())
+
+
+def load_labelled(name, asf=None):
+    L = label(name)
+    amc = ROOT / L["file"]
+    if asf is None:
+        subj = name.split("_")[0]
+        asf = amc.with_name(f"{subj}.asf")
+    return mocapviewer.load(asf, amc), L
+
+
+WALKS = ["07_01", "35_01", "16_11"]
+HARD = ["09_01", "137_16"]  # a run and a stylized (drunk) walk
+
+
+def check_shape(d, n):
+    assert set(d) == set(fp.FOOT_PARTS) | {"method", "frames"}
+    assert d["frames"] == n
+    for p in fp.FOOT_PARTS:
+        ivs = d[p]
+        for s, e in ivs:
+            assert isinstance(s, int) and isinstance(e, int)
+            assert 0 <= s <= e < n
+        for (s0, e0), (s1, e1) in zip(ivs, ivs[1:]):
+            assert e0 + 1 < s1  # sorted, disjoint, not touching
+
+
+# ------------------------------------------------------------------ accuracy vs hand labels
+@pytest.mark.parametrize("method", ["threshold", "knee", "auto"])
+@pytest.mark.parametrize("name", WALKS)
+def test_walks_match_hand_labels(name, method):
+    m, L = load_labelled(name)
+    d = fp.detect_footplants(m, method)
+    check_shape(d, m.n_frames)
+    r = fp.compare(d, L)
+    assert r["missed"] == 0 and r["extra"] == 0, r
+    assert r["mean"] <= 2.0, r
+    assert r["max"] <= 10, r
+
+
+@pytest.mark.parametrize("method", ["threshold", "knee", "auto"])
+@pytest.mark.parametrize("name", HARD)
+def test_run_and_stylized_walk_match_hand_labels(name, method):
+    m, L = load_labelled(name)
+    r = fp.compare(fp.detect_footplants(m, method), L)
+    assert r["mean"] <= 4.0, r
+    assert r["missed"] + r["extra"] <= 1, r
+
+
+def test_no_plant_in_the_flight_phases_of_a_run():
+    m, L = load_labelled("09_01")
+    n = m.n_frames
+    support = np.zeros(n, bool)
+    for p in fp.FOOT_PARTS:
+        support |= fp.intervals_to_mask(L[p], n)
+    flights = [iv for iv in fp.mask_to_intervals(~support) if iv[1] - iv[0] >= 10]
+    assert len(flights) >= 3  # the labels do have flight phases
+    for method in ("threshold", "knee", "auto"):
+        d = fp.detect_footplants(m, method)
+        det = np.zeros(n, bool)
+        for p in fp.FOOT_PARTS:
+            det |= fp.intervals_to_mask(d[p], n)
+        for s, e in flights:  # allow two frames of bound error at each end
+            assert not det[s + 2:e - 1].any(), (method, s, e, d)
+
+
+@pytest.mark.parametrize("asf", [DATA / "35.asf", DATA / "16.asf", ASSETS / "137.asf"])
+def test_same_motion_on_other_subjects_skeleton(asf):
+    """07_01 (subject 7) played on other subjects' skeletons: same quality, no retuning."""
+    m, L = load_labelled("07_01", asf=asf)
+    r = fp.compare(fp.detect_footplants(m), L)
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 2.0, r
+
+
+def test_run_on_a_smaller_skeleton():
+    m, L = load_labelled("09_01", asf=shared_file("cmu/12/12.asf"))
+    assert m.skeleton.size() * m.skeleton.metres_per_unit < 1.62  # subject 12 is small
+    r = fp.compare(fp.detect_footplants(m), L)
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 2.0, r
+
+
+def test_02_01_on_12_asf_agrees_with_its_own_skeleton():
+    amc = shared_file("cmu/02/02_01.amc")
+    a = fp.detect_footplants(mocapviewer.load(shared_file("cmu/02/02.asf"), amc))
+    b = fp.detect_footplants(mocapviewer.load(shared_file("cmu/12/12.asf"), amc))
+    r = fp.compare(b, a)
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 4.0, r
+
+
+# ------------------------------------------------------------------ invariances
+def _shift_root(m, dx=0.0, dy=0.0, dz=0.0):
+    ch = m.channels.copy()
+    sk = m.skeleton
+    root = sk.joints[0].name
+    for dof, v in (("tx", dx), ("ty", dy), ("tz", dz)):
+        ch[:, sk.channel_index(root, dof)] += v
+    return m.with_channels(ch)
+
+
+def test_ground_is_found_not_assumed():
+    m, L = load_labelled("35_01")
+    base = fp.detect_footplants(m)
+    up = fp.detect_footplants(_shift_root(m, dy=9.0, dx=-30.0, dz=55.0))  # ~0.5 m up, moved aside
+    assert {p: up[p] for p in fp.FOOT_PARTS} == {p: base[p] for p in fp.FOOT_PARTS}
+    sig = fp.signals(_shift_root(m, dy=9.0))
+    assert sig.ground == pytest.approx(fp.signals(m).ground + 9.0, abs=1e-6)
+
+
+def test_tilted_floor_is_followed():
+    """07_01's floor rises ~2 degrees along the walk: the fitted plane has that slope, and the
+    later stances' heights are near zero (not 3-4 cm as above a flat floor)."""
+    m, L = load_labelled("07_01")
+    sig = fp.signals(m)
+    b, c = sig.slope
+    assert 0.5 < np.degrees(np.arctan(np.hypot(b, c))) < 4.0
+    for p in ("right_heel", "right_toe"):
+        s, e = L[p][1]
+        assert abs(np.median(sig.height[p][s:e + 1])) < 0.01
+
+
+def test_foot_points_definition():
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    pts = fp.foot_points(m)
+    P = m.global_positions()
+    sk = m.skeleton
+    assert set(pts) == set(fp.FOOT_PARTS)
+    np.testing.assert_allclose(pts["left_toe"], P[:, sk.index("lfoot")])
+    # the heel is rigid on the foot: fixed distance from the ankle, below it in the rest pose
+    d = np.linalg.norm(pts["left_heel"] - P[:, sk.index("ltibia")], axis=1)
+    assert np.ptp(d) < 1e-9 and d[0] > 0.2
+    rest = sk.rest_positions()
+    assert d[0] == pytest.approx(rest[sk.index("ltibia"), 1] - min(rest[sk.index("lfoot"), 1],
+                                                                     rest[sk.index("ltoes"), 1]))
+
+
+def test_generic_skeleton_legs():
+    """A non-CMU skeleton (endorphin names): legs found from the hierarchy, plants detected."""
+    m = mocapviewer.load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
+    legs = fp.leg_joints(m.skeleton)
+    names = m.skeleton.joint_names
+    assert names[legs["left"]["shin"]] == "LeftKneeJoint" and names[legs["right"]["shin"]] == "RightKneeJoint"
+    d = fp.detect_footplants(m)
+    check_shape(d, m.n_frames)
+    st = fp.stances(d)
+    assert len(st["left"]) >= 5 and len(st["right"]) >= 5
+
+
+# ------------------------------------------------------------------ jumps, hops, cartwheels
+def test_hop_on_both_legs():
+    m = mocapviewer.load(DATA / "HDM_mm.asf", DATA / "HDM_mm_hopBothLegs1hops_031_120.amc")
+    d = fp.detect_footplants(m)
+    check_shape(d, m.n_frames)
+    n = m.n_frames
+    sup = np.zeros(n, bool)
+    for p in fp.FOOT_PARTS:
+        sup |= fp.intervals_to_mask(d[p], n)
+    # the flight: the frames where both feet's lowest point is highest
+    pts = fp.foot_points(m)
+    low = np.min([pts[p][:, 1] for p in fp.FOOT_PARTS], axis=0)
+    apex = int(np.argmax(low))
+    assert (low[apex] - low.min()) * m.skeleton.metres_per_unit > 0.05
+    assert not sup[apex]
+    assert sup[:apex].any() and sup[apex:].any()  # take-off and landing stances
+    with pytest.raises(fp.KneeNotApplicable):
+        fp.detect_footplants(m, "knee")
+
+
+@pytest.mark.parametrize("rel", ["cmu/16/16_09.amc", "cmu/49/49_08.amc", "cmu/01/01_01.amc"])
+def test_jumps_and_cartwheels_plausible(rel):
+    amc = shared_file(rel)
+    m = mocapviewer.load(amc.with_name(amc.name.split("_")[0] + ".asf"), amc)
+    d = fp.detect_footplants(m, "auto")
+    check_shape(d, m.n_frames)
+    sig = fp.signals(m)
+    for p in fp.FOOT_PARTS:  # a planted point is low and slow
+        mask = fp.intervals_to_mask(d[p], m.n_frames)
+        if mask.any():
+            assert np.median(sig.height[p][mask]) < 0.02
+            assert np.median(sig.speed[p][mask]) < 0.3
+    try:
+        fp.detect_footplants(m, "knee")
+    except fp.KneeNotApplicable:
+        pass
+
+
+def test_tiny_and_empty_motions():
+    m = mocapviewer.load(ASSETS / "07.asf", DATA / "odd" / "zeros.amc")
+    check_shape(fp.detect_footplants(m), m.n_frames)
+    empty = m.with_channels(np.zeros((0, m.channels.shape[1])))
+    d = fp.detect_footplants(empty)
+    assert d["frames"] == 0 and all(d[p] == [] for p in fp.FOOT_PARTS)
+    with pytest.raises(ValueError):
+        fp.detect_footplants(m, "nonsense")
+
+
+# ------------------------------------------------------------------ seeds, stances, helpers
+def test_seeds_win_and_calibrate():
+    m, L = load_labelled("35_01")
+    seeds = {"left_heel": L["left_heel"], "right_toe": [[100, 120]]}
+    d = fp.detect_footplants(m, seeds=seeds)
+    assert d["left_heel"] == L["left_heel"] and d["right_toe"] == [[100, 120]]
+    # with correct seeds, the other parts are still detected, and not worse than without
+    d = fp.detect_footplants(m, seeds={"left_heel": L["left_heel"], "right_toe": L["right_toe"]})
+    blank = {"left_heel": [], "right_toe": []}
+    r0 = fp.compare({**fp.detect_footplants(m), **blank}, {**L, **blank})
+    r1 = fp.compare({**d, **blank}, {**L, **blank})
+    # (calibrated on these seeds, the 7-frame right-heel touch at the clip's start is lost)
+    assert r1["missed"] + r1["extra"] <= 1 and r1["mean"] <= r0["mean"] + 0.5, (r0, r1)
+
+
+def test_seed_calibration_recovers_from_bad_thresholds():
+    """With thresholds far too strict, a single seeded part brings the others back."""
+    m, L = load_labelled("07_01")
+    strict = fp.Params(height=0.012, heel_height=0.005, speed=0.15, heel_speed=0.15)
+    r_bad = fp.compare(fp.detect_footplants(m, params=strict), L)
+    d = fp.detect_footplants(m, params=strict, seeds={"left_heel": L["left_heel"]})
+    r = fp.compare(d, L)
+    assert r["mean"] < r_bad["mean"] and r["missed"] + r["extra"] <= r_bad["missed"] + r_bad["extra"]
+
+
+def test_stances_merge_heel_and_toe():
+    fpd = {"left_heel": [[0, 10], [40, 50]], "left_toe": [[5, 20], [51, 60]], "right_heel": [], "right_toe": [[3, 4]]}
+    assert fp.stances(fpd) == {"left": [[0, 20], [40, 60]], "right": [[3, 4]]}
+
+
+def test_window_cleanup_fills_gaps_and_drops_specks():
+    sp = fp.DEFAULT_PARAMS.scaled(1.70, 120.0)
+    m = np.zeros(300, bool)
+    m[20:60] = True
+    m[63:90] = True       # a 3-frame gap: filled
+    m[150:152] = True     # a 2-frame speck, far from anything: dropped
+    m[200:230] = True
+    g = sp.max_gap + 1
+    m[230 + g:280] = True  # a gap longer than max_gap: kept
+    out = fp.window_cleanup(m, sp)
+    iv = fp.mask_to_intervals(out)
+    assert iv == [[20, 89], [200, 229], [230 + g, 279]]
+
+
+def test_intervals_round_trip():
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        mask = rng.random(137) < 0.4
+        assert np.array_equal(fp.intervals_to_mask(fp.mask_to_intervals(mask), 137), mask)
+
+
+def test_compare_counts_missed_and_extra():
+    L = {"frames": 100, "left_heel": [[10, 20], [50, 60]], "left_toe": [], "right_heel": [], "right_toe": []}
+    D = {"left_heel": [[12, 19], [80, 90]], "left_toe": [[1, 2]], "right_heel": [], "right_toe": []}
+    r = fp.compare(D, L)
+    assert r["missed"] == 1 and r["extra"] == 2 and r["mean"] == 1.5 and r["max"] == 2
+
+
+# ------------------------------------------------------------------ console, store, CLI
+@pytest.fixture
+def ctx():
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    return c
+
+
+def test_load_runs_detection_and_print_matches_cli(ctx):
+    e = ctx.store.get("07_01.amc")
+    assert e.footplants is not None and e.footplants["method"] == "threshold"
+    r = run_line(ctx, "print_footplants 07_01.amc")
+    assert r["ok"]
+    out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(ASSETS / "07.asf"),
+                          str(ASSETS / "07_01.amc"), "--json"], capture_output=True, text=True, cwd=ROOT)
+    if out.returncode != 0 or not out.stdout.strip():  # no __main__ in cli: call main() in-process
+        import contextlib
+        import io
+        from mocapviewer.cli import main
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            assert main(["footplants", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--json"]) == 0
+        text = buf.getvalue()
+    else:
+        text = out.stdout
+    assert json.loads(text) == r["result"]
+    assert "left_heel" in r["text"] and "method threshold" in r["text"]
+
+
+def test_detect_command_methods_undo_and_overrides(ctx):
+    before = ctx.store.get("07_01.amc").footplants
+    r = run_line(ctx, "detect_footplants 07_01.amc knee")
+    assert r["ok"] and r["result"]["method"] == "knee"
+    assert ctx.store.get("07_01.amc").footplants["method"] == "knee"
+    ctx.store.undo()
+    assert ctx.store.get("07_01.amc").footplants == before
+    assert run_line(ctx, "left_heel_strikes 07_01.amc 60 110 190 240")["ok"]
+    r = run_line(ctx, "print_footplants 07_01.amc")
+    assert r["result"]["left_heel"] == [[60, 110], [190, 240]]
+    r = run_line(ctx, "detect_footplants 07_01.amc threshold")  # overrides still win
+    assert r["result"]["left_heel"] == [[60, 110], [190, 240]]
+    bad = run_line(ctx, "detect_footplants 07_01.amc sideways")
+    assert not bad["ok"] and "method" in bad["error"]
+
+
+def test_knee_not_applicable_is_a_clear_error():
+    c = Context(MotionStore())
+    assert run_line(c, f"load {DATA / 'HDM_mm.asf'} {DATA / 'HDM_mm_hopBothLegs1hops_031_120.amc'} as hop")["ok"]
+    r = run_line(c, "detect_footplants hop knee")
+    assert not r["ok"] and "knee method does not apply" in r["error"]
+    assert c.store.get("hop").footplants["method"] == "threshold"  # unchanged
+
+
+def test_on_load_never_raises(monkeypatch):
+    from mocapviewer.console import cmd_footplants
+
+    def boom(*a, **k):
+        raise RuntimeError("synthetic failure")
+    monkeypatch.setattr(fp, "detect_footplants", boom)
+    c = Context(MotionStore())
+    r = run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")
+    assert r["ok"]
+    e = c.store.get("07_01.amc")
+    assert e.footplants is None
+    assert any("foot-plant detection failed" in w for w in r["result"]["warnings"])
+    assert cmd_footplants.result_of(e)["method"] == "none"
+
+
+def test_ensure_footplants_detects_without_undo_step():
+    store = MotionStore()
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    e = store.add_motion(m, "w")
+    assert e.footplants is None
+    eff = fp.ensure_footplants(e)
+    assert e.footplants is not None and not store.can_undo()
+    assert eff["left_heel"] == e.footplants["left_heel"]
+    e.footplant_overrides["left_toe"] = [[1, 2]]
+    assert fp.ensure_footplants(e)["left_toe"] == [[1, 2]]
