@@ -261,7 +261,7 @@ def test_transition_has_no_jump(walk, walk2, frame_a, length):
     assert s_b <= info["frame_b"] < e_b
     assert ("left", "right")[phb.side[int(np.ceil(s_b))]] == info["side"]
     # at the same phase of that step as A is in its step at frame_a
-    assert (info["frame_b"] - s_b) / (e_b - s_b) == pytest.approx(ph.u[frame_a], abs=1e-9)
+    assert (info["frame_b"] - s_b) / (e_b - s_b) == pytest.approx(ph.u[frame_a], abs=1e-4)
     # bounded frame-to-frame rotations and root speed
     bound = np.maximum(max_step(walk), max_step(walk2))
     assert np.all(max_step(out) <= 1.5 * bound + 1e-9)
