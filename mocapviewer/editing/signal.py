@@ -78,15 +78,21 @@ def bands(x, n: int | None = None) -> np.ndarray:
     n = n_levels(F) if n is None else int(n)
     t = np.arange(F)
     out = np.empty((n + 1,) + x2.shape)
-    g = x2
+    a, b, c = KERNEL[2], KERNEL[1], KERNEL[0]
+    g = np.ascontiguousarray(x2)
+    nxt = np.empty_like(g)
     for k in range(n):
         d = 1 << k
-        a, b, c = KERNEL[2], KERNEL[1], KERNEL[0]
-        nxt = a * g
-        nxt += b * (np.take(g, reflect_index(t - d, F), axis=0) + np.take(g, reflect_index(t + d, F), axis=0))
-        nxt += c * (np.take(g, reflect_index(t - 2 * d, F), axis=0) + np.take(g, reflect_index(t + 2 * d, F), axis=0))
+        # reflect-pad by 2d once (a gather of 4d rows), then five shifted slices
+        left = reflect_index(np.arange(-2 * d, 0), F)
+        right = reflect_index(np.arange(F, F + 2 * d), F)
+        p = np.concatenate([g[left], g, g[right]], axis=0)
+        o = 2 * d
+        np.multiply(p[o:o + F], a, out=nxt)
+        nxt += b * (p[o - d:o - d + F] + p[o + d:o + d + F])
+        nxt += c * (p[:F] + p[o + o:o + o + F])
         np.subtract(g, nxt, out=out[k])
-        g = nxt
+        g, nxt = nxt, (g if k > 0 else np.empty_like(g))
     out[n] = g
     return out[:, :, 0] if one else out
 
