@@ -1,0 +1,137 @@
+"""Remote control without a window: the listener, its token file, refusals, and `mocapviewer send`."""
+from __future__ import annotations
+
+import json
+import os
+import socket
+import stat
+import subprocess
+import sys
+import threading
+
+import pytest
+
+from conftest import ASSETS
+
+
+@pytest.fixture
+def dirs(tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "cfg"))
+    return run
+
+
+@pytest.fixture
+def server(dirs):
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.remote import RemoteServer
+    from mocapviewer.store import MotionStore
+    store = MotionStore()
+    ctx = Context(store)
+    srv = RemoteServer(lambda line: run_line(ctx, line))  # queued: pumped by a "GUI" thread below
+    stop = threading.Event()
+
+    def gui_loop():
+        while not stop.is_set():
+            srv.pump()
+            stop.wait(0.005)
+    th = threading.Thread(target=gui_loop, daemon=True)
+    th.start()
+    yield srv, store
+    stop.set()
+    th.join(2)
+    srv.close()
+
+
+def test_endpoint_file_is_private_and_loopback(server, dirs):
+    from mocapviewer import remote
+    srv, _ = server
+    p = remote.endpoint_file()
+    assert p.parent == dirs / "mocapviewer"
+    assert stat.S_IMODE(p.stat().st_mode) == 0o600
+    assert stat.S_IMODE(p.parent.stat().st_mode) == 0o700
+    info = json.loads(p.read_text())
+    assert info["port"] == srv.port and len(info["token"]) >= 32
+    assert srv._srv.server_address[0] == "127.0.0.1"
+
+
+def test_send_runs_commands_in_the_owner_thread(server):
+    from mocapviewer import remote
+    srv, store = server
+    r = remote.send(f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")
+    assert r["ok"], r
+    assert list(store.motions) == ["07_01.amc"]
+    r = remote.send("frame 50")
+    assert r["ok"] and r["result"]["frame"] == 50
+    assert store.frame_of("07_01.amc") == 50
+    r = remote.send("frame 5000")
+    assert not r["ok"] and "outside" in r["error"]
+    r = remote.send("nonsense_cmd")
+    assert not r["ok"] and "unknown command" in r["error"]
+
+
+def test_requests_without_the_token_are_refused(server):
+    from mocapviewer import remote
+    srv, store = server
+    r = remote.send(f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}", token="not-the-token")
+    assert not r["ok"] and "refused" in r["error"]
+    assert store.motions == {}
+    with socket.create_connection(("127.0.0.1", srv.port), timeout=5) as s:
+        s.sendall(b'{"line": "list"}\n')
+        ans = json.loads(s.makefile().readline())
+    assert not ans["ok"] and "refused" in ans["error"]
+    with socket.create_connection(("127.0.0.1", srv.port), timeout=5) as s:
+        s.sendall(b"list\n")
+        ans = json.loads(s.makefile().readline())
+    assert not ans["ok"]
+    assert srv.refused == 2
+
+
+def test_no_viewer_gives_a_clear_error(dirs):
+    from mocapviewer import remote
+    with pytest.raises(remote.RemoteError, match="no running viewer"):
+        remote.send("list")
+    # a stale file from a viewer that died
+    p = remote.endpoint_file()
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    p.write_text(json.dumps({"port": port, "token": "x" * 48, "pid": 1}))
+    with pytest.raises(remote.RemoteError, match="not listening"):
+        remote.send("list")
+
+
+def test_cli_send(server):
+    srv, store = server
+    env = dict(os.environ)
+    r = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "send", "load", str(ASSETS / "07_01.amc")],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "loaded 07_01.amc" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "send", "select", "nope.amc"],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 2 and "unknown motion" in r.stderr
+
+
+def test_close_removes_only_its_own_file(dirs):
+    from mocapviewer.remote import RemoteServer, endpoint_file
+    a = RemoteServer(lambda line: {"ok": True}, threaded=True)
+    b = RemoteServer(lambda line: {"ok": True}, threaded=True)  # a second viewer took over the file
+    a.close()
+    assert endpoint_file().exists()
+    b.close()
+    assert not endpoint_file().exists()
+
+
+def test_remote_setting_off(dirs, monkeypatch):
+    """With remote off in settings.json the viewer does not listen (checked without a window)."""
+    from mocapviewer.app import config
+    config.save_settings({**config.DEFAULTS, "remote": False})
+    assert config.load_settings()["remote"] is False
+    pytest.importorskip("imgui_bundle")
+    from mocapviewer.app.viewer import App
+    app = App([])
+    assert app.want_remote is False
