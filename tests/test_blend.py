@@ -222,16 +222,16 @@ def test_planted_feet_slide_at_most_2mm_after_cleanup(walk, styles, style, part,
     fp = detect_footplants(walk)
     res = B.blend(walk, styles[style][1], part, ratio, S7, footplants=fp)
     assert any("applied" in m for m in res.messages), res.messages
+    from mocapviewer.editing.footskate import foot_slides
     out = res.motion
-    P = out.global_positions(metres=True)
-    sk = out.skeleton
-    for side, joint in (("left", "lfoot"), ("right", "rfoot")):
-        for part_name in (f"{side}_toe",):
-            for s, e in fp.get(part_name, []):
-                if e - s < 5:
-                    continue
-                p = P[s:e + 1, sk.index(joint)][:, [0, 2]]
-                assert np.linalg.norm(p - p[0], axis=1).max() <= 0.002
+    slides = foot_slides(out, fp)
+    worst = max(max(v) for v in slides.values() if v)
+    assert worst <= 0.002, slides
+    before = foot_slides(B.blend(walk, styles[style][1], part, ratio, S7, cleanup=False).motion, fp)
+    assert max(max(v) for v in before.values() if v) > worst  # the clean-up did something
+    # and it adds no pops
+    bound = np.maximum(max_step(walk), max_step(styles[style][0]))
+    assert np.all(max_step(out) <= 1.5 * bound + 1e-9)
 
 
 # ------------------------------------------------------------------ transitions
