@@ -940,15 +940,22 @@ def _xz(W, p):
 
 
 def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, max_branch: int = 4,
-                progress_weight: float = 0.05, max_expansions: int = 4000, start: tuple | None = None):
+                progress_weight: float = 1.0, max_expansions: int = 3000, start: tuple | None = None,
+                n_starts: int = 12):
     """A walk whose root follows the ground path ``path_xz_m`` ((M, 2) x, z in metres).
 
     Kovar-style: branch and bound over graph walks of ``horizon_s`` seconds minimising
-    sum_f |P(s_f) - r_f|^2 + progress_weight * sum_f (v_max dt - |r_f - r_f-1|) (r the walk's
-    root, s its arc length, P the path at that arc length; the second term, which is never
-    negative, rewards progress); the first half of the best walk is kept and the search is run
-    again, until the walk's arc length reaches the end of the path.  Returns
-    ``(walk, start_transform, frames)`` for ``render_walk``."""
+
+        sum_f |P(s_f) - r_f|^2  +  progress_weight * sum_f (v_max dt - |r_f - r_f-1|)
+
+    (r the walk's root, s its arc length so far, P the path at that arc length).  The second
+    term is never negative (v_max is above every root speed of the data), so partial costs
+    only grow and bounding is exact; it stops the search from standing still at the start,
+    where the first term alone is zero.  The first half of the best walk is kept and the
+    search runs again, until the walk's arc length reaches the end of the path.  The start
+    is the best first plan over ``n_starts`` moving choice points, each placed at the path's
+    start heading along it.  Returns ``(walk, start_transform, frames)`` for ``render_walk``
+    (the transform in file units)."""
     if g.n_transitions == 0:
         raise GraphError("the graph has no transitions (raise the threshold or add motions)")
     P = _Path(path_xz_m)
@@ -961,44 +968,32 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
     nxt = g.next_choice()
     end_of = g.offsets + np.array([mm.n_frames for mm in g.motions])
     k = g.window
-    dt = 1.0 / g.fps
     sp = np.linalg.norm(np.diff(rx, axis=0), axis=1)
-    vmax_dt = float(np.percentile(sp, 99.5)) * 1.5 + 1e-6
+    sp[end_of[:-1] - 1] = 0.0  # no step across motions
+    vmax_dt = float(sp.max()) * 1.05 + 1e-6
     alpha_k = blend_weights(k)
     horizon = int(round(horizon_s * g.fps))
-    # start: a choice point of large out-degree, placed at the path's start, heading along it
-    if start is None:
-        cps = np.array(sorted(tf, key=lambda u: -len(tf[u])))
-        s0 = int(cps[0])
-    else:
-        s0 = int(g.global_frame(*start))
-        if not comp[s0]:
-            raise GraphError("the start frame is not in the graph's strongly connected component")
-    m0 = int(g.split(s0)[0])
-    look = min(int(end_of[m0]) - 1, s0 + int(0.5 * g.fps))
-    hd = rx[look] - rx[s0]
-    pd = P.at(min(P.length, 0.5)) - P.p[0]
-    th = math.atan2(hd[0], hd[1]) - math.atan2(pd[0], pd[1])  # R_y(th) turns the heading onto the path
-    # R_y(th) maps (x, z) -> (c x + s z, -s x + c z); find th so that heading maps onto pd
-    th = -th
-    c, s = math.cos(th), math.sin(th)
-    r0 = rx[s0]
-    W0 = (th, P.p[0, 0] - (c * r0[0] + s * r0[1]), P.p[0, 1] - (-s * r0[0] + c * r0[1]))
-    # sanity: the mapped heading must point along the path
-    mh = np.array([c * hd[0] + s * hd[1], -s * hd[0] + c * hd[1]])
-    if np.dot(mh, pd) < 0:
-        th = th + math.pi
+    look_n = int(0.5 * g.fps)
+
+    def placed(s0):
+        m0 = int(g.split(s0)[0])
+        look = min(int(end_of[m0]) - 1, s0 + look_n)
+        hd = rx[look] - rx[s0]
+        pd = P.at(min(P.length, 0.5)) - P.p[0]
+        th = math.atan2(pd[0], pd[1]) - math.atan2(hd[0], hd[1])  # R_y(th) adds th to atan2(x, z)
         c, s = math.cos(th), math.sin(th)
+        r0 = rx[s0]
         W0 = (th, P.p[0, 0] - (c * r0[0] + s * r0[1]), P.p[0, 1] - (-s * r0[0] + c * r0[1]))
+        return (s0, W0, m0), _xz(W0, rx[s0:s0 + 1])[0]
 
     def cost_of(xz, prev, L0):
         d = np.linalg.norm(np.diff(np.vstack([prev[None], xz]), axis=0), axis=1)
         L = L0 + np.cumsum(d)
         e = np.sum((P.at(L) - xz) ** 2) + progress_weight * np.sum(np.maximum(0.0, vmax_dt - d))
-        return float(e), L[-1] if len(L) else L0, (xz[-1] if len(xz) else prev)
+        return float(e), (L[-1] if len(L) else L0), (xz[-1] if len(xz) else prev)
 
     def actions(state):
-        """(kind, t, frames xz (n, 2) metres world, new node, new W)."""
+        """(kind, transition, frames xz (n, 2) world metres, new node, new W, new motion)."""
         c_node, Wm, mcur = state
         out = []
         if c_node + 1 < end_of[mcur] and comp[c_node + 1]:
@@ -1017,39 +1012,59 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
             blend = (1 - alpha_k)[:, None] * _xz(Wm, rx[ra]) + alpha_k[:, None] * _xz(W2, rx[rb])
             v = int(rb[-1])
             c2 = int(nxt[v])
-            tail = _xz(W2, rx[v + 1:c2 + 1])
-            out.append(("tr", t, np.vstack([blend, tail]), c2, W2, m2))
+            out.append(("tr", t, np.vstack([blend, _xz(W2, rx[v + 1:c2 + 1])]), c2, W2, m2))
         return out
 
-    committed = []  # list of (kind, t, new node, n frames)
-    state = (s0, W0, m0)
-    prev = _xz(W0, rx[s0:s0 + 1])[0]
-    Lc = 0.0
-    nframes = 1
-    max_frames = int((P.length / max(vmax_dt / 1.5, 1e-4)) * 4 + 10 * g.fps)
-    while Lc < P.length and nframes < max_frames:
+    def plan(state, prev, Lc, budget):
         best = [math.inf, None]
         exp = [0]
 
         def dfs(st, prv, L0, e0, left, seq):
-            if e0 >= best[0] or exp[0] > max_expansions:
+            if e0 >= best[0] or exp[0] > budget:
                 return
             exp[0] += 1
-            acts = actions(st)
-            if not acts:
-                return
-            for kind, t, xz, node, W2, m2 in acts:
-                take = xz[:left]
-                e, L1, p1 = cost_of(take, prv, L0)
+            for kind, t, xz, node, W2, m2 in actions(st):
+                e, L1, p1 = cost_of(xz[:left], prv, L0)
                 e += e0
                 if e >= best[0]:
                     continue
+                step = seq + [(kind, t, node, len(xz), W2, m2, xz)]
                 if len(xz) >= left or L1 >= P.length:
-                    best[0], best[1] = e, seq + [(kind, t, node, len(xz), W2, m2, xz)]
+                    best[0], best[1] = e, step
                 else:
-                    dfs((node, W2, m2), p1, L1, e, left - len(xz), seq + [(kind, t, node, len(xz), W2, m2, xz)])
+                    dfs((node, W2, m2), p1, L1, e, left - len(xz), step)
 
         dfs(state, prev, Lc, 0.0, horizon, [])
+        return best
+
+    if start is not None:
+        s0 = int(g.global_frame(*start))
+        if not comp[s0]:
+            raise GraphError("the start frame is not in the graph's strongly connected component")
+        starts = [s0]
+    else:
+        cps = np.array(sorted(tf), dtype=np.int64)
+        ahead = np.minimum(cps + look_n, end_of[g.split(cps)[0]] - 1)
+        speed = np.linalg.norm(rx[ahead] - rx[cps], axis=1) / np.maximum(ahead - cps, 1)
+        moving = cps[speed >= 0.5 * np.median(speed[speed > 0]) if np.any(speed > 0) else speed >= 0]
+        pool = moving if len(moving) else cps
+        starts = [int(x) for x in pool[np.linspace(0, len(pool) - 1, min(n_starts, len(pool))).astype(int)]]
+    best_start = None
+    for s0 in starts:
+        st, pv = placed(s0)
+        b = plan(st, pv, 0.0, max_expansions // 4)
+        if b[1] is not None and (best_start is None or b[0] < best_start[0]):
+            best_start = (b[0], st, pv)
+    if best_start is None:
+        raise GraphError("no walk can start on the path")
+    _, state, prev = best_start
+    s0, W0, m0 = state
+    committed = []
+    Lc = 0.0
+    nframes = 1
+    max_frames = int(P.length / vmax_dt * 6 + 10 * g.fps)
+    while Lc < P.length and nframes < max_frames:
+        best = plan(state, prev, Lc, max_expansions)
         if best[1] is None:
             break
         got = 0
@@ -1061,7 +1076,7 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
             state = (node, W2, m2)
             if got >= horizon // 2 or Lc >= P.length:
                 break
-    # turn the committed actions into a walk
+    # the committed actions as a walk
     pieces, trans = [], []
     mcur = m0
     a = s0 - int(g.offsets[m0])
@@ -1077,8 +1092,7 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
             b = node - int(g.offsets[mcur])
     pieces.append((mcur, a, b))
     walk = Walk(pieces, trans)
-    W0u = (W0[0], W0[1] / mpu, W0[2] / mpu)
-    return walk, W0u, None
+    return walk, (W0[0], W0[1] / mpu, W0[2] / mpu), None
 
 
 def path_error(motion: Motion, path_xz_m: np.ndarray) -> dict:
