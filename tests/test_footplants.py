@@ -352,3 +352,16 @@ def test_ensure_footplants_detects_without_undo_step():
     assert eff["left_heel"] == e.footplants["left_heel"]
     e.footplant_overrides["left_toe"] = [[1, 2]]
     assert fp.ensure_footplants(e)["left_toe"] == [[1, 2]]
+
+
+def test_vectorised_equals_naive_per_frame_reference():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_footplants", ROOT / "benchmarks" / "bench_footplants.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    for asf, amc in ((ASSETS / "07.asf", ASSETS / "07_01.amc"), (ASSETS / "09.asf", ASSETS / "09_01.amc"),
+                     (DATA / "16.asf", DATA / "16_11.amc")):
+        m = mocapviewer.load(asf, amc)
+        ref = bench.naive_threshold(m)
+        vec = fp.detect_footplants(m, "threshold")
+        assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)

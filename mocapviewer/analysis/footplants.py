@@ -212,44 +212,44 @@ def intervals_to_mask(intervals, n: int) -> np.ndarray:
     return np.cumsum(d[:-1]) > 0
 
 
-def _run_lengths(mask: np.ndarray, value: bool) -> np.ndarray:
-    """Per frame: the length of the run of ``value`` it belongs to (0 for the other value)."""
-    m = mask == value
-    lab, n = ndimage.label(m)
-    if n == 0:
-        return np.zeros(mask.shape, dtype=np.int64)
-    sizes = np.bincount(lab.ravel())
-    sizes[0] = 0
-    return sizes[lab]
-
-
-def _interior_gaps(mask: np.ndarray) -> np.ndarray:
-    """Unmarked frames with marked frames on both sides (not touching the clip's ends)."""
-    n = mask.size
-    idx = np.arange(n)
-    prev = np.maximum.accumulate(np.where(mask, idx, -1))
-    nxt = np.minimum.accumulate(np.where(mask, idx, n)[::-1])[::-1]
-    return (~mask) & (prev >= 0) & (nxt < n)
+def _runs(m: np.ndarray):
+    """Start and end (inclusive) indices of the runs of True in a 1-D bool array."""
+    d = np.diff(np.concatenate(([0], m.view(np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
 
 
 def window_cleanup(mask: np.ndarray, sp: "_Scaled") -> np.ndarray:
-    """The thesis' window clean-up, vectorised: fill short interior gaps whose window is
-    marked at >= window_ratio, then drop marked runs shorter than min_length."""
+    """The thesis' window clean-up, vectorised over frames.
+
+    1. An unmarked frame is marked when at least ``window_ratio`` of the ``window`` frames
+       centred on it are marked -- but only inside a gap between two marked runs (never at an
+       interval's outer edge, which would move the bounds) and only when the whole gap
+       qualifies and is at most ``max_gap`` frames long.
+    2. Marked runs shorter than ``min_length`` frames are dropped."""
     m = np.asarray(mask, dtype=bool).copy()
+    n = m.size
     if not m.any():
         return m
     frac = ndimage.uniform_filter1d(m.astype(np.float64), size=sp.window, mode="nearest")
-    gaps = _interior_gaps(m) & (_run_lengths(m, False) <= sp.max_gap) & (frac >= sp.window_ratio - 1e-9)
-    # fill a gap only as a whole (all of its frames qualify)
-    lab, n = ndimage.label(~m)
-    if n:
-        gap_lab = np.where(~m, lab, 0)
-        counts = np.bincount(gap_lab.ravel(), minlength=n + 1)
-        ok = np.bincount(gap_lab.ravel(), weights=gaps.astype(np.float64), minlength=n + 1)
-        whole = (counts == ok) & (counts > 0)
-        whole[0] = False
-        m |= whole[gap_lab] & ~m
-    m &= _run_lengths(m, True) >= sp.min_length
+    qual = frac >= sp.window_ratio - 1e-9
+    gs, ge = _runs(~m)
+    interior = (gs > 0) & (ge < n - 1) & (ge - gs + 1 <= sp.max_gap)
+    if interior.any():
+        gs, ge = gs[interior], ge[interior]
+        # a gap qualifies when all its frames do: count the non-qualifying frames per gap
+        bad = np.concatenate(([0], np.cumsum(~qual)))
+        ok = (bad[ge + 1] - bad[gs]) == 0
+        d = np.zeros(n + 1, dtype=np.int32)
+        np.add.at(d, gs[ok], 1)
+        np.add.at(d, ge[ok] + 1, -1)
+        m |= np.cumsum(d[:-1]) > 0
+    rs, re = _runs(m)
+    short = (re - rs + 1) < sp.min_length
+    if short.any():
+        d = np.zeros(n + 1, dtype=np.int32)
+        np.add.at(d, rs[short], 1)
+        np.add.at(d, re[short] + 1, -1)
+        m &= ~(np.cumsum(d[:-1]) > 0)
     return m
 
 
@@ -304,7 +304,8 @@ def fit_ground(pts: dict, speed: dict, mpu: float, sp: "_Scaled"):
     for _ in range(4):
         if keep.sum() < 10:
             break
-        coef = np.linalg.lstsq(np.vstack([A[keep], ridge]), np.concatenate([Y[keep], np.zeros(2)]), rcond=None)[0]
+        Ak = A[keep]
+        coef = np.linalg.solve(Ak.T @ Ak + ridge.T @ ridge + 1e-12 * np.eye(A.shape[1]), Ak.T @ Y[keep])
         r = Y - A @ coef
         keep = r < tol
     if coef is None:
@@ -385,36 +386,12 @@ def _threshold_from_marks(marks: dict, sig: Signals) -> dict:
     return out
 
 
-def _gait_cleanup(masks: dict, sig: Signals) -> dict:
-    """Drop plants that contradict the foot: a heel (toe) interval that does not overlap any
-    stance of the same foot longer than itself is kept; very short isolated intervals, whose
-    foot never gets below twice the height threshold, are dropped."""
-    sp = sig.scaled
-    out = dict(masks)
-    for side in ("left", "right"):
-        h, t = f"{side}_heel", f"{side}_toe"
-        foot_low = np.minimum(sig.height[h], sig.height[t])
-        for p in (h, t):
-            m = out[p].copy()
-            lab, n = ndimage.label(m)
-            if n == 0:
-                continue
-            # minimum foot height inside each interval: an interval where the foot never comes
-            # near the ground is not a plant
-            mins = ndimage.minimum(foot_low, lab, index=np.arange(1, n + 1))
-            bad = np.concatenate(([False], np.asarray(mins) > sp.height))
-            m[bad[lab]] = False
-            out[p] = m
-    return out
-
-
 def detect_threshold(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
                      seeds: dict | None = None) -> dict:
     sig = signals(motion, params) if sig is None else sig
     if seeds:
         sig = _calibrate(sig, seeds)
     masks = _threshold_from_marks(_marks(sig), sig)
-    masks = _gait_cleanup(masks, sig)
     return {p: masks[p] for p in FOOT_PARTS}
 
 
@@ -603,7 +580,7 @@ def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = N
         for what in ("heel", "toe"):
             p = f"{side}_{what}"
             out[p] = window_cleanup(marks[p] & ~air, sig.scaled)
-    return _gait_cleanup(out, sig)
+    return out
 
 
 # ------------------------------------------------------------------ entry points

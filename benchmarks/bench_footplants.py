@@ -1,0 +1,191 @@
+"""Foot-plant detection speed on cmu/01/01_01 (2751 frames; target 20 ms).
+
+    python benchmarks/bench_footplants.py [ASF AMC]
+
+Prints the median time of repeated runs of:
+
+1. ``detect_footplants(motion, "threshold")`` with the motion's forward kinematics already
+   cached (the case of ``load``, which has computed FK for display) -- the target case;
+2. the same from a fresh Motion (FK included);
+3. ``detect_footplants(motion, "knee")`` (on 01_01 it finds no clear stride and stops
+   early with KneeNotApplicable: timed all the same) and on 07_01 for a cyclic walk;
+4. a naive per-frame Python reference of the threshold method (the same steps -- smoothing,
+   speeds, heights above the fitted ground, marks, the window clean-up, the runs -- written
+   as loops over frames, given the same ground plane) and the ratio; the reference's
+   result is checked to be identical to the vectorised one.
+
+Without ../shared/data the 01_01 clip is replaced by assets/137_16 (1532 frames).
+"""
+from __future__ import annotations
+
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import mocapviewer as mv  # noqa: E402
+from mocapviewer.analysis import footplants as fp  # noqa: E402
+
+TARGET_MS = 20.0
+
+
+def timeit(fn, repeat=15, warm=2):
+    for _ in range(warm):
+        fn()
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts) * 1000.0
+
+
+# ------------------------------------------------------------------ naive reference
+def _gauss_kernel(sigma):
+    r = int(4.0 * sigma + 0.5)
+    k = [math.exp(-0.5 * (i / sigma) ** 2) for i in range(-r, r + 1)]
+    s = sum(k)
+    return [x / s for x in k], r
+
+
+def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
+    """The threshold method frame by frame in plain Python (reference for speed and results)."""
+    sig_v = fp.signals(motion, params)  # only for the fitted ground plane and the scaled thresholds
+    sp, (b, c), levels = sig_v.scaled, sig_v.slope, sig_v.levels
+    pts = fp.foot_points(motion)
+    mpu, fps = motion.skeleton.metres_per_unit, motion.fps
+    n = motion.n_frames
+    kern, r = _gauss_kernel(sp.smooth)
+    sm, height, speed = {}, {}, {}
+    for p in fp.FOOT_PARTS:
+        x = pts[p].tolist()
+        out = []
+        for f in range(n):
+            acc = [0.0, 0.0, 0.0]
+            for k, w in enumerate(kern):
+                g = f + k - r
+                g = 0 if g < 0 else (n - 1 if g >= n else g)  # mode="nearest"
+                for d in range(3):
+                    acc[d] += w * x[g][d]
+            out.append(acc)
+        sm[p] = out
+        hs, vs = [], []
+        for f in range(n):
+            q = out[f]
+            hs.append((q[1] - levels[p] - b * q[0] - c * q[2]) * mpu)
+            if f == 0:
+                dv = [out[1][d] - out[0][d] for d in range(3)]
+            elif f == n - 1:
+                dv = [out[f][d] - out[f - 1][d] for d in range(3)]
+            else:
+                dv = [(out[f + 1][d] - out[f - 1][d]) / 2.0 for d in range(3)]
+            vs.append(math.sqrt(sum(v * v for v in dv)) * fps * mpu)
+        height[p], speed[p] = hs, vs
+    result = {}
+    for p in fp.FOOT_PARTS:
+        h_thr, v_thr = fp.part_thresholds(sp, p)
+        other = "right" if p.startswith("left") else "left"
+        marks = []
+        for f in range(n):
+            vo = min(speed[f"{other}_heel"][f], speed[f"{other}_toe"][f])
+            low = height[p][f] < h_thr
+            ok = low and speed[p][f] < v_thr
+            if not ok and sp.relative > 0:
+                ok = low and speed[p][f] < sp.relative_cap * v_thr and speed[p][f] < sp.relative * vo
+            marks.append(ok)
+        # window fraction (uniform filter, mode="nearest")
+        w = sp.window
+        lo_off = w // 2
+        frac = []
+        for f in range(n):
+            cnt = 0
+            for k in range(w):
+                g = f + k - lo_off
+                g = 0 if g < 0 else (n - 1 if g >= n else g)
+                cnt += marks[g]
+            frac.append(cnt / w)
+        filled = list(marks)
+        f = 0
+        while f < n:
+            if not marks[f]:
+                g = f
+                while g < n and not marks[g]:
+                    g += 1
+                # gap f..g-1
+                if f > 0 and g < n and g - f <= sp.max_gap and all(frac[k] >= sp.window_ratio - 1e-9 for k in range(f, g)):
+                    for k in range(f, g):
+                        filled[k] = True
+                f = g
+            else:
+                f += 1
+        ivs = []
+        f = 0
+        while f < n:
+            if filled[f]:
+                g = f
+                while g + 1 < n and filled[g + 1]:
+                    g += 1
+                if g - f + 1 >= sp.min_length:
+                    ivs.append([f, g])
+                f = g + 1
+            else:
+                f += 1
+        result[p] = ivs
+    return result
+
+
+def main(argv):
+    if len(argv) == 2:
+        asf, amc = argv
+    else:
+        shared = ROOT.parent / "shared" / "data" / "cmu" / "01"
+        if (shared / "01_01.amc").exists():
+            asf, amc = shared / "01.asf", shared / "01_01.amc"
+        else:
+            asf, amc = ROOT / "assets" / "137.asf", ROOT / "assets" / "137_16.amc"
+            print("(../shared/data absent: using assets/137_16 instead of 01_01)")
+    m = mv.load(asf, amc)
+    m.fk()
+    n = m.n_frames
+    print(f"{Path(amc).name}: {n} frames")
+
+    t_thr = timeit(lambda: fp.detect_footplants(m, "threshold"))
+
+    def cold():
+        fp.detect_footplants(mv.core.motion.Motion(m.skeleton, m.channels, fps=m.fps), "threshold")
+    t_cold = timeit(cold, repeat=7)
+
+    def knee(mm):
+        try:
+            fp.detect_footplants(mm, "knee")
+        except fp.KneeNotApplicable:
+            pass
+    t_knee = timeit(lambda: knee(m))
+    walk = mv.load(ROOT / "assets" / "07.asf", ROOT / "assets" / "07_01.amc")
+    walk.fk()
+    t_knee_walk = timeit(lambda: knee(walk))
+
+    t0 = time.perf_counter()
+    ref = naive_threshold(m)
+    t_naive = (time.perf_counter() - t0) * 1000.0
+    vec = fp.detect_footplants(m, "threshold")
+    same = all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+
+    print(f"threshold, FK cached      {t_thr:8.2f} ms   target {TARGET_MS:.0f} ms   "
+          f"{'OK' if t_thr <= TARGET_MS else 'OVER'}")
+    print(f"threshold, FK included    {t_cold:8.2f} ms")
+    print(f"knee (01_01: not cyclic)  {t_knee:8.2f} ms")
+    print(f"knee on 07_01 (316 fr.)   {t_knee_walk:8.2f} ms")
+    print(f"naive per-frame Python    {t_naive:8.1f} ms   ratio {t_naive / t_thr:6.0f}x   "
+          f"same result: {same}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
