@@ -1133,8 +1133,8 @@ def cleanup_footskate(motion: Motion, footplants: dict | None):
         return motion, False, "footskate module has no clean-up function"
     try:
         res = fn(motion, footplants)
-    except TypeError:
-        res = fn(motion, plants=footplants)
+    except Exception as exc:  # noqa: BLE001 - the walk is still usable without the clean-up
+        return motion, False, f"footskate clean-up failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
     if isinstance(res, tuple):
         res = res[0]
     if isinstance(res, Motion):
