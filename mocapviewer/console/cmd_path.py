@@ -1,60 +1,258 @@
-"""Path-editing and footskate console commands (issue: path editing). Owned by that feature."""
+"""Path-editing and footskate console commands (issue 7).  Owned by the path-editing feature.
+
+State: ``entry.state["path"]`` = {"base": the Motion the path was fitted to, "curve0": its
+fitted PathCurve, "curve": the current (edited) PathCurve, "mode": "duration"|"speed",
+"per_second": control-point density, "plants": the base's foot plants, "report": the last
+footskate report}.  Curves and motions are immutable, so undo snapshots share them.
+
+Coordinates in commands are the viewer's world units: metres for CMU skeletons (file units
+times ``skeleton.metres_per_unit``), on the ground plane (x, z).  Each path edit rebuilds the
+root from the base motion and, unless ``settings["auto_footskate"]`` is False, runs the
+footskate clean-up on the result; the outcome replaces ``entry.motion``.
+"""
 from __future__ import annotations
 
-from .registry import CommandError, NotAvailable, command, to_float, to_int
+import numpy as np
+
+from ..editing import path as pathm
+from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup
+from .registry import CommandError, Reply, command, to_float, to_int
+
+KEY = "path"
 
 
-@command("root_path", "root_path MOTION", "Fit the smoothed root path and its control points.", "root_path 07_01.amc",
-         mutates=True, complete=("motion",))
+def _mpu(entry) -> float:
+    return entry.motion.skeleton.metres_per_unit
+
+
+def _state(ctx, entry) -> dict:
+    st = entry.state.get(KEY)
+    if not st:
+        raise CommandError(f"{entry.name} has no path yet: run root_path {entry.name}")
+    return st
+
+
+def _plants(entry) -> dict:
+    try:
+        from ..analysis.footplants import ensure_footplants
+        fp = ensure_footplants(entry)
+    except Exception:  # noqa: BLE001 - no detection available: the user's intervals only
+        fp = entry.effective_footplants()
+    return {p: [list(map(int, iv)) for iv in fp.get(p, [])] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+
+
+def _cp_metres(entry, curve) -> list:
+    return (np.asarray(curve.ctrl) * _mpu(entry)).tolist()
+
+
+def _summarise_slides(before: dict, after: dict | None) -> dict:
+    out = {}
+    for p, v in before.items():
+        out[p] = {"before_mm": round(1000 * max(v), 2) if v else 0.0}
+        if after is not None:
+            a = after.get(p, [])
+            out[p]["after_mm"] = round(1000 * max(a), 2) if a else 0.0
+    return out
+
+
+def _apply(ctx, entry, st: dict) -> dict:
+    """Rebuild the motion from the base and the current curve (+ clean-up); store it."""
+    base = st["base"]
+    try:
+        ed = pathm.edit_path(base, st["curve0"], st["curve"], st["mode"])
+    except pathm.PathError as exc:
+        raise CommandError(str(exc)) from None
+    motion = ed.motion
+    info = {"length0_m": round(ed.info["length0_m"], 4), "length1_m": round(ed.info["length1_m"], 4),
+            "frames": motion.n_frames, "mode": st["mode"]}
+    st["frame_map"] = ed.source_u if st["mode"] == "speed" else None
+    if ctx.store.settings.get("auto_footskate", True):
+        plants = ed.map_footplants(st["plants"])
+        try:
+            res = footskate_cleanup(motion, plants)
+        except FootskateError as exc:
+            info["footskate"] = f"skipped: {exc}"
+        else:
+            st["report"] = {"slides": _summarise_slides(foot_slides(motion, plants), foot_slides(res.motion, plants)),
+                            "root_offset_max_m": res.report["root_offset_max_m"]}
+            info["footskate"] = st["report"]
+            motion = res.motion
+    ctx.store.set_motion(entry.name, motion.with_channels(motion.channels, name=entry.motion.name))
+    return info
+
+
+def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration") -> dict:
+    try:
+        curve = pathm.fit_path(entry.motion, per_second)
+    except pathm.PathError as exc:
+        raise CommandError(str(exc)) from None
+    st = {"base": entry.motion, "curve0": curve, "curve": curve, "mode": mode, "per_second": per_second,
+          "plants": _plants(entry), "report": None, "frame_map": None}
+    entry.state[KEY] = st
+    return st
+
+
+@command("root_path", "root_path MOTION [PER_SECOND] [duration|speed]",
+         "Fit the smoothed root path (cubic B-spline, PER_SECOND control points per second, default 1.5); "
+         "'duration' (default) keeps the frame count when the path is edited, 'speed' keeps the speed.",
+         "root_path 07_01.amc", mutates=True, complete=("motion",))
 def cmd_root_path(ctx, args):
-    if len(args) != 1:
-        raise CommandError("expected MOTION")
-    ctx.entry(args[0])
-    raise NotAvailable("path editing")
+    if not 1 <= len(args) <= 3:
+        raise CommandError("expected MOTION [PER_SECOND] [duration|speed]")
+    e = ctx.entry(args[0])
+    per, mode = pathm.DEFAULT_PER_SECOND, "duration"
+    for tok in args[1:]:
+        if tok in pathm.MODES:
+            mode = tok
+        else:
+            per = to_float(tok, "the control points per second")
+            if not 0.05 <= per <= 30:
+                raise CommandError(f"control points per second must lie in [0.05, 30], found {tok}")
+    st = _new_state(ctx, e, per, mode)
+    cps = _cp_metres(e, st["curve"])
+    ctx.store.notify("path", e.name)
+    L = pathm.arc_length_table(st["curve"], np.linspace(0, st["curve"].u_max, 400), 0.0)[-1] * _mpu(e)
+    return Reply({"control_points": cps, "count": len(cps), "length_m": float(L), "mode": mode},
+                 f"{e.name}: path of {float(L):.2f} m with {len(cps)} control points ({mode} mode)")
 
 
-@command("display_root_path", "display_root_path MOTION", "Toggle the display of a motion's root path.",
-         "display_root_path 07_01.amc", mutates=True, complete=("motion",))
+@command("display_root_path", "display_root_path MOTION", "Toggle the display of a motion's root path "
+         "(fits it first when needed).", "display_root_path 07_01.amc", mutates=True, complete=("motion",))
 def cmd_display_root_path(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
-    ctx.entry(args[0])
-    raise NotAvailable("path editing")
+    e = ctx.entry(args[0])
+    if not e.state.get(KEY):
+        _new_state(ctx, e)
+    on = not bool(e.display.get("show_path", False))
+    e.display["show_path"] = on
+    ctx.store.notify("display", e.name)
+    return Reply({"show_path": on}, f"{e.name}: root path {'shown' if on else 'hidden'}")
 
 
-@command("path_control_points", "path_control_points MOTION", "Print the path's control points [x, z].",
+@command("path_control_points", "path_control_points MOTION", "Print the path's control points [x, z] (metres).",
          "path_control_points 07_01.amc", complete=("motion",))
 def cmd_pcp(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
-    ctx.entry(args[0])
-    raise NotAvailable("path editing")
+    e = ctx.entry(args[0])
+    st = _state(ctx, e)
+    cps = _cp_metres(e, st["curve"])
+    return Reply(cps, "\n".join(f"{i}: {x:.4f} {z:.4f}" for i, (x, z) in enumerate(cps)))
 
 
-@command("move_control_point", "move_control_point MOTION INDEX X Z", "Move one path control point.",
+@command("move_control_point", "move_control_point MOTION INDEX X Z",
+         "Move one path control point to (X, Z) metres; the motion follows (footskate clean-up included).",
          "move_control_point 07_01.amc 2 0.5 1.0", mutates=True, complete=("motion",))
 def cmd_move_cp(ctx, args):
     if len(args) != 4:
         raise CommandError("expected MOTION INDEX X Z")
-    ctx.entry(args[0]); to_int(args[1], "the index"); to_float(args[2], "X"); to_float(args[3], "Z")
-    raise NotAvailable("path editing")
+    e = ctx.entry(args[0])
+    i = to_int(args[1], "the index")
+    x, z = to_float(args[2], "X"), to_float(args[3], "Z")
+    st = _state(ctx, e)
+    n = st["curve"].n_ctrl
+    if not 0 <= i < n:
+        raise CommandError(f"control point {i} does not exist (0..{n - 1})")
+    st = dict(st)
+    st["curve"] = st["curve"].moved(i, np.array([x, z]) / _mpu(e))
+    e.state[KEY] = st
+    info = _apply(ctx, e, st)
+    ctx.store.notify("path", e.name)
+    return Reply({"index": i, "control_points": _cp_metres(e, st["curve"]), **info},
+                 f"{e.name}: control point {i} at ({x:.3f}, {z:.3f}); path {info['length0_m']:.2f} m -> "
+                 f"{info['length1_m']:.2f} m, {info['frames']} frames")
 
 
-@command("reset_path", "reset_path MOTION", "Return the path to the original.", "reset_path 07_01.amc",
-         mutates=True, complete=("motion",))
+@command("add_control_point", "add_control_point MOTION FRAME",
+         "Add a path control point near FRAME (knot insertion: the path keeps its shape).",
+         "add_control_point 07_01.amc 150", mutates=True, complete=("motion",))
+def cmd_add_cp(ctx, args):
+    if len(args) != 2:
+        raise CommandError("expected MOTION FRAME")
+    e = ctx.entry(args[0])
+    st = dict(_state(ctx, e))
+    f = to_float(args[1], "the frame")
+    try:
+        st["curve0"] = st["curve0"].inserted(f)
+        st["curve"] = st["curve"].inserted(f)
+    except pathm.PathError as exc:
+        raise CommandError(str(exc)) from None
+    e.state[KEY] = st
+    ctx.store.notify("path", e.name)
+    return Reply({"control_points": _cp_metres(e, st["curve"]), "count": st["curve"].n_ctrl},
+                 f"{e.name}: {st['curve'].n_ctrl} control points")
+
+
+@command("remove_control_point", "remove_control_point MOTION INDEX",
+         "Remove a path control point (the path is refitted with one knot fewer).",
+         "remove_control_point 07_01.amc 2", mutates=True, complete=("motion",))
+def cmd_remove_cp(ctx, args):
+    if len(args) != 2:
+        raise CommandError("expected MOTION INDEX")
+    e = ctx.entry(args[0])
+    st = dict(_state(ctx, e))
+    i = to_int(args[1], "the index")
+    try:
+        st["curve0"] = st["curve0"].removed(i)
+        st["curve"] = st["curve"].removed(i)
+    except pathm.PathError as exc:
+        raise CommandError(str(exc)) from None
+    e.state[KEY] = st
+    info = _apply(ctx, e, st)
+    ctx.store.notify("path", e.name)
+    return Reply({"control_points": _cp_metres(e, st["curve"]), "count": st["curve"].n_ctrl, **info},
+                 f"{e.name}: {st['curve'].n_ctrl} control points")
+
+
+@command("reset_path", "reset_path MOTION", "Return the path (and the motion) to what root_path fitted.",
+         "reset_path 07_01.amc", mutates=True, complete=("motion",))
 def cmd_reset_path(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
-    ctx.entry(args[0])
-    raise NotAvailable("path editing")
+    e = ctx.entry(args[0])
+    st = dict(_state(ctx, e))
+    st["curve"] = st["curve0"]
+    st["report"] = None
+    st["frame_map"] = None
+    e.state[KEY] = st
+    ctx.store.set_motion(e.name, st["base"])
+    ctx.store.notify("path", e.name)
+    return Reply({"control_points": _cp_metres(e, st["curve"])}, f"{e.name}: path reset")
 
 
-@command("footskate_cleanup", "footskate_cleanup MOTION [STRETCH]", "Remove foot sliding (Kovar et al. 2002).",
+@command("footskate_cleanup", "footskate_cleanup MOTION [STRETCH]",
+         "Remove foot sliding (Kovar et al. 2002) using the motion's foot plants; STRETCH (default 0.03) "
+         "is the largest limb stretch, used only when the ASF has l dofs on thigh and shin.",
          "footskate_cleanup 07_01.amc 0.03", mutates=True, complete=("motion",))
 def cmd_footskate(ctx, args):
     if len(args) not in (1, 2):
         raise CommandError("expected MOTION [STRETCH]")
-    ctx.entry(args[0])
+    e = ctx.entry(args[0])
+    stretch = 0.03
     if len(args) == 2:
-        to_float(args[1], "the stretch")
-    raise NotAvailable("footskate clean-up")
+        stretch = to_float(args[1], "the stretch")
+        if not 0.0 <= stretch <= 0.2:
+            raise CommandError(f"the stretch must lie in [0, 0.2], found {args[1]}")
+    st = e.state.get(KEY)
+    if st and st.get("frame_map") is not None:
+        fm = st["frame_map"]
+        ed = pathm.PathEdit(e.motion, fm, fm, np.zeros(len(fm)), 0.0, 0.0, "speed")
+        plants = ed.map_footplants(st["plants"])
+    else:
+        plants = _plants(e)
+    if not any(plants.values()):
+        raise CommandError(f"{e.name} has no foot plants (run detect_footplants or give *_strikes)")
+    try:
+        res = footskate_cleanup(e.motion, plants, max_stretch=stretch)
+    except FootskateError as exc:
+        raise CommandError(str(exc)) from None
+    slides = _summarise_slides(foot_slides(e.motion, plants), foot_slides(res.motion, plants))
+    ctx.store.set_motion(e.name, res.motion)
+    if st:
+        e.state[KEY] = dict(st, report={"slides": slides, "root_offset_max_m": res.report["root_offset_max_m"]})
+    worst_b = max(v["before_mm"] for v in slides.values())
+    worst_a = max(v["after_mm"] for v in slides.values())
+    return Reply({"slides": slides, "root_offset_max_m": res.report["root_offset_max_m"],
+                  "stretch_stored": res.report["stretch_stored"]},
+                 f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm")

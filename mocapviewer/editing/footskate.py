@@ -174,6 +174,30 @@ def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
     return out
 
 
+def despike_rotations(R: np.ndarray, mask: np.ndarray, min_deg: float = 0.75, ratio: float = 3.0) -> np.ndarray:
+    """Replace isolated one- or two-frame spikes of a rotation track (F, 3, 3) inside
+    ``mask`` by the median of their 5-frame neighbourhood (Hampel filter on the quaternion):
+    a frame is a spike when it lies more than ``min_deg`` degrees and ``ratio`` times the
+    local median frame step away from that median.  Smooth tracks are returned unchanged,
+    so a clean motion stays bit for bit the same."""
+    F = len(R)
+    if F < 5 or not mask.any():
+        return R
+    q = hemisphere_align(matrices_to_quats(R))
+    med = ndimage.median_filter(q, size=(5, 1), mode="nearest")
+    med /= np.linalg.norm(med, axis=1, keepdims=True)
+    dev = 2.0 * np.degrees(np.arcsin(np.clip(np.linalg.norm(q - med, axis=1) / 2.0, 0.0, 1.0)))
+    step = np.concatenate([[0.0], 2.0 * np.degrees(np.arcsin(np.clip(
+        np.linalg.norm(np.diff(q, axis=0), axis=1) / 2.0, 0.0, 1.0)))])
+    typ = ndimage.median_filter(step, size=9, mode="nearest")
+    bad = mask & (dev > min_deg) & (dev > ratio * typ)
+    if not bad.any():
+        return R
+    out = np.array(R)
+    out[bad] = quats_to_matrices(med[bad])
+    return out
+
+
 def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
     """Horizontal slide of a point within each interval: the largest horizontal distance
     between two of its positions (metres when given ``metres_per_unit``)."""
@@ -200,7 +224,7 @@ def foot_slides(motion, plants: dict) -> dict:
 # --------------------------------------------------------------------------- the clean-up
 def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
                       blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
-                      margin: float = DEFAULT_MARGIN) -> CleanupResult:
+                      margin: float = DEFAULT_MARGIN, debug: dict | None = None) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
     motion (same skeleton, same frames) and a report."""
     if not 0.0 <= max_stretch <= 0.2:
@@ -257,8 +281,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             Gdes = np.matmul(Qb, Gf)
         else:
             Gdes = Gf
-        Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
         cons = mh | mt
+        Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
         H = S[:, c.femur]
         Dnow = np.linalg.norm(A - H, axis=1)
         if c.knee_kind == "hinge":
@@ -278,13 +302,14 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         return min_norm_in_balls(c1, Lg[radius_key], Lg["cons"], c2, Rg[radius_key], Rg["cons"])
 
     d = need(np.zeros((F, 3)))
+    if debug is not None:
+        debug.update(legs=legs, d0=d.copy())
     anycons = Lg["cons"] | Rg["cons"]
     if sigma > 0 and np.any(d):
-        for _ in range(4):
+        for _ in range(6):
             d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
             d = d + need(d)
-        d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
-    d = d + need(d, "Dmax")
+    d = d + need(d)
     # ease the translation out where no foot is constrained
     if not anycons.all() and anycons.any():
         ip, wp, inx, wn = blend_weights(anycons, W)

@@ -227,7 +227,7 @@ def decompose(motion, path: PathCurve, u: np.ndarray | None = None) -> PathFrame
     off = _rot2(root_xz(motion) - p, -th)
     eps = _eps(motion)
     grid = np.linspace(0.0, path.u_max, max(2, 2 * int(path.u_max) + 1))
-    s = np.interp(u, grid, arc_length_table(path, grid, eps))
+    s = np.interp(u, grid, arc_length_table(path, grid, 1e-3 * eps))
     return PathFrame(u, p, th, off, root_yaw(motion) - th, s)
 
 
@@ -304,8 +304,8 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration") ->
     eps = _eps(motion)
     ngrid = max(2, 2 * (F - 1) + 1)
     grid = np.linspace(0.0, F - 1.0, ngrid)
-    S0 = arc_length_table(old, grid, eps)
-    S1 = arc_length_table(new, grid, eps)
+    S0 = arc_length_table(old, grid, 1e-3 * eps)
+    S1 = arc_length_table(new, grid, 1e-3 * eps)
     L0, L1 = float(S0[-1]), float(S1[-1])
     if mode == "speed":
         scale = float(np.clip(L1 / L0, 1.0 / MAX_TIME_SCALE, MAX_TIME_SCALE))
