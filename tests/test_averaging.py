@@ -213,3 +213,20 @@ def test_blend_averaged_endpoints(drunk):
         assert np.allclose(da, db, atol=1e-7)
     with pytest.raises(A.AveragingError):
         A.blend_averaged(a, b, 1.5)
+
+
+def test_matrix_quaternion_conversions_match_scipy():
+    r = Rotation.concatenate([Rotation.random(2000, random_state=4),
+                              Rotation.from_rotvec(np.eye(3) * np.pi * 0.9999),
+                              Rotation.from_rotvec(np.eye(3) * 1e-9)])
+    q = A.mat_to_quat(r.as_matrix())
+    ref = r.as_quat()
+    assert np.minimum(np.abs(q - ref).max(-1), np.abs(q + ref).max(-1)).max() < 1e-12
+    assert np.abs(A.quat_to_mat(ref) - r.as_matrix()).max() < 1e-12
+    assert A.mat_to_quat(r.as_matrix().reshape(2, -1, 3, 3)).shape == (2, (2000 + 6) // 2, 4)
+
+
+def test_truncated_after_the_blocks_is_an_error(drunk):
+    text = A.average_motion(drunk, S16).to_text()
+    with pytest.raises(A.AveragingError, match="missing 'end'"):
+        A.AveragedMotion.from_text(text.replace("\nend\n", "\n"))

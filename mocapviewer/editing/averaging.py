@@ -88,6 +88,64 @@ def quat_conj(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def quat_to_mat(q: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternions -> (..., 3, 3) rotation matrices (same as scipy, faster)."""
+    x, y, z, w = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    m = np.empty(x.shape + (3, 3))
+    m[..., 0, 0] = 1 - 2 * (yy + zz)
+    m[..., 0, 1] = 2 * (xy - wz)
+    m[..., 0, 2] = 2 * (xz + wy)
+    m[..., 1, 0] = 2 * (xy + wz)
+    m[..., 1, 1] = 1 - 2 * (xx + zz)
+    m[..., 1, 2] = 2 * (yz - wx)
+    m[..., 2, 0] = 2 * (xz - wy)
+    m[..., 2, 1] = 2 * (yz + wx)
+    m[..., 2, 2] = 1 - 2 * (xx + yy)
+    return m
+
+
+def mat_to_quat(m: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotation matrices -> (..., 4) unit quaternions (Shepperd's method: the
+    largest of w, x, y, z is computed from the diagonal, the others from it; as scipy)."""
+    m = np.asarray(m, dtype=np.float64)
+    shape = m.shape[:-2]
+    m = m.reshape(-1, 3, 3)
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    a21, a12, a02, a20, a10, a01 = m[:, 2, 1], m[:, 1, 2], m[:, 0, 2], m[:, 2, 0], m[:, 1, 0], m[:, 0, 1]
+    tr = m00 + m11 + m22
+    q = np.empty((len(m), 4))
+    # the common case (rotations under 120 degrees or so): w is the largest component
+    r = 0.5 * np.sqrt(np.maximum(1.0 + tr, 1e-300))
+    f = 0.25 / r
+    q[:, 0] = (a21 - a12) * f
+    q[:, 1] = (a02 - a20) * f
+    q[:, 2] = (a10 - a01) * f
+    q[:, 3] = r
+    diag = np.stack([m00, m11, m22], axis=1)
+    big = diag.max(axis=1) > tr  # then one of x, y, z is larger than w
+    if big.any():
+        idx = np.flatnonzero(big)
+        k = np.argmax(diag[idx], axis=1)
+        for axis in range(3):
+            sel = idx[k == axis]
+            if not len(sel):
+                continue
+            i, j_, l_ = axis, (axis + 1) % 3, (axis + 2) % 3
+            ms = m[sel]
+            rr = 0.5 * np.sqrt(np.maximum(1.0 + ms[:, i, i] - ms[:, j_, j_] - ms[:, l_, l_], 1e-300))
+            ff = 0.25 / rr
+            qq = np.empty((len(sel), 4))
+            qq[:, i] = rr
+            qq[:, j_] = (ms[:, j_, i] + ms[:, i, j_]) * ff
+            qq[:, l_] = (ms[:, l_, i] + ms[:, i, l_]) * ff
+            qq[:, 3] = (ms[:, l_, j_] - ms[:, j_, l_]) * ff
+            q[sel] = qq
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return q.reshape(shape + (4,))
+
+
 def quat_slerp(q0: np.ndarray, q1: np.ndarray, t) -> np.ndarray:
     """Spherical linear interpolation q0 (q0^-1 q1)^t on the shorter arc, broadcasting
     (``t`` broadcasts against the quaternions without their last axis)."""
@@ -188,10 +246,7 @@ def sample_linear(x: np.ndarray, times: np.ndarray) -> np.ndarray:
 
 def local_quats(motion) -> np.ndarray:
     """(F, J, 4) local rotations C M C^-1 of every joint as quaternions, sign-continuous in time."""
-    L = local_rotations(motion.skeleton, motion.channels)
-    F, J = L.shape[:2]
-    q = Rotation.from_matrix(L.reshape(-1, 3, 3)).as_quat().reshape(F, J, 4)
-    return align_time(q)
+    return align_time(mat_to_quat(local_rotations(motion.skeleton, motion.channels)))
 
 
 def lateral_axis(skel) -> np.ndarray:
@@ -557,8 +612,7 @@ class GaitFrames:
 def gait_frames(motion, cycle_frames: float, positions=None) -> GaitFrames:
     skel = motion.skeleton
     L = local_rotations(skel, motion.channels)
-    F, J = L.shape[:2]
-    q = align_time(Rotation.from_matrix(L.reshape(-1, 3, 3)).as_quat().reshape(F, J, 4))
+    q = align_time(mat_to_quat(L))
     lat = lateral_axis(skel)
     yaw = root_yaw(L[:, 0], lat)
     head = smoothed_heading(yaw, cycle_frames)

@@ -54,7 +54,7 @@ from ..core.bodyparts import BODY_PARTS, body_part_joints
 from ..core.kinematics import channels_from_local_rotations
 from ..core.motion import Motion
 from .averaging import (AveragedMotion, AveragingError, align_time, gait_frames, leg_length, merge_strikes,
-                        quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, root_yaw, sample_linear,
+                        quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, quat_to_mat, root_yaw, sample_linear,
                         sample_quats, smoothed_heading, yaw_quat)
 
 SEAM_FRAMES = 6
@@ -262,7 +262,7 @@ class BlendPlan:
         q = quat_slerp(self.q_m, self.T, ratio)
         if self.with_root:
             # turn about the vertical so the result's smoothed heading is the motion's
-            R0 = Rotation.from_quat(q[:, 0]).as_matrix()
+            R0 = quat_to_mat(q[:, 0])
             yaw = root_yaw(R0, self.g.lateral)
             drift = self.g.heading - smoothed_heading(yaw, self.cycle)
             q[:, 0] = quat_mul(yaw_quat(drift), q[:, 0])
@@ -275,7 +275,7 @@ class BlendPlan:
         F = self.motion.n_frames
         q = self.quats(ratio)
         L = np.empty((F, skel.n_joints, 3, 3))
-        L[:, self.mj] = Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(F, len(self.mj), 3, 3)
+        L[:, self.mj] = quat_to_mat(q)
         out = channels_from_local_rotations(skel, L, self.template, joints=self.rot_ids)
         if self.with_root and self.tcols:
             p = self.g.root_pos
@@ -447,7 +447,7 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     p_new = np.concatenate([p_win, p_tail], axis=0)
     skel = a.skeleton
     n_new = len(q_new)
-    L = Rotation.from_quat(q_new.reshape(-1, 4)).as_matrix().reshape(n_new, skel.n_joints, 3, 3)
+    L = quat_to_mat(q_new)
     # templates for the angle branches: A's channels in the window, B's in the tail
     tmpl = np.concatenate([a.channels[np.round(ta[:-1]).astype(int)], b.channels[np.round(tail).astype(int)]])
     new = channels_from_local_rotations(skel, L, tmpl)
