@@ -1,0 +1,144 @@
+"""Batch processing: pairing, per-file errors that never abort, the results table, the
+all-pairs graph distances as blocked tasks, and a local multi-process Dask cluster."""
+from __future__ import annotations
+
+import csv
+import importlib.util
+import shutil
+
+import numpy as np
+import pytest
+
+from mocapviewer import batch
+from mocapviewer.analysis import graph as mg
+from mocapviewer.core.motion import load
+
+from conftest import ASSETS, DATA
+
+HAVE_DASK = importlib.util.find_spec("distributed") is not None
+
+
+@pytest.fixture(scope="module")
+def db(tmp_path_factory):
+    root = tmp_path_factory.mktemp("db")
+    (root / "07").mkdir()
+    (root / "35").mkdir()
+    (root / "hdm").mkdir()
+    (root / "lonely").mkdir()
+    (root / "two").mkdir()
+    for f in ("07.asf", "07_01.amc", "07_02.amc"):
+        shutil.copy(ASSETS / f, root / "07" / f)
+    for f in ("35.asf", "35_01.amc"):
+        shutil.copy(DATA / f, root / "35" / f)
+    shutil.copy(DATA / "HDM_mm.asf", root / "hdm" / "HDM_mm.asf")
+    shutil.copy(DATA / "HDM_mm_sneak2StepsLStart_011_120.amc", root / "hdm" / "HDM_mm_sneak2StepsLStart_011_120.amc")
+    text = (ASSETS / "07_01.amc").read_text()
+    (root / "07" / "07_99.amc").write_text(text[: len(text) // 3] + "\nlfemur abc def\n")  # broken
+    (root / "lonely" / "x_01.amc").write_text(text[:2000])  # no ASF
+    shutil.copy(ASSETS / "07.asf", root / "two" / "a.asf")
+    shutil.copy(ASSETS / "09.asf", root / "two" / "b.asf")
+    shutil.copy(ASSETS / "09_01.amc", root / "two" / "c_01.amc")  # two ASFs, none named c.asf
+    return root
+
+
+def test_find_pairs(db):
+    pairs, errors = batch.find_pairs(db)
+    got = {p[1].split("/")[-1]: p[0].split("/")[-1] for p in pairs}
+    assert got == {"07_01.amc": "07.asf", "07_02.amc": "07.asf", "07_99.amc": "07.asf", "35_01.amc": "35.asf",
+                   "HDM_mm_sneak2StepsLStart_011_120.amc": "HDM_mm.asf"}
+    why = {e["file"].split("/")[-1]: e["error"] for e in errors}
+    assert why["x_01.amc"] == "no ASF beside it"
+    assert "2 ASFs" in why["c_01.amc"]
+    with pytest.raises(batch.BatchError):
+        batch.find_pairs(db / "nope")
+
+
+def test_info_collects_errors_and_never_aborts(db):
+    res = batch.run_batch(db, "info", scheduler="sync", progress=False)
+    rows = {r["file"]: r for r in res["rows"]}
+    assert len(rows) == 7
+    m = load(db / "07" / "07.asf", db / "07" / "07_02.amc")
+    assert rows["07/07_02.amc"]["ok"] and rows["07/07_02.amc"]["frames"] == m.n_frames
+    assert rows["35/35_01.amc"]["ok"] and rows["hdm/HDM_mm_sneak2StepsLStart_011_120.amc"]["ok"]
+    bad = rows["07/07_99.amc"]
+    assert not bad["ok"] and bad["error"]
+    assert "07_99.amc" in bad["error"] or "line" in bad["error"].lower()
+    assert not rows["lonely/x_01.amc"]["ok"]
+    assert len(res["errors"]) == 3
+
+
+def test_cli_writes_the_table_and_a_progress_bar(db, tmp_path, capsys):
+    from mocapviewer.cli import main
+    out = tmp_path / "r" / "info.csv"
+    rc = main(["batch", str(db), "--task", "info", "--out", str(out), "--scheduler", "sync"])
+    assert rc == 1  # some files failed, the table is still complete
+    err = capsys.readouterr().err
+    assert "[" in err and "7 files, 3 failed" in err
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 7
+    assert {r["ok"] for r in rows} == {"True", "False"}
+    assert main(["batch", str(db / "nope"), "--task", "info", "--out", str(out), "--scheduler", "sync"]) == 2
+
+
+def test_parquet_needs_pyarrow(db, tmp_path):
+    if importlib.util.find_spec("pyarrow") is not None:
+        res = batch.run_batch(db / "35", "info", str(tmp_path / "t.parquet"), scheduler="sync", progress=False)
+        assert (tmp_path / "t.parquet").exists() and res["rows"]
+    else:
+        with pytest.raises(batch.BatchError, match="pyarrow"):
+            batch.run_batch(db / "35", "info", str(tmp_path / "t.parquet"), scheduler="sync", progress=False)
+
+
+def test_footplants_and_period_tasks_use_the_console(db):
+    res = batch.run_batch(db / "07", "footplants", scheduler="sync", progress=False)
+    rows = {r["file"]: r for r in res["rows"]}
+    ok = rows["07_01.amc"]
+    if ok["ok"]:
+        assert ok["left_heel"] >= 1 and ok["right_heel"] >= 1 and '"left_heel"' in ok["result"]
+    else:  # the feature is not there yet: its answer is the recorded error
+        assert "not available" in ok["error"]
+    assert not rows["07_99.amc"]["ok"]
+    res = batch.run_batch(db / "07", "period", scheduler="sync", progress=False)
+    rows = {r["file"]: r for r in res["rows"]}
+    assert rows["07_01.amc"]["ok"] or "not available" in rows["07_01.amc"]["error"]
+    assert not rows["07_99.amc"]["ok"]
+
+
+def _direct_min(db, a, b, window=40):
+    ma, mb = load(db / "07" / "07.asf", db / "07" / a), load(db / "07" / "07.asf", db / "07" / b)
+    names = ma.skeleton.joint_names
+    keep = [i for i, n in enumerate(names) if n not in mg.LOW_WEIGHT]
+    fa = mg.cloud_features(ma.global_positions(metres=True)[:, keep], window, 10, np.ones(len(keep)))
+    fb = mg.cloud_features(mb.global_positions(metres=True)[:, keep], window, 10, np.ones(len(keep)))
+    D = mg.block_distance(fa, slice(None), fb, slice(None))
+    return float(D.min())
+
+
+def test_graph_distances_blocks_match_a_direct_computation(db):
+    res = batch.run_batch(db / "07", "graph-distances", scheduler="sync", progress=False, block=150)
+    pairs = {(r["file_a"], r["file_b"]): r for r in res["rows"] if "file_a" in r}
+    assert set(pairs) == {("07_01.amc", "07_01.amc"), ("07_01.amc", "07_02.amc"), ("07_02.amc", "07_02.amc")}
+    r = pairs[("07_01.amc", "07_02.amc")]
+    assert r["min_distance_m"] == pytest.approx(_direct_min(db, "07_01.amc", "07_02.amc"), abs=1e-5)
+    assert r["candidates"] > 0
+    assert res["stats"]["blocks"] == 15  # 731 frames in blocks of 150 -> 5 x 6 / 2
+    assert any(e["file"].endswith("07_99.amc") for e in res["errors"])
+    # the same with one block
+    one = batch.run_batch(db / "07", "graph-distances", scheduler="sync", progress=False, block=100000)
+    p1 = {(r["file_a"], r["file_b"]): r for r in one["rows"] if "file_a" in r}
+    for k, v in pairs.items():
+        assert p1[k]["min_distance_m"] == pytest.approx(v["min_distance_m"], abs=1e-6)
+        assert p1[k]["candidates"] == v["candidates"]
+
+
+@pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed is not installed")
+def test_local_multiprocess_dask_cluster(db, tmp_path):
+    out = tmp_path / "g.csv"
+    res = batch.run_batch(db / "07", "graph-distances", str(out), scheduler=None, workers=2, progress=False,
+                          block=200)
+    assert res["stats"]["engine"] == "dask-local" and res["stats"]["workers"] == 2
+    ref = batch.run_batch(db / "07", "graph-distances", scheduler="sync", progress=False, block=200)
+    key = lambda rows: sorted((r.get("file_a", r.get("file")), r.get("file_b", ""), r.get("min_distance_m"),
+                               r.get("candidates")) for r in rows)
+    assert key(res["rows"]) == key(ref["rows"])
+    assert len(list(csv.DictReader(out.open()))) == len(res["rows"])
