@@ -1,0 +1,76 @@
+"""The signal panel driven with the ImGui Test Engine: a band-slider drag is live and one undo
+step, reset buttons, the clamp switch, the period button."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import ASSETS
+
+pytest.importorskip("imgui_bundle")
+
+A07 = str(ASSETS / "07.asf")
+M1 = str(ASSETS / "07_01.amc")
+
+
+@pytest.fixture
+def user_dirs(tmp_path, monkeypatch):
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    return cfg, run
+
+
+def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_signal  # noqa: F401  (registers the panel)
+    from mocapviewer.app.viewer import App
+
+    app = App([(A07, M1)], remote=False)
+    seen = {}
+
+    def test(ctx):
+        store = app.store
+        name = "07_01.amc"
+        app.set_panel_open("Signal", True)
+        ctx.yield_(3)
+        ctx.set_ref("Signal")
+        n0 = len(store.history())
+        c = store.get(name).original.skeleton.channel_index("lowerback", "ry")
+        motions = []
+        ctx.mouse_move("##band5")
+        ctx.mouse_down(0)
+        for _ in range(4):
+            ctx.mouse_move_to_pos((ctx.get_mouse_pos().x if hasattr(ctx, "get_mouse_pos") else
+                                   ctx.ui_context.io.mouse_pos.x, ctx.ui_context.io.mouse_pos.y - 12))
+            ctx.yield_(2)
+            motions.append(store.get(name).motion)
+        ctx.mouse_up(0)
+        ctx.yield_(2)
+        seen["distinct_during_drag"] = len({id(m) for m in motions})
+        st = store.get(name).state.get("signal")
+        seen["gain"] = st["bands"]["lowerback.ry"][5] if st else None
+        seen["steps"] = len(store.history()) - n0
+        seen["changed"] = not np.array_equal(store.get(name).motion.channels[:, c],
+                                             store.get(name).original.channels[:, c])
+        ctx.item_click("reset all (scope)")
+        ctx.yield_(2)
+        seen["reset"] = store.get(name).motion is store.get(name).original
+        ctx.item_click("clamp to limits")
+        ctx.yield_(2)
+        seen["clamp_after_click"] = store.settings["clamp_limits"]
+        ctx.item_click("period")
+        ctx.yield_(2)
+        seen["period_log"] = [t for t, k in app.console.lines if "period" in t]
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen["gain"] is not None and seen["gain"] > 1.0
+    assert seen["distinct_during_drag"] >= 2  # the motion updated while the slider moved
+    assert seen["steps"] == 1  # the whole drag is one undo step
+    assert seen["changed"]
+    assert seen["reset"]
+    assert seen["clamp_after_click"] is False
+    assert seen["period_log"]
