@@ -6,39 +6,41 @@ per-foot stances (:func:`stances`).
 
 Points (the ASF has no heel or ball joint; see docs/footplants.md)
 ------------------------------------------------------------------
-* **toe** = the end of the foot bone (``lfoot``/``rfoot``: the ball of the foot, where the
-  CMU/HDM05 toe marker sits).  Without a foot bone, the end of the shin.
+* **toe** = the ball of the foot: the end of the foot bone (``lfoot``/``rfoot``; the CMU
+  toe marker sits there; the ``ltoes`` tip is too noisy).  For other skeletons, the end of
+  the second-to-last foot bone (or of the only one).
 * **heel** = a point rigidly attached to the foot bone: the ankle (end of the shin bone,
   ``ltibia``/``rtibia``) plus the foot's global rotation applied to the rest-pose vector
-  that goes straight down from the ankle to the level of the sole (the lower of the ball and
-  the toe tip in the rest pose).  In the rest pose (identity global rotations, standing) the
-  heel lies right under the ankle at sole level; it follows the foot as it rolls.
+  that goes straight down from the ankle to sole level (the lowest foot-bone end in the
+  rest pose).  In the rest pose (identity global rotations, standing) the heel lies right
+  under the ankle at sole level; it follows the foot as it rolls.
 
 Ground
 ------
-A horizontal plane ``y = g`` found from the motion: ``g`` is the lowest of the four points'
-3rd-percentile heights.  Each point gets its own contact level (its own 3rd percentile, but
-never more than ``max_level_offset`` above ``g``), because the heel and the ball are not the
-same height above the floor when the foot is flat.
+Found from the motion, not assumed: a plane ``y = level_p + b x + c z`` with one shared
+slope and one contact level per point, fitted by least squares to the lower envelope of the
+points' slow frames (iterative trimming; ``fit_ground``).  Capture floors are often tilted by
+a degree or two (07_01: the later steps read 3-4 cm "above" a flat floor).
 
 Methods
 -------
-``threshold`` -- height above the contact level and speed, both against thresholds in metres
-and m/s scaled by the skeleton's size (relative to a 1.70 m reference), then the thesis'
-window clean-up (fill a gap frame when 30 % of a 30-frame window around it is marked and
-marked frames lie on both sides), drop intervals shorter than a few frames, drop heel/toe
-intervals whose foot has no support in the other point (see ``_cleanup``).
+``threshold`` (thesis 4.1.1) -- per point and frame: height above its contact level and
+speed, against thresholds in metres and m/s for a 1.70 m skeleton, scaled by the skeleton's
+size (heights linearly, speeds by its square root); the thesis' relative-speed test adds
+frames where the point is low and much slower than the other foot.  Then the thesis' window
+clean-up (``window_cleanup``): a gap between two marked runs is filled when its frames have
+>= 30 % of a 30-frame window marked, and runs shorter than 0.05 s are dropped.
 
-``knee`` -- the knee (tibia rx) curves low-passed with the FFT (components under 10 % of the
-fundamental's magnitude dropped), maxima (swing flexion) and minima found with a moving
-window of a fraction of the period, paired and kept when significant; each swing (from the
-rise of the knee flexion to the extension minimum after its peak) is a phase where the foot
-cannot be planted, so the stance windows are the complements; inside them the plant bounds
-are taken from the height/speed marks (relaxed thresholds).  Only for cyclic gaits: when no
-clear fundamental between 0.3 and 3 Hz exists or fewer than two swings per knee are found,
-the method does not apply (``KneeNotApplicable``; ``auto`` falls back to ``threshold``).
+``knee`` (thesis 4.1.2) -- the stride frequency from the two knees' difference, the knee
+(tibia rx) curves low-passed with the FFT (components under 10 % of the fundamental's
+magnitude dropped), swing maxima and minima found with moving windows, paired and kept when
+significant; the frames around each swing peak where the flexion is above half the swing's
+rise are "foot in the air", and plants are taken from the height/speed marks in the rest.
+Only for cyclic gaits: without a clear stride frequency or with fewer than two swings per
+knee it raises ``KneeNotApplicable``.
 
-``auto`` -- ``threshold`` (the most general one); see docs/footplants.md for the evaluation.
+``auto`` -- ``threshold``: on the hand-labelled walks, run and drunk walk it is as good as or
+better than ``knee`` and it applies to everything (docs/footplants.md).
 
 Everything is vectorised over frames (numpy / scipy.ndimage / numpy.fft); the only Python
 loops run over the four points, the intervals or the knee extrema.

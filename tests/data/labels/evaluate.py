@@ -1,0 +1,69 @@
+"""Evaluate the foot-plant methods against the hand labels; prints the markdown tables of
+docs/footplants.md.
+
+    python tests/data/labels/evaluate.py
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import mocapviewer
+from mocapviewer.analysis import footplants as fp
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent.parent
+SHARED = ROOT.parent / "shared" / "data" / "cmu"
+KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk (veer left)", "09_01": "run",
+        "137_16": "stylized walk (drunk)"}
+
+
+def subject_asf(L):
+    amc = ROOT / L["file"]
+    return amc.with_name(L["file"].split("/")[-1].split("_")[0] + ".asf")
+
+
+def row(name, L, m, method):
+    try:
+        d = fp.detect_footplants(m, method)
+    except fp.KneeNotApplicable as exc:
+        return f"| {name} | {method} | n/a: {exc} | | | |"
+    r = fp.compare(d, L)
+    used = f" ({d['method']})" if method == "auto" else ""
+    return f"| {name} | {method}{used} | {r['mean']:.2f} | {r['max']} | {r['missed']} | {r['extra']} |"
+
+
+def main():
+    names = [p.stem for p in sorted(HERE.glob("*.json"))]
+    print("| motion | method | mean bound error (frames) | max | missed | extra |")
+    print("|---|---|---|---|---|---|")
+    for n in names:
+        L = json.loads((HERE / f"{n}.json").read_text())
+        m = mocapviewer.load(subject_asf(L), ROOT / L["file"])
+        for method in ("threshold", "knee", "auto"):
+            print(row(f"{n} ({KIND.get(n, '')})", L, m, method))
+    print()
+    print("Same motions on other subjects' skeletons (auto method):")
+    print()
+    skels = [("07", ROOT / "assets" / "07.asf"), ("35", ROOT / "tests" / "data" / "35.asf"),
+             ("16", ROOT / "tests" / "data" / "16.asf"), ("137", ROOT / "assets" / "137.asf"),
+             ("12", SHARED / "12" / "12.asf"), ("02", SHARED / "02" / "02.asf")]
+    skels = [(k, p) for k, p in skels if p.exists()]
+    print("| motion | " + " | ".join(f"on {k}.asf" for k, _ in skels) + " |")
+    print("|---|" + "---|" * len(skels))
+    for n in names:
+        L = json.loads((HERE / f"{n}.json").read_text())
+        cells = []
+        for _, asf in skels:
+            m = mocapviewer.load(asf, ROOT / L["file"])
+            r = fp.compare(fp.detect_footplants(m), L)
+            cells.append(f"{r['mean']:.2f} / {r['max']} / {r['missed']} / {r['extra']}")
+        print(f"| {n} | " + " | ".join(cells) + " |")
+    print()
+    print("(cells: mean / max bound error in frames / missed / extra)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
