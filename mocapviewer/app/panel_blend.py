@@ -1,0 +1,165 @@
+"""The Blend panel: target motion, averaged motion, body part, a ratio slider with a live
+preview, and "apply" (``blend_motion``).
+
+Holds no document data.  The preview is display only: a skeleton drawn as an overlay (in the
+target's place, magenta) from a ``BlendPlan`` prepared once per (target motion, averaged
+motion, part, stances) and re-evaluated at the slider's ratio (channels + FK: ~20 ms for
+1000 frames, see benchmarks/bench_blend.py); the foot-skate clean-up runs only on "apply".
+Everything that changes the store goes through console commands: ``blend_motion``,
+``average_motion``, ``detect_footplants``.
+"""
+from __future__ import annotations
+
+import shlex
+
+import numpy as np
+
+from ..console import cmd_blend
+from ..core.bodyparts import BODY_PARTS
+from ..core.kinematics import forward_kinematics
+from ..editing import blend as blendm
+from . import plugins
+
+TITLE = "Blend"
+PREVIEW_COLOR = (1.0, 0.2, 0.9, 1.0)
+_ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "preview": True, "as": "",
+             "status": ""}
+_cache: dict = {"key": None, "plan": None, "ratio": None, "fk": None, "error": None}
+
+
+def _q(s) -> str:
+    return shlex.quote(str(s))
+
+
+def _strikes_no_detection(entry):
+    """The stances the blend would use, without running a detection from the GUI (which
+    would change the store outside a command)."""
+    given = entry.state.get(cmd_blend.STATE, {})
+    if entry.footplants is None and not entry.footplant_overrides and not (given.get("left") or given.get("right")):
+        return None
+    strikes, _ = cmd_blend.motion_strikes(entry)
+    if not strikes["left"] and not strikes["right"]:
+        return None
+    return strikes
+
+
+def preview_plan(app):
+    """The BlendPlan for the current choices (cached), or None with ``_cache['error']`` set."""
+    st = app.store
+    e = st.motions.get(_ui["target"]) if _ui["target"] else None
+    if e is None:
+        _cache.update(key=None, plan=None, error="choose a target motion")
+        return None
+    try:
+        a = st.get_averaged(_ui["averaged"]) if _ui["averaged"] is not None else None
+    except Exception:
+        a = None
+    if a is None:
+        _cache.update(key=None, plan=None, error="choose an averaged motion")
+        return None
+    strikes = _strikes_no_detection(e)
+    if strikes is None:
+        _cache.update(key=None, plan=None, error=f"no stances known for {e.name}")
+        return None
+    key = (id(e.motion), id(a.data), _ui["part"], tuple(strikes["left"]), tuple(strikes["right"]))
+    if _cache["key"] != key:
+        try:
+            plan = blendm.BlendPlan(e.motion, a.data, _ui["part"], strikes)
+            _cache.update(key=key, plan=plan, ratio=None, fk=None, error=None)
+        except Exception as exc:  # noqa: BLE001 - shown in the panel
+            _cache.update(key=key, plan=None, ratio=None, fk=None, error=str(exc))
+    return _cache["plan"]
+
+
+def preview_fk(app):
+    """FK of the preview at the slider's ratio (recomputed only when the ratio or the plan changes)."""
+    plan = preview_plan(app)
+    if plan is None:
+        return None
+    r = float(_ui["ratio"])
+    if _cache["ratio"] != r or _cache["fk"] is None:
+        ch = plan.channels(r)
+        _cache["fk"] = forward_kinematics(plan.motion.skeleton, ch)
+        _cache["ratio"] = r
+    return _cache["fk"]
+
+
+@plugins.overlay
+def blend_preview_overlay(app):
+    if not (_ui["preview"] and app.panel_open(TITLE)):
+        return []
+    fk = preview_fk(app)
+    if fk is None:
+        return []
+    e = app.store.motions.get(_ui["target"])
+    if e is None:
+        return []
+    f = min(app.frame_of(e.name), len(fk.positions) - 1)
+    sk = e.motion.skeleton
+    scale, off = app.world_scale(e), app.world_offset(e)
+    kids = np.arange(1, sk.n_joints)
+    seg = np.empty((2 * len(kids), 3), dtype=np.float32)
+    seg[0::2] = fk.starts[f, kids] * scale + off
+    seg[1::2] = fk.positions[f, kids] * scale + off
+    return [{"kind": "segments", "points": seg, "color": PREVIEW_COLOR, "width": 3.0, "depth": False}]
+
+
+def _combo(imgui, label, current, items):
+    out = current
+    if imgui.begin_combo(label, "" if current is None else str(current)):
+        for it in items:
+            if imgui.selectable(str(it), it == current)[0]:
+                out = it
+        imgui.end_combo()
+    return out
+
+
+@plugins.panel(TITLE, menu="Edit")
+def draw_blend_panel(app) -> None:
+    from imgui_bundle import imgui
+    st = app.store
+    names = list(st.motions)
+    if not names:
+        imgui.text("no motion is loaded")
+        return
+    if _ui["target"] not in st.motions:
+        _ui["target"] = st.selected if st.selected in st.motions else names[0]
+    avg_names = [a.name for a in st.averaged.values()]
+    if _ui["averaged"] not in avg_names:
+        _ui["averaged"] = avg_names[0] if avg_names else None
+    imgui.set_next_item_width(200)
+    _ui["target"] = _combo(imgui, "target##blend", _ui["target"], names)
+    imgui.set_next_item_width(200)
+    if avg_names:
+        _ui["averaged"] = _combo(imgui, "averaged##blend", _ui["averaged"], avg_names)
+    else:
+        imgui.text("no averaged motion yet:")
+    sel = st.selected
+    if sel and imgui.button("average the selected motion##blend"):
+        app.run(f"average_motion {_q(sel)}")
+    imgui.set_next_item_width(200)
+    _ui["part"] = _combo(imgui, "body part##blend", _ui["part"], list(BODY_PARTS))
+    imgui.set_next_item_width(260)
+    _, r = imgui.slider_float("ratio##blend", float(_ui["ratio"]), 0.0, 1.0, "%.3f")
+    _ui["ratio"] = float(min(1.0, max(0.0, r)))
+    _, _ui["preview"] = imgui.checkbox("live preview##blend", bool(_ui["preview"]))
+    if _ui["preview"]:
+        preview_fk(app)
+        if _cache["error"]:
+            imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), _cache["error"])
+            e = st.motions.get(_ui["target"])
+            if e is not None and "stances" in _cache["error"] and imgui.button("detect foot plants##blend"):
+                app.run(f"detect_footplants {_q(e.name)}")
+        else:
+            imgui.text("preview: magenta skeleton (clean-up runs on apply)")
+    imgui.set_next_item_width(200)
+    _, _ui["as"] = imgui.input_text("name (optional)##blend", _ui["as"])
+    if imgui.button("apply##blend") and _ui["averaged"] is not None:
+        line = f"blend_motion {_q(_ui['target'])} {_q(_ui['averaged'])} {_ui['part']} {_ui['ratio']:.4f}"
+        if _ui["as"].strip():
+            line += f" as {_q(_ui['as'].strip())}"
+        res = app.run(line)
+        _ui["status"] = res["result"]["name"] if res.get("ok") else res.get("error", "").split("\n")[0]
+    if _ui["status"]:
+        imgui.same_line()
+        imgui.text(_ui["status"])

@@ -1,0 +1,69 @@
+"""The Blend panel driven with the ImGui Test Engine: the ratio slider updates the preview
+live (an overlay, the store untouched), "apply" runs blend_motion."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import ASSETS
+
+pytest.importorskip("imgui_bundle")
+
+
+@pytest.fixture
+def user_dirs(tmp_path, monkeypatch):
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    return cfg, run
+
+
+def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_blend
+    from mocapviewer.app.viewer import App
+
+    app = App([(str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc")),
+               (str(ASSETS / "137.asf"), str(ASSETS / "137_16.amc"))], remote=False)
+    seen = {}
+
+    def test(ctx):
+        store = app.store
+        r = app.run("average_motion 137_16.amc as drunk")
+        seen["avg_ok"] = r["ok"]
+        app.run("select 07_01.amc")
+        panel_blend._ui.update(target="07_01.amc", averaged="drunk", part="LOWER", ratio=0.0)
+        app.set_panel_open("Blend", True)
+        ctx.yield_(3)
+        ctx.set_ref("Blend")
+        n_motions = len(store.motions)
+        hist = len(store.history())
+        fk0 = panel_blend._cache["fk"]
+        seen["prims0"] = panel_blend.blend_preview_overlay(app)
+        ctx.item_input_value("ratio##blend", 0.8)
+        ctx.yield_(3)
+        seen["ratio"] = panel_blend._ui["ratio"]
+        seen["preview_ratio"] = panel_blend._cache["ratio"]
+        fk1 = panel_blend._cache["fk"]
+        seen["moved"] = (fk0 is not None and fk1 is not None
+                         and float(np.abs(fk1.positions - fk0.positions).max()))
+        seen["prims1"] = panel_blend.blend_preview_overlay(app)
+        seen["store_untouched"] = len(store.motions) == n_motions and len(store.history()) == hist
+        ctx.item_click("apply##blend")
+        ctx.yield_(3)
+        seen["new"] = [n for n in store.motions if n.startswith("07_01+drunk")]
+        if seen["new"]:
+            e = store.get(seen["new"][0])
+            seen["src"] = e.state.get("blend_source")
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen["avg_ok"]
+    assert seen["ratio"] == pytest.approx(0.8, abs=1e-6) and seen["preview_ratio"] == pytest.approx(0.8, abs=1e-6)
+    assert seen["moved"] and seen["moved"] > 0.1  # the preview skeleton changed with the slider
+    assert seen["prims0"] and seen["prims1"] and seen["prims1"][0]["kind"] == "segments"
+    assert seen["store_untouched"]
+    assert seen["new"] == ["07_01+drunk"]
+    assert seen["src"]["part"] == "LOWER" and seen["src"]["ratio"] == pytest.approx(0.8, abs=1e-4)
