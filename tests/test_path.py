@@ -1,0 +1,200 @@
+"""Path editing (issue 7): fit, identity, rebuild on the new path, modes, commands."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mocapviewer
+from mocapviewer.console import cmd_core, cmd_footplants, cmd_path  # noqa: F401 (register commands)
+from mocapviewer.console.registry import Context, run_line
+from mocapviewer.editing import path as P
+from mocapviewer.store import MotionStore
+
+from conftest import ASSETS, DATA
+
+CASES = {
+    "07_01": (ASSETS / "07.asf", ASSETS / "07_01.amc"),
+    "35_01": (DATA / "35.asf", DATA / "35_01.amc"),
+    "16_11": (DATA / "16.asf", DATA / "16_11.amc"),
+}
+_CACHE = {}
+
+
+def load(name):
+    if name not in _CACHE:
+        _CACHE[name] = mocapviewer.load(*map(str, CASES[name]))
+    return _CACHE[name]
+
+
+def sideways(curve, index, metres, mpu):
+    """The curve with control point ``index`` moved ``metres`` to the path's left."""
+    d = curve(curve.control_frames()[index:index + 1], 1)[0]
+    n = np.array([d[1], -d[0]]) / np.linalg.norm(d)
+    return curve.moved(index, curve.ctrl[index] + n * metres / mpu)
+
+
+def refit_gap(edit, new):
+    """Largest distance between the edited path and the path refitted (same knots, same
+    parameter: the new path's parameter of each frame) to the edited root."""
+    from scipy.interpolate import make_lsq_spline
+    sp = make_lsq_spline(edit.path_u, P.root_xz(edit.motion), new.knots, 3)
+    u = np.linspace(0, new.u_max, 800)
+    return float(np.linalg.norm(sp(u) - new(u), axis=1).max())
+
+
+def path_gap(a, b, n=600):
+    """Largest distance from a point of curve a to curve b (shapes, any parametrisation)."""
+    pa = a(np.linspace(0, a.u_max, n))
+    pb = b(np.linspace(0, b.u_max, 4 * n))
+    return float(np.min(np.linalg.norm(pa[:, None] - pb[None], axis=-1), axis=1).max())
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_fit_is_smooth_and_close(name):
+    m = load(name)
+    c = P.fit_path(m)
+    assert c.n_ctrl == P.n_control_points(m.n_frames, m.fps)
+    res = np.linalg.norm(c(np.arange(m.n_frames)) - P.root_xz(m), axis=1) * m.skeleton.metres_per_unit
+    assert res.max() < 0.10  # the sway of the steps stays in the residual, a few cm
+    denser = P.fit_path(m, per_second=4.0)
+    assert denser.n_ctrl > c.n_ctrl
+    res2 = np.linalg.norm(denser(np.arange(m.n_frames)) - P.root_xz(m), axis=1)
+    assert res2.mean() < res.mean() / m.skeleton.metres_per_unit
+
+
+@pytest.mark.parametrize("mode", P.MODES)
+@pytest.mark.parametrize("name", list(CASES))
+def test_unchanged_path_is_identity(name, mode):
+    m = load(name)
+    c = P.fit_path(m)
+    e = P.edit_path(m, c, c, mode)
+    assert e.motion.n_frames == m.n_frames
+    assert np.abs(e.motion.channels - m.channels).max() < 1e-6
+
+
+@pytest.mark.parametrize("metres", [0.5, 1.0])
+@pytest.mark.parametrize("name", list(CASES))
+def test_edit_follows_new_path(name, metres):
+    m = load(name)
+    mpu = m.skeleton.metres_per_unit
+    c = P.fit_path(m)
+    new = sideways(c, c.n_ctrl // 2, metres, mpu)
+    e = P.edit_path(m, c, new)
+    # residual offset and yaw in the path frame are what they were
+    f0 = P.decompose(m, c)
+    f1 = P.decompose(e.motion, new, e.path_u)
+    assert np.abs(f1.offset - f0.offset).max() * mpu < 1e-3
+    assert np.abs(f1.yaw - f0.yaw).max() < np.radians(1.0)  # eps regularisation of the heading
+    # the path refitted to the edited root is the edited path (within 2 cm)
+    assert refit_gap(e, new) * mpu < 0.02
+    # the middle of the path really moved
+    mid = m.n_frames // 2
+    assert np.linalg.norm(P.root_xz(e.motion)[mid] - P.root_xz(m)[mid]) * mpu > 0.25 * metres
+
+
+def test_root_turns_about_vertical_only():
+    m = load("16_11")
+    c = P.fit_path(m)
+    e = P.edit_path(m, c, sideways(c, 3, 1.0, m.skeleton.metres_per_unit))
+    G0 = m.global_rotations()[:, 0]
+    G1 = e.motion.global_rotations()[:, 0]
+    expect = np.matmul(P.ry_matrices(e.dtheta), G0)
+    assert np.abs(G1 - expect).max() < 1e-9
+    # the tilt of the root (its local y against the world's) is unchanged
+    assert np.abs(G1[:, 1, 1] - G0[:, 1, 1]).max() < 1e-9
+    assert np.abs(e.dtheta).max() > np.radians(5)
+    # joints below the root keep their angles
+    assert np.array_equal(e.motion.channels[:, 6:], m.channels[:, 6:])
+
+
+def test_speed_mode_keeps_speed():
+    m = load("07_01")
+    mpu = m.skeleton.metres_per_unit
+    c = P.fit_path(m)
+    new = sideways(c, 2, 1.0, mpu)
+    dur = P.edit_path(m, c, new, "duration")
+    spd = P.edit_path(m, c, new, "speed")
+    assert dur.motion.n_frames == m.n_frames
+    ratio = spd.length1 / spd.length0
+    assert ratio > 1.02
+    assert abs(spd.motion.n_frames - 1 - (m.n_frames - 1) * ratio) <= 1
+    v0 = c(np.arange(m.n_frames), 1)
+    speed0 = np.linalg.norm(v0, axis=1).mean()
+    speed_spd = np.linalg.norm(np.diff(new(spd.path_u), axis=0), axis=1).mean()
+    speed_dur = np.linalg.norm(np.diff(new(dur.path_u), axis=0), axis=1).mean()
+    assert abs(speed_spd / speed0 - 1) < 0.01
+    assert speed_dur / speed0 > ratio - 0.01
+    # plants are mapped onto the resampled frames
+    plants = {"left_heel": [[63, 117]]}
+    mapped = spd.map_footplants(plants)["left_heel"][0]
+    assert mapped[0] > 63 and mapped[1] > 117
+
+
+def test_non_walking_motion_is_carried_along():
+    m = mocapviewer.load(str(ASSETS / "137.asf"), str(ASSETS / "137_16.amc"))
+    m = m.with_channels(m.channels[:600])
+    mpu = m.skeleton.metres_per_unit
+    c = P.fit_path(m)
+    assert np.abs(P.edit_path(m, c, c).motion.channels - m.channels).max() < 1e-6
+    shift = np.array([0.7, -0.4]) / mpu
+    moved = c.with_ctrl(c.ctrl + shift)  # translate the whole path
+    e = P.edit_path(m, c, moved)
+    d = P.root_xz(e.motion) - P.root_xz(m)
+    assert np.abs(d - shift).max() * mpu < 0.01
+    assert np.all(np.isfinite(e.motion.channels))
+
+
+def test_insert_and_remove_control_points():
+    m = load("35_01")
+    c = P.fit_path(m)
+    u = np.linspace(0, m.n_frames - 1, 50)
+    ins = c.inserted(100.5)
+    assert ins.n_ctrl == c.n_ctrl + 1
+    assert np.abs(ins(u) - c(u)).max() < 1e-9
+    rem = ins.removed(2)
+    assert rem.n_ctrl == c.n_ctrl
+    with pytest.raises(P.PathError):
+        c.moved(99, [0, 0])
+    with pytest.raises(P.PathError):
+        P.edit_path(m, c, ins)
+
+
+def test_commands_undo_units_and_errors():
+    ctx = Context(MotionStore())
+    ok = lambda line: run_line(ctx, line)  # noqa: E731
+    assert ok(f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    e = ctx.store.get("07_01.amc")
+    original = e.motion
+    assert not ok("path_control_points 07_01.amc")["ok"]  # no path yet
+    r = ok("root_path 07_01.amc")
+    assert r["ok"] and r["result"]["count"] == 5
+    cps = ok("path_control_points 07_01.amc")["result"]
+    root = P.root_xz(original) * original.skeleton.metres_per_unit
+    assert np.linalg.norm(np.array(cps[0]) - root[0]) < 0.1  # metres, near the start
+    x, z = cps[2]
+    r = ok(f"move_control_point 07_01.amc 2 {x + 1.0} {z}")
+    assert r["ok"], r
+    assert e.motion is not original
+    assert ok("path_control_points 07_01.amc")["result"][2] == pytest.approx([x + 1.0, z])
+    assert r["result"]["footskate"]["slides"]["left_heel"]["after_mm"] <= 2.0
+    assert ok("undo")["ok"]
+    assert ctx.store.get("07_01.amc").motion is original or \
+        np.array_equal(ctx.store.get("07_01.amc").motion.channels, original.channels)
+    assert ok("path_control_points 07_01.amc")["result"][2] == pytest.approx([x, z])
+    ctx.store.settings["auto_footskate"] = False
+    assert ok(f"move_control_point 07_01.amc 2 {x + 0.5} {z}")["ok"]
+    assert "footskate" not in ok(f"move_control_point 07_01.amc 2 {x + 0.6} {z}")["result"]
+    assert ok("reset_path 07_01.amc")["ok"]
+    assert ctx.store.get("07_01.amc").motion is original
+    d = ok("display_root_path 07_01.amc")
+    assert d["ok"] and d["result"]["show_path"] is True
+    assert ok("display_root_path 07_01.amc")["result"]["show_path"] is False
+    for bad in ("move_control_point 07_01.amc 9 0 0", "move_control_point 07_01.amc x 0 0",
+                "move_control_point nope.amc 1 0 0", "root_path 07_01.amc -3", "remove_control_point 07_01.amc 99",
+                "footskate_cleanup 07_01.amc 0.9"):
+        r = ok(bad)
+        assert not r["ok"] and "usage" in r["error"], bad
+    assert ok("add_control_point 07_01.amc 150")["result"]["count"] == 6
+    assert ok("remove_control_point 07_01.amc 1")["result"]["count"] == 5
+    r = ok("footskate_cleanup 07_01.amc")
+    assert r["ok"] and "slides" in r["result"]
