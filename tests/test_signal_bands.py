@@ -221,3 +221,24 @@ def test_bad_input_is_one_clear_error(ctx, line):
     assert "usage:" in str(exc.value)
     e = ctx.store.get("walk")
     assert e.motion is e.original and not ctx.store.can_undo()
+
+
+def test_signal_edits_build_on_an_earlier_edit(ctx, walk):
+    """A motion already edited by another feature (a path edit, here a stand-in) keeps that
+    edit under signal edits, and a full reset returns to it, not to the file."""
+    c = walk.skeleton.channel_index("lhumerus", "rx")
+    ch = walk.channels.copy()
+    ch[:, c] += 5.0
+    with ctx.store.transaction("other feature"):
+        ctx.store.set_motion("walk", walk.with_channels(ch))
+    other = ctx.store.get("walk").motion
+    execute(ctx, "band_gain walk lowerback.ry 6-8 7.58")
+    m = ctx.store.get("walk").motion
+    assert np.array_equal(m.channels[:, c], other.channels[:, c])
+    assert not np.array_equal(m.channels, other.channels)
+    execute(ctx, "reset_signal walk")
+    assert ctx.store.get("walk").motion is other
+    execute(ctx, "undo")
+    execute(ctx, "undo")
+    execute(ctx, "undo")
+    assert ctx.store.get("walk").motion is walk

@@ -17,6 +17,7 @@ import weakref
 import numpy as np
 
 from ..analysis.spectrum import spectrum
+from ..console.cmd_signal import base_of
 from ..core.bodyparts import BODY_PARTS
 from ..editing import signal as sig
 from . import plugins
@@ -76,7 +77,7 @@ def _spectrum_of(motion, c: int):
 
 
 def _scope_picker(imgui, entry, ui) -> None:
-    sk = entry.original.skeleton
+    sk = base_of(entry).skeleton
     joints = [j.name for j in sk.joints if j.dofs]
     if ui["joint"] not in joints:
         ui["joint"] = joints[0] if joints else ""
@@ -118,7 +119,8 @@ def draw_signal_panel(app) -> None:
         return
     ui = _state(entry.name)
     _scope_picker(imgui, entry, ui)
-    sk = entry.original.skeleton
+    base = base_of(entry)  # the original, or the motion as other features had edited it
+    sk = base.skeleton
     scope = scope_of(ui)
     try:
         cols = sig.parse_scope(sk, scope)
@@ -157,10 +159,10 @@ def draw_signal_panel(app) -> None:
 
     # ---- bands
     imgui.separator()
-    nb = sig.n_bands(entry.original.n_frames)
+    nb = sig.n_bands(base.n_frames)
     gains = list((st.get("bands") or {}).get(label0, [1.0] * nb))
     c0 = cols[0]
-    energies = sig.band_energies(sig.original_bands(entry.original)[:, :, c0])
+    energies = sig.band_energies(sig.original_bands(base)[:, :, c0])
     tot = float(energies.sum()) or 1.0
     imgui.text(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1})")
     for k in range(nb):
@@ -218,7 +220,8 @@ def draw_signal_panel(app) -> None:
         spans = clamped.get(label0, [])
         if spans:
             plugins.shade_spans(spans, (1.0, 0.4, 0.1, 0.25), "clamped##sig")
-        implot.plot_line("original", xs, np.ascontiguousarray(entry.original.channels[:, c0]))
+        if base.n_frames == n:
+            implot.plot_line("before", xs, np.ascontiguousarray(base.channels[:, c0]))
         implot.plot_line("edited", xs, np.ascontiguousarray(entry.motion.channels[:, c0]),
                          implot.Spec(line_weight=1.5))
         implot.plot_inf_lines("##sigcursor", np.array([float(f)]))
@@ -226,9 +229,9 @@ def draw_signal_panel(app) -> None:
     imgui.same_line()
     if implot.begin_plot(f"spectrum {label0}##sigspec", imgui.ImVec2(w, h)):
         implot.setup_axes("Hz", "magnitude")
-        fo, mo = _spectrum_of(entry.original, c0)
-        implot.plot_line("original", fo, mo)
-        if entry.motion is not entry.original:
+        fo, mo = _spectrum_of(base, c0)
+        implot.plot_line("before", fo, mo)
+        if entry.motion is not base:
             fe, me = _spectrum_of(entry.motion, c0)
             implot.plot_line("edited", fe, me, implot.Spec(line_weight=1.5))
         implot.end_plot()

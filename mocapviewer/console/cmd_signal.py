@@ -2,9 +2,14 @@
 band energies, reset, joint-limit clamping, and the period of a cyclic motion.
 
 Every edit only changes the motion's signal state ``entry.state["signal"]`` (see
-``mocapviewer.editing.signal``) and re-derives ``entry.motion`` from ``entry.original`` and
+``mocapviewer.editing.signal``) and re-derives ``entry.motion`` from the signal *base* and
 that state, inside the command's undo transaction; so edits compose (an FFT filter and band
 gains on the same DOF), ``reset_signal`` restores exactly, and undo/redo is the store's.
+The base is ``entry.original``, or, when another feature had already edited the motion
+(a path edit) before the first signal edit, that edited motion (kept in the state as
+``"base"``; Motions are immutable and shared by undo snapshots), so signal edits apply on top
+of it and a full reset returns to it.  An edit by another feature made *after* signal edits
+is replaced by the next signal edit (the base does not include it).
 Gains and ratios are *set* (a slider's value), not multiplied: ``fft_gain M S 1`` undoes a
 gain.  The state dict is replaced, never mutated, so undo snapshots stay independent.
 """
@@ -27,17 +32,32 @@ def _need(args, n, usage):
 
 
 def get_state(entry) -> dict:
-    """A deep copy of the entry's signal state (edit it, then ``commit``)."""
+    """A copy of the entry's signal state (edit it, then ``derive``); a new state records the
+    motion it starts from as its base when that is not the original."""
     st = entry.state.get(SIGNAL)
-    st = copy.deepcopy(st) if st else sig.empty_state()
+    if st:
+        base = st.get("base")
+        st = copy.deepcopy({k: v for k, v in st.items() if k != "base"})
+        st["base"] = base
+    else:
+        st = sig.empty_state()
+        st["base"] = None if entry.motion is entry.original else entry.motion
     for k in ("fft", "bands", "clamped"):
         st.setdefault(k, {})
     return st
 
 
+def base_of(entry):
+    """The motion signal edits of this entry apply to (see the module doc)."""
+    st = entry.state.get(SIGNAL)
+    if st:
+        return st.get("base") or entry.original
+    return entry.motion
+
+
 def scope_channels(entry, scope: str) -> list[int]:
     try:
-        return sig.parse_scope(entry.original.skeleton, scope)
+        return sig.parse_scope(base_of(entry).skeleton, scope)
     except sig.ScopeError as exc:
         raise CommandError(str(exc)) from None
 
@@ -45,14 +65,15 @@ def scope_channels(entry, scope: str) -> list[int]:
 def derive(store, entry, state: dict) -> dict:
     """Store ``state`` on the entry and replace its motion by original + state."""
     clamp = bool(store.settings.get("clamp_limits", True))
+    base = state.get("base") or entry.original
     try:
-        motion, clamped = sig.apply_signal(entry.original, state, clamp=clamp)
+        motion, clamped = sig.apply_signal(base, state, clamp=clamp)
     except ValueError as exc:
         raise CommandError(str(exc)) from None
     state = dict(state)
     state["clamped"] = clamped
     # drop identity entries so the state stays small and "reset" is visible
-    state["fft"] = {k: v for k, v in state["fft"].items() if not sig._is_identity_fft(v)}
+    state["fft"] = {k: v for k, v in state["fft"].items() if not sig.is_identity_fft(v)}
     state["bands"] = {k: list(map(float, v)) for k, v in state["bands"].items() if any(g != 1.0 for g in v)}
     if state["fft"] or state["bands"]:
         entry.state[SIGNAL] = state
@@ -64,7 +85,7 @@ def derive(store, entry, state: dict) -> dict:
 
 
 def _labels(entry, cols):
-    sk = entry.original.skeleton
+    sk = base_of(entry).skeleton
     return [sig.channel_label(sk, c) for c in cols]
 
 
@@ -149,7 +170,7 @@ def cmd_band_gain(ctx, args):
     _need(args, 4, "MOTION SCOPE BAND GAIN")
     e = ctx.entry(args[0])
     cols = scope_channels(e, args[1])
-    nb = sig.n_bands(e.original.n_frames)
+    nb = sig.n_bands(base_of(e).n_frames)
     ks = parse_bands(args[2], nb)
     gain = to_float(args[3], "the gain")
     if abs(gain) > 100:
@@ -170,13 +191,14 @@ def cmd_bands(ctx, args):
     _need(args, 3, "MOTION JOINT DOF")
     e = ctx.entry(args[0])
     c = scope_channels(e, f"{args[1]}.{args[2]}")[0]
-    label = sig.channel_label(e.original.skeleton, c)
-    b = sig.original_bands(e.original)[:, :, c]
+    base = base_of(e)
+    label = sig.channel_label(base.skeleton, c)
+    b = sig.original_bands(base)[:, :, c]
     st = get_state(e)
     fp = st["fft"].get(label)
-    if fp and not sig._is_identity_fft(fp):  # the band stage sees the FFT-edited curve
+    if fp and not sig.is_identity_fft(fp):  # the band stage sees the FFT-edited curve
         from ..analysis.spectrum import fft_edit, linear_trend, rotation_mask, unwrap_degrees
-        x = unwrap_degrees(e.original.channels[:, [c]], rotation_mask(e.original.skeleton)[[c]])
+        x = unwrap_degrees(base.channels[:, [c]], rotation_mask(base.skeleton)[[c]])
         z = fft_edit(x, ratio=fp.get("ratio"), gain=fp.get("gain", 1.0))
         tr = linear_trend(z)
         b = sig.bands(z - (tr - tr.mean(0)))[:, :, 0]
@@ -191,7 +213,7 @@ def cmd_bands(ctx, args):
                      "share": float(en[k] / total), "gain": float(gains[k]),
                      # a band-pass L_k holds roughly periods of 2^(k+1)..2^(k+3) frames
                      "periods_frames": [2 ** (k + 1), 2 ** (k + 3)] if k < nb - 1 else [2 ** (k + 1), None]})
-    lines = [f"{e.name} {label}: {nb} bands ({e.original.n_frames} frames)",
+    lines = [f"{e.name} {label}: {nb} bands ({base.n_frames} frames)",
              "band  kind  energy      rms       share   gain"]
     for r in rows:
         lines.append(f"{r['band']:4d}  {r['kind']:4s}  {r['energy']:10.4g}  {r['rms']:8.4g}  {r['share']:6.1%}  {r['gain']:g}")
@@ -206,7 +228,7 @@ def cmd_reset_signal(ctx, args):
     e = ctx.entry(args[0])
     st = get_state(e)
     if len(args) == 1:
-        cols = list(range(e.original.skeleton.n_channels))
+        cols = list(range(base_of(e).skeleton.n_channels))
     else:
         cols = scope_channels(e, args[1])
     for k in _labels(e, cols):
@@ -243,7 +265,8 @@ def cmd_signal_info(ctx, args):
     _need(args, 1, "MOTION")
     e = ctx.entry(args[0])
     st = get_state(e)
-    data = {"motion": e.name, "bands_count": sig.n_bands(e.original.n_frames), "fft": st["fft"],
+    data = {"motion": e.name, "bands_count": sig.n_bands(base_of(e).n_frames), "fft": st["fft"],
+            "base": "original" if st.get("base") is None else "the motion as edited before the first signal edit",
             "bands": st["bands"], "clamped": st["clamped"],
             "clamp_limits": bool(ctx.store.settings.get("clamp_limits", True))}
     lines = [f"{e.name}: {len(st['fft'])} FFT-edited, {len(st['bands'])} band-edited channel(s)"]

@@ -209,7 +209,7 @@ def empty_state() -> dict:
     return {"fft": {}, "bands": {}, "clamped": {}}
 
 
-def _is_identity_fft(p: dict) -> bool:
+def is_identity_fft(p: dict) -> bool:
     return not p.get("ratio") and float(p.get("gain", 1.0)) == 1.0
 
 
@@ -249,7 +249,7 @@ def apply_signal(original, state: dict, *, clamp: bool = True):
     sk = original.skeleton
     X = original.channels
     F, C = X.shape
-    fft = {k: v for k, v in (state.get("fft") or {}).items() if not _is_identity_fft(v)}
+    fft = {k: v for k, v in (state.get("fft") or {}).items() if not is_identity_fft(v)}
     nb = n_bands(F)
     bnd = {}
     for k, g in (state.get("bands") or {}).items():
