@@ -1,0 +1,237 @@
+"""Footskate clean-up (issue 7): bent paths of 07_01, 35_01, 16_11; measured on the SAVED AMC."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mocapviewer
+from mocapviewer.analysis.footplants import detect_footplants, foot_points
+from mocapviewer.core.kinematics import local_rotations
+from mocapviewer.editing import ik
+from mocapviewer.editing import path as P
+from mocapviewer.editing.footskate import (blend_values, foot_slides, footskate_cleanup, min_norm_in_balls,
+                                           slide)
+from mocapviewer.io.amc import write_amc
+
+from conftest import ASSETS, DATA
+
+CASES = {
+    "07_01": (ASSETS / "07.asf", ASSETS / "07_01.amc"),
+    "35_01": (DATA / "35.asf", DATA / "35_01.amc"),
+    "16_11": (DATA / "16.asf", DATA / "16_11.amc"),
+}
+_CACHE = {}
+
+
+def setup(name):
+    if name not in _CACHE:
+        asf, amc = map(str, CASES[name])
+        m = mocapviewer.load(asf, amc)
+        _CACHE[name] = (asf, m, detect_footplants(m))
+    return _CACHE[name]
+
+
+def sideways(curve, index, metres, mpu):
+    d = curve(curve.control_frames()[index:index + 1], 1)[0]
+    n = np.array([d[1], -d[0]]) / np.linalg.norm(d)
+    return curve.moved(index, curve.ctrl[index] + n * metres / mpu)
+
+
+def saved(tmp_path, asf, motion):
+    p = tmp_path / "out.amc"
+    write_amc(motion.skeleton, motion.channels, p)
+    return mocapviewer.load(asf, str(p))
+
+
+def max_angle_steps(m):
+    """Per joint, the largest frame-to-frame change of its local rotation (degrees)."""
+    L = local_rotations(m.skeleton, m.channels)
+    R = np.einsum("fjik,fjil->fjkl", L[:-1], L[1:])
+    c = np.clip((np.trace(R, axis1=2, axis2=3) - 1) / 2, -1, 1)
+    return np.degrees(np.arccos(c)).max(axis=0)
+
+
+def bone_lengths(m):
+    fk = m.fk()
+    return np.linalg.norm(fk.positions - fk.starts, axis=2)  # (F, J)
+
+
+_RESULTS = {}
+
+
+def edited(name, metres):
+    key = (name, metres)
+    if key not in _RESULTS:
+        asf, m, fp = setup(name)
+        c = P.fit_path(m)
+        new = sideways(c, c.n_ctrl // 2, metres, m.skeleton.metres_per_unit)
+        e = P.edit_path(m, c, new)
+        r = footskate_cleanup(e.motion, fp)
+        _RESULTS[key] = (e, r, new)
+    return _RESULTS[key]
+
+
+@pytest.mark.parametrize("metres", [0.5, 1.0])
+@pytest.mark.parametrize("name", list(CASES))
+def test_bent_path_cleanup(name, metres, tmp_path):
+    asf, m, fp = setup(name)
+    e, r, new = edited(name, metres)
+    mpu = m.skeleton.metres_per_unit
+    # without the clean-up the planted feet slide (from the saved AMC too)
+    before = foot_slides(saved(tmp_path, asf, e.motion), fp)
+    worst_before = max(max(v) for v in before.values() if v)
+    assert worst_before > 0.02, before
+    back = saved(tmp_path, asf, r.motion)
+    after = foot_slides(back, fp)
+    for part, v in after.items():
+        assert max(v) <= 0.002, (part, v)
+    # bones keep their lengths (3 %)
+    L0, L1 = bone_lengths(m), bone_lengths(back)
+    ok = L0 > 1e-9
+    assert np.all(np.abs(L1[ok] - L0[ok]) <= 0.03 * L0[ok])
+    # the root stays near the edited path (horizontal adjustment within 2 cm)
+    horiz = np.linalg.norm(r.root_offset[:, [0, 2]], axis=1) * mpu
+    assert horiz.max() < 0.02
+    # nothing pops: no joint turns faster than 1.5 x its fastest in the original
+    s0, s1 = max_angle_steps(m), max_angle_steps(back)
+    bad = [(m.skeleton.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0))
+           if s1[j] > 1.5 * s0[j] + 1e-6]
+    assert not bad, bad
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_unchanged_path_on_clean_walk_is_identity(name):
+    asf, m, fp = setup(name)
+    clean = footskate_cleanup(m, fp).motion  # a walk whose planted points do not move
+    c = P.fit_path(clean)
+    e = P.edit_path(clean, c, c)
+    r = footskate_cleanup(e.motion, fp)
+    assert np.abs(r.motion.channels - clean.channels).max() < 1e-6
+
+
+def test_cleanup_of_raw_capture_pins_plants(tmp_path):
+    asf, m, fp = setup("07_01")
+    raw = max(max(v) for v in foot_slides(m, fp).values())
+    r = footskate_cleanup(m, fp)
+    after = foot_slides(saved(tmp_path, asf, r.motion), fp)
+    assert raw > 0.005  # the capture itself slides a little within the detected plants
+    assert max(max(v) for v in after.values()) <= 0.002
+    # frames far from every plant of a leg keep that leg's angles
+    assert r.report["stretch_stored"] is False
+
+
+def test_heel_and_toe_points_match_footplants():
+    asf, m, fp = setup("35_01")
+    chains = ik.leg_chains(m)
+    pts = foot_points(m)
+    fk = m.fk()
+    for c in chains:
+        G = fk.rotations[:, c.foot]
+        A = fk.positions[:, c.tibia]
+        assert np.allclose(A + G @ c.heel_offset, pts[f"{c.side}_heel"], atol=1e-9)
+        assert np.allclose(A + G @ c.toe_offset, pts[f"{c.side}_toe"], atol=1e-9)
+
+
+# --------------------------------------------------------------------------- units
+def test_solve_leg_reaches_targets_and_keeps_swivel():
+    asf, m, fp = setup("16_11")
+    sk = m.skeleton
+    fk = m.fk()
+    c = ik.leg_chains(m)[0]
+    rng = np.random.default_rng(1)
+    F = m.n_frames
+    H = fk.starts[:, c.femur]
+    A = fk.positions[:, c.tibia]
+    T = A + rng.normal(scale=1.0, size=(F, 3))  # ~6 cm moves, file units
+    hipR = fk.rotations[:, c.hip]
+    Lf = np.matmul(np.transpose(hipR, (0, 2, 1)), fk.rotations[:, c.femur])
+    knee = m.channels[:, c.knee_col]
+    sol = ik.solve_leg(sk, c, hipR, H, Lf, knee, T, 0.0)
+    Dmax = ik.reach(sk, c, knee)
+    reachable = np.linalg.norm(T - H, axis=1) < Dmax * 0.999
+    assert reachable.mean() > 0.5
+    assert np.abs(sol.ankle - T)[reachable].max() < 1e-9
+    # the same through FK of the written channels
+    ch = np.array(m.channels)
+    ch[:, c.knee_col] = sol.knee
+    from mocapviewer.core.kinematics import channels_from_local_rotations
+    L = np.empty((F, sk.n_joints, 3, 3))
+    L[:, c.femur] = sol.L_femur
+    ch = channels_from_local_rotations(sk, L, ch, joints=[c.femur])
+    A2 = m.with_channels(ch).global_positions()[:, c.tibia]
+    assert np.abs(A2 - T)[reachable].max() < 1e-8
+    # swivel: the knee stays on the same side of the hip-ankle axis as before
+    K0 = fk.positions[:, c.femur]
+    K1 = m.with_channels(ch).global_positions()[:, c.femur]
+    ax0, ax1 = ik.unit(A - H), ik.unit(T - H)
+    s0 = ik.unit((K0 - H) - np.sum((K0 - H) * ax0, axis=1)[:, None] * ax0)
+    s1 = ik.unit((K1 - H) - np.sum((K1 - H) * ax1, axis=1)[:, None] * ax1)
+    assert np.sum(s0 * s1, axis=1)[reachable].min() > 0.95
+    # an unchanged target leaves the leg as it was
+    same = ik.solve_leg(sk, c, hipR, H, Lf, knee, A, 0.0)
+    assert np.abs(same.knee - knee).max() < 1e-9
+    assert np.abs(same.L_femur - Lf).max() < 1e-9
+
+
+def test_point_two_axis_cmu_foot():
+    asf, m, fp = setup("07_01")
+    sk = m.skeleton
+    c = ik.leg_chains(m)[1]
+    d = sk.Cinv[c.foot] @ ik.unit(c.toe_offset[None])[0]
+    rng = np.random.default_rng(3)
+    ang = rng.uniform(-40, 40, size=(200, 2))
+    from mocapviewer.core.rotations import euler_matrices
+    v = euler_matrices(c.foot_order, ang) @ d
+    got = ik.point_two_axis(c.foot_order, d, v, ang + rng.normal(scale=2.0, size=ang.shape))
+    assert np.allclose(euler_matrices(c.foot_order, got) @ d, v, atol=1e-9)
+    assert np.allclose(got, ang, atol=1e-6)
+
+
+def test_min_norm_in_balls_against_brute_force():
+    rng = np.random.default_rng(7)
+    n = 300
+    c1, c2 = rng.normal(size=(n, 3)) * 2, rng.normal(size=(n, 3)) * 2
+    r1, r2 = rng.uniform(0.5, 2.5, n), rng.uniform(0.5, 2.5, n)
+    a1 = np.ones(n, bool)
+    a2 = rng.uniform(size=n) < 0.7
+    d = min_norm_in_balls(c1, r1, a1, c2, r2, a2)
+    # brute force on a random cloud of feasible points
+    for i in range(0, n, 7):
+        pts = c1[i] + ik.unit(rng.normal(size=(4000, 3))) * (rng.uniform(size=(4000, 1)) ** (1 / 3)) * r1[i]
+        feas = pts if not a2[i] else pts[np.linalg.norm(pts - c2[i], axis=1) <= r2[i]]
+        if len(feas) == 0:
+            continue
+        assert np.linalg.norm(d[i] - c1[i]) <= r1[i] + 1e-7
+        if a2[i]:
+            assert np.linalg.norm(d[i] - c2[i]) <= r2[i] + 1e-7
+        assert np.linalg.norm(d[i]) <= np.linalg.norm(feas, axis=1).min() + 1e-7
+
+
+def test_blend_eases_out_smoothly():
+    F = 100
+    mask = np.zeros(F, bool)
+    mask[40:60] = True
+    v = np.zeros(F)
+    v[40:60] = 1.0
+    b = blend_values(v, mask, 10)
+    assert np.all(b[40:60] == 1.0)
+    assert b[29] == 0.0 and b[71] == 0.0
+    assert 0 < b[35] < 1 and 0 < b[65] < 1
+    assert np.abs(np.diff(b)).max() < 0.2
+
+
+def test_slide_metric():
+    p = np.zeros((10, 3))
+    p[:, 0] = np.linspace(0, 1, 10)
+    p[:, 1] = 5.0  # vertical motion does not count
+    assert slide(p, [(0, 9)], 2.0) == [pytest.approx(2.0)]
+    assert slide(p, [(3, 3)]) == [0.0]
+
+
+def test_bad_input():
+    asf, m, fp = setup("07_01")
+    from mocapviewer.editing.footskate import FootskateError
+    with pytest.raises(FootskateError):
+        footskate_cleanup(m, fp, max_stretch=0.5)
+    r = footskate_cleanup(m, {})  # no plants: nothing to do
+    assert np.array_equal(r.motion.channels, m.channels)
