@@ -306,14 +306,32 @@ def _block_with_halo(feat: Features, r0: int, r1: int, c0: int, c1: int):
     return Dx, mrow, mcol
 
 
+def _minima_at(Dx: np.ndarray, mrow: np.ndarray, mcol: np.ndarray, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+    """``_local_minima`` evaluated only at interior cells (ii, jj) (sparse: the cells below the
+    threshold are few, so this costs O(cells) instead of O(block))."""
+    r, c = ii + 1, jj + 1
+    v = Dx[r, c]
+    ok = np.ones(len(ii), bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == 0 and dc == 0:
+                continue
+            nb = Dx[r + dr, c + dc]
+            same = (mrow[r + dr] == mrow[r]) & (mcol[c + dc] == mcol[c])
+            earlier = dr < 0 or (dr == 0 and dc < 0)
+            better = (v < nb) if earlier else (v <= nb)
+            ok &= better | ~same
+    return ok
+
+
 def _candidates_in(feat, Dx, mrow, mcol, r0, c0, threshold, min_gap, stance, also_transpose):
     C = Dx[1:-1, 1:-1]
-    mask = C < threshold
-    if not mask.any():
+    ii, jj = np.nonzero(C < threshold)
+    if len(ii) == 0:
         z = np.zeros(0, int)
         return z, z, np.zeros(0, np.float32)
-    mask &= _local_minima(Dx, mrow, mcol)
-    ii, jj = np.nonzero(mask)
+    m = _minima_at(Dx, mrow, mcol, ii, jj)
+    ii, jj = ii[m], jj[m]
     gi, gj = ii + r0, jj + c0
     keep = (feat.motion[gi] != feat.motion[gj]) | (np.abs(feat.frame[gi] - feat.frame[gj]) > min_gap)
     if stance is not None:
@@ -349,24 +367,31 @@ def block_summary(feat: Features, r0: int, r1: int, c0: int, c1: int, threshold:
     C = np.array(Dx[1:-1, 1:-1])
     mr, mc = feat.motion[r0:r1], feat.motion[c0:c1]
     fr, fc = feat.frame[r0:r1], feat.frame[c0:c1]
+    # the band around the diagonal of a motion with itself does not count
+    same = (mr[:, None] == mc[None, :]) & (np.abs(fr[:, None] - fc[None, :]) <= min_gap)
+    C[same] = np.inf
+    # motions are contiguous runs of rows/columns: minima per run pair by reduceat
+    rs = np.flatnonzero(np.concatenate([[True], mr[1:] != mr[:-1]]))
+    cs = np.flatnonzero(np.concatenate([[True], mc[1:] != mc[:-1]]))
+    red = np.minimum.reduceat(np.minimum.reduceat(C, rs, axis=0), cs, axis=1)
+    ca, cb = feat.motion[gi], feat.motion[gj]
     out = []
-    ur = np.unique(mr)
-    uc = np.unique(mc)
-    for a in ur:  # loop over motions met in the block, not frames
-        ra = np.flatnonzero(mr == a)
-        for b in uc:
-            cb = np.flatnonzero(mc == b)
-            sub = C[ra[0]:ra[-1] + 1, cb[0]:cb[-1] + 1]
-            if a == b:
-                sub = np.where(np.abs(fr[ra][:, None] - fc[cb][None, :]) > min_gap, sub, np.inf)
-            ncand = int(np.sum((feat.motion[gi] == a) & (feat.motion[gj] == b)))
-            if not np.isfinite(sub).any():
-                out.append({"a": int(a), "b": int(b), "min": math.inf, "fa": -1, "fb": -1, "candidates": ncand})
+    re_ = list(rs[1:]) + [len(mr)]
+    ce_ = list(cs[1:]) + [len(mc)]
+    for x, (ra0, ra1) in enumerate(zip(rs, re_)):  # loop over motions met in the block
+        a = int(mr[ra0])
+        for y, (cb0, cb1) in enumerate(zip(cs, ce_)):
+            b = int(mc[cb0])
+            ncand = int(np.sum((ca == a) & (cb == b)))
+            v = float(red[x, y])
+            if not math.isfinite(v):
+                out.append({"a": a, "b": b, "min": math.inf, "fa": -1, "fb": -1, "candidates": ncand})
                 continue
+            sub = C[ra0:ra1, cb0:cb1]
             k = int(np.argmin(sub))
             i, j = divmod(k, sub.shape[1])
-            out.append({"a": int(a), "b": int(b), "min": float(sub[i, j]), "fa": int(fr[ra[0] + i]),
-                        "fb": int(fc[cb[0] + j]), "candidates": ncand})
+            out.append({"a": a, "b": b, "min": v, "fa": int(fr[ra0 + i]), "fb": int(fc[cb0 + j]),
+                        "candidates": ncand})
     return out
 
 
