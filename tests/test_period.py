@@ -19,7 +19,7 @@ from conftest import ASSETS, SHARED, needs_shared
 
 
 # ------------------------------------------------------------------ ground truth
-def heel_strikes(motion, side: str) -> np.ndarray:
+def heel_strikes(motion, side: str, shin: str | None = None) -> np.ndarray:
     """Sub-frame heel-strike times of one foot from the ankle height (end of the tibia).
 
     Each swing has an apex (a prominent maximum of the ankle height); the strike is where the
@@ -27,7 +27,7 @@ def heel_strikes(motion, side: str) -> np.ndarray:
     apex (local levels, because the ground in 07_01 drifts by an inch).  Swings cut off by the
     start or the end of the motion are dropped."""
     sk = motion.skeleton
-    y = motion.global_positions()[:, sk.index(side + "tibia"), 1]
+    y = motion.global_positions()[:, sk.index(shin or side + "tibia"), 1]
     p2, p98 = np.percentile(y, [2, 98])
     rng = p98 - p2
     padded = np.concatenate([[-np.inf], y, [-np.inf]])
@@ -51,9 +51,10 @@ def heel_strikes(motion, side: str) -> np.ndarray:
     return np.array(out)
 
 
-def gait_cycle(motion):
+def gait_cycle(motion, shins=None):
     """(median same-foot strike interval, all intervals) or (None, [])."""
-    iv = np.concatenate([np.diff(heel_strikes(motion, s)) for s in "lr"])
+    shins = shins or {"l": None, "r": None}
+    iv = np.concatenate([np.diff(heel_strikes(motion, s, shins[s])) for s in "lr"])
     return (float(np.median(iv)) if len(iv) else None), iv
 
 
@@ -141,6 +142,18 @@ def test_footplant_detector_agrees():
     assert iv
     p = P.estimate_period(m)["period_frames"]
     assert abs(p / np.median(iv) - 1) < 0.03
+
+
+def test_non_cmu_skeleton_walk():
+    """NaturalMotion endorphin names (LeftKneeJoint, ...): the legs come from the hierarchy."""
+    from conftest import DATA
+    m = load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
+    truth, iv = gait_cycle(m, {"l": "LeftKneeJoint", "r": "RightKneeJoint"})
+    assert truth is not None and len(iv) > 10
+    for method in ("autocorr", "fft"):
+        r = P.estimate_period(m, method=method)
+        tol = 0.03 if method == "autocorr" else 0.08  # fft over 14 s of a varying walk is biased
+        assert abs(r["period_frames"] / truth - 1) < tol, (method, r["period_frames"], truth)
 
 
 def test_irregular_walk_has_low_confidence():

@@ -36,6 +36,7 @@ KEY_FRACTION = 0.8  # a peak counts if it is at least this fraction of the highe
 MIN_PROMINENCE = 0.25  # a drop smaller than this (in correlation units) does not split cycles
 MIN_PEAK = 0.3  # a period peak must correlate at least this much
 AGREE = 0.05  # relative tolerance for the confidence
+HARMONIC_WEIGHT = 0.75  # FFT consensus: weight of "this DOF's period is half the cycle"
 WINDOW_SECONDS = 5.0  # autocorrelation window for long motions (longest period: 0.8 x this)
 
 LEG_JOINTS = ("lfemur", "rfemur", "ltibia", "rtibia", "lfoot", "rfoot")
@@ -164,21 +165,23 @@ def _robust(values):
 def _harmonic_consensus(values):
     """For FFT periods: the strongest component of a knee or ankle curve is often the 2nd
     harmonic (two bumps per gait cycle), so a DOF's FFT period may be the cycle or half of it.
-    Each DOF period p supports the cycle candidates p and 2p; the candidate supported by the
-    most DOFs (ties: the shorter) wins, and the estimate is the median of its supporters'
+    Each DOF period p supports the cycle candidates p (weight 1) and 2p (weight
+    ``HARMONIC_WEIGHT``, so that agreeing DOFs do not vote for twice their period); the
+    best-supported candidate wins (ties: the shorter), and the estimate is the median of its supporters'
     values (each scaled by its k).  Confidence as in ``_robust``."""
     v = [p for p in values if p is not None]
     if not v:
         return None, 0.0
     best = None
     for c in sorted({p * k for p in v for k in (1, 2)}):
-        sup = []
+        sup, score = [], 0.0
         for p in v:
-            for k in (1, 2):
+            for k, w in ((1, 1.0), (2, HARMONIC_WEIGHT)):
                 if abs(p * k - c) <= AGREE * c:
                     sup.append(p * k)
+                    score += w
                     break
-        key = (len(sup), -c)
+        key = (score, -c)
         if best is None or key > best[0]:
             best = (key, sup)
     sup = best[1]
@@ -239,8 +242,12 @@ def estimate_period(motion, joint: str | None = None, dof: str | None = None,
     else:
         rows = period_table(motion)
         legs = [r[key] for r in rows if r["joint"] in LEG_JOINTS and r["dof"] == "rx"]
-        if not any(p is not None for p in legs):  # a skeleton without CMU leg names
-            legs = [r[key] for r in rows]
+        if not legs:
+            # a skeleton without CMU leg names: every moving DOF of the legs found from the
+            # hierarchy (which axis is sagittal is not known)
+            from ..core.bodyparts import body_part_joints
+            leg_names = {sk.joints[i].name for part in ("LEFT_LEG", "RIGHT_LEG") for i in body_part_joints(sk, part)}
+            legs = [r[key] for r in rows if r["joint"] in leg_names and r["fundamental_cycles"] is not None]
         p, conf = _robust(legs) if method == "autocorr" else _harmonic_consensus(legs)
     return {"period_frames": p, "period_seconds": None if p is None else p / motion.fps, "method": method,
             "confidence": conf, "per_dof": rows}
