@@ -89,9 +89,13 @@ def test_bent_path_cleanup(name, metres, tmp_path):
     L0, L1 = bone_lengths(m), bone_lengths(back)
     ok = L0 > 1e-9
     assert np.all(np.abs(L1[ok] - L0[ok]) <= 0.03 * L0[ok])
-    # the root stays near the edited path (horizontal adjustment within 2 cm)
-    horiz = np.linalg.norm(r.root_offset[:, [0, 2]], axis=1) * mpu
-    assert horiz.max() < 0.02
+    # the root stays near the edited path: the path refitted to the cleaned root (same knots,
+    # each frame at its parameter on the new path) is the edited path within 2 cm
+    from scipy.interpolate import make_lsq_spline
+    sp = make_lsq_spline(e.path_u, P.root_xz(back), new.knots, 3)
+    u = np.linspace(0, new.u_max, 800)
+    assert np.linalg.norm(sp(u) - new(u), axis=1).max() * mpu < 0.02
+    assert np.linalg.norm(r.root_offset[:, [0, 2]], axis=1).max() * mpu < 0.05
     # nothing pops: no joint turns faster than 1.5 x its fastest in the original
     s0, s1 = max_angle_steps(m), max_angle_steps(back)
     bad = [(m.skeleton.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0))

@@ -50,7 +50,8 @@ DEFAULT_STRETCH = 0.03
 DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
 DEFAULT_MARGIN = 0.985   # the leg may be this extended (share of the straight leg) at least
-ITERATIONS = 10
+ITERATIONS = 12
+OUTER = 2
 
 
 class FootskateError(ValueError):
@@ -241,7 +242,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     fps = motion.fps
     W = max(1, int(round(blend * fps)))
     sigma = max(0.0, smooth * fps)
-    tol = 1e-9 * max(skel.size(), 1e-9)
+    tol = 1e-11 * max(skel.size(), 1e-9)
     has_l = {c.side: ("l" in skel.joints[c.femur].dofs and "l" in skel.joints[c.tibia].dofs) for c in chains}
     legs = []
     for c in chains:
@@ -293,7 +294,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         R = np.minimum(Dmax, np.maximum(margin * Dmax, Dnow))
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
                          Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
-    # ---------------------------------------------------------------- root placement
+    # ---------------------------------------------------------------- root placement + legs
     Lg, Rg = legs[0], legs[1]
 
     def need(d, radius_key="R"):
@@ -301,80 +302,97 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         c2 = np.where(Rg["cons"][:, None], Rg["Astar"] - Rg["H"] - d, 0.0)
         return min_norm_in_balls(c1, Lg[radius_key], Lg["cons"], c2, Rg[radius_key], Rg["cons"])
 
-    d = need(np.zeros((F, 3)))
-    if debug is not None:
-        debug.update(legs=legs, d0=d.copy())
     anycons = Lg["cons"] | Rg["cons"]
-    if sigma > 0 and np.any(d):
-        for _ in range(6):
-            d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
-            d = d + need(d)
-    d = d + need(d)
-    # ease the translation out where no foot is constrained
-    if not anycons.all() and anycons.any():
-        ip, wp, inx, wn = blend_weights(anycons, W)
-        d = d * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
-    elif not anycons.any():
-        d = np.zeros((F, 3))
-    # ---------------------------------------------------------------- legs
+    report_legs = {}
+    for outer in range(OUTER):
+        d = need(np.zeros((F, 3)))
+        if debug is not None:
+            debug.update(legs=legs, d0=d.copy())
+        if sigma > 0 and np.any(d):
+            for _ in range(6):
+                d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
+                d = d + need(d)
+        d = d + need(d)
+        # ease the translation out where no foot is constrained
+        if not anycons.all() and anycons.any():
+            ip, wp, inx, wn = blend_weights(anycons, W)
+            d = d * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
+        elif not anycons.any():
+            d = np.zeros((F, 3))
+        converged = True
+        for lg in legs:
+            c = lg["chain"]
+            idx = np.flatnonzero(lg["cons"])
+            info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "iterations": 0,
+                    "max_error_m": 0.0, "passes": outer + 1}
+            report_legs[c.side] = info
+            lg["idx"] = idx
+            if idx.size == 0:
+                continue
+            hipR = G[idx, c.hip]
+            Gfe = G[idx, c.femur]
+            L_f_e = np.matmul(np.transpose(hipR, (0, 2, 1)), Gfe)
+            Gte = G[idx, c.tibia]
+            if c.knee_kind == "hinge":
+                knee_in = ch_in[idx, c.knee_col]
+            else:
+                knee_in = np.matmul(np.transpose(Gfe, (0, 2, 1)), Gte)
+            L_foot_e = np.matmul(np.transpose(Gte, (0, 2, 1)), lg["Gf"][idx])
+            foot_in = ch_in[idx][:, list(c.foot_cols)] if c.foot_cols else np.zeros((idx.size, 0))
+            Hn = lg["H"][idx] + d[idx]
+            mh, mt = lg["mh"][idx], lg["mt"][idx]
+            both = mh & mt
+            Th, Tt = lg["Th"][idx], lg["Tt"][idx]
+            A = lg["Astar"][idx].copy()
+            that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
+            v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
+            tl = np.linalg.norm(c.toe_offset)
+            if both.any():
+                v[both] = unit(Tt[both] - A[both])
+            Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
+            info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
+            ms = max_stretch if has_l[c.side] else 0.0
+            for it in range(ITERATIONS):
+                sol = solve_leg(skel, c, hipR, Hn, L_f_e, knee_in, A, ms)
+                fo, Gfoot = solve_foot(skel, c, sol.G_tibia, L_foot_e, foot_in, v)
+                heel = sol.ankle + Gfoot @ c.heel_offset
+                toe = sol.ankle + Gfoot @ c.toe_offset
+                eh = np.where(mh[:, None], Th - heel, 0.0)
+                et = np.where((mt & ~mh)[:, None], Tt - toe, 0.0)
+                eb = np.where(both[:, None], Tt - toe, 0.0)
+                err = np.sqrt(np.max(np.sum(eh * eh + et * et + eb * eb, axis=1)))
+                info["iterations"] = it + 1
+                info["max_error_m"] = float(err * skel.metres_per_unit)
+                if err <= tol:
+                    break
+                A = A + eh + et
+                if both.any():
+                    A[both] = Tt[both] - tl * unit(Tt[both] - A[both])
+                    v[both] = unit(Tt[both] - A[both])
+            info["stretch_used_max"] = float(sol.stretch.max())
+            if err > 1e3 * tol:
+                converged = False
+            Ast = lg["Astar"].copy()
+            Ast[idx] = A
+            lg.update(Astar=Ast, sol=sol, fo=fo, L_f_e=L_f_e, knee_in=knee_in, L_foot_e=L_foot_e,
+                      foot_in=foot_in, ms=ms)
+        if converged:
+            break
+    # ---------------------------------------------------------------- write back
     out = np.array(ch_in)
     root = skel.joints[0]
     for k, dof in enumerate(("tx", "ty", "tz")):
         if dof in root.dofs:
             out[:, skel.channel_index(root.name, dof)] += d[:, k]
-    report_legs = {}
     L_full = np.empty((F, skel.n_joints, 3, 3))
     femurs = []
     for lg in legs:
         c = lg["chain"]
-        idx = np.flatnonzero(lg["cons"])
-        info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "iterations": 0,
-                "max_error_m": 0.0}
-        report_legs[c.side] = info
+        idx = lg["idx"]
         if idx.size == 0:
             continue
-        hipR = G[idx, c.hip]
-        Gfe = G[idx, c.femur]
-        L_f_e = np.matmul(np.transpose(hipR, (0, 2, 1)), Gfe)
-        Gte = G[idx, c.tibia]
-        if c.knee_kind == "hinge":
-            knee_in = ch_in[idx, c.knee_col]
-        else:
-            knee_in = np.matmul(np.transpose(Gfe, (0, 2, 1)), Gte)
-        foot_rot = c.foot if c.foot is not None else c.tibia
-        L_foot_e = np.matmul(np.transpose(Gte, (0, 2, 1)), lg["Gf"][idx])
-        foot_in = ch_in[idx][:, list(c.foot_cols)] if c.foot_cols else np.zeros((idx.size, 0))
-        Hn = lg["H"][idx] + d[idx]
-        mh, mt = lg["mh"][idx], lg["mt"][idx]
-        both = mh & mt
-        Th, Tt = lg["Th"][idx], lg["Tt"][idx]
-        A = lg["Astar"][idx].copy()
-        that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
-        v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
-        tl = np.linalg.norm(c.toe_offset)
-        if both.any():
-            v[both] = unit(Tt[both] - A[both])
-        Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
-        info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
-        ms = max_stretch if has_l[c.side] else 0.0
-        for it in range(ITERATIONS):
-            sol = solve_leg(skel, c, hipR, Hn, L_f_e, knee_in, A, ms)
-            fo, Gfoot = solve_foot(skel, c, sol.G_tibia, L_foot_e, foot_in, v)
-            heel = sol.ankle + Gfoot @ c.heel_offset
-            toe = sol.ankle + Gfoot @ c.toe_offset
-            eh = np.where(mh[:, None], Th - heel, 0.0)
-            et = np.where((mt & ~mh)[:, None], Tt - toe, 0.0)
-            eb = np.where(both[:, None], Tt - toe, 0.0)
-            err = np.sqrt(np.max(np.sum(eh * eh + et * et + eb * eb, axis=1)))
-            info["iterations"] = it + 1
-            info["max_error_m"] = float(err * skel.metres_per_unit)
-            if err <= tol * 10:
-                break
-            A = A + eh + et
-            if both.any():
-                A[both] = Tt[both] - tl * unit(Tt[both] - A[both])
-                v[both] = unit(Tt[both] - A[both])
-        info["stretch_used_max"] = float(sol.stretch.max())
+        sol, fo, L_f_e, knee_in = lg["sol"], lg["fo"], lg["L_f_e"], lg["knee_in"]
+        L_foot_e, foot_in, ms = lg["L_foot_e"], lg["foot_in"], lg["ms"]
         # deltas at the constrained frames, eased out around them
         mask = lg["cons"]
         qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
