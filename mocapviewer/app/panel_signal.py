@@ -76,6 +76,18 @@ def _spectrum_of(motion, c: int):
     return d[c]
 
 
+_fund_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _fundamental_of(motion, c: int):
+    d = _fund_cache.setdefault(motion, {})
+    if c not in d:
+        from ..analysis.spectrum import fundamental, unwrap_degrees
+        x = motion.channels[:, c]
+        d[c] = fundamental(unwrap_degrees(x), motion.fps) if motion.n_frames >= 8 and np.std(x) > 1e-9 else None
+    return d[c]
+
+
 def _scope_picker(imgui, entry, ui) -> None:
     sk = base_of(entry).skeleton
     joints = [j.name for j in sk.joints if j.dofs]
@@ -209,6 +221,10 @@ def draw_signal_panel(app) -> None:
         imgui.text("no clamping" if clamp_on else "clamping is off")
 
     # ---- DOF curve and its spectrum, side by side
+    fu = _fundamental_of(entry.motion, c0)
+    if fu is not None:
+        imgui.text(f"fundamental of {label0}: {fu['freq_hz']:.3f} Hz = {fu['cycles']:.2f} cycles per motion "
+                   f"(period {fu['period_frames']:.1f} frames)")
     f = app.frame_of(entry.name)
     n = entry.motion.n_frames
     xs = np.arange(n, dtype=np.float64)

@@ -301,8 +301,9 @@ def cmd_period(ctx, args):
         joint, dof = rest
         scope_channels(e, f"{joint}.{dof}")
     r = estimate_period(e.motion, joint, dof, method)
-    lines = [f"{e.name}: period {_fmt(r['period_frames'])} frames"
-             + ("" if r["period_seconds"] is None else f" ({r['period_seconds']:.3f} s)")
+    head = ("no period found" if r["period_frames"] is None else
+            f"period {r['period_frames']:.1f} frames ({r['period_seconds']:.3f} s)")
+    lines = [f"{e.name}: {head}"
              + f", method {method}, confidence {r['confidence']:.2f}",
              "joint       dof  fund.(cycles)  fft period  autocorr period"]
     for row in r["per_dof"]:
