@@ -71,3 +71,23 @@ def cmd_print(ctx, args):
     e = ctx.entry(args[0])
     r = result_of(e)
     return Reply(r, fpm.format_table(r, e.name))
+
+
+@command("set_footplants", "set_footplants MOTION PART [s1 e1 s2 e2 ...]",
+         "Set one plant lane (left_heel left_toe right_heel right_toe) to the given intervals, "
+         "overriding detection; with no intervals the lane is set EMPTY (unlike the strikes commands, "
+         "which print it).", "set_footplants 07_01.amc left_toe 68 134 199 262", mutates=True,
+         complete=("motion", "part"))
+def cmd_set(ctx, args):
+    if len(args) < 2:
+        raise CommandError("expected MOTION PART [s1 e1 ...]")
+    e = ctx.entry(args[0])
+    part = args[1]
+    if part not in FOOT_PARTS:
+        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {part!r}")
+    from .cmd_core import parse_intervals
+    ivs = parse_intervals(e, args[2:])
+    e.footplant_overrides[part] = ivs
+    ctx.store.notify("footplants", e.name)
+    return Reply({"motion": e.name, "part": part, "intervals": ivs},
+                 f"{e.name} {part}: " + (" ".join(f"{s}-{t}" for s, t in ivs) or "no intervals") + " (user)")

@@ -1,0 +1,330 @@
+"""The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
+selected motion's plant intervals, a marker under each planted foot in the 3D view, and the
+stances shaded in the DOF curves of the legs.
+
+Holds no document data.  Every change is a console command, so it is undoable and shows in
+the console: dragging an interval's edge previews it and, on release, runs
+``left_heel_strikes MOTION s1 e1 ...`` with the lane's new list (one undo step); a
+double-click on an empty stretch of a lane adds an interval there, a right-click on an
+interval offers to delete it; "re-detect" runs ``detect_footplants MOTION METHOD`` and
+"clear overrides" runs ``clear_strikes MOTION``.  A click on a lane (not on an edge) moves
+the clock to that frame.  The editing rules are plain functions (``move_edge``,
+``add_interval``, ``delete_interval``, ``strikes_line``), tested without a window.
+"""
+from __future__ import annotations
+
+import shlex
+import weakref
+
+import numpy as np
+
+from ..analysis import footplants as fpm
+from ..store import FOOT_PARTS
+from . import plugins
+
+TITLE = "Foot plants"
+LANE_H = 18.0
+LABEL_W = 78.0
+EDGE_PX = 5.0
+COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
+          "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
+USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
+METHOD_NAMES = list(fpm.METHODS)
+
+# UI-only state: the drag in progress, the chosen method, the zoom (no document data)
+_ui: dict = {"drag": None, "method": 2, "zoom": 1.0, "geometry": {}, "pending_delete": None}
+_points_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+# ------------------------------------------------------------------ editing rules (pure)
+def _norm(ivs) -> list[list[int]]:
+    return sorted([int(s), int(e)] for s, e in ivs)
+
+
+def hit_test(ivs, frame: float, tol: float):
+    """(index, "start" | "end" | "body") of the interval edge/body at ``frame`` (edges win
+    within ``tol`` frames), or None."""
+    best = None
+    for i, (s, e) in enumerate(ivs):
+        for which, f in (("start", s - 0.5), ("end", e + 0.5)):
+            d = abs(frame - f)
+            if d <= tol and (best is None or d < best[0]):
+                best = (d, i, which)
+    if best is not None:
+        return best[1], best[2]
+    for i, (s, e) in enumerate(ivs):
+        if s - 0.5 <= frame <= e + 0.5:
+            return i, "body"
+    return None
+
+
+def move_edge(ivs, index: int, which: str, frame: int, n_frames: int) -> list[list[int]]:
+    """The lane with interval ``index``'s start or end moved to ``frame``, clamped so that it
+    stays at least one frame long and does not touch its neighbours."""
+    ivs = _norm(ivs)
+    s, e = ivs[index]
+    lo = ivs[index - 1][1] + 2 if index > 0 else 0
+    hi = ivs[index + 1][0] - 2 if index + 1 < len(ivs) else n_frames - 1
+    f = int(round(frame))
+    if which == "start":
+        s = max(lo, min(f, e))
+    else:
+        e = min(hi, max(f, s))
+    ivs[index] = [s, e]
+    return ivs
+
+
+def add_interval(ivs, frame: int, n_frames: int, half: int = 10):
+    """The lane with a new interval around ``frame`` (``half`` frames each side), shrunk to
+    fit between the neighbours; None when ``frame`` is inside or next to an interval."""
+    ivs = _norm(ivs)
+    f = int(frame)
+    if not 0 <= f < n_frames:
+        return None
+    lo, hi = 0, n_frames - 1
+    for s, e in ivs:
+        if s - 1 <= f <= e + 1:
+            return None
+        if e < f:
+            lo = max(lo, e + 2)
+        if s > f:
+            hi = min(hi, s - 2)
+    s, e = max(lo, f - half), min(hi, f + half)
+    if s > e:
+        return None
+    return _norm(ivs + [[s, e]])
+
+
+def delete_interval(ivs, index: int) -> list[list[int]]:
+    ivs = _norm(ivs)
+    del ivs[index]
+    return ivs
+
+
+def strikes_line(name: str, part: str, ivs) -> str:
+    """The console command that sets a lane: ``left_heel_strikes NAME s1 e1 ...``.  An empty
+    list cannot be written as strikes (the command would print the lane): ``commit`` uses
+    ``set_footplants NAME PART`` then."""
+    flat = " ".join(f"{s} {e}" for s, e in _norm(ivs))
+    return f"{part}_strikes {shlex.quote(name)} {flat}".rstrip()
+
+
+def commit(app, name: str, part: str, ivs) -> dict:
+    """Run the command that sets ``part`` of motion ``name`` to ``ivs`` (one undo step)."""
+    ivs = _norm(ivs)
+    if ivs:
+        return app.run(strikes_line(name, part, ivs))
+    # no interval left: the strikes commands need pairs; set_footplants takes an empty list
+    return app.run(f"set_footplants {shlex.quote(name)} {part}")
+
+
+# ------------------------------------------------------------------ helpers
+def foot_points_of(motion) -> dict:
+    """Cached foot points (file units) of a Motion (immutable, so cached by object)."""
+    d = _points_cache.get(motion)
+    if d is None:
+        try:
+            sig = fpm.signals(motion)
+            d = {"points": sig.points, "levels": sig.levels, "slope": sig.slope}
+        except fpm.FootplantError:
+            d = {}
+        _points_cache[motion] = d
+    return d
+
+
+def planted_at(fp: dict, frame: int) -> list[str]:
+    return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in fp.get(p, []))]
+
+
+def _ring(center, radius, n=20):
+    a = np.linspace(0, 2 * np.pi, n + 1)
+    return np.stack([center[0] + radius * np.cos(a), np.full(n + 1, center[1]),
+                     center[2] + radius * np.sin(a)], axis=1).astype(np.float32)
+
+
+# ------------------------------------------------------------------ 3D overlay
+@plugins.overlay
+def plant_markers(app) -> list[dict]:
+    """A ring on the ground under every planted heel/toe of the visible motions, now."""
+    out = []
+    for name, e in app.store.motions.items():
+        if not e.display.get("visible", True):
+            continue
+        fp = e.effective_footplants()
+        f = app.frame_of(name)
+        parts = planted_at(fp, f)
+        if not parts:
+            continue
+        info = foot_points_of(e.motion)
+        if not info:
+            continue
+        k, off = app.world_scale(e), app.world_offset(e)
+        b, c = info["slope"]
+        for p in parts:
+            x = info["points"][p][f]
+            ground_y = info["levels"][p] + b * x[0] + c * x[2]
+            w = np.array([x[0], ground_y, x[2]]) * k + off + np.array([0.0, 0.003, 0.0])
+            col = COLORS[p]
+            out.append({"kind": "lines", "points": _ring(w, 0.07 if p.endswith("heel") else 0.055),
+                        "color": (*col, 1.0), "width": 2.5, "depth": False})
+            out.append({"kind": "points", "points": w.astype(np.float32).reshape(1, 3), "color": (*col, 1.0),
+                        "size": 9.0, "depth": False})
+    return out
+
+
+# ------------------------------------------------------------------ DOF curves
+@plugins.curve_decorator
+def shade_stances(app, entry, joint: str, dof: str) -> None:
+    """In the curves of a leg's joints, shade that foot's stances (both for the root)."""
+    from ..core.bodyparts import body_part_joints
+    sk = entry.motion.skeleton
+    try:
+        j = sk.index(joint)
+    except Exception:  # noqa: BLE001
+        return
+    st = fpm.stances(entry.effective_footplants())
+    sides = []
+    if j == 0:
+        sides = ["left", "right"]
+    else:
+        if j in body_part_joints(sk, "LEFT_LEG"):
+            sides.append("left")
+        if j in body_part_joints(sk, "RIGHT_LEG"):
+            sides.append("right")
+    for side in sides:
+        col = COLORS[f"{side}_heel"]
+        plugins.shade_spans(st[side], (*col, 0.18), f"{side} stance##fp")
+
+
+# ------------------------------------------------------------------ the panel
+def lane_geometry() -> dict:
+    """{part: (x0, y0, x1, y1)} of the lanes drawn last, and "frames": (first, last) shown,
+    in screen pixels (for tests and tools)."""
+    return dict(_ui["geometry"])
+
+
+def frame_to_x(frame: float) -> float:
+    g = _ui["geometry"]
+    (f0, f1), (x0, x1) = g["frames"], g["x"]
+    return x0 + (frame - f0 + 0.5) / max(1e-9, f1 - f0 + 1) * (x1 - x0)
+
+
+def _x_to_frame(x: float) -> float:
+    g = _ui["geometry"]
+    (f0, f1), (x0, x1) = g["frames"], g["x"]
+    return f0 - 0.5 + (x - x0) / max(1e-9, x1 - x0) * (f1 - f0 + 1)
+
+
+@plugins.panel(TITLE, menu="Analysis", default_open=True)
+def draw(app) -> None:
+    from imgui_bundle import imgui
+    _ui["draws"] = _ui.get("draws", 0) + 1
+    if not _ui.get("placed") and _ui["draws"] >= 3:  # once, when the dock layout exists: a strip
+        _ui["placed"] = True                           # along the top of the 3D view (sky, not feet)
+        vx, vy, vw, vh = getattr(app, "view_rect", (0.0, 0.0, 1280.0, 800.0))
+        imgui.set_window_size(imgui.ImVec2(max(420.0, vw - 20.0), 152.0), imgui.Cond_.always)
+        imgui.set_window_pos(imgui.ImVec2(vx + 10.0, vy + 8.0), imgui.Cond_.always)
+    e = app.selected_entry()
+    if e is None:
+        imgui.text_disabled("no motion selected")
+        return
+    name, n = e.name, e.motion.n_frames
+    fp = e.effective_footplants()
+    det = e.footplants or {}
+    # ---- header
+    if imgui.button("re-detect"):
+        app.run(f"detect_footplants {shlex.quote(name)} {METHOD_NAMES[_ui['method']]}")
+    imgui.same_line()
+    imgui.set_next_item_width(100)
+    _, _ui["method"] = imgui.combo("method", _ui["method"], METHOD_NAMES)
+    imgui.same_line()
+    if imgui.button("clear overrides") and e.footplant_overrides:
+        app.run(f"clear_strikes {shlex.quote(name)}")
+    imgui.same_line()
+    imgui.set_next_item_width(120)
+    _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
+                                        imgui.SliderFlags_.logarithmic)
+    imgui.same_line()
+    over = ", ".join(p for p in FOOT_PARTS if p in e.footplant_overrides)
+    imgui.text_disabled(f"{det.get('method', 'not detected')}" + (f"; edited: {over}" if over else ""))
+    if e.state.get("footplants_warning"):
+        imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), e.state["footplants_warning"])
+    # ---- frames shown
+    cur = app.frame_of(name)
+    span = max(10.0, n / max(1.0, float(_ui["zoom"])))
+    f0 = min(max(0.0, cur - span / 2), max(0.0, n - span))
+    f1 = min(n - 1.0, f0 + span - 1)
+    origin = imgui.get_cursor_screen_pos()
+    avail = imgui.get_content_region_avail()
+    x0, x1 = origin.x + LABEL_W, origin.x + max(LABEL_W + 50.0, avail.x)
+    _ui["geometry"] = {"frames": (f0, f1), "x": (x0, x1)}
+    dl = imgui.get_window_draw_list()
+    tol = EDGE_PX / max(1e-9, (x1 - x0) / (f1 - f0 + 1))
+    io = imgui.get_io()
+    drag = _ui["drag"]
+    for li, part in enumerate(FOOT_PARTS):
+        y0 = origin.y + li * (LANE_H + 3)
+        y1 = y0 + LANE_H
+        _ui["geometry"][part] = (x0, y0, x1, y1)
+        dl.add_text(imgui.ImVec2(origin.x, y0 + 1), imgui.get_color_u32(imgui.ImVec4(.85, .85, .85, 1)),
+                    part.replace("_", " "))
+        dl.add_rect_filled(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1),
+                           imgui.get_color_u32(imgui.ImVec4(.16, .16, .18, 1)))
+        ivs = _norm(fp[part])
+        if drag is not None and drag["part"] == part and drag.get("preview") is not None:
+            ivs = drag["preview"]
+        col = COLORS[part]
+        for s, t in ivs:
+            if t < f0 - 1 or s > f1 + 1:
+                continue
+            a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
+            dl.add_rect_filled(imgui.ImVec2(a, y0 + 2), imgui.ImVec2(b, y1 - 2),
+                               imgui.get_color_u32(imgui.ImVec4(*col, .85)), 2.0)
+        if part in e.footplant_overrides:
+            dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
+        # the lane's interaction surface
+        imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
+        imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), LANE_H))
+        hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
+        fr = _x_to_frame(io.mouse_pos.x)
+        hit = hit_test(ivs, fr, tol) if hovered else None
+        if hovered and hit and hit[1] in ("start", "end"):
+            imgui.set_mouse_cursor(imgui.MouseCursor_.resize_ew)
+        if imgui.is_item_activated():
+            if hit and hit[1] in ("start", "end"):
+                _ui["drag"] = {"part": part, "index": hit[0], "which": hit[1], "orig": ivs, "preview": ivs}
+            elif not (hit and hit[1] == "body"):
+                app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
+        if active and _ui["drag"] is not None and _ui["drag"]["part"] == part:
+            d = _ui["drag"]
+            d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(fr)), n)
+            imgui.set_tooltip(f"{part} {d['preview'][d['index']][0]}-{d['preview'][d['index']][1]}")
+        if imgui.is_item_deactivated() and _ui["drag"] is not None and _ui["drag"]["part"] == part:
+            d, _ui["drag"] = _ui["drag"], None
+            if d["preview"] != d["orig"]:
+                commit(app, name, part, d["preview"])
+        if hovered and imgui.is_mouse_double_clicked(0):
+            if hit is None:
+                new = add_interval(ivs, int(round(fr)), n, half=max(3, int(round(0.08 * e.motion.fps))))
+                if new is not None:
+                    commit(app, name, part, new)
+        if hovered and imgui.is_mouse_clicked(1) and hit is not None:
+            _ui["pending_delete"] = (name, part, hit[0], ivs)
+            imgui.open_popup("##fp_interval_menu")
+    # the clock
+    xc = frame_to_x(cur)
+    if x0 <= xc <= x1:
+        y_top, y_bot = origin.y, origin.y + 4 * (LANE_H + 3)
+        dl.add_line(imgui.ImVec2(xc, y_top), imgui.ImVec2(xc, y_bot),
+                    imgui.get_color_u32(imgui.ImVec4(1, 1, 1, .9)), 1.5)
+    imgui.set_cursor_screen_pos(imgui.ImVec2(origin.x, origin.y + 4 * (LANE_H + 3)))
+    imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete")
+    if imgui.begin_popup("##fp_interval_menu"):
+        pd = _ui["pending_delete"]
+        if pd is not None:
+            pname, ppart, idx, pivs = pd
+            s, t = pivs[idx]
+            if imgui.selectable(f"delete {ppart} {s}-{t}", False)[0]:
+                commit(app, pname, ppart, delete_interval(pivs, idx))
+                _ui["pending_delete"] = None
+        imgui.end_popup()

@@ -1,0 +1,187 @@
+"""The foot-plant track: the pure editing rules, and the real panel driven with the ImGui
+Test Engine (drag an edge, add, delete, re-detect: each one console command, undoable), plus
+the 3D markers and the curve shading."""
+from __future__ import annotations
+
+import pytest
+
+from conftest import ASSETS
+
+from mocapviewer.app import panel_footplants as pf
+
+A07 = str(ASSETS / "07.asf")
+M1 = str(ASSETS / "07_01.amc")
+
+
+# ------------------------------------------------------------------ pure rules
+def test_hit_test_prefers_edges():
+    ivs = [[10, 20], [40, 60]]
+    assert pf.hit_test(ivs, 20.4, 1.0) == (0, "end")
+    assert pf.hit_test(ivs, 39.8, 1.0) == (1, "start")
+    assert pf.hit_test(ivs, 50, 1.0) == (1, "body")
+    assert pf.hit_test(ivs, 30, 1.0) is None
+
+
+def test_move_edge_clamps_to_neighbours_and_length():
+    ivs = [[10, 20], [40, 60]]
+    assert pf.move_edge(ivs, 0, "end", 25, 100) == [[10, 25], [40, 60]]
+    assert pf.move_edge(ivs, 0, "end", 45, 100) == [[10, 38], [40, 60]]  # stops before the next one
+    assert pf.move_edge(ivs, 0, "end", 3, 100) == [[10, 10], [40, 60]]  # at least one frame
+    assert pf.move_edge(ivs, 1, "end", 500, 100) == [[10, 20], [40, 99]]
+    assert pf.move_edge(ivs, 1, "start", 15, 100) == [[10, 20], [22, 60]]
+
+
+def test_add_and_delete_intervals():
+    ivs = [[10, 20], [60, 70]]
+    assert pf.add_interval(ivs, 40, 100, half=5) == [[10, 20], [35, 45], [60, 70]]
+    assert pf.add_interval(ivs, 25, 100, half=10) == [[10, 20], [22, 35], [60, 70]]  # shrunk to fit
+    assert pf.add_interval(ivs, 15, 100) is None and pf.add_interval(ivs, 21, 100) is None
+    assert pf.delete_interval(ivs, 0) == [[60, 70]]
+    assert pf.strikes_line("a b.amc", "left_toe", [[60, 70], [1, 2]]) == "left_toe_strikes 'a b.amc' 1 2 60 70"
+
+
+def test_set_footplants_command_allows_an_empty_lane():
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M1}")["ok"]
+    r = run_line(c, "set_footplants 07_01.amc left_toe")
+    assert r["ok"] and c.store.get("07_01.amc").effective_footplants()["left_toe"] == []
+    c.store.undo()
+    assert c.store.get("07_01.amc").effective_footplants()["left_toe"] != []
+    assert not run_line(c, "set_footplants 07_01.amc left_knee 1 2")["ok"]
+
+
+class FakeApp:
+    def __init__(self, store):
+        self.store = store
+
+    def frame_of(self, name):
+        return self.store.frame_of(name)
+
+    def world_scale(self, e):
+        return e.motion.skeleton.metres_per_unit
+
+    def world_offset(self, e):
+        import numpy as np
+        return np.asarray(e.display["offset"], float)
+
+
+def test_markers_under_planted_feet_only():
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M1}")["ok"]
+    e = c.store.get("07_01.amc")
+    app = FakeApp(c.store)
+    fp = e.effective_footplants()
+    f = fp["left_heel"][0][0] + 5
+    c.store.transport["time"] = f / e.motion.fps
+    prims = pf.plant_markers(app)
+    planted = pf.planted_at(fp, f)
+    assert "left_heel" in planted
+    pts = [p for p in prims if p["kind"] == "points"]
+    assert len(pts) == len(planted)
+    # on the ground under the foot: within 2 cm of the foot point horizontally, near its floor height
+    x = pf.foot_points_of(e.motion)["points"]["left_heel"][f] * e.motion.skeleton.metres_per_unit
+    assert any(abs(p["points"][0, 0] - x[0]) < 0.02 and abs(p["points"][0, 2] - x[2]) < 0.02
+               and abs(p["points"][0, 1] - x[1]) < 0.05 for p in pts)
+    e.display["visible"] = False
+    assert pf.plant_markers(app) == []
+
+
+# ------------------------------------------------------------------ the real panel
+@pytest.fixture
+def user_dirs(tmp_path, monkeypatch):
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    return cfg, run
+
+
+def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
+    pytest.importorskip("imgui_bundle")
+    from imgui_bundle import imgui
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app.viewer import App
+
+    app = App([(A07, M1)], remote=False)
+    seen = {}
+
+    def test(ctx):
+        store = app.store
+        name = "07_01.amc"
+        app.set_panel_open(pf.TITLE, True)
+        ctx.yield_(4)
+        e = store.get(name)
+        before = [list(iv) for iv in e.effective_footplants()["left_heel"]]
+        seen["before"] = before
+        g = pf.lane_geometry()
+        x0, y0, x1, y1 = g["left_heel"]
+        ym = (y0 + y1) / 2
+        n0 = len(store.history())
+        # 1. drag the end edge of the first left-heel interval 30 px to the right
+        xe = pf.frame_to_x(before[0][1] + 0.5)
+        ctx.mouse_move_to_pos(imgui.ImVec2(xe, ym))
+        ctx.yield_(1)
+        ctx.mouse_down(0)
+        ctx.mouse_move_to_pos(imgui.ImVec2(xe + 15, ym))
+        ctx.yield_(1)
+        ctx.mouse_move_to_pos(imgui.ImVec2(xe + 30, ym))
+        ctx.yield_(1)
+        ctx.mouse_up(0)
+        ctx.yield_(2)
+        seen["after_drag"] = [list(iv) for iv in store.get(name).effective_footplants()["left_heel"]]
+        seen["drag_steps"] = len(store.history()) - n0
+        seen["drag_cmd"] = store.history()[-1] if store.history() else ""
+        # 2. double-click an empty stretch of the right-toe lane: a new interval
+        rt = store.get(name).effective_footplants()["right_toe"]
+        gap = (rt[0][1] + rt[1][0]) // 2
+        _, ry0, _, ry1 = pf.lane_geometry()["right_toe"]
+        n1 = len(store.history())
+        ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(gap), (ry0 + ry1) / 2))
+        ctx.yield_(1)
+        ctx.mouse_double_click(0)
+        ctx.yield_(2)
+        rt2 = store.get(name).effective_footplants()["right_toe"]
+        seen["added"] = [iv for iv in rt2 if iv not in rt]
+        seen["add_steps"] = len(store.history()) - n1
+        seen["gap"] = gap
+        # 3. right-click that interval and delete it from the menu
+        n2 = len(store.history())
+        ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(gap), (ry0 + ry1) / 2))
+        ctx.yield_(1)
+        ctx.mouse_click(1)
+        ctx.yield_(2)
+        s, t = seen["added"][0] if seen["added"] else (0, 0)
+        ctx.item_click(f"//$FOCUSED/delete right_toe {s}-{t}")
+        ctx.yield_(2)
+        seen["after_delete"] = store.get(name).effective_footplants()["right_toe"]
+        seen["delete_steps"] = len(store.history()) - n2
+        # 4. re-detect (the method combo shows "auto")
+        ctx.set_ref(pf.TITLE)
+        n3 = len(store.history())
+        ctx.item_click("re-detect")
+        ctx.yield_(2)
+        seen["redetect_steps"] = len(store.history()) - n3
+        seen["method"] = store.get(name).footplants["method"]
+        # undo everything back to the start
+        for _ in range(len(store.history()) - n0):
+            store.undo()
+        seen["restored"] = store.get(name).effective_footplants()["left_heel"]
+        ctx.yield_(1)
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    b, a = seen["before"], seen["after_drag"]
+    assert a[0][0] == b[0][0] and a[0][1] > b[0][1] + 3, (b, a)
+    assert a[1:] == b[1:]
+    assert seen["drag_steps"] == 1 and seen["drag_cmd"].startswith("left_heel_strikes")
+    assert seen["add_steps"] == 1 and len(seen["added"]) == 1
+    s, t = seen["added"][0]
+    assert s <= seen["gap"] <= t
+    assert seen["delete_steps"] == 1 and seen["added"][0] not in seen["after_delete"]
+    assert seen["redetect_steps"] == 1
+    assert seen["restored"] == b
