@@ -135,6 +135,22 @@ def test_acceptance_on_07_01(walk, styles, style, part, ratio):
     assert sp(out) <= 1.5 * max(sp(walk), k * sp(src))
 
 
+@pytest.mark.parametrize("style", ["drunk", "old"])
+def test_frame_heading_mode_pins_the_facing_on_every_frame(walk, styles, style):
+    src, avg = styles[style]
+    out = B.blend(walk, avg, "ALL", 1.0, S7, cleanup=False, heading="frame").motion
+    _, yaw_out = heading(out)
+    _, yaw_in = heading(walk)
+    assert np.abs(yaw_out - yaw_in).max() < 1e-6
+    t_in = np.concatenate([root_tilt(walk), root_tilt(src)])
+    assert root_tilt(out).max() <= t_in.max() + 1e-6
+    # the default mode keeps the style's swing: the facing differs within the cycle
+    _, yaw_c = heading(B.blend(walk, avg, "ALL", 1.0, S7, cleanup=False).motion)
+    assert np.abs(yaw_c - yaw_in).max() > 1.0
+    with pytest.raises(B.BlendError):
+        B.BlendPlan(walk, avg, "ALL", S7, heading="sideways")
+
+
 def test_travel_per_step_follows_the_step_length_ratio(walk, styles):
     for _, avg in styles.values():
         k = A.leg_length(walk.skeleton) / avg.leg_length

@@ -18,8 +18,9 @@
         placed in MOTION's heading frame (MOTION's facing angle smoothed over a gait cycle),
         slerped with MOTION's root rotation, and finally turned about the vertical by the
         difference between MOTION's smoothed heading and the result's, so that the result
-        faces along MOTION's path on average (no drift) while keeping the style's sway; the
-        tilt is never touched by the vertical turn (no tilt artefacts);
+        faces along MOTION's path on average (no drift) while keeping the style's sway
+        (``heading="frame"``: the difference on every frame, as the thesis does); the tilt is
+        never touched by the vertical turn (no tilt artefacts);
       * height above the ground: interpolated towards the style's (scaled by the ratio of
         the leg lengths);
       * travel on the ground: MOTION's per-frame horizontal displacement, scaled per step by
@@ -199,8 +200,12 @@ class BlendPlan:
     """Everything of a blend that does not depend on the ratio, so that a ratio slider only
     pays for the slerps and the write-back (``channels(ratio)``)."""
 
-    def __init__(self, motion: Motion, avg: AveragedMotion, part: str, strikes: dict, *, seam: int = SEAM_FRAMES):
+    def __init__(self, motion: Motion, avg: AveragedMotion, part: str, strikes: dict, *, seam: int = SEAM_FRAMES,
+                 heading: str = "cycle"):
         part = part.upper()
+        if heading not in ("cycle", "frame"):
+            raise BlendError(f"heading must be 'cycle' or 'frame', got {heading!r}")
+        self.heading_mode = heading
         if part not in BODY_PARTS:
             raise BlendError(f"unknown body part {part!r} (expected one of {', '.join(BODY_PARTS)})")
         self.motion = motion
@@ -264,7 +269,10 @@ class BlendPlan:
             # turn about the vertical so the result's smoothed heading is the motion's
             R0 = quat_to_mat(q[:, 0])
             yaw = root_yaw(R0, self.g.lateral)
-            drift = self.g.heading - smoothed_heading(yaw, self.cycle)
+            if self.heading_mode == "frame":  # the thesis' per-key-frame correction
+                drift = self.g.yaw - yaw
+            else:
+                drift = self.g.heading - smoothed_heading(yaw, self.cycle)
             q[:, 0] = quat_mul(yaw_quat(drift), q[:, 0])
         return q
 
@@ -334,13 +342,17 @@ class BlendResult:
 
 
 def blend(motion: Motion, avg: AveragedMotion, part: str, ratio: float, strikes: dict, *,
-          footplants: dict | None = None, cleanup: bool = True, name: str | None = None) -> BlendResult:
+          footplants: dict | None = None, cleanup: bool = True, name: str | None = None,
+          heading: str = "cycle") -> BlendResult:
     """Blend ``avg`` into ``motion`` for ``part`` at ``ratio`` (see the module doc).  The
-    foot-skate clean-up runs when the lower body took part, ``ratio > 0`` and ``cleanup``."""
+    foot-skate clean-up runs when the lower body took part, ``ratio > 0`` and ``cleanup``.
+    ``heading``: "cycle" (default) pins the result's facing, averaged over a gait cycle, to
+    MOTION's and keeps the style's pelvis swing; "frame" pins it on every frame (the thesis'
+    per-key-frame correction: the style's swing about the vertical is dropped)."""
     t0 = time.perf_counter()
     if not 0.0 <= ratio <= 1.0:
         raise BlendError(f"ratio {ratio} is outside [0, 1]")
-    plan = BlendPlan(motion, avg, part, strikes)
+    plan = BlendPlan(motion, avg, part, strikes, heading=heading)
     out = plan.motion_at(ratio, name=name)
     msgs = []
     if plan.missing:
