@@ -167,6 +167,13 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         ctx.yield_(2)
         seen["redetect_steps"] = len(store.history()) - n3
         seen["method"] = store.get(name).footplants["method"]
+        # 5. a DOF curve window of the left knee: the stance shading draws without error
+        shaded0 = pf._ui.get("shaded", 0)
+        app.new_curve_window(name, "ltibia")
+        ctx.yield_(4)
+        seen["shaded"] = pf._ui.get("shaded", 0) - shaded0
+        seen["decorator_ok"] = not getattr(pf.shade_stances, "_mv_disabled", False)
+        seen["errors"] = [t for t, k in app.console.lines if k == "err"]
         # undo everything back to the start
         for _ in range(len(store.history()) - n0):
             store.undo()
@@ -185,3 +192,5 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     assert seen["delete_steps"] == 1 and seen["added"][0] not in seen["after_delete"]
     assert seen["redetect_steps"] == 1
     assert seen["restored"] == b
+    assert seen["decorator_ok"] and not seen["errors"], seen["errors"]
+    assert seen["shaded"] >= 2  # the left stances were shaded in the knee's curve

@@ -194,6 +194,7 @@ def shade_stances(app, entry, joint: str, dof: str) -> None:
     for side in sides:
         col = COLORS[f"{side}_heel"]
         plugins.shade_spans(st[side], (*col, 0.18), f"{side} stance##fp")
+        _ui["shaded"] = _ui.get("shaded", 0) + len(st[side])
 
 
 # ------------------------------------------------------------------ the panel
