@@ -81,14 +81,12 @@ def test_autocorr_skips_small_drops_between_big_ones():
     the offset between the bumps; the rule must skip it and find the whole cycle."""
     F, per = 520, 130.0
     t = np.arange(F)
-    ph = 2 * np.pi * t / per
     x = 30 * np.exp(-((np.mod(t, per) - 90) / 12) ** 2) + 10 * np.exp(-((np.mod(t, per) - 30) / 10) ** 2)
     r = P.nsdf(x, max_lag=400)
     assert abs(P.autocorr_peak(r) - per) < 1.5
     # without the rule (any local maximum counts) the first peak is the wrong, short one
     naive = P.autocorr_peak(r, key_fraction=0.0, min_prominence=0.0, min_peak=-1.0)
     assert naive < 0.8 * per
-    assert np.isfinite(ph).all()
 
 
 def test_still_dofs_have_no_period():

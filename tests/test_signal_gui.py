@@ -43,8 +43,8 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         ctx.mouse_move("##band5")
         ctx.mouse_down(0)
         for _ in range(4):
-            ctx.mouse_move_to_pos((ctx.get_mouse_pos().x if hasattr(ctx, "get_mouse_pos") else
-                                   ctx.ui_context.io.mouse_pos.x, ctx.ui_context.io.mouse_pos.y - 12))
+            pos = ctx.ui_context.io.mouse_pos
+            ctx.mouse_move_to_pos((pos.x, pos.y - 12))  # drag the slider up: a higher gain
             ctx.yield_(2)
             motions.append(store.get(name).motion)
         ctx.mouse_up(0)

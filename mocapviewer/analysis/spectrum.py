@@ -151,7 +151,6 @@ def fundamental(x, fps: float = 120.0, *, oversample: int = 8, min_cycles: float
     x2, one = _as2d(x)
     sp = spectrum(x2, fps, oversample=oversample, unwrap=unwrap)
     mag = sp.magnitude
-
     lo = max(1, int(np.searchsorted(sp.cycles, min_cycles)))
     k = lo + np.argmax(mag[lo:], axis=0)
     kf, peak = _peak_interp(mag, k)
