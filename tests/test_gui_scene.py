@@ -46,7 +46,10 @@ def test_gather_instances_adds_offsets_and_colours(walk):
     c2 = CharacterDraw(a, 10, np.array([2, 0, -1], np.float32), (0, 0, 1), 0.0)
     bones, joints = gather_instances([c1, c2])
     B = len(a.bone_joints)
-    assert bones.shape == (2 * B, 20) and joints.shape == (2 * walk.skeleton.n_joints, 20)
+    J = walk.skeleton.n_joints
+    assert bones.shape == (2 * B, 20) and joints.shape == (2 * J, 8)
+    np.testing.assert_allclose(joints[:J, :3], a.positions[10], atol=1e-5)
+    np.testing.assert_allclose(joints[J:, :3] - joints[:J, :3], np.tile([2, 0, -1], (J, 1)), atol=1e-5)
     np.testing.assert_allclose(bones[B:, 12:15] - bones[:B, 12:15], np.tile([2, 0, -1], (B, 1)), atol=1e-5)
     assert (bones[:B, 16:20] == [1, 0, 0, 1]).all() and (bones[B:, 16:20] == [0, 0, 1, 0]).all()
     # frame clamped to the motion

@@ -59,7 +59,7 @@ def bone_screen_point(app, name, joint="lfemur"):
 def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App
-    app = App([(A07, M1)], remote=False)
+    app = App([(A07, M1)], remote=False, open_panels=False)
     seen = {}
 
     def test(ctx):
@@ -154,7 +154,7 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
     from mocapviewer.app.viewer import App
     bad = tmp_path / "broken.asf"
     bad.write_text(":version 1.10\n:name x\n:units\n  mass 1\n:root\n  order TX TY\n:bonedata\n begin\n id\n")
-    app = App([(A07, M1), (A07, M2)], remote=False)
+    app = App([(A07, M1), (A07, M2)], remote=False, open_panels=False)
     seen = {}
 
     def test(ctx):
@@ -195,8 +195,9 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
         # open a DOF curve window and drag in its plot: the clock follows the mouse
         ctx.item_click("//Motions/DOF curves")
         ctx.yield_(3)
-        win = ctx.get_window_by_ref("//###curves1")
-        cx, cy = win.pos.x + win.size.x * 0.3, win.pos.y + win.size.y * 0.65
+        px, py, pw, ph = app.curves[0].plot_rect
+        assert pw > 100 and ph > 50
+        cx, cy = px + pw * 0.3, py + ph * 0.5
         f0 = app.frame_of("07_01.amc")
         ctx.mouse_move_to_pos((cx, cy))
         ctx.mouse_down(0)
@@ -276,7 +277,9 @@ def test_gui_plugins_never_crash_the_app(xdisplay, user_dirs):
         calls["tool"].append((ev.kind, ev.ground_point is not None, ev.shift))
         return ev.shift  # consume shift-drags only
 
-    app = App([(A07, M1)], remote=False)
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    app.set_panel_open("Test panel", True)
+    app.set_panel_open("Broken panel", True)
 
     def test(ctx):
         ctx.yield_(5)
@@ -314,7 +317,7 @@ def test_gui_plugins_never_crash_the_app(xdisplay, user_dirs):
 def test_gui_remote_send(xdisplay, user_dirs):
     from mocapviewer import remote
     from mocapviewer.app.viewer import App
-    app = App([(A07, M1)], remote=True)
+    app = App([(A07, M1)], remote=True, open_panels=False)
     res = {}
 
     def test(ctx):

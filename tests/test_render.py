@@ -28,20 +28,42 @@ CASES = {
 }
 
 
+class GLThread:
+    """The EGL context lives in its own thread: once a thread has used EGL, glvnd refuses to
+    make a GLX context current on it (X error BadAccess), which would kill the GUI tests that
+    run later in the same process."""
+
+    def __init__(self):
+        from concurrent.futures import ThreadPoolExecutor
+        from mocapviewer.app.render import OffscreenRenderer
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="egl")
+        self.off = self.pool.submit(OffscreenRenderer, SIZE).result()
+
+    def call(self, fn, *args):
+        return self.pool.submit(fn, self.off, *args).result()
+
+    def close(self):
+        self.pool.submit(self.off.release).result()
+        self.pool.shutdown()
+
+
 @pytest.fixture(scope="module")
 def offscreen():
-    from mocapviewer.app.render import OffscreenRenderer
-    off = OffscreenRenderer(SIZE)
-    yield off
-    off.release()
+    gl = GLThread()
+    yield gl
+    gl.close()
 
 
-def render_case(off, pairs, frame, camera):
+def _render(off, pairs, frame, camera):
     from mocapviewer.app.render import build_store, render_store_frame
     from mocapviewer.app.scene import ArrayCache
     store = build_store([(ASSETS / a, ASSETS / m) for a, m in pairs])
     first = next(iter(store.motions.values())).motion
     return render_store_frame(off, store, ArrayCache(), frame / first.fps, camera)
+
+
+def render_case(gl, pairs, frame, camera):
+    return gl.call(_render, pairs, frame, camera)
 
 
 def compare(img: np.ndarray, name: str, mean_tol=1.0, frac_tol=0.004):

@@ -58,6 +58,7 @@ class OffscreenRenderer:
     """An EGL context, a framebuffer of a given size and the scene renderer."""
 
     def __init__(self, size=(1280, 720), ctx=None, samples: int = 0):
+        self._own_ctx = ctx is None
         self.ctx = ctx or standalone_context()
         self.size = (int(size[0]), int(size[1]))
         self.scene = SceneRenderer(self.ctx)
@@ -83,9 +84,15 @@ class OffscreenRenderer:
         return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1].copy()
 
     def release(self) -> None:
+        """Free the framebuffers, and the EGL context when it is ours (a context left current
+        on the thread would stop a later GLX window context from becoming current)."""
         for obj in (self.fbo, self.msaa):
             if obj is not None:
                 obj.release()
+        self.fbo = self.msaa = None
+        if self._own_ctx and self.ctx is not None:
+            self.ctx.release()
+            self.ctx = None
 
 
 def setup_camera(camera: Camera, mode: str, chars, aspect: float, whole_clip: bool = False) -> None:

@@ -3,11 +3,11 @@ arrays, and a moderngl renderer (instanced bones and joints, ground grid, contac
 overlay lines and points).
 
 Per motion, ``MotionArrays`` precomputes ONCE (vectorized over frames) the (F, B, 16) bone
-instance matrices (a unit cylinder scaled to the bone and placed in world metres), the
-(F, J, 16) joint-sphere matrices and the (F, J, 3) joint positions in metres.  Per displayed
-frame the renderer only picks one frame of every character, adds its offset and colour, and
-uploads one small array per mesh type: two instanced draw calls for all characters (plus two
-for their shadows), no Python work per bone.
+instance matrices (a unit cylinder scaled to the bone and placed in world metres) and the
+(F, J, 3) joint positions in metres.  Per displayed frame the renderer only picks one frame of
+every character, adds its offset and colour, and uploads one small array per primitive type:
+one instanced draw call for all bones, one for their contact shadow, one point-sprite draw for
+all joint spheres (impostors: cheap under software GL); no Python work per bone.
 """
 from __future__ import annotations
 
@@ -182,12 +182,10 @@ class MotionArrays:
         M[..., 3, 3] = 1.0
         # column-major flattening: element [row, col] at col*4 + row
         self.bone_mats = np.ascontiguousarray(M.transpose(0, 1, 3, 2).reshape(F, len(bones), 16), dtype=np.float32)
-        Jm = np.zeros((F, J, 16), dtype=np.float32)
-        Jm[..., 0] = Jm[..., 5] = Jm[..., 10] = JOINT_RADIUS
-        Jm[..., 0][:, 0] = Jm[..., 5][:, 0] = Jm[..., 10][:, 0] = JOINT_RADIUS * 1.4  # root
-        Jm[..., 12:15] = ends
-        Jm[..., 15] = 1.0
-        self.joint_mats = Jm
+        # joints: point-sprite spheres (centre, radius); the root a little larger
+        self.joint_radius = np.full(J, JOINT_RADIUS, dtype=np.float32)
+        self.joint_radius[0] = JOINT_RADIUS * 1.4
+        self.joint_centres = np.ascontiguousarray(ends, dtype=np.float32)
         self.positions = ends  # (F, J, 3) metres, without the character offset
         self.starts = starts
         self.n_frames = F
@@ -225,26 +223,26 @@ class CharacterDraw:
 
 
 def gather_instances(chars: list[CharacterDraw]):
-    """(bone instances (N, 20), joint instances (M, 20)) float32 for one displayed frame."""
+    """(bone instances (N, 20): model matrix + colour, joints (M, 8): centre, colour, radius)
+    float32 arrays for one displayed frame of every character."""
     nb = sum(len(c.arrays.bone_joints) for c in chars)
-    nj = sum(c.arrays.joint_mats.shape[1] for c in chars)
+    nj = sum(c.arrays.joint_centres.shape[1] for c in chars)
     bones = np.empty((nb, 20), dtype=np.float32)
-    joints = np.empty((nj, 20), dtype=np.float32)
+    joints = np.empty((nj, 8), dtype=np.float32)
     kb = kj = 0
     for c in chars:
         a = c.arrays
         f = min(max(int(c.frame), 0), a.n_frames - 1)
         b = a.bone_mats.shape[1]
-        j = a.joint_mats.shape[1]
-        col = (c.color[0], c.color[1], c.color[2], c.highlight)
+        j = a.joint_centres.shape[1]
         bones[kb:kb + b, :16] = a.bone_mats[f]
         bones[kb:kb + b, 12:15] += c.offset
-        bones[kb:kb + b, 16:20] = col
-        joints[kj:kj + j, :16] = a.joint_mats[f]
-        joints[kj:kj + j, 12:15] += c.offset
-        jc = (min(1.0, c.color[0] * 0.6 + 0.4), min(1.0, c.color[1] * 0.6 + 0.4), min(1.0, c.color[2] * 0.6 + 0.4),
-              c.highlight)
-        joints[kj:kj + j, 16:20] = jc
+        bones[kb:kb + b, 16:20] = (c.color[0], c.color[1], c.color[2], c.highlight)
+        joints[kj:kj + j, 0:3] = a.joint_centres[f]
+        joints[kj:kj + j, 0:3] += c.offset
+        joints[kj:kj + j, 3:7] = (min(1.0, c.color[0] * 0.6 + 0.4), min(1.0, c.color[1] * 0.6 + 0.4),
+                                  min(1.0, c.color[2] * 0.6 + 0.4), c.highlight)
+        joints[kj:kj + j, 7] = a.joint_radius
         kb += b
         kj += j
     return bones, joints
@@ -296,14 +294,18 @@ class SceneRenderer:
         self.ground_prog = ctx.program(vertex_shader=load_shader("ground.vert"),
                                        fragment_shader=load_shader("ground.frag"))
         self.line_prog = ctx.program(vertex_shader=load_shader("line.vert"), fragment_shader=load_shader("line.frag"))
+        self.joint_prog = ctx.program(vertex_shader=load_shader("joint.vert"),
+                                      fragment_shader=load_shader("joint.frag"))
         self._meshes = {}
-        for name, (v, i) in (("bone", cylinder_mesh()), ("joint", sphere_mesh())):
-            vbo = ctx.buffer(v.tobytes())
-            ibo = ctx.buffer(i.tobytes())
-            inst = ctx.buffer(reserve=20 * 4 * 64)
-            vao = ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_pos", "in_normal"),
-                                                    (inst, "16f 4f/i", "in_model", "in_color")], ibo)
-            self._meshes[name] = {"vbo": vbo, "ibo": ibo, "inst": inst, "vao": vao, "cap": 64}
+        v, i = cylinder_mesh()
+        vbo, ibo = ctx.buffer(v.tobytes()), ctx.buffer(i.tobytes())
+        inst = ctx.buffer(reserve=20 * 4 * 64)
+        vao = ctx.vertex_array(self.mesh_prog, [(vbo, "3f 3f", "in_pos", "in_normal"),
+                                                (inst, "16f 4f/i", "in_model", "in_color")], ibo)
+        self._meshes["bone"] = {"vbo": vbo, "ibo": ibo, "inst": inst, "vao": vao, "cap": 64, "stride": 80}
+        jb = ctx.buffer(reserve=8 * 4 * 64)
+        jvao = ctx.vertex_array(self.joint_prog, [(jb, "3f 4f 1f", "in_center", "in_color", "in_radius")])
+        self._meshes["joint"] = {"inst": jb, "vao": jvao, "cap": 64, "stride": 32}
         quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype=np.float32)
         self._ground_vbo = ctx.buffer(quad.tobytes())
         self._ground_vao = ctx.vertex_array(self.ground_prog, [(self._ground_vbo, "2f", "in_xz")])
@@ -319,7 +321,7 @@ class SceneRenderer:
             return 0
         if n > m["cap"]:
             cap = max(n, m["cap"] * 2)
-            m["inst"].orphan(cap * 80)
+            m["inst"].orphan(cap * m["stride"])
             m["cap"] = cap
         m["inst"].write(data.tobytes())
         return n
@@ -372,19 +374,24 @@ class SceneRenderer:
         nj = self._upload("joint", joints)
         self.mesh_prog["u_view_proj"].write(vp_bytes)
         self.mesh_prog["u_eye"].value = eye
-        if self.show_shadows and (nb or nj):
-            # contact shadow: the characters flattened onto the ground, drawn opaque and dark
-            self.mesh_prog["u_shadow"].value = 1.0
-            if nb:
-                self._meshes["bone"]["vao"].render(instances=nb)
-            if nj:
-                self._meshes["joint"]["vao"].render(instances=nj)
-        self.mesh_prog["u_shadow"].value = 0.0
         if nb:
+            if self.show_shadows:
+                # contact shadow: the bones flattened onto the ground, drawn opaque and dark
+                self.mesh_prog["u_shadow"].value = 1.0
+                self._meshes["bone"]["vao"].render(instances=nb)
+            self.mesh_prog["u_shadow"].value = 0.0
             self._meshes["bone"]["vao"].render(instances=nb)
         if nj:
-            self._meshes["joint"]["vao"].render(instances=nj)
-        ctx.depth_func = "<"
+            view = camera.view_matrix()
+            proj = camera.proj_matrix(w / max(h, 1))
+            jp = self.joint_prog
+            jp["u_view"].write(view.astype("f4").T.tobytes())
+            jp["u_proj"].write(proj.astype("f4").T.tobytes())
+            jp["u_view_inv"].write(view[:3, :3].T.astype("f4").T.tobytes())
+            jp["u_viewport_h"].value = float(h)
+            ctx.enable(mgl.PROGRAM_POINT_SIZE)
+            self._meshes["joint"]["vao"].render(mgl.POINTS, vertices=nj)
+            ctx.disable(mgl.PROGRAM_POINT_SIZE)
         if overlays:
             self._draw_overlays(vp_bytes, overlays, errors)
         self._sweep_overlays()

@@ -23,6 +23,7 @@ class CurveWindow:
     joint: str = "root"
     dofs: set = field(default_factory=set)
     open: bool = True
+    plot_rect: tuple = (0.0, 0.0, 0.0, 0.0)  # last drawn plot area (x, y, w, h), window pixels
 
     @property
     def title(self) -> str:
@@ -100,6 +101,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
     # --- the plot
     if implot.begin_plot(f"##plot{cw.id}", imgui.ImVec2(-1, -1)):
         implot.setup_axes("frame", "value")
+        implot.setup_legend(implot.Location_.north_east, implot.LegendFlags_.outside)
         implot.setup_axis_limits(implot.ImAxis_.x1, 0, max(1, n - 1), imgui.Cond_.once)
         xs = frames_axis(n)
         # foot-plant spans under the curves
@@ -110,7 +112,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         if fps_:
             for part, ivs in fps_.items():
                 if ivs:
-                    plugins.shade_spans(ivs, FOOT_COLORS.get(part, (0.5, 0.5, 0.5, 0.15)), f"{part}##fp")
+                    plugins.shade_spans(ivs, FOOT_COLORS.get(part, (0.5, 0.5, 0.5, 0.15)), f"##{part}")
         for k, d in enumerate(jdofs):
             if d not in cw.dofs:
                 continue
@@ -131,6 +133,8 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
             except Exception as exc:
                 fn._mv_disabled = True
                 app.log(plugins.report_error(f"curve decorator {getattr(fn, '__name__', fn)}", exc), error=True)
+        pp, ps = implot.get_plot_pos(), implot.get_plot_size()
+        cw.plot_rect = (pp.x, pp.y, ps.x, ps.y)
         # click or drag with the left button scrubs the clock
         if implot.is_plot_hovered() and imgui.is_mouse_down(0):
             mx = implot.get_plot_mouse_pos().x

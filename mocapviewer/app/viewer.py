@@ -64,7 +64,10 @@ def quote(p: str) -> str:
 
 
 class App:
-    def __init__(self, pairs=(), *, settings: dict | None = None, remote: bool | None = None):
+    def __init__(self, pairs=(), *, settings: dict | None = None, remote: bool | None = None,
+                 open_panels: bool | None = None):
+        """``open_panels``: None opens the feature panels that ask for it, False starts them all
+        closed (tests), True opens them all."""
         self.store = MotionStore()
         self.ctx = Context(self.store, gui=self)
         self.settings = config.load_settings()
@@ -105,7 +108,7 @@ class App:
         for mod, err in errs.items():
             self.log(f"panel module {mod} failed to import: {err}", error=True)
         for title, spec in plugins.PANELS.items():
-            self.panel_state[title] = spec.default_open
+            self.panel_state[title] = spec.default_open if open_panels is None else open_panels
 
     # ------------------------------------------------------------------ plugin-facing API
     def run(self, line: str, echo: bool = True) -> dict:
