@@ -242,3 +242,12 @@ def test_signal_edits_build_on_an_earlier_edit(ctx, walk):
     execute(ctx, "undo")
     execute(ctx, "undo")
     assert ctx.store.get("walk").motion is walk
+
+
+def test_fps_change_survives_signal_edits(ctx):
+    execute(ctx, "band_gain walk lowerback.ry 6 2")
+    execute(ctx, "set_fps walk 60")
+    execute(ctx, "band_gain walk lowerback.ry 7 2")
+    assert ctx.store.get("walk").motion.fps == 60
+    execute(ctx, "reset_signal walk")
+    assert ctx.store.get("walk").motion.fps == 60

@@ -66,6 +66,9 @@ def derive(store, entry, state: dict) -> dict:
     """Store ``state`` on the entry and replace its motion by original + state."""
     clamp = bool(store.settings.get("clamp_limits", True))
     base = state.get("base") or entry.original
+    if base.fps != entry.original.fps:  # set_fps ran since the base was recorded
+        base = base.with_fps(entry.original.fps)
+        state = dict(state, base=base)
     try:
         motion, clamped = sig.apply_signal(base, state, clamp=clamp)
     except ValueError as exc:
