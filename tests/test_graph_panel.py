@@ -1,0 +1,62 @@
+"""The motion-graph panel: its data functions, and the real panel driven in the app."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mocapviewer.analysis import graph as mg
+from mocapviewer.core.motion import load
+
+from conftest import ASSETS
+
+pytest.importorskip("imgui_bundle")
+
+
+def test_heatmap_and_marks():
+    from mocapviewer.app import panel_graph as pg
+    ms = [load(ASSETS / "07.asf", ASSETS / "07_01.amc"), load(ASSETS / "07.asf", ASSETS / "07_02.amc")]
+    g = mg.build_graph(ms, threshold=0.08)
+    hm = pg.heatmap_data(g, max_side=100)
+    n = hm["n_rows"]
+    assert n == sum(m.n_frames - g.window + 1 for m in ms)
+    assert hm["values"].shape[0] == hm["values"].shape[1] == len(hm["rows"]) <= 100
+    assert np.abs(np.diag(hm["values"])).max() < 2e-3
+    assert pg.heatmap_data(g, max_side=100) is hm  # cached
+    mk = pg.marks(g, hm, used=[0, 1])
+    assert len(mk["x"]) == g.n_transitions and len(mk["used_x"]) == 2
+    assert 0 <= mk["x"].min() and mk["x"].max() < n and mk["y"].max() < n
+    # a mark sits where the full matrix is small: the distance at its (row, col) is the cost
+    f = pg.graph_features(g)
+    t = 0
+    d = mg.block_distance(f, slice(int(mk["y"][t]), int(mk["y"][t]) + 1), f, slice(int(mk["x"][t]), int(mk["x"][t]) + 1))
+    assert float(d[0, 0]) == pytest.approx(g.cost[t], abs=1e-5)
+    assert pg.build_line(["a b.amc", "c.amc"], 0.05) == "build_graph 'a b.amc' c.amc 0.05"
+
+
+def test_gui_graph_panel_builds_and_walks(xdisplay, tmp_path, monkeypatch):
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import plugins
+    from mocapviewer.app.viewer import App
+    a = str(ASSETS / "07.asf")
+    app = App([(a, str(ASSETS / "07_01.amc")), (a, str(ASSETS / "07_02.amc"))], remote=False, open_panels=False)
+    app.set_panel_open("Motion graph", True)
+
+    def test(ctx):
+        ctx.yield_(3)
+        ctx.item_click("//Motion graph/Build over 2 visible motions")
+        ctx.yield_(5)
+        assert "graph" in app.store.globals
+        ctx.item_click("//Motion graph/Random walk")
+        ctx.yield_(5)
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert plugins.PANELS["Motion graph"].error is None
+    assert "graph" in app.store.globals
+    walks = [e for e in app.store.motions.values() if e.state.get("graph")]
+    assert len(walks) == 1 and walks[0].motion.n_frames == 30 * 120
