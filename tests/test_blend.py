@@ -295,6 +295,30 @@ def test_transition_has_no_jump(walk, walk2, frame_a, length):
     assert abs(h[frame_a] - ha[frame_a]) < 5.0
 
 
+@pytest.mark.parametrize("frame_a,length", [(150, 40), (100, 30), (200, 60)])
+def test_transition_into_another_subject_on_a_curved_path(walk, styles, frame_a, length):
+    """07_01 (walking along +z) into the drunk walk (another subject, turning): B is picked
+    at a step between two observed strikes, turned to A's heading, with no jump."""
+    drunk = styles["drunk"][0]
+    out, info = B.transition(walk, drunk, frame_a, length, S7, S16)
+    s_b, e_b = info["b_step"]
+    assert s_b in S16[info["side"]] and (e_b in S16["left"] + S16["right"])
+    bound = np.maximum(max_step(walk), max_step(drunk))
+    assert np.all(max_step(out) <= 1.5 * bound + 1e-9)
+    sp = lambda m: np.linalg.norm(np.diff(m.global_positions()[:, 0], axis=0), axis=1)  # noqa: E731
+    assert sp(out).max() <= 1.5 * max(sp(walk).max(), sp(drunk).max())
+    h, _ = heading(out)
+    ha, _ = heading(walk)
+    assert abs(h[frame_a] - ha[frame_a]) < 5.0
+    # the tail is the drunk walk turned by the reported angle: its heading differs by it
+    _, yb = heading(drunk, 120)
+    _, yo = heading(out)
+    t = int(info["window_end_b"]) + 101  # output frame frame_a + length plays B frame end + 1
+    k = frame_a + length + 100
+    dyaw = (yo[k] - yb[t] - info["yaw_deg"] + 180.0) % 360.0 - 180.0
+    assert abs(dyaw) < 0.01
+
+
 def test_transition_errors(walk, walk2):
     with pytest.raises(B.BlendError):
         B.transition(walk, walk2, 400, 20, S7, S7)

@@ -33,8 +33,8 @@
 ``transition(a, b, frame_a, length, strikes_a, strikes_b)``
     Plays A until FRAME_A, then blends into B over LENGTH frames (smoothstep weights from A
     to B), then plays B.  B is aligned in time at a step of the same foot as the one A is in
-    at FRAME_A, at the same phase (never a left step into a right one; among the candidates
-    the one whose pose is closest to A's), and both clips advance through the window with a
+    at FRAME_A, at the same phase (never a left step into a right one; among the candidates,
+    steps between two observed strikes first, the one whose pose is closest to A's), and both clips advance through the window with a
     common phase rate that eases from A's step rate to B's (a time warp, thesis 2.9).  B is
     aligned in space on the ground: rotated about the vertical so its heading at the aligned
     frame equals A's at FRAME_A, and moved so its root's ground position continues A's
@@ -390,6 +390,9 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     cand = np.flatnonzero(pb.sides[:-1] == side)
     fb = pb.strikes[cand] + u0 * (pb.strikes[cand + 1] - pb.strikes[cand])
     ok = (fb >= 0) & (fb <= Fb - 1)
+    real = pb.real[cand] & pb.real[cand + 1]  # steps between two observed strikes first
+    if np.any(ok & real):
+        ok &= real
     cand, fb = cand[ok], fb[ok]
     if len(cand) == 0:
         raise BlendError(f"the second motion has no {('left', 'right')[side]} step to align with")
