@@ -251,3 +251,28 @@ def test_fps_change_survives_signal_edits(ctx):
     assert ctx.store.get("walk").motion.fps == 60
     execute(ctx, "reset_signal walk")
     assert ctx.store.get("walk").motion.fps == 60
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 30), st.lists(st.floats(0, 5), min_size=9, max_size=9), st.booleans())
+def test_random_band_edits_respect_limits_and_leave_others(joint_i, gains, clamp):
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc") if not hasattr(test_random_band_edits_respect_limits_and_leave_others, "m") else test_random_band_edits_respect_limits_and_leave_others.m
+    test_random_band_edits_respect_limits_and_leave_others.m = m
+    sk = m.skeleton
+    j = sk.joints[joint_i]
+    if not j.dofs:
+        return
+    state = sig.empty_state()
+    for d in j.dofs:
+        state["bands"][f"{j.name}.{d}"] = list(gains)
+    out, clamped = sig.apply_signal(m, state, clamp=clamp)
+    cols = sig.parse_scope(sk, j.name)
+    others = np.setdiff1d(np.arange(sk.n_channels), cols)
+    assert np.array_equal(out.channels[:, others], m.channels[:, others])
+    lim = sk.limits_array()[cols]
+    lo = np.minimum(lim[:, 0], m.channels[:, cols].min(0))
+    hi = np.maximum(lim[:, 1], m.channels[:, cols].max(0))
+    if clamp:
+        assert np.all(out.channels[:, cols] >= lo - 1e-9) and np.all(out.channels[:, cols] <= hi + 1e-9)
+    else:
+        assert clamped == {}
