@@ -1,6 +1,8 @@
 """Multiresolution bands (Bruderlin-Williams), scopes, clamping and the signal commands."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -253,11 +255,15 @@ def test_fps_change_survives_signal_edits(ctx):
     assert ctx.store.get("walk").motion.fps == 60
 
 
+@functools.lru_cache(maxsize=1)
+def _walk():
+    return mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 30), st.lists(st.floats(0, 5), min_size=9, max_size=9), st.booleans())
 def test_random_band_edits_respect_limits_and_leave_others(joint_i, gains, clamp):
-    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc") if not hasattr(test_random_band_edits_respect_limits_and_leave_others, "m") else test_random_band_edits_respect_limits_and_leave_others.m
-    test_random_band_edits_respect_limits_and_leave_others.m = m
+    m = _walk()
     sk = m.skeleton
     j = sk.joints[joint_i]
     if not j.dofs:
