@@ -102,6 +102,21 @@ def test_ratio_one_follows_the_style_track(walk, styles):
     assert np.degrees(A.quat_angle(plan.T[f, k], ref)) < 1e-6
 
 
+@pytest.mark.parametrize("ratio", [0.1, 0.37, 0.5, 0.83])
+def test_ratio_is_the_fraction_of_the_way_to_the_style(walk, styles, ratio):
+    """For a 3-dof joint the result lies on the slerp arc: its angle to MOTION is RATIO times
+    the angle between MOTION and the style track, and the rest of the way remains."""
+    plan = B.BlendPlan(walk, styles["drunk"][1], "ALL", S7)
+    out = plan.motion_at(ratio)
+    q_out = A.local_quats(out)
+    for name in ("lfemur", "lhumerus", "thorax"):
+        j = walk.skeleton.index(name)
+        k = list(plan.mj).index(j)
+        full = A.quat_angle(plan.q_m[:, k], plan.T[:, k])
+        assert np.allclose(A.quat_angle(plan.q_m[:, k], q_out[:, j]), ratio * full, atol=1e-7)
+        assert np.allclose(A.quat_angle(q_out[:, j], plan.T[:, k]), (1 - ratio) * full, atol=1e-7)
+
+
 ACCEPT = [(s, p, r) for s in ("drunk", "old") for p in ("ALL", "LOWER") for r in (0.5, 1.0)]
 
 
