@@ -177,11 +177,26 @@ def _steps(motion):
     return np.linalg.norm(np.diff(p, axis=0), axis=2).max(1)
 
 
-def check_continuity(g, r):
-    """Frame-to-frame joint displacement of the walk: inside each blend window at most 1.3x
-    the larger of the two source windows' own steps (+2 mm); everywhere at most 1.25x the
-    fastest source step."""
-    out = _steps(r.motion)
+def rot_steps(motion):
+    """(J,) largest frame-to-frame change (degrees) of each joint's local rotation."""
+    from mocapviewer.core.kinematics import local_rotations
+    from mocapviewer.core.rotations import matrices_to_quats
+    q = matrices_to_quats(local_rotations(motion.skeleton, motion.channels))
+    d = np.abs(np.sum(q[1:] * q[:-1], -1)).clip(0, 1)
+    return np.degrees(2 * np.arccos(d)).max(0)
+
+
+def check_continuity(g, r, motion=None):
+    """Continuity as in the blending issue: each joint's frame-to-frame local rotation at most
+    1.5x the largest of the sources, the root speed at most 1.5x the sources'; and the joint
+    displacement inside each blend window at most 1.3x the larger of the two source windows'
+    own steps (+2 mm), everywhere at most 1.25x the fastest source step."""
+    m = r.motion if motion is None else motion
+    bound = np.max([rot_steps(x) for x in g.motions], axis=0)
+    assert np.all(rot_steps(m) <= 1.5 * bound + 1e-6)
+    sp = lambda x: np.linalg.norm(np.diff(x.global_positions()[:, 0], axis=0), axis=1)  # noqa: E731
+    assert sp(m).max() <= 1.5 * max(sp(x).max() for x in g.motions)
+    out = _steps(m)
     src = [_steps(m) for m in g.motions]
     assert out.max() <= 1.25 * max(s.max() for s in src) + 1e-3
     k = g.window

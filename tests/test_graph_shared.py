@@ -64,9 +64,7 @@ def test_big_walk_feet_do_not_slide_after_cleanup(big):
     assert n_plants > 50
     assert max(max(v) for v in after.values() if v) <= 0.002  # 2 mm in every plant
     # the clean-up keeps the walk continuous
-    steps = np.linalg.norm(np.diff(m2.global_positions(metres=True), axis=0), axis=2).max(1)
-    src = max(np.linalg.norm(np.diff(m.global_positions(metres=True), axis=0), axis=2).max() for m in g.motions)
-    assert steps.max() <= 1.25 * src + 1e-3
+    check_continuity(g, r, m2)
 
 
 @needs_shared
