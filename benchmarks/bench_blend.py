@@ -141,6 +141,13 @@ def main(argv=None):
         m = plan.motion_at(0.5)
         t_fs = med(lambda: B.footskate_cleanup(m, fp), max(1, args.repeat // 3))
         print(f"foot-skate clean-up       {t_fs:7.1f} ms   (on apply only)")
+
+        def full():
+            a = A.average_motion(style, s_strikes)
+            B.blend(walk, a, "ALL", 0.5, w_strikes, footplants=fp)
+
+        t_full = med(full, max(1, args.repeat // 3))
+        print(f"average + blend + clean-up{t_full:7.1f} ms   (what blend_motion does after averaging)")
     except ImportError:
         print("foot-skate clean-up       not available")
     # naive reference, on the non-root joints of the same blend (same phase mapping); timed on

@@ -217,8 +217,20 @@ def rotation_mean(q: np.ndarray, axis: int = 0) -> np.ndarray:
     sign = np.where(np.sum(q * ref[None], axis=-1, keepdims=True) < 0, -1.0, 1.0)
     q = q * sign  # hemisphere-aligned (the mean itself does not depend on the signs)
     A = np.einsum("k...i,k...j->...ij", q, q)
-    _, vecs = np.linalg.eigh(A)
-    m = vecs[..., :, -1]
+    # Power iteration from the aligned arithmetic mean (converges in a few steps for the tight
+    # clusters of a style's steps); eigh for whatever has not converged.
+    m = q.sum(axis=0)
+    m /= np.maximum(np.linalg.norm(m, axis=-1, keepdims=True), 1e-300)
+    for _ in range(12):
+        m2 = np.einsum("...ij,...j->...i", A, m)
+        m2 /= np.maximum(np.linalg.norm(m2, axis=-1, keepdims=True), 1e-300)
+        m = m2
+    lam = np.einsum("...i,...ij,...j->...", m, A, m)
+    resid = np.linalg.norm(np.einsum("...ij,...j->...i", A, m) - lam[..., None] * m, axis=-1)
+    bad = resid > 1e-12 * np.maximum(lam, 1e-300)
+    if np.any(bad):
+        _, vecs = np.linalg.eigh(A[bad])
+        m[bad] = vecs[..., :, -1]
     m = np.where(np.sum(m * ref, axis=-1, keepdims=True) < 0, -m, m)
     return m / np.linalg.norm(m, axis=-1, keepdims=True)
 
