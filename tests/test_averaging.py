@@ -230,3 +230,11 @@ def test_truncated_after_the_blocks_is_an_error(drunk):
     text = A.average_motion(drunk, S16).to_text()
     with pytest.raises(A.AveragingError, match="missing 'end'"):
         A.AveragedMotion.from_text(text.replace("\nend\n", "\n"))
+
+
+def test_rotation_mean_of_dispersed_sets_matches_scipy():
+    """Widely spread rotations (the power iteration does not converge: eigh takes over)."""
+    q = Rotation.random(15 * 40, random_state=5).as_quat().reshape(15, 40, 4)
+    m = A.rotation_mean(q, axis=0)
+    for j in range(40):
+        assert A.quat_angle(m[j], Rotation.from_quat(q[:, j]).mean().as_quat()) < 1e-7
