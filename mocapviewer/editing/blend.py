@@ -165,10 +165,10 @@ def style_track(avg: AveragedMotion, phase: Phase, seam: int = SEAM_FRAMES):
             # ...against what the new step gives there; spread the difference over +-w frames
             dv = quat_log(quat_mul(quat_conj(pred_q), q[b]))  # (Ja, 3), q[b] = pred_q exp(dv)
             dh = h[b] - pred_h
-            n_prev = b - (np.flatnonzero(phase.step[:b] != phase.step[b - 1])[-1] + 1 if
-                          np.any(phase.step[:b] != phase.step[b - 1]) else 0)
-            n_next = int(np.sum(phase.step == phase.step[b]))
-            w = int(max(1, min(seam, n_prev // 3, n_next // 3)))
+            i = phase.step[b]
+            n_prev = phase.strikes[i] - phase.strikes[i - 1]  # step durations (frames)
+            n_next = phase.strikes[i + 1] - phase.strikes[i]
+            w = int(max(1, min(seam, n_prev // 3, n_next // 3)))  # at most a third of either step
             lo, hi = max(0, b - w), min(F, b + w)
             fr = np.arange(lo, hi)
             c = _smoothstep((fr - (b - w) + 0.5) / (2 * w))  # 0 .. 0.5 at b .. 1
