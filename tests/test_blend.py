@@ -339,3 +339,31 @@ def test_transition_errors(walk, walk2):
         B.transition(walk, walk2, 400, 20, S7, S7)
     with pytest.raises(B.BlendError):
         B.transition(walk, walk2, 100, 0, S7, S7)
+
+
+@pytest.mark.parametrize("part,ratio", [("ALL", 1.0), ("LOWER", 0.5)])
+def test_curved_target_path_is_kept(styles, part, ratio):
+    """137_29 (normal walk, ../shared/data) walks a curve (root angles past 360 degrees): the
+    blend keeps its turning heading and its path, within the same bounds."""
+    from conftest import shared_file
+    from mocapviewer.analysis.footplants import detect_footplants, stances
+    asf, amc = shared_file("cmu/137/137.asf"), shared_file("cmu/137/137_29.amc")
+    walk = mv.load(asf, amc)
+    strikes = A.strikes_from_stances(stances(detect_footplants(walk)))
+    src, avg = styles["old"]
+    out = B.blend(walk, avg, part, ratio, strikes, cleanup=False).motion
+    cyc = B.BlendPlan(walk, avg, part, strikes).cycle
+    h_in, _ = heading(walk, cyc)
+    h_out, _ = heading(out, cyc)
+    assert np.ptp(h_in) > 90.0  # it really turns
+    assert np.abs(h_out - h_in).max() < 5.0
+    t_in = np.concatenate([root_tilt(walk), root_tilt(src)])
+    assert root_tilt(out).max() <= t_in.max() + 1e-6
+    bound = np.maximum(max_step(walk), max_step(src))
+    assert np.all(max_step(out) <= 1.5 * bound + 1e-9)
+    # the root's path has the same direction of travel at every frame
+    v_in = np.diff(walk.global_positions()[:, 0][:, [0, 2]], axis=0)
+    v_out = np.diff(out.global_positions()[:, 0][:, [0, 2]], axis=0)
+    moving = np.linalg.norm(v_in, axis=1) > 1e-3
+    cosang = np.sum(v_in * v_out, axis=1)[moving] / (np.linalg.norm(v_in, axis=1) * np.linalg.norm(v_out, axis=1))[moving]
+    assert cosang.min() > np.cos(np.radians(0.01))
