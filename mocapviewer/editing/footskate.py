@@ -49,9 +49,10 @@ PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
 DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
-DEFAULT_MARGIN = 0.985   # the leg may be this extended (share of the straight leg) at least
+DEFAULT_MARGIN = 0.975  # the leg may be extended at most this share of the straight leg
 ITERATIONS = 12
-OUTER = 2
+OUTER = 3
+REACH_SLACK = 1e-5  # reach violations under this share of the leg are ignored
 
 
 class FootskateError(ValueError):
@@ -199,6 +200,82 @@ def despike_rotations(R: np.ndarray, mask: np.ndarray, min_deg: float = 0.75, ra
     return out
 
 
+def smooth_envelope(d: np.ndarray, sigma: float) -> np.ndarray:
+    """Smooth a displacement track (F, 3) without shrinking its peaks: the magnitudes are
+    dilated (running maximum over +-2 sigma) and then gaussian-smoothed, the directions
+    gaussian-smoothed; the result is at least as long as the input almost everywhere, so
+    the root starts moving before a plant instead of jumping at its first frame."""
+    m = np.linalg.norm(d, axis=1)
+    if not np.any(m):
+        return d
+    w = 2 * int(np.ceil(2.0 * sigma)) + 1
+    m = ndimage.gaussian_filter1d(ndimage.maximum_filter1d(m, size=w, mode="nearest"), sigma, mode="nearest")
+    u = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
+    n = np.linalg.norm(u, axis=1)
+    return np.where((n > 1e-12 * max(m.max(), 1e-300))[:, None], u / np.maximum(n, 1e-300)[:, None] * m[:, None], 0.0)
+
+
+def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float = 0.01, joints: bool = False):
+    """Frames (1..F-2) where the capture jumps away for one frame and back (a glitch): some
+    channel lies further from the mean of its two neighbours than ``ratio`` times that
+    channel's median such deviation, more than ``min_deg`` degrees (rotations) or ``min_m``
+    metres (translations), and more than 1.6 times its neighbours' deviations (which a
+    one-frame jump makes half as large).  Smooth motions give none.  With ``joints=True``,
+    an (F, J) mask of the glitching joints instead of the frame list."""
+    ch = motion.channels
+    F = motion.n_frames
+    skel = motion.skeleton
+    if F < 5:
+        return np.zeros((F, skel.n_joints), dtype=bool) if joints else np.zeros(0, dtype=np.int64)
+    dev = np.abs(ch[1:-1] - 0.5 * (ch[:-2] + ch[2:]))
+    med = np.median(dev, axis=0)
+    floor = np.array([min_m / skel.metres_per_unit if d in ("tx", "ty", "tz", "l") else min_deg
+                      for _, d in skel.channel_names])
+    pad = np.zeros((1, dev.shape[1]))
+    nbr = np.maximum(np.vstack([pad, dev[:-1]]), np.vstack([dev[1:], pad]))
+    # a one-frame glitch: its neighbours deviate by about half as much
+    bad = (dev > ratio * med[None]) & (dev > floor[None]) & (dev > 1.6 * nbr)
+    if not joints:
+        return np.flatnonzero(bad.any(axis=1)) + 1
+    jb = np.zeros((F, skel.n_joints), dtype=bool)
+    owner = np.repeat(np.arange(skel.n_joints), skel.channel_count)
+    fr, cc = np.nonzero(bad)
+    jb[fr + 1, owner[cc]] = True
+    return jb
+
+
+def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
+    """Frames inside any plant or within ``width`` frames of one."""
+    m = np.zeros(n, dtype=bool)
+    for p in PARTS:
+        m |= plants_mask(plants.get(p, []), n)
+    if m.any() and width > 0:
+        m = ndimage.binary_dilation(m, iterations=width)
+    return m
+
+
+def repair_spikes(motion, mask) -> object:
+    """The motion with each glitching joint of ``mask`` ((F, J) bool, from
+    ``spike_frames(..., joints=True)``) replaced at that frame by the midpoint of its two
+    neighbours (rotations: normalised quaternion mean; translations: mean)."""
+    frames = np.flatnonzero(mask.any(axis=1)) if mask.size else np.zeros(0, dtype=np.int64)
+    if frames.size == 0:
+        return motion
+    from ..core.kinematics import local_rotations
+    skel = motion.skeleton
+    ch = np.array(motion.channels)
+    a, b = frames - 1, frames + 1
+    qa = matrices_to_quats(local_rotations(skel, ch[a]))
+    qb = hemisphere_align(matrices_to_quats(local_rotations(skel, ch[b])), qa)
+    q = qa + qb
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    mid = channels_from_local_rotations(skel, quats_to_matrices(q), 0.5 * (ch[a] + ch[b]))
+    owner = np.repeat(np.arange(skel.n_joints), skel.channel_count)
+    cols = mask[frames][:, owner]  # (n, n_channels): channels of the glitching joints
+    ch[frames] = np.where(cols, mid, ch[frames])
+    return motion.with_channels(ch)
+
+
 def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
     """Horizontal slide of a point within each interval: the largest horizontal distance
     between two of its positions (metres when given ``metres_per_unit``)."""
@@ -225,11 +302,21 @@ def foot_slides(motion, plants: dict) -> dict:
 # --------------------------------------------------------------------------- the clean-up
 def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
                       blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
-                      margin: float = DEFAULT_MARGIN, debug: dict | None = None) -> CleanupResult:
+                      margin: float = DEFAULT_MARGIN, repair: bool = True,
+                      debug: dict | None = None) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
     motion (same skeleton, same frames) and a report."""
     if not 0.0 <= max_stretch <= 0.2:
         raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
+    spikes = np.zeros((motion.n_frames, motion.skeleton.n_joints), dtype=bool)
+    if repair:
+        near = _near_plants(plants, motion.n_frames, max(1, int(round(blend * motion.fps))))
+        for _ in range(4):  # repairing a cluster can leave a new one-frame jump: repeat
+            sj = spike_frames(motion, joints=True) & near[:, None]
+            if not sj.any():
+                break
+            motion = repair_spikes(motion, sj)
+            spikes |= sj
     skel = motion.skeleton
     F = motion.n_frames
     try:
@@ -291,28 +378,37 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         else:
             Dmax = reach(skel, c, np.zeros(F))
         Dcap = Dmax * (1.0 + (max_stretch if has_l[c.side] else 0.0))
-        R = np.minimum(Dmax, np.maximum(margin * Dmax, Dnow))
+        R = margin * Dmax  # STRICT
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
                          Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
     # ---------------------------------------------------------------- root placement + legs
     Lg, Rg = legs[0], legs[1]
 
-    def need(d, radius_key="R"):
+    def need(d, slack=0.0):
+        """The smallest extra root translation putting every constrained hip within reach
+        (a violation below ``slack`` leg lengths is ignored)."""
         c1 = np.where(Lg["cons"][:, None], Lg["Astar"] - Lg["H"] - d, 0.0)
         c2 = np.where(Rg["cons"][:, None], Rg["Astar"] - Rg["H"] - d, 0.0)
-        return min_norm_in_balls(c1, Lg[radius_key], Lg["cons"], c2, Rg[radius_key], Rg["cons"])
+        e = min_norm_in_balls(c1, Lg["R"], Lg["cons"], c2, Rg["R"], Rg["cons"])
+        if slack > 0:
+            # corrections go all the way to the reach; tiny violations trigger none
+            ok = ((~Lg["cons"]) | (np.linalg.norm(c1, axis=1) <= Lg["R"] * (1 + slack))) & \
+                 ((~Rg["cons"]) | (np.linalg.norm(c2, axis=1) <= Rg["R"] * (1 + slack)))
+            e[ok] = 0.0
+        return e
 
     anycons = Lg["cons"] | Rg["cons"]
     report_legs = {}
     for outer in range(OUTER):
-        d = need(np.zeros((F, 3)))
+        d = need(np.zeros((F, 3)), REACH_SLACK)
         if debug is not None:
             debug.update(legs=legs, d0=d.copy())
         if sigma > 0 and np.any(d):
-            for _ in range(6):
-                d = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
-                d = d + need(d)
-        d = d + need(d)
+            d = smooth_envelope(d, sigma)
+            for _ in range(3):
+                d = d + need(d, REACH_SLACK)
+                d = smooth_envelope(d, sigma / 2.0)
+        d = d + need(d, REACH_SLACK)
         # ease the translation out where no foot is constrained
         if not anycons.all() and anycons.any():
             ip, wp, inx, wn = blend_weights(anycons, W)
@@ -376,7 +472,10 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             Ast[idx] = A
             lg.update(Astar=Ast, sol=sol, fo=fo, L_f_e=L_f_e, knee_in=knee_in, L_foot_e=L_foot_e,
                       foot_in=foot_in, ms=ms)
-        if converged:
+        left = need(d, REACH_SLACK)
+        if debug is not None:
+            debug.setdefault("violation", []).append(float(np.abs(left).max()))
+        if converged and not np.any(left):
             break
     # ---------------------------------------------------------------- write back
     out = np.array(ch_in)
@@ -440,5 +539,5 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     result = motion.with_channels(out)
     rep = {"legs": report_legs, "root_offset_max_m": float(np.linalg.norm(d, axis=1).max() * skel.metres_per_unit)
            if F else 0.0, "blend_frames": W, "stretch_stored": any(has_l.values()),
-           "stretch_limit": max_stretch}
+           "stretch_limit": max_stretch, "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
     return CleanupResult(result, rep, d)
