@@ -339,3 +339,115 @@ def test_gui_remote_send(xdisplay, user_dirs):
     assert res["frame"] == 77
     assert any("> frame 77" in t for t, _ in app.console.lines)  # echoed in the console
     assert not remote.endpoint_file().exists()  # removed when the viewer closed
+
+
+def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, monkeypatch):
+    import shutil
+
+    from imgui_bundle import imgui
+    from mocapviewer.app import config
+    from mocapviewer.app.viewer import App
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.setenv("PATH", "/usr/bin:/bin")  # whatever the machine has; the fallback is tested below
+    no_dialog = not any(shutil.which(t) for t in ("zenity", "kdialog", "matedialog", "qarma", "yad"))
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    app.panel_state["_export_params"] = {"path": str(tmp_path / "clip.mp4"), "a": 0, "b": 23, "fps": 30.0,
+                                         "w": 320, "h": 180}
+    seen = {}
+
+    def wait_export(ctx, n=600):
+        for _ in range(n):
+            if app.export is None:
+                return
+            ctx.yield_()
+
+    def test(ctx):
+        ctx.yield_(3)
+        store = app.store
+        # files dropped on the window: an ASF+AMC pair loads, anything else is reported
+        app._drop_cb(None, [A07, M2, str(tmp_path / "notes.txt")])
+        ctx.yield_(3)
+        seen["after_drop"] = list(store.motions)
+        # the open window (the fallback when the system has no file dialog program)
+        if no_dialog:
+            ctx.item_click("//Motions/Open...")
+            ctx.yield_(2)
+            ctx.item_input_value("//Open files/##open_paths", f"{ASSETS / '09_01.amc'}")  # typed + Enter
+            ctx.yield_(3)
+            seen["open_closed"] = not app.panel_open("_open")
+            seen["after_open"] = list(store.motions)
+        type_command(ctx, "select 07_01.amc")
+        # curves: foot-plant spans, the cursor following playback, the original under an edit
+        ctx.item_click("//Motions/DOF curves")
+        ctx.yield_(3)
+        cw = app.curves[0]
+        type_command(ctx, "left_heel_strikes 07_01.amc 0 30 100 130")
+        ctx.yield_(2)
+        seen["spans"] = dict(cw.drawn["spans"])
+        type_command(ctx, "frame 57")
+        ctx.yield_(2)
+        seen["cursor"] = cw.drawn["cursor"]
+        seen["curves_before"] = list(cw.drawn["curves"])
+        e = store.motions["07_01.amc"]
+        ch = e.motion.channels.copy()
+        ch[:, e.motion.skeleton.channel_index("root", "rx")] += 5.0
+        with store.transaction("test edit"):
+            store.set_motion("07_01.amc", e.motion.with_channels(ch))
+        ctx.yield_(3)
+        seen["curves_after"] = list(cw.drawn["curves"])
+        # views from the keyboard
+        ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
+        ctx.mouse_click(0)
+        ctx.key_press(imgui.Key._3)
+        seen["side"] = app.camera.yaw
+        ctx.key_press(imgui.Key._7)
+        seen["top"] = app.camera.pitch
+        ctx.key_press(imgui.Key.f)
+        ctx.yield_(2)
+        seen["framed"] = np.array(app.camera.target)
+        # screenshot from the File menu
+        ctx.menu_click("//##MainMenuBar/File/Screenshot (PNG)")
+        ctx.yield_(4)
+        seen["shot"] = app.last_screenshot
+        # video export with progress, then one cancelled
+        ctx.menu_click("//##MainMenuBar/File/Export video...")
+        ctx.yield_(2)
+        ctx.item_click("//Export video/Export")
+        wait_export(ctx)
+        app.panel_state["_export_params"].update(path=str(tmp_path / "long.mp4"), b=300, fps=0.0)
+        ctx.item_click("//Export video/Export")
+        ctx.yield_(3)
+        seen["progress"] = app.export.progress if app.export is not None else None
+        ctx.item_click("//Export video/Cancel")
+        wait_export(ctx)
+        seen["cancel_done"] = app.export is None
+
+    run_app(app, test)
+    assert seen["after_drop"] == ["07_01.amc", "07_02.amc"]
+    assert any("notes.txt" in t for t, k in app.console.lines if k == "err")
+    if no_dialog:
+        assert seen["after_open"][-1] == "09_01.amc" and seen["open_closed"]
+    assert seen["spans"].get("left_heel") == 2
+    assert seen["cursor"] == 57
+    assert "rx" in seen["curves_before"] and "rx original" not in seen["curves_before"]
+    assert "rx original" in seen["curves_after"]
+    assert seen["side"] == 90.0 and seen["top"] > 80
+    # F framed the selected character: the target is near its pelvis at frame 57
+    e = app.store.motions["07_01.amc"]
+    root = app.world_positions(e)[57, 0]
+    assert np.linalg.norm(seen["framed"][[0, 2]] - root[[0, 2]]) < 0.6
+    from PIL import Image
+    img = np.asarray(Image.open(seen["shot"]))
+    assert img.shape[:2] == (800, 1280) and img.std() > 10
+    assert seen["shot"].startswith(str(home))
+    assert seen["progress"] is not None and 0 < seen["progress"] < 1
+    import imageio_ffmpeg
+    rd = imageio_ffmpeg.read_frames(str(tmp_path / "clip.mp4"))
+    meta = next(rd)
+    assert meta["size"] == (320, 180) and sum(1 for _ in rd) == 6
+    assert seen["cancel_done"]
+    assert any("cancelled" in t for t, _ in app.console.lines)
+    assert [p[1] for p in config.load_recent()][:2] == [str(ASSETS / "09_01.amc") if no_dialog else M2,
+                                                         M2 if no_dialog else M1]

@@ -24,6 +24,7 @@ class CurveWindow:
     dofs: set = field(default_factory=set)
     open: bool = True
     plot_rect: tuple = (0.0, 0.0, 0.0, 0.0)  # last drawn plot area (x, y, w, h), window pixels
+    drawn: dict = field(default_factory=dict)  # what the last frame showed (for tests and tools)
 
     @property
     def title(self) -> str:
@@ -104,6 +105,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         implot.setup_legend(implot.Location_.north_east, implot.LegendFlags_.outside)
         implot.setup_axis_limits(implot.ImAxis_.x1, 0, max(1, n - 1), imgui.Cond_.once)
         xs = frames_axis(n)
+        drawn = {"motion": name, "joint": cw.joint, "curves": [], "spans": {}, "cursor": frame}
         # foot-plant spans under the curves
         try:
             fps_ = entry.effective_footplants() if (entry.footplants or entry.footplant_overrides) else None
@@ -112,6 +114,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         if fps_:
             for part, ivs in fps_.items():
                 if ivs:
+                    drawn["spans"][part] = len(ivs)
                     plugins.shade_spans(ivs, FOOT_COLORS.get(part, (0.5, 0.5, 0.5, 0.15)), f"##{part}")
         for k, d in enumerate(jdofs):
             if d not in cw.dofs:
@@ -119,8 +122,10 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
             idx = sk.channel_index(cw.joint, d)
             col = DOF_COLORS[k % len(DOF_COLORS)]
             if entry.edited and entry.original.n_frames == n:
+                drawn["curves"].append(f"{d} original")
                 implot.plot_line(f"{d} original", xs, column(entry.original, idx),
                                  implot.Spec(line_color=imgui.ImVec4(col[0] * .5, col[1] * .5, col[2] * .5, .8)))
+            drawn["curves"].append(d)
             implot.plot_line(d, xs, column(entry.motion, idx), implot.Spec(line_color=imgui.ImVec4(*col),
                                                                             line_weight=1.5))
         implot.plot_inf_lines("##cursor", np.array([float(frame)]),
@@ -133,6 +138,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
             except Exception as exc:
                 fn._mv_disabled = True
                 app.log(plugins.report_error(f"curve decorator {getattr(fn, '__name__', fn)}", exc), error=True)
+        cw.drawn = drawn
         pp, ps = implot.get_plot_pos(), implot.get_plot_size()
         cw.plot_rect = (pp.x, pp.y, ps.x, ps.y)
         # click or drag with the left button scrubs the clock

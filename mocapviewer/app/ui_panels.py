@@ -133,7 +133,7 @@ def draw_transport(app) -> None:
     e = app.selected_entry()
     if e is not None:
         f = store.frame_of(e.name)
-        imgui.set_next_item_width(-1)
+        imgui.set_next_item_width(-imgui.calc_text_size("frame").x - 12)
         ch, nf = imgui.slider_int("frame", f, 0, e.motion.n_frames - 1, f"frame %d / {e.motion.n_frames - 1}")
         if ch:
             app.scrub_to(e.name, int(nf))
@@ -279,6 +279,41 @@ def draw_popups(app) -> None:
         imgui.end_popup()
     if app.panel_open("_export"):
         draw_export_window(app)
+    if app.panel_open("_open"):
+        draw_open_window(app)
+
+
+def draw_open_window(app) -> None:
+    """Built-in open window (used when the system has no file dialog program)."""
+    st = app.panel_state.setdefault("_open_params", {"files": ""})
+    imgui.set_next_window_size(imgui.ImVec2(560, 0), imgui.Cond_.first_use_ever)
+    expanded, keep = imgui.begin("Open files", True)
+    if not keep:
+        app.set_panel_open("_open", False)
+    if expanded:
+        imgui.text_wrapped("ASF and AMC paths separated by spaces (an AMC alone opens with the "
+                           "SUBJECT.asf beside it). Files can also be dropped on the window.")
+        imgui.set_next_item_width(-80)
+        entered, st["files"] = imgui.input_text("##open_paths", st["files"], imgui.InputTextFlags_.enter_returns_true)
+        imgui.same_line()
+        if imgui.button("Load") or entered:
+            import shlex
+            try:
+                paths = shlex.split(st["files"])
+            except ValueError as exc:
+                app.log(f"open: {exc}", error=True)
+                paths = []
+            if paths:
+                app.open_files([os.path.expanduser(p) for p in paths])
+                st["files"] = ""
+                app.set_panel_open("_open", False)
+        if app.recent:
+            imgui.separator()
+            imgui.text_disabled("recent")
+            for asf, amc in app.recent[:8]:
+                if imgui.selectable(f"{Path(amc).name}   ({amc})", False)[0]:
+                    app.run(f"load {_q(asf)} {_q(amc)}")
+    imgui.end()
 
 
 class ExportJob:

@@ -428,8 +428,9 @@ class App:
             if not cw.open:
                 self.curves.remove(cw)
                 continue
-            imgui.set_next_window_size(imgui.ImVec2(520, 300), imgui.Cond_.first_use_ever)
-            imgui.set_next_window_pos(imgui.ImVec2(300 + 30 * (cw.id % 5), 80 + 30 * (cw.id % 5)),
+            imgui.set_next_window_size(imgui.ImVec2(580, 300), imgui.Cond_.first_use_ever)
+            vx, vy, vw, vh = self.view_rect
+            imgui.set_next_window_pos(imgui.ImVec2(max(vx, vx + vw - 600 - 30 * (cw.id % 5)), vy + 10 + 30 * (cw.id % 5)),
                                       imgui.Cond_.first_use_ever)
             expanded, cw.open = imgui.begin(cw.title, cw.open)
             if expanded:
@@ -565,13 +566,22 @@ class App:
 
     # ------------------------------------------------------------------ files
     def open_dialog(self) -> None:
+        """The system file dialog (portable-file-dialogs: zenity, kdialog...), or the built-in
+        'Open files' window when the system has none."""
+        import shutil
+        import sys
+        if sys.platform.startswith("linux") and not any(
+                shutil.which(t) for t in ("zenity", "kdialog", "matedialog", "qarma", "yad")):
+            self.set_panel_open("_open", True)
+            return
         try:
             from imgui_bundle import portable_file_dialogs as pfd
             self._dialog = pfd.open_file("Open ASF/AMC files", str(Path.cwd()),
                                          ["Motion capture (ASF, AMC)", "*.asf *.amc *.ASF *.AMC", "All files", "*"],
                                          pfd.opt.multiselect)
         except Exception as exc:
-            self.log(f"file dialog unavailable: {exc} (type: load ASF AMC)", error=True)
+            self.log(f"file dialog unavailable: {exc}", error=True)
+            self.set_panel_open("_open", True)
 
     def _poll_dialog(self) -> None:
         if self._dialog is None:
