@@ -10,7 +10,8 @@ Prints the median time of repeated runs of:
 3. ``detect_footplants(motion, "knee")`` (on 01_01 it finds no clear stride and stops
    early with KneeNotApplicable: timed all the same) and on 07_01 for a cyclic walk;
 4. a naive per-frame Python reference of the threshold method (the same steps -- smoothing,
-   speeds, heights above the fitted ground, marks, the window clean-up, the runs -- written
+   speeds, heights above the fitted ground, marks, the window clean-up with its
+   displacement check, the runs -- written
    as loops over frames, given the same ground plane) and the ratio; the reference's
    result is checked to be identical to the vectorised one.
 
@@ -61,6 +62,7 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
     pts = fp.foot_points(motion)
     mpu, fps = motion.skeleton.metres_per_unit, motion.fps
     n = motion.n_frames
+    pts_m = {p: [[v * mpu for v in row] for row in pts[p].tolist()] for p in fp.FOOT_PARTS}
     kern, r = _gauss_kernel(sp.smooth)
     sm, height, speed = {}, {}, {}
     for p in fp.FOOT_PARTS:
@@ -118,7 +120,9 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
                 while g < n and not marks[g]:
                     g += 1
                 # gap f..g-1
-                if f > 0 and g < n and g - f <= sp.max_gap and all(frac[k] >= sp.window_ratio - 1e-9 for k in range(f, g)):
+                moved = math.dist(pts_m[p][g], pts_m[p][f - 1]) if 0 < f and g < n else 0.0
+                if (f > 0 and g < n and g - f <= sp.max_gap and moved <= sp.max_gap_move
+                        and all(frac[k] >= sp.window_ratio - 1e-9 for k in range(f, g))):
                     for k in range(f, g):
                         filled[k] = True
                 f = g
@@ -180,7 +184,7 @@ def main(argv):
     print(f"threshold, FK cached      {t_thr:8.2f} ms   target {TARGET_MS:.0f} ms   "
           f"{'OK' if t_thr <= TARGET_MS else 'OVER'}")
     print(f"threshold, FK included    {t_cold:8.2f} ms")
-    print(f"knee (01_01: not cyclic)  {t_knee:8.2f} ms")
+    print(f"knee, same motion         {t_knee:8.2f} ms   (01_01 is no cyclic gait: stops early)")
     print(f"knee on 07_01 (316 fr.)   {t_knee_walk:8.2f} ms")
     print(f"naive per-frame Python    {t_naive:8.1f} ms   ratio {t_naive / t_thr:6.0f}x   "
           f"same result: {same}")

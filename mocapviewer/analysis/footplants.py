@@ -57,6 +57,7 @@ METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 
 
+
 class FootplantError(ValueError):
     """The motion has no legs/feet that foot-plant detection can use."""
 
@@ -80,6 +81,7 @@ class Params:
     window: int = 30               # clean-up window (frames at 120 Hz)
     window_ratio: float = 0.30     # fill a gap frame when this share of its window is marked
     max_gap: float = 0.10          # never fill gaps longer than this (s)
+    max_gap_move: float = 0.03     # ... nor gaps over which the point moved more than this (m)
     min_length: float = 0.05       # drop intervals shorter than this (s)
     fft_keep: float = 0.10         # knee method: keep FFT components >= this * fundamental
 
@@ -91,7 +93,8 @@ class Params:
                        self.relative, self.relative_cap,
                        self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
-                       max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))))
+                       max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))),
+                       self.max_gap_move * s)
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,7 @@ class _Scaled:
     window_ratio: float
     max_gap: int
     min_length: int
+    max_gap_move: float
 
 
 DEFAULT_PARAMS = Params()
@@ -220,13 +224,15 @@ def _runs(m: np.ndarray):
     return np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
 
 
-def window_cleanup(mask: np.ndarray, sp: "_Scaled") -> np.ndarray:
+def window_cleanup(mask: np.ndarray, sp: "_Scaled", positions: np.ndarray | None = None) -> np.ndarray:
     """The thesis' window clean-up, vectorised over frames.
 
     1. An unmarked frame is marked when at least ``window_ratio`` of the ``window`` frames
        centred on it are marked -- but only inside a gap between two marked runs (never at an
        interval's outer edge, which would move the bounds) and only when the whole gap
-       qualifies and is at most ``max_gap`` frames long.
+       qualifies and is at most ``max_gap`` frames long.  With ``positions`` ((F, 3), metres)
+       a gap is filled only when the point ends it within ``max_gap_move`` of where it began
+       it: noise leaves the foot where it was, a quick shuffle step moves it.
     2. Marked runs shorter than ``min_length`` frames are dropped."""
     m = np.asarray(mask, dtype=bool).copy()
     n = m.size
@@ -241,6 +247,8 @@ def window_cleanup(mask: np.ndarray, sp: "_Scaled") -> np.ndarray:
         # a gap qualifies when all its frames do: count the non-qualifying frames per gap
         bad = np.concatenate(([0], np.cumsum(~qual)))
         ok = (bad[ge + 1] - bad[gs]) == 0
+        if positions is not None and sp.max_gap_move > 0:
+            ok &= np.linalg.norm(positions[ge + 1] - positions[gs - 1], axis=1) <= sp.max_gap_move
         d = np.zeros(n + 1, dtype=np.int32)
         np.add.at(d, gs[ok], 1)
         np.add.at(d, ge[ok] + 1, -1)
@@ -267,6 +275,12 @@ class Signals:
     scaled: "_Scaled"
     points: dict = field(repr=False, default_factory=dict)
     slope: tuple = (0.0, 0.0)  # ground plane: y = level + b x + c z
+    mpu: float = 1.0           # metres per file unit
+
+    def positions_m(self, part: str):
+        """(F, 3) positions of a point in metres (None when the points are not kept)."""
+        p = self.points.get(part) if self.points else None
+        return None if p is None else p * self.mpu
 
 
 def fit_ground(pts: dict, speed: dict, mpu: float, sp: "_Scaled"):
@@ -348,7 +362,7 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
         levels, (b, c) = {p: 0.0 for p in FOOT_PARTS}, (0.0, 0.0)
     height = {p: (sm[p][:, 1] - levels[p] - b * sm[p][:, 0] - c * sm[p][:, 2]) * mpu for p in FOOT_PARTS}
     ground = min(levels.values())
-    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c))
+    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu)
 
 
 def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
@@ -384,7 +398,7 @@ def _threshold_from_marks(marks: dict, sig: Signals) -> dict:
     sp = sig.scaled
     out = {}
     for p in FOOT_PARTS:
-        out[p] = window_cleanup(marks[p], sp)
+        out[p] = window_cleanup(marks[p], sp, sig.positions_m(p))
     return out
 
 
@@ -424,7 +438,8 @@ def _calibrate(sig: Signals, seeds: dict) -> Signals:
                          speed=sp0.speed * kv, heel_speed=sp0.heel_speed * kv)
             s2 = replace(sig, scaled=sp)
             marks = _marks(s2)
-            det = {p: mask_to_intervals(window_cleanup(marks[p], sp)) if p in seeded else [] for p in FOOT_PARTS}
+            det = {p: mask_to_intervals(window_cleanup(marks[p], sp, sig.positions_m(p))) if p in seeded else []
+                   for p in FOOT_PARTS}
             r = compare(det, labels)
             key = (r["missed"] + r["extra"], round(r["mean"], 3), abs(np.log(kh)) + abs(np.log(kv)))
             if best is None or key < best[0]:
@@ -517,25 +532,34 @@ def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
     The curve is low-passed (``fft_lowpass``); maxima are frames that are the largest in a
     window of 0.9 stride (the swing flexion, not the smaller loading-response bump), minima
     the smallest in a window of 0.3 stride.  Each maximum is paired with the minimum before
-    and after it; a pair is significant when its rise is at least half the mean rise and
-    at least 15 degrees.  Returns ([(min_before, peak, min_after), ...], filtered)."""
+    and after it.  A swing rises from the first and falls back to the second, so its size
+    is the smaller of the two changes, measured on the unfiltered curve (lightly smoothed:
+    the FFT turns a step -- a knee that bends and stays bent, settling into a crouch -- into
+    a bump); at the clip's ends, where one side is cut, the other side alone.  A swing is
+    significant when its size is at least half the mean size and at least 15 degrees.
+    Returns ([(min_before, peak, min_after), ...], filtered)."""
     filt = fft_lowpass(angle, fps, f0, keep)
+    n = filt.size
     period = fps / f0
+    raw = ndimage.gaussian_filter1d(np.asarray(angle, float), max(1.0, 0.03 * period), mode="nearest")
     maxs = _extrema(filt, max(3, int(round(0.9 * period))), "max")
     mins = _extrema(filt, max(3, int(round(0.3 * period))), "min")
-    n = filt.size
+    r = max(1, int(round(0.1 * period)))  # the raw extremum near the filtered one
     cand = []
     for pk in maxs:
         before, after = mins[mins < pk], mins[mins > pk]
         lo_b = int(before[-1]) if before.size else int(np.argmin(filt[:pk + 1]))
         lo_a = int(after[0]) if after.size else pk + int(np.argmin(filt[pk:]))
-        rise = float(filt[pk] - min(filt[lo_b], filt[lo_a]))
-        cand.append((lo_b, int(pk), lo_a, rise))
+        top = raw[max(0, pk - r):pk + r + 1].max()
+        up = top - raw[max(0, lo_b - r):lo_b + r + 1].min()
+        down = top - raw[max(0, lo_a - r):lo_a + r + 1].min()
+        cut_b, cut_a = not before.size and lo_b <= r, not after.size and lo_a >= n - 1 - r
+        size = up if cut_a and not cut_b else down if cut_b and not cut_a else min(up, down)
+        cand.append((lo_b, int(pk), lo_a, float(size)))
     if not cand:
         return [], filt
-    mean_rise = float(np.mean([c[3] for c in cand]))
-    del n
-    return [c[:3] for c in cand if c[3] >= max(0.5 * mean_rise, 15.0)], filt
+    mean_size = float(np.mean([c[3] for c in cand]))
+    return [c[:3] for c in cand if c[3] >= max(0.5 * mean_size, 15.0)], filt
 
 
 def knee_air(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10, level: float = 0.5):
@@ -581,7 +605,7 @@ def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = N
             raise KneeNotApplicable(f"fewer than two swings of the {side} knee: not a cyclic gait")
         for what in ("heel", "toe"):
             p = f"{side}_{what}"
-            out[p] = window_cleanup(marks[p] & ~air, sig.scaled)
+            out[p] = window_cleanup(marks[p] & ~air, sig.scaled, sig.positions_m(p))
     return out
 
 

@@ -16,12 +16,13 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent.parent
 SHARED = ROOT.parent / "shared" / "data" / "cmu"
 KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk (veer left)", "09_01": "run",
-        "137_16": "stylized walk (drunk)"}
+        "137_16": "stylized walk (drunk)", "137_33": "stylized walk (old man)"}
 
 
 def subject_asf(L):
     amc = ROOT / L["file"]
-    return amc.with_name(L["file"].split("/")[-1].split("_")[0] + ".asf")
+    asf = amc.with_name(L["file"].split("/")[-1].split("_")[0] + ".asf")
+    return asf if asf.exists() else ROOT / "assets" / asf.name
 
 
 def row(name, L, m, method):
