@@ -367,3 +367,17 @@ def test_vectorised_equals_naive_per_frame_reference():
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
         assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+
+
+def test_detection_is_invariant_to_heading_and_position():
+    """Rotating the whole capture about the vertical and moving it gives the same plants
+    (the ground plane, heights and speeds do not depend on where the volume was)."""
+    m, L = load_labelled("07_01")  # a tilted floor: the fitted slope must rotate along
+    pts = fp.foot_points(m)
+    a = np.radians(37.0)
+    R = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    moved = {p: x @ R.T + np.array([120.0, 7.0, -300.0]) for p, x in pts.items()}
+    base = fp.detect_threshold(m)
+    rot = fp.detect_threshold(m, sig=fp.signals(m, points=moved))
+    for p in fp.FOOT_PARTS:
+        assert fp.mask_to_intervals(rot[p]) == fp.mask_to_intervals(base[p])

@@ -28,8 +28,9 @@ Methods
 speed, against thresholds in metres and m/s for a 1.70 m skeleton, scaled by the skeleton's
 size (heights linearly, speeds by its square root); the thesis' relative-speed test adds
 frames where the point is low and much slower than the other foot.  Then the thesis' window
-clean-up (``window_cleanup``): a gap between two marked runs is filled when its frames have
->= 30 % of a 30-frame window marked, and runs shorter than 0.05 s are dropped.
+clean-up (``window_cleanup``): a gap of at most 0.1 s between two marked runs is filled when
+its frames have >= 30 % of a 30-frame window marked and the point has not moved over it by
+more than 3 cm; runs shorter than 0.05 s are dropped.
 
 ``knee`` (thesis 4.1.2) -- the stride frequency from the two knees' difference, the knee
 (tibia rx) curves low-passed with the FFT (components under 10 % of the fundamental's
@@ -39,8 +40,8 @@ rise are "foot in the air", and plants are taken from the height/speed marks in 
 Only for cyclic gaits: without a clear stride frequency or with fewer than two swings per
 knee it raises ``KneeNotApplicable``.
 
-``auto`` -- ``threshold``: on the hand-labelled walks, run and drunk walk it is as good as or
-better than ``knee`` and it applies to everything (docs/footplants.md).
+``auto`` -- ``threshold``: on the hand-labelled walks, run and stylized walks it is as good as
+or better than ``knee`` and it applies to everything (docs/footplants.md).
 
 Everything is vectorised over frames (numpy / scipy.ndimage / numpy.fft); the only Python
 loops run over the four points, the intervals or the knee extrema.
