@@ -668,15 +668,17 @@ def ensure_footplants(entry) -> dict:
     return entry.effective_footplants()
 
 
-def format_table(fp: dict, name: str = "") -> str:
-    """Plain text like the thesis tables: one row per part with its intervals."""
+def format_table(fp: dict, name: str = "", user_parts=()) -> str:
+    """Plain text like the thesis tables: one row per part with its intervals (``user_parts``
+    are marked "(user)": set by the user, not detected)."""
     lines = []
     head = f"{name}: " if name else ""
     lines.append(f"{head}{fp.get('frames', 0)} frames, method {fp.get('method', '?')}")
     w = max(len(p) for p in FOOT_PARTS)
     for p in FOOT_PARTS:
         ivs = fp.get(p, [])
-        lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-"))
+        tail = "  (user)" if p in user_parts else ""
+        lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-") + tail)
     return "\n".join(lines)
 
 

@@ -60,7 +60,7 @@ def cmd_detect(ctx, args):
     e.state.pop("footplants_warning", None)
     ctx.store.notify("footplants", e.name)
     r = result_of(e)
-    return Reply(r, fpm.format_table(r, e.name))
+    return Reply(r, fpm.format_table(r, e.name, tuple(e.footplant_overrides)))
 
 
 @command("print_footplants", "print_footplants MOTION", "Print the four plant interval lists of a motion.",
@@ -70,7 +70,7 @@ def cmd_print(ctx, args):
         raise CommandError("expected MOTION")
     e = ctx.entry(args[0])
     r = result_of(e)
-    return Reply(r, fpm.format_table(r, e.name))
+    return Reply(r, fpm.format_table(r, e.name, tuple(e.footplant_overrides)))
 
 
 @command("set_footplants", "set_footplants MOTION PART [s1 e1 s2 e2 ...]",
