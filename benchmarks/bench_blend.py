@@ -12,7 +12,8 @@ Prints the median over N runs of
   * blend: ``BlendPlan`` (style track, heading frames, step ratios) + ``channels(0.5)``;
   * average + blend (target: within 100 ms);
   * slider: ``channels(r)`` for a new ratio on a prepared plan + forward kinematics of the
-    result, what the Blend panel does on every slider move (target: within 30 ms);
+    result (the exact result), and ``preview(r)`` (FK straight from the blended rotations,
+    what the Blend panel draws on every slider move; target: within 30 ms);
   * the foot-skate clean-up after the blend, when its module is there (reported, not part of
     the targets: the thesis runs it once, on apply);
 and a naive reference (per frame and joint: scipy Rotation from Euler, Slerp, back to Euler),
@@ -94,13 +95,24 @@ def naive_blend(walk, avg, ratio, phase, n_frames):
     return out
 
 
+CPU = {}
+
+
 def med(fn, n):
-    ts = []
+    """Median wall time (ms) over n runs; the median CPU time of the process is kept in CPU
+    (less sensitive to other work on a shared machine)."""
+    ts, cs = [], []
     for _ in range(n):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         ts.append(time.perf_counter() - t0)
+        cs.append(time.process_time() - c0)
+    CPU[fn] = statistics.median(cs) * 1000.0
     return statistics.median(ts) * 1000.0
+
+
+def cpu(fn) -> str:
+    return f"(cpu {CPU.get(fn, float('nan')):.1f} ms)"
 
 
 def main(argv=None):
@@ -131,11 +143,17 @@ def main(argv=None):
 
     t_slider = med(slider, args.repeat * 3)
     t_slider_ch = med(lambda: plan.channels(float(next(ratios))), args.repeat * 3)
-    print(f"average_motion            {t_avg:7.1f} ms")
-    print(f"blend (plan + channels)   {t_blend:7.1f} ms")
-    print(f"average + blend           {t_both:7.1f} ms   target 100 ms  {'OK' if t_both <= 100 else 'OVER'}")
-    print(f"slider: channels + FK     {t_slider:7.1f} ms   target  30 ms  {'OK' if t_slider <= 30 else 'OVER'}"
-          f"   (channels alone {t_slider_ch:.1f} ms)")
+    avg_fn = [k for k in CPU][0]
+    print(f"average_motion            {t_avg:7.1f} ms   {cpu(avg_fn)}")
+    print(f"blend (plan + channels)   {t_blend:7.1f} ms   {cpu(do_blend)}")
+    print(f"average + blend           {t_both:7.1f} ms   {cpu(both)}   target 100 ms  "
+          f"{'OK' if t_both <= 100 else 'OVER'}")
+    print(f"slider: channels + FK     {t_slider:7.1f} ms   {cpu(slider)}   target  30 ms  "
+          f"{'OK' if t_slider <= 30 else 'OVER'}   (channels alone {t_slider_ch:.1f} ms)")
+    t_prev = med(lambda: plan.preview(float(next(ratios))), args.repeat * 3)
+    print(f"slider preview (Blend panel: FK from the blended rotations) {t_prev:5.1f} ms   target 30 ms  "
+          f"{'OK' if t_prev <= 30 else 'OVER'}")
+    print("(wall times; a loaded shared machine can double them: compare the cpu figures)")
     try:
         from mocapviewer.editing import footskate  # noqa: F401
         m = plan.motion_at(0.5)

@@ -117,6 +117,20 @@ def test_ratio_is_the_fraction_of_the_way_to_the_style(walk, styles, ratio):
         assert np.allclose(A.quat_angle(q_out[:, j], plan.T[:, k]), (1 - ratio) * full, atol=1e-7)
 
 
+@pytest.mark.parametrize("part", ["ALL", "UPPER", "LOWER", "HEAD"])
+def test_preview_matches_the_applied_result(walk, styles, part):
+    """The slider's preview (FK from the blended rotations) is the applied blend's FK up to
+    the projection of 1- and 2-dof bones: within 3 mm; exact at ratio 0."""
+    plan = B.BlendPlan(walk, styles["drunk"][1], part, S7)
+    mpu = walk.skeleton.metres_per_unit
+    for r in (0.0, 0.5, 1.0):
+        pos, starts = plan.preview(r)
+        fk = plan.motion_at(r).fk()
+        tol = 1e-9 if r == 0 else 0.003
+        assert np.abs(pos - fk.positions).max() * mpu <= tol
+        assert np.abs(starts - fk.starts).max() * mpu <= tol
+
+
 ACCEPT = [(s, p, r) for s in ("drunk", "old") for p in ("ALL", "LOWER") for r in (0.5, 1.0)]
 
 

@@ -48,7 +48,7 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
         seen["preview_ratio"] = panel_blend._cache["ratio"]
         fk1 = panel_blend._cache["fk"]
         seen["moved"] = (fk0 is not None and fk1 is not None
-                         and float(np.abs(fk1.positions - fk0.positions).max()))
+                         and float(np.abs(fk1[0] - fk0[0]).max()))
         seen["prims1"] = panel_blend.blend_preview_overlay(app)
         seen["store_untouched"] = len(store.motions) == n_motions and len(store.history()) == hist
         ctx.item_click("apply##blend")

@@ -3,8 +3,10 @@ preview, and "apply" (``blend_motion``).
 
 Holds no document data.  The preview is display only: a skeleton drawn as an overlay (in the
 target's place, magenta) from a ``BlendPlan`` prepared once per (target motion, averaged
-motion, part, stances) and re-evaluated at the slider's ratio (channels + FK: ~20 ms for
-1000 frames, see benchmarks/bench_blend.py); the foot-skate clean-up runs only on "apply".
+motion, part, stances) and re-evaluated at the slider's ratio with ``BlendPlan.preview``
+(FK straight from the blended rotations: ~3 ms for 1000 frames, within about a millimetre of
+the applied result, see benchmarks/bench_blend.py); the foot-skate clean-up runs only on
+"apply".
 Everything that changes the store goes through console commands: ``blend_motion``,
 ``average_motion``, ``detect_footplants``.
 """
@@ -16,7 +18,6 @@ import numpy as np
 
 from ..console import cmd_blend
 from ..core.bodyparts import BODY_PARTS
-from ..core.kinematics import forward_kinematics
 from ..editing import blend as blendm
 from . import plugins
 
@@ -72,14 +73,14 @@ def preview_plan(app):
 
 
 def preview_fk(app):
-    """FK of the preview at the slider's ratio (recomputed only when the ratio or the plan changes)."""
+    """(positions, starts) of the preview at the slider's ratio, file units (recomputed only
+    when the ratio or the plan changes)."""
     plan = preview_plan(app)
     if plan is None:
         return None
     r = float(_ui["ratio"])
     if _cache["ratio"] != r or _cache["fk"] is None:
-        ch = plan.channels(r)
-        _cache["fk"] = forward_kinematics(plan.motion.skeleton, ch)
+        _cache["fk"] = plan.preview(r)
         _cache["ratio"] = r
     return _cache["fk"]
 
@@ -94,13 +95,14 @@ def blend_preview_overlay(app):
     e = app.store.motions.get(_ui["target"])
     if e is None:
         return []
-    f = min(app.frame_of(e.name), len(fk.positions) - 1)
+    pos, starts = fk
+    f = min(app.frame_of(e.name), len(pos) - 1)
     sk = e.motion.skeleton
     scale, off = app.world_scale(e), app.world_offset(e)
     kids = np.arange(1, sk.n_joints)
     seg = np.empty((2 * len(kids), 3), dtype=np.float32)
-    seg[0::2] = fk.starts[f, kids] * scale + off
-    seg[1::2] = fk.positions[f, kids] * scale + off
+    seg[0::2] = starts[f, kids] * scale + off
+    seg[1::2] = pos[f, kids] * scale + off
     return [{"kind": "segments", "points": seg, "color": PREVIEW_COLOR, "width": 3.0, "depth": False}]
 
 

@@ -619,6 +619,7 @@ class GaitFrames:
     root_pos: np.ndarray  # (F, 3)
     lateral: np.ndarray
     cycle: float  # gait cycle (frames) used for smoothing
+    local: np.ndarray | None = None  # (F, J, 3, 3) local rotation matrices
 
 
 def gait_frames(motion, cycle_frames: float, positions=None) -> GaitFrames:
@@ -630,7 +631,7 @@ def gait_frames(motion, cycle_frames: float, positions=None) -> GaitFrames:
     head = smoothed_heading(yaw, cycle_frames)
     pos = motion.global_positions() if positions is None else positions
     return GaitFrames(q, L[:, 0], yaw, head, ground_height(pos, cycle_frames), pos[:, 0].copy(), lat,
-                      float(cycle_frames))
+                      float(cycle_frames), L)
 
 
 def cycle_of_steps(steps: list[Step], default: float) -> float:

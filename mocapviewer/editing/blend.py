@@ -299,6 +299,42 @@ class BlendPlan:
                 out[:, self.tcols["tz"]] = xz[:, 1]
         return out
 
+    def preview(self, ratio: float):
+        """(positions, starts), each (F, J, 3) in file units: forward kinematics straight from
+        the blended local rotations, without the Euler write-back (for a live slider: about a
+        third of the cost of ``channels``).  Equal to the FK of ``channels(ratio)`` except that
+        1- and 2-dof bones are not yet projected onto their dofs (a fraction of a degree).
+        Skeletons with bone translation or length dofs take the exact path."""
+        skel = self.motion.skeleton
+        if any(d in ("tx", "ty", "tz", "l") for j in skel.joints[1:] for d in j.dofs):
+            fk = self.motion.with_channels(self.channels(ratio)).fk()
+            return fk.positions, fk.starts
+        q = self.quats(ratio)
+        L = self.g.local.copy()
+        L[:, self.mj] = quat_to_mat(q)
+        F, J = L.shape[:2]
+        G = np.empty((J, F, 3, 3))
+        pos = np.empty((J, F, 3))
+        start = np.empty((J, F, 3))
+        G[0] = L[:, 0]
+        if self.with_root and self.tcols:
+            ch = np.array(self.template[:, [self.tcols.get(d, 0) for d in ("tx", "ty", "tz")]])
+            p = self.g.root_pos
+            ch[:, 1] = p[:, 1] + ratio * (self.h_s - self.h_m)
+            scale = 1.0 + ratio * (self.step_ratio - 1.0)
+            ch[0, [0, 2]] = p[0, [0, 2]]
+            ch[1:, [0, 2]] = p[0, [0, 2]] + np.cumsum(self.dxz * scale[:, None], axis=0)
+            pos[0] = ch
+        else:
+            pos[0] = self.g.root_pos
+        start[0] = pos[0]
+        for i in range(1, J):  # a loop over the joints, each step over all frames
+            par = skel.parents[i]
+            np.matmul(G[par], L[:, i], out=G[i])
+            start[i] = pos[par]
+            pos[i] = pos[par] + G[i] @ skel.offsets[i]
+        return pos.transpose(1, 0, 2), start.transpose(1, 0, 2)
+
     def motion_at(self, ratio: float, name: str | None = None) -> Motion:
         return self.motion.with_channels(self.channels(ratio), name=name)
 
