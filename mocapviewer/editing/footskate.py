@@ -43,7 +43,7 @@ from scipy import ndimage
 
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
-from .ik import IKError, leg_chains, solve_foot, solve_leg, swing, unit, reach
+from .ik import IKError, cross, leg_chains, reach, solve_foot, solve_leg, swing, unit
 
 PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
@@ -53,6 +53,7 @@ DEFAULT_MARGIN = 0.975  # the leg may be extended at most this share of the stra
 ITERATIONS = 12
 OUTER = 3
 REACH_SLACK = 1e-5  # reach violations under this share of the leg are ignored
+PLACE_MARGIN = 2e-3  # ... and corrections go this share inside the reach
 
 
 class FootskateError(ValueError):
@@ -130,6 +131,17 @@ def blend_quats(q: np.ndarray, mask: np.ndarray, width: int) -> np.ndarray:
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
+def _vertical_need(c, r, active):
+    """(F,) how far the hip must move down so a target at c (hip -> target) is within r
+    (as far as moving down can do it: at most to the target's height)."""
+    rho2 = c[:, 0] ** 2 + c[:, 2] ** 2
+    cy = c[:, 1]
+    inside = rho2 + cy * cy <= r * r
+    reach_y = np.sqrt(np.maximum(r * r - rho2, 0.0))
+    need = np.where(rho2 < r * r, -reach_y - cy, -cy)
+    return np.where(active & ~inside, np.maximum(need, 0.0), 0.0)
+
+
 def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
     """(F, 3) the smallest vector d with |d - c_i| <= r_i for the active constraints (1 or 2
     per frame); when two balls do not meet, the point splitting their gap in proportion to
@@ -165,9 +177,9 @@ def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
             m = A + a[:, None] * n
             w = -m - np.sum(-m * n, axis=1)[:, None] * n
             wl = np.linalg.norm(w, axis=1)
-            perp = np.cross(n, np.array([0.0, 1.0, 0.0]))
+            perp = cross(n, np.array([0.0, 1.0, 0.0]))
             perp = np.where((np.linalg.norm(perp, axis=1) > 1e-9)[:, None], perp,
-                            np.cross(n, np.array([1.0, 0.0, 0.0])))
+                            cross(n, np.array([1.0, 0.0, 0.0])))
             w = np.where((wl > 1e-12)[:, None], w, perp)
             on_circle = m + h[:, None] * unit(w)
             mid = A + n * (dl * RA / np.maximum(RA + RB, 1e-300))[:, None]
@@ -329,7 +341,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     fps = motion.fps
     W = max(1, int(round(blend * fps)))
     sigma = max(0.0, smooth * fps)
-    tol = 1e-11 * max(skel.size(), 1e-9)
+    tol = 1e-9 * max(skel.size(), 1e-9)
     has_l = {c.side: ("l" in skel.joints[c.femur].dofs and "l" in skel.joints[c.tibia].dofs) for c in chains}
     legs = []
     for c in chains:
@@ -389,7 +401,13 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         (a violation below ``slack`` leg lengths is ignored)."""
         c1 = np.where(Lg["cons"][:, None], Lg["Astar"] - Lg["H"] - d, 0.0)
         c2 = np.where(Rg["cons"][:, None], Rg["Astar"] - Rg["H"] - d, 0.0)
-        e = min_norm_in_balls(c1, Lg["R"], Lg["cons"], c2, Rg["R"], Rg["cons"])
+        inner = 1.0 - PLACE_MARGIN if slack > 0 else 1.0
+        # lower the root first (keeps the edited path exactly), then the smallest move
+        drop = np.maximum(_vertical_need(c1, Lg["R"] * inner, Lg["cons"]),
+                          _vertical_need(c2, Rg["R"] * inner, Rg["cons"]))
+        ev = np.zeros_like(c1)
+        ev[:, 1] = -drop
+        e = ev + min_norm_in_balls(c1 - ev, Lg["R"] * inner, Lg["cons"], c2 - ev, Rg["R"] * inner, Rg["cons"])
         if slack > 0:
             # corrections go all the way to the reach; tiny violations trigger none
             ok = ((~Lg["cons"]) | (np.linalg.norm(c1, axis=1) <= Lg["R"] * (1 + slack))) & \
@@ -448,23 +466,41 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
             info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
             ms = max_stretch if has_l[c.side] else 0.0
+            # fixed-point steps on the frames that still miss their targets only
+            act = np.arange(idx.size)
+            sol = None
+            errs = np.zeros(idx.size)
             for it in range(ITERATIONS):
-                sol = solve_leg(skel, c, hipR, Hn, L_f_e, knee_in, A, ms)
-                fo, Gfoot = solve_foot(skel, c, sol.G_tibia, L_foot_e, foot_in, v)
-                heel = sol.ankle + Gfoot @ c.heel_offset
-                toe = sol.ankle + Gfoot @ c.toe_offset
-                eh = np.where(mh[:, None], Th - heel, 0.0)
-                et = np.where((mt & ~mh)[:, None], Tt - toe, 0.0)
-                eb = np.where(both[:, None], Tt - toe, 0.0)
-                err = np.sqrt(np.max(np.sum(eh * eh + et * et + eb * eb, axis=1)))
+                sl = solve_leg(skel, c, hipR[act], Hn[act], L_f_e[act], knee_in[act], A[act], ms)
+                fa, Ga = solve_foot(skel, c, sl.G_tibia, L_foot_e[act], foot_in[act], v[act])
+                if sol is None:
+                    sol, fo = sl, fa
+                else:
+                    for name in ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch"):
+                        getattr(sol, name)[act] = getattr(sl, name)
+                    fo[act] = fa
+                heel = sl.ankle + Ga @ c.heel_offset
+                toe = sl.ankle + Ga @ c.toe_offset
+                mha, mta, ba = mh[act], mt[act], both[act]
+                eh = np.where(mha[:, None], Th[act] - heel, 0.0)
+                et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
+                eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
+                e2 = np.sqrt(np.sum(eh * eh + et * et + eb * eb, axis=1))
+                errs[act] = e2
+                if debug is not None:
+                    debug.setdefault("iter", []).append((c.side, outer, it, int(act.size), float(e2.max())))
                 info["iterations"] = it + 1
-                info["max_error_m"] = float(err * skel.metres_per_unit)
-                if err <= tol:
+                keep = e2 > tol
+                if not keep.any():
                     break
-                A = A + eh + et
-                if both.any():
-                    A[both] = Tt[both] - tl * unit(Tt[both] - A[both])
-                    v[both] = unit(Tt[both] - A[both])
+                act, eh, et, ba = act[keep], eh[keep], et[keep], ba[keep]
+                A[act] = A[act] + eh + et
+                if ba.any():
+                    k = act[ba]
+                    A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
+                    v[k] = unit(Tt[k] - A[k])
+            err = float(errs.max())
+            info["max_error_m"] = err * skel.metres_per_unit
             info["stretch_used_max"] = float(sol.stretch.max())
             if err > 1e3 * tol:
                 converged = False

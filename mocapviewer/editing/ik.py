@@ -36,6 +36,16 @@ class IKError(ValueError):
 
 
 # --------------------------------------------------------------------------- small maths
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross for (..., 3) arrays without its per-call overhead."""
+    a, b = np.broadcast_arrays(a, b)
+    out = np.empty(a.shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def unit(v: np.ndarray, eps: float = 1e-300) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.maximum(n, eps)
@@ -44,7 +54,7 @@ def unit(v: np.ndarray, eps: float = 1e-300) -> np.ndarray:
 def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N, 3, 3) smallest rotations taking the directions a to b (N, 3); identity for a = b."""
     a, b = unit(a), unit(b)
-    v = np.cross(a, b)
+    v = cross(a, b)
     c = np.sum(a * b, axis=-1)
     K = np.zeros(a.shape[:-1] + (3, 3))
     K[..., 0, 1], K[..., 0, 2] = -v[..., 2], v[..., 1]
@@ -90,7 +100,7 @@ def point_two_axis(order: str, d: np.ndarray, v: np.ndarray, ref_deg: np.ndarray
     eq = np.zeros(3); eq[q] = 1.0
     # (R_q(-c) v)_p = v_p cos c - ((e_q x v) . e_p) sin c   (e_p perpendicular to e_q)
     A = v[:, p]
-    B = -np.cross(eq, v)[:, p]
+    B = -cross(eq, v)[:, p]
     r = np.hypot(A, B)
     base = np.arctan2(B, A)
     dev = np.arccos(np.clip(d[p] / np.maximum(r, 1e-12), -1.0, 1.0))
@@ -102,7 +112,7 @@ def point_two_axis(order: str, d: np.ndarray, v: np.ndarray, ref_deg: np.ndarray
         # signed angle about e_p from d to w (components perpendicular to e_p)
         dperp = d - d[p] * ep
         wperp = w - w[:, p:p + 1] * ep
-        a = np.arctan2(np.sum(np.cross(dperp, wperp) * ep, axis=1), np.sum(dperp * wperp, axis=1))
+        a = np.arctan2(np.sum(cross(dperp, wperp) * ep, axis=1), np.sum(dperp * wperp, axis=1))
         out.append(np.stack([a, c], axis=1))
     s1, s2 = out
     # branch nearest the reference (angles compared modulo 2 pi)
@@ -228,14 +238,14 @@ def solve_leg(skel, ch: LegChain, G_hip, H, L_f, knee_in, T, max_stretch: float 
         th_e = np.radians(knee_in)
     else:
         e = np.einsum("nij,j->ni", knee_in, dt)
-        a = np.cross(np.broadcast_to(df, (N, 3)), e)
+        a = cross(np.broadcast_to(df, (N, 3)), e)
         na = np.linalg.norm(a, axis=1)
         fallback = np.broadcast_to(Ct[:, 0], (N, 3))
         a = np.where((na > 1e-9)[:, None], a / np.maximum(na, 1e-300)[:, None], fallback)
         th_e = np.zeros(N)
     ad, ae = a @ df, np.sum(a * e, axis=1)
     alpha = e @ df - ad * ae
-    beta = np.sum(np.cross(a, e) * df, axis=1)
+    beta = np.sum(cross(a, e) * df, axis=1)
     gamma = ad * ae
     rho = np.maximum(np.hypot(alpha, beta), 1e-12)
     phi = np.arctan2(beta, alpha)
@@ -280,7 +290,7 @@ def reach(skel, ch: LegChain, knee_in) -> np.ndarray:
         e = jt.direction
         ad, ae = a @ jf.direction, a @ e
         alpha = e @ jf.direction - ad * ae
-        beta = np.cross(a, e) @ jf.direction
+        beta = cross(a, e) @ jf.direction
         val = np.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * (ad * ae + np.hypot(alpha, beta)))
         return np.full(len(knee_in), val)
     return np.full(len(knee_in), l1 + l2)
