@@ -190,10 +190,15 @@ def test_hop_on_both_legs():
         fp.detect_footplants(m, "knee")
 
 
-@pytest.mark.parametrize("rel", ["cmu/16/16_09.amc", "cmu/49/49_08.amc", "cmu/01/01_01.amc"])
+@pytest.mark.parametrize("rel", ["cmu/16/16_09.amc", "cmu/49/49_08.amc", "cmu/01/01_01.amc",
+                                 "hdm05/HDM_mm_jogLeftCircle4StepsRstart_011_120.amc", "tests/data/sneak"])
 def test_jumps_and_cartwheels_plausible(rel):
-    amc = shared_file(rel)
-    m = mocapviewer.load(amc.with_name(amc.name.split("_")[0] + ".asf"), amc)
+    if rel == "tests/data/sneak":
+        amc, asf = DATA / "HDM_mm_sneak2StepsLStart_011_120.amc", DATA / "HDM_mm.asf"
+    else:
+        amc = shared_file(rel)
+        asf = amc.with_name("HDM_mm.asf") if "hdm05" in rel else amc.with_name(amc.name.split("_")[0] + ".asf")
+    m = mocapviewer.load(asf, amc)
     d = fp.detect_footplants(m, "auto")
     check_shape(d, m.n_frames)
     sig = fp.signals(m)

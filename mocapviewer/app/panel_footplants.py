@@ -287,6 +287,8 @@ def draw(app) -> None:
         imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
         imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), LANE_H))
         hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
+        if hovered and io.mouse_wheel != 0.0:  # the wheel over the lanes zooms
+            _ui["zoom"] = float(min(20.0, max(1.0, _ui["zoom"] * 1.25 ** io.mouse_wheel)))
         fr = _x_to_frame(io.mouse_pos.x)
         hit = hit_test(ivs, fr, tol) if hovered else None
         if hovered and hit and hit[1] in ("start", "end"):
@@ -319,7 +321,8 @@ def draw(app) -> None:
         dl.add_line(imgui.ImVec2(xc, y_top), imgui.ImVec2(xc, y_bot),
                     imgui.get_color_u32(imgui.ImVec4(1, 1, 1, .9)), 1.5)
     imgui.set_cursor_screen_pos(imgui.ImVec2(origin.x, origin.y + 4 * (LANE_H + 3)))
-    imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete")
+    imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
+                        "wheel to zoom")
     if imgui.begin_popup("##fp_interval_menu"):
         pd = _ui["pending_delete"]
         if pd is not None:
