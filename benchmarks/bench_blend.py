@@ -155,7 +155,7 @@ def main(argv=None):
           f"{'OK' if t_prev <= 30 else 'OVER'}")
     print("(wall times; a loaded shared machine can double them: compare the cpu figures)")
     try:
-        from mocapviewer.editing import footskate  # noqa: F401
+        import mocapviewer.editing.footskate  # noqa: F401  (is the clean-up there?)
         m = plan.motion_at(0.5)
         t_fs = med(lambda: B.footskate_cleanup(m, fp), max(1, args.repeat // 3))
         print(f"foot-skate clean-up       {t_fs:7.1f} ms   (on apply only)")

@@ -379,5 +379,6 @@ def test_curved_target_path_is_kept(styles, part, ratio):
     v_in = np.diff(walk.global_positions()[:, 0][:, [0, 2]], axis=0)
     v_out = np.diff(out.global_positions()[:, 0][:, [0, 2]], axis=0)
     moving = np.linalg.norm(v_in, axis=1) > 1e-3
-    cosang = np.sum(v_in * v_out, axis=1)[moving] / (np.linalg.norm(v_in, axis=1) * np.linalg.norm(v_out, axis=1))[moving]
+    norms = np.linalg.norm(v_in, axis=1) * np.linalg.norm(v_out, axis=1)
+    cosang = np.sum(v_in * v_out, axis=1)[moving] / norms[moving]
     assert cosang.min() > np.cos(np.radians(0.01))

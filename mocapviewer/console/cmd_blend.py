@@ -121,8 +121,8 @@ def _build_averaged(ctx, entry, name=None):
     text = (f"averaged motion {a.id} ({a.name}) {verb} from {entry.name}: left step {s['left']['length']} "
             f"frames from {s['left']['steps']} steps, right step {s['right']['length']} frames from "
             f"{s['right']['steps']} steps (strikes: left {how['left']}, right {how['right']})")
-    return Reply({"id": a.id, "name": a.name, "source": entry.name, "strikes": how, **{k: s[k] for k in ("left", "right")}},
-                 text)
+    return Reply({"id": a.id, "name": a.name, "source": entry.name, "strikes": how,
+                  "left": s["left"], "right": s["right"]}, text)
 
 
 def _stances(side):
@@ -244,7 +244,8 @@ def cmd_blend_motion(ctx, args):
                   "strikes": how, "messages": res.messages}, text)
 
 
-@command("save_averaged", "save_averaged ID PATH", "Write an averaged motion to a text file (format: docs/blending.md).",
+@command("save_averaged", "save_averaged ID PATH",
+         "Write an averaged motion to a text file (format: docs/blending.md).",
          "save_averaged drunk styles/drunk.avg", complete=("averaged", "file"))
 def cmd_save_averaged(ctx, args):
     if len(args) != 2:
@@ -259,7 +260,8 @@ def cmd_save_averaged(ctx, args):
     return f"saved averaged motion {a.id} ({a.name}) to {path}"
 
 
-@command("load_averaged", "load_averaged PATH [as NAME]", "Read an averaged motion written by save_averaged; prints its id.",
+@command("load_averaged", "load_averaged PATH [as NAME]",
+         "Read an averaged motion written by save_averaged; prints its id.",
          "load_averaged styles/drunk.avg", mutates=True, complete=("file",))
 def cmd_load_averaged(ctx, args):
     args, name = _split_as(args)
@@ -272,7 +274,8 @@ def cmd_load_averaged(ctx, args):
         raise CommandError(str(exc)) from None
     nm = _unique_avg_name(ctx.store, name or data.name or Path(path).stem)
     a = ctx.store.add_averaged(data.with_name(nm), nm, source=data.source)
-    return Reply({"id": a.id, "name": a.name, "source": a.source}, f"loaded averaged motion {a.id} ({a.name}) from {path}")
+    return Reply({"id": a.id, "name": a.name, "source": a.source},
+                 f"loaded averaged motion {a.id} ({a.name}) from {path}")
 
 
 @command("blend_averaged", "blend_averaged ID1 ID2 RATIO NAME",

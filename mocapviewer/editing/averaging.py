@@ -56,7 +56,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from scipy.spatial.transform import Rotation
 
 from ..core.kinematics import local_rotations
 

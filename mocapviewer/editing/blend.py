@@ -34,8 +34,9 @@
     Plays A until FRAME_A, then blends into B over LENGTH frames (smoothstep weights from A
     to B), then plays B.  B is aligned in time at a step of the same foot as the one A is in
     at FRAME_A, at the same phase (never a left step into a right one; among the candidates,
-    steps between two observed strikes first, the one whose pose is closest to A's), and both clips advance through the window with a
-    common phase rate that eases from A's step rate to B's (a time warp, thesis 2.9).  B is
+    steps between two observed strikes first, the one whose pose is closest to A's), and
+    both clips advance through the window with a common phase rate that eases from A's step
+    rate to B's (a time warp, thesis 2.9).  B is
     aligned in space on the ground: rotated about the vertical so its heading at the aligned
     frame equals A's at FRAME_A, and moved so its root's ground position continues A's
     (the root's horizontal velocity is blended, then integrated).
@@ -49,12 +50,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..core.bodyparts import BODY_PARTS, body_part_joints
 from ..core.kinematics import channels_from_local_rotations
 from ..core.motion import Motion
-from .averaging import (AveragedMotion, AveragingError, align_time, gait_frames, leg_length, merge_strikes,
+from .averaging import (AveragedMotion, gait_frames, leg_length, merge_strikes,
                         quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, quat_to_mat, root_yaw, sample_linear,
                         sample_quats, smoothed_heading, yaw_quat)
 
