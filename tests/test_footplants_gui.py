@@ -167,15 +167,14 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         ctx.yield_(2)
         seen["redetect_steps"] = len(store.history()) - n3
         seen["method"] = store.get(name).footplants["method"]
-        # the wheel over a lane zooms the track
-        _, zy0, _, zy1 = pf.lane_geometry()["left_toe"]
-        ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(100), (zy0 + zy1) / 2))
-        ctx.yield_(1)
+        # the zoom slider narrows the frames shown around the clock
         z0 = pf._ui["zoom"]
-        ctx.mouse_wheel_y(2.0)
+        pf._ui["zoom"] = 4.0
         ctx.yield_(2)
-        seen["zoomed"] = pf._ui["zoom"] > z0
+        f0, f1 = pf.lane_geometry()["frames"]
+        seen["zoomed_span"] = f1 - f0 + 1
         pf._ui["zoom"] = z0
+        ctx.yield_(1)
         # 5. a DOF curve window of the left knee: the stance shading draws without error
         shaded0 = pf._ui.get("shaded", 0)
         app.new_curve_window(name, "ltibia")
@@ -200,7 +199,7 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     assert s <= seen["gap"] <= t
     assert seen["delete_steps"] == 1 and seen["added"][0] not in seen["after_delete"]
     assert seen["redetect_steps"] == 1
-    assert seen["zoomed"]
+    assert 70 <= seen["zoomed_span"] <= 90  # 316 frames / 4
     assert seen["restored"] == b
     assert seen["decorator_ok"] and not seen["errors"], seen["errors"]
     assert seen["shaded"] >= 2  # the left stances were shaded in the knee's curve
