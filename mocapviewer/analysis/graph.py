@@ -965,8 +965,8 @@ def _xz(W, p):
 
 
 def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, max_branch: int = 4,
-                progress_weight: float = 1.0, max_expansions: int = 3000, start: tuple | None = None,
-                n_starts: int = 12):
+                progress_weight: float = 0.05, max_expansions: int = 3000, start: tuple | None = None,
+                n_starts: int = 8, min_speed: float = 0.6):
     """A walk whose root follows the ground path ``path_xz_m`` ((M, 2) x, z in metres).
 
     Kovar-style: branch and bound over graph walks of ``horizon_s`` seconds minimising
@@ -977,9 +977,9 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
     term is never negative (v_max is above every root speed of the data), so partial costs
     only grow and bounding is exact; it stops the search from standing still at the start,
     where the first term alone is zero.  The first half of the best walk is kept and the
-    search runs again, until the walk's arc length reaches the end of the path.  The start
-    is the best first plan over ``n_starts`` moving choice points, each placed at the path's
-    start heading along it.  Returns ``(walk, start_transform, frames)`` for ``render_walk``
+    search runs again, until the walk's arc length reaches the end of the path.  The start:
+    every choice point is placed at the path's start heading along it and scored by how well
+    its own next frames follow the path; the best first plan of the ``n_starts`` best wins.  Returns ``(walk, start_transform, frames)`` for ``render_walk``
     (the transform in file units)."""
     if g.n_transitions == 0:
         raise GraphError("the graph has no transitions (raise the threshold or add motions)")
@@ -996,6 +996,8 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
     sp = np.linalg.norm(np.diff(rx, axis=0), axis=1)
     sp[end_of[:-1] - 1] = 0.0  # no step across motions
     vmax_dt = float(sp.max()) * 1.05 + 1e-6
+    moving = sp[sp > 0.2 * np.median(sp[sp > 0])] if np.any(sp > 0) else sp
+    vmin_dt = min_speed * float(np.median(moving)) if len(moving) else 0.0
     alpha_k = blend_weights(k)
     horizon = int(round(horizon_s * g.fps))
     look_n = int(0.5 * g.fps)
@@ -1011,10 +1013,12 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
         W0 = (th, P.p[0, 0] - (c * r0[0] + s * r0[1]), P.p[0, 1] - (-s * r0[0] + c * r0[1]))
         return (s0, W0, m0), _xz(W0, rx[s0:s0 + 1])[0]
 
-    def cost_of(xz, prev, L0):
+    def cost_of(xz, prev, L0, n0):
         d = np.linalg.norm(np.diff(np.vstack([prev[None], xz]), axis=0), axis=1)
         L = L0 + np.cumsum(d)
-        e = np.sum((P.at(L) - xz) ** 2) + progress_weight * np.sum(np.maximum(0.0, vmax_dt - d))
+        # the target runs ahead at least at v_min: standing still or lagging costs
+        s_t = np.maximum(L, vmin_dt * (n0 + np.arange(1, len(xz) + 1)))
+        e = np.sum((P.at(s_t) - xz) ** 2) + progress_weight * np.sum(np.maximum(0.0, vmax_dt - d))
         return float(e), (L[-1] if len(L) else L0), (xz[-1] if len(xz) else prev)
 
     def actions(state):
@@ -1026,8 +1030,6 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
             if c2 >= 0:
                 out.append(("go", -1, _xz(Wm, rx[c_node + 1:c2 + 1]), c2, Wm, mcur))
         opts = tf.get(c_node, np.zeros(0, int))
-        if len(opts) > max_branch - 1:
-            opts = opts[np.argsort(g.cost[opts])[:max_branch - 1]]
         for t in opts:
             t = int(t)
             W2 = compose(Wm, (float(g.theta[t]), float(g.x0[t]) * mpu, float(g.z0[t]) * mpu))
@@ -1040,26 +1042,33 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
             out.append(("tr", t, np.vstack([blend, _xz(W2, rx[v + 1:c2 + 1])]), c2, W2, m2))
         return out
 
-    def plan(state, prev, Lc, budget):
+    def plan(state, prev, Lc, budget, n_done=0):
         best = [math.inf, None]
         exp = [0]
 
-        def dfs(st, prv, L0, e0, left, seq):
+        def dfs(st, prv, L0, e0, left, seq, n0):
             if e0 >= best[0] or exp[0] > budget:
                 return
             exp[0] += 1
-            for kind, t, xz, node, W2, m2 in actions(st):
-                e, L1, p1 = cost_of(xz[:left], prv, L0)
-                e += e0
+            scored = []
+            for act in actions(st):
+                e, L1, p1 = cost_of(act[2][:left], prv, L0, n0)
+                scored.append((e + e0, L1, p1, act))
+            # best first; going on is always kept, of the transitions the max_branch - 1 best
+            scored.sort(key=lambda x: x[0])
+            go = [x for x in scored if x[3][0] == "go"]
+            scored = go + [x for x in scored if x[3][0] != "go"][:max_branch - 1]
+            scored.sort(key=lambda x: x[0])
+            for e, L1, p1, (kind, t, xz, node, W2, m2) in scored:
                 if e >= best[0]:
                     continue
                 step = seq + [(kind, t, node, len(xz), W2, m2, xz)]
                 if len(xz) >= left or L1 >= P.length:
                     best[0], best[1] = e, step
                 else:
-                    dfs((node, W2, m2), p1, L1, e, left - len(xz), step)
+                    dfs((node, W2, m2), p1, L1, e, left - len(xz), step, n0 + len(xz))
 
-        dfs(state, prev, Lc, 0.0, horizon, [])
+        dfs(state, prev, Lc, 0.0, horizon, [], n_done)
         return best
 
     if start is not None:
@@ -1068,12 +1077,24 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
             raise GraphError("the start frame is not in the graph's strongly connected component")
         starts = [s0]
     else:
+        # rank every choice point by how well its own next ``horizon`` frames (no transition),
+        # placed at the path's start, follow the path; plan from the best ``n_starts``
         cps = np.array(sorted(tf), dtype=np.int64)
-        ahead = np.minimum(cps + look_n, end_of[g.split(cps)[0]] - 1)
-        speed = np.linalg.norm(rx[ahead] - rx[cps], axis=1) / np.maximum(ahead - cps, 1)
-        moving = cps[speed >= 0.5 * np.median(speed[speed > 0]) if np.any(speed > 0) else speed >= 0]
-        pool = moving if len(moving) else cps
-        starts = [int(x) for x in pool[np.linspace(0, len(pool) - 1, min(n_starts, len(pool))).astype(int)]]
+        ends = end_of[g.split(cps)[0]] - 1
+        score = np.full(len(cps), np.inf)
+        for n_, c0 in enumerate(cps):  # loop over choice points (not frames)
+            seg = rx[c0:min(int(ends[n_]), c0 + horizon) + 1]
+            if len(seg) < look_n:
+                continue
+            st, pv = placed(int(c0))
+            e, _, _ = cost_of(_xz(st[1], seg[1:]), pv, 0.0, 0)
+            score[n_] = (e + progress_weight * vmax_dt * (horizon - len(seg) + 1)) / horizon
+        order = np.argsort(score)
+        starts = [int(cps[x]) for x in order[:n_starts] if np.isfinite(score[x])]
+        # and as many spread over the moving ones, for variety
+        ok = np.isfinite(score)
+        pool = cps[ok] if ok.any() else cps
+        starts += [int(x) for x in pool[np.linspace(0, len(pool) - 1, min(n_starts, len(pool))).astype(int)]]
     best_start = None
     for s0 in starts:
         st, pv = placed(s0)
@@ -1089,13 +1110,13 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
     nframes = 1
     max_frames = int(P.length / vmax_dt * 6 + 10 * g.fps)
     while Lc < P.length and nframes < max_frames:
-        best = plan(state, prev, Lc, max_expansions)
+        best = plan(state, prev, Lc, max_expansions, nframes - 1)
         if best[1] is None:
             break
         got = 0
         for kind, t, node, nf, W2, m2, xz in best[1]:
             committed.append((kind, t, node, nf))
-            _, Lc, prev = cost_of(xz, prev, Lc)
+            _, Lc, prev = cost_of(xz, prev, Lc, nframes - 1)
             nframes += nf
             got += nf
             state = (node, W2, m2)
