@@ -1,6 +1,6 @@
 """Viewer speed: CPU time per displayed frame and offscreen fps, for 1, 10 and 20 characters of 07_01.
 
-    python benchmarks/bench_viewer.py [--frames 300] [--size 1280x720]
+    python benchmarks/bench_viewer.py [--frames 300] [--size 1280x720] [--app]   (--app: under Xvfb)
 
 Figures:
   prep      CPU time to go from the store to the per-frame instance arrays (pick the frame of
@@ -27,6 +27,7 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--app", action="store_true", help="also measure the real app (needs $DISPLAY, e.g. Xvfb)")
     a = ap.parse_args()
     from mocapviewer.app.render import OffscreenRenderer, parse_size
     from mocapviewer.app.scene import ArrayCache, Camera, characters_from_store, gather_instances, scene_bounds
@@ -79,10 +80,56 @@ def main() -> int:
             off.ctx.finish()
         rate = a.frames / (time.perf_counter() - t0)
         print(f"{n:>5} {pre:>14.1f} {prep:>14.3f} {submit:>16.3f} {rate:>7.1f}")
-    print("target: submit < 2 ms per frame for 20 characters (no Python work per bone per frame)")
+    print("target: the app's own CPU work (prep) < 2 ms per frame for 20 characters; 'submit' adds the\n"
+          "driver (llvmpipe shades vertices on the calling thread, so it is GPU work done by the CPU)")
     img = off.render(cam, chars)
     assert img.std() > 1
+    off.release()
+    if a.app:
+        import threading  # the EGL context above lived on this thread: run the app on a fresh one
+        th = threading.Thread(target=bench_app, args=(max(60, a.frames // 2),))
+        th.start()
+        th.join()
     return 0
+
+
+
+def bench_app(frames: int = 150) -> None:
+    """The real app under $DISPLAY (e.g. Xvfb), playing, for 1, 10, 20 characters."""
+    import os
+    import tempfile
+    os.environ.setdefault("XDG_CONFIG_HOME", tempfile.mkdtemp(prefix="mv_bench_"))
+    from imgui_bundle import imgui
+    from imgui_bundle.immapp import testing
+
+    from mocapviewer.app.viewer import App
+    print(f"\nreal app (1280x800 window, playing, {frames} frames):")
+    print(f"{'chars':>5} {'scene prep ms':>14} {'overlays ms':>12} {'scene+driver ms':>16} {'panels ms':>10} "
+          f"{'fps':>7}")
+    for n in (1, 10, 20):
+        pairs = [(ROOT / "assets" / "07.asf", ROOT / "assets" / "07_01.amc")] * n
+        app = App(pairs, remote=False, open_panels=False)
+        rec = []
+
+        def test(ctx, app=app, rec=rec, n=n):
+            for k, name in enumerate(list(app.store.motions)):
+                app.run(f"offset {name} {1.2 * (k % 5)} {-1.5 * (k // 5)}", echo=False)
+            app.frame_all()
+            app.run("play", echo=False)
+            ctx.yield_(10)
+            t0 = time.perf_counter()
+            for _ in range(frames):
+                ctx.yield_()
+                rec.append((app.prep_ms, app.overlay_ms, app.cpu_ms, app.cpu_ms_gui))
+            rec.append(frames / (time.perf_counter() - t0))
+        testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                    run_speed=testing.TestRunSpeed.normal)
+        fps = rec.pop()
+        arr = np.array(rec)
+        med = np.median(arr, axis=0)
+        print(f"{n:>5} {med[0]:>14.3f} {med[1]:>12.3f} {med[2]:>16.3f} {med[3]:>10.3f} {fps:>7.1f}")
+    print("scene prep: draw list + instance arrays; overlays: root paths and the feature plugins' overlays;\n"
+          "scene+driver: the whole 3D draw incl. llvmpipe; panels: the ImGui panels' Python")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ all joint spheres (impostors: cheap under software GL); no Python work per bone.
 from __future__ import annotations
 
 import math
+import time
 import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -312,6 +313,7 @@ class SceneRenderer:
         self._line_cache: dict = {}  # id(points) -> (points ref, vbo, vao)
         self.show_ground = True
         self.show_shadows = True
+        self.last_gather_ms = 0.0
 
     # ------------------------------------------------------------------ instances
     def _upload(self, name: str, data: np.ndarray) -> int:
@@ -369,7 +371,9 @@ class SceneRenderer:
             tgt = np.asarray(camera.target)
             self.ground_prog["u_center"].value = (float(round(tgt[0])), float(round(tgt[2])))
             self._ground_vao.render()
+        t0 = time.perf_counter()
         bones, joints = gather_instances(chars)
+        self.last_gather_ms = (time.perf_counter() - t0) * 1000
         nb = self._upload("bone", bones)
         nj = self._upload("joint", joints)
         self.mesh_prog["u_view_proj"].write(vp_bytes)

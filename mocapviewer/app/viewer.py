@@ -86,7 +86,10 @@ class App:
         self.load_error: str | None = None
         self._popup_pending = False
         self.frame_time = 0.0
-        self.cpu_ms = 0.0
+        self.cpu_ms = 0.0  # custom_background: the whole scene draw (includes the GL driver)
+        self.prep_ms = 0.0  # the app's own work for the scene: draw list, overlays, instance arrays
+        self.cpu_ms_gui = 0.0  # show_gui: panels, input, clock
+        self.overlay_ms = 0.0
         self._gesture = None  # (button, owner: "tool"/"camera")
         self._tool_owner = None
         self._pending_pairs = list(pairs)
@@ -362,14 +365,19 @@ class App:
                 p = self.world_positions(e)[self.store.frame_of(e.name), 0]
                 self.camera.target = np.array([p[0], self.camera.target[1], p[2]])
         self.mgl.screen.use()
+        t1 = time.perf_counter()
         chars = self.characters()
+        t2 = time.perf_counter()
+        overlays = self.collect_overlays()
+        self.overlay_ms = (time.perf_counter() - t2) * 1000  # includes the feature plugins' overlays
+        self.prep_ms = (t2 - t1) * 1000
         self.overlay_errors = []
         sx, sy = io.display_framebuffer_scale.x, io.display_framebuffer_scale.y
         vx, vy, vw, vh = self.view_rect
         vw, vh = max(1, int(vw * sx)), max(1, int(vh * sy))
         origin = (int(vx * sx), int(h - (vy * sy + vh)))
-        self.renderer.render(self.camera, (vw, vh), chars, self.collect_overlays(), errors=self.overlay_errors,
-                             origin=origin)
+        self.renderer.render(self.camera, (vw, vh), chars, overlays, errors=self.overlay_errors, origin=origin)
+        self.prep_ms += self.renderer.last_gather_ms
         self.frames_drawn += 1
         self.cpu_ms = (time.perf_counter() - t0) * 1000
 
