@@ -74,7 +74,6 @@ class Params:
     speed: float = 0.40            # toe: max speed of a planted point (m/s)
     heel_height: float = 0.015     # heel: max height above its contact level (m)
     heel_speed: float = 0.50       # heel: max speed (m/s)
-    shape: str = "box"             # "box": height < h and speed < v; "ellipse": (h/H)^2 + (v/V)^2 < 1
     relative: float = 0.10         # also planted: low and slower than this * the other foot
     relative_cap: float = 1.3      # ... but never faster than this * the speed threshold
     max_level_offset: float = 0.06  # a point's contact level is at most this above the ground (m)
@@ -90,7 +89,7 @@ class Params:
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
         k = fps / 120.0
         sv = np.sqrt(s)  # speeds scale like sqrt(size) (dynamic similarity: Froude number)
-        return _Scaled(self.height * s, self.speed * sv, self.heel_height * s, self.heel_speed * sv, self.shape,
+        return _Scaled(self.height * s, self.speed * sv, self.heel_height * s, self.heel_speed * sv,
                        self.relative, self.relative_cap,
                        self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
@@ -104,7 +103,6 @@ class _Scaled:
     speed: float
     heel_height: float
     heel_speed: float
-    shape: str
     relative: float
     relative_cap: float
     max_level_offset: float
@@ -384,10 +382,7 @@ def _marks(sig: Signals, factor: float = 1.0) -> dict:
         other = "right" if p.startswith("left") else "left"
         vo = np.minimum(sig.speed[f"{other}_heel"], sig.speed[f"{other}_toe"])
         hh, vv = sig.height[p] / (h * factor), sig.speed[p] / (v * factor)
-        if sp.shape == "box":
-            m = (hh < 1.0) & (vv < 1.0)
-        else:  # an ellipse: the lower the point, the faster it may move (rolling onto the floor)
-            m = (np.maximum(hh, 0.0) ** 2 + vv ** 2) < 1.0
+        m = (hh < 1.0) & (vv < 1.0)
         if sp.relative > 0:
             m |= (hh < 1.0) & (vv < sp.relative_cap) & (sig.speed[p] < sp.relative * vo)
         out[p] = m
