@@ -359,6 +359,10 @@ def test_ensure_footplants_detects_without_undo_step():
     assert eff["left_heel"] == e.footplants["left_heel"]
     e.footplant_overrides["left_toe"] = [[1, 2]]
     assert fp.ensure_footplants(e)["left_toe"] == [[1, 2]]
+    # an edit that changed the length: detected again on the new motion
+    e.motion = e.motion.with_channels(e.motion.channels[:200])
+    fp.ensure_footplants(e)
+    assert e.footplants["frames"] == 200 and all(iv[1] < 200 for p in fp.FOOT_PARTS for iv in e.footplants[p])
 
 
 def test_vectorised_equals_naive_per_frame_reference():
