@@ -1,6 +1,6 @@
 """The foot-plant track: the pure editing rules, and the real panel driven with the ImGui
 Test Engine (drag an edge, add, delete, re-detect: each one console command, undoable), plus
-the 3D markers and the curve shading."""
+the 3D markers."""
 from __future__ import annotations
 
 import pytest
@@ -175,12 +175,6 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         seen["zoomed_span"] = f1 - f0 + 1
         pf._ui["zoom"] = z0
         ctx.yield_(1)
-        # 5. a DOF curve window of the left knee: the stance shading draws without error
-        shaded0 = pf._ui.get("shaded", 0)
-        app.new_curve_window(name, "ltibia")
-        ctx.yield_(4)
-        seen["shaded"] = pf._ui.get("shaded", 0) - shaded0
-        seen["decorator_ok"] = not getattr(pf.shade_stances, "_mv_disabled", False)
         seen["errors"] = [t for t, k in app.console.lines if k == "err"]
         # undo everything back to the start
         for _ in range(len(store.history()) - n0):
@@ -201,5 +195,4 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     assert seen["redetect_steps"] == 1
     assert 70 <= seen["zoomed_span"] <= 90  # 316 frames / 4
     assert seen["restored"] == b
-    assert seen["decorator_ok"] and not seen["errors"], seen["errors"]
-    assert seen["shaded"] >= 2  # the left stances were shaded in the knee's curve
+    assert not seen["errors"], seen["errors"]

@@ -1,6 +1,6 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
-selected motion's plant intervals, a marker under each planted foot in the 3D view, and the
-stances shaded in the DOF curves of the legs.
+selected motion's plant intervals, and a marker under each planted foot in the 3D view.
+(The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
 
 Holds no document data.  Every change is a console command, so it is undoable and shows in
 the console: dragging an interval's edge previews it and, on release, runs
@@ -170,31 +170,6 @@ def plant_markers(app) -> list[dict]:
             out.append({"kind": "points", "points": w.astype(np.float32).reshape(1, 3), "color": (*col, 1.0),
                         "size": 9.0, "depth": False})
     return out
-
-
-# ------------------------------------------------------------------ DOF curves
-@plugins.curve_decorator
-def shade_stances(app, entry, joint: str, dof: str) -> None:
-    """In the curves of a leg's joints, shade that foot's stances (both for the root)."""
-    from ..core.bodyparts import body_part_joints
-    sk = entry.motion.skeleton
-    try:
-        j = sk.index(joint)
-    except Exception:  # noqa: BLE001
-        return
-    st = fpm.stances(entry.effective_footplants())
-    sides = []
-    if j == 0:
-        sides = ["left", "right"]
-    else:
-        if j in body_part_joints(sk, "LEFT_LEG"):
-            sides.append("left")
-        if j in body_part_joints(sk, "RIGHT_LEG"):
-            sides.append("right")
-    for side in sides:
-        col = COLORS[f"{side}_heel"]
-        plugins.shade_spans(st[side], (*col, 0.18), f"{side} stance##fp")
-        _ui["shaded"] = _ui.get("shaded", 0) + len(st[side])
 
 
 # ------------------------------------------------------------------ the panel
