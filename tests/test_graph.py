@@ -82,10 +82,19 @@ def test_blocked_matrix_equals_one_block_and_is_symmetric(motions):
     full = mg.distance_matrix(f, block=100000)
     blocked = mg.distance_matrix(f, block=97)
     assert full.dtype == np.float32 and full.shape == (f.n, f.n)
-    assert np.abs(full - blocked).max() < 1e-5
+    assert np.abs(full - blocked).max() < 5e-4  # float32 sums in another order
     assert np.abs(full - full.T).max() < 1e-5
     assert np.abs(np.diag(full)).max() < 2e-3
     assert full.max() > 0.1  # different poses are far apart
+
+
+def test_distance_matrix_into_a_memmap(motions, tmp_path):
+    f = _feat([motions[0].global_positions(metres=True)], skel=motions[0].skeleton)
+    mm = np.lib.format.open_memmap(tmp_path / "d.npy", mode="w+", dtype=np.float32, shape=(f.n, f.n))
+    mg.distance_matrix(f, block=64, out=mm)
+    mm.flush()
+    back = np.load(tmp_path / "d.npy", mmap_mode="r")
+    assert np.abs(np.asarray(back) - mg.distance_matrix(f)).max() < 5e-4  # float32: ~0.1 mm near 0
 
 
 def test_candidates_are_the_local_minima_below_threshold(motions):
@@ -270,6 +279,10 @@ def test_errors(motions):
         mg.build_graph([], threshold=0.1)
     with pytest.raises(mg.GraphError):
         mg.build_graph(motions, threshold=-1)
+    from conftest import DATA
+    other = load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
+    with pytest.raises(mg.GraphError, match="channels differ"):
+        mg.build_graph([motions[0], other], threshold=0.1)
     g = mg.build_graph(motions[:1], threshold=1e-4)
     assert g.n_transitions == 0
     with pytest.raises(mg.GraphError):
