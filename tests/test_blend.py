@@ -382,3 +382,33 @@ def test_curved_target_path_is_kept(styles, part, ratio):
     norms = np.linalg.norm(v_in, axis=1) * np.linalg.norm(v_out, axis=1)
     cosang = np.sum(v_in * v_out, axis=1)[moving] / norms[moving]
     assert cosang.min() > np.cos(np.radians(0.01))
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 599), min_size=1, max_size=20, unique=True), st.integers(0, 2 ** 20),
+       st.integers(50, 600))
+def test_step_phase_properties(frames, seed, n):
+    """Any strike list: every frame gets a phase in [0, 1), steps alternate feet, the given
+    strikes inside the motion are kept, and a step never starts between a strike and its frame."""
+    rng = np.random.default_rng(seed)
+    frames = sorted(frames)
+    sides = rng.integers(0, 2, len(frames))
+    strikes = {"left": [f for f, s in zip(frames, sides) if s == 0], "right": [f for f, s in zip(frames, sides) if s]}
+    inside = [f for f in frames if f < n]
+    if not inside:
+        with pytest.raises(B.BlendError):
+            B.step_phase(strikes, n)
+        return
+    ph = B.step_phase(strikes, n)
+    assert np.all((ph.u >= 0) & (ph.u < 1)) and len(ph.u) == n
+    assert np.all(np.diff(ph.strikes) > 0)
+    assert np.all(ph.sides[1:] != ph.sides[:-1])
+    real = ph.strikes[ph.real]
+    assert sorted(real.astype(int).tolist()) == inside
+    for f in inside:
+        side = 0 if f in strikes["left"] else 1
+        assert ph.side[f] == side and ph.u[f] == 0.0
