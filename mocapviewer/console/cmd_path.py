@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..editing import path as pathm
-from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup
+from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
 from .registry import CommandError, Reply, command, to_float, to_int
 
 KEY = "path"
@@ -57,7 +57,14 @@ def _summarise_slides(before: dict, after: dict | None) -> dict:
 
 def _apply(ctx, entry, st: dict) -> dict:
     """Rebuild the motion from the base and the current curve (+ clean-up); store it."""
+    auto = ctx.store.settings.get("auto_footskate", True)
     base = st["base"]
+    if auto:
+        # one-frame capture glitches near the plants are repaired once per base (the clean-up
+        # would otherwise turn them into knee pops); cached in the state
+        if st.get("base_fixed") is None:
+            st["base_fixed"] = repair_glitches(base, st["plants"])[0]
+        base = st["base_fixed"]
     try:
         ed = pathm.edit_path(base, st["curve0"], st["curve"], st["mode"])
     except pathm.PathError as exc:
@@ -66,10 +73,10 @@ def _apply(ctx, entry, st: dict) -> dict:
     info = {"length0_m": round(ed.info["length0_m"], 4), "length1_m": round(ed.info["length1_m"], 4),
             "frames": motion.n_frames, "mode": st["mode"]}
     st["frame_map"] = ed.source_u if st["mode"] == "speed" else None
-    if ctx.store.settings.get("auto_footskate", True):
+    if auto:
         plants = ed.map_footplants(st["plants"])
         try:
-            res = footskate_cleanup(motion, plants)
+            res = footskate_cleanup(motion, plants, repair=False)
         except FootskateError as exc:
             info["footskate"] = f"skipped: {exc}"
         else:
@@ -87,7 +94,7 @@ def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration")
     except pathm.PathError as exc:
         raise CommandError(str(exc)) from None
     st = {"base": entry.motion, "curve0": curve, "curve": curve, "mode": mode, "per_second": per_second,
-          "plants": _plants(entry), "report": None, "frame_map": None}
+          "plants": _plants(entry), "report": None, "frame_map": None, "base_fixed": None}
     entry.state[KEY] = st
     return st
 

@@ -49,10 +49,10 @@ PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
 DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
-DEFAULT_MARGIN = 0.975  # the leg may be extended at most this share of the straight leg
+DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ITERATIONS = 12
 OUTER = 3
-REACH_SLACK = 1e-5  # reach violations under this share of the leg are ignored
+REACH_SLACK = 3e-3  # reach violations under this share of the leg are ignored
 PLACE_MARGIN = 2e-3  # ... and corrections go this share inside the reach
 
 
@@ -266,6 +266,21 @@ def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
     return m
 
 
+def repair_glitches(motion, plants: dict, blend: float = DEFAULT_BLEND_S):
+    """Repair the one-frame capture glitches (:func:`spike_frames`) in and near the plants,
+    repeatedly (repairing a cluster can leave a new one-frame jump).  Returns (motion, the
+    (F, J) mask of repaired joints).  A pinned foot would turn such a glitch into a knee pop."""
+    spikes = np.zeros((motion.n_frames, motion.skeleton.n_joints), dtype=bool)
+    near = _near_plants(plants, motion.n_frames, max(1, int(round(blend * motion.fps))))
+    for _ in range(4):
+        sj = spike_frames(motion, joints=True) & near[:, None]
+        if not sj.any():
+            break
+        motion = repair_spikes(motion, sj)
+        spikes |= sj
+    return motion, spikes
+
+
 def repair_spikes(motion, mask) -> object:
     """The motion with each glitching joint of ``mask`` ((F, J) bool, from
     ``spike_frames(..., joints=True)``) replaced at that frame by the midpoint of its two
@@ -320,15 +335,10 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     motion (same skeleton, same frames) and a report."""
     if not 0.0 <= max_stretch <= 0.2:
         raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
-    spikes = np.zeros((motion.n_frames, motion.skeleton.n_joints), dtype=bool)
     if repair:
-        near = _near_plants(plants, motion.n_frames, max(1, int(round(blend * motion.fps))))
-        for _ in range(4):  # repairing a cluster can leave a new one-frame jump: repeat
-            sj = spike_frames(motion, joints=True) & near[:, None]
-            if not sj.any():
-                break
-            motion = repair_spikes(motion, sj)
-            spikes |= sj
+        motion, spikes = repair_glitches(motion, plants, blend)
+    else:
+        spikes = np.zeros((0, 0), dtype=bool)
     skel = motion.skeleton
     F = motion.n_frames
     try:

@@ -156,6 +156,9 @@ def leg_chains(motion) -> list[LegChain]:
     are rigid there; checked)."""
     from ..analysis.footplants import foot_points, leg_joints
     skel = motion.skeleton
+    cached = getattr(skel, "_leg_chains", None)
+    if cached is not None:
+        return cached
     try:
         legs = leg_joints(skel)
     except Exception as exc:  # noqa: BLE001
@@ -207,6 +210,7 @@ def leg_chains(motion) -> list[LegChain]:
             order, cols, fkind = "", (), "fixed"
         out.append(LegChain(side, hip, femur, tib, foot, toes, offs[0], offs[1], kind, axis, col, flex,
                             fkind, cols, order))
+    skel._leg_chains = out  # the skeleton is immutable: the chains never change
     return out
 
 
