@@ -134,10 +134,24 @@ def test_preview_matches_the_applied_result(walk, styles, part):
 ACCEPT = [(s, p, r) for s in ("drunk", "old") for p in ("ALL", "LOWER") for r in (0.5, 1.0)]
 
 
+@pytest.fixture(scope="module")
+def detected(walk, styles):
+    """The same inputs with every stance from the foot-plant detection instead of given frames."""
+    from mocapviewer.analysis.footplants import detect_footplants, stances
+    det = lambda m: A.strikes_from_stances(stances(detect_footplants(m)))  # noqa: E731
+    return {"walk": det(walk), **{k: (src, A.average_motion(src, det(src), name=k)) for k, (src, _) in styles.items()}}
+
+
+@pytest.mark.parametrize("stances", ["given", "detected"])
 @pytest.mark.parametrize("style,part,ratio", ACCEPT)
-def test_acceptance_on_07_01(walk, styles, style, part, ratio):
-    src, avg = styles[style]
-    out = B.blend(walk, avg, part, ratio, S7, cleanup=False).motion
+def test_acceptance_on_07_01(walk, styles, detected, style, part, ratio, stances):
+    if stances == "given":
+        src, avg = styles[style]
+        strikes = S7
+    else:
+        src, avg = detected[style]
+        strikes = detected["walk"]
+    out = B.blend(walk, avg, part, ratio, strikes, cleanup=False).motion
     # tilt within the range of the two inputs
     t_in = np.concatenate([root_tilt(walk), root_tilt(src)])
     t_out = root_tilt(out)
