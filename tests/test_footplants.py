@@ -390,3 +390,27 @@ def test_detection_is_invariant_to_heading_and_position():
     rot = fp.detect_threshold(m, sig=fp.signals(m, points=moved))
     for p in fp.FOOT_PARTS:
         assert fp.mask_to_intervals(rot[p]) == fp.mask_to_intervals(base[p])
+
+
+def test_window_cleanup_properties():
+    """For any mask: the clean-up only fills interior gaps (never moves an interval's outer
+    bounds: each output interval starts and ends on an input-marked frame), and it keeps no
+    run shorter than min_length."""
+    from hypothesis import given, settings, strategies as st
+
+    sp = fp.DEFAULT_PARAMS.scaled(1.70, 120.0)
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.lists(st.booleans(), min_size=1, max_size=300))
+    def check(bits):
+        m = np.array(bits, bool)
+        out = fp.window_cleanup(m, sp)
+        for s, e in fp.mask_to_intervals(out):
+            assert m[s] and m[e]
+            assert e - s + 1 >= sp.min_length
+        added = out & ~m
+        if added.any():
+            idx = np.flatnonzero(added)
+            assert idx.min() > np.flatnonzero(m).min() and idx.max() < np.flatnonzero(m).max()
+
+    check()
