@@ -179,6 +179,17 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
         ctx.mouse_double_click(0)
         ctx.yield_(2)
         seen["picked2"] = store.selected
+        # ctrl + drag a character along the ground: one undoable offset command on release
+        x, y = bone_screen_point(app, "07_02.amc")
+        ctx.mouse_move_to_pos((x, y))
+        ctx.key_down(imgui.Key.left_ctrl)
+        ctx.mouse_drag_with_delta((80, 0))
+        ctx.key_up(imgui.Key.left_ctrl)
+        ctx.yield_(2)
+        seen["moved"] = list(store.motions["07_02.amc"].display["offset"])
+        seen["yaw_after_move"] = app.camera.yaw
+        type_command(ctx, "undo")
+        seen["moved_undone"] = list(store.motions["07_02.amc"].display["offset"])
         # orbit with a left drag over empty ground: the camera turns, nothing is selected
         yaw0, pitch0 = app.camera.yaw, app.camera.pitch
         vx, vy, vw, vh = app.view_rect
@@ -229,6 +240,10 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
     run_app(app, test)
     assert seen["picked"] == "07_02.amc"
     assert seen["picked2"] == "07_01.amc"
+    mx, my_, mz = seen["moved"]
+    assert mx > 1.2 + 0.1 and abs(mz) < 0.15 and my_ == 0.0  # front view: screen right = +x
+    assert seen["yaw_after_move"] == 0.0  # the camera did not orbit
+    assert seen["moved_undone"] == [1.2, 0.0, 0.0]
     yaw0, yaw1, p0, p1 = seen["orbit"]
     assert abs(((yaw1 - yaw0 + 180) % 360) - 180) > 10 and p1 != p0
     assert seen["zoom"][1] < seen["zoom"][0]

@@ -459,13 +459,16 @@ def entry_offset(entry) -> np.ndarray:
 
 
 def characters_from_store(store, cache: ArrayCache, time: float | None = None,
-                          highlight_selected: bool = True) -> list[CharacterDraw]:
+                          highlight_selected: bool = True, offsets: dict | None = None) -> list[CharacterDraw]:
+    """One CharacterDraw per visible motion; ``offsets`` {name: (3,)} overrides (drag preview)."""
     out = []
     for name, e in store.motions.items():
         if not e.display.get("visible", True):
             continue
         a = cache.get(e.motion)
-        out.append(CharacterDraw(a, store.frame_of(name, time), entry_offset(e),
+        off = entry_offset(e) if not offsets or name not in offsets else \
+            np.asarray(offsets[name], dtype=np.float32).reshape(3)
+        out.append(CharacterDraw(a, store.frame_of(name, time), off,
                                  tuple(e.display.get("color", (0.8, 0.8, 0.8))),
                                  1.0 if (highlight_selected and name == store.selected) else 0.0))
     return out

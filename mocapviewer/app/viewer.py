@@ -90,7 +90,9 @@ class App:
         self.prep_ms = 0.0  # the app's own work for the scene: draw list, overlays, instance arrays
         self.cpu_ms_gui = 0.0  # show_gui: panels, input, clock
         self.overlay_ms = 0.0
-        self._gesture = None  # (button, owner: "tool"/"camera")
+        self._gesture = None  # (button, tool fn | "move" | None)
+        self._move = None  # ctrl-drag of a character on the ground: {name, start ground point, start offset}
+        self.offset_preview: dict = {}  # name -> offset shown while dragging (committed on release)
         self._tool_owner = None
         self._pending_pairs = list(pairs)
         self._dialog = None
@@ -152,6 +154,8 @@ class App:
         return float(entry.motion.skeleton.metres_per_unit or 1.0)
 
     def world_offset(self, entry) -> np.ndarray:
+        if entry.name in self.offset_preview:
+            return np.asarray(self.offset_preview[entry.name], dtype=np.float64).reshape(3)
         return np.asarray(entry.display.get("offset", (0, 0, 0)), dtype=np.float64).reshape(3)
 
     def world_positions(self, entry) -> np.ndarray:
@@ -214,7 +218,7 @@ class App:
 
     # ------------------------------------------------------------------ camera helpers
     def characters(self) -> list[CharacterDraw]:
-        return characters_from_store(self.store, self.cache)
+        return characters_from_store(self.store, self.cache, offsets=self.offset_preview)
 
     def frame_all(self) -> None:
         chars = self.characters()
@@ -538,7 +542,15 @@ class App:
                 self.pick_at(io.mouse_pos.x, io.mouse_pos.y)
             for b in (0, 1, 2):
                 if imgui.is_mouse_clicked(b):
-                    tool = self._dispatch_tools(self.scene_event("press", b, io))
+                    ev = self.scene_event("press", b, io)
+                    tool = self._dispatch_tools(ev)
+                    if tool is None and b == 0 and io.key_ctrl and ev.ground_point is not None:
+                        name = self.pick_at(io.mouse_pos.x, io.mouse_pos.y, select=False)
+                        if name is not None:
+                            e = self.store.motions[name]
+                            self._move = {"name": name, "g0": np.array(ev.ground_point),
+                                          "off0": self.world_offset(e).copy()}
+                            tool = "move"
                     self._gesture = (b, tool)
                     break
             if io.mouse_wheel and self._gesture is None:
@@ -548,18 +560,44 @@ class App:
             dx, dy = io.mouse_delta.x, io.mouse_delta.y
             if imgui.is_mouse_down(b):
                 if dx or dy:
-                    if tool is not None:
+                    if tool == "move":
+                        self._drag_character(io)
+                    elif tool is not None:
                         self._dispatch_tools(self.scene_event("drag", b, io, (dx, dy)), only=tool)
                     elif b == 2 or (b == 0 and io.key_shift) or b == 1:
                         self.camera.pan(dx, dy, self.view_rect[3])
                     else:
                         self.camera.orbit(dx, dy)
             else:
-                if tool is not None:
+                if tool == "move":
+                    self._drop_character()
+                elif tool is not None:
                     self._dispatch_tools(self.scene_event("release", b, io), only=tool)
                 self._gesture = None
 
-    def pick_at(self, x: float, y: float) -> str | None:
+    def _drag_character(self, io) -> None:
+        mv = self._move
+        if mv is None or mv["name"] not in self.store.motions:
+            return
+        g = ground_point(*self.view_ray(io.mouse_pos.x, io.mouse_pos.y))
+        if g is None:
+            return
+        d = np.array(g) - mv["g0"]
+        off = mv["off0"].copy()
+        off[0] += d[0]
+        off[2] += d[1]
+        self.offset_preview[mv["name"]] = off
+
+    def _drop_character(self) -> None:
+        """Commit a ctrl-drag as one undoable ``offset`` command."""
+        mv, self._move = self._move, None
+        if mv is None:
+            return
+        off = self.offset_preview.pop(mv["name"], None)
+        if off is not None and mv["name"] in self.store.motions and np.abs(off - mv["off0"]).max() > 1e-6:
+            self.run(f"offset {quote(mv['name'])} {off[0]:.4f} {off[2]:.4f}")
+
+    def pick_at(self, x: float, y: float, select: bool = True) -> str | None:
         o, d = self.view_ray(x, y)
         chars, names = [], []
         for name, e in self.store.motions.items():
@@ -568,7 +606,7 @@ class App:
                                            self.world_offset(e).astype(np.float32), (1, 1, 1)))
                 names.append(name)
         hit = pick(chars, names, o, d, tol=max(0.06, self.camera.distance * 0.012))
-        if hit and hit != self.store.selected:
+        if select and hit and hit != self.store.selected:
             self.run(f"select {quote(hit)}")
         return hit
 
