@@ -124,25 +124,26 @@ def main():
     print(f"   fitted exponent: {k:.2f}")
     if not a.no_dask:
         from mocapviewer import batch
-        ng = f.n
-        rngs = mg.block_ranges(ng, mg.DEFAULT_BLOCK)
-        jobs = [(r0, r1, c0, c1) for bi, (r0, r1) in enumerate(rngs) for (c0, c1) in rngs[bi:]]
-        t0 = time.perf_counter()
-        for j in jobs:
-            mg.block_summary(f, *j, mg.DEFAULT_THRESHOLD)
-        t_one = time.perf_counter() - t0
+        print("4. blocked tasks (distances + candidates + per-pair minima): one process vs Dask")
         t0 = time.perf_counter()
         with batch.Engine(None, 2) as eng:
             t_up = time.perf_counter() - t0
-            t1 = time.perf_counter()
-            fut = eng.scatter(f)
-            futs = [eng.submit(batch.summary_task, fut, *j, mg.DEFAULT_THRESHOLD) for j in jobs]
-            for x in eng.as_completed(futs):
-                x.result()
-            t_dask = time.perf_counter() - t1
-        print(f"4. {len(jobs)} blocked tasks (distances + candidates + minima), {ng} frames: one process "
-              f"{t_one:.2f} s; Dask local cluster, 2 worker processes x 1 thread: {t_dask:.2f} s "
-              f"(+{t_up:.1f} s cluster start-up)")
+            print(f"   local cluster: 2 worker processes x 1 thread, start-up {t_up:.1f} s")
+            for n in ([2000] if a.quick else [4000, 10000] + [x for x in (16000,) if x <= f_all.n]):
+                ff = f_all.take(np.arange(n))
+                rngs = mg.block_ranges(ff.n, mg.DEFAULT_BLOCK)
+                jobs = [(r0, r1, c0, c1) for bi, (r0, r1) in enumerate(rngs) for (c0, c1) in rngs[bi:]]
+                t0 = time.perf_counter()
+                for j in jobs:
+                    mg.block_summary(ff, *j, mg.DEFAULT_THRESHOLD)
+                t_one = time.perf_counter() - t0
+                t1 = time.perf_counter()
+                fut = eng.scatter(ff)
+                futs = [eng.submit(batch.summary_task, fut, *j, mg.DEFAULT_THRESHOLD) for j in jobs]
+                for x in eng.as_completed(futs):
+                    x.result()
+                t_dask = time.perf_counter() - t1
+                print(f"   {n:6d} frames, {len(jobs):3d} blocks: one process {t_one:6.2f} s, Dask {t_dask:6.2f} s")
     if a.database and SHARED.is_dir():
         from mocapviewer import batch
         t0 = time.perf_counter()

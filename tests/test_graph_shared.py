@@ -86,3 +86,7 @@ def test_big_console_walk():
     assert res["frames"] == 3600 and res["transitions_between_motions"] >= 3
     e = ctx.store.get("walk30")
     assert e.footplants and e.footplants["method"] == "graph"
+    if res["footskate_cleanup"]:  # the clean-up ran inside graph_walk: planted feet hold
+        from mocapviewer.editing.footskate import foot_slides
+        sl = foot_slides(e.motion, e.footplants)
+        assert max(max(v) for v in sl.values() if v) <= 0.002
