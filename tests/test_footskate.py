@@ -239,3 +239,12 @@ def test_bad_input():
         footskate_cleanup(m, fp, max_stretch=0.5)
     r = footskate_cleanup(m, {})  # no plants: nothing to do
     assert np.array_equal(r.motion.channels, m.channels)
+
+
+def test_compiled_and_numpy_solvers_agree():
+    asf, m, fp = setup("16_11")
+    e, r, new = edited("16_11", 1.0)
+    if not ik.HAVE_JIT:
+        pytest.skip("numba is not available: only the numpy solver runs")
+    slow = footskate_cleanup(e.motion, fp, jit=False)
+    assert np.abs(slow.motion.channels - r.motion.channels).max() < 1e-8

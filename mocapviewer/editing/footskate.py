@@ -43,7 +43,7 @@ from scipy import ndimage
 
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
-from .ik import IKError, cross, leg_chains, reach, solve_foot, solve_leg, swing, unit
+from .ik import HAVE_JIT, IKError, LegSolution, cross, fixed_point_kernel, leg_chains, reach, solve_foot, solve_leg, swing, unit
 
 PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
@@ -256,6 +256,24 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     return jb
 
 
+def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, Th, Tt, ms, tol):
+    """The fixed-point loop of the clean-up through the compiled kernel (hinge knee, 2-dof foot)."""
+    n = len(Hn)
+    L = np.empty((n, 3, 3)); knee = np.empty(n); fo = np.empty((n, 2)); st = np.empty(n)
+    err = np.empty(n); Aout = np.empty((n, 3)); its = np.zeros(n, dtype=np.int64)
+    jf, jt = skel.joints[c.femur], skel.joints[c.tibia]
+    f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
+    fixed_point_kernel(f64(hipR), f64(Hn), f64(Gfe), f64(knee_in), f64(foot_in), f64(A), f64(v),
+                       np.ascontiguousarray(mh), np.ascontiguousarray(mt), f64(np.nan_to_num(Th)),
+                       f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length), f64(jf.direction),
+                       f64(jt.direction), f64(skel.C[c.tibia]), f64(skel.Cinv[c.tibia]), "xyz".index(c.knee_axis),
+                       float(c.flex_sign), f64(skel.C[c.foot]), f64(skel.Cinv[c.foot]),
+                       "xyz".index(c.foot_order[0]), "xyz".index(c.foot_order[1]), f64(c.heel_offset),
+                       f64(c.toe_offset), float(ms), float(tol), ITERATIONS, L, knee, fo, st, err, Aout, its)
+    sol = LegSolution(L, None, knee, None, None, st)
+    return sol, fo, err, Aout, int(its.max()) if n else 0
+
+
 def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
     """Frames inside any plant or within ``width`` frames of one."""
     m = np.zeros(n, dtype=bool)
@@ -329,7 +347,7 @@ def foot_slides(motion, plants: dict) -> dict:
 # --------------------------------------------------------------------------- the clean-up
 def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
                       blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
-                      margin: float = DEFAULT_MARGIN, repair: bool = True,
+                      margin: float = DEFAULT_MARGIN, repair: bool = True, jit: bool = True,
                       debug: dict | None = None) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
     motion (same skeleton, same frames) and a report."""
@@ -476,39 +494,44 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
             info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
             ms = max_stretch if has_l[c.side] else 0.0
-            # fixed-point steps on the frames that still miss their targets only
-            act = np.arange(idx.size)
-            sol = None
-            errs = np.zeros(idx.size)
-            for it in range(ITERATIONS):
-                sl = solve_leg(skel, c, hipR[act], Hn[act], L_f_e[act], knee_in[act], A[act], ms)
-                fa, Ga = solve_foot(skel, c, sl.G_tibia, L_foot_e[act], foot_in[act], v[act])
-                if sol is None:
-                    sol, fo = sl, fa
-                else:
-                    for name in ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch"):
-                        getattr(sol, name)[act] = getattr(sl, name)
-                    fo[act] = fa
-                heel = sl.ankle + Ga @ c.heel_offset
-                toe = sl.ankle + Ga @ c.toe_offset
-                mha, mta, ba = mh[act], mt[act], both[act]
-                eh = np.where(mha[:, None], Th[act] - heel, 0.0)
-                et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
-                eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
-                e2 = np.sqrt(np.sum(eh * eh + et * et + eb * eb, axis=1))
-                errs[act] = e2
-                if debug is not None:
-                    debug.setdefault("iter", []).append((c.side, outer, it, int(act.size), float(e2.max())))
-                info["iterations"] = it + 1
-                keep = e2 > tol
-                if not keep.any():
-                    break
-                act, eh, et, ba = act[keep], eh[keep], et[keep], ba[keep]
-                A[act] = A[act] + eh + et
-                if ba.any():
-                    k = act[ba]
-                    A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
-                    v[k] = unit(Tt[k] - A[k])
+            if HAVE_JIT and c.knee_kind == "hinge" and c.foot_kind == "two" and jit:
+                sol, fo, errs, A, iters = _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v,
+                                                           mh, mt, Th, Tt, ms, tol)
+                info["iterations"] = iters
+            else:
+                # fixed-point steps on the frames that still miss their targets only
+                act = np.arange(idx.size)
+                sol = None
+                errs = np.zeros(idx.size)
+                for it in range(ITERATIONS):
+                    sl = solve_leg(skel, c, hipR[act], Hn[act], L_f_e[act], knee_in[act], A[act], ms)
+                    fa, Ga = solve_foot(skel, c, sl.G_tibia, L_foot_e[act], foot_in[act], v[act])
+                    if sol is None:
+                        sol, fo = sl, fa
+                    else:
+                        for name in ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch"):
+                            getattr(sol, name)[act] = getattr(sl, name)
+                        fo[act] = fa
+                    heel = sl.ankle + Ga @ c.heel_offset
+                    toe = sl.ankle + Ga @ c.toe_offset
+                    mha, mta, ba = mh[act], mt[act], both[act]
+                    eh = np.where(mha[:, None], Th[act] - heel, 0.0)
+                    et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
+                    eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
+                    e2 = np.sqrt(np.sum(eh * eh + et * et + eb * eb, axis=1))
+                    errs[act] = e2
+                    if debug is not None:
+                        debug.setdefault("iter", []).append((c.side, outer, it, int(act.size), float(e2.max())))
+                    info["iterations"] = it + 1
+                    keep = e2 > tol
+                    if not keep.any():
+                        break
+                    act, eh, et, ba = act[keep], eh[keep], et[keep], ba[keep]
+                    A[act] = A[act] + eh + et
+                    if ba.any():
+                        k = act[ba]
+                        A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
+                        v[k] = unit(Tt[k] - A[k])
             err = float(errs.max())
             info["max_error_m"] = err * skel.metres_per_unit
             info["stretch_used_max"] = float(sol.stretch.max())

@@ -322,3 +322,251 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
     G_new = np.matmul(swing(cur, v), G_in)
     L = np.matmul(np.transpose(G_tibia, (0, 2, 1)), G_new)
     return L, G_new
+
+
+# --------------------------------------------------------------------------- compiled solver
+# The clean-up's fixed-point loop (leg IK, foot pointing, ankle-target correction) for the
+# common leg (1-dof hinge knee, 2-dof foot such as CMU's), compiled with numba when it is
+# available: per frame a few dozen 3x3 products with no temporaries.  Same maths as
+# solve_leg / solve_foot / point_two_axis above, which remain the reference (and the path
+# for other legs); the tests check that both agree.
+try:  # pragma: no cover - exercised implicitly
+    import numba as _nb
+    HAVE_JIT = True
+except Exception:  # noqa: BLE001
+    _nb = None
+    HAVE_JIT = False
+
+
+def _njit(fn):
+    return _nb.njit(cache=True, nogil=True, fastmath=False)(fn) if _nb is not None else fn
+
+
+@_njit
+def _rot_axis(k, ang, out):
+    c, s = np.cos(ang), np.sin(ang)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    if k == 0:
+        out[0, 0] = 1.0
+        out[1, 1] = c; out[1, 2] = -s
+        out[2, 1] = s; out[2, 2] = c
+    elif k == 1:
+        out[1, 1] = 1.0
+        out[0, 0] = c; out[0, 2] = s
+        out[2, 0] = -s; out[2, 2] = c
+    else:
+        out[2, 2] = 1.0
+        out[0, 0] = c; out[0, 1] = -s
+        out[1, 0] = s; out[1, 1] = c
+
+
+@_njit
+def _mm(A, B, out):
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@_njit
+def _mtm(A, B, out):  # A^T B
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[0, i] * B[0, j] + A[1, i] * B[1, j] + A[2, i] * B[2, j]
+
+
+@_njit
+def _mv(A, x, out):
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@_njit
+def _mtv(A, x, out):
+    for i in range(3):
+        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+
+
+@_njit
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@_njit
+def _swing(a, b, out):
+    na = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    nb = np.sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+    ax, ay, az = a[0] / max(na, 1e-300), a[1] / max(na, 1e-300), a[2] / max(na, 1e-300)
+    bx, by, bz = b[0] / max(nb, 1e-300), b[1] / max(nb, 1e-300), b[2] / max(nb, 1e-300)
+    vx, vy, vz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    c = ax * bx + ay * by + az * bz
+    f = 1.0 / max(1.0 + c, 1e-12)
+    # R = I + K + K^2 f,  K = [v]x,  K^2 = v v^T - |v|^2 I
+    vv = vx * vx + vy * vy + vz * vz
+    out[0, 0] = 1.0 + (vx * vx - vv) * f
+    out[0, 1] = -vz + vx * vy * f
+    out[0, 2] = vy + vx * vz * f
+    out[1, 0] = vz + vy * vx * f
+    out[1, 1] = 1.0 + (vy * vy - vv) * f
+    out[1, 2] = -vx + vy * vz * f
+    out[2, 0] = -vy + vz * vx * f
+    out[2, 1] = vx + vz * vy * f
+    out[2, 2] = 1.0 + (vz * vz - vv) * f
+
+
+@_njit
+def _point2(p, q, d, v, ref0, ref1, tmp, w, out):
+    """Scalar point_two_axis: angles (a about p first, c about q) in radians -> out[0:2]."""
+    # e_q x v, p-component
+    if q == 0:
+        exv = (0.0, -v[2], v[1])
+    elif q == 1:
+        exv = (v[2], 0.0, -v[0])
+    else:
+        exv = (-v[1], v[0], 0.0)
+    A = v[p]
+    B = -exv[p]
+    r = np.sqrt(A * A + B * B)
+    base = np.arctan2(B, A)
+    x = d[p] / max(r, 1e-12)
+    x = min(1.0, max(-1.0, x))
+    dev = np.arccos(x)
+    best = 1e300
+    for k in range(2):
+        sgn = 1.0 if k == 0 else -1.0
+        c = base + sgn * dev
+        _rot_axis(q, -c, tmp)
+        _mv(tmp, v, w)
+        # signed angle about e_p from d_perp to w_perp
+        dp0, dp1, dp2 = d[0], d[1], d[2]
+        wp0, wp1, wp2 = w[0], w[1], w[2]
+        if p == 0:
+            dp0 = 0.0; wp0 = 0.0
+        elif p == 1:
+            dp1 = 0.0; wp1 = 0.0
+        else:
+            dp2 = 0.0; wp2 = 0.0
+        cx, cy, cz = dp1 * wp2 - dp2 * wp1, dp2 * wp0 - dp0 * wp2, dp0 * wp1 - dp1 * wp0
+        cp = cx if p == 0 else (cy if p == 1 else cz)
+        a = np.arctan2(cp, dp0 * wp0 + dp1 * wp1 + dp2 * wp2)
+        e = _wrap(a - ref0) ** 2 + _wrap(c - ref1) ** 2
+        if e < best:  # first branch wins ties, as in point_two_axis
+            best = e
+            out[0] = ref0 + _wrap(a - ref0)
+            out[1] = ref1 + _wrap(c - ref1)
+
+
+@_njit
+def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, Th, Tt,
+                       l1, l2, df, dt, Ct, Cti, kax, flex, Cf, Cfi, p, q, o_h, o_t,
+                       ms, tol, iterations,
+                       L_out, knee_out, foot_out, stretch_out, err_out, A_out, it_out):
+    n = H.shape[0]
+    a = np.empty(3)
+    for i in range(3):
+        a[i] = Ct[i, kax]
+    ad = a[0] * df[0] + a[1] * df[1] + a[2] * df[2]
+    ae = a[0] * dt[0] + a[1] * dt[1] + a[2] * dt[2]
+    alpha = dt[0] * df[0] + dt[1] * df[1] + dt[2] * df[2] - ad * ae
+    cx, cy, cz = a[1] * dt[2] - a[2] * dt[1], a[2] * dt[0] - a[0] * dt[2], a[0] * dt[1] - a[1] * dt[0]
+    beta = cx * df[0] + cy * df[1] + cz * df[2]
+    gamma = ad * ae
+    rho = max(np.sqrt(alpha * alpha + beta * beta), 1e-12)
+    phi = np.arctan2(beta, alpha)
+    K = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * gamma
+    Dmax = np.sqrt(max(K + 2.0 * l1 * l2 * rho, 0.0))
+    tl = np.sqrt(o_t[0] ** 2 + o_t[1] ** 2 + o_t[2] ** 2)
+    nt = o_t / max(tl, 1e-300)
+    dloc = np.empty(3)
+    _mv(Cfi, nt, dloc)
+    R = np.empty((3, 3)); Lt = np.empty((3, 3)); T1 = np.empty((3, 3)); Q = np.empty((3, 3))
+    Gf = np.empty((3, 3)); Gt = np.empty((3, 3)); Gfo = np.empty((3, 3)); M = np.empty((3, 3))
+    x3 = np.empty(3); y3 = np.empty(3); w = np.empty(3); u = np.empty(3); vl = np.empty(3)
+    ank = np.empty(3); heel = np.empty(3); toe = np.empty(3); vv = np.empty(3); AA = np.empty(3)
+    ang = np.empty(2)
+    for f in range(n):
+        th_e = np.radians(knee_in_deg[f])
+        b_e = _wrap(th_e - phi)
+        D_e = np.sqrt(max(K + 2.0 * l1 * l2 * rho * np.cos(b_e), 0.0))
+        sgn = flex
+        if abs(b_e) > 1e-12:
+            sgn = 1.0 if b_e > 0 else -1.0
+        for i in range(3):
+            AA[i] = A0[f, i]
+            vv[i] = v0[f, i]
+        both = mh[f] and mt[f]
+        err = 0.0
+        for it in range(iterations):
+            for i in range(3):
+                w[i] = AA[i] - H[f, i]
+            D = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+            s = min(max(D / max(Dmax, 1e-12), 1.0), 1.0 + ms)
+            kap = (D * D / (s * s) - K) / (2.0 * l1 * l2 * rho)
+            kap = min(1.0, max(-1.0, kap))
+            if abs(D - D_e) <= 1e-9 * (l1 + l2):
+                th = th_e
+            else:
+                th = phi + sgn * np.arccos(kap)
+            th = th_e + _wrap(th - th_e)
+            _rot_axis(kax, th, R)
+            _mm(Ct, R, T1)
+            _mm(T1, Cti, Lt)
+            _mv(Lt, dt, x3)
+            for i in range(3):
+                vl[i] = l1 * df[i] + l2 * x3[i]
+            _mv(Gfe[f], vl, u)
+            _swing(u, w, Q)
+            _mm(Q, Gfe[f], Gf)
+            _mm(Gf, Lt, Gt)
+            _mv(Gf, df, x3)
+            _mv(Gt, dt, y3)
+            for i in range(3):
+                ank[i] = H[f, i] + s * (l1 * x3[i] + l2 * y3[i])
+            # foot: point the toe vector along vv under the new tibia
+            _mtv(Gt, vv, x3)
+            _mv(Cfi, x3, y3)
+            _point2(p, q, dloc, y3, np.radians(foot_in_deg[f, 0]), np.radians(foot_in_deg[f, 1]), T1, x3, ang)
+            _rot_axis(p, ang[0], R)
+            _rot_axis(q, ang[1], T1)
+            _mm(T1, R, M)
+            _mm(Cf, M, T1)
+            _mm(T1, Cfi, M)
+            _mm(Gt, M, Gfo)
+            _mv(Gfo, o_h, x3)
+            _mv(Gfo, o_t, y3)
+            for i in range(3):
+                heel[i] = ank[i] + x3[i]
+                toe[i] = ank[i] + y3[i]
+            e2 = 0.0
+            for i in range(3):
+                eh = Th[f, i] - heel[i] if mh[f] else 0.0
+                et = Tt[f, i] - toe[i] if mt[f] else 0.0
+                e2 += eh * eh + et * et
+                u[i] = eh if mh[f] else et  # the correction of the ankle target
+            err = np.sqrt(e2)
+            # outputs of this step
+            _mtm(hipR[f], Gf, T1)
+            for i in range(3):
+                for j in range(3):
+                    L_out[f, i, j] = T1[i, j]
+            knee_out[f] = np.degrees(th)
+            foot_out[f, 0] = np.degrees(ang[0])
+            foot_out[f, 1] = np.degrees(ang[1])
+            stretch_out[f] = s
+            it_out[f] = it + 1
+            if err <= tol:
+                break
+            for i in range(3):
+                AA[i] += u[i]
+            if both:
+                for i in range(3):
+                    x3[i] = Tt[f, i] - AA[i]
+                nx = np.sqrt(x3[0] ** 2 + x3[1] ** 2 + x3[2] ** 2)
+                for i in range(3):
+                    vv[i] = x3[i] / max(nx, 1e-300)
+                    AA[i] = Tt[f, i] - tl * vv[i]
+        # the target of the last step taken
+        for i in range(3):
+            A_out[f, i] = AA[i]
+        err_out[f] = err
