@@ -209,14 +209,27 @@ def test_travel_per_step_follows_the_step_length_ratio(walk, styles):
         assert np.linalg.norm((ph[129] - ph[63])[[0, 2]]) == pytest.approx(0.5 * (c0 + chord), rel=0.05)
 
 
-def test_root_height_goes_to_the_styles(walk, styles):
-    src, avg = styles["old"]
-    k = A.leg_length(walk.skeleton) / avg.leg_length
-    out = B.blend(walk, avg, "LOWER", 1.0, S7, cleanup=False).motion
+@pytest.mark.parametrize("style", ["drunk", "old"])
+def test_feet_stay_on_the_floor_and_the_root_height_follows_the_style(walk, styles, style):
+    """The blend's lowest point (a foot on the floor) follows 07_01's within a couple of
+    centimetres (it sank or floated by up to 6 cm without the ground fix), and the root goes
+    to the style's height: the old man walks lower, the drunk a little higher."""
+    src, avg = styles[style]
+    mpu = walk.skeleton.metres_per_unit
+    low = lambda m: m.global_positions()[:, :, 1].min(axis=1)  # noqa: E731
     g_in = A.gait_frames(walk, 132)
-    h_out = out.global_positions()[:, 0, 1] - g_in.ground
-    want = k * 0.5 * (avg.left.height.mean() + avg.right.height.mean())
-    assert h_out.mean() == pytest.approx(want, rel=0.03)
+    h = {}
+    for r in (0.0, 0.5, 1.0):
+        out = B.blend(walk, avg, "LOWER", r, S7, cleanup=False).motion
+        d = np.abs(low(out) - low(walk)) * mpu
+        assert d.max() < 0.025 and np.percentile(d, 95) < 0.015
+        h[r] = float(np.mean(out.global_positions()[:, 0, 1] - g_in.ground))
+    k = A.leg_length(walk.skeleton) / avg.leg_length
+    style_h = k * 0.5 * (avg.left.height.mean() + avg.right.height.mean())
+    assert abs(h[1.0] - style_h) < abs(h[0.0] - style_h)  # closer to the style's height
+    assert min(h[0.0], h[1.0]) <= h[0.5] <= max(h[0.0], h[1.0])
+    if style == "old":
+        assert h[1.0] < h[0.0] - 0.5  # at least 0.5 units (2.8 cm) lower
 
 
 def test_seams_are_smoothed():

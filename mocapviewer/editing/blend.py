@@ -22,7 +22,8 @@
         (``heading="frame"``: the difference on every frame, as the thesis does); the tilt is
         never touched by the vertical turn (no tilt artefacts);
       * height above the ground: interpolated towards the style's (scaled by the ratio of
-        the leg lengths);
+        the leg lengths), then the whole body is shifted vertically so that its lowest point
+        follows MOTION's (smoothed over a quarter step): no feet in the floor, none floating;
       * travel on the ground: MOTION's per-frame horizontal displacement, scaled per step by
         ``1 + RATIO * (L_style / L_motion - 1)`` (the two motions' step lengths, the style's
         carried to MOTION's leg length), so the feet neither run ahead of nor lag behind the
@@ -52,11 +53,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.bodyparts import BODY_PARTS, body_part_joints
-from ..core.kinematics import channels_from_local_rotations
+from ..core.kinematics import channels_from_local_rotations, forward_kinematics
 from ..core.motion import Motion
 from .averaging import (AveragedMotion, gait_frames, leg_length, merge_strikes,
                         quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, quat_to_mat, root_yaw, sample_linear,
-                        sample_quats, smoothed_heading, yaw_quat)
+                        sample_quats, smooth, smoothed_heading, yaw_quat)
 
 SEAM_FRAMES = 6
 
@@ -229,6 +230,7 @@ class BlendPlan:
         pos = motion.global_positions()
         g = gait_frames(motion, cycle, positions=pos)
         self.g = g
+        self.low_m = pos[:, :, 1].min(axis=1)
         q_track, h_track = style_track(avg, ph, seam)
         self.q_m = g.quats[:, self.mj]
         T = q_track[:, self.aj]
@@ -276,6 +278,47 @@ class BlendPlan:
             q[:, 0] = quat_mul(yaw_quat(drift), q[:, 0])
         return q
 
+    def _root_xyz(self, ratio: float) -> np.ndarray:
+        """(F, 3) blended root translation before the ground fix: height towards the style's,
+        travel scaled per step along MOTION's path."""
+        p = self.g.root_pos
+        F = len(p)
+        out = np.empty((F, 3))
+        out[:, 1] = p[:, 1] + ratio * (self.h_s - self.h_m)
+        scale = 1.0 + ratio * (self.step_ratio - 1.0)
+        out[0, [0, 2]] = p[0, [0, 2]]
+        out[1:, [0, 2]] = p[0, [0, 2]] + np.cumsum(self.dxz * scale[:, None], axis=0)
+        return out
+
+    def _fast_ok(self) -> bool:
+        return not any(d in ("tx", "ty", "tz", "l") for j in self.motion.skeleton.joints[1:] for d in j.dofs)
+
+    def _fk(self, q: np.ndarray, root_xyz: np.ndarray):
+        """(positions, starts) (F, J, 3) from the blended local rotations (no Euler round trip;
+        skeletons without bone translation or length dofs)."""
+        skel = self.motion.skeleton
+        L = self.g.local.copy()
+        L[:, self.mj] = quat_to_mat(q)
+        F, J = L.shape[:2]
+        G = np.empty((J, F, 3, 3))
+        pos = np.empty((J, F, 3))
+        start = np.empty((J, F, 3))
+        G[0] = L[:, 0]
+        pos[0] = root_xyz
+        start[0] = root_xyz
+        for i in range(1, J):  # a loop over the joints, each step over all frames
+            par = skel.parents[i]
+            np.matmul(G[par], L[:, i], out=G[i])
+            start[i] = pos[par]
+            pos[i] = pos[par] + G[i] @ skel.offsets[i]
+        return pos.transpose(1, 0, 2), start.transpose(1, 0, 2)
+
+    def _ground_fix(self, positions: np.ndarray) -> np.ndarray:
+        """(F,) vertical shift so the blend's lowest point follows MOTION's (smoothed over a
+        quarter step): the feet neither sink into the floor nor float above it."""
+        low = positions[:, :, 1].min(axis=1)
+        return smooth(self.low_m - low, max(3, int(round(self.cycle / 8))))
+
     def channels(self, ratio: float) -> np.ndarray:
         if not 0.0 <= ratio <= 1.0:
             raise BlendError(f"ratio {ratio} is outside [0, 1]")
@@ -286,54 +329,38 @@ class BlendPlan:
         L[:, self.mj] = quat_to_mat(q)
         out = channels_from_local_rotations(skel, L, self.template, joints=self.rot_ids)
         if self.with_root and self.tcols:
-            p = self.g.root_pos
-            if "ty" in self.tcols:
-                out[:, self.tcols["ty"]] = p[:, 1] + ratio * (self.h_s - self.h_m)
-            scale = 1.0 + ratio * (self.step_ratio - 1.0)
-            xz = np.empty((F, 2))
-            xz[0] = p[0, [0, 2]]
-            xz[1:] = p[0, [0, 2]] + np.cumsum(self.dxz * scale[:, None], axis=0)
-            if "tx" in self.tcols:
-                out[:, self.tcols["tx"]] = xz[:, 0]
-            if "tz" in self.tcols:
-                out[:, self.tcols["tz"]] = xz[:, 1]
+            xyz = self._root_xyz(ratio)
+            cols = [self.tcols.get(d) for d in ("tx", "ty", "tz")]
+            for k, c in enumerate(cols):
+                if c is not None:
+                    out[:, c] = xyz[:, k]
+            if cols[1] is not None:
+                if self._fast_ok():
+                    pos, _ = self._fk(q, xyz)
+                else:
+                    pos = forward_kinematics(skel, out).positions
+                out[:, cols[1]] += self._ground_fix(pos)
         return out
 
     def preview(self, ratio: float):
         """(positions, starts), each (F, J, 3) in file units: forward kinematics straight from
-        the blended local rotations, without the Euler write-back (for a live slider: about a
-        third of the cost of ``channels``).  Equal to the FK of ``channels(ratio)`` except that
-        1- and 2-dof bones are not yet projected onto their dofs (a fraction of a degree).
+        the blended local rotations, without the Euler write-back (for a live slider: a
+        fraction of the cost of ``channels``).  Equal to the FK of ``channels(ratio)`` except
+        that 1- and 2-dof bones are not yet projected onto their dofs (about a millimetre).
         Skeletons with bone translation or length dofs take the exact path."""
-        skel = self.motion.skeleton
-        if any(d in ("tx", "ty", "tz", "l") for j in skel.joints[1:] for d in j.dofs):
+        if not self._fast_ok():
             fk = self.motion.with_channels(self.channels(ratio)).fk()
             return fk.positions, fk.starts
         q = self.quats(ratio)
-        L = self.g.local.copy()
-        L[:, self.mj] = quat_to_mat(q)
-        F, J = L.shape[:2]
-        G = np.empty((J, F, 3, 3))
-        pos = np.empty((J, F, 3))
-        start = np.empty((J, F, 3))
-        G[0] = L[:, 0]
-        if self.with_root and self.tcols:
-            ch = np.array(self.template[:, [self.tcols.get(d, 0) for d in ("tx", "ty", "tz")]])
-            p = self.g.root_pos
-            ch[:, 1] = p[:, 1] + ratio * (self.h_s - self.h_m)
-            scale = 1.0 + ratio * (self.step_ratio - 1.0)
-            ch[0, [0, 2]] = p[0, [0, 2]]
-            ch[1:, [0, 2]] = p[0, [0, 2]] + np.cumsum(self.dxz * scale[:, None], axis=0)
-            pos[0] = ch
-        else:
-            pos[0] = self.g.root_pos
-        start[0] = pos[0]
-        for i in range(1, J):  # a loop over the joints, each step over all frames
-            par = skel.parents[i]
-            np.matmul(G[par], L[:, i], out=G[i])
-            start[i] = pos[par]
-            pos[i] = pos[par] + G[i] @ skel.offsets[i]
-        return pos.transpose(1, 0, 2), start.transpose(1, 0, 2)
+        xyz = self._root_xyz(ratio) if (self.with_root and self.tcols) else self.g.root_pos
+        pos, starts = self._fk(q, xyz)
+        if self.with_root and "ty" in self.tcols:
+            d = self._ground_fix(pos)
+            pos = pos.copy()
+            starts = starts.copy()
+            pos[:, :, 1] += d[:, None]
+            starts[:, :, 1] += d[:, None]
+        return pos, starts
 
     def motion_at(self, ratio: float, name: str | None = None) -> Motion:
         return self.motion.with_channels(self.channels(ratio), name=name)
