@@ -345,9 +345,17 @@ class ExportJob:
             for _ in range(per_frame):
                 if self.cancelled or self.i >= len(self.times):
                     break
-                chars = characters_from_store(app.store, app.cache, float(self.times[self.i]), highlight_selected=False)
+                t = float(self.times[self.i])
+                chars = characters_from_store(app.store, app.cache, t, highlight_selected=False)
+                cam = app.camera
+                if app.follow and self.name in app.store.motions:
+                    import copy
+                    e = app.store.motions[self.name]
+                    p = app.world_positions(e)[app.store.frame_of(self.name, t), 0]
+                    cam = copy.copy(app.camera)
+                    cam.target = np.array([p[0], cam.target[1], p[2]])
                 self.fbo.use()
-                app.renderer.render(app.camera, self.size, chars, app.collect_overlays())
+                app.renderer.render(cam, self.size, chars, app.collect_overlays())
                 w, h = self.size
                 img = np.frombuffer(self.fbo.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)[::-1]
                 _ = app.mgl.error

@@ -692,5 +692,16 @@ class App:
         return immapp.AddOnsParams(with_implot=True)
 
     def run_forever(self) -> int:
-        immapp.run(self.runner_params(), self.addons())
+        import signal
+        import threading
+        rp = self.runner_params()
+        if threading.current_thread() is threading.main_thread():
+            def _quit(signum, frame):  # close cleanly (layout, settings, remote file) on Ctrl+C / SIGTERM
+                rp.app_shall_exit = True
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                try:
+                    signal.signal(sig, _quit)
+                except (ValueError, OSError):
+                    pass
+        immapp.run(rp, self.addons())
         return 0
