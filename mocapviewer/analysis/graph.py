@@ -40,7 +40,6 @@ Synthesis
 """
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass, field
 
@@ -263,32 +262,6 @@ def window_cloud(positions: np.ndarray, start: int, window: int, samples: int, w
 # ------------------------------------------------------------------------------------------
 # transition candidates (local minima), block by block
 # ------------------------------------------------------------------------------------------
-def _local_minima(Dx: np.ndarray, mrow: np.ndarray, mcol: np.ndarray) -> np.ndarray:
-    """Mask of the interior cells of ``Dx`` ((nr+2, nc+2) with a one-cell halo, inf where
-    outside) that are local minima over their 3x3 neighbourhood; neighbours from another
-    motion (``mrow``/``mcol`` motion ids including the halo) do not count.  Ties: a cell must
-    be strictly below its earlier neighbours and not above its later ones."""
-    C = Dx[1:-1, 1:-1]
-    ok = np.isfinite(C)
-    mr_c, mc_c = mrow[1:-1], mcol[1:-1]
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr == 0 and dc == 0:
-                continue
-            N = Dx[1 + dr:Dx.shape[0] - 1 + dr, 1 + dc:Dx.shape[1] - 1 + dc]
-            same = (mrow[1 + dr:len(mrow) - 1 + dr] == mr_c)[:, None] & \
-                   (mcol[1 + dc:len(mcol) - 1 + dc] == mc_c)[None, :]
-            earlier = dr < 0 or (dr == 0 and dc < 0)
-            better = (C < N) if earlier else (C <= N)
-            ok &= better | ~same
-    return ok
-
-
-def _halo(r0, r1, n):
-    lo, hi = max(0, r0 - 1), min(n, r1 + 1)
-    return lo, hi, r0 - lo, hi - r1  # range, pad before/after present
-
-
 def _block_with_halo(feat: Features, r0: int, r1: int, c0: int, c1: int):
     """The distances of rows [r0, r1) x columns [c0, c1) with a one-cell halo (inf outside the
     matrix) and the motion ids of the halo'd rows/columns (-1 outside)."""
@@ -307,8 +280,11 @@ def _block_with_halo(feat: Features, r0: int, r1: int, c0: int, c1: int):
 
 
 def _minima_at(Dx: np.ndarray, mrow: np.ndarray, mcol: np.ndarray, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
-    """``_local_minima`` evaluated only at interior cells (ii, jj) (sparse: the cells below the
-    threshold are few, so this costs O(cells) instead of O(block))."""
+    """Which interior cells (ii, jj) of ``Dx`` ((nr+2, nc+2) with a one-cell halo, inf outside)
+    are local minima over their 3x3 neighbourhood; neighbours from another motion (``mrow`` /
+    ``mcol``: motion ids including the halo) do not count.  Ties: a cell must be strictly below
+    its earlier neighbours and not above its later ones.  Evaluated only at the given cells
+    (those below the threshold, few), so it costs O(cells), not O(block)."""
     r, c = ii + 1, jj + 1
     v = Dx[r, c]
     ok = np.ones(len(ii), bool)
@@ -602,10 +578,6 @@ class MotionGraph:
                         "to": [self.names[self.dst_motion[t]], int(self.dst_frame[t])],
                         "distance": float(self.cost[t]), "theta_deg": float(np.degrees(self.theta[t]))})
         return out
-
-
-def motion_positions_m(motion: Motion, ref_skel) -> np.ndarray:
-    return motion.global_positions(metres=True)
 
 
 def build_graph(motions: list[Motion], names: list[str] | None = None, threshold: float = DEFAULT_THRESHOLD,
@@ -1194,7 +1166,6 @@ def cleanup_footskate(motion: Motion, footplants: dict | None):
 
 def foot_slide(motion: Motion, footplants: dict) -> float:
     """Largest horizontal drift (metres) of a planted foot part from where it landed."""
-    from ..core.bodyparts import body_part_joints  # noqa: F401  (for the names only)
     sk = motion.skeleton
     names = {"left_heel": "lfoot", "left_toe": "ltoes", "right_heel": "rfoot", "right_toe": "rtoes"}
     pos = motion.global_positions(metres=True)
