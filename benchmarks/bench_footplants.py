@@ -62,7 +62,7 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
     n = motion.n_frames
     pts_m = {p: [[v * mpu for v in row] for row in pts[p].tolist()] for p in fp.FOOT_PARTS}
     kern, r = _gauss_kernel(sp.smooth)
-    sm, height, speed = {}, {}, {}
+    sm, height, speed, vspeed = {}, {}, {}, {}
     for p in fp.FOOT_PARTS:
         x = pts[p].tolist()
         out = []
@@ -75,7 +75,7 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
                     acc[d] += w * x[g][d]
             out.append(acc)
         sm[p] = out
-        hs, vs = [], []
+        hs, vs, vys = [], [], []
         for f in range(n):
             q = out[f]
             hs.append((q[1] - levels[p] - b * q[0] - c * q[2]) * mpu)
@@ -86,7 +86,8 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
             else:
                 dv = [(out[f + 1][d] - out[f - 1][d]) / 2.0 for d in range(3)]
             vs.append(math.sqrt(sum(v * v for v in dv)) * fps * mpu)
-        height[p], speed[p] = hs, vs
+            vys.append(dv[1] * fps * mpu)
+        height[p], speed[p], vspeed[p] = hs, vs, vys
     result = {}
     for p in fp.FOOT_PARTS:
         h_thr, v_thr = fp.part_thresholds(sp, p)
@@ -97,7 +98,8 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
             low = height[p][f] < h_thr
             ok = low and speed[p][f] < v_thr
             if not ok and sp.relative > 0:
-                ok = low and speed[p][f] < sp.relative_cap * v_thr and speed[p][f] < sp.relative * vo
+                ok = (low and speed[p][f] < sp.relative_cap * v_thr and speed[p][f] < sp.relative * vo
+                      and abs(vspeed[p][f]) < sp.relative_vy)
             marks.append(ok)
         # window fraction (uniform filter, mode="nearest")
         w = sp.window

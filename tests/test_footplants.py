@@ -25,7 +25,8 @@ def label(name):
 
 def load_labelled(name, asf=None):
     L = label(name)
-    amc = ROOT / L["file"]
+    f = L["file"]
+    amc = shared_file(f[len("shared:"):]) if f.startswith("shared:") else ROOT / f
     if asf is None:
         subj = name.split("_")[0]
         asf = amc.with_name(f"{subj}.asf")
@@ -35,7 +36,7 @@ def load_labelled(name, asf=None):
 
 
 WALKS = ["07_01", "35_01", "16_11"]
-HARD = ["09_01", "137_16", "137_33"]  # a run and two stylized walks (drunk, old man)
+HARD = ["09_01", "35_17", "137_16", "137_33"]  # two runs (35_17 only in ../shared) and two stylized walks
 
 
 def check_shape(d, n):
@@ -72,14 +73,15 @@ def test_run_and_stylized_walk_match_hand_labels(name, method):
     assert r["missed"] + r["extra"] <= 2, r  # of 30-70 labelled intervals (brief scuffs are ambiguous)
 
 
-def test_no_plant_in_the_flight_phases_of_a_run():
-    m, L = load_labelled("09_01")
+@pytest.mark.parametrize("name", ["09_01", "35_17"])
+def test_no_plant_in_the_flight_phases_of_a_run(name):
+    m, L = load_labelled(name)
     n = m.n_frames
     support = np.zeros(n, bool)
     for p in fp.FOOT_PARTS:
         support |= fp.intervals_to_mask(L[p], n)
     flights = [iv for iv in fp.mask_to_intervals(~support) if iv[1] - iv[0] >= 10]
-    assert len(flights) >= 3  # the labels do have flight phases
+    assert len(flights) >= 3  # the labels do have flight phases (a run, not a fast walk)
     for method in ("threshold", "knee", "auto"):
         d = fp.detect_footplants(m, method)
         det = np.zeros(n, bool)

@@ -76,6 +76,7 @@ class Params:
     heel_speed: float = 0.50       # heel: max speed (m/s)
     relative: float = 0.10         # also planted: low and slower than this * the other foot
     relative_cap: float = 1.3      # ... but never faster than this * the speed threshold
+    relative_vy: float = 0.10      # ... nor rising or sinking faster than this (m/s): a toe-off rises
     max_level_offset: float = 0.06  # a point's contact level is at most this above the ground (m)
     smooth: float = 1.0            # gaussian sigma (frames at 120 Hz) applied to the positions
     window: int = 30               # clean-up window (frames at 120 Hz)
@@ -90,7 +91,7 @@ class Params:
         k = fps / 120.0
         sv = np.sqrt(s)  # speeds scale like sqrt(size) (dynamic similarity: Froude number)
         return _Scaled(self.height * s, self.speed * sv, self.heel_height * s, self.heel_speed * sv,
-                       self.relative, self.relative_cap,
+                       self.relative, self.relative_cap, self.relative_vy * sv,
                        self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
                        max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))),
@@ -105,6 +106,7 @@ class _Scaled:
     heel_speed: float
     relative: float
     relative_cap: float
+    relative_vy: float
     max_level_offset: float
     smooth: float
     window: int
@@ -275,6 +277,7 @@ class Signals:
     points: dict = field(repr=False, default_factory=dict)
     slope: tuple = (0.0, 0.0)  # ground plane: y = level + b x + c z
     mpu: float = 1.0           # metres per file unit
+    vspeed: dict = field(repr=False, default_factory=dict)  # vertical velocity (m/s), (F,) per point
 
     def positions_m(self, part: str):
         """(F, 3) positions of a point in metres (None when the points are not kept)."""
@@ -345,23 +348,26 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     pts = foot_points(motion) if points is None else points
     n = motion.n_frames
     sm = {}
-    speed = {}
+    speed, vspeed = {}, {}
     for p in FOOT_PARTS:
         x = pts[p]
         if sp.smooth > 0 and n > 3:
             x = ndimage.gaussian_filter1d(x, sp.smooth, axis=0, mode="nearest")
         sm[p] = x
         if n >= 2:
-            speed[p] = np.linalg.norm(np.gradient(x, axis=0), axis=1) * fps * mpu
+            g = np.gradient(x, axis=0) * (fps * mpu)
+            speed[p] = np.linalg.norm(g, axis=1)
+            vspeed[p] = g[:, 1]
         else:
             speed[p] = np.zeros(n)
+            vspeed[p] = np.zeros(n)
     if n:
         levels, (b, c) = fit_ground(sm, speed, mpu, sp)
     else:
         levels, (b, c) = {p: 0.0 for p in FOOT_PARTS}, (0.0, 0.0)
     height = {p: (sm[p][:, 1] - levels[p] - b * sm[p][:, 0] - c * sm[p][:, 2]) * mpu for p in FOOT_PARTS}
     ground = min(levels.values())
-    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu)
+    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed)
 
 
 def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
@@ -384,7 +390,8 @@ def _marks(sig: Signals, factor: float = 1.0) -> dict:
         hh, vv = sig.height[p] / (h * factor), sig.speed[p] / (v * factor)
         m = (hh < 1.0) & (vv < 1.0)
         if sp.relative > 0:
-            m |= (hh < 1.0) & (vv < sp.relative_cap) & (sig.speed[p] < sp.relative * vo)
+            m |= ((hh < 1.0) & (vv < sp.relative_cap) & (sig.speed[p] < sp.relative * vo)
+                  & (np.abs(sig.vspeed[p]) < sp.relative_vy))
         out[p] = m
     return out
 

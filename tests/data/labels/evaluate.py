@@ -15,12 +15,17 @@ from mocapviewer.analysis import footplants as fp
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent.parent
 SHARED = ROOT.parent / "shared" / "data" / "cmu"
-KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk (veer left)", "09_01": "run",
+KIND = {"35_17": "run/jog", "07_01": "walk", "35_01": "walk", "16_11": "walk (veer left)", "09_01": "run",
         "137_16": "stylized walk (drunk)", "137_33": "stylized walk (old man)"}
 
 
+def amc_of(L):
+    f = L["file"]
+    return SHARED.parent / f[len("shared:"):] if f.startswith("shared:") else ROOT / f
+
+
 def subject_asf(L):
-    amc = ROOT / L["file"]
+    amc = amc_of(L)
     asf = amc.with_name(L["file"].split("/")[-1].split("_")[0] + ".asf")
     return asf if asf.exists() else ROOT / "assets" / asf.name
 
@@ -41,7 +46,10 @@ def main():
     print("|---|---|---|---|---|---|")
     for n in names:
         L = json.loads((HERE / f"{n}.json").read_text())
-        m = mocapviewer.load(subject_asf(L), ROOT / L["file"])
+        if not amc_of(L).exists():
+            print(f"| {n} | (motion not present: {L['file']}) | | | | |")
+            continue
+        m = mocapviewer.load(subject_asf(L), amc_of(L))
         for method in ("threshold", "knee", "auto"):
             print(row(f"{n} ({KIND.get(n, '')})", L, m, method))
     print()
@@ -55,9 +63,11 @@ def main():
     print("|---|" + "---|" * len(skels))
     for n in names:
         L = json.loads((HERE / f"{n}.json").read_text())
+        if not amc_of(L).exists():
+            continue
         cells = []
         for _, asf in skels:
-            m = mocapviewer.load(asf, ROOT / L["file"])
+            m = mocapviewer.load(asf, amc_of(L))
             r = fp.compare(fp.detect_footplants(m), L)
             cells.append(f"{r['mean']:.2f} / {r['max']} / {r['missed']} / {r['extra']}")
         print(f"| {n} | " + " | ".join(cells) + " |")
