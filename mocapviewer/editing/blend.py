@@ -293,22 +293,24 @@ class BlendPlan:
     def _fast_ok(self) -> bool:
         return not any(d in ("tx", "ty", "tz", "l") for j in self.motion.skeleton.joints[1:] for d in j.dofs)
 
-    def _fk(self, q: np.ndarray, root_xyz: np.ndarray):
-        """(positions, starts) (F, J, 3) from the blended local rotations (no Euler round trip;
-        skeletons without bone translation or length dofs)."""
+    def _fk(self, mats: np.ndarray, root_xyz: np.ndarray):
+        """(positions, starts) (F, J, 3) from the blended local rotation matrices of the part's
+        joints (no Euler round trip; skeletons without bone translation or length dofs)."""
         skel = self.motion.skeleton
-        L = self.g.local.copy()
-        L[:, self.mj] = quat_to_mat(q)
-        F, J = L.shape[:2]
+        if getattr(self, "_local_jm", None) is None:  # joint-major: contiguous (F, 3, 3) blocks
+            self._local_jm = np.ascontiguousarray(self.g.local.transpose(1, 0, 2, 3))
+        L = self._local_jm.copy()
+        L[self.mj] = mats.transpose(1, 0, 2, 3)
+        J, F = L.shape[:2]
         G = np.empty((J, F, 3, 3))
         pos = np.empty((J, F, 3))
         start = np.empty((J, F, 3))
-        G[0] = L[:, 0]
+        G[0] = L[0]
         pos[0] = root_xyz
         start[0] = root_xyz
         for i in range(1, J):  # a loop over the joints, each step over all frames
             par = skel.parents[i]
-            np.matmul(G[par], L[:, i], out=G[i])
+            np.matmul(G[par], L[i], out=G[i])
             start[i] = pos[par]
             pos[i] = pos[par] + G[i] @ skel.offsets[i]
         return pos.transpose(1, 0, 2), start.transpose(1, 0, 2)
@@ -325,8 +327,9 @@ class BlendPlan:
         skel = self.motion.skeleton
         F = self.motion.n_frames
         q = self.quats(ratio)
+        mats = quat_to_mat(q)
         L = np.empty((F, skel.n_joints, 3, 3))
-        L[:, self.mj] = quat_to_mat(q)
+        L[:, self.mj] = mats
         out = channels_from_local_rotations(skel, L, self.template, joints=self.rot_ids)
         if self.with_root and self.tcols:
             xyz = self._root_xyz(ratio)
@@ -336,7 +339,7 @@ class BlendPlan:
                     out[:, c] = xyz[:, k]
             if cols[1] is not None:
                 if self._fast_ok():
-                    pos, _ = self._fk(q, xyz)
+                    pos, _ = self._fk(mats, xyz)
                 else:
                     pos = forward_kinematics(skel, out).positions
                 out[:, cols[1]] += self._ground_fix(pos)
@@ -353,7 +356,7 @@ class BlendPlan:
             return fk.positions, fk.starts
         q = self.quats(ratio)
         xyz = self._root_xyz(ratio) if (self.with_root and self.tcols) else self.g.root_pos
-        pos, starts = self._fk(q, xyz)
+        pos, starts = self._fk(quat_to_mat(q), xyz)
         if self.with_root and "ty" in self.tcols:
             d = self._ground_fix(pos)
             pos = pos.copy()
