@@ -604,6 +604,9 @@ def build_graph(motions: list[Motion], names: list[str] | None = None, threshold
     jw = joint_weights(ref.joint_names, weights)
     feats = [cloud_features(m.global_positions(metres=True), window, samples, jw, k) for k, m in enumerate(rt)]
     feat = concat_features(feats)
+    rootxz = np.concatenate([m.global_positions(metres=True)[:, 0][:, [0, 2]] for m in rt])
+    for m in rt:  # these Motion objects are ours: drop their FK caches (tens of MB kept by undo)
+        m._fk = None
     offsets = np.concatenate([[0], np.cumsum([m.n_frames for m in rt])[:-1]]).astype(np.int64)
     plants = [plant_masks(fp, m.n_frames) if footplants else None
               for fp, m in zip(footplants or [None] * len(rt), rt)]
@@ -642,7 +645,8 @@ def build_graph(motions: list[Motion], names: list[str] | None = None, threshold
     keep = comp[u] & comp[v]
     g = MotionGraph(names, rt, window, float(threshold), offsets, sm[keep], sf[keep], dm[keep], df[keep],
                     d[keep].astype(np.float64), th[keep], x0[keep], z0[keep], comp, plants, n_cand, stance_used,
-                    feat.samples, {"seconds": round(time.perf_counter() - t0, 3), "components": int(ncomp)})
+                    feat.samples, {"seconds": round(time.perf_counter() - t0, 3), "components": int(ncomp),
+                                   "_rootxz": rootxz})
     return g
 
 
