@@ -466,3 +466,29 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     assert any("cancelled" in t for t, _ in app.console.lines)
     assert [p[1] for p in config.load_recent()][:2] == [str(ASSETS / "09_01.amc") if no_dialog else M2,
                                                          M2 if no_dialog else M1]
+
+
+def test_gui_remote_can_be_turned_off_from_the_menu(xdisplay, user_dirs):
+    from mocapviewer import remote
+    from mocapviewer.app import config
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=True, open_panels=False)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        seen["listening"] = remote.endpoint_file().exists()
+        ctx.menu_click("//##MainMenuBar/View/Settings/Remote control (mocapviewer send)")
+        ctx.yield_(2)
+        seen["after_off"] = remote.endpoint_file().exists()
+        try:
+            remote.send("frame 3", timeout=2)
+            seen["send"] = "answered"
+        except remote.RemoteError as exc:
+            seen["send"] = str(exc)
+
+    run_app(app, test)
+    assert seen["listening"] and not seen["after_off"]
+    assert "no running viewer" in seen["send"]
+    assert config.load_settings()["remote"] is False  # remembered for the next start
+    assert App([], open_panels=False).want_remote is False

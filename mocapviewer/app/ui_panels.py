@@ -236,6 +236,16 @@ def show_menus(app) -> None:
             if ch:
                 app.renderer.show_shadows = on
                 app.settings["show_shadows"] = on
+        if imgui.begin_menu("Settings"):
+            imgui.text_disabled("MSAA samples (next start; 0 is fastest in software GL)")
+            for n in (0, 2, 4, 8):
+                if imgui.menu_item(f"MSAA {n}", "", int(app.settings.get("msaa", 0)) == n)[0]:
+                    app.settings["msaa"] = n
+                    app.save_settings()
+            ch, on = imgui.menu_item("Remote control (mocapviewer send)", "", app.remote is not None)
+            if ch:
+                app.set_remote(on)
+            imgui.end_menu()
         imgui.separator()
         if imgui.menu_item("New DOF curve window", "", False)[0]:
             app.new_curve_window()

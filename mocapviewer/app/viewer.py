@@ -305,14 +305,34 @@ class App:
             self.run(f"load {quote(asf)} {quote(amc)}")
         self._pending_pairs = []
         if self.want_remote:
+            self.set_remote(True, save=False)
+        if self.store.motions:
+            self.frame_all()
+
+    def set_remote(self, on: bool, save: bool = True) -> None:
+        """Start or stop listening for ``mocapviewer send`` (the ``remote`` setting)."""
+        if on and self.remote is None:
             try:
                 from ..remote import RemoteServer
                 self.remote = RemoteServer(lambda line: self.run(line))
                 self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
             except Exception as exc:
                 self.log(f"remote control is off: {exc}", error=True)
-        if self.store.motions:
-            self.frame_all()
+        elif not on and self.remote is not None:
+            self.remote.close()
+            self.remote = None
+            self.log("remote control off")
+        if save:
+            self.settings["remote"] = bool(on)
+            self.save_settings()
+
+    def save_settings(self) -> None:
+        s = dict(self.settings)
+        s["follow"] = self.follow
+        s["show_joint_names"] = self.show_joint_names
+        if self.renderer is not None:
+            s["show_shadows"] = self.renderer.show_shadows
+        config.save_settings(s)
 
     def _install_drop(self) -> None:
         try:
@@ -341,15 +361,12 @@ class App:
             self.remote = None
         if self.export is not None:
             self.export.cancel()
-        s = dict(self.settings)
-        s["follow"] = self.follow
-        s["show_joint_names"] = self.show_joint_names
         try:
             ds = imgui.get_io().display_size
-            s["window_size"] = [int(ds.x), int(ds.y)]
+            self.settings["window_size"] = [int(ds.x), int(ds.y)]
         except Exception:
             pass
-        config.save_settings(s)
+        self.save_settings()
 
     def custom_background(self) -> None:
         t0 = time.perf_counter()
