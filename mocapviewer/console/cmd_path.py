@@ -55,24 +55,24 @@ def _summarise_slides(before: dict, after: dict | None) -> dict:
     return out
 
 
-def _apply(ctx, entry, st: dict) -> dict:
-    """Rebuild the motion from the base and the current curve (+ clean-up); store it."""
-    auto = ctx.store.settings.get("auto_footskate", True)
+def edited_motion(st: dict, curve, auto: bool = True, base_fixed=None):
+    """The motion a path state gives with ``curve``: the base rebuilt on the curve, then (when
+    ``auto``) cleaned of foot skate.  Returns (motion, info, base_fixed, report); pure (the
+    GUI previews drags with it).  ``base_fixed``: the base with its capture glitches near the
+    plants repaired (computed when None)."""
     base = st["base"]
     if auto:
-        # one-frame capture glitches near the plants are repaired once per base (the clean-up
-        # would otherwise turn them into knee pops); cached in the state
-        if st.get("base_fixed") is None:
-            st["base_fixed"] = repair_glitches(base, st["plants"])[0]
-        base = st["base_fixed"]
+        if base_fixed is None:
+            base_fixed = repair_glitches(base, st["plants"])[0]
+        base = base_fixed
     try:
-        ed = pathm.edit_path(base, st["curve0"], st["curve"], st["mode"])
+        ed = pathm.edit_path(base, st["curve0"], curve, st["mode"])
     except pathm.PathError as exc:
         raise CommandError(str(exc)) from None
     motion = ed.motion
     info = {"length0_m": round(ed.info["length0_m"], 4), "length1_m": round(ed.info["length1_m"], 4),
             "frames": motion.n_frames, "mode": st["mode"]}
-    st["frame_map"] = ed.source_u if st["mode"] == "speed" else None
+    report = None
     if auto:
         plants = ed.map_footplants(st["plants"])
         try:
@@ -80,10 +80,21 @@ def _apply(ctx, entry, st: dict) -> dict:
         except FootskateError as exc:
             info["footskate"] = f"skipped: {exc}"
         else:
-            st["report"] = {"slides": _summarise_slides(foot_slides(motion, plants), foot_slides(res.motion, plants)),
-                            "root_offset_max_m": res.report["root_offset_max_m"]}
-            info["footskate"] = st["report"]
+            report = {"slides": _summarise_slides(foot_slides(motion, plants), foot_slides(res.motion, plants)),
+                      "root_offset_max_m": res.report["root_offset_max_m"]}
+            info["footskate"] = report
             motion = res.motion
+    return motion, info, base_fixed, (report, ed.source_u if st["mode"] == "speed" else None)
+
+
+def _apply(ctx, entry, st: dict) -> dict:
+    """Rebuild the motion from the base and the current curve (+ clean-up); store it."""
+    auto = ctx.store.settings.get("auto_footskate", True)
+    motion, info, fixed, (report, fmap) = edited_motion(st, st["curve"], auto, st.get("base_fixed"))
+    st["base_fixed"] = fixed if auto else st.get("base_fixed")
+    st["frame_map"] = fmap
+    if report is not None:
+        st["report"] = report
     ctx.store.set_motion(entry.name, motion.with_channels(motion.channels, name=entry.motion.name))
     return info
 
@@ -263,3 +274,19 @@ def cmd_footskate(ctx, args):
     return Reply({"slides": slides, "root_offset_max_m": res.report["root_offset_max_m"],
                   "stretch_stored": res.report["stretch_stored"]},
                  f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm")
+
+
+def _auto_mutates(args):
+    return bool(args)
+
+
+@command("auto_footskate", "auto_footskate [on|off]",
+         "Show or set whether path edits (and blends) run the footskate clean-up automatically.",
+         "auto_footskate off", mutates=_auto_mutates)
+def cmd_auto_footskate(ctx, args):
+    if len(args) > 1 or (args and args[0] not in ("on", "off")):
+        raise CommandError("expected on or off")
+    if args:
+        ctx.store.settings["auto_footskate"] = args[0] == "on"
+    on = bool(ctx.store.settings.get("auto_footskate", True))
+    return Reply({"auto_footskate": on}, f"automatic footskate clean-up {'on' if on else 'off'}")

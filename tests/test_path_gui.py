@@ -1,0 +1,197 @@
+"""Path-editing panel: pure helpers, and the real app driven with the ImGui Test Engine
+(drag a control-point handle on the ground: the preview follows, the release is one
+``move_control_point`` command; shift-click adds a point, alt-click removes one)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import ASSETS
+
+from mocapviewer.app import panel_path as pp
+
+A07 = str(ASSETS / "07.asf")
+M1 = str(ASSETS / "07_01.amc")
+
+
+class FakeApp:
+    """Enough of the app for the helpers: a top view, 100 px per metre."""
+
+    def __init__(self, store):
+        self.store = store
+
+    def world_scale(self, e):
+        return e.motion.skeleton.metres_per_unit
+
+    def world_offset(self, e):
+        return np.asarray(e.display["offset"], float)
+
+    def frame_of(self, name):
+        return self.store.frame_of(name)
+
+    def project(self, pts):
+        pts = np.asarray(pts, float)
+        return np.stack([400 + 100 * pts[:, 0], 300 + 100 * pts[:, 2]], axis=1), np.ones(len(pts), bool)
+
+    def run(self, line):
+        from mocapviewer.console import run_line
+        return run_line(self.ctx, line)
+
+
+def _loaded():
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M1}")["ok"]
+    assert run_line(c, "root_path 07_01.amc")["ok"]
+    assert run_line(c, "display_root_path 07_01.amc")["ok"]
+    app = FakeApp(c.store)
+    app.ctx = c
+    return c, app
+
+
+def test_handles_picking_and_coordinates():
+    c, app = _loaded()
+    e = c.store.get("07_01.amc")
+    e.display["offset"] = [2.0, 0.0, -1.0]
+    h = pp.handles_world(app, e)
+    cps = np.array(run_cps(c))
+    assert np.allclose(h[:, [0, 2]], cps + [2.0, -1.0])  # offset added in the scene
+    scr, _ = app.project(h)
+    assert pp.pick_handle(app, scr[2, 0] + 3, scr[2, 1] - 4) == ("07_01.amc", 2)
+    assert pp.pick_handle(app, scr[2, 0] + 60, scr[2, 1]) is None
+    assert pp.ground_to_command(app, e, (h[1, 0], h[1, 2])) == pytest.approx(tuple(cps[1]))
+    e.display["show_path"] = False
+    assert pp.pick_handle(app, scr[2, 0], scr[2, 1]) is None
+
+
+def run_cps(c):
+    from mocapviewer.console import run_line
+    return run_line(c, "path_control_points 07_01.amc")["result"]
+
+
+def test_tool_drag_previews_and_commits_one_command():
+    from mocapviewer.app.plugins import SceneEvent
+    c, app = _loaded()
+    e = c.store.get("07_01.amc")
+    before = e.motion
+    h = pp.handles_world(app, e)
+    scr, _ = app.project(h)
+    ev = lambda kind, pos, g=None, **kw: SceneEvent(kind=kind, button=0, pos=pos, ray=None,  # noqa: E731
+                                                    ground_point=g, **kw)
+    n0 = len(c.store.history())
+    assert pp.path_tool(app, ev("press", tuple(scr[2])))
+    target = (h[2, 0] + 0.8, h[2, 2])
+    assert pp.path_tool(app, ev("drag", tuple(scr[2] + [80, 0]), target))
+    d = pp._ui["drag"]
+    assert d["motion"] is not None and d["motion"] is not before  # live preview, store untouched
+    assert c.store.get("07_01.amc").motion is before and len(c.store.history()) == n0
+    prims = pp.path_overlay(app)
+    assert any(p["kind"] == "segments" for p in prims)  # the preview skeleton is drawn
+    assert pp.path_tool(app, ev("release", tuple(scr[2] + [80, 0])))
+    hist = c.store.history()
+    assert len(hist) == n0 + 1 and hist[-1].startswith("move_control_point 07_01.amc 2 ")
+    assert run_cps(c)[2] == pytest.approx([target[0], target[1]], abs=1e-3)
+    assert np.allclose(c.store.get("07_01.amc").motion.channels, d["motion"].channels)
+    # a press away from every handle is left to the camera
+    assert not pp.path_tool(app, ev("press", (5.0, 5.0), (9.0, 9.0)))
+    # shift-click on the path adds a control point, alt-click on a handle removes it
+    n = len(run_cps(c))
+    cw = pp.curve_world(app, e)
+    mid = cw[len(cw) // 3]
+    assert pp.path_tool(app, ev("press", (0.0, 0.0), (mid[0], mid[2]), shift=True))
+    assert len(run_cps(c)) == n + 1
+    scr, _ = app.project(pp.handles_world(app, e))
+    assert pp.path_tool(app, ev("press", tuple(scr[1]), alt=True))
+    assert len(run_cps(c)) == n
+
+
+def test_skeleton_segments_match_fk():
+    c, app = _loaded()
+    e = c.store.get("07_01.amc")
+    seg = pp.skeleton_segments(app, e, e.motion, 10)
+    p = e.motion.global_positions(metres=True)[10]
+    assert seg.shape == (2 * (e.motion.skeleton.n_joints - 1), 3)
+    assert np.allclose(seg[1::2], p[1:])
+
+
+@pytest.fixture
+def user_dirs(tmp_path, monkeypatch):
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    return cfg, run
+
+
+def test_gui_drag_a_handle(xdisplay, user_dirs):
+    pytest.importorskip("imgui_bundle")
+    from imgui_bundle import imgui
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app.viewer import App
+
+    app = App([(A07, M1)], remote=False)
+    seen = {}
+
+    def test(ctx):
+        store = app.store
+        name = "07_01.amc"
+        app.set_panel_open(pp.TITLE, False)
+        app.run(f"root_path {name}")
+        app.run(f"display_root_path {name}")
+        app.set_view("top") if hasattr(app, "set_view") else None
+        ctx.yield_(4)
+        e = store.get(name)
+        h = pp.handles_world(app, e)
+        scr, ok = app.project(h)
+        # a handle that no window covers
+        i = None
+        for j in np.argsort(np.abs(np.arange(len(scr)) - len(scr) // 2)):
+            ctx.mouse_move_to_pos(imgui.ImVec2(float(scr[j, 0]), float(scr[j, 1])))
+            ctx.yield_(1)
+            if ok[j] and not imgui.get_io().want_capture_mouse:
+                i = int(j)
+                break
+        seen["visible"] = i is not None
+        if i is None:
+            return
+        seen["cp_before"] = list(np.asarray(e.state["path"]["curve"].ctrl[i]) * app.world_scale(e))
+        n0 = len(store.history())
+        m0 = e.motion
+        x, y = float(scr[i, 0]), float(scr[i, 1])
+        ctx.mouse_move_to_pos(imgui.ImVec2(x, y))
+        ctx.yield_(1)
+        seen["pick"] = pp.pick_handle(app, x, y)
+        seen["over_ui"] = imgui.get_io().want_capture_mouse
+        seen["xy"] = (x, y, app.view_rect)
+        ctx.mouse_down(0)
+        for k in range(1, 6):
+            ctx.mouse_move_to_pos(imgui.ImVec2(x + 8 * k, y))
+            ctx.yield_(1)
+        seen["preview"] = pp._ui["drag"] is not None and pp._ui["drag"].get("motion") is not None
+        seen["store_untouched"] = store.get(name).motion is m0
+        ctx.mouse_up(0)
+        ctx.yield_(2)
+        seen["steps"] = len(store.history()) - n0
+        seen["cmd"] = store.history()[-1] if store.history() else ""
+        seen["cp_after"] = list(np.asarray(store.get(name).state["path"]["curve"].ctrl[i]) * app.world_scale(e))
+        seen["edited"] = store.get(name).motion is not m0
+        seen["index"] = i
+        app.set_panel_open(pp.TITLE, True)
+        ctx.yield_(2)
+        ctx.set_ref(pp.TITLE)
+        ctx.item_click("reset path")
+        ctx.yield_(2)
+        seen["reset"] = store.get(name).motion is store.get(name).state["path"]["base"]
+        seen["errors"] = [t for t, k in app.console.lines if k == "err"]
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen["visible"]
+    assert seen["pick"] == ("07_01.amc", seen["index"]) and not seen["over_ui"], seen
+    assert seen["preview"] and seen["store_untouched"]
+    assert seen["steps"] == 1 and seen["cmd"].startswith(f"move_control_point 07_01.amc {seen['index']} ")
+    assert np.hypot(*(np.array(seen["cp_after"]) - seen["cp_before"])) > 0.05
+    assert seen["edited"] and seen["reset"]
+    assert not seen["errors"], seen["errors"]
