@@ -942,7 +942,7 @@ def _xz(W, p):
 
 def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, max_branch: int = 4,
                 progress_weight: float = 0.05, max_expansions: int = 3000, start: tuple | None = None,
-                n_starts: int = 8, min_speed: float = 0.6):
+                n_starts: int = 8, min_speed: float = 0.6, min_go_s: float = 0.25):
     """A walk whose root follows the ground path ``path_xz_m`` ((M, 2) x, z in metres).
 
     Kovar-style: branch and bound over graph walks of ``horizon_s`` seconds minimising
@@ -977,6 +977,7 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
     alpha_k = blend_weights(k)
     horizon = int(round(horizon_s * g.fps))
     look_n = int(0.5 * g.fps)
+    min_go = int(round(min_go_s * g.fps))
 
     def placed(s0):
         m0 = int(g.split(s0)[0])
@@ -1003,6 +1004,11 @@ def follow_path(g: MotionGraph, path_xz_m: np.ndarray, horizon_s: float = 2.0, m
         out = []
         if c_node + 1 < end_of[mcur] and comp[c_node + 1]:
             c2 = int(nxt[c_node + 1])
+            # go on past choice points closer than min_go (fewer, longer actions: a deeper
+            # effective horizon for the same number of expansions)
+            while (c2 >= 0 and c2 - c_node < min_go and c2 + 1 < end_of[mcur] and comp[c2 + 1]
+                   and nxt[c2 + 1] >= 0):
+                c2 = int(nxt[c2 + 1])
             if c2 >= 0:
                 out.append(("go", -1, _xz(Wm, rx[c_node + 1:c2 + 1]), c2, Wm, mcur))
         opts = tf.get(c_node, np.zeros(0, int))
