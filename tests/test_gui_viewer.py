@@ -292,7 +292,11 @@ def test_gui_plugins_never_crash_the_app(xdisplay, user_dirs):
         calls["tool"].append((ev.kind, ev.ground_point is not None, ev.shift))
         return ev.shift  # consume shift-drags only
 
-    app = App([(A07, M1)], remote=False, open_panels=False)
+    plugins.LOAD_ERRORS["mocapviewer.app.panel_fake"] = "ImportError: no module named fake_dependency"
+    try:
+        app = App([(A07, M1)], remote=False, open_panels=False)
+    finally:
+        plugins.LOAD_ERRORS.pop("mocapviewer.app.panel_fake", None)
     app.set_panel_open("Test panel", True)
     app.set_panel_open("Broken panel", True)
 
@@ -322,6 +326,7 @@ def test_gui_plugins_never_crash_the_app(xdisplay, user_dirs):
     assert calls["bad"] == 1  # failed once, then shows its error instead of running again
     errs = "\n".join(t for t, k in app.console.lines if k == "err")
     assert "boom in draw" in errs and "overlay boom" in errs
+    assert "panel_fake failed to import" in errs and "fake_dependency" in errs
     kinds = [k for k, _, _ in calls["tool"]]
     assert "press" in kinds and "drag" in kinds and "release" in kinds
     assert all(g for _, g, _ in calls["tool"] if _ is not None)
@@ -492,3 +497,32 @@ def test_gui_remote_can_be_turned_off_from_the_menu(xdisplay, user_dirs):
     assert "no running viewer" in seen["send"]
     assert config.load_settings()["remote"] is False  # remembered for the next start
     assert App([], open_panels=False).want_remote is False
+
+
+def test_gui_with_nothing_loaded(xdisplay, user_dirs):
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([], remote=False, open_panels=False)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        ctx.mouse_move_to_pos((app.view_rect[0] + 50, app.view_rect[1] + 50))
+        ctx.mouse_click(0)
+        for key in (imgui.Key.space, imgui.Key.right_arrow, imgui.Key.left_arrow, imgui.Key.home, imgui.Key.end,
+                    imgui.Key.f, imgui.Key.a, imgui.Key._7):
+            ctx.key_press(key)
+        ctx.mouse_double_click(0)
+        ctx.mouse_drag_with_delta((30, 10))
+        ctx.item_click("//Motions/DOF curves")
+        ctx.yield_(3)
+        seen["empty_ok"] = app.store.motions == {}
+        type_command(ctx, f"load {A07} {M1}")
+        seen["loaded"] = list(app.store.motions)
+        ctx.item_click("//Motions/**/07_01.amc/x")
+        ctx.yield_(3)
+        seen["closed"] = list(app.store.motions)
+
+    run_app(app, test)
+    assert seen["empty_ok"] and seen["loaded"] == ["07_01.amc"] and seen["closed"] == []
+    assert not [t for t, k in app.console.lines if k == "err" and "internal" in t]
