@@ -9,6 +9,7 @@
     mocapviewer run SCRIPT|- [--json] [--keep-going]
     mocapviewer send "COMMAND ..."
     mocapviewer render ASF AMC [ASF AMC ...] --frame N --out shot.png [--size WxH] [--camera C]
+    mocapviewer batch DIR --task footplants|period|info|graph-distances --out RESULTS.csv [--scheduler ADDR|sync]
 
 Errors print one line ``error: FILE:LINE: message`` on stderr and exit with status 2.
 """
@@ -214,6 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
                                           choices=("footplants", "period", "info", "graph-distances"))
     s.add_argument("--out", required=True); s.add_argument("--scheduler", default=None)
     s.add_argument("--workers", type=int, default=None)
+    s.add_argument("--threshold", type=float, default=None, help="graph-distances: transition threshold (m)")
     s.set_defaults(fn=cmd_batch)
     return p
 
