@@ -70,15 +70,22 @@ The app object (what ``app`` is in all callbacks)
 np.ndarray (3,)`` (metres), ``app.world_positions(entry) -> (F, J, 3)``,
 ``app.to_file_units(entry, world_xyz) -> array``, ``app.camera`` (``Camera``: ``target``,
 ``distance``, ``yaw``, ``pitch``; ``view_matrix()``, ``proj_matrix(aspect)``),
-``app.panel_open(title)``, ``app.set_panel_open(title, on)``, ``app.frame_time`` (s).
+``app.panel_open(title)``, ``app.set_panel_open(title, on)``, ``app.frame_time`` (s),
+``app.scrub_to(name, frame)`` (move the clock to a frame of a motion), ``app.view_ray(x, y)``
+and ``app.project(points) -> (pixels, visible)`` (window pixels <-> world, for tools),
+``app.new_curve_window(motion=None, joint=None)``.
+
+The curve decorator's ``dof`` is the first (alphabetical) DOF shown in that window; the plot may
+show several.  Everything here is called on the GUI thread, once per frame: keep it cheap
+(cache per ``entry.motion`` object: Motions are immutable, an edit makes a new one).
 """
 from __future__ import annotations
 
 import importlib
 import pkgutil
 import traceback
-from dataclasses import dataclass, field
-from typing import Any, Callable
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 

@@ -11,7 +11,6 @@ Frames are the first motion's (0-based, inclusive); every motion samples the sam
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import numpy as np

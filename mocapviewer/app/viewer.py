@@ -23,7 +23,7 @@ from ..store import MotionStore
 from . import config, plugins
 from .scene import (ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store, ground_point,
                     pick, root_path_points, scene_bounds)
-from .ui_console import ConsoleState, draw_console
+from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
 
 TITLE = "mocapviewer"
@@ -93,7 +93,6 @@ class App:
         self._gesture = None  # (button, tool fn | "move" | None)
         self._move = None  # ctrl-drag of a character on the ground: {name, start ground point, start offset}
         self.offset_preview: dict = {}  # name -> offset shown while dragging (committed on release)
-        self._tool_owner = None
         self._pending_pairs = list(pairs)
         self._dialog = None
         self.export = None  # ExportJob
