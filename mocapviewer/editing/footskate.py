@@ -285,13 +285,22 @@ def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
 
 
 def repair_glitches(motion, plants: dict, blend: float = DEFAULT_BLEND_S):
-    """Repair the one-frame capture glitches (:func:`spike_frames`) in and near the plants,
-    repeatedly (repairing a cluster can leave a new one-frame jump).  Returns (motion, the
+    """Repair the one-frame capture glitches (:func:`spike_frames`) in and near the plants at
+    the frames where the root or a leg jumps (with whatever else jumps there), repeatedly (repairing a cluster can leave a new one-frame jump).  Returns (motion, the
     (F, J) mask of repaired joints).  A pinned foot would turn such a glitch into a knee pop."""
     spikes = np.zeros((motion.n_frames, motion.skeleton.n_joints), dtype=bool)
     near = _near_plants(plants, motion.n_frames, max(1, int(round(blend * motion.fps))))
+    from ..core.bodyparts import body_part_joints
+    try:
+        lower = np.zeros(motion.skeleton.n_joints, dtype=bool)
+        lower[body_part_joints(motion.skeleton, "LOWER")] = True
+    except Exception:  # noqa: BLE001 - no recognisable legs: every joint counts
+        lower = np.ones(motion.skeleton.n_joints, dtype=bool)
     for _ in range(4):
         sj = spike_frames(motion, joints=True) & near[:, None]
+        # only frames where the root or a leg jumps matter to pinned feet; the other joints
+        # jumping at that frame (the spine compensating a root jump) are repaired with them
+        sj &= (sj & lower[None]).any(axis=1)[:, None]
         if not sj.any():
             break
         motion = repair_spikes(motion, sj)
