@@ -24,6 +24,6 @@ void main() {
     float spec = pow(max(dot(n, h), 0.0), 32.0) * 0.25;
     vec3 c = v_color.rgb * (0.28 + 0.22 * hemi + 0.75 * diff) + vec3(spec);
     float rim = pow(1.0 - nv.z, 2.0);
-    c += v_color.a * (0.35 * rim * vec3(1.0, 1.0, 0.85) + 0.08);
+    c += v_color.a * (0.55 * rim * vec3(1.0, 1.0, 0.85) + 0.10);
     f_color = vec4(c, 1.0);
 }

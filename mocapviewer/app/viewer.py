@@ -27,6 +27,8 @@ from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
 
 TITLE = "mocapviewer"
+_a = np.linspace(0, 2 * np.pi, 49)
+_RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
 
 
 # A display-only command the GUI needs (colour of a character); the core may take it over.
@@ -273,6 +275,14 @@ class App:
                     self._root_paths[key] = pts
                 c = e.display.get("color", (1, 1, 1))
                 out.append({"kind": "lines", "points": pts, "color": (c[0], c[1], c[2], 0.9), "width": 2.0})
+        e = self.selected_entry()
+        if e is not None and e.display.get("visible", True):
+            # a ring on the ground under the selected character
+            p = self.world_positions(e)[self.store.frame_of(e.name), 0]
+            ring = _RING * 0.45 + np.array([p[0], 0.006, p[2]], dtype=np.float32)
+            c = e.display.get("color", (1, 1, 1))
+            out.append({"kind": "lines", "points": ring, "color": (min(1, c[0] + .3), min(1, c[1] + .3),
+                                                                   min(1, c[2] + .3), 0.9), "width": 2.0})
         for fn in list(plugins.OVERLAYS):
             if getattr(fn, "_mv_disabled", False):
                 continue
