@@ -43,7 +43,7 @@ from scipy import ndimage
 
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
-from .ik import HAVE_JIT, IKError, LegSolution, cross, fixed_point_kernel, leg_chains, reach, solve_foot, solve_leg, swing, unit
+from .ik import HAVE_JIT, matrix_from_quat, quat_from_matrix, IKError, LegSolution, cross, fixed_point_kernel, leg_chains, reach, solve_foot, solve_leg, swing, unit
 
 PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
@@ -413,8 +413,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         if both.any():
             b = np.flatnonzero(both)
             cur = (toe - heel)[b]
-            qd[b] = matrices_to_quats(swing(cur, (Tt - Th)[b]))
-            Qb = quats_to_matrices(blend_quats(qd, both, W))
+            qd[b] = quat_from_matrix(swing(cur, (Tt - Th)[b]))
+            Qb = matrix_from_quat(blend_quats(qd, both, W))
             Gdes = np.matmul(Qb, Gf)
         else:
             Gdes = Gf
@@ -573,13 +573,13 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # deltas at the constrained frames, eased out around them
         mask = lg["cons"]
         qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
-        qf[idx] = matrices_to_quats(np.matmul(np.transpose(L_f_e, (0, 2, 1)), sol.L_femur))
+        qf[idx] = quat_from_matrix(np.matmul(np.transpose(L_f_e, (0, 2, 1)), sol.L_femur))
         qf = blend_quats(qf, mask, W)
         ip, wp, inx, wn = blend_weights(mask, W)
         touched = (wp + wn) > 0
         allhip = G[:, c.hip]
         L_f_all = np.matmul(np.transpose(allhip, (0, 2, 1)), G[:, c.femur])
-        L_full[:, c.femur] = np.matmul(L_f_all, quats_to_matrices(qf))
+        L_full[:, c.femur] = np.matmul(L_f_all, matrix_from_quat(qf))
         femurs.append((c.femur, touched))
         if c.knee_kind == "hinge":
             dk = np.zeros(F)

@@ -65,6 +65,49 @@ def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return R
 
 
+def quat_from_matrix(M: np.ndarray) -> np.ndarray:
+    """(N, 4) scalar-last unit quaternions of rotation matrices (N, 3, 3) (Shepperd's method;
+    the same rotation as scipy's ``Rotation.from_matrix``, up to the sign of q)."""
+    M = np.asarray(M, dtype=np.float64)
+    m00, m11, m22 = M[:, 0, 0], M[:, 1, 1], M[:, 2, 2]
+    tr = m00 + m11 + m22
+    q = np.empty((len(M), 4))
+    k = np.argmax(np.stack([tr, m00, m11, m22], axis=1), axis=1)
+    # case 0: w largest
+    s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2.0
+    c0 = np.stack([(M[:, 2, 1] - M[:, 1, 2]) / s, (M[:, 0, 2] - M[:, 2, 0]) / s, (M[:, 1, 0] - M[:, 0, 1]) / s,
+                   0.25 * s], axis=1)
+    s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 1e-300)) * 2.0
+    c1 = np.stack([0.25 * s, (M[:, 0, 1] + M[:, 1, 0]) / s, (M[:, 0, 2] + M[:, 2, 0]) / s,
+                   (M[:, 2, 1] - M[:, 1, 2]) / s], axis=1)
+    s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 1e-300)) * 2.0
+    c2 = np.stack([(M[:, 0, 1] + M[:, 1, 0]) / s, 0.25 * s, (M[:, 1, 2] + M[:, 2, 1]) / s,
+                   (M[:, 0, 2] - M[:, 2, 0]) / s], axis=1)
+    s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 1e-300)) * 2.0
+    c3 = np.stack([(M[:, 0, 2] + M[:, 2, 0]) / s, (M[:, 1, 2] + M[:, 2, 1]) / s, 0.25 * s,
+                   (M[:, 1, 0] - M[:, 0, 1]) / s], axis=1)
+    q = np.where((k == 0)[:, None], c0, np.where((k == 1)[:, None], c1, np.where((k == 2)[:, None], c2, c3)))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def matrix_from_quat(q: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotation matrices of scalar-last quaternions (N, 4) (normalised first)."""
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    R = np.empty((len(q), 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - z * w)
+    R[:, 0, 2] = 2 * (x * z + y * w)
+    R[:, 1, 0] = 2 * (x * y + z * w)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - x * w)
+    R[:, 2, 0] = 2 * (x * z - y * w)
+    R[:, 2, 1] = 2 * (y * z + x * w)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
 def axis_angle(axis: np.ndarray, ang: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotations by ang (radians, (N,)) about unit axes ((3,) or (N, 3))."""
     axis = np.broadcast_to(np.asarray(axis, dtype=np.float64), ang.shape + (3,))
