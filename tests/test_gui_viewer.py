@@ -427,6 +427,15 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.key_press(imgui.Key.f)
         ctx.yield_(2)
         seen["framed"] = np.array(app.camera.target)
+        # joint names and follow from the View menu
+        ctx.menu_click("//##MainMenuBar/View/Joint names")
+        ctx.menu_click("//##MainMenuBar/View/Follow selected")
+        ctx.yield_(2)
+        seen["names_follow"] = (app.show_joint_names, app.follow)
+        type_command(ctx, "frame 200")
+        ctx.yield_(2)
+        seen["follow_target"] = np.array(app.camera.target)
+        ctx.menu_click("//##MainMenuBar/View/Follow selected")
         # screenshot from the File menu
         ctx.menu_click("//##MainMenuBar/File/Screenshot (PNG)")
         ctx.yield_(4)
@@ -458,6 +467,9 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     e = app.store.motions["07_01.amc"]
     root = app.world_positions(e)[57, 0]
     assert np.linalg.norm(seen["framed"][[0, 2]] - root[[0, 2]]) < 0.6
+    assert seen["names_follow"] == (True, True)
+    root200 = app.world_positions(e)[200, 0]
+    assert np.allclose(seen["follow_target"][[0, 2]], root200[[0, 2]], atol=1e-6)
     from PIL import Image
     img = np.asarray(Image.open(seen["shot"]))
     assert img.shape[:2] == (800, 1280) and img.std() > 10
