@@ -151,17 +151,18 @@ def quat_slerp(q0: np.ndarray, q1: np.ndarray, t) -> np.ndarray:
     q0 = np.asarray(q0, dtype=np.float64)
     q1 = np.asarray(q1, dtype=np.float64)
     t = np.asarray(t, dtype=np.float64)[..., None]
-    d = np.sum(q0 * q1, axis=-1, keepdims=True)
-    q1 = np.where(d < 0, -q1, q1)
-    d = np.abs(d)
-    theta = np.arccos(np.clip(d, -1.0, 1.0))
+    d = np.einsum("...i,...i->...", q0, q1)[..., None]
+    sign = np.where(d < 0, -1.0, 1.0)
+    d = np.minimum(d * sign, 1.0)
+    theta = np.arccos(d)
     s = np.sin(theta)
     small = s < 1e-9
-    safe = np.where(small, 1.0, s)
-    w0 = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
-    w1 = np.where(small, t, np.sin(t * theta) / safe)
+    inv = 1.0 / np.where(small, 1.0, s)
+    w0 = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) * inv)
+    w1 = np.where(small, t, np.sin(t * theta) * inv) * sign
     out = w0 * q0 + w1 * q1
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    out /= np.sqrt(np.einsum("...i,...i->...", out, out))[..., None]
+    return out
 
 
 def quat_log(q: np.ndarray) -> np.ndarray:
