@@ -49,6 +49,7 @@ PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
 DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
+DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ITERATIONS = 12
 OUTER = 3
@@ -274,6 +275,36 @@ def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, Th,
     return sol, fo, err, Aout, int(its.max()) if n else 0
 
 
+def _blend_width(mask, W, qf, L_f_all, dk, knee, dfo, foot, fps) -> int:
+    """Frames over which a leg's adjustments ease out: at least ``W``, and long enough that the
+    easing (smoothstep, steepest slope 1.5 / width) turns no joint faster than half its
+    fastest frame-to-frame change in the input (slow motions with large adjustments need
+    long blends); at most one second."""
+    F = mask.size
+    if F < 3 or not mask.any():
+        return W
+    inner = np.concatenate([[True], mask[:-1]]) & np.concatenate([mask[1:], [True]])
+    edge = mask & ~inner  # first and last frames of each plant run
+    if not edge.any():
+        return W
+    wq = np.clip(np.abs(qf[edge, 3]), 0.0, 1.0)
+    need = [np.degrees(2.0 * np.arccos(wq)).max() / max(_max_step_deg(L_f_all), 0.05)]
+    if knee is not None:
+        need.append(np.abs(dk[edge]).max() / max(np.abs(np.diff(knee)).max(), 0.05))
+    if foot is not None and foot.shape[1]:
+        need.append(np.abs(dfo[edge]).max() / max(np.abs(np.diff(foot, axis=0)).max(), 0.05))
+    return int(np.clip(np.ceil(3.0 * max(need)), W, max(W, fps)))
+
+
+def _max_step_deg(R) -> float:
+    """The largest frame-to-frame rotation (degrees) of a rotation track (F, 3, 3)."""
+    if len(R) < 2:
+        return 0.0
+    q = quat_from_matrix(R)
+    d = np.abs(np.sum(q[1:] * q[:-1], axis=1))
+    return float(np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0))).max())
+
+
 def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
     """Frames inside any plant or within ``width`` frames of one."""
     m = np.zeros(n, dtype=bool)
@@ -357,6 +388,7 @@ def foot_slides(motion, plants: dict) -> dict:
 def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
                       blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
                       margin: float = DEFAULT_MARGIN, repair: bool = True, jit: bool = True,
+                      max_slide: float = DEFAULT_MAX_SLIDE,
                       debug: dict | None = None) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
     motion (same skeleton, same frames) and a report."""
@@ -381,6 +413,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     tol = 1e-9 * max(skel.size(), 1e-9)
     has_l = {c.side: ("l" in skel.joints[c.femur].dofs and "l" in skel.joints[c.tibia].dofs) for c in chains}
     legs = []
+    skipped: list = []
     for c in chains:
         foot_rot = c.foot if c.foot is not None else c.tibia
         Gf = G[:, foot_rot]
@@ -389,6 +422,14 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         toe = A + Gf @ c.toe_offset
         hiv = _clean_intervals(plants.get(f"{c.side}_heel", []), F)
         tiv = _clean_intervals(plants.get(f"{c.side}_toe", []), F)
+        # a plant whose point travels further than max_slide cannot be pinned by IK (a dance
+        # turning on one foot whose path was bent): it is left alone, and reported
+        mpu = skel.metres_per_unit
+        for part, ivs, pts in ((f"{c.side}_heel", hiv, heel), (f"{c.side}_toe", tiv, toe)):
+            sl = slide(pts, ivs, mpu)
+            keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
+            skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
+            ivs[:] = keep
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
@@ -569,44 +610,50 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         if idx.size == 0:
             continue
         sol, fo, L_f_e, knee_in = lg["sol"], lg["fo"], lg["L_f_e"], lg["knee_in"]
+        info = report_legs[c.side]
         L_foot_e, foot_in, ms = lg["L_foot_e"], lg["foot_in"], lg["ms"]
         # deltas at the constrained frames, eased out around them
         mask = lg["cons"]
         qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
         qf[idx] = quat_from_matrix(np.matmul(np.transpose(L_f_e, (0, 2, 1)), sol.L_femur))
-        qf = blend_quats(qf, mask, W)
-        ip, wp, inx, wn = blend_weights(mask, W)
-        touched = (wp + wn) > 0
         allhip = G[:, c.hip]
         L_f_all = np.matmul(np.transpose(allhip, (0, 2, 1)), G[:, c.femur])
+        dk = np.zeros(F)
+        if c.knee_kind == "hinge":
+            dk[idx] = sol.knee - knee_in
+        dfo = np.zeros((F, len(c.foot_cols)))
+        if c.foot is not None and c.foot_kind == "two":
+            dfo[idx] = fo - foot_in
+        Wl = _blend_width(mask, W, qf, L_f_all, dk, ch_in[:, c.knee_col] if c.knee_kind == "hinge" else None,
+                          dfo, ch_in[:, list(c.foot_cols)] if c.foot_kind == "two" else None, fps)
+        info["blend_frames"] = Wl
+        qf = blend_quats(qf, mask, Wl)
+        ip, wp, inx, wn = blend_weights(mask, Wl)
+        touched = (wp + wn) > 0
         L_full[:, c.femur] = np.matmul(L_f_all, matrix_from_quat(qf))
         femurs.append((c.femur, touched))
         if c.knee_kind == "hinge":
-            dk = np.zeros(F)
-            dk[idx] = sol.knee - knee_in
-            out[:, c.knee_col] = ch_in[:, c.knee_col] + blend_values(dk, mask, W)
+            out[:, c.knee_col] = ch_in[:, c.knee_col] + blend_values(dk, mask, Wl)
         else:
             qk = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
             qk[idx] = matrices_to_quats(np.matmul(np.transpose(knee_in, (0, 2, 1)), sol.knee))
             L_t_all = np.matmul(np.transpose(G[:, c.femur], (0, 2, 1)), G[:, c.tibia])
-            L_full[:, c.tibia] = np.matmul(L_t_all, quats_to_matrices(blend_quats(qk, mask, W)))
+            L_full[:, c.tibia] = np.matmul(L_t_all, quats_to_matrices(blend_quats(qk, mask, Wl)))
             femurs.append((c.tibia, touched))
         if c.foot is not None and c.foot_kind == "two":
-            df = np.zeros((F, len(c.foot_cols)))
-            df[idx] = fo - foot_in
-            out[:, list(c.foot_cols)] = ch_in[:, list(c.foot_cols)] + blend_values(df, mask, W)
+            out[:, list(c.foot_cols)] = ch_in[:, list(c.foot_cols)] + blend_values(dfo, mask, Wl)
         elif c.foot is not None and c.foot_kind == "ball":
             qo = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
             qo[idx] = matrices_to_quats(np.matmul(np.transpose(L_foot_e, (0, 2, 1)), fo))
             L_o_all = np.matmul(np.transpose(G[:, c.tibia], (0, 2, 1)), G[:, c.foot])
-            L_full[:, c.foot] = np.matmul(L_o_all, quats_to_matrices(blend_quats(qo, mask, W)))
+            L_full[:, c.foot] = np.matmul(L_o_all, quats_to_matrices(blend_quats(qo, mask, Wl)))
             femurs.append((c.foot, touched))
         if ms > 0 and sol.stretch.max() > 1.0:
             for j in (c.femur, c.tibia):
                 col = skel.channel_index(skel.joints[j].name, "l")
                 ext = np.zeros(F)
                 ext[idx] = (sol.stretch - 1.0) * skel.joints[j].length
-                out[:, col] = ch_in[:, col] + blend_values(ext, mask, W)
+                out[:, col] = ch_in[:, col] + blend_values(ext, mask, Wl)
     if femurs:
         joints = [j for j, _ in femurs]
         conv = channels_from_local_rotations(skel, L_full, out, joints=joints)
@@ -617,5 +664,5 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     result = motion.with_channels(out)
     rep = {"legs": report_legs, "root_offset_max_m": float(np.linalg.norm(d, axis=1).max() * skel.metres_per_unit)
            if F else 0.0, "blend_frames": W, "stretch_stored": any(has_l.values()),
-           "stretch_limit": max_stretch, "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
+           "stretch_limit": max_stretch, "skipped_plants": skipped, "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
     return CleanupResult(result, rep, d)
