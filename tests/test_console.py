@@ -97,7 +97,7 @@ def test_command_failing_midway_does_not_half_apply(ctx):
 
 
 def test_undo_round_trips_for_every_state_change(ctx):
-    lines = ["close 07_02.amc", "set_fps 07_01.amc 60", "show 07_01.amc off", "offset 07_01.amc 1 2",
+    lines = ["close 07_02.amc", "set_fps 07_01.amc 60", "show 07_01.amc off", "offset 07_01.amc 1 2", "color 07_01.amc 1 0 0",
              "left_toe_strikes 07_01.amc 3 9", "clear_strikes 07_01.amc", f"load {A07} {M0701} as third"]
     snaps = [state(ctx.store)]
     for ln in lines:

@@ -18,7 +18,7 @@ import numpy as np
 # imgui_bundle must be imported before glfw (it points glfw at its own libglfw)
 from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
 
-from ..console.registry import COMMANDS, CommandError, Context, command, run_line
+from ..console.registry import Context, run_line
 from ..store import MotionStore
 from . import config, plugins
 from .scene import (ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store, ground_point,
@@ -29,23 +29,6 @@ from .ui_curves import CurveWindow, draw_curve_window
 TITLE = "mocapviewer"
 _a = np.linspace(0, 2 * np.pi, 49)
 _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
-
-
-# A display-only command the GUI needs (colour of a character); the core may take it over.
-if "color" not in COMMANDS:
-    @command("color", "color MOTION R G B", "Set a character's colour (0..1 each).", "color 07_01.amc 1 0.5 0.2",
-             mutates=True, complete=("motion",))
-    def _cmd_color(ctx, args):
-        from ..console.registry import to_float
-        if len(args) != 4:
-            raise CommandError("expected MOTION R G B")
-        e = ctx.entry(args[0])
-        rgb = [to_float(a, "a colour component") for a in args[1:]]
-        if not all(0.0 <= c <= 1.0 for c in rgb):
-            raise CommandError("colour components must be in 0..1")
-        e.display["color"] = rgb
-        ctx.store.notify("display", e.name)
-        return f"{e.name} colour {rgb[0]:.3g} {rgb[1]:.3g} {rgb[2]:.3g}"
 
 
 def pair_files(paths: list[str]) -> list[list[str]]:

@@ -237,6 +237,20 @@ def cmd_show(ctx, args):
     return f"{e.name} {'shown' if e.display['visible'] else 'hidden'}"
 
 
+@command("color", "color MOTION R G B", "Set a character's colour (0..1 each).", "color 07_01.amc 1 0.5 0.2",
+         mutates=True, complete=("motion",))
+def cmd_color(ctx, args):
+    if len(args) != 4:
+        raise CommandError("expected MOTION R G B")
+    e = ctx.entry(args[0])
+    rgb = [to_float(a, "a colour component") for a in args[1:]]
+    if not all(0.0 <= c <= 1.0 for c in rgb):
+        raise CommandError("colour components must be in 0..1")
+    e.display["color"] = rgb
+    ctx.store.notify("display", e.name)
+    return f"{e.name} colour {rgb[0]:.3g} {rgb[1]:.3g} {rgb[2]:.3g}"
+
+
 @command("offset", "offset MOTION X Z", "Place a motion's character at an offset on the ground (metres for CMU).",
          "offset 07_02.amc 0 1.5", mutates=True, complete=("motion",))
 def cmd_offset(ctx, args):
