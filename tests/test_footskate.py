@@ -261,3 +261,53 @@ def test_fast_quaternions_match_scipy():
     # near-180-degree turns and the identity
     special = Rotation.from_rotvec([[np.pi - 1e-9, 0, 0], [0, np.pi, 0], [0, 0, 0], [1e-12, 0, 0]]).as_matrix()
     assert np.allclose(ik.matrix_from_quat(ik.quat_from_matrix(special)), special, atol=1e-9)
+
+
+def _with_length_dofs(tmp_path):
+    """07.asf with an ``l`` dof on both thighs and shins, and 07_01 in that layout (l = 0)."""
+    import re
+    txt = (ASSETS / "07.asf").read_text()
+    for bone in ("lfemur", "ltibia", "rfemur", "rtibia"):
+        pat = re.compile(r"(name %s\n.*?dof [^\n]*)(\n\s*limits [^\n]*(?:\n\s*\([^\n]*\))*)" % bone, re.S)
+        txt = pat.sub(lambda m: m.group(1) + " l" + m.group(2) + "\n           (-10.0 10.0)", txt, count=1)
+    asf = tmp_path / "07l.asf"
+    asf.write_text(txt)
+    from mocapviewer.io.asf import read_asf
+    sk, _ = read_asf(asf)
+    _, m, fp = setup("07_01")
+    ch = np.zeros((m.n_frames, sk.n_channels))
+    src = {name: i for i, name in enumerate(m.skeleton.channel_names)}
+    for k, name in enumerate(sk.channel_names):
+        if name in src:
+            ch[:, k] = m.channels[:, src[name]]
+    from mocapviewer.core.motion import Motion
+    return str(asf), Motion(sk, ch, name="07_01l"), fp
+
+
+def test_stretch_is_stored_in_l_channels_and_saved(tmp_path):
+    asf, m, fp = _with_length_dofs(tmp_path)
+    sk = m.skeleton
+    # an unchanged skeleton layout gives the same clean-up as the plain one
+    plain = footskate_cleanup(setup("07_01")[1], fp).motion
+    same = footskate_cleanup(m, fp).motion
+    cols = [k for k, n in enumerate(sk.channel_names) if n[1] != "l"]
+    assert np.abs(same.channels[:, cols] - plain.channels).max() < 1e-6
+    # two heel plants held at once but two metres apart: the legs cannot both reach
+    plants = {"left_heel": [[0, 20]], "right_heel": [[20, 315]], "left_toe": [], "right_toe": []}
+    r = footskate_cleanup(m, plants, max_stretch=0.03, max_slide=10.0)
+    assert r.report["stretch_stored"] is True
+    used = max(v["stretch_used_max"] for v in r.report["legs"].values())
+    assert 1.0 < used <= 1.03 + 1e-12
+    back = saved(tmp_path, asf, r.motion)
+    lcols = [k for k, n in enumerate(sk.channel_names) if n[1] == "l"]
+    assert np.abs(back.channels[:, lcols]).max() > 0  # the file keeps the stretch
+    L0 = np.array([j.length for j in sk.joints])
+    L1 = bone_lengths(back)
+    ok = L0 > 0
+    assert np.all(L1[:, ok] <= L0[ok] * 1.03 + 1e-9) and L1[:, ok].max(axis=0).max() > 0
+    grew = (L1[:, ok] / L0[ok]).max()
+    assert 1.0 < grew <= 1.03 + 1e-9
+    # without the l dofs nothing can stretch
+    r0 = footskate_cleanup(setup("07_01")[1], plants, max_stretch=0.03, max_slide=10.0)
+    assert r0.report["stretch_stored"] is False
+    assert max(v["stretch_used_max"] for v in r0.report["legs"].values()) == 1.0

@@ -134,12 +134,14 @@ def blend_quats(q: np.ndarray, mask: np.ndarray, width: int) -> np.ndarray:
 
 def _vertical_need(c, r, active):
     """(F,) how far the hip must move down so a target at c (hip -> target) is within r
-    (as far as moving down can do it: at most to the target's height)."""
+    (0 where moving down cannot bring it within reach)."""
     rho2 = c[:, 0] ** 2 + c[:, 2] ** 2
     cy = c[:, 1]
     inside = rho2 + cy * cy <= r * r
     reach_y = np.sqrt(np.maximum(r * r - rho2, 0.0))
-    need = np.where(rho2 < r * r, -reach_y - cy, -cy)
+    # out of reach horizontally: dropping cannot help (and would crouch): leave it to the
+    # smallest translation
+    need = np.where(rho2 < r * r, -reach_y - cy, 0.0)
     return np.where(active & ~inside, np.maximum(need, 0.0), 0.0)
 
 
@@ -515,7 +517,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         for lg in legs:
             c = lg["chain"]
             idx = np.flatnonzero(lg["cons"])
-            info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "iterations": 0,
+            info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "stretch_used_max": 1.0, "iterations": 0,
                     "max_error_m": 0.0, "passes": outer + 1}
             report_legs[c.side] = info
             lg["idx"] = idx
