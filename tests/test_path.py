@@ -198,3 +198,23 @@ def test_commands_undo_units_and_errors():
     assert ok("remove_control_point 07_01.amc 1")["result"]["count"] == 5
     r = ok("footskate_cleanup 07_01.amc")
     assert r["ok"] and "slides" in r["result"]
+
+
+def test_resample_motion_interpolates_rotations():
+    from mocapviewer.core.kinematics import local_rotations
+    m = load("35_01")
+    same = P.resample_motion(m, np.arange(m.n_frames, dtype=float))
+    assert np.abs(same.channels - m.channels).max() < 1e-9
+    half = P.resample_motion(m, np.arange(m.n_frames - 1) + 0.5)
+    L = local_rotations(m.skeleton, m.channels)
+    H = local_rotations(m.skeleton, half.channels)
+
+    def ang(A, B):
+        c = (np.trace(np.einsum("fjik,fjil->fjkl", A, B), axis1=2, axis2=3) - 1) / 2
+        return np.degrees(np.arccos(np.clip(c, -1, 1)))
+    a, b = ang(L[:-1], H), ang(H, L[1:])
+    assert np.abs(a - b).max() < 1e-3  # the midpoint of the two neighbouring rotations
+    assert np.abs(a + b - ang(L[:-1], L[1:])).max() < 1e-3
+    # translations are interpolated linearly
+    tx = m.skeleton.channel_index("root", "tx")
+    assert np.allclose(half.channels[:, tx], 0.5 * (m.channels[:-1, tx] + m.channels[1:, tx]))

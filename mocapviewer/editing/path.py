@@ -237,6 +237,21 @@ def _eps(motion) -> float:
 
 
 # --------------------------------------------------------------------------- resampling
+def _local_quats(motion) -> np.ndarray:
+    """(F, J, 4) local rotations as quaternions, sign-continuous along the frames; cached on
+    the (immutable) motion, so repeated resamplings of one base (drags in "speed" mode) pay
+    for it once."""
+    q = getattr(motion, "_path_local_quats", None)
+    if q is None:
+        from .ik import quat_from_matrix
+        L = local_rotations(motion.skeleton, motion.channels)
+        F, J = L.shape[:2]
+        q = hemisphere_align(quat_from_matrix(L.reshape(-1, 3, 3)).reshape(F, J, 4))
+        q.setflags(write=False)
+        motion._path_local_quats = q
+    return q
+
+
 def resample_motion(motion, u: np.ndarray):
     """The motion sampled at fractional frames u (sorted, within 0..F-1): translations
     linear, rotations by normalised quaternion interpolation between the two neighbours,
@@ -249,9 +264,7 @@ def resample_motion(motion, u: np.ndarray):
     w = (u - i0)[:, None]
     ch = motion.channels
     lin = ch[i0] * (1.0 - w) + ch[np.minimum(i0 + 1, F - 1)] * w
-    L = local_rotations(skel, ch)
-    q = matrices_to_quats(L)  # (F, J, 4)
-    q = hemisphere_align(q)
+    q = _local_quats(motion)
     qa, qb = q[i0], q[np.minimum(i0 + 1, F - 1)]
     qi = qa * (1.0 - w[:, :, None]) + qb * w[:, :, None]
     qi /= np.linalg.norm(qi, axis=-1, keepdims=True)
