@@ -212,9 +212,12 @@ def test_resample_motion_interpolates_rotations():
     def ang(A, B):
         c = (np.trace(np.einsum("fjik,fjil->fjkl", A, B), axis1=2, axis2=3) - 1) / 2
         return np.degrees(np.arccos(np.clip(c, -1, 1)))
-    a, b = ang(L[:-1], H), ang(H, L[1:])
+    # joints with 1 or 3 rotation dofs can hold the midpoint exactly (2-dof ones get projected)
+    ok = [j for j, jt in enumerate(m.skeleton.joints)
+          if sum(d in ("rx", "ry", "rz") for d in jt.dofs) in (1, 3)]
+    a, b = ang(L[:-1], H)[:, ok], ang(H, L[1:])[:, ok]
     assert np.abs(a - b).max() < 1e-3  # the midpoint of the two neighbouring rotations
-    assert np.abs(a + b - ang(L[:-1], L[1:])).max() < 1e-3
+    assert np.abs(a + b - ang(L[:-1], L[1:])[:, ok]).max() < 1e-3
     # translations are interpolated linearly
     tx = m.skeleton.channel_index("root", "tx")
     assert np.allclose(half.channels[:, tx], 0.5 * (m.channels[:-1, tx] + m.channels[1:, tx]))
