@@ -17,6 +17,7 @@ import weakref
 import numpy as np
 
 from ..analysis.spectrum import spectrum
+from ..console import cmd_signal
 from ..console.cmd_signal import base_of
 from ..core.bodyparts import BODY_PARTS
 from ..editing import signal as sig
@@ -141,7 +142,7 @@ def draw_signal_panel(app) -> None:
         return
     label0 = sig.channel_label(sk, cols[0])
     m, s = _q(entry.name), _q(scope)
-    st = entry.state.get("signal") or {}
+    st = cmd_signal.current_state(entry) or {}
     clamp_on = bool(app.store.settings.get("clamp_limits", True))
     imgui.same_line()
     ch, on = imgui.checkbox("clamp to limits", clamp_on)
@@ -256,7 +257,7 @@ def draw_signal_panel(app) -> None:
 @plugins.curve_decorator
 def shade_clamped(app, entry, joint: str, dof: str) -> None:
     """In the DOF curve windows: shade where a signal edit was clamped to the joint limits."""
-    st = entry.state.get("signal") if entry is not None else None
+    st = cmd_signal.current_state(entry) if entry is not None else None
     if not st or not dof:
         return
     spans = (st.get("clamped") or {}).get(f"{joint}.{dof}")

@@ -8,8 +8,10 @@ gains on the same DOF), ``reset_signal`` restores exactly, and undo/redo is the 
 The base is ``entry.original``, or, when another feature had already edited the motion
 (a path edit) before the first signal edit, that edited motion (kept in the state as
 ``"base"``; Motions are immutable and shared by undo snapshots), so signal edits apply on top
-of it and a full reset returns to it.  An edit by another feature made *after* signal edits
-is replaced by the next signal edit (the base does not include it).
+of it and a full reset returns to it.  When another feature replaces the motion *after*
+signal edits, the state is stale (its recorded output is no longer the entry's motion): the
+next signal edit starts a new state whose base is that motion, which already contains the
+earlier signal edits, so nothing another feature did is lost (``current_state``).
 Gains and ratios are *set* (a slider's value), not multiplied: ``fft_gain M S 1`` undoes a
 gain.  The state dict is replaced, never mutated, so undo snapshots stay independent.
 """
@@ -34,10 +36,10 @@ def _need(args, n, usage):
 def get_state(entry) -> dict:
     """A copy of the entry's signal state (edit it, then ``derive``); a new state records the
     motion it starts from as its base when that is not the original."""
-    st = entry.state.get(SIGNAL)
+    st = current_state(entry)
     if st:
         base = st.get("base")
-        st = copy.deepcopy({k: v for k, v in st.items() if k != "base"})
+        st = copy.deepcopy({k: v for k, v in st.items() if k not in ("base", "output")})
         st["base"] = base
     else:
         st = sig.empty_state()
@@ -47,9 +49,20 @@ def get_state(entry) -> dict:
     return st
 
 
+def current_state(entry):
+    """The entry's signal state, or None when there is none or it is stale: when another
+    feature (path editing, clean-up, ...) replaced the motion after the last signal edit, that
+    motion, which already contains the earlier signal edits, becomes the base of the next
+    ones, so no edit of another feature is ever lost."""
+    st = entry.state.get(SIGNAL)
+    if st and st.get("output") is not None and st["output"] is not entry.motion:
+        return None
+    return st
+
+
 def base_of(entry):
     """The motion signal edits of this entry apply to (see the module doc)."""
-    st = entry.state.get(SIGNAL)
+    st = current_state(entry)
     if st:
         return st.get("base") or entry.original
     return entry.motion
@@ -78,6 +91,7 @@ def derive(store, entry, state: dict) -> dict:
     # drop identity entries so the state stays small and "reset" is visible
     state["fft"] = {k: v for k, v in state["fft"].items() if not sig.is_identity_fft(v)}
     state["bands"] = {k: list(map(float, v)) for k, v in state["bands"].items() if any(g != 1.0 for g in v)}
+    state["output"] = motion
     if state["fft"] or state["bands"]:
         entry.state[SIGNAL] = state
     else:
@@ -256,7 +270,7 @@ def cmd_clamp_limits(ctx, args):
             raise CommandError(f"expected on or off, found {args[0]!r}")
         ctx.store.settings["clamp_limits"] = v in ("on", "true", "1")
         for e in list(ctx.store.motions.values()):
-            if e.state.get(SIGNAL):
+            if current_state(e):
                 derive(ctx.store, e, get_state(e))
     on = bool(ctx.store.settings.get("clamp_limits", True))
     return Reply({"clamp_limits": on}, f"clamp_limits {'on' if on else 'off'}")
