@@ -181,7 +181,9 @@ def test_commands_undo_units_and_errors():
     assert ctx.store.get("07_01.amc").motion is original or \
         np.array_equal(ctx.store.get("07_01.amc").motion.channels, original.channels)
     assert ok("path_control_points 07_01.amc")["result"][2] == pytest.approx([x, z])
-    ctx.store.settings["auto_footskate"] = False
+    assert ok("auto_footskate")["result"] == {"auto_footskate": True}
+    assert ok("auto_footskate off")["ok"] and ctx.store.settings["auto_footskate"] is False
+    assert not ok("auto_footskate maybe")["ok"]
     assert ok(f"move_control_point 07_01.amc 2 {x + 0.5} {z}")["ok"]
     assert "footskate" not in ok(f"move_control_point 07_01.amc 2 {x + 0.6} {z}")["result"]
     assert ok("reset_path 07_01.amc")["ok"]
