@@ -33,7 +33,7 @@ class FKResult:
     def quaternions(self) -> np.ndarray:
         """(F, J, 4) global rotations as scalar-last unit quaternions (scipy convention)."""
         F, J = self.rotations.shape[:2]
-        return Rotation.from_matrix(self.rotations.reshape(-1, 3, 3)).as_quat().reshape(F, J, 4)
+        return Rotation.from_matrix(self.rotations.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(F, J, 4)
 
 
 def _rot_plan(skel: Skeleton):
@@ -190,7 +190,9 @@ def channels_from_local_rotations(skel: Skeleton, L: np.ndarray, template: np.nd
         cols = np.array([c for i, c in members if i in wanted])
         full = order + "".join(c for c in "xyz" if c not in order)
         M = np.matmul(np.matmul(skel.Cinv[ids][None], L[:, ids]), skel.C[ids][None])
-        ang = Rotation.from_matrix(M.reshape(-1, 3, 3)).as_euler(full, degrees=True)
+        # the inputs are rotations (products of rotations, or from unit quaternions): skip the
+        # orthogonalisation, which is most of the cost
+        ang = Rotation.from_matrix(M.reshape(-1, 3, 3), assume_valid=True).as_euler(full, degrees=True)
         ang = ang.reshape(F, len(ids), 3)[:, :, :len(order)]
         ref = out[:, cols]
         ang = ang + 360.0 * np.round((ref - ang) / 360.0)

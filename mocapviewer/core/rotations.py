@@ -60,9 +60,9 @@ def euler_matrices(order: str, angles_deg: np.ndarray) -> np.ndarray:
 
 
 def matrices_to_quats(m: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation matrices -> (..., 4) scalar-last quaternions (scipy)."""
+    """(..., 3, 3) rotation matrices (orthonormal, not re-orthogonalised) -> (..., 4) scalar-last quaternions."""
     shape = m.shape[:-2]
-    return Rotation.from_matrix(m.reshape(-1, 3, 3)).as_quat().reshape(*shape, 4)
+    return Rotation.from_matrix(m.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(*shape, 4)
 
 
 def quats_to_matrices(q: np.ndarray) -> np.ndarray:
