@@ -120,8 +120,19 @@ def test_cleanup_of_raw_capture_pins_plants(tmp_path):
     after = foot_slides(saved(tmp_path, asf, r.motion), fp)
     assert raw > 0.005  # the capture itself slides a little within the detected plants
     assert max(max(v) for v in after.values()) <= 0.002
-    # frames far from every plant of a leg keep that leg's angles
     assert r.report["stretch_stored"] is False
+    # frames farther than the blend window from every plant of a leg keep that leg's angles
+    sk = m.skeleton
+    W = r.report["legs"]["right"]["blend_frames"]
+    from scipy import ndimage
+    near = np.zeros(m.n_frames, bool)
+    for p in ("right_heel", "right_toe"):
+        for s_, e_ in fp[p]:
+            near[s_:e_ + 1] = True
+    far = ~ndimage.binary_dilation(near, iterations=W + 1)
+    assert far.sum() > 10
+    cols = [sk.channel_index(j, d) for j in ("rfemur", "rtibia", "rfoot") for d in sk.joints[sk.index(j)].dofs]
+    assert np.array_equal(r.motion.channels[np.ix_(far, cols)], m.channels[np.ix_(far, cols)])
 
 
 def test_heel_and_toe_points_match_footplants():
