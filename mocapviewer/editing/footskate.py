@@ -363,6 +363,16 @@ def repair_spikes(motion, mask) -> object:
     return motion.with_channels(ch)
 
 
+def _extents(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
+    """Per interval the diagonal of the point's horizontal bounding box (>= its slide, at
+    most 1.42 x it): a cheap measure of how far a planted point travels."""
+    out = []
+    for s, e in intervals:
+        xz = points[s:e + 1][:, [0, 2]]
+        out.append(float(np.hypot(*np.ptp(xz, axis=0)) * metres_per_unit))
+    return out
+
+
 def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
     """Horizontal slide of a point within each interval: the largest horizontal distance
     between two of its positions (metres when given ``metres_per_unit``)."""
@@ -428,7 +438,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # turning on one foot whose path was bent): it is left alone, and reported
         mpu = skel.metres_per_unit
         for part, ivs, pts in ((f"{c.side}_heel", hiv, heel), (f"{c.side}_toe", tiv, toe)):
-            sl = slide(pts, ivs, mpu)
+            sl = _extents(pts, ivs, mpu)
             keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
             skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
             ivs[:] = keep
