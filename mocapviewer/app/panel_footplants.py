@@ -191,7 +191,7 @@ def _x_to_frame(x: float) -> float:
     return f0 - 0.5 + (x - x0) / max(1e-9, x1 - x0) * (f1 - f0 + 1)
 
 
-@plugins.panel(TITLE, menu="Analysis", default_open=True)
+@plugins.panel(TITLE, menu="Analysis", default_open=True, dock="PlantsSpace")
 def draw(app) -> None:
     from imgui_bundle import imgui
     _ui["draws"] = _ui.get("draws", 0) + 1

@@ -96,6 +96,7 @@ class PanelSpec:
     fn: Callable
     menu: str = "Edit"
     default_open: bool = False
+    dock: str | None = None  # a dock space of the layout ("PlantsSpace" under the timeline, "LeftSpace", ...)
     module: str = ""
     error: str | None = None  # last drawing error (shown in the panel window)
 
@@ -131,10 +132,13 @@ MENU_ITEMS: list[tuple[str, str, Callable]] = []
 LOAD_ERRORS: dict[str, str] = {}  # module name -> traceback text
 
 
-def panel(title: str, menu: str = "Edit", default_open: bool = False):
-    """Register ``fn(app)`` as the body of an ImGui window ``title`` (toggle in menu ``menu``)."""
+def panel(title: str, menu: str = "Edit", default_open: bool = False, dock: str | None = None):
+    """Register ``fn(app)`` as the body of an ImGui window ``title`` (toggle in menu ``menu``).
+
+    ``dock`` names a dock space of the layout where the window first appears: "PlantsSpace"
+    (a strip right under the transport), "LeftSpace", "BottomSpace"; None floats it."""
     def deco(fn):
-        PANELS[title] = PanelSpec(title, fn, menu, default_open, getattr(fn, "__module__", ""))
+        PANELS[title] = PanelSpec(title, fn, menu, default_open, dock=dock, module=getattr(fn, "__module__", ""))
         return fn
     return deco
 

@@ -17,9 +17,10 @@ from .ui_console import draw_console
 # ------------------------------------------------------------------ docking layout
 def setup_docking(app, rp) -> None:
     D = hello_imgui.DockingSplit
-    splits = [D("MainDockSpace", "BottomSpace", imgui.Dir.down, 0.24),
-              D("MainDockSpace", "TimelineSpace", imgui.Dir.down, 0.16),
-              D("MainDockSpace", "LeftSpace", imgui.Dir.left, 0.22)]
+    splits = [D("MainDockSpace", "BottomSpace", imgui.Dir.down, 0.20),
+              D("MainDockSpace", "TimelineSpace", imgui.Dir.down, 0.40),
+              D("MainDockSpace", "LeftSpace", imgui.Dir.left, 0.22),
+              D("TimelineSpace", "PlantsSpace", imgui.Dir.down, 0.64)]
     rp.docking_params.docking_splits = splits
 
     def safe(fn, title):

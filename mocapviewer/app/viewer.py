@@ -465,6 +465,10 @@ class App:
             if not self.panel_state.get(title):
                 continue
             imgui.set_next_window_size(imgui.ImVec2(360, 300), imgui.Cond_.first_use_ever)
+            if spec.dock:
+                dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(spec.dock)
+                if dock_id is not None:
+                    imgui.set_next_window_dock_id(dock_id, imgui.Cond_.first_use_ever)
             expanded, keep = imgui.begin(title, True)
             if not keep:
                 self.panel_state[title] = False
