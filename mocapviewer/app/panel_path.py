@@ -38,7 +38,7 @@ _ui: dict = {"drag": None, "density": cmd_path.pathm.DEFAULT_PER_SECOND, "mode":
 
 # ------------------------------------------------------------------ pure helpers
 def path_state(entry):
-    return entry.state.get(cmd_path.KEY) if entry is not None else None
+    return cmd_path.current_state(entry)
 
 
 def shown(entry) -> bool:

@@ -3,7 +3,8 @@
 State: ``entry.state["path"]`` = {"base": the Motion the path was fitted to, "curve0": its
 fitted PathCurve, "curve": the current (edited) PathCurve, "mode": "duration"|"speed",
 "per_second": control-point density, "plants": the base's foot plants, "report": the last
-footskate report}.  Curves and motions are immutable, so undo snapshots share them.
+footskate report, "output": the motion the state produced}; a state whose output is no longer
+the entry's motion is rebased on it (``current_state``), so edits of other features survive.  Curves and motions are immutable, so undo snapshots share them.
 
 Coordinates in commands are the viewer's world units: metres for CMU skeletons (file units
 times ``skeleton.metres_per_unit``), on the ground plane (x, z).  Each path edit rebuilds the
@@ -25,8 +26,27 @@ def _mpu(entry) -> float:
     return entry.motion.skeleton.metres_per_unit
 
 
+def current_state(entry) -> dict | None:
+    """The entry's path state, rebased when it is stale.
+
+    A path state records the motion it produced (``"output"``).  When another feature (a
+    signal edit, a blend, a manual clean-up) has replaced the motion since, the next path edit
+    must build on that motion, not on the old base, or the other edit would be lost: the base
+    becomes the current motion and the path it follows, the edited curve, becomes ``curve0``
+    (so the control points stay where they are and a move is relative to them)."""
+    st = entry.state.get(KEY) if entry is not None else None
+    if not st:
+        return None
+    out = st.get("output")
+    if out is None or out is entry.motion:
+        return st
+    plants = st["plants"] if entry.motion.n_frames == st["base"].n_frames else _plants(entry)
+    return dict(st, base=entry.motion, curve0=st["curve"], base_fixed=None, frame_map=None, report=None,
+                plants=plants, output=entry.motion)
+
+
 def _state(ctx, entry) -> dict:
-    st = entry.state.get(KEY)
+    st = current_state(entry)
     if not st:
         raise CommandError(f"{entry.name} has no path yet: run root_path {entry.name}")
     return st
@@ -95,7 +115,9 @@ def _apply(ctx, entry, st: dict) -> dict:
     st["frame_map"] = fmap
     if report is not None:
         st["report"] = report
-    ctx.store.set_motion(entry.name, motion.with_channels(motion.channels, name=entry.motion.name))
+    out = motion.with_channels(motion.channels, name=entry.motion.name)
+    st["output"] = out
+    ctx.store.set_motion(entry.name, out)
     return info
 
 
@@ -105,7 +127,8 @@ def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration")
     except pathm.PathError as exc:
         raise CommandError(str(exc)) from None
     st = {"base": entry.motion, "curve0": curve, "curve": curve, "mode": mode, "per_second": per_second,
-          "plants": _plants(entry), "report": None, "frame_map": None, "base_fixed": None}
+          "plants": _plants(entry), "report": None, "frame_map": None, "base_fixed": None,
+          "output": entry.motion}
     entry.state[KEY] = st
     return st
 
@@ -233,6 +256,7 @@ def cmd_reset_path(ctx, args):
     st["curve"] = st["curve0"]
     st["report"] = None
     st["frame_map"] = None
+    st["output"] = st["base"]
     e.state[KEY] = st
     ctx.store.set_motion(e.name, st["base"])
     ctx.store.notify("path", e.name)
