@@ -41,6 +41,17 @@ def shared_file(rel: str) -> Path:
     return p
 
 
+@pytest.fixture
+def user_dirs(tmp_path, monkeypatch):
+    """Config and runtime folders of a fresh user for the GUI tests (never the working directory)."""
+    cfg, run = tmp_path / "config", tmp_path / "run"
+    cfg.mkdir()
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    return cfg, run
+
+
 @pytest.fixture(scope="session")
 def xdisplay():
     """A virtual X display (Xvfb) for the GUI tests; reuses $DISPLAY when it is already set."""

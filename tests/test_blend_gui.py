@@ -10,16 +10,6 @@ from conftest import ASSETS
 pytest.importorskip("imgui_bundle")
 
 
-@pytest.fixture
-def user_dirs(tmp_path, monkeypatch):
-    cfg, run = tmp_path / "config", tmp_path / "run"
-    cfg.mkdir()
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    return cfg, run
-
-
 def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     from imgui_bundle.immapp import testing
     from mocapviewer.app import panel_blend

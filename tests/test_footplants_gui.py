@@ -91,16 +91,6 @@ def test_markers_under_planted_feet_only():
 
 
 # ------------------------------------------------------------------ the real panel
-@pytest.fixture
-def user_dirs(tmp_path, monkeypatch):
-    cfg, run = tmp_path / "config", tmp_path / "run"
-    cfg.mkdir()
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    return cfg, run
-
-
 def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     pytest.importorskip("imgui_bundle")
     from imgui_bundle import imgui

@@ -19,17 +19,6 @@ M1 = str(ASSETS / "07_01.amc")
 M2 = str(ASSETS / "07_02.amc")
 
 
-@pytest.fixture
-def user_dirs(tmp_path, monkeypatch):
-    """Config and runtime folders of a fresh user (never the working directory)."""
-    cfg, run = tmp_path / "config", tmp_path / "run"
-    cfg.mkdir()
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    return cfg, run
-
-
 def run_app(app, test_fn):
     from imgui_bundle.immapp import testing
     testing.run(test_function=test_fn, runner_params=app.runner_params(), add_ons_params=app.addons(),

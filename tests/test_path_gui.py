@@ -115,16 +115,6 @@ def test_skeleton_segments_match_fk():
     assert np.allclose(seg[1::2], p[1:])
 
 
-@pytest.fixture
-def user_dirs(tmp_path, monkeypatch):
-    cfg, run = tmp_path / "config", tmp_path / "run"
-    cfg.mkdir()
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    return cfg, run
-
-
 def test_gui_drag_a_handle(xdisplay, user_dirs):
     pytest.importorskip("imgui_bundle")
     from imgui_bundle import imgui

@@ -13,16 +13,6 @@ A07 = str(ASSETS / "07.asf")
 M1 = str(ASSETS / "07_01.amc")
 
 
-@pytest.fixture
-def user_dirs(tmp_path, monkeypatch):
-    cfg, run = tmp_path / "config", tmp_path / "run"
-    cfg.mkdir()
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(cfg))
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    return cfg, run
-
-
 def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
     from imgui_bundle.immapp import testing
     from mocapviewer.app import panel_signal  # noqa: F401  (registers the panel)

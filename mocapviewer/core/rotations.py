@@ -9,7 +9,7 @@ builds the same matrices from cos/sin in about a tenth of that.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp  # noqa: F401  (re-exported for callers)
+from scipy.spatial.transform import Rotation
 
 
 def _elementary(axis: str, c: np.ndarray, s: np.ndarray) -> np.ndarray:

@@ -17,7 +17,6 @@ channel order.
 from __future__ import annotations
 
 import math
-import re
 import warnings as _pywarnings
 from pathlib import Path
 
@@ -232,7 +231,6 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
     cur = None
     cur_fill = None
     cur_no = None
-    cur_line = None
     expected_frame = None
     first_frame = None
     n_ch = skel.n_channels
@@ -260,7 +258,7 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
             close()
             cur = np.zeros(n_ch)
             cur_fill = np.zeros(skel.n_joints, bool)
-            cur_no, cur_line = n, no
+            cur_no = n
             expected_frame = n + 1
             continue
         name = toks[0]

@@ -32,7 +32,7 @@ def _euler_from_matrices(order: str, R: np.ndarray) -> np.ndarray:
 
 def format_bvh(motion: Motion, scale: float = 1.0) -> str:
     sk = motion.skeleton
-    F, J = motion.n_frames, sk.n_joints
+    F = motion.n_frames
     fk = motion.fk()
     C, Cinv = sk.C, sk.Cinv
     # local BVH rotations per joint: Cp^-1 * G_p^-1 * G * C  ==  Cp^-1 C M
