@@ -416,3 +416,31 @@ def test_window_cleanup_properties():
             assert idx.min() > np.flatnonzero(m).min() and idx.max() < np.flatnonzero(m).max()
 
     check()
+
+
+def test_gait_rule_fills_short_both_feet_up_gaps_of_walks_only():
+    """gait_fill: a walk's short both-feet-up gap goes to the lower foot; a run is untouched."""
+    import mocapviewer as mv
+    from mocapviewer.analysis import footplants as fpm
+    from conftest import ASSETS
+    walk = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    sig = fpm.signals(walk)
+    masks = fpm.detect_threshold(walk, sig=sig)
+    lt = masks["left_toe"]
+    ends = np.flatnonzero(lt[:-1] & ~lt[1:])  # last frames of the left-toe intervals
+    e = int(ends[0])
+    cut = {p: m.copy() for p, m in masks.items()}
+    # open an 8-frame gap with both feet up right after a left toe-off
+    for p in cut:
+        cut[p][e - 7:e + 1] = False
+    filled = fpm.gait_fill(cut, sig)
+    both_up = ~(filled["left_heel"] | filled["left_toe"] | filled["right_heel"] | filled["right_toe"])
+    assert not both_up[e - 7:e + 1].any()
+    assert fpm.gait_fill(masks, sig)["left_toe"].tolist() == lt.tolist()  # nothing to fill: unchanged
+    run = mv.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
+    rs = fpm.signals(run)
+    rm = fpm.detect_threshold(run, sig=rs)
+    assert all((fpm.gait_fill(rm, rs)[p] == rm[p]).all() for p in rm)  # runs keep their flight
+    on = fpm.detect_footplants(walk, params=fpm.Params(walk_rule=True))
+    off = fpm.detect_footplants(walk)
+    assert on["left_heel"] == off["left_heel"]  # the clean walk has no gap to fill

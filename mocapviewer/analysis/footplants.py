@@ -85,6 +85,7 @@ class Params:
     max_gap_move: float = 0.03     # ... nor gaps over which the point moved more than this (m)
     min_length: float = 0.05       # drop intervals shorter than this (s)
     fft_keep: float = 0.10         # knee method: keep FFT components >= this * fundamental
+    walk_rule: bool = False        # fill short both-feet-up gaps of walks (gait_fill); off: see docs
 
     def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
@@ -405,12 +406,58 @@ def _threshold_from_marks(marks: dict, sig: Signals) -> dict:
     return out
 
 
+WALK_FLIGHT_SHARE = 0.15  # a motion whose feet are both up less than this share of the time is a walk
+WALK_MAX_FLIGHT = 0.25    # s: the longest both-feet-up gap a walk may have that is taken as a miss
+
+
+def gait_fill(masks: dict, sig: Signals) -> dict:
+    """The gait rule "in a walk both feet are never in the air at once", vectorised.
+
+    When both feet are up for only a small share of the time between the first and the last
+    plant (a walk; runs and jumps are up 40-65 % of the time and are left alone), each short
+    both-feet-up gap is a detection miss: it is given to the foot whose points are lower over
+    the gap, by extending that foot's lane whose interval ends where the gap begins (a late
+    toe-off), else the lane whose interval starts where it ends (an early strike)."""
+    n = masks[FOOT_PARTS[0]].size
+    left = masks["left_heel"] | masks["left_toe"]
+    right = masks["right_heel"] | masks["right_toe"]
+    planted = left | right
+    idx = np.flatnonzero(planted)
+    if idx.size == 0:
+        return masks
+    inner = np.zeros(n, bool)
+    inner[idx[0]:idx[-1] + 1] = True
+    flight = inner & ~planted
+    if not flight.any() or flight.sum() > WALK_FLIGHT_SHARE * inner.sum():
+        return masks
+    out = {p: m.copy() for p, m in masks.items()}
+    max_len = max(1, int(round(WALK_MAX_FLIGHT * sig.fps)))
+    for s, e in mask_to_intervals(flight):  # a few gaps at most (loop over gaps, not frames)
+        if e - s + 1 > max_len:
+            continue
+        h = {side: min(sig.height[f"{side}_heel"][s:e + 1].mean(), sig.height[f"{side}_toe"][s:e + 1].mean())
+             for side in ("left", "right")}
+        side = min(h, key=h.get)
+        for part in (f"{side}_toe", f"{side}_heel"):
+            if s > 0 and out[part][s - 1]:
+                out[part][s:e + 1] = True
+                break
+        else:
+            for part in (f"{side}_heel", f"{side}_toe"):
+                if e + 1 < n and out[part][e + 1]:
+                    out[part][s:e + 1] = True
+                    break
+    return out
+
+
 def detect_threshold(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
                      seeds: dict | None = None) -> dict:
     sig = signals(motion, params) if sig is None else sig
     if seeds:
         sig = _calibrate(sig, seeds)
     masks = _threshold_from_marks(_marks(sig), sig)
+    if params.walk_rule:
+        masks = gait_fill(masks, sig)
     return {p: masks[p] for p in FOOT_PARTS}
 
 
