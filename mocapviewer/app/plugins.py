@@ -67,7 +67,8 @@ The app object (what ``app`` is in all callbacks)
 ``app.run(line) -> dict``, ``app.log(text, error=False)`` (a line in the console panel),
 ``app.selected_entry() -> MotionEntry | None``, ``app.frame_of(name) -> int``,
 ``app.world_scale(entry) -> float`` (metres per file unit), ``app.world_offset(entry) ->
-np.ndarray (3,)`` (metres), ``app.world_positions(entry) -> (F, J, 3)``,
+np.ndarray (3,)`` (metres), ``app.world_positions(entry) -> (F, J, 3)`` (the whole clip),
+``app.world_position_at(entry, frame=None) -> (J, 3)`` (one frame; cheap while a long motion is edited),
 ``app.to_file_units(entry, world_xyz) -> array``, ``app.camera`` (``Camera``: ``target``,
 ``distance``, ``yaw``, ``pitch``; ``view_matrix()``, ``proj_matrix(aspect)``),
 ``app.panel_open(title)``, ``app.set_panel_open(title, on)``, ``app.frame_time`` (s),

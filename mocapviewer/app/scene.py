@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.kinematics import forward_kinematics
+
 BONE_RADIUS = 0.022  # metres
 JOINT_RADIUS = 0.03
 
@@ -155,26 +157,39 @@ def _basis_from_y(d: np.ndarray) -> np.ndarray:
 
 
 class MotionArrays:
-    """GPU-ready arrays of one Motion (immutable, so computed once per Motion object)."""
+    """GPU-ready arrays of one Motion (immutable, so computed once per Motion object).
+
+    The whole-clip arrays (``bone_mats``, ``joint_centres``, ``positions``, ``starts``,
+    ``bounds``) are built on first use; ``at(frame)`` gives one frame's arrays and, until the
+    whole clip is needed, computes just that frame (FK of one frame takes microseconds), so a
+    slider that re-derives a long motion on every step stays at display rate."""
 
     def __init__(self, motion):
         sk = motion.skeleton
+        self._skel = sk
+        self._channels = motion.channels  # the Motion itself is not kept (weak-keyed cache)
+        self._motion = weakref.ref(motion)
         s = float(sk.metres_per_unit or 1.0)
         self.scale = s
-        fk = motion.fk()
-        G = fk.rotations  # (F, J, 3, 3)
-        starts = fk.starts * s
-        ends = fk.positions * s
-        F, J = ends.shape[:2]
+        J = sk.n_joints
         lengths = np.array([j.length for j in sk.joints], dtype=np.float64) * s
-        bones = np.array([i for i in range(1, J) if lengths[i] > 1e-9], dtype=np.int64)
-        self.bone_joints = bones
-        A = np.stack([_basis_from_y(np.asarray(sk.joints[i].direction, dtype=np.float64)) for i in bones]) \
-            if len(bones) else np.zeros((0, 3, 3))
-        # actual segment lengths per frame (bones with an 'l' dof stretch)
-        seg = ends[:, bones] - starts[:, bones]
+        self.bone_joints = np.array([i for i in range(1, J) if lengths[i] > 1e-9], dtype=np.int64)
+        self._A = np.stack([_basis_from_y(np.asarray(sk.joints[i].direction, dtype=np.float64))
+                            for i in self.bone_joints]) if len(self.bone_joints) else np.zeros((0, 3, 3))
+        # joints: point-sprite spheres (centre, radius); the root a little larger
+        self.joint_radius = np.full(J, JOINT_RADIUS, dtype=np.float32)
+        self.joint_radius[0] = JOINT_RADIUS * 1.4
+        self.n_frames = int(motion.n_frames)
+        self._full = None
+        self._one = (-1, None)
+
+    def _build(self, G, starts, ends):
+        """Arrays for the frames of (G, starts, ends) (already in metres)."""
+        bones = self.bone_joints
+        F = ends.shape[0]
+        seg = ends[:, bones] - starts[:, bones]  # actual lengths per frame (bones with an 'l' dof stretch)
         seglen = np.linalg.norm(seg, axis=-1) if len(bones) else np.zeros((F, 0))
-        R = np.einsum("fbij,bjk->fbik", G[:, bones], A)  # (F, B, 3, 3), y column along the bone
+        R = np.einsum("fbij,bjk->fbik", G[:, bones], self._A)  # (F, B, 3, 3), y column along the bone
         M = np.zeros((F, len(bones), 4, 4), dtype=np.float64)
         M[..., :3, 0] = R[..., :, 0] * BONE_RADIUS
         M[..., :3, 1] = R[..., :, 1] * seglen[..., None]
@@ -182,17 +197,49 @@ class MotionArrays:
         M[..., :3, 3] = starts[:, bones]
         M[..., 3, 3] = 1.0
         # column-major flattening: element [row, col] at col*4 + row
-        self.bone_mats = np.ascontiguousarray(M.transpose(0, 1, 3, 2).reshape(F, len(bones), 16), dtype=np.float32)
-        # joints: point-sprite spheres (centre, radius); the root a little larger
-        self.joint_radius = np.full(J, JOINT_RADIUS, dtype=np.float32)
-        self.joint_radius[0] = JOINT_RADIUS * 1.4
-        self.joint_centres = np.ascontiguousarray(ends, dtype=np.float32)
-        self.positions = ends  # (F, J, 3) metres, without the character offset
-        self.starts = starts
-        self.n_frames = F
-        lo = ends.min(axis=(0, 1))
-        hi = ends.max(axis=(0, 1))
-        self.bounds = (lo, hi)
+        mats = np.ascontiguousarray(M.transpose(0, 1, 3, 2).reshape(F, len(bones), 16), dtype=np.float32)
+        return mats, np.ascontiguousarray(ends, dtype=np.float32), ends, starts
+
+    def _ensure_full(self):
+        if self._full is None:
+            m = self._motion()
+            fk = m.fk() if m is not None else forward_kinematics(self._skel, self._channels)
+            s = self.scale
+            self._full = self._build(fk.rotations, fk.starts * s, fk.positions * s)
+        return self._full
+
+    def at(self, frame: int):
+        """(bone matrices (B, 16), joint centres (J, 3) float32, end points (J, 3), starts (J, 3)) of one frame."""
+        f = min(max(int(frame), 0), self.n_frames - 1)
+        if self._full is not None:
+            return tuple(x[f] for x in self._full)
+        if self._one[0] != f:
+            fk = forward_kinematics(self._skel, self._channels[f:f + 1])
+            s = self.scale
+            self._one = (f, tuple(x[0] for x in self._build(fk.rotations, fk.starts * s, fk.positions * s)))
+        return self._one[1]
+
+    @property
+    def bone_mats(self):
+        return self._ensure_full()[0]
+
+    @property
+    def joint_centres(self):
+        return self._ensure_full()[1]
+
+    @property
+    def positions(self):
+        """(F, J, 3) metres, without the character offset."""
+        return self._ensure_full()[2]
+
+    @property
+    def starts(self):
+        return self._ensure_full()[3]
+
+    @property
+    def bounds(self):
+        ends = self.positions
+        return ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
 
 
 class ArrayCache:
@@ -227,19 +274,19 @@ def gather_instances(chars: list[CharacterDraw]):
     """(bone instances (N, 20): model matrix + colour, joints (M, 8): centre, colour, radius)
     float32 arrays for one displayed frame of every character."""
     nb = sum(len(c.arrays.bone_joints) for c in chars)
-    nj = sum(c.arrays.joint_centres.shape[1] for c in chars)
+    nj = sum(len(c.arrays.joint_radius) for c in chars)
     bones = np.empty((nb, 20), dtype=np.float32)
     joints = np.empty((nj, 8), dtype=np.float32)
     kb = kj = 0
     for c in chars:
         a = c.arrays
-        f = min(max(int(c.frame), 0), a.n_frames - 1)
-        b = a.bone_mats.shape[1]
-        j = a.joint_centres.shape[1]
-        bones[kb:kb + b, :16] = a.bone_mats[f]
+        mats, centres, _, _ = a.at(c.frame)
+        b = len(a.bone_joints)
+        j = len(a.joint_radius)
+        bones[kb:kb + b, :16] = mats
         bones[kb:kb + b, 12:15] += c.offset
         bones[kb:kb + b, 16:20] = (c.color[0], c.color[1], c.color[2], c.highlight)
-        joints[kj:kj + j, 0:3] = a.joint_centres[f]
+        joints[kj:kj + j, 0:3] = centres
         joints[kj:kj + j, 0:3] += c.offset
         joints[kj:kj + j, 3:7] = (min(1.0, c.color[0] * 0.6 + 0.4), min(1.0, c.color[1] * 0.6 + 0.4),
                                   min(1.0, c.color[2] * 0.6 + 0.4), c.highlight)
@@ -483,7 +530,7 @@ def scene_bounds(chars: list[CharacterDraw], whole_clip: bool = False):
         if whole_clip:
             lo, hi = c.arrays.bounds
         else:
-            p = c.arrays.positions[min(c.frame, c.arrays.n_frames - 1)]
+            p = c.arrays.at(c.frame)[2]
             lo, hi = p.min(0), p.max(0)
         los.append(lo + c.offset)
         his.append(hi + c.offset)
@@ -497,9 +544,9 @@ def pick(chars: list[CharacterDraw], names: list[str], origin, direction, tol: f
     best, best_d = None, tol
     for c, name in zip(chars, names):
         a = c.arrays
-        f = min(c.frame, a.n_frames - 1)
-        P0 = a.starts[f, a.bone_joints] + c.offset
-        P1 = a.positions[f, a.bone_joints] + c.offset
+        _, _, ends, starts = a.at(c.frame)
+        P0 = starts[a.bone_joints] + c.offset
+        P1 = ends[a.bone_joints] + c.offset
         if len(P0) == 0:
             continue
         d = dist_ray_segments(np.asarray(origin), np.asarray(direction), P0, P1)

@@ -362,7 +362,7 @@ class ExportJob:
                 if app.follow and self.name in app.store.motions:
                     import copy
                     e = app.store.motions[self.name]
-                    p = app.world_positions(e)[app.store.frame_of(self.name, t), 0]
+                    p = app.world_position_at(e, app.store.frame_of(self.name, t))[0]
                     cam = copy.copy(app.camera)
                     cam.target = np.array([p[0], cam.target[1], p[2]])
                 self.fbo.use()

@@ -145,6 +145,11 @@ class App:
     def world_positions(self, entry) -> np.ndarray:
         return self.cache.get(entry.motion).positions + self.world_offset(entry)
 
+    def world_position_at(self, entry, frame: int | None = None) -> np.ndarray:
+        """(J, 3) world positions (metres) of one frame (default: the frame shown); cheap."""
+        f = self.store.frame_of(entry.name) if frame is None else frame
+        return self.cache.get(entry.motion).at(f)[2] + self.world_offset(entry)
+
     def to_file_units(self, entry, world_xyz) -> np.ndarray:
         return (np.asarray(world_xyz, dtype=np.float64) - self.world_offset(entry)) / self.world_scale(entry)
 
@@ -212,7 +217,7 @@ class App:
         e = self.selected_entry()
         if e is None or not e.display.get("visible", True):
             return self.frame_all()
-        p = self.world_positions(e)[self.store.frame_of(e.name)]
+        p = self.world_position_at(e)
         lo, hi = p.min(0), p.max(0)
         lo[1] = 0.0
         self.camera.frame_box(lo, hi, self._aspect())
@@ -261,7 +266,7 @@ class App:
         e = self.selected_entry()
         if e is not None and e.display.get("visible", True):
             # a ring on the ground under the selected character
-            p = self.world_positions(e)[self.store.frame_of(e.name), 0]
+            p = self.world_position_at(e)[0]
             ring = _RING * 0.45 + np.array([p[0], 0.006, p[2]], dtype=np.float32)
             c = e.display.get("color", (1, 1, 1))
             out.append({"kind": "lines", "points": ring, "color": (min(1, c[0] + .3), min(1, c[1] + .3),
@@ -375,7 +380,7 @@ class App:
         if self.follow:
             e = self.selected_entry()
             if e is not None:
-                p = self.world_positions(e)[self.store.frame_of(e.name), 0]
+                p = self.world_position_at(e)[0]
                 self.camera.target = np.array([p[0], self.camera.target[1], p[2]])
         self.mgl.screen.use()
         t1 = time.perf_counter()
@@ -495,7 +500,7 @@ class App:
         if e is None:
             return
         io = imgui.get_io()
-        pts = self.world_positions(e)[self.store.frame_of(e.name)]
+        pts = self.world_position_at(e)
         px, ok = self.project(pts)
         dl = imgui.get_background_draw_list()
         for (x, y), v, n in zip(px, ok, e.motion.joint_names):
