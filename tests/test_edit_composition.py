@@ -64,3 +64,39 @@ def test_undo_steps_back_through_mixed_edits(ctx):
     for k in range(len(snaps) - 1, 0, -1):
         run(ctx, "undo")
         np.testing.assert_array_equal(ctx.store.get("07_01.amc").motion.channels, snaps[k - 1])
+
+
+def test_speed_mode_path_edit_carries_the_foot_plants_to_the_new_frames(ctx):
+    from mocapviewer.analysis.footplants import detect_footplants
+    run(ctx, "left_toe_strikes 07_01.amc 70 130")  # a user correction is carried along too
+    cps = run(ctx, "root_path 07_01.amc speed")["control_points"]
+    x, z = cps[2]
+    run(ctx, f"move_control_point 07_01.amc 2 {x + 1.0} {z}")
+    e = ctx.store.get("07_01.amc")
+    n = e.motion.n_frames
+    assert n > 316  # a longer path takes longer
+    fp = run(ctx, "print_footplants 07_01.amc")
+    assert fp["frames"] == n
+    fresh = detect_footplants(e.motion)
+    before = detect_footplants(e.original)
+    # the carried intervals agree with a fresh detection on the re-timed motion (to a few frames:
+    # the clean-up holds the feet still a little longer), unlike the stale ones
+    for part in ("left_heel", "right_heel"):
+        assert len(fp[part]) == len(fresh[part])
+        assert np.abs(np.array(fp[part]) - np.array(fresh[part])).max() <= 10, (part, fp[part], fresh[part])
+        assert np.abs(np.array(before[part]) - np.array(fresh[part])).max() > 10
+    (s, t), = e.footplant_overrides["left_toe"]
+    assert 70 < s and 130 < t < n
+    run(ctx, "reset_path 07_01.amc")
+    assert ctx.store.get("07_01.amc").footplant_overrides["left_toe"] == [[70, 130]]
+
+
+def test_path_edit_uses_plant_corrections_made_after_root_path(ctx):
+    from mocapviewer.editing.footskate import foot_slides
+    cps = run(ctx, "root_path 07_01.amc")["control_points"]
+    run(ctx, "set_footplants 07_01.amc left_heel 55 125 194 245")
+    x, z = cps[2]
+    run(ctx, f"move_control_point 07_01.amc 2 {x + 0.5} {z}")
+    e = ctx.store.get("07_01.amc")
+    slides = foot_slides(e.motion, {"left_heel": [[55, 125], [194, 245]]})
+    assert max(slides["left_heel"]) <= 0.002, slides

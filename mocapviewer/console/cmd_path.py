@@ -42,13 +42,24 @@ def current_state(entry) -> dict | None:
         return st
     plants = st["plants"] if entry.motion.n_frames == st["base"].n_frames else _plants(entry)
     return dict(st, base=entry.motion, curve0=st["curve"], base_fixed=None, frame_map=None, report=None,
-                plants=plants, output=entry.motion)
+                plants=plants, output=entry.motion, base_fp=_copy_fp(entry.footplants),
+                base_ov=_copy_fp(entry.footplant_overrides))
+
+
+def _copy_fp(fp):
+    return None if fp is None else {k: ([list(iv) for iv in v] if isinstance(v, list) else v) for k, v in fp.items()}
 
 
 def _state(ctx, entry) -> dict:
     st = current_state(entry)
     if not st:
         raise CommandError(f"{entry.name} has no path yet: run root_path {entry.name}")
+    if st["mode"] == "duration":
+        # the frames are the base's: the entry's plants (the user's corrections made since
+        # root_path included) are the base's plants; refresh them
+        plants = _plants(entry)
+        if plants != st["plants"]:
+            st = dict(st, plants=plants, base_fixed=None)
     return st
 
 
@@ -117,6 +128,15 @@ def _apply(ctx, entry, st: dict) -> dict:
         st["report"] = report
     out = motion.with_channels(motion.channels, name=entry.motion.name)
     st["output"] = out
+    if fmap is not None:
+        # speed mode re-times the motion: carry its foot plants (detected and the user's)
+        # over to the new frames, so every later use (blends, the track) sees the right ones
+        ed = pathm.PathEdit(out, fmap, fmap, np.zeros(len(fmap)), 0.0, 0.0, "speed")
+        if st.get("base_fp") is not None:
+            mapped = ed.map_footplants(st["base_fp"])
+            entry.footplants = dict(st["base_fp"], **mapped, frames=out.n_frames)
+        entry.footplant_overrides = ed.map_footplants(st.get("base_ov") or {})
+        ctx.store.notify("footplants", entry.name)
     ctx.store.set_motion(entry.name, out)
     return info
 
@@ -128,7 +148,8 @@ def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration")
         raise CommandError(str(exc)) from None
     st = {"base": entry.motion, "curve0": curve, "curve": curve, "mode": mode, "per_second": per_second,
           "plants": _plants(entry), "report": None, "frame_map": None, "base_fixed": None,
-          "output": entry.motion}
+          "output": entry.motion, "base_fp": _copy_fp(entry.footplants),
+          "base_ov": _copy_fp(entry.footplant_overrides)}
     entry.state[KEY] = st
     return st
 
@@ -258,6 +279,10 @@ def cmd_reset_path(ctx, args):
     st["frame_map"] = None
     st["output"] = st["base"]
     e.state[KEY] = st
+    if st["mode"] == "speed" and e.motion.n_frames != st["base"].n_frames:
+        e.footplants = _copy_fp(st.get("base_fp"))  # back to the base's frames
+        e.footplant_overrides = _copy_fp(st.get("base_ov")) or {}
+        ctx.store.notify("footplants", e.name)
     ctx.store.set_motion(e.name, st["base"])
     ctx.store.notify("path", e.name)
     return Reply({"control_points": _cp_metres(e, st["curve"])}, f"{e.name}: path reset")
