@@ -282,3 +282,23 @@ def test_random_band_edits_respect_limits_and_leave_others(joint_i, gains, clamp
         assert np.all(out.channels[:, cols] >= lo - 1e-9) and np.all(out.channels[:, cols] <= hi + 1e-9)
     else:
         assert clamped == {}
+
+
+def test_band_gains_on_translations_do_not_depend_on_the_origin():
+    """A gain scales how the root moves, never where the room's origin happens to be."""
+    import mocapviewer as mv
+    from mocapviewer.editing import signal as sg
+    from conftest import ASSETS
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    ch = m.channels.copy()
+    ch[:, 0] += 100.0  # the same walk, captured 100 units further along x
+    ch[:, 1] += 40.0
+    moved = m.with_channels(ch)
+    nb = sg.n_bands(m.n_frames)
+    state = {"fft": {}, "bands": {"root.tx": [2.0] * nb, "root.ty": [2.0] * nb}}
+    a, _ = sg.apply_signal(m, state, clamp=False)
+    b, _ = sg.apply_signal(moved, state, clamp=False)
+    np.testing.assert_allclose(b.channels[:, 0] - a.channels[:, 0], 100.0, atol=1e-9)
+    np.testing.assert_allclose(b.channels[:, 1] - a.channels[:, 1], 40.0, atol=1e-9)
+    assert abs(a.channels[:, 1].mean() - m.channels[:, 1].mean()) < 1e-9  # the root stays at its height
+    assert np.ptp(a.channels[:, 1]) > 1.5 * np.ptp(m.channels[:, 1] - np.polyval(np.polyfit(np.arange(m.n_frames), m.channels[:, 1], 1), np.arange(m.n_frames)))

@@ -19,7 +19,10 @@ precomputed reflected indices) instead of a convolution with a mostly-zero kerne
 The editing pipeline (``apply_signal``) unwraps rotation channels and takes the
 least-squares *drift* (the slope of the line, not the mean) out before the decomposition and
 adds it back after, so a walk's forward travel or a slow turn is not reflected into a V at the
-ends and is not scaled by a gain; the mean stays in ``G_n`` as in the paper.
+ends and is not scaled by a gain; for rotations the mean stays in ``G_n`` as in the paper (a
+gain on the lowest band exaggerates the mean posture).  For translation channels the whole
+line, mean included, is taken out: their mean is a place in the room, which depends on where
+the capture put the origin, so a gain must never scale it (the root would fly off).
 
 The state of a motion's signal edits is a small dict (``entry.state["signal"]``)::
 
@@ -190,8 +193,16 @@ def _prepared(motion):
     X = motion.channels
     U = unwrap_degrees(X, rotation_mask(motion.skeleton))
     tr = linear_trend(U)
-    drift = tr - U.mean(axis=0, keepdims=True) if len(U) else tr
+    drift = _drift(tr, rotation_mask(motion.skeleton))
     return U, drift
+
+
+def _drift(tr: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """The part of each channel's LS line kept out of the bands: its slope for rotations,
+    the whole line for translations (their mean depends on the origin)."""
+    if not len(tr):
+        return tr
+    return np.where(np.asarray(rot, bool)[None, :], tr - tr.mean(axis=0, keepdims=True), tr)
 
 
 def original_bands(motion) -> np.ndarray:
@@ -283,7 +294,7 @@ def apply_signal(original, state: dict, *, clamp: bool = True):
         cols = [pos[labels[k]] for k in names]
         z = cur[:, cols]
         tr = linear_trend(z)
-        drift = tr - tr.mean(axis=0, keepdims=True)
+        drift = _drift(tr, rotation_mask(sk)[[labels[k] for k in names]])
         plain = [n for n, k in enumerate(names) if k not in fft]
         both = [n for n, k in enumerate(names) if k in fft]
         res = np.empty_like(z)
