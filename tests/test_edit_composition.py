@@ -100,3 +100,13 @@ def test_path_edit_uses_plant_corrections_made_after_root_path(ctx):
     e = ctx.store.get("07_01.amc")
     slides = foot_slides(e.motion, {"left_heel": [[55, 125], [194, 245]]})
     assert max(slides["left_heel"]) <= 0.002, slides
+
+
+def test_transition_window_must_fit_and_not_be_too_short(ctx):
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_02.amc'}")["ok"]
+    for line, words in (("transition 07_01.amc 07_02.amc 100 1000", "only 215 frames"),
+                        ("transition 07_01.amc 07_02.amc 100 10", "too short"),
+                        ("transition 07_01.amc 07_02.amc 300 40", "only 15 frames")):
+        r = run_line(ctx, line)
+        assert not r["ok"] and words in r["error"], r
+    assert run_line(ctx, "transition 07_01.amc 07_02.amc 100 40")["ok"]

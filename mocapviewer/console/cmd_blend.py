@@ -16,6 +16,7 @@ left strike to the next right strike, a right step from a right strike to the ne
 """
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -300,6 +301,9 @@ def cmd_blend_averaged(ctx, args):
                  f"averaged motion {n.id} ({n.name}) = {a.name} * {1 - ratio:g} + {b.name} * {ratio:g}")
 
 
+MIN_TRANSITION_S = 0.15  # shorter blends jump (measured: 10 frames of 07_01 -> 137_33 turn joints 2.7x faster)
+
+
 @command("transition", "transition MOTION_A MOTION_B FRAME_A LENGTH [as NAME]",
          "A new motion: A until FRAME_A, then a LENGTH-frame blend into B (aligned at a stance of the same foot, "
          "on the ground and in heading), then B.", "transition 07_01.amc 07_02.amc 150 40", mutates=True,
@@ -311,8 +315,13 @@ def cmd_transition(ctx, args):
     ea, eb = ctx.entry(args[0]), ctx.entry(args[1])
     fa = to_frame(ea, args[2])
     length = to_int(args[3], "LENGTH")
-    if length < 1:
-        raise CommandError("LENGTH must be at least 1 frame")
+    shortest = int(math.ceil(MIN_TRANSITION_S * ea.motion.fps))
+    if length < shortest:
+        raise CommandError(f"LENGTH {length} is too short to blend without a jump "
+                           f"(at least {shortest} frames, {MIN_TRANSITION_S:g} s)")
+    if fa + length > ea.motion.n_frames - 1:
+        raise CommandError(f"{ea.name} has only {ea.motion.n_frames - 1 - fa} frames after frame {fa} "
+                           f"(LENGTH {length} is longer)")
     sa, _ = motion_strikes(ea)
     sb, _ = motion_strikes(eb)
     for e, s in ((ea, sa), (eb, sb)):
@@ -325,6 +334,10 @@ def cmd_transition(ctx, args):
         m, info = blendm.transition(ea.motion, eb.motion, fa, length, sa, sb, name=new_name)
     except (blendm.BlendError, avgm.AveragingError) as exc:
         raise CommandError(str(exc)) from None
+    left_b = eb.motion.n_frames - 1 - float(info["frame_b"])
+    if left_b < length:
+        raise CommandError(f"{eb.name} has only {left_b:.0f} frames after the step it is aligned at "
+                           f"(frame {info['frame_b']:.0f}); LENGTH {length} is longer")
     ctx.store.add_motion(m, new_name, asf_path=ea.asf_path)
     info = {"name": new_name, **info}
     return Reply(info, f"{new_name}: {ea.name} until frame {fa}, {length} frames into {eb.name} (its "
