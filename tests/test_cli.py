@@ -105,8 +105,8 @@ def test_run_script_json_and_exit_status(tmp_path):
     objs = [json.loads(x) for x in out.splitlines()]
     assert rc == 2 and len(objs) == 3  # stops at the first error
     assert objs[0]["ok"] and objs[0]["result"]["name"] == "07_01.amc"
-    assert objs[2] == {"command": "select nosuch.amc", "ok": False, "error": objs[2]["error"], "line": 5}
-    assert "unknown motion" in objs[2]["error"]
+    assert objs[2] == {"command": "select nosuch.amc", "ok": False, "error": objs[2]["error"]}
+    assert objs[2]["error"].startswith("line 5: unknown motion")
     rc, out, err = cli("run", str(script), "--json", "--keep-going")
     assert rc == 2 and len(out.splitlines()) == 4
     rc, out, err = cli("run", str(script))

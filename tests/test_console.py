@@ -70,6 +70,9 @@ def test_strikes_set_print_and_undo(ctx):
     ("lef_heel_strikes 07_01.amc", "did you mean 'left_heel_strikes'"),
     ("speed 9", "outside"),
     ("load /nonexistent.asf /nonexistent.amc", "cannot open"),
+    ("play now", "no arguments"),
+    ("set_name 1 x", "unknown averaged"),
+    (f"load {A07} {M0701} as ''", "empty"),
 ])
 def test_errors_leave_store_unchanged(ctx, line, words):
     run_line(ctx, "left_toe_strikes 07_01.amc 1 5")
@@ -116,9 +119,13 @@ def test_undo_round_trips_for_every_state_change(ctx):
 def test_channel_arrays_equal_after_undo(ctx):
     e = ctx.store.get("07_01.amc")
     orig = e.motion.channels.copy()
-    run_line(ctx, "set_fps 07_01.amc 30")
+    assert run_line(ctx, "band_gain 07_01.amc lfemur.rx 2 3")["ok"]
+    assert not np.array_equal(ctx.store.get("07_01.amc").motion.channels, orig)
     run_line(ctx, "undo")
     np.testing.assert_array_equal(ctx.store.get("07_01.amc").motion.channels, orig)
+    run_line(ctx, "set_fps 07_01.amc 30")
+    assert not ctx.store.get("07_01.amc").edited  # a rate is not an edit of the curves
+    run_line(ctx, "undo")
     assert ctx.store.get("07_01.amc").motion.fps == 120
 
 
@@ -155,7 +162,8 @@ def test_runner_json_is_one_object_per_command():
     objs = [json.loads(x) for x in out.getvalue().splitlines()]
     assert rc == 2 and len(objs) == 4
     assert [o["ok"] for o in objs] == [True, True, False, True]
-    assert set(objs[0]) == {"command", "ok", "result"} and objs[2]["line"] == 5
+    assert set(objs[0]) == {"command", "ok", "result"}
+    assert set(objs[2]) == {"command", "ok", "error"} and objs[2]["error"].startswith("line 5: unknown command")
 
 
 def test_notifications(ctx):
@@ -163,3 +171,23 @@ def test_notifications(ctx):
     ctx.store.subscribe(lambda kind, name: seen.append((kind, name)))
     run_line(ctx, "left_heel_strikes 07_01.amc 0 3")
     assert ("footplants", "07_01.amc") in seen and ("changed", None) in seen
+
+
+def test_hash_starts_a_comment_only_at_a_word(ctx):
+    r = run_line(ctx, f"load {A07} {M0701} as take#2  # a comment")
+    assert r["ok"] and r["result"]["name"] == "take#2"
+    assert not run_line(ctx, "frame 3#x")["ok"]
+
+
+def test_save_never_replaces_another_motions_source(ctx, tmp_path):
+    import shutil
+    for f in (A07, M0701, M0702):
+        shutil.copy(f, tmp_path / f.name)
+    c = Context(MotionStore())
+    run_line(c, f"load {tmp_path / '07.asf'} {tmp_path / '07_01.amc'}")
+    run_line(c, f"load {tmp_path / '07.asf'} {tmp_path / '07_02.amc'}")
+    before = (tmp_path / "07_01.amc").read_bytes()
+    r = run_line(c, f"save 07_02.amc {tmp_path / '07_01.amc'}")
+    assert not r["ok"] and "refusing" in r["error"]
+    assert (tmp_path / "07_01.amc").read_bytes() == before
+    assert run_line(c, f"save 07_02.amc {tmp_path / '07_01.amc'} overwrite")["ok"]  # when asked

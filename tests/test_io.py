@@ -143,11 +143,13 @@ def _frame(root="root 1 2 3 4 5 6", extra=()):
     ("1\nroot 1 2 3 4 5 6\n3\nroot 1 2 3 4 5 6\n", 5, "expected frame number 2"),
     ("lfemur 1 2 3\n", 3, "frame number"),
     ("", 2, "no frames"),
+    ("\u00b2\nroot 1 2 3 4 5 6\n", 3, "frame number"),  # a superscript two is not a frame number
+    (_frame(extra=["lfemur 1 2_5 3"]), 5, "expected a number"),  # float() would take 2_5
 ])
 def test_amc_errors_name_file_line_and_expectation(tmp_path, body, line, words):
     skel, _ = parse_asf(ASF_TEXT, "07.asf")
     p = tmp_path / "bad.amc"
-    p.write_text(AMC_HEAD + body)
+    p.write_text(AMC_HEAD + body, encoding="latin-1")
     with pytest.raises(mv.ParseError) as ei:
         read_amc(p, skel)
     e = ei.value
@@ -258,3 +260,16 @@ def test_bones_in_any_order():
     pa, pb = ma.global_positions(), mb.global_positions()
     for n in b.joint_names:
         np.testing.assert_allclose(pa[:, a.index(n)], pb[:, b.index(n)], atol=1e-12)
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    import os
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    out = tmp_path / "o.amc"
+    write_amc(m.skeleton, m.channels, out)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert os.stat(out).st_mode & 0o777 == 0o666 & ~umask
+    os.chmod(out, 0o640)
+    write_amc(m.skeleton, m.channels, out)
+    assert os.stat(out).st_mode & 0o777 == 0o640

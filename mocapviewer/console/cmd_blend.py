@@ -179,6 +179,8 @@ def cmd_set_name(ctx, args):
         raise CommandError("a name must not be a plain number (numbers are ids)")
     if any(o.name == args[1] and o.id != a.id for o in ctx.store.averaged.values()):
         raise CommandError(f"another averaged motion is already named {args[1]!r}")
+    if not args[1].strip():
+        raise CommandError("the new name is empty")
     a.name = args[1]
     if isinstance(a.data, avgm.AveragedMotion):
         a.data = a.data.with_name(args[1])

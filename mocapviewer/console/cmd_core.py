@@ -18,6 +18,15 @@ def _path(ctx: Context, p: str) -> str:
     return p
 
 
+def store_sources(ctx: Context) -> tuple:
+    """Every file a motion in the store was loaded from: none of them is ever replaced unless
+    the user asks (a blend's own motion has none, but its sources are in the store too)."""
+    out = []
+    for e in ctx.store.motions.values():
+        out += [p for p in (e.amc_path, e.asf_path) if p]
+    return tuple(out)
+
+
 def subject_asf(amc: str) -> str | None:
     """The ASF beside an AMC named after its subject (07_01.amc -> 07.asf), if it exists."""
     amc_p = Path(amc)
@@ -36,6 +45,8 @@ def cmd_load(ctx: Context, args):
     name = None
     if len(args) >= 2 and args[-2] == "as":
         name, args = args[-1], args[:-2]
+        if not name.strip():
+            raise CommandError("the name after 'as' is empty")
     if len(args) == 1:
         amc = _path(ctx, args[0])
         asf = subject_asf(amc)
@@ -110,7 +121,7 @@ def cmd_save(ctx, args):
     if not path.lower().endswith(".amc"):
         raise CommandError(f"expected a path ending in .amc, found {args[1]!r}")
     try:
-        write_amc(e.motion.skeleton, e.motion.channels, path, protect=(e.amc_path, e.asf_path),
+        write_amc(e.motion.skeleton, e.motion.channels, path, protect=store_sources(ctx),
                   overwrite_source=len(args) == 3)
     except (OverwriteError, OSError) as exc:
         raise CommandError(str(exc)) from None
@@ -128,7 +139,7 @@ def cmd_export_bvh(ctx, args):
     if not path.lower().endswith(".bvh"):
         raise CommandError(f"expected a path ending in .bvh, found {args[1]!r}")
     try:
-        write_bvh(e.motion, path, protect=(e.amc_path, e.asf_path))
+        write_bvh(e.motion, path, protect=store_sources(ctx))
     except (OverwriteError, OSError) as exc:
         raise CommandError(str(exc)) from None
     return f"exported {e.name} to {path}"
@@ -187,6 +198,8 @@ def cmd_frame(ctx, args):
 
 @command("play", "play", "Start playback.", "play")
 def cmd_play(ctx, args):
+    if args:
+        raise CommandError("play takes no arguments")
     ctx.store.transport["playing"] = True
     ctx.store.notify("transport", None)
     return "playing"
@@ -194,6 +207,8 @@ def cmd_play(ctx, args):
 
 @command("pause", "pause", "Pause playback.", "pause")
 def cmd_pause(ctx, args):
+    if args:
+        raise CommandError("pause takes no arguments")
     ctx.store.transport["playing"] = False
     ctx.store.notify("transport", None)
     return "paused"
@@ -220,8 +235,9 @@ def cmd_set_fps(ctx, args):
     fps = to_float(args[1], "fps")
     if fps <= 0:
         raise CommandError("fps must be positive")
-    e.motion = e.motion.with_fps(fps)
-    e.original = e.original.with_fps(fps) if e.original is not e.motion else e.motion
+    was_edited = e.edited
+    e.original = e.original.with_fps(fps)
+    e.motion = e.motion.with_fps(fps) if was_edited else e.original
     ctx.store.notify("edited", e.name)
     return f"{e.name}: {fps:g} fps"
 

@@ -13,7 +13,9 @@ def run_script(lines, *, store: MotionStore | None = None, json_out: bool = Fals
     """Run commands one per line ('#' comments and blank lines skipped).
 
     Stops at the first failing command with status 2 (naming the line) unless ``keep_going``;
-    with ``json_out`` every command prints exactly one JSON object on its own line.
+    with ``json_out`` every command prints exactly one JSON object on its own line,
+    ``{"command", "ok", "result"}`` or ``{"command", "ok", "error"}`` (the error text starts
+    with the script's line number).
     Returns the exit status: 0 when every command succeeded, 2 otherwise."""
     out = out or sys.stdout
     err = err or sys.stderr
@@ -29,8 +31,7 @@ def run_script(lines, *, store: MotionStore | None = None, json_out: bool = Fals
             if res["ok"]:
                 obj["result"] = res["result"]
             else:
-                obj["error"] = res["error"]
-                obj["line"] = no
+                obj["error"] = f"line {no}: {res['error']}"
             out.write(json.dumps(obj) + "\n")
         elif res["ok"]:
             out.write(res["text"] + "\n")

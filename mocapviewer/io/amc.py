@@ -249,7 +249,7 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
         if line.startswith(":"):
             raise ParseError(path, no, f"expected a frame number or a bone line, found header keyword {line.split()[0]!r}")
         toks = line.split()
-        if len(toks) == 1 and toks[0].isdigit():
+        if len(toks) == 1 and toks[0].isascii() and toks[0].isdigit():
             n = int(toks[0])
             if expected_frame is not None and n != expected_frame:
                 raise ParseError(path, no, f"expected frame number {expected_frame}, found {n}")
@@ -263,11 +263,11 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
             continue
         name = toks[0]
         if cur is None:
-            raise ParseError(path, no, f"expected a frame number before the first bone line, found {name!r}")
+            raise ParseError(path, no, f"expected a frame number before the first bone line, found {_short(name)!r}")
         if name[0].isdigit() or name[0] in "+-.":
-            raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {line!r}")
+            raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {_short(line)!r}")
         if not skel.has_joint(name):
-            raise ParseError(path, no, f"unknown bone {name!r} (expected a bone of the skeleton {skel.name or skel.source})")
+            raise ParseError(path, no, f"unknown bone {_short(name)!r} (expected a bone of the skeleton {skel.name or skel.source})")
         j = skel.index(name)
         dofs = skel.joints[j].dofs
         if len(toks) - 1 != len(dofs):
@@ -277,9 +277,11 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
         o = skel.channel_offset[j]
         for r, t in enumerate(toks[1:]):
             try:
+                if "_" in t or not t.isascii():  # float() would accept 8_872 and other scripts' digits
+                    raise ValueError
                 v = float(t)
             except ValueError:
-                raise ParseError(path, no, f"bone {name}: expected a number, found {t!r}") from None
+                raise ParseError(path, no, f"bone {name}: expected a number, found {_short(t)!r}") from None
             if not math.isfinite(v):
                 raise ParseError(path, no, f"bone {name}: expected a finite number, found {t!r}")
             cur[o + r] = v
@@ -317,6 +319,11 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
     if radians:
         _to_degrees(ch, skel)
     return ch, warnings
+
+
+def _short(text: str, n: int = 60) -> str:
+    """A token or line as shown in a message (a 5 MB junk line is not echoed whole)."""
+    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
 
 
 def _fmt_block(values: np.ndarray) -> np.ndarray:

@@ -50,9 +50,11 @@ def _floats(path, no, tokens, n, what):
     out = []
     for t in tokens:
         try:
+            if "_" in t or not t.isascii():  # float() would accept 8_872 and other scripts' digits
+                raise ValueError
             v = float(t)
         except ValueError:
-            raise ParseError(path, no, f"{what}: expected a number, found {t!r}") from None
+            raise ParseError(path, no, f"{what}: expected a number, found {t[:60]!r}") from None
         if not math.isfinite(v):
             raise ParseError(path, no, f"{what}: expected a finite number, found {t!r}")
         out.append(v)
@@ -242,6 +244,8 @@ def _limit_pairs(path, no, text):
         vals = []
         for t in toks:
             try:
+                if "_" in t or not t.isascii():
+                    raise ValueError
                 v = float(t)
             except ValueError:
                 raise ParseError(path, no, f"expected a number or inf in limits, found {t!r}") from None
