@@ -50,7 +50,11 @@ def default_pairs() -> list[tuple[str, str]]:
 def _load(asf, amc, fps=None):
     from .core.motion import load
     m = load(asf, amc)
-    return m.with_fps(fps) if fps else m
+    if fps is None:
+        return m
+    if not fps > 0:
+        raise CliError(f"--fps must be positive, found {fps:g}")
+    return m.with_fps(fps)
 
 
 def cmd_info(a) -> int:
@@ -139,21 +143,38 @@ def cmd_period(a) -> int:
 def cmd_run(a) -> int:
     from .console import run_script
     if a.script == "-":
-        lines = sys.stdin.read().splitlines()
+        lines = sys.stdin.read().removeprefix("\ufeff").splitlines()
         src, cwd = "<stdin>", None
     else:
         try:
-            lines = Path(a.script).read_text(encoding="utf-8", errors="replace").splitlines()
+            lines = Path(a.script).read_text(encoding="utf-8-sig", errors="replace").splitlines()
         except OSError as exc:
             raise CliError(f"{a.script}: cannot read script: {exc.strerror}") from None
         src, cwd = a.script, None
     return run_script(lines, json_out=a.json, keep_going=a.keep_going, source=src, cwd=cwd)
 
 
+def _send_line(words: list[str]) -> str:
+    """The command line to send: one argument is the whole line, several are its words
+    (quoted again); relative paths that exist here are made absolute, since the viewer runs in
+    another folder."""
+    import os
+    import shlex
+    from .console.registry import CommandError, split_line
+    if len(words) == 1:
+        try:
+            words = split_line(words[0])
+        except CommandError as exc:
+            raise CliError(str(exc)) from None
+    words = [os.path.abspath(w) if not os.path.isabs(w) and os.path.exists(w) and w not in (".", "..") else w
+             for w in words]
+    return shlex.join(words)
+
+
 def cmd_send(a) -> int:
     from . import remote
     try:
-        res = remote.send(" ".join(a.command))
+        res = remote.send(_send_line(a.command))
     except remote.RemoteError as exc:
         raise CliError(str(exc)) from None
     if res.get("ok"):
@@ -173,9 +194,16 @@ def cmd_batch(a) -> int:
     return batch_cli(a)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with errors as one ``error: ...`` line and status 2 (no usage block)."""
+
+    def error(self, message):
+        raise CliError(f"{self.prog}: {message}")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
-    sub = p.add_subparsers(dest="cmd", required=True)
+    p = _Parser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     s = sub.add_parser("info", help="summary of a motion")
     s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--json", action="store_true")
     s.add_argument("--fps", type=float, default=None)

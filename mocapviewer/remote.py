@@ -78,7 +78,7 @@ class _Handler(socketserver.StreamRequestHandler):
                 self._reply({"ok": False, "error": "refused: expected one JSON line {token, line}"})
                 return
             tok = req.get("token")
-            if not isinstance(tok, str) or not hmac.compare_digest(tok, srv.token):
+            if not isinstance(tok, str) or not hmac.compare_digest(tok.encode("utf-8"), srv.token.encode("utf-8")):
                 srv.refused += 1
                 self._reply({"ok": False, "error": "refused: missing or wrong token"})
                 return
@@ -124,11 +124,16 @@ class RemoteServer:
     def submit(self, line: str) -> dict:
         if self.threaded:
             return self._call(line)
-        box: dict = {}
+        box: dict = {"lock": threading.Lock()}
         done = threading.Event()
         self._q.put((line, box, done))
         if not done.wait(self.timeout):
-            return {"command": line, "ok": False, "error": "the viewer did not answer in time (busy?)"}
+            with box["lock"]:
+                if not box.get("started"):
+                    box["abandoned"] = True  # never run it later: the caller was told it failed
+                    return {"command": line, "ok": False, "error": "the viewer did not answer in time (busy?); "
+                                                                   "the command was not run"}
+            done.wait()  # it is running right now: wait for its answer
         return box["reply"]
 
     def _call(self, line: str) -> dict:
@@ -145,6 +150,10 @@ class RemoteServer:
                 line, box, done = self._q.get_nowait()
             except queue.Empty:
                 break
+            with box["lock"]:
+                if box.get("abandoned"):
+                    continue
+                box["started"] = True
             box["reply"] = self._call(line)
             done.set()
             n += 1

@@ -135,3 +135,29 @@ def test_remote_setting_off(dirs, monkeypatch):
     from mocapviewer.app.viewer import App
     app = App([])
     assert app.want_remote is False
+
+
+def test_a_request_that_timed_out_never_runs_later(dirs):
+    from mocapviewer.remote import RemoteServer, send
+    ran = []
+    srv = RemoteServer(lambda line: ran.append(line) or {"ok": True, "text": "ran"}, timeout=0.3)  # nobody pumps
+    try:
+        r = send("load x", path=srv.path)
+        assert not r["ok"] and "not run" in r["error"]
+        assert srv.pump() == 0 and ran == []  # the GUI thread comes back: it must not run it now
+        r = send('{"token": "\\u00e9"}', path=srv.path, token="\u00e9")  # a non-ASCII token is refused
+        assert not r["ok"] and "token" in r["error"]
+    finally:
+        srv.close()
+
+
+def test_send_quotes_words_and_makes_paths_absolute(tmp_path, monkeypatch):
+    from mocapviewer.cli import _send_line
+    d = tmp_path / "sp ace"
+    d.mkdir()
+    (d / "07_01.amc").write_text("")
+    monkeypatch.chdir(tmp_path)
+    line = _send_line(["load", "sp ace/07_01.amc", "as", "take#2"])
+    from mocapviewer.console.registry import split_line
+    assert split_line(line) == ["load", str(d / "07_01.amc"), "as", "take#2"]
+    assert split_line(_send_line(["frame 120"])) == ["frame", "120"]

@@ -76,7 +76,7 @@ def add_recent(asf: str, amc: str) -> list[list[str]]:
 
 def load_history() -> list[str]:
     try:
-        lines = (config_dir() / "history.txt").read_text(encoding="utf-8").splitlines()
+        lines = (config_dir() / "history.txt").read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError:
         return []
     return [ln for ln in lines if ln.strip()][-HISTORY_MAX:]
