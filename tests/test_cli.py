@@ -121,3 +121,37 @@ def test_run_from_stdin():
 def test_no_traceback_on_missing_file():
     rc, out, err = cli("info", A07, "/nonexistent/x.amc")
     assert rc == 2 and err.startswith("error: /nonexistent/x.amc") and "Traceback" not in err
+
+
+def test_bvh_export_keeps_translation_and_length_dofs(tmp_path):
+    """Bones with tx ty tz or l dofs (a stretched leg after footskate clean-up) survive BVH export."""
+    from mocapviewer.io.asf import parse_asf
+    from mocapviewer.io.amc import read_amc
+    from mocapviewer.io.bvh import write_bvh
+    blocks = (ASSETS / "07.asf").read_text().split("  begin")
+    for k, blk in enumerate(blocks):
+        if "name ltibia" in blk:
+            blk = blk.replace("dof rx", "dof rx l").replace("(-10.0 170.0)", "(-10.0 170.0) (-inf inf)")
+        if "name lfemur" in blk:
+            blk = blk.replace("dof rx ry rz", "dof rx ry rz tx ty tz").replace("(-60.0 70.0)", "(-60.0 70.0) (-inf inf) (-inf inf) (-inf inf)")
+        blocks[k] = blk
+    text = "  begin".join(blocks)
+    assert "dof rx l" in text and "dof rx ry rz tx ty tz" in text
+    sk, _ = parse_asf(text, "l.asf")
+    lines = []
+    for ln in M0701_TEXT.splitlines()[:3 + 30 * 20]:
+        if ln.startswith("ltibia "):
+            ln += " 0.5"
+        if ln.startswith("lfemur "):
+            ln += " 0.1 -0.2 0.3"
+        lines.append(ln)
+    p = tmp_path / "l.amc"
+    p.write_text("\n".join(lines) + "\n")
+    m = mv.Motion(sk, read_amc(p, sk)[0])
+    write_bvh(m, tmp_path / "l.bvh")
+    b = read_bvh(tmp_path / "l.bvh")
+    P, _ = b.fk()
+    np.testing.assert_allclose(P, m.fk().starts, atol=1e-9 * sk.size())
+
+
+M0701_TEXT = (ASSETS / "07_01.amc").read_text()

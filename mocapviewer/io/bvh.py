@@ -7,8 +7,10 @@ end of bone parent(k), which is where bone k starts.  Each BVH joint carries the
 its own bone, in the axis frame C of that bone: its local BVH rotation is C_p^-1 C M  (so the
 global BVH rotation is G C, and G = G_parent C M C^-1 holds), written as Euler angles in the
 bone's own dof order completed to three axes (the first dof applied first, i.e. the
-rightmost in the BVH channel product).  Bone translation dofs (tx ty tz l, which CMU files
-never use) are not exported.  End Sites close every leaf.  The root
+rightmost in the BVH channel product).  A joint whose place relative to its parent changes
+(its bone's ``tx ty tz`` dofs, or an ``l`` dof on the parent bone: a stretched limb) gets
+position channels as well, so the BVH reproduces those too; only an ``l`` dof on a leaf bone,
+whose End Site is fixed in BVH, is not carried.  End Sites close every leaf.  The root
 carries position and rotation channels.  Positions are in the file's units (``scale`` to
 convert, e.g. to centimetres).
 """
@@ -40,6 +42,10 @@ def format_bvh(motion: Motion, scale: float = 1.0) -> str:
     lines = ["HIERARCHY"]
     chan_spec = []  # (joint, kind, order)
     orders = {}
+    # joints whose place relative to their parent changes per frame (a translation dof, or an
+    # `l` dof lengthening the parent bone) get position channels; the others a fixed OFFSET
+    varying = {i for i, j in enumerate(sk.joints) if i > 0 and (
+        any(d in j.dofs for d in ("tx", "ty", "tz")) or "l" in sk.joints[j.parent].dofs)}
     for i, j in enumerate(sk.joints):
         # Every joint gets three rotation channels: its dof order completed with the missing
         # axes.  Fewer would be lossy, because the local BVH rotation C_p^-1 C M includes the
@@ -66,6 +72,9 @@ def format_bvh(motion: Motion, scale: float = 1.0) -> str:
         if i == 0:
             names += ["Xposition", "Yposition", "Zposition"]
             chan_spec.append((i, "pos", None))
+        elif i in varying:
+            names += ["Xposition", "Yposition", "Zposition"]
+            chan_spec.append((i, "offset", None))
         rot = orders[i]
         if rot:
             # BVH channels are listed outermost first: the product R_first_listed ... ; our
@@ -90,6 +99,12 @@ def format_bvh(motion: Motion, scale: float = 1.0) -> str:
     for i, kind, rot in chan_spec:
         if kind == "pos":
             cols.append(fk.positions[:, 0] * scale)
+        elif kind == "offset":
+            # where this joint sits, in its parent's BVH frame (B_p = G_p C_p), every frame
+            p = sk.joints[i].parent
+            Bp = G[:, p] @ C[p]
+            rel = fk.starts[:, i] - fk.starts[:, p]
+            cols.append(np.einsum("fji,fj->fi", Bp, rel) * scale)
         else:
             j = sk.joints[i]
             if i == 0:
