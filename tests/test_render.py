@@ -185,3 +185,15 @@ def test_clip_times():
     assert len(t) == 120 and t[-1] == pytest.approx(119 / 120)
     t = clip_times(0, 120, 120.0, 30.0)
     assert len(t) == 31 and t[1] == pytest.approx(1 / 30)
+
+
+def test_render_cli_frame_past_the_shorter_motion(tmp_path):
+    """With several motions the timeline is the longest one; the shorter holds its last frame."""
+    out = tmp_path / "late.png"
+    r = run_cli("render", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), str(ASSETS / "07.asf"),
+                str(ASSETS / "07_02.amc"), "--frame", "350", "--out", str(out), "--size", "160x90")
+    assert r.returncode == 0, r.stderr
+    assert out.exists()
+    r = run_cli("render", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--frame", "1", "--fps", "0",
+                "--out", str(out))
+    assert r.returncode == 2 and "--fps must be positive" in r.stderr

@@ -207,11 +207,18 @@ def render_cli(args) -> int:
             frame = 0
         if frames is not None and frame is not None:
             raise RenderError("give --frame N or --frames A:B, not both")
+        # frames count at the first motion's rate over the whole timeline (the longest motion);
+        # a shorter motion holds its last frame, as in the viewer
+        n_timeline = int(round(store.duration() * first.fps)) + 1
+        fps_arg = getattr(args, "fps", None)
+        if fps_arg is not None and not fps_arg > 0:
+            raise RenderError(f"--fps must be positive, found {fps_arg:g}")
         off = OffscreenRenderer(size)
         cache = ArrayCache()
         if frames is None:
-            if not 0 <= frame < first.n_frames:
-                raise RenderError(f"--frame {frame} is outside {first.name} (frames 0..{first.n_frames - 1})")
+            if not 0 <= frame < n_timeline:
+                raise RenderError(f"--frame {frame} is outside the motions (frames 0..{n_timeline - 1} "
+                                  f"at {first.name}'s {first.fps:g} fps)")
             if not out.lower().endswith(".png"):
                 raise RenderError(f"--out for one frame must end in .png, found {out!r}")
             img = render_store_frame(off, store, cache, frame / first.fps, mode)
@@ -219,8 +226,8 @@ def render_cli(args) -> int:
             save_png(out, img)
             print(f"wrote {out} ({size[0]}x{size[1]}, frame {frame})")
             return 0
-        a, b = parse_frames(frames, first.n_frames)
-        fps = getattr(args, "fps", None) or first.fps
+        a, b = parse_frames(frames, n_timeline)
+        fps = fps_arg or first.fps
         times = clip_times(a, b, first.fps, fps)
         # the fixed views frame the whole clip so the camera does not jump
         chars_all = characters_from_store(store, cache, 0.0, highlight_selected=False)
@@ -236,7 +243,8 @@ def render_cli(args) -> int:
                 writer.write(off.render(cam, chars))
         finally:
             writer.close()
-        print(f"wrote {out} ({writer.count} frames, {size[0]}x{size[1]} at {fps:g} fps)")
+        where = writer.pattern if getattr(writer, "pattern", None) else out
+        print(f"wrote {where} ({writer.count} frames, {size[0]}x{size[1]} at {fps:g} fps)")
         return 0
     except RenderError as exc:
         raise CliError(str(exc)) from None
