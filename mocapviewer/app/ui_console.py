@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import glob
 import os
+import shlex
 
 from ..console.registry import ALIASES, COMMANDS
 from ..core.bodyparts import BODY_PARTS
@@ -116,7 +117,10 @@ def complete_line(store, text: str) -> tuple[str, list[str]]:
     head = text[: len(text) - len(prefix)]
     if len(cands) == 1:
         add = "" if cands[0].endswith("/") else " "
-        return head + cands[0] + add, cands
+        word = cands[0]
+        if any(c.isspace() or c in "'\"\\#" for c in word) and not word.endswith("/"):
+            word = shlex.quote(word)  # a name with a blank stays one argument
+        return head + word + add, cands
     return head + common, cands
 
 
