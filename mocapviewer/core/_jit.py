@@ -104,18 +104,17 @@ def _parse_number(buf, pos, end, p10):
 
 
 @_njit
-def parse_regular(buf, start, names, name_start, counts, max_frames, p10):
+def parse_regular(buf, start, names, name_start, counts, col_of, n_channels, max_frames, p10):
     """Parse a regular AMC body: every frame is a frame-number line followed by the bone
     lines ``names[k]`` in the same order, each with ``counts[k]`` numbers.
 
-    Returns (values (frames, 1 + sum(counts)), n_frames, ok).  ``ok`` is False at the first
-    deviation (the caller then uses the exact line-by-line reader, which names the problem)."""
+    The m-th number of a frame (in file order) goes straight to channel ``col_of[m]`` of the
+    output.  Returns (channels (max_frames, n_channels), n_frames, ok); ``ok`` is False at the
+    first deviation (the caller then uses the exact line-by-line reader, which names the
+    problem)."""
     n = buf.shape[0]
     k = counts.shape[0]
-    width = 1
-    for i in range(k):
-        width += counts[i]
-    out = np.empty((max_frames, width))
+    out = np.zeros((max_frames, n_channels))
     pos = start
     f = 0
     while True:
@@ -141,8 +140,7 @@ def parse_regular(buf, start, names, name_start, counts, max_frames, p10):
         if pos >= n or buf[pos] != 10:
             return out, f, False
         pos += 1
-        out[f, 0] = num
-        col = 1
+        col = 0
         for b in range(k):
             s = name_start[b]
             e = name_start[b + 1]
@@ -162,7 +160,7 @@ def parse_regular(buf, start, names, name_start, counts, max_frames, p10):
                 v, pos, ok = _parse_number(buf, pos, n, p10)
                 if not ok:
                     return out, f, False
-                out[f, col] = v
+                out[f, col_of[col]] = v
                 col += 1
             while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
                 pos += 1

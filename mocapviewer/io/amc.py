@@ -34,14 +34,19 @@ _WS[[9, 10, 11, 12, 13, 32]] = True
 def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     """Read an AMC for ``skel``.  Returns (channels (frames, n_channels) float64, warnings)."""
     path = str(path)
-    data, text = read_text(path)
-    header_end, header_lines, radians, warnings = _header(path, text, skel)
+    data, _ = read_text(path, decode=False)
+    # the header is parsed from the first bytes only: the whole file is decoded to text only
+    # when the exact reader runs (latin-1: character offsets are byte offsets)
+    head = data[:1 << 16].decode("latin-1")
+    header_end, header_lines, radians, warnings = _header(path, head, skel)
+    if header_end is None and len(data) > len(head):
+        header_end, header_lines, radians, warnings = _header(path, data.decode("latin-1"), skel)
     if header_end is None:
-        raise ParseError(path, len(text.splitlines()) or 1, "no frames (expected a frame number line after the header)")
+        raise ParseError(path, data.count(b"\n") or 1, "no frames (expected a frame number line after the header)")
     fast = _fast_jit(data, header_end, skel, radians) if _jit.AVAILABLE else _fast(data, header_end, skel, radians)
     if fast is not None:
         return fast, warnings
-    return _slow(path, text, header_lines, skel, radians, warnings)
+    return _slow(path, data.decode("latin-1"), header_lines, skel, radians, warnings)
 
 
 def _header(path, text, skel):
@@ -103,21 +108,19 @@ def _fast_jit(data: bytes, start: int, skel: Skeleton, radians: bool):
     counts = np.array([len(skel.joints[j].dofs) for j in joints], dtype=np.int64)
     name_bytes = np.frombuffer(b"".join(names), dtype=np.uint8)
     name_start = np.concatenate(([0], np.cumsum([len(n) for n in names]))).astype(np.int64)
-    max_frames = data.count(b"\n", start) // (len(names) + 1) + 1
+    per = len(names) + 1
+    lines = data.count(b"\n", start) + (0 if data.endswith(b"\n") else 1)
+    max_frames = (lines + per - 1) // per  # exact for a regular file: no copy to trim it
+    col_of = np.concatenate([skel.channel_offset[j] + np.arange(c) for j, c in zip(joints, counts)]).astype(np.int64)
     buf = np.frombuffer(data, dtype=np.uint8)
     try:
-        values, n, ok = _jit.parse_regular(buf, start, name_bytes, name_start, counts, max_frames, _jit.P10)
+        out, n, ok = _jit.parse_regular(buf, start, name_bytes, name_start, counts, col_of, skel.n_channels,
+                                        max_frames, _jit.P10)
     except Exception:  # compilation problem: use the exact reader
         return None
     if not ok or n == 0:
         return None
-    values = values[:n]
-    out = np.empty((n, skel.n_channels))
-    col = 1
-    for j, c in zip(joints, counts):
-        o = skel.channel_offset[j]
-        out[:, o:o + c] = values[:, col:col + c]
-        col += c
+    out = out[:n] if n == len(out) else out[:n].copy()
     if radians:
         _to_degrees(out, skel)
     return out

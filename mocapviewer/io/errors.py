@@ -31,7 +31,7 @@ class ParseWarning:
         return f"{where}: {self.message}"
 
 
-def read_text(path) -> tuple[bytes, str]:
+def read_text(path, decode: bool = True) -> tuple[bytes, str | None]:
     """Read a file's bytes, refusing empty and binary files with a ParseError.
 
     Returns the raw bytes (for the fast numeric path) and the text decoded as latin-1
@@ -42,9 +42,9 @@ def read_text(path) -> tuple[bytes, str]:
             data = fh.read()
     except OSError as exc:
         raise ParseError(path, None, f"cannot open file: {exc.strerror or exc}") from None
-    if not data.strip():
+    if not data or data.isspace():  # (no stripped copy of a large file)
         raise ParseError(path, 1, "empty file (expected ASF/AMC text)")
     nul = data.find(b"\x00")
     if nul >= 0:
         raise ParseError(path, data.count(b"\n", 0, nul) + 1, "binary data (NUL byte) where text was expected")
-    return data, data.decode("latin-1")
+    return data, (data.decode("latin-1") if decode else None)
