@@ -110,3 +110,14 @@ def test_transition_window_must_fit_and_not_be_too_short(ctx):
         r = run_line(ctx, line)
         assert not r["ok"] and words in r["error"], r
     assert run_line(ctx, "transition 07_01.amc 07_02.amc 100 40")["ok"]
+
+
+def test_signal_info_says_when_earlier_edits_are_in_the_base(ctx):
+    run(ctx, "band_gain 07_01.amc lowerback.ry 6-8 7.58")
+    assert not run(ctx, "signal_info 07_01.amc")["earlier_edits_in_base"]
+    run(ctx, "root_path 07_01.amc")
+    run(ctx, "move_control_point 07_01.amc 2 0.0 0.1")
+    info = run(ctx, "signal_info 07_01.amc")
+    assert info["earlier_edits_in_base"] and not info["bands"]
+    r = run_line(ctx, "move_control_point 07_01.amc 2 1e5 0")
+    assert not r["ok"] and "1000 m" in r["error"]

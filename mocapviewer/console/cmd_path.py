@@ -20,6 +20,7 @@ from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, 
 from .registry import CommandError, Reply, command, to_float, to_int
 
 KEY = "path"
+MAX_COORD_M = 1000.0  # control points further than this from the origin are typing mistakes
 
 
 def _mpu(entry) -> float:
@@ -212,6 +213,8 @@ def cmd_move_cp(ctx, args):
     e = ctx.entry(args[0])
     i = to_int(args[1], "the index")
     x, z = to_float(args[2], "X"), to_float(args[3], "Z")
+    if max(abs(x), abs(z)) > MAX_COORD_M:
+        raise CommandError(f"({x:g}, {z:g}) is more than {MAX_COORD_M:g} m from the origin")
     st = _state(ctx, e)
     n = st["curve"].n_ctrl
     if not 0 <= i < n:

@@ -42,8 +42,11 @@ def get_state(entry) -> dict:
         st = copy.deepcopy({k: v for k, v in st.items() if k not in ("base", "output")})
         st["base"] = base
     else:
+        was_baked = baked(entry)
         st = sig.empty_state()
         st["base"] = None if entry.motion is entry.original else entry.motion
+        if was_baked:
+            st["baked"] = True
     for k in ("fft", "bands", "clamped"):
         st.setdefault(k, {})
     return st
@@ -58,6 +61,14 @@ def current_state(entry):
     if st and st.get("output") is not None and st["output"] is not entry.motion:
         return None
     return st
+
+
+def baked(entry) -> bool:
+    """True when the motion holds signal edits that no longer show in the state: another
+    feature edited after them, so they are part of the base now (undo still removes them)."""
+    st = entry.state.get(SIGNAL)
+    return bool(st and (st.get("fft") or st.get("bands")) and current_state(entry) is None) or \
+        bool((current_state(entry) or {}).get("baked"))
 
 
 def base_of(entry):
@@ -92,7 +103,7 @@ def derive(store, entry, state: dict) -> dict:
     state["fft"] = {k: v for k, v in state["fft"].items() if not sig.is_identity_fft(v)}
     state["bands"] = {k: list(map(float, v)) for k, v in state["bands"].items() if any(g != 1.0 for g in v)}
     state["output"] = motion
-    if state["fft"] or state["bands"]:
+    if state["fft"] or state["bands"] or state.get("baked"):
         entry.state[SIGNAL] = state
     else:
         entry.state.pop(SIGNAL, None)
@@ -284,9 +295,12 @@ def cmd_signal_info(ctx, args):
     st = get_state(e)
     data = {"motion": e.name, "bands_count": sig.n_bands(base_of(e).n_frames), "fft": st["fft"],
             "base": "original" if st.get("base") is None else "the motion as edited before the first signal edit",
-            "bands": st["bands"], "clamped": st["clamped"],
+            "bands": st["bands"], "clamped": st["clamped"], "earlier_edits_in_base": baked(e),
             "clamp_limits": bool(ctx.store.settings.get("clamp_limits", True))}
     lines = [f"{e.name}: {len(st['fft'])} FFT-edited, {len(st['bands'])} band-edited channel(s)"]
+    if baked(e):
+        lines.append("  earlier signal edits are part of the base (another feature edited after them; "
+                     "undo removes them, reset_signal does not)")
     for k, p in sorted(st["fft"].items()):
         lines.append(f"  fft  {k}: ratio {p.get('ratio') or 0:g}, gain {p.get('gain', 1.0):g}")
     for k, g in sorted(st["bands"].items()):
