@@ -322,3 +322,46 @@ def test_stretch_is_stored_in_l_channels_and_saved(tmp_path):
     r0 = footskate_cleanup(setup("07_01")[1], plants, max_stretch=0.03, max_slide=10.0)
     assert r0.report["stretch_stored"] is False
     assert max(v["stretch_used_max"] for v in r0.report["legs"].values()) == 1.0
+
+
+def test_unchanged_path_on_raw_capture_keeps_the_motion():
+    """Issue 7: with the path unchanged, path editing plus clean-up on the RAW 07_01 (through
+    the console, as a user would) keeps the motion: it only pins what the capture lets slide
+    within its plants, so no joint angle changes much, the root is hardly lowered, the
+    planted points hold and nothing pops.  (Before the fix: 38 degrees on ltibia.rx and the
+    root 5 cm lower: the reach was capped at 98 % of the straight leg, which a walk's stance
+    leg exceeds, and the targets pulled the rising heel and the rolling toe back.)"""
+    from mocapviewer.console import cmd_core, cmd_footplants, cmd_path  # noqa: F401
+    from mocapviewer.console.registry import Context, run_line
+    from mocapviewer.store import MotionStore
+    ctx = Context(MotionStore())
+    asf, amc = map(str, CASES["07_01"])
+    assert run_line(ctx, f'load "{asf}" "{amc}" as w')["ok"]
+    r = run_line(ctx, "root_path w")
+    assert r["ok"], r
+    x, z = r["result"]["control_points"][2]
+    r = run_line(ctx, f"move_control_point w 2 {x!r} {z!r}")
+    assert r["ok"], r
+    e = ctx.store.get("w")
+    raw, out = e.original, e.motion
+    assert out is not raw and out.n_frames == raw.n_frames
+    sk = raw.skeleton
+    fixed = e.state["path"]["base_fixed"]  # the raw capture with its one-frame glitches repaired
+    rot = [k for k, (_, d) in enumerate(sk.channel_names) if d in ("rx", "ry", "rz")]
+    change = np.abs(out.channels[:, rot] - fixed.channels[:, rot]).max()
+    assert change < 15.0, change  # was 38 degrees
+    ty = sk.channel_index(sk.joints[0].name, "ty")
+    drop = (fixed.channels[:, ty] - out.channels[:, ty]).max() * sk.metres_per_unit
+    assert drop < 0.01, drop  # was 5 cm
+    xz = [sk.channel_index(sk.joints[0].name, d) for d in ("tx", "tz")]
+    assert np.abs(out.channels[:, xz] - fixed.channels[:, xz]).max() * sk.metres_per_unit < 1e-6
+    plants = e.state["path"]["plants"]
+    slides = foot_slides(out, plants)
+    assert max(max(v) for v in slides.values() if v) <= 0.002, slides
+    s0, s1 = max_angle_steps(raw), max_angle_steps(out)
+    bad = [(sk.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0)) if s1[j] > 1.5 * s0[j] + 1e-6]
+    assert not bad, bad
+    # most frames change by little: the median change of the leg angles is a degree or so
+    legs = [sk.channel_index(j, d) for j in ("lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot")
+            for d in sk.joints[sk.index(j)].dofs]
+    assert np.median(np.abs(out.channels[:, legs] - fixed.channels[:, legs])) < 1.5
