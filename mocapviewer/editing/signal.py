@@ -40,7 +40,7 @@ import weakref
 import numpy as np
 from scipy import ndimage
 
-from ..analysis.spectrum import fft_edit, linear_trend, rotation_mask, unwrap_degrees
+from ..analysis.spectrum import _as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..core.bodyparts import BODY_PARTS, body_part_joints
 
 KERNEL = np.array([1 / 16, 1 / 4, 3 / 8, 1 / 4, 1 / 16])
@@ -63,15 +63,6 @@ def reflect_index(i: np.ndarray, n: int) -> np.ndarray:
     """Indices into a length-n signal under half-sample reflection (any offset, any size)."""
     i = np.mod(i, 2 * n)
     return np.where(i >= n, 2 * n - 1 - i, i)
-
-
-def _as2d(x):
-    x = np.asarray(x, dtype=np.float64)
-    if x.ndim == 1:
-        return x[:, None], True
-    if x.ndim != 2:
-        raise ValueError(f"expected (F,) or (F, C), got {x.shape}")
-    return x, False
 
 
 def bands(x, n: int | None = None) -> np.ndarray:
