@@ -34,15 +34,11 @@ from mocapviewer.analysis import footplants as fp  # noqa: E402
 TARGET_MS = 20.0
 
 
+from _timing import median_seconds  # noqa: E402
+
+
 def timeit(fn, repeat=15, warm=2):
-    for _ in range(warm):
-        fn()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts) * 1000.0
+    return median_seconds(fn, repeat, warm) * 1000.0
 
 
 # ------------------------------------------------------------------ naive reference

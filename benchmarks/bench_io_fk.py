@@ -28,6 +28,8 @@ from mocapviewer.io.amc import read_amc  # noqa: E402
 from mocapviewer.io.asf import read_asf  # noqa: E402
 from reference_fk import reference_positions  # noqa: E402
 
+from _timing import median_seconds  # noqa: E402
+
 SHARED = ROOT.parent / "shared" / "data" / "cmu"
 FILES = [("07/07.asf", "07/07_01.amc"), ("01/01.asf", "01/01_01.amc"), ("135/135.asf", "135/135_06.amc")]
 
@@ -52,12 +54,7 @@ def naive_parse(path, skel):
 
 
 def median_time(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
+    return median_seconds(fn, repeat, warm=0)
 
 
 def main():

@@ -32,15 +32,11 @@ from mocapviewer.editing import signal as sig  # noqa: E402
 from mocapviewer.store import MotionStore  # noqa: E402
 
 
+from _timing import median_seconds  # noqa: E402
+
+
 def timeit(fn, repeat=15, warm=2):
-    for _ in range(warm):
-        fn()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+    return median_seconds(fn, repeat, warm)
 
 
 def motion_3000():
