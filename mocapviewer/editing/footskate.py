@@ -6,24 +6,17 @@ Input: a motion and its foot-plant intervals ``{"left_heel": [[s, e], ...], "lef
 toe points are those of :func:`mocapviewer.analysis.footplants.foot_points` (the heel a point
 rigid in the foot under the ankle, the toe the end of the foot bone).
 
-1. Targets: per plant, horizontally the point's place in the still part of the plant (the
-   half of its frames with the lowest speed), vertically the input's own height frame by
-   frame (the heel rises at heel-off, the toe settles at foot-flat).  A plant sliding less
-   than ``HOLD_M`` keeps its own positions.  Heel first: a toe plant that overlaps a heel
-   plant of the same foot gets its target moved along the heel-toe line to the foot's
-   horizontal heel-toe distance; the mismatch the foot's roll leaves frame by frame is split
-   between the two targets (capped by ``ROLL_M``).
+1. Targets: one per plant, the average of the point's positions over the plant.  Heel first:
+   a toe plant that overlaps a heel plant of the same foot gets its target moved along the
+   heel-toe line to the foot's heel-toe distance, so both can hold at once.
 2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
    smallest rotation turning the foot's heel-toe line onto the targets' one; this adjustment
    is blended in and out around those frames.  It gives the ankle target (heel target minus
-   the rotated heel offset).  A toe held alone lets the foot turn about the toe: the ankle
-   goes where the foot's length around the toe target meets the input's own hip-ankle
-   distance (nearest the rigidly carried place), so the knee keeps its angle.
+   the rotated heel offset, or for a toe-only plant the toe target minus the toe offset).
 3. Root placement: the smallest root translation putting each constrained hip within reach
    of its ankle target (intersection of the reach spheres; the gap's middle when they do
-   not meet).  Reach = per frame the input's own hip-ankle distance, at least ``margin`` of
-   the straight leg (a walk's stance leg is all but straight: a fixed 98 % lowered every
-   stance of an unchanged path by up to 5 cm).  The translation is smoothed (gaussian) a few times,
+   not meet).  Reach = the straight leg, but never less extended than the input already is
+   or ``margin`` of the straight leg.  The translation is smoothed (gaussian) a few times,
    each time re-projected, and a last projection guarantees reach.
 4. Each constrained leg is solved analytically (:mod:`mocapviewer.editing.ik`): knee by the
    law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
