@@ -51,7 +51,7 @@ DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
 DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
-ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
+ROLL_M = 0.001  # metres: the largest heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
 ITERATIONS = 12
 OUTER = 3
@@ -509,8 +509,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 Tt[s:e + 1] = toe[s:e + 1]
                 continue
             # heel first: move the toe target to the foot's heel-toe distance (horizontally,
-            # for the middle of the overlap's range of foot pitches) from an overlapping heel
-            # plant's target (the one overlapping most)
+            # with the foot as flat as it is in the overlap) from an overlapping heel plant's
+            # target (the one overlapping most)
             best, ov = None, 0
             for (hs, he), hm, hok in zip(hiv, h_xz, h_ok):
                 o = min(e, he) - max(s, hs) + 1
@@ -519,7 +519,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             if best is not None:
                 dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
                 hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
-                hz = 0.5 * (hz.min() + hz.max())
+                hz = hz.max()
                 dv = m - best
                 m = best + hz * dv / max(np.hypot(*dv), 1e-300)
             Tt[s:e + 1] = toe[s:e + 1]
@@ -530,20 +530,17 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             # mismatch along their line (per frame the heights differ from the reference of
             # the toe target only by the roll of the foot: a fraction of a millimetre each)
             # a roll too large for that (a user's plant running into heel-off) is capped:
-            # the higher of the two points is moved vertically until the mismatch is at
-            # most ROLL_M / 2 either way (each target then moves within ROLL_M / 2)
+            # the higher of the two points is brought down until the mismatch is ROLL_M
             b = np.flatnonzero(both)
             hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
             dy = Tt[b, 1] - Th[b, 1]
-            B = 0.5 * ROLL_M / mpu
+            B = ROLL_M / mpu
             lo = np.sqrt(np.maximum((ht - B) ** 2 - hzv * hzv, 0.0))
             hi = np.sqrt(np.maximum((ht + B) ** 2 - hzv * hzv, 0.0))
-            dyc = np.where(dy < 0, -1.0, 1.0) * np.clip(np.abs(dy), lo, hi)
-            fix = dyc != dy
-            up = fix & (dy > 0)  # the toe is the higher point
-            Tt[b[up], 1] = Th[b[up], 1] + dyc[up]
-            dn = fix & (dy <= 0)
-            Th[b[dn], 1] = Tt[b[dn], 1] - dyc[dn]
+            dyc = np.sign(dy) * np.clip(np.abs(dy), lo, hi)
+            fix = np.abs(dyc) < np.abs(dy)  # only ever lower the higher point
+            Tt[b[fix & (dy > 0)], 1] = Th[b[fix & (dy > 0)], 1] + dyc[fix & (dy > 0)]
+            Th[b[fix & (dy < 0)], 1] = Tt[b[fix & (dy < 0)], 1] - dyc[fix & (dy < 0)]
             dv = Tt[both] - Th[both]
             dl = np.linalg.norm(dv, axis=1)
             u = dv / np.maximum(dl, 1e-300)[:, None]
@@ -658,13 +655,9 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
             v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
             tl = np.linalg.norm(c.toe_offset)
-            # the foot is aimed at the toe target wherever the toe is held; with the heel held
-            # too the ankle is kept on the toe's sphere while it is corrected (``aim``), a toe
-            # held alone keeps that first aim (re-aiming it lets the ankle wander round the
-            # toe out of the leg's reach)
-            aim = both
-            if mt.any():
-                v[mt] = unit(Tt[mt] - A[mt])
+            aim = mt  # the foot is aimed at the toe target wherever the toe is held
+            if aim.any():
+                v[aim] = unit(Tt[aim] - A[aim])
             Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
             info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
             ms = max_stretch if has_l[c.side] else 0.0
