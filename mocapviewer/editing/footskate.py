@@ -51,8 +51,6 @@ DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
 DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
-ROLL_M = 0.001  # metres: the largest heel-toe mismatch the roll of the foot may cause
-HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
 ITERATIONS = 12
 OUTER = 3
 REACH_SLACK = 3e-3  # reach violations under this share of the leg are ignored
@@ -93,42 +91,6 @@ def _clean_intervals(intervals, n):
 def _interval_means(x: np.ndarray, ivs) -> list:
     c = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
     return [(c[e + 1] - c[s]) / (e - s + 1) for s, e in ivs]
-
-
-def _pivot_ankle(T, r1, H, r2, A):
-    """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
-    possible, ``r2`` from the hips H: the point of the circle where the two spheres meet that
-    is nearest A (when they do not meet, the nearest point of the toe's sphere to the
-    hip's)."""
-    n = H - T
-    L = np.maximum(np.linalg.norm(n, axis=1), 1e-300)
-    n = n / L[:, None]
-    a = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L), -r1, r1)
-    h = np.sqrt(np.maximum(r1 * r1 - a * a, 0.0))
-    m = T + a[:, None] * n
-    w = A - m
-    w = w - np.sum(w * n, axis=1)[:, None] * n
-    return m + h[:, None] * unit(w)
-
-
-def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
-    """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
-    the half of the interval's frames with the lowest (lightly smoothed) horizontal speed, so
-    the landing and the roll at the plant's ends do not drag the target away."""
-    if not ivs:
-        return []
-    xz = pts[:, [0, 2]]
-    v = np.zeros(len(pts))
-    if len(pts) > 1:
-        v[1:-1] = np.linalg.norm(xz[2:] - xz[:-2], axis=1) / 2.0
-        v[0], v[-1] = np.linalg.norm(xz[1] - xz[0]), np.linalg.norm(xz[-1] - xz[-2])
-        v = ndimage.gaussian_filter1d(v, max(1.0, 0.015 * fps), mode="nearest")
-    out = []
-    for s, e in ivs:
-        seg = v[s:e + 1]
-        sel = seg <= np.median(seg)
-        out.append(xz[s:e + 1][sel].mean(axis=0))
-    return out
 
 
 def _smoothstep(x):
@@ -273,15 +235,14 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     channel lies further from the mean of its two neighbours than ``ratio`` times that
     channel's median such deviation, more than ``min_deg`` degrees (rotations) or ``min_m``
     metres (translations), and more than 1.6 times its neighbours' deviations (which a
-    one-frame jump makes half as large), both of which go the other way.  Smooth motions give none.  With ``joints=True``,
+    one-frame jump makes half as large).  Smooth motions give none.  With ``joints=True``,
     an (F, J) mask of the glitching joints instead of the frame list."""
     ch = motion.channels
     F = motion.n_frames
     skel = motion.skeleton
     if F < 5:
         return np.zeros((F, skel.n_joints), dtype=bool) if joints else np.zeros(0, dtype=np.int64)
-    sdev = ch[1:-1] - 0.5 * (ch[:-2] + ch[2:])
-    dev = np.abs(sdev)
+    dev = np.abs(ch[1:-1] - 0.5 * (ch[:-2] + ch[2:]))
     med = np.median(dev, axis=0)
     floor = np.array([min_m / skel.metres_per_unit if d in ("tx", "ty", "tz", "l") else min_deg
                       for _, d in skel.channel_names])
@@ -289,11 +250,6 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     nbr = np.maximum(np.vstack([pad, dev[:-1]]), np.vstack([dev[1:], pad]))
     # a one-frame glitch: its neighbours deviate by about half as much
     bad = (dev > ratio * med[None]) & (dev > floor[None]) & (dev > 1.6 * nbr)
-    # ... and back: both neighbours deviate the other way (a knee leaving its limit, a kink
-    # with one still neighbour, is motion, not a glitch)
-    spad = np.zeros((1, dev.shape[1]))
-    before, after = np.vstack([spad, sdev[:-1]]), np.vstack([sdev[1:], spad])
-    bad &= (sdev * before < 0) & (sdev * after < 0) & (np.minimum(np.abs(before), np.abs(after)) > 0.2 * dev)
     if not joints:
         return np.flatnonzero(bad.any(axis=1)) + 1
     jb = np.zeros((F, skel.n_joints), dtype=bool)
@@ -303,7 +259,7 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     return jb
 
 
-def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, aim, Th, Tt, ms, tol):
+def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, Th, Tt, ms, tol):
     """The fixed-point loop of the clean-up through the compiled kernel (hinge knee, 2-dof foot)."""
     n = len(Hn)
     L = np.empty((n, 3, 3)); knee = np.empty(n); fo = np.empty((n, 2)); st = np.empty(n)
@@ -311,8 +267,7 @@ def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, aim
     jf, jt = skel.joints[c.femur], skel.joints[c.tibia]
     f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
     fixed_point_kernel(f64(hipR), f64(Hn), f64(Gfe), f64(knee_in), f64(foot_in), f64(A), f64(v),
-                       np.ascontiguousarray(mh), np.ascontiguousarray(mt), np.ascontiguousarray(aim),
-                       f64(np.nan_to_num(Th)),
+                       np.ascontiguousarray(mh), np.ascontiguousarray(mt), f64(np.nan_to_num(Th)),
                        f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length), f64(jf.direction),
                        f64(jt.direction), f64(skel.C[c.tibia]), f64(skel.Cinv[c.tibia]), "xyz".index(c.knee_axis),
                        float(c.flex_sign), f64(skel.C[c.foot]), f64(skel.Cinv[c.foot]),
@@ -490,63 +445,22 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
-        # targets: horizontally the point's place in the still part of the plant, vertically
-        # the input's own height frame by frame (the heel rises at heel-off, the toe settles
-        # at foot-flat: pinning that height would pull the foot into the floor and the root
-        # down with it)
-        # a plant that already holds (slides less than HOLD_M) is held where it is, frame by
-        # frame: nothing to correct there (and a cleaned motion is a fixed point)
-        hold = HOLD_M / mpu
-        h_xz = _still_xz(heel, hiv, fps)
-        h_ok = [v <= hold for v in slide(heel, hiv)]
-        for (s, e), m, ok in zip(hiv, h_xz, h_ok):
-            Th[s:e + 1] = heel[s:e + 1]
-            if not ok:
-                Th[s:e + 1, 0], Th[s:e + 1, 2] = m
+        h_means = _interval_means(heel, hiv)
+        for (s, e), m in zip(hiv, h_means):
+            Th[s:e + 1] = m
         ht = np.linalg.norm(c.toe_offset - c.heel_offset)
-        for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in slide(toe, tiv)]):
-            if ok:
-                Tt[s:e + 1] = toe[s:e + 1]
-                continue
-            # heel first: move the toe target to the foot's heel-toe distance (horizontally,
-            # with the foot as flat as it is in the overlap) from an overlapping heel plant's
-            # target (the one overlapping most)
+        for (s, e), m in zip(tiv, _interval_means(toe, tiv)):
+            # heel first: move the toe target to the foot's heel-toe distance of an
+            # overlapping heel plant's target (the one overlapping most)
             best, ov = None, 0
-            for (hs, he), hm, hok in zip(hiv, h_xz, h_ok):
+            for (hs, he), hm in zip(hiv, h_means):
                 o = min(e, he) - max(s, hs) + 1
-                if o > ov and not hok:
-                    best, ov, lo, hi = hm, o, max(s, hs), min(e, he)
+                if o > ov:
+                    best, ov = hm, o
             if best is not None:
-                dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
-                hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
-                hz = hz.max()
-                dv = m - best
-                m = best + hz * dv / max(np.hypot(*dv), 1e-300)
-            Tt[s:e + 1] = toe[s:e + 1]
-            Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
+                m = best + ht * unit((m - best)[None])[0]
+            Tt[s:e + 1] = m
         both = mh & mt
-        if both.any():
-            # both held: the two targets at the heel-toe distance, each moved by half the
-            # mismatch along their line (per frame the heights differ from the reference of
-            # the toe target only by the roll of the foot: a fraction of a millimetre each)
-            # a roll too large for that (a user's plant running into heel-off) is capped:
-            # the higher of the two points is brought down until the mismatch is ROLL_M
-            b = np.flatnonzero(both)
-            hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
-            dy = Tt[b, 1] - Th[b, 1]
-            B = ROLL_M / mpu
-            lo = np.sqrt(np.maximum((ht - B) ** 2 - hzv * hzv, 0.0))
-            hi = np.sqrt(np.maximum((ht + B) ** 2 - hzv * hzv, 0.0))
-            dyc = np.sign(dy) * np.clip(np.abs(dy), lo, hi)
-            fix = np.abs(dyc) < np.abs(dy)  # only ever lower the higher point
-            Tt[b[fix & (dy > 0)], 1] = Th[b[fix & (dy > 0)], 1] + dyc[fix & (dy > 0)]
-            Th[b[fix & (dy < 0)], 1] = Tt[b[fix & (dy < 0)], 1] - dyc[fix & (dy < 0)]
-            dv = Tt[both] - Th[both]
-            dl = np.linalg.norm(dv, axis=1)
-            u = dv / np.maximum(dl, 1e-300)[:, None]
-            half = (0.5 * (dl - ht))[:, None] * u
-            Th[both] += half
-            Tt[both] -= half
         # the wanted foot orientation: heel-toe line onto the targets' line, blended
         qd = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
         if both.any():
@@ -566,25 +480,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         else:
             Dmax = reach(skel, c, np.zeros(F))
         Dcap = Dmax * (1.0 + (max_stretch if has_l[c.side] else 0.0))
-        # the reach: never less than the input's own extension (a walk's stance leg is all
-        # but straight: forbidding what the capture does lowers the root and bends the knee
-        # through every stance), else ``margin`` of the straight leg
-        R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
-        # a toe held alone (the roll before toe-off): the foot may turn about the toe, so
-        # instead of following the toe's correction rigidly (at the straight leg of toe-off
-        # that would bend the knee by 10-20 degrees or pull the root down) the ankle goes
-        # where the foot's length around the toe target meets the input's own hip-ankle
-        # distance, nearest the rigid place; after a heel plant the distance eases from the
-        # rigid one to the input's over the blend window (the root placement below then
-        # makes whatever is left reachable)
-        toe_only = mt & ~mh
-        if toe_only.any():
-            k = np.flatnonzero(toe_only)
-            Drig = np.linalg.norm(Astar[k] - H[k], axis=1)
-            prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
-            ramp = _smoothstep((k - prev) / (W + 1.0))
-            r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
-            Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k])
+        R = margin * Dmax  # STRICT
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
                          Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
     # ---------------------------------------------------------------- root placement + legs
@@ -655,15 +551,14 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
             v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
             tl = np.linalg.norm(c.toe_offset)
-            aim = mt  # the foot is aimed at the toe target wherever the toe is held
-            if aim.any():
-                v[aim] = unit(Tt[aim] - A[aim])
+            if both.any():
+                v[both] = unit(Tt[both] - A[both])
             Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
             info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
             ms = max_stretch if has_l[c.side] else 0.0
             if HAVE_JIT and c.knee_kind == "hinge" and c.foot_kind == "two" and jit:
                 sol, fo, errs, A, iters = _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v,
-                                                           mh, mt, aim, Th, Tt, ms, tol)
+                                                           mh, mt, Th, Tt, ms, tol)
                 info["iterations"] = iters
             else:
                 # fixed-point steps on the frames that still miss their targets only
@@ -682,7 +577,6 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                     heel = sl.ankle + Ga @ c.heel_offset
                     toe = sl.ankle + Ga @ c.toe_offset
                     mha, mta, ba = mh[act], mt[act], both[act]
-                    aa = aim[act]
                     eh = np.where(mha[:, None], Th[act] - heel, 0.0)
                     et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
                     eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
@@ -694,10 +588,10 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                     keep = e2 > tol
                     if not keep.any():
                         break
-                    act, eh, et, eb, aa = act[keep], eh[keep], et[keep], eb[keep], aa[keep]
+                    act, eh, et, ba = act[keep], eh[keep], et[keep], ba[keep]
                     A[act] = A[act] + eh + et
-                    if aa.any():
-                        k = act[aa]
+                    if ba.any():
+                        k = act[ba]
                         A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
                         v[k] = unit(Tt[k] - A[k])
             err = float(errs.max())
