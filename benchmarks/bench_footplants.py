@@ -34,6 +34,7 @@ from mocapviewer.analysis import footplants as fp  # noqa: E402
 TARGET_MS = 20.0
 
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import median_seconds  # noqa: E402
 
 

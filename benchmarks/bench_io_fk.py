@@ -28,6 +28,7 @@ from mocapviewer.io.amc import read_amc  # noqa: E402
 from mocapviewer.io.asf import read_asf  # noqa: E402
 from reference_fk import reference_positions  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import median_seconds  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "data" / "cmu"

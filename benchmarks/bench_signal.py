@@ -32,6 +32,7 @@ from mocapviewer.editing import signal as sig  # noqa: E402
 from mocapviewer.store import MotionStore  # noqa: E402
 
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import median_seconds  # noqa: E402
 
 
