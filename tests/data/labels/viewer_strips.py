@@ -18,13 +18,19 @@ consecutive frames (0-based, inclusive).  Every tile is one frame:
   the foot would leave it (then the tile's frame number is drawn in red);
 * the floor: a white line (hatched below) at the motion's ground level = the lowest level the
   foot joints of BOTH feet reach (2nd percentile of the lowest foot joint over the clip, so a
-  single noisy frame does not set it); dashed lines at this foot's own resting levels of the
-  ankle (orange) and of the ball (cyan) (5th percentile of each over the clip): where the joint
-  centre sits when that part of the foot is down;
+  single noisy frame does not set it), and faint horizontal lines every 1 cm above it (every
+  5 cm brighter): the joint centres sit above the floor (the heel and sole are not in the
+  skeleton) and the floor of a capture is not always level, so "down" is read as "at the
+  lowest level this part reaches in this step, and not moving";
 * vertical reference lines fixed in world every 2 cm along the walking direction (every 10 cm
-  brighter and numbered in cm from the root's start), behind the foot: a foot that slides moves
+  brighter and numbered: world position along the walk in cm), behind the foot: a foot that slides moves
   against them, a planted one does not;
-* the frame number (0-based) in the top-left corner; an arrow shows the walking direction.
+* the frame number (0-based) in the top-left corner; an arrow shows the walking direction;
+  ``--trail N`` adds the markers of the previous N frames (yellow dots, fading), so a part that
+  moves by a millimetre or two between frames shows as a short streak, a planted one as one dot.
+
+Close-ups of an event: ``--mm-per-px 0.5 --focus ankle --centre 8 --frames 58:75`` (the tile's
+centre 8 cm above the floor, the camera fixed on the ankle).
 
 No numbers derived from the motion (heights, speeds) are printed on the tiles: the sheets are
 for judging contact visually.  Rendering is cheap (one small framebuffer, one draw per tile);
@@ -43,8 +49,8 @@ from mocapviewer.app.render import OffscreenRenderer, build_store, parse_frames
 from mocapviewer.app.scene import ArrayCache, Camera, CharacterDraw, characters_from_store
 
 LEG = {"left": ("ltibia", "lfoot", "ltoes"), "right": ("rtibia", "rfoot", "rtoes")}
-THIN_BONE = 0.006  # metres (the viewer's bones are 22 mm: too thick to see a few mm of lift)
-THIN_JOINT = 0.007
+THIN_BONE_PX = 4.0  # bone radius in pixels (the viewer's bones are 22 mm: too thick to see a few mm of lift)
+THIN_JOINT_PX = 5.0
 
 
 class LegArrays:
@@ -80,7 +86,8 @@ def seg(points_a, points_b) -> np.ndarray:
 
 
 class StripMaker:
-    def __init__(self, asf, amc, side: str, tile=(256, 192), mm_per_px=1.25, ghost=False, samples=4):
+    def __init__(self, asf, amc, side: str, tile=(256, 192), mm_per_px=1.25, ghost=False, samples=4,
+                 focus="foot", centre_cm=None, trail=0):
         if side not in LEG:
             raise SystemExit(f"--side expects left or right, found {side!r}")
         self.store = build_store([(asf, amc)])
@@ -110,11 +117,14 @@ class StripMaker:
         feet = [names.index(n) for n in LEG["left"][1:] + LEG["right"][1:]] + \
                [names.index(n) for n in (LEG["left"][0], LEG["right"][0])]
         self.floor = float(np.percentile(P[:, feet, 1].min(axis=1), 2))
-        self.rest_ankle = float(np.percentile(P[:, tib, 1], 5))
-        self.rest_ball = float(np.percentile(P[:, foot, 1], 5))
         self.origin_s = float(P[0, 0] @ self.d)
         foot_pts = P[:, [tib, foot, toes]]
         self.s = foot_pts @ self.d  # (F, 3) positions along the walk
+        self.focus = {"foot": [0, 1, 2], "ankle": [0], "ball": [1], "tip": [2]}[focus]
+        self.centre_cm = centre_cm
+        self.trail = int(trail)
+        self.suffix = "" if (focus == "foot" and centre_cm is None and mm_per_px == 1.25) else \
+            f"_{focus}{'' if centre_cm is None else f'_c{centre_cm:g}'}_{mm_per_px:g}mm"
         self.lat_pos = float(np.median(foot_pts @ self.lat))
         self.tile = (int(tile[0]), int(tile[1]))
         self.mm = float(mm_per_px)
@@ -125,17 +135,17 @@ class StripMaker:
         self.off.scene.show_ground = False  # the motion's own floor is drawn instead (the viewer's is y = 0)
         self.off.scene.show_shadows = False
         leg = [self.knee, tib, foot, toes]
-        self.leg = LegArrays(self.arrays, leg, THIN_BONE, THIN_JOINT)
+        self.leg = LegArrays(self.arrays, leg, THIN_BONE_PX * self.mm / 1000, THIN_JOINT_PX * self.mm / 1000)
         self.anchors = self._anchors()
 
     def _anchors(self) -> np.ndarray:
         """Camera position along the walk per frame: fixed while the foot stays in the tile."""
         F = self.motion.n_frames
-        half = self.W / 2 - 0.03
+        half = max(self.W / 2 - 0.03, self.W / 4)
         out = np.empty(F)
         a = None
         for f in range(F):  # hysteresis: a tool, not core code
-            lo, hi = self.s[f].min(), self.s[f].max()
+            lo, hi = self.s[f, self.focus].min(), self.s[f, self.focus].max()
             if a is None or lo < a - half or hi > a + half:
                 a = round((lo + hi) / 2 / 0.01) * 0.01
             out[f] = a
@@ -146,8 +156,8 @@ class StripMaker:
         dist = 40.0
         cam.distance = dist
         cam.fovy = math.degrees(2 * math.atan(self.H / 2 / dist))
-        ybase = self.floor - 0.12 * self.H
-        tgt = self.anchors[f] * self.d + self.lat_pos * self.lat + (ybase + self.H / 2) * self.up
+        yc = self.floor + (0.38 * self.H if self.centre_cm is None else self.centre_cm / 100.0)
+        tgt = self.anchors[f] * self.d + self.lat_pos * self.lat + yc * self.up
         cam.target = tgt
         v = self.lat
         cam.yaw = math.degrees(math.atan2(v[0], v[2]))
@@ -159,10 +169,11 @@ class StripMaker:
         a = self.anchors[f]
         back = (self.lat_pos - 0.25) * lat  # plane of the reference lines, behind the foot
         front = (self.lat_pos + 0.02) * lat
-        y0, y1 = self.floor - 0.12 * self.H - 0.01, self.floor + 0.88 * self.H + 0.01
+        yc = self.floor + (0.38 * self.H if self.centre_cm is None else self.centre_cm / 100.0)
+        y1 = yc + self.H
         s0 = math.floor((a - self.W) / 0.02) * 0.02
         ss = np.arange(s0, a + self.W, 0.02)
-        k10 = np.isclose(np.mod(np.round((ss - self.origin_s) / 0.02), 5), 0)
+        k10 = np.mod(np.round(ss / 0.02).astype(int), 5) == 0
         lines = []
 
         def vert(sv, y_lo):
@@ -179,13 +190,24 @@ class StripMaker:
         lines.append({"kind": "segments", "points": seg(hs[:, None] * d + back + self.floor * up,
                                                         (hs[:, None] - 0.008) * d + back + (self.floor - 0.008) * up),
                       "color": (0.75, 0.75, 0.75, 1.0)})
-        # this foot's resting levels (dashed)
-        dash = np.arange(a - self.W, a + self.W, 0.006)
-        for yv, col in ((self.rest_ankle, (1.0, 0.6, 0.1, 0.9)), (self.rest_ball, (0.2, 0.9, 1.0, 0.9))):
-            lines.append({"kind": "segments", "points": seg(dash[:, None] * d + back + yv * up,
-                                                            (dash[:, None] + 0.003) * d + back + yv * up),
+        # horizontal lines every 1 cm above the floor (every 5 cm brighter): a part that is down
+        # stays on one level; the floor of a capture is not always level, so a plant is judged
+        # against its own step, not only against the floor line
+        hy = self.floor + 0.01 * np.arange(1, int((y1 - self.floor) / 0.01) + 1)
+        k5 = (np.arange(1, len(hy) + 1) % 5) == 0
+        for sel, col in ((~k5, (0.30, 0.32, 0.36, 1.0)), (k5, (0.55, 0.57, 0.62, 1.0))):
+            lines.append({"kind": "segments", "points": seg(sl[0] * d + back + hy[sel, None] * up - 0.001 * lat,
+                                                            sl[1] * d + back + hy[sel, None] * up - 0.001 * lat),
                           "color": col})
         P = self.P[f]
+        if self.trail:  # where the markers were in the previous frames (fading)
+            for k in range(self.trail, 0, -1):
+                if f - k < 0:
+                    continue
+                q = self.P[f - k][[self.ankle, self.ball, self.tip]].astype(np.float32)
+                al = 0.25 + 0.5 * (self.trail - k) / self.trail
+                lines.append({"kind": "points", "points": q, "color": (1.0, 1.0, 0.2, al), "size": 5.0,
+                              "depth": False})
         if self.ghost:
             o = self.other
             lines.append({"kind": "segments", "points": seg(P[o[:-1]], P[o[1:]]) + (-0.10 * lat).astype(np.float32),
@@ -210,14 +232,13 @@ class StripMaker:
         small = _font(9)
         moved = f > 0 and self.anchors[f] != self.anchors[f - 1]
         dr.text((4, 2), str(f), fill=(255, 80, 80) if moved else (255, 255, 255), font=font)
-        # numbered 10 cm lines (cm from the root's start along the walk)
-        y_lab = self.floor - 0.05 * self.H
+        # numbered 10 cm lines (world position along the walk, cm)
         w, h = self.tile
-        pts = s10[:, None] * self.d + (self.lat_pos - 0.25) * self.lat + y_lab * self.up
+        pts = s10[:, None] * self.d + (self.lat_pos - 0.25) * self.lat + np.asarray(cam.target)[1] * self.up
         px, ok = cam.project(pts, w, h)
         for (x, y), sv, good in zip(px, s10, ok):
             if good and 0 <= x < w - 10:
-                dr.text((x + 2, y), f"{round((sv - self.origin_s) * 100):d}", fill=(170, 170, 180), font=small)
+                dr.text((x + 2, h - 11), f"{round(sv * 100):d}", fill=(170, 170, 180), font=small)
         # walking direction arrow
         p2, _ = cam.project(np.array([self.anchors[f] * self.d, (self.anchors[f] + 0.01) * self.d]), w, h)
         sx = 1 if p2[1, 0] > p2[0, 0] else -1
@@ -239,7 +260,7 @@ class StripMaker:
                 r, c = divmod(k, cols)
                 sheet.paste(self.render_tile(f), (c * (w + 2), r * (h + 2)))
             ImageDraw.Draw(sheet)
-            path = out_dir / f"{self.side}_{first:04d}-{last:04d}.png"
+            path = out_dir / f"{self.side}{self.suffix}_{first:04d}-{last:04d}.png"
             sheet.save(path)
             written.append(path)
         return written
@@ -272,11 +293,17 @@ def main(argv=None) -> int:
     ap.add_argument("--tile", default="256x192", help="tile size WxH in pixels")
     ap.add_argument("--mm-per-px", type=float, default=1.25)
     ap.add_argument("--ghost", action="store_true", help="draw the other leg as faint lines behind")
+    ap.add_argument("--focus", default="foot", choices=("foot", "ankle", "ball", "tip"),
+                    help="what the camera keeps in the tile (it stays fixed while this stays inside)")
+    ap.add_argument("--centre", type=float, default=None,
+                    help="height of the tile's centre above the floor in cm (default: floor near the bottom)")
+    ap.add_argument("--trail", type=int, default=0, help="also draw the markers of the previous N frames (yellow)")
     ap.add_argument("--out", default="/tmp/strips")
     ap.add_argument("--name", default=None, help="folder name (default: the AMC file's stem)")
     args = ap.parse_args(argv)
     tw, th = (int(v) for v in args.tile.lower().split("x"))
-    mk = StripMaker(args.asf, args.amc, args.side, (tw, th), args.mm_per_px, args.ghost)
+    mk = StripMaker(args.asf, args.amc, args.side, (tw, th), args.mm_per_px, args.ghost,
+                    focus=args.focus, centre_cm=args.centre, trail=args.trail)
     try:
         a, b = parse_frames(args.frames, mk.motion.n_frames)
         name = args.name or Path(args.amc).stem
