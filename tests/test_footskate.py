@@ -103,10 +103,48 @@ def test_bent_path_cleanup(name, metres, tmp_path):
     assert not bad, bad
 
 
+def still_core(xz: np.ndarray, s: int, e: int, tol: float) -> list:
+    """The longest run of frames in [s, e] over which a point's horizontal bounding box stays
+    under ``tol`` (its slide is then under ``tol`` too)."""
+    best = (s, s)
+    for a in range(s, e + 1):
+        b = a
+        while b < e and np.hypot(*np.ptp(xz[a:b + 2], axis=0)) <= tol:
+            b += 1
+        if b - a > best[1] - best[0]:
+            best = (a, b)
+    return list(best)
+
+
 @pytest.mark.parametrize("name", list(CASES))
-def test_unchanged_path_on_clean_walk_is_identity(name):
+def test_unchanged_path_on_holding_plants_is_identity(name):
+    """Issue 7: "with the path unchanged, path editing plus clean-up returns the motion
+    unchanged (up to 1e-6) for a clean walk".  A clean walk that owes nothing to the clean-up:
+    the raw capture with each detected plant cut down to the frames where its point really
+    holds (moves less than 1.2 mm): nothing to pin, so nothing may change: no root
+    translation, no knee or hip change, for every plant of the walk."""
+    from mocapviewer.editing.footskate import repair_glitches
     asf, m, fp = setup(name)
-    clean = footskate_cleanup(m, fp).motion  # a walk whose planted points do not move
+    m, _ = repair_glitches(m, fp)  # one-frame capture glitches near plants are repaired first
+    pts = foot_points(m)
+    mpu = m.skeleton.metres_per_unit
+    core = {p: [still_core(pts[p][:, [0, 2]] * mpu, s, e, 0.0012) for s, e in fp[p]] for p in pts}
+    assert sum(e - s + 1 for v in core.values() for s, e in v) > 40  # real plants, not empty
+    assert max(max(v) for v in foot_slides(m, core).values()) < 0.0015
+    c = P.fit_path(m)
+    e = P.edit_path(m, c, c)
+    assert np.abs(e.motion.channels - m.channels).max() < 1e-6  # the path edit alone
+    r = footskate_cleanup(e.motion, core)
+    assert np.abs(r.motion.channels - m.channels).max() < 1e-6
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_cleanup_is_idempotent(name, tmp_path):
+    """A walk the clean-up made clean (checked from the saved AMC: every plant holds within
+    2 mm) is a fixed point of path editing with the path unchanged plus clean-up."""
+    asf, m, fp = setup(name)
+    clean = footskate_cleanup(m, fp).motion
+    assert max(max(v) for v in foot_slides(saved(tmp_path, asf, clean), fp).values()) <= 0.002
     c = P.fit_path(clean)
     e = P.edit_path(clean, c, c)
     r = footskate_cleanup(e.motion, fp)
@@ -322,3 +360,76 @@ def test_stretch_is_stored_in_l_channels_and_saved(tmp_path):
     r0 = footskate_cleanup(setup("07_01")[1], plants, max_stretch=0.03, max_slide=10.0)
     assert r0.report["stretch_stored"] is False
     assert max(v["stretch_used_max"] for v in r0.report["legs"].values()) == 1.0
+
+
+def test_unchanged_path_on_raw_capture_keeps_the_motion():
+    """Issue 7: with the path unchanged, path editing plus clean-up on the RAW 07_01 (through
+    the console, as a user would) keeps the motion: it only pins what the capture lets slide
+    within its plants, so no joint angle changes much, the root is hardly lowered, the
+    planted points hold and nothing pops.  (Before the fix: 38 degrees on ltibia.rx and the
+    root 5 cm lower: the reach was capped at 98 % of the straight leg, which a walk's stance
+    leg exceeds, and the targets pulled the rising heel and the rolling toe back.)"""
+    from mocapviewer.console import cmd_core, cmd_footplants, cmd_path  # noqa: F401
+    from mocapviewer.console.registry import Context, run_line
+    from mocapviewer.store import MotionStore
+    ctx = Context(MotionStore())
+    asf, amc = map(str, CASES["07_01"])
+    assert run_line(ctx, f'load "{asf}" "{amc}" as w')["ok"]
+    r = run_line(ctx, "root_path w")
+    assert r["ok"], r
+    x, z = r["result"]["control_points"][2]
+    r = run_line(ctx, f"move_control_point w 2 {x!r} {z!r}")
+    assert r["ok"], r
+    e = ctx.store.get("w")
+    raw, out = e.original, e.motion
+    assert out is not raw and out.n_frames == raw.n_frames
+    sk = raw.skeleton
+    fixed = e.state["path"]["base_fixed"]  # the raw capture with its one-frame glitches repaired
+    rot = [k for k, (_, d) in enumerate(sk.channel_names) if d in ("rx", "ry", "rz")]
+    change = np.abs(out.channels[:, rot] - fixed.channels[:, rot]).max()
+    assert change < 15.0, change  # was 38 degrees
+    ty = sk.channel_index(sk.joints[0].name, "ty")
+    drop = (fixed.channels[:, ty] - out.channels[:, ty]).max() * sk.metres_per_unit
+    assert drop < 0.01, drop  # was 5 cm
+    xz = [sk.channel_index(sk.joints[0].name, d) for d in ("tx", "tz")]
+    assert np.abs(out.channels[:, xz] - fixed.channels[:, xz]).max() * sk.metres_per_unit < 1e-6
+    plants = e.state["path"]["plants"]
+    slides = foot_slides(out, plants)
+    assert max(max(v) for v in slides.values() if v) <= 0.002, slides
+    s0, s1 = max_angle_steps(raw), max_angle_steps(out)
+    bad = [(sk.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0)) if s1[j] > 1.5 * s0[j] + 1e-6]
+    assert not bad, bad
+    # most frames change by little: the median change of the leg angles is a degree or so
+    legs = [sk.channel_index(j, d) for j in ("lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot")
+            for d in sk.joints[sk.index(j)].dofs]
+    assert np.median(np.abs(out.channels[:, legs] - fixed.channels[:, legs])) < 1.5
+
+
+def test_short_break_in_a_plant_does_not_lift_the_foot(tmp_path):
+    """A detector's break of a few frames inside a heel plant (seen in a motion-graph walk:
+    heel [3394, 3445] then [3450, 3452]) once gave the heel two targets a few mm apart; the
+    heel-toe distance then forced the heel 5 cm up and the knee jumped 14 degrees in a frame.
+    Such breaks are closed (the heel holds through them), a real re-plant is not."""
+    from mocapviewer.editing.footskate import bridge_gaps
+    asf, m, fp = setup("07_01")
+    e, _, _ = edited("07_01", 1.0)
+    plants = {p: [list(iv) for iv in v] for p, v in fp.items() if p in ("left_heel", "left_toe",
+                                                                     "right_heel", "right_toe")}
+    s, t = plants["right_heel"][1]
+    cut = s + (t - s) * 2 // 3
+    plants["right_heel"][1:2] = [[s, cut], [cut + 4, t]]
+    r = footskate_cleanup(e.motion, plants)
+    back = saved(tmp_path, asf, r.motion)
+    mpu = m.skeleton.metres_per_unit
+    h_in = foot_points(e.motion)["right_heel"][s:t + 1, 1] * mpu
+    h_out = foot_points(back)["right_heel"][s:t + 1, 1] * mpu
+    assert np.abs(h_out - h_in).max() < 0.01
+    assert max(foot_slides(back, {"right_heel": [[s, t]]})["right_heel"]) <= 0.002
+    s0, s1 = max_angle_steps(m), max_angle_steps(back)
+    assert np.all(s1 <= 1.5 * s0 + 1e-6)
+    # the rule itself: close in time and place -> merged; far in place -> kept apart
+    pts = np.zeros((40, 3))
+    pts[17:, 0] = 1.0  # the point moves 1 (file unit) between frames 16 and 17
+    assert bridge_gaps([(0, 5), (9, 12)], pts, 6, 0.02) == [(0, 12)]
+    assert bridge_gaps([(0, 15), (19, 30)], pts, 6, 0.02) == [(0, 15), (19, 30)]
+    assert bridge_gaps([(0, 5), (20, 30)], pts, 6, 0.02) == [(0, 5), (20, 30)]

@@ -6,17 +6,24 @@ Input: a motion and its foot-plant intervals ``{"left_heel": [[s, e], ...], "lef
 toe points are those of :func:`mocapviewer.analysis.footplants.foot_points` (the heel a point
 rigid in the foot under the ankle, the toe the end of the foot bone).
 
-1. Targets: one per plant, the average of the point's positions over the plant.  Heel first:
-   a toe plant that overlaps a heel plant of the same foot gets its target moved along the
-   heel-toe line to the foot's heel-toe distance, so both can hold at once.
+1. Targets: per plant, horizontally the point's place in the still part of the plant (the
+   half of its frames with the lowest speed), vertically the input's own height frame by
+   frame (the heel rises at heel-off, the toe settles at foot-flat).  A plant sliding less
+   than ``HOLD_M`` keeps its own positions.  Heel first: a toe plant that overlaps a heel
+   plant of the same foot gets its target moved along the heel-toe line to the foot's
+   horizontal heel-toe distance; the mismatch the foot's roll leaves frame by frame is split
+   between the two targets (capped by ``ROLL_M``).
 2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
    smallest rotation turning the foot's heel-toe line onto the targets' one; this adjustment
    is blended in and out around those frames.  It gives the ankle target (heel target minus
-   the rotated heel offset, or for a toe-only plant the toe target minus the toe offset).
+   the rotated heel offset).  A toe held alone lets the foot turn about the toe: the ankle
+   goes where the foot's length around the toe target meets the input's own hip-ankle
+   distance (nearest the rigidly carried place), so the knee keeps its angle.
 3. Root placement: the smallest root translation putting each constrained hip within reach
    of its ankle target (intersection of the reach spheres; the gap's middle when they do
-   not meet).  Reach = the straight leg, but never less extended than the input already is
-   or ``margin`` of the straight leg.  The translation is smoothed (gaussian) a few times,
+   not meet).  Reach = per frame the input's own hip-ankle distance, at least ``margin`` of
+   the straight leg (a walk's stance leg is all but straight: a fixed 98 % lowered every
+   stance of an unchanged path by up to 5 cm).  The translation is smoothed (gaussian) a few times,
    each time re-projected, and a last projection guarantees reach.
 4. Each constrained leg is solved analytically (:mod:`mocapviewer.editing.ik`): knee by the
    law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
@@ -51,6 +58,9 @@ DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
 DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
+ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
+HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
+BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
 ITERATIONS = 12
 OUTER = 3
 REACH_SLACK = 3e-3  # reach violations under this share of the leg are ignored
@@ -88,9 +98,65 @@ def _clean_intervals(intervals, n):
     return out
 
 
+def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float) -> list:
+    """Sorted intervals of one point with the short breaks closed: two plants less than
+    ``max_gap`` frames apart between which the point moves less than ``max_move``
+    horizontally are one plant (a detector's 3-frame break in a heel plant would otherwise
+    give the foot two targets a few millimetres apart, and the heel-toe distance of the foot
+    then forces one of them centimetres up)."""
+    out: list = []
+    for s, e in sorted(ivs):
+        if out:
+            ps, pe = out[-1]
+            if s - pe - 1 <= max_gap and np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]])) <= max_move:
+                out[-1] = (ps, max(pe, e))
+                continue
+            if s <= pe:  # overlapping: one plant
+                out[-1] = (ps, max(pe, e))
+                continue
+        out.append((s, e))
+    return out
+
+
 def _interval_means(x: np.ndarray, ivs) -> list:
     c = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
     return [(c[e + 1] - c[s]) / (e - s + 1) for s, e in ivs]
+
+
+def _pivot_ankle(T, r1, H, r2, A):
+    """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
+    possible, ``r2`` from the hips H: the point of the circle where the two spheres meet that
+    is nearest A (when they do not meet, the nearest point of the toe's sphere to the
+    hip's)."""
+    n = H - T
+    L = np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+    n = n / L[:, None]
+    a = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L), -r1, r1)
+    h = np.sqrt(np.maximum(r1 * r1 - a * a, 0.0))
+    m = T + a[:, None] * n
+    w = A - m
+    w = w - np.sum(w * n, axis=1)[:, None] * n
+    return m + h[:, None] * unit(w)
+
+
+def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
+    """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
+    the half of the interval's frames with the lowest (lightly smoothed) horizontal speed, so
+    the landing and the roll at the plant's ends do not drag the target away."""
+    if not ivs:
+        return []
+    xz = pts[:, [0, 2]]
+    v = np.zeros(len(pts))
+    if len(pts) > 1:
+        v[1:-1] = np.linalg.norm(xz[2:] - xz[:-2], axis=1) / 2.0
+        v[0], v[-1] = np.linalg.norm(xz[1] - xz[0]), np.linalg.norm(xz[-1] - xz[-2])
+        v = ndimage.gaussian_filter1d(v, max(1.0, 0.015 * fps), mode="nearest")
+    out = []
+    for s, e in ivs:
+        seg = v[s:e + 1]
+        sel = seg <= np.median(seg)
+        out.append(xz[s:e + 1][sel].mean(axis=0))
+    return out
 
 
 def _smoothstep(x):
@@ -235,14 +301,15 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     channel lies further from the mean of its two neighbours than ``ratio`` times that
     channel's median such deviation, more than ``min_deg`` degrees (rotations) or ``min_m``
     metres (translations), and more than 1.6 times its neighbours' deviations (which a
-    one-frame jump makes half as large).  Smooth motions give none.  With ``joints=True``,
+    one-frame jump makes half as large), both of which go the other way.  Smooth motions give none.  With ``joints=True``,
     an (F, J) mask of the glitching joints instead of the frame list."""
     ch = motion.channels
     F = motion.n_frames
     skel = motion.skeleton
     if F < 5:
         return np.zeros((F, skel.n_joints), dtype=bool) if joints else np.zeros(0, dtype=np.int64)
-    dev = np.abs(ch[1:-1] - 0.5 * (ch[:-2] + ch[2:]))
+    sdev = ch[1:-1] - 0.5 * (ch[:-2] + ch[2:])
+    dev = np.abs(sdev)
     med = np.median(dev, axis=0)
     floor = np.array([min_m / skel.metres_per_unit if d in ("tx", "ty", "tz", "l") else min_deg
                       for _, d in skel.channel_names])
@@ -250,6 +317,11 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     nbr = np.maximum(np.vstack([pad, dev[:-1]]), np.vstack([dev[1:], pad]))
     # a one-frame glitch: its neighbours deviate by about half as much
     bad = (dev > ratio * med[None]) & (dev > floor[None]) & (dev > 1.6 * nbr)
+    # ... and back: both neighbours deviate the other way (a knee leaving its limit, a kink
+    # with one still neighbour, is motion, not a glitch)
+    spad = np.zeros((1, dev.shape[1]))
+    before, after = np.vstack([spad, sdev[:-1]]), np.vstack([sdev[1:], spad])
+    bad &= (sdev * before < 0) & (sdev * after < 0) & (np.minimum(np.abs(before), np.abs(after)) > 0.2 * dev)
     if not joints:
         return np.flatnonzero(bad.any(axis=1)) + 1
     jb = np.zeros((F, skel.n_joints), dtype=bool)
@@ -259,7 +331,7 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     return jb
 
 
-def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, Th, Tt, ms, tol):
+def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, aim, Th, Tt, ms, tol):
     """The fixed-point loop of the clean-up through the compiled kernel (hinge knee, 2-dof foot)."""
     n = len(Hn)
     L = np.empty((n, 3, 3)); knee = np.empty(n); fo = np.empty((n, 2)); st = np.empty(n)
@@ -267,7 +339,8 @@ def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, Th,
     jf, jt = skel.joints[c.femur], skel.joints[c.tibia]
     f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
     fixed_point_kernel(f64(hipR), f64(Hn), f64(Gfe), f64(knee_in), f64(foot_in), f64(A), f64(v),
-                       np.ascontiguousarray(mh), np.ascontiguousarray(mt), f64(np.nan_to_num(Th)),
+                       np.ascontiguousarray(mh), np.ascontiguousarray(mt), np.ascontiguousarray(aim),
+                       f64(np.nan_to_num(Th)),
                        f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length), f64(jf.direction),
                        f64(jt.direction), f64(skel.C[c.tibia]), f64(skel.Cinv[c.tibia]), "xyz".index(c.knee_axis),
                        float(c.flex_sign), f64(skel.C[c.foot]), f64(skel.Cinv[c.foot]),
@@ -441,26 +514,70 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             sl = _extents(pts, ivs, mpu)
             keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
             skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
-            ivs[:] = keep
+            ivs[:] = bridge_gaps(keep, pts, W, BRIDGE_M / mpu)
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
-        h_means = _interval_means(heel, hiv)
-        for (s, e), m in zip(hiv, h_means):
-            Th[s:e + 1] = m
+        # targets: horizontally the point's place in the still part of the plant, vertically
+        # the input's own height frame by frame (the heel rises at heel-off, the toe settles
+        # at foot-flat: pinning that height would pull the foot into the floor and the root
+        # down with it)
+        # a plant that already holds (slides less than HOLD_M) is held where it is, frame by
+        # frame: nothing to correct there (and a cleaned motion is a fixed point)
+        hold = HOLD_M / mpu
+        h_xz = _still_xz(heel, hiv, fps)
+        h_ok = [v <= hold for v in slide(heel, hiv)]
+        for (s, e), m, ok in zip(hiv, h_xz, h_ok):
+            Th[s:e + 1] = heel[s:e + 1]
+            if not ok:
+                Th[s:e + 1, 0], Th[s:e + 1, 2] = m
         ht = np.linalg.norm(c.toe_offset - c.heel_offset)
-        for (s, e), m in zip(tiv, _interval_means(toe, tiv)):
-            # heel first: move the toe target to the foot's heel-toe distance of an
-            # overlapping heel plant's target (the one overlapping most)
+        for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in slide(toe, tiv)]):
+            if ok:
+                Tt[s:e + 1] = toe[s:e + 1]
+                continue
+            # heel first: move the toe target to the foot's heel-toe distance (horizontally,
+            # for the middle of the overlap's range of foot pitches) from an overlapping heel
+            # plant's target (the one overlapping most)
             best, ov = None, 0
-            for (hs, he), hm in zip(hiv, h_means):
+            for (hs, he), hm, hok in zip(hiv, h_xz, h_ok):
                 o = min(e, he) - max(s, hs) + 1
-                if o > ov:
-                    best, ov = hm, o
+                if o > ov and not hok:
+                    best, ov, lo, hi = hm, o, max(s, hs), min(e, he)
             if best is not None:
-                m = best + ht * unit((m - best)[None])[0]
-            Tt[s:e + 1] = m
+                dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
+                hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
+                hz = 0.5 * (hz.min() + hz.max())
+                dv = m - best
+                m = best + hz * dv / max(np.hypot(*dv), 1e-300)
+            Tt[s:e + 1] = toe[s:e + 1]
+            Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
         both = mh & mt
+        if both.any():
+            # both held: the two targets at the heel-toe distance, each moved by half the
+            # mismatch along their line (per frame the heights differ from the reference of
+            # the toe target only by the roll of the foot: a fraction of a millimetre each)
+            # a roll too large for that (a user's plant running into heel-off) is capped:
+            # the higher of the two points is moved vertically until the mismatch is at
+            # most ROLL_M / 2 either way (each target then moves within ROLL_M / 2)
+            b = np.flatnonzero(both)
+            hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
+            dy = Tt[b, 1] - Th[b, 1]
+            B = 0.5 * ROLL_M / mpu
+            lo = np.sqrt(np.maximum((ht - B) ** 2 - hzv * hzv, 0.0))
+            hi = np.sqrt(np.maximum((ht + B) ** 2 - hzv * hzv, 0.0))
+            dyc = np.where(dy < 0, -1.0, 1.0) * np.clip(np.abs(dy), lo, hi)
+            fix = dyc != dy
+            up = fix & (dy > 0)  # the toe is the higher point
+            Tt[b[up], 1] = Th[b[up], 1] + dyc[up]
+            dn = fix & (dy <= 0)
+            Th[b[dn], 1] = Tt[b[dn], 1] - dyc[dn]
+            dv = Tt[both] - Th[both]
+            dl = np.linalg.norm(dv, axis=1)
+            u = dv / np.maximum(dl, 1e-300)[:, None]
+            half = (0.5 * (dl - ht))[:, None] * u
+            Th[both] += half
+            Tt[both] -= half
         # the wanted foot orientation: heel-toe line onto the targets' line, blended
         qd = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
         if both.any():
@@ -480,7 +597,25 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         else:
             Dmax = reach(skel, c, np.zeros(F))
         Dcap = Dmax * (1.0 + (max_stretch if has_l[c.side] else 0.0))
-        R = margin * Dmax  # STRICT
+        # the reach: never less than the input's own extension (a walk's stance leg is all
+        # but straight: forbidding what the capture does lowers the root and bends the knee
+        # through every stance), else ``margin`` of the straight leg
+        R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
+        # a toe held alone (the roll before toe-off): the foot may turn about the toe, so
+        # instead of following the toe's correction rigidly (at the straight leg of toe-off
+        # that would bend the knee by 10-20 degrees or pull the root down) the ankle goes
+        # where the foot's length around the toe target meets the input's own hip-ankle
+        # distance, nearest the rigid place; after a heel plant the distance eases from the
+        # rigid one to the input's over the blend window (the root placement below then
+        # makes whatever is left reachable)
+        toe_only = mt & ~mh
+        if toe_only.any():
+            k = np.flatnonzero(toe_only)
+            Drig = np.linalg.norm(Astar[k] - H[k], axis=1)
+            prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
+            ramp = _smoothstep((k - prev) / (W + 1.0))
+            r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
+            Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k])
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
                          Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
     # ---------------------------------------------------------------- root placement + legs
@@ -551,14 +686,19 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
             v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
             tl = np.linalg.norm(c.toe_offset)
-            if both.any():
-                v[both] = unit(Tt[both] - A[both])
+            # the foot is aimed at the toe target wherever the toe is held; with the heel held
+            # too the ankle is kept on the toe's sphere while it is corrected (``aim``), a toe
+            # held alone keeps that first aim (re-aiming it lets the ankle wander round the
+            # toe out of the leg's reach)
+            aim = both
+            if mt.any():
+                v[mt] = unit(Tt[mt] - A[mt])
             Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
             info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
             ms = max_stretch if has_l[c.side] else 0.0
             if HAVE_JIT and c.knee_kind == "hinge" and c.foot_kind == "two" and jit:
                 sol, fo, errs, A, iters = _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v,
-                                                           mh, mt, Th, Tt, ms, tol)
+                                                           mh, mt, aim, Th, Tt, ms, tol)
                 info["iterations"] = iters
             else:
                 # fixed-point steps on the frames that still miss their targets only
@@ -577,6 +717,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                     heel = sl.ankle + Ga @ c.heel_offset
                     toe = sl.ankle + Ga @ c.toe_offset
                     mha, mta, ba = mh[act], mt[act], both[act]
+                    aa = aim[act]
                     eh = np.where(mha[:, None], Th[act] - heel, 0.0)
                     et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
                     eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
@@ -588,10 +729,10 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                     keep = e2 > tol
                     if not keep.any():
                         break
-                    act, eh, et, ba = act[keep], eh[keep], et[keep], ba[keep]
+                    act, eh, et, eb, aa = act[keep], eh[keep], et[keep], eb[keep], aa[keep]
                     A[act] = A[act] + eh + et
-                    if ba.any():
-                        k = act[ba]
+                    if aa.any():
+                        k = act[aa]
                         A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
                         v[k] = unit(Tt[k] - A[k])
             err = float(errs.max())

@@ -501,7 +501,7 @@ def _point2(p, q, d, v, ref0, ref1, tmp, w, out):
 
 
 @_njit
-def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, Th, Tt,
+def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, aim, Th, Tt,
                        l1, l2, df, dt, Ct, Cti, kax, flex, Cf, Cfi, p, q, o_h, o_t,
                        ms, tol, iterations,
                        L_out, knee_out, foot_out, stretch_out, err_out, A_out, it_out):
@@ -538,7 +538,7 @@ def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, T
         for i in range(3):
             AA[i] = A0[f, i]
             vv[i] = v0[f, i]
-        both = mh[f] and mt[f]
+        both = aim[f]  # aim the foot at the toe target (kept on its sphere)
         err = 0.0
         for it in range(iterations):
             for i in range(3):
