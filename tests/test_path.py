@@ -144,6 +144,59 @@ def test_non_walking_motion_is_carried_along():
     assert np.all(np.isfinite(e.motion.channels))
 
 
+def _with_root_yaw(m, yaw_deg):
+    """``m`` with its root turned about the vertical by ``yaw_deg`` (per frame) in place."""
+    from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
+    L = local_rotations(m.skeleton, m.channels)[:, :1]
+    L = np.matmul(P.ry_matrices(np.radians(yaw_deg))[:, None], L)
+    return m.with_channels(channels_from_local_rotations(m.skeleton, L, np.array(m.channels), joints=[0]))
+
+
+def test_turn_follows_walks_and_carries_a_motion_that_faces_elsewhere():
+    """A bent path turns a walk with it (also walked backwards: the facing keeps a constant
+    angle to the path), but a motion whose facing ignores its path (here the walk with its
+    root swinging +-150 degrees, as a dancer turning about while wandering) is only carried:
+    before, the heading change followed the path's tangent whatever the facing, and a bent
+    dance (05_10) spun round by 460 degrees."""
+    m = load("07_01")
+    mpu = m.skeleton.metres_per_unit
+    F = m.n_frames
+    c = P.fit_path(m)
+    new = sideways(c, 2, 1.0, mpu)
+    assert P.heading_coherence(m, c) > 0.95
+    e = P.edit_path(m, c, new)
+    assert e.info["turn_weight"] == 1.0 and np.degrees(np.abs(e.dtheta).max()) > 15
+    back = _with_root_yaw(m, np.full(F, 180.0))
+    assert P.heading_coherence(back, c) > 0.95
+    eb = P.edit_path(back, c, new)
+    assert np.abs(eb.dtheta - e.dtheta).max() < 1e-9
+    spin = _with_root_yaw(m, 150.0 * np.sin(np.linspace(0, 6 * np.pi, F)))
+    assert P.heading_coherence(spin, c) < 0.5
+    es = P.edit_path(spin, c, new)
+    assert es.info["turn_weight"] == 0.0 and np.abs(es.dtheta).max() == 0.0
+    # carried: the root moves with the path, its facing is untouched
+    assert np.allclose(P.root_yaw(es.motion), P.root_yaw(spin), atol=1e-9)
+    intent = new(es.path_u) + (P.root_xz(spin) - c(np.arange(F)))
+    assert np.abs(P.root_xz(es.motion) - intent).max() * mpu < 1e-9
+    # forced either way
+    assert P.edit_path(spin, c, new, turn="follow").info["turn_weight"] == 1.0
+    assert np.abs(P.edit_path(m, c, new, turn="carry").dtheta).max() == 0.0
+    with pytest.raises(P.PathError):
+        P.edit_path(m, c, new, turn="spin")
+
+
+def test_bent_dance_is_carried_without_spinning():
+    from conftest import shared_file
+    asf, amc = shared_file("cmu/05/05.asf"), shared_file("cmu/05/05_10.amc")
+    m = mocapviewer.load(str(asf), str(amc))
+    c = P.fit_path(m)
+    e = P.edit_path(m, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
+    turn = P.root_yaw(e.motion) - P.root_yaw(m)
+    assert np.degrees(np.abs(turn).max()) < 1.0  # was up to 467 degrees
+    assert np.degrees(np.abs(P.edit_path(m, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit),
+                                         turn="follow").dtheta).max()) > 90
+
+
 def test_insert_and_remove_control_points():
     m = load("35_01")
     c = P.fit_path(m)
@@ -223,3 +276,23 @@ def test_resample_motion_interpolates_rotations():
     # translations are interpolated linearly
     tx = m.skeleton.channel_index("root", "tx")
     assert np.allclose(half.channels[:, tx], 0.5 * (m.channels[:-1, tx] + m.channels[1:, tx]))
+
+
+def test_root_path_turn_option_through_the_console():
+    ctx = Context(MotionStore())
+    asf, amc = map(str, CASES["07_01"])
+    assert run_line(ctx, f'load "{asf}" "{amc}" as w')["ok"]
+    r = run_line(ctx, "root_path w 1.5 duration carry")
+    assert r["ok"], r
+    assert r["result"]["turn"] == "carry" and r["result"]["turn_weight"] == 0.0
+    assert "without turning" in r["text"]
+    x, z = r["result"]["control_points"][2]
+    assert run_line(ctx, "auto_footskate off")["ok"]
+    r = run_line(ctx, f"move_control_point w 2 {x + 1.0!r} {z!r}")
+    assert r["ok"], r
+    e = ctx.store.get("w")
+    assert np.allclose(P.root_yaw(e.motion), P.root_yaw(e.original), atol=1e-9)
+    r = run_line(ctx, "root_path w")  # auto: a walk follows
+    assert r["ok"] and r["result"]["turn"] == "auto" and r["result"]["turn_weight"] == 1.0
+    bad = run_line(ctx, "root_path w spin")
+    assert not bad["ok"] and "'spin'" in bad["error"] and "[auto|follow|carry]" in bad["error"]

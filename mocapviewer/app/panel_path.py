@@ -31,9 +31,10 @@ HANDLE_ACTIVE = (1.0, 0.3, 0.2, 1.0)
 CURVE = (0.95, 0.75, 0.25, 0.95)
 PREVIEW = (0.3, 1.0, 0.6, 1.0)
 MODES = list(cmd_path.pathm.MODES)
+TURNS = list(cmd_path.pathm.TURNS)
 
 # UI-only state: the drag in progress (with its preview), the fit options, caches by object
-_ui: dict = {"drag": None, "density": cmd_path.pathm.DEFAULT_PER_SECOND, "mode": 0, "fixed": {}, "arrays": {}}
+_ui: dict = {"drag": None, "density": cmd_path.pathm.DEFAULT_PER_SECOND, "mode": 0, "turn": 0, "fixed": {}, "arrays": {}}
 
 
 # ------------------------------------------------------------------ pure helpers
@@ -255,8 +256,14 @@ def draw(app) -> None:
     imgui.set_next_item_width(110)
     _, _ui["mode"] = imgui.combo("keep", _ui["mode"], MODES)
     imgui.same_line()
+    imgui.set_next_item_width(90)
+    _, _ui["turn"] = imgui.combo("turn", _ui["turn"], TURNS)
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("follow: the root turns with the path; carry: carried along it without turning "
+                          "(a dance); auto: follow when the root faces along its path")
+    imgui.same_line()
     if imgui.button("fit path"):
-        app.run(f"root_path {q} {_ui['density']:.2f} {MODES[_ui['mode']]}")
+        app.run(f"root_path {q} {_ui['density']:.2f} {MODES[_ui['mode']]} {TURNS[_ui['turn']]}")
         if not e.display.get("show_path"):
             app.run(f"display_root_path {q}")
     if st:
@@ -283,7 +290,8 @@ def draw(app) -> None:
         imgui.text_colored(imgui.ImVec4(0.4, 1.0, 0.6, 1.0),
                            f"dragging point {drag['index']}: path {inf.get('length0_m', 0):.2f} m -> "
                            f"{inf.get('length1_m', 0):.2f} m" if "error" not in inf else inf["error"])
-    imgui.text(f"{st['curve'].n_ctrl} control points ({st['mode']} mode) - drag a handle; shift-click the path "
+    imgui.text(f"{st['curve'].n_ctrl} control points ({st['mode']} mode, turn {st.get('turn', 'auto')}: "
+               f"{float(st.get('turn_weight', 1.0)):.0%}) - drag a handle; shift-click the path "
                "to add one, alt-click a handle to remove it")
     cps = np.asarray(st["curve"].ctrl) * app.world_scale(e)
     if imgui.begin_table("##cps", 3, imgui.TableFlags_.borders | imgui.TableFlags_.scroll_y,

@@ -98,12 +98,13 @@ def edited_motion(st: dict, curve, auto: bool = True, base_fixed=None):
             base_fixed = repair_glitches(base, st["plants"])[0]
         base = base_fixed
     try:
-        ed = pathm.edit_path(base, st["curve0"], curve, st["mode"])
+        ed = pathm.edit_path(base, st["curve0"], curve, st["mode"], st.get("turn", "auto"))
     except pathm.PathError as exc:
         raise CommandError(str(exc)) from None
     motion = ed.motion
     info = {"length0_m": round(ed.info["length0_m"], 4), "length1_m": round(ed.info["length1_m"], 4),
-            "frames": motion.n_frames, "mode": st["mode"]}
+            "frames": motion.n_frames, "mode": st["mode"], "turn": st.get("turn", "auto"),
+            "turn_weight": round(float(ed.info["turn_weight"]), 3)}
     report = None
     if auto:
         plants = ed.map_footplants(st["plants"])
@@ -142,12 +143,13 @@ def _apply(ctx, entry, st: dict) -> dict:
     return info
 
 
-def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration") -> dict:
+def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration", turn="auto") -> dict:
     try:
         curve = pathm.fit_path(entry.motion, per_second)
     except pathm.PathError as exc:
         raise CommandError(str(exc)) from None
     st = {"base": entry.motion, "curve0": curve, "curve": curve, "mode": mode, "per_second": per_second,
+          "turn": turn, "turn_weight": pathm.turn_weight(entry.motion, curve, turn),
           "plants": _plants(entry), "report": None, "frame_map": None, "base_fixed": None,
           "output": entry.motion, "base_fp": _copy_fp(entry.footplants),
           "base_ov": _copy_fp(entry.footplant_overrides)}
@@ -155,28 +157,37 @@ def _new_state(ctx, entry, per_second=pathm.DEFAULT_PER_SECOND, mode="duration")
     return st
 
 
-@command("root_path", "root_path MOTION [PER_SECOND] [duration|speed]",
+@command("root_path", "root_path MOTION [PER_SECOND] [duration|speed] [auto|follow|carry]",
          "Fit the smoothed root path (cubic B-spline, PER_SECOND control points per second, default 1.5); "
-         "'duration' (default) keeps the frame count when the path is edited, 'speed' keeps the speed.",
+         "'duration' (default) keeps the frame count when the path is edited, 'speed' keeps the speed; "
+         "'follow' turns the root with the path's tangent, 'carry' only carries the motion along it (a dance), "
+         "'auto' (default) follows when the root faces along its path (walks, runs) and carries otherwise.",
          "root_path 07_01.amc", mutates=True, complete=("motion",))
 def cmd_root_path(ctx, args):
-    if not 1 <= len(args) <= 3:
-        raise CommandError("expected MOTION [PER_SECOND] [duration|speed]")
+    if not 1 <= len(args) <= 4:
+        raise CommandError("expected MOTION [PER_SECOND] [duration|speed] [auto|follow|carry]")
     e = ctx.entry(args[0])
-    per, mode = pathm.DEFAULT_PER_SECOND, "duration"
+    per, mode, turn = pathm.DEFAULT_PER_SECOND, "duration", "auto"
     for tok in args[1:]:
         if tok in pathm.MODES:
             mode = tok
+        elif tok in pathm.TURNS:
+            turn = tok
         else:
             per = to_float(tok, "the control points per second")
             if not 0.05 <= per <= 30:
                 raise CommandError(f"control points per second must lie in [0.05, 30], found {tok}")
-    st = _new_state(ctx, e, per, mode)
+    st = _new_state(ctx, e, per, mode, turn)
     cps = _cp_metres(e, st["curve"])
     ctx.store.notify("path", e.name)
     L = pathm.arc_length_table(st["curve"], np.linspace(0, st["curve"].u_max, 400), 0.0)[-1] * _mpu(e)
-    return Reply({"control_points": cps, "count": len(cps), "length_m": float(L), "mode": mode},
-                 f"{e.name}: path of {float(L):.2f} m with {len(cps)} control points ({mode} mode)")
+    w = float(st["turn_weight"])
+    how = "follows the path's turns" if w >= 0.999 else ("is carried along the path without turning" if w <= 1e-3
+                                                         else f"turns by {w:.0%} of the path's turns")
+    return Reply({"control_points": cps, "count": len(cps), "length_m": float(L), "mode": mode, "turn": turn,
+                  "turn_weight": round(w, 3)},
+                 f"{e.name}: path of {float(L):.2f} m with {len(cps)} control points ({mode} mode); "
+                 f"the root {how} ({turn})")
 
 
 @command("display_root_path", "display_root_path MOTION", "Toggle the display of a motion's root path "

@@ -24,7 +24,17 @@ With unchanged control points both give the input motion back (to rounding).
 Where the path hardly moves (a dance in place) the tangent heading is noise; the heading
 change is computed as ``angle(P1' conj(P0') + eps^2)`` with ``eps`` = 0.1 m/s, which is the
 plain angle between the tangents for any walk or run and tends to "no turn" where both
-tangents are near zero, so a motion in place is only carried along the new path.
+tangents are near zero.
+
+Turning with the path only makes sense when the path's tangent is the motion's direction of
+travel.  A dance that wanders about (CMU 05_10) has a path whose tangent swings round while
+the dancer faces elsewhere; bent, its heading change unwound by 460 degrees and the dancer
+spun.  ``turn="auto"`` (the default) measures how well the root's facing keeps to the
+tangent: the speed-weighted mean resultant length ``R`` of the residual yaw (1 for any walk,
+run, backwards walk or side-step, whatever the constant angle; 0.3 for 05_10) and applies the
+heading change times ``smoothstep((R - 0.6) / 0.25)``: walks and runs (R >= 0.93 on the
+shared CMU files, a drunk walk 0.83) follow the path, a motion whose facing ignores its path
+is only carried along it (``turn="carry"`` forces that, ``turn="follow"`` the full turn).
 
 Everything is vectorised over frames.  Units: file units (the caller converts to metres
 with ``skeleton.metres_per_unit``).
@@ -40,6 +50,8 @@ from ..core.kinematics import channels_from_local_rotations, local_rotations
 from ..core.rotations import euler_matrices, hemisphere_align, matrices_to_quats, quats_to_matrices
 
 MODES = ("duration", "speed")
+TURNS = ("auto", "follow", "carry")
+FOLLOW_R = (0.6, 0.85)    # turn="auto": no turn at R <= 0.6, the full turn at R >= 0.85
 DEFAULT_PER_SECOND = 1.5  # control points per second of motion (thesis: 5 per 400 frames = 1.5/s)
 HEADING_EPS_MPS = 0.1     # speed (m/s) under which a tangent stops defining a heading change
 MAX_TIME_SCALE = 4.0      # "speed" mode: the duration changes at most by this factor
@@ -203,9 +215,46 @@ def ry_matrices(ang: np.ndarray) -> np.ndarray:
 def root_yaw(motion) -> np.ndarray:
     """(F,) heading of the root (radians about +y, unwrapped): the direction its local +z
     axis points to on the ground."""
-    G = motion.global_rotations()[:, 0]
-    fwd = G[:, :, 2]
+    fwd = _root_rotations(motion)[:, :, 2]
     return np.unwrap(np.arctan2(fwd[:, 0], fwd[:, 2]))
+
+
+def _root_rotations(motion) -> np.ndarray:
+    """(F, 3, 3) the root's rotation from its channels only (no FK)."""
+    skel = motion.skeleton
+    root = skel.joints[0]
+    order = root.rotation_order
+    if not order:
+        return np.broadcast_to(skel.C[0] @ skel.Cinv[0], (motion.n_frames, 3, 3))
+    cols = [int(skel.channel_offset[0]) + root.dofs.index("r" + a) for a in order]
+    return skel.C[0] @ euler_matrices(order, motion.channels[:, cols]) @ skel.Cinv[0]
+
+
+def heading_coherence(motion, path: "PathCurve") -> float:
+    """How well the root's facing keeps to the path's tangent: the mean resultant length of
+    the residual yaw (root yaw - tangent heading) over the frames, weighted by the path's
+    speed (1: a constant angle, whatever it is; 0: no relation)."""
+    u = np.arange(motion.n_frames, dtype=np.float64)
+    d = path(u, 1)
+    speed = np.linalg.norm(d, axis=1)
+    if speed.sum() <= 0.0:
+        return 0.0
+    fwd = _root_rotations(motion)[:, :, 2]
+    res = np.arctan2(fwd[:, 0], fwd[:, 2]) - _heading(d)
+    return float(np.abs(np.sum(speed * np.exp(1j * res))) / speed.sum())
+
+
+def turn_weight(motion, path: "PathCurve", turn="auto") -> float:
+    """The share of the path's heading change the root turns by (see the module doc)."""
+    if turn == "follow":
+        return 1.0
+    if turn == "carry":
+        return 0.0
+    if turn != "auto":
+        raise PathError(f"unknown turn {turn!r} (expected one of {', '.join(TURNS)})")
+    a, b = FOLLOW_R
+    x = float(np.clip((heading_coherence(motion, path) - a) / (b - a), 0.0, 1.0))
+    return x * x * (3.0 - 2.0 * x)
 
 
 @dataclass
@@ -302,10 +351,11 @@ class PathEdit:
         return {p: self.map_intervals(ivs) for p, ivs in plants.items() if isinstance(ivs, list)}
 
 
-def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration") -> PathEdit:
+def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", turn="auto") -> PathEdit:
     """Rebuild the root of ``motion`` (whose path is ``old``) to follow ``new``.
 
-    Joint angles other than the root's yaw are untouched; see the module doc for the maths.
+    Joint angles other than the root's yaw are untouched; see the module doc for the maths
+    (``turn``: "auto", "follow" or "carry").
     """
     if mode not in MODES:
         raise PathError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
@@ -340,6 +390,9 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration") ->
     c0 = d0[:, 1] + 1j * d0[:, 0]
     c1 = d1[:, 1] + 1j * d1[:, 0]
     dth = np.angle(c1 * np.conj(c0) + eps * eps)
+    w = turn_weight(motion, old, turn)
+    if w < 1.0:
+        dth = w * np.unwrap(dth)
     rx = root_xz(base)
     new_xz = p1 + _rot2(rx - p0, dth)
     ch = np.array(base.channels)
@@ -355,7 +408,7 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration") ->
     out = base.with_channels(ch)
     return PathEdit(out, src_u, u1, dth, L0, L1, mode,
                     {"length0_m": L0 * skel.metres_per_unit, "length1_m": L1 * skel.metres_per_unit,
-                     "frames": out.n_frames})
+                     "frames": out.n_frames, "turn": turn, "turn_weight": w})
 
 
 def path_intent(edit: PathEdit, new: PathCurve) -> np.ndarray:
