@@ -27,7 +27,9 @@ consecutive frames (0-based, inclusive).  Every tile is one frame:
   against them, a planted one does not;
 * the frame number (0-based) in the top-left corner; an arrow shows the walking direction;
   ``--trail N`` adds the markers of the previous N frames (yellow dots, fading), so a part that
-  moves by a millimetre or two between frames shows as a short streak, a planted one as one dot.
+  moves by a millimetre or two between frames shows as a short streak, a planted one as one dot;
+  ``--hold F`` draws the leg at frame F in grey behind every tile (onion skin of a planted pose):
+  the first frame whose heel or ball leaves (or reaches) the grey one is the bound.
 
 Close-ups of an event: ``--mm-per-px 0.5 --focus ankle --centre 8 --frames 58:75`` (the tile's
 centre 8 cm above the floor, the camera fixed on the ankle).
@@ -87,7 +89,7 @@ def seg(points_a, points_b) -> np.ndarray:
 
 class StripMaker:
     def __init__(self, asf, amc, side: str, tile=(256, 192), mm_per_px=1.25, ghost=False, samples=4,
-                 focus="foot", centre_cm=None, trail=0):
+                 focus="foot", centre_cm=None, trail=0, hold=()):
         if side not in LEG:
             raise SystemExit(f"--side expects left or right, found {side!r}")
         self.store = build_store([(asf, amc)])
@@ -120,11 +122,14 @@ class StripMaker:
         self.origin_s = float(P[0, 0] @ self.d)
         foot_pts = P[:, [tib, foot, toes]]
         self.s = foot_pts @ self.d  # (F, 3) positions along the walk
-        self.focus = {"foot": [0, 1, 2], "ankle": [0], "ball": [1], "tip": [2]}[focus]
+        self.focus = {"foot": [0, 1], "ankle": [0], "ball": [1], "tip": [2]}[focus]
         self.centre_cm = centre_cm
         self.trail = int(trail)
+        self.hold = [int(h) for h in hold]
         self.suffix = "" if (focus == "foot" and centre_cm is None and mm_per_px == 1.25) else \
             f"_{focus}{'' if centre_cm is None else f'_c{centre_cm:g}'}_{mm_per_px:g}mm"
+        if self.hold:
+            self.suffix += "_hold" + "-".join(str(h) for h in self.hold)
         self.lat_pos = float(np.median(foot_pts @ self.lat))
         self.tile = (int(tile[0]), int(tile[1]))
         self.mm = float(mm_per_px)
@@ -141,7 +146,7 @@ class StripMaker:
     def _anchors(self) -> np.ndarray:
         """Camera position along the walk per frame: fixed while the foot stays in the tile."""
         F = self.motion.n_frames
-        half = max(self.W / 2 - 0.03, self.W / 4)
+        half = max(self.W / 2 - 0.012, self.W / 4) if len(self.focus) > 1 else self.W / 4
         out = np.empty(F)
         a = None
         for f in range(F):  # hysteresis: a tool, not core code
@@ -200,6 +205,16 @@ class StripMaker:
                                                             sl[1] * d + back + hy[sel, None] * up - 0.001 * lat),
                           "color": col})
         P = self.P[f]
+        for hf in self.hold:  # onion skin: the leg at a planted frame, drawn behind (grey)
+            if 0 <= hf < len(self.P):
+                q = self.P[hf][[self.knee, self.ankle, self.ball, self.tip]].astype(np.float32) - 0.05 * lat.astype(np.float32)
+                lines.append({"kind": "segments", "points": seg(q[:-1], q[1:]), "color": (0.65, 0.65, 0.65, 1.0)})
+                lines.append({"kind": "points", "points": q[1:], "color": (0.75, 0.75, 0.75, 1.0), "size": 9.0})
+        if self.mm < 0.6:  # 5 mm level lines in close-ups
+            hy5 = self.floor + 0.005 + 0.01 * np.arange(0, int((y1 - self.floor) / 0.01) + 1)
+            lines.append({"kind": "segments", "points": seg(sl[0] * d + back + hy5[:, None] * up - 0.001 * lat,
+                                                            sl[1] * d + back + hy5[:, None] * up - 0.001 * lat),
+                          "color": (0.26, 0.27, 0.30, 1.0)})
         if self.trail:  # where the markers were in the previous frames (fading)
             for k in range(self.trail, 0, -1):
                 if f - k < 0:
@@ -294,16 +309,19 @@ def main(argv=None) -> int:
     ap.add_argument("--mm-per-px", type=float, default=1.25)
     ap.add_argument("--ghost", action="store_true", help="draw the other leg as faint lines behind")
     ap.add_argument("--focus", default="foot", choices=("foot", "ankle", "ball", "tip"),
-                    help="what the camera keeps in the tile (it stays fixed while this stays inside)")
+                    help="what the camera keeps in the tile (it stays fixed while this stays inside; foot = ankle and ball)")
     ap.add_argument("--centre", type=float, default=None,
                     help="height of the tile's centre above the floor in cm (default: floor near the bottom)")
     ap.add_argument("--trail", type=int, default=0, help="also draw the markers of the previous N frames (yellow)")
+    ap.add_argument("--hold", default="", help="comma-separated frames whose leg is drawn in grey behind "
+                    "every tile (onion skin of a planted pose: a part that leaves it has lifted or slid)")
     ap.add_argument("--out", default="/tmp/strips")
     ap.add_argument("--name", default=None, help="folder name (default: the AMC file's stem)")
     args = ap.parse_args(argv)
     tw, th = (int(v) for v in args.tile.lower().split("x"))
     mk = StripMaker(args.asf, args.amc, args.side, (tw, th), args.mm_per_px, args.ghost,
-                    focus=args.focus, centre_cm=args.centre, trail=args.trail)
+                    focus=args.focus, centre_cm=args.centre, trail=args.trail,
+                    hold=[int(v) for v in args.hold.split(",") if v.strip()])
     try:
         a, b = parse_frames(args.frames, mk.motion.n_frames)
         name = args.name or Path(args.amc).stem
