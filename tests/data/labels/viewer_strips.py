@@ -4,12 +4,13 @@ labelling foot plants BY EYE (independently of the detector's signals).
     python tests/data/labels/viewer_strips.py ASF AMC --side left|right [--frames A:B]
            [--cols 8 --rows 6] [--tile 256x192] [--mm-per-px 1.25] [--out /tmp/strips]
 
-Writes /tmp/strips/<motion>/<side>_<first>-<last>.png, one sheet per ``cols*rows``
+Writes /tmp/strips/<motion>/<side>_<first>-<last>.png (with the defaults; other settings add
+``_<focus>[_c<centre>]_<mm>mm[_hold<F>]`` after the side), one sheet per ``cols*rows``
 consecutive frames (0-based, inclusive).  Every tile is one frame:
 
 * the chosen leg (shin, foot, toes) drawn by ``mocapviewer.app.scene.SceneRenderer`` (the GUI's
-  renderer, here in an EGL ``OffscreenRenderer``) with thin bones (6 mm) so the joint centres
-  stay readable; the other leg is hidden (``--ghost`` draws it as faint lines behind);
+  renderer, here in an EGL ``OffscreenRenderer``) with thin bones (4 px radius at any scale; the
+  viewer's are 22 mm) so the joint centres stay readable; the other leg is hidden (``--ghost`` draws it as faint lines behind);
   markers: orange = ankle (the heel end of the foot bone), cyan = ball (end of the foot bone),
   magenta = toe tip (end of the toes bone);
 * camera on that foot's side, perpendicular to the root's overall travel direction, very far
@@ -23,8 +24,8 @@ consecutive frames (0-based, inclusive).  Every tile is one frame:
   skeleton) and the floor of a capture is not always level, so "down" is read as "at the
   lowest level this part reaches in this step, and not moving";
 * vertical reference lines fixed in world every 2 cm along the walking direction (every 10 cm
-  brighter and numbered: world position along the walk in cm), behind the foot: a foot that slides moves
-  against them, a planted one does not;
+  brighter and numbered: world position along the walk in cm), behind the foot: a foot that
+  slides moves against them, a planted one does not;
 * the frame number (0-based) in the top-left corner; an arrow shows the walking direction;
   ``--trail N`` adds the markers of the previous N frames (yellow dots, fading), so a part that
   moves by a millimetre or two between frames shows as a short streak, a planted one as one dot;
@@ -48,7 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from mocapviewer.app.render import OffscreenRenderer, build_store, parse_frames
-from mocapviewer.app.scene import ArrayCache, Camera, CharacterDraw, characters_from_store
+from mocapviewer.app.scene import ArrayCache, Camera, CharacterDraw
 
 LEG = {"left": ("ltibia", "lfoot", "ltoes"), "right": ("rtibia", "rfoot", "rtoes")}
 THIN_BONE_PX = 4.0  # bone radius in pixels (the viewer's bones are 22 mm: too thick to see a few mm of lift)
@@ -173,7 +174,6 @@ class StripMaker:
         d, up, lat = self.d, self.up, self.lat
         a = self.anchors[f]
         back = (self.lat_pos - 0.25) * lat  # plane of the reference lines, behind the foot
-        front = (self.lat_pos + 0.02) * lat
         yc = self.floor + (0.38 * self.H if self.centre_cm is None else self.centre_cm / 100.0)
         y1 = yc + self.H
         s0 = math.floor((a - self.W) / 0.02) * 0.02
@@ -263,7 +263,7 @@ class StripMaker:
         return img
 
     def sheets(self, a: int, b: int, cols: int, rows: int, out_dir: Path, name: str):
-        from PIL import Image, ImageDraw
+        from PIL import Image
         out_dir.mkdir(parents=True, exist_ok=True)
         per = cols * rows
         w, h = self.tile
@@ -274,7 +274,6 @@ class StripMaker:
             for k, f in enumerate(range(first, last + 1)):
                 r, c = divmod(k, cols)
                 sheet.paste(self.render_tile(f), (c * (w + 2), r * (h + 2)))
-            ImageDraw.Draw(sheet)
             path = out_dir / f"{self.side}{self.suffix}_{first:04d}-{last:04d}.png"
             sheet.save(path)
             written.append(path)
