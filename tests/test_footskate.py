@@ -433,3 +433,32 @@ def test_short_break_in_a_plant_does_not_lift_the_foot(tmp_path):
     assert bridge_gaps([(0, 5), (9, 12)], pts, 6, 0.02) == [(0, 12)]
     assert bridge_gaps([(0, 15), (19, 30)], pts, 6, 0.02) == [(0, 15), (19, 30)]
     assert bridge_gaps([(0, 5), (20, 30)], pts, 6, 0.02) == [(0, 5), (20, 30)]
+
+
+@pytest.mark.parametrize("trial", ["05_10", "05_13"])
+@pytest.mark.parametrize("metres", [0.5, 1.0])
+def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
+    """A dance (../shared) carried along a bent path and cleaned up: every joint turns at most
+    1.5x its fastest in the original (before: a knee jumped 19 degrees in one frame where a
+    heel lifted off under a held toe, and a heel was forced 10 cm up between two heel plants
+    that slid apart under one toe plant); plants that cannot be held are reported."""
+    from conftest import shared_file
+    from mocapviewer.editing.footskate import repair_glitches
+    asf = str(shared_file("cmu/05/05.asf"))
+    m = mocapviewer.load(asf, str(shared_file(f"cmu/05/{trial}.amc")))
+    fp = detect_footplants(m)
+    base, _ = repair_glitches(m, fp)
+    c = P.fit_path(base)
+    e = P.edit_path(base, c, sideways(c, c.n_ctrl // 2, metres, m.skeleton.metres_per_unit))
+    plants = e.map_footplants(fp)
+    r = footskate_cleanup(e.motion, plants, repair=False)
+    back = saved(tmp_path, asf, r.motion)
+    s0, s1 = max_angle_steps(m), max_angle_steps(back)
+    bad = [(m.skeleton.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0))
+           if s1[j] > 1.5 * s0[j] + 1e-6]
+    assert not bad, bad
+    skipped = {(p, tuple(iv)) for p, iv in r.report["skipped_plants"]}
+    held = {p: [iv for iv in v if (p, tuple(iv)) not in skipped] for p, v in plants.items()
+            if p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    assert sum(len(v) for v in held.values()) >= 4
+    assert max(max(v) for v in foot_slides(back, held).values() if v) <= 0.002

@@ -60,6 +60,7 @@ DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not p
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
+LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
 ITERATIONS = 12
 OUTER = 3
@@ -159,6 +160,21 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     return out
 
 
+def _roll_heights(hzv, dy, ht, B, sgn):
+    """Heel-to-toe height differences nearest ``dy`` that put two targets ``hzv`` apart
+    horizontally at the foot's heel-toe distance ``ht`` within ``B`` either way, with the
+    higher point given by ``sgn`` (+1: the toe)."""
+    lo = np.sqrt(np.maximum((ht - B) ** 2 - hzv * hzv, 0.0))
+    hi = np.sqrt(np.maximum((ht + B) ** 2 - hzv * hzv, 0.0))
+    x = sgn * dy
+    # below ``lo`` the lift eases off towards a level foot (x -> 0 gives 0), so the fix goes
+    # continuously through level where the higher point changes from toe to heel; the little
+    # that is left there (a millimetre or two) is taken up along the heel-toe line
+    low = (x < lo) & (lo > 0)
+    up = np.where(low, x + (lo - x) * _smoothstep(np.abs(x) / np.maximum(lo, 1e-300)), x)
+    return sgn * np.minimum(np.maximum(up, np.where(low, up, lo)), hi)
+
+
 def _smoothstep(x):
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
@@ -173,6 +189,16 @@ def blend_weights(mask: np.ndarray, width: int):
     nxt = np.minimum.accumulate(np.where(mask, idx, n)[::-1])[::-1]
     wp = np.where(prev >= 0, _smoothstep(1.0 - (idx - prev) / (width + 1.0)), 0.0)
     wn = np.where(nxt < n, _smoothstep(1.0 - (nxt - idx) / (width + 1.0)), 0.0)
+    # in a gap shorter than the two windows the eases overlap: cross-fade from the previous
+    # plant's value to the next's (weights wp (1 - s) and wn s, s easing 0 -> 1 across the
+    # gap), so the weight leaves 1 smoothly at both plants (normalising wp + wn instead
+    # dropped the previous plant's weight from 1 to 0.7 in the first frame of a 7-frame gap)
+    gap = nxt - prev
+    short = (~mask) & (prev >= 0) & (nxt < n) & (gap <= 2 * (width + 1))
+    if short.any():
+        sx = _smoothstep((idx - prev) / np.maximum(gap, 1))
+        wp = np.where(short, wp * (1.0 - sx), wp)
+        wn = np.where(short, wn * sx, wn)
     tot = wp + wn
     over = tot > 1.0
     wp = np.where(over, wp / np.maximum(tot, 1e-300), wp)
@@ -547,12 +573,51 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             if best is not None:
                 dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
                 hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
-                hz = 0.5 * (hz.min() + hz.max())
+                # the middle of the range of foot pitches; but a foot that goes through level
+                # during the overlap (the toe higher, then the heel) gets the level foot's
+                # distance: in between, the heights cannot make up a shorter one without the
+                # raised point changing from toe to heel
+                passes_level = (dy > 1e-3 / mpu).any() and (dy < -1e-3 / mpu).any()
+                hz = hz.max() if passes_level else 0.5 * (hz.min() + hz.max())
                 dv = m - best
                 m = best + hz * dv / max(np.hypot(*dv), 1e-300)
             Tt[s:e + 1] = toe[s:e + 1]
             Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
+        # heel and toe targets that the foot cannot join: where a heel plant and a toe plant
+        # overlap, the targets' horizontal distance must be the foot's own (up to its roll);
+        # a toe plant spanning two heel plants that slid apart (a bent dance: 17 cm) cannot
+        # keep both, and forcing the foot's length between them lifted the heel 10 cm.  The
+        # shorter plant of such a pair is not pinned (reported in ``skipped_plants``)
+        hz_in = np.hypot(toe[:, 0] - heel[:, 0], toe[:, 2] - heel[:, 2])
+        B_roll = 0.5 * ROLL_M / mpu
+        drop_h, drop_t = set(), set()
+        for i, (hs, he) in enumerate(hiv):
+            for k, (ts, te) in enumerate(tiv):
+                a, b = max(hs, ts), min(he, te)
+                if b < a or k in drop_t:
+                    continue
+                dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
+                dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
+                lift = np.abs(_roll_heights(dt, dy, ht, B_roll, np.where(dy < 0, -1.0, 1.0)) - dy).max()
+                if debug is not None:
+                    debug.setdefault("lifts", []).append((c.side, (hs, he), (ts, te), float(lift * mpu),
+                                                          float(np.abs(dt - hz_in[a:b + 1]).max() * mpu)))
+                if max(lift, np.abs(dt - hz_in[a:b + 1]).max()) > LIFT_M / mpu:
+                    if he - hs <= te - ts:
+                        drop_h.add(i)
+                        break
+                    drop_t.add(k)
+        for dropped, ivs, T, part in ((drop_h, hiv, Th, "heel"), (drop_t, tiv, Tt, "toe")):
+            for i in sorted(dropped, reverse=True):
+                s_, e_ = ivs.pop(i)
+                T[s_:e_ + 1] = np.nan
+                skipped.append([f"{c.side}_{part}", [s_, e_]])
+        if drop_h or drop_t:
+            mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
+            Th[~mh] = np.nan
+            Tt[~mt] = np.nan
         both = mh & mt
+        Th0, Tt0 = Th.copy(), Tt.copy()
         if both.any():
             # both held: the two targets at the heel-toe distance, each moved by half the
             # mismatch along their line (per frame the heights differ from the reference of
@@ -563,14 +628,12 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             b = np.flatnonzero(both)
             hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
             dy = Tt[b, 1] - Th[b, 1]
-            B = 0.5 * ROLL_M / mpu
-            lo = np.sqrt(np.maximum((ht - B) ** 2 - hzv * hzv, 0.0))
-            hi = np.sqrt(np.maximum((ht + B) ** 2 - hzv * hzv, 0.0))
-            dyc = np.where(dy < 0, -1.0, 1.0) * np.clip(np.abs(dy), lo, hi)
+            sgn = np.where(dy < 0, -1.0, 1.0)
+            dyc = _roll_heights(hzv, dy, ht, 0.5 * ROLL_M / mpu, sgn)
             fix = dyc != dy
-            up = fix & (dy > 0)  # the toe is the higher point
+            up = fix & (sgn > 0)  # the toe is the higher point
             Tt[b[up], 1] = Th[b[up], 1] + dyc[up]
-            dn = fix & (dy <= 0)
+            dn = fix & (sgn < 0)
             Th[b[dn], 1] = Tt[b[dn], 1] - dyc[dn]
             dv = Tt[both] - Th[both]
             dl = np.linalg.norm(dv, axis=1)
@@ -578,6 +641,13 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             half = (0.5 * (dl - ht))[:, None] * u
             Th[both] += half
             Tt[both] -= half
+            # ... and what that moved eased out into the frames where one point is held alone
+            # next to them (the toe raised 1 cm for the roll fell back in one frame when the
+            # heel lifted)
+            for T, T0, alone in ((Th, Th0, mh & ~mt), (Tt, Tt0, mt & ~mh)):
+                if alone.any():
+                    delta = np.where(both[:, None], T - T0, 0.0)
+                    T[alone] += blend_values(delta, both, W)[alone]
         # the wanted foot orientation: heel-toe line onto the targets' line, blended
         qd = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
         if both.any():
@@ -612,8 +682,11 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         if toe_only.any():
             k = np.flatnonzero(toe_only)
             Drig = np.linalg.norm(Astar[k] - H[k], axis=1)
+            # eased from the rigid place next to a heel plant, before it (a toe-first landing)
+            # as after it (the roll to toe-off)
             prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
-            ramp = _smoothstep((k - prev) / (W + 1.0))
+            nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
+            ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (W + 1.0))
             r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
             Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k])
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
@@ -742,6 +815,22 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 converged = False
             Ast = lg["Astar"].copy()
             Ast[idx] = A
+            if outer == 0:
+                # where heel and toe are both held the solved ankle can end up away from its
+                # first target (a 2-dof foot cannot make the twist the targets' heel-toe line
+                # asks for); carried into the frames where one point is held alone, eased out
+                # over the blend window, so the ankle does not jump back to its rigid place
+                # when the heel lifts (a bent dance: 4 cm, 19 degrees of knee in one frame)
+                both_m = lg["mh"] & lg["mt"]
+                alone = lg["cons"] & ~both_m
+                if both_m.any() and alone.any():
+                    corr = np.zeros((F, 3))
+                    corr[idx] = A - lg["Astar"][idx]
+                    corr[~both_m] = 0.0
+                    spread = blend_values(corr, both_m, W)
+                    if np.abs(spread[alone]).max() > tol:
+                        Ast[alone] += spread[alone]
+                        converged = False
             lg.update(Astar=Ast, sol=sol, fo=fo, L_f_e=L_f_e, knee_in=knee_in, L_foot_e=L_foot_e,
                       foot_in=foot_in, ms=ms)
         left = need(d, REACH_SLACK)

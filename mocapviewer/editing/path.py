@@ -44,6 +44,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import ndimage
 from scipy.interpolate import BSpline, make_lsq_spline
 
 from ..core.kinematics import channels_from_local_rotations, local_rotations
@@ -51,7 +52,9 @@ from ..core.rotations import euler_matrices, hemisphere_align, matrices_to_quats
 
 MODES = ("duration", "speed")
 TURNS = ("auto", "follow", "carry")
-FOLLOW_R = (0.6, 0.85)    # turn="auto": no turn at R <= 0.6, the full turn at R >= 0.85
+FOLLOW_R = (0.6, 0.85)
+MIN_TURN_DPS = 180.0      # an edit may always turn the root this fast (degrees per second)
+TURN_SMOOTH_S = 0.25      # partial turns: the heading change averaged over this (gaussian sigma, s)    # turn="auto": no turn at R <= 0.6, the full turn at R >= 0.85
 DEFAULT_PER_SECOND = 1.5  # control points per second of motion (thesis: 5 per 400 frames = 1.5/s)
 HEADING_EPS_MPS = 0.1     # speed (m/s) under which a tangent stops defining a heading change
 MAX_TIME_SCALE = 4.0      # "speed" mode: the duration changes at most by this factor
@@ -244,6 +247,29 @@ def heading_coherence(motion, path: "PathCurve") -> float:
     return float(np.abs(np.sum(speed * np.exp(1j * res))) / speed.sum())
 
 
+def limit_rate(a: np.ndarray, limit: float, sigma: float, passes: int = 40) -> np.ndarray:
+    """``a`` (F,) smoothed where it changes faster than ``limit`` per frame: each pass blends
+    in a gaussian-smoothed copy around the too-fast frames (the blend weight is itself
+    smooth), until no step exceeds the limit or the passes run out.  Untouched where ``a``
+    is slow enough (a walk's heading change comes back bit for bit)."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.size < 3 or limit <= 0:
+        return a
+    sigma = max(1.0, float(sigma))
+    reach = int(np.ceil(3 * sigma))
+    for _ in range(passes):
+        bad = np.abs(np.diff(a)) > limit * (1.0 + 1e-9)
+        if not bad.any():
+            break
+        m = np.zeros(a.size)
+        m[:-1][bad] = 1.0
+        m[1:][bad] = 1.0
+        m = ndimage.maximum_filter1d(m, 2 * reach + 1)
+        wgt = np.clip(ndimage.gaussian_filter1d(m, sigma, mode="constant") * 2.0, 0.0, 1.0)
+        a = a + wgt * (ndimage.gaussian_filter1d(a, 2 * sigma, mode="nearest") - a)
+    return a
+
+
 def turn_weight(motion, path: "PathCurve", turn="auto") -> float:
     """The share of the path's heading change the root turns by (see the module doc)."""
     if turn == "follow":
@@ -389,10 +415,24 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", tu
     # heading change: angle of P1' conj(P0') (+eps^2), as complex numbers z + i x
     c0 = d0[:, 1] + 1j * d0[:, 0]
     c1 = d1[:, 1] + 1j * d1[:, 0]
-    dth = np.angle(c1 * np.conj(c0) + eps * eps)
+    z = c1 * np.conj(c0)
     w = turn_weight(motion, old, turn)
+    if 0.0 < w < 1.0:
+        # a motion that only partly faces along its path: its tangents reverse now and then
+        # (a dancer stepping back), where the heading change swings through 180 degrees in a
+        # few frames; averaged over TURN_SMOOTH_S the swing is gone (walks, w = 1, keep the
+        # exact tangent)
+        z = ndimage.gaussian_filter1d(z.real, TURN_SMOOTH_S * motion.fps, mode="nearest") + \
+            1j * ndimage.gaussian_filter1d(z.imag, TURN_SMOOTH_S * motion.fps, mode="nearest")
+    dth = np.angle(z + eps * eps)
     if w < 1.0:
         dth = w * np.unwrap(dth)
+    # where the new path reverses against the old one (a path bent back on itself, a slow
+    # wandering motion) the heading change goes through 180 degrees as the tangents' product
+    # passes zero, in a few frames; no root turns faster than the motion's own fastest turn
+    # (at least MIN_TURN_DPS) because of the edit
+    own = float(np.abs(np.diff(root_yaw(base))).max()) if base.n_frames > 1 else 0.0
+    dth = limit_rate(np.unwrap(dth), max(own, np.radians(MIN_TURN_DPS) / base.fps), 0.05 * base.fps)
     rx = root_xz(base)
     new_xz = p1 + _rot2(rx - p0, dth)
     ch = np.array(base.channels)
