@@ -815,22 +815,6 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 converged = False
             Ast = lg["Astar"].copy()
             Ast[idx] = A
-            if outer == 0:
-                # where heel and toe are both held the solved ankle can end up away from its
-                # first target (a 2-dof foot cannot make the twist the targets' heel-toe line
-                # asks for); carried into the frames where one point is held alone, eased out
-                # over the blend window, so the ankle does not jump back to its rigid place
-                # when the heel lifts (a bent dance: 4 cm, 19 degrees of knee in one frame)
-                both_m = lg["mh"] & lg["mt"]
-                alone = lg["cons"] & ~both_m
-                if both_m.any() and alone.any():
-                    corr = np.zeros((F, 3))
-                    corr[idx] = A - lg["Astar"][idx]
-                    corr[~both_m] = 0.0
-                    spread = blend_values(corr, both_m, W)
-                    if np.abs(spread[alone]).max() > tol:
-                        Ast[alone] += spread[alone]
-                        converged = False
             lg.update(Astar=Ast, sol=sol, fo=fo, L_f_e=L_f_e, knee_in=knee_in, L_foot_e=L_foot_e,
                       foot_in=foot_in, ms=ms)
         left = need(d, REACH_SLACK)
