@@ -1,7 +1,11 @@
 """Evaluate the foot-plant methods against the hand labels; prints the markdown tables of
 docs/footplants.md.
 
-    python tests/data/labels/evaluate.py
+    python tests/data/labels/evaluate.py [--dir tests/data/labels/viewer]
+
+``--dir``: another folder of label files (``viewer/``: the labels judged by eye on the
+viewer's contact sheets); with it, each file is also compared with the label of the same
+motion in this folder (how far the two sets of labels are apart).
 """
 from __future__ import annotations
 
@@ -40,12 +44,16 @@ def row(name, L, m, method):
     return f"| {name} | {method}{used} | {r['mean']:.2f} | {r['max']} | {r['missed']} | {r['extra']} |"
 
 
-def main():
-    names = [p.stem for p in sorted(HERE.glob("*.json"))]
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--dir", default=str(HERE))
+    folder = Path(ap.parse_args(argv).dir).resolve()
+    names = [p.stem for p in sorted(folder.glob("*.json"))]
     print("| motion | method | mean bound error (frames) | max | missed | extra |")
     print("|---|---|---|---|---|---|")
     for n in names:
-        L = json.loads((HERE / f"{n}.json").read_text())
+        L = json.loads((folder / f"{n}.json").read_text())
         if not amc_of(L).exists():
             print(f"| {n} | (motion not present: {L['file']}) | | | | |")
             continue
@@ -62,7 +70,7 @@ def main():
     print("| motion | " + " | ".join(f"on {k}.asf" for k, _ in skels) + " |")
     print("|---|" + "---|" * len(skels))
     for n in names:
-        L = json.loads((HERE / f"{n}.json").read_text())
+        L = json.loads((folder / f"{n}.json").read_text())
         if not amc_of(L).exists():
             continue
         cells = []
@@ -73,6 +81,18 @@ def main():
         print(f"| {n} | " + " | ".join(cells) + " |")
     print()
     print("(cells: mean / max bound error in frames / missed / extra)")
+    if folder != HERE:
+        print()
+        print(f"These labels against the labels of the same motion in {HERE.name}/ (as if those were detected):")
+        print()
+        print("| motion | mean | max | missed | extra |")
+        print("|---|---|---|---|---|")
+        for n in names:
+            other = HERE / f"{n}.json"
+            if other.exists():
+                L = json.loads((folder / f"{n}.json").read_text())
+                r = fp.compare(json.loads(other.read_text()), L)
+                print(f"| {n} | {r['mean']:.2f} | {r['max']} | {r['missed']} | {r['extra']} |")
     return 0
 
 
