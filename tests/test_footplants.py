@@ -114,6 +114,19 @@ def test_02_01_on_12_asf_agrees_with_its_own_skeleton():
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 4.0, r
 
 
+def test_knee_method_keeps_the_stance_cut_by_the_clip_start():
+    """02_01 starts in a left stance whose loading-response flexion (37 degrees, against swing
+    peaks near 60) the knee method once took for a swing: it dropped the left heel plant
+    [4, 66] down to [54, 66].  A swing must reach 3/4 of the median swing peak."""
+    amc = shared_file("cmu/02/02_01.amc")
+    m = mocapviewer.load(shared_file("cmu/02/02.asf"), amc)
+    th = fp.detect_footplants(m, "threshold")
+    kn = fp.detect_footplants(m, "knee")
+    assert kn["left_heel"][0][0] <= 6 and kn["left_toe"][0][0] <= 12
+    r = fp.compare(kn, th)
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 1.0, r
+
+
 # ------------------------------------------------------------------ invariances
 def _shift_root(m, dx=0.0, dy=0.0, dz=0.0):
     ch = m.channels.copy()

@@ -586,7 +586,8 @@ def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
     is the smaller of the two changes, measured on the unfiltered curve (lightly smoothed:
     the FFT turns a step -- a knee that bends and stays bent, settling into a crouch -- into
     a bump); at the clip's ends, where one side is cut, the other side alone.  A swing is
-    significant when its size is at least half the mean size and at least 15 degrees.
+    significant when its size is at least half the mean size and at least 15 degrees, and its
+    peak at least 3/4 of the median peak.
     Returns ([(min_before, peak, min_after), ...], filtered)."""
     filt = fft_lowpass(angle, fps, f0, keep)
     n = filt.size
@@ -605,11 +606,15 @@ def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
         down = top - raw[max(0, lo_a - r):lo_a + r + 1].min()
         cut_b, cut_a = not before.size and lo_b <= r, not after.size and lo_a >= n - 1 - r
         size = up if cut_a and not cut_b else down if cut_b and not cut_a else min(up, down)
-        cand.append((lo_b, int(pk), lo_a, float(size)))
+        cand.append((lo_b, int(pk), lo_a, float(size), float(top)))
     if not cand:
         return [], filt
     mean_size = float(np.mean([c[3] for c in cand]))
-    return [c[:3] for c in cand if c[3] >= max(0.5 * mean_size, 15.0)], filt
+    # a swing is the stride's largest flexion: a peak far below the others' (the loading
+    # response of a stance cut by the clip's start, 02_01: 37 degrees against swings of 60)
+    # is not one
+    top_ref = float(np.median([c[4] for c in cand]))
+    return [c[:3] for c in cand if c[3] >= max(0.5 * mean_size, 15.0) and c[4] >= 0.75 * top_ref], filt
 
 
 def knee_air(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10, level: float = 0.5):
