@@ -132,13 +132,134 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
                 g = f
                 while g + 1 < n and filled[g + 1]:
                     g += 1
-                if g - f + 1 >= sp.min_length:
+                if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= fp.EDGE_MIN_FRAMES):
                     ivs.append([f, g])
                 f = g + 1
             else:
                 f += 1
+        if params.refine:
+            xz = [[q[0], q[2]] for q in sm[p]]
+            vh = []
+            for f in range(n):
+                a, b = (0, 1) if f == 0 else ((f - 1, f) if f == n - 1 else (f - 1, f + 1))
+                div = 1.0 if f in (0, n - 1) else 2.0
+                vh.append(math.hypot(xz[b][0] - xz[a][0], xz[b][1] - xz[a][1]) / div * fps * mpu)
+            ivs = naive_refine(ivs, height[p], vh, vspeed[p], p, sp, params, n, fps)
         result[p] = ivs
     return result
+
+
+def _percentile(vals, q):
+    """numpy's default (linear) percentile, by hand."""
+    v = sorted(vals)
+    pos = (len(v) - 1) * q / 100.0
+    lo = int(math.floor(pos))
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
+
+
+def _step_level(h, s, e, pct, span):
+    k = e - s + 1
+    cut = int(round(k * (1.0 - span) / 2.0))
+    seg = h[s + cut:e + 1 - cut] if k - 2 * cut >= 3 else h[s:e + 1]
+    return _percentile(seg, pct)
+
+
+def _median(v):
+    v = sorted(v)
+    k = len(v)
+    return v[k // 2] if k % 2 else 0.5 * (v[k // 2 - 1] + v[k // 2])
+
+
+def _closing(raw):
+    """Binary closing with a 3-frame structure, the ends padded with True."""
+    pad = [True, True] + raw + [True, True]
+    m = len(pad)
+    dil = [(pad[i - 1] or pad[i] or pad[i + 1]) if 0 < i < m - 1 else pad[i] for i in range(m)]
+    ero = [(dil[i - 1] and dil[i] and dil[i + 1]) if 0 < i < m - 1 else dil[i] for i in range(m)]
+    return ero[2:-2]
+
+
+def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
+    """refine_bounds frame by frame in plain Python."""
+    scale = sp.size
+    lift = params.lift * scale
+    vmax = (params.refine_heel_speed if part.endswith("heel") else params.refine_toe_speed) * math.sqrt(scale)
+    reach = max(1, int(round(params.refine_reach * fps)))
+    trim = max(1, int(round(params.refine_trim * fps)))
+    levels = [_step_level(h, s, e, fp.LEVEL_PCT, fp.LEVEL_SPAN) for s, e in ivs]
+    inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
+    out = [False] * n
+    for (s, e), level in zip(ivs, levels):
+        lo, hi = max(0, s - reach), min(n - 1, e + reach)
+        if (s == 0 or e == n - 1) and inner and e - s + 1 < fps * fp.EDGE_LEVEL_S:
+            level = min(level, _median(inner))
+
+        def down(lv):
+            return _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)])
+        ok = ok_a = down(level)
+        ok_b = down(max(level, _step_level(h, s, e, fp.LIFT_LEVEL_PCT, fp.LIFT_LEVEL_SPAN)))
+        if e - s + 1 > 4 * trim:
+            ok_a = down(_step_level(h, s, s + 2 * trim, fp.LEVEL_PCT, fp.LEVEL_SPAN))
+            ok_b = down(_step_level(h, e - 2 * trim, e, fp.LEVEL_PCT, fp.LEVEL_SPAN))
+        ka, kb = min(e, s + trim) - lo, max(s, e - trim) - lo
+        if ka >= kb or not ok_a[ka] or not ok_b[kb]:
+            ok_a = ok_b = ok
+            best, core = None, s
+            for f in range(s, e + 1):
+                key = vh[f] + (1e3 if h[f] > level + lift else 0.0)
+                if best is None or key < best:
+                    best, core = key, f
+            ka = kb = core - lo
+            if not ok[ka]:
+                for f in range(s, e + 1):
+                    out[f] = True
+                continue
+        a = 0
+        for i in range(ka, -1, -1):
+            if not ok_a[i]:
+                a = i + 1
+                break
+        b = len(ok) - 1
+        for i in range(kb, len(ok)):
+            if not ok_b[i]:
+                b = i - 1
+                break
+        if params.settle_speed > 0:
+            last_fast = None
+            for i in range(0, a + 1):
+                if vy[lo + i] < -params.settle_speed * math.sqrt(scale):
+                    last_fast = i
+            if last_fast is not None:
+                f_end = last_fast + 1
+                if f_end < a and h[lo + f_end] <= level + params.settle_height * scale and \
+                        all(vh[lo + i] <= vmax for i in range(f_end, a)):
+                    a = f_end
+        for f in range(lo + a, lo + b + 1):
+            out[f] = True
+    return out
+
+
+def _runs_of(flags):
+    res, f, n = [], 0, len(flags)
+    while f < n:
+        if flags[f]:
+            g = f
+            while g + 1 < n and flags[g + 1]:
+                g += 1
+            res.append([f, g])
+            f = g + 1
+        else:
+            f += 1
+    return res
+
+
+def naive_refine(ivs, h, vh, vy, part, sp, params, n, fps):
+    """_refined for one part: REFINE_PASSES passes, then the short runs dropped."""
+    for _ in range(fp.REFINE_PASSES):
+        ivs = _runs_of(_refine_once(ivs, h, vh, vy, part, sp, params, n, fps))
+    return [[f, g] for f, g in ivs
+            if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= fp.EDGE_MIN_FRAMES)]
 
 
 def main(argv):

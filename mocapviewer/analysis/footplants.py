@@ -56,6 +56,12 @@ from scipy import ndimage
 FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
+# refine_bounds (the bounds read against each step's own level)
+LEVEL_PCT, LEVEL_SPAN = 30, 1.0  # a step's level: this percentile of the point's height over its interval
+LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN = 30, 0.5  # the level a lift is read against: over the middle half
+REFINE_PASSES = 2       # the levels read again on the refined intervals
+EDGE_MIN_FRAMES = 3     # a plant cut by the clip's first or last frame is kept from this many frames
+EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), read against the point's usual level
 
 
 
@@ -86,6 +92,14 @@ class Params:
     min_length: float = 0.05       # drop intervals shorter than this (s)
     fft_keep: float = 0.10         # knee method: keep FFT components >= this * fundamental
     walk_rule: bool = False        # fill short both-feet-up gaps of walks (gait_fill); off: see docs
+    refine: bool = True            # bounds read against each step's own level (refine_bounds)
+    lift: float = 0.005            # ... a point more than this above its step's level is off (m)
+    refine_heel_speed: float = 0.60  # ... the heel creeps forward as the foot rolls flat (m/s)
+    refine_toe_speed: float = 0.50   # ... a ball sliding faster is off (m/s)
+    refine_reach: float = 0.05     # ... a bound moves outwards by at most this (s)
+    refine_trim: float = 0.25      # ... and inwards by at most this (s)
+    settle_speed: float = 0.2     # ... a strike's fast descent: sinking faster than this (m/s)
+    settle_height: float = 0.015   # ... after which a point this close to its level is down (m)
 
     def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
@@ -96,7 +110,7 @@ class Params:
                        self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
                        max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))),
-                       self.max_gap_move * s)
+                       self.max_gap_move * s, s)
 
 
 @dataclass(frozen=True)
@@ -115,6 +129,7 @@ class _Scaled:
     max_gap: int
     min_length: int
     max_gap_move: float
+    size: float = 1.0  # skeleton height / REFERENCE_HEIGHT_M (seed calibration leaves it alone)
 
 
 DEFAULT_PARAMS = Params()
@@ -256,7 +271,9 @@ def window_cleanup(mask: np.ndarray, sp: "_Scaled", positions: np.ndarray | None
         np.add.at(d, ge[ok] + 1, -1)
         m |= np.cumsum(d[:-1]) > 0
     rs, re = _runs(m)
-    short = (re - rs + 1) < sp.min_length
+    # a plant cut by the clip's first or last frame is as long as it is: kept from 3 frames
+    edge = (rs == 0) | (re == n - 1)
+    short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= EDGE_MIN_FRAMES))
     if short.any():
         d = np.zeros(n + 1, dtype=np.int32)
         np.add.at(d, rs[short], 1)
@@ -450,21 +467,141 @@ def gait_fill(masks: dict, sig: Signals) -> dict:
     return out
 
 
+def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
+    """(F,) horizontal speed (m/s) of a point, lightly smoothed."""
+    x = sig.points[part][:, [0, 2]]
+    n = len(x)
+    if n < 2:
+        return np.zeros(n)
+    if sig.scaled.smooth > 0 and n > 3:
+        x = ndimage.gaussian_filter1d(x, sig.scaled.smooth, axis=0, mode="nearest")
+    return np.linalg.norm(np.gradient(x, axis=0), axis=1) * (sig.fps * sig.mpu)
+
+
+def _step_level(h: np.ndarray, s: int, e: int, pct: float = None, span: float = None) -> float:
+    """The level a point keeps in a step: the ``pct`` percentile of its height over the middle
+    ``span`` of the interval (defaults LEVEL_PCT, LEVEL_SPAN)."""
+    pct = LEVEL_PCT if pct is None else pct
+    span = LEVEL_SPAN if span is None else span
+    k = e - s + 1
+    cut = int(round(k * (1.0 - span) / 2.0))
+    seg = h[s + cut:e + 1 - cut] if k - 2 * cut >= 3 else h[s:e + 1]
+    return float(np.percentile(seg, pct))
+
+
+def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DEFAULT_PARAMS) -> np.ndarray:
+    """Each detected interval's bounds read the way a person reads them in the viewer
+    (tests/data/labels/viewer/: the contact rule judged by eye on the viewer's contact sheets).
+
+    A point is down while it is at most ``lift`` (5 mm) above the level it keeps in that step
+    and slides slower than the part's refine speed (the heel may creep forward while the foot
+    rolls flat; a ball sliding faster, or rising as the foot pivots on the toe tip, is off).
+    The level is the point's own in that step (``_step_level``: capture floors are not level,
+    the same foot's steps sit up to 3 cm apart); the lift is read against the level of the
+    middle of the plant (a heel that rises a few mm as the foot flattens keeps that level).
+    Each bound moves at most ``refine_reach`` outwards and ``refine_trim`` inwards, so a long
+    plant (someone standing) keeps its middle; a long plant's ends are read against the level
+    next to them.  A strike is where the fast descent ends (``settle_speed``): a ball that then
+    sinks a centimetre more is down from there.  Short breaks (1 frame) are bridged.  Loops
+    over the intervals, not the frames."""
+    m = np.asarray(mask, dtype=bool)
+    n = m.size
+    if not m.any() or not sig.points:
+        return m
+    scale = sig.scaled.size  # skeleton size / 1.70 m
+    lift = params.lift * scale
+    vmax = (params.refine_heel_speed if part.endswith("heel") else params.refine_toe_speed) * np.sqrt(scale)
+    reach = max(1, int(round(params.refine_reach * sig.fps)))
+    trim = max(1, int(round(params.refine_trim * sig.fps)))
+    h = sig.height[part]
+    vh = _horizontal_speed(sig, part)
+    vy = sig.vspeed[part]
+    out = np.zeros(n, dtype=bool)
+    ivs = mask_to_intervals(m)
+    levels = [_step_level(h, s, e) for s, e in ivs]
+    inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
+    for (s, e), level in zip(ivs, levels):
+        lo, hi = max(0, s - reach), min(n - 1, e + reach)
+        if (s == 0 or e == n - 1) and inner and e - s + 1 < sig.fps * EDGE_LEVEL_S:
+            # a short plant cut by the clip shows only part of its step (often just the
+            # lift): its level is at most the point's usual one (a long one, someone standing
+            # at the start, has a level of its own)
+            level = min(level, float(np.median(inner)))
+        def down(lv):
+            d = (h[lo:hi + 1] <= lv + lift) & (vh[lo:hi + 1] <= vmax)
+            return ndimage.binary_closing(np.pad(d, 2, constant_values=True), structure=np.ones(3, bool))[2:-2]
+        ok = ok_a = down(level)
+        ok_b = down(max(level, _step_level(h, s, e, LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN)))
+        if e - s + 1 > 4 * trim:
+            # a long plant (someone standing, settling into a crouch): each end read against
+            # the level the point keeps next to it
+            ok_a = down(_step_level(h, s, s + 2 * trim))
+            ok_b = down(_step_level(h, e - 2 * trim, e))
+        # each end on its own, within ``refine_trim`` inside the old bound: a long plant
+        # keeps its middle whatever its point does there
+        ka = min(e, s + trim) - lo  # the start is read in [lo, s + trim]
+        kb = max(s, e - trim) - lo  # the end in [e - trim, hi]
+        if ka >= kb or not ok_a[ka] or not ok_b[kb]:
+            ok_a = ok_b = ok
+            # a short plant: the run of such frames around its stillest frame
+            core = s + int(np.argmin(vh[s:e + 1] + 1e3 * (h[s:e + 1] > level + lift)))
+            ka = kb = core - lo
+            if not ok[ka]:
+                out[s:e + 1] = True  # nothing readable: keep the interval as detected
+                continue
+        bad_a = np.flatnonzero(~ok_a[:ka + 1])
+        bad_b = np.flatnonzero(~ok_b[kb:])
+        a = int(bad_a[-1]) + 1 if bad_a.size else 0
+        b = kb + int(bad_b[0]) - 1 if bad_b.size else ok.size - 1
+        if params.settle_speed > 0:
+            # a strike is where the fast descent ends; a point that then sinks slowly for a
+            # centimetre or two (a ball settling) is down from there
+            fast = vy[lo:lo + a + 1] < -params.settle_speed * np.sqrt(scale)
+            if fast.any():
+                f_end = int(np.flatnonzero(fast)[-1]) + 1
+                if f_end < a and h[lo + f_end] <= level + params.settle_height * scale \
+                        and (vh[lo + f_end:lo + a] <= vmax).all():
+                    a = f_end
+        out[lo + a:lo + b + 1] = True
+    return out
+
+
+def _refined(masks: dict, sig: Signals, params: Params) -> dict:
+    if not params.refine:
+        return masks
+    sp = sig.scaled
+    out = {}
+    for p in FOOT_PARTS:
+        r = masks[p]
+        for _ in range(REFINE_PASSES):  # the level from the refined interval, once more
+            r = refine_bounds(r, sig, p, params)
+        # runs that refining left too short are dropped again
+        rs, re = _runs(r)
+        edge = (rs == 0) | (re == r.size - 1)
+        short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= EDGE_MIN_FRAMES))
+        for a, b in zip(rs[short], re[short]):
+            r[a:b + 1] = False
+        out[p] = r
+    return out
+
+
 def detect_threshold(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
                      seeds: dict | None = None) -> dict:
     sig = signals(motion, params) if sig is None else sig
     if seeds:
-        sig = _calibrate(sig, seeds)
+        sig = _calibrate(sig, seeds, params)
     masks = _threshold_from_marks(_marks(sig), sig)
     if params.walk_rule:
         masks = gait_fill(masks, sig)
+    masks = _refined(masks, sig, params)
     return {p: masks[p] for p in FOOT_PARTS}
 
 
 CALIBRATION_FACTORS = (0.5, 0.63, 0.79, 1.0, 1.26, 1.59, 2.0)
+CALIBRATION_GAIN = 1.0  # frames of mean bound error a calibration must win on the seeds
 
 
-def _calibrate(sig: Signals, seeds: dict) -> Signals:
+def _calibrate(sig: Signals, seeds: dict, params: Params = DEFAULT_PARAMS) -> Signals:
     """Adapt the thresholds to the user's seed intervals (the thesis' "predict the threshold
     from examples"): try height and speed factors from CALIBRATION_FACTORS on all four
     points' thresholds, detect the seeded points with them, and keep the pair whose result
@@ -488,13 +625,22 @@ def _calibrate(sig: Signals, seeds: dict) -> Signals:
                          speed=sp0.speed * kv, heel_speed=sp0.heel_speed * kv)
             s2 = replace(sig, scaled=sp)
             marks = _marks(s2)
-            det = {p: mask_to_intervals(window_cleanup(marks[p], sp, sig.positions_m(p))) if p in seeded else []
-                   for p in FOOT_PARTS}
+            masks = {p: window_cleanup(marks[p], sp, sig.positions_m(p)) if p in seeded else np.zeros(n, bool)
+                     for p in FOOT_PARTS}
+            masks = _refined(masks, s2, params)  # scored as detect_footplants returns them
+            det = {p: mask_to_intervals(masks[p]) if p in seeded else [] for p in FOOT_PARTS}
             r = compare(det, labels)
             key = (r["missed"] + r["extra"], round(r["mean"], 3), abs(np.log(kh)) + abs(np.log(kv)))
+            if kh == 1.0 and kv == 1.0:
+                default = (key, s2)
             if best is None or key < best[0]:
                 best = (key, s2)
-    return best[1]
+    # the thresholds change only when the seeds are clearly better matched (fewer missed or
+    # extra intervals, or a frame closer on average): a fit to two seeded parts that is
+    # barely better there is often worse on the others
+    if best[0][0] < default[0][0] or best[0][1] < default[0][1] - CALIBRATION_GAIN:
+        return best[1]
+    return default[1]
 
 
 # ------------------------------------------------------------------ knee method
@@ -646,7 +792,7 @@ def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = N
     mid-swing (a scuff, a shuffle) is never taken for a plant."""
     sig = signals(motion, params) if sig is None else sig
     if seeds:
-        sig = _calibrate(sig, seeds)
+        sig = _calibrate(sig, seeds, params)
     angles = knee_angles(motion)
     f0, conc = gait_frequency(angles["left"], angles["right"], motion.fps)
     if conc < min_concentration:
@@ -661,7 +807,7 @@ def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = N
         for what in ("heel", "toe"):
             p = f"{side}_{what}"
             out[p] = window_cleanup(marks[p] & ~air, sig.scaled, sig.positions_m(p))
-    return out
+    return _refined(out, sig, params)
 
 
 # ------------------------------------------------------------------ entry points

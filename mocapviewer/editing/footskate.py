@@ -56,7 +56,7 @@ PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DEFAULT_STRETCH = 0.03
 DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
-DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned
+DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned (a turn on one foot)
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
@@ -579,7 +579,12 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 # raised point changing from toe to heel
                 passes_level = (dy > 1e-3 / mpu).any() and (dy < -1e-3 / mpu).any()
                 hz = hz.max() if passes_level else 0.5 * (hz.min() + hz.max())
-                dv = m - best
+                # along the foot's own heel-toe direction over the overlap (the direction
+                # from the heel target to the toe's still place flips when the heel slid far
+                # from its target: a dance carried along a bent path, the foot then spun)
+                dv = (toe[lo:hi + 1] - heel[lo:hi + 1])[:, [0, 2]].mean(axis=0)
+                if np.hypot(*dv) < 1e-9:
+                    dv = m - best
                 m = best + hz * dv / max(np.hypot(*dv), 1e-300)
             Tt[s:e + 1] = toe[s:e + 1]
             Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m

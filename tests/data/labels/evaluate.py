@@ -1,11 +1,12 @@
 """Evaluate the foot-plant methods against the hand labels; prints the markdown tables of
 docs/footplants.md.
 
-    python tests/data/labels/evaluate.py [--dir tests/data/labels/viewer]
+    python tests/data/labels/evaluate.py [--dir FOLDER]
 
-``--dir``: another folder of label files (``viewer/``: the labels judged by eye on the
-viewer's contact sheets); with it, each file is also compared with the label of the same
-motion in this folder (how far the two sets of labels are apart).
+The labels are those of ``viewer/`` (the ground truth: contacts judged by eye on the viewer's
+contact sheets); ``--dir`` evaluates another folder (``tests/data/labels``: the older labels
+read off the detector's signals).  Each file of the folder is also compared with the label of
+the same motion in the other set (how far the two sets of labels are apart).
 """
 from __future__ import annotations
 
@@ -47,7 +48,7 @@ def row(name, L, m, method):
 def main(argv=None):
     import argparse
     ap = argparse.ArgumentParser()
-    ap.add_argument("--dir", default=str(HERE))
+    ap.add_argument("--dir", default=str(HERE / "viewer"))
     folder = Path(ap.parse_args(argv).dir).resolve()
     names = [p.stem for p in sorted(folder.glob("*.json"))]
     print("| motion | method | mean bound error (frames) | max | missed | extra |")
@@ -81,14 +82,16 @@ def main(argv=None):
         print(f"| {n} | " + " | ".join(cells) + " |")
     print()
     print("(cells: mean / max bound error in frames / missed / extra)")
-    if folder != HERE:
+    other_dir = HERE if folder != HERE else HERE / "viewer"
+    if True:
         print()
-        print(f"These labels against the labels of the same motion in {HERE.name}/ (as if those were detected):")
+        print(f"These labels against the labels of the same motion in {other_dir.relative_to(HERE.parent)}/ "
+              "(as if those were detected):")
         print()
         print("| motion | mean | max | missed | extra |")
         print("|---|---|---|---|---|")
         for n in names:
-            other = HERE / f"{n}.json"
+            other = other_dir / f"{n}.json"
             if other.exists():
                 L = json.loads((folder / f"{n}.json").read_text())
                 r = fp.compare(json.loads(other.read_text()), L)
