@@ -486,7 +486,25 @@ def _step_level(h: np.ndarray, s: int, e: int, pct: float = None, span: float = 
     k = e - s + 1
     cut = int(round(k * (1.0 - span) / 2.0))
     seg = h[s + cut:e + 1 - cut] if k - 2 * cut >= 3 else h[s:e + 1]
-    return float(np.percentile(seg, pct))
+    return _percentile(seg, pct)
+
+
+def _percentile(x: np.ndarray, q: float) -> float:
+    """np.percentile(x, q) (linear interpolation) without its overhead (it is called per
+    plant, on a few dozen values)."""
+    v = np.sort(x)
+    pos = (v.size - 1) * q / 100.0
+    lo = int(np.floor(pos))
+    hi = min(lo + 1, v.size - 1)
+    return float(v[lo] + (v[hi] - v[lo]) * (pos - lo))
+
+
+def _close1(d: np.ndarray) -> np.ndarray:
+    """Binary closing of a 1-D mask with a 3-frame structure, the ends padded with True (as
+    ndimage.binary_closing on the padded mask, cropped; written out: it runs per plant)."""
+    p = np.concatenate(([True, True], d, [True, True]))
+    dil = p[:-2] | p[1:-1] | p[2:]
+    return dil[:-2] & dil[1:-1] & dil[2:]
 
 
 def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DEFAULT_PARAMS) -> np.ndarray:
@@ -527,9 +545,10 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
             # lift): its level is at most the point's usual one (a long one, someone standing
             # at the start, has a level of its own)
             level = min(level, float(np.median(inner)))
+        slow = vh[lo:hi + 1] <= vmax
+
         def down(lv):
-            d = (h[lo:hi + 1] <= lv + lift) & (vh[lo:hi + 1] <= vmax)
-            return ndimage.binary_closing(np.pad(d, 2, constant_values=True), structure=np.ones(3, bool))[2:-2]
+            return _close1((h[lo:hi + 1] <= lv + lift) & slow)
         ok = ok_a = down(level)
         ok_b = down(max(level, _step_level(h, s, e, LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN)))
         if e - s + 1 > 4 * trim:
