@@ -442,12 +442,10 @@ def test_short_break_in_a_plant_does_not_lift_the_foot(tmp_path):
 @pytest.mark.parametrize("metres", [0.5, 1.0])
 def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
     """A dance (../shared) carried along a bent path and cleaned up: every joint turns at most
-    1.5x its fastest in the original at the 0.5 m bend, 2x at the 1 m bend (before: a knee
-    jumped 19 degrees in one frame where a heel lifted off under a held toe, and a heel was
-    forced 10 cm up between two heel plants that slid apart under one toe plant).  Known
-    limit at 1 m: 05_10's right heel plant [573, 718] slides 24 cm in the edited dance and is
-    still pinned (under max_slide), so its knee bends 25 degrees and unwinds at 1.9x the
-    original's fastest rate after the heel lifts.  Plants that cannot be held are reported."""
+    1.5x its fastest in the original (before: a knee jumped 19 degrees in one frame where a
+    heel lifted off under a held toe; a heel was forced 10 cm up between two heel plants that
+    slid apart under one toe plant; and a toe target placed from a heel target 24 cm behind
+    its sliding heel turned the foot round).  Plants that cannot be held are reported."""
     from conftest import shared_file
     from mocapviewer.editing.footskate import repair_glitches
     asf = str(shared_file("cmu/05/05.asf"))
@@ -460,9 +458,8 @@ def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
     r = footskate_cleanup(e.motion, plants, repair=False)
     back = saved(tmp_path, asf, r.motion)
     s0, s1 = max_angle_steps(m), max_angle_steps(back)
-    limit = 1.5 if metres <= 0.5 else 2.0
     bad = [(m.skeleton.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0))
-           if s1[j] > limit * s0[j] + 1e-6]
+           if s1[j] > 1.5 * s0[j] + 1e-6]
     assert not bad, bad
     skipped = {(p, tuple(iv)) for p, iv in r.report["skipped_plants"]}
     held = {p: [iv for iv in v if (p, tuple(iv)) not in skipped] for p, v in plants.items()
