@@ -185,3 +185,41 @@ def test_gui_drag_a_handle(xdisplay, user_dirs):
     assert np.hypot(*(np.array(seen["cp_after"]) - seen["cp_before"])) > 0.05
     assert seen["edited"] and seen["reset"]
     assert not seen["errors"], seen["errors"]
+
+
+def test_gui_turn_choice_fits_a_carried_path(xdisplay, user_dirs, tmp_path):
+    """The path panel's "turn" combo: choosing carry and pressing "fit path" issues
+    ``root_path ... carry`` (one undoable command).  The screenshot command works with the panel open."""
+    pytest.importorskip("imgui_bundle")
+    from mocapviewer.app.viewer import App
+    from imgui_bundle.immapp import testing
+
+    app = App([(A07, M1)], remote=False)
+    seen = {}
+    shot = tmp_path / "path_panel.png"
+
+    def test(ctx):
+        name = "07_01.amc"
+        app.set_panel_open(pp.TITLE, True)
+        ctx.yield_(3)
+        ctx.set_ref(pp.TITLE)
+        ctx.combo_click("turn/carry")
+        ctx.yield_(1)
+        ctx.item_click("fit path")
+        ctx.yield_(3)
+        e = app.store.get(name)
+        st = e.state.get("path") or {}
+        seen["turn"] = st.get("turn")
+        seen["weight"] = st.get("turn_weight")
+        seen["cmds"] = list(app.store.history())
+        app.screenshot(str(shot))
+        ctx.yield_(3)
+        seen["errors"] = [t for t, k in app.console.lines if k == "err"]
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen["turn"] == "carry" and seen["weight"] == 0.0, seen
+    fits = [c for c in seen["cmds"] if c.startswith("root_path 07_01.amc")]
+    assert len(fits) == 1 and fits[0].endswith(" carry"), seen  # one command (the panel also shows the path)
+    assert not seen["errors"], seen["errors"]
+    assert shot.exists() and shot.stat().st_size > 10000

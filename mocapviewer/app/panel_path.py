@@ -255,7 +255,6 @@ def draw(app) -> None:
     imgui.same_line()
     imgui.set_next_item_width(110)
     _, _ui["mode"] = imgui.combo("keep", _ui["mode"], MODES)
-    imgui.same_line()
     imgui.set_next_item_width(90)
     _, _ui["turn"] = imgui.combo("turn", _ui["turn"], TURNS)
     if imgui.is_item_hovered():
@@ -290,9 +289,9 @@ def draw(app) -> None:
         imgui.text_colored(imgui.ImVec4(0.4, 1.0, 0.6, 1.0),
                            f"dragging point {drag['index']}: path {inf.get('length0_m', 0):.2f} m -> "
                            f"{inf.get('length1_m', 0):.2f} m" if "error" not in inf else inf["error"])
-    imgui.text(f"{st['curve'].n_ctrl} control points ({st['mode']} mode, turn {st.get('turn', 'auto')}: "
-               f"{float(st.get('turn_weight', 1.0)):.0%}) - drag a handle; shift-click the path "
-               "to add one, alt-click a handle to remove it")
+    imgui.text_wrapped(f"{st['curve'].n_ctrl} control points ({st['mode']} mode, turn {st.get('turn', 'auto')}: "
+                       f"{float(st.get('turn_weight', 1.0)):.0%}) - drag a handle; shift-click the path "
+                       "to add one, alt-click a handle to remove it")
     cps = np.asarray(st["curve"].ctrl) * app.world_scale(e)
     if imgui.begin_table("##cps", 3, imgui.TableFlags_.borders | imgui.TableFlags_.scroll_y,
                          imgui.ImVec2(0, min(160.0, 24.0 + 20.0 * len(cps)))):
