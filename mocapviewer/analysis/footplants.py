@@ -515,11 +515,12 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     and slides slower than the part's refine speed (the heel may creep forward while the foot
     rolls flat; a ball sliding faster, or rising as the foot pivots on the toe tip, is off).
     The level is the point's own in that step (``_step_level``: capture floors are not level,
-    the same foot's steps sit up to 3 cm apart); the lift is read against the level of the
-    middle of the plant (a heel that rises a few mm as the foot flattens keeps that level).
-    Each bound moves at most ``refine_reach`` outwards and ``refine_trim`` inwards, so a long
-    plant (someone standing) keeps its middle; a long plant's ends are read against the level
-    next to them.  A strike is where the fast descent ends (``settle_speed``): a ball that then
+    the same foot's steps sit up to 3 cm apart).  A plant up to 2 ``refine_trim`` long (a walk's
+    or run's) is the run of down frames around its stillest frame.  A longer one keeps its
+    middle: each bound moves at most ``refine_trim`` inwards, the lift read against the level
+    of the plant's middle half (a heel that rises a few mm as the foot flattens keeps that
+    level), and a plant over 4 ``refine_trim`` (someone standing) has each end read against the
+    level next to it.  No bound moves more than ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a ball that then
     sinks a centimetre more is down from there.  Short breaks (1 frame) are bridged.  Loops
     over the intervals, not the frames."""
     m = np.asarray(mask, dtype=bool)
