@@ -132,7 +132,7 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
                 g = f
                 while g + 1 < n and filled[g + 1]:
                     g += 1
-                if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= fp.EDGE_MIN_FRAMES):
+                if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= sp.edge_min):
                     ivs.append([f, g])
                 f = g + 1
             else:
@@ -171,9 +171,9 @@ def _median(v):
     return v[k // 2] if k % 2 else 0.5 * (v[k // 2 - 1] + v[k // 2])
 
 
-def _closing(raw):
-    """Binary closing with a 3-frame structure, the ends padded with True."""
-    pad = [True, True] + raw + [True, True]
+def _closing(raw, open_start, open_end):
+    """Binary closing with a 3-frame structure; beyond the ends True only where open."""
+    pad = [open_start] * 2 + raw + [open_end] * 2
     m = len(pad)
     dil = [(pad[i - 1] or pad[i] or pad[i + 1]) if 0 < i < m - 1 else pad[i] for i in range(m)]
     ero = [(dil[i - 1] and dil[i] and dil[i + 1]) if 0 < i < m - 1 else dil[i] for i in range(m)]
@@ -196,7 +196,7 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
             level = min(level, _median(inner))
 
         def down(lv):
-            return _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)])
+            return _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)], lo == 0, hi == n - 1)
         ok = ok_a = down(level)
         ok_b = down(max(level, _step_level(h, s, e, fp.LIFT_LEVEL_PCT, fp.LIFT_LEVEL_SPAN)))
         if e - s + 1 > 4 * trim:
@@ -259,7 +259,7 @@ def naive_refine(ivs, h, vh, vy, part, sp, params, n, fps):
     for _ in range(fp.REFINE_PASSES):
         ivs = _runs_of(_refine_once(ivs, h, vh, vy, part, sp, params, n, fps))
     return [[f, g] for f, g in ivs
-            if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= fp.EDGE_MIN_FRAMES)]
+            if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= sp.edge_min)]
 
 
 def main(argv):

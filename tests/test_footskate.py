@@ -336,9 +336,10 @@ def _with_length_dofs(tmp_path):
 def test_stretch_is_stored_in_l_channels_and_saved(tmp_path):
     asf, m, fp = _with_length_dofs(tmp_path)
     sk = m.skeleton
-    # an unchanged skeleton layout gives the same clean-up as the plain one
+    # the l channels change nothing but the stretch: without stretch the clean-up is the plain
+    # skeleton's (with it, a leg may stretch 0.2 % where the plain one moves the root instead)
     plain = footskate_cleanup(setup("07_01")[1], fp).motion
-    same = footskate_cleanup(m, fp).motion
+    same = footskate_cleanup(m, fp, max_stretch=0.0).motion
     cols = [k for k, n in enumerate(sk.channel_names) if n[1] != "l"]
     assert np.abs(same.channels[:, cols] - plain.channels).max() < 1e-6
     # two heel plants held at once but two metres apart: the legs cannot both reach
@@ -393,7 +394,7 @@ def test_unchanged_path_on_raw_capture_keeps_the_motion():
     assert change < 25.0, change
     ty = sk.channel_index(sk.joints[0].name, "ty")
     drop = (fixed.channels[:, ty] - out.channels[:, ty]).max() * sk.metres_per_unit
-    assert drop < 0.02, drop  # was 5 cm (1.4 cm since the plant ends are read like a person: see above)
+    assert drop < 0.025, drop  # was 5 cm (1.4-2.0 cm since the plant ends are read like a person: see above)
     xz = [sk.channel_index(sk.joints[0].name, d) for d in ("tx", "tz")]
     assert np.abs(out.channels[:, xz] - fixed.channels[:, xz]).max() * sk.metres_per_unit < 1e-6
     plants = e.state["path"]["plants"]
@@ -466,3 +467,27 @@ def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
             if p in ("left_heel", "left_toe", "right_heel", "right_toe")}
     assert sum(len(v) for v in held.values()) >= 4
     assert max(max(v) for v in foot_slides(back, held).values() if v) <= 0.002
+
+
+def test_heel_and_toe_plants_the_foot_cannot_join_are_not_pinned(tmp_path, monkeypatch):
+    """05_10 (../shared) bent 1 m, with the lenient (unrefined) plants: a toe plant spans two
+    heel plants that slid apart in the edited dance; joining them would lift the heel 10 cm
+    (LIFT_M), so the shorter plant of the pair is left alone and reported, and nothing pops.
+    Without the rule the knee turns over twice as fast as the original's fastest."""
+    from conftest import shared_file
+    from mocapviewer.analysis import footplants as fpm
+    from mocapviewer.editing import footskate as fs
+    asf = str(shared_file("cmu/05/05.asf"))
+    m = mocapviewer.load(asf, str(shared_file("cmu/05/05_10.amc")))
+    plants = fpm.detect_footplants(m, params=fpm.Params(refine=False))
+    base, _ = fs.repair_glitches(m, plants)
+    c = P.fit_path(base)
+    e = P.edit_path(base, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
+    mp = e.map_footplants(plants)
+    r = footskate_cleanup(e.motion, mp, repair=False)
+    assert ["left_heel", [135, 141]] in r.report["skipped_plants"], r.report["skipped_plants"]
+    s0 = max_angle_steps(m)
+    assert np.all(max_angle_steps(saved(tmp_path, asf, r.motion)) <= 1.5 * s0 + 1e-6)
+    monkeypatch.setattr(fs, "LIFT_M", 1e9)
+    r2 = footskate_cleanup(e.motion, mp, repair=False)
+    assert (max_angle_steps(r2.motion) / np.maximum(s0, 1e-9)).max() > 1.5

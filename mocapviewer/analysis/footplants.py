@@ -57,10 +57,10 @@ FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 # refine_bounds (the bounds read against each step's own level)
-LEVEL_PCT, LEVEL_SPAN = 30, 1.0  # a step's level: this percentile of the point's height over its interval
+LEVEL_PCT, LEVEL_SPAN = 25, 1.0  # a step's level: this percentile of the point's height over its interval
 LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN = 30, 0.5  # the level a lift is read against: over the middle half
 REFINE_PASSES = 2       # the levels read again on the refined intervals
-EDGE_MIN_FRAMES = 3     # a plant cut by the clip's first or last frame is kept from this many frames
+EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
 EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), read against the point's usual level
 
 
@@ -110,7 +110,7 @@ class Params:
                        self.max_level_offset * s, self.smooth * k,
                        max(3, int(round(self.window * k))), self.window_ratio,
                        max(1, int(round(self.max_gap * fps))), max(1, int(round(self.min_length * fps))),
-                       self.max_gap_move * s, s)
+                       self.max_gap_move * s, s, max(2, int(round(EDGE_MIN_S * fps))))
 
 
 @dataclass(frozen=True)
@@ -130,6 +130,7 @@ class _Scaled:
     min_length: int
     max_gap_move: float
     size: float = 1.0  # skeleton height / REFERENCE_HEIGHT_M (seed calibration leaves it alone)
+    edge_min: int = 3  # frames: a plant cut by the clip's first or last frame is kept from this length
 
 
 DEFAULT_PARAMS = Params()
@@ -273,7 +274,7 @@ def window_cleanup(mask: np.ndarray, sp: "_Scaled", positions: np.ndarray | None
     rs, re = _runs(m)
     # a plant cut by the clip's first or last frame is as long as it is: kept from 3 frames
     edge = (rs == 0) | (re == n - 1)
-    short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= EDGE_MIN_FRAMES))
+    short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= sp.edge_min))
     if short.any():
         d = np.zeros(n + 1, dtype=np.int32)
         np.add.at(d, rs[short], 1)
@@ -499,10 +500,12 @@ def _percentile(x: np.ndarray, q: float) -> float:
     return float(v[lo] + (v[hi] - v[lo]) * (pos - lo))
 
 
-def _close1(d: np.ndarray) -> np.ndarray:
-    """Binary closing of a 1-D mask with a 3-frame structure, the ends padded with True (as
-    ndimage.binary_closing on the padded mask, cropped; written out: it runs per plant)."""
-    p = np.concatenate(([True, True], d, [True, True]))
+def _close1(d: np.ndarray, open_start: bool = False, open_end: bool = False) -> np.ndarray:
+    """Binary closing of a 1-D mask with a 3-frame structure (breaks of up to 2 frames are
+    bridged); beyond its ends the mask counts as True only where ``open_start`` /
+    ``open_end`` (the clip's own first / last frame: a plant may go on past it), else False
+    (written out rather than ndimage.binary_closing: it runs per plant)."""
+    p = np.concatenate(([open_start] * 2, d, [open_end] * 2))
     dil = p[:-2] | p[1:-1] | p[2:]
     return dil[:-2] & dil[1:-1] & dil[2:]
 
@@ -521,7 +524,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     of the plant's middle half (a heel that rises a few mm as the foot flattens keeps that
     level), and a plant over 4 ``refine_trim`` (someone standing) has each end read against the
     level next to it.  No bound moves more than ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a ball that then
-    sinks a centimetre more is down from there.  Short breaks (1 frame) are bridged.  Loops
+    sinks a centimetre more is down from there.  Breaks of up to 2 frames are bridged.  Loops
     over the intervals, not the frames."""
     m = np.asarray(mask, dtype=bool)
     n = m.size
@@ -549,7 +552,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
         slow = vh[lo:hi + 1] <= vmax
 
         def down(lv):
-            return _close1((h[lo:hi + 1] <= lv + lift) & slow)
+            return _close1((h[lo:hi + 1] <= lv + lift) & slow, lo == 0, hi == n - 1)
         ok = ok_a = down(level)
         ok_b = down(max(level, _step_level(h, s, e, LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN)))
         if e - s + 1 > 4 * trim:
@@ -598,7 +601,7 @@ def _refined(masks: dict, sig: Signals, params: Params) -> dict:
         # runs that refining left too short are dropped again
         rs, re = _runs(r)
         edge = (rs == 0) | (re == r.size - 1)
-        short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= EDGE_MIN_FRAMES))
+        short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= sp.edge_min))
         for a, b in zip(rs[short], re[short]):
             r[a:b + 1] = False
         out[p] = r
@@ -639,6 +642,7 @@ def _calibrate(sig: Signals, seeds: dict, params: Params = DEFAULT_PARAMS) -> Si
     labels = {"frames": n, "segment": [lo, hi], **{p: seeded.get(p, []) for p in FOOT_PARTS}}
     sp0 = sig.scaled
     best = None
+    assert 1.0 in CALIBRATION_FACTORS  # the defaults are always among the candidates
     for kh in CALIBRATION_FACTORS:
         for kv in CALIBRATION_FACTORS:
             sp = replace(sp0, height=sp0.height * kh, heel_height=sp0.heel_height * kh,

@@ -481,6 +481,15 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
         if len(xz) < 2:
             out.append(0.0)
             continue
+        if len(xz) > 64:
+            # the farthest pair lies on the convex hull: a long standing plant (thousands of
+            # frames) would otherwise need a k x k distance table
+            try:
+                from scipy.spatial import ConvexHull
+                xz = xz[ConvexHull(xz).vertices]
+            except Exception:  # noqa: BLE001 - degenerate (collinear, coincident): its extreme points do
+                xz = xz[[int(np.argmin(xz[:, 0])), int(np.argmax(xz[:, 0])),
+                         int(np.argmin(xz[:, 1])), int(np.argmax(xz[:, 1]))]]
         dd = np.linalg.norm(xz[:, None] - xz[None], axis=-1)
         out.append(float(dd.max() * metres_per_unit))
     return out
@@ -552,13 +561,13 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # frame: nothing to correct there (and a cleaned motion is a fixed point)
         hold = HOLD_M / mpu
         h_xz = _still_xz(heel, hiv, fps)
-        h_ok = [v <= hold for v in slide(heel, hiv)]
+        h_ok = [v <= hold for v in _extents(heel, hiv)]  # >= the slide: cheap and conservative
         for (s, e), m, ok in zip(hiv, h_xz, h_ok):
             Th[s:e + 1] = heel[s:e + 1]
             if not ok:
                 Th[s:e + 1, 0], Th[s:e + 1, 2] = m
         ht = np.linalg.norm(c.toe_offset - c.heel_offset)
-        for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in slide(toe, tiv)]):
+        for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in _extents(toe, tiv)]):
             if ok:
                 Tt[s:e + 1] = toe[s:e + 1]
                 continue

@@ -52,9 +52,9 @@ from ..core.rotations import euler_matrices, hemisphere_align, matrices_to_quats
 
 MODES = ("duration", "speed")
 TURNS = ("auto", "follow", "carry")
-FOLLOW_R = (0.6, 0.85)
+FOLLOW_R = (0.6, 0.85)    # turn="auto": no turn at R <= 0.6, the full turn at R >= 0.85
 MIN_TURN_DPS = 180.0      # an edit may always turn the root this fast (degrees per second)
-TURN_SMOOTH_S = 0.25      # partial turns: the heading change averaged over this (gaussian sigma, s)    # turn="auto": no turn at R <= 0.6, the full turn at R >= 0.85
+TURN_SMOOTH_S = 0.25      # partial turns: the heading change averaged over this (gaussian sigma, s)
 DEFAULT_PER_SECOND = 1.5  # control points per second of motion (thesis: 5 per 400 frames = 1.5/s)
 HEADING_EPS_MPS = 0.1     # speed (m/s) under which a tangent stops defining a heading change
 MAX_TIME_SCALE = 4.0      # "speed" mode: the duration changes at most by this factor
@@ -236,10 +236,13 @@ def _root_rotations(motion) -> np.ndarray:
 def heading_coherence(motion, path: "PathCurve") -> float:
     """How well the root's facing keeps to the path's tangent: the mean resultant length of
     the residual yaw (root yaw - tangent heading) over the frames, weighted by the path's
-    speed (1: a constant angle, whatever it is; 0: no relation)."""
+    speed (1: a constant angle, whatever it is; 0: no relation).  Only frames where the path
+    moves faster than HEADING_EPS_MPS count (a motion standing still has a path whose tangent
+    is rounding noise: 0, carried)."""
     u = np.arange(motion.n_frames, dtype=np.float64)
     d = path(u, 1)
     speed = np.linalg.norm(d, axis=1)
+    speed = np.where(speed > _eps(motion), speed, 0.0)
     if speed.sum() <= 0.0:
         return 0.0
     fwd = _root_rotations(motion)[:, :, 2]
