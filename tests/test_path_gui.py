@@ -223,3 +223,25 @@ def test_gui_turn_choice_fits_a_carried_path(xdisplay, user_dirs, tmp_path):
     assert len(fits) == 1 and fits[0].endswith(" carry"), seen  # one command (the panel also shows the path)
     assert not seen["errors"], seen["errors"]
     assert shot.exists() and shot.stat().st_size > 10000
+
+
+def test_fit_choices_follow_the_stored_path():
+    """The panel's keep/turn choices show the motion's path after a console root_path or an
+    undo, and the user's own choice stands until the path changes."""
+    c, app = _loaded()
+    e = c.store.get("07_01.amc")
+    pp._ui.pop("synced", None)
+    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    assert pp.TURNS[pp._ui["turn"]] == "auto" and pp.MODES[pp._ui["mode"]] == "duration"
+    pp._ui["turn"] = pp.TURNS.index("follow")  # the user picks follow: it stands
+    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    assert pp.TURNS[pp._ui["turn"]] == "follow"
+    from mocapviewer.console import run_line
+    assert run_line(c, "root_path 07_01.amc 2.0 speed carry")["ok"]
+    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    assert pp.TURNS[pp._ui["turn"]] == "carry" and pp.MODES[pp._ui["mode"]] == "speed"
+    assert abs(pp._ui["density"] - 2.0) < 1e-9
+    c.store.undo()
+    e = c.store.get("07_01.amc")  # undo restores the entry
+    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    assert pp.TURNS[pp._ui["turn"]] == "auto" and pp.MODES[pp._ui["mode"]] == "duration"

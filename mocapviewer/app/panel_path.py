@@ -240,6 +240,22 @@ def _slide_table(imgui, report) -> None:
     imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm")
 
 
+def sync_choices(name: str, st, stored=None) -> None:
+    """The fit options shown follow the motion's path whenever that path changes (another
+    motion selected, ``root_path`` from the console, undo): the user's own choice stands
+    until then, and is what "fit path" uses."""
+    key = (name, id(stored) if stored else None)  # the stored state (a stale one is rebased anew each frame)
+    if _ui.get("synced") == key:
+        return
+    _ui["synced"] = key
+    if st:
+        _ui["density"] = float(st.get("per_second", _ui["density"]))
+        if st.get("mode") in MODES:
+            _ui["mode"] = MODES.index(st["mode"])
+        if st.get("turn") in TURNS:
+            _ui["turn"] = TURNS.index(st["turn"])
+
+
 @plugins.panel(TITLE, menu="Edit", default_open=False)
 def draw(app) -> None:
     from imgui_bundle import imgui
@@ -250,6 +266,7 @@ def draw(app) -> None:
     name = e.name
     q = shlex.quote(name)
     st = path_state(e)
+    sync_choices(name, st, e.state.get(cmd_path.KEY))
     imgui.set_next_item_width(120)
     _, _ui["density"] = imgui.slider_float("points / s", float(_ui["density"]), 0.5, 6.0, "%.1f")
     imgui.same_line()
