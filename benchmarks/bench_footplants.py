@@ -180,6 +180,24 @@ def _closing(raw, open_start, open_end):
     return ero[2:-2]
 
 
+def _bridge_rocking(d, slow, max_len):
+    """Interior breaks of at most max_len frames, slow throughout, closed."""
+    d = list(d)
+    i, m = 0, len(d)
+    while i < m:
+        if d[i]:
+            i += 1
+            continue
+        j = i
+        while j < m and not d[j]:
+            j += 1
+        if i > 0 and j < m and j - i <= max_len and all(slow[i:j]):
+            for k in range(i, j):
+                d[k] = True
+        i = j
+    return d
+
+
 def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
     """refine_bounds frame by frame in plain Python."""
     scale = sp.size
@@ -196,9 +214,11 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
             level = min(level, _median(inner))
 
         def down(lv):
-            return _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)], lo == 0, hi == n - 1)
-        ok = ok_a = down(level)
-        ok_b = down(max(level, _step_level(h, s, e, fp.LIFT_LEVEL_PCT, fp.LIFT_LEVEL_SPAN)))
+            d = _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)], lo == 0, hi == n - 1)
+            if fp.ROCK_S > 0:
+                d = _bridge_rocking(d, [vh[f] <= vmax for f in range(lo, hi + 1)], max(1, int(round(fp.ROCK_S * fps))))
+            return d
+        ok = ok_a = ok_b = down(level)
         if e - s + 1 > 4 * trim:
             ok_a = down(_step_level(h, s, s + 2 * trim, fp.LEVEL_PCT, fp.LEVEL_SPAN))
             ok_b = down(_step_level(h, e - 2 * trim, e, fp.LEVEL_PCT, fp.LEVEL_SPAN))

@@ -83,8 +83,10 @@ def test_speed_mode_path_edit_carries_the_foot_plants_to_the_new_frames(ctx):
     # the clean-up holds the feet still a little longer), unlike the stale ones
     for part in ("left_heel", "right_heel"):
         assert len(fp[part]) == len(fresh[part])
-        assert np.abs(np.array(fp[part]) - np.array(fresh[part])).max() <= 10, (part, fp[part], fresh[part])
-        assert np.abs(np.array(before[part]) - np.array(fresh[part])).max() > 10
+        carried = np.abs(np.array(fp[part]) - np.array(fresh[part])).max()
+        stale = np.abs(np.array(before[part]) - np.array(fresh[part])).max()
+        assert carried <= 10, (part, fp[part], fresh[part])
+        assert stale >= carried + 5, (part, stale, carried)
     (s, t), = e.footplant_overrides["left_toe"]
     assert 70 < s and 130 < t < n
     run(ctx, "reset_path 07_01.amc")

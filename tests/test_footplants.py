@@ -102,15 +102,29 @@ def test_no_plant_in_the_flight_phases_of_a_run(name):
             assert not det[s + 2:e - 1].any(), (method, s, e, d)
 
 
-@pytest.mark.parametrize("asf,limit", [(DATA / "35.asf", 2.5), (DATA / "16.asf", 2.5), (ASSETS / "137.asf", 6.5)])
+@pytest.mark.parametrize("asf,limit", [(DATA / "35.asf", 2.0), (DATA / "16.asf", 2.0), (ASSETS / "137.asf", 4.5)])
 def test_same_motion_on_other_subjects_skeleton(asf, limit):
     """07_01 (subject 7) played on other subjects' skeletons, no retuning, against its own
-    labels: no missed or extra plant; the bounds stay near on 16.asf and 35.asf (2.32 each,
-    against 1.18 on its own) but not on 137.asf (6.14: on that skeleton's feet the same angles
-    lift the heel and ball earlier; the issue's "same quality" is not met there)."""
+    labels (judged on subject 7): no missed or extra plant; 1.18 frames on 16.asf, 1.55 on
+    35.asf; 3.91 on 137.asf, whose feet move differently with the same angles (against
+    labels judged on that skeleton it is 1.05: the next test)."""
     m, L = load_labelled("07_01", asf=asf)
     r = fp.compare(fp.detect_footplants(m), L)
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= limit, r
+
+
+@pytest.mark.parametrize("name,mean_limit", [("07_01_on_137", 2.0), ("07_01_on_12", 4.5)])
+def test_retargeted_walk_matches_labels_judged_on_that_skeleton(name, mean_limit):
+    """"The same motion loaded from another subject's skeleton gives the same quality": 07_01
+    on subjects 137 and 12, against labels judged by eye on THAT skeleton (retargeting
+    changes how the feet move).  137: 1.05 frames.  12: 4.05 -- its retargeted balls sink
+    7 mm after landing and come back to their level for the rest of the stance; the rule
+    read from the sink ends the plant at once (the labeller's foot-flat reading agrees with
+    the detector, README_h.md): the issue's target is not met there."""
+    L = json.loads((LABELS / "retarget" / f"{name}.json").read_text())
+    m = mocapviewer.load(_path(L["asf"]), _path(L["file"]))
+    r = fp.compare(fp.detect_footplants(m), L)
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= mean_limit, r
 
 
 def test_run_on_a_smaller_skeleton():

@@ -58,9 +58,9 @@ METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 # refine_bounds (the bounds read against each step's own level)
 LEVEL_PCT, LEVEL_SPAN = 25, 1.0  # a step's level: this percentile of the point's height over its interval
-LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN = 30, 0.5  # the level a lift is read against: over the middle half
 REFINE_PASSES = 2       # the levels read again on the refined intervals
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
+ROCK_S = 0.1           # a point that rises off its level for at most this long without sliding rocked, it did not leave
 EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), read against the point's usual level
 
 
@@ -500,6 +500,28 @@ def _percentile(x: np.ndarray, q: float) -> float:
     return float(v[lo] + (v[hi] - v[lo]) * (pos - lo))
 
 
+def _bridge_rocking(d: np.ndarray, slow: np.ndarray, max_len: int) -> np.ndarray:
+    """Close the breaks of at most ``max_len`` frames between two down runs during which the
+    point does not slide (``slow``): it rocked up and came back down where it was (a ball
+    rising a few mm in mid-stance), it did not leave."""
+    if not d.any():
+        return d
+    a, b = int(np.argmax(d)), d.size - int(np.argmax(d[::-1]))
+    if d[a:b].all():  # no break between the first and the last down frame (the usual case)
+        return d
+    gs, ge = _runs(~d)
+    inner = (gs > 0) & (ge < d.size - 1) & (ge - gs + 1 <= max_len)
+    if not inner.any():
+        return d
+    gs, ge = gs[inner], ge[inner]
+    bad = np.concatenate(([0], np.cumsum(~slow)))
+    ok = bad[ge + 1] - bad[gs] == 0
+    fill = np.zeros(d.size + 1, dtype=np.int32)
+    np.add.at(fill, gs[ok], 1)
+    np.add.at(fill, ge[ok] + 1, -1)
+    return d | (np.cumsum(fill[:-1]) > 0)
+
+
 def _close1(d: np.ndarray, open_start: bool = False, open_end: bool = False) -> np.ndarray:
     """Binary closing of a 1-D mask with a 3-frame structure (breaks of up to 2 frames are
     bridged); beyond its ends the mask counts as True only where ``open_start`` /
@@ -518,14 +540,17 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     and slides slower than the part's refine speed (the heel may creep forward while the foot
     rolls flat; a ball sliding faster, or rising as the foot pivots on the toe tip, is off).
     The level is the point's own in that step (``_step_level``: capture floors are not level,
-    the same foot's steps sit up to 3 cm apart).  A plant up to 2 ``refine_trim`` long (a walk's
-    or run's) is the run of down frames around its stillest frame.  A longer one keeps its
-    middle: each bound moves at most ``refine_trim`` inwards, the lift read against the level
-    of the plant's middle half (a heel that rises a few mm as the foot flattens keeps that
-    level), and a plant over 4 ``refine_trim`` (someone standing) has each end read against the
-    level next to it.  No bound moves more than ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a ball that then
-    sinks a centimetre more is down from there.  Breaks of up to 2 frames are bridged.  Loops
-    over the intervals, not the frames."""
+    the same foot's steps sit up to 3 cm apart; a low percentile, so a heel that creeps up
+    through the stance or a ball that rises after settling is read against the level it
+    settled at).  A plant up to 2 ``refine_trim`` long (a walk's or run's) is the run of down
+    frames around its stillest frame.  A longer one keeps its middle: each bound moves at most
+    ``refine_trim`` inwards (when the frame that far inside is not down either, it is read as
+    a short plant), and a plant over 4 ``refine_trim`` (someone standing) has each end read
+    against the level next to it.  A point that rises off its level for at most ``ROCK_S``
+    without sliding rocked (a ball in mid-stance): it stays down.  No bound moves more than
+    ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a
+    ball that then sinks a centimetre more is down from there.  Breaks of up to 2 frames are
+    bridged.  Loops over the intervals, not the frames."""
     m = np.asarray(mask, dtype=bool)
     n = m.size
     if not m.any() or not sig.points:
@@ -552,9 +577,11 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
         slow = vh[lo:hi + 1] <= vmax
 
         def down(lv):
-            return _close1((h[lo:hi + 1] <= lv + lift) & slow, lo == 0, hi == n - 1)
-        ok = ok_a = down(level)
-        ok_b = down(max(level, _step_level(h, s, e, LIFT_LEVEL_PCT, LIFT_LEVEL_SPAN)))
+            d = _close1((h[lo:hi + 1] <= lv + lift) & slow, lo == 0, hi == n - 1)
+            if ROCK_S > 0:
+                d = _bridge_rocking(d, slow, max(1, int(round(ROCK_S * sig.fps))))
+            return d
+        ok = ok_a = ok_b = down(level)  # strike and lift read against the step's level
         if e - s + 1 > 4 * trim:
             # a long plant (someone standing, settling into a crouch): each end read against
             # the level the point keeps next to it

@@ -700,7 +700,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             # as after it (the roll to toe-off)
             prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
             nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
-            ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (W + 1.0))
+            ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (2 * W + 1.0))
             r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
             Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k])
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,

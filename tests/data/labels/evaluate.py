@@ -29,6 +29,10 @@ def amc_of(L):
     return SHARED.parent / f[len("shared:"):] if f.startswith("shared:") else ROOT / f
 
 
+def _resolve(rel):
+    return SHARED.parent / rel[len("shared:"):] if rel.startswith("shared:") else ROOT / rel
+
+
 def subject_asf(L):
     amc = amc_of(L)
     asf = amc.with_name(L["file"].split("/")[-1].split("_")[0] + ".asf")
@@ -82,6 +86,21 @@ def main(argv=None):
         print(f"| {n} | " + " | ".join(cells) + " |")
     print()
     print("(cells: mean / max bound error in frames / missed / extra)")
+    rdir = folder / "retarget"
+    if rdir.exists():
+        print()
+        print("Retargeted motions against labels judged on that skeleton (retarget/):")
+        print()
+        print("| motion | method | mean bound error (frames) | max | missed | extra |")
+        print("|---|---|---|---|---|---|")
+        for f in sorted(rdir.glob("*.json")):
+            L = json.loads(f.read_text())
+            asf = _resolve(L["asf"])
+            if not asf.exists() or not amc_of(L).exists():
+                print(f"| {f.stem} | (not present) | | | | |")
+                continue
+            m = mocapviewer.load(asf, amc_of(L))
+            print(row(f.stem, L, m, "auto"))
     other_dir = HERE if folder != HERE else HERE / "viewer"
     if True:
         print()
