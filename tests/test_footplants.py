@@ -60,14 +60,12 @@ def check_shape(d, n):
 @pytest.mark.parametrize("name", WALKS)
 def test_walks_match_hand_labels(name, method):
     """Issue 5's walk target: a mean bound error of at most 2 frames with no missed or extra
-    interval.  Means 1.18 (07_01), 1.41 (16_11), 1.92 (35_01); 16_11's 3-frame heel touch at
-    the clip's last frames (the heel still sliding in at 0.3-0.5 m/s) is missed, so that one
-    interval is allowed there; docs/footplants.md has the tables."""
+    interval (1.18 on 07_01, 1.34 on 16_11, 1.58 on 35_01); docs/footplants.md has the tables."""
     m, L = load_labelled(name)
     d = fp.detect_footplants(m, method)
     check_shape(d, m.n_frames)
     r = fp.compare(d, L)
-    assert r["missed"] + r["extra"] <= (1 if name == "16_11" else 0), r
+    assert r["missed"] == 0 and r["extra"] == 0, r
     assert r["mean"] <= 2.0, r
     assert r["max"] <= 18, r
 
