@@ -20,7 +20,6 @@ Without ../shared/data the 01_01 clip is replaced by assets/137_16 (1532 frames)
 from __future__ import annotations
 
 import math
-import statistics
 import sys
 import time
 from pathlib import Path

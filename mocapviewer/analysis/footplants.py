@@ -59,8 +59,8 @@ REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 # refine_bounds (the bounds read against each step's own level)
 LEVEL_PCT, LEVEL_SPAN = 25, 1.0  # a step's level: this percentile of the point's height over its interval
 REFINE_PASSES = 2       # the levels read again on the refined intervals
+ROCK_S = 0.1            # a point off its level for at most this long (s) without sliding rocked: it did not leave
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
-ROCK_S = 0.1           # a point that rises off its level for at most this long without sliding rocked, it did not leave
 EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), read against the point's usual level
 
 

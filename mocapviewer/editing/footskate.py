@@ -898,7 +898,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         joints = [j for j, _ in femurs]
         conv = channels_from_local_rotations(skel, L_full, out, joints=joints)
         for j, touched in femurs:
-            o, n = int(skel.channel_offset[j]), int(skel.channel_count[j])
+            o = int(skel.channel_offset[j])
             cols = [o + k for k, dof in enumerate(skel.joints[j].dofs) if dof in ("rx", "ry", "rz")]
             out[np.ix_(touched, cols)] = conv[np.ix_(touched, cols)]
     result = motion.with_channels(out)

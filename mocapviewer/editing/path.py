@@ -48,7 +48,7 @@ from scipy import ndimage
 from scipy.interpolate import BSpline, make_lsq_spline
 
 from ..core.kinematics import channels_from_local_rotations, local_rotations
-from ..core.rotations import euler_matrices, hemisphere_align, matrices_to_quats, quats_to_matrices
+from ..core.rotations import euler_matrices, hemisphere_align, quats_to_matrices
 
 MODES = ("duration", "speed")
 TURNS = ("auto", "follow", "carry")
