@@ -80,6 +80,12 @@ class CleanupResult:
 
 
 # --------------------------------------------------------------------------- helpers
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Lengths of the vectors along the last axis (np.linalg.norm(x, axis=-1) without its
+    overhead: the clean-up calls it a few thousand times a drag on (F, 3) arrays)."""
+    return np.sqrt(np.einsum("...i,...i->...", x, x))
+
+
 def plants_mask(intervals, n: int) -> np.ndarray:
     d = np.zeros(n + 1, dtype=np.int64)
     for iv in intervals or []:
@@ -130,7 +136,7 @@ def _pivot_ankle(T, r1, H, r2, A):
     is nearest A (when they do not meet, the nearest point of the toe's sphere to the
     hip's)."""
     n = H - T
-    L = np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+    L = np.maximum(_norm(n), 1e-300)
     n = n / L[:, None]
     a = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L), -r1, r1)
     h = np.sqrt(np.maximum(r1 * r1 - a * a, 0.0))
@@ -149,7 +155,7 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     xz = pts[:, [0, 2]]
     v = np.zeros(len(pts))
     if len(pts) > 1:
-        v[1:-1] = np.linalg.norm(xz[2:] - xz[:-2], axis=1) / 2.0
+        v[1:-1] = _norm(xz[2:] - xz[:-2]) / 2.0
         v[0], v[-1] = np.linalg.norm(xz[1] - xz[0]), np.linalg.norm(xz[-1] - xz[-2])
         v = ndimage.gaussian_filter1d(v, max(1.0, 0.015 * fps), mode="nearest")
     out = []
@@ -242,11 +248,11 @@ def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
     per frame); when two balls do not meet, the point splitting their gap in proportion to
     the radii.  Inactive frames give 0."""
     def proj(c, r):
-        n = np.linalg.norm(c, axis=1)
+        n = _norm(c)
         return c * np.maximum(0.0, 1.0 - r / np.maximum(n, 1e-300))[:, None]
 
     def inside(p, c, r):
-        return np.linalg.norm(p - c, axis=1) <= r + tol * (1.0 + r)
+        return _norm(p - c) <= r + tol * (1.0 + r)
 
     p1, p2 = proj(c1, r1), proj(c2, r2)
     out = np.zeros_like(c1)
@@ -257,23 +263,23 @@ def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
         b = np.flatnonzero(both)
         C1, C2, R1, R2, P1, P2 = c1[b], c2[b], r1[b], r2[b], p1[b], p2[b]
         ok1, ok2 = inside(P1, C2, R2), inside(P2, C1, R1)
-        n1, n2 = np.linalg.norm(P1, axis=1), np.linalg.norm(P2, axis=1)
+        n1, n2 = _norm(P1), _norm(P2)
         res = np.where((ok1 & (~ok2 | (n1 <= n2)))[:, None], P1, P2)
         circ = ~ok1 & ~ok2
         if circ.any():
             k = np.flatnonzero(circ)
             A, B, RA, RB = C1[k], C2[k], R1[k], R2[k]
             dv = B - A
-            dl = np.maximum(np.linalg.norm(dv, axis=1), 1e-300)
+            dl = np.maximum(_norm(dv), 1e-300)
             n = dv / dl[:, None]
             gap = dl >= RA + RB
             a = (dl * dl + RA * RA - RB * RB) / (2.0 * dl)
             h = np.sqrt(np.maximum(RA * RA - a * a, 0.0))
             m = A + a[:, None] * n
             w = -m - np.sum(-m * n, axis=1)[:, None] * n
-            wl = np.linalg.norm(w, axis=1)
+            wl = _norm(w)
             perp = cross(n, np.array([0.0, 1.0, 0.0]))
-            perp = np.where((np.linalg.norm(perp, axis=1) > 1e-9)[:, None], perp,
+            perp = np.where((_norm(perp) > 1e-9)[:, None], perp,
                             cross(n, np.array([1.0, 0.0, 0.0])))
             w = np.where((wl > 1e-12)[:, None], w, perp)
             on_circle = m + h[:, None] * unit(w)
@@ -295,9 +301,9 @@ def despike_rotations(R: np.ndarray, mask: np.ndarray, min_deg: float = 0.75, ra
     q = hemisphere_align(matrices_to_quats(R))
     med = ndimage.median_filter(q, size=(5, 1), mode="nearest")
     med /= np.linalg.norm(med, axis=1, keepdims=True)
-    dev = 2.0 * np.degrees(np.arcsin(np.clip(np.linalg.norm(q - med, axis=1) / 2.0, 0.0, 1.0)))
+    dev = 2.0 * np.degrees(np.arcsin(np.clip(_norm(q - med) / 2.0, 0.0, 1.0)))
     step = np.concatenate([[0.0], 2.0 * np.degrees(np.arcsin(np.clip(
-        np.linalg.norm(np.diff(q, axis=0), axis=1) / 2.0, 0.0, 1.0)))])
+        _norm(np.diff(q, axis=0)) / 2.0, 0.0, 1.0)))])
     typ = ndimage.median_filter(step, size=9, mode="nearest")
     bad = mask & (dev > min_deg) & (dev > ratio * typ)
     if not bad.any():
@@ -312,13 +318,13 @@ def smooth_envelope(d: np.ndarray, sigma: float) -> np.ndarray:
     dilated (running maximum over +-2 sigma) and then gaussian-smoothed, the directions
     gaussian-smoothed; the result is at least as long as the input almost everywhere, so
     the root starts moving before a plant instead of jumping at its first frame."""
-    m = np.linalg.norm(d, axis=1)
+    m = _norm(d)
     if not np.any(m):
         return d
     w = 2 * int(np.ceil(2.0 * sigma)) + 1
     m = ndimage.gaussian_filter1d(ndimage.maximum_filter1d(m, size=w, mode="nearest"), sigma, mode="nearest")
     u = ndimage.gaussian_filter1d(d, sigma, axis=0, mode="nearest")
-    n = np.linalg.norm(u, axis=1)
+    n = _norm(u)
     return np.where((n > 1e-12 * max(m.max(), 1e-300))[:, None], u / np.maximum(n, 1e-300)[:, None] * m[:, None], 0.0)
 
 
@@ -490,7 +496,7 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
             except Exception:  # noqa: BLE001 - degenerate (collinear, coincident): its extreme points do
                 xz = xz[[int(np.argmin(xz[:, 0])), int(np.argmax(xz[:, 0])),
                          int(np.argmin(xz[:, 1])), int(np.argmax(xz[:, 1]))]]
-        dd = np.linalg.norm(xz[:, None] - xz[None], axis=-1)
+        dd = _norm(xz[:, None] - xz[None])
         out.append(float(dd.max() * metres_per_unit))
     return out
 
@@ -650,7 +656,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             dn = fix & (sgn < 0)
             Th[b[dn], 1] = Tt[b[dn], 1] - dyc[dn]
             dv = Tt[both] - Th[both]
-            dl = np.linalg.norm(dv, axis=1)
+            dl = _norm(dv)
             u = dv / np.maximum(dl, 1e-300)[:, None]
             half = (0.5 * (dl - ht))[:, None] * u
             Th[both] += half
@@ -675,7 +681,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         cons = mh | mt
         Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
         H = S[:, c.femur]
-        Dnow = np.linalg.norm(A - H, axis=1)
+        Dnow = _norm(A - H)
         if c.knee_kind == "hinge":
             Dmax = reach(skel, c, ch_in[:, c.knee_col])
         else:
@@ -695,7 +701,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         toe_only = mt & ~mh
         if toe_only.any():
             k = np.flatnonzero(toe_only)
-            Drig = np.linalg.norm(Astar[k] - H[k], axis=1)
+            Drig = _norm(Astar[k] - H[k])
             # eased from the rigid place next to a heel plant, before it (a toe-first landing)
             # as after it (the roll to toe-off)
             prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
@@ -722,8 +728,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         e = ev + min_norm_in_balls(c1 - ev, Lg["R"] * inner, Lg["cons"], c2 - ev, Rg["R"] * inner, Rg["cons"])
         if slack > 0:
             # corrections go all the way to the reach; tiny violations trigger none
-            ok = ((~Lg["cons"]) | (np.linalg.norm(c1, axis=1) <= Lg["R"] * (1 + slack))) & \
-                 ((~Rg["cons"]) | (np.linalg.norm(c2, axis=1) <= Rg["R"] * (1 + slack)))
+            ok = ((~Lg["cons"]) | (_norm(c1) <= Lg["R"] * (1 + slack))) & \
+                 ((~Rg["cons"]) | (_norm(c2) <= Rg["R"] * (1 + slack)))
             e[ok] = 0.0
         return e
 
@@ -780,7 +786,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             aim = both
             if mt.any():
                 v[mt] = unit(Tt[mt] - A[mt])
-            Dreq = np.linalg.norm(A - Hn, axis=1) / np.maximum(lg["Dmax"][idx], 1e-300)
+            Dreq = _norm(A - Hn) / np.maximum(lg["Dmax"][idx], 1e-300)
             info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
             ms = max_stretch if has_l[c.side] else 0.0
             if HAVE_JIT and c.knee_kind == "hinge" and c.foot_kind == "two" and jit:
@@ -902,7 +908,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             cols = [o + k for k, dof in enumerate(skel.joints[j].dofs) if dof in ("rx", "ry", "rz")]
             out[np.ix_(touched, cols)] = conv[np.ix_(touched, cols)]
     result = motion.with_channels(out)
-    rep = {"legs": report_legs, "root_offset_max_m": float(np.linalg.norm(d, axis=1).max() * skel.metres_per_unit)
+    rep = {"legs": report_legs, "root_offset_max_m": float(_norm(d).max() * skel.metres_per_unit)
            if F else 0.0, "blend_frames": W, "stretch_stored": any(has_l.values()),
            "stretch_limit": max_stretch, "skipped_plants": skipped, "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
     return CleanupResult(result, rep, d)
