@@ -215,7 +215,8 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
         def down(lv):
             d = _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)], lo == 0, hi == n - 1)
             if fp.ROCK_S > 0:
-                d = _bridge_rocking(d, [vh[f] <= vmax for f in range(lo, hi + 1)], max(1, int(round(fp.ROCK_S * fps))))
+                d = _bridge_rocking(d, [vh[f] <= vmax and h[f] <= lv + fp.ROCK_LIFTS * lift for f in range(lo, hi + 1)],
+                                    max(1, int(round(fp.ROCK_S * fps))))
             return d
         ok = ok_a = ok_b = down(level)
         if e - s + 1 > 4 * trim:

@@ -415,11 +415,43 @@ def test_vectorised_equals_naive_per_frame_reference():
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     for asf, amc in ((ASSETS / "07.asf", ASSETS / "07_01.amc"), (ASSETS / "09.asf", ASSETS / "09_01.amc"),
-                     (DATA / "16.asf", DATA / "16_11.amc"), (ASSETS / "137.asf", DATA / "137_33.amc")):
+                     (DATA / "16.asf", DATA / "16_11.amc"), (ASSETS / "137.asf", DATA / "137_33.amc"),
+                     (ASSETS / "137.asf", ASSETS / "137_16.amc"), (ASSETS / "137.asf", ASSETS / "07_01.amc")):
         m = mocapviewer.load(asf, amc)
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
         assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+
+
+def test_rocking_is_bridged_but_a_tap_is_not():
+    """A ball that rises a few mm in place for a few frames stays down (rocking); one that
+    rises 3 cm (a tap) or slides is up: the plant splits."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    pts = fp.foot_points(m)
+    s, e = fp.detect_footplants(m)["right_toe"][1]
+    mid = (s + e) // 2
+    mpu = m.skeleton.metres_per_unit
+
+    def with_bump(height_m, slide_m=0.0):
+        p = {k: v.copy() for k, v in pts.items()}
+        bump = np.sin(np.linspace(0, np.pi, 9)) * height_m / mpu
+        p["right_toe"][mid - 4:mid + 5, 1] += bump
+        p["right_toe"][mid - 4:mid + 5, 0] += np.linspace(0, slide_m, 9) / mpu
+        sig = fp.signals(m, points=p)
+        return fp.mask_to_intervals(fp.detect_threshold(m, sig=sig)["right_toe"])
+
+    def plants_over(ivs):
+        return [iv for iv in ivs if iv[1] >= s - 10 and iv[0] <= e + 10]
+
+    assert len(plants_over(with_bump(0.008))) == 1  # 8 mm in place: rocked
+    assert len(plants_over(with_bump(0.03))) == 2   # 3 cm: a tap, the plant splits
+    assert len(plants_over(with_bump(0.008, 0.05))) == 2  # 8 mm while sliding 5 cm: off
+    # the rule itself
+    d = np.array([1, 1, 0, 0, 1, 1, 0, 0, 0, 0, 1], bool)
+    slow = np.ones(d.size, bool)
+    assert fp._bridge_rocking(d, slow, 2).tolist() == [True] * 6 + [False] * 4 + [True]
+    slow[3] = False  # the first break slides: kept; the second (4 frames) is bridged
+    assert fp._bridge_rocking(d, slow, 4).tolist() == [True, True, False, False] + [True] * 7
 
 
 def test_detection_is_invariant_to_heading_and_position():

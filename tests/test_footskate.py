@@ -458,10 +458,14 @@ def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
     plants = e.map_footplants(fp)
     r = footskate_cleanup(e.motion, plants, repair=False)
     back = saved(tmp_path, asf, r.motion)
-    s0, s1 = max_angle_steps(m), max_angle_steps(back)
+    # against the original, or the edited motion where the path edit itself turns faster
+    # (05_13's root, turned with its bent path: 1.50x the original)
+    s0 = np.maximum(max_angle_steps(m), max_angle_steps(e.motion))
+    s1 = max_angle_steps(back)
     bad = [(m.skeleton.joint_names[j], round(s1[j], 2), round(s0[j], 2)) for j in range(len(s0))
            if s1[j] > 1.5 * s0[j] + 1e-6]
     assert not bad, bad
+    assert max_angle_steps(e.motion)[0] <= 1.6 * max_angle_steps(m)[0]  # and the edit's turn stays moderate
     skipped = {(p, tuple(iv)) for p, iv in r.report["skipped_plants"]}
     held = {p: [iv for iv in v if (p, tuple(iv)) not in skipped] for p, v in plants.items()
             if p in ("left_heel", "left_toe", "right_heel", "right_toe")}

@@ -60,6 +60,7 @@ REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 LEVEL_PCT, LEVEL_SPAN = 25, 1.0  # a step's level: this percentile of the point's height over its interval
 REFINE_PASSES = 2       # the levels read again on the refined intervals
 ROCK_S = 0.1            # a point off its level for at most this long (s) without sliding rocked: it did not leave
+ROCK_LIFTS = 2.5        # ... when it rose at most this many ``lift`` (12.5 mm): a higher tap is a step
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
 EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), read against the point's usual level
 
@@ -272,7 +273,7 @@ def window_cleanup(mask: np.ndarray, sp: "_Scaled", positions: np.ndarray | None
         np.add.at(d, ge[ok] + 1, -1)
         m |= np.cumsum(d[:-1]) > 0
     rs, re = _runs(m)
-    # a plant cut by the clip's first or last frame is as long as it is: kept from 3 frames
+    # a plant cut by the clip's first or last frame is as long as it is: kept from edge_min frames
     edge = (rs == 0) | (re == n - 1)
     short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= sp.edge_min))
     if short.any():
@@ -501,25 +502,26 @@ def _percentile(x: np.ndarray, q: float) -> float:
 
 
 def _bridge_rocking(d: np.ndarray, slow: np.ndarray, max_len: int) -> np.ndarray:
-    """Close the breaks of at most ``max_len`` frames between two down runs during which the
-    point does not slide (``slow``): it rocked up and came back down where it was (a ball
-    rising a few mm in mid-stance), it did not leave."""
-    if not d.any():
+    """Close the breaks of at most ``max_len`` frames between two down runs during which
+    ``slow`` holds throughout (the point neither slides nor rises far): it rocked up and came
+    back down where it was (a ball rising a few mm in mid-stance), it did not leave.  (Loops
+    over the breaks, one or two per plant.)"""
+    if d.size < 3:
         return d
-    a, b = int(np.argmax(d)), d.size - int(np.argmax(d[::-1]))
-    if d[a:b].all():  # no break between the first and the last down frame (the usual case)
+    x = d.view(np.int8)
+    edges = np.flatnonzero(x[1:] != x[:-1]) + 1
+    if edges.size < 2:  # no break between two down runs
         return d
-    gs, ge = _runs(~d)
-    inner = (gs > 0) & (ge < d.size - 1) & (ge - gs + 1 <= max_len)
-    if not inner.any():
-        return d
-    gs, ge = gs[inner], ge[inner]
-    bad = np.concatenate(([0], np.cumsum(~slow)))
-    ok = bad[ge + 1] - bad[gs] == 0
-    fill = np.zeros(d.size + 1, dtype=np.int32)
-    np.add.at(fill, gs[ok], 1)
-    np.add.at(fill, ge[ok] + 1, -1)
-    return d | (np.cumsum(fill[:-1]) > 0)
+    starts = np.concatenate(([0], edges))
+    ends = np.concatenate((edges, [d.size]))
+    out = None
+    for k in range(1, starts.size - 1):  # interior runs only
+        a, b = starts[k], ends[k]
+        if not d[a] and b - a <= max_len and slow[a:b].all():
+            if out is None:
+                out = d.copy()
+            out[a:b] = True
+    return d if out is None else out
 
 
 def _close1(d: np.ndarray, open_start: bool = False, open_end: bool = False) -> np.ndarray:
@@ -546,8 +548,9 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     frames around its stillest frame.  A longer one keeps its middle: each bound moves at most
     ``refine_trim`` inwards (when the frame that far inside is not down either, it is read as
     a short plant), and a plant over 4 ``refine_trim`` (someone standing) has each end read
-    against the level next to it.  A point that rises off its level for at most ``ROCK_S``
-    without sliding rocked (a ball in mid-stance): it stays down.  No bound moves more than
+    against the level next to it.  A point that rises off its level for at most ``ROCK_S``,
+    by at most ``ROCK_LIFTS`` lifts, without sliding rocked (a ball in mid-stance): it stays
+    down.  No bound moves more than
     ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a
     ball that then sinks a centimetre more is down from there.  Breaks of up to 2 frames are
     bridged.  Loops over the intervals, not the frames."""
@@ -579,7 +582,8 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
         def down(lv):
             d = _close1((h[lo:hi + 1] <= lv + lift) & slow, lo == 0, hi == n - 1)
             if ROCK_S > 0:
-                d = _bridge_rocking(d, slow, max(1, int(round(ROCK_S * sig.fps))))
+                low = h[lo:hi + 1] <= lv + ROCK_LIFTS * lift  # rocked a little, not lifted
+                d = _bridge_rocking(d, slow & low, max(1, int(round(ROCK_S * sig.fps))))
             return d
         ok = ok_a = ok_b = down(level)  # strike and lift read against the step's level
         if e - s + 1 > 4 * trim:

@@ -244,10 +244,11 @@ def sync_choices(name: str, st, stored=None) -> None:
     """The fit options shown follow the motion's path whenever that path changes (another
     motion selected, ``root_path`` from the console, undo): the user's own choice stands
     until then, and is what "fit path" uses."""
-    key = (name, id(stored) if stored else None)  # the stored state (a stale one is rebased anew each frame)
-    if _ui.get("synced") == key:
+    # the stored state object itself (a stale one is rebased anew each frame); held, so its
+    # id cannot be reused by a later state
+    if _ui.get("synced") is not None and _ui["synced"][0] == name and _ui["synced"][1] is stored:
         return
-    _ui["synced"] = key
+    _ui["synced"] = (name, stored)
     if st:
         _ui["density"] = float(st.get("per_second", _ui["density"]))
         if st.get("mode") in MODES:

@@ -552,7 +552,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # turning on one foot whose path was bent): it is left alone, and reported
         mpu = skel.metres_per_unit
         for part, ivs, pts in ((f"{c.side}_heel", hiv, heel), (f"{c.side}_toe", tiv, toe)):
-            sl = _extents(pts, ivs, mpu)
+            sl = _extents(pts, ivs, mpu)  # >= the slide (<= 1.42 x): the real slide only where it matters
+            sl = [v if v <= max_slide else slide(pts, [iv], mpu)[0] for iv, v in zip(ivs, sl)]
             keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
             skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
             ivs[:] = bridge_gaps(keep, pts, W, BRIDGE_M / mpu)
@@ -695,9 +696,10 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # instead of following the toe's correction rigidly (at the straight leg of toe-off
         # that would bend the knee by 10-20 degrees or pull the root down) the ankle goes
         # where the foot's length around the toe target meets the input's own hip-ankle
-        # distance, nearest the rigid place; after a heel plant the distance eases from the
-        # rigid one to the input's over the blend window (the root placement below then
-        # makes whatever is left reachable)
+        # distance, nearest the rigid place; next to a heel plant (after it: the roll to
+        # toe-off; before it: a toe-first landing) the distance eases between the rigid one
+        # and the input's over twice the blend window (the root placement below then makes
+        # whatever is left reachable)
         toe_only = mt & ~mh
         if toe_only.any():
             k = np.flatnonzero(toe_only)
