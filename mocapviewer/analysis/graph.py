@@ -1140,54 +1140,8 @@ def path_error(motion: Motion, path_xz_m: np.ndarray) -> dict:
     return {"mean": float(dmin.mean()), "max": float(dmin.max()), "covered": float(s_proj.max() / P.length)}
 
 
-# ------------------------------------------------------------------------------------------
-# footskate clean-up hook (mocapviewer.editing.footskate, when it exists)
-# ------------------------------------------------------------------------------------------
 def cleanup_footskate(motion: Motion, footplants: dict | None):
-    """Run the footskate clean-up if the module is available; returns (motion, applied: bool,
-    message)."""
-    if not footplants:
-        return motion, False, "no foot plants known"
-    try:
-        from ..editing import footskate  # noqa: WPS433
-    except Exception as exc:  # not there yet
-        return motion, False, f"footskate clean-up not available ({type(exc).__name__})"
-    fn = None
-    for nm in ("footskate_cleanup", "cleanup", "clean_footskate", "fix_footskate"):
-        fn = getattr(footskate, nm, None)
-        if callable(fn):
-            break
-    if fn is None:
-        return motion, False, "footskate module has no clean-up function"
-    try:
-        res = fn(motion, footplants)
-    except Exception as exc:  # noqa: BLE001 - the walk is still usable without the clean-up
-        return motion, False, f"footskate clean-up failed: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
-    if isinstance(res, tuple):
-        res = res[0]
-    if isinstance(res, Motion):
-        return res, True, "footskate clean-up applied"
-    if isinstance(res, np.ndarray):
-        return motion.with_channels(res), True, "footskate clean-up applied"
-    if hasattr(res, "motion"):
-        return res.motion, True, "footskate clean-up applied"
-    return motion, False, "footskate clean-up returned an unknown result"
-
-
-def foot_slide(motion: Motion, footplants: dict) -> float:
-    """Largest horizontal drift (metres) of a planted foot part from where it landed."""
-    sk = motion.skeleton
-    names = {"left_heel": "lfoot", "left_toe": "ltoes", "right_heel": "rfoot", "right_toe": "rtoes"}
-    pos = motion.global_positions(metres=True)
-    worst = 0.0
-    for part, ivs in (footplants or {}).items():
-        jn = names.get(part)
-        if jn is None or not sk.has_joint(jn):
-            continue
-        j = sk.index(jn)
-        for s, e in ivs:
-            if e <= s:
-                continue
-            p = pos[s:e + 1, j][:, [0, 2]]
-            worst = max(worst, float(np.linalg.norm(p - p[0], axis=1).max()))
-    return worst
+    """The footskate clean-up of a rendered walk (editing.footskate.cleanup_or_keep):
+    (motion, applied, message)."""
+    from ..editing.footskate import cleanup_or_keep
+    return cleanup_or_keep(motion, footplants)

@@ -370,33 +370,10 @@ class BlendPlan:
 
 
 def footskate_cleanup(motion: Motion, footplants: dict | None):
-    """Run the foot-skate clean-up if its module is available: (motion, message)."""
-    if not footplants:
-        return motion, "foot-skate clean-up skipped: no foot plants known for the motion"
-    try:
-        from . import footskate  # noqa: F401
-    except ImportError:
-        return motion, "foot-skate clean-up not available (mocapviewer.editing.footskate is missing): feet may slide"
-    fn = None
-    for nm in ("footskate_cleanup", "clean_footskate", "cleanup_footskate", "fix_footskate"):
-        fn = getattr(footskate, nm, None)
-        if callable(fn):
-            break
-    if fn is None:
-        return motion, "foot-skate clean-up not available (mocapviewer.editing.footskate has no clean-up function)"
-    try:
-        res = fn(motion, footplants)
-    except Exception as exc:  # the clean-up failing must not lose the blend
-        return motion, f"foot-skate clean-up failed ({type(exc).__name__}: {exc}); result left uncleaned"
-    if isinstance(res, tuple):
-        res = res[0]
-    if not isinstance(res, (Motion, np.ndarray)) and isinstance(getattr(res, "motion", None), Motion):
-        res = res.motion  # footskate.CleanupResult
-    if isinstance(res, Motion):
-        return res, "foot-skate clean-up applied"
-    if isinstance(res, np.ndarray) and res.shape == motion.channels.shape:
-        return motion.with_channels(res), "foot-skate clean-up applied"
-    return motion, "foot-skate clean-up returned an unexpected result; result left uncleaned"
+    """The foot-skate clean-up of a blend (editing.footskate.cleanup_or_keep): (motion, message)."""
+    from .footskate import cleanup_or_keep
+    out, _, msg = cleanup_or_keep(motion, footplants)
+    return out, msg
 
 
 @dataclass
@@ -527,7 +504,6 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     q_new = np.concatenate([q_win, q_tail], axis=0)
     p_new = np.concatenate([p_win, p_tail], axis=0)
     skel = a.skeleton
-    n_new = len(q_new)
     L = quat_to_mat(q_new)
     # templates for the angle branches: A's channels in the window, B's in the tail
     tmpl = np.concatenate([a.channels[np.round(ta[:-1]).astype(int)], b.channels[np.round(tail).astype(int)]])

@@ -914,3 +914,18 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
            if F else 0.0, "blend_frames": W, "stretch_stored": any(has_l.values()),
            "stretch_limit": max_stretch, "skipped_plants": skipped, "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
     return CleanupResult(result, rep, d)
+
+
+def cleanup_or_keep(motion, footplants: dict | None):
+    """The clean-up for callers whose own result must survive it (a blend, a motion-graph
+    walk): (motion, applied, message).  Without plants, or when the clean-up cannot run (no
+    legs the IK knows, an error), the motion comes back as it was and the message says why."""
+    if not footplants:
+        return motion, False, "footskate clean-up skipped: no foot plants known for the motion"
+    try:
+        res = footskate_cleanup(motion, footplants)
+    except Exception as exc:  # noqa: BLE001 - the caller's result is still usable uncleaned
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return motion, False, f"footskate clean-up failed ({detail}); result left uncleaned"
+    return res.motion, True, "footskate clean-up applied"
+
