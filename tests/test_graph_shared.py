@@ -50,10 +50,7 @@ def test_big_graph_and_30s_walk(big):
 @needs_shared
 def test_big_walk_feet_do_not_slide_after_cleanup(big):
     g, _ = big
-    try:
-        from mocapviewer.editing.footskate import foot_slides
-    except ImportError:
-        pytest.skip("the footskate clean-up is not available")
+    from mocapviewer.editing.footskate import foot_slides
     r = mg.render_walk(g, mg.random_walk(g, 30.0, seed=12), frames=3600)
     before = foot_slides(r.motion, r.footplants)
     assert max(max(v) for v in before.values() if v) > 0.01  # the transitions do make feet slide

@@ -130,7 +130,7 @@ def test_assets_period_matches_the_gait_cycle(asf, amc, method):
 
 def test_footplant_detector_agrees():
     """Cross-check with the foot-plant detector: starts of heel plants (not cut by frame 0)."""
-    fp = pytest.importorskip("mocapviewer.analysis.footplants")
+    from mocapviewer.analysis import footplants as fp
     m = load(ASSETS / "07.asf", ASSETS / "07_02.amc")
     plants = fp.detect_footplants(m, "threshold")
     iv = []

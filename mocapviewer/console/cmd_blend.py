@@ -58,10 +58,7 @@ def _unique_avg_name(store, name: str, keep_id=None) -> str:
 
 def _footplant_strikes(entry):
     """Strikes from the entry's foot plants (detected if needed); None when unavailable."""
-    try:
-        from ..analysis import footplants as fpm
-    except ImportError:
-        return None
+    from ..analysis import footplants as fpm
     try:
         if entry.footplants is None and not entry.footplant_overrides:
             fp = fpm.ensure_footplants(entry)
