@@ -343,7 +343,7 @@ def format_amc(skel: Skeleton, channels: np.ndarray) -> str:
     F = channels.shape[0]
     parts = ["#!OML:ASF written by mocapviewer", ":FULLY-SPECIFIED", ":DEGREES"]
     cols = []  # one column of strings per line position within a frame
-    cols.append(np.array([str(f + 1) for f in range(F)], dtype=object))
+    cols.append(np.arange(1, F + 1).astype(str).astype(object))  # the frame numbers
     strs = _fmt_block(channels) if F else np.zeros((0, skel.n_channels), dtype=object)
     for i, j in enumerate(skel.joints):
         if not j.dofs:
