@@ -240,6 +240,15 @@ def cmd_move_cp(ctx, args):
                  f"{info['length1_m']:.2f} m, {info['frames']} frames")
 
 
+def _with_both_curves(st: dict, change) -> dict:
+    """The state with the same knot change made to the fitted and the edited curve (they share
+    their knots: the edit moves control points only)."""
+    try:
+        return dict(st, curve0=change(st["curve0"]), curve=change(st["curve"]))
+    except pathm.PathError as exc:
+        raise CommandError(str(exc)) from None
+
+
 @command("add_control_point", "add_control_point MOTION FRAME",
          "Add a path control point near FRAME (knot insertion: the path keeps its shape).",
          "add_control_point 07_01.amc 150", mutates=True, complete=("motion",))
@@ -247,13 +256,8 @@ def cmd_add_cp(ctx, args):
     if len(args) != 2:
         raise CommandError("expected MOTION FRAME")
     e = ctx.entry(args[0])
-    st = dict(_state(ctx, e))
     f = to_float(args[1], "the frame")
-    try:
-        st["curve0"] = st["curve0"].inserted(f)
-        st["curve"] = st["curve"].inserted(f)
-    except pathm.PathError as exc:
-        raise CommandError(str(exc)) from None
+    st = _with_both_curves(_state(ctx, e), lambda c: c.inserted(f))
     e.state[KEY] = st
     ctx.store.notify("path", e.name)
     return Reply({"control_points": _cp_metres(e, st["curve"]), "count": st["curve"].n_ctrl},
@@ -267,13 +271,8 @@ def cmd_remove_cp(ctx, args):
     if len(args) != 2:
         raise CommandError("expected MOTION INDEX")
     e = ctx.entry(args[0])
-    st = dict(_state(ctx, e))
     i = to_int(args[1], "the index")
-    try:
-        st["curve0"] = st["curve0"].removed(i)
-        st["curve"] = st["curve"].removed(i)
-    except pathm.PathError as exc:
-        raise CommandError(str(exc)) from None
+    st = _with_both_curves(_state(ctx, e), lambda c: c.removed(i))
     e.state[KEY] = st
     info = _apply(ctx, e, st)
     ctx.store.notify("path", e.name)
