@@ -474,10 +474,14 @@ def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
 
 
 def test_heel_and_toe_plants_the_foot_cannot_join_are_not_pinned(tmp_path, monkeypatch):
-    """05_10 (../shared) bent 1 m, with the lenient (unrefined) plants: a toe plant spans two
-    heel plants that slid apart in the edited dance; joining them would lift the heel 10 cm
-    (LIFT_M), so the shorter plant of the pair is left alone and reported, and nothing pops.
-    Without the rule the knee turns over twice as fast as the original's fastest."""
+    """05_10 (../shared) bent 1 m, with the lenient (unrefined) plants: a toe plant [73, 159]
+    spans two heel plants that slid apart in the edited dance.  The toe target is placed from
+    the first heel plant's; the second, shorter one ([135, 141]) is then placed from the toe
+    target at the foot's own length (HEEL_FROM_TOE), so the toe keeps one place, the foot its
+    length, and nothing pops.  Without that placement, joining the two targets would lift the
+    heel 10 cm: the shorter plant of the pair is left alone and reported (LIFT_M), and nothing
+    pops either.  Without both rules the knee turns over twice as fast as the original's
+    fastest."""
     from conftest import shared_file
     from mocapviewer.analysis import footplants as fpm
     from mocapviewer.editing import footskate as fs
@@ -488,10 +492,82 @@ def test_heel_and_toe_plants_the_foot_cannot_join_are_not_pinned(tmp_path, monke
     c = P.fit_path(base)
     e = P.edit_path(base, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
     mp = e.map_footplants(plants)
-    r = footskate_cleanup(e.motion, mp, repair=False)
-    assert ["left_heel", [135, 141]] in r.report["skipped_plants"], r.report["skipped_plants"]
+    assert [135, 141] in mp["left_heel"] and [73, 159] in mp["left_toe"]
     s0 = max_angle_steps(m)
-    assert np.all(max_angle_steps(saved(tmp_path, asf, r.motion)) <= 1.5 * s0 + 1e-6)
+    r = footskate_cleanup(e.motion, mp, repair=False)
+    assert not [p for p, iv in r.report["skipped_plants"] if p.startswith("left")], r.report["skipped_plants"]
+    back = saved(tmp_path, asf, r.motion)
+    assert np.all(max_angle_steps(back) <= 1.5 * s0 + 1e-6)
+    pts = foot_points(back)
+    mpu = m.skeleton.metres_per_unit
+    sl = foot_slides(back, {"left_heel": [[135, 141]], "left_toe": [[73, 159]]})
+    assert sl["left_heel"][0] <= 0.002 and sl["left_toe"][0] <= 0.002, sl
+    # the heel held at the foot's own length from the held toe (up to the foot's pitch)
+    hz = np.hypot(*(pts["left_toe"][135:142] - pts["left_heel"][135:142])[:, [0, 2]].T) * mpu
+    foot = np.linalg.norm(pts["left_toe"][0] - pts["left_heel"][0]) * mpu
+    assert np.all(hz <= foot + 1e-6) and np.all(hz >= 0.5 * foot), (hz, foot)
+    monkeypatch.setattr(fs, "HEEL_FROM_TOE", False)
+    r1 = footskate_cleanup(e.motion, mp, repair=False)
+    assert ["left_heel", [135, 141]] in r1.report["skipped_plants"], r1.report["skipped_plants"]
+    assert np.all(max_angle_steps(saved(tmp_path, asf, r1.motion)) <= 1.5 * s0 + 1e-6)
     monkeypatch.setattr(fs, "LIFT_M", 1e9)
     r2 = footskate_cleanup(e.motion, mp, repair=False)
     assert (max_angle_steps(r2.motion) / np.maximum(s0, 1e-9)).max() > 1.5
+
+
+@pytest.mark.parametrize("jit", [True, False])
+def test_out_of_reach_target_does_not_pull_the_root_down_by_the_solver_drift(jit):
+    """A toe plant held to a straight-knee toe-off of the raw 07_01 (left heel [60, 112], toe
+    [67, 115]: its ball slides 4 cm in the plant) puts the ankle target a few mm out of the
+    leg's reach.  The solver's steps then kept adding the same miss to the ankle target, and
+    the next pass lowered the root by 12 misses: 3.3 cm and 32 degrees of knee.  It now
+    returns the place the ankle needs (the last solved ankle plus its miss), the root moves by
+    what is missing, and the compiled and numpy solvers agree on it."""
+    if jit and not ik.HAVE_JIT:
+        pytest.skip("numba is not available")
+    asf, m, _ = setup("07_01")
+    plants = {"left_heel": [[60, 112], [194, 234]], "left_toe": [[0, 5], [67, 115], [199, 244]],
+              "right_heel": [[0, 15], [126, 150], [256, 273]], "right_toe": [[3, 54], [133, 183], [262, 315]]}
+    r = footskate_cleanup(m, plants, jit=jit)
+    sk = m.skeleton
+    knee = sk.channel_index("ltibia", "rx")
+    assert np.abs(r.motion.channels[:, knee] - m.channels[:, knee]).max() < 20.0
+    assert r.report["root_offset_max_m"] < 0.02
+    assert r.report["legs"]["left"]["max_error_m"] < 1e-6  # and the targets are met
+    assert max(max(v) for v in foot_slides(r.motion, plants).values()) <= 0.002
+    if jit:
+        slow = footskate_cleanup(m, plants, jit=False)
+        assert np.abs(slow.motion.channels - r.motion.channels).max() < 1e-8
+
+
+def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():
+    """_pivot_ankle: the ankle on the toe's sphere at the input's hip distance, nearest its
+    rigid place.  Exactly so (soft 0) it swings round the toe like the square root of the
+    slack near a straight leg and foot (a dancer on the ball: 17 mm in one frame); the
+    default keeps it smooth there and is the exact meeting point elsewhere."""
+    from mocapviewer.editing.footskate import _pivot_ankle
+    T = np.zeros((1, 3))
+    H = np.array([[0.0, 0.9, 0.0]])
+    r1 = 0.12
+    A = np.array([[0.05, np.sqrt(r1 ** 2 - 0.05 ** 2), 0.0]])  # rigid place on the toe's sphere
+    # away from the straight leg: the exact point of the two spheres' circle nearest A
+    r2 = np.array([0.80])
+    P = _pivot_ankle(T, r1, H, r2, A)
+    P0 = _pivot_ankle(T, r1, H, r2, A, soft=0.0)
+    assert abs(np.linalg.norm(P0 - T) - r1) < 1e-12 and abs(np.linalg.norm(P0 - H) - 0.80) < 1e-12
+    assert np.linalg.norm(P - P0) < 5e-4 and abs(np.linalg.norm(P - T) - r1) < 1e-12
+    # where A already is at the hip distance it stays where it is
+    ra = np.linalg.norm(A - H, axis=1)
+    assert np.abs(_pivot_ankle(T, r1, H, ra, A) - A).max() < 1e-12
+    # a sweep of the hip distance through the straight line (|H - T| = r1 + r2): steps of
+    # 0.05 mm in r2
+    r2s = np.linspace(0.9 - r1 - 0.004, 0.9 - r1 + 0.004, 161)
+    n = r2s.size
+    Ts, Hs, As = np.repeat(T, n, 0), np.repeat(H, n, 0), np.repeat(A, n, 0)
+    exact = _pivot_ankle(Ts, r1, Hs, r2s, As, soft=0.0)
+    soft = _pivot_ankle(Ts, r1, Hs, r2s, As)
+    step_exact = np.linalg.norm(np.diff(exact, axis=0), axis=1).max()
+    step_soft = np.linalg.norm(np.diff(soft, axis=0), axis=1).max()
+    assert step_exact > 2e-3  # 2 mm for 0.05 mm of distance
+    assert step_soft < 0.5e-3, step_soft
+    assert np.allclose(np.linalg.norm(soft - Ts, axis=1), r1, atol=1e-12)  # the foot keeps its length

@@ -60,6 +60,7 @@ DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not p
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
+HEEL_FROM_TOE = True  # a shorter heel plant under a toe plant placed from another heel plant is placed from the toe target
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
 ITERATIONS = 12
@@ -130,20 +131,57 @@ def _interval_means(x: np.ndarray, ivs) -> list:
     return [(c[e + 1] - c[s]) / (e - s + 1) for s, e in ivs]
 
 
-def _pivot_ankle(T, r1, H, r2, A):
+PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per foot length of arc)
+
+
+def _pivot_ankle(T, r1, H, r2, A, soft: float = None):
     """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
-    possible, ``r2`` from the hips H: the point of the circle where the two spheres meet that
-    is nearest A (when they do not meet, the nearest point of the toe's sphere to the
-    hip's)."""
+    possible, ``r2`` from the hips H, turned about the toe from the rigid places A.
+
+    The ankle stays on the circle of the toe's sphere through A in the plane of T, H and A, at
+    the angle ``t`` from the toe-hip line that minimises (|P(t) - H| - r2)^2 + (soft r1 (t -
+    tA))^2, tA being A's angle.  The exact meeting of the two spheres (``soft`` 0) goes like
+    the square root of the slack r1 + r2 - |H - T| near a straight leg and foot: there a
+    millimetre of the input's hip-ankle distance swung the ankle 2 cm round the toe in one
+    frame (a dancer on the ball); the second term keeps the answer smooth, close to A where
+    the distance hardly depends on the angle.  Where A already is at ``r2`` it is A itself.
+    (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
+    library does this shape of problem vectorised over frames.)"""
+    soft = PIVOT_SOFT if soft is None else soft
+    r2 = np.broadcast_to(np.asarray(r2, float), (len(T),))
     n = H - T
     L = np.maximum(_norm(n), 1e-300)
     n = n / L[:, None]
-    a = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L), -r1, r1)
-    h = np.sqrt(np.maximum(r1 * r1 - a * a, 0.0))
-    m = T + a[:, None] * n
-    w = A - m
-    w = w - np.sum(w * n, axis=1)[:, None] * n
-    return m + h[:, None] * unit(w)
+    a_vec = A - T
+    along = np.sum(a_vec * n, axis=1)
+    w = a_vec - along[:, None] * n
+    wl = _norm(w)
+    # a rigid place on the toe-hip line: any perpendicular will do (its angle is 0 or pi)
+    alt = np.cross(n, np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]]))
+    u = np.where((wl > 1e-12 * np.maximum(r1, 1e-300))[:, None], w / np.maximum(wl, 1e-300)[:, None], unit(alt))
+    tA = np.arctan2(wl, along)  # in [0, pi]
+    cos_exact = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L * r1), -1.0, 1.0)
+    t_exact = np.arccos(cos_exact)
+    mu = (soft * r1) ** 2
+
+    def dist(t):
+        return np.sqrt(np.maximum(L[:, None] ** 2 + r1 * r1 - 2.0 * L[:, None] * r1 * np.cos(t), 0.0))
+
+    def cost(t):
+        return (dist(t) - r2[:, None]) ** 2 + mu * (t - tA[:, None]) ** 2
+
+    lo, hi = np.minimum(t_exact, tA), np.maximum(t_exact, tA)
+    grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, 33)[None, :]
+    t = grid[np.arange(len(T)), np.argmin(cost(grid), axis=1)]
+    for _ in range(4):  # Newton steps from the best sample, kept inside the bracket
+        D = dist(t[:, None])[:, 0]
+        Dp = L * r1 * np.sin(t) / np.maximum(D, 1e-300)
+        Dpp = (L * r1 * np.cos(t) - Dp * Dp) / np.maximum(D, 1e-300)
+        g = 2.0 * (D - r2) * Dp + 2.0 * mu * (t - tA)
+        hss = 2.0 * Dp * Dp + 2.0 * (D - r2) * Dpp + 2.0 * mu
+        step = np.where(hss > 0, g / np.maximum(hss, 1e-300), 0.0)
+        t = np.clip(t - step, lo, hi)
+    return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
 
 
 def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
@@ -164,6 +202,25 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
         sel = seg <= np.median(seg)
         out.append(xz[s:e + 1][sel].mean(axis=0))
     return out
+
+
+def _foot_span(toe, heel, lo, hi, ht, mpu, fallback):
+    """(horizontal heel-to-toe distance, unit direction (x, z)) of the foot over frames
+    [lo, hi], for placing one of its points' targets from the other's: the distance for the
+    middle of the overlap's range of foot pitches (but a foot that goes through level there,
+    the toe higher, then the heel, gets the level foot's: in between the heights cannot make
+    up a shorter one without the raised point changing from toe to heel); the direction the
+    foot's own over the overlap (the one from one target to the other point's still place
+    flips when that point slid far: a dance carried along a bent path, the foot then spun);
+    ``fallback`` where the foot points straight down."""
+    dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
+    hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
+    passes_level = (dy > 1e-3 / mpu).any() and (dy < -1e-3 / mpu).any()
+    hz = hz.max() if passes_level else 0.5 * (hz.min() + hz.max())
+    dv = (toe[lo:hi + 1] - heel[lo:hi + 1])[:, [0, 2]].mean(axis=0)
+    if np.hypot(*dv) < 1e-9:
+        dv = np.asarray(fallback, float)
+    return hz, dv / max(np.hypot(*dv), 1e-300)
 
 
 def _roll_heights(hzv, dy, ht, B, sgn):
@@ -574,6 +631,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             if not ok:
                 Th[s:e + 1, 0], Th[s:e + 1, 2] = m
         ht = np.linalg.norm(c.toe_offset - c.heel_offset)
+        placed = []  # toe plants whose target was placed from a heel plant's: (interval, target, heel index)
         for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in _extents(toe, tiv)]):
             if ok:
                 Tt[s:e + 1] = toe[s:e + 1]
@@ -581,29 +639,30 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             # heel first: move the toe target to the foot's heel-toe distance (horizontally,
             # for the middle of the overlap's range of foot pitches) from an overlapping heel
             # plant's target (the one overlapping most)
-            best, ov = None, 0
-            for (hs, he), hm, hok in zip(hiv, h_xz, h_ok):
+            best, ov, bi = None, 0, None
+            for i, ((hs, he), hm, hok) in enumerate(zip(hiv, h_xz, h_ok)):
                 o = min(e, he) - max(s, hs) + 1
                 if o > ov and not hok:
-                    best, ov, lo, hi = hm, o, max(s, hs), min(e, he)
+                    best, ov, bi, lo, hi = hm, o, i, max(s, hs), min(e, he)
             if best is not None:
-                dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
-                hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
-                # the middle of the range of foot pitches; but a foot that goes through level
-                # during the overlap (the toe higher, then the heel) gets the level foot's
-                # distance: in between, the heights cannot make up a shorter one without the
-                # raised point changing from toe to heel
-                passes_level = (dy > 1e-3 / mpu).any() and (dy < -1e-3 / mpu).any()
-                hz = hz.max() if passes_level else 0.5 * (hz.min() + hz.max())
-                # along the foot's own heel-toe direction over the overlap (the direction
-                # from the heel target to the toe's still place flips when the heel slid far
-                # from its target: a dance carried along a bent path, the foot then spun)
-                dv = (toe[lo:hi + 1] - heel[lo:hi + 1])[:, [0, 2]].mean(axis=0)
-                if np.hypot(*dv) < 1e-9:
-                    dv = m - best
-                m = best + hz * dv / max(np.hypot(*dv), 1e-300)
+                hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - best)
+                m = best + hz * u
+                placed.append(((s, e), m, bi))
             Tt[s:e + 1] = toe[s:e + 1]
             Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
+        # ... and another, shorter heel plant under such a toe plant (the foot rocked back
+        # onto its heel, or a motion-graph transition moved the whole foot while the toe was
+        # down) is placed from the toe target the same way: the toe held through both keeps
+        # one place (with the two heel targets each at its own still place the foot could
+        # only join them by sliding the toe: 1.3 cm in a motion-graph walk)
+        for (s, e), m, bi in (placed if HEEL_FROM_TOE else []):
+            for i, (hs, he) in enumerate(hiv):
+                lo, hi = max(s, hs), min(e, he)
+                if i == bi or hi < lo or he - hs >= e - s:
+                    continue
+                hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - np.asarray(h_xz[i]))
+                Th[hs:he + 1] = heel[hs:he + 1]
+                Th[hs:he + 1, 0], Th[hs:he + 1, 2] = m - hz * u
         # heel and toe targets that the foot cannot join: where a heel plant and a toe plant
         # overlap, the targets' horizontal distance must be the foot's own (up to its roll);
         # a toe plant spanning two heel plants that slid apart (a bent dance: 17 cm) cannot
@@ -729,16 +788,23 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         ev[:, 1] = -drop
         e = ev + min_norm_in_balls(c1 - ev, Lg["R"] * inner, Lg["cons"], c2 - ev, Rg["R"] * inner, Rg["cons"])
         if slack > 0:
-            # corrections go all the way to the reach; tiny violations trigger none
+            # corrections go all the way to the reach; tiny violations trigger none, except
+            # where the legs' solve missed its targets (``strict``: the target is out of the
+            # leg's reach by less than the slack, and only the root can bring it in)
             ok = ((~Lg["cons"]) | (_norm(c1) <= Lg["R"] * (1 + slack))) & \
-                 ((~Rg["cons"]) | (_norm(c2) <= Rg["R"] * (1 + slack)))
+                 ((~Rg["cons"]) | (_norm(c2) <= Rg["R"] * (1 + slack))) & ~strict
             e[ok] = 0.0
         return e
 
     anycons = Lg["cons"] | Rg["cons"]
     report_legs = {}
+    d_prev = np.zeros((F, 3))
+    strict = np.zeros(F, dtype=bool)
     for outer in range(OUTER):
-        d = need(np.zeros((F, 3)), REACH_SLACK)
+        # what the legs' ankle targets still need on top of the previous pass's placement
+        # (from scratch, a target the previous pass just reached, now a fraction of a
+        # millimetre beyond the reach, fell under REACH_SLACK and the passes alternated)
+        d = d_prev + need(d_prev, REACH_SLACK)
         if debug is not None:
             debug.update(legs=legs, d0=d.copy())
         if sigma > 0 and np.any(d):
@@ -753,6 +819,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             d = d * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
         elif not anycons.any():
             d = np.zeros((F, 3))
+        d_prev = d
         converged = True
         for lg in legs:
             c = lg["chain"]
@@ -800,6 +867,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 act = np.arange(idx.size)
                 sol = None
                 errs = np.zeros(idx.size)
+                A_need = A.copy()
                 for it in range(ITERATIONS):
                     sl = solve_leg(skel, c, hipR[act], Hn[act], L_f_e[act], knee_in[act], A[act], ms)
                     fa, Ga = solve_foot(skel, c, sl.G_tibia, L_foot_e[act], foot_in[act], v[act])
@@ -818,6 +886,9 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                     eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
                     e2 = np.sqrt(np.sum(eh * eh + et * et + eb * eb, axis=1))
                     errs[act] = e2
+                    # where the ankle needs to be for this step's foot to meet its targets
+                    # (returned where they stay out of reach: the sum of the steps drifts)
+                    A_need[act] = sl.ankle + eh + et
                     if debug is not None:
                         debug.setdefault("iter", []).append((c.side, outer, it, int(act.size), float(e2.max())))
                     info["iterations"] = it + 1
@@ -830,11 +901,17 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                         k = act[aa]
                         A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
                         v[k] = unit(Tt[k] - A[k])
+                miss = errs > tol
+                if miss.any():  # as the compiled kernel: the needed place, not the drift
+                    A[miss] = A_need[miss]
+                    k = np.flatnonzero(miss & aim)
+                    A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
             err = float(errs.max())
             info["max_error_m"] = err * skel.metres_per_unit
             info["stretch_used_max"] = float(sol.stretch.max())
             if err > 1e3 * tol:
                 converged = False
+                strict[idx[errs > 1e3 * tol]] = True
             Ast = lg["Astar"].copy()
             Ast[idx] = A
             lg.update(Astar=Ast, sol=sol, fo=fo, L_f_e=L_f_e, knee_in=knee_in, L_foot_e=L_foot_e,

@@ -609,7 +609,19 @@ def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, a
                 for i in range(3):
                     vv[i] = x3[i] / max(nx, 1e-300)
                     AA[i] = Tt[f, i] - tl * vv[i]
-        # the target of the last step taken
+        # the target of the last step taken; where it was not met (out of the leg's reach)
+        # the place the ankle needs instead: the last solved ankle plus its correction (the
+        # steps' sum drifts one correction further each iteration, and the caller lowered
+        # the root by that drift: 3 cm at a straight-knee toe-off)
+        if err > tol:
+            for i in range(3):
+                AA[i] = ank[i] + u[i]
+            if both:
+                for i in range(3):
+                    x3[i] = Tt[f, i] - AA[i]
+                nx = np.sqrt(x3[0] ** 2 + x3[1] ** 2 + x3[2] ** 2)
+                for i in range(3):
+                    AA[i] = Tt[f, i] - tl * x3[i] / max(nx, 1e-300)
         for i in range(3):
             A_out[f, i] = AA[i]
         err_out[f] = err
