@@ -148,20 +148,23 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
     return result
 
 
-def _percentile(vals, q):
-    """numpy's default (linear) percentile, by hand."""
-    v = sorted(vals)
-    pos = (len(v) - 1) * q / 100.0
-    lo = int(math.floor(pos))
-    hi = min(lo + 1, len(v) - 1)
-    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
+def _step_level(h, s, e, hold, front):
+    """The lowest height held for ``hold`` consecutive frames in the first ``front`` of [s, e]."""
+    seg = h[s:e + 1]
+    seg = seg[:max(hold, int(round(len(seg) * front)))]
+    w = max(1, min(hold, len(seg)))
+    return min(max(seg[i:i + w]) for i in range(len(seg) - w + 1))
 
 
-def _step_level(h, s, e, pct, span):
-    k = e - s + 1
-    cut = int(round(k * (1.0 - span) / 2.0))
-    seg = h[s + cut:e + 1 - cut] if k - 2 * cut >= 3 else h[s:e + 1]
-    return _percentile(seg, pct)
+def _held_still(seg, hold, tol):
+    """Whether the window of ``hold`` frames with the lowest maximum spans at most ``tol``."""
+    w = max(1, min(hold, len(seg)))
+    best = None
+    for i in range(len(seg) - w + 1):
+        win = seg[i:i + w]
+        if best is None or max(win) < max(best):
+            best = win
+    return max(best) - min(best) <= tol
 
 
 def _median(v):
@@ -204,13 +207,16 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
     vmax = (params.refine_heel_speed if part.endswith("heel") else params.refine_toe_speed) * math.sqrt(scale)
     reach = max(1, int(round(params.refine_reach * fps)))
     trim = max(1, int(round(params.refine_trim * fps)))
-    levels = [_step_level(h, s, e, fp.LEVEL_PCT, fp.LEVEL_SPAN) for s, e in ivs]
+    hold = max(1, int(round(fp.LEVEL_HOLD_S * fps)))
+    levels = [_step_level(h, s, e, hold, fp.LEVEL_FRONT) for s, e in ivs]
     inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
     out = [False] * n
     for (s, e), level in zip(ivs, levels):
         lo, hi = max(0, s - reach), min(n - 1, e + reach)
-        if (s == 0 or e == n - 1) and inner and e - s + 1 < fps * fp.EDGE_LEVEL_S:
-            level = min(level, _median(inner))
+        if (s == 0 or e == n - 1) and e - s + 1 < fps * fp.EDGE_LEVEL_S \
+                and not _held_still(h[s:e + 1], hold, 0.5 * lift) \
+                and not (inner and min(h[s:e + 1]) <= _median(inner) + lift):
+            continue
 
         def down(lv):
             d = _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)], lo == 0, hi == n - 1)
@@ -220,8 +226,8 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
             return d
         ok = ok_a = ok_b = down(level)
         if e - s + 1 > 4 * trim:
-            ok_a = down(_step_level(h, s, s + 2 * trim, fp.LEVEL_PCT, fp.LEVEL_SPAN))
-            ok_b = down(_step_level(h, e - 2 * trim, e, fp.LEVEL_PCT, fp.LEVEL_SPAN))
+            ok_a = down(_step_level(h, s, s + 2 * trim, hold, fp.LEVEL_FRONT))
+            ok_b = down(_step_level(h, e - 2 * trim, e, hold, fp.LEVEL_FRONT))
         ka, kb = min(e, s + trim) - lo, max(s, e - trim) - lo
         if ka >= kb or not ok_a[ka] or not ok_b[kb]:
             ok_a = ok_b = ok

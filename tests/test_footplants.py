@@ -103,26 +103,27 @@ def test_no_plant_in_the_flight_phases_of_a_run(name):
 @pytest.mark.parametrize("asf,limit", [(DATA / "35.asf", 2.0), (DATA / "16.asf", 2.0), (ASSETS / "137.asf", 4.5)])
 def test_same_motion_on_other_subjects_skeleton(asf, limit):
     """07_01 (subject 7) played on other subjects' skeletons, no retuning, against its own
-    labels (judged on subject 7): no missed or extra plant; 1.18 frames on 16.asf, 1.55 on
-    35.asf; 3.91 on 137.asf, whose feet move differently with the same angles (against
-    labels judged on that skeleton it is 1.05: the next test)."""
+    labels (judged on subject 7): no missed or extra plant; 1.45 frames on 16.asf, 1.73 on
+    35.asf; 4.18 on 137.asf, whose feet move differently with the same angles (against
+    labels judged on that skeleton it is 0.95: the next test)."""
     m, L = load_labelled("07_01", asf=asf)
     r = fp.compare(fp.detect_footplants(m), L)
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= limit, r
 
 
-@pytest.mark.parametrize("name,mean_limit", [("07_01_on_137", 2.0), ("07_01_on_12", 4.5)])
-def test_retargeted_walk_matches_labels_judged_on_that_skeleton(name, mean_limit):
+@pytest.mark.parametrize("name", ["07_01_on_137", "07_01_on_12"])
+def test_retargeted_walk_matches_labels_judged_on_that_skeleton(name):
     """"The same motion loaded from another subject's skeleton gives the same quality": 07_01
     on subjects 137 and 12, against labels judged by eye on THAT skeleton (retargeting
-    changes how the feet move).  137: 1.05 frames.  12: 4.05 -- its retargeted balls sink
-    7 mm after landing and come back to their level for the rest of the stance; the rule
-    read from the sink ends the plant at once (the labeller's foot-flat reading agrees with
-    the detector, README_h.md): the issue's target is not met there."""
+    changes how the feet move): the walks' target, at most 2 frames and no missed or extra
+    plant.  137: 0.95 frames, 12: 1.05.  On both the balls sink after landing and come back
+    up a few mm; both labellers read the lift against the lowest level held after the strike
+    (on 137 the ball then comes back down and rocked, on 12 it does not and the plant ends):
+    before the detector read it that way (a percentile of the stance) 12 was 4.05."""
     L = json.loads((LABELS / "retarget" / f"{name}.json").read_text())
     m = mocapviewer.load(_path(L["asf"]), _path(L["file"]))
     r = fp.compare(fp.detect_footplants(m), L)
-    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= mean_limit, r
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 2.0, r
 
 
 def test_run_on_a_smaller_skeleton():
@@ -138,9 +139,11 @@ def test_02_01_on_12_asf_agrees_with_its_own_skeleton():
     a = fp.detect_footplants(mocapviewer.load(shared_file("cmu/02/02.asf"), amc))
     b = fp.detect_footplants(mocapviewer.load(shared_file("cmu/12/12.asf"), amc))
     r = fp.compare(b, a)
-    # the same plants; their heel and ball lift earlier on subject 12's feet (11.5 frames on
-    # average: the bounds read at 5 mm above the step's level follow the foot's geometry)
-    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 12.0, r
+    # the same plants; their heel and ball lift earlier on subject 12's feet (13.4 frames on
+    # average: the bounds read at 5 mm above the lowest level each point holds follow the
+    # foot's geometry, and on this skeleton the flat foot rises after settling: the labels
+    # judged on it, retarget/README_h.md, read 07_01's lifts the same way)
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 15.0, r
 
 
 def test_knee_method_keeps_the_stance_cut_by_the_clip_start():
@@ -522,3 +525,21 @@ def test_gait_rule_fills_short_both_feet_up_gaps_of_walks_only():
     on = fpm.detect_footplants(walk, params=fpm.Params(walk_rule=True, refine=False))
     off = fpm.detect_footplants(walk, params=raw)
     assert on["left_heel"] == off["left_heel"]  # the clean walk has no gap to fill
+
+
+def test_step_level_is_the_lowest_level_held_after_the_strike():
+    """The level a step's lift is read against (the labels' "lowest steady level the point
+    holds after its strike, ignoring a 1-3 frame dip"): the lowest height held for 4 frames
+    at 120 Hz; a shorter dip, the slow rise through the stance and the push-off's sink in
+    the plant's last quarter do not move it."""
+    hold = int(round(fp.LEVEL_HOLD_S * 120))
+    assert hold == 4
+    h = np.full(80, 10.0)
+    h[5:10] = [4.0, 3.0, 3.2, 3.1, 3.0]      # settles at 3.0-3.2 for 5 frames
+    h[20:23] = 0.0                           # a 3-frame dip: ignored
+    h[30:60] = np.linspace(10.0, 25.0, 30)   # the slow rise: does not raise it
+    h[70:78] = -20.0                         # the push-off sink, in the last quarter
+    assert fp._step_level(h, 0, 79, hold) == pytest.approx(3.2)
+    h[40:44] = 1.0                           # held 4 frames: that is the level
+    assert fp._step_level(h, 0, 79, hold) == pytest.approx(1.0)
+    assert fp._step_level(h, 0, 79, hold, front=1.0) == pytest.approx(-20.0)

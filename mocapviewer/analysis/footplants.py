@@ -57,12 +57,13 @@ FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 # refine_bounds (the bounds read against each step's own level)
-LEVEL_PCT, LEVEL_SPAN = 25, 1.0  # a step's level: this percentile of the point's height over its interval
+LEVEL_HOLD_S = 4 / 120.0  # a step's level: the lowest height the point holds this long (a 1-3 frame dip is ignored)
+LEVEL_FRONT = 0.75      # ... over this first share of the plant (the rest is the push-off: a ball sinks as the foot rolls onto the toe tip)
 REFINE_PASSES = 2       # the levels read again on the refined intervals
-ROCK_S = 0.1            # a point off its level for at most this long (s) without sliding rocked: it did not leave
+ROCK_S = 0.2            # a point off its level for at most this long (s) without sliding rocked: it did not leave
 ROCK_LIFTS = 2.5        # ... when it rose at most this many ``lift`` (12.5 mm): a higher tap is a step
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
-EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), read against the point's usual level
+EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), only if the point held still there (within lift/2 for LEVEL_HOLD_S)
 
 
 
@@ -480,25 +481,23 @@ def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
     return np.linalg.norm(np.gradient(x, axis=0), axis=1) * (sig.fps * sig.mpu)
 
 
-def _step_level(h: np.ndarray, s: int, e: int, pct: float = None, span: float = None) -> float:
-    """The level a point keeps in a step: the ``pct`` percentile of its height over the middle
-    ``span`` of the interval (defaults LEVEL_PCT, LEVEL_SPAN)."""
-    pct = LEVEL_PCT if pct is None else pct
-    span = LEVEL_SPAN if span is None else span
-    k = e - s + 1
-    cut = int(round(k * (1.0 - span) / 2.0))
-    seg = h[s + cut:e + 1 - cut] if k - 2 * cut >= 3 else h[s:e + 1]
-    return _percentile(seg, pct)
+def _hold_windows(seg: np.ndarray, hold: int) -> np.ndarray:
+    """The windows of ``hold`` consecutive frames of ``seg`` (all of it when shorter)."""
+    return np.lib.stride_tricks.sliding_window_view(seg, max(1, min(hold, seg.size)))
 
 
-def _percentile(x: np.ndarray, q: float) -> float:
-    """np.percentile(x, q) (linear interpolation) without its overhead (it is called per
-    plant, on a few dozen values)."""
-    v = np.sort(x)
-    pos = (v.size - 1) * q / 100.0
-    lo = int(np.floor(pos))
-    hi = min(lo + 1, v.size - 1)
-    return float(v[lo] + (v[hi] - v[lo]) * (pos - lo))
+def _step_level(h: np.ndarray, s: int, e: int, hold: int, front: float = None) -> float:
+    """The level a point keeps in a step, the labels' "lowest steady level the point holds
+    after its strike" (tests/data/labels/viewer/README.md, the one contact rule): the lowest
+    height it stays at or under for ``hold`` consecutive frames, i.e. the minimum of the
+    running maximum over ``hold`` frames.  A shorter dip (1-3 frames at impact) does not
+    lower it, a later slow rise does not raise it.  Read over the first ``front`` share of
+    [s, e] (default LEVEL_FRONT): the end of a plant is its push-off, where a ball sinks
+    below its level as the foot rolls onto the toe tip."""
+    front = LEVEL_FRONT if front is None else front
+    seg = h[s:e + 1]
+    seg = seg[:max(hold, int(round(seg.size * front)))]
+    return float(_hold_windows(seg, hold).max(axis=1).min())
 
 
 def _bridge_rocking(d: np.ndarray, slow: np.ndarray, max_len: int) -> np.ndarray:
@@ -542,10 +541,11 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     and slides slower than the part's refine speed (the heel may creep forward while the foot
     rolls flat; a ball sliding faster, or rising as the foot pivots on the toe tip, is off).
     The level is the point's own in that step (``_step_level``: capture floors are not level,
-    the same foot's steps sit up to 3 cm apart; a low percentile, so a heel that creeps up
-    through the stance or a ball that rises after settling is read against the level it
-    settled at).  A plant up to 2 ``refine_trim`` long (a walk's or run's) is the run of down
-    frames around its stillest frame.  A longer one keeps its middle: each bound moves at most
+    the same foot's steps sit up to 3 cm apart): the lowest height it holds for
+    ``LEVEL_HOLD_S`` before its push-off, so a heel that creeps up through the stance or a
+    ball that rises after settling is read against the level it settled at.  A plant up to
+    2 ``refine_trim`` long (a walk's or run's) is the run of down frames around its
+    stillest frame.  A longer one keeps its middle: each bound moves at most
     ``refine_trim`` inwards (when the frame that far inside is not down either, it is read as
     a short plant), and a plant over 4 ``refine_trim`` (someone standing) has each end read
     against the level next to it.  A point that rises off its level for at most ``ROCK_S``,
@@ -568,15 +568,21 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     vy = sig.vspeed[part]
     out = np.zeros(n, dtype=bool)
     ivs = mask_to_intervals(m)
-    levels = [_step_level(h, s, e) for s, e in ivs]
+    hold = max(1, int(round(LEVEL_HOLD_S * sig.fps)))
+    levels = [_step_level(h, s, e, hold) for s, e in ivs]
     inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
     for (s, e), level in zip(ivs, levels):
         lo, hi = max(0, s - reach), min(n - 1, e + reach)
-        if (s == 0 or e == n - 1) and inner and e - s + 1 < sig.fps * EDGE_LEVEL_S:
-            # a short plant cut by the clip shows only part of its step (often just the
-            # lift): its level is at most the point's usual one (a long one, someone standing
-            # at the start, has a level of its own)
-            level = min(level, float(np.median(inner)))
+        if (s == 0 or e == n - 1) and e - s + 1 < sig.fps * EDGE_LEVEL_S:
+            # a short plant cut by the clip shows only part of its step (often just its
+            # lift): it is one if the point held still there (within lift / 2 for ``hold``
+            # frames) or is down at its usual level (the median of its other steps'); a heel
+            # already rising at the first frame, above its usual level, is not
+            win = _hold_windows(h[s:e + 1], hold)
+            k = int(np.argmin(win.max(axis=1)))
+            still = win[k].max() - win[k].min() <= 0.5 * lift
+            if not still and not (inner and h[s:e + 1].min() <= float(np.median(inner)) + lift):
+                continue
         slow = vh[lo:hi + 1] <= vmax
 
         def down(lv):
@@ -589,8 +595,8 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
         if e - s + 1 > 4 * trim:
             # a long plant (someone standing, settling into a crouch): each end read against
             # the level the point keeps next to it
-            ok_a = down(_step_level(h, s, s + 2 * trim))
-            ok_b = down(_step_level(h, e - 2 * trim, e))
+            ok_a = down(_step_level(h, s, s + 2 * trim, hold))
+            ok_b = down(_step_level(h, e - 2 * trim, e, hold))
         # each end on its own, within ``refine_trim`` inside the old bound: a long plant
         # keeps its middle whatever its point does there
         ka = min(e, s + trim) - lo  # the start is read in [lo, s + trim]
