@@ -123,3 +123,29 @@ def test_signal_info_says_when_earlier_edits_are_in_the_base(ctx):
     assert info["earlier_edits_in_base"] and not info["bands"]
     r = run_line(ctx, "move_control_point 07_01.amc 2 1e5 0")
     assert not r["ok"] and "1000 m" in r["error"]
+
+
+def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx):
+    """The share of the path's turns the root follows (shown in the path panel) is that of the
+    motion the next path edit builds on: after a signal edit replaced the motion it is read
+    for the new base (it was the old base's, stored at root_path time)."""
+    from mocapviewer.console import cmd_path
+    from mocapviewer.editing import path as pathm
+    run(ctx, "root_path 07_01.amc")
+    e = ctx.store.get("07_01.amc")
+    st = cmd_path.current_state(e)
+    assert cmd_path.turn_weight_of(st) == pytest.approx(pathm.turn_weight(e.motion, st["curve0"], "auto"))
+    assert st["turn_weight"] == 1.0  # a walk follows its path
+    # a root-yaw wobble that makes the motion face every way along its path, from the signal
+    # feature: the next path edit will carry it instead of turning it
+    run(ctx, "band_gain 07_01.amc root.ry 2-5 20")
+    st = cmd_path.current_state(e)
+    assert st["base"] is e.motion and st["turn_weight"] is None
+    want = pathm.turn_weight(e.motion, st["curve0"], "auto")
+    assert want < 0.5
+    assert cmd_path.turn_weight_of(st) == pytest.approx(want)
+    assert cmd_path.turn_weight_of(cmd_path.current_state(e)) == pytest.approx(want)  # cached
+    # after a path edit the stored weight is the edit's own
+    run(ctx, "move_control_point 07_01.amc 2 0.0 0.0")
+    st = ctx.store.get("07_01.amc").state[cmd_path.KEY]
+    assert st["turn_weight"] == pytest.approx(want, abs=1e-9)

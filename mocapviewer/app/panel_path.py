@@ -308,7 +308,7 @@ def draw(app) -> None:
                            f"dragging point {drag['index']}: path {inf.get('length0_m', 0):.2f} m -> "
                            f"{inf.get('length1_m', 0):.2f} m" if "error" not in inf else inf["error"])
     imgui.text_wrapped(f"{st['curve'].n_ctrl} control points ({st['mode']} mode, turn {st.get('turn', 'auto')}: "
-                       f"{float(st.get('turn_weight', 1.0)):.0%}) - drag a handle; shift-click the path "
+                       f"{cmd_path.turn_weight_of(st):.0%}) - drag a handle; shift-click the path "
                        "to add one, alt-click a handle to remove it")
     cps = np.asarray(st["curve"].ctrl) * app.world_scale(e)
     if imgui.begin_table("##cps", 3, imgui.TableFlags_.borders | imgui.TableFlags_.scroll_y,

@@ -44,7 +44,24 @@ def current_state(entry) -> dict | None:
     plants = st["plants"] if entry.motion.n_frames == st["base"].n_frames else _plants(entry)
     return dict(st, base=entry.motion, curve0=st["curve"], base_fixed=None, frame_map=None, report=None,
                 plants=plants, output=entry.motion, base_fp=_copy_fp(entry.footplants),
-                base_ov=_copy_fp(entry.footplant_overrides))
+                base_ov=_copy_fp(entry.footplant_overrides), turn_weight=None)
+
+
+_TURN_CACHE: list = []  # [(base, curve0, turn, weight)]: holds its objects, so ids are not reused
+
+
+def turn_weight_of(st: dict) -> float:
+    """The share of the path's turns the root follows for this state (its stored value; for a
+    rebased state, whose base another feature replaced, computed for the new base, once)."""
+    w = st.get("turn_weight")
+    if w is not None:
+        return float(w)
+    key = (st["base"], st["curve0"], st.get("turn", "auto"))
+    if _TURN_CACHE and all(a is b for a, b in zip(_TURN_CACHE[0][:2], key[:2])) and _TURN_CACHE[0][2] == key[2]:
+        return _TURN_CACHE[0][3]
+    w = float(pathm.turn_weight(*key))
+    _TURN_CACHE[:] = [(*key, w)]
+    return w
 
 
 def _copy_fp(fp):
@@ -126,6 +143,7 @@ def _apply(ctx, entry, st: dict) -> dict:
     motion, info, fixed, (report, fmap) = edited_motion(st, st["curve"], auto, st.get("base_fixed"))
     st["base_fixed"] = fixed if auto else st.get("base_fixed")
     st["frame_map"] = fmap
+    st["turn_weight"] = float(info["turn_weight"])
     if report is not None:
         st["report"] = report
     out = motion.with_channels(motion.channels, name=entry.motion.name)
