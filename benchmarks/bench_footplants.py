@@ -214,7 +214,7 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
     for (s, e), level in zip(ivs, levels):
         lo, hi = max(0, s - reach), min(n - 1, e + reach)
         if (s == 0 or e == n - 1) and e - s + 1 < fps * fp.EDGE_LEVEL_S \
-                and not _held_still(h[s:e + 1], hold, 0.5 * lift) \
+                and not _held_still(h[s:e + 1], max(2, hold), 0.5 * lift) \
                 and not (inner and min(h[s:e + 1]) <= _median(inner) + lift):
             continue
 

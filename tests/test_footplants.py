@@ -543,3 +543,16 @@ def test_step_level_is_the_lowest_level_held_after_the_strike():
     h[40:44] = 1.0                           # held 4 frames: that is the level
     assert fp._step_level(h, 0, 79, hold) == pytest.approx(1.0)
     assert fp._step_level(h, 0, 79, hold, front=1.0) == pytest.approx(-20.0)
+
+
+@pytest.mark.parametrize("name", ["07_01", "35_01"])
+def test_same_walk_at_60_fps(name):
+    """Every other frame of a labelled walk, played at 60 fps: the thresholds and windows are
+    in seconds, so the same plants come out, the bounds within the walks' target counted in
+    60 fps frames (the labels halved)."""
+    from mocapviewer.core.motion import Motion
+    m, L = load_labelled(name)
+    m2 = Motion(m.skeleton, m.channels[::2], fps=m.fps / 2, name=name)
+    half = {p: [[s // 2, e // 2] for s, e in L[p]] for p in fp.FOOT_PARTS}
+    r = fp.compare(fp.detect_footplants(m2), dict(half, frames=m2.n_frames))
+    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 1.5, r

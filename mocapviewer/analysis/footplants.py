@@ -578,7 +578,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
             # lift): it is one if the point held still there (within lift / 2 for ``hold``
             # frames) or is down at its usual level (the median of its other steps'); a heel
             # already rising at the first frame, above its usual level, is not
-            win = _hold_windows(h[s:e + 1], hold)
+            win = _hold_windows(h[s:e + 1], max(2, hold))  # two frames at least: still, not one sample
             k = int(np.argmin(win.max(axis=1)))
             still = win[k].max() - win[k].min() <= 0.5 * lift
             if not still and not (inner and h[s:e + 1].min() <= float(np.median(inner)) + lift):
