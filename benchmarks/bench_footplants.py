@@ -207,14 +207,14 @@ def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
     vmax = (params.refine_heel_speed if part.endswith("heel") else params.refine_toe_speed) * math.sqrt(scale)
     reach = max(1, int(round(params.refine_reach * fps)))
     trim = max(1, int(round(params.refine_trim * fps)))
-    hold = max(1, int(round(fp.LEVEL_HOLD_S * fps)))
+    hold = max(2, int(round(fp.LEVEL_HOLD_S * fps)))
     levels = [_step_level(h, s, e, hold, fp.LEVEL_FRONT) for s, e in ivs]
     inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
     out = [False] * n
     for (s, e), level in zip(ivs, levels):
         lo, hi = max(0, s - reach), min(n - 1, e + reach)
         if (s == 0 or e == n - 1) and e - s + 1 < fps * fp.EDGE_LEVEL_S \
-                and not _held_still(h[s:e + 1], max(2, hold), 0.5 * lift) \
+                and not _held_still(h[s:e + 1], hold, 0.5 * lift) \
                 and not (inner and min(h[s:e + 1]) <= _median(inner) + lift):
             continue
 

@@ -498,14 +498,9 @@ def test_heel_and_toe_plants_the_foot_cannot_join_are_not_pinned(tmp_path, monke
     assert not [p for p, iv in r.report["skipped_plants"] if p.startswith("left")], r.report["skipped_plants"]
     back = saved(tmp_path, asf, r.motion)
     assert np.all(max_angle_steps(back) <= 1.5 * s0 + 1e-6)
-    pts = foot_points(back)
-    mpu = m.skeleton.metres_per_unit
+    # both held where they are placed: the toe at one place through both heel plants
     sl = foot_slides(back, {"left_heel": [[135, 141]], "left_toe": [[73, 159]]})
     assert sl["left_heel"][0] <= 0.002 and sl["left_toe"][0] <= 0.002, sl
-    # the heel held at the foot's own length from the held toe (up to the foot's pitch)
-    hz = np.hypot(*(pts["left_toe"][135:142] - pts["left_heel"][135:142])[:, [0, 2]].T) * mpu
-    foot = np.linalg.norm(pts["left_toe"][0] - pts["left_heel"][0]) * mpu
-    assert np.all(hz <= foot + 1e-6) and np.all(hz >= 0.5 * foot), (hz, foot)
     monkeypatch.setattr(fs, "HEEL_FROM_TOE", False)
     r1 = footskate_cleanup(e.motion, mp, repair=False)
     assert ["left_heel", [135, 141]] in r1.report["skipped_plants"], r1.report["skipped_plants"]
@@ -538,6 +533,21 @@ def test_out_of_reach_target_does_not_pull_the_root_down_by_the_solver_drift(jit
     if jit:
         slow = footskate_cleanup(m, plants, jit=False)
         assert np.abs(slow.motion.channels - r.motion.channels).max() < 1e-8
+
+
+def test_plain_walk_cleanup_leaves_the_knees_nearly_alone():
+    """The raw 07_01 cleaned with its detected plants (no path edit): the root and knees move
+    only where the capture's plants need it.  A second pass (the left toe-off is out of
+    reach) once smoothed the whole root translation again and lowered the root where no
+    pass needed it: the mean knee change went from 1.9 / 1.7 degrees to 2.9 / 3.2."""
+    asf, m, fp = setup("07_01")
+    r = footskate_cleanup(m, fp)
+    sk = m.skeleton
+    for j in ("ltibia", "rtibia"):
+        k = sk.channel_index(j, "rx")
+        assert np.abs(r.motion.channels[:, k] - m.channels[:, k]).mean() < 2.2, j
+    moved = np.abs(r.root_offset).sum(axis=1) > 1e-9
+    assert moved.sum() < 0.85 * m.n_frames
 
 
 def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():

@@ -57,13 +57,13 @@ FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 # refine_bounds (the bounds read against each step's own level)
-LEVEL_HOLD_S = 4 / 120.0  # a step's level: the lowest height the point holds this long (a 1-3 frame dip is ignored)
+LEVEL_HOLD_S = 4 / 120.0  # a step's level: the lowest height the point holds this long, 2 frames at least (a 1-3 frame dip at 120 Hz is ignored)
 LEVEL_FRONT = 0.75      # ... over this first share of the plant (the rest is the push-off: a ball sinks as the foot rolls onto the toe tip)
 REFINE_PASSES = 2       # the levels read again on the refined intervals
 ROCK_S = 0.2            # a point off its level for at most this long (s) without sliding rocked: it did not leave
 ROCK_LIFTS = 2.5        # ... when it rose at most this many ``lift`` (12.5 mm): a higher tap is a step
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
-EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), only if the point held still there (within lift/2 for LEVEL_HOLD_S)
+EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), only if the point held still there (within lift/2 for LEVEL_HOLD_S) or reaches its usual level
 
 
 
@@ -568,7 +568,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     vy = sig.vspeed[part]
     out = np.zeros(n, dtype=bool)
     ivs = mask_to_intervals(m)
-    hold = max(1, int(round(LEVEL_HOLD_S * sig.fps)))
+    hold = max(2, int(round(LEVEL_HOLD_S * sig.fps)))  # two frames at least (30 fps and below)
     levels = [_step_level(h, s, e, hold) for s, e in ivs]
     inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
     for (s, e), level in zip(ivs, levels):
@@ -578,7 +578,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
             # lift): it is one if the point held still there (within lift / 2 for ``hold``
             # frames) or is down at its usual level (the median of its other steps'); a heel
             # already rising at the first frame, above its usual level, is not
-            win = _hold_windows(h[s:e + 1], max(2, hold))  # two frames at least: still, not one sample
+            win = _hold_windows(h[s:e + 1], hold)
             k = int(np.argmin(win.max(axis=1)))
             still = win[k].max() - win[k].min() <= 0.5 * lift
             if not still and not (inner and h[s:e + 1].min() <= float(np.median(inner)) + lift):

@@ -134,7 +134,7 @@ def _interval_means(x: np.ndarray, ivs) -> list:
 PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per foot length of arc)
 
 
-def _pivot_ankle(T, r1, H, r2, A, soft: float = None):
+def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
     """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
     possible, ``r2`` from the hips H, turned about the toe from the rigid places A.
 
@@ -144,7 +144,10 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None):
     the square root of the slack r1 + r2 - |H - T| near a straight leg and foot: there a
     millimetre of the input's hip-ankle distance swung the ankle 2 cm round the toe in one
     frame (a dancer on the ball); the second term keeps the answer smooth, close to A where
-    the distance hardly depends on the angle.  Where A already is at ``r2`` it is A itself.
+    the distance hardly depends on the angle.  Where A already is at ``r2`` (and on the toe's
+    sphere, as the caller's are) it is A itself.  With ``rmax`` the ankle is at most that far
+    from the hip (the reach: the pull towards A must not put the target out of it, which
+    cost the root placement a second pass on plain walks).
     (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
     library does this shape of problem vectorised over frames.)"""
     soft = PIVOT_SOFT if soft is None else soft
@@ -181,6 +184,9 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None):
         hss = 2.0 * Dp * Dp + 2.0 * (D - r2) * Dpp + 2.0 * mu
         step = np.where(hss > 0, g / np.maximum(hss, 1e-300), 0.0)
         t = np.clip(t - step, lo, hi)
+    if rmax is not None:  # the distance grows with the angle from the toe-hip line
+        rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
+        t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
     return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
 
 
@@ -655,10 +661,13 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # down) is placed from the toe target the same way: the toe held through both keeps
         # one place (with the two heel targets each at its own still place the foot could
         # only join them by sliding the toe: 1.3 cm in a motion-graph walk)
+        placing = {bi for _, _, bi in placed}
         for (s, e), m, bi in (placed if HEEL_FROM_TOE else []):
             for i, (hs, he) in enumerate(hiv):
                 lo, hi = max(s, hs), min(e, he)
-                if i == bi or hi < lo or he - hs >= e - s:
+                # not one that already holds (left as it is), nor one another toe target was
+                # placed from (that target would go stale)
+                if i in placing or h_ok[i] or hi < lo or he - hs >= e - s:
                     continue
                 hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - np.asarray(h_xz[i]))
                 Th[hs:he + 1] = heel[hs:he + 1]
@@ -769,7 +778,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
             ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (2 * W + 1.0))
             r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
-            Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k])
+            Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k],
+                                    rmax=np.maximum(R[k], r2))
         legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
                          Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
     # ---------------------------------------------------------------- root placement + legs
@@ -804,21 +814,24 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # what the legs' ankle targets still need on top of the previous pass's placement
         # (from scratch, a target the previous pass just reached, now a fraction of a
         # millimetre beyond the reach, fell under REACH_SLACK and the passes alternated)
-        d = d_prev + need(d_prev, REACH_SLACK)
+        # (only what is added is smoothed and eased: smoothing the whole translation again
+        # each pass widened it, and lowered the root by a centimetre where no pass needed it)
+        x = need(d_prev, REACH_SLACK)
         if debug is not None:
-            debug.update(legs=legs, d0=d.copy())
-        if sigma > 0 and np.any(d):
-            d = smooth_envelope(d, sigma)
+            debug.update(legs=legs, d0=(d_prev + x).copy())
+        if sigma > 0 and np.any(x):
+            x = smooth_envelope(x, sigma)
             for _ in range(3):
-                d = d + need(d, REACH_SLACK)
-                d = smooth_envelope(d, sigma / 2.0)
-        d = d + need(d, REACH_SLACK)
+                x = x + need(d_prev + x, REACH_SLACK)
+                x = smooth_envelope(x, sigma / 2.0)
+        x = x + need(d_prev + x, REACH_SLACK)
         # ease the translation out where no foot is constrained
         if not anycons.all() and anycons.any():
             ip, wp, inx, wn = blend_weights(anycons, W)
-            d = d * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
+            x = x * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
         elif not anycons.any():
-            d = np.zeros((F, 3))
+            x = np.zeros((F, 3))
+        d = d_prev + x
         d_prev = d
         converged = True
         for lg in legs:
