@@ -101,7 +101,7 @@ class Params:
     refine_reach: float = 0.05     # ... a bound moves outwards by at most this (s)
     refine_trim: float = 0.25      # ... and inwards by at most this (s)
     settle_speed: float = 0.2     # ... a strike's fast descent: sinking faster than this (m/s)
-    settle_height: float = 0.015   # ... after which a point this close to its level is down (m)
+    settle_height: float = 0.02    # ... after which a point this close to its level is down (m)
 
     def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
@@ -552,7 +552,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     by at most ``ROCK_LIFTS`` lifts, without sliding rocked (a ball in mid-stance): it stays
     down.  No bound moves more than
     ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a
-    ball that then sinks a centimetre more is down from there.  Breaks of up to 2 frames are
+    ball that then sinks up to 1.5 cm more is down from there.  Breaks of up to 2 frames are
     bridged.  Loops over the intervals, not the frames."""
     m = np.asarray(mask, dtype=bool)
     n = m.size
