@@ -60,7 +60,7 @@ def check_shape(d, n):
 @pytest.mark.parametrize("name", WALKS)
 def test_walks_match_hand_labels(name, method):
     """Issue 5's walk target: a mean bound error of at most 2 frames with no missed or extra
-    interval (1.18 on 07_01, 1.34 on 16_11, 1.58 on 35_01); docs/footplants.md has the tables."""
+    interval (1.68 on 07_01, 1.06 on 16_11, 0.71 on 35_01); docs/footplants.md has the tables."""
     m, L = load_labelled(name)
     d = fp.detect_footplants(m, method)
     check_shape(d, m.n_frames)
