@@ -1,0 +1,81 @@
+"""The labelling tools of tests/data/labels/ (contact sheets drawn with the viewer's renderer,
+and the evaluation that prints docs/footplants.md's tables) run and draw what they claim."""
+from __future__ import annotations
+
+import importlib.util
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ASSETS, ROOT
+
+LABELS = ROOT / "tests" / "data" / "labels"
+
+
+def _module(name):
+    sys.path.insert(0, str(LABELS))
+    try:
+        spec = importlib.util.spec_from_file_location(name, LABELS / f"{name}.py")
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod
+    finally:
+        sys.path.remove(str(LABELS))
+
+
+def _tiles(img, cols, rows, w, h):
+    a = np.asarray(img.convert("RGB")).astype(int)
+    return [a[r * (h + 2):r * (h + 2) + h, c * (w + 2):c * (w + 2) + w] for r in range(rows) for c in range(cols)]
+
+
+def _red(tile):
+    return (tile[..., 0] > 200) & (tile[..., 1] < 90) & (tile[..., 2] < 90)
+
+
+def test_heel_contact_sheet_draws_the_heel_point_on_every_tile(tmp_path):
+    """viewer_strips_b.py: one sheet of 12 frames of 07_01's left heel plant, the camera on the
+    heel point, which every tile draws as a red dot; the planted heel keeps its height from
+    tile to tile (the sheets are what the labels were read from)."""
+    pytest.importorskip("moderngl")
+    from PIL import Image
+    mod = _module("viewer_strips_b")
+    try:
+        rc = mod.main([str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--side", "left", "--frames", "64:75",
+                       "--cols", "4", "--rows", "3", "--tile", "160x120", "--focus", "heel", "--out", str(tmp_path)])
+    except Exception as exc:  # noqa: BLE001 - no EGL here: the renderer's own tests say so too
+        if "EGL" in str(exc):
+            pytest.skip(str(exc))
+        raise
+    assert rc in (0, None)
+    pngs = sorted(tmp_path.rglob("*.png"))
+    assert [p.name for p in pngs] == ["left_heel_1.25mm_hb_0064-0075.png"]
+    img = Image.open(pngs[0])
+    assert img.size == (4 * 162, 3 * 122)
+    centres = []
+    for t in _tiles(img, 4, 3, 160, 120):
+        red = _red(t)
+        assert red.sum() >= 10  # the dot (7 px) and the ankle-heel line
+        ys, xs = np.nonzero(red)
+        # the dot: the lowest red pixels (the line runs up to the ankle)
+        low = ys >= ys.max() - 4
+        centres.append((xs[low].mean(), ys[low].mean()))
+        assert t.std() > 10  # a drawn scene, not an empty tile
+    c = np.array(centres)
+    # the left heel is planted over 64-75 (labels: [59, 113]): at 1.25 mm a pixel its height
+    # stays within a few pixels (the camera follows it along the walk in steps, so only the
+    # height is fixed on the sheet)
+    assert np.ptp(c[:, 1]) < 5, c
+
+
+def test_evaluate_prints_the_tables_of_the_docs(capsys):
+    """evaluate.py prints the per-method table of docs/footplants.md from the labels, for the
+    files present (07_01's rows at least, which are in the repository)."""
+    mod = _module("evaluate")
+    assert mod.main([]) == 0
+    out = capsys.readouterr().out
+    rows = [l for l in out.splitlines() if l.startswith("| 07_01 (walk) |")]
+    assert len(rows) == 3  # threshold, knee, auto
+    docs = (ROOT / "docs" / "footplants.md").read_text()
+    for r in rows:
+        assert r in docs, r
