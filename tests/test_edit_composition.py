@@ -125,7 +125,7 @@ def test_signal_info_says_when_earlier_edits_are_in_the_base(ctx):
     assert not r["ok"] and "1000 m" in r["error"]
 
 
-def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx):
+def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx, monkeypatch):
     """The share of the path's turns the root follows (shown in the path panel) is that of the
     motion the next path edit builds on: after a signal edit replaced the motion it is read
     for the new base (it was the old base's, stored at root_path time)."""
@@ -144,8 +144,13 @@ def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx):
     want = pathm.turn_weight(e.motion, st["curve0"], "auto")
     assert want < 0.5
     assert cmd_path.turn_weight_of(st) == pytest.approx(want)
-    assert cmd_path.turn_weight_of(cmd_path.current_state(e)) == pytest.approx(want)  # cached
+    calls = []
+    real = pathm.turn_weight
+    monkeypatch.setattr(pathm, "turn_weight", lambda *a: calls.append(a) or real(*a))
+    for _ in range(3):  # the panel asks every frame, of a state rebased anew each time
+        assert cmd_path.turn_weight_of(cmd_path.current_state(e)) == pytest.approx(want)
+    assert not calls  # read once, then cached
     # after a path edit the stored weight is the edit's own
     run(ctx, "move_control_point 07_01.amc 2 0.0 0.0")
     st = ctx.store.get("07_01.amc").state[cmd_path.KEY]
-    assert st["turn_weight"] == pytest.approx(want, abs=1e-9)
+    assert st["turn_weight"] == pytest.approx(pathm.turn_weight(st["base"], st["curve0"], "auto"), abs=1e-12)

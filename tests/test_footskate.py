@@ -581,3 +581,33 @@ def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():
     assert step_exact > 2e-3  # 2 mm for 0.05 mm of distance
     assert step_soft < 0.5e-3, step_soft
     assert np.allclose(np.linalg.norm(soft - Ts, axis=1), r1, atol=1e-12)  # the foot keeps its length
+
+
+def test_one_frame_heel_plant_under_a_toe_plant_does_not_slide_the_toe():
+    """A one-frame heel plant inside a toe plant placed from another heel plant (seen in a
+    motion-graph walk): it always "holds" (a single frame does not travel), and left where it
+    was the foot's length split the mismatch between it and the toe, which slid 5.7 mm; it is
+    placed from the toe target like any shorter heel plant, and cleaning the result again
+    changes nothing."""
+    asf, m, fp = setup("07_01")
+    plants = {p: [list(iv) for iv in fp[p]] for p in ("right_heel", "right_toe")}
+    plants["left_heel"] = [[60, 80], [100, 100]]
+    plants["left_toe"] = [[67, 112]]
+    r = footskate_cleanup(m, plants)
+    sl = foot_slides(r.motion, plants)
+    assert sl["left_toe"][0] <= 0.002 and sl["left_heel"][1] <= 0.002, sl
+    again = footskate_cleanup(r.motion, plants, repair=False)
+    assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
+
+
+def test_bridge_gaps_keeps_two_held_plants_apart():
+    """Two plants of a point close in time and place merge (a detector's break), except when
+    each already holds: then they are two places (a cleaned heel pinned 7 mm apart at two
+    plants, merged on a second clean-up, was placed anew: not a fixed point)."""
+    from mocapviewer.editing.footskate import bridge_gaps
+    pts = np.zeros((40, 3))
+    pts[20:, 0] = 0.007  # the second plant 7 mm from the first, each still
+    assert bridge_gaps([(0, 15), (20, 30)], pts, 6, 0.02) == [(0, 30)]
+    assert bridge_gaps([(0, 15), (20, 30)], pts, 6, 0.02, hold=0.0015) == [(0, 15), (20, 30)]
+    pts[10:16, 0] = np.linspace(0.0, 0.007, 6)  # the first one slides into the second's place
+    assert bridge_gaps([(0, 15), (20, 30)], pts, 6, 0.02, hold=0.0015) == [(0, 30)]

@@ -87,3 +87,21 @@ def test_big_console_walk():
         from mocapviewer.editing.footskate import foot_slides
         sl = foot_slides(e.motion, e.footplants)
         assert max(max(v) for v in sl.values() if v) <= 0.002
+
+
+@needs_shared
+@pytest.mark.parametrize("seed", [2, 4])
+def test_big_walk_cleanup_holds_and_is_a_fixed_point(big, seed):
+    """Two walks of the big graph whose plants once defeated the clean-up: a one-frame heel
+    plant under a toe plant (seed 4: the toe slid 5.7 mm) and two heel plants pinned 7 mm
+    apart that a second clean-up merged and placed anew (seed 2: 3.9 degrees).  Every plant
+    holds to 2 mm, and cleaning the cleaned walk changes nothing."""
+    g, _ = big
+    from mocapviewer.editing.footskate import foot_slides, footskate_cleanup
+    r = mg.render_walk(g, mg.random_walk(g, 30.0, seed=seed), frames=3600)
+    plants = {k: [list(map(int, iv)) for iv in r.footplants[k]] for k in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    c = footskate_cleanup(r.motion, plants)
+    sl = foot_slides(c.motion, plants)
+    assert max(max(v) for v in sl.values() if v) <= 0.002
+    again = footskate_cleanup(c.motion, plants, repair=False)
+    assert np.abs(again.motion.channels - c.motion.channels).max() < 1e-6

@@ -552,7 +552,7 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     by at most ``ROCK_LIFTS`` lifts, without sliding rocked (a ball in mid-stance): it stays
     down.  No bound moves more than
     ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a
-    ball that then sinks up to 1.5 cm more is down from there.  Breaks of up to 2 frames are
+    ball that then sinks 1.5 cm more is down from there (``settle_height`` 2 cm).  Breaks of up to 2 frames are
     bridged.  Loops over the intervals, not the frames."""
     m = np.asarray(mask, dtype=bool)
     n = m.size

@@ -57,8 +57,9 @@ def turn_weight_of(st: dict) -> float:
     if w is not None:
         return float(w)
     key = (st["base"], st["curve0"], st.get("turn", "auto"))
-    if _TURN_CACHE and all(a is b for a, b in zip(_TURN_CACHE[0][:2], key[:2])) and _TURN_CACHE[0][2] == key[2]:
-        return _TURN_CACHE[0][3]
+    hit = _TURN_CACHE[0] if _TURN_CACHE else None
+    if hit is not None and hit[0] is key[0] and hit[1] is key[1] and hit[2] == key[2]:
+        return hit[3]
     w = float(pathm.turn_weight(*key))
     _TURN_CACHE[:] = [(*key, w)]
     return w
@@ -106,9 +107,10 @@ def _summarise_slides(before: dict, after: dict | None) -> dict:
 
 def edited_motion(st: dict, curve, auto: bool = True, base_fixed=None):
     """The motion a path state gives with ``curve``: the base rebuilt on the curve, then (when
-    ``auto``) cleaned of foot skate.  Returns (motion, info, base_fixed, report); pure (the
-    GUI previews drags with it).  ``base_fixed``: the base with its capture glitches near the
-    plants repaired (computed when None)."""
+    ``auto``) cleaned of foot skate.  Returns (motion, info, base_fixed, (report, the speed
+    mode's frame map or None, the turn weight)); pure (the GUI previews drags with it).
+    ``base_fixed``: the base with its capture glitches near the plants repaired (computed
+    when None)."""
     base = st["base"]
     if auto:
         if base_fixed is None:
@@ -134,16 +136,17 @@ def edited_motion(st: dict, curve, auto: bool = True, base_fixed=None):
                       "root_offset_max_m": res.report["root_offset_max_m"]}
             info["footskate"] = report
             motion = res.motion
-    return motion, info, base_fixed, (report, ed.source_u if st["mode"] == "speed" else None)
+    return motion, info, base_fixed, (report, ed.source_u if st["mode"] == "speed" else None,
+                                      float(ed.info["turn_weight"]))
 
 
 def _apply(ctx, entry, st: dict) -> dict:
     """Rebuild the motion from the base and the current curve (+ clean-up); store it."""
     auto = ctx.store.settings.get("auto_footskate", True)
-    motion, info, fixed, (report, fmap) = edited_motion(st, st["curve"], auto, st.get("base_fixed"))
+    motion, info, fixed, (report, fmap, weight) = edited_motion(st, st["curve"], auto, st.get("base_fixed"))
     st["base_fixed"] = fixed if auto else st.get("base_fixed")
     st["frame_map"] = fmap
-    st["turn_weight"] = float(info["turn_weight"])
+    st["turn_weight"] = weight
     if report is not None:
         st["report"] = report
     out = motion.with_channels(motion.channels, name=entry.motion.name)

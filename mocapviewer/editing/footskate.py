@@ -106,17 +106,22 @@ def _clean_intervals(intervals, n):
     return out
 
 
-def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float) -> list:
+def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float | None = None) -> list:
     """Sorted intervals of one point with the short breaks closed: two plants less than
     ``max_gap`` frames apart between which the point moves less than ``max_move``
     horizontally are one plant (a detector's 3-frame break in a heel plant would otherwise
     give the foot two targets a few millimetres apart, and the heel-toe distance of the foot
-    then forces one of them centimetres up)."""
+    then forces one of them centimetres up).  Not two plants that each already hold (travel
+    at most ``hold``): they are two places, each kept (a clean-up pins two plants of a heel
+    that moved 7 cm between them 7 mm apart; merged on a second run, the heel was placed
+    anew and the clean-up of a cleaned walk changed it by 4 degrees)."""
     out: list = []
     for s, e in sorted(ivs):
         if out:
             ps, pe = out[-1]
-            if s - pe - 1 <= max_gap and np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]])) <= max_move:
+            held = hold is not None and max(_extents(pts, [(ps, pe), (s, e)])) <= hold
+            if s - pe - 1 <= max_gap and np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]])) <= max_move \
+                    and not (held and s > pe):
                 out[-1] = (ps, max(pe, e))
                 continue
             if s <= pe:  # overlapping: one plant
@@ -619,7 +624,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             sl = [v if v <= max_slide else slide(pts, [iv], mpu)[0] for iv, v in zip(ivs, sl)]
             keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
             skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
-            ivs[:] = bridge_gaps(keep, pts, W, BRIDGE_M / mpu)
+            ivs[:] = bridge_gaps(keep, pts, W, BRIDGE_M / mpu, HOLD_M / mpu)
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
@@ -665,9 +670,11 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         for (s, e), m, bi in (placed if HEEL_FROM_TOE else []):
             for i, (hs, he) in enumerate(hiv):
                 lo, hi = max(s, hs), min(e, he)
-                # not one that already holds (left as it is), nor one another toe target was
-                # placed from (that target would go stale)
-                if i in placing or h_ok[i] or hi < lo or he - hs >= e - s:
+                # not one another toe target was placed from (that target would go stale); one
+                # that already holds is placed too (left where it is, the toe would slide: a
+                # one-frame heel plant always "holds"; in a cleaned motion the toe plant holds
+                # and is not placed, so a cleaned motion stays as it is)
+                if i in placing or hi < lo or he - hs >= e - s:
                     continue
                 hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - np.asarray(h_xz[i]))
                 Th[hs:he + 1] = heel[hs:he + 1]
