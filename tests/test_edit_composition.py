@@ -154,3 +154,28 @@ def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx, monkeyp
     run(ctx, "move_control_point 07_01.amc 2 0.0 0.0")
     st = ctx.store.get("07_01.amc").state[cmd_path.KEY]
     assert st["turn_weight"] == pytest.approx(pathm.turn_weight(st["base"], st["curve0"], "auto"), abs=1e-12)
+
+
+def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx):
+    """A speed-mode path edit re-times the motion (316 -> 332 frames); a signal edit then
+    replaces it; the next path edit builds on that (it failed: "the paths do not belong to
+    this motion"), with the control points where the user put them, and keeps the signal
+    edit."""
+    from mocapviewer.console import cmd_path
+    run(ctx, "root_path 07_01.amc speed")
+    r = run(ctx, "move_control_point 07_01.amc 2 1.5 -0.5")
+    assert r["frames"] != 316
+    placed = np.array(r["control_points"])
+    run(ctx, "band_gain 07_01.amc lowerback.ry 6-8 3")
+    e = ctx.store.get("07_01.amc")
+    with_gain = e.motion.channel("lowerback", "ry").copy()
+    st = cmd_path.current_state(e)
+    assert st["base"] is e.motion and st["curve"].u_max == e.motion.n_frames - 1
+    np.testing.assert_allclose(cmd_path._cp_metres(e, st["curve"]), placed, atol=1e-12)
+    r = run(ctx, "move_control_point 07_01.amc 2 1.6 -0.5")
+    e = ctx.store.get("07_01.amc")
+    assert e.motion.n_frames == r["frames"]
+    # lowerback is not touched by the path edit (the re-timing resamples it: compare ranges)
+    cur = e.motion.channel("lowerback", "ry")
+    assert abs(np.ptp(cur) - np.ptp(with_gain)) < 0.05 * np.ptp(with_gain)
+    assert np.ptp(cur) > 1.25 * np.ptp(e.original.channel("lowerback", "ry"))  # the gain is there (1.4x)

@@ -42,7 +42,23 @@ def current_state(entry) -> dict | None:
     if out is None or out is entry.motion:
         return st
     plants = st["plants"] if entry.motion.n_frames == st["base"].n_frames else _plants(entry)
-    return dict(st, base=entry.motion, curve0=st["curve"], base_fixed=None, frame_map=None, report=None,
+    curve = st["curve"]
+    F = entry.motion.n_frames
+    if abs(curve.u_max - (F - 1)) > 1e-9:
+        # a speed-mode edit re-timed the motion (more or fewer frames) before the other
+        # feature's edit: the edited curve is over the old frames.  The same curve, its
+        # control points where the user put them, with each knot moved to the frame that
+        # now shows that place on the path (the edit's ``path_u``); path edits are relative
+        # to it, so the motion stays as it is until a point moves.  Without the map (or with
+        # knots it cannot place) the path is fitted to the motion again.
+        curve = _retimed(curve, st.get("path_u"), F)
+        if curve is None:
+            try:
+                curve = pathm.fit_path(entry.motion, n_ctrl=st["curve"].n_ctrl)
+            except pathm.PathError:
+                return None
+    return dict(st, base=entry.motion, curve0=curve, curve=curve, base_fixed=None, frame_map=None, path_u=None,
+                report=None,
                 plants=plants, output=entry.motion, base_fp=_copy_fp(entry.footplants),
                 base_ov=_copy_fp(entry.footplant_overrides), turn_weight=None)
 
@@ -63,6 +79,23 @@ def turn_weight_of(st: dict) -> float:
     w = float(pathm.turn_weight(*key))
     _TURN_CACHE[:] = [(*key, w)]
     return w
+
+
+def _retimed(curve, path_u, n_frames: int):
+    """``curve`` with its knots at the frames of a re-timed motion that show the same path
+    parameter (``path_u``: the parameter of each frame), or None when that cannot be done."""
+    if path_u is None or len(path_u) != n_frames or n_frames < 2:
+        return None
+    pu = np.maximum.accumulate(np.asarray(path_u, dtype=np.float64))
+    knots = np.interp(np.asarray(curve.knots, dtype=np.float64), pu, np.arange(n_frames, dtype=np.float64))
+    k = curve.degree
+    knots[:k + 1], knots[-(k + 1):] = 0.0, n_frames - 1.0
+    if np.any(np.diff(knots[k:-k]) <= 0):
+        return None
+    try:
+        return pathm.PathCurve(knots, curve.ctrl, k)
+    except pathm.PathError:
+        return None
 
 
 def _copy_fp(fp):
@@ -108,7 +141,8 @@ def _summarise_slides(before: dict, after: dict | None) -> dict:
 def edited_motion(st: dict, curve, auto: bool = True, base_fixed=None):
     """The motion a path state gives with ``curve``: the base rebuilt on the curve, then (when
     ``auto``) cleaned of foot skate.  Returns (motion, info, base_fixed, (report, the speed
-    mode's frame map or None, the turn weight)); pure (the GUI previews drags with it).
+    mode's frame map or None, the turn weight, the speed mode's path parameter of each frame
+    or None)); pure (the GUI previews drags with it).
     ``base_fixed``: the base with its capture glitches near the plants repaired (computed
     when None)."""
     base = st["base"]
@@ -136,16 +170,18 @@ def edited_motion(st: dict, curve, auto: bool = True, base_fixed=None):
                       "root_offset_max_m": res.report["root_offset_max_m"]}
             info["footskate"] = report
             motion = res.motion
-    return motion, info, base_fixed, (report, ed.source_u if st["mode"] == "speed" else None,
-                                      float(ed.info["turn_weight"]))
+    speed = st["mode"] == "speed"
+    return motion, info, base_fixed, (report, ed.source_u if speed else None, float(ed.info["turn_weight"]),
+                                      ed.path_u if speed else None)
 
 
 def _apply(ctx, entry, st: dict) -> dict:
     """Rebuild the motion from the base and the current curve (+ clean-up); store it."""
     auto = ctx.store.settings.get("auto_footskate", True)
-    motion, info, fixed, (report, fmap, weight) = edited_motion(st, st["curve"], auto, st.get("base_fixed"))
+    motion, info, fixed, (report, fmap, weight, path_u) = edited_motion(st, st["curve"], auto, st.get("base_fixed"))
     st["base_fixed"] = fixed if auto else st.get("base_fixed")
     st["frame_map"] = fmap
+    st["path_u"] = path_u
     st["turn_weight"] = weight
     if report is not None:
         st["report"] = report
