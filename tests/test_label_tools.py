@@ -3,6 +3,7 @@ and the evaluation that prints docs/footplants.md's tables) run and draw what th
 from __future__ import annotations
 
 import importlib.util
+import subprocess
 import sys
 
 import numpy as np
@@ -39,15 +40,13 @@ def test_heel_contact_sheet_draws_the_heel_point_on_every_tile(tmp_path):
     tile to tile (the sheets are what the labels were read from)."""
     pytest.importorskip("moderngl")
     from PIL import Image
-    mod = _module("viewer_strips_b")
-    try:
-        rc = mod.main([str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--side", "left", "--frames", "64:75",
-                       "--cols", "4", "--rows", "3", "--tile", "160x120", "--focus", "heel", "--out", str(tmp_path)])
-    except Exception as exc:  # noqa: BLE001 - no EGL here: the renderer's own tests say so too
-        if "EGL" in str(exc):
-            pytest.skip(str(exc))
-        raise
-    assert rc in (0, None)
+    # as a person runs it, in its own process: a thread that has used EGL cannot make a GLX
+    # context current any more, and the GUI tests run later in this process
+    r = subprocess.run([sys.executable, str(LABELS / "viewer_strips_b.py"), str(ASSETS / "07.asf"),
+                        str(ASSETS / "07_01.amc"), "--side", "left", "--frames", "64:75", "--cols", "4",
+                        "--rows", "3", "--tile", "160x120", "--focus", "heel", "--out", str(tmp_path)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert r.returncode == 0, r.stderr
     pngs = sorted(tmp_path.rglob("*.png"))
     assert [p.name for p in pngs] == ["left_heel_1.25mm_hb_0064-0075.png"]
     img = Image.open(pngs[0])
