@@ -156,7 +156,7 @@ def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx, monkeyp
     assert st["turn_weight"] == pytest.approx(pathm.turn_weight(st["base"], st["curve0"], "auto"), abs=1e-12)
 
 
-def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx):
+def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx, monkeypatch):
     """A speed-mode path edit re-times the motion (316 -> 332 frames); a signal edit then
     replaces it; the next path edit builds on that (it failed: "the paths do not belong to
     this motion"), with the control points where the user put them, and keeps the signal
@@ -172,6 +172,15 @@ def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx):
     st = cmd_path.current_state(e)
     assert st["base"] is e.motion and st["curve"].u_max == e.motion.n_frames - 1
     np.testing.assert_allclose(cmd_path._cp_metres(e, st["curve"]), placed, atol=1e-12)
+    # the panel asks every frame: the same re-timed curve, the turn share read once
+    calls = []
+    real = cmd_path.pathm.turn_weight
+    monkeypatch.setattr(cmd_path.pathm, "turn_weight", lambda *a: calls.append(a) or real(*a))
+    sts = [cmd_path.current_state(e) for _ in range(3)]
+    assert all(x["curve"] is st["curve"] for x in sts)
+    for x in sts:
+        cmd_path.turn_weight_of(x)
+    assert len(calls) <= 1
     r = run(ctx, "move_control_point 07_01.amc 2 1.6 -0.5")
     e = ctx.store.get("07_01.amc")
     assert e.motion.n_frames == r["frames"]

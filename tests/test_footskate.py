@@ -595,7 +595,7 @@ def test_one_frame_heel_plant_under_a_toe_plant_does_not_slide_the_toe():
     plants["left_toe"] = [[67, 112]]
     r = footskate_cleanup(m, plants)
     sl = foot_slides(r.motion, plants)
-    assert sl["left_toe"][0] <= 0.002 and sl["left_heel"][1] <= 0.002, sl
+    assert sl["left_toe"][0] <= 0.0005 and sl["left_heel"][1] <= 0.0005, sl  # was 1.6 mm
     again = footskate_cleanup(r.motion, plants, repair=False)
     assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
 
@@ -611,3 +611,7 @@ def test_bridge_gaps_keeps_two_held_plants_apart():
     assert bridge_gaps([(0, 15), (20, 30)], pts, 6, 0.02, hold=0.0015) == [(0, 15), (20, 30)]
     pts[10:16, 0] = np.linspace(0.0, 0.007, 6)  # the first one slides into the second's place
     assert bridge_gaps([(0, 15), (20, 30)], pts, 6, 0.02, hold=0.0015) == [(0, 30)]
+    # a short still plant broken by the detector, the point where it was: still one plant
+    pts = np.zeros((40, 3))
+    pts[:, 0] = 0.0001 * np.arange(40)  # creeping 0.1 mm a frame
+    assert bridge_gaps([(0, 7), (14, 15)], pts, 6, 0.02, hold=0.0015) == [(0, 15)]

@@ -27,6 +27,10 @@ def _mpu(entry) -> float:
     return entry.motion.skeleton.metres_per_unit
 
 
+_TURN_CACHE: list = []  # [(base, curve0, turn, weight)]: holds its objects, so ids are not reused
+_RETIMED: list = []  # [(edited curve, re-timed motion, its curve on the new frames)], likewise
+
+
 def current_state(entry) -> dict | None:
     """The entry's path state, rebased when it is stale.
 
@@ -51,19 +55,24 @@ def current_state(entry) -> dict | None:
         # now shows that place on the path (the edit's ``path_u``); path edits are relative
         # to it, so the motion stays as it is until a point moves.  Without the map (or with
         # knots it cannot place) the path is fitted to the motion again.
-        curve = _retimed(curve, st.get("path_u"), F)
-        if curve is None:
-            try:
-                curve = pathm.fit_path(entry.motion, n_ctrl=st["curve"].n_ctrl)
-            except pathm.PathError:
-                return None
+        hit = _RETIMED[0] if _RETIMED else None
+        if hit is not None and hit[0] is curve and hit[1] is entry.motion:
+            curve = hit[2]  # the panel asks every frame: the same curve object each time
+        else:
+            new = _retimed(curve, st.get("path_u"), F)
+            if new is None:
+                try:
+                    new = pathm.fit_path(entry.motion, n_ctrl=curve.n_ctrl)
+                except pathm.PathError:
+                    return None
+            _RETIMED[:] = [(curve, entry.motion, new)]
+            curve = new
     return dict(st, base=entry.motion, curve0=curve, curve=curve, base_fixed=None, frame_map=None, path_u=None,
                 report=None,
                 plants=plants, output=entry.motion, base_fp=_copy_fp(entry.footplants),
                 base_ov=_copy_fp(entry.footplant_overrides), turn_weight=None)
 
 
-_TURN_CACHE: list = []  # [(base, curve0, turn, weight)]: holds its objects, so ids are not reused
 
 
 def turn_weight_of(st: dict) -> float:
@@ -347,6 +356,7 @@ def cmd_reset_path(ctx, args):
     st["curve"] = st["curve0"]
     st["report"] = None
     st["frame_map"] = None
+    st["path_u"] = None
     st["output"] = st["base"]
     e.state[KEY] = st
     if st["mode"] == "speed" and e.motion.n_frames != st["base"].n_frames:

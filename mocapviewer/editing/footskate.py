@@ -9,10 +9,12 @@ rigid in the foot under the ankle, the toe the end of the foot bone).
 1. Targets: per plant, horizontally the point's place in the still part of the plant (the
    half of its frames with the lowest speed), vertically the input's own height frame by
    frame (the heel rises at heel-off, the toe settles at foot-flat).  A plant sliding less
-   than ``HOLD_M`` keeps its own positions.  Heel first: a toe plant that overlaps a heel
-   plant of the same foot gets its target moved along the heel-toe line to the foot's
-   horizontal heel-toe distance; the mismatch the foot's roll leaves frame by frame is split
-   between the two targets (capped by ``ROLL_M``).
+   than ``HOLD_M`` keeps its own positions (except a heel plant placed from a toe target,
+   below).  Heel first: a toe plant that overlaps a heel plant of the same foot gets its
+   target moved along the heel-toe line to the foot's horizontal heel-toe distance, and
+   another, shorter heel plant under it is placed from that toe target (``HEEL_FROM_TOE``);
+   the mismatch the foot's roll leaves frame by frame is split between the two targets
+   (capped by ``ROLL_M``).
 2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
    smallest rotation turning the foot's heel-toe line onto the targets' one; this adjustment
    is blended in and out around those frames.  It gives the ankle target (heel target minus
@@ -112,16 +114,19 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
     horizontally are one plant (a detector's 3-frame break in a heel plant would otherwise
     give the foot two targets a few millimetres apart, and the heel-toe distance of the foot
     then forces one of them centimetres up).  Not two plants that each already hold (travel
-    at most ``hold``): they are two places, each kept (a clean-up pins two plants of a heel
-    that moved 7 cm between them 7 mm apart; merged on a second run, the heel was placed
-    anew and the clean-up of a cleaned walk changed it by 4 degrees)."""
+    at most ``hold``) with the point more than ``hold`` away between them: they are two
+    places, each kept (a clean-up pins two plants of a heel that moved 7 cm between them 7 mm
+    apart; merged on a second run, the heel was placed anew and the clean-up of a cleaned
+    walk changed it by 4 degrees)."""
     out: list = []
     for s, e in sorted(ivs):
         if out:
             ps, pe = out[-1]
-            held = hold is not None and max(_extents(pts, [(ps, pe), (s, e)])) <= hold
-            if s - pe - 1 <= max_gap and np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]])) <= max_move \
-                    and not (held and s > pe):
+            jump = np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]]))
+            # two places: each plant holds and the point moved further than that between them
+            # (a short plant broken by the detector, still where it was, is still bridged)
+            apart = hold is not None and s > pe and jump > hold and max(_extents(pts, [(ps, pe), (s, e)])) <= hold
+            if s - pe - 1 <= max_gap and jump <= max_move and not apart:
                 out[-1] = (ps, max(pe, e))
                 continue
             if s <= pe:  # overlapping: one plant
@@ -633,7 +638,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # at foot-flat: pinning that height would pull the foot into the floor and the root
         # down with it)
         # a plant that already holds (slides less than HOLD_M) is held where it is, frame by
-        # frame: nothing to correct there (and a cleaned motion is a fixed point)
+        # frame: nothing to correct there (and a cleaned motion is a fixed point); a heel
+        # plant placed from a toe target below is the exception
         hold = HOLD_M / mpu
         h_xz = _still_xz(heel, hiv, fps)
         h_ok = [v <= hold for v in _extents(heel, hiv)]  # >= the slide: cheap and conservative
