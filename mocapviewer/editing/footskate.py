@@ -63,6 +63,7 @@ DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the strai
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
 HEEL_FROM_TOE = True  # a shorter heel plant under a toe plant placed from another heel plant is placed from the toe target
+PIVOT_TURN_DEG = 60.0  # a foot turning more than this about a point while heel and toe are held (a spin; walking turns: up to 22): one is let go
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
 ITERATIONS = 12
@@ -698,6 +699,21 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 a, b = max(hs, ts), min(he, te)
                 if b < a or k in drop_t:
                     continue
+                # the foot turning about one of its points while both are held (a dancer
+                # spinning on the heel or the ball): both cannot be pinned; the point that
+                # travels round the other is let go (held, the foot twisted 108 degrees; and
+                # a second clean-up, the toe's travel round the pinned heel then under
+                # max_slide, pinned what the first had let go)
+                fv = (toe[a:b + 1] - heel[a:b + 1])[:, [0, 2]]
+                flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * ht  # its heading is defined
+                if flat.sum() >= 2:
+                    hd = np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))
+                    if np.ptp(hd) > np.radians(PIVOT_TURN_DEG):
+                        if _extents(heel, [(a, b)])[0] > _extents(toe, [(a, b)])[0]:
+                            drop_h.add(i)
+                            break
+                        drop_t.add(k)
+                        continue
                 dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
                 dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
                 lift = np.abs(_roll_heights(dt, dy, ht, B_roll, np.where(dy < 0, -1.0, 1.0)) - dy).max()
