@@ -639,3 +639,23 @@ def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_pa
     assert ["left_toe", [902, 1166]] in again.report["skipped_plants"]
     assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
     assert foot_slides(r.motion, {"left_heel": [[907, 1151]]})["left_heel"][0] <= 0.002
+
+
+def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
+    """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
+    hands over heel [198, 215] -> toe [215, 239] -> heel [239, 271] -> toe [259, 307], each
+    pair sharing one frame.  Each plant is placed from the one before it, so the foot keeps
+    its length at every hand-over: every plant holds (the heel and the toe slid 8 mm, each
+    at its own still place with the mismatch split between them), and a second clean-up
+    changes nothing (it changed the knee by 5 degrees)."""
+    from conftest import shared_file
+    m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
+    fp = detect_footplants(m)
+    plants = {p: [list(iv) for iv in fp[p]] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    assert [239, 271] in plants["left_heel"] and [215, 239] in plants["left_toe"]
+    r = footskate_cleanup(m, plants)
+    assert not r.report["skipped_plants"]
+    sl = foot_slides(r.motion, plants)
+    assert max(max(v) for v in sl.values() if v) <= 0.002, sl
+    again = footskate_cleanup(r.motion, plants, repair=False)
+    assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6

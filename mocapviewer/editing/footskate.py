@@ -12,7 +12,8 @@ rigid in the foot under the ankle, the toe the end of the foot bone).
    than ``HOLD_M`` keeps its own positions (except a heel plant placed from a toe target,
    below).  Heel first: a toe plant that overlaps a heel plant of the same foot gets its
    target moved along the heel-toe line to the foot's horizontal heel-toe distance, and
-   another, shorter heel plant under it is placed from that toe target (``HEEL_FROM_TOE``);
+   another heel plant under it, shorter or continuing it, is placed from that toe target
+   (``HEEL_FROM_TOE``; in time order, along chains of plants handing over to each other);
    the mismatch the foot's roll leaves frame by frame is split between the two targets
    (capped by ``ROLL_M``).
 2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
@@ -62,7 +63,7 @@ DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not p
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
-HEEL_FROM_TOE = True  # a shorter heel plant under a toe plant placed from another heel plant is placed from the toe target
+HEEL_FROM_TOE = True  # a heel plant under a toe plant placed from another heel plant, shorter or continuing it, is placed from the toe target
 PIVOT_TURN_DEG = 60.0  # a foot turning more than this about a point while heel and toe are held (a spin; walking turns: up to 22): one is let go
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
@@ -665,27 +666,38 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             if best is not None:
                 hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - best)
                 m = best + hz * u
-                placed.append(((s, e), m, bi))
+                placed.append(((s, e), m, bi, lo, hi))
             Tt[s:e + 1] = toe[s:e + 1]
             Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
-        # ... and another, shorter heel plant under such a toe plant (the foot rocked back
-        # onto its heel, or a motion-graph transition moved the whole foot while the toe was
-        # down) is placed from the toe target the same way: the toe held through both keeps
-        # one place (with the two heel targets each at its own still place the foot could
-        # only join them by sliding the toe: 1.3 cm in a motion-graph walk)
-        placing = {bi for _, _, bi in placed}
-        for (s, e), m, bi in (placed if HEEL_FROM_TOE else []):
+        # ... and another heel plant under such a toe plant, shorter than it or continuing it
+        # (starting after it: the foot rocked back onto its heel, or a motion-graph
+        # transition moved the whole foot while the toe was down), is placed from the toe
+        # target the same way: the toe held through both keeps one place (with the two heel
+        # targets each at its own still place the foot could only join them by sliding the
+        # toe: 1.3 cm in a motion-graph walk).  In time order, so a chain of plants handing
+        # over to each other (heel, toe, heel, toe: a foot rocking) is placed along it: a
+        # toe placed from a heel moved this way follows it.  Not a heel an earlier toe was
+        # placed from (that target would go stale).  One that already holds is placed too
+        # (a one-frame heel plant always "holds"; left where it was the toe slid); in a
+        # cleaned motion the toe plants hold and are not placed, so it stays as it is.
+        placed.sort(key=lambda p: p[0][0])
+        moved: dict = {}  # heel index -> its new target (x, z)
+        used: set = set()  # heels an earlier toe was placed from
+        for j, ((s, e), m, bi, lo, hi) in enumerate(placed if HEEL_FROM_TOE else []):
+            if bi in moved:  # its heel was placed from an earlier toe: follow it
+                hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - moved[bi])
+                m = moved[bi] + hz * u
+                Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
+                placed[j] = ((s, e), m, bi, lo, hi)
+            used.add(bi)
             for i, (hs, he) in enumerate(hiv):
-                lo, hi = max(s, hs), min(e, he)
-                # not one another toe target was placed from (that target would go stale); one
-                # that already holds is placed too (left where it is, the toe would slide: a
-                # one-frame heel plant always "holds"; in a cleaned motion the toe plant holds
-                # and is not placed, so a cleaned motion stays as it is)
-                if i in placing or hi < lo or he - hs >= e - s:
+                a, b = max(s, hs), min(e, he)
+                if i in used or i in moved or b < a or not (he - hs < e - s or hs > s):
                     continue
-                hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - np.asarray(h_xz[i]))
+                hz, u = _foot_span(toe, heel, a, b, ht, mpu, m - np.asarray(h_xz[i]))
+                moved[i] = m - hz * u
                 Th[hs:he + 1] = heel[hs:he + 1]
-                Th[hs:he + 1, 0], Th[hs:he + 1, 2] = m - hz * u
+                Th[hs:he + 1, 0], Th[hs:he + 1, 2] = moved[i]
         # heel and toe targets that the foot cannot join: where a heel plant and a toe plant
         # overlap, the targets' horizontal distance must be the foot's own (up to its roll);
         # a toe plant spanning two heel plants that slid apart (a bent dance: 17 cm) cannot
