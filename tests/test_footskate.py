@@ -641,6 +641,42 @@ def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_pa
     assert foot_slides(r.motion, {"left_heel": [[907, 1151]]})["left_heel"][0] <= 0.002
 
 
+def _held_and_fixed(m, plants):
+    r = footskate_cleanup(m, plants)
+    skipped = {(p, tuple(iv)) for p, iv in r.report["skipped_plants"]}
+    held = {p: [iv for iv in v if (p, tuple(iv)) not in skipped] for p, v in plants.items()}
+    sl = foot_slides(r.motion, held)
+    again = footskate_cleanup(r.motion, plants, repair=False)
+    return r, max(max(v) for v in sl.values() if v), np.abs(again.motion.channels - r.motion.channels).max()
+
+
+@pytest.mark.parametrize("case", ["reversed", "held toe", "dropped heel"])
+def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
+    """131_04 (../shared) variants of the rocking foot's chain: played backwards (the toe's
+    heel comes after it, and the earlier one is longer: 4.7 mm and 3.2 degrees on a second
+    clean-up); a toe plant cut to its still core, so it already holds next to a moved heel
+    (2.2 mm); and the first heel plant lengthened so that the foot spins on it and it is let
+    go (the plants placed from it were pinned 11 cm from the capture, 41 degrees on a second
+    clean-up).  Every held plant holds and a second clean-up changes nothing."""
+    from conftest import shared_file
+    from mocapviewer.core.motion import Motion
+    m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
+    parts = ("left_heel", "left_toe", "right_heel", "right_toe")
+    if case == "reversed":
+        m = Motion(m.skeleton, np.ascontiguousarray(m.channels[::-1]), fps=m.fps, name="rev")
+    fp = detect_footplants(m)
+    plants = {p: [list(map(int, iv)) for iv in fp[p]] for p in parts}
+    if case == "held toe":
+        plants["left_toe"] = [iv if iv != [259, 307] else [264, 268] for iv in plants["left_toe"]]
+    if case == "dropped heel":
+        plants["left_heel"] = [iv if iv != [198, 215] else [198, 232] for iv in plants["left_heel"]]
+    r, worst, second = _held_and_fixed(m, plants)
+    assert worst <= 0.002, worst
+    assert second < 1e-6, second
+    if case == "dropped heel":
+        assert ["left_heel", [198, 232]] in r.report["skipped_plants"]
+
+
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
     hands over heel [198, 215] -> toe [215, 239] -> heel [239, 271] -> toe [259, 307], each

@@ -632,6 +632,30 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
             skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
             ivs[:] = bridge_gaps(keep, pts, W, BRIDGE_M / mpu, HOLD_M / mpu)
+        # the foot spinning about one of its points while heel and toe are both held (a
+        # dancer turning on the heel or the ball): both cannot be pinned; the point that
+        # travels round the other is let go (held, the foot twisted 108 degrees; and a second
+        # clean-up, the toe's travel round the pinned heel then under max_slide, pinned what
+        # the first had let go).  Read on the input alone, before any target is placed from
+        # another plant's (a plant dropped later leaves the ones placed from it stale)
+        ht = np.linalg.norm(c.toe_offset - c.heel_offset)
+        spin_h, spin_t = set(), set()
+        for i, (hs, he) in enumerate(hiv):
+            for k, (ts, te) in enumerate(tiv):
+                a, b = max(hs, ts), min(he, te)
+                if b < a or k in spin_t:
+                    continue
+                fv = (toe[a:b + 1] - heel[a:b + 1])[:, [0, 2]]
+                flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * ht  # its heading is defined
+                if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > \
+                        np.radians(PIVOT_TURN_DEG):
+                    if _extents(heel, [(a, b)])[0] > _extents(toe, [(a, b)])[0]:
+                        spin_h.add(i)
+                        break
+                    spin_t.add(k)
+        for dropped, ivs, part in ((spin_h, hiv, "heel"), (spin_t, tiv, "toe")):
+            for i in sorted(dropped, reverse=True):
+                skipped.append([f"{c.side}_{part}", list(ivs.pop(i))])
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
@@ -649,11 +673,12 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             Th[s:e + 1] = heel[s:e + 1]
             if not ok:
                 Th[s:e + 1, 0], Th[s:e + 1, 2] = m
-        ht = np.linalg.norm(c.toe_offset - c.heel_offset)
         placed = []  # toe plants whose target was placed from a heel plant's: (interval, target, heel index)
+        held_t = []  # toe plants that already hold (kept as they are, unless their heel moves)
         for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in _extents(toe, tiv)]):
             if ok:
                 Tt[s:e + 1] = toe[s:e + 1]
+                held_t.append((s, e))
                 continue
             # heel first: move the toe target to the foot's heel-toe distance (horizontally,
             # for the middle of the overlap's range of foot pitches) from an overlapping heel
@@ -680,7 +705,6 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # placed from (that target would go stale).  One that already holds is placed too
         # (a one-frame heel plant always "holds"; left where it was the toe slid); in a
         # cleaned motion the toe plants hold and are not placed, so it stays as it is.
-        placed.sort(key=lambda p: p[0][0])
         moved: dict = {}  # heel index -> its new target (x, z)
         used: set = set()  # heels an earlier toe was placed from
         for j, ((s, e), m, bi, lo, hi) in enumerate(placed if HEEL_FROM_TOE else []):
@@ -692,12 +716,22 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             used.add(bi)
             for i, (hs, he) in enumerate(hiv):
                 a, b = max(s, hs), min(e, he)
-                if i in used or i in moved or b < a or not (he - hs < e - s or hs > s):
+                if i in used or i in moved or b < a:
                     continue
                 hz, u = _foot_span(toe, heel, a, b, ht, mpu, m - np.asarray(h_xz[i]))
                 moved[i] = m - hz * u
                 Th[hs:he + 1] = heel[hs:he + 1]
                 Th[hs:he + 1, 0], Th[hs:he + 1, 2] = moved[i]
+        # a toe plant that already holds next to a heel moved that way follows it (kept where
+        # it was, the moved heel slid; in a cleaned motion nothing moves, so it stays)
+        for s, e in held_t:
+            for i, mv in moved.items():
+                hs, he = hiv[i]
+                a, b = max(s, hs), min(e, he)
+                if b >= a:
+                    hz, u = _foot_span(toe, heel, a, b, ht, mpu, mv - np.asarray(h_xz[i]))
+                    Tt[s:e + 1, 0], Tt[s:e + 1, 2] = mv + hz * u
+                    break
         # heel and toe targets that the foot cannot join: where a heel plant and a toe plant
         # overlap, the targets' horizontal distance must be the foot's own (up to its roll);
         # a toe plant spanning two heel plants that slid apart (a bent dance: 17 cm) cannot
@@ -711,21 +745,6 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 a, b = max(hs, ts), min(he, te)
                 if b < a or k in drop_t:
                     continue
-                # the foot turning about one of its points while both are held (a dancer
-                # spinning on the heel or the ball): both cannot be pinned; the point that
-                # travels round the other is let go (held, the foot twisted 108 degrees; and
-                # a second clean-up, the toe's travel round the pinned heel then under
-                # max_slide, pinned what the first had let go)
-                fv = (toe[a:b + 1] - heel[a:b + 1])[:, [0, 2]]
-                flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * ht  # its heading is defined
-                if flat.sum() >= 2:
-                    hd = np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))
-                    if np.ptp(hd) > np.radians(PIVOT_TURN_DEG):
-                        if _extents(heel, [(a, b)])[0] > _extents(toe, [(a, b)])[0]:
-                            drop_h.add(i)
-                            break
-                        drop_t.add(k)
-                        continue
                 dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
                 dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
                 lift = np.abs(_roll_heights(dt, dy, ht, B_roll, np.where(dy < 0, -1.0, 1.0)) - dy).max()
