@@ -11,9 +11,9 @@ rigid in the foot under the ankle, the toe the end of the foot bone).
    frame (the heel rises at heel-off, the toe settles at foot-flat).  A plant sliding less
    than ``HOLD_M`` keeps its own positions (except a heel plant placed from a toe target,
    below).  Heel first: a toe plant that overlaps a heel plant of the same foot gets its
-   target moved along the heel-toe line to the foot's horizontal heel-toe distance, and
-   another heel plant under it, shorter or continuing it, is placed from that toe target
-   (``HEEL_FROM_TOE``; in time order, along chains of plants handing over to each other);
+   target moved along the heel-toe line to the foot's horizontal heel-toe distance, and the
+   other heel plants it overlaps are placed from that toe target (``HEEL_FROM_TOE``; in time
+   order, along chains of plants handing over to each other);
    the mismatch the foot's roll leaves frame by frame is split between the two targets
    (capped by ``ROLL_M``).
 2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
@@ -63,7 +63,7 @@ DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not p
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
-HEEL_FROM_TOE = True  # a heel plant under a toe plant placed from another heel plant, shorter or continuing it, is placed from the toe target
+HEEL_FROM_TOE = True  # the other heel plants a toe plant placed from a heel plant overlaps are placed from its target
 PIVOT_TURN_DEG = 60.0  # a foot turning more than this about a point while heel and toe are held (a spin; walking turns: up to 22): one is let go
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
@@ -136,11 +136,6 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
                 continue
         out.append((s, e))
     return out
-
-
-def _interval_means(x: np.ndarray, ivs) -> list:
-    c = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
-    return [(c[e + 1] - c[s]) / (e - s + 1) for s, e in ivs]
 
 
 PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per foot length of arc)
@@ -254,6 +249,12 @@ def _roll_heights(hzv, dy, ht, B, sgn):
     low = (x < lo) & (lo > 0)
     up = np.where(low, x + (lo - x) * _smoothstep(np.abs(x) / np.maximum(lo, 1e-300)), x)
     return sgn * np.minimum(np.maximum(up, np.where(low, up, lo)), hi)
+
+
+def _let_go(ivs: list, dropped: set, part: str, skipped: list) -> None:
+    """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned."""
+    for i in sorted(dropped, reverse=True):
+        skipped.append([part, list(ivs.pop(i))])
 
 
 def _smoothstep(x):
@@ -653,9 +654,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                         spin_h.add(i)
                         break
                     spin_t.add(k)
-        for dropped, ivs, part in ((spin_h, hiv, "heel"), (spin_t, tiv, "toe")):
-            for i in sorted(dropped, reverse=True):
-                skipped.append([f"{c.side}_{part}", list(ivs.pop(i))])
+        _let_go(hiv, spin_h, f"{c.side}_heel", skipped)
+        _let_go(tiv, spin_t, f"{c.side}_toe", skipped)
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
@@ -673,7 +673,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
             Th[s:e + 1] = heel[s:e + 1]
             if not ok:
                 Th[s:e + 1, 0], Th[s:e + 1, 2] = m
-        placed = []  # toe plants whose target was placed from a heel plant's: (interval, target, heel index)
+        placed = []  # toe plants placed from a heel plant: (interval, target, heel index, overlap lo, hi)
         held_t = []  # toe plants that already hold (kept as they are, unless their heel moves)
         for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in _extents(toe, tiv)]):
             if ok:
@@ -694,10 +694,9 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                 placed.append(((s, e), m, bi, lo, hi))
             Tt[s:e + 1] = toe[s:e + 1]
             Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
-        # ... and another heel plant under such a toe plant, shorter than it or continuing it
-        # (starting after it: the foot rocked back onto its heel, or a motion-graph
-        # transition moved the whole foot while the toe was down), is placed from the toe
-        # target the same way: the toe held through both keeps one place (with the two heel
+        # ... and the other heel plants such a toe plant overlaps (the foot rocked back onto
+        # its heel, or a motion-graph transition moved the whole foot while the toe was down)
+        # are placed from the toe target the same way: the toe held through both keeps one place (with the two heel
         # targets each at its own still place the foot could only join them by sliding the
         # toe: 1.3 cm in a motion-graph walk).  In time order, so a chain of plants handing
         # over to each other (heel, toe, heel, toe: a foot rocking) is placed along it: a
@@ -756,12 +755,9 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                         drop_h.add(i)
                         break
                     drop_t.add(k)
-        for dropped, ivs, T, part in ((drop_h, hiv, Th, "heel"), (drop_t, tiv, Tt, "toe")):
-            for i in sorted(dropped, reverse=True):
-                s_, e_ = ivs.pop(i)
-                T[s_:e_ + 1] = np.nan
-                skipped.append([f"{c.side}_{part}", [s_, e_]])
-        if drop_h or drop_t:
+        _let_go(hiv, drop_h, f"{c.side}_heel", skipped)
+        _let_go(tiv, drop_t, f"{c.side}_toe", skipped)
+        if drop_h or drop_t:  # their targets cleared with the masks
             mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
             Th[~mh] = np.nan
             Tt[~mt] = np.nan
@@ -968,7 +964,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                     keep = e2 > tol
                     if not keep.any():
                         break
-                    act, eh, et, eb, aa = act[keep], eh[keep], et[keep], eb[keep], aa[keep]
+                    act, eh, et, aa = act[keep], eh[keep], et[keep], aa[keep]
                     A[act] = A[act] + eh + et
                     if aa.any():
                         k = act[aa]
