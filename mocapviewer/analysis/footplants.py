@@ -299,6 +299,7 @@ class Signals:
     slope: tuple = (0.0, 0.0)  # ground plane: y = level + b x + c z
     mpu: float = 1.0           # metres per file unit
     vspeed: dict = field(repr=False, default_factory=dict)  # vertical velocity (m/s), (F,) per point
+    hspeed: dict = field(repr=False, default_factory=dict)  # horizontal speed (m/s), filled on first use
 
     def positions_m(self, part: str):
         """(F, 3) positions of a point in metres (None when the points are not kept)."""
@@ -471,33 +472,48 @@ def gait_fill(masks: dict, sig: Signals) -> dict:
 
 
 def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
-    """(F,) horizontal speed (m/s) of a point, lightly smoothed."""
+    """(F,) horizontal speed (m/s) of a point, lightly smoothed (computed once per point:
+    every refinement pass reads it)."""
+    key = (part, sig.scaled.smooth)
+    if key in sig.hspeed:
+        return sig.hspeed[key]
     x = sig.points[part][:, [0, 2]]
     n = len(x)
     if n < 2:
-        return np.zeros(n)
-    if sig.scaled.smooth > 0 and n > 3:
-        x = ndimage.gaussian_filter1d(x, sig.scaled.smooth, axis=0, mode="nearest")
-    return np.linalg.norm(np.gradient(x, axis=0), axis=1) * (sig.fps * sig.mpu)
+        v = np.zeros(n)
+    else:
+        if sig.scaled.smooth > 0 and n > 3:
+            x = ndimage.gaussian_filter1d(x, sig.scaled.smooth, axis=0, mode="nearest")
+        v = np.linalg.norm(np.gradient(x, axis=0), axis=1) * (sig.fps * sig.mpu)
+    sig.hspeed[key] = v
+    return v
 
 
-def _hold_windows(seg: np.ndarray, hold: int) -> np.ndarray:
-    """The windows of ``hold`` consecutive frames of ``seg`` (all of it when shorter)."""
-    return np.lib.stride_tricks.sliding_window_view(seg, max(1, min(hold, seg.size)))
+def _running(x: np.ndarray, w: int, op) -> np.ndarray:
+    """(len(x) - w + 1,) ``op`` (np.maximum or np.minimum) over each window of ``w``
+    consecutive values of ``x`` (shifted slices: the windows are a few frames, and
+    refine_bounds reads them for every plant)."""
+    out = x[:x.size - w + 1].copy()
+    for j in range(1, w):
+        op(out, x[j:x.size - w + 1 + j], out=out)
+    return out
 
 
-def _step_level(h: np.ndarray, s: int, e: int, hold: int, front: float = None) -> float:
+def _step_level(h: np.ndarray, s: int, e: int, hold: int, front: float = None, run_max=None) -> float:
     """The level a point keeps in a step, the labels' "lowest steady level the point holds
     after its strike" (tests/data/labels/viewer/README.md, the one contact rule): the lowest
     height it stays at or under for ``hold`` consecutive frames, i.e. the minimum of the
     running maximum over ``hold`` frames.  A shorter dip (1-3 frames at impact) does not
     lower it, a later slow rise does not raise it.  Read over the first ``front`` share of
     [s, e] (default LEVEL_FRONT): the end of a plant is its push-off, where a ball sinks
-    below its level as the foot rolls onto the toe tip."""
+    below its level as the foot rolls onto the toe tip.  ``run_max``: ``_running(h, hold,
+    np.maximum)`` when the caller has it."""
     front = LEVEL_FRONT if front is None else front
-    seg = h[s:e + 1]
-    seg = seg[:max(hold, int(round(seg.size * front)))]
-    return float(_hold_windows(seg, hold).max(axis=1).min())
+    k = min(e - s + 1, max(hold, int(round((e - s + 1) * front))))
+    if k < hold:  # shorter than a hold: all of it is the one window
+        return float(h[s:s + k].max())
+    run_max = _running(h, hold, np.maximum) if run_max is None else run_max
+    return float(run_max[s:s + k - hold + 1].min())
 
 
 def _bridge_rocking(d: np.ndarray, slow: np.ndarray, max_len: int) -> np.ndarray:
@@ -552,8 +568,8 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     by at most ``ROCK_LIFTS`` lifts, without sliding rocked (a ball in mid-stance): it stays
     down.  No bound moves more than
     ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a
-    ball that then sinks 1.5 cm more is down from there (``settle_height`` 2 cm).  Breaks of up to 2 frames are
-    bridged.  Loops over the intervals, not the frames."""
+    ball that then sinks 1.5 cm more is down from there (``settle_height`` 2 cm).  Breaks of
+    up to 2 frames are bridged.  Loops over the intervals, not the frames."""
     m = np.asarray(mask, dtype=bool)
     n = m.size
     if not m.any() or not sig.points:
@@ -569,7 +585,9 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
     out = np.zeros(n, dtype=bool)
     ivs = mask_to_intervals(m)
     hold = max(2, int(round(LEVEL_HOLD_S * sig.fps)))  # two frames at least (30 fps and below)
-    levels = [_step_level(h, s, e, hold) for s, e in ivs]
+    run_max = _running(h, hold, np.maximum) if h.size >= hold else None
+    run_min = _running(h, hold, np.minimum) if h.size >= hold else None
+    levels = [_step_level(h, s, e, hold, run_max=run_max) for s, e in ivs]
     inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
     for (s, e), level in zip(ivs, levels):
         lo, hi = max(0, s - reach), min(n - 1, e + reach)
@@ -578,9 +596,12 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
             # lift): it is one if the point held still there (within lift / 2 for ``hold``
             # frames) or is down at its usual level (the median of its other steps'); a heel
             # already rising at the first frame, above its usual level, is not
-            win = _hold_windows(h[s:e + 1], hold)
-            k = int(np.argmin(win.max(axis=1)))
-            still = win[k].max() - win[k].min() <= 0.5 * lift
+            if e - s + 1 >= hold:  # the hold window with the lowest top
+                k = s + int(np.argmin(run_max[s:e - hold + 2]))
+                spread = run_max[k] - run_min[k]
+            else:
+                spread = np.ptp(h[s:e + 1])
+            still = spread <= 0.5 * lift
             if not still and not (inner and h[s:e + 1].min() <= float(np.median(inner)) + lift):
                 continue
         slow = vh[lo:hi + 1] <= vmax
@@ -595,8 +616,8 @@ def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DE
         if e - s + 1 > 4 * trim:
             # a long plant (someone standing, settling into a crouch): each end read against
             # the level the point keeps next to it
-            ok_a = down(_step_level(h, s, s + 2 * trim, hold))
-            ok_b = down(_step_level(h, e - 2 * trim, e, hold))
+            ok_a = down(_step_level(h, s, s + 2 * trim, hold, run_max=run_max))
+            ok_b = down(_step_level(h, e - 2 * trim, e, hold, run_max=run_max))
         # each end on its own, within ``refine_trim`` inside the old bound: a long plant
         # keeps its middle whatever its point does there
         ka = min(e, s + trim) - lo  # the start is read in [lo, s + trim]
