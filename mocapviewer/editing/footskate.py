@@ -251,6 +251,26 @@ def _roll_heights(hzv, dy, ht, B, sgn):
     return sgn * np.minimum(np.maximum(up, np.where(low, up, lo)), hi)
 
 
+def _pairs_to_drop(hiv, tiv, verdict) -> tuple:
+    """(heel indices, toe indices) of the plants to let go: ``verdict(heel interval, toe
+    interval, a, b)`` of every overlapping heel and toe plant ([a, b] their overlap) says
+    "heel", "toe" or None; a heel let go is not judged against further toes, nor a toe
+    against further heels."""
+    drop_h, drop_t = set(), set()
+    for i, hv in enumerate(hiv):
+        for k, tv in enumerate(tiv):
+            a, b = max(hv[0], tv[0]), min(hv[1], tv[1])
+            if b < a or k in drop_t:
+                continue
+            v = verdict(tuple(hv), tuple(tv), a, b)
+            if v == "heel":
+                drop_h.add(i)
+                break
+            if v == "toe":
+                drop_t.add(k)
+    return drop_h, drop_t
+
+
 def _let_go(ivs: list, dropped: set, part: str, skipped: list) -> None:
     """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned."""
     for i in sorted(dropped, reverse=True):
@@ -640,20 +660,14 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # the first had let go).  Read on the input alone, before any target is placed from
         # another plant's (a plant dropped later leaves the ones placed from it stale)
         ht = np.linalg.norm(c.toe_offset - c.heel_offset)
-        spin_h, spin_t = set(), set()
-        for i, (hs, he) in enumerate(hiv):
-            for k, (ts, te) in enumerate(tiv):
-                a, b = max(hs, ts), min(he, te)
-                if b < a or k in spin_t:
-                    continue
-                fv = (toe[a:b + 1] - heel[a:b + 1])[:, [0, 2]]
-                flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * ht  # its heading is defined
-                if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > \
-                        np.radians(PIVOT_TURN_DEG):
-                    if _extents(heel, [(a, b)])[0] > _extents(toe, [(a, b)])[0]:
-                        spin_h.add(i)
-                        break
-                    spin_t.add(k)
+        def spins(hv, tv, a, b):
+            fv = (toe[a:b + 1] - heel[a:b + 1])[:, [0, 2]]
+            flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * ht  # its heading is defined
+            if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > \
+                    np.radians(PIVOT_TURN_DEG):
+                return "heel" if _extents(heel, [(a, b)])[0] > _extents(toe, [(a, b)])[0] else "toe"
+            return None
+        spin_h, spin_t = _pairs_to_drop(hiv, tiv, spins)
         _let_go(hiv, spin_h, f"{c.side}_heel", skipped)
         _let_go(tiv, spin_t, f"{c.side}_toe", skipped)
         mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
@@ -738,23 +752,17 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         # shorter plant of such a pair is not pinned (reported in ``skipped_plants``)
         hz_in = np.hypot(toe[:, 0] - heel[:, 0], toe[:, 2] - heel[:, 2])
         B_roll = 0.5 * ROLL_M / mpu
-        drop_h, drop_t = set(), set()
-        for i, (hs, he) in enumerate(hiv):
-            for k, (ts, te) in enumerate(tiv):
-                a, b = max(hs, ts), min(he, te)
-                if b < a or k in drop_t:
-                    continue
-                dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
-                dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
-                lift = np.abs(_roll_heights(dt, dy, ht, B_roll, np.where(dy < 0, -1.0, 1.0)) - dy).max()
-                if debug is not None:
-                    debug.setdefault("lifts", []).append((c.side, (hs, he), (ts, te), float(lift * mpu),
-                                                          float(np.abs(dt - hz_in[a:b + 1]).max() * mpu)))
-                if max(lift, np.abs(dt - hz_in[a:b + 1]).max()) > LIFT_M / mpu:
-                    if he - hs <= te - ts:
-                        drop_h.add(i)
-                        break
-                    drop_t.add(k)
+        def cannot_join(hv, tv, a, b):
+            dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
+            dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
+            lift = np.abs(_roll_heights(dt, dy, ht, B_roll, np.where(dy < 0, -1.0, 1.0)) - dy).max()
+            if debug is not None:
+                debug.setdefault("lifts", []).append((c.side, hv, tv, float(lift * mpu),
+                                                      float(np.abs(dt - hz_in[a:b + 1]).max() * mpu)))
+            if max(lift, np.abs(dt - hz_in[a:b + 1]).max()) > LIFT_M / mpu:
+                return "heel" if hv[1] - hv[0] <= tv[1] - tv[0] else "toe"
+            return None
+        drop_h, drop_t = _pairs_to_drop(hiv, tiv, cannot_join)
         _let_go(hiv, drop_h, f"{c.side}_heel", skipped)
         _let_go(tiv, drop_t, f"{c.side}_toe", skipped)
         if drop_h or drop_t:  # their targets cleared with the masks
