@@ -100,12 +100,13 @@ def file_task(task: str, asf: str, amc: str) -> dict:
                            channels=s["channels"], metres_per_unit=s["units"]["metres_per_unit"],
                            warnings=len(s["warnings"]), warning_text="; ".join(s["warnings"])[:500])
             elif task == "footplants":
+                from .core.bodyparts import FOOT_PARTS
                 m, r = _console(asf, amc, ["detect_footplants {name} auto", "print_footplants {name}"])
                 r = jsonable(r)
                 row["frames"] = m.n_frames
                 if isinstance(r, dict):
                     row["method"] = r.get("method", "")
-                    for p in ("left_heel", "left_toe", "right_heel", "right_toe"):
+                    for p in FOOT_PARTS:
                         ivs = r.get(p, []) or []
                         row[p] = len(ivs)
                         row[p + "_frames"] = int(sum(e - s + 1 for s, e in ivs))

@@ -18,14 +18,13 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from .core.bodyparts import FOOT_PARTS
 from .core.motion import Motion
 
 PALETTE = [
     (0.90, 0.45, 0.20), (0.25, 0.55, 0.90), (0.30, 0.75, 0.35), (0.85, 0.30, 0.60),
     (0.95, 0.80, 0.25), (0.55, 0.40, 0.85), (0.25, 0.80, 0.80), (0.70, 0.70, 0.70),
 ]
-
-FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 
 
 @dataclass

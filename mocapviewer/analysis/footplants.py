@@ -53,7 +53,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import ndimage
 
-FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
+from ..core.bodyparts import FOOT_PARTS
+from ..core.intervals import intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
+
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
 # refine_bounds (the bounds read against each step's own level)
@@ -215,33 +217,6 @@ def foot_points(motion) -> dict:
 
 def skeleton_height_m(skel) -> float:
     return float(skel.size() * skel.metres_per_unit)
-
-
-# ------------------------------------------------------------------ intervals
-def mask_to_intervals(mask) -> list[list[int]]:
-    m = np.asarray(mask, dtype=bool)
-    if m.size == 0:
-        return []
-    d = np.diff(np.concatenate(([0], m.view(np.int8), [0])))
-    starts = np.flatnonzero(d == 1)
-    ends = np.flatnonzero(d == -1) - 1
-    return [[int(s), int(e)] for s, e in zip(starts, ends)]
-
-
-def intervals_to_mask(intervals, n: int) -> np.ndarray:
-    d = np.zeros(n + 1, dtype=np.int32)
-    for s, e in intervals or []:
-        s, e = max(0, int(s)), min(n - 1, int(e))
-        if e >= s:
-            d[s] += 1
-            d[e + 1] -= 1
-    return np.cumsum(d[:-1]) > 0
-
-
-def _runs(m: np.ndarray):
-    """Start and end (inclusive) indices of the runs of True in a 1-D bool array."""
-    d = np.diff(np.concatenate(([0], m.view(np.int8), [0])))
-    return np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
 
 
 def window_cleanup(mask: np.ndarray, sp: "_Scaled", positions: np.ndarray | None = None) -> np.ndarray:

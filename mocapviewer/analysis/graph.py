@@ -47,6 +47,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..core.bodyparts import FOOT_PARTS
+from ..core.intervals import mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations, local_rotations
 from ..core.motion import Motion
 from ..core.rotations import matrices_to_quats, quats_to_matrices
@@ -55,7 +57,6 @@ DEFAULT_WINDOW_S = 1.0 / 3.0
 DEFAULT_SAMPLES = 10          # instants per window (every 4th frame at 120 Hz)
 DEFAULT_THRESHOLD = 0.06      # metres, RMS point distance after alignment
 DEFAULT_BLOCK = 2048
-FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 # end points that are noisy or redundant in CMU/HDM05 skeletons (weight 0)
 LOW_WEIGHT = ("lfingers", "rfingers", "lthumb", "rthumb", "lhand", "rhand")
 STANCE_NAMES = {0: "unknown", 1: "left", 2: "right", 3: "double", 4: "flight"}
@@ -416,14 +417,6 @@ def stance_labels(masks: np.ndarray | None, n_frames: int) -> np.ndarray:
     out[right & ~left] = 2
     out[left & right] = 3
     return out
-
-
-def intervals(mask: np.ndarray) -> list[list[int]]:
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    d = np.diff(m.astype(np.int8))
-    s = np.flatnonzero(d == 1)
-    e = np.flatnonzero(d == -1) - 1
-    return [[int(a), int(b)] for a, b in zip(s, e)]
 
 
 # ------------------------------------------------------------------------------------------
@@ -913,7 +906,7 @@ def render_walk(g: MotionGraph, walk: Walk, name: str = "graph_walk", frames: in
         allp = np.concatenate([p if p is not None else np.zeros((m.n_frames, 4), bool)
                                for p, m in zip(g.plants, g.motions)])
         P = allp[main_src]
-        plants = {part: intervals(P[:, n]) for n, part in enumerate(FOOT_PARTS)}
+        plants = {part: mask_to_intervals(P[:, n]) for n, part in enumerate(FOOT_PARTS)}
     return Rendered(motion, plants, np.stack([ms, fs], 1), starts, list(walk.trans[:len(starts)]))
 
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.bodyparts import FOOT_PARTS
+
 from ..editing import path as pathm
 from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
 from .registry import CommandError, Reply, command, to_float, to_int
@@ -130,7 +132,7 @@ def _plants(entry) -> dict:
         fp = ensure_footplants(entry)
     except Exception:  # noqa: BLE001 - no detection available: the user's intervals only
         fp = entry.effective_footplants()
-    return {p: [list(map(int, iv)) for iv in fp.get(p, [])] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    return {p: [list(map(int, iv)) for iv in fp.get(p, [])] for p in FOOT_PARTS}
 
 
 def _cp_metres(entry, curve) -> list:

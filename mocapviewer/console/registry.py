@@ -184,15 +184,25 @@ def split_line(line: str) -> list[str]:
 
 
 def execute(ctx: Context, line: str):
-    """Run one command line; returns its result or raises CommandError (store unchanged)."""
+    """Run one typed command line; returns its result or raises CommandError (store unchanged)."""
     toks = split_line(line)
     if not toks:
         return None
-    cmd = lookup(toks[0])
-    args = toks[1:]
+    return execute_argv(ctx, toks, label=line.strip())
+
+
+def execute_argv(ctx: Context, argv: list[str], *, label: str | None = None):
+    """Run a command given as a list ``[name, arg, ...]`` (GUI widgets, scripts built in code:
+    arguments are data, never re-quoted text).  ``label`` names the undo step."""
+    if not argv:
+        return None
+    cmd = lookup(argv[0])
+    args = list(argv[1:])
+    if label is None:
+        label = shlex.join([str(a) for a in argv])
     try:
         if cmd.mutates(args) if callable(cmd.mutates) else cmd.mutates:
-            with ctx.store.transaction(line.strip()):
+            with ctx.store.transaction(label):
                 return cmd.fn(ctx, args)
         return cmd.fn(ctx, args)
     except CommandError as exc:
@@ -201,14 +211,23 @@ def execute(ctx: Context, line: str):
         raise CommandError(f"{exc}\nusage: {cmd.usage}") from None
 
 
-def run_line(ctx: Context, line: str) -> dict:
-    """Run a line and always return ``{"command", "ok", "result"|"error"}`` (never raises for
-    a command's own failure; an unexpected exception is reported as an internal error)."""
-    cmdname = line.strip()
+def _answer(cmdname: str, call) -> dict:
     try:
-        result = execute(ctx, line)
+        result = call()
         return {"command": cmdname, "ok": True, "result": jsonable(result), "text": as_text(result)}
     except CommandError as exc:
         return {"command": cmdname, "ok": False, "error": str(exc)}
     except Exception as exc:  # a bug: report it, keep the store as the transaction left it
         return {"command": cmdname, "ok": False, "error": f"internal error: {type(exc).__name__}: {exc}"}
+
+
+def run_line(ctx: Context, line: str) -> dict:
+    """Run a line and always return ``{"command", "ok", "result"|"error"}`` (never raises for
+    a command's own failure; an unexpected exception is reported as an internal error)."""
+    return _answer(line.strip(), lambda: execute(ctx, line))
+
+
+def run_argv(ctx: Context, argv: list[str]) -> dict:
+    """``run_line`` for a command given as a list of arguments."""
+    argv = [str(a) for a in argv]
+    return _answer(shlex.join(argv), lambda: execute_argv(ctx, argv))

@@ -15,6 +15,9 @@ import numpy as np
 
 from .skeleton import Skeleton
 
+# The four foot points whose contact with the floor is tracked (foot plants), per foot heel then toe
+FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
+
 BODY_PARTS = ("ALL", "LOWER", "UPPER", "LEFT_LEG", "RIGHT_LEG", "LEFT_ARM", "RIGHT_ARM", "SPINE", "HEAD")
 
 CMU = {

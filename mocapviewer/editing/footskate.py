@@ -51,11 +51,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from ..core.bodyparts import FOOT_PARTS
+from ..core.intervals import clip_intervals, intervals_to_mask
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
 from .ik import HAVE_JIT, matrix_from_quat, quat_from_matrix, IKError, LegSolution, cross, fixed_point_kernel, leg_chains, reach, solve_foot, solve_leg, swing, unit
 
-PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
+PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
 DEFAULT_BLEND_S = 0.10   # blend window around each plant (seconds)
 DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
@@ -89,25 +91,6 @@ def _norm(x: np.ndarray) -> np.ndarray:
     """Lengths of the vectors along the last axis (np.linalg.norm(x, axis=-1) without its
     overhead: the clean-up calls it a few thousand times a drag on (F, 3) arrays)."""
     return np.sqrt(np.einsum("...i,...i->...", x, x))
-
-
-def plants_mask(intervals, n: int) -> np.ndarray:
-    d = np.zeros(n + 1, dtype=np.int64)
-    for iv in intervals or []:
-        s, e = max(0, int(iv[0])), min(n - 1, int(iv[1]))
-        if e >= s:
-            d[s] += 1
-            d[e + 1] -= 1
-    return np.cumsum(d[:-1]) > 0
-
-
-def _clean_intervals(intervals, n):
-    out = []
-    for iv in intervals or []:
-        s, e = max(0, int(iv[0])), min(n - 1, int(iv[1]))
-        if e >= s:
-            out.append((s, e))
-    return out
 
 
 def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float | None = None) -> list:
@@ -512,7 +495,7 @@ def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
     """Frames inside any plant or within ``width`` frames of one."""
     m = np.zeros(n, dtype=bool)
     for p in PARTS:
-        m |= plants_mask(plants.get(p, []), n)
+        m |= intervals_to_mask(plants.get(p, []), n)
     if m.any() and width > 0:
         m = ndimage.binary_dilation(m, iterations=width)
     return m
@@ -603,7 +586,7 @@ def foot_slides(motion, plants: dict) -> dict:
     pts = foot_points(motion)
     n = motion.n_frames
     mpu = motion.skeleton.metres_per_unit
-    return {p: slide(pts[p], _clean_intervals(plants.get(p, []), n), mpu) for p in PARTS}
+    return {p: slide(pts[p], clip_intervals(plants.get(p, []), n), mpu) for p in PARTS}
 
 
 # --------------------------------------------------------------------------- the clean-up
@@ -642,8 +625,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         A = P[:, c.tibia]
         heel = A + Gf @ c.heel_offset
         toe = A + Gf @ c.toe_offset
-        hiv = _clean_intervals(plants.get(f"{c.side}_heel", []), F)
-        tiv = _clean_intervals(plants.get(f"{c.side}_toe", []), F)
+        hiv = clip_intervals(plants.get(f"{c.side}_heel", []), F)
+        tiv = clip_intervals(plants.get(f"{c.side}_toe", []), F)
         # a plant whose point travels further than max_slide cannot be pinned by IK (a dance
         # turning on one foot whose path was bent): it is left alone, and reported
         mpu = skel.metres_per_unit
@@ -670,7 +653,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         spin_h, spin_t = _pairs_to_drop(hiv, tiv, spins)
         _let_go(hiv, spin_h, f"{c.side}_heel", skipped)
         _let_go(tiv, spin_t, f"{c.side}_toe", skipped)
-        mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
+        mh, mt = intervals_to_mask(hiv, F), intervals_to_mask(tiv, F)
         Th = np.full((F, 3), np.nan)
         Tt = np.full((F, 3), np.nan)
         # targets: horizontally the point's place in the still part of the plant, vertically
@@ -766,7 +749,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         _let_go(hiv, drop_h, f"{c.side}_heel", skipped)
         _let_go(tiv, drop_t, f"{c.side}_toe", skipped)
         if drop_h or drop_t:  # their targets cleared with the masks
-            mh, mt = plants_mask(hiv, F), plants_mask(tiv, F)
+            mh, mt = intervals_to_mask(hiv, F), intervals_to_mask(tiv, F)
             Th[~mh] = np.nan
             Tt[~mt] = np.nan
         both = mh & mt

@@ -42,6 +42,7 @@ from scipy import ndimage
 
 from ..analysis.spectrum import _as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..core.bodyparts import BODY_PARTS, body_part_joints
+from ..core.intervals import mask_to_intervals
 
 KERNEL = np.array([1 / 16, 1 / 4, 3 / 8, 1 / 4, 1 / 16])
 
@@ -215,17 +216,6 @@ def is_identity_fft(p: dict) -> bool:
     return not p.get("ratio") and float(p.get("gain", 1.0)) == 1.0
 
 
-def _runs(mask: np.ndarray) -> list[list[int]]:
-    """Inclusive [s, e] runs of True in a 1-D mask."""
-    if not mask.any():
-        return []
-    m = np.concatenate([[False], mask, [False]])
-    d = np.diff(m.astype(np.int8))
-    s = np.flatnonzero(d == 1)
-    e = np.flatnonzero(d == -1) - 1
-    return [[int(a), int(b)] for a, b in zip(s, e)]
-
-
 def clamp_to_limits(original: np.ndarray, edited: np.ndarray, limits: np.ndarray, tol: float = 1e-6):
     """Clamp edited curves (F, E) to joint limits (E, 2).
 
@@ -302,7 +292,7 @@ def apply_signal(original, state: dict, *, clamp: bool = True):
         lim = sk.limits_array()[edited]
         out_e, mask = clamp_to_limits(X[:, edited], out_e, lim)
         for n in np.flatnonzero(mask.any(axis=0)):
-            clamped[channel_label(sk, edited[n])] = _runs(mask[:, n])
+            clamped[channel_label(sk, edited[n])] = mask_to_intervals(mask[:, n])
     out = np.array(X, copy=True)
     out[:, edited] = out_e
     return original.with_channels(out), clamped

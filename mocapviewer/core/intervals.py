@@ -1,0 +1,44 @@
+"""Frame intervals and masks: the one home for converting between them.
+
+An interval is an inclusive 0-based ``[start, end]`` pair of frames (as the thesis' tables
+print them); a mask is a 1-D bool array over the frames.  Interval lists are sorted and
+non-overlapping when they come from a mask.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def runs(mask) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (inclusive) indices of the runs of True in a 1-D bool array."""
+    m = np.asarray(mask, dtype=bool)
+    d = np.diff(np.concatenate(([0], m.view(np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+
+
+def mask_to_intervals(mask) -> list[list[int]]:
+    """Inclusive ``[s, e]`` runs of True in a 1-D mask."""
+    m = np.asarray(mask, dtype=bool)
+    if m.size == 0:
+        return []
+    s, e = runs(m)
+    return [[int(a), int(b)] for a, b in zip(s, e)]
+
+
+def clip_intervals(intervals, n: int) -> list[tuple[int, int]]:
+    """Intervals cut to frames ``0..n-1``; empty ones dropped (order kept)."""
+    out = []
+    for iv in intervals or []:
+        s, e = max(0, int(iv[0])), min(n - 1, int(iv[1]))
+        if e >= s:
+            out.append((s, e))
+    return out
+
+
+def intervals_to_mask(intervals, n: int) -> np.ndarray:
+    """A length-``n`` mask true on every frame of the (possibly overlapping) intervals."""
+    d = np.zeros(n + 1, dtype=np.int64)
+    for s, e in clip_intervals(intervals, n):
+        d[s] += 1
+        d[e + 1] -= 1
+    return np.cumsum(d[:-1]) > 0
