@@ -72,16 +72,18 @@ def _rel(path: str, root: str) -> str:
 # ------------------------------------------------------------------------------------------
 # per-file tasks (run on the workers; never raise)
 # ------------------------------------------------------------------------------------------
-def _console(asf: str, amc: str, lines: list[str]):
-    from .console import Context, execute
+def _console(asf: str, amc: str, commands: list[list[str]]):
+    """Load a motion into a fresh store and run commands (argument lists, ``None`` where the
+    motion's name goes) on it: (motion, the last result)."""
+    from .console import Context, execute_argv
     from .core.motion import load
-    from .store import MotionStore
+    from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
     m = load(asf, amc)
-    name = ctx.store.add_motion(m, Path(amc).name, asf_path=asf, amc_path=amc).name
+    name = ctx.store.add_motion(m, Path(amc).name, files=SourceFiles(asf=asf, amc=amc)).name
     result = None
-    for line in lines:
-        result = execute(ctx, line.format(name=json.dumps(name)))
+    for argv in commands:
+        result = execute_argv(ctx, [name if a is None else a for a in argv])
     return m, result
 
 
@@ -101,7 +103,7 @@ def file_task(task: str, asf: str, amc: str) -> dict:
                            warnings=len(s["warnings"]), warning_text="; ".join(s["warnings"])[:500])
             elif task == "footplants":
                 from .core.bodyparts import FOOT_PARTS
-                m, r = _console(asf, amc, ["detect_footplants {name} auto", "print_footplants {name}"])
+                m, r = _console(asf, amc, [["detect_footplants", None, "auto"], ["print_footplants", None]])
                 r = jsonable(r)
                 row["frames"] = m.n_frames
                 if isinstance(r, dict):
@@ -112,7 +114,7 @@ def file_task(task: str, asf: str, amc: str) -> dict:
                         row[p + "_frames"] = int(sum(e - s + 1 for s, e in ivs))
                 row["result"] = json.dumps(r)
             elif task == "period":
-                m, r = _console(asf, amc, ["period {name}"])
+                m, r = _console(asf, amc, [["period", None]])
                 r = jsonable(r)
                 row["frames"] = m.n_frames
                 if isinstance(r, dict):

@@ -102,40 +102,44 @@ def cmd_convert(a) -> int:
     return 0
 
 
-def _one_command(asf, amc, lines: list[str]):
-    """Load a motion into a fresh store and run console commands on it; return the last result."""
-    from .console import Context, execute
+def _one_command(asf, amc, commands: list[list[str]]):
+    """Load a motion into a fresh store and run console commands on it (argument lists; the
+    motion's name is put where ``NAME`` stands); return the last result."""
+    from .console import Context, execute_argv
     from .console.registry import CommandError
-    from .store import MotionStore
+    from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
     m = _load(asf, amc)
-    name = ctx.store.add_motion(m, Path(amc).name, asf_path=asf, amc_path=amc).name
+    name = ctx.store.add_motion(m, Path(amc).name, files=SourceFiles(asf=str(asf), amc=str(amc))).name
     result = None
-    for line in lines:
+    for argv in commands:
         try:
-            result = execute(ctx, line.format(name=json.dumps(name)))
+            result = execute_argv(ctx, [name if a is NAME else a for a in argv])
         except CommandError as exc:
             raise CliError(str(exc).split("\n")[0]) from None
     return result
 
 
+NAME = object()  # stands for the loaded motion's name in _one_command's argument lists
+
+
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
-    r = _one_command(a.asf, a.amc, [f"detect_footplants {{name}} {a.method}", "print_footplants {name}"])
+    r = _one_command(a.asf, a.amc, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
     print(json.dumps(jsonable(r)) if a.json else as_text(r))
     return 0
 
 
 def cmd_period(a) -> int:
     from .console.registry import as_text, jsonable
-    line = "period {name}"
+    argv = ["period", NAME]
     if a.joint or a.dof:
         if not (a.joint and a.dof):
             raise CliError("--joint and --dof go together")
-        line += f" {a.joint} {a.dof}"
+        argv += [a.joint, a.dof]
     if a.method:
-        line += f" {a.method}"
-    r = _one_command(a.asf, a.amc, [line])
+        argv.append(a.method)
+    r = _one_command(a.asf, a.amc, [argv])
     print(json.dumps(jsonable(r)) if a.json else as_text(r))
     return 0
 

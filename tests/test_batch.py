@@ -93,14 +93,12 @@ def test_footplants_and_period_tasks_use_the_console(db):
     res = batch.run_batch(db / "07", "footplants", scheduler="sync", progress=False)
     rows = {r["file"]: r for r in res["rows"]}
     ok = rows["07_01.amc"]
-    if ok["ok"]:
-        assert ok["left_heel"] >= 1 and ok["right_heel"] >= 1 and '"left_heel"' in ok["result"]
-    else:  # the feature is not there yet: its answer is the recorded error
-        assert "not available" in ok["error"]
+    assert ok["ok"], ok
+    assert ok["left_heel"] >= 1 and ok["right_heel"] >= 1 and '"left_heel"' in ok["result"]
     assert not rows["07_99.amc"]["ok"]
     res = batch.run_batch(db / "07", "period", scheduler="sync", progress=False)
     rows = {r["file"]: r for r in res["rows"]}
-    assert rows["07_01.amc"]["ok"] or "not available" in rows["07_01.amc"]["error"]
+    assert rows["07_01.amc"]["ok"], rows["07_01.amc"]
     assert not rows["07_99.amc"]["ok"]
 
 

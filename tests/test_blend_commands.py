@@ -137,18 +137,18 @@ def test_errors_leave_the_store_unchanged(ctx):
 
 
 def test_one_foot_only_estimates_the_other_at_midpoints(ctx):
-    from mocapviewer.console.cmd_blend import motion_strikes
-    e = ctx.store.get("137_16.amc")
-    e.footplants = {"left_heel": [], "left_toe": [], "right_heel": [], "right_toe": []}  # nothing detected
+    from mocapviewer.store.recipes import strikes_of
+    for part in ("left_heel", "left_toe", "right_heel", "right_toe"):  # no plants at all
+        ok(ctx, f"set_footplants 137_16.amc {part}")
     r = ok(ctx, f"left_stances 137_16.amc {L16}")
     assert r["result"]["strikes"] == {"left": "given", "right": "estimated (midpoints)"}
-    strikes, how = motion_strikes(e)
+    strikes, how = strikes_of(ctx.store.get("137_16.amc"))
     left = list(map(int, L16.split()))
     assert strikes["right"] == [int(round(0.5 * (a + b))) for a, b in zip(left[:-1], left[1:])]
     # with a single strike there is nothing to estimate from: a clear error, store unchanged
-    n = len(ctx.store.history())
     ok(ctx, "load " + str(ASSETS / "07.asf") + " " + str(ASSETS / "07_02.amc"))
-    e2 = ctx.store.get("07_02.amc")
-    e2.footplants = {"left_heel": [], "left_toe": [], "right_heel": [], "right_toe": []}
+    for part in ("left_heel", "left_toe", "right_heel", "right_toe"):
+        ok(ctx, f"set_footplants 07_02.amc {part}")
+    n = len(ctx.store.history())
     bad(ctx, "left_stances 07_02.amc 100", "no complete")
-    assert len(ctx.store.history()) == n + 1
+    assert len(ctx.store.history()) == n

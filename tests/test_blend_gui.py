@@ -46,7 +46,7 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
         seen["new"] = [n for n in store.motions if n.startswith("07_01+drunk")]
         if seen["new"]:
             e = store.get(seen["new"][0])
-            seen["src"] = e.state.get("blend_source")
+            seen["src"] = dict(e.recipe.params) if e.recipe else None
 
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)

@@ -29,8 +29,8 @@ def state(store):
     """Everything the document holds, comparable with ==."""
     return json.dumps({
         "motions": {n: {"ch": e.motion.channels.tolist(), "orig": e.original.channels.tolist(), "fps": e.motion.fps,
-                        "fp": e.footplants, "ov": e.footplant_overrides, "disp": e.display,
-                        "state": repr(sorted(e.state))} for n, e in store.motions.items()},
+                        "fp": e.effective_footplants(), "ov": e.footplant_overrides, "disp": repr(e.display),
+                        "edits": repr(e.edits), "stances": repr(e.stances)} for n, e in store.motions.items()},
         "averaged": {i: (a.name, a.source) for i, a in store.averaged.items()},
         "selected": store.selected,
     }, sort_keys=True, default=str)

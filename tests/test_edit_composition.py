@@ -87,10 +87,11 @@ def test_speed_mode_path_edit_carries_the_foot_plants_to_the_new_frames(ctx):
         stale = np.abs(np.array(before[part]) - np.array(fresh[part])).max()
         assert carried <= 10, (part, fp[part], fresh[part])
         assert stale >= carried + 5, (part, stale, carried)
-    (s, t), = e.footplant_overrides["left_toe"]
+    assert e.footplant_overrides["left_toe"] == [[70, 130]]  # kept in the source's frames
+    (s, t), = e.effective_footplants()["left_toe"]  # shown on the re-timed frames
     assert 70 < s and 130 < t < n
     run(ctx, "reset_path 07_01.amc")
-    assert ctx.store.get("07_01.amc").footplant_overrides["left_toe"] == [[70, 130]]
+    assert ctx.store.get("07_01.amc").effective_footplants()["left_toe"] == [[70, 130]]
 
 
 def test_path_edit_uses_plant_corrections_made_after_root_path(ctx):
@@ -114,54 +115,52 @@ def test_transition_window_must_fit_and_not_be_too_short(ctx):
     assert run_line(ctx, "transition 07_01.amc 07_02.amc 100 40")["ok"]
 
 
-def test_signal_info_says_when_earlier_edits_are_in_the_base(ctx):
+def test_signal_layer_stays_live_under_a_later_path_edit(ctx):
+    """A band gain, then a path edit: the gain is still its own layer (signal_info shows it,
+    bands print it), never baked into a base."""
     run(ctx, "band_gain 07_01.amc lowerback.ry 6-8 7.58")
-    assert not run(ctx, "signal_info 07_01.amc")["earlier_edits_in_base"]
     run(ctx, "root_path 07_01.amc")
     run(ctx, "move_control_point 07_01.amc 2 0.0 0.1")
     info = run(ctx, "signal_info 07_01.amc")
-    assert info["earlier_edits_in_base"] and not info["bands"]
+    assert info["layer"] == 0 and info["enabled"] and info["bands"]["lowerback.ry"][6:9] == [7.58] * 3
+    rows = run(ctx, "bands 07_01.amc lowerback ry")["bands"]
+    assert [r["gain"] for r in rows][6:9] == [7.58] * 3
     r = run_line(ctx, "move_control_point 07_01.amc 2 1e5 0")
     assert not r["ok"] and "1000 m" in r["error"]
 
 
-def test_path_turn_weight_shown_follows_the_base_after_another_edit(ctx, monkeypatch):
-    """The share of the path's turns the root follows (shown in the path panel) is that of the
-    motion the next path edit builds on: after a signal edit replaced the motion it is read
-    for the new base (it was the old base's, stored at root_path time)."""
-    from mocapviewer.console import cmd_path
+def test_path_turn_weight_is_that_of_the_layers_input(ctx, monkeypatch):
+    """The share of the path's turns the root follows is read from the motion the path layer
+    reads: a walk follows its path; with a root-yaw wobble moved BELOW the path layer the
+    motion faces every way along its path and is carried instead; read once per input."""
     from mocapviewer.editing import path as pathm
+    from mocapviewer.store import evaluate as ev
     run(ctx, "root_path 07_01.amc")
     e = ctx.store.get("07_01.amc")
-    st = cmd_path.current_state(e)
-    assert cmd_path.turn_weight_of(st) == pytest.approx(pathm.turn_weight(e.motion, st["curve0"], "auto"))
-    assert st["turn_weight"] == 1.0  # a walk follows its path
-    # a root-yaw wobble that makes the motion face every way along its path, from the signal
-    # feature: the next path edit will carry it instead of turning it
+    view = ev.layer_view(e, "path")
+    fitted, _ = ev.path_curves(view.input, view.edit.params)
+    assert view.step.info["turn_weight"] == pytest.approx(pathm.turn_weight(e.original, fitted, "auto"))
+    assert view.step.info["turn_weight"] == 1.0  # a walk follows its path
     run(ctx, "band_gain 07_01.amc root.ry 2-5 20")
-    st = cmd_path.current_state(e)
-    assert st["base"] is e.motion and st["turn_weight"] is None
-    want = pathm.turn_weight(e.motion, st["curve0"], "auto")
-    assert want < 0.5
-    assert cmd_path.turn_weight_of(st) == pytest.approx(want)
+    assert ev.layer_view(ctx.store.get("07_01.amc"), "path").step.info["turn_weight"] == 1.0  # above: no effect
+    run(ctx, "edit_move 07_01.amc 1 0")  # the wobble below the path
+    e = ctx.store.get("07_01.amc")
+    view = ev.layer_view(e, "path")
+    fitted, _ = ev.path_curves(view.input, view.edit.params)
+    want = pathm.turn_weight(view.input, fitted, "auto")
+    assert want < 0.5 and view.step.info["turn_weight"] == pytest.approx(want)
     calls = []
     real = pathm.turn_weight
     monkeypatch.setattr(pathm, "turn_weight", lambda *a: calls.append(a) or real(*a))
-    for _ in range(3):  # the panel asks every frame, of a state rebased anew each time
-        assert cmd_path.turn_weight_of(cmd_path.current_state(e)) == pytest.approx(want)
+    for _ in range(3):  # the panel asks every frame
+        assert ev.layer_view(ctx.store.get("07_01.amc"), "path").step.info["turn_weight"] == pytest.approx(want)
     assert not calls  # read once, then cached
-    # after a path edit the stored weight is the edit's own
-    run(ctx, "move_control_point 07_01.amc 2 0.0 0.0")
-    st = ctx.store.get("07_01.amc").state[cmd_path.KEY]
-    assert st["turn_weight"] == pytest.approx(pathm.turn_weight(st["base"], st["curve0"], "auto"), abs=1e-12)
 
 
-def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx, monkeypatch):
-    """A speed-mode path edit re-times the motion (316 -> 332 frames); a signal edit then
-    replaces it; the next path edit builds on that (it failed: "the paths do not belong to
-    this motion"), with the control points where the user put them, and keeps the signal
-    edit."""
-    from mocapviewer.console import cmd_path
+def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx):
+    """A speed-mode path edit re-times the motion (316 -> more frames); a signal layer goes on
+    top of it; the next path edit moves the point further, keeps the other control points
+    where the user put them, and the signal layer re-evaluates on the new frames."""
     run(ctx, "root_path 07_01.amc speed")
     r = run(ctx, "move_control_point 07_01.amc 2 1.5 -0.5")
     assert r["frames"] != 316
@@ -169,21 +168,12 @@ def test_speed_mode_path_edit_then_signal_edit_then_path_edit(ctx, monkeypatch):
     run(ctx, "band_gain 07_01.amc lowerback.ry 6-8 3")
     e = ctx.store.get("07_01.amc")
     with_gain = e.motion.channel("lowerback", "ry").copy()
-    st = cmd_path.current_state(e)
-    assert st["base"] is e.motion and st["curve"].u_max == e.motion.n_frames - 1
-    np.testing.assert_allclose(cmd_path._cp_metres(e, st["curve"]), placed, atol=1e-12)
-    # the panel asks every frame: the same re-timed curve, the turn share read once
-    calls = []
-    real = cmd_path.pathm.turn_weight
-    monkeypatch.setattr(cmd_path.pathm, "turn_weight", lambda *a: calls.append(a) or real(*a))
-    sts = [cmd_path.current_state(e) for _ in range(3)]
-    assert all(x["curve"] is st["curve"] for x in sts)
-    for x in sts:
-        cmd_path.turn_weight_of(x)
-    assert len(calls) <= 1
+    np.testing.assert_allclose(run(ctx, "path_control_points 07_01.amc"), placed, atol=1e-12)
     r = run(ctx, "move_control_point 07_01.amc 2 1.6 -0.5")
     e = ctx.store.get("07_01.amc")
     assert e.motion.n_frames == r["frames"]
+    now = np.array(r["control_points"])
+    np.testing.assert_allclose(np.delete(now, 2, axis=0), np.delete(placed, 2, axis=0), atol=1e-12)
     # lowerback is not touched by the path edit (the re-timing resamples it: compare ranges)
     cur = e.motion.channel("lowerback", "ry")
     assert abs(np.ptp(cur) - np.ptp(with_gain)) < 0.05 * np.ptp(with_gain)

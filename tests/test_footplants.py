@@ -336,37 +336,26 @@ def ctx():
     return c
 
 
-def test_load_runs_detection_and_print_matches_cli(ctx):
-    e = ctx.store.get("07_01.amc")
-    assert e.footplants is not None and e.footplants["method"] == "threshold"
+def test_print_runs_detection_and_matches_cli(ctx):
     r = run_line(ctx, "print_footplants 07_01.amc")
-    assert r["ok"]
+    assert r["ok"] and r["result"]["method"] == "threshold" and r["result"]["source"] == "detected (threshold)"
     out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(ASSETS / "07.asf"),
                           str(ASSETS / "07_01.amc"), "--json"], capture_output=True, text=True, cwd=ROOT)
-    if out.returncode != 0 or not out.stdout.strip():  # no __main__ in cli: call main() in-process
-        import contextlib
-        import io
-        from mocapviewer.cli import main
-        buf = io.StringIO()
-        with contextlib.redirect_stdout(buf):
-            assert main(["footplants", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--json"]) == 0
-        text = buf.getvalue()
-    else:
-        text = out.stdout
-    assert json.loads(text) == r["result"]
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == r["result"]
     assert "left_heel" in r["text"] and "method threshold" in r["text"]
 
 
 def test_detect_command_methods_undo_and_overrides(ctx):
-    before = ctx.store.get("07_01.amc").footplants
+    before = run_line(ctx, "print_footplants 07_01.amc")["result"]
     r = run_line(ctx, "detect_footplants 07_01.amc knee")
     assert r["ok"] and r["result"]["method"] == "knee"
-    assert ctx.store.get("07_01.amc").footplants["method"] == "knee"
+    assert ctx.store.get("07_01.amc").plants.method == "knee"
     ctx.store.undo()
-    assert ctx.store.get("07_01.amc").footplants == before
+    assert run_line(ctx, "print_footplants 07_01.amc")["result"] == before
     assert run_line(ctx, "left_heel_strikes 07_01.amc 60 110 190 240")["ok"]
     r = run_line(ctx, "print_footplants 07_01.amc")
-    assert r["result"]["left_heel"] == [[60, 110], [190, 240]]
+    assert r["result"]["left_heel"] == [[60, 110], [190, 240]] and r["result"]["user"] == ["left_heel"]
     r = run_line(ctx, "detect_footplants 07_01.amc threshold")  # overrides still win
     assert r["result"]["left_heel"] == [[60, 110], [190, 240]]
     bad = run_line(ctx, "detect_footplants 07_01.amc sideways")
@@ -378,38 +367,32 @@ def test_knee_not_applicable_is_a_clear_error():
     assert run_line(c, f"load {DATA / 'HDM_mm.asf'} {DATA / 'HDM_mm_hopBothLegs1hops_031_120.amc'} as hop")["ok"]
     r = run_line(c, "detect_footplants hop knee")
     assert not r["ok"] and "knee method does not apply" in r["error"]
-    assert c.store.get("hop").footplants["method"] == "threshold"  # unchanged
+    assert run_line(c, "print_footplants hop")["result"]["method"] == "threshold"  # unchanged
 
 
-def test_on_load_never_raises(monkeypatch):
-    from mocapviewer.console import cmd_footplants
-
+def test_a_failing_detection_is_a_warning_never_a_crash(monkeypatch):
     def boom(*a, **k):
         raise RuntimeError("synthetic failure")
     monkeypatch.setattr(fp, "detect_footplants", boom)
     c = Context(MotionStore())
-    r = run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")
-    assert r["ok"]
+    assert run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
     e = c.store.get("07_01.amc")
-    assert e.footplants is None
-    assert any("foot-plant detection failed" in w for w in r["result"]["warnings"])
-    assert cmd_footplants.result_of(e)["method"] == "none"
+    assert e.effective_footplants() == {p: [] for p in fp.FOOT_PARTS}
+    r = run_line(c, "print_footplants 07_01.amc")
+    assert r["ok"] and "foot-plant detection failed: synthetic failure" in r["result"]["warning"]
+    assert "warning: foot-plant detection failed" in r["text"]
 
 
-def test_ensure_footplants_detects_without_undo_step():
+def test_plants_are_found_on_demand_without_an_undo_step():
+    from mocapviewer.store import evaluate as ev
     store = MotionStore()
     m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     e = store.add_motion(m, "w")
-    assert e.footplants is None
-    eff = fp.ensure_footplants(e)
-    assert e.footplants is not None and not store.can_undo()
-    assert eff["left_heel"] == e.footplants["left_heel"]
-    e.footplant_overrides["left_toe"] = [[1, 2]]
-    assert fp.ensure_footplants(e)["left_toe"] == [[1, 2]]
-    # an edit that changed the length: detected again on the new motion
-    e.motion = e.motion.with_channels(e.motion.channels[:200])
-    fp.ensure_footplants(e)
-    assert e.footplants["frames"] == 200 and all(iv[1] < 200 for p in fp.FOOT_PARTS for iv in e.footplants[p])
+    eff = e.effective_footplants()
+    assert eff["left_heel"] and not store.can_undo()
+    assert eff == {p: fp.detect_footplants(m)[p] for p in fp.FOOT_PARTS}
+    hits = ev.PLANTS.hits
+    assert store.get("w").effective_footplants() == eff and ev.PLANTS.hits >= hits + 1  # cached, not re-detected
 
 
 def test_vectorised_equals_naive_per_frame_reference():

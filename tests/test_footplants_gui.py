@@ -37,7 +37,9 @@ def test_add_and_delete_intervals():
     assert pf.add_interval(ivs, 25, 100, half=10) == [[10, 20], [22, 35], [60, 70]]  # shrunk to fit
     assert pf.add_interval(ivs, 15, 100) is None and pf.add_interval(ivs, 21, 100) is None
     assert pf.delete_interval(ivs, 0) == [[60, 70]]
-    assert pf.strikes_line("a b.amc", "left_toe", [[60, 70], [1, 2]]) == "left_toe_strikes 'a b.amc' 1 2 60 70"
+    assert pf.lane_argv("a b.amc", "left_toe", [[60, 70], [1, 2]]) == ["set_footplants", "a b.amc", "left_toe",
+                                                                       "1", "2", "60", "70"]
+    assert pf.lane_argv("a b.amc", "left_toe", []) == ["set_footplants", "a b.amc", "left_toe"]
 
 
 def test_set_footplants_command_allows_an_empty_lane():
@@ -86,7 +88,7 @@ def test_markers_under_planted_feet_only():
     x = pf.foot_points_of(e.motion)["points"]["left_heel"][f] * e.motion.skeleton.metres_per_unit
     assert any(abs(p["points"][0, 0] - x[0]) < 0.02 and abs(p["points"][0, 2] - x[2]) < 0.02
                and abs(p["points"][0, 1] - x[1]) < 0.05 for p in pts)
-    e.display["visible"] = False
+    assert run_line(c, "show 07_01.amc off")["ok"]
     assert pf.plant_markers(app) == []
 
 
@@ -156,7 +158,7 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         ctx.item_click("re-detect")
         ctx.yield_(2)
         seen["redetect_steps"] = len(store.history()) - n3
-        seen["method"] = store.get(name).footplants["method"]
+        seen["method"] = store.get(name).plants.method
         # the zoom slider narrows the frames shown around the clock
         z0 = pf._ui["zoom"]
         pf._ui["zoom"] = 4.0
@@ -177,7 +179,7 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     b, a = seen["before"], seen["after_drag"]
     assert a[0][0] == b[0][0] and a[0][1] > b[0][1] + 3, (b, a)
     assert a[1:] == b[1:]
-    assert seen["drag_steps"] == 1 and seen["drag_cmd"].startswith("left_heel_strikes")
+    assert seen["drag_steps"] == 1 and seen["drag_cmd"].startswith("set_footplants 07_01.amc left_heel ")
     assert seen["add_steps"] == 1 and len(seen["added"]) == 1
     s, t = seen["added"][0]
     assert s <= seen["gap"] <= t

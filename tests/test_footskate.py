@@ -385,7 +385,8 @@ def test_unchanged_path_on_raw_capture_keeps_the_motion():
     raw, out = e.original, e.motion
     assert out is not raw and out.n_frames == raw.n_frames
     sk = raw.skeleton
-    fixed = e.state["path"]["base_fixed"]  # the raw capture with its one-frame glitches repaired
+    from mocapviewer.editing.footskate import repair_glitches
+    fixed = repair_glitches(raw, e.effective_footplants())[0]  # the raw capture with its one-frame glitches repaired
     rot = [k for k, (_, d) in enumerate(sk.channel_names) if d in ("rx", "ry", "rz")]
     change = np.abs(out.channels[:, rot] - fixed.channels[:, rot]).max()
     # was 38 degrees; what is left is at one toe-off where the knee is straight: the capture's
@@ -397,7 +398,7 @@ def test_unchanged_path_on_raw_capture_keeps_the_motion():
     assert drop < 0.025, drop  # was 5 cm (1.4-2.0 cm since the plant ends are read like a person: see above)
     xz = [sk.channel_index(sk.joints[0].name, d) for d in ("tx", "tz")]
     assert np.abs(out.channels[:, xz] - fixed.channels[:, xz]).max() * sk.metres_per_unit < 1e-6
-    plants = e.state["path"]["plants"]
+    plants = e.effective_footplants()
     slides = foot_slides(out, plants)
     assert max(max(v) for v in slides.values() if v) <= 0.002, slides
     s0, s1 = max_angle_steps(raw), max_angle_steps(out)

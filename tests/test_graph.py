@@ -304,21 +304,21 @@ def test_console_build_walk_print_undo():
     assert not r["ok"] and "nosuch.amc" in r["error"]
     r = run_line(ctx, "build_graph 07_01.amc 07_02.amc 09_01.amc 0.08")
     assert r["ok"], r
-    assert r["result"]["transitions"] > 0 and "graph" in ctx.store.globals
+    assert r["result"]["transitions"] > 0 and ctx.store.graph is not None
     p = run_line(ctx, "print_graph")
     assert p["ok"] and len(p["result"]["edge_list"]) == r["result"]["transitions"]
     assert "->" in p["text"]
     w = run_line(ctx, "graph_walk 4 as w4 seed 5")
     assert w["ok"], w
     e = ctx.store.get("w4")
-    assert e.motion.n_frames == 480 and e.footplants is not None
+    assert e.motion.n_frames == 480 and e.plants.inherited is not None
     w2 = run_line(ctx, "graph_walk 4 as w4b seed 5")
     assert np.array_equal(ctx.store.get("w4b").motion.channels, e.motion.channels)  # seeded
     assert not run_line(ctx, "graph_walk 0")["ok"]
     assert run_line(ctx, "undo")["ok"] and "w4b" not in ctx.store.motions
     assert run_line(ctx, "undo")["ok"] and "w4" not in ctx.store.motions
-    assert run_line(ctx, "undo")["ok"] and "graph" not in ctx.store.globals
-    assert run_line(ctx, "redo")["ok"] and "graph" in ctx.store.globals
+    assert run_line(ctx, "undo")["ok"] and ctx.store.graph is None
+    assert run_line(ctx, "redo")["ok"] and ctx.store.graph is not None
     f = run_line(ctx, "graph_follow_path 07_02.amc as along")
     assert f["ok"], f
     assert f["result"]["path_covered"] > 0.9 and f["result"]["path_error_mean_m"] < 0.3

@@ -30,7 +30,7 @@ def test_heatmap_and_marks():
     t = 0
     d = mg.block_distance(f, slice(int(mk["y"][t]), int(mk["y"][t]) + 1), f, slice(int(mk["x"][t]), int(mk["x"][t]) + 1))
     assert float(d[0, 0]) == pytest.approx(g.cost[t], abs=1e-5)
-    assert pg.build_line(["a b.amc", "c.amc"], 0.05) == "build_graph 'a b.amc' c.amc 0.05"
+    assert pg.build_argv(["a b.amc", "c.amc"], 0.05) == ["build_graph", "a b.amc", "c.amc", "0.05"]
 
 
 def test_gui_graph_panel_builds_and_walks(xdisplay, tmp_path, monkeypatch):
@@ -50,13 +50,13 @@ def test_gui_graph_panel_builds_and_walks(xdisplay, tmp_path, monkeypatch):
         ctx.yield_(3)
         ctx.item_click("//Motion graph/Build over 2 visible motions")
         ctx.yield_(5)
-        assert "graph" in app.store.globals
+        assert app.store.graph is not None
         ctx.item_click("//Motion graph/Random walk")
         ctx.yield_(5)
 
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
     assert plugins.PANELS["Motion graph"].error is None
-    assert "graph" in app.store.globals
-    walks = [e for e in app.store.motions.values() if e.state.get("graph")]
+    assert app.store.graph is not None
+    walks = [e for e in app.store.motions.values() if e.recipe is not None and e.recipe.kind == "graph_walk"]
     assert len(walks) == 1 and walks[0].motion.n_frames == 30 * 120

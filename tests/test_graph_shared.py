@@ -82,11 +82,11 @@ def test_big_console_walk():
     res = w["result"]
     assert res["frames"] == 3600 and res["transitions_between_motions"] >= 3
     e = ctx.store.get("walk30")
-    assert e.footplants and e.footplants["method"] == "graph"
-    if res["footskate_cleanup"]:  # the clean-up ran inside graph_walk: planted feet hold
-        from mocapviewer.editing.footskate import foot_slides
-        sl = foot_slides(e.motion, e.footplants)
-        assert max(max(v) for v in sl.values() if v) <= 0.002
+    assert e.plants.inherited is not None and e.plants.inherited_from == "the motion graph"
+    assert res["footskate_cleanup"], res  # the clean-up layer ran on the walk: planted feet hold
+    from mocapviewer.editing.footskate import foot_slides
+    sl = foot_slides(e.motion, e.effective_footplants())
+    assert max(max(v) for v in sl.values() if v) <= 0.002
 
 
 @needs_shared

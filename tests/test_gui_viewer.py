@@ -399,11 +399,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.yield_(2)
         seen["cursor"] = cw.drawn["cursor"]
         seen["curves_before"] = list(cw.drawn["curves"])
-        e = store.motions["07_01.amc"]
-        ch = e.motion.channels.copy()
-        ch[:, e.motion.skeleton.channel_index("root", "rx")] += 5.0
-        with store.transaction("test edit"):
-            store.set_motion("07_01.amc", e.motion.with_channels(ch))
+        type_command(ctx, "fft_gain 07_01.amc root.rx 1.5")  # an edit of the curves shown
         ctx.yield_(3)
         seen["curves_after"] = list(cw.drawn["curves"])
         # views from the keyboard

@@ -227,7 +227,7 @@ def test_commands_undo_units_and_errors():
     x, z = cps[2]
     r = ok(f"move_control_point 07_01.amc 2 {x + 1.0} {z}")
     assert r["ok"], r
-    assert e.motion is not original
+    assert ctx.store.get("07_01.amc").motion is not original
     assert ok("path_control_points 07_01.amc")["result"][2] == pytest.approx([x + 1.0, z])
     assert r["result"]["footskate"]["slides"]["left_heel"]["after_mm"] <= 2.0
     assert ok("undo")["ok"]
@@ -237,8 +237,14 @@ def test_commands_undo_units_and_errors():
     assert ok("auto_footskate")["result"] == {"auto_footskate": True}
     assert ok("auto_footskate off")["ok"] and ctx.store.settings["auto_footskate"] is False
     assert not ok("auto_footskate maybe")["ok"]
-    assert ok(f"move_control_point 07_01.amc 2 {x + 0.5} {z}")["ok"]
+    assert "footskate" in ok(f"move_control_point 07_01.amc 2 {x + 0.5} {z}")["result"]  # the layer's own switch
+    assert ok("path_cleanup 07_01.amc off")["ok"]
     assert "footskate" not in ok(f"move_control_point 07_01.amc 2 {x + 0.6} {z}")["result"]
+    assert ok("root_path 07_01.amc")["ok"]  # a new fit keeps the layer's switch
+    assert "footskate" not in ok(f"move_control_point 07_01.amc 2 {x + 0.6} {z}")["result"]
+    assert ok("reset_path 07_01.amc")["ok"] and not ctx.store.get("07_01.amc").edits
+    assert ok("root_path 07_01.amc")["ok"]  # a new layer: auto_footskate (off) decides
+    assert ctx.store.get("07_01.amc").edits[0].params.cleanup is False
     assert ok("reset_path 07_01.amc")["ok"]
     assert ctx.store.get("07_01.amc").motion is original
     d = ok("display_root_path 07_01.amc")

@@ -1,6 +1,7 @@
 """Path-editing panel: pure helpers, and the real app driven with the ImGui Test Engine
-(drag a control-point handle on the ground: the preview follows, the release is one
-``move_control_point`` command; shift-click adds a point, alt-click removes one)."""
+(drag a control-point handle on the ground: the motion follows live through
+``move_control_point`` commands that make one undo step; shift-click adds a point, alt-click
+removes one)."""
 from __future__ import annotations
 
 import numpy as np
@@ -33,9 +34,13 @@ class FakeApp:
         pts = np.asarray(pts, float)
         return np.stack([400 + 100 * pts[:, 0], 300 + 100 * pts[:, 2]], axis=1), np.ones(len(pts), bool)
 
-    def run(self, line):
-        from mocapviewer.console import run_line
-        return run_line(self.ctx, line)
+    def run(self, line, echo=True, merge=None):
+        from mocapviewer.console import run_argv, run_line
+        self.logged.append(line)
+        return run_line(self.ctx, line) if isinstance(line, str) else run_argv(self.ctx, line, merge=merge)
+
+    def log(self, text, error=False):
+        self.logged.append(text)
 
 
 def _loaded():
@@ -47,13 +52,15 @@ def _loaded():
     assert run_line(c, "display_root_path 07_01.amc")["ok"]
     app = FakeApp(c.store)
     app.ctx = c
+    app.logged = []
     return c, app
 
 
 def test_handles_picking_and_coordinates():
+    from mocapviewer.console import run_line
     c, app = _loaded()
+    assert run_line(c, "offset 07_01.amc 2.0 -1.0")["ok"]
     e = c.store.get("07_01.amc")
-    e.display["offset"] = [2.0, 0.0, -1.0]
     h = pp.handles_world(app, e)
     cps = np.array(run_cps(c))
     assert np.allclose(h[:, [0, 2]], cps + [2.0, -1.0])  # offset added in the scene
@@ -61,7 +68,7 @@ def test_handles_picking_and_coordinates():
     assert pp.pick_handle(app, scr[2, 0] + 3, scr[2, 1] - 4) == ("07_01.amc", 2)
     assert pp.pick_handle(app, scr[2, 0] + 60, scr[2, 1]) is None
     assert pp.ground_to_command(app, e, (h[1, 0], h[1, 2])) == pytest.approx(tuple(cps[1]))
-    e.display["show_path"] = False
+    assert run_line(c, "display_root_path 07_01.amc")["ok"]  # hidden: no handle to pick
     assert pp.pick_handle(app, scr[2, 0], scr[2, 1]) is None
 
 
@@ -70,7 +77,7 @@ def run_cps(c):
     return run_line(c, "path_control_points 07_01.amc")["result"]
 
 
-def test_tool_drag_previews_and_commits_one_command():
+def test_tool_drag_is_live_and_one_undo_step():
     from mocapviewer.app.plugins import SceneEvent
     c, app = _loaded()
     e = c.store.get("07_01.amc")
@@ -81,38 +88,33 @@ def test_tool_drag_previews_and_commits_one_command():
                                                     ground_point=g, **kw)
     n0 = len(c.store.history())
     assert pp.path_tool(app, ev("press", tuple(scr[2])))
-    target = (h[2, 0] + 0.8, h[2, 2])
-    assert pp.path_tool(app, ev("drag", tuple(scr[2] + [80, 0]), target))
-    d = pp._ui["drag"]
-    assert d["motion"] is not None and d["motion"] is not before  # live preview, store untouched
-    assert c.store.get("07_01.amc").motion is before and len(c.store.history()) == n0
-    prims = pp.path_overlay(app)
-    assert any(p["kind"] == "segments" for p in prims)  # the preview skeleton is drawn
-    assert pp.path_tool(app, ev("release", tuple(scr[2] + [80, 0])))
+    seen = []
+    for k in (1, 2, 3):
+        target = (h[2, 0] + 0.3 * k, h[2, 2])
+        assert pp.path_tool(app, ev("drag", tuple(scr[2] + [30 * k, 0]), target))
+        seen.append(c.store.get("07_01.amc").motion)
+        assert run_cps(c)[2] == pytest.approx([target[0], target[1]], abs=1e-3)  # the layer follows
+    assert len({id(m) for m in seen}) == 3 and seen[0] is not before  # the motion follows live
+    assert len(c.store.history()) == n0 + 1  # ... as one undo step
+    assert pp.path_tool(app, ev("release", tuple(scr[2] + [90, 0])))
     hist = c.store.history()
     assert len(hist) == n0 + 1 and hist[-1].startswith("move_control_point 07_01.amc 2 ")
-    assert run_cps(c)[2] == pytest.approx([target[0], target[1]], abs=1e-3)
-    assert np.allclose(c.store.get("07_01.amc").motion.channels, d["motion"].channels)
+    assert app.logged[-1].startswith("> move_control_point 07_01.amc 2 ")  # echoed once, on release
+    c.store.undo()
+    assert c.store.get("07_01.amc").motion is before
+    c.store.redo()
     # a press away from every handle is left to the camera
     assert not pp.path_tool(app, ev("press", (5.0, 5.0), (9.0, 9.0)))
     # shift-click on the path adds a control point, alt-click on a handle removes it
     n = len(run_cps(c))
+    e = c.store.get("07_01.amc")
     cw = pp.curve_world(app, e)
     mid = cw[len(cw) // 3]
     assert pp.path_tool(app, ev("press", (0.0, 0.0), (mid[0], mid[2]), shift=True))
     assert len(run_cps(c)) == n + 1
-    scr, _ = app.project(pp.handles_world(app, e))
+    scr, _ = app.project(pp.handles_world(app, c.store.get("07_01.amc")))
     assert pp.path_tool(app, ev("press", tuple(scr[1]), alt=True))
     assert len(run_cps(c)) == n
-
-
-def test_skeleton_segments_match_fk():
-    c, app = _loaded()
-    e = c.store.get("07_01.amc")
-    seg = pp.skeleton_segments(app, e, e.motion, 10)
-    p = e.motion.global_positions(metres=True)[10]
-    assert seg.shape == (2 * (e.motion.skeleton.n_joints - 1), 3)
-    assert np.allclose(seg[1::2], p[1:])
 
 
 def test_gui_drag_a_handle(xdisplay, user_dirs):
@@ -146,7 +148,7 @@ def test_gui_drag_a_handle(xdisplay, user_dirs):
         seen["visible"] = i is not None
         if i is None:
             return
-        seen["cp_before"] = list(np.asarray(e.state["path"]["curve"].ctrl[i]) * app.world_scale(e))
+        seen["cp_before"] = list(np.asarray(pp.path_state(e).curve.ctrl[i]) * app.world_scale(e))
         n0 = len(store.history())
         m0 = e.motion
         x, y = float(scr[i, 0]), float(scr[i, 1])
@@ -159,13 +161,12 @@ def test_gui_drag_a_handle(xdisplay, user_dirs):
         for k in range(1, 6):
             ctx.mouse_move_to_pos(imgui.ImVec2(x + 8 * k, y))
             ctx.yield_(1)
-        seen["preview"] = pp._ui["drag"] is not None and pp._ui["drag"].get("motion") is not None
-        seen["store_untouched"] = store.get(name).motion is m0
+        seen["live"] = pp._ui["drag"] is not None and store.get(name).motion is not m0
         ctx.mouse_up(0)
         ctx.yield_(2)
         seen["steps"] = len(store.history()) - n0
         seen["cmd"] = store.history()[-1] if store.history() else ""
-        seen["cp_after"] = list(np.asarray(store.get(name).state["path"]["curve"].ctrl[i]) * app.world_scale(e))
+        seen["cp_after"] = list(np.asarray(pp.path_state(store.get(name)).curve.ctrl[i]) * app.world_scale(e))
         seen["edited"] = store.get(name).motion is not m0
         seen["index"] = i
         app.set_panel_open(pp.TITLE, True)
@@ -173,14 +174,14 @@ def test_gui_drag_a_handle(xdisplay, user_dirs):
         ctx.set_ref(pp.TITLE)
         ctx.item_click("reset path")
         ctx.yield_(2)
-        seen["reset"] = store.get(name).motion is store.get(name).state["path"]["base"]
+        seen["reset"] = store.get(name).motion is store.get(name).original and not store.get(name).edits
         seen["errors"] = [t for t, k in app.console.lines if k == "err"]
 
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
     assert seen["visible"]
     assert seen["pick"] == ("07_01.amc", seen["index"]) and not seen["over_ui"], seen
-    assert seen["preview"] and seen["store_untouched"]
+    assert seen["live"]
     assert seen["steps"] == 1 and seen["cmd"].startswith(f"move_control_point 07_01.amc {seen['index']} ")
     assert np.hypot(*(np.array(seen["cp_after"]) - seen["cp_before"])) > 0.05
     assert seen["edited"] and seen["reset"]
@@ -207,10 +208,9 @@ def test_gui_turn_choice_fits_a_carried_path(xdisplay, user_dirs, tmp_path):
         ctx.yield_(1)
         ctx.item_click("fit path")
         ctx.yield_(3)
-        e = app.store.get(name)
-        st = e.state.get("path") or {}
-        seen["turn"] = st.get("turn")
-        seen["weight"] = st.get("turn_weight")
+        view = pp.path_state(app.store.get(name))
+        seen["turn"] = view.params.turn if view else None
+        seen["weight"] = view.step.info.get("turn_weight") if view else None
         seen["cmds"] = list(app.store.history())
         app.screenshot(str(shot))
         ctx.yield_(3)
@@ -231,17 +231,18 @@ def test_fit_choices_follow_the_stored_path():
     c, app = _loaded()
     e = c.store.get("07_01.amc")
     pp._ui.pop("synced", None)
-    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    pp.sync_choices(e.name, pp.path_state(e))
     assert pp.TURNS[pp._ui["turn"]] == "auto" and pp.MODES[pp._ui["mode"]] == "duration"
     pp._ui["turn"] = pp.TURNS.index("follow")  # the user picks follow: it stands
-    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    pp.sync_choices(e.name, pp.path_state(e))
     assert pp.TURNS[pp._ui["turn"]] == "follow"
     from mocapviewer.console import run_line
     assert run_line(c, "root_path 07_01.amc 2.0 speed carry")["ok"]
-    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    e = c.store.get("07_01.amc")
+    pp.sync_choices(e.name, pp.path_state(e))
     assert pp.TURNS[pp._ui["turn"]] == "carry" and pp.MODES[pp._ui["mode"]] == "speed"
     assert abs(pp._ui["density"] - 2.0) < 1e-9
     c.store.undo()
     e = c.store.get("07_01.amc")  # undo restores the entry
-    pp.sync_choices(e.name, pp.path_state(e), e.state.get("path"))
+    pp.sync_choices(e.name, pp.path_state(e))
     assert pp.TURNS[pp._ui["turn"]] == "auto" and pp.MODES[pp._ui["mode"]] == "duration"

@@ -115,7 +115,7 @@ def test_thesis_example_band_gain(ctx, walk):
     expect = x + 6.58 * b[6:].sum(0)
     assert np.abs(new[:, c] - np.clip(expect, -30, 30)).max() < 1e-9
     assert np.ptp(new[:, c]) > 1.5 * np.ptp(x)
-    assert e.state["signal"]["bands"]["lowerback.ry"][6:] == [7.58] * 3
+    assert e.edits[e.layer_index("signal")].params.gains_of("lowerback.ry", 9)[6:] == [7.58] * 3
     assert r.data["channels"] == ["lowerback.ry"]
 
 
@@ -140,15 +140,16 @@ def test_edits_compose_undo_and_reset(ctx, walk):
     assert np.array_equal(m3[:, c_fem], m2[:, c_fem])
     execute(ctx, "reset_signal walk")
     e = ctx.store.get("walk")
-    assert e.motion is e.original and "signal" not in e.state
+    assert e.motion is e.original and e.layer_index("signal") is None and not e.edits
 
 
 def test_unit_gains_are_the_original(ctx):
     execute(ctx, "band_gain walk ALL all 1")
     execute(ctx, "fft_gain walk ALL 1")
     e = ctx.store.get("walk")
-    assert e.motion is e.original
+    assert e.motion is e.original and not e.edits  # identity values leave no layer
     execute(ctx, "band_gain walk ALL 3 1.0000001")  # nearly identity: tiny but real change
+    e = ctx.store.get("walk")
     assert 0 < np.abs(e.motion.channels - e.original.channels).max() < 1e-5
 
 
@@ -158,14 +159,14 @@ def test_clamping_and_switch(ctx, walk):
     knee = ctx.store.get("walk").motion.channels[:, c]
     assert knee.min() >= -10 - 1e-9 and knee.max() <= 170 + 1e-9
     assert "ltibia.rx" in r.data["clamped"] and r.data["clamped"]["ltibia.rx"]
-    ivs = ctx.store.get("walk").state["signal"]["clamped"]["ltibia.rx"]
+    ivs = execute(ctx, "signal_info walk").data["clamped"]["ltibia.rx"]
     at = np.concatenate([np.arange(s, e + 1) for s, e in ivs])
     assert np.all((np.isclose(knee[at], -10)) | np.isclose(knee[at], 170))
     execute(ctx, "clamp_limits off")
     knee_free = ctx.store.get("walk").motion.channels[:, c]
     assert knee_free.max() > 170 or knee_free.min() < -10
-    assert ctx.store.get("walk").state["signal"]["clamped"] == {}
-    execute(ctx, "undo")  # clamping back on, motion re-derived by the snapshot
+    assert execute(ctx, "signal_info walk").data["clamped"] == {}
+    execute(ctx, "undo")  # clamping back on: the layer's own switch comes back with it
     assert ctx.store.settings["clamp_limits"] is True
     assert np.array_equal(ctx.store.get("walk").motion.channels[:, c], knee)
 
@@ -226,24 +227,22 @@ def test_bad_input_is_one_clear_error(ctx, line):
 
 
 def test_signal_edits_build_on_an_earlier_edit(ctx, walk):
-    """A motion already edited by another feature (a path edit, here a stand-in) keeps that
-    edit under signal edits, and a full reset returns to it, not to the file."""
-    c = walk.skeleton.channel_index("lhumerus", "rx")
-    ch = walk.channels.copy()
-    ch[:, c] += 5.0
-    with ctx.store.transaction("other feature"):
-        ctx.store.set_motion("walk", walk.with_channels(ch))
+    """A motion already edited by another layer (a path edit) keeps that edit under signal
+    edits, and a full reset returns to it, not to the file."""
+    cps = execute(ctx, "root_path walk").data["control_points"]
+    x, z = cps[2]
+    execute(ctx, f"move_control_point walk 2 {x + 0.4} {z}")
     other = ctx.store.get("walk").motion
+    c = walk.skeleton.channel_index("root", "tx")
     execute(ctx, "band_gain walk lowerback.ry 6-8 7.58")
     m = ctx.store.get("walk").motion
     assert np.array_equal(m.channels[:, c], other.channels[:, c])
     assert not np.array_equal(m.channels, other.channels)
     execute(ctx, "reset_signal walk")
     assert ctx.store.get("walk").motion is other
-    execute(ctx, "undo")
-    execute(ctx, "undo")
-    execute(ctx, "undo")
-    assert ctx.store.get("walk").motion is walk
+    for _ in range(4):
+        execute(ctx, "undo")
+    assert ctx.store.get("walk").motion is ctx.store.get("walk").source
 
 
 def test_fps_change_survives_signal_edits(ctx):

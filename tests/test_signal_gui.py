@@ -40,8 +40,9 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         ctx.mouse_up(0)
         ctx.yield_(2)
         seen["distinct_during_drag"] = len({id(m) for m in motions})
-        st = store.get(name).state.get("signal")
-        seen["gain"] = st["bands"]["lowerback.ry"][5] if st else None
+        e = store.get(name)
+        i = e.layer_index("signal")
+        seen["gain"] = e.edits[i].params.gains_of("lowerback.ry", 9)[5] if i is not None else None
         seen["steps"] = len(store.history()) - n0
         seen["changed"] = not np.array_equal(store.get(name).motion.channels[:, c],
                                              store.get(name).original.channels[:, c])

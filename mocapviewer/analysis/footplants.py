@@ -917,17 +917,6 @@ def stances(footplants: dict) -> dict:
     return out
 
 
-def ensure_footplants(entry) -> dict:
-    """The effective foot plants of a store entry (the user's overrides win), detecting them
-    first (automatic method, seeded by the overrides, no undo step) when detection has not run
-    yet -- or ran on a motion of another length (an edit that changed the frame count).
-    Raises FootplantError when the skeleton has no recognisable legs."""
-    fp = entry.footplants
-    if fp is None or int(fp.get("frames", -1)) != entry.motion.n_frames:
-        entry.footplants = detect_footplants(entry.motion, "auto", seeds=entry.footplant_overrides or None)
-    return entry.effective_footplants()
-
-
 def format_table(fp: dict, name: str = "", user_parts=()) -> str:
     """Plain text like the thesis tables: one row per part with its intervals (``user_parts``
     are marked "(user)": set by the user, not detected)."""

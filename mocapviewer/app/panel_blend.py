@@ -1,7 +1,7 @@
 """The Blend panel: target motion, averaged motion, body part, a ratio slider with a live
 preview, and "apply" (``blend_motion``).
 
-Holds no document data.  The preview is display only: a skeleton drawn as an overlay (in the
+Holds no document data (the stances come from the store: ``recipes.strikes_of``).  The preview is display only: a skeleton drawn as an overlay (in the
 target's place, magenta) from a ``BlendPlan`` prepared once per (target motion, averaged
 motion, part, stances) and re-evaluated at the slider's ratio with ``BlendPlan.preview``
 (FK straight from the blended rotations: ~3 ms for 1000 frames, within about a millimetre of
@@ -12,13 +12,11 @@ Everything that changes the store goes through console commands: ``blend_motion`
 """
 from __future__ import annotations
 
-import shlex
-
 import numpy as np
 
-from ..console import cmd_blend
 from ..core.bodyparts import BODY_PARTS
 from ..editing import blend as blendm
+from ..store.recipes import strikes_of
 from . import plugins
 
 TITLE = "Blend"
@@ -28,17 +26,9 @@ _ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "pre
 _cache: dict = {"key": None, "plan": None, "ratio": None, "fk": None, "error": None}
 
 
-def _q(s) -> str:
-    return shlex.quote(str(s))
-
-
-def _strikes_no_detection(entry):
-    """The stances the blend would use, without running a detection from the GUI (which
-    would change the store outside a command)."""
-    given = entry.state.get(cmd_blend.STATE, {})
-    if entry.footplants is None and not entry.footplant_overrides and not (given.get("left") or given.get("right")):
-        return None
-    strikes, _ = cmd_blend.motion_strikes(entry)
+def _strikes(entry):
+    """The stances the blend would use (the store's own answer), or None without any."""
+    strikes, _ = strikes_of(entry)
     if not strikes["left"] and not strikes["right"]:
         return None
     return strikes
@@ -58,11 +48,11 @@ def preview_plan(app):
     if a is None:
         _cache.update(key=None, plan=None, error="choose an averaged motion")
         return None
-    strikes = _strikes_no_detection(e)
+    strikes = _strikes(e)
     if strikes is None:
         _cache.update(key=None, plan=None, error=f"no stances known for {e.name}")
         return None
-    key = (id(e.motion), id(a.data), _ui["part"], tuple(strikes["left"]), tuple(strikes["right"]))
+    key = (e.motion, a.data, _ui["part"], tuple(strikes["left"]), tuple(strikes["right"]))
     if _cache["key"] != key:
         try:
             plan = blendm.BlendPlan(e.motion, a.data, _ui["part"], strikes)
@@ -138,7 +128,7 @@ def draw_blend_panel(app) -> None:
         imgui.text("no averaged motion yet:")
     sel = st.selected
     if sel and imgui.button("average the selected motion##blend"):
-        app.run(f"average_motion {_q(sel)}")
+        app.run(["average_motion", sel])
     imgui.set_next_item_width(200)
     _ui["part"] = _combo(imgui, "body part##blend", _ui["part"], list(BODY_PARTS))
     imgui.set_next_item_width(260)
@@ -151,16 +141,16 @@ def draw_blend_panel(app) -> None:
             imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), _cache["error"])
             e = st.motions.get(_ui["target"])
             if e is not None and "stances" in _cache["error"] and imgui.button("detect foot plants##blend"):
-                app.run(f"detect_footplants {_q(e.name)}")
+                app.run(["detect_footplants", e.name])
         else:
             imgui.text("preview: magenta skeleton (clean-up runs on apply)")
     imgui.set_next_item_width(200)
     _, _ui["as"] = imgui.input_text("name (optional)##blend", _ui["as"])
     if imgui.button("apply##blend") and _ui["averaged"] is not None:
-        line = f"blend_motion {_q(_ui['target'])} {_q(_ui['averaged'])} {_ui['part']} {_ui['ratio']:.4f}"
+        argv = ["blend_motion", _ui["target"], _ui["averaged"], _ui["part"], f"{_ui['ratio']:.4f}"]
         if _ui["as"].strip():
-            line += f" as {_q(_ui['as'].strip())}"
-        res = app.run(line)
+            argv += ["as", _ui["as"].strip()]
+        res = app.run(argv)
         _ui["status"] = res["result"]["name"] if res.get("ok") else res.get("error", "").split("\n")[0]
     if _ui["status"]:
         imgui.same_line()

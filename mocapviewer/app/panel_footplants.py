@@ -4,22 +4,21 @@ selected motion's plant intervals, and a marker under each planted foot in the 3
 
 Holds no document data.  Every change is a console command, so it is undoable and shows in
 the console: dragging an interval's edge previews it and, on release, runs
-``left_heel_strikes MOTION s1 e1 ...`` with the lane's new list (one undo step); a
+``set_footplants MOTION PART s1 e1 ...`` with the lane's new list (one undo step); a
 double-click on an empty stretch of a lane adds an interval there, a right-click on an
 interval offers to delete it; "re-detect" runs ``detect_footplants MOTION METHOD`` and
 "clear overrides" runs ``clear_strikes MOTION``.  A click on a lane (not on an edge) moves
 the clock to that frame.  The editing rules are plain functions (``move_edge``,
-``add_interval``, ``delete_interval``, ``strikes_line``), tested without a window.
+``add_interval``, ``delete_interval``, ``lane_argv``), tested without a window.
 """
 from __future__ import annotations
-
-import shlex
-import weakref
 
 import numpy as np
 
 from ..analysis import footplants as fpm
-from ..store import FOOT_PARTS
+from ..core.bodyparts import FOOT_PARTS
+from ..core.cache import memo
+from ..store import evaluate as ev
 from . import plugins
 
 TITLE = "Foot plants"
@@ -32,8 +31,7 @@ USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outlin
 METHOD_NAMES = list(fpm.METHODS)
 
 # UI-only state: the drag in progress, the chosen method, the zoom (no document data)
-_ui: dict = {"drag": None, "method": 2, "zoom": 1.0, "geometry": {}, "pending_delete": None}
-_points_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_ui: dict = {"drag": None, "method": 2, "zoom": 1.0, "geometry": {}, "pending_delete": None, "synced": None}
 
 
 # ------------------------------------------------------------------ editing rules (pure)
@@ -101,35 +99,27 @@ def delete_interval(ivs, index: int) -> list[list[int]]:
     return ivs
 
 
-def strikes_line(name: str, part: str, ivs) -> str:
-    """The console command that sets a lane: ``left_heel_strikes NAME s1 e1 ...``.  An empty
-    list cannot be written as strikes (the command would print the lane): ``commit`` uses
-    ``set_footplants NAME PART`` then."""
-    flat = " ".join(f"{s} {e}" for s, e in _norm(ivs))
-    return f"{part}_strikes {shlex.quote(name)} {flat}".rstrip()
+def lane_argv(name: str, part: str, ivs) -> list:
+    """The console command that sets a lane: ``set_footplants NAME PART s1 e1 ...`` (an empty
+    list sets the lane empty)."""
+    return ["set_footplants", name, part] + [str(f) for iv in _norm(ivs) for f in iv]
 
 
 def commit(app, name: str, part: str, ivs) -> dict:
     """Run the command that sets ``part`` of motion ``name`` to ``ivs`` (one undo step)."""
-    ivs = _norm(ivs)
-    if ivs:
-        return app.run(strikes_line(name, part, ivs))
-    # no interval left: the strikes commands need pairs; set_footplants takes an empty list
-    return app.run(f"set_footplants {shlex.quote(name)} {part}")
+    return app.run(lane_argv(name, part, ivs))
 
 
 # ------------------------------------------------------------------ helpers
 def foot_points_of(motion) -> dict:
-    """Cached foot points (file units) of a Motion (immutable, so cached by object)."""
-    d = _points_cache.get(motion)
-    if d is None:
+    """Foot points (file units) of a Motion, cached beside it."""
+    def compute():
         try:
             sig = fpm.signals(motion)
-            d = {"points": sig.points, "levels": sig.levels, "slope": sig.slope}
         except fpm.FootplantError:
-            d = {}
-        _points_cache[motion] = d
-    return d
+            return {}
+        return {"points": sig.points, "levels": sig.levels, "slope": sig.slope}
+    return memo(motion, "panel_foot_points", compute)
 
 
 def planted_at(fp: dict, frame: int) -> list[str]:
@@ -173,6 +163,43 @@ def plant_markers(app) -> list[dict]:
 
 
 # ------------------------------------------------------------------ the panel
+def plants_words(e) -> tuple[str, str | None]:
+    """Where the plants of a motion come from, in words, and the detector's failure if any."""
+    if e.plants.inherited is not None:
+        words, err = f"inherited from {e.plants.inherited_from}", None
+    else:
+        det = ev.detection(e)
+        words, err = f"detected with the {det['method']} method", det["error"]
+    user = [p.replace("_", " ") for p, _ in e.plants.overrides]
+    if user:
+        words += "; set by the user: " + ", ".join(user)
+    return words, err
+
+
+def _header(imgui, app, e) -> None:
+    """Re-detect with a method (the box shows the motion's method), clear, zoom, and where
+    the plants come from."""
+    if _ui["synced"] != (e.name, e.plants.method) and e.plants.method in METHOD_NAMES:
+        _ui["synced"] = (e.name, e.plants.method)
+        _ui["method"] = METHOD_NAMES.index(e.plants.method)
+    if imgui.button("re-detect"):
+        app.run(["detect_footplants", e.name, METHOD_NAMES[_ui["method"]]])
+    imgui.same_line()
+    imgui.set_next_item_width(100)
+    _, _ui["method"] = imgui.combo("method", _ui["method"], METHOD_NAMES)
+    imgui.same_line()
+    if imgui.button("clear overrides") and e.plants.overrides:
+        app.run(["clear_strikes", e.name])
+    imgui.same_line()
+    imgui.set_next_item_width(120)
+    _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
+                                        imgui.SliderFlags_.logarithmic)
+    words, err = plants_words(e)
+    imgui.text(words)
+    if err:
+        imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), f"foot-plant detection failed: {err}")
+
+
 def lane_geometry() -> dict:
     """{part: (x0, y0, x1, y1)} of the lanes drawn last, and "frames": (first, last) shown,
     in screen pixels (for tests and tools)."""
@@ -206,25 +233,7 @@ def draw(app) -> None:
         return
     name, n = e.name, e.motion.n_frames
     fp = e.effective_footplants()
-    det = e.footplants or {}
-    # ---- header
-    if imgui.button("re-detect"):
-        app.run(f"detect_footplants {shlex.quote(name)} {METHOD_NAMES[_ui['method']]}")
-    imgui.same_line()
-    imgui.set_next_item_width(100)
-    _, _ui["method"] = imgui.combo("method", _ui["method"], METHOD_NAMES)
-    imgui.same_line()
-    if imgui.button("clear overrides") and e.footplant_overrides:
-        app.run(f"clear_strikes {shlex.quote(name)}")
-    imgui.same_line()
-    imgui.set_next_item_width(120)
-    _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
-                                        imgui.SliderFlags_.logarithmic)
-    imgui.same_line()
-    over = ", ".join(p for p in FOOT_PARTS if p in e.footplant_overrides)
-    imgui.text_disabled(f"{det.get('method', 'not detected')}" + (f"; edited: {over}" if over else ""))
-    if e.state.get("footplants_warning"):
-        imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), e.state["footplants_warning"])
+    _header(imgui, app, e)
     # ---- frames shown
     cur = app.frame_of(name)
     span = max(10.0, n / max(1.0, float(_ui["zoom"])))
@@ -256,7 +265,7 @@ def draw(app) -> None:
             a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
             dl.add_rect_filled(imgui.ImVec2(a, y0 + 2), imgui.ImVec2(b, y1 - 2),
                                imgui.get_color_u32(imgui.ImVec4(*col, .85)), 2.0)
-        if part in e.footplant_overrides:
+        if part in dict(e.plants.overrides):
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         # the lane's interaction surface
         imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))

@@ -1,7 +1,7 @@
 """The motion-graph panel: the distance matrix as a heatmap (implot) with the transitions
 marked, the graph's summary, nodes and edges, and buttons that run the graph commands.
 
-Holds no document data: the graph is ``store.globals["graph"]``; every action is a console
+Holds no document data: the graph is ``store.graph``; every action is a console
 command (``build_graph``, ``graph_walk``, ``graph_follow_path``) run through ``app.run``, so
 it is undoable and echoed in the console.  The heatmap is a decimated distance matrix
 (at most ``MAX_SIDE`` cells a side) computed once per graph and cached (UI-only cache).
@@ -10,7 +10,6 @@ without a window.
 """
 from __future__ import annotations
 
-import shlex
 
 import numpy as np
 
@@ -65,8 +64,15 @@ def marks(g: mg.MotionGraph, hm: dict, used=None) -> dict:
     return out
 
 
-def build_line(names, threshold: float) -> str:
-    return "build_graph " + " ".join(shlex.quote(n) for n in names) + f" {threshold:g}"
+def build_argv(names, threshold: float) -> list:
+    return ["build_graph", *names, f"{threshold:g}"]
+
+
+def _walk_info(entry):
+    """What the command that made a graph walk recorded (None for other motions)."""
+    if entry is None or entry.recipe is None or entry.recipe.kind not in ("graph_walk", "graph_follow"):
+        return None
+    return entry.info
 
 
 # ------------------------------------------------------------------ the panel
@@ -75,16 +81,17 @@ def draw(app):
     from imgui_bundle import imgui, implot
     imgui.set_window_size(imgui.ImVec2(760, 520), imgui.Cond_.first_use_ever.value)
     store = app.store
-    g = store.globals.get("graph")
+    rec = store.graph
+    g = rec.graph if rec is not None else None
     visible = [e.name for e in store.motions.values() if e.display.get("visible", True)
-               and not (e.state.get("graph"))]
+               and _walk_info(e) is None]
     imgui.push_item_width(120)
     _, _ui["threshold"] = imgui.slider_float("threshold (m)", float(_ui["threshold"]), 0.01, 0.2, "%.3f")
     imgui.pop_item_width()
     imgui.same_line()
     if imgui.button(f"Build over {len(visible)} visible motions") and visible:
-        app.run(build_line(visible, _ui["threshold"]))
-        g = store.globals.get("graph")
+        app.run(build_argv(visible, _ui["threshold"]))
+        g = store.graph.graph if store.graph is not None else None
     if g is None:
         imgui.text("No graph yet: load motions and press Build (or run build_graph MOTION... [THRESHOLD]).")
         return
@@ -97,13 +104,14 @@ def draw(app):
     imgui.pop_item_width()
     imgui.same_line()
     if imgui.button("Random walk"):
-        app.run(f"graph_walk {max(1.0, _ui['seconds']):g}")
+        app.run(["graph_walk", f"{max(1.0, _ui['seconds']):g}"])
     sel = app.selected_entry()
-    if sel is not None and not sel.state.get("graph"):
+    info = _walk_info(sel)
+    if sel is not None and info is None:
         imgui.same_line()
         if imgui.button(f"Follow the path of {sel.name}"):
-            app.run(f"graph_follow_path {shlex.quote(sel.name)}")
-    used = sel.state.get("graph", {}).get("transitions") if sel is not None else None
+            app.run(["graph_follow_path", sel.name])
+    used = info.get("transitions") if info is not None else None
     imgui.text_disabled("red: transitions (A window -> B window), yellow: the selected walk's; "
                         "lines: motion boundaries")
     hm = heatmap_data(g)

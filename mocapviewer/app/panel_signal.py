@@ -1,36 +1,34 @@
 """The signal panel: FFT filter/gain, multiresolution band sliders, spectrum next to the DOF
 curve, joint-limit clamping, period.
 
-Holds no document data: everything it changes goes through console commands
-(``fft_filter``, ``fft_gain``, ``band_gain``, ``reset_signal``, ``clamp_limits``, ``period``).
-A slider drag is live and is ONE undo step: the first change of a drag runs the command, each
-further change first undoes the drag's previous step (only if it is still the last step in the
-history) and runs the command with the new value; the final command line is echoed in the
-console on release.  Only UI choices (the scope being edited, slider positions not yet
-committed) live here, per motion name.
+It shows the motion's signal layer (store/edits.py): the sliders ARE that layer's values
+(the gains in effect), and every change is a console command (``fft_filter``, ``fft_gain``,
+``band_gain``, ``reset_signal``, ``clamp_limits``, ``period``) given as an argument list.  A
+slider drag is live and ONE undo step: each tick runs the command with the drag's merge key,
+so the store joins the ticks.  Only UI choices (the scope being edited) live here.
 """
 from __future__ import annotations
 
-import shlex
-import weakref
+import itertools
 
 import numpy as np
 
-from ..analysis.spectrum import spectrum
-from ..console import cmd_signal
-from ..console.cmd_signal import base_of
+from ..analysis.spectrum import fundamental, spectrum, unwrap_degrees
 from ..core.bodyparts import BODY_PARTS
+from ..core.cache import memo
 from ..editing import signal as sig
+from ..store import SignalParams
+from ..store import evaluate as ev
 from . import plugins
 
 TITLE = "Signal"
 _ui: dict = {}  # motion name -> UI choices
-_spec_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_drags = itertools.count(1)
 
 
 def _state(name: str) -> dict:
-    return _ui.setdefault(name, {"joint": "lowerback", "dof": "ry", "part": "", "ratio": 0.1, "gain": 1.0,
-                                 "drag": None, "period": ""})
+    return _ui.setdefault(name, {"joint": "lowerback", "dof": "ry", "part": "", "ratio": 0.1, "period": "",
+                                 "drag": {}})
 
 
 def scope_of(ui: dict) -> str:
@@ -39,58 +37,42 @@ def scope_of(ui: dict) -> str:
     return f"{ui['joint']}.{ui['dof']}" if ui["dof"] else ui["joint"]
 
 
-def _q(s: str) -> str:
-    return shlex.quote(s)
-
-
-def live_command(app, key: str, line: str, changed: bool, released: bool) -> None:
-    """Run ``line`` while a widget ``key`` is dragged, keeping one undo step per drag."""
-    ui = _ui.setdefault("__drag__", {})
+def live_command(app, ui: dict, key: str, argv: list, changed: bool, released: bool) -> None:
+    """Run ``argv`` on every change of the dragged widget ``key``: one undo step per drag (the
+    ticks share a merge key); the command is echoed in the console once, on release."""
+    drag = ui["drag"]
     if changed:
-        prev = ui.get(key)
-        hist = app.store.history()
-        if prev and hist and hist[-1] == prev:
-            app.run("undo", echo=False)
-        res = app.run(line, echo=False)
-        ui[key] = line.strip() if res.get("ok") else None
+        if key not in drag:
+            drag[key] = (f"signal-drag-{next(_drags)}", None)
+        res = app.run(argv, echo=False, merge=drag[key][0])
+        drag[key] = (drag[key][0], argv if res.get("ok") else None)
         if not res.get("ok"):
             app.log(res.get("error", "error"), error=True)
-    if released and ui.get(key):
-        app.log("> " + ui[key])
-        ui[key] = None
+    if released and key in drag:
+        _, last = drag.pop(key)
+        if last:
+            app.log("> " + " ".join(str(a) for a in last))
 
 
 def _spectrum_of(motion, c: int):
-    d = _spec_cache.get(motion)
-    if d is None:
-        d = {}
-        _spec_cache[motion] = d
-    if c not in d:
-        x = motion.channels[:, c]
-        if motion.n_frames >= 8:
-            from ..analysis.spectrum import unwrap_degrees
-            sp = spectrum(unwrap_degrees(x), motion.fps)
-            keep = sp.freqs_hz <= 10.0  # where human motion is
-            d[c] = (np.ascontiguousarray(sp.freqs_hz[keep]), np.ascontiguousarray(sp.magnitude[keep]))
-        else:
-            d[c] = (np.zeros(1), np.zeros(1))
-    return d[c]
-
-
-_fund_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+    def compute():
+        if motion.n_frames < 8:
+            return np.zeros(1), np.zeros(1)
+        sp = spectrum(unwrap_degrees(motion.channels[:, c]), motion.fps)
+        keep = sp.freqs_hz <= 10.0  # where human motion is
+        return np.ascontiguousarray(sp.freqs_hz[keep]), np.ascontiguousarray(sp.magnitude[keep])
+    return memo(motion, ("panel_spectrum", c), compute)
 
 
 def _fundamental_of(motion, c: int):
-    d = _fund_cache.setdefault(motion, {})
-    if c not in d:
-        from ..analysis.spectrum import fundamental, unwrap_degrees
+    def compute():
         x = motion.channels[:, c]
-        d[c] = fundamental(unwrap_degrees(x), motion.fps) if motion.n_frames >= 8 and np.std(x) > 1e-9 else None
-    return d[c]
+        return fundamental(unwrap_degrees(x), motion.fps) if motion.n_frames >= 8 and np.std(x) > 1e-9 else None
+    return memo(motion, ("panel_fundamental", c), compute)
 
 
 def _scope_picker(imgui, entry, ui) -> None:
-    sk = base_of(entry).skeleton
+    sk = entry.source.skeleton
     joints = [j.name for j in sk.joints if j.dofs]
     if ui["joint"] not in joints:
         ui["joint"] = joints[0] if joints else ""
@@ -125,59 +107,73 @@ def _scope_picker(imgui, entry, ui) -> None:
 
 @plugins.panel(TITLE, menu="Edit")
 def draw_signal_panel(app) -> None:
-    from imgui_bundle import imgui, implot
+    from imgui_bundle import imgui
     entry = app.selected_entry()
     if entry is None:
         imgui.text("no motion is loaded")
         return
     ui = _state(entry.name)
     _scope_picker(imgui, entry, ui)
-    base = base_of(entry)  # the original, or the motion as other features had edited it
-    sk = base.skeleton
+    view = ev.layer_view(entry, "signal")
     scope = scope_of(ui)
     try:
-        cols = sig.parse_scope(sk, scope)
+        cols = sig.parse_scope(entry.source.skeleton, scope)
     except sig.ScopeError as exc:
         imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), str(exc))
         return
-    label0 = sig.channel_label(sk, cols[0])
-    m, s = _q(entry.name), _q(scope)
-    st = cmd_signal.current_state(entry) or {}
-    clamp_on = bool(app.store.settings.get("clamp_limits", True))
+    params = view.edit.params if view.edit is not None else SignalParams()
+    label0 = sig.channel_label(entry.source.skeleton, cols[0])
+    _layer_line(imgui, app, entry, view)
+    imgui.text(f"scope {scope}: {len(cols)} DOF(s); sliders show {label0}")
+    imgui.separator()
+    _fft_controls(imgui, app, entry, ui, scope, params, label0)
+    imgui.separator()
+    _band_controls(imgui, app, entry, ui, scope, params, label0, view.input, cols[0])
+    _clamp_note(imgui, app, view)
+    _curve_and_spectrum(app, entry, view, label0, cols[0])
+
+
+def _layer_line(imgui, app, entry, view) -> None:
+    """Where the layer sits in the stack, and the clamping switch."""
+    if view.index is None:
+        imgui.text("no signal layer yet: the first change adds it on top of the stack")
+    else:
+        state = "" if view.edit.enabled else " (switched off: a change switches it on)"
+        imgui.text(f"signal layer {view.index} of {len(entry.edits)}{state}")
     imgui.same_line()
+    clamp_on = bool(app.store.settings.get("clamp_limits", True))
     ch, on = imgui.checkbox("clamp to limits", clamp_on)
     if ch:
-        app.run(f"clamp_limits {'on' if on else 'off'}")
-    imgui.text(f"scope {scope}: {len(cols)} DOF(s); sliders show {label0}")
+        app.run(["clamp_limits", "on" if on else "off"])
 
-    # ---- FFT
-    imgui.separator()
+
+def _fft_controls(imgui, app, entry, ui, scope, params, label0) -> None:
+    ratio0, g0 = params.fft_of(label0)
     imgui.text("FFT")
-    fft0 = (st.get("fft") or {}).get(label0, {})
     imgui.set_next_item_width(160)
     _, ui["ratio"] = imgui.slider_float("ratio##fft", float(ui["ratio"]), 0.0, 0.5, "%.3f")
     imgui.same_line()
     if imgui.button("filter##fft"):
-        app.run(f"fft_filter {m} {s} {ui['ratio']:.4f}")
+        app.run(["fft_filter", entry.name, scope, f"{ui['ratio']:.4f}"])
     imgui.same_line()
     if imgui.button("no filter##fft"):
-        app.run(f"fft_filter {m} {s} 0")
+        app.run(["fft_filter", entry.name, scope, "0"])
     imgui.set_next_item_width(160)
-    g0 = float(fft0.get("gain", 1.0))
-    changed, g = imgui.slider_float("gain##fft", g0, 0.0, 3.0, "%.2f")
+    changed, g = imgui.slider_float("gain##fft", float(g0), 0.0, 3.0, "%.2f")
     released = imgui.is_item_deactivated_after_edit()
-    live_command(app, "fft_gain", f"fft_gain {m} {s} {g:.4f}", changed and abs(g - g0) > 1e-9, released)
+    live_command(app, ui, "fft_gain", ["fft_gain", entry.name, scope, f"{g:.4f}"],
+                 changed and abs(g - g0) > 1e-9, released)
     imgui.same_line()
-    imgui.text(f"current: ratio {fft0.get('ratio') or 0:g}, gain {g0:g}")
+    imgui.text(f"in effect: ratio {ratio0 or 0:g}, gain {g0:g}")
 
-    # ---- bands
-    imgui.separator()
+
+def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> None:
     nb = sig.n_bands(base.n_frames)
-    gains = list((st.get("bands") or {}).get(label0, [1.0] * nb))
-    c0 = cols[0]
+    gains = params.gains_of(label0, nb)
     energies = sig.band_energies(sig.original_bands(base)[:, :, c0])
     tot = float(energies.sum()) or 1.0
-    imgui.text(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1})")
+    m = entry.name
+    imgui.text(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1}): the gains in effect")
     for k in range(nb):
         if k:
             imgui.same_line()
@@ -186,23 +182,23 @@ def draw_signal_panel(app) -> None:
         released = imgui.is_item_deactivated_after_edit()
         if imgui.is_item_hovered():
             imgui.set_tooltip(f"band {k}: gain {gains[k]:.3f}, energy {energies[k]:.3g} ({energies[k] / tot:.0%})")
-        live_command(app, f"band{k}", f"band_gain {m} {s} {k} {v:.4f}", changed and abs(v - gains[k]) > 1e-9,
-                     released)
+        live_command(app, ui, f"band{k}", ["band_gain", m, scope, str(k), f"{v:.4f}"],
+                     changed and abs(v - gains[k]) > 1e-9, released)
         imgui.text(f"{k}")
         if imgui.small_button(f"R##band{k}"):
-            app.run(f"band_gain {m} {s} {k} 1")
+            app.run(["band_gain", m, scope, str(k), "1"])
         imgui.end_group()
     if imgui.button("reset bands"):
-        app.run(f"band_gain {m} {s} all 1")
+        app.run(["band_gain", m, scope, "all", "1"])
     imgui.same_line()
     if imgui.button("reset all (scope)"):
-        app.run(f"reset_signal {m} {s}")
+        app.run(["reset_signal", m, scope])
     imgui.same_line()
     if imgui.button("reset motion"):
-        app.run(f"reset_signal {m}")
+        app.run(["reset_signal", m])
     imgui.same_line()
     if imgui.button("period"):
-        res = app.run(f"period {m}")
+        res = app.run(["period", m])
         if res.get("ok"):
             r = res["result"]
             p = r.get("period_frames")
@@ -212,22 +208,29 @@ def draw_signal_panel(app) -> None:
         imgui.same_line()
         imgui.text(ui["period"])
 
-    # ---- clamping
-    clamped = st.get("clamped") or {}
+
+def _clamp_note(imgui, app, view) -> None:
+    clamped = dict(view.step.info.get("clamped", {})) if view.step is not None else {}
     if clamped:
         n = sum(len(v) for v in clamped.values())
         imgui.text_colored(imgui.ImVec4(1, .6, .3, 1), f"clamped to joint limits: {n} interval(s) on "
                            + ", ".join(sorted(clamped)))
-    elif st:
-        imgui.text("no clamping" if clamp_on else "clamping is off")
+    elif view.edit is not None:
+        imgui.text("no clamping" if view.edit.params.clamp else "clamping is off")
 
-    # ---- DOF curve and its spectrum, side by side
-    fu = _fundamental_of(entry.motion, c0)
+
+def _curve_and_spectrum(app, entry, view, label0, c0) -> None:
+    """The DOF's curve before and after the layer, and their spectra, side by side."""
+    from imgui_bundle import imgui, implot
+    base = view.input
+    out = view.step.motion if view.step is not None else base
+    clamped = dict(view.step.info.get("clamped", {})) if view.step is not None else {}
+    fu = _fundamental_of(out, c0)
     if fu is not None:
         imgui.text(f"fundamental of {label0}: {fu['freq_hz']:.3f} Hz = {fu['cycles']:.2f} cycles per motion "
                    f"(period {fu['period_frames']:.1f} frames)")
     f = app.frame_of(entry.name)
-    n = entry.motion.n_frames
+    n = out.n_frames
     xs = np.arange(n, dtype=np.float64)
     avail = imgui.get_content_region_avail()
     w = max(120.0, (avail.x - 8) / 2)
@@ -239,8 +242,7 @@ def draw_signal_panel(app) -> None:
             plugins.shade_spans(spans, (1.0, 0.4, 0.1, 0.25), "clamped##sig")
         if base.n_frames == n:
             implot.plot_line("before", xs, np.ascontiguousarray(base.channels[:, c0]))
-        implot.plot_line("edited", xs, np.ascontiguousarray(entry.motion.channels[:, c0]),
-                         implot.Spec(line_weight=1.5))
+        implot.plot_line("edited", xs, np.ascontiguousarray(out.channels[:, c0]), implot.Spec(line_weight=1.5))
         implot.plot_inf_lines("##sigcursor", np.array([float(f)]))
         implot.end_plot()
     imgui.same_line()
@@ -248,8 +250,8 @@ def draw_signal_panel(app) -> None:
         implot.setup_axes("Hz", "magnitude")
         fo, mo = _spectrum_of(base, c0)
         implot.plot_line("before", fo, mo)
-        if entry.motion is not base:
-            fe, me = _spectrum_of(entry.motion, c0)
+        if out is not base:
+            fe, me = _spectrum_of(out, c0)
             implot.plot_line("edited", fe, me, implot.Spec(line_weight=1.5))
         implot.end_plot()
 
@@ -257,9 +259,9 @@ def draw_signal_panel(app) -> None:
 @plugins.curve_decorator
 def shade_clamped(app, entry, joint: str, dof: str) -> None:
     """In the DOF curve windows: shade where a signal edit was clamped to the joint limits."""
-    st = cmd_signal.current_state(entry) if entry is not None else None
-    if not st or not dof:
+    if entry is None or not dof:
         return
-    spans = (st.get("clamped") or {}).get(f"{joint}.{dof}")
+    view = ev.layer_view(entry, "signal")
+    spans = dict(view.step.info.get("clamped", {})).get(f"{joint}.{dof}") if view.step is not None else None
     if spans:
         plugins.shade_spans(spans, (1.0, 0.4, 0.1, 0.22), "clamped##sigdec")

@@ -172,11 +172,11 @@ def clip_times(a: int, b: int, motion_fps: float, out_fps: float | None) -> np.n
 
 def build_store(pairs):
     from ..core.motion import load
-    from ..store import MotionStore
+    from ..store import MotionStore, SourceFiles
     store = MotionStore()
     for asf, amc in pairs:
         m = load(asf, amc)
-        store.add_motion(m, Path(amc).name, asf_path=str(asf), amc_path=str(amc))
+        store.add_motion(m, Path(amc).name, files=SourceFiles(asf=str(asf), amc=str(amc)))
     return store
 
 

@@ -108,7 +108,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         drawn = {"motion": name, "joint": cw.joint, "curves": [], "spans": {}, "cursor": frame}
         # foot-plant spans under the curves
         try:
-            fps_ = entry.effective_footplants() if (entry.footplants or entry.footplant_overrides) else None
+            fps_ = entry.effective_footplants()
         except Exception:
             fps_ = None
         if fps_:

@@ -18,7 +18,7 @@ import numpy as np
 # imgui_bundle must be imported before glfw (it points glfw at its own libglfw)
 from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
 
-from ..console.registry import Context, run_line
+from ..console.registry import Context, run_argv, run_line
 from ..store import MotionStore
 from . import config, plugins
 from .scene import (ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store, ground_point,
@@ -54,7 +54,7 @@ class App:
         """``open_panels``: None opens the feature panels that ask for it, False starts them all
         closed (tests), True opens them all."""
         self.store = MotionStore()
-        self.ctx = Context(self.store, gui=self)
+        self.ctx = Context(self.store)
         self.settings = config.load_settings()
         if settings:
             self.settings.update(settings)
@@ -100,18 +100,24 @@ class App:
             self.panel_state[title] = spec.default_open if open_panels is None else open_panels
 
     # ------------------------------------------------------------------ plugin-facing API
-    def run(self, line: str, echo: bool = True) -> dict:
-        """Run a console command; echo it and its result or error in the console panel."""
-        res = run_line(self.ctx, line)
+    def run(self, line, echo: bool = True, merge=None) -> dict:
+        """Run a console command, typed text or a list of arguments (widgets: names are data,
+        never quoted text); echo it and its result or error in the console panel.  ``merge``
+        joins the undo step with the previous one of the same key (a drag)."""
+        if isinstance(line, str):
+            res = run_line(self.ctx, line)
+            tok = line.strip().split(" ", 1)[0]
+        else:
+            res = run_argv(self.ctx, list(line), merge=merge)
+            tok = str(line[0]) if line else ""
         if echo:
-            self.console.add("> " + line.strip(), "cmd")
+            self.console.add("> " + res["command"], "cmd")
             if res["ok"]:
                 txt = res.get("text", "")
                 if txt:
                     self.console.add(txt, "out")
             else:
                 self.console.add(res["error"], "err")
-        tok = line.strip().split(" ", 1)[0]
         if tok == "load":
             if res["ok"]:
                 e = self.store.motions.get(res["result"]["name"]) if isinstance(res.get("result"), dict) else None

@@ -1,17 +1,21 @@
-"""Core console commands: files, selection, time, undo, help, foot-plant overrides."""
+"""Core console commands: files, selection, time, display, undo, help, the frame rate."""
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 from ..core.motion import load as load_motion
 from ..io.atomic import OverwriteError
 from ..io.errors import ParseError
-from ..store import FOOT_PARTS
-from .registry import ALIASES, COMMANDS, CommandError, Context, Reply, command, to_float, to_frame
+from ..store import FpsParams, SourceFiles
+from .registry import ALIASES, COMMANDS, CommandError, Context, Reply, command, failed, lookup, to_float, to_frame
+
+MIN_FPS, MAX_FPS = 1.0, 10000.0
 
 
-def _path(ctx: Context, p: str) -> str:
+def path_arg(ctx: Context, p: str) -> str:
+    """A path as the user typed it, relative to the context's folder."""
     p = os.path.expanduser(p)
     if ctx.cwd and not os.path.isabs(p):
         p = os.path.join(ctx.cwd, p)
@@ -20,7 +24,7 @@ def _path(ctx: Context, p: str) -> str:
 
 def store_sources(ctx: Context) -> tuple:
     """Every file a motion in the store was loaded from: none of them is ever replaced unless
-    the user asks (a blend's own motion has none, but its sources are in the store too)."""
+    the user asks."""
     out = []
     for e in ctx.store.motions.values():
         out += [p for p in (e.amc_path, e.asf_path) if p]
@@ -38,34 +42,36 @@ def subject_asf(amc: str) -> str | None:
     return str(asfs[0]) if len(asfs) == 1 else None
 
 
+def split_as(args) -> tuple[list, str | None]:
+    """Split a trailing ``as NAME`` off the arguments."""
+    if len(args) >= 2 and args[-2] == "as":
+        if not args[-1].strip():
+            raise CommandError("the name after 'as' is empty")
+        return list(args[:-2]), args[-1]
+    return list(args), None
+
+
 @command("load", "load ASF AMC [as NAME]   (or: load AMC, when SUBJECT.asf lies beside it)",
          "Load a motion; it is named after its AMC file unless 'as NAME' is given.",
          "load 07.asf 07_01.amc", mutates=True, complete=("file", "file"))
 def cmd_load(ctx: Context, args):
-    name = None
-    if len(args) >= 2 and args[-2] == "as":
-        name, args = args[-1], args[:-2]
-        if not name.strip():
-            raise CommandError("the name after 'as' is empty")
+    args, name = split_as(args)
     if len(args) == 1:
-        amc = _path(ctx, args[0])
+        amc = path_arg(ctx, args[0])
         asf = subject_asf(amc)
         if asf is None:
             raise CommandError(f"no ASF found beside {args[0]} (give ASF and AMC)")
     elif len(args) == 2:
-        asf, amc = _path(ctx, args[0]), _path(ctx, args[1])
+        asf, amc = path_arg(ctx, args[0]), path_arg(ctx, args[1])
     else:
         raise CommandError("expected ASF AMC [as NAME]")
     try:
         motion = load_motion(asf, amc)
     except ParseError as exc:
-        raise CommandError(str(exc)) from None
-    entry = ctx.store.add_motion(motion, name or Path(amc).name, asf_path=asf, amc_path=amc)
+        raise failed(str(exc)) from None
+    files = SourceFiles(asf=os.path.abspath(asf), amc=os.path.abspath(amc))
+    entry = ctx.store.add_motion(motion, name or Path(amc).name, files=files)
     ctx.store.selected = entry.name
-    from . import cmd_footplants
-    cmd_footplants.on_load(ctx, entry)  # automatic foot-plant detection
-    if ctx.extra.get("after_load"):
-        ctx.extra["after_load"](ctx, entry)
     w = [str(x) for x in motion.warnings]
     text = f"loaded {entry.name}: {motion.n_frames} frames, {motion.duration:.2f} s"
     if w:
@@ -85,16 +91,19 @@ def cmd_close(ctx, args):
 
 @command("list", "list", "List the loaded motions.", "list")
 def cmd_list(ctx, args):
+    from ..store.recipes import stale_reasons
     if args:
         raise CommandError("list takes no arguments")
     rows = []
     for e in ctx.store.motions.values():
         m = e.motion
+        stale = stale_reasons(ctx.store, e.recipe)
         rows.append({"name": e.name, "frames": m.n_frames, "fps": m.fps, "duration": round(m.duration, 4),
-                     "edited": e.edited, "visible": e.display.get("visible", True),
-                     "selected": e.name == ctx.store.selected})
+                     "edited": e.edited, "layers": len(e.edits), "derived": e.recipe is not None,
+                     "stale": stale, "visible": e.display.visible, "selected": e.name == ctx.store.selected})
     text = "\n".join(f"{'*' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
-                     f"{'  (edited)' if r['edited'] else ''}" for r in rows) or "no motion is loaded"
+                     f"{'  (edited)' if r['edited'] else ''}{'  (stale: ' + '; '.join(r['stale']) + ')' if r['stale'] else ''}"
+                     for r in rows) or "no motion is loaded"
     return Reply(rows, text)
 
 
@@ -117,14 +126,14 @@ def cmd_save(ctx, args):
     if len(args) not in (2, 3) or (len(args) == 3 and args[2] != "overwrite"):
         raise CommandError("expected MOTION PATH.amc [overwrite]")
     e = ctx.entry(args[0])
-    path = _path(ctx, args[1])
+    path = path_arg(ctx, args[1])
     if not path.lower().endswith(".amc"):
         raise CommandError(f"expected a path ending in .amc, found {args[1]!r}")
     try:
         write_amc(e.motion.skeleton, e.motion.channels, path, protect=store_sources(ctx),
                   overwrite_source=len(args) == 3)
     except (OverwriteError, OSError) as exc:
-        raise CommandError(str(exc)) from None
+        raise failed(str(exc)) from None
     return f"saved {e.name} to {path}"
 
 
@@ -135,13 +144,13 @@ def cmd_export_bvh(ctx, args):
     if len(args) != 2:
         raise CommandError("expected MOTION PATH.bvh")
     e = ctx.entry(args[0])
-    path = _path(ctx, args[1])
+    path = path_arg(ctx, args[1])
     if not path.lower().endswith(".bvh"):
         raise CommandError(f"expected a path ending in .bvh, found {args[1]!r}")
     try:
         write_bvh(e.motion, path, protect=store_sources(ctx))
     except (OverwriteError, OSError) as exc:
-        raise CommandError(str(exc)) from None
+        raise failed(str(exc)) from None
     return f"exported {e.name} to {path}"
 
 
@@ -150,7 +159,7 @@ def cmd_undo(ctx, args):
     if args:
         raise CommandError("undo takes no arguments")
     if not ctx.store.can_undo():
-        raise CommandError("nothing to undo")
+        raise failed("nothing to undo")
     return f"undid: {ctx.store.undo()}"
 
 
@@ -159,7 +168,7 @@ def cmd_redo(ctx, args):
     if args:
         raise CommandError("redo takes no arguments")
     if not ctx.store.can_redo():
-        raise CommandError("nothing to redo")
+        raise failed("nothing to redo")
     return f"redid: {ctx.store.redo()}"
 
 
@@ -170,7 +179,6 @@ def cmd_help(ctx, args):
         return Reply(sorted(COMMANDS), "\n".join(lines))
     if len(args) != 1:
         raise CommandError("expected at most one command name")
-    from .registry import lookup
     c = lookup(args[0])
     text = f"{c.name}: {c.help}\nusage: {c.usage}"
     if c.example:
@@ -226,20 +234,26 @@ def cmd_speed(ctx, args):
     return f"speed {s:g}x"
 
 
-@command("set_fps", "set_fps MOTION FPS", "Set a motion's frame rate (CMU and HDM05 files store none: 120).",
+@command("set_fps", "set_fps MOTION FPS",
+         "Set a motion's frame rate (a layer of its edit stack; CMU and HDM05 files store none: 120).",
          "set_fps 07_01.amc 60", mutates=True, complete=("motion",))
 def cmd_set_fps(ctx, args):
     if len(args) != 2:
         raise CommandError("expected MOTION FPS")
     e = ctx.entry(args[0])
     fps = to_float(args[1], "fps")
-    if fps <= 0:
-        raise CommandError("fps must be positive")
-    was_edited = e.edited
-    e.original = e.original.with_fps(fps)
-    e.motion = e.motion.with_fps(fps) if was_edited else e.original
-    ctx.store.notify("edited", e.name)
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise CommandError(f"fps {args[1]} is outside {MIN_FPS:g}..{MAX_FPS:g}")
+    i, old = ctx.store.layer(e.name, "fps")
+    if fps == e.source.fps and old is not None:
+        ctx.store.remove_layer(e.name, i)
+    elif fps != e.source.fps or old is not None:
+        ctx.store.set_layer(e.name, "fps", FpsParams(fps), index=0)
     return f"{e.name}: {fps:g} fps"
+
+
+def _display(ctx, e, **changes):
+    ctx.store.replace(e.name, display=replace(e.display, **changes))
 
 
 @command("show", "show MOTION on|off", "Show or hide a motion in the 3D view.", "show 07_01.amc off",
@@ -248,9 +262,8 @@ def cmd_show(ctx, args):
     if len(args) != 2 or args[1] not in ("on", "off"):
         raise CommandError("expected MOTION on|off")
     e = ctx.entry(args[0])
-    e.display["visible"] = args[1] == "on"
-    ctx.store.notify("display", e.name)
-    return f"{e.name} {'shown' if e.display['visible'] else 'hidden'}"
+    _display(ctx, e, visible=args[1] == "on")
+    return f"{e.name} {'shown' if args[1] == 'on' else 'hidden'}"
 
 
 @command("color", "color MOTION R G B", "Set a character's colour (0..1 each).", "color 07_01.amc 1 0.5 0.2",
@@ -259,12 +272,14 @@ def cmd_color(ctx, args):
     if len(args) != 4:
         raise CommandError("expected MOTION R G B")
     e = ctx.entry(args[0])
-    rgb = [to_float(a, "a colour component") for a in args[1:]]
+    rgb = tuple(to_float(a, "a colour component") for a in args[1:])
     if not all(0.0 <= c <= 1.0 for c in rgb):
         raise CommandError("colour components must be in 0..1")
-    e.display["color"] = rgb
-    ctx.store.notify("display", e.name)
+    _display(ctx, e, color=rgb)
     return f"{e.name} colour {rgb[0]:.3g} {rgb[1]:.3g} {rgb[2]:.3g}"
+
+
+MAX_OFFSET_M = 1000.0
 
 
 @command("offset", "offset MOTION X Z", "Place a motion's character at an offset on the ground (metres for CMU).",
@@ -274,69 +289,7 @@ def cmd_offset(ctx, args):
         raise CommandError("expected MOTION X Z")
     e = ctx.entry(args[0])
     x, z = to_float(args[1], "X"), to_float(args[2], "Z")
-    e.display["offset"] = [x, 0.0, z]
-    ctx.store.notify("display", e.name)
+    if max(abs(x), abs(z)) > MAX_OFFSET_M:
+        raise CommandError(f"({x:g}, {z:g}) is more than {MAX_OFFSET_M:g} m from the origin")
+    _display(ctx, e, offset=(x, 0.0, z))
     return f"{e.name} offset ({x:g}, {z:g})"
-
-
-# ------------------------------------------------------------------ foot-plant overrides
-def parse_intervals(entry, toks) -> list[list[int]]:
-    if len(toks) % 2:
-        raise CommandError(f"expected pairs of frames (start end), found an odd number ({len(toks)}) of bounds")
-    ivs = []
-    for i in range(0, len(toks), 2):
-        s, e = to_frame(entry, toks[i]), to_frame(entry, toks[i + 1])
-        if e < s:
-            raise CommandError(f"interval {s} {e} is reversed (start after end)")
-        ivs.append([s, e])
-    ivs.sort()
-    for a, b in zip(ivs, ivs[1:]):
-        if b[0] <= a[1]:
-            raise CommandError(f"intervals {a[0]} {a[1]} and {b[0]} {b[1]} overlap")
-    return ivs
-
-
-def _strikes(part):
-    def fn(ctx, args):
-        if not args:
-            raise CommandError("expected MOTION [s1 e1 s2 e2 ...]")
-        e = ctx.entry(args[0])
-        if len(args) == 1:
-            ivs = e.effective_footplants()[part]
-            src = "user" if part in e.footplant_overrides else ("detected" if e.footplants else "none")
-            return Reply({"motion": e.name, "part": part, "intervals": ivs, "source": src},
-                         f"{e.name} {part}: " + (" ".join(f"{s}-{t}" for s, t in ivs) or "no intervals") + f" ({src})")
-        ivs = parse_intervals(e, args[1:])
-        e.footplant_overrides[part] = ivs
-        ctx.store.notify("footplants", e.name)
-        return Reply({"motion": e.name, "part": part, "intervals": ivs},
-                     f"{e.name} {part}: " + " ".join(f"{s}-{t}" for s, t in ivs))
-    return fn
-
-
-for _part in FOOT_PARTS:
-    _side, _what = _part.split("_")
-    _name = f"{_side}_{_what}_strikes"
-    command(_name, f"{_name} MOTION [s1 e1 s2 e2 ...]",
-            f"Set the {_side} {_what} plant intervals (0-based, inclusive), overriding detection; "
-            "with only MOTION, print them.",
-            f"{_name} 07_01.amc 0 30 105 135", mutates=lambda args: len(args) > 1, aliases=(f"{_side}_{_what}_strike",),
-            complete=("motion",))(_strikes(_part))
-
-
-@command("clear_strikes", "clear_strikes MOTION [PART]",
-         "Drop the user's foot-plant overrides (all, or one of left_heel left_toe right_heel right_toe).",
-         "clear_strikes 07_01.amc left_heel", mutates=True, complete=("motion",))
-def cmd_clear_strikes(ctx, args):
-    if len(args) not in (1, 2):
-        raise CommandError("expected MOTION [PART]")
-    e = ctx.entry(args[0])
-    if len(args) == 2:
-        if args[1] not in FOOT_PARTS:
-            raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {args[1]!r}")
-        e.footplant_overrides.pop(args[1], None)
-    else:
-        e.footplant_overrides.clear()
-    ctx.store.notify("footplants", e.name)
-    return f"{e.name}: overrides cleared"
-

@@ -1,44 +1,52 @@
-"""Foot-plant console commands (issue: foot-plant detection). Owned by the foot-plant feature.
+"""Foot-plant console commands: detection, printing, and the user's intervals.
 
-``detect_footplants MOTION [threshold|knee|auto]`` runs a detection (user overrides from
-``left_heel_strikes ...`` still win and calibrate it) and stores it in the entry (undoable);
-``print_footplants MOTION`` prints the effective intervals: the same object as
-``mocapviewer footplants ASF AMC --json``.
+The plants of a motion are annotations, not edits: detection runs on the source (at the
+stack's frame rate) with the motion's method, the user's intervals win over it (and calibrate
+it), and layers that re-time the motion carry them to its frames (store/evaluate.py).  The
+commands take and print frames of the CURRENT motion; the user's intervals are kept in the
+source's frames.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..analysis import footplants as fpm
-from ..store import FOOT_PARTS
-from .registry import CommandError, Reply, command
+from ..core.bodyparts import FOOT_PARTS
+from ..core.intervals import map_back
+from ..store import evaluate as ev
+from .registry import CommandError, Reply, command, failed, to_frame
 
 METHODS = fpm.METHODS
 
 
-def on_load(ctx, entry) -> None:
-    """Called by `load` for every new motion: run the automatic detection and store it in
-    ``entry.footplants``.  Never raises: on failure it stores nothing and leaves a warning
-    (in the motion's warnings, which `load` prints)."""
-    try:
-        entry.footplants = fpm.detect_footplants(entry.motion, "auto",
-                                                 seeds=dict(entry.footplant_overrides) or None)
-    except Exception as exc:  # noqa: BLE001 - loading must not fail because of detection
-        entry.footplants = None
-        msg = f"foot-plant detection failed: {exc}"
-        try:
-            entry.motion.warnings.append(msg)
-        except Exception:  # noqa: BLE001
-            pass
-        entry.state["footplants_warning"] = msg
+def plants_source(entry) -> str:
+    """In words: where the plants of a motion come from."""
+    n = entry.plants
+    if n.inherited is not None:
+        return f"inherited from {n.inherited_from}"
+    return f"detected ({ev.detection(entry)['method']})"
 
 
 def result_of(entry) -> dict:
-    """The printed object: effective intervals (overrides win), the method and frame count."""
+    """The printed object: effective intervals (the user's win), the method and frame count."""
     eff = entry.effective_footplants()
-    det = entry.footplants or {}
     out = {p: [[int(s), int(e)] for s, e in eff[p]] for p in FOOT_PARTS}
-    out["method"] = det.get("method", "none")
+    det = ev.detection(entry) if entry.plants.inherited is None else None
+    out["method"] = det["method"] if det else "inherited"
+    out["source"] = plants_source(entry)
+    out["user"] = [p for p, _ in entry.plants.overrides]
     out["frames"] = int(entry.motion.n_frames)
+    if det and det["error"]:
+        out["warning"] = f"foot-plant detection failed: {det['error']}"
     return out
+
+
+def _table(e) -> Reply:
+    r = result_of(e)
+    text = fpm.format_table(r, e.name, tuple(r["user"]))
+    if r.get("warning"):
+        text += "\nwarning: " + r["warning"]
+    return Reply(r, text)
 
 
 @command("detect_footplants", "detect_footplants MOTION [threshold|knee|auto]",
@@ -51,16 +59,15 @@ def cmd_detect(ctx, args):
     method = args[1] if len(args) == 2 else "auto"
     if method not in METHODS:
         raise CommandError(f"expected a method among {', '.join(METHODS)}, found {method!r}")
+    src = ev.source_at_fps(e)
     try:
-        e.footplants = fpm.detect_footplants(e.motion, method, seeds=dict(e.footplant_overrides) or None)
+        fpm.detect_footplants(src, method, seeds=e.plants.overrides_dict() or None)
     except fpm.KneeNotApplicable as exc:
-        raise CommandError(f"the knee method does not apply to {e.name}: {exc} (try threshold)") from None
+        raise failed(f"the knee method does not apply to {e.name}: {exc} (try threshold)") from None
     except fpm.FootplantError as exc:
-        raise CommandError(f"{e.name}: {exc}") from None
-    e.state.pop("footplants_warning", None)
-    ctx.store.notify("footplants", e.name)
-    r = result_of(e)
-    return Reply(r, fpm.format_table(r, e.name, tuple(e.footplant_overrides)))
+        raise failed(f"{e.name}: {exc}") from None
+    e = ctx.store.replace(e.name, plants=replace(e.plants, method=method, inherited=None, inherited_from=""))
+    return _table(e)
 
 
 @command("print_footplants", "print_footplants MOTION", "Print the four plant interval lists of a motion.",
@@ -68,9 +75,69 @@ def cmd_detect(ctx, args):
 def cmd_print(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
-    e = ctx.entry(args[0])
-    r = result_of(e)
-    return Reply(r, fpm.format_table(r, e.name, tuple(e.footplant_overrides)))
+    return _table(ctx.entry(args[0]))
+
+
+def parse_intervals(entry, toks) -> list[list[int]]:
+    """Pairs of frames of the current motion -> sorted, non-overlapping intervals."""
+    if len(toks) % 2:
+        raise CommandError(f"expected pairs of frames (start end), found an odd number ({len(toks)}) of bounds")
+    ivs = []
+    for i in range(0, len(toks), 2):
+        s, e = to_frame(entry, toks[i]), to_frame(entry, toks[i + 1])
+        if e < s:
+            raise CommandError(f"interval {s} {e} is reversed (start after end)")
+        ivs.append([s, e])
+    ivs.sort()
+    for a, b in zip(ivs, ivs[1:]):
+        if b[0] <= a[1]:
+            raise CommandError(f"intervals {a[0]} {a[1]} and {b[0]} {b[1]} overlap")
+    return ivs
+
+
+def to_source_frames(entry, ivs) -> list[list[int]]:
+    """Intervals of the current motion -> the source frames they show (through re-timing layers)."""
+    steps = ev.evaluate(entry).steps
+    n_in = ev.evaluate(entry).source.n_frames
+    maps = []
+    for s in steps:
+        if s.active and s.source_u is not None:
+            maps.append((s.source_u, n_in))
+        n_in = s.motion.n_frames
+    for u, n in reversed(maps):
+        ivs = map_back(ivs, u, n)
+    return ivs
+
+
+def set_lane(ctx, e, part, ivs) -> Reply:
+    e = ctx.store.replace(e.name, plants=e.plants.with_override(part, to_source_frames(e, ivs)))
+    shown = e.effective_footplants()[part]
+    return Reply({"motion": e.name, "part": part, "intervals": shown},
+                 f"{e.name} {part}: " + (" ".join(f"{s}-{t}" for s, t in shown) or "no intervals") + " (user)")
+
+
+def _strikes(part):
+    def fn(ctx, args):
+        if not args:
+            raise CommandError("expected MOTION [s1 e1 s2 e2 ...]")
+        e = ctx.entry(args[0])
+        if len(args) == 1:
+            ivs = e.effective_footplants()[part]
+            src = "user" if part in e.footplant_overrides else plants_source(e)
+            return Reply({"motion": e.name, "part": part, "intervals": ivs, "source": src},
+                         f"{e.name} {part}: " + (" ".join(f"{s}-{t}" for s, t in ivs) or "no intervals") + f" ({src})")
+        return set_lane(ctx, e, part, parse_intervals(e, args[1:]))
+    return fn
+
+
+for _part in FOOT_PARTS:
+    _side, _what = _part.split("_")
+    _name = f"{_side}_{_what}_strikes"
+    command(_name, f"{_name} MOTION [s1 e1 s2 e2 ...]",
+            f"Set the {_side} {_what} plant intervals (0-based, inclusive), overriding detection; "
+            "with only MOTION, print them.",
+            f"{_name} 07_01.amc 0 30 105 135", mutates=lambda args: len(args) > 1, aliases=(f"{_side}_{_what}_strike",),
+            complete=("motion",))(_strikes(_part))
 
 
 @command("set_footplants", "set_footplants MOTION PART [s1 e1 s2 e2 ...]",
@@ -85,9 +152,17 @@ def cmd_set(ctx, args):
     part = args[1]
     if part not in FOOT_PARTS:
         raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {part!r}")
-    from .cmd_core import parse_intervals
-    ivs = parse_intervals(e, args[2:])
-    e.footplant_overrides[part] = ivs
-    ctx.store.notify("footplants", e.name)
-    return Reply({"motion": e.name, "part": part, "intervals": ivs},
-                 f"{e.name} {part}: " + (" ".join(f"{s}-{t}" for s, t in ivs) or "no intervals") + " (user)")
+    return set_lane(ctx, e, part, parse_intervals(e, args[2:]))
+
+
+@command("clear_strikes", "clear_strikes MOTION [PART]",
+         "Drop the user's foot-plant overrides (all, or one of left_heel left_toe right_heel right_toe).",
+         "clear_strikes 07_01.amc left_heel", mutates=True, complete=("motion",))
+def cmd_clear_strikes(ctx, args):
+    if len(args) not in (1, 2):
+        raise CommandError("expected MOTION [PART]")
+    e = ctx.entry(args[0])
+    if len(args) == 2 and args[1] not in FOOT_PARTS:
+        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {args[1]!r}")
+    ctx.store.replace(e.name, plants=e.plants.without_overrides(args[1] if len(args) == 2 else None))
+    return f"{e.name}: overrides cleared"

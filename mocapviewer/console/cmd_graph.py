@@ -2,50 +2,43 @@
 
 ``build_graph MOTION... [THRESHOLD]`` builds the graph over the current (edited) versions of
 the motions, with the stance test when their foot plants are known (detected on the fly when
-detection has not run), and keeps it in ``store.globals["graph"]`` (undoable; the graph is
-immutable and replaced, never mutated).  THRESHOLD is the largest RMS point distance of a
+detection has not run), and keeps it in the document (``store.graph``, with the recipe it was
+built from; undoable).  THRESHOLD is the largest RMS point distance of a
 transition, in metres (default 0.06).
 
 ``graph_walk SECONDS [as NAME] [seed N]`` adds a random walk on the graph to the store;
 ``graph_follow_path MOTION_WITH_PATH [as NAME]`` adds a walk whose root follows the ground
 path of MOTION_WITH_PATH (its current root trajectory: an edited path counts);
-``print_graph`` prints the nodes and edges.  Synthesized motions carry their foot plants
-over from the sources and get the footskate clean-up when it is available and the
-``auto_footskate`` setting is on.
+``print_graph`` prints the nodes and edges.  Synthesized motions are derived (their recipe: the
+graph's inputs, threshold, seconds and seed, or the path's motion), inherit their foot plants
+from the sources and get a footskate clean-up layer when the ``auto_footskate`` setting is on.
 """
 from __future__ import annotations
 
 from ..analysis import graph as mg
-from .registry import CommandError, Reply, command, to_float, to_int
+from ..store import Recipe
+from ..store import recipes as rc
+from .cmd_blend import add_derived, cleanup_note
+from .cmd_core import split_as
+from .registry import CommandError, Reply, command, failed, to_float, to_int
 
 
-def _graph(ctx) -> mg.MotionGraph:
-    g = ctx.store.globals.get("graph")
+def _graph(ctx):
+    g = ctx.store.graph
     if g is None:
         raise CommandError("no motion graph yet (run build_graph MOTION... first)")
     return g
 
 
-def _plants_of(entry):
-    try:
-        from ..analysis.footplants import ensure_footplants
-        fp = ensure_footplants(entry)
-    except Exception:  # noqa: BLE001 - no plants: the stance test is just skipped
-        fp = entry.effective_footplants() if (entry.footplants or entry.footplant_overrides) else None
-    if fp and any(fp.get(p) for p in mg.FOOT_PARTS):
-        return {p: fp.get(p, []) for p in mg.FOOT_PARTS}
-    return None
-
-
 def _name_args(args, what):
-    """Split a trailing ``as NAME`` and ``seed N`` off the arguments."""
+    """Split a trailing ``as NAME`` and ``seed N`` off the arguments (in either order)."""
     name, seed = None, None
     args = list(args)
     changed = True
     while changed:
         changed = False
         if len(args) >= 2 and args[-2] == "as":
-            name, args = args[-1], args[:-2]
+            args, name = split_as(args)
             changed = True
         if len(args) >= 2 and args[-2] == "seed":
             seed, args = to_int(args[-1], "the seed"), args[:-2]
@@ -75,17 +68,14 @@ def cmd_build_graph(ctx, args):
         raise CommandError("expected at least one motion")
     if len(set(names)) != len(names):
         raise CommandError("a motion is listed twice")
-    entries = [ctx.entry(n) for n in names]
-    plants = [_plants_of(e) for e in entries]
+    for n in names:
+        ctx.entry(n)
     try:
-        g = mg.build_graph([e.motion for e in entries], names=names, threshold=threshold,
-                           footplants=plants if any(p is not None for p in plants) else None)
+        rec = rc.graph_record(ctx.store, names, threshold)
     except mg.GraphError as exc:
-        raise CommandError(str(exc)) from None
-    ctx.store.globals["graph"] = g
-    ctx.store.globals["graph_source_asf"] = entries[0].asf_path
-    ctx.store.notify("graph", None)
-    s = g.summary()
+        raise failed(str(exc)) from None
+    ctx.store.set_graph(rec)
+    s = rec.graph.summary()
     text = (f"motion graph over {len(names)} motions ({s['frames']} frames): {s['transitions']} transitions "
             f"({s['transitions_between_motions']} between motions) of {s['candidates']} candidates below "
             f"{threshold:g} m, {s['nodes']} nodes; the largest strongly connected component holds "
@@ -96,30 +86,18 @@ def cmd_build_graph(ctx, args):
     return Reply(s, text)
 
 
-def _add_result(ctx, g, rendered: "mg.Rendered", name: str, extra: dict):
-    motion = rendered.motion
-    msg = ""
-    applied = False
-    if ctx.store.settings.get("auto_footskate", True):
-        motion, applied, msg = mg.cleanup_footskate(motion, rendered.footplants)
-    entry = ctx.store.add_motion(motion, name, asf_path=ctx.store.globals.get("graph_source_asf"))
-    if rendered.footplants is not None:
-        fp = {p: rendered.footplants[p] for p in mg.FOOT_PARTS}
-        fp["method"] = "graph"
-        fp["frames"] = motion.n_frames
-        entry.footplants = fp
-    used = [int(t) for t in rendered.transitions]
-    entry.state["graph"] = {
-        "transitions": used, "blend_starts": [int(s) for s in rendered.blend_starts],
-        "sources": sorted({g.names[int(m)] for m in set(rendered.source[:, 0].tolist())}),
-        "footskate": msg, **extra,
-    }
-    ctx.store.selected = entry.name
-    cross = sum(1 for t in used if g.src_motion[t] != g.dst_motion[t])
-    data = {"name": entry.name, "frames": motion.n_frames, "seconds": motion.duration, "transitions": len(used),
-            "transitions_between_motions": cross, "sources": entry.state["graph"]["sources"],
-            "footskate_cleanup": applied, "footskate": msg, **extra}
-    return entry, data, cross
+def _add_walk(ctx, kind: str, inputs: tuple, params: tuple, name: str):
+    g = _graph(ctx)
+    new_name = ctx.store.unique_name(name)
+    recipe = Recipe(kind, tuple(inputs), tuple(params) + (("name", new_name),))
+    cleanup = bool(ctx.store.settings.get("auto_footskate", True))
+    entry, built = add_derived(ctx, recipe, new_name, cleanup=cleanup, asf=g.source_asf)
+    msg = cleanup_note(entry)
+    data = {"name": entry.name, "frames": entry.motion.n_frames, "seconds": entry.motion.duration,
+            "transitions": len(built.info["transitions"]), **{k: v for k, v in built.info.items()
+                                                               if k not in ("transitions", "blend_starts")},
+            "footskate_cleanup": msg == "footskate clean-up applied", "footskate": msg}
+    return entry, data
 
 
 @command("graph_walk", "graph_walk SECONDS [as NAME] [seed N]",
@@ -129,21 +107,16 @@ def cmd_graph_walk(ctx, args):
     if len(args) != 1:
         raise CommandError("expected SECONDS [as NAME]")
     secs = to_float(args[0], "seconds")
-    if secs <= 0:
-        raise CommandError(f"the duration must be positive, found {args[0]}")
+    if not 0 < secs <= 3600:
+        raise CommandError(f"the duration must lie in (0, 3600] seconds, found {args[0]}")
     g = _graph(ctx)
-    if seed is None:
-        seed = int(ctx.store.globals.get("graph_walks", 0))
-    ctx.store.globals["graph_walks"] = int(ctx.store.globals.get("graph_walks", 0)) + 1
-    try:
-        walk = mg.random_walk(g, secs, seed=seed)
-        r = mg.render_walk(g, walk, name=name or "graph_walk", frames=int(round(secs * g.fps)))
-    except mg.GraphError as exc:
-        raise CommandError(str(exc)) from None
-    entry, data, cross = _add_result(ctx, g, r, name or "graph_walk", {"seed": seed})
+    count = ctx.store.count_graph_walk()
+    seed = count if seed is None else seed
+    params = (("threshold", g.recipe.param("threshold")), ("seconds", secs), ("seed", seed))
+    entry, data = _add_walk(ctx, "graph_walk", g.recipe.inputs, params, name or "graph_walk")
     text = (f"added {entry.name}: {data['frames']} frames ({data['seconds']:.2f} s), {data['transitions']} "
-            f"transitions ({cross} between motions) over {len(data['sources'])} source motions"
-            + (f"; {data['footskate']}" if data["footskate"] else ""))
+            f"transitions ({data['transitions_between_motions']} between motions) over {len(data['sources'])} "
+            f"source motions" + (f"; {data['footskate']}" if data["footskate"] else ""))
     return Reply(data, text)
 
 
@@ -156,19 +129,13 @@ def cmd_graph_follow(ctx, args):
         raise CommandError("expected MOTION_WITH_PATH [as NAME]")
     e = ctx.entry(args[0])
     g = _graph(ctx)
-    path = e.motion.global_positions(metres=True)[:, 0][:, [0, 2]]
-    try:
-        walk, W0, _ = mg.follow_path(g, path)
-        r = mg.render_walk(g, walk, name=name or "graph_path", start_transform=W0)
-    except mg.GraphError as exc:
-        raise CommandError(str(exc)) from None
-    err = mg.path_error(r.motion, path)
-    entry, data, cross = _add_result(ctx, g, r, name or "graph_path",
-                                     {"path_of": e.name, "path_error_mean_m": err["mean"],
-                                      "path_error_max_m": err["max"], "path_covered": err["covered"]})
+    params = (("threshold", g.recipe.param("threshold")),)
+    entry, data = _add_walk(ctx, "graph_follow", g.recipe.inputs + (("motion", e.name),), params,
+                            name or "graph_path")
     text = (f"added {entry.name}: {data['frames']} frames ({data['seconds']:.2f} s), {data['transitions']} "
-            f"transitions ({cross} between motions); distance to the path of {e.name}: mean "
-            f"{err['mean']:.3f} m, max {err['max']:.3f} m, {100 * err['covered']:.0f}% of it covered"
+            f"transitions ({data['transitions_between_motions']} between motions); distance to the path of "
+            f"{e.name}: mean {data['path_error_mean_m']:.3f} m, max {data['path_error_max_m']:.3f} m, "
+            f"{100 * data['path_covered']:.0f}% of it covered"
             + (f"; {data['footskate']}" if data["footskate"] else ""))
     return Reply(data, text)
 
@@ -178,7 +145,7 @@ def cmd_graph_follow(ctx, args):
 def cmd_print_graph(ctx, args):
     if args not in ([], ["all"]):
         raise CommandError("expected no argument or 'all'")
-    g = _graph(ctx)
+    g = _graph(ctx).graph
     s = g.summary()
     nodes = g.nodes()
     edges = g.edges()

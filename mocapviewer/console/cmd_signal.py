@@ -1,31 +1,26 @@
 """Signal-processing console commands: FFT filters and gains, multiresolution band gains,
 band energies, reset, joint-limit clamping, and the period of a cyclic motion.
 
-Every edit only changes the motion's signal state ``entry.state["signal"]`` (see
-``mocapviewer.editing.signal``) and re-derives ``entry.motion`` from the signal *base* and
-that state, inside the command's undo transaction; so edits compose (an FFT filter and band
-gains on the same DOF), ``reset_signal`` restores exactly, and undo/redo is the store's.
-The base is ``entry.original``, or, when another feature had already edited the motion
-(a path edit) before the first signal edit, that edited motion (kept in the state as
-``"base"``; Motions are immutable and shared by undo snapshots), so signal edits apply on top
-of it and a full reset returns to it.  When another feature replaces the motion *after*
-signal edits, the state is stale (its recorded output is no longer the entry's motion): the
-next signal edit starts a new state whose base is that motion, which already contains the
-earlier signal edits, so nothing another feature did is lost (``current_state``).
-Gains and ratios are *set* (a slider's value), not multiplied: ``fft_gain M S 1`` undoes a
-gain.  The state dict is replaced, never mutated, so undo snapshots stay independent.
+All signal edits of a motion live in ONE layer of its edit stack (``SignalParams``): a
+command sets the values of that layer (a slider's value, not a product: ``fft_gain M S 1``
+undoes a gain), adding the layer on top of the stack the first time.  The layer reads the
+motion below it, so an edit of another layer below re-evaluates it and never bakes it in;
+``reset_signal`` takes values out of the layer, and the layer goes when nothing is left.
 """
 from __future__ import annotations
 
-import copy
+from dataclasses import replace
 
 import numpy as np
 
 from ..analysis.period import estimate_period
+from ..analysis.spectrum import fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..editing import signal as sig
-from .registry import CommandError, Reply, command, to_float, to_ratio
+from ..store import SignalParams
+from ..store import evaluate as ev
+from .registry import CommandError, Reply, command, failed, to_float, to_ratio
 
-SIGNAL = "signal"
+MAX_GAIN = 100.0
 
 
 def _need(args, n, usage):
@@ -33,126 +28,92 @@ def _need(args, n, usage):
         raise CommandError(f"expected {usage}")
 
 
-def get_state(entry) -> dict:
-    """A copy of the entry's signal state (edit it, then ``derive``); a new state records the
-    motion it starts from as its base when that is not the original."""
-    st = current_state(entry)
-    if st:
-        base = st.get("base")
-        st = copy.deepcopy({k: v for k, v in st.items() if k not in ("base", "output")})
-        st["base"] = base
-    else:
-        was_baked = baked(entry)
-        st = sig.empty_state()
-        st["base"] = None if entry.motion is entry.original else entry.motion
-        if was_baked:
-            st["baked"] = True
-    for k in ("fft", "bands", "clamped"):
-        st.setdefault(k, {})
-    return st
+def signal_layer(store, name):
+    """(index, SignalParams) of a motion's signal layer; (None, empty params) without one."""
+    i, e = store.layer(name, "signal")
+    if e is None:
+        return None, SignalParams(clamp=bool(store.settings.get("clamp_limits", True)))
+    return i, e.params
 
 
-def current_state(entry):
-    """The entry's signal state, or None when there is none or it is stale: when another
-    feature (path editing, clean-up, ...) replaced the motion after the last signal edit, that
-    motion, which already contains the earlier signal edits, becomes the base of the next
-    ones, so no edit of another feature is ever lost."""
-    st = entry.state.get(SIGNAL)
-    if st and st.get("output") is not None and st["output"] is not entry.motion:
-        return None
-    return st
-
-
-def baked(entry) -> bool:
-    """True when the motion holds signal edits that no longer show in the state: another
-    feature edited after them, so they are part of the base now (undo still removes them)."""
-    st = entry.state.get(SIGNAL)
-    return bool(st and (st.get("fft") or st.get("bands")) and current_state(entry) is None) or \
-        bool((current_state(entry) or {}).get("baked"))
-
-
-def base_of(entry):
-    """The motion signal edits of this entry apply to (see the module doc)."""
-    st = current_state(entry)
-    if st:
-        return st.get("base") or entry.original
-    return entry.motion
+def signal_input(entry):
+    """The motion the signal layer reads: the one below it (or the current one, where a new
+    layer would go)."""
+    i = entry.layer_index("signal")
+    return entry.motion if i is None else ev.input_of(entry, i)
 
 
 def scope_channels(entry, scope: str) -> list[int]:
     try:
-        return sig.parse_scope(base_of(entry).skeleton, scope)
+        return sig.parse_scope(entry.source.skeleton, scope)
     except sig.ScopeError as exc:
         raise CommandError(str(exc)) from None
 
 
-def derive(store, entry, state: dict) -> dict:
-    """Store ``state`` on the entry and replace its motion by original + state."""
-    clamp = bool(store.settings.get("clamp_limits", True))
-    base = state.get("base") or entry.original
-    if base.fps != entry.original.fps:  # set_fps ran since the base was recorded
-        base = base.with_fps(entry.original.fps)
-        state = dict(state, base=base)
-    try:
-        motion, clamped = sig.apply_signal(base, state, clamp=clamp)
-    except ValueError as exc:
-        raise CommandError(str(exc)) from None
-    state = dict(state)
-    state["clamped"] = clamped
-    # drop identity entries so the state stays small and "reset" is visible
-    state["fft"] = {k: v for k, v in state["fft"].items() if not sig.is_identity_fft(v)}
-    state["bands"] = {k: list(map(float, v)) for k, v in state["bands"].items() if any(g != 1.0 for g in v)}
-    state["output"] = motion
-    if state["fft"] or state["bands"] or state.get("baked"):
-        entry.state[SIGNAL] = state
-    else:
-        entry.state.pop(SIGNAL, None)
-    store.set_motion(entry.name, motion)
-    store.notify(SIGNAL, entry.name)
-    return clamped
+def labels(entry, cols) -> list[str]:
+    return [sig.channel_label(entry.source.skeleton, c) for c in cols]
 
 
-def _labels(entry, cols):
-    sk = base_of(entry).skeleton
-    return [sig.channel_label(sk, c) for c in cols]
+def set_signal(ctx, entry, params: SignalParams) -> dict:
+    """Give the motion's signal layer these values (dropping the layer when they are empty);
+    returns where clamping happened."""
+    store = ctx.store
+    i, _ = store.layer(entry.name, "signal")
+    if params.empty:
+        if i is not None:
+            store.remove_layer(entry.name, i)
+        return {}
+    e = store.set_layer(entry.name, "signal", params)
+    step = ev.evaluate(e).steps[e.layer_index("signal")]
+    if step.error:
+        raise failed(f"{e.name}: {step.error}")
+    return dict(step.info.get("clamped", {}))
 
 
 def _summary(entry, cols, clamped, extra=None) -> Reply:
-    labels = _labels(entry, cols)
-    data = {"motion": entry.name, "channels": labels,
-            "clamped": {k: v for k, v in clamped.items()}}
+    names = labels(entry, cols)
+    data = {"motion": entry.name, "channels": names, "clamped": dict(clamped)}
     if extra:
         data.update(extra)
     n = sum(len(v) for v in clamped.values())
-    text = f"{entry.name}: {len(labels)} channel(s) edited"
+    text = f"{entry.name}: {len(names)} channel(s) edited"
     if clamped:
         text += f"; clamped to joint limits in {n} interval(s) on {', '.join(sorted(clamped))}"
     return Reply(data, text)
 
 
+MAX_BAND_TOKEN = 64
+
+
 def parse_bands(tok: str, nb: int) -> list[int]:
-    """``6``, ``6-8``, ``6,7,8`` or ``all`` -> band indices (0..nb-1)."""
+    """``6``, ``6-8``, ``6,7,8`` or ``all`` -> band indices (0..nb-1), checked before any
+    range is built."""
     t = tok.strip().lower()
     if t == "all":
         return list(range(nb))
+    if len(t) > MAX_BAND_TOKEN:
+        raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {tok[:40]!r}...")
     out = []
     for part in t.split(","):
-        try:
-            if "-" in part[1:]:
-                a, b = part.split("-", 1) if not part.startswith("-") else (part, part)
-                ks = list(range(int(a), int(b) + 1))
-            else:
-                ks = [int(part)]
-        except ValueError:
-            raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {tok!r}") from None
-        for k in ks:
+        a, dash, b = part.partition("-")
+        if not (a.isascii() and a.isdigit() and (not dash or (b.isascii() and b.isdigit()))):
+            raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {tok!r}")
+        lo, hi = int(a), int(b) if dash else int(a)
+        for k in (lo, hi):
             if not 0 <= k < nb:
                 raise CommandError(f"band {k} is outside 0..{nb - 1} (this motion has {nb} bands; "
                                    f"band {nb - 1} is the low-pass G{nb - 1})")
-        out += ks
+        out += list(range(lo, hi + 1))
     if not out:
         raise CommandError(f"no band in {tok!r}")
     return sorted(set(out))
+
+
+def _gain(tok: str) -> float:
+    g = to_float(tok, "the gain")
+    if abs(g) > MAX_GAIN:
+        raise CommandError(f"gain {g:g} is outside [-{MAX_GAIN:g}, {MAX_GAIN:g}]")
+    return g
 
 
 @command("fft_filter", "fft_filter MOTION SCOPE RATIO",
@@ -164,12 +125,9 @@ def cmd_fft_filter(ctx, args):
     e = ctx.entry(args[0])
     cols = scope_channels(e, args[1])
     ratio = to_ratio(args[2])
-    st = get_state(e)
-    for k in _labels(e, cols):
-        p = dict(st["fft"].get(k, {"ratio": None, "gain": 1.0}))
-        p["ratio"] = ratio or None
-        st["fft"][k] = p
-    return _summary(e, cols, derive(ctx.store, e, st), {"ratio": ratio})
+    _, p = signal_layer(ctx.store, e.name)
+    clamped = set_signal(ctx, e, p.with_fft(labels(e, cols), ratio=ratio))
+    return _summary(e, cols, clamped, {"ratio": ratio})
 
 
 @command("fft_gain", "fft_gain MOTION SCOPE GAIN",
@@ -179,15 +137,10 @@ def cmd_fft_gain(ctx, args):
     _need(args, 3, "MOTION SCOPE GAIN")
     e = ctx.entry(args[0])
     cols = scope_channels(e, args[1])
-    gain = to_float(args[2], "the gain")
-    if abs(gain) > 100:
-        raise CommandError(f"gain {gain:g} is outside [-100, 100]")
-    st = get_state(e)
-    for k in _labels(e, cols):
-        p = dict(st["fft"].get(k, {"ratio": None, "gain": 1.0}))
-        p["gain"] = gain
-        st["fft"][k] = p
-    return _summary(e, cols, derive(ctx.store, e, st), {"gain": gain})
+    gain = _gain(args[2])
+    _, p = signal_layer(ctx.store, e.name)
+    clamped = set_signal(ctx, e, p.with_fft(labels(e, cols), gain=gain))
+    return _summary(e, cols, clamped, {"gain": gain})
 
 
 @command("band_gain", "band_gain MOTION SCOPE BAND GAIN",
@@ -198,18 +151,44 @@ def cmd_band_gain(ctx, args):
     _need(args, 4, "MOTION SCOPE BAND GAIN")
     e = ctx.entry(args[0])
     cols = scope_channels(e, args[1])
-    nb = sig.n_bands(base_of(e).n_frames)
+    nb = sig.n_bands(signal_input(e).n_frames)
     ks = parse_bands(args[2], nb)
-    gain = to_float(args[3], "the gain")
-    if abs(gain) > 100:
-        raise CommandError(f"gain {gain:g} is outside [-100, 100]")
-    st = get_state(e)
-    for k in _labels(e, cols):
-        g = list(st["bands"].get(k, [1.0] * nb))
-        for b in ks:
-            g[b] = gain
-        st["bands"][k] = g
-    return _summary(e, cols, derive(ctx.store, e, st), {"bands": ks, "gain": gain})
+    gain = _gain(args[3])
+    _, p = signal_layer(ctx.store, e.name)
+    clamped = set_signal(ctx, e, p.with_bands(labels(e, cols), ks, gain, nb))
+    return _summary(e, cols, clamped, {"bands": ks, "gain": gain})
+
+
+def band_rows(entry, label: str, c: int) -> tuple[list[dict], object]:
+    """The band energies of one channel of the signal layer's input (after its FFT edit,
+    which the band stage sees), with the gains in effect."""
+    base = signal_input(entry)
+    _, p = signal_layer_of(entry)
+    ratio, gain = p.fft_of(label)
+    if ratio or gain != 1.0:
+        x = unwrap_degrees(base.channels[:, [c]], rotation_mask(base.skeleton)[[c]])
+        z = fft_edit(x, ratio=ratio, gain=gain)
+        tr = linear_trend(z)
+        b = sig.bands(z - (tr - tr.mean(0)))[:, :, 0]
+    else:
+        b = sig.original_bands(base)[:, :, c]
+    en = sig.band_energies(b)
+    nb = len(en)
+    gains = p.gains_of(label, nb)
+    total = float(en.sum()) or 1.0
+    rows = []
+    for k in range(nb):
+        kind = "L" if k < nb - 1 else "G"
+        rows.append({"band": k, "kind": f"{kind}{k}", "energy": float(en[k]), "rms": float(np.sqrt(en[k])),
+                     "share": float(en[k] / total), "gain": float(gains[k]),
+                     # a band-pass L_k holds roughly periods of 2^(k+1)..2^(k+3) frames
+                     "periods_frames": [2 ** (k + 1), 2 ** (k + 3)] if k < nb - 1 else [2 ** (k + 1), None]})
+    return rows, base
+
+
+def signal_layer_of(entry):
+    i = entry.layer_index("signal")
+    return (None, SignalParams()) if i is None else (i, entry.edits[i].params)
 
 
 @command("bands", "bands MOTION JOINT DOF",
@@ -219,59 +198,31 @@ def cmd_bands(ctx, args):
     _need(args, 3, "MOTION JOINT DOF")
     e = ctx.entry(args[0])
     c = scope_channels(e, f"{args[1]}.{args[2]}")[0]
-    base = base_of(e)
-    label = sig.channel_label(base.skeleton, c)
-    b = sig.original_bands(base)[:, :, c]
-    st = get_state(e)
-    fp = st["fft"].get(label)
-    if fp and not sig.is_identity_fft(fp):  # the band stage sees the FFT-edited curve
-        from ..analysis.spectrum import fft_edit, linear_trend, rotation_mask, unwrap_degrees
-        x = unwrap_degrees(base.channels[:, [c]], rotation_mask(base.skeleton)[[c]])
-        z = fft_edit(x, ratio=fp.get("ratio"), gain=fp.get("gain", 1.0))
-        tr = linear_trend(z)
-        b = sig.bands(z - (tr - tr.mean(0)))[:, :, 0]
-    en = sig.band_energies(b)
-    nb = len(en)
-    gains = st["bands"].get(label, [1.0] * nb)
-    total = float(en.sum()) or 1.0
-    rows = []
-    for k in range(nb):
-        kind = "L" if k < nb - 1 else "G"
-        rows.append({"band": k, "kind": f"{kind}{k}", "energy": float(en[k]), "rms": float(np.sqrt(en[k])),
-                     "share": float(en[k] / total), "gain": float(gains[k]),
-                     # a band-pass L_k holds roughly periods of 2^(k+1)..2^(k+3) frames
-                     "periods_frames": [2 ** (k + 1), 2 ** (k + 3)] if k < nb - 1 else [2 ** (k + 1), None]})
-    lines = [f"{e.name} {label}: {nb} bands ({base.n_frames} frames)",
+    label = sig.channel_label(e.source.skeleton, c)
+    rows, base = band_rows(e, label, c)
+    lines = [f"{e.name} {label}: {len(rows)} bands ({base.n_frames} frames)",
              "band  kind  energy      rms       share   gain"]
     for r in rows:
         lines.append(f"{r['band']:4d}  {r['kind']:4s}  {r['energy']:10.4g}  {r['rms']:8.4g}  {r['share']:6.1%}  {r['gain']:g}")
     return Reply({"motion": e.name, "channel": label, "bands": rows}, "\n".join(lines))
 
 
-@command("reset_signal", "reset_signal MOTION [SCOPE]", "Remove the signal edits of a scope (all without one).",
+@command("reset_signal", "reset_signal MOTION [SCOPE]",
+         "Remove the signal edits of a scope (all without one: the signal layer goes).",
          "reset_signal 07_01.amc", mutates=True, complete=("motion", "scope"))
 def cmd_reset_signal(ctx, args):
     if len(args) not in (1, 2):
         raise CommandError("expected MOTION [SCOPE]")
     e = ctx.entry(args[0])
-    st = get_state(e)
-    if len(args) == 1:
-        cols = list(range(base_of(e).skeleton.n_channels))
-    else:
-        cols = scope_channels(e, args[1])
-    for k in _labels(e, cols):
-        st["fft"].pop(k, None)
-        st["bands"].pop(k, None)
-    return _summary(e, cols, derive(ctx.store, e, st), {"reset": True})
-
-
-def _clamp_mutates(args):
-    return len(args) >= 1
+    cols = list(range(e.source.skeleton.n_channels)) if len(args) == 1 else scope_channels(e, args[1])
+    _, p = signal_layer(ctx.store, e.name)
+    clamped = set_signal(ctx, e, p.without(labels(e, cols)))
+    return _summary(e, cols, clamped, {"reset": True})
 
 
 @command("clamp_limits", "clamp_limits [on|off]",
-         "Show or set whether signal edits are clamped to the ASF joint limits (re-derives edited motions).",
-         "clamp_limits off", mutates=_clamp_mutates)
+         "Show or set whether signal edits are clamped to the ASF joint limits (every motion's signal "
+         "layer, and new ones).", "clamp_limits off", mutates=lambda args: len(args) >= 1)
 def cmd_clamp_limits(ctx, args):
     if len(args) > 1:
         raise CommandError("expected [on|off]")
@@ -279,10 +230,14 @@ def cmd_clamp_limits(ctx, args):
         v = args[0].lower()
         if v not in ("on", "off", "true", "false", "1", "0"):
             raise CommandError(f"expected on or off, found {args[0]!r}")
-        ctx.store.settings["clamp_limits"] = v in ("on", "true", "1")
+        on = v in ("on", "true", "1")
+        ctx.store.set_setting("clamp_limits", on)
         for e in list(ctx.store.motions.values()):
-            if current_state(e):
-                derive(ctx.store, e, get_state(e))
+            i, layer = ctx.store.layer(e.name, "signal")
+            if layer is not None and layer.params.clamp != on:
+                edits = list(e.edits)
+                edits[i] = replace(layer, params=replace(layer.params, clamp=on))
+                ctx.store.replace(e.name, edits=tuple(edits))
     on = bool(ctx.store.settings.get("clamp_limits", True))
     return Reply({"clamp_limits": on}, f"clamp_limits {'on' if on else 'off'}")
 
@@ -292,20 +247,22 @@ def cmd_clamp_limits(ctx, args):
 def cmd_signal_info(ctx, args):
     _need(args, 1, "MOTION")
     e = ctx.entry(args[0])
-    st = get_state(e)
-    data = {"motion": e.name, "bands_count": sig.n_bands(base_of(e).n_frames), "fft": st["fft"],
-            "base": "original" if st.get("base") is None else "the motion as edited before the first signal edit",
-            "bands": st["bands"], "clamped": st["clamped"], "earlier_edits_in_base": baked(e),
-            "clamp_limits": bool(ctx.store.settings.get("clamp_limits", True))}
-    lines = [f"{e.name}: {len(st['fft'])} FFT-edited, {len(st['bands'])} band-edited channel(s)"]
-    if baked(e):
-        lines.append("  earlier signal edits are part of the base (another feature edited after them; "
-                     "undo removes them, reset_signal does not)")
-    for k, p in sorted(st["fft"].items()):
-        lines.append(f"  fft  {k}: ratio {p.get('ratio') or 0:g}, gain {p.get('gain', 1.0):g}")
-    for k, g in sorted(st["bands"].items()):
+    i, p = signal_layer_of(e)
+    step = ev.evaluate(e).steps[i] if i is not None else None
+    clamped = dict(step.info.get("clamped", {})) if step is not None else {}
+    fft = {k: {"ratio": r, "gain": g} for k, r, g in p.fft}
+    bands = {k: list(g) for k, g in p.bands}
+    data = {"motion": e.name, "layer": i, "enabled": bool(step and step.active),
+            "bands_count": sig.n_bands(signal_input(e).n_frames), "fft": fft, "bands": bands,
+            "clamped": clamped, "clamp": p.clamp, "clamp_limits": bool(ctx.store.settings.get("clamp_limits", True))}
+    where = "no signal layer" if i is None else f"signal layer {i} of {len(e.edits)}" + (
+        "" if step.active else " (switched off)")
+    lines = [f"{e.name}: {len(fft)} FFT-edited, {len(bands)} band-edited channel(s) ({where})"]
+    for k, q in sorted(fft.items()):
+        lines.append(f"  fft  {k}: ratio {q['ratio'] or 0:g}, gain {q['gain']:g}")
+    for k, g in sorted(bands.items()):
         lines.append(f"  band {k}: " + " ".join(f"{v:g}" for v in g))
-    for k, ivs in sorted(st["clamped"].items()):
+    for k, ivs in sorted(clamped.items()):
         lines.append(f"  clamped {k}: " + ", ".join(f"{a}..{b}" for a, b in ivs))
     return Reply(data, "\n".join(lines))
 

@@ -13,7 +13,7 @@ import difflib
 import json
 import math
 import shlex
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -22,14 +22,18 @@ from ..store import MotionEntry, MotionStore, StoreError
 
 
 class CommandError(Exception):
-    pass
+    """A command's own failure.  ``usage``: append the command's usage to the message (wrong
+    arguments); a failure of the work itself (a file that does not parse) says what is wrong
+    and nothing else."""
+
+    def __init__(self, message: str, usage: bool = True):
+        super().__init__(message)
+        self.usage = usage
 
 
-class NotAvailable(CommandError):
-    """The command exists and its arguments are valid, but its computation has not landed."""
-
-    def __init__(self, what: str = ""):
-        super().__init__(f"not available yet{': ' + what if what else ''}")
+def failed(message: str) -> CommandError:
+    """A CommandError without the usage line (the arguments were fine, the work failed)."""
+    return CommandError(message, usage=False)
 
 
 @dataclass
@@ -76,11 +80,9 @@ def lookup(name: str) -> Command:
 
 @dataclass
 class Context:
-    """What a command sees: the store, plus hooks the GUI may provide (e.g. to play)."""
+    """What a command sees: the store and the folder relative paths start from."""
     store: MotionStore
-    gui: Any = None  # the running app, when there is one
     cwd: str | None = None
-    extra: dict = field(default_factory=dict)
 
     # argument helpers shared by all commands -------------------------------------------
     def entry(self, name: str) -> MotionEntry:
@@ -191,9 +193,10 @@ def execute(ctx: Context, line: str):
     return execute_argv(ctx, toks, label=line.strip())
 
 
-def execute_argv(ctx: Context, argv: list[str], *, label: str | None = None):
+def execute_argv(ctx: Context, argv: list[str], *, label: str | None = None, merge=None):
     """Run a command given as a list ``[name, arg, ...]`` (GUI widgets, scripts built in code:
-    arguments are data, never re-quoted text).  ``label`` names the undo step."""
+    arguments are data, never re-quoted text).  ``label`` names the undo step; ``merge``
+    joins it with the previous step of the same key (one slider drag, one undo step)."""
     if not argv:
         return None
     cmd = lookup(argv[0])
@@ -202,10 +205,12 @@ def execute_argv(ctx: Context, argv: list[str], *, label: str | None = None):
         label = shlex.join([str(a) for a in argv])
     try:
         if cmd.mutates(args) if callable(cmd.mutates) else cmd.mutates:
-            with ctx.store.transaction(label):
+            with ctx.store.transaction(label, merge=merge):
                 return cmd.fn(ctx, args)
         return cmd.fn(ctx, args)
     except CommandError as exc:
+        if not exc.usage:
+            raise
         raise CommandError(f"{exc}\nusage: {cmd.usage}") from None
     except StoreError as exc:
         raise CommandError(f"{exc}\nusage: {cmd.usage}") from None
@@ -227,7 +232,7 @@ def run_line(ctx: Context, line: str) -> dict:
     return _answer(line.strip(), lambda: execute(ctx, line))
 
 
-def run_argv(ctx: Context, argv: list[str]) -> dict:
+def run_argv(ctx: Context, argv: list[str], merge=None) -> dict:
     """``run_line`` for a command given as a list of arguments."""
     argv = [str(a) for a in argv]
-    return _answer(shlex.join(argv), lambda: execute_argv(ctx, argv))
+    return _answer(shlex.join(argv), lambda: execute_argv(ctx, argv, merge=merge))

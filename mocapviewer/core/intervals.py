@@ -42,3 +42,33 @@ def intervals_to_mask(intervals, n: int) -> np.ndarray:
         d[s] += 1
         d[e + 1] -= 1
     return np.cumsum(d[:-1]) > 0
+
+
+def map_forward(intervals, source_u) -> list[list[int]]:
+    """Intervals of an input -> intervals of a re-timed output whose frame ``f`` shows input
+    frame ``source_u[f]`` (fractional, increasing): the output frames inside each interval."""
+    u = np.asarray(source_u, dtype=np.float64)
+    out = []
+    for s, e in intervals:
+        a = int(np.searchsorted(u, s - 1e-9, side="left"))
+        b = int(np.searchsorted(u, e + 1e-9, side="right")) - 1
+        a, b = max(0, a), min(len(u) - 1, b)
+        if b >= a:
+            out.append([a, b])
+    return out
+
+
+def map_back(intervals, source_u, n_input: int) -> list[list[int]]:
+    """The inverse of ``map_forward``: output-frame intervals -> the input frames they show
+    (rounded outwards, cut to ``0..n_input-1``)."""
+    u = np.asarray(source_u, dtype=np.float64)
+    out = []
+    for s, e in intervals:
+        s, e = max(0, int(s)), min(len(u) - 1, int(e))
+        if e < s:
+            continue
+        a = max(0, int(np.floor(u[s] + 1e-9)))
+        b = min(n_input - 1, int(np.ceil(u[e] - 1e-9)))
+        if b >= a:
+            out.append([a, b])
+    return out

@@ -60,6 +60,12 @@ class Motion:
         return Motion(self.skeleton, self.channels, fps=fps, name=self.name, source=self.source,
                       warnings=self.warnings)
 
+    def cache_nbytes(self) -> int:
+        """Bytes a cache holding this motion keeps: its channels and (once computed or
+        soon) its forward kinematics (rotations, positions, starts: 15 floats a joint)."""
+        F, J = self.n_frames, self.skeleton.n_joints
+        return int(self.channels.nbytes + 15 * 8 * F * J)
+
     # ------------------------------------------------------------------ kinematics
     def fk(self) -> FKResult:
         if self._fk is None:

@@ -496,7 +496,7 @@ class AveragedMotion:
                       f"step_length {c.step_length:.17g}", f"yaw_change {c.yaw_change:.17g}",
                       f"samples {c.n + 1}"]
             rows = np.concatenate([c.height[:, None], c.quats.reshape(c.n + 1, -1)], axis=1)
-            lines += [" ".join(f"{v:.12g}" for v in row) for row in rows]
+            lines += [" ".join(f"{v:.17g}" for v in row) for row in rows]  # exact: projects reopen to the bit
         lines.append("end")
         return "\n".join(lines) + "\n"
 
@@ -575,7 +575,9 @@ class AveragedMotion:
                 nq = np.linalg.norm(q, axis=-1)
                 if np.any(np.abs(nq - 1) > 1e-4):
                     raise err(pos, "quaternions must have unit length")
-                q = q / nq[..., None]
+                # re-normalised only where the digits were cut (older 12-digit files): values
+                # written in full come back bit for bit
+                q = np.where((np.abs(nq - 1) > 1e-14)[..., None], q / nq[..., None], q)
                 sides[side] = SideCycle(q, rows[:, 0].copy(), int(vals["steps"]), vals["duration"],
                                         vals["step_length"], vals["yaw_change"])
                 pos += n

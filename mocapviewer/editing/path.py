@@ -170,16 +170,24 @@ def root_xz(motion) -> np.ndarray:
                      motion.channels[:, skel.channel_index(root.name, "tz")]], axis=1)
 
 
-def fit_path(motion, per_second: float = DEFAULT_PER_SECOND, n_ctrl: int | None = None) -> PathCurve:
-    """Least-squares cubic B-spline through the root's ground trajectory (frame parameter)."""
+def fit_path(motion, per_second: float = DEFAULT_PER_SECOND, n_ctrl: int | None = None,
+             knots=None) -> PathCurve:
+    """Least-squares cubic B-spline through the root's ground trajectory (frame parameter):
+    with ``knots`` (a full clamped knot vector over 0..F-1) on those knots, else on uniform
+    knots for ``n_ctrl`` control points (default: ``per_second`` of them a second)."""
     F = motion.n_frames
     if F < 8:
         raise PathError(f"a path needs at least 8 frames, the motion has {F}")
-    n = n_control_points(F, motion.fps, per_second) if n_ctrl is None else int(n_ctrl)
-    n = max(4, min(n, F // 2))
     k = 3
-    interior = np.linspace(0.0, F - 1.0, n - k + 1)[1:-1]
-    t = np.concatenate([[0.0] * (k + 1), interior, [F - 1.0] * (k + 1)])
+    if knots is not None:
+        t = np.asarray(knots, dtype=np.float64)
+        if len(t) < 2 * (k + 1) or abs(t[-1] - (F - 1)) > 1e-6 * F or t[0] != 0.0 or np.any(np.diff(t) < 0):
+            raise PathError("the path's knots do not span the motion's frames")
+    else:
+        n = n_control_points(F, motion.fps, per_second) if n_ctrl is None else int(n_ctrl)
+        n = max(4, min(n, F // 2))
+        interior = np.linspace(0.0, F - 1.0, n - k + 1)[1:-1]
+        t = np.concatenate([[0.0] * (k + 1), interior, [F - 1.0] * (k + 1)])
     u = np.arange(F, dtype=np.float64)
     sp = make_lsq_spline(u, root_xz(motion), t, k)
     return PathCurve(t, sp.c, k)

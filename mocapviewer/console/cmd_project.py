@@ -1,0 +1,86 @@
+"""Project files as commands: ``save_project`` writes the whole document (store/project.py),
+``open_project`` replaces the document with a saved one."""
+from __future__ import annotations
+
+from ..io.atomic import OverwriteError
+from ..store import project as pj
+from ..store import recipes as rc
+from .cmd_core import path_arg, store_sources
+from .registry import CommandError, Reply, command, failed
+
+
+def _project_path(ctx, tok: str) -> str:
+    path = path_arg(ctx, tok)
+    if not path.lower().endswith(pj.SUFFIX):
+        raise CommandError(f"expected a path ending in {pj.SUFFIX}, found {tok!r}")
+    return path
+
+
+@command("save_project", "save_project [PATH.mvproj]",
+         "Save the whole document (motions with their edit layers, foot plants, averaged and derived motions, "
+         "display, view) as a project file, atomically; without PATH, to the project's own file.",
+         "save_project walks.mvproj", complete=("file",))
+def cmd_save_project(ctx, args):
+    if len(args) > 1:
+        raise CommandError("expected [PATH.mvproj]")
+    if args:
+        path = _project_path(ctx, args[0])
+    elif ctx.store.project_path:
+        path = ctx.store.project_path
+    else:
+        raise CommandError("this document has no project file yet: give PATH.mvproj")
+    try:
+        pj.save_project(ctx.store, path, protect=store_sources(ctx))
+    except (OverwriteError, OSError, pj.ProjectError) as exc:
+        raise failed(str(exc)) from None
+    ctx.store.mark_saved(path)
+    n = len(ctx.store.motions)
+    return Reply({"path": path, "motions": n}, f"saved the project ({n} motion(s)) to {path}")
+
+
+def open_into(store, path: str) -> pj.Opened:
+    """Replace the store's document with the project at ``path`` (its graph rebuilt)."""
+    opened = pj.open_project(store, path)
+    store.reset(opened.doc, path)
+    store.view.clear()
+    store.view.update({k: v for k, v in opened.view.items() if k != "transport"})
+    tr = opened.view.get("transport") if isinstance(opened.view.get("transport"), dict) else {}
+    for k in ("time", "speed"):
+        if isinstance(tr.get(k), (int, float)) and not isinstance(tr.get(k), bool):
+            store.transport[k] = float(tr[k])
+    store.transport["playing"] = False
+    _rebuild_graph(store, path, opened)
+    return opened
+
+
+def _rebuild_graph(store, path: str, opened: pj.Opened) -> None:
+    rec = opened.graph
+    if rec is None:
+        return
+    try:
+        names = [n for kind, n in rec.inputs if kind == "motion"]
+        record = rc.graph_record(store, names, rec.param("threshold"))
+    except Exception as exc:  # noqa: BLE001 - the rest of the project is open; say why the graph is not
+        opened.warnings.append(f"{path}: the motion graph was not rebuilt ({str(exc).splitlines()[0]})")
+        return
+    store.set_graph(record)
+    store.mark_saved()
+
+
+@command("open_project", "open_project PATH.mvproj [discard]",
+         "Open a project file in place of the current document ('discard' drops unsaved changes); a missing "
+         "source is named and the rest opens.", "open_project walks.mvproj", complete=("file",))
+def cmd_open_project(ctx, args):
+    if len(args) not in (1, 2) or (len(args) == 2 and args[1] != "discard"):
+        raise CommandError("expected PATH.mvproj [discard]")
+    path = _project_path(ctx, args[0])
+    if ctx.store.dirty and ctx.store.motions and len(args) == 1:
+        raise failed("the document has unsaved changes: save_project first, or open_project PATH discard")
+    try:
+        opened = open_into(ctx.store, path)
+    except pj.ProjectError as exc:
+        raise failed(str(exc)) from None
+    lines = [f"opened {path}: {len(ctx.store.motions)} motion(s), {len(ctx.store.averaged)} averaged"]
+    lines += [f"error: {e}" for e in opened.errors] + [f"warning: {w}" for w in opened.warnings]
+    return Reply({"path": path, "motions": list(ctx.store.motions), "errors": opened.errors,
+                  "warnings": opened.warnings}, "\n".join(lines))

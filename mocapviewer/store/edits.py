@@ -1,0 +1,216 @@
+"""Edit records: the layers of a motion's edit stack.
+
+A loaded motion is its source plus an ordered tuple of ``Edit`` records; the current motion
+is the fold of the enabled records over the source (``store.evaluate``).  A record is small
+and immutable: a kind and that kind's parameters (a frozen dataclass of numbers, strings and
+tuples), so undo keeps records, caches key on them and project files write them as JSON.
+
+Kinds (one module each does the work: editing/signal.py, editing/path.py, editing/footskate.py):
+
+``signal``    FFT filter/gain and multiresolution band gains per channel, clamped to the
+              joint limits when ``clamp`` is on.  One re-tunable layer per motion.
+``path``      the root path edit: the path is fitted to the layer's input with the layer's
+              knots (relative to the frame range, so it refits on any input), and the
+              control points move by ``delta``; ``cleanup`` runs the footskate clean-up on the
+              result with the plants of the input.
+``footskate`` the footskate clean-up alone (Kovar et al. 2002), plants of its input.
+``fps``       the frame rate (CMU and HDM05 store none).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field, fields, replace
+
+KINDS = ("signal", "path", "footskate", "fps")
+_uids = itertools.count(1)
+
+
+def new_uid() -> int:
+    return next(_uids)
+
+
+class EditError(ValueError):
+    pass
+
+
+# ------------------------------------------------------------------ parameters
+@dataclass(frozen=True)
+class SignalParams:
+    """``fft``: (label, ratio or None, gain) per channel; ``bands``: (label, gains per band,
+    band 0 the finest) per channel; both sorted by label, identity entries dropped."""
+    fft: tuple = ()
+    bands: tuple = ()
+    clamp: bool = True
+
+    def fft_of(self, label: str) -> tuple:
+        for k, r, g in self.fft:
+            if k == label:
+                return r, g
+        return None, 1.0
+
+    def gains_of(self, label: str, nb: int) -> list[float]:
+        """The label's band gains for a motion with ``nb`` bands (missing bands: 1)."""
+        for k, g in self.bands:
+            if k == label:
+                return (list(g) + [1.0] * nb)[:nb]
+        return [1.0] * nb
+
+    def with_fft(self, labels, *, ratio=..., gain=...) -> "SignalParams":
+        d = {k: (r, g) for k, r, g in self.fft}
+        for k in labels:
+            r, g = d.get(k, (None, 1.0))
+            d[k] = (r if ratio is ... else (ratio or None), g if gain is ... else float(gain))
+        fft = tuple(sorted((k, r, g) for k, (r, g) in d.items() if r or g != 1.0))
+        return replace(self, fft=fft)
+
+    def with_bands(self, labels, bands, gain: float, nb: int) -> "SignalParams":
+        d = {k: list(g) for k, g in self.bands}
+        for k in labels:
+            g = (d.get(k, []) + [1.0] * nb)[:max(nb, len(d.get(k, [])))]
+            for b in bands:
+                g[b] = float(gain)
+            d[k] = g
+        return replace(self, bands=_clean_bands(d))
+
+    def without(self, labels) -> "SignalParams":
+        drop = set(labels)
+        return replace(self, fft=tuple(x for x in self.fft if x[0] not in drop),
+                       bands=tuple(x for x in self.bands if x[0] not in drop))
+
+    @property
+    def empty(self) -> bool:
+        return not self.fft and not self.bands
+
+    def state(self, nb: int) -> dict:
+        """The dict ``editing.signal.apply_signal`` takes, gains fitted to ``nb`` bands."""
+        return {"fft": {k: {"ratio": r, "gain": g} for k, r, g in self.fft},
+                "bands": {k: self.gains_of(k, nb) for k, _ in self.bands}}
+
+    def summary(self) -> str:
+        parts = []
+        if self.fft:
+            parts.append(f"FFT on {len(self.fft)} channel(s)")
+        if self.bands:
+            parts.append(f"band gains on {len(self.bands)} channel(s)")
+        return ", ".join(parts) or "no change" + ("" if self.clamp else "")
+
+
+def _clean_bands(d: dict) -> tuple:
+    return tuple(sorted((k, tuple(float(v) for v in g)) for k, g in d.items() if any(v != 1.0 for v in g)))
+
+
+@dataclass(frozen=True)
+class PathParams:
+    """``knots``: the path's full clamped knot vector divided by the frame range (0..1), so
+    the layer refits on any input; ``delta``: (dx, dz) per control point, file units."""
+    knots: tuple
+    delta: tuple
+    per_second: float = 1.5
+    mode: str = "duration"
+    turn: str = "auto"
+    cleanup: bool = True
+    stretch: float = 0.03
+    touched: bool = False  # a point was moved (maybe back): the edit and its clean-up run
+
+    @property
+    def n_ctrl(self) -> int:
+        return len(self.delta)
+
+    @property
+    def moved(self) -> bool:
+        """False for a path as fitted (the layer then leaves the motion as it is)."""
+        return self.touched or any(dx or dz for dx, dz in self.delta)
+
+    def summary(self) -> str:
+        n = sum(1 for dx, dz in self.delta if dx or dz)
+        s = f"{self.n_ctrl} control points, {n} moved, {self.mode} mode, turn {self.turn}"
+        return s + (", clean-up" if self.cleanup else "")
+
+
+@dataclass(frozen=True)
+class FootskateParams:
+    stretch: float = 0.03
+
+    def summary(self) -> str:
+        return f"limb stretch up to {self.stretch:g}"
+
+
+@dataclass(frozen=True)
+class FpsParams:
+    fps: float
+
+    def summary(self) -> str:
+        return f"{self.fps:g} fps"
+
+
+PARAMS = {"signal": SignalParams, "path": PathParams, "footskate": FootskateParams, "fps": FpsParams}
+LABELS = {"signal": "signal", "path": "root path", "footskate": "footskate clean-up", "fps": "frame rate"}
+
+
+@dataclass(frozen=True)
+class Edit:
+    kind: str
+    params: object
+    enabled: bool = True
+    uid: int = field(default_factory=new_uid, compare=False)
+
+    def __post_init__(self):
+        if self.kind not in PARAMS or not isinstance(self.params, PARAMS[self.kind]):
+            raise EditError(f"unknown edit {self.kind!r} or parameters of another kind")
+
+    @property
+    def key(self) -> tuple:
+        """What the layer's result depends on besides its input (cache key)."""
+        return (self.kind, self.params)
+
+    def describe(self) -> str:
+        return f"{LABELS[self.kind]}: {self.params.summary()}"
+
+
+# ------------------------------------------------------------------ JSON (project files)
+def to_json(e: Edit) -> dict:
+    p = {f.name: _plain(getattr(e.params, f.name)) for f in fields(e.params)}
+    return {"kind": e.kind, "enabled": bool(e.enabled), "params": p}
+
+
+def _plain(v):
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _tuples(v):
+    if isinstance(v, list):
+        return tuple(_tuples(x) for x in v)
+    return v
+
+
+def from_json(d: dict, where: str = "edit") -> Edit:
+    """An Edit from its JSON form; EditError naming ``where`` when it is not one."""
+    if not isinstance(d, dict) or d.get("kind") not in PARAMS or not isinstance(d.get("params"), dict):
+        raise EditError(f"{where}: expected {{'kind': one of {', '.join(KINDS)}, 'params': {{...}}}}")
+    cls = PARAMS[d["kind"]]
+    names = {f.name for f in fields(cls)}
+    extra = set(d["params"]) - names
+    if extra:
+        raise EditError(f"{where}: unknown {d['kind']} parameter(s) {', '.join(sorted(extra))}")
+    try:
+        params = cls(**{k: _tuples(v) for k, v in d["params"].items()})
+    except TypeError as exc:
+        raise EditError(f"{where}: {exc}") from None
+    _check_numbers(params, where)
+    return Edit(d["kind"], params, bool(d.get("enabled", True)))
+
+
+def _check_numbers(params, where: str) -> None:
+    def walk(v):
+        if isinstance(v, tuple):
+            for x in v:
+                walk(x)
+        elif isinstance(v, bool) or v is None or isinstance(v, str):
+            return
+        elif not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise EditError(f"{where}: expected finite numbers, found {v!r}")
+    for f in fields(params):
+        walk(getattr(params, f.name))

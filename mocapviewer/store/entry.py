@@ -1,0 +1,189 @@
+"""The document's records: every one immutable, so an undo step keeps the records it
+replaced (sharing everything unchanged) instead of a copy of the document.
+
+``MotionEntry`` is a loaded (or derived) motion: its source, its edit stack, annotations
+(foot-plant method and the user's intervals, given stance frames), display and, for a derived
+motion, the recipe that made it.  Changing any of these makes a new entry
+(``MotionStore.replace``); ``entry.motion``, the current motion, is the stack's fold
+(``store.evaluate``), computed once per entry and cached beside it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import Any
+
+from ..core.bodyparts import FOOT_PARTS
+from ..core.motion import Motion
+
+
+def freeze_plants(plants: dict | None) -> tuple:
+    """{part: [[s, e], ...]} -> ((part, ((s, e), ...)), ...) in FOOT_PARTS order (hashable)."""
+    plants = plants or {}
+    return tuple((p, tuple((int(s), int(e)) for s, e in plants.get(p, []) or [])) for p in FOOT_PARTS)
+
+
+def thaw_plants(frozen: tuple) -> dict:
+    out = {p: [] for p in FOOT_PARTS}
+    for p, ivs in frozen:
+        out[p] = [[s, e] for s, e in ivs]
+    return out
+
+
+@dataclass(frozen=True)
+class Display:
+    visible: bool = True
+    color: tuple = (0.7, 0.7, 0.7)
+    offset: tuple = (0.0, 0.0, 0.0)
+    show_path: bool = False
+
+    # read like the dict it used to be (panels: ``e.display.get("visible", True)``)
+    def get(self, key: str, default=None):
+        v = getattr(self, key, default)
+        return list(v) if isinstance(v, tuple) else v
+
+    def __getitem__(self, key: str):
+        if not hasattr(self, key):
+            raise KeyError(key)
+        return self.get(key)
+
+
+@dataclass(frozen=True)
+class FootplantNotes:
+    """How a motion's foot plants are found: the detection method, the user's intervals per
+    part (frames of the source; they win over detection), and for a derived motion the plants
+    it inherited and from where."""
+    method: str = "auto"
+    overrides: tuple = ()  # ((part, ((s, e), ...)), ...) for the parts the user set
+    inherited: tuple | None = None  # frozen plants on the source's frames
+    inherited_from: str = ""
+
+    def overrides_dict(self) -> dict:
+        return {p: [[s, e] for s, e in ivs] for p, ivs in self.overrides}
+
+    def with_override(self, part: str, ivs) -> "FootplantNotes":
+        d = dict(self.overrides)
+        d[part] = tuple((int(s), int(e)) for s, e in ivs)
+        return replace(self, overrides=tuple((p, d[p]) for p in FOOT_PARTS if p in d))
+
+    def without_overrides(self, part: str | None = None) -> "FootplantNotes":
+        if part is None:
+            return replace(self, overrides=())
+        return replace(self, overrides=tuple(x for x in self.overrides if x[0] != part))
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """How a derived motion was made: the command kind, its inputs (motion names, averaged
+    motion ids) with the version of each it read (``tokens``), and its parameters."""
+    kind: str  # blend | transition | graph_walk | graph_follow | average | blend_averaged | file
+    inputs: tuple = ()
+    params: tuple = ()  # ((name, value), ...)
+    tokens: tuple = ()
+
+    def param(self, name: str, default=None):
+        return dict(self.params).get(name, default)
+
+
+@dataclass(frozen=True)
+class SourceFiles:
+    """The files a motion was read from (absolute paths) and their size and sha256 when the
+    project last checked them."""
+    asf: str | None = None
+    amc: str | None = None
+    asf_sha256: str = ""
+    amc_sha256: str = ""
+
+
+@dataclass(frozen=True, eq=False)  # identity: caches key on the entry object
+class MotionEntry:
+    name: str
+    source: Motion
+    edits: tuple = ()
+    files: SourceFiles = SourceFiles()
+    display: Display = Display()
+    plants: FootplantNotes = FootplantNotes()
+    stances: tuple = ((), ())  # given strike frames (left, right) for averaging
+    recipe: Recipe | None = None
+    info: Any = None  # what the command that made a derived motion reported (read-only mapping)
+    token: int = 0  # changes with every new source: part of what derived motions record
+
+    # ---------------------------------------------------------------- the current motion
+    @property
+    def motion(self) -> Motion:
+        from .evaluate import evaluate
+        return evaluate(self).motion
+
+    @property
+    def original(self) -> Motion:
+        """The source at the stack's frame rate (what every layer starts from)."""
+        from .evaluate import evaluate
+        return evaluate(self).source
+
+    @property
+    def edited(self) -> bool:
+        return self.motion is not self.original
+
+    @property
+    def asf_path(self) -> str | None:
+        return self.files.asf
+
+    @property
+    def amc_path(self) -> str | None:
+        return self.files.amc
+
+    @property
+    def footplant_overrides(self) -> dict:
+        return self.plants.overrides_dict()
+
+    def effective_footplants(self) -> dict:
+        """The plants of the current motion (detected or inherited, the user's intervals
+        winning, carried through the layers that re-time): {part: [[s, e], ...]}."""
+        from .evaluate import final_plants
+        return thaw_plants(final_plants(self))
+
+    def layer_index(self, kind: str) -> int | None:
+        """Index of the (first) layer of a kind, or None."""
+        for i, e in enumerate(self.edits):
+            if e.kind == kind:
+                return i
+        return None
+
+    def stack_key(self) -> tuple:
+        """What the current motion depends on: derived motions record it to know when they
+        are stale (equal keys give equal motions)."""
+        return (self.token, tuple(e.key for e in self.edits if e.enabled))
+
+
+@dataclass(frozen=True, eq=False)
+class AveragedEntry:
+    id: int
+    name: str
+    data: Any  # editing.averaging.AveragedMotion
+    source: str = ""
+    recipe: Recipe | None = None
+    token: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class GraphRecord:
+    graph: Any  # analysis.graph.MotionGraph
+    recipe: Recipe
+    source_asf: str | None = None
+
+
+def readonly(d: dict | None):
+    return MappingProxyType(dict(d or {}))
+
+
+@dataclass(frozen=True)
+class Document:
+    """The whole undoable document: replaced, never changed."""
+    motions: Any = field(default_factory=lambda: MappingProxyType({}))
+    averaged: Any = field(default_factory=lambda: MappingProxyType({}))
+    next_averaged_id: int = 1
+    selected: str | None = None
+    graph: GraphRecord | None = None
+    settings: Any = field(default_factory=lambda: MappingProxyType({"clamp_limits": True, "auto_footskate": True}))
+    color_counter: int = 0
+    graph_walks: int = 0

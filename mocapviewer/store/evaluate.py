@@ -1,0 +1,270 @@
+"""Evaluating an edit stack: the current motion is the fold of the enabled layers over the
+source, each layer's result cached by its input and its parameters.
+
+A change in one layer therefore re-runs only the layers above it (their input changed); a
+slider tick on the top layer costs that layer alone.  The caches are bounded by the bytes
+they hold (least recently used results go first) and live beside the objects they derive
+from (``core.cache``): undo steps, which are records, never hold arrays of their own.
+
+Foot plants flow through the stack with the motion: they are found on the source (at the
+stack's frame rate) with the entry's method, the user's intervals winning, or inherited by a
+derived motion; a layer that re-times the motion (a path edit in speed mode) carries them to
+its new frames, and a layer that uses them (a clean-up) reads the ones of its input.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+from ..analysis import footplants as fpm
+from ..core.cache import LRU, memo
+from ..core.intervals import map_forward
+from ..editing import path as pathm
+from ..editing import signal as sig
+from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
+from .edits import Edit
+from .entry import MotionEntry, freeze_plants, thaw_plants
+
+log = logging.getLogger(__name__)
+
+STEPS = LRU(384 << 20)  # per-layer results
+PLANTS = LRU(16 << 20)  # detections
+REPAIRED = LRU(96 << 20)  # a path layer's input with its capture glitches repaired (drags reuse it)
+# whole stacks by entry (its steps are STEPS' results): bounded by count, so the old entries
+# that undo steps keep do not keep their motions alive
+EVALUATIONS = LRU(1 << 40, max_items=256)
+
+
+@dataclass(frozen=True, eq=False)
+class Step:
+    """One layer's result: its output motion (its input when it is off or failed)."""
+    edit: Edit
+    motion: object
+    info: object = field(default_factory=lambda: MappingProxyType({}))
+    error: str | None = None
+    source_u: np.ndarray | None = None  # input frame shown by each output frame (re-timing)
+    active: bool = True
+
+    def cache_nbytes(self) -> int:
+        return self.motion.cache_nbytes() + (0 if self.source_u is None else self.source_u.nbytes)
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    source: object  # the source at the stack's frame rate
+    steps: tuple
+    motion: object
+
+
+class LayerFailed(Exception):
+    """A layer could not be evaluated on its input (the message says why)."""
+
+
+# ------------------------------------------------------------------ entry points
+def evaluate(entry: MotionEntry) -> Evaluation:
+    return EVALUATIONS.get(entry, lambda: _evaluate(entry))
+
+
+def stack_fps(entry: MotionEntry) -> float:
+    """The frame rate of the stack: its last enabled frame-rate layer's, else the source's."""
+    fps = entry.source.fps
+    for e in entry.edits:
+        if e.enabled and e.kind == "fps":
+            fps = e.params.fps
+    return fps
+
+
+def source_at_fps(entry: MotionEntry):
+    fps = stack_fps(entry)
+    src = entry.source
+    return src if fps == src.fps else memo(src, ("fps", fps), lambda: src.with_fps(fps))
+
+
+def base_plants(entry: MotionEntry) -> tuple:
+    """The plants of the source's frames: inherited or detected, the user's intervals winning."""
+    notes = entry.plants
+    if notes.inherited is not None:
+        d = thaw_plants(notes.inherited)
+    else:
+        d = detection(entry)["plants"]
+    d.update(notes.overrides_dict())
+    return freeze_plants(d)
+
+
+def detection(entry: MotionEntry) -> dict:
+    """The detector's answer on the source: {"plants", "method" used, "error" or None}."""
+    src = source_at_fps(entry)
+    notes = entry.plants
+    key = (src, notes.method, notes.overrides)
+    return PLANTS.get(key, lambda: _detect(src, notes.method, notes.overrides_dict()))
+
+
+def _detect(motion, method: str, seeds: dict) -> dict:
+    try:
+        r = fpm.detect_footplants(motion, method, seeds=seeds or None)
+    except Exception as exc:  # noqa: BLE001 - a motion without plants is still a motion
+        if not isinstance(exc, fpm.FootplantError):
+            log.exception("foot-plant detection failed on %s", motion.name)
+        return {"plants": thaw_plants(()), "method": method, "error": str(exc).splitlines()[0] if str(exc) else
+                type(exc).__name__}
+    return {"plants": {p: r[p] for p in fpm.FOOT_PARTS}, "method": r["method"], "error": None}
+
+
+def plants_at(entry: MotionEntry, index: int) -> tuple:
+    """The plants of the input of layer ``index`` (len(edits): of the current motion)."""
+    ev = evaluate(entry)
+    maps = [s.source_u for s in ev.steps[:index] if s.active and s.source_u is not None]
+    if not maps:
+        return base_plants(entry)
+    return EVALUATIONS.get((entry, "plants", index), lambda: _mapped(base_plants(entry), maps))
+
+
+def _mapped(frozen: tuple, maps) -> tuple:
+    d = thaw_plants(frozen)
+    for u in maps:
+        d = {p: map_forward(ivs, u) for p, ivs in d.items()}
+    return freeze_plants(d)
+
+
+def final_plants(entry: MotionEntry) -> tuple:
+    return plants_at(entry, len(entry.edits))
+
+
+def input_of(entry: MotionEntry, index: int):
+    """The motion layer ``index`` reads (the motion below it)."""
+    ev = evaluate(entry)
+    return ev.steps[index - 1].motion if index > 0 else ev.source
+
+
+@dataclass(frozen=True, eq=False)
+class LayerView:
+    """What a panel shows of a motion's layer of one kind: its index (None: the motion has
+    none yet), the record, its result, and the motion it reads (without the layer: the
+    current motion, where a new one would go)."""
+    index: int | None
+    edit: Edit | None
+    step: Step | None
+    input: object
+
+
+def layer_view(entry: MotionEntry, kind: str) -> LayerView:
+    i = entry.layer_index(kind)
+    if i is None:
+        return LayerView(None, None, None, entry.motion)
+    return LayerView(i, entry.edits[i], evaluate(entry).steps[i], input_of(entry, i))
+
+
+def layer_errors(entry: MotionEntry) -> list[tuple[int, str]]:
+    return [(i, s.error) for i, s in enumerate(evaluate(entry).steps) if s.error]
+
+
+# ------------------------------------------------------------------ the fold
+def _evaluate(entry: MotionEntry) -> Evaluation:
+    src = source_at_fps(entry)
+    motion, key = src, (src,)
+    steps: list[Step] = []
+    for i, edit in enumerate(entry.edits):
+        if not edit.enabled:
+            steps.append(Step(edit, motion, active=False))
+            continue
+        needs = _needs_plants(edit)
+        plants = _plants_before(entry, steps) if needs else None
+        key = (key, edit.key, plants)
+        inp = motion
+        step = STEPS.get(key, lambda: _run(edit, inp, plants))
+        steps.append(step)
+        motion = step.motion
+    return Evaluation(src, tuple(steps), motion)
+
+
+def _plants_before(entry: MotionEntry, steps: list) -> tuple:
+    maps = [s.source_u for s in steps if s.active and s.source_u is not None]
+    return _mapped(base_plants(entry), maps) if maps else base_plants(entry)
+
+
+def _needs_plants(edit: Edit) -> bool:
+    return edit.kind == "footskate" or (edit.kind == "path" and edit.params.cleanup and edit.params.moved)
+
+
+def _run(edit: Edit, motion, plants) -> Step:
+    try:
+        out, info, source_u = RUN[edit.kind](motion, edit.params, plants)
+    except LayerFailed as exc:
+        return Step(edit, motion, error=str(exc))
+    except (ValueError, pathm.PathError, FootskateError, sig.ScopeError) as exc:
+        return Step(edit, motion, error=str(exc).splitlines()[0] or type(exc).__name__)
+    return Step(edit, out, MappingProxyType(info), None, source_u)
+
+
+# ------------------------------------------------------------------ the layers
+def _run_signal(motion, p, plants):
+    nb = sig.n_bands(motion.n_frames)
+    out, clamped = sig.apply_signal(motion, p.state(nb), clamp=p.clamp)
+    return out, {"clamped": clamped, "bands": nb}, None
+
+
+def _run_fps(motion, p, plants):
+    return motion, {"fps": p.fps}, None  # the frame rate is the stack's (applied to its source)
+
+
+def path_curves(motion, p):
+    """(fitted curve, edited curve) of a path layer on its input ``motion``."""
+    knots = np.asarray(p.knots, dtype=np.float64) * (motion.n_frames - 1)
+    curve0 = memo(motion, ("path_fit", p.knots), lambda: pathm.fit_path(motion, knots=knots))
+    delta = np.asarray(p.delta, dtype=np.float64).reshape(-1, 2)
+    if delta.shape != curve0.ctrl.shape:
+        raise LayerFailed(f"the path layer has {len(delta)} control points, its fit {curve0.n_ctrl}")
+    return curve0, curve0.with_ctrl(curve0.ctrl + delta)
+
+
+def _run_path(motion, p, plants):
+    curve0, curve = path_curves(motion, p)
+    info = {"mode": p.mode, "turn": p.turn, "frames": motion.n_frames}
+    if not p.moved:  # the fitted path itself: the motion as it is
+        info["turn_weight"] = float(memo(motion, ("turn_weight", p.knots, p.turn),
+                                         lambda: pathm.turn_weight(motion, curve0, p.turn)))
+        return motion, info, None
+    base = motion
+    if p.cleanup:
+        base = REPAIRED.get((motion, plants), lambda: repair_glitches(motion, thaw_plants(plants))[0])
+    ed = pathm.edit_path(base, curve0, curve, p.mode, p.turn)
+    out = ed.motion
+    info.update(length0_m=round(ed.info["length0_m"], 4), length1_m=round(ed.info["length1_m"], 4),
+                frames=out.n_frames, turn_weight=round(float(ed.info["turn_weight"]), 3))
+    source_u = ed.source_u if p.mode == "speed" else None
+    if p.cleanup:
+        mapped = thaw_plants(plants) if source_u is None else {k: map_forward(v, source_u)
+                                                               for k, v in thaw_plants(plants).items()}
+        try:
+            res = footskate_cleanup(out, mapped, repair=False, max_stretch=p.stretch)
+        except FootskateError as exc:
+            info["footskate"] = f"skipped: {exc}"
+        else:
+            info["footskate"] = slide_report(out, res, mapped)
+            out = res.motion
+    return out, info, source_u
+
+
+def slide_report(before, res, plants: dict) -> dict:
+    a, b = foot_slides(before, plants), foot_slides(res.motion, plants)
+    slides = {}
+    for part, v in a.items():
+        w = b.get(part, [])
+        slides[part] = {"before_mm": round(1000 * max(v), 2) if v else 0.0,
+                        "after_mm": round(1000 * max(w), 2) if w else 0.0}
+    return {"slides": slides, "root_offset_max_m": res.report["root_offset_max_m"],
+            "stretch_stored": res.report.get("stretch_stored", False)}
+
+
+def _run_footskate(motion, p, plants):
+    d = thaw_plants(plants)
+    if not any(d.values()):
+        raise LayerFailed("no foot plants (detect them or give *_strikes)")
+    res = footskate_cleanup(motion, d, max_stretch=p.stretch)
+    return res.motion, slide_report(motion, res, d), None
+
+
+RUN = {"signal": _run_signal, "path": _run_path, "footskate": _run_footskate, "fps": _run_fps}

@@ -1,0 +1,359 @@
+"""Project files (``.mvproj``): the whole document, so closing the viewer loses nothing.
+
+A project is one JSON document with a schema version.  It holds the sources (paths relative
+to the project file, with their size and sha256), every motion's edit stack, foot-plant
+method and the user's intervals, stance frames and display state, the averaged motions (their
+text form and recipe), derived motions' recipes with their source channels stored in the
+file (so a project opens even when a recipe can no longer run), the motion graph's recipe,
+the selection, the settings and the view (camera, clock) the GUI hands over.
+
+Opening rebuilds the same records, so every current motion comes back exactly (the stacks are
+evaluated again on the same sources).  A missing source is an error naming it and the rest of
+the project still opens; a source whose sha256 changed opens with a warning; a newer schema,
+a damaged or hand-edited file give one-line errors.  Writes are atomic.
+"""
+from __future__ import annotations
+
+import base64
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+from ..core.motion import Motion
+from ..core.motion import load as load_motion
+from ..editing import averaging as avgm
+from ..io.asf import read_asf
+from ..io.atomic import atomic_write_text
+from ..io.errors import ParseError
+from . import edits as ed
+from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, freeze_plants
+from .recipes import stale_reasons, tokens
+
+FORMAT = "mocapviewer-project"
+SCHEMA = 1
+SUFFIX = ".mvproj"
+STALE = "stale when saved"  # the token of an input that had changed when the project was saved
+MAX_PROJECT_BYTES = 512 << 20
+
+
+class ProjectError(ValueError):
+    """A project file that cannot be read at all (the message names the file)."""
+
+
+@dataclass
+class Opened:
+    doc: Document
+    view: dict
+    errors: list = field(default_factory=list)  # motions that could not open (the rest did)
+    warnings: list = field(default_factory=list)
+    graph: Recipe | None = None  # the motion graph's recipe (built again by the caller)
+
+
+# ------------------------------------------------------------------ writing
+def sha256_of(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _file_ref(path: str | None, folder: str) -> dict | None:
+    if not path:
+        return None
+    ref = {"path": os.path.relpath(path, folder)}
+    try:
+        ref.update(size=os.path.getsize(path), sha256=sha256_of(path))
+    except OSError:
+        pass  # gone since it was loaded: the reference still names it
+    return ref
+
+
+def _plain(v):
+    """JSON-ready values; a non-finite number is an error, never written."""
+    if isinstance(v, dict) or isinstance(v, MappingProxyType):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _plain(v.tolist())
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        if not math.isfinite(float(v)):
+            raise ProjectError(f"a value is not a finite number ({v!r}): nothing was written")
+        return float(v)
+    return v
+
+
+def _recipe_json(store, r: Recipe | None):
+    if r is None:
+        return None
+    return {"kind": r.kind, "inputs": [list(x) for x in r.inputs], "params": [list(p) for p in r.params],
+            "stale": bool(stale_reasons(store, r))}
+
+
+def _channels_json(m: Motion) -> dict:
+    a = np.ascontiguousarray(m.channels, dtype="<f8")
+    raw = a.tobytes()
+    return {"dtype": "<f8", "shape": list(a.shape), "sha256": hashlib.sha256(raw).hexdigest(),
+            "data": base64.b64encode(raw).decode("ascii")}
+
+
+def _motion_json(store, e: MotionEntry, folder: str) -> dict:
+    if e.recipe is None:
+        src = {"kind": "file", "asf": _file_ref(e.files.asf, folder), "amc": _file_ref(e.files.amc, folder)}
+    else:
+        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), "asf": _file_ref(e.files.asf, folder),
+               "fps": e.source.fps, "channels": _channels_json(e.source)}
+    n = e.plants
+    return {"name": e.name, "source": src, "edits": [ed.to_json(x) for x in e.edits],
+            "footplants": {"method": n.method, "overrides": n.overrides_dict(),
+                           "inherited": None if n.inherited is None else dict(n.inherited),
+                           "inherited_from": n.inherited_from},
+            "stances": {"left": list(e.stances[0]), "right": list(e.stances[1])},
+            "display": {"visible": e.display.visible, "color": list(e.display.color),
+                        "offset": list(e.display.offset), "show_path": e.display.show_path},
+            "info": _plain(e.info or {})}
+
+
+def to_json(store, path: str) -> dict:
+    folder = os.path.dirname(os.path.abspath(path))
+    doc = store.doc
+    averaged = [{"id": a.id, "name": a.name, "source": a.source, "recipe": _recipe_json(store, a.recipe),
+                 "data": a.data.with_name(a.name).to_text()} for a in doc.averaged.values()]
+    graph = None if doc.graph is None else {"recipe": _recipe_json(store, doc.graph.recipe)}
+    return _plain({"format": FORMAT, "schema": SCHEMA,
+                   "motions": [_motion_json(store, e, folder) for e in doc.motions.values()],
+                   "averaged": averaged, "next_averaged_id": doc.next_averaged_id, "graph": graph,
+                   "selected": doc.selected, "settings": dict(doc.settings), "color_counter": doc.color_counter,
+                   "graph_walks": doc.graph_walks,
+                   "view": {**store.view, "transport": {k: store.transport[k] for k in ("time", "speed", "loop")}}})
+
+
+def save_project(store, path: str, *, protect=()) -> str:
+    """Write the document to ``path`` atomically (never over a source file)."""
+    text = json.dumps(to_json(store, path), indent=1, allow_nan=False)
+    atomic_write_text(path, text + "\n", protect=protect)
+    return path
+
+
+# ------------------------------------------------------------------ reading
+def read_project(path: str) -> dict:
+    """The project's JSON, checked to be a project of a schema this version reads."""
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise ProjectError(f"{path}: cannot open ({exc.strerror or exc})") from None
+    if not os.path.isfile(path):
+        raise ProjectError(f"{path}: not a regular file")
+    if st.st_size > MAX_PROJECT_BYTES:
+        raise ProjectError(f"{path}: {st.st_size} bytes is larger than a project can be ({MAX_PROJECT_BYTES} bytes)")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            d = json.load(fh)
+    except UnicodeDecodeError:
+        raise ProjectError(f"{path}: not a text file (expected a mocapviewer project, JSON)") from None
+    except json.JSONDecodeError as exc:
+        raise ProjectError(f"{path}:{exc.lineno}: not valid JSON ({exc.msg})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise ProjectError(f"{path}: not a mocapviewer project (expected \"format\": \"{FORMAT}\")")
+    schema = d.get("schema")
+    if not isinstance(schema, int) or isinstance(schema, bool):
+        raise ProjectError(f"{path}: expected a whole-number \"schema\", found {schema!r}")
+    if schema > SCHEMA:
+        raise ProjectError(f"{path}: written by a newer mocapviewer (schema {schema}; this one reads up to {SCHEMA})")
+    return d
+
+
+def _where(path, k, name=None) -> str:
+    return f"{path}: motion {k}" + (f" ({name})" if name else "")
+
+
+def _source_path(ref, folder: str, what: str, where: str) -> tuple[str, str | None]:
+    """(absolute path, warning or None) of a file reference; ProjectError when it is missing."""
+    if not isinstance(ref, dict) or not isinstance(ref.get("path"), str):
+        raise ProjectError(f"{where}: expected a {what} file reference {{\"path\": ...}}")
+    p = os.path.normpath(os.path.join(folder, ref["path"]))
+    if not os.path.isfile(p):
+        raise ProjectError(f"{where}: its {what} {p} is missing")
+    warn = None
+    want = ref.get("sha256")
+    if isinstance(want, str) and sha256_of(p) != want:
+        warn = f"{where}: its {what} {p} has changed since the project was saved (sha256 differs)"
+    return p, warn
+
+
+def _recipe(d, where: str) -> Recipe | None:
+    if d is None:
+        return None
+    try:
+        inputs = tuple((str(a), int(b) if a == "averaged" else str(b)) for a, b in d["inputs"])
+        params = tuple((str(k), v) for k, v in d["params"])
+        return Recipe(str(d["kind"]), inputs, params), bool(d.get("stale"))
+    except (KeyError, TypeError, ValueError):
+        raise ProjectError(f"{where}: expected a recipe {{\"kind\", \"inputs\", \"params\"}}") from None
+
+
+def _channels(d, where: str) -> np.ndarray:
+    try:
+        raw = base64.b64decode(d["data"], validate=True)
+        shape = tuple(int(x) for x in d["shape"])
+        if d.get("dtype") != "<f8" or len(shape) != 2 or shape[0] * shape[1] * 8 != len(raw):
+            raise ValueError
+        if "sha256" in d and hashlib.sha256(raw).hexdigest() != d["sha256"]:
+            raise ProjectError(f"{where}: its stored channels are damaged (sha256 differs)")
+        a = np.frombuffer(raw, dtype="<f8").reshape(shape).astype(np.float64)
+    except ProjectError:
+        raise
+    except (KeyError, TypeError, ValueError):
+        raise ProjectError(f"{where}: expected stored channels {{\"dtype\": \"<f8\", \"shape\", \"data\"}}") from None
+    if not np.all(np.isfinite(a)):
+        raise ProjectError(f"{where}: its stored channels hold non-finite numbers")
+    return a
+
+
+def _plants(d, where: str) -> FootplantNotes:
+    try:
+        ov = {p: [(int(s), int(e)) for s, e in v] for p, v in (d.get("overrides") or {}).items()}
+        inh = d.get("inherited")
+        notes = FootplantNotes(method=str(d.get("method", "auto")),
+                               inherited=None if inh is None else freeze_plants(inh),
+                               inherited_from=str(d.get("inherited_from", "")))
+        for p, v in ov.items():
+            notes = notes.with_override(p, v)
+        return notes
+    except (TypeError, ValueError, AttributeError):
+        raise ProjectError(f"{where}: expected foot plants {{\"method\", \"overrides\": {{part: [[s, e], ...]}}}}") from None
+
+
+def _display(d, where: str) -> Display:
+    try:
+        color = tuple(float(c) for c in d["color"])
+        offset = tuple(float(c) for c in d["offset"])
+        if len(color) != 3 or len(offset) != 3 or not all(map(math.isfinite, color + offset)):
+            raise ValueError
+        return Display(visible=bool(d["visible"]), color=color, offset=offset, show_path=bool(d["show_path"]))
+    except (KeyError, TypeError, ValueError):
+        raise ProjectError(f"{where}: expected a display {{\"visible\", \"color\", \"offset\", \"show_path\"}}") from None
+
+
+def _motion(d: dict, folder: str, where: str, token: int):
+    """(MotionEntry, warnings, recipe stale flag) of one motion's JSON."""
+    if not isinstance(d, dict) or not isinstance(d.get("name"), str) or not isinstance(d.get("source"), dict):
+        raise ProjectError(f"{where}: expected {{\"name\", \"source\", \"edits\", ...}}")
+    src, warns = d["source"], []
+    kind = src.get("kind")
+    if kind == "file":
+        asf, w1 = _source_path(src.get("asf"), folder, "ASF", where)
+        amc, w2 = _source_path(src.get("amc"), folder, "AMC", where)
+        warns += [w for w in (w1, w2) if w]
+        try:
+            motion = load_motion(asf, amc)
+        except ParseError as exc:
+            raise ProjectError(f"{where}: {exc}") from None
+        files, recipe, stale = SourceFiles(asf=asf, amc=amc), None, False
+    elif kind == "derived":
+        recipe, stale = _recipe(src.get("recipe"), where)
+        asf, w1 = _source_path(src.get("asf"), folder, "ASF", where)
+        warns += [w for w in (w1,) if w]
+        try:
+            skel, _ = read_asf(asf)
+            motion = Motion(skel, _channels(src.get("channels"), where), fps=float(src.get("fps", 120.0)),
+                            name=d["name"])
+        except (ParseError, ValueError) as exc:
+            raise ProjectError(f"{where}: {str(exc).splitlines()[0]}") from None
+        files = SourceFiles(asf=asf)
+    else:
+        raise ProjectError(f"{where}: expected a source of kind \"file\" or \"derived\", found {kind!r}")
+    try:
+        edits = tuple(ed.from_json(x, f"{where}, edit {i}") for i, x in enumerate(d.get("edits") or []))
+    except ed.EditError as exc:
+        raise ProjectError(str(exc)) from None
+    st = d.get("stances") or {}
+    entry = MotionEntry(name=d["name"], source=motion, edits=edits, files=files,
+                        display=_display(d.get("display") or {}, where),
+                        plants=_plants(d.get("footplants") or {}, where),
+                        stances=(tuple(int(f) for f in st.get("left", [])), tuple(int(f) for f in st.get("right", []))),
+                        recipe=recipe, info=MappingProxyType(dict(d.get("info") or {})), token=token)
+    return entry, warns, stale
+
+
+def _averaged(d: dict, where: str):
+    try:
+        data = avgm.AveragedMotion.from_text(d["data"], origin=where)
+        recipe, stale = _recipe(d.get("recipe"), where) if d.get("recipe") else (None, False)
+        return int(d["id"]), str(d["name"]), str(d.get("source", "")), data, recipe, stale
+    except avgm.AveragingError as exc:
+        raise ProjectError(str(exc)) from None
+    except (KeyError, TypeError, ValueError):
+        raise ProjectError(f"{where}: expected {{\"id\", \"name\", \"data\"}}") from None
+
+
+def open_project(store, path: str) -> Opened:
+    """Read a project into a new Document for ``store`` (not yet installed: the caller resets
+    the store with it).  Motions that cannot open are listed in ``errors``."""
+    from .entry import AveragedEntry
+    d = read_project(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    motions, errors, warnings, stale_motions = {}, [], [], set()
+    for k, md in enumerate(d.get("motions") or []):
+        where = _where(path, k, md.get("name") if isinstance(md, dict) else None)
+        try:
+            e, w, stale = _motion(md, folder, where, store.new_token())
+        except ProjectError as exc:
+            errors.append(str(exc))
+            continue
+        if e.name in motions:
+            errors.append(f"{where}: a second motion named {e.name!r} (left out)")
+            continue
+        motions[e.name] = e
+        warnings += w
+        if stale:
+            stale_motions.add(e.name)
+    averaged, stale_avg = {}, set()
+    for k, ad in enumerate(d.get("averaged") or []):
+        where = f"{path}: averaged motion {k}"
+        try:
+            aid, name, source, data, recipe, stale = _averaged(ad, where)
+        except ProjectError as exc:
+            errors.append(str(exc))
+            continue
+        averaged[aid] = AveragedEntry(aid, name, data.with_name(name), source, recipe, store.new_token())
+        if stale:
+            stale_avg.add(aid)
+    doc = Document(motions=MappingProxyType(motions), averaged=MappingProxyType(averaged),
+                   next_averaged_id=max([int(d.get("next_averaged_id", 1))] + [a + 1 for a in averaged]),
+                   selected=d.get("selected") if d.get("selected") in motions else next(iter(motions), None),
+                   settings=MappingProxyType({"clamp_limits": True, "auto_footskate": True,
+                                              **{k: bool(v) for k, v in (d.get("settings") or {}).items()}}),
+                   color_counter=int(d.get("color_counter", len(motions))), graph_walks=int(d.get("graph_walks", 0)))
+    doc = _with_tokens(store, doc, stale_motions, stale_avg)
+    view = d.get("view") if isinstance(d.get("view"), dict) else {}
+    graph = d.get("graph")
+    graph = _recipe(graph.get("recipe"), f"{path}: the motion graph")[0] if isinstance(graph, dict) else None
+    return Opened(doc, view, errors, warnings, graph)
+
+
+def _with_tokens(store, doc: Document, stale_motions: set, stale_avg: set) -> Document:
+    """Derived records read their inputs as they are now (up to date), except those that were
+    stale when saved (they stay stale)."""
+    from dataclasses import replace
+
+    class _View:  # what ``recipes.tokens`` reads: the opened document's records
+        motions, averaged = doc.motions, doc.averaged
+
+    def fix(rec, stale):
+        if rec is None:
+            return None
+        toks = tokens(_View, rec.inputs)
+        return Recipe(rec.kind, rec.inputs, rec.params, tuple(STALE for _ in toks) if stale else toks)
+
+    motions = {n: replace(e, recipe=fix(e.recipe, n in stale_motions)) for n, e in doc.motions.items()}
+    averaged = {i: replace(a, recipe=fix(a.recipe, i in stale_avg)) for i, a in doc.averaged.items()}
+    return replace(doc, motions=MappingProxyType(motions), averaged=MappingProxyType(averaged))

@@ -1,0 +1,251 @@
+"""Project files: the whole document saved and opened again gives every current motion back
+exactly; a missing or changed source, a newer schema, a damaged or hand-edited file give
+one-line errors and the rest still opens; writes are atomic and never over a source."""
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from mocapviewer.console import Context, run_line
+from mocapviewer.store import MotionStore
+
+from conftest import ASSETS, ROOT, SHARED, needs_shared, shared_pairs
+
+
+def ok(ctx, line):
+    r = run_line(ctx, line)
+    assert r["ok"], r
+    return r["result"]
+
+
+def snapshot(store) -> dict:
+    """Everything a project must bring back, comparable."""
+    out = {}
+    for n, e in store.motions.items():
+        out[n] = {"channels": e.motion.channels.copy(), "fps": e.motion.fps, "edits": [x.key for x in e.edits],
+                  "enabled": [x.enabled for x in e.edits], "display": e.display, "plants": e.plants,
+                  "stances": e.stances, "plants_now": e.effective_footplants(),
+                  "recipe": (e.recipe.kind, e.recipe.inputs, e.recipe.params) if e.recipe else None}
+    out["_averaged"] = {a.id: (a.name, a.source, a.data.to_text()) for a in store.averaged.values()}
+    out["_selected"] = store.selected
+    out["_settings"] = dict(store.settings)
+    return out
+
+
+def same(a: dict, b: dict, tol=1e-9):
+    assert set(a) == set(b)
+    for n in a:
+        if n.startswith("_"):
+            assert a[n] == b[n], n
+            continue
+        x, y = a[n], b[n]
+        assert np.abs(x["channels"] - y["channels"]).max() <= tol, n
+        for k in x:
+            if k != "channels":
+                assert x[k] == y[k], (n, k)
+
+
+def reopen(path) -> Context:
+    c = Context(MotionStore())
+    r = run_line(c, f"open_project {path}")
+    assert r["ok"], r
+    assert not r["result"]["errors"], r
+    return c
+
+
+def every_kind(ctx, name):
+    """A chain of edits of every kind on one motion."""
+    ok(ctx, f"band_gain {name} SPINE 5-6 3")
+    ok(ctx, f"fft_filter {name} LEFT_LEG 0.1")
+    cps = ok(ctx, f"root_path {name}")["control_points"]
+    x, z = cps[len(cps) // 2]
+    ok(ctx, f"move_control_point {name} {len(cps) // 2} {x + 0.3!r} {z - 0.2!r}")
+    r = run_line(ctx, f"footskate_cleanup {name}")  # refused (one line) where the legs do not allow IK
+    assert r["ok"] or "\n" not in r["error"], r
+    ok(ctx, f"set_fps {name} 100")
+    ok(ctx, f"edit_enable {name} 1 off")
+
+
+@pytest.fixture
+def work(tmp_path):
+    """The bundled samples copied into a project folder, with a document using every record."""
+    for f in ("07.asf", "07_01.amc", "07_02.amc", "137.asf", "137_16.amc"):
+        shutil.copy(ASSETS / f, tmp_path / f)
+    c = Context(MotionStore(), cwd=str(tmp_path))
+    ok(c, "load 07.asf 07_01.amc")
+    ok(c, "load 07.asf 07_02.amc")
+    ok(c, "load 137.asf 137_16.amc")
+    every_kind(c, "07_01.amc")
+    ok(c, "left_heel_strikes 07_02.amc 60 110 190 240")
+    ok(c, "detect_footplants 07_02.amc knee")
+    ok(c, "average_motion 137_16.amc as drunk")
+    ok(c, "left_stances 07_02.amc 59 190")
+    ok(c, "blend_motion 07_02.amc drunk LOWER 0.6 as blended")
+    ok(c, "load 07.asf 07_01.amc as w1")
+    ok(c, "transition 07_02.amc w1 150 40 as tr")
+    ok(c, "build_graph 07_02.amc w1 0.08")
+    ok(c, "graph_walk 3 seed 2 as walk")
+    ok(c, "color 07_02.amc 0.2 0.4 0.6")
+    ok(c, "offset 137_16.amc 1.5 -2")
+    ok(c, "show tr off")
+    ok(c, "select 07_02.amc")
+    ok(c, "clamp_limits off")
+    return c, tmp_path
+
+
+def test_save_and_open_gives_the_document_back_exactly(work):
+    c, folder = work
+    want = snapshot(c.store)
+    r = ok(c, "save_project p.mvproj")
+    assert r["motions"] == 7 and not c.store.dirty
+    d = json.loads((folder / "p.mvproj").read_text())
+    assert d["schema"] == 1 and d["motions"][0]["source"]["amc"]["path"] == "07_01.amc"  # relative
+    assert len(d["motions"][0]["source"]["amc"]["sha256"]) == 64
+    c2 = reopen(folder / "p.mvproj")
+    same(want, snapshot(c2.store))
+    assert c2.store.graph is not None and not c2.store.dirty and not c2.store.can_undo()
+    assert ok(c2, "edits blended")["stale"] == [] and ok(c2, "edits walk")["stale"] == []
+    ok(c2, "undo") if c2.store.can_undo() else None
+    # the project folder moved elsewhere: relative paths still find the sources
+    moved = folder.parent / "moved"
+    shutil.copytree(folder, moved)
+    same(want, snapshot(reopen(moved / "p.mvproj").store))
+
+
+def test_a_stale_derived_motion_stays_stale_and_its_channels_are_kept(work):
+    c, folder = work
+    ok(c, "band_gain 07_02.amc lfemur.rx 6 3")  # blended and tr go stale
+    assert ok(c, "edits blended")["stale"]
+    want = snapshot(c.store)
+    ok(c, "save_project p.mvproj")
+    c2 = reopen(folder / "p.mvproj")
+    same(want, snapshot(c2.store))
+    assert ok(c2, "edits blended")["stale"] and ok(c2, "edits tr")["stale"]
+    ok(c2, "rebuild blended")
+    assert ok(c2, "edits blended")["stale"] == []
+
+
+def test_a_missing_source_is_named_and_the_rest_opens(work):
+    c, folder = work
+    ok(c, "save_project p.mvproj")
+    (folder / "137_16.amc").rename(folder / "gone.amc")
+    c2 = Context(MotionStore())
+    r = ok(c2, f"open_project {folder / 'p.mvproj'}")
+    assert len(r["errors"]) == 1 and "137_16.amc" in r["errors"][0] and "missing" in r["errors"][0]
+    assert "\n" not in r["errors"][0]
+    assert "07_01.amc" in c2.store.motions and "137_16.amc" not in c2.store.motions
+    assert "blended" in c2.store.motions  # its channels are in the project
+    rows = {r["name"]: r for r in ok(c2, "print_averaged_motions")}
+    assert rows["drunk"]["stale"] == ["137_16.amc is gone"]  # the averaged motion's input is gone
+
+
+def test_a_changed_source_opens_with_a_warning(work):
+    c, folder = work
+    ok(c, "save_project p.mvproj")
+    with open(folder / "07_02.amc", "a") as fh:
+        fh.write("# a comment added later\n")
+    c2 = Context(MotionStore())
+    r = ok(c2, f"open_project {folder / 'p.mvproj'}")
+    assert not r["errors"] and any("07_02.amc" in w and "changed" in w for w in r["warnings"])
+    assert "07_02.amc" in c2.store.motions
+
+
+@pytest.mark.parametrize("edit,words", [
+    (lambda d: d.update(schema=2), "newer mocapviewer"),
+    (lambda d: d.update(format="something"), "not a mocapviewer project"),
+    (lambda d: d.update(schema="1"), "whole-number"),
+])
+def test_bad_projects_are_one_line_errors(work, edit, words):
+    c, folder = work
+    ok(c, "save_project p.mvproj")
+    d = json.loads((folder / "p.mvproj").read_text())
+    edit(d)
+    (folder / "q.mvproj").write_text(json.dumps(d))
+    c2 = Context(MotionStore())
+    r = run_line(c2, f"open_project {folder / 'q.mvproj'}")
+    assert not r["ok"] and words in r["error"] and "\n" not in r["error"] and "q.mvproj" in r["error"], r
+    assert not c2.store.motions
+
+
+def test_damaged_and_hand_edited_projects(work):
+    c, folder = work
+    ok(c, "save_project p.mvproj")
+    text = (folder / "p.mvproj").read_text()
+    (folder / "cut.mvproj").write_text(text[: len(text) // 2])
+    r = run_line(Context(MotionStore()), f"open_project {folder / 'cut.mvproj'}")
+    assert not r["ok"] and "not valid JSON" in r["error"] and "cut.mvproj:" in r["error"] and "\n" not in r["error"]
+    (folder / "bin.mvproj").write_bytes(b"\xff\xfe\x00garbage")
+    r = run_line(Context(MotionStore()), f"open_project {folder / 'bin.mvproj'}")
+    assert not r["ok"] and "\n" not in r["error"]
+    d = json.loads(text)
+    d["motions"][0]["edits"][0]["kind"] = "warp"  # hand-edited: one motion is bad
+    d["motions"][1]["edits"] = [{"kind": "fps", "params": {"fps": float("inf")}}]
+    d["motions"][2]["display"]["color"] = "red"
+    (folder / "hand.mvproj").write_text(json.dumps(d))
+    c2 = Context(MotionStore())
+    r = ok(c2, f"open_project {folder / 'hand.mvproj'}")
+    assert len(r["errors"]) == 3 and all("\n" not in e for e in r["errors"])
+    assert "07_01.amc" in r["errors"][0] and "07_02.amc" in r["errors"][1] and "137_16.amc" in r["errors"][2]
+    assert "blended" in c2.store.motions and "tr" in c2.store.motions
+
+
+def test_open_refuses_to_drop_unsaved_changes(work):
+    c, folder = work
+    ok(c, "save_project p.mvproj")
+    ok(c, "band_gain 07_01.amc lowerback.ry 6 2")
+    assert c.store.dirty
+    r = run_line(c, "open_project p.mvproj")
+    assert not r["ok"] and "unsaved changes" in r["error"]
+    ok(c, "undo")
+    assert not c.store.dirty  # back to what was saved
+    ok(c, "band_gain 07_01.amc lowerback.ry 6 2")
+    ok(c, "open_project p.mvproj discard")
+    assert not c.store.dirty
+
+
+def test_save_never_over_a_source_and_is_atomic(work):
+    c, folder = work
+    r = run_line(c, "save_project 07_01.amc")
+    assert not r["ok"] and ".mvproj" in r["error"]
+    before = (folder / "07_01.amc").read_bytes()
+    (folder / "x.mvproj").symlink_to(folder / "07_01.amc")
+    r = run_line(c, "save_project x.mvproj")
+    assert not r["ok"] and "refusing to overwrite" in r["error"]
+    assert (folder / "07_01.amc").read_bytes() == before
+    ok(c, "save_project p.mvproj")
+    assert not [p for p in folder.iterdir() if p.name.startswith(".p.mvproj")]  # no temp file left
+    assert ok(c, "save_project")["path"].endswith("p.mvproj")  # again, to its own file
+
+
+@needs_shared
+def test_every_shared_motion_with_every_kind_of_edit_reopens_exactly(tmp_path):
+    c = Context(MotionStore())
+    names = []
+    for k, (asf, amc) in enumerate(shared_pairs()):
+        name = f"m{k}"
+        ok(c, f"load {asf} {amc} as {name}")
+        r = run_line(c, f"root_path {name}")
+        if r["ok"]:  # motions long enough for a path
+            every_kind(c, name)
+        else:
+            ok(c, f"band_gain {name} ALL 1 2")
+        names.append(name)
+    want = snapshot(c.store)
+    ok(c, f"save_project {tmp_path / 'all.mvproj'}")
+    same(want, snapshot(reopen(tmp_path / "all.mvproj").store))
+
+
+@needs_shared
+def test_the_thesis_walkthrough_end_state_reopens_exactly(tmp_path):
+    from mocapviewer.console import run_script
+    store = MotionStore()
+    script = (ROOT / "examples" / "thesis_walkthrough.txt").read_text().splitlines()
+    assert run_script(script, store=store, cwd=str(ROOT), out=open("/dev/null", "w")) == 0
+    want = snapshot(store)
+    c = Context(store)
+    ok(c, f"save_project {tmp_path / 'thesis.mvproj'}")
+    same(want, snapshot(reopen(tmp_path / "thesis.mvproj").store))
+    assert SHARED.is_dir()
