@@ -170,7 +170,7 @@ def _fft_controls(imgui, app, entry, ui, scope, params, label0) -> None:
 def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> None:
     nb = sig.n_bands(base.n_frames)
     gains = params.gains_of(label0, nb)
-    energies = sig.band_energies(sig.original_bands(base)[:, :, c0])
+    energies = sig.band_energies(sig.channel_bands(base, c0))
     tot = float(energies.sum()) or 1.0
     m = entry.name
     imgui.text(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1}): the gains in effect")

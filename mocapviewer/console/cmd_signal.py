@@ -171,7 +171,7 @@ def band_rows(entry, label: str, c: int) -> tuple[list[dict], object]:
         tr = linear_trend(z)
         b = sig.bands(z - (tr - tr.mean(0)))[:, :, 0]
     else:
-        b = sig.original_bands(base)[:, :, c]
+        b = sig.channel_bands(base, c)
     en = sig.band_energies(b)
     nb = len(en)
     gains = p.gains_of(label, nb)

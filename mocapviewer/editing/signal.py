@@ -35,13 +35,12 @@ band stage, then clamping), so edits compose, and unit gains give the original b
 """
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 from scipy import ndimage
 
 from ..analysis.spectrum import _as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..core.bodyparts import BODY_PARTS, body_part_joints
+from ..core.cache import memo
 from ..core.intervals import mask_to_intervals
 
 KERNEL = np.array([1 / 16, 1 / 4, 3 / 8, 1 / 4, 1 / 16])
@@ -177,16 +176,13 @@ def parse_scope(skel, scope: str) -> list[int]:
 
 
 # ---------------------------------------------------------------- the editing pipeline
-_BAND_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def _prepared(motion):
-    """Unwrapped channels, their drift (slope part of the LS line) and the drift-free curves."""
-    X = motion.channels
-    U = unwrap_degrees(X, rotation_mask(motion.skeleton))
-    tr = linear_trend(U)
-    drift = _drift(tr, rotation_mask(motion.skeleton))
-    return U, drift
+def _prepared(motion, cols=None):
+    """Unwrapped channels (all, or ``cols``) and their drift (slope part of the LS line)."""
+    rot = rotation_mask(motion.skeleton)
+    X = motion.channels if cols is None else motion.channels[:, cols]
+    rot = rot if cols is None else rot[cols]
+    U = unwrap_degrees(X, rot)
+    return U, _drift(linear_trend(U), rot)
 
 
 def _drift(tr: np.ndarray, rot: np.ndarray) -> np.ndarray:
@@ -197,15 +193,25 @@ def _drift(tr: np.ndarray, rot: np.ndarray) -> np.ndarray:
     return np.where(np.asarray(rot, bool)[None, :], tr - tr.mean(axis=0, keepdims=True), tr)
 
 
+def channel_bands(motion, c: int) -> np.ndarray:
+    """(n+1, F) bands of one channel of a motion (unwrapped, drift removed), cached beside
+    the motion: a slider on one channel of a new motion decomposes that channel only."""
+    def compute():
+        U, drift = _prepared(motion, [c])
+        b = bands(U - drift)[:, :, 0]
+        b.setflags(write=False)
+        return b
+    return memo(motion, ("channel_bands", int(c)), compute)
+
+
 def original_bands(motion) -> np.ndarray:
     """(n+1, F, C) bands of every channel of a motion (unwrapped, drift removed); cached."""
-    b = _BAND_CACHE.get(motion)
-    if b is None:
+    def compute():
         U, drift = _prepared(motion)
         b = bands(U - drift)
         b.setflags(write=False)
-        _BAND_CACHE[motion] = b
-    return b
+        return b
+    return memo(motion, "all_bands", compute)
 
 
 def empty_state() -> dict:
@@ -279,9 +285,9 @@ def apply_signal(original, state: dict, *, clamp: bool = True):
         plain = [n for n, k in enumerate(names) if k not in fft]
         both = [n for n, k in enumerate(names) if k in fft]
         res = np.empty_like(z)
-        if plain:  # the original's cached bands
-            ob = original_bands(original)
-            res[:, plain] = reconstruct(ob[:, :, [labels[names[n]] for n in plain]], gains[:, plain])
+        if plain:  # the input's cached bands, per channel
+            ob = np.stack([channel_bands(original, labels[names[n]]) for n in plain], axis=2)
+            res[:, plain] = reconstruct(ob, gains[:, plain])
         if both:  # FFT-edited first: decompose the edited curve
             zb = z[:, both] - drift[:, both]
             res[:, both] = reconstruct(bands(zb), gains[:, both])
