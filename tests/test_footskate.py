@@ -473,15 +473,13 @@ def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
     assert max(max(v) for v in foot_slides(back, held).values() if v) <= 0.002
 
 
-def test_heel_and_toe_plants_the_foot_cannot_join_are_not_pinned(tmp_path, monkeypatch):
+def test_heel_plants_a_toe_spans_are_placed_from_its_target(tmp_path):
     """05_10 (../shared) bent 1 m, with the lenient (unrefined) plants: a toe plant [73, 159]
     spans two heel plants that slid apart in the edited dance.  The toe target is placed from
     the first heel plant's; the second, shorter one ([135, 141]) is then placed from the toe
-    target at the foot's own length (HEEL_FROM_TOE), so the toe keeps one place, the foot its
-    length, and nothing pops.  Without that placement, joining the two targets would lift the
-    heel 10 cm: the shorter plant of the pair is left alone and reported (LIFT_M), and nothing
-    pops either.  Without both rules the knee turns over twice as fast as the original's
-    fastest."""
+    target at the foot's own length, so the toe keeps one place, the foot its length, and
+    nothing pops.  (The rule for targets the foot cannot join, LIFT_M, is tested on its own in
+    test_footskate_stages.py.)"""
     from conftest import shared_file
     from mocapviewer.analysis import footplants as fpm
     from mocapviewer.editing import footskate as fs
@@ -501,13 +499,6 @@ def test_heel_and_toe_plants_the_foot_cannot_join_are_not_pinned(tmp_path, monke
     # both held where they are placed: the toe at one place through both heel plants
     sl = foot_slides(back, {"left_heel": [[135, 141]], "left_toe": [[73, 159]]})
     assert sl["left_heel"][0] <= 0.002 and sl["left_toe"][0] <= 0.002, sl
-    monkeypatch.setattr(fs, "HEEL_FROM_TOE", False)
-    r1 = footskate_cleanup(e.motion, mp, repair=False)
-    assert ["left_heel", [135, 141]] in r1.report["skipped_plants"], r1.report["skipped_plants"]
-    assert np.all(max_angle_steps(saved(tmp_path, asf, r1.motion)) <= 1.5 * s0 + 1e-6)
-    monkeypatch.setattr(fs, "LIFT_M", 1e9)
-    r2 = footskate_cleanup(e.motion, mp, repair=False)
-    assert (max_angle_steps(r2.motion) / np.maximum(s0, 1e-9)).max() > 1.5
 
 
 @pytest.mark.parametrize("jit", [True, False])

@@ -6,47 +6,47 @@ Input: a motion and its foot-plant intervals ``{"left_heel": [[s, e], ...], "lef
 toe points are those of :func:`mocapviewer.analysis.footplants.foot_points` (the heel a point
 rigid in the foot under the ankle, the toe the end of the foot bone).
 
-1. Targets: per plant, horizontally the point's place in the still part of the plant (the
-   half of its frames with the lowest speed), vertically the input's own height frame by
-   frame (the heel rises at heel-off, the toe settles at foot-flat).  A plant sliding less
-   than ``HOLD_M`` keeps its own positions (except a heel plant placed from a toe target,
-   below).  Heel first: a toe plant that overlaps a heel plant of the same foot gets its
-   target moved along the heel-toe line to the foot's horizontal heel-toe distance, and the
-   other heel plants it overlaps are placed from that toe target (``HEEL_FROM_TOE``; in time
-   order, along chains of plants handing over to each other);
-   the mismatch the foot's roll leaves frame by frame is split between the two targets
-   (capped by ``ROLL_M``).
-2. Per frame and leg a wanted foot orientation: while heel and toe are both planted, the
-   smallest rotation turning the foot's heel-toe line onto the targets' one; this adjustment
-   is blended in and out around those frames.  It gives the ankle target (heel target minus
-   the rotated heel offset).  A toe held alone lets the foot turn about the toe: the ankle
-   goes where the foot's length around the toe target meets the input's own hip-ankle
-   distance (nearest the rigidly carried place), so the knee keeps its angle.
-3. Root placement: the smallest root translation putting each constrained hip within reach
-   of its ankle target (intersection of the reach spheres; the gap's middle when they do
-   not meet).  Reach = per frame the input's own hip-ankle distance, at least ``margin`` of
-   the straight leg (a walk's stance leg is all but straight: a fixed 98 % lowered every
-   stance of an unchanged path by up to 5 cm).  The translation is smoothed (gaussian) a few times,
-   each time re-projected, and a last projection guarantees reach.
-4. Each constrained leg is solved analytically (:mod:`mocapviewer.editing.ik`): knee by the
-   law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
-   target (2-dof CMU foot: exactly; the ankle target absorbs the twist that a 2-dof foot
-   cannot make, a few fixed-point steps).  Bones stretch by at most ``max_stretch`` only when
-   the skeleton has ``l`` dofs on the thigh and shin, which the AMC stores; CMU skeletons
-   have none, so there is no stretch and nothing is lost when saving (the needed stretch is
-   reported instead).
-5. The joint-angle adjustments (femur as a quaternion, knee and foot angles as channel
-   deltas) and the root translation are blended in and out over ``blend`` seconds around
-   each plant (smoothstep), so nothing pops.
+The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` record):
+
+1. **Plant targets** (:func:`_plant_targets`): per plant, horizontally the point's place in
+   the still part of the plant, vertically the input's own height frame by frame (the heel
+   rises at heel-off, the toe settles at foot-flat).  A plant sliding less than ``HOLD_M``
+   keeps its own positions.  Heel first: a toe plant overlapping a heel plant gets its target
+   at the foot's horizontal heel-toe distance from the heel's, and the other heel plants it
+   overlaps are placed from that toe target (along chains of plants handing over to each
+   other).  Plants the IK cannot pin (sliding further than ``max_slide``, the foot spinning
+   about one point, heel and toe targets the foot cannot join) are let go and reported.
+   Where heel and toe are both held the mismatch the foot's roll leaves is split between the
+   two targets (capped by ``ROLL_M``).
+2. **Ankle targets and pivots**: per frame a wanted foot orientation (while heel and toe are
+   both held, the smallest rotation turning the foot's heel-toe line onto the targets' one,
+   blended in and out), which gives the ankle target.  A toe held alone lets the foot turn
+   about the toe (:func:`_pivot_about_toe`): the ankle goes where the foot's length around
+   the toe target meets the input's own hip-ankle distance, so the knee keeps its angle.
+3. **Root placement** (:func:`_root_step`): the smallest root translation putting each
+   constrained hip within reach of its ankle target (intersection of the reach spheres; the
+   gap's middle when they do not meet).  Reach = per frame the input's own hip-ankle
+   distance, at least ``margin`` of the straight leg.  Smoothed (gaussian) a few times, each
+   time re-projected; a last projection guarantees reach.
+4. **Leg solve** (:func:`_solve_leg`, :func:`mocapviewer.editing.ik.fixed_point`): knee by
+   the law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
+   target (2-dof CMU foot: exactly; the ankle target absorbs the twist a 2-dof foot cannot
+   make, a few fixed-point steps).  Bones stretch by at most ``max_stretch`` only when the
+   skeleton has ``l`` dofs on the thigh and shin (CMU skeletons have none: the needed stretch
+   is reported instead).  Stages 3 and 4 alternate until the targets are met and in reach.
+5. **Blending in and out** (:func:`_blend_leg`): the joint-angle adjustments (femur as a
+   quaternion, knee and foot angles as channel deltas) and the root translation ease in and
+   out over ``blend`` seconds around each plant (smoothstep), so nothing pops.
 
 The result is written back with ``channels_from_local_rotations`` (continuous branches).
 Everything is vectorised over frames; Python loops run over the legs, the plants and the
-few solver iterations.  On a motion whose planted points already stay on their targets
-(a clean walk) the result equals the input to rounding.
+few solver passes.  On a motion whose planted points already stay on their targets (a clean
+walk) the result equals the input to rounding.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from scipy import ndimage
@@ -55,7 +55,8 @@ from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import clip_intervals, intervals_to_mask
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
-from .ik import HAVE_JIT, matrix_from_quat, quat_from_matrix, IKError, LegSolution, cross, fixed_point_kernel, leg_chains, reach, solve_foot, solve_leg, swing, unit
+from .ik import (FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, leg_chains, matrix_from_quat,
+                 quat_from_matrix, reach, swing, unit)
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -65,7 +66,6 @@ DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not p
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
 HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
-HEEL_FROM_TOE = True  # the other heel plants a toe plant placed from a heel plant overlaps are placed from its target
 PIVOT_TURN_DEG = 60.0  # a foot turning more than this about a point while heel and toe are held (a spin; walking turns: up to 22): one is let go
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
@@ -96,20 +96,16 @@ def _norm(x: np.ndarray) -> np.ndarray:
 def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float | None = None) -> list:
     """Sorted intervals of one point with the short breaks closed: two plants less than
     ``max_gap`` frames apart between which the point moves less than ``max_move``
-    horizontally are one plant (a detector's 3-frame break in a heel plant would otherwise
-    give the foot two targets a few millimetres apart, and the heel-toe distance of the foot
-    then forces one of them centimetres up).  Not two plants that each already hold (travel
-    at most ``hold``) with the point more than ``hold`` away between them: they are two
-    places, each kept (a clean-up pins two plants of a heel that moved 7 cm between them 7 mm
-    apart; merged on a second run, the heel was placed anew and the clean-up of a cleaned
-    walk changed it by 4 degrees)."""
+    horizontally are one plant (two targets a few millimetres apart would force the foot's
+    other point up).  Not two plants that each already hold (travel at most ``hold``) with
+    the point more than ``hold`` away between them: they are two places, each kept (merged,
+    a second clean-up would place the pair anew and change a cleaned motion)."""
     out: list = []
     for s, e in sorted(ivs):
         if out:
             ps, pe = out[-1]
             jump = np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]]))
             # two places: each plant holds and the point moved further than that between them
-            # (a short plant broken by the detector, still where it was, is still bridged)
             apart = hold is not None and s > pe and jump > hold and max(_extents(pts, [(ps, pe), (s, e)])) <= hold
             if s - pe - 1 <= max_gap and jump <= max_move and not apart:
                 out[-1] = (ps, max(pe, e))
@@ -131,13 +127,12 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
     The ankle stays on the circle of the toe's sphere through A in the plane of T, H and A, at
     the angle ``t`` from the toe-hip line that minimises (|P(t) - H| - r2)^2 + (soft r1 (t -
     tA))^2, tA being A's angle.  The exact meeting of the two spheres (``soft`` 0) goes like
-    the square root of the slack r1 + r2 - |H - T| near a straight leg and foot: there a
-    millimetre of the input's hip-ankle distance swung the ankle 2 cm round the toe in one
-    frame (a dancer on the ball); the second term keeps the answer smooth, close to A where
-    the distance hardly depends on the angle.  Where A already is at ``r2`` (and on the toe's
-    sphere, as the caller's are) it is A itself.  With ``rmax`` the ankle is at most that far
-    from the hip (the reach: the pull towards A must not put the target out of it, which
-    cost the root placement a second pass on plain walks).
+    the square root of the slack r1 + r2 - |H - T| near a straight leg and foot, so a
+    millimetre of hip-ankle distance swings the ankle centimetres round the toe; the second
+    term keeps the answer smooth, close to A where the distance hardly depends on the angle.
+    Where A already is at ``r2`` (and on the toe's sphere, as the caller's are) it is A
+    itself.  With ``rmax`` the ankle is at most that far from the hip (the pull towards A
+    must not put the target out of the reach).
     (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
     library does this shape of problem vectorised over frames.)"""
     soft = PIVOT_SOFT if soft is None else soft
@@ -203,12 +198,11 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
 def _foot_span(toe, heel, lo, hi, ht, mpu, fallback):
     """(horizontal heel-to-toe distance, unit direction (x, z)) of the foot over frames
     [lo, hi], for placing one of its points' targets from the other's: the distance for the
-    middle of the overlap's range of foot pitches (but a foot that goes through level there,
-    the toe higher, then the heel, gets the level foot's: in between the heights cannot make
-    up a shorter one without the raised point changing from toe to heel); the direction the
-    foot's own over the overlap (the one from one target to the other point's still place
-    flips when that point slid far: a dance carried along a bent path, the foot then spun);
-    ``fallback`` where the foot points straight down."""
+    middle of the overlap's range of foot pitches (a foot that goes through level there gets
+    the level foot's: the heights cannot make up a shorter one without the raised point
+    changing from toe to heel); the direction the foot's own over the overlap (the one
+    towards the other point's still place flips when that point slid far); ``fallback``
+    where the foot points straight down."""
     dy = toe[lo:hi + 1, 1] - heel[lo:hi + 1, 1]
     hz = np.sqrt(np.maximum(ht * ht - dy * dy, 0.0))
     passes_level = (dy > 1e-3 / mpu).any() and (dy < -1e-3 / mpu).any()
@@ -276,8 +270,7 @@ def blend_weights(mask: np.ndarray, width: int):
     wn = np.where(nxt < n, _smoothstep(1.0 - (nxt - idx) / (width + 1.0)), 0.0)
     # in a gap shorter than the two windows the eases overlap: cross-fade from the previous
     # plant's value to the next's (weights wp (1 - s) and wn s, s easing 0 -> 1 across the
-    # gap), so the weight leaves 1 smoothly at both plants (normalising wp + wn instead
-    # dropped the previous plant's weight from 1 to 0.7 in the first frame of a 7-frame gap)
+    # gap), so the weight leaves 1 smoothly at both plants
     gap = nxt - prev
     short = (~mask) & (prev >= 0) & (nxt < n) & (gap <= 2 * (width + 1))
     if short.any():
@@ -368,29 +361,6 @@ def min_norm_in_balls(c1, r1, a1, c2, r2, a2, tol=1e-9):
     return out
 
 
-def despike_rotations(R: np.ndarray, mask: np.ndarray, min_deg: float = 0.75, ratio: float = 3.0) -> np.ndarray:
-    """Replace isolated one- or two-frame spikes of a rotation track (F, 3, 3) inside
-    ``mask`` by the median of their 5-frame neighbourhood (Hampel filter on the quaternion):
-    a frame is a spike when it lies more than ``min_deg`` degrees and ``ratio`` times the
-    local median frame step away from that median.  Smooth tracks are returned unchanged,
-    so a clean motion stays bit for bit the same."""
-    F = len(R)
-    if F < 5 or not mask.any():
-        return R
-    q = hemisphere_align(matrices_to_quats(R))
-    med = ndimage.median_filter(q, size=(5, 1), mode="nearest")
-    med /= np.linalg.norm(med, axis=1, keepdims=True)
-    dev = 2.0 * np.degrees(np.arcsin(np.clip(_norm(q - med) / 2.0, 0.0, 1.0)))
-    step = np.concatenate([[0.0], 2.0 * np.degrees(np.arcsin(np.clip(
-        _norm(np.diff(q, axis=0)) / 2.0, 0.0, 1.0)))])
-    typ = ndimage.median_filter(step, size=9, mode="nearest")
-    bad = mask & (dev > min_deg) & (dev > ratio * typ)
-    if not bad.any():
-        return R
-    out = np.array(R)
-    out[bad] = quats_to_matrices(med[bad])
-    return out
-
 
 def smooth_envelope(d: np.ndarray, sigma: float) -> np.ndarray:
     """Smooth a displacement track (F, 3) without shrinking its peaks: the magnitudes are
@@ -441,24 +411,6 @@ def spike_frames(motion, ratio: float = 20.0, min_deg: float = 4.0, min_m: float
     jb[fr + 1, owner[cc]] = True
     return jb
 
-
-def _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v, mh, mt, aim, Th, Tt, ms, tol):
-    """The fixed-point loop of the clean-up through the compiled kernel (hinge knee, 2-dof foot)."""
-    n = len(Hn)
-    L = np.empty((n, 3, 3)); knee = np.empty(n); fo = np.empty((n, 2)); st = np.empty(n)
-    err = np.empty(n); Aout = np.empty((n, 3)); its = np.zeros(n, dtype=np.int64)
-    jf, jt = skel.joints[c.femur], skel.joints[c.tibia]
-    f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
-    fixed_point_kernel(f64(hipR), f64(Hn), f64(Gfe), f64(knee_in), f64(foot_in), f64(A), f64(v),
-                       np.ascontiguousarray(mh), np.ascontiguousarray(mt), np.ascontiguousarray(aim),
-                       f64(np.nan_to_num(Th)),
-                       f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length), f64(jf.direction),
-                       f64(jt.direction), f64(skel.C[c.tibia]), f64(skel.Cinv[c.tibia]), "xyz".index(c.knee_axis),
-                       float(c.flex_sign), f64(skel.C[c.foot]), f64(skel.Cinv[c.foot]),
-                       "xyz".index(c.foot_order[0]), "xyz".index(c.foot_order[1]), f64(c.heel_offset),
-                       f64(c.toe_offset), float(ms), float(tol), ITERATIONS, L, knee, fo, st, err, Aout, its)
-    sol = LegSolution(L, None, knee, None, None, st)
-    return sol, fo, err, Aout, int(its.max()) if n else 0
 
 
 def _blend_width(mask, W, qf, L_f_all, dk, knee, dfo, foot, fps) -> int:
@@ -589,468 +541,503 @@ def foot_slides(motion, plants: dict) -> dict:
     return {p: slide(pts[p], clip_intervals(plants.get(p, []), n), mpu) for p in PARTS}
 
 
-# --------------------------------------------------------------------------- the clean-up
-def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
-                      blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
-                      margin: float = DEFAULT_MARGIN, repair: bool = True, jit: bool = True,
-                      max_slide: float = DEFAULT_MAX_SLIDE,
-                      debug: dict | None = None) -> CleanupResult:
-    """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
-    motion (same skeleton, same frames) and a report."""
-    if not 0.0 <= max_stretch <= 0.2:
-        raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
-    if repair:
-        motion, spikes = repair_glitches(motion, plants, blend)
-    else:
-        spikes = np.zeros((0, 0), dtype=bool)
-    skel = motion.skeleton
-    F = motion.n_frames
-    try:
-        chains = leg_chains(motion)
-    except IKError as exc:
-        raise FootskateError(str(exc)) from None
-    fk = motion.fk()
-    P, G, S = fk.positions, fk.rotations, fk.starts
-    ch_in = motion.channels
-    fps = motion.fps
-    W = max(1, int(round(blend * fps)))
-    sigma = max(0.0, smooth * fps)
-    tol = 1e-9 * max(skel.size(), 1e-9)
-    has_l = {c.side: ("l" in skel.joints[c.femur].dofs and "l" in skel.joints[c.tibia].dofs) for c in chains}
-    legs = []
-    skipped: list = []
-    for c in chains:
-        foot_rot = c.foot if c.foot is not None else c.tibia
-        Gf = G[:, foot_rot]
-        A = P[:, c.tibia]
-        heel = A + Gf @ c.heel_offset
-        toe = A + Gf @ c.toe_offset
-        hiv = clip_intervals(plants.get(f"{c.side}_heel", []), F)
-        tiv = clip_intervals(plants.get(f"{c.side}_toe", []), F)
-        # a plant whose point travels further than max_slide cannot be pinned by IK (a dance
-        # turning on one foot whose path was bent): it is left alone, and reported
-        mpu = skel.metres_per_unit
-        for part, ivs, pts in ((f"{c.side}_heel", hiv, heel), (f"{c.side}_toe", tiv, toe)):
-            sl = _extents(pts, ivs, mpu)  # >= the slide (<= 1.42 x): the real slide only where it matters
-            sl = [v if v <= max_slide else slide(pts, [iv], mpu)[0] for iv, v in zip(ivs, sl)]
-            keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
-            skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
-            ivs[:] = bridge_gaps(keep, pts, W, BRIDGE_M / mpu, HOLD_M / mpu)
-        # the foot spinning about one of its points while heel and toe are both held (a
-        # dancer turning on the heel or the ball): both cannot be pinned; the point that
-        # travels round the other is let go (held, the foot twisted 108 degrees; and a second
-        # clean-up, the toe's travel round the pinned heel then under max_slide, pinned what
-        # the first had let go).  Read on the input alone, before any target is placed from
-        # another plant's (a plant dropped later leaves the ones placed from it stale)
-        ht = np.linalg.norm(c.toe_offset - c.heel_offset)
-        def spins(hv, tv, a, b):
-            fv = (toe[a:b + 1] - heel[a:b + 1])[:, [0, 2]]
-            flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * ht  # its heading is defined
-            if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > \
-                    np.radians(PIVOT_TURN_DEG):
-                return "heel" if _extents(heel, [(a, b)])[0] > _extents(toe, [(a, b)])[0] else "toe"
-            return None
-        spin_h, spin_t = _pairs_to_drop(hiv, tiv, spins)
-        _let_go(hiv, spin_h, f"{c.side}_heel", skipped)
-        _let_go(tiv, spin_t, f"{c.side}_toe", skipped)
-        mh, mt = intervals_to_mask(hiv, F), intervals_to_mask(tiv, F)
-        Th = np.full((F, 3), np.nan)
-        Tt = np.full((F, 3), np.nan)
-        # targets: horizontally the point's place in the still part of the plant, vertically
-        # the input's own height frame by frame (the heel rises at heel-off, the toe settles
-        # at foot-flat: pinning that height would pull the foot into the floor and the root
-        # down with it)
-        # a plant that already holds (slides less than HOLD_M) is held where it is, frame by
-        # frame: nothing to correct there (and a cleaned motion is a fixed point); a heel
-        # plant placed from a toe target below is the exception
-        hold = HOLD_M / mpu
-        h_xz = _still_xz(heel, hiv, fps)
-        h_ok = [v <= hold for v in _extents(heel, hiv)]  # >= the slide: cheap and conservative
-        for (s, e), m, ok in zip(hiv, h_xz, h_ok):
-            Th[s:e + 1] = heel[s:e + 1]
-            if not ok:
-                Th[s:e + 1, 0], Th[s:e + 1, 2] = m
-        placed = []  # toe plants placed from a heel plant: (interval, target, heel index, overlap lo, hi)
-        held_t = []  # toe plants that already hold (kept as they are, unless their heel moves)
-        for (s, e), m, ok in zip(tiv, _still_xz(toe, tiv, fps), [v <= hold for v in _extents(toe, tiv)]):
-            if ok:
-                Tt[s:e + 1] = toe[s:e + 1]
-                held_t.append((s, e))
-                continue
-            # heel first: move the toe target to the foot's heel-toe distance (horizontally,
-            # for the middle of the overlap's range of foot pitches) from an overlapping heel
-            # plant's target (the one overlapping most)
-            best, ov, bi = None, 0, None
-            for i, ((hs, he), hm, hok) in enumerate(zip(hiv, h_xz, h_ok)):
-                o = min(e, he) - max(s, hs) + 1
-                if o > ov and not hok:
-                    best, ov, bi, lo, hi = hm, o, i, max(s, hs), min(e, he)
-            if best is not None:
-                hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - best)
-                m = best + hz * u
-                placed.append(((s, e), m, bi, lo, hi))
-            Tt[s:e + 1] = toe[s:e + 1]
+
+
+# --------------------------------------------------------------------------- the records
+@dataclass
+class _Input:
+    """What every stage reads of the motion being cleaned (file units, frames)."""
+    skel: object
+    F: int
+    fps: float
+    mpu: float          # metres per file unit
+    P: np.ndarray       # (F, J, 3) joint end positions
+    G: np.ndarray       # (F, J, 3, 3) global joint rotations
+    S: np.ndarray       # (F, J, 3) joint start positions
+    ch: np.ndarray      # (F, C) input channels
+    W: int              # blend window (frames)
+    sigma: float        # gaussian sigma of the root adjustment (frames)
+    tol: float          # a target nearer than this is met (file units)
+
+    @classmethod
+    def of(cls, motion, blend: float, smooth: float) -> "_Input":
+        skel, fk, fps = motion.skeleton, motion.fk(), motion.fps
+        return cls(skel, motion.n_frames, fps, skel.metres_per_unit, fk.positions, fk.rotations, fk.starts,
+                   motion.channels, max(1, int(round(blend * fps))), max(0.0, smooth * fps),
+                   1e-9 * max(skel.size(), 1e-9))
+
+
+@dataclass
+class _Foot:
+    """The input heel and toe points (F, 3) of one foot and their distance (file units)."""
+    heel: np.ndarray
+    toe: np.ndarray
+    ht: float
+    mpu: float
+
+    def span(self, lo: int, hi: int, fallback) -> tuple:
+        """(horizontal heel-toe distance, unit direction (x, z)) over frames [lo, hi]."""
+        return _foot_span(self.toe, self.heel, lo, hi, self.ht, self.mpu, fallback)
+
+
+@dataclass
+class LegSolve:
+    """A leg's solve at its constrained frames: the input joints there and the solution."""
+    idx: np.ndarray                 # (N,) the constrained frames
+    joints: LegInput                # the input joints at idx
+    result: FixedPoint | None = None
+
+
+@dataclass
+class Leg:
+    """One leg through the clean-up: plants and targets (stages 1-2), reach, solve (3-4).
+    Arrays are per frame, in file units."""
+    chain: LegChain
+    Gf: np.ndarray      # (F, 3, 3) input global foot rotation
+    hiv: list           # heel and toe plants pinned, [(s, e)]
+    tiv: list
+    mh: np.ndarray      # (F,) frames where the heel / the toe is pinned
+    mt: np.ndarray
+    Th: np.ndarray      # (F, 3) heel / toe targets (NaN where not pinned)
+    Tt: np.ndarray
+    Gdes: np.ndarray    # (F, 3, 3) wanted global foot rotation
+    Astar: np.ndarray   # (F, 3) ankle targets (updated by each solve)
+    H: np.ndarray       # (F, 3) input hip (the femur's start)
+    R: np.ndarray       # (F,) reach: the hip-ankle distance allowed
+    Dmax: np.ndarray    # (F,) hip-ankle distance of the straight leg
+    has_l: bool         # the skeleton stores bone lengths on thigh and shin
+    stretch: float      # bone stretch allowed (0 without length dofs)
+    info: dict = field(default_factory=dict)  # report of the last solve
+    solve: LegSolve | None = None
+
+    @property
+    def cons(self) -> np.ndarray:
+        return self.mh | self.mt
+
+
+# --------------------------------------------------------------------------- stage 1: plant targets
+def _pinnable(inp: _Input, plants: dict, part: str, pts, max_slide: float, skipped: list) -> list:
+    """The plants of ``part`` the IK can pin, short breaks bridged.  A plant whose point
+    travels further than ``max_slide`` (a dance turning on one foot, its path bent) is let go
+    and reported in ``skipped``."""
+    ivs = clip_intervals(plants.get(part, []), inp.F)
+    mpu = inp.mpu
+    sl = _extents(pts, ivs, mpu)  # >= the slide (<= 1.42 x): the real slide only where it matters
+    sl = [v if v <= max_slide else slide(pts, [iv], mpu)[0] for iv, v in zip(ivs, sl)]
+    keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
+    skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
+    return bridge_gaps(keep, pts, inp.W, BRIDGE_M / mpu, HOLD_M / mpu)
+
+
+def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int):
+    """The foot spinning about one of its points while heel and toe are both held (a dancer
+    turning on the heel or the ball) cannot be pinned at both: the point travelling round the
+    other is let go.  Judged on the input alone, before any target is placed from another."""
+    fv = (foot.toe[a:b + 1] - foot.heel[a:b + 1])[:, [0, 2]]
+    flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * foot.ht  # its heading is defined
+    if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > np.radians(PIVOT_TURN_DEG):
+        return "heel" if _extents(foot.heel, [(a, b)])[0] > _extents(foot.toe, [(a, b)])[0] else "toe"
+    return None
+
+
+def _join_verdict(foot: _Foot, Th, Tt, hv, tv, a: int, b: int):
+    """Heel and toe targets the foot cannot join: over the overlap [a, b] the targets'
+    horizontal distance must be the foot's own, up to its roll (a toe plant spanning two heel
+    plants that slid apart cannot keep both).  The shorter plant of such a pair is let go."""
+    mpu = foot.mpu
+    dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
+    dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
+    lift = np.abs(_roll_heights(dt, dy, foot.ht, 0.5 * ROLL_M / mpu, np.where(dy < 0, -1.0, 1.0)) - dy).max()
+    hz_in = np.hypot(foot.toe[a:b + 1, 0] - foot.heel[a:b + 1, 0], foot.toe[a:b + 1, 2] - foot.heel[a:b + 1, 2])
+    if max(lift, np.abs(dt - hz_in).max()) > LIFT_M / mpu:
+        return "heel" if hv[1] - hv[0] <= tv[1] - tv[0] else "toe"
+    return None
+
+
+def _drop_pairs(hiv: list, tiv: list, verdict, side: str, skipped: list) -> None:
+    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`)."""
+    drop_h, drop_t = _pairs_to_drop(hiv, tiv, verdict)
+    _let_go(hiv, drop_h, f"{side}_heel", skipped)
+    _let_go(tiv, drop_t, f"{side}_toe", skipped)
+
+
+def _plant_targets(inp: _Input, foot: _Foot, hiv: list, tiv: list) -> tuple:
+    """(F, 3) heel and toe targets, NaN outside the plants: horizontally the point's place in
+    the still part of its plant, vertically the input's own height frame by frame (pinning a
+    height would pull the foot into the floor at heel-off and foot-flat).  A plant that
+    already holds keeps its positions, so a cleaned motion is a fixed point.  Heel first: the
+    toe plants are placed from the heels, then the heels the toes overlap from the toes."""
+    hold = HOLD_M / inp.mpu
+    h_xz = _still_xz(foot.heel, hiv, inp.fps)
+    h_ok = [v <= hold for v in _extents(foot.heel, hiv)]  # >= the slide: cheap and conservative
+    Th = np.full((inp.F, 3), np.nan)
+    Tt = np.full((inp.F, 3), np.nan)
+    for (s, e), m, ok in zip(hiv, h_xz, h_ok):
+        Th[s:e + 1] = foot.heel[s:e + 1]
+        if not ok:
+            Th[s:e + 1, 0], Th[s:e + 1, 2] = m
+    placed, held_t = _toe_targets(inp, foot, Tt, tiv, hiv, h_xz, h_ok)
+    moved = _heels_from_toes(foot, Th, Tt, placed, hiv, h_xz)
+    _held_toes_follow(foot, Tt, held_t, moved, hiv, h_xz)
+    return Th, Tt
+
+
+def _toe_targets(inp: _Input, foot: _Foot, Tt, tiv, hiv, h_xz, h_ok) -> tuple:
+    """Fill the toe targets ``Tt``.  A toe plant that holds keeps its positions; one that
+    overlaps heel plants that do not hold is put at the foot's heel-toe distance from the
+    target of the one it overlaps most.  Returns (the toe plants so placed, as (interval,
+    target (x, z), heel index, overlap start, end); the toe plants that hold)."""
+    hold = HOLD_M / inp.mpu
+    placed, held = [], []
+    for (s, e), m, ok in zip(tiv, _still_xz(foot.toe, tiv, inp.fps), [v <= hold for v in _extents(foot.toe, tiv)]):
+        if ok:
+            Tt[s:e + 1] = foot.toe[s:e + 1]
+            held.append((s, e))
+            continue
+        best, ov, bi = None, 0, None
+        for i, ((hs, he), hm, hok) in enumerate(zip(hiv, h_xz, h_ok)):
+            o = min(e, he) - max(s, hs) + 1
+            if o > ov and not hok:
+                best, ov, bi, lo, hi = hm, o, i, max(s, hs), min(e, he)
+        if best is not None:
+            hz, u = foot.span(lo, hi, m - best)
+            m = best + hz * u
+            placed.append(((s, e), m, bi, lo, hi))
+        Tt[s:e + 1] = foot.toe[s:e + 1]
+        Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
+    return placed, held
+
+
+def _heels_from_toes(foot: _Foot, Th, Tt, placed: list, hiv: list, h_xz: list) -> dict:
+    """Place the other heel plants each placed toe plant overlaps from its target, at the
+    foot's heel-toe distance (the foot rocking back onto its heel: the toe held through both
+    keeps one place), also those that hold (a one-frame plant always does).  In time order,
+    so along a chain of plants handing over to each other a toe whose heel was moved follows
+    it; never a heel an earlier toe was placed from (its target would go stale).  Returns
+    {heel index: its new target (x, z)}."""
+    moved: dict = {}
+    used: set = set()
+    for (s, e), m, bi, lo, hi in placed:
+        if bi in moved:
+            hz, u = foot.span(lo, hi, m - moved[bi])
+            m = moved[bi] + hz * u
             Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
-        # ... and the other heel plants such a toe plant overlaps (the foot rocked back onto
-        # its heel, or a motion-graph transition moved the whole foot while the toe was down)
-        # are placed from the toe target the same way: the toe held through both keeps one place (with the two heel
-        # targets each at its own still place the foot could only join them by sliding the
-        # toe: 1.3 cm in a motion-graph walk).  In time order, so a chain of plants handing
-        # over to each other (heel, toe, heel, toe: a foot rocking) is placed along it: a
-        # toe placed from a heel moved this way follows it.  Not a heel an earlier toe was
-        # placed from (that target would go stale).  One that already holds is placed too
-        # (a one-frame heel plant always "holds"; left where it was the toe slid); in a
-        # cleaned motion the toe plants hold and are not placed, so it stays as it is.
-        moved: dict = {}  # heel index -> its new target (x, z)
-        used: set = set()  # heels an earlier toe was placed from
-        for j, ((s, e), m, bi, lo, hi) in enumerate(placed if HEEL_FROM_TOE else []):
-            if bi in moved:  # its heel was placed from an earlier toe: follow it
-                hz, u = _foot_span(toe, heel, lo, hi, ht, mpu, m - moved[bi])
-                m = moved[bi] + hz * u
-                Tt[s:e + 1, 0], Tt[s:e + 1, 2] = m
-                placed[j] = ((s, e), m, bi, lo, hi)
-            used.add(bi)
-            for i, (hs, he) in enumerate(hiv):
-                a, b = max(s, hs), min(e, he)
-                if i in used or i in moved or b < a:
-                    continue
-                hz, u = _foot_span(toe, heel, a, b, ht, mpu, m - np.asarray(h_xz[i]))
-                moved[i] = m - hz * u
-                Th[hs:he + 1] = heel[hs:he + 1]
-                Th[hs:he + 1, 0], Th[hs:he + 1, 2] = moved[i]
-        # a toe plant that already holds next to a heel moved that way follows it (kept where
-        # it was, the moved heel slid; in a cleaned motion nothing moves, so it stays)
-        for s, e in held_t:
-            for i, mv in moved.items():
-                hs, he = hiv[i]
-                a, b = max(s, hs), min(e, he)
-                if b >= a:
-                    hz, u = _foot_span(toe, heel, a, b, ht, mpu, mv - np.asarray(h_xz[i]))
-                    Tt[s:e + 1, 0], Tt[s:e + 1, 2] = mv + hz * u
-                    break
-        # heel and toe targets that the foot cannot join: where a heel plant and a toe plant
-        # overlap, the targets' horizontal distance must be the foot's own (up to its roll);
-        # a toe plant spanning two heel plants that slid apart (a bent dance: 17 cm) cannot
-        # keep both, and forcing the foot's length between them lifted the heel 10 cm.  The
-        # shorter plant of such a pair is not pinned (reported in ``skipped_plants``)
-        hz_in = np.hypot(toe[:, 0] - heel[:, 0], toe[:, 2] - heel[:, 2])
-        B_roll = 0.5 * ROLL_M / mpu
-        def cannot_join(hv, tv, a, b):
-            dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
-            dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
-            lift = np.abs(_roll_heights(dt, dy, ht, B_roll, np.where(dy < 0, -1.0, 1.0)) - dy).max()
-            if debug is not None:
-                debug.setdefault("lifts", []).append((c.side, hv, tv, float(lift * mpu),
-                                                      float(np.abs(dt - hz_in[a:b + 1]).max() * mpu)))
-            if max(lift, np.abs(dt - hz_in[a:b + 1]).max()) > LIFT_M / mpu:
-                return "heel" if hv[1] - hv[0] <= tv[1] - tv[0] else "toe"
-            return None
-        drop_h, drop_t = _pairs_to_drop(hiv, tiv, cannot_join)
-        _let_go(hiv, drop_h, f"{c.side}_heel", skipped)
-        _let_go(tiv, drop_t, f"{c.side}_toe", skipped)
-        if drop_h or drop_t:  # their targets cleared with the masks
-            mh, mt = intervals_to_mask(hiv, F), intervals_to_mask(tiv, F)
-            Th[~mh] = np.nan
-            Tt[~mt] = np.nan
-        both = mh & mt
-        Th0, Tt0 = Th.copy(), Tt.copy()
-        if both.any():
-            # both held: the two targets at the heel-toe distance, each moved by half the
-            # mismatch along their line (per frame the heights differ from the reference of
-            # the toe target only by the roll of the foot: a fraction of a millimetre each)
-            # a roll too large for that (a user's plant running into heel-off) is capped:
-            # the higher of the two points is moved vertically until the mismatch is at
-            # most ROLL_M / 2 either way (each target then moves within ROLL_M / 2)
-            b = np.flatnonzero(both)
-            hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
-            dy = Tt[b, 1] - Th[b, 1]
-            sgn = np.where(dy < 0, -1.0, 1.0)
-            dyc = _roll_heights(hzv, dy, ht, 0.5 * ROLL_M / mpu, sgn)
-            fix = dyc != dy
-            up = fix & (sgn > 0)  # the toe is the higher point
-            Tt[b[up], 1] = Th[b[up], 1] + dyc[up]
-            dn = fix & (sgn < 0)
-            Th[b[dn], 1] = Tt[b[dn], 1] - dyc[dn]
-            dv = Tt[both] - Th[both]
-            dl = _norm(dv)
-            u = dv / np.maximum(dl, 1e-300)[:, None]
-            half = (0.5 * (dl - ht))[:, None] * u
-            Th[both] += half
-            Tt[both] -= half
-            # ... and what that moved eased out into the frames where one point is held alone
-            # next to them (the toe raised 1 cm for the roll fell back in one frame when the
-            # heel lifted)
-            for T, T0, alone in ((Th, Th0, mh & ~mt), (Tt, Tt0, mt & ~mh)):
-                if alone.any():
-                    delta = np.where(both[:, None], T - T0, 0.0)
-                    T[alone] += blend_values(delta, both, W)[alone]
-        # the wanted foot orientation: heel-toe line onto the targets' line, blended
-        qd = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
-        if both.any():
-            b = np.flatnonzero(both)
-            cur = (toe - heel)[b]
-            qd[b] = quat_from_matrix(swing(cur, (Tt - Th)[b]))
-            Qb = matrix_from_quat(blend_quats(qd, both, W))
-            Gdes = np.matmul(Qb, Gf)
-        else:
-            Gdes = Gf
-        cons = mh | mt
-        Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
-        H = S[:, c.femur]
-        Dnow = _norm(A - H)
-        if c.knee_kind == "hinge":
-            Dmax = reach(skel, c, ch_in[:, c.knee_col])
-        else:
-            Dmax = reach(skel, c, np.zeros(F))
-        Dcap = Dmax * (1.0 + (max_stretch if has_l[c.side] else 0.0))
-        # the reach: never less than the input's own extension (a walk's stance leg is all
-        # but straight: forbidding what the capture does lowers the root and bends the knee
-        # through every stance), else ``margin`` of the straight leg
-        R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
-        # a toe held alone (the roll before toe-off): the foot may turn about the toe, so
-        # instead of following the toe's correction rigidly (at the straight leg of toe-off
-        # that would bend the knee by 10-20 degrees or pull the root down) the ankle goes
-        # where the foot's length around the toe target meets the input's own hip-ankle
-        # distance, nearest the rigid place; next to a heel plant (after it: the roll to
-        # toe-off; before it: a toe-first landing) the distance eases between the rigid one
-        # and the input's over twice the blend window (the root placement below then makes
-        # whatever is left reachable)
-        toe_only = mt & ~mh
-        if toe_only.any():
-            k = np.flatnonzero(toe_only)
-            Drig = _norm(Astar[k] - H[k])
-            # eased from the rigid place next to a heel plant, before it (a toe-first landing)
-            # as after it (the roll to toe-off)
-            prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
-            nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
-            ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (2 * W + 1.0))
-            r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
-            Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k],
-                                    rmax=np.maximum(R[k], r2))
-        legs.append(dict(chain=c, Gf=Gf, heel=heel, toe=toe, mh=mh, mt=mt, Th=Th, Tt=Tt, Gdes=Gdes,
-                         Astar=Astar, cons=cons, H=H, R=R, Dmax=Dmax, Dcap=Dcap, hiv=hiv, tiv=tiv))
-    # ---------------------------------------------------------------- root placement + legs
-    Lg, Rg = legs[0], legs[1]
-
-    def need(d, slack=0.0):
-        """The smallest extra root translation putting every constrained hip within reach
-        (a violation below ``slack`` leg lengths is ignored)."""
-        c1 = np.where(Lg["cons"][:, None], Lg["Astar"] - Lg["H"] - d, 0.0)
-        c2 = np.where(Rg["cons"][:, None], Rg["Astar"] - Rg["H"] - d, 0.0)
-        inner = 1.0 - PLACE_MARGIN if slack > 0 else 1.0
-        # lower the root first (keeps the edited path exactly), then the smallest move
-        drop = np.maximum(_vertical_need(c1, Lg["R"] * inner, Lg["cons"]),
-                          _vertical_need(c2, Rg["R"] * inner, Rg["cons"]))
-        ev = np.zeros_like(c1)
-        ev[:, 1] = -drop
-        e = ev + min_norm_in_balls(c1 - ev, Lg["R"] * inner, Lg["cons"], c2 - ev, Rg["R"] * inner, Rg["cons"])
-        if slack > 0:
-            # corrections go all the way to the reach; tiny violations trigger none, except
-            # where the legs' solve missed its targets (``strict``: the target is out of the
-            # leg's reach by less than the slack, and only the root can bring it in)
-            ok = ((~Lg["cons"]) | (_norm(c1) <= Lg["R"] * (1 + slack))) & \
-                 ((~Rg["cons"]) | (_norm(c2) <= Rg["R"] * (1 + slack))) & ~strict
-            e[ok] = 0.0
-        return e
-
-    anycons = Lg["cons"] | Rg["cons"]
-    report_legs = {}
-    d_prev = np.zeros((F, 3))
-    strict = np.zeros(F, dtype=bool)
-    for outer in range(OUTER):
-        # what the legs' ankle targets still need on top of the previous pass's placement
-        # (from scratch, a target the previous pass just reached, now a fraction of a
-        # millimetre beyond the reach, fell under REACH_SLACK and the passes alternated)
-        # (only what is added is smoothed and eased: smoothing the whole translation again
-        # each pass widened it, and lowered the root by a centimetre where no pass needed it)
-        x = need(d_prev, REACH_SLACK)
-        if debug is not None:
-            debug.update(legs=legs, d0=(d_prev + x).copy())
-        if sigma > 0 and np.any(x):
-            x = smooth_envelope(x, sigma)
-            for _ in range(3):
-                x = x + need(d_prev + x, REACH_SLACK)
-                x = smooth_envelope(x, sigma / 2.0)
-        x = x + need(d_prev + x, REACH_SLACK)
-        # ease the translation out where no foot is constrained
-        if not anycons.all() and anycons.any():
-            ip, wp, inx, wn = blend_weights(anycons, W)
-            x = x * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
-        elif not anycons.any():
-            x = np.zeros((F, 3))
-        d = d_prev + x
-        d_prev = d
-        converged = True
-        for lg in legs:
-            c = lg["chain"]
-            idx = np.flatnonzero(lg["cons"])
-            info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "stretch_used_max": 1.0, "iterations": 0,
-                    "max_error_m": 0.0, "passes": outer + 1}
-            report_legs[c.side] = info
-            lg["idx"] = idx
-            if idx.size == 0:
+        used.add(bi)
+        for i, (hs, he) in enumerate(hiv):
+            a, b = max(s, hs), min(e, he)
+            if i in used or i in moved or b < a:
                 continue
-            hipR = G[idx, c.hip]
-            Gfe = G[idx, c.femur]
-            L_f_e = np.matmul(np.transpose(hipR, (0, 2, 1)), Gfe)
-            Gte = G[idx, c.tibia]
-            if c.knee_kind == "hinge":
-                knee_in = ch_in[idx, c.knee_col]
-            else:
-                knee_in = np.matmul(np.transpose(Gfe, (0, 2, 1)), Gte)
-            L_foot_e = np.matmul(np.transpose(Gte, (0, 2, 1)), lg["Gf"][idx])
-            foot_in = ch_in[idx][:, list(c.foot_cols)] if c.foot_cols else np.zeros((idx.size, 0))
-            Hn = lg["H"][idx] + d[idx]
-            mh, mt = lg["mh"][idx], lg["mt"][idx]
-            both = mh & mt
-            Th, Tt = lg["Th"][idx], lg["Tt"][idx]
-            A = lg["Astar"][idx].copy()
-            that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
-            v = np.einsum("nij,j->ni", lg["Gdes"][idx], that)
-            tl = np.linalg.norm(c.toe_offset)
-            # the foot is aimed at the toe target wherever the toe is held; with the heel held
-            # too the ankle is kept on the toe's sphere while it is corrected (``aim``), a toe
-            # held alone keeps that first aim (re-aiming it lets the ankle wander round the
-            # toe out of the leg's reach)
-            aim = both
-            if mt.any():
-                v[mt] = unit(Tt[mt] - A[mt])
-            Dreq = _norm(A - Hn) / np.maximum(lg["Dmax"][idx], 1e-300)
-            info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
-            ms = max_stretch if has_l[c.side] else 0.0
-            if HAVE_JIT and c.knee_kind == "hinge" and c.foot_kind == "two" and jit:
-                sol, fo, errs, A, iters = _jit_fixed_point(skel, c, hipR, Hn, Gfe, knee_in, foot_in, A, v,
-                                                           mh, mt, aim, Th, Tt, ms, tol)
-                info["iterations"] = iters
-            else:
-                # fixed-point steps on the frames that still miss their targets only
-                act = np.arange(idx.size)
-                sol = None
-                errs = np.zeros(idx.size)
-                A_need = A.copy()
-                for it in range(ITERATIONS):
-                    sl = solve_leg(skel, c, hipR[act], Hn[act], L_f_e[act], knee_in[act], A[act], ms)
-                    fa, Ga = solve_foot(skel, c, sl.G_tibia, L_foot_e[act], foot_in[act], v[act])
-                    if sol is None:
-                        sol, fo = sl, fa
-                    else:
-                        for name in ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch"):
-                            getattr(sol, name)[act] = getattr(sl, name)
-                        fo[act] = fa
-                    heel = sl.ankle + Ga @ c.heel_offset
-                    toe = sl.ankle + Ga @ c.toe_offset
-                    mha, mta, ba = mh[act], mt[act], both[act]
-                    aa = aim[act]
-                    eh = np.where(mha[:, None], Th[act] - heel, 0.0)
-                    et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
-                    eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
-                    e2 = np.sqrt(np.sum(eh * eh + et * et + eb * eb, axis=1))
-                    errs[act] = e2
-                    # where the ankle needs to be for this step's foot to meet its targets
-                    # (returned where they stay out of reach: the sum of the steps drifts)
-                    A_need[act] = sl.ankle + eh + et
-                    if debug is not None:
-                        debug.setdefault("iter", []).append((c.side, outer, it, int(act.size), float(e2.max())))
-                    info["iterations"] = it + 1
-                    keep = e2 > tol
-                    if not keep.any():
-                        break
-                    act, eh, et, aa = act[keep], eh[keep], et[keep], aa[keep]
-                    A[act] = A[act] + eh + et
-                    if aa.any():
-                        k = act[aa]
-                        A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
-                        v[k] = unit(Tt[k] - A[k])
-                miss = errs > tol
-                if miss.any():  # as the compiled kernel: the needed place, not the drift
-                    A[miss] = A_need[miss]
-                    k = np.flatnonzero(miss & aim)
-                    A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
-            err = float(errs.max())
-            info["max_error_m"] = err * skel.metres_per_unit
-            info["stretch_used_max"] = float(sol.stretch.max())
-            if err > 1e3 * tol:
-                converged = False
-                strict[idx[errs > 1e3 * tol]] = True
-            Ast = lg["Astar"].copy()
-            Ast[idx] = A
-            lg.update(Astar=Ast, sol=sol, fo=fo, L_f_e=L_f_e, knee_in=knee_in, L_foot_e=L_foot_e,
-                      foot_in=foot_in, ms=ms)
-        left = need(d, REACH_SLACK)
-        if debug is not None:
-            debug.setdefault("violation", []).append(float(np.abs(left).max()))
-        if converged and not np.any(left):
+            hz, u = foot.span(a, b, m - np.asarray(h_xz[i]))
+            moved[i] = m - hz * u
+            Th[hs:he + 1] = foot.heel[hs:he + 1]
+            Th[hs:he + 1, 0], Th[hs:he + 1, 2] = moved[i]
+    return moved
+
+
+def _held_toes_follow(foot: _Foot, Tt, held: list, moved: dict, hiv: list, h_xz: list) -> None:
+    """A toe plant that holds next to a heel :func:`_heels_from_toes` moved follows it (kept
+    where it was, the moved heel would slide; in a cleaned motion nothing moves)."""
+    for s, e in held:
+        for i, mv in moved.items():
+            hs, he = hiv[i]
+            a, b = max(s, hs), min(e, he)
+            if b >= a:
+                hz, u = foot.span(a, b, mv - np.asarray(h_xz[i]))
+                Tt[s:e + 1, 0], Tt[s:e + 1, 2] = mv + hz * u
+                break
+
+
+def _join_heel_and_toe(inp: _Input, foot: _Foot, Th, Tt, mh, mt) -> None:
+    """Where heel and toe are both held, put the two targets at the foot's heel-toe distance,
+    each moved by half the mismatch along their line (the foot's roll: a fraction of a
+    millimetre).  A roll too large for that (a plant running into heel-off) is capped first:
+    the higher point moves vertically until the mismatch is at most ROLL_M / 2 either way.
+    What this moves is eased out into the frames next to them where one point is held alone."""
+    both = mh & mt
+    if not both.any():
+        return
+    Th0, Tt0 = Th.copy(), Tt.copy()
+    b = np.flatnonzero(both)
+    hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
+    dy = Tt[b, 1] - Th[b, 1]
+    sgn = np.where(dy < 0, -1.0, 1.0)
+    dyc = _roll_heights(hzv, dy, foot.ht, 0.5 * ROLL_M / inp.mpu, sgn)
+    fix = dyc != dy
+    up = fix & (sgn > 0)  # the toe is the higher point
+    Tt[b[up], 1] = Th[b[up], 1] + dyc[up]
+    dn = fix & (sgn < 0)
+    Th[b[dn], 1] = Tt[b[dn], 1] - dyc[dn]
+    dv = Tt[both] - Th[both]
+    dl = _norm(dv)
+    u = dv / np.maximum(dl, 1e-300)[:, None]
+    half = (0.5 * (dl - foot.ht))[:, None] * u
+    Th[both] += half
+    Tt[both] -= half
+    for T, T0, alone in ((Th, Th0, mh & ~mt), (Tt, Tt0, mt & ~mh)):
+        if alone.any():
+            delta = np.where(both[:, None], T - T0, 0.0)
+            T[alone] += blend_values(delta, both, inp.W)[alone]
+
+
+# --------------------------------------------------------------------------- stage 2: ankle targets, pivots
+def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
+    """(F, 3, 3) the wanted foot rotation: where heel and toe are both held, the smallest
+    rotation turning the foot's heel-toe line onto the targets' line, blended in and out."""
+    if not both.any():
+        return Gf
+    qd = np.tile([0.0, 0.0, 0.0, 1.0], (inp.F, 1))
+    b = np.flatnonzero(both)
+    qd[b] = quat_from_matrix(swing((foot.toe - foot.heel)[b], (Tt - Th)[b]))
+    return np.matmul(matrix_from_quat(blend_quats(qd, both, inp.W)), Gf)
+
+
+def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R) -> None:
+    """Ankle targets where the toe is held alone (the roll before toe-off, a toe-first
+    landing): the foot turns about the toe, so the ankle goes where the foot's length around
+    the toe target meets the input's own hip-ankle distance, nearest the rigid place
+    (followed rigidly, a straight leg at toe-off bends the knee or pulls the root down).  Next
+    to a heel plant the distance eases from the rigid one over twice the blend window."""
+    toe_only = mt & ~mh
+    if not toe_only.any():
+        return
+    F, W = inp.F, inp.W
+    k = np.flatnonzero(toe_only)
+    Drig = _norm(Astar[k] - H[k])
+    prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
+    nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
+    ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (2 * W + 1.0))
+    r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
+    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
+
+
+def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
+               max_stretch: float, skipped: list) -> Leg:
+    """Stages 1 and 2 for one leg: the plants it can pin, their targets, the ankle targets
+    and the reach (never less than the input's own extension: a walk's stance leg is all but
+    straight, and allowing less lowers the root through every stance; else ``margin`` of the
+    straight leg)."""
+    Gf = inp.G[:, c.foot if c.foot is not None else c.tibia]
+    A = inp.P[:, c.tibia]
+    foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu)
+    hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
+    tiv = _pinnable(inp, plants, f"{c.side}_toe", foot.toe, max_slide, skipped)
+    _drop_pairs(hiv, tiv, partial(_spin_verdict, foot), c.side, skipped)
+    Th, Tt = _plant_targets(inp, foot, hiv, tiv)
+    _drop_pairs(hiv, tiv, partial(_join_verdict, foot, Th, Tt), c.side, skipped)
+    mh, mt = intervals_to_mask(hiv, inp.F), intervals_to_mask(tiv, inp.F)
+    Th[~mh] = np.nan  # the targets of the plants let go
+    Tt[~mt] = np.nan
+    _join_heel_and_toe(inp, foot, Th, Tt, mh, mt)
+    Gdes = _wanted_foot(inp, foot, Gf, Th, Tt, mh & mt)
+    Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
+    H = inp.S[:, c.femur]
+    Dnow = _norm(A - H)
+    Dmax = reach(inp.skel, c, inp.ch[:, c.knee_col] if c.knee_kind == "hinge" else np.zeros(inp.F))
+    R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
+    _pivot_about_toe(inp, c, Astar, mh, mt, Tt, H, Dnow, R)
+    joints = inp.skel.joints
+    has_l = "l" in joints[c.femur].dofs and "l" in joints[c.tibia].dofs
+    return Leg(c, Gf, hiv, tiv, mh, mt, Th, Tt, Gdes, Astar, H, R, Dmax, has_l, max_stretch if has_l else 0.0)
+
+
+# --------------------------------------------------------------------------- stage 3: root placement
+def _root_need(legs: list, d, strict) -> np.ndarray:
+    """(F, 3) the smallest extra root translation (on top of ``d``) putting every constrained
+    hip within reach of its ankle target, PLACE_MARGIN inside the reach: the root is lowered
+    first (that keeps the edited path exactly), then moved by the smallest translation.
+    Frames out of reach by less than REACH_SLACK leg lengths get none, unless ``strict`` (the
+    leg solve missed its target there, and only the root can bring it in)."""
+    Lg, Rg = legs
+    c1 = np.where(Lg.cons[:, None], Lg.Astar - Lg.H - d, 0.0)
+    c2 = np.where(Rg.cons[:, None], Rg.Astar - Rg.H - d, 0.0)
+    inner = 1.0 - PLACE_MARGIN
+    drop = np.maximum(_vertical_need(c1, Lg.R * inner, Lg.cons), _vertical_need(c2, Rg.R * inner, Rg.cons))
+    ev = np.zeros_like(c1)
+    ev[:, 1] = -drop
+    e = ev + min_norm_in_balls(c1 - ev, Lg.R * inner, Lg.cons, c2 - ev, Rg.R * inner, Rg.cons)
+    ok = ((~Lg.cons) | (_norm(c1) <= Lg.R * (1 + REACH_SLACK))) & \
+         ((~Rg.cons) | (_norm(c2) <= Rg.R * (1 + REACH_SLACK))) & ~strict
+    e[ok] = 0.0
+    return e
+
+
+def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
+    """(F, 3) what this pass adds to the root translation ``d_prev``: what the ankle targets
+    still need, smoothed (only what is added: smoothing the whole translation again widens
+    it), re-projected after each smoothing, eased out where no foot is constrained."""
+    x = _root_need(legs, d_prev, strict)
+    if inp.sigma > 0 and np.any(x):
+        x = smooth_envelope(x, inp.sigma)
+        for _ in range(3):
+            x = x + _root_need(legs, d_prev + x, strict)
+            x = smooth_envelope(x, inp.sigma / 2.0)
+    x = x + _root_need(legs, d_prev + x, strict)
+    if not anycons.all() and anycons.any():
+        ip, wp, inx, wn = blend_weights(anycons, inp.W)
+        x = x * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
+    elif not anycons.any():
+        x = np.zeros((inp.F, 3))
+    return x
+
+
+# --------------------------------------------------------------------------- stage 4: leg solve
+def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool:
+    """Solve ``leg`` at its constrained frames with the hips moved by ``d``; its ankle
+    targets become those the solve ended on (where a target stayed out of reach: the place
+    the ankle needs).  Frames still missing by more than 1e3 tol are marked in ``strict``
+    for the root placement; returns False when there are any."""
+    c = leg.chain
+    idx = np.flatnonzero(leg.cons)
+    info = leg.info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "stretch_used_max": 1.0,
+                       "iterations": 0, "max_error_m": 0.0, "passes": passes}
+    if idx.size == 0:
+        return True
+    if leg.solve is None:
+        leg.solve = LegSolve(idx, LegInput.at(c, inp.G, inp.ch, idx))
+    Hn = leg.H[idx] + d[idx]
+    mt, Tt = leg.mt[idx], leg.Tt[idx]
+    A = leg.Astar[idx].copy()
+    that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
+    v = np.einsum("nij,j->ni", leg.Gdes[idx], that)
+    # the foot is aimed at the toe target wherever the toe is held (a toe held alone keeps
+    # this first aim: re-aimed, the ankle wanders round the toe out of the leg's reach)
+    if mt.any():
+        v[mt] = unit(Tt[mt] - A[mt])
+    Dreq = _norm(A - Hn) / np.maximum(leg.Dmax[idx], 1e-300)
+    info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
+    res = fixed_point(inp.skel, c, leg.solve.joints, Hn, A, v, leg.mh[idx], mt, leg.Th[idx], Tt, leg.stretch,
+                      inp.tol, ITERATIONS, jit)
+    leg.solve.result = res
+    err = float(res.err.max())
+    info["iterations"] = res.iterations
+    info["max_error_m"] = err * inp.mpu
+    info["stretch_used_max"] = float(res.sol.stretch.max())
+    leg.Astar[idx] = res.ankle
+    if err > 1e3 * inp.tol:
+        strict[idx[res.err > 1e3 * inp.tol]] = True
+        return False
+    return True
+
+
+def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
+    """Stages 3 and 4 in turn: place the root, solve the legs from it, until every target is
+    met and in reach (at most OUTER passes).  Each pass adds only what the targets still need
+    to the previous placement (placed anew, a target the last pass just reached falls under
+    REACH_SLACK and the passes alternate).  Returns the root translation (F, 3)."""
+    anycons = legs[0].cons | legs[1].cons
+    d = np.zeros((inp.F, 3))
+    strict = np.zeros(inp.F, dtype=bool)
+    for outer in range(OUTER):
+        d = d + _root_step(inp, legs, d, strict, anycons)
+        converged = [_solve_leg(inp, leg, d, outer + 1, jit, strict) for leg in legs]
+        if all(converged) and not np.any(_root_need(legs, d, strict)):
             break
-    # ---------------------------------------------------------------- write back
-    out = np.array(ch_in)
+    return d
+
+
+# --------------------------------------------------------------------------- stage 5: blending in and out
+def _blended_rotation(G_parent, G_joint, L_in, L_new, idx, mask, width: int) -> np.ndarray:
+    """(F, 3, 3) a 3-dof joint's local rotation with its change at ``idx`` (from ``L_in`` to
+    ``L_new``) eased in and out around ``mask``."""
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (mask.size, 1))
+    q[idx] = matrices_to_quats(np.matmul(np.transpose(L_in, (0, 2, 1)), L_new))
+    L_all = np.matmul(np.transpose(G_parent, (0, 2, 1)), G_joint)
+    return np.matmul(L_all, quats_to_matrices(blend_quats(q, mask, width)))
+
+
+def _blend_leg(inp: _Input, leg: Leg, out, L_full) -> list:
+    """Stage 5 for one leg: its adjustments at the constrained frames (the femur's as a
+    quaternion, hinge knee and 2-dof foot as channel deltas, 3-dof joints as quaternions, the
+    bones' stretch) eased in and out over the leg's blend width.  Channels go to ``out``, 3-dof
+    rotations to ``L_full``; returns the (joint, frames) to take from ``L_full``."""
+    c, s, G, ch_in, F = leg.chain, leg.solve, inp.G, inp.ch, inp.F
+    idx, mask, sol, fo = s.idx, leg.cons, s.result.sol, s.result.foot
+    hinge, two = c.knee_kind == "hinge", c.foot is not None and c.foot_kind == "two"
+    qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
+    qf[idx] = quat_from_matrix(np.matmul(np.transpose(s.joints.L_femur, (0, 2, 1)), sol.L_femur))
+    L_f_all = np.matmul(np.transpose(G[:, c.hip], (0, 2, 1)), G[:, c.femur])
+    dk = np.zeros(F)
+    if hinge:
+        dk[idx] = sol.knee - s.joints.knee
+    dfo = np.zeros((F, len(c.foot_cols)))
+    if two:
+        dfo[idx] = fo - s.joints.foot
+    Wl = _blend_width(mask, inp.W, qf, L_f_all, dk, ch_in[:, c.knee_col] if hinge else None,
+                      dfo, ch_in[:, list(c.foot_cols)] if c.foot_kind == "two" else None, inp.fps)
+    leg.info["blend_frames"] = Wl
+    ip, wp, inx, wn = blend_weights(mask, Wl)
+    touched = (wp + wn) > 0
+    L_full[:, c.femur] = np.matmul(L_f_all, matrix_from_quat(blend_quats(qf, mask, Wl)))
+    joints = [(c.femur, touched)]
+    if hinge:
+        out[:, c.knee_col] = ch_in[:, c.knee_col] + blend_values(dk, mask, Wl)
+    else:
+        L_full[:, c.tibia] = _blended_rotation(G[:, c.femur], G[:, c.tibia], s.joints.knee, sol.knee, idx, mask, Wl)
+        joints.append((c.tibia, touched))
+    if two:
+        out[:, list(c.foot_cols)] = ch_in[:, list(c.foot_cols)] + blend_values(dfo, mask, Wl)
+    elif c.foot is not None and c.foot_kind == "ball":
+        L_full[:, c.foot] = _blended_rotation(G[:, c.tibia], G[:, c.foot], s.joints.L_foot, fo, idx, mask, Wl)
+        joints.append((c.foot, touched))
+    if leg.stretch > 0 and sol.stretch.max() > 1.0:
+        for j in (c.femur, c.tibia):
+            col = inp.skel.channel_index(inp.skel.joints[j].name, "l")
+            ext = np.zeros(F)
+            ext[idx] = (sol.stretch - 1.0) * inp.skel.joints[j].length
+            out[:, col] = ch_in[:, col] + blend_values(ext, mask, Wl)
+    return joints
+
+
+def _write_back(inp: _Input, legs: list, d) -> np.ndarray:
+    """The output channels: the root translated by ``d``, each solved leg blended in (its
+    3-dof rotations converted on the frames they touch, on the input's angle branches)."""
+    skel = inp.skel
+    out = np.array(inp.ch)
     root = skel.joints[0]
     for k, dof in enumerate(("tx", "ty", "tz")):
         if dof in root.dofs:
             out[:, skel.channel_index(root.name, dof)] += d[:, k]
-    L_full = np.empty((F, skel.n_joints, 3, 3))
-    femurs = []
-    for lg in legs:
-        c = lg["chain"]
-        idx = lg["idx"]
-        if idx.size == 0:
-            continue
-        sol, fo, L_f_e, knee_in = lg["sol"], lg["fo"], lg["L_f_e"], lg["knee_in"]
-        info = report_legs[c.side]
-        L_foot_e, foot_in, ms = lg["L_foot_e"], lg["foot_in"], lg["ms"]
-        # deltas at the constrained frames, eased out around them
-        mask = lg["cons"]
-        qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
-        qf[idx] = quat_from_matrix(np.matmul(np.transpose(L_f_e, (0, 2, 1)), sol.L_femur))
-        allhip = G[:, c.hip]
-        L_f_all = np.matmul(np.transpose(allhip, (0, 2, 1)), G[:, c.femur])
-        dk = np.zeros(F)
-        if c.knee_kind == "hinge":
-            dk[idx] = sol.knee - knee_in
-        dfo = np.zeros((F, len(c.foot_cols)))
-        if c.foot is not None and c.foot_kind == "two":
-            dfo[idx] = fo - foot_in
-        Wl = _blend_width(mask, W, qf, L_f_all, dk, ch_in[:, c.knee_col] if c.knee_kind == "hinge" else None,
-                          dfo, ch_in[:, list(c.foot_cols)] if c.foot_kind == "two" else None, fps)
-        info["blend_frames"] = Wl
-        qf = blend_quats(qf, mask, Wl)
-        ip, wp, inx, wn = blend_weights(mask, Wl)
-        touched = (wp + wn) > 0
-        L_full[:, c.femur] = np.matmul(L_f_all, matrix_from_quat(qf))
-        femurs.append((c.femur, touched))
-        if c.knee_kind == "hinge":
-            out[:, c.knee_col] = ch_in[:, c.knee_col] + blend_values(dk, mask, Wl)
-        else:
-            qk = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
-            qk[idx] = matrices_to_quats(np.matmul(np.transpose(knee_in, (0, 2, 1)), sol.knee))
-            L_t_all = np.matmul(np.transpose(G[:, c.femur], (0, 2, 1)), G[:, c.tibia])
-            L_full[:, c.tibia] = np.matmul(L_t_all, quats_to_matrices(blend_quats(qk, mask, Wl)))
-            femurs.append((c.tibia, touched))
-        if c.foot is not None and c.foot_kind == "two":
-            out[:, list(c.foot_cols)] = ch_in[:, list(c.foot_cols)] + blend_values(dfo, mask, Wl)
-        elif c.foot is not None and c.foot_kind == "ball":
-            qo = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
-            qo[idx] = matrices_to_quats(np.matmul(np.transpose(L_foot_e, (0, 2, 1)), fo))
-            L_o_all = np.matmul(np.transpose(G[:, c.tibia], (0, 2, 1)), G[:, c.foot])
-            L_full[:, c.foot] = np.matmul(L_o_all, quats_to_matrices(blend_quats(qo, mask, Wl)))
-            femurs.append((c.foot, touched))
-        if ms > 0 and sol.stretch.max() > 1.0:
-            for j in (c.femur, c.tibia):
-                col = skel.channel_index(skel.joints[j].name, "l")
-                ext = np.zeros(F)
-                ext[idx] = (sol.stretch - 1.0) * skel.joints[j].length
-                out[:, col] = ch_in[:, col] + blend_values(ext, mask, Wl)
-    if femurs:
-        joints = [j for j, _ in femurs]
-        conv = channels_from_local_rotations(skel, L_full, out, joints=joints)
-        for j, touched in femurs:
+    L_full = np.empty((inp.F, skel.n_joints, 3, 3))
+    rotated = []
+    for leg in legs:
+        if leg.solve is not None:
+            rotated += _blend_leg(inp, leg, out, L_full)
+    if rotated:
+        conv = channels_from_local_rotations(skel, L_full, out, joints=[j for j, _ in rotated])
+        for j, touched in rotated:
             o = int(skel.channel_offset[j])
             cols = [o + k for k, dof in enumerate(skel.joints[j].dofs) if dof in ("rx", "ry", "rz")]
             out[np.ix_(touched, cols)] = conv[np.ix_(touched, cols)]
-    result = motion.with_channels(out)
-    rep = {"legs": report_legs, "root_offset_max_m": float(_norm(d).max() * skel.metres_per_unit)
-           if F else 0.0, "blend_frames": W, "stretch_stored": any(has_l.values()),
-           "stretch_limit": max_stretch, "skipped_plants": skipped, "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
-    return CleanupResult(result, rep, d)
+    return out
+
+
+# --------------------------------------------------------------------------- the clean-up
+def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
+                      blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
+                      margin: float = DEFAULT_MARGIN, repair: bool = True, jit: bool = True,
+                      max_slide: float = DEFAULT_MAX_SLIDE) -> CleanupResult:
+    """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
+    motion (same skeleton, same frames) and a report."""
+    if not 0.0 <= max_stretch <= 0.2:
+        raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
+    spikes = np.zeros((0, 0), dtype=bool)
+    if repair:  # a pinned foot would turn a capture glitch into a knee pop
+        motion, spikes = repair_glitches(motion, plants, blend)
+    try:
+        chains = leg_chains(motion)
+    except IKError as exc:
+        raise FootskateError(str(exc)) from None
+    inp = _Input.of(motion, blend, smooth)
+    skipped: list = []
+    legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
+    d = _place_root_and_solve(inp, legs, jit)
+    out = _write_back(inp, legs, d)
+    rep = {"legs": {leg.chain.side: leg.info for leg in legs},
+           "root_offset_max_m": float(_norm(d).max() * inp.mpu) if inp.F else 0.0, "blend_frames": inp.W,
+           "stretch_stored": any(leg.has_l for leg in legs), "stretch_limit": max_stretch,
+           "skipped_plants": skipped,
+           "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
+    return CleanupResult(motion.with_channels(out), rep, d)
 
 
 def cleanup_or_keep(motion, footplants: dict | None):

@@ -372,7 +372,8 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
 # common leg (1-dof hinge knee, 2-dof foot such as CMU's), compiled with numba when it is
 # available: per frame a few dozen 3x3 products with no temporaries.  Same maths as
 # solve_leg / solve_foot / point_two_axis above, which remain the reference (and the path
-# for other legs); the tests check that both agree.
+# for other legs); the tests check that both agree.  The kernels carry their own scalar
+# rotation math (numba cannot call scipy).
 try:  # pragma: no cover - exercised implicitly
     import numba as _nb
     HAVE_JIT = True
@@ -383,6 +384,11 @@ except Exception:  # noqa: BLE001
 
 def _njit(fn):
     return _nb.njit(cache=True, nogil=True, fastmath=False)(fn) if _nb is not None else fn
+
+
+def _njit_inline(fn):
+    """A kernel step compiled into its caller (numba's calls, once per frame and step, cost)."""
+    return _nb.njit(cache=True, nogil=True, fastmath=False, inline="always")(fn) if _nb is not None else fn
 
 
 @_njit
@@ -500,59 +506,134 @@ def _point2(p, q, d, v, ref0, ref1, tmp, w, out):
             out[1] = ref1 + _wrap(c - ref1)
 
 
-@_njit
-def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, aim, Th, Tt,
-                       l1, l2, df, dt, Ct, Cti, kax, flex, Cf, Cfi, p, q, o_h, o_t,
-                       ms, tol, iterations,
-                       L_out, knee_out, foot_out, stretch_out, err_out, A_out, it_out):
-    n = H.shape[0]
-    a = np.empty(3)
-    for i in range(3):
-        a[i] = Ct[i, kax]
-    ad = a[0] * df[0] + a[1] * df[1] + a[2] * df[2]
-    ae = a[0] * dt[0] + a[1] * dt[1] + a[2] * dt[2]
+@_njit_inline
+def _knee_model(Ct, kax, df, dt, l1, l2):
+    """(phi, rho, K, Dmax) of the hinge's law of cosines, as in solve_leg:
+    |A - H|^2 = K + 2 l1 l2 rho cos(theta - phi)."""
+    a0, a1, a2 = Ct[0, kax], Ct[1, kax], Ct[2, kax]
+    ad = a0 * df[0] + a1 * df[1] + a2 * df[2]
+    ae = a0 * dt[0] + a1 * dt[1] + a2 * dt[2]
     alpha = dt[0] * df[0] + dt[1] * df[1] + dt[2] * df[2] - ad * ae
-    cx, cy, cz = a[1] * dt[2] - a[2] * dt[1], a[2] * dt[0] - a[0] * dt[2], a[0] * dt[1] - a[1] * dt[0]
+    cx, cy, cz = a1 * dt[2] - a2 * dt[1], a2 * dt[0] - a0 * dt[2], a0 * dt[1] - a1 * dt[0]
     beta = cx * df[0] + cy * df[1] + cz * df[2]
     gamma = ad * ae
     rho = max(np.sqrt(alpha * alpha + beta * beta), 1e-12)
     phi = np.arctan2(beta, alpha)
     K = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * gamma
-    Dmax = np.sqrt(max(K + 2.0 * l1 * l2 * rho, 0.0))
+    return phi, rho, K, np.sqrt(max(K + 2.0 * l1 * l2 * rho, 0.0))
+
+
+@_njit_inline
+def _input_knee(knee_deg, flex, phi, rho, K, l1, l2):
+    """(angle in radians, hip-ankle distance, side of straight: +-1) of the input knee."""
+    th_e = np.radians(knee_deg)
+    b_e = _wrap(th_e - phi)
+    D_e = np.sqrt(max(K + 2.0 * l1 * l2 * rho * np.cos(b_e), 0.0))
+    sgn = flex
+    if abs(b_e) > 1e-12:
+        sgn = 1.0 if b_e > 0 else -1.0
+    return th_e, D_e, sgn
+
+
+@_njit_inline
+def _knee_angle(D, th_e, D_e, sgn, phi, rho, K, Dmax, l1, l2, ms):
+    """(knee angle in radians, stretch) putting the ankle at distance D from the hip; the
+    input's angle th_e (at distance D_e) where D is D_e, on the input's side of straight."""
+    s = min(max(D / max(Dmax, 1e-12), 1.0), 1.0 + ms)
+    kap = (D * D / (s * s) - K) / (2.0 * l1 * l2 * rho)
+    kap = min(1.0, max(-1.0, kap))
+    if abs(D - D_e) <= 1e-9 * (l1 + l2):
+        th = th_e
+    else:
+        th = phi + sgn * np.arccos(kap)
+    return th_e + _wrap(th - th_e), s
+
+
+@_njit_inline
+def _target_miss(f, mh, mt, Th, Tt, heel, toe, u):
+    """Distance of the held heel and toe of frame f from their targets; the ankle's
+    correction (the heel's miss where it is held, else the toe's) into u."""
+    e2 = 0.0
+    for i in range(3):
+        eh = Th[f, i] - heel[i] if mh[f] else 0.0
+        et = Tt[f, i] - toe[i] if mt[f] else 0.0
+        e2 += eh * eh + et * et
+        u[i] = eh if mh[f] else et
+    return np.sqrt(e2)
+
+
+@_njit_inline
+def _reaim(f, Tt, tl, AA, vv, x3):
+    """The ankle target AA back on the toe target Tt[f]'s sphere (radius tl), the toe
+    direction vv towards the toe target."""
+    for i in range(3):
+        x3[i] = Tt[f, i] - AA[i]
+    nx = np.sqrt(x3[0] ** 2 + x3[1] ** 2 + x3[2] ** 2)
+    for i in range(3):
+        vv[i] = x3[i] / max(nx, 1e-300)
+        AA[i] = Tt[f, i] - tl * vv[i]
+
+
+@_njit_inline
+def _needed_place(f, both, Tt, tl, ank, u, AA, x3):
+    """Where the targets were not met: the place the ankle needs, the last solved ankle plus
+    its correction (on the toe target's sphere when heel and toe are held)."""
+    for i in range(3):
+        AA[i] = ank[i] + u[i]
+    if both:
+        for i in range(3):
+            x3[i] = Tt[f, i] - AA[i]
+        nx = np.sqrt(x3[0] ** 2 + x3[1] ** 2 + x3[2] ** 2)
+        for i in range(3):
+            AA[i] = Tt[f, i] - tl * x3[i] / max(nx, 1e-300)
+
+
+@_njit_inline
+def _store_step(f, it, th, s, ang, hipR, Gf, T1, L_out, knee_out, foot_out, stretch_out, it_out):
+    """The outputs of frame f after step it (local femur from the global one)."""
+    _mtm(hipR, Gf, T1)
+    for i in range(3):
+        for j in range(3):
+            L_out[f, i, j] = T1[i, j]
+    knee_out[f] = np.degrees(th)
+    foot_out[f, 0] = np.degrees(ang[0])
+    foot_out[f, 1] = np.degrees(ang[1])
+    stretch_out[f] = s
+    it_out[f] = it + 1
+
+
+@_njit
+def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, aim, Th, Tt,
+                       l1, l2, df, dt, Ct, Cti, kax, flex, Cf, Cfi, p, q, o_h, o_t,
+                       ms, tol, iterations,
+                       L_out, knee_out, foot_out, stretch_out, err_out, A_out, it_out):
+    """:func:`fixed_point` frame by frame (hinge knee about axis kax of the tibia's frame Ct,
+    2-dof foot with axes p, q of the foot's frame Cf); outputs into the ``*_out`` arrays.
+    Each step: the knee angle for the hip-ankle distance, the hip's smallest rotation onto
+    the ankle target, the foot pointed along vv, the heel and toe's miss.  The leg and foot
+    poses stay written out here: as helpers their twenty-odd array arguments cost reference
+    counting, 10-30 % of the kernel's time (measured)."""
+    phi, rho, K, Dmax = _knee_model(Ct, kax, df, dt, l1, l2)
     tl = np.sqrt(o_t[0] ** 2 + o_t[1] ** 2 + o_t[2] ** 2)
-    nt = o_t / max(tl, 1e-300)
     dloc = np.empty(3)
-    _mv(Cfi, nt, dloc)
+    _mv(Cfi, o_t / max(tl, 1e-300), dloc)
     R = np.empty((3, 3)); Lt = np.empty((3, 3)); T1 = np.empty((3, 3)); Q = np.empty((3, 3))
     Gf = np.empty((3, 3)); Gt = np.empty((3, 3)); Gfo = np.empty((3, 3)); M = np.empty((3, 3))
     x3 = np.empty(3); y3 = np.empty(3); w = np.empty(3); u = np.empty(3); vl = np.empty(3)
     ank = np.empty(3); heel = np.empty(3); toe = np.empty(3); vv = np.empty(3); AA = np.empty(3)
     ang = np.empty(2)
-    for f in range(n):
-        th_e = np.radians(knee_in_deg[f])
-        b_e = _wrap(th_e - phi)
-        D_e = np.sqrt(max(K + 2.0 * l1 * l2 * rho * np.cos(b_e), 0.0))
-        sgn = flex
-        if abs(b_e) > 1e-12:
-            sgn = 1.0 if b_e > 0 else -1.0
+    for f in range(H.shape[0]):
+        th_e, D_e, sgn = _input_knee(knee_in_deg[f], flex, phi, rho, K, l1, l2)
         for i in range(3):
             AA[i] = A0[f, i]
             vv[i] = v0[f, i]
-        both = aim[f]  # aim the foot at the toe target (kept on its sphere)
         err = 0.0
         for it in range(iterations):
             for i in range(3):
                 w[i] = AA[i] - H[f, i]
             D = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-            s = min(max(D / max(Dmax, 1e-12), 1.0), 1.0 + ms)
-            kap = (D * D / (s * s) - K) / (2.0 * l1 * l2 * rho)
-            kap = min(1.0, max(-1.0, kap))
-            if abs(D - D_e) <= 1e-9 * (l1 + l2):
-                th = th_e
-            else:
-                th = phi + sgn * np.arccos(kap)
-            th = th_e + _wrap(th - th_e)
-            _rot_axis(kax, th, R)
+            th, s = _knee_angle(D, th_e, D_e, sgn, phi, rho, K, Dmax, l1, l2, ms)
+            _rot_axis(kax, th, R)  # the leg: knee at th, hip turned onto w
             _mm(Ct, R, T1)
             _mm(T1, Cti, Lt)
             _mv(Lt, dt, x3)
@@ -566,8 +647,7 @@ def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, a
             _mv(Gt, dt, y3)
             for i in range(3):
                 ank[i] = H[f, i] + s * (l1 * x3[i] + l2 * y3[i])
-            # foot: point the toe vector along vv under the new tibia
-            _mtv(Gt, vv, x3)
+            _mtv(Gt, vv, x3)  # the foot: its toe vector along vv under the new tibia
             _mv(Cfi, x3, y3)
             _point2(p, q, dloc, y3, np.radians(foot_in_deg[f, 0]), np.radians(foot_in_deg[f, 1]), T1, x3, ang)
             _rot_axis(p, ang[0], R)
@@ -581,47 +661,124 @@ def fixed_point_kernel(hipR, H, Gfe, knee_in_deg, foot_in_deg, A0, v0, mh, mt, a
             for i in range(3):
                 heel[i] = ank[i] + x3[i]
                 toe[i] = ank[i] + y3[i]
-            e2 = 0.0
-            for i in range(3):
-                eh = Th[f, i] - heel[i] if mh[f] else 0.0
-                et = Tt[f, i] - toe[i] if mt[f] else 0.0
-                e2 += eh * eh + et * et
-                u[i] = eh if mh[f] else et  # the correction of the ankle target
-            err = np.sqrt(e2)
-            # outputs of this step
-            _mtm(hipR[f], Gf, T1)
-            for i in range(3):
-                for j in range(3):
-                    L_out[f, i, j] = T1[i, j]
-            knee_out[f] = np.degrees(th)
-            foot_out[f, 0] = np.degrees(ang[0])
-            foot_out[f, 1] = np.degrees(ang[1])
-            stretch_out[f] = s
-            it_out[f] = it + 1
+            err = _target_miss(f, mh, mt, Th, Tt, heel, toe, u)
+            _store_step(f, it, th, s, ang, hipR[f], Gf, T1, L_out, knee_out, foot_out, stretch_out, it_out)
             if err <= tol:
                 break
             for i in range(3):
                 AA[i] += u[i]
-            if both:
-                for i in range(3):
-                    x3[i] = Tt[f, i] - AA[i]
-                nx = np.sqrt(x3[0] ** 2 + x3[1] ** 2 + x3[2] ** 2)
-                for i in range(3):
-                    vv[i] = x3[i] / max(nx, 1e-300)
-                    AA[i] = Tt[f, i] - tl * vv[i]
-        # the target of the last step taken; where it was not met (out of the leg's reach)
-        # the place the ankle needs instead: the last solved ankle plus its correction (the
-        # steps' sum drifts one correction further each iteration, and the caller lowered
-        # the root by that drift: 3 cm at a straight-knee toe-off)
+            if aim[f]:
+                _reaim(f, Tt, tl, AA, vv, x3)
         if err > tol:
-            for i in range(3):
-                AA[i] = ank[i] + u[i]
-            if both:
-                for i in range(3):
-                    x3[i] = Tt[f, i] - AA[i]
-                nx = np.sqrt(x3[0] ** 2 + x3[1] ** 2 + x3[2] ** 2)
-                for i in range(3):
-                    AA[i] = Tt[f, i] - tl * x3[i] / max(nx, 1e-300)
+            _needed_place(f, aim[f], Tt, tl, ank, u, AA, x3)
         for i in range(3):
             A_out[f, i] = AA[i]
         err_out[f] = err
+
+
+# --------------------------------------------------------------------------- the fixed-point loop
+@dataclass
+class LegInput:
+    """A leg's input joints at N frames: what the solvers start from."""
+    hipR: np.ndarray      # (N, 3, 3) global rotation of the femur's parent
+    G_femur: np.ndarray   # (N, 3, 3) global femur rotation
+    L_femur: np.ndarray   # (N, 3, 3) local femur rotation
+    knee: np.ndarray      # hinge angle (N,) in degrees, or local knee rotation (N, 3, 3)
+    L_foot: np.ndarray    # (N, 3, 3) local foot rotation (the tibia's, without a foot)
+    foot: np.ndarray      # (N, k) foot rotation channels, degrees
+
+    @classmethod
+    def at(cls, ch: LegChain, G: np.ndarray, channels: np.ndarray, idx: np.ndarray) -> "LegInput":
+        """From the global rotations G (F, J, 3, 3) and channels of a motion at frames idx."""
+        hipR, Gfe, Gte = G[idx, ch.hip], G[idx, ch.femur], G[idx, ch.tibia]
+        L_f = np.matmul(np.transpose(hipR, (0, 2, 1)), Gfe)
+        knee = channels[idx, ch.knee_col] if ch.knee_kind == "hinge" else np.matmul(np.transpose(Gfe, (0, 2, 1)), Gte)
+        G_foot = G[idx, ch.foot if ch.foot is not None else ch.tibia]
+        L_foot = np.matmul(np.transpose(Gte, (0, 2, 1)), G_foot)
+        foot = channels[idx][:, list(ch.foot_cols)] if ch.foot_cols else np.zeros((idx.size, 0))
+        return cls(hipR, Gfe, L_f, knee, L_foot, foot)
+
+
+@dataclass
+class FixedPoint:
+    """What :func:`fixed_point` ends on, per frame."""
+    sol: LegSolution      # the leg (the compiled kernel fills L_femur, knee and stretch only)
+    foot: np.ndarray      # foot channels (N, 2) degrees, or local foot rotations (N, 3, 3)
+    err: np.ndarray       # (N,) distance left between the held points and their targets
+    ankle: np.ndarray     # (N, 3) the last step's ankle target; where missed, the place needed
+    iterations: int
+
+
+def fixed_point(skel, ch: LegChain, legin: LegInput, H, A, v, mh, mt, Th, Tt, max_stretch: float,
+                tol: float, iterations: int, jit: bool = True) -> FixedPoint:
+    """Put the held heel (``mh``) and toe (``mt``) of leg ``ch`` on their targets Th, Tt (N, 3)
+    with the hip at H: solve the leg for the ankle target A, point the foot along v (unit),
+    move A by the heel's miss (else the toe's) and repeat, up to ``iterations`` steps or until
+    within ``tol``.  With heel and toe both held the ankle target stays on the toe target's
+    sphere and the foot is re-aimed at it.  Where the targets stay out of reach the returned
+    ankle target is the place the ankle needs (the steps' sum drifts one miss further each
+    step).  The compiled kernel runs for a hinge knee and a 2-dof foot (``jit``)."""
+    if HAVE_JIT and ch.knee_kind == "hinge" and ch.foot_kind == "two" and jit:
+        return _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, max_stretch, tol, iterations)
+    return _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, max_stretch, tol, iterations)
+
+
+def _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterations) -> FixedPoint:
+    """:func:`fixed_point` with solve_leg / solve_foot, each step on the frames still missing."""
+    both = mh & mt
+    tl = np.linalg.norm(ch.toe_offset)
+    act = np.arange(len(H))
+    sol, fo, its = None, None, 0
+    errs = np.zeros(len(H))
+    A_need = A.copy()
+    for it in range(iterations):
+        sl = solve_leg(skel, ch, legin.hipR[act], H[act], legin.L_femur[act], legin.knee[act], A[act], ms)
+        fa, Ga = solve_foot(skel, ch, sl.G_tibia, legin.L_foot[act], legin.foot[act], v[act])
+        if sol is None:
+            sol, fo = sl, fa
+        else:
+            for name in ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch"):
+                getattr(sol, name)[act] = getattr(sl, name)
+            fo[act] = fa
+        heel = sl.ankle + Ga @ ch.heel_offset
+        toe = sl.ankle + Ga @ ch.toe_offset
+        mha, mta, ba = mh[act], mt[act], both[act]
+        eh = np.where(mha[:, None], Th[act] - heel, 0.0)
+        et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
+        eb = np.where(ba[:, None], Tt[act] - toe, 0.0)
+        e2 = np.sqrt(np.sum(eh * eh + et * et + eb * eb, axis=1))
+        errs[act] = e2
+        A_need[act] = sl.ankle + eh + et  # where the ankle needs to be for this step's foot
+        its = it + 1
+        keep = e2 > tol
+        if not keep.any():
+            break
+        act, eh, et, ba = act[keep], eh[keep], et[keep], ba[keep]
+        A[act] = A[act] + eh + et
+        if ba.any():
+            k = act[ba]
+            A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
+            v[k] = unit(Tt[k] - A[k])
+    miss = errs > tol
+    if miss.any():
+        A[miss] = A_need[miss]
+        k = np.flatnonzero(miss & both)
+        A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
+    return FixedPoint(sol, fo, errs, A, its)
+
+
+def _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterations) -> FixedPoint:
+    """:func:`fixed_point` through the compiled kernel (hinge knee, 2-dof foot)."""
+    n = len(H)
+    L = np.empty((n, 3, 3)); knee = np.empty(n); fo = np.empty((n, 2)); st = np.empty(n)
+    err = np.empty(n); Aout = np.empty((n, 3)); its = np.zeros(n, dtype=np.int64)
+    jf, jt = skel.joints[ch.femur], skel.joints[ch.tibia]
+    f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
+    fixed_point_kernel(f64(legin.hipR), f64(H), f64(legin.G_femur), f64(legin.knee), f64(legin.foot), f64(A),
+                       f64(v), np.ascontiguousarray(mh), np.ascontiguousarray(mt), np.ascontiguousarray(mh & mt),
+                       f64(np.nan_to_num(Th)), f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length),
+                       f64(jf.direction), f64(jt.direction), f64(skel.C[ch.tibia]), f64(skel.Cinv[ch.tibia]),
+                       "xyz".index(ch.knee_axis), float(ch.flex_sign), f64(skel.C[ch.foot]), f64(skel.Cinv[ch.foot]),
+                       "xyz".index(ch.foot_order[0]), "xyz".index(ch.foot_order[1]), f64(ch.heel_offset),
+                       f64(ch.toe_offset), float(ms), float(tol), iterations, L, knee, fo, st, err, Aout, its)
+    return FixedPoint(LegSolution(L, None, knee, None, None, st), fo, err, Aout, int(its.max()) if n else 0)
