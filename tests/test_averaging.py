@@ -1,12 +1,13 @@
-"""Averaged stance cycles: quaternion helpers, averaging, step statistics, text format."""
+"""Averaged stance cycles: averaging, step statistics, text format (the quaternion maths: test_rotations.py)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 import mocapviewer as mv
 from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
+from mocapviewer.core import rotations as R
 from mocapviewer.editing import averaging as A
 
 from conftest import ASSETS, DATA
@@ -25,44 +26,6 @@ def walk():
 @pytest.fixture(scope="module")
 def drunk():
     return mv.load(ASSETS / "137.asf", ASSETS / "137_16.amc")
-
-
-def _rand_quats(rng, shape):
-    q = rng.normal(size=shape + (4,))
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
-
-
-def test_slerp_matches_scipy():
-    rng = np.random.default_rng(1)
-    q0, q1 = _rand_quats(rng, (50,)), _rand_quats(rng, (50,))
-    t = rng.uniform(size=50)
-    ours = A.quat_slerp(q0, q1, t)
-    for i in range(0, 50, 7):
-        ref = Slerp([0, 1], Rotation.from_quat([q0[i], q1[i]]))([t[i]]).as_quat()[0]
-        assert min(np.abs(ours[i] - ref).max(), np.abs(ours[i] + ref).max()) < 1e-9
-
-
-def test_rotation_mean_matches_scipy_and_ignores_signs():
-    rng = np.random.default_rng(2)
-    base = Rotation.from_rotvec(rng.normal(size=(6, 3)) * 0.8)
-    qs = np.stack([(Rotation.from_rotvec(rng.normal(size=(6, 3)) * 0.2) * base).as_quat() for _ in range(9)])
-    flips = np.where(rng.uniform(size=(9, 6, 1)) < 0.5, -1.0, 1.0)
-    m = A.rotation_mean(qs * flips, axis=0)
-    for j in range(6):
-        ref = Rotation.from_quat(qs[:, j]).mean().as_quat()
-        assert A.quat_angle(m[j], ref) < 1e-7
-    # the mean is not the normalised plain average of the raw (unaligned) quaternions
-    naive = (qs * flips).mean(axis=0)
-    naive /= np.linalg.norm(naive, axis=-1, keepdims=True)
-    assert A.quat_angle(naive, m).max() > 1e-3
-
-
-def test_log_exp_roundtrip():
-    rng = np.random.default_rng(3)
-    v = rng.normal(size=(20, 3))
-    v *= (np.pi * 0.95 / np.linalg.norm(v, axis=1).max())
-    assert np.allclose(A.quat_log(A.quat_exp(v)), v, atol=1e-10)
-    assert np.allclose(Rotation.from_quat(A.quat_exp(v)).as_rotvec(), v, atol=1e-10)
 
 
 def _tiled_walk(walk, reps=4):
@@ -87,12 +50,12 @@ def test_identical_steps_average_to_themselves(walk):
     q = A.local_quats(m)
     assert avg.left.n == 66 and avg.right.n == 66
     # every joint but the root (root: relative to the heading frame) equals the source pose
-    ang_l = A.quat_angle(avg.left.quats[:, 1:], q[0:67, 1:])
-    ang_r = A.quat_angle(avg.right.quats[:, 1:], q[66:133, 1:])
+    ang_l = R.quat_angle(avg.left.quats[:, 1:], q[0:67, 1:])
+    ang_r = R.quat_angle(avg.right.quats[:, 1:], q[66:133, 1:])
     assert ang_l.max() < 1e-6 and ang_r.max() < 1e-6
     # the root keeps its tilt (heading removal is a turn about the vertical only)
-    tl_avg = A.tilt(Rotation.from_quat(avg.left.quats[:, 0]).as_matrix())
-    tl_src = A.tilt(local_rotations(m.skeleton, m.channels)[0:67, 0])
+    tl_avg = R.tilt_angle(Rotation.from_quat(avg.left.quats[:, 0]).as_matrix())
+    tl_src = R.tilt_angle(local_rotations(m.skeleton, m.channels)[0:67, 0])
     assert np.abs(tl_avg - tl_src).max() < 1e-6
     # step statistics
     assert avg.left.n_steps == 4 and avg.right.n_steps == 3  # the last right step has no end strike
@@ -120,7 +83,7 @@ def test_heading_removed_turning_the_style_changes_nothing(drunk):
     for s in A.SIDES:
         ca, cb = a.side(s), b.side(s)
         assert ca.n == cb.n
-        assert A.quat_angle(ca.quats, cb.quats).max() < 1e-6
+        assert R.quat_angle(ca.quats, cb.quats).max() < 1e-6
         assert np.allclose(ca.height, cb.height, atol=1e-9)
         assert cb.step_length == pytest.approx(ca.step_length, rel=1e-9)
         assert cb.yaw_change == pytest.approx(ca.yaw_change, abs=1e-6)
@@ -137,7 +100,7 @@ def test_real_style_average_is_sane(drunk):
         y = drunk.channels[:, drunk.skeleton.channel_index("root", "ty")]
         assert 0.5 * y.min() < c.height.mean() < 1.2 * y.max()
     # the end of the averaged left step is (close to) the start of the averaged right step
-    assert np.degrees(A.quat_angle(a.left.quats[-1], a.right.quats[0])).max() < 10
+    assert np.degrees(R.quat_angle(a.left.quats[-1], a.right.quats[0])).max() < 10
 
 
 def test_mean_lies_between_the_steps(drunk):
@@ -147,10 +110,10 @@ def test_mean_lies_between_the_steps(drunk):
     steps = [s for s in A.valid_steps(S16, drunk.n_frames) if s.side == 0]
     q = A.local_quats(drunk)
     mids = np.array([s.start + 0.5 * (s.end - s.start) for s in steps])
-    samp = A.sample_quats(q, mids)  # (K, J, 4)
+    samp = R.sample_quats(q, mids)  # (K, J, 4)
     m = a.left.quats[a.left.n // 2]
-    to_mean = A.quat_angle(samp[:, 1:], m[None, 1:]).max(axis=0)
-    spread = np.max([A.quat_angle(samp[i, 1:], samp[j, 1:]) for i in range(len(samp)) for j in range(len(samp))],
+    to_mean = R.quat_angle(samp[:, 1:], m[None, 1:]).max(axis=0)
+    spread = np.max([R.quat_angle(samp[i, 1:], samp[j, 1:]) for i in range(len(samp)) for j in range(len(samp))],
                     axis=0)
     assert np.all(to_mean <= spread + 1e-9)
 
@@ -202,39 +165,20 @@ def test_blend_averaged_endpoints(drunk):
     m1 = A.blend_averaged(a, b, 1.0, "m1")
     mh = A.blend_averaged(a, b, 0.5, "mh")
     for s in A.SIDES:
-        assert m0.side(s).n == a.side(s).n and A.quat_angle(m0.side(s).quats, a.side(s).quats).max() < 1e-7
-        assert m1.side(s).n == b.side(s).n and A.quat_angle(m1.side(s).quats, b.side(s).quats).max() < 1e-7
+        assert m0.side(s).n == a.side(s).n and R.quat_angle(m0.side(s).quats, a.side(s).quats).max() < 1e-7
+        assert m1.side(s).n == b.side(s).n and R.quat_angle(m1.side(s).quats, b.side(s).quats).max() < 1e-7
         assert min(a.side(s).n, b.side(s).n) <= mh.side(s).n <= max(a.side(s).n, b.side(s).n)
         lo, hi = sorted([a.side(s).step_length, b.side(s).step_length])
         assert lo <= mh.side(s).step_length <= hi
         # the half-way mix is half-way in rotation, sample by sample
         ra, rb = a.side(s).resampled(mh.side(s).n), b.side(s).resampled(mh.side(s).n)
-        da, db = A.quat_angle(mh.side(s).quats, ra.quats), A.quat_angle(mh.side(s).quats, rb.quats)
+        da, db = R.quat_angle(mh.side(s).quats, ra.quats), R.quat_angle(mh.side(s).quats, rb.quats)
         assert np.allclose(da, db, atol=1e-7)
     with pytest.raises(A.AveragingError):
         A.blend_averaged(a, b, 1.5)
-
-
-def test_matrix_quaternion_conversions_match_scipy():
-    r = Rotation.concatenate([Rotation.random(2000, random_state=4),
-                              Rotation.from_rotvec(np.eye(3) * np.pi * 0.9999),
-                              Rotation.from_rotvec(np.eye(3) * 1e-9)])
-    q = A.mat_to_quat(r.as_matrix())
-    ref = r.as_quat()
-    assert np.minimum(np.abs(q - ref).max(-1), np.abs(q + ref).max(-1)).max() < 1e-12
-    assert np.abs(A.quat_to_mat(ref) - r.as_matrix()).max() < 1e-12
-    assert A.mat_to_quat(r.as_matrix().reshape(2, -1, 3, 3)).shape == (2, (2000 + 6) // 2, 4)
 
 
 def test_truncated_after_the_blocks_is_an_error(drunk):
     text = A.average_motion(drunk, S16).to_text()
     with pytest.raises(A.AveragingError, match="missing 'end'"):
         A.AveragedMotion.from_text(text.replace("\nend\n", "\n"))
-
-
-def test_rotation_mean_of_dispersed_sets_matches_scipy():
-    """Widely spread rotations (the power iteration does not converge: eigh takes over)."""
-    q = Rotation.random(15 * 40, random_state=5).as_quat().reshape(15, 40, 4)
-    m = A.rotation_mean(q, axis=0)
-    for j in range(40):
-        assert A.quat_angle(m[j], Rotation.from_quat(q[:, j]).mean().as_quat()) < 1e-7

@@ -9,7 +9,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import mocapviewer as mv
-from mocapviewer.core.bodyparts import body_part_joints
+from mocapviewer.core import rotations as R
+from mocapviewer.core.bodyparts import body_part_joints, leg_length
 from mocapviewer.editing import averaging as A
 from mocapviewer.editing import blend as B
 
@@ -45,11 +46,11 @@ def _cols(skel, joints):
 def max_step(m):
     """(J,) largest frame-to-frame rotation (degrees) of each joint's local rotation."""
     q = A.local_quats(m)
-    return np.degrees(A.quat_angle(q[1:], q[:-1])).max(axis=0)
+    return np.degrees(R.quat_angle(q[1:], q[:-1])).max(axis=0)
 
 
 def root_tilt(m):
-    return np.degrees(A.tilt(m.global_rotations()[:, 0]))
+    return np.degrees(R.tilt_angle(m.global_rotations()[:, 0]))
 
 
 def heading(m, cycle=132):
@@ -93,13 +94,13 @@ def test_ratio_one_follows_the_style_track(walk, styles):
     q_out = A.local_quats(out)
     femur = walk.skeleton.index("lfemur")
     k = list(plan.mj).index(femur)
-    assert np.degrees(A.quat_angle(q_out[:, femur], plan.T[:, k])).max() < 1e-6
+    assert np.degrees(R.quat_angle(q_out[:, femur], plan.T[:, k])).max() < 1e-6
     # and the track at frame s + u*(e-s) of a step is the averaged sample u*N
     s, e = S7["left"][0], S7["right"][0]
     f = s + (e - s) // 2
     u = (f - s) / (e - s)
-    ref = A.sample_quats(avg.left.quats, np.array([u * avg.left.n]))[0, avg.joint_names.index("lfemur")]
-    assert np.degrees(A.quat_angle(plan.T[f, k], ref)) < 1e-6
+    ref = R.sample_quats(avg.left.quats, np.array([u * avg.left.n]))[0, avg.joint_names.index("lfemur")]
+    assert np.degrees(R.quat_angle(plan.T[f, k], ref)) < 1e-6
 
 
 @pytest.mark.parametrize("ratio", [0.1, 0.37, 0.5, 0.83])
@@ -112,9 +113,9 @@ def test_ratio_is_the_fraction_of_the_way_to_the_style(walk, styles, ratio):
     for name in ("lfemur", "lhumerus", "thorax"):
         j = walk.skeleton.index(name)
         k = list(plan.mj).index(j)
-        full = A.quat_angle(plan.q_m[:, k], plan.T[:, k])
-        assert np.allclose(A.quat_angle(plan.q_m[:, k], q_out[:, j]), ratio * full, atol=1e-7)
-        assert np.allclose(A.quat_angle(q_out[:, j], plan.T[:, k]), (1 - ratio) * full, atol=1e-7)
+        full = R.quat_angle(plan.q_m[:, k], plan.T[:, k])
+        assert np.allclose(R.quat_angle(plan.q_m[:, k], q_out[:, j]), ratio * full, atol=1e-7)
+        assert np.allclose(R.quat_angle(q_out[:, j], plan.T[:, k]), (1 - ratio) * full, atol=1e-7)
 
 
 @pytest.mark.parametrize("part", ["ALL", "UPPER", "LOWER", "HEAD"])
@@ -174,7 +175,7 @@ def test_acceptance_on_07_01(walk, styles, detected, style, part, ratio, stances
     assert np.all(max_step(out) <= 1.5 * bound + 1e-9)
     # the root's speed stays bounded too
     sp = lambda m: np.linalg.norm(np.diff(m.global_positions()[:, 0], axis=0), axis=1).max()  # noqa: E731
-    k = A.leg_length(walk.skeleton) / A.leg_length(src.skeleton)
+    k = leg_length(walk.skeleton) / leg_length(src.skeleton)
     assert sp(out) <= 1.5 * max(sp(walk), k * sp(src))
 
 
@@ -196,7 +197,7 @@ def test_frame_heading_mode_pins_the_facing_on_every_frame(walk, styles, style):
 
 def test_travel_per_step_follows_the_step_length_ratio(walk, styles):
     for _, avg in styles.values():
-        k = A.leg_length(walk.skeleton) / avg.leg_length
+        k = leg_length(walk.skeleton) / avg.leg_length
         out = B.blend(walk, avg, "LOWER", 1.0, S7, cleanup=False).motion
         p = out.global_positions()[:, 0]
         # the step from the left strike at 63 to the right strike at 129
@@ -224,7 +225,7 @@ def test_feet_stay_on_the_floor_and_the_root_height_follows_the_style(walk, styl
         d = np.abs(low(out) - low(walk)) * mpu
         assert d.max() < 0.025 and np.percentile(d, 95) < 0.015
         h[r] = float(np.mean(out.global_positions()[:, 0, 1] - g_in.ground))
-    k = A.leg_length(walk.skeleton) / avg.leg_length
+    k = leg_length(walk.skeleton) / avg.leg_length
     style_h = k * 0.5 * (avg.left.height.mean() + avg.right.height.mean())
     assert abs(h[1.0] - style_h) < abs(h[0.0] - style_h)  # closer to the style's height
     assert min(h[0.0], h[1.0]) <= h[0.5] <= max(h[0.0], h[1.0])
@@ -243,7 +244,7 @@ def test_seams_are_smoothed():
     ql[:, :, 3] = np.cos(ang / 2)[:, None]
     qr = ql.copy()
     jump = Rotation.from_euler("z", 20, degrees=True).as_quat()
-    qr = A.quat_mul(qr, jump[None, None])
+    qr = R.quat_mul(qr, jump[None, None])
     h = np.full(n + 1, 10.0)
     cyc = lambda q: A.SideCycle(q, h, 3, float(n), 10.0, 0.0)  # noqa: E731
     avg = A.AveragedMotion(["root", "x"], cyc(ql), cyc(qr), fps=120, leg_length=10, metres_per_unit=1,
@@ -251,12 +252,12 @@ def test_seams_are_smoothed():
     ph = B.step_phase({"left": [0, 80, 160], "right": [40, 120]}, 200)
     q0, _ = B.style_track(avg, ph, seam=0)
     q6, _ = B.style_track(avg, ph, seam=6)
-    d0 = np.degrees(A.quat_angle(q0[1:], q0[:-1])).max()
-    d6 = np.degrees(A.quat_angle(q6[1:], q6[:-1])).max()
+    d0 = np.degrees(R.quat_angle(q0[1:], q0[:-1])).max()
+    d6 = np.degrees(R.quat_angle(q6[1:], q6[:-1])).max()
     assert d0 > 19.0
     assert d6 < 20.0 / 5
     # away from the seams the track is untouched
-    assert A.quat_angle(q0[15:25], q6[15:25]).max() < 1e-12
+    assert R.quat_angle(q0[15:25], q6[15:25]).max() < 1e-12
 
 
 def test_step_phase_covers_every_frame():
@@ -343,8 +344,8 @@ def test_transition_has_no_jump(walk, walk2, frame_a, length):
     tail0 = frame_a + length
     qo = A.local_quats(out)[tail0 + 5:tail0 + 15, 1:]
     t = info["window_end_b"] + np.arange(6, 16)
-    qb = A.sample_quats(A.local_quats(walk2)[:, 1:], t)
-    assert np.degrees(A.quat_angle(qo, qb)).max() < 1e-6
+    qb = R.sample_quats(A.local_quats(walk2)[:, 1:], t)
+    assert np.degrees(R.quat_angle(qo, qb)).max() < 1e-6
     # heading continues: the result faces where A faced at frame_a
     h, _ = heading(out)
     ha, _ = heading(walk)

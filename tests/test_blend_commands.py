@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mocapviewer.console import Context, run_line
+from mocapviewer.core import rotations as R
 from mocapviewer.editing import averaging as A
 from mocapviewer.store import MotionStore
 
@@ -47,7 +48,7 @@ def test_stances_create_then_update_one_averaged_motion(ctx):
     data = ctx.store.averaged[aid].data
     ref = A.average_motion(ctx.store.get("137_16.amc").motion, {"left": list(map(int, L16.split())),
                                                                "right": list(map(int, R16.split()))})
-    assert A.quat_angle(data.left.quats, ref.left.quats).max() < 1e-12
+    assert R.quat_angle(data.left.quats, ref.left.quats).max() < 1e-12
     ok(ctx, f"set_name {aid} drunk")
     rows = ok(ctx, "print_averaged_motions")["result"]
     assert rows[0]["name"] == "drunk" and rows[0]["source"] == "137_16.amc"
@@ -101,7 +102,7 @@ def test_save_load_and_blend_averaged(ctx, tmp_path):
     assert np.abs(a.left.quats - b.left.quats).max() < 1e-10
     r = ok(ctx, "blend_averaged drunk drunk_2 0.25 mix")
     m = ctx.store.get_averaged("mix").data
-    assert A.quat_angle(m.left.quats, a.left.quats).max() < 1e-7  # same style twice
+    assert R.quat_angle(m.left.quats, a.left.quats).max() < 1e-7  # same style twice
     bad(ctx, "blend_averaged drunk drunk_2 0.25 mix", "already")
     bad(ctx, f"load_averaged {tmp_path / 'nope.avg'}", "nope.avg")
     (tmp_path / "junk.avg").write_text("hello\n")

@@ -299,19 +299,6 @@ def test_compiled_and_numpy_solvers_agree():
     assert np.abs(slow.motion.channels - r.motion.channels).max() < 1e-8
 
 
-def test_fast_quaternions_match_scipy():
-    from scipy.spatial.transform import Rotation
-    R = Rotation.random(500, random_state=4)
-    M = R.as_matrix()
-    q = ik.quat_from_matrix(M)
-    ref = R.as_quat()
-    assert np.allclose(np.abs(np.sum(q * ref, axis=1)), 1.0, atol=1e-12)
-    assert np.allclose(ik.matrix_from_quat(q), M, atol=1e-12)
-    # near-180-degree turns and the identity
-    special = Rotation.from_rotvec([[np.pi - 1e-9, 0, 0], [0, np.pi, 0], [0, 0, 0], [1e-12, 0, 0]]).as_matrix()
-    assert np.allclose(ik.matrix_from_quat(ik.quat_from_matrix(special)), special, atol=1e-9)
-
-
 def _with_length_dofs(tmp_path):
     """07.asf with an ``l`` dof on both thighs and shins, and 07_01 in that layout (l = 0)."""
     import re

@@ -274,11 +274,11 @@ def test_solved_legs_meet_their_targets_within_reach(bent):
 
 
 # ------------------------------------------------------------------ stage 5: blending in and out
-def test_blend_weights_ease_from_the_plants():
+def test_ease_weights_ease_from_the_plants():
     mask = np.zeros(100, bool)
     mask[20:30] = True
     mask[38:40] = True  # a gap shorter than two windows: cross-faded
-    ip, wp, inx, wn = fs.blend_weights(mask, 10)
+    ip, wp, inx, wn = fs.ease_weights(mask, 10)
     assert np.all(wp[mask] == 1.0) and np.all(wn[mask] == 0.0)
     tot = wp + wn
     assert np.all(tot <= 1.0 + 1e-12) and np.all(tot[:9] == 0.0) and np.all(tot[51:] == 0.0)

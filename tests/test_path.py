@@ -7,6 +7,7 @@ import pytest
 import mocapviewer
 from mocapviewer.console import cmd_core, cmd_footplants, cmd_path  # noqa: F401 (register commands)
 from mocapviewer.console.registry import Context, run_line
+from mocapviewer.core.rotations import yaw_matrices
 from mocapviewer.editing import path as P
 from mocapviewer.store import MotionStore
 
@@ -98,7 +99,7 @@ def test_root_turns_about_vertical_only():
     e = P.edit_path(m, c, sideways(c, 3, 1.0, m.skeleton.metres_per_unit))
     G0 = m.global_rotations()[:, 0]
     G1 = e.motion.global_rotations()[:, 0]
-    expect = np.matmul(P.ry_matrices(e.dtheta), G0)
+    expect = np.matmul(yaw_matrices(e.dtheta), G0)
     assert np.abs(G1 - expect).max() < 1e-9
     # the tilt of the root (its local y against the world's) is unchanged
     assert np.abs(G1[:, 1, 1] - G0[:, 1, 1]).max() < 1e-9
@@ -148,7 +149,7 @@ def _with_root_yaw(m, yaw_deg):
     """``m`` with its root turned about the vertical by ``yaw_deg`` (per frame) in place."""
     from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
     L = local_rotations(m.skeleton, m.channels)[:, :1]
-    L = np.matmul(P.ry_matrices(np.radians(yaw_deg))[:, None], L)
+    L = np.matmul(yaw_matrices(np.radians(yaw_deg))[:, None], L)
     return m.with_channels(channels_from_local_rotations(m.skeleton, L, np.array(m.channels), joints=[0]))
 
 
@@ -175,7 +176,7 @@ def test_turn_follows_walks_and_carries_a_motion_that_faces_elsewhere():
     es = P.edit_path(spin, c, new)
     assert es.info["turn_weight"] == 0.0 and np.abs(es.dtheta).max() == 0.0
     # carried: the root moves with the path, its facing is untouched
-    assert np.allclose(P.root_yaw(es.motion), P.root_yaw(spin), atol=1e-9)
+    assert np.allclose(P.root_heading(es.motion), P.root_heading(spin), atol=1e-9)
     intent = new(es.path_u) + (P.root_xz(spin) - c(np.arange(F)))
     assert np.abs(P.root_xz(es.motion) - intent).max() * mpu < 1e-9
     # forced either way
@@ -191,7 +192,7 @@ def test_bent_dance_is_carried_without_spinning():
     m = mocapviewer.load(str(asf), str(amc))
     c = P.fit_path(m)
     e = P.edit_path(m, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
-    turn = P.root_yaw(e.motion) - P.root_yaw(m)
+    turn = P.root_heading(e.motion) - P.root_heading(m)
     assert np.degrees(np.abs(turn).max()) < 1.0  # was up to 467 degrees
     assert np.degrees(np.abs(P.edit_path(m, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit),
                                          turn="follow").dtheta).max()) > 90
@@ -291,7 +292,7 @@ def test_root_path_turn_option_through_the_console():
     r = run_line(ctx, f"move_control_point w 2 {x + 1.0!r} {z!r}")
     assert r["ok"], r
     e = ctx.store.get("w")
-    assert np.allclose(P.root_yaw(e.motion), P.root_yaw(e.original), atol=1e-9)
+    assert np.allclose(P.root_heading(e.motion), P.root_heading(e.original), atol=1e-9)
     r = run_line(ctx, "root_path w")  # auto: a walk follows
     assert r["ok"] and r["result"]["turn"] == "auto" and r["result"]["turn_weight"] == 1.0
     bad = run_line(ctx, "root_path w spin")

@@ -93,3 +93,18 @@ def body_part_joints(skel: Skeleton, part: str) -> list[int]:
     else:
         out = base[part]
     return sorted(set(out))
+
+
+def leg_length(skel: Skeleton) -> float:
+    """Rest height of the root above the lowest point of the legs (file units; every joint
+    when the legs are not found): the scale that carries step lengths and root heights from
+    one skeleton to another."""
+    rest = skel.rest_positions()
+    try:
+        legs = body_part_joints(skel, "LEFT_LEG") + body_part_joints(skel, "RIGHT_LEG")
+    except Exception:  # noqa: BLE001 - no recognisable legs
+        legs = []
+    if not legs:
+        legs = list(range(skel.n_joints))
+    h = float(rest[0, 1] - rest[legs, 1].min())
+    return h if h > 1e-9 else float(skel.size() or 1.0)

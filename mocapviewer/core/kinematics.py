@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import _jit
-from .rotations import euler_matrices
+from .rotations import euler_matrices, matrices_to_quats
 from .skeleton import TRANS_DOFS, Skeleton
 
 
@@ -32,8 +32,7 @@ class FKResult:
 
     def quaternions(self) -> np.ndarray:
         """(F, J, 4) global rotations as scalar-last unit quaternions (scipy convention)."""
-        F, J = self.rotations.shape[:2]
-        return Rotation.from_matrix(self.rotations.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(F, J, 4)
+        return matrices_to_quats(self.rotations)
 
 
 def _rot_plan(skel: Skeleton):

@@ -57,7 +57,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from ..core.bodyparts import body_part_joints, leg_length
 from ..core.kinematics import local_rotations
+from ..core.rotations import (hemisphere_align, matrices_to_quats, quat_mul, quat_slerp, rotation_mean,
+                              sample_quats, yaw_angle, yaw_quats)
 
 FORMAT = "mocapviewer-averaged"
 VERSION = 1
@@ -68,181 +71,7 @@ class AveragingError(ValueError):
     pass
 
 
-# ------------------------------------------------------------------ quaternion helpers
-# Scalar-last (x, y, z, w), as scipy.
-
-
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
-
-
-def quat_conj(q: np.ndarray) -> np.ndarray:
-    out = np.array(q, dtype=np.float64, copy=True)
-    out[..., :3] *= -1
-    return out
-
-
-def quat_to_mat(q: np.ndarray) -> np.ndarray:
-    """(..., 4) unit quaternions -> (..., 3, 3) rotation matrices (same as scipy, faster)."""
-    x, y, z, w = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
-    xx, yy, zz = x * x, y * y, z * z
-    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
-    m = np.empty(x.shape + (3, 3))
-    m[..., 0, 0] = 1 - 2 * (yy + zz)
-    m[..., 0, 1] = 2 * (xy - wz)
-    m[..., 0, 2] = 2 * (xz + wy)
-    m[..., 1, 0] = 2 * (xy + wz)
-    m[..., 1, 1] = 1 - 2 * (xx + zz)
-    m[..., 1, 2] = 2 * (yz - wx)
-    m[..., 2, 0] = 2 * (xz - wy)
-    m[..., 2, 1] = 2 * (yz + wx)
-    m[..., 2, 2] = 1 - 2 * (xx + yy)
-    return m
-
-
-def mat_to_quat(m: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation matrices -> (..., 4) unit quaternions (Shepperd's method: the
-    largest of w, x, y, z is computed from the diagonal, the others from it; as scipy)."""
-    m = np.asarray(m, dtype=np.float64)
-    shape = m.shape[:-2]
-    m = m.reshape(-1, 3, 3)
-    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
-    a21, a12, a02, a20, a10, a01 = m[:, 2, 1], m[:, 1, 2], m[:, 0, 2], m[:, 2, 0], m[:, 1, 0], m[:, 0, 1]
-    tr = m00 + m11 + m22
-    q = np.empty((len(m), 4))
-    # the common case (rotations under 120 degrees or so): w is the largest component
-    r = 0.5 * np.sqrt(np.maximum(1.0 + tr, 1e-300))
-    f = 0.25 / r
-    q[:, 0] = (a21 - a12) * f
-    q[:, 1] = (a02 - a20) * f
-    q[:, 2] = (a10 - a01) * f
-    q[:, 3] = r
-    diag = np.stack([m00, m11, m22], axis=1)
-    big = diag.max(axis=1) > tr  # then one of x, y, z is larger than w
-    if big.any():
-        idx = np.flatnonzero(big)
-        k = np.argmax(diag[idx], axis=1)
-        for axis in range(3):
-            sel = idx[k == axis]
-            if not len(sel):
-                continue
-            i, j_, l_ = axis, (axis + 1) % 3, (axis + 2) % 3
-            ms = m[sel]
-            rr = 0.5 * np.sqrt(np.maximum(1.0 + ms[:, i, i] - ms[:, j_, j_] - ms[:, l_, l_], 1e-300))
-            ff = 0.25 / rr
-            qq = np.empty((len(sel), 4))
-            qq[:, i] = rr
-            qq[:, j_] = (ms[:, j_, i] + ms[:, i, j_]) * ff
-            qq[:, l_] = (ms[:, l_, i] + ms[:, i, l_]) * ff
-            qq[:, 3] = (ms[:, l_, j_] - ms[:, j_, l_]) * ff
-            q[sel] = qq
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return q.reshape(shape + (4,))
-
-
-def quat_slerp(q0: np.ndarray, q1: np.ndarray, t) -> np.ndarray:
-    """Spherical linear interpolation q0 (q0^-1 q1)^t on the shorter arc, broadcasting
-    (``t`` broadcasts against the quaternions without their last axis)."""
-    q0 = np.asarray(q0, dtype=np.float64)
-    q1 = np.asarray(q1, dtype=np.float64)
-    t = np.asarray(t, dtype=np.float64)[..., None]
-    d = np.einsum("...i,...i->...", q0, q1)[..., None]
-    sign = np.where(d < 0, -1.0, 1.0)
-    d = np.minimum(d * sign, 1.0)
-    theta = np.arccos(d)
-    s = np.sin(theta)
-    small = s < 1e-9
-    inv = 1.0 / np.where(small, 1.0, s)
-    w0 = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) * inv)
-    w1 = np.where(small, t, np.sin(t * theta) * inv) * sign
-    out = w0 * q0 + w1 * q1
-    out /= np.sqrt(np.einsum("...i,...i->...", out, out))[..., None]
-    return out
-
-
-def quat_log(q: np.ndarray) -> np.ndarray:
-    """Rotation vectors (radians * axis) of unit quaternions (shorter arc)."""
-    q = np.where(q[..., 3:4] < 0, -q, q)
-    v = q[..., :3]
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    ang = 2.0 * np.arctan2(n, q[..., 3:4])
-    scale = np.where(n < 1e-12, 2.0, ang / np.where(n < 1e-12, 1.0, n))
-    return v * scale
-
-
-def quat_exp(v: np.ndarray) -> np.ndarray:
-    ang = np.linalg.norm(v, axis=-1, keepdims=True)
-    half = 0.5 * ang
-    k = np.where(ang < 1e-12, 0.5, np.sin(half) / np.where(ang < 1e-12, 1.0, ang))
-    return np.concatenate([v * k, np.cos(half)], axis=-1)
-
-
-def quat_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angle (radians) of the rotation between two unit quaternions."""
-    r = quat_mul(quat_conj(a), b)  # atan2 form: accurate for tiny angles too
-    return 2.0 * np.arctan2(np.linalg.norm(r[..., :3], axis=-1), np.abs(r[..., 3]))
-
-
-def yaw_quat(theta: np.ndarray) -> np.ndarray:
-    """Rotations about +y (the vertical) by ``theta`` radians, (..., 4)."""
-    theta = np.asarray(theta, dtype=np.float64)
-    out = np.zeros(theta.shape + (4,))
-    out[..., 1] = np.sin(0.5 * theta)
-    out[..., 3] = np.cos(0.5 * theta)
-    return out
-
-
-def align_time(q: np.ndarray) -> np.ndarray:
-    """Flip signs along axis 0 so that consecutive quaternions lie in one hemisphere."""
-    q = np.array(q, dtype=np.float64, copy=True)
-    if len(q) < 2:
-        return q
-    d = np.sum(q[1:] * q[:-1], axis=-1)
-    flips = np.cumprod(np.where(d < 0, -1.0, 1.0), axis=0)
-    q[1:] *= flips[..., None]
-    return q
-
-
-def rotation_mean(q: np.ndarray, axis: int = 0) -> np.ndarray:
-    """Quaternion mean along ``axis`` (Markley et al. 2007; ``Rotation.mean``): the unit
-    eigenvector of the largest eigenvalue of sum q q^T, signed like the first sample after the
-    samples are aligned to its hemisphere."""
-    q = np.moveaxis(np.asarray(q, dtype=np.float64), axis, 0)
-    ref = q[0]
-    sign = np.where(np.sum(q * ref[None], axis=-1, keepdims=True) < 0, -1.0, 1.0)
-    q = q * sign  # hemisphere-aligned (the mean itself does not depend on the signs)
-    A = np.einsum("k...i,k...j->...ij", q, q)
-    # Power iteration from the aligned arithmetic mean (converges in a few steps for the tight
-    # clusters of a style's steps); eigh for whatever has not converged.
-    m = q.sum(axis=0)
-    m /= np.maximum(np.linalg.norm(m, axis=-1, keepdims=True), 1e-300)
-    for _ in range(12):
-        m2 = np.einsum("...ij,...j->...i", A, m)
-        m2 /= np.maximum(np.linalg.norm(m2, axis=-1, keepdims=True), 1e-300)
-        m = m2
-    lam = np.einsum("...i,...ij,...j->...", m, A, m)
-    resid = np.linalg.norm(np.einsum("...ij,...j->...i", A, m) - lam[..., None] * m, axis=-1)
-    bad = resid > 1e-12 * np.maximum(lam, 1e-300)
-    if np.any(bad):
-        _, vecs = np.linalg.eigh(A[bad])
-        m[bad] = vecs[..., :, -1]
-    m = np.where(np.sum(m * ref, axis=-1, keepdims=True) < 0, -m, m)
-    return m / np.linalg.norm(m, axis=-1, keepdims=True)
-
-
-def sample_quats(q: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Sample a time-aligned quaternion track (F, ..., 4) at fractional frames (slerp)."""
-    times = np.clip(np.asarray(times, dtype=np.float64), 0, len(q) - 1)
-    i0 = np.floor(times).astype(np.int64)
-    i1 = np.minimum(i0 + 1, len(q) - 1)
-    frac = times - i0
-    frac = frac.reshape(frac.shape + (1,) * (q.ndim - 2))
-    return quat_slerp(q[i0], q[i1], frac)
+# ------------------------------------------------------------------ sampling
 
 
 def sample_linear(x: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -258,13 +87,12 @@ def sample_linear(x: np.ndarray, times: np.ndarray) -> np.ndarray:
 
 def local_quats(motion) -> np.ndarray:
     """(F, J, 4) local rotations C M C^-1 of every joint as quaternions, sign-continuous in time."""
-    return align_time(mat_to_quat(local_rotations(motion.skeleton, motion.channels)))
+    return hemisphere_align(matrices_to_quats(local_rotations(motion.skeleton, motion.channels)))
 
 
 def lateral_axis(skel) -> np.ndarray:
     """The character's left direction in the root's rest frame (horizontal unit vector): from
     the right leg's first bone end to the left leg's (CMU: +x)."""
-    from ..core.bodyparts import body_part_joints
     rest = skel.rest_positions()
     try:
         lj = body_part_joints(skel, "LEFT_LEG")
@@ -278,32 +106,6 @@ def lateral_axis(skel) -> np.ndarray:
         if n > 1e-9:
             return v / n
     return np.array([1.0, 0.0, 0.0])
-
-
-def leg_length(skel) -> float:
-    """Rest height of the root above the lowest point of the legs (file units): the scale
-    used to carry step lengths and root heights from one skeleton to another."""
-    from ..core.bodyparts import body_part_joints
-    rest = skel.rest_positions()
-    try:
-        legs = body_part_joints(skel, "LEFT_LEG") + body_part_joints(skel, "RIGHT_LEG")
-    except Exception:
-        legs = []
-    if not legs:
-        legs = list(range(skel.n_joints))
-    h = float(rest[0, 1] - rest[legs, 1].min())
-    return h if h > 1e-9 else float(skel.size() or 1.0)
-
-
-def root_yaw(root_matrices: np.ndarray, lateral: np.ndarray) -> np.ndarray:
-    """(F,) facing angle about +y (radians, unwrapped) of the root: the angle of the rotated
-    lateral axis, projected on the ground, from the rest lateral axis.  Pitch (leaning
-    forward) does not change it."""
-    b = root_matrices @ lateral
-    a = lateral
-    cross_y = a[2] * b[:, 0] - a[0] * b[:, 2]
-    dot = a[0] * b[:, 0] + a[2] * b[:, 2]
-    return np.unwrap(np.arctan2(cross_y, dot))
 
 
 def smooth(x: np.ndarray, window: int) -> np.ndarray:
@@ -340,11 +142,6 @@ def smoothed_heading(yaw: np.ndarray, cycle_frames: float) -> np.ndarray:
     """The heading of the walk: the facing angle averaged over one gait cycle (removes the
     pelvis' own swing at the cycle frequency, keeps the turns of the path)."""
     return smooth_cyclic(yaw, int(round(cycle_frames)))
-
-
-def tilt(root_matrices: np.ndarray) -> np.ndarray:
-    """(F,) angle (radians) of the root's up axis from the vertical."""
-    return np.arccos(np.clip(root_matrices[:, 1, 1], -1.0, 1.0))
 
 
 def ground_height(positions: np.ndarray, cycle_frames: float) -> np.ndarray:
@@ -625,9 +422,9 @@ class GaitFrames:
 def gait_frames(motion, cycle_frames: float, positions=None) -> GaitFrames:
     skel = motion.skeleton
     L = local_rotations(skel, motion.channels)
-    q = align_time(mat_to_quat(L))
+    q = hemisphere_align(matrices_to_quats(L))
     lat = lateral_axis(skel)
-    yaw = root_yaw(L[:, 0], lat)
+    yaw = yaw_angle(L[:, 0], lat)
     head = smoothed_heading(yaw, cycle_frames)
     pos = motion.global_positions() if positions is None else positions
     return GaitFrames(q, L[:, 0], yaw, head, ground_height(pos, cycle_frames), pos[:, 0].copy(), lat,
@@ -657,7 +454,7 @@ def average_motion(motion, strikes: dict, *, name: str = "", source: str = "",
     g = gait_frames(motion, cycle_of_steps(steps, motion.fps))
     # The root relative to the heading frame; the other joints as they are.
     q = g.quats.copy()
-    q[:, 0] = align_time(quat_mul(yaw_quat(-g.heading), q[:, 0]))
+    q[:, 0] = hemisphere_align(quat_mul(yaw_quats(-g.heading), q[:, 0]))
     height = g.root_pos[:, 1] - g.ground
     cycles = {}
     for side in (0, 1):
@@ -669,7 +466,7 @@ def average_motion(motion, strikes: dict, *, name: str = "", source: str = "",
         times = starts[:, None] + u[None, :] * (ends - starts)[:, None]  # (K, N+1)
         samp = sample_quats(q, times.ravel()).reshape(len(st), n + 1, q.shape[1], 4)
         mean_q = rotation_mean(samp, axis=0)
-        mean_q = align_time(mean_q)
+        mean_q = hemisphere_align(mean_q)
         h = sample_linear(height, times.ravel()).reshape(len(st), n + 1).mean(axis=0)
         si, ei = starts.astype(int), np.minimum(ends.astype(int), F - 1)
         chord = np.linalg.norm((g.root_pos[ei] - g.root_pos[si])[:, [0, 2]], axis=1)
@@ -702,7 +499,7 @@ def blend_averaged(a: AveragedMotion, b: AveragedMotion, ratio: float, name: str
         n = max(2, int(round((1 - ratio) * ca.n + ratio * cb.n)))
         ra, rb = ca.resampled(n), cb.resampled(n)
         qb = rb.quats[:, bidx]
-        out[s] = SideCycle(align_time(quat_slerp(ra.quats, qb, ratio)),
+        out[s] = SideCycle(hemisphere_align(quat_slerp(ra.quats, qb, ratio)),
                            (1 - ratio) * ra.height + ratio * k * rb.height,
                            ca.n_steps + cb.n_steps,
                            (1 - ratio) * ca.duration + ratio * cb.duration * a.fps / b.fps,

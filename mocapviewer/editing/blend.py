@@ -52,12 +52,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.bodyparts import BODY_PARTS, body_part_joints
+from ..core.bodyparts import BODY_PARTS, body_part_joints, leg_length
 from ..core.kinematics import channels_from_local_rotations, forward_kinematics
 from ..core.motion import Motion
-from .averaging import (AveragedMotion, gait_frames, leg_length, merge_strikes,
-                        quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, quat_to_mat, root_yaw, sample_linear,
-                        sample_quats, smooth, smoothed_heading, yaw_quat)
+from ..core.rotations import (quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, quats_to_matrices,
+                              sample_quats, yaw_angle, yaw_matrices, yaw_quats)
+from .averaging import AveragedMotion, gait_frames, merge_strikes, sample_linear, smooth, smoothed_heading
 
 SEAM_FRAMES = 6
 
@@ -235,7 +235,7 @@ class BlendPlan:
         self.q_m = g.quats[:, self.mj]
         T = q_track[:, self.aj]
         if self.with_root:
-            T[:, 0] = quat_mul(yaw_quat(g.heading), T[:, 0])
+            T[:, 0] = quat_mul(yaw_quats(g.heading), T[:, 0])
         # hemisphere-align the track to the motion (shorter arcs; slerp picks them anyway)
         s = np.sum(T * self.q_m, axis=-1, keepdims=True)
         self.T = np.where(s < 0, -T, T)
@@ -269,13 +269,13 @@ class BlendPlan:
         q = quat_slerp(self.q_m, self.T, ratio)
         if self.with_root:
             # turn about the vertical so the result's smoothed heading is the motion's
-            R0 = quat_to_mat(q[:, 0])
-            yaw = root_yaw(R0, self.g.lateral)
+            R0 = quats_to_matrices(q[:, 0])
+            yaw = yaw_angle(R0, self.g.lateral)
             if self.heading_mode == "frame":  # the thesis' per-key-frame correction
                 drift = self.g.yaw - yaw
             else:
                 drift = self.g.heading - smoothed_heading(yaw, self.cycle)
-            q[:, 0] = quat_mul(yaw_quat(drift), q[:, 0])
+            q[:, 0] = quat_mul(yaw_quats(drift), q[:, 0])
         return q
 
     def _root_xyz(self, ratio: float) -> np.ndarray:
@@ -327,7 +327,7 @@ class BlendPlan:
         skel = self.motion.skeleton
         F = self.motion.n_frames
         q = self.quats(ratio)
-        mats = quat_to_mat(q)
+        mats = quats_to_matrices(q)
         L = np.empty((F, skel.n_joints, 3, 3))
         L[:, self.mj] = mats
         out = channels_from_local_rotations(skel, L, self.template, joints=self.rot_ids)
@@ -356,7 +356,7 @@ class BlendPlan:
             return fk.positions, fk.starts
         q = self.quats(ratio)
         xyz = self._root_xyz(ratio) if (self.with_root and self.tcols) else self.g.root_pos
-        pos, starts = self._fk(quat_to_mat(q), xyz)
+        pos, starts = self._fk(quats_to_matrices(q), xyz)
         if self.with_root and "ty" in self.tcols:
             d = self._ground_fix(pos)
             pos = pos.copy()
@@ -466,9 +466,8 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     tail = t_end + np.arange(1, int(Fb - 1 - t_end) + 1, dtype=np.float64)
     # spatial alignment of B: heading and ground position at the aligned frames
     dyaw = float(np.interp(frame_a, np.arange(Fa), ga.heading) - np.interp(frame_b, np.arange(Fb), gb.heading))
-    rq = yaw_quat(np.array(dyaw))
-    c, s = math.cos(dyaw), math.sin(dyaw)
-    Ry = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    rq = yaw_quats(np.array(dyaw))
+    Ry = yaw_matrices(dyaw)
     pa0 = sample_linear(ga.root_pos, np.array([float(frame_a)]))[0]
     pb0 = sample_linear(gb.root_pos, np.array([frame_b]))[0]
 
@@ -504,7 +503,7 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     q_new = np.concatenate([q_win, q_tail], axis=0)
     p_new = np.concatenate([p_win, p_tail], axis=0)
     skel = a.skeleton
-    L = quat_to_mat(q_new)
+    L = quats_to_matrices(q_new)
     # templates for the angle branches: A's channels in the window, B's in the tail
     tmpl = np.concatenate([a.channels[np.round(ta[:-1]).astype(int)], b.channels[np.round(tail).astype(int)]])
     new = channels_from_local_rotations(skel, L, tmpl)

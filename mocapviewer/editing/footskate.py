@@ -54,9 +54,8 @@ from scipy import ndimage
 from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import clip_intervals, intervals_to_mask
 from ..core.kinematics import channels_from_local_rotations
-from ..core.rotations import hemisphere_align, matrices_to_quats, quats_to_matrices
-from .ik import (FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, leg_chains, matrix_from_quat,
-                 quat_from_matrix, reach, swing, unit)
+from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
+from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, leg_chains, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -259,7 +258,7 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
-def blend_weights(mask: np.ndarray, width: int):
+def ease_weights(mask: np.ndarray, width: int):
     """For every frame: (index of the previous constrained frame, its weight, index of the
     next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away."""
     n = mask.size
@@ -288,7 +287,7 @@ def blend_weights(mask: np.ndarray, width: int):
 
 def blend_values(values: np.ndarray, mask: np.ndarray, width: int, identity=None) -> np.ndarray:
     """Values known where ``mask`` (F, ...) eased to ``identity`` (default 0) away from it."""
-    ip, wp, inx, wn = blend_weights(mask, width)
+    ip, wp, inx, wn = ease_weights(mask, width)
     sh = (-1,) + (1,) * (values.ndim - 1)
     wp, wn = wp.reshape(sh), wn.reshape(sh)
     ident = np.zeros(values.shape[1:]) if identity is None else np.asarray(identity, float)
@@ -297,8 +296,8 @@ def blend_values(values: np.ndarray, mask: np.ndarray, width: int, identity=None
 
 def blend_quats(q: np.ndarray, mask: np.ndarray, width: int) -> np.ndarray:
     """Delta quaternions (F, 4) known where ``mask`` eased to the identity away from it."""
-    q = hemisphere_align(q, np.array([0.0, 0.0, 0.0, 1.0]))
-    out = blend_values(q, mask, width, identity=[0.0, 0.0, 0.0, 1.0])
+    q = hemisphere_align(q, IDENTITY_QUAT)
+    out = blend_values(q, mask, width, identity=IDENTITY_QUAT)
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
@@ -438,7 +437,7 @@ def _max_step_deg(R) -> float:
     """The largest frame-to-frame rotation (degrees) of a rotation track (F, 3, 3)."""
     if len(R) < 2:
         return 0.0
-    q = quat_from_matrix(R)
+    q = matrices_to_quats(R)
     d = np.abs(np.sum(q[1:] * q[:-1], axis=1))
     return float(np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0))).max())
 
@@ -785,10 +784,10 @@ def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
     rotation turning the foot's heel-toe line onto the targets' line, blended in and out."""
     if not both.any():
         return Gf
-    qd = np.tile([0.0, 0.0, 0.0, 1.0], (inp.F, 1))
+    qd = np.tile(IDENTITY_QUAT, (inp.F, 1))
     b = np.flatnonzero(both)
-    qd[b] = quat_from_matrix(swing((foot.toe - foot.heel)[b], (Tt - Th)[b]))
-    return np.matmul(matrix_from_quat(blend_quats(qd, both, inp.W)), Gf)
+    qd[b] = matrices_to_quats(swing_matrices((foot.toe - foot.heel)[b], (Tt - Th)[b]))
+    return np.matmul(quats_to_matrices(blend_quats(qd, both, inp.W)), Gf)
 
 
 def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R) -> None:
@@ -873,7 +872,7 @@ def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
             x = smooth_envelope(x, inp.sigma / 2.0)
     x = x + _root_need(legs, d_prev + x, strict)
     if not anycons.all() and anycons.any():
-        ip, wp, inx, wn = blend_weights(anycons, inp.W)
+        ip, wp, inx, wn = ease_weights(anycons, inp.W)
         x = x * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
     elif not anycons.any():
         x = np.zeros((inp.F, 3))
@@ -939,7 +938,7 @@ def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
 def _blended_rotation(G_parent, G_joint, L_in, L_new, idx, mask, width: int) -> np.ndarray:
     """(F, 3, 3) a 3-dof joint's local rotation with its change at ``idx`` (from ``L_in`` to
     ``L_new``) eased in and out around ``mask``."""
-    q = np.tile([0.0, 0.0, 0.0, 1.0], (mask.size, 1))
+    q = np.tile(IDENTITY_QUAT, (mask.size, 1))
     q[idx] = matrices_to_quats(np.matmul(np.transpose(L_in, (0, 2, 1)), L_new))
     L_all = np.matmul(np.transpose(G_parent, (0, 2, 1)), G_joint)
     return np.matmul(L_all, quats_to_matrices(blend_quats(q, mask, width)))
@@ -953,8 +952,8 @@ def _blend_leg(inp: _Input, leg: Leg, out, L_full) -> list:
     c, s, G, ch_in, F = leg.chain, leg.solve, inp.G, inp.ch, inp.F
     idx, mask, sol, fo = s.idx, leg.cons, s.result.sol, s.result.foot
     hinge, two = c.knee_kind == "hinge", c.foot is not None and c.foot_kind == "two"
-    qf = np.tile([0.0, 0.0, 0.0, 1.0], (F, 1))
-    qf[idx] = quat_from_matrix(np.matmul(np.transpose(s.joints.L_femur, (0, 2, 1)), sol.L_femur))
+    qf = np.tile(IDENTITY_QUAT, (F, 1))
+    qf[idx] = matrices_to_quats(np.matmul(np.transpose(s.joints.L_femur, (0, 2, 1)), sol.L_femur))
     L_f_all = np.matmul(np.transpose(G[:, c.hip], (0, 2, 1)), G[:, c.femur])
     dk = np.zeros(F)
     if hinge:
@@ -965,9 +964,9 @@ def _blend_leg(inp: _Input, leg: Leg, out, L_full) -> list:
     Wl = _blend_width(mask, inp.W, qf, L_f_all, dk, ch_in[:, c.knee_col] if hinge else None,
                       dfo, ch_in[:, list(c.foot_cols)] if c.foot_kind == "two" else None, inp.fps)
     leg.info["blend_frames"] = Wl
-    ip, wp, inx, wn = blend_weights(mask, Wl)
+    ip, wp, inx, wn = ease_weights(mask, Wl)
     touched = (wp + wn) > 0
-    L_full[:, c.femur] = np.matmul(L_f_all, matrix_from_quat(blend_quats(qf, mask, Wl)))
+    L_full[:, c.femur] = np.matmul(L_f_all, quats_to_matrices(blend_quats(qf, mask, Wl)))
     joints = [(c.femur, touched)]
     if hinge:
         out[:, c.knee_col] = ch_in[:, c.knee_col] + blend_values(dk, mask, Wl)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.rotations import euler_matrices
+from ..core.rotations import axis_angle_matrices, euler_matrices, swing_matrices
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
 
@@ -49,82 +49,6 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def unit(v: np.ndarray, eps: float = 1e-300) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.maximum(n, eps)
-
-
-def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) smallest rotations taking the directions a to b (N, 3); identity for a = b."""
-    a, b = unit(a), unit(b)
-    v = cross(a, b)
-    c = np.sum(a * b, axis=-1)
-    K = np.zeros(a.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2] = -v[..., 2], v[..., 1]
-    K[..., 1, 0], K[..., 1, 2] = v[..., 2], -v[..., 0]
-    K[..., 2, 0], K[..., 2, 1] = -v[..., 1], v[..., 0]
-    f = 1.0 / np.maximum(1.0 + c, 1e-12)
-    R = np.eye(3) + K + np.matmul(K, K) * f[..., None, None]
-    return R
-
-
-def quat_from_matrix(M: np.ndarray) -> np.ndarray:
-    """(N, 4) scalar-last unit quaternions of rotation matrices (N, 3, 3) (Shepperd's method;
-    the same rotation as scipy's ``Rotation.from_matrix``, up to the sign of q)."""
-    M = np.asarray(M, dtype=np.float64)
-    m00, m11, m22 = M[:, 0, 0], M[:, 1, 1], M[:, 2, 2]
-    tr = m00 + m11 + m22
-    q = np.empty((len(M), 4))
-    k = np.argmax(np.stack([tr, m00, m11, m22], axis=1), axis=1)
-    # case 0: w largest
-    s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2.0
-    c0 = np.stack([(M[:, 2, 1] - M[:, 1, 2]) / s, (M[:, 0, 2] - M[:, 2, 0]) / s, (M[:, 1, 0] - M[:, 0, 1]) / s,
-                   0.25 * s], axis=1)
-    s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 1e-300)) * 2.0
-    c1 = np.stack([0.25 * s, (M[:, 0, 1] + M[:, 1, 0]) / s, (M[:, 0, 2] + M[:, 2, 0]) / s,
-                   (M[:, 2, 1] - M[:, 1, 2]) / s], axis=1)
-    s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 1e-300)) * 2.0
-    c2 = np.stack([(M[:, 0, 1] + M[:, 1, 0]) / s, 0.25 * s, (M[:, 1, 2] + M[:, 2, 1]) / s,
-                   (M[:, 0, 2] - M[:, 2, 0]) / s], axis=1)
-    s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 1e-300)) * 2.0
-    c3 = np.stack([(M[:, 0, 2] + M[:, 2, 0]) / s, (M[:, 1, 2] + M[:, 2, 1]) / s, 0.25 * s,
-                   (M[:, 1, 0] - M[:, 0, 1]) / s], axis=1)
-    q = np.where((k == 0)[:, None], c0, np.where((k == 1)[:, None], c1, np.where((k == 2)[:, None], c2, c3)))
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
-def matrix_from_quat(q: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotation matrices of scalar-last quaternions (N, 4) (normalised first)."""
-    q = np.asarray(q, dtype=np.float64)
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((len(q), 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - z * w)
-    R[:, 0, 2] = 2 * (x * z + y * w)
-    R[:, 1, 0] = 2 * (x * y + z * w)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - x * w)
-    R[:, 2, 0] = 2 * (x * z - y * w)
-    R[:, 2, 1] = 2 * (y * z + x * w)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
-
-
-def axis_angle(axis: np.ndarray, ang: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotations by ang (radians, (N,)) about unit axes ((3,) or (N, 3))."""
-    axis = np.broadcast_to(np.asarray(axis, dtype=np.float64), ang.shape + (3,))
-    c, s = np.cos(ang), np.sin(ang)
-    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
-    C = 1.0 - c
-    R = np.empty(ang.shape + (3, 3))
-    R[..., 0, 0] = c + x * x * C
-    R[..., 0, 1] = x * y * C - z * s
-    R[..., 0, 2] = x * z * C + y * s
-    R[..., 1, 0] = y * x * C + z * s
-    R[..., 1, 1] = c + y * y * C
-    R[..., 1, 2] = y * z * C - x * s
-    R[..., 2, 0] = z * x * C - y * s
-    R[..., 2, 1] = z * y * C + x * s
-    R[..., 2, 2] = c + z * z * C
-    return R
 
 
 def wrap(a):
@@ -151,7 +75,7 @@ def point_two_axis(order: str, d: np.ndarray, v: np.ndarray, ref_deg: np.ndarray
     out = []
     for sgn in (1.0, -1.0):
         c = base + sgn * dev
-        w = np.einsum("nij,nj->ni", axis_angle(eq, -c), v)
+        w = np.einsum("nij,nj->ni", axis_angle_matrices(eq, -c), v)
         # signed angle about e_p from d to w (components perpendicular to e_p)
         dperp = d - d[p] * ep
         wperp = w - w[:, p:p + 1] * ep
@@ -316,10 +240,10 @@ def solve_leg(skel, ch: LegChain, G_hip, H, L_f, knee_in, T, max_stretch: float 
         Lt_new = np.matmul(np.matmul(Ct[None], euler_matrices(ch.knee_axis, np.degrees(th_new)[:, None])),
                            skel.Cinv[ch.tibia][None])
     else:
-        Lt_new = np.matmul(axis_angle(a, th_new), knee_in)
+        Lt_new = np.matmul(axis_angle_matrices(a, th_new), knee_in)
     v_local = l1 * df + l2 * np.einsum("nij,j->ni", Lt_new, dt)
     u = np.einsum("nij,nj->ni", G_f, v_local)
-    Q = swing(u, w)
+    Q = swing_matrices(u, w)
     G_f_new = np.matmul(Q, G_f)
     L_f_new = np.matmul(np.transpose(G_hip, (0, 2, 1)), G_f_new)
     G_t_new = np.matmul(G_f_new, Lt_new)
@@ -362,7 +286,7 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
         return ang, np.matmul(G_tibia, L)
     G_in = np.matmul(G_tibia, L_foot_in)
     cur = np.einsum("nij,j->ni", G_in, dhat)
-    G_new = np.matmul(swing(cur, v), G_in)
+    G_new = np.matmul(swing_matrices(cur, v), G_in)
     L = np.matmul(np.transpose(G_tibia, (0, 2, 1)), G_new)
     return L, G_new
 

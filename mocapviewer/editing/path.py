@@ -48,7 +48,8 @@ from scipy import ndimage
 from scipy.interpolate import BSpline, make_lsq_spline
 
 from ..core.kinematics import channels_from_local_rotations, local_rotations
-from ..core.rotations import euler_matrices, hemisphere_align, quats_to_matrices
+from ..core.rotations import (euler_matrices, ground_heading, hemisphere_align, matrices_to_quats,
+                              quats_to_matrices, rotate_ground, yaw_matrices)
 
 MODES = ("duration", "speed")
 TURNS = ("auto", "follow", "carry")
@@ -194,32 +195,10 @@ def arc_length_table(path: PathCurve, u: np.ndarray, eps: float) -> np.ndarray:
     return s
 
 
-def _heading(d: np.ndarray) -> np.ndarray:
-    return np.arctan2(d[:, 0], d[:, 1])
-
-
-def _rot2(xz: np.ndarray, ang: np.ndarray) -> np.ndarray:
-    """Rotate ground vectors (x, z) about +y by ang (radians): Ry(ang) applied to (x, 0, z)."""
-    c, s = np.cos(ang), np.sin(ang)
-    return np.stack([c * xz[:, 0] + s * xz[:, 1], -s * xz[:, 0] + c * xz[:, 1]], axis=1)
-
-
-def ry_matrices(ang: np.ndarray) -> np.ndarray:
-    c, s = np.cos(ang), np.sin(ang)
-    out = np.zeros((len(ang), 3, 3))
-    out[:, 0, 0] = c
-    out[:, 0, 2] = s
-    out[:, 1, 1] = 1.0
-    out[:, 2, 0] = -s
-    out[:, 2, 2] = c
-    return out
-
-
-def root_yaw(motion) -> np.ndarray:
-    """(F,) heading of the root (radians about +y, unwrapped): the direction its local +z
-    axis points to on the ground."""
-    fwd = _root_rotations(motion)[:, :, 2]
-    return np.unwrap(np.arctan2(fwd[:, 0], fwd[:, 2]))
+def root_heading(motion) -> np.ndarray:
+    """(F,) heading of the root (radians about +y from +z, unwrapped): where its local +z
+    axis points on the ground (``rotations.yaw_angle`` of that axis)."""
+    return np.unwrap(ground_heading(_root_rotations(motion)[:, [0, 2], 2]))
 
 
 def _root_rotations(motion) -> np.ndarray:
@@ -245,8 +224,7 @@ def heading_coherence(motion, path: "PathCurve") -> float:
     speed = np.where(speed > _eps(motion), speed, 0.0)
     if speed.sum() <= 0.0:
         return 0.0
-    fwd = _root_rotations(motion)[:, :, 2]
-    res = np.arctan2(fwd[:, 0], fwd[:, 2]) - _heading(d)
+    res = ground_heading(_root_rotations(motion)[:, [0, 2], 2]) - ground_heading(d)
     return float(np.abs(np.sum(speed * np.exp(1j * res))) / speed.sum())
 
 
@@ -301,12 +279,12 @@ def decompose(motion, path: PathCurve, u: np.ndarray | None = None) -> PathFrame
     """Represent the motion's root relative to ``path`` (frame f at parameter u[f], default f)."""
     u = np.arange(motion.n_frames, dtype=np.float64) if u is None else np.asarray(u, float)
     p = path(u)
-    th = np.unwrap(_heading(path(u, 1)))
-    off = _rot2(root_xz(motion) - p, -th)
+    th = np.unwrap(ground_heading(path(u, 1)))
+    off = rotate_ground(root_xz(motion) - p, -th)
     eps = _eps(motion)
     grid = np.linspace(0.0, path.u_max, max(2, 2 * int(path.u_max) + 1))
     s = np.interp(u, grid, arc_length_table(path, grid, 1e-3 * eps))
-    return PathFrame(u, p, th, off, root_yaw(motion) - th, s)
+    return PathFrame(u, p, th, off, root_heading(motion) - th, s)
 
 
 def _eps(motion) -> float:
@@ -321,10 +299,7 @@ def _local_quats(motion) -> np.ndarray:
     for it once."""
     q = getattr(motion, "_path_local_quats", None)
     if q is None:
-        from .ik import quat_from_matrix
-        L = local_rotations(motion.skeleton, motion.channels)
-        F, J = L.shape[:2]
-        q = hemisphere_align(quat_from_matrix(L.reshape(-1, 3, 3)).reshape(F, J, 4))
+        q = hemisphere_align(matrices_to_quats(local_rotations(motion.skeleton, motion.channels)))
         q.setflags(write=False)
         motion._path_local_quats = q
     return q
@@ -434,10 +409,10 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", tu
     # wandering motion) the heading change goes through 180 degrees as the tangents' product
     # passes zero, in a few frames; no root turns faster than the motion's own fastest turn
     # (at least MIN_TURN_DPS) because of the edit
-    own = float(np.abs(np.diff(root_yaw(base))).max()) if base.n_frames > 1 else 0.0
+    own = float(np.abs(np.diff(root_heading(base))).max()) if base.n_frames > 1 else 0.0
     dth = limit_rate(np.unwrap(dth), max(own, np.radians(MIN_TURN_DPS) / base.fps), 0.05 * base.fps)
     rx = root_xz(base)
-    new_xz = p1 + _rot2(rx - p0, dth)
+    new_xz = p1 + rotate_ground(rx - p0, dth)
     ch = np.array(base.channels)
     root = skel.joints[0]
     ch[:, skel.channel_index(root.name, "tx")] = new_xz[:, 0]
@@ -446,7 +421,7 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", tu
     if order:
         cols = [int(skel.channel_offset[0]) + root.dofs.index("r" + a) for a in order]
         L = skel.C[0] @ euler_matrices(order, base.channels[:, cols]) @ skel.Cinv[0]
-        Lnew = np.matmul(ry_matrices(dth), L)
+        Lnew = np.matmul(yaw_matrices(dth), L)
         ch = channels_from_local_rotations(skel, Lnew[:, None], ch, joints=[0])
     out = base.with_channels(ch)
     return PathEdit(out, src_u, u1, dth, L0, L1, mode,
