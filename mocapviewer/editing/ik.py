@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.cache import memo
+from ..core.motion import Motion
 from ..core.rotations import axis_angle_matrices, euler_matrices, swing_matrices
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
@@ -119,66 +121,79 @@ def _rot_dofs(j):
 
 def leg_chains(motion) -> list[LegChain]:
     """The two leg chains of a motion's skeleton, with the heel and toe points of
-    :func:`mocapviewer.analysis.footplants.foot_points` expressed in the foot's frame (they
-    are rigid there; checked)."""
-    from ..analysis.footplants import foot_points, leg_joints
+    :func:`mocapviewer.analysis.footplants.foot_points` expressed in the foot's frame: read
+    off the rest pose (so they are the skeleton's, whatever motion asks first), and checked
+    to be rigid in the foot's frame over this motion's frames."""
     skel = motion.skeleton
-    cached = getattr(skel, "_leg_chains", None)
-    if cached is not None:
-        return cached
+    chains = memo(skel, "leg_chains", lambda: _leg_chains(skel))
+    memo(motion, "leg_points_rigid", lambda: _check_rigid(motion, chains))
+    return chains
+
+
+def _leg_chains(skel) -> list[LegChain]:
+    from ..analysis.footplants import leg_joints
     try:
         legs = leg_joints(skel)
     except Exception as exc:  # noqa: BLE001
         raise IKError(str(exc)) from None
+    rest = Motion(skel, np.zeros((1, skel.n_channels)))
+    return [_chain(skel, side, legs[side], rest) for side in ("left", "right")]
+
+
+def _foot_offsets(motion, side, tib, foot) -> tuple[np.ndarray, np.ndarray]:
+    """(F, 3) heel and toe points of one side in the frame of the foot (of the shin without
+    a foot bone), relative to the ankle."""
+    from ..analysis.footplants import foot_points
     pts = foot_points(motion)
     fk = motion.fk()
-    out = []
-    for side in ("left", "right"):
-        lj = legs[side]
-        tib = lj["shin"]
-        feet = lj.get("foot")
-        feet = [] if feet is None else ([feet] if isinstance(feet, (int, np.integer)) else list(feet))
-        foot = int(feet[0]) if feet else None
-        toes = lj.get("toes", feet[1] if len(feet) > 1 else None)
-        femur = skel.joints[tib].parent
-        if femur <= 0:
-            raise IKError(f"the {side} leg has no thigh bone above its shin")
-        hip = skel.joints[femur].parent
-        jf, jt = skel.joints[femur], skel.joints[tib]
-        if len(_rot_dofs(jf)) != 3:
-            raise IKError(f"{jf.name} needs 3 rotation dofs for leg IK (it has {' '.join(jf.dofs) or 'none'})")
-        if any(d in jf.dofs or d in jt.dofs for d in ("tx", "ty", "tz")):
-            raise IKError("leg IK does not support translating hip or knee joints")
-        rt = _rot_dofs(jt)
-        if len(rt) == 1:
-            kind, axis, col = "hinge", rt[0][1], skel.channel_index(jt.name, rt[0])
-            lo, hi = jt.limits[jt.dofs.index(rt[0])] if len(jt.limits) else (-1.0, 1.0)
-            flex = 1.0 if (np.isinf(hi) or np.isinf(lo) or hi + lo >= 0) else -1.0
-        elif len(rt) == 3:
-            kind, axis, col, flex = "ball", None, None, 1.0
-        else:
-            raise IKError(f"{jt.name}: a knee with {len(rt)} rotation dofs is not supported")
-        rot_j = foot if foot is not None else tib
-        G = fk.rotations[:, rot_j]
-        ankle = fk.positions[:, tib]
-        offs = []
-        for what in ("heel", "toe"):
-            rel = np.einsum("fji,fj->fi", G, pts[f"{side}_{what}"] - ankle)
-            o = rel.mean(axis=0)
-            if np.max(np.linalg.norm(rel - o, axis=1)) > 1e-6 * max(skel.size(), 1e-9):
-                raise IKError(f"the {side} {what} point is not rigid in the foot's frame")
-            offs.append(o)
-        if foot is not None:
-            jfo = skel.joints[foot]
-            order = jfo.rotation_order
-            cols = tuple(skel.channel_index(jfo.name, "r" + a) for a in order)
-            fkind = {2: "two", 3: "ball"}.get(len(order), "fixed")
-        else:
-            order, cols, fkind = "", (), "fixed"
-        out.append(LegChain(side, hip, femur, tib, foot, toes, offs[0], offs[1], kind, axis, col, flex,
-                            fkind, cols, order))
-    skel._leg_chains = out  # the skeleton is immutable: the chains never change
-    return out
+    G = fk.rotations[:, foot if foot is not None else tib]
+    ankle = fk.positions[:, tib]
+    return tuple(np.einsum("fji,fj->fi", G, pts[f"{side}_{what}"] - ankle) for what in ("heel", "toe"))
+
+
+def _check_rigid(motion, chains) -> bool:
+    tol = 1e-6 * max(motion.skeleton.size(), 1e-9)
+    for c in chains:
+        for what, rel, o in zip(("heel", "toe"), _foot_offsets(motion, c.side, c.tibia, c.foot),
+                                (c.heel_offset, c.toe_offset)):
+            if np.max(np.linalg.norm(rel - o, axis=1)) > tol:
+                raise IKError(f"the {c.side} {what} point is not rigid in the foot's frame")
+    return True
+
+
+def _chain(skel, side: str, lj: dict, rest) -> LegChain:
+    tib = lj["shin"]
+    feet = lj.get("foot")
+    feet = [] if feet is None else ([feet] if isinstance(feet, (int, np.integer)) else list(feet))
+    foot = int(feet[0]) if feet else None
+    toes = lj.get("toes", feet[1] if len(feet) > 1 else None)
+    femur = skel.joints[tib].parent
+    if femur <= 0:
+        raise IKError(f"the {side} leg has no thigh bone above its shin")
+    hip = skel.joints[femur].parent
+    jf, jt = skel.joints[femur], skel.joints[tib]
+    if len(_rot_dofs(jf)) != 3:
+        raise IKError(f"{jf.name} needs 3 rotation dofs for leg IK (it has {' '.join(jf.dofs) or 'none'})")
+    if any(d in jf.dofs or d in jt.dofs for d in ("tx", "ty", "tz")):
+        raise IKError("leg IK does not support translating hip or knee joints")
+    rt = _rot_dofs(jt)
+    if len(rt) == 1:
+        kind, axis, col = "hinge", rt[0][1], skel.channel_index(jt.name, rt[0])
+        lo, hi = jt.limits[jt.dofs.index(rt[0])] if len(jt.limits) else (-1.0, 1.0)
+        flex = 1.0 if (np.isinf(hi) or np.isinf(lo) or hi + lo >= 0) else -1.0
+    elif len(rt) == 3:
+        kind, axis, col, flex = "ball", None, None, 1.0
+    else:
+        raise IKError(f"{jt.name}: a knee with {len(rt)} rotation dofs is not supported")
+    heel, toe = (x[0] for x in _foot_offsets(rest, side, tib, foot))
+    if foot is not None:
+        jfo = skel.joints[foot]
+        order = jfo.rotation_order
+        cols = tuple(skel.channel_index(jfo.name, "r" + a) for a in order)
+        fkind = {2: "two", 3: "ball"}.get(len(order), "fixed")
+    else:
+        order, cols, fkind = "", (), "fixed"
+    return LegChain(side, hip, femur, tib, foot, toes, heel, toe, kind, axis, col, flex, fkind, cols, order)
 
 
 # --------------------------------------------------------------------------- the leg solver

@@ -47,6 +47,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.interpolate import BSpline, make_lsq_spline
 
+from ..core.cache import memo
 from ..core.kinematics import channels_from_local_rotations, local_rotations
 from ..core.rotations import (euler_matrices, ground_heading, hemisphere_align, matrices_to_quats,
                               quats_to_matrices, rotate_ground, yaw_matrices)
@@ -305,12 +306,11 @@ def _local_quats(motion) -> np.ndarray:
     """(F, J, 4) local rotations as quaternions, sign-continuous along the frames; cached on
     the (immutable) motion, so repeated resamplings of one base (drags in "speed" mode) pay
     for it once."""
-    q = getattr(motion, "_path_local_quats", None)
-    if q is None:
+    def compute():
         q = hemisphere_align(matrices_to_quats(local_rotations(motion.skeleton, motion.channels)))
         q.setflags(write=False)
-        motion._path_local_quats = q
-    return q
+        return q
+    return memo(motion, "path_local_quats", compute)
 
 
 def resample_motion(motion, u: np.ndarray):
