@@ -10,6 +10,7 @@ converts them.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -154,6 +155,17 @@ class Skeleton:
             cached = 1.0 if (h > 0 and not (0.3 <= h * inch_rule <= 3.0) and 0.3 <= h <= 3.0) else inch_rule
             self._mpu = cached
         return cached
+
+    def with_metres_per_unit(self, mpu: float) -> "Skeleton":
+        """A copy of this skeleton whose file units are ``mpu`` metres each (a BVH's guessed unit,
+        ``set_units``); its ``length`` unit follows the Acclaim rule, so an ASF written from it
+        reads back in the same unit."""
+        if not (mpu > 0 and np.isfinite(mpu)):
+            raise ValueError(f"metres per unit must be a positive number, got {mpu}")
+        new = copy.copy(self)
+        new.units = {**self.units, "length": INCH / mpu}
+        new._mpu = float(mpu)
+        return new
 
     def rest_height(self) -> float:
         """Vertical (y) extent of the rest pose, in file units."""
