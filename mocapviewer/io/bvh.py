@@ -1,12 +1,67 @@
-"""BVH export (and a small reader used to check it and to compare with other conversions).
+"""BVH (Biovision Hierarchy) reading and writing.
 
-Export: one BVH joint per skeleton joint.  A bone's OFFSET is its parent bone's vector
-(direction x length) expressed in the parent's axis frame, since a BVH joint sits at the
-start of its bone and our joint positions are bone END points: BVH joint k is placed at the
-end of bone parent(k), which is where bone k starts.  Each BVH joint carries the rotation of
-its own bone, in the axis frame C of that bone: its local BVH rotation is C_p^-1 C M  (so the
-global BVH rotation is G C, and G = G_parent C M C^-1 holds), written as Euler angles in the
-bone's own dof order completed to three axes (the first dof applied first, i.e. the
+Reading
+-------
+``read_bvh(path)`` gives the file as it is (:class:`BVH`: joints, OFFSETs, channels, End Sites,
+the MOTION rows); ``load_bvh(path)`` the :class:`~mocapviewer.core.motion.Motion` of the model
+every other feature works on (``skeleton_from_bvh``, below).
+
+* The hierarchy is read token by token, so any layout works (one statement per line or several
+  on a line, tabs, CRLF, blank lines); keywords in any case.  Joint names are the rest of the
+  ``ROOT``/``JOINT`` line up to ``{``.
+* One ROOT per file (one character): a second ROOT is an error naming both lines.
+* The MOTION rows: one frame per line, the channels of all joints in file order.  A compiled
+  kernel reads them in one pass over the bytes, converting each number with the AMC reader's
+  exact decimal kernel (core/_jit.py) or giving up; a line it does not take (an exotic number,
+  a short or long row, junk) goes to the exact reader (Python's ``float``), which names the
+  problem, and the kernel resumes after it.  Both give the same float64 values bit for bit.
+* A short LAST row (a cut file) is dropped with a warning; a short or long row elsewhere is an
+  error.  More or fewer complete rows than ``Frames:`` says: all are kept, with a warning.
+* ``Frame Time`` must be a positive finite number of seconds.  fps = 1 / Frame Time, or the
+  whole rate the printed value is a rounding of (``.0083333`` -> 120).
+* Position channels on any joint replace the OFFSET components they name (the root's too).
+
+The model (``skeleton_from_bvh``)
+---------------------------------
+A BVH joint J sits at ``x_J = x_P + B_P o_J`` (``o_J`` its OFFSET, ``B_P`` the parent's global
+rotation): its offset turns with the PARENT, while a model bone turns with its own rotation
+(``G = G_parent C M C^-1``, ``end = start + length G d``).  So each BVH joint J becomes the
+bone J that starts at ``x_J`` and carries J's rotation (C = I, so G = B_J):
+
+* its vector is its targets' offset (child joints and End Site) when they all share one (a
+  chain; also a file written from an ASF, where all children start at the bone's end);
+* otherwise it has length 0 and each target with a non-zero offset hangs from a dof-less
+  connector bone ``CHILD_offset`` (``JOINT_end`` for an End Site) carrying that offset;
+* position channels that vary over the take become tx ty tz dofs (the joint's bone and its
+  parent's then have length 0, so ``start = x_P + B_P t`` is BVH's replaced offset); position
+  channels that are constant over the take (LAFAN1 and Bandai-Namco write six channels on
+  every joint) are folded into the offset and kept only for writing back;
+* the rotation dofs are the rotation channels reversed: ``Zrotation Xrotation Yrotation``
+  means R = Rz Rx Ry on column vectors, Y applied first, and the model applies its first
+  listed dof first (``M = R_last ... R_first``), so the dofs are ``ry rx rz``;
+* the root is joint 0 with tx ty tz and three rotation dofs (absent channels are constant
+  columns: the OFFSET, zero angles).
+
+Every BVH joint's position, and every End Site, is then the END point of a model joint (the
+bone above it, its connector or its own zero-length bone), so the joint positions, curves, foot
+points, IK and the viewer see all of them.  The skeleton keeps a :class:`BVHLayout` (names,
+OFFSETs, channel orders, End Sites, Frame Time, the constant columns and where each BVH column
+lives in the channel array), from which ``format_bvh`` writes the file back with the numbers
+it read.  Units: core/units.py (guessed from the rest size, overridable).
+
+Writing
+-------
+``format_bvh``/``write_bvh``: a BVH-born motion whose channels can still be written in its
+layout is written back in it (same hierarchy, names, channel orders, numbers).  Anything else
+(ASF/AMC motions, a BVH-born motion with ``rotation_order`` or an edit the layout cannot
+carry) is exported with one BVH joint per skeleton joint.  A bone's OFFSET is its parent
+bone's vector (direction x length) expressed in the parent's axis frame, since a BVH joint
+sits at the start of its bone and our joint positions are bone END points: BVH joint k is
+placed at the end of bone parent(k), which is where bone k starts.  Each BVH joint carries
+the rotation of its own bone, in the axis frame C of that bone: its local BVH rotation is
+C_p^-1 C M  (so the global BVH rotation is G C, and G = G_parent C M C^-1 holds), written as
+Euler angles in ``rotation_order`` (the BVH channel order, e.g. ``"ZXY"``) or by default in
+the bone's own dof order completed to three axes (the first dof applied first, i.e. the
 rightmost in the BVH channel product).  A joint whose place relative to its parent changes
 (its bone's ``tx ty tz`` dofs, or an ``l`` dof on the parent bone: a stretched limb) gets
 position channels as well, so the BVH reproduces those too; only an ``l`` dof on a leaf bone,
@@ -16,128 +71,66 @@ convert, e.g. to centimetres).
 """
 from __future__ import annotations
 
+import math
 import re
+import warnings as _warnings
+from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..core import _jit as _numparse  # the exact decimal kernel of the AMC reader: import it by this one name
 from ..core.motion import Motion
+from ..core.skeleton import Joint, Skeleton
+from ..core.units import guess_metres_per_unit
 from .atomic import atomic_write_text
-from .errors import ParseError, read_text
+from .errors import ParseError, ParseWarning, read_text
+
+_parse_number = _numparse._parse_number
+
+# channel spellings (any case) -> (the canonical spelling, the model dof)
+CHANNELS = {c.lower(): (c, ("t" if c[1:] == "position" else "r") + c[0].lower())
+            for c in ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")}
+POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
+ROTATION_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")  # as BVH lists them, outermost first
+_HEAD_BYTES = 1 << 16
 
 
-def _euler_from_matrices(order: str, R: np.ndarray) -> np.ndarray:
-    """Extrinsic Euler angles (degrees) in ``order`` (first applied first) from matrices."""
-    return Rotation.from_matrix(R).as_euler(order, degrees=True)
-
-
-def format_bvh(motion: Motion, scale: float = 1.0) -> str:
-    sk = motion.skeleton
-    F = motion.n_frames
-    fk = motion.fk()
-    C, Cinv = sk.C, sk.Cinv
-    # local BVH rotations per joint: Cp^-1 * G_p^-1 * G * C  ==  Cp^-1 C M
-    G = fk.rotations
-    lines = ["HIERARCHY"]
-    chan_spec = []  # (joint, kind, order)
-    orders = {}
-    # joints whose place relative to their parent changes per frame (a translation dof, or an
-    # `l` dof lengthening the parent bone) get position channels; the others a fixed OFFSET
-    varying = {i for i, j in enumerate(sk.joints) if i > 0 and (
-        any(d in j.dofs for d in ("tx", "ty", "tz")) or "l" in sk.joints[j.parent].dofs)}
-    for i, j in enumerate(sk.joints):
-        # Every joint gets three rotation channels: its dof order completed with the missing
-        # axes.  Fewer would be lossy, because the local BVH rotation C_p^-1 C M includes the
-        # change of axis frame between parent and child (e.g. CMU's tibia -> foot).
-        rot = j.rotation_order
-        orders[i] = rot + "".join(c for c in "xyz" if c not in rot)
-
-    def emit(i, depth):
-        j = sk.joints[i]
-        ind = "  " * depth
-        if i == 0:
-            lines.append(f"ROOT {j.name}")
-        else:
-            lines.append(f"{ind}JOINT {j.name}")
-        lines.append(f"{ind}{{")
-        if i == 0:
-            off = np.zeros(3)
-        else:
-            p = j.parent
-            # vector from the parent's start to this joint's start = the parent's bone vector
-            off = Cinv[p] @ sk.offsets[p] if p > 0 else np.zeros(3)
-        lines.append(f"{ind}  OFFSET {' '.join(repr(float(v * scale)) for v in off)}")
-        names = []
-        if i == 0:
-            names += ["Xposition", "Yposition", "Zposition"]
-            chan_spec.append((i, "pos", None))
-        elif i in varying:
-            names += ["Xposition", "Yposition", "Zposition"]
-            chan_spec.append((i, "offset", None))
-        rot = orders[i]
-        if rot:
-            # BVH channels are listed outermost first: the product R_first_listed ... ; our
-            # order applies its first letter first (rightmost), so list it reversed.
-            names += [f"{c.upper()}rotation" for c in reversed(rot)]
-            chan_spec.append((i, "rot", rot))
-        if names:
-            lines.append(f"{ind}  CHANNELS {len(names)} {' '.join(names)}")
-        kids = sk.children(i)
-        for k in kids:
-            emit(k, depth + 1)
-        if not kids:
-            end = Cinv[i] @ sk.offsets[i] if i > 0 else np.zeros(3)
-            lines.append(f"{ind}  End Site")
-            lines.append(f"{ind}  {{")
-            lines.append(f"{ind}    OFFSET {' '.join(repr(float(v * scale)) for v in end)}")
-            lines.append(f"{ind}  }}")
-        lines.append(f"{ind}}}")
-
-    emit(0, 0)
-    cols = []
-    for i, kind, rot in chan_spec:
-        if kind == "pos":
-            cols.append(fk.positions[:, 0] * scale)
-        elif kind == "offset":
-            # where this joint sits, in its parent's BVH frame (B_p = G_p C_p), every frame
-            p = sk.joints[i].parent
-            Bp = G[:, p] @ C[p]
-            rel = fk.starts[:, i] - fk.starts[:, p]
-            cols.append(np.einsum("fji,fj->fi", Bp, rel) * scale)
-        else:
-            j = sk.joints[i]
-            if i == 0:
-                local = G[:, 0] @ C[0]
-            else:
-                local = np.einsum("ij,fjk->fik", Cinv[j.parent], np.swapaxes(G[:, j.parent], 1, 2) @ G[:, i] @ C[i])
-            ang = _euler_from_matrices(rot, local)  # columns in `rot` order
-            cols.append(ang[:, ::-1])  # listed reversed, as in CHANNELS
-    data = np.concatenate(cols, axis=1) if cols else np.zeros((F, 0))
-    lines.append("MOTION")
-    lines.append(f"Frames: {F}")
-    lines.append(f"Frame Time: {1.0 / motion.fps:.10f}")
-    body = [" ".join(repr(float(v)) for v in row) for row in data]
-    return "\n".join(lines + body) + "\n"
-
-
-def write_bvh(motion: Motion, path, *, scale: float = 1.0, protect: tuple = ()) -> Path:
-    return atomic_write_text(path, format_bvh(motion, scale), protect=protect)
-
-
-# ---------------------------------------------------------------------------- reader
+# ---------------------------------------------------------------------------- the file as it is
 class BVH:
-    def __init__(self, names, parents, offsets, channels, frame_time, data, end_sites):
-        self.names = names
-        self.parents = np.array(parents)
-        self.offsets = np.array(offsets, float)
-        self.channels = channels  # per joint list of channel names
-        self.frame_time = frame_time
-        self.data = data
-        self.end_sites = end_sites  # joint index -> offset
+    """A BVH file as read: joints in file order (parents first), one row per frame."""
+
+    def __init__(self, names, parents, offsets, channels, frame_time, data, end_sites, *, lines=None,
+                 fps=None, path="", warnings=None, frames_declared=None):
+        self.names = list(names)
+        self.parents = np.array(parents, dtype=np.int64)
+        self.offsets = np.array(offsets, float).reshape(-1, 3)
+        self.channels = [list(c) for c in channels]  # per joint, canonical spellings, file order
+        self.frame_time = float(frame_time)
+        self.fps = float(fps) if fps else 1.0 / self.frame_time
+        self.data = data  # (frames, width) float64
+        self.end_sites = dict(end_sites)  # joint index -> (3,) offset
+        self.lines = list(lines) if lines is not None else [None] * len(self.names)
+        self.path = str(path)
+        self.warnings = list(warnings or [])
+        self.frames_declared = frames_declared
+
+    @property
+    def width(self) -> int:
+        return sum(len(c) for c in self.channels)
+
+    def column_offsets(self) -> np.ndarray:
+        """Index of each joint's first column in ``data``."""
+        return np.concatenate(([0], np.cumsum([len(c) for c in self.channels])))[:-1].astype(np.int64)
+
+    def children(self, j: int) -> list[int]:
+        return [k for k in range(len(self.names)) if self.parents[k] == j]
 
     def fk(self):
-        """(F, J, 3) joint positions and (F, J, 3, 3) global rotations, vectorized over frames."""
+        """(F, J, 3) joint positions and (F, J, 3, 3) global rotations, straight from the file's
+        definition (a reference for the model, vectorized over frames)."""
         F = self.data.shape[0]
         J = len(self.names)
         G = np.zeros((F, J, 3, 3))
@@ -164,60 +157,663 @@ class BVH:
 
 
 def read_bvh(path) -> BVH:
+    """Read a BVH file.  Raises ParseError (file, line, what was expected) on bad input."""
     path = str(path)
-    _, text = read_text(path)
-    toks = []
-    for no, line in enumerate(text.splitlines(), 1):
-        for t in re.findall(r"[{}]|[^\s{}]+", line):
-            toks.append((no, t))
-    pos = 0
+    data, _ = read_text(path, decode=False, what="BVH text")
+    head = _parse_head(path, data)
+    rows, warnings = _read_rows(path, data, head)
+    return BVH(head.names, head.parents, head.offsets, head.channels, head.frame_time, rows, head.end_sites,
+               lines=head.lines, fps=_fps(head.frame_time_text, head.frame_time), path=path, warnings=warnings,
+               frames_declared=head.frames)
 
-    def nxt():
-        nonlocal pos
-        if pos >= len(toks):
-            raise ParseError(path, toks[-1][0] if toks else 1, "unexpected end of BVH file")
-        pos += 1
-        return toks[pos - 1]
 
-    names, parents, offsets, channels, ends = [], [], [], [], {}
-    no, t = nxt()
-    if t != "HIERARCHY":
-        raise ParseError(path, no, "expected HIERARCHY")
-    stack = []
-    while True:
-        no, t = nxt()
-        if t in ("ROOT", "JOINT"):
-            _, name = nxt()
-            names.append(name)
-            parents.append(stack[-1] if stack else -1)
-            offsets.append([0, 0, 0])
-            channels.append([])
-            stack.append(len(names) - 1)
-            nxt()  # {
-        elif t == "End":
-            nxt()  # Site
-            nxt()  # {
-            nxt()  # OFFSET
-            ends[stack[-1]] = [float(nxt()[1]) for _ in range(3)]
-            nxt()  # }
-        elif t == "OFFSET":
-            offsets[stack[-1]] = [float(nxt()[1]) for _ in range(3)]
-        elif t == "CHANNELS":
-            n = int(nxt()[1])
-            channels[stack[-1]] = [nxt()[1] for _ in range(n)]
+def load_bvh(path, *, name: str | None = None) -> Motion:
+    """Read a BVH file into a Motion of the shared model (see the module doc)."""
+    bvh = read_bvh(path)
+    skel = skeleton_from_bvh(bvh)
+    return Motion(skel, bvh_channels(bvh, skel), fps=bvh.fps, name=name or Path(path).name, source=str(path),
+                  warnings=bvh.warnings)
+
+
+# ---------------------------------------------------------------------------- the hierarchy
+class _NeedMore(Exception):
+    """The header goes on past the bytes decoded so far."""
+
+
+class _Tokens:
+    """The header's tokens with their line numbers, read one line at a time."""
+    _TOK = re.compile(r"[{}]|[^\s{}]+")
+
+    def __init__(self, path: str, text: str, complete: bool):
+        self.path, self.text, self.complete = path, text, complete
+        self.pos = 0  # offset of the next unread line
+        self.no = 0  # number of the line the last token came from
+        self.toks: list[str] = []  # unread tokens of that line, reversed
+
+    def _line(self) -> bool:
+        if self.pos >= len(self.text):
+            if not self.complete:
+                raise _NeedMore
+            return False
+        nl = self.text.find("\n", self.pos)
+        if nl < 0 and not self.complete:
+            raise _NeedMore
+        end = len(self.text) if nl < 0 else nl + 1
+        self.toks = self._TOK.findall(self.text, self.pos, end)[::-1]
+        self.pos, self.no = end, self.no + 1
+        return True
+
+    def next(self, what: str) -> str:
+        while not self.toks:
+            if not self._line():
+                raise ParseError(self.path, max(self.no, 1), f"unexpected end of file (expected {what})")
+        return self.toks.pop()
+
+    def rest_of_line(self) -> list[str]:
+        out, self.toks = self.toks[::-1], []
+        return out
+
+    def fail(self, what: str, found: str):
+        raise ParseError(self.path, self.no, f"expected {what}, found {_short(found)!r}")
+
+    def keyword(self, word: str, what: str | None = None) -> str:
+        t = self.next(what or word)
+        if t.upper() != word.upper():
+            self.fail(what or word, t)
+        return t
+
+    def number(self, what: str) -> float:
+        t = self.next(what)
+        v = _float(t)
+        if v is None:
+            self.fail(what, t)
+        return v
+
+
+@dataclass
+class _Head:
+    names: list
+    parents: list
+    offsets: list
+    channels: list
+    end_sites: dict
+    lines: list
+    frames: int
+    frames_line: int
+    frame_time: float
+    frame_time_text: str
+    start: int  # byte offset of the first MOTION row
+    first_line: int  # its line number
+    index: dict  # joint name -> index
+
+
+def _decode(data: bytes) -> tuple[str, str]:
+    """Text of the bytes and the codec used (UTF-8 when valid, else latin-1, which never fails)."""
+    try:
+        return data.decode("utf-8"), "utf-8"
+    except UnicodeDecodeError:
+        return data.decode("latin-1"), "latin-1"
+
+
+def _parse_head(path: str, data: bytes) -> _Head:
+    """Parse HIERARCHY .. Frame Time from the first bytes (all of them if the header is longer)."""
+    if len(data) > _HEAD_BYTES:
+        cut = data.rfind(b"\n", 0, _HEAD_BYTES) + 1
+        try:
+            return _parse_text(path, data[:cut], complete=False)
+        except _NeedMore:
+            pass
+    return _parse_text(path, data, complete=True)
+
+
+def _parse_text(path: str, data: bytes, complete: bool) -> _Head:
+    text, codec = _decode(data)
+    tk = _Tokens(path, text, complete)
+    tk.keyword("HIERARCHY")
+    tk.keyword("ROOT")
+    h = _Head([], [], [], [], {}, [], 0, 0, 0.0, "", 0, 0, {})
+    _parse_joints(tk, h)
+    t = tk.next("MOTION")
+    if t.upper() == "ROOT":
+        raise ParseError(path, tk.no, f"a second ROOT: one character per file is read (the first, {h.names[0]!r}, "
+                                      f"is at line {h.lines[0]}; split the file into one file per ROOT)")
+    if t.upper() != "MOTION":
+        tk.fail("MOTION after the hierarchy", t)
+    if not any(h.channels):
+        raise ParseError(path, tk.no, "no channels in the hierarchy (expected CHANNELS on at least one joint)")
+    _parse_motion_header(tk, h)
+    h.start = len(text[:tk.pos].encode(codec))
+    h.first_line = tk.no + 1
+    return h
+
+
+def _parse_joints(tk: _Tokens, h: _Head):
+    """Joints from the ROOT's name to its closing brace (iterative: any depth)."""
+    stack = [_open_joint(tk, h, -1)]
+    seen = [set()]  # OFFSET / CHANNELS given once per joint
+    while stack:
+        j = stack[-1]
+        name = h.names[j]
+        t = tk.next(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {name!r}")
+        u = t.upper()
+        if u in ("OFFSET", "CHANNELS"):
+            if u in seen[-1]:
+                raise ParseError(tk.path, tk.no, f"joint {name!r}: a second {u}")
+            seen[-1].add(u)
+            if u == "OFFSET":
+                h.offsets[j] = [tk.number(f"3 numbers after OFFSET of joint {name!r}") for _ in range(3)]
+            else:
+                h.channels[j] = _channel_list(tk, name)
+        elif u == "JOINT":
+            stack.append(_open_joint(tk, h, j))
+            seen.append(set())
+        elif u == "END":
+            if j in h.end_sites:
+                raise ParseError(tk.path, tk.no, f"joint {name!r}: a second End Site")
+            h.end_sites[j] = _end_site(tk, name)
         elif t == "}":
+            if "OFFSET" not in seen[-1]:
+                raise ParseError(tk.path, tk.no, f"joint {name!r} (line {h.lines[j]}) has no OFFSET")
             stack.pop()
-        elif t == "MOTION":
-            break
+            seen.pop()
         else:
-            raise ParseError(path, no, f"unexpected token {t!r} in HIERARCHY")
-    nxt()  # Frames:
-    frames = int(nxt()[1])
-    nxt(); nxt()  # Frame Time:
-    ft = float(nxt()[1])
-    vals = np.array([float(t) for _, t in toks[pos:]])
-    width = sum(len(c) for c in channels)
-    if vals.size != frames * width:
-        raise ParseError(path, toks[pos][0] if pos < len(toks) else None,
-                         f"expected {frames} frames of {width} values, found {vals.size} values")
-    return BVH(names, parents, offsets, channels, ft, vals.reshape(frames, width), ends)
+            tk.fail(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {name!r} (opened at line {h.lines[j]})", t)
+
+
+def _open_joint(tk: _Tokens, h: _Head, parent: int) -> int:
+    """The name after ROOT/JOINT (the rest of its line up to '{') and the '{'."""
+    first = tk.next("a joint name")
+    if first in "{}":
+        tk.fail("a joint name", first)
+    no, rest = tk.no, tk.rest_of_line()
+    brace = rest.index("{") if "{" in rest else None
+    name = " ".join([first] + (rest[:brace] if brace is not None else rest))
+    if brace is not None:
+        tk.toks = rest[brace + 1:][::-1]
+    else:
+        tk.keyword("{", f"'{{' after joint {name!r}")
+    if name in h.index:
+        raise ParseError(tk.path, no, f"joint name {name!r} is used twice (first at line {h.lines[h.index[name]]})")
+    h.index[name] = len(h.names)
+    h.names.append(name)
+    h.parents.append(parent)
+    h.offsets.append([0.0, 0.0, 0.0])
+    h.channels.append([])
+    h.lines.append(no)
+    return len(h.names) - 1
+
+
+def _channel_list(tk: _Tokens, name: str) -> list[str]:
+    t = tk.next(f"a channel count after CHANNELS of joint {name!r}")
+    if not (t.isascii() and t.isdigit() and int(t) <= 6):
+        tk.fail(f"a channel count (0 to 6) after CHANNELS of joint {name!r}", t)
+    out = []
+    for _ in range(int(t)):
+        c = tk.next(f"{t} channel names for joint {name!r}")
+        if c.lower() not in CHANNELS:
+            tk.fail(f"a channel name (Xposition ... Zrotation) for joint {name!r}", c)
+        c = CHANNELS[c.lower()][0]
+        if c in out:
+            raise ParseError(tk.path, tk.no, f"joint {name!r}: channel {c} listed twice")
+        out.append(c)
+    return out
+
+
+def _end_site(tk: _Tokens, name: str) -> np.ndarray:
+    what = f"End Site of joint {name!r}"
+    tk.keyword("Site", f"'Site' after End in joint {name!r}")
+    tk.keyword("{", f"'{{' after {what}")
+    tk.keyword("OFFSET", f"OFFSET in the {what}")
+    off = np.array([tk.number(f"3 numbers after OFFSET of the {what}") for _ in range(3)])
+    tk.keyword("}", f"'}}' closing the {what}")
+    return off
+
+
+def _parse_motion_header(tk: _Tokens, h: _Head):
+    t = tk.next("Frames:")
+    if t.upper() == "FRAMES":
+        tk.keyword(":", "':' after Frames")
+    elif t.upper() != "FRAMES:":
+        tk.fail("Frames: after MOTION", t)
+    t = tk.next("the number of frames after Frames:")
+    if not (t.isascii() and t.isdigit()):
+        tk.fail("a whole number of frames after Frames:", t)
+    h.frames, h.frames_line = int(t), tk.no
+    tk.keyword("Frame", "Frame Time: after Frames:")
+    t = tk.next("Time:")
+    if t.upper() == "TIME":
+        tk.keyword(":", "':' after Frame Time")
+    elif t.upper() != "TIME:":
+        tk.fail("Frame Time:", t)
+    t = tk.next("the frame time in seconds after Frame Time:")
+    ft = _float(t)
+    if ft is None or ft <= 0 or not math.isfinite(1.0 / ft):
+        tk.fail("a positive frame time in seconds after Frame Time:", t)
+    h.frame_time, h.frame_time_text = ft, t
+    if tk.toks:
+        tk.fail("the end of the line after the frame time", tk.toks[-1])
+
+
+def _float(t: str) -> float | None:
+    """The finite value of a decimal token, or None (float() would accept 1_0, inf and nan)."""
+    if "_" in t or not t.isascii():
+        return None
+    try:
+        v = float(t)
+    except ValueError:
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _fps(text: str, ft: float) -> float:
+    """1 / frame time, or the whole rate whose period the printed frame time is a rounding of
+    when the printed digits pin the rate to 0.1 % (``.0083333`` -> 120; ``0.03`` stays 33.3)."""
+    r = round(1.0 / ft)
+    if r >= 1:
+        try:
+            d = Decimal(text)
+            quantum = Decimal(1).scaleb(d.as_tuple().exponent)
+            if quantum <= d / 1000 and (Decimal(1) / Decimal(r)).quantize(quantum) == d:
+                return float(r)
+        except (InvalidOperation, ValueError):
+            pass
+    return 1.0 / ft
+
+
+def _short(text, n: int = 60) -> str:
+    text = text.decode("latin-1") if isinstance(text, bytes) else text
+    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
+
+
+# ---------------------------------------------------------------------------- the MOTION rows
+@_numparse._njit
+def _rows_kernel(buf, pos, out, r, p10):
+    """Parse rows of ``out.shape[1]`` numbers, one row per line (blank lines skipped), into
+    ``out[r:]`` from byte ``pos``.  Returns (rows filled, offset of the first line that is not
+    exactly such a row, or len(buf))."""
+    n = buf.shape[0]
+    width = out.shape[1]
+    while pos < n:
+        start = pos
+        while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
+            pos += 1
+        if pos >= n:
+            return r, n
+        if buf[pos] == 10:
+            pos += 1
+            continue
+        if r >= out.shape[0]:
+            return r, start
+        for c in range(width):
+            if c > 0:
+                if pos >= n or not (buf[pos] == 32 or buf[pos] == 9):
+                    return r, start
+                while pos < n and (buf[pos] == 32 or buf[pos] == 9):
+                    pos += 1
+            v, pos, ok = _parse_number(buf, pos, n, p10)
+            if not ok:
+                return r, start
+            out[r, c] = v
+        while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
+            pos += 1
+        if pos < n:
+            if buf[pos] != 10:
+                return r, start
+            pos += 1
+        r += 1
+    return r, n
+
+
+def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None):
+    """(frames, width) values of the MOTION rows and the warnings (see the module doc)."""
+    width = sum(len(c) for c in h.channels)
+    warnings: list[ParseWarning] = []
+    n_lines = data.count(b"\n", h.start) + (0 if data.endswith(b"\n") else 1)
+    out = np.empty((max(n_lines, 0), width))
+    kernel = _numparse.AVAILABLE if use_kernel is None else use_kernel
+    buf = np.frombuffer(data, dtype=np.uint8)
+    r, pos, no = 0, h.start, h.first_line
+    while pos < len(data):
+        if kernel:
+            try:
+                r, stop = _rows_kernel(buf, pos, out, r, _numparse.P10)
+            except Exception:  # compilation problem: the exact reader does it all
+                kernel = False
+                continue
+            if stop >= len(data):
+                break
+            no += data.count(b"\n", pos, stop)
+            pos = stop
+        end = data.find(b"\n", pos)
+        end = len(data) if end < 0 else end
+        toks = data[pos:end].split()
+        if toks:
+            if len(toks) < width and not data[end + 1:].strip():
+                warnings.append(ParseWarning(path, no, f"last frame cut: {len(toks)} of {width} values, dropped"))
+                break
+            if len(toks) != width:
+                raise ParseError(path, no, f"frame {r + 1}: expected {width} values (the channels of "
+                                           f"{len(h.names)} joints), found {len(toks)}")
+            out[r] = [_value(path, no, r, t) for t in toks]
+            r += 1
+        pos, no = end + 1, no + 1
+    return _finish_rows(path, h, out, r, width, warnings)
+
+
+def _value(path: str, no: int, r: int, tok: bytes) -> float:
+    v = _float(tok.decode("latin-1"))
+    if v is None:
+        raise ParseError(path, no, f"frame {r + 1}: expected a finite number, found {_short(tok)!r}")
+    return v
+
+
+def _finish_rows(path, h: _Head, out, r, width, warnings):
+    if r == 0:
+        raise ParseError(path, h.frames_line, f"no frames (expected Frames: N and N rows of {width} values)")
+    if r != h.frames:
+        warnings.append(ParseWarning(path, h.frames_line, f"Frames: {h.frames}, but {r} complete frames found: "
+                                                          f"the {r} are kept"))
+    return (out if r == len(out) else out[:r].copy()), warnings
+
+
+# ---------------------------------------------------------------------------- the model
+@dataclass(frozen=True)
+class BVHLayout:
+    """What a BVH-born skeleton keeps to write its file back (see ``format_bvh``)."""
+    names: tuple
+    parents: tuple
+    offsets: np.ndarray  # (J, 3) the OFFSETs as read
+    channels: tuple  # per joint, the channel spellings in file order
+    end_sites: dict
+    frame_time: float
+    fps: float
+    model_col: np.ndarray  # per BVH column: the model channel holding it, -1 when constant
+    const: np.ndarray  # per BVH column: its value when constant (folded into the geometry)
+    extra_col: np.ndarray  # model channels no BVH column holds (the root's padding)
+    extra_val: np.ndarray  # and their values
+    points: dict  # BVH joint name -> model joint whose END point is that joint's position
+
+
+def bvh_layout(skel: Skeleton) -> BVHLayout | None:
+    """The layout of a BVH-born skeleton, None for any other."""
+    return getattr(skel, "bvh_layout", None)
+
+
+def _folded(bvh: BVH):
+    """Effective offsets, which joints move (varying position channels) and the constant columns."""
+    offsets = bvh.offsets.copy()
+    moving = np.zeros(len(bvh.names), bool)
+    const = {}
+    col0 = bvh.column_offsets()
+    for j, chans in enumerate(bvh.channels):
+        cols = [(int(col0[j]) + k, "XYZ".index(c[0])) for k, c in enumerate(chans) if c in POSITION_CHANNELS]
+        if j == 0 or not cols:
+            continue
+        d = bvh.data
+        if all(np.array_equal(d[:, c], np.broadcast_to(d[0, c], d.shape[0])) for c, _ in cols):
+            for c, ax in cols:
+                offsets[j, ax] = d[0, c]
+                const[c] = d[0, c]
+        else:
+            moving[j] = True
+    return offsets, moving, const
+
+
+def _targets(bvh: BVH, j: int, kids, offsets) -> list:
+    """Offsets of joint j's targets: its child joints, then its End Site."""
+    return [offsets[k] for k in kids[j]] + ([bvh.end_sites[j]] if j in bvh.end_sites else [])
+
+
+def _split(bvh: BVH, j: int, kids, offsets, moving) -> bool:
+    """Whether joint j's bone has length 0 (its targets do not share one offset)."""
+    targets = _targets(bvh, j, kids, offsets)
+    if j == 0 or moving[j] or not targets or any(moving[k] for k in kids[j]):
+        return True
+    return not all(np.array_equal(t, targets[0]) for t in targets)
+
+
+def _bone_dofs(bvh: BVH, j: int, moving: bool, col0: int, offset):
+    """(dofs, BVH column of each dof or -1, value of the dofs without a column) of joint j's
+    bone: tx ty tz when it moves, then the rotation channels reversed (first applied first);
+    the root always gets all six.  A position without a channel keeps the OFFSET's value."""
+    chans = bvh.channels[j]
+    col = {CHANNELS[c.lower()][1]: col0 + k for k, c in enumerate(chans)}
+    rot = [CHANNELS[c.lower()][1] for c in reversed(chans) if c.endswith("rotation")]
+    if j == 0:
+        rot += [d for d in ("rx", "ry", "rz") if d not in rot]
+    dofs = (["tx", "ty", "tz"] if moving or j == 0 else []) + rot
+    vals = [float(offset["xyz".index(d[1])]) if d[0] == "t" else 0.0 for d in dofs]
+    return dofs, [col.get(d, -1) for d in dofs], vals
+
+
+class _Builder:
+    """Model joints in topological order, with where each channel comes from."""
+
+    def __init__(self, used):
+        self.joints: list[Joint] = []
+        self.src: list[int] = []  # per model channel: BVH column or -1
+        self.val: list[float] = []  # its value when -1
+        self.used = set(used)
+
+    def add(self, name, parent, vector, dofs=(), cols=(), vals=()) -> int:
+        length = float(np.linalg.norm(vector))
+        d = np.asarray(vector, float) / length if length > 0 else np.zeros(3)
+        self.joints.append(Joint(name=name, parent=parent, dofs=tuple(dofs), direction=d, length=length,
+                                 axis=np.zeros(3), axis_order="XYZ", limits=np.zeros((0, 2)),
+                                 direction_file=np.array(vector, float) if length > 0 else None))
+        self.src += list(cols)
+        self.val += list(vals)
+        return len(self.joints) - 1
+
+    def connector(self, base, parent, vector) -> int:
+        name, k = base, 2
+        while name in self.used:
+            name, k = f"{base}_{k}", k + 1
+        self.used.add(name)
+        return self.add(name, parent, vector)
+
+
+def skeleton_from_bvh(bvh: BVH) -> Skeleton:
+    """The model skeleton of a BVH (see the module doc), with its ``bvh_layout``."""
+    offsets, moving, const = _folded(bvh)
+    col0 = bvh.column_offsets()
+    kids = [[] for _ in bvh.names]
+    for k, p in enumerate(bvh.parents[1:], start=1):
+        kids[p].append(k)
+    split = [_split(bvh, j, kids, offsets, moving) for j in range(len(bvh.names))]
+    b = _Builder(bvh.names)
+    bone, point = {}, {}
+    for j, name in enumerate(bvh.names):
+        p = int(bvh.parents[j])
+        attach = -1 if p < 0 else bone[p]
+        if p >= 0 and not moving[j] and split[p] and np.any(offsets[j]):
+            attach = b.connector(f"{name}_offset", bone[p], offsets[j])
+        vector = np.zeros(3) if split[j] else _targets(bvh, j, kids, offsets)[0]
+        bone[j] = b.add(name, attach, vector, *_bone_dofs(bvh, j, moving[j], int(col0[j]), offsets[j]))
+        point[name] = bone[j] if (j == 0 or moving[j]) else attach
+        if split[j] and j in bvh.end_sites and np.any(bvh.end_sites[j]):
+            b.connector(f"{name}_end", bone[j], bvh.end_sites[j])
+    root = b.joints[0]
+    root.axis_order = "".join(d[1] for d in root.dofs if d[0] == "r").upper()
+    skel = Skeleton(b.joints, name=Path(bvh.path).stem, source=bvh.path or None)
+    skel.bvh_layout = _layout(bvh, b, const, point)
+    return skel.with_metres_per_unit(guess_metres_per_unit(skel))
+
+
+def _layout(bvh: BVH, b: _Builder, const: dict, point: dict) -> BVHLayout:
+    W = bvh.width
+    model_col = np.full(W, -1, dtype=np.int64)
+    src = np.array(b.src, dtype=np.int64)
+    model_col[src[src >= 0]] = np.flatnonzero(src >= 0)
+    cvals = np.zeros(W)
+    for c, v in const.items():
+        cvals[c] = v
+    extra = np.flatnonzero(src < 0)
+    return BVHLayout(tuple(bvh.names), tuple(int(p) for p in bvh.parents), bvh.offsets.copy(),
+                     tuple(tuple(c) for c in bvh.channels), {k: np.array(v, float) for k, v in bvh.end_sites.items()},
+                     bvh.frame_time, bvh.fps, model_col, cvals, extra, np.array(b.val, float)[extra], point)
+
+
+def bvh_channels(bvh: BVH, skel: Skeleton) -> np.ndarray:
+    """The (frames, n_channels) channel array of ``skel`` (from ``skeleton_from_bvh(bvh)``)."""
+    lay = bvh_layout(skel)
+    out = np.empty((bvh.data.shape[0], skel.n_channels))
+    held = lay.model_col >= 0
+    out[:, lay.model_col[held]] = bvh.data[:, held]
+    out[:, lay.extra_col] = lay.extra_val
+    return out
+
+
+# ---------------------------------------------------------------------------- writing
+def format_bvh(motion: Motion, scale: float = 1.0, rotation_order: str | None = None) -> str:
+    """BVH text of a motion: in its own layout when it was read from a BVH and can still be
+    written in it, else one BVH joint per skeleton joint (see the module doc)."""
+    if rotation_order is not None and rotation_order.upper() not in ROTATION_ORDERS:
+        raise ValueError(f"rotation order {rotation_order!r}: expected one of {', '.join(ROTATION_ORDERS)}")
+    lay = bvh_layout(motion.skeleton)
+    if rotation_order is None and lay is not None and _fits_layout(motion, lay):
+        return _format_layout(motion, lay, scale)
+    return _format_generic(motion, scale, rotation_order)
+
+
+def write_bvh(motion: Motion, path, *, scale: float = 1.0, rotation_order: str | None = None,
+              protect: tuple = ()) -> Path:
+    return atomic_write_text(path, format_bvh(motion, scale, rotation_order), protect=protect)
+
+
+def _fits_layout(motion: Motion, lay: BVHLayout) -> bool:
+    """The layout can carry the channels: the model-only ones still hold their constants."""
+    ch = motion.channels
+    return bool(np.array_equal(ch[:, lay.extra_col], np.broadcast_to(lay.extra_val, (ch.shape[0], lay.extra_col.size))))
+
+
+def _fmt(v) -> str:
+    return repr(float(v))
+
+
+def _frame_time(motion: Motion, lay: BVHLayout | None = None) -> str:
+    return _fmt(lay.frame_time) if lay is not None and motion.fps == lay.fps else f"{1.0 / motion.fps:.10f}"
+
+
+def _rows_text(data: np.ndarray) -> list[str]:
+    """Every value with its shortest round-trip repr (reading it back gives the same float64)."""
+    return [" ".join(map(repr, row)) for row in data.tolist()]
+
+
+def _layout_hierarchy(lay: BVHLayout, scale: float) -> list[str]:
+    lines = ["HIERARCHY"]
+    kids = [[] for _ in lay.names]
+    for k, p in enumerate(lay.parents[1:], start=1):
+        kids[p].append(k)
+
+    def vec(v):
+        return " ".join(_fmt(x * scale) for x in v)
+
+    def emit(j, depth):
+        ind = "\t" * depth
+        lines.extend([f"{ind}{'ROOT' if j == 0 else 'JOINT'} {lay.names[j]}", f"{ind}{{", f"{ind}\tOFFSET {vec(lay.offsets[j])}"])
+        if lay.channels[j]:
+            lines.append(f"{ind}\tCHANNELS {len(lay.channels[j])} {' '.join(lay.channels[j])}")
+        for k in kids[j]:
+            emit(k, depth + 1)
+        if j in lay.end_sites:
+            lines.extend([f"{ind}\tEnd Site", f"{ind}\t{{", f"{ind}\t\tOFFSET {vec(lay.end_sites[j])}", f"{ind}\t}}"])
+        lines.append(f"{ind}}}")
+
+    emit(0, 0)
+    return lines
+
+
+def _format_layout(motion: Motion, lay: BVHLayout, scale: float) -> str:
+    F = motion.n_frames
+    held = lay.model_col >= 0
+    data = np.empty((F, held.size))
+    data[:, held] = motion.channels[:, lay.model_col[held]]
+    data[:, ~held] = lay.const[~held]
+    if scale != 1.0:
+        pos = np.array([c in POSITION_CHANNELS for chans in lay.channels for c in chans], dtype=bool)
+        data[:, pos] *= scale
+    lines = _layout_hierarchy(lay, scale) + ["MOTION", f"Frames: {F}", f"Frame Time: {_frame_time(motion, lay)}"]
+    return "\n".join(lines + _rows_text(data)) + "\n"
+
+
+def _euler_from_matrices(order: str, R: np.ndarray) -> np.ndarray:
+    """Extrinsic Euler angles (degrees) in ``order`` (first applied first) from matrices.  At a
+    gimbal lock any split of the locked angles gives the same matrix: scipy's warning is noise."""
+    with _warnings.catch_warnings():
+        _warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        return Rotation.from_matrix(R).as_euler(order, degrees=True)
+
+
+def _generic_orders(sk: Skeleton, rotation_order: str | None) -> list[str]:
+    """Per joint, the Euler order (lowercase, first applied first) its three rotation channels
+    are written in.  Every joint gets three: fewer would be lossy, because the local BVH rotation
+    C_p^-1 C M includes the change of axis frame between parent and child (CMU's tibia -> foot)."""
+    if rotation_order is not None:
+        return [rotation_order.lower()[::-1]] * sk.n_joints
+    return [j.rotation_order + "".join(c for c in "xyz" if c not in j.rotation_order) for j in sk.joints]
+
+
+def _generic_hierarchy(sk: Skeleton, orders, varying, scale):
+    """The HIERARCHY lines and the (joint, kind) of each channel group in file order."""
+    lines, spec = ["HIERARCHY"], []
+
+    def vec(v):
+        return " ".join(_fmt(x * scale) for x in v)
+
+    def emit(i, depth):
+        j, ind = sk.joints[i], "  " * depth
+        lines.append(f"{ind}{'ROOT' if i == 0 else 'JOINT'} {j.name}")
+        lines.append(f"{ind}{{")
+        # the vector from the parent's start to this joint's start = the parent's bone vector
+        p = j.parent
+        off = sk.Cinv[p] @ sk.offsets[p] if p > 0 else np.zeros(3)
+        lines.append(f"{ind}  OFFSET {vec(off)}")
+        names = []
+        if i == 0 or i in varying:
+            names += ["Xposition", "Yposition", "Zposition"]
+            spec.append((i, "pos" if i == 0 else "offset"))
+        # BVH channels are listed outermost first: the product R_first_listed ... ; our order
+        # applies its first letter first (rightmost), so list it reversed.
+        names += [f"{c.upper()}rotation" for c in reversed(orders[i])]
+        spec.append((i, "rot"))
+        lines.append(f"{ind}  CHANNELS {len(names)} {' '.join(names)}")
+        kids = sk.children(i)
+        for k in kids:
+            emit(k, depth + 1)
+        if not kids:
+            end = sk.Cinv[i] @ sk.offsets[i] if i > 0 else np.zeros(3)
+            lines.extend([f"{ind}  End Site", f"{ind}  {{", f"{ind}    OFFSET {vec(end)}", f"{ind}  }}"])
+        lines.append(f"{ind}}}")
+
+    emit(0, 0)
+    return lines, spec
+
+
+def _format_generic(motion: Motion, scale: float, rotation_order: str | None) -> str:
+    sk = motion.skeleton
+    fk = motion.fk()
+    C, Cinv, G = sk.C, sk.Cinv, fk.rotations
+    orders = _generic_orders(sk, rotation_order)
+    # joints whose place relative to their parent changes per frame (a translation dof, or an
+    # `l` dof lengthening the parent bone) get position channels; the others a fixed OFFSET
+    varying = {i for i, j in enumerate(sk.joints) if i > 0 and (
+        any(d in j.dofs for d in ("tx", "ty", "tz")) or "l" in sk.joints[j.parent].dofs)}
+    lines, spec = _generic_hierarchy(sk, orders, varying, scale)
+    cols = []
+    for i, kind in spec:
+        p = sk.joints[i].parent
+        if kind == "pos":
+            cols.append(fk.positions[:, 0] * scale)
+        elif kind == "offset":
+            # where this joint sits, in its parent's BVH frame (B_p = G_p C_p), every frame
+            rel = fk.starts[:, i] - fk.starts[:, p]
+            cols.append(np.einsum("fji,fj->fi", G[:, p] @ C[p], rel) * scale)
+        else:
+            # local BVH rotations: Cp^-1 * G_p^-1 * G * C  ==  Cp^-1 C M
+            local = G[:, 0] @ C[0] if i == 0 else np.einsum(
+                "ij,fjk->fik", Cinv[p], np.swapaxes(G[:, p], 1, 2) @ G[:, i] @ C[i])
+            cols.append(_euler_from_matrices(orders[i], local)[:, ::-1])  # listed reversed, as in CHANNELS
+    data = np.concatenate(cols, axis=1) if cols else np.zeros((motion.n_frames, 0))
+    lines += ["MOTION", f"Frames: {motion.n_frames}", f"Frame Time: {_frame_time(motion)}"]
+    return "\n".join(lines + _rows_text(data)) + "\n"

@@ -31,7 +31,7 @@ class ParseWarning:
         return f"{where}: {self.message}"
 
 
-def read_text(path, decode: bool = True) -> tuple[bytes, str | None]:
+def read_text(path, decode: bool = True, what: str = "ASF/AMC text") -> tuple[bytes, str | None]:
     """Read a file's bytes, refusing empty and binary files with a ParseError.
 
     Returns the raw bytes (for the fast numeric path) and the text decoded as latin-1
@@ -43,7 +43,7 @@ def read_text(path, decode: bool = True) -> tuple[bytes, str | None]:
     except OSError as exc:
         raise ParseError(path, None, f"cannot open file: {exc.strerror or exc}") from None
     if not data or data.isspace():  # (no stripped copy of a large file)
-        raise ParseError(path, 1, "empty file (expected ASF/AMC text)")
+        raise ParseError(path, 1, f"empty file (expected {what})")
     nul = data.find(b"\x00")
     if nul >= 0:
         raise ParseError(path, data.count(b"\n", 0, nul) + 1, "binary data (NUL byte) where text was expected")
