@@ -398,6 +398,34 @@ def test_errors_name_file_line_and_what_was_expected(tmp_path, edit, line, messa
     assert "\n" not in str(e.value) and str(e.value).startswith(f"{p}:{line}: ")
 
 
+def test_odd_but_valid_files(tmp_path):
+    """A byte-order mark, a latin-1 name, a joint with CHANNELS 0, a root that is only an End Site."""
+    base = read_bvh(write(tmp_path, HAND))
+    for data in (b"\xef\xbb\xbf" + HAND.replace("Chest", "Brust\xfc").encode("utf-8"),
+                 HAND.replace("Chest", "Brust\xfc").encode("latin-1")):
+        p = tmp_path / "bom.bvh"
+        p.write_bytes(data)
+        b = read_bvh(p)
+        assert b.names[1] == "Brust\xfc" and b.data.tobytes() == base.data.tobytes()
+        same_file(b, read_bvh(write_bvh(load_bvh(p), tmp_path / "o.bvh")))
+    text = HAND.replace("CHANNELS 1 Yrotation", "CHANNELS 0").replace(" 45 70\n", " 45\n").replace("-9 0 10 0\n", "-9 0 10\n")
+    m = load_bvh(write(tmp_path, text))
+    assert m.skeleton.joints[m.skeleton.index("Toe")].dofs == ()
+    lone = "HIERARCHY\nROOT r\n{\nOFFSET 1 2 3\nCHANNELS 1 Yrotation\nEnd Site\n{\nOFFSET 0 0 1\n}\n}\nMOTION\nFrames: 1\n" \
+           "Frame Time: 0.5\n90\n"
+    m = load_bvh(write(tmp_path, lone))
+    assert m.joint_names == ["r", "r_end"] and m.fps == 2.0
+    np.testing.assert_allclose(m.global_positions()[0], [[1, 2, 3], [2, 2, 3]], atol=1e-12)  # the OFFSET places the root
+
+
+def test_scaled_round_trip(tmp_path):
+    m = load_bvh(FIX / "mixamo.bvh")
+    b2 = read_bvh(write_bvh(m, tmp_path / "s.bvh", scale=2.0))
+    b = read_bvh(FIX / "mixamo.bvh")
+    np.testing.assert_allclose(b2.fk()[0], 2 * b.fk()[0], atol=1e-9)
+    assert b2.names == b.names and b2.channels == b.channels
+
+
 def test_a_header_longer_than_the_first_block(tmp_path):
     """The header is parsed from the first 64 KB, then from the whole file when it goes on."""
     chain = "".join(f"JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Zrotation\n" for i in range(3000))

@@ -1,73 +1,31 @@
-"""BVH (Biovision Hierarchy) reading and writing.
+"""BVH (Biovision Hierarchy) reading and writing; docs/formats.md has the details.
 
-Reading
--------
-``read_bvh(path)`` gives the file as it is (:class:`BVH`: joints, OFFSETs, channels, End Sites,
-the MOTION rows); ``load_bvh(path)`` the :class:`~mocapviewer.core.motion.Motion` of the model
-every other feature works on (``skeleton_from_bvh``, below).
+Reading: ``read_bvh`` gives the file as it is (:class:`BVH`), ``load_bvh`` a Motion of the
+shared model.  The hierarchy is read token by token (any layout, one ROOT per file); the
+MOTION rows, one frame per line, by a compiled kernel built on the AMC reader's exact decimal
+kernel (core/_jit.py), a line it does not take going to the exact ``float()`` reader, which
+names every problem, after which the kernel resumes: the same float64 values bit for bit.  A
+cut last row is dropped with a warning, a bad row elsewhere is a ParseError.
 
-* The hierarchy is read token by token, so any layout works (one statement per line or several
-  on a line, tabs, CRLF, blank lines); keywords in any case.  Joint names are the rest of the
-  ``ROOT``/``JOINT`` line up to ``{``.
-* One ROOT per file (one character): a second ROOT is an error naming both lines.
-* The MOTION rows: one frame per line, the channels of all joints in file order.  A compiled
-  kernel reads them in one pass over the bytes, converting each number with the AMC reader's
-  exact decimal kernel (core/_jit.py) or giving up; a line it does not take (an exotic number,
-  a short or long row, junk) goes to the exact reader (Python's ``float``), which names the
-  problem, and the kernel resumes after it.  Both give the same float64 values bit for bit.
-* A short LAST row (a cut file) is dropped with a warning; a short or long row elsewhere is an
-  error.  More or fewer complete rows than ``Frames:`` says: all are kept, with a warning.
-* ``Frame Time`` must be a positive finite number of seconds.  fps = 1 / Frame Time, or the
-  whole rate the printed value is a rounding of (``.0083333`` -> 120).
-* Position channels on any joint replace the OFFSET components they name (the root's too).
+The model (``skeleton_from_bvh``): a BVH joint J sits at ``x_P + B_P o_J`` -- its OFFSET turns
+with the PARENT -- while a model bone turns with its own rotation (``G = G_parent C M C^-1``,
+``end = start + length G d``).  So BVH joint J becomes the bone J that starts at ``x_J`` and
+carries J's rotation (C = I, G = B_J), whose vector is the offset its targets (child joints,
+End Site) share; when they share none it has length 0 and dof-less connector bones
+(``CHILD_offset``, ``JOINT_end``) carry their offsets.  Varying position channels become tx ty
+tz dofs (on zero-length bones, so the start is BVH's replaced offset); constant ones fold into
+the offsets.  Rotation dofs are the rotation channels reversed: BVH lists the outermost first
+(``Zrotation Xrotation Yrotation``: R = Rz Rx Ry), the model applies its first dof first.  The
+skeleton keeps a :class:`BVHLayout` to write the file back with the numbers it read.
 
-The model (``skeleton_from_bvh``)
----------------------------------
-A BVH joint J sits at ``x_J = x_P + B_P o_J`` (``o_J`` its OFFSET, ``B_P`` the parent's global
-rotation): its offset turns with the PARENT, while a model bone turns with its own rotation
-(``G = G_parent C M C^-1``, ``end = start + length G d``).  So each BVH joint J becomes the
-bone J that starts at ``x_J`` and carries J's rotation (C = I, so G = B_J):
-
-* its vector is its targets' offset (child joints and End Site) when they all share one (a
-  chain; also a file written from an ASF, where all children start at the bone's end);
-* otherwise it has length 0 and each target with a non-zero offset hangs from a dof-less
-  connector bone ``CHILD_offset`` (``JOINT_end`` for an End Site) carrying that offset;
-* position channels that vary over the take become tx ty tz dofs (the joint's bone and its
-  parent's then have length 0, so ``start = x_P + B_P t`` is BVH's replaced offset); position
-  channels that are constant over the take (LAFAN1 and Bandai-Namco write six channels on
-  every joint) are folded into the offset and kept only for writing back;
-* the rotation dofs are the rotation channels reversed: ``Zrotation Xrotation Yrotation``
-  means R = Rz Rx Ry on column vectors, Y applied first, and the model applies its first
-  listed dof first (``M = R_last ... R_first``), so the dofs are ``ry rx rz``;
-* the root is joint 0 with tx ty tz and three rotation dofs (absent channels are constant
-  columns: the OFFSET, zero angles).
-
-Every BVH joint's position, and every End Site, is then the END point of a model joint (the
-bone above it, its connector or its own zero-length bone), so the joint positions, curves, foot
-points, IK and the viewer see all of them.  The skeleton keeps a :class:`BVHLayout` (names,
-OFFSETs, channel orders, End Sites, Frame Time, the constant columns and where each BVH column
-lives in the channel array), from which ``format_bvh`` writes the file back with the numbers
-it read.  Units: core/units.py (guessed from the rest size, overridable).
-
-Writing
--------
-``format_bvh``/``write_bvh``: a BVH-born motion whose channels can still be written in its
-layout is written back in it (same hierarchy, names, channel orders, numbers).  Anything else
-(ASF/AMC motions, a BVH-born motion with ``rotation_order`` or an edit the layout cannot
-carry) is exported with one BVH joint per skeleton joint.  A bone's OFFSET is its parent
-bone's vector (direction x length) expressed in the parent's axis frame, since a BVH joint
-sits at the start of its bone and our joint positions are bone END points: BVH joint k is
-placed at the end of bone parent(k), which is where bone k starts.  Each BVH joint carries
-the rotation of its own bone, in the axis frame C of that bone: its local BVH rotation is
-C_p^-1 C M  (so the global BVH rotation is G C, and G = G_parent C M C^-1 holds), written as
-Euler angles in ``rotation_order`` (the BVH channel order, e.g. ``"ZXY"``) or by default in
-the bone's own dof order completed to three axes (the first dof applied first, i.e. the
-rightmost in the BVH channel product).  A joint whose place relative to its parent changes
-(its bone's ``tx ty tz`` dofs, or an ``l`` dof on the parent bone: a stretched limb) gets
-position channels as well, so the BVH reproduces those too; only an ``l`` dof on a leaf bone,
-whose End Site is fixed in BVH, is not carried.  End Sites close every leaf.  The root
-carries position and rotation channels.  Positions are in the file's units (``scale`` to
-convert, e.g. to centimetres).
+Writing: a BVH-born motion is written in its own layout when its channels fit it; anything
+else with one BVH joint per skeleton joint.  There, a bone's OFFSET is its parent bone's
+vector in the parent's axis frame (a BVH joint sits at the start of its bone, our positions
+are bone END points), each joint's local BVH rotation is C_p^-1 C M (so the global BVH
+rotation is G C) as Euler angles in ``rotation_order`` (the BVH channel order, e.g. "ZXY") or
+by default the bone's dof order completed to three axes; joints that move relative to their
+parent (``tx ty tz`` dofs, an ``l`` dof on the parent) get position channels; End Sites close
+every leaf; ``scale`` converts the positions.
 """
 from __future__ import annotations
 
@@ -267,7 +225,8 @@ def _parse_head(path: str, data: bytes) -> _Head:
 
 
 def _parse_text(path: str, data: bytes, complete: bool) -> _Head:
-    text, codec = _decode(data)
+    bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0  # a UTF-8 byte-order mark (Windows editors)
+    text, codec = _decode(data[bom:])
     tk = _Tokens(path, text, complete)
     tk.keyword("HIERARCHY")
     tk.keyword("ROOT")
@@ -282,7 +241,7 @@ def _parse_text(path: str, data: bytes, complete: bool) -> _Head:
     if not any(h.channels):
         raise ParseError(path, tk.no, "no channels in the hierarchy (expected CHANNELS on at least one joint)")
     _parse_motion_header(tk, h)
-    h.start = len(text[:tk.pos].encode(codec))
+    h.start = bom + len(text[:tk.pos].encode(codec))
     h.first_line = tk.no + 1
     return h
 
@@ -369,22 +328,23 @@ def _end_site(tk: _Tokens, name: str) -> np.ndarray:
     return off
 
 
+def _colon_word(tk: _Tokens, word: str, what: str):
+    """``WORD:`` or ``WORD :``."""
+    t = tk.next(what)
+    if t.upper() == word.upper():
+        tk.keyword(":", f"':' after {what[:-1]}")
+    elif t.upper() != word.upper() + ":":
+        tk.fail(what, t)
+
+
 def _parse_motion_header(tk: _Tokens, h: _Head):
-    t = tk.next("Frames:")
-    if t.upper() == "FRAMES":
-        tk.keyword(":", "':' after Frames")
-    elif t.upper() != "FRAMES:":
-        tk.fail("Frames: after MOTION", t)
+    _colon_word(tk, "Frames", "Frames:")
     t = tk.next("the number of frames after Frames:")
     if not (t.isascii() and t.isdigit()):
         tk.fail("a whole number of frames after Frames:", t)
     h.frames, h.frames_line = int(t), tk.no
     tk.keyword("Frame", "Frame Time: after Frames:")
-    t = tk.next("Time:")
-    if t.upper() == "TIME":
-        tk.keyword(":", "':' after Frame Time")
-    elif t.upper() != "TIME:":
-        tk.fail("Frame Time:", t)
+    _colon_word(tk, "Time", "Frame Time:")
     t = tk.next("the frame time in seconds after Frame Time:")
     ft = _float(t)
     if ft is None or ft <= 0 or not math.isfinite(1.0 / ft):
@@ -468,12 +428,13 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
     """(frames, width) values of the MOTION rows and the warnings (see the module doc)."""
     width = sum(len(c) for c in h.channels)
     warnings: list[ParseWarning] = []
-    n_lines = data.count(b"\n", h.start) + (0 if data.endswith(b"\n") else 1)
-    out = np.empty((max(n_lines, 0), width))
+    out = np.empty((max(min(h.frames, len(data) // (2 * width) + 1), 1), width))  # grown when Frames: is short
     kernel = _numparse.AVAILABLE if use_kernel is None else use_kernel
     buf = np.frombuffer(data, dtype=np.uint8)
     r, pos, no = 0, h.start, h.first_line
     while pos < len(data):
+        if r == len(out):
+            out = np.concatenate([out, np.empty_like(out)])
         if kernel:
             try:
                 r, stop = _rows_kernel(buf, pos, out, r, _numparse.P10)
@@ -484,6 +445,8 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
                 break
             no += data.count(b"\n", pos, stop)
             pos = stop
+            if r == len(out):
+                continue
         end = data.find(b"\n", pos)
         end = len(data) if end < 0 else end
         toks = data[pos:end].split()
