@@ -12,8 +12,10 @@ from mocapviewer.core.bodyparts import BODY_PARTS, CMU, body_part_joints, leg_po
 from mocapviewer.core.units import set_units, unit_metres, unit_name
 from mocapviewer.io import bvh as B
 from mocapviewer.io.asf import parse_asf, format_asf
-from mocapviewer.io.bvh import (ROTATION_ORDERS, bvh_layout, format_bvh, load_bvh, read_bvh, skeleton_from_bvh,
-                                write_bvh)
+from mocapviewer.io.amc import write_amc
+from mocapviewer.io.asf import write_asf
+from mocapviewer.io.bvh import (ROTATION_ORDERS, bvh_layout, format_bvh, load_bvh, read_bvh, skeleton_for_asf,
+                                skeleton_from_bvh, write_bvh)
 from mocapviewer.io.errors import read_text
 
 from bvh_rigs import FIXTURE_FRAMES, RIGS, rig_text, rig_truth
@@ -224,6 +226,20 @@ def test_an_edit_the_layout_cannot_carry_is_exported_generically(tmp_path):
     assert "Toe_offset" in b.names  # the generic export
     P, _ = b.fk()
     np.testing.assert_allclose(P, e.fk().starts, atol=1e-9)
+
+
+@pytest.mark.parametrize("path", ROUND_TRIP, ids=lambda p: p.name)
+def test_bvh_to_asf_amc_gives_the_same_fk(tmp_path, path):
+    m = load_bvh(path)
+    sk = skeleton_for_asf(m.skeleton)
+    write_asf(sk, tmp_path / "x.asf")
+    write_amc(sk, m.channels, tmp_path / "x.amc")
+    a = mv.load(tmp_path / "x.asf", tmp_path / "x.amc")
+    assert a.joint_names == ["root"] + m.joint_names[1:] and a.channels.tobytes() == m.channels.tobytes()
+    assert a.skeleton.metres_per_unit == pytest.approx(m.skeleton.metres_per_unit)
+    np.testing.assert_allclose(a.global_positions(), m.global_positions(), atol=1e-9 * m.skeleton.size())
+    with pytest.raises(ValueError, match="cannot contain blanks"):
+        skeleton_for_asf(load_bvh(write(tmp_path, HAND.replace("Leg", "Left Leg"))).skeleton)
 
 
 def _fk_equal(m, back, tol):
@@ -562,3 +578,37 @@ def test_skeleton_from_bvh_keeps_the_raw_file_untouched(tmp_path):
     before = b.data.copy()
     skeleton_from_bvh(b)
     assert b.data.tobytes() == before.tobytes()
+
+
+def test_console_features_on_bvh_motions(tmp_path):
+    """Foot plants, stances and averaging, blending, paths and clean-up, signal edits, periods,
+    transitions, motion graphs and export run on BVH-born motions (two walks on one rig)."""
+    from mocapviewer.console.registry import Context, run_line
+    from mocapviewer.store import MotionStore
+    walk2 = mv.load(ASSETS / "07.asf", ASSETS / "07_02.amc")
+    store = MotionStore()
+    for name, m in (("a", WALK), ("b", walk2)):
+        store.add_motion(load_bvh(write(tmp_path, rig_text(m, RIGS["mixamo"]), f"{name}.bvh")), name)
+    script = f"""detect_footplants a
+        left_stances a 60 194
+        right_stances a 126 256
+        average_motion a as avg
+        blend_motion b 1 LOWER 0.5 as blended
+        root_path a
+        move_control_point a 2 0.0 0.0
+        footskate_cleanup a
+        fft_filter b LEFT_LEG 0.2
+        band_gain b mixamorig:Spine.ry 6-8 2
+        period a mixamorig:LeftLeg rx
+        transition a b 100 30 as tr
+        build_graph a b
+        graph_walk 2 as gw
+        export_bvh gw {tmp_path / 'gw.bvh'}
+        export_bvh a {tmp_path / 'a_out.bvh'}"""
+    for line in script.splitlines():
+        res = run_line(Context(store), line.strip())
+        assert res["ok"], (line, res.get("error"))
+    src = read_bvh(tmp_path / "a.bvh")
+    for out in ("gw", "a_out"):  # written in the layout they were read in
+        b = read_bvh(tmp_path / f"{out}.bvh")
+        assert b.names == src.names and b.channels == src.channels and b.offsets.tolist() == src.offsets.tolist()

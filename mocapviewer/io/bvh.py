@@ -29,10 +29,10 @@ every leaf; ``scale`` converts the positions.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import warnings as _warnings
-from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
@@ -190,7 +190,7 @@ class _Tokens:
         return v
 
 
-@dataclass
+@dataclasses.dataclass
 class _Head:
     names: list
     parents: list
@@ -482,7 +482,7 @@ def _finish_rows(path, h: _Head, out, r, width, warnings):
 
 
 # ---------------------------------------------------------------------------- the model
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class BVHLayout:
     """What a BVH-born skeleton keeps to write its file back (see ``format_bvh``)."""
     names: tuple
@@ -618,6 +618,22 @@ def _layout(bvh: BVH, b: _Builder, const: dict, point: dict) -> BVHLayout:
     return BVHLayout(tuple(bvh.names), tuple(int(p) for p in bvh.parents), bvh.offsets.copy(),
                      tuple(tuple(c) for c in bvh.channels), {k: np.array(v, float) for k, v in bvh.end_sites.items()},
                      bvh.frame_time, bvh.fps, model_col, cvals, src, extra, np.array(b.val, float)[extra], point)
+
+
+def skeleton_for_asf(skel: Skeleton) -> Skeleton:
+    """The skeleton as an ASF can state it (for BVH -> ASF/AMC): the root named ``root``, ASF's
+    fixed name; the channels keep their layout.  ValueError when a joint name has a blank or
+    another joint is called ``root``."""
+    bad = next((j.name for j in skel.joints if not j.name or any(c.isspace() for c in j.name)), None)
+    if bad is not None:
+        raise ValueError(f"joint {bad!r}: an ASF bone name cannot contain blanks")
+    if any(j.name == "root" for j in skel.joints[1:]):
+        raise ValueError("a joint other than the root is named 'root', the ASF root's name")
+    joints = [dataclasses.replace(skel.joints[0], name="root")] + list(skel.joints[1:])
+    out = Skeleton(joints, name=skel.name, units=skel.units, version=skel.version, documentation=skel.documentation,
+                   root_position=skel.root_position, root_orientation=skel.root_orientation, source=skel.source,
+                   angle_unit=skel.angle_unit)
+    return out.with_metres_per_unit(skel.metres_per_unit)
 
 
 def bvh_channels(bvh: BVH, skel: Skeleton) -> np.ndarray:
