@@ -46,8 +46,9 @@ from ..core.units import guess_metres_per_unit
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, read_text
 
-# the AMC kernel's number parser, compiled again to be inlined into the row loop (20 % faster)
-_parse_number = (_numparse._nb.njit(inline="always", nogil=True, cache=True)(_numparse._parse_number.py_func)
+# the AMC kernel's number parser, compiled again to be inlined into the row loop (20 % faster;
+# not cached on its own: it shares its source file and name with the original)
+_parse_number = (_numparse._nb.njit(inline="always", nogil=True)(_numparse._parse_number.py_func)
                  if _numparse.AVAILABLE else _numparse._parse_number)
 
 # channel spellings (any case) -> (the canonical spelling, the model dof)
