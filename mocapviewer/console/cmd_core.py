@@ -27,7 +27,7 @@ def store_sources(ctx: Context) -> tuple:
     the user asks."""
     out = []
     for e in ctx.store.motions.values():
-        out += [p for p in (e.amc_path, e.asf_path) if p]
+        out += [p for p in (e.amc_path, e.asf_path, e.bvh_path) if p]
     return tuple(out)
 
 
@@ -51,11 +51,13 @@ def split_as(args) -> tuple[list, str | None]:
     return list(args), None
 
 
-@command("load", "load ASF AMC [as NAME]   (or: load AMC, when SUBJECT.asf lies beside it)",
-         "Load a motion; it is named after its AMC file unless 'as NAME' is given.",
+@command("load", "load ASF AMC [as NAME]   (or: load AMC, when SUBJECT.asf lies beside it; or: load FILE.bvh)",
+         "Load a motion; it is named after its AMC or BVH file unless 'as NAME' is given.",
          "load 07.asf 07_01.amc", mutates=True, complete=("file", "file"))
 def cmd_load(ctx: Context, args):
     args, name = split_as(args)
+    if len(args) == 1 and args[0].lower().endswith(".bvh"):
+        return _load_bvh(ctx, path_arg(ctx, args[0]), name)
     if len(args) == 1:
         amc = path_arg(ctx, args[0])
         asf = subject_asf(amc)
@@ -72,6 +74,21 @@ def cmd_load(ctx: Context, args):
     files = SourceFiles(asf=os.path.abspath(asf), amc=os.path.abspath(amc))
     entry = ctx.store.add_motion(motion, name or Path(amc).name, files=files)
     ctx.store.selected = entry.name
+    return _loaded(entry, motion)
+
+
+def _load_bvh(ctx: Context, path: str, name: str | None):
+    from ..io.bvh import load_bvh
+    try:
+        motion = load_bvh(path)
+    except ParseError as exc:
+        raise failed(str(exc)) from None
+    entry = ctx.store.add_motion(motion, name or Path(path).name, files=SourceFiles(bvh=os.path.abspath(path)))
+    ctx.store.selected = entry.name
+    return _loaded(entry, motion)
+
+
+def _loaded(entry, motion) -> Reply:
     w = [str(x) for x in motion.warnings]
     text = f"loaded {entry.name}: {motion.n_frames} frames, {motion.duration:.2f} s"
     if w:
@@ -118,20 +135,29 @@ def cmd_select(ctx, args):
     return f"selected {args[0]}"
 
 
-@command("save", "save MOTION PATH.amc [overwrite]",
-         "Write the current (edited) motion as AMC, atomically; never over its source unless 'overwrite'.",
+@command("save", "save MOTION PATH.amc|PATH.bvh [overwrite]",
+         "Write the current (edited) motion as AMC (or BVH: a motion read from a BVH keeps its own hierarchy), "
+         "atomically; never over its source unless 'overwrite'.",
          "save 07_01.amc /tmp/07_01_edited.amc", complete=("motion", "file"))
 def cmd_save(ctx, args):
     from ..io.amc import write_amc
+    from ..io.bvh import bvh_layout, write_bvh
     if len(args) not in (2, 3) or (len(args) == 3 and args[2] != "overwrite"):
-        raise CommandError("expected MOTION PATH.amc [overwrite]")
+        raise CommandError("expected MOTION PATH.amc|PATH.bvh [overwrite]")
     e = ctx.entry(args[0])
     path = path_arg(ctx, args[1])
-    if not path.lower().endswith(".amc"):
-        raise CommandError(f"expected a path ending in .amc, found {args[1]!r}")
+    kind = Path(path).suffix.lower()
+    if kind not in (".amc", ".bvh"):
+        raise CommandError(f"expected a path ending in .amc or .bvh, found {args[1]!r}")
+    m = e.motion
+    if kind == ".amc" and bvh_layout(m.skeleton) is not None:
+        raise failed(f"{e.name} was read from a BVH file: save it as .bvh (or write ASF and AMC with "
+                     "mocapviewer convert)")
     try:
-        write_amc(e.motion.skeleton, e.motion.channels, path, protect=store_sources(ctx),
-                  overwrite_source=len(args) == 3)
+        if kind == ".bvh":
+            write_bvh(m, path, protect=store_sources(ctx), overwrite_source=len(args) == 3)
+        else:
+            write_amc(m.skeleton, m.channels, path, protect=store_sources(ctx), overwrite_source=len(args) == 3)
     except (OverwriteError, OSError) as exc:
         raise failed(str(exc)) from None
     return f"saved {e.name} to {path}"
@@ -250,6 +276,24 @@ def cmd_set_fps(ctx, args):
     elif fps != e.source.fps or old is not None:
         ctx.store.set_layer(e.name, "fps", FpsParams(fps), index=0)
     return f"{e.name}: {fps:g} fps"
+
+
+@command("set_units", "set_units MOTION m|cm|mm|inch|cmu|METRES_PER_UNIT",
+         "Say what unit a motion's file values are in (BVH files state none: it is guessed from the "
+         "skeleton's size); the numbers stay, their meaning changes (metres, thresholds, the viewer's scale).",
+         "set_units walk.bvh cm", mutates=True, complete=("motion",))
+def cmd_set_units(ctx, args):
+    from ..core.units import set_units, unit_name
+    if len(args) != 2:
+        raise CommandError("expected MOTION UNIT")
+    e = ctx.entry(args[0])
+    try:
+        src = set_units(e.source, args[1])
+    except ValueError as exc:
+        raise CommandError(str(exc)) from None
+    ctx.store.replace(e.name, source=src)
+    return Reply({"motion": e.name, "unit": unit_name(src.skeleton), "metres_per_unit": src.skeleton.metres_per_unit},
+                 f"{e.name}: values in {unit_name(src.skeleton)} ({src.skeleton.metres_per_unit:g} m per unit)")
 
 
 def _display(ctx, e, **changes):

@@ -658,8 +658,9 @@ def format_bvh(motion: Motion, scale: float = 1.0, rotation_order: str | None = 
 
 
 def write_bvh(motion: Motion, path, *, scale: float = 1.0, rotation_order: str | None = None,
-              protect: tuple = ()) -> Path:
-    return atomic_write_text(path, format_bvh(motion, scale, rotation_order), protect=protect)
+              protect: tuple = (), overwrite_source: bool = False) -> Path:
+    return atomic_write_text(path, format_bvh(motion, scale, rotation_order), protect=protect,
+                             overwrite_source=overwrite_source)
 
 
 def _fits_layout(motion: Motion, lay: BVHLayout) -> bool:

@@ -91,8 +91,7 @@ class SourceFiles:
     project last checked them."""
     asf: str | None = None
     amc: str | None = None
-    asf_sha256: str = ""
-    amc_sha256: str = ""
+    bvh: str | None = None
 
 
 @dataclass(frozen=True, eq=False)  # identity: caches key on the entry object
@@ -131,6 +130,10 @@ class MotionEntry:
     @property
     def amc_path(self) -> str | None:
         return self.files.amc
+
+    @property
+    def bvh_path(self) -> str | None:
+        return self.files.bvh
 
     @property
     def footplant_overrides(self) -> dict:

@@ -106,11 +106,15 @@ def _channels_json(m: Motion) -> dict:
 
 
 def _motion_json(store, e: MotionEntry, folder: str) -> dict:
-    if e.recipe is None:
+    skel = {"asf": _file_ref(e.files.asf, folder)} if e.files.asf else {"bvh": _file_ref(e.files.bvh, folder)}
+    if e.recipe is None and e.files.bvh:
+        src = {"kind": "bvh", "bvh": _file_ref(e.files.bvh, folder)}
+    elif e.recipe is None:
         src = {"kind": "file", "asf": _file_ref(e.files.asf, folder), "amc": _file_ref(e.files.amc, folder)}
     else:
-        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), "asf": _file_ref(e.files.asf, folder),
+        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), **skel,
                "fps": e.source.fps, "channels": _channels_json(e.source)}
+    src["metres_per_unit"] = e.source.skeleton.metres_per_unit
     n = e.plants
     return {"name": e.name, "source": src, "edits": [ed.to_json(x) for x in e.edits],
             "footplants": {"method": n.method, "overrides": n.overrides_dict(),
@@ -253,24 +257,23 @@ def _motion(d: dict, folder: str, where: str, token: int):
         asf, w1 = _source_path(src.get("asf"), folder, "ASF", where)
         amc, w2 = _source_path(src.get("amc"), folder, "AMC", where)
         warns += [w for w in (w1, w2) if w]
-        try:
-            motion = load_motion(asf, amc)
-        except ParseError as exc:
-            raise ProjectError(f"{where}: {exc}") from None
+        motion = _read(lambda: load_motion(asf, amc), where)
         files, recipe, stale = SourceFiles(asf=asf, amc=amc), None, False
+    elif kind == "bvh":
+        from ..io.bvh import load_bvh
+        bvh, w1 = _source_path(src.get("bvh"), folder, "BVH", where)
+        warns += [w for w in (w1,) if w]
+        motion = _read(lambda: load_bvh(bvh), where)
+        files, recipe, stale = SourceFiles(bvh=bvh), None, False
     elif kind == "derived":
         recipe, stale = _recipe(src.get("recipe"), where)
-        asf, w1 = _source_path(src.get("asf"), folder, "ASF", where)
+        skel, files, w1 = _skeleton_of(src, folder, where)
         warns += [w for w in (w1,) if w]
-        try:
-            skel, _ = read_asf(asf)
-            motion = Motion(skel, _channels(src.get("channels"), where), fps=float(src.get("fps", 120.0)),
-                            name=d["name"])
-        except (ParseError, ValueError) as exc:
-            raise ProjectError(f"{where}: {str(exc).splitlines()[0]}") from None
-        files = SourceFiles(asf=asf)
+        motion = _read(lambda: Motion(skel, _channels(src.get("channels"), where), fps=float(src.get("fps", 120.0)),
+                                      name=d["name"]), where)
     else:
-        raise ProjectError(f"{where}: expected a source of kind \"file\" or \"derived\", found {kind!r}")
+        raise ProjectError(f"{where}: expected a source of kind \"file\", \"bvh\" or \"derived\", found {kind!r}")
+    motion = _with_units(motion, src.get("metres_per_unit"), where)
     try:
         edits = tuple(ed.from_json(x, f"{where}, edit {i}") for i, x in enumerate(d.get("edits") or []))
     except ed.EditError as exc:
@@ -282,6 +285,33 @@ def _motion(d: dict, folder: str, where: str, token: int):
                         stances=(tuple(int(f) for f in st.get("left", [])), tuple(int(f) for f in st.get("right", []))),
                         recipe=recipe, info=MappingProxyType(dict(d.get("info") or {})), token=token)
     return entry, warns, stale
+
+
+def _read(make, where: str):
+    try:
+        return make()
+    except ProjectError:
+        raise
+    except (ParseError, ValueError) as exc:
+        raise ProjectError(f"{where}: {str(exc).splitlines()[0]}") from None
+
+
+def _skeleton_of(src: dict, folder: str, where: str):
+    """(skeleton, SourceFiles, warning) of a derived motion: its target's ASF or BVH file."""
+    if src.get("asf") is not None:
+        asf, w = _source_path(src.get("asf"), folder, "ASF", where)
+        return _read(lambda: read_asf(asf)[0], where), SourceFiles(asf=asf), w
+    from ..io.bvh import load_bvh
+    bvh, w = _source_path(src.get("bvh"), folder, "BVH", where)
+    return _read(lambda: load_bvh(bvh).skeleton, where), SourceFiles(bvh=bvh), w
+
+
+def _with_units(motion, mpu, where: str):
+    """The motion in the unit the project says (``set_units``), when that is not the file's."""
+    if mpu is None or mpu == motion.skeleton.metres_per_unit:
+        return motion
+    from ..core.units import set_units
+    return _read(lambda: set_units(motion, float(mpu)), where)
 
 
 def _averaged(d: dict, where: str):

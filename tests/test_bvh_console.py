@@ -1,0 +1,56 @@
+"""BVH files through the console: load, edit, save back as BVH (its own hierarchy), units,
+and a project that reopens a BVH-born motion exactly."""
+from __future__ import annotations
+
+import numpy as np
+
+from mocapviewer.console import Context, run_line
+from mocapviewer.io.bvh import load_bvh
+from mocapviewer.store import MotionStore
+
+from conftest import DATA
+
+BVH = DATA / "bvh" / "mixamo.bvh"
+
+
+def ok(ctx, line):
+    r = run_line(ctx, line)
+    assert r["ok"], r
+    return r["result"]
+
+
+def test_load_edit_save_units_and_project(tmp_path):
+    c = Context(MotionStore(), cwd=str(tmp_path))
+    r = ok(c, f"load {BVH} as walk")
+    assert r["name"] == "walk" and r["frames"] == load_bvh(BVH).n_frames
+    e = c.store.get("walk")
+    assert e.bvh_path == str(BVH) and e.asf_path is None
+    ok(c, "band_gain walk ALL 1 2")
+    ok(c, "save walk out.bvh")
+    back = load_bvh(tmp_path / "out.bvh")
+    assert np.abs(back.channels - c.store.get("walk").motion.channels).max() < 1e-4  # printed digits
+    assert back.skeleton.joint_names == e.source.skeleton.joint_names  # its own hierarchy
+    r = run_line(c, "save walk out.amc")
+    assert not r["ok"] and "read from a BVH file" in r["error"] and "usage" not in r["error"]
+    r = run_line(c, f"save walk {BVH}")
+    assert not r["ok"] and "refusing to overwrite" in r["error"]
+    mpu = e.source.skeleton.metres_per_unit
+    u = ok(c, "set_units walk mm")
+    assert u["unit"] == "mm" and c.store.get("walk").source.skeleton.metres_per_unit == 0.001
+    assert not run_line(c, "set_units walk furlongs")["ok"]
+    ok(c, "undo")
+    assert c.store.get("walk").source.skeleton.metres_per_unit == mpu
+    ok(c, "set_units walk 0.02")
+    want = c.store.get("walk").motion.channels.copy()
+    ok(c, "save_project p.mvproj")
+    c2 = Context(MotionStore())
+    assert not ok(c2, f"open_project {tmp_path / 'p.mvproj'}")["errors"]
+    e2 = c2.store.get("walk")
+    assert e2.source.skeleton.metres_per_unit == 0.02 and np.array_equal(e2.motion.channels, want)
+
+
+def test_a_bad_bvh_is_a_one_line_error(tmp_path):
+    p = tmp_path / "bad.bvh"
+    p.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    r = run_line(Context(MotionStore()), f"load {p}")
+    assert not r["ok"] and "bad.bvh:4" in r["error"] and "\n" not in r["error"], r
