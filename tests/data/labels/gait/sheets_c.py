@@ -1,8 +1,10 @@
 """Labeller c's contact sheets: viewer_strips_b.py (leg, ankle, ball, toe tip, heel point) plus
 a FRONT-OF-FOOT marker, and sparse overview sheets.
 
-    python tests/data/labels/gait/sheets_c.py ASF AMC --side left|right [--every K]
-           [viewer_strips_b.py options]
+    python tests/data/labels/gait/sheets_c.py ASF AMC --side left|right [--every K] [--heading F]
+           [--centre-at F] [viewer_strips_b.py options, incl. --focus heel]
+
+(the options above are read before viewer_strips.py's parser, so ``--help`` does not list them)
 
 * green dot (with ``--trail N`` its previous N positions as fading green dots): the front of
   the foot from the foot's geometry alone, the ball (end of the foot bone) plus the foot bone's
