@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from mocapviewer.analysis import graph as mg  # noqa: E402
-from mocapviewer.core.motion import load  # noqa: E402
+from mocapviewer.io.loader import load  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "data"
 SET = ["07/07_01", "07/07_02", "07/07_04", "07/07_07", "07/07_12", "08/08_04", "09/09_01", "09/09_06",

@@ -31,7 +31,7 @@ def main() -> int:
     a = ap.parse_args()
     from mocapviewer.app.render import OffscreenRenderer, parse_size
     from mocapviewer.app.scene import ArrayCache, Camera, characters_from_store, gather_instances, scene_bounds
-    from mocapviewer.core.motion import load
+    from mocapviewer.io.loader import load
     from mocapviewer.store import MotionStore
 
     size = parse_size(a.size)

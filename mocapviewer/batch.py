@@ -74,7 +74,7 @@ def _rel(path: str, root: str) -> str:
 # ------------------------------------------------------------------------------------------
 def _console(asf: str, amc: str, lines: list[str]):
     from .console import Context, execute
-    from .core.motion import load
+    from .io.loader import load
     from .store import MotionStore
     ctx = Context(MotionStore())
     m = load(asf, amc)
@@ -93,7 +93,7 @@ def file_task(task: str, asf: str, amc: str) -> dict:
         from .console.registry import CommandError, jsonable
         try:
             if task == "info":
-                from .core.motion import load
+                from .io.loader import load
                 m = load(asf, amc)
                 s = m.summary()
                 row.update(frames=s["frames"], fps=s["fps"], duration=round(s["duration"], 6), bones=s["bones"],
@@ -137,7 +137,7 @@ def features_task(asf: str, amc: str, samples: int | None = None):
     """Load one file and return what the distance blocks need (runs on a worker):
     (joint names, window point-cloud positions (F, J, 3) float32 metres, fps) or an error row."""
     try:
-        from .core.motion import load
+        from .io.loader import load
         m = load(asf, amc)
         return {"ok": True, "file": amc, "asf": asf, "joints": list(m.skeleton.joint_names), "fps": m.fps,
                 "frames": m.n_frames, "positions": m.global_positions(metres=True).astype("float32")}

@@ -38,7 +38,7 @@ def _fail(msg: str) -> int:
 
 def default_pairs() -> list[tuple[str, str]]:
     """The bundled sample motions: every AMC in assets/ with its subject's ASF."""
-    from .console.cmd_core import subject_asf
+    from .io.loader import subject_asf
     pairs = []
     for amc in sorted(ASSETS.glob("*.amc")):
         asf = subject_asf(str(amc))
@@ -48,7 +48,7 @@ def default_pairs() -> list[tuple[str, str]]:
 
 
 def _load(asf, amc, fps=None):
-    from .core.motion import load
+    from .io.loader import load
     m = load(asf, amc)
     if fps is None:
         return m
@@ -185,8 +185,11 @@ def cmd_send(a) -> int:
 
 
 def cmd_render(a) -> int:
-    from .app.render import render_cli
-    return render_cli(a)
+    from .app.render import RenderError, render_cli
+    try:
+        return render_cli(a)
+    except RenderError as exc:
+        raise CliError(str(exc)) from None
 
 
 def cmd_batch(a) -> int:
@@ -248,27 +251,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
-    from .console.cmd_core import subject_asf
-    pairs, i = [], 0
-    while i < len(files):
-        f = files[i]
-        if f.lower().endswith(".asf"):
-            if i + 1 >= len(files) or not files[i + 1].lower().endswith(".amc"):
-                raise CliError(f"{f}: expected an AMC after the ASF")
-            pairs.append((f, files[i + 1]))
-            i += 2
-        elif f.lower().endswith(".amc"):
-            asf = subject_asf(f)
-            if not asf:
-                raise CliError(f"{f}: no ASF beside it (give ASF AMC)")
-            pairs.append((asf, f))
-            i += 1
-        else:
-            raise CliError(f"{f}: expected .asf or .amc files")
-    return pairs
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -278,7 +260,8 @@ def main(argv: list[str] | None = None) -> int:
         if argv and argv[0] in ("-h", "--help"):
             print(__doc__)
             return 0
-        pairs = _pairs_from_args(argv) if argv else default_pairs()
+        from .io.loader import pairs_from_args
+        pairs = pairs_from_args(argv) if argv else default_pairs()
         from .app import run_app
         return run_app(pairs) or 0
     except ParseError as exc:

@@ -1,4 +1,11 @@
-"""Shared test fixtures: data locations and an on-demand Xvfb display for GUI tests."""
+"""Shared test fixtures: data locations and an on-demand Xvfb display for GUI tests.
+
+Markers are applied here (``pytest -m "not gui and not shared"`` runs the fast subset):
+``gui`` on every test that starts the app (it uses the ``xdisplay`` fixture or immapp),
+``shared`` on every test that needs ../shared/data (``needs_shared``, a ``shared:`` or
+../shared path among its parameters, or ``shared_file``/``SHARED``/``shared_pairs`` in its
+code; ``shared_param`` marks a parameter whose data is there).
+"""
 from __future__ import annotations
 
 import os
@@ -32,6 +39,11 @@ def shared_pairs():
             asf = named[0] if named else asfs[0]
         pairs.append((asf, amc))
     return pairs
+
+
+def shared_param(value, shared: bool):
+    """A parametrize value, marked ``shared`` when its data is in ../shared/data."""
+    return pytest.param(value, marks=pytest.mark.shared) if shared else value
 
 
 def shared_file(rel: str) -> Path:
@@ -86,3 +98,42 @@ def xdisplay():
             proc.wait(timeout=5)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+_SHARED_NAMES = {"shared_file", "SHARED", "shared_pairs", "HAVE_SHARED"}
+
+
+def _code_names(code) -> set:
+    """Global names and imported modules a function's code uses, nested functions included."""
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if hasattr(c, "co_names"):
+            names |= _code_names(c)
+    return names
+
+
+def _needs_shared(item) -> bool:
+    if any("../shared" in str(m.kwargs.get("reason", "")) for m in item.iter_markers("skipif")):
+        return True
+    params = getattr(getattr(item, "callspec", None), "params", {})
+    for v in params.values():
+        for x in (v if isinstance(v, (tuple, list)) else (v,)):
+            if (isinstance(x, str) and x.startswith("shared:")) or (isinstance(x, Path) and SHARED in x.parents):
+                return True
+    fn = getattr(item, "function", None)
+    return fn is not None and bool(_code_names(fn.__code__) & _SHARED_NAMES)
+
+
+def _starts_app(item) -> bool:
+    if "xdisplay" in getattr(item, "fixturenames", ()):
+        return True
+    fn = getattr(item, "function", None)
+    return fn is not None and any("immapp" in n for n in _code_names(fn.__code__))
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if _starts_app(item):
+            item.add_marker(pytest.mark.gui)
+        if _needs_shared(item):
+            item.add_marker(pytest.mark.shared)

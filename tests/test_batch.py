@@ -11,7 +11,7 @@ import pytest
 
 from mocapviewer import batch
 from mocapviewer.analysis import graph as mg
-from mocapviewer.core.motion import load
+from mocapviewer.io.loader import load
 
 from conftest import ASSETS, DATA
 

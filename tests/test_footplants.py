@@ -14,7 +14,7 @@ from mocapviewer.analysis import footplants as fp
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS, DATA, ROOT, shared_file
+from conftest import ASSETS, DATA, ROOT, shared_file, shared_param
 
 # the ground truth: heel and ball contacts judged by eye, frame by frame, on contact sheets
 # drawn with the viewer's renderer (tests/data/labels/viewer/README*.md, /work rule in
@@ -39,8 +39,16 @@ def load_labelled(name, asf=None):
     return mocapviewer.load(asf, amc), L
 
 
-WALKS = ["07_01", "35_01", "16_11"]
-HARD = ["09_01", "35_17", "137_16", "137_33"]  # two runs (35_17 only in ../shared) and two stylized walks
+def labelled(*names, folder=LABELS):
+    """Label names as parametrize values, marked ``shared`` when their motion is in ../shared."""
+    def shared(n):
+        L = json.loads((folder / f"{n}.json").read_text())
+        return any(str(L[k]).startswith("shared:") for k in ("file", "asf"))
+    return [shared_param(n, shared(n)) for n in names]
+
+
+WALKS = labelled("07_01", "35_01", "16_11")
+HARD = labelled("09_01", "35_17", "137_16", "137_33")  # two runs (35_17 only in ../shared) and two stylized walks
 
 
 def check_shape(d, n):
@@ -82,7 +90,7 @@ def test_run_and_stylized_walk_match_hand_labels(name, method):
     assert r["missed"] + r["extra"] <= (5 if name == "137_16" else 1), r
 
 
-@pytest.mark.parametrize("name", ["09_01", "35_17"])
+@pytest.mark.parametrize("name", labelled("09_01", "35_17"))
 def test_no_plant_in_the_flight_phases_of_a_run(name):
     m, L = load_labelled(name)
     n = m.n_frames
@@ -111,7 +119,7 @@ def test_same_motion_on_other_subjects_skeleton(asf, limit):
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= limit, r
 
 
-@pytest.mark.parametrize("name", ["07_01_on_137", "07_01_on_12"])
+@pytest.mark.parametrize("name", labelled("07_01_on_137", "07_01_on_12", folder=LABELS / "retarget"))
 def test_retargeted_walk_matches_labels_judged_on_that_skeleton(name):
     """"The same motion loaded from another subject's skeleton gives the same quality": 07_01
     on subjects 137 and 12, against labels judged by eye on THAT skeleton (retargeting

@@ -10,7 +10,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from mocapviewer.analysis import graph as mg
-from mocapviewer.core.motion import load
+from mocapviewer.editing import synthesis as syn
+from mocapviewer.io.loader import load
 
 from conftest import ASSETS
 
@@ -218,8 +219,8 @@ def check_continuity(g, r, motion=None):
 
 def test_random_walk_is_continuous_and_mixes_motions(graph):
     g = graph
-    w = mg.random_walk(g, 10.0, seed=3)
-    r = mg.render_walk(g, w, frames=1200)
+    w = syn.random_walk(g, 10.0, seed=3)
+    r = syn.render_walk(g, w, frames=1200)
     assert r.motion.n_frames == 1200
     assert len(r.transitions) >= 3
     assert any(g.src_motion[t] != g.dst_motion[t] for t in r.transitions)
@@ -238,8 +239,8 @@ def test_render_places_pieces_by_the_transition_alignment(graph):
     ma, mb = int(g.src_motion[t]), int(g.dst_motion[t])
     a0 = max(0, i - 30)
     nb = g.motions[mb].n_frames
-    w = mg.Walk([(ma, a0, i - 1), (mb, j + k, min(nb - 1, j + k + 30))], [t])
-    r = mg.render_walk(g, w)
+    w = syn.Walk([(ma, a0, i - 1), (mb, j + k, min(nb - 1, j + k + 30))], [t])
+    r = syn.render_walk(g, w)
     P = r.motion.global_positions()
     PA = g.motions[ma].global_positions()
     PB = g.motions[mb].global_positions()
@@ -256,8 +257,8 @@ def test_render_places_pieces_by_the_transition_alignment(graph):
 
 def test_walk_without_transitions_reproduces_the_source(graph):
     g = graph
-    w = mg.Walk([(0, 10, 200)], [])
-    r = mg.render_walk(g, w, start_transform=(0.4, 3.0, -1.0))
+    w = syn.Walk([(0, 10, 200)], [])
+    r = syn.render_walk(g, w, start_transform=(0.4, 3.0, -1.0))
     P = r.motion.global_positions()
     ref = g.motions[0].global_positions()[10:201] @ _ry(0.4).T + np.array([3.0, 0, -1.0])
     assert np.allclose(P, ref, atol=1e-6)
@@ -267,9 +268,9 @@ def test_walk_without_transitions_reproduces_the_source(graph):
 
 def test_follow_a_straight_path(graph):
     path = np.stack([np.linspace(0.0, 6.0, 30), np.linspace(0.0, 1.0, 30)], 1)
-    w, W0, _ = mg.follow_path(graph, path, max_expansions=1500, n_starts=6)
-    r = mg.render_walk(graph, w, start_transform=W0)
-    err = mg.path_error(r.motion, path)
+    w, W0, _ = syn.follow_path(graph, path, max_expansions=1500, n_starts=6)
+    r = syn.render_walk(graph, w, start_transform=W0)
+    err = syn.path_error(r.motion, path)
     assert err["covered"] > 0.95
     assert err["mean"] < 0.15
 
@@ -286,7 +287,7 @@ def test_errors(motions):
     g = mg.build_graph(motions[:1], threshold=1e-4)
     assert g.n_transitions == 0
     with pytest.raises(mg.GraphError):
-        mg.random_walk(g, 5)
+        syn.random_walk(g, 5)
 
 
 # ------------------------------------------------------------------ console

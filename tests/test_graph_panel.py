@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from mocapviewer.analysis import graph as mg
-from mocapviewer.core.motion import load
+from mocapviewer.io.loader import load
 
 from conftest import ASSETS
 

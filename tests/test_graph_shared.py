@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from mocapviewer.analysis import graph as mg
-from mocapviewer.core.motion import load
+from mocapviewer.editing import synthesis as syn
+from mocapviewer.io.loader import load
 
 from conftest import SHARED, needs_shared
 from test_graph import check_continuity
@@ -38,8 +39,8 @@ def test_big_graph_and_30s_walk(big):
     s = g.summary()
     assert s["transitions_between_motions"] > 100
     assert sum(1 for m in s["motions"] if m["in_component"] > 0) >= 8
-    w = mg.random_walk(g, 30.0, seed=11)
-    r = mg.render_walk(g, w, frames=3600)
+    w = syn.random_walk(g, 30.0, seed=11)
+    r = syn.render_walk(g, w, frames=3600)
     assert r.motion.n_frames == 3600
     cross = [t for t in r.transitions if g.src_motion[t] != g.dst_motion[t]]
     assert len(cross) >= 5
@@ -51,10 +52,10 @@ def test_big_graph_and_30s_walk(big):
 def test_big_walk_feet_do_not_slide_after_cleanup(big):
     g, _ = big
     from mocapviewer.editing.footskate import foot_slides
-    r = mg.render_walk(g, mg.random_walk(g, 30.0, seed=12), frames=3600)
+    r = syn.render_walk(g, syn.random_walk(g, 30.0, seed=12), frames=3600)
     before = foot_slides(r.motion, r.footplants)
     assert max(max(v) for v in before.values() if v) > 0.01  # the transitions do make feet slide
-    m2, applied, msg = mg.cleanup_footskate(r.motion, r.footplants)
+    m2, applied, msg = syn.cleanup_footskate(r.motion, r.footplants)
     assert applied, msg
     after = foot_slides(m2, r.footplants)
     n_plants = sum(len(v) for v in after.values())
@@ -98,7 +99,7 @@ def test_big_walk_cleanup_holds_and_is_a_fixed_point(big, seed):
     holds to 2 mm, and cleaning the cleaned walk changes nothing."""
     g, _ = big
     from mocapviewer.editing.footskate import foot_slides, footskate_cleanup
-    r = mg.render_walk(g, mg.random_walk(g, 30.0, seed=seed), frames=3600)
+    r = syn.render_walk(g, syn.random_walk(g, 30.0, seed=seed), frames=3600)
     plants = {k: [list(map(int, iv)) for iv in r.footplants[k]] for k in ("left_heel", "left_toe", "right_heel", "right_toe")}
     c = footskate_cleanup(r.motion, plants)
     sl = foot_slides(c.motion, plants)

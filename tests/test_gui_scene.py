@@ -7,7 +7,7 @@ import pytest
 
 from conftest import ASSETS
 
-from mocapviewer.core.motion import load
+from mocapviewer.io.loader import load
 from mocapviewer.store import MotionStore
 
 

@@ -36,7 +36,8 @@ import numpy as np
 from scipy import fft as sfft
 
 
-def _as2d(x):
+def as2d(x):
+    """Curves as a (F, C) float64 array, and whether the input was one curve (F,)."""
     x = np.asarray(x, dtype=np.float64)
     if x.ndim == 1:
         return x[:, None], True
@@ -47,7 +48,7 @@ def _as2d(x):
 
 def unwrap_degrees(x: np.ndarray, mask=None) -> np.ndarray:
     """Unwrap angle curves (degrees) along frames; ``mask`` (C,) bool selects which columns."""
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     out = x2.copy()
     if mask is None:
         mask = np.ones(x2.shape[1], bool)
@@ -59,7 +60,7 @@ def unwrap_degrees(x: np.ndarray, mask=None) -> np.ndarray:
 
 def linear_trend(x: np.ndarray) -> np.ndarray:
     """The least-squares line ``a + b t`` of each column (same shape as ``x``)."""
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     F = len(x2)
     if F < 2:
         tr = x2.copy()
@@ -99,7 +100,7 @@ def spectrum(x, fps: float = 120.0, *, oversample: int = 8, window: bool = True,
     bins are ``oversample`` times finer than one cycle per motion.  The DC bin is ~0 (the mean
     and drift are removed).
     """
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     F = len(x2)
     if F < 4:
         raise ValueError(f"a spectrum needs at least 4 frames, got {F}")
@@ -148,7 +149,7 @@ def fundamental(x, fps: float = 120.0, *, oversample: int = 8, min_cycles: float
     integer ``bin`` of the thesis' table (cycles per motion rounded).  Peaks below
     ``min_cycles`` cycles per motion are ignored (they are what is left of the drift).
     """
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     sp = spectrum(x2, fps, oversample=oversample, unwrap=unwrap)
     mag = sp.magnitude
     lo = max(1, int(np.searchsorted(sp.cycles, min_cycles)))
@@ -195,7 +196,7 @@ def fft_edit(x, *, ratio: float | None = None, gain=1.0, unwrap_mask=None, pad: 
     Returns the edited curves (same shape); with ``return_mask`` also the kept-bin mask
     (n_bins, C) and the FFT length.
     """
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     F, C = x2.shape
     gain = np.broadcast_to(np.asarray(gain, dtype=np.float64), (C,))
     if unwrap_mask is not None:
@@ -229,7 +230,7 @@ def naive_fft_filter(x, ratio: float):
 
     Used by the tests and the docs to show the end wiggles it makes.
     """
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     F = len(x2)
     n = _pow2(F)
     X = sfft.rfft(x2, n=n, axis=0)

@@ -171,7 +171,7 @@ def clip_times(a: int, b: int, motion_fps: float, out_fps: float | None) -> np.n
 
 
 def build_store(pairs):
-    from ..core.motion import load
+    from ..io.loader import load
     from ..store import MotionStore
     store = MotionStore()
     for asf, amc in pairs:
@@ -189,62 +189,66 @@ def render_store_frame(off: OffscreenRenderer, store, cache, time: float, camera
 
 
 def render_cli(args) -> int:
-    from ..cli import CliError, _pairs_from_args
-    try:
-        pairs = _pairs_from_args(list(args.files))
-        if not pairs:
-            raise RenderError("expected ASF AMC pairs")
-        size = parse_size(getattr(args, "size", "1280x720") or "1280x720")
-        mode = getattr(args, "camera", "follow") or "follow"
-        if mode not in ("front", "side", "top", "follow"):
-            raise RenderError(f"--camera expects front, side, top or follow, found {mode!r}")
-        store = build_store(pairs)
-        first = next(iter(store.motions.values())).motion
-        out = str(args.out)
-        frames = getattr(args, "frames", None)
-        frame = getattr(args, "frame", None)
-        if frames is None and frame is None:
-            frame = 0
-        if frames is not None and frame is not None:
-            raise RenderError("give --frame N or --frames A:B, not both")
-        # frames count at the first motion's rate over the whole timeline (the longest motion);
-        # a shorter motion holds its last frame, as in the viewer
-        n_timeline = int(round(store.duration() * first.fps)) + 1
-        fps_arg = getattr(args, "fps", None)
-        if fps_arg is not None and not fps_arg > 0:
-            raise RenderError(f"--fps must be positive, found {fps_arg:g}")
-        off = OffscreenRenderer(size)
-        cache = ArrayCache()
-        if frames is None:
-            if not 0 <= frame < n_timeline:
-                raise RenderError(f"--frame {frame} is outside the motions (frames 0..{n_timeline - 1} "
-                                  f"at {first.name}'s {first.fps:g} fps)")
-            if not out.lower().endswith(".png"):
-                raise RenderError(f"--out for one frame must end in .png, found {out!r}")
-            img = render_store_frame(off, store, cache, frame / first.fps, mode)
-            Path(out).parent.mkdir(parents=True, exist_ok=True)
-            save_png(out, img)
-            print(f"wrote {out} ({size[0]}x{size[1]}, frame {frame})")
-            return 0
-        a, b = parse_frames(frames, n_timeline)
-        fps = fps_arg or first.fps
-        times = clip_times(a, b, first.fps, fps)
-        # the fixed views frame the whole clip so the camera does not jump
+    """``mocapviewer render``; bad arguments raise RenderError, or PairError (a ValueError)."""
+    from ..io.loader import pairs_from_args
+    pairs = pairs_from_args(list(args.files))
+    if not pairs:
+        raise RenderError("expected ASF AMC pairs")
+    size = parse_size(getattr(args, "size", "1280x720") or "1280x720")
+    mode = getattr(args, "camera", "follow") or "follow"
+    if mode not in ("front", "side", "top", "follow"):
+        raise RenderError(f"--camera expects front, side, top or follow, found {mode!r}")
+    frames, frame = getattr(args, "frames", None), getattr(args, "frame", None)
+    if frames is not None and frame is not None:
+        raise RenderError("give --frame N or --frames A:B, not both")
+    fps_arg = getattr(args, "fps", None)
+    if fps_arg is not None and not fps_arg > 0:
+        raise RenderError(f"--fps must be positive, found {fps_arg:g}")
+    store = build_store(pairs)
+    if frames is None:
+        return _render_still(store, 0 if frame is None else frame, str(args.out), size, mode)
+    return _render_clip(store, frames, str(args.out), size, mode, fps_arg)
+
+
+def _timeline(store):
+    """The first motion and the number of timeline frames at its rate (the longest motion;
+    a shorter motion holds its last frame, as in the viewer)."""
+    first = next(iter(store.motions.values())).motion
+    return first, int(round(store.duration() * first.fps)) + 1
+
+
+def _render_still(store, frame: int, out: str, size, mode: str) -> int:
+    first, n_timeline = _timeline(store)
+    if not 0 <= frame < n_timeline:
+        raise RenderError(f"--frame {frame} is outside the motions (frames 0..{n_timeline - 1} "
+                          f"at {first.name}'s {first.fps:g} fps)")
+    if not out.lower().endswith(".png"):
+        raise RenderError(f"--out for one frame must end in .png, found {out!r}")
+    img = render_store_frame(OffscreenRenderer(size), store, ArrayCache(), frame / first.fps, mode)
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    save_png(out, img)
+    print(f"wrote {out} ({size[0]}x{size[1]}, frame {frame})")
+    return 0
+
+
+def _render_clip(store, frames: str, out: str, size, mode: str, fps_arg) -> int:
+    first, n_timeline = _timeline(store)
+    a, b = parse_frames(frames, n_timeline)
+    fps = fps_arg or first.fps
+    times = clip_times(a, b, first.fps, fps)
+    off, cache, cam = OffscreenRenderer(size), ArrayCache(), Camera()
+    if mode != "follow":  # the fixed views frame the whole clip so the camera does not jump
         chars_all = characters_from_store(store, cache, 0.0, highlight_selected=False)
-        cam = Camera()
-        if mode != "follow":
-            setup_camera(cam, mode, chars_all, size[0] / size[1], whole_clip=True)
-        writer = VideoWriter(out, size, fps)
-        try:
-            for t in times:
-                chars = characters_from_store(store, cache, float(t), highlight_selected=False)
-                if mode == "follow":
-                    setup_camera(cam, "follow", chars, size[0] / size[1])
-                writer.write(off.render(cam, chars))
-        finally:
-            writer.close()
-        where = writer.pattern if getattr(writer, "pattern", None) else out
-        print(f"wrote {where} ({writer.count} frames, {size[0]}x{size[1]} at {fps:g} fps)")
-        return 0
-    except RenderError as exc:
-        raise CliError(str(exc)) from None
+        setup_camera(cam, mode, chars_all, size[0] / size[1], whole_clip=True)
+    writer = VideoWriter(out, size, fps)
+    try:
+        for t in times:
+            chars = characters_from_store(store, cache, float(t), highlight_selected=False)
+            if mode == "follow":
+                setup_camera(cam, "follow", chars, size[0] / size[1])
+            writer.write(off.render(cam, chars))
+    finally:
+        writer.close()
+    where = writer.pattern if getattr(writer, "pattern", None) else out
+    print(f"wrote {where} ({writer.count} frames, {size[0]}x{size[1]} at {fps:g} fps)")
+    return 0

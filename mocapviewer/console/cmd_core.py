@@ -4,9 +4,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..core.motion import load as load_motion
 from ..io.atomic import OverwriteError
 from ..io.errors import ParseError
+from ..io.loader import load as load_motion, subject_asf  # noqa: F401 (subject_asf: also used by callers)
 from ..store import FOOT_PARTS
 from .registry import ALIASES, COMMANDS, CommandError, Context, Reply, command, to_float, to_frame
 
@@ -25,17 +25,6 @@ def store_sources(ctx: Context) -> tuple:
     for e in ctx.store.motions.values():
         out += [p for p in (e.amc_path, e.asf_path) if p]
     return tuple(out)
-
-
-def subject_asf(amc: str) -> str | None:
-    """The ASF beside an AMC named after its subject (07_01.amc -> 07.asf), if it exists."""
-    amc_p = Path(amc)
-    subject = amc_p.stem.split("_")[0]
-    for cand in (amc_p.with_name(subject + ".asf"), amc_p.with_name(subject + ".ASF")):
-        if cand.exists():
-            return str(cand)
-    asfs = sorted(amc_p.parent.glob("*.asf"))
-    return str(asfs[0]) if len(asfs) == 1 else None
 
 
 @command("load", "load ASF AMC [as NAME]   (or: load AMC, when SUBJECT.asf lies beside it)",

@@ -16,6 +16,7 @@ over from the sources and get the footskate clean-up when it is available and th
 from __future__ import annotations
 
 from ..analysis import graph as mg
+from ..editing import synthesis as syn
 from .registry import CommandError, Reply, command, to_float, to_int
 
 
@@ -96,12 +97,12 @@ def cmd_build_graph(ctx, args):
     return Reply(s, text)
 
 
-def _add_result(ctx, g, rendered: "mg.Rendered", name: str, extra: dict):
+def _add_result(ctx, g, rendered: "syn.Rendered", name: str, extra: dict):
     motion = rendered.motion
     msg = ""
     applied = False
     if ctx.store.settings.get("auto_footskate", True):
-        motion, applied, msg = mg.cleanup_footskate(motion, rendered.footplants)
+        motion, applied, msg = syn.cleanup_footskate(motion, rendered.footplants)
     entry = ctx.store.add_motion(motion, name, asf_path=ctx.store.globals.get("graph_source_asf"))
     if rendered.footplants is not None:
         fp = {p: rendered.footplants[p] for p in mg.FOOT_PARTS}
@@ -136,8 +137,8 @@ def cmd_graph_walk(ctx, args):
         seed = int(ctx.store.globals.get("graph_walks", 0))
     ctx.store.globals["graph_walks"] = int(ctx.store.globals.get("graph_walks", 0)) + 1
     try:
-        walk = mg.random_walk(g, secs, seed=seed)
-        r = mg.render_walk(g, walk, name=name or "graph_walk", frames=int(round(secs * g.fps)))
+        walk = syn.random_walk(g, secs, seed=seed)
+        r = syn.render_walk(g, walk, name=name or "graph_walk", frames=int(round(secs * g.fps)))
     except mg.GraphError as exc:
         raise CommandError(str(exc)) from None
     entry, data, cross = _add_result(ctx, g, r, name or "graph_walk", {"seed": seed})
@@ -158,11 +159,11 @@ def cmd_graph_follow(ctx, args):
     g = _graph(ctx)
     path = e.motion.global_positions(metres=True)[:, 0][:, [0, 2]]
     try:
-        walk, W0, _ = mg.follow_path(g, path)
-        r = mg.render_walk(g, walk, name=name or "graph_path", start_transform=W0)
+        walk, W0, _ = syn.follow_path(g, path)
+        r = syn.render_walk(g, walk, name=name or "graph_path", start_transform=W0)
     except mg.GraphError as exc:
         raise CommandError(str(exc)) from None
-    err = mg.path_error(r.motion, path)
+    err = syn.path_error(r.motion, path)
     entry, data, cross = _add_result(ctx, g, r, name or "graph_path",
                                      {"path_of": e.name, "path_error_mean_m": err["mean"],
                                       "path_error_max_m": err["max"], "path_covered": err["covered"]})

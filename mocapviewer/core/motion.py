@@ -5,8 +5,6 @@ keeps the old one for undo.  Forward kinematics is computed on first use and cac
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from .kinematics import FKResult, forward_kinematics
@@ -97,13 +95,3 @@ class Motion:
     def __repr__(self) -> str:
         return f"Motion({self.name!r}, {self.n_frames} frames @ {self.fps:g} fps, {self.skeleton!r})"
 
-
-def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = None) -> Motion:
-    """Read an ASF skeleton and an AMC motion.  Raises ParseError on bad input."""
-    from ..io.amc import read_amc
-    from ..io.asf import read_asf
-
-    skel, w1 = read_asf(asf_path)
-    channels, w2 = read_amc(amc_path, skel)
-    return Motion(skel, channels, fps=fps, name=name or Path(amc_path).name, source=str(amc_path),
-                  warnings=w1 + w2)

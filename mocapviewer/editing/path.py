@@ -453,7 +453,3 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", tu
                     {"length0_m": L0 * skel.metres_per_unit, "length1_m": L1 * skel.metres_per_unit,
                      "frames": out.n_frames, "turn": turn, "turn_weight": w})
 
-
-def path_intent(edit: PathEdit, new: PathCurve) -> np.ndarray:
-    """(F', 2) where the edited path puts the path point of each output frame."""
-    return new(edit.path_u)

@@ -40,7 +40,7 @@ import weakref
 import numpy as np
 from scipy import ndimage
 
-from ..analysis.spectrum import _as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
+from ..analysis.spectrum import as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..core.bodyparts import BODY_PARTS, body_part_joints
 from ..core.intervals import mask_to_intervals
 
@@ -68,7 +68,7 @@ def reflect_index(i: np.ndarray, n: int) -> np.ndarray:
 
 def bands(x, n: int | None = None) -> np.ndarray:
     """Band decomposition ``(n+1, F)`` or ``(n+1, F, C)``: L_0..L_{n-1}, then G_n."""
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     F = len(x2)
     n = n_levels(F) if n is None else int(n)
     t = np.arange(F)
@@ -103,7 +103,7 @@ def dilated_kernel(level: int) -> np.ndarray:
 def bands_reference(x, n: int | None = None) -> np.ndarray:
     """The same decomposition with ``ndimage.convolve1d`` and explicit dilated kernels (slow
     for long curves: the top kernel has 2^(n+1)+1 taps).  Kept to check ``bands``."""
-    x2, one = _as2d(x)
+    x2, one = as2d(x)
     F = len(x2)
     n = n_levels(F) if n is None else int(n)
     out = np.empty((n + 1,) + x2.shape)

@@ -2,7 +2,7 @@
 
 Reading has two paths that give identical results:
 
-* a fast path for the common regular file, compiled with numba (core/_jit.py) when available,
+* a fast path for the common regular file, compiled with numba (io/_amc_jit.py) when available,
   else in numpy:  (every frame lists the same bones in the same
   order, no comments between frames): the structure of every line is checked with numpy
   (name bytes and token count per line), the bone names are blanked out and all numbers are
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import _jit
 from ..core.skeleton import ROT_DOFS, Skeleton
+from . import _amc_jit as _jit
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, read_text
 
@@ -98,7 +98,7 @@ def _first_frame_layout(data: bytes, start: int, skel: Skeleton):
 
 
 def _fast_jit(data: bytes, start: int, skel: Skeleton, radians: bool):
-    """Compiled reader for regular files (see core/_jit.py); None when the file is not regular."""
+    """Compiled reader for regular files (see io/_amc_jit.py); None when the file is not regular."""
     lay = _first_frame_layout(data, start, skel)
     if lay is None:
         return None

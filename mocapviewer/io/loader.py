@@ -1,0 +1,56 @@
+"""ASF + AMC files to a ``Motion``: ``load``, and which ASF goes with an AMC.
+
+The readers (``asf``, ``amc``) build core's model; this module puts the two together, so core
+never reads files itself.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..core.motion import DEFAULT_FPS, Motion
+from .amc import read_amc
+from .asf import read_asf
+
+
+class PairError(ValueError):
+    """File names on a command line that do not make ASF/AMC pairs (one line, no traceback)."""
+
+
+def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = None) -> Motion:
+    """Read an ASF skeleton and an AMC motion.  Raises ParseError on bad input."""
+    skel, w1 = read_asf(asf_path)
+    channels, w2 = read_amc(amc_path, skel)
+    return Motion(skel, channels, fps=fps, name=name or Path(amc_path).name, source=str(amc_path),
+                  warnings=w1 + w2)
+
+
+def subject_asf(amc: str) -> str | None:
+    """The ASF beside an AMC named after its subject (07_01.amc -> 07.asf), if it exists."""
+    amc_p = Path(amc)
+    subject = amc_p.stem.split("_")[0]
+    for cand in (amc_p.with_name(subject + ".asf"), amc_p.with_name(subject + ".ASF")):
+        if cand.exists():
+            return str(cand)
+    asfs = sorted(amc_p.parent.glob("*.asf"))
+    return str(asfs[0]) if len(asfs) == 1 else None
+
+
+def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
+    """``ASF AMC`` pairs, or an AMC alone with its subject's ASF beside it, in the given order."""
+    pairs, i = [], 0
+    while i < len(files):
+        f = files[i]
+        if f.lower().endswith(".asf"):
+            if i + 1 >= len(files) or not files[i + 1].lower().endswith(".amc"):
+                raise PairError(f"{f}: expected an AMC after the ASF")
+            pairs.append((f, files[i + 1]))
+            i += 2
+        elif f.lower().endswith(".amc"):
+            asf = subject_asf(f)
+            if not asf:
+                raise PairError(f"{f}: no ASF beside it (give ASF AMC)")
+            pairs.append((asf, f))
+            i += 1
+        else:
+            raise PairError(f"{f}: expected .asf or .amc files")
+    return pairs
