@@ -14,7 +14,9 @@ subject beside it, ``07_01.amc -> 07.asf``, else with the only ASF in its folder
 The work runs on Dask: a local multi-process cluster by default (``--workers`` processes, one
 thread each), or an existing scheduler (``--scheduler tcp://host:8786``).  ``--scheduler sync``
 runs everything in this process (debugging).  Without dask installed, a local process pool is
-used instead.  A progress bar goes to stderr; a failure in one file is recorded in the results
+used instead.  Files go to the workers as absolute paths: the workers of a cluster must see
+the same file system (the same paths) as the client.  Progress goes to stderr (a bar on a
+terminal, a line every few seconds otherwise); a failure in one file is recorded in the results
 (``ok`` false, ``error`` the message) and never stops the batch.  Results are CSV, or Parquet
 when RESULTS ends in ``.parquet`` (needs pyarrow).  Exit status 0 when every file succeeded,
 1 when some failed (the table is still written), 2 on a usage error.
@@ -42,8 +44,9 @@ class BatchError(Exception):
 # finding the files
 # ------------------------------------------------------------------------------------------
 def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
-    """(pairs, errors): every AMC under ``root`` with its ASF; AMCs without an ASF are errors."""
-    root = Path(root)
+    """(pairs, errors): every AMC under ``root`` with its ASF, as absolute paths (workers on
+    a cluster run in other folders); AMCs without an ASF are errors."""
+    root = Path(root).absolute()
     if not root.is_dir():
         raise BatchError(f"{root}: not a folder")
     pairs, errors = [], []
@@ -233,11 +236,17 @@ class _Done:
 
 
 class Progress:
-    def __init__(self, total: int, label: str, stream=None, enabled: bool = True):
+    """Progress on stderr: a bar redrawn in place on a terminal; elsewhere (a log file, a
+    pipe, a cluster job) one line every ``every`` seconds and a last one at the end."""
+
+    def __init__(self, total: int, label: str, stream=None, enabled: bool = True, every: float = 5.0):
         self.total, self.label, self.n, self.failed = max(1, total), label, 0, 0
         self.stream = stream or sys.stderr
         self.enabled = enabled
+        self.every = every
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
+        self._last = -math.inf
         self._draw()
 
     def step(self, ok: bool = True, what: str = ""):
@@ -245,21 +254,26 @@ class Progress:
         self.failed += 0 if ok else 1
         self._draw(what)
 
-    def _draw(self, what: str = ""):
+    def _draw(self, what: str = "", final: bool = False):
         if not self.enabled:
             return
+        now = time.perf_counter()
+        if not self.tty and not final and now - self._last < self.every:
+            return
+        self._last = now
         w = 30
         done = int(w * self.n / self.total)
-        el = time.perf_counter() - self.t0
         fail = f", {self.failed} failed" if self.failed else ""
-        self.stream.write(f"\r{self.label} [{'#' * done}{'.' * (w - done)}] {self.n}/{self.total}{fail} "
-                          f"{el:5.1f}s {what[-40:]:40s}")
+        line = f"{self.label} [{'#' * done}{'.' * (w - done)}] {self.n}/{self.total}{fail} {now - self.t0:5.1f}s"
+        self.stream.write(f"\r{line} {what[-40:]:40s}" if self.tty else line + "\n")
         self.stream.flush()
 
     def close(self):
-        if self.enabled:
+        if self.enabled and self.tty:
             self.stream.write("\n")
             self.stream.flush()
+        elif self.enabled:
+            self._draw(final=True)
 
 
 # ------------------------------------------------------------------------------------------

@@ -142,3 +142,87 @@ def test_local_multiprocess_dask_cluster(db, tmp_path):
                                r.get("candidates")) for r in rows)
     assert key(res["rows"]) == key(ref["rows"])
     assert len(list(csv.DictReader(out.open()))) == len(res["rows"])
+
+
+def test_progress_is_a_bar_on_a_terminal_and_a_line_every_few_seconds_elsewhere():
+    import io
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    log = io.StringIO()
+    bar = batch.Progress(50, "info", stream=log, every=3600.0)
+    for k in range(50):
+        bar.step(k != 7, f"f{k}.amc")
+    bar.close()
+    lines = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue() and len(lines) == 2  # the start and the end, nothing per file
+    assert lines[-1].startswith("info [") and "50/50, 1 failed" in lines[-1]
+    log = io.StringIO()
+    bar = batch.Progress(3, "info", stream=log, every=0.0)
+    for _ in range(3):
+        bar.step()
+    bar.close()
+    assert len(log.getvalue().splitlines()) == 5  # every step once the interval has passed, and the end
+    tty = Tty()
+    bar = batch.Progress(3, "info", stream=tty)
+    for _ in range(3):
+        bar.step()
+    bar.close()
+    assert tty.getvalue().count("\r") == 4 and tty.getvalue().endswith("\n")
+
+
+def _start(argv, cwd, env):
+    import subprocess
+    return subprocess.Popen(argv, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+@pytest.mark.skipif(not HAVE_DASK or not shutil.which("dask"), reason="dask.distributed is not installed")
+def test_a_real_scheduler_and_worker_started_elsewhere(db, tmp_path, monkeypatch):
+    """``--scheduler tcp://...`` with a ``dask scheduler`` and a ``dask worker`` process started
+    in another working directory (127.0.0.1 only): the client gives the folder relative to its
+    own working directory, and every file still opens on the worker."""
+    import json
+    import os
+    import subprocess
+    import time
+    from pathlib import Path
+
+    from distributed import Client
+
+    from mocapviewer.cli import main
+    env = {**os.environ, "PYTHONPATH": str(Path(batch.__file__).resolve().parent.parent)}
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    sched_file = tmp_path / "scheduler.json"
+    procs = [_start(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                     "--scheduler-file", str(sched_file)], elsewhere, env)]
+    try:
+        t0 = time.monotonic()
+        while not sched_file.exists() and time.monotonic() - t0 < 60:
+            assert procs[0].poll() is None, procs[0].stderr.read().decode()[-500:]
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        procs.append(_start(["dask", "worker", "--scheduler-file", str(sched_file), "--host", "127.0.0.1",
+                             "--nthreads", "1", "--nworkers", "1", "--no-dashboard", "--death-timeout", "60"],
+                            elsewhere, env))
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(1, timeout=90)
+        monkeypatch.chdir(db.parent)
+        out = tmp_path / "info.csv"
+        rc = main(["batch", db.name + "/07", "--task", "info", "--out", str(out), "--scheduler", address])
+        assert rc == 1  # 07_99.amc is broken on purpose; the others open on the worker
+        rows = {r["file"]: r for r in csv.DictReader(out.open())}
+        assert rows["07_01.amc"]["ok"] == "True" and rows["07_02.amc"]["ok"] == "True", rows
+        assert "cannot open" not in rows["07_99.amc"]["error"]
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
