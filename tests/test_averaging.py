@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation, Slerp
 
 import mocapviewer as mv
 from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
@@ -33,6 +32,7 @@ def _rand_quats(rng, shape):
 
 
 def test_slerp_matches_scipy():
+    from scipy.spatial.transform import Rotation, Slerp
     rng = np.random.default_rng(1)
     q0, q1 = _rand_quats(rng, (50,)), _rand_quats(rng, (50,))
     t = rng.uniform(size=50)
@@ -43,6 +43,7 @@ def test_slerp_matches_scipy():
 
 
 def test_rotation_mean_matches_scipy_and_ignores_signs():
+    from scipy.spatial.transform import Rotation
     rng = np.random.default_rng(2)
     base = Rotation.from_rotvec(rng.normal(size=(6, 3)) * 0.8)
     qs = np.stack([(Rotation.from_rotvec(rng.normal(size=(6, 3)) * 0.2) * base).as_quat() for _ in range(9)])
@@ -58,6 +59,7 @@ def test_rotation_mean_matches_scipy_and_ignores_signs():
 
 
 def test_log_exp_roundtrip():
+    from scipy.spatial.transform import Rotation
     rng = np.random.default_rng(3)
     v = rng.normal(size=(20, 3))
     v *= (np.pi * 0.95 / np.linalg.norm(v, axis=1).max())
@@ -82,6 +84,7 @@ def _tiled_walk(walk, reps=4):
 
 
 def test_identical_steps_average_to_themselves(walk):
+    from scipy.spatial.transform import Rotation
     m, strikes, adv = _tiled_walk(walk)
     avg = A.average_motion(m, strikes)
     q = A.local_quats(m)
@@ -105,6 +108,7 @@ def test_identical_steps_average_to_themselves(walk):
 
 def test_heading_removed_turning_the_style_changes_nothing(drunk):
     """Averages are invariant to a turn of the whole motion about the vertical."""
+    from scipy.spatial.transform import Rotation
     sk = drunk.skeleton
     L = local_rotations(sk, drunk.channels)
     ang = np.radians(73.0)
@@ -216,6 +220,7 @@ def test_blend_averaged_endpoints(drunk):
 
 
 def test_matrix_quaternion_conversions_match_scipy():
+    from scipy.spatial.transform import Rotation
     r = Rotation.concatenate([Rotation.random(2000, random_state=4),
                               Rotation.from_rotvec(np.eye(3) * np.pi * 0.9999),
                               Rotation.from_rotvec(np.eye(3) * 1e-9)])
@@ -234,6 +239,7 @@ def test_truncated_after_the_blocks_is_an_error(drunk):
 
 def test_rotation_mean_of_dispersed_sets_matches_scipy():
     """Widely spread rotations (the power iteration does not converge: eigh takes over)."""
+    from scipy.spatial.transform import Rotation
     q = Rotation.random(15 * 40, random_state=5).as_quat().reshape(15, 40, 4)
     m = A.rotation_mean(q, axis=0)
     for j in range(40):

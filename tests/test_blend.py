@@ -6,7 +6,6 @@ import importlib.util
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 import mocapviewer as mv
 from mocapviewer.core.bodyparts import body_part_joints
@@ -235,6 +234,7 @@ def test_feet_stay_on_the_floor_and_the_root_height_follows_the_style(walk, styl
 def test_seams_are_smoothed():
     """A synthetic averaged motion whose left end and right start differ by 20 degrees: the
     track spreads that jump over the seam window."""
+    from scipy.spatial.transform import Rotation
     J = 2
     n = 40
     ang = np.linspace(0, 0.3, n + 1)

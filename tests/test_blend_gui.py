@@ -2,12 +2,13 @@
 live (an overlay, the store untouched), "apply" runs blend_motion."""
 from __future__ import annotations
 
+import importlib.util
 import numpy as np
 import pytest
 
 from conftest import ASSETS
 
-pytest.importorskip("imgui_bundle")
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("imgui_bundle") is None, reason="imgui-bundle is not installed")
 
 
 def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import mocapviewer as mv
-from mocapviewer.io.bvh import read_bvh
 
 from conftest import ASSETS, DATA
 
@@ -61,6 +60,7 @@ def test_parse_error_is_one_line(tmp_path):
 
 
 def test_convert_amc_and_bvh(tmp_path):
+    from mocapviewer.io.bvh import read_bvh
     rc, _, err = cli("convert", A07, M0701, str(tmp_path / "o.amc"))
     assert rc == 0, err
     m, m2 = mv.load(A07, M0701), mv.load(A07, tmp_path / "o.amc")
@@ -81,6 +81,7 @@ def test_convert_refuses_to_overwrite_source(tmp_path):
 @pytest.mark.parametrize("motion", [(A07, M0701), (str(DATA / "endorphin" / "skeleton.asf"),
                                                      str(DATA / "endorphin" / "walking.amc"))])
 def test_bvh_export_reproduces_joint_positions(tmp_path, motion):
+    from mocapviewer.io.bvh import read_bvh
     m = mv.load(*motion)
     from mocapviewer.io.bvh import write_bvh
     write_bvh(m, tmp_path / "x.bvh")
@@ -125,6 +126,7 @@ def test_no_traceback_on_missing_file():
 
 def test_bvh_export_keeps_translation_and_length_dofs(tmp_path):
     """Bones with tx ty tz or l dofs (a stretched leg after footskate clean-up) survive BVH export."""
+    from mocapviewer.io.bvh import read_bvh
     from mocapviewer.io.asf import parse_asf
     from mocapviewer.io.amc import read_amc
     from mocapviewer.io.bvh import write_bvh

@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from mocapviewer.analysis import graph as mg
 from mocapviewer.editing import synthesis as syn
@@ -138,6 +136,8 @@ def test_candidates_are_the_local_minima_below_threshold(motions):
 
 # ------------------------------------------------------------------ graph
 def test_graph_keeps_one_strongly_connected_component(graph):
+    from scipy.sparse.csgraph import connected_components
+    from scipy.sparse import coo_matrix
     g = graph
     assert g.n_transitions > 0
     comp = g.in_component

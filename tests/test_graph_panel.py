@@ -1,6 +1,7 @@
 """The motion-graph panel: its data functions, and the real panel driven in the app."""
 from __future__ import annotations
 
+import importlib.util
 import numpy as np
 import pytest
 
@@ -9,7 +10,7 @@ from mocapviewer.io.loader import load
 
 from conftest import ASSETS
 
-pytest.importorskip("imgui_bundle")
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("imgui_bundle") is None, reason="imgui-bundle is not installed")
 
 
 def test_heatmap_and_marks():

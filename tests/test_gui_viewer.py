@@ -5,6 +5,7 @@ that clicks, drags, types and presses keys, and asserts on the store and the cam
 """
 from __future__ import annotations
 
+import importlib.util
 import threading
 
 import numpy as np
@@ -12,7 +13,7 @@ import pytest
 
 from conftest import ASSETS
 
-pytest.importorskip("imgui_bundle")
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("imgui_bundle") is None, reason="imgui-bundle is not installed")
 
 A07 = str(ASSETS / "07.asf")
 M1 = str(ASSETS / "07_01.amc")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 import mocapviewer as mv
 from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
@@ -163,6 +162,7 @@ def test_translation_and_length_dofs(tmp_path):
 
 @pytest.mark.parametrize("order", ["xyz", "zyx", "zx", "y", "yzx"])
 def test_euler_matrices_match_scipy(order):
+    from scipy.spatial.transform import Rotation
     rng = np.random.default_rng(1)
     a = rng.uniform(-720, 720, (50, len(order)))
     np.testing.assert_allclose(euler_matrices(order, a), Rotation.from_euler(order, a, degrees=True).as_matrix(),
@@ -177,6 +177,7 @@ def test_channels_round_trip_through_local_rotations():
 
 
 def test_quaternions_match_matrices():
+    from scipy.spatial.transform import Rotation
     m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     q = m.global_quaternions()
     R = Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(m.global_rotations().shape)

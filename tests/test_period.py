@@ -8,7 +8,6 @@ import sys
 
 import numpy as np
 import pytest
-from scipy.signal import find_peaks
 
 import mocapviewer as mv
 from mocapviewer.analysis import period as P
@@ -26,6 +25,7 @@ def heel_strikes(motion, side: str, shin: str | None = None) -> np.ndarray:
     height, coming down from that apex, crosses half-way to the lowest point before the next
     apex (local levels, because the ground in 07_01 drifts by an inch).  Swings cut off by the
     start or the end of the motion are dropped."""
+    from scipy.signal import find_peaks
     sk = motion.skeleton
     y = motion.global_positions()[:, sk.index(shin or side + "tibia"), 1]
     p2, p98 = np.percentile(y, [2, 98])

@@ -2,12 +2,13 @@
 step, reset buttons, the clamp switch, the period button."""
 from __future__ import annotations
 
+import importlib.util
 import numpy as np
 import pytest
 
 from conftest import ASSETS
 
-pytest.importorskip("imgui_bundle")
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("imgui_bundle") is None, reason="imgui-bundle is not installed")
 
 A07 = str(ASSETS / "07.asf")
 M1 = str(ASSETS / "07_01.amc")

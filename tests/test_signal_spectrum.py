@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.ndimage import gaussian_filter1d
 
 import mocapviewer as mv
 from mocapviewer.analysis import spectrum as S
@@ -25,6 +24,7 @@ def _end_mid(err, E=10):
 def _clean(x):
     """A clean version of a real curve: the capture has a few glitches (07_01's lfemur rx
     jumps by 3.5 degrees at frame 4) that any filter rightly removes."""
+    from scipy.ndimage import gaussian_filter1d
     return gaussian_filter1d(np.asarray(x, float), 3, axis=0, mode="nearest")
 
 
