@@ -5,7 +5,8 @@
 For each file prints the median over N runs of: parse (ASF + AMC), FK (all frames), their sum,
 the naive pure-Python parse and per-frame FK run in the same process, the ratio, and the peak
 memory of load+FK (tracemalloc) against the size of the arrays returned.
-Targets (issue 2): parse + FK of 135_06 within 30 ms, 07_01 within 5 ms; peak <= 3x returned.
+Targets (issue 2): parse + FK of 135_06 within 30 ms, 07_01 within 5 ms; peak <= 3x returned;
+(issue 17) 135_06 within 15 ms in a warm process (kernels loaded, both cores).
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from mocapviewer.core.kinematics import forward_kinematics  # noqa: E402
 from mocapviewer.io.amc import read_amc  # noqa: E402
 from mocapviewer.io.asf import read_asf  # noqa: E402
+from mocapviewer.io.loader import warm_up  # noqa: E402
 from reference_fk import reference_positions  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -66,6 +68,7 @@ def main():
     if not SHARED.is_dir():
         print("../shared/data is not present: nothing to measure")
         return 0
+    warm_up()  # a warm process: the compiled kernels are loaded (a fresh one-off command uses numpy)
     print(f"{'file':12s} {'frames':>6s} {'parse ms':>9s} {'fk ms':>8s} {'total ms':>9s} | "
           f"{'naive parse':>11s} {'naive fk':>9s} {'naive tot':>9s} {'ratio':>7s} | {'peak MB':>7s} {'out MB':>6s} {'x':>5s}")
     for asf_rel, amc_rel in FILES:

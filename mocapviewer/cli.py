@@ -160,11 +160,11 @@ def _send_line(words: list[str]) -> str:
     another folder."""
     import os
     import shlex
-    from .console.registry import CommandError, split_line
+    from .io.cmdline import LineError, split_words
     if len(words) == 1:
         try:
-            words = split_line(words[0])
-        except CommandError as exc:
+            words = split_words(words[0])
+        except LineError as exc:
             raise CliError(str(exc)) from None
     words = [os.path.abspath(w) if not os.path.isabs(w) and os.path.exists(w) and w not in (".", "..") else w
              for w in words]

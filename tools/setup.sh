@@ -22,3 +22,5 @@ if python3 -c 'import os, sys, sysconfig; sys.exit(not os.path.exists(os.path.jo
   pipflags+=(--break-system-packages)
 fi
 python3 -m pip install "${pipflags[@]}" -e '.[test]'
+# compile the fast loaders (numba) now, so no later run pays the few seconds it takes
+python3 -c "from mocapviewer.io.loader import warm_up; warm_up()"

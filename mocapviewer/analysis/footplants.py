@@ -43,16 +43,16 @@ knee it raises ``KneeNotApplicable``.
 ``auto`` -- ``threshold``: on the hand-labelled walks, run and stylized walks it is as good as
 or better than ``knee`` and it applies to everything (docs/footplants.md).
 
-Everything is vectorised over frames (numpy / scipy.ndimage / numpy.fft); the only Python
-loops run over the four points, the intervals or the knee extrema.
+Everything is vectorised over frames (numpy, numpy.fft and core/filters.py, which has
+ndimage's 1-D filters without its import cost); the only Python loops run over the four
+points, the intervals or the knee extrema.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy import ndimage
-
+from ..core import filters
 from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
 
@@ -233,7 +233,7 @@ def window_cleanup(mask: np.ndarray, sp: "_Scaled", positions: np.ndarray | None
     n = m.size
     if not m.any():
         return m
-    frac = ndimage.uniform_filter1d(m.astype(np.float64), size=sp.window, mode="nearest")
+    frac = filters.uniform_filter1d(m.astype(np.float64), sp.window)
     qual = frac >= sp.window_ratio - 1e-9
     gs, ge = _runs(~m)
     interior = (gs > 0) & (ge < n - 1) & (ge - gs + 1 <= sp.max_gap)
@@ -349,7 +349,7 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     for p in FOOT_PARTS:
         x = pts[p]
         if sp.smooth > 0 and n > 3:
-            x = ndimage.gaussian_filter1d(x, sp.smooth, axis=0, mode="nearest")
+            x = filters.gaussian_filter1d(x, sp.smooth)
         sm[p] = x
         if n >= 2:
             g = np.gradient(x, axis=0) * (fps * mpu)
@@ -458,7 +458,7 @@ def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
         v = np.zeros(n)
     else:
         if sig.scaled.smooth > 0 and n > 3:
-            x = ndimage.gaussian_filter1d(x, sig.scaled.smooth, axis=0, mode="nearest")
+            x = filters.gaussian_filter1d(x, sig.scaled.smooth)
         v = np.linalg.norm(np.gradient(x, axis=0), axis=1) * (sig.fps * sig.mpu)
     sig.hspeed[key] = v
     return v
@@ -770,8 +770,8 @@ def fft_lowpass(x: np.ndarray, fps: float, f0: float, keep: float = 0.10, harmon
 def _extrema(x: np.ndarray, size: int, kind: str) -> np.ndarray:
     """Frames that are the extremum of a centred moving window of ``size`` frames (the
     thesis' window test), one per plateau, not at the clip's ends."""
-    f = ndimage.maximum_filter1d if kind == "max" else ndimage.minimum_filter1d
-    ext = f(x, size=size, mode="nearest")
+    f = filters.maximum_filter1d if kind == "max" else filters.minimum_filter1d
+    ext = f(x, size)
     idx = np.flatnonzero(x == ext)
     if idx.size == 0:
         return idx
@@ -795,7 +795,7 @@ def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
     filt = fft_lowpass(angle, fps, f0, keep)
     n = filt.size
     period = fps / f0
-    raw = ndimage.gaussian_filter1d(np.asarray(angle, float), max(1.0, 0.03 * period), mode="nearest")
+    raw = filters.gaussian_filter1d(np.asarray(angle, float), max(1.0, 0.03 * period))
     maxs = _extrema(filt, max(3, int(round(0.9 * period))), "max")
     mins = _extrema(filt, max(3, int(round(0.3 * period))), "min")
     r = max(1, int(round(0.1 * period)))  # the raw extremum near the filtered one

@@ -38,8 +38,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..core.bodyparts import FOOT_PARTS
 from ..core.motion import Motion
@@ -618,6 +616,8 @@ def build_graph(motions: list[Motion], names: list[str] | None = None, threshold
     v = offsets[dm] + df + window - 1
     rows = np.concatenate([nat_u, u])
     cols = np.concatenate([nat_u + 1, v])
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
     G = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(N, N)).tocsr()
     ncomp, labels = connected_components(G, directed=True, connection="strong")
     sizes = np.bincount(labels)

@@ -26,8 +26,6 @@ near 0 and their estimate should not be trusted.
 from __future__ import annotations
 
 import numpy as np
-from scipy import fft as sfft
-from scipy.signal import find_peaks
 
 from .spectrum import fundamental, linear_trend, rotation_mask, unwrap_degrees
 
@@ -53,6 +51,7 @@ def _prep(x):
 
 def nsdf(x, max_lag: int | None = None) -> np.ndarray:
     """Normalised autocorrelation (F,)->(L,) or (F, C)->(L, C) of detrended curves, lag 0..L-1."""
+    from scipy import fft as sfft  # scipy loads on first use
     r, one = _prep(x)
     F = len(r)
     L = F if max_lag is None else int(min(F, max_lag + 1))
@@ -105,6 +104,7 @@ def _parabolic(y, i):
 def autocorr_peak(r: np.ndarray, *, min_lag: int = 8, key_fraction: float = KEY_FRACTION,
                   min_prominence: float = MIN_PROMINENCE, min_peak: float = MIN_PEAK):
     """The period lag of one normalised autocorrelation curve, or None (see module doc)."""
+    from scipy.signal import find_peaks
     r = np.asarray(r, float)
     if len(r) < min_lag + 3:
         return None

@@ -33,7 +33,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import fft as sfft
 
 
 def as2d(x):
@@ -100,6 +99,7 @@ def spectrum(x, fps: float = 120.0, *, oversample: int = 8, window: bool = True,
     bins are ``oversample`` times finer than one cycle per motion.  The DC bin is ~0 (the mean
     and drift are removed).
     """
+    from scipy import fft as sfft  # scipy loads when a spectrum is first needed
     x2, one = as2d(x)
     F = len(x2)
     if F < 4:
@@ -196,6 +196,7 @@ def fft_edit(x, *, ratio: float | None = None, gain=1.0, unwrap_mask=None, pad: 
     Returns the edited curves (same shape); with ``return_mask`` also the kept-bin mask
     (n_bins, C) and the FFT length.
     """
+    from scipy import fft as sfft
     x2, one = as2d(x)
     F, C = x2.shape
     gain = np.broadcast_to(np.asarray(gain, dtype=np.float64), (C,))
@@ -230,6 +231,7 @@ def naive_fft_filter(x, ratio: float):
 
     Used by the tests and the docs to show the end wiggles it makes.
     """
+    from scipy import fft as sfft
     x2, one = as2d(x)
     F = len(x2)
     n = _pow2(F)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 def run_app(pairs) -> int:
     """Open the viewer with the given (asf, amc) pairs; returns the exit status."""
+    from ..io.loader import warm_in_background
     from .viewer import App  # imports imgui_bundle (before glfw)
     app = App(list(pairs))
+    warm_in_background()  # the compiled kernels, for edits of long motions, once the viewer is up
     return app.run_forever()

@@ -18,6 +18,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..io.cmdline import LineError, split_words
 from ..store import MotionEntry, MotionStore, StoreError
 
 
@@ -153,34 +154,11 @@ def as_text(result) -> str:
     return json.dumps(jsonable(result))
 
 
-def _strip_comment(line: str) -> str:
-    """Cut the line at a '#' that begins a word outside quotes (``take#2`` is a name)."""
-    quote = None
-    prev = " "
-    escaped = False
-    for i, ch in enumerate(line):
-        if escaped:
-            escaped = False
-            prev = "x"  # an escaped blank does not end a word
-            continue
-        elif ch == "\\" and quote != "'":
-            escaped = True
-        elif quote:
-            if ch == quote:
-                quote = None
-        elif ch in "'\"":
-            quote = ch
-        elif ch == "#" and prev.isspace():
-            return line[:i]
-        prev = ch
-    return line
-
-
 def split_line(line: str) -> list[str]:
     try:
-        return shlex.split(_strip_comment(line), comments=False, posix=True)
-    except ValueError as exc:
-        raise CommandError(f"cannot split the line: {exc}") from None
+        return split_words(line)
+    except LineError as exc:
+        raise CommandError(str(exc)) from None
 
 
 def execute(ctx: Context, line: str):

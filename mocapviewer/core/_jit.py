@@ -1,104 +1,161 @@
-"""Compiled kernels (numba): the FK loop, and the ``njit`` decorator every kernel uses.
+"""When the compiled kernels (numba) are used, and what they share: the decorators and the
+split of a job over the cores.
 
-Why hand-written: batched 3x3 products in numpy cost ~1 ms per joint for 3,000 frames; the
-kernel does FK in one pass.  Kernels are optional: if numba cannot be imported or compiled,
-``AVAILABLE`` is False and the callers use their numpy versions (same results; the tests
-check both).  The AMC number parser's kernel lives with its caller, ``io/_amc_jit.py``.
+The kernels (``core/_fk_jit.py``: FK; ``io/_amc_jit.py``: the AMC parser) are optional and
+loaded only when they pay off.  Loading costs far more than a file's work: importing numba,
+then its first dispatch in a process (LLVM and numba's runtime), then a few milliseconds per
+cached kernel; the numpy paths cost only some microseconds more per frame.
+``use_kernels(kind, frames)`` adds the frames to the work this process has asked of that
+kind and says yes once the time the kernel would have saved on it pays for what is still
+to load (rent until renting has cost the price, then buy: never more than twice the best
+choice in hindsight).  A one-off command on a file of a few thousand frames stays on numpy;
+a batch worker or the viewer switches after some files or edits (the viewer loads the
+kernels in the background, ``io.loader.warm_in_background``).  ``MOCAPVIEWER_JIT=1`` always uses
+them, ``=0`` never.  A kernel that fails to load is not tried again in the process (the numpy
+paths give the same results; the tests check both).
+
+The numba cache goes where numba puts it: beside the sources, or in the user's cache folder
+(``$XDG_CACHE_HOME/numba``) when the install location is read-only.  The first compilation
+(a few seconds) prints one line; ``tools/setup.sh`` compiles at install time
+(``io.loader.warm_up``).
 """
 from __future__ import annotations
 
-import numpy as np
+import functools
+import importlib.util
+import os
+import sys
+import threading
 
-try:  # pragma: no cover - exercised implicitly
-    import numba as _nb
-    AVAILABLE = True
-except Exception:  # numba missing or broken: callers use numpy
-    _nb = None
-    AVAILABLE = False
+# Costs measured with benchmarks/bench_kernels.py on the 2-core development machine (seconds;
+# per frame for the savings); only their ratios matter for the choice.
+IMPORT_S = 0.3          # import numba
+FIRST_DISPATCH_S = 0.7  # numba's first call of any cached kernel in a process
+LOAD_S = 0.01           # each further cached kernel
+SAVED_PER_FRAME_S = {"fk": 1.1e-5, "amc": 3.2e-5}  # 135_06, both cores: a fresh process pays at ~95k / ~32k frames
+MIN_SPLIT = 800  # frames per thread below which a job is not split
+
+_loaded: set[str] = set()
+_broken: set[str] = set()
+_work: dict[str, int] = {}
+_have: list[bool] = []
+
+
+def have_numba() -> bool:
+    """numba is installed (without importing it)."""
+    if not _have:
+        _have.append(importlib.util.find_spec("numba") is not None)
+    return _have[0]
+
+
+def cost_to_load(kind: str) -> float:
+    """Seconds still to pay before the ``kind`` kernel runs in this process."""
+    if kind in _loaded:
+        return 0.0
+    first = not (_loaded - {"announced"})
+    return (0.0 if "numba" in sys.modules else IMPORT_S) + (FIRST_DISPATCH_S if first else 0.0) + LOAD_S
+
+
+def use_kernels(kind: str, frames: int) -> bool:
+    """Whether the ``kind`` kernel ("fk", "amc") should run for a job of ``frames`` frames."""
+    force = os.environ.get("MOCAPVIEWER_JIT", "")
+    if force == "0" or kind in _broken or not have_numba():
+        return False
+    if force == "1" or kind in _loaded:
+        return True
+    _work[kind] = _work.get(kind, 0) + int(frames)
+    return _work[kind] * SAVED_PER_FRAME_S[kind] >= cost_to_load(kind)
+
+
+def frames_to_pay(kind: str) -> int:
+    """Frames of work after which a fresh process switches to the ``kind`` kernel."""
+    return int((IMPORT_S + FIRST_DISPATCH_S + LOAD_S) / SAVED_PER_FRAME_S[kind]) + 1
+
+
+def loaded(kind: str) -> None:
+    _loaded.add(kind)
+
+
+def broken(kind: str) -> None:
+    _broken.add(kind)
 
 
 def njit(fn):
-    if _nb is None:
-        return fn
-    return _nb.njit(cache=True, nogil=True)(fn)
+    """numba's njit with the kernels' options: cached, and releasing the GIL (threads)."""
+    import numba
+    return numba.njit(cache=True, nogil=True)(fn)
 
 
-@njit
-def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengths, dirs):
-    """Forward kinematics for all frames: rot_axis[j, m] in {0,1,2,-1} is the m-th rotation
-    applied (first dof first), rot_col[j, m] its channel; trans_col[j, k] the channel of t_k
-    (-1: none); len_col[j] the ``l`` channel (-1: none); dirs[j] the unit rest direction.
-    Returns G (F, J, 3, 3), end points (F, J, 3), start points (F, J, 3)."""
-    F = ch.shape[0]
-    J = parents.shape[0]
-    G = np.empty((F, J, 3, 3))
-    P = np.empty((F, J, 3))
-    S = np.empty((F, J, 3))
-    M = np.empty((3, 3))
-    T = np.empty((3, 3))
-    E = np.empty((3, 3))
-    GpC = np.empty((3, 3))
-    H = np.empty((3, 3))
-    da = np.empty(3)
-    deg = np.pi / 180.0
-    for f in range(F):
-        for j in range(J):
-            # M = product of elementary rotations, first listed applied first
-            for a in range(3):
-                for b in range(3):
-                    M[a, b] = 1.0 if a == b else 0.0
-            for m in range(3):
-                ax = rot_axis[j, m]
-                if ax < 0:
-                    break
-                ang = ch[f, rot_col[j, m]] * deg
-                c = np.cos(ang)
-                s = np.sin(ang)
-                for a in range(3):
-                    for b in range(3):
-                        E[a, b] = 1.0 if a == b else 0.0
-                if ax == 0:
-                    E[1, 1] = c; E[1, 2] = -s; E[2, 1] = s; E[2, 2] = c
-                elif ax == 1:
-                    E[0, 0] = c; E[0, 2] = s; E[2, 0] = -s; E[2, 2] = c
-                else:
-                    E[0, 0] = c; E[0, 1] = -s; E[1, 0] = s; E[1, 1] = c
-                for a in range(3):
-                    for b in range(3):
-                        T[a, b] = E[a, 0] * M[0, b] + E[a, 1] * M[1, b] + E[a, 2] * M[2, b]
-                for a in range(3):
-                    for b in range(3):
-                        M[a, b] = T[a, b]
-            p = parents[j]
-            # GpC = G_p C_j (G_p = I for the root)
-            for a in range(3):
-                for b in range(3):
-                    if p < 0:
-                        GpC[a, b] = C[j, a, b]
-                    else:
-                        GpC[a, b] = G[f, p, a, 0] * C[j, 0, b] + G[f, p, a, 1] * C[j, 1, b] + G[f, p, a, 2] * C[j, 2, b]
-            for a in range(3):
-                for b in range(3):
-                    H[a, b] = GpC[a, 0] * M[0, b] + GpC[a, 1] * M[1, b] + GpC[a, 2] * M[2, b]
-            for a in range(3):
-                for b in range(3):
-                    G[f, j, a, b] = H[a, 0] * Cinv[j, 0, b] + H[a, 1] * Cinv[j, 1, b] + H[a, 2] * Cinv[j, 2, b]
-            # start point
-            if p < 0:
-                for a in range(3):
-                    S[f, j, a] = ch[f, trans_col[j, a]] if trans_col[j, a] >= 0 else 0.0
-                    P[f, j, a] = S[f, j, a]
-                continue
-            t0 = ch[f, trans_col[j, 0]] if trans_col[j, 0] >= 0 else 0.0
-            t1 = ch[f, trans_col[j, 1]] if trans_col[j, 1] >= 0 else 0.0
-            t2 = ch[f, trans_col[j, 2]] if trans_col[j, 2] >= 0 else 0.0
-            for a in range(3):
-                S[f, j, a] = P[f, p, a] + GpC[a, 0] * t0 + GpC[a, 1] * t1 + GpC[a, 2] * t2
-            ln = lengths[j] + (ch[f, len_col[j]] if len_col[j] >= 0 else 0.0)
-            # end = start + H (C^-1 d) * length
-            for a in range(3):
-                da[a] = Cinv[j, a, 0] * dirs[j, 0] + Cinv[j, a, 1] * dirs[j, 1] + Cinv[j, a, 2] * dirs[j, 2]
-            for a in range(3):
-                P[f, j, a] = S[f, j, a] + ln * (H[a, 0] * da[0] + H[a, 1] * da[1] + H[a, 2] * da[2])
-    return G, P, S
+def lazy_njit(namespace: dict, **options):
+    """A decorator like ``njit`` that imports numba and compiles only at the first call of any
+    function it decorated in ``namespace`` (a module's globals): they are all swapped for
+    numba's dispatchers then, since compiled code calls its helpers by their global names.
+    Importing the module stays cheap; code that bound a name early calls through a wrapper."""
+    pending: list = []
+
+    def compile_all():
+        import numba
+        for fn in pending:
+            namespace[fn.__name__] = numba.njit(cache=True, nogil=True, **options)(fn)
+        pending.clear()
+
+    def deco(fn):
+        pending.append(fn)
+
+        @functools.wraps(fn)
+        def first_call(*args, **kwargs):
+            if pending:
+                compile_all()
+            return namespace[fn.__name__](*args, **kwargs)
+        return first_call
+    return deco
+
+
+def announce_compile(*dispatchers) -> None:
+    """One line on stderr when a kernel is not in numba's cache yet (it compiles now)."""
+    try:
+        cached = all(os.path.exists(d._cache._cache_file._index_path) for d in dispatchers)
+    except Exception:  # noqa: BLE001 - another numba: say nothing rather than guess
+        return
+    if not cached and "announced" not in _loaded:
+        _loaded.add("announced")
+        sys.stderr.write("mocapviewer: compiling the fast loaders once (a few seconds; later runs reuse them)\n")
+        sys.stderr.flush()
+
+
+def cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def split(n: int) -> list[tuple[int, int]]:
+    """[start, end) ranges of 0..n, one per core, each at least MIN_SPLIT long."""
+    k = max(1, min(cores(), n // MIN_SPLIT))
+    edges = [n * i // k for i in range(k + 1)]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def run_split(fn, ranges) -> list:
+    """``fn(a, b)`` for every range, the first in this thread and the others in threads (the
+    kernels release the GIL); returns the results in order, re-raising the first error."""
+    out: list = [None] * len(ranges)
+    errors: list = []
+
+    def one(i):
+        try:
+            out[i] = fn(*ranges[i])
+        except BaseException as exc:  # noqa: BLE001 - re-raised below, in the caller's thread
+            errors.append(exc)
+
+    threads = [threading.Thread(target=one, args=(i,), daemon=True) for i in range(1, len(ranges))]
+    for t in threads:
+        t.start()
+    one(0)
+    for t in threads:
+        t.join()
+    if errors:
+        raise errors[0]
+    return out
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import _jit
 from .rotations import euler_matrices
@@ -32,6 +31,7 @@ class FKResult:
 
     def quaternions(self) -> np.ndarray:
         """(F, J, 4) global rotations as scalar-last unit quaternions (scipy convention)."""
+        from scipy.spatial.transform import Rotation
         F, J = self.rotations.shape[:2]
         return Rotation.from_matrix(self.rotations.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(F, J, 4)
 
@@ -114,12 +114,13 @@ def forward_kinematics(skel: Skeleton, channels: np.ndarray) -> FKResult:
     channels = np.asarray(channels, dtype=np.float64)
     if channels.ndim != 2 or channels.shape[1] != skel.n_channels:
         raise ValueError(f"channels must be (frames, {skel.n_channels}), got {channels.shape}")
-    if _jit.AVAILABLE:
+    if _jit.use_kernels("fk", channels.shape[0]):
         try:
-            G, P, S = _jit.fk_kernel(np.ascontiguousarray(channels), *_jit_plan(skel))
+            from . import _fk_jit
+            G, P, S = _fk_jit.fk(np.ascontiguousarray(channels), _jit_plan(skel))
             return FKResult(rotations=G, positions=P, starts=S)
-        except Exception:  # compilation problem: the numpy version gives the same result
-            pass
+        except Exception:  # numba broken or no cache location: the numpy version gives the same result
+            _jit.broken("fk")
     return forward_kinematics_numpy(skel, channels)
 
 
@@ -179,6 +180,7 @@ def channels_from_local_rotations(skel: Skeleton, L: np.ndarray, template: np.nd
     (its order + the missing axes): exact when L is reachable with those dofs, a projection
     otherwise.
     """
+    from scipy.spatial.transform import Rotation
     out = np.array(template, dtype=np.float64, copy=True)
     F = out.shape[0]
     groups, _, _ = _rot_plan(skel)

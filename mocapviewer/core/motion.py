@@ -5,10 +5,14 @@ keeps the old one for undo.  Forward kinematics is computed on first use and cac
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .kinematics import FKResult, forward_kinematics
 from .skeleton import Skeleton
+
+if TYPE_CHECKING:  # FK (and what it imports) loads on first use: reading a file needs none
+    from .kinematics import FKResult
 
 DEFAULT_FPS = 120.0  # CMU and HDM05 store no rate; both captured at 120 Hz
 
@@ -28,7 +32,7 @@ class Motion:
         self.name = name
         self.source = source
         self.warnings = list(warnings or [])
-        self._fk: FKResult | None = None
+        self._fk: "FKResult | None" = None
 
     def __deepcopy__(self, memo):  # immutable: snapshots share it
         return self
@@ -59,8 +63,9 @@ class Motion:
                       warnings=self.warnings)
 
     # ------------------------------------------------------------------ kinematics
-    def fk(self) -> FKResult:
+    def fk(self) -> "FKResult":
         if self._fk is None:
+            from .kinematics import forward_kinematics
             self._fk = forward_kinematics(self.skeleton, self.channels)
         return self._fk
 

@@ -9,7 +9,6 @@ builds the same matrices from cos/sin in about a tenth of that.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 
 def _elementary(axis: str, c: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -61,11 +60,13 @@ def euler_matrices(order: str, angles_deg: np.ndarray) -> np.ndarray:
 
 def matrices_to_quats(m: np.ndarray) -> np.ndarray:
     """(..., 3, 3) rotation matrices (orthonormal, not re-orthogonalised) -> (..., 4) scalar-last quaternions."""
+    from scipy.spatial.transform import Rotation  # scipy loads when first used
     shape = m.shape[:-2]
     return Rotation.from_matrix(m.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(*shape, 4)
 
 
 def quats_to_matrices(q: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
     shape = q.shape[:-1]
     return Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(*shape, 3, 3)
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from .rotations import euler_matrices
 
 ROT_DOFS = ("rx", "ry", "rz")
 TRANS_DOFS = ("tx", "ty", "tz")
@@ -166,9 +167,11 @@ class Skeleton:
     def _precompute(self):
         n = self.n_joints
         self.C = np.zeros((n, 3, 3))
-        for i, j in enumerate(self.joints):
-            ax = j.axis if i > 0 else self.root_orientation
-            self.C[i] = Rotation.from_euler(j.axis_order.lower(), ax, degrees=True).as_matrix()
+        axes = np.array([j.axis if i > 0 else self.root_orientation for i, j in enumerate(self.joints)], float)
+        orders = [j.axis_order.lower() for j in self.joints]
+        for order in set(orders):  # one call per axis order (usually all "xyz")
+            ids = [i for i, o in enumerate(orders) if o == order]
+            self.C[ids] = euler_matrices(order, axes[ids])
         self.Cinv = np.transpose(self.C, (0, 2, 1)).copy()
         self.offsets = np.array([j.direction * j.length for j in self.joints])
         pos = np.zeros((n, 3))

@@ -55,7 +55,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from ..core.kinematics import local_rotations
 
@@ -309,6 +308,7 @@ def root_yaw(root_matrices: np.ndarray, lateral: np.ndarray) -> np.ndarray:
 def smooth(x: np.ndarray, window: int) -> np.ndarray:
     """Moving average over ``window`` frames along axis 0, with odd reflection at the ends so
     a linear trend (a steady turn) passes unchanged."""
+    from scipy import ndimage  # scipy.ndimage costs ~0.4 s to import: only where used
     x = np.asarray(x, dtype=np.float64)
     w = int(max(1, window))
     if w <= 1 or len(x) < 3:
@@ -324,6 +324,7 @@ def smooth_cyclic(x: np.ndarray, period: int) -> np.ndarray:
     """Moving average over one ``period`` with the ends padded by periodic continuation plus
     the trend (x[F + k] = x[F + k - P] + (x[F-1] - x[F-1-P])): exact for a cyclic signal on
     a linear trend, so the ends carry no ramp from a half-averaged oscillation."""
+    from scipy import ndimage
     x = np.asarray(x, dtype=np.float64)
     P = int(period)
     F = len(x)
@@ -350,6 +351,7 @@ def tilt(root_matrices: np.ndarray) -> np.ndarray:
 def ground_height(positions: np.ndarray, cycle_frames: float) -> np.ndarray:
     """(F,) ground level: the lowest joint's height, running minimum over a cycle, smoothed
     over a cycle (follows a slowly drifting floor, as in CMU 07_01)."""
+    from scipy import ndimage
     low = positions[:, :, 1].min(axis=1)
     w = int(max(3, round(cycle_frames)))
     return smooth(ndimage.minimum_filter1d(low, size=w, mode="nearest"), w)

@@ -49,7 +49,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import clip_intervals, intervals_to_mask
@@ -184,6 +183,7 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
     the half of the interval's frames with the lowest (lightly smoothed) horizontal speed, so
     the landing and the roll at the plant's ends do not drag the target away."""
+    from scipy import ndimage  # scipy.ndimage costs ~0.4 s to import: only where used
     if not ivs:
         return []
     xz = pts[:, [0, 2]]
@@ -374,6 +374,7 @@ def despike_rotations(R: np.ndarray, mask: np.ndarray, min_deg: float = 0.75, ra
     a frame is a spike when it lies more than ``min_deg`` degrees and ``ratio`` times the
     local median frame step away from that median.  Smooth tracks are returned unchanged,
     so a clean motion stays bit for bit the same."""
+    from scipy import ndimage
     F = len(R)
     if F < 5 or not mask.any():
         return R
@@ -397,6 +398,7 @@ def smooth_envelope(d: np.ndarray, sigma: float) -> np.ndarray:
     dilated (running maximum over +-2 sigma) and then gaussian-smoothed, the directions
     gaussian-smoothed; the result is at least as long as the input almost everywhere, so
     the root starts moving before a plant instead of jumping at its first frame."""
+    from scipy import ndimage
     m = _norm(d)
     if not np.any(m):
         return d
@@ -493,6 +495,7 @@ def _max_step_deg(R) -> float:
 
 def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
     """Frames inside any plant or within ``width`` frames of one."""
+    from scipy import ndimage
     m = np.zeros(n, dtype=bool)
     for p in PARTS:
         m |= intervals_to_mask(plants.get(p, []), n)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core._jit import have_numba, lazy_njit
 from ..core.rotations import euler_matrices
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
@@ -373,16 +374,8 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
 # available: per frame a few dozen 3x3 products with no temporaries.  Same maths as
 # solve_leg / solve_foot / point_two_axis above, which remain the reference (and the path
 # for other legs); the tests check that both agree.
-try:  # pragma: no cover - exercised implicitly
-    import numba as _nb
-    HAVE_JIT = True
-except Exception:  # noqa: BLE001
-    _nb = None
-    HAVE_JIT = False
-
-
-def _njit(fn):
-    return _nb.njit(cache=True, nogil=True, fastmath=False)(fn) if _nb is not None else fn
+HAVE_JIT = have_numba()  # numba is imported (about 0.3 s) at the solver's first call only
+_njit = lazy_njit(globals(), fastmath=False)
 
 
 @_njit

@@ -44,8 +44,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
-from scipy.interpolate import BSpline, make_lsq_spline
 
 from ..core.kinematics import channels_from_local_rotations, local_rotations
 from ..core.rotations import euler_matrices, hemisphere_align, quats_to_matrices
@@ -93,10 +91,12 @@ class PathCurve:
     def u_max(self) -> float:
         return float(self.knots[-1])
 
-    def spline(self) -> BSpline:
+    def spline(self):
+        from scipy.interpolate import BSpline  # scipy loads on first use
         return BSpline(self.knots, self.ctrl, self.degree, extrapolate=False)
 
     def __call__(self, u, nu: int = 0) -> np.ndarray:
+        from scipy.interpolate import BSpline
         u = np.clip(np.asarray(u, dtype=np.float64), self.knots[0], self.knots[-1])
         return BSpline(self.knots, self.ctrl, self.degree, extrapolate=True)(u, nu)
 
@@ -151,6 +151,7 @@ class PathCurve:
         del interior[drop]
         t = np.concatenate([[self.knots[0]] * (k + 1), interior, [self.knots[-1]] * (k + 1)])
         u = np.linspace(self.knots[0], self.knots[-1], max(200, 20 * self.n_ctrl))
+        from scipy.interpolate import make_lsq_spline
         sp = make_lsq_spline(u, self(u), t, k)
         return PathCurve(t, sp.c, k)
 
@@ -181,6 +182,7 @@ def fit_path(motion, per_second: float = DEFAULT_PER_SECOND, n_ctrl: int | None 
     interior = np.linspace(0.0, F - 1.0, n - k + 1)[1:-1]
     t = np.concatenate([[0.0] * (k + 1), interior, [F - 1.0] * (k + 1)])
     u = np.arange(F, dtype=np.float64)
+    from scipy.interpolate import make_lsq_spline
     sp = make_lsq_spline(u, root_xz(motion), t, k)
     return PathCurve(t, sp.c, k)
 
@@ -267,6 +269,7 @@ def limit_rate(a: np.ndarray, limit: float, sigma: float, passes: int = 40) -> n
         m = np.zeros(a.size)
         m[:-1][bad] = 1.0
         m[1:][bad] = 1.0
+        from scipy import ndimage
         m = ndimage.maximum_filter1d(m, 2 * reach + 1)
         wgt = np.clip(ndimage.gaussian_filter1d(m, sigma, mode="constant") * 2.0, 0.0, 1.0)
         a = a + wgt * (ndimage.gaussian_filter1d(a, 2 * sigma, mode="nearest") - a)
@@ -334,7 +337,6 @@ def resample_motion(motion, u: np.ndarray):
     """The motion sampled at fractional frames u (sorted, within 0..F-1): translations
     linear, rotations by normalised quaternion interpolation between the two neighbours,
     written back with continuous angle branches."""
-    from ..core.motion import Motion  # noqa: F401 (type only)
     skel = motion.skeleton
     F = motion.n_frames
     u = np.clip(np.asarray(u, dtype=np.float64), 0.0, F - 1.0)
@@ -425,6 +427,7 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", tu
         # (a dancer stepping back), where the heading change swings through 180 degrees in a
         # few frames; averaged over TURN_SMOOTH_S the swing is gone (walks, w = 1, keep the
         # exact tangent)
+        from scipy import ndimage
         z = ndimage.gaussian_filter1d(z.real, TURN_SMOOTH_S * motion.fps, mode="nearest") + \
             1j * ndimage.gaussian_filter1d(z.imag, TURN_SMOOTH_S * motion.fps, mode="nearest")
     dth = np.angle(z + eps * eps)

@@ -38,7 +38,6 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
-from scipy import ndimage
 
 from ..analysis.spectrum import as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..core.bodyparts import BODY_PARTS, body_part_joints
@@ -71,7 +70,6 @@ def bands(x, n: int | None = None) -> np.ndarray:
     x2, one = as2d(x)
     F = len(x2)
     n = n_levels(F) if n is None else int(n)
-    t = np.arange(F)
     out = np.empty((n + 1,) + x2.shape)
     a, b, c = KERNEL[2], KERNEL[1], KERNEL[0]
     g = np.ascontiguousarray(x2)
@@ -103,6 +101,7 @@ def dilated_kernel(level: int) -> np.ndarray:
 def bands_reference(x, n: int | None = None) -> np.ndarray:
     """The same decomposition with ``ndimage.convolve1d`` and explicit dilated kernels (slow
     for long curves: the top kernel has 2^(n+1)+1 taps).  Kept to check ``bands``."""
+    from scipy import ndimage
     x2, one = as2d(x)
     F = len(x2)
     n = n_levels(F) if n is None else int(n)

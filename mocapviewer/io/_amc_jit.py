@@ -1,4 +1,5 @@
-"""Compiled AMC body parser (numba), used by ``io/amc.py`` for regular files.
+"""Compiled AMC body parser (numba), used by ``io/amc.py`` for regular files when it pays off
+(``core/_jit.py``); a long file is split at frame lines and parsed on all cores.
 
 Why hand-written: numpy has no parser for this line format (``np.fromstring`` alone costs
 20 ms on a 2.6 MB file and needs several structure-checking passes around it); the kernel
@@ -13,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core._jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for the caller)
+from ..core import _jit
+from ..core._jit import njit
 
 P10 = np.array([10.0 ** k for k in range(23)])
 
@@ -91,17 +93,17 @@ def _parse_number(buf, pos, end, p10):
 
 
 @njit
-def parse_regular(buf, start, names, name_start, counts, col_of, n_channels, max_frames, p10):
-    """Parse a regular AMC body: every frame is a frame-number line followed by the bone
-    lines ``names[k]`` in the same order, each with ``counts[k]`` numbers.
+def parse_regular(buf, start, end, first, names, name_start, counts, col_of, out, f0):
+    """Parse the frames of a regular AMC body in buf[start:end]: every frame is a frame-number
+    line (``first``, first + 1, ...) followed by the bone lines ``names[k]`` in the same
+    order, each with ``counts[k]`` numbers.
 
-    The m-th number of a frame (in file order) goes straight to channel ``col_of[m]`` of the
-    output.  Returns (channels (max_frames, n_channels), n_frames, ok); ``ok`` is False at the
-    first deviation (the caller then uses the exact line-by-line reader, which names the
-    problem)."""
-    n = buf.shape[0]
+    The m-th number of the i-th frame (in file order) goes straight to ``out[f0 + i,
+    col_of[m]]``.  Returns (frames parsed, ok); ``ok`` is False at the first deviation (the
+    caller then uses the exact line-by-line reader, which names the problem)."""
+    n = end
     k = counts.shape[0]
-    out = np.zeros((max_frames, n_channels))
+    p10 = P10
     pos = start
     f = 0
     while True:
@@ -111,8 +113,8 @@ def parse_regular(buf, start, names, name_start, counts, col_of, n_channels, max
             q += 1
         if q >= n:
             break
-        if f >= max_frames:
-            return out, f, False
+        if f0 + f >= out.shape[0]:
+            return f, False
         # frame number line
         num = 0
         nd = 0
@@ -120,12 +122,12 @@ def parse_regular(buf, start, names, name_start, counts, col_of, n_channels, max
             num = num * 10 + (buf[pos] - 48)
             nd += 1
             pos += 1
-        if nd == 0 or nd > 9 or num != f + 1:
-            return out, f, False
+        if nd == 0 or nd > 9 or num != first + f:
+            return f, False
         while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
             pos += 1
         if pos >= n or buf[pos] != 10:
-            return out, f, False
+            return f, False
         pos += 1
         col = 0
         for b in range(k):
@@ -133,29 +135,87 @@ def parse_regular(buf, start, names, name_start, counts, col_of, n_channels, max
             e = name_start[b + 1]
             L = e - s
             if pos + L >= n:
-                return out, f, False
+                return f, False
             for c in range(L):
                 if buf[pos + c] != names[s + c]:
-                    return out, f, False
+                    return f, False
             pos += L
             for c in range(counts[b]):
                 # at least one blank before each number
                 if pos >= n or not (buf[pos] == 32 or buf[pos] == 9):
-                    return out, f, False
+                    return f, False
                 while pos < n and (buf[pos] == 32 or buf[pos] == 9):
                     pos += 1
                 v, pos, ok = _parse_number(buf, pos, n, p10)
                 if not ok:
-                    return out, f, False
-                out[f, col_of[col]] = v
+                    return f, False
+                out[f0 + f, col_of[col]] = v
                 col += 1
             while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
                 pos += 1
             if pos < n:
                 if buf[pos] != 10:
-                    return out, f, False
+                    return f, False
                 pos += 1
             elif b != k - 1:
-                return out, f, False
+                return f, False
         f += 1
-    return out, f, True
+    return f, True
+
+
+def ensure_loaded() -> None:
+    """Compile or load the kernel now (on an empty body), once per process."""
+    if "amc" in _jit._loaded:
+        return
+    _jit.announce_compile(parse_regular)
+    i1 = np.zeros(1, dtype=np.int64)
+    ro = np.frombuffer(b"\0", dtype=np.uint8)  # the file's bytes and the names are read-only views
+    parse_regular(ro, 0, 0, 1, ro, np.zeros(2, dtype=np.int64), i1, i1, np.zeros((1, 1)), 0)
+    _jit.loaded("amc")
+
+
+def _frame_line_at(data: bytes, pos: int, limit: int):
+    """(offset, number) of the first frame-number line starting after ``pos`` within
+    ``limit`` lines, or None."""
+    for _ in range(limit):
+        pos = data.find(b"\n", pos) + 1
+        if pos <= 0:
+            return None
+        end = data.find(b"\n", pos)
+        line = data[pos:end if end >= 0 else len(data)].rstrip(b" \t\r")
+        if line.isdigit() and len(line) <= 9:
+            return pos, int(line)
+    return None
+
+
+def chunks(data: bytes, start: int, lines_per_frame: int, n_frames: int):
+    """(start, end, first frame number) of pieces of the body that begin at frame lines, one
+    per core (one piece when the body is short or no frame line is found near a cut)."""
+    ranges = _jit.split(n_frames)
+    cuts = [(start, 1)]
+    for a, _ in ranges[1:]:
+        at = _frame_line_at(data, start + (len(data) - start) * a // n_frames, lines_per_frame + 1)
+        if at is None or at[0] <= cuts[-1][0]:
+            return [(start, len(data), 1)]
+        cuts.append(at)
+    ends = [c[0] for c in cuts[1:]] + [len(data)]
+    return [(s, e, num) for (s, num), e in zip(cuts, ends)]
+
+
+def parse(buf, data: bytes, start: int, per: int, max_frames: int, names, name_start, counts, col_of,
+          n_channels: int):
+    """(channels (max_frames, n_channels), frames, ok) of a regular body, on all cores."""
+    ensure_loaded()
+    out = np.zeros((max_frames, n_channels))
+    pieces = chunks(data, start, per, max_frames)
+
+    def one(i, _):
+        s, e, first = pieces[i]
+        return parse_regular(buf, s, e, first, names, name_start, counts, col_of, out, first - 1)
+
+    got = _jit.run_split(one, [(i, i + 1) for i in range(len(pieces))])
+    # every piece must end where the next one begins: its frame count is the next one's offset
+    for (n, ok), (_, _, first), nxt in zip(got, pieces, pieces[1:] + [None]):
+        if not ok or (nxt is not None and first - 1 + n != nxt[2] - 1):
+            return out, 0, False
+    return out, pieces[-1][2] - 1 + got[-1][0], True

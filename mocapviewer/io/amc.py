@@ -2,11 +2,12 @@
 
 Reading has two paths that give identical results:
 
-* a fast path for the common regular file, compiled with numba (io/_amc_jit.py) when available,
-  else in numpy:  (every frame lists the same bones in the same
-  order, no comments between frames): the structure of every line is checked with numpy
-  (name bytes and token count per line), the bone names are blanked out and all numbers are
-  parsed in one ``np.fromstring`` call.  No Python loop over frames or lines.
+* a fast path for the common regular file (every frame lists the same bones in the same
+  order, no comments between frames), compiled with numba (io/_amc_jit.py) for files long
+  enough to pay for loading it (core/_jit.py), else in numpy: the structure of every line is
+  checked with numpy (name bytes and token count per line), the bone names are blanked out
+  and all numbers are parsed in one ``np.fromstring`` call.  No Python loop over frames or
+  lines.
 * an exact line-by-line path for everything else (bones missing in a frame, an incomplete
   last frame, bone lines in varying order, comments, errors).  It is also what produces the
   error message whenever the fast path finds anything wrong.
@@ -23,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.skeleton import ROT_DOFS, Skeleton
-from . import _amc_jit as _jit
+from ..core import _jit
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, read_text
 
@@ -43,10 +44,16 @@ def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
         header_end, header_lines, radians, warnings = _header(path, data.decode("latin-1"), skel)
     if header_end is None:
         raise ParseError(path, data.count(b"\n") or 1, "no frames (expected a frame number line after the header)")
-    fast = _fast_jit(data, header_end, skel, radians) if _jit.AVAILABLE else _fast(data, header_end, skel, radians)
+    frames = _count_lines(data, header_end) // (1 + sum(1 for j in skel.joints if j.dofs))
+    fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
     if fast is not None:
         return fast, warnings
     return _slow(path, data.decode("latin-1"), header_lines, skel, radians, warnings)
+
+
+def _count_lines(data: bytes, start: int) -> int:
+    """Newlines in data[start:] (numpy's count is 8x faster than bytes.count)."""
+    return int(np.count_nonzero(np.frombuffer(data, dtype=np.uint8, offset=start) == 10))
 
 
 def _header(path, text, skel):
@@ -109,15 +116,17 @@ def _fast_jit(data: bytes, start: int, skel: Skeleton, radians: bool):
     name_bytes = np.frombuffer(b"".join(names), dtype=np.uint8)
     name_start = np.concatenate(([0], np.cumsum([len(n) for n in names]))).astype(np.int64)
     per = len(names) + 1
-    lines = data.count(b"\n", start) + (0 if data.endswith(b"\n") else 1)
+    lines = _count_lines(data, start) + (0 if data.endswith(b"\n") else 1)
     max_frames = (lines + per - 1) // per  # exact for a regular file: no copy to trim it
     col_of = np.concatenate([skel.channel_offset[j] + np.arange(c) for j, c in zip(joints, counts)]).astype(np.int64)
     buf = np.frombuffer(data, dtype=np.uint8)
     try:
-        out, n, ok = _jit.parse_regular(buf, start, name_bytes, name_start, counts, col_of, skel.n_channels,
-                                        max_frames, _jit.P10)
-    except Exception:  # compilation problem: use the exact reader
-        return None
+        from . import _amc_jit
+        out, n, ok = _amc_jit.parse(buf, data, start, per, max_frames, name_bytes, name_start, counts, col_of,
+                                    skel.n_channels)
+    except Exception:  # numba broken or no cache location: the numpy reader
+        _jit.broken("amc")
+        return _fast(data, start, skel, radians)
     if not ok or n == 0:
         return None
     out = out[:n] if n == len(out) else out[:n].copy()

@@ -5,6 +5,8 @@ never reads files itself.
 """
 from __future__ import annotations
 
+import threading
+import time
 from pathlib import Path
 
 from ..core.motion import DEFAULT_FPS, Motion
@@ -54,3 +56,33 @@ def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
         else:
             raise PairError(f"{f}: expected .asf or .amc files")
     return pairs
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the AMC and FK kernels now, e.g. at install time
+    (``tools/setup.sh``), so no later run pays for it."""
+    from ..core import _fk_jit
+    from . import _amc_jit
+    _fk_jit.ensure_loaded()
+    _amc_jit.ensure_loaded()
+
+
+def warm_in_background(delay: float = 3.0) -> threading.Thread | None:
+    """Load the kernels in a daemon thread after ``delay`` seconds: for a long session (the
+    viewer), whose start is not slowed and whose later edits of long motions get the kernels."""
+    import os
+    from ..core import _jit
+    if os.environ.get("MOCAPVIEWER_JIT") == "0" or not _jit.have_numba():
+        return None
+
+    def run():
+        time.sleep(delay)
+        try:
+            warm_up()
+        except Exception:  # noqa: BLE001 - no kernels: the numpy paths serve
+            _jit.broken("fk")
+            _jit.broken("amc")
+
+    t = threading.Thread(target=run, name="mocapviewer-warm-up", daemon=True)
+    t.start()
+    return t

@@ -1,0 +1,113 @@
+"""The FK kernel (numba): all joints of a range of frames in one pass.
+
+Why hand-written: batched 3x3 products in numpy cost ~1 ms per joint for 3,000 frames; this
+loop does a frame's joints with no temporaries.  Frames are independent, so ``fk`` splits a
+long motion over the cores (the kernel releases the GIL).  Loaded only when it pays off
+(``core/_jit.py``); the numpy version in ``kinematics.py`` gives the same results.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _jit
+from ._jit import njit
+
+
+@njit
+def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengths, dirs, G, P, S, f0, f1):
+    """Forward kinematics of frames f0..f1-1 into G (F, J, 3, 3), end points P (F, J, 3) and
+    start points S (F, J, 3): rot_axis[j, m] in {0,1,2,-1} is the m-th rotation applied
+    (first dof first), rot_col[j, m] its channel; trans_col[j, k] the channel of t_k (-1:
+    none); len_col[j] the ``l`` channel (-1: none); dirs[j] the unit rest direction."""
+    J = parents.shape[0]
+    M = np.empty((3, 3))
+    T = np.empty((3, 3))
+    E = np.empty((3, 3))
+    GpC = np.empty((3, 3))
+    H = np.empty((3, 3))
+    da = np.empty(3)
+    deg = np.pi / 180.0
+    for f in range(f0, f1):
+        for j in range(J):
+            # M = product of elementary rotations, first listed applied first
+            for a in range(3):
+                for b in range(3):
+                    M[a, b] = 1.0 if a == b else 0.0
+            for m in range(3):
+                ax = rot_axis[j, m]
+                if ax < 0:
+                    break
+                ang = ch[f, rot_col[j, m]] * deg
+                c = np.cos(ang)
+                s = np.sin(ang)
+                for a in range(3):
+                    for b in range(3):
+                        E[a, b] = 1.0 if a == b else 0.0
+                if ax == 0:
+                    E[1, 1] = c; E[1, 2] = -s; E[2, 1] = s; E[2, 2] = c
+                elif ax == 1:
+                    E[0, 0] = c; E[0, 2] = s; E[2, 0] = -s; E[2, 2] = c
+                else:
+                    E[0, 0] = c; E[0, 1] = -s; E[1, 0] = s; E[1, 1] = c
+                for a in range(3):
+                    for b in range(3):
+                        T[a, b] = E[a, 0] * M[0, b] + E[a, 1] * M[1, b] + E[a, 2] * M[2, b]
+                for a in range(3):
+                    for b in range(3):
+                        M[a, b] = T[a, b]
+            p = parents[j]
+            # GpC = G_p C_j (G_p = I for the root)
+            for a in range(3):
+                for b in range(3):
+                    if p < 0:
+                        GpC[a, b] = C[j, a, b]
+                    else:
+                        GpC[a, b] = G[f, p, a, 0] * C[j, 0, b] + G[f, p, a, 1] * C[j, 1, b] + G[f, p, a, 2] * C[j, 2, b]
+            for a in range(3):
+                for b in range(3):
+                    H[a, b] = GpC[a, 0] * M[0, b] + GpC[a, 1] * M[1, b] + GpC[a, 2] * M[2, b]
+            for a in range(3):
+                for b in range(3):
+                    G[f, j, a, b] = H[a, 0] * Cinv[j, 0, b] + H[a, 1] * Cinv[j, 1, b] + H[a, 2] * Cinv[j, 2, b]
+            # start point
+            if p < 0:
+                for a in range(3):
+                    S[f, j, a] = ch[f, trans_col[j, a]] if trans_col[j, a] >= 0 else 0.0
+                    P[f, j, a] = S[f, j, a]
+                continue
+            t0 = ch[f, trans_col[j, 0]] if trans_col[j, 0] >= 0 else 0.0
+            t1 = ch[f, trans_col[j, 1]] if trans_col[j, 1] >= 0 else 0.0
+            t2 = ch[f, trans_col[j, 2]] if trans_col[j, 2] >= 0 else 0.0
+            for a in range(3):
+                S[f, j, a] = P[f, p, a] + GpC[a, 0] * t0 + GpC[a, 1] * t1 + GpC[a, 2] * t2
+            ln = lengths[j] + (ch[f, len_col[j]] if len_col[j] >= 0 else 0.0)
+            # end = start + H (C^-1 d) * length
+            for a in range(3):
+                da[a] = Cinv[j, a, 0] * dirs[j, 0] + Cinv[j, a, 1] * dirs[j, 1] + Cinv[j, a, 2] * dirs[j, 2]
+            for a in range(3):
+                P[f, j, a] = S[f, j, a] + ln * (H[a, 0] * da[0] + H[a, 1] * da[1] + H[a, 2] * da[2])
+
+
+def ensure_loaded() -> None:
+    """Compile or load the kernel now (on an empty range), once per process."""
+    if "fk" in _jit._loaded:
+        return
+    _jit.announce_compile(fk_kernel)
+    z = np.zeros((1, 1))
+    z.flags.writeable = False  # as the channels of a Motion (one compiled signature)
+    i1, i3 = np.full(1, -1, dtype=np.int64), np.full((1, 3), -1, dtype=np.int64)
+    e = np.eye(3)[None]
+    fk_kernel(z, i1, i3, i3 + 1, e, e, i3, i1, np.zeros(1), np.zeros((1, 3)),
+              np.empty((1, 1, 3, 3)), np.empty((1, 1, 3)), np.empty((1, 1, 3)), 0, 0)
+    _jit.loaded("fk")
+
+
+def fk(ch, plan):
+    """(G, P, S) of every frame of ``ch`` (contiguous float64) for a skeleton's FK plan."""
+    ensure_loaded()
+    ch = ch.view()
+    ch.flags.writeable = False  # one compiled signature, whether the caller's array is writable or not
+    F, J = ch.shape[0], plan[0].shape[0]
+    G, P, S = np.empty((F, J, 3, 3)), np.empty((F, J, 3)), np.empty((F, J, 3))
+    _jit.run_split(lambda a, b: fk_kernel(ch, *plan, G, P, S, a, b), _jit.split(F))
+    return G, P, S
