@@ -100,11 +100,17 @@ def test_fast_and_slow_paths_agree(tmp_path):
     np.testing.assert_array_equal(slow, fast)
 
 
+@pytest.mark.parametrize("split", [False, True], ids=["whole", "pieces"])
 @pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
-def test_compiled_numpy_and_exact_readers_agree(asf, amc):
-    """The three AMC readers give bit-identical channels."""
+def test_compiled_numpy_and_exact_readers_agree(asf, amc, split, monkeypatch):
+    """The three AMC readers give bit-identical channels (the compiled one also when it cuts
+    the body into pieces at frame lines, as it does for long files on several cores)."""
+    from mocapviewer.core import _jit
     from mocapviewer.io import amc as amc_mod
     from mocapviewer.io.errors import read_text
+    if split:
+        monkeypatch.setattr(_jit, "MIN_SPLIT", 7)
+        monkeypatch.setattr(_jit, "cores", lambda: 3)
     skel, _ = read_asf(asf)
     data, text = read_text(amc)
     start, hl, rad, w = amc_mod._header(str(amc), text, skel)

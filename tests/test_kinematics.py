@@ -35,10 +35,16 @@ def test_fast_fk_matches_reference_local(asf, amc):
 
 
 @pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
-def test_numpy_fk_matches_compiled(asf, amc):
+def test_numpy_fk_matches_compiled(asf, amc, monkeypatch):
+    from mocapviewer.core import _jit
     from mocapviewer.core.kinematics import forward_kinematics, forward_kinematics_numpy
+    if not _jit.have_numba():
+        pytest.skip("numba is not installed")
+    monkeypatch.setenv("MOCAPVIEWER_JIT", "1")  # the kernel, however short the file
+    monkeypatch.setattr(_jit, "MIN_SPLIT", 50)  # and split over the cores
     m = mv.load(asf, amc)
     a, b = forward_kinematics(m.skeleton, m.channels), forward_kinematics_numpy(m.skeleton, m.channels)
+    assert "fk" in _jit._loaded
     for x, y in ((a.positions, b.positions), (a.rotations, b.rotations), (a.starts, b.starts)):
         np.testing.assert_allclose(x, y, atol=1e-10 * m.skeleton.size())
 

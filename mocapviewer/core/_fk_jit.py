@@ -14,6 +14,16 @@ from ._jit import njit
 
 
 @njit
+def _rotate_rows(M, ax, c, s):
+    """M <- E M for the elementary rotation E about axis ``ax`` (only two rows change)."""
+    i, k = (1, 2) if ax == 0 else ((2, 0) if ax == 1 else (0, 1))
+    for b in range(3):
+        mi, mk = M[i, b], M[k, b]
+        M[i, b] = c * mi - s * mk
+        M[k, b] = s * mi + c * mk
+
+
+@njit
 def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengths, dirs, G, P, S, f0, f1):
     """Forward kinematics of frames f0..f1-1 into G (F, J, 3, 3), end points P (F, J, 3) and
     start points S (F, J, 3): rot_axis[j, m] in {0,1,2,-1} is the m-th rotation applied
@@ -21,11 +31,12 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
     none); len_col[j] the ``l`` channel (-1: none); dirs[j] the unit rest direction."""
     J = parents.shape[0]
     M = np.empty((3, 3))
-    T = np.empty((3, 3))
-    E = np.empty((3, 3))
     GpC = np.empty((3, 3))
     H = np.empty((3, 3))
-    da = np.empty(3)
+    da = np.empty((J, 3))  # the rest direction in each bone's axis frame, C^-1 d
+    for j in range(J):
+        for a in range(3):
+            da[j, a] = Cinv[j, a, 0] * dirs[j, 0] + Cinv[j, a, 1] * dirs[j, 1] + Cinv[j, a, 2] * dirs[j, 2]
     deg = np.pi / 180.0
     for f in range(f0, f1):
         for j in range(J):
@@ -38,25 +49,9 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
                 if ax < 0:
                     break
                 ang = ch[f, rot_col[j, m]] * deg
-                c = np.cos(ang)
-                s = np.sin(ang)
-                for a in range(3):
-                    for b in range(3):
-                        E[a, b] = 1.0 if a == b else 0.0
-                if ax == 0:
-                    E[1, 1] = c; E[1, 2] = -s; E[2, 1] = s; E[2, 2] = c
-                elif ax == 1:
-                    E[0, 0] = c; E[0, 2] = s; E[2, 0] = -s; E[2, 2] = c
-                else:
-                    E[0, 0] = c; E[0, 1] = -s; E[1, 0] = s; E[1, 1] = c
-                for a in range(3):
-                    for b in range(3):
-                        T[a, b] = E[a, 0] * M[0, b] + E[a, 1] * M[1, b] + E[a, 2] * M[2, b]
-                for a in range(3):
-                    for b in range(3):
-                        M[a, b] = T[a, b]
+                _rotate_rows(M, ax, np.cos(ang), np.sin(ang))
             p = parents[j]
-            # GpC = G_p C_j (G_p = I for the root)
+            # GpC = G_p C_j (G_p = I for the root); H = GpC M; G = H C_j^-1
             for a in range(3):
                 for b in range(3):
                     if p < 0:
@@ -69,8 +64,7 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
             for a in range(3):
                 for b in range(3):
                     G[f, j, a, b] = H[a, 0] * Cinv[j, 0, b] + H[a, 1] * Cinv[j, 1, b] + H[a, 2] * Cinv[j, 2, b]
-            # start point
-            if p < 0:
+            if p < 0:  # the root: its position is its translation channels
                 for a in range(3):
                     S[f, j, a] = ch[f, trans_col[j, a]] if trans_col[j, a] >= 0 else 0.0
                     P[f, j, a] = S[f, j, a]
@@ -78,14 +72,11 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
             t0 = ch[f, trans_col[j, 0]] if trans_col[j, 0] >= 0 else 0.0
             t1 = ch[f, trans_col[j, 1]] if trans_col[j, 1] >= 0 else 0.0
             t2 = ch[f, trans_col[j, 2]] if trans_col[j, 2] >= 0 else 0.0
+            ln = lengths[j] + (ch[f, len_col[j]] if len_col[j] >= 0 else 0.0)
+            # start = parent's end + G_p C t; end = start + length H (C^-1 d)
             for a in range(3):
                 S[f, j, a] = P[f, p, a] + GpC[a, 0] * t0 + GpC[a, 1] * t1 + GpC[a, 2] * t2
-            ln = lengths[j] + (ch[f, len_col[j]] if len_col[j] >= 0 else 0.0)
-            # end = start + H (C^-1 d) * length
-            for a in range(3):
-                da[a] = Cinv[j, a, 0] * dirs[j, 0] + Cinv[j, a, 1] * dirs[j, 1] + Cinv[j, a, 2] * dirs[j, 2]
-            for a in range(3):
-                P[f, j, a] = S[f, j, a] + ln * (H[a, 0] * da[0] + H[a, 1] * da[1] + H[a, 2] * da[2])
+                P[f, j, a] = S[f, j, a] + ln * (H[a, 0] * da[j, 0] + H[a, 1] * da[j, 1] + H[a, 2] * da[j, 2])
 
 
 def ensure_loaded() -> None:

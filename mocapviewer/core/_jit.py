@@ -10,8 +10,8 @@ kind and says yes once the time the kernel would have saved on it pays for what 
 to load (rent until renting has cost the price, then buy: never more than twice the best
 choice in hindsight).  A one-off command on a file of a few thousand frames stays on numpy;
 a batch worker or the viewer switches after some files or edits (the viewer loads the
-kernels in the background, ``io.loader.warm_in_background``).  ``MOCAPVIEWER_JIT=1`` always uses
-them, ``=0`` never.  A kernel that fails to load is not tried again in the process (the numpy
+kernels in the background: ``io.loader.warm_in_background``).  ``MOCAPVIEWER_JIT=1``
+always uses them, ``=0`` never.  A kernel that fails to load is not tried again in the process (the numpy
 paths give the same results; the tests check both).
 
 The numba cache goes where numba puts it: beside the sources, or in the user's cache folder
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import itertools
 import os
 import sys
 import threading
@@ -33,12 +34,13 @@ IMPORT_S = 0.3          # import numba
 FIRST_DISPATCH_S = 0.7  # numba's first call of any cached kernel in a process
 LOAD_S = 0.01           # each further cached kernel
 SAVED_PER_FRAME_S = {"fk": 1.1e-5, "amc": 3.2e-5}  # 135_06, both cores: a fresh process pays at ~95k / ~32k frames
-MIN_SPLIT = 800  # frames per thread below which a job is not split
+MIN_SPLIT = 400  # frames per piece of a job split over the cores
 
-_loaded: set[str] = set()
-_broken: set[str] = set()
-_work: dict[str, int] = {}
+_loaded: set[str] = set()   # kernels that ran in this process
+_broken: set[str] = set()   # kernels that failed to load: not tried again
+_work: dict[str, int] = {}  # frames asked of each kernel kind so far
 _have: list[bool] = []
+_state = {"dispatched": False, "announced": False}  # any numba kernel ran; the compile line was printed
 
 
 def have_numba() -> bool:
@@ -52,7 +54,7 @@ def cost_to_load(kind: str) -> float:
     """Seconds still to pay before the ``kind`` kernel runs in this process."""
     if kind in _loaded:
         return 0.0
-    first = not (_loaded - {"announced"})
+    first = not (_loaded or _state["dispatched"])
     return (0.0 if "numba" in sys.modules else IMPORT_S) + (FIRST_DISPATCH_S if first else 0.0) + LOAD_S
 
 
@@ -74,6 +76,7 @@ def frames_to_pay(kind: str) -> int:
 
 def loaded(kind: str) -> None:
     _loaded.add(kind)
+    _state["dispatched"] = True
 
 
 def broken(kind: str) -> None:
@@ -106,7 +109,9 @@ def lazy_njit(namespace: dict, **options):
         def first_call(*args, **kwargs):
             if pending:
                 compile_all()
-            return namespace[fn.__name__](*args, **kwargs)
+            out = namespace[fn.__name__](*args, **kwargs)
+            _state["dispatched"] = True
+            return out
         return first_call
     return deco
 
@@ -117,8 +122,8 @@ def announce_compile(*dispatchers) -> None:
         cached = all(os.path.exists(d._cache._cache_file._index_path) for d in dispatchers)
     except Exception:  # noqa: BLE001 - another numba: say nothing rather than guess
         return
-    if not cached and "announced" not in _loaded:
-        _loaded.add("announced")
+    if not cached and not _state["announced"]:
+        _state["announced"] = True
         sys.stderr.write("mocapviewer: compiling the fast loaders once (a few seconds; later runs reuse them)\n")
         sys.stderr.flush()
 
@@ -131,31 +136,37 @@ def cores() -> int:
 
 
 def split(n: int) -> list[tuple[int, int]]:
-    """[start, end) ranges of 0..n, one per core, each at least MIN_SPLIT long."""
-    k = max(1, min(cores(), n // MIN_SPLIT))
+    """[start, end) pieces of 0..n for ``run_split``: four per core, each at least MIN_SPLIT
+    long (one piece when n is short or there is one core)."""
+    k = max(1, min(4 * cores() if cores() > 1 else 1, n // MIN_SPLIT))
     edges = [n * i // k for i in range(k + 1)]
     return list(zip(edges[:-1], edges[1:]))
 
 
-def run_split(fn, ranges) -> list:
-    """``fn(a, b)`` for every range, the first in this thread and the others in threads (the
-    kernels release the GIL); returns the results in order, re-raising the first error."""
-    out: list = [None] * len(ranges)
+def run_split(fn, pieces) -> list:
+    """``fn(a, b)`` for every piece, on this thread and one more thread per other core (the
+    kernels release the GIL).  The threads take the next piece when they finish one, so a
+    core busy with other work just takes fewer pieces.  Returns the results in order and
+    re-raises the first error."""
+    out: list = [None] * len(pieces)
     errors: list = []
+    counter = itertools.count()
 
-    def one(i):
+    def work():
         try:
-            out[i] = fn(*ranges[i])
+            for i in iter(counter.__next__, None):
+                if i >= len(pieces) or errors:
+                    return
+                out[i] = fn(*pieces[i])
         except BaseException as exc:  # noqa: BLE001 - re-raised below, in the caller's thread
             errors.append(exc)
 
-    threads = [threading.Thread(target=one, args=(i,), daemon=True) for i in range(1, len(ranges))]
+    threads = [threading.Thread(target=work, daemon=True) for _ in range(min(cores(), len(pieces)) - 1)]
     for t in threads:
         t.start()
-    one(0)
+    work()
     for t in threads:
         t.join()
     if errors:
         raise errors[0]
     return out
-

@@ -189,8 +189,8 @@ def _frame_line_at(data: bytes, pos: int, limit: int):
 
 
 def chunks(data: bytes, start: int, lines_per_frame: int, n_frames: int):
-    """(start, end, first frame number) of pieces of the body that begin at frame lines, one
-    per core (one piece when the body is short or no frame line is found near a cut)."""
+    """(start, end, first frame number) of pieces of the body that begin at frame lines, as
+    ``_jit.split`` cuts the frames (one piece when no frame line is found near a cut)."""
     ranges = _jit.split(n_frames)
     cuts = [(start, 1)]
     for a, _ in ranges[1:]:
@@ -213,7 +213,7 @@ def parse(buf, data: bytes, start: int, per: int, max_frames: int, names, name_s
         s, e, first = pieces[i]
         return parse_regular(buf, s, e, first, names, name_start, counts, col_of, out, first - 1)
 
-    got = _jit.run_split(one, [(i, i + 1) for i in range(len(pieces))])
+    got = _jit.run_split(one, [(i, None) for i in range(len(pieces))])
     # every piece must end where the next one begins: its frame count is the next one's offset
     for (n, ok), (_, _, first), nxt in zip(got, pieces, pieces[1:] + [None]):
         if not ok or (nxt is not None and first - 1 + n != nxt[2] - 1):
