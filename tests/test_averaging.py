@@ -45,6 +45,7 @@ def _tiled_walk(walk, reps=4):
 
 
 def test_identical_steps_average_to_themselves(walk):
+    from scipy.spatial.transform import Rotation
     m, strikes, adv = _tiled_walk(walk)
     avg = A.average_motion(m, strikes)
     q = A.local_quats(m)
@@ -68,6 +69,7 @@ def test_identical_steps_average_to_themselves(walk):
 
 def test_heading_removed_turning_the_style_changes_nothing(drunk):
     """Averages are invariant to a turn of the whole motion about the vertical."""
+    from scipy.spatial.transform import Rotation
     sk = drunk.skeleton
     L = local_rotations(sk, drunk.channels)
     ang = np.radians(73.0)

@@ -5,12 +5,14 @@ keeps the old one for undo.  Forward kinematics is computed on first use and cac
 """
 from __future__ import annotations
 
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .kinematics import FKResult, forward_kinematics
 from .skeleton import Skeleton
+
+if TYPE_CHECKING:  # FK (and what it imports) loads on first use: reading a file needs none
+    from .kinematics import FKResult
 
 DEFAULT_FPS = 120.0  # CMU and HDM05 store no rate; both captured at 120 Hz
 
@@ -30,7 +32,7 @@ class Motion:
         self.name = name
         self.source = source
         self.warnings = list(warnings or [])
-        self._fk: FKResult | None = None
+        self._fk: "FKResult | None" = None
 
     def __deepcopy__(self, memo):  # immutable: snapshots share it
         return self
@@ -67,8 +69,9 @@ class Motion:
         return int(self.channels.nbytes + 15 * 8 * F * J)
 
     # ------------------------------------------------------------------ kinematics
-    def fk(self) -> FKResult:
+    def fk(self) -> "FKResult":
         if self._fk is None:
+            from .kinematics import forward_kinematics
             self._fk = forward_kinematics(self.skeleton, self.channels)
         return self._fk
 
@@ -103,13 +106,3 @@ class Motion:
     def __repr__(self) -> str:
         return f"Motion({self.name!r}, {self.n_frames} frames @ {self.fps:g} fps, {self.skeleton!r})"
 
-
-def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = None) -> Motion:
-    """Read an ASF skeleton and an AMC motion.  Raises ParseError on bad input."""
-    from ..io.amc import read_amc
-    from ..io.asf import read_asf
-
-    skel, w1 = read_asf(asf_path)
-    channels, w2 = read_amc(amc_path, skel)
-    return Motion(skel, channels, fps=fps, name=name or Path(amc_path).name, source=str(amc_path),
-                  warnings=w1 + w2)

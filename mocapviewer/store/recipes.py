@@ -15,6 +15,7 @@ from ..analysis import footplants as fpm
 from ..analysis import graph as mg
 from ..editing import averaging as avgm
 from ..editing import blend as blendm
+from ..editing import synthesis as syn
 from .entry import FootplantNotes, GraphRecord, MotionEntry, Recipe, freeze_plants, thaw_plants
 from .evaluate import final_plants
 
@@ -183,8 +184,8 @@ def _rendered(r: Recipe, g, rendered, extra: dict) -> Built:
 def _graph_walk(store, r: Recipe) -> Built:
     g = _graph_for(store, r.inputs, r.param("threshold"))
     secs, seed = r.param("seconds"), r.param("seed")
-    walk = mg.random_walk(g, secs, seed=seed)
-    rend = mg.render_walk(g, walk, name=r.param("name"), frames=int(round(secs * g.fps)))
+    walk = syn.random_walk(g, secs, seed=seed)
+    rend = syn.render_walk(g, walk, name=r.param("name"), frames=int(round(secs * g.fps)))
     return _rendered(r, g, rend, {"seed": seed})
 
 
@@ -193,9 +194,9 @@ def _graph_follow(store, r: Recipe) -> Built:
     g = _graph_for(store, inputs, r.param("threshold"))
     e = _motion(store, path_ref)
     path = e.motion.global_positions(metres=True)[:, 0][:, [0, 2]]
-    walk, W0, _ = mg.follow_path(g, path)
-    rend = mg.render_walk(g, walk, name=r.param("name"), start_transform=W0)
-    err = mg.path_error(rend.motion, path)
+    walk, W0, _ = syn.follow_path(g, path)
+    rend = syn.render_walk(g, walk, name=r.param("name"), start_transform=W0)
+    err = syn.path_error(rend.motion, path)
     return _rendered(r, g, rend, {"path_of": e.name, "path_error_mean_m": err["mean"],
                                   "path_error_max_m": err["max"], "path_covered": err["covered"]})
 
