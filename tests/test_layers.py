@@ -25,12 +25,6 @@ TOP_LEVEL = {"mocapviewer": "io", "mocapviewer.store": "store", "mocapviewer.rem
 # The cycle console/cmd_core.py <-> console/cmd_footplants.py (automatic detection on load;
 # ``set_footplants`` parsing intervals with cmd_core's helper).  The edit-stack rewrite of
 # console/ removes it; then delete this set.  Nothing else may be added here.
-KNOWN_UNTIL_EDIT_STACK = {
-    ("mocapviewer.console.cmd_core", "mocapviewer.console.cmd_footplants"),
-    ("mocapviewer.console.cmd_footplants", "mocapviewer.console.cmd_core"),
-}
-
-
 def module_names(root: Path) -> dict[str, Path]:
     """{dotted module name: file} of every .py under the package folder ``root``."""
     out = {}
@@ -144,10 +138,6 @@ def cycles(edges) -> list[list[str]]:
     return out
 
 
-def without_known(edges):
-    return {m: {t: ln for t, ln in ts.items() if (m, t) not in KNOWN_UNTIL_EDIT_STACK} for m, ts in edges.items()}
-
-
 @pytest.fixture(scope="module")
 def graph():
     return import_graph(PKG)
@@ -161,21 +151,14 @@ def test_every_module_is_in_a_layer(graph):
 
 def test_no_import_points_up(graph):
     edges, _ = graph
-    bad = upward_imports(without_known(edges))
+    bad = upward_imports(edges)
     assert not bad, "imports against the layer order:\n" + "\n".join(bad)
 
 
 def test_no_import_cycles(graph):
     edges, _ = graph
-    found = cycles(without_known(edges))
+    found = cycles(edges)
     assert not found, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in found)
-
-
-def test_known_exceptions_still_exist(graph):
-    """The known set names real imports only (delete an entry once its import is gone)."""
-    edges, _ = graph
-    assert all(t in edges[m] for m, t in KNOWN_UNTIL_EDIT_STACK)
-    assert cycles({m: {t: 0 for t in ts if (m, t) in KNOWN_UNTIL_EDIT_STACK} for m, ts in edges.items()})
 
 
 def test_no_gui_library_below_app(graph):

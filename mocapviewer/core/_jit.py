@@ -33,7 +33,8 @@ import threading
 IMPORT_S = 0.3          # import numba
 FIRST_DISPATCH_S = 0.7  # numba's first call of any cached kernel in a process
 LOAD_S = 0.01           # each further cached kernel
-SAVED_PER_FRAME_S = {"fk": 1.1e-5, "amc": 3.2e-5}  # 135_06, both cores: a fresh process pays at ~95k / ~32k frames
+SAVED_PER_FRAME_S = {"fk": 1.1e-5, "amc": 3.2e-5,  # 135_06, both cores: a fresh process pays at ~95k / ~32k frames
+                     "bvh": 5.0e-5}  # the AMC kernel's saving per number times a CMU-BVH frame's 96 numbers
 MIN_SPLIT = 400  # frames per piece of a job split over the cores
 
 _loaded: set[str] = set()   # kernels that ran in this process
@@ -93,17 +94,19 @@ def lazy_njit(namespace: dict, **options):
     """A decorator like ``njit`` that imports numba and compiles only at the first call of any
     function it decorated in ``namespace`` (a module's globals): they are all swapped for
     numba's dispatchers then, since compiled code calls its helpers by their global names.
-    Importing the module stays cheap; code that bound a name early calls through a wrapper."""
+    Importing the module stays cheap; code that bound a name early calls through a wrapper.
+    ``deco.with_options(inline="always")`` decorates a helper with more numba options, in the
+    same group (a helper must be a dispatcher before its callers compile)."""
     pending: list = []
 
     def compile_all():
         import numba
-        for fn in pending:
-            namespace[fn.__name__] = numba.njit(cache=True, nogil=True, **options)(fn)
+        for fn, more in pending:
+            namespace[fn.__name__] = numba.njit(cache=True, nogil=True, **{**options, **more})(fn)
         pending.clear()
 
-    def deco(fn):
-        pending.append(fn)
+    def register(fn, more):
+        pending.append((fn, more))
 
         @functools.wraps(fn)
         def first_call(*args, **kwargs):
@@ -113,6 +116,11 @@ def lazy_njit(namespace: dict, **options):
             _state["dispatched"] = True
             return out
         return first_call
+
+    def deco(fn):
+        return register(fn, {})
+
+    deco.with_options = lambda **more: (lambda fn: register(fn, more))
     return deco
 
 

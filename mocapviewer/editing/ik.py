@@ -318,9 +318,8 @@ HAVE_JIT = have_numba()  # numba is imported (about 0.3 s) at the solver's first
 _njit = lazy_njit(globals(), fastmath=False)
 
 
-def _njit_inline(fn):
-    """A kernel step compiled into its caller (numba's calls, once per frame and step, cost)."""
-    return _nb.njit(cache=True, nogil=True, fastmath=False, inline="always")(fn) if _nb is not None else fn
+# a kernel step compiled into its caller (numba's calls, once per frame and step, cost)
+_njit_inline = _njit.with_options(inline="always")
 
 
 @_njit

@@ -37,19 +37,18 @@ from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from ..core import _jit as _numparse  # the exact decimal kernel of the AMC reader: import it by this one name
+from ..core import _jit
 from ..core.motion import Motion
 from ..core.skeleton import Joint, Skeleton
 from ..core.units import guess_metres_per_unit
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, read_text
 
-# the AMC kernel's number parser, compiled again to be inlined into the row loop (20 % faster;
-# not cached on its own: it shares its source file and name with the original)
-_parse_number = (_numparse._nb.njit(inline="always", nogil=True)(_numparse._parse_number.py_func)
-                 if _numparse.AVAILABLE else _numparse._parse_number)
+def _rotation():
+    from scipy.spatial.transform import Rotation  # scipy loads when first used (start-up)
+    return Rotation
+
 
 # channel spellings (any case) -> (the canonical spelling, the model dof)
 CHANNELS = {c.lower(): (c, ("t" if c[1:] == "position" else "r") + c[0].lower())
@@ -106,7 +105,7 @@ class BVH:
                 if ch.endswith("position"):
                     t[:, "XYZ".index(ch[0].upper())] = v
                 else:
-                    R = R @ Rotation.from_euler(ch[0].lower(), v[:, None], degrees=True).as_matrix()
+                    R = R @ _rotation().from_euler(ch[0].lower(), v[:, None], degrees=True).as_matrix()
             p = self.parents[i]
             if p < 0:
                 G[:, i] = R
@@ -389,50 +388,12 @@ def _short(text, n: int = 60) -> str:
 
 
 # ---------------------------------------------------------------------------- the MOTION rows
-@_numparse._njit
-def _rows_kernel(buf, pos, out, r, p10):
-    """Parse rows of ``out.shape[1]`` numbers, one row per line (blank lines skipped), into
-    ``out[r:]`` from byte ``pos``.  Returns (rows filled, offset of the first line that is not
-    exactly such a row, or len(buf))."""
-    n = buf.shape[0]
-    width = out.shape[1]
-    while pos < n:
-        start = pos
-        while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
-            pos += 1
-        if pos >= n:
-            return r, n
-        if buf[pos] == 10:
-            pos += 1
-            continue
-        if r >= out.shape[0]:
-            return r, start
-        for c in range(width):
-            if c > 0:
-                if pos >= n or not (buf[pos] == 32 or buf[pos] == 9):
-                    return r, start
-                while pos < n and (buf[pos] == 32 or buf[pos] == 9):
-                    pos += 1
-            v, pos, ok = _parse_number(buf, pos, n, p10)
-            if not ok:
-                return r, start
-            out[r, c] = v
-        while pos < n and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
-            pos += 1
-        if pos < n:
-            if buf[pos] != 10:
-                return r, start
-            pos += 1
-        r += 1
-    return r, n
-
-
 def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None):
     """(frames, width) values of the MOTION rows and the warnings (see the module doc)."""
     width = sum(len(c) for c in h.channels)
     warnings: list[ParseWarning] = []
     out = np.empty((max(min(h.frames, len(data) // (2 * width) + 1), 1), width))  # grown when Frames: is short
-    kernel = _numparse.AVAILABLE if use_kernel is None else use_kernel
+    kernel = _jit.use_kernels("bvh", h.frames) if use_kernel is None else use_kernel
     buf = np.frombuffer(data, dtype=np.uint8)
     r, pos, no = 0, h.start, h.first_line
     while pos < len(data):
@@ -440,8 +401,10 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
             out = np.concatenate([out, np.empty_like(out)])
         if kernel:
             try:
-                r, stop = _rows_kernel(buf, pos, out, r, _numparse.P10)
-            except Exception:  # compilation problem: the exact reader does it all
+                from . import _bvh_jit
+                r, stop = _bvh_jit.rows(buf, pos, out, r)
+            except Exception:  # numba missing or broken: the exact reader does it all
+                _jit.broken("bvh")
                 kernel = False
                 continue
             if stop >= len(data):
@@ -724,7 +687,7 @@ def _euler_from_matrices(order: str, R: np.ndarray) -> np.ndarray:
     gimbal lock any split of the locked angles gives the same matrix: scipy's warning is noise."""
     with _warnings.catch_warnings():
         _warnings.filterwarnings("ignore", message="Gimbal lock detected")
-        return Rotation.from_matrix(R).as_euler(order, degrees=True)
+        return _rotation().from_matrix(R).as_euler(order, degrees=True)
 
 
 def _generic_orders(sk: Skeleton, rotation_order: str | None) -> list[str]:

@@ -15,19 +15,7 @@ from typing import Any
 
 from ..core.bodyparts import FOOT_PARTS
 from ..core.motion import Motion
-
-
-def freeze_plants(plants: dict | None) -> tuple:
-    """{part: [[s, e], ...]} -> ((part, ((s, e), ...)), ...) in FOOT_PARTS order (hashable)."""
-    plants = plants or {}
-    return tuple((p, tuple((int(s), int(e)) for s, e in plants.get(p, []) or [])) for p in FOOT_PARTS)
-
-
-def thaw_plants(frozen: tuple) -> dict:
-    out = {p: [] for p in FOOT_PARTS}
-    for p, ivs in frozen:
-        out[p] = [[s, e] for s, e in ivs]
-    return out
+from .plants import freeze_plants, thaw_plants  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True)

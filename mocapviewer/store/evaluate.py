@@ -26,7 +26,9 @@ from ..editing import path as pathm
 from ..editing import signal as sig
 from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
 from .edits import Edit
-from .entry import MotionEntry, freeze_plants, thaw_plants
+from .plants import freeze_plants, thaw_plants
+
+MotionEntry = "store.entry.MotionEntry"  # annotations only: entry.py imports this module
 
 log = logging.getLogger(__name__)
 

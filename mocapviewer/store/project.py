@@ -25,7 +25,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..core.motion import Motion
-from ..core.motion import load as load_motion
+from ..io.loader import load as load_motion
 from ..editing import averaging as avgm
 from ..io.asf import read_asf
 from ..io.atomic import atomic_write_text
