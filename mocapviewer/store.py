@@ -21,9 +21,13 @@ from typing import Any, Callable
 from .core.bodyparts import FOOT_PARTS
 from .core.motion import Motion
 
+# character colours: 12 hues that stay apart (CIELAB distance >= 25) and away from white (the
+# foot-plant markers), the selection rim, the magenta blend and mint path previews and the
+# background; no greys or pinks.  The order puts the most distinct first.
 PALETTE = [
-    (0.90, 0.45, 0.20), (0.25, 0.55, 0.90), (0.30, 0.75, 0.35), (0.85, 0.30, 0.60),
-    (0.95, 0.80, 0.25), (0.55, 0.40, 0.85), (0.25, 0.80, 0.80), (0.70, 0.70, 0.70),
+    (0.92, 0.48, 0.15), (0.25, 0.52, 0.92), (0.30, 0.70, 0.25), (0.85, 0.20, 0.18),
+    (0.55, 0.38, 0.88), (0.10, 0.62, 0.62), (0.88, 0.72, 0.10), (0.58, 0.38, 0.20),
+    (0.45, 0.78, 0.98), (0.50, 0.55, 0.15), (0.12, 0.42, 0.30), (0.66, 0.85, 0.08),
 ]
 
 
@@ -238,11 +242,16 @@ class MotionStore:
 
     # ------------------------------------------------------------ time
     def frame_of(self, name: str, time: float | None = None) -> int:
-        """The frame a motion shows at the global clock (its own fps, clamped to its length)."""
+        """The frame a motion shows at the global clock, at its own fps: with loop on it wraps
+        at its own end (a short motion repeats while a longer one plays, as the CMU player
+        does), with loop off it holds its last frame."""
         m = self.get(name).motion
         t = self.transport["time"] if time is None else time
-        return max(0, min(m.n_frames - 1, int(round(t * m.fps + 1e-9))))
+        f = max(0, int(round(t * m.fps + 1e-9)))
+        return f % m.n_frames if self.transport.get("loop") else min(m.n_frames - 1, f)
 
     def duration(self) -> float:
-        """The longest loaded motion's duration: the timeline's length."""
-        return max((e.motion.n_frames - 1) / e.motion.fps for e in self.motions.values()) if self.motions else 0.0
+        """The timeline's length: the longest visible motion's duration (all of them when
+        none is visible); the looping clock wraps there."""
+        shown = [e for e in self.motions.values() if e.display.get("visible", True)] or list(self.motions.values())
+        return max((e.motion.n_frames - 1) / e.motion.fps for e in shown) if shown else 0.0

@@ -174,6 +174,7 @@ def build_store(pairs):
     from ..core.motion import load
     from ..store import MotionStore
     store = MotionStore()
+    store.transport["loop"] = False  # over a clip a shorter motion holds its last frame (the viewer loops)
     for asf, amc in pairs:
         m = load(asf, amc)
         store.add_motion(m, Path(amc).name, asf_path=str(asf), amc_path=str(amc))
