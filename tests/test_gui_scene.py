@@ -51,7 +51,19 @@ def test_gather_instances_adds_offsets_and_colours(walk):
     np.testing.assert_allclose(joints[:J, :3], a.positions[10], atol=1e-5)
     np.testing.assert_allclose(joints[J:, :3] - joints[:J, :3], np.tile([2, 0, -1], (J, 1)), atol=1e-5)
     np.testing.assert_allclose(bones[B:, 12:15] - bones[:B, 12:15], np.tile([2, 0, -1], (B, 1)), atol=1e-5)
-    assert (bones[:B, 16:20] == [1, 0, 0, 1]).all() and (bones[B:, 16:20] == [0, 0, 1, 0]).all()
+    assert (bones[:B, 16:20] == [1, 0, 0, 0]).all() and (bones[B:, 16:20] == [0, 0, 1, 0]).all()  # no pale fill
+    # the selection is a rim: the highlighted character's bones and joints, thicker, in the rim colour
+    from mocapviewer.app.scene import OUTLINE_SCALE, SELECT_COLOR, outline_instances
+    rb, rj = outline_instances([c1, c2], bones, joints)
+    assert rb.shape == (B, 20) and rj.shape == (J, 8)
+    np.testing.assert_allclose(rb[:, 12:16], bones[:B, 12:16])  # same place
+    radius = np.linalg.norm(bones[:B, 0:3], axis=1)
+    np.testing.assert_allclose(np.linalg.norm(rb[:, 0:3], axis=1), OUTLINE_SCALE * radius, rtol=1e-5)
+    np.testing.assert_allclose(rb[:, 4:8], bones[:B, 4:8])  # same length
+    np.testing.assert_allclose(rj[:, 7], OUTLINE_SCALE * joints[:J, 7], rtol=1e-6)
+    rim = np.float32([*SELECT_COLOR, 1])
+    assert (rb[:, 16:20] == rim).all() and (rj[:, 3:7] == rim).all()
+    assert outline_instances([c2], bones[B:], joints[J:])[0].shape == (0, 20)
     # frame clamped to the motion
     c3 = CharacterDraw(a, 10 ** 6, np.zeros(3, np.float32), (1, 1, 1))
     b3, _ = gather_instances([c3])

@@ -23,6 +23,8 @@ from ..core.kinematics import forward_kinematics
 
 BONE_RADIUS = 0.022  # metres
 JOINT_RADIUS = 0.03
+SELECT_COLOR = (1.0, 0.85, 0.35)  # the selected character's rim (never a character colour: store.PALETTE)
+OUTLINE_SCALE = 2.3  # the rim: the selected bones and joints drawn this much thicker behind them
 
 
 def shader_dir() -> Path:
@@ -112,6 +114,18 @@ class Camera:
         half = math.radians(self.fovy) / 2
         half = min(half, math.atan(math.tan(half) * max(aspect, 1e-3)))
         self.distance = radius / math.sin(half) * 1.3
+
+    def fit_box(self, lo, hi, aspect: float = 16 / 9, fill: float = 0.7) -> None:
+        """Aim at the box's centre from the current yaw and pitch, at the distance where its
+        eight corners span ``fill`` of the view's height or width, whichever is tighter."""
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        self.target = (lo + hi) / 2
+        corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(3, -1).T - self.target
+        c = corners @ self.view_matrix()[:3, :3].T  # camera axes: x right, y up, z towards the eye
+        ty = math.tan(math.radians(self.fovy) / 2) * fill
+        tx = ty * max(aspect, 1e-3)
+        d = np.maximum(np.abs(c[:, 0]) / tx, np.abs(c[:, 1]) / ty) + c[:, 2]
+        self.distance = float(np.clip(d.max(), 0.5, 500.0))
 
     def ray(self, x: float, y: float, width: float, height: float):
         """World-space ray (origin, unit direction) through window pixel (x, y) (top-left origin)."""
@@ -272,7 +286,8 @@ class CharacterDraw:
 
 def gather_instances(chars: list[CharacterDraw]):
     """(bone instances (N, 20): model matrix + colour, joints (M, 8): centre, colour, radius)
-    float32 arrays for one displayed frame of every character."""
+    float32 arrays for one displayed frame of every character.  The colour's alpha is 0 (the
+    shaders' highlight term): the selection is a rim drawn apart (``outline_instances``)."""
     nb = sum(len(c.arrays.bone_joints) for c in chars)
     nj = sum(len(c.arrays.joint_radius) for c in chars)
     bones = np.empty((nb, 20), dtype=np.float32)
@@ -285,15 +300,39 @@ def gather_instances(chars: list[CharacterDraw]):
         j = len(a.joint_radius)
         bones[kb:kb + b, :16] = mats
         bones[kb:kb + b, 12:15] += c.offset
-        bones[kb:kb + b, 16:20] = (c.color[0], c.color[1], c.color[2], c.highlight)
+        bones[kb:kb + b, 16:20] = (c.color[0], c.color[1], c.color[2], 0.0)
         joints[kj:kj + j, 0:3] = centres
         joints[kj:kj + j, 0:3] += c.offset
         joints[kj:kj + j, 3:7] = (min(1.0, c.color[0] * 0.6 + 0.4), min(1.0, c.color[1] * 0.6 + 0.4),
-                                  min(1.0, c.color[2] * 0.6 + 0.4), c.highlight)
+                                  min(1.0, c.color[2] * 0.6 + 0.4), 0.0)
         joints[kj:kj + j, 7] = a.joint_radius
         kb += b
         kj += j
     return bones, joints
+
+
+def outline_instances(chars: list[CharacterDraw], bones: np.ndarray, joints: np.ndarray):
+    """The rim of the highlighted characters: their rows of ``gather_instances``' arrays with
+    bones and joints ``OUTLINE_SCALE`` times thicker, in ``SELECT_COLOR`` (drawn behind the
+    character without writing depth, so only the silhouette's border shows)."""
+    rows_b, rows_j = [], []
+    kb = kj = 0
+    for c in chars:
+        b, j = len(c.arrays.bone_joints), len(c.arrays.joint_radius)
+        if c.highlight > 0:
+            rows_b.append(np.arange(kb, kb + b))
+            rows_j.append(np.arange(kj, kj + j))
+        kb += b
+        kj += j
+    if not rows_b:
+        return bones[:0], joints[:0]
+    hb, hj = bones[np.concatenate(rows_b)], joints[np.concatenate(rows_j)]
+    hb[:, 0:3] *= OUTLINE_SCALE  # the cylinder's x and z axes: its radius
+    hb[:, 8:11] *= OUTLINE_SCALE
+    hb[:, 16:20] = (*SELECT_COLOR, 1.0)
+    hj[:, 3:7] = (*SELECT_COLOR, 1.0)
+    hj[:, 7] *= OUTLINE_SCALE
+    return hb, hj
 
 
 # ---------------------------------------------------------------------------------- meshes
@@ -354,6 +393,11 @@ class SceneRenderer:
         jb = ctx.buffer(reserve=8 * 4 * 64)
         jvao = ctx.vertex_array(self.joint_prog, [(jb, "3f 4f 1f", "in_center", "in_color", "in_radius")])
         self._meshes["joint"] = {"inst": jb, "vao": jvao, "cap": 64, "stride": 32}
+        hb, hjb = ctx.buffer(reserve=20 * 4 * 64), ctx.buffer(reserve=8 * 4 * 64)
+        self._meshes["bone_rim"] = {"inst": hb, "cap": 64, "stride": 80, "vao": ctx.vertex_array(
+            self.mesh_prog, [(vbo, "3f 3f", "in_pos", "in_normal"), (hb, "16f 4f/i", "in_model", "in_color")], ibo)}
+        self._meshes["joint_rim"] = {"inst": hjb, "cap": 64, "stride": 32, "vao": ctx.vertex_array(
+            self.joint_prog, [(hjb, "3f 4f 1f", "in_center", "in_color", "in_radius")])}
         quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype=np.float32)
         self._ground_vbo = ctx.buffer(quad.tobytes())
         self._ground_vao = ctx.vertex_array(self.ground_prog, [(self._ground_vbo, "2f", "in_xz")])
@@ -420,32 +464,46 @@ class SceneRenderer:
             self._ground_vao.render()
         t0 = time.perf_counter()
         bones, joints = gather_instances(chars)
+        rim_b, rim_j = outline_instances(chars, bones, joints)
         self.last_gather_ms = (time.perf_counter() - t0) * 1000
         nb = self._upload("bone", bones)
         nj = self._upload("joint", joints)
         self.mesh_prog["u_view_proj"].write(vp_bytes)
         self.mesh_prog["u_eye"].value = eye
-        if nb:
-            if self.show_shadows:
-                # contact shadow: the bones flattened onto the ground, drawn opaque and dark
-                self.mesh_prog["u_shadow"].value = 1.0
-                self._meshes["bone"]["vao"].render(instances=nb)
-            self.mesh_prog["u_shadow"].value = 0.0
+        if nj or len(rim_j):
+            self._joint_uniforms(camera, w, h)
+        if nb and self.show_shadows:
+            # contact shadow: the bones flattened onto the ground, drawn opaque and dark
+            self.mesh_prog["u_shadow"].value = 1.0
             self._meshes["bone"]["vao"].render(instances=nb)
-        if nj:
-            view = camera.view_matrix()
-            proj = camera.proj_matrix(w / max(h, 1))
-            jp = self.joint_prog
-            jp["u_view"].write(view.astype("f4").T.tobytes())
-            jp["u_proj"].write(proj.astype("f4").T.tobytes())
-            jp["u_view_inv"].write(view[:3, :3].T.astype("f4").T.tobytes())
-            jp["u_viewport_h"].value = float(h)
-            ctx.enable(mgl.PROGRAM_POINT_SIZE)
-            self._meshes["joint"]["vao"].render(mgl.POINTS, vertices=nj)
-            ctx.disable(mgl.PROGRAM_POINT_SIZE)
+        self.mesh_prog["u_shadow"].value = 0.0
+        if len(rim_b):
+            # the selection's rim: thicker copies without depth writes, covered by the body
+            ctx.fbo.depth_mask = False
+            self._meshes["bone_rim"]["vao"].render(instances=self._upload("bone_rim", rim_b))
+            self._draw_points("joint_rim", self._upload("joint_rim", rim_j))
+            ctx.fbo.depth_mask = True
+        if nb:
+            self._meshes["bone"]["vao"].render(instances=nb)
+        self._draw_points("joint", nj)
         if overlays:
             self._draw_overlays(vp_bytes, overlays, errors)
         self._sweep_overlays()
+
+    def _joint_uniforms(self, camera: Camera, w: int, h: int) -> None:
+        view = camera.view_matrix()
+        proj = camera.proj_matrix(w / max(h, 1))
+        jp = self.joint_prog
+        jp["u_view"].write(view.astype("f4").T.tobytes())
+        jp["u_proj"].write(proj.astype("f4").T.tobytes())
+        jp["u_view_inv"].write(view[:3, :3].T.astype("f4").T.tobytes())
+        jp["u_viewport_h"].value = float(h)
+
+    def _draw_points(self, name: str, n: int) -> None:
+        if n:
+            self.ctx.enable(self.mgl.PROGRAM_POINT_SIZE)
+            self._meshes[name]["vao"].render(self.mgl.POINTS, vertices=n)
+            self.ctx.disable(self.mgl.PROGRAM_POINT_SIZE)
 
     def _draw_overlays(self, vp_bytes, overlays, errors) -> None:
         ctx, mgl = self.ctx, self.mgl
