@@ -1,0 +1,110 @@
+"""``arrange [SPACING]``: spread the visible characters that start at the same place.
+
+Characters whose roots stand (on the ground, offsets included) within SPACING / 2 of one
+another at their first frame form a group; each group is laid out side by side, SPACING
+metres apart (default 1), across the direction its members walk (their mean travel from the
+first to the last frame; across the x axis when they stay in place), centred on the group's
+mean start.  Only display offsets change (``entry.display["offset"]``, as ``offset`` sets
+them), in one undoable step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.kinematics import forward_kinematics
+from .registry import CommandError, Reply, command, to_float
+
+
+def start_and_travel(entry) -> tuple[np.ndarray, np.ndarray]:
+    """(x, z) of the root at the first frame (world metres, offset included) and its travel
+    to the last frame."""
+    m = entry.motion
+    scale = float(m.skeleton.metres_per_unit or 1.0)
+    ends = forward_kinematics(m.skeleton, m.channels[[0, -1]]).positions[:, 0] * scale
+    off = np.asarray(entry.display.get("offset", (0.0, 0.0, 0.0)), dtype=np.float64)
+    start = ends[0, [0, 2]] + off[[0, 2]]
+    return start, ends[1, [0, 2]] - ends[0, [0, 2]]
+
+
+def components(n: int, pairs) -> list[list[int]]:
+    """The groups of two or more indices chained by ``pairs``, in index order."""
+    label = list(range(n))
+
+    def root(i):
+        while label[i] != i:
+            i = label[i]
+        return i
+    for i, j in pairs:
+        a, b = sorted((root(i), root(j)))
+        label[b] = a
+    out: dict[int, list[int]] = {}
+    for i in range(n):
+        out.setdefault(root(i), []).append(i)
+    return [g for g in out.values() if len(g) > 1]
+
+
+def close_pairs(points: np.ndarray, radius: float) -> list[tuple[int, int]]:
+    d = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    return [(int(i), int(j)) for i, j in zip(*np.nonzero(np.triu(d < radius, 1)))]
+
+
+def across(travels: np.ndarray) -> np.ndarray:
+    """The unit ground direction across the group's mean travel ((1, 0) when it stays put)."""
+    moving = [t / np.linalg.norm(t) for t in travels if np.linalg.norm(t) > 0.3]
+    if not moving:
+        return np.array([1.0, 0.0])
+    d = np.mean(moving, axis=0)
+    if np.linalg.norm(d) < 1e-6:
+        return np.array([1.0, 0.0])
+    d /= np.linalg.norm(d)
+    return np.array([d[1], -d[0]])
+
+
+def spread(starts: np.ndarray, travels: np.ndarray, spacing: float) -> np.ndarray:
+    """New start points: each group of starts closer than spacing / 2 on a line across its
+    travel, ``spacing`` apart, centred on the group's mean start; a group that lands near
+    another character takes it in and is laid out again, so a second call changes nothing."""
+    radius = spacing / 2
+    groups = components(len(starts), close_pairs(starts, radius))
+    while True:
+        placed = starts.copy()
+        for g in groups:
+            side = across(travels[g])
+            placed[g] = starts[g].mean(axis=0) + np.outer(np.arange(len(g)) - (len(g) - 1) / 2, side) * spacing
+        near = close_pairs(placed, radius)
+        if not near:
+            return placed
+        merged = components(len(starts), near + [(g[0], i) for g in groups for i in g[1:]])
+        if merged == groups:  # cannot be resolved by merging (never seen): leave it there
+            return placed
+        groups = merged
+
+
+@command("arrange", "arrange [SPACING]",
+         "Spread the visible characters that start at the same place side by side, SPACING metres "
+         "apart (default 1), across their walking direction (undoable).", "arrange 1.2", mutates=True)
+def cmd_arrange(ctx, args):
+    if len(args) > 1:
+        raise CommandError("expected at most one SPACING (metres)")
+    spacing = to_float(args[0], "SPACING") if args else 1.0
+    if spacing <= 0:
+        raise CommandError(f"SPACING must be positive, found {args[0]}")
+    entries = [e for e in ctx.store.motions.values() if e.display.get("visible", True)]
+    if len(entries) < 2:
+        return Reply({"moved": {}}, "nothing to arrange (fewer than two visible characters)")
+    info = [start_and_travel(e) for e in entries]
+    starts = np.array([s for s, _ in info])
+    travels = np.array([t for _, t in info])
+    placed = spread(starts, travels, spacing)
+    moved = {}
+    for i in np.nonzero(np.abs(placed - starts).max(axis=1) > 1e-9)[0]:
+        e = entries[i]
+        off = [float(v) for v in e.display.get("offset", (0.0, 0.0, 0.0))]
+        e.display["offset"] = [off[0] + float(placed[i, 0] - starts[i, 0]), 0.0,
+                               off[2] + float(placed[i, 1] - starts[i, 1])]
+        moved[e.name] = [e.display["offset"][0], e.display["offset"][2]]
+        ctx.store.notify("display", e.name)
+    if not moved:
+        return Reply({"moved": {}}, f"nothing to arrange (no two visible characters start within {spacing / 2:g} m)")
+    text = "\n".join(f"{n} offset ({x:.2f}, {z:.2f})" for n, (x, z) in moved.items())
+    return Reply({"moved": moved}, text)
