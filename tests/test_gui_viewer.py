@@ -25,8 +25,13 @@ def run_app(app, test_fn):
                 run_speed=testing.TestRunSpeed.fast)
 
 
-def type_command(ctx, line):
+def type_command(ctx, line, app=None):
+    """Type a line into the console and press Enter (with ``app``, first bring the Console's
+    tab to the front: a DOF curve window may hide it)."""
     from imgui_bundle import imgui
+    if app is not None:
+        app.focus_console()
+        ctx.yield_(2)
     ctx.item_click("//Console/##console_input")
     ctx.key_chars(line)
     ctx.key_press(imgui.Key.enter)
@@ -56,7 +61,7 @@ def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
         store = app.store
         assert list(store.motions) == ["07_01.amc"]
         # open a second motion by typing the command into the console
-        type_command(ctx, f"load {A07} {M2}")
+        type_command(ctx, f"load {A07} {M2}", app)
         assert list(store.motions) == ["07_01.amc", "07_02.amc"]
         assert store.selected == "07_02.amc"
         # play, then pause
@@ -70,13 +75,13 @@ def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
         t_paused = store.transport["time"]
         ctx.yield_(5)
         assert store.transport["time"] == t_paused
-        # scrub with the slider: a real mouse drag, then a typed value
+        # scrub with the clock slider: a real mouse drag, then a typed time (seconds)
         ctx.item_click("//Transport/|<")
         assert store.transport["time"] == 0
-        ctx.item_drag_with_delta("//Transport/frame", (300, 0))
+        ctx.item_drag_with_delta("//Transport/##clock", (300, 0))
         f_drag = app.frame_of("07_02.amc")
         assert 0 < f_drag < 415
-        ctx.item_input_value("//Transport/frame", 100)
+        ctx.item_input_value("//Transport/##clock", 100 / 120)
         assert app.frame_of("07_02.amc") == 100
         # step with the keys (the mouse over the 3D view, nothing focused)
         ctx.mouse_move_to_pos((app.view_rect[0] + 40, app.view_rect[1] + 40))
@@ -97,15 +102,15 @@ def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
         ctx.key_press(imgui.Key.space)
         assert not store.transport["playing"]
         # a typed command changes the store; a bad one is red and changes nothing
-        type_command(ctx, "frame 42")
+        type_command(ctx, "frame 42", app)
         assert app.frame_of("07_02.amc") == 42
-        type_command(ctx, "offset 07_01.amc 1.5 -0.5")
+        type_command(ctx, "offset 07_01.amc 1.5 -0.5", app)
         assert store.motions["07_01.amc"].display["offset"] == [1.5, 0.0, -0.5]
         before = list(store.motions)
-        type_command(ctx, "close no_such.amc")
+        type_command(ctx, "close no_such.amc", app)
         assert list(store.motions) == before
         assert app.console.lines[-1][1] == "err" or any(k == "err" for _, k in app.console.lines[-3:])
-        type_command(ctx, "undo")
+        type_command(ctx, "undo", app)
         assert store.motions["07_01.amc"].display["offset"] == [0.0, 0.0, 0.0]
         # tab completion of a command name, then of a motion name; history with the up arrow
         ctx.item_click("//Console/##console_input")
@@ -149,8 +154,8 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
     def test(ctx):
         ctx.yield_(3)
         store = app.store
-        type_command(ctx, "offset 07_02.amc 1.2 0")
-        type_command(ctx, "select 07_01.amc")
+        type_command(ctx, "offset 07_02.amc 1.2 0", app)
+        type_command(ctx, "select 07_01.amc", app)
         # front view, frame all, then double-click the second character
         ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
         ctx.mouse_click(0)
@@ -177,7 +182,7 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
         ctx.yield_(2)
         seen["moved"] = list(store.motions["07_02.amc"].display["offset"])
         seen["yaw_after_move"] = app.camera.yaw
-        type_command(ctx, "undo")
+        type_command(ctx, "undo", app)
         seen["moved_undone"] = list(store.motions["07_02.amc"].display["offset"])
         # orbit with a left drag over empty ground: the camera turns, nothing is selected
         yaw0, pitch0 = app.camera.yaw, app.camera.pitch
@@ -214,7 +219,7 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
         seen["n_curves"] = len(app.curves)
         # load a broken file: an error popup, everything else untouched
         motions = {n: e.motion for n, e in store.motions.items()}
-        type_command(ctx, f"load {bad} {M1}")
+        type_command(ctx, f"load {bad} {M1}", app)
         ctx.yield_(3)
         seen["popup"] = ctx.item_exists("//Load error/OK")
         assert {n: e.motion for n, e in store.motions.items()} == motions
@@ -387,15 +392,15 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
             ctx.yield_(3)
             seen["open_closed"] = not app.panel_open("_open")
             seen["after_open"] = list(store.motions)
-        type_command(ctx, "select 07_01.amc")
+        type_command(ctx, "select 07_01.amc", app)
         # curves: foot-plant spans, the cursor following playback, the original under an edit
         ctx.item_click("//Motions/DOF curves")
         ctx.yield_(3)
         cw = app.curves[0]
-        type_command(ctx, "left_heel_strikes 07_01.amc 0 30 100 130")
+        app.run("left_heel_strikes 07_01.amc 0 30 100 130")  # typed, it would bring the Console tab over the curves
         ctx.yield_(2)
         seen["spans"] = dict(cw.drawn["spans"])
-        type_command(ctx, "frame 57")
+        app.run("frame 57")  # typed, it would bring the Console tab over the curves
         ctx.yield_(2)
         seen["cursor"] = cw.drawn["cursor"]
         seen["curves_before"] = list(cw.drawn["curves"])
@@ -421,7 +426,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.menu_click("//##MainMenuBar/View/Follow selected")
         ctx.yield_(2)
         seen["names_follow"] = (app.show_joint_names, app.follow)
-        type_command(ctx, "frame 200")
+        app.run("frame 200")  # typed, it would bring the Console tab over the curves
         ctx.yield_(2)
         seen["follow_target"] = np.array(app.camera.target)
         ctx.menu_click("//##MainMenuBar/View/Follow selected")
@@ -429,6 +434,8 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.menu_click("//##MainMenuBar/File/Screenshot (PNG)")
         ctx.yield_(4)
         seen["shot"] = app.last_screenshot
+        ds = imgui.get_io().display_size
+        seen["window"] = (int(ds.y), int(ds.x))
         # video export with progress, then one cancelled
         ctx.menu_click("//##MainMenuBar/File/Export video...")
         ctx.yield_(2)
@@ -461,7 +468,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     assert np.allclose(seen["follow_target"][[0, 2]], root200[[0, 2]], atol=1e-6)
     from PIL import Image
     img = np.asarray(Image.open(seen["shot"]))
-    assert img.shape[:2] == (800, 1280) and img.std() > 10
+    assert img.shape[:2] == seen["window"] and img.std() > 10
     assert seen["shot"].startswith(str(home))
     assert seen["progress"] is not None and 0 < seen["progress"] < 1
     import imageio_ffmpeg
@@ -518,7 +525,7 @@ def test_gui_with_nothing_loaded(xdisplay, user_dirs):
         ctx.item_click("//Motions/DOF curves")
         ctx.yield_(3)
         seen["empty_ok"] = app.store.motions == {}
-        type_command(ctx, f"load {A07} {M1}")
+        type_command(ctx, f"load {A07} {M1}", app)
         seen["loaded"] = list(app.store.motions)
         ctx.item_click("//Motions/**/07_01.amc/x")
         ctx.yield_(3)

@@ -11,7 +11,9 @@ from pathlib import Path
 DEFAULTS = {
     "msaa": 0,            # samples; 0 under llvmpipe (software GL) is much faster
     "remote": True,       # listen for `mocapviewer send` on 127.0.0.1
-    "window_size": [1280, 800],
+    "window_size": None,  # None: maximized on the monitor's work area; else the size it closed at
+    "window_maximized": False,
+    "layout": 0,          # version of the default docking layout the saved one was made from
     "show_joint_names": False,
     "show_shadows": True,
     "follow": False,

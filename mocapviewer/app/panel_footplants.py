@@ -29,6 +29,7 @@ EDGE_PX = 5.0
 COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
           "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
+MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
 # UI-only state: the drag in progress, the chosen method, the zoom (no document data)
@@ -164,15 +165,36 @@ def plant_markers(app) -> list[dict]:
             x = info["points"][p][f]
             ground_y = info["levels"][p] + b * x[0] + c * x[2]
             w = np.array([x[0], ground_y, x[2]]) * k + off + np.array([0.0, 0.003, 0.0])
-            col = COLORS[p]
             out.append({"kind": "lines", "points": _ring(w, 0.07 if p.endswith("heel") else 0.055),
-                        "color": (*col, 1.0), "width": 2.5, "depth": False})
-            out.append({"kind": "points", "points": w.astype(np.float32).reshape(1, 3), "color": (*col, 1.0),
+                        "color": (*MARKER, 1.0), "width": 2.5, "depth": False})
+            out.append({"kind": "points", "points": w.astype(np.float32).reshape(1, 3), "color": (*MARKER, 1.0),
                         "size": 9.0, "depth": False})
     return out
 
 
 # ------------------------------------------------------------------ the panel
+def plant_source(entry) -> str:
+    """Where the plants shown come from, in words: detected (and how), inherited from a blend's
+    source, from the motion graph, or set by the user, lane by lane."""
+    det = entry.footplants or {}
+    method = det.get("method")
+    src = (entry.state.get("blend_source") or {}).get("motion")
+    if method == "graph":
+        how = "from the motion graph"
+    elif method:
+        how = f"detected ({method})"
+    elif det and src:
+        how = f"inherited from {src}"
+    elif det:
+        how = "inherited"
+    else:
+        how = "not detected"
+    user = [p.replace("_", " ") for p in FOOT_PARTS if p in entry.footplant_overrides]
+    if len(user) == len(FOOT_PARTS):
+        return "user (every lane)"
+    return how + (f"; user: {', '.join(user)}" if user else "")
+
+
 def lane_geometry() -> dict:
     """{part: (x0, y0, x1, y1)} of the lanes drawn last, and "frames": (first, last) shown,
     in screen pixels (for tests and tools)."""
@@ -211,6 +233,10 @@ def draw(app) -> None:
     if imgui.button("re-detect"):
         app.run(f"detect_footplants {shlex.quote(name)} {METHOD_NAMES[_ui['method']]}")
     imgui.same_line()
+    if _ui.get("shown") != (name, id(e.footplants)):  # another motion or detection: show its method
+        _ui["shown"] = (name, id(e.footplants))
+        if det.get("method") in METHOD_NAMES:
+            _ui["method"] = METHOD_NAMES.index(det["method"])
     imgui.set_next_item_width(100)
     _, _ui["method"] = imgui.combo("method", _ui["method"], METHOD_NAMES)
     imgui.same_line()
@@ -220,9 +246,7 @@ def draw(app) -> None:
     imgui.set_next_item_width(120)
     _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
                                         imgui.SliderFlags_.logarithmic)
-    imgui.same_line()
-    over = ", ".join(p for p in FOOT_PARTS if p in e.footplant_overrides)
-    imgui.text_disabled(f"{det.get('method', 'not detected')}" + (f"; edited: {over}" if over else ""))
+    imgui.text(f"plants: {plant_source(e)}")
     if e.state.get("footplants_warning"):
         imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), e.state["footplants_warning"])
     # ---- frames shown

@@ -11,10 +11,16 @@ decorator is disabled after its first error until the next ``reload``).
 Rules for feature code
 ----------------------
 * The GUI holds no data.  Read ``app.store`` (the ``MotionStore``) freely; change it ONLY by
-  running console commands: ``app.run("root_path 07_01.amc")``.  ``app.run`` echoes the line
-  and its result (or its error, in red) in the console panel and returns the ``run_line``
-  dict ``{"command", "ok", "result" | "error", "text"}``.  (The transport clock
-  ``app.store.transport["time"]`` is not undoable and may be set directly.)
+  running console commands, given as a LIST of arguments: ``app.run(["offset", name, 1.5,
+  0])`` (``registry.run_argv``: every item is one argument, so a motion name with blanks or
+  quotes needs no quoting; numbers are turned into text).  ``app.run`` also takes a typed
+  line, ``app.run("frame 120")`` (split like the console, shell-like quoting): keep that for
+  text a person typed.  It echoes the command and its result (or its error, in red) in the
+  console panel and returns the dict ``{"command", "ok", "result" | "error", "text"}``.  (The
+  transport clock ``app.store.transport["time"]`` is not undoable and may be set directly.)
+* The clock: ``transport["time"]`` in seconds runs over the timeline (``store.duration()``,
+  the longest visible motion); with loop on each motion wraps at its own end, so always ask
+  ``app.frame_of(name)`` for the frame a motion shows.
 * Coordinates: the 3D scene is in METRES, y up.  A motion's file units become world metres by
   ``world = file_units * app.world_scale(entry) + app.world_offset(entry)``;
   ``app.world_positions(entry)`` gives the (F, J, 3) joint positions already in world metres
@@ -23,11 +29,16 @@ Rules for feature code
 
 Registering things
 ------------------
-``@panel(title, menu="Edit", default_open=False)``
+``@panel(title, menu="Edit", default_open=False, dock=None)``
     ``fn(app)`` is called every frame inside its own ImGui window titled ``title`` (the app
     calls ``imgui.begin``/``imgui.end``; just emit widgets).  The window is toggled from the
     main menu ``menu`` (created if needed, e.g. "Edit", "Analysis") and from View > Panels.
-    ``app.panel_open(title)`` / ``app.set_panel_open(title, bool)`` read and set the toggle.
+    ``app.panel_open(title)`` / ``app.set_panel_open(title, bool)`` read and set the toggle
+    (opening brings its tab to the front).  Every panel docks as a tab: by default in the
+    feature column under Motions ("FeatureSpace"); ``dock="MotionsSpace"`` puts it beside
+    Motions, ``dock="BottomSpace"`` beside the Console and the DOF curves.  The column is
+    about 350 px wide: lay widgets out to wrap, and do not move or size the window yourself
+    (the layout does; View > Reset layout puts every window back).
 
 ``@overlay``
     ``fn(app) -> list[dict]`` is called every frame; each dict is one primitive drawn in the
@@ -55,8 +66,12 @@ Registering things
 ``@curve_decorator``
     ``fn(app, entry, joint: str, dof: str)`` is called inside every DOF curve plot (between
     ``implot.begin_plot`` and ``implot.end_plot``) after the curves are drawn.  The plot's x
-    axis is the frame index (0-based) and y is the channel value (degrees or file units).
-    ``shade_spans(spans, color, label)`` below draws shaded vertical spans; any implot call works.
+    axis is the frame index (0-based); the left axis y1 (current when called) is rotations in
+    degrees, the right one y2 translations in cm (file units x ``app.world_scale(entry)`` x
+    100; ``implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y2)`` to draw there).
+    ``shade_spans(spans, color, label)`` below draws shaded vertical spans; any implot call
+    works.  Give items that span the plot (bands, lines at the limits) the flag
+    ``implot.ItemFlags_.no_fit``, or the vertical fit keeps the old range.
 
 ``@menu_item(menu, label)``
     ``fn(app)`` is called when the main-menu item ``menu > label`` is chosen.
@@ -64,7 +79,7 @@ Registering things
 The app object (what ``app`` is in all callbacks)
 -------------------------------------------------
 ``app.store`` MotionStore, ``app.ctx`` the console Context (``Context(store, gui=app)``),
-``app.run(line) -> dict``, ``app.log(text, error=False)`` (a line in the console panel),
+``app.run(argv_list | line) -> dict``, ``app.log(text, error=False)`` (a line in the console panel),
 ``app.selected_entry() -> MotionEntry | None``, ``app.frame_of(name) -> int``,
 ``app.world_scale(entry) -> float`` (metres per file unit), ``app.world_offset(entry) ->
 np.ndarray (3,)`` (metres), ``app.world_positions(entry) -> (F, J, 3)`` (the whole clip),
@@ -97,7 +112,7 @@ class PanelSpec:
     fn: Callable
     menu: str = "Edit"
     default_open: bool = False
-    dock: str | None = None  # a dock space of the layout ("PlantsSpace" under the timeline, "LeftSpace", ...)
+    dock: str | None = None  # None: the feature column; "MotionsSpace" or "BottomSpace" (see panel())
     module: str = ""
     error: str | None = None  # last drawing error (shown in the panel window)
 
@@ -136,8 +151,9 @@ LOAD_ERRORS: dict[str, str] = {}  # module name -> traceback text
 def panel(title: str, menu: str = "Edit", default_open: bool = False, dock: str | None = None):
     """Register ``fn(app)`` as the body of an ImGui window ``title`` (toggle in menu ``menu``).
 
-    ``dock`` names a dock space of the layout where the window first appears: "PlantsSpace"
-    (a strip right under the transport), "LeftSpace", "BottomSpace"; None floats it."""
+    ``dock`` names the dock space where its tab first appears: None (or the old "PlantsSpace",
+    "LeftSpace") the feature column under Motions, "MotionsSpace" beside Motions,
+    "BottomSpace" beside the Console and the DOF curves."""
     def deco(fn):
         PANELS[title] = PanelSpec(title, fn, menu, default_open, dock=dock, module=getattr(fn, "__module__", ""))
         return fn
@@ -194,7 +210,8 @@ def discover(package: str = "mocapviewer.app") -> dict[str, str]:
 def shade_spans(spans, color=(0.2, 0.8, 0.3, 0.25), label: str = "##spans", y_range=None) -> None:
     """Inside an implot plot: shade each [start, end] frame span (inclusive) as a vertical band.
 
-    ``y_range`` (lo, hi) defaults to the plot's current y limits."""
+    ``y_range`` (lo, hi) defaults to the plot's current y limits; the spans never take part in
+    the plot's fit."""
     from imgui_bundle import implot
     spans = [s for s in spans if s is not None and len(s) == 2]
     if not spans:
@@ -205,7 +222,8 @@ def shade_spans(spans, color=(0.2, 0.8, 0.3, 0.25), label: str = "##spans", y_ra
     else:
         lo, hi = y_range
     from imgui_bundle import imgui
-    spec = implot.Spec(fill_color=imgui.ImVec4(*color[:3], 1.0), fill_alpha=float(color[3]) if len(color) > 3 else 0.25)
+    spec = implot.Spec(fill_color=imgui.ImVec4(*color[:3], 1.0), fill_alpha=float(color[3]) if len(color) > 3 else 0.25,
+                       flags=implot.ItemFlags_.no_fit)  # spans reach the limits: they must not hold them
     for s, e in spans:
         xs = np.array([s - 0.5, e + 0.5], dtype=np.float64)
         implot.plot_shaded(label, xs, np.array([hi, hi], dtype=np.float64), np.array([lo, lo], dtype=np.float64),

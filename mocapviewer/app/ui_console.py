@@ -1,5 +1,11 @@
 """The console panel: input line with history (kept across runs) and tab completion, scrollback
-(plain results, red errors).  Every line goes through ``app.run`` -> ``console.run_line``."""
+(plain results, red errors).  Every line goes through ``app.run`` -> ``console.run_line``.
+
+The input keeps the keyboard after Enter (ImGui's EnterKeepActive), so the keys typed right
+after it, even between two slow frames, go to the next line: ImGui queues every key event and
+the input, still active, reads them from that queue.  The scrollback follows the newest line
+while it is at the bottom; after a command whose answer is taller than the view, it shows the
+answer's start; lines that arrive while the user reads further up never move the view."""
 from __future__ import annotations
 
 import glob
@@ -12,6 +18,8 @@ from ..store import FOOT_PARTS
 from . import config
 
 MAX_SCROLLBACK = 2000
+CONSOLE_SPACING = 1.0  # pixels between scrollback lines
+CONSOLE_PAD = 4.0  # the scrollback's padding
 
 
 class ConsoleState:
@@ -20,15 +28,25 @@ class ConsoleState:
         self.input = ""
         self.history: list[str] = list(history or [])
         self.hist_pos: int | None = None
-        self.scroll_to_bottom = False
+        self.anchor: int | None = None  # a command's echo line, to show at the top if its answer is long
+        self.at_bottom = True  # the view was at the newest line when last drawn
+        self.submitted = False  # Enter ran the input's line: clear it unless new keys replaced it
         self.focus_input = False
+        self.visible_lines = 0  # lines the scrollback shows at once (last drawn)
+        self.drawn = 0  # lines there were when last drawn
 
     def add(self, text: str, kind: str = "out") -> None:
         for ln in str(text).splitlines() or [""]:
             self.lines.append((ln, kind))
         if len(self.lines) > MAX_SCROLLBACK:
-            del self.lines[: len(self.lines) - MAX_SCROLLBACK]
-        self.scroll_to_bottom = True
+            cut = len(self.lines) - MAX_SCROLLBACK
+            del self.lines[:cut]
+            self.anchor = None if self.anchor is None or self.anchor < cut else self.anchor - cut
+
+    def add_command(self, line: str) -> None:
+        """Echo a command: its answer, added next, is shown from this line on."""
+        self.anchor = len(self.lines)
+        self.add("> " + line.strip(), "cmd")
 
     def remember(self, line: str) -> None:
         if line.strip() and (not self.history or self.history[-1] != line):
@@ -125,36 +143,60 @@ def complete_line(store, text: str) -> tuple[str, list[str]]:
 
 
 # ------------------------------------------------------------------ drawing
-def draw_console(app) -> None:
+_COLORS = {"err": (1.0, 0.42, 0.38, 1.0), "cmd": (0.62, 0.75, 0.95, 1.0), "info": (0.7, 0.7, 0.7, 1.0)}
+
+
+def _scrollback(st: ConsoleState) -> None:
     from imgui_bundle import imgui
-    st: ConsoleState = app.console
-    foot = imgui.get_frame_height_with_spacing() + 4
-    imgui.begin_child("scrollback", imgui.ImVec2(0, -foot), imgui.ChildFlags_.borders)
-    red = imgui.ImVec4(1.0, 0.42, 0.38, 1.0)
-    grey = imgui.ImVec4(0.62, 0.75, 0.95, 1.0)
-    dim = imgui.ImVec4(0.7, 0.7, 0.7, 1.0)
+    line_h = imgui.get_text_line_height() + CONSOLE_SPACING
+    imgui.push_style_var(imgui.StyleVar_.item_spacing, imgui.ImVec2(imgui.get_style().item_spacing.x, CONSOLE_SPACING))
     clipper = imgui.ListClipper()
-    clipper.begin(len(st.lines))
+    clipper.begin(len(st.lines), line_h)
     while clipper.step():
         for i in range(clipper.display_start, clipper.display_end):
             text, kind = st.lines[i]
-            if kind == "err":
-                imgui.text_colored(red, text)
-            elif kind == "cmd":
-                imgui.text_colored(grey, text)
-            elif kind == "info":
-                imgui.text_colored(dim, text)
+            if kind in _COLORS:
+                imgui.text_colored(imgui.ImVec4(*_COLORS[kind]), text)
             else:
                 imgui.text_unformatted(text)
     clipper.end()
-    if st.scroll_to_bottom:
-        imgui.set_scroll_here_y(1.0)
-        st.scroll_to_bottom = False
+    imgui.pop_style_var()
+    view_h = imgui.get_window_height() - 2 * imgui.get_style().window_padding.y
+    st.visible_lines = int(view_h // line_h)
+    if st.anchor is not None:
+        long = (len(st.lines) - st.anchor) * line_h > view_h
+        if long:
+            imgui.set_scroll_y(st.anchor * line_h)  # a long answer: from its command line on
+        else:
+            imgui.set_scroll_here_y(1.0)
+        st.anchor = None
+        st.at_bottom = not long
+    elif st.at_bottom and len(st.lines) != st.drawn:
+        imgui.set_scroll_here_y(1.0)  # new lines while at the bottom: follow them
+    else:
+        st.at_bottom = imgui.get_scroll_y() >= imgui.get_scroll_max_y() - 1.0
+    st.drawn = len(st.lines)
+
+
+def draw_console(app) -> None:
+    from imgui_bundle import imgui
+    st: ConsoleState = app.console
+    foot = imgui.get_frame_height_with_spacing()
+    imgui.push_style_var(imgui.StyleVar_.window_padding, imgui.ImVec2(CONSOLE_PAD * 2, CONSOLE_PAD))
+    imgui.begin_child("scrollback", imgui.ImVec2(0, -foot), imgui.ChildFlags_.borders)
+    _scrollback(st)
     imgui.end_child()
+    imgui.pop_style_var()
 
     def callback(data) -> int:
         try:
-            if data.event_flag & imgui.InputTextFlags_.callback_history:
+            if data.event_flag & imgui.InputTextFlags_.callback_always:
+                if st.submitted:  # the line just run, still selected: no key replaced it yet
+                    st.submitted = False
+                    if data.has_selection() and min(data.selection_start, data.selection_end) == 0 \
+                            and max(data.selection_start, data.selection_end) == data.buf_text_len:
+                        data.delete_chars(0, data.buf_text_len)
+            elif data.event_flag & imgui.InputTextFlags_.callback_history:
                 new = st.history_step(-1 if data.event_key == imgui.Key.up_arrow else 1)
                 if new is not None:
                     data.delete_chars(0, data.buf_text_len)
@@ -173,16 +215,18 @@ def draw_console(app) -> None:
         return 0
 
     flags = (imgui.InputTextFlags_.enter_returns_true | imgui.InputTextFlags_.callback_history
-             | imgui.InputTextFlags_.callback_completion)
+             | imgui.InputTextFlags_.callback_completion | imgui.InputTextFlags_.callback_always)
     imgui.set_next_item_width(-1)
     if st.focus_input:
         imgui.set_keyboard_focus_here()
         st.focus_input = False
-    entered, st.input = imgui.input_text("##console_input", st.input, flags, callback)
+    entered, text = imgui.input_text("##console_input", st.input, flags, callback)
+    st.input = text
     if entered:
-        line = st.input.strip()
-        st.input = ""
+        line = text.strip()
+        st.submitted = True
+        if not imgui.is_item_active():  # Enter let go of the keyboard (shift/ctrl+Enter): clear now
+            st.input = ""
         if line:
             st.remember(line)
             app.run(line)
-        st.focus_input = True

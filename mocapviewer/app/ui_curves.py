@@ -1,6 +1,9 @@
 """DOF curve windows (implot): a joint's DOF channels over frames, the playback cursor,
-click/drag to scrub, the original curve under the edited one, foot-plant spans, and the
-plugins' curve decorators.  Several windows may be open; each only remembers what it shows."""
+click/drag to scrub, the original curve (lighter, dashed) under an edited one, foot-plant
+spans, and the plugins' curve decorators.  Rotations are in degrees on the left axis,
+translations in cm on the right one.  The vertical range fits the curves whenever the motion,
+the joint, the DOFs shown or the motion's edit change (and on a double-click, implot's fit).
+Several windows may be open; each only remembers what it shows."""
 from __future__ import annotations
 
 import weakref
@@ -25,6 +28,7 @@ class CurveWindow:
     open: bool = True
     plot_rect: tuple = (0.0, 0.0, 0.0, 0.0)  # last drawn plot area (x, y, w, h), window pixels
     drawn: dict = field(default_factory=dict)  # what the last frame showed (for tests and tools)
+    fitted: tuple = ()  # what the axes were last fitted to: (motion name, frames, motion id, joint, dofs)
 
     @property
     def title(self) -> str:
@@ -34,17 +38,43 @@ class CurveWindow:
 _columns: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-def column(motion, idx: int) -> np.ndarray:
-    """A contiguous copy of one channel (cached per Motion; motions are immutable)."""
+def _cached(motion, key, make):
     d = _columns.get(motion)
     if d is None:
         d = {}
         _columns[motion] = d
-    c = d.get(idx)
-    if c is None:
-        c = np.ascontiguousarray(motion.channels[:, idx], dtype=np.float64)
-        d[idx] = c
-    return c
+    v = d.get(key)
+    if v is None:
+        v = make()
+        d[key] = v
+    return v
+
+
+def column(motion, idx: int, factor: float = 1.0) -> np.ndarray:
+    """A contiguous copy of one channel times ``factor`` (cached per Motion: they are immutable)."""
+    return _cached(motion, (idx, factor), lambda: np.ascontiguousarray(motion.channels[:, idx] * factor,
+                                                                       dtype=np.float64))
+
+
+def dashed(motion, idx: int, factor: float = 1.0) -> np.ndarray:
+    """The channel with NaN gaps (implot leaves a gap at a NaN): drawn as a dashed line."""
+    def make():
+        y = column(motion, idx, factor).copy()
+        on = max(3, len(y) // 150)
+        period = on + max(1, on // 2)
+        y[np.arange(len(y)) % period >= on] = np.nan
+        return y
+    return _cached(motion, ("dashed", idx, factor), make)
+
+
+def changed(original, motion, idx: int) -> bool:
+    """Whether an edit changed this channel (the original is then drawn under it)."""
+    if original is motion:
+        return False
+    if original.n_frames != motion.n_frames:
+        return True
+    return _cached(motion, ("changed", idx, id(original)),
+                   lambda: [not np.array_equal(original.channels[:, idx], motion.channels[:, idx])])[0]
 
 
 _xs: dict[int, np.ndarray] = {}
@@ -58,16 +88,15 @@ def frames_axis(n: int) -> np.ndarray:
     return x
 
 
-def draw_curve_window(app, cw: CurveWindow) -> None:
-    from imgui_bundle import imgui, implot
+def unit_of(dof: str) -> str:
+    return "deg" if dof.startswith("r") else "cm"
+
+
+def _choose(app, cw: CurveWindow, name: str, sk) -> list[str]:
+    """The motion, joint and DOF widgets (the toggles wrap to the window's width); returns the
+    joint's DOFs."""
+    from imgui_bundle import imgui
     store = app.store
-    name = cw.motion if cw.motion in store.motions else store.selected
-    if name is None or name not in store.motions:
-        imgui.text("no motion is loaded")
-        return
-    entry = store.motions[name]
-    sk = entry.motion.skeleton
-    # --- choose motion / joint / dofs
     imgui.set_next_item_width(160)
     label = cw.motion if cw.motion in store.motions else f"(selected) {name}"
     if imgui.begin_combo("motion", label):
@@ -92,58 +121,133 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
     jdofs = list(sk.joints[sk.index(cw.joint)].dofs) if cw.joint else []
     if not cw.dofs and jdofs:
         cw.dofs = {d for d in jdofs if d.startswith("r")} or {jdofs[0]}
+    right = imgui.get_cursor_screen_pos().x + imgui.get_content_region_avail().x  # a new line starts here
+    st = imgui.get_style()
     for d in jdofs:
-        imgui.same_line()
-        changed, on = imgui.checkbox(f"{d}##dof{cw.id}", d in cw.dofs)
-        if changed:
+        w = imgui.get_frame_height() + st.item_inner_spacing.x + imgui.calc_text_size(d).x
+        if imgui.get_item_rect_max().x + st.item_spacing.x + w <= right:
+            imgui.same_line()
+        changed_, on = imgui.checkbox(f"{d}##dof{cw.id}", d in cw.dofs)
+        if changed_:
             (cw.dofs.add if on else cw.dofs.discard)(d)
+    return jdofs
+
+
+def _fit(cw: CurveWindow, name: str, entry) -> None:
+    """Ask implot to fit the axes before the plot when what it shows changed: both axes for
+    another motion (or length), the vertical ones for another joint, DOF set or edit."""
+    from imgui_bundle import implot
+    key = (name, entry.motion.n_frames, id(entry.motion), cw.joint, tuple(sorted(cw.dofs)))
+    if key == cw.fitted:
+        return
+    if key[:2] != cw.fitted[:2]:
+        implot.set_next_axes_to_fit()
+    else:
+        implot.set_next_axis_to_fit(implot.ImAxis_.y1)
+        implot.set_next_axis_to_fit(implot.ImAxis_.y2)
+    cw.fitted = key
+
+
+def draw_curve_window(app, cw: CurveWindow) -> None:
+    from imgui_bundle import imgui, implot
+    store = app.store
+    name = cw.motion if cw.motion in store.motions else store.selected
+    if name is None or name not in store.motions:
+        imgui.text("no motion is loaded")
+        return
+    entry = store.motions[name]
+    sk = entry.motion.skeleton
+    jdofs = _choose(app, cw, name, sk)
+    shown = [d for d in jdofs if d in cw.dofs]
     frame = store.frame_of(name)
     n = entry.motion.n_frames
-    # --- the plot
-    if implot.begin_plot(f"##plot{cw.id}", imgui.ImVec2(-1, -1)):
-        implot.setup_axes("frame", "value")
+    _fit(cw, name, entry)
+    readout_h = imgui.get_text_line_height_with_spacing()
+    flags = implot.Flags_.no_mouse_text
+    if implot.begin_plot(f"##plot{cw.id}", imgui.ImVec2(-1, -readout_h), flags):
+        rots = [d for d in shown if unit_of(d) == "deg"]
+        fit = implot.AxisFlags_.range_fit
+        implot.setup_axis(implot.ImAxis_.x1, "frame")
+        implot.setup_axis(implot.ImAxis_.y1, "degrees" if rots or not shown else "##deg", fit)
+        if len(rots) < len(shown):
+            implot.setup_axis(implot.ImAxis_.y2, "cm", fit | implot.AxisFlags_.opposite)
         implot.setup_legend(implot.Location_.north_east, implot.LegendFlags_.outside)
-        implot.setup_axis_limits(implot.ImAxis_.x1, 0, max(1, n - 1), imgui.Cond_.once)
-        xs = frames_axis(n)
-        drawn = {"motion": name, "joint": cw.joint, "curves": [], "spans": {}, "cursor": frame}
-        # foot-plant spans under the curves
-        try:
-            fps_ = entry.effective_footplants() if (entry.footplants or entry.footplant_overrides) else None
-        except Exception:
-            fps_ = None
-        if fps_:
-            for part, ivs in fps_.items():
-                if ivs:
-                    drawn["spans"][part] = len(ivs)
-                    plugins.shade_spans(ivs, FOOT_COLORS.get(part, (0.5, 0.5, 0.5, 0.15)), f"##{part}")
-        for k, d in enumerate(jdofs):
-            if d not in cw.dofs:
-                continue
-            idx = sk.channel_index(cw.joint, d)
-            col = DOF_COLORS[k % len(DOF_COLORS)]
-            if entry.edited and entry.original.n_frames == n:
-                drawn["curves"].append(f"{d} original")
-                implot.plot_line(f"{d} original", xs, column(entry.original, idx),
-                                 implot.Spec(line_color=imgui.ImVec4(col[0] * .5, col[1] * .5, col[2] * .5, .8)))
-            drawn["curves"].append(d)
-            implot.plot_line(d, xs, column(entry.motion, idx), implot.Spec(line_color=imgui.ImVec4(*col),
-                                                                            line_weight=1.5))
-        implot.plot_inf_lines("##cursor", np.array([float(frame)]),
-                              implot.Spec(line_color=imgui.ImVec4(1, 1, 1, 0.9), line_weight=1.5))
-        for fn in list(plugins.CURVE_DECORATORS):
-            if getattr(fn, "_mv_disabled", False):
-                continue
-            try:
-                fn(app, entry, cw.joint, next(iter(sorted(cw.dofs)), ""))
-            except Exception as exc:
-                fn._mv_disabled = True
-                app.log(plugins.report_error(f"curve decorator {getattr(fn, '__name__', fn)}", exc), error=True)
-        cw.drawn = drawn
+        cw.drawn = _draw_plot(app, cw, entry, shown, frame)
+        cw.drawn["ylim"] = _limits(implot.ImAxis_.y1)
+        if len(rots) < len(shown):
+            cw.drawn["y2lim"] = _limits(implot.ImAxis_.y2)
         pp, ps = implot.get_plot_pos(), implot.get_plot_size()
         cw.plot_rect = (pp.x, pp.y, ps.x, ps.y)
+        hover = implot.is_plot_hovered()
+        mx = implot.get_plot_mouse_pos(implot.ImAxis_.x1, implot.ImAxis_.y1).x
         # click or drag with the left button scrubs the clock
-        if implot.is_plot_hovered() and imgui.is_mouse_down(0):
-            mx = implot.get_plot_mouse_pos().x
-            f = int(round(min(max(mx, 0), n - 1)))
-            app.scrub_to(name, f)
+        if hover and imgui.is_mouse_down(0):
+            app.scrub_to(name, int(round(min(max(mx, 0), n - 1))))
         implot.end_plot()
+        f = int(round(min(max(mx, 0), n - 1))) if hover else frame
+        imgui.text_disabled(readout(entry, cw.joint, shown, f, app.world_scale(entry), hover))
+
+
+def _limits(axis) -> tuple:
+    from imgui_bundle import implot
+    lim = implot.get_plot_limits(implot.ImAxis_.x1, axis)
+    return (lim.y.min, lim.y.max)
+
+
+def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dict:
+    """The plot's items: plant spans, originals, curves, cursor, decorators; returns what it drew."""
+    from imgui_bundle import imgui, implot
+    sk = entry.motion.skeleton
+    n = entry.motion.n_frames
+    xs = frames_axis(n)
+    drawn = {"motion": entry.name, "joint": cw.joint, "curves": [], "legend": [], "spans": {}, "cursor": frame}
+    try:
+        fps_ = entry.effective_footplants() if (entry.footplants or entry.footplant_overrides) else None
+    except Exception:
+        fps_ = None
+    for part, ivs in (fps_ or {}).items():
+        if ivs:
+            drawn["spans"][part] = len(ivs)
+            plugins.shade_spans(ivs, FOOT_COLORS.get(part, (0.5, 0.5, 0.5, 0.15)), f"##{part}")
+    cm = app.world_scale(entry) * 100.0
+    for d in shown:
+        k = list(sk.joints[sk.index(cw.joint)].dofs).index(d)
+        idx = sk.channel_index(cw.joint, d)
+        col = DOF_COLORS[k % len(DOF_COLORS)]
+        factor = 1.0 if unit_of(d) == "deg" else cm
+        implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1 if factor == 1.0 else implot.ImAxis_.y2)
+        if changed(entry.original, entry.motion, idx):
+            light = imgui.ImVec4(0.55 + 0.45 * col[0], 0.55 + 0.45 * col[1], 0.55 + 0.45 * col[2], 0.85)
+            drawn["curves"].append(f"{d} original")
+            implot.plot_line(f"{d}##original", frames_axis(entry.original.n_frames),
+                             dashed(entry.original, idx, factor),
+                             implot.Spec(line_color=light, line_weight=1.0, flags=implot.ItemFlags_.no_legend))
+        drawn["curves"].append(d)
+        drawn["legend"].append(d)
+        implot.plot_line(d, xs, column(entry.motion, idx, factor),
+                         implot.Spec(line_color=imgui.ImVec4(*col), line_weight=1.6))
+    implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1)
+    implot.plot_inf_lines("##cursor", np.array([float(frame)]),
+                          implot.Spec(line_color=imgui.ImVec4(1, 1, 1, 0.9), line_weight=1.5,
+                                      flags=implot.ItemFlags_.no_fit))
+    for fn in list(plugins.CURVE_DECORATORS):
+        if getattr(fn, "_mv_disabled", False):
+            continue
+        try:
+            fn(app, entry, cw.joint, next(iter(sorted(shown)), ""))
+        except Exception as exc:
+            fn._mv_disabled = True
+            app.log(plugins.report_error(f"curve decorator {getattr(fn, '__name__', fn)}", exc), error=True)
+    return drawn
+
+
+def readout(entry, joint: str, dofs: list[str], frame: int, metres_per_unit: float, hovered: bool) -> str:
+    """The line under the plot: the values of the DOFs shown at a frame (the mouse's, or the
+    clock's), with their units."""
+    sk = entry.motion.skeleton
+    vals = []
+    for d in dofs:
+        v = float(entry.motion.channels[frame, sk.channel_index(joint, d)])
+        vals.append(f"{d} {v:.2f} deg" if unit_of(d) == "deg" else f"{d} {v * metres_per_unit * 100:.1f} cm")
+    where = "mouse at" if hovered else "clock at"
+    return f"{where} frame {frame}:  " + ("   ".join(vals) or "no DOF shown")

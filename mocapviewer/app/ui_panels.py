@@ -11,17 +11,49 @@ from imgui_bundle import hello_imgui, imgui
 
 from . import plugins
 from .render import VideoWriter, clip_times
-from .ui_console import draw_console
+from .ui_console import CONSOLE_PAD, CONSOLE_SPACING, draw_console
+from .ui_files import draw_open_window
 
 
 # ------------------------------------------------------------------ docking layout
-def setup_docking(app, rp) -> None:
+LAYOUT_VERSION = 2  # bump when the default layout changes: a layout saved from an older one gives way
+MOTIONS, FEATURES, TIMELINE, BOTTOM = "MotionsSpace", "FeatureSpace", "TimelineSpace", "BottomSpace"
+CONSOLE_LINES = 12  # the bottom dock's default height, in console lines
+TRANSPORT_PAD = 4.0  # the transport strip's vertical padding
+_LEGACY_SPACES = {"LeftSpace": FEATURES, "PlantsSpace": FEATURES}
+
+
+def panel_space(dock: str | None) -> str:
+    """The dock space of a feature panel: the column's tabs unless it asks for Motions' or the
+    bottom dock."""
+    return dock if dock in (MOTIONS, BOTTOM) else _LEGACY_SPACES.get(dock, FEATURES)
+
+
+def layout_splits(width: float, height: float) -> list:
+    """The default layout of a window of width x height pixels: a column on the left (Motions
+    above, the feature panels as tabs below), the scene in the central node, the transport
+    strip under it and the console and curves as tabs in a bottom dock of CONSOLE_LINES lines."""
+    line, frame_pad, pad, spacing = 15.0, 3.0, 8.0, 4.0  # before ImGui starts: its defaults here
+    if imgui.get_current_context() is not None:
+        st = imgui.get_style()
+        line, frame_pad, pad, spacing = imgui.get_font_size() or line, st.frame_padding.y, st.window_padding.y, \
+            st.item_spacing.y
+    frame = line + 2 * frame_pad
+    dock_h = max(200.0, height - 2 * frame - 12)  # under the menu bar, above the status bar
+    side = min(max(0.22 * width, 300.0), 480.0)
+    console = CONSOLE_LINES * (line + CONSOLE_SPACING) + 2 * frame + 2 * pad + 2 * CONSOLE_PAD + 2 * spacing + 4
+    console = min(console, 0.45 * dock_h)
+    transport = frame + 2 * TRANSPORT_PAD + 2
     D = hello_imgui.DockingSplit
-    splits = [D("MainDockSpace", "BottomSpace", imgui.Dir.down, 0.20),
-              D("MainDockSpace", "TimelineSpace", imgui.Dir.down, 0.40),
-              D("MainDockSpace", "LeftSpace", imgui.Dir.left, 0.22),
-              D("TimelineSpace", "PlantsSpace", imgui.Dir.down, 0.64)]
-    rp.docking_params.docking_splits = splits
+    return [D("MainDockSpace", MOTIONS, imgui.Dir.left, side / max(width, 1.0)),
+            D(MOTIONS, FEATURES, imgui.Dir.down, 0.58),
+            D("MainDockSpace", BOTTOM, imgui.Dir.down, console / dock_h),
+            D("MainDockSpace", TIMELINE, imgui.Dir.down, transport / (dock_h - console),
+              imgui.DockNodeFlags_.auto_hide_tab_bar)]
+
+
+def setup_docking(app, rp) -> None:
+    rp.docking_params.docking_splits = layout_splits(*rp.app_window_params.window_geometry.size)
 
     def safe(fn, title):
         def draw():
@@ -35,18 +67,52 @@ def setup_docking(app, rp) -> None:
         return draw
 
     wins = []
-    for title, space, fn in (("Motions", "LeftSpace", draw_motions), ("Transport", "TimelineSpace", draw_transport),
-                             ("Console", "BottomSpace", draw_console)):
+    for title, space, fn in (("Motions", MOTIONS, draw_motions), ("Transport", TIMELINE, draw_transport),
+                             ("Console", BOTTOM, draw_console)):
         w = hello_imgui.DockableWindow()
         w.label = title
         w.dock_space_name = space
         w.gui_function = safe(fn, title)
         w.remember_is_visible = True
+        if title == "Transport":  # a thin strip: its own Begin, with a smaller padding
+            w.call_begin_end = False
+            w.gui_function = safe(lambda a, w=w: _transport_window(a, w), title)
         wins.append(w)
     rp.docking_params.dockable_windows = wins
 
 
+def opaque_windows() -> None:
+    """Windows, popups and menus fully opaque (the theme's are see-through: a docked or
+    floating panel showed what lay under it)."""
+    st = imgui.get_style()
+    for col in (imgui.Col_.window_bg, imgui.Col_.popup_bg, imgui.Col_.menu_bar_bg, imgui.Col_.title_bg,
+                imgui.Col_.title_bg_active, imgui.Col_.title_bg_collapsed):
+        c = st.color_(col)
+        st.set_color_(col, imgui.ImVec4(c.x, c.y, c.z, 1.0))
+
+
 # ------------------------------------------------------------------ Motions
+EDITED, STALE = imgui.ImVec4(1.0, 0.82, 0.3, 1.0), imgui.ImVec4(1.0, 0.5, 0.25, 1.0)
+
+
+def stale_features(entry) -> list[str]:
+    """Features whose state records a motion that is no longer the entry's (another feature
+    edited it since: their next edit starts from the current motion)."""
+    return [k for k, v in entry.state.items()
+            if isinstance(v, dict) and v.get("output") is not None and v["output"] is not entry.motion]
+
+
+def motion_tooltip(e) -> str:
+    m = e.motion
+    lines = [e.name, f"{m.n_frames} frames, {m.duration:.2f} s at {m.fps:g} fps, {m.skeleton.n_joints - 1} bones"]
+    lines += [f"{k}: {p}" for k, p in (("ASF", e.asf_path), ("AMC", e.amc_path)) if p]
+    lines.append("edited (differs from its file)" if e.edited else "as loaded")
+    stale = stale_features(e)
+    if stale:
+        lines.append(f"stale: {', '.join(stale)} (edited by another feature since; its next edit starts from now)")
+    return "\n".join(lines)
+
+
 def draw_motions(app) -> None:
     store = app.store
     if imgui.button("Open..."):
@@ -55,120 +121,146 @@ def draw_motions(app) -> None:
     if imgui.button("DOF curves"):
         app.new_curve_window()
     if not store.motions:
-        imgui.text_disabled("no motion is loaded (File > Open, drop files, or type load ASF AMC)")
+        imgui.text_wrapped("no motion is loaded (File > Open, drop files, or type load ASF AMC)")
         return
-    flags = imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h | imgui.TableFlags_.sizing_fixed_fit
-    if imgui.begin_table("motions_table", 6, flags):
+    row = imgui.get_frame_height() + 2 * imgui.get_style().cell_padding.y
+    details = 6 * imgui.get_frame_height_with_spacing()
+    avail = imgui.get_content_region_avail().y
+    height = min((len(store.motions) + 1) * row + 6, max(3 * row, avail - details))
+    flags = (imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h | imgui.TableFlags_.resizable
+             | imgui.TableFlags_.scroll_y | imgui.TableFlags_.sizing_fixed_fit)
+    if imgui.begin_table("motions_table", 6, flags, imgui.ImVec2(0, height)):
+        imgui.table_setup_scroll_freeze(0, 1)
+        imgui.table_setup_column("##mark", imgui.TableColumnFlags_.no_resize)
         imgui.table_setup_column("name", imgui.TableColumnFlags_.width_stretch)
-        for c in ("frames", "s", "colour", "show", ""):
+        for c in ("frames", "colour", "show", "##close"):
             imgui.table_setup_column(c)
         imgui.table_headers_row()
         for name, e in list(store.motions.items()):
             imgui.push_id(name)
-            imgui.table_next_row()
-            imgui.table_next_column()
-            label = name + (" *" if e.edited else "")
-            if imgui.selectable(f"{label}###sel", name == store.selected)[0] and name != store.selected:
-                app.run(f"select {_q(name)}")
-            if imgui.is_item_hovered() and imgui.is_mouse_double_clicked(0):
-                app.frame_selected()
-            imgui.table_next_column()
-            imgui.text(str(e.motion.n_frames))
-            imgui.table_next_column()
-            imgui.text(f"{e.motion.duration:.2f}")
-            imgui.table_next_column()
-            col = list(e.display.get("color", (1, 1, 1)))
-            changed, newc = imgui.color_edit3("##color", col, imgui.ColorEditFlags_.no_inputs)
-            if changed:
-                app.panel_state.setdefault("_color_edit", {})[name] = list(newc)
-            if imgui.is_item_deactivated_after_edit() or (changed and not imgui.is_item_active()):
-                c = app.panel_state.get("_color_edit", {}).pop(name, list(newc))
-                app.run(f"color {_q(name)} {c[0]:.3f} {c[1]:.3f} {c[2]:.3f}")
-            imgui.table_next_column()
-            vis = bool(e.display.get("visible", True))
-            ch, v = imgui.checkbox("##vis", vis)
-            if ch:
-                app.run(f"show {_q(name)} {'on' if v else 'off'}")
-            imgui.table_next_column()
-            if imgui.small_button("x"):
-                app.run(f"close {_q(name)}")
+            _motion_row(app, name, e)
             imgui.pop_id()
         imgui.end_table()
     e = app.selected_entry()
     if e is not None:
-        imgui.separator()
-        imgui.text(f"{e.name}")
-        m = e.motion
-        imgui.text_disabled(f"{m.n_frames} frames at {m.fps:g} fps, {m.skeleton.n_joints - 1} bones")
-        off = e.display.get("offset", [0, 0, 0])
-        edit = app.panel_state.setdefault("_offset_edit", {})
-        cur = edit.get(e.name, [float(off[0]), float(off[2])])
-        imgui.set_next_item_width(-60)
-        changed, val = imgui.drag_float2("offset x z", cur, 0.01, -100, 100, "%.2f m")
-        if changed:
-            edit[e.name] = list(val)
-        if imgui.is_item_deactivated_after_edit():
-            v = edit.pop(e.name, list(val))
-            app.run(f"offset {_q(e.name)} {v[0]:.3f} {v[1]:.3f}")
-        elif not imgui.is_item_active():
-            edit.pop(e.name, None)
-        ch, on = imgui.checkbox("root path", bool(e.display.get("show_path", False)))
-        if ch:
-            app.run(f"display_root_path {_q(e.name)}")
-        if imgui.button("Frame it (F)"):
-            app.frame_selected()
-        imgui.same_line()
-        if imgui.button("Curves of the selection"):
-            app.new_curve_window()
+        _selected_details(app, e)
 
 
-def _q(s: str) -> str:
-    import shlex
-    return shlex.quote(s)
+def _motion_row(app, name: str, e) -> None:
+    store = app.store
+    imgui.table_next_row()
+    imgui.table_next_column()
+    stale = stale_features(e)
+    if e.edited or stale:
+        imgui.text_colored(STALE if stale else EDITED, "*!" if stale else "*")
+        imgui.set_item_tooltip(motion_tooltip(e))
+    imgui.table_next_column()
+    if imgui.selectable(f"{name}###sel", name == store.selected)[0] and name != store.selected:
+        app.run(["select", name])
+    imgui.set_item_tooltip(motion_tooltip(e))
+    if imgui.is_item_hovered() and imgui.is_mouse_double_clicked(0):
+        app.frame_selected()
+    imgui.table_next_column()
+    imgui.text(str(e.motion.n_frames))
+    imgui.table_next_column()
+    col = list(e.display.get("color", (1, 1, 1)))
+    changed, newc = imgui.color_edit3("##color", col, imgui.ColorEditFlags_.no_inputs)
+    if changed:
+        app.panel_state.setdefault("_color_edit", {})[name] = list(newc)
+    if imgui.is_item_deactivated_after_edit() or (changed and not imgui.is_item_active()):
+        c = app.panel_state.get("_color_edit", {}).pop(name, list(newc))
+        app.run(["color", name, f"{c[0]:.3f}", f"{c[1]:.3f}", f"{c[2]:.3f}"])
+    imgui.table_next_column()
+    ch, v = imgui.checkbox("##vis", bool(e.display.get("visible", True)))
+    if ch:
+        app.run(["show", name, "on" if v else "off"])
+    imgui.table_next_column()
+    if imgui.small_button("x"):
+        app.run(["close", name])
+
+
+def _selected_details(app, e) -> None:
+    imgui.separator()
+    imgui.text_wrapped(e.name)
+    m = e.motion
+    imgui.text_disabled(f"{m.n_frames} frames at {m.fps:g} fps, {m.skeleton.n_joints - 1} bones")
+    off = e.display.get("offset", [0, 0, 0])
+    edit = app.panel_state.setdefault("_offset_edit", {})
+    cur = edit.get(e.name, [float(off[0]), float(off[2])])
+    imgui.set_next_item_width(-imgui.calc_text_size("offset x z").x - 12)
+    changed, val = imgui.drag_float2("offset x z", cur, 0.01, -100, 100, "%.2f m")
+    if changed:
+        edit[e.name] = list(val)
+    if imgui.is_item_deactivated_after_edit():
+        v = edit.pop(e.name, list(val))
+        app.run(["offset", e.name, f"{v[0]:.3f}", f"{v[1]:.3f}"])
+    elif not imgui.is_item_active():
+        edit.pop(e.name, None)
+    ch, on = imgui.checkbox("root path", bool(e.display.get("show_path", False)))
+    if ch:
+        app.run(["display_root_path", e.name])
+    if imgui.button("Frame it (F)"):
+        app.frame_selected()
+    imgui.same_line()
+    if imgui.button("Curves of the selection"):
+        app.new_curve_window()
 
 
 # ------------------------------------------------------------------ Transport
+def _transport_window(app, w) -> None:
+    imgui.push_style_var(imgui.StyleVar_.window_padding, imgui.ImVec2(imgui.get_style().window_padding.x,
+                                                                      TRANSPORT_PAD))
+    flags = imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse
+    expanded, w.is_visible = imgui.begin("Transport", w.is_visible, flags)
+    imgui.pop_style_var()
+    if expanded:
+        draw_transport(app)
+    imgui.end()
+
+
+def clock_text(app) -> str:
+    """The one clock, as the Transport and the status bar both say it: the time, and the frame
+    the selected motion shows then (with loop on a motion wraps at its own end)."""
+    t = app.store.transport["time"]
+    e = app.selected_entry()
+    if e is None:
+        return f"t={t:.3f} s"
+    f = app.store.frame_of(e.name)
+    return f"t={t:.3f} s   {e.name}: frame {f}/{e.motion.n_frames - 1}"
+
+
 def draw_transport(app) -> None:
+    """One row: start, step, play/pause, step, end, the clock slider over the timeline (the
+    visible motions, saying the clock's text), loop and speed."""
     store = app.store
     tr = store.transport
-    e = app.selected_entry()
-    if e is not None:
-        f = store.frame_of(e.name)
-        imgui.set_next_item_width(-imgui.calc_text_size("frame").x - 12)
-        ch, nf = imgui.slider_int("frame", f, 0, e.motion.n_frames - 1, f"frame %d / {e.motion.n_frames - 1}")
-        if ch:
-            app.scrub_to(e.name, int(nf))
-    if imgui.button("|<"):
-        app.go_start()
+    for label, fn in (("|<", app.go_start), ("<", lambda: app.step(-1))):
+        if imgui.button(label):
+            fn()
+        imgui.same_line()
+    if imgui.button("Pause" if tr["playing"] else "Play"):
+        app.run(["pause" if tr["playing"] else "play"], echo=False)
+    for label, fn in ((">", lambda: app.step(1)), (">|", app.go_end)):
+        imgui.same_line()
+        if imgui.button(label):
+            fn()
     imgui.same_line()
-    if imgui.button("<"):
-        app.step(-1)
-    imgui.same_line()
-    if tr["playing"]:
-        if imgui.button("Pause"):
-            app.run("pause", echo=False)
-    else:
-        if imgui.button("Play"):
-            app.run("play", echo=False)
-    imgui.same_line()
-    if imgui.button(">"):
-        app.step(1)
-    imgui.same_line()
-    if imgui.button(">|"):
-        app.go_end()
+    sp = imgui.get_style().item_spacing.x
+    rest = imgui.calc_text_size("loop").x + imgui.get_frame_height() + 90 + imgui.calc_text_size("speed").x + 4 * sp
+    imgui.set_next_item_width(max(80.0, imgui.get_content_region_avail().x - rest))
+    dur = store.duration()
+    fmt = clock_text(app).replace("%", "%%").replace(f"t={tr['time']:.3f} s", "t=%.3f s", 1)
+    ch, t = imgui.slider_float("##clock", float(min(tr["time"], dur)), 0.0, max(dur, 1e-6), fmt)
+    if ch:
+        tr["time"] = float(min(max(t, 0.0), dur))
+        store.notify("time", store.selected)
     imgui.same_line()
     _, tr["loop"] = imgui.checkbox("loop", bool(tr["loop"]))
     imgui.same_line()
-    imgui.set_next_item_width(110)
-    ch, sp = imgui.slider_float("speed", float(tr["speed"]), 0.1, 4.0, "%.2fx", imgui.SliderFlags_.logarithmic)
+    imgui.set_next_item_width(90)
+    ch, speed = imgui.slider_float("speed", float(tr["speed"]), 0.1, 4.0, "%.2fx", imgui.SliderFlags_.logarithmic)
     if ch:
-        tr["speed"] = float(min(4.0, max(0.1, sp)))
-    imgui.same_line()
-    if e is None:
-        imgui.text_disabled("no motion")
-        return
-    f = store.frame_of(e.name)
-    imgui.text(f"{e.name}: frame {f} / {e.motion.n_frames - 1}   {tr['time']:.3f} s   ({e.motion.fps:g} fps)")
+        tr["speed"] = float(min(4.0, max(0.1, speed)))
 
 
 # ------------------------------------------------------------------ menus and status
@@ -179,7 +271,7 @@ def show_menus(app) -> None:
         if imgui.begin_menu("Recent", bool(app.recent)):
             for asf, amc in app.recent:
                 if imgui.menu_item(f"{Path(amc).name}  ({Path(asf).name})", "", False)[0]:
-                    app.run(f"load {_q(asf)} {_q(amc)}")
+                    app.run(["load", asf, amc])
             imgui.end_menu()
         imgui.separator()
         if imgui.menu_item("Screenshot (PNG)", "", False)[0]:
@@ -230,6 +322,8 @@ def show_menus(app) -> None:
             app.frame_selected()
         if imgui.menu_item("Frame all", "A", False)[0]:
             app.frame_all()
+        if imgui.menu_item("Arrange characters", "", False, len(app.store.motions) > 1)[0]:
+            app.arrange()
         ch, app.follow = imgui.menu_item("Follow selected", "", app.follow)
         ch, app.show_joint_names = imgui.menu_item("Joint names", "", app.show_joint_names)
         if app.renderer is not None:
@@ -248,6 +342,8 @@ def show_menus(app) -> None:
                 app.set_remote(on)
             imgui.end_menu()
         imgui.separator()
+        if imgui.menu_item("Reset layout", "", False)[0]:
+            app.reset_layout()
         if imgui.menu_item("New DOF curve window", "", False)[0]:
             app.new_curve_window()
         if plugins.PANELS and imgui.begin_menu("Panels"):
@@ -262,13 +358,8 @@ def show_menus(app) -> None:
 def show_status(app) -> None:
     io = imgui.get_io()
     imgui.text(f"{io.framerate:5.1f} fps  {1000.0 / max(io.framerate, 1e-3):5.1f} ms/frame  "
-               f"scene CPU {app.cpu_ms:4.2f} ms")
-    e = app.selected_entry()
-    if e is not None:
-        imgui.same_line()
-        f = app.store.frame_of(e.name)
-        imgui.text(f"   |   {e.name}: frame {f}/{e.motion.n_frames - 1}  t={f / e.motion.fps:.3f} s"
-                   f"{'  playing' if app.store.transport['playing'] else ''}")
+               f"scene CPU {app.cpu_ms:4.2f} ms   |   {clock_text(app)}"
+               f"{'  playing' if app.store.transport['playing'] else ''}")
 
 
 # ------------------------------------------------------------------ popups and export
@@ -281,7 +372,7 @@ def draw_popups(app) -> None:
     if opened:
         imgui.text_colored(imgui.ImVec4(1, .45, .4, 1), "The file could not be loaded:")
         imgui.push_text_wrap_pos(500)
-        imgui.text_unformatted(app.load_error or "")
+        imgui.text_unformatted(error_text(app.load_error))
         imgui.pop_text_wrap_pos()
         imgui.text_disabled("Everything already loaded is unchanged.")
         if imgui.button("OK", imgui.ImVec2(120, 0)):
@@ -294,37 +385,11 @@ def draw_popups(app) -> None:
         draw_open_window(app)
 
 
-def draw_open_window(app) -> None:
-    """Built-in open window (used when the system has no file dialog program)."""
-    st = app.panel_state.setdefault("_open_params", {"files": ""})
-    imgui.set_next_window_size(imgui.ImVec2(560, 0), imgui.Cond_.first_use_ever)
-    expanded, keep = imgui.begin("Open files", True)
-    if not keep:
-        app.set_panel_open("_open", False)
-    if expanded:
-        imgui.text_wrapped("ASF and AMC paths separated by spaces (an AMC alone opens with the "
-                           "SUBJECT.asf beside it). Files can also be dropped on the window.")
-        imgui.set_next_item_width(-80)
-        entered, st["files"] = imgui.input_text("##open_paths", st["files"], imgui.InputTextFlags_.enter_returns_true)
-        imgui.same_line()
-        if imgui.button("Load") or entered:
-            import shlex
-            try:
-                paths = shlex.split(st["files"])
-            except ValueError as exc:
-                app.log(f"open: {exc}", error=True)
-                paths = []
-            if paths:
-                app.open_files([os.path.expanduser(p) for p in paths])
-                st["files"] = ""
-                app.set_panel_open("_open", False)
-        if app.recent:
-            imgui.separator()
-            imgui.text_disabled("recent")
-            for asf, amc in app.recent[:8]:
-                if imgui.selectable(f"{Path(amc).name}   ({amc})", False)[0]:
-                    app.run(f"load {_q(asf)} {_q(amc)}")
-    imgui.end()
+def error_text(error: str | None) -> str:
+    """A load error as the popup says it: an error that still carries the command's usage
+    shows its first line only (a file error is about the file, not the command)."""
+    lines = (error or "").splitlines()
+    return lines[0] if any(ln.startswith("usage:") for ln in lines[1:]) else "\n".join(lines)
 
 
 class ExportJob:

@@ -8,7 +8,6 @@ scrollback) and GPU caches that are rebuilt when the store notifies a change.
 from __future__ import annotations
 
 import os
-import shlex
 import time
 import traceback
 from pathlib import Path
@@ -18,11 +17,12 @@ import numpy as np
 # imgui_bundle must be imported before glfw (it points glfw at its own libglfw)
 from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
 
-from ..console.registry import Context, run_line
+from ..console.registry import Context, run_argv, run_line
 from ..store import MotionStore
 from . import config, plugins
-from .scene import (ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store, ground_point,
-                    pick, root_path_points, scene_bounds)
+from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store,
+                    ground_point, pick, root_path_points, scene_bounds)
+from . import ui_panels
 from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
 
@@ -32,20 +32,33 @@ _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float
 
 
 def pair_files(paths: list[str]) -> list[list[str]]:
-    """Console lines loading dropped/chosen files: ASF+AMCs pair up; a lone AMC finds its ASF."""
-    asfs = [p for p in paths if p.lower().endswith(".asf")]
-    amcs = [p for p in paths if p.lower().endswith(".amc")]
-    lines = []
-    for amc in amcs:
-        stem = Path(amc).stem.split("_")[0]
-        same = [a for a in asfs if Path(a).stem == stem]
-        asf = same[0] if same else (asfs[0] if len(asfs) == 1 else None)
-        lines.append(["load", asf, amc] if asf else ["load", amc])
-    return lines
+    """``load`` commands for dropped/chosen files: ASF+AMCs pair up; a lone AMC finds its ASF."""
+    from .ui_files import loads_for
+    pairs = loads_for([Path(p) for p in paths])
+    return [["load", str(asf), str(amc)] if asf else ["load", str(amc)] for amc, asf in pairs]
 
 
-def quote(p: str) -> str:
-    return shlex.quote(str(p))
+class NoDisplayError(OSError):
+    """The GUI cannot open a window (no X or Wayland display)."""
+
+
+NO_DISPLAY = "no display (set DISPLAY, or render offscreen with mocapviewer render)"
+
+
+def display_work_area() -> tuple[int, int, int, int] | None:
+    """(x, y, width, height) of the primary monitor's work area, or None without a display
+    (glfw cannot start: the runner would abort on an assertion)."""
+    import glfw
+    old, glfw.ERROR_REPORTING = glfw.ERROR_REPORTING, "ignore"
+    try:
+        if not glfw.init():
+            return None
+        mon = glfw.get_primary_monitor()
+        return tuple(int(v) for v in glfw.get_monitor_workarea(mon)) if mon else None
+    except Exception:
+        return None
+    finally:
+        glfw.ERROR_REPORTING = old
 
 
 class App:
@@ -92,6 +105,8 @@ class App:
         self.frames_drawn = 0
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
+        self._focus_next: set[str] = set()  # window titles to bring to the front when drawn next
+        self._redock = 0  # frames left that dock every window again (after "reset layout")
         self._unsub = self.store.subscribe(self._on_store)
         errs = plugins.discover()
         for mod, err in errs.items():
@@ -100,18 +115,24 @@ class App:
             self.panel_state[title] = spec.default_open if open_panels is None else open_panels
 
     # ------------------------------------------------------------------ plugin-facing API
-    def run(self, line: str, echo: bool = True) -> dict:
-        """Run a console command; echo it and its result or error in the console panel."""
-        res = run_line(self.ctx, line)
+    def run(self, line: str | list, echo: bool = True) -> dict:
+        """Run a console command, typed text (``"offset 07_01.amc 1 0"``) or a list of
+        arguments (``["offset", name, 1.0, 0]``: names are data, never re-quoted); echo it and
+        its result or error in the console panel."""
+        if isinstance(line, (list, tuple)):
+            res = run_argv(self.ctx, list(line))
+            tok = str(line[0]) if line else ""
+        else:
+            res = run_line(self.ctx, line)
+            tok = line.strip().split(" ", 1)[0]
         if echo:
-            self.console.add("> " + line.strip(), "cmd")
+            self.console.add_command(res["command"])
             if res["ok"]:
                 txt = res.get("text", "")
                 if txt:
                     self.console.add(txt, "out")
             else:
                 self.console.add(res["error"], "err")
-        tok = line.strip().split(" ", 1)[0]
         if tok == "load":
             if res["ok"]:
                 e = self.store.motions.get(res["result"]["name"]) if isinstance(res.get("result"), dict) else None
@@ -153,10 +174,21 @@ class App:
     def to_file_units(self, entry, world_xyz) -> np.ndarray:
         return (np.asarray(world_xyz, dtype=np.float64) - self.world_offset(entry)) / self.world_scale(entry)
 
+    def focus_console(self) -> None:
+        """Bring the Console's tab to the front and give its input the keyboard (Enter in the
+        scene does it)."""
+        try:
+            hello_imgui.get_runner_params().docking_params.focus_dockable_window("Console")
+        except Exception:
+            pass
+        self.console.focus_input = True
+
     def panel_open(self, title: str) -> bool:
         return bool(self.panel_state.get(title, False))
 
     def set_panel_open(self, title: str, on: bool) -> None:
+        if on and not self.panel_state.get(title):
+            self._focus_next.add(title)  # opened: its tab comes to the front
         self.panel_state[title] = bool(on)
 
     # ------------------------------------------------------------------ store and time
@@ -174,12 +206,15 @@ class App:
         self.store.notify("time", name)
 
     def step(self, delta: int) -> None:
+        """Move the clock by ``delta`` frames of the selected motion, within the timeline."""
         e = self.selected_entry()
         if e is None:
             return
-        f = self.store.frame_of(e.name) + delta
-        f = max(0, min(e.motion.n_frames - 1, f))
-        self.scrub_to(e.name, f)
+        tr = self.store.transport
+        f = int(round(tr["time"] * e.motion.fps)) + delta
+        last = int(round(self.store.duration() * e.motion.fps))
+        tr["time"] = max(0, min(last, f)) / e.motion.fps
+        self.store.notify("time", e.name)
 
     def go_start(self) -> None:
         self.store.transport["time"] = 0.0
@@ -210,8 +245,9 @@ class App:
         return characters_from_store(self.store, self.cache, offsets=self.offset_preview)
 
     def frame_all(self) -> None:
+        """Aim at all visible characters as they stand now, filling about 70 % of the view."""
         chars = self.characters()
-        self.camera.frame_box(*scene_bounds(chars), self._aspect())
+        self.camera.fit_box(*scene_bounds(chars), self._aspect())
 
     def frame_selected(self) -> None:
         e = self.selected_entry()
@@ -220,7 +256,13 @@ class App:
         p = self.world_position_at(e)
         lo, hi = p.min(0), p.max(0)
         lo[1] = 0.0
-        self.camera.frame_box(lo, hi, self._aspect())
+        self.camera.fit_box(lo, hi, self._aspect())
+
+    def arrange(self) -> None:
+        """Spread the characters that start at the same place (one undoable command), then
+        frame them all."""
+        if self.run(["arrange"])["ok"]:
+            self.frame_all()
 
     def set_view(self, name: str) -> None:
         self.camera.set_view(name)
@@ -268,9 +310,7 @@ class App:
             # a ring on the ground under the selected character
             p = self.world_position_at(e)[0]
             ring = _RING * 0.45 + np.array([p[0], 0.006, p[2]], dtype=np.float32)
-            c = e.display.get("color", (1, 1, 1))
-            out.append({"kind": "lines", "points": ring, "color": (min(1, c[0] + .3), min(1, c[1] + .3),
-                                                                   min(1, c[2] + .3), 0.9), "width": 2.0})
+            out.append({"kind": "lines", "points": ring, "color": (*SELECT_COLOR, 0.9), "width": 2.0})
         for fn in list(plugins.OVERLAYS):
             if getattr(fn, "_mv_disabled", False):
                 continue
@@ -290,6 +330,11 @@ class App:
         self.renderer.show_shadows = bool(self.settings.get("show_shadows", True))
         io = imgui.get_io()
         io.config_flags &= ~imgui.ConfigFlags_.nav_enable_keyboard
+        io.config_input_text_enter_keep_active = True  # the console keeps the keys typed after Enter
+        ui_panels.opaque_windows()
+        if io.display_size.x > 100 and io.display_size.y > 100:  # the real size, and the font's metrics
+            hello_imgui.get_runner_params().docking_params.docking_splits = ui_panels.layout_splits(
+                io.display_size.x, io.display_size.y)
         try:
             im = implot.get_input_map()
             im.pan = imgui.MouseButton_.middle
@@ -299,7 +344,7 @@ class App:
             pass
         self._install_drop()
         for asf, amc in self._pending_pairs:
-            self.run(f"load {quote(asf)} {quote(amc)}")
+            self.run(["load", str(asf), str(amc)])
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)
@@ -346,8 +391,8 @@ class App:
             self.log(f"drag-and-drop unavailable: {exc}", error=True)
 
     def open_files(self, paths: list[str]) -> None:
-        for toks in pair_files(paths):
-            self.run(" ".join([toks[0]] + [quote(t) for t in toks[1:]]))
+        for argv in pair_files(paths):
+            self.run(argv)
         bad = [p for p in paths if not p.lower().endswith((".asf", ".amc"))]
         for p in bad:
             self.log(f"not an ASF/AMC file: {p}", error=True)
@@ -359,8 +404,12 @@ class App:
         if self.export is not None:
             self.export.cancel()
         try:
+            import glfw
+            from imgui_bundle import glfw_utils
             ds = imgui.get_io().display_size
             self.settings["window_size"] = [int(ds.x), int(ds.y)]
+            self.settings["window_maximized"] = bool(glfw.get_window_attrib(glfw_utils.glfw_window_hello_imgui(),
+                                                                            glfw.MAXIMIZED))
         except Exception:
             pass
         self.save_settings()
@@ -433,6 +482,9 @@ class App:
         dt = 0.0 if self._last_t is None else min(0.25, now - self._last_t)
         self._last_t = now
         self.frame_time = dt
+        # a double-click spans three frames (down, up, down): at a few fps ImGui's 0.3 s would miss it
+        io.mouse_double_click_time = min(1.0, max(0.3, 3.5 * dt))
+        io.mouse_single_click_delay = max(0.6, io.mouse_double_click_time + 0.02)  # ImGui wants it longer
         self.advance(dt)
         try:
             hello_imgui.get_runner_params().fps_idling.enable_idling = not (
@@ -448,16 +500,31 @@ class App:
         self._update_view_rect()
         self._keyboard(io)
         self._mouse(io)
-        from . import ui_panels
         ui_panels.draw_popups(self)
+        self._draw_curve_windows()
+        self._draw_panels()
+        if self.export is not None:
+            self.export.step(self)
+        if self.show_joint_names:
+            self._draw_joint_names()
+        self.cpu_ms_gui = (time.perf_counter() - t0) * 1000
+
+    def _dock_next(self, space: str, focus: bool) -> None:
+        """Dock the next window in a space of the layout the first time it shows (and again
+        after "reset layout"); ``focus`` brings its tab to the front (just opened)."""
+        dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(space)
+        if dock_id is not None:
+            imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if self._redock else imgui.Cond_.first_use_ever)
+        if focus:
+            imgui.set_next_window_focus()
+
+    def _draw_curve_windows(self) -> None:
         for cw in list(self.curves):
             if not cw.open:
                 self.curves.remove(cw)
                 continue
-            imgui.set_next_window_size(imgui.ImVec2(580, 300), imgui.Cond_.first_use_ever)
-            vx, vy, vw, vh = self.view_rect
-            imgui.set_next_window_pos(imgui.ImVec2(max(vx, vx + vw - 600 - 30 * (cw.id % 5)), vy + 10 + 30 * (cw.id % 5)),
-                                      imgui.Cond_.first_use_ever)
+            self._dock_next(ui_panels.BOTTOM, cw.title in self._focus_next)
+            self._focus_next.discard(cw.title)
             expanded, cw.open = imgui.begin(cw.title, cw.open)
             if expanded:
                 try:
@@ -466,14 +533,14 @@ class App:
                     imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), f"error: {exc}")
                     self.log(f"curve window: {traceback.format_exc(limit=2)}", error=True)
             imgui.end()
+
+    def _draw_panels(self) -> None:
+        """The feature panels (``plugins.PANELS``), each docked as a tab of its space."""
         for title, spec in list(plugins.PANELS.items()):
             if not self.panel_state.get(title):
                 continue
-            imgui.set_next_window_size(imgui.ImVec2(360, 300), imgui.Cond_.first_use_ever)
-            if spec.dock:
-                dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(spec.dock)
-                if dock_id is not None:
-                    imgui.set_next_window_dock_id(dock_id, imgui.Cond_.first_use_ever)
+            self._dock_next(ui_panels.panel_space(spec.dock), title in self._focus_next)
+            self._focus_next.discard(title)
             expanded, keep = imgui.begin(title, True)
             if not keep:
                 self.panel_state[title] = False
@@ -489,17 +556,20 @@ class App:
                         spec.error = plugins.report_error(f"panel {title}", exc)
                         self.log(spec.error, error=True)
             imgui.end()
-        if self.export is not None:
-            self.export.step(self)
-        if self.show_joint_names:
-            self._draw_joint_names()
-        self.cpu_ms_gui = (time.perf_counter() - t0) * 1000
+        self._redock = max(0, self._redock - 1)
+
+    def reset_layout(self) -> None:
+        """Put every window back where the default layout has it (View > Reset layout)."""
+        io = imgui.get_io()
+        dp = hello_imgui.get_runner_params().docking_params
+        dp.docking_splits = ui_panels.layout_splits(io.display_size.x, io.display_size.y)
+        dp.layout_reset = True
+        self._redock = 2
 
     def _draw_joint_names(self) -> None:
         e = self.selected_entry()
         if e is None:
             return
-        io = imgui.get_io()
         pts = self.world_position_at(e)
         px, ok = self.project(pts)
         dl = imgui.get_background_draw_list()
@@ -533,6 +603,8 @@ class App:
             self.run("redo" if io.key_shift else "undo")
         if io.key_ctrl and imgui.is_key_pressed(K.o, False):
             self.open_dialog()
+        if imgui.is_key_pressed(K.enter, False) or imgui.is_key_pressed(K.keypad_enter, False):
+            self.focus_console()
 
     def scene_event(self, kind, button, io, delta=(0.0, 0.0)):
         x, y = io.mouse_pos.x, io.mouse_pos.y
@@ -613,7 +685,7 @@ class App:
             return
         off = self.offset_preview.pop(mv["name"], None)
         if off is not None and mv["name"] in self.store.motions and np.abs(off - mv["off0"]).max() > 1e-6:
-            self.run(f"offset {quote(mv['name'])} {off[0]:.4f} {off[2]:.4f}")
+            self.run(["offset", mv["name"], f"{off[0]:.4f}", f"{off[2]:.4f}"])
 
     def pick_at(self, x: float, y: float, select: bool = True) -> str | None:
         o, d = self.view_ray(x, y)
@@ -625,7 +697,7 @@ class App:
                 names.append(name)
         hit = pick(chars, names, o, d, tol=max(0.06, self.camera.distance * 0.012))
         if select and hit and hit != self.store.selected:
-            self.run(f"select {quote(hit)}")
+            self.run(["select", hit])
         return hit
 
     # ------------------------------------------------------------------ files
@@ -665,15 +737,14 @@ class App:
         cw = CurveWindow(self._next_curve, motion, joint or "root")
         self._next_curve += 1
         self.curves.append(cw)
+        self._focus_next.add(cw.title)
         return cw
 
     # ------------------------------------------------------------------ runner setup
     def runner_params(self) -> hello_imgui.RunnerParams:
-        from . import ui_panels
         rp = hello_imgui.RunnerParams()
         rp.app_window_params.window_title = TITLE
-        ws = self.settings.get("window_size") or [1280, 800]
-        rp.app_window_params.window_geometry.size = (int(ws[0]), int(ws[1]))
+        self._window_geometry(rp.app_window_params.window_geometry)
         rp.app_window_params.restore_previous_geometry = False
         rp.ini_folder_type = hello_imgui.IniFolderType.absolute_path
         rp.ini_filename = str(config.ini_path())
@@ -688,6 +759,9 @@ class App:
         rp.imgui_window_params.show_status_fps = False
         rp.imgui_window_params.background_color = imgui.ImVec4(*SceneRenderer.CLEAR, 1.0)
         rp.docking_params.main_dock_space_node_flags = imgui.DockNodeFlags_.passthru_central_node
+        if int(self.settings.get("layout", 0)) < ui_panels.LAYOUT_VERSION:
+            rp.docking_params.layout_condition = hello_imgui.DockingLayoutCondition.application_start
+            self.settings["layout"] = ui_panels.LAYOUT_VERSION  # an older saved layout gives way once
         rp.fps_idling.fps_idle = 10.0
         try:
             rp.renderer_backend_options.open_gl_options = hello_imgui.OpenGlOptions()
@@ -704,6 +778,22 @@ class App:
         rp.callbacks.before_swap = self.before_swap
         self._rp = rp  # keep it alive
         return rp
+
+    def _window_geometry(self, g) -> None:
+        """Maximized on the monitor's work area, or the size the window had when it closed."""
+        area = display_work_area()
+        if area is None:
+            raise NoDisplayError(NO_DISPLAY)
+        x, y, w, h = area
+        g.window_size_measure_mode = hello_imgui.WindowSizeMeasureMode.screen_coords
+        g.position_mode = hello_imgui.WindowPositionMode.from_coords
+        g.position = (x, y)
+        ws = self.settings.get("window_size")
+        if ws and not self.settings.get("window_maximized"):
+            g.size = (min(int(ws[0]), w), min(int(ws[1]), h))
+        else:
+            g.size = (w, h)
+            g.window_size_state = hello_imgui.WindowSizeState.maximized
 
     @staticmethod
     def addons() -> immapp.AddOnsParams:

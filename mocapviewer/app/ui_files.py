@@ -1,0 +1,142 @@
+"""The built-in Open window, used when the system has no file dialog program: a browser of
+folders and ASF/AMC files.  Click a folder to enter it, click files to pick them (an AMC is
+shown with the ASF it will load with: a picked ASF of its subject, else SUBJECT.asf beside
+it), "Load" (or a double-click on an AMC) loads them.  The path box takes a folder to go to,
+or file paths to load as typed."""
+from __future__ import annotations
+
+import os
+import shlex
+from pathlib import Path
+
+from imgui_bundle import imgui
+
+from ..console.cmd_core import subject_asf
+
+MISSING = imgui.ImVec4(1.0, 0.5, 0.4, 1.0)
+
+
+def listing(folder: Path) -> tuple[list[Path], list[Path]]:
+    """(sub-folders, ASF and AMC files) of a folder, sorted by name; hidden entries left out."""
+    try:
+        items = sorted(folder.iterdir(), key=lambda p: p.name.lower())
+    except OSError:
+        return [], []
+    items = [p for p in items if not p.name.startswith(".")]
+    return ([p for p in items if p.is_dir()],
+            [p for p in items if p.is_file() and p.suffix.lower() in (".asf", ".amc")])
+
+
+def loads_for(picked: list[Path]) -> list[tuple[Path, Path | None]]:
+    """(AMC, the ASF it loads with or None) for every picked AMC: a picked ASF named after its
+    subject (or the only picked ASF), else the subject's ASF beside it."""
+    asfs = [p for p in picked if p.suffix.lower() == ".asf"]
+    out = []
+    for amc in (p for p in picked if p.suffix.lower() == ".amc"):
+        subject = amc.stem.split("_")[0]
+        same = [a for a in asfs if a.stem == subject]
+        asf = same[0] if same else (asfs[0] if len(asfs) == 1 else None)
+        if asf is None:
+            found = subject_asf(str(amc))
+            asf = Path(found) if found else None
+        out.append((amc, asf))
+    return out
+
+
+def _state(app) -> dict:
+    here = str(Path.cwd())
+    return app.panel_state.setdefault("_open_params", {"dir": here, "picked": [], "files": here})
+
+
+def _go(st: dict, folder: Path) -> None:
+    st["dir"], st["picked"], st["files"] = str(folder), [], str(folder)
+
+
+def _path_box(app, st: dict) -> None:
+    """The path box: a folder goes there, anything else is loaded as typed."""
+    imgui.set_next_item_width(-1)
+    entered, st["files"] = imgui.input_text("##open_paths", st["files"], imgui.InputTextFlags_.enter_returns_true)
+    if not entered:
+        return
+    text = os.path.expanduser(st["files"].strip())
+    st["files"] = st["dir"]
+    if os.path.isdir(text):
+        _go(st, Path(text).resolve())
+        return
+    try:
+        paths = [os.path.expanduser(p) for p in shlex.split(text)]
+    except ValueError as exc:
+        app.log(f"open: {exc}", error=True)
+        return
+    if paths:
+        app.open_files(paths)
+        app.set_panel_open("_open", False)
+
+
+def _browser(app, st: dict) -> None:
+    folder = Path(st["dir"])
+    dirs, files = listing(folder)
+    imgui.begin_child("##browser", imgui.ImVec2(0, 260), imgui.ChildFlags_.borders)
+    if folder.parent != folder and imgui.selectable("../", False)[0]:
+        _go(st, folder.parent)
+    for d in dirs:
+        if imgui.selectable(f"{d.name}/", False)[0]:
+            _go(st, d)
+    picked = set(st["picked"])
+    for f in files:
+        on = str(f) in picked
+        if imgui.selectable(f"{f.name}##file", on, imgui.SelectableFlags_.allow_double_click)[0]:
+            if imgui.is_mouse_double_clicked(0) and f.suffix.lower() == ".amc":
+                st["picked"] = [str(f)]
+                _load(app, st)
+                break
+            st["picked"] = [p for p in st["picked"] if p != str(f)] if on else st["picked"] + [str(f)]
+    if not dirs and not files:
+        imgui.text_disabled("no folders, ASF or AMC files here")
+    imgui.end_child()
+
+
+def _load(app, st: dict) -> None:
+    for amc, asf in loads_for([Path(p) for p in st["picked"]]):
+        if asf is not None:
+            app.run(["load", str(asf), str(amc)])
+    st["picked"] = []
+    app.set_panel_open("_open", False)
+
+
+def _picked_summary(app, st: dict) -> None:
+    pairs = loads_for([Path(p) for p in st["picked"]])
+    if not pairs:
+        imgui.text_disabled("pick AMC files (and their ASF, unless it lies beside them)")
+    for amc, asf in pairs:
+        if asf is None:
+            imgui.text_colored(MISSING, f"{amc.name}: no ASF found (pick one)")
+        else:
+            imgui.text(f"{amc.name}  with  {asf.name}")
+    if imgui.button("Load") and any(asf for _, asf in pairs):
+        _load(app, st)
+    imgui.same_line()
+    if imgui.button("Cancel"):
+        st["picked"] = []
+        app.set_panel_open("_open", False)
+
+
+def draw_open_window(app) -> None:
+    st = _state(app)
+    imgui.set_next_window_size(imgui.ImVec2(560, 0), imgui.Cond_.first_use_ever)
+    imgui.set_next_window_pos(imgui.get_main_viewport().get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
+    expanded, keep = imgui.begin("Open files", True)
+    if not keep:
+        app.set_panel_open("_open", False)
+    if expanded:
+        _path_box(app, st)
+        _browser(app, st)
+        _picked_summary(app, st)
+        if app.recent:
+            imgui.separator()
+            imgui.text_disabled("recent")
+            for asf, amc in app.recent[:8]:
+                if imgui.selectable(f"{Path(amc).name}   ({amc})", False)[0]:
+                    app.run(["load", asf, amc])
+                    app.set_panel_open("_open", False)
+    imgui.end()
