@@ -164,13 +164,16 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
     _fit(cw, name, entry)
     readout_h = imgui.get_text_line_height_with_spacing()
     flags = implot.Flags_.no_mouse_text
-    if implot.begin_plot(f"##plot{cw.id}", imgui.ImVec2(-1, -readout_h), flags):
+    implot.push_style_var(implot.StyleVar_.fit_padding, imgui.ImVec2(0.02, 0.08))  # fitted curves clear the frame
+    opened = implot.begin_plot(f"##plot{cw.id}", imgui.ImVec2(-1, -readout_h), flags)
+    if not opened:
+        implot.pop_style_var()
+    else:
         rots = [d for d in shown if unit_of(d) == "deg"]
-        fit = implot.AxisFlags_.range_fit
         implot.setup_axis(implot.ImAxis_.x1, "frame")
-        implot.setup_axis(implot.ImAxis_.y1, "degrees" if rots or not shown else "##deg", fit)
+        implot.setup_axis(implot.ImAxis_.y1, "degrees" if rots or not shown else "##deg")
         if len(rots) < len(shown):
-            implot.setup_axis(implot.ImAxis_.y2, "cm", fit | implot.AxisFlags_.opposite)
+            implot.setup_axis(implot.ImAxis_.y2, "cm", implot.AxisFlags_.opposite)
         implot.setup_legend(implot.Location_.north_east, implot.LegendFlags_.outside)
         cw.drawn = _draw_plot(app, cw, entry, shown, frame)
         cw.drawn["ylim"] = _limits(implot.ImAxis_.y1)
@@ -184,6 +187,7 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         if hover and imgui.is_mouse_down(0):
             app.scrub_to(name, int(round(min(max(mx, 0), n - 1))))
         implot.end_plot()
+        implot.pop_style_var()
         f = int(round(min(max(mx, 0), n - 1))) if hover else frame
         imgui.text_disabled(readout(entry, cw.joint, shown, f, app.world_scale(entry), hover))
 

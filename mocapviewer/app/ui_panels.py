@@ -113,8 +113,14 @@ def motion_tooltip(e) -> str:
     return "\n".join(lines)
 
 
+def _tooltip(e) -> None:
+    if imgui.is_item_hovered(imgui.HoveredFlags_.for_tooltip):
+        imgui.set_tooltip(motion_tooltip(e))
+
+
 def draw_motions(app) -> None:
     store = app.store
+    app.shown["motions"] = {}
     if imgui.button("Open..."):
         app.open_dialog()
     imgui.same_line()
@@ -153,11 +159,15 @@ def _motion_row(app, name: str, e) -> None:
     stale = stale_features(e)
     if e.edited or stale:
         imgui.text_colored(STALE if stale else EDITED, "*!" if stale else "*")
-        imgui.set_item_tooltip(motion_tooltip(e))
+        _tooltip(e)
     imgui.table_next_column()
+    x0, cell_w = imgui.get_cursor_screen_pos().x, imgui.get_content_region_avail().x
     if imgui.selectable(f"{name}###sel", name == store.selected)[0] and name != store.selected:
         app.run(["select", name])
-    imgui.set_item_tooltip(motion_tooltip(e))
+    _tooltip(e)
+    app.shown.setdefault("motions", {})[name] = {
+        "mark": ("*!" if stale else "*") if (e.edited or stale) else "", "name_width": imgui.calc_text_size(name).x,
+        "cell": (x0, x0 + cell_w)}
     if imgui.is_item_hovered() and imgui.is_mouse_double_clicked(0):
         app.frame_selected()
     imgui.table_next_column()
@@ -249,7 +259,9 @@ def draw_transport(app) -> None:
     rest = imgui.calc_text_size("loop").x + imgui.get_frame_height() + 90 + imgui.calc_text_size("speed").x + 4 * sp
     imgui.set_next_item_width(max(80.0, imgui.get_content_region_avail().x - rest))
     dur = store.duration()
-    fmt = clock_text(app).replace("%", "%%").replace(f"t={tr['time']:.3f} s", "t=%.3f s", 1)
+    text = clock_text(app)
+    fmt = text.replace("%", "%%").replace(f"t={tr['time']:.3f} s", "t=%.3f s", 1)
+    app.shown["transport_clock"] = fmt.replace("t=%.3f s", f"t={min(tr['time'], dur):.3f} s", 1).replace("%%", "%")
     ch, t = imgui.slider_float("##clock", float(min(tr["time"], dur)), 0.0, max(dur, 1e-6), fmt)
     if ch:
         tr["time"] = float(min(max(t, 0.0), dur))
@@ -357,8 +369,9 @@ def show_menus(app) -> None:
 
 def show_status(app) -> None:
     io = imgui.get_io()
+    app.shown["status_clock"] = clock_text(app)
     imgui.text(f"{io.framerate:5.1f} fps  {1000.0 / max(io.framerate, 1e-3):5.1f} ms/frame  "
-               f"scene CPU {app.cpu_ms:4.2f} ms   |   {clock_text(app)}"
+               f"scene CPU {app.cpu_ms:4.2f} ms   |   {app.shown['status_clock']}"
                f"{'  playing' if app.store.transport['playing'] else ''}")
 
 

@@ -27,6 +27,7 @@ from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
 
 TITLE = "mocapviewer"
+FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
 _a = np.linspace(0, 2 * np.pi, 49)
 _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
 
@@ -100,12 +101,13 @@ class App:
         self.show_joint_names = bool(self.settings.get("show_joint_names", False))
         self.overlay_errors: list[str] = []
         self.panel_state = {}
+        self.shown: dict = {}  # what the last frame showed, by the viewer's own panels (tests and tools)
         self._framed_once = False
         self._last_t = None
         self.frames_drawn = 0
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
-        self._focus_next: set[str] = set()  # window titles to bring to the front when drawn next
+        self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
         self._redock = 0  # frames left that dock every window again (after "reset layout")
         self._unsub = self.store.subscribe(self._on_store)
         errs = plugins.discover()
@@ -188,7 +190,7 @@ class App:
 
     def set_panel_open(self, title: str, on: bool) -> None:
         if on and not self.panel_state.get(title):
-            self._focus_next.add(title)  # opened: its tab comes to the front
+            self._focus_next[title] = FOCUS_FRAMES  # opened: its tab comes to the front
         self.panel_state[title] = bool(on)
 
     # ------------------------------------------------------------------ store and time
@@ -331,7 +333,6 @@ class App:
         io = imgui.get_io()
         io.config_flags &= ~imgui.ConfigFlags_.nav_enable_keyboard
         io.config_input_text_enter_keep_active = True  # the console keeps the keys typed after Enter
-        ui_panels.opaque_windows()
         if io.display_size.x > 100 and io.display_size.y > 100:  # the real size, and the font's metrics
             hello_imgui.get_runner_params().docking_params.docking_splits = ui_panels.layout_splits(
                 io.display_size.x, io.display_size.y)
@@ -482,6 +483,8 @@ class App:
         dt = 0.0 if self._last_t is None else min(0.25, now - self._last_t)
         self._last_t = now
         self.frame_time = dt
+        if self.frames_drawn <= 1:
+            ui_panels.opaque_windows()  # after the runner's theme (set up after post_init)
         # a double-click spans three frames (down, up, down): at a few fps ImGui's 0.3 s would miss it
         io.mouse_double_click_time = min(1.0, max(0.3, 3.5 * dt))
         io.mouse_single_click_delay = max(0.6, io.mouse_double_click_time + 0.02)  # ImGui wants it longer
@@ -509,23 +512,43 @@ class App:
             self._draw_joint_names()
         self.cpu_ms_gui = (time.perf_counter() - t0) * 1000
 
-    def _dock_next(self, space: str, focus: bool) -> None:
+    def _dock_next(self, space: str) -> bool:
         """Dock the next window in a space of the layout the first time it shows (and again
-        after "reset layout"); ``focus`` brings its tab to the front (just opened)."""
+        after "reset layout"); False while the layout does not exist yet (the first frame):
+        the window waits, or it would float for good."""
         dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(space)
-        if dock_id is not None:
-            imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if self._redock else imgui.Cond_.first_use_ever)
-        if focus:
-            imgui.set_next_window_focus()
+        if dock_id is None or imgui.internal.dock_builder_get_node(dock_id) is None:
+            return False
+        imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if self._redock else imgui.Cond_.first_use_ever)
+        return True
+
+    def _front_tab(self, title: str) -> None:
+        """Inside a window just opened: select its tab in its dock (focusing it would not do
+        when another window opens in the same frame)."""
+        if self._focus(title):
+            w = imgui.internal.get_current_window()
+            if w.dock_node is not None and w.dock_node.tab_bar is not None:
+                w.dock_node.tab_bar.next_selected_tab_id = w.tab_id
+
+    def _focus(self, title: str) -> bool:
+        """Whether to focus a window this frame: a few frames after it opens (a new window
+        joins its dock's tab bar only after its first frame)."""
+        n = self._focus_next.get(title, 0)
+        if n <= 1:
+            self._focus_next.pop(title, None)
+        else:
+            self._focus_next[title] = n - 1
+        return n > 0
 
     def _draw_curve_windows(self) -> None:
         for cw in list(self.curves):
             if not cw.open:
                 self.curves.remove(cw)
                 continue
-            self._dock_next(ui_panels.BOTTOM, cw.title in self._focus_next)
-            self._focus_next.discard(cw.title)
+            if not self._dock_next(ui_panels.BOTTOM):
+                continue
             expanded, cw.open = imgui.begin(cw.title, cw.open)
+            self._front_tab(cw.title)
             if expanded:
                 try:
                     draw_curve_window(self, cw)
@@ -539,9 +562,10 @@ class App:
         for title, spec in list(plugins.PANELS.items()):
             if not self.panel_state.get(title):
                 continue
-            self._dock_next(ui_panels.panel_space(spec.dock), title in self._focus_next)
-            self._focus_next.discard(title)
+            if not self._dock_next(ui_panels.panel_space(spec.dock)):
+                continue
             expanded, keep = imgui.begin(title, True)
+            self._front_tab(title)
             if not keep:
                 self.panel_state[title] = False
             if expanded:
@@ -737,7 +761,7 @@ class App:
         cw = CurveWindow(self._next_curve, motion, joint or "root")
         self._next_curve += 1
         self.curves.append(cw)
-        self._focus_next.add(cw.title)
+        self._focus_next[cw.title] = FOCUS_FRAMES
         return cw
 
     # ------------------------------------------------------------------ runner setup
