@@ -216,12 +216,6 @@ def _x_to_frame(x: float) -> float:
 @plugins.panel(TITLE, menu="Analysis", default_open=True, dock="PlantsSpace")
 def draw(app) -> None:
     from imgui_bundle import imgui
-    _ui["draws"] = _ui.get("draws", 0) + 1
-    if not _ui.get("placed") and _ui["draws"] >= 3:  # once, when the dock layout exists: a strip
-        _ui["placed"] = True                           # along the top of the 3D view (sky, not feet)
-        vx, vy, vw, vh = getattr(app, "view_rect", (0.0, 0.0, 1280.0, 800.0))
-        imgui.set_window_size(imgui.ImVec2(max(420.0, vw - 20.0), 152.0), imgui.Cond_.always)
-        imgui.set_window_pos(imgui.ImVec2(vx + 10.0, vy + 8.0), imgui.Cond_.always)
     e = app.selected_entry()
     if e is None:
         imgui.text_disabled("no motion selected")
