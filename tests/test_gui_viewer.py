@@ -296,6 +296,8 @@ def test_gui_plugins_never_crash_the_app(xdisplay, user_dirs):
 
     def test(ctx):
         ctx.yield_(5)
+        ctx.window_focus("//Test panel")  # a tab beside the broken panel: bring it to the front
+        ctx.yield_(2)
         ctx.item_click("//Test panel/run frame 10")
         assert app.frame_of("07_01.amc") == 10
         vx, vy, vw, vh = app.view_rect

@@ -1,0 +1,523 @@
+"""The viewer as an animator expects it (issue 18), driven with the ImGui Test Engine under
+Xvfb: the default layout (room for the scene, every window docked, reset), curves that fit,
+names that show, one clock, a console that loses no key, the foot-plant method in effect,
+framing, arranging, the file browser and the no-display message."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ASSETS, ROOT
+
+pytest.importorskip("imgui_bundle")
+
+A07, A09, A137 = str(ASSETS / "07.asf"), str(ASSETS / "09.asf"), str(ASSETS / "137.asf")
+M1, M2 = str(ASSETS / "07_01.amc"), str(ASSETS / "07_02.amc")
+M9, M137 = str(ASSETS / "09_01.amc"), str(ASSETS / "137_16.amc")
+SIZE = {"window_size": [1600, 900]}
+
+
+def run_app(app, test_fn):
+    from imgui_bundle.immapp import testing
+    testing.run(test_function=test_fn, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+
+
+def window(title):
+    from imgui_bundle import imgui
+    return imgui.internal.find_window_by_name(title)
+
+
+# ------------------------------------------------------------------ layout
+def docked_layout(app, seen, key):
+    """Where each window is, in the last frame: its rectangle and whether it is docked."""
+    from imgui_bundle import imgui
+    ds = imgui.get_io().display_size
+    out = {"display": (ds.x, ds.y), "view": app.view_rect,
+           "window_bg_alpha": imgui.get_style().color_(imgui.Col_.window_bg).w,
+           "console_lines": app.console.visible_lines}
+    for title in ("Motions", "Transport", "Console", "Foot plants", "Signal", "Path editing", "Blend",
+                  "Motion graph", app.curves[0].title if app.curves else ""):
+        w = window(title)
+        if w is not None:
+            out[title.split("###")[0]] = (w.pos.x, w.pos.y, w.size.x, w.size.y, w.dock_node is not None)
+    seen[key] = out
+
+
+def check_layout(lay):
+    W, H = lay["display"]
+    vx, vy, vw, vh = lay["view"]
+    assert vw >= 0.6 * W and vh >= 0.6 * H, (lay["view"], W, H)
+    assert lay["window_bg_alpha"] == 1.0
+    assert lay["console_lines"] >= 12
+    for title in ("Motions", "Transport", "Console", "Foot plants", "Signal", "Path editing", "Blend",
+                  "Motion graph", "DOF curves 1"):
+        x, y, w, h, docked = lay[title]
+        assert docked, title
+        if title in ("Motions", "Foot plants", "Signal", "Path editing", "Blend", "Motion graph"):
+            assert x + w <= vx + 1, title  # the column left of the scene
+        else:
+            assert x >= vx - 1 and y >= vy + vh - 1, title  # under the scene
+    # the feature panels share one node (tabs), under Motions
+    feats = {lay[t][:4] for t in ("Foot plants", "Signal", "Path editing", "Blend", "Motion graph")}
+    assert len(feats) == 1 and lay["Foot plants"][1] > lay["Motions"][1]
+    assert lay["Console"][:4] == lay["DOF curves 1"][:4]  # console and curves: tabs of the bottom dock
+
+
+def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
+    from mocapviewer.app import config
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2), (A09, M9), (A137, M137)], remote=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        for t in ("Signal", "Path editing", "Motion graph"):
+            app.set_panel_open(t, True)
+        ctx.yield_(3)
+        app.set_panel_open("Blend", True)
+        app.new_curve_window(joint="ltibia")
+        ctx.yield_(6)
+        docked_layout(app, seen, "default")
+        seen["front"] = [window(t).dock_node.tab_bar.selected_tab_id == window(t).tab_id
+                         for t in ("Blend", app.curves[0].title)]
+        # pull two windows out of the layout, then View > Reset layout puts them back
+        ctx.undock_window("Console")
+        ctx.undock_window("Signal")
+        ctx.yield_(3)
+        seen["undocked"] = (window("Console").dock_node is not None, window("Signal").dock_node is not None)
+        ctx.menu_click("//##MainMenuBar/View/Reset layout")
+        ctx.yield_(6)
+        docked_layout(app, seen, "reset")
+
+    run_app(app, test)
+    check_layout(seen["default"])
+    assert seen["front"] == [True, True]  # a panel or curve window just opened shows its tab
+    assert seen["undocked"] == (False, False)
+    check_layout(seen["reset"])
+    assert config.load_settings()["window_size"] == [1600, 900]  # remembered for the next start
+
+
+def test_gui_opens_maximized_on_the_work_area(xdisplay, user_dirs):
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App, display_work_area
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        ds = imgui.get_io().display_size
+        seen["size"] = (int(ds.x), int(ds.y))
+        seen["view"] = app.view_rect
+
+    run_app(app, test)
+    x, y, w, h = display_work_area()
+    assert seen["size"] == (w, h)
+    vx, vy, vw, vh = seen["view"]
+    assert vw >= 0.6 * w and vh >= 0.6 * h
+
+
+# ------------------------------------------------------------------ framing and arrange
+def screen_box(app, names):
+    """Pixel extent (w, h) of the named characters at their frames, in the 3D view."""
+    pts = np.concatenate([app.world_position_at(app.store.motions[n]) for n in names])
+    px, ok = app.project(pts)
+    assert ok.all()
+    return np.ptp(px[:, 0]), np.ptp(px[:, 1])
+
+
+def test_gui_framing_fills_the_view_and_arrange_spreads(xdisplay, user_dirs):
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, open_panels=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(4)
+        seen["start"] = screen_box(app, ["07_01.amc", "07_02.amc"])
+        seen["view"] = app.view_rect
+        before = [list(e.display["offset"]) for e in app.store.motions.values()]
+        ctx.menu_click("//##MainMenuBar/View/Arrange characters")
+        ctx.yield_(3)
+        seen["arranged"] = [list(e.display["offset"]) for e in app.store.motions.values()]
+        seen["after_arrange"] = screen_box(app, ["07_01.amc", "07_02.amc"])
+        ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
+        ctx.mouse_click(0)
+        app.camera.distance *= 3  # zoomed out, then A frames all again
+        ctx.key_press(imgui.Key.a)
+        ctx.yield_(2)
+        seen["frame_all"] = screen_box(app, ["07_01.amc", "07_02.amc"])
+        ctx.key_down(imgui.Key.left_ctrl)
+        ctx.key_press(imgui.Key.z)
+        ctx.key_up(imgui.Key.left_ctrl)
+        ctx.yield_(2)
+        seen["undone"] = [list(e.display["offset"]) for e in app.store.motions.values()] == before
+
+    run_app(app, test)
+    vw, vh = seen["view"][2:]
+    for key in ("start", "after_arrange", "frame_all"):
+        w, h = seen[key]
+        fill = max(w / vw, h / vh)
+        assert 0.5 <= fill <= 0.75, (key, fill)  # about 70 % of the view (the box's corners span 70 %)
+    (x1, _, z1), (x2, _, z2) = seen["arranged"]
+    e1, e2 = app.store.motions.values()
+    # the two walks started 2 cm apart; arranged, their starts are 1 m apart
+    from mocapviewer.console.cmd_arrange import start_and_travel
+    e1.display["offset"], e2.display["offset"] = [x1, 0, z1], [x2, 0, z2]
+    assert abs(np.linalg.norm(start_and_travel(e1)[0] - start_and_travel(e2)[0]) - 1.0) < 1e-6
+    assert seen["undone"]
+
+
+# ------------------------------------------------------------------ DOF curves
+def covers(lim, y, slack=0.3):
+    """The y limits hold the curve and are not much wider than it."""
+    lo, hi = float(np.min(y)), float(np.max(y))
+    span = max(hi - lo, 1e-6)
+    return lim[0] <= lo + 1e-6 and lim[1] >= hi - 1e-6 and (lim[1] - lim[0]) <= span * (1 + slack) + 1e-6
+
+
+def test_gui_curves_fit_after_a_joint_change_an_edit_and_a_double_click(xdisplay, user_dirs):
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False, open_panels=False, settings=SIZE)
+    seen = {}
+
+    def ch(joint, dof, motion=None):
+        m = motion or app.store.motions["07_01.amc"].motion
+        return m.channels[:, m.skeleton.channel_index(joint, dof)]
+
+    def test(ctx):
+        ctx.yield_(3)
+        ctx.item_click("//Motions/DOF curves")
+        ctx.yield_(4)
+        cw = app.curves[0]
+        ctx.set_ref(window(cw.title))
+        seen["root"] = (cw.drawn["ylim"], [ch("root", d) for d in ("rx", "ry", "rz")], list(cw.drawn["legend"]))
+        # the joint combo: root -> ltibia; the range follows the knee's 0..72 degrees
+        ctx.combo_click("joint/ltibia")
+        ctx.yield_(3)
+        seen["ltibia"] = (cw.drawn["ylim"], ch("ltibia", "rx"), list(cw.drawn["curves"]))
+        # an edit of that joint: the range follows; the original shows, lighter, once in the legend
+        app.run("band_gain 07_01.amc ltibia 2-3 2.5")
+        ctx.yield_(3)
+        seen["edited"] = (cw.drawn["ylim"], ch("ltibia", "rx"), list(cw.drawn["curves"]), list(cw.drawn["legend"]))
+        # zoom with the wheel, then a double-click fits again
+        px, py, pw, ph = cw.plot_rect
+        ctx.mouse_move_to_pos((px + pw * 0.5, py + ph * 0.5))
+        for _ in range(4):
+            ctx.mouse_wheel_y(2)
+        ctx.yield_(3)
+        seen["zoomed"] = cw.drawn["ylim"]
+        ctx.mouse_double_click(0)
+        ctx.yield_(3)
+        seen["double_click"] = cw.drawn["ylim"]
+        # a translation: cm on the right axis
+        ctx.combo_click("joint/root")
+        ctx.yield_(2)
+        ctx.item_click(f"tx##dof{cw.id}")
+        ctx.yield_(3)
+        seen["tx"] = (cw.drawn.get("y2lim"), ch("root", "tx") * app.world_scale(app.store.motions["07_01.amc"]) * 100)
+
+    run_app(app, test)
+    lim, ys, legend = seen["root"]
+    assert covers(lim, np.concatenate(ys), 0.35) and legend == ["rx", "ry", "rz"]
+    lim, y, curves = seen["ltibia"]
+    assert covers(lim, y) and curves == ["rx"]  # one curve, no 'original' for an unedited joint
+    lim, y, curves, legend = seen["edited"]
+    assert covers(lim, y) and curves == ["rx original", "rx"] and legend == ["rx"]
+    z = seen["zoomed"]
+    assert z[1] - z[0] < 0.85 * (lim[1] - lim[0])  # the wheel zoomed in
+    assert covers(seen["double_click"], y)
+    y2, tx_cm = seen["tx"]
+    assert y2 is not None and covers(y2, tx_cm, 0.5)
+
+
+def test_gui_curve_toggles_wrap_and_readout_sits_under_the_plot(xdisplay, user_dirs):
+    """A curve window 230 px wide: the six root toggles wrap inside it; the value readout is a
+    line under the plot, not on the curves."""
+    from imgui_bundle import imgui
+    from mocapviewer.app import plugins
+    from mocapviewer.app.ui_curves import CurveWindow, draw_curve_window
+    from mocapviewer.app.viewer import App
+    cw = CurveWindow(99, None, "root")
+    rects = {}
+
+    @plugins.panel("Narrow curves", default_open=True)
+    def narrow(app):
+        imgui.begin_child("narrow", imgui.ImVec2(230, 420))
+        right = imgui.get_cursor_screen_pos().x + imgui.get_content_region_avail().x
+        draw_curve_window(app, cw)
+        rects["right"] = right
+        rects["readout_top"] = imgui.get_item_rect_min().y
+        imgui.end_child()
+
+    try:
+        app = App([(A07, M1)], remote=False, open_panels=False, settings=SIZE)
+        app.set_panel_open("Narrow curves", True)
+
+        def test(ctx):
+            ctx.yield_(4)
+            for d in ("tx", "ty", "tz", "rx", "ry", "rz"):
+                info = ctx.item_info(f"//Narrow curves/**/{d}##dof99")
+                rects[d] = (info.rect_full.min.x, info.rect_full.min.y, info.rect_full.max.x)
+
+        run_app(app, test)
+    finally:
+        plugins.PANELS.pop("Narrow curves", None)
+    assert all(rects[d][2] <= rects["right"] + 1 for d in ("tx", "ty", "tz", "rx", "ry", "rz"))
+    assert len({round(rects[d][1]) for d in ("tx", "ty", "tz", "rx", "ry", "rz")}) > 1  # more than one row
+    px, py, pw, ph = cw.plot_rect
+    assert rects["readout_top"] >= py + ph  # under the plot area
+
+
+# ------------------------------------------------------------------ Motions panel
+def test_gui_motion_names_visible_marks_and_buttons_reachable(xdisplay, user_dirs):
+    from mocapviewer.app.viewer import App
+    pairs = [(A07, M1), (A07, M2), (A09, M9), (A137, M137)] + [(A07, M1)] * 3  # 7 motions
+    app = App(pairs, remote=False, open_panels=False, settings=SIZE)
+    long_name = "walk_drunk_137_16_take_two.amc"
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run(["load", A137, M137, "as", long_name])
+        app.run("band_gain 07_01.amc ltibia 2-3 2.5")
+        ctx.yield_(3)
+        seen["rows"] = dict(app.shown["motions"])
+        # the buttons under the list stay reachable with 8 motions
+        ctx.item_click("//Motions/Frame it (F)")
+        ctx.item_click("//Motions/Curves of the selection")
+        ctx.yield_(2)
+        seen["curves"] = len(app.curves)
+        # the last row is reached by scrolling the list
+        ctx.item_click(f"//Motions/**/{long_name}/###sel")
+        ctx.yield_(2)
+        seen["selected"] = app.store.selected
+
+    run_app(app, test)
+    rows = seen["rows"]
+    assert len(rows) == 8
+    for name, r in rows.items():
+        if len(name) <= len("137_16(2).amc"):
+            assert r["cell"][1] - r["cell"][0] >= r["name_width"], name  # the whole name shows
+    assert rows["07_01.amc"]["mark"] == "*" and rows["07_02.amc"]["mark"] == ""
+    assert seen["curves"] == 1 and seen["selected"] == long_name
+    from mocapviewer.app.ui_panels import motion_tooltip
+    tip = motion_tooltip(app.store.motions[long_name])
+    assert tip.startswith(long_name) and "137_16.amc" in tip and "frames" in tip
+
+
+# ------------------------------------------------------------------ one clock
+def test_gui_clock_wraps_each_motion_and_says_one_time(xdisplay, user_dirs):
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2), (A137, M137)], remote=False, open_panels=False, settings=SIZE)
+    seen = {"frames": [], "times": [], "texts": []}
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run("show 137_16.amc off")  # 12.8 s, hidden: the timeline is 07_02's 3.45 s
+        app.run("select 07_01.amc")
+        app.run("speed 4")
+        seen["duration"] = app.store.duration()
+        ctx.item_click("//Transport/Play")
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < 4.0:
+            ctx.yield_()
+            seen["frames"].append(app.frame_of("07_01.amc"))
+            seen["times"].append(app.store.transport["time"])
+            seen["texts"].append((app.shown.get("transport_clock"), app.shown.get("status_clock")))
+        ctx.item_click("//Transport/Pause")
+        ctx.yield_(2)
+        seen["paused"] = (app.shown["transport_clock"], app.shown["status_clock"])
+
+    run_app(app, test)
+    dur = seen["duration"]
+    assert abs(dur - 414 / 120) < 1e-9
+    t, f = np.array(seen["times"]), np.array(seen["frames"])
+    assert t.max() <= dur + 1e-9 and (np.diff(t) < 0).any()  # the clock wrapped at the timeline's end
+    # 07_01 (316 frames) wrapped at its own end while the clock ran on: never held on its last frame
+    wrapped = (np.diff(f) < 0) & (np.diff(t) > 0)
+    assert wrapped.any()
+    assert np.all(f[t * 120 > 330] < 315)
+    same = [a == b for a, b in seen["texts"][2:] if a and b]
+    assert same and sum(same) >= 0.9 * len(same)  # Transport and status bar say the same (playing: one frame apart)
+    assert seen["paused"][0] == seen["paused"][1]
+
+
+# ------------------------------------------------------------------ console
+def test_gui_keys_typed_right_after_enter_at_low_fps_are_kept(xdisplay, user_dirs):
+    """At ~6 fps the first keys typed after Enter were lost ('help x' arrived as 'lp x'). The
+    keys go into ImGui's event queue as a window system delivers them, Enter and the next
+    characters together between two slow frames (the app runs without the Test Engine, which
+    replaces the host's events with its own)."""
+    from imgui_bundle import hello_imgui, imgui, immapp
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False, open_panels=False, settings=SIZE)
+    rp = app.runner_params()
+    gui = rp.callbacks.show_gui
+    frame = [0]
+    seen = {}
+
+    def keys(text):
+        """A keyboard's events for ``text``: key down, the character, key up ("\n" is Enter)."""
+        io = imgui.get_io()
+        for c in text:
+            key = {" ": imgui.Key.space, "\n": imgui.Key.enter}.get(c) or getattr(imgui.Key, c if c.isalpha() else f"_{c}")
+            io.add_key_event(key, True)
+            if c != "\n":
+                io.add_input_character(ord(c))
+            io.add_key_event(key, False)
+
+    script = {3: lambda: setattr(app.console, "focus_input", True),
+              6: lambda: keys("frame 10"),
+              16: lambda: keys("\nhelp frame"),  # all between two frames
+              30: lambda: keys("\nframe 20"),
+              44: lambda: keys("\n"),
+              50: lambda: seen.update(input=app.console.input),
+              52: lambda: setattr(hello_imgui.get_runner_params(), "app_shall_exit", True)}
+
+    def slow_gui():
+        gui()
+        time.sleep(0.15)  # a slow machine: ~6 fps
+        script.get(frame[0], lambda: None)()
+        frame[0] += 1
+
+    rp.callbacks.show_gui = slow_gui
+    immapp.run(rp, app.addons())
+    cmds = [t for t, k in app.console.lines if k == "cmd"]
+    assert cmds[-3:] == ["> frame 10", "> help frame", "> frame 20"], cmds
+    assert app.frame_of("07_01.amc") == 20
+    assert seen["input"] == ""
+
+
+def test_console_scrollback_shows_a_long_answer_from_its_start(xdisplay, user_dirs):
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False, open_panels=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        from imgui_bundle import imgui
+        ctx.yield_(3)
+        app.run("help")  # about 80 lines
+        ctx.yield_(3)
+        w = imgui.internal.find_window_by_name("Console")
+        child = [c for c in w.dc.child_windows if "scrollback" in c.name][0]
+        line_h = imgui.get_text_line_height() + 1
+        anchor = max(i for i, (t, k) in enumerate(app.console.lines) if t == "> help")
+        seen["top_line"] = child.scroll.y / line_h
+        seen["anchor"] = anchor
+        # a line logged while the user reads further up does not move the view
+        app.log("remote control: something happened")
+        ctx.yield_(3)
+        seen["after_log"] = child.scroll.y / line_h
+        app.run("frame 3")  # a short answer: back to the bottom
+        ctx.yield_(3)
+        seen["bottom"] = (child.scroll.y, child.scroll_max.y)
+
+    run_app(app, test)
+    assert abs(seen["top_line"] - seen["anchor"]) <= 1  # the command line at the top of the view
+    assert seen["after_log"] == seen["top_line"]
+    assert abs(seen["bottom"][0] - seen["bottom"][1]) <= 1
+
+
+# ------------------------------------------------------------------ foot plants panel
+def test_gui_footplant_method_box_shows_the_method_in_effect(xdisplay, user_dirs):
+    from mocapviewer.app import panel_footplants as pf
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A137, M137)], remote=False, open_panels=False, settings=SIZE)
+    app.set_panel_open(pf.TITLE, True)
+    seen = {}
+
+    def shown():
+        e = app.selected_entry()
+        return pf.METHOD_NAMES[pf._ui["method"]], pf.plant_source(e)
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run("select 07_01.amc")
+        for method in ("knee", "threshold"):
+            app.run(f"detect_footplants 07_01.amc {method}")
+            ctx.yield_(2)
+            seen[method] = shown()
+        app.run("left_heel_strikes 07_01.amc 0 30")
+        ctx.yield_(2)
+        seen["user"] = shown()
+        app.run("average_motion 137_16.amc as drunk")
+        app.run("blend_motion 07_01.amc drunk ALL 0.5 as blended.amc")
+        app.run("select blended.amc")
+        ctx.yield_(2)
+        seen["blend"] = shown()
+
+    run_app(app, test)
+    assert seen["knee"] == ("knee", "detected (knee)")
+    assert seen["threshold"] == ("threshold", "detected (threshold)")
+    assert seen["user"][1] == "detected (threshold); user: left heel"
+    assert seen["blend"][1].startswith("inherited from 07_01.amc")
+
+
+# ------------------------------------------------------------------ files and messages
+def test_gui_open_window_browses_folders_and_pairs_the_asf(xdisplay, user_dirs, monkeypatch):
+    from mocapviewer.app.viewer import App
+    app = App([], remote=False, open_panels=False, settings=SIZE)
+    app.panel_state["_open_params"] = {"dir": str(ROOT), "picked": [], "files": str(ROOT)}
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.set_panel_open("_open", True)
+        ctx.yield_(2)
+        ctx.item_click("//Open files/**/assets\\/")
+        ctx.yield_(2)
+        seen["dir"] = app.panel_state["_open_params"]["dir"]
+        ctx.item_click("//Open files/**/07_01.amc##file")
+        ctx.item_click("//Open files/**/09_01.amc##file")
+        ctx.yield_(2)
+        seen["picked"] = list(app.panel_state["_open_params"]["picked"])
+        ctx.item_click("//Open files/Load")
+        ctx.yield_(3)
+        seen["loaded"] = list(app.store.motions)
+        seen["closed"] = not app.panel_open("_open")
+
+    run_app(app, test)
+    assert seen["dir"] == str(ASSETS)
+    assert [os.path.basename(p) for p in seen["picked"]] == ["07_01.amc", "09_01.amc"]
+    assert seen["loaded"] == ["07_01.amc", "09_01.amc"] and seen["closed"]
+    assert app.store.motions["09_01.amc"].asf_path.endswith("09.asf")
+
+
+def test_open_window_lists_and_pairs(tmp_path):
+    from pathlib import Path
+
+    from mocapviewer.app.ui_files import listing, loads_for
+    (tmp_path / "sub").mkdir()
+    (tmp_path / ".hidden").mkdir()
+    for n in ("07.asf", "07_01.amc", "09_01.amc", "notes.txt"):
+        (tmp_path / n).write_text("x")
+    dirs, files = listing(tmp_path)
+    assert [d.name for d in dirs] == ["sub"] and [f.name for f in files] == ["07.asf", "07_01.amc", "09_01.amc"]
+    got = loads_for([tmp_path / "07_01.amc", tmp_path / "09_01.amc"])
+    assert got == [(tmp_path / "07_01.amc", tmp_path / "07.asf"), (tmp_path / "09_01.amc", tmp_path / "07.asf")]
+    (tmp_path / "09.asf").write_text("x")
+    assert loads_for([tmp_path / "09_01.amc"]) == [(tmp_path / "09_01.amc", Path(tmp_path / "09.asf"))]
+    assert loads_for([Path("/nowhere/16_11.amc")]) == [(Path("/nowhere/16_11.amc"), None)]
+
+
+def test_load_error_popup_drops_the_usage_line():
+    from mocapviewer.app.ui_panels import error_text
+    assert error_text("x.asf:3: expected ':version'\nusage: load ASF AMC") == "x.asf:3: expected ':version'"
+    assert error_text("x.amc:12: bad number 'a'") == "x.amc:12: bad number 'a'"
+    assert error_text(None) == ""
+
+
+def test_no_display_says_so_and_exits_2(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env["XDG_CONFIG_HOME"] = str(tmp_path)
+    r = subprocess.run([sys.executable, "-m", "mocapviewer.cli", A07, M1], capture_output=True, text=True,
+                       env=env, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr == "error: no display (set DISPLAY, or render offscreen with mocapviewer render)\n"
