@@ -108,7 +108,7 @@ def bench_app(frames: int = 150) -> None:
           f"{'fps':>7}")
     for n in (1, 10, 20):
         pairs = [(ROOT / "assets" / "07.asf", ROOT / "assets" / "07_01.amc")] * n
-        app = App(pairs, remote=False, open_panels=False)
+        app = App(pairs, remote=False, open_panels=False, settings={"window_size": [1280, 800]})
         rec = []
 
         def test(ctx, app=app, rec=rec, n=n):

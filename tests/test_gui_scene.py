@@ -226,3 +226,143 @@ def test_config_lives_in_the_user_folder(tmp_path, monkeypatch):
     assert sorted(p.name for p in d.iterdir()) == ["history.txt", "recent.json", "settings.json"]
     assert config.ini_path().parent == d
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg"]  # nothing in the working directory
+
+
+def test_fit_box_spans_70_percent_of_the_view():
+    from mocapviewer.app.scene import Camera
+    lo, hi = np.array([-0.3, 0.0, -0.4]), np.array([0.4, 1.8, 0.3])
+    corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(3, -1).T
+    for yaw, pitch, (w, h) in ((20, 15, (1247, 544)), (0, 5, (1600, 900)), (90, 60, (500, 900))):
+        cam = Camera(yaw=yaw, pitch=pitch)
+        cam.fit_box(lo, hi, w / h)
+        px, ok = cam.project(corners, w, h)
+        assert ok.all()
+        ndc = np.abs(px / [w, h] * 2 - 1)
+        assert abs(ndc.max() - 0.7) < 1e-6  # the tighter dimension's extreme corner at 70 %
+        assert np.allclose(cam.target, (lo + hi) / 2)
+
+
+def lab(rgb):
+    """CIELAB of sRGB colours (D65)."""
+    c = np.asarray(rgb, dtype=float)
+    c = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    xyz = c @ np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]).T
+    f = xyz / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(f > 216 / 24389, np.cbrt(f), (24389 / 27 * f + 16) / 116)
+    return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]), 200 * (f[..., 1] - f[..., 2])], -1)
+
+
+def test_palette_colours_stay_apart_from_each_other_markers_selection_and_previews():
+    import colorsys
+
+    from mocapviewer.app.panel_blend import PREVIEW_COLOR
+    from mocapviewer.app.panel_footplants import MARKER
+    from mocapviewer.app.panel_path import PREVIEW
+    from mocapviewer.app.scene import SELECT_COLOR, SceneRenderer
+    from mocapviewer.store import PALETTE
+    assert len(PALETTE) >= 12
+    L = lab(PALETTE)
+    d = np.linalg.norm(L[:, None] - L[None], axis=-1)
+    np.fill_diagonal(d, np.inf)
+    assert d.min() >= 25  # clearly different to the eye (CIE76)
+    others = lab([MARKER, SELECT_COLOR, PREVIEW_COLOR[:3], PREVIEW[:3], SceneRenderer.CLEAR])
+    assert np.linalg.norm(L[:, None] - others[None], axis=-1).min() >= 30
+    for c in PALETTE:
+        h, s, v = colorsys.rgb_to_hsv(*c)
+        assert s > 0.5 and not 0.78 < h < 0.97  # no greys, no pinks or magentas (the blend preview)
+
+
+def test_clock_wraps_each_motion_at_its_own_end_and_spans_the_visible_ones(walk):
+    store = MotionStore()
+    short = walk.with_channels(walk.channels[:100])
+    store.add_motion(walk, "long.amc")  # 316 frames
+    store.add_motion(short, "short.amc")  # 100 frames
+    store.transport["time"] = 150 / 120
+    assert store.frame_of("long.amc") == 150 and store.frame_of("short.amc") == 50  # looping: wrapped
+    store.transport["loop"] = False
+    assert store.frame_of("short.amc") == 99  # no loop: holds its last frame
+    assert store.duration() == 315 / 120
+    store.motions["long.amc"].display["visible"] = False
+    assert store.duration() == 99 / 120  # the timeline spans the visible motions
+    store.motions["short.amc"].display["visible"] = False
+    assert store.duration() == 315 / 120  # none visible: all of them
+
+
+def test_arrange_spreads_characters_that_start_together_and_is_a_fixed_point():
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.console.cmd_arrange import start_and_travel
+    ctx = Context(MotionStore())
+    for asf, amc in (("07", "07_01"), ("07", "07_02"), ("09", "09_01"), ("137", "137_16")):
+        assert run_line(ctx, f"load {ASSETS / (asf + '.asf')} {ASSETS / (amc + '.amc')}")["ok"]
+    starts = {n: start_and_travel(e)[0] for n, e in ctx.store.motions.items()}
+    assert np.linalg.norm(starts["07_01.amc"] - starts["07_02.amc"]) < 0.1  # the issue: they overlap
+    r = run_line(ctx, "arrange")
+    assert r["ok"] and set(r["result"]["moved"]) == {"07_01.amc", "07_02.amc", "09_01.amc"}
+    s = np.array([start_and_travel(e)[0] for e in ctx.store.motions.values()])
+    d = np.linalg.norm(s[:, None] - s[None], axis=-1)
+    np.fill_diagonal(d, np.inf)
+    assert d.min() >= 1.0 - 1e-9  # everyone at least SPACING apart
+    walk_dir = start_and_travel(ctx.store.motions["07_01.amc"])[1]
+    line = s[1] - s[0]
+    assert abs(np.dot(line, walk_dir)) / (np.linalg.norm(line) * np.linalg.norm(walk_dir)) < 0.1  # side by side
+    again = run_line(ctx, "arrange")
+    assert again["ok"] and again["result"]["moved"] == {}
+    ctx.store.undo()
+    ctx.store.undo()
+    assert all(e.display["offset"] == [0.0, 0.0, 0.0] for e in ctx.store.motions.values())
+    assert not run_line(ctx, "arrange -1")["ok"] and not run_line(ctx, "arrange 1 2")["ok"]
+
+
+def test_plant_source_in_words_and_stale_marks(walk):
+    from mocapviewer.app.panel_footplants import plant_source
+    from mocapviewer.app.ui_panels import stale_features
+    store = MotionStore()
+    e = store.add_motion(walk, "w.amc")
+    assert plant_source(e) == "not detected"
+    e.footplants = {"left_heel": [[0, 10]], "method": "knee"}
+    assert plant_source(e) == "detected (knee)"
+    e.footplant_overrides["right_toe"] = [[3, 4]]
+    assert plant_source(e) == "detected (knee); user: right toe"
+    e.footplant_overrides = {p: [] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    assert plant_source(e) == "user (every lane)"
+    b = store.add_motion(walk, "b.amc")
+    b.footplants = {"left_heel": [[0, 10]]}
+    b.state["blend_source"] = {"motion": "w.amc"}
+    assert plant_source(b) == "inherited from w.amc"
+    b.footplants["method"] = "graph"
+    assert plant_source(b) == "from the motion graph"
+    assert stale_features(e) == []
+    e.state["signal"] = {"output": e.motion}
+    assert stale_features(e) == []
+    e.motion = walk.with_channels(walk.channels + 1.0)  # another feature replaced it
+    assert stale_features(e) == ["signal"]
+
+
+def test_curve_helpers_originals_only_where_edited_dashes_and_readout(walk):
+    from mocapviewer.app.ui_curves import changed, dashed, readout
+    store = MotionStore()
+    e = store.add_motion(walk, "w.amc")
+    sk = walk.skeleton
+    ch = walk.channels.copy()
+    knee = sk.channel_index("ltibia", "rx")
+    ch[:, knee] *= 2
+    e.motion = walk.with_channels(ch)
+    assert changed(e.original, e.motion, knee) and not changed(e.original, e.motion, sk.channel_index("root", "rx"))
+    y = dashed(e.original, knee)
+    assert np.isnan(y).any() and np.isfinite(y).mean() > 0.5
+    np.testing.assert_array_equal(y[np.isfinite(y)], walk.channels[np.isfinite(y), knee])
+    text = readout(e, "root", ["tx", "rx"], 10, sk.metres_per_unit, hovered=False)
+    tx = walk.channels[10, sk.channel_index("root", "tx")] * sk.metres_per_unit * 100
+    assert text.startswith("clock at frame 10:") and f"tx {tx:.1f} cm" in text and "deg" in text
+
+
+def test_default_layout_leaves_the_scene_60_percent():
+    pytest.importorskip("imgui_bundle")
+    from mocapviewer.app.ui_panels import layout_splits
+    for w, h in ((1600, 900), (1920, 1080), (2560, 1440)):
+        side, _, bottom, strip = layout_splits(w, h)
+        dock_h = h - 2 * 21 - 12
+        scene_w = w * (1 - side.ratio)
+        scene_h = dock_h * (1 - bottom.ratio) * (1 - strip.ratio)
+        assert scene_w >= 0.6 * w and scene_h >= 0.6 * h, (w, h, scene_w, scene_h)
+        assert bottom.ratio * dock_h >= 12 * 16 + 60  # room for 12 console lines

@@ -23,7 +23,7 @@ from ..core.kinematics import forward_kinematics
 
 BONE_RADIUS = 0.022  # metres
 JOINT_RADIUS = 0.03
-SELECT_COLOR = (1.0, 0.85, 0.35)  # the selected character's rim (never a character colour: store.PALETTE)
+SELECT_COLOR = (1.0, 1.0, 0.5)  # the selected character's rim (never a character colour: store.PALETTE)
 OUTLINE_SCALE = 1.7  # the rim: the selected bones and joints drawn this much thicker behind them
 
 
