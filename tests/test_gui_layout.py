@@ -394,6 +394,44 @@ def test_gui_keys_typed_right_after_enter_at_low_fps_are_kept(xdisplay, user_dir
     assert seen["input"] == ""
 
 
+def test_gui_double_click_selects_at_low_fps(xdisplay, user_dirs):
+    """Down, up, down: three frames, 0.6 s at 5 fps, longer than ImGui's 0.3 s double-click."""
+    from imgui_bundle import imgui
+    from mocapviewer.app import plugins
+    from mocapviewer.app.viewer import App
+    from test_gui_viewer import bone_screen_point
+
+    @plugins.panel("Slow", default_open=True)
+    def slow(app):
+        time.sleep(0.2)
+
+    try:
+        app = App([(A07, M1), (A07, M2)], remote=False, open_panels=False, settings=SIZE)
+        app.set_panel_open("Slow", True)
+        seen = {}
+
+        def test(ctx):
+            ctx.yield_(3)
+            app.run("offset 07_02.amc 1.2 0")
+            app.run("select 07_01.amc")
+            ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
+            ctx.mouse_click(0)
+            ctx.key_press(imgui.Key._1)
+            ctx.key_press(imgui.Key.a)
+            ctx.yield_(2)
+            ctx.mouse_move_to_pos(bone_screen_point(app, "07_02.amc"))
+            t0 = time.perf_counter()
+            ctx.mouse_double_click(0)
+            seen["took"] = time.perf_counter() - t0
+            ctx.yield_(2)
+            seen["selected"] = app.store.selected
+
+        run_app(app, test)
+    finally:
+        plugins.PANELS.pop("Slow", None)
+    assert seen["took"] > 0.3 and seen["selected"] == "07_02.amc"
+
+
 def test_console_scrollback_shows_a_long_answer_from_its_start(xdisplay, user_dirs):
     from mocapviewer.app.viewer import App
     app = App([(A07, M1)], remote=False, open_panels=False, settings=SIZE)

@@ -104,6 +104,7 @@ class App:
         self.shown: dict = {}  # what the last frame showed, by the viewer's own panels (tests and tools)
         self._framed_once = False
         self._last_t = None
+        self._slow_dt = 0.0  # a decaying maximum of the frame time (double-click timing)
         self.frames_drawn = 0
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
@@ -486,7 +487,8 @@ class App:
         if self.frames_drawn <= 1:
             ui_panels.opaque_windows()  # after the runner's theme (set up after post_init)
         # a double-click spans three frames (down, up, down): at a few fps ImGui's 0.3 s would miss it
-        io.mouse_double_click_time = min(1.0, max(0.3, 3.5 * dt))
+        self._slow_dt = max(dt, 0.9 * self._slow_dt)  # the slow frames of late (one fast frame must not shrink it)
+        io.mouse_double_click_time = min(1.0, max(0.3, 3.5 * self._slow_dt))
         io.mouse_single_click_delay = max(0.6, io.mouse_double_click_time + 0.02)  # ImGui wants it longer
         self.advance(dt)
         try:
