@@ -28,6 +28,7 @@ EDGE_PX = 5.0
 COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
           "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
+MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
 # UI-only state: the drag in progress, the chosen method, the zoom (no document data)
@@ -154,26 +155,27 @@ def plant_markers(app) -> list[dict]:
             x = info["points"][p][f]
             ground_y = info["levels"][p] + b * x[0] + c * x[2]
             w = np.array([x[0], ground_y, x[2]]) * k + off + np.array([0.0, 0.003, 0.0])
-            col = COLORS[p]
             out.append({"kind": "lines", "points": _ring(w, 0.07 if p.endswith("heel") else 0.055),
-                        "color": (*col, 1.0), "width": 2.5, "depth": False})
-            out.append({"kind": "points", "points": w.astype(np.float32).reshape(1, 3), "color": (*col, 1.0),
+                        "color": (*MARKER, 1.0), "width": 2.5, "depth": False})
+            out.append({"kind": "points", "points": w.astype(np.float32).reshape(1, 3), "color": (*MARKER, 1.0),
                         "size": 9.0, "depth": False})
     return out
 
 
 # ------------------------------------------------------------------ the panel
-def plants_words(e) -> tuple[str, str | None]:
-    """Where the plants of a motion come from, in words, and the detector's failure if any."""
-    if e.plants.inherited is not None:
-        words, err = f"inherited from {e.plants.inherited_from}", None
+def plant_source(entry) -> str:
+    """Where the plants shown come from, in words: detected (and how), inherited from what the
+    motion was made from, or set by the user, lane by lane."""
+    n = entry.plants
+    if n.inherited is not None:
+        how = f"inherited from {n.inherited_from}"
     else:
-        det = ev.detection(e)
-        words, err = f"detected with the {det['method']} method", det["error"]
-    user = [p.replace("_", " ") for p, _ in e.plants.overrides]
-    if user:
-        words += "; set by the user: " + ", ".join(user)
-    return words, err
+        det = ev.detection(entry)
+        how = f"detected ({det['method']})" if not det["error"] else "not detected"
+    user = [p.replace("_", " ") for p in FOOT_PARTS if p in dict(n.overrides)]
+    if len(user) == len(FOOT_PARTS):
+        return "user (every lane)"
+    return how + (f"; user: {', '.join(user)}" if user else "")
 
 
 def _header(imgui, app, e) -> None:
@@ -194,10 +196,11 @@ def _header(imgui, app, e) -> None:
     imgui.set_next_item_width(120)
     _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
                                         imgui.SliderFlags_.logarithmic)
-    words, err = plants_words(e)
-    imgui.text(words)
-    if err:
-        imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), f"foot-plant detection failed: {err}")
+    imgui.text(f"plants: {plant_source(e)}")
+    det = ev.detection(e) if e.plants.inherited is None else None
+    if det and det["error"]:
+        imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), f"foot-plant detection failed: {det['error']}")
+
 
 
 def lane_geometry() -> dict:
@@ -221,12 +224,6 @@ def _x_to_frame(x: float) -> float:
 @plugins.panel(TITLE, menu="Analysis", default_open=True, dock="PlantsSpace")
 def draw(app) -> None:
     from imgui_bundle import imgui
-    _ui["draws"] = _ui.get("draws", 0) + 1
-    if not _ui.get("placed") and _ui["draws"] >= 3:  # once, when the dock layout exists: a strip
-        _ui["placed"] = True                           # along the top of the 3D view (sky, not feet)
-        vx, vy, vw, vh = getattr(app, "view_rect", (0.0, 0.0, 1280.0, 800.0))
-        imgui.set_window_size(imgui.ImVec2(max(420.0, vw - 20.0), 152.0), imgui.Cond_.always)
-        imgui.set_window_pos(imgui.ImVec2(vx + 10.0, vy + 8.0), imgui.Cond_.always)
     e = app.selected_entry()
     if e is None:
         imgui.text_disabled("no motion selected")

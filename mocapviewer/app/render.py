@@ -174,6 +174,7 @@ def build_store(pairs):
     from ..io.loader import load
     from ..store import MotionStore, SourceFiles
     store = MotionStore()
+    store.transport["loop"] = False  # over a clip a shorter motion holds its last frame (the viewer loops)
     for asf, amc in pairs:
         m = load(asf, amc)
         store.add_motion(m, Path(amc).name, files=SourceFiles(asf=str(asf), amc=str(amc)))
