@@ -259,7 +259,6 @@ def test_palette_colours_stay_apart_from_each_other_markers_selection_and_previe
 
     from mocapviewer.app.panel_blend import PREVIEW_COLOR
     from mocapviewer.app.panel_footplants import MARKER
-    from mocapviewer.app.panel_path import PREVIEW
     from mocapviewer.app.scene import SELECT_COLOR, SceneRenderer
     from mocapviewer.store import PALETTE
     assert len(PALETTE) >= 12
@@ -267,7 +266,7 @@ def test_palette_colours_stay_apart_from_each_other_markers_selection_and_previe
     d = np.linalg.norm(L[:, None] - L[None], axis=-1)
     np.fill_diagonal(d, np.inf)
     assert d.min() >= 25  # clearly different to the eye (CIE76)
-    others = lab([MARKER, SELECT_COLOR, PREVIEW_COLOR[:3], PREVIEW[:3], SceneRenderer.CLEAR])
+    others = lab([MARKER, SELECT_COLOR, PREVIEW_COLOR[:3], SceneRenderer.CLEAR])
     assert np.linalg.norm(L[:, None] - others[None], axis=-1).min() >= 30
     for c in PALETTE:
         h, s, v = colorsys.rgb_to_hsv(*c)
@@ -350,10 +349,10 @@ def test_curve_helpers_originals_only_where_edited_dashes_and_readout(walk):
     store = MotionStore()
     e = store.add_motion(walk, "w.amc")
     sk = walk.skeleton
-    ch = walk.channels.copy()
     knee = sk.channel_index("ltibia", "rx")
-    ch[:, knee] *= 2
-    e.motion = walk.with_channels(ch)
+    from mocapviewer.console import Context, run_line
+    assert run_line(Context(store), "fft_gain w.amc ltibia.rx 2")["ok"]  # the knee edited, nothing else
+    e = store.get("w.amc")
     assert changed(e.original, e.motion, knee) and not changed(e.original, e.motion, sk.channel_index("root", "rx"))
     y = dashed(e.original, knee)
     assert np.isnan(y).any() and np.isfinite(y).mean() > 0.5

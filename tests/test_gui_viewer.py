@@ -407,7 +407,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.yield_(2)
         seen["cursor"] = cw.drawn["cursor"]
         seen["curves_before"] = list(cw.drawn["curves"])
-        type_command(ctx, "fft_gain 07_01.amc root.rx 1.5")  # an edit of the curves shown
+        app.run("fft_gain 07_01.amc root.rx 1.5")  # an edit of the curves shown (typed, the Console tab would hide them)
         ctx.yield_(3)
         seen["curves_after"] = list(cw.drawn["curves"])
         # views from the keyboard

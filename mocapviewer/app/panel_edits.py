@@ -75,7 +75,7 @@ def _row(imgui, app, e, i: int, edit, step) -> None:
     imgui.pop_id()
 
 
-@plugins.panel(TITLE, menu="Edit", default_open=True)
+@plugins.panel(TITLE, menu="Edit", default_open=False)
 def draw(app) -> None:
     from imgui_bundle import imgui
     e = app.selected_entry()

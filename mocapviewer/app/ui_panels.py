@@ -216,6 +216,13 @@ def _selected_details(app, e) -> None:
     imgui.same_line()
     if imgui.button("Curves of the selection"):
         app.new_curve_window()
+    n = len(e.edits)
+    stale = stale_inputs(app.store, e)
+    label = (f"{n} edit layer{'s' if n != 1 else ''}" if n else "no edit layers") + ("; stale" if stale else "")
+    imgui.text_disabled(label)
+    imgui.same_line()
+    if imgui.small_button("Edits..."):
+        app.set_panel_open("Edits", True)
 
 
 # ------------------------------------------------------------------ Transport
