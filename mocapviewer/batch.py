@@ -44,8 +44,9 @@ class BatchError(Exception):
 # finding the files
 # ------------------------------------------------------------------------------------------
 def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
-    """(pairs, errors): every AMC under ``root`` with its ASF, as absolute paths (workers on
-    a cluster run in other folders); AMCs without an ASF are errors."""
+    """(pairs, errors): every AMC under ``root`` with its ASF, and every BVH file (with "" for
+    its ASF), as absolute paths (workers on a cluster run in other folders); AMCs without an
+    ASF are errors."""
     root = Path(root).absolute()
     if not root.is_dir():
         raise BatchError(f"{root}: not a folder")
@@ -62,6 +63,7 @@ def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
         else:
             why = "no ASF beside it" if not asfs else f"{len(asfs)} ASFs beside it and none named {subject}.asf"
             errors.append({"file": str(amc), "asf": "", "ok": False, "error": why})
+    pairs += [("", str(p)) for p in sorted(root.rglob("*")) if p.is_file() and p.suffix.lower() == ".bvh"]
     return pairs, errors
 
 
@@ -79,11 +81,12 @@ def _console(asf: str, amc: str, commands: list[list[str]]):
     """Load a motion into a fresh store and run commands (argument lists, ``None`` where the
     motion's name goes) on it: (motion, the last result)."""
     from .console import Context, execute_argv
-    from .io.loader import load
+    from .io.loader import load_file
     from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
-    m = load(asf, amc)
-    name = ctx.store.add_motion(m, Path(amc).name, files=SourceFiles(asf=asf, amc=amc)).name
+    m = load_file(asf, amc)
+    files = SourceFiles(bvh=amc) if amc.lower().endswith(".bvh") else SourceFiles(asf=asf, amc=amc)
+    name = ctx.store.add_motion(m, Path(amc).name, files=files).name
     result = None
     for argv in commands:
         result = execute_argv(ctx, [name if a is None else a for a in argv])
@@ -98,8 +101,8 @@ def file_task(task: str, asf: str, amc: str) -> dict:
         from .console.registry import CommandError, jsonable
         try:
             if task == "info":
-                from .io.loader import load
-                m = load(asf, amc)
+                from .io.loader import load_file
+                m = load_file(asf, amc)
                 s = m.summary()
                 row.update(frames=s["frames"], fps=s["fps"], duration=round(s["duration"], 6), bones=s["bones"],
                            channels=s["channels"], metres_per_unit=s["units"]["metres_per_unit"],
@@ -142,8 +145,8 @@ def features_task(asf: str, amc: str, samples: int | None = None):
     """Load one file and return what the distance blocks need (runs on a worker):
     (joint names, window point-cloud positions (F, J, 3) float32 metres, fps) or an error row."""
     try:
-        from .io.loader import load
-        m = load(asf, amc)
+        from .io.loader import load_file
+        m = load_file(asf, amc)
         return {"ok": True, "file": amc, "asf": asf, "joints": list(m.skeleton.joint_names), "fps": m.fps,
                 "frames": m.n_frames, "positions": m.global_positions(metres=True).astype("float32")}
     except Exception as exc:  # noqa: BLE001

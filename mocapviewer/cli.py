@@ -1,11 +1,12 @@
 """The ``mocapviewer`` command line.
 
-    mocapviewer [ASF AMC [ASF AMC ...]]         open the viewer (bundled samples without arguments)
-    mocapviewer info ASF AMC [--json]
-    mocapviewer positions ASF AMC --frame N [--metres] --json
-    mocapviewer convert ASF AMC OUT.(amc|bvh)
-    mocapviewer footplants ASF AMC [--method threshold|knee|auto] [--json]
-    mocapviewer period ASF AMC [--joint J --dof D] [--method fft|autocorr] [--json]
+    mocapviewer [FILES...]                     open the viewer (bundled samples without arguments); FILES:
+                                                ASF AMC pairs, an AMC beside SUBJECT.asf, BVH files, a .mvproj
+    mocapviewer info MOTION [--json]             MOTION: ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh
+    mocapviewer positions MOTION --frame N [--metres] --json
+    mocapviewer convert MOTION OUT.(amc|bvh)     (OUT.amc writes OUT.asf beside it)
+    mocapviewer footplants MOTION [--method threshold|knee|auto] [--json]
+    mocapviewer period MOTION [--joint J --dof D] [--method fft|autocorr] [--json]
     mocapviewer run SCRIPT|- [--json] [--keep-going]
     mocapviewer send "COMMAND ..."
     mocapviewer render ASF AMC [ASF AMC ...] --frame N --out shot.png [--size WxH] [--camera C]
@@ -47,18 +48,43 @@ def default_pairs() -> list[tuple[str, str]]:
     return pairs
 
 
-def _load(asf, amc, fps=None):
+MIN_FPS, MAX_FPS = 1.0, 10000.0
+
+
+def _sources(files: list[str]):
+    """(the files given, SourceFiles) of a subcommand's MOTION: ``ASF AMC``, an AMC beside its
+    subject's ASF, or ``FILE.bvh``."""
+    from .io.loader import subject_asf
+    from .store import SourceFiles
+    if len(files) == 1 and files[0].lower().endswith(".bvh"):
+        return SourceFiles(bvh=files[0])
+    if len(files) == 1 and files[0].lower().endswith(".amc"):
+        asf = subject_asf(files[0])
+        if asf is None:
+            raise CliError(f"{files[0]}: no ASF beside it (give ASF AMC)")
+        return SourceFiles(asf=asf, amc=files[0])
+    if len(files) == 2 and files[0].lower().endswith(".asf") and files[1].lower().endswith(".amc"):
+        return SourceFiles(asf=files[0], amc=files[1])
+    raise CliError(f"expected ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh; found {' '.join(files)[:120]!r}")
+
+
+def _load(files, fps=None):
     from .io.loader import load
-    m = load(asf, amc)
+    src = _sources(files)
+    if src.bvh:
+        from .io.bvh import load_bvh
+        m = load_bvh(src.bvh)
+    else:
+        m = load(src.asf, src.amc)
     if fps is None:
         return m
-    if not fps > 0:
-        raise CliError(f"--fps must be positive, found {fps:g}")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise CliError(f"--fps must lie in {MIN_FPS:g}..{MAX_FPS:g}, found {fps:g}")
     return m.with_fps(fps)
 
 
 def cmd_info(a) -> int:
-    m = _load(a.asf, a.amc, a.fps)
+    m = _load(a.motion, a.fps)
     s = m.summary()
     if a.json:
         print(json.dumps(s))
@@ -73,9 +99,9 @@ def cmd_info(a) -> int:
 
 
 def cmd_positions(a) -> int:
-    m = _load(a.asf, a.amc)
+    m = _load(a.motion)
     if not 0 <= a.frame < m.n_frames:
-        raise CliError(f"{a.amc}: frame {a.frame} is outside the motion (0..{m.n_frames - 1})")
+        raise CliError(f"{a.motion[-1]}: frame {a.frame} is outside the motion (0..{m.n_frames - 1})")
     p = m.global_positions(metres=a.metres)[a.frame]
     out = {"frame": a.frame, "joints": {n: [float(v) for v in p[i]] for i, n in enumerate(m.joint_names)}}
     if a.json:
@@ -88,29 +114,43 @@ def cmd_positions(a) -> int:
 
 def cmd_convert(a) -> int:
     from .io.amc import write_amc
-    from .io.bvh import write_bvh
-    m = _load(a.asf, a.amc)
-    out = a.out.lower()
-    protect = (a.asf, a.amc)
-    if out.endswith(".amc"):
-        write_amc(m.skeleton, m.channels, a.out, protect=protect)
-    elif out.endswith(".bvh"):
-        write_bvh(m, a.out, protect=protect)
+    from .io.asf import write_asf
+    from .io.bvh import bvh_layout, skeleton_for_asf, write_bvh
+    *files, out_path = a.files
+    m = _load(files)
+    out = out_path.lower()
+    protect = tuple(files)
+    if out.endswith(".bvh"):
+        write_bvh(m, out_path, protect=protect)
+        print(f"wrote {out_path}")
+    elif out.endswith(".amc"):
+        sk = m.skeleton
+        if bvh_layout(sk) is not None:  # a BVH-born motion: ASF and AMC of its skeleton
+            try:
+                sk = skeleton_for_asf(sk)
+            except ValueError as exc:
+                raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
+            asf_out = str(Path(out_path).with_suffix(".asf"))
+            write_asf(sk, asf_out, protect=protect)
+            write_amc(sk, m.channels, out_path, protect=protect)
+            print(f"wrote {asf_out} and {out_path}")
+        else:
+            write_amc(sk, m.channels, out_path, protect=protect)
+            print(f"wrote {out_path}")
     else:
-        raise CliError(f"{a.out}: expected an output ending in .amc or .bvh")
-    print(f"wrote {a.out}")
+        raise CliError(f"{out_path}: expected an output ending in .amc or .bvh")
     return 0
 
 
-def _one_command(asf, amc, commands: list[list[str]]):
+def _one_command(files, commands: list[list[str]]):
     """Load a motion into a fresh store and run console commands on it (argument lists; the
     motion's name is put where ``NAME`` stands); return the last result."""
     from .console import Context, execute_argv
     from .console.registry import CommandError
-    from .store import MotionStore, SourceFiles
+    from .store import MotionStore
     ctx = Context(MotionStore())
-    m = _load(asf, amc)
-    name = ctx.store.add_motion(m, Path(amc).name, files=SourceFiles(asf=str(asf), amc=str(amc))).name
+    m = _load(files)
+    name = ctx.store.add_motion(m, Path(files[-1]).name, files=_sources(files)).name
     result = None
     for argv in commands:
         try:
@@ -125,7 +165,7 @@ NAME = object()  # stands for the loaded motion's name in _one_command's argumen
 
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
-    r = _one_command(a.asf, a.amc, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
+    r = _one_command(a.motion, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
     print(json.dumps(jsonable(r)) if a.json else as_text(r))
     return 0
 
@@ -139,7 +179,7 @@ def cmd_period(a) -> int:
         argv += [a.joint, a.dof]
     if a.method:
         argv.append(a.method)
-    r = _one_command(a.asf, a.amc, [argv])
+    r = _one_command(a.motion, [argv])
     print(json.dumps(jsonable(r)) if a.json else as_text(r))
     return 0
 
@@ -212,23 +252,23 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     s = sub.add_parser("info", help="summary of a motion")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--json", action="store_true")
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--json", action="store_true")
     s.add_argument("--fps", type=float, default=None)
     s.set_defaults(fn=cmd_info)
     s = sub.add_parser("positions", help="joint positions of one frame")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--frame", type=int, required=True)
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--frame", type=int, required=True)
     s.add_argument("--metres", action="store_true"); s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_positions)
     s = sub.add_parser("convert", help="write AMC or BVH")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("out")
+    s.add_argument("files", nargs="+", metavar="MOTION... OUT")
     s.set_defaults(fn=cmd_convert)
     s = sub.add_parser("footplants", help="heel and toe plant intervals")
-    s.add_argument("asf"); s.add_argument("amc")
+    s.add_argument("motion", nargs="+", metavar="MOTION")
     s.add_argument("--method", default="auto", choices=("threshold", "knee", "auto"))
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_footplants)
     s = sub.add_parser("period", help="period of a cyclic motion")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--joint"); s.add_argument("--dof")
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--joint"); s.add_argument("--dof")
     s.add_argument("--method", choices=("fft", "autocorr")); s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_period)
     s = sub.add_parser("run", help="run a console script headless")
@@ -264,10 +304,10 @@ def main(argv: list[str] | None = None) -> int:
         if argv and argv[0] in ("-h", "--help"):
             print(__doc__)
             return 0
-        from .io.loader import pairs_from_args
-        pairs = pairs_from_args(argv) if argv else default_pairs()
+        from .io.loader import start_commands
+        commands = start_commands(argv) if argv else [["load", a, m] for a, m in default_pairs()]
         from .app import run_app
-        return run_app(pairs) or 0
+        return run_app(commands) or 0
     except ParseError as exc:
         return _fail(str(exc))
     except CliError as exc:

@@ -3,6 +3,7 @@ and a project that reopens a BVH-born motion exactly."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from mocapviewer.console import Context, run_line
 from mocapviewer.io.bvh import load_bvh
@@ -54,3 +55,54 @@ def test_a_bad_bvh_is_a_one_line_error(tmp_path):
     p.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
     r = run_line(Context(MotionStore()), f"load {p}")
     assert not r["ok"] and "bad.bvh:4" in r["error"] and "\n" not in r["error"], r
+
+
+def _cli(*args, cwd=None):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "mocapviewer.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd)
+
+
+def test_cli_takes_a_bvh_everywhere_a_motion_is_taken(tmp_path):
+    import json
+    r = _cli("info", BVH, "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["frames"] == load_bvh(BVH).n_frames, r.stderr
+    r = _cli("positions", BVH, "--frame", 1, "--json")
+    assert r.returncode == 0 and "mixamorig:Hips" in json.loads(r.stdout)["joints"]
+    r = _cli("footplants", BVH, "--json")
+    assert r.returncode == 0 and "left_heel" in json.loads(r.stdout)
+    r = _cli("period", BVH, "--json")
+    assert r.returncode == 0, r.stderr
+    r = _cli("convert", BVH, tmp_path / "back.bvh")
+    assert r.returncode == 0 and np.array_equal(load_bvh(tmp_path / "back.bvh").channels, load_bvh(BVH).channels)
+    r = _cli("convert", BVH, tmp_path / "w.amc")
+    assert r.returncode == 0 and (tmp_path / "w.asf").exists(), r.stderr
+    import mocapviewer
+    a, b = load_bvh(BVH), mocapviewer.load(tmp_path / "w.asf", tmp_path / "w.amc")
+    assert np.abs(a.global_positions() - b.global_positions()).max() < 1e-9
+    r = _cli("info", "a.bvh", "b.bvh")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "expected ASF AMC" in r.stderr
+
+
+def test_batch_picks_up_bvh_files_beside_asf_amc_pairs(tmp_path):
+    import shutil
+    from mocapviewer import batch
+    from conftest import ASSETS
+    shutil.copy(BVH, tmp_path / "walk.bvh")
+    shutil.copy(ASSETS / "07.asf", tmp_path)
+    shutil.copy(ASSETS / "07_01.amc", tmp_path)
+    res = batch.run_batch(tmp_path, "info", scheduler="sync", progress=False)
+    rows = {r["file"]: r for r in res["rows"]}
+    assert set(rows) == {"07_01.amc", "walk.bvh"} and all(r["ok"] for r in rows.values()), rows
+    assert rows["walk.bvh"]["frames"] == load_bvh(BVH).n_frames
+
+
+def test_start_commands_open_every_kind_of_file(tmp_path):
+    from conftest import ASSETS
+    from mocapviewer.io.loader import PairError, start_commands
+    a, m = str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc")
+    assert start_commands([a, m, str(BVH), "p.mvproj", m]) == [
+        ["load", a, m], ["load", str(BVH)], ["open_project", "p.mvproj"], ["load", a, m]]
+    with pytest.raises(PairError):
+        start_commands(["notes.txt"])

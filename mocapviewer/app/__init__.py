@@ -9,7 +9,8 @@ from __future__ import annotations
 
 
 def run_app(pairs) -> int:
-    """Open the viewer with the given (asf, amc) pairs; returns the exit status."""
+    """Open the viewer with the given (asf, amc) pairs or console commands (``["load", FILE]``,
+    ``["open_project", PATH]``...); returns the exit status."""
     from ..io.loader import warm_in_background
     from .viewer import App  # imports imgui_bundle (before glfw)
     app = App(list(pairs))

@@ -170,14 +170,20 @@ def clip_times(a: int, b: int, motion_fps: float, out_fps: float | None) -> np.n
     return t0 + np.arange(n) / out_fps
 
 
-def build_store(pairs):
-    from ..io.loader import load
-    from ..store import MotionStore, SourceFiles
+def build_store(items):
+    """A store with the given (asf, amc) pairs, or console commands (``["load", FILE.bvh]``,
+    ``["open_project", PATH]``), loaded; a failure raises RenderError naming it."""
+    from ..console import CommandError, Context, execute_argv  # (registers the commands)
+    from ..store import MotionStore
     store = MotionStore()
+    ctx = Context(store)
+    for item in items:
+        argv = list(item) if isinstance(item, list) else ["load", str(item[0]), str(item[1])]
+        try:
+            execute_argv(ctx, argv)
+        except CommandError as exc:
+            raise RenderError(str(exc).split("\n")[0]) from None
     store.transport["loop"] = False  # over a clip a shorter motion holds its last frame (the viewer loops)
-    for asf, amc in pairs:
-        m = load(asf, amc)
-        store.add_motion(m, Path(amc).name, files=SourceFiles(asf=str(asf), amc=str(amc)))
     return store
 
 
@@ -191,10 +197,10 @@ def render_store_frame(off: OffscreenRenderer, store, cache, time: float, camera
 
 def render_cli(args) -> int:
     """``mocapviewer render``; bad arguments raise RenderError, or PairError (a ValueError)."""
-    from ..io.loader import pairs_from_args
-    pairs = pairs_from_args(list(args.files))
+    from ..io.loader import start_commands
+    pairs = start_commands(list(args.files))
     if not pairs:
-        raise RenderError("expected ASF AMC pairs")
+        raise RenderError("expected ASF AMC pairs, BVH files or a project")
     size = parse_size(getattr(args, "size", "1280x720") or "1280x720")
     mode = getattr(args, "camera", "follow") or "follow"
     if mode not in ("front", "side", "top", "follow"):

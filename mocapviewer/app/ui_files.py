@@ -1,7 +1,7 @@
 """The built-in Open window, used when the system has no file dialog program: a browser of
-folders and ASF/AMC files.  Click a folder to enter it, click files to pick them (an AMC is
-shown with the ASF it will load with: a picked ASF of its subject, else SUBJECT.asf beside
-it), "Load" (or a double-click on an AMC) loads them.  The path box takes a folder to go to,
+folders and ASF/AMC/BVH files and projects.  Click a folder to enter it, click files to pick
+them (an AMC is shown with the ASF it will load with: a picked ASF of its subject, else
+SUBJECT.asf beside it), "Load" (or a double-click on an AMC, a BVH or a project) opens them.  The path box takes a folder to go to,
 or file paths to load as typed."""
 from __future__ import annotations
 
@@ -11,20 +11,21 @@ from pathlib import Path
 
 from imgui_bundle import imgui
 
-from ..console.cmd_core import subject_asf
+from ..io.loader import MOTION_SUFFIXES, subject_asf
 
 MISSING = imgui.ImVec4(1.0, 0.5, 0.4, 1.0)
 
 
 def listing(folder: Path) -> tuple[list[Path], list[Path]]:
-    """(sub-folders, ASF and AMC files) of a folder, sorted by name; hidden entries left out."""
+    """(sub-folders, ASF/AMC/BVH and project files) of a folder, sorted by name; hidden entries
+    left out."""
     try:
         items = sorted(folder.iterdir(), key=lambda p: p.name.lower())
     except OSError:
         return [], []
     items = [p for p in items if not p.name.startswith(".")]
     return ([p for p in items if p.is_dir()],
-            [p for p in items if p.is_file() and p.suffix.lower() in (".asf", ".amc")])
+            [p for p in items if p.is_file() and p.suffix.lower() in MOTION_SUFFIXES])
 
 
 def loads_for(picked: list[Path]) -> list[tuple[Path, Path | None]]:
@@ -86,13 +87,13 @@ def _browser(app, st: dict) -> None:
     for f in files:
         on = str(f) in picked
         if imgui.selectable(f"{f.name}##file", on, imgui.SelectableFlags_.allow_double_click)[0]:
-            if imgui.is_mouse_double_clicked(0) and f.suffix.lower() == ".amc":
+            if imgui.is_mouse_double_clicked(0) and f.suffix.lower() in (".amc", ".bvh", ".mvproj"):
                 st["picked"] = [str(f)]
                 _load(app, st)
                 break
             st["picked"] = [p for p in st["picked"] if p != str(f)] if on else st["picked"] + [str(f)]
     if not dirs and not files:
-        imgui.text_disabled("no folders, ASF or AMC files here")
+        imgui.text_disabled("no folders, ASF, AMC, BVH or project files here")
     imgui.end_child()
 
 
@@ -100,20 +101,27 @@ def _load(app, st: dict) -> None:
     for amc, asf in loads_for([Path(p) for p in st["picked"]]):
         if asf is not None:
             app.run(["load", str(asf), str(amc)])
+    for p in st["picked"]:
+        kind = Path(p).suffix.lower()
+        if kind in (".bvh", ".mvproj"):
+            app.run(["load", p] if kind == ".bvh" else ["open_project", p])
     st["picked"] = []
     app.set_panel_open("_open", False)
 
 
 def _picked_summary(app, st: dict) -> None:
     pairs = loads_for([Path(p) for p in st["picked"]])
-    if not pairs:
-        imgui.text_disabled("pick AMC files (and their ASF, unless it lies beside them)")
+    others = [Path(p) for p in st["picked"] if Path(p).suffix.lower() in (".bvh", ".mvproj")]
+    if not pairs and not others:
+        imgui.text_disabled("pick AMC files (and their ASF, unless it lies beside them), BVH files or a project")
+    for p in others:
+        imgui.text(f"{p.name}  ({'BVH' if p.suffix.lower() == '.bvh' else 'project'})")
     for amc, asf in pairs:
         if asf is None:
             imgui.text_colored(MISSING, f"{amc.name}: no ASF found (pick one)")
         else:
             imgui.text(f"{amc.name}  with  {asf.name}")
-    if imgui.button("Load") and any(asf for _, asf in pairs):
+    if imgui.button("Load") and (any(asf for _, asf in pairs) or others):
         _load(app, st)
     imgui.same_line()
     if imgui.button("Cancel"):

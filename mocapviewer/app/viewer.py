@@ -18,6 +18,7 @@ import numpy as np
 from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
 
 from ..console.registry import Context, run_argv, run_line
+from ..io.loader import MOTION_SUFFIXES
 from ..store import MotionStore
 from . import config, plugins
 from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store,
@@ -33,10 +34,14 @@ _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float
 
 
 def pair_files(paths: list[str]) -> list[list[str]]:
-    """``load`` commands for dropped/chosen files: ASF+AMCs pair up; a lone AMC finds its ASF."""
+    """Commands for dropped/chosen files: ASF+AMCs pair up (a lone AMC finds its ASF), a BVH
+    loads alone, a project opens."""
     from .ui_files import loads_for
     pairs = loads_for([Path(p) for p in paths])
-    return [["load", str(asf), str(amc)] if asf else ["load", str(amc)] for amc, asf in pairs]
+    out = [["load", str(asf), str(amc)] if asf else ["load", str(amc)] for amc, asf in pairs]
+    out += [["load", p] for p in paths if p.lower().endswith(".bvh")]
+    out += [["open_project", p] for p in paths if p.lower().endswith(".mvproj")]
+    return out
 
 
 class NoDisplayError(OSError):
@@ -346,8 +351,8 @@ class App:
         except Exception:
             pass
         self._install_drop()
-        for asf, amc in self._pending_pairs:
-            self.run(["load", str(asf), str(amc)])
+        for item in self._pending_pairs:  # (asf, amc) pairs or console commands
+            self.run(list(item) if isinstance(item, list) else ["load", str(item[0]), str(item[1])])
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)
@@ -396,9 +401,9 @@ class App:
     def open_files(self, paths: list[str]) -> None:
         for argv in pair_files(paths):
             self.run(argv)
-        bad = [p for p in paths if not p.lower().endswith((".asf", ".amc"))]
+        bad = [p for p in paths if not p.lower().endswith(MOTION_SUFFIXES)]
         for p in bad:
-            self.log(f"not an ASF/AMC file: {p}", error=True)
+            self.log(f"not an ASF, AMC, BVH or project file: {p}", error=True)
 
     def before_exit(self) -> None:
         if self.remote is not None:
@@ -740,7 +745,8 @@ class App:
         try:
             from imgui_bundle import portable_file_dialogs as pfd
             self._dialog = pfd.open_file("Open ASF/AMC files", str(Path.cwd()),
-                                         ["Motion capture (ASF, AMC)", "*.asf *.amc *.ASF *.AMC", "All files", "*"],
+                                         ["Motion capture (ASF, AMC, BVH), projects", "*.asf *.amc *.bvh *.mvproj *.ASF *.AMC *.BVH",
+                                          "All files", "*"],
                                          pfd.opt.multiselect)
         except Exception as exc:
             self.log(f"file dialog unavailable: {exc}", error=True)

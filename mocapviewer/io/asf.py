@@ -401,6 +401,7 @@ def format_asf(skel: Skeleton) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_asf(skel: Skeleton, path, *, overwrite_source: bool = False) -> Path:
-    protect = (skel.source,) if skel.source else ()
+def write_asf(skel: Skeleton, path, *, protect: tuple = (), overwrite_source: bool = False) -> Path:
+    """Write the skeleton as ASF atomically; never over its own source or ``protect`` unless asked."""
+    protect = tuple(protect) + ((skel.source,) if skel.source else ())
     return atomic_write_text(path, format_asf(skel), protect=protect, overwrite_source=overwrite_source)

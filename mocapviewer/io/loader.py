@@ -5,6 +5,7 @@ never reads files itself.
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 from pathlib import Path
@@ -56,6 +57,43 @@ def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
         else:
             raise PairError(f"{f}: expected .asf or .amc files")
     return pairs
+
+
+MOTION_SUFFIXES = (".asf", ".amc", ".bvh", ".mvproj")
+
+
+def load_file(asf, path, **kw) -> Motion:
+    """A motion from a BVH file (``asf`` unused) or from an ASF and its AMC."""
+    if str(path).lower().endswith(".bvh"):
+        from .bvh import load_bvh
+        return load_bvh(path, **kw)
+    return load(asf, path, **kw)
+
+
+def start_commands(files: list[str]) -> list[list[str]]:
+    """Console commands that open files given on the command line (or dropped, or picked), in
+    order: ``ASF AMC`` pairs and lone AMCs (their subject's ASF beside them) as ``load``, a
+    BVH as ``load FILE``, a project as ``open_project``."""
+    out, motion = [], []
+
+    def flush():
+        if motion:
+            out.extend(["load", asf, amc] for asf, amc in pairs_from_args(motion))
+            motion.clear()
+    for f in files:
+        kind = os.path.splitext(f)[1].lower()
+        if kind in (".asf", ".amc"):
+            motion.append(f)
+            continue
+        flush()
+        if kind == ".bvh":
+            out.append(["load", f])
+        elif kind == ".mvproj":
+            out.append(["open_project", f])
+        else:
+            raise PairError(f"{f}: expected .asf, .amc, .bvh or .mvproj files")
+    flush()
+    return out
 
 
 def warm_up() -> None:
