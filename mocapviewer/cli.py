@@ -51,31 +51,30 @@ def default_pairs() -> list[tuple[str, str]]:
 MIN_FPS, MAX_FPS = 1.0, 10000.0
 
 
-def _sources(files: list[str]):
-    """(the files given, SourceFiles) of a subcommand's MOTION: ``ASF AMC``, an AMC beside its
-    subject's ASF, or ``FILE.bvh``."""
+def _sources(files: list[str]) -> dict:
+    """The files of a subcommand's MOTION (``asf``, ``amc``, ``bvh``): ``ASF AMC``, an AMC
+    beside its subject's ASF, or ``FILE.bvh``."""
     from .io.loader import subject_asf
-    from .store import SourceFiles
     if len(files) == 1 and files[0].lower().endswith(".bvh"):
-        return SourceFiles(bvh=files[0])
+        return {"bvh": files[0]}
     if len(files) == 1 and files[0].lower().endswith(".amc"):
         asf = subject_asf(files[0])
         if asf is None:
             raise CliError(f"{files[0]}: no ASF beside it (give ASF AMC)")
-        return SourceFiles(asf=asf, amc=files[0])
+        return {"asf": asf, "amc": files[0]}
     if len(files) == 2 and files[0].lower().endswith(".asf") and files[1].lower().endswith(".amc"):
-        return SourceFiles(asf=files[0], amc=files[1])
+        return {"asf": files[0], "amc": files[1]}
     raise CliError(f"expected ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh; found {' '.join(files)[:120]!r}")
 
 
 def _load(files, fps=None):
     from .io.loader import load
     src = _sources(files)
-    if src.bvh:
+    if "bvh" in src:
         from .io.bvh import load_bvh
-        m = load_bvh(src.bvh)
+        m = load_bvh(src["bvh"])
     else:
-        m = load(src.asf, src.amc)
+        m = load(src["asf"], src["amc"])
     if fps is None:
         return m
     if not MIN_FPS <= fps <= MAX_FPS:
@@ -147,10 +146,10 @@ def _one_command(files, commands: list[list[str]]):
     motion's name is put where ``NAME`` stands); return the last result."""
     from .console import Context, execute_argv
     from .console.registry import CommandError
-    from .store import MotionStore
+    from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
     m = _load(files)
-    name = ctx.store.add_motion(m, Path(files[-1]).name, files=_sources(files)).name
+    name = ctx.store.add_motion(m, Path(files[-1]).name, files=SourceFiles(**_sources(files))).name
     result = None
     for argv in commands:
         try:

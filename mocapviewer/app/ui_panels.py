@@ -289,6 +289,10 @@ def show_menus(app) -> None:
     if imgui.begin_menu("File"):
         if imgui.menu_item("Open...", "Ctrl+O", False)[0]:
             app.open_dialog()
+        if imgui.menu_item("Save project", "Ctrl+S", False, bool(app.store.motions))[0]:
+            app.project_ui.save()
+        if imgui.menu_item("Save project as...", "Ctrl+Shift+S", False, bool(app.store.motions))[0]:
+            app.project_ui.open_save_as()
         if imgui.begin_menu("Recent", bool(app.recent)):
             for asf, amc in app.recent:
                 if imgui.menu_item(f"{Path(amc).name}  ({Path(asf).name})", "", False)[0]:
@@ -300,7 +304,7 @@ def show_menus(app) -> None:
         if imgui.menu_item("Export video...", "", False)[0]:
             app.set_panel_open("_export", True)
         imgui.separator()
-        if imgui.menu_item("Quit", "", False)[0]:
+        if imgui.menu_item("Quit", "", False)[0] and app.project_ui.request_exit():
             hello_imgui.get_runner_params().app_shall_exit = True
         imgui.end_menu()
     if imgui.begin_menu("Edit"):

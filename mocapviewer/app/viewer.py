@@ -23,7 +23,7 @@ from ..store import MotionStore
 from . import config, plugins
 from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store,
                     ground_point, pick, root_path_points, scene_bounds)
-from . import ui_panels
+from . import ui_panels, ui_project
 from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
 
@@ -115,6 +115,7 @@ class App:
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
         self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
         self._redock = 0  # frames left that dock every window again (after "reset layout")
+        self.project_ui = ui_project.ProjectUI(self)
         self._unsub = self.store.subscribe(self._on_store)
         errs = plugins.discover()
         for mod, err in errs.items():
@@ -206,6 +207,8 @@ class App:
         # produce new cache entries; drop the derived overlay buffers
         if kind in ("edited", "removed", "undo", "redo", "changed", "display", "added"):
             self._root_paths.clear()
+        if kind == "opened":
+            self.project_ui.apply_view()
 
     def scrub_to(self, name: str, frame: int) -> None:
         e = self.store.motions.get(name)
@@ -333,6 +336,7 @@ class App:
 
     # ------------------------------------------------------------------ runner callbacks
     def post_init(self) -> None:
+        self.project_ui.startup()
         import moderngl
         self.mgl = moderngl.create_context()
         self.renderer = SceneRenderer(self.mgl)
@@ -356,7 +360,7 @@ class App:
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)
-        if self.store.motions:
+        if self.store.motions and not self.project_ui.view_applied:  # a project brings its own view
             self.frame_all()
 
     def set_remote(self, on: bool, save: bool = True) -> None:
@@ -406,6 +410,7 @@ class App:
             self.log(f"not an ASF, AMC, BVH or project file: {p}", error=True)
 
     def before_exit(self) -> None:
+        self.project_ui.clean_exit()
         if self.remote is not None:
             self.remote.close()
             self.remote = None
@@ -512,6 +517,7 @@ class App:
         self._keyboard(io)
         self._mouse(io)
         ui_panels.draw_popups(self)
+        self.project_ui.frame()
         self._draw_curve_windows()
         self._draw_panels()
         if self.export is not None:
@@ -635,6 +641,11 @@ class App:
             self.run("redo" if io.key_shift else "undo")
         if io.key_ctrl and imgui.is_key_pressed(K.o, False):
             self.open_dialog()
+        if io.key_ctrl and imgui.is_key_pressed(K.s, False):
+            if io.key_shift:
+                self.project_ui.open_save_as()
+            else:
+                self.project_ui.save()
         if imgui.is_key_pressed(K.enter, False) or imgui.is_key_pressed(K.keypad_enter, False):
             self.focus_console()
 
@@ -808,6 +819,7 @@ class App:
         rp.callbacks.show_menus = lambda: ui_panels.show_menus(self)
         rp.callbacks.show_status = lambda: ui_panels.show_status(self)
         rp.callbacks.before_exit = self.before_exit
+        rp.callbacks.confirm_exit = self.project_ui.request_exit
         rp.callbacks.before_swap = self.before_swap
         self._rp = rp  # keep it alive
         return rp

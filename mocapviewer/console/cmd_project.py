@@ -50,6 +50,7 @@ def open_into(store, path: str) -> pj.Opened:
             store.transport[k] = float(tr[k])
     store.transport["playing"] = False
     _rebuild_graph(store, path, opened)
+    store.notify("opened", path)
     return opened
 
 

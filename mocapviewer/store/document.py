@@ -94,6 +94,11 @@ class MotionStore:
         """True when the document differs from the one last saved or opened."""
         return self.doc is not self._saved
 
+    def mark_unsaved(self) -> None:
+        """The document differs from any file (a recovered one)."""
+        self._saved = None
+        self.notify("saved", None)
+
     def mark_saved(self, path: str | None = None) -> None:
         self._saved = self.doc
         if path is not None:

@@ -1,0 +1,266 @@
+"""Projects in the viewer: save (Ctrl+S) and save-as, the title bar with the project's name and
+an unsaved-changes mark, asking before closing with unsaved changes, the view (camera, clock)
+kept in the project, and crash recovery.
+
+Recovery: while the document has unsaved changes the viewer writes it every ``AUTOSAVE_S``
+seconds to ``$XDG_STATE_HOME/mocapviewer/recovery-PID.mvproj`` (an ordinary project file);
+a clean exit deletes it.  At start, the newest recovery file of a viewer that is no longer
+running is offered: restore it (the document comes back with unsaved changes, under its own
+project's name) or discard it.  Everything that changes the document still goes through
+console commands (``save_project``, ``open_project``).
+"""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from imgui_bundle import hello_imgui, imgui
+
+from ..console.cmd_project import open_into
+from ..store import project as pj
+
+AUTOSAVE_S = 30.0
+TITLE = "mocapviewer"
+
+
+def state_dir() -> Path:
+    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    d = Path(base) / "mocapviewer"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def recovery_path(pid: int | None = None) -> Path:
+    return state_dir() / f"recovery-{os.getpid() if pid is None else pid}.mvproj"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def orphaned_recovery() -> Path | None:
+    """The newest recovery file left by a viewer that is no longer running, or None."""
+    found = []
+    for p in state_dir().glob("recovery-*.mvproj"):
+        try:
+            pid = int(p.stem.split("-", 1)[1])
+        except ValueError:
+            continue
+        if pid != os.getpid() and not _alive(pid):
+            found.append((p.stat().st_mtime, p))
+    return max(found)[1] if found else None
+
+
+def window_title(store) -> str:
+    """``name.mvproj * - mocapviewer``: the project (or "untitled"), a star while unsaved."""
+    name = Path(store.project_path).name if store.project_path else "untitled"
+    return f"{name}{' *' if store.dirty else ''} - {TITLE}"
+
+
+class ProjectUI:
+    """The project state the viewer keeps (no document data: paths, timers, open dialogs)."""
+
+    def __init__(self, app):
+        self.app = app
+        self.title = None
+        self.last_autosave = time.monotonic()
+        self.autosaved_doc = None
+        self.save_as_open = False
+        self.save_as_path = ""
+        self.exit_after_save = False
+        self.confirm_exit = False
+        self.offer: Path | None = None
+        self.recovered_from: str | None = None
+        self.view_applied = False
+
+    # ------------------------------------------------------------ saving
+    def save(self) -> bool:
+        """Ctrl+S: to the project's file, or ask for one (save-as)."""
+        if self.app.store.project_path:
+            return bool(self.app.run(["save_project", self.app.store.project_path]).get("ok"))
+        self.open_save_as()
+        return False
+
+    def open_save_as(self) -> None:
+        store = self.app.store
+        self.save_as_path = store.project_path or str(Path.cwd() / "untitled.mvproj")
+        self.save_as_open = True
+
+    def _save_as_window(self) -> None:
+        if not self.save_as_open:
+            return
+        imgui.open_popup("Save project as")
+        if imgui.begin_popup_modal("Save project as", None, imgui.WindowFlags_.always_auto_resize)[0]:
+            imgui.text("Project file (.mvproj):")
+            imgui.set_next_item_width(520)
+            entered, self.save_as_path = imgui.input_text("##save_as_path", self.save_as_path,
+                                                          imgui.InputTextFlags_.enter_returns_true)
+            if imgui.button("Save") or entered:
+                path = self.save_as_path.strip()
+                if path and not path.lower().endswith(pj.SUFFIX):
+                    path += pj.SUFFIX
+                res = self.app.run(["save_project", os.path.expanduser(path)])
+                if res.get("ok"):
+                    self.save_as_open = False
+                    imgui.close_current_popup()
+                    if self.exit_after_save:
+                        self._exit()
+            imgui.same_line()
+            if imgui.button("Cancel"):
+                self.save_as_open = self.exit_after_save = False
+                imgui.close_current_popup()
+            imgui.end_popup()
+
+    # ------------------------------------------------------------ closing
+    def request_exit(self) -> bool:
+        """hello_imgui's confirm_exit (and File > Quit): True closes now; with unsaved changes
+        it asks first (a modal next frame) and says no."""
+        if not self.app.store.dirty or not self.app.store.motions:
+            return True
+        self.confirm_exit = True
+        return False
+
+    def _exit(self) -> None:
+        self.confirm_exit = False
+        hello_imgui.get_runner_params().app_shall_exit = True
+
+    def _confirm_exit_window(self) -> None:
+        if not self.confirm_exit:
+            return
+        imgui.open_popup("Unsaved changes")
+        if imgui.begin_popup_modal("Unsaved changes", None, imgui.WindowFlags_.always_auto_resize)[0]:
+            name = Path(self.app.store.project_path).name if self.app.store.project_path else "this document"
+            imgui.text(f"Save the changes to {name} before closing?")
+            if imgui.button("Save"):
+                imgui.close_current_popup()
+                self.confirm_exit = False
+                self.exit_after_save = True
+                if self.save():
+                    self._exit()
+            imgui.same_line()
+            if imgui.button("Don't save"):
+                imgui.close_current_popup()
+                self._exit()
+            imgui.same_line()
+            if imgui.button("Cancel"):
+                self.confirm_exit = False
+                imgui.close_current_popup()
+            imgui.end_popup()
+
+    def clean_exit(self) -> None:
+        """At a normal exit: the recovery file goes (nothing is lost that the user kept)."""
+        try:
+            recovery_path().unlink()
+        except OSError:
+            pass
+
+    # ------------------------------------------------------------ recovery
+    def startup(self) -> None:
+        self.offer = orphaned_recovery()
+
+    def _autosave(self) -> None:
+        store = self.app.store
+        now = time.monotonic()
+        if not store.dirty:
+            self.clean_exit()
+            self.autosaved_doc = None
+            return
+        if now - self.last_autosave < AUTOSAVE_S or store.doc is self.autosaved_doc:
+            return
+        self.last_autosave = now
+        store.view["project_path"] = store.project_path
+        try:
+            pj.save_project(store, str(recovery_path()))
+            self.autosaved_doc = store.doc
+        except Exception as exc:  # noqa: BLE001 - recovery must never disturb the work itself
+            self.app.log(f"recovery save failed: {str(exc).splitlines()[0]}", error=True)
+
+    def _recovery_window(self) -> None:
+        if self.offer is None:
+            return
+        imgui.open_popup("Recover unsaved work")
+        if imgui.begin_popup_modal("Recover unsaved work", None, imgui.WindowFlags_.always_auto_resize)[0]:
+            when = time.strftime("%Y-%m-%d %H:%M", time.localtime(self.offer.stat().st_mtime))
+            imgui.text(f"The viewer closed with unsaved changes ({when}).")
+            imgui.text("Restore them?")
+            if imgui.button("Restore"):
+                self.restore(self.offer)
+                self.offer = None
+                imgui.close_current_popup()
+            imgui.same_line()
+            if imgui.button("Discard"):
+                try:
+                    self.offer.unlink()
+                except OSError:
+                    pass
+                self.offer = None
+                imgui.close_current_popup()
+            imgui.end_popup()
+
+    def restore(self, path: Path) -> None:
+        """Open a recovery file: the document comes back unsaved, under its project's name."""
+        store = self.app.store
+        try:
+            opened = open_into(store, str(path))
+        except pj.ProjectError as exc:
+            self.app.log(str(exc), error=True)
+            return
+        for msg in opened.errors + opened.warnings:
+            self.app.log(msg, error=msg in opened.errors)
+        original = store.view.get("project_path")
+        store.project_path = original if isinstance(original, str) else None
+        store.mark_unsaved()
+        self.recovered_from = str(path)
+        try:
+            path.unlink()
+        except OSError:
+            pass
+        self.app.log(f"restored the unsaved work of {store.project_path or 'an untitled document'}")
+
+    # ------------------------------------------------------------ every frame
+    def frame(self) -> None:
+        self._keep_view()
+        self._title()
+        self._autosave()
+        self._recovery_window()
+        self._confirm_exit_window()
+        self._save_as_window()
+
+    def _keep_view(self) -> None:
+        cam = self.app.camera
+        self.app.store.view["camera"] = {"target": [float(v) for v in cam.target], "distance": float(cam.distance),
+                                         "yaw": float(cam.yaw), "pitch": float(cam.pitch)}
+
+    def apply_view(self) -> None:
+        """After a project opened: its camera."""
+        c = self.app.store.view.get("camera")
+        if not isinstance(c, dict):
+            return
+        try:
+            cam = self.app.camera
+            cam.target = np.array([float(v) for v in c["target"]][:3])
+            cam.distance, cam.yaw, cam.pitch = float(c["distance"]), float(c["yaw"]), float(c["pitch"])
+        except (KeyError, TypeError, ValueError):
+            return
+        self.app._framed_once = True
+        self.view_applied = True
+
+    def _title(self) -> None:
+        t = window_title(self.app.store)
+        if t == self.title:
+            return
+        self.title = t
+        try:
+            import glfw
+            from imgui_bundle import glfw_utils
+            glfw.set_window_title(glfw_utils.glfw_window_hello_imgui(), t)
+        except Exception:  # noqa: BLE001 - no window (tests of the logic): the text is still kept
+            pass

@@ -1,0 +1,115 @@
+"""Projects in the real app (ImGui Test Engine): save a project from the File menu, the title
+bar's name and unsaved mark, the question before closing with unsaved changes, reopening it
+from the command line (edits, camera), and restoring the recovery file after a crash."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+
+from conftest import ASSETS
+
+A07, M1 = str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc")
+
+
+def _run(app, test):
+    from imgui_bundle.immapp import testing
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+
+
+def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
+    from mocapviewer.app import ui_project
+    from mocapviewer.app.viewer import App
+    path = tmp_path / "walk.mvproj"
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    seen = {}
+
+    def test(ctx):
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
+        ctx.yield_(2)
+        seen["title_before"] = ui_project.window_title(app.store)
+        ctx.menu_click("//##MainMenuBar/File/Save project as...")
+        ctx.yield_(2)
+        ctx.item_input_value("//Save project as/##save_as_path", str(path))  # typed, then Enter: saved
+        ctx.yield_(2)
+        seen["saved"] = path.exists() and not app.store.dirty
+        seen["title_saved"] = ui_project.window_title(app.store)
+        app.camera.yaw, app.camera.distance = 63.0, 7.5
+        assert app.run(["root_path", "07_01.amc"])["ok"]
+        x, z = app.run(["path_control_points", "07_01.amc"])["result"][2]
+        assert app.run(["move_control_point", "07_01.amc", "2", f"{x + 0.3}", f"{z}"])["ok"]
+        ctx.yield_(2)
+        seen["title_dirty"] = ui_project.window_title(app.store)
+        ctx.key_press(ctx_key_ctrl_s())  # Ctrl+S: to its own file
+        ctx.yield_(2)
+        seen["ctrl_s"] = not app.store.dirty
+        seen["channels"] = app.store.get("07_01.amc").motion.channels.copy()
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "7", "2"])["ok"]  # unsaved again
+        seen["asked"] = not app.project_ui.request_exit()  # the window's close button
+        ctx.yield_(2)
+        ctx.item_click("//Unsaved changes/Cancel")
+        ctx.yield_(2)
+        seen["still_open"] = not app.project_ui.confirm_exit and app.store.dirty
+
+    _run(app, test)
+    assert seen["saved"] and seen["title_before"] == "untitled * - mocapviewer"
+    assert seen["title_saved"] == "walk.mvproj - mocapviewer" and seen["title_dirty"] == "walk.mvproj * - mocapviewer"
+    assert seen["ctrl_s"] and seen["asked"] and seen["still_open"]
+    # a new viewer opens the project given on its command line: the same motion, layers and view
+    app2 = App([["open_project", str(path)]], remote=False, open_panels=False)
+    got = {}
+
+    def test2(ctx):
+        ctx.yield_(3)
+        e = app2.store.get("07_01.amc")
+        got["kinds"] = [x.kind for x in e.edits]
+        got["channels"] = e.motion.channels.copy()
+        got["camera"] = (app2.camera.yaw, app2.camera.distance)
+        got["title"] = ui_project.window_title(app2.store)
+
+    _run(app2, test2)
+    assert got["kinds"] == ["signal", "path"]
+    np.testing.assert_allclose(got["channels"], seen["channels"], atol=1e-9)
+    assert got["camera"] == (63.0, 7.5) and got["title"] == "walk.mvproj - mocapviewer"
+
+
+def ctx_key_ctrl_s():
+    from imgui_bundle import imgui
+    return imgui.Key.mod_ctrl | imgui.Key.s
+
+
+def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
+    from mocapviewer.app import ui_project
+    from mocapviewer.app.viewer import App
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    seen = {}
+
+    def test(ctx):
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
+        app.project_ui.last_autosave = -1e9  # the 30 s are up
+        ctx.yield_(2)
+        seen["written"] = ui_project.recovery_path().exists()
+        seen["channels"] = app.store.get("07_01.amc").motion.channels.copy()
+        # the viewer "crashes" here: its recovery file stays, under a process no longer running
+        shutil.copy(ui_project.recovery_path(), crashed)
+
+    crashed = ui_project.state_dir() / "recovery-999999.mvproj"
+    _run(app, test)
+    assert seen["written"] and not ui_project.recovery_path().exists()  # a clean exit removes its own
+    app2 = App([], remote=False, open_panels=False)
+    got = {}
+
+    def test2(ctx):
+        ctx.yield_(3)
+        got["offered"] = app2.project_ui.offer == crashed
+        ctx.item_click("//Recover unsaved work/Restore")
+        ctx.yield_(2)
+        e = app2.store.motions.get("07_01.amc")
+        got["restored"] = e is not None and np.allclose(e.motion.channels, seen["channels"], atol=1e-9)
+        got["dirty"] = app2.store.dirty
+        got["gone"] = not crashed.exists()
+
+    _run(app2, test2)
+    assert got == {"offered": True, "restored": True, "dirty": True, "gone": True}, got
