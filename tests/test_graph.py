@@ -314,7 +314,8 @@ def test_console_build_walk_print_undo():
     e = ctx.store.get("w4")
     assert e.motion.n_frames == 480 and e.plants.inherited is not None
     w2 = run_line(ctx, "graph_walk 4 as w4b seed 5")
-    assert np.array_equal(ctx.store.get("w4b").motion.channels, e.motion.channels)  # seeded
+    np.testing.assert_allclose(ctx.store.get("w4b").motion.channels, e.motion.channels, atol=1e-9)  # seeded (to rounding: FK runs compiled or in numpy as the process warms up)
+    assert np.array_equal(ctx.store.get("w4b").source.channels, e.source.channels)
     assert not run_line(ctx, "graph_walk 0")["ok"]
     assert run_line(ctx, "undo")["ok"] and "w4b" not in ctx.store.motions
     assert run_line(ctx, "undo")["ok"] and "w4" not in ctx.store.motions

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.bodyparts import FOOT_PARTS
+from ..core.bodyparts import FOOT_PARTS, leg_length
 from ..core.motion import Motion
 
 DEFAULT_WINDOW_S = 1.0 / 3.0
@@ -410,11 +410,6 @@ def stance_labels(masks: np.ndarray | None, n_frames: int) -> np.ndarray:
 # ------------------------------------------------------------------------------------------
 # retargeting onto one skeleton
 # ------------------------------------------------------------------------------------------
-def _leg_length(skel) -> float:
-    r = skel.rest_positions()
-    return float(r[0, 1] - r[:, 1].min()) or float(skel.size())
-
-
 def retarget_channels(motion: Motion, ref_skel) -> np.ndarray:
     """The motion's channels on ``ref_skel`` (same channel layout required); the root
     translation is scaled by the ratio of the leg lengths so the feet stay on the ground."""
@@ -425,7 +420,7 @@ def retarget_channels(motion: Motion, ref_skel) -> np.ndarray:
         raise GraphError(f"{motion.name}: its skeleton's channels differ from the first motion's "
                          f"({sk.n_channels} vs {ref_skel.n_channels} channels); a graph needs one channel layout")
     ch = np.array(motion.channels)
-    scale = _leg_length(ref_skel) / _leg_length(sk)
+    scale = leg_length(ref_skel) / leg_length(sk)
     root = ref_skel.joints[0]
     for d in ("tx", "ty", "tz"):
         if d in root.dofs:

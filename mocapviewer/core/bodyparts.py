@@ -32,6 +32,7 @@ import re
 
 import numpy as np
 
+from .cache import memo
 from .skeleton import Skeleton
 
 # The four foot points whose contact with the floor is tracked (foot plants), per foot heel then toe
@@ -94,15 +95,13 @@ def naming_scheme(skel: Skeleton) -> str:
     """The naming scheme a skeleton follows (see the module doc): one of ``SCHEMES`` or ``hierarchy``.
     A scheme matches when both legs' hip, knee, ankle and ball joints are there (a second pass
     without the ball, for skeletons without toes)."""
-    cached = getattr(skel, "_naming_scheme", None)
-    if cached is None:
+    def compute():
         names = _stripped(skel)
         prefixed = any(j.name.lower().startswith("mixamorig") for j in skel.joints)
-        cached = next((scheme for n in (4, 3) for scheme, spec in SCHEMES.items()
-                       if all(j in names for side in spec["legs"].values() for j in side[:n])
-                       and (scheme != "mixamo" or prefixed)), "hierarchy")
-        skel._naming_scheme = cached
-    return cached
+        return next((scheme for n in (4, 3) for scheme, spec in SCHEMES.items()
+                     if all(j in names for side in spec["legs"].values() for j in side[:n])
+                     and (scheme != "mixamo" or prefixed)), "hierarchy")
+    return memo(skel, "naming_scheme", compute)
 
 
 def _find(names: dict, candidates) -> int | None:
@@ -212,12 +211,10 @@ def _hierarchy_parts(skel: Skeleton) -> dict[str, list[int]]:
 
 
 def _parts(skel: Skeleton) -> dict[str, list[int]]:
-    cached = getattr(skel, "_body_parts", None)
-    if cached is None:
+    def compute():
         scheme = naming_scheme(skel)
-        cached = _hierarchy_parts(skel) if scheme == "hierarchy" else _named_parts(skel, scheme)
-        skel._body_parts = cached
-    return cached
+        return _hierarchy_parts(skel) if scheme == "hierarchy" else _named_parts(skel, scheme)
+    return memo(skel, "body_parts", compute)
 
 
 def _above(skel: Skeleton, joints) -> set[int]:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _jit
+from .cache import memo
 from .rotations import euler_matrices, matrices_to_quats
 from .skeleton import TRANS_DOFS, Skeleton
 
@@ -35,10 +36,11 @@ class FKResult:
 
 
 def _rot_plan(skel: Skeleton):
-    """Per joint: (euler order, channel indices) of its rotation dofs; cached on the skeleton."""
-    plan = getattr(skel, "_fk_plan", None)
-    if plan is not None:
-        return plan
+    """Per joint: (euler order, channel indices) of its rotation dofs; cached beside the skeleton."""
+    return memo(skel, "fk_plan", lambda: _make_rot_plan(skel))
+
+
+def _make_rot_plan(skel: Skeleton):
     groups: dict[str, list[tuple[int, list[int]]]] = {}
     trans, length = {}, {}
     for i, j in enumerate(skel.joints):
@@ -52,9 +54,7 @@ def _rot_plan(skel: Skeleton):
             trans[i] = t
         if "l" in j.dofs:
             length[i] = o + j.dofs.index("l")
-    plan = (groups, trans, length)
-    skel._fk_plan = plan
-    return plan
+    return groups, trans, length
 
 
 def dof_rotations(skel: Skeleton, channels: np.ndarray) -> np.ndarray:
@@ -81,9 +81,10 @@ def local_rotations(skel: Skeleton, channels: np.ndarray) -> np.ndarray:
 
 
 def _jit_plan(skel: Skeleton):
-    plan = getattr(skel, "_fk_jit_plan", None)
-    if plan is not None:
-        return plan
+    return memo(skel, "fk_jit_plan", lambda: _make_jit_plan(skel))
+
+
+def _make_jit_plan(skel: Skeleton):
     J = skel.n_joints
     rot_axis = np.full((J, 3), -1, dtype=np.int64)
     rot_col = np.zeros((J, 3), dtype=np.int64)
@@ -101,10 +102,8 @@ def _jit_plan(skel: Skeleton):
             len_col[i] = o + j.dofs.index("l")
     lengths = np.array([j.length for j in skel.joints], dtype=np.float64)
     dirs = np.array([j.direction for j in skel.joints], dtype=np.float64)
-    plan = (np.asarray(skel.parents, dtype=np.int64), rot_axis, rot_col, np.ascontiguousarray(skel.C),
+    return (np.asarray(skel.parents, dtype=np.int64), rot_axis, rot_col, np.ascontiguousarray(skel.C),
             np.ascontiguousarray(skel.Cinv), trans_col, len_col, lengths, dirs)
-    skel._fk_jit_plan = plan
-    return plan
 
 
 def forward_kinematics(skel: Skeleton, channels: np.ndarray) -> FKResult:

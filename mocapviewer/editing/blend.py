@@ -404,8 +404,8 @@ def blend(motion: Motion, avg: AveragedMotion, part: str, ratio: float, strikes:
     if cleanup and lower and ratio > 0:
         out, msg = footskate_cleanup(out, footplants)
         msgs.append(msg)
-        if name is not None:
-            out.name = name
+        if name is not None and out.name != name:  # a new Motion named so: Motions are not renamed
+            out = out.with_channels(out.channels, name=name)
     return BlendResult(out, msgs, plan, time.perf_counter() - t0)
 
 

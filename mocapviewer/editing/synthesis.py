@@ -22,7 +22,7 @@ from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations, local_rotations
 from ..core.motion import Motion
-from ..core.rotations import matrices_to_quats, quats_to_matrices
+from ..core.rotations import matrices_to_quats, quat_slerp, quats_to_matrices, yaw_matrices
 
 
 # ------------------------------------------------------------------------------------------
@@ -108,18 +108,11 @@ def random_walk(g: MotionGraph, seconds: float, seed=None, prefer_other: float =
 # ------------------------------------------------------------------------------------------
 # rendering a walk
 # ------------------------------------------------------------------------------------------
-def blend_weights(k: int) -> np.ndarray:
+def transition_weights(k: int) -> np.ndarray:
     """Weight of B over the k blend frames: 1 - (2 s^3 - 3 s^2 + 1), s = (p + 1) / k (Kovar 2002);
     the last blend frame is B exactly."""
     s = (np.arange(k) + 1.0) / k
     return 1.0 - (2 * s ** 3 - 3 * s ** 2 + 1)
-
-
-def _ry(theta: np.ndarray) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    R = np.zeros(np.shape(theta) + (3, 3))
-    R[..., 0, 0] = c; R[..., 0, 2] = s; R[..., 1, 1] = 1.0; R[..., 2, 0] = -s; R[..., 2, 2] = c
-    return R
 
 
 def compose(W, T):
@@ -127,22 +120,6 @@ def compose(W, T):
     th, x, z = W
     c, s = math.cos(th), math.sin(th)
     return (th + T[0], x + c * T[1] + s * T[2], z - s * T[1] + c * T[2])
-
-
-def slerp(qa: np.ndarray, qb: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Vectorized slerp of (..., 4) unit quaternions with weights t (...,) of qb."""
-    dot = np.sum(qa * qb, -1)
-    qb = np.where(dot[..., None] < 0, -qb, qb)
-    dot = np.abs(dot)
-    t = np.broadcast_to(t, dot.shape)
-    om = np.arccos(np.clip(dot, -1.0, 1.0))
-    so = np.sin(om)
-    small = so < 1e-6
-    so_safe = np.where(small, 1.0, so)
-    wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * om) / so_safe)
-    wb = np.where(small, t, np.sin(t * om) / so_safe)
-    q = wa[..., None] * qa + wb[..., None] * qb
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
 def _wrap180(a):
@@ -217,7 +194,7 @@ class _WalkFrames:
 
 def _walk_frames(g: MotionGraph, walk: Walk, frames: int | None) -> _WalkFrames:
     k = g.window
-    alpha_k = blend_weights(k)
+    alpha_k = transition_weights(k)
     srcA, srcB, wA, wB, al, starts = [], [], [], [], [], []
     n = 0
     for p, (m, a, b) in enumerate(walk.pieces):
@@ -262,7 +239,7 @@ def _placed(skel, ch: np.ndarray, W: np.ndarray):
     """Local rotations of ``ch`` with the root turned by each frame's transform W (F, 3), and
     the root positions moved by it."""
     L = local_rotations(skel, ch)
-    R = _ry(W[:, 0])
+    R = yaw_matrices(W[:, 0])
     L[:, 0] = R @ L[:, 0]
     pos = np.zeros((len(ch), 3))
     for kk, c in enumerate(_root_translation_cols(skel)):
@@ -283,7 +260,7 @@ def _blended_channels(skel, fr: _WalkFrames, chA: np.ndarray, chB: np.ndarray, W
     if bl.any():
         LB, pB = _placed(skel, chB[bl], W[fr.piece_b[bl]])
         t = fr.alpha[bl]
-        q = slerp(matrices_to_quats(LA[bl]), matrices_to_quats(LB), t[:, None])
+        q = quat_slerp(matrices_to_quats(LA[bl]), matrices_to_quats(LB), t[:, None])
         Lb = quats_to_matrices(q)
         tmpl = np.where((t >= 0.5)[:, None], chB[bl], chA[bl])
         out[bl] = channels_from_local_rotations(skel, Lb, tmpl, joints=range(1, skel.n_joints))
@@ -372,7 +349,7 @@ class _PathSearch:
         self.vmax_dt = float(sp.max()) * 1.05 + 1e-6
         moving = sp[sp > 0.2 * np.median(sp[sp > 0])] if np.any(sp > 0) else sp
         self.vmin_dt = min_speed * float(np.median(moving)) if len(moving) else 0.0
-        self.alpha_k = blend_weights(self.k)
+        self.alpha_k = transition_weights(self.k)
         self.horizon = int(round(horizon_s * g.fps))
         self.look_n = int(0.5 * g.fps)
         self.min_go = int(round(min_go_s * g.fps))
