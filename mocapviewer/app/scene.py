@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.cache import memo
 from ..core.kinematics import forward_kinematics
 
 BONE_RADIUS = 0.022  # metres
@@ -170,6 +171,16 @@ def _basis_from_y(d: np.ndarray) -> np.ndarray:
     return np.stack([x, d, z], axis=1)
 
 
+def _bone_bases(sk, scale: float):
+    """(the joints drawn as bones, their rest bases (B, 3, 3)) of a skeleton: the same for
+    every motion on it, so an edit's new Motion costs its FK only."""
+    lengths = np.array([j.length for j in sk.joints], dtype=np.float64) * scale
+    bones = np.array([i for i in range(1, sk.n_joints) if lengths[i] > 1e-9], dtype=np.int64)
+    A = np.stack([_basis_from_y(np.asarray(sk.joints[i].direction, dtype=np.float64))
+                  for i in bones]) if len(bones) else np.zeros((0, 3, 3))
+    return bones, A
+
+
 class MotionArrays:
     """GPU-ready arrays of one Motion (immutable, so computed once per Motion object).
 
@@ -186,10 +197,7 @@ class MotionArrays:
         s = float(sk.metres_per_unit or 1.0)
         self.scale = s
         J = sk.n_joints
-        lengths = np.array([j.length for j in sk.joints], dtype=np.float64) * s
-        self.bone_joints = np.array([i for i in range(1, J) if lengths[i] > 1e-9], dtype=np.int64)
-        self._A = np.stack([_basis_from_y(np.asarray(sk.joints[i].direction, dtype=np.float64))
-                            for i in self.bone_joints]) if len(self.bone_joints) else np.zeros((0, 3, 3))
+        self.bone_joints, self._A = memo(sk, ("scene_bones", s), lambda: _bone_bases(sk, s))
         # joints: point-sprite spheres (centre, radius); the root a little larger
         self.joint_radius = np.full(J, JOINT_RADIUS, dtype=np.float32)
         self.joint_radius[0] = JOINT_RADIUS * 1.4
@@ -351,20 +359,6 @@ def cylinder_mesh(n: int = 12):
     return v.astype(np.float32), np.array(idx, dtype=np.int32)
 
 
-def sphere_mesh(nu: int = 12, nv: int = 8):
-    th = np.linspace(0, np.pi, nv + 1)
-    ph = np.linspace(0, 2 * np.pi, nu + 1)
-    T, P = np.meshgrid(th, ph, indexing="ij")
-    x, y, z = np.sin(T) * np.cos(P), np.cos(T), np.sin(T) * np.sin(P)
-    pos = np.stack([x, y, z], -1).reshape(-1, 3)
-    v = np.c_[pos, pos]
-    idx = []
-    for i in range(nv):
-        for j in range(nu):
-            a = i * (nu + 1) + j
-            b = a + nu + 1
-            idx += [a, b, a + 1, a + 1, b, b + 1]
-    return v.astype(np.float32), np.array(idx, dtype=np.int32)
 
 
 # ---------------------------------------------------------------------------------- renderer
