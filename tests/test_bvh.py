@@ -16,7 +16,7 @@ from mocapviewer.io.amc import write_amc
 from mocapviewer.io.asf import write_asf
 from mocapviewer.io.bvh import (ROTATION_ORDERS, bvh_layout, format_bvh, load_bvh, read_bvh, skeleton_for_asf,
                                 skeleton_from_bvh, write_bvh)
-from mocapviewer.io.errors import read_text
+from mocapviewer.io.errors import ParseError, read_text
 
 from bvh_rigs import FIXTURE_FRAMES, RIGS, rig_text, rig_truth
 from conftest import ASSETS, DATA, SHARED, needs_shared, shared_file, shared_pairs
@@ -352,10 +352,17 @@ def test_layout_variants(tmp_path):
 
 @pytest.mark.parametrize("text,fps", [(".0083333", 120.0), ("0.0083333333", 120.0), ("0.033333", 30.0),
                                       ("0.01666667", 60.0), ("0.04", 25.0), ("4e-2", 25.0), ("0.03", 1 / 0.03),
-                                      ("0.0333667", 1 / 0.0333667), ("2", 0.5)])
+                                      ("0.0333667", 1 / 0.0333667), ("1", 1.0), ("0.0001", 10000.0)])
 def test_fps_from_frame_time(tmp_path, text, fps):
     b = read_bvh(write(tmp_path, HAND.replace("Frame Time: 0.04", f"Frame Time: {text}")))
     assert b.fps == fps and b.frame_time == float(text)
+
+
+@pytest.mark.parametrize("text", ["2", "0.00001", "1e-320"])
+def test_frame_time_outside_the_frame_rates_is_refused(tmp_path, text):
+    """The same 1..10000 fps as set_fps and --fps (io/limits.py)."""
+    with pytest.raises(ParseError, match=r":\d+: expected a positive frame time .* 1 to 10000 fps"):
+        read_bvh(write(tmp_path, HAND.replace("Frame Time: 0.04", f"Frame Time: {text}")))
 
 
 def test_short_and_missing_last_frames(tmp_path):

@@ -17,7 +17,6 @@ channel order.
 """
 from __future__ import annotations
 
-import math
 import warnings as _pywarnings
 from pathlib import Path
 
@@ -26,10 +25,11 @@ import numpy as np
 from ..core.skeleton import ROT_DOFS, Skeleton
 from ..core import _jit
 from .atomic import atomic_write_text
-from .errors import ParseError, ParseWarning, read_text
+from .errors import ParseError, ParseWarning, quote, read_text, split_lines, word_splitter, words
+from .limits import MAX_VALUE, value_problem
 
 _WS = np.zeros(256, bool)
-_WS[[9, 10, 11, 12, 13, 32]] = True
+_WS[[9, 10, 32]] = True  # blanks and the line end (read_text turned \r\n and \r into \n)
 
 
 def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
@@ -45,9 +45,10 @@ def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     if header_end is None:
         raise ParseError(path, data.count(b"\n") or 1, "no frames (expected a frame number line after the header)")
     frames = _count_lines(data, header_end) // (1 + sum(1 for j in skel.joints if j.dofs))
-    fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
-    if fast is not None:
-        return fast, warnings
+    if b"\x0b" not in data and b"\x0c" not in data:  # (numpy's parser takes them for blanks; they are not)
+        fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
+        if fast is not None and (fast.size == 0 or np.abs(fast).max() <= MAX_VALUE):
+            return fast, warnings
     return _slow(path, data.decode("latin-1"), header_lines, skel, radians, warnings)
 
 
@@ -65,17 +66,18 @@ def _header(path, text, skel):
     while pos < len(text):
         nl = text.find("\n", pos)
         end = len(text) if nl < 0 else nl + 1
-        line = text[pos:end].strip()
+        line = text[pos:end].strip(" \t\n")
         no += 1
         if line and not line.startswith("#"):
             if line.startswith(":"):
-                kw = line.split()[0].upper()
+                word = words(line)[0]
+                kw = word.upper()
                 if kw == ":DEGREES":
                     radians = False
                 elif kw == ":RADIANS":
                     radians = True
                 elif kw != ":FULLY-SPECIFIED":
-                    warnings.append(ParseWarning(path, no, f"unknown header keyword {line.split()[0]!r} ignored"))
+                    warnings.append(ParseWarning(path, no, f"unknown header keyword {quote(word)} ignored"))
             else:
                 return pos, no - 1, radians, warnings
         pos = end
@@ -236,106 +238,156 @@ def _to_degrees(out, skel):
                 out[:, c] = np.degrees(out[:, c])
 
 
+class _Cut(ParseError):
+    """An error that a file cut inside its last line would give (a short bone line, a number
+    cut in half, a bone or frame number cut short).  ``in_frame``: the line belongs to the frame
+    being read (False for a frame number cut short: the frame before it is complete)."""
+
+    def __init__(self, path, line, message, in_frame: bool = True):
+        super().__init__(path, line, message)
+        self.in_frame = in_frame
+
+
 def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: list):
-    lines = text.splitlines()
-    frames: list[np.ndarray] = []
-    filled: list[np.ndarray] = []
-    cur = None
-    cur_fill = None
-    cur_no = None
-    expected_frame = None
-    first_frame = None
-    n_ch = skel.n_channels
-    dof_bones = np.array([len(j.dofs) > 0 for j in skel.joints])
-
-    def close():
-        if cur is not None:
-            frames.append(cur)
-            filled.append(cur_fill)
-
-    for no in range(header_lines + 1, len(lines) + 1):
-        raw = lines[no - 1]
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        if line.startswith(":"):
-            raise ParseError(path, no, f"expected a frame number or a bone line, found header keyword {line.split()[0]!r}")
-        toks = line.split()
-        if len(toks) == 1 and toks[0].isascii() and toks[0].isdigit():
-            n = int(toks[0])
-            if expected_frame is not None and n != expected_frame:
-                raise ParseError(path, no, f"expected frame number {expected_frame}, found {n}")
-            if first_frame is None:
-                first_frame = n
-            close()
-            cur = np.zeros(n_ch)
-            cur_fill = np.zeros(skel.n_joints, bool)
-            cur_no = n
-            expected_frame = n + 1
-            continue
-        name = toks[0]
-        if cur is None:
-            raise ParseError(path, no, f"expected a frame number before the first bone line, found {_short(name)!r}")
-        if name[0].isdigit() or name[0] in "+-.":
-            raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {_short(line)!r}")
-        if not skel.has_joint(name):
-            raise ParseError(path, no, f"unknown bone {_short(name)!r} (expected a bone of the skeleton {skel.name or skel.source})")
-        j = skel.index(name)
-        dofs = skel.joints[j].dofs
-        if len(toks) - 1 != len(dofs):
-            raise ParseError(path, no, f"bone {name}: expected {len(dofs)} values ({' '.join(dofs) or 'no dofs'}), found {len(toks) - 1}")
-        if cur_fill[j]:
-            raise ParseError(path, no, f"bone {name} appears twice in frame {cur_no}")
-        o = skel.channel_offset[j]
-        for r, t in enumerate(toks[1:]):
-            try:
-                if "_" in t or not t.isascii():  # float() would accept 8_872 and other scripts' digits
-                    raise ValueError
-                v = float(t)
-            except ValueError:
-                raise ParseError(path, no, f"bone {name}: expected a number, found {_short(t)!r}") from None
-            if not math.isfinite(v):
-                raise ParseError(path, no, f"bone {name}: expected a finite number, found {t!r}")
-            cur[o + r] = v
-        cur_fill[j] = True
-    close()
-    if not frames:
+    lines = split_lines(text)
+    split = word_splitter(text)
+    last = _last_content_line(lines, header_lines)
+    st = _Frames(skel)
+    no = header_lines
+    try:
+        for no in range(header_lines + 1, len(lines) + 1):
+            line = lines[no - 1].strip(" \t")
+            if line and not line.startswith("#"):
+                _slow_line(path, no, line, split(line), skel, st)
+    except _Cut as exc:
+        if exc.in_frame:
+            dropped, st.cur = st.cur_no, None
+        else:
+            dropped = st.expected
+        if no != last or not (st.frames or st.cur is not None):
+            raise ParseError(exc.path, exc.line, exc.message) from None
+        kept = len(st.frames) + (st.cur is not None)
+        warnings.append(ParseWarning(path, no, f"last frame cut ({exc.message}): frame {dropped} dropped, "
+                                               f"the {kept} complete frames are kept"))
+    st.close()
+    if not st.frames:
         raise ParseError(path, len(lines) or 1, "no frames (expected a frame number line after the header)")
-    ch = np.array(frames)
-    fill = np.array(filled)
-    # Missing bones keep the previous frame's value (a bone absent from the very first frame
-    # keeps the rest pose, zero).  Vectorized over frames: forward-fill by the index of the last
-    # frame where each joint was present.
-    missing = dof_bones[None, :] & ~fill
-    if missing.any():
-        F = len(frames)
-        idx = np.where(fill, np.arange(F)[:, None], 0)
-        np.maximum.accumulate(idx, axis=0, out=idx)
-        for j in np.flatnonzero(missing.any(0)):
-            o, c = skel.channel_offset[j], skel.channel_count[j]
-            src = idx[:, j]
-            ch[:, o:o + c] = ch[src, o:o + c]
-            never = ~fill[:, j].any()
-            if never:
-                ch[:, o:o + c] = 0.0
-        never = [skel.joints[j].name for j in np.flatnonzero(missing.all(0))]
-        if never:
-            warnings.append(ParseWarning(path, None, f"bones never given in any frame, kept at rest pose: {', '.join(never)}"))
-        partial = np.flatnonzero(missing[:, ~missing.all(0)].any(1)) if (~missing.all(0)).any() else []
-        for f in partial[:20]:
-            names = [skel.joints[j].name for j in np.flatnonzero(missing[f] & ~missing.all(0))]
-            warnings.append(ParseWarning(path, None, f"frame {f} (file frame {first_frame + f}): "
-                                         f"bones missing, previous values kept: {', '.join(names)}"))
-        if len(partial) > 20:
-            warnings.append(ParseWarning(path, None, f"... and {len(partial) - 20} more frames with missing bones"))
+    ch = _fill_missing(path, np.array(st.frames), np.array(st.filled), skel, st.first_frame, warnings)
     if radians:
         _to_degrees(ch, skel)
     return ch, warnings
 
 
-def _short(text: str, n: int = 60) -> str:
-    """A token or line as shown in a message (a 5 MB junk line is not echoed whole)."""
-    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
+def _last_content_line(lines, header_lines) -> int:
+    """The number of the last line that is neither blank nor a comment."""
+    for no in range(len(lines), header_lines, -1):
+        line = lines[no - 1].strip(" \t")
+        if line and not line.startswith("#"):
+            return no
+    return 0
+
+
+class _Frames:
+    """The exact reader's frames so far and the frame being read."""
+
+    def __init__(self, skel: Skeleton):
+        self.frames, self.filled = [], []
+        self.cur = self.cur_fill = self.cur_no = self.expected = self.first_frame = None
+        self.n_ch, self.n_joints = skel.n_channels, skel.n_joints
+
+    def close(self):
+        if self.cur is not None:
+            self.frames.append(self.cur)
+            self.filled.append(self.cur_fill)
+
+    def open(self, n: int):
+        self.close()
+        if self.first_frame is None:
+            self.first_frame = n
+        self.cur, self.cur_fill = np.zeros(self.n_ch), np.zeros(self.n_joints, bool)
+        self.cur_no, self.expected = n, n + 1
+
+
+def _slow_line(path, no, line, toks, skel: Skeleton, st: _Frames):
+    """One frame-number or bone line of the exact reader."""
+    if line.startswith(":"):
+        raise ParseError(path, no, f"expected a frame number or a bone line, found header keyword {quote(toks[0])}")
+    if len(toks) == 1 and toks[0].isascii() and toks[0].isdigit():
+        tok = toks[0]
+        if len(tok) > 9:
+            raise ParseError(path, no, f"expected a frame number below 10^9, found {quote(tok)}")
+        n = int(tok)
+        if st.expected is not None and n != st.expected:
+            if str(st.expected).startswith(tok):
+                raise _Cut(path, no, f"expected frame number {st.expected}, found {n}", in_frame=False)
+            raise ParseError(path, no, f"expected frame number {st.expected}, found {n}")
+        st.open(n)
+        return
+    name = toks[0]
+    if st.cur is None:
+        raise ParseError(path, no, f"expected a frame number before the first bone line, found {quote(name)}")
+    if name[0].isdigit() or name[0] in "+-.":
+        raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {quote(line)}")
+    if not skel.has_joint(name):
+        kind = _Cut if len(toks) == 1 and any(j.name.startswith(name) for j in skel.joints) else ParseError
+        raise kind(path, no, f"unknown bone {quote(name)} (expected a bone of the skeleton "
+                             f"{quote(skel.name or skel.source or '')})")
+    j = skel.index(name)
+    dofs = skel.joints[j].dofs
+    if len(toks) - 1 != len(dofs):
+        kind = _Cut if len(toks) - 1 < len(dofs) else ParseError
+        raise kind(path, no, f"bone {quote(name)}: expected {len(dofs)} values ({' '.join(dofs) or 'no dofs'}), "
+                             f"found {len(toks) - 1}")
+    if st.cur_fill[j]:
+        raise ParseError(path, no, f"bone {quote(name)} appears twice in frame {st.cur_no}")
+    o = skel.channel_offset[j]
+    for r, t in enumerate(toks[1:]):
+        v = _number(t)
+        problem = "expected a number" if v is None else value_problem(v)
+        if problem:
+            kind = _Cut if v is None and r == len(dofs) - 1 else ParseError
+            raise kind(path, no, f"bone {quote(name)}: {problem}, found {quote(t)}")
+        st.cur[o + r] = v
+    st.cur_fill[j] = True
+
+
+def _number(t: str) -> float | None:
+    """float(t) for a plain ASCII decimal (float() would accept 8_872 and other scripts' digits)."""
+    if "_" in t or not t.isascii():
+        return None
+    try:
+        return float(t)
+    except ValueError:
+        return None
+
+
+def _fill_missing(path, ch, fill, skel: Skeleton, first_frame, warnings):
+    """Missing bones keep the previous frame's value (a bone absent from the very first frame
+    keeps the rest pose, zero).  Vectorized over frames: forward-fill by the index of the last
+    frame where each joint was present."""
+    dof_bones = np.array([len(j.dofs) > 0 for j in skel.joints])
+    missing = dof_bones[None, :] & ~fill
+    if not missing.any():
+        return ch
+    F = len(ch)
+    idx = np.where(fill, np.arange(F)[:, None], 0)
+    np.maximum.accumulate(idx, axis=0, out=idx)
+    for j in np.flatnonzero(missing.any(0)):
+        o, c = skel.channel_offset[j], skel.channel_count[j]
+        ch[:, o:o + c] = ch[idx[:, j], o:o + c]
+        if not fill[:, j].any():
+            ch[:, o:o + c] = 0.0
+    never = [skel.joints[j].name for j in np.flatnonzero(missing.all(0))]
+    if never:
+        warnings.append(ParseWarning(path, None, f"bones never given in any frame, kept at rest pose: {', '.join(never)}"))
+    partial = np.flatnonzero(missing[:, ~missing.all(0)].any(1)) if (~missing.all(0)).any() else []
+    for f in partial[:20]:
+        names = [skel.joints[j].name for j in np.flatnonzero(missing[f] & ~missing.all(0))]
+        warnings.append(ParseWarning(path, None, f"frame {f} (file frame {first_frame + f}): "
+                                     f"bones missing, previous values kept: {', '.join(names)}"))
+    if len(partial) > 20:
+        warnings.append(ParseWarning(path, None, f"... and {len(partial) - 20} more frames with missing bones"))
+    return ch
 
 
 def _fmt_block(values: np.ndarray) -> np.ndarray:

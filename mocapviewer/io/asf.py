@@ -16,11 +16,13 @@ import numpy as np
 
 from ..core.skeleton import ALL_DOFS, ROT_DOFS, Joint, Skeleton
 from .atomic import atomic_write_text
-from .errors import ParseError, ParseWarning, read_text
+from .errors import ParseError, ParseWarning, quote, read_text, split_lines, words
+from .limits import MAX_VALUE, value_problem
 
 _AXIS_ORDERS = {"".join(p) for p in
                 (("X", "Y", "Z"), ("X", "Z", "Y"), ("Y", "X", "Z"), ("Y", "Z", "X"), ("Z", "X", "Y"), ("Z", "Y", "X"))}
 _NUM = re.compile(r"[-+]?(?:inf(?:inity)?|nan|(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)", re.I)
+MIN_UNIT, MAX_UNIT = 1e-6, 1e6  # ':units length': file units per ASF length unit
 SECTIONS = (":version", ":name", ":units", ":documentation", ":root", ":bonedata", ":hierarchy")
 
 
@@ -29,8 +31,8 @@ class _Lines:
 
     def __init__(self, text: str):
         self.items = []
-        for no, raw in enumerate(text.splitlines(), start=1):
-            line = raw.split("#", 1)[0].strip()
+        for no, raw in enumerate(split_lines(text), start=1):
+            line = raw.split("#", 1)[0].strip(" \t")
             if line:
                 self.items.append((no, line))
         self.pos = 0
@@ -54,9 +56,10 @@ def _floats(path, no, tokens, n, what):
                 raise ValueError
             v = float(t)
         except ValueError:
-            raise ParseError(path, no, f"{what}: expected a number, found {t[:60]!r}") from None
-        if not math.isfinite(v):
-            raise ParseError(path, no, f"{what}: expected a finite number, found {t!r}")
+            raise ParseError(path, no, f"{what}: expected a number, found {quote(t)}") from None
+        problem = value_problem(v)
+        if problem:
+            raise ParseError(path, no, f"{what}: {problem}, found {quote(t)}")
         out.append(v)
     return np.array(out)
 
@@ -64,7 +67,7 @@ def _floats(path, no, tokens, n, what):
 def _axis_order(path, no, tok):
     order = tok.upper()
     if order not in _AXIS_ORDERS:
-        raise ParseError(path, no, f"expected an axis order such as XYZ, found {tok!r}")
+        raise ParseError(path, no, f"expected an axis order such as XYZ, found {quote(tok)}")
     return order
 
 
@@ -90,17 +93,18 @@ def parse_asf(text: str, path: str = "<asf>") -> tuple[Skeleton, list[ParseWarni
     while lines.peek()[0] is not None:
         no, line = lines.next()
         if not line.startswith(":"):
-            raise ParseError(path, no, f"expected a section keyword such as :root or :bonedata, found {line.split()[0]!r}")
-        parts = line.split(None, 1)
-        key = parts[0].lower()
-        rest = parts[1] if len(parts) > 1 else ""
+            raise ParseError(path, no, f"expected a section keyword such as :root or :bonedata, found {quote(words(line)[0])}")
+        key = words(line)[0]
+        rest = line[len(key):].strip(" \t")
+        parts = [key]
+        key = key.lower()
         if key in seen and key in (":root", ":bonedata", ":hierarchy", ":units"):
             raise ParseError(path, no, f"section {key} appears twice (first at line {seen[key]})")
         seen[key] = no
         if key == ":version":
-            version = rest.strip()
+            version = rest.strip(" \t")
         elif key == ":name":
-            name = rest.strip()
+            name = rest.strip(" \t")
         elif key == ":documentation":
             if rest:
                 doc.append(rest)
@@ -109,29 +113,30 @@ def parse_asf(text: str, path: str = "<asf>") -> tuple[Skeleton, list[ParseWarni
         elif key == ":units":
             while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
                 uno, uline = lines.next()
-                toks = uline.split()
+                toks = words(uline)
                 if len(toks) != 2:
-                    raise ParseError(path, uno, f"expected 'NAME VALUE' in :units, found {uline!r}")
+                    raise ParseError(path, uno, f"expected 'NAME VALUE' in :units, found {quote(uline)}")
                 k, v = toks[0].lower(), toks[1]
                 if k == "angle":
                     if v.lower() not in ("deg", "rad"):
-                        raise ParseError(path, uno, f"expected 'angle deg' or 'angle rad', found {v!r}")
+                        raise ParseError(path, uno, f"expected 'angle deg' or 'angle rad', found {quote(v)}")
                     units["angle"] = v.lower()
                 else:
                     val = _floats(path, uno, [v], 1, f"units {k}")[0]
-                    if k == "length" and val <= 0:
-                        raise ParseError(path, uno, f"expected a positive length unit, found {v!r}")
+                    if k == "length" and not MIN_UNIT <= val <= MAX_UNIT:
+                        raise ParseError(path, uno, f"expected a positive length unit ({MIN_UNIT:g} to {MAX_UNIT:g}), "
+                                                    f"found {quote(v)}")
                     units[k] = val
         elif key == ":root":
             while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
                 rno, rline = lines.next()
-                toks = rline.split()
+                toks = words(rline)
                 k = toks[0].lower()
                 if k == "order":
                     order = [t.lower() for t in toks[1:]]
                     bad = [t for t in order if t not in ("tx", "ty", "tz", "rx", "ry", "rz")]
                     if bad or len(set(order)) != len(order) or not order:
-                        raise ParseError(path, rno, f"expected root order of distinct TX TY TZ RX RY RZ, found {' '.join(toks[1:])!r}")
+                        raise ParseError(path, rno, f"expected root order of distinct TX TY TZ RX RY RZ, found {quote(' '.join(toks[1:]))}")
                     root["order"] = tuple(order)
                 elif k == "axis":
                     if len(toks) != 2:
@@ -140,7 +145,7 @@ def parse_asf(text: str, path: str = "<asf>") -> tuple[Skeleton, list[ParseWarni
                 elif k in ("position", "orientation"):
                     root[k] = _floats(path, rno, toks[1:], 3, f"root {k}")
                 else:
-                    warnings.append(ParseWarning(path, rno, f"unknown root field {toks[0]!r} ignored"))
+                    warnings.append(ParseWarning(path, rno, f"unknown root field {quote(toks[0])} ignored"))
             if root["order"] is None:
                 raise ParseError(path, no, ":root has no 'order' line (expected e.g. order TX TY TZ RX RY RZ)")
         elif key == ":bonedata":
@@ -148,7 +153,7 @@ def parse_asf(text: str, path: str = "<asf>") -> tuple[Skeleton, list[ParseWarni
         elif key == ":hierarchy":
             _parse_hierarchy(path, lines, hierarchy, no)
         else:
-            warnings.append(ParseWarning(path, no, f"unknown section {parts[0]!r} skipped"))
+            warnings.append(ParseWarning(path, no, f"unknown section {quote(parts[0])} skipped"))
             while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
                 lines.next()
 
@@ -167,7 +172,7 @@ def _parse_bonedata(path, lines, bones, warnings):
     while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
         no, line = lines.next()
         if line.lower() != "begin":
-            raise ParseError(path, no, f"expected 'begin' of a bone in :bonedata, found {line!r}")
+            raise ParseError(path, no, f"expected 'begin' of a bone in :bonedata, found {quote(line)}")
         bone = {"line": no, "dofs": (), "limits": None, "axis": np.zeros(3), "axis_order": "XYZ",
                 "direction": None, "length": None, "name": None, "id": None, "extra": {}}
         while True:
@@ -175,8 +180,8 @@ def _parse_bonedata(path, lines, bones, warnings):
             if bno is None:
                 raise ParseError(path, no, "bone has no 'end' (file ended inside it)")
             if bline.startswith(":"):
-                raise ParseError(path, bno, f"expected 'end' of the bone begun at line {no}, found {bline.split()[0]!r}")
-            toks = bline.split()
+                raise ParseError(path, bno, f"expected 'end' of the bone begun at line {no}, found {quote(words(bline)[0])}")
+            toks = words(bline)
             k = toks[0].lower()
             if k == "end":
                 break
@@ -205,7 +210,7 @@ def _parse_bonedata(path, lines, bones, warnings):
                 dofs = tuple(t.lower() for t in toks[1:])
                 bad = [t for t in dofs if t not in ALL_DOFS]
                 if bad:
-                    raise ParseError(path, bno, f"expected dofs among rx ry rz tx ty tz l, found {bad[0]!r}")
+                    raise ParseError(path, bno, f"expected dofs among rx ry rz tx ty tz l, found {quote(bad[0])}")
                 if len(set(dofs)) != len(dofs):
                     raise ParseError(path, bno, "a dof is listed twice")
                 bone["dofs"] = dofs
@@ -214,7 +219,7 @@ def _parse_bonedata(path, lines, bones, warnings):
                 # limits can run over several lines: one (lo hi) pair per dof
                 want = len(bone["dofs"])
                 pairs = _limit_pairs(path, bno, body)
-                while len(pairs) < want and lines.peek()[1] is not None and lines.peek()[1].lstrip().startswith("("):
+                while len(pairs) < want and lines.peek()[1] is not None and lines.peek()[1].lstrip(" \t").startswith("("):
                     lno, lline = lines.next()
                     pairs.extend(_limit_pairs(path, lno, lline))
                 if len(pairs) != want:
@@ -230,7 +235,7 @@ def _parse_bonedata(path, lines, bones, warnings):
         if n > 0:
             bone["direction"] = bone["direction"] / n
         elif bone["length"] > 0:
-            raise ParseError(path, no, f"bone {bone['name']}: direction is the zero vector but length > 0")
+            raise ParseError(path, no, f"bone {quote(bone['name'])}: direction is the zero vector but length > 0")
         bones.append(bone)
 
 
@@ -238,9 +243,9 @@ def _limit_pairs(path, no, text):
     pairs = re.findall(r"\(([^()]*)\)", text)
     out = []
     for p in pairs:
-        toks = p.replace(",", " ").split()
+        toks = words(p.replace(",", " "))
         if len(toks) != 2:
-            raise ParseError(path, no, f"expected a limit pair '(LOW HIGH)', found '({p})'")
+            raise ParseError(path, no, f"expected a limit pair '(LOW HIGH)', found {quote('(' + p + ')')}")
         vals = []
         for t in toks:
             try:
@@ -248,9 +253,9 @@ def _limit_pairs(path, no, text):
                     raise ValueError
                 v = float(t)
             except ValueError:
-                raise ParseError(path, no, f"expected a number or inf in limits, found {t!r}") from None
-            if math.isnan(v):
-                raise ParseError(path, no, "expected a number or inf in limits, found nan")
+                raise ParseError(path, no, f"expected a number or inf in limits, found {quote(t)}") from None
+            if math.isnan(v) or (math.isfinite(v) and value_problem(v)):
+                raise ParseError(path, no, f"expected a number within ±{MAX_VALUE:g} or inf in limits, found {quote(t)}")
             vals.append(v)
         out.append(vals)
     if not pairs:
@@ -270,9 +275,9 @@ def _parse_hierarchy(path, lines, hierarchy, sec_no):
             break
         if hline.startswith(":"):
             raise ParseError(path, hno, "expected 'end' of :hierarchy")
-        toks = hline.split()
+        toks = words(hline)
         if len(toks) < 2:
-            raise ParseError(path, hno, f"expected 'PARENT CHILD [CHILD ...]', found {hline!r}")
+            raise ParseError(path, hno, f"expected 'PARENT CHILD [CHILD ...]', found {quote(hline)}")
         hierarchy.append((hno, toks[0], toks[1:]))
 
 
@@ -280,31 +285,37 @@ def _build(path, version, name, units, doc, root, bones, hierarchy, rad, hier_no
     by_name = {}
     for b in bones:
         if b["name"] in by_name or b["name"] == "root":
-            raise ParseError(path, b["line"], f"bone name {b['name']!r} is used twice")
+            raise ParseError(path, b["line"], f"bone name {quote(b['name'])} is used twice")
         by_name[b["name"]] = b
     parent_of: dict[str, tuple[str, int]] = {}
     children: dict[str, list[str]] = {"root": []}
     for hno, par, kids in hierarchy:
         if par != "root" and par not in by_name:
-            raise ParseError(path, hno, f"unknown bone {par!r} in :hierarchy (expected a bone from :bonedata)")
+            raise ParseError(path, hno, f"unknown bone {quote(par)} in :hierarchy (expected a bone from :bonedata)")
         for k in kids:
             if k not in by_name:
-                raise ParseError(path, hno, f"unknown bone {k!r} in :hierarchy (expected a bone from :bonedata)")
+                raise ParseError(path, hno, f"unknown bone {quote(k)} in :hierarchy (expected a bone from :bonedata)")
             if k in parent_of:
-                raise ParseError(path, hno, f"bone {k!r} has two parents ({parent_of[k][0]} at line {parent_of[k][1]} and {par})")
+                raise ParseError(path, hno, f"bone {quote(k)} has two parents ({quote(parent_of[k][0])} at line {parent_of[k][1]} and {quote(par)})")
             parent_of[k] = (par, hno)
             children.setdefault(par, []).append(k)
-    # cycles: walk up from every bone
+    # cycles: walk up from every bone, each bone once (a long chain costs its length, not its square)
+    reaches_root = {"root": True}
     for b in bones:
-        seen = {b["name"]}
-        cur = b["name"]
-        while cur in parent_of:
+        trail, on_trail, cur = [], set(), b["name"]
+        while cur not in reaches_root:
+            if cur in on_trail:
+                raise ParseError(path, parent_of[b["name"]][1], f"cycle in the hierarchy through {quote(b['name'])}")
+            trail.append(cur)
+            on_trail.add(cur)
+            if cur not in parent_of:
+                reaches_root[cur] = False
+                break
             cur = parent_of[cur][0]
-            if cur in seen:
-                raise ParseError(path, parent_of[b["name"]][1], f"cycle in the hierarchy through {b['name']!r}")
-            seen.add(cur)
-        if cur != "root":
-            raise ParseError(path, hier_no, f"bone {b['name']!r} is not connected to the root in :hierarchy")
+        ok = reaches_root[cur]
+        reaches_root.update((n, ok) for n in trail)
+        if not ok:
+            raise ParseError(path, hier_no, f"bone {quote(b['name'])} is not connected to the root in :hierarchy")
     # Topological order: breadth first from the root, keeping the :bonedata order among siblings
     # at each level as far as possible (a DFS in hierarchy order would also do; BFS keeps parents first).
     order_in_file = {b["name"]: i for i, b in enumerate(bones)}

@@ -43,7 +43,8 @@ from ..core.motion import Motion
 from ..core.skeleton import Joint, Skeleton
 from ..core.units import guess_metres_per_unit
 from .atomic import atomic_write_text
-from .errors import ParseError, ParseWarning, read_text
+from .errors import ParseError, ParseWarning, quote, read_text
+from .limits import MAX_FPS, MAX_VALUE, MIN_FPS, fps_problem, value_problem
 
 def _rotation():
     from scipy.spatial.transform import Rotation  # scipy loads when first used (start-up)
@@ -56,6 +57,7 @@ CHANNELS = {c.lower(): (c, ("t" if c[1:] == "position" else "r") + c[0].lower())
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")  # as BVH lists them, outermost first
 _HEAD_BYTES = 1 << 16
+_BLANKS = re.compile(rb"[^ \t\n]+")
 
 
 # ---------------------------------------------------------------------------- the file as it is
@@ -142,7 +144,7 @@ class _NeedMore(Exception):
 
 class _Tokens:
     """The header's tokens with their line numbers, read one line at a time."""
-    _TOK = re.compile(r"[{}]|[^\s{}]+")
+    _TOK = re.compile(r"[{}]|[^ \t\n{}]+")  # words are separated by blanks only (io/errors.py)
 
     def __init__(self, path: str, text: str, complete: bool):
         self.path, self.text, self.complete = path, text, complete
@@ -174,7 +176,7 @@ class _Tokens:
         return out
 
     def fail(self, what: str, found: str):
-        raise ParseError(self.path, self.no, f"expected {what}, found {_short(found)!r}")
+        raise ParseError(self.path, self.no, f"expected {what}, found {quote(found)}")
 
     def keyword(self, word: str, what: str | None = None) -> str:
         t = self.next(what or word)
@@ -186,7 +188,7 @@ class _Tokens:
         t = self.next(what)
         v = _float(t)
         if v is None:
-            self.fail(what, t)
+            self.fail(what + (f" (within ±{MAX_VALUE:g})" if _float(t, limit=False) is not None else ""), t)
         return v
 
 
@@ -236,7 +238,7 @@ def _parse_text(path: str, data: bytes, complete: bool) -> _Head:
     _parse_joints(tk, h)
     t = tk.next("MOTION")
     if t.upper() == "ROOT":
-        raise ParseError(path, tk.no, f"a second ROOT: one character per file is read (the first, {h.names[0]!r}, "
+        raise ParseError(path, tk.no, f"a second ROOT: one character per file is read (the first, {quote(h.names[0])}, "
                                       f"is at line {h.lines[0]}; split the file into one file per ROOT)")
     if t.upper() != "MOTION":
         tk.fail("MOTION after the hierarchy", t)
@@ -255,14 +257,14 @@ def _parse_joints(tk: _Tokens, h: _Head):
     while stack:
         j = stack[-1]
         name = h.names[j]
-        t = tk.next(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {name!r}")
+        t = tk.next(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {quote(name)}")
         u = t.upper()
         if u in ("OFFSET", "CHANNELS"):
             if u in seen[-1]:
-                raise ParseError(tk.path, tk.no, f"joint {name!r}: a second {u}")
+                raise ParseError(tk.path, tk.no, f"joint {quote(name)}: a second {u}")
             seen[-1].add(u)
             if u == "OFFSET":
-                h.offsets[j] = [tk.number(f"3 numbers after OFFSET of joint {name!r}") for _ in range(3)]
+                h.offsets[j] = [tk.number(f"3 numbers after OFFSET of joint {quote(name)}") for _ in range(3)]
             else:
                 h.channels[j] = _channel_list(tk, name)
         elif u == "JOINT":
@@ -270,15 +272,15 @@ def _parse_joints(tk: _Tokens, h: _Head):
             seen.append(set())
         elif u == "END":
             if j in h.end_sites:
-                raise ParseError(tk.path, tk.no, f"joint {name!r}: a second End Site")
+                raise ParseError(tk.path, tk.no, f"joint {quote(name)}: a second End Site")
             h.end_sites[j] = _end_site(tk, name)
         elif t == "}":
             if "OFFSET" not in seen[-1]:
-                raise ParseError(tk.path, tk.no, f"joint {name!r} (line {h.lines[j]}) has no OFFSET")
+                raise ParseError(tk.path, tk.no, f"joint {quote(name)} (line {h.lines[j]}) has no OFFSET")
             stack.pop()
             seen.pop()
         else:
-            tk.fail(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {name!r} (opened at line {h.lines[j]})", t)
+            tk.fail(f"OFFSET, CHANNELS, JOINT, End Site or '}}' in joint {quote(name)} (opened at line {h.lines[j]})", t)
 
 
 def _open_joint(tk: _Tokens, h: _Head, parent: int) -> int:
@@ -292,9 +294,9 @@ def _open_joint(tk: _Tokens, h: _Head, parent: int) -> int:
     if brace is not None:
         tk.toks = rest[brace + 1:][::-1]
     else:
-        tk.keyword("{", f"'{{' after joint {name!r}")
+        tk.keyword("{", f"'{{' after joint {quote(name)}")
     if name in h.index:
-        raise ParseError(tk.path, no, f"joint name {name!r} is used twice (first at line {h.lines[h.index[name]]})")
+        raise ParseError(tk.path, no, f"joint name {quote(name)} is used twice (first at line {h.lines[h.index[name]]})")
     h.index[name] = len(h.names)
     h.names.append(name)
     h.parents.append(parent)
@@ -305,24 +307,24 @@ def _open_joint(tk: _Tokens, h: _Head, parent: int) -> int:
 
 
 def _channel_list(tk: _Tokens, name: str) -> list[str]:
-    t = tk.next(f"a channel count after CHANNELS of joint {name!r}")
-    if not (t.isascii() and t.isdigit() and int(t) <= 6):
-        tk.fail(f"a channel count (0 to 6) after CHANNELS of joint {name!r}", t)
+    t = tk.next(f"a channel count after CHANNELS of joint {quote(name)}")
+    if not (len(t) == 1 and t.isascii() and t.isdigit() and int(t) <= 6):
+        tk.fail(f"a channel count (0 to 6) after CHANNELS of joint {quote(name)}", t)
     out = []
     for _ in range(int(t)):
-        c = tk.next(f"{t} channel names for joint {name!r}")
+        c = tk.next(f"{t} channel names for joint {quote(name)}")
         if c.lower() not in CHANNELS:
-            tk.fail(f"a channel name (Xposition ... Zrotation) for joint {name!r}", c)
+            tk.fail(f"a channel name (Xposition ... Zrotation) for joint {quote(name)}", c)
         c = CHANNELS[c.lower()][0]
         if c in out:
-            raise ParseError(tk.path, tk.no, f"joint {name!r}: channel {c} listed twice")
+            raise ParseError(tk.path, tk.no, f"joint {quote(name)}: channel {c} listed twice")
         out.append(c)
     return out
 
 
 def _end_site(tk: _Tokens, name: str) -> np.ndarray:
-    what = f"End Site of joint {name!r}"
-    tk.keyword("Site", f"'Site' after End in joint {name!r}")
+    what = f"End Site of joint {quote(name)}"
+    tk.keyword("Site", f"'Site' after End in joint {quote(name)}")
     tk.keyword("{", f"'{{' after {what}")
     tk.keyword("OFFSET", f"OFFSET in the {what}")
     off = np.array([tk.number(f"3 numbers after OFFSET of the {what}") for _ in range(3)])
@@ -342,29 +344,30 @@ def _colon_word(tk: _Tokens, word: str, what: str):
 def _parse_motion_header(tk: _Tokens, h: _Head):
     _colon_word(tk, "Frames", "Frames:")
     t = tk.next("the number of frames after Frames:")
-    if not (t.isascii() and t.isdigit()):
-        tk.fail("a whole number of frames after Frames:", t)
+    if not (t.isascii() and t.isdigit() and len(t) <= 9):
+        tk.fail("a whole number of frames after Frames: (below 10^9)", t)
     h.frames, h.frames_line = int(t), tk.no
     tk.keyword("Frame", "Frame Time: after Frames:")
     _colon_word(tk, "Time", "Frame Time:")
     t = tk.next("the frame time in seconds after Frame Time:")
     ft = _float(t)
-    if ft is None or ft <= 0 or not math.isfinite(1.0 / ft):
-        tk.fail("a positive frame time in seconds after Frame Time:", t)
+    if ft is None or not 0.5 / MAX_FPS < ft < 2.0 / MIN_FPS or fps_problem(_fps(t, ft)):
+        tk.fail(f"a positive frame time in seconds after Frame Time: (a frame rate of {MIN_FPS:g} to {MAX_FPS:g} fps)", t)
     h.frame_time, h.frame_time_text = ft, t
     if tk.toks:
         tk.fail("the end of the line after the frame time", tk.toks[-1])
 
 
-def _float(t: str) -> float | None:
-    """The finite value of a decimal token, or None (float() would accept 1_0, inf and nan)."""
+def _float(t: str, limit: bool = True) -> float | None:
+    """The finite value of a decimal token (within the readers' limits, io/limits.py), or None
+    (float() would accept 1_0, inf and nan)."""
     if "_" in t or not t.isascii():
         return None
     try:
         v = float(t)
     except ValueError:
         return None
-    return v if math.isfinite(v) else None
+    return None if (value_problem(v) if limit else not math.isfinite(v)) else v
 
 
 def _fps(text: str, ft: float) -> float:
@@ -382,11 +385,6 @@ def _fps(text: str, ft: float) -> float:
     return 1.0 / ft
 
 
-def _short(text, n: int = 60) -> str:
-    text = text.decode("latin-1") if isinstance(text, bytes) else text
-    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
-
-
 # ---------------------------------------------------------------------------- the MOTION rows
 def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None):
     """(frames, width) values of the MOTION rows and the warnings (see the module doc)."""
@@ -395,6 +393,7 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
     out = np.empty((max(min(h.frames, len(data) // (2 * width) + 1), 1), width))  # grown when Frames: is short
     kernel = _jit.use_kernels("bvh", h.frames) if use_kernel is None else use_kernel
     buf = np.frombuffer(data, dtype=np.uint8)
+    split = bytes.split if b"\x0b" not in data and b"\x0c" not in data else _BLANKS.findall  # (not blanks here)
     r, pos, no = 0, h.start, h.first_line
     while pos < len(data):
         if r == len(out):
@@ -415,9 +414,9 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
                 continue
         end = data.find(b"\n", pos)
         end = len(data) if end < 0 else end
-        toks = data[pos:end].split()
+        toks = split(data[pos:end])
         if toks:
-            if len(toks) < width and not data[end + 1:].strip():
+            if len(toks) < width and not data[end + 1:].strip(b" \t\n"):
                 warnings.append(ParseWarning(path, no, f"last frame cut: {len(toks)} of {width} values, dropped"))
                 break
             if len(toks) != width:
@@ -426,13 +425,16 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
             out[r] = [_value(path, no, r, t) for t in toks]
             r += 1
         pos, no = end + 1, no + 1
+    if kernel and r and np.abs(out[:r]).max() > MAX_VALUE:  # the exact reader names the line
+        return _read_rows(path, data, h, use_kernel=False)
     return _finish_rows(path, h, out, r, width, warnings)
 
 
 def _value(path: str, no: int, r: int, tok: bytes) -> float:
     v = _float(tok.decode("latin-1"))
     if v is None:
-        raise ParseError(path, no, f"frame {r + 1}: expected a finite number, found {_short(tok)!r}")
+        within = f" within ±{MAX_VALUE:g}" if _float(tok.decode("latin-1"), limit=False) is not None else ""
+        raise ParseError(path, no, f"frame {r + 1}: expected a finite number{within}, found {quote(tok)}")
     return v
 
 
@@ -590,7 +592,7 @@ def skeleton_for_asf(skel: Skeleton) -> Skeleton:
     another joint is called ``root``."""
     bad = next((j.name for j in skel.joints if not j.name or any(c.isspace() for c in j.name)), None)
     if bad is not None:
-        raise ValueError(f"joint {bad!r}: an ASF bone name cannot contain blanks")
+        raise ValueError(f"joint {quote(bad)}: an ASF bone name cannot contain blanks")
     if any(j.name == "root" for j in skel.joints[1:]):
         raise ValueError("a joint other than the root is named 'root', the ASF root's name")
     joints = [dataclasses.replace(skel.joints[0], name="root")] + list(skel.joints[1:])
@@ -613,7 +615,7 @@ def format_bvh(motion: Motion, scale: float = 1.0, rotation_order: str | None = 
     """BVH text of a motion: in its own layout when it was read from a BVH and can still be
     written in it, else one BVH joint per skeleton joint (see the module doc)."""
     if rotation_order is not None and rotation_order.upper() not in ROTATION_ORDERS:
-        raise ValueError(f"rotation order {rotation_order!r}: expected one of {', '.join(ROTATION_ORDERS)}")
+        raise ValueError(f"rotation order {quote(rotation_order)}: expected one of {', '.join(ROTATION_ORDERS)}")
     lay = bvh_layout(motion.skeleton)
     if rotation_order is None and lay is not None and _fits_layout(motion, lay):
         return _format_layout(motion, lay, scale)
@@ -654,19 +656,34 @@ def _layout_hierarchy(lay: BVHLayout, scale: float) -> list[str]:
     def vec(v):
         return " ".join(_fmt(x * scale) for x in v)
 
-    def emit(j, depth):
+    def opening(j, depth):
         ind = "\t" * depth
         lines.extend([f"{ind}{'ROOT' if j == 0 else 'JOINT'} {lay.names[j]}", f"{ind}{{", f"{ind}\tOFFSET {vec(lay.offsets[j])}"])
         if lay.channels[j]:
             lines.append(f"{ind}\tCHANNELS {len(lay.channels[j])} {' '.join(lay.channels[j])}")
-        for k in kids[j]:
-            emit(k, depth + 1)
+
+    def closing(j, depth):
+        ind = "\t" * depth
         if j in lay.end_sites:
             lines.extend([f"{ind}\tEnd Site", f"{ind}\t{{", f"{ind}\t\tOFFSET {vec(lay.end_sites[j])}", f"{ind}\t}}"])
         lines.append(f"{ind}}}")
 
-    emit(0, 0)
+    _walk(kids, opening, closing)
     return lines
+
+
+def _walk(kids, opening, closing) -> None:
+    """Depth first from joint 0: ``opening(j, depth)`` before j's children, ``closing(j, depth)``
+    after them.  Iterative: a chain of any length (no recursion limit)."""
+    stack = [(0, 0, False)]
+    while stack:
+        j, depth, done = stack.pop()
+        if done:
+            closing(j, depth)
+            continue
+        opening(j, depth)
+        stack.append((j, depth, True))
+        stack.extend((k, depth + 1, False) for k in reversed(kids[j]))
 
 
 def _format_layout(motion: Motion, lay: BVHLayout, scale: float) -> str:
@@ -706,7 +723,7 @@ def _generic_hierarchy(sk: Skeleton, orders, varying, scale):
     def vec(v):
         return " ".join(_fmt(x * scale) for x in v)
 
-    def emit(i, depth):
+    def opening(i, depth):
         j, ind = sk.joints[i], "  " * depth
         lines.append(f"{ind}{'ROOT' if i == 0 else 'JOINT'} {j.name}")
         lines.append(f"{ind}{{")
@@ -723,15 +740,18 @@ def _generic_hierarchy(sk: Skeleton, orders, varying, scale):
         names += [f"{c.upper()}rotation" for c in reversed(orders[i])]
         spec.append((i, "rot"))
         lines.append(f"{ind}  CHANNELS {len(names)} {' '.join(names)}")
-        kids = sk.children(i)
-        for k in kids:
-            emit(k, depth + 1)
-        if not kids:
+
+    def closing(i, depth):
+        ind = "  " * depth
+        if not kids[i]:
             end = sk.Cinv[i] @ sk.offsets[i] if i > 0 else np.zeros(3)
             lines.extend([f"{ind}  End Site", f"{ind}  {{", f"{ind}    OFFSET {vec(end)}", f"{ind}  }}"])
         lines.append(f"{ind}}}")
 
-    emit(0, 0)
+    kids = [[] for _ in sk.joints]
+    for i, j in enumerate(sk.joints[1:], start=1):
+        kids[j.parent].append(i)
+    _walk(kids, opening, closing)
     return lines, spec
 
 

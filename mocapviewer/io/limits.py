@@ -1,0 +1,27 @@
+"""The limits a number must respect wherever it comes in: the readers, the console's commands
+and the command line check against the same values, so a rate, a duration or a length that one
+door refuses is refused by all."""
+from __future__ import annotations
+
+import math
+
+MIN_FPS, MAX_FPS = 1.0, 10000.0  # frame rates (BVH Frame Time, set_fps, --fps)
+MAX_SECONDS = 3600.0  # a duration asked for (graph walks)
+MAX_VALUE = 1e9  # any number read from a file (lengths, offsets, channel values), in file units
+MAX_FRAMES = 10_000_000  # frames a motion may have (a day at 120 fps); frame numbers beyond are refused
+
+
+def fps_problem(fps: float) -> str | None:
+    """Why a frame rate is refused, or None."""
+    if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
+        return f"a frame rate must lie in {MIN_FPS:g}..{MAX_FPS:g} fps, found {fps:g}"
+    return None
+
+
+def value_problem(v: float) -> str | None:
+    """What a number read from a file should have been ("expected ..."), or None when it is fine."""
+    if not math.isfinite(v):
+        return "expected a finite number"
+    if abs(v) > MAX_VALUE:
+        return f"expected a number within ±{MAX_VALUE:g}"
+    return None
