@@ -33,7 +33,8 @@ class CliError(Exception):
 
 
 def _fail(msg: str) -> int:
-    sys.stderr.write(f"error: {msg}\n")
+    from .io.errors import one_line
+    sys.stderr.write(f"error: {one_line(msg)}\n")
     return 2
 
 
@@ -48,7 +49,12 @@ def default_pairs() -> list[tuple[str, str]]:
     return pairs
 
 
-MIN_FPS, MAX_FPS = 1.0, 10000.0
+def _json(obj) -> str:
+    from .io.limits import finite_json
+    try:
+        return finite_json(obj)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
 
 
 def _sources(files: list[str]):
@@ -78,16 +84,21 @@ def _load(files, fps=None):
         m = load(src.asf, src.amc)
     if fps is None:
         return m
-    if not MIN_FPS <= fps <= MAX_FPS:
-        raise CliError(f"--fps must lie in {MIN_FPS:g}..{MAX_FPS:g}, found {fps:g}")
+    _check_fps(fps)
     return m.with_fps(fps)
+
+
+def _check_fps(fps: float | None) -> None:
+    from .io.limits import fps_problem
+    if fps is not None and fps_problem(fps):
+        raise CliError(f"--fps: {fps_problem(fps)}")
 
 
 def cmd_info(a) -> int:
     m = _load(a.motion, a.fps)
     s = m.summary()
     if a.json:
-        print(json.dumps(s))
+        print(_json(s))
     else:
         u = s["units"]
         print(f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)")
@@ -105,7 +116,7 @@ def cmd_positions(a) -> int:
     p = m.global_positions(metres=a.metres)[a.frame]
     out = {"frame": a.frame, "joints": {n: [float(v) for v in p[i]] for i, n in enumerate(m.joint_names)}}
     if a.json:
-        print(json.dumps(out))
+        print(_json(out))
     else:
         for n, v in out["joints"].items():
             print(f"{n:12s} {v[0]: .6f} {v[1]: .6f} {v[2]: .6f}")
@@ -156,7 +167,7 @@ def _one_command(files, commands: list[list[str]]):
         try:
             result = execute_argv(ctx, [name if a is NAME else a for a in argv])
         except CommandError as exc:
-            raise CliError(str(exc).split("\n")[0]) from None
+            raise CliError(exc.message) from None
     return result
 
 
@@ -166,7 +177,7 @@ NAME = object()  # stands for the loaded motion's name in _one_command's argumen
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
     r = _one_command(a.motion, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
-    print(json.dumps(jsonable(r)) if a.json else as_text(r))
+    print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
 
@@ -180,22 +191,28 @@ def cmd_period(a) -> int:
     if a.method:
         argv.append(a.method)
     r = _one_command(a.motion, [argv])
-    print(json.dumps(jsonable(r)) if a.json else as_text(r))
+    print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
 
+MAX_SCRIPT_BYTES = 64 << 20
+
+
 def cmd_run(a) -> int:
+    """A script's lines by the readers' line model; bytes that are not UTF-8 stand for
+    themselves in file names (os.fsdecode's rule)."""
     from .console import run_script
+    from .io.errors import read_bytes
     if a.script == "-":
-        lines = sys.stdin.read().removeprefix("\ufeff").splitlines()
-        src, cwd = "<stdin>", None
+        data = sys.stdin.buffer.read(MAX_SCRIPT_BYTES + 1)
+        if len(data) > MAX_SCRIPT_BYTES:
+            raise CliError(f"<stdin>: a script may have {MAX_SCRIPT_BYTES >> 20} MiB at most")
+        src = "<stdin>"
     else:
-        try:
-            lines = Path(a.script).read_text(encoding="utf-8-sig", errors="replace").splitlines()
-        except OSError as exc:
-            raise CliError(f"{a.script}: cannot read script: {exc.strerror}") from None
-        src, cwd = a.script, None
-    return run_script(lines, json_out=a.json, keep_going=a.keep_going, source=src, cwd=cwd)
+        data = read_bytes(a.script, limit=MAX_SCRIPT_BYTES, what="a console script")
+        src = a.script
+    text = data.decode("utf-8", errors="surrogateescape").removeprefix("\ufeff")
+    return run_script(text, json_out=a.json, keep_going=a.keep_going, source=src, cwd=None)
 
 
 def _send_line(words: list[str]) -> str:
@@ -224,11 +241,18 @@ def cmd_send(a) -> int:
     if res.get("ok"):
         print(res.get("text", json.dumps(res.get("result"))))
         return 0
-    sys.stderr.write(f"error: {res.get('error', 'failed')}\n")
-    return 2
+    return _fail(_one_line_error(str(res.get("error", "failed"))))
+
+
+def _one_line_error(error: str) -> str:
+    """A console error (a line, then maybe ``usage: ...``) as the command line says errors: one line."""
+    first, _, rest = error.partition("\n")
+    rest = " ".join(rest.split("\n"))
+    return f"{first} ({rest})" if rest else first
 
 
 def cmd_render(a) -> int:
+    _check_fps(a.fps)
     from .app.render import RenderError, render_cli
     try:
         return render_cli(a)

@@ -5,8 +5,11 @@ to ``remote.json`` in ``$XDG_RUNTIME_DIR/mocapviewer/`` (or the user config fold
 is no runtime dir), in a folder of mode 0700 and a file of mode 0600 (readable only by the
 user).  A request is one JSON line ``{"token": ..., "line": "COMMAND ..."}``; the answer is one
 JSON line, the console's ``run_line`` dict ``{"command", "ok", "result"|"error", "text"}``.  A
-request without the right token is refused (and nothing runs).  The commands run on the
-GUI's thread (``RemoteServer.pump`` each frame), exactly as if typed in the console.
+request without the right token is refused (and nothing runs); every message, malformed or
+not, gets one answer line.  A connection silent for IDLE_TIMEOUT seconds is closed; HANDLERS
+threads read requests, WAITING more connections may wait for them (beyond, an immediate "busy"
+answer).  The commands run on the GUI's thread (``RemoteServer.pump`` each frame), exactly as
+if typed in the console.
 The viewer's setting ``remote`` (settings.json) turns the listener off.
 
 Python client::
@@ -65,38 +68,108 @@ def _write_private(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+IDLE_TIMEOUT = 5.0  # seconds a connection may stay silent before it is closed
+HANDLERS = 4  # threads that read requests (the commands themselves run on the GUI's thread)
+WAITING = 32  # connections that may wait for a handler; beyond, a "busy" answer at once
+BACKLOG = 64  # connections the kernel queues before they are accepted
+
+
+def _error(message: str) -> dict:
+    return {"ok": False, "error": message}
+
+
 class _Handler(socketserver.StreamRequestHandler):
+    """One request per connection: every message gets one JSON answer, malformed or not."""
+    timeout = IDLE_TIMEOUT
+
     def handle(self):
-        srv: RemoteServer = self.server.owner  # type: ignore[attr-defined]
         try:
-            raw = self.rfile.readline(MAX_REQUEST)
-            try:
-                req = json.loads(raw.decode("utf-8"))
-                if not isinstance(req, dict):
-                    raise ValueError
-            except (ValueError, UnicodeDecodeError):
-                self._reply({"ok": False, "error": "refused: expected one JSON line {token, line}"})
-                return
-            tok = req.get("token")
-            if not isinstance(tok, str) or not hmac.compare_digest(tok.encode("utf-8"), srv.token.encode("utf-8")):
-                srv.refused += 1
-                self._reply({"ok": False, "error": "refused: missing or wrong token"})
-                return
-            line = req.get("line")
-            if not isinstance(line, str):
-                self._reply({"ok": False, "error": "expected a command line (string)"})
-                return
-            self._reply(srv.submit(line))
+            raw = self.rfile.readline(MAX_REQUEST + 1)
+        except (TimeoutError, socket.timeout):
+            return self._reply(_error(f"refused: no request within {IDLE_TIMEOUT:g} s"))
+        except OSError:
+            return None
+        try:
+            self._reply(self._answer(raw))
+        except Exception as exc:  # noqa: BLE001 - a bug must not leave the client without an answer
+            self._reply(_error(f"internal error: {type(exc).__name__}"))
+
+    def _answer(self, raw: bytes) -> dict:
+        srv: RemoteServer = self.server.owner  # type: ignore[attr-defined]
+        if len(raw) > MAX_REQUEST:
+            return _error(f"refused: a request is one JSON line of at most {MAX_REQUEST >> 20} MiB")
+        try:
+            req = json.loads(raw.decode("utf-8"))
+        except (ValueError, RecursionError):  # (UnicodeDecodeError is a ValueError; deep nesting a RecursionError)
+            req = None
+        if not isinstance(req, dict):
+            return _error("refused: expected one JSON line {token, line}")
+        tok = req.get("token")
+        if not isinstance(tok, str) or not hmac.compare_digest(tok.encode("utf-8", "surrogatepass"),
+                                                              srv.token.encode("utf-8")):
+            srv.refused += 1
+            return _error("refused: missing or wrong token")
+        line = req.get("line")
+        if not isinstance(line, str):
+            return _error("expected a command line (string)")
+        return srv.submit(line)
+
+    def _reply(self, obj) -> None:
+        try:
+            text = json.dumps(obj, allow_nan=False)
+        except (TypeError, ValueError):
+            text = json.dumps(_error("internal error: the answer cannot be written as JSON"))
+        try:
+            self.wfile.write((text + "\n").encode("utf-8"))
         except OSError:
             pass
 
-    def _reply(self, obj) -> None:
-        self.wfile.write((json.dumps(obj) + "\n").encode("utf-8"))
 
-
-class _TCP(socketserver.ThreadingMixIn, socketserver.TCPServer):
-    daemon_threads = True
+class _TCP(socketserver.TCPServer):
+    """A TCP server whose connections are handled by HANDLERS daemon threads, with at most
+    WAITING connections queued for them."""
     allow_reuse_address = True
+    request_queue_size = BACKLOG
+
+    def __init__(self, address, handler):
+        super().__init__(address, handler)
+        self._jobs: "queue.Queue" = queue.Queue(maxsize=WAITING)
+        self.handlers = [threading.Thread(target=self._work, name=f"mocapviewer-remote-{i}", daemon=True)
+                         for i in range(HANDLERS)]
+        for t in self.handlers:
+            t.start()
+
+    def process_request(self, request, client_address):
+        try:
+            self._jobs.put_nowait((request, client_address))
+        except queue.Full:
+            try:
+                request.sendall((json.dumps(_error("refused: the viewer is busy with other connections")) + "\n")
+                                .encode("utf-8"))
+            except OSError:
+                pass
+            self.shutdown_request(request)
+
+    def _work(self):
+        while True:
+            job = self._jobs.get()
+            if job is None:
+                return
+            request, client_address = job
+            try:
+                self.finish_request(request, client_address)
+            except Exception:  # noqa: BLE001 - the handler answers every error itself; nothing to log
+                pass
+            finally:
+                self.shutdown_request(request)
+
+    def server_close(self):
+        super().server_close()
+        for _ in self.handlers:
+            try:
+                self._jobs.put_nowait(None)
+            except queue.Full:
+                break  # (daemon threads: they end with the process)
 
 
 class RemoteServer:

@@ -13,6 +13,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..core.kinematics import forward_kinematics
+from ..io.errors import quote
+from ..io.limits import MAX_METRES
 from .registry import CommandError, Reply, command, to_float
 
 
@@ -88,8 +90,8 @@ def cmd_arrange(ctx, args):
     if len(args) > 1:
         raise CommandError("expected at most one SPACING (metres)")
     spacing = to_float(args[0], "SPACING") if args else 1.0
-    if spacing <= 0:
-        raise CommandError(f"SPACING must be positive, found {args[0]}")
+    if not 0 < spacing <= MAX_METRES:
+        raise CommandError(f"SPACING must lie in (0, {MAX_METRES:g}] metres, found {quote(args[0])}")
     entries = [e for e in ctx.store.motions.values() if e.display.get("visible", True)]
     if len(entries) < 2:
         return Reply({"moved": {}}, "nothing to arrange (fewer than two visible characters)")

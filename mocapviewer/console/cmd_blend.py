@@ -18,6 +18,7 @@ from pathlib import Path
 from ..core.bodyparts import BODY_PARTS
 from ..editing import averaging as avgm
 from ..io.atomic import OverwriteError
+from ..io.errors import ParseError, quote, read_bytes, split_lines, words
 from ..store import FootskateParams, Recipe
 from ..store import recipes as rc
 from ..store.edits import Edit
@@ -109,6 +110,8 @@ def cmd_average_motion(ctx, args):
 
 
 def _averaged(ctx, key):
+    if key.isdigit() and not key.isascii():  # (the store would take other scripts' digits for an id)
+        raise CommandError(f"expected an averaged motion's id (ASCII digits) or name, found {quote(key)}")
     try:
         return ctx.store.get_averaged(key)
     except Exception as exc:  # StoreError
@@ -121,7 +124,7 @@ def _check_avg_name(ctx, name: str, keep_id=None) -> None:
     if not name.strip():
         raise CommandError("the new name is empty")
     if any(o.name == name and o.id != keep_id for o in ctx.store.averaged.values()):
-        raise CommandError(f"an averaged motion is already named {name!r}")
+        raise CommandError(f"an averaged motion is already named {quote(name)}")
 
 
 @command("set_name", "set_name ID NAME", "Rename an averaged motion.", "set_name 1 sad_walk", mutates=True,
@@ -192,10 +195,10 @@ def cmd_blend_motion(ctx, args):
     a = _averaged(ctx, args[1])
     part = args[2].upper()
     if part not in BODY_PARTS:
-        raise CommandError(f"expected a body part among {', '.join(BODY_PARTS)}, found {args[2]!r}")
+        raise CommandError(f"expected a body part among {', '.join(BODY_PARTS)}, found {quote(args[2])}")
     ratio = to_ratio(args[3])
     if name and name in ctx.store.motions:
-        raise CommandError(f"a motion named {name!r} already exists")
+        raise CommandError(f"a motion named {quote(name)} already exists")
     new_name = ctx.store.unique_name(name or f"{_stem(e.name)}+{a.name}")
     recipe = Recipe("blend", (("motion", e.name), ("averaged", a.id)),
                     (("part", part), ("ratio", ratio), ("name", new_name)))
@@ -225,6 +228,29 @@ def cmd_save_averaged(ctx, args):
     return f"saved averaged motion {a.id} ({a.name}) to {path}"
 
 
+MAX_AVERAGED_BYTES = 64 << 20
+
+
+def _read_averaged(path: str):
+    """An averaged motion file: a regular file of a plausible size, whose first line says what
+    it is (a file that is something else is named, never quoted)."""
+    what = "an averaged motion written by save_averaged"
+    try:
+        text = read_bytes(path, limit=MAX_AVERAGED_BYTES, what=what).decode("utf-8")
+    except ParseError as exc:
+        raise failed(str(exc)) from None
+    except UnicodeDecodeError:
+        raise failed(f"{path}: not a text file (expected {what})") from None
+    first = next((w for w in (words(ln) for ln in split_lines(text)) if w and not w[0].startswith("#")), [])
+    if first[:1] != [avgm.FORMAT]:
+        raise failed(f"{path}: not a {avgm.FORMAT} file (expected {what}, whose first line is "
+                     f"'{avgm.FORMAT} {avgm.VERSION}')")
+    try:
+        return avgm.AveragedMotion.from_text(text, origin=path)
+    except avgm.AveragingError as exc:
+        raise failed(str(exc)) from None
+
+
 @command("load_averaged", "load_averaged PATH [as NAME]",
          "Read an averaged motion written by save_averaged; prints its id.",
          "load_averaged styles/drunk.avg", mutates=True, complete=("file",))
@@ -233,10 +259,7 @@ def cmd_load_averaged(ctx, args):
     if len(args) != 1:
         raise CommandError("expected PATH [as NAME]")
     path = path_arg(ctx, args[0])
-    try:
-        data = avgm.AveragedMotion.load(path)
-    except (avgm.AveragingError, OSError, UnicodeDecodeError) as exc:
-        raise failed(str(exc)) from None
+    data = _read_averaged(path)
     nm = _unique_avg_name(ctx.store, name or data.name or Path(path).stem)
     a = ctx.store.add_averaged(data.with_name(nm), nm, source=data.source)
     return Reply({"id": a.id, "name": a.name, "source": a.source},
@@ -286,7 +309,7 @@ def cmd_transition(ctx, args):
         raise CommandError(f"{ea.name} has only {ea.motion.n_frames - 1 - fa} frames after frame {fa} "
                            f"(LENGTH {length} is longer)")
     if name and name in ctx.store.motions:
-        raise CommandError(f"a motion named {name!r} already exists")
+        raise CommandError(f"a motion named {quote(name)} already exists")
     new_name = ctx.store.unique_name(name or f"{_stem(ea.name)}>{_stem(eb.name)}")
     recipe = Recipe("transition", (("motion", ea.name), ("motion", eb.name)),
                     (("frame_a", fa), ("length", length), ("name", new_name)))

@@ -5,14 +5,14 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
+from ..io.atomic import OverwriteError
+from ..io.errors import ParseError, display, quote
+from ..io.limits import MAX_METRES
 from ..io.loader import load as load_motion
 from ..io.loader import subject_asf
-from ..io.atomic import OverwriteError
-from ..io.errors import ParseError
 from ..store import FpsParams, SourceFiles
-from .registry import ALIASES, COMMANDS, CommandError, Context, Reply, command, failed, lookup, to_float, to_frame
-
-MIN_FPS, MAX_FPS = 1.0, 10000.0
+from .registry import (ALIASES, COMMANDS, CommandError, Context, Reply, command, failed, lookup, to_float, to_fps,
+                       to_frame)
 
 
 def path_arg(ctx: Context, p: str) -> str:
@@ -49,10 +49,14 @@ def cmd_load(ctx: Context, args):
     if len(args) == 1 and args[0].lower().endswith(".bvh"):
         return _load_bvh(ctx, path_arg(ctx, args[0]), name)
     if len(args) == 1:
+        if args[0].lower().endswith((".asf", ".mvproj")):
+            what = "a skeleton (ASF)" if args[0].lower().endswith(".asf") else "a project (open it with open_project)"
+            raise CommandError(f"{quote(args[0])} is {what}: expected ASF AMC, an AMC with its subject's ASF "
+                               f"beside it, or a BVH file")
         amc = path_arg(ctx, args[0])
         asf = subject_asf(amc)
         if asf is None:
-            raise CommandError(f"no ASF found beside {args[0]} (give ASF and AMC)")
+            raise CommandError(f"no ASF found beside {quote(args[0])} (give ASF and AMC)")
     elif len(args) == 2:
         asf, amc = path_arg(ctx, args[0]), path_arg(ctx, args[1])
     else:
@@ -62,7 +66,7 @@ def cmd_load(ctx: Context, args):
     except ParseError as exc:
         raise failed(str(exc)) from None
     files = SourceFiles(asf=os.path.abspath(asf), amc=os.path.abspath(amc))
-    entry = ctx.store.add_motion(motion, name or Path(amc).name, files=files)
+    entry = ctx.store.add_motion(motion, name or display(Path(amc).name), files=files)
     ctx.store.selected = entry.name
     return _loaded(entry, motion)
 
@@ -73,7 +77,7 @@ def _load_bvh(ctx: Context, path: str, name: str | None):
         motion = load_bvh(path)
     except ParseError as exc:
         raise failed(str(exc)) from None
-    entry = ctx.store.add_motion(motion, name or Path(path).name, files=SourceFiles(bvh=os.path.abspath(path)))
+    entry = ctx.store.add_motion(motion, name or display(Path(path).name), files=SourceFiles(bvh=os.path.abspath(path)))
     ctx.store.selected = entry.name
     return _loaded(entry, motion)
 
@@ -138,7 +142,7 @@ def cmd_save(ctx, args):
     path = path_arg(ctx, args[1])
     kind = Path(path).suffix.lower()
     if kind not in (".amc", ".bvh"):
-        raise CommandError(f"expected a path ending in .amc or .bvh, found {args[1]!r}")
+        raise CommandError(f"expected a path ending in .amc or .bvh, found {quote(args[1])}")
     m = e.motion
     if kind == ".amc" and bvh_layout(m.skeleton) is not None:
         raise failed(f"{e.name} was read from a BVH file: save it as .bvh (or write ASF and AMC with "
@@ -162,7 +166,7 @@ def cmd_export_bvh(ctx, args):
     e = ctx.entry(args[0])
     path = path_arg(ctx, args[1])
     if not path.lower().endswith(".bvh"):
-        raise CommandError(f"expected a path ending in .bvh, found {args[1]!r}")
+        raise CommandError(f"expected a path ending in .bvh, found {quote(args[1])}")
     try:
         write_bvh(e.motion, path, protect=store_sources(ctx))
     except (OverwriteError, OSError) as exc:
@@ -257,9 +261,7 @@ def cmd_set_fps(ctx, args):
     if len(args) != 2:
         raise CommandError("expected MOTION FPS")
     e = ctx.entry(args[0])
-    fps = to_float(args[1], "fps")
-    if not MIN_FPS <= fps <= MAX_FPS:
-        raise CommandError(f"fps {args[1]} is outside {MIN_FPS:g}..{MAX_FPS:g}")
+    fps = to_fps(args[1])
     i, old = ctx.store.layer(e.name, "fps")
     if fps == e.source.fps and old is not None:
         ctx.store.remove_layer(e.name, i)
@@ -313,7 +315,7 @@ def cmd_color(ctx, args):
     return f"{e.name} colour {rgb[0]:.3g} {rgb[1]:.3g} {rgb[2]:.3g}"
 
 
-MAX_OFFSET_M = 1000.0
+MAX_OFFSET_M = MAX_METRES  # (io/limits.py) further from the origin is a typing mistake
 
 
 @command("offset", "offset MOTION X Z", "Place a motion's character at an offset on the ground (metres for CMU).",

@@ -6,6 +6,7 @@ change re-evaluates the layers from the changed one up; all of them are undoable
 """
 from __future__ import annotations
 
+from ..io.errors import quote
 from ..store import evaluate as ev
 from ..store import recipes as rc
 from .registry import CommandError, Reply, command, failed, to_int
@@ -93,7 +94,7 @@ def cmd_rebuild(ctx, args):
         try:
             a = ctx.store.get_averaged(name)
         except Exception:  # noqa: BLE001 - neither: the message names both kinds
-            raise CommandError(f"no motion or averaged motion named {name!r}") from None
+            raise CommandError(f"no motion or averaged motion named {quote(name)}") from None
         a = rc.rebuild_averaged(ctx.store, a.id)
         return Reply({"id": a.id, "name": a.name}, f"rebuilt averaged motion {a.id} ({a.name})")
     except rc.RecipeError as exc:

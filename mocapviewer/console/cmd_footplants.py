@@ -13,6 +13,7 @@ from dataclasses import replace
 from ..analysis import footplants as fpm
 from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import map_back
+from ..io.errors import quote
 from ..store import evaluate as ev
 from .registry import CommandError, Reply, command, failed, to_frame
 
@@ -58,7 +59,7 @@ def cmd_detect(ctx, args):
     e = ctx.entry(args[0])
     method = args[1] if len(args) == 2 else "auto"
     if method not in METHODS:
-        raise CommandError(f"expected a method among {', '.join(METHODS)}, found {method!r}")
+        raise CommandError(f"expected a method among {', '.join(METHODS)}, found {quote(method)}")
     src = ev.source_at_fps(e)
     try:
         fpm.detect_footplants(src, method, seeds=e.plants.overrides_dict() or None)
@@ -151,7 +152,7 @@ def cmd_set(ctx, args):
     e = ctx.entry(args[0])
     part = args[1]
     if part not in FOOT_PARTS:
-        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {part!r}")
+        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {quote(part)}")
     return set_lane(ctx, e, part, parse_intervals(e, args[2:]))
 
 
@@ -163,6 +164,6 @@ def cmd_clear_strikes(ctx, args):
         raise CommandError("expected MOTION [PART]")
     e = ctx.entry(args[0])
     if len(args) == 2 and args[1] not in FOOT_PARTS:
-        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {args[1]!r}")
+        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {quote(args[1])}")
     ctx.store.replace(e.name, plants=e.plants.without_overrides(args[1] if len(args) == 2 else None))
     return f"{e.name}: overrides cleared"

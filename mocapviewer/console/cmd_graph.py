@@ -16,6 +16,8 @@ from the sources and get a footskate clean-up layer when the ``auto_footskate`` 
 from __future__ import annotations
 
 from ..analysis import graph as mg
+from ..io.errors import quote
+from ..io.limits import MAX_METRES, MAX_SECONDS
 from ..store import Recipe
 from ..store import recipes as rc
 from .cmd_blend import add_derived, cleanup_note
@@ -42,6 +44,8 @@ def _name_args(args, what):
             changed = True
         if len(args) >= 2 and args[-2] == "seed":
             seed, args = to_int(args[-1], "the seed"), args[:-2]
+            if not 0 <= seed < 2 ** 32:
+                raise CommandError(f"the seed must lie in 0..{2 ** 32 - 1}, found {seed}")
             changed = True
     if not args:
         raise CommandError(f"expected {what}")
@@ -62,8 +66,8 @@ def cmd_build_graph(ctx, args):
         except CommandError:
             ctx.entry(names[-1])  # the unknown-motion message
         names = names[:-1]
-        if threshold <= 0:
-            raise CommandError(f"the threshold must be positive, found {threshold:g}")
+        if not 0 < threshold <= MAX_METRES:
+            raise CommandError(f"the threshold must lie in (0, {MAX_METRES:g}] metres, found {threshold:g}")
     if not names:
         raise CommandError("expected at least one motion")
     if len(set(names)) != len(names):
@@ -107,8 +111,8 @@ def cmd_graph_walk(ctx, args):
     if len(args) != 1:
         raise CommandError("expected SECONDS [as NAME]")
     secs = to_float(args[0], "seconds")
-    if not 0 < secs <= 3600:
-        raise CommandError(f"the duration must lie in (0, 3600] seconds, found {args[0]}")
+    if not 0 < secs <= MAX_SECONDS:
+        raise CommandError(f"the duration must lie in (0, {MAX_SECONDS:g}] seconds, found {quote(args[0])}")
     g = _graph(ctx)
     count = ctx.store.count_graph_walk()
     seed = count if seed is None else seed

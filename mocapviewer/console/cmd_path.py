@@ -17,11 +17,12 @@ from dataclasses import replace
 import numpy as np
 
 from ..editing import path as pathm
+from ..io.limits import MAX_METRES
 from ..store import FootskateParams, PathParams
 from ..store import evaluate as ev
 from .registry import CommandError, Reply, command, failed, to_float, to_int
 
-MAX_COORD_M = 1000.0  # control points further than this from the origin are typing mistakes
+MAX_COORD_M = MAX_METRES  # (io/limits.py) further from the origin is a typing mistake
 
 
 def _mpu(entry) -> float:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..io.atomic import OverwriteError
+from ..io.errors import quote
 from ..store import project as pj
 from ..store import recipes as rc
 from .cmd_core import path_arg, store_sources
@@ -12,7 +13,7 @@ from .registry import CommandError, Reply, command, failed
 def _project_path(ctx, tok: str) -> str:
     path = path_arg(ctx, tok)
     if not path.lower().endswith(pj.SUFFIX):
-        raise CommandError(f"expected a path ending in {pj.SUFFIX}, found {tok!r}")
+        raise CommandError(f"expected a path ending in {pj.SUFFIX}, found {quote(tok)}")
     return path
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from ..analysis.period import estimate_period
 from ..analysis.spectrum import fft_edit, linear_trend, rotation_mask, unwrap_degrees
 from ..editing import signal as sig
+from ..io.errors import quote
 from ..store import SignalParams
 from ..store import evaluate as ev
 from .registry import CommandError, Reply, command, failed, to_float, to_ratio
@@ -92,12 +93,12 @@ def parse_bands(tok: str, nb: int) -> list[int]:
     if t == "all":
         return list(range(nb))
     if len(t) > MAX_BAND_TOKEN:
-        raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {tok[:40]!r}...")
+        raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {quote(tok)}")
     out = []
     for part in t.split(","):
         a, dash, b = part.partition("-")
         if not (a.isascii() and a.isdigit() and (not dash or (b.isascii() and b.isdigit()))):
-            raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {tok!r}")
+            raise CommandError(f"expected a band number, a range like 6-8 or 'all', found {quote(tok)}")
         lo, hi = int(a), int(b) if dash else int(a)
         for k in (lo, hi):
             if not 0 <= k < nb:
@@ -105,7 +106,7 @@ def parse_bands(tok: str, nb: int) -> list[int]:
                                    f"band {nb - 1} is the low-pass G{nb - 1})")
         out += list(range(lo, hi + 1))
     if not out:
-        raise CommandError(f"no band in {tok!r}")
+        raise CommandError(f"no band in {quote(tok)}")
     return sorted(set(out))
 
 
@@ -229,7 +230,7 @@ def cmd_clamp_limits(ctx, args):
     if args:
         v = args[0].lower()
         if v not in ("on", "off", "true", "false", "1", "0"):
-            raise CommandError(f"expected on or off, found {args[0]!r}")
+            raise CommandError(f"expected on or off, found {quote(args[0])}")
         on = v in ("on", "true", "1")
         ctx.store.set_setting("clamp_limits", on)
         for e in list(ctx.store.motions.values()):
@@ -283,7 +284,7 @@ def cmd_period(ctx, args):
     if rest and rest[-1].lower() in ("fft", "autocorr") and len(rest) in (1, 3):
         method = rest.pop().lower()
     if len(rest) not in (0, 2):
-        raise CommandError(f"expected JOINT DOF and/or a method (fft or autocorr), found {' '.join(args[1:])!r}")
+        raise CommandError(f"expected JOINT DOF and/or a method (fft or autocorr), found {quote(' '.join(args[1:]))}")
     joint = dof = None
     if rest:
         joint, dof = rest

@@ -4,13 +4,15 @@ from __future__ import annotations
 import json
 import sys
 
+from ..io.errors import split_lines
 from ..store import MotionStore
 from .registry import Context, run_line
 
 
 def run_script(lines, *, store: MotionStore | None = None, json_out: bool = False, keep_going: bool = False,
                out=None, err=None, cwd: str | None = None, source: str = "<script>") -> int:
-    """Run commands one per line ('#' comments and blank lines skipped).
+    """Run commands one per line ('#' comments and blank lines skipped).  ``lines``: the
+    script's text (split by the readers' line model: \n, \r\n, lone \r) or its lines.
 
     Stops at the first failing command with status 2 (naming the line) unless ``keep_going``;
     with ``json_out`` every command prints exactly one JSON object on its own line,
@@ -21,8 +23,10 @@ def run_script(lines, *, store: MotionStore | None = None, json_out: bool = Fals
     err = err or sys.stderr
     ctx = Context(store or MotionStore(), cwd=cwd)
     status = 0
+    if isinstance(lines, str):
+        lines = split_lines(lines)
     for no, raw in enumerate(lines, start=1):
-        line = raw.strip()
+        line = raw.strip(" \t")
         if not line or line.startswith("#"):
             continue
         res = run_line(ctx, line)
@@ -32,7 +36,7 @@ def run_script(lines, *, store: MotionStore | None = None, json_out: bool = Fals
                 obj["result"] = res["result"]
             else:
                 obj["error"] = f"line {no}: {res['error']}"
-            out.write(json.dumps(obj) + "\n")
+            out.write(json.dumps(obj, allow_nan=False) + "\n")
         elif res["ok"]:
             out.write(res["text"] + "\n")
         if not res["ok"]:

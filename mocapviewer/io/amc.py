@@ -330,25 +330,30 @@ def _slow_line(path, no, line, toks, skel: Skeleton, st: _Frames):
         raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {quote(line)}")
     if not skel.has_joint(name):
         kind = _Cut if len(toks) == 1 and any(j.name.startswith(name) for j in skel.joints) else ParseError
-        raise kind(path, no, f"unknown bone {quote(name)} (expected a bone of the skeleton "
+        raise kind(path, no, f"unknown bone {_bone(name)} (expected a bone of the skeleton "
                              f"{quote(skel.name or skel.source or '')})")
     j = skel.index(name)
     dofs = skel.joints[j].dofs
     if len(toks) - 1 != len(dofs):
         kind = _Cut if len(toks) - 1 < len(dofs) else ParseError
-        raise kind(path, no, f"bone {quote(name)}: expected {len(dofs)} values ({' '.join(dofs) or 'no dofs'}), "
+        raise kind(path, no, f"bone {_bone(name)}: expected {len(dofs)} values ({' '.join(dofs) or 'no dofs'}), "
                              f"found {len(toks) - 1}")
     if st.cur_fill[j]:
-        raise ParseError(path, no, f"bone {quote(name)} appears twice in frame {st.cur_no}")
+        raise ParseError(path, no, f"bone {_bone(name)} appears twice in frame {st.cur_no}")
     o = skel.channel_offset[j]
     for r, t in enumerate(toks[1:]):
         v = _number(t)
         problem = "expected a number" if v is None else value_problem(v)
         if problem:
             kind = _Cut if v is None and r == len(dofs) - 1 else ParseError
-            raise kind(path, no, f"bone {quote(name)}: {problem}, found {quote(t)}")
+            raise kind(path, no, f"bone {_bone(name)}: {problem}, found {quote(t)}")
         st.cur[o + r] = v
     st.cur_fill[j] = True
+
+
+def _bone(name: str) -> str:
+    """A bone of the skeleton as a message names it: as it is, or quoted when it is long or odd."""
+    return name if len(name) <= 80 and name.isprintable() else quote(name)
 
 
 def _number(t: str) -> float | None:

@@ -10,6 +10,13 @@ class OverwriteError(Exception):
     """Refused to replace a file that the caller did not allow to be replaced."""
 
 
+class WriteError(OSError):
+    """Writing failed; the message names the file asked for, never the hidden temporary one."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
 def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source: bool = False) -> Path:
     """Write ``text`` to ``path`` atomically.
 
@@ -25,8 +32,20 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
             if p and Path(p).resolve() == target:
                 raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
                                      "(save under another name, or ask to overwrite the source)")
+    try:
+        _write(path, target, text)
+    except OSError as exc:
+        raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
+    except UnicodeEncodeError:
+        raise WriteError(84, f"{path}: cannot write: the text holds characters that are not Unicode") from None
+    return path
+
+
+def _write(path: Path, target: Path, text: str) -> None:
     folder = target.parent
     folder.mkdir(parents=True, exist_ok=True)
+    if target.is_dir():
+        raise IsADirectoryError(21, "it is a directory")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
     try:
         # mkstemp makes the file 0600: give it the mode of the file it replaces, or the mode a
@@ -38,7 +57,7 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode | 0o200)  # writable by the user while it is being written
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+        with os.fdopen(fd, "w", encoding="utf-8", errors="surrogateescape", newline="\n") as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
@@ -50,4 +69,3 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
         except OSError:
             pass
         raise
-    return path

@@ -6,6 +6,9 @@ from __future__ import annotations
 import shlex
 
 
+BLANKS = " \t\r\n"  # what separates words (shlex's whitespace); any other character is part of a word
+
+
 class LineError(ValueError):
     """A line that cannot be split into words (an unclosed quote...)."""
 
@@ -27,7 +30,7 @@ def strip_comment(line: str) -> str:
                 quote = None
         elif ch in "'\"":
             quote = ch
-        elif ch == "#" and prev.isspace():
+        elif ch == "#" and prev in BLANKS:
             return line[:i]
         prev = ch
     return line
