@@ -51,7 +51,11 @@ def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
     if not root.is_dir():
         raise BatchError(f"{root}: not a folder")
     pairs, errors = [], []
-    amcs = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() == ".amc")
+    entries = sorted(p for p in root.rglob("*") if p.suffix.lower() in (".amc", ".bvh"))
+    for p in entries:
+        if not p.is_file():  # a folder, FIFO, device or broken link named like a motion: a row, never silence
+            errors.append({"file": str(p), "asf": "", "ok": False, "error": f"not a regular file ({_kind(p)})"})
+    amcs = [p for p in entries if p.is_file() and p.suffix.lower() == ".amc"]
     for amc in amcs:
         subject = amc.stem.split("_")[0]
         asfs = sorted(p for p in amc.parent.iterdir() if p.is_file() and p.suffix.lower() == ".asf")
@@ -63,13 +67,28 @@ def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
         else:
             why = "no ASF beside it" if not asfs else f"{len(asfs)} ASFs beside it and none named {subject}.asf"
             errors.append({"file": str(amc), "asf": "", "ok": False, "error": why})
-    pairs += [("", str(p)) for p in sorted(root.rglob("*")) if p.is_file() and p.suffix.lower() == ".bvh"]
+    pairs += [("", str(p)) for p in entries if p.is_file() and p.suffix.lower() == ".bvh"]
     return pairs, errors
 
 
-def _rel(path: str, root: str) -> str:
+def _kind(p: Path) -> str:
+    import stat
     try:
-        return str(Path(path).resolve().relative_to(Path(root).resolve()))
+        mode = p.stat().st_mode
+    except OSError:
+        return "a broken link" if p.is_symlink() else "cannot be read"
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a device"),
+                       (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a file"
+
+
+def _rel(path: str, root: str) -> str:
+    """The path relative to root (the entry itself, not what a link points to)."""
+    try:
+        p = Path(path)
+        return str((p.parent.resolve() / p.name).relative_to(Path(root).resolve()))
     except ValueError:
         return str(path)
 
@@ -99,6 +118,7 @@ def file_task(task: str, asf: str, amc: str) -> dict:
     t0 = time.perf_counter()
     try:
         from .console.registry import CommandError, jsonable
+        from .io.limits import finite_json
         try:
             if task == "info":
                 from .io.loader import load_file
@@ -118,7 +138,7 @@ def file_task(task: str, asf: str, amc: str) -> dict:
                         ivs = r.get(p, []) or []
                         row[p] = len(ivs)
                         row[p + "_frames"] = int(sum(e - s + 1 for s, e in ivs))
-                row["result"] = json.dumps(r)
+                row["result"] = finite_json(r)
             elif task == "period":
                 m, r = _console(asf, amc, [["period", None]])
                 r = jsonable(r)
@@ -127,7 +147,7 @@ def file_task(task: str, asf: str, amc: str) -> dict:
                     for k, v in r.items():
                         if isinstance(v, (int, float, str, bool)) or v is None:
                             row[k] = v
-                row["result"] = json.dumps(r)
+                row["result"] = finite_json(r)
             else:
                 raise BatchError(f"unknown task {task!r}")
         except CommandError as exc:
@@ -390,11 +410,13 @@ def write_table(rows: list[dict], out: str) -> None:
             import pyarrow.parquet as pq
         except ImportError:
             raise BatchError("writing Parquet needs pyarrow (pip install pyarrow), or give a .csv output") from None
-        table = pa.table({c: [_cell(r.get(c)) for r in rows] for c in cols})
+        from .io.errors import display
+        table = pa.table({c: [display(v) if isinstance(v, str) else v for v in (_cell(r.get(c)) for r in rows)]
+                          for c in cols})
         pq.write_table(table, out)
         return
     tmp = out_p.with_name(out_p.name + ".tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+    with open(tmp, "w", newline="", encoding="utf-8", errors="surrogateescape") as fh:  # file names as on disk
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for r in rows:
@@ -408,11 +430,23 @@ def _cell(v):
     return v
 
 
+MAX_WORKERS = 256
+
+
+def _check_numbers(workers, threshold) -> None:
+    from .io.limits import MAX_METRES
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise BatchError(f"--workers must lie in 1..{MAX_WORKERS}, found {workers}")
+    if threshold is not None and not (math.isfinite(threshold) and 0 < threshold <= MAX_METRES):
+        raise BatchError(f"--threshold must lie in (0, {MAX_METRES:g}] metres, found {threshold:g}")
+
+
 def run_batch(root, task: str, out: str | None = None, scheduler: str | None = None, workers: int | None = None,
               progress: bool = True, threshold: float | None = None, block: int = 2048) -> dict:
     """Run a batch and (when ``out``) write the table; returns {"rows", "errors", "stats"}."""
     if task not in TASKS:
         raise BatchError(f"unknown task {task!r} (expected one of {', '.join(TASKS)})")
+    _check_numbers(workers, threshold)
     pairs, errors = find_pairs(root)
     t0 = time.perf_counter()
     with Engine(scheduler, workers) as eng:
