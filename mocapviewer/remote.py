@@ -86,7 +86,7 @@ class _Handler(socketserver.StreamRequestHandler):
         try:
             raw = self.rfile.readline(MAX_REQUEST + 1)
         except (TimeoutError, socket.timeout):
-            return self._reply(_error(f"refused: no request within {IDLE_TIMEOUT:g} s"))
+            return self._reply(_error(f"refused: no request within {self.timeout:g} s"))
         except OSError:
             return None
         try:

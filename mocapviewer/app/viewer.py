@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import time
-import traceback
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRender
 from . import ui_panels
 from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
+from . import guard
 
 TITLE = "mocapviewer"
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
@@ -364,7 +364,7 @@ class App:
         if on and self.remote is None:
             try:
                 from ..remote import RemoteServer
-                self.remote = RemoteServer(lambda line: self.run(line))
+                self.remote = RemoteServer(lambda line: guard.run_remote(self, line))
                 self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
             except Exception as exc:
                 self.log(f"remote control is off: {exc}", error=True)
@@ -503,7 +503,7 @@ class App:
         except Exception:
             pass
         if self.remote is not None:
-            self.remote.pump()
+            guard.guard_of(self).call("remote", self.remote.pump)
         if getattr(self, "_dropped", None):
             paths, self._dropped = self._dropped, None
             self.open_files(paths)
@@ -511,7 +511,8 @@ class App:
         self._update_view_rect()
         self._keyboard(io)
         self._mouse(io)
-        ui_panels.draw_popups(self)
+        guard.guard_of(self).call("popups", ui_panels.draw_popups, self)
+        guard.guard_of(self).draw_popup()
         self._draw_curve_windows()
         self._draw_panels()
         if self.export is not None:
@@ -558,11 +559,7 @@ class App:
             expanded, cw.open = imgui.begin(cw.title, cw.open)
             self._front_tab(cw.title)
             if expanded:
-                try:
-                    draw_curve_window(self, cw)
-                except Exception as exc:
-                    imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), f"error: {exc}")
-                    self.log(f"curve window: {traceback.format_exc(limit=2)}", error=True)
+                guard.guard_of(self).draw(f"curve window {cw.title}", draw_curve_window, self, cw)
             imgui.end()
 
     def _draw_panels(self) -> None:
@@ -581,12 +578,8 @@ class App:
                     imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), spec.error)
                     if imgui.button("retry"):
                         spec.error = None
-                else:
-                    try:
-                        spec.fn(self)
-                    except Exception as exc:
-                        spec.error = plugins.report_error(f"panel {title}", exc)
-                        self.log(spec.error, error=True)
+                elif not guard.guard_of(self).draw(f"panel {title}", spec.fn, self):
+                    spec.error = guard.guard_of(self).failing.get(f"panel {title}")
             imgui.end()
         self._redock = max(0, self._redock - 1)
 
@@ -802,11 +795,12 @@ class App:
         except Exception:
             pass
         ui_panels.setup_docking(self, rp)
+        guard.guard_windows(self, rp)
         rp.callbacks.post_init = self.post_init
         rp.callbacks.custom_background = self.custom_background
         rp.callbacks.show_gui = self.show_gui
-        rp.callbacks.show_menus = lambda: ui_panels.show_menus(self)
-        rp.callbacks.show_status = lambda: ui_panels.show_status(self)
+        rp.callbacks.show_menus = guard.guard_of(self).wrap("menus", lambda: ui_panels.show_menus(self))
+        rp.callbacks.show_status = guard.guard_of(self).wrap("status bar", lambda: ui_panels.show_status(self))
         rp.callbacks.before_exit = self.before_exit
         rp.callbacks.before_swap = self.before_swap
         self._rp = rp  # keep it alive
