@@ -168,6 +168,9 @@ def test_batch_takes_any_name_and_reports_odd_entries(tmp_path):
         assert not rows[n]["ok"] and why in rows[n]["error"], rows[n]
     text = (tmp_path / "out.csv").read_bytes()
     assert b"07_\xe9t\xe9.amc" in text and "07_marché".encode() in text  # file names as on disk
+    res = batch.run_batch(str(tmp_path), "footplants", None, scheduler="sync", progress=False)
+    rows = {os.path.basename(r["file"]): r for r in res["rows"]}
+    assert all(rows[n]["ok"] and rows[n]["left_heel"] > 0 for n in NAMES[:2] + NAMES[4:]), rows
 
 
 # ------------------------------------------------------------------ bounded work
