@@ -196,4 +196,4 @@ def test_render_cli_frame_past_the_shorter_motion(tmp_path):
     assert out.exists()
     r = run_cli("render", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--frame", "1", "--fps", "0",
                 "--out", str(out))
-    assert r.returncode == 2 and "--fps must be positive" in r.stderr
+    assert r.returncode == 2 and "--fps: a frame rate must lie in 1..10000 fps" in r.stderr  # as info's --fps

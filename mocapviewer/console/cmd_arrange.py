@@ -91,7 +91,7 @@ def cmd_arrange(ctx, args):
         raise CommandError("expected at most one SPACING (metres)")
     spacing = to_float(args[0], "SPACING") if args else 1.0
     if not 0 < spacing <= MAX_METRES:
-        raise CommandError(f"SPACING must lie in (0, {MAX_METRES:g}] metres, found {quote(args[0])}")
+        raise CommandError(f"SPACING must be positive and at most {MAX_METRES:g} metres, found {quote(args[0])}")
     entries = [e for e in ctx.store.motions.values() if e.display.get("visible", True)]
     if len(entries) < 2:
         return Reply({"moved": {}}, "nothing to arrange (fewer than two visible characters)")

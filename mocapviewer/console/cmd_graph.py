@@ -67,7 +67,7 @@ def cmd_build_graph(ctx, args):
             ctx.entry(names[-1])  # the unknown-motion message
         names = names[:-1]
         if not 0 < threshold <= MAX_METRES:
-            raise CommandError(f"the threshold must lie in (0, {MAX_METRES:g}] metres, found {threshold:g}")
+            raise CommandError(f"the threshold must be positive and at most {MAX_METRES:g} metres, found {threshold:g}")
     if not names:
         raise CommandError("expected at least one motion")
     if len(set(names)) != len(names):
