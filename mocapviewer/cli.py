@@ -265,6 +265,24 @@ def cmd_batch(a) -> int:
     return batch_cli(a)
 
 
+def _whole(tok: str) -> int:
+    """A whole number in ASCII digits, as the console and the readers take them (not ``1_0``, ``٣``)."""
+    import re
+    from .io.limits import WHOLE
+    if not re.fullmatch(WHOLE, tok):
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {tok[:80]!r}")
+    return int(tok)
+
+
+def _number(tok: str) -> float:
+    """A finite decimal number in ASCII (not ``1_0``, ``٣.٥``, inf or nan)."""
+    import re
+    from .io.limits import DECIMAL
+    if not (len(tok) <= 400 and re.fullmatch(DECIMAL, tok)) or float(tok) in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, found {tok[:80]!r}")
+    return float(tok)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with errors as one ``error: ...`` line and status 2 (no usage block)."""
 
@@ -277,10 +295,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     s = sub.add_parser("info", help="summary of a motion")
     s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--json", action="store_true")
-    s.add_argument("--fps", type=float, default=None)
+    s.add_argument("--fps", type=_number, default=None)
     s.set_defaults(fn=cmd_info)
     s = sub.add_parser("positions", help="joint positions of one frame")
-    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--frame", type=int, required=True)
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--frame", type=_whole, required=True)
     s.add_argument("--metres", action="store_true"); s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_positions)
     s = sub.add_parser("convert", help="write AMC or BVH")
@@ -304,17 +322,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(fn=cmd_send)
     s = sub.add_parser("render", help="render frames offscreen (EGL, no window)")
     s.add_argument("files", nargs="+")
-    s.add_argument("--frame", type=int, default=None); s.add_argument("--frames", default=None)
+    s.add_argument("--frame", type=_whole, default=None); s.add_argument("--frames", default=None)
     s.add_argument("--out", required=True); s.add_argument("--size", default="1280x720")
     s.add_argument("--camera", default="follow", choices=("front", "side", "top", "follow"))
-    s.add_argument("--fps", type=float, default=None)
+    s.add_argument("--fps", type=_number, default=None)
     s.set_defaults(fn=cmd_render)
     s = sub.add_parser("batch", help="analyse every ASF/AMC pair under a folder")
     s.add_argument("dir"); s.add_argument("--task", required=True,
                                           choices=("footplants", "period", "info", "graph-distances"))
     s.add_argument("--out", required=True); s.add_argument("--scheduler", default=None)
-    s.add_argument("--workers", type=int, default=None)
-    s.add_argument("--threshold", type=float, default=None, help="graph-distances: transition threshold (m)")
+    s.add_argument("--workers", type=_whole, default=None)
+    s.add_argument("--threshold", type=_number, default=None, help="graph-distances: transition threshold (m)")
     s.set_defaults(fn=cmd_batch)
     return p
 

@@ -271,6 +271,14 @@ def test_numbers_are_strict_ascii(ctx):
     assert run_argv(ctx, ["frame", "10"])["ok"] and run_argv(ctx, ["speed", "+0.5"])["ok"]
 
 
+def test_command_line_numbers_are_strict_ascii(capsys):
+    assert cli.main(["positions", A07, M0701, "--frame", "\u0663", "--json"]) == 2
+    assert cli.main(["info", A07, M0701, "--fps", "6_0"]) == 2
+    err = capsys.readouterr().err
+    assert "expected a whole number, found" in err and "expected a finite number, found '6_0'" in err
+    assert cli.main(["positions", A07, M0701, "--frame", "3", "--json"]) == 0
+
+
 def test_huge_file_values_are_refused_by_every_reader_path(tmp_path):
     """ASF lengths of 1e308 loaded and gave -Infinity in JSON; an AMC value of 1e308 too."""
     asf = (ASSETS / "07.asf").read_text().replace("length 2.68184", "length 1e308", 1)

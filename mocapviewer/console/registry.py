@@ -21,7 +21,7 @@ import numpy as np
 
 from ..io.cmdline import LineError, split_words
 from ..io.errors import display, one_line, quote
-from ..io.limits import fps_problem
+from ..io.limits import DECIMAL, WHOLE, fps_problem
 from ..store import MotionEntry, MotionStore, StoreError
 
 
@@ -115,8 +115,7 @@ class Context:
 
 
 MAX_LISTED = 12  # names listed in an "unknown motion" message
-_INT = re.compile(r"[+-]?[0-9]{1,18}")
-_FLOAT = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_INT, _FLOAT = re.compile(WHOLE), re.compile(DECIMAL)
 
 
 def to_int(tok: str, what: str = "value") -> int:

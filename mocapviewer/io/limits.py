@@ -12,6 +12,12 @@ MAX_METRES = 1000.0  # a place, a distance or a spacing asked for, in metres (of
 MAX_FRAMES = 10_000_000  # frames a motion may have (a day at 120 fps); frame numbers beyond are refused
 
 
+# numbers as the console and the command line take them: ASCII digits only (float() and int()
+# would take 1_0 and other scripts' digits, which the readers refuse)
+WHOLE = r"[+-]?[0-9]{1,18}"
+DECIMAL = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+
+
 def fps_problem(fps: float) -> str | None:
     """Why a frame rate is refused, or None."""
     if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
