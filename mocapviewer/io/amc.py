@@ -12,6 +12,11 @@ Reading has two paths that give identical results:
   last frame, bone lines in varying order, comments, errors).  It is also what produces the
   error message whenever the fast path finds anything wrong.
 
+A file cut inside its last line (a bone line short of values, a number or a bone name cut
+short) loads its complete frames, the cut frame dropped with a warning, as the BVH reader does;
+the same in any other line is a ParseError.  A last frame that lacks whole bone lines keeps
+the previous values for them (with a warning), like any frame with missing bones.
+
 Channels come back in degrees (rotations) and file units (translations), in the skeleton's
 channel order.
 """
