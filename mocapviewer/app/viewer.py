@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import time
-import traceback
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRender
 from . import ui_panels, ui_project
 from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
+from . import guard
 
 TITLE = "mocapviewer"
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
@@ -368,7 +368,7 @@ class App:
         if on and self.remote is None:
             try:
                 from ..remote import RemoteServer
-                self.remote = RemoteServer(lambda line: self.run(line))
+                self.remote = RemoteServer(lambda line: guard.run_remote(self, line))
                 self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
             except Exception as exc:
                 self.log(f"remote control is off: {exc}", error=True)
@@ -508,7 +508,7 @@ class App:
         except Exception:
             pass
         if self.remote is not None:
-            self.remote.pump()
+            guard.guard_of(self).call("remote", self.remote.pump)
         if getattr(self, "_dropped", None):
             paths, self._dropped = self._dropped, None
             self.open_files(paths)
@@ -516,8 +516,9 @@ class App:
         self._update_view_rect()
         self._keyboard(io)
         self._mouse(io)
-        ui_panels.draw_popups(self)
-        self.project_ui.frame()
+        guard.guard_of(self).call("popups", ui_panels.draw_popups, self)
+        guard.guard_of(self).draw_popup()
+        guard.guard_of(self).call("project", self.project_ui.frame)
         self._draw_curve_windows()
         self._draw_panels()
         if self.export is not None:
@@ -564,11 +565,7 @@ class App:
             expanded, cw.open = imgui.begin(cw.title, cw.open)
             self._front_tab(cw.title)
             if expanded:
-                try:
-                    draw_curve_window(self, cw)
-                except Exception as exc:
-                    imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), f"error: {exc}")
-                    self.log(f"curve window: {traceback.format_exc(limit=2)}", error=True)
+                guard.guard_of(self).draw(f"curve window {cw.title}", draw_curve_window, self, cw)
             imgui.end()
 
     def _draw_panels(self) -> None:
@@ -587,12 +584,8 @@ class App:
                     imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), spec.error)
                     if imgui.button("retry"):
                         spec.error = None
-                else:
-                    try:
-                        spec.fn(self)
-                    except Exception as exc:
-                        spec.error = plugins.report_error(f"panel {title}", exc)
-                        self.log(spec.error, error=True)
+                elif not guard.guard_of(self).draw(f"panel {title}", spec.fn, self):
+                    spec.error = guard.guard_of(self).failing.get(f"panel {title}")
             imgui.end()
         self._redock = max(0, self._redock - 1)
 
@@ -813,11 +806,12 @@ class App:
         except Exception:
             pass
         ui_panels.setup_docking(self, rp)
+        guard.guard_windows(self, rp)
         rp.callbacks.post_init = self.post_init
         rp.callbacks.custom_background = self.custom_background
         rp.callbacks.show_gui = self.show_gui
-        rp.callbacks.show_menus = lambda: ui_panels.show_menus(self)
-        rp.callbacks.show_status = lambda: ui_panels.show_status(self)
+        rp.callbacks.show_menus = guard.guard_of(self).wrap("menus", lambda: ui_panels.show_menus(self))
+        rp.callbacks.show_status = guard.guard_of(self).wrap("status bar", lambda: ui_panels.show_status(self))
         rp.callbacks.before_exit = self.before_exit
         rp.callbacks.confirm_exit = self.project_ui.request_exit
         rp.callbacks.before_swap = self.before_swap
