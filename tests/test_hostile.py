@@ -438,3 +438,20 @@ def test_idle_connections_time_out_and_handlers_are_bounded(remote_server, monke
     t = time.perf_counter()
     assert _exchange(srv.port, json.dumps({"token": srv.token, "line": "list"}).encode() + b"\n", timeout=30)["ok"]
     assert time.perf_counter() - t < 15
+
+
+def test_render_frames_are_strict_ascii():
+    from mocapviewer.app.render import RenderError, parse_frames
+    assert parse_frames("3:10", 100) == (3, 10) and parse_frames(":", 100) == (0, 99)
+    for bad in ("1_0:20", "\u0663:9", "a:b", "1:2:3"):
+        with pytest.raises(RenderError):
+            parse_frames(bad, 100)
+
+
+def test_undecodable_paths_are_shown_readably():
+    from mocapviewer.app.ui_project import window_title
+    from mocapviewer.store import MotionStore
+    s = MotionStore()
+    s.project_path = "/tmp/caf\udce9.mvproj"  # os.fsdecode of b"caf\xe9"
+    assert window_title(s) == "caf\u00e9.mvproj - mocapviewer"
+    window_title(s).encode("utf-8")

@@ -34,9 +34,11 @@ def parse_size(text: str) -> tuple[int, int]:
 
 def parse_frames(text: str, n_frames: int) -> tuple[int, int]:
     try:
-        a, b = text.split(":")
-        a = int(a) if a.strip() else 0
-        b = int(b) if b.strip() else n_frames - 1
+        a, b = (t.strip() for t in text.split(":"))
+        if not all(t == "" or (t.isascii() and t.isdigit()) for t in (a, b)):
+            raise ValueError  # int() would take 1_0 and other scripts' digits
+        a = int(a) if a else 0
+        b = int(b) if b else n_frames - 1
     except ValueError:
         raise RenderError(f"--frames expects A:B (0-based, inclusive), found {text!r}") from None
     if not (0 <= a <= b < n_frames):

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import hello_imgui, imgui
 
+from ..io.errors import display
 from ..store.recipes import stale_reasons
 from . import plugins
 from .render import VideoWriter, clip_times
@@ -112,7 +113,7 @@ def motion_tooltip(store, e) -> str:
     stale = stale_inputs(store, e)
     if stale:
         lines.append(f"stale: {'; '.join(stale)} (rebuild it in the Edits panel)")
-    return "\n".join(lines)
+    return display("\n".join(lines))
 
 
 def _tooltip(store, e) -> None:
@@ -295,7 +296,7 @@ def show_menus(app) -> None:
             app.project_ui.open_save_as()
         if imgui.begin_menu("Recent", bool(app.recent)):
             for asf, amc in app.recent:
-                if imgui.menu_item(f"{Path(amc).name}  ({Path(asf).name})", "", False)[0]:
+                if imgui.menu_item(display(f"{Path(amc).name}  ({Path(asf).name})"), "", False)[0]:
                     app.run(["load", asf, amc])
             imgui.end_menu()
         imgui.separator()

@@ -19,6 +19,7 @@ import numpy as np
 from imgui_bundle import hello_imgui, imgui
 
 from ..console.cmd_project import open_into
+from ..io.errors import display
 from ..store import project as pj
 
 AUTOSAVE_S = 30.0
@@ -61,7 +62,7 @@ def orphaned_recovery() -> Path | None:
 
 def window_title(store) -> str:
     """``name.mvproj * - mocapviewer``: the project (or "untitled"), a star while unsaved."""
-    name = Path(store.project_path).name if store.project_path else "untitled"
+    name = display(Path(store.project_path).name) if store.project_path else "untitled"
     return f"{name}{' *' if store.dirty else ''} - {TITLE}"
 
 

@@ -301,7 +301,8 @@ class AveragedMotion:
 
     @classmethod
     def from_text(cls, text: str, origin: str = "<text>") -> "AveragedMotion":
-        raw = [ln.strip() for ln in text.splitlines()]
+        from ..io.errors import split_lines
+        raw = [ln.strip() for ln in split_lines(text)]
         lines = [(i + 1, ln) for i, ln in enumerate(raw) if ln and not ln.startswith("#")]
         if not lines:
             raise AveragingError(f"{origin}: empty file")
