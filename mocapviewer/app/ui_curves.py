@@ -6,11 +6,11 @@ the joint, the DOFs shown or the motion's edit change (and on a double-click, im
 Several windows may be open; each only remembers what it shows."""
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.cache import memo
 from . import plugins
 
 FOOT_COLORS = {"left_heel": (0.25, 0.55, 1.0, 0.18), "left_toe": (0.25, 0.85, 1.0, 0.14),
@@ -35,19 +35,9 @@ class CurveWindow:
         return f"DOF curves {self.id}###curves{self.id}"
 
 
-_columns: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
 def _cached(motion, key, make):
-    d = _columns.get(motion)
-    if d is None:
-        d = {}
-        _columns[motion] = d
-    v = d.get(key)
-    if v is None:
-        v = make()
-        d[key] = v
-    return v
+    """Arrays derived from an (immutable) Motion, kept beside it."""
+    return memo(motion, ("curves",) + tuple(key), make)
 
 
 def column(motion, idx: int, factor: float = 1.0) -> np.ndarray:
@@ -73,7 +63,7 @@ def changed(original, motion, idx: int) -> bool:
         return False
     if original.n_frames != motion.n_frames:
         return True
-    return _cached(motion, ("changed", idx, id(original)),
+    return _cached(motion, ("changed", idx, original),
                    lambda: [not np.array_equal(original.channels[:, idx], motion.channels[:, idx])])[0]
 
 
