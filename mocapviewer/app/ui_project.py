@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import hello_imgui, imgui
 
-from ..console.cmd_project import open_into
 from ..io.errors import display
 from ..store import project as pj
 
@@ -209,13 +208,8 @@ class ProjectUI:
     def restore(self, path: Path) -> None:
         """Open a recovery file: the document comes back unsaved, under its project's name."""
         store = self.app.store
-        try:
-            opened = open_into(store, str(path))
-        except pj.ProjectError as exc:
-            self.app.log(str(exc), error=True)
+        if not self.app.run(["open_project", str(path), "discard"]).get("ok"):
             return
-        for msg in opened.errors + opened.warnings:
-            self.app.log(msg, error=msg in opened.errors)
         original = store.view.get("project_path")
         store.project_path = original if isinstance(original, str) else None
         store.mark_unsaved()
