@@ -1,4 +1,4 @@
-"""mocapviewer: view, analyse and edit Acclaim ASF/AMC motion capture.
+"""mocapviewer: view, analyse and edit Acclaim ASF/AMC and BVH motion capture.
 
 The names below load on first use (PEP 562), so ``import mocapviewer`` and the command
 line's dispatch import nothing heavy; ``mocapviewer.load`` imports the readers and numpy.

@@ -1,4 +1,4 @@
-"""The GUI (imgui-bundle + moderngl): ``run_app(pairs)`` opens the viewer on ASF/AMC pairs.
+"""The GUI (imgui-bundle + moderngl): ``run_app(commands)`` opens the viewer on files (ASF/AMC, BVH, projects).
 
 Modules: ``viewer`` (the App and the runner callbacks), ``scene`` (camera, per-motion GPU
 arrays, renderer shared with ``render``), ``render`` (EGL offscreen: ``mocapviewer render``),
