@@ -71,7 +71,7 @@ def _write_private(path: Path, text: str) -> None:
 IDLE_TIMEOUT = 5.0  # seconds a connection may stay silent before it is closed
 HANDLERS = 4  # threads that read requests (the commands themselves run on the GUI's thread)
 WAITING = 32  # connections that may wait for a handler; beyond, a "busy" answer at once
-BACKLOG = 64  # connections the kernel queues before they are accepted
+BACKLOG = 256  # connections the kernel queues before they are accepted (a burst beyond it is dropped: SYN retries, or half-open sockets under SYN cookies)
 
 
 def _error(message: str) -> dict:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import selectors
 import shutil
 import socket
 import threading
@@ -414,25 +415,49 @@ def test_every_malformed_message_gets_an_answer(remote_server):
     assert _exchange(srv.port, json.dumps({"token": tok, "line": "list"}).encode() + b"\n")["ok"]
 
 
+def _lines_within(socks, seconds: float) -> list[bytes]:
+    """The first line each socket receives within ``seconds`` (sockets that stay silent give none)."""
+    sel = selectors.DefaultSelector()
+    bufs = {}
+    for s in socks:
+        s.setblocking(False)
+        sel.register(s, selectors.EVENT_READ)
+        bufs[s] = b""
+    end = time.perf_counter() + seconds
+    lines = []
+    while bufs and time.perf_counter() < end:
+        for key, _ in sel.select(end - time.perf_counter()):
+            s = key.fileobj
+            chunk = s.recv(4096)
+            bufs[s] += chunk
+            if b"\n" in bufs[s] or not chunk:
+                lines.append(bufs.pop(s).split(b"\n")[0])
+                sel.unregister(s)
+    for s in bufs:
+        sel.unregister(s)
+        s.setblocking(True)
+    return lines
+
+
 def test_idle_connections_time_out_and_handlers_are_bounded(remote_server, monkeypatch):
     """Idle connections never timed out (600 connections = 606 threads); the listen backlog of 5
     made 15 % of connects wait ~1 s under load."""
     from mocapviewer import remote
-    assert remote._Handler.timeout == 5.0 and remote._TCP.request_queue_size == 64
+    assert remote._Handler.timeout == 5.0 and remote._TCP.request_queue_size >= 128
     srv = remote_server
-    monkeypatch.setattr(remote._Handler, "timeout", 3.0)
+    monkeypatch.setattr(remote._Handler, "timeout", 4.0)
     threads = threading.active_count()
     t = time.perf_counter()
     idle = [socket.create_connection(("127.0.0.1", srv.port), timeout=10) for _ in range(80)]
     assert time.perf_counter() - t < 2.0  # connects do not wait for the kernel's queue
     assert threading.active_count() <= threads + 1  # no thread per connection
-    busy = 0
-    for s in idle[-20:]:  # beyond the pool's room (4 reading, 32 waiting): refused at once
-        s.settimeout(2)
-        busy += "busy" in json.loads(s.makefile("rb").readline())["error"]
-    assert busy == 20
+    # Beyond the pool's room (HANDLERS reading, WAITING queued) a connection is refused at once;
+    # which ones depends on when the handler threads dequeue, so count the answers, not positions.
+    answers = _lines_within(idle[1:], 2.0)
+    assert len(answers) == len(idle) - (remote.HANDLERS + remote.WAITING)
+    assert all("busy" in json.loads(a)["error"] for a in answers)
     first = json.loads(idle[0].makefile("rb").readline())  # a silent connection is closed after its timeout
-    assert "no request within 3 s" in first["error"] and time.perf_counter() - t < 6
+    assert "no request within 4 s" in first["error"] and time.perf_counter() - t < 8
     for s in idle:
         s.close()
     t = time.perf_counter()
