@@ -123,6 +123,41 @@ def test_compiled_numpy_and_exact_readers_agree(asf, amc, split, monkeypatch):
         "07_12.amc", "07_02_missing_bones.amc", "walking.amc")
 
 
+@pytest.mark.parametrize("split", [False, True], ids=["whole", "pieces"])
+def test_crlf_bytes_are_read_as_they_are(tmp_path, split, monkeypatch):
+    """A \\r\\n take is parsed without a normalised copy (6 ms on 135_06) by every reader, with
+    the channels of its \\n twin; a lone \\r still ends a line (and numbers lines)."""
+    from mocapviewer.core import _jit
+    from mocapviewer.io import amc as amc_mod
+    from mocapviewer.io.errors import ParseError, normalize_breaks, read_text
+    if split:
+        monkeypatch.setattr(_jit, "MIN_SPLIT", 7)
+        monkeypatch.setattr(_jit, "cores", lambda: 3)
+    skel, _ = read_asf(ASSETS / "07.asf")
+    lf, _ = read_amc(ASSETS / "07_01.amc", skel)
+    raw = (ASSETS / "07_01.amc").read_bytes().replace(b"\r\n", b"\n").replace(b"\n", b"\r\n")
+    p = tmp_path / "crlf.amc"
+    p.write_bytes(raw)
+    data, _ = read_text(p, decode=False, keep_crlf=True)
+    assert data == raw and normalize_breaks(raw, keep_crlf=True) is raw
+    start, hl, rad, w = amc_mod._header(str(p), data.decode("latin-1"), skel)
+    assert not w
+    exact, _ = amc_mod._slow(str(p), data.decode("latin-1"), hl, skel, rad, [])
+    for got in (amc_mod._fast_jit(data, start, skel, rad), amc_mod._fast(data, start, skel, rad), exact,
+                read_amc(p, skel)[0]):
+        np.testing.assert_array_equal(got, lf)
+    lone = raw.replace(b"\r\n", b"\n").replace(b"\nlfemur", b"\rlfemur", 1)
+    assert normalize_breaks(lone, keep_crlf=True).count(b"\n") == lone.count(b"\n") + 1
+    q = tmp_path / "lone.amc"
+    q.write_bytes(lone)
+    np.testing.assert_array_equal(read_amc(q, skel)[0], lf)
+    p.write_bytes(raw.replace(b"\r\nlfemur", b"\r\nlfemur x", 1))
+    line = raw[:raw.index(b"lfemur")].count(b"\n") + 1
+    with pytest.raises(ParseError) as err:
+        read_amc(p, skel)
+    assert f":{line}:" in str(err.value) and "\r" not in str(err.value)
+
+
 def test_cmu_units():
     sk, _ = read_asf(ASSETS / "07.asf")
     assert sk.metres_per_unit == pytest.approx(0.0254 / 0.45)

@@ -34,13 +34,13 @@ from .errors import ParseError, ParseWarning, quote, read_text, split_lines, wor
 from .limits import MAX_VALUE, value_problem
 
 _WS = np.zeros(256, bool)
-_WS[[9, 10, 32]] = True  # blanks and the line end (read_text turned \r\n and \r into \n)
+_WS[[9, 10, 13, 32]] = True  # blanks and the line end (read_text turned a lone \r into \n; \r\n stays)
 
 
 def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     """Read an AMC for ``skel``.  Returns (channels (frames, n_channels) float64, warnings)."""
     path = str(path)
-    data, _ = read_text(path, decode=False)
+    data, _ = read_text(path, decode=False, keep_crlf=True)
     # the header is parsed from the first bytes only: the whole file is decoded to text only
     # when the exact reader runs (latin-1: character offsets are byte offsets)
     head = data[:1 << 16].decode("latin-1")
@@ -71,7 +71,7 @@ def _header(path, text, skel):
     while pos < len(text):
         nl = text.find("\n", pos)
         end = len(text) if nl < 0 else nl + 1
-        line = text[pos:end].strip(" \t\n")
+        line = text[pos:end].strip(" \t\r\n")
         no += 1
         if line and not line.startswith("#"):
             if line.startswith(":"):
