@@ -14,13 +14,13 @@ from ._jit import njit
 
 
 @njit
-def _rotate_rows(M, ax, c, s):
-    """M <- E M for the elementary rotation E about axis ``ax`` (only two rows change)."""
+def _rotate_cols(H, ax, c, s):
+    """H <- H E for the elementary rotation E about axis ``ax`` (only two columns change)."""
     i, k = (1, 2) if ax == 0 else ((2, 0) if ax == 1 else (0, 1))
-    for b in range(3):
-        mi, mk = M[i, b], M[k, b]
-        M[i, b] = c * mi - s * mk
-        M[k, b] = s * mi + c * mk
+    for a in range(3):
+        hi, hk = H[a, i], H[a, k]
+        H[a, i] = c * hi + s * hk
+        H[a, k] = c * hk - s * hi
 
 
 @njit
@@ -30,37 +30,31 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
     (first dof first), rot_col[j, m] its channel; trans_col[j, k] the channel of t_k (-1:
     none); len_col[j] the ``l`` channel (-1: none); dirs[j] the unit rest direction."""
     J = parents.shape[0]
-    M = np.empty((3, 3))
     GpC = np.empty((3, 3))
     H = np.empty((3, 3))
     da = np.empty((J, 3))  # the rest direction in each bone's axis frame, C^-1 d
+    n_rot = np.zeros(J, dtype=np.int64)
     for j in range(J):
         for a in range(3):
             da[j, a] = Cinv[j, a, 0] * dirs[j, 0] + Cinv[j, a, 1] * dirs[j, 1] + Cinv[j, a, 2] * dirs[j, 2]
+        while n_rot[j] < 3 and rot_axis[j, n_rot[j]] >= 0:
+            n_rot[j] += 1
     deg = np.pi / 180.0
     for f in range(f0, f1):
         for j in range(J):
-            # M = product of elementary rotations, first listed applied first
-            for a in range(3):
-                for b in range(3):
-                    M[a, b] = 1.0 if a == b else 0.0
-            for m in range(3):
-                ax = rot_axis[j, m]
-                if ax < 0:
-                    break
-                ang = ch[f, rot_col[j, m]] * deg
-                _rotate_rows(M, ax, np.cos(ang), np.sin(ang))
             p = parents[j]
-            # GpC = G_p C_j (G_p = I for the root); H = GpC M; G = H C_j^-1
+            # GpC = G_p C_j (G_p = I for the root); H = GpC M with M = E_last ... E_first (the
+            # first dof applied first), by columns; G = H C_j^-1
             for a in range(3):
                 for b in range(3):
                     if p < 0:
                         GpC[a, b] = C[j, a, b]
                     else:
                         GpC[a, b] = G[f, p, a, 0] * C[j, 0, b] + G[f, p, a, 1] * C[j, 1, b] + G[f, p, a, 2] * C[j, 2, b]
-            for a in range(3):
-                for b in range(3):
-                    H[a, b] = GpC[a, 0] * M[0, b] + GpC[a, 1] * M[1, b] + GpC[a, 2] * M[2, b]
+                    H[a, b] = GpC[a, b]
+            for m in range(n_rot[j] - 1, -1, -1):
+                ang = ch[f, rot_col[j, m]] * deg
+                _rotate_cols(H, rot_axis[j, m], np.cos(ang), np.sin(ang))
             for a in range(3):
                 for b in range(3):
                     G[f, j, a, b] = H[a, 0] * Cinv[j, 0, b] + H[a, 1] * Cinv[j, 1, b] + H[a, 2] * Cinv[j, 2, b]
