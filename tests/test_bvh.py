@@ -551,14 +551,17 @@ def test_foot_plants_and_cleanup_on_bvh_walks(tmp_path):
     from mocapviewer.analysis.footplants import detect_footplants
     from mocapviewer.editing.footskate import footskate_cleanup
     ref = detect_footplants(WALK)
-    for rig in ("mixamo", "bandai", "ue4"):
+    for rig in ("mixamo", "lafan1", "bandai", "ue4"):
         m = load_bvh(write(tmp_path, rig_text(WALK, RIGS[rig])))
         plants = detect_footplants(m)
         if rig == "mixamo":  # the same points and the same size: the same plants
             assert plants == ref
         for part in ("left_heel", "left_toe", "right_heel", "right_toe"):
             assert len(plants[part]) == len(ref[part])
-            assert all(abs(a[0] - b[0]) <= 2 and abs(a[1] - b[1]) <= 2 for a, b in zip(plants[part], ref[part]))
+            # LAFAN1's zero pose lies along x, so its rest extent (the size that scales the
+            # thresholds) is 1.15 m, not 1.66: its bounds move by a few frames more
+            tol = 5 if rig == "lafan1" else 2
+            assert all(abs(a[0] - b[0]) <= tol and abs(a[1] - b[1]) <= tol for a, b in zip(plants[part], ref[part]))
         res = footskate_cleanup(m, plants)
         assert res.motion.skeleton is m.skeleton and res.motion.n_frames == m.n_frames
         assert np.isfinite(res.motion.channels).all()

@@ -148,9 +148,15 @@ def leg_joints(skel) -> dict:
     """{side: {"shin": i, "foot": [i, ...]}}: per leg, the shin bone (whose end is the ankle)
     and the foot bones below it, in order.
 
-    CMU/HDM05 names (``ltibia``, ``lfoot``, ``ltoes``) when present; otherwise the leg chains
-    of :mod:`mocapviewer.core.bodyparts`, where the shin is the last mostly vertical bone
-    (rest direction |y| >= 0.6) and the foot the bones after it."""
+    CMU/HDM05 names (``ltibia``, ``lfoot``, ``ltoes``) when present; else the leg points of a
+    naming scheme (:func:`core.bodyparts.leg_points`: Mixamo, LAFAN1, ...); otherwise the leg
+    chains of :mod:`mocapviewer.core.bodyparts`, where the shin is the last mostly vertical
+    bone (rest direction |y| >= 0.6) and the foot the bones after it."""
+    from ..core.bodyparts import leg_points
+    named = None if skel.has_joint(_CMU["left"][0]) else leg_points(skel)
+    if named is not None:  # (a rig's rest pose need not stand its shins upright: LAFAN1's lie along x)
+        return {side: {"shin": p["ankle"], "foot": list(dict.fromkeys([p["foot"], p["ball"], p["toe"]]))}
+                for side, p in named.items()}
     out = {}
     for side in ("left", "right"):
         names = _CMU[side]
