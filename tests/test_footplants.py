@@ -16,35 +16,42 @@ from mocapviewer.store import MotionStore
 
 from conftest import ASSETS, DATA, ROOT, shared_file
 
-# the ground truth: heel and ball contacts judged by eye, frame by frame, on contact sheets
-# drawn with the viewer's renderer (tests/data/labels/viewer/README*.md, /work rule in
-# tests/data/labels/viewer/README.md); the older labels in tests/data/labels/ were read off the
-# detector's own signals and are kept only for comparison
-LABELS = DATA / "labels" / "viewer"
-
-
-def label(name):
-    return json.loads((LABELS / f"{name}.json").read_text())
+# the ground truth: gait events (heel strike, toe strike, heel off, ball off, toe off) read by
+# eye on contact sheets by labellers who had not seen the detector (tests/data/labels/gait/
+# README.md, the definition the detector implements); the older labels (viewer/: a point down
+# while within 5 mm of its level, "toe" = the ball; and tests/data/labels/*.json) were written
+# under the old contact rule and are kept for comparison (a step-level check below)
+GAIT = DATA / "labels" / "gait"
+VIEWER = DATA / "labels" / "viewer"
+KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "09_01": "run", "35_17": "run",
+        "137_16": "stylized", "137_33": "stylized"}
+TARGET = {"walk": 1.5, "run": 3.0, "stylized": 3.0}  # issue 16: mean bound error (frames)
 
 
 def _path(rel):
-    return shared_file(rel[len("shared:"):]) if rel.startswith("shared:") else ROOT / rel
+    if rel.startswith("shared:"):
+        return shared_file(rel[len("shared:"):])
+    p = (ROOT / rel).resolve()
+    if not p.exists() and "shared" in rel:
+        pytest.skip(f"{rel} is not present")
+    return p
 
 
-def load_labelled(name, asf=None):
-    L = label(name)
-    amc = _path(L["file"])
-    if asf is None:
-        asf = _path(L["asf"])
-    return mocapviewer.load(asf, amc), L
+def gait_label(name):
+    return json.loads((GAIT / f"{name}.json").read_text())
 
 
-WALKS = ["07_01", "35_01", "16_11"]
-HARD = ["09_01", "35_17", "137_16", "137_33"]  # two runs (35_17 only in ../shared) and two stylized walks
+def load_labelled(name, asf=None, folder=GAIT):
+    L = json.loads((folder / f"{name}.json").read_text())
+    return mocapviewer.load(_path(L["asf"]) if asf is None else asf, _path(L["file"])), L
+
+
+def gait_takes():
+    return sorted(p.stem for p in GAIT.glob("*.json"))
 
 
 def check_shape(d, n):
-    assert set(d) == set(fp.FOOT_PARTS) | {"method", "frames"}
+    assert set(d) == set(fp.FOOT_PARTS) | {"method", "frames", "steps", "contact"}
     assert d["frames"] == n
     for p in fp.FOOT_PARTS:
         ivs = d[p]
@@ -55,31 +62,53 @@ def check_shape(d, n):
             assert e0 + 1 < s1  # sorted, disjoint, not touching
 
 
-# ------------------------------------------------------------------ accuracy vs hand labels
-@pytest.mark.parametrize("method", ["threshold", "knee", "auto"])
-@pytest.mark.parametrize("name", WALKS)
-def test_walks_match_hand_labels(name, method):
-    """Issue 5's walk target: a mean bound error of at most 2 frames with no missed or extra
-    interval (1.68 on 07_01, 1.06 on 16_11, 0.71 on 35_01); docs/footplants.md has the tables."""
-    m, L = load_labelled(name)
+def scored(m, L, method):
+    from mocapviewer.analysis import gait
     d = fp.detect_footplants(m, method)
-    check_shape(d, m.n_frames)
-    r = fp.compare(d, L)
-    assert r["missed"] == 0 and r["extra"] == 0, r
-    assert r["mean"] <= 2.0, r
-    assert r["max"] <= 18, r
+    return d, fp.compare(d, L), gait.compare_events(d["steps"], L["events"], m.n_frames)
 
 
+# ------------------------------------------------------------------ accuracy vs the gait labels
 @pytest.mark.parametrize("method", ["threshold", "knee", "auto"])
-@pytest.mark.parametrize("name", HARD)
-def test_run_and_stylized_walk_match_hand_labels(name, method):
-    """Target: mean bound error at most 4 frames on the run and the stylized walks."""
+@pytest.mark.parametrize("name", gait_takes())
+def test_gait_labels(name, method):
+    """Issue 16's targets against the independent gait labels: mean bound error <= 1.5 frames
+    on walks and <= 3 on runs and stylized walks, no missed or extra interval (takes played on
+    another subject's skeleton, ``*_on_*``, count as the take's kind).  Per event kind the
+    mean stays within twice the target (docs/footplants.md has the tables: toe off is the
+    least precise, 2.2 frames on 07_01)."""
     m, L = load_labelled(name)
-    r = fp.compare(fp.detect_footplants(m, method), L)
-    assert r["mean"] <= 4.0, r
-    # of 10-60 labelled intervals; the drunk walk's brief drags and a heel point swung down
-    # to the floor by a foot standing vertical on its ball are the misses and extras
-    assert r["missed"] + r["extra"] <= (5 if name == "137_16" else 1), r
+    kind = KIND[name.split("_on_")[0]]
+    try:
+        d, r, ev = scored(m, L, method)
+    except fp.KneeNotApplicable:
+        assert kind == "stylized", name
+        return
+    check_shape(d, m.n_frames)
+    assert r["missed"] == 0 and r["extra"] == 0, r
+    assert r["mean"] <= TARGET[kind], r
+    assert ev["steps"] == {"missed": 0, "extra": 0}, ev["steps"]
+    for k in ("heel_strike", "toe_strike", "heel_off", "toe_off"):
+        assert ev[k]["missed"] == 0 and ev[k]["extra"] == 0, (k, ev[k])
+        assert ev[k]["mean"] <= 2 * TARGET[kind], (k, ev[k])
+
+
+def test_toe_plants_include_the_pivot_on_the_toe_tip():
+    """``*_toe`` runs from toe strike to toe off: after the ball lifts (ball off) the plant goes
+    on while the foot pivots on the toe tip, and the contact says "tip" there."""
+    m, L = load_labelled("07_01")
+    d = fp.detect_footplants(m)
+    pivots = 0
+    for side in ("left", "right"):
+        for st in d["steps"][side]:
+            if st["ball_off"] is None or st["toe_off"] is None:
+                continue
+            assert st["toe_off"] > st["ball_off"] + 5  # walks pivot on the toes for 0.1-0.2 s
+            assert any(s <= st["ball_off"] < st["toe_off"] <= e for s, e in d[f"{side}_toe"])
+            runs = [r for r in d["contact"][side] if r[2] == "tip"]
+            assert [st["ball_off"] + 1, st["toe_off"], "tip"] in runs
+            pivots += 1
+    assert pivots >= 4
 
 
 @pytest.mark.parametrize("name", ["09_01", "35_17"])
@@ -100,38 +129,45 @@ def test_no_plant_in_the_flight_phases_of_a_run(name):
             assert not det[s + 2:e - 1].any(), (method, s, e, d)
 
 
-@pytest.mark.parametrize("asf,limit", [(DATA / "35.asf", 2.0), (DATA / "16.asf", 2.0), (ASSETS / "137.asf", 4.5)])
-def test_same_motion_on_other_subjects_skeleton(asf, limit):
+@pytest.mark.parametrize("asf", [DATA / "35.asf", DATA / "16.asf", ASSETS / "137.asf"])
+def test_same_motion_on_other_subjects_skeleton(asf):
     """07_01 (subject 7) played on other subjects' skeletons, no retuning, against its own
-    labels (judged on subject 7): no missed or extra plant; 1.45 frames on 16.asf, 1.73 on
-    35.asf; 4.18 on 137.asf, whose feet move differently with the same angles (against
-    labels judged on that skeleton it is 0.95: the next test)."""
+    labels (judged on subject 7): every step found, none extra.  (The bounds move with the
+    skeleton -- the feet move differently with the same angles -- so they are scored against
+    labels judged on that skeleton where those exist: test_gait_labels, 07_01_on_*.)"""
     m, L = load_labelled("07_01", asf=asf)
-    r = fp.compare(fp.detect_footplants(m), L)
-    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= limit, r
+    from mocapviewer.analysis import gait
+    ev = gait.compare_events(fp.detect_footplants(m)["steps"], L["events"], m.n_frames)
+    assert ev["steps"] == {"missed": 0, "extra": 0}, ev
 
 
-@pytest.mark.parametrize("name", ["07_01_on_137", "07_01_on_12"])
-def test_retargeted_walk_matches_labels_judged_on_that_skeleton(name):
-    """"The same motion loaded from another subject's skeleton gives the same quality": 07_01
-    on subjects 137 and 12, against labels judged by eye on THAT skeleton (retargeting
-    changes how the feet move): the walks' target, at most 2 frames and no missed or extra
-    plant.  137: 0.95 frames, 12: 1.05.  On both the balls sink after landing and come back
-    up a few mm; both labellers read the lift against the lowest level held after the strike
-    (on 137 the ball then comes back down and rocked, on 12 it does not and the plant ends):
-    before the detector read it that way (a percentile of the stance) 12 was 4.05."""
-    L = json.loads((LABELS / "retarget" / f"{name}.json").read_text())
-    m = mocapviewer.load(_path(L["asf"]), _path(L["file"]))
-    r = fp.compare(fp.detect_footplants(m), L)
-    assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 2.0, r
+OLD = ["07_01", "09_01", "16_11", "35_01", "35_17", "137_16", "137_33", "retarget/07_01_on_12",
+       "retarget/07_01_on_137"]
+
+
+@pytest.mark.parametrize("name", OLD)
+def test_same_steps_as_the_older_labels(name):
+    """Against the older labels (viewer/, written under the old 5 mm rule with the ball as the
+    toe point, so their bounds differ by definition): the same stances, one to one -- each
+    labelled stance of a foot overlaps one detected stance and no detected stance is left
+    over -- except the brief drags the drunk walk's labellers did or did not count."""
+    m, L = load_labelled(name, folder=VIEWER)
+    d = fp.detect_footplants(m)
+    st_l, st_d = fp.stances(L), fp.stances(d)
+    a, b = L.get("segment", [0, m.n_frames - 1])
+    lab = {f"{s}_heel": st_l[s] for s in ("left", "right")}
+    det = {f"{s}_heel": [iv for iv in st_d[s] if iv[1] >= a and iv[0] <= b] for s in ("left", "right")}
+    r = fp.compare(det, dict(lab, frames=L["frames"], segment=L.get("segment", [0, L["frames"] - 1])))
+    assert r["missed"] + r["extra"] <= (4 if name == "137_16" else 0), r
 
 
 def test_run_on_a_smaller_skeleton():
     m, L = load_labelled("09_01", asf=shared_file("cmu/12/12.asf"))
     assert m.skeleton.size() * m.skeleton.metres_per_unit < 1.62  # subject 12 is small
-    r = fp.compare(fp.detect_footplants(m), L)
-    # two brief heel touches of the run are lost on the smaller feet
-    assert r["missed"] + r["extra"] <= 2 and r["mean"] <= 3.0, r
+    from mocapviewer.analysis import gait
+    ev = gait.compare_events(fp.detect_footplants(m)["steps"], L["events"], m.n_frames)
+    # the same steps; their bounds judged on subject 9's feet
+    assert ev["steps"] == {"missed": 0, "extra": 0}, ev
 
 
 def test_02_01_on_12_asf_agrees_with_its_own_skeleton():
@@ -139,22 +175,19 @@ def test_02_01_on_12_asf_agrees_with_its_own_skeleton():
     a = fp.detect_footplants(mocapviewer.load(shared_file("cmu/02/02.asf"), amc))
     b = fp.detect_footplants(mocapviewer.load(shared_file("cmu/12/12.asf"), amc))
     r = fp.compare(b, a)
-    # the same plants; their heel and ball lift earlier on subject 12's feet (13.4 frames on
-    # average: the bounds read at 5 mm above the lowest level each point holds follow the
-    # foot's geometry, and on this skeleton the flat foot rises after settling: the labels
-    # judged on it, retarget/README_h.md, read 07_01's lifts the same way)
+    # the same plants; their bounds follow each skeleton's feet (7.0 frames apart on average)
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 15.0, r
 
 
 def test_knee_method_keeps_the_stance_cut_by_the_clip_start():
     """02_01 starts in a left stance whose loading-response flexion (37 degrees, against swing
-    peaks near 60) the knee method once took for a swing: it dropped the left heel plant
-    [4, 66] down to [54, 66].  A swing must reach 3/4 of the median swing peak."""
+    peaks near 60) the knee method once took for a swing: it dropped the left heel plant.
+    A swing must reach 3/4 of the median swing peak."""
     amc = shared_file("cmu/02/02_01.amc")
     m = mocapviewer.load(shared_file("cmu/02/02.asf"), amc)
     th = fp.detect_footplants(m, "threshold")
     kn = fp.detect_footplants(m, "knee")
-    assert kn["left_heel"][0][0] <= 6 and kn["left_toe"][0][0] <= 13
+    assert kn["left_heel"][0] == th["left_heel"][0] and kn["left_heel"][0][0] <= 10 and kn["left_toe"][0][0] <= 20
     r = fp.compare(kn, th)
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 1.0, r
 
@@ -170,7 +203,7 @@ def _shift_root(m, dx=0.0, dy=0.0, dz=0.0):
 
 
 def test_ground_is_found_not_assumed():
-    m, L = load_labelled("35_01")
+    m = mocapviewer.load(DATA / "35.asf", DATA / "35_01.amc")
     base = fp.detect_footplants(m)
     up = fp.detect_footplants(_shift_root(m, dy=9.0, dx=-30.0, dz=55.0))  # ~0.5 m up, moved aside
     assert {p: up[p] for p in fp.FOOT_PARTS} == {p: base[p] for p in fp.FOOT_PARTS}
@@ -185,8 +218,8 @@ def test_tilted_floor_is_followed():
     sig = fp.signals(m)
     b, c = sig.slope
     assert 0.5 < np.degrees(np.arctan(np.hypot(b, c))) < 4.0
-    for p in ("right_heel", "right_toe"):
-        s, e = L[p][1]
+    st = L["events"]["right"][1]  # the heel from its strike to its off, the ball to its ball off
+    for p, (s, e) in (("right_heel", (st["heel_strike"], st["heel_off"])), ("right_toe", (st["toe_strike"], st["ball_off"]))):
         assert abs(np.median(sig.height[p][s:e + 1])) < 0.01
 
 
@@ -203,6 +236,37 @@ def test_foot_points_definition():
     rest = sk.rest_positions()
     assert d[0] == pytest.approx(rest[sk.index("ltibia"), 1] - min(rest[sk.index("lfoot"), 1],
                                                                      rest[sk.index("ltoes"), 1]))
+
+
+def test_toe_tips_from_the_foot_geometry():
+    """The toe tip: the ball plus the foot bone's rotation applied to the toes bone's rest
+    offset (the toes channel, which jitters, is ignored); rigid on the foot; at the toes
+    bone's end whenever the toes channel is zero.  Skeletons without a toes bone get a tip
+    ahead of the foot's end, TOE_LENGTH_H of the body height."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    sk = m.skeleton
+    pts = fp.foot_points(m, tips=True)
+    tip, ball = pts["left_tip"], pts["left_toe"]
+    d = np.linalg.norm(tip - ball, axis=1)
+    assert np.ptp(d) < 1e-9 and d[0] == pytest.approx(sk.joints[sk.index("ltoes")].length)
+    # rigid on the foot: its distance from the ankle does not change either
+    ank = m.global_positions()[:, sk.index("ltibia")]
+    assert np.ptp(np.linalg.norm(tip - ank, axis=1)) < 1e-9
+    ch = m.channels.copy()
+    ch[:, sk.channel_index("ltoes", "rx")] = 0.0
+    flat = m.with_channels(ch)
+    np.testing.assert_allclose(fp.toe_tips(flat)["left"], flat.global_positions()[:, sk.index("ltoes")], atol=1e-9)
+    np.testing.assert_allclose(fp.toe_tips(m)["left"], tip)
+    # the endorphin skeleton has a toes joint; a foot of one bone gets a tip ahead of it
+    e = mocapviewer.load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
+    legs = fp.leg_joints(e.skeleton)
+    j, off = fp.toe_offsets(e.skeleton)["left"]
+    assert j == legs["left"]["foot"][-2] and np.linalg.norm(off) == pytest.approx(e.skeleton.joints[legs["left"]["foot"][-1]].length)
+    one = {"left": {"shin": legs["left"]["shin"], "foot": legs["left"]["foot"][:1]},
+           "right": {"shin": legs["right"]["shin"], "foot": legs["right"]["foot"][:1]}}
+    j, off = fp.toe_offsets(e.skeleton, one)["left"]
+    assert j == legs["left"]["foot"][0] and off[1] == 0.0
+    assert np.linalg.norm(off) == pytest.approx(fp.TOE_LENGTH_H * e.skeleton.size())
 
 
 def test_generic_skeleton_legs():
@@ -272,7 +336,7 @@ def test_tiny_and_empty_motions():
 
 # ------------------------------------------------------------------ seeds, stances, helpers
 def test_seeds_win_and_calibrate():
-    m, L = load_labelled("35_01")
+    m, L = load_labelled("07_01")
     seeds = {"left_heel": L["left_heel"], "right_toe": [[100, 120]]}
     d = fp.detect_footplants(m, seeds=seeds)
     assert d["left_heel"] == L["left_heel"] and d["right_toe"] == [[100, 120]]
@@ -281,8 +345,7 @@ def test_seeds_win_and_calibrate():
     blank = {"left_heel": [], "right_toe": []}
     r0 = fp.compare({**fp.detect_footplants(m), **blank}, {**L, **blank})
     r1 = fp.compare({**d, **blank}, {**L, **blank})
-    # (calibrated on these seeds, the 7-frame right-heel touch at the clip's start is lost)
-    assert r1["missed"] + r1["extra"] <= 1 and r1["mean"] <= r0["mean"] + 0.5, (r0, r1)
+    assert r1["missed"] + r1["extra"] <= r0["missed"] + r0["extra"] and r1["mean"] <= r0["mean"] + 0.5, (r0, r1)
 
 
 def test_seed_calibration_recovers_from_bad_thresholds():
@@ -413,16 +476,18 @@ def test_rocking_is_bridged_but_a_tap_is_not():
     """A ball that rises a few mm in place for a few frames stays down (rocking); one that
     rises 3 cm (a tap) or slides is up: the plant splits."""
     m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
-    pts = fp.foot_points(m)
-    s, e = fp.detect_footplants(m)["right_toe"][1]
+    pts = fp.foot_points(m, tips=True)
+    st = fp.detect_footplants(m)["steps"]["right"][1]
+    s, e = st["toe_strike"], st["ball_off"]  # the ball's own part of the toe plant
     mid = (s + e) // 2
     mpu = m.skeleton.metres_per_unit
 
-    def with_bump(height_m, slide_m=0.0):
+    def with_bump(height_m, slide_m=0.0):  # the forefoot (ball and toe tip) rises, the heel stays
         p = {k: v.copy() for k, v in pts.items()}
         bump = np.sin(np.linspace(0, np.pi, 9)) * height_m / mpu
-        p["right_toe"][mid - 4:mid + 5, 1] += bump
-        p["right_toe"][mid - 4:mid + 5, 0] += np.linspace(0, slide_m, 9) / mpu
+        for q in ("right_toe", "right_tip"):
+            p[q][mid - 4:mid + 5, 1] += bump
+            p[q][mid - 4:mid + 5, 0] += np.linspace(0, slide_m, 9) / mpu
         sig = fp.signals(m, points=p)
         return fp.mask_to_intervals(fp.detect_threshold(m, sig=sig)["right_toe"])
 
@@ -432,19 +497,20 @@ def test_rocking_is_bridged_but_a_tap_is_not():
     assert len(plants_over(with_bump(0.008))) == 1  # 8 mm in place: rocked
     assert len(plants_over(with_bump(0.03))) == 2   # 3 cm: a tap, the plant splits
     assert len(plants_over(with_bump(0.008, 0.05))) == 2  # 8 mm while sliding 5 cm: off
-    # the rule itself
-    d = np.array([1, 1, 0, 0, 1, 1, 0, 0, 0, 0, 1], bool)
-    slow = np.ones(d.size, bool)
-    assert fp._bridge_rocking(d, slow, 2).tolist() == [True] * 6 + [False] * 4 + [True]
-    slow[3] = False  # the first break slides: kept; the second (4 frames) is bridged
-    assert fp._bridge_rocking(d, slow, 4).tolist() == [True, True, False, False] + [True] * 7
+    # the rules themselves: a rise's onset, and a ball off is its last frame at its level
+    x = np.array([0.0, 0.1, 0.0, 0.2, 1.0, 2.0, 3.5, 5.0])
+    assert fp._rise_onset(x, 0, 7, 0.5) == 3  # rising by more than 0.5 a frame from frame 3
+    assert fp._rise_onset(x, 0, 7, 0.0) == 2
+    h = np.array([0, 0, 0.004, 0.008, 0.004, 0, 0, 0.002, 0.006, 0.012, 0.02, 0.04, 0.06])
+    k = fp._off_anchor(h, 0.0, 0, h.size - 1, 0.035, 0.005, clear=False)
+    assert k == 8  # the 8 mm rock at 2-4 is left behind; the last frame within 5 mm is 7
 
 
 def test_detection_is_invariant_to_heading_and_position():
     """Rotating the whole capture about the vertical and moving it gives the same plants
     (the ground plane, heights and speeds do not depend on where the volume was)."""
     m, L = load_labelled("07_01")  # a tilted floor: the fitted slope must rotate along
-    pts = fp.foot_points(m)
+    pts = fp.foot_points(m, tips=True)  # the toe tips turn along
     a = np.radians(37.0)
     R = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
     moved = {p: x @ R.T + np.array([120.0, 7.0, -300.0]) for p, x in pts.items()}
@@ -479,37 +545,6 @@ def test_window_cleanup_properties():
     check()
 
 
-def test_gait_rule_fills_short_both_feet_up_gaps_of_walks_only():
-    """gait_fill: a walk's short both-feet-up gap goes to the lower foot; a run is untouched.
-    (On the masks before refine_bounds: the refined bounds leave the foot off while it pivots
-    on the toe tip, so a refined walk does have both-feet-up frames.)"""
-    import mocapviewer as mv
-    from mocapviewer.analysis import footplants as fpm
-    from conftest import ASSETS
-    walk = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
-    sig = fpm.signals(walk)
-    raw = fpm.Params(refine=False)
-    masks = fpm.detect_threshold(walk, raw, sig=sig)
-    lt = masks["left_toe"]
-    ends = np.flatnonzero(lt[:-1] & ~lt[1:])  # last frames of the left-toe intervals
-    e = int(ends[0])
-    cut = {p: m.copy() for p, m in masks.items()}
-    # open an 8-frame gap with both feet up right after a left toe-off
-    for p in cut:
-        cut[p][e - 7:e + 1] = False
-    filled = fpm.gait_fill(cut, sig)
-    both_up = ~(filled["left_heel"] | filled["left_toe"] | filled["right_heel"] | filled["right_toe"])
-    assert not both_up[e - 7:e + 1].any()
-    assert fpm.gait_fill(masks, sig)["left_toe"].tolist() == lt.tolist()  # nothing to fill: unchanged
-    run = mv.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
-    rs = fpm.signals(run)
-    rm = fpm.detect_threshold(run, raw, sig=rs)
-    assert all((fpm.gait_fill(rm, rs)[p] == rm[p]).all() for p in rm)  # runs keep their flight
-    on = fpm.detect_footplants(walk, params=fpm.Params(walk_rule=True, refine=False))
-    off = fpm.detect_footplants(walk, params=raw)
-    assert on["left_heel"] == off["left_heel"]  # the clean walk has no gap to fill
-
-
 def test_step_level_is_the_lowest_level_held_after_the_strike():
     """The level a step's lift is read against (the labels' "lowest steady level the point
     holds after its strike, ignoring a 1-3 frame dip"): the lowest height held for 4 frames
@@ -528,7 +563,7 @@ def test_step_level_is_the_lowest_level_held_after_the_strike():
     assert fp._step_level(h, 0, 79, hold, front=1.0) == pytest.approx(-20.0)
 
 
-@pytest.mark.parametrize("name", ["07_01", "35_01"])
+@pytest.mark.parametrize("name", [n for n in gait_takes() if KIND.get(n) == "walk"])
 def test_same_walk_at_60_fps(name):
     """Every other frame of a labelled walk, played at 60 fps: the thresholds and windows are
     in seconds, so the same plants come out, the bounds within the walks' target counted in

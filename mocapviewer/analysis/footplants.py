@@ -58,15 +58,15 @@ from ..core.intervals import intervals_to_mask, mask_to_intervals, runs as _runs
 
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
-# refine_bounds (the bounds read against each step's own level)
+# read_steps (the bounds by the gait definition; docs/footplants.md says where each value comes from)
 LEVEL_HOLD_S = 4 / 120.0  # a step's level: the lowest height the point holds this long, 2 frames at least (a 1-3 frame dip at 120 Hz is ignored)
 LEVEL_FRONT = 0.75      # ... over this first share of the plant (the rest is the push-off: a ball sinks as the foot rolls onto the toe tip)
-REFINE_PASSES = 2       # the levels read again on the refined intervals
-ROCK_S = 0.2            # a point off its level for at most this long (s) without sliding rocked: it did not leave
-ROCK_LIFTS = 2.5        # ... when it rose at most this many ``lift`` (12.5 mm): a higher tap is a step
+STRIKE_REACH_S = 0.1    # a strike is looked for at most this long before the coarse plant (s)
+LANDING_S = 0.2         # ... against the level the point holds over this first part of it (s)
+BALL_UP_LIFTS = 2.5     # a ball (or tip) this many ``lift`` above its level has lifted off (a rock in mid-stance is lower)
+TOE_LENGTH_H = 0.038    # ball to toe tip / body height, where the skeleton has no toes bone
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
 EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), only if the point held still there (within lift/2 for LEVEL_HOLD_S) or reaches its usual level
-
 
 
 class FootplantError(ValueError):
@@ -95,15 +95,11 @@ class Params:
     max_gap_move: float = 0.03     # ... nor gaps over which the point moved more than this (m)
     min_length: float = 0.05       # drop intervals shorter than this (s)
     fft_keep: float = 0.10         # knee method: keep FFT components >= this * fundamental
-    walk_rule: bool = False        # fill short both-feet-up gaps of walks (gait_fill); off: see docs
-    refine: bool = True            # bounds read against each step's own level (refine_bounds)
-    lift: float = 0.005            # ... a point more than this above its step's level is off (m)
-    refine_heel_speed: float = 0.60  # ... the heel creeps forward as the foot rolls flat (m/s)
-    refine_toe_speed: float = 0.50   # ... a ball sliding faster is off (m/s)
-    refine_reach: float = 0.05     # ... a bound moves outwards by at most this (s)
-    refine_trim: float = 0.25      # ... and inwards by at most this (s)
-    settle_speed: float = 0.2     # ... a strike's fast descent: sinking faster than this (m/s)
-    settle_height: float = 0.02    # ... after which a point this close to its level is down (m)
+    refine: bool = True            # bounds read by the gait definition (read_steps); off: the coarse marks
+    lift: float = 0.005            # ... a point more than this above its step's level has left it (m)
+    arrive: float = 0.002          # ... a point within this of its step's level is at it (m)
+    rest_speed: float = 0.07       # ... a point sinking or rising slower than this rests (m/s)
+    fast_speed: float = 0.20       # ... a strike's fast descent: sinking faster than this (m/s)
 
     def scaled(self, skel_height_m: float, fps: float) -> "_Scaled":
         s = skel_height_m / REFERENCE_HEIGHT_M if skel_height_m > 0 else 1.0
@@ -199,8 +195,9 @@ def _heel_offsets(skel, legs) -> dict:
     return out
 
 
-def foot_points(motion) -> dict:
-    """{part: (F, 3)} world positions (file units) of the heel and toe points (see module doc)."""
+def foot_points(motion, tips: bool = False) -> dict:
+    """{part: (F, 3)} world positions (file units) of the heel and toe points (see module doc);
+    with ``tips``, also ``left_tip`` and ``right_tip``, the toe tips (``toe_offsets``)."""
     skel = motion.skeleton
     legs = leg_joints(skel)
     offs = _heel_offsets(skel, legs)
@@ -212,7 +209,40 @@ def foot_points(motion) -> dict:
         rot_j = lj["foot"][0] if lj["foot"] else lj["shin"]
         out[f"{side}_heel"] = ankle + R[:, rot_j] @ offs[side]
         out[f"{side}_toe"] = P[:, _toe_joint(lj)].copy()
+    if tips:
+        for side, (j, off) in toe_offsets(skel, legs).items():
+            out[f"{side}_tip"] = out[f"{side}_toe"] + R[:, j] @ off
     return out
+
+
+def toe_offsets(skel, legs=None) -> dict:
+    """{side: (joint, rest vector)}: the toe tip is the ball plus ``joint``'s global rotation
+    applied to the rest vector (file units) -- a point rigid on the foot, where the toes lie
+    at their rest angle.  With a toes bone (2+ foot bones: CMU ``ltoes``) the vector is that
+    bone's rest offset and the joint the bone before it (its channel is ignored: it jitters
+    1-2 cm in 07_01, tests/data/labels/gait/NOTES_a.md); without one, the foot bone's rest
+    direction made horizontal, ``TOE_LENGTH_H`` of the body height long."""
+    legs = leg_joints(skel) if legs is None else legs
+    out = {}
+    for side, lj in legs.items():
+        f = lj["foot"]
+        if len(f) >= 2:
+            j = skel.joints[f[-1]]
+            d = np.asarray(j.direction, float)
+            out[side] = (f[-2], d / max(np.linalg.norm(d), 1e-12) * j.length)
+            continue
+        carrier = f[0] if f else lj["shin"]
+        d = np.array(skel.joints[carrier].direction, float)
+        d[1] = 0.0
+        d = d / np.linalg.norm(d) if np.linalg.norm(d) > 1e-9 else np.array([0.0, 0.0, 1.0])
+        out[side] = (carrier, d * TOE_LENGTH_H * skel.size())
+    return out
+
+
+def toe_tips(motion) -> dict:
+    """{side: (F, 3)} world positions (file units) of the toe tips (``toe_offsets``)."""
+    pts = foot_points(motion, tips=True)
+    return {side: pts[f"{side}_tip"] for side in ("left", "right")}
 
 
 def skeleton_height_m(skel) -> float:
@@ -275,6 +305,7 @@ class Signals:
     mpu: float = 1.0           # metres per file unit
     vspeed: dict = field(repr=False, default_factory=dict)  # vertical velocity (m/s), (F,) per point
     hspeed: dict = field(repr=False, default_factory=dict)  # horizontal speed (m/s), filled on first use
+    smooth_points: dict = field(repr=False, default_factory=dict)  # smoothed positions (file units), tips too
 
     def positions_m(self, part: str):
         """(F, 3) positions of a point in metres (None when the points are not kept)."""
@@ -342,10 +373,14 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     mpu = skel.metres_per_unit
     fps = motion.fps
     sp = params.scaled(skeleton_height_m(skel), fps)
-    pts = foot_points(motion) if points is None else points
+    pts = foot_points(motion, tips=True) if points is None else dict(points)
+    if "left_tip" not in pts:  # points given without their toe tips: the motion's
+        pts.update({f"{s}_tip": t for s, t in toe_tips(motion).items()})
     n = motion.n_frames
     sm = {}
     speed, vspeed = {}, {}
+    for p in ("left_tip", "right_tip"):
+        sm[p] = ndimage.gaussian_filter1d(pts[p], sp.smooth, axis=0, mode="nearest") if sp.smooth > 0 and n > 3 else pts[p]
     for p in FOOT_PARTS:
         x = pts[p]
         if sp.smooth > 0 and n > 3:
@@ -363,8 +398,11 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     else:
         levels, (b, c) = {p: 0.0 for p in FOOT_PARTS}, (0.0, 0.0)
     height = {p: (sm[p][:, 1] - levels[p] - b * sm[p][:, 0] - c * sm[p][:, 2]) * mpu for p in FOOT_PARTS}
+    for side in ("left", "right"):  # the toe tips, against the ball's contact level
+        t = sm[f"{side}_tip"]
+        height[f"{side}_tip"] = (t[:, 1] - levels[f"{side}_toe"] - b * t[:, 0] - c * t[:, 2]) * mpu
     ground = min(levels.values())
-    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed)
+    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed, smooth_points=sm)
 
 
 def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
@@ -402,50 +440,6 @@ def _threshold_from_marks(marks: dict, sig: Signals) -> dict:
     return out
 
 
-WALK_FLIGHT_SHARE = 0.15  # a motion whose feet are both up less than this share of the time is a walk
-WALK_MAX_FLIGHT = 0.25    # s: the longest both-feet-up gap a walk may have that is taken as a miss
-
-
-def gait_fill(masks: dict, sig: Signals) -> dict:
-    """The gait rule "in a walk both feet are never in the air at once", vectorised.
-
-    When both feet are up for only a small share of the time between the first and the last
-    plant (a walk; runs and jumps are up 40-65 % of the time and are left alone), each short
-    both-feet-up gap is a detection miss: it is given to the foot whose points are lower over
-    the gap, by extending that foot's lane whose interval ends where the gap begins (a late
-    toe-off), else the lane whose interval starts where it ends (an early strike)."""
-    n = masks[FOOT_PARTS[0]].size
-    left = masks["left_heel"] | masks["left_toe"]
-    right = masks["right_heel"] | masks["right_toe"]
-    planted = left | right
-    idx = np.flatnonzero(planted)
-    if idx.size == 0:
-        return masks
-    inner = np.zeros(n, bool)
-    inner[idx[0]:idx[-1] + 1] = True
-    flight = inner & ~planted
-    if not flight.any() or flight.sum() > WALK_FLIGHT_SHARE * inner.sum():
-        return masks
-    out = {p: m.copy() for p, m in masks.items()}
-    max_len = max(1, int(round(WALK_MAX_FLIGHT * sig.fps)))
-    for s, e in mask_to_intervals(flight):  # a few gaps at most (loop over gaps, not frames)
-        if e - s + 1 > max_len:
-            continue
-        h = {side: min(sig.height[f"{side}_heel"][s:e + 1].mean(), sig.height[f"{side}_toe"][s:e + 1].mean())
-             for side in ("left", "right")}
-        side = min(h, key=h.get)
-        for part in (f"{side}_toe", f"{side}_heel"):
-            if s > 0 and out[part][s - 1]:
-                out[part][s:e + 1] = True
-                break
-        else:
-            for part in (f"{side}_heel", f"{side}_toe"):
-                if e + 1 < n and out[part][e + 1]:
-                    out[part][s:e + 1] = True
-                    break
-    return out
-
-
 def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
     """(F,) horizontal speed (m/s) of a point, lightly smoothed (computed once per point:
     every refinement pass reads it)."""
@@ -467,7 +461,7 @@ def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
 def _running(x: np.ndarray, w: int, op) -> np.ndarray:
     """(len(x) - w + 1,) ``op`` (np.maximum or np.minimum) over each window of ``w``
     consecutive values of ``x`` (shifted slices: the windows are a few frames, and
-    refine_bounds reads them for every plant)."""
+    read_steps reads them for every plant)."""
     out = x[:x.size - w + 1].copy()
     for j in range(1, w):
         op(out, x[j:x.size - w + 1 + j], out=out)
@@ -491,166 +485,338 @@ def _step_level(h: np.ndarray, s: int, e: int, hold: int, front: float = None, r
     return float(run_max[s:s + k - hold + 1].min())
 
 
-def _bridge_rocking(d: np.ndarray, slow: np.ndarray, max_len: int) -> np.ndarray:
-    """Close the breaks of at most ``max_len`` frames between two down runs during which
-    ``slow`` holds throughout (the point neither slides nor rises far): it rocked up and came
-    back down where it was (a ball rising a few mm in mid-stance), it did not leave.  (Loops
-    over the breaks, one or two per plant.)"""
-    if d.size < 3:
-        return d
-    x = d.view(np.int8)
-    edges = np.flatnonzero(x[1:] != x[:-1]) + 1
-    if edges.size < 2:  # no break between two down runs
-        return d
-    starts = np.concatenate(([0], edges))
-    ends = np.concatenate((edges, [d.size]))
-    out = None
-    for k in range(1, starts.size - 1):  # interior runs only
-        a, b = starts[k], ends[k]
-        if not d[a] and b - a <= max_len and slow[a:b].all():
-            if out is None:
-                out = d.copy()
-            out[a:b] = True
-    return d if out is None else out
+# ------------------------------------------------------------------ the bounds: gait events
+def _rise_onset(x: np.ndarray, lo: int, k: int, step: float) -> int:
+    """The first frame of the run over which ``x`` rises by more than ``step`` at every frame
+    up to ``k`` (the last frame before a steady rise that ends at ``k``), not before ``lo``."""
+    if k <= lo:
+        return lo
+    flat = np.flatnonzero(x[lo + 1:k + 1] - x[lo:k] <= step)  # frame steps that do not rise
+    return lo + int(flat[-1]) + 1 if flat.size else lo
 
 
-def _close1(d: np.ndarray, open_start: bool = False, open_end: bool = False) -> np.ndarray:
-    """Binary closing of a 1-D mask with a 3-frame structure (breaks of up to 2 frames are
-    bridged); beyond its ends the mask counts as True only where ``open_start`` /
-    ``open_end`` (the clip's own first / last frame: a plant may go on past it), else False
-    (written out rather than ndimage.binary_closing: it runs per plant)."""
-    p = np.concatenate(([open_start] * 2, d, [open_end] * 2))
-    dil = p[:-2] | p[1:-1] | p[2:]
-    return dil[:-2] & dil[1:-1] & dil[2:]
+def _level_at(h: np.ndarray, s: int, e: int, hold: int, run_max=None, front: float = LEVEL_FRONT) -> tuple[float, int]:
+    """(the level of ``_step_level``, the first frame of the hold that sets it)."""
+    k = min(e - s + 1, max(hold, int(round((e - s + 1) * front))))
+    if k < hold or run_max is None:
+        return float(h[s:s + k].max()), s
+    i = s + int(np.argmin(run_max[s:s + k - hold + 1]))
+    return float(run_max[i]), i
 
 
-def refine_bounds(mask: np.ndarray, sig: Signals, part: str, params: Params = DEFAULT_PARAMS) -> np.ndarray:
-    """Each detected interval's bounds read the way a person reads them in the viewer
-    (tests/data/labels/viewer/: the contact rule judged by eye on the viewer's contact sheets).
+def _strike(h, vy, level, lo, kl, tol, c0: int) -> int | None:
+    """The strike of a point whose step level ``level`` is held from frame ``kl``: the first
+    frame its fast descent is over -- it no longer sinks (less than ``rest`` a frame over the
+    next two frames) after its last frame sinking faster than ``fast`` -- or, if earlier, the
+    first frame it is within ``arrive`` of the level after its last frame more than ``lift``
+    above it (an undershoot at impact: the strike is where it reaches the level, not the
+    bottom of the dip).  None when its coarse plant starts at the clip's first frame (``c0`` =
+    0) and there it already is at its level or does not sink faster than ``rest_v`` (m/s): the
+    clip cuts the strike."""
+    arrive, lift, rest, fast, rest_v = tol
+    last = h.size - 1
+    if c0 == 0 and (vy[0] >= -rest_v or h[0] <= level + lift):
+        return None
+    down = np.flatnonzero(vy[lo:kl + 1] < -fast)
+    if not down.size:  # no fast descent: a slow one (a foot placed gently, or still settling at the first frame)
+        down = np.flatnonzero(vy[lo:kl + 1] < -rest_v)
+    up = np.flatnonzero(h[lo:kl + 1] > level + lift)
+    j_up = lo + (int(up[-1]) + 1 if up.size else 0)
+    cands = []
+    at = np.flatnonzero(h[j_up:kl + 1] <= level + arrive)
+    if at.size:
+        cands.append(j_up + int(at[0]))
+    if down.size:
+        j = lo + int(down[-1]) + 1
+        idx = np.arange(j, kl + 1)
+        sink = h[idx] - np.minimum(h[np.minimum(idx + 1, last)], h[np.minimum(idx + 2, last)])
+        ok = np.flatnonzero(sink <= 2 * rest)
+        if ok.size:
+            cands.append(j + int(ok[0]))
+    return min(cands) if cands else kl
 
-    A point is down while it is at most ``lift`` (5 mm) above the level it keeps in that step
-    and slides slower than the part's refine speed (the heel may creep forward while the foot
-    rolls flat; a ball sliding faster, or rising as the foot pivots on the toe tip, is off).
-    The level is the point's own in that step (``_step_level``: capture floors are not level,
-    the same foot's steps sit up to 3 cm apart): the lowest height it holds for
-    ``LEVEL_HOLD_S`` before its push-off, so a heel that creeps up through the stance or a
-    ball that rises after settling is read against the level it settled at.  A plant up to
-    2 ``refine_trim`` long (a walk's or run's) is the run of down frames around its
-    stillest frame.  A longer one keeps its middle: each bound moves at most
-    ``refine_trim`` inwards (when the frame that far inside is not down either, it is read as
-    a short plant), and a plant over 4 ``refine_trim`` (someone standing) has each end read
-    against the level next to it.  A point that rises off its level for at most ``ROCK_S``,
-    by at most ``ROCK_LIFTS`` lifts, without sliding rocked (a ball in mid-stance): it stays
-    down.  No bound moves more than
-    ``refine_reach`` outwards.  A strike is where the fast descent ends (``settle_speed``): a
-    ball that then sinks 1.5 cm more is down from there (``settle_height`` 2 cm).  Breaks of
-    up to 2 frames are bridged.  Loops over the intervals, not the frames."""
-    m = np.asarray(mask, dtype=bool)
-    n = m.size
-    if not m.any() or not sig.points:
-        return m
-    scale = sig.scaled.size  # skeleton size / 1.70 m
-    lift = params.lift * scale
-    vmax = (params.refine_heel_speed if part.endswith("heel") else params.refine_toe_speed) * np.sqrt(scale)
-    reach = max(1, int(round(params.refine_reach * sig.fps)))
-    trim = max(1, int(round(params.refine_trim * sig.fps)))
-    h = sig.height[part]
-    vh = _horizontal_speed(sig, part)
-    vy = sig.vspeed[part]
-    out = np.zeros(n, dtype=bool)
-    ivs = mask_to_intervals(m)
-    hold = max(2, int(round(LEVEL_HOLD_S * sig.fps)))  # two frames at least (30 fps and below)
-    run_max = _running(h, hold, np.maximum) if h.size >= hold else None
-    run_min = _running(h, hold, np.minimum) if h.size >= hold else None
-    levels = [_step_level(h, s, e, hold, run_max=run_max) for s, e in ivs]
-    inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
-    for (s, e), level in zip(ivs, levels):
-        lo, hi = max(0, s - reach), min(n - 1, e + reach)
-        if (s == 0 or e == n - 1) and e - s + 1 < sig.fps * EDGE_LEVEL_S:
-            # a short plant cut by the clip shows only part of its step (often just its
-            # lift): it is one if the point held still there (within lift / 2 for ``hold``
-            # frames) or is down at its usual level (the median of its other steps'); a heel
-            # already rising at the first frame, above its usual level, is not
-            if e - s + 1 >= hold:  # the hold window with the lowest top
-                k = s + int(np.argmin(run_max[s:e - hold + 2]))
-                spread = run_max[k] - run_min[k]
-            else:
-                spread = np.ptp(h[s:e + 1])
-            still = spread <= 0.5 * lift
-            if not still and not (inner and h[s:e + 1].min() <= float(np.median(inner)) + lift):
-                continue
-        slow = vh[lo:hi + 1] <= vmax
 
-        def down(lv):
-            d = _close1((h[lo:hi + 1] <= lv + lift) & slow, lo == 0, hi == n - 1)
-            if ROCK_S > 0:
-                low = h[lo:hi + 1] <= lv + ROCK_LIFTS * lift  # rocked a little, not lifted
-                d = _bridge_rocking(d, slow & low, max(1, int(round(ROCK_S * sig.fps))))
-            return d
-        ok = ok_a = ok_b = down(level)  # strike and lift read against the step's level
-        if e - s + 1 > 4 * trim:
-            # a long plant (someone standing, settling into a crouch): each end read against
-            # the level the point keeps next to it
-            ok_a = down(_step_level(h, s, s + 2 * trim, hold, run_max=run_max))
-            ok_b = down(_step_level(h, e - 2 * trim, e, hold, run_max=run_max))
-        # each end on its own, within ``refine_trim`` inside the old bound: a long plant
-        # keeps its middle whatever its point does there
-        ka = min(e, s + trim) - lo  # the start is read in [lo, s + trim]
-        kb = max(s, e - trim) - lo  # the end in [e - trim, hi]
-        if ka >= kb or not ok_a[ka] or not ok_b[kb]:
-            ok_a = ok_b = ok
-            # a short plant: the run of such frames around its stillest frame
-            core = s + int(np.argmin(vh[s:e + 1] + 1e3 * (h[s:e + 1] > level + lift)))
-            ka = kb = core - lo
-            if not ok[ka]:
-                out[s:e + 1] = True  # nothing readable: keep the interval as detected
-                continue
-        bad_a = np.flatnonzero(~ok_a[:ka + 1])
-        bad_b = np.flatnonzero(~ok_b[kb:])
-        a = int(bad_a[-1]) + 1 if bad_a.size else 0
-        b = kb + int(bad_b[0]) - 1 if bad_b.size else ok.size - 1
-        if params.settle_speed > 0:
-            # a strike is where the fast descent ends; a point that then sinks slowly for a
-            # centimetre or two (a ball settling) is down from there
-            fast = vy[lo:lo + a + 1] < -params.settle_speed * np.sqrt(scale)
-            if fast.any():
-                f_end = int(np.flatnonzero(fast)[-1]) + 1
-                if f_end < a and h[lo + f_end] <= level + params.settle_height * scale \
-                        and (vh[lo + f_end:lo + a] <= vmax).all():
-                    a = f_end
-        out[lo + a:lo + b + 1] = True
+def _off_anchor(h, level, kl, hi, up_h, lift, clear: bool, moving=None) -> int | None:
+    """The frame at which a point has left its level for good, seen from frame ``kl`` up to
+    ``hi``: with ``clear``, the first frame it is more than ``up_h`` above its level (the
+    clear rise into the swing) or ``moving`` (a bool mask: it slides); else the first frame
+    after its last frame within ``lift`` of the level before that.  None when it stays down
+    to the clip's last frame ``hi``."""
+    n = h.size
+    gone = h[kl:hi + 1] > level + up_h
+    if moving is not None:
+        gone = gone | moving[kl:hi + 1]
+    up = np.flatnonzero(gone)
+    k = kl + int(up[0]) if up.size else None
+    if clear and k is not None:
+        return k
+    end = k if k is not None else hi + 1
+    near = np.flatnonzero(h[kl:end] <= level + lift)
+    last = kl + int(near[-1]) if near.size else kl
+    if last + 1 <= hi:
+        return last + 1
+    return None if hi == n - 1 else hi
+
+
+def _lift_off(h, level, kl, anchor, rest) -> int:
+    """The last frame a point is down before it leaves (``anchor``): the onset of its steady
+    rise (``_rise_onset``), but not before its last frame at or below its step's level (an
+    undershoot at the strike coming back up to the level is not a rise)."""
+    at = np.flatnonzero(h[kl:anchor] <= level)
+    return max(_rise_onset(h, kl, anchor, rest), kl + int(at[-1]) if at.size else kl)
+
+
+def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, tol) -> int | None:
+    """Toe off after ball off ``bo``: the end of the pivot on the toe tip, the later of two
+    readings of the tip (each says when the toes can no longer be on the floor):
+
+    * the toes bend at the ball and stay on the floor: the tip stays where it lay when the
+      ball lifted (``T``: the toes' length ahead of the ball, level with it), so while it
+      holds the ball stays within the toes' length of T; it leaves at the onset of the ball's
+      final move away from T (its distance beyond the toes' length grows by more than
+      ``rest`` at every frame until it exceeds ``lift``);
+    * the toes stay at their rest angle (the tip rigid on the foot): the tip is down while it
+      is at most ``lift`` above its level (``tip_level``, from the foot-flat part of the step;
+      it may go below: the toes then bend up); it leaves at the onset of its rise from its last
+      such frame before it is ``up_h`` above the level (``_off_anchor``: a tip that hovers
+      and comes back down still holds; how
+      this point slides says nothing: it is not the contact while the foot pitches about the
+      real tip).
+
+    * the toes bend at the ball as far as the floor needs: the tip is where toes of their
+      length, pointing ahead from the ball, meet the floor (``_bent_toes_off``); it holds while
+      that point stays put (a foot rising slowly onto its toes: 137_16's drunk stands on them
+      for half a second).
+
+    None when the tip still holds at the clip's last frame (``hi`` = the clip's last frame)."""
+    lift, rest, slide = tol[1], tol[2], sig.scaled.speed
+    n = sig.height[f"{side}_toe"].size
+    ball = sig.smooth_points[f"{side}_toe"]
+    fwd = sig.smooth_points[f"{side}_tip"][bo] - ball[bo]
+    toe_len = float(np.linalg.norm(fwd))
+    fwd[1] = 0.0
+    nf = float(np.linalg.norm(fwd))
+    ends = []
+    if nf > 1e-9:
+        ex = (np.linalg.norm(ball[bo:hi + 1] - (ball[bo] + fwd * (toe_len / nf)), axis=1) - toe_len) * sig.mpu
+        away = np.flatnonzero(ex > lift)
+        ends.append(bo + _rise_onset(ex, 0, int(away[0]), rest) if away.size else None)
+    ht = sig.height[f"{side}_tip"]
+    k = _off_anchor(ht, tip_level, bo, hi, up_h, lift, clear=False, moving=_horizontal_speed(sig, f"{side}_tip") > slide)
+    ends.append(None if k is None else max(bo, min(_rise_onset(ht, bo, k, rest), k - 1)))
+    ends.append(_bent_toes_off(sig, side, bo, hi, tip_level, toe_len * sig.mpu, slide))
+    if any(e is None for e in ends):
+        return None if hi == n - 1 else hi
+    return max(ends)
+
+
+def _bent_toes_off(sig, side: str, bo: int, hi: int, tip_level: float, toe_len: float, slide: float) -> int | None:
+    """The last frame from ``bo`` on at which toes ``toe_len`` (m) long, hinged at the ball and
+    pointing ahead (the foot's heading), can reach the floor under the tip (``tip_level``)
+    while the point where they meet it moves slower than ``slide`` (m/s) and the heel is
+    higher above its level than the ball.  None when they
+    still do at the clip's last frame (``hi`` = it)."""
+    ball = sig.smooth_points[f"{side}_toe"][bo:hi + 1]
+    head = (sig.smooth_points[f"{side}_tip"][bo:hi + 1] - ball)[:, [0, 2]]
+    head /= np.maximum(np.linalg.norm(head, axis=1), 1e-12)[:, None]
+    drop = sig.height[f"{side}_toe"][bo:hi + 1] - tip_level
+    reach = np.sqrt(np.clip(toe_len * toe_len - drop * drop, 0.0, None))
+    meet = ball[:, [0, 2]] * sig.mpu + head * reach[:, None]
+    v = np.linalg.norm(np.diff(meet, axis=0), axis=1) * sig.fps
+    # on its toes the foot is pitched toes-down: its heel has risen more than its ball (in a
+    # tap the forefoot rises about the heel and the toes go up with it)
+    tilt = (sig.height[f"{side}_heel"] - sig.height[f"{side}_toe"])[bo + 1:hi + 1]
+    gone = np.flatnonzero((drop[1:] > toe_len) | (v > slide) | (tilt <= 0))
+    if not gone.size:
+        return None if hi == sig.height[f"{side}_toe"].size - 1 else hi
+    return bo + int(gone[0])
+
+
+def _cut_plant_ok(h, c0, c1, hold, run_max, run_min, lift, usual) -> bool:
+    """A short plant cut by the clip shows only part of its step (often just its lift): it is
+    one if the point held still there (within lift / 2 for ``hold`` frames) or is down at its
+    usual level (the median of its other steps'); a heel already rising at the first frame,
+    above its usual level, is not."""
+    if c1 - c0 + 1 >= hold and run_max is not None:
+        k = c0 + int(np.argmin(run_max[c0:c1 - hold + 2]))
+        spread = run_max[k] - run_min[k]
+    else:
+        spread = np.ptp(h[c0:c1 + 1])
+    return spread <= 0.5 * lift or (usual is not None and h[c0:c1 + 1].min() <= usual + lift)
+
+
+@dataclass(frozen=True)
+class _Reading:
+    """The constants of read_steps, in metres, m/s and frames for this skeleton and rate."""
+    arrive: float
+    lift: float
+    rest: float      # m a frame
+    fast: float      # m/s
+    rest_v: float    # m/s
+    reach: int
+    hold: int
+    land: int
+    up: dict         # "heel"/"toe": how far above its level the point has clearly lifted off
+
+    @classmethod
+    def of(cls, sig: Signals, params: Params) -> "_Reading":
+        fps, scale = sig.fps, sig.scaled.size
+        lift, rest_v = params.lift * scale, params.rest_speed * np.sqrt(scale)
+        hold = max(2, int(round(LEVEL_HOLD_S * fps)))
+        return cls(params.arrive * scale, lift, rest_v / fps, params.fast_speed * np.sqrt(scale), rest_v,
+                   max(1, int(round(STRIKE_REACH_S * fps))), hold, max(hold, int(round(LANDING_S * fps))),
+                   {"heel": sig.scaled.heel_height, "toe": BALL_UP_LIFTS * lift})
+
+    @property
+    def tol(self):
+        return self.arrive, self.lift, self.rest, self.fast, self.rest_v
+
+
+class _Track:
+    """One point of one foot over the clip: heights, vertical speeds, running maxima."""
+
+    def __init__(self, sig: Signals, part: str, rd: _Reading):
+        n = sig.height[part].size
+        self.h, self.vy = sig.height[part], sig.vspeed.get(part)
+        # a ball sliding faster than a planted toe may has left (a heel creeps forward as
+        # the foot rolls flat: its height alone says when it leaves)
+        self.moving = _horizontal_speed(sig, part) > sig.scaled.speed if part.endswith("_toe") else None
+        self.rmax = _running(self.h, rd.hold, np.maximum) if n >= rd.hold else None
+        self.rmin = _running(self.h, rd.hold, np.minimum) if n >= rd.hold else None
+
+    def level(self, c0: int, c1: int, rd: _Reading, front: float = LEVEL_FRONT):
+        return _level_at(self.h, c0, c1, rd.hold, self.rmax, front)
+
+
+def _cores(mask: np.ndarray, windows, tr: _Track, rd: _Reading, fps: float) -> list:
+    """Per window [a, b], the first and last frame of the point's coarse mask in it, or None
+    (also for a short plant cut by the clip that ``_cut_plant_ok`` rejects)."""
+    n = mask.size
+    out = []
+    for a, b in windows:
+        idx = np.flatnonzero(mask[a:b + 1])
+        out.append((a + int(idx[0]), a + int(idx[-1])) if idx.size else None)
+    inner = [tr.level(c[0], c[1], rd)[0] for c in out if c is not None and c[0] > 0 and c[1] < n - 1]
+    usual = float(np.median(inner)) if inner else None
+    for k, c in enumerate(out):
+        if c is not None and (c[0] == 0 or c[1] == n - 1) and c[1] - c[0] + 1 < fps * EDGE_LEVEL_S \
+                and not _cut_plant_ok(tr.h, c[0], c[1], rd.hold, tr.rmax, tr.rmin, rd.lift, usual):
+            out[k] = None
     return out
 
 
-def _refined(masks: dict, sig: Signals, params: Params) -> dict:
-    if not params.refine:
-        return masks
-    sp = sig.scaled
-    out = {}
-    for p in FOOT_PARTS:
-        r = masks[p]
-        for _ in range(REFINE_PASSES):  # the level from the refined interval, once more
-            r = refine_bounds(r, sig, p, params)
-        # runs that refining left too short are dropped again
-        rs, re = _runs(r)
-        edge = (rs == 0) | (re == r.size - 1)
-        short = ((re - rs + 1) < sp.min_length) & ~(edge & (re - rs + 1 >= sp.edge_min))
-        for a, b in zip(rs[short], re[short]):
-            r[a:b + 1] = False
-        out[p] = r
+def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Track, toe_strike=None) -> tuple:
+    """One contact of a point whose coarse plant in this window runs from ``c0`` to ``c1``:
+    (strike, off, toe off) -- off is heel off or ball off; toe off only for the toe (None
+    where the clip cuts the event, or for the heel).  A heel that came down before the ball
+    (``toe_strike``) carries the foot until the ball lands: its off is not before that
+    frame unless it has clearly lifted off by then (the definition's order of events)."""
+    level, kl = tr.level(c0, c1, rd)
+    kl = max(kl, lo)
+    s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
+    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0)
+    anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=what == "heel", moving=tr.moving)
+    e = None if anchor is None else _lift_off(tr.h, level, kl, anchor, rd.rest)
+    if what == "heel" and e is not None and toe_strike is not None and (s is None or s <= toe_strike):
+        e = max(e, min(toe_strike, anchor - 1))
+    if what == "heel" or e is None:
+        return s, e, None
+    tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
+    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol)
+
+
+def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tuple[dict, dict]:
+    """The bounds by the gait definition (tests/data/labels/gait/README.md; docs/footplants.md).
+
+    The coarse marks of each foot's heel and ball, joined, give its stance windows; in each,
+    against the step's own level of each point (``_step_level``): heel strike and toe strike
+    (``_strike``: the point's fast descent ends at its level), heel off (the onset of the
+    heel's steady rise that ends clearly up; a creep that stops is not one), ball off (the
+    onset of the ball's rise off its level for good) and toe off (``_toe_off``: the end of
+    the pivot on the toe tip).  A point that lifts clearly off and comes down again inside a
+    window (a tap) has another contact there.  Returns (masks: ``*_heel`` = [heel strike, heel
+    off], ``*_toe`` = [toe strike, toe off]; {side: [step dicts]}).  Loops over the steps."""
+    n = masks[FOOT_PARTS[0]].size
+    out = {p: np.zeros(n, dtype=bool) for p in FOOT_PARTS}
+    steps = {"left": [], "right": []}
+    if n == 0 or not sig.points:
+        return out, steps
+    rd = _Reading.of(sig, params)
+    for side in ("left", "right"):
+        win = mask_to_intervals(masks[f"{side}_heel"] | masks[f"{side}_toe"])
+        tracks = {w: _Track(sig, f"{side}_{w}", rd) for w in ("heel", "toe", "tip")}
+        cores = {w: _cores(masks[f"{side}_{w}"], win, tracks[w], rd, sig.fps) for w in ("heel", "toe")}
+        for k, (a, b) in enumerate(win):
+            lo = max(win[k - 1][1] + 1 if k else 0, a - rd.reach)
+            hi = win[k + 1][0] - 1 if k + 1 < len(win) else n - 1
+            found = []
+            for what in ("toe", "heel"):  # the toe first: the heel's off waits for the toe strike
+                mask, c = masks[f"{side}_{what}"], cores[what][k]
+                start = lo
+                ts = next((f[1] for f in found if f[0] == "toe"), None)
+                while c is not None:
+                    s, e, to = _contact(sig, side, what, tracks[what], rd, start, hi, c[0], c[1], tracks["tip"],
+                                        ts if what == "heel" else None)
+                    ts = None  # only the first heel contact waits for the toe strike
+                    last = to if what == "toe" else e
+                    end = n - 1 if last is None else last
+                    out[f"{side}_{what}"][0 if s is None else s:end + 1] = True
+                    found.append((what, s, e, to))
+                    start, c = end + 1, _next_core(mask, tracks[what], rd, what, end, c)
+            steps[side] += _steps_of(found)
+    return out, steps
+
+
+def _next_core(mask, tr: _Track, rd: _Reading, what: str, end: int, core):
+    """The coarse plant left in the window after a contact that ended at ``end``: from the
+    first coarse frame at its level after the point has clearly lifted off (``rd.up``) or
+    slid, and come back down (a tap), else None."""
+    c0, c1 = core
+    if end + 2 > c1:
+        return None
+    level = tr.level(c0, c1, rd)[0]
+    gone = tr.h[end + 1:c1 + 1] > level + rd.up[what]
+    up = np.flatnonzero(gone if tr.moving is None else gone | tr.moving[end + 1:c1 + 1])
+    if not up.size:
+        return None
+    f = end + 1 + int(up[0])
+    more = np.flatnonzero(mask[f:c1 + 1] & (tr.h[f:c1 + 1] <= level + rd.lift))
+    return (f + int(more[0]), c1) if more.size else None
+
+
+def _steps_of(found) -> list[dict]:
+    """Step dicts from the contacts read in one window: the first heel and toe contacts make
+    one step, any further contact (a tap) a step of its own."""
+    empty = dict.fromkeys(("heel_strike", "toe_strike", "heel_off", "ball_off", "toe_off"))
+    out = []
+    heels = [f for f in found if f[0] == "heel"]
+    toes = [f for f in found if f[0] == "toe"]
+    for i in range(max(len(heels), len(toes))):
+        st = dict(empty)
+        if i < len(heels):
+            st["heel_strike"], st["heel_off"] = heels[i][1], heels[i][2]
+        if i < len(toes):
+            st["toe_strike"], st["ball_off"], st["toe_off"] = toes[i][1], toes[i][2], toes[i][3]
+        out.append(st)
     return out
+
+
+def _refined(masks: dict, sig: Signals, params: Params) -> tuple[dict, dict]:
+    """(masks, steps): the bounds read by the gait definition, or the coarse masks (no steps)."""
+    return read_steps(masks, sig, params) if params.refine else (masks, {"left": [], "right": []})
 
 
 def detect_threshold(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = None,
                      seeds: dict | None = None) -> dict:
+    """{part: (F,) mask} of the threshold method (thesis 4.1.1), bounds read by read_steps."""
+    return _threshold(motion, params, sig, seeds)[0]
+
+
+def _threshold(motion, params, sig, seeds) -> tuple[dict, dict]:
     sig = signals(motion, params) if sig is None else sig
     if seeds:
         sig = _calibrate(sig, seeds, params)
-    masks = _threshold_from_marks(_marks(sig), sig)
-    if params.walk_rule:
-        masks = gait_fill(masks, sig)
-    masks = _refined(masks, sig, params)
-    return {p: masks[p] for p in FOOT_PARTS}
+    return _refined(_threshold_from_marks(_marks(sig), sig), sig, params)
 
 
 CALIBRATION_FACTORS = (0.5, 0.63, 0.79, 1.0, 1.26, 1.59, 2.0)
@@ -684,7 +850,7 @@ def _calibrate(sig: Signals, seeds: dict, params: Params = DEFAULT_PARAMS) -> Si
             marks = _marks(s2)
             masks = {p: window_cleanup(marks[p], sp, sig.positions_m(p)) if p in seeded else np.zeros(n, bool)
                      for p in FOOT_PARTS}
-            masks = _refined(masks, s2, params)  # scored as detect_footplants returns them
+            masks = _refined(masks, s2, params)[0]  # scored as detect_footplants returns them
             det = {p: mask_to_intervals(masks[p]) if p in seeded else [] for p in FOOT_PARTS}
             r = compare(det, labels)
             key = (r["missed"] + r["extra"], round(r["mean"], 3), abs(np.log(kh)) + abs(np.log(kv)))
@@ -847,6 +1013,10 @@ def detect_knee(motion, params: Params = DEFAULT_PARAMS, sig: Signals | None = N
     be planted; the stance windows are the rest, and inside them the plant bounds come from
     the height/speed marks.  So, unlike the threshold method alone, a foot near the floor in
     mid-swing (a scuff, a shuffle) is never taken for a plant."""
+    return _knee(motion, params, sig, seeds, min_concentration)[0]
+
+
+def _knee(motion, params, sig, seeds, min_concentration=0.25) -> tuple[dict, dict]:
     sig = signals(motion, params) if sig is None else sig
     if seeds:
         sig = _calibrate(sig, seeds, params)
@@ -873,30 +1043,66 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     """Detect the heel and toe plant intervals of a motion.
 
     Returns ``{"left_heel": [[s, e], ...], "left_toe": ..., "right_heel": ..., "right_toe":
-    ..., "method": the method actually used, "frames": F}``: 0-based inclusive intervals.
-    ``seeds`` ({part: intervals}) are user overrides: they are returned as given for their
-    parts and calibrate the thresholds used for the other parts.
+    ..., "method": the method actually used, "frames": F, "steps": {side: [{"heel_strike",
+    "toe_strike", "heel_off", "ball_off", "toe_off"}, ...]} (the detector's reading, frames or
+    None), "contact": {side: [[s, e, point], ...]}}`` (``contact_runs``): 0-based inclusive
+    intervals.  ``seeds`` ({part: intervals}) are user overrides: they are returned as given
+    for their parts (and in the contact) and calibrate the thresholds used for the other parts.
     """
     if method not in METHODS:
         raise ValueError(f"unknown foot-plant method {method!r} (expected one of {', '.join(METHODS)})")
     seeds = {p: [[int(s), int(e)] for s, e in ivs] for p, ivs in (seeds or {}).items() if p in FOOT_PARTS}
     n = motion.n_frames
     used = method
+    steps = {"left": [], "right": []}
     if n == 0:
         masks = {p: np.zeros(0, dtype=bool) for p in FOOT_PARTS}
         used = "threshold" if method == "auto" else method
     else:
         sig = signals(motion, params)
         if method == "knee":
-            masks = detect_knee(motion, params, sig, seeds)
+            masks, steps = _knee(motion, params, sig, seeds)
         else:
-            masks = detect_threshold(motion, params, sig, seeds)
+            masks, steps = _threshold(motion, params, sig, seeds)
             used = "threshold"
     out = {p: mask_to_intervals(masks[p]) for p in FOOT_PARTS}
     for p, ivs in seeds.items():
         out[p] = sorted(ivs)
     out["method"] = used
     out["frames"] = int(n)
+    out["steps"] = steps
+    out["contact"] = contact_runs(out, steps, n)
+    return out
+
+
+CONTACT_POINTS = ("heel", "flat", "ball", "tip")  # heel only; heel and ball; ball only; the toe tip
+
+
+def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
+    """{side: [[s, e, point], ...]}: which point of each foot holds still at each planted
+    frame -- "heel" (heel interval only), "flat" (heel and toe intervals: heel and ball down),
+    "ball" (toe interval only, up to the step's ball off) or "tip" (toe interval after the ball
+    off: the pivot on the toe tip).  ``steps`` give the ball offs (the detector's); a toe
+    interval holding none (the user's) counts as the ball throughout."""
+    n = int(n_frames)
+    out = {}
+    for side in ("left", "right"):
+        heel = intervals_to_mask(plants.get(f"{side}_heel", []), n)
+        toe = intervals_to_mask(plants.get(f"{side}_toe", []), n)
+        tip = np.zeros(n, bool)
+        offs = [st["ball_off"] for st in steps.get(side, []) if st.get("ball_off") is not None]
+        for s, e in plants.get(f"{side}_toe", []):
+            inside = [b for b in offs if s <= b < e]
+            if inside:
+                tip[max(inside) + 1:e + 1] = True
+        code = np.where(heel & toe & ~tip, 2, np.where(heel & ~toe, 1, np.where(tip, 4, np.where(toe, 3, 0))))
+        runs = []
+        if n:
+            edges = np.flatnonzero(np.diff(code)) + 1
+            for a, b in zip(np.concatenate(([0], edges)), np.concatenate((edges, [n]))):
+                if code[a]:
+                    runs.append([int(a), int(b) - 1, CONTACT_POINTS[code[a] - 1]])
+        out[side] = runs
     return out
 
 

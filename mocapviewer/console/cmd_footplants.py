@@ -11,7 +11,9 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..analysis import footplants as fpm
+from ..analysis import gait
 from ..core.bodyparts import FOOT_PARTS
+from ..core.cache import memo
 from ..core.intervals import map_back
 from ..store import evaluate as ev
 from .registry import CommandError, Reply, command, failed, to_frame
@@ -27,23 +29,50 @@ def plants_source(entry) -> str:
     return f"detected ({ev.detection(entry)['method']})"
 
 
+def knee_opinion(motion) -> dict | None:
+    """The knee method's events of a motion (``gait.knee_events``), cached beside it; None
+    where it does not apply (no cyclic gait, no legs)."""
+    def compute():
+        try:
+            return gait.knee_events(motion)
+        except fpm.FootplantError:
+            return None
+    return memo(motion, "knee_events", compute)
+
+
 def result_of(entry) -> dict:
-    """The printed object: effective intervals (the user's win), the method and frame count."""
+    """The printed object: effective intervals (the user's win), the method and frame count,
+    the gait events of each step (from those intervals) and where the knee method disagrees
+    with them by more than 5 frames at 120 Hz (``gait.disagreements``; empty where it does
+    not apply)."""
     eff = entry.effective_footplants()
     out = {p: [[int(s), int(e)] for s, e in eff[p]] for p in FOOT_PARTS}
     det = ev.detection(entry) if entry.plants.inherited is None else None
     out["method"] = det["method"] if det else "inherited"
     out["source"] = plants_source(entry)
     out["user"] = [p for p, _ in entry.plants.overrides]
-    out["frames"] = int(entry.motion.n_frames)
+    m = entry.motion
+    out["frames"] = int(m.n_frames)
+    out["events"] = gait.gait_events(out, m.n_frames)
+    knee = knee_opinion(m)
+    out["disagreements"] = gait.disagreements(out["events"], knee, m.fps, m.n_frames) if knee else []
     if det and det["error"]:
         out["warning"] = f"foot-plant detection failed: {det['error']}"
     return out
 
 
+def _disagreement_words(d) -> str:
+    what = f"{d['side']} {d['event'].replace('_', ' ')}"
+    if d["knee"] is None:
+        return f"{what} {d['frame']} (knee: none)"
+    return f"{what} {d['frame'] if d['frame'] is not None else 'none'} (knee {d['knee']})"
+
+
 def _table(e) -> Reply:
     r = result_of(e)
     text = fpm.format_table(r, e.name, tuple(r["user"]))
+    if r["disagreements"]:
+        text += "\nknee method disagrees (> 5 frames): " + ", ".join(_disagreement_words(d) for d in r["disagreements"])
     if r.get("warning"):
         text += "\nwarning: " + r["warning"]
     return Reply(r, text)
