@@ -53,7 +53,7 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
     """The threshold method frame by frame in plain Python (reference for speed and results)."""
     sig_v = fp.signals(motion, params)  # only for the fitted ground plane and the scaled thresholds
     sp, (b, c), levels = sig_v.scaled, sig_v.slope, sig_v.levels
-    pts = fp.foot_points(motion)
+    pts = fp.foot_points(motion, tips=True)
     mpu, fps = motion.skeleton.metres_per_unit, motion.fps
     n = motion.n_frames
     pts_m = {p: [[v * mpu for v in row] for row in pts[p].tolist()] for p in fp.FOOT_PARTS}
@@ -136,24 +136,227 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
                 f = g + 1
             else:
                 f += 1
-        if params.refine:
-            xz = [[q[0], q[2]] for q in sm[p]]
-            vh = []
-            for f in range(n):
-                a, b = (0, 1) if f == 0 else ((f - 1, f) if f == n - 1 else (f - 1, f + 1))
-                div = 1.0 if f in (0, n - 1) else 2.0
-                vh.append(math.hypot(xz[b][0] - xz[a][0], xz[b][1] - xz[a][1]) / div * fps * mpu)
-            ivs = naive_refine(ivs, height[p], vh, vspeed[p], p, sp, params, n, fps)
         result[p] = ivs
+    if params.refine:
+        for side in ("left", "right"):  # the toe tips, smoothed, against the ball's level
+            p = f"{side}_tip"
+            sm[p] = _smooth(pts[p].tolist(), kern, r)
+            height[p] = [(q[1] - levels[f"{side}_toe"] - b * q[0] - c * q[2]) * mpu for q in sm[p]]
+        hsp = {p: _hspeed(sm[p], fps, mpu) for p in sm}
+        result = naive_read(result, height, vspeed, hsp, sm, sp, params, n, fps, mpu)
     return result
 
 
-def _step_level(h, s, e, hold, front):
-    """The lowest height held for ``hold`` consecutive frames in the first ``front`` of [s, e]."""
-    seg = h[s:e + 1]
-    seg = seg[:max(hold, int(round(len(seg) * front)))]
-    w = max(1, min(hold, len(seg)))
-    return min(max(seg[i:i + w]) for i in range(len(seg) - w + 1))
+def _smooth(x, kern, r):
+    n = len(x)
+    out = []
+    for f in range(n):
+        acc = [0.0, 0.0, 0.0]
+        for k, w in enumerate(kern):
+            g = min(n - 1, max(0, f + k - r))
+            for d in range(3):
+                acc[d] += w * x[g][d]
+        out.append(acc)
+    return out
+
+
+def _hspeed(sm_p, fps, mpu):
+    """Horizontal speed (m/s) by central differences (one-sided at the ends)."""
+    n = len(sm_p)
+    out = []
+    for f in range(n):
+        a, b = (0, 1) if f == 0 else ((f - 1, f) if f == n - 1 else (f - 1, f + 1))
+        div = 1.0 if f in (0, n - 1) else 2.0
+        out.append(math.hypot(sm_p[b][0] - sm_p[a][0], sm_p[b][2] - sm_p[a][2]) / div * fps * mpu)
+    return out
+
+
+# ------------------------------------------------------------------ naive read_steps
+def _win_max(h, j, w):
+    return max(h[j:j + w])
+
+
+def _level_at(h, s, e, hold, front, have_rmax):
+    """(level, first frame of its hold): the lowest height held ``hold`` frames over the
+    first ``front`` share of [s, e]."""
+    k = min(e - s + 1, max(hold, int(round((e - s + 1) * front))))
+    if k < hold or not have_rmax:
+        return max(h[s:s + k]), s
+    best, at = None, s
+    for j in range(s, s + k - hold + 1):
+        v = _win_max(h, j, hold)
+        if best is None or v < best:
+            best, at = v, j
+    return best, at
+
+
+def _rise_onset(x, lo, k, step):
+    if k <= lo:
+        return lo
+    last = None
+    for i in range(lo, k):
+        if x[i + 1] - x[i] <= step:
+            last = i
+    return lo if last is None else last + 1
+
+
+def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n):
+    k = None
+    for f in range(kl, hi + 1):
+        if h[f] > level + up_h or (moving is not None and moving[f]):
+            k = f
+            break
+    if clear and k is not None:
+        return k
+    end = k if k is not None else hi + 1
+    last = kl
+    for f in range(kl, end):
+        if h[f] <= level + lift:
+            last = f
+    if last + 1 <= hi:
+        return last + 1
+    return None if hi == n - 1 else hi
+
+
+def _strike(h, vy, level, lo, kl, c0, R):
+    if c0 == 0 and (vy[0] >= -R["rest_v"] or h[0] <= level + R["lift"]):
+        return None
+    down = [f for f in range(lo, kl + 1) if vy[f] < -R["fast"]] or \
+        [f for f in range(lo, kl + 1) if vy[f] < -R["rest_v"]]
+    ups = [f for f in range(lo, kl + 1) if h[f] > level + R["lift"]]
+    j_up = ups[-1] + 1 if ups else lo
+    cands = [f for f in range(j_up, kl + 1) if h[f] <= level + R["arrive"]][:1]
+    if down:
+        last = len(h) - 1
+        for f in range(down[-1] + 1, kl + 1):
+            if h[f] - min(h[min(f + 1, last)], h[min(f + 2, last)]) <= 2 * R["rest"]:
+                cands.append(f)
+                break
+    return min(cands) if cands else kl
+
+
+def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide):
+    ball, tip = SM[f"{side}_toe"], SM[f"{side}_tip"]
+    fwd = [tip[bo][d] - ball[bo][d] for d in range(3)]
+    toe_len = math.sqrt(sum(v * v for v in fwd))
+    fwd[1] = 0.0
+    nf = math.sqrt(sum(v * v for v in fwd))
+    ends = []
+    if nf > 1e-9:
+        t0 = [ball[bo][d] + fwd[d] * toe_len / nf for d in range(3)]
+        ex = [(math.dist(ball[f], t0) - toe_len) * mpu for f in range(bo, hi + 1)]
+        away = next((i for i, v in enumerate(ex) if v > R["lift"]), None)
+        ends.append(None if away is None else bo + _rise_onset(ex, 0, away, R["rest"]))
+    ht = H[f"{side}_tip"]
+    mov = [v > slide for v in HS[f"{side}_tip"]]
+    k = _off_anchor(ht, tip_level, bo, hi, R["up_toe"], R["lift"], False, mov, n)
+    ends.append(None if k is None else max(bo, min(_rise_onset(ht, bo, k, R["rest"]), k - 1)))
+    # toes bent at the ball to the floor: the meeting point stays put, the heel above the ball
+    L = toe_len * mpu
+    meet, gone = [], None
+    for f in range(bo, hi + 1):
+        hx, hz = tip[f][0] - ball[f][0], tip[f][2] - ball[f][2]
+        nh = max(math.hypot(hx, hz), 1e-12)
+        drop = H[f"{side}_toe"][f] - tip_level
+        reach = math.sqrt(max(0.0, L * L - drop * drop))
+        meet.append((ball[f][0] * mpu + hx / nh * reach, ball[f][2] * mpu + hz / nh * reach))
+        if f > bo:
+            v = math.dist(meet[-1], meet[-2]) * fps
+            tilt = H[f"{side}_heel"][f] - H[f"{side}_toe"][f]
+            if drop > L or v > slide or tilt <= 0:
+                gone = f - 1
+                break
+    ends.append(gone if gone is not None else (None if hi == n - 1 else hi))
+    if any(e is None for e in ends):
+        return None if hi == n - 1 else hi
+    return max(ends)
+
+
+def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
+    """read_steps frame by frame in plain Python (the coarse intervals in, the read ones out)."""
+    scale = sp.size
+    lift = params.lift * scale
+    rest_v = params.rest_speed * math.sqrt(scale)
+    hold = max(2, int(round(fp.LEVEL_HOLD_S * fps)))
+    R = {"arrive": params.arrive * scale, "lift": lift, "rest": rest_v / fps, "rest_v": rest_v,
+         "fast": params.fast_speed * math.sqrt(scale), "up_heel": sp.heel_height, "up_toe": fp.BALL_UP_LIFTS * lift}
+    reach = max(1, int(round(fp.STRIKE_REACH_S * fps)))
+    land = max(hold, int(round(fp.LANDING_S * fps)))
+    have = n >= hold
+    out = {}
+    for side in ("left", "right"):
+        masks = {w: [False] * n for w in ("heel", "toe")}
+        for w in ("heel", "toe"):
+            for a, b in coarse[f"{side}_{w}"]:
+                for f in range(a, b + 1):
+                    masks[w][f] = True
+        win = _runs_of([masks["heel"][f] or masks["toe"][f] for f in range(n)])
+        cores = {w: _naive_cores(masks[w], win, H[f"{side}_{w}"], hold, have, lift, n, fps) for w in ("heel", "toe")}
+        moving = {"heel": None, "toe": [v > sp.speed for v in HS[f"{side}_toe"]]}
+        res = {w: [False] * n for w in ("heel", "toe")}
+        for k, (a, b) in enumerate(win):
+            lo = max(win[k - 1][1] + 1 if k else 0, a - reach)
+            hi = win[k + 1][0] - 1 if k + 1 < len(win) else n - 1
+            ts = None
+            for w in ("toe", "heel"):
+                h, vy, c, start = H[f"{side}_{w}"], VY[f"{side}_{w}"], cores[w][k], lo
+                first = True
+                while c is not None:
+                    c0, c1 = c
+                    level, kl = _level_at(h, c0, c1, hold, fp.LEVEL_FRONT, have)
+                    kl = max(kl, start)
+                    s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
+                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R)
+                    anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n)
+                    e = None
+                    if anc is not None:
+                        ats = [f for f in range(kl, anc) if h[f] <= level]
+                        e = max(_rise_onset(h, kl, anc, R["rest"]), ats[-1] if ats else kl)
+                    to = None
+                    if w == "heel" and e is not None and first and ts is not None and (st is None or st <= ts):
+                        e = max(e, min(ts, anc - 1))
+                    if w == "toe" and e is not None:
+                        tip_level = _level_at(H[f"{side}_tip"], c0, c1, hold, fp.LEVEL_FRONT, have)[0]
+                        to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed)
+                    if w == "toe" and first:
+                        ts = st
+                    first = False
+                    last = to if w == "toe" else e
+                    end = n - 1 if last is None else last
+                    for f in range(0 if st is None else st, end + 1):
+                        res[w][f] = True
+                    start, c = end + 1, _naive_next(masks[w], h, c, end, hold, have, R[f"up_{w}"], lift, moving[w])
+        for w in ("heel", "toe"):
+            out[f"{side}_{w}"] = _runs_of(res[w])
+    return out
+
+
+def _naive_cores(mask, win, h, hold, have, lift, n, fps):
+    cores = []
+    for a, b in win:
+        idx = [f for f in range(a, b + 1) if mask[f]]
+        cores.append((idx[0], idx[-1]) if idx else None)
+    inner = [_level_at(h, c[0], c[1], hold, fp.LEVEL_FRONT, have)[0] for c in cores if c and c[0] > 0 and c[1] < n - 1]
+    usual = _median(inner) if inner else None
+    for k, c in enumerate(cores):
+        if c and (c[0] == 0 or c[1] == n - 1) and c[1] - c[0] + 1 < fps * fp.EDGE_LEVEL_S:
+            seg = h[c[0]:c[1] + 1]
+            still = _held_still(seg, hold, 0.5 * lift) if have else max(seg) - min(seg) <= 0.5 * lift
+            if not still and not (usual is not None and min(seg) <= usual + lift):
+                cores[k] = None
+    return cores
+
+
+def _naive_next(mask, h, core, end, hold, have, up_h, lift, moving):
+    c0, c1 = core
+    if end + 2 > c1:
+        return None
+    level = _level_at(h, c0, c1, hold, fp.LEVEL_FRONT, have)[0]
+    f = next((g for g in range(end + 1, c1 + 1) if h[g] > level + up_h or (moving is not None and moving[g])), None)
+    if f is None:
+        return None
+    g = next((g for g in range(f, c1 + 1) if mask[g] and h[g] <= level + lift), None)
+    return None if g is None else (g, c1)
 
 
 def _held_still(seg, hold, tol):
@@ -173,99 +376,6 @@ def _median(v):
     return v[k // 2] if k % 2 else 0.5 * (v[k // 2 - 1] + v[k // 2])
 
 
-def _closing(raw, open_start, open_end):
-    """Binary closing with a 3-frame structure; beyond the ends True only where open."""
-    pad = [open_start] * 2 + raw + [open_end] * 2
-    m = len(pad)
-    dil = [(pad[i - 1] or pad[i] or pad[i + 1]) if 0 < i < m - 1 else pad[i] for i in range(m)]
-    ero = [(dil[i - 1] and dil[i] and dil[i + 1]) if 0 < i < m - 1 else dil[i] for i in range(m)]
-    return ero[2:-2]
-
-
-def _bridge_rocking(d, slow, max_len):
-    """Interior breaks of at most max_len frames, slow throughout, closed."""
-    d = list(d)
-    i, m = 0, len(d)
-    while i < m:
-        if d[i]:
-            i += 1
-            continue
-        j = i
-        while j < m and not d[j]:
-            j += 1
-        if i > 0 and j < m and j - i <= max_len and all(slow[i:j]):
-            for k in range(i, j):
-                d[k] = True
-        i = j
-    return d
-
-
-def _refine_once(ivs, h, vh, vy, part, sp, params, n, fps):
-    """refine_bounds frame by frame in plain Python."""
-    scale = sp.size
-    lift = params.lift * scale
-    vmax = (params.refine_heel_speed if part.endswith("heel") else params.refine_toe_speed) * math.sqrt(scale)
-    reach = max(1, int(round(params.refine_reach * fps)))
-    trim = max(1, int(round(params.refine_trim * fps)))
-    hold = max(2, int(round(fp.LEVEL_HOLD_S * fps)))
-    levels = [_step_level(h, s, e, hold, fp.LEVEL_FRONT) for s, e in ivs]
-    inner = [lv for (s, e), lv in zip(ivs, levels) if s > 0 and e < n - 1]
-    out = [False] * n
-    for (s, e), level in zip(ivs, levels):
-        lo, hi = max(0, s - reach), min(n - 1, e + reach)
-        if (s == 0 or e == n - 1) and e - s + 1 < fps * fp.EDGE_LEVEL_S \
-                and not _held_still(h[s:e + 1], hold, 0.5 * lift) \
-                and not (inner and min(h[s:e + 1]) <= _median(inner) + lift):
-            continue
-
-        def down(lv):
-            d = _closing([h[f] <= lv + lift and vh[f] <= vmax for f in range(lo, hi + 1)], lo == 0, hi == n - 1)
-            if fp.ROCK_S > 0:
-                d = _bridge_rocking(d, [vh[f] <= vmax and h[f] <= lv + fp.ROCK_LIFTS * lift for f in range(lo, hi + 1)],
-                                    max(1, int(round(fp.ROCK_S * fps))))
-            return d
-        ok = ok_a = ok_b = down(level)
-        if e - s + 1 > 4 * trim:
-            ok_a = down(_step_level(h, s, s + 2 * trim, hold, fp.LEVEL_FRONT))
-            ok_b = down(_step_level(h, e - 2 * trim, e, hold, fp.LEVEL_FRONT))
-        ka, kb = min(e, s + trim) - lo, max(s, e - trim) - lo
-        if ka >= kb or not ok_a[ka] or not ok_b[kb]:
-            ok_a = ok_b = ok
-            best, core = None, s
-            for f in range(s, e + 1):
-                key = vh[f] + (1e3 if h[f] > level + lift else 0.0)
-                if best is None or key < best:
-                    best, core = key, f
-            ka = kb = core - lo
-            if not ok[ka]:
-                for f in range(s, e + 1):
-                    out[f] = True
-                continue
-        a = 0
-        for i in range(ka, -1, -1):
-            if not ok_a[i]:
-                a = i + 1
-                break
-        b = len(ok) - 1
-        for i in range(kb, len(ok)):
-            if not ok_b[i]:
-                b = i - 1
-                break
-        if params.settle_speed > 0:
-            last_fast = None
-            for i in range(0, a + 1):
-                if vy[lo + i] < -params.settle_speed * math.sqrt(scale):
-                    last_fast = i
-            if last_fast is not None:
-                f_end = last_fast + 1
-                if f_end < a and h[lo + f_end] <= level + params.settle_height * scale and \
-                        all(vh[lo + i] <= vmax for i in range(f_end, a)):
-                    a = f_end
-        for f in range(lo + a, lo + b + 1):
-            out[f] = True
-    return out
-
-
 def _runs_of(flags):
     res, f, n = [], 0, len(flags)
     while f < n:
@@ -278,14 +388,6 @@ def _runs_of(flags):
         else:
             f += 1
     return res
-
-
-def naive_refine(ivs, h, vh, vy, part, sp, params, n, fps):
-    """_refined for one part: REFINE_PASSES passes, then the short runs dropped."""
-    for _ in range(fp.REFINE_PASSES):
-        ivs = _runs_of(_refine_once(ivs, h, vh, vy, part, sp, params, n, fps))
-    return [[f, g] for f, g in ivs
-            if g - f + 1 >= sp.min_length or ((f == 0 or g == n - 1) and g - f + 1 >= sp.edge_min)]
 
 
 def main(argv):

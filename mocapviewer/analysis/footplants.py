@@ -207,11 +207,11 @@ def foot_points(motion, tips: bool = False) -> dict:
     for side, lj in legs.items():
         ankle = P[:, lj["shin"]]
         rot_j = lj["foot"][0] if lj["foot"] else lj["shin"]
-        out[f"{side}_heel"] = ankle + R[:, rot_j] @ offs[side]
+        out[f"{side}_heel"] = ankle + np.einsum("fij,j->fi", R[:, rot_j], offs[side])
         out[f"{side}_toe"] = P[:, _toe_joint(lj)].copy()
     if tips:
         for side, (j, off) in toe_offsets(skel, legs).items():
-            out[f"{side}_tip"] = out[f"{side}_toe"] + R[:, j] @ off
+            out[f"{side}_tip"] = out[f"{side}_toe"] + np.einsum("fij,j->fi", R[:, j], off)
     return out
 
 
@@ -567,28 +567,35 @@ def _lift_off(h, level, kl, anchor, rest) -> int:
 
 
 def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, tol) -> int | None:
-    """Toe off after ball off ``bo``: the end of the pivot on the toe tip, the later of two
-    readings of the tip (each says when the toes can no longer be on the floor):
+    """Toe off after ball off ``bo``: the end of the pivot on the toe tip, the latest of three
+    readings of the tip, each saying when the toes can no longer be on the floor:
 
-    * the toes bend at the ball and stay on the floor: the tip stays where it lay when the
-      ball lifted (``T``: the toes' length ahead of the ball, level with it), so while it
-      holds the ball stays within the toes' length of T; it leaves at the onset of the ball's
-      final move away from T (its distance beyond the toes' length grows by more than
-      ``rest`` at every frame until it exceeds ``lift``);
-    * the toes stay at their rest angle (the tip rigid on the foot): the tip is down while it
-      is at most ``lift`` above its level (``tip_level``, from the foot-flat part of the step;
-      it may go below: the toes then bend up); it leaves at the onset of its rise from its last
-      such frame before it is ``up_h`` above the level (``_off_anchor``: a tip that hovers
-      and comes back down still holds; how
-      this point slides says nothing: it is not the contact while the foot pitches about the
-      real tip).
+    * toes bent at the ball, tip held: the tip stays where it lay when the ball lifted (``T``:
+      the toes' length ahead of the ball, level with it), so while it holds the ball stays
+      within the toes' length of T; it leaves at the onset of the ball's final move away from
+      T (its distance beyond the toes' length grows by more than ``rest`` a frame until it
+      exceeds ``lift``);
+    * toes at their rest angle (the tip rigid on the foot): the tip is down while it is at
+      most ``lift`` above its level (``tip_level``, from the foot-flat part of the step; it
+      may go below it: the toes then bend up) and slides slower than a planted toe; it leaves
+      at the onset of its rise from its last such frame before it is ``up_h`` above its level
+      or slides (``_off_anchor``: a tip that hovers and comes back down still holds);
+    * toes bent at the ball as far as the floor needs (``_bent_toes_off``): the tip holds
+      while the point where they meet the floor stays put (a foot rising slowly onto its
+      toes: 137_16's drunk stands on them for half a second).
 
-    * the toes bend at the ball as far as the floor needs: the tip is where toes of their
-      length, pointing ahead from the ball, meet the floor (``_bent_toes_off``); it holds while
-      that point stays put (a foot rising slowly onto its toes: 137_16's drunk stands on them
-      for half a second).
+    None when the tip still holds at the clip's last frame (``hi`` = it).  Read over half a
+    second first (pivots are shorter), over [bo, hi] only when that does not settle it."""
+    near = min(hi, bo + int(sig.fps * 0.5))
+    if near < hi:
+        to, settled = _read_toe_off(sig, side, bo, near, tip_level, up_h, tol)
+        if settled:
+            return to
+    return _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol)[0]
 
-    None when the tip still holds at the clip's last frame (``hi`` = the clip's last frame)."""
+
+def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
+    """(toe off over [bo, hi], whether every reading found its end there)."""
     lift, rest, slide = tol[1], tol[2], sig.scaled.speed
     n = sig.height[f"{side}_toe"].size
     ball = sig.smooth_points[f"{side}_toe"]
@@ -596,18 +603,23 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
     toe_len = float(np.linalg.norm(fwd))
     fwd[1] = 0.0
     nf = float(np.linalg.norm(fwd))
-    ends = []
+    ends, settled = [], True
     if nf > 1e-9:
         ex = (np.linalg.norm(ball[bo:hi + 1] - (ball[bo] + fwd * (toe_len / nf)), axis=1) - toe_len) * sig.mpu
         away = np.flatnonzero(ex > lift)
         ends.append(bo + _rise_onset(ex, 0, int(away[0]), rest) if away.size else None)
+        settled &= bool(away.size)
     ht = sig.height[f"{side}_tip"]
-    k = _off_anchor(ht, tip_level, bo, hi, up_h, lift, clear=False, moving=_horizontal_speed(sig, f"{side}_tip") > slide)
+    moving = _horizontal_speed(sig, f"{side}_tip") > slide
+    settled &= bool(((ht[bo:hi + 1] > tip_level + up_h) | moving[bo:hi + 1]).any())
+    k = _off_anchor(ht, tip_level, bo, hi, up_h, lift, clear=False, moving=moving)
     ends.append(None if k is None else max(bo, min(_rise_onset(ht, bo, k, rest), k - 1)))
-    ends.append(_bent_toes_off(sig, side, bo, hi, tip_level, toe_len * sig.mpu, slide))
+    bent = _bent_toes_off(sig, side, bo, hi, tip_level, toe_len * sig.mpu, slide)
+    settled &= bent is not None and bent < hi
+    ends.append(bent)
     if any(e is None for e in ends):
-        return None if hi == n - 1 else hi
-    return max(ends)
+        return (None if hi == n - 1 else hi), settled
+    return max(ends), settled
 
 
 def _bent_toes_off(sig, side: str, bo: int, hi: int, tip_level: float, toe_len: float, slide: float) -> int | None:

@@ -69,14 +69,17 @@ def match_steps(a: list, b: list, n_frames: int) -> list[tuple[int, int]]:
     return sorted(pairs)
 
 
-def compare_events(detected: dict, labelled: dict, n_frames: int, kinds=KINDS) -> dict:
+def compare_events(detected: dict, labelled: dict, n_frames: int, kinds=KINDS, segment=None) -> dict:
     """Per event kind, the detected events against the labelled ones: {"kind": {"errors":
     [|d - l| frames], "mean", "max", "missed" (labelled, not detected), "extra" (detected, not
-    labelled)}, "steps": {"missed", "extra"}}.  Steps are matched per foot by overlap."""
+    labelled)}, "steps": {"missed", "extra"}}.  Steps are matched per foot by overlap; with
+    ``segment`` ([a, b]: the labelled frames) detected steps outside it are left out."""
     out = {k: {"errors": [], "missed": 0, "extra": 0} for k in kinds}
     steps = {"missed": 0, "extra": 0}
+    a, b = segment if segment is not None else (0, n_frames - 1)
     for side in SIDES:
-        D, L = detected.get(side, []), labelled.get(side, [])
+        D = [e for e in detected.get(side, []) if step_span(e, n_frames)[1] >= a and step_span(e, n_frames)[0] <= b]
+        L = labelled.get(side, [])
         pairs = match_steps(D, L, n_frames)
         steps["missed"] += len(L) - len(pairs)
         steps["extra"] += len(D) - len(pairs)
@@ -143,6 +146,9 @@ def knee_events(motion) -> dict:
     period = motion.fps / f0
     n = motion.n_frames
     ext = {s: knee_extensions(ang[s], motion.fps, f0) for s in SIDES}
+    for s in SIDES:  # as the knee method (footplants.detect_knee) asks
+        if len(fp.knee_swings(ang[s], motion.fps, f0)[0]) < 2:
+            raise fp.KneeNotApplicable(f"fewer than two swings of the {s} knee: not a cyclic gait")
     out = {s: {"heel_strike": [], "toe_off": []} for s in SIDES}
     for side in SIDES:
         other = "right" if side == "left" else "left"

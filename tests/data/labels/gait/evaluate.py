@@ -44,11 +44,8 @@ def load(L):
 def evaluate(L, m, method: str) -> dict:
     """{"events": compare_events, "intervals": footplants.compare, "method"} of one method."""
     d = fp.detect_footplants(m, method)
-    a, b = L.get("segment", [0, m.n_frames - 1])
-    lab = {s: [e for e in L["events"][s]] for s in gait.SIDES}
-    det = {s: [e for e in d["steps"][s] if gait.step_span(e, m.n_frames)[1] >= a
-               and gait.step_span(e, m.n_frames)[0] <= b] for s in gait.SIDES}
-    return {"events": gait.compare_events(det, lab, m.n_frames), "intervals": fp.compare(d, L), "method": d["method"]}
+    ev = gait.compare_events(d["steps"], L["events"], m.n_frames, segment=L.get("segment"))
+    return {"events": ev, "intervals": fp.compare(d, L), "method": d["method"]}
 
 
 def _cell(r):

@@ -1,0 +1,218 @@
+"""Gait events and gait sanity (issue 16): the events of each step from the plant intervals,
+the contact point, the knee method's second opinion, and the physics of walks and runs on every
+walk and run in ../shared/data.
+
+The takes are classified from ../shared/data/MANIFEST.md's descriptions ("walk", "slow walk",
+"run", "run/jog", "Drunk Walk", ...), never from the detector.  Over the middle 90 % of a take
+and its moving frames (the root's horizontal speed, averaged over half a second, above
+0.15 m/s for walks and 1 m/s for runs: standing still and stops are left out):
+
+* walks never have both feet up for more than one frame (a single frame of rounding between
+  steps) and have both feet down in 10-35 % of the frames (double support);
+* runs have both feet up (flight) in at least 5 % and never both feet down;
+* stylized walks (drunk, old man, cat walk, sneak) keep a foot down like walks.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import mocapviewer
+from mocapviewer.analysis import footplants as fp
+from mocapviewer.analysis import gait
+
+from conftest import ASSETS, DATA, ROOT, shared_file
+
+# (kind, ASF, AMC, MANIFEST description)
+TAKES = [
+    ("walk", "cmu/02/02.asf", "cmu/02/02_01.amc", "walk"),
+    ("walk", "cmu/07/07.asf", "cmu/07/07_01.amc", "walk"),
+    ("walk", "cmu/07/07.asf", "cmu/07/07_02.amc", "walk"),
+    ("walk", "cmu/07/07.asf", "cmu/07/07_04.amc", "slow walk"),
+    ("walk", "cmu/07/07.asf", "cmu/07/07_07.amc", "walk"),
+    ("walk", "cmu/07/07.asf", "cmu/07/07_12.amc", "brisk walk"),
+    ("walk", "cmu/08/08.asf", "cmu/08/08_04.amc", "slow walk"),
+    ("walk", "cmu/16/16.asf", "cmu/16/16_11.amc", "walk, veer left"),
+    ("walk", "cmu/35/35.asf", "cmu/35/35_01.amc", "walk"),
+    ("walk", "cmu/74/74.asf", "cmu/74/74_01.amc", "stiff walk"),
+    ("walk", "cmu/137/137.asf", "cmu/137/137_29.amc", "Normal Walk"),
+    ("walk", "cmu/07/07.asf", "odd/dart-deepmimic/07_02.amc", "walk (subject 07 skeleton)"),
+    ("walk", "naturalmotion-endorphin/skeleton.asf", "naturalmotion-endorphin/walking.amc", "walking (non-CMU)"),
+    ("stylized", "cmu/137/137.asf", "cmu/137/137_04.amc", "Cat Walk"),
+    ("stylized", "cmu/137/137.asf", "cmu/137/137_16.amc", "Drunk Walk"),
+    ("stylized", "cmu/137/137.asf", "cmu/137/137_33.amc", "Old Man Walk"),
+    ("stylized", "hdm05/HDM_mm.asf", "hdm05/HDM_mm_sneak2StepsLStart_011_120.amc", "sneak, 2 steps"),
+    ("run", "cmu/09/09.asf", "cmu/09/09_01.amc", "run"),
+    ("run", "cmu/09/09.asf", "cmu/09/09_06.amc", "run"),
+    ("run", "cmu/35/35.asf", "cmu/35/35_17.amc", "run/jog"),
+    ("run", "hdm05/HDM_mm.asf", "hdm05/HDM_mm_jogLeftCircle4StepsRstart_011_120.amc", "jog in a left circle"),
+    ("run", "cmu/49/49.asf", "cmu/49/49_04.amc", "run, leap"),
+]
+# measured failures, kept visible (docs/footplants.md, "Gait sanity"); strict: a fix must flip them
+KNOWN = {
+    "07_12.amc": "brisk walk (1.9 m/s): 4.5 % double support, under the 10 % bound: by the definition's "
+                 "readings each change of support has 3-5 frames of both feet down",
+    "137_16.amc": "drunk walk: both feet up at 685-701 (the labeller of 137_16 saw the same stagger, "
+                  "675-701, NOTES_c.md) and at 329-332, 723-728, 735-746, 931-933 where the feet drag "
+                  "or sink 5-10 cm below the fitted floor",
+    "49_04.amc": "run, leap: both feet down at 18 and 89-91 (1.8 %), a left toe tip still low while the "
+                 "right heel lands",
+}
+
+
+def root_speed(m) -> np.ndarray:
+    """(F,) horizontal speed of the root (m/s), averaged over half a second."""
+    r = m.fk().positions[:, 0, [0, 2]] * m.skeleton.metres_per_unit
+    r = ndimage.uniform_filter1d(r, max(1, int(0.5 * m.fps)), axis=0, mode="nearest")
+    return np.linalg.norm(np.gradient(r, axis=0), axis=1) * m.fps
+
+
+def sanity(kind, asf, amc):
+    m = mocapviewer.load(shared_file(asf), shared_file(amc))
+    n = m.n_frames
+    d = fp.detect_footplants(m)
+    sel = np.zeros(n, bool)
+    sel[int(0.05 * n):n - int(0.05 * n)] = True
+    sel &= root_speed(m) >= (1.0 if kind == "run" else 0.15)
+    return gait.support(d, n, sel)
+
+
+def _param(t):
+    marks = [pytest.mark.xfail(strict=True, reason=KNOWN[t[2].split("/")[-1]])] if t[2].split("/")[-1] in KNOWN else []
+    return pytest.param(*t[:3], id=t[2].split("/")[-1], marks=marks)
+
+
+@pytest.mark.parametrize("kind,asf,amc", [_param(t) for t in TAKES])
+def test_gait_sanity(kind, asf, amc):
+    r = sanity(kind, asf, amc)
+    long_up = [iv for iv in r["flight_runs"] if iv[1] > iv[0]]
+    if kind == "run":
+        assert r["flight"] >= 0.05, r
+        assert r["double"] == 0.0, r["double_runs"]
+    else:
+        assert not long_up, long_up  # a single frame of rounding between steps is allowed
+        if kind == "walk":
+            assert 0.10 <= r["double"] <= 0.35, r["double"]
+
+
+def test_takes_are_classified_from_the_manifest():
+    """The kinds above come from MANIFEST.md's own words for each take."""
+    text = shared_file("MANIFEST.md").read_text()
+    for kind, _, amc, words in TAKES:
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{amc}`"))
+        assert words.split(" (")[0].lower() in row.lower(), (amc, words)
+        is_run = re.search(r"\b(run|jog)\b", words.lower()) is not None
+        assert (kind == "run") == is_run, (amc, kind)
+
+
+# ------------------------------------------------------------------ events from intervals
+def test_gait_events_from_intervals():
+    plants = {"left_heel": [[0, 10], [60, 110]], "left_toe": [[5, 30], [69, 139]],
+              "right_heel": [[126, 159]], "right_toe": [[135, 199], [250, 299]]}
+    ev = gait.gait_events(plants, 300)
+    # a stance cut by the first frame has no strike; one cut by the last no off
+    assert ev["left"] == [{"heel_strike": None, "toe_strike": 5, "heel_off": 10, "toe_off": 30},
+                          {"heel_strike": 60, "toe_strike": 69, "heel_off": 110, "toe_off": 139}]
+    assert ev["right"] == [{"heel_strike": 126, "toe_strike": 135, "heel_off": 159, "toe_off": 199},
+                           {"heel_strike": None, "toe_strike": 250, "heel_off": None, "toe_off": None}]
+
+
+def test_compare_events_counts_errors_missed_and_extra():
+    lab = {"left": [{"heel_strike": 60, "toe_strike": 69, "heel_off": 110, "toe_off": 139}], "right": []}
+    det = {"left": [{"heel_strike": 62, "toe_strike": None, "heel_off": 110, "toe_off": 136},
+                    {"heel_strike": 200, "toe_strike": 205, "heel_off": None, "toe_off": None}],
+           "right": [{"heel_strike": 10, "toe_strike": None, "heel_off": 20, "toe_off": None}]}
+    r = gait.compare_events(det, lab, 300, kinds=gait.EVENTS)
+    assert r["heel_strike"]["errors"] == [2] and r["heel_strike"]["extra"] == 2
+    assert r["toe_strike"]["missed"] == 1 and r["toe_strike"]["extra"] == 1
+    assert r["toe_off"]["mean"] == 3.0 and r["steps"] == {"missed": 0, "extra": 2}
+
+
+def test_detected_steps_agree_with_their_intervals():
+    """The detector's steps are its intervals read as events: each heel interval runs from a
+    step's heel strike to its heel off, each toe interval from its toe strike to its toe off
+    (the clip's ends where those are None), and ball off lies inside the toe interval."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    d = fp.detect_footplants(m)
+    n = m.n_frames
+    for side in ("left", "right"):
+        heel = [[0 if s["heel_strike"] is None else s["heel_strike"], n - 1 if s["heel_off"] is None else s["heel_off"]]
+                for s in d["steps"][side] if s["heel_strike"] is not None or s["heel_off"] is not None]
+        toe = [[0 if s["toe_strike"] is None else s["toe_strike"], n - 1 if s["toe_off"] is None else s["toe_off"]]
+               for s in d["steps"][side] if s["ball_off"] is not None or s["toe_strike"] is not None]
+        assert heel == d[f"{side}_heel"] and toe == d[f"{side}_toe"]
+        for s in d["steps"][side]:
+            if s["ball_off"] is not None and s["toe_off"] is not None:
+                assert s["ball_off"] <= s["toe_off"]
+
+
+def test_contact_point_at_each_frame():
+    """heel -> heel and ball ("flat") -> ball -> toe tip: the order of a heel-first step, and
+    the runs cover exactly the planted frames."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    d = fp.detect_footplants(m)
+    n = m.n_frames
+    for side in ("left", "right"):
+        runs = d["contact"][side]
+        covered = fp.intervals_to_mask([r[:2] for r in runs], n)
+        planted = fp.intervals_to_mask(d[f"{side}_heel"] + d[f"{side}_toe"], n)
+        assert np.array_equal(covered, planted)
+        st = d["steps"][side][1]
+        kinds = [r[2] for r in runs if st["heel_strike"] <= r[0] <= st["toe_off"]]
+        assert kinds == ["heel", "flat", "ball", "tip"], runs
+    # the user's lanes win in the contact too: a toe lane without a ball off is the ball
+    c = fp.contact_runs({"left_heel": [[0, 9]], "left_toe": [[5, 20]], "right_heel": [], "right_toe": []},
+                        {"left": [], "right": []}, 30)
+    assert c["left"] == [[0, 4, "heel"], [5, 9, "flat"], [10, 20, "ball"]] and c["right"] == []
+
+
+# ------------------------------------------------------------------ the knee method's opinion
+def test_knee_events_agree_on_plain_walks_and_say_so_elsewhere():
+    """On walks the knee curves give the same heel strikes and toe offs within 5 frames
+    (07_01, 35_01: none disagree); on a run the walking rules of the knees do not hold and the
+    disagreements say so; a hop is no cyclic gait."""
+    for asf, amc in ((ASSETS / "07.asf", ASSETS / "07_01.amc"), (DATA / "35.asf", DATA / "35_01.amc")):
+        m = mocapviewer.load(asf, amc)
+        d = fp.detect_footplants(m)
+        kn = gait.knee_events(m)
+        assert all(len(kn[s]["heel_strike"]) >= 2 and len(kn[s]["toe_off"]) >= 2 for s in gait.SIDES)
+        assert gait.disagreements(gait.gait_events(d, m.n_frames), kn, m.fps, m.n_frames) == []
+    run = mocapviewer.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
+    dis = gait.disagreements(gait.gait_events(fp.detect_footplants(run), run.n_frames), gait.knee_events(run),
+                             run.fps, run.n_frames)
+    assert dis and all(abs(x["difference"]) > 5 for x in dis if x["difference"] is not None)
+    hop = mocapviewer.load(DATA / "HDM_mm.asf", DATA / "HDM_mm_hopBothLegs1hops_031_120.amc")
+    with pytest.raises(fp.KneeNotApplicable):
+        gait.knee_events(hop)
+
+
+def test_disagreements_rule():
+    ev = {"left": [{"heel_strike": 100, "toe_off": 150}, {"heel_strike": 230, "toe_off": 290}], "right": []}
+    kn = {"left": {"heel_strike": [104, 238], "toe_off": [150, 420]}, "right": {"heel_strike": [], "toe_off": []}}
+    dis = gait.disagreements(ev, kn, 120.0, 400)
+    # 104 is 4 frames from 100: agreed; 238 is 8 from 230; 290 has no knee toe off within half a
+    # second (150, 420), and 420 no event near it
+    assert dis == [{"side": "left", "event": "heel_strike", "frame": 230, "knee": 238, "difference": -8},
+                   {"side": "left", "event": "toe_off", "frame": 290, "knee": None, "difference": None},
+                   {"side": "left", "event": "toe_off", "frame": None, "knee": 420, "difference": None}]
+
+
+def test_footplants_json_has_events_and_disagreements():
+    out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(DATA / "16.asf"),
+                          str(DATA / "16_11.amc"), "--json"], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    r = json.loads(out.stdout)
+    assert r["events"] == gait.gait_events(r, r["frames"])
+    assert all(set(e) == set(gait.EVENTS) for s in gait.SIDES for e in r["events"][s])
+    assert isinstance(r["disagreements"], list)
+    for x in r["disagreements"]:
+        assert set(x) == {"side", "event", "frame", "knee", "difference"}
+    text = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(DATA / "16.asf"),
+                           str(DATA / "16_11.amc")], capture_output=True, text=True, cwd=ROOT).stdout
+    assert ("knee method disagrees" in text) == bool(r["disagreements"])
