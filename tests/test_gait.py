@@ -216,3 +216,18 @@ def test_footplants_json_has_events_and_disagreements():
     text = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(DATA / "16.asf"),
                            str(DATA / "16_11.amc")], capture_output=True, text=True, cwd=ROOT).stdout
     assert ("knee method disagrees" in text) == bool(r["disagreements"])
+
+
+def test_panel_ticks_and_marks():
+    """The Foot plants panel's ticks: a heel lane shows heel strikes and heel offs, a toe lane
+    toe strikes and toe offs; a disagreement is a bar from the event to the knee's frame."""
+    from mocapviewer.app import panel_footplants as pf
+    r = {"events": {"left": [{"heel_strike": 60, "toe_strike": 69, "heel_off": 110, "toe_off": 139},
+                             {"heel_strike": None, "toe_strike": 190, "heel_off": None, "toe_off": None}],
+                    "right": []},
+         "disagreements": [{"side": "left", "event": "heel_strike", "frame": 60, "knee": 52, "difference": 8},
+                           {"side": "left", "event": "toe_off", "frame": None, "knee": 250, "difference": None}]}
+    assert pf.lane_ticks(r, "left_heel") == [(60, "heel_strike"), (110, "heel_off")]
+    assert pf.lane_ticks(r, "left_toe") == [(69, "toe_strike"), (139, "toe_off"), (190, "toe_strike")]
+    assert pf.lane_ticks(r, "right_toe") == []
+    assert pf.lane_marks(r, "left_heel") == [(52, 60)] and pf.lane_marks(r, "left_toe") == [(250, 250)]

@@ -1,5 +1,8 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
-selected motion's plant intervals, and a marker under each planted foot in the 3D view.
+selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
+top, offs from its bottom) and a red bar where the knee method disagrees with an event by more
+than 5 frames (``footplants``' "events" and "disagreements"), and a marker under each planted
+foot in the 3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
 
 Holds no document data.  Every change is a console command, so it is undoable and shows in
@@ -16,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis import footplants as fpm
+from ..console import cmd_footplants as cfp
 from ..core.bodyparts import FOOT_PARTS
 from ..core.cache import memo
 from ..store import evaluate as ev
@@ -28,6 +32,9 @@ EDGE_PX = 5.0
 COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
           "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
+TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
+DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> 5 frames): a red bar over the lane
+LEGEND = "ticks: strike (from the top), off (from the bottom)  |  red bar: the knee method disagrees by > 5 frames"
 METHOD_NAMES = list(fpm.METHODS)
 
 # UI-only state: the drag in progress, the chosen method, the zoom (no document data)
@@ -108,6 +115,46 @@ def lane_argv(name: str, part: str, ivs) -> list:
 def commit(app, name: str, part: str, ivs) -> dict:
     """Run the command that sets ``part`` of motion ``name`` to ``ivs`` (one undo step)."""
     return app.run(lane_argv(name, part, ivs))
+
+
+# ------------------------------------------------------------------ event ticks (pure)
+LANE_EVENTS = {"heel": ("heel_strike", "heel_off"), "toe": ("toe_strike", "toe_off")}
+
+
+def lane_ticks(result: dict, part: str) -> list[tuple[int, str]]:
+    """(frame, event) ticks of a lane from ``footplants``' events: a heel lane shows its
+    steps' heel strikes and heel offs, a toe lane their toe strikes and toe offs."""
+    side, what = part.split("_")
+    return sorted((int(st[k]), k) for st in result.get("events", {}).get(side, [])
+                  for k in LANE_EVENTS[what] if st.get(k) is not None)
+
+
+def lane_marks(result: dict, part: str) -> list[tuple[int, int]]:
+    """(first, last) frames of a lane's disagreement bars: from the event to the knee
+    method's frame for it (one frame where either is missing)."""
+    side, what = part.split("_")
+    out = []
+    for d in result.get("disagreements", []):
+        if d["side"] == side and d["event"] in LANE_EVENTS[what]:
+            fr = [f for f in (d["frame"], d["knee"]) if f is not None]
+            out.append((min(fr), max(fr)))
+    return sorted(out)
+
+
+def _draw_events(imgui, dl, result, part, box, frames) -> None:
+    """Ticks of the lane's events and bars where the knee method disagrees."""
+    x0, y0, x1, y1 = box
+    f0, f1 = frames
+    tick, bad = imgui.get_color_u32(imgui.ImVec4(*TICK, .95)), imgui.get_color_u32(imgui.ImVec4(*DISAGREE, .95))
+    for f, k in lane_ticks(result, part):
+        if f0 - 1 <= f <= f1 + 1:
+            x = frame_to_x(f)
+            top, bottom = (y0, y0 + 0.6 * LANE_H) if k.endswith("strike") else (y1 - 0.6 * LANE_H, y1)
+            dl.add_line(imgui.ImVec2(x, top), imgui.ImVec2(x, bottom), tick, 1.5)
+    for a, b in lane_marks(result, part):
+        if b >= f0 - 1 and a <= f1 + 1:
+            xa, xb = max(x0, frame_to_x(a - 0.5)), min(x1, frame_to_x(b + 0.5))
+            dl.add_rect_filled(imgui.ImVec2(xa, y0), imgui.ImVec2(max(xb, xa + 2.0), y0 + 3.0), bad)
 
 
 # ------------------------------------------------------------------ helpers
@@ -225,7 +272,7 @@ def draw(app) -> None:
     if not _ui.get("placed") and _ui["draws"] >= 3:  # once, when the dock layout exists: a strip
         _ui["placed"] = True                           # along the top of the 3D view (sky, not feet)
         vx, vy, vw, vh = getattr(app, "view_rect", (0.0, 0.0, 1280.0, 800.0))
-        imgui.set_window_size(imgui.ImVec2(max(420.0, vw - 20.0), 152.0), imgui.Cond_.always)
+        imgui.set_window_size(imgui.ImVec2(max(420.0, vw - 20.0), 170.0), imgui.Cond_.always)
         imgui.set_window_pos(imgui.ImVec2(vx + 10.0, vy + 8.0), imgui.Cond_.always)
     e = app.selected_entry()
     if e is None:
@@ -233,6 +280,7 @@ def draw(app) -> None:
         return
     name, n = e.name, e.motion.n_frames
     fp = e.effective_footplants()
+    result = cfp.result_of(e)  # the events and the knee method's disagreements (cached beneath)
     _header(imgui, app, e)
     # ---- frames shown
     cur = app.frame_of(name)
@@ -267,6 +315,7 @@ def draw(app) -> None:
                                imgui.get_color_u32(imgui.ImVec4(*col, .85)), 2.0)
         if part in dict(e.plants.overrides):
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
+        _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
         # the lane's interaction surface
         imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
         imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), LANE_H))
@@ -307,6 +356,7 @@ def draw(app) -> None:
     imgui.set_cursor_screen_pos(imgui.ImVec2(origin.x, origin.y + 4 * (LANE_H + 3)))
     imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
                         "wheel to zoom")
+    imgui.text_disabled(LEGEND)
     if imgui.begin_popup("##fp_interval_menu"):
         pd = _ui["pending_delete"]
         if pd is not None:
