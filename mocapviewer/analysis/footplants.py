@@ -195,6 +195,11 @@ def _heel_offsets(skel, legs) -> dict:
     return out
 
 
+def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(F, 3) ``R[f] @ v`` for a strided (F, 3, 3) view (three multiply-adds: faster than matmul there)."""
+    return R[:, :, 0] * v[0] + R[:, :, 1] * v[1] + R[:, :, 2] * v[2]
+
+
 def foot_points(motion, tips: bool = False) -> dict:
     """{part: (F, 3)} world positions (file units) of the heel and toe points (see module doc);
     with ``tips``, also ``left_tip`` and ``right_tip``, the toe tips (``toe_offsets``)."""
@@ -207,11 +212,11 @@ def foot_points(motion, tips: bool = False) -> dict:
     for side, lj in legs.items():
         ankle = P[:, lj["shin"]]
         rot_j = lj["foot"][0] if lj["foot"] else lj["shin"]
-        out[f"{side}_heel"] = ankle + np.einsum("fij,j->fi", R[:, rot_j], offs[side])
+        out[f"{side}_heel"] = ankle + _rotate(R[:, rot_j], offs[side])
         out[f"{side}_toe"] = P[:, _toe_joint(lj)].copy()
     if tips:
         for side, (j, off) in toe_offsets(skel, legs).items():
-            out[f"{side}_tip"] = out[f"{side}_toe"] + np.einsum("fij,j->fi", R[:, j], off)
+            out[f"{side}_tip"] = out[f"{side}_toe"] + _rotate(R[:, j], off)
     return out
 
 
@@ -446,14 +451,15 @@ def _horizontal_speed(sig: Signals, part: str) -> np.ndarray:
     key = (part, sig.scaled.smooth)
     if key in sig.hspeed:
         return sig.hspeed[key]
-    x = sig.points[part][:, [0, 2]]
+    sm = sig.smooth_points.get(part)
+    x = sm[:, [0, 2]] if sm is not None else sig.points[part][:, [0, 2]]
     n = len(x)
     if n < 2:
         v = np.zeros(n)
     else:
-        if sig.scaled.smooth > 0 and n > 3:
+        if sm is None and sig.scaled.smooth > 0 and n > 3:
             x = ndimage.gaussian_filter1d(x, sig.scaled.smooth, axis=0, mode="nearest")
-        v = np.linalg.norm(np.gradient(x, axis=0), axis=1) * (sig.fps * sig.mpu)
+        v = np.hypot(*np.gradient(x, axis=0).T) * (sig.fps * sig.mpu)
     sig.hspeed[key] = v
     return v
 
@@ -486,13 +492,27 @@ def _step_level(h: np.ndarray, s: int, e: int, hold: int, front: float = None, r
 
 
 # ------------------------------------------------------------------ the bounds: gait events
+def _first(m: np.ndarray) -> int:
+    """Index of the first True of a 1-D bool array, -1 when none (argmax: no index array)."""
+    i = int(m.argmax()) if m.size else 0
+    return i if m.size and m[i] else -1
+
+
+def _last(m: np.ndarray) -> int:
+    """Index of the last True of a 1-D bool array, -1 when none."""
+    if not m.size:
+        return -1
+    i = m.size - 1 - int(m[::-1].argmax())
+    return i if m[i] else -1
+
+
 def _rise_onset(x: np.ndarray, lo: int, k: int, step: float) -> int:
     """The first frame of the run over which ``x`` rises by more than ``step`` at every frame
     up to ``k`` (the last frame before a steady rise that ends at ``k``), not before ``lo``."""
     if k <= lo:
         return lo
-    flat = np.flatnonzero(x[lo + 1:k + 1] - x[lo:k] <= step)  # frame steps that do not rise
-    return lo + int(flat[-1]) + 1 if flat.size else lo
+    i = _last(x[lo + 1:k + 1] - x[lo:k] <= step)  # the last frame step that does not rise
+    return lo + i + 1 if i >= 0 else lo
 
 
 def _level_at(h: np.ndarray, s: int, e: int, hold: int, run_max=None, front: float = LEVEL_FRONT) -> tuple[float, int]:
@@ -517,22 +537,21 @@ def _strike(h, vy, level, lo, kl, tol, c0: int) -> int | None:
     last = h.size - 1
     if c0 == 0 and (vy[0] >= -rest_v or h[0] <= level + lift):
         return None
-    down = np.flatnonzero(vy[lo:kl + 1] < -fast)
-    if not down.size:  # no fast descent: a slow one (a foot placed gently, or still settling at the first frame)
-        down = np.flatnonzero(vy[lo:kl + 1] < -rest_v)
-    up = np.flatnonzero(h[lo:kl + 1] > level + lift)
-    j_up = lo + (int(up[-1]) + 1 if up.size else 0)
+    down = _last(vy[lo:kl + 1] < -fast)
+    if down < 0:  # no fast descent: a slow one (a foot placed gently, or still settling at the first frame)
+        down = _last(vy[lo:kl + 1] < -rest_v)
+    j_up = lo + _last(h[lo:kl + 1] > level + lift) + 1
     cands = []
-    at = np.flatnonzero(h[j_up:kl + 1] <= level + arrive)
-    if at.size:
-        cands.append(j_up + int(at[0]))
-    if down.size:
-        j = lo + int(down[-1]) + 1
+    at = _first(h[j_up:kl + 1] <= level + arrive)
+    if at >= 0:
+        cands.append(j_up + at)
+    if down >= 0:
+        j = lo + down + 1
         idx = np.arange(j, kl + 1)
         sink = h[idx] - np.minimum(h[np.minimum(idx + 1, last)], h[np.minimum(idx + 2, last)])
-        ok = np.flatnonzero(sink <= 2 * rest)
-        if ok.size:
-            cands.append(j + int(ok[0]))
+        ok = _first(sink <= 2 * rest)
+        if ok >= 0:
+            cands.append(j + ok)
     return min(cands) if cands else kl
 
 
@@ -546,13 +565,12 @@ def _off_anchor(h, level, kl, hi, up_h, lift, clear: bool, moving=None) -> int |
     gone = h[kl:hi + 1] > level + up_h
     if moving is not None:
         gone = gone | moving[kl:hi + 1]
-    up = np.flatnonzero(gone)
-    k = kl + int(up[0]) if up.size else None
+    up = _first(gone)
+    k = kl + up if up >= 0 else None
     if clear and k is not None:
         return k
     end = k if k is not None else hi + 1
-    near = np.flatnonzero(h[kl:end] <= level + lift)
-    last = kl + int(near[-1]) if near.size else kl
+    last = kl + max(0, _last(h[kl:end] <= level + lift))
     if last + 1 <= hi:
         return last + 1
     return None if hi == n - 1 else hi
@@ -562,8 +580,7 @@ def _lift_off(h, level, kl, anchor, rest) -> int:
     """The last frame a point is down before it leaves (``anchor``): the onset of its steady
     rise (``_rise_onset``), but not before its last frame at or below its step's level (an
     undershoot at the strike coming back up to the level is not a rise)."""
-    at = np.flatnonzero(h[kl:anchor] <= level)
-    return max(_rise_onset(h, kl, anchor, rest), kl + int(at[-1]) if at.size else kl)
+    return max(_rise_onset(h, kl, anchor, rest), kl + max(0, _last(h[kl:anchor] <= level)))
 
 
 def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, tol) -> int | None:
@@ -606,9 +623,9 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
     ends, settled = [], True
     if nf > 1e-9:
         ex = (np.linalg.norm(ball[bo:hi + 1] - (ball[bo] + fwd * (toe_len / nf)), axis=1) - toe_len) * sig.mpu
-        away = np.flatnonzero(ex > lift)
-        ends.append(bo + _rise_onset(ex, 0, int(away[0]), rest) if away.size else None)
-        settled &= bool(away.size)
+        away = _first(ex > lift)
+        ends.append(bo + _rise_onset(ex, 0, away, rest) if away >= 0 else None)
+        settled &= away >= 0
     ht = sig.height[f"{side}_tip"]
     moving = _horizontal_speed(sig, f"{side}_tip") > slide
     settled &= bool(((ht[bo:hi + 1] > tip_level + up_h) | moving[bo:hi + 1]).any())
@@ -638,10 +655,10 @@ def _bent_toes_off(sig, side: str, bo: int, hi: int, tip_level: float, toe_len: 
     # on its toes the foot is pitched toes-down: its heel has risen more than its ball (in a
     # tap the forefoot rises about the heel and the toes go up with it)
     tilt = (sig.height[f"{side}_heel"] - sig.height[f"{side}_toe"])[bo + 1:hi + 1]
-    gone = np.flatnonzero((drop[1:] > toe_len) | (v > slide) | (tilt <= 0))
-    if not gone.size:
+    gone = _first((drop[1:] > toe_len) | (v > slide) | (tilt <= 0))
+    if gone < 0:
         return None if hi == sig.height[f"{side}_toe"].size - 1 else hi
-    return bo + int(gone[0])
+    return bo + gone
 
 
 def _cut_plant_ok(h, c0, c1, hold, run_max, run_min, lift, usual) -> bool:
@@ -693,11 +710,15 @@ class _Track:
         # a ball sliding faster than a planted toe may has left (a heel creeps forward as
         # the foot rolls flat: its height alone says when it leaves)
         self.moving = _horizontal_speed(sig, part) > sig.scaled.speed if part.endswith("_toe") else None
+        self.levels = {}
         self.rmax = _running(self.h, rd.hold, np.maximum) if n >= rd.hold else None
         self.rmin = _running(self.h, rd.hold, np.minimum) if n >= rd.hold else None
 
     def level(self, c0: int, c1: int, rd: _Reading, front: float = LEVEL_FRONT):
-        return _level_at(self.h, c0, c1, rd.hold, self.rmax, front)
+        key = (c0, c1, front)  # asked again for the same plant: cached
+        if key not in self.levels:
+            self.levels[key] = _level_at(self.h, c0, c1, rd.hold, self.rmax, front)
+        return self.levels[key]
 
 
 def _cores(mask: np.ndarray, windows, tr: _Track, rd: _Reading, fps: float) -> list:
