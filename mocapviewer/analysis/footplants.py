@@ -1,19 +1,23 @@
-"""Foot-plant detection: heel and toe plant intervals of each foot (thesis section 4.1).
+"""Foot-plant detection: the gait events of each foot and its plant intervals (thesis 4.1).
 
-Four interval lists per motion -- ``left_heel``, ``left_toe``, ``right_heel``, ``right_toe`` --
-each a sorted list of 0-based inclusive ``[start, end]`` frame intervals, plus the merged
-per-foot stances (:func:`stances`).
+Per step of each foot its heel strike, toe strike, heel off, ball off and toe off (the thesis'
+Figure 4.1; the definition is tests/data/labels/gait/README.md), and from them four interval
+lists -- ``left_heel``, ``left_toe``, ``right_heel``, ``right_toe`` -- of 0-based inclusive
+``[start, end]`` frames: ``*_heel`` from heel strike to heel off, ``*_toe`` from toe strike to
+toe off, the pivot on the toe tip after the ball has lifted included.  Also which point of the
+foot holds at each planted frame (:func:`contact_runs`: heel, heel and ball, ball, toe tip)
+and the merged per-foot stances (:func:`stances`).
 
-Points (the ASF has no heel or ball joint; see docs/footplants.md)
-------------------------------------------------------------------
-* **toe** = the ball of the foot: the end of the foot bone (``lfoot``/``rfoot``; the CMU
-  toe marker sits there; the ``ltoes`` tip is too noisy).  For other skeletons, the end of
-  the second-to-last foot bone (or of the only one).
-* **heel** = a point rigidly attached to the foot bone: the ankle (end of the shin bone,
-  ``ltibia``/``rtibia``) plus the foot's global rotation applied to the rest-pose vector
-  that goes straight down from the ankle to sole level (the lowest foot-bone end in the
-  rest pose).  In the rest pose (identity global rotations, standing) the heel lies right
-  under the ankle at sole level; it follows the foot as it rolls.
+Points (the ASF has no heel, ball or tip joint; see docs/footplants.md)
+------------------------------------------------------------------------
+* **ball** (the ``*_toe`` point) = the end of the foot bone (``lfoot``/``rfoot``; the CMU toe
+  marker sits there).  For other skeletons, the end of the second-to-last foot bone (or of the
+  only one).
+* **heel** = the ankle (end of the shin bone) plus the foot's global rotation applied to the
+  rest-pose vector straight down from the ankle to sole level: rigid on the foot.
+* **toe tip** = the ball plus the foot bone's rotation applied to the toes bone's rest offset
+  (the toes channel, which jitters, is not used), or a point ``TOE_LENGTH_H`` of the body
+  height ahead of the ball where there is no toes bone (:func:`toe_offsets`).
 
 Ground
 ------
@@ -28,23 +32,19 @@ Methods
 speed, against thresholds in metres and m/s for a 1.70 m skeleton, scaled by the skeleton's
 size (heights linearly, speeds by its square root); the thesis' relative-speed test adds
 frames where the point is low and much slower than the other foot.  Then the thesis' window
-clean-up (``window_cleanup``): a gap of at most 0.1 s between two marked runs is filled when
-its frames have >= 30 % of a 30-frame window marked and the point has not moved over it by
-more than 3 cm; runs shorter than 0.05 s are dropped.
+clean-up (``window_cleanup``).  These coarse marks give each foot's stance windows; the
+events are read in them against each step's own levels (``read_steps``).
 
 ``knee`` (thesis 4.1.2) -- the stride frequency from the two knees' difference, the knee
-(tibia rx) curves low-passed with the FFT (components under 10 % of the fundamental's
-magnitude dropped), swing maxima and minima found with moving windows, paired and kept when
-significant; the frames around each swing peak where the flexion is above half the swing's
-rise are "foot in the air", and plants are taken from the height/speed marks in the rest.
-Only for cyclic gaits: without a clear stride frequency or with fewer than two swings per
-knee it raises ``KneeNotApplicable``.
+curves low-passed with the FFT, swing maxima and minima found with moving windows; the frames
+around each swing peak are "foot in the air" and the coarse marks are taken in the rest, the
+events read as above.  Only for cyclic gaits (``KneeNotApplicable``).  The knee curves' own
+reading of the events, the second opinion, is ``gait.knee_events``.
 
-``auto`` -- ``threshold``: on the hand-labelled walks, run and stylized walks it is as good as
-or better than ``knee`` and it applies to everything (docs/footplants.md).
+``auto`` -- ``threshold``: it applies to everything (docs/footplants.md).
 
-Everything is vectorised over frames (numpy / scipy.ndimage / numpy.fft); the only Python
-loops run over the four points, the intervals or the knee extrema.
+Everything per frame is vectorised (numpy / scipy.ndimage / numpy.fft); the Python loops run
+over the points, the steps or the knee extrema.
 """
 from __future__ import annotations
 

@@ -1,11 +1,13 @@
-"""Evaluate the foot-plant methods against the hand labels; prints the markdown tables of
-docs/footplants.md.
+"""Evaluate the foot-plant methods against the OLDER hand labels, for comparison; prints the
+comparison table of docs/footplants.md.
 
     python tests/data/labels/evaluate.py [--dir FOLDER]
 
-The labels are those of ``viewer/`` (the ground truth: contacts judged by eye on the viewer's
-contact sheets); ``--dir`` evaluates another folder (``tests/data/labels``: the older labels
-read off the detector's signals).  Each file of the folder is also compared with the label of
+The ground truth is now the gait labels (``gait/``, scored by ``gait/evaluate.py``).  The
+labels here are those of ``viewer/`` (contacts judged by eye under the old 5 mm rule, the ball
+as the toe point: their bounds differ from the gait definition's by definition); ``--dir``
+evaluates another folder (``tests/data/labels``: the oldest labels, read off the detector's
+signals).  Each file of the folder is also compared with the label of
 the same motion in the other set (how far the two sets of labels are apart).
 """
 from __future__ import annotations
