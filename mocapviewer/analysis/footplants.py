@@ -475,20 +475,16 @@ def _running(x: np.ndarray, w: int, op) -> np.ndarray:
 
 
 def _step_level(h: np.ndarray, s: int, e: int, hold: int, front: float = None, run_max=None) -> float:
-    """The level a point keeps in a step, the labels' "lowest steady level the point holds
-    after its strike" (tests/data/labels/viewer/README.md, the one contact rule): the lowest
+    """The level a point keeps in a step, "the level it keeps while carrying weight" (the
+    gait definition; the older labels' "lowest steady level after the strike"): the lowest
     height it stays at or under for ``hold`` consecutive frames, i.e. the minimum of the
     running maximum over ``hold`` frames.  A shorter dip (1-3 frames at impact) does not
     lower it, a later slow rise does not raise it.  Read over the first ``front`` share of
     [s, e] (default LEVEL_FRONT): the end of a plant is its push-off, where a ball sinks
     below its level as the foot rolls onto the toe tip.  ``run_max``: ``_running(h, hold,
     np.maximum)`` when the caller has it."""
-    front = LEVEL_FRONT if front is None else front
-    k = min(e - s + 1, max(hold, int(round((e - s + 1) * front))))
-    if k < hold:  # shorter than a hold: all of it is the one window
-        return float(h[s:s + k].max())
-    run_max = _running(h, hold, np.maximum) if run_max is None else run_max
-    return float(run_max[s:s + k - hold + 1].min())
+    run_max = _running(h, hold, np.maximum) if run_max is None and h.size >= hold else run_max
+    return _level_at(h, s, e, hold, run_max, LEVEL_FRONT if front is None else front)[0]
 
 
 # ------------------------------------------------------------------ the bounds: gait events
@@ -516,7 +512,8 @@ def _rise_onset(x: np.ndarray, lo: int, k: int, step: float) -> int:
 
 
 def _level_at(h: np.ndarray, s: int, e: int, hold: int, run_max=None, front: float = LEVEL_FRONT) -> tuple[float, int]:
-    """(the level of ``_step_level``, the first frame of the hold that sets it)."""
+    """(the level of ``_step_level``, the first frame of the hold that sets it); a span
+    shorter than a hold is one window."""
     k = min(e - s + 1, max(hold, int(round((e - s + 1) * front))))
     if k < hold or run_max is None:
         return float(h[s:s + k].max()), s
