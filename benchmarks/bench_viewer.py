@@ -31,7 +31,7 @@ def main() -> int:
     a = ap.parse_args()
     from mocapviewer.app.render import OffscreenRenderer, parse_size
     from mocapviewer.app.scene import ArrayCache, Camera, characters_from_store, gather_instances, scene_bounds
-    from mocapviewer.core.motion import load
+    from mocapviewer.io.loader import load
     from mocapviewer.store import MotionStore
 
     size = parse_size(a.size)
@@ -108,7 +108,7 @@ def bench_app(frames: int = 150) -> None:
           f"{'fps':>7}")
     for n in (1, 10, 20):
         pairs = [(ROOT / "assets" / "07.asf", ROOT / "assets" / "07_01.amc")] * n
-        app = App(pairs, remote=False, open_panels=False)
+        app = App(pairs, remote=False, open_panels=False, settings={"window_size": [1280, 800]})
         rec = []
 
         def test(ctx, app=app, rec=rec, n=n):

@@ -14,7 +14,7 @@ from mocapviewer.analysis import footplants as fp
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS, DATA, ROOT, shared_file
+from conftest import ASSETS, DATA, ROOT, shared_file, shared_param
 
 # the ground truth: gait events (heel strike, toe strike, heel off, ball off, toe off) read by
 # eye on contact sheets by labellers who had not seen the detector (tests/data/labels/gait/
@@ -48,6 +48,16 @@ def load_labelled(name, asf=None, folder=GAIT):
 
 def gait_takes():
     return sorted(p.stem for p in GAIT.glob("*.json"))
+
+
+def uses_shared(name, folder=GAIT) -> bool:
+    L = json.loads((folder / f"{name}.json").read_text())
+    return any(str(L[k]).startswith(("shared:", "../shared")) for k in ("file", "asf"))
+
+
+def labelled(*names, folder=GAIT):
+    """Label names as parametrize values, marked ``shared`` when their motion is in ../shared."""
+    return [shared_param(n, uses_shared(n, folder)) for n in names]
 
 
 def check_shape(d, n):
@@ -85,7 +95,7 @@ MISSED_TARGETS = {
 
 def _gait_param(name):
     marks = [pytest.mark.xfail(strict=True, reason=MISSED_TARGETS[name])] if name in MISSED_TARGETS else []
-    return pytest.param(name, marks=marks)
+    return pytest.param(name, marks=marks + ([pytest.mark.shared] if uses_shared(name) else []))
 
 
 @pytest.mark.parametrize("method", ["threshold", "knee", "auto"])
@@ -130,7 +140,7 @@ def test_toe_plants_include_the_pivot_on_the_toe_tip():
     assert pivots >= 4
 
 
-@pytest.mark.parametrize("name", ["09_01", "35_17"])
+@pytest.mark.parametrize("name", labelled("09_01", "35_17"))
 def test_no_plant_in_the_flight_phases_of_a_run(name):
     m, L = load_labelled(name)
     n = m.n_frames
@@ -164,7 +174,7 @@ OLD = ["07_01", "09_01", "16_11", "35_01", "35_17", "137_16", "137_33", "retarge
        "retarget/07_01_on_137"]
 
 
-@pytest.mark.parametrize("name", OLD)
+@pytest.mark.parametrize("name", [shared_param(n, uses_shared(n, VIEWER)) for n in OLD])
 def test_same_steps_as_the_older_labels(name):
     """Against the older labels (viewer/, written under the old 5 mm rule with the ball as the
     toe point, so their bounds differ by definition): the same stances, one to one -- each

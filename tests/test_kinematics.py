@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 import mocapviewer as mv
 from mocapviewer.core.kinematics import channels_from_local_rotations, local_rotations
@@ -36,10 +35,16 @@ def test_fast_fk_matches_reference_local(asf, amc):
 
 
 @pytest.mark.parametrize("asf,amc", LOCAL, ids=lambda p: p.name)
-def test_numpy_fk_matches_compiled(asf, amc):
+def test_numpy_fk_matches_compiled(asf, amc, monkeypatch):
+    from mocapviewer.core import _jit
     from mocapviewer.core.kinematics import forward_kinematics, forward_kinematics_numpy
+    if not _jit.have_numba():
+        pytest.skip("numba is not installed")
+    monkeypatch.setenv("MOCAPVIEWER_JIT", "1")  # the kernel, however short the file
+    monkeypatch.setattr(_jit, "MIN_SPLIT", 50)  # and split over the cores
     m = mv.load(asf, amc)
     a, b = forward_kinematics(m.skeleton, m.channels), forward_kinematics_numpy(m.skeleton, m.channels)
+    assert "fk" in _jit._loaded
     for x, y in ((a.positions, b.positions), (a.rotations, b.rotations), (a.starts, b.starts)):
         np.testing.assert_allclose(x, y, atol=1e-10 * m.skeleton.size())
 
@@ -163,6 +168,7 @@ def test_translation_and_length_dofs(tmp_path):
 
 @pytest.mark.parametrize("order", ["xyz", "zyx", "zx", "y", "yzx"])
 def test_euler_matrices_match_scipy(order):
+    from scipy.spatial.transform import Rotation
     rng = np.random.default_rng(1)
     a = rng.uniform(-720, 720, (50, len(order)))
     np.testing.assert_allclose(euler_matrices(order, a), Rotation.from_euler(order, a, degrees=True).as_matrix(),
@@ -177,6 +183,7 @@ def test_channels_round_trip_through_local_rotations():
 
 
 def test_quaternions_match_matrices():
+    from scipy.spatial.transform import Rotation
     m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     q = m.global_quaternions()
     R = Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(m.global_rotations().shape)

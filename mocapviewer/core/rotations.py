@@ -19,7 +19,6 @@ equivalent).  The numba kernels of ``editing/ik.py`` carry their own scalar copi
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
 IDENTITY_QUAT.setflags(write=False)
@@ -75,6 +74,7 @@ def euler_matrices(order: str, angles_deg: np.ndarray) -> np.ndarray:
 
 def axis_angle_matrices(axis: np.ndarray, ang: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotations by ``ang`` (radians, (N,)) about unit axes ((3,) or (N, 3))."""
+    from scipy.spatial.transform import Rotation  # scipy loads when first used
     ang = np.asarray(ang, dtype=np.float64)
     axis = np.broadcast_to(np.asarray(axis, dtype=np.float64), ang.shape + (3,))
     return Rotation.from_rotvec((axis * ang[..., None]).reshape(-1, 3)).as_matrix().reshape(ang.shape + (3, 3))
@@ -102,6 +102,7 @@ def matrices_to_quats(m: np.ndarray) -> np.ndarray:
     """(..., 3, 3) rotation matrices (orthonormal, not re-orthogonalised) -> (..., 4) unit
     quaternions (the largest of |x|, |y|, |z|, |w| positive)."""
     m = np.asarray(m, dtype=np.float64)
+    from scipy.spatial.transform import Rotation  # scipy loads when first used
     shape = m.shape[:-2]
     return Rotation.from_matrix(m.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(*shape, 4)
 
@@ -109,6 +110,7 @@ def matrices_to_quats(m: np.ndarray) -> np.ndarray:
 def quats_to_matrices(q: np.ndarray) -> np.ndarray:
     """(..., 4) quaternions (normalised first) -> (..., 3, 3) rotation matrices."""
     q = np.asarray(q, dtype=np.float64)
+    from scipy.spatial.transform import Rotation  # scipy loads when first used
     shape = q.shape[:-1]
     return Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(*shape, 3, 3)
 
@@ -157,6 +159,7 @@ def quat_log(q: np.ndarray) -> np.ndarray:
 
 def quat_exp(v: np.ndarray) -> np.ndarray:
     """Unit quaternions (..., 4) of rotation vectors (..., 3) (the inverse of quat_log)."""
+    from scipy.spatial.transform import Rotation  # scipy loads when first used
     v = np.asarray(v, dtype=np.float64)
     return Rotation.from_rotvec(v.reshape(-1, 3)).as_quat().reshape(v.shape[:-1] + (4,))
 

@@ -49,7 +49,6 @@ from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
-from scipy import ndimage
 
 from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import clip_intervals, intervals_to_mask
@@ -178,6 +177,7 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
     the half of the interval's frames with the lowest (lightly smoothed) horizontal speed, so
     the landing and the roll at the plant's ends do not drag the target away."""
+    from scipy import ndimage  # scipy.ndimage costs ~0.4 s to import: only where used
     if not ivs:
         return []
     xz = pts[:, [0, 2]]
@@ -366,6 +366,7 @@ def smooth_envelope(d: np.ndarray, sigma: float) -> np.ndarray:
     dilated (running maximum over +-2 sigma) and then gaussian-smoothed, the directions
     gaussian-smoothed; the result is at least as long as the input almost everywhere, so
     the root starts moving before a plant instead of jumping at its first frame."""
+    from scipy import ndimage
     m = _norm(d)
     if not np.any(m):
         return d
@@ -444,6 +445,7 @@ def _max_step_deg(R) -> float:
 
 def _near_plants(plants: dict, n: int, width: int) -> np.ndarray:
     """Frames inside any plant or within ``width`` frames of one."""
+    from scipy import ndimage
     m = np.zeros(n, dtype=bool)
     for p in PARTS:
         m |= intervals_to_mask(plants.get(p, []), n)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core._jit import have_numba, lazy_njit
 from ..core.cache import memo
 from ..core.motion import Motion
 from ..core.rotations import axis_angle_matrices, euler_matrices, swing_matrices
@@ -313,21 +314,12 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
 # solve_leg / solve_foot / point_two_axis above, which remain the reference (and the path
 # for other legs); the tests check that both agree.  The kernels carry their own scalar
 # rotation math (numba cannot call scipy).
-try:  # pragma: no cover - exercised implicitly
-    import numba as _nb
-    HAVE_JIT = True
-except Exception:  # noqa: BLE001
-    _nb = None
-    HAVE_JIT = False
+HAVE_JIT = have_numba()  # numba is imported (about 0.3 s) at the solver's first call only
+_njit = lazy_njit(globals(), fastmath=False)
 
 
-def _njit(fn):
-    return _nb.njit(cache=True, nogil=True, fastmath=False)(fn) if _nb is not None else fn
-
-
-def _njit_inline(fn):
-    """A kernel step compiled into its caller (numba's calls, once per frame and step, cost)."""
-    return _nb.njit(cache=True, nogil=True, fastmath=False, inline="always")(fn) if _nb is not None else fn
+# a kernel step compiled into its caller (numba's calls, once per frame and step, cost)
+_njit_inline = _njit.with_options(inline="always")
 
 
 @_njit
