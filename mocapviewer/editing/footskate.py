@@ -51,10 +51,10 @@ from functools import partial
 import numpy as np
 
 from ..core.bodyparts import FOOT_PARTS
-from ..core.intervals import clip_intervals, intervals_to_mask
+from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
-from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, leg_chains, reach, unit
+from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -534,12 +534,51 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
 
 
 def foot_slides(motion, plants: dict) -> dict:
-    """{part: [slide in metres per plant]} of a motion (foot points of footplants.foot_points)."""
+    """{part: [slide in metres per plant]} of a motion, on the point that holds (the points of
+    footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to its
+    ball off and the toe tip after it (:func:`toe_contacts`), the worse of the two."""
     from ..analysis.footplants import foot_points
-    pts = foot_points(motion)
+    pts = foot_points(motion, tips=True)
     n = motion.n_frames
     mpu = motion.skeleton.metres_per_unit
-    return {p: slide(pts[p], clip_intervals(plants.get(p, []), n), mpu) for p in PARTS}
+    lift, hold = contact_reading(motion.skeleton, motion.fps)
+    out = {}
+    for side in ("left", "right"):
+        heel = clip_intervals(plants.get(f"{side}_heel", []), n)
+        toe = clip_intervals(plants.get(f"{side}_toe", []), n)
+        out[f"{side}_heel"] = slide(pts[f"{side}_heel"], heel, mpu)
+        out[f"{side}_toe"] = [max(slide(pts[f"{side}_toe"], [b], mpu)[0], slide(pts[f"{side}_tip"], [t], mpu)[0] if t else 0.0)
+                              for b, t in toe_contacts(pts[f"{side}_toe"][:, 1], toe, heel, lift, hold)]
+    return {p: out[p] for p in PARTS}
+
+
+def contact_reading(skel, fps: float) -> tuple:
+    """(lift in file units, hold in frames) by which :func:`toe_contacts` reads the ball off:
+    the detector's ``lift`` for this skeleton's size and its step level's hold."""
+    from ..analysis.footplants import DEFAULT_PARAMS, LEVEL_HOLD_S, REFERENCE_HEIGHT_M
+    return DEFAULT_PARAMS.lift / REFERENCE_HEIGHT_M * skel.size(), max(2, int(round(LEVEL_HOLD_S * fps)))
+
+
+def toe_contacts(ball_y: np.ndarray, toe_ivs, heel_ivs, lift: float, hold: int) -> list:
+    """Per toe plant [s, e] (clipped), the point that holds: (ball part, tip part), the tip
+    part None when the ball holds to the end.  The ball holds up to its ball off, the last
+    frame it is within ``lift`` of its level in the plant (the lowest height it stays under
+    for ``hold`` frames over the plant's first LEVEL_FRONT, the detector's step level); then
+    the foot pivots on the toe tip up to toe off, the plant's end (the detector's contact
+    runs, read again from the motion, so edited intervals and edited motions have theirs).
+    While a heel plant holds the ball part goes on.  (The detector's ball off is the onset of
+    the rise: 0-3 frames earlier, where the ball has risen 1-5 mm about the tip and hardly
+    moved over the floor.)"""
+    from ..analysis.footplants import LEVEL_FRONT
+    out = []
+    for s, e in toe_ivs:
+        h = ball_y[s:e + 1]
+        k = min(h.size, max(hold, int(round(h.size * LEVEL_FRONT))))
+        level = np.lib.stride_tricks.sliding_window_view(h[:k], min(hold, k)).max(axis=1).min()
+        b = s + int(np.flatnonzero(h <= level + lift)[-1])
+        b = max([b] + [min(he, e) for hs, he in heel_ivs if hs <= e and he >= s])
+        out.append(((s, b), (b + 1, e) if b < e else None))
+    return out
 
 
 
@@ -570,11 +609,13 @@ class _Input:
 
 @dataclass
 class _Foot:
-    """The input heel and toe points (F, 3) of one foot and their distance (file units)."""
+    """The input heel, toe (ball) and toe-tip points (F, 3) of one foot and the heel-toe
+    distance (file units)."""
     heel: np.ndarray
     toe: np.ndarray
     ht: float
     mpu: float
+    tip: np.ndarray | None = None
 
     def span(self, lo: int, hi: int, fallback) -> tuple:
         """(horizontal heel-toe distance, unit direction (x, z)) over frames [lo, hi]."""
@@ -595,12 +636,15 @@ class Leg:
     Arrays are per frame, in file units."""
     chain: LegChain
     Gf: np.ndarray      # (F, 3, 3) input global foot rotation
-    hiv: list           # heel and toe plants pinned, [(s, e)]
+    hiv: list           # heel, toe (ball) and toe-tip plants pinned, [(s, e)]
     tiv: list
-    mh: np.ndarray      # (F,) frames where the heel / the toe is pinned
+    piv: list
+    mh: np.ndarray      # (F,) frames where the heel / the ball / the toe tip is pinned
     mt: np.ndarray
-    Th: np.ndarray      # (F, 3) heel / toe targets (NaN where not pinned)
+    mp: np.ndarray
+    Th: np.ndarray      # (F, 3) heel / ball / toe-tip targets (NaN where not pinned)
     Tt: np.ndarray
+    Tp: np.ndarray
     Gdes: np.ndarray    # (F, 3, 3) wanted global foot rotation
     Astar: np.ndarray   # (F, 3) ankle targets (updated by each solve)
     H: np.ndarray       # (F, 3) input hip (the femur's start)
@@ -608,12 +652,15 @@ class Leg:
     Dmax: np.ndarray    # (F,) hip-ankle distance of the straight leg
     has_l: bool         # the skeleton stores bone lengths on thigh and shin
     stretch: float      # bone stretch allowed (0 without length dofs)
+    foot: _Foot         # the input's foot points
+    want: np.ndarray    # (F,) the input's own hip-ankle distance, within the reach
+    follow: list        # the tip plants that go on from the ball's last frame (_follow_the_ball)
     info: dict = field(default_factory=dict)  # report of the last solve
     solve: LegSolve | None = None
 
     @property
     def cons(self) -> np.ndarray:
-        return self.mh | self.mt
+        return self.mh | self.mt | self.mp
 
 
 # --------------------------------------------------------------------------- stage 1: plant targets
@@ -622,12 +669,52 @@ def _pinnable(inp: _Input, plants: dict, part: str, pts, max_slide: float, skipp
     travels further than ``max_slide`` (a dance turning on one foot, its path bent) is let go
     and reported in ``skipped``."""
     ivs = clip_intervals(plants.get(part, []), inp.F)
-    mpu = inp.mpu
+    far = _too_far(pts, ivs, max_slide, inp.mpu)
+    skipped.extend([part, list(iv)] for iv, f in zip(ivs, far) if f)
+    return bridge_gaps([iv for iv, f in zip(ivs, far) if not f], pts, inp.W, BRIDGE_M / inp.mpu, HOLD_M / inp.mpu)
+
+
+def _too_far(pts, ivs, max_slide: float, mpu: float) -> list:
+    """Per interval: does the point slide further than ``max_slide`` (metres) in it?"""
     sl = _extents(pts, ivs, mpu)  # >= the slide (<= 1.42 x): the real slide only where it matters
-    sl = [v if v <= max_slide else slide(pts, [iv], mpu)[0] for iv, v in zip(ivs, sl)]
-    keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
-    skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
-    return bridge_gaps(keep, pts, inp.W, BRIDGE_M / mpu, HOLD_M / mpu)
+    return [v > max_slide and slide(pts, [iv], mpu)[0] > max_slide for iv, v in zip(ivs, sl)]
+
+
+@dataclass
+class _ToePlants:
+    """A foot's toe plants split by the point that holds (:func:`toe_contacts`): the ball
+    plants and the tip plants the IK can pin (short breaks bridged), and per toe plant kept
+    (whole interval, ball part, tip part or None).  A toe plant is let go as a whole."""
+    side: str
+    ball: list
+    tip: list
+    kept: list
+
+    @classmethod
+    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, heel, max_slide: float, skipped: list):
+        """A toe plant whose ball or tip slides further than ``max_slide`` is let go."""
+        toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
+        parts = toe_contacts(foot.toe[:, 1], toe, heel, *contact_reading(inp.skel, inp.fps))
+        far_b = _too_far(foot.toe, [b for b, _ in parts], max_slide, inp.mpu)
+        far_t = _too_far(foot.tip, [t for _, t in parts if t], max_slide, inp.mpu)
+        it = iter(far_t)
+        kept = []
+        for w, (b, t), fb in zip(toe, parts, far_b):
+            if fb | (next(it) if t else False):
+                skipped.append([f"{side}_toe", list(w)])
+            else:
+                kept.append((w, b, t))
+        bridge = partial(bridge_gaps, max_gap=inp.W, max_move=BRIDGE_M / inp.mpu, hold=HOLD_M / inp.mpu)
+        return cls(side, bridge([b for _, b, _ in kept], foot.toe), bridge([t for _, _, t in kept if t], foot.tip), kept)
+
+    def let_go(self, dropped: set, skipped: list) -> None:
+        """Remove the ball plants ``dropped`` (indices), the tip plants of their toe plants,
+        and report those toe plants (whole) as not pinned."""
+        for i in sorted(dropped, reverse=True):
+            s, e = self.ball.pop(i)
+            gone = [w for w, b, _ in self.kept if s <= b[0] and b[1] <= e] or [(s, e)]
+            skipped.extend([f"{self.side}_toe", list(w)] for w in gone)
+            self.tip = [t for t in self.tip if not any(t[0] <= w[1] and t[1] >= w[0] for w in gone)]
 
 
 def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int):
@@ -655,11 +742,12 @@ def _join_verdict(foot: _Foot, Th, Tt, hv, tv, a: int, b: int):
     return None
 
 
-def _drop_pairs(hiv: list, tiv: list, verdict, side: str, skipped: list) -> None:
-    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`)."""
-    drop_h, drop_t = _pairs_to_drop(hiv, tiv, verdict)
+def _drop_pairs(hiv: list, toes: "_ToePlants", verdict, side: str, skipped: list) -> None:
+    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`; the toe
+    plants by their ball plants)."""
+    drop_h, drop_t = _pairs_to_drop(hiv, toes.ball, verdict)
     _let_go(hiv, drop_h, f"{side}_heel", skipped)
-    _let_go(tiv, drop_t, f"{side}_toe", skipped)
+    toes.let_go(drop_t, skipped)
 
 
 def _plant_targets(inp: _Input, foot: _Foot, hiv: list, tiv: list) -> tuple:
@@ -792,23 +880,32 @@ def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
     return np.matmul(quats_to_matrices(blend_quats(qd, both, inp.W)), Gf)
 
 
-def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R) -> None:
-    """Ankle targets where the toe is held alone (the roll before toe-off, a toe-first
-    landing): the foot turns about the toe, so the ankle goes where the foot's length around
-    the toe target meets the input's own hip-ankle distance, nearest the rigid place
+def _heel_ramp(mh, W: int) -> np.ndarray:
+    """(F,) 0 at the heel plants, easing to 1 over twice the blend window ``W`` away from them."""
+    F = mh.size
+    prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))
+    nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1]
+    return _smoothstep(np.minimum(np.arange(F) - prev, nxt - np.arange(F)) / (2 * W + 1.0))
+
+
+def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, offset=None) -> None:
+    """Ankle targets where the toe is held alone (the roll before ball off, a toe-first
+    landing; with ``offset`` = the chain's tip offset, the pivot on the toe tip before toe
+    off): the foot turns about the held point, so the ankle goes where the foot's length
+    around its target meets the input's own hip-ankle distance, nearest the rigid place
     (followed rigidly, a straight leg at toe-off bends the knee or pulls the root down).  Next
     to a heel plant the distance eases from the rigid one over twice the blend window."""
+    offset = c.toe_offset if offset is None else offset
     toe_only = mt & ~mh
     if not toe_only.any():
         return
     F, W = inp.F, inp.W
     k = np.flatnonzero(toe_only)
     Drig = _norm(Astar[k] - H[k])
-    prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
-    nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
-    ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (2 * W + 1.0))
-    r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
-    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
+    ramp = _heel_ramp(mh, W)[k]
+    want = np.minimum(Dnow[k], R[k])
+    r2 = Drig + ramp * (want - Drig)
+    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
@@ -819,13 +916,18 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     straight leg)."""
     Gf = inp.G[:, c.foot if c.foot is not None else c.tibia]
     A = inp.P[:, c.tibia]
-    foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu)
+    foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu,
+                 A + Gf @ c.tip_offset)
+    heel = clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)
+    toes = _ToePlants.of(inp, c.side, plants, foot, heel, max_slide, skipped)
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
-    tiv = _pinnable(inp, plants, f"{c.side}_toe", foot.toe, max_slide, skipped)
-    _drop_pairs(hiv, tiv, partial(_spin_verdict, foot), c.side, skipped)
+    _drop_pairs(hiv, toes, partial(_spin_verdict, foot), c.side, skipped)
+    tiv = toes.ball
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
-    _drop_pairs(hiv, tiv, partial(_join_verdict, foot, Th, Tt), c.side, skipped)
+    _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped)
     mh, mt = intervals_to_mask(hiv, inp.F), intervals_to_mask(tiv, inp.F)
+    mp = intervals_to_mask(toes.tip, inp.F) & ~mh & ~mt  # the tip where nothing else holds (bridged plants)
+    piv = [tuple(iv) for iv in mask_to_intervals(mp)]
     Th[~mh] = np.nan  # the targets of the plants let go
     Tt[~mt] = np.nan
     _join_heel_and_toe(inp, foot, Th, Tt, mh, mt)
@@ -836,9 +938,66 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     Dmax = reach(inp.skel, c, inp.ch[:, c.knee_col] if c.knee_kind == "hinge" else np.zeros(inp.F))
     R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
     _pivot_about_toe(inp, c, Astar, mh, mt, Tt, H, Dnow, R)
+    Tp, follow = _tip_targets(inp, foot, piv, mt, Tt)
+    Astar[mp] = Tp[mp] - Gdes[mp] @ c.tip_offset
+    _pivot_about_toe(inp, c, Astar, mh, mp, Tp, H, Dnow, R, offset=c.tip_offset)
     joints = inp.skel.joints
     has_l = "l" in joints[c.femur].dofs and "l" in joints[c.tibia].dofs
-    return Leg(c, Gf, hiv, tiv, mh, mt, Th, Tt, Gdes, Astar, H, R, Dmax, has_l, max_stretch if has_l else 0.0)
+    leg = Leg(c, Gf, hiv, tiv, piv, mh, mt, mp, Th, Tt, Tp, Gdes, Astar, H, R, Dmax, has_l,
+              max_stretch if has_l else 0.0, foot, np.minimum(Dnow, R), follow)
+    if follow:  # a first placement (the passes place them from the solved legs)
+        _follow_the_ball(inp, leg, _foot_at(inp, c, np.array([s - 1 for s, _ in follow]), Astar, Tt), H)
+    return leg
+
+
+def _tip_targets(inp: _Input, foot: _Foot, piv: list, mt, Tt) -> tuple:
+    """(F, 3) toe-tip targets, NaN outside the tip plants: a tip plant that holds keeps its
+    positions, one that slides is put at its still place, vertically the input's own height
+    frame by frame; and the tip plants that follow a held ball and are to go on from it
+    (:func:`_follow_the_ball`): all but those where the ball is at its own place at the
+    hand-over and the tip already holds (a cleaned motion is a fixed point)."""
+    hold = HOLD_M / inp.mpu
+    Tp = np.full((inp.F, 3), np.nan)
+    follow = []
+    for (s, e), m, ok in zip(piv, _still_xz(foot.tip, piv, inp.fps), [v <= hold for v in _extents(foot.tip, piv)]):
+        Tp[s:e + 1] = foot.tip[s:e + 1]
+        if not ok:
+            Tp[s:e + 1, 0], Tp[s:e + 1, 2] = m
+        if s > 0 and mt[s - 1] and not (ok and _norm(Tt[s - 1] - foot.toe[s - 1]) <= inp.tol):
+            follow.append((s, e))
+    return Tp, follow
+
+
+def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H) -> None:
+    """The tip plants ``leg.follow`` (the pivot after ball off) go on from the ball's last
+    frame k, the leg there in ``poses`` (ankles (n, 3), foot rotations (n, 3, 3)): the tip is
+    pinned where that foot has it, and the foot's rotation and the tip's height go on from that
+    foot, turning as the input's (the turn about the ball may have changed the foot's pitch by
+    degrees: pinned where the input's foot has it, the foot would jump); the ankle targets
+    turn about the tip for the hips ``H`` (F, 3), the gap between the hip-ankle distance at k
+    and the wanted one easing out as the ball's would have (:func:`_heel_ramp`)."""
+    c, foot = leg.chain, leg.foot
+    ramp = _heel_ramp(leg.mh, inp.W)
+    r1 = float(np.linalg.norm(c.tip_offset))
+    for (s, e), ank, G in zip(leg.follow, *poses):
+        k, fr = s - 1, slice(s, e + 1)
+        tip = ank + G @ c.tip_offset
+        leg.Tp[fr, 0], leg.Tp[fr, 2] = tip[0], tip[2]
+        leg.Tp[fr, 1] = foot.tip[fr, 1] + (tip[1] - foot.tip[k, 1])
+        rigid = leg.Tp[fr] - (G @ leg.Gdes[k].T @ leg.Gdes[fr]) @ c.tip_offset
+        left = np.minimum((1.0 - ramp[fr]) / max(1.0 - ramp[k], 1e-12), 1.0)
+        r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k]) * left
+        leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], r1, H[fr], r2, rigid, rmax=np.maximum(leg.R[fr], r2))
+
+
+def _foot_at(inp: _Input, c: LegChain, k: np.ndarray, Astar, Tt) -> tuple:
+    """(ankles (n, 3), foot rotations (n, 3, 3)) at frames ``k`` with the leg solved for the
+    ankle targets there and the foot pointed at the toe targets (the numpy solvers, the hips
+    where the input has them: before the root is placed)."""
+    from .ik import solve_foot, solve_leg
+    li = LegInput.at(c, inp.G, inp.ch, k)
+    sol = solve_leg(inp.skel, c, li.hipR, inp.S[k, c.femur], li.L_femur, li.knee, Astar[k], 0.0)
+    return sol.ankle, solve_foot(inp.skel, c, sol.G_tibia, li.L_foot, li.foot, unit(Tt[k] - sol.ankle))[1]
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
@@ -883,41 +1042,66 @@ def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
 
 # --------------------------------------------------------------------------- stage 4: leg solve
 def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool:
-    """Solve ``leg`` at its constrained frames with the hips moved by ``d``; its ankle
-    targets become those the solve ended on (where a target stayed out of reach: the place
-    the ankle needs).  Frames still missing by more than 1e3 tol are marked in ``strict``
-    for the root placement; returns False when there are any."""
+    """Solve ``leg`` at its constrained frames with the hips moved by ``d``: the frames where
+    the heel or the ball is held, then (the tip plants placed from the solved hand-overs,
+    :func:`_follow_the_ball`) those where the toe tip is.  Its ankle targets become those the
+    solve ended on (where a target stayed out of reach: the place the ankle needs).  Frames
+    still missing by more than 1e3 tol are marked in ``strict`` for the root placement;
+    returns False when there are any."""
     c = leg.chain
     idx = np.flatnonzero(leg.cons)
     info = leg.info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "stretch_used_max": 1.0,
-                       "iterations": 0, "max_error_m": 0.0, "passes": passes}
+                       "iterations": 0, "max_error_m": 0.0, "passes": passes, "tip_frames": int(leg.mp.sum())}
     if idx.size == 0:
         return True
     if leg.solve is None:
         leg.solve = LegSolve(idx, LegInput.at(c, inp.G, inp.ch, idx))
-    Hn = leg.H[idx] + d[idx]
-    mt, Tt = leg.mt[idx], leg.Tt[idx]
-    A = leg.Astar[idx].copy()
-    that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
-    v = np.einsum("nij,j->ni", leg.Gdes[idx], that)
-    # the foot is aimed at the toe target wherever the toe is held (a toe held alone keeps
-    # this first aim: re-aimed, the ankle wanders round the toe out of the leg's reach)
-    if mt.any():
-        v[mt] = unit(Tt[mt] - A[mt])
-    Dreq = _norm(A - Hn) / np.maximum(leg.Dmax[idx], 1e-300)
-    info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
-    res = fixed_point(inp.skel, c, leg.solve.joints, Hn, A, v, leg.mh[idx], mt, leg.Th[idx], Tt, leg.stretch,
-                      inp.tol, ITERATIONS, jit)
-    leg.solve.result = res
+    Hd = leg.H + d
+    tip = leg.mp[idx]
+    rows = np.flatnonzero(~tip)
+    parts = [(rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit))] if rows.size else []
+    if tip.any():
+        if leg.follow:
+            at = np.searchsorted(idx[rows], [s - 1 for s, _ in leg.follow])
+            js = leg.solve.joints.take(rows[at])
+            _follow_the_ball(inp, leg, foot_pose(inp.skel, c, js, Hd[idx[rows[at]]], _take(parts[0][1], at)), leg.H)
+        rows = np.flatnonzero(tip)
+        parts.append((rows, _solve_rows(inp, leg, c.on_tip(), idx, rows, Hd, jit)))
+    res = leg.solve.result = FixedPoint.combine(parts, idx.size)
     err = float(res.err.max())
     info["iterations"] = res.iterations
     info["max_error_m"] = err * inp.mpu
     info["stretch_used_max"] = float(res.sol.stretch.max())
+    info["stretch_needed_max"] = float(max(1.0, (_norm(leg.Astar[idx] - Hd[idx]) / np.maximum(leg.Dmax[idx], 1e-300)).max()))
     leg.Astar[idx] = res.ankle
     if err > 1e3 * inp.tol:
         strict[idx[res.err > 1e3 * inp.tol]] = True
         return False
     return True
+
+
+def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> FixedPoint:
+    """The fixed-point leg solve at the constrained frames ``idx[rows]`` with the chain ``c``
+    (its toe point the ball, or the toe tip), the hips at ``Hd``."""
+    f = idx[rows]
+    tip = leg.mp[f]
+    mt = leg.mt[f] | tip
+    Tt = np.where(tip[:, None], leg.Tp[f], leg.Tt[f])
+    A = leg.Astar[f].copy()
+    v = np.einsum("nij,j->ni", leg.Gdes[f], unit(c.toe_offset))
+    # the foot is aimed at the toe target wherever the toe is held (a toe held alone keeps
+    # this first aim: re-aimed, the ankle wanders round the toe out of the leg's reach)
+    if mt.any():
+        v[mt] = unit(Tt[mt] - A[mt])
+    return fixed_point(inp.skel, c, leg.solve.joints.take(rows), Hd[f], A, v, leg.mh[f], mt, leg.Th[f], Tt,
+                       leg.stretch, inp.tol, ITERATIONS, jit)
+
+
+def _take(fp: FixedPoint, k) -> FixedPoint:
+    """The rows ``k`` of a fixed-point result."""
+    sol = fp.sol
+    cut = [None if x is None else x[k] for x in (sol.L_femur, sol.G_femur, sol.knee, sol.G_tibia, sol.ankle, sol.stretch)]
+    return FixedPoint(type(sol)(*cut), fp.foot[k], fp.err[k], fp.ankle[k], fp.iterations)
 
 
 def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:

@@ -22,7 +22,7 @@ file units, angles of channels in degrees.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -111,9 +111,14 @@ class LegChain:
     foot_kind: str           # "two" (2 rotation dofs), "ball" (3) or "fixed"
     foot_cols: tuple         # channel indices of the foot's rotation dofs, in rotation order
     foot_order: str
+    tip_offset: np.ndarray | None = None  # toe tip - ankle, in the foot's frame (the tip rigid on the foot)
 
     def lengths(self, skel):
         return skel.joints[self.femur].length, skel.joints[self.tibia].length
+
+    def on_tip(self) -> "LegChain":
+        """The chain with the toe tip as its toe point (for the frames the foot pivots on it)."""
+        return replace(self, toe_offset=self.tip_offset)
 
 
 def _rot_dofs(j):
@@ -141,22 +146,22 @@ def _leg_chains(skel) -> list[LegChain]:
     return [_chain(skel, side, legs[side], rest) for side in ("left", "right")]
 
 
-def _foot_offsets(motion, side, tib, foot) -> tuple[np.ndarray, np.ndarray]:
-    """(F, 3) heel and toe points of one side in the frame of the foot (of the shin without
-    a foot bone), relative to the ankle."""
+def _foot_offsets(motion, side, tib, foot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F, 3) heel, toe (ball) and toe-tip points of one side in the frame of the foot (of the
+    shin without a foot bone), relative to the ankle."""
     from ..analysis.footplants import foot_points
-    pts = foot_points(motion)
+    pts = foot_points(motion, tips=True)
     fk = motion.fk()
     G = fk.rotations[:, foot if foot is not None else tib]
     ankle = fk.positions[:, tib]
-    return tuple(np.einsum("fji,fj->fi", G, pts[f"{side}_{what}"] - ankle) for what in ("heel", "toe"))
+    return tuple(np.einsum("fji,fj->fi", G, pts[f"{side}_{what}"] - ankle) for what in ("heel", "toe", "tip"))
 
 
 def _check_rigid(motion, chains) -> bool:
     tol = 1e-6 * max(motion.skeleton.size(), 1e-9)
     for c in chains:
-        for what, rel, o in zip(("heel", "toe"), _foot_offsets(motion, c.side, c.tibia, c.foot),
-                                (c.heel_offset, c.toe_offset)):
+        for what, rel, o in zip(("heel", "toe", "toe tip"), _foot_offsets(motion, c.side, c.tibia, c.foot),
+                                (c.heel_offset, c.toe_offset, c.tip_offset)):
             if np.max(np.linalg.norm(rel - o, axis=1)) > tol:
                 raise IKError(f"the {c.side} {what} point is not rigid in the foot's frame")
     return True
@@ -186,7 +191,7 @@ def _chain(skel, side: str, lj: dict, rest) -> LegChain:
         kind, axis, col, flex = "ball", None, None, 1.0
     else:
         raise IKError(f"{jt.name}: a knee with {len(rt)} rotation dofs is not supported")
-    heel, toe = (x[0] for x in _foot_offsets(rest, side, tib, foot))
+    heel, toe, tip = (x[0] for x in _foot_offsets(rest, side, tib, foot))
     if foot is not None:
         jfo = skel.joints[foot]
         order = jfo.rotation_order
@@ -194,7 +199,7 @@ def _chain(skel, side: str, lj: dict, rest) -> LegChain:
         fkind = {2: "two", 3: "ball"}.get(len(order), "fixed")
     else:
         order, cols, fkind = "", (), "fixed"
-    return LegChain(side, hip, femur, tib, foot, toes, heel, toe, kind, axis, col, flex, fkind, cols, order)
+    return LegChain(side, hip, femur, tib, foot, toes, heel, toe, kind, axis, col, flex, fkind, cols, order, tip)
 
 
 # --------------------------------------------------------------------------- the leg solver
@@ -629,6 +634,10 @@ class LegInput:
         foot = channels[idx][:, list(ch.foot_cols)] if ch.foot_cols else np.zeros((idx.size, 0))
         return cls(hipR, Gfe, L_f, knee, L_foot, foot)
 
+    def take(self, k: np.ndarray) -> "LegInput":
+        """The input at the rows ``k`` of these frames."""
+        return LegInput(self.hipR[k], self.G_femur[k], self.L_femur[k], self.knee[k], self.L_foot[k], self.foot[k])
+
 
 @dataclass
 class FixedPoint:
@@ -639,6 +648,43 @@ class FixedPoint:
     ankle: np.ndarray     # (N, 3) the last step's ankle target; where missed, the place needed
     iterations: int
 
+    @classmethod
+    def combine(cls, parts: list, n: int) -> "FixedPoint":
+        """One result for N = ``n`` frames from ``parts`` [(rows, FixedPoint of those rows)]."""
+        def gather(get):
+            vals = [(k, get(r)) for k, r in parts]
+            if vals[0][1] is None:
+                return None
+            out = np.empty((n,) + vals[0][1].shape[1:])
+            for k, x in vals:
+                out[k] = x
+            return out
+
+        sol = LegSolution(*(gather(lambda r, f=f: getattr(r.sol, f)) for f in
+                            ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch")))
+        return cls(sol, gather(lambda r: r.foot), gather(lambda r: r.err), gather(lambda r: r.ankle),
+                   max(r.iterations for _, r in parts))
+
+
+def foot_pose(skel, ch: LegChain, legin: LegInput, H, fp: FixedPoint) -> tuple[np.ndarray, np.ndarray]:
+    """(ankle (N, 3), global foot rotation (N, 3, 3)) of the leg ``fp`` solved, hips at H."""
+    jf, jt = skel.joints[ch.femur], skel.joints[ch.tibia]
+    G_f = np.matmul(legin.hipR, fp.sol.L_femur)
+    if ch.knee_kind == "hinge":
+        Lt = np.matmul(np.matmul(skel.C[ch.tibia][None], euler_matrices(ch.knee_axis, fp.sol.knee[:, None])),
+                       skel.Cinv[ch.tibia][None])
+    else:
+        Lt = fp.sol.knee
+    G_t = np.matmul(G_f, Lt)
+    ankle = H + fp.sol.stretch[:, None] * (jf.length * G_f @ jf.direction + jt.length * G_t @ jt.direction)
+    if ch.foot is None or ch.foot_kind == "fixed":
+        L = legin.L_foot
+    elif ch.foot_kind == "two":
+        L = np.matmul(np.matmul(skel.C[ch.foot][None], euler_matrices(ch.foot_order, fp.foot)), skel.Cinv[ch.foot][None])
+    else:
+        L = fp.foot
+    return ankle, np.matmul(G_t, L)
+
 
 def fixed_point(skel, ch: LegChain, legin: LegInput, H, A, v, mh, mt, Th, Tt, max_stretch: float,
                 tol: float, iterations: int, jit: bool = True) -> FixedPoint:
@@ -648,7 +694,8 @@ def fixed_point(skel, ch: LegChain, legin: LegInput, H, A, v, mh, mt, Th, Tt, ma
     within ``tol``.  With heel and toe both held the ankle target stays on the toe target's
     sphere and the foot is re-aimed at it.  Where the targets stay out of reach the returned
     ankle target is the place the ankle needs (the steps' sum drifts one miss further each
-    step).  The compiled kernel runs for a hinge knee and a 2-dof foot (``jit``)."""
+    step).  The toe point is the chain's (``ch.on_tip()``: the toe tip).  The compiled kernel
+    runs for a hinge knee and a 2-dof foot (``jit``)."""
     if HAVE_JIT and ch.knee_kind == "hinge" and ch.foot_kind == "two" and jit:
         return _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, max_stretch, tol, iterations)
     return _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, max_stretch, tol, iterations)
@@ -713,3 +760,4 @@ def _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iteratio
                        "xyz".index(ch.foot_order[0]), "xyz".index(ch.foot_order[1]), f64(ch.heel_offset),
                        f64(ch.toe_offset), float(ms), float(tol), iterations, L, knee, fo, st, err, Aout, its)
     return FixedPoint(LegSolution(L, None, knee, None, None, st), fo, err, Aout, int(its.max()) if n else 0)
+
