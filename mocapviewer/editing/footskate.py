@@ -536,48 +536,65 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
 def foot_slides(motion, plants: dict) -> dict:
     """{part: [slide in metres per plant]} of a motion, on the point that holds (the points of
     footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to its
-    ball off and the toe tip after it (:func:`toe_contacts`), the worse of the two."""
+    ball off and the toe tip after it where no heel plant holds (:func:`toe_contacts`), the
+    worst of these."""
     from ..analysis.footplants import foot_points
     pts = foot_points(motion, tips=True)
     n = motion.n_frames
     mpu = motion.skeleton.metres_per_unit
-    lift, hold = contact_reading(motion.skeleton, motion.fps)
+    reading = contact_reading(motion.skeleton, motion.fps)
     out = {}
     for side in ("left", "right"):
         heel = clip_intervals(plants.get(f"{side}_heel", []), n)
         toe = clip_intervals(plants.get(f"{side}_toe", []), n)
         out[f"{side}_heel"] = slide(pts[f"{side}_heel"], heel, mpu)
-        out[f"{side}_toe"] = [max(slide(pts[f"{side}_toe"], [b], mpu)[0], slide(pts[f"{side}_tip"], [t], mpu)[0] if t else 0.0)
-                              for b, t in toe_contacts(pts[f"{side}_toe"][:, 1], toe, heel, lift, hold)]
+        free = ~intervals_to_mask(heel, n)
+        out[f"{side}_toe"] = [max([slide(pts[f"{side}_toe"], [b], mpu)[0]] + slide(pts[f"{side}_tip"], _tip_runs(t, free), mpu))
+                              for b, t in toe_contacts(pts[f"{side}_toe"][:, 1], toe, *reading)]
     return {p: out[p] for p in PARTS}
 
 
+def _tip_runs(t, free) -> list:
+    """The runs of a tip part ``t`` (or None) at the frames ``free`` (no heel plant holds)."""
+    if t is None:
+        return []
+    return [(t[0] + a, t[0] + b) for a, b in mask_to_intervals(free[t[0]:t[1] + 1])]
+
+
 def contact_reading(skel, fps: float) -> tuple:
-    """(lift in file units, hold in frames) by which :func:`toe_contacts` reads the ball off:
-    the detector's ``lift`` for this skeleton's size and its step level's hold."""
+    """(lift in file units, hold in frames, rest in file units a frame) by which
+    :func:`toe_contacts` reads the ball off: the detector's ``lift`` and ``rest_speed`` for
+    this skeleton's size and rate, its step level's hold."""
     from ..analysis.footplants import DEFAULT_PARAMS, LEVEL_HOLD_S, REFERENCE_HEIGHT_M
-    return DEFAULT_PARAMS.lift / REFERENCE_HEIGHT_M * skel.size(), max(2, int(round(LEVEL_HOLD_S * fps)))
+    size = skel.size() * skel.metres_per_unit / REFERENCE_HEIGHT_M
+    rest = DEFAULT_PARAMS.rest_speed * np.sqrt(size) / fps / skel.metres_per_unit
+    return DEFAULT_PARAMS.lift / REFERENCE_HEIGHT_M * skel.size(), max(2, int(round(LEVEL_HOLD_S * fps))), rest
 
 
-def toe_contacts(ball_y: np.ndarray, toe_ivs, heel_ivs, lift: float, hold: int) -> list:
+def toe_contacts(ball_y: np.ndarray, toe_ivs, lift: float, hold: int, rest: float) -> list:
     """Per toe plant [s, e] (clipped), the point that holds: (ball part, tip part), the tip
-    part None when the ball holds to the end.  The ball holds up to its ball off, the last
-    frame it is within ``lift`` of its level in the plant (the lowest height it stays under
-    for ``hold`` frames over the plant's first LEVEL_FRONT, the detector's step level); then
-    the foot pivots on the toe tip up to toe off, the plant's end (the detector's contact
-    runs, read again from the motion, so edited intervals and edited motions have theirs).
-    While a heel plant holds the ball part goes on.  (The detector's ball off is the onset of
-    the rise: 0-3 frames earlier, where the ball has risen 1-5 mm about the tip and hardly
-    moved over the floor.)"""
+    part None when the ball holds to the end.  The ball holds up to its ball off, as the
+    detector reads it: the onset of its steady rise (every frame up by more than ``rest``)
+    into its last stretch more than ``lift`` above its level in the plant (the lowest height
+    it stays under for ``hold`` frames over the plant's first LEVEL_FRONT), not before its
+    last frame at that level; then the foot pivots on the toe tip up to toe off, the plant's
+    end (the detector's contact runs, read again from the motion, so edited intervals and
+    edited motions have theirs; where a heel plant still holds, the heel is the point that
+    holds).  Read by the rise, not by a height: the clean-up pins the ball at its own heights
+    up to ball off and leaves the frames after it free, which it may lower a little, so a
+    reading by height would move on a cleaned motion; the rise's onset stays."""
     from ..analysis.footplants import LEVEL_FRONT
     out = []
     for s, e in toe_ivs:
         h = ball_y[s:e + 1]
         k = min(h.size, max(hold, int(round(h.size * LEVEL_FRONT))))
         level = np.lib.stride_tricks.sliding_window_view(h[:k], min(hold, k)).max(axis=1).min()
-        b = s + int(np.flatnonzero(h <= level + lift)[-1])
-        b = max([b] + [min(he, e) for hs, he in heel_ivs if hs <= e and he >= s])
-        out.append(((s, b), (b + 1, e) if b < e else None))
+        up = int(np.flatnonzero(h <= level + lift)[-1]) + 1  # the last stretch above lift starts here
+        b = up - 1
+        if up < h.size:
+            still = np.flatnonzero(np.diff(h[:up + 1]) <= rest)  # frame steps that do not rise
+            b = max(int(still[-1]) + 1 if still.size else 0, int(np.flatnonzero(h[:up] <= level)[-1]))
+        out.append(((s, s + b), (s + b + 1, e) if b + 1 < h.size else None))
     return out
 
 
@@ -691,10 +708,10 @@ class _ToePlants:
     kept: list
 
     @classmethod
-    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, heel, max_slide: float, skipped: list):
+    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list):
         """A toe plant whose ball or tip slides further than ``max_slide`` is let go."""
         toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
-        parts = toe_contacts(foot.toe[:, 1], toe, heel, *contact_reading(inp.skel, inp.fps))
+        parts = toe_contacts(foot.toe[:, 1], toe, *contact_reading(inp.skel, inp.fps))
         far_b = _too_far(foot.toe, [b for b, _ in parts], max_slide, inp.mpu)
         far_t = _too_far(foot.tip, [t for _, t in parts if t], max_slide, inp.mpu)
         it = iter(far_t)
@@ -880,29 +897,39 @@ def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
     return np.matmul(quats_to_matrices(blend_quats(qd, both, inp.W)), Gf)
 
 
-def _heel_ramp(mh, W: int) -> np.ndarray:
-    """(F,) 0 at the heel plants, easing to 1 over twice the blend window ``W`` away from them."""
-    F = mh.size
-    prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))
-    nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1]
-    return _smoothstep(np.minimum(np.arange(F) - prev, nxt - np.arange(F)) / (2 * W + 1.0))
+def _ease_from(mask, width: float) -> np.ndarray:
+    """(F,) 0 at the frames ``mask``, easing (smoothstep) to 1 ``width`` frames away from them."""
+    F = mask.size
+    prev = np.maximum.accumulate(np.where(mask, np.arange(F), -10 * F - 10))
+    nxt = np.minimum.accumulate(np.where(mask, np.arange(F), 11 * F + 10)[::-1])[::-1]
+    return _smoothstep(np.minimum(np.arange(F) - prev, nxt - np.arange(F)) / (width + 1.0))
 
 
-def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, offset=None) -> None:
+def _pivot_ramp(inp: _Input, mh, hand_over=None) -> np.ndarray:
+    """(F,) how far a foot held on one point turns about it, from 0 (held rigidly: the
+    rigid place) to 1 (the input's own hip-ankle distance): 0 at the heel plants, easing in
+    over twice the blend window; and with ``hand_over`` (the frames of the other toe point:
+    the tip's for the ball, the ball's and heel's for the tip), 0 there too, easing in over
+    one blend window, so the foot goes from the ball to the tip as the input's does."""
+    ramp = _ease_from(mh, 2 * inp.W)
+    return ramp if hand_over is None else np.minimum(ramp, _ease_from(hand_over, inp.W))
+
+
+def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, offset=None, hand_over=None) -> None:
     """Ankle targets where the toe is held alone (the roll before ball off, a toe-first
     landing; with ``offset`` = the chain's tip offset, the pivot on the toe tip before toe
     off): the foot turns about the held point, so the ankle goes where the foot's length
     around its target meets the input's own hip-ankle distance, nearest the rigid place
     (followed rigidly, a straight leg at toe-off bends the knee or pulls the root down).  Next
-    to a heel plant the distance eases from the rigid one over twice the blend window."""
+    to a heel plant (and the ``hand_over`` frames) the distance eases from the rigid one
+    (:func:`_pivot_ramp`)."""
     offset = c.toe_offset if offset is None else offset
     toe_only = mt & ~mh
     if not toe_only.any():
         return
-    F, W = inp.F, inp.W
     k = np.flatnonzero(toe_only)
     Drig = _norm(Astar[k] - H[k])
-    ramp = _heel_ramp(mh, W)[k]
+    ramp = _pivot_ramp(inp, mh, hand_over)[k]
     want = np.minimum(Dnow[k], R[k])
     r2 = Drig + ramp * (want - Drig)
     Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
@@ -918,15 +945,14 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     A = inp.P[:, c.tibia]
     foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu,
                  A + Gf @ c.tip_offset)
-    heel = clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)
-    toes = _ToePlants.of(inp, c.side, plants, foot, heel, max_slide, skipped)
+    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped)
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
     _drop_pairs(hiv, toes, partial(_spin_verdict, foot), c.side, skipped)
     tiv = toes.ball
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
     _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped)
     mh, mt = intervals_to_mask(hiv, inp.F), intervals_to_mask(tiv, inp.F)
-    mp = intervals_to_mask(toes.tip, inp.F) & ~mh & ~mt  # the tip where nothing else holds (bridged plants)
+    mp = intervals_to_mask(toes.tip, inp.F) & ~mh & ~mt  # the tip where no heel (nor a bridged ball) holds
     piv = [tuple(iv) for iv in mask_to_intervals(mp)]
     Th[~mh] = np.nan  # the targets of the plants let go
     Tt[~mt] = np.nan
@@ -938,7 +964,7 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     Dmax = reach(inp.skel, c, inp.ch[:, c.knee_col] if c.knee_kind == "hinge" else np.zeros(inp.F))
     R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
     _pivot_about_toe(inp, c, Astar, mh, mt, Tt, H, Dnow, R)
-    Tp, follow = _tip_targets(inp, foot, piv, mt, Tt)
+    Tp, follow = _tip_targets(inp, foot, piv, (mh, mt), (Th, Tt))
     Astar[mp] = Tp[mp] - Gdes[mp] @ c.tip_offset
     _pivot_about_toe(inp, c, Astar, mh, mp, Tp, H, Dnow, R, offset=c.tip_offset)
     joints = inp.skel.joints
@@ -946,16 +972,17 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     leg = Leg(c, Gf, hiv, tiv, piv, mh, mt, mp, Th, Tt, Tp, Gdes, Astar, H, R, Dmax, has_l,
               max_stretch if has_l else 0.0, foot, np.minimum(Dnow, R), follow)
     if follow:  # a first placement (the passes place them from the solved legs)
-        _follow_the_ball(inp, leg, _foot_at(inp, c, np.array([s - 1 for s, _ in follow]), Astar, Tt), H)
+        _follow_the_ball(inp, leg, _foot_at(inp, c, np.array([s - 1 for s, _ in follow]), Astar, np.where(mt[:, None], Tt, np.nan), Gdes), H)
     return leg
 
 
-def _tip_targets(inp: _Input, foot: _Foot, piv: list, mt, Tt) -> tuple:
+def _tip_targets(inp: _Input, foot: _Foot, piv: list, masks, targets) -> tuple:
     """(F, 3) toe-tip targets, NaN outside the tip plants: a tip plant that holds keeps its
     positions, one that slides is put at its still place, vertically the input's own height
-    frame by frame; and the tip plants that follow a held ball and are to go on from it
-    (:func:`_follow_the_ball`): all but those where the ball is at its own place at the
-    hand-over and the tip already holds (a cleaned motion is a fixed point)."""
+    frame by frame; and the tip plants that follow a held ball or heel (``masks``, their
+    ``targets``) and are to go on from it (:func:`_follow_the_ball`): all but those where that
+    point is at its own place at the hand-over and the tip already holds (a cleaned motion is
+    a fixed point)."""
     hold = HOLD_M / inp.mpu
     Tp = np.full((inp.F, 3), np.nan)
     follow = []
@@ -963,21 +990,24 @@ def _tip_targets(inp: _Input, foot: _Foot, piv: list, mt, Tt) -> tuple:
         Tp[s:e + 1] = foot.tip[s:e + 1]
         if not ok:
             Tp[s:e + 1, 0], Tp[s:e + 1, 2] = m
-        if s > 0 and mt[s - 1] and not (ok and _norm(Tt[s - 1] - foot.toe[s - 1]) <= inp.tol):
+        k = s - 1
+        held = [(T, p) for msk, T, p in zip(masks, targets, (foot.heel, foot.toe)) if k >= 0 and msk[k]]
+        if held and not (ok and all(_norm(T[k] - p[k]) <= inp.tol for T, p in held)):
             follow.append((s, e))
     return Tp, follow
 
 
 def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H) -> None:
-    """The tip plants ``leg.follow`` (the pivot after ball off) go on from the ball's last
-    frame k, the leg there in ``poses`` (ankles (n, 3), foot rotations (n, 3, 3)): the tip is
+    """The tip plants ``leg.follow`` (the pivot after ball off) go on from the frame k before
+    them (the ball's last, or the heel's), the leg there in ``poses`` (ankles (n, 3), foot rotations (n, 3, 3)): the tip is
     pinned where that foot has it, and the foot's rotation and the tip's height go on from that
-    foot, turning as the input's (the turn about the ball may have changed the foot's pitch by
-    degrees: pinned where the input's foot has it, the foot would jump); the ankle targets
-    turn about the tip for the hips ``H`` (F, 3), the gap between the hip-ankle distance at k
-    and the wanted one easing out as the ball's would have (:func:`_heel_ramp`)."""
+    foot, turning as the input's (the turn about the ball may have changed the foot's pitch
+    by degrees: pinned where the input's foot has it, the foot would jump); the ankle targets
+    turn about the tip at the hip-ankle distance from the input's hips ``H`` (F, 3) of the leg
+    at k, its gap to the wanted distance easing out as the ball's would have
+    (:func:`_pivot_ramp`)."""
     c, foot = leg.chain, leg.foot
-    ramp = _heel_ramp(leg.mh, inp.W)
+    ramp = _pivot_ramp(inp, leg.mh)
     r1 = float(np.linalg.norm(c.tip_offset))
     for (s, e), ank, G in zip(leg.follow, *poses):
         k, fr = s - 1, slice(s, e + 1)
@@ -990,14 +1020,15 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H) -> None:
         leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], r1, H[fr], r2, rigid, rmax=np.maximum(leg.R[fr], r2))
 
 
-def _foot_at(inp: _Input, c: LegChain, k: np.ndarray, Astar, Tt) -> tuple:
+def _foot_at(inp: _Input, c: LegChain, k: np.ndarray, Astar, Tt, Gdes) -> tuple:
     """(ankles (n, 3), foot rotations (n, 3, 3)) at frames ``k`` with the leg solved for the
-    ankle targets there and the foot pointed at the toe targets (the numpy solvers, the hips
-    where the input has them: before the root is placed)."""
+    ankle targets there and the foot pointed at the toe targets (NaN: as the wanted foot)
+    (the numpy solvers, the hips where the input has them: before the root is placed)."""
     from .ik import solve_foot, solve_leg
     li = LegInput.at(c, inp.G, inp.ch, k)
     sol = solve_leg(inp.skel, c, li.hipR, inp.S[k, c.femur], li.L_femur, li.knee, Astar[k], 0.0)
-    return sol.ankle, solve_foot(inp.skel, c, sol.G_tibia, li.L_foot, li.foot, unit(Tt[k] - sol.ankle))[1]
+    aim = np.where(np.isnan(Tt[k]), Gdes[k] @ unit(c.toe_offset), unit(np.nan_to_num(Tt[k]) - sol.ankle))
+    return sol.ankle, solve_foot(inp.skel, c, sol.G_tibia, li.L_foot, li.foot, aim)[1]
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
