@@ -598,7 +598,8 @@ def test_bridge_gaps_keeps_two_held_plants_apart():
 
 def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_path):
     """137_04 (../shared) bent 1 m: the left foot spins 114 degrees on its heel through a long
-    heel plant [907, 1151] under a toe plant [902, 1166].  Heel and toe cannot both be held;
+    heel plant [921, 1153] under a toe plant [916, 1198] (the gait detector's; the earlier one
+    read [907, 1151] and [902, 1166]).  Heel and toe cannot both be held;
     the toe, which travels round the heel, is let go (reported).  Before, the first clean-up
     let it go only because it slid more than max_slide; pinning the heel brought its slide
     under that, and a second clean-up pinned it and twisted the foot 108 degrees."""
@@ -611,13 +612,13 @@ def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_pa
     c = P.fit_path(base)
     e = P.edit_path(base, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
     plants = e.map_footplants(fp)
-    assert [907, 1151] in plants["left_heel"] and [902, 1166] in plants["left_toe"]
+    assert [921, 1153] in plants["left_heel"] and [916, 1198] in plants["left_toe"]
     r = footskate_cleanup(e.motion, plants)
-    assert ["left_toe", [902, 1166]] in r.report["skipped_plants"]
+    assert ["left_toe", [916, 1198]] in r.report["skipped_plants"]
     again = footskate_cleanup(r.motion, plants, repair=False)
-    assert ["left_toe", [902, 1166]] in again.report["skipped_plants"]
+    assert ["left_toe", [916, 1198]] in again.report["skipped_plants"]
     assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
-    assert foot_slides(r.motion, {"left_heel": [[907, 1151]]})["left_heel"][0] <= 0.002
+    assert foot_slides(r.motion, {"left_heel": [[921, 1153]]})["left_heel"][0] <= 0.002
 
 
 def _held_and_fixed(m, plants):

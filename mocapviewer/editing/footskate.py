@@ -709,10 +709,11 @@ class _ToePlants:
 
     @classmethod
     def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list):
-        """A toe plant whose ball or tip slides further than ``max_slide`` is let go."""
+        """A toe plant whose ball (over the whole plant) or tip slides further than
+        ``max_slide`` is let go."""
         toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
         parts = toe_contacts(foot.toe[:, 1], toe, *contact_reading(inp.skel, inp.fps))
-        far_b = _too_far(foot.toe, [b for b, _ in parts], max_slide, inp.mpu)
+        far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
         far_t = _too_far(foot.tip, [t for _, t in parts if t], max_slide, inp.mpu)
         it = iter(far_t)
         kept = []
@@ -1012,9 +1013,11 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H) -> None:
     for (s, e), ank, G in zip(leg.follow, *poses):
         k, fr = s - 1, slice(s, e + 1)
         tip = ank + G @ c.tip_offset
+        Gt = G @ leg.Gdes[k].T @ leg.Gdes[fr]  # the hand-over's foot, turning as the input's
         leg.Tp[fr, 0], leg.Tp[fr, 2] = tip[0], tip[2]
-        leg.Tp[fr, 1] = foot.tip[fr, 1] + (tip[1] - foot.tip[k, 1])
-        rigid = leg.Tp[fr] - (G @ leg.Gdes[k].T @ leg.Gdes[fr]) @ c.tip_offset
+        # the tip's height puts the free ball at the input's own height (its rise reads ball off)
+        leg.Tp[fr, 1] = foot.toe[fr, 1] + (Gt @ (c.tip_offset - c.toe_offset))[:, 1]
+        rigid = leg.Tp[fr] - Gt @ c.tip_offset
         left = np.minimum((1.0 - ramp[fr]) / max(1.0 - ramp[k], 1e-12), 1.0)
         r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k]) * left
         leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], r1, H[fr], r2, rigid, rmax=np.maximum(leg.R[fr], r2))
