@@ -637,7 +637,9 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     clean-up); a toe plant cut to its still core, so it already holds next to a moved heel
     (2.2 mm); and the first heel plant lengthened so that the foot spins on it and it is let
     go (the plants placed from it were pinned 11 cm from the capture, 41 degrees on a second
-    clean-up).  Every held plant holds and a second clean-up changes nothing."""
+    clean-up).  Every held plant holds and a second clean-up changes nothing.  (The gait
+    detector's intervals: toe [255, 342] cut to [297, 302], heel [202, 218] lengthened to
+    [202, 232]; the earlier detector's were [259, 307] -> [264, 268] and [198, 215] -> [198, 232].)"""
     from conftest import shared_file
     from mocapviewer.core.motion import Motion
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
@@ -647,28 +649,32 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     fp = detect_footplants(m)
     plants = {p: [list(map(int, iv)) for iv in fp[p]] for p in parts}
     if case == "held toe":
-        plants["left_toe"] = [iv if iv != [259, 307] else [264, 268] for iv in plants["left_toe"]]
+        assert [255, 342] in plants["left_toe"]
+        plants["left_toe"] = [iv if iv != [255, 342] else [297, 302] for iv in plants["left_toe"]]
     if case == "dropped heel":
-        plants["left_heel"] = [iv if iv != [198, 215] else [198, 232] for iv in plants["left_heel"]]
+        assert [202, 218] in plants["left_heel"]
+        plants["left_heel"] = [iv if iv != [202, 218] else [202, 232] for iv in plants["left_heel"]]
     r, worst, second = _held_and_fixed(m, plants)
     assert worst <= 0.002, worst
     assert second < 1e-6, second
     if case == "dropped heel":
-        assert ["left_heel", [198, 232]] in r.report["skipped_plants"]
+        assert ["left_heel", [202, 232]] in r.report["skipped_plants"]
 
 
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
-    hands over heel [198, 215] -> toe [215, 239] -> heel [239, 271] -> toe [259, 307], each
-    pair sharing one frame.  Each plant is placed from the one before it, so the foot keeps
-    its length at every hand-over: every plant holds (the heel and the toe slid 8 mm, each
-    at its own still place with the mismatch split between them), and a second clean-up
-    changes nothing (it changed the knee by 5 degrees)."""
+    hands over heel [202, 218] -> toe [216, 234], then heel [242, 327] -> toe [255, 342] (the
+    gait detector's; the earlier detector's chain was heel [198, 215] -> toe [215, 239] ->
+    heel [239, 271] -> toe [259, 307], each pair sharing one frame).  Each plant is placed
+    from the one it overlaps, so the foot keeps its length at every hand-over: every plant
+    holds (the heel and the toe slid 8 mm, each at its own still place with the mismatch
+    split between them), and a second clean-up changes nothing (it changed the knee by 5
+    degrees)."""
     from conftest import shared_file
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
     fp = detect_footplants(m)
     plants = {p: [list(iv) for iv in fp[p]] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
-    assert [239, 271] in plants["left_heel"] and [215, 239] in plants["left_toe"]
+    assert [242, 327] in plants["left_heel"] and [216, 234] in plants["left_toe"] and [255, 342] in plants["left_toe"]
     r = footskate_cleanup(m, plants)
     assert not r.report["skipped_plants"]
     sl = foot_slides(r.motion, plants)
