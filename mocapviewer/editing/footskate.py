@@ -645,6 +645,7 @@ class LegSolve:
     idx: np.ndarray                 # (N,) the constrained frames
     joints: LegInput                # the input joints at idx
     result: FixedPoint | None = None
+    last: tuple | None = None       # (hips, ankle targets) at idx the last result was solved for and ended on
 
 
 @dataclass
@@ -672,6 +673,7 @@ class Leg:
     foot: _Foot         # the input's foot points
     want: np.ndarray    # (F,) the input's own hip-ankle distance, within the reach
     follow: list        # the tip plants that go on from the ball's last frame (_follow_the_ball)
+    handover: tuple | None = None  # the leg's (ankles, foot rotations) they were placed from
     info: dict = field(default_factory=dict)  # report of the last solve
     solve: LegSolve | None = None
 
@@ -967,13 +969,16 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     _pivot_about_toe(inp, c, Astar, mh, mt, Tt, H, Dnow, R)
     Tp, follow = _tip_targets(inp, foot, piv, (mh, mt), (Th, Tt))
     Astar[mp] = Tp[mp] - Gdes[mp] @ c.tip_offset
-    _pivot_about_toe(inp, c, Astar, mh, mp, Tp, H, Dnow, R, offset=c.tip_offset)
+    alone = mp & ~intervals_to_mask(follow, inp.F)  # the tip plants that do not go on from a held point
+    _pivot_about_toe(inp, c, Astar, mh, alone, Tp, H, Dnow, R, offset=c.tip_offset)
     joints = inp.skel.joints
     has_l = "l" in joints[c.femur].dofs and "l" in joints[c.tibia].dofs
     leg = Leg(c, Gf, hiv, tiv, piv, mh, mt, mp, Th, Tt, Tp, Gdes, Astar, H, R, Dmax, has_l,
               max_stretch if has_l else 0.0, foot, np.minimum(Dnow, R), follow)
-    if follow:  # a first placement (the passes place them from the solved legs)
-        _follow_the_ball(inp, leg, _foot_at(inp, c, np.array([s - 1 for s, _ in follow]), Astar, np.where(mt[:, None], Tt, np.nan), Gdes), H)
+    if follow:  # a first placement from the ankle targets (the passes place them from the solved legs)
+        k = np.array([s - 1 for s, _ in follow])
+        aim = np.where(mt[k][:, None], np.nan_to_num(Tt[k]) - Astar[k], Gdes[k] @ c.toe_offset)
+        _follow_the_ball(inp, leg, (Astar[k], np.matmul(swing_matrices(Gdes[k] @ c.toe_offset, aim), Gdes[k])), H)
     return leg
 
 
@@ -998,40 +1003,39 @@ def _tip_targets(inp: _Input, foot: _Foot, piv: list, masks, targets) -> tuple:
     return Tp, follow
 
 
-def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H) -> None:
+def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> None:
     """The tip plants ``leg.follow`` (the pivot after ball off) go on from the frame k before
-    them (the ball's last, or the heel's), the leg there in ``poses`` (ankles (n, 3), foot rotations (n, 3, 3)): the tip is
-    pinned where that foot has it, and the foot's rotation and the tip's height go on from that
-    foot, turning as the input's (the turn about the ball may have changed the foot's pitch
-    by degrees: pinned where the input's foot has it, the foot would jump); the ankle targets
-    turn about the tip at the hip-ankle distance from the input's hips ``H`` (F, 3) of the leg
-    at k, its gap to the wanted distance easing out as the ball's would have
-    (:func:`_pivot_ramp`)."""
+    them (the ball's last, or the heel's), the leg there in ``poses`` (ankles (n, 3), foot
+    rotations (n, 3, 3)): the tip is pinned where that foot has it, and the foot's rotation
+    goes on from that foot, turning as the input's (the turn about the ball may have changed
+    the foot's pitch by degrees: pinned where the input's foot has it, the foot would jump);
+    the tip's height puts the free ball at the input's own height (its rise reads ball off).
+    The ankle targets turn about the tip at the hip-ankle distance from the input's hips
+    ``H`` (F, 3) of the leg at k, its gap to the wanted distance easing out as the ball's
+    would have (:func:`_pivot_ramp`).  Vectorised over the plants' frames; ``which``: the
+    plants to place (indices into ``leg.follow``; default all), their poses kept in
+    ``leg.handover``."""
     c, foot = leg.chain, leg.foot
+    which = np.arange(len(leg.follow)) if which is None else np.asarray(which)
+    ank, G = poses[0][which], poses[1][which]
+    if leg.handover is None:
+        leg.handover = (poses[0].copy(), poses[1].copy())
+    leg.handover[0][which], leg.handover[1][which] = ank, G
+    plants = [leg.follow[i] for i in which]
+    plant = np.concatenate([np.full(e - s + 1, i) for i, (s, e) in enumerate(plants)])
+    fr = np.concatenate([np.arange(s, e + 1) for s, e in plants])
+    k = np.array([s - 1 for s, _ in plants])
+    turn = np.matmul(G, np.transpose(leg.Gdes[k], (0, 2, 1)))  # hand-over foot = turn @ the input's
+    Gt = np.matmul(turn[plant], leg.Gdes[fr])
+    tip = ank + np.einsum("nij,j->ni", G, c.tip_offset)
+    leg.Tp[fr] = tip[plant]
+    leg.Tp[fr, 1] = foot.toe[fr, 1] + np.einsum("nij,j->ni", Gt, c.tip_offset - c.toe_offset)[:, 1]
+    rigid = leg.Tp[fr] - np.einsum("nij,j->ni", Gt, c.tip_offset)
     ramp = _pivot_ramp(inp, leg.mh)
-    r1 = float(np.linalg.norm(c.tip_offset))
-    for (s, e), ank, G in zip(leg.follow, *poses):
-        k, fr = s - 1, slice(s, e + 1)
-        tip = ank + G @ c.tip_offset
-        Gt = G @ leg.Gdes[k].T @ leg.Gdes[fr]  # the hand-over's foot, turning as the input's
-        leg.Tp[fr, 0], leg.Tp[fr, 2] = tip[0], tip[2]
-        # the tip's height puts the free ball at the input's own height (its rise reads ball off)
-        leg.Tp[fr, 1] = foot.toe[fr, 1] + (Gt @ (c.tip_offset - c.toe_offset))[:, 1]
-        rigid = leg.Tp[fr] - Gt @ c.tip_offset
-        left = np.minimum((1.0 - ramp[fr]) / max(1.0 - ramp[k], 1e-12), 1.0)
-        r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k]) * left
-        leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], r1, H[fr], r2, rigid, rmax=np.maximum(leg.R[fr], r2))
-
-
-def _foot_at(inp: _Input, c: LegChain, k: np.ndarray, Astar, Tt, Gdes) -> tuple:
-    """(ankles (n, 3), foot rotations (n, 3, 3)) at frames ``k`` with the leg solved for the
-    ankle targets there and the foot pointed at the toe targets (NaN: as the wanted foot)
-    (the numpy solvers, the hips where the input has them: before the root is placed)."""
-    from .ik import solve_foot, solve_leg
-    li = LegInput.at(c, inp.G, inp.ch, k)
-    sol = solve_leg(inp.skel, c, li.hipR, inp.S[k, c.femur], li.L_femur, li.knee, Astar[k], 0.0)
-    aim = np.where(np.isnan(Tt[k]), Gdes[k] @ unit(c.toe_offset), unit(np.nan_to_num(Tt[k]) - sol.ankle))
-    return sol.ankle, solve_foot(inp.skel, c, sol.G_tibia, li.L_foot, li.foot, aim)[1]
+    left = np.minimum((1.0 - ramp[fr]) / np.maximum(1.0 - ramp[k], 1e-12)[plant], 1.0)
+    r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
+    leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], float(np.linalg.norm(c.tip_offset)), H[fr], r2, rigid,
+                                 rmax=np.maximum(leg.R[fr], r2))
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
@@ -1078,10 +1082,11 @@ def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
 def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool:
     """Solve ``leg`` at its constrained frames with the hips moved by ``d``: the frames where
     the heel or the ball is held, then (the tip plants placed from the solved hand-overs,
-    :func:`_follow_the_ball`) those where the toe tip is.  Its ankle targets become those the
-    solve ended on (where a target stayed out of reach: the place the ankle needs).  Frames
-    still missing by more than 1e3 tol are marked in ``strict`` for the root placement;
-    returns False when there are any."""
+    :func:`_follow_the_ball`) those where the toe tip is; in a later pass only the frames
+    whose hips or ankle targets the pass changed (the others would solve the same).  Its
+    ankle targets become those the solve ended on (where a target stayed out of reach: the
+    place the ankle needs).  Frames still missing by more than 1e3 tol are marked in
+    ``strict`` for the root placement; returns False when there are any."""
     c = leg.chain
     idx = np.flatnonzero(leg.cons)
     info = leg.info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "stretch_used_max": 1.0,
@@ -1092,16 +1097,18 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool
         leg.solve = LegSolve(idx, LegInput.at(c, inp.G, inp.ch, idx))
     Hd = leg.H + d
     tip = leg.mp[idx]
-    rows = np.flatnonzero(~tip)
-    parts = [(rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit))] if rows.size else []
+    parts = [_solve_group(inp, leg, c, idx, np.flatnonzero(~tip), Hd, jit)]
     if tip.any():
         if leg.follow:
+            rows = np.flatnonzero(~tip)
             at = np.searchsorted(idx[rows], [s - 1 for s, _ in leg.follow])
-            js = leg.solve.joints.take(rows[at])
-            _follow_the_ball(inp, leg, foot_pose(inp.skel, c, js, Hd[idx[rows[at]]], _take(parts[0][1], at)), leg.H)
-        rows = np.flatnonzero(tip)
-        parts.append((rows, _solve_rows(inp, leg, c.on_tip(), idx, rows, Hd, jit)))
+            ank, G = foot_pose(inp.skel, c, leg.solve.joints.take(rows[at]), Hd[idx[rows[at]]], _take(parts[0][1], at))
+            moved = (_norm(ank - leg.handover[0]) > inp.tol) | (np.abs(G - leg.handover[1]).max(axis=(1, 2)) > 1e-12)
+            if moved.any():  # the hand-overs the solve moved (a later pass: those near the root's change)
+                _follow_the_ball(inp, leg, (ank, G), leg.H, np.flatnonzero(moved))
+        parts.append(_solve_group(inp, leg, c.on_tip(), idx, np.flatnonzero(tip), Hd, jit))
     res = leg.solve.result = FixedPoint.combine(parts, idx.size)
+    leg.solve.last = (Hd[idx], res.ankle.copy())
     err = float(res.err.max())
     info["iterations"] = res.iterations
     info["max_error_m"] = err * inp.mpu
@@ -1112,6 +1119,24 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool
         strict[idx[res.err > 1e3 * inp.tol]] = True
         return False
     return True
+
+
+def _solve_group(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> tuple:
+    """(rows, FixedPoint of those rows): the solve of the constrained frames ``idx[rows]``
+    (one toe point, the chain ``c``'s), re-using the last pass's result where neither the
+    hips nor the ankle targets changed since."""
+    if leg.solve.result is None or not rows.size:
+        return rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit)
+    H0, A0 = leg.solve.last
+    f = idx[rows]
+    stale = np.any(Hd[f] != H0[rows], axis=1) | np.any(leg.Astar[f] != A0[rows], axis=1)
+    if stale.all():
+        return rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit)
+    old = _take(leg.solve.result, rows)
+    if not stale.any():
+        return rows, old
+    new = _solve_rows(inp, leg, c, idx, rows[stale], Hd, jit)
+    return rows, FixedPoint.combine([(np.flatnonzero(~stale), _take(old, ~stale)), (np.flatnonzero(stale), new)], rows.size)
 
 
 def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> FixedPoint:
