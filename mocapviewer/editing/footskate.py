@@ -2,9 +2,18 @@
 editing", SCA 2002; thesis section 4.3).
 
 Input: a motion and its foot-plant intervals ``{"left_heel": [[s, e], ...], "left_toe",
-"right_heel", "right_toe"}`` (0-based, inclusive; from detection or the user).  The heel and
-toe points are those of :func:`mocapviewer.analysis.footplants.foot_points` (the heel a point
-rigid in the foot under the ankle, the toe the end of the foot bone).
+"right_heel", "right_toe"}`` (0-based, inclusive; from detection or the user).  The points
+are those of :func:`mocapviewer.analysis.footplants.foot_points`: the heel a point rigid in
+the foot under the ankle, the ball the end of the foot bone, the toe tip the ball plus the
+foot bone's rotation applied to the toes' rest offset (``tips=True``).
+
+The point that holds (:func:`toe_contacts`, read from the motion and the toe intervals, so
+edited intervals and edited motions have theirs): a heel plant holds the heel; a toe plant
+holds the ball up to its ball off (the onset of its steady rise off its level, as the
+detector reads it) and then the toe tip, the foot pivoting about it, up to the plant's end
+(toe off), except where a heel plant still holds.  A tip plant after a held ball or heel goes
+on from the leg solved at that frame (:func:`_follow_the_ball`).  :func:`foot_slides`
+measures each plant on the point that holds.
 
 The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` record):
 
@@ -22,7 +31,8 @@ The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` reco
    both held, the smallest rotation turning the foot's heel-toe line onto the targets' one,
    blended in and out), which gives the ankle target.  A toe held alone lets the foot turn
    about the toe (:func:`_pivot_about_toe`): the ankle goes where the foot's length around
-   the toe target meets the input's own hip-ankle distance, so the knee keeps its angle.
+   the toe target meets the input's own hip-ankle distance, so the knee keeps its angle; the
+   same about the toe tip where it holds.
 3. **Root placement** (:func:`_root_step`): the smallest root translation putting each
    constrained hip within reach of its ankle target (intersection of the reach spheres; the
    gap's middle when they do not meet).  Reach = per frame the input's own hip-ankle
@@ -31,7 +41,8 @@ The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` reco
 4. **Leg solve** (:func:`_solve_leg`, :func:`mocapviewer.editing.ik.fixed_point`): knee by
    the law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
    target (2-dof CMU foot: exactly; the ankle target absorbs the twist a 2-dof foot cannot
-   make, a few fixed-point steps).  Bones stretch by at most ``max_stretch`` only when the
+   make, a few fixed-point steps); the heel and ball frames first, then the tip frames
+   (the chain's toe point the tip, ``LegChain.on_tip``), placed from the solved hand-overs.  Bones stretch by at most ``max_stretch`` only when the
    skeleton has ``l`` dofs on the thigh and shin (CMU skeletons have none: the needed stretch
    is reported instead).  Stages 3 and 4 alternate until the targets are met and in reach.
 5. **Blending in and out** (:func:`_blend_leg`): the joint-angle adjustments (femur as a
