@@ -50,6 +50,11 @@ def ok(ctx, line):
     assert r["ok"], r
     return r["result"]
 
+try:  # the viewer loads the compiled kernels in the background once it is up: so does this
+    from mocapviewer.io.loader import warm_up
+    warm_up()
+except ImportError:  # the reference tree loads them at import
+    pass
 ctx = Context(MotionStore())
 names = []
 for k in range(20):

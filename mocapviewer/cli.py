@@ -1,11 +1,12 @@
 """The ``mocapviewer`` command line.
 
-    mocapviewer [ASF AMC [ASF AMC ...]]         open the viewer (bundled samples without arguments)
-    mocapviewer info ASF AMC [--json]
-    mocapviewer positions ASF AMC --frame N [--metres] --json
-    mocapviewer convert ASF AMC OUT.(amc|bvh)
-    mocapviewer footplants ASF AMC [--method threshold|knee|auto] [--json]
-    mocapviewer period ASF AMC [--joint J --dof D] [--method fft|autocorr] [--json]
+    mocapviewer [FILES...]                     open the viewer (bundled samples without arguments); FILES:
+                                                ASF AMC pairs, an AMC beside SUBJECT.asf, BVH files, a .mvproj
+    mocapviewer info MOTION [--json]             MOTION: ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh
+    mocapviewer positions MOTION --frame N [--metres] --json
+    mocapviewer convert MOTION OUT.(amc|bvh)     (OUT.amc writes OUT.asf beside it)
+    mocapviewer footplants MOTION [--method threshold|knee|auto] [--json]
+    mocapviewer period MOTION [--joint J --dof D] [--method fft|autocorr] [--json]
     mocapviewer run SCRIPT|- [--json] [--keep-going]
     mocapviewer send "COMMAND ..."
     mocapviewer render ASF AMC [ASF AMC ...] --frame N --out shot.png [--size WxH] [--camera C]
@@ -32,7 +33,8 @@ class CliError(Exception):
 
 
 def _fail(msg: str) -> int:
-    sys.stderr.write(f"error: {msg}\n")
+    from .io.errors import one_line
+    sys.stderr.write(f"error: {one_line(msg)}\n")
     return 2
 
 
@@ -47,21 +49,55 @@ def default_pairs() -> list[tuple[str, str]]:
     return pairs
 
 
-def _load(asf, amc, fps=None):
+def _json(obj) -> str:
+    from .io.limits import finite_json
+    try:
+        return finite_json(obj)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _sources(files: list[str]) -> dict:
+    """The files of a subcommand's MOTION (``asf``, ``amc``, ``bvh``): ``ASF AMC``, an AMC
+    beside its subject's ASF, or ``FILE.bvh``."""
+    from .io.loader import subject_asf
+    if len(files) == 1 and files[0].lower().endswith(".bvh"):
+        return {"bvh": files[0]}
+    if len(files) == 1 and files[0].lower().endswith(".amc"):
+        asf = subject_asf(files[0])
+        if asf is None:
+            raise CliError(f"{files[0]}: no ASF beside it (give ASF AMC)")
+        return {"asf": asf, "amc": files[0]}
+    if len(files) == 2 and files[0].lower().endswith(".asf") and files[1].lower().endswith(".amc"):
+        return {"asf": files[0], "amc": files[1]}
+    raise CliError(f"expected ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh; found {' '.join(files)[:120]!r}")
+
+
+def _load(files, fps=None):
     from .io.loader import load
-    m = load(asf, amc)
+    src = _sources(files)
+    if "bvh" in src:
+        from .io.bvh import load_bvh
+        m = load_bvh(src["bvh"])
+    else:
+        m = load(src["asf"], src["amc"])
     if fps is None:
         return m
-    if not fps > 0:
-        raise CliError(f"--fps must be positive, found {fps:g}")
+    _check_fps(fps)
     return m.with_fps(fps)
 
 
+def _check_fps(fps: float | None) -> None:
+    from .io.limits import fps_problem
+    if fps is not None and fps_problem(fps):
+        raise CliError(f"--fps: {fps_problem(fps)}")
+
+
 def cmd_info(a) -> int:
-    m = _load(a.asf, a.amc, a.fps)
+    m = _load(a.motion, a.fps)
     s = m.summary()
     if a.json:
-        print(json.dumps(s))
+        print(_json(s))
     else:
         u = s["units"]
         print(f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)")
@@ -73,13 +109,13 @@ def cmd_info(a) -> int:
 
 
 def cmd_positions(a) -> int:
-    m = _load(a.asf, a.amc)
+    m = _load(a.motion)
     if not 0 <= a.frame < m.n_frames:
-        raise CliError(f"{a.amc}: frame {a.frame} is outside the motion (0..{m.n_frames - 1})")
+        raise CliError(f"{a.motion[-1]}: frame {a.frame} is outside the motion (0..{m.n_frames - 1})")
     p = m.global_positions(metres=a.metres)[a.frame]
     out = {"frame": a.frame, "joints": {n: [float(v) for v in p[i]] for i, n in enumerate(m.joint_names)}}
     if a.json:
-        print(json.dumps(out))
+        print(_json(out))
     else:
         for n, v in out["joints"].items():
             print(f"{n:12s} {v[0]: .6f} {v[1]: .6f} {v[2]: .6f}")
@@ -88,35 +124,49 @@ def cmd_positions(a) -> int:
 
 def cmd_convert(a) -> int:
     from .io.amc import write_amc
-    from .io.bvh import write_bvh
-    m = _load(a.asf, a.amc)
-    out = a.out.lower()
-    protect = (a.asf, a.amc)
-    if out.endswith(".amc"):
-        write_amc(m.skeleton, m.channels, a.out, protect=protect)
-    elif out.endswith(".bvh"):
-        write_bvh(m, a.out, protect=protect)
+    from .io.asf import write_asf
+    from .io.bvh import bvh_layout, skeleton_for_asf, write_bvh
+    *files, out_path = a.files
+    m = _load(files)
+    out = out_path.lower()
+    protect = tuple(files)
+    if out.endswith(".bvh"):
+        write_bvh(m, out_path, protect=protect)
+        print(f"wrote {out_path}")
+    elif out.endswith(".amc"):
+        sk = m.skeleton
+        if bvh_layout(sk) is not None:  # a BVH-born motion: ASF and AMC of its skeleton
+            try:
+                sk = skeleton_for_asf(sk)
+            except ValueError as exc:
+                raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
+            asf_out = str(Path(out_path).with_suffix(".asf"))
+            write_asf(sk, asf_out, protect=protect)
+            write_amc(sk, m.channels, out_path, protect=protect)
+            print(f"wrote {asf_out} and {out_path}")
+        else:
+            write_amc(sk, m.channels, out_path, protect=protect)
+            print(f"wrote {out_path}")
     else:
-        raise CliError(f"{a.out}: expected an output ending in .amc or .bvh")
-    print(f"wrote {a.out}")
+        raise CliError(f"{out_path}: expected an output ending in .amc or .bvh")
     return 0
 
 
-def _one_command(asf, amc, commands: list[list[str]]):
+def _one_command(files, commands: list[list[str]]):
     """Load a motion into a fresh store and run console commands on it (argument lists; the
     motion's name is put where ``NAME`` stands); return the last result."""
     from .console import Context, execute_argv
     from .console.registry import CommandError
     from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
-    m = _load(asf, amc)
-    name = ctx.store.add_motion(m, Path(amc).name, files=SourceFiles(asf=str(asf), amc=str(amc))).name
+    m = _load(files)
+    name = ctx.store.add_motion(m, Path(files[-1]).name, files=SourceFiles(**_sources(files))).name
     result = None
     for argv in commands:
         try:
             result = execute_argv(ctx, [name if a is NAME else a for a in argv])
         except CommandError as exc:
-            raise CliError(str(exc).split("\n")[0]) from None
+            raise CliError(exc.message) from None
     return result
 
 
@@ -125,8 +175,8 @@ NAME = object()  # stands for the loaded motion's name in _one_command's argumen
 
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
-    r = _one_command(a.asf, a.amc, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
-    print(json.dumps(jsonable(r)) if a.json else as_text(r))
+    r = _one_command(a.motion, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
+    print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
 
@@ -139,23 +189,29 @@ def cmd_period(a) -> int:
         argv += [a.joint, a.dof]
     if a.method:
         argv.append(a.method)
-    r = _one_command(a.asf, a.amc, [argv])
-    print(json.dumps(jsonable(r)) if a.json else as_text(r))
+    r = _one_command(a.motion, [argv])
+    print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
 
+MAX_SCRIPT_BYTES = 64 << 20
+
+
 def cmd_run(a) -> int:
+    """A script's lines by the readers' line model; bytes that are not UTF-8 stand for
+    themselves in file names (os.fsdecode's rule)."""
     from .console import run_script
+    from .io.errors import read_bytes
     if a.script == "-":
-        lines = sys.stdin.read().removeprefix("\ufeff").splitlines()
-        src, cwd = "<stdin>", None
+        data = sys.stdin.buffer.read(MAX_SCRIPT_BYTES + 1)
+        if len(data) > MAX_SCRIPT_BYTES:
+            raise CliError(f"<stdin>: a script may have {MAX_SCRIPT_BYTES >> 20} MiB at most")
+        src = "<stdin>"
     else:
-        try:
-            lines = Path(a.script).read_text(encoding="utf-8-sig", errors="replace").splitlines()
-        except OSError as exc:
-            raise CliError(f"{a.script}: cannot read script: {exc.strerror}") from None
-        src, cwd = a.script, None
-    return run_script(lines, json_out=a.json, keep_going=a.keep_going, source=src, cwd=cwd)
+        data = read_bytes(a.script, limit=MAX_SCRIPT_BYTES, what="a console script")
+        src = a.script
+    text = data.decode("utf-8", errors="surrogateescape").removeprefix("\ufeff")
+    return run_script(text, json_out=a.json, keep_going=a.keep_going, source=src, cwd=None)
 
 
 def _send_line(words: list[str]) -> str:
@@ -184,11 +240,18 @@ def cmd_send(a) -> int:
     if res.get("ok"):
         print(res.get("text", json.dumps(res.get("result"))))
         return 0
-    sys.stderr.write(f"error: {res.get('error', 'failed')}\n")
-    return 2
+    return _fail(_one_line_error(str(res.get("error", "failed"))))
+
+
+def _one_line_error(error: str) -> str:
+    """A console error (a line, then maybe ``usage: ...``) as the command line says errors: one line."""
+    first, _, rest = error.partition("\n")
+    rest = " ".join(rest.split("\n"))
+    return f"{first} ({rest})" if rest else first
 
 
 def cmd_render(a) -> int:
+    _check_fps(a.fps)
     from .app.render import RenderError, render_cli
     try:
         return render_cli(a)
@@ -199,6 +262,24 @@ def cmd_render(a) -> int:
 def cmd_batch(a) -> int:
     from .batch import batch_cli
     return batch_cli(a)
+
+
+def _whole(tok: str) -> int:
+    """A whole number in ASCII digits, as the console and the readers take them (not ``1_0``, ``٣``)."""
+    import re
+    from .io.limits import WHOLE
+    if not re.fullmatch(WHOLE, tok):
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {tok[:80]!r}")
+    return int(tok)
+
+
+def _number(tok: str) -> float:
+    """A finite decimal number in ASCII (not ``1_0``, ``٣.٥``, inf or nan)."""
+    import re
+    from .io.limits import DECIMAL
+    if not (len(tok) <= 400 and re.fullmatch(DECIMAL, tok)) or float(tok) in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, found {tok[:80]!r}")
+    return float(tok)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -212,23 +293,23 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     s = sub.add_parser("info", help="summary of a motion")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--json", action="store_true")
-    s.add_argument("--fps", type=float, default=None)
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--json", action="store_true")
+    s.add_argument("--fps", type=_number, default=None)
     s.set_defaults(fn=cmd_info)
     s = sub.add_parser("positions", help="joint positions of one frame")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--frame", type=int, required=True)
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--frame", type=_whole, required=True)
     s.add_argument("--metres", action="store_true"); s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_positions)
     s = sub.add_parser("convert", help="write AMC or BVH")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("out")
+    s.add_argument("files", nargs="+", metavar="MOTION... OUT")
     s.set_defaults(fn=cmd_convert)
     s = sub.add_parser("footplants", help="heel and toe plant intervals")
-    s.add_argument("asf"); s.add_argument("amc")
+    s.add_argument("motion", nargs="+", metavar="MOTION")
     s.add_argument("--method", default="auto", choices=("threshold", "knee", "auto"))
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_footplants)
     s = sub.add_parser("period", help="period of a cyclic motion")
-    s.add_argument("asf"); s.add_argument("amc"); s.add_argument("--joint"); s.add_argument("--dof")
+    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--joint"); s.add_argument("--dof")
     s.add_argument("--method", choices=("fft", "autocorr")); s.add_argument("--json", action="store_true")
     s.set_defaults(fn=cmd_period)
     s = sub.add_parser("run", help="run a console script headless")
@@ -240,17 +321,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(fn=cmd_send)
     s = sub.add_parser("render", help="render frames offscreen (EGL, no window)")
     s.add_argument("files", nargs="+")
-    s.add_argument("--frame", type=int, default=None); s.add_argument("--frames", default=None)
+    s.add_argument("--frame", type=_whole, default=None); s.add_argument("--frames", default=None)
     s.add_argument("--out", required=True); s.add_argument("--size", default="1280x720")
     s.add_argument("--camera", default="follow", choices=("front", "side", "top", "follow"))
-    s.add_argument("--fps", type=float, default=None)
+    s.add_argument("--fps", type=_number, default=None)
     s.set_defaults(fn=cmd_render)
     s = sub.add_parser("batch", help="analyse every ASF/AMC pair under a folder")
     s.add_argument("dir"); s.add_argument("--task", required=True,
                                           choices=("footplants", "period", "info", "graph-distances"))
     s.add_argument("--out", required=True); s.add_argument("--scheduler", default=None)
-    s.add_argument("--workers", type=int, default=None)
-    s.add_argument("--threshold", type=float, default=None, help="graph-distances: transition threshold (m)")
+    s.add_argument("--workers", type=_whole, default=None)
+    s.add_argument("--threshold", type=_number, default=None, help="graph-distances: transition threshold (m)")
     s.set_defaults(fn=cmd_batch)
     return p
 
@@ -264,10 +345,10 @@ def main(argv: list[str] | None = None) -> int:
         if argv and argv[0] in ("-h", "--help"):
             print(__doc__)
             return 0
-        from .io.loader import pairs_from_args
-        pairs = pairs_from_args(argv) if argv else default_pairs()
+        from .io.loader import start_commands
+        commands = start_commands(argv) if argv else [["load", a, m] for a, m in default_pairs()]
         from .app import run_app
-        return run_app(pairs) or 0
+        return run_app(commands) or 0
     except ParseError as exc:
         return _fail(str(exc))
     except CliError as exc:

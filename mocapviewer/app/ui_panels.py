@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import hello_imgui, imgui
 
+from ..io.errors import display
 from ..store.recipes import stale_reasons
 from . import plugins
 from .render import VideoWriter, clip_times
@@ -112,7 +113,7 @@ def motion_tooltip(store, e) -> str:
     stale = stale_inputs(store, e)
     if stale:
         lines.append(f"stale: {'; '.join(stale)} (rebuild it in the Edits panel)")
-    return "\n".join(lines)
+    return display("\n".join(lines))
 
 
 def _tooltip(store, e) -> None:
@@ -289,9 +290,13 @@ def show_menus(app) -> None:
     if imgui.begin_menu("File"):
         if imgui.menu_item("Open...", "Ctrl+O", False)[0]:
             app.open_dialog()
+        if imgui.menu_item("Save project", "Ctrl+S", False, bool(app.store.motions))[0]:
+            app.project_ui.save()
+        if imgui.menu_item("Save project as...", "Ctrl+Shift+S", False, bool(app.store.motions))[0]:
+            app.project_ui.open_save_as()
         if imgui.begin_menu("Recent", bool(app.recent)):
             for asf, amc in app.recent:
-                if imgui.menu_item(f"{Path(amc).name}  ({Path(asf).name})", "", False)[0]:
+                if imgui.menu_item(display(f"{Path(amc).name}  ({Path(asf).name})"), "", False)[0]:
                     app.run(["load", asf, amc])
             imgui.end_menu()
         imgui.separator()
@@ -300,7 +305,7 @@ def show_menus(app) -> None:
         if imgui.menu_item("Export video...", "", False)[0]:
             app.set_panel_open("_export", True)
         imgui.separator()
-        if imgui.menu_item("Quit", "", False)[0]:
+        if imgui.menu_item("Quit", "", False)[0] and app.project_ui.request_exit():
             hello_imgui.get_runner_params().app_shall_exit = True
         imgui.end_menu()
     if imgui.begin_menu("Edit"):

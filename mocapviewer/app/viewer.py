@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import time
-import traceback
 from pathlib import Path
 
 import numpy as np
@@ -18,13 +17,15 @@ import numpy as np
 from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
 
 from ..console.registry import Context, run_argv, run_line
+from ..io.loader import MOTION_SUFFIXES
 from ..store import MotionStore
 from . import config, plugins
 from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store,
                     ground_point, pick, root_path_points, scene_bounds)
-from . import ui_panels
+from . import ui_panels, ui_project
 from .ui_console import ConsoleState
 from .ui_curves import CurveWindow, draw_curve_window
+from . import guard
 
 TITLE = "mocapviewer"
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
@@ -33,10 +34,14 @@ _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float
 
 
 def pair_files(paths: list[str]) -> list[list[str]]:
-    """``load`` commands for dropped/chosen files: ASF+AMCs pair up; a lone AMC finds its ASF."""
+    """Commands for dropped/chosen files: ASF+AMCs pair up (a lone AMC finds its ASF), a BVH
+    loads alone, a project opens."""
     from .ui_files import loads_for
     pairs = loads_for([Path(p) for p in paths])
-    return [["load", str(asf), str(amc)] if asf else ["load", str(amc)] for amc, asf in pairs]
+    out = [["load", str(asf), str(amc)] if asf else ["load", str(amc)] for amc, asf in pairs]
+    out += [["load", p] for p in paths if p.lower().endswith(".bvh")]
+    out += [["open_project", p] for p in paths if p.lower().endswith(".mvproj")]
+    return out
 
 
 class NoDisplayError(OSError):
@@ -110,6 +115,7 @@ class App:
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
         self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
         self._redock = 0  # frames left that dock every window again (after "reset layout")
+        self.project_ui = ui_project.ProjectUI(self)
         self._unsub = self.store.subscribe(self._on_store)
         errs = plugins.discover()
         for mod, err in errs.items():
@@ -201,6 +207,8 @@ class App:
         # produce new cache entries; drop the derived overlay buffers
         if kind in ("edited", "removed", "undo", "redo", "changed", "display", "added"):
             self._root_paths.clear()
+        if kind == "opened":
+            self.project_ui.apply_view()
 
     def scrub_to(self, name: str, frame: int) -> None:
         e = self.store.motions.get(name)
@@ -328,6 +336,7 @@ class App:
 
     # ------------------------------------------------------------------ runner callbacks
     def post_init(self) -> None:
+        self.project_ui.startup()
         import moderngl
         self.mgl = moderngl.create_context()
         self.renderer = SceneRenderer(self.mgl)
@@ -346,12 +355,12 @@ class App:
         except Exception:
             pass
         self._install_drop()
-        for asf, amc in self._pending_pairs:
-            self.run(["load", str(asf), str(amc)])
+        for item in self._pending_pairs:  # (asf, amc) pairs or console commands
+            self.run(list(item) if isinstance(item, list) else ["load", str(item[0]), str(item[1])])
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)
-        if self.store.motions:
+        if self.store.motions and not self.project_ui.view_applied:  # a project brings its own view
             self.frame_all()
 
     def set_remote(self, on: bool, save: bool = True) -> None:
@@ -359,7 +368,7 @@ class App:
         if on and self.remote is None:
             try:
                 from ..remote import RemoteServer
-                self.remote = RemoteServer(lambda line: self.run(line))
+                self.remote = RemoteServer(lambda line: guard.run_remote(self, line))
                 self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
             except Exception as exc:
                 self.log(f"remote control is off: {exc}", error=True)
@@ -396,11 +405,12 @@ class App:
     def open_files(self, paths: list[str]) -> None:
         for argv in pair_files(paths):
             self.run(argv)
-        bad = [p for p in paths if not p.lower().endswith((".asf", ".amc"))]
+        bad = [p for p in paths if not p.lower().endswith(MOTION_SUFFIXES)]
         for p in bad:
-            self.log(f"not an ASF/AMC file: {p}", error=True)
+            self.log(f"not an ASF, AMC, BVH or project file: {p}", error=True)
 
     def before_exit(self) -> None:
+        self.project_ui.clean_exit()
         if self.remote is not None:
             self.remote.close()
             self.remote = None
@@ -498,7 +508,7 @@ class App:
         except Exception:
             pass
         if self.remote is not None:
-            self.remote.pump()
+            guard.guard_of(self).call("remote", self.remote.pump)
         if getattr(self, "_dropped", None):
             paths, self._dropped = self._dropped, None
             self.open_files(paths)
@@ -506,7 +516,9 @@ class App:
         self._update_view_rect()
         self._keyboard(io)
         self._mouse(io)
-        ui_panels.draw_popups(self)
+        guard.guard_of(self).call("popups", ui_panels.draw_popups, self)
+        guard.guard_of(self).draw_popup()
+        guard.guard_of(self).call("project", self.project_ui.frame)
         self._draw_curve_windows()
         self._draw_panels()
         if self.export is not None:
@@ -553,11 +565,7 @@ class App:
             expanded, cw.open = imgui.begin(cw.title, cw.open)
             self._front_tab(cw.title)
             if expanded:
-                try:
-                    draw_curve_window(self, cw)
-                except Exception as exc:
-                    imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), f"error: {exc}")
-                    self.log(f"curve window: {traceback.format_exc(limit=2)}", error=True)
+                guard.guard_of(self).draw(f"curve window {cw.title}", draw_curve_window, self, cw)
             imgui.end()
 
     def _draw_panels(self) -> None:
@@ -576,12 +584,8 @@ class App:
                     imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), spec.error)
                     if imgui.button("retry"):
                         spec.error = None
-                else:
-                    try:
-                        spec.fn(self)
-                    except Exception as exc:
-                        spec.error = plugins.report_error(f"panel {title}", exc)
-                        self.log(spec.error, error=True)
+                elif not guard.guard_of(self).draw(f"panel {title}", spec.fn, self):
+                    spec.error = guard.guard_of(self).failing.get(f"panel {title}")
             imgui.end()
         self._redock = max(0, self._redock - 1)
 
@@ -630,6 +634,11 @@ class App:
             self.run("redo" if io.key_shift else "undo")
         if io.key_ctrl and imgui.is_key_pressed(K.o, False):
             self.open_dialog()
+        if io.key_ctrl and imgui.is_key_pressed(K.s, False):
+            if io.key_shift:
+                self.project_ui.open_save_as()
+            else:
+                self.project_ui.save()
         if imgui.is_key_pressed(K.enter, False) or imgui.is_key_pressed(K.keypad_enter, False):
             self.focus_console()
 
@@ -740,7 +749,8 @@ class App:
         try:
             from imgui_bundle import portable_file_dialogs as pfd
             self._dialog = pfd.open_file("Open ASF/AMC files", str(Path.cwd()),
-                                         ["Motion capture (ASF, AMC)", "*.asf *.amc *.ASF *.AMC", "All files", "*"],
+                                         ["Motion capture (ASF, AMC, BVH), projects", "*.asf *.amc *.bvh *.mvproj *.ASF *.AMC *.BVH",
+                                          "All files", "*"],
                                          pfd.opt.multiselect)
         except Exception as exc:
             self.log(f"file dialog unavailable: {exc}", error=True)
@@ -796,12 +806,14 @@ class App:
         except Exception:
             pass
         ui_panels.setup_docking(self, rp)
+        guard.guard_windows(self, rp)
         rp.callbacks.post_init = self.post_init
         rp.callbacks.custom_background = self.custom_background
         rp.callbacks.show_gui = self.show_gui
-        rp.callbacks.show_menus = lambda: ui_panels.show_menus(self)
-        rp.callbacks.show_status = lambda: ui_panels.show_status(self)
+        rp.callbacks.show_menus = guard.guard_of(self).wrap("menus", lambda: ui_panels.show_menus(self))
+        rp.callbacks.show_status = guard.guard_of(self).wrap("status bar", lambda: ui_panels.show_status(self))
         rp.callbacks.before_exit = self.before_exit
+        rp.callbacks.confirm_exit = self.project_ui.request_exit
         rp.callbacks.before_swap = self.before_swap
         self._rp = rp  # keep it alive
         return rp
