@@ -86,7 +86,7 @@ MISSED_TARGETS = {
                    "landing, the ball offs come 30 frames early, the heel offs 13 late",
     "07_01_on_137": "2.23 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 3.4 frames; an extra "
                     "toe strike at a swing scuff",
-    "16_11": "2.00 frames (target 1.5): toe strike 4.6 frames (max 11: slow, sliding landings)",
+    "16_11": "1.72 frames (target 1.5): toe strike 4.6 frames (max 11: slow, sliding landings)",
     "137_16": "3.69 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "137_33": "interval mean 2.55 (target 3: met) but toe off 6.1 frames (the shuffle's toes drag) and "
               "extra ball and toe offs",
@@ -533,6 +533,23 @@ def test_rocking_is_bridged_but_a_tap_is_not():
     h = np.array([0, 0, 0.004, 0.008, 0.004, 0, 0, 0.002, 0.006, 0.012, 0.02, 0.04, 0.06])
     k = fp._off_anchor(h, 0.0, 0, h.size - 1, 0.035, 0.005, clear=False)
     assert k == 8  # the 8 mm rock at 2-4 is left behind; the last frame within 5 mm is 7
+
+
+def test_a_strike_waits_for_a_skimming_point_to_land():
+    """A heel whose fast descent stops 9 mm above the level it keeps while it still moves
+    forward at swing speed (16_11's second right step: 2.3 m/s at frame 174) skims the floor:
+    its strike is where it has come down to within lift of its level (the definition: "it sits
+    within a few mm of the level it keeps").  Stopped as high but slow (a ball settling on its
+    pad, 137_33's old man), it has landed there."""
+    fps, lift, rest = 120.0, 0.005, 0.07 / 120.0
+    tol = (0.002, lift, rest, 0.20, 0.07)
+    h = np.concatenate([np.linspace(0.08, 0.009, 15), np.full(6, 0.009), np.linspace(0.009, 0.0, 8), np.zeros(20)])
+    vy = np.gradient(h) * fps
+    skim = np.zeros(h.size, bool)
+    skim[:21] = True  # moving forward faster than a planted heel up to the end of the pause
+    kl = h.size - 8
+    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, skim) >= 21 + 3  # down to within lift of its level
+    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, np.zeros(h.size, bool)) == 15  # slow: landed at the pause
 
 
 def test_detection_is_invariant_to_heading_and_position():
