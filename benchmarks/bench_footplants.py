@@ -218,6 +218,20 @@ def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n):
     return None if hi == n - 1 else hi
 
 
+def _early(h, a, kl, level, up, hold):
+    """A clear lift between the strike and the level's frame: (level held since the strike,
+    its frame, the lift's first frame) or None."""
+    best, at = None, a
+    for j in range(a, kl - hold + 1):
+        v = _win_max(h, j, hold)
+        if best is None or v < best:
+            best, at = v, j
+        f = j + hold
+        if h[f] > max(best, level) + up:
+            return best, at, f
+    return None
+
+
 def _strike(h, vy, level, lo, kl, c0, R, skim):
     if c0 == 0 and (vy[0] >= -R["rest_v"] or h[0] <= level + R["lift"]):
         return None
@@ -309,7 +323,12 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     kl = max(kl, start)
                     s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
                     st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, skim[w])
-                    anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n)
+                    early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
+                    if early is None:
+                        anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n)
+                    else:
+                        level, kl, up_at = early
+                        anc = up_at if w == "heel" else _off_anchor(h, level, kl, up_at, R[f"up_{w}"], lift, False, None, n)
                     e = None
                     if anc is not None:
                         ats = [f for f in range(kl, anc) if h[f] <= level]

@@ -14,7 +14,7 @@ from mocapviewer.analysis import footplants as fp
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS, DATA, ROOT, shared_file, shared_param
+from conftest import ASSETS, DATA, ROOT, needs_shared, shared_file, shared_param
 
 # the ground truth: gait events (heel strike, toe strike, heel off, ball off, toe off) read by
 # eye on contact sheets by labellers who had not seen the detector (tests/data/labels/gait/
@@ -499,6 +499,26 @@ def test_vectorised_equals_naive_per_frame_reference():
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
         assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+
+
+@needs_shared
+def test_a_heel_that_lifts_off_before_its_level_is_two_contacts():
+    """131_04's left heel is down at 460-500, 4 cm up at 505-570 and down again from 575,
+    lowest (the level its plant's later part keeps) at 592: two heel plants, not one from 460
+    to 653 (held through the lift, the clean-up saw the foot spin on it).  A ball coming back
+    up from a deep undershoot (the same take's left ball at 914-926, 6 cm below the level it
+    then keeps for 150 frames) has not lifted.  The naive per-frame reference agrees."""
+    import importlib.util
+    m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
+    d = fp.detect_footplants(m)
+    heels = [iv for iv in d["left_heel"] if iv[1] >= 460 and iv[0] <= 653]
+    assert len(heels) == 2 and heels[0][0] == 460 and 495 <= heels[0][1] <= 505 and 570 <= heels[1][0] <= 580
+    assert [918, 1085] in d["left_toe"]
+    spec = importlib.util.spec_from_file_location("bench_footplants", ROOT / "benchmarks" / "bench_footplants.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    ref = bench.naive_threshold(m)
+    assert all(ref[p] == d[p] for p in fp.FOOT_PARTS)
 
 
 def test_rocking_is_bridged_but_a_tap_is_not():

@@ -752,7 +752,12 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
     s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.skim)
-    anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=what == "heel", moving=tr.moving)
+    early = _early_lift(tr, lo if s is None else s, kl, level, rd.up[what], rd.hold)
+    if early is None:
+        anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=what == "heel", moving=tr.moving)
+    else:  # it lifted off before the level it holds later: its contact ends there
+        level, kl, up = early
+        anchor = up if what == "heel" else _off_anchor(tr.h, level, kl, up, rd.up[what], rd.lift, clear=False)
     e = None if anchor is None else _lift_off(tr.h, level, kl, anchor, rd.rest)
     if what == "heel" and e is not None and toe_strike is not None and (s is None or s <= toe_strike):
         e = max(e, min(toe_strike, anchor - 1))
@@ -760,6 +765,24 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
         return s, e, None
     tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
     return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol)
+
+
+def _early_lift(tr: "_Track", a: int, kl: int, level: float, up: float, hold: int):
+    """A point that lifts clearly off after its strike ``a`` and comes down again before the
+    frame ``kl`` where it holds its step's ``level`` (131_04's heel: down at 460-500, 4 cm up
+    at 505-570, down from 575, at its level at 592): (the level it held since the strike, the
+    frame that level starts, the first frame it is more than ``up`` above both that level and
+    the step's), or None.  Coming back up from an undershoot below the step's level, or
+    settling down onto it, is no lift."""
+    if tr.rmax is None or kl - hold < a:
+        return None
+    low = np.minimum.accumulate(tr.rmax[a:kl - hold + 1])  # the lowest level held since the strike
+    seg = tr.h[a + hold:kl + 1]
+    f = _first(seg > np.maximum(low, level) + up)
+    if f < 0:
+        return None
+    i = a + int(np.argmin(tr.rmax[a:a + f + 1]))
+    return float(tr.rmax[i]), i, a + hold + f
 
 
 def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tuple[dict, dict]:
