@@ -50,6 +50,7 @@ knee extrema.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 from ..core import filters
@@ -1132,6 +1133,65 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     out["frames"] = int(n)
     out["steps"] = steps
     out["contact"] = contact_runs(out, steps, n)
+    return out
+
+
+class ToePivot(NamedTuple):
+    """The points that can hold the forefoot in a toe interval (frames; :func:`toe_pivots`)."""
+    ball_off: int   # the ball's last frame down: the onset of its rise off its level for good
+    last_ball: int  # the ball's last frame not clearly up (>= ball_off)
+    tip_down: int   # the toe tip's last frame down (>= ball_off)
+    tip_end: int    # the toe tip's last frame not clearly up (>= tip_down)
+
+
+def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: float,
+               params: Params = DEFAULT_PARAMS) -> list[ToePivot]:
+    """Per toe interval [s, e] (inclusive, inside the clip), from the heights (file units) of
+    the ball and the toe tip over the clip, which of the forefoot's points can hold in it --
+    what a clean-up pins and measures (editing/footskate.py):
+
+    * ball off: the onset of the ball's steady rise (every frame up by more than the
+      detector's ``rest_speed``) from its last frame at its step level (``_step_level`` over
+      the interval; within ``arrive``) to more than ``lift`` above it, not before its last
+      frame at or under the level; ``e`` when it does not rise off.  The detector's reading
+      of the event, read again here so that any interval (the user's, an edited motion's)
+      has one.
+    * last ball: the last frame before the ball's final stretch clearly up (more than
+      BALL_UP_LIFTS ``lift`` above its level, the detector's "clearly up"): up to it either
+      the ball or the toe tip may be what holds (a ball a few mm up, the foot about to pivot,
+      or just lifted, the foot pivoting on the tip).
+    * tip down, tip end: the toe tip's last frames before its final stretch more than
+      ``lift``, and clearly up, above the lower of its own step level and the ball's (it must
+      be down where it rests and not above the floor under the forefoot); between them it is
+      leaving.  A tip that has risen for good is not holding (an interval that runs on past
+      toe off, a coarse one; a dancer's foot coming down from the toe tip onto the heel; a
+      foot pitched toes-up on its heel, its tip above the ball); one that rises a little while
+      the toes bend and comes back down still is.
+
+    Read from the heights alone, so a clean-up that keeps the heights of the points it pins
+    reads the same, up to the points' last frames that are a few mm up; those are only
+    points that may hold."""
+    hold = max(2, int(round(LEVEL_HOLD_S * fps)))
+    size = skel.size() * skel.metres_per_unit / REFERENCE_HEIGHT_M
+    lift = params.lift * size / skel.metres_per_unit
+    arrive = params.arrive * size / skel.metres_per_unit
+    rest = params.rest_speed * np.sqrt(size) / fps / skel.metres_per_unit
+    up = BALL_UP_LIFTS * lift
+    out = []
+    for s, e in intervals:
+        h = ball_y[s:e + 1]
+        level = _step_level(h, 0, h.size - 1, hold)
+        at = max(0, _last(h <= level + arrive))  # its last frame at the level
+        up_at = _first(h[at:] > level + lift)  # ... and its first frame up after it
+        b = h.size - 1
+        if up_at >= 0:
+            start = at + up_at
+            b = max(_rise_onset(h, 0, start, rest), _last(h[:start] <= level))
+        ht = tip_y[s:e + 1]
+        floor = min(level, _step_level(ht, 0, ht.size - 1, hold))
+        down = max(b, _last(ht <= floor + lift))
+        out.append(ToePivot(s + b, s + max(b, _last(h <= level + up)), s + down,
+                            s + max(down, _last(ht <= floor + up))))
     return out
 
 

@@ -74,7 +74,7 @@ DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
 DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned (a turn on one foot)
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
-HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
+HOLD_M = 0.0020  # metres: a plant sliding less than this is already held (left as it is)
 PIVOT_TURN_DEG = 60.0  # a foot turning more than this about a point while heel and toe are held (a spin; walking turns: up to 22): one is let go
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
@@ -258,10 +258,12 @@ def _pairs_to_drop(hiv, tiv, verdict) -> tuple:
     return drop_h, drop_t
 
 
-def _let_go(ivs: list, dropped: set, part: str, skipped: list) -> None:
-    """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned."""
+def _let_go(ivs: list, dropped: set, part: str, skipped: list, given=()) -> None:
+    """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned:
+    the caller's plants ``given`` each one bridged (itself when none)."""
     for i in sorted(dropped, reverse=True):
-        skipped.append([part, list(ivs.pop(i))])
+        s, e = ivs.pop(i)
+        skipped.extend([part, list(g)] for g in ([g for g in given if s <= g[0] and g[1] <= e] or [(s, e)]))
 
 
 def _smoothstep(x):
@@ -546,23 +548,84 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
 
 def foot_slides(motion, plants: dict) -> dict:
     """{part: [slide in metres per plant]} of a motion, on the point that holds (the points of
-    footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to its
-    ball off and the toe tip after it where no heel plant holds (:func:`toe_contacts`), the
-    worst of these."""
-    from ..analysis.footplants import foot_points
+    footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to the
+    hand-over and the toe tip after it up to its last frame down (footplants.toe_pivots),
+    where no heel plant holds, the worse of the two -- the hand-over being the one under which
+    the forefoot slides least where either point may hold (:func:`forefoot_split`)."""
+    from ..analysis.footplants import foot_points, toe_pivots
     pts = foot_points(motion, tips=True)
     n = motion.n_frames
     mpu = motion.skeleton.metres_per_unit
-    reading = contact_reading(motion.skeleton, motion.fps)
     out = {}
     for side in ("left", "right"):
         heel = clip_intervals(plants.get(f"{side}_heel", []), n)
         toe = clip_intervals(plants.get(f"{side}_toe", []), n)
+        ball, tip = pts[f"{side}_toe"], pts[f"{side}_tip"]
         out[f"{side}_heel"] = slide(pts[f"{side}_heel"], heel, mpu)
         free = ~intervals_to_mask(heel, n)
-        out[f"{side}_toe"] = [max([slide(pts[f"{side}_toe"], [b], mpu)[0]] + slide(pts[f"{side}_tip"], _tip_runs(t, free), mpu))
-                              for b, t in toe_contacts(pts[f"{side}_toe"][:, 1], toe, *reading)]
+        out[f"{side}_toe"] = []
+        for (s, e), piv in zip(toe, toe_pivots(ball[:, 1], tip[:, 1], toe, motion.skeleton, motion.fps)):
+            b, t = forefoot_split(ball, tip, s, piv, free)
+            runs = _tip_runs((b + 1, t) if t > b else None, free)
+            out[f"{side}_toe"].append(max(slide(ball, [(s, b)], mpu) + slide(tip, runs, mpu)))
     return {p: out[p] for p in PARTS}
+
+
+def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.ndarray,
+                   hold: float | None = None) -> tuple[int, int]:
+    """(b, t): over a toe plant starting at ``s`` the ball holds [s, b] and the toe tip
+    (b, t], counted at the frames ``free`` (no heel plant holds there); ``pivot`` the plant's
+    footplants.ToePivot, ``ball``, ``tip`` (F, 3).  The hand-over may lie anywhere the ball or
+    the tip may be what holds: from the ball off back through the frames the tip counts
+    (where a heel holds, the ball holds with it) up to the last ball; the tip holds at least
+    to its last frame down.  Measured (no ``hold``): the hand-over under which both travel
+    least (the larger of the horizontal bounding-box diagonals, the ball's up to it and the
+    tip's after it), nearest the ball off among equals, the tip to its last frame down.  With
+    ``hold`` (the clean-up): where some hand-over has both travel at most ``hold`` (the plant
+    already holds: a cleaned motion), the one nearest the ball off, the tip on as long as it
+    still holds up to its end; else the ball off and the tip's end (pin what may hold)."""
+    b, z, td, te = pivot
+    a = s + max(0, _last_false(free[s + 1:b + 1]) + 1)
+    cost = _extent_prefix(ball[s:z + 1])[a - s:]
+    if td > a:
+        T = np.where(free[a + 1:td + 1, None], tip[a + 1:td + 1][:, [0, 2]], np.nan)
+        suf = _diag(np.fmax.accumulate(T[::-1])[::-1] - np.fmin.accumulate(T[::-1])[::-1])
+        k = min(cost.size, suf.size)
+        cost[:k] = np.maximum(cost[:k], np.nan_to_num(suf[:k]))
+    near = np.abs(np.arange(a, z + 1) - b)
+    if hold is None:
+        k = a + int(np.lexsort((near, cost))[0])
+        return k, max(k, td)
+    ok = np.flatnonzero(cost <= hold)
+    if not ok.size:
+        return b, te
+    k = a + int(ok[np.argmin(near[ok])])
+    if te <= k:
+        return k, k
+    T = np.where(free[k + 1:te + 1, None], tip[k + 1:te + 1][:, [0, 2]], np.nan)
+    ext = np.nan_to_num(_diag(np.fmax.accumulate(T) - np.fmin.accumulate(T)))
+    return k, max(k, td, k + _last_true(ext <= hold) + 1)
+
+
+def _last_false(m: np.ndarray) -> int:
+    """Index of the last False of a 1-D bool array, -1 when none."""
+    return _last_true(~m)
+
+
+def _last_true(m: np.ndarray) -> int:
+    """Index of the last True of a 1-D bool array, -1 when none."""
+    k = np.flatnonzero(m)
+    return int(k[-1]) if k.size else -1
+
+
+def _extent_prefix(xyz: np.ndarray) -> np.ndarray:
+    """Per frame k, the horizontal bounding-box diagonal of the points 0..k."""
+    X = xyz[:, [0, 2]]
+    return _diag(np.maximum.accumulate(X) - np.minimum.accumulate(X))
+
+
+def _diag(d: np.ndarray) -> np.ndarray:
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
 def _tip_runs(t, free) -> list:
@@ -570,45 +633,6 @@ def _tip_runs(t, free) -> list:
     if t is None:
         return []
     return [(t[0] + a, t[0] + b) for a, b in mask_to_intervals(free[t[0]:t[1] + 1])]
-
-
-def contact_reading(skel, fps: float) -> tuple:
-    """(lift in file units, hold in frames, rest in file units a frame) by which
-    :func:`toe_contacts` reads the ball off: the detector's ``lift`` and ``rest_speed`` for
-    this skeleton's size and rate, its step level's hold."""
-    from ..analysis.footplants import DEFAULT_PARAMS, LEVEL_HOLD_S, REFERENCE_HEIGHT_M
-    size = skel.size() * skel.metres_per_unit / REFERENCE_HEIGHT_M
-    rest = DEFAULT_PARAMS.rest_speed * np.sqrt(size) / fps / skel.metres_per_unit
-    return DEFAULT_PARAMS.lift / REFERENCE_HEIGHT_M * skel.size(), max(2, int(round(LEVEL_HOLD_S * fps))), rest
-
-
-def toe_contacts(ball_y: np.ndarray, toe_ivs, lift: float, hold: int, rest: float) -> list:
-    """Per toe plant [s, e] (clipped), the point that holds: (ball part, tip part), the tip
-    part None when the ball holds to the end.  The ball holds up to its ball off, as the
-    detector reads it: the onset of its steady rise (every frame up by more than ``rest``)
-    into its last stretch more than ``lift`` above its level in the plant (the lowest height
-    it stays under for ``hold`` frames over the plant's first LEVEL_FRONT), not before its
-    last frame at that level; then the foot pivots on the toe tip up to toe off, the plant's
-    end (the detector's contact runs, read again from the motion, so edited intervals and
-    edited motions have theirs; where a heel plant still holds, the heel is the point that
-    holds).  Read by the rise, not by a height: the clean-up pins the ball at its own heights
-    up to ball off and leaves the frames after it free, which it may lower a little, so a
-    reading by height would move on a cleaned motion; the rise's onset stays."""
-    from ..analysis.footplants import LEVEL_FRONT
-    out = []
-    for s, e in toe_ivs:
-        h = ball_y[s:e + 1]
-        k = min(h.size, max(hold, int(round(h.size * LEVEL_FRONT))))
-        level = np.lib.stride_tricks.sliding_window_view(h[:k], min(hold, k)).max(axis=1).min()
-        up = int(np.flatnonzero(h <= level + lift)[-1]) + 1  # the last stretch above lift starts here
-        b = up - 1
-        if up < h.size:
-            still = np.flatnonzero(np.diff(h[:up + 1]) <= rest)  # frame steps that do not rise
-            b = max(int(still[-1]) + 1 if still.size else 0, int(np.flatnonzero(h[:up] <= level)[-1]))
-        out.append(((s, s + b), (s + b + 1, e) if b + 1 < h.size else None))
-    return out
-
-
 
 
 # --------------------------------------------------------------------------- the records
@@ -712,50 +736,83 @@ def _too_far(pts, ivs, max_slide: float, mpu: float) -> list:
 
 @dataclass
 class _ToePlants:
-    """A foot's toe plants split by the point that holds (:func:`toe_contacts`): the ball
-    plants and the tip plants the IK can pin (short breaks bridged), and per toe plant kept
-    (whole interval, ball part, tip part or None).  A toe plant is let go as a whole."""
+    """A foot's toe plants split by the point that holds (footplants.toe_pivots,
+    :func:`forefoot_split`): per toe plant kept [whole interval, its ToePivot, ball part, tip
+    part or None], and the ball plants and the tip plants the IK can pin (short breaks
+    bridged) of those not let go.  A toe plant is let go as a whole."""
     side: str
-    ball: list
-    tip: list
     kept: list
+    bridge: object
+    foot: "_Foot"
+    hold: float
+    gone: set = field(default_factory=set)
+    ball: list = field(default_factory=list)
+    tip: list = field(default_factory=list)
 
     @classmethod
-    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list):
-        """A toe plant whose ball (over the whole plant) or tip slides further than
+    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list, free):
+        """The toe plants of ``side``, the tip counting at the frames ``free`` (no heel plant
+        pinned).  A toe plant whose ball (over the whole plant) or tip slides further than
         ``max_slide`` is let go."""
+        from ..analysis.footplants import toe_pivots
         toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
-        parts = toe_contacts(foot.toe[:, 1], toe, *contact_reading(inp.skel, inp.fps))
-        far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
-        far_t = _too_far(foot.tip, [t for _, t in parts if t], max_slide, inp.mpu)
-        it = iter(far_t)
-        kept = []
-        for w, (b, t), fb in zip(toe, parts, far_b):
-            if fb | (next(it) if t else False):
-                skipped.append([f"{side}_toe", list(w)])
-            else:
-                kept.append((w, b, t))
         bridge = partial(bridge_gaps, max_gap=inp.W, max_move=BRIDGE_M / inp.mpu, hold=HOLD_M / inp.mpu)
-        return cls(side, bridge([b for _, b, _ in kept], foot.toe), bridge([t for _, _, t in kept if t], foot.tip), kept)
+        out = cls(side, [[tuple(w), piv, None, None] for w, piv in
+                         zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps))],
+                  bridge, foot, HOLD_M / inp.mpu)
+        out.resplit(free)
+        far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
+        far_t = _too_far(foot.tip, [k[3] for k in out.kept if k[3]], max_slide, inp.mpu)
+        it = iter(far_t)
+        far = {i for i, (k, fb) in enumerate(zip(out.kept, far_b)) if fb | (next(it) if k[3] else False)}
+        skipped.extend([f"{side}_toe", list(out.kept[i][0])] for i in sorted(far))
+        out.kept = [k for i, k in enumerate(out.kept) if i not in far]
+        out._bridge()
+        return out
+
+    def resplit(self, free) -> None:
+        """Split each toe plant anew, the tip counting at the frames ``free``."""
+        for k in self.kept:
+            (s, _), piv = k[0], k[1]
+            b, t = forefoot_split(self.foot.toe, self.foot.tip, s, piv, free, self.hold)
+            k[2], k[3] = (s, b), ((b + 1, t) if t > b else None)
+        self._bridge()
+
+    def _bridge(self) -> None:
+        live = [k for i, k in enumerate(self.kept) if i not in self.gone]
+        self.ball = self.bridge([k[2] for k in live], self.foot.toe)
+        self.tip = self.bridge([k[3] for k in live if k[3]], self.foot.tip)
 
     def let_go(self, dropped: set, skipped: list) -> None:
-        """Remove the ball plants ``dropped`` (indices), the tip plants of their toe plants,
-        and report those toe plants (whole) as not pinned."""
-        for i in sorted(dropped, reverse=True):
-            s, e = self.ball.pop(i)
-            gone = [w for w, b, _ in self.kept if s <= b[0] and b[1] <= e] or [(s, e)]
-            skipped.extend([f"{self.side}_toe", list(w)] for w in gone)
-            self.tip = [t for t in self.tip if not any(t[0] <= w[1] and t[1] >= w[0] for w in gone)]
+        """Let go the toe plants of the ball plants ``dropped`` (indices) and report them."""
+        self.let_go_plants({i for i, k in enumerate(self.kept) if i not in self.gone and
+                            any(self.ball[j][0] <= k[2][0] and k[2][1] <= self.ball[j][1] for j in dropped)}, skipped)
+
+    def let_go_plants(self, dropped: set, skipped: list) -> None:
+        """Let go the toe plants ``dropped`` (indices into ``kept``) and report them."""
+        skipped.extend([f"{self.side}_toe", list(self.kept[i][0])] for i in sorted(dropped - self.gone))
+        self.gone |= dropped
+        self._bridge()
+
+    def forefoot(self, foot: "_Foot", w: tuple, a: int, b: int) -> float:
+        """How far the point holding the forefoot travels over [a, b] of the toe plant ``w``
+        (the ball over its part, the tip over its part): the larger horizontal extent."""
+        _, _, bp, tp = next(k for k in self.kept if k[0] == w)
+        runs = [(pts, max(a, q[0]), min(b, q[1])) for pts, q in ((foot.toe, bp), (foot.tip, tp)) if q]
+        return max([_extents(pts, [(lo, hi)])[0] for pts, lo, hi in runs if lo <= hi] or [0.0])
 
 
-def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int):
-    """The foot spinning about one of its points while heel and toe are both held (a dancer
-    turning on the heel or the ball) cannot be pinned at both: the point travelling round the
-    other is let go.  Judged on the input alone, before any target is placed from another."""
+def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int, toes: "_ToePlants" = None):
+    """The foot spinning about one of its points while the heel and the forefoot are both
+    held (a dancer turning on the heel or the ball; the foot swung round on the toe tip under
+    a heel plant) cannot be pinned at both: the point travelling round the other (the heel, or
+    the forefoot's: the ball, then the toe tip) is let go.  Judged on the input alone, before
+    any target is placed from another.  ``tv`` a toe plant of ``toes`` (without: the ball)."""
     fv = (foot.toe[a:b + 1] - foot.heel[a:b + 1])[:, [0, 2]]
     flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * foot.ht  # its heading is defined
     if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > np.radians(PIVOT_TURN_DEG):
-        return "heel" if _extents(foot.heel, [(a, b)])[0] > _extents(foot.toe, [(a, b)])[0] else "toe"
+        fore = _extents(foot.toe, [(a, b)])[0] if toes is None else toes.forefoot(foot, tv, a, b)
+        return "heel" if _extents(foot.heel, [(a, b)])[0] > fore else "toe"
     return None
 
 
@@ -773,12 +830,17 @@ def _join_verdict(foot: _Foot, Th, Tt, hv, tv, a: int, b: int):
     return None
 
 
-def _drop_pairs(hiv: list, toes: "_ToePlants", verdict, side: str, skipped: list) -> None:
-    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`; the toe
-    plants by their ball plants)."""
-    drop_h, drop_t = _pairs_to_drop(hiv, toes.ball, verdict)
-    _let_go(hiv, drop_h, f"{side}_heel", skipped)
-    toes.let_go(drop_t, skipped)
+def _drop_pairs(hiv: list, toes: "_ToePlants", verdict, side: str, skipped: list, whole: bool = False, given=()) -> None:
+    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`; judged
+    against the toe plants' ball plants, or with ``whole`` against the whole toe plants;
+    ``given`` the caller's heel plants, reported for the bridged ones let go)."""
+    live = [k[0] for i, k in enumerate(toes.kept) if i not in toes.gone]
+    drop_h, drop_t = _pairs_to_drop(hiv, live if whole else toes.ball, verdict)
+    if whole:  # indices into the live plants -> into kept
+        idx = [i for i in range(len(toes.kept)) if i not in toes.gone]
+        drop_t = {idx[j] for j in drop_t}
+    _let_go(hiv, drop_h, f"{side}_heel", skipped, given)
+    (toes.let_go_plants if whole else toes.let_go)(drop_t, skipped)
 
 
 def _plant_targets(inp: _Input, foot: _Foot, hiv: list, tiv: list) -> tuple:
@@ -959,12 +1021,15 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     A = inp.P[:, c.tibia]
     foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu,
                  A + Gf @ c.tip_offset)
-    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped)
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
-    _drop_pairs(hiv, toes, partial(_spin_verdict, foot), c.side, skipped)
+    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(hiv, inp.F))
+    given, pinned = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
+    _drop_pairs(hiv, toes, partial(_spin_verdict, foot, toes=toes), c.side, skipped, whole=True, given=given)
+    if len(hiv) < pinned:  # where a heel let go no longer holds, the tip may
+        toes.resplit(~intervals_to_mask(hiv, inp.F))
     tiv = toes.ball
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
-    _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped)
+    _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped, given=given)
     mh, mt = intervals_to_mask(hiv, inp.F), intervals_to_mask(tiv, inp.F)
     mp = intervals_to_mask(toes.tip, inp.F) & ~mh & ~mt  # the tip where no heel (nor a bridged ball) holds
     piv = [tuple(iv) for iv in mask_to_intervals(mp)]
