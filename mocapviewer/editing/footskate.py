@@ -7,12 +7,13 @@ are those of :func:`mocapviewer.analysis.footplants.foot_points`: the heel a poi
 the foot under the ankle, the ball the end of the foot bone, the toe tip the ball plus the
 foot bone's rotation applied to the toes' rest offset (``tips=True``).
 
-The point that holds (:func:`toe_contacts`, read from the motion and the toe intervals, so
-edited intervals and edited motions have theirs): a heel plant holds the heel; a toe plant
-holds the ball up to its ball off (the onset of its steady rise off its level, as the
-detector reads it) and then the toe tip, the foot pivoting about it, up to the plant's end
-(toe off), except where a heel plant still holds.  A tip plant after a held ball or heel goes
-on from the leg solved at that frame (:func:`_follow_the_ball`).  :func:`foot_slides`
+The point that holds (footplants.toe_pivots and :func:`forefoot_split`, read from the
+motion and the toe intervals, so edited intervals and edited motions have theirs): a heel
+plant holds the heel; a toe plant holds the ball up to its ball off (the onset of its steady
+rise off its level, as the detector reads it) and then the toe tip, the foot pivoting about
+it, up to toe off (the tip's last frame down), except where a heel plant still holds.  A tip
+plant after a held ball or heel goes on from the leg solved at that frame, turning about the
+tip at the hips the root placement moved (:func:`_follow_the_ball`).  :func:`foot_slides`
 measures each plant on the point that holds.
 
 The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` record):
@@ -709,6 +710,7 @@ class Leg:
     want: np.ndarray    # (F,) the input's own hip-ankle distance, within the reach
     follow: list        # the tip plants that go on from the ball's last frame (_follow_the_ball)
     handover: tuple | None = None  # the leg's (ankles, foot rotations) they were placed from
+    hips: np.ndarray | None = None  # (F, 3) the hips the ankle targets of those plants were placed from
     info: dict = field(default_factory=dict)  # report of the last solve
     solve: LegSolve | None = None
 
@@ -1086,9 +1088,10 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     goes on from that foot, turning as the input's (the turn about the ball may have changed
     the foot's pitch by degrees: pinned where the input's foot has it, the foot would jump);
     the tip's height puts the free ball at the input's own height (its rise reads ball off).
-    The ankle targets turn about the tip at the hip-ankle distance from the input's hips
-    ``H`` (F, 3) of the leg at k, its gap to the wanted distance easing out as the ball's
-    would have (:func:`_pivot_ramp`).  Vectorised over the plants' frames; ``which``: the
+    The ankle targets turn about the tip at the hip-ankle distance from the hips ``H``
+    (F, 3: the input's, then those the root placement moved, so the foot's turn, not the
+    knee, takes up the root's move) of the leg at k, its gap to the wanted distance easing
+    out as the ball's would have (:func:`_pivot_ramp`), over one blend window at least.  Vectorised over the plants' frames; ``which``: the
     plants to place (indices into ``leg.follow``; default all), their poses kept in
     ``leg.handover``."""
     c, foot = leg.chain, leg.foot
@@ -1096,11 +1099,13 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     ank, G = poses[0][which], poses[1][which]
     if leg.handover is None:
         leg.handover = (poses[0].copy(), poses[1].copy())
+        leg.hips = H.copy()
     leg.handover[0][which], leg.handover[1][which] = ank, G
     plants = [leg.follow[i] for i in which]
     plant = np.concatenate([np.full(e - s + 1, i) for i, (s, e) in enumerate(plants)])
     fr = np.concatenate([np.arange(s, e + 1) for s, e in plants])
     k = np.array([s - 1 for s, _ in plants])
+    leg.hips[fr], leg.hips[k] = H[fr], H[k]
     turn = np.matmul(G, np.transpose(leg.Gdes[k], (0, 2, 1)))  # hand-over foot = turn @ the input's
     Gt = np.matmul(turn[plant], leg.Gdes[fr])
     tip = ank + np.einsum("nij,j->ni", G, c.tip_offset)
@@ -1109,6 +1114,7 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     rigid = leg.Tp[fr] - np.einsum("nij,j->ni", Gt, c.tip_offset)
     ramp = _pivot_ramp(inp, leg.mh)
     left = np.minimum((1.0 - ramp[fr]) / np.maximum(1.0 - ramp[k], 1e-12)[plant], 1.0)
+    left = np.maximum(left, 1.0 - _smoothstep((fr - k[plant]) / (inp.W + 1.0)))  # at least over a blend window
     r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
     leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], float(np.linalg.norm(c.tip_offset)), H[fr], r2, rigid,
                                  rmax=np.maximum(leg.R[fr], r2))
@@ -1180,8 +1186,9 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool
             at = np.searchsorted(idx[rows], [s - 1 for s, _ in leg.follow])
             ank, G = foot_pose(inp.skel, c, leg.solve.joints.take(rows[at]), Hd[idx[rows[at]]], _take(parts[0][1], at))
             moved = (_norm(ank - leg.handover[0]) > inp.tol) | (np.abs(G - leg.handover[1]).max(axis=(1, 2)) > 1e-12)
-            if moved.any():  # the hand-overs the solve moved (a later pass: those near the root's change)
-                _follow_the_ball(inp, leg, (ank, G), leg.H, np.flatnonzero(moved))
+            moved |= [bool(np.any(Hd[s - 1:e + 1] != leg.hips[s - 1:e + 1])) for s, e in leg.follow]
+            if moved.any():  # the hand-overs the solve moved, the plants whose hips moved (a later pass: near the root's change)
+                _follow_the_ball(inp, leg, (ank, G), Hd, np.flatnonzero(moved))
         parts.append(_solve_group(inp, leg, c.on_tip(), idx, np.flatnonzero(tip), Hd, jit))
     res = leg.solve.result = FixedPoint.combine(parts, idx.size)
     leg.solve.last = (Hd[idx], res.ankle.copy())
