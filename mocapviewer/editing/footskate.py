@@ -867,14 +867,15 @@ def _plant_targets(inp: _Input, foot: _Foot, hiv: list, tiv: list) -> tuple:
 
 
 def _toe_targets(inp: _Input, foot: _Foot, Tt, tiv, hiv, h_xz, h_ok) -> tuple:
-    """Fill the toe targets ``Tt``.  A toe plant that holds keeps its positions; one that
-    overlaps heel plants that do not hold is put at the foot's heel-toe distance from the
-    target of the one it overlaps most.  Returns (the toe plants so placed, as (interval,
+    """Fill the toe targets ``Tt``.  A toe plant that holds keeps its positions, unless it
+    overlaps a heel plant that does not (the heel is put at its still place: kept where it
+    was, the toe would pull the foot's two points apart); such a toe, and one that slides, is
+    put at the foot's heel-toe distance from the target of the heel plant it overlaps most.  Returns (the toe plants so placed, as (interval,
     target (x, z), heel index, overlap start, end); the toe plants that hold)."""
     hold = HOLD_M / inp.mpu
     placed, held = [], []
     for (s, e), m, ok in zip(tiv, _still_xz(foot.toe, tiv, inp.fps), [v <= hold for v in _extents(foot.toe, tiv)]):
-        if ok:
+        if ok and not any(min(e, he) >= max(s, hs) and not hok for (hs, he), hok in zip(hiv, h_ok)):
             Tt[s:e + 1] = foot.toe[s:e + 1]
             held.append((s, e))
             continue
