@@ -567,6 +567,35 @@ def test_foot_plants_and_cleanup_on_bvh_walks(tmp_path):
         assert edited.names == read_bvh(tmp_path / "r.bvh").names
 
 
+def test_foot_plants_on_a_lafan1_walk(tmp_path):
+    """LAFAN1 names (``LeftLeg``, ``LeftFoot``, ``LeftToe``) with every bone along its own +x in
+    the zero pose: the legs come from the naming scheme (core/bodyparts.leg_points), not from a
+    mostly vertical shin in the rest pose (there is none: the leg was not recognised), so the
+    ball is the CMU walk's own point, the plants are found lane by lane and the clean-up holds
+    them.  (The heel and the rigid toe tip are read from the rest pose, which here is not a
+    standing one: they lie 1-3 cm from the CMU walk's, so only the toe lanes' bounds are
+    compared.)"""
+    from mocapviewer.analysis.footplants import detect_footplants, foot_points, leg_joints
+    from mocapviewer.editing.footskate import foot_slides, footskate_cleanup
+    m = load_bvh(write(tmp_path, rig_text(WALK, RIGS["lafan1"])))
+    sk = m.skeleton
+    legs = leg_joints(sk)
+    assert {s: (sk.joints[v["shin"]].name, [sk.joints[j].name for j in v["foot"]]) for s, v in legs.items()} == {
+        "left": ("LeftLeg", ["LeftFoot", "LeftToe"]), "right": ("RightLeg", ["RightFoot", "RightToe"])}
+    a, b = foot_points(WALK), foot_points(m)
+    for side in ("left", "right"):
+        ball_a = a[f"{side}_toe"] * WALK.skeleton.metres_per_unit
+        assert np.abs(b[f"{side}_toe"] * sk.metres_per_unit - ball_a).max() < 1e-6
+    ref, plants = detect_footplants(WALK), detect_footplants(m)
+    for part in ("left_heel", "left_toe", "right_heel", "right_toe"):
+        assert len(plants[part]) == len(ref[part]), part
+    for part in ("left_toe", "right_toe"):
+        assert all(abs(x - y) <= 2 for p, q in zip(plants[part], ref[part]) for x, y in zip(p, q)), part
+    res = footskate_cleanup(m, plants)
+    assert not res.report["skipped_plants"]
+    assert max(max(v) for v in foot_slides(res.motion, plants).values() if v) <= 0.002
+
+
 @needs_shared
 def test_foot_plants_on_the_cgspeed_walk():
     from mocapviewer.analysis.footplants import detect_footplants

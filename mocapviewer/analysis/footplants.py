@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 from ..core import filters
-from ..core.bodyparts import FOOT_PARTS
+from ..core.bodyparts import FOOT_PARTS, leg_points
 from ..core.intervals import intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
 
 METHODS = ("threshold", "knee", "auto")
@@ -145,9 +145,16 @@ def leg_joints(skel) -> dict:
     """{side: {"shin": i, "foot": [i, ...]}}: per leg, the shin bone (whose end is the ankle)
     and the foot bones below it, in order.
 
-    CMU/HDM05 names (``ltibia``, ``lfoot``, ``ltoes``) when present; otherwise the leg chains
-    of :mod:`mocapviewer.core.bodyparts`, where the shin is the last mostly vertical bone
-    (rest direction |y| >= 0.6) and the foot the bones after it."""
+    The leg points of :func:`mocapviewer.core.bodyparts.leg_points` when the skeleton follows a
+    naming scheme (CMU/HDM05, Mixamo, CMU-BVH, LAFAN1, Bandai-Namco: the shin ends at the
+    ankle, the foot bones run to the ball and the toe tip, whatever the rest pose); otherwise
+    the CMU names (``ltibia``, ``lfoot``, ``ltoes``) when present, else the leg chains of
+    :mod:`mocapviewer.core.bodyparts`, where the shin is the last mostly vertical bone (rest
+    direction |y| >= 0.6) and the foot the bones after it."""
+    pts = leg_points(skel)
+    if pts is not None:
+        return {side: {"shin": p["ankle"], "foot": list(dict.fromkeys([p["foot"], p["ball"], p["toe"]]))}
+                for side, p in pts.items()}
     out = {}
     for side in ("left", "right"):
         names = _CMU[side]
