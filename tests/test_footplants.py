@@ -572,6 +572,27 @@ def test_a_strike_waits_for_a_skimming_point_to_land():
     assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, np.zeros(h.size, bool)) == 15  # slow: landed at the pause
 
 
+def test_toe_pivots_read_which_forefoot_point_may_hold():
+    """footplants.toe_pivots, from the heights alone (07's skeleton, 1.66 m: lift 4.9 mm, clearly
+    up 12.2 mm): the ball rests at its level and rises 3.5 mm a frame from frame 40, the toe tip
+    rests and rises 3.5 mm a frame from frame 55 -- ball off 39 (the onset of its rise), its last
+    frame not clearly up 42, the tip's last frame down 55, not clearly up 57; a ball that never
+    rises off holds to the interval's end."""
+    m, _ = load_labelled("07_01")
+    sk, u = m.skeleton, 1.0 / m.skeleton.metres_per_unit
+    ball, tip = np.zeros(80), np.zeros(80)
+    ball[40:] = 0.0035 * np.arange(1, 41)
+    tip[55:] = 0.0035 * np.arange(1, 26)
+    p = fp.toe_pivots(ball * u, tip * u, [(10, 70)], sk, 120.0)[0]
+    assert tuple(p) == (39, 42, 55, 57) and p.ball_off == 39
+    flat = fp.toe_pivots(np.zeros(80), np.zeros(80), [(10, 70)], sk, 120.0)[0]
+    assert tuple(flat) == (70, 70, 70, 70)
+    # the tip rising 4 mm while the toes bend and coming back down still holds
+    tip2 = tip.copy()
+    tip2[44:50] = 0.004
+    assert fp.toe_pivots(ball * u, tip2 * u, [(10, 70)], sk, 120.0)[0].tip_down == 55
+
+
 def test_detection_is_invariant_to_heading_and_position():
     """Rotating the whole capture about the vertical and moving it gives the same plants
     (the ground plane, heights and speeds do not depend on where the volume was)."""

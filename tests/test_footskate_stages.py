@@ -314,3 +314,31 @@ def test_write_back_moves_the_root_by_the_placement(bent):
         assert np.allclose(out[:, col] - inp.ch[:, col], bent.d[:, k], atol=1e-12)
     arms = [sk.channel_index(j, dof) for j in ("lhumerus", "rhumerus") for dof in sk.joints[sk.index(j)].dofs]
     assert np.array_equal(out[:, arms], inp.ch[:, arms])
+
+
+def test_forefoot_split_hands_over_from_the_ball_to_the_tip():
+    """forefoot_split: over a toe plant from frame 10 the ball holds up to the hand-over and the
+    toe tip after it.  The ball is still up to its ball off (40) and then moves (the pivot), the
+    tip is still from 30 to 60 (toe off 55-57): measured, the hand-over where both travel least,
+    nearest the ball off; in the clean-up (``hold``) the same hand-over, the tip on while it still
+    holds up to its end; where nothing holds, the ball off and the tip's end."""
+    from mocapviewer.analysis.footplants import ToePivot
+    F = 80
+    ball, tip = np.zeros((F, 3)), np.zeros((F, 3))
+    ball[41:, 0] = 0.003 * np.arange(1, F - 40)
+    tip[:, 0] = 0.1
+    tip[:30, 0] += 0.003 * (np.arange(30) - 30)
+    tip[61:, 0] += 0.003 * np.arange(1, F - 60)
+    piv, free = ToePivot(40, 42, 55, 57), np.ones(F, bool)
+    assert fs.forefoot_split(ball, tip, 10, piv, free) == (40, 55)
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (40, 57)
+    ball[:, 0] = 0.001 * np.arange(F)  # both slide throughout: pin what may hold
+    tip[:, 0] = 0.1 + 0.001 * np.arange(F)
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (40, 57)
+    # the ball moving from 35 on: measured, the hand-over before it moves; a heel holding up to
+    # frame 45 holds the ball with it, so the tip counts only after the ball off
+    ball[:, 0] = np.where(np.arange(F) > 34, 0.003 * (np.arange(F) - 34), 0.0)
+    tip[:, 0] = 0.1
+    assert fs.forefoot_split(ball, tip, 10, piv, free) == (34, 55)
+    free[:46] = False
+    assert fs.forefoot_split(ball, tip, 10, piv, free) == (40, 55)
