@@ -88,8 +88,8 @@ MISSED_TARGETS = {
                     "toe strike at a swing scuff",
     "16_11": "1.72 frames (target 1.5): toe strike 4.6 frames (max 11: slow, sliding landings)",
     "137_16": "3.69 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
-    "137_33": "interval mean 2.55 (target 3: met) but toe off 6.1 frames (the shuffle's toes drag) and "
-              "extra ball and toe offs",
+    "137_33": "interval mean 2.55 (target 3: met) but toe off 6.07 frames, over twice the target (the "
+              "shuffle's toes drag; its first steps from standing 13 and 22 frames late)",
 }
 
 

@@ -134,6 +134,19 @@ def test_compare_events_counts_errors_missed_and_extra():
     assert r["toe_off"]["mean"] == 3.0 and r["steps"] == {"missed": 0, "extra": 2}
 
 
+def test_compare_events_leaves_out_what_lies_beyond_the_segment():
+    """A step the labelled segment [0, 929] cuts has its later events labelled null (137_33's
+    last steps): the detected heel off and toe off beyond frame 929 are not extra; inside the
+    segment they are."""
+    lab = {"left": [{"heel_strike": 867, "toe_strike": 871, "heel_off": 927, "toe_off": None}], "right": []}
+    det = {"left": [{"heel_strike": 867, "toe_strike": 872, "heel_off": 925, "toe_off": 948},
+                    {"heel_strike": 960, "toe_strike": 962, "heel_off": 1019, "toe_off": 1042}], "right": []}
+    r = gait.compare_events(det, lab, 1100, kinds=gait.EVENTS, segment=[0, 929])
+    assert r["toe_off"]["extra"] == 0 and r["heel_off"]["errors"] == [2] and r["steps"] == {"missed": 0, "extra": 0}
+    r = gait.compare_events(det, lab, 1100, kinds=gait.EVENTS, segment=[0, 1099])
+    assert r["toe_off"]["extra"] == 2 and r["steps"]["extra"] == 1
+
+
 def test_detected_steps_agree_with_their_intervals():
     """The detector's steps are its intervals read as events: each heel interval runs from a
     step's heel strike to its heel off, each toe interval from its toe strike to its toe off

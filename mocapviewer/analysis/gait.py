@@ -73,7 +73,8 @@ def compare_events(detected: dict, labelled: dict, n_frames: int, kinds=KINDS, s
     """Per event kind, the detected events against the labelled ones: {"kind": {"errors":
     [|d - l| frames], "mean", "max", "missed" (labelled, not detected), "extra" (detected, not
     labelled)}, "steps": {"missed", "extra"}}.  Steps are matched per foot by overlap; with
-    ``segment`` ([a, b]: the labelled frames) detected steps outside it are left out."""
+    ``segment`` ([a, b]: the labelled frames) detected steps outside it are left out, and so
+    are detected events outside it (a step the segment cuts has those labelled null)."""
     out = {k: {"errors": [], "missed": 0, "extra": 0} for k in kinds}
     steps = {"missed": 0, "extra": 0}
     a, b = segment if segment is not None else (0, n_frames - 1)
@@ -91,7 +92,7 @@ def compare_events(detected: dict, labelled: dict, n_frames: int, kinds=KINDS, s
                     out[k]["errors"].append(abs(int(d) - int(lab)))
                 elif lab is not None:
                     out[k]["missed"] += 1
-                elif d is not None:
+                elif d is not None and a <= d <= b:  # beyond the segment a label cannot say
                     out[k]["extra"] += 1
         for j, ev in enumerate(L):
             if j not in matched_l:
@@ -100,7 +101,7 @@ def compare_events(detected: dict, labelled: dict, n_frames: int, kinds=KINDS, s
         for i, ev in enumerate(D):
             if i not in matched_d:
                 for k in kinds:
-                    out[k]["extra"] += ev.get(k) is not None
+                    out[k]["extra"] += ev.get(k) is not None and a <= ev[k] <= b
     for k in kinds:
         e = out[k]["errors"]
         out[k]["mean"] = float(np.mean(e)) if e else 0.0
