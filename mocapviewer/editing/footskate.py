@@ -2,9 +2,19 @@
 editing", SCA 2002; thesis section 4.3).
 
 Input: a motion and its foot-plant intervals ``{"left_heel": [[s, e], ...], "left_toe",
-"right_heel", "right_toe"}`` (0-based, inclusive; from detection or the user).  The heel and
-toe points are those of :func:`mocapviewer.analysis.footplants.foot_points` (the heel a point
-rigid in the foot under the ankle, the toe the end of the foot bone).
+"right_heel", "right_toe"}`` (0-based, inclusive; from detection or the user).  The points
+are those of :func:`mocapviewer.analysis.footplants.foot_points`: the heel a point rigid in
+the foot under the ankle, the ball the end of the foot bone, the toe tip the ball plus the
+foot bone's rotation applied to the toes' rest offset (``tips=True``).
+
+The point that holds (footplants.toe_pivots and :func:`forefoot_split`, read from the
+motion and the toe intervals, so edited intervals and edited motions have theirs): a heel
+plant holds the heel; a toe plant holds the ball up to its ball off (the onset of its steady
+rise off its level, as the detector reads it) and then the toe tip, the foot pivoting about
+it, up to toe off (the tip's last frame down), except where a heel plant still holds.  A tip
+plant after a held ball or heel goes on from the leg solved at that frame, turning about the
+tip at the hips the root placement moved (:func:`_follow_the_ball`).  :func:`foot_slides`
+measures each plant on the point that holds.
 
 The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` record):
 
@@ -22,7 +32,8 @@ The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` reco
    both held, the smallest rotation turning the foot's heel-toe line onto the targets' one,
    blended in and out), which gives the ankle target.  A toe held alone lets the foot turn
    about the toe (:func:`_pivot_about_toe`): the ankle goes where the foot's length around
-   the toe target meets the input's own hip-ankle distance, so the knee keeps its angle.
+   the toe target meets the input's own hip-ankle distance, so the knee keeps its angle; the
+   same about the toe tip where it holds.
 3. **Root placement** (:func:`_root_step`): the smallest root translation putting each
    constrained hip within reach of its ankle target (intersection of the reach spheres; the
    gap's middle when they do not meet).  Reach = per frame the input's own hip-ankle
@@ -31,7 +42,8 @@ The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` reco
 4. **Leg solve** (:func:`_solve_leg`, :func:`mocapviewer.editing.ik.fixed_point`): knee by
    the law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
    target (2-dof CMU foot: exactly; the ankle target absorbs the twist a 2-dof foot cannot
-   make, a few fixed-point steps).  Bones stretch by at most ``max_stretch`` only when the
+   make, a few fixed-point steps); the heel and ball frames first, then the tip frames
+   (the chain's toe point the tip, ``LegChain.on_tip``), placed from the solved hand-overs.  Bones stretch by at most ``max_stretch`` only when the
    skeleton has ``l`` dofs on the thigh and shin (CMU skeletons have none: the needed stretch
    is reported instead).  Stages 3 and 4 alternate until the targets are met and in reach.
 5. **Blending in and out** (:func:`_blend_leg`): the joint-angle adjustments (femur as a
@@ -51,10 +63,10 @@ from functools import partial
 import numpy as np
 
 from ..core.bodyparts import FOOT_PARTS
-from ..core.intervals import clip_intervals, intervals_to_mask
+from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
-from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, leg_chains, reach, unit
+from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -63,7 +75,7 @@ DEFAULT_SMOOTH_S = 0.04  # gaussian sigma of the root adjustment (seconds)
 DEFAULT_MAX_SLIDE = 0.30  # metres: plants whose point travels further are not pinned (a turn on one foot)
 DEFAULT_MARGIN = 0.98  # the leg may be extended at most this share of the straight leg
 ROLL_M = 0.003  # metres: the widest range of heel-toe mismatch the roll of the foot may cause
-HOLD_M = 0.0015  # metres: a plant sliding less than this is already held (left as it is)
+HOLD_M = 0.0020  # metres: a plant sliding less than this is already held (left as it is)
 PIVOT_TURN_DEG = 60.0  # a foot turning more than this about a point while heel and toe are held (a spin; walking turns: up to 22): one is let go
 LIFT_M = 0.04  # metres: heel and toe targets the foot could only join by lifting a point further conflict
 BRIDGE_M = 0.02  # metres: plants of a point closer in time than the blend and in place than this merge
@@ -247,10 +259,12 @@ def _pairs_to_drop(hiv, tiv, verdict) -> tuple:
     return drop_h, drop_t
 
 
-def _let_go(ivs: list, dropped: set, part: str, skipped: list) -> None:
-    """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned."""
+def _let_go(ivs: list, dropped: set, part: str, skipped: list, given=()) -> None:
+    """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned:
+    the caller's plants ``given`` each one bridged (itself when none)."""
     for i in sorted(dropped, reverse=True):
-        skipped.append([part, list(ivs.pop(i))])
+        s, e = ivs.pop(i)
+        skipped.extend([part, list(g)] for g in ([g for g in given if s <= g[0] and g[1] <= e] or [(s, e)]))
 
 
 def _smoothstep(x):
@@ -534,14 +548,92 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
 
 
 def foot_slides(motion, plants: dict) -> dict:
-    """{part: [slide in metres per plant]} of a motion (foot points of footplants.foot_points)."""
-    from ..analysis.footplants import foot_points
-    pts = foot_points(motion)
+    """{part: [slide in metres per plant]} of a motion, on the point that holds (the points of
+    footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to the
+    hand-over and the toe tip after it up to its last frame down (footplants.toe_pivots),
+    where no heel plant holds, the worse of the two -- the hand-over being the one under which
+    the forefoot slides least where either point may hold (:func:`forefoot_split`)."""
+    from ..analysis.footplants import foot_points, toe_pivots
+    pts = foot_points(motion, tips=True)
     n = motion.n_frames
     mpu = motion.skeleton.metres_per_unit
-    return {p: slide(pts[p], clip_intervals(plants.get(p, []), n), mpu) for p in PARTS}
+    out = {}
+    for side in ("left", "right"):
+        heel = clip_intervals(plants.get(f"{side}_heel", []), n)
+        toe = clip_intervals(plants.get(f"{side}_toe", []), n)
+        ball, tip = pts[f"{side}_toe"], pts[f"{side}_tip"]
+        out[f"{side}_heel"] = slide(pts[f"{side}_heel"], heel, mpu)
+        free = ~intervals_to_mask(heel, n)
+        out[f"{side}_toe"] = []
+        for (s, e), piv in zip(toe, toe_pivots(ball[:, 1], tip[:, 1], toe, motion.skeleton, motion.fps)):
+            b, t = forefoot_split(ball, tip, s, piv, free)
+            runs = _tip_runs((b + 1, t) if t > b else None, free)
+            out[f"{side}_toe"].append(max(slide(ball, [(s, b)], mpu) + slide(tip, runs, mpu)))
+    return {p: out[p] for p in PARTS}
 
 
+def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.ndarray,
+                   hold: float | None = None) -> tuple[int, int]:
+    """(b, t): over a toe plant starting at ``s`` the ball holds [s, b] and the toe tip
+    (b, t], counted at the frames ``free`` (no heel plant holds there); ``pivot`` the plant's
+    footplants.ToePivot, ``ball``, ``tip`` (F, 3).  The hand-over may lie anywhere the ball or
+    the tip may be what holds: from the ball off back through the frames the tip counts
+    (where a heel holds, the ball holds with it) up to the last ball; the tip holds at least
+    to its last frame down.  Measured (no ``hold``): the hand-over under which both travel
+    least (the larger of the horizontal bounding-box diagonals, the ball's up to it and the
+    tip's after it), nearest the ball off among equals, the tip to its last frame down.  With
+    ``hold`` (the clean-up): where some hand-over has both travel at most ``hold`` (the plant
+    already holds: a cleaned motion), the one nearest the ball off, the tip on as long as it
+    still holds up to its end; else the ball off and the tip's end (pin what may hold)."""
+    b, z, td, te = pivot
+    a = s + max(0, _last_false(free[s + 1:b + 1]) + 1)
+    cost = _extent_prefix(ball[s:z + 1])[a - s:]
+    if td > a:
+        T = np.where(free[a + 1:td + 1, None], tip[a + 1:td + 1][:, [0, 2]], np.nan)
+        suf = _diag(np.fmax.accumulate(T[::-1])[::-1] - np.fmin.accumulate(T[::-1])[::-1])
+        k = min(cost.size, suf.size)
+        cost[:k] = np.maximum(cost[:k], np.nan_to_num(suf[:k]))
+    near = np.abs(np.arange(a, z + 1) - b)
+    if hold is None:
+        k = a + int(np.lexsort((near, cost))[0])
+        return k, max(k, td)
+    ok = np.flatnonzero(cost <= hold)
+    if not ok.size:
+        return b, te
+    k = a + int(ok[np.argmin(near[ok])])
+    if te <= k:
+        return k, k
+    T = np.where(free[k + 1:te + 1, None], tip[k + 1:te + 1][:, [0, 2]], np.nan)
+    ext = np.nan_to_num(_diag(np.fmax.accumulate(T) - np.fmin.accumulate(T)))
+    return k, max(k, td, k + _last_true(ext <= hold) + 1)
+
+
+def _last_false(m: np.ndarray) -> int:
+    """Index of the last False of a 1-D bool array, -1 when none."""
+    return _last_true(~m)
+
+
+def _last_true(m: np.ndarray) -> int:
+    """Index of the last True of a 1-D bool array, -1 when none."""
+    k = np.flatnonzero(m)
+    return int(k[-1]) if k.size else -1
+
+
+def _extent_prefix(xyz: np.ndarray) -> np.ndarray:
+    """Per frame k, the horizontal bounding-box diagonal of the points 0..k."""
+    X = xyz[:, [0, 2]]
+    return _diag(np.maximum.accumulate(X) - np.minimum.accumulate(X))
+
+
+def _diag(d: np.ndarray) -> np.ndarray:
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+
+
+def _tip_runs(t, free) -> list:
+    """The runs of a tip part ``t`` (or None) at the frames ``free`` (no heel plant holds)."""
+    if t is None:
+        return []
+    return [(t[0] + a, t[0] + b) for a, b in mask_to_intervals(free[t[0]:t[1] + 1])]
 
 
 # --------------------------------------------------------------------------- the records
@@ -570,11 +662,13 @@ class _Input:
 
 @dataclass
 class _Foot:
-    """The input heel and toe points (F, 3) of one foot and their distance (file units)."""
+    """The input heel, toe (ball) and toe-tip points (F, 3) of one foot and the heel-toe
+    distance (file units)."""
     heel: np.ndarray
     toe: np.ndarray
     ht: float
     mpu: float
+    tip: np.ndarray | None = None
 
     def span(self, lo: int, hi: int, fallback) -> tuple:
         """(horizontal heel-toe distance, unit direction (x, z)) over frames [lo, hi]."""
@@ -587,6 +681,7 @@ class LegSolve:
     idx: np.ndarray                 # (N,) the constrained frames
     joints: LegInput                # the input joints at idx
     result: FixedPoint | None = None
+    last: tuple | None = None       # (hips, ankle targets) at idx the last result was solved for and ended on
 
 
 @dataclass
@@ -595,12 +690,15 @@ class Leg:
     Arrays are per frame, in file units."""
     chain: LegChain
     Gf: np.ndarray      # (F, 3, 3) input global foot rotation
-    hiv: list           # heel and toe plants pinned, [(s, e)]
+    hiv: list           # heel, toe (ball) and toe-tip plants pinned, [(s, e)]
     tiv: list
-    mh: np.ndarray      # (F,) frames where the heel / the toe is pinned
+    piv: list
+    mh: np.ndarray      # (F,) frames where the heel / the ball / the toe tip is pinned
     mt: np.ndarray
-    Th: np.ndarray      # (F, 3) heel / toe targets (NaN where not pinned)
+    mp: np.ndarray
+    Th: np.ndarray      # (F, 3) heel / ball / toe-tip targets (NaN where not pinned)
     Tt: np.ndarray
+    Tp: np.ndarray
     Gdes: np.ndarray    # (F, 3, 3) wanted global foot rotation
     Astar: np.ndarray   # (F, 3) ankle targets (updated by each solve)
     H: np.ndarray       # (F, 3) input hip (the femur's start)
@@ -608,12 +706,17 @@ class Leg:
     Dmax: np.ndarray    # (F,) hip-ankle distance of the straight leg
     has_l: bool         # the skeleton stores bone lengths on thigh and shin
     stretch: float      # bone stretch allowed (0 without length dofs)
+    foot: _Foot         # the input's foot points
+    want: np.ndarray    # (F,) the input's own hip-ankle distance, within the reach
+    follow: list        # the tip plants that go on from the ball's last frame (_follow_the_ball)
+    handover: tuple | None = None  # the leg's (ankles, foot rotations) they were placed from
+    hips: np.ndarray | None = None  # (F, 3) the hips the ankle targets of those plants were placed from
     info: dict = field(default_factory=dict)  # report of the last solve
     solve: LegSolve | None = None
 
     @property
     def cons(self) -> np.ndarray:
-        return self.mh | self.mt
+        return self.mh | self.mt | self.mp
 
 
 # --------------------------------------------------------------------------- stage 1: plant targets
@@ -622,22 +725,96 @@ def _pinnable(inp: _Input, plants: dict, part: str, pts, max_slide: float, skipp
     travels further than ``max_slide`` (a dance turning on one foot, its path bent) is let go
     and reported in ``skipped``."""
     ivs = clip_intervals(plants.get(part, []), inp.F)
-    mpu = inp.mpu
+    far = _too_far(pts, ivs, max_slide, inp.mpu)
+    skipped.extend([part, list(iv)] for iv, f in zip(ivs, far) if f)
+    return bridge_gaps([iv for iv, f in zip(ivs, far) if not f], pts, inp.W, BRIDGE_M / inp.mpu, HOLD_M / inp.mpu)
+
+
+def _too_far(pts, ivs, max_slide: float, mpu: float) -> list:
+    """Per interval: does the point slide further than ``max_slide`` (metres) in it?"""
     sl = _extents(pts, ivs, mpu)  # >= the slide (<= 1.42 x): the real slide only where it matters
-    sl = [v if v <= max_slide else slide(pts, [iv], mpu)[0] for iv, v in zip(ivs, sl)]
-    keep = [iv for iv, v in zip(ivs, sl) if v <= max_slide]
-    skipped.extend([part, list(iv)] for iv, v in zip(ivs, sl) if v > max_slide)
-    return bridge_gaps(keep, pts, inp.W, BRIDGE_M / mpu, HOLD_M / mpu)
+    return [v > max_slide and slide(pts, [iv], mpu)[0] > max_slide for iv, v in zip(ivs, sl)]
 
 
-def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int):
-    """The foot spinning about one of its points while heel and toe are both held (a dancer
-    turning on the heel or the ball) cannot be pinned at both: the point travelling round the
-    other is let go.  Judged on the input alone, before any target is placed from another."""
+@dataclass
+class _ToePlants:
+    """A foot's toe plants split by the point that holds (footplants.toe_pivots,
+    :func:`forefoot_split`): per toe plant kept [whole interval, its ToePivot, ball part, tip
+    part or None], and the ball plants and the tip plants the IK can pin (short breaks
+    bridged) of those not let go.  A toe plant is let go as a whole."""
+    side: str
+    kept: list
+    bridge: object
+    foot: "_Foot"
+    hold: float
+    gone: set = field(default_factory=set)
+    ball: list = field(default_factory=list)
+    tip: list = field(default_factory=list)
+
+    @classmethod
+    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list, free):
+        """The toe plants of ``side``, the tip counting at the frames ``free`` (no heel plant
+        pinned).  A toe plant whose ball (over the whole plant) or tip slides further than
+        ``max_slide`` is let go."""
+        from ..analysis.footplants import toe_pivots
+        toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
+        bridge = partial(bridge_gaps, max_gap=inp.W, max_move=BRIDGE_M / inp.mpu, hold=HOLD_M / inp.mpu)
+        out = cls(side, [[tuple(w), piv, None, None] for w, piv in
+                         zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps))],
+                  bridge, foot, HOLD_M / inp.mpu)
+        out.resplit(free)
+        far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
+        far_t = _too_far(foot.tip, [k[3] for k in out.kept if k[3]], max_slide, inp.mpu)
+        it = iter(far_t)
+        far = {i for i, (k, fb) in enumerate(zip(out.kept, far_b)) if fb | (next(it) if k[3] else False)}
+        skipped.extend([f"{side}_toe", list(out.kept[i][0])] for i in sorted(far))
+        out.kept = [k for i, k in enumerate(out.kept) if i not in far]
+        out._bridge()
+        return out
+
+    def resplit(self, free) -> None:
+        """Split each toe plant anew, the tip counting at the frames ``free``."""
+        for k in self.kept:
+            (s, _), piv = k[0], k[1]
+            b, t = forefoot_split(self.foot.toe, self.foot.tip, s, piv, free, self.hold)
+            k[2], k[3] = (s, b), ((b + 1, t) if t > b else None)
+        self._bridge()
+
+    def _bridge(self) -> None:
+        live = [k for i, k in enumerate(self.kept) if i not in self.gone]
+        self.ball = self.bridge([k[2] for k in live], self.foot.toe)
+        self.tip = self.bridge([k[3] for k in live if k[3]], self.foot.tip)
+
+    def let_go(self, dropped: set, skipped: list) -> None:
+        """Let go the toe plants of the ball plants ``dropped`` (indices) and report them."""
+        self.let_go_plants({i for i, k in enumerate(self.kept) if i not in self.gone and
+                            any(self.ball[j][0] <= k[2][0] and k[2][1] <= self.ball[j][1] for j in dropped)}, skipped)
+
+    def let_go_plants(self, dropped: set, skipped: list) -> None:
+        """Let go the toe plants ``dropped`` (indices into ``kept``) and report them."""
+        skipped.extend([f"{self.side}_toe", list(self.kept[i][0])] for i in sorted(dropped - self.gone))
+        self.gone |= dropped
+        self._bridge()
+
+    def forefoot(self, foot: "_Foot", w: tuple, a: int, b: int) -> float:
+        """How far the point holding the forefoot travels over [a, b] of the toe plant ``w``
+        (the ball over its part, the tip over its part): the larger horizontal extent."""
+        _, _, bp, tp = next(k for k in self.kept if k[0] == w)
+        runs = [(pts, max(a, q[0]), min(b, q[1])) for pts, q in ((foot.toe, bp), (foot.tip, tp)) if q]
+        return max([_extents(pts, [(lo, hi)])[0] for pts, lo, hi in runs if lo <= hi] or [0.0])
+
+
+def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int, toes: "_ToePlants" = None):
+    """The foot spinning about one of its points while the heel and the forefoot are both
+    held (a dancer turning on the heel or the ball; the foot swung round on the toe tip under
+    a heel plant) cannot be pinned at both: the point travelling round the other (the heel, or
+    the forefoot's: the ball, then the toe tip) is let go.  Judged on the input alone, before
+    any target is placed from another.  ``tv`` a toe plant of ``toes`` (without: the ball)."""
     fv = (foot.toe[a:b + 1] - foot.heel[a:b + 1])[:, [0, 2]]
     flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * foot.ht  # its heading is defined
     if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > np.radians(PIVOT_TURN_DEG):
-        return "heel" if _extents(foot.heel, [(a, b)])[0] > _extents(foot.toe, [(a, b)])[0] else "toe"
+        fore = _extents(foot.toe, [(a, b)])[0] if toes is None else toes.forefoot(foot, tv, a, b)
+        return "heel" if _extents(foot.heel, [(a, b)])[0] > fore else "toe"
     return None
 
 
@@ -655,11 +832,17 @@ def _join_verdict(foot: _Foot, Th, Tt, hv, tv, a: int, b: int):
     return None
 
 
-def _drop_pairs(hiv: list, tiv: list, verdict, side: str, skipped: list) -> None:
-    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`)."""
-    drop_h, drop_t = _pairs_to_drop(hiv, tiv, verdict)
-    _let_go(hiv, drop_h, f"{side}_heel", skipped)
-    _let_go(tiv, drop_t, f"{side}_toe", skipped)
+def _drop_pairs(hiv: list, toes: "_ToePlants", verdict, side: str, skipped: list, whole: bool = False, given=()) -> None:
+    """Let go the heel and toe plants ``verdict`` rejects (see :func:`_pairs_to_drop`; judged
+    against the toe plants' ball plants, or with ``whole`` against the whole toe plants;
+    ``given`` the caller's heel plants, reported for the bridged ones let go)."""
+    live = [k[0] for i, k in enumerate(toes.kept) if i not in toes.gone]
+    drop_h, drop_t = _pairs_to_drop(hiv, live if whole else toes.ball, verdict)
+    if whole:  # indices into the live plants -> into kept
+        idx = [i for i in range(len(toes.kept)) if i not in toes.gone]
+        drop_t = {idx[j] for j in drop_t}
+    _let_go(hiv, drop_h, f"{side}_heel", skipped, given)
+    (toes.let_go_plants if whole else toes.let_go)(drop_t, skipped)
 
 
 def _plant_targets(inp: _Input, foot: _Foot, hiv: list, tiv: list) -> tuple:
@@ -684,14 +867,15 @@ def _plant_targets(inp: _Input, foot: _Foot, hiv: list, tiv: list) -> tuple:
 
 
 def _toe_targets(inp: _Input, foot: _Foot, Tt, tiv, hiv, h_xz, h_ok) -> tuple:
-    """Fill the toe targets ``Tt``.  A toe plant that holds keeps its positions; one that
-    overlaps heel plants that do not hold is put at the foot's heel-toe distance from the
-    target of the one it overlaps most.  Returns (the toe plants so placed, as (interval,
+    """Fill the toe targets ``Tt``.  A toe plant that holds keeps its positions, unless it
+    overlaps a heel plant that does not (the heel is put at its still place: kept where it
+    was, the toe would pull the foot's two points apart); such a toe, and one that slides, is
+    put at the foot's heel-toe distance from the target of the heel plant it overlaps most.  Returns (the toe plants so placed, as (interval,
     target (x, z), heel index, overlap start, end); the toe plants that hold)."""
     hold = HOLD_M / inp.mpu
     placed, held = [], []
     for (s, e), m, ok in zip(tiv, _still_xz(foot.toe, tiv, inp.fps), [v <= hold for v in _extents(foot.toe, tiv)]):
-        if ok:
+        if ok and not any(min(e, he) >= max(s, hs) and not hok for (hs, he), hok in zip(hiv, h_ok)):
             Tt[s:e + 1] = foot.toe[s:e + 1]
             held.append((s, e))
             continue
@@ -792,23 +976,42 @@ def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
     return np.matmul(quats_to_matrices(blend_quats(qd, both, inp.W)), Gf)
 
 
-def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R) -> None:
-    """Ankle targets where the toe is held alone (the roll before toe-off, a toe-first
-    landing): the foot turns about the toe, so the ankle goes where the foot's length around
-    the toe target meets the input's own hip-ankle distance, nearest the rigid place
+def _ease_from(mask, width: float) -> np.ndarray:
+    """(F,) 0 at the frames ``mask``, easing (smoothstep) to 1 ``width`` frames away from them."""
+    F = mask.size
+    prev = np.maximum.accumulate(np.where(mask, np.arange(F), -10 * F - 10))
+    nxt = np.minimum.accumulate(np.where(mask, np.arange(F), 11 * F + 10)[::-1])[::-1]
+    return _smoothstep(np.minimum(np.arange(F) - prev, nxt - np.arange(F)) / (width + 1.0))
+
+
+def _pivot_ramp(inp: _Input, mh, hand_over=None) -> np.ndarray:
+    """(F,) how far a foot held on one point turns about it, from 0 (held rigidly: the
+    rigid place) to 1 (the input's own hip-ankle distance): 0 at the heel plants, easing in
+    over twice the blend window; and with ``hand_over`` (the frames of the other toe point:
+    the tip's for the ball, the ball's and heel's for the tip), 0 there too, easing in over
+    one blend window, so the foot goes from the ball to the tip as the input's does."""
+    ramp = _ease_from(mh, 2 * inp.W)
+    return ramp if hand_over is None else np.minimum(ramp, _ease_from(hand_over, inp.W))
+
+
+def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, offset=None, hand_over=None) -> None:
+    """Ankle targets where the toe is held alone (the roll before ball off, a toe-first
+    landing; with ``offset`` = the chain's tip offset, the pivot on the toe tip before toe
+    off): the foot turns about the held point, so the ankle goes where the foot's length
+    around its target meets the input's own hip-ankle distance, nearest the rigid place
     (followed rigidly, a straight leg at toe-off bends the knee or pulls the root down).  Next
-    to a heel plant the distance eases from the rigid one over twice the blend window."""
+    to a heel plant (and the ``hand_over`` frames) the distance eases from the rigid one
+    (:func:`_pivot_ramp`)."""
+    offset = c.toe_offset if offset is None else offset
     toe_only = mt & ~mh
     if not toe_only.any():
         return
-    F, W = inp.F, inp.W
     k = np.flatnonzero(toe_only)
     Drig = _norm(Astar[k] - H[k])
-    prev = np.maximum.accumulate(np.where(mh, np.arange(F), -10 * F - 10))[k]
-    nxt = np.minimum.accumulate(np.where(mh, np.arange(F), 11 * F + 10)[::-1])[::-1][k]
-    ramp = _smoothstep(np.minimum(k - prev, nxt - k) / (2 * W + 1.0))
-    r2 = Drig + ramp * (np.minimum(Dnow[k], R[k]) - Drig)
-    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(c.toe_offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
+    ramp = _pivot_ramp(inp, mh, hand_over)[k]
+    want = np.minimum(Dnow[k], R[k])
+    r2 = Drig + ramp * (want - Drig)
+    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
@@ -819,13 +1022,20 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     straight leg)."""
     Gf = inp.G[:, c.foot if c.foot is not None else c.tibia]
     A = inp.P[:, c.tibia]
-    foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu)
+    foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu,
+                 A + Gf @ c.tip_offset)
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
-    tiv = _pinnable(inp, plants, f"{c.side}_toe", foot.toe, max_slide, skipped)
-    _drop_pairs(hiv, tiv, partial(_spin_verdict, foot), c.side, skipped)
+    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(hiv, inp.F))
+    given, pinned = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
+    _drop_pairs(hiv, toes, partial(_spin_verdict, foot, toes=toes), c.side, skipped, whole=True, given=given)
+    if len(hiv) < pinned:  # where a heel let go no longer holds, the tip may
+        toes.resplit(~intervals_to_mask(hiv, inp.F))
+    tiv = toes.ball
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
-    _drop_pairs(hiv, tiv, partial(_join_verdict, foot, Th, Tt), c.side, skipped)
+    _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped, given=given)
     mh, mt = intervals_to_mask(hiv, inp.F), intervals_to_mask(tiv, inp.F)
+    mp = intervals_to_mask(toes.tip, inp.F) & ~mh & ~mt  # the tip where no heel (nor a bridged ball) holds
+    piv = [tuple(iv) for iv in mask_to_intervals(mp)]
     Th[~mh] = np.nan  # the targets of the plants let go
     Tt[~mt] = np.nan
     _join_heel_and_toe(inp, foot, Th, Tt, mh, mt)
@@ -836,9 +1046,79 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     Dmax = reach(inp.skel, c, inp.ch[:, c.knee_col] if c.knee_kind == "hinge" else np.zeros(inp.F))
     R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
     _pivot_about_toe(inp, c, Astar, mh, mt, Tt, H, Dnow, R)
+    Tp, follow = _tip_targets(inp, foot, piv, (mh, mt), (Th, Tt))
+    Astar[mp] = Tp[mp] - Gdes[mp] @ c.tip_offset
+    alone = mp & ~intervals_to_mask(follow, inp.F)  # the tip plants that do not go on from a held point
+    _pivot_about_toe(inp, c, Astar, mh, alone, Tp, H, Dnow, R, offset=c.tip_offset)
     joints = inp.skel.joints
     has_l = "l" in joints[c.femur].dofs and "l" in joints[c.tibia].dofs
-    return Leg(c, Gf, hiv, tiv, mh, mt, Th, Tt, Gdes, Astar, H, R, Dmax, has_l, max_stretch if has_l else 0.0)
+    leg = Leg(c, Gf, hiv, tiv, piv, mh, mt, mp, Th, Tt, Tp, Gdes, Astar, H, R, Dmax, has_l,
+              max_stretch if has_l else 0.0, foot, np.minimum(Dnow, R), follow)
+    if follow:  # a first placement from the ankle targets (the passes place them from the solved legs)
+        k = np.array([s - 1 for s, _ in follow])
+        aim = np.where(mt[k][:, None], np.nan_to_num(Tt[k]) - Astar[k], Gdes[k] @ c.toe_offset)
+        _follow_the_ball(inp, leg, (Astar[k], np.matmul(swing_matrices(Gdes[k] @ c.toe_offset, aim), Gdes[k])), H)
+    return leg
+
+
+def _tip_targets(inp: _Input, foot: _Foot, piv: list, masks, targets) -> tuple:
+    """(F, 3) toe-tip targets, NaN outside the tip plants: a tip plant that holds keeps its
+    positions, one that slides is put at its still place, vertically the input's own height
+    frame by frame; and the tip plants that follow a held ball or heel (``masks``, their
+    ``targets``) and are to go on from it (:func:`_follow_the_ball`): all but those where that
+    point is at its own place at the hand-over and the tip already holds (a cleaned motion is
+    a fixed point)."""
+    hold = HOLD_M / inp.mpu
+    Tp = np.full((inp.F, 3), np.nan)
+    follow = []
+    for (s, e), m, ok in zip(piv, _still_xz(foot.tip, piv, inp.fps), [v <= hold for v in _extents(foot.tip, piv)]):
+        Tp[s:e + 1] = foot.tip[s:e + 1]
+        if not ok:
+            Tp[s:e + 1, 0], Tp[s:e + 1, 2] = m
+        k = s - 1
+        held = [(T, p) for msk, T, p in zip(masks, targets, (foot.heel, foot.toe)) if k >= 0 and msk[k]]
+        if held and not (ok and all(_norm(T[k] - p[k]) <= inp.tol for T, p in held)):
+            follow.append((s, e))
+    return Tp, follow
+
+
+def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> None:
+    """The tip plants ``leg.follow`` (the pivot after ball off) go on from the frame k before
+    them (the ball's last, or the heel's), the leg there in ``poses`` (ankles (n, 3), foot
+    rotations (n, 3, 3)): the tip is pinned where that foot has it, and the foot's rotation
+    goes on from that foot, turning as the input's (the turn about the ball may have changed
+    the foot's pitch by degrees: pinned where the input's foot has it, the foot would jump);
+    the tip's height puts the free ball at the input's own height (its rise reads ball off).
+    The ankle targets turn about the tip at the hip-ankle distance from the hips ``H``
+    (F, 3: the input's, then those the root placement moved, so the foot's turn, not the
+    knee, takes up the root's move) of the leg at k, its gap to the wanted distance easing
+    out as the ball's would have (:func:`_pivot_ramp`), over one blend window at least.  Vectorised over the plants' frames; ``which``: the
+    plants to place (indices into ``leg.follow``; default all), their poses kept in
+    ``leg.handover``."""
+    c, foot = leg.chain, leg.foot
+    which = np.arange(len(leg.follow)) if which is None else np.asarray(which)
+    ank, G = poses[0][which], poses[1][which]
+    if leg.handover is None:
+        leg.handover = (poses[0].copy(), poses[1].copy())
+        leg.hips = H.copy()
+    leg.handover[0][which], leg.handover[1][which] = ank, G
+    plants = [leg.follow[i] for i in which]
+    plant = np.concatenate([np.full(e - s + 1, i) for i, (s, e) in enumerate(plants)])
+    fr = np.concatenate([np.arange(s, e + 1) for s, e in plants])
+    k = np.array([s - 1 for s, _ in plants])
+    leg.hips[fr], leg.hips[k] = H[fr], H[k]
+    turn = np.matmul(G, np.transpose(leg.Gdes[k], (0, 2, 1)))  # hand-over foot = turn @ the input's
+    Gt = np.matmul(turn[plant], leg.Gdes[fr])
+    tip = ank + np.einsum("nij,j->ni", G, c.tip_offset)
+    leg.Tp[fr] = tip[plant]
+    leg.Tp[fr, 1] = foot.toe[fr, 1] + np.einsum("nij,j->ni", Gt, c.tip_offset - c.toe_offset)[:, 1]
+    rigid = leg.Tp[fr] - np.einsum("nij,j->ni", Gt, c.tip_offset)
+    ramp = _pivot_ramp(inp, leg.mh)
+    left = np.minimum((1.0 - ramp[fr]) / np.maximum(1.0 - ramp[k], 1e-12)[plant], 1.0)
+    left = np.maximum(left, 1.0 - _smoothstep((fr - k[plant]) / (inp.W + 1.0)))  # at least over a blend window
+    r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
+    leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], float(np.linalg.norm(c.tip_offset)), H[fr], r2, rigid,
+                                 rmax=np.maximum(leg.R[fr], r2))
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
@@ -883,41 +1163,88 @@ def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
 
 # --------------------------------------------------------------------------- stage 4: leg solve
 def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool:
-    """Solve ``leg`` at its constrained frames with the hips moved by ``d``; its ankle
-    targets become those the solve ended on (where a target stayed out of reach: the place
-    the ankle needs).  Frames still missing by more than 1e3 tol are marked in ``strict``
-    for the root placement; returns False when there are any."""
+    """Solve ``leg`` at its constrained frames with the hips moved by ``d``: the frames where
+    the heel or the ball is held, then (the tip plants placed from the solved hand-overs,
+    :func:`_follow_the_ball`) those where the toe tip is; in a later pass only the frames
+    whose hips or ankle targets the pass changed (the others would solve the same).  Its
+    ankle targets become those the solve ended on (where a target stayed out of reach: the
+    place the ankle needs).  Frames still missing by more than 1e3 tol are marked in
+    ``strict`` for the root placement; returns False when there are any."""
     c = leg.chain
     idx = np.flatnonzero(leg.cons)
     info = leg.info = {"constrained_frames": int(idx.size), "stretch_needed_max": 1.0, "stretch_used_max": 1.0,
-                       "iterations": 0, "max_error_m": 0.0, "passes": passes}
+                       "iterations": 0, "max_error_m": 0.0, "passes": passes, "tip_frames": int(leg.mp.sum())}
     if idx.size == 0:
         return True
     if leg.solve is None:
         leg.solve = LegSolve(idx, LegInput.at(c, inp.G, inp.ch, idx))
-    Hn = leg.H[idx] + d[idx]
-    mt, Tt = leg.mt[idx], leg.Tt[idx]
-    A = leg.Astar[idx].copy()
-    that = c.toe_offset / max(np.linalg.norm(c.toe_offset), 1e-300)
-    v = np.einsum("nij,j->ni", leg.Gdes[idx], that)
-    # the foot is aimed at the toe target wherever the toe is held (a toe held alone keeps
-    # this first aim: re-aimed, the ankle wanders round the toe out of the leg's reach)
-    if mt.any():
-        v[mt] = unit(Tt[mt] - A[mt])
-    Dreq = _norm(A - Hn) / np.maximum(leg.Dmax[idx], 1e-300)
-    info["stretch_needed_max"] = float(max(1.0, Dreq.max()))
-    res = fixed_point(inp.skel, c, leg.solve.joints, Hn, A, v, leg.mh[idx], mt, leg.Th[idx], Tt, leg.stretch,
-                      inp.tol, ITERATIONS, jit)
-    leg.solve.result = res
+    Hd = leg.H + d
+    tip = leg.mp[idx]
+    parts = [_solve_group(inp, leg, c, idx, np.flatnonzero(~tip), Hd, jit)]
+    if tip.any():
+        if leg.follow:
+            rows = np.flatnonzero(~tip)
+            at = np.searchsorted(idx[rows], [s - 1 for s, _ in leg.follow])
+            ank, G = foot_pose(inp.skel, c, leg.solve.joints.take(rows[at]), Hd[idx[rows[at]]], _take(parts[0][1], at))
+            moved = (_norm(ank - leg.handover[0]) > inp.tol) | (np.abs(G - leg.handover[1]).max(axis=(1, 2)) > 1e-12)
+            moved |= [bool(np.any(Hd[s - 1:e + 1] != leg.hips[s - 1:e + 1])) for s, e in leg.follow]
+            if moved.any():  # the hand-overs the solve moved, the plants whose hips moved (a later pass: near the root's change)
+                _follow_the_ball(inp, leg, (ank, G), Hd, np.flatnonzero(moved))
+        parts.append(_solve_group(inp, leg, c.on_tip(), idx, np.flatnonzero(tip), Hd, jit))
+    res = leg.solve.result = FixedPoint.combine(parts, idx.size)
+    leg.solve.last = (Hd[idx], res.ankle.copy())
     err = float(res.err.max())
     info["iterations"] = res.iterations
     info["max_error_m"] = err * inp.mpu
     info["stretch_used_max"] = float(res.sol.stretch.max())
+    info["stretch_needed_max"] = float(max(1.0, (_norm(leg.Astar[idx] - Hd[idx]) / np.maximum(leg.Dmax[idx], 1e-300)).max()))
     leg.Astar[idx] = res.ankle
     if err > 1e3 * inp.tol:
         strict[idx[res.err > 1e3 * inp.tol]] = True
         return False
     return True
+
+
+def _solve_group(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> tuple:
+    """(rows, FixedPoint of those rows): the solve of the constrained frames ``idx[rows]``
+    (one toe point, the chain ``c``'s), re-using the last pass's result where neither the
+    hips nor the ankle targets changed since."""
+    if leg.solve.result is None or not rows.size:
+        return rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit)
+    H0, A0 = leg.solve.last
+    f = idx[rows]
+    stale = np.any(Hd[f] != H0[rows], axis=1) | np.any(leg.Astar[f] != A0[rows], axis=1)
+    if stale.all():
+        return rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit)
+    old = _take(leg.solve.result, rows)
+    if not stale.any():
+        return rows, old
+    new = _solve_rows(inp, leg, c, idx, rows[stale], Hd, jit)
+    return rows, FixedPoint.combine([(np.flatnonzero(~stale), _take(old, ~stale)), (np.flatnonzero(stale), new)], rows.size)
+
+
+def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> FixedPoint:
+    """The fixed-point leg solve at the constrained frames ``idx[rows]`` with the chain ``c``
+    (its toe point the ball, or the toe tip), the hips at ``Hd``."""
+    f = idx[rows]
+    tip = leg.mp[f]
+    mt = leg.mt[f] | tip
+    Tt = np.where(tip[:, None], leg.Tp[f], leg.Tt[f])
+    A = leg.Astar[f].copy()
+    v = np.einsum("nij,j->ni", leg.Gdes[f], unit(c.toe_offset))
+    # the foot is aimed at the toe target wherever the toe is held (a toe held alone keeps
+    # this first aim: re-aimed, the ankle wanders round the toe out of the leg's reach)
+    if mt.any():
+        v[mt] = unit(Tt[mt] - A[mt])
+    return fixed_point(inp.skel, c, leg.solve.joints.take(rows), Hd[f], A, v, leg.mh[f], mt, leg.Th[f], Tt,
+                       leg.stretch, inp.tol, ITERATIONS, jit)
+
+
+def _take(fp: FixedPoint, k) -> FixedPoint:
+    """The rows ``k`` of a fixed-point result."""
+    sol = fp.sol
+    cut = [None if x is None else x[k] for x in (sol.L_femur, sol.G_femur, sol.knee, sol.G_tibia, sol.ankle, sol.stretch)]
+    return FixedPoint(type(sol)(*cut), fp.foot[k], fp.err[k], fp.ankle[k], fp.iterations)
 
 
 def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
