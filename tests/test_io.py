@@ -126,10 +126,10 @@ def test_compiled_numpy_and_exact_readers_agree(asf, amc, split, monkeypatch):
 @pytest.mark.parametrize("split", [False, True], ids=["whole", "pieces"])
 def test_crlf_bytes_are_read_as_they_are(tmp_path, split, monkeypatch):
     """A \\r\\n take is parsed without a normalised copy (6 ms on 135_06) by every reader, with
-    the channels of its \\n twin; a lone \\r still ends a line (and numbers lines)."""
+    the channels of its \\n twin; a lone \\r still ends a line, in the header too."""
     from mocapviewer.core import _jit
     from mocapviewer.io import amc as amc_mod
-    from mocapviewer.io.errors import ParseError, normalize_breaks, read_text
+    from mocapviewer.io.errors import ParseError, breaks_in_place, read_text
     if split:
         monkeypatch.setattr(_jit, "MIN_SPLIT", 7)
         monkeypatch.setattr(_jit, "cores", lambda: 3)
@@ -138,19 +138,27 @@ def test_crlf_bytes_are_read_as_they_are(tmp_path, split, monkeypatch):
     raw = (ASSETS / "07_01.amc").read_bytes().replace(b"\r\n", b"\n").replace(b"\n", b"\r\n")
     p = tmp_path / "crlf.amc"
     p.write_bytes(raw)
-    data, _ = read_text(p, decode=False, keep_crlf=True)
-    assert data == raw and normalize_breaks(raw, keep_crlf=True) is raw
-    start, hl, rad, w = amc_mod._header(str(p), data.decode("latin-1"), skel)
-    assert not w
+    data, _ = read_text(p, decode=False, normalize=False)
+    assert data == raw and len(breaks_in_place(raw)) == len(raw)
+    start, hl, rad, w = amc_mod._header(str(p), breaks_in_place(data).decode("latin-1"), skel)
+    assert not w and data[start:start + 3] == b"1\r\n"
     exact, _ = amc_mod._slow(str(p), data.decode("latin-1"), hl, skel, rad, [])
     for got in (amc_mod._fast_jit(data, start, skel, rad), amc_mod._fast(data, start, skel, rad), exact,
                 read_amc(p, skel)[0]):
         np.testing.assert_array_equal(got, lf)
-    lone = raw.replace(b"\r\n", b"\n").replace(b"\nlfemur", b"\rlfemur", 1)
-    assert normalize_breaks(lone, keep_crlf=True).count(b"\n") == lone.count(b"\n") + 1
+    # lone \r: one splitting a bone line in two (the numpy reader must not read it as a blank),
+    # and the header's line ends (":RADIANS" on its own line)
+    body = raw[raw.index(b"\r\n1\r\n") + 2:]
+    lone = b":FULLY-SPECIFIED\r:RADIANS\r" + body.replace(b"\r\nlfemur", b"\rlfemur", 1)
+    assert amc_mod._fast(lone, 0, skel, False) is None
     q = tmp_path / "lone.amc"
     q.write_bytes(lone)
-    np.testing.assert_array_equal(read_amc(q, skel)[0], lf)
+    got, w = read_amc(q, skel)
+    assert not w
+    rot = [i for i, (_, dof) in enumerate(skel.channel_names) if dof.startswith("r")]
+    move = [i for i in range(skel.n_channels) if i not in rot]
+    np.testing.assert_allclose(got[:, rot], np.degrees(lf[:, rot]))
+    np.testing.assert_array_equal(got[:, move], lf[:, move])
     p.write_bytes(raw.replace(b"\r\nlfemur", b"\r\nlfemur x", 1))
     line = raw[:raw.index(b"lfemur")].count(b"\n") + 1
     with pytest.raises(ParseError) as err:

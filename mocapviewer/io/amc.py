@@ -30,25 +30,28 @@ import numpy as np
 from ..core.skeleton import ROT_DOFS, Skeleton
 from ..core import _jit
 from .atomic import atomic_write_text
-from .errors import ParseError, ParseWarning, quote, read_text, split_lines, word_splitter, words
+from .errors import ParseError, ParseWarning, breaks_in_place, quote, read_text, split_lines, word_splitter, words
 from .limits import MAX_VALUE, value_problem
 
 _WS = np.zeros(256, bool)
-_WS[[9, 10, 13, 32]] = True  # blanks and the line end (read_text turned a lone \r into \n; \r\n stays)
+_WS[[9, 10, 13, 32]] = True  # blanks and the line end (the \r of \r\n: _fast refuses a lone \r)
 
 
 def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     """Read an AMC for ``skel``.  Returns (channels (frames, n_channels) float64, warnings)."""
     path = str(path)
-    data, _ = read_text(path, decode=False, keep_crlf=True)
+    # line ends as in the file: the compiled reader takes the \r of \r\n for a blank (and any
+    # other \r only in blanks before \n, which the exact reader reads as blank lines), the
+    # numpy reader refuses a lone \r, the exact reader splits at every kind of line end
+    data, _ = read_text(path, decode=False, normalize=False)
     # the header is parsed from the first bytes only: the whole file is decoded to text only
-    # when the exact reader runs (latin-1: character offsets are byte offsets)
-    head = data[:1 << 16].decode("latin-1")
+    # when the exact reader runs (latin-1, breaks_in_place: character offsets are byte offsets)
+    head = breaks_in_place(data[:1 << 16]).decode("latin-1")
     header_end, header_lines, radians, warnings = _header(path, head, skel)
     if header_end is None and len(data) > len(head):
-        header_end, header_lines, radians, warnings = _header(path, data.decode("latin-1"), skel)
+        header_end, header_lines, radians, warnings = _header(path, breaks_in_place(data).decode("latin-1"), skel)
     if header_end is None:
-        raise ParseError(path, data.count(b"\n") or 1, "no frames (expected a frame number line after the header)")
+        raise ParseError(path, header_lines or 1, "no frames (expected a frame number line after the header)")
     frames = _count_lines(data, header_end) // (1 + sum(1 for j in skel.joints if j.dofs))
     if b"\x0b" not in data and b"\x0c" not in data:  # (numpy's parser takes them for blanks; they are not)
         fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
@@ -71,7 +74,7 @@ def _header(path, text, skel):
     while pos < len(text):
         nl = text.find("\n", pos)
         end = len(text) if nl < 0 else nl + 1
-        line = text[pos:end].strip(" \t\r\n")
+        line = text[pos:end].strip(" \t\n")
         no += 1
         if line and not line.startswith("#"):
             if line.startswith(":"):
@@ -145,7 +148,7 @@ def _fast_jit(data: bytes, start: int, skel: Skeleton, radians: bool):
 def _fast(data: bytes, start: int, skel: Skeleton, radians: bool):
     """Vectorized reader for regular files; returns None whenever the file is not regular."""
     buf = np.frombuffer(data, dtype=np.uint8)[start:]
-    if len(buf) == 0:
+    if len(buf) == 0 or _lone_cr(buf):
         return None
     nl = np.flatnonzero(buf == 10)
     ends = nl if buf[-1] == 10 else np.append(nl, len(buf))
@@ -233,6 +236,13 @@ def _fast(data: bytes, start: int, skel: Skeleton, radians: bool):
     if radians:
         _to_degrees(out, skel)
     return out
+
+
+def _lone_cr(buf: np.ndarray) -> bool:
+    """Whether some \\r of the bytes is not followed by \\n (a line end the numpy reader,
+    which counts \\n lines, would miss)."""
+    at = np.flatnonzero(buf == 13)
+    return bool(at.size) and (at[-1] == buf.size - 1 or bool(np.any(buf[at + 1] != 10)))
 
 
 def _to_degrees(out, skel):

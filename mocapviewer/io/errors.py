@@ -60,22 +60,19 @@ def split_lines(text: str) -> list[str]:
     return lines
 
 
-def normalize_breaks(data: bytes, keep_crlf: bool = False) -> bytes:
-    """The bytes with every line end as \\n (one for one: line numbers stay).  With
-    ``keep_crlf``, bytes whose only \\r are those of \\r\\n line ends come back as they are
-    (for readers that take a \\r before \\n for a blank: the copy costs 6 ms on a 2.5 MB take)."""
-    if b"\r" not in data or (keep_crlf and not _lone_cr(data)):
+def normalize_breaks(data: bytes) -> bytes:
+    """The bytes with every line end as \\n (one for one: line numbers stay)."""
+    if b"\r" not in data:
         return data
     return data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
 
 
-def _lone_cr(data: bytes) -> bool:
-    """Whether some \\r of the bytes is not followed by \\n (numpy: 1 ms where two
-    ``bytes.count`` take 5 ms on a 2.5 MB file)."""
-    import numpy as np  # (here: the text helpers serve numpy-free commands too)
-    arr = np.frombuffer(data, dtype=np.uint8)
-    at = np.flatnonzero(arr == 13)
-    return bool(at.size) and (at[-1] == arr.size - 1 or bool(np.any(arr[at + 1] != 10)))
+def breaks_in_place(data: bytes) -> bytes:
+    """The bytes with every line end as \\n and every offset kept: \\r\\n becomes a blank and
+    \\n, a lone \\r \\n (for reading a header whose byte offsets index the raw file)."""
+    if b"\r" not in data:
+        return data
+    return data.replace(b"\r\n", b" \n").replace(b"\r", b"\n")
 
 
 def words(line: str) -> list[str]:
@@ -166,18 +163,21 @@ def _size(n: int) -> str:
 
 
 def read_text(path, decode: bool = True, what: str = "ASF/AMC text",
-              limit: int = MAX_TEXT_BYTES, keep_crlf: bool = False) -> tuple[bytes, str | None]:
+              limit: int = MAX_TEXT_BYTES, normalize: bool = True) -> tuple[bytes, str | None]:
     """Read a file's bytes, refusing empty and binary files with a ParseError.
 
     Returns the raw bytes with every line end as \\n (for the fast numeric path) and the text
     decoded as latin-1 (which never fails, so an odd byte in a comment never stops the reader);
-    ``keep_crlf`` as in :func:`normalize_breaks`."""
+    with ``normalize=False`` the line ends stay as they are (a reader that takes \\r\\n and
+    lone \\r itself saves the copy: 6 ms on a 2.5 MB take)."""
     path = str(path)
     data = read_bytes(path, limit=limit, what=what)
     if not data or data.isspace():  # (no stripped copy of a large file)
         raise ParseError(path, 1, f"empty file (expected {what})")
-    data = normalize_breaks(data, keep_crlf)
+    if normalize:
+        data = normalize_breaks(data)
     nul = data.find(b"\x00")
     if nul >= 0:
-        raise ParseError(path, data.count(b"\n", 0, nul) + 1, "binary data (NUL byte) where text was expected")
+        raise ParseError(path, normalize_breaks(data[:nul]).count(b"\n") + 1,
+                         "binary data (NUL byte) where text was expected")
     return data, (data.decode("latin-1") if decode else None)
