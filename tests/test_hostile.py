@@ -452,9 +452,10 @@ def test_idle_connections_time_out_and_handlers_are_bounded(remote_server, monke
     assert time.perf_counter() - t < 2.0  # connects do not wait for the kernel's queue
     assert threading.active_count() <= threads + 1  # no thread per connection
     # Beyond the pool's room (HANDLERS reading, WAITING queued) a connection is refused at once;
-    # which ones depends on when the handler threads dequeue, so count the answers, not positions.
+    # which ones, and whether every handler thread has taken its first job by then, depends on
+    # when the threads run: so count the answers, between "all handlers busy" and "none yet".
     answers = _lines_within(idle[1:], 2.0)
-    assert len(answers) == len(idle) - (remote.HANDLERS + remote.WAITING)
+    assert len(idle) - (remote.HANDLERS + remote.WAITING) <= len(answers) <= len(idle) - remote.WAITING
     assert all("busy" in json.loads(a)["error"] for a in answers)
     first = json.loads(idle[0].makefile("rb").readline())  # a silent connection is closed after its timeout
     assert "no request within 4 s" in first["error"] and time.perf_counter() - t < 8

@@ -43,7 +43,8 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
 
 def _write(path: Path, target: Path, text: str) -> None:
     folder = target.parent
-    folder.mkdir(parents=True, exist_ok=True)
+    if not folder.is_dir():  # (a typo in a folder name must not leave new folders behind)
+        raise FileNotFoundError(2, f"the folder {folder} does not exist")
     if target.is_dir():
         raise IsADirectoryError(21, "it is a directory")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
