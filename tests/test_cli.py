@@ -78,6 +78,17 @@ def test_convert_refuses_to_overwrite_source(tmp_path):
     assert src.read_bytes() == (ASSETS / "07_01.amc").read_bytes()
 
 
+def test_writes_never_create_folders(tmp_path):
+    """A typo in a folder name is an error, not a new folder (convert, save, save_project)."""
+    out = tmp_path / "no" / "such" / "o.amc"
+    rc, _, err = cli("convert", A07, M0701, str(out))
+    assert rc == 2 and err.count("\n") == 1 and "does not exist" in err and str(out) in err
+    script = f"load {A07} {M0701}\nsave 07_01.amc {out}\nsave_project {tmp_path / 'nope' / 'p.mvproj'}\n"
+    rc, _, err = cli("run", "-", "--keep-going", stdin=script)
+    assert rc == 2 and err.count("does not exist") == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("motion", [(A07, M0701), (str(DATA / "endorphin" / "skeleton.asf"),
                                                      str(DATA / "endorphin" / "walking.amc"))])
 def test_bvh_export_reproduces_joint_positions(tmp_path, motion):
