@@ -648,3 +648,19 @@ def test_console_features_on_bvh_motions(tmp_path):
     for out in ("gw", "a_out"):  # written in the layout they were read in
         b = read_bvh(tmp_path / f"{out}.bvh")
         assert b.names == src.names and b.channels == src.channels and b.offsets.tolist() == src.offsets.tolist()
+
+
+def test_a_style_from_another_naming_scheme_is_refused(tmp_path):
+    """A walk averaged on a Mixamo rig blended into a CMU motion matched no joint: it reported
+    success and changed nothing."""
+    from mocapviewer.console.registry import Context, run_line
+    from mocapviewer.store import MotionStore
+    store = MotionStore()
+    store.add_motion(load_bvh(write(tmp_path, rig_text(WALK, RIGS["mixamo"]), "a.bvh")), "a")
+    store.add_motion(WALK, "cmu")
+    c = Context(store)
+    for line in ("detect_footplants a", "left_stances a 60 194", "right_stances a 126 256", "average_motion a as avg"):
+        assert run_line(c, line)["ok"], line
+    res = run_line(c, "blend_motion cmu avg UPPER 0.5 as mix")
+    assert not res["ok"] and "none of UPPER's joints" in res["error"] and "\n" not in res["error"]
+    assert "mix" not in store.motions

@@ -224,6 +224,10 @@ class BlendPlan:
         joints = body_part_joints(skel, part)
         rot_joints = [j for j in joints if skel.joints[j].rotation_order]
         self.mj, self.aj, self.missing = _joint_map(skel.joint_names, avg, rot_joints)
+        if rot_joints and len(self.mj) == 0:  # (a blend that changes nothing is not a success)
+            raise BlendError(f"none of {part}'s joints ({', '.join(self.missing[:4])}"
+                             f"{', ...' if len(self.missing) > 4 else ''}) is in the averaged motion: "
+                             "blend a style averaged on a skeleton with the same joint names")
         self.with_root = 0 in joints
         if self.with_root and (len(self.mj) == 0 or self.mj[0] != 0):
             raise BlendError("the averaged motion has no root joint matching the motion's")
