@@ -278,3 +278,17 @@ def test_undo_keeps_records_not_copies():
     assert grown < 50e6, grown
     before, after = ctx.store._undo[-1].doc, ctx.store.doc
     assert all(before.motions[n] is after.motions[n] for n in after.motions if n != NAME)
+
+
+def test_a_cleanup_below_other_layers_says_so():
+    """Its slides are those of its own output: a path edit above it moves the feet again."""
+    c = Context(MotionStore())
+    for line in (f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}", "root_path 07_01.amc",
+                 "path_cleanup 07_01.amc off", "move_control_point 07_01.amc 2 2.0 0.0"):
+        assert run_line(c, line)["ok"], line
+    top = run_line(c, "footskate_cleanup 07_01.amc")
+    assert top["ok"] and top["result"]["layers_above"] == [] and "above" not in top["text"]
+    assert run_line(c, "edit_move 07_01.amc 1 0")["ok"]
+    below = run_line(c, "footskate_cleanup 07_01.amc")
+    assert below["ok"] and below["result"]["layers_above"] == ["path"]
+    assert "edit_move 07_01.amc 0 1" in below["text"]

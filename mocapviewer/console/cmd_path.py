@@ -264,7 +264,14 @@ def cmd_footskate(ctx, args):
     slides = info["slides"]
     worst_b = max(v["before_mm"] for v in slides.values())
     worst_a = max(v["after_mm"] for v in slides.values())
-    return Reply(info, f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm")
+    text = f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm"
+    i = e.layer_index("footskate")
+    above = [x.kind for x in e.edits[i + 1:] if x.enabled]
+    info["layers_above"] = above
+    if above:  # the slides are those of the clean-up's own output: later layers move the feet again
+        text += (f" (at layer {i}; the {', '.join(above)} layer(s) above change the motion after it: "
+                 f"edit_move {e.name} {i} {len(e.edits) - 1} cleans the final motion)")
+    return Reply(info, text)
 
 
 @command("auto_footskate", "auto_footskate [on|off]",
