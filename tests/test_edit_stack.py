@@ -116,7 +116,7 @@ def test_a_path_edit_made_after_a_band_gain_applies_to_the_ungained_motion():
     ok(ctx, f"reset_path {NAME}")
     e = ctx.store.get(NAME)
     assert e.motion is e.original and not e.edits
-    assert r["channels"]  # the reset names the channels it took out
+    assert r["channels"] == ["lowerback.ry"]  # the reset names the channels it took out
 
 
 def test_sliders_show_the_gains_in_effect_after_another_layer_changes():

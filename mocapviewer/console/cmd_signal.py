@@ -217,8 +217,13 @@ def cmd_reset_signal(ctx, args):
     e = ctx.entry(args[0])
     cols = list(range(e.source.skeleton.n_channels)) if len(args) == 1 else scope_channels(e, args[1])
     _, p = signal_layer(ctx.store, e.name)
-    clamped = set_signal(ctx, e, p.without(labels(e, cols)))
-    return _summary(e, cols, clamped, {"reset": True})
+    scope = labels(e, cols)
+    edited = set(k for k, _, _ in p.fft) | set(k for k, _ in p.bands)
+    reset = [k for k in scope if k in edited]
+    set_signal(ctx, e, p.without(scope))
+    data = {"motion": e.name, "channels": reset, "reset": True}
+    return Reply(data, f"{e.name}: signal edits removed from {len(reset)} channel(s)"
+                       + (f": {', '.join(reset)}" if 0 < len(reset) <= 6 else ""))
 
 
 @command("clamp_limits", "clamp_limits [on|off]",
