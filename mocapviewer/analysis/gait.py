@@ -182,6 +182,11 @@ def knee_extensions(angle, fps: float, f0: float):
     return out, filt
 
 
+def disagree_frames(fps: float) -> int:
+    """``DISAGREE_S`` in frames at ``fps`` (at least one)."""
+    return max(1, int(round(DISAGREE_S * fps)))
+
+
 def disagreements(events: dict, knee: dict, fps: float, n_frames: int) -> list[dict]:
     """Where the knee method's events (``knee_events``) and ``events`` (``gait_events``)
     disagree by more than ``DISAGREE_S``: one entry per knee event whose nearest event of the
@@ -189,7 +194,7 @@ def disagreements(events: dict, knee: dict, fps: float, n_frames: int) -> list[d
     none within half a second, "knee": the knee's frame, "difference": frames or None}), and
     per event with no knee event within half a second while the knee method covers its
     frames ("knee": None)."""
-    tol = max(1, int(round(DISAGREE_S * fps)))
+    tol = disagree_frames(fps)
     far = int(round(0.5 * fps))
     out = []
     for side in SIDES:

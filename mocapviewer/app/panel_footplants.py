@@ -33,8 +33,8 @@ COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
           "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
 TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
-DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> 5 frames): a red bar over the lane
-LEGEND = "ticks: strike (from the top), off (from the bottom)  |  red bar: the knee method disagrees by > 5 frames"
+DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
+LEGEND = "ticks: strike (from the top), off (from the bottom)  |  red bar: the knee method disagrees by > 0.04 s"
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
@@ -240,6 +240,8 @@ def _header(imgui, app, e) -> None:
     if imgui.button("clear overrides") and e.plants.overrides:
         app.run(["clear_strikes", e.name])
     imgui.same_line()
+    if imgui.get_content_region_avail().x < 170:  # (a narrow dock column: the slider on a line of its own)
+        imgui.new_line()
     imgui.set_next_item_width(120)
     _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
                                         imgui.SliderFlags_.logarithmic)
@@ -351,9 +353,11 @@ def draw(app) -> None:
         dl.add_line(imgui.ImVec2(xc, y_top), imgui.ImVec2(xc, y_bot),
                     imgui.get_color_u32(imgui.ImVec4(1, 1, 1, .9)), 1.5)
     imgui.set_cursor_screen_pos(imgui.ImVec2(origin.x, origin.y + 4 * (LANE_H + 3)))
+    imgui.push_text_wrap_pos(0.0)  # (wrapped at the panel's edge: a narrow dock column cut them off)
     imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
                         "wheel to zoom")
     imgui.text_disabled(LEGEND)
+    imgui.pop_text_wrap_pos()
     if imgui.begin_popup("##fp_interval_menu"):
         pd = _ui["pending_delete"]
         if pd is not None:

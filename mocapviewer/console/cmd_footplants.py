@@ -73,7 +73,9 @@ def _table(e) -> Reply:
     r = result_of(e)
     text = fpm.format_table(r, e.name, tuple(r["user"]))
     if r["disagreements"]:
-        text += "\nknee method disagrees (> 5 frames): " + ", ".join(_disagreement_words(d) for d in r["disagreements"])
+        fps = e.motion.fps
+        text += (f"\nknee method disagrees (> {gait.disagree_frames(fps)} frames at {fps:g} fps): "
+                 + ", ".join(_disagreement_words(d) for d in r["disagreements"]))
     if r.get("warning"):
         text += "\nwarning: " + r["warning"]
     return Reply(r, text)
