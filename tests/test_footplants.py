@@ -661,3 +661,14 @@ def test_same_walk_at_60_fps(name):
     half = {p: [[s // 2, e // 2] for s, e in L[p]] for p in fp.FOOT_PARTS}
     r = fp.compare(fp.detect_footplants(m2), dict(half, frames=m2.n_frames))
     assert r["missed"] == 0 and r["extra"] == 0 and r["mean"] <= 1.5, r
+
+
+def test_knee_flexion_rises_as_the_knee_bends_on_every_skeleton():
+    """The endorphin skeleton's left knee rx runs -78..-5 (its axes mirrored), the right +5..+77:
+    read as it stood, the left curve was upside down and the knee method's events with it."""
+    m = mocapviewer.load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
+    k = fp.knee_angles(m)
+    for side in ("left", "right"):
+        assert k[side].max() > 60 and k[side].min() > -10, (side, k[side].min(), k[side].max())
+    cmu = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    np.testing.assert_array_equal(fp.knee_angles(cmu)["left"], cmu.channels[:, cmu.skeleton.channel_index("ltibia", "rx")])

@@ -936,23 +936,25 @@ def _calibrate(sig: Signals, seeds: dict, params: Params = DEFAULT_PARAMS) -> Si
 
 # ------------------------------------------------------------------ knee method
 def knee_angles(motion) -> dict:
-    """{side: (F,) knee flexion in degrees}: the tibia's rx channel when it has one, else the
-    angle between the thigh and shin bones' global directions."""
+    """{side: (F,) knee flexion in degrees}: the tibia's rx channel when it has one (its sign
+    turned where the bone's axes make flexion negative: it must rise as the knee bends, as the
+    angle between the thigh and shin bones does), else that angle."""
     skel = motion.skeleton
     legs = leg_joints(skel)
+    fk = motion.fk()
     out = {}
     for side, lj in legs.items():
         shin = lj["shin"]
         j = skel.joints[shin]
+        a = fk.positions[:, shin] - fk.starts[:, shin]
+        b = fk.positions[:, j.parent] - fk.starts[:, j.parent]
+        c = np.sum(a * b, axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
+        bend = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
         if "rx" in j.dofs:
-            out[side] = np.asarray(motion.channels[:, skel.channel_index(j.name, "rx")], dtype=np.float64)
+            rx = np.asarray(motion.channels[:, skel.channel_index(j.name, "rx")], dtype=np.float64)
+            out[side] = rx if np.dot(rx - rx.mean(), bend - bend.mean()) >= 0 else -rx
         else:
-            fk = motion.fk()
-            a = fk.positions[:, shin] - fk.starts[:, shin]
-            par = j.parent
-            b = fk.positions[:, par] - fk.starts[:, par]
-            c = np.sum(a * b, axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
-            out[side] = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+            out[side] = bend
     return out
 
 
