@@ -240,14 +240,10 @@ def cmd_send(a) -> int:
     if res.get("ok"):
         print(res.get("text", json.dumps(res.get("result"))))
         return 0
-    return _fail(_one_line_error(str(res.get("error", "failed"))))
+    from .io.errors import usage_on_one_line
+    return _fail(usage_on_one_line(str(res.get("error", "failed"))))
 
 
-def _one_line_error(error: str) -> str:
-    """A console error (a line, then maybe ``usage: ...``) as the command line says errors: one line."""
-    first, _, rest = error.partition("\n")
-    rest = " ".join(rest.split("\n"))
-    return f"{first} ({rest})" if rest else first
 
 
 def cmd_render(a) -> int:

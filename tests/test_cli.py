@@ -118,7 +118,7 @@ def test_run_script_json_and_exit_status(tmp_path):
     assert rc == 2 and len(objs) == 3  # stops at the first error
     assert objs[0]["ok"] and objs[0]["result"]["name"] == "07_01.amc"
     assert objs[2] == {"command": "select nosuch.amc", "ok": False, "error": objs[2]["error"]}
-    assert objs[2]["error"].startswith("line 5: unknown motion")
+    assert objs[2]["error"].startswith(f"{script}:5: unknown motion")
     rc, out, err = cli("run", str(script), "--json", "--keep-going")
     assert rc == 2 and len(out.splitlines()) == 4
     rc, out, err = cli("run", str(script))

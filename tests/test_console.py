@@ -163,7 +163,7 @@ def test_runner_json_is_one_object_per_command():
     assert rc == 2 and len(objs) == 4
     assert [o["ok"] for o in objs] == [True, True, False, True]
     assert set(objs[0]) == {"command", "ok", "result"}
-    assert set(objs[2]) == {"command", "ok", "error"} and objs[2]["error"].startswith("line 5: unknown command")
+    assert set(objs[2]) == {"command", "ok", "error"} and objs[2]["error"].startswith("<script>:5: unknown command")
 
 
 def test_notifications(ctx):
@@ -191,3 +191,10 @@ def test_save_never_replaces_another_motions_source(ctx, tmp_path):
     assert not r["ok"] and "refusing" in r["error"]
     assert (tmp_path / "07_01.amc").read_bytes() == before
     assert run_line(c, f"save 07_02.amc {tmp_path / '07_01.amc'} overwrite")["ok"]  # when asked
+
+
+def test_script_errors_are_one_line_with_the_usage_in_it():
+    out, err = io.StringIO(), io.StringIO()
+    rc = run_script(["reset_signal"], out=out, err=err, source="s.txt")
+    assert rc == 2 and err.getvalue().count("\n") == 1
+    assert err.getvalue().startswith("error: s.txt:1: ") and "(usage: reset_signal MOTION [SCOPE])" in err.getvalue()

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from ..io.errors import split_lines
+from ..io.errors import split_lines, usage_on_one_line
 from ..store import MotionStore
 from .registry import Context, run_line
 
@@ -17,7 +17,7 @@ def run_script(lines, *, store: MotionStore | None = None, json_out: bool = Fals
     Stops at the first failing command with status 2 (naming the line) unless ``keep_going``;
     with ``json_out`` every command prints exactly one JSON object on its own line,
     ``{"command", "ok", "result"}`` or ``{"command", "ok", "error"}`` (the error text starts
-    with the script's line number).
+    with the script's name and line number, ``FILE:LINE: ...``, as on stderr).
     Returns the exit status: 0 when every command succeeded, 2 otherwise."""
     out = out or sys.stdout
     err = err or sys.stderr
@@ -35,18 +35,16 @@ def run_script(lines, *, store: MotionStore | None = None, json_out: bool = Fals
             if res["ok"]:
                 obj["result"] = res["result"]
             else:
-                obj["error"] = f"line {no}: {res['error']}"
+                obj["error"] = f"{source}:{no}: {usage_on_one_line(res['error'])}"
             out.write(json.dumps(obj, allow_nan=False) + "\n")
         elif res["ok"]:
             out.write(res["text"] + "\n")
         if not res["ok"]:
             status = 2
             if not json_out:
-                first, *rest = res["error"].split("\n")
-                err.write(f"error: {source}:{no}: {first}\n")
-                for r in rest:
-                    err.write(f"  {r}\n")
+                err.write(f"error: {source}:{no}: {usage_on_one_line(res['error'])}\n")
             if not keep_going:
                 break
         out.flush()
     return status
+

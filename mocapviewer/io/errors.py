@@ -105,6 +105,13 @@ def one_line(text: str) -> str:
     return _CONTROL.sub(lambda m: repr(m.group())[1:-1], display(text)) if _CONTROL.search(text) else display(text)
 
 
+def usage_on_one_line(error: str) -> str:
+    """A console error (its message, then maybe a ``usage: ...`` line) on one line."""
+    first, _, rest = error.partition("\n")
+    rest = " ".join(rest.split("\n"))
+    return f"{first} ({rest})" if rest else first
+
+
 def quote(text, n: int = QUOTE_CHARS) -> str:
     """What a message quotes: repr of at most ``n`` characters, with the full length beyond."""
     if isinstance(text, (bytes, bytearray)):
