@@ -292,3 +292,17 @@ def test_a_cleanup_below_other_layers_says_so():
     below = run_line(c, "footskate_cleanup 07_01.amc")
     assert below["ok"] and below["result"]["layers_above"] == ["path"]
     assert "edit_move 07_01.amc 0 1" in below["text"]
+
+
+def test_a_blend_of_an_averaged_motion_is_stale_when_the_average_s_source_changes():
+    """Stale marks pass through averaged motions: the blend's style came from 137_16."""
+    ctx = new_ctx()
+    ok(ctx, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")
+    ok(ctx, "average_motion 137_16.amc as drunk")
+    ok(ctx, f"blend_motion {NAME} drunk LOWER 0.5 as b")
+    assert ok(ctx, "edits b")["stale"] == []
+    ok(ctx, "band_gain 137_16.amc lfemur.rx 6 3")
+    stale = ok(ctx, "edits b")["stale"]
+    assert len(stale) == 1 and stale[0].startswith("averaged motion") and "137_16.amc has changed" in stale[0]
+    ok(ctx, "undo")
+    assert ok(ctx, "edits b")["stale"] == []

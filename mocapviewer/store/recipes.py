@@ -46,8 +46,9 @@ def tokens(store, inputs) -> tuple:
     return tuple(token_of(store, ref) for ref in inputs)
 
 
-def stale_reasons(store, recipe: Recipe | None) -> list[str]:
-    """Why a derived motion no longer matches its inputs (empty: up to date)."""
+def stale_reasons(store, recipe: Recipe | None, _seen: frozenset = frozenset()) -> list[str]:
+    """Why a derived motion no longer matches its inputs (empty: up to date), through the
+    averaged motions it was made from: a change in their own sources counts too."""
     if recipe is None or recipe.kind == "file":
         return []
     out = []
@@ -58,6 +59,9 @@ def stale_reasons(store, recipe: Recipe | None) -> list[str]:
             out.append(f"{what} is gone")
         elif now != tok:
             out.append(f"{what} has changed")
+        elif ref[0] == "averaged" and ref not in _seen:
+            below = stale_reasons(store, store.averaged[ref[1]].recipe, _seen | {ref})
+            out += [f"{what}: {r}" for r in below]
     return out
 
 
