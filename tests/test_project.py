@@ -249,3 +249,30 @@ def test_the_thesis_walkthrough_end_state_reopens_exactly(tmp_path):
     ok(c, f"save_project {tmp_path / 'thesis.mvproj'}")
     same(want, snapshot(reopen(tmp_path / "thesis.mvproj").store))
     assert SHARED.is_dir()
+
+
+def test_derived_motions_of_a_bvh_born_motion_reopen_exactly(tmp_path):
+    """Blend, transition, graph walk and a blend of the walk, all from a BVH file: their
+    skeleton is read again from that BVH (they record no file of their own)."""
+    from mocapviewer.io.bvh import write_bvh
+    from mocapviewer.io.loader import load
+    write_bvh(load(ASSETS / "07.asf", ASSETS / "07_02.amc"), tmp_path / "w.bvh")
+    c = Context(MotionStore(), cwd=str(tmp_path))
+    ok(c, "load w.bvh")
+    ok(c, "average_motion w.bvh as avg")
+    ok(c, "blend_motion w.bvh avg ALL 0.5 as mix")
+    ok(c, "transition w.bvh w.bvh 150 30 as tr")
+    ok(c, "build_graph w.bvh")
+    ok(c, "graph_walk 3 seed 1 as walk")
+    ok(c, "blend_motion walk avg LOWER 0.3 as mix2")
+    want = snapshot(c.store)
+    ok(c, "save_project p.mvproj")
+    d = json.loads((tmp_path / "p.mvproj").read_text())
+    assert [m["source"].get("bvh", {}).get("path") for m in d["motions"]] == ["w.bvh"] * 5
+    c2 = reopen(tmp_path / "p.mvproj")
+    same(want, snapshot(c2.store))
+    for n in ("mix", "tr", "walk", "mix2"):
+        assert ok(c2, f"edits {n}")["stale"] == []
+        assert c2.store.motions[n].source.skeleton.channel_names == c.store.motions[n].source.skeleton.channel_names
+    ok(c2, f"save_project {tmp_path / 'q.mvproj'}")  # and again: the same file
+    assert json.loads((tmp_path / "q.mvproj").read_text())["motions"] == d["motions"]

@@ -106,13 +106,12 @@ def _channels_json(m: Motion) -> dict:
 
 
 def _motion_json(store, e: MotionEntry, folder: str) -> dict:
-    skel = {"asf": _file_ref(e.files.asf, folder)} if e.files.asf else {"bvh": _file_ref(e.files.bvh, folder)}
     if e.recipe is None and e.files.bvh:
         src = {"kind": "bvh", "bvh": _file_ref(e.files.bvh, folder)}
     elif e.recipe is None:
         src = {"kind": "file", "asf": _file_ref(e.files.asf, folder), "amc": _file_ref(e.files.amc, folder)}
     else:
-        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), **skel,
+        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), **_skeleton_json(e, folder),
                "fps": e.source.fps, "channels": _channels_json(e.source)}
     src["metres_per_unit"] = e.source.skeleton.metres_per_unit
     n = e.plants
@@ -124,6 +123,17 @@ def _motion_json(store, e: MotionEntry, folder: str) -> dict:
             "display": {"visible": e.display.visible, "color": list(e.display.color),
                         "offset": list(e.display.offset), "show_path": e.display.show_path},
             "info": _plain(e.info or {})}
+
+
+def _skeleton_json(e: MotionEntry, folder: str) -> dict:
+    """Where a derived motion's skeleton is read from: its target's ASF, or the BVH file a
+    BVH-born skeleton was parsed from (derived motions record no BVH file of their own)."""
+    if e.files.asf:
+        return {"asf": _file_ref(e.files.asf, folder)}
+    from ..io.bvh import bvh_layout
+    sk = e.source.skeleton
+    bvh = e.files.bvh or (os.path.abspath(sk.source) if sk.source and bvh_layout(sk) is not None else None)
+    return {"bvh": _file_ref(bvh, folder)}
 
 
 def to_json(store, path: str) -> dict:
