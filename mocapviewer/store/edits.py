@@ -200,7 +200,13 @@ def from_json(d: dict, where: str = "edit") -> Edit:
     except TypeError as exc:
         raise EditError(f"{where}: {exc}") from None
     _check_numbers(params, where)
-    return Edit(d["kind"], params, bool(d.get("enabled", True)))
+    problem = CHECKS[d["kind"]](params)
+    if problem:
+        raise EditError(f"{where}: expected {problem}")
+    enabled = d.get("enabled", True)
+    if not isinstance(enabled, bool):
+        raise EditError(f"{where}: expected \"enabled\": true or false, found {enabled!r}")
+    return Edit(d["kind"], params, enabled)
 
 
 def _check_numbers(params, where: str) -> None:
@@ -214,3 +220,68 @@ def _check_numbers(params, where: str) -> None:
             raise EditError(f"{where}: expected finite numbers, found {v!r}")
     for f in fields(params):
         walk(getattr(params, f.name))
+
+
+# what a record read from a file must hold (the commands that make records never make others);
+# each returns what was expected, or None
+MAX_GAIN = 100.0  # a gain's magnitude, as the console's band_gain and fft_filter take it
+MAX_STRETCH = 0.2  # the largest limb stretch the clean-up takes (console: footskate_cleanup)
+
+
+def _num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _gain(v) -> bool:
+    return _num(v) and abs(v) <= MAX_GAIN
+
+
+def _labels(rows) -> bool:
+    names = [r[0] for r in rows]
+    return all(isinstance(n, str) and n for n in names) and len(set(names)) == len(names)
+
+
+def _check_signal(p: SignalParams) -> str | None:
+    if not isinstance(p.fft, tuple) or not all(isinstance(r, tuple) and len(r) == 3 for r in p.fft) \
+            or not _labels(p.fft) or not all((r is None or (_num(r) and 0 < r <= 1)) and _gain(g) for _, r, g in p.fft):
+        return f"\"fft\": [[channel, ratio in (0, 1] or null, gain within ±{MAX_GAIN:g}], ...]"
+    if not isinstance(p.bands, tuple) or not all(isinstance(r, tuple) and len(r) == 2 for r in p.bands) \
+            or not _labels(p.bands) or not all(isinstance(g, tuple) and g and all(map(_gain, g)) for _, g in p.bands):
+        return f"\"bands\": [[channel, [gain within ±{MAX_GAIN:g} per band, ...]], ...]"
+    if not isinstance(p.clamp, bool):
+        return "\"clamp\": true or false"
+    return None
+
+
+def _check_path(p: PathParams) -> str | None:
+    from ..editing.path import MODES, TURNS
+    k = p.knots
+    if not (isinstance(k, tuple) and len(k) >= 8 and all(map(_num, k)) and k[0] == 0 and abs(k[-1] - 1) <= 1e-9
+            and all(a <= b for a, b in zip(k, k[1:]))):
+        return "\"knots\": at least 8 numbers rising from 0 to 1"
+    d = p.delta
+    if not (isinstance(d, tuple) and len(d) == len(k) - 4
+            and all(isinstance(x, tuple) and len(x) == 2 and all(map(_num, x)) for x in d)):
+        return f"\"delta\": {len(k) - 4} [dx, dz] pairs (one per control point of the knots)"
+    if not (_num(p.per_second) and p.per_second > 0):
+        return "\"per_second\": a positive number"
+    if p.mode not in MODES or p.turn not in TURNS:
+        return f"\"mode\" one of {', '.join(MODES)} and \"turn\" one of {', '.join(TURNS)}"
+    if not (isinstance(p.cleanup, bool) and isinstance(p.touched, bool)):
+        return "\"cleanup\" and \"touched\": true or false"
+    return _check_stretch(p.stretch)
+
+
+def _check_stretch(v) -> str | None:
+    return None if _num(v) and 0 <= v <= MAX_STRETCH else f"\"stretch\": a number in [0, {MAX_STRETCH:g}]"
+
+
+def _check_fps(p: FpsParams) -> str | None:
+    from ..io.limits import MAX_FPS, MIN_FPS
+    if _num(p.fps) and MIN_FPS <= p.fps <= MAX_FPS:
+        return None
+    return f"\"fps\": a frame rate in {MIN_FPS:g}..{MAX_FPS:g}, found {p.fps!r}"
+
+
+CHECKS = {"signal": _check_signal, "path": _check_path, "footskate": lambda p: _check_stretch(p.stretch),
+          "fps": _check_fps}

@@ -30,6 +30,8 @@ from ..editing import averaging as avgm
 from ..io.asf import read_asf
 from ..io.atomic import atomic_write_text
 from ..io.errors import ParseError
+from ..io.limits import MAX_FPS, MAX_FRAMES, MIN_FPS, fps_problem
+from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
 from . import edits as ed
 from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, freeze_plants
 from .recipes import stale_reasons, tokens
@@ -232,18 +234,32 @@ def _channels(d, where: str) -> np.ndarray:
     return a
 
 
+def _whole(v, lo: int = 0, hi: int = MAX_FRAMES) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi
+
+
+def _intervals(v) -> bool:
+    return isinstance(v, list) and all(isinstance(x, list) and len(x) == 2 and _whole(x[0]) and _whole(x[1], x[0])
+                                       for x in v)
+
+
+def _part_intervals(v) -> bool:
+    """{part: [[s, e], ...]} with known foot parts and frame numbers s <= e."""
+    return isinstance(v, dict) and all(p in FOOT_PARTS and _intervals(x) for p, x in v.items())
+
+
 def _plants(d, where: str) -> FootplantNotes:
-    try:
-        ov = {p: [(int(s), int(e)) for s, e in v] for p, v in (d.get("overrides") or {}).items()}
-        inh = d.get("inherited")
-        notes = FootplantNotes(method=str(d.get("method", "auto")),
-                               inherited=None if inh is None else freeze_plants(inh),
-                               inherited_from=str(d.get("inherited_from", "")))
-        for p, v in ov.items():
-            notes = notes.with_override(p, v)
-        return notes
-    except (TypeError, ValueError, AttributeError):
-        raise ProjectError(f"{where}: expected foot plants {{\"method\", \"overrides\": {{part: [[s, e], ...]}}}}") from None
+    ov, inh = d.get("overrides") or {}, d.get("inherited")
+    methods = FP_METHODS + ("inherited",)
+    if not (d.get("method", "auto") in methods and _part_intervals(ov) and (inh is None or _part_intervals(inh))
+            and isinstance(d.get("inherited_from", ""), str)):
+        raise ProjectError(f"{where}: expected foot plants {{\"method\": one of {', '.join(methods)}, "
+                           f"\"overrides\": {{part: [[s, e], ...]}}}}")
+    notes = FootplantNotes(method=d.get("method", "auto"), inherited=None if inh is None else freeze_plants(inh),
+                           inherited_from=d.get("inherited_from", ""))
+    for p, v in ov.items():
+        notes = notes.with_override(p, v)
+    return notes
 
 
 def _display(d, where: str) -> Display:
@@ -259,7 +275,8 @@ def _display(d, where: str) -> Display:
 
 def _motion(d: dict, folder: str, where: str, token: int):
     """(MotionEntry, warnings, recipe stale flag) of one motion's JSON."""
-    if not isinstance(d, dict) or not isinstance(d.get("name"), str) or not isinstance(d.get("source"), dict):
+    if not isinstance(d, dict) or not isinstance(d.get("name"), str) or not d["name"] \
+            or not isinstance(d.get("source"), dict):
         raise ProjectError(f"{where}: expected {{\"name\", \"source\", \"edits\", ...}}")
     src, warns = d["source"], []
     kind = src.get("kind")
@@ -279,22 +296,85 @@ def _motion(d: dict, folder: str, where: str, token: int):
         recipe, stale = _recipe(src.get("recipe"), where)
         skel, files, w1 = _skeleton_of(src, folder, where)
         warns += [w for w in (w1,) if w]
-        motion = _read(lambda: Motion(skel, _channels(src.get("channels"), where), fps=float(src.get("fps", 120.0)),
-                                      name=d["name"]), where)
+        fps = src.get("fps", 120.0)
+        if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and fps_problem(fps) is None):
+            raise ProjectError(f"{where}: expected \"fps\": a frame rate in {MIN_FPS:g}..{MAX_FPS:g}, "
+                               f"found {_short(fps)}")
+        chans = _channels(src.get("channels"), where)
+        motion = _read(lambda: Motion(skel, chans, fps=float(fps), name=d["name"]), where)
     else:
         raise ProjectError(f"{where}: expected a source of kind \"file\", \"bvh\" or \"derived\", found {kind!r}")
     motion = _with_units(motion, src.get("metres_per_unit"), where)
-    try:
-        edits = tuple(ed.from_json(x, f"{where}, edit {i}") for i, x in enumerate(d.get("edits") or []))
-    except ed.EditError as exc:
-        raise ProjectError(str(exc)) from None
-    st = d.get("stances") or {}
+    edits = _edits(d.get("edits"), motion, where)
     entry = MotionEntry(name=d["name"], source=motion, edits=edits, files=files,
-                        display=_display(d.get("display") or {}, where),
-                        plants=_plants(d.get("footplants") or {}, where),
-                        stances=(tuple(int(f) for f in st.get("left", [])), tuple(int(f) for f in st.get("right", []))),
-                        recipe=recipe, info=MappingProxyType(dict(d.get("info") or {})), token=token)
+                        display=_display(_field(d, "display", dict, where), where),
+                        plants=_plants(_field(d, "footplants", dict, where), where),
+                        stances=_stances(_field(d, "stances", dict, where), where),
+                        recipe=recipe, info=MappingProxyType(_field(d, "info", dict, where)), token=token)
+    _check_stack(entry, where)
     return entry, warns, stale
+
+
+def _field(d: dict, key: str, kind: type, where: str):
+    """``d[key]`` when it is of ``kind`` (missing or null: an empty one)."""
+    v = d.get(key)
+    if v is None:
+        return kind()
+    if not isinstance(v, kind):
+        raise ProjectError(f"{where}: expected \"{key}\": {'{...}' if kind is dict else '[...]'}, found {_short(v)}")
+    return v
+
+
+def _short(v) -> str:
+    r = repr(v)
+    return r if len(r) <= 40 else r[:37] + "..."
+
+
+def _stances(st: dict, where: str) -> tuple:
+    left, right = st.get("left", []), st.get("right", [])
+    if not all(isinstance(x, list) and all(map(_whole, x)) for x in (left, right)):
+        raise ProjectError(f"{where}: expected stances {{\"left\": [frame, ...], \"right\": [frame, ...]}}")
+    return tuple(left), tuple(right)
+
+
+def _edits(v, motion: Motion, where: str) -> tuple:
+    """The edit records, each checked alone (edits.from_json) and against the motion's channels."""
+    from ..editing.signal import channel_label
+    labels = {channel_label(motion.skeleton, c) for c in range(len(motion.skeleton.channel_names))}
+    out = []
+    for i, x in enumerate(_field({"edits": v}, "edits", list, where)):
+        try:
+            e = ed.from_json(x, f"{where}, edit {i}")
+        except ed.EditError as exc:
+            raise ProjectError(str(exc)) from None
+        if e.kind == "signal":
+            unknown = [r[0] for r in e.params.fft + e.params.bands if r[0] not in labels]
+            if unknown:
+                raise ProjectError(f"{where}, edit {i}: expected channels of the motion, found {_short(unknown[0])}")
+        out.append(e)
+    return tuple(out)
+
+
+def _check_stack(entry: MotionEntry, where: str) -> None:
+    """Evaluate the stack once: a signal layer's band gains must fit its input (one gain per
+    band, as the commands write them) and no layer may fail other than as a layer error."""
+    from ..editing.signal import n_bands
+    from .evaluate import evaluate, input_of
+    try:
+        evaluate(entry)
+        for i, e in enumerate(entry.edits):
+            if e.kind != "signal" or not e.enabled:
+                continue
+            nb = n_bands(input_of(entry, i).n_frames)
+            bad = next(((k, g) for k, g in e.params.bands if len(g) not in _band_counts(entry, i, nb)), None)
+            if bad is not None:
+                raise ProjectError(f"{where}, edit {i}: expected {nb} band gains for {bad[0]} (one per band of "
+                                   f"its input), found {len(bad[1])}")
+    except ProjectError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a motion that cannot be evaluated is not opened
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ProjectError(f"{where}: its edit layers cannot be evaluated ({why})") from None
 
 
 def _read(make, where: str):
@@ -320,15 +400,27 @@ def _with_units(motion, mpu, where: str):
     """The motion in the unit the project says (``set_units``), when that is not the file's."""
     if mpu is None or mpu == motion.skeleton.metres_per_unit:
         return motion
+    if not (isinstance(mpu, (int, float)) and not isinstance(mpu, bool) and 0 < mpu < math.inf):
+        raise ProjectError(f"{where}: expected \"metres_per_unit\": a positive number, found {_short(mpu)}")
     from ..core.units import set_units
     return _read(lambda: set_units(motion, float(mpu)), where)
+
+
+def _band_counts(entry: MotionEntry, i: int, nb: int) -> set:
+    """Band counts a saved layer's gains may have: its input's, or the source's at its own
+    and at the stack's frame rate (a gain set before the frame rate or the path changed)."""
+    from ..editing.signal import n_bands
+    from .evaluate import source_at_fps
+    return {nb, n_bands(entry.source.n_frames), n_bands(source_at_fps(entry).n_frames)}
 
 
 def _averaged(d: dict, where: str):
     try:
         data = avgm.AveragedMotion.from_text(d["data"], origin=where)
         recipe, stale = _recipe(d.get("recipe"), where) if d.get("recipe") else (None, False)
-        return int(d["id"]), str(d["name"]), str(d.get("source", "")), data, recipe, stale
+        if not (_whole(d["id"], 1, 1 << 53) and isinstance(d["name"], str) and isinstance(d.get("source", ""), str)):
+            raise ValueError
+        return d["id"], d["name"], d.get("source", ""), data, recipe, stale
     except avgm.AveragingError as exc:
         raise ProjectError(str(exc)) from None
     except (KeyError, TypeError, ValueError):
@@ -337,13 +429,43 @@ def _averaged(d: dict, where: str):
 
 def open_project(store, path: str) -> Opened:
     """Read a project into a new Document for ``store`` (not yet installed: the caller resets
-    the store with it).  Motions that cannot open are listed in ``errors``."""
-    from .entry import AveragedEntry
+    the store with it).  Motions, averaged motions and values that cannot open are listed in
+    ``errors`` (one line each); the rest opens."""
     d = read_project(path)
+    errors, warnings = [], []
+    motions, stale_motions = _open_motions(store, d, path, errors, warnings)
+    averaged, stale_avg = _open_averaged(store, d, path, errors)
+    doc = Document(motions=MappingProxyType(motions), averaged=MappingProxyType(averaged),
+                   **_doc_fields(d, path, motions, averaged, errors))
+    doc = _with_tokens(store, doc, stale_motions, stale_avg)
+    view = _top(d, "view", dict, {}, path, errors)
+    graph = _top(d, "graph", dict, None, path, errors)
+    if graph is not None:
+        try:
+            graph = _recipe(graph.get("recipe"), f"{path}: the motion graph")[0]
+        except ProjectError as exc:
+            errors.append(str(exc))
+            graph = None
+    return Opened(doc, view, errors, warnings, graph)
+
+
+def _top(d: dict, key: str, kind: type, default, path: str, errors: list):
+    """A top-level value of the expected type (missing or null: ``default``; else an error)."""
+    v = d.get(key)
+    if v is None:
+        return default
+    if not isinstance(v, kind):
+        shape = "{...}" if kind is dict else "[...]"
+        errors.append(f"{path}: expected \"{key}\": {shape}, found {_short(v)} (left out)")
+        return default
+    return v
+
+
+def _open_motions(store, d: dict, path: str, errors: list, warnings: list):
     folder = os.path.dirname(os.path.abspath(path))
-    motions, errors, warnings, stale_motions = {}, [], [], set()
-    for k, md in enumerate(d.get("motions") or []):
-        where = _where(path, k, md.get("name") if isinstance(md, dict) else None)
+    motions, stale_motions = {}, set()
+    for k, md in enumerate(_top(d, "motions", list, [], path, errors)):
+        where = _where(path, k, md.get("name") if isinstance(md, dict) and isinstance(md.get("name"), str) else None)
         try:
             e, w, stale = _motion(md, folder, where, store.new_token())
         except ProjectError as exc:
@@ -356,28 +478,45 @@ def open_project(store, path: str) -> Opened:
         warnings += w
         if stale:
             stale_motions.add(e.name)
+    return motions, stale_motions
+
+
+def _open_averaged(store, d: dict, path: str, errors: list):
+    from .entry import AveragedEntry
     averaged, stale_avg = {}, set()
-    for k, ad in enumerate(d.get("averaged") or []):
+    for k, ad in enumerate(_top(d, "averaged", list, [], path, errors)):
         where = f"{path}: averaged motion {k}"
         try:
             aid, name, source, data, recipe, stale = _averaged(ad, where)
         except ProjectError as exc:
             errors.append(str(exc))
             continue
+        if aid in averaged:
+            errors.append(f"{where}: a second averaged motion numbered {aid} (left out)")
+            continue
         averaged[aid] = AveragedEntry(aid, name, data.with_name(name), source, recipe, store.new_token())
         if stale:
             stale_avg.add(aid)
-    doc = Document(motions=MappingProxyType(motions), averaged=MappingProxyType(averaged),
-                   next_averaged_id=max([int(d.get("next_averaged_id", 1))] + [a + 1 for a in averaged]),
-                   selected=d.get("selected") if d.get("selected") in motions else next(iter(motions), None),
-                   settings=MappingProxyType({"clamp_limits": True, "auto_footskate": True,
-                                              **{k: bool(v) for k, v in (d.get("settings") or {}).items()}}),
-                   color_counter=int(d.get("color_counter", len(motions))), graph_walks=int(d.get("graph_walks", 0)))
-    doc = _with_tokens(store, doc, stale_motions, stale_avg)
-    view = d.get("view") if isinstance(d.get("view"), dict) else {}
-    graph = d.get("graph")
-    graph = _recipe(graph.get("recipe"), f"{path}: the motion graph")[0] if isinstance(graph, dict) else None
-    return Opened(doc, view, errors, warnings, graph)
+    return averaged, stale_avg
+
+
+def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list) -> dict:
+    """The document's own values (a malformed one is an error and its default is used)."""
+    def whole(key, default):
+        v = d.get(key, default)
+        if _whole(v, 0, 1 << 53):
+            return v
+        errors.append(f"{path}: expected \"{key}\": a whole number >= 0, found {_short(v)} (left out)")
+        return default
+    settings = _top(d, "settings", dict, {}, path, errors)
+    if not all(isinstance(v, bool) for v in settings.values()):
+        errors.append(f"{path}: expected \"settings\": {{name: true or false, ...}} (left out)")
+        settings = {}
+    selected = d.get("selected")
+    return {"next_averaged_id": max([whole("next_averaged_id", 1)] + [a + 1 for a in averaged]),
+            "selected": selected if isinstance(selected, str) and selected in motions else next(iter(motions), None),
+            "settings": MappingProxyType({"clamp_limits": True, "auto_footskate": True, **settings}),
+            "color_counter": whole("color_counter", len(motions)), "graph_walks": whole("graph_walks", 0)}
 
 
 def _with_tokens(store, doc: Document, stale_motions: set, stale_avg: set) -> Document:
