@@ -40,8 +40,13 @@ def cmd_save_project(ctx, args):
 
 
 def open_into(store, path: str) -> pj.Opened:
-    """Replace the store's document with the project at ``path`` (its graph rebuilt)."""
+    """Replace the store's document with the project at ``path`` (its graph rebuilt); a project
+    of which nothing could open is a ProjectError and the document stays as it was."""
     opened = pj.open_project(store, path)
+    if opened.errors and not opened.doc.motions and not opened.doc.averaged:
+        more = len(opened.errors) - 1
+        raise pj.ProjectError(f"{opened.errors[0]}; nothing could be opened"
+                              + (f" ({more} more problem(s))" if more else ""))
     store.reset(opened.doc, path)
     store.view.clear()
     store.view.update({k: v for k, v in opened.view.items() if k != "transport"})
@@ -83,6 +88,6 @@ def cmd_open_project(ctx, args):
     except pj.ProjectError as exc:
         raise failed(str(exc)) from None
     lines = [f"opened {path}: {len(ctx.store.motions)} motion(s), {len(ctx.store.averaged)} averaged"]
-    lines += [f"error: {e}" for e in opened.errors] + [f"warning: {w}" for w in opened.warnings]
+    lines += [f"warning: {w}" for w in opened.errors + opened.warnings]  # the rest opened: not a failure
     return Reply({"path": path, "motions": list(ctx.store.motions), "errors": opened.errors,
                   "warnings": opened.warnings}, "\n".join(lines))

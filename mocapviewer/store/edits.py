@@ -188,7 +188,8 @@ def _tuples(v):
 
 def from_json(d: dict, where: str = "edit") -> Edit:
     """An Edit from its JSON form; EditError naming ``where`` when it is not one."""
-    if not isinstance(d, dict) or d.get("kind") not in PARAMS or not isinstance(d.get("params"), dict):
+    if not isinstance(d, dict) or not isinstance(d.get("kind"), str) or d["kind"] not in PARAMS \
+            or not isinstance(d.get("params"), dict):
         raise EditError(f"{where}: expected {{'kind': one of {', '.join(KINDS)}, 'params': {{...}}}}")
     cls = PARAMS[d["kind"]]
     names = {f.name for f in fields(cls)}
@@ -255,15 +256,17 @@ def _check_signal(p: SignalParams) -> str | None:
 
 def _check_path(p: PathParams) -> str | None:
     from ..editing.path import MODES, TURNS
+    from ..io.limits import MAX_VALUE
     k = p.knots
     if not (isinstance(k, tuple) and len(k) >= 8 and all(map(_num, k)) and k[0] == 0 and abs(k[-1] - 1) <= 1e-9
             and all(a <= b for a, b in zip(k, k[1:]))):
         return "\"knots\": at least 8 numbers rising from 0 to 1"
     d = p.delta
     if not (isinstance(d, tuple) and len(d) == len(k) - 4
-            and all(isinstance(x, tuple) and len(x) == 2 and all(map(_num, x)) for x in d)):
-        return f"\"delta\": {len(k) - 4} [dx, dz] pairs (one per control point of the knots)"
-    if not (_num(p.per_second) and p.per_second > 0):
+            and all(isinstance(x, tuple) and len(x) == 2 and all(abs(v) <= MAX_VALUE for v in x if _num(v))
+                    and all(map(_num, x)) for x in d)):
+        return f"\"delta\": {len(k) - 4} [dx, dz] pairs within ±{MAX_VALUE:g} (one per control point of the knots)"
+    if not (_num(p.per_second) and 0 < p.per_second <= MAX_VALUE):
         return "\"per_second\": a positive number"
     if p.mode not in MODES or p.turn not in TURNS:
         return f"\"mode\" one of {', '.join(MODES)} and \"turn\" one of {', '.join(TURNS)}"

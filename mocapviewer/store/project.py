@@ -293,7 +293,7 @@ def _motion(d: dict, folder: str, where: str, token: int):
         motion = _read(lambda: load_bvh(bvh), where)
         files, recipe, stale = SourceFiles(bvh=bvh), None, False
     elif kind == "derived":
-        recipe, stale = _recipe(src.get("recipe"), where)
+        recipe, stale = _recipe(_field(src, "recipe", dict, where), where)
         skel, files, w1 = _skeleton_of(src, folder, where)
         warns += [w for w in (w1,) if w]
         fps = src.get("fps", 120.0)
@@ -361,7 +361,8 @@ def _check_stack(entry: MotionEntry, where: str) -> None:
     from ..editing.signal import n_bands
     from .evaluate import evaluate, input_of
     try:
-        evaluate(entry)
+        if not np.all(np.isfinite(evaluate(entry).motion.channels)):
+            raise ProjectError(f"{where}: its edit layers give non-finite numbers")
         for i, e in enumerate(entry.edits):
             if e.kind != "signal" or not e.enabled:
                 continue

@@ -1,0 +1,166 @@
+"""Hostile project files: every value of a valid saved project replaced by values of other
+types and out of range.  Opening never raises an internal error; a bad value is one line
+naming the file; whatever opens evaluates (no motion that fails later); a project of which
+nothing opens fails the command and leaves the document as it was."""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from mocapviewer.console import Context, run_line
+from mocapviewer.store import MotionStore
+
+from conftest import ASSETS
+
+# replacements of a value: other types and out-of-range numbers
+HOSTILE = [None, True, -3, 1e300, "fast", [1, 2], {"a": 1}]
+
+
+def ok(ctx, line):
+    r = run_line(ctx, line)
+    assert r["ok"], r
+    return r["result"]
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    """A small project with a motion holding a layer of every kind, a derived and an averaged motion."""
+    folder = tmp_path_factory.mktemp("hostile")
+    for f in ("07.asf", "07_02.amc"):
+        shutil.copy(ASSETS / f, folder / f)
+    c = Context(MotionStore(), cwd=str(folder))
+    ok(c, "load 07.asf 07_02.amc as a")
+    ok(c, "set_fps a 60")
+    ok(c, "band_gain a lowerback.ry 4-6 3")
+    ok(c, "fft_filter a LEFT_LEG 0.2")
+    cps = ok(c, "root_path a speed")["control_points"]
+    ok(c, f"move_control_point a 2 {cps[2][0] + 0.2!r} {cps[2][1]!r}")
+    ok(c, "footskate_cleanup a")
+    ok(c, "left_stances a 60 209 351")
+    ok(c, "average_motion a as avg")
+    ok(c, "blend_motion a avg LOWER 0.5 as mix")
+    ok(c, "save_project p.mvproj")
+    return folder, json.loads((folder / "p.mvproj").read_text())
+
+
+def leaves(d, at=()):
+    """Every place in the JSON (paths of keys and indices), the stored channels' text left out."""
+    yield at
+    if isinstance(d, dict):
+        for k, v in d.items():
+            if k not in ("data",):
+                yield from leaves(v, at + (k,))
+    elif isinstance(d, list) and len(d) <= 12:
+        for i, v in enumerate(d):
+            yield from leaves(v, at + (i,))
+    elif isinstance(d, list):  # long lists (knots, deltas, gains): the ends
+        for i in (0, len(d) - 1):
+            yield from leaves(d[i], at + (i,))
+
+
+def replaced(d, at, v):
+    d = json.loads(json.dumps(d))
+    x = d
+    for k in at[:-1]:
+        x = x[k]
+    x[at[-1]] = v
+    return d
+
+
+def places(d):
+    skip = {("format",), ("schema",)}  # read_project's own checks (tested in test_project.py)
+    return [at for at in leaves(d) if at and at not in skip]
+
+
+def check_open(folder, d, name="q.mvproj"):
+    (folder / name).write_text(json.dumps(d))
+    c = Context(MotionStore(), cwd=str(folder))
+    r = run_line(c, f"open_project {name}")
+    if not r["ok"]:
+        assert "internal error" not in r["error"] and "\n" not in r["error"] and name in r["error"], r
+        assert not c.store.motions
+        return c, None
+    res = r["result"]
+    assert all("\n" not in e and name in e for e in res["errors"] + res["warnings"]), res
+    for n, e in c.store.motions.items():  # what opened evaluates and its commands run
+        assert e.motion.n_frames > 0
+        for line in (f"edits {n}", f"print_footplants {n}"):
+            r2 = run_line(c, line)
+            assert r2["ok"] or "internal error" not in r2["error"], (line, r2)
+    ok(c, "list")
+    ok(c, f"save_project {folder / 'again.mvproj'}")
+    return c, res
+
+
+def test_every_value_replaced_by_hostile_ones_never_breaks_the_open(saved):
+    folder, d = saved
+    n = 0
+    for at in places(d):
+        for v in HOSTILE:
+            check_open(folder, replaced(d, at, v))
+            n += 1
+    assert n > 1000  # the walk reached the edit parameters, not only the top level
+
+
+@pytest.mark.parametrize("at,value,words", [
+    (("motions", 0, "edits", 0, "params", "fps"), -3, "frame rate"),
+    (("motions", 0, "edits", 0, "params", "fps"), "fast", "frame rate"),
+    (("motions", 0, "edits", 1, "params", "bands"), "abc", "\"bands\""),
+    (("motions", 0, "edits", 1, "params", "bands", 0, 1), [1, 2], "band gains for lowerback.ry"),
+    (("motions", 0, "edits", 1, "params", "bands", 0, 0), "nosuch.ry", "channels of the motion"),
+    (("motions", 0, "edits", 2, "params", "mode"), "teleport", "\"mode\""),
+    (("motions", 0, "edits", 3, "params", "stretch"), -1, "\"stretch\""),
+    (("motions", 0, "edits", 1, "enabled"), "no", "\"enabled\""),
+    (("motions", 0, "edits", 2, "params", "delta", 0), [1], "\"delta\""),
+    (("motions", 0, "edits", 1, "params", "fft", 0, 1), 1.5, "\"fft\""),
+])
+def test_a_bad_edit_value_leaves_that_motion_out_with_one_line(saved, at, value, words):
+    folder, d = saved
+    assert [e["kind"] for e in d["motions"][0]["edits"]] == ["fps", "signal", "path", "footskate"]
+    c, res = check_open(folder, replaced(d, at, value))
+    assert res is not None and list(c.store.motions) == ["mix"], res  # the derived motion still opens
+    assert len(res["errors"]) == 1 and words in res["errors"][0] and "motion 0 (a)" in res["errors"][0], res
+
+
+@pytest.mark.parametrize("key,value", [("motions", 5), ("settings", [1, 2]), ("view", "zzz"),
+                                       ("color_counter", "x"), ("averaged", {"a": 1})])
+def test_a_bad_document_value_is_one_line_and_the_rest_opens(saved, key, value):
+    folder, d = saved
+    c, res = check_open(folder, {**d, key: value})
+    words = f"expected \"{key}\""
+    if key == "motions":  # nothing else to open but the averaged motion
+        assert res is not None and not c.store.motions and len(c.store.averaged) == 1
+    else:
+        assert res is not None and set(c.store.motions) == {"a", "mix"}
+    assert [e for e in res["errors"] if words in e], res
+
+
+def test_nothing_opened_fails_the_command_and_keeps_the_document(saved, tmp_path):
+    folder, d = saved
+    bad = {**d, "averaged": [], "motions": [replaced(m, ("source", "kind"), "warp") for m in d["motions"]]}
+    (tmp_path / "x.mvproj").write_text(json.dumps(bad))
+    c = Context(MotionStore(), cwd=str(folder))
+    ok(c, "load 07.asf 07_02.amc as keep")
+    r = run_line(c, f"open_project {tmp_path / 'x.mvproj'} discard")
+    assert not r["ok"] and "nothing could be opened" in r["error"] and "motion 0 (a)" in r["error"], r
+    assert "1 more problem" in r["error"] and "\n" not in r["error"]
+    assert list(c.store.motions) == ["keep"]
+    run = subprocess.run([sys.executable, "-m", "mocapviewer", "run", "-"], input="open_project x.mvproj\n",
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert run.returncode == 2 and run.stdout == "" and "nothing could be opened" in run.stderr, run
+
+
+def test_problems_of_a_project_that_opened_are_warnings(saved, tmp_path):
+    folder, d = saved
+    d = replaced(d, ("motions", 0, "edits", 0, "params", "fps"), -3)
+    (folder / "w.mvproj").write_text(json.dumps(d))
+    run = subprocess.run([sys.executable, "-m", "mocapviewer", "run", "-"], input="open_project w.mvproj\nlist\n",
+                         capture_output=True, text=True, cwd=folder, timeout=120)
+    assert run.returncode == 0 and run.stderr == "", run
+    lines = run.stdout.splitlines()
+    assert lines[0].startswith("opened w.mvproj: 1 motion(s)") and lines[1].startswith("warning: w.mvproj: motion 0 (a)")
+    assert "mix" in lines[2] and not [x for x in lines if x.startswith("error")]
