@@ -443,7 +443,7 @@ def open_project(store, path: str) -> Opened:
     graph = _top(d, "graph", dict, None, path, errors)
     if graph is not None:
         try:
-            graph = _recipe(graph.get("recipe"), f"{path}: the motion graph")[0]
+            graph = _recipe(_field(graph, "recipe", dict, f"{path}: the motion graph"), f"{path}: the motion graph")[0]
         except ProjectError as exc:
             errors.append(str(exc))
             graph = None
