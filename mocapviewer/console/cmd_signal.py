@@ -19,9 +19,8 @@ from ..editing import signal as sig
 from ..io.errors import quote
 from ..store import SignalParams
 from ..store import evaluate as ev
+from ..store.edits import MAX_GAIN
 from .registry import CommandError, Reply, command, failed, to_float, to_ratio
-
-MAX_GAIN = 100.0
 
 
 def _need(args, n, usage):
