@@ -217,8 +217,7 @@ def cmd_reset_signal(ctx, args):
     cols = list(range(e.source.skeleton.n_channels)) if len(args) == 1 else scope_channels(e, args[1])
     _, p = signal_layer(ctx.store, e.name)
     scope = labels(e, cols)
-    edited = set(k for k, _, _ in p.fft) | set(k for k, _ in p.bands)
-    reset = [k for k in scope if k in edited]
+    reset = [k for k in scope if k in p.channels]
     set_signal(ctx, e, p.without(scope))
     data = {"motion": e.name, "channels": reset, "reset": True}
     return Reply(data, f"{e.name}: signal edits removed from {len(reset)} channel(s)"

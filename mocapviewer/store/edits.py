@@ -82,6 +82,11 @@ class SignalParams:
     def empty(self) -> bool:
         return not self.fft and not self.bands
 
+    @property
+    def channels(self) -> set:
+        """The labels of the channels this layer edits (FFT or band gains)."""
+        return {r[0] for r in self.fft + self.bands}
+
     def state(self, nb: int) -> dict:
         """The dict ``editing.signal.apply_signal`` takes, gains fitted to ``nb`` bands."""
         return {"fft": {k: {"ratio": r, "gain": g} for k, r, g in self.fft},

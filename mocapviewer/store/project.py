@@ -348,7 +348,7 @@ def _edits(v, motion: Motion, where: str) -> tuple:
         except ed.EditError as exc:
             raise ProjectError(str(exc)) from None
         if e.kind == "signal":
-            unknown = [r[0] for r in e.params.fft + e.params.bands if r[0] not in labels]
+            unknown = sorted(e.params.channels - set(labels))
             if unknown:
                 raise ProjectError(f"{where}, edit {i}: expected channels of the motion, found {_short(unknown[0])}")
         out.append(e)
