@@ -24,6 +24,14 @@ HAVE_SHARED = SHARED.is_dir()
 needs_shared = pytest.mark.skipif(not HAVE_SHARED, reason="../shared/data is not present")
 
 
+def ok(ctx, line):
+    """Run a console command that must succeed; its result."""
+    from mocapviewer.console import run_line
+    r = run_line(ctx, line)
+    assert r["ok"], r
+    return r["result"]
+
+
 def shared_pairs():
     """Every (asf, amc) pair in ../shared/data (AMCs with their subject's ASF; odd/ files with 07.asf)."""
     if not HAVE_SHARED:

@@ -9,15 +9,9 @@ from mocapviewer.console import Context, run_line
 from mocapviewer.io.bvh import load_bvh
 from mocapviewer.store import MotionStore
 
-from conftest import DATA
+from conftest import DATA, ok
 
 BVH = DATA / "bvh" / "mixamo.bvh"
-
-
-def ok(ctx, line):
-    r = run_line(ctx, line)
-    assert r["ok"], r
-    return r["result"]
 
 
 def test_load_edit_save_units_and_project(tmp_path):

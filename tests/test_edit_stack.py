@@ -15,7 +15,7 @@ from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 from mocapviewer.store import evaluate as ev
 
-from conftest import ASSETS
+from conftest import ASSETS, ok
 
 NAME = "07_01.amc"
 
@@ -24,12 +24,6 @@ def new_ctx():
     c = Context(MotionStore())
     ok(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")
     return c
-
-
-def ok(ctx, line):
-    r = run_line(ctx, line)
-    assert r["ok"], r
-    return r["result"]
 
 
 def _signal(ctx):
@@ -200,12 +194,18 @@ def test_speed_mode_path_carries_plants_and_user_intervals_map_back():
     assert abs(s2 - s) <= 1 and abs(t2 - t) <= 1  # shown where the user put it
 
 
-def test_derived_motion_is_stale_when_an_input_changes_and_rebuilds():
+def _drunk_blend():
+    """07_01 blended (LOWER, 0.5) with the cycles averaged from 137_16, as ``b``: up to date."""
     ctx = new_ctx()
     ok(ctx, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")
     ok(ctx, "average_motion 137_16.amc as drunk")
     ok(ctx, f"blend_motion {NAME} drunk LOWER 0.5 as b")
     assert ok(ctx, "edits b")["stale"] == []
+    return ctx
+
+
+def test_derived_motion_is_stale_when_an_input_changes_and_rebuilds():
+    ctx = _drunk_blend()
     assert [x.kind for x in ctx.store.get("b").edits] == ["footskate"]  # auto_footskate: a layer
     before = ctx.store.get("b").motion
     ok(ctx, f"band_gain {NAME} lfemur.rx 6 3")  # the target changes
@@ -296,11 +296,7 @@ def test_a_cleanup_below_other_layers_says_so():
 
 def test_a_blend_of_an_averaged_motion_is_stale_when_the_average_s_source_changes():
     """Stale marks pass through averaged motions: the blend's style came from 137_16."""
-    ctx = new_ctx()
-    ok(ctx, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")
-    ok(ctx, "average_motion 137_16.amc as drunk")
-    ok(ctx, f"blend_motion {NAME} drunk LOWER 0.5 as b")
-    assert ok(ctx, "edits b")["stale"] == []
+    ctx = _drunk_blend()
     ok(ctx, "band_gain 137_16.amc lfemur.rx 6 3")
     stale = ok(ctx, "edits b")["stale"]
     assert len(stale) == 1 and stale[0].startswith("averaged motion") and "137_16.amc has changed" in stale[0]

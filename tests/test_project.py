@@ -12,13 +12,7 @@ import pytest
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS, ROOT, SHARED, needs_shared, shared_pairs
-
-
-def ok(ctx, line):
-    r = run_line(ctx, line)
-    assert r["ok"], r
-    return r["result"]
+from conftest import ASSETS, ROOT, SHARED, needs_shared, ok, shared_pairs
 
 
 def snapshot(store) -> dict:

@@ -14,16 +14,10 @@ import pytest
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS
+from conftest import ASSETS, ok
 
 # replacements of a value: other types and out-of-range numbers
 HOSTILE = [None, True, -3, 1e300, "fast", [1, 2], {"a": 1}]
-
-
-def ok(ctx, line):
-    r = run_line(ctx, line)
-    assert r["ok"], r
-    return r["result"]
 
 
 @pytest.fixture(scope="module")
