@@ -20,6 +20,7 @@ from ..editing import path as pathm
 from ..io.limits import MAX_METRES
 from ..store import FootskateParams, PathParams
 from ..store import evaluate as ev
+from ..store.edits import MAX_STRETCH
 from .registry import CommandError, Reply, command, failed, to_float, to_int
 
 MAX_COORD_M = MAX_METRES  # (io/limits.py) further from the origin is a typing mistake
@@ -254,8 +255,8 @@ def cmd_footskate(ctx, args):
     stretch = 0.03
     if len(args) == 2:
         stretch = to_float(args[1], "the stretch")
-        if not 0.0 <= stretch <= 0.2:
-            raise CommandError(f"the stretch must lie in [0, 0.2], found {args[1]}")
+        if not 0.0 <= stretch <= MAX_STRETCH:
+            raise CommandError(f"the stretch must lie in [0, {MAX_STRETCH:g}], found {args[1]}")
     e = ctx.store.set_layer(e.name, "footskate", FootskateParams(stretch))
     step = ev.evaluate(e).steps[e.layer_index("footskate")]
     if step.error:

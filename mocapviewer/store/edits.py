@@ -231,7 +231,7 @@ def _check_numbers(params, where: str) -> None:
 # what a record read from a file must hold (the commands that make records never make others);
 # each returns what was expected, or None
 MAX_GAIN = 100.0  # the largest gain's magnitude (band_gain and fft_filter take no more)
-MAX_STRETCH = 0.2  # the largest limb stretch the clean-up takes (console: footskate_cleanup)
+MAX_STRETCH = 0.2  # the largest limb stretch the clean-up takes (footskate_cleanup)
 
 
 def _num(v) -> bool:
