@@ -234,12 +234,13 @@ MAX_GAIN = 100.0  # the largest gain's magnitude (band_gain and fft_filter take 
 MAX_STRETCH = 0.2  # the largest limb stretch the clean-up takes (footskate_cleanup)
 
 
-def _num(v) -> bool:
+def is_number(v) -> bool:
+    """A JSON number (not a boolean, which Python counts as an int)."""
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _gain(v) -> bool:
-    return _num(v) and abs(v) <= MAX_GAIN
+    return is_number(v) and abs(v) <= MAX_GAIN
 
 
 def _labels(rows) -> bool:
@@ -249,7 +250,7 @@ def _labels(rows) -> bool:
 
 def _check_signal(p: SignalParams) -> str | None:
     if not isinstance(p.fft, tuple) or not all(isinstance(r, tuple) and len(r) == 3 for r in p.fft) \
-            or not _labels(p.fft) or not all((r is None or (_num(r) and 0 < r <= 1)) and _gain(g) for _, r, g in p.fft):
+            or not _labels(p.fft) or not all((r is None or (is_number(r) and 0 < r <= 1)) and _gain(g) for _, r, g in p.fft):
         return f"\"fft\": [[channel, ratio in (0, 1] or null, gain within ±{MAX_GAIN:g}], ...]"
     if not isinstance(p.bands, tuple) or not all(isinstance(r, tuple) and len(r) == 2 for r in p.bands) \
             or not _labels(p.bands) or not all(isinstance(g, tuple) and g and all(map(_gain, g)) for _, g in p.bands):
@@ -263,15 +264,15 @@ def _check_path(p: PathParams) -> str | None:
     from ..editing.path import MODES, TURNS
     from ..io.limits import MAX_VALUE
     k = p.knots
-    if not (isinstance(k, tuple) and len(k) >= 8 and all(map(_num, k)) and k[0] == 0 and abs(k[-1] - 1) <= 1e-9
+    if not (isinstance(k, tuple) and len(k) >= 8 and all(map(is_number, k)) and k[0] == 0 and abs(k[-1] - 1) <= 1e-9
             and all(a <= b for a, b in zip(k, k[1:]))):
         return "\"knots\": at least 8 numbers rising from 0 to 1"
     d = p.delta
     if not (isinstance(d, tuple) and len(d) == len(k) - 4
-            and all(isinstance(x, tuple) and len(x) == 2 and all(abs(v) <= MAX_VALUE for v in x if _num(v))
-                    and all(map(_num, x)) for x in d)):
+            and all(isinstance(x, tuple) and len(x) == 2 and all(abs(v) <= MAX_VALUE for v in x if is_number(v))
+                    and all(map(is_number, x)) for x in d)):
         return f"\"delta\": {len(k) - 4} [dx, dz] pairs within ±{MAX_VALUE:g} (one per control point of the knots)"
-    if not (_num(p.per_second) and 0 < p.per_second <= MAX_VALUE):
+    if not (is_number(p.per_second) and 0 < p.per_second <= MAX_VALUE):
         return "\"per_second\": a positive number"
     if p.mode not in MODES or p.turn not in TURNS:
         return f"\"mode\" one of {', '.join(MODES)} and \"turn\" one of {', '.join(TURNS)}"
@@ -281,15 +282,16 @@ def _check_path(p: PathParams) -> str | None:
 
 
 def _check_stretch(v) -> str | None:
-    return None if _num(v) and 0 <= v <= MAX_STRETCH else f"\"stretch\": a number in [0, {MAX_STRETCH:g}]"
+    return None if is_number(v) and 0 <= v <= MAX_STRETCH else f"\"stretch\": a number in [0, {MAX_STRETCH:g}]"
 
 
-def _check_fps(p: FpsParams) -> str | None:
-    from ..io.limits import MAX_FPS, MIN_FPS
-    if _num(p.fps) and MIN_FPS <= p.fps <= MAX_FPS:
+def fps_expected(v) -> str | None:
+    """What a frame rate read from a file must be, or None when ``v`` is one."""
+    from ..io.limits import MAX_FPS, MIN_FPS, fps_problem
+    if is_number(v) and fps_problem(v) is None:
         return None
-    return f"\"fps\": a frame rate in {MIN_FPS:g}..{MAX_FPS:g}, found {p.fps!r}"
+    return f"\"fps\": a frame rate in {MIN_FPS:g}..{MAX_FPS:g}, found {v!r}"
 
 
 CHECKS = {"signal": _check_signal, "path": _check_path, "footskate": lambda p: _check_stretch(p.stretch),
-          "fps": _check_fps}
+          "fps": lambda p: fps_expected(p.fps)}

@@ -30,7 +30,7 @@ from ..editing import averaging as avgm
 from ..io.asf import read_asf
 from ..io.atomic import atomic_write_text
 from ..io.errors import ParseError
-from ..io.limits import MAX_FPS, MAX_FRAMES, MIN_FPS, fps_problem
+from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
 from . import edits as ed
 from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, freeze_plants
@@ -297,9 +297,9 @@ def _motion(d: dict, folder: str, where: str, token: int):
         skel, files, w1 = _skeleton_of(src, folder, where)
         warns += [w for w in (w1,) if w]
         fps = src.get("fps", 120.0)
-        if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and fps_problem(fps) is None):
-            raise ProjectError(f"{where}: expected \"fps\": a frame rate in {MIN_FPS:g}..{MAX_FPS:g}, "
-                               f"found {_short(fps)}")
+        problem = ed.fps_expected(fps)
+        if problem:
+            raise ProjectError(f"{where}: expected {problem}")
         chans = _channels(src.get("channels"), where)
         motion = _read(lambda: Motion(skel, chans, fps=float(fps), name=d["name"]), where)
     else:
@@ -348,7 +348,7 @@ def _edits(v, motion: Motion, where: str) -> tuple:
         except ed.EditError as exc:
             raise ProjectError(str(exc)) from None
         if e.kind == "signal":
-            unknown = sorted(e.params.channels - set(labels))
+            unknown = sorted(e.params.channels - labels)
             if unknown:
                 raise ProjectError(f"{where}, edit {i}: expected channels of the motion, found {_short(unknown[0])}")
         out.append(e)
@@ -401,7 +401,7 @@ def _with_units(motion, mpu, where: str):
     """The motion in the unit the project says (``set_units``), when that is not the file's."""
     if mpu is None or mpu == motion.skeleton.metres_per_unit:
         return motion
-    if not (isinstance(mpu, (int, float)) and not isinstance(mpu, bool) and 0 < mpu < math.inf):
+    if not (ed.is_number(mpu) and 0 < mpu < math.inf):
         raise ProjectError(f"{where}: expected \"metres_per_unit\": a positive number, found {_short(mpu)}")
     from ..core.units import set_units
     return _read(lambda: set_units(motion, float(mpu)), where)
@@ -451,15 +451,15 @@ def open_project(store, path: str) -> Opened:
 
 
 def _top(d: dict, key: str, kind: type, default, path: str, errors: list):
-    """A top-level value of the expected type (missing or null: ``default``; else an error)."""
-    v = d.get(key)
-    if v is None:
+    """A top-level value as ``_field`` reads it, but missing or null gives ``default`` and the
+    wrong type is an error listed in ``errors`` (the rest of the project still opens)."""
+    if d.get(key) is None:
         return default
-    if not isinstance(v, kind):
-        shape = "{...}" if kind is dict else "[...]"
-        errors.append(f"{path}: expected \"{key}\": {shape}, found {_short(v)} (left out)")
+    try:
+        return _field(d, key, kind, path)
+    except ProjectError as exc:
+        errors.append(f"{exc} (left out)")
         return default
-    return v
 
 
 def _open_motions(store, d: dict, path: str, errors: list, warnings: list):
