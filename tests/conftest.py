@@ -20,6 +20,9 @@ ASSETS = ROOT / "assets"
 DATA = ROOT / "tests" / "data"
 SHARED = ROOT.parent / "shared" / "data"
 HAVE_SHARED = SHARED.is_dir()
+# the processes the tests start (the CLI, the label tools' scripts) run this checkout, whatever
+# copy of the package is installed
+os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in [os.environ.get("PYTHONPATH")] if p])
 
 needs_shared = pytest.mark.skipif(not HAVE_SHARED, reason="../shared/data is not present")
 
