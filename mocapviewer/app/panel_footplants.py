@@ -1,7 +1,7 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
 selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
 top, offs from its bottom) and a red bar where the knee method disagrees with an event by more
-than 5 frames (``footplants``' "events" and "disagreements"), and a marker under each planted
+than ``gait.DISAGREE_S`` (``footplants``' "events" and "disagreements"), and a marker under each planted
 foot in the 3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
 
@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis import footplants as fpm
+from ..analysis import gait
 from ..console import cmd_footplants as cfp
 from ..core.bodyparts import FOOT_PARTS
 from ..core.cache import memo
@@ -34,7 +35,8 @@ COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
 TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
 DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
-LEGEND = "ticks: strike (from the top), off (from the bottom)  |  red bar: the knee method disagrees by > 0.04 s"
+LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  red bar: the knee method disagrees by "
+          f"> {gait.DISAGREE_S:.2f} s")
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
