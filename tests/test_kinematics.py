@@ -49,6 +49,28 @@ def test_numpy_fk_matches_compiled(asf, amc, monkeypatch):
         np.testing.assert_allclose(x, y, atol=1e-10 * m.skeleton.size())
 
 
+
+def test_kernel_sine_and_cosine_of_degrees():
+    """The kernel's table-and-series sine and cosine against libm on the exactly reduced angle
+    (fmod by 360 is exact): a few units in the last place, on whole and half degrees (the
+    table's and the reduction's edges), random angles and multi-turn root angles."""
+    from mocapviewer.core import _jit
+    if not _jit.have_numba():
+        pytest.skip("numba is not installed")
+    from mocapviewer.core._fk_jit import _sincos_deg
+    rng = np.random.default_rng(3)
+    edges = np.arange(-1080.0, 1080.5, 0.5)
+    a = np.concatenate([edges, np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf),
+                        rng.uniform(-400, 400, 4000), rng.uniform(-1e6, 1e6, 1000), [0.0, -0.0, 1e-300]])
+    got = np.array([_sincos_deg(x) for x in a])
+    ref = np.deg2rad(np.fmod(a, 360.0))
+    np.testing.assert_allclose(got[:, 0], np.cos(ref), rtol=0, atol=2e-15)
+    np.testing.assert_allclose(got[:, 1], np.sin(ref), rtol=0, atol=2e-15)
+    for bad in (np.nan, np.inf, -np.inf):
+        assert np.isnan(_sincos_deg(bad)).all()
+    huge = _sincos_deg(1e20)
+    assert np.allclose(huge, (np.cos(np.deg2rad(1e20)), np.sin(np.deg2rad(1e20))))
+
 @needs_shared
 @pytest.mark.parametrize("asf,amc", shared_pairs(), ids=lambda p: p.name)
 def test_fast_fk_matches_reference_shared(asf, amc):

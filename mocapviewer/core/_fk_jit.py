@@ -12,6 +12,35 @@ import numpy as np
 from . import _jit
 from ._jit import njit
 
+# sin and cos of a whole degree, k = 0..359: the table of ``_sincos_deg``
+_SIN_DEG = np.sin(np.deg2rad(np.arange(360.0)))
+_COS_DEG = np.cos(np.deg2rad(np.arange(360.0)))
+_SIN_DEG[[0, 180]], _COS_DEG[[90, 270]] = 0.0, 0.0  # exact zeros where the rounded pi leaves 1e-16
+_DEG = np.pi / 180.0
+
+
+@njit
+def _sincos_deg(a):
+    """(cos, sin) of ``a`` degrees.  Why not libm: its sin and cos took half the kernel's
+    time; a degree angle reduces exactly to a whole degree k (a - k is exact) and a remainder
+    of at most half a degree, whose sine and cosine are short series (the first omitted terms
+    are below 1e-22), combined with the table by the sum formulas: within a few units in the
+    last place of libm's result, with multiplications only."""
+    if not abs(a) < 1e15:  # huge or not a number: libm (reduces any size, keeps NaN)
+        return np.cos(a * _DEG), np.sin(a * _DEG)
+    k = np.floor(a + 0.5)
+    r = (a - k) * _DEG
+    i = int(k - 360.0 * np.floor(k * (1.0 / 360.0)))  # k mod 360, corrected below where k / 360 rounds
+    if i >= 360:
+        i -= 360
+    elif i < 0:
+        i += 360
+    r2 = r * r
+    s = r + r * r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362880.0))))
+    c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40320.0))))
+    sk, ck = _SIN_DEG[i], _COS_DEG[i]
+    return ck * c - sk * s, sk * c + ck * s
+
 
 @njit
 def _rotate_cols(H, ax, c, s):
@@ -39,7 +68,6 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
             da[j, a] = Cinv[j, a, 0] * dirs[j, 0] + Cinv[j, a, 1] * dirs[j, 1] + Cinv[j, a, 2] * dirs[j, 2]
         while n_rot[j] < 3 and rot_axis[j, n_rot[j]] >= 0:
             n_rot[j] += 1
-    deg = np.pi / 180.0
     for f in range(f0, f1):
         for j in range(J):
             p = parents[j]
@@ -53,8 +81,8 @@ def fk_kernel(ch, parents, rot_axis, rot_col, C, Cinv, trans_col, len_col, lengt
                         GpC[a, b] = G[f, p, a, 0] * C[j, 0, b] + G[f, p, a, 1] * C[j, 1, b] + G[f, p, a, 2] * C[j, 2, b]
                     H[a, b] = GpC[a, b]
             for m in range(n_rot[j] - 1, -1, -1):
-                ang = ch[f, rot_col[j, m]] * deg
-                _rotate_cols(H, rot_axis[j, m], np.cos(ang), np.sin(ang))
+                c, s = _sincos_deg(ch[f, rot_col[j, m]])
+                _rotate_cols(H, rot_axis[j, m], c, s)
             for a in range(3):
                 for b in range(3):
                     G[f, j, a, b] = H[a, 0] * Cinv[j, 0, b] + H[a, 1] * Cinv[j, 1, b] + H[a, 2] * Cinv[j, 2, b]
