@@ -185,6 +185,30 @@ def test_heel_and_toe_points_match_footplants():
         assert np.allclose(A + G @ c.toe_offset, pts[f"{c.side}_toe"], atol=1e-9)
 
 
+def test_foot_points_rigid_by_the_skeleton_or_checked_per_motion():
+    """CMU feet are rigid by construction (no per-motion check); a foot bone that stretches
+    is checked on each motion: rigid while its length channel stays put, an error once it moves."""
+    from mocapviewer.core.motion import Motion
+    from mocapviewer.io.asf import parse_asf
+    m = mocapviewer.load(str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"))
+    assert ik._rigid_by_construction(m.skeleton, ik.leg_chains(m))
+    assert ik._check_rigid(m, ik.leg_chains(m))  # the verdict the skeleton gives
+    text = (ASSETS / "07.asf").read_text().replace(
+        "dof rx rz\n    limits (-45.0 90.0)\n           (-70.0 20.0)",
+        "dof rx rz l\n    limits (-45.0 90.0)\n           (-70.0 20.0)\n           (-inf inf)", 1)
+    sk, _ = parse_asf(text)
+    assert "l" in sk.joints[sk.index("lfoot")].dofs
+    ch = np.zeros((30, sk.n_channels))
+    ch[:, sk.channel_index("lfoot", "rx")] = np.linspace(0.0, 30.0, 30)
+    still = Motion(sk, ch)
+    chains = ik.leg_chains(still)
+    assert not ik._rigid_by_construction(sk, chains)
+    ch = ch.copy()
+    ch[:, sk.channel_index("lfoot", "l")] = np.linspace(0.0, 0.5, 30)
+    with pytest.raises(ik.IKError, match="left toe point is not rigid"):
+        ik.leg_chains(Motion(sk, ch))
+
+
 # --------------------------------------------------------------------------- units
 def test_solve_leg_reaches_targets_and_keeps_swivel():
     asf, m, fp = setup("16_11")

@@ -132,8 +132,33 @@ def leg_chains(motion) -> list[LegChain]:
     to be rigid in the foot's frame over this motion's frames."""
     skel = motion.skeleton
     chains = memo(skel, "leg_chains", lambda: _leg_chains(skel))
-    memo(motion, "leg_points_rigid", lambda: _check_rigid(motion, chains))
+    if not memo(skel, "leg_points_rigid", lambda: _rigid_by_construction(skel, chains)):
+        memo(motion, "leg_points_rigid", lambda: _check_rigid(motion, chains))
     return chains
+
+
+def _rigid_by_construction(skel, chains) -> bool:
+    """Whether the heel, ball and tip points are rigid in the foot's frame for any motion of
+    ``skel`` (then the per-motion check, an FK and a few thousand points a drag step, would
+    always pass): the heel is the ankle plus the foot's rotation of a fixed offset; the ball
+    and the tip hang on the joint ``footplants.foot_points`` reads them from, which is rigid
+    on the foot when it is the foot bone (or a bone below it with no dofs at all) and no bone
+    from the foot down to it translates or stretches (``tx ty tz l``)."""
+    from ..analysis.footplants import _toe_joint, leg_joints, toe_offsets
+    legs, tips = leg_joints(skel), toe_offsets(skel)
+    for c in chains:
+        lj = legs[c.side]
+        top = c.foot if c.foot is not None else c.tibia
+        for j in {_toe_joint(lj), tips[c.side][0]}:
+            while j != top:  # the bones below the foot bone: no dofs
+                if j <= 0 or skel.joints[j].dofs:
+                    return False
+                j = skel.joints[j].parent
+            if j != c.tibia and any(d not in ("rx", "ry", "rz") for d in skel.joints[j].dofs):
+                return False
+            if skel.joints[j].parent != c.tibia and j != c.tibia:
+                return False
+    return True
 
 
 def _leg_chains(skel) -> list[LegChain]:
