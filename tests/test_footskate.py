@@ -586,6 +586,27 @@ def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():
     assert np.allclose(np.linalg.norm(soft - Ts, axis=1), r1, atol=1e-12)  # the foot keeps its length
 
 
+def test_pivot_search_compiled_agrees_with_numpy():
+    """_pivot_ankle's compiled angle search gives the numpy reference's ankles, over random
+    toe-hip geometries (straight legs, targets out of reach, a rigid place on the line)."""
+    from mocapviewer.editing.footskate import _pivot_ankle
+    if not ik.HAVE_JIT:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(7)
+    n = 500
+    T = rng.normal(size=(n, 3)) * 0.05
+    H = T + np.array([0.0, 0.85, 0.0]) + rng.normal(size=(n, 3)) * 0.05
+    r1 = 0.12
+    d = rng.normal(size=(n, 3))
+    A = T + r1 * d / np.linalg.norm(d, axis=1, keepdims=True)
+    A[:5] = T[:5] + r1 * (H[:5] - T[:5]) / np.linalg.norm(H[:5] - T[:5], axis=1, keepdims=True)
+    r2 = np.linalg.norm(A - H, axis=1) + rng.normal(size=n) * 0.02
+    for soft, rmax in ((None, None), (0.0, None), (None, r2 + 0.005)):
+        fast = _pivot_ankle(T, r1, H, r2, A, soft=soft, rmax=rmax)
+        slow = _pivot_ankle(T, r1, H, r2, A, soft=soft, rmax=rmax, jit=False)
+        assert np.abs(fast - slow).max() < 1e-12
+
+
 def test_one_frame_heel_plant_under_a_toe_plant_does_not_slide_the_toe():
     """A one-frame heel plant inside a toe plant placed from another heel plant (seen in a
     motion-graph walk): it always "holds" (a single frame does not travel), and left where it

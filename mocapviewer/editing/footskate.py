@@ -66,7 +66,8 @@ from ..core.bodyparts import FOOT_PARTS
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
-from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
+from ..core._jit import lazy_njit
+from .ik import HAVE_JIT, FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -130,7 +131,7 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
 PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per foot length of arc)
 
 
-def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
+def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = True):
     """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
     possible, ``r2`` from the hips H, turned about the toe from the rigid places A.
 
@@ -144,7 +145,7 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
     itself.  With ``rmax`` the ankle is at most that far from the hip (the pull towards A
     must not put the target out of the reach).
     (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
-    library does this shape of problem vectorised over frames.)"""
+    library does this shape of problem vectorised over frames; compiled with ``jit``.)"""
     soft = PIVOT_SOFT if soft is None else soft
     r2 = np.broadcast_to(np.asarray(r2, float), (len(T),))
     n = H - T
@@ -160,17 +161,34 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
     tA = np.arctan2(wl, along)  # in [0, pi]
     cos_exact = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L * r1), -1.0, 1.0)
     t_exact = np.arccos(cos_exact)
-    mu = (soft * r1) ** 2
+    mu = float((soft * r1) ** 2)
+    lo, hi = np.minimum(t_exact, tA), np.maximum(t_exact, tA)
+    if jit and HAVE_JIT:
+        t = np.empty(len(T))
+        _pivot_angles_kernel(L, float(r1), np.ascontiguousarray(r2, dtype=np.float64), tA, lo, hi, mu, _PIVOT_GRID, t)
+    else:
+        t = _pivot_angles(L, r1, r2, tA, lo, hi, mu)
+    if rmax is not None:  # the distance grows with the angle from the toe-hip line
+        rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
+        t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
+    return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
 
+
+_PIVOT_GRID = np.linspace(0.0, 1.0, 33)  # _pivot_ankle's samples of the bracket
+
+
+def _pivot_angles(L, r1, r2, tA, lo, hi, mu):
+    """(N,) _pivot_ankle's angles: the best of 33 samples of [lo, hi] then 4 Newton steps
+    kept inside, minimising (dist(t) - r2)^2 + mu (t - tA)^2 (dist: the ankle-hip distance
+    at the angle t from the toe-hip line, L that line's length, r1 the foot's)."""
     def dist(t):
         return np.sqrt(np.maximum(L[:, None] ** 2 + r1 * r1 - 2.0 * L[:, None] * r1 * np.cos(t), 0.0))
 
     def cost(t):
         return (dist(t) - r2[:, None]) ** 2 + mu * (t - tA[:, None]) ** 2
 
-    lo, hi = np.minimum(t_exact, tA), np.maximum(t_exact, tA)
-    grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, 33)[None, :]
-    t = grid[np.arange(len(T)), np.argmin(cost(grid), axis=1)]
+    grid = lo[:, None] + (hi - lo)[:, None] * _PIVOT_GRID[None, :]
+    t = grid[np.arange(len(L)), np.argmin(cost(grid), axis=1)]
     for _ in range(4):  # Newton steps from the best sample, kept inside the bracket
         D = dist(t[:, None])[:, 0]
         Dp = L * r1 * np.sin(t) / np.maximum(D, 1e-300)
@@ -179,10 +197,38 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
         hss = 2.0 * Dp * Dp + 2.0 * (D - r2) * Dpp + 2.0 * mu
         step = np.where(hss > 0, g / np.maximum(hss, 1e-300), 0.0)
         t = np.clip(t - step, lo, hi)
-    if rmax is not None:  # the distance grows with the angle from the toe-hip line
-        rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
-        t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
-    return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
+    return t
+
+
+# The same search compiled (numba, when installed): per frame 33 samples and 4 steps of a
+# few scalars; vectorised, each is a (N, 33) or (N,) temporary, which is what a drag step's
+# eight calls cost (numpy overhead, not arithmetic).  _pivot_angles is the reference; the
+# tests check they agree.
+_njit = lazy_njit(globals(), fastmath=False)
+
+
+@_njit
+def _pivot_angles_kernel(L, r1, r2, tA, lo, hi, mu, grid, t):
+    for i in range(L.size):
+        Li, c0 = L[i], L[i] * L[i] + r1 * r1
+        best, tb = np.inf, lo[i]
+        for k in range(grid.size):
+            tk = lo[i] + (hi[i] - lo[i]) * grid[k]
+            d = (np.sqrt(max(c0 - 2.0 * Li * r1 * np.cos(tk), 0.0)) - r2[i]) ** 2 + mu * (tk - tA[i]) ** 2
+            if np.isnan(d) or d < best:  # the first minimum (numpy's argmin: the first NaN)
+                best, tb = d, tk
+                if np.isnan(d):
+                    break
+        ti = tb
+        for _ in range(4):
+            D = np.sqrt(max(c0 - 2.0 * Li * r1 * np.cos(ti), 0.0))
+            Dp = Li * r1 * np.sin(ti) / max(D, 1e-300)
+            Dpp = (Li * r1 * np.cos(ti) - Dp * Dp) / max(D, 1e-300)
+            g = 2.0 * (D - r2[i]) * Dp + 2.0 * mu * (ti - tA[i])
+            hss = 2.0 * Dp * Dp + 2.0 * (D - r2[i]) * Dpp + 2.0 * mu
+            x = ti - (g / max(hss, 1e-300) if hss > 0 else 0.0)
+            ti = lo[i] if x < lo[i] else (hi[i] if x > hi[i] else x)
+        t[i] = ti
 
 
 def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
@@ -651,13 +697,14 @@ class _Input:
     W: int              # blend window (frames)
     sigma: float        # gaussian sigma of the root adjustment (frames)
     tol: float          # a target nearer than this is met (file units)
+    jit: bool = True    # the compiled kernels where numba is installed (else the numpy references)
 
     @classmethod
-    def of(cls, motion, blend: float, smooth: float) -> "_Input":
+    def of(cls, motion, blend: float, smooth: float, jit: bool = True) -> "_Input":
         skel, fk, fps = motion.skeleton, motion.fk(), motion.fps
         return cls(skel, motion.n_frames, fps, skel.metres_per_unit, fk.positions, fk.rotations, fk.starts,
                    motion.channels, max(1, int(round(blend * fps))), max(0.0, smooth * fps),
-                   1e-9 * max(skel.size(), 1e-9))
+                   1e-9 * max(skel.size(), 1e-9), jit)
 
 
 @dataclass
@@ -1011,7 +1058,7 @@ def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, of
     ramp = _pivot_ramp(inp, mh, hand_over)[k]
     want = np.minimum(Dnow[k], R[k])
     r2 = Drig + ramp * (want - Drig)
-    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
+    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2), jit=inp.jit)
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
@@ -1118,7 +1165,7 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     left = np.maximum(left, 1.0 - _smoothstep((fr - k[plant]) / (inp.W + 1.0)))  # at least over a blend window
     r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
     leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], float(np.linalg.norm(c.tip_offset)), H[fr], r2, rigid,
-                                 rmax=np.maximum(leg.R[fr], r2))
+                                 rmax=np.maximum(leg.R[fr], r2), jit=inp.jit)
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
@@ -1355,7 +1402,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         chains = leg_chains(motion)
     except IKError as exc:
         raise FootskateError(str(exc)) from None
-    inp = _Input.of(motion, blend, smooth)
+    inp = _Input.of(motion, blend, smooth, jit)
     skipped: list = []
     legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
     d = _place_root_and_solve(inp, legs, jit)
