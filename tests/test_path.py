@@ -230,7 +230,12 @@ def test_commands_undo_units_and_errors():
     assert r["ok"], r
     assert ctx.store.get("07_01.amc").motion is not original
     assert ok("path_control_points 07_01.amc")["result"][2] == pytest.approx([x + 1.0, z])
-    assert r["result"]["footskate"]["slides"]["left_heel"]["after_mm"] <= 2.0
+    assert "slides" not in r["result"]["footskate"]  # a drag step does not measure them
+    assert r["result"]["footskate"]["root_offset_max_m"] > 0.0
+    sl = ok("path_slides 07_01.amc")
+    assert sl["ok"] and sl["result"]["slides"]["left_heel"]["after_mm"] <= 2.0
+    assert sl["result"]["slides"]["left_heel"]["before_mm"] > 10.0  # the bend slid the feet; the clean-up holds them
+    assert sl["result"]["root_offset_max_m"] == r["result"]["footskate"]["root_offset_max_m"]
     assert ok("undo")["ok"]
     assert ctx.store.get("07_01.amc").motion is original or \
         np.array_equal(ctx.store.get("07_01.amc").motion.channels, original.channels)

@@ -117,6 +117,39 @@ def test_tool_drag_is_live_and_one_undo_step():
     assert len(run_cps(c)) == n
 
 
+def test_slide_table_is_measured_when_shown_not_at_each_drag_step():
+    """The panel's slide table (ev.path_slides): measured when shown, once per result; while
+    a handle of the motion is dragged the last table shown stays and no step measures one."""
+    from mocapviewer.app.plugins import SceneEvent
+    from mocapviewer.core.cache import _MEMO
+    from mocapviewer.store import evaluate as evm
+    c, app = _loaded()
+    e = c.store.get("07_01.amc")
+    assert pp.slides_shown(e) == (None, False)  # the path is not moved yet: no clean-up
+    ev = lambda kind, pos, g=None: SceneEvent(kind=kind, button=0, pos=pos, ray=None, ground_point=g)  # noqa: E731
+
+    def drag(k):
+        h = pp.handles_world(app, c.store.get("07_01.amc"))
+        scr, _ = app.project(h)
+        assert pp.path_tool(app, ev("press", tuple(scr[2])))
+        assert pp.path_tool(app, ev("drag", tuple(scr[2] + [30, 0]), (h[2, 0] + 0.4 * k, h[2, 2])))
+        e = c.store.get("07_01.amc")
+        assert "slides" not in _MEMO.get(evm.layer_view(e, "path").step, {})  # the step measured none
+        return e, pp.slides_shown(e)
+
+    e, (shown, during) = drag(1)
+    assert during and shown is None  # nothing measured before this drag
+    assert pp.path_tool(app, ev("release", (0.0, 0.0)))
+    table, during = pp.slides_shown(e)
+    assert not during and table == evm.path_slides(e)
+    assert table["left_heel"]["before_mm"] > 10.0 and table["left_heel"]["after_mm"] <= 2.0
+    e, (shown, during) = drag(2)
+    assert during and shown == table  # the first drag's table while the second goes on
+    assert pp.path_tool(app, ev("release", (0.0, 0.0)))
+    again, during = pp.slides_shown(e)
+    assert not during and again == evm.path_slides(e) and again != table
+
+
 def test_gui_drag_a_handle(xdisplay, user_dirs):
     pytest.importorskip("imgui_bundle")
     from imgui_bundle import imgui

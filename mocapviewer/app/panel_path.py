@@ -12,7 +12,7 @@ the console):
   * the panel: fit (``root_path MOTION DENSITY MODE TURN``), show/hide (``display_root_path``),
     reset (``reset_path``, which removes the layer), a clean-up layer (``footskate_cleanup``),
     the layer's own clean-up switch (``path_cleanup MOTION on|off``), the control points, and
-    each foot's slide before/after.
+    each foot's slide before/after (``path_slides``: measured once the drag ends).
 
 Coordinates: the commands take metres on the ground without the display offset (file units x
 ``metres_per_unit``); the scene is in metres with the motion's display offset added.
@@ -38,7 +38,7 @@ MODES = list(pathm.MODES)
 TURNS = list(pathm.TURNS)
 
 # UI-only state: the drag in progress, the fit options, the arrays handed to the overlay
-_ui: dict = {"drag": None, "density": pathm.DEFAULT_PER_SECOND, "mode": 0, "turn": 0, "arrays": {}}
+_ui: dict = {"drag": None, "density": pathm.DEFAULT_PER_SECOND, "mode": 0, "turn": 0, "arrays": {}, "slides": None}
 _drags = itertools.count(1)
 
 
@@ -202,11 +202,24 @@ def _press(app, event) -> bool:
 
 
 # ------------------------------------------------------------------ the panel
-def _slide_table(imgui, report) -> None:
-    if not report or not isinstance(report, dict) or "slides" not in report:
-        imgui.text_disabled("no clean-up yet")
+def slides_shown(entry) -> tuple[dict | None, bool]:
+    """(slide table, whether it is the one measured before the drag in progress): the table
+    of the path layer's clean-up (``ev.path_slides``), measured once per result; while a
+    handle of this motion is dragged, the last one shown (measuring it at every drag step
+    would cost a fifth of the step; it is measured anew when the drag ends)."""
+    drag, last = _ui["drag"], _ui.get("slides")
+    if drag is not None and drag["name"] == entry.name:
+        return (last[1] if last is not None and last[0] == entry.name else None), True
+    table = ev.path_slides(entry)
+    _ui["slides"] = (entry.name, table)
+    return table, False
+
+
+def _slide_table(imgui, report, sl, during_drag: bool) -> None:
+    if not isinstance(report, dict) or sl is None:
+        imgui.text_disabled("measured when the drag ends" if during_drag and isinstance(report, dict) else
+                            report if isinstance(report, str) else "no clean-up yet")
         return
-    sl = report["slides"]
     if imgui.begin_table("##slides", 3, imgui.TableFlags_.borders | imgui.TableFlags_.row_bg):
         imgui.table_setup_column("foot point")
         imgui.table_setup_column("slide before (mm)")
@@ -219,7 +232,8 @@ def _slide_table(imgui, report) -> None:
             imgui.table_next_column(); imgui.text(f"{v.get('before_mm', 0.0):.1f}")
             imgui.table_next_column(); imgui.text(f"{v.get('after_mm', 0.0):.2f}" if "after_mm" in v else "-")
         imgui.end_table()
-    imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm")
+    imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
+                        + ("; the slides as last measured, again when the drag ends" if during_drag else ""))
 
 
 def sync_choices(name: str, view: PathView | None) -> None:
@@ -300,7 +314,7 @@ def draw(app) -> None:
                        f"{w:.0%}) - drag a handle; shift-click the path to add one, alt-click a handle to remove it")
     _control_table(imgui, app, e, view)
     imgui.text("foot slide within plants (clean-up)")
-    _slide_table(imgui, view.step.info.get("footskate") if view.step is not None else None)
+    _slide_table(imgui, view.step.info.get("footskate") if view.step is not None else None, *slides_shown(e))
 
 
 def _control_table(imgui, app, e, view) -> None:

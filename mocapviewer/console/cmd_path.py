@@ -146,7 +146,8 @@ def cmd_pcp(ctx, args):
 
 
 @command("move_control_point", "move_control_point MOTION INDEX X Z",
-         "Move one path control point to (X, Z) metres; the motion follows (footskate clean-up included).",
+         "Move one path control point to (X, Z) metres; the motion follows (footskate clean-up included; "
+         "its slides: path_slides).",
          "move_control_point 07_01.amc 2 0.5 1.0", mutates=True, complete=("motion",))
 def cmd_move_cp(ctx, args):
     if len(args) != 4:
@@ -166,6 +167,26 @@ def cmd_move_cp(ctx, args):
     return Reply({"index": i, "control_points": cp_metres(e, curves(e)[1]), **info},
                  f"{e.name}: control point {i} at ({x:.3f}, {z:.3f}); path {info.get('length0_m', 0):.2f} m -> "
                  f"{info.get('length1_m', 0):.2f} m, {info['frames']} frames")
+
+
+@command("path_slides", "path_slides MOTION",
+         "Each foot point's worst slide within its plants (mm) in the path edit before its clean-up and after it "
+         "(measured when asked: move_control_point, run at every drag step, reports the clean-up's root move only).",
+         "path_slides 07_01.amc", complete=("motion",))
+def cmd_path_slides(ctx, args):
+    if len(args) != 1:
+        raise CommandError("expected MOTION")
+    e = ctx.entry(args[0])
+    i, layer = path_layer(e)
+    if layer is None:
+        raise failed(f"{e.name} has no path edit")
+    table, info = ev.path_slides(e), ev.evaluate(e).steps[i].info.get("footskate")
+    if table is None:
+        raise failed(f"{e.name}: the path edit's clean-up was {info}" if isinstance(info, str) else
+                     f"{e.name}: the path edit ran no clean-up (not moved yet, or path_cleanup {e.name} off)")
+    lines = [f"{e.name}: slide within plants (mm) before -> after the path edit's clean-up"]
+    lines += [f"  {part}: {v['before_mm']:.1f} -> {v['after_mm']:.2f}" for part, v in table.items()]
+    return Reply({"slides": table, **info}, "\n".join(lines))
 
 
 def _knot_change(ctx, e, change):

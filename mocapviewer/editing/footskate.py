@@ -63,6 +63,7 @@ from functools import partial
 import numpy as np
 
 from ..core.bodyparts import FOOT_PARTS
+from ..core.cache import LRU
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
@@ -318,9 +319,25 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+_EASE = LRU(4 << 20, max_items=64)  # ease_weights by the mask's content (read-only arrays)
+
+
 def ease_weights(mask: np.ndarray, width: int):
     """For every frame: (index of the previous constrained frame, its weight, index of the
-    next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away."""
+    next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away.  Kept by
+    the mask's content: a clean-up eases the same masks several times, and every drag step
+    of a path handle has the same plants."""
+    mask = np.asarray(mask, dtype=bool)
+    return _EASE.get((mask.tobytes(), mask.shape, width), lambda: _frozen(_ease_weights(mask, width)))
+
+
+def _frozen(arrays: tuple) -> tuple:
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
+
+
+def _ease_weights(mask: np.ndarray, width: int):
     n = mask.size
     idx = np.arange(n)
     prev = np.maximum.accumulate(np.where(mask, idx, -1))
@@ -565,8 +582,9 @@ def _extents(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> lis
     most 1.42 x it): a cheap measure of how far a planted point travels."""
     out = []
     for s, e in intervals:
-        xz = points[s:e + 1][:, [0, 2]]
-        out.append(float(np.hypot(*np.ptp(xz, axis=0)) * metres_per_unit))
+        xz = points[s:e + 1, ::2]  # x and z (a view)
+        d = xz.max(axis=0) - xz.min(axis=0)
+        out.append(float(np.hypot(d[0], d[1]) * metres_per_unit))
     return out
 
 

@@ -229,36 +229,81 @@ def _run_path(motion, p, plants):
         info["turn_weight"] = float(memo(motion, ("turn_weight", p.knots, p.turn),
                                          lambda: pathm.turn_weight(motion, curve0, p.turn)))
         return motion, info, None
-    base = motion
-    if p.cleanup:
-        base = REPAIRED.get((motion, plants), lambda: repair_glitches(motion, thaw_plants(plants))[0])
-    ed = pathm.edit_path(base, curve0, curve, p.mode, p.turn)
+    ed = _path_edit(motion, p, plants, curve0, curve)
     out = ed.motion
     info.update(length0_m=round(ed.info["length0_m"], 4), length1_m=round(ed.info["length1_m"], 4),
                 frames=out.n_frames, turn_weight=round(float(ed.info["turn_weight"]), 3))
     source_u = ed.source_u if p.mode == "speed" else None
     if p.cleanup:
-        mapped = thaw_plants(plants) if source_u is None else {k: map_forward(v, source_u)
-                                                               for k, v in thaw_plants(plants).items()}
         try:
-            res = footskate_cleanup(out, mapped, repair=False, max_stretch=p.stretch)
+            res = footskate_cleanup(out, _path_plants(plants, source_u), repair=False, max_stretch=p.stretch)
         except FootskateError as exc:
             info["footskate"] = f"skipped: {exc}"
         else:
-            info["footskate"] = slide_report(out, res, mapped)
+            info["footskate"] = cleanup_summary(res)  # the slides: path_slides, when asked
             out = res.motion
     return out, info, source_u
 
 
-def slide_report(before, res, plants: dict) -> dict:
-    a, b = foot_slides(before, plants), foot_slides(res.motion, plants)
-    slides = {}
-    for part, v in a.items():
-        w = b.get(part, [])
-        slides[part] = {"before_mm": round(1000 * max(v), 2) if v else 0.0,
-                        "after_mm": round(1000 * max(w), 2) if w else 0.0}
-    return {"slides": slides, "root_offset_max_m": res.report["root_offset_max_m"],
+def _path_edit(motion, p, plants, curve0, curve):
+    """The path layer's edit of its input before the clean-up (with the clean-up: of the input
+    with its capture glitches repaired)."""
+    base = motion
+    if p.cleanup:
+        base = REPAIRED.get((motion, plants), lambda: repair_glitches(motion, thaw_plants(plants))[0])
+    return pathm.edit_path(base, curve0, curve, p.mode, p.turn)
+
+
+def _path_plants(plants: tuple, source_u) -> dict:
+    """A path layer's input plants on its output's frames (re-timed in speed mode)."""
+    d = thaw_plants(plants)
+    return d if source_u is None else {k: map_forward(v, source_u) for k, v in d.items()}
+
+
+def path_slides(entry: MotionEntry) -> dict | None:
+    """{part: {"before_mm", "after_mm"}}: the worst slide of each foot point within its plants
+    in the path layer's edited motion before its clean-up and after it; None without a path
+    layer that cleaned up.  Measured when asked (the edit made again, both measured: ~5 ms)
+    and kept with the layer's result: a drag step, which would measure every step for a
+    table nobody reads until the drag ends, does not."""
+    i = entry.layer_index("path")
+    if i is None:
+        return None
+    evn = evaluate(entry)
+    step = evn.steps[i]
+    if not step.active or step.error or not isinstance(step.info.get("footskate"), dict):
+        return None
+    return memo(step, "slides", lambda: _measure_path_slides(entry, evn, i))
+
+
+def _measure_path_slides(entry: MotionEntry, evn: Evaluation, i: int) -> dict:
+    step = evn.steps[i]
+    p = step.edit.params
+    inp = evn.steps[i - 1].motion if i > 0 else evn.source
+    plants = _plants_before(entry, list(evn.steps[:i]))
+    before = _path_edit(inp, p, plants, *path_curves(inp, p)).motion
+    mapped = _path_plants(plants, step.source_u)
+    return slide_table(foot_slides(before, mapped), foot_slides(step.motion, mapped))
+
+
+def slide_table(before: dict, after: dict) -> dict:
+    """{part: {"before_mm", "after_mm"}} from two foot_slides answers (the worst plant's)."""
+    out = {}
+    for part, v in before.items():
+        w = after.get(part, [])
+        out[part] = {"before_mm": round(1000 * max(v), 2) if v else 0.0,
+                     "after_mm": round(1000 * max(w), 2) if w else 0.0}
+    return out
+
+
+def cleanup_summary(res) -> dict:
+    return {"root_offset_max_m": res.report["root_offset_max_m"],
             "stretch_stored": res.report.get("stretch_stored", False)}
+
+
+def slide_report(before, res, plants: dict) -> dict:
+    return {"slides": slide_table(foot_slides(before, plants), foot_slides(res.motion, plants)),
+            **cleanup_summary(res)}
 
 
 def _run_footskate(motion, p, plants):
