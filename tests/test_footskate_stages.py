@@ -223,6 +223,24 @@ def test_root_need_brings_every_constrained_hip_within_reach():
     assert e1[0, 0] == 0.0 and e1[0, 2] == 0.0 and e1[0, 1] == pytest.approx(-0.7 + 0.6 * (1 - fs.PLACE_MARGIN))
 
 
+def test_root_need_compiled_agrees_with_numpy():
+    """The compiled _root_need gives the numpy one's answer: targets in and out of reach,
+    balls that meet, that do not, one inside the other, strict frames."""
+    if not ik.HAVE_JIT:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(11)
+    for spread, reach in ((0.9, 0.6), (1.6, 0.5), (0.6, 0.45), (-1.0, 0.3)):
+        legs = _ball_legs(rng)
+        for leg, sign in zip(legs, (1.0, np.sign(spread))):  # spread < 0: the targets on both sides (balls apart)
+            leg.Astar = leg.Astar * sign * abs(spread) / 0.9
+            leg.R = np.full(F, reach) * rng.uniform(0.8, 1.2, F)
+        d = rng.normal(scale=0.05, size=(F, 3))
+        strict = rng.random(F) < 0.2  # the strict frames in reach get a move too
+        fast, slow = fs._root_need(legs, d, strict), fs._root_need(legs, d, strict, jit=False)
+        assert np.any(slow != 0.0) and np.any(slow == 0.0)
+        assert np.abs(fast - slow).max() < 1e-12
+
+
 def test_root_step_is_eased_out_where_no_foot_is_constrained():
     inp = synthetic_input(W=10, sigma=0.0)
     cons = np.zeros(F, bool)

@@ -116,7 +116,7 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
     for s, e in sorted(ivs):
         if out:
             ps, pe = out[-1]
-            jump = np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]]))
+            jump = np.hypot(pts[s, 0] - pts[pe, 0], pts[s, 2] - pts[pe, 2])
             # two places: each plant holds and the point moved further than that between them
             apart = hold is not None and s > pe and jump > hold and max(_extents(pts, [(ps, pe), (s, e)])) <= hold
             if s - pe - 1 <= max_gap and jump <= max_move and not apart:
@@ -319,22 +319,26 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
-_EASE = LRU(4 << 20, max_items=64)  # ease_weights by the mask's content (read-only arrays)
+_MASKS = LRU(4 << 20, max_items=96)  # weights of masks by the masks' content (read-only arrays)
+
+
+def _by_mask(fn, mask, width):
+    """``fn(mask, width)`` kept by the mask's content: a clean-up eases the same masks several
+    times, and every drag step of a path handle has the same plants."""
+    mask = np.asarray(mask, dtype=bool)
+    return _MASKS.get((fn.__name__, mask.tobytes(), mask.shape, width), lambda: _frozen(fn(mask, width)))
+
+
+def _frozen(out):
+    for a in out if isinstance(out, tuple) else (out,):
+        a.setflags(write=False)
+    return out
 
 
 def ease_weights(mask: np.ndarray, width: int):
     """For every frame: (index of the previous constrained frame, its weight, index of the
-    next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away.  Kept by
-    the mask's content: a clean-up eases the same masks several times, and every drag step
-    of a path handle has the same plants."""
-    mask = np.asarray(mask, dtype=bool)
-    return _EASE.get((mask.tobytes(), mask.shape, width), lambda: _frozen(_ease_weights(mask, width)))
-
-
-def _frozen(arrays: tuple) -> tuple:
-    for a in arrays:
-        a.setflags(write=False)
-    return arrays
+    next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away."""
+    return _by_mask(_ease_weights, mask, width)
 
 
 def _ease_weights(mask: np.ndarray, width: int):
@@ -1043,6 +1047,10 @@ def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
 
 def _ease_from(mask, width: float) -> np.ndarray:
     """(F,) 0 at the frames ``mask``, easing (smoothstep) to 1 ``width`` frames away from them."""
+    return _by_mask(_ease_from_mask, mask, width)
+
+
+def _ease_from_mask(mask, width: float) -> np.ndarray:
     F = mask.size
     prev = np.maximum.accumulate(np.where(mask, np.arange(F), -10 * F - 10))
     nxt = np.minimum.accumulate(np.where(mask, np.arange(F), 11 * F + 10)[::-1])[::-1]
@@ -1187,13 +1195,21 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
-def _root_need(legs: list, d, strict) -> np.ndarray:
+def _root_need(legs: list, d, strict, jit: bool = True) -> np.ndarray:
     """(F, 3) the smallest extra root translation (on top of ``d``) putting every constrained
     hip within reach of its ankle target, PLACE_MARGIN inside the reach: the root is lowered
     first (that keeps the edited path exactly), then moved by the smallest translation.
     Frames out of reach by less than REACH_SLACK leg lengths get none, unless ``strict`` (the
-    leg solve missed its target there, and only the root can bring it in)."""
+    leg solve missed its target there, and only the root can bring it in).  ``jit``: the
+    compiled kernel (the same per frame; this numpy code is its reference)."""
     Lg, Rg = legs
+    if jit and HAVE_JIT:
+        e = np.empty((len(d), 3))
+        f64 = partial(np.ascontiguousarray, dtype=np.float64)
+        _root_need_kernel(f64(Lg.Astar), f64(Lg.H), f64(Lg.R), np.ascontiguousarray(Lg.cons), f64(Rg.Astar),
+                          f64(Rg.H), f64(Rg.R), np.ascontiguousarray(Rg.cons), f64(d), np.ascontiguousarray(strict),
+                          1.0 - PLACE_MARGIN, 1.0 + REACH_SLACK, e)
+        return e
     c1 = np.where(Lg.cons[:, None], Lg.Astar - Lg.H - d, 0.0)
     c2 = np.where(Rg.cons[:, None], Rg.Astar - Rg.H - d, 0.0)
     inner = 1.0 - PLACE_MARGIN
@@ -1207,17 +1223,102 @@ def _root_need(legs: list, d, strict) -> np.ndarray:
     return e
 
 
+# _root_need compiled: the root placement asks it ~11 times a clean-up, each some 40 numpy
+# calls on (F, 3) arrays (what a drag step paid: ~2 ms); per frame it is a few dozen scalars.
+# The same steps as _vertical_need and min_norm_in_balls, frame by frame.
+@_njit
+def _vertical_need_1(cx, cy, cz, r, active):
+    rho2 = cx * cx + cz * cz
+    if not active or rho2 + cy * cy <= r * r:
+        return 0.0
+    need = -np.sqrt(max(r * r - rho2, 0.0)) - cy if rho2 < r * r else 0.0
+    return max(need, 0.0)
+
+
+@_njit
+def _proj_1(c, r, out):
+    n = np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
+    k = max(0.0, 1.0 - r / max(n, 1e-300))
+    for j in range(3):
+        out[j] = c[j] * k
+
+
+@_njit
+def _dist_1(p, c):
+    x, y, z = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
+@_njit
+def _two_balls_1(C1, R1, C2, R2, P1, P2, out):
+    """min_norm_in_balls where both balls are active (one frame)."""
+    tol = 1e-9
+    ok1 = _dist_1(P1, C2) <= R2 + tol * (1.0 + R2)
+    ok2 = _dist_1(P2, C1) <= R1 + tol * (1.0 + R1)
+    z = np.zeros(3)
+    if ok1 and (not ok2 or _dist_1(P1, z) <= _dist_1(P2, z)):
+        out[:] = P1
+        return
+    if ok1 or ok2:
+        out[:] = P2
+        return
+    dv = C2 - C1
+    dl = max(_dist_1(dv, z), 1e-300)
+    n = dv / dl
+    if dl >= R1 + R2:  # the balls do not meet: the gap's point in proportion to the radii
+        out[:] = C1 + n * (dl * R1 / max(R1 + R2, 1e-300))
+        return
+    a = (dl * dl + R1 * R1 - R2 * R2) / (2.0 * dl)
+    h = np.sqrt(max(R1 * R1 - a * a, 0.0))
+    m = C1 + a * n
+    s = -m[0] * n[0] + -m[1] * n[1] + -m[2] * n[2]
+    w = -m - s * n
+    if not _dist_1(w, z) > 1e-12:
+        w = np.array([n[1] * 0.0 - n[2] * 1.0, n[2] * 0.0 - n[0] * 0.0, n[0] * 1.0 - n[1] * 0.0])
+        if not _dist_1(w, z) > 1e-9:
+            w = np.array([n[1] * 0.0 - n[2] * 0.0, n[2] * 1.0 - n[0] * 0.0, n[0] * 0.0 - n[1] * 1.0])
+    out[:] = m + h * (w / max(_dist_1(w, z), 1e-300))
+
+
+@_njit
+def _root_need_kernel(A1, H1, R1, a1, A2, H2, R2, a2, d, strict, inner, slack, e):
+    c1, c2, p1, p2, res = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for f in range(d.shape[0]):
+        for j in range(3):
+            c1[j] = A1[f, j] - H1[f, j] - d[f, j] if a1[f] else 0.0
+            c2[j] = A2[f, j] - H2[f, j] - d[f, j] if a2[f] else 0.0
+        ok = not strict[f]
+        if a1[f] and not _dist_1(c1, np.zeros(3)) <= R1[f] * slack:
+            ok = False
+        if a2[f] and not _dist_1(c2, np.zeros(3)) <= R2[f] * slack:
+            ok = False
+        if ok or not (a1[f] or a2[f]):
+            e[f, 0] = e[f, 1] = e[f, 2] = 0.0
+            continue
+        r1, r2 = R1[f] * inner, R2[f] * inner
+        drop = max(_vertical_need_1(c1[0], c1[1], c1[2], r1, a1[f]), _vertical_need_1(c2[0], c2[1], c2[2], r2, a2[f]))
+        c1[1] += drop
+        c2[1] += drop
+        _proj_1(c1, r1, p1)
+        _proj_1(c2, r2, p2)
+        if a1[f] and a2[f]:
+            _two_balls_1(c1, r1, c2, r2, p1, p2, res)
+        else:
+            res[:] = p1 if a1[f] else p2
+        e[f, 0], e[f, 1], e[f, 2] = 0.0 + res[0], -drop + res[1], 0.0 + res[2]
+
+
 def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
     """(F, 3) what this pass adds to the root translation ``d_prev``: what the ankle targets
     still need, smoothed (only what is added: smoothing the whole translation again widens
     it), re-projected after each smoothing, eased out where no foot is constrained."""
-    x = _root_need(legs, d_prev, strict)
+    x = _root_need(legs, d_prev, strict, inp.jit)
     if inp.sigma > 0 and np.any(x):
         x = smooth_envelope(x, inp.sigma)
         for _ in range(3):
-            x = x + _root_need(legs, d_prev + x, strict)
+            x = x + _root_need(legs, d_prev + x, strict, inp.jit)
             x = smooth_envelope(x, inp.sigma / 2.0)
-    x = x + _root_need(legs, d_prev + x, strict)
+    x = x + _root_need(legs, d_prev + x, strict, inp.jit)
     if not anycons.all() and anycons.any():
         ip, wp, inx, wn = ease_weights(anycons, inp.W)
         x = x * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
@@ -1323,7 +1424,7 @@ def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
     for outer in range(OUTER):
         d = d + _root_step(inp, legs, d, strict, anycons)
         converged = [_solve_leg(inp, leg, d, outer + 1, jit, strict) for leg in legs]
-        if all(converged) and not np.any(_root_need(legs, d, strict)):
+        if all(converged) and not np.any(_root_need(legs, d, strict, inp.jit)):
             break
     return d
 
