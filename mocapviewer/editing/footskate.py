@@ -149,6 +149,13 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
     library does this shape of problem vectorised over frames; compiled with ``jit``.)"""
     soft = PIVOT_SOFT if soft is None else soft
     r2 = np.broadcast_to(np.asarray(r2, float), (len(T),))
+    if jit and HAVE_JIT:
+        f64 = partial(np.ascontiguousarray, dtype=np.float64)
+        out = np.empty((len(T), 3))
+        lim = np.broadcast_to(np.asarray(np.inf if rmax is None else rmax, float), (len(T),))
+        _pivot_ankle_kernel(f64(T), float(r1), f64(H), f64(r2), f64(A), float((soft * r1) ** 2), f64(lim),
+                            rmax is not None, _PIVOT_GRID, out)
+        return out
     n = H - T
     L = np.maximum(_norm(n), 1e-300)
     n = n / L[:, None]
@@ -162,13 +169,7 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
     tA = np.arctan2(wl, along)  # in [0, pi]
     cos_exact = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L * r1), -1.0, 1.0)
     t_exact = np.arccos(cos_exact)
-    mu = float((soft * r1) ** 2)
-    lo, hi = np.minimum(t_exact, tA), np.maximum(t_exact, tA)
-    if jit and HAVE_JIT:
-        t = np.empty(len(T))
-        _pivot_angles_kernel(L, float(r1), np.ascontiguousarray(r2, dtype=np.float64), tA, lo, hi, mu, _PIVOT_GRID, t)
-    else:
-        t = _pivot_angles(L, r1, r2, tA, lo, hi, mu)
+    t = _pivot_angles(L, r1, r2, tA, np.minimum(t_exact, tA), np.maximum(t_exact, tA), (soft * r1) ** 2)
     if rmax is not None:  # the distance grows with the angle from the toe-hip line
         rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
         t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
@@ -201,36 +202,54 @@ def _pivot_angles(L, r1, r2, tA, lo, hi, mu):
     return t
 
 
-# The same search compiled (numba, when installed): per frame 33 samples and 4 steps of a
-# few scalars; vectorised, each is a (N, 33) or (N,) temporary, which is what a drag step's
-# eight calls cost (numpy overhead, not arithmetic).  _pivot_angles is the reference; the
+# The same compiled (numba, when installed): per frame a few dozen scalars, 33 samples and 4
+# steps; vectorised, each is an (N, 3), (N, 33) or (N,) temporary, which is what a drag step's
+# eight calls cost (numpy overhead, not arithmetic).  The numpy code is the reference; the
 # tests check they agree.
 _njit = lazy_njit(globals(), fastmath=False)
 
 
 @_njit
-def _pivot_angles_kernel(L, r1, r2, tA, lo, hi, mu, grid, t):
-    for i in range(L.size):
-        Li, c0 = L[i], L[i] * L[i] + r1 * r1
-        best, tb = np.inf, lo[i]
+def _pivot_ankle_kernel(T, r1, H, r2, A, mu, rmax, limit, grid, out):
+    for i in range(T.shape[0]):
+        n = H[i] - T[i]
+        L = max(np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1e-300)
+        n = n / L
+        a = A[i] - T[i]
+        along = a[0] * n[0] + a[1] * n[1] + a[2] * n[2]
+        w = a - along * n
+        wl = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        if wl > 1e-12 * max(r1, 1e-300):
+            u = w / max(wl, 1e-300)
+        else:  # A on the toe-hip line: a perpendicular (n x x, or n x y)
+            if abs(n[0]) < 0.9:
+                u = np.array([n[1] * 0.0 - n[2] * 0.0, n[2] * 1.0 - n[0] * 0.0, n[0] * 0.0 - n[1] * 1.0])
+            else:
+                u = np.array([n[1] * 0.0 - n[2] * 1.0, n[2] * 0.0 - n[0] * 0.0, n[0] * 1.0 - n[1] * 0.0])
+            u = u / max(np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]), 1e-300)
+        tA = np.arctan2(wl, along)
+        t_exact = np.arccos(min(max((L * L + r1 * r1 - r2[i] * r2[i]) / (2.0 * L * r1), -1.0), 1.0))
+        lo, hi = min(t_exact, tA), max(t_exact, tA)
+        c0 = L * L + r1 * r1
+        best, t = np.inf, lo
         for k in range(grid.size):
-            tk = lo[i] + (hi[i] - lo[i]) * grid[k]
-            d = (np.sqrt(max(c0 - 2.0 * Li * r1 * np.cos(tk), 0.0)) - r2[i]) ** 2 + mu * (tk - tA[i]) ** 2
+            tk = lo + (hi - lo) * grid[k]
+            d = (np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(tk), 0.0)) - r2[i]) ** 2 + mu * (tk - tA) ** 2
             if np.isnan(d) or d < best:  # the first minimum (numpy's argmin: the first NaN)
-                best, tb = d, tk
+                best, t = d, tk
                 if np.isnan(d):
                     break
-        ti = tb
         for _ in range(4):
-            D = np.sqrt(max(c0 - 2.0 * Li * r1 * np.cos(ti), 0.0))
-            Dp = Li * r1 * np.sin(ti) / max(D, 1e-300)
-            Dpp = (Li * r1 * np.cos(ti) - Dp * Dp) / max(D, 1e-300)
-            g = 2.0 * (D - r2[i]) * Dp + 2.0 * mu * (ti - tA[i])
+            D = np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(t), 0.0))
+            Dp = L * r1 * np.sin(t) / max(D, 1e-300)
+            Dpp = (L * r1 * np.cos(t) - Dp * Dp) / max(D, 1e-300)
+            g = 2.0 * (D - r2[i]) * Dp + 2.0 * mu * (t - tA)
             hss = 2.0 * Dp * Dp + 2.0 * (D - r2[i]) * Dpp + 2.0 * mu
-            x = ti - (g / max(hss, 1e-300) if hss > 0 else 0.0)
-            ti = lo[i] if x < lo[i] else (hi[i] if x > hi[i] else x)
-        t[i] = ti
-
+            x = t - (g / max(hss, 1e-300) if hss > 0 else 0.0)
+            t = lo if x < lo else (hi if x > hi else x)
+        if limit:
+            t = min(t, np.arccos(min(max((L * L + r1 * r1 - rmax[i] * rmax[i]) / (2.0 * L * r1), -1.0), 1.0)))
+        out[i] = T[i] + r1 * (np.cos(t) * n + np.sin(t) * u)
 
 def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
