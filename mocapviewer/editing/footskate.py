@@ -211,22 +211,23 @@ _njit = lazy_njit(globals(), fastmath=False)
 
 @_njit
 def _pivot_ankle_kernel(T, r1, H, r2, A, mu, rmax, limit, grid, out):
-    for i in range(T.shape[0]):
-        n = H[i] - T[i]
-        L = max(np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1e-300)
-        n = n / L
-        a = A[i] - T[i]
-        along = a[0] * n[0] + a[1] * n[1] + a[2] * n[2]
-        w = a - along * n
-        wl = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    for i in range(T.shape[0]):  # scalars only (a small array per frame costs more than its maths)
+        n0, n1, n2 = H[i, 0] - T[i, 0], H[i, 1] - T[i, 1], H[i, 2] - T[i, 2]
+        L = max(np.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
+        n0, n1, n2 = n0 / L, n1 / L, n2 / L
+        a0, a1, a2 = A[i, 0] - T[i, 0], A[i, 1] - T[i, 1], A[i, 2] - T[i, 2]
+        along = a0 * n0 + a1 * n1 + a2 * n2
+        w0, w1, w2 = a0 - along * n0, a1 - along * n1, a2 - along * n2
+        wl = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         if wl > 1e-12 * max(r1, 1e-300):
-            u = w / max(wl, 1e-300)
+            u0, u1, u2 = w0 / max(wl, 1e-300), w1 / max(wl, 1e-300), w2 / max(wl, 1e-300)
         else:  # A on the toe-hip line: a perpendicular (n x x, or n x y)
-            if abs(n[0]) < 0.9:
-                u = np.array([n[1] * 0.0 - n[2] * 0.0, n[2] * 1.0 - n[0] * 0.0, n[0] * 0.0 - n[1] * 1.0])
+            if abs(n0) < 0.9:
+                u0, u1, u2 = n1 * 0.0 - n2 * 0.0, n2 * 1.0 - n0 * 0.0, n0 * 0.0 - n1 * 1.0
             else:
-                u = np.array([n[1] * 0.0 - n[2] * 1.0, n[2] * 0.0 - n[0] * 0.0, n[0] * 1.0 - n[1] * 0.0])
-            u = u / max(np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]), 1e-300)
+                u0, u1, u2 = n1 * 0.0 - n2 * 1.0, n2 * 0.0 - n0 * 0.0, n0 * 1.0 - n1 * 0.0
+            ul = max(np.sqrt(u0 * u0 + u1 * u1 + u2 * u2), 1e-300)
+            u0, u1, u2 = u0 / ul, u1 / ul, u2 / ul
         tA = np.arctan2(wl, along)
         t_exact = np.arccos(min(max((L * L + r1 * r1 - r2[i] * r2[i]) / (2.0 * L * r1), -1.0), 1.0))
         lo, hi = min(t_exact, tA), max(t_exact, tA)
@@ -249,7 +250,10 @@ def _pivot_ankle_kernel(T, r1, H, r2, A, mu, rmax, limit, grid, out):
             t = lo if x < lo else (hi if x > hi else x)
         if limit:
             t = min(t, np.arccos(min(max((L * L + r1 * r1 - rmax[i] * rmax[i]) / (2.0 * L * r1), -1.0), 1.0)))
-        out[i] = T[i] + r1 * (np.cos(t) * n + np.sin(t) * u)
+        c, sn = np.cos(t), np.sin(t)
+        out[i, 0] = T[i, 0] + r1 * (c * n0 + sn * u0)
+        out[i, 1] = T[i, 1] + r1 * (c * n1 + sn * u1)
+        out[i, 2] = T[i, 2] + r1 * (c * n2 + sn * u2)
 
 def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
