@@ -271,9 +271,18 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     out = []
     for s, e in ivs:
         seg = v[s:e + 1]
-        sel = seg <= np.median(seg)
+        sel = seg <= _median(seg)
         out.append(xz[s:e + 1][sel].mean(axis=0))
     return out
+
+
+def _median(x: np.ndarray) -> float:
+    """np.median of a 1-D array without NaNs (the same value, without its overhead)."""
+    k = x.size // 2
+    if x.size % 2:
+        return np.partition(x, k)[k]
+    p = np.partition(x, (k - 1, k))
+    return (p[k - 1] + p[k]) / 2.0
 
 
 def _foot_span(toe, heel, lo, hi, ht, mpu, fallback):
