@@ -409,9 +409,9 @@ def blend_values(values: np.ndarray, mask: np.ndarray, width: int, identity=None
 
 def blend_quats(q: np.ndarray, mask: np.ndarray, width: int) -> np.ndarray:
     """Delta quaternions (F, 4) known where ``mask`` eased to the identity away from it."""
-    q = hemisphere_align(q, IDENTITY_QUAT)
+    q = np.where(q[..., 3:] < 0.0, -q, q)  # hemisphere_align(q, IDENTITY_QUAT), without its overhead
     out = blend_values(q, mask, width, identity=IDENTITY_QUAT)
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    return out / np.sqrt(np.sum(out * out, axis=-1, keepdims=True))
 
 
 def _vertical_need(c, r, active):
@@ -863,7 +863,7 @@ class _ToePlants:
         out = cls(side, [[tuple(w), piv, None, None] for w, piv in
                          zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps))],
                   bridge, foot, HOLD_M / inp.mpu)
-        out.resplit(free)
+        out.resplit(free, bridge=False)  # bridged below, once the plants that slide too far are gone
         far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
         far_t = _too_far(foot.tip, [k[3] for k in out.kept if k[3]], max_slide, inp.mpu)
         it = iter(far_t)
@@ -873,13 +873,14 @@ class _ToePlants:
         out._bridge()
         return out
 
-    def resplit(self, free) -> None:
+    def resplit(self, free, bridge: bool = True) -> None:
         """Split each toe plant anew, the tip counting at the frames ``free``."""
         for k in self.kept:
             (s, _), piv = k[0], k[1]
             b, t = forefoot_split(self.foot.toe, self.foot.tip, s, piv, free, self.hold)
             k[2], k[3] = (s, b), ((b + 1, t) if t > b else None)
-        self._bridge()
+        if bridge:
+            self._bridge()
 
     def _bridge(self) -> None:
         live = [k for i, k in enumerate(self.kept) if i not in self.gone]
@@ -893,9 +894,11 @@ class _ToePlants:
 
     def let_go_plants(self, dropped: set, skipped: list) -> None:
         """Let go the toe plants ``dropped`` (indices into ``kept``) and report them."""
-        skipped.extend([f"{self.side}_toe", list(self.kept[i][0])] for i in sorted(dropped - self.gone))
-        self.gone |= dropped
-        self._bridge()
+        new = dropped - self.gone
+        skipped.extend([f"{self.side}_toe", list(self.kept[i][0])] for i in sorted(new))
+        if new:  # (none: the bridged plants stay as they are)
+            self.gone |= new
+            self._bridge()
 
     def forefoot(self, foot: "_Foot", w: tuple, a: int, b: int) -> float:
         """How far the point holding the forefoot travels over [a, b] of the toe plant ``w``

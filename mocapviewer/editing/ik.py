@@ -770,6 +770,13 @@ def _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterat
     return FixedPoint(sol, fo, errs, A, its)
 
 
+def _zero_nan(x) -> np.ndarray:
+    """Targets (finite, NaN where not held) with 0 for NaN, float64 and contiguous for the kernel
+    (np.nan_to_num's answer there, without its overhead)."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.ascontiguousarray(np.where(np.isnan(x), 0.0, x))
+
+
 def _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterations) -> FixedPoint:
     """:func:`fixed_point` through the compiled kernel (hinge knee, 2-dof foot)."""
     n = len(H)
@@ -779,7 +786,7 @@ def _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iteratio
     f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
     fixed_point_kernel(f64(legin.hipR), f64(H), f64(legin.G_femur), f64(legin.knee), f64(legin.foot), f64(A),
                        f64(v), np.ascontiguousarray(mh), np.ascontiguousarray(mt), np.ascontiguousarray(mh & mt),
-                       f64(np.nan_to_num(Th)), f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length),
+                       _zero_nan(Th), _zero_nan(Tt), float(jf.length), float(jt.length),
                        f64(jf.direction), f64(jt.direction), f64(skel.C[ch.tibia]), f64(skel.Cinv[ch.tibia]),
                        "xyz".index(ch.knee_axis), float(ch.flex_sign), f64(skel.C[ch.foot]), f64(skel.Cinv[ch.foot]),
                        "xyz".index(ch.foot_order[0]), "xyz".index(ch.foot_order[1]), f64(ch.heel_offset),
