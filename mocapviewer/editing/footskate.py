@@ -1260,7 +1260,8 @@ def _root_need(legs: list, d, strict, jit: bool = True) -> np.ndarray:
 
 # _root_need compiled: the root placement asks it ~11 times a clean-up, each some 40 numpy
 # calls on (F, 3) arrays (what a drag step paid: ~2 ms); per frame it is a few dozen scalars.
-# The same steps as _vertical_need and min_norm_in_balls, frame by frame.
+# The same steps as _vertical_need and min_norm_in_balls, frame by frame, on scalars (small
+# arrays per frame cost more than the maths, and compile slowly).
 @_njit
 def _vertical_need_1(cx, cy, cz, r, active):
     rho2 = cx * cx + cz * cz
@@ -1271,76 +1272,67 @@ def _vertical_need_1(cx, cy, cz, r, active):
 
 
 @_njit
-def _proj_1(c, r, out):
-    n = np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
-    k = max(0.0, 1.0 - r / max(n, 1e-300))
-    for j in range(3):
-        out[j] = c[j] * k
-
-
-@_njit
-def _dist_1(p, c):
-    x, y, z = p[0] - c[0], p[1] - c[1], p[2] - c[2]
-    return np.sqrt(x * x + y * y + z * z)
-
-
-@_njit
-def _two_balls_1(C1, R1, C2, R2, P1, P2, out):
-    """min_norm_in_balls where both balls are active (one frame)."""
+def _two_balls_1(x1, y1, z1, R1, x2, y2, z2, R2):
+    """min_norm_in_balls where both balls (centres (x, y, z), radii R) are active: one frame."""
     tol = 1e-9
-    ok1 = _dist_1(P1, C2) <= R2 + tol * (1.0 + R2)
-    ok2 = _dist_1(P2, C1) <= R1 + tol * (1.0 + R1)
-    z = np.zeros(3)
-    if ok1 and (not ok2 or _dist_1(P1, z) <= _dist_1(P2, z)):
-        out[:] = P1
-        return
+    n1 = np.sqrt(x1 * x1 + y1 * y1 + z1 * z1)
+    k1 = max(0.0, 1.0 - R1 / max(n1, 1e-300))
+    p1x, p1y, p1z = x1 * k1, y1 * k1, z1 * k1
+    n2 = np.sqrt(x2 * x2 + y2 * y2 + z2 * z2)
+    k2 = max(0.0, 1.0 - R2 / max(n2, 1e-300))
+    p2x, p2y, p2z = x2 * k2, y2 * k2, z2 * k2
+    ok1 = np.sqrt((p1x - x2) ** 2 + (p1y - y2) ** 2 + (p1z - z2) ** 2) <= R2 + tol * (1.0 + R2)
+    ok2 = np.sqrt((p2x - x1) ** 2 + (p2y - y1) ** 2 + (p2z - z1) ** 2) <= R1 + tol * (1.0 + R1)
+    if ok1 and (not ok2 or np.sqrt(p1x * p1x + p1y * p1y + p1z * p1z) <= np.sqrt(p2x * p2x + p2y * p2y + p2z * p2z)):
+        return p1x, p1y, p1z
     if ok1 or ok2:
-        out[:] = P2
-        return
-    dv = C2 - C1
-    dl = max(_dist_1(dv, z), 1e-300)
-    n = dv / dl
+        return p2x, p2y, p2z
+    dx, dy, dz = x2 - x1, y2 - y1, z2 - z1
+    dl = max(np.sqrt(dx * dx + dy * dy + dz * dz), 1e-300)
+    nx, ny, nz = dx / dl, dy / dl, dz / dl
     if dl >= R1 + R2:  # the balls do not meet: the gap's point in proportion to the radii
-        out[:] = C1 + n * (dl * R1 / max(R1 + R2, 1e-300))
-        return
+        f = dl * R1 / max(R1 + R2, 1e-300)
+        return x1 + nx * f, y1 + ny * f, z1 + nz * f
     a = (dl * dl + R1 * R1 - R2 * R2) / (2.0 * dl)
     h = np.sqrt(max(R1 * R1 - a * a, 0.0))
-    m = C1 + a * n
-    s = -m[0] * n[0] + -m[1] * n[1] + -m[2] * n[2]
-    w = -m - s * n
-    if not _dist_1(w, z) > 1e-12:
-        w = np.array([n[1] * 0.0 - n[2] * 1.0, n[2] * 0.0 - n[0] * 0.0, n[0] * 1.0 - n[1] * 0.0])
-        if not _dist_1(w, z) > 1e-9:
-            w = np.array([n[1] * 0.0 - n[2] * 0.0, n[2] * 1.0 - n[0] * 0.0, n[0] * 0.0 - n[1] * 1.0])
-    out[:] = m + h * (w / max(_dist_1(w, z), 1e-300))
+    mx, my, mz = x1 + a * nx, y1 + a * ny, z1 + a * nz
+    sm = -mx * nx + -my * ny + -mz * nz
+    wx, wy, wz = -mx - sm * nx, -my - sm * ny, -mz - sm * nz
+    if not np.sqrt(wx * wx + wy * wy + wz * wz) > 1e-12:  # n x y, or n x x
+        wx, wy, wz = ny * 0.0 - nz * 1.0, nz * 0.0 - nx * 0.0, nx * 1.0 - ny * 0.0
+        if not np.sqrt(wx * wx + wy * wy + wz * wz) > 1e-9:
+            wx, wy, wz = ny * 0.0 - nz * 0.0, nz * 1.0 - nx * 0.0, nx * 0.0 - ny * 1.0
+    wl = max(np.sqrt(wx * wx + wy * wy + wz * wz), 1e-300)
+    return mx + h * (wx / wl), my + h * (wy / wl), mz + h * (wz / wl)
 
 
 @_njit
 def _root_need_kernel(A1, H1, R1, a1, A2, H2, R2, a2, d, strict, inner, slack, e):
-    c1, c2, p1, p2, res = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for f in range(d.shape[0]):
-        for j in range(3):
-            c1[j] = A1[f, j] - H1[f, j] - d[f, j] if a1[f] else 0.0
-            c2[j] = A2[f, j] - H2[f, j] - d[f, j] if a2[f] else 0.0
+        x1 = A1[f, 0] - H1[f, 0] - d[f, 0] if a1[f] else 0.0
+        y1 = A1[f, 1] - H1[f, 1] - d[f, 1] if a1[f] else 0.0
+        z1 = A1[f, 2] - H1[f, 2] - d[f, 2] if a1[f] else 0.0
+        x2 = A2[f, 0] - H2[f, 0] - d[f, 0] if a2[f] else 0.0
+        y2 = A2[f, 1] - H2[f, 1] - d[f, 1] if a2[f] else 0.0
+        z2 = A2[f, 2] - H2[f, 2] - d[f, 2] if a2[f] else 0.0
         ok = not strict[f]
-        if a1[f] and not _dist_1(c1, np.zeros(3)) <= R1[f] * slack:
+        if a1[f] and not np.sqrt(x1 * x1 + y1 * y1 + z1 * z1) <= R1[f] * slack:
             ok = False
-        if a2[f] and not _dist_1(c2, np.zeros(3)) <= R2[f] * slack:
+        if a2[f] and not np.sqrt(x2 * x2 + y2 * y2 + z2 * z2) <= R2[f] * slack:
             ok = False
+        e[f, 0] = e[f, 1] = e[f, 2] = 0.0
         if ok or not (a1[f] or a2[f]):
-            e[f, 0] = e[f, 1] = e[f, 2] = 0.0
             continue
         r1, r2 = R1[f] * inner, R2[f] * inner
-        drop = max(_vertical_need_1(c1[0], c1[1], c1[2], r1, a1[f]), _vertical_need_1(c2[0], c2[1], c2[2], r2, a2[f]))
-        c1[1] += drop
-        c2[1] += drop
-        _proj_1(c1, r1, p1)
-        _proj_1(c2, r2, p2)
+        drop = max(_vertical_need_1(x1, y1, z1, r1, a1[f]), _vertical_need_1(x2, y2, z2, r2, a2[f]))
+        y1, y2 = y1 + drop, y2 + drop
         if a1[f] and a2[f]:
-            _two_balls_1(c1, r1, c2, r2, p1, p2, res)
-        else:
-            res[:] = p1 if a1[f] else p2
-        e[f, 0], e[f, 1], e[f, 2] = 0.0 + res[0], -drop + res[1], 0.0 + res[2]
+            px, py, pz = _two_balls_1(x1, y1, z1, r1, x2, y2, z2, r2)
+        else:  # one ball: its point nearest the origin
+            x, y, z, r = (x1, y1, z1, r1) if a1[f] else (x2, y2, z2, r2)
+            k = max(0.0, 1.0 - r / max(np.sqrt(x * x + y * y + z * z), 1e-300))
+            px, py, pz = x * k, y * k, z * k
+        e[f, 0], e[f, 1], e[f, 2] = 0.0 + px, -drop + py, 0.0 + pz
 
 
 def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
