@@ -185,6 +185,30 @@ def test_heel_and_toe_points_match_footplants():
         assert np.allclose(A + G @ c.toe_offset, pts[f"{c.side}_toe"], atol=1e-9)
 
 
+def test_foot_points_rigid_by_the_skeleton_or_checked_per_motion():
+    """CMU feet are rigid by construction (no per-motion check); a foot bone that stretches
+    is checked on each motion: rigid while its length channel stays put, an error once it moves."""
+    from mocapviewer.core.motion import Motion
+    from mocapviewer.io.asf import parse_asf
+    m = mocapviewer.load(str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"))
+    assert ik._rigid_by_construction(m.skeleton, ik.leg_chains(m))
+    assert ik._check_rigid(m, ik.leg_chains(m))  # the verdict the skeleton gives
+    text = (ASSETS / "07.asf").read_text().replace(
+        "dof rx rz\n    limits (-45.0 90.0)\n           (-70.0 20.0)",
+        "dof rx rz l\n    limits (-45.0 90.0)\n           (-70.0 20.0)\n           (-inf inf)", 1)
+    sk, _ = parse_asf(text)
+    assert "l" in sk.joints[sk.index("lfoot")].dofs
+    ch = np.zeros((30, sk.n_channels))
+    ch[:, sk.channel_index("lfoot", "rx")] = np.linspace(0.0, 30.0, 30)
+    still = Motion(sk, ch)
+    chains = ik.leg_chains(still)
+    assert not ik._rigid_by_construction(sk, chains)
+    ch = ch.copy()
+    ch[:, sk.channel_index("lfoot", "l")] = np.linspace(0.0, 0.5, 30)
+    with pytest.raises(ik.IKError, match="left toe point is not rigid"):
+        ik.leg_chains(Motion(sk, ch))
+
+
 # --------------------------------------------------------------------------- units
 def test_solve_leg_reaches_targets_and_keeps_swivel():
     asf, m, fp = setup("16_11")
@@ -560,6 +584,27 @@ def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():
     assert step_exact > 2e-3  # 2 mm for 0.05 mm of distance
     assert step_soft < 0.5e-3, step_soft
     assert np.allclose(np.linalg.norm(soft - Ts, axis=1), r1, atol=1e-12)  # the foot keeps its length
+
+
+def test_pivot_search_compiled_agrees_with_numpy():
+    """_pivot_ankle's compiled angle search gives the numpy reference's ankles, over random
+    toe-hip geometries (straight legs, targets out of reach, a rigid place on the line)."""
+    from mocapviewer.editing.footskate import _pivot_ankle
+    if not ik.HAVE_JIT:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(7)
+    n = 500
+    T = rng.normal(size=(n, 3)) * 0.05
+    H = T + np.array([0.0, 0.85, 0.0]) + rng.normal(size=(n, 3)) * 0.05
+    r1 = 0.12
+    d = rng.normal(size=(n, 3))
+    A = T + r1 * d / np.linalg.norm(d, axis=1, keepdims=True)
+    A[:5] = T[:5] + r1 * (H[:5] - T[:5]) / np.linalg.norm(H[:5] - T[:5], axis=1, keepdims=True)
+    r2 = np.linalg.norm(A - H, axis=1) + rng.normal(size=n) * 0.02
+    for soft, rmax in ((None, None), (0.0, None), (None, r2 + 0.005)):
+        fast = _pivot_ankle(T, r1, H, r2, A, soft=soft, rmax=rmax)
+        slow = _pivot_ankle(T, r1, H, r2, A, soft=soft, rmax=rmax, jit=False)
+        assert np.abs(fast - slow).max() < 1e-12
 
 
 def test_one_frame_heel_plant_under_a_toe_plant_does_not_slide_the_toe():

@@ -63,10 +63,12 @@ from functools import partial
 import numpy as np
 
 from ..core.bodyparts import FOOT_PARTS
+from ..core.cache import LRU
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
-from .ik import FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
+from ..core._jit import lazy_njit
+from .ik import HAVE_JIT, FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -114,7 +116,7 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
     for s, e in sorted(ivs):
         if out:
             ps, pe = out[-1]
-            jump = np.hypot(*(pts[s, [0, 2]] - pts[pe, [0, 2]]))
+            jump = np.hypot(pts[s, 0] - pts[pe, 0], pts[s, 2] - pts[pe, 2])
             # two places: each plant holds and the point moved further than that between them
             apart = hold is not None and s > pe and jump > hold and max(_extents(pts, [(ps, pe), (s, e)])) <= hold
             if s - pe - 1 <= max_gap and jump <= max_move and not apart:
@@ -130,7 +132,7 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
 PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per foot length of arc)
 
 
-def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
+def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = True):
     """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
     possible, ``r2`` from the hips H, turned about the toe from the rigid places A.
 
@@ -144,9 +146,16 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
     itself.  With ``rmax`` the ankle is at most that far from the hip (the pull towards A
     must not put the target out of the reach).
     (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
-    library does this shape of problem vectorised over frames.)"""
+    library does this shape of problem vectorised over frames; compiled with ``jit``.)"""
     soft = PIVOT_SOFT if soft is None else soft
     r2 = np.broadcast_to(np.asarray(r2, float), (len(T),))
+    if jit and HAVE_JIT:
+        f64 = partial(np.ascontiguousarray, dtype=np.float64)
+        out = np.empty((len(T), 3))
+        lim = np.broadcast_to(np.asarray(np.inf if rmax is None else rmax, float), (len(T),))
+        _pivot_ankle_kernel(f64(T), float(r1), f64(H), f64(r2), f64(A), float((soft * r1) ** 2), f64(lim),
+                            rmax is not None, _PIVOT_GRID, out)
+        return out
     n = H - T
     L = np.maximum(_norm(n), 1e-300)
     n = n / L[:, None]
@@ -160,17 +169,28 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
     tA = np.arctan2(wl, along)  # in [0, pi]
     cos_exact = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L * r1), -1.0, 1.0)
     t_exact = np.arccos(cos_exact)
-    mu = (soft * r1) ** 2
+    t = _pivot_angles(L, r1, r2, tA, np.minimum(t_exact, tA), np.maximum(t_exact, tA), (soft * r1) ** 2)
+    if rmax is not None:  # the distance grows with the angle from the toe-hip line
+        rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
+        t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
+    return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
 
+
+_PIVOT_GRID = np.linspace(0.0, 1.0, 33)  # _pivot_ankle's samples of the bracket
+
+
+def _pivot_angles(L, r1, r2, tA, lo, hi, mu):
+    """(N,) _pivot_ankle's angles: the best of 33 samples of [lo, hi] then 4 Newton steps
+    kept inside, minimising (dist(t) - r2)^2 + mu (t - tA)^2 (dist: the ankle-hip distance
+    at the angle t from the toe-hip line, L that line's length, r1 the foot's)."""
     def dist(t):
         return np.sqrt(np.maximum(L[:, None] ** 2 + r1 * r1 - 2.0 * L[:, None] * r1 * np.cos(t), 0.0))
 
     def cost(t):
         return (dist(t) - r2[:, None]) ** 2 + mu * (t - tA[:, None]) ** 2
 
-    lo, hi = np.minimum(t_exact, tA), np.maximum(t_exact, tA)
-    grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, 33)[None, :]
-    t = grid[np.arange(len(T)), np.argmin(cost(grid), axis=1)]
+    grid = lo[:, None] + (hi - lo)[:, None] * _PIVOT_GRID[None, :]
+    t = grid[np.arange(len(L)), np.argmin(cost(grid), axis=1)]
     for _ in range(4):  # Newton steps from the best sample, kept inside the bracket
         D = dist(t[:, None])[:, 0]
         Dp = L * r1 * np.sin(t) / np.maximum(D, 1e-300)
@@ -179,11 +199,61 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None):
         hss = 2.0 * Dp * Dp + 2.0 * (D - r2) * Dpp + 2.0 * mu
         step = np.where(hss > 0, g / np.maximum(hss, 1e-300), 0.0)
         t = np.clip(t - step, lo, hi)
-    if rmax is not None:  # the distance grows with the angle from the toe-hip line
-        rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
-        t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
-    return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
+    return t
 
+
+# The same compiled (numba, when installed): per frame a few dozen scalars, 33 samples and 4
+# steps; vectorised, each is an (N, 3), (N, 33) or (N,) temporary, which is what a drag step's
+# eight calls cost (numpy overhead, not arithmetic).  The numpy code is the reference; the
+# tests check they agree.
+_njit = lazy_njit(globals(), fastmath=False)
+
+
+@_njit
+def _pivot_ankle_kernel(T, r1, H, r2, A, mu, rmax, limit, grid, out):
+    for i in range(T.shape[0]):  # scalars only (a small array per frame costs more than its maths)
+        n0, n1, n2 = H[i, 0] - T[i, 0], H[i, 1] - T[i, 1], H[i, 2] - T[i, 2]
+        L = max(np.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
+        n0, n1, n2 = n0 / L, n1 / L, n2 / L
+        a0, a1, a2 = A[i, 0] - T[i, 0], A[i, 1] - T[i, 1], A[i, 2] - T[i, 2]
+        along = a0 * n0 + a1 * n1 + a2 * n2
+        w0, w1, w2 = a0 - along * n0, a1 - along * n1, a2 - along * n2
+        wl = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        if wl > 1e-12 * max(r1, 1e-300):
+            u0, u1, u2 = w0 / max(wl, 1e-300), w1 / max(wl, 1e-300), w2 / max(wl, 1e-300)
+        else:  # A on the toe-hip line: a perpendicular (n x x, or n x y)
+            if abs(n0) < 0.9:
+                u0, u1, u2 = n1 * 0.0 - n2 * 0.0, n2 * 1.0 - n0 * 0.0, n0 * 0.0 - n1 * 1.0
+            else:
+                u0, u1, u2 = n1 * 0.0 - n2 * 1.0, n2 * 0.0 - n0 * 0.0, n0 * 1.0 - n1 * 0.0
+            ul = max(np.sqrt(u0 * u0 + u1 * u1 + u2 * u2), 1e-300)
+            u0, u1, u2 = u0 / ul, u1 / ul, u2 / ul
+        tA = np.arctan2(wl, along)
+        t_exact = np.arccos(min(max((L * L + r1 * r1 - r2[i] * r2[i]) / (2.0 * L * r1), -1.0), 1.0))
+        lo, hi = min(t_exact, tA), max(t_exact, tA)
+        c0 = L * L + r1 * r1
+        best, t = np.inf, lo
+        for k in range(grid.size):
+            tk = lo + (hi - lo) * grid[k]
+            d = (np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(tk), 0.0)) - r2[i]) ** 2 + mu * (tk - tA) ** 2
+            if np.isnan(d) or d < best:  # the first minimum (numpy's argmin: the first NaN)
+                best, t = d, tk
+                if np.isnan(d):
+                    break
+        for _ in range(4):
+            D = np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(t), 0.0))
+            Dp = L * r1 * np.sin(t) / max(D, 1e-300)
+            Dpp = (L * r1 * np.cos(t) - Dp * Dp) / max(D, 1e-300)
+            g = 2.0 * (D - r2[i]) * Dp + 2.0 * mu * (t - tA)
+            hss = 2.0 * Dp * Dp + 2.0 * (D - r2[i]) * Dpp + 2.0 * mu
+            x = t - (g / max(hss, 1e-300) if hss > 0 else 0.0)
+            t = lo if x < lo else (hi if x > hi else x)
+        if limit:
+            t = min(t, np.arccos(min(max((L * L + r1 * r1 - rmax[i] * rmax[i]) / (2.0 * L * r1), -1.0), 1.0)))
+        c, sn = np.cos(t), np.sin(t)
+        out[i, 0] = T[i, 0] + r1 * (c * n0 + sn * u0)
+        out[i, 1] = T[i, 1] + r1 * (c * n1 + sn * u1)
+        out[i, 2] = T[i, 2] + r1 * (c * n2 + sn * u2)
 
 def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     """Per interval the horizontal (x, z) place of a point where it is stillest: the mean over
@@ -201,9 +271,18 @@ def _still_xz(pts: np.ndarray, ivs, fps: float) -> list:
     out = []
     for s, e in ivs:
         seg = v[s:e + 1]
-        sel = seg <= np.median(seg)
+        sel = seg <= _median(seg)
         out.append(xz[s:e + 1][sel].mean(axis=0))
     return out
+
+
+def _median(x: np.ndarray) -> float:
+    """np.median of a 1-D array without NaNs (the same value, without its overhead)."""
+    k = x.size // 2
+    if x.size % 2:
+        return np.partition(x, k)[k]
+    p = np.partition(x, (k - 1, k))
+    return (p[k - 1] + p[k]) / 2.0
 
 
 def _foot_span(toe, heel, lo, hi, ht, mpu, fallback):
@@ -272,9 +351,29 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+_MASKS = LRU(4 << 20, max_items=96)  # weights of masks by the masks' content (read-only arrays)
+
+
+def _by_mask(fn, mask, width):
+    """``fn(mask, width)`` kept by the mask's content: a clean-up eases the same masks several
+    times, and every drag step of a path handle has the same plants."""
+    mask = np.asarray(mask, dtype=bool)
+    return _MASKS.get((fn.__name__, mask.tobytes(), mask.shape, width), lambda: _frozen(fn(mask, width)))
+
+
+def _frozen(out):
+    for a in out if isinstance(out, tuple) else (out,):
+        a.setflags(write=False)
+    return out
+
+
 def ease_weights(mask: np.ndarray, width: int):
     """For every frame: (index of the previous constrained frame, its weight, index of the
     next, its weight); weights ease from 1 at the plant to 0 ``width`` frames away."""
+    return _by_mask(_ease_weights, mask, width)
+
+
+def _ease_weights(mask: np.ndarray, width: int):
     n = mask.size
     idx = np.arange(n)
     prev = np.maximum.accumulate(np.where(mask, idx, -1))
@@ -310,9 +409,9 @@ def blend_values(values: np.ndarray, mask: np.ndarray, width: int, identity=None
 
 def blend_quats(q: np.ndarray, mask: np.ndarray, width: int) -> np.ndarray:
     """Delta quaternions (F, 4) known where ``mask`` eased to the identity away from it."""
-    q = hemisphere_align(q, IDENTITY_QUAT)
+    q = np.where(q[..., 3:] < 0.0, -q, q)  # hemisphere_align(q, IDENTITY_QUAT), without its overhead
     out = blend_values(q, mask, width, identity=IDENTITY_QUAT)
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    return out / np.sqrt(np.sum(out * out, axis=-1, keepdims=True))
 
 
 def _vertical_need(c, r, active):
@@ -519,8 +618,9 @@ def _extents(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> lis
     most 1.42 x it): a cheap measure of how far a planted point travels."""
     out = []
     for s, e in intervals:
-        xz = points[s:e + 1][:, [0, 2]]
-        out.append(float(np.hypot(*np.ptp(xz, axis=0)) * metres_per_unit))
+        xz = points[s:e + 1, ::2]  # x and z (a view)
+        d = xz.max(axis=0) - xz.min(axis=0)
+        out.append(float(np.hypot(d[0], d[1]) * metres_per_unit))
     return out
 
 
@@ -651,13 +751,14 @@ class _Input:
     W: int              # blend window (frames)
     sigma: float        # gaussian sigma of the root adjustment (frames)
     tol: float          # a target nearer than this is met (file units)
+    jit: bool = True    # the compiled kernels where numba is installed (else the numpy references)
 
     @classmethod
-    def of(cls, motion, blend: float, smooth: float) -> "_Input":
+    def of(cls, motion, blend: float, smooth: float, jit: bool = True) -> "_Input":
         skel, fk, fps = motion.skeleton, motion.fk(), motion.fps
         return cls(skel, motion.n_frames, fps, skel.metres_per_unit, fk.positions, fk.rotations, fk.starts,
                    motion.channels, max(1, int(round(blend * fps))), max(0.0, smooth * fps),
-                   1e-9 * max(skel.size(), 1e-9))
+                   1e-9 * max(skel.size(), 1e-9), jit)
 
 
 @dataclass
@@ -762,7 +863,7 @@ class _ToePlants:
         out = cls(side, [[tuple(w), piv, None, None] for w, piv in
                          zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps))],
                   bridge, foot, HOLD_M / inp.mpu)
-        out.resplit(free)
+        out.resplit(free, bridge=False)  # bridged below, once the plants that slide too far are gone
         far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
         far_t = _too_far(foot.tip, [k[3] for k in out.kept if k[3]], max_slide, inp.mpu)
         it = iter(far_t)
@@ -772,13 +873,14 @@ class _ToePlants:
         out._bridge()
         return out
 
-    def resplit(self, free) -> None:
+    def resplit(self, free, bridge: bool = True) -> None:
         """Split each toe plant anew, the tip counting at the frames ``free``."""
         for k in self.kept:
             (s, _), piv = k[0], k[1]
             b, t = forefoot_split(self.foot.toe, self.foot.tip, s, piv, free, self.hold)
             k[2], k[3] = (s, b), ((b + 1, t) if t > b else None)
-        self._bridge()
+        if bridge:
+            self._bridge()
 
     def _bridge(self) -> None:
         live = [k for i, k in enumerate(self.kept) if i not in self.gone]
@@ -792,9 +894,11 @@ class _ToePlants:
 
     def let_go_plants(self, dropped: set, skipped: list) -> None:
         """Let go the toe plants ``dropped`` (indices into ``kept``) and report them."""
-        skipped.extend([f"{self.side}_toe", list(self.kept[i][0])] for i in sorted(dropped - self.gone))
-        self.gone |= dropped
-        self._bridge()
+        new = dropped - self.gone
+        skipped.extend([f"{self.side}_toe", list(self.kept[i][0])] for i in sorted(new))
+        if new:  # (none: the bridged plants stay as they are)
+            self.gone |= new
+            self._bridge()
 
     def forefoot(self, foot: "_Foot", w: tuple, a: int, b: int) -> float:
         """How far the point holding the forefoot travels over [a, b] of the toe plant ``w``
@@ -978,6 +1082,10 @@ def _wanted_foot(inp: _Input, foot: _Foot, Gf, Th, Tt, both) -> np.ndarray:
 
 def _ease_from(mask, width: float) -> np.ndarray:
     """(F,) 0 at the frames ``mask``, easing (smoothstep) to 1 ``width`` frames away from them."""
+    return _by_mask(_ease_from_mask, mask, width)
+
+
+def _ease_from_mask(mask, width: float) -> np.ndarray:
     F = mask.size
     prev = np.maximum.accumulate(np.where(mask, np.arange(F), -10 * F - 10))
     nxt = np.minimum.accumulate(np.where(mask, np.arange(F), 11 * F + 10)[::-1])[::-1]
@@ -1011,7 +1119,7 @@ def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, of
     ramp = _pivot_ramp(inp, mh, hand_over)[k]
     want = np.minimum(Dnow[k], R[k])
     r2 = Drig + ramp * (want - Drig)
-    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2))
+    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2), jit=inp.jit)
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
@@ -1118,17 +1226,25 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     left = np.maximum(left, 1.0 - _smoothstep((fr - k[plant]) / (inp.W + 1.0)))  # at least over a blend window
     r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
     leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], float(np.linalg.norm(c.tip_offset)), H[fr], r2, rigid,
-                                 rmax=np.maximum(leg.R[fr], r2))
+                                 rmax=np.maximum(leg.R[fr], r2), jit=inp.jit)
 
 
 # --------------------------------------------------------------------------- stage 3: root placement
-def _root_need(legs: list, d, strict) -> np.ndarray:
+def _root_need(legs: list, d, strict, jit: bool = True) -> np.ndarray:
     """(F, 3) the smallest extra root translation (on top of ``d``) putting every constrained
     hip within reach of its ankle target, PLACE_MARGIN inside the reach: the root is lowered
     first (that keeps the edited path exactly), then moved by the smallest translation.
     Frames out of reach by less than REACH_SLACK leg lengths get none, unless ``strict`` (the
-    leg solve missed its target there, and only the root can bring it in)."""
+    leg solve missed its target there, and only the root can bring it in).  ``jit``: the
+    compiled kernel (the same per frame; this numpy code is its reference)."""
     Lg, Rg = legs
+    if jit and HAVE_JIT:
+        e = np.empty((len(d), 3))
+        f64 = partial(np.ascontiguousarray, dtype=np.float64)
+        _root_need_kernel(f64(Lg.Astar), f64(Lg.H), f64(Lg.R), np.ascontiguousarray(Lg.cons), f64(Rg.Astar),
+                          f64(Rg.H), f64(Rg.R), np.ascontiguousarray(Rg.cons), f64(d), np.ascontiguousarray(strict),
+                          1.0 - PLACE_MARGIN, 1.0 + REACH_SLACK, e)
+        return e
     c1 = np.where(Lg.cons[:, None], Lg.Astar - Lg.H - d, 0.0)
     c2 = np.where(Rg.cons[:, None], Rg.Astar - Rg.H - d, 0.0)
     inner = 1.0 - PLACE_MARGIN
@@ -1142,17 +1258,94 @@ def _root_need(legs: list, d, strict) -> np.ndarray:
     return e
 
 
+# _root_need compiled: the root placement asks it ~11 times a clean-up, each some 40 numpy
+# calls on (F, 3) arrays (what a drag step paid: ~2 ms); per frame it is a few dozen scalars.
+# The same steps as _vertical_need and min_norm_in_balls, frame by frame, on scalars (small
+# arrays per frame cost more than the maths, and compile slowly).
+@_njit
+def _vertical_need_1(cx, cy, cz, r, active):
+    rho2 = cx * cx + cz * cz
+    if not active or rho2 + cy * cy <= r * r:
+        return 0.0
+    need = -np.sqrt(max(r * r - rho2, 0.0)) - cy if rho2 < r * r else 0.0
+    return max(need, 0.0)
+
+
+@_njit
+def _two_balls_1(x1, y1, z1, R1, x2, y2, z2, R2):
+    """min_norm_in_balls where both balls (centres (x, y, z), radii R) are active: one frame."""
+    tol = 1e-9
+    n1 = np.sqrt(x1 * x1 + y1 * y1 + z1 * z1)
+    k1 = max(0.0, 1.0 - R1 / max(n1, 1e-300))
+    p1x, p1y, p1z = x1 * k1, y1 * k1, z1 * k1
+    n2 = np.sqrt(x2 * x2 + y2 * y2 + z2 * z2)
+    k2 = max(0.0, 1.0 - R2 / max(n2, 1e-300))
+    p2x, p2y, p2z = x2 * k2, y2 * k2, z2 * k2
+    ok1 = np.sqrt((p1x - x2) ** 2 + (p1y - y2) ** 2 + (p1z - z2) ** 2) <= R2 + tol * (1.0 + R2)
+    ok2 = np.sqrt((p2x - x1) ** 2 + (p2y - y1) ** 2 + (p2z - z1) ** 2) <= R1 + tol * (1.0 + R1)
+    if ok1 and (not ok2 or np.sqrt(p1x * p1x + p1y * p1y + p1z * p1z) <= np.sqrt(p2x * p2x + p2y * p2y + p2z * p2z)):
+        return p1x, p1y, p1z
+    if ok1 or ok2:
+        return p2x, p2y, p2z
+    dx, dy, dz = x2 - x1, y2 - y1, z2 - z1
+    dl = max(np.sqrt(dx * dx + dy * dy + dz * dz), 1e-300)
+    nx, ny, nz = dx / dl, dy / dl, dz / dl
+    if dl >= R1 + R2:  # the balls do not meet: the gap's point in proportion to the radii
+        f = dl * R1 / max(R1 + R2, 1e-300)
+        return x1 + nx * f, y1 + ny * f, z1 + nz * f
+    a = (dl * dl + R1 * R1 - R2 * R2) / (2.0 * dl)
+    h = np.sqrt(max(R1 * R1 - a * a, 0.0))
+    mx, my, mz = x1 + a * nx, y1 + a * ny, z1 + a * nz
+    sm = -mx * nx + -my * ny + -mz * nz
+    wx, wy, wz = -mx - sm * nx, -my - sm * ny, -mz - sm * nz
+    if not np.sqrt(wx * wx + wy * wy + wz * wz) > 1e-12:  # n x y, or n x x
+        wx, wy, wz = ny * 0.0 - nz * 1.0, nz * 0.0 - nx * 0.0, nx * 1.0 - ny * 0.0
+        if not np.sqrt(wx * wx + wy * wy + wz * wz) > 1e-9:
+            wx, wy, wz = ny * 0.0 - nz * 0.0, nz * 1.0 - nx * 0.0, nx * 0.0 - ny * 1.0
+    wl = max(np.sqrt(wx * wx + wy * wy + wz * wz), 1e-300)
+    return mx + h * (wx / wl), my + h * (wy / wl), mz + h * (wz / wl)
+
+
+@_njit
+def _root_need_kernel(A1, H1, R1, a1, A2, H2, R2, a2, d, strict, inner, slack, e):
+    for f in range(d.shape[0]):
+        x1 = A1[f, 0] - H1[f, 0] - d[f, 0] if a1[f] else 0.0
+        y1 = A1[f, 1] - H1[f, 1] - d[f, 1] if a1[f] else 0.0
+        z1 = A1[f, 2] - H1[f, 2] - d[f, 2] if a1[f] else 0.0
+        x2 = A2[f, 0] - H2[f, 0] - d[f, 0] if a2[f] else 0.0
+        y2 = A2[f, 1] - H2[f, 1] - d[f, 1] if a2[f] else 0.0
+        z2 = A2[f, 2] - H2[f, 2] - d[f, 2] if a2[f] else 0.0
+        ok = not strict[f]
+        if a1[f] and not np.sqrt(x1 * x1 + y1 * y1 + z1 * z1) <= R1[f] * slack:
+            ok = False
+        if a2[f] and not np.sqrt(x2 * x2 + y2 * y2 + z2 * z2) <= R2[f] * slack:
+            ok = False
+        e[f, 0] = e[f, 1] = e[f, 2] = 0.0
+        if ok or not (a1[f] or a2[f]):
+            continue
+        r1, r2 = R1[f] * inner, R2[f] * inner
+        drop = max(_vertical_need_1(x1, y1, z1, r1, a1[f]), _vertical_need_1(x2, y2, z2, r2, a2[f]))
+        y1, y2 = y1 + drop, y2 + drop
+        if a1[f] and a2[f]:
+            px, py, pz = _two_balls_1(x1, y1, z1, r1, x2, y2, z2, r2)
+        else:  # one ball: its point nearest the origin
+            x, y, z, r = (x1, y1, z1, r1) if a1[f] else (x2, y2, z2, r2)
+            k = max(0.0, 1.0 - r / max(np.sqrt(x * x + y * y + z * z), 1e-300))
+            px, py, pz = x * k, y * k, z * k
+        e[f, 0], e[f, 1], e[f, 2] = 0.0 + px, -drop + py, 0.0 + pz
+
+
 def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
     """(F, 3) what this pass adds to the root translation ``d_prev``: what the ankle targets
     still need, smoothed (only what is added: smoothing the whole translation again widens
     it), re-projected after each smoothing, eased out where no foot is constrained."""
-    x = _root_need(legs, d_prev, strict)
+    x = _root_need(legs, d_prev, strict, inp.jit)
     if inp.sigma > 0 and np.any(x):
         x = smooth_envelope(x, inp.sigma)
         for _ in range(3):
-            x = x + _root_need(legs, d_prev + x, strict)
+            x = x + _root_need(legs, d_prev + x, strict, inp.jit)
             x = smooth_envelope(x, inp.sigma / 2.0)
-    x = x + _root_need(legs, d_prev + x, strict)
+    x = x + _root_need(legs, d_prev + x, strict, inp.jit)
     if not anycons.all() and anycons.any():
         ip, wp, inx, wn = ease_weights(anycons, inp.W)
         x = x * np.where(anycons, 1.0, np.clip(wp + wn, 0.0, 1.0))[:, None]
@@ -1258,7 +1451,7 @@ def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
     for outer in range(OUTER):
         d = d + _root_step(inp, legs, d, strict, anycons)
         converged = [_solve_leg(inp, leg, d, outer + 1, jit, strict) for leg in legs]
-        if all(converged) and not np.any(_root_need(legs, d, strict)):
+        if all(converged) and not np.any(_root_need(legs, d, strict, inp.jit)):
             break
     return d
 
@@ -1355,7 +1548,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         chains = leg_chains(motion)
     except IKError as exc:
         raise FootskateError(str(exc)) from None
-    inp = _Input.of(motion, blend, smooth)
+    inp = _Input.of(motion, blend, smooth, jit)
     skipped: list = []
     legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
     d = _place_root_and_solve(inp, legs, jit)

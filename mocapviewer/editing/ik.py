@@ -132,8 +132,33 @@ def leg_chains(motion) -> list[LegChain]:
     to be rigid in the foot's frame over this motion's frames."""
     skel = motion.skeleton
     chains = memo(skel, "leg_chains", lambda: _leg_chains(skel))
-    memo(motion, "leg_points_rigid", lambda: _check_rigid(motion, chains))
+    if not memo(skel, "leg_points_rigid", lambda: _rigid_by_construction(skel, chains)):
+        memo(motion, "leg_points_rigid", lambda: _check_rigid(motion, chains))
     return chains
+
+
+def _rigid_by_construction(skel, chains) -> bool:
+    """Whether the heel, ball and tip points are rigid in the foot's frame for any motion of
+    ``skel`` (then the per-motion check, an FK and a few thousand points a drag step, would
+    always pass): the heel is the ankle plus the foot's rotation of a fixed offset; the ball
+    and the tip hang on the joint ``footplants.foot_points`` reads them from, which is rigid
+    on the foot when it is the foot bone (or a bone below it with no dofs at all) and no bone
+    from the foot down to it translates or stretches (``tx ty tz l``)."""
+    from ..analysis.footplants import _toe_joint, leg_joints, toe_offsets
+    legs, tips = leg_joints(skel), toe_offsets(skel)
+    for c in chains:
+        lj = legs[c.side]
+        top = c.foot if c.foot is not None else c.tibia
+        for j in {_toe_joint(lj), tips[c.side][0]}:
+            while j != top:  # the bones below the foot bone: no dofs
+                if j <= 0 or skel.joints[j].dofs:
+                    return False
+                j = skel.joints[j].parent
+            if j != c.tibia and any(d not in ("rx", "ry", "rz") for d in skel.joints[j].dofs):
+                return False
+            if skel.joints[j].parent != c.tibia and j != c.tibia:
+                return False
+    return True
 
 
 def _leg_chains(skel) -> list[LegChain]:
@@ -745,6 +770,13 @@ def _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterat
     return FixedPoint(sol, fo, errs, A, its)
 
 
+def _zero_nan(x) -> np.ndarray:
+    """Targets (finite, NaN where not held) with 0 for NaN, float64 and contiguous for the kernel
+    (np.nan_to_num's answer there, without its overhead)."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.ascontiguousarray(np.where(np.isnan(x), 0.0, x))
+
+
 def _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterations) -> FixedPoint:
     """:func:`fixed_point` through the compiled kernel (hinge knee, 2-dof foot)."""
     n = len(H)
@@ -754,7 +786,7 @@ def _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iteratio
     f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
     fixed_point_kernel(f64(legin.hipR), f64(H), f64(legin.G_femur), f64(legin.knee), f64(legin.foot), f64(A),
                        f64(v), np.ascontiguousarray(mh), np.ascontiguousarray(mt), np.ascontiguousarray(mh & mt),
-                       f64(np.nan_to_num(Th)), f64(np.nan_to_num(Tt)), float(jf.length), float(jt.length),
+                       _zero_nan(Th), _zero_nan(Tt), float(jf.length), float(jt.length),
                        f64(jf.direction), f64(jt.direction), f64(skel.C[ch.tibia]), f64(skel.Cinv[ch.tibia]),
                        "xyz".index(ch.knee_axis), float(ch.flex_sign), f64(skel.C[ch.foot]), f64(skel.Cinv[ch.foot]),
                        "xyz".index(ch.foot_order[0]), "xyz".index(ch.foot_order[1]), f64(ch.heel_offset),
