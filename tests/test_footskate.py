@@ -726,3 +726,60 @@ def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     assert max(max(v) for v in sl.values() if v) <= 0.002, sl
     again = footskate_cleanup(r.motion, plants, repair=False)
     assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
+
+
+def test_warm_up_compiles_what_a_path_drag_runs():
+    """tools/setup.sh and the viewer's background warm-up run footskate.warm_up: afterwards a
+    path edit with its clean-up (a drag step) needs no kernel compiled for it."""
+    from mocapviewer.core import _jit
+    if not _jit.have_numba():
+        pytest.skip("numba is not installed")
+    import numba
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.editing import footskate as fs
+    from mocapviewer.store import MotionStore
+    assert fs.warm_up()
+
+    def signatures():
+        return {(m.__name__, k): len(v.signatures) for m in (fs, ik) for k, v in vars(m).items()
+                if isinstance(v, numba.core.registry.CPUDispatcher)}
+    before = signatures()
+    assert before[("mocapviewer.editing.footskate", "_pivot_ankle_kernel")] >= 1
+    assert before[("mocapviewer.editing.ik", "fixed_point_kernel")] >= 1
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_02.amc'} as w")["ok"]
+    cps = run_line(ctx, "root_path w")["result"]["control_points"]
+    r = run_line(ctx, f"move_control_point w 2 {cps[2][0] + 0.3} {cps[2][1]}")
+    assert r["ok"], r
+    assert signatures() == before
+
+
+def test_lru_shared_by_threads_keeps_its_accounting():
+    """The edit stack's caches are read by the UI thread while the warm-up's clean-up runs in
+    another: no lost or doubled entries in the byte count, no KeyError."""
+    import threading
+    from mocapviewer.core.cache import LRU
+    lru = LRU(max_bytes=10 * 800, max_items=12)
+    errors = []
+
+    def work(seed):
+        rng = np.random.default_rng(seed)
+        try:
+            for k in rng.integers(0, 40, 4000):
+                v = lru.get(int(k), lambda: np.zeros(100))
+                assert v.shape == (100,)
+        except Exception as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+    import sys
+    threads = [threading.Thread(target=work, args=(s,)) for s in range(4)]
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # threads switch often: an unlocked cache fails most runs
+    try:
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert not errors, errors
+    assert lru.bytes == 800 * len(lru) and len(lru) <= 10

@@ -24,3 +24,5 @@ fi
 python3 -m pip install "${pipflags[@]}" -e '.[test]'
 # compile the fast loaders (numba) now, so no later run pays the few seconds it takes
 python3 -c "from mocapviewer.io.loader import warm_up; warm_up()"
+# and the footskate clean-up's (the first path drag would wait ~8 s for them)
+python3 -c "from mocapviewer.editing.footskate import warm_up; warm_up()"

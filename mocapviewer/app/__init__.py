@@ -11,8 +11,11 @@ from __future__ import annotations
 def run_app(pairs) -> int:
     """Open the viewer with the given (asf, amc) pairs or console commands (``["load", FILE]``,
     ``["open_project", PATH]``...); returns the exit status."""
+    from ..editing import footskate
     from ..io.loader import warm_in_background
     from .viewer import App  # imports imgui_bundle (before glfw)
     app = App(list(pairs))
-    warm_in_background()  # the compiled kernels, for edits of long motions, once the viewer is up
+    # the compiled kernels once the viewer is up: for edits of long motions, and the clean-up's
+    # for the first path drag (compiled at install by tools/setup.sh; loaded from the cache here)
+    warm_in_background(also=(footskate.warm_up,))
     return app.run_forever()

@@ -101,9 +101,13 @@ def lazy_njit(namespace: dict, **options):
 
     def compile_all():
         import numba
+        made = []
         for fn, more in pending:
             namespace[fn.__name__] = numba.njit(cache=True, nogil=True, **{**options, **more})(fn)
+            if more.get("inline") != "always":  # (compiled into their callers: no cache of their own)
+                made.append(namespace[fn.__name__])
         pending.clear()
+        announce_compile(*made)
 
     def register(fn, more):
         pending.append((fn, more))
@@ -132,7 +136,7 @@ def announce_compile(*dispatchers) -> None:
         return
     if not cached and not _state["announced"]:
         _state["announced"] = True
-        sys.stderr.write("mocapviewer: compiling the fast loaders once (a few seconds; later runs reuse them)\n")
+        sys.stderr.write("mocapviewer: compiling the fast kernels once (a few seconds; later runs reuse them)\n")
         sys.stderr.flush()
 
 

@@ -7,6 +7,7 @@ results whose inputs are not one object (the edit stack's per-step results).
 """
 from __future__ import annotations
 
+import threading
 import weakref
 from collections import OrderedDict
 from typing import Any, Callable, Hashable
@@ -50,27 +51,32 @@ class LRU:
         self._data: "OrderedDict[Hashable, tuple[Any, int]]" = OrderedDict()
         self.bytes = 0
         self.hits = self.misses = 0
+        self._lock = threading.Lock()
 
     def get(self, key: Hashable, compute: Callable[[], Any]):
-        hit = self._data.get(key)
-        if hit is not None:
-            self._data.move_to_end(key)
-            self.hits += 1
-            return hit[0]
-        self.misses += 1
+        with self._lock:  # (the viewer's background warm-up runs a clean-up beside the UI thread)
+            hit = self._data.get(key)
+            if hit is not None:
+                self._data.move_to_end(key)
+                self.hits += 1
+                return hit[0]
+            self.misses += 1
         value = compute()
         size = nbytes(value)
-        self._data[key] = (value, size)
-        self.bytes += size
-        while len(self._data) > 1 and (self.bytes > self.max_bytes or
-                                       (self.max_items is not None and len(self._data) > self.max_items)):
-            _, (_, s) = self._data.popitem(last=False)
-            self.bytes -= s
+        with self._lock:
+            old = self._data.pop(key, None)  # another thread computed it meanwhile
+            self.bytes += size - (old[1] if old is not None else 0)
+            self._data[key] = (value, size)
+            while len(self._data) > 1 and (self.bytes > self.max_bytes or
+                                           (self.max_items is not None and len(self._data) > self.max_items)):
+                _, (_, s) = self._data.popitem(last=False)
+                self.bytes -= s
         return value
 
     def clear(self) -> None:
-        self._data.clear()
-        self.bytes = 0
+        with self._lock:
+            self._data.clear()
+            self.bytes = 0
 
     def __len__(self) -> int:
         return len(self._data)

@@ -1574,3 +1574,26 @@ def cleanup_or_keep(motion, footplants: dict | None):
         return motion, False, f"footskate clean-up failed ({detail}); result left uncleaned"
     return res.motion, True, "footskate clean-up applied"
 
+
+
+def warm_up() -> bool:
+    """Compile (or load from numba's cache) the clean-up's kernels, this module's and ik's, by
+    cleaning the bundled sample walk with its stride lengthened by a tenth (so every stage has
+    work), e.g. at install time (``tools/setup.sh``) or in the viewer's background: the first
+    path drag then does not wait for the compiler (~8 s).  False without numba or without the
+    repository's ``assets/`` (an install from a wheel: the first clean-up compiles, saying so)."""
+    from pathlib import Path
+    from ..analysis.footplants import detect_footplants
+    from ..io.loader import load
+    assets = Path(__file__).resolve().parents[2] / "assets"
+    if not HAVE_JIT or not (assets / "07.asf").is_file() or not (assets / "07_01.amc").is_file():
+        return False
+    m = load(assets / "07.asf", assets / "07_01.amc")
+    plants = detect_footplants(m)
+    ch = np.array(m.channels)
+    skel = m.skeleton
+    for dof in ("tx", "tz"):
+        c = skel.channel_index(skel.joints[0].name, dof)
+        ch[:, c] = ch[0, c] + 1.1 * (ch[:, c] - ch[0, c])
+    footskate_cleanup(m.with_channels(ch), {p: plants[p] for p in FOOT_PARTS})
+    return True

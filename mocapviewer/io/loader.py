@@ -105,9 +105,11 @@ def warm_up() -> None:
     _amc_jit.ensure_loaded()
 
 
-def warm_in_background(delay: float = 3.0) -> threading.Thread | None:
+def warm_in_background(delay: float = 3.0, also=()) -> threading.Thread | None:
     """Load the kernels in a daemon thread after ``delay`` seconds: for a long session (the
-    viewer), whose start is not slowed and whose later edits of long motions get the kernels."""
+    viewer), whose start is not slowed and whose later edits of long motions get the kernels.
+    ``also``: more warm-ups to run there after these (the layers above pass theirs: the
+    footskate clean-up's kernels)."""
     import os
     from ..core import _jit
     if os.environ.get("MOCAPVIEWER_JIT") == "0" or not _jit.have_numba():
@@ -120,6 +122,11 @@ def warm_in_background(delay: float = 3.0) -> threading.Thread | None:
         except Exception:  # noqa: BLE001 - no kernels: the numpy paths serve
             _jit.broken("fk")
             _jit.broken("amc")
+        for fn in also:
+            try:
+                fn()
+            except Exception:  # noqa: BLE001 - a warm-up only saves time later: its failure changes nothing
+                pass
 
     t = threading.Thread(target=run, name="mocapviewer-warm-up", daemon=True)
     t.start()
