@@ -360,3 +360,26 @@ def test_forefoot_split_hands_over_from_the_ball_to_the_tip():
     assert fs.forefoot_split(ball, tip, 10, piv, free) == (34, 55)
     free[:46] = False
     assert fs.forefoot_split(ball, tip, 10, piv, free) == (40, 55)
+
+
+def test_a_toe_plant_the_join_check_lets_go_is_not_pinned(walk, monkeypatch):
+    """The join check (stage 1) lets a toe plant go: it is reported and no longer pinned (its
+    frames are free of the toe mask but where a kept plant covers them), and the targets are
+    those of the plants that remain."""
+    m, fp = walk
+    calls = []
+
+    def verdict(foot, Th, Tt, hv, tv, a, b):  # the first overlapping pair of the left foot: "toe"
+        calls.append(tv)
+        return "toe" if len(calls) == 1 else None
+    monkeypatch.setattr(fs, "_join_verdict", verdict)
+    inp = fs._Input.of(m, fs.DEFAULT_BLEND_S, fs.DEFAULT_SMOOTH_S)
+    skipped = []
+    leg = fs._build_leg(inp, ik.leg_chains(m)[0], fp, fs.DEFAULT_MAX_SLIDE, fs.DEFAULT_MARGIN,
+                        fs.DEFAULT_STRETCH, skipped)
+    gone = [iv for part, iv in skipped if part == "left_toe"]
+    assert calls and len(gone) == 1, skipped
+    kept = fs.intervals_to_mask(leg.tiv, inp.F)
+    s, e = calls[0]
+    assert not kept[s:e + 1].any() and not leg.mt[s:e + 1].any()
+    assert np.isnan(leg.Tt[s:e + 1]).all()

@@ -1138,9 +1138,12 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     _drop_pairs(hiv, toes, partial(_spin_verdict, foot, toes=toes), c.side, skipped, whole=True, given=given)
     if len(hiv) < pinned:  # where a heel let go no longer holds, the tip may
         toes.resplit(~intervals_to_mask(hiv, inp.F))
-    tiv = toes.ball
+    tiv, n_heels = toes.ball, len(hiv)
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
     _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped, given=given)
+    if toes.ball is not tiv or len(hiv) < n_heels:  # plants let go: the targets of those that remain
+        tiv = toes.ball
+        Th, Tt = _plant_targets(inp, foot, hiv, tiv)
     mh, mt = intervals_to_mask(hiv, inp.F), intervals_to_mask(tiv, inp.F)
     mp = intervals_to_mask(toes.tip, inp.F) & ~mh & ~mt  # the tip where no heel (nor a bridged ball) holds
     piv = [tuple(iv) for iv in mask_to_intervals(mp)]
