@@ -232,7 +232,7 @@ def _early(h, a, kl, level, up, hold):
     return None
 
 
-def _strike(h, vy, level, lo, kl, c0, R, skim):
+def _strike(h, vy, level, lo, kl, c0, R):
     if c0 == 0 and (vy[0] >= -R["rest_v"] or h[0] <= level + R["lift"]):
         return None
     down = [f for f in range(lo, kl + 1) if vy[f] < -R["fast"]] or \
@@ -243,8 +243,7 @@ def _strike(h, vy, level, lo, kl, c0, R, skim):
     if down:
         last = len(h) - 1
         for f in range(down[-1] + 1, kl + 1):
-            down_at = h[f] <= level + R["lift"] or not skim[f]
-            if h[f] - min(h[min(f + 1, last)], h[min(f + 2, last)]) <= 2 * R["rest"] and down_at:
+            if h[f] - min(h[min(f + 1, last)], h[min(f + 2, last)]) <= 2 * R["rest"] and h[f] <= level + R["lift"]:
                 cands.append(f)
                 break
     return min(cands) if cands else kl
@@ -308,7 +307,6 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
         win = _runs_of([masks["heel"][f] or masks["toe"][f] for f in range(n)])
         cores = {w: _naive_cores(masks[w], win, H[f"{side}_{w}"], hold, have, lift, n, fps) for w in ("heel", "toe")}
         moving = {"heel": None, "toe": [v > sp.speed for v in HS[f"{side}_toe"]]}
-        skim = {"heel": [v > sp.heel_speed for v in HS[f"{side}_heel"]], "toe": moving["toe"]}
         res = {w: [False] * n for w in ("heel", "toe")}
         for k, (a, b) in enumerate(win):
             lo = max(win[k - 1][1] + 1 if k else 0, a - reach)
@@ -322,7 +320,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     level, kl = _level_at(h, c0, c1, hold, fp.LEVEL_FRONT, have)
                     kl = max(kl, start)
                     s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
-                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, skim[w])
+                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R)
                     early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
                     if early is None:
                         anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n)

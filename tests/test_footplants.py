@@ -86,7 +86,6 @@ MISSED_TARGETS = {
                    "landing, the ball offs come 30 frames early, the heel offs 13 late",
     "07_01_on_137": "2.23 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 3.4 frames; an extra "
                     "toe strike at a swing scuff",
-    "16_11": "1.72 frames (target 1.5): toe strike 4.6 frames (max 11: slow, sliding landings)",
     "137_16": "3.69 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "137_33": "interval mean 2.55 (target 3: met) but toe off 6.07 frames, over twice the target (the "
               "shuffle's toes drag; its first steps from standing 13 and 22 frames late)",
@@ -555,21 +554,22 @@ def test_rocking_is_bridged_but_a_tap_is_not():
     assert k == 8  # the 8 mm rock at 2-4 is left behind; the last frame within 5 mm is 7
 
 
-def test_a_strike_waits_for_a_skimming_point_to_land():
-    """A heel whose fast descent stops 9 mm above the level it keeps while it still moves
-    forward at swing speed (16_11's second right step: 2.3 m/s at frame 174) skims the floor:
-    its strike is where it has come down to within lift of its level (the definition: "it sits
-    within a few mm of the level it keeps").  Stopped as high but slow (a ball settling on its
-    pad, 137_33's old man), it has landed there."""
+def test_a_strike_waits_for_the_point_to_come_down_to_its_level():
+    """A point whose fast descent stops 9 mm above the level it keeps has not struck yet: its
+    strike is where it has come down to within lift of its level (the gait definition: "it
+    sits within a few mm of the level it keeps"), whether it pauses there skimming forward at
+    swing speed (16_11's second right heel: 2.3 m/s at frame 174) or slowly (a ball settling
+    on its pad: 16_11's slow forefoot landings, labelled where the ball reaches its level).  A
+    point that stops within lift of its level has landed where it stops."""
     fps, lift, rest = 120.0, 0.005, 0.07 / 120.0
     tol = (0.002, lift, rest, 0.20, 0.07)
     h = np.concatenate([np.linspace(0.08, 0.009, 15), np.full(6, 0.009), np.linspace(0.009, 0.0, 8), np.zeros(20)])
     vy = np.gradient(h) * fps
-    skim = np.zeros(h.size, bool)
-    skim[:21] = True  # moving forward faster than a planted heel up to the end of the pause
     kl = h.size - 8
-    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, skim) >= 21 + 3  # down to within lift of its level
-    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, np.zeros(h.size, bool)) == 15  # slow: landed at the pause
+    s = fp._strike(h, vy, 0.0, 0, kl, tol, 5)
+    assert 21 + 3 <= s <= 21 + 8 and h[s] <= lift  # down to within lift of its level, not at the pause (15)
+    low = np.concatenate([np.linspace(0.08, 0.004, 15), np.full(6, 0.004), np.linspace(0.004, 0.0, 8), np.zeros(20)])
+    assert fp._strike(low, np.gradient(low) * fps, 0.0, 0, kl, tol, 5) == 15  # within lift at the pause
 
 
 def test_toe_pivots_read_which_forefoot_point_may_hold():

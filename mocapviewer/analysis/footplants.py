@@ -529,12 +529,12 @@ def _level_at(h: np.ndarray, s: int, e: int, hold: int, run_max=None, front: flo
     return float(run_max[i]), i
 
 
-def _strike(h, vy, level, lo, kl, tol, c0: int, skim) -> int | None:
+def _strike(h, vy, level, lo, kl, tol, c0: int) -> int | None:
     """The strike of a point whose step level ``level`` is held from frame ``kl``: the first
     frame its fast descent is over -- it no longer sinks (less than ``rest`` a frame over the
     next two frames) after its last frame sinking faster than ``fast``, and it is down: within
-    ``lift`` of the level, or not ``skim`` (a bool mask: faster horizontally than a planted
-    point) -- or, if earlier, the
+    ``lift`` of the level (the gait definition: a pause above it, fast or slow, is not yet the
+    strike) -- or, if earlier, the
     first frame it is within ``arrive`` of the level after its last frame more than ``lift``
     above it (an undershoot at impact: the strike is where it reaches the level, not the
     bottom of the dip).  None when its coarse plant starts at the clip's first frame (``c0`` =
@@ -556,10 +556,9 @@ def _strike(h, vy, level, lo, kl, tol, c0: int, skim) -> int | None:
         j = lo + down + 1
         idx = np.arange(j, kl + 1)
         sink = h[idx] - np.minimum(h[np.minimum(idx + 1, last)], h[np.minimum(idx + 2, last)])
-        # ... and it is down: within lift of its level, or no faster than a planted point (one
-        # that stops sinking while it skims forward at swing speed has not landed)
-        down_at = (h[idx] <= level + lift) | ~skim[idx]
-        ok = _first((sink <= 2 * rest) & down_at)
+        # ... and it is down: within lift of its level (one that stops sinking above it, skimming
+        # forward or settling on its pad, has not landed yet)
+        ok = _first((sink <= 2 * rest) & (h[idx] <= level + lift))
         if ok >= 0:
             cands.append(j + ok)
     return min(cands) if cands else kl
@@ -720,8 +719,6 @@ class _Track:
         # a ball sliding faster than a planted toe may has left (a heel creeps forward as
         # the foot rolls flat: its height alone says when it leaves)
         self.moving = _horizontal_speed(sig, part) > sig.scaled.speed if part.endswith("_toe") else None
-        # faster than a planted point of its kind (the strike waits for a skimming point to land)
-        self.skim = _horizontal_speed(sig, part) > part_thresholds(sig.scaled, part)[1]
         self.levels = {}
         self.rmax = _running(self.h, rd.hold, np.maximum) if n >= rd.hold else None
         self.rmin = _running(self.h, rd.hold, np.minimum) if n >= rd.hold else None
@@ -759,7 +756,7 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     level, kl = tr.level(c0, c1, rd)
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
-    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.skim)
+    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0)
     early = _early_lift(tr, lo if s is None else s, kl, level, rd.up[what], rd.hold)
     if early is None:
         anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=what == "heel", moving=tr.moving)
