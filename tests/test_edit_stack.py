@@ -302,3 +302,25 @@ def test_a_blend_of_an_averaged_motion_is_stale_when_the_average_s_source_change
     assert len(stale) == 1 and stale[0].startswith("averaged motion") and "137_16.amc has changed" in stale[0]
     ok(ctx, "undo")
     assert ok(ctx, "edits b")["stale"] == []
+
+
+def test_a_path_drag_below_a_clean_up_layer_does_not_measure_its_slides(monkeypatch):
+    """The footskate layer's slide table is measured when asked (``footskate_cleanup``'s answer,
+    ``ev.footskate_slides``), not each time a drag below it re-runs the clean-up."""
+    ctx = Context(MotionStore())
+    ok(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'} as w")
+    cps = ok(ctx, "root_path w")["control_points"]
+    ok(ctx, "path_cleanup w off")
+    r = ok(ctx, "footskate_cleanup w")
+    assert r["slides"]["left_heel"]["after_mm"] <= 2.0 and r["layers_above"] == []
+    calls = []
+    real = ev.foot_slides
+    monkeypatch.setattr(ev, "foot_slides", lambda *a, **k: calls.append(1) or real(*a, **k))
+    for k in range(3):
+        ok(ctx, f"move_control_point w 2 {cps[2][0] + 0.1 * (k + 1)} {cps[2][1]}")
+    e = ctx.store.get("w")
+    assert ev.evaluate(e).steps[e.layer_index("footskate")].info["root_offset_max_m"] >= 0
+    assert calls == []  # three clean-ups, no measurement
+    t = ev.footskate_slides(e)
+    assert len(calls) == 2 and t["left_heel"]["after_mm"] <= 2.0  # before and after, once
+    assert ev.footskate_slides(e) is t and len(calls) == 2  # kept with the result

@@ -282,8 +282,8 @@ def cmd_footskate(ctx, args):
     step = ev.evaluate(e).steps[e.layer_index("footskate")]
     if step.error:
         raise failed(f"{e.name}: {step.error}")
-    info = dict(step.info)
-    slides = info["slides"]
+    slides = ev.footskate_slides(e)
+    info = {"slides": slides, **step.info}
     worst_b = max(v["before_mm"] for v in slides.values())
     worst_a = max(v["after_mm"] for v in slides.values())
     text = f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm"

@@ -301,9 +301,23 @@ def cleanup_summary(res) -> dict:
             "stretch_stored": res.report.get("stretch_stored", False)}
 
 
-def slide_report(before, res, plants: dict) -> dict:
-    return {"slides": slide_table(foot_slides(before, plants), foot_slides(res.motion, plants)),
-            **cleanup_summary(res)}
+def footskate_slides(entry: MotionEntry) -> dict | None:
+    """The footskate layer's slide table (as :func:`path_slides`: its input before, its output
+    after), measured when asked and kept with the layer's result: a path drag below the layer
+    re-runs the clean-up at every step, not the measurement.  None without a working layer."""
+    i = entry.layer_index("footskate")
+    if i is None:
+        return None
+    evn = evaluate(entry)
+    step = evn.steps[i]
+    if not step.active or step.error:
+        return None
+
+    def measure():
+        plants = thaw_plants(_plants_before(entry, list(evn.steps[:i])))
+        inp = evn.steps[i - 1].motion if i > 0 else evn.source
+        return slide_table(foot_slides(inp, plants), foot_slides(step.motion, plants))
+    return memo(step, "slides", measure)
 
 
 def _run_footskate(motion, p, plants):
@@ -311,7 +325,7 @@ def _run_footskate(motion, p, plants):
     if not any(d.values()):
         raise LayerFailed("no foot plants (detect them or give *_strikes)")
     res = footskate_cleanup(motion, d, max_stretch=p.stretch)
-    return res.motion, slide_report(motion, res, d), None
+    return res.motion, cleanup_summary(res), None  # the slides: footskate_slides, when asked
 
 
 RUN = {"signal": _run_signal, "path": _run_path, "footskate": _run_footskate, "fps": _run_fps}
