@@ -365,11 +365,13 @@ class PathEdit:
         return {p: self.map_intervals(ivs) for p, ivs in plants.items() if isinstance(ivs, list)}
 
 
-def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", turn="auto") -> PathEdit:
+def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", turn="auto",
+              weight: float | None = None) -> PathEdit:
     """Rebuild the root of ``motion`` (whose path is ``old``) to follow ``new``.
 
     Joint angles other than the root's yaw are untouched; see the module doc for the maths
-    (``turn``: "auto", "follow" or "carry").
+    (``turn``: "auto", "follow" or "carry"; ``weight``: its ``turn_weight``, when the caller
+    keeps it: it depends on the motion and ``old`` only, not on the edit).
     """
     if mode not in MODES:
         raise PathError(f"unknown mode {mode!r} (expected one of {', '.join(MODES)})")
@@ -404,7 +406,7 @@ def edit_path(motion, old: PathCurve, new: PathCurve, mode: str = "duration", tu
     c0 = d0[:, 1] + 1j * d0[:, 0]
     c1 = d1[:, 1] + 1j * d1[:, 0]
     z = c1 * np.conj(c0)
-    w = turn_weight(motion, old, turn)
+    w = turn_weight(motion, old, turn) if weight is None else float(weight)
     if 0.0 < w < 1.0:
         # a motion that only partly faces along its path: its tangents reverse now and then
         # (a dancer stepping back), where the heading change swings through 180 degrees in a

@@ -251,7 +251,8 @@ def _path_edit(motion, p, plants, curve0, curve):
     base = motion
     if p.cleanup:
         base = REPAIRED.get((motion, plants), lambda: repair_glitches(motion, thaw_plants(plants))[0])
-    return pathm.edit_path(base, curve0, curve, p.mode, p.turn)
+    w = memo(base, ("turn_weight", p.knots, p.turn), lambda: pathm.turn_weight(base, curve0, p.turn))
+    return pathm.edit_path(base, curve0, curve, p.mode, p.turn, weight=w)
 
 
 def _path_plants(plants: tuple, source_u) -> dict:
