@@ -103,6 +103,47 @@ def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
     assert config.load_settings()["window_size"] == [1600, 900]  # remembered for the next start
 
 
+
+def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, user_dirs):
+    """View > Scene only hides the panels, the console and the curve windows (the transport
+    stays): the scene fills the window but the menu, status bar and transport strip; Ctrl+Space
+    brings back exactly those that were showing, in the default layout; playing is untouched."""
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2), (A09, M9), (A137, M137)], remote=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        for t in ("Signal", "Path editing", "Motion graph", "Blend"):
+            app.set_panel_open(t, True)
+        app.new_curve_window(joint="ltibia")
+        ctx.yield_(6)
+        seen["playing"] = app.store.transport["playing"]
+        ctx.menu_click("//##MainMenuBar/View/Scene only")
+        ctx.yield_(6)
+        seen["hidden"] = {"view": app.view_rect, "display": tuple(imgui.get_io().display_size),
+                          "shown": [t for t in ("Motions", "Console", "Foot plants", "Signal", "DOF curves 1")
+                                    if window(t) is not None and window(t).active],
+                          "transport": window("Transport") is not None and window("Transport").active}
+        ctx.key_down(imgui.Key.left_ctrl)
+        ctx.key_press(imgui.Key.space)
+        ctx.key_up(imgui.Key.left_ctrl)
+        ctx.yield_(6)
+        seen["playing_after"] = app.store.transport["playing"]
+        docked_layout(app, seen, "back")
+        seen["back_open"] = (app.panel_open("Signal"), app.panel_open("Foot plants"), app.curves[0].open)
+
+    run_app(app, test)
+    h = seen["hidden"]
+    W, H = h["display"]
+    vx, vy, vw, vh = h["view"]
+    assert h["shown"] == [] and h["transport"], h
+    assert vw >= W - 2 and vh >= H - 130 and vw * vh >= 0.85 * W * H, h  # menu, status, transport
+    assert seen["playing_after"] == seen["playing"]  # ctrl+space is not space
+    assert seen["back_open"] == (True, True, True)
+    check_layout(seen["back"])
+
 def test_gui_opens_maximized_on_the_work_area(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App, display_work_area

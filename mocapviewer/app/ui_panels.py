@@ -368,6 +368,8 @@ def show_menus(app) -> None:
                 app.set_remote(on)
             imgui.end_menu()
         imgui.separator()
+        if imgui.menu_item("Scene only", "Ctrl+Space", app.scene_only is not None)[0]:
+            app.toggle_scene_only()
         if imgui.menu_item("Reset layout", "", False)[0]:
             app.reset_layout()
         if imgui.menu_item("New DOF curve window", "", False)[0]:

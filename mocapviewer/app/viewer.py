@@ -115,6 +115,7 @@ class App:
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
         self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
         self._redock = 0  # frames left that dock every window again (after "reset layout")
+        self.scene_only: dict | None = None  # the windows "Scene only" hid, to bring back
         self.project_ui = ui_project.ProjectUI(self)
         self._unsub = self.store.subscribe(self._on_store)
         errs = plugins.discover()
@@ -589,8 +590,38 @@ class App:
             imgui.end()
         self._redock = max(0, self._redock - 1)
 
+    def toggle_scene_only(self) -> None:
+        """View > Scene only (Ctrl+Space): hide the panels, the console and the curve windows so
+        the scene fills the window (the transport, menu and status bar stay: the clock is the
+        scene's); again: bring back those that were showing."""
+        dp = hello_imgui.get_runner_params().docking_params
+        if self.scene_only is None:
+            docked = [w.label for w in dp.dockable_windows if w.is_visible and w.label != "Transport"]
+            panels = [t for t, on in self.panel_state.items() if on]
+            curves = [cw for cw in self.curves if cw.open]
+            self.scene_only = {"docked": docked, "panels": panels, "curves": curves}
+            for w in dp.dockable_windows:
+                if w.label in docked:
+                    w.is_visible = False
+            for t in panels:
+                self.panel_state[t] = False
+            for cw in curves:
+                cw.open = False
+            return
+        hid, self.scene_only = self.scene_only, None
+        for w in dp.dockable_windows:
+            if w.label in hid["docked"]:
+                w.is_visible = True
+        for t in hid["panels"]:
+            self.panel_state[t] = True
+        for cw in hid["curves"]:  # (a closed curve window leaves the list when drawn)
+            cw.open = True
+        self.curves = hid["curves"] + [cw for cw in self.curves if cw not in hid["curves"]]
+
     def reset_layout(self) -> None:
         """Put every window back where the default layout has it (View > Reset layout)."""
+        if self.scene_only is not None:  # and bring back those "Scene only" hid
+            self.toggle_scene_only()
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
         dp.docking_splits = ui_panels.layout_splits(io.display_size.x, io.display_size.y)
@@ -613,7 +644,7 @@ class App:
             return
         K = imgui.Key
         if imgui.is_key_pressed(K.space, False):
-            self.toggle_play()
+            self.toggle_scene_only() if io.key_ctrl else self.toggle_play()
         if imgui.is_key_pressed(K.right_arrow):
             self.step(1)
         if imgui.is_key_pressed(K.left_arrow):
