@@ -118,6 +118,7 @@ def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, us
         for t in ("Signal", "Path editing", "Motion graph", "Blend"):
             app.set_panel_open(t, True)
         app.new_curve_window(joint="ltibia")
+        app.panel_state["_open_params"] = {"dir": "/tmp"}  # a widget's state beside the panels' flags
         ctx.yield_(6)
         seen["playing"] = app.store.transport["playing"]
         ctx.menu_click("//##MainMenuBar/View/Scene only")
@@ -133,6 +134,7 @@ def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, us
         seen["playing_after"] = app.store.transport["playing"]
         docked_layout(app, seen, "back")
         seen["back_open"] = (app.panel_open("Signal"), app.panel_open("Foot plants"), app.curves[0].open)
+        seen["widget_state"] = app.panel_state.get("_open_params")
 
     run_app(app, test)
     h = seen["hidden"]
@@ -142,6 +144,7 @@ def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, us
     assert vw >= W - 2 and vh >= H - 130 and vw * vh >= 0.85 * W * H, h  # menu, status, transport
     assert seen["playing_after"] == seen["playing"]  # ctrl+space is not space
     assert seen["back_open"] == (True, True, True)
+    assert seen["widget_state"] == {"dir": "/tmp"}
     check_layout(seen["back"])
 
 def test_gui_opens_maximized_on_the_work_area(xdisplay, user_dirs):

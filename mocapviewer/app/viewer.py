@@ -412,6 +412,8 @@ class App:
 
     def before_exit(self) -> None:
         self.project_ui.clean_exit()
+        if self.scene_only is not None:  # the next start shows the windows "Scene only" hid
+            self.toggle_scene_only()
         if self.remote is not None:
             self.remote.close()
             self.remote = None
@@ -597,7 +599,7 @@ class App:
         dp = hello_imgui.get_runner_params().docking_params
         if self.scene_only is None:
             docked = [w.label for w in dp.dockable_windows if w.is_visible and w.label != "Transport"]
-            panels = [t for t, on in self.panel_state.items() if on]
+            panels = [t for t in plugins.PANELS if self.panel_state.get(t) is True]  # (not the widgets' state)
             curves = [cw for cw in self.curves if cw.open]
             self.scene_only = {"docked": docked, "panels": panels, "curves": curves}
             for w in dp.dockable_windows:
