@@ -36,6 +36,15 @@ def path_layer(entry):
     return (None, None) if i is None else (i, entry.edits[i])
 
 
+def edited_path_layer(ctx, name):
+    """(entry, index, Edit) of a motion that has a path layer; a command error otherwise."""
+    e = ctx.entry(name)
+    i, layer = path_layer(e)
+    if layer is None:
+        raise failed(f"{e.name} has no path edit")
+    return e, i, layer
+
+
 def path_input(entry):
     """The motion the path layer reads (or would read: the current motion)."""
     i, _ = path_layer(entry)
@@ -176,10 +185,7 @@ def cmd_move_cp(ctx, args):
 def cmd_path_slides(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
-    e = ctx.entry(args[0])
-    i, layer = path_layer(e)
-    if layer is None:
-        raise failed(f"{e.name} has no path edit")
+    e, i, _ = edited_path_layer(ctx, args[0])
     table, info = ev.path_slides(e), ev.evaluate(e).steps[i].info.get("footskate")
     if table is None:
         raise failed(f"{e.name}: the path edit's clean-up was {info}" if isinstance(info, str) else
@@ -239,10 +245,7 @@ def cmd_remove_cp(ctx, args):
 def cmd_reset_path(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
-    e = ctx.entry(args[0])
-    i, _ = path_layer(e)
-    if i is None:
-        raise failed(f"{e.name} has no path edit")
+    e, i, _ = edited_path_layer(ctx, args[0])
     ctx.store.remove_layer(e.name, i)
     e = ctx.entry(e.name)
     if e.display.show_path:
@@ -257,10 +260,7 @@ def cmd_reset_path(ctx, args):
 def cmd_path_cleanup(ctx, args):
     if len(args) != 2 or args[1] not in ("on", "off"):
         raise CommandError("expected MOTION on|off")
-    e = ctx.entry(args[0])
-    _, layer = path_layer(e)
-    if layer is None:
-        raise failed(f"{e.name} has no path edit")
+    e, _, layer = edited_path_layer(ctx, args[0])
     _set_path(ctx, e, replace(layer.params, cleanup=args[1] == "on"))
     return f"{e.name}: clean-up after the path edit {args[1]}"
 
