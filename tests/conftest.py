@@ -27,6 +27,16 @@ os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in [os.environ
 needs_shared = pytest.mark.skipif(not HAVE_SHARED, reason="../shared/data is not present")
 
 
+def context_in(folder, *assets):
+    """A console context working in ``folder``, with the named bundled files copied there (a
+    project's sources beside it)."""
+    from mocapviewer.console import Context
+    from mocapviewer.store import MotionStore
+    for f in assets:
+        shutil.copy(ASSETS / f, Path(folder) / f)
+    return Context(MotionStore(), cwd=str(folder))
+
+
 def ok(ctx, line):
     """Run a console command that must succeed; its result."""
     from mocapviewer.console import run_line

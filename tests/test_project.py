@@ -12,7 +12,7 @@ import pytest
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS, ROOT, SHARED, needs_shared, ok, shared_pairs
+from conftest import ASSETS, ROOT, SHARED, context_in, needs_shared, ok, shared_pairs
 
 
 def snapshot(store) -> dict:
@@ -66,9 +66,7 @@ def every_kind(ctx, name):
 @pytest.fixture
 def work(tmp_path):
     """The bundled samples copied into a project folder, with a document using every record."""
-    for f in ("07.asf", "07_01.amc", "07_02.amc", "137.asf", "137_16.amc"):
-        shutil.copy(ASSETS / f, tmp_path / f)
-    c = Context(MotionStore(), cwd=str(tmp_path))
+    c = context_in(tmp_path, "07.asf", "07_01.amc", "07_02.amc", "137.asf", "137_16.amc")
     ok(c, "load 07.asf 07_01.amc")
     ok(c, "load 07.asf 07_02.amc")
     ok(c, "load 137.asf 137_16.amc")

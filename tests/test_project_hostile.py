@@ -5,7 +5,6 @@ nothing opens fails the command and leaves the document as it was."""
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 
@@ -14,7 +13,7 @@ import pytest
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS, ok
+from conftest import context_in, ok
 
 # replacements of a value: other types and out-of-range numbers
 HOSTILE = [None, True, -3, 1e300, "fast", [1, 2], {"a": 1}]
@@ -24,9 +23,7 @@ HOSTILE = [None, True, -3, 1e300, "fast", [1, 2], {"a": 1}]
 def saved(tmp_path_factory):
     """A small project with a motion holding a layer of every kind, a derived and an averaged motion."""
     folder = tmp_path_factory.mktemp("hostile")
-    for f in ("07.asf", "07_02.amc"):
-        shutil.copy(ASSETS / f, folder / f)
-    c = Context(MotionStore(), cwd=str(folder))
+    c = context_in(folder, "07.asf", "07_02.amc")
     ok(c, "load 07.asf 07_02.amc as a")
     ok(c, "set_fps a 60")
     ok(c, "band_gain a lowerback.ry 4-6 3")
