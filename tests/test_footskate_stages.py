@@ -51,7 +51,7 @@ def bent(walk):
     legs = [fs._build_leg(inp, c, fp, fs.DEFAULT_MAX_SLIDE, fs.DEFAULT_MARGIN, fs.DEFAULT_STRETCH, skipped)
             for c in ik.leg_chains(e)]
     before = [leg.Astar.copy() for leg in legs]
-    d = fs._place_root_and_solve(inp, legs, True)
+    d = fs._place_root_and_solve(inp, legs)
     return SimpleNamespace(motion=e, inp=inp, legs=legs, d=d, astar_before=before, skipped=skipped)
 
 

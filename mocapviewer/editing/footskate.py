@@ -222,10 +222,7 @@ def _pivot_ankle_kernel(T, r1, H, r2, A, mu, rmax, limit, grid, out):
         if wl > 1e-12 * max(r1, 1e-300):
             u0, u1, u2 = w0 / max(wl, 1e-300), w1 / max(wl, 1e-300), w2 / max(wl, 1e-300)
         else:  # A on the toe-hip line: a perpendicular (n x x, or n x y)
-            if abs(n0) < 0.9:
-                u0, u1, u2 = n1 * 0.0 - n2 * 0.0, n2 * 1.0 - n0 * 0.0, n0 * 0.0 - n1 * 1.0
-            else:
-                u0, u1, u2 = n1 * 0.0 - n2 * 1.0, n2 * 0.0 - n0 * 0.0, n0 * 1.0 - n1 * 0.0
+            u0, u1, u2 = (0.0, n2, -n1) if abs(n0) < 0.9 else (-n2, 0.0, n0)
             ul = max(np.sqrt(u0 * u0 + u1 * u1 + u2 * u2), 1e-300)
             u0, u1, u2 = u0 / ul, u1 / ul, u2 / ul
         tA = np.arctan2(wl, along)
@@ -1302,9 +1299,9 @@ def _two_balls_1(x1, y1, z1, R1, x2, y2, z2, R2):
     sm = -mx * nx + -my * ny + -mz * nz
     wx, wy, wz = -mx - sm * nx, -my - sm * ny, -mz - sm * nz
     if not np.sqrt(wx * wx + wy * wy + wz * wz) > 1e-12:  # n x y, or n x x
-        wx, wy, wz = ny * 0.0 - nz * 1.0, nz * 0.0 - nx * 0.0, nx * 1.0 - ny * 0.0
+        wx, wy, wz = -nz, 0.0, nx
         if not np.sqrt(wx * wx + wy * wy + wz * wz) > 1e-9:
-            wx, wy, wz = ny * 0.0 - nz * 0.0, nz * 1.0 - nx * 0.0, nx * 0.0 - ny * 1.0
+            wx, wy, wz = 0.0, nz, -ny
     wl = max(np.sqrt(wx * wx + wy * wy + wz * wz), 1e-300)
     return mx + h * (wx / wl), my + h * (wy / wl), mz + h * (wz / wl)
 
@@ -1335,7 +1332,7 @@ def _root_need_kernel(A1, H1, R1, a1, A2, H2, R2, a2, d, strict, inner, slack, e
             x, y, z, r = (x1, y1, z1, r1) if a1[f] else (x2, y2, z2, r2)
             k = max(0.0, 1.0 - r / max(np.sqrt(x * x + y * y + z * z), 1e-300))
             px, py, pz = x * k, y * k, z * k
-        e[f, 0], e[f, 1], e[f, 2] = 0.0 + px, -drop + py, 0.0 + pz
+        e[f, 0], e[f, 1], e[f, 2] = px, py - drop, pz
 
 
 def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
@@ -1358,7 +1355,7 @@ def _root_step(inp: _Input, legs: list, d_prev, strict, anycons) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- stage 4: leg solve
-def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool:
+def _solve_leg(inp: _Input, leg: Leg, d, passes: int, strict) -> bool:
     """Solve ``leg`` at its constrained frames with the hips moved by ``d``: the frames where
     the heel or the ball is held, then (the tip plants placed from the solved hand-overs,
     :func:`_follow_the_ball`) those where the toe tip is; in a later pass only the frames
@@ -1376,7 +1373,7 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool
         leg.solve = LegSolve(idx, LegInput.at(c, inp.G, inp.ch, idx))
     Hd = leg.H + d
     tip = leg.mp[idx]
-    parts = [_solve_group(inp, leg, c, idx, np.flatnonzero(~tip), Hd, jit)]
+    parts = [_solve_group(inp, leg, c, idx, np.flatnonzero(~tip), Hd)]
     if tip.any():
         if leg.follow:
             rows = np.flatnonzero(~tip)
@@ -1386,7 +1383,7 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool
             moved |= [bool(np.any(Hd[s - 1:e + 1] != leg.hips[s - 1:e + 1])) for s, e in leg.follow]
             if moved.any():  # the hand-overs the solve moved, the plants whose hips moved (a later pass: near the root's change)
                 _follow_the_ball(inp, leg, (ank, G), Hd, np.flatnonzero(moved))
-        parts.append(_solve_group(inp, leg, c.on_tip(), idx, np.flatnonzero(tip), Hd, jit))
+        parts.append(_solve_group(inp, leg, c.on_tip(), idx, np.flatnonzero(tip), Hd))
     res = leg.solve.result = FixedPoint.combine(parts, idx.size)
     leg.solve.last = (Hd[idx], res.ankle.copy())
     err = float(res.err.max())
@@ -1401,25 +1398,25 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, jit: bool, strict) -> bool
     return True
 
 
-def _solve_group(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> tuple:
+def _solve_group(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd) -> tuple:
     """(rows, FixedPoint of those rows): the solve of the constrained frames ``idx[rows]``
     (one toe point, the chain ``c``'s), re-using the last pass's result where neither the
     hips nor the ankle targets changed since."""
     if leg.solve.result is None or not rows.size:
-        return rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit)
+        return rows, _solve_rows(inp, leg, c, idx, rows, Hd)
     H0, A0 = leg.solve.last
     f = idx[rows]
     stale = np.any(Hd[f] != H0[rows], axis=1) | np.any(leg.Astar[f] != A0[rows], axis=1)
     if stale.all():
-        return rows, _solve_rows(inp, leg, c, idx, rows, Hd, jit)
+        return rows, _solve_rows(inp, leg, c, idx, rows, Hd)
     old = _take(leg.solve.result, rows)
     if not stale.any():
         return rows, old
-    new = _solve_rows(inp, leg, c, idx, rows[stale], Hd, jit)
+    new = _solve_rows(inp, leg, c, idx, rows[stale], Hd)
     return rows, FixedPoint.combine([(np.flatnonzero(~stale), _take(old, ~stale)), (np.flatnonzero(stale), new)], rows.size)
 
 
-def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) -> FixedPoint:
+def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd) -> FixedPoint:
     """The fixed-point leg solve at the constrained frames ``idx[rows]`` with the chain ``c``
     (its toe point the ball, or the toe tip), the hips at ``Hd``."""
     f = idx[rows]
@@ -1433,7 +1430,7 @@ def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd, jit: bool) ->
     if mt.any():
         v[mt] = unit(Tt[mt] - A[mt])
     return fixed_point(inp.skel, c, leg.solve.joints.take(rows), Hd[f], A, v, leg.mh[f], mt, leg.Th[f], Tt,
-                       leg.stretch, inp.tol, ITERATIONS, jit)
+                       leg.stretch, inp.tol, ITERATIONS, inp.jit)
 
 
 def _take(fp: FixedPoint, k) -> FixedPoint:
@@ -1443,7 +1440,7 @@ def _take(fp: FixedPoint, k) -> FixedPoint:
     return FixedPoint(type(sol)(*cut), fp.foot[k], fp.err[k], fp.ankle[k], fp.iterations)
 
 
-def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
+def _place_root_and_solve(inp: _Input, legs: list) -> np.ndarray:
     """Stages 3 and 4 in turn: place the root, solve the legs from it, until every target is
     met and in reach (at most OUTER passes).  Each pass adds only what the targets still need
     to the previous placement (placed anew, a target the last pass just reached falls under
@@ -1453,7 +1450,7 @@ def _place_root_and_solve(inp: _Input, legs: list, jit: bool) -> np.ndarray:
     strict = np.zeros(inp.F, dtype=bool)
     for outer in range(OUTER):
         d = d + _root_step(inp, legs, d, strict, anycons)
-        converged = [_solve_leg(inp, leg, d, outer + 1, jit, strict) for leg in legs]
+        converged = [_solve_leg(inp, leg, d, outer + 1, strict) for leg in legs]
         if all(converged) and not np.any(_root_need(legs, d, strict, inp.jit)):
             break
     return d
@@ -1554,7 +1551,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     inp = _Input.of(motion, blend, smooth, jit)
     skipped: list = []
     legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
-    d = _place_root_and_solve(inp, legs, jit)
+    d = _place_root_and_solve(inp, legs)
     out = _write_back(inp, legs, d)
     rep = {"legs": {leg.chain.side: leg.info for leg in legs},
            "root_offset_max_m": float(_norm(d).max() * inp.mpu) if inp.F else 0.0, "blend_frames": inp.W,
@@ -1576,7 +1573,6 @@ def cleanup_or_keep(motion, footplants: dict | None):
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         return motion, False, f"footskate clean-up failed ({detail}); result left uncleaned"
     return res.motion, True, "footskate clean-up applied"
-
 
 
 def warm_up() -> bool:
