@@ -267,24 +267,42 @@ def path_slides(entry: MotionEntry) -> dict | None:
     layer that cleaned up.  Measured when asked (the edit made again, both measured: ~5 ms)
     and kept with the layer's result: a drag step, which would measure every step for a
     table nobody reads until the drag ends, does not."""
-    i = entry.layer_index("path")
+    return _layer_slides(entry, "path", _measure_path_slides)
+
+
+def footskate_slides(entry: MotionEntry) -> dict | None:
+    """The footskate layer's slide table (as :func:`path_slides`: its input before, its output
+    after), measured when asked and kept with the layer's result: a path drag below the layer
+    re-runs the clean-up at every step, not the measurement.  None without a working layer."""
+    return _layer_slides(entry, "footskate", _measure_footskate_slides)
+
+
+def _layer_slides(entry: MotionEntry, kind: str, measure) -> dict | None:
+    i = entry.layer_index(kind)
     if i is None:
         return None
     evn = evaluate(entry)
     step = evn.steps[i]
-    if not step.active or step.error or not isinstance(step.info.get("footskate"), dict):
+    if not step.active or step.error:
         return None
-    return memo(step, "slides", lambda: _measure_path_slides(entry, evn, i))
+    return memo(step, "slides", lambda: measure(entry, evn, i))
 
 
-def _measure_path_slides(entry: MotionEntry, evn: Evaluation, i: int) -> dict:
+def _measure_path_slides(entry: MotionEntry, evn: Evaluation, i: int) -> dict | None:
     step = evn.steps[i]
+    if not isinstance(step.info.get("footskate"), dict):  # no clean-up ran (not moved, off, skipped)
+        return None
     p = step.edit.params
-    inp = evn.steps[i - 1].motion if i > 0 else evn.source
+    inp = input_of(entry, i)
     plants = _plants_before(entry, list(evn.steps[:i]))
     before = _path_edit(inp, p, plants, *path_curves(inp, p)).motion
     mapped = _path_plants(plants, step.source_u)
     return slide_table(foot_slides(before, mapped), foot_slides(step.motion, mapped))
+
+
+def _measure_footskate_slides(entry: MotionEntry, evn: Evaluation, i: int) -> dict:
+    plants = thaw_plants(_plants_before(entry, list(evn.steps[:i])))
+    return slide_table(foot_slides(input_of(entry, i), plants), foot_slides(evn.steps[i].motion, plants))
 
 
 def slide_table(before: dict, after: dict) -> dict:
@@ -300,25 +318,6 @@ def slide_table(before: dict, after: dict) -> dict:
 def cleanup_summary(res) -> dict:
     return {"root_offset_max_m": res.report["root_offset_max_m"],
             "stretch_stored": res.report.get("stretch_stored", False)}
-
-
-def footskate_slides(entry: MotionEntry) -> dict | None:
-    """The footskate layer's slide table (as :func:`path_slides`: its input before, its output
-    after), measured when asked and kept with the layer's result: a path drag below the layer
-    re-runs the clean-up at every step, not the measurement.  None without a working layer."""
-    i = entry.layer_index("footskate")
-    if i is None:
-        return None
-    evn = evaluate(entry)
-    step = evn.steps[i]
-    if not step.active or step.error:
-        return None
-
-    def measure():
-        plants = thaw_plants(_plants_before(entry, list(evn.steps[:i])))
-        inp = evn.steps[i - 1].motion if i > 0 else evn.source
-        return slide_table(foot_slides(inp, plants), foot_slides(step.motion, plants))
-    return memo(step, "slides", measure)
 
 
 def _run_footskate(motion, p, plants):
