@@ -49,24 +49,41 @@ def docked_layout(app, seen, key):
     seen[key] = out
 
 
-def check_layout(lay):
+def check_layout(lay, console_below=False):
+    """Every window docked where the layout has it: the column left of the scene (Motions, the
+    feature tabs and, by default, the console under them), the transport and the curve windows
+    (and the console, when it is under the scene) under the scene."""
     W, H = lay["display"]
     vx, vy, vw, vh = lay["view"]
-    assert vw >= 0.6 * W and vh >= 0.6 * H, (lay["view"], W, H)
     assert lay["window_bg_alpha"] == 1.0
     assert lay["console_lines"] >= 12
+    column = ("Motions", "Foot plants", "Signal", "Path editing", "Blend", "Motion graph")
+    column += () if console_below else ("Console",)
     for title in ("Motions", "Transport", "Console", "Foot plants", "Signal", "Path editing", "Blend",
                   "Motion graph", "DOF curves 1"):
+        if title not in lay:
+            continue
         x, y, w, h, docked = lay[title]
         assert docked, title
-        if title in ("Motions", "Foot plants", "Signal", "Path editing", "Blend", "Motion graph"):
+        if title in column:
             assert x + w <= vx + 1, title  # the column left of the scene
         else:
             assert x >= vx - 1 and y >= vy + vh - 1, title  # under the scene
     # the feature panels share one node (tabs), under Motions
-    feats = {lay[t][:4] for t in ("Foot plants", "Signal", "Path editing", "Blend", "Motion graph")}
+    feats = {lay[t][:4] for t in ("Foot plants", "Signal", "Path editing", "Blend", "Motion graph") if t in lay}
     assert len(feats) == 1 and lay["Foot plants"][1] > lay["Motions"][1]
-    assert lay["Console"][:4] == lay["DOF curves 1"][:4]  # console and curves: tabs of the bottom dock
+    if console_below:  # console and curves: tabs of the bottom dock, as wide as the scene
+        assert "DOF curves 1" not in lay or lay["Console"][:4] == lay["DOF curves 1"][:4]
+        assert lay["Console"][2] >= vw - 1
+    else:  # the console under the feature tabs, as wide as the column
+        assert lay["Console"][1] > lay["Foot plants"][1] and lay["Console"][0] == lay["Motions"][0]
+
+
+def check_room(lay):
+    """The scene's share of the window (no curve window open): 60 % of its area."""
+    W, H = lay["display"]
+    vx, vy, vw, vh = lay["view"]
+    assert vw * vh >= 0.6 * W * H, (lay["view"], W, H)
 
 
 def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
@@ -77,6 +94,7 @@ def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
 
     def test(ctx):
         ctx.yield_(3)
+        docked_layout(app, seen, "start")
         for t in ("Signal", "Path editing", "Motion graph"):
             app.set_panel_open(t, True)
         ctx.yield_(3)
@@ -94,13 +112,27 @@ def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
         ctx.menu_click("//##MainMenuBar/View/Reset layout")
         ctx.yield_(6)
         docked_layout(app, seen, "reset")
+        ctx.menu_click("//##MainMenuBar/View/Console under the scene")
+        ctx.yield_(6)
+        docked_layout(app, seen, "below")
+        seen["below_saved"] = config.load_settings().get("console_below")
+        ctx.menu_click("//##MainMenuBar/View/Console under the scene")
+        ctx.yield_(6)
+        docked_layout(app, seen, "column")
 
     run_app(app, test)
+    check_room(seen["start"])
+    check_layout(seen["start"])
     check_layout(seen["default"])
     assert seen["front"] == [True, True]  # a panel or curve window just opened shows its tab
     assert seen["undocked"] == (False, False)
     check_layout(seen["reset"])
-    assert config.load_settings()["window_size"] == [1600, 900]  # remembered for the next start
+    check_layout(seen["below"], console_below=True)
+    assert seen["below_saved"] is True
+    check_layout(seen["column"])
+    settings = config.load_settings()
+    assert settings["window_size"] == [1600, 900]  # remembered for the next start
+    assert settings["console_below"] is False
 
 
 
@@ -339,7 +371,11 @@ def test_gui_motion_names_visible_marks_and_buttons_reachable(xdisplay, user_dir
         ctx.item_click("//Motions/Curves of the selection")
         ctx.yield_(2)
         seen["curves"] = len(app.curves)
-        # the last row is reached by scrolling the list
+        # the last row is reached by scrolling the list (the wheel over it)
+        table = [c for c in window("Motions").dc.child_windows if "motions_table" in c.name][0]
+        ctx.mouse_move_to_pos((table.pos.x + table.size.x / 2, table.pos.y + table.size.y / 2))
+        ctx.mouse_wheel_y(-20)
+        ctx.yield_(2)
         ctx.item_click(f"//Motions/**/{long_name}/###sel")
         ctx.yield_(2)
         seen["selected"] = app.store.selected
@@ -492,6 +528,7 @@ def test_console_scrollback_shows_a_long_answer_from_its_start(xdisplay, user_di
         child = [c for c in w.dc.child_windows if "scrollback" in c.name][0]
         line_h = imgui.get_text_line_height() + 1
         anchor = max(i for i, (t, k) in enumerate(app.console.lines) if t == "> help")
+        anchor = app.console.row_of[anchor]  # (its row: long lines wrap)
         seen["top_line"] = child.scroll.y / line_h
         seen["anchor"] = anchor
         # a line logged while the user reads further up does not move the view

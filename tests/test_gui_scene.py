@@ -182,6 +182,37 @@ def test_history_steps():
     assert st.history_step(1) == ""
 
 
+def test_console_wraps_long_lines_to_its_width():
+    """A line wider than the scrollback wraps at blanks (a word wider than a row where it
+    must), no row is wider than the width, nothing is lost; new lines are wrapped as they come
+    and a new width wraps everything again."""
+    from mocapviewer.app.ui_console import ConsoleState, wrap_line
+    measure = lambda t: 7.0 * len(t)  # noqa: E731  (a monospace font of 7 px)
+    text = "07_01.amc: path of 3.57 m with 5 control points (duration mode); the root follows it"
+    rows = wrap_line(text, 140.0, measure)
+    assert len(rows) > 3 and all(measure(r) <= 140.0 for r in rows)
+    assert rows[0] == "07_01.amc: path of" and all(r.startswith("  ") for r in rows[1:])
+    assert " ".join(r.strip() for r in rows).split() == text.split()
+    long = wrap_line("x" * 50, 70.0, measure)  # one word of 50 letters in rows of 10
+    assert "".join(r.strip() for r in long) == "x" * 50 and all(measure(r) <= 70.0 for r in long)
+    assert wrap_line("short", 140.0, measure) == ["short"] and wrap_line("", 140.0, measure) == [""]
+    st = ConsoleState()
+    st.add_command("help")
+    st.add(text)
+    rows1, row_of1 = st.rows(140.0, measure)
+    rows1, row_of1 = list(rows1), list(row_of1)
+    st.add("frame 3")
+    rows2, row_of2 = st.rows(140.0, measure)
+    assert rows2[:len(rows1)] == rows1 and rows2[-1] == ("frame 3", "out") and row_of2[:2] == row_of1
+    fresh = ConsoleState()
+    fresh.lines = list(st.lines)
+    assert fresh.rows(140.0, measure) == (rows2, row_of2)  # the same as wrapping all at once
+    wide, row_of = st.rows(1000.0, measure)
+    assert [t for t, _ in wide] == [t for t, _ in st.lines] and row_of == [0, 1, 2]
+    st.lines.clear()
+    assert st.rows(1000.0, measure) == ([], [])
+
+
 def test_pair_files():
     pytest.importorskip("imgui_bundle")
     from mocapviewer.app.viewer import pair_files
@@ -363,12 +394,20 @@ def test_curve_helpers_originals_only_where_edited_dashes_and_readout(walk):
 
 
 def test_default_layout_leaves_the_scene_60_percent():
+    """The default layout's splits (the console in the column): the scene has 60 % of the
+    window's area, the console room for 12 lines; the console under the scene instead: as
+    before, 12 lines as wide as the scene."""
     pytest.importorskip("imgui_bundle")
-    from mocapviewer.app.ui_panels import layout_splits
+    from mocapviewer.app.ui_panels import BOTTOM, CONSOLE_SIDE, layout_splits
     for w, h in ((1600, 900), (1920, 1080), (2560, 1440)):
-        side, _, bottom, strip = layout_splits(w, h)
         dock_h = h - 2 * 21 - 12
+        side, motions, console, bottom, strip = layout_splits(w, h)
+        assert console.new_dock == CONSOLE_SIDE and bottom.new_dock == BOTTOM
         scene_w = w * (1 - side.ratio)
-        scene_h = dock_h * (1 - bottom.ratio) * (1 - strip.ratio)
-        assert scene_w >= 0.6 * w and scene_h >= 0.6 * h, (w, h, scene_w, scene_h)
-        assert bottom.ratio * dock_h >= 12 * 16 + 60  # room for 12 console lines
+        scene_h = dock_h * (1 - strip.ratio)  # the curves' bottom dock shows once a curve window opens
+        assert scene_w * scene_h >= 0.6 * w * h, (w, h, scene_w, scene_h)
+        column_console = dock_h * motions.ratio * console.ratio
+        assert column_console >= 12 * 16 + 60
+        assert dock_h * (1 - motions.ratio) >= 17 * 15  # Motions: 4 motions and their details
+        side, _, bottom, strip = layout_splits(w, h, console_below=True)
+        assert bottom.ratio * dock_h >= 12 * 16 + 60

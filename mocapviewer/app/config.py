@@ -14,6 +14,7 @@ DEFAULTS = {
     "window_size": None,  # None: maximized on the monitor's work area; else the size it closed at
     "window_maximized": False,
     "layout": 0,          # version of the default docking layout the saved one was made from
+    "console_below": False,  # the console under the scene (wide) instead of in the column
     "show_joint_names": False,
     "show_shadows": True,
     "follow": False,

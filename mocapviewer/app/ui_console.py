@@ -5,11 +5,13 @@ The input keeps the keyboard after Enter (ImGui's EnterKeepActive), so the keys 
 after it, even between two slow frames, go to the next line: ImGui queues every key event and
 the input, still active, reads them from that queue.  The scrollback follows the newest line
 while it is at the bottom; after a command whose answer is taller than the view, it shows the
-answer's start; lines that arrive while the user reads further up never move the view."""
+answer's start; lines that arrive while the user reads further up never move the view.  Lines
+wider than the scrollback wrap at blanks (the console sits in the narrow column by default)."""
 from __future__ import annotations
 
 import glob
 import os
+import re
 import shlex
 
 from ..console.registry import ALIASES, COMMANDS
@@ -33,7 +35,10 @@ class ConsoleState:
         self.submitted = False  # Enter ran the input's line: clear it unless new keys replaced it
         self.focus_input = False
         self.visible_lines = 0  # lines the scrollback shows at once (last drawn)
-        self.drawn = 0  # lines there were when last drawn
+        self.drawn = 0  # rows there were when last drawn
+        self.wrapped: list[tuple[str, str]] = []  # the lines wrapped to the scrollback's width
+        self.row_of: list[int] = []  # each line's first row
+        self._wrap = (0.0, None)  # (width, first line) the rows were made for
 
     def add(self, text: str, kind: str = "out") -> None:
         for ln in str(text).splitlines() or [""]:
@@ -47,6 +52,18 @@ class ConsoleState:
         """Echo a command: its answer, added next, is shown from this line on."""
         self.anchor = len(self.lines)
         self.add("> " + line.strip(), "cmd")
+
+    def rows(self, width: float, measure) -> tuple[list[tuple[str, str]], list[int]]:
+        """The scrollback as rows of at most ``width`` pixels (``measure(text)``: a text's width)
+        and each line's first row; new lines are wrapped as they come, all of them again when
+        the width changes or old lines left."""
+        first = self.lines[0] if self.lines else None
+        if self._wrap != (width, first) or len(self.row_of) > len(self.lines):
+            self.wrapped, self.row_of, self._wrap = [], [], (width, first)
+        for text, kind in self.lines[len(self.row_of):]:
+            self.row_of.append(len(self.wrapped))
+            self.wrapped.extend((r, kind) for r in wrap_line(text, width, measure))
+        return self.wrapped, self.row_of
 
     def remember(self, line: str) -> None:
         if line.strip() and (not self.history or self.history[-1] != line):
@@ -69,6 +86,33 @@ class ConsoleState:
                 return ""
             self.hist_pos = max(0, self.hist_pos)
         return self.history[self.hist_pos]
+
+
+def wrap_line(text: str, width: float, measure) -> list[str]:
+    """A line as rows of at most ``width`` pixels, broken at blanks (a word wider than a row
+    where it must); the rows after the first are indented two blanks."""
+    if measure(text) <= width:
+        return [text]
+    rows, cur = [], ""
+    for word in re.findall(r"\s*\S+", text):  # each word with the blanks before it
+        if measure(cur + word) <= width:
+            cur += word
+            continue
+        if cur.strip():
+            rows.append(cur)
+            cur = "  " + word.lstrip()
+        else:
+            cur += word
+        while measure(cur) > width and len(cur) > 3:
+            lo, hi = 3, len(cur) - 1  # the longest start that fits (3: past the indent, at least)
+            while lo < hi:
+                mid = (lo + hi + 1) // 2
+                lo, hi = (mid, hi) if measure(cur[:mid]) <= width else (lo, mid - 1)
+            rows.append(cur[:lo])
+            cur = "  " + cur[lo:]
+    if cur.strip() or not rows:
+        rows.append(cur)
+    return rows
 
 
 # ------------------------------------------------------------------ completion
@@ -148,34 +192,38 @@ _COLORS = {"err": (1.0, 0.42, 0.38, 1.0), "cmd": (0.62, 0.75, 0.95, 1.0), "info"
 
 def _scrollback(st: ConsoleState) -> None:
     from imgui_bundle import imgui
+    style = imgui.get_style()
     line_h = imgui.get_text_line_height() + CONSOLE_SPACING
-    imgui.push_style_var(imgui.StyleVar_.item_spacing, imgui.ImVec2(imgui.get_style().item_spacing.x, CONSOLE_SPACING))
+    width = imgui.get_window_width() - 2 * style.window_padding.x - style.scrollbar_size
+    rows, row_of = st.rows(max(width, 40.0), lambda t: imgui.calc_text_size(t).x)
+    imgui.push_style_var(imgui.StyleVar_.item_spacing, imgui.ImVec2(style.item_spacing.x, CONSOLE_SPACING))
     clipper = imgui.ListClipper()
-    clipper.begin(len(st.lines), line_h)
+    clipper.begin(len(rows), line_h)
     while clipper.step():
         for i in range(clipper.display_start, clipper.display_end):
-            text, kind = st.lines[i]
+            text, kind = rows[i]
             if kind in _COLORS:
                 imgui.text_colored(imgui.ImVec4(*_COLORS[kind]), text)
             else:
                 imgui.text_unformatted(text)
     clipper.end()
     imgui.pop_style_var()
-    view_h = imgui.get_window_height() - 2 * imgui.get_style().window_padding.y
+    view_h = imgui.get_window_height() - 2 * style.window_padding.y
     st.visible_lines = int(view_h // line_h)
     if st.anchor is not None:
-        long = (len(st.lines) - st.anchor) * line_h > view_h
+        top = row_of[st.anchor] if st.anchor < len(row_of) else len(rows)
+        long = (len(rows) - top) * line_h > view_h
         if long:
-            imgui.set_scroll_y(st.anchor * line_h)  # a long answer: from its command line on
+            imgui.set_scroll_y(top * line_h)  # a long answer: from its command line on
         else:
             imgui.set_scroll_here_y(1.0)
         st.anchor = None
         st.at_bottom = not long
-    elif st.at_bottom and len(st.lines) != st.drawn:
+    elif st.at_bottom and len(rows) != st.drawn:
         imgui.set_scroll_here_y(1.0)  # new lines while at the bottom: follow them
     else:
         st.at_bottom = imgui.get_scroll_y() >= imgui.get_scroll_max_y() - 1.0
-    st.drawn = len(st.lines)
+    st.drawn = len(rows)
 
 
 def draw_console(app) -> None:

@@ -18,9 +18,10 @@ from .ui_files import draw_open_window
 
 
 # ------------------------------------------------------------------ docking layout
-LAYOUT_VERSION = 2  # bump when the default layout changes: a layout saved from an older one gives way
+LAYOUT_VERSION = 3  # bump when the default layout changes: a layout saved from an older one gives way
 MOTIONS, FEATURES, TIMELINE, BOTTOM = "MotionsSpace", "FeatureSpace", "TimelineSpace", "BottomSpace"
-CONSOLE_LINES = 12  # the bottom dock's default height, in console lines
+CONSOLE_SIDE = "ConsoleSideSpace"  # the console under the column's feature tabs (the default)
+CONSOLE_LINES = 12  # the console's default height, in lines
 TRANSPORT_PAD = 4.0  # the transport strip's vertical padding
 _LEGACY_SPACES = {"LeftSpace": FEATURES, "PlantsSpace": FEATURES}
 
@@ -31,10 +32,12 @@ def panel_space(dock: str | None) -> str:
     return dock if dock in (MOTIONS, BOTTOM) else _LEGACY_SPACES.get(dock, FEATURES)
 
 
-def layout_splits(width: float, height: float) -> list:
-    """The default layout of a window of width x height pixels: a column on the left (Motions
-    above, the feature panels as tabs below), the scene in the central node, the transport
-    strip under it and the console and curves as tabs in a bottom dock of CONSOLE_LINES lines."""
+def layout_splits(width: float, height: float, console_below: bool = False) -> list:
+    """The default layout of a window of width x height pixels: a column on the left (Motions,
+    the feature panels as tabs, the console of CONSOLE_LINES lines), the scene in the central
+    node, the transport strip under it and the curve windows in a bottom dock that shows once one
+    opens (so the scene has ~70 % of the window). ``console_below``: the console as a tab of that
+    bottom dock instead, as wide as the scene (View > Console under the scene)."""
     line, frame_pad, pad, spacing = 15.0, 3.0, 8.0, 4.0  # before ImGui starts: its defaults here
     if imgui.get_current_context() is not None:
         st = imgui.get_style()
@@ -42,20 +45,31 @@ def layout_splits(width: float, height: float) -> list:
             st.item_spacing.y
     frame = line + 2 * frame_pad
     dock_h = max(200.0, height - 2 * frame - 12)  # under the menu bar, above the status bar
-    side = min(max(0.22 * width, 300.0), 480.0)
+    side = min(max(0.235 * width, 320.0), 480.0)
     console = CONSOLE_LINES * (line + CONSOLE_SPACING) + 2 * frame + 2 * pad + 2 * CONSOLE_PAD + 2 * spacing + 4
     console = min(console, 0.45 * dock_h)
+    bottom = console if console_below else max(console, 0.34 * dock_h)
     transport = frame + 2 * TRANSPORT_PAD + 2
     D = hello_imgui.DockingSplit
-    return [D("MainDockSpace", MOTIONS, imgui.Dir.left, side / max(width, 1.0)),
-            D(MOTIONS, FEATURES, imgui.Dir.down, 0.58),
-            D("MainDockSpace", BOTTOM, imgui.Dir.down, console / dock_h),
-            D("MainDockSpace", TIMELINE, imgui.Dir.down, transport / (dock_h - console),
-              imgui.DockNodeFlags_.auto_hide_tab_bar)]
+    splits = [D("MainDockSpace", MOTIONS, imgui.Dir.left, side / max(width, 1.0))]
+    if console_below:
+        splits.append(D(MOTIONS, FEATURES, imgui.Dir.down, 0.58))
+    else:  # Motions takes 60 % of what the console leaves (up to 23 lines), the feature tabs the rest
+        feats = dock_h - console - min(0.6 * (dock_h - console), 23 * line)
+        splits += [D(MOTIONS, FEATURES, imgui.Dir.down, (feats + console) / dock_h),
+                   D(FEATURES, CONSOLE_SIDE, imgui.Dir.down, console / (feats + console))]
+    return splits + [D("MainDockSpace", BOTTOM, imgui.Dir.down, bottom / dock_h),
+                     D("MainDockSpace", TIMELINE, imgui.Dir.down, transport / (dock_h - bottom),
+                       imgui.DockNodeFlags_.auto_hide_tab_bar)]
+
+
+def console_space(console_below: bool) -> str:
+    return BOTTOM if console_below else CONSOLE_SIDE
 
 
 def setup_docking(app, rp) -> None:
-    rp.docking_params.docking_splits = layout_splits(*rp.app_window_params.window_geometry.size)
+    below = app.console_below()
+    rp.docking_params.docking_splits = layout_splits(*rp.app_window_params.window_geometry.size, below)
 
     def safe(fn, title):
         def draw():
@@ -70,10 +84,10 @@ def setup_docking(app, rp) -> None:
 
     wins = []
     for title, space, fn in (("Motions", MOTIONS, draw_motions), ("Transport", TIMELINE, draw_transport),
-                             ("Console", BOTTOM, draw_console)):
+                             ("Console", None, draw_console)):
         w = hello_imgui.DockableWindow()
         w.label = title
-        w.dock_space_name = space
+        w.dock_space_name = console_space(below) if title == "Console" else space
         w.gui_function = safe(fn, title)
         w.remember_is_visible = True
         if title == "Transport":  # a thin strip: its own Begin, with a smaller padding
@@ -133,7 +147,7 @@ def draw_motions(app) -> None:
         imgui.text_wrapped("no motion is loaded (File > Open, drop files, or type load ASF AMC)")
         return
     row = imgui.get_frame_height() + 2 * imgui.get_style().cell_padding.y
-    details = 6 * imgui.get_frame_height_with_spacing()
+    details = 3 * imgui.get_text_line_height_with_spacing() + 3 * imgui.get_frame_height_with_spacing() + 12
     avail = imgui.get_content_region_avail().y
     height = min((len(store.motions) + 1) * row + 6, max(3 * row, avail - details))
     flags = (imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h | imgui.TableFlags_.resizable
@@ -370,6 +384,8 @@ def show_menus(app) -> None:
         imgui.separator()
         if imgui.menu_item("Scene only", "Ctrl+Space", app.scene_only is not None)[0]:
             app.toggle_scene_only()
+        if imgui.menu_item("Console under the scene", "", app.console_below())[0]:
+            app.set_console_below(not app.console_below())
         if imgui.menu_item("Reset layout", "", False)[0]:
             app.reset_layout()
         if imgui.menu_item("New DOF curve window", "", False)[0]:

@@ -347,7 +347,7 @@ class App:
         io.config_input_text_enter_keep_active = True  # the console keeps the keys typed after Enter
         if io.display_size.x > 100 and io.display_size.y > 100:  # the real size, and the font's metrics
             hello_imgui.get_runner_params().docking_params.docking_splits = ui_panels.layout_splits(
-                io.display_size.x, io.display_size.y)
+                io.display_size.x, io.display_size.y, self.console_below())
         try:
             im = implot.get_input_map()
             im.pan = imgui.MouseButton_.middle
@@ -626,9 +626,22 @@ class App:
             self.toggle_scene_only()
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
-        dp.docking_splits = ui_panels.layout_splits(io.display_size.x, io.display_size.y)
+        dp.docking_splits = ui_panels.layout_splits(io.display_size.x, io.display_size.y, self.console_below())
+        for w in dp.dockable_windows:
+            if w.label == "Console":
+                w.dock_space_name = ui_panels.console_space(self.console_below())
         dp.layout_reset = True
         self._redock = 2
+
+    def console_below(self) -> bool:
+        """Whether the layout has the console under the scene (wide) or in the column (the default)."""
+        return bool(self.settings.get("console_below", False))
+
+    def set_console_below(self, on: bool) -> None:
+        """View > Console under the scene: move the console and lay the windows out again."""
+        self.settings["console_below"] = bool(on)
+        self.save_settings()
+        self.reset_layout()
 
     def _draw_joint_names(self) -> None:
         e = self.selected_entry()
