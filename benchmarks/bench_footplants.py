@@ -232,7 +232,7 @@ def _early(h, a, kl, level, up, hold):
     return None
 
 
-def _strike(h, vy, level, lo, kl, c0, R):
+def _strike(h, vy, level, lo, kl, c0, R, hs=None):
     if c0 == 0 and (vy[0] >= -R["rest_v"] or h[0] <= level + R["lift"]):
         return None
     down = [f for f in range(lo, kl + 1) if vy[f] < -R["fast"]] or \
@@ -243,7 +243,11 @@ def _strike(h, vy, level, lo, kl, c0, R):
     if down:
         last = len(h) - 1
         for f in range(down[-1] + 1, kl + 1):
-            if h[f] - min(h[min(f + 1, last)], h[min(f + 2, last)]) <= 2 * R["rest"] and h[f] <= level + R["lift"]:
+            if hs is None:  # the ball: it no longer sinks
+                settled = h[f] - min(h[min(f + 1, last)], h[min(f + 2, last)]) <= 2 * R["rest"]
+            else:  # the heel: it no longer slides faster than a planted heel
+                settled = hs[f] <= R["heel_speed"]
+            if settled and h[f] <= level + R["lift"]:
                 cands.append(f)
                 break
     return min(cands) if cands else kl
@@ -293,7 +297,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
     rest_v = params.rest_speed * math.sqrt(scale)
     hold = max(2, int(round(fp.LEVEL_HOLD_S * fps)))
     R = {"arrive": params.arrive * scale, "lift": lift, "rest": rest_v / fps, "rest_v": rest_v,
-         "fast": params.fast_speed * math.sqrt(scale), "up_heel": sp.heel_height, "up_toe": fp.BALL_UP_LIFTS * lift}
+         "fast": params.fast_speed * math.sqrt(scale), "heel_speed": sp.heel_speed, "up_heel": sp.heel_height, "up_toe": fp.BALL_UP_LIFTS * lift}
     reach = max(1, int(round(fp.STRIKE_REACH_S * fps)))
     land = max(hold, int(round(fp.LANDING_S * fps)))
     have = n >= hold
@@ -320,7 +324,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     level, kl = _level_at(h, c0, c1, hold, fp.LEVEL_FRONT, have)
                     kl = max(kl, start)
                     s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
-                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R)
+                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None)
                     early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
                     if early is None:
                         anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n)

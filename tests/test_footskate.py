@@ -643,8 +643,10 @@ def test_bridge_gaps_keeps_two_held_plants_apart():
 
 def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_path):
     """137_04 (../shared) bent 1 m: the left foot spins 114 degrees on its heel through a long
-    heel plant [921, 1153] under a toe plant [916, 1198] (the gait detector's; the earlier one
-    read [907, 1151] and [902, 1166]).  Heel and toe cannot both be held;
+    heel plant [919, 1153] under a toe plant [916, 1198] (the gait detector's, its heel strike
+    where the heel's fast descent ends; with the strike waiting for the heel pad's slow sink to
+    stop it read [921, 1153]; the earlier detector read [907, 1151] and [902, 1166]).
+    Heel and toe cannot both be held;
     the toe, which travels round the heel, is let go (reported).  Before, the first clean-up
     let it go only because it slid more than max_slide; pinning the heel brought its slide
     under that, and a second clean-up pinned it and twisted the foot 108 degrees."""
@@ -657,13 +659,13 @@ def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_pa
     c = P.fit_path(base)
     e = P.edit_path(base, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
     plants = e.map_footplants(fp)
-    assert [921, 1153] in plants["left_heel"] and [916, 1198] in plants["left_toe"]
+    assert [919, 1153] in plants["left_heel"] and [916, 1198] in plants["left_toe"]
     r = footskate_cleanup(e.motion, plants)
     assert ["left_toe", [916, 1198]] in r.report["skipped_plants"]
     again = footskate_cleanup(r.motion, plants, repair=False)
     assert ["left_toe", [916, 1198]] in again.report["skipped_plants"]
     assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
-    assert foot_slides(r.motion, {"left_heel": [[921, 1153]]})["left_heel"][0] <= 0.002
+    assert foot_slides(r.motion, {"left_heel": [[919, 1153]]})["left_heel"][0] <= 0.002
 
 
 def _held_and_fixed(m, plants):
@@ -683,8 +685,10 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     (2.2 mm); and the first heel plant lengthened so that the foot spins on it and it is let
     go (the plants placed from it were pinned 11 cm from the capture, 41 degrees on a second
     clean-up).  Every held plant holds and a second clean-up changes nothing.  (The gait
-    detector's intervals: toe [255, 342] cut to [297, 302], heel [202, 218] lengthened to
-    [202, 232]; the earlier detector's were [259, 307] -> [264, 268] and [198, 215] -> [198, 232].)"""
+    detector's intervals: toe [255, 342] cut to [297, 302], heel [200, 218] lengthened to
+    [200, 232] (its strike where the heel's fast descent ends; [202, 218] while it waited for the
+    heel pad's slow sink to stop); the earlier detector's were [259, 307] -> [264, 268] and
+    [198, 215] -> [198, 232].)"""
     from conftest import shared_file
     from mocapviewer.core.motion import Motion
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
@@ -697,19 +701,20 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
         assert [255, 342] in plants["left_toe"]
         plants["left_toe"] = [iv if iv != [255, 342] else [297, 302] for iv in plants["left_toe"]]
     if case == "dropped heel":
-        assert [202, 218] in plants["left_heel"]
-        plants["left_heel"] = [iv if iv != [202, 218] else [202, 232] for iv in plants["left_heel"]]
+        assert [200, 218] in plants["left_heel"]
+        plants["left_heel"] = [iv if iv != [200, 218] else [200, 232] for iv in plants["left_heel"]]
     r, worst, second = _held_and_fixed(m, plants)
     assert worst <= 0.002, worst
     assert second < 1e-6, second
     if case == "dropped heel":
-        assert ["left_heel", [202, 232]] in r.report["skipped_plants"]
+        assert ["left_heel", [200, 232]] in r.report["skipped_plants"]
 
 
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
-    hands over heel [202, 218] -> toe [216, 234], then heel [242, 327] -> toe [255, 342] (the
-    gait detector's; the earlier detector's chain was heel [198, 215] -> toe [215, 239] ->
+    hands over heel [200, 218] -> toe [216, 234], then heel [240, 327] -> toe [255, 342] (the
+    gait detector's, its heel strikes where the heel's fast descent ends: 2 frames before they
+    were while the strike waited for the heel pad's slow sink to stop; the earlier detector's chain was heel [198, 215] -> toe [215, 239] ->
     heel [239, 271] -> toe [259, 307], each pair sharing one frame).  Each plant is placed
     from the one it overlaps, so the foot keeps its length at every hand-over: every plant
     holds (the heel and the toe slid 8 mm, each at its own still place with the mismatch
@@ -719,7 +724,7 @@ def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
     fp = detect_footplants(m)
     plants = {p: [list(iv) for iv in fp[p]] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
-    assert [242, 327] in plants["left_heel"] and [216, 234] in plants["left_toe"] and [255, 342] in plants["left_toe"]
+    assert [240, 327] in plants["left_heel"] and [216, 234] in plants["left_toe"] and [255, 342] in plants["left_toe"]
     r = footskate_cleanup(m, plants)
     assert not r.report["skipped_plants"]
     sl = foot_slides(r.motion, plants)

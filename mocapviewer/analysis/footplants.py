@@ -529,12 +529,15 @@ def _level_at(h: np.ndarray, s: int, e: int, hold: int, run_max=None, front: flo
     return float(run_max[i]), i
 
 
-def _strike(h, vy, level, lo, kl, tol, c0: int) -> int | None:
+def _strike(h, vy, level, lo, kl, tol, c0: int, slides=None) -> int | None:
     """The strike of a point whose step level ``level`` is held from frame ``kl``: the first
-    frame its fast descent is over -- it no longer sinks (less than ``rest`` a frame over the
-    next two frames) after its last frame sinking faster than ``fast``, and it is down: within
-    ``lift`` of the level (the gait definition: a pause above it, fast or slow, is not yet the
-    strike) -- or, if earlier, the
+    frame its fast descent is over -- after its last frame sinking faster than ``fast``, it is
+    down: within ``lift`` of the level (the gait definition: a pause above it, fast or slow, is
+    not yet the strike), and for the ball it no longer sinks (less than ``rest`` a frame over
+    the next two frames: the ball's pad settles onto the floor), for the heel (``slides``, a
+    bool mask: it slides faster than a planted heel) it no longer slides (the heel pad's slow
+    sink of ~1 mm a frame after its fast descent is no longer part of the descent) -- or, if
+    earlier, the
     first frame it is within ``arrive`` of the level after its last frame more than ``lift``
     above it (an undershoot at impact: the strike is where it reaches the level, not the
     bottom of the dip).  None when its coarse plant starts at the clip's first frame (``c0`` =
@@ -557,8 +560,10 @@ def _strike(h, vy, level, lo, kl, tol, c0: int) -> int | None:
         idx = np.arange(j, kl + 1)
         sink = h[idx] - np.minimum(h[np.minimum(idx + 1, last)], h[np.minimum(idx + 2, last)])
         # ... and it is down: within lift of its level (one that stops sinking above it, skimming
-        # forward or settling on its pad, has not landed yet)
-        ok = _first((sink <= 2 * rest) & (h[idx] <= level + lift))
+        # forward or settling on its pad, has not landed yet); the ball has settled, the heel
+        # stopped sliding
+        settled = sink <= 2 * rest if slides is None else ~slides[idx]
+        ok = _first(settled & (h[idx] <= level + lift))
         if ok >= 0:
             cands.append(j + ok)
     return min(cands) if cands else kl
@@ -720,6 +725,7 @@ class _Track:
         # the foot rolls flat: its height alone says when it leaves)
         self.moving = _horizontal_speed(sig, part) > sig.scaled.speed if part.endswith("_toe") else None
         self.levels = {}
+        self.slides = _horizontal_speed(sig, part) > sig.scaled.heel_speed if part.endswith("_heel") else None
         self.rmax = _running(self.h, rd.hold, np.maximum) if n >= rd.hold else None
         self.rmin = _running(self.h, rd.hold, np.minimum) if n >= rd.hold else None
 
@@ -756,7 +762,7 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     level, kl = tr.level(c0, c1, rd)
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
-    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0)
+    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.slides if what == "heel" else None)
     early = _early_lift(tr, lo if s is None else s, kl, level, rd.up[what], rd.hold)
     if early is None:
         anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=what == "heel", moving=tr.moving)
