@@ -84,10 +84,10 @@ def scored(m, L, method):
 MISSED_TARGETS = {
     "07_01_on_12": "3.77 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early, the heel offs 13 late",
-    "07_01_on_137": "2.23 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 3.4 frames; an extra "
+    "07_01_on_137": "2.18 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 3.4 frames; an extra "
                     "toe strike at a swing scuff",
-    "137_16": "3.69 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
-    "137_33": "interval mean 2.55 (target 3: met) but toe off 6.07 frames, over twice the target (the "
+    "137_16": "3.71 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
+    "137_33": "interval mean 2.60 (target 3: met) but toe off 6.07 frames, over twice the target (the "
               "shuffle's toes drag; its first steps from standing 13 and 22 frames late)",
 }
 
@@ -570,6 +570,26 @@ def test_a_strike_waits_for_the_point_to_come_down_to_its_level():
     assert 21 + 3 <= s <= 21 + 8 and h[s] <= lift  # down to within lift of its level, not at the pause (15)
     low = np.concatenate([np.linspace(0.08, 0.004, 15), np.full(6, 0.004), np.linspace(0.004, 0.0, 8), np.zeros(20)])
     assert fp._strike(low, np.gradient(low) * fps, 0.0, 0, kl, tol, 5) == 15  # within lift at the pause
+
+
+def test_a_heel_strike_does_not_wait_for_the_heel_pad_to_stop_sinking():
+    """After its fast descent a heel sits 4 mm above the level it keeps and sinks on ~1 mm a
+    frame (the heel pad loading): its strike is the first frame of that slow sink (the gait
+    definition: the first frame the fast descent has ended, within a few mm of its level),
+    not where the sinking stops; the ball keeps waiting for it (its pad settles onto the
+    floor).  A heel that slides faster than a planted heel there (07_01's left heel slips 8-9
+    mm a frame at 191-193) strikes once it stops sliding."""
+    fps, lift, rest = 120.0, 0.005, 0.07 / 120.0
+    tol = (0.002, lift, rest, 0.20, 0.07)
+    h = np.concatenate([np.linspace(0.08, 0.0052, 15), 0.0044 - 0.0008 * np.arange(6), np.zeros(20)])
+    vy = np.gradient(h) * fps
+    kl = h.size - 8
+    still = np.zeros(h.size, bool)
+    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5) == 18  # the ball: at its level (within arrive)
+    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, still) == 15  # the heel: where the fast descent ends
+    slips = still.copy()
+    slips[12:17] = True
+    assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, slips) == 17
 
 
 def test_toe_pivots_read_which_forefoot_point_may_hold():

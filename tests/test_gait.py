@@ -61,7 +61,7 @@ KNOWN = {
     "137_16.amc": "drunk walk: both feet up at 685-701 (the labeller of 137_16 saw the same stagger, "
                   "675-701, NOTES_c.md) and at 329-332, 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
-    "49_04.amc": "run, leap: both feet down at 18 and 89-91 (1.8 %), a left toe tip still low while the "
+    "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %), a left toe tip still low while the "
                  "right heel lands",
 }
 
