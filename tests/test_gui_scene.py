@@ -196,6 +196,11 @@ def test_console_wraps_long_lines_to_its_width():
     long = wrap_line("x" * 50, 70.0, measure)  # one word of 50 letters in rows of 10
     assert "".join(r.strip() for r in long) == "x" * 50 and all(measure(r) <= 70.0 for r in long)
     assert wrap_line("short", 140.0, measure) == ["short"] and wrap_line("", 140.0, measure) == [""]
+    # a first column (as help lists commands): the later rows start under the text after it
+    listed = wrap_line("undo      Undo the last change and the one before it.", 280.0, measure)
+    assert listed == ["undo      Undo the last change and the", " " * 10 + "one before it."]
+    wide_first = wrap_line("a_very_long_command_name  what it does here", 210.0, measure)
+    assert wide_first[1].startswith("  ") and not wide_first[1].startswith("   ")
     st = ConsoleState()
     st.add_command("help")
     st.add(text)

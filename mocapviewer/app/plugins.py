@@ -36,8 +36,9 @@ Registering things
     ``app.panel_open(title)`` / ``app.set_panel_open(title, bool)`` read and set the toggle
     (opening brings its tab to the front).  Every panel docks as a tab: by default in the
     feature column under Motions ("FeatureSpace"); ``dock="MotionsSpace"`` puts it beside
-    Motions, ``dock="BottomSpace"`` beside the Console and the DOF curves.  The column is
-    about 350 px wide: lay widgets out to wrap, and do not move or size the window yourself
+    Motions, ``dock="BottomSpace"`` beside the DOF curves under the scene (and the Console,
+    when it is there).  The column is about 370 px wide and, at 1600x900, the feature tabs
+    about 250 px high: lay widgets out to wrap, and do not move or size the window yourself
     (the layout does; View > Reset layout puts every window back).
 
 ``@overlay``

@@ -90,9 +90,10 @@ class ConsoleState:
 
 def wrap_line(text: str, width: float, measure) -> list[str]:
     """A line as rows of at most ``width`` pixels, broken at blanks (a word wider than a row
-    where it must); the rows after the first are indented two blanks."""
+    where it must); the rows after the first start with :func:`hanging_indent`."""
     if measure(text) <= width:
         return [text]
+    ind = hanging_indent(text, width, measure)
     rows, cur = [], ""
     for word in re.findall(r"\s*\S+", text):  # each word with the blanks before it
         if measure(cur + word) <= width:
@@ -100,19 +101,29 @@ def wrap_line(text: str, width: float, measure) -> list[str]:
             continue
         if cur.strip():
             rows.append(cur)
-            cur = "  " + word.lstrip()
+            cur = ind + word.lstrip()
         else:
             cur += word
-        while measure(cur) > width and len(cur) > 3:
-            lo, hi = 3, len(cur) - 1  # the longest start that fits (3: past the indent, at least)
+        while measure(cur) > width and len(cur) > len(ind) + 1:
+            lo, hi = len(ind) + 1, len(cur) - 1  # the longest start that fits (one letter at least)
             while lo < hi:
                 mid = (lo + hi + 1) // 2
                 lo, hi = (mid, hi) if measure(cur[:mid]) <= width else (lo, mid - 1)
             rows.append(cur[:lo])
-            cur = "  " + cur[lo:]
+            cur = ind + cur[lo:]
     if cur.strip() or not rows:
         rows.append(cur)
     return rows
+
+
+def hanging_indent(text: str, width: float, measure) -> str:
+    """The blanks that start a wrapped line's later rows: as many as reach the text after a
+    first column ("name    what it does", as ``help`` lists commands) when that column takes
+    less than half the row; else the line's own indent and two more."""
+    first = re.match(r"\s*\S+\s{2,}(?=\S)", text)
+    if first and measure(first.group()) < width / 2:
+        return " " * max(2, round(measure(first.group()) / max(measure(" "), 1e-6)))
+    return text[: len(text) - len(text.lstrip())] + "  "
 
 
 # ------------------------------------------------------------------ completion
