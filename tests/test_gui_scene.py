@@ -350,6 +350,28 @@ def test_arrange_spreads_characters_that_start_together_and_is_a_fixed_point():
     assert not run_line(ctx, "arrange -1")["ok"] and not run_line(ctx, "arrange 1 2")["ok"]
 
 
+def test_arrange_leaves_no_moved_character_closer_than_the_spacing():
+    """Eight characters, two of each take (a new user's case: after arrange two pairs stood
+    0.5-1 m apart and overlapped): every character arrange moved stands SPACING or more from
+    every other; a second arrange changes nothing."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.console.cmd_arrange import start_and_travel
+    ctx = Context(MotionStore())
+    for _ in range(2):
+        for asf, amc in (("07", "07_01"), ("07", "07_02"), ("09", "09_01"), ("137", "137_16")):
+            assert run_line(ctx, f"load {ASSETS / (asf + '.asf')} {ASSETS / (amc + '.amc')}")["ok"]
+    r = run_line(ctx, "arrange")
+    assert r["ok"] and len(r["result"]["moved"]) >= 6
+    names = list(ctx.store.motions)
+    s = np.array([start_and_travel(ctx.store.motions[n])[0] for n in names])
+    d = np.linalg.norm(s[:, None] - s[None], axis=-1)
+    np.fill_diagonal(d, np.inf)
+    for i, n in enumerate(names):
+        if n in r["result"]["moved"]:
+            assert d[i].min() >= 1.0 - 1e-6, (n, d[i].min())
+    assert run_line(ctx, "arrange")["result"]["moved"] == {}
+
+
 def test_plant_source_in_words_and_stale_marks(walk):
     from mocapviewer.app.panel_footplants import plant_source
     from mocapviewer.app.ui_panels import stale_inputs

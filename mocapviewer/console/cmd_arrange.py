@@ -4,7 +4,8 @@ Characters whose roots stand (on the ground, offsets included) within SPACING / 
 another at their first frame form a group; each group is laid out side by side, SPACING
 metres apart (default 1), across the direction its members walk (their mean travel from the
 first to the last frame; across the x axis when they stay in place), centred on the group's
-mean start.  Only display offsets change (as ``offset`` sets them), in one undoable step.
+mean start; a group that lands closer than SPACING to another character takes it in and is
+laid out again.  Only display offsets change (as ``offset`` sets them), in one undoable step.
 """
 from __future__ import annotations
 
@@ -65,16 +66,17 @@ def across(travels: np.ndarray) -> np.ndarray:
 
 def spread(starts: np.ndarray, travels: np.ndarray, spacing: float) -> np.ndarray:
     """New start points: each group of starts closer than spacing / 2 on a line across its
-    travel, ``spacing`` apart, centred on the group's mean start; a group that lands near
-    another character takes it in and is laid out again, so a second call changes nothing."""
-    radius = spacing / 2
-    groups = components(len(starts), close_pairs(starts, radius))
+    travel, ``spacing`` apart, centred on the group's mean start; a group that lands closer
+    than ``spacing`` to another character takes it in and is laid out again (so no character
+    it moved stands closer than that to another), and a second call changes nothing."""
+    groups = components(len(starts), close_pairs(starts, spacing / 2))
     while True:
         placed = starts.copy()
         for g in groups:
             side = across(travels[g])
             placed[g] = starts[g].mean(axis=0) + np.outer(np.arange(len(g)) - (len(g) - 1) / 2, side) * spacing
-        near = close_pairs(placed, radius)
+        grouped = {i for g in groups for i in g}
+        near = [(i, j) for i, j in close_pairs(placed, spacing * (1 - 1e-6)) if i in grouped or j in grouped]
         if not near:
             return placed
         merged = components(len(starts), near + [(g[0], i) for g in groups for i in g[1:]])
