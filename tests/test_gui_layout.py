@@ -136,6 +136,34 @@ def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
 
 
 
+def test_gui_panel_rows_wrap_in_the_column_instead_of_running_off_it(xdisplay, user_dirs):
+    """At 1600x900 the feature panels' widest rows go on to a second row rather than past the
+    column's edge (a new user found Signal's part box and Motion graph's Build button cut)."""
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2), (A09, M9), (A137, M137)], remote=False, settings=SIZE)
+    items = {"Foot plants": ["clear overrides", "zoom"], "Signal": ["part##sig", "clamp to limits"],
+             "Path editing": ["reset path", "clean up after the path edit"],
+             "Motion graph": ["Build over 4 visible motions"]}
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run("select 07_01.amc")
+        app.run("root_path 07_01.amc")
+        for title, refs in items.items():
+            app.set_panel_open(title, True)
+            ctx.yield_(4)
+            w = window(title)
+            right = w.pos.x + w.size.x - w.scrollbar_sizes.x
+            for ref in refs:
+                r = ctx.item_info(f"//{title}/{ref}").rect_full
+                seen[(title, ref)] = (r.max.x, right, r.min.x >= w.pos.x)
+
+    run_app(app, test)
+    for key, (x_max, right, inside) in seen.items():
+        assert inside and x_max <= right + 1, (key, x_max, right)
+
+
 def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, user_dirs):
     """View > Scene only hides the panels, the console and the curve windows (the transport
     stays): the scene fills the window but the menu, status bar and transport strip; Ctrl+Space

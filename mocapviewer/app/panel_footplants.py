@@ -235,15 +235,13 @@ def _header(imgui, app, e) -> None:
         _ui["method"] = METHOD_NAMES.index(e.plants.method)
     if imgui.button("re-detect"):
         app.run(["detect_footplants", e.name, METHOD_NAMES[_ui["method"]]])
-    imgui.same_line()
+    plugins.same_line_if_fits(100, "method")
     imgui.set_next_item_width(100)
     _, _ui["method"] = imgui.combo("method", _ui["method"], METHOD_NAMES)
-    imgui.same_line()
+    plugins.same_line_if_fits(button="clear overrides")
     if imgui.button("clear overrides") and e.plants.overrides:
         app.run(["clear_strikes", e.name])
-    imgui.same_line()
-    if imgui.get_content_region_avail().x < 170:  # (a narrow dock column: the slider on a line of its own)
-        imgui.new_line()
+    plugins.same_line_if_fits(120, "zoom")
     imgui.set_next_item_width(120)
     _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
                                         imgui.SliderFlags_.logarithmic)

@@ -88,12 +88,13 @@ def draw(app):
     imgui.push_item_width(120)
     _, _ui["threshold"] = imgui.slider_float("threshold (m)", float(_ui["threshold"]), 0.01, 0.2, "%.3f")
     imgui.pop_item_width()
-    imgui.same_line()
-    if imgui.button(f"Build over {len(visible)} visible motions") and visible:
+    build = f"Build over {len(visible)} visible motions"
+    plugins.same_line_if_fits(button=build)
+    if imgui.button(build) and visible:
         app.run(build_argv(visible, _ui["threshold"]))
         g = store.graph.graph if store.graph is not None else None
     if g is None:
-        imgui.text("No graph yet: load motions and press Build (or run build_graph MOTION... [THRESHOLD]).")
+        imgui.text_wrapped("No graph yet: load motions and press Build (or run build_graph MOTION... [THRESHOLD]).")
         return
     s = g.summary()
     imgui.text(f"{len(s['motions'])} motions, {s['frames']} frames; {s['transitions']} transitions "

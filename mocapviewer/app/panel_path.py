@@ -253,7 +253,7 @@ def sync_choices(name: str, view: PathView | None) -> None:
 def _fit_row(imgui, app, e, view) -> None:
     imgui.set_next_item_width(120)
     _, _ui["density"] = imgui.slider_float("points / s", float(_ui["density"]), 0.5, 6.0, "%.1f")
-    imgui.same_line()
+    plugins.same_line_if_fits(110, "keep")
     imgui.set_next_item_width(110)
     _, _ui["mode"] = imgui.combo("keep", _ui["mode"], MODES)
     imgui.set_next_item_width(90)
@@ -261,16 +261,16 @@ def _fit_row(imgui, app, e, view) -> None:
     if imgui.is_item_hovered():
         imgui.set_tooltip("follow: the root turns with the path; carry: carried along it without turning "
                           "(a dance); auto: follow when the root faces along its path")
-    imgui.same_line()
+    plugins.same_line_if_fits(button="fit path")
     if imgui.button("fit path"):
         app.run(["root_path", e.name, f"{_ui['density']:.2f}", MODES[_ui["mode"]], TURNS[_ui["turn"]]])
         if not app.store.get(e.name).display.show_path:
             app.run(["display_root_path", e.name])
     if view is not None:
-        imgui.same_line()
+        plugins.same_line_if_fits(button="hide path")
         if imgui.button("hide path" if e.display.show_path else "show path"):
             app.run(["display_root_path", e.name])
-        imgui.same_line()
+        plugins.same_line_if_fits(button="reset path")
         if imgui.button("reset path"):
             app.run(["reset_path", e.name])
 
@@ -280,7 +280,7 @@ def _cleanup_row(imgui, app, e, view) -> None:
         app.run(["footskate_cleanup", e.name])
     if view is None:
         return
-    imgui.same_line()
+    plugins.same_line_if_fits(imgui.get_frame_height(), "clean up after the path edit")
     changed, val = imgui.checkbox("clean up after the path edit", bool(view.params.cleanup))
     if changed:
         app.run(["path_cleanup", e.name, "on" if val else "off"])

@@ -84,7 +84,7 @@ def _scope_picker(imgui, entry, ui) -> None:
                 dofs = sk.joints[sk.index(jn)].dofs
                 ui["dof"] = ui["dof"] if ui["dof"] in dofs else (dofs[0] if dofs else "")
         imgui.end_combo()
-    imgui.same_line()
+    plugins.same_line_if_fits(80, "dof")
     dofs = list(sk.joints[sk.index(ui["joint"])].dofs) if ui["joint"] else []
     imgui.set_next_item_width(80)
     if imgui.begin_combo("dof##sig", ui["dof"] or "(all)"):
@@ -94,7 +94,7 @@ def _scope_picker(imgui, entry, ui) -> None:
             if imgui.selectable(d, d == ui["dof"])[0]:
                 ui["dof"], ui["part"] = d, ""
         imgui.end_combo()
-    imgui.same_line()
+    plugins.same_line_if_fits(110, "part")
     imgui.set_next_item_width(110)
     if imgui.begin_combo("part##sig", ui["part"] or "(joint)"):
         if imgui.selectable("(joint)", not ui["part"])[0]:
@@ -136,11 +136,10 @@ def draw_signal_panel(app) -> None:
 def _layer_line(imgui, app, entry, view) -> None:
     """Where the layer sits in the stack, and the clamping switch."""
     if view.index is None:
-        imgui.text("no signal layer yet: the first change adds it on top of the stack")
+        imgui.text_wrapped("no signal layer yet: the first change adds it on top of the stack")
     else:
         state = "" if view.edit.enabled else " (switched off: a change switches it on)"
-        imgui.text(f"signal layer {view.index} of {len(entry.edits)}{state}")
-    imgui.same_line()
+        imgui.text_wrapped(f"signal layer {view.index} of {len(entry.edits)}{state}")
     clamp_on = bool(app.store.settings.get("clamp_limits", True))
     ch, on = imgui.checkbox("clamp to limits", clamp_on)
     if ch:

@@ -231,6 +231,22 @@ def shade_spans(spans, color=(0.2, 0.8, 0.3, 0.25), label: str = "##spans", y_ra
                            spec)
 
 
+def same_line_if_fits(width: float = 0.0, label: str = "", button: str = "") -> None:
+    """Put the next widget on the current row when it fits in what is left there, else on
+    the next row: a panel's row wraps in the narrow column instead of running off its edge.
+    The widget: ``width`` pixels (a slider's or combo's item width, a checkbox's frame
+    height) and its ``label`` beside it, or a ``button`` with that text."""
+    from imgui_bundle import imgui
+    st = imgui.get_style()
+    if label:
+        width += st.item_inner_spacing.x + imgui.calc_text_size(label.split("##")[0]).x
+    if button:
+        width += imgui.calc_text_size(button.split("##")[0]).x + 2 * st.frame_padding.x
+    imgui.same_line()
+    if imgui.get_content_region_avail().x < width:
+        imgui.new_line()
+
+
 def polyline_dict(points, color=(1.0, 1.0, 0.0, 1.0), width: float = 2.0, kind: str = "lines") -> dict:
     """Convenience: an overlay primitive dict (points converted to float32 (N, 3))."""
     return {"kind": kind, "points": np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3),
