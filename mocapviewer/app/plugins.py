@@ -38,8 +38,8 @@ Registering things
     feature column under Motions ("FeatureSpace"); ``dock="MotionsSpace"`` puts it beside
     Motions, ``dock="BottomSpace"`` beside the DOF curves under the scene (and the Console,
     when it is there).  The column is about 370 px wide and, at 1600x900, the feature tabs
-    about 250 px high: lay widgets out to wrap, and do not move or size the window yourself
-    (the layout does; View > Reset layout puts every window back).
+    about 275 px high: lay widgets out to wrap (``same_line_if_fits``), and do not move or
+    size the window yourself (the layout does; View > Reset layout puts every window back).
 
 ``@overlay``
     ``fn(app) -> list[dict]`` is called every frame; each dict is one primitive drawn in the

@@ -54,8 +54,8 @@ def layout_splits(width: float, height: float, console_below: bool = False) -> l
     splits = [D("MainDockSpace", MOTIONS, imgui.Dir.left, side / max(width, 1.0))]
     if console_below:
         splits.append(D(MOTIONS, FEATURES, imgui.Dir.down, 0.58))
-    else:  # Motions takes 60 % of what the console leaves (up to 23 lines), the feature tabs the rest
-        feats = dock_h - console - min(0.6 * (dock_h - console), 23 * line)
+    else:  # Motions takes 52 % of what the console leaves (up to 20 lines), the feature tabs the rest
+        feats = dock_h - console - min(0.52 * (dock_h - console), 20 * line)
         splits += [D(MOTIONS, FEATURES, imgui.Dir.down, (feats + console) / dock_h),
                    D(FEATURES, CONSOLE_SIDE, imgui.Dir.down, console / (feats + console))]
     return splits + [D("MainDockSpace", BOTTOM, imgui.Dir.down, bottom / dock_h),
@@ -147,7 +147,9 @@ def draw_motions(app) -> None:
         imgui.text_wrapped("no motion is loaded (File > Open, drop files, or type load ASF AMC)")
         return
     row = imgui.get_frame_height() + 2 * imgui.get_style().cell_padding.y
-    details = 3 * imgui.get_text_line_height_with_spacing() + 3 * imgui.get_frame_height_with_spacing() + 12
+    details = app.panel_state.get("_motions_details_h")  # the details' height as last drawn
+    if details is None:
+        details = 3 * imgui.get_text_line_height_with_spacing() + 3 * imgui.get_frame_height_with_spacing() + 12
     avail = imgui.get_content_region_avail().y
     height = min((len(store.motions) + 1) * row + 6, max(3 * row, avail - details))
     flags = (imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h | imgui.TableFlags_.resizable
@@ -166,7 +168,9 @@ def draw_motions(app) -> None:
         imgui.end_table()
     e = app.selected_entry()
     if e is not None:
+        y0 = imgui.get_cursor_pos_y()
         _selected_details(app, e)
+        app.panel_state["_motions_details_h"] = imgui.get_cursor_pos_y() - y0 + imgui.get_style().item_spacing.y
 
 
 def _motion_row(app, name: str, e) -> None:
@@ -210,7 +214,9 @@ def _selected_details(app, e) -> None:
     imgui.separator()
     imgui.text_wrapped(e.name)
     m = e.motion
-    imgui.text_disabled(f"{m.n_frames} frames at {m.fps:g} fps, {m.skeleton.n_joints - 1} bones")
+    info = f"{m.n_frames} frames at {m.fps:g} fps, {m.skeleton.n_joints - 1} bones"
+    plugins.same_line_if_fits(imgui.calc_text_size(info).x)
+    imgui.text_disabled(info)
     off = e.display.get("offset", [0, 0, 0])
     edit = app.panel_state.setdefault("_offset_edit", {})
     cur = edit.get(e.name, [float(off[0]), float(off[2])])
@@ -226,9 +232,10 @@ def _selected_details(app, e) -> None:
     ch, on = imgui.checkbox("root path", bool(e.display.get("show_path", False)))
     if ch:
         app.run(["display_root_path", e.name])
+    plugins.same_line_if_fits(button="Frame it (F)")
     if imgui.button("Frame it (F)"):
         app.frame_selected()
-    imgui.same_line()
+    plugins.same_line_if_fits(button="Curves of the selection")
     if imgui.button("Curves of the selection"):
         app.new_curve_window()
     n = len(e.edits)
