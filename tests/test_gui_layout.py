@@ -164,6 +164,39 @@ def test_gui_panel_rows_wrap_in_the_column_instead_of_running_off_it(xdisplay, u
         assert inside and x_max <= right + 1, (key, x_max, right)
 
 
+def test_gui_moving_the_console_keeps_the_tabs_in_front(xdisplay, user_dirs):
+    """View > Console under the scene (and back, a layout reset) keeps in front the feature
+    panel and the curve window that were (a new user saw the first curve window come to the
+    front of the second)."""
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, settings=SIZE)
+    seen = {}
+
+    def front(titles):
+        return [window(t).dock_node.tab_bar.selected_tab_id == window(t).tab_id for t in titles]
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.set_panel_open("Signal", True)
+        ctx.yield_(3)
+        app.set_panel_open("Blend", True)
+        app.new_curve_window(joint="ltibia")
+        ctx.yield_(3)
+        app.new_curve_window(joint="root")
+        ctx.yield_(6)
+        titles = ["Blend", app.curves[1].title]
+        seen["before"] = front(titles)
+        ctx.menu_click("//##MainMenuBar/View/Console under the scene")
+        ctx.yield_(6)
+        seen["below"] = front(titles)
+        ctx.menu_click("//##MainMenuBar/View/Console under the scene")
+        ctx.yield_(6)
+        seen["back"] = front(titles)
+
+    run_app(app, test)
+    assert seen == {"before": [True, True], "below": [True, True], "back": [True, True]}, seen
+
+
 def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, user_dirs):
     """View > Scene only hides the panels, the console and the curve windows (the transport
     stays): the scene fills the window but the menu, status bar and transport strip; Ctrl+Space

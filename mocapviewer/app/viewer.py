@@ -624,6 +624,8 @@ class App:
         """Put every window back where the default layout has it (View > Reset layout)."""
         if self.scene_only is not None:  # and bring back those "Scene only" hid
             self.toggle_scene_only()
+        for title in self._front_tabs():  # the tabs in front stay in front
+            self._focus_next[title] = FOCUS_FRAMES
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
         dp.docking_splits = ui_panels.layout_splits(io.display_size.x, io.display_size.y, self.console_below())
@@ -632,6 +634,16 @@ class App:
                 w.dock_space_name = ui_panels.console_space(self.console_below())
         dp.layout_reset = True
         self._redock = 2
+
+    def _front_tabs(self) -> list[str]:
+        """The titles of the curve windows and feature panels whose tab is in front of its dock."""
+        out = []
+        for title in [cw.title for cw in self.curves if cw.open] + [t for t in plugins.PANELS if self.panel_open(t)]:
+            w = imgui.internal.find_window_by_name(title)
+            bar = None if w is None or w.dock_node is None else w.dock_node.tab_bar
+            if bar is not None and bar.selected_tab_id == w.tab_id:
+                out.append(title)
+        return out
 
     def console_below(self) -> bool:
         """Whether the layout has the console under the scene (wide) or in the column (the default)."""
