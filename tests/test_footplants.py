@@ -24,7 +24,7 @@ from conftest import ASSETS, DATA, ROOT, needs_shared, shared_file, shared_param
 GAIT = DATA / "labels" / "gait"
 VIEWER = DATA / "labels" / "viewer"
 KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "09_01": "run", "35_17": "run",
-        "137_16": "stylized", "137_33": "stylized"}
+        "137_16": "stylized", "137_33": "stylized", "07_12": "walk"}
 TARGET = {"walk": 1.5, "run": 3.0, "stylized": 3.0}  # issue 16: mean bound error (frames)
 
 
@@ -89,6 +89,8 @@ MISSED_TARGETS = {
     "137_16": "3.71 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "137_33": "interval mean 2.60 (target 3: met) but toe off 6.07 frames, over twice the target (the "
               "shuffle's toes drag; its first steps from standing 13 and 22 frames late)",
+    "07_12": "1.95 frames (walk target 1.5): heel off 5.0, toe off 3.25 and the last right toe off (242, "
+             "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
 
 
