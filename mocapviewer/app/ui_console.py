@@ -239,6 +239,18 @@ def _scrollback(st: ConsoleState) -> None:
 
 def draw_console(app) -> None:
     from imgui_bundle import imgui
+    font = getattr(app, "mono_font", None)
+    if font is not None:
+        imgui.push_font(font, font.legacy_size)
+    try:
+        _draw_console(app)
+    finally:
+        if font is not None:
+            imgui.pop_font()
+
+
+def _draw_console(app) -> None:
+    from imgui_bundle import imgui
     st: ConsoleState = app.console
     foot = imgui.get_frame_height_with_spacing()
     imgui.push_style_var(imgui.StyleVar_.window_padding, imgui.ImVec2(CONSOLE_PAD * 2, CONSOLE_PAD))

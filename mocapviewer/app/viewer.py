@@ -28,6 +28,7 @@ from .ui_curves import CurveWindow, draw_curve_window
 from . import guard
 
 TITLE = "mocapviewer"
+MONO_SIZE = 15.0  # the console's font size (the default font's)
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
 _a = np.linspace(0, 2 * np.pi, 49)
 _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
@@ -81,6 +82,7 @@ class App:
         self.camera = Camera()
         self.cache = ArrayCache()
         self.console = ConsoleState(config.load_history())
+        self.mono_font = None  # the console's monospace font (loaded with the default one)
         self.recent = config.load_recent()
         self.curves: list[CurveWindow] = []
         self._next_curve = 1
@@ -645,6 +647,15 @@ class App:
                 out.append(title)
         return out
 
+    def _load_fonts(self) -> None:
+        """The default font, and a monospace one for the console (the columns of help and of
+        the tables line up); without it the console uses the default font."""
+        hello_imgui.imgui_default_settings.load_default_font_with_font_awesome_icons()
+        try:
+            self.mono_font = hello_imgui.load_font("fonts/Inconsolata-Medium.ttf", MONO_SIZE)
+        except Exception:
+            self.mono_font = None
+
     def console_below(self) -> bool:
         """Whether the layout has the console under the scene (wide) or in the column (the default)."""
         return bool(self.settings.get("console_below", False))
@@ -866,6 +877,7 @@ class App:
         ui_panels.setup_docking(self, rp)
         guard.guard_windows(self, rp)
         rp.callbacks.post_init = self.post_init
+        rp.callbacks.load_additional_fonts = self._load_fonts
         rp.callbacks.custom_background = self.custom_background
         rp.callbacks.show_gui = self.show_gui
         rp.callbacks.show_menus = guard.guard_of(self).wrap("menus", lambda: ui_panels.show_menus(self))
