@@ -266,7 +266,9 @@ def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide):
         away = next((i for i, v in enumerate(ex) if v > R["lift"]), None)
         ends.append(None if away is None else bo + _rise_onset(ex, 0, away, R["rest"]))
     ht = H[f"{side}_tip"]
-    mov = [v > slide for v in HS[f"{side}_tip"]]
+    # the tip of toes bent up at the lifted ball (under its level, the ball above): not sliding
+    hb = H[f"{side}_toe"]
+    mov = [v > slide and not (h < tip_level - R["lift"] and b > tip_level) for v, h, b in zip(HS[f"{side}_tip"], ht, hb)]
     k = _off_anchor(ht, tip_level, bo, hi, R["up_toe"], R["lift"], False, mov, n)
     ends.append(None if k is None else max(bo, min(_rise_onset(ht, bo, k, R["rest"]), k - 1)))
     # toes bent at the ball to the floor: the meeting point stays put, the heel above the ball

@@ -82,14 +82,14 @@ def scored(m, L, method):
 # takes whose labels came after the detector was designed (labellers b and c) and on which it
 # misses a target: measured, kept visible (docs/footplants.md); strict: a fix must flip them
 MISSED_TARGETS = {
-    "07_01_on_12": "3.77 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
+    "07_01_on_12": "3.45 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early, the heel offs 13 late",
-    "07_01_on_137": "2.18 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 3.4 frames; an extra "
+    "07_01_on_137": "2.05 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.8 frames; an extra "
                     "toe strike at a swing scuff",
-    "137_16": "3.71 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
+    "137_16": "3.35 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "137_33": "interval mean 2.60 (target 3: met) but toe off 6.07 frames, over twice the target (the "
               "shuffle's toes drag; its first steps from standing 13 and 22 frames late)",
-    "07_12": "1.95 frames (walk target 1.5): heel off 5.0, toe off 3.25 and the last right toe off (242, "
+    "07_12": "1.59 frames (walk target 1.5): heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
 
@@ -592,6 +592,24 @@ def test_a_heel_strike_does_not_wait_for_the_heel_pad_to_stop_sinking():
     slips = still.copy()
     slips[12:17] = True
     assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, slips) == 17
+
+
+def test_the_rigid_tip_of_toes_bent_at_the_lifted_ball_does_not_slide():
+    """07_12's brisk push-off: after ball off the rigid toe tip sinks 2 cm under its level (the
+    toes bend up at the lifted ball) while it moves forward faster than a planted toe; that is
+    no slide of the contact point, so toe off is where the tip stops sinking and rises, not
+    where its speed first crosses the slide speed."""
+    m = mocapviewer.load(str(shared_file("cmu/07/07.asf")), str(shared_file("cmu/07/07_12.amc")))
+    d = fp.detect_footplants(m)
+    sig = fp.signals(m, fp.DEFAULT_PARAMS)
+    ht = sig.height["left_tip"]
+    speed = fp._horizontal_speed(sig, "left_tip")
+    step = [s for s in d["steps"]["left"] if s.get("ball_off") and 60 <= s["ball_off"] <= 70][0]
+    bo, to = step["ball_off"], step["toe_off"]
+    fast = bo + int(np.argmax(speed[bo:bo + 30] > sig.scaled.speed))  # the tip first moves faster
+    low = bo + int(np.argmin(ht[bo:bo + 30]))  # ... and is lowest later
+    assert fast + 3 <= low and ht[low] < ht[bo] - 0.01 and sig.height["left_toe"][low] > ht[bo]
+    assert abs(to - low) <= 1, (bo, fast, low, to)
 
 
 def test_toe_pivots_read_which_forefoot_point_may_hold():

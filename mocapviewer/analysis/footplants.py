@@ -641,7 +641,11 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
         ends.append(bo + _rise_onset(ex, 0, away, rest) if away >= 0 else None)
         settled &= away >= 0
     ht = sig.height[f"{side}_tip"]
-    moving = _horizontal_speed(sig, f"{side}_tip") > slide
+    # slides: faster than a planted toe, unless it is the tip of toes bent up at the lifted ball
+    # (the rigid tip more than lift under its level, the ball above it): its speed is not the
+    # contact point's then
+    bent = (ht < tip_level - lift) & (sig.height[f"{side}_toe"] > tip_level)
+    moving = (_horizontal_speed(sig, f"{side}_tip") > slide) & ~bent
     settled &= bool(((ht[bo:hi + 1] > tip_level + up_h) | moving[bo:hi + 1]).any())
     k = _off_anchor(ht, tip_level, bo, hi, up_h, lift, clear=False, moving=moving)
     ends.append(None if k is None else max(bo, min(_rise_onset(ht, bo, k, rest), k - 1)))
