@@ -216,6 +216,15 @@ def test_console_wraps_long_lines_to_its_width():
     assert [t for t, _ in wide] == [t for t, _ in st.lines] and row_of == [0, 1, 2]
     st.lines.clear()
     assert st.rows(1000.0, measure) == ([], [])
+    # a full scrollback of equal lines: the oldest leave, the newest still show
+    from mocapviewer.app.ui_console import MAX_SCROLLBACK
+    full = ConsoleState()
+    for _ in range(MAX_SCROLLBACK):
+        full.add("frame 100 (0.833 s)")
+    full.rows(1000.0, measure)
+    full.add("the newest")
+    rows, row_of = full.rows(1000.0, measure)
+    assert rows[-1] == ("the newest", "out") and len(row_of) == len(full.lines) == MAX_SCROLLBACK
 
 
 def test_pair_files():

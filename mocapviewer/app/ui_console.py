@@ -57,8 +57,8 @@ class ConsoleState:
         """The scrollback as rows of at most ``width`` pixels (``measure(text)``: a text's width)
         and each line's first row; new lines are wrapped as they come, all of them again when
         the width changes or old lines left."""
-        first = self.lines[0] if self.lines else None
-        if self._wrap != (width, first) or len(self.row_of) > len(self.lines):
+        first = self.lines[0] if self.lines else None  # (held: `is` tells it from an equal line)
+        if self._wrap[0] != width or self._wrap[1] is not first or len(self.row_of) > len(self.lines):
             self.wrapped, self.row_of, self._wrap = [], [], (width, first)
         for text, kind in self.lines[len(self.row_of):]:
             self.row_of.append(len(self.wrapped))
