@@ -52,7 +52,7 @@ def docked_layout(app, seen, key):
 def check_layout(lay, console_below=False):
     """Every window docked where the layout has it: the column left of the scene (Motions, the
     feature tabs and, by default, the console under them), the transport and the curve windows
-    (and the console, when it is under the scene) under the scene."""
+    (and the console, when it is under the scene, left of the curves) under the scene."""
     W, H = lay["display"]
     vx, vy, vw, vh = lay["view"]
     assert lay["window_bg_alpha"] == 1.0
@@ -72,9 +72,14 @@ def check_layout(lay, console_below=False):
     # the feature panels share one node (tabs), under Motions
     feats = {lay[t][:4] for t in ("Foot plants", "Signal", "Path editing", "Blend", "Motion graph") if t in lay}
     assert len(feats) == 1 and lay["Foot plants"][1] > lay["Motions"][1]
-    if console_below:  # console and curves: tabs of the bottom dock, as wide as the scene
-        assert "DOF curves 1" not in lay or lay["Console"][:4] == lay["DOF curves 1"][:4]
-        assert lay["Console"][2] >= vw - 1
+    if console_below:  # the console under the scene, the curves beside it (or as wide as the scene)
+        cx, cy, cw, ch = lay["Console"][:4]
+        assert abs(cx - vx) <= 1
+        if "DOF curves 1" in lay:
+            x, y, w, h = lay["DOF curves 1"][:4]
+            assert x >= cx + cw - 1 and abs(y - cy) <= 1 and abs(cw + w - vw) <= 8 and cw >= 0.3 * vw
+        else:
+            assert cw >= vw - 1
     else:  # the console under the feature tabs, as wide as the column
         assert lay["Console"][1] > lay["Foot plants"][1] and lay["Console"][0] == lay["Motions"][0]
 

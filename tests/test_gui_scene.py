@@ -200,7 +200,7 @@ def test_console_wraps_long_lines_to_its_width():
     listed = wrap_line("undo      Undo the last change and the one before it.", 280.0, measure)
     assert listed == ["undo      Undo the last change and the", " " * 10 + "one before it."]
     wide_first = wrap_line("a_very_long_command_name  what it does here", 210.0, measure)
-    assert wide_first[1].startswith("  ") and not wide_first[1].startswith("   ")
+    assert wide_first == ["a_very_long_command_name", "    what it does here"]  # too wide to hang under
     st = ConsoleState()
     st.add_command("help")
     st.add(text)
@@ -445,5 +445,5 @@ def test_default_layout_leaves_the_scene_60_percent():
         column_console = dock_h * motions.ratio * console.ratio
         assert column_console >= 12 * 16 + 60
         assert dock_h * (1 - motions.ratio) >= 17 * 15  # Motions: 4 motions and their details
-        side, _, bottom, strip = layout_splits(w, h, console_below=True)
-        assert bottom.ratio * dock_h >= 12 * 16 + 60
+        side, _, bottom, beside_curves, strip = layout_splits(w, h, console_below=True)
+        assert bottom.ratio * dock_h >= 12 * 16 + 60 and beside_curves.new_dock == "ConsoleBelowSpace"

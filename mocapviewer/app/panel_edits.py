@@ -51,7 +51,7 @@ def _row(imgui, app, e, i: int, edit, step) -> None:
         imgui.set_tooltip("drag onto another layer to move it there")
     if imgui.begin_drag_drop_source():
         imgui.set_drag_drop_payload_py_id(PAYLOAD, i)
-        imgui.text(f"move: {edit.describe()}")
+        imgui.text_wrapped(f"move: {edit.describe()}")
         imgui.end_drag_drop_source()
     if imgui.begin_drag_drop_target():
         payload = imgui.accept_drag_drop_payload_py_id(PAYLOAD)

@@ -245,7 +245,7 @@ def _header(imgui, app, e) -> None:
     imgui.set_next_item_width(120)
     _, _ui["zoom"] = imgui.slider_float("zoom", float(_ui["zoom"]), 1.0, 20.0, "%.1fx",
                                         imgui.SliderFlags_.logarithmic)
-    imgui.text(f"plants: {plant_source(e)}")
+    imgui.text_wrapped(f"{e.name}: plants {plant_source(e)}")
     det = ev.detection(e) if e.plants.inherited is None else None
     if det and det["error"]:
         imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), f"foot-plant detection failed: {det['error']}")

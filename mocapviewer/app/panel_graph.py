@@ -97,7 +97,7 @@ def draw(app):
         imgui.text_wrapped("No graph yet: load motions and press Build (or run build_graph MOTION... [THRESHOLD]).")
         return
     s = g.summary()
-    imgui.text(f"{len(s['motions'])} motions, {s['frames']} frames; {s['transitions']} transitions "
+    imgui.text_wrapped(f"{len(s['motions'])} motions, {s['frames']} frames; {s['transitions']} transitions "
                f"({s['transitions_between_motions']} between motions), {s['nodes']} nodes; "
                f"component {s['component_frames']} frames" + ("; stance-matched" if s["stance_matched"] else ""))
     imgui.push_item_width(80)
@@ -143,7 +143,7 @@ def draw(app):
     imgui.same_line()
     imgui.begin_child("##graphedges", imgui.ImVec2(0, side))
     for m in s["motions"]:
-        imgui.text(f"{m['name']}: {m['frames']} frames, {m['in_component']} in the component")
+        imgui.text_wrapped(f"{m['name']}: {m['frames']} frames, {m['in_component']} in the component")
     imgui.separator()
     _, _ui["show_all"] = imgui.checkbox("all edges", _ui["show_all"])
     edges = g.edges()

@@ -299,7 +299,7 @@ def draw(app) -> None:
     _cleanup_row(imgui, app, e, view)
     imgui.separator()
     if view is None:
-        imgui.text_disabled("no path yet: 'fit path' (root_path)")
+        imgui.text_disabled(f"{e.name}: no path yet: 'fit path' (root_path)")
         return
     drag = _ui["drag"]
     if drag is not None and drag["name"] == e.name and drag.get("info"):
@@ -310,7 +310,7 @@ def draw(app) -> None:
                            f"{inf.get('length1_m', 0):.2f} m")
     p = view.params
     w = float(view.step.info.get("turn_weight", 1.0)) if view.step is not None else 1.0
-    imgui.text_wrapped(f"layer {view.index}: {view.curve.n_ctrl} control points ({p.mode} mode, turn {p.turn}: "
+    imgui.text_wrapped(f"{e.name}, layer {view.index}: {view.curve.n_ctrl} control points ({p.mode} mode, turn {p.turn}: "
                        f"{w:.0%}) - drag a handle; shift-click the path to add one, alt-click a handle to remove it")
     _control_table(imgui, app, e, view)
     imgui.text("foot slide within plants (clean-up)")

@@ -124,7 +124,7 @@ def draw_signal_panel(app) -> None:
     params = view.edit.params if view.edit is not None else SignalParams()
     label0 = sig.channel_label(entry.source.skeleton, cols[0])
     _layer_line(imgui, app, entry, view)
-    imgui.text(f"scope {scope}: {len(cols)} DOF(s); sliders show {label0}")
+    imgui.text_wrapped(f"{entry.name}, scope {scope}: {len(cols)} DOF(s); sliders show {label0}")
     imgui.separator()
     _fft_controls(imgui, app, entry, ui, scope, params, label0)
     imgui.separator()
@@ -172,10 +172,10 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
     energies = sig.band_energies(sig.channel_bands(base, c0))
     tot = float(energies.sum()) or 1.0
     m = entry.name
-    imgui.text(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1}): the gains in effect")
+    imgui.text_wrapped(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1}): the gains in effect")
     for k in range(nb):
         if k:
-            imgui.same_line()
+            plugins.same_line_if_fits(26)
         imgui.begin_group()
         changed, v = imgui.v_slider_float(f"##band{k}", imgui.ImVec2(26, 140), float(gains[k]), 0.0, 8.0, "%.1f")
         released = imgui.is_item_deactivated_after_edit()
@@ -189,13 +189,13 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
         imgui.end_group()
     if imgui.button("reset bands"):
         app.run(["band_gain", m, scope, "all", "1"])
-    imgui.same_line()
+    plugins.same_line_if_fits(button="reset all (scope)")
     if imgui.button("reset all (scope)"):
         app.run(["reset_signal", m, scope])
-    imgui.same_line()
+    plugins.same_line_if_fits(button="reset motion")
     if imgui.button("reset motion"):
         app.run(["reset_signal", m])
-    imgui.same_line()
+    plugins.same_line_if_fits(button="period")
     if imgui.button("period"):
         res = app.run(["period", m])
         if res.get("ok"):
@@ -204,8 +204,7 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
             ui["period"] = ("no period" if p is None else
                             f"period {p:.1f} frames ({r['period_seconds']:.3f} s), confidence {r['confidence']:.2f}")
     if ui["period"]:
-        imgui.same_line()
-        imgui.text(ui["period"])
+        imgui.text_wrapped(ui["period"])
 
 
 def _clamp_note(imgui, app, view) -> None:
@@ -226,8 +225,8 @@ def _curve_and_spectrum(app, entry, view, label0, c0) -> None:
     clamped = dict(view.step.info.get("clamped", {})) if view.step is not None else {}
     fu = _fundamental_of(out, c0)
     if fu is not None:
-        imgui.text(f"fundamental of {label0}: {fu['freq_hz']:.3f} Hz = {fu['cycles']:.2f} cycles per motion "
-                   f"(period {fu['period_frames']:.1f} frames)")
+        imgui.text_wrapped(f"fundamental of {label0}: {fu['freq_hz']:.3f} Hz = {fu['cycles']:.2f} cycles per "
+                           f"motion (period {fu['period_frames']:.1f} frames)")
     f = app.frame_of(entry.name)
     n = out.n_frames
     xs = np.arange(n, dtype=np.float64)

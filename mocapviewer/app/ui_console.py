@@ -90,9 +90,14 @@ class ConsoleState:
 
 def wrap_line(text: str, width: float, measure) -> list[str]:
     """A line as rows of at most ``width`` pixels, broken at blanks (a word wider than a row
-    where it must); the rows after the first start with :func:`hanging_indent`."""
+    where it must); the rows after the first start with :func:`hanging_indent`.  A first
+    column ("name    what it does") too wide to hang the rest under gets a row of its own,
+    the rest indented under it."""
     if measure(text) <= width:
         return [text]
+    first = re.match(r"\s*\S+\s{2,}(?=\S)", text)
+    if first and measure(first.group()) >= width / 2:
+        return [first.group().rstrip()] + wrap_line("    " + text[first.end():], width, measure)
     ind = hanging_indent(text, width, measure)
     rows, cur = [], ""
     for word in re.findall(r"\s*\S+", text):  # each word with the blanks before it

@@ -21,6 +21,7 @@ from .ui_files import draw_open_window
 LAYOUT_VERSION = 3  # bump when the default layout changes: a layout saved from an older one gives way
 MOTIONS, FEATURES, TIMELINE, BOTTOM = "MotionsSpace", "FeatureSpace", "TimelineSpace", "BottomSpace"
 CONSOLE_SIDE = "ConsoleSideSpace"  # the console under the column's feature tabs (the default)
+CONSOLE_BELOW = "ConsoleBelowSpace"  # or under the scene, left of the curve windows
 CONSOLE_LINES = 12  # the console's default height, in lines
 TRANSPORT_PAD = 4.0  # the transport strip's vertical padding
 _LEGACY_SPACES = {"LeftSpace": FEATURES, "PlantsSpace": FEATURES}
@@ -36,8 +37,9 @@ def layout_splits(width: float, height: float, console_below: bool = False) -> l
     """The default layout of a window of width x height pixels: a column on the left (Motions,
     the feature panels as tabs, the console of CONSOLE_LINES lines), the scene in the central
     node, the transport strip under it and the curve windows in a bottom dock that shows once one
-    opens (so the scene has ~70 % of the window). ``console_below``: the console as a tab of that
-    bottom dock instead, as wide as the scene (View > Console under the scene)."""
+    opens (so the scene has ~70 % of the window). ``console_below``: the console in that bottom
+    dock instead, left of the curve windows (as wide as the scene while none is open; View >
+    Console under the scene)."""
     line, frame_pad, pad, spacing = 15.0, 3.0, 8.0, 4.0  # before ImGui starts: its defaults here
     if imgui.get_current_context() is not None:
         st = imgui.get_style()
@@ -58,13 +60,15 @@ def layout_splits(width: float, height: float, console_below: bool = False) -> l
         feats = dock_h - console - min(0.52 * (dock_h - console), 20 * line)
         splits += [D(MOTIONS, FEATURES, imgui.Dir.down, (feats + console) / dock_h),
                    D(FEATURES, CONSOLE_SIDE, imgui.Dir.down, console / (feats + console))]
-    return splits + [D("MainDockSpace", BOTTOM, imgui.Dir.down, bottom / dock_h),
-                     D("MainDockSpace", TIMELINE, imgui.Dir.down, transport / (dock_h - bottom),
+    splits.append(D("MainDockSpace", BOTTOM, imgui.Dir.down, bottom / dock_h))
+    if console_below:
+        splits.append(D(BOTTOM, CONSOLE_BELOW, imgui.Dir.left, 0.42))
+    return splits + [D("MainDockSpace", TIMELINE, imgui.Dir.down, transport / (dock_h - bottom),
                        imgui.DockNodeFlags_.auto_hide_tab_bar)]
 
 
 def console_space(console_below: bool) -> str:
-    return BOTTOM if console_below else CONSOLE_SIDE
+    return CONSOLE_BELOW if console_below else CONSOLE_SIDE
 
 
 def setup_docking(app, rp) -> None:
