@@ -604,17 +604,21 @@ def test_console_scrollback_shows_a_long_answer_from_its_start(xdisplay, user_di
         app.run("frame 3")  # a short answer: back to the bottom
         ctx.yield_(3)
         seen["bottom"] = (child.scroll.y, child.scroll_max.y)
-        # the console's font is monospace (help's columns line up)
+        # the console's font is monospace (help's columns line up) and the console wraps by it
+        from mocapviewer.app.ui_console import CONSOLE_PAD
         f = app.mono_font
         imgui.push_font(f, f.legacy_size)
         seen["widths"] = (imgui.calc_text_size("iiii").x, imgui.calc_text_size("MMMM").x)
         imgui.pop_font()
+        width = child.size.x - 4 * CONSOLE_PAD - imgui.get_style().scrollbar_size
+        seen["cols"] = (app.console._wrap[0], int(width // (seen["widths"][1] / 4)))
 
     run_app(app, test)
     assert abs(seen["top_line"] - seen["anchor"]) <= 1  # the command line at the top of the view
     assert seen["after_log"] == seen["top_line"]
     assert abs(seen["bottom"][0] - seen["bottom"][1]) <= 1
     assert seen["widths"][0] == seen["widths"][1] > 0
+    assert seen["cols"][0] == seen["cols"][1], seen["cols"]
 
 
 # ------------------------------------------------------------------ foot plants panel

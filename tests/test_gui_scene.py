@@ -187,43 +187,43 @@ def test_console_wraps_long_lines_to_its_width():
     must), no row is wider than the width, nothing is lost; new lines are wrapped as they come
     and a new width wraps everything again."""
     from mocapviewer.app.ui_console import ConsoleState, wrap_line
-    measure = lambda t: 7.0 * len(t)  # noqa: E731  (a monospace font of 7 px)
+    measure = lambda t: 7.0 * len(t)  # noqa: E731  (a monospace font of 7 px: 20 columns = 140 px)
     text = "07_01.amc: path of 3.57 m with 5 control points (duration mode); the root follows it"
-    rows = wrap_line(text, 140.0, measure)
+    rows = wrap_line(text, 20)
     assert len(rows) > 3 and all(measure(r) <= 140.0 for r in rows)
     assert rows[0] == "07_01.amc: path of" and all(r.startswith("  ") for r in rows[1:])
     assert " ".join(r.strip() for r in rows).split() == text.split()
-    long = wrap_line("x" * 50, 70.0, measure)  # one word of 50 letters in rows of 10
+    long = wrap_line("x" * 50, 10)  # one word of 50 letters in rows of 10
     assert "".join(r.strip() for r in long) == "x" * 50 and all(measure(r) <= 70.0 for r in long)
-    assert wrap_line("short", 140.0, measure) == ["short"] and wrap_line("", 140.0, measure) == [""]
+    assert wrap_line("short", 20) == ["short"] and wrap_line("", 20) == [""]
     # a first column (as help lists commands): the later rows start under the text after it
-    listed = wrap_line("undo      Undo the last change and the one before it.", 280.0, measure)
+    listed = wrap_line("undo      Undo the last change and the one before it.", 40)
     assert listed == ["undo      Undo the last change and the", " " * 10 + "one before it."]
-    wide_first = wrap_line("a_very_long_command_name  what it does here", 210.0, measure)
+    wide_first = wrap_line("a_very_long_command_name  what it does here", 30)
     assert wide_first == ["a_very_long_command_name", "    what it does here"]  # too wide to hang under
     st = ConsoleState()
     st.add_command("help")
     st.add(text)
-    rows1, row_of1 = st.rows(140.0, measure)
+    rows1, row_of1 = st.rows(20)
     rows1, row_of1 = list(rows1), list(row_of1)
     st.add("frame 3")
-    rows2, row_of2 = st.rows(140.0, measure)
+    rows2, row_of2 = st.rows(20)
     assert rows2[:len(rows1)] == rows1 and rows2[-1] == ("frame 3", "out") and row_of2[:2] == row_of1
     fresh = ConsoleState()
     fresh.lines = list(st.lines)
-    assert fresh.rows(140.0, measure) == (rows2, row_of2)  # the same as wrapping all at once
-    wide, row_of = st.rows(1000.0, measure)
+    assert fresh.rows(20) == (rows2, row_of2)  # the same as wrapping all at once
+    wide, row_of = st.rows(142)
     assert [t for t, _ in wide] == [t for t, _ in st.lines] and row_of == [0, 1, 2]
     st.lines.clear()
-    assert st.rows(1000.0, measure) == ([], [])
+    assert st.rows(142) == ([], [])
     # a full scrollback of equal lines: the oldest leave, the newest still show
     from mocapviewer.app.ui_console import MAX_SCROLLBACK
     full = ConsoleState()
     for _ in range(MAX_SCROLLBACK):
         full.add("frame 100 (0.833 s)")
-    full.rows(1000.0, measure)
+    full.rows(142)
     full.add("the newest")
-    rows, row_of = full.rows(1000.0, measure)
+    rows, row_of = full.rows(142)
     assert rows[-1] == ("the newest", "out") and len(row_of) == len(full.lines) == MAX_SCROLLBACK
 
 

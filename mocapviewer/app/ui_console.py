@@ -13,6 +13,7 @@ import glob
 import os
 import re
 import shlex
+import textwrap
 
 from ..console.registry import ALIASES, COMMANDS
 from ..core.bodyparts import BODY_PARTS
@@ -53,16 +54,16 @@ class ConsoleState:
         self.anchor = len(self.lines)
         self.add("> " + line.strip(), "cmd")
 
-    def rows(self, width: float, measure) -> tuple[list[tuple[str, str]], list[int]]:
-        """The scrollback as rows of at most ``width`` pixels (``measure(text)``: a text's width)
-        and each line's first row; new lines are wrapped as they come, all of them again when
-        the width changes or old lines left."""
+    def rows(self, cols: int) -> tuple[list[tuple[str, str]], list[int]]:
+        """The scrollback as rows of at most ``cols`` characters (the console's font is
+        monospace) and each line's first row; new lines are wrapped as they come, all of them
+        again when the width changes or old lines left."""
         first = self.lines[0] if self.lines else None  # (held: `is` tells it from an equal line)
-        if self._wrap[0] != width or self._wrap[1] is not first or len(self.row_of) > len(self.lines):
-            self.wrapped, self.row_of, self._wrap = [], [], (width, first)
+        if self._wrap[0] != cols or self._wrap[1] is not first or len(self.row_of) > len(self.lines):
+            self.wrapped, self.row_of, self._wrap = [], [], (cols, first)
         for text, kind in self.lines[len(self.row_of):]:
             self.row_of.append(len(self.wrapped))
-            self.wrapped.extend((r, kind) for r in wrap_line(text, width, measure))
+            self.wrapped.extend((r, kind) for r in wrap_line(text, cols))
         return self.wrapped, self.row_of
 
     def remember(self, line: str) -> None:
@@ -88,47 +89,21 @@ class ConsoleState:
         return self.history[self.hist_pos]
 
 
-def wrap_line(text: str, width: float, measure) -> list[str]:
-    """A line as rows of at most ``width`` pixels, broken at blanks (a word wider than a row
-    where it must); the rows after the first start with :func:`hanging_indent`.  A first
-    column ("name    what it does") too wide to hang the rest under gets a row of its own,
-    the rest indented under it."""
-    if measure(text) <= width:
+_FIRST_COLUMN = re.compile(r"\s*\S+\s{2,}(?=\S)")  # "name    what it does", as help lists commands
+
+
+def wrap_line(text: str, cols: int) -> list[str]:
+    """A line as rows of at most ``cols`` characters, broken at blanks (a word longer than a
+    row where it must; textwrap), the rows after the first indented under the text after a
+    first column when that column takes less than half the row, else two blanks more than the
+    line; a first column too wide for that gets a row of its own, the rest indented under it."""
+    if len(text) <= cols:
         return [text]
-    first = re.match(r"\s*\S+\s{2,}(?=\S)", text)
-    if first and measure(first.group()) >= width / 2:
-        return [first.group().rstrip()] + wrap_line("    " + text[first.end():], width, measure)
-    ind = hanging_indent(text, width, measure)
-    rows, cur = [], ""
-    for word in re.findall(r"\s*\S+", text):  # each word with the blanks before it
-        if measure(cur + word) <= width:
-            cur += word
-            continue
-        if cur.strip():
-            rows.append(cur)
-            cur = ind + word.lstrip()
-        else:
-            cur += word
-        while measure(cur) > width and len(cur) > len(ind) + 1:
-            lo, hi = len(ind) + 1, len(cur) - 1  # the longest start that fits (one letter at least)
-            while lo < hi:
-                mid = (lo + hi + 1) // 2
-                lo, hi = (mid, hi) if measure(cur[:mid]) <= width else (lo, mid - 1)
-            rows.append(cur[:lo])
-            cur = ind + cur[lo:]
-    if cur.strip() or not rows:
-        rows.append(cur)
-    return rows
-
-
-def hanging_indent(text: str, width: float, measure) -> str:
-    """The blanks that start a wrapped line's later rows: as many as reach the text after a
-    first column ("name    what it does", as ``help`` lists commands) when that column takes
-    less than half the row; else the line's own indent and two more."""
-    first = re.match(r"\s*\S+\s{2,}(?=\S)", text)
-    if first and measure(first.group()) < width / 2:
-        return " " * max(2, round(measure(first.group()) / max(measure(" "), 1e-6)))
-    return text[: len(text) - len(text.lstrip())] + "  "
+    first = _FIRST_COLUMN.match(text)
+    if first and len(first.group()) >= cols / 2:
+        return [first.group().rstrip()] + wrap_line("    " + text[first.end():], cols)
+    indent = " " * len(first.group()) if first else text[: len(text) - len(text.lstrip())] + "  "
+    return textwrap.wrap(text, cols, subsequent_indent=indent, replace_whitespace=False) or [text[:cols]]
 
 
 # ------------------------------------------------------------------ completion
@@ -211,7 +186,7 @@ def _scrollback(st: ConsoleState) -> None:
     style = imgui.get_style()
     line_h = imgui.get_text_line_height() + CONSOLE_SPACING
     width = imgui.get_window_width() - 2 * style.window_padding.x - style.scrollbar_size
-    rows, row_of = st.rows(max(width, 40.0), lambda t: imgui.calc_text_size(t).x)
+    rows, row_of = st.rows(max(8, int(width // imgui.calc_text_size("M").x)))  # (M: the widest, if not monospace)
     imgui.push_style_var(imgui.StyleVar_.item_spacing, imgui.ImVec2(style.item_spacing.x, CONSOLE_SPACING))
     clipper = imgui.ListClipper()
     clipper.begin(len(rows), line_h)
