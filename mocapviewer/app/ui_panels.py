@@ -67,13 +67,17 @@ def layout_splits(width: float, height: float, console_below: bool = False) -> l
                        imgui.DockNodeFlags_.auto_hide_tab_bar)]
 
 
-def console_space(console_below: bool) -> str:
-    return CONSOLE_BELOW if console_below else CONSOLE_SIDE
+def apply_layout(app, dp, width: float, height: float) -> None:
+    """The default layout's splits for a window of width x height, and the console's place in
+    it (the column or under the scene, ``app.console_below()``), on docking params ``dp``."""
+    below = app.console_below()
+    dp.docking_splits = layout_splits(width, height, below)
+    for w in dp.dockable_windows:
+        if w.label == "Console":
+            w.dock_space_name = CONSOLE_BELOW if below else CONSOLE_SIDE
 
 
 def setup_docking(app, rp) -> None:
-    below = app.console_below()
-    rp.docking_params.docking_splits = layout_splits(*rp.app_window_params.window_geometry.size, below)
 
     def safe(fn, title):
         def draw():
@@ -88,10 +92,10 @@ def setup_docking(app, rp) -> None:
 
     wins = []
     for title, space, fn in (("Motions", MOTIONS, draw_motions), ("Transport", TIMELINE, draw_transport),
-                             ("Console", None, draw_console)):
+                             ("Console", CONSOLE_SIDE, draw_console)):
         w = hello_imgui.DockableWindow()
         w.label = title
-        w.dock_space_name = console_space(below) if title == "Console" else space
+        w.dock_space_name = space
         w.gui_function = safe(fn, title)
         w.remember_is_visible = True
         if title == "Transport":  # a thin strip: its own Begin, with a smaller padding
@@ -99,6 +103,7 @@ def setup_docking(app, rp) -> None:
             w.gui_function = safe(lambda a, w=w: _transport_window(a, w), title)
         wins.append(w)
     rp.docking_params.dockable_windows = wins
+    apply_layout(app, rp.docking_params, *rp.app_window_params.window_geometry.size)
 
 
 def opaque_windows() -> None:

@@ -348,8 +348,8 @@ class App:
         io.config_flags &= ~imgui.ConfigFlags_.nav_enable_keyboard
         io.config_input_text_enter_keep_active = True  # the console keeps the keys typed after Enter
         if io.display_size.x > 100 and io.display_size.y > 100:  # the real size, and the font's metrics
-            hello_imgui.get_runner_params().docking_params.docking_splits = ui_panels.layout_splits(
-                io.display_size.x, io.display_size.y, self.console_below())
+            ui_panels.apply_layout(self, hello_imgui.get_runner_params().docking_params,
+                                   io.display_size.x, io.display_size.y)
         try:
             im = implot.get_input_map()
             im.pan = imgui.MouseButton_.middle
@@ -630,10 +630,7 @@ class App:
             self._focus_next[title] = FOCUS_FRAMES
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
-        dp.docking_splits = ui_panels.layout_splits(io.display_size.x, io.display_size.y, self.console_below())
-        for w in dp.dockable_windows:
-            if w.label == "Console":
-                w.dock_space_name = ui_panels.console_space(self.console_below())
+        ui_panels.apply_layout(self, dp, io.display_size.x, io.display_size.y)
         dp.layout_reset = True
         self._redock = 2
 
