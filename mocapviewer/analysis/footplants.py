@@ -725,11 +725,12 @@ class _Track:
     def __init__(self, sig: Signals, part: str, rd: _Reading):
         n = sig.height[part].size
         self.h, self.vy = sig.height[part], sig.vspeed.get(part)
-        # a ball sliding faster than a planted toe may has left (a heel creeps forward as
-        # the foot rolls flat: its height alone says when it leaves)
-        self.moving = _horizontal_speed(sig, part) > sig.scaled.speed if part.endswith("_toe") else None
+        # it slides faster than a planted point of its kind: a ball doing so may have left; a
+        # heel has not struck yet (it creeps forward as the foot rolls flat, so its height alone
+        # says when it leaves)
+        self.slides = _horizontal_speed(sig, part) > part_thresholds(sig.scaled, part)[1]
+        self.moving = self.slides if part.endswith("_toe") else None
         self.levels = {}
-        self.slides = _horizontal_speed(sig, part) > sig.scaled.heel_speed if part.endswith("_heel") else None
         self.rmax = _running(self.h, rd.hold, np.maximum) if n >= rd.hold else None
         self.rmin = _running(self.h, rd.hold, np.minimum) if n >= rd.hold else None
 
