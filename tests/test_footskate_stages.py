@@ -64,6 +64,7 @@ def test_pinnable_lets_go_far_sliding_plants_and_bridges_short_breaks():
     pts = np.column_stack([x, np.zeros(F), np.zeros(F)])
     skipped = []
     ivs = fs._pinnable(inp, {"left_heel": [[0, 20], [23, 40], [50, 70], [75, 200]]}, "left_heel", pts, 0.3, skipped)
+    ivs = fs._bridger(inp)(ivs, pts)  # (the clean-up bridges them once it has judged the spins)
     assert ivs == [(0, 40), (75, 79)]  # a 2-frame break with the point still: one plant; clipped to F
     assert skipped == [["left_heel", [50, 70]]]
 

@@ -818,20 +818,20 @@ class Leg:
 
 
 # --------------------------------------------------------------------------- stage 1: plant targets
-def _pinnable(inp: _Input, plants: dict, part: str, pts, max_slide: float, skipped: list, bridge: bool = True) -> list:
-    """The plants of ``part`` the IK can pin, short breaks bridged (with ``bridge``; else
-    later, :func:`_bridged`).  A plant whose point travels further than ``max_slide`` (a
-    dance turning on one foot, its path bent) is let go and reported in ``skipped``."""
+def _pinnable(inp: _Input, plants: dict, part: str, pts, max_slide: float, skipped: list) -> list:
+    """The plants of ``part`` the IK can pin, their short breaks not yet bridged (``_bridger``).
+    A plant whose point travels further than ``max_slide`` (a dance turning on one foot, its
+    path bent) is let go and reported in ``skipped``."""
     ivs = clip_intervals(plants.get(part, []), inp.F)
     far = _too_far(pts, ivs, max_slide, inp.mpu)
     skipped.extend([part, list(iv)] for iv, f in zip(ivs, far) if f)
-    kept = [tuple(iv) for iv, f in zip(ivs, far) if not f]
-    return _bridged(inp, kept, pts) if bridge else kept
+    return [tuple(iv) for iv, f in zip(ivs, far) if not f]
 
 
-def _bridged(inp: _Input, ivs: list, pts) -> list:
-    """``ivs`` with their short breaks bridged (:func:`bridge_gaps`)."""
-    return bridge_gaps(ivs, pts, inp.W, BRIDGE_M / inp.mpu, HOLD_M / inp.mpu)
+def _bridger(inp: _Input):
+    """``bridge(ivs, pts)``: intervals with their short breaks bridged (:func:`bridge_gaps`
+    with the clean-up's limits)."""
+    return partial(bridge_gaps, max_gap=inp.W, max_move=BRIDGE_M / inp.mpu, hold=HOLD_M / inp.mpu)
 
 
 def _too_far(pts, ivs, max_slide: float, mpu: float) -> list:
@@ -862,7 +862,7 @@ class _ToePlants:
         ``max_slide`` is let go."""
         from ..analysis.footplants import toe_pivots
         toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
-        bridge = partial(bridge_gaps, max_gap=inp.W, max_move=BRIDGE_M / inp.mpu, hold=HOLD_M / inp.mpu)
+        bridge = _bridger(inp)
         out = cls(side, [[tuple(w), piv, None, None] for w, piv in
                          zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps))],
                   bridge, foot, HOLD_M / inp.mpu)
@@ -1135,19 +1135,20 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     A = inp.P[:, c.tibia]
     foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu,
                  A + Gf @ c.tip_offset)
-    hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped, bridge=False)
-    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(_bridged(inp, hiv, foot.heel), inp.F))
-    given, pinned = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
+    hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
+    bridge = _bridger(inp)
+    bridged = bridge(hiv, foot.heel)
+    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(bridged, inp.F))
+    given, n_given = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
     # the foot spinning on a heel plant is judged on the plants as given, then again once their
     # breaks are bridged: a plant let go does not depend on whether a neighbour is bridged to it
-    # (after a clean-up the heel comes closer to the next plant's place and would be)
     spin = partial(_spin_verdict, foot, toes=toes)
     _drop_pairs(hiv, toes, spin, c.side, skipped, whole=True, given=given)
-    let_go = len(hiv) < pinned
-    hiv = _bridged(inp, hiv, foot.heel)
-    pinned = len(hiv)
+    let_go = len(hiv) < n_given
+    hiv = bridge(hiv, foot.heel) if let_go else bridged
+    n_bridged = len(hiv)
     _drop_pairs(hiv, toes, spin, c.side, skipped, whole=True, given=given)
-    if let_go or len(hiv) < pinned:  # where a heel let go no longer holds, the tip may
+    if let_go or len(hiv) < n_bridged:  # where a heel let go no longer holds, the tip may
         toes.resplit(~intervals_to_mask(hiv, inp.F))
     tiv, n_heels = toes.ball, len(hiv)
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
