@@ -313,13 +313,15 @@ def test_a_path_drag_below_a_clean_up_layer_does_not_measure_its_slides(monkeypa
     ok(ctx, "path_cleanup w off")
     r = ok(ctx, "footskate_cleanup w")
     assert r["slides"]["left_heel"]["after_mm"] <= 2.0 and r["layers_above"] == []
-    calls = []
-    real = ev.foot_slides
+    calls, cleanups = [], []
+    real, real_cleanup = ev.foot_slides, ev.footskate_cleanup
     monkeypatch.setattr(ev, "foot_slides", lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(ev, "footskate_cleanup", lambda *a, **k: cleanups.append(1) or real_cleanup(*a, **k))
     for k in range(3):
         ok(ctx, f"move_control_point w 2 {cps[2][0] + 0.1 * (k + 1)} {cps[2][1]}")
-    e = ctx.store.get("w")
-    assert ev.evaluate(e).steps[e.layer_index("footskate")].info["root_offset_max_m"] >= 0
+        e = ctx.store.get("w")
+        assert ev.evaluate(e).steps[e.layer_index("footskate")].info["root_offset_max_m"] >= 0
+    assert len(cleanups) == 3  # the layer ran again after each drag step
     assert calls == []  # three clean-ups, no measurement
     t = ev.footskate_slides(e)
     assert len(calls) == 2 and t["left_heel"]["after_mm"] <= 2.0  # before and after, once

@@ -643,13 +643,10 @@ def test_bridge_gaps_keeps_two_held_plants_apart():
 
 def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_path):
     """137_04 (../shared) bent 1 m: the left foot spins 114 degrees on its heel through a long
-    heel plant [919, 1153] under a toe plant [916, 1198] (the gait detector's, its heel strike
-    where the heel's fast descent ends; with the strike waiting for the heel pad's slow sink to
-    stop it read [921, 1153]; the earlier detector read [907, 1151] and [902, 1166]).
-    Heel and toe cannot both be held;
-    the toe, which travels round the heel, is let go (reported).  Before, the first clean-up
-    let it go only because it slid more than max_slide; pinning the heel brought its slide
-    under that, and a second clean-up pinned it and twisted the foot 108 degrees."""
+    heel plant [919, 1153] under a toe plant [916, 1198] (the gait detector's).  Heel and toe
+    cannot both be held; the toe, which travels round the heel, is let go (reported), on the
+    first clean-up and on a second one (pinning the heel brings the toe's slide under
+    max_slide, so the slide alone would not let it go there)."""
     from conftest import shared_file
     asf = str(shared_file("cmu/137/137.asf"))
     m = mocapviewer.load(asf, str(shared_file("cmu/137/137_04.amc")))
@@ -686,9 +683,7 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     go (the plants placed from it were pinned 11 cm from the capture, 41 degrees on a second
     clean-up).  Every held plant holds and a second clean-up changes nothing.  (The gait
     detector's intervals: toe [255, 342] cut to [297, 302], heel [200, 218] lengthened to
-    [200, 232] (its strike where the heel's fast descent ends; [202, 218] while it waited for the
-    heel pad's slow sink to stop); the earlier detector's were [259, 307] -> [264, 268] and
-    [198, 215] -> [198, 232].)"""
+    [200, 232].)"""
     from conftest import shared_file
     from mocapviewer.core.motion import Motion
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
@@ -713,13 +708,10 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
     hands over heel [200, 218] -> toe [216, 234], then heel [240, 327] -> toe [255, 342] (the
-    gait detector's, its heel strikes where the heel's fast descent ends: 2 frames before they
-    were while the strike waited for the heel pad's slow sink to stop; the earlier detector's chain was heel [198, 215] -> toe [215, 239] ->
-    heel [239, 271] -> toe [259, 307], each pair sharing one frame).  Each plant is placed
-    from the one it overlaps, so the foot keeps its length at every hand-over: every plant
-    holds (the heel and the toe slid 8 mm, each at its own still place with the mismatch
-    split between them), and a second clean-up changes nothing (it changed the knee by 5
-    degrees)."""
+    gait detector's).  Each plant is placed from the one it overlaps, so the foot keeps its
+    length at every hand-over: every plant holds (the heel and the toe slid 8 mm, each at its
+    own still place with the mismatch split between them), and a second clean-up changes
+    nothing."""
     from conftest import shared_file
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
     fp = detect_footplants(m)
