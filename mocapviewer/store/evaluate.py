@@ -226,8 +226,7 @@ def _run_path(motion, p, plants):
     curve0, curve = path_curves(motion, p)
     info = {"mode": p.mode, "turn": p.turn, "frames": motion.n_frames}
     if not p.moved:  # the fitted path itself: the motion as it is
-        info["turn_weight"] = float(memo(motion, ("turn_weight", p.knots, p.turn),
-                                         lambda: pathm.turn_weight(motion, curve0, p.turn)))
+        info["turn_weight"] = float(_turn_weight(motion, p, curve0))
         return motion, info, None
     ed = _path_edit(motion, p, plants, curve0, curve)
     out = ed.motion
@@ -251,8 +250,13 @@ def _path_edit(motion, p, plants, curve0, curve):
     base = motion
     if p.cleanup:
         base = REPAIRED.get((motion, plants), lambda: repair_glitches(motion, thaw_plants(plants))[0])
-    w = memo(base, ("turn_weight", p.knots, p.turn), lambda: pathm.turn_weight(base, curve0, p.turn))
-    return pathm.edit_path(base, curve0, curve, p.mode, p.turn, weight=w)
+    return pathm.edit_path(base, curve0, curve, p.mode, p.turn, weight=_turn_weight(base, p, curve0))
+
+
+def _turn_weight(motion, p, curve0) -> float:
+    """How much the root follows the path's turns (``pathm.turn_weight``), kept with the motion
+    for the layer's fit: a drag step moves the path, not its fit."""
+    return memo(motion, ("turn_weight", p.knots, p.turn), lambda: pathm.turn_weight(motion, curve0, p.turn))
 
 
 def _path_plants(plants: tuple, source_u) -> dict:
@@ -278,31 +282,24 @@ def footskate_slides(entry: MotionEntry) -> dict | None:
 
 
 def _layer_slides(entry: MotionEntry, kind: str, measure) -> dict | None:
-    i = entry.layer_index(kind)
-    if i is None:
+    v = layer_view(entry, kind)
+    if v.index is None or not v.step.active or v.step.error:
         return None
-    evn = evaluate(entry)
-    step = evn.steps[i]
-    if not step.active or step.error:
+    return memo(v.step, "slides", lambda: measure(v, _plants_before(entry, list(evaluate(entry).steps[:v.index]))))
+
+
+def _measure_path_slides(v: LayerView, plants: tuple) -> dict | None:
+    if not isinstance(v.step.info.get("footskate"), dict):  # no clean-up ran (not moved, off, skipped)
         return None
-    return memo(step, "slides", lambda: measure(entry, evn, i))
+    p = v.edit.params
+    before = _path_edit(v.input, p, plants, *path_curves(v.input, p)).motion
+    mapped = _path_plants(plants, v.step.source_u)
+    return slide_table(foot_slides(before, mapped), foot_slides(v.step.motion, mapped))
 
 
-def _measure_path_slides(entry: MotionEntry, evn: Evaluation, i: int) -> dict | None:
-    step = evn.steps[i]
-    if not isinstance(step.info.get("footskate"), dict):  # no clean-up ran (not moved, off, skipped)
-        return None
-    p = step.edit.params
-    inp = input_of(entry, i)
-    plants = _plants_before(entry, list(evn.steps[:i]))
-    before = _path_edit(inp, p, plants, *path_curves(inp, p)).motion
-    mapped = _path_plants(plants, step.source_u)
-    return slide_table(foot_slides(before, mapped), foot_slides(step.motion, mapped))
-
-
-def _measure_footskate_slides(entry: MotionEntry, evn: Evaluation, i: int) -> dict:
-    plants = thaw_plants(_plants_before(entry, list(evn.steps[:i])))
-    return slide_table(foot_slides(input_of(entry, i), plants), foot_slides(evn.steps[i].motion, plants))
+def _measure_footskate_slides(v: LayerView, plants: tuple) -> dict:
+    d = thaw_plants(plants)
+    return slide_table(foot_slides(v.input, d), foot_slides(v.step.motion, d))
 
 
 def slide_table(before: dict, after: dict) -> dict:
