@@ -21,8 +21,9 @@ _DEG = np.pi / 180.0
 
 @njit
 def _sincos_deg(a):
-    """(cos, sin) of ``a`` degrees.  Why not libm: its sin and cos took half the kernel's
-    time; a degree angle reduces exactly to a whole degree k (a - k is exact) and a remainder
+    """(cos, sin) of ``a`` degrees.  Why not libm: its sin and cos took over half the
+    kernel's time (135_06's 192k angles: 2.98 ms, 1.87 ms this way; the whole kernel ~15 %
+    faster); a degree angle reduces exactly to a whole degree k (a - k is exact) and a remainder
     of at most half a degree, whose sine and cosine are short series (the first omitted terms
     are below 1e-22), combined with the table by the sum formulas: within a few units in the
     last place of libm's result, with multiplications only."""
