@@ -208,20 +208,28 @@ def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     return R[:, :, 0] * v[0] + R[:, :, 1] * v[1] + R[:, :, 2] * v[2]
 
 
+def point_joints(skel, legs=None) -> dict:
+    """{side: {"heel": j, "toe": j, "tip": j}}: the joint whose rotation carries the heel
+    point (from the ankle), the joint whose end is the ball, the joint whose rotation carries
+    the toe tip (from the ball) -- where ``foot_points`` hangs each point."""
+    legs = leg_joints(skel) if legs is None else legs
+    tips = toe_offsets(skel, legs)
+    return {side: {"heel": lj["foot"][0] if lj["foot"] else lj["shin"], "toe": _toe_joint(lj),
+                   "tip": tips[side][0]} for side, lj in legs.items()}
+
+
 def foot_points(motion, tips: bool = False) -> dict:
     """{part: (F, 3)} world positions (file units) of the heel and toe points (see module doc);
     with ``tips``, also ``left_tip`` and ``right_tip``, the toe tips (``toe_offsets``)."""
     skel = motion.skeleton
     legs = leg_joints(skel)
-    offs = _heel_offsets(skel, legs)
+    offs, joints = _heel_offsets(skel, legs), point_joints(skel, legs)
     fk = motion.fk()
     P, R = fk.positions, fk.rotations
     out = {}
     for side, lj in legs.items():
-        ankle = P[:, lj["shin"]]
-        rot_j = lj["foot"][0] if lj["foot"] else lj["shin"]
-        out[f"{side}_heel"] = ankle + _rotate(R[:, rot_j], offs[side])
-        out[f"{side}_toe"] = P[:, _toe_joint(lj)].copy()
+        out[f"{side}_heel"] = P[:, lj["shin"]] + _rotate(R[:, joints[side]["heel"]], offs[side])
+        out[f"{side}_toe"] = P[:, joints[side]["toe"]].copy()
     if tips:
         for side, (j, off) in toe_offsets(skel, legs).items():
             out[f"{side}_tip"] = out[f"{side}_toe"] + _rotate(R[:, j], off)

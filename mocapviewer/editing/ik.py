@@ -144,12 +144,11 @@ def _rigid_by_construction(skel, chains) -> bool:
     and the tip hang on the joint ``footplants.foot_points`` reads them from, which is rigid
     on the foot when it is the foot bone (or a bone below it with no dofs at all) and no bone
     from the foot down to it translates or stretches (``tx ty tz l``)."""
-    from ..analysis.footplants import _toe_joint, leg_joints, toe_offsets
-    legs, tips = leg_joints(skel), toe_offsets(skel)
+    from ..analysis.footplants import point_joints
+    joints = point_joints(skel)
     for c in chains:
-        lj = legs[c.side]
         top = c.foot if c.foot is not None else c.tibia
-        for j in {_toe_joint(lj), tips[c.side][0]}:
+        for j in {joints[c.side]["toe"], joints[c.side]["tip"]}:
             while j != top:  # the bones below the foot bone: no dofs
                 if j <= 0 or skel.joints[j].dofs:
                     return False
