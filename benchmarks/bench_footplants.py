@@ -287,8 +287,9 @@ def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide):
                 gone = f - 1
                 break
     ends.append(gone if gone is not None else (None if hi == n - 1 else hi))
-    if any(e is None for e in ends):
-        return None if hi == n - 1 else hi
+    found = [e for e in ends if e is not None]
+    if len(found) < len(ends):  # one reading held up to the foot's next landing, another ended
+        return max(found) if found and hi < n - 1 else (None if hi == n - 1 else hi)
     return max(ends)
 
 

@@ -87,8 +87,6 @@ MISSED_TARGETS = {
     "07_01_on_137": "2.05 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.8 frames; an extra "
                     "toe strike at a swing scuff",
     "137_16": "3.35 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
-    "137_33": "interval mean 2.60 (target 3: met) but toe off 6.07 frames, over twice the target (the "
-              "shuffle's toes drag; its first steps from standing 13 and 22 frames late)",
     "07_12": "1.59 frames (walk target 1.5): heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }

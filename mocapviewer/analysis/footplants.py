@@ -623,7 +623,8 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
       while the point where they meet the floor stays put (a foot rising slowly onto its
       toes: 137_16's drunk stands on them for half a second).
 
-    None when the tip still holds at the clip's last frame (``hi`` = it).  Read over half a
+    When a reading still holds at ``hi`` while another has ended: the latest end found if the
+    foot lands again after ``hi``, None at the clip's last frame (``hi`` = it).  Read over half a
     second first (pivots are shorter), over [bo, hi] only when that does not settle it."""
     near = min(hi, bo + int(sig.fps * 0.5))
     if near < hi:
@@ -660,7 +661,14 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
     bent = _bent_toes_off(sig, side, bo, hi, tip_level, toe_len * sig.mpu, slide)
     settled &= bent is not None and bent < hi
     ends.append(bent)
-    if any(e is None for e in ends):
+    found = [e for e in ends if e is not None]
+    if len(found) < len(ends):
+        # a reading that sees the tip held up to a next landing of the foot (``hi`` before the
+        # clip's end) while another sees it leave is no evidence of a hold: a foot lifted
+        # nearly flat and set down a few cm ahead (137_33's shuffle) keeps its ball within the
+        # toes' length of where the tip lay, so the first reading cannot end there
+        if found and hi < n - 1:
+            return max(found), settled
         return (None if hi == n - 1 else hi), settled
     return max(ends), settled
 
