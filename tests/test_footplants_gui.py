@@ -3,6 +3,7 @@ Test Engine (drag an edge, add, delete, re-detect: each one console command, und
 the 3D markers."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from conftest import ASSETS
@@ -90,6 +91,31 @@ def test_markers_under_planted_feet_only():
                and abs(p["points"][0, 1] - x[1]) < 0.05 for p in pts)
     assert run_line(c, "show 07_01.amc off")["ok"]
     assert pf.plant_markers(app) == []
+
+
+def test_a_pivoting_toe_is_marked_under_its_tip():
+    """While the foot pivots on its toe tip (after ball off) the toe's marker lies under the tip,
+    not under the lifted ball; before ball off under the ball."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    from mocapviewer.store import evaluate as ev
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M1}")["ok"]
+    e = c.store.get("07_01.amc")
+    app = FakeApp(c.store)
+    pts = pf.foot_points_of(e.motion)["points"]
+    mpu = e.motion.skeleton.metres_per_unit
+    tip_run = next(x for x in ev.contact(e)["left"] if x[2] == "tip" and x[0] > 0)
+    ball_run = next(x for x in ev.contact(e)["left"] if x[2] in ("ball", "flat") and x[0] > 0)
+    for (s, t, what), point in ((tip_run, "left_tip"), (ball_run, "left_toe")):
+        f = (s + t) // 2
+        c.store.transport["time"] = f / e.motion.fps
+        assert pf.marker_point(ev.contact(e), "left_toe", f) == point
+        want = pts[point][f] * mpu
+        other = pts["left_toe" if point == "left_tip" else "left_tip"][f] * mpu
+        marks = [p["points"][0] for p in pf.plant_markers(app) if p["kind"] == "points"]
+        assert any(np.hypot(*(p[[0, 2]] - want[[0, 2]])) < 0.01 for p in marks), (what, marks, want)
+        assert np.hypot(*(want[[0, 2]] - other[[0, 2]])) > 0.03  # the two points are apart there
 
 
 # ------------------------------------------------------------------ the real panel

@@ -186,6 +186,61 @@ def test_contact_point_at_each_frame():
     assert c["left"] == [[0, 4, "heel"], [5, 9, "flat"], [10, 20, "ball"]] and c["right"] == []
 
 
+def test_printed_footplants_say_which_point_holds():
+    """``print_footplants`` (and ``footplants --json``) carry the contact point of each planted
+    frame: the detector's own on a loaded motion; a toe interval the user sets reads its ball
+    off on the motion (the pivot on the tip after it, as a clean-up pins it); a speed-mode path
+    carries the pivots to the new frames, inside the carried toe intervals."""
+    from mocapviewer.console import Context, run_argv, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    name = "07_01.amc"
+    m = c.store.get(name).motion
+    r = run_line(c, f"print_footplants {name}")["result"]
+    assert r["contact"] == fp.detect_footplants(m)["contact"]
+    # the user's toe interval around the second left step: its own ball off, then the tip
+    st = fp.detect_footplants(m)["steps"]["left"][1]
+    s, e = st["toe_strike"] - 2, st["toe_off"] + 1
+    assert run_line(c, f"left_toe_strikes {name} {s} {e}")["ok"]
+    r = run_line(c, f"print_footplants {name}")["result"]
+    runs = [x for x in r["contact"]["left"] if s <= x[0] <= e]
+    tip = [x for x in runs if x[2] == "tip"]
+    assert len(tip) == 1 and tip[0][1] == e and abs(tip[0][0] - (st["ball_off"] + 1)) <= 3, runs
+    # plants inherited (a derived motion's): no detector here, each toe interval reads its own
+    assert run_line(c, f"clear_strikes {name}")["ok"]
+    from dataclasses import replace
+    from mocapviewer.store import evaluate as ev
+    e0 = c.store.get(name)
+    inh = c.store.replace(name, plants=replace(e0.plants, method="inherited", inherited=ev.final_plants(e0),
+                                                overrides=(), inherited_from="x"))
+    pts = fp.foot_points(m, tips=True)
+    for side in ("left", "right"):
+        toe = inh.effective_footplants()[f"{side}_toe"]
+        piv = fp.toe_pivots(pts[f"{side}_toe"][:, 1], pts[f"{side}_tip"][:, 1], toe, m.skeleton, m.fps)
+        want = [[p.ball_off + 1, b] for (a, b), p in zip(toe, piv) if p.ball_off < b]
+        assert [x[:2] for x in ev.contact(inh)[side] if x[2] == "tip"] == want and len(want) >= 2
+    # re-timed: every pivot lies inside a carried toe interval and each full step keeps one
+    c.store.replace(name, plants=e0.plants)
+    cps = run_line(c, f"root_path {name} speed")["result"]["control_points"]
+    x, z = cps[2]
+    assert run_argv(c, ["move_control_point", name, "2", repr(x + 1.0), repr(z)])["ok"]
+    e2 = c.store.get(name)
+    assert e2.motion.n_frames > m.n_frames
+    r = run_line(c, f"print_footplants {name}")["result"]
+    u = next(st.source_u for st in ev.evaluate(e2).steps if st.source_u is not None)
+    for side in ("left", "right"):
+        toe = r[f"{side}_toe"]
+        tips = [x for x in r["contact"][side] if x[2] == "tip"]
+        assert all(any(a <= t0 and t1 <= b for a, b in toe) for t0, t1, _ in tips), (tips, toe)
+        assert len(tips) >= 2, r["contact"][side]
+        # each pivot starts after the frame that shows the source's ball off
+        offs = [st["ball_off"] for st in fp.detect_footplants(m)["steps"][side] if st["ball_off"] is not None]
+        assert all(min(abs(u[t0 - 1] - b) for b in offs) <= 1 for t0, _, _ in tips), (tips, offs)
+    covered = fp.intervals_to_mask([x[:2] for x in r["contact"]["left"]], e2.motion.n_frames)
+    assert np.array_equal(covered, fp.intervals_to_mask(r["left_heel"] + r["left_toe"], e2.motion.n_frames))
+
+
 # ------------------------------------------------------------------ the knee method's opinion
 def test_knee_events_agree_on_plain_walks_and_say_so_elsewhere():
     """On walks the knee curves give the same heel strikes and toe offs within 5 frames
@@ -224,6 +279,8 @@ def test_footplants_json_has_events_and_disagreements():
     r = json.loads(out.stdout)
     assert r["events"] == gait.gait_events(r, r["frames"])
     assert all(set(e) == set(gait.EVENTS) for s in gait.SIDES for e in r["events"][s])
+    assert set(r["contact"]) == set(gait.SIDES)
+    assert {x[2] for s in gait.SIDES for x in r["contact"][s]} <= set(fp.CONTACT_POINTS)
     assert isinstance(r["disagreements"], list)
     for x in r["disagreements"]:
         assert set(x) == {"side", "event", "frame", "knee", "difference"}
@@ -245,3 +302,7 @@ def test_panel_ticks_and_marks():
     assert pf.lane_ticks(r, "left_toe") == [(69, "toe_strike"), (139, "toe_off"), (190, "toe_strike")]
     assert pf.lane_ticks(r, "right_toe") == []
     assert pf.lane_marks(r, "left_heel") == [(52, 60)] and pf.lane_marks(r, "left_toe") == [(250, 250)]
+    # the pivot on the toe tip: the toe lane's "tip" runs, none on a heel lane
+    r["contact"] = {"left": [[60, 68, "heel"], [69, 110, "flat"], [111, 120, "ball"], [121, 139, "tip"]], "right": []}
+    assert pf.lane_pivots(r, "left_toe") == [(121, 139)] and pf.lane_pivots(r, "left_heel") == []
+    assert pf.lane_pivots(r, "right_toe") == []

@@ -1,6 +1,7 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
 selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
-top, offs from its bottom) and a red bar where the knee method disagrees with an event by more
+top, offs from its bottom), the pivot on the toe tip (after ball off) as a pale lower half of
+the toe lane, and a red bar where the knee method disagrees with an event by more
 than ``gait.DISAGREE_S`` (``footplants``' "events" and "disagreements"), and a marker under each planted
 foot in the 3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
@@ -35,8 +36,9 @@ COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
 TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
 DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
-LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  red bar: the knee method disagrees by "
-          f"> {gait.DISAGREE_S:.2f} s")
+PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
+LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  pale lower half: the pivot on the toe tip  |  "
+          f"red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
@@ -176,6 +178,25 @@ def planted_at(fp: dict, frame: int) -> list[str]:
     return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in fp.get(p, []))]
 
 
+def marker_point(contact: dict, part: str, frame: int) -> str:
+    """The foot point a planted lane's marker sits under at ``frame``: the heel for a heel
+    lane; for a toe lane the ball, or the toe tip while the foot pivots on it (``contact``:
+    ``store.evaluate.contact``)."""
+    side, what = part.split("_")
+    if what == "toe" and any(s <= frame <= e and pt == "tip" for s, e, pt in contact.get(side, [])):
+        return f"{side}_tip"
+    return part
+
+
+def lane_pivots(result: dict, part: str) -> list[tuple[int, int]]:
+    """(first, last) frames of a toe lane's pivot on the toe tip (``result["contact"]``);
+    none for a heel lane."""
+    side, what = part.split("_")
+    if what != "toe":
+        return []
+    return [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == "tip"]
+
+
 def _ring(center, radius, n=20):
     a = np.linspace(0, 2 * np.pi, n + 1)
     return np.stack([center[0] + radius * np.cos(a), np.full(n + 1, center[1]),
@@ -185,7 +206,8 @@ def _ring(center, radius, n=20):
 # ------------------------------------------------------------------ 3D overlay
 @plugins.overlay
 def plant_markers(app) -> list[dict]:
-    """A ring on the ground under every planted heel/toe of the visible motions, now."""
+    """A ring on the ground under every planted heel/toe of the visible motions, now (a
+    planted toe's under the toe tip while the foot pivots on it)."""
     out = []
     for name, e in app.store.motions.items():
         if not e.display.get("visible", True):
@@ -200,8 +222,9 @@ def plant_markers(app) -> list[dict]:
             continue
         k, off = app.world_scale(e), app.world_offset(e)
         b, c = info["slope"]
+        contact = ev.contact(e)
         for p in parts:
-            x = info["points"][p][f]
+            x = info["points"][marker_point(contact, p, f)][f]  # the tip's level is the ball's
             ground_y = info["levels"][p] + b * x[0] + c * x[2]
             w = np.array([x[0], ground_y, x[2]]) * k + off + np.array([0.0, 0.003, 0.0])
             out.append({"kind": "lines", "points": _ring(w, 0.07 if p.endswith("heel") else 0.055),
@@ -312,6 +335,12 @@ def draw(app) -> None:
             a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
             dl.add_rect_filled(imgui.ImVec2(a, y0 + 2), imgui.ImVec2(b, y1 - 2),
                                imgui.get_color_u32(imgui.ImVec4(*col, .85)), 2.0)
+        if drag is None or drag["part"] != part:  # the pivot on the toe tip: the lane's lower half, lighter
+            for s, t in lane_pivots(result, part):
+                if t >= f0 - 1 and s <= f1 + 1:
+                    a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
+                    dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),
+                                       imgui.get_color_u32(imgui.ImVec4(*PIVOT, .9)), 2.0)
         if part in dict(e.plants.overrides):
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))

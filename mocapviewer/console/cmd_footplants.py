@@ -43,7 +43,8 @@ def knee_opinion(motion) -> dict | None:
 
 def result_of(entry) -> dict:
     """The printed object: effective intervals (the user's win), the method and frame count,
-    the gait events of each step (from those intervals) and where the knee method disagrees
+    the gait events of each step (from those intervals), the point that holds at each planted
+    frame (``store.evaluate.contact``) and where the knee method disagrees
     with them by more than 5 frames at 120 Hz (``gait.disagreements``; empty where it does
     not apply)."""
     eff = entry.effective_footplants()
@@ -55,6 +56,7 @@ def result_of(entry) -> dict:
     m = entry.motion
     out["frames"] = int(m.n_frames)
     out["events"] = gait.gait_events(out, m.n_frames)
+    out["contact"] = ev.contact(entry)
     knee = knee_opinion(m)
     out["disagreements"] = gait.disagreements(out["events"], knee, m.fps, m.n_frames) if knee else []
     if det and det["error"]:

@@ -91,13 +91,14 @@ def base_plants(entry: MotionEntry) -> tuple:
     if notes.inherited is not None:
         d = thaw_plants(notes.inherited)
     else:
-        d = detection(entry)["plants"]
+        d = dict(detection(entry)["plants"])  # a copy: the detection is cached
     d.update(notes.overrides_dict())
     return freeze_plants(d)
 
 
 def detection(entry: MotionEntry) -> dict:
-    """The detector's answer on the source: {"plants", "method" used, "error" or None}."""
+    """The detector's answer on the source: {"plants", "method" used, "steps" (its reading
+    per step, ``footplants.detect_footplants``), "error" or None}."""
     src = source_at_fps(entry)
     notes = entry.plants
     key = (src, notes.method, notes.overrides)
@@ -110,9 +111,9 @@ def _detect(motion, method: str, seeds: dict) -> dict:
     except Exception as exc:  # noqa: BLE001 - a motion without plants is still a motion
         if not isinstance(exc, fpm.FootplantError):
             log.exception("foot-plant detection failed on %s", motion.name)
-        return {"plants": thaw_plants(()), "method": method, "error": str(exc).splitlines()[0] if str(exc) else
-                type(exc).__name__}
-    return {"plants": {p: r[p] for p in fpm.FOOT_PARTS}, "method": r["method"], "error": None}
+        return {"plants": thaw_plants(()), "method": method, "steps": {}, "error": str(exc).splitlines()[0] if str(exc)
+                else type(exc).__name__}
+    return {"plants": {p: r[p] for p in fpm.FOOT_PARTS}, "method": r["method"], "steps": r["steps"], "error": None}
 
 
 def plants_at(entry: MotionEntry, index: int) -> tuple:
@@ -133,6 +134,47 @@ def _mapped(frozen: tuple, maps) -> tuple:
 
 def final_plants(entry: MotionEntry) -> tuple:
     return plants_at(entry, len(entry.edits))
+
+
+def contact(entry: MotionEntry) -> dict:
+    """Which point of each foot holds at each planted frame of the current motion
+    (``footplants.contact_runs`` over its effective plants: {side: [[s, e, point], ...]}).
+    The ball offs are the detector's, read on the source and carried through the layers that
+    re-time; a toe interval holding none (the user's, an inherited one) has its own read on
+    the current motion (``footplants.toe_pivots``, what a clean-up pins)."""
+    return EVALUATIONS.get((entry, "contact"), lambda: _contact(entry))
+
+
+def _contact(entry: MotionEntry) -> dict:
+    plants = thaw_plants(final_plants(entry))
+    m = entry.motion
+    offs = {side: [] for side in ("left", "right")}
+    if entry.plants.inherited is None:
+        maps = [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]
+        for side, steps in detection(entry)["steps"].items():
+            offs[side] = [_map_frame(st["ball_off"], maps) for st in steps if st.get("ball_off") is not None]
+    pts = None
+    for side in offs:
+        for s, e in plants[f"{side}_toe"]:
+            if any(s <= b < e for b in offs[side]):
+                continue
+            if pts is None:
+                try:
+                    pts = fpm.foot_points(m, tips=True)
+                except fpm.FootplantError:
+                    pts = {}
+            if f"{side}_tip" in pts:
+                piv = fpm.toe_pivots(pts[f"{side}_toe"][:, 1], pts[f"{side}_tip"][:, 1], [(s, e)], m.skeleton, m.fps)
+                offs[side].append(piv[0].ball_off)
+    steps = {side: [{"ball_off": b} for b in sorted(v)] for side, v in offs.items()}
+    return fpm.contact_runs(plants, steps, m.n_frames)
+
+
+def _map_frame(f: int, maps) -> int:
+    """A source frame -> the last frame of the re-timed motion that shows it or one before."""
+    for u in maps:
+        f = max(0, int(np.searchsorted(np.asarray(u, np.float64), f + 1e-9, side="right")) - 1)
+    return f
 
 
 def input_of(entry: MotionEntry, index: int):
