@@ -44,6 +44,7 @@ TAKES = [
     ("walk", "cmu/137/137.asf", "cmu/137/137_29.amc", "Normal Walk"),
     ("walk", "cmu/07/07.asf", "odd/dart-deepmimic/07_02.amc", "walk (subject 07 skeleton)"),
     ("walk", "naturalmotion-endorphin/skeleton.asf", "naturalmotion-endorphin/walking.amc", "walking (non-CMU)"),
+    ("walk", None, "cmu-bvh-cgspeed/02/02_01.bvh", "walk"),  # the cgspeed BVH twin of 02_01
     ("stylized", "cmu/137/137.asf", "cmu/137/137_04.amc", "Cat Walk"),
     ("stylized", "cmu/137/137.asf", "cmu/137/137_16.amc", "Drunk Walk"),
     ("stylized", "cmu/137/137.asf", "cmu/137/137_33.amc", "Old Man Walk"),
@@ -74,8 +75,16 @@ def root_speed(m) -> np.ndarray:
     return np.linalg.norm(np.gradient(r, axis=0), axis=1) * m.fps
 
 
+def load_take(asf, amc):
+    """An ASF/AMC take, or a BVH file (``asf`` None)."""
+    if asf is None:
+        from mocapviewer.io.bvh import load_bvh
+        return load_bvh(shared_file(amc))
+    return mocapviewer.load(shared_file(asf), shared_file(amc))
+
+
 def sanity(kind, asf, amc):
-    m = mocapviewer.load(shared_file(asf), shared_file(amc))
+    m = load_take(asf, amc)
     n = m.n_frames
     d = fp.detect_footplants(m)
     sel = np.zeros(n, bool)
@@ -100,6 +109,19 @@ def test_gait_sanity(kind, asf, amc):
         assert not long_up, long_up  # a single frame of rounding between steps is allowed
         if kind == "walk":
             assert 0.10 <= r["double"] <= 0.35, r["double"]
+
+
+def test_a_bvh_twin_has_the_plants_of_its_amc():
+    """02_01 as the cgspeed BVH (renamed joints, ZYX channels, a T-pose added as frame 0) and
+    as ASF/AMC: the same plants, one frame later, each bound within a frame."""
+    bvh = load_take(None, "cmu-bvh-cgspeed/02/02_01.bvh")
+    amc = load_take("cmu/02/02.asf", "cmu/02/02_01.amc")
+    assert bvh.n_frames == amc.n_frames + 1
+    a, b = fp.detect_footplants(amc), fp.detect_footplants(bvh)
+    for p in fp.FOOT_PARTS:
+        assert len(a[p]) == len(b[p]) >= 2, (p, a[p], b[p])
+        for (s0, e0), (s1, e1) in zip(a[p], b[p]):
+            assert abs(s1 - 1 - s0) <= 1 and abs(e1 - 1 - e0) <= 1, (p, a[p], b[p])
 
 
 def test_takes_are_classified_from_the_manifest():
