@@ -206,6 +206,27 @@ def test_contact_point_at_each_frame():
     c = fp.contact_runs({"left_heel": [[0, 9]], "left_toe": [[5, 20]], "right_heel": [], "right_toe": []},
                         {"left": [], "right": []}, 30)
     assert c["left"] == [[0, 4, "heel"], [5, 9, "flat"], [10, 20, "ball"]] and c["right"] == []
+    # a ball off before the heel off (a slow walk's forefoot rising first): the heel holds up to
+    # its off, then the tip -- never "tip" over a planted heel (the clean-up pins the heel there)
+    c = fp.contact_runs({"left_heel": [[0, 30]], "left_toe": [[5, 40]], "right_heel": [], "right_toe": []},
+                        {"left": [{"ball_off": 25}], "right": []}, 50)
+    assert c["left"] == [[0, 4, "heel"], [5, 25, "flat"], [26, 30, "heel"], [31, 40, "tip"]]
+
+
+def test_no_tip_contact_over_a_planted_heel_on_real_walks():
+    """07_04 (a slow walk) and 74_01 (a stiff walk) lift the ball before the heel in some
+    steps: the heel holds there, the pivot on the tip starts once the heel is up."""
+    for asf, amc in (("cmu/07/07.asf", "cmu/07/07_04.amc"), ("cmu/74/74.asf", "cmu/74/74_01.amc")):
+        m = load_take(asf, amc)
+        d = fp.detect_footplants(m)
+        early = 0
+        for side in ("left", "right"):
+            heel = fp.intervals_to_mask(d[f"{side}_heel"], m.n_frames)
+            tip = fp.intervals_to_mask([r[:2] for r in d["contact"][side] if r[2] == "tip"], m.n_frames)
+            assert not (heel & tip).any(), (amc, side)
+            early += sum(st["ball_off"] is not None and st["heel_off"] is not None
+                         and st["ball_off"] < st["heel_off"] for st in d["steps"][side])
+        assert early, amc  # the case is there
 
 
 def test_printed_footplants_say_which_point_holds():
