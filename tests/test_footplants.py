@@ -79,9 +79,14 @@ def scored(m, L, method):
 
 
 # ------------------------------------------------------------------ accuracy vs the gait labels
-# takes whose labels came after the detector was designed (labellers b and c) and on which it
-# misses a target: measured, kept visible (docs/footplants.md); strict: a fix must flip them
+# takes on which the detector misses a target (on the intervals as a whole or per event kind):
+# measured, kept visible (docs/footplants.md); strict: a fix must flip them
 MISSED_TARGETS = {
+    "07_01": "per event kind: toe off 2.20 frames (walk target 1.5; intervals 0.91)",
+    "35_01": "per event kind: toe strike 2.00 and heel off 2.40 frames (walk target 1.5; intervals 1.29)",
+    "16_11": "per event kind: toe strike 2.71 frames (walk target 1.5; intervals 1.38)",
+    "137_33": "per event kind: toe off 5.47 frames (stylized target 3; intervals 2.46): the shuffle's toes "
+              "drag, its first steps from standing 13 frames late",
     "07_01_on_12": "3.45 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early, the heel offs 13 late",
     "07_01_on_137": "2.05 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.8 frames; an extra "
@@ -102,9 +107,9 @@ def _gait_param(name):
 def test_gait_labels(name, method):
     """Issue 16's targets against the independent gait labels: mean bound error <= 1.5 frames
     on walks and <= 3 on runs and stylized walks, no missed or extra interval (takes played on
-    another subject's skeleton, ``*_on_*``, count as the take's kind).  Per event kind the
-    mean stays within twice the target (docs/footplants.md has the tables: toe off is the
-    least precise, 2.2 frames on 07_01)."""
+    another subject's skeleton, ``*_on_*``, count as the take's kind) -- over the four interval
+    lists' bounds and per event kind (heel strike, toe strike, heel off, toe off: the issue
+    reports the mean per kind)."""
     m, L = load_labelled(name)
     kind = KIND[name.split("_on_")[0]]
     try:
@@ -118,7 +123,7 @@ def test_gait_labels(name, method):
     assert ev["steps"] == {"missed": 0, "extra": 0}, ev["steps"]
     for k in ("heel_strike", "toe_strike", "heel_off", "toe_off"):
         assert ev[k]["missed"] == 0 and ev[k]["extra"] == 0, (k, ev[k])
-        assert ev[k]["mean"] <= 2 * TARGET[kind], (k, ev[k])
+        assert ev[k]["mean"] <= TARGET[kind], (k, ev[k])
 
 
 def test_toe_plants_include_the_pivot_on_the_toe_tip():
