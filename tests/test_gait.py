@@ -61,10 +61,10 @@ KNOWN = {
                  "labeller (d, tests/data/labels/gait/07_12.json) reads the same 7.7 %, 2-6 frames a "
                  "change of support: the labels break the bound too",
     "137_16.amc": "drunk walk: both feet up at 685-701 (the labeller of 137_16 saw the same stagger, "
-                  "675-701, NOTES_c.md) and at 329-332, 723-728, 735-746, 931-933 where the feet drag "
+                  "675-701, NOTES_c.md) and at 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
-    "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %), a left toe tip still low while the "
-                 "right heel lands",
+    "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %): the left toe off and the right toe "
+                 "strike on the same frame, in the run's first steps",
 }
 
 
