@@ -160,6 +160,8 @@ def _one_command(files, commands: list[list[str]]):
     from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
     m = _load(files)
+    for w in m.warnings:  # what the reader repaired (a truncated last frame...): said, on stderr
+        print(f"warning: {w}", file=sys.stderr)
     name = ctx.store.add_motion(m, Path(files[-1]).name, files=SourceFiles(**_sources(files))).name
     result = None
     for argv in commands:

@@ -35,6 +35,18 @@ def test_info_reports_warnings():
     assert rc == 0 and any("ltoes" in w for w in json.loads(out)["warnings"])
 
 
+def test_footplants_and_period_say_what_the_reader_repaired():
+    """A truncated last frame (07_12's ``ltoes`` line is missing) is said on stderr by the
+    commands that load a motion to analyse it, as ``info`` says it; stdout stays the answer."""
+    for args in (("footplants", A07, str(DATA / "07_12.amc"), "--json"), ("period", A07, str(DATA / "07_12.amc"))):
+        rc, out, err = cli(*args)
+        assert rc == 0, err
+        assert "warning:" in err and "07_12.amc" in err and "ltoes" in err, err
+        assert "warning" not in out
+    json.loads(cli("footplants", A07, str(DATA / "07_12.amc"), "--json")[1])
+    assert cli("footplants", A07, M0701)[2] == ""  # a clean file: nothing said
+
+
 def test_positions_json_matches_api():
     rc, out, err = cli("positions", A07, M0701, "--frame", "10", "--json")
     assert rc == 0, err
