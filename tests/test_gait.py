@@ -296,12 +296,31 @@ def test_knee_events_agree_on_plain_walks_and_say_so_elsewhere():
         assert all(len(kn[s]["heel_strike"]) >= 2 and len(kn[s]["toe_off"]) >= 2 for s in gait.SIDES)
         assert gait.disagreements(gait.gait_events(d, m.n_frames), kn, m.fps, m.n_frames) == []
     run = mocapviewer.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
-    dis = gait.disagreements(gait.gait_events(fp.detect_footplants(run), run.n_frames), gait.knee_events(run),
-                             run.fps, run.n_frames)
-    assert dis and all(abs(x["difference"]) > 5 for x in dis if x["difference"] is not None)
+    d = fp.detect_footplants(run)
+    dis = gait.disagreements(gait.gait_events(d, run.n_frames), gait.knee_events(run), run.fps, run.n_frames)
+    # the walking rule puts a run's heel strike where the other leg stretches most: in flight,
+    # 14-15 frames before the foot lands
+    down = {s: fp.intervals_to_mask(d[f"{s}_heel"] + d[f"{s}_toe"], run.n_frames) for s in gait.SIDES}
+    hs = [x for x in dis if x["event"] == "heel_strike"]
+    assert len(hs) >= 3 and all(x["difference"] >= 10 for x in hs), dis
+    assert all(not down["left"][x["knee"]] and not down["right"][x["knee"]] for x in hs), dis
     hop = mocapviewer.load(DATA / "HDM_mm.asf", DATA / "HDM_mm_hopBothLegs1hops_031_120.amc")
     with pytest.raises(fp.KneeNotApplicable):
         gait.knee_events(hop)
+
+
+@pytest.mark.parametrize("asf,amc", [("cmu/126/126.asf", "cmu/126/126_10.amc"), ("cmu/49/49.asf", "cmu/49/49_08.amc")],
+                         ids=["swim", "cartwheel"])
+def test_no_knee_opinion_where_the_feet_stay_off_the_floor(asf, amc):
+    """A swim kicks its knees in a clear rhythm, a cartwheel swings its legs overhead: their
+    knees' "steps" happen with the feet far from the floor, so the knee method gives no
+    opinion and ``footplants`` lists no disagreement (there were 74 and 15)."""
+    m = load_take(asf, amc)
+    with pytest.raises(fp.KneeNotApplicable, match="off the floor"):
+        gait.knee_events(m)
+    out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(shared_file(asf)),
+                          str(shared_file(amc)), "--json"], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0 and json.loads(out.stdout)["disagreements"] == []
 
 
 def test_disagreements_rule():

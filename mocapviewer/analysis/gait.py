@@ -12,6 +12,7 @@ first frame has no strike in the clip, one ending at its last frame no off).
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from ..core.intervals import intervals_to_mask
 from .footplants import stances
@@ -129,6 +130,7 @@ def support(plants: dict, n_frames: int, frames=None) -> dict:
 KNEE_HS_AFTER = 0.04   # heel strike: this share of a stride after the other knee's full extension
 EXTENSION_BEFORE = 0.45  # the terminal-stance extension lies within this share of a stride before the swing peak
 DISAGREE_S = 5 / 120.0  # the two methods disagree when their events are more than this apart (s)
+GROUND_NEAR = 0.25  # a knee event is a step's when the foot is low (a plant's height) within half a step of it
 
 
 def knee_events(motion) -> dict:
@@ -137,8 +139,11 @@ def knee_events(motion) -> dict:
     flexion): a foot's heel strikes as the other leg stretches most -- ``KNEE_HS_AFTER`` of a
     stride after the other knee's full extension before its swing -- and its toes leave when
     its own knee has flexed half-way from that extension to its swing peak (where
-    ``footplants.knee_air`` starts the foot's time in the air).  Raises KneeNotApplicable for
-    motions that are no cyclic gait."""
+    ``footplants.knee_air`` starts the foot's time in the air).  Raises KneeNotApplicable
+    for motions that are no cyclic gait, and where a foot does not come down to the floor
+    (its lower point within the plant height of the ground) within half a step
+    (``GROUND_NEAR`` of a stride) of half or more of its knee heel strikes: knees that swing
+    while the feet stay up (a swim, a cartwheel's legs overhead) tell nothing of steps."""
     from . import footplants as fp
     ang = fp.knee_angles(motion)
     f0, conc = fp.gait_frequency(ang["left"], ang["right"], motion.fps)
@@ -157,10 +162,26 @@ def knee_events(motion) -> dict:
             f = int(round(a + KNEE_HS_AFTER * period))
             if f < n:
                 out[side]["heel_strike"].append(f)
-        filt = ext[side][1]
         for a, pk, half in ext[side][0]:
             out[side]["toe_off"].append(half)
-    return out
+    return _on_the_ground(motion, out, period)
+
+
+def _on_the_ground(motion, events: dict, period: float) -> dict:
+    """``events`` when the feet come down to the floor at the knees' heel strikes, else
+    KneeNotApplicable (``knee_events``)."""
+    from . import footplants as fp
+    sig = fp.signals(motion)
+    w = max(1, int(round(GROUND_NEAR * period)))
+    for side, kinds in events.items():
+        low = np.minimum(sig.height[f"{side}_heel"], sig.height[f"{side}_toe"])
+        near = ndimage.minimum_filter1d(low, 2 * w + 1, mode="nearest") <= sig.scaled.height
+        hs = kinds["heel_strike"]
+        up = sum(not near[f] for f in hs)
+        if hs and 2 * up >= len(hs):
+            raise fp.KneeNotApplicable(f"the {side} foot stays off the floor at {up} of the knees' "
+                                       f"{len(hs)} heel strikes: not a gait")
+    return events
 
 
 def knee_extensions(angle, fps: float, f0: float):
