@@ -93,6 +93,29 @@ def test_markers_under_planted_feet_only():
     assert pf.plant_markers(app) == []
 
 
+def test_the_track_shows_the_motions_events_and_pivots():
+    """What the panel draws for a loaded motion (``result_of`` -> ``lane_ticks``,
+    ``lane_pivots``): a tick at every interval bound that is an event (not the clip's edges),
+    and a pivot at the end of every full toe plant."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.console import cmd_footplants as cfp
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M1}")["ok"]
+    e = c.store.get("07_01.amc")
+    n = e.motion.n_frames
+    r = cfp.result_of(e)
+    for part in ("left_heel", "left_toe", "right_heel", "right_toe"):
+        ivs = e.effective_footplants()[part]
+        bounds = sorted([a for a, _ in ivs if a > 0] + [b for _, b in ivs if b < n - 1])
+        assert [f for f, _ in pf.lane_ticks(r, part)] == bounds, part
+        if part.endswith("toe"):
+            pivots = pf.lane_pivots(r, part)
+            assert len(pivots) >= 2 and all(any(t == b for _, b in ivs) for _, t in pivots), (part, pivots)
+        else:
+            assert pf.lane_pivots(r, part) == []
+
+
 def test_a_pivoting_toe_is_marked_under_its_tip():
     """While the foot pivots on its toe tip (after ball off) the toe's marker lies under the tip,
     not under the lifted ball; before ball off under the ball."""

@@ -90,7 +90,18 @@ def sanity(kind, asf, amc):
     sel = np.zeros(n, bool)
     sel[int(0.05 * n):n - int(0.05 * n)] = True
     sel &= root_speed(m) >= (1.0 if kind == "run" else 0.15)
-    return gait.support(d, n, sel)
+    r = gait.support(d, n, sel)
+    r["down"] = {s: fp.intervals_to_mask(st, n) for s, st in fp.stances(d).items()}
+    return r
+
+
+def changes_support(down: dict, f: int) -> bool:
+    """Whether a one-frame gap at ``f`` lies between two steps: one foot down just before it,
+    the other just after (not a foot lifting and coming down again)."""
+    L, R = down["left"], down["right"]
+    if f == 0 or f + 1 >= L.size:
+        return True  # the clip's edge: nothing to tell
+    return (L[f - 1] and R[f + 1] and not L[f + 1]) or (R[f - 1] and L[f + 1] and not R[f + 1])
 
 
 def _param(t):
@@ -106,9 +117,19 @@ def test_gait_sanity(kind, asf, amc):
         assert r["flight"] >= 0.05, r
         assert r["double"] == 0.0, r["double_runs"]
     else:
-        assert not long_up, long_up  # a single frame of rounding between steps is allowed
+        assert not long_up, long_up  # a single frame of rounding between steps is allowed ...
+        odd = [iv for iv in r["flight_runs"] if not changes_support(r["down"], iv[0])]
+        assert not odd, odd  # ... and only there
         if kind == "walk":
             assert 0.10 <= r["double"] <= 0.35, r["double"]
+
+
+def test_a_one_frame_gap_counts_only_between_steps():
+    mask = lambda *ivs: fp.intervals_to_mask([list(iv) for iv in ivs], 30)
+    assert changes_support({"left": mask((0, 9)), "right": mask((11, 20))}, 10)
+    assert changes_support({"left": mask((11, 20)), "right": mask((0, 9))}, 10)
+    assert not changes_support({"left": mask((0, 9), (11, 20)), "right": mask()}, 10)  # a foot's hop
+    assert not changes_support({"left": mask((0, 9), (11, 20)), "right": mask((25, 29))}, 10)
 
 
 def test_a_bvh_twin_has_the_plants_of_its_amc():
@@ -341,6 +362,18 @@ def test_footplants_json_has_events_and_disagreements():
     r = json.loads(out.stdout)
     assert r["events"] == gait.gait_events(r, r["frames"])
     assert all(set(e) == set(gait.EVENTS) for s in gait.SIDES for e in r["events"][s])
+    # the events are the intervals' bounds: strikes start an interval of their lane, offs end one
+    for side in gait.SIDES:
+        heel, toe = r[f"{side}_heel"], r[f"{side}_toe"]
+        for e in r["events"][side]:
+            assert e["heel_strike"] is None or any(e["heel_strike"] == a for a, _ in heel)
+            assert e["heel_off"] is None or any(e["heel_off"] == b for _, b in heel)
+            assert e["toe_strike"] is None or any(e["toe_strike"] == a for a, _ in toe)
+            assert e["toe_off"] is None or any(e["toe_off"] == b for _, b in toe)
+        assert sum(e["heel_strike"] is not None for e in r["events"][side]) >= 3  # 16_11: 3-4 steps a foot
+        runs = r["contact"][side]
+        covered = fp.intervals_to_mask([x[:2] for x in runs], r["frames"])
+        assert np.array_equal(covered, fp.intervals_to_mask(heel + toe, r["frames"]))
     assert set(r["contact"]) == set(gait.SIDES)
     assert {x[2] for s in gait.SIDES for x in r["contact"][s]} <= set(fp.CONTACT_POINTS)
     assert isinstance(r["disagreements"], list)
