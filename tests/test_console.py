@@ -116,6 +116,15 @@ def test_undo_round_trips_for_every_state_change(ctx):
     assert not run_line(ctx, "redo")["ok"]  # nothing left to redo
 
 
+def test_clear_strikes_names_the_lanes_it_cleared(ctx):
+    assert run_line(ctx, "clear_strikes 07_01.amc")["result"] == "07_01.amc: no overrides of any lane to clear"
+    assert run_line(ctx, "left_toe_strikes 07_01.amc 3 9")["ok"] and run_line(ctx, "right_heel_strikes 07_01.amc 5 9")["ok"]
+    assert run_line(ctx, "clear_strikes 07_01.amc left_heel")["result"] == "07_01.amc: no overrides of left_heel to clear"
+    assert run_line(ctx, "clear_strikes 07_01.amc left_toe")["result"] == "07_01.amc: overrides of left_toe cleared"
+    assert run_line(ctx, "clear_strikes 07_01.amc")["result"] == "07_01.amc: overrides of right_heel cleared"
+    assert not ctx.store.get("07_01.amc").plants.overrides
+
+
 def test_channel_arrays_equal_after_undo(ctx):
     e = ctx.store.get("07_01.amc")
     orig = e.motion.channels.copy()

@@ -198,5 +198,9 @@ def cmd_clear_strikes(ctx, args):
     e = ctx.entry(args[0])
     if len(args) == 2 and args[1] not in FOOT_PARTS:
         raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {quote(args[1])}")
-    ctx.store.replace(e.name, plants=e.plants.without_overrides(args[1] if len(args) == 2 else None))
-    return f"{e.name}: overrides cleared"
+    part = args[1] if len(args) == 2 else None
+    had = [p for p in FOOT_PARTS if p in dict(e.plants.overrides) and part in (None, p)]
+    if not had:
+        return f"{e.name}: no overrides of {part or 'any lane'} to clear"
+    ctx.store.replace(e.name, plants=e.plants.without_overrides(part))
+    return f"{e.name}: overrides of {', '.join(had)} cleared"
