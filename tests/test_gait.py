@@ -145,6 +145,35 @@ def test_a_bvh_twin_has_the_plants_of_its_amc():
             assert abs(s1 - 1 - s0) <= 1 and abs(e1 - 1 - e0) <= 1, (p, a[p], b[p])
 
 
+def test_a_pose_before_or_after_the_motion_is_left_out():
+    """A clip's end frame that is another pose (the T-pose the cgspeed BVH conversions put
+    first; here also the rest pose put after 07_01) is no part of the motion: the detector
+    leaves it unplanted and reads the motion's own first and last steps."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    assert fp.motion_frames(m) == (0, m.n_frames - 1)
+    rest = np.zeros((1, m.channels.shape[1]))
+    rest[0, :3] = m.channels[0, :3]  # the root where the motion starts, every joint at rest
+    padded = m.with_channels(np.vstack([rest, m.channels, rest]))
+    assert fp.motion_frames(padded) == (1, m.n_frames)
+    a, b = fp.detect_footplants(m), fp.detect_footplants(padded)
+    for p in fp.FOOT_PARTS:
+        assert b[p] == [[s + 1, e + 1] for s, e in a[p]], p
+    assert b["steps"]["left"][1]["heel_strike"] == a["steps"]["left"][1]["heel_strike"] + 1
+    assert b["frames"] == m.n_frames + 2 and b["contact"]["left"][0][0] == a["contact"]["left"][0][0] + 1
+    # the user's intervals are kept as given, frame 0 included
+    seeded = fp.detect_footplants(padded, seeds={"left_heel": [[0, 40]]})
+    assert seeded["left_heel"] == [[0, 40]]
+    # the cgspeed BVH of a dance: its first plants are the AMC's one frame later (they began 21
+    # frames late while its T-pose frame blurred into the first ones)
+    bvh = load_take(None, "cmu-bvh-cgspeed/05/05_13.bvh")
+    amc = load_take("cmu/05/05.asf", "cmu/05/05_13.amc")
+    assert fp.motion_frames(bvh) == (1, bvh.n_frames - 1)
+    da, db = fp.detect_footplants(amc), fp.detect_footplants(bvh)
+    for p in fp.FOOT_PARTS:
+        (s0, e0), (s1, e1) = da[p][0], db[p][0]
+        assert abs(s1 - 1 - s0) <= 1 and abs(e1 - 1 - e0) <= 3, (p, da[p][:2], db[p][:2])
+
+
 def test_takes_are_classified_from_the_manifest():
     """The kinds above come from MANIFEST.md's own words for each take."""
     text = shared_file("MANIFEST.md").read_text()

@@ -55,7 +55,7 @@ from typing import NamedTuple
 import numpy as np
 from ..core import filters
 from ..core.bodyparts import FOOT_PARTS, leg_points
-from ..core.intervals import intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
+from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
 
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
@@ -1146,6 +1146,11 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     if method not in METHODS:
         raise ValueError(f"unknown foot-plant method {method!r} (expected one of {', '.join(METHODS)})")
     seeds = {p: [[int(s), int(e)] for s, e in ivs] for p, ivs in (seeds or {}).items() if p in FOOT_PARTS}
+    a, b = motion_frames(motion)
+    if (a, b) != (0, motion.n_frames - 1):  # a pose that is no part of the motion at an end
+        inner = motion.with_channels(np.ascontiguousarray(motion.channels[a:b + 1]))
+        cut = {p: clip_intervals([[s - a, e - a] for s, e in ivs], b - a + 1) for p, ivs in seeds.items()}
+        return _shifted(detect_footplants(inner, method, cut, params), a, motion.n_frames, seeds)
     n = motion.n_frames
     used = method
     steps = {"left": [], "right": []}
@@ -1166,6 +1171,43 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     out["frames"] = int(n)
     out["steps"] = steps
     out["contact"] = contact_runs(out, steps, n)
+    return out
+
+
+EDGE_JUMP_M = 0.05  # a clip's end frame whose joints jump this far (median) from the next is another pose ...
+EDGE_JUMP_RATIO = 5.0  # ... and this many times further than the next frame's joints move
+
+
+def motion_frames(motion) -> tuple[int, int]:
+    """(first, last) frame of the motion proper: without an end frame that is another pose --
+    its joints jump (median over the joints) more than ``EDGE_JUMP_M`` from its neighbour and
+    ``EDGE_JUMP_RATIO`` times more than the neighbour's joints move on (the T-pose the cgspeed
+    BVH conversions of CMU put before the motion jumps 15-43 cm; a capture's frames move
+    0-3 cm, a run's too)."""
+    n = motion.n_frames
+    if n < 4:
+        return 0, n - 1
+    p = motion.fk().positions
+    mpu = motion.skeleton.metres_per_unit
+
+    def jump(i, j):
+        return float(np.median(np.linalg.norm(p[i] - p[j], axis=1))) * mpu
+
+    def other(i, j, k):  # frame i another pose than j, which moves on to k
+        return jump(i, j) > max(EDGE_JUMP_M, EDGE_JUMP_RATIO * jump(j, k))
+
+    return (1 if other(0, 1, 2) else 0), (n - 2 if other(n - 1, n - 2, n - 3) else n - 1)
+
+
+def _shifted(r: dict, a: int, n: int, seeds: dict) -> dict:
+    """A detection on frames [a, a + r["frames"]) as frames of the whole clip of ``n`` frames
+    (the user's ``seeds`` as given)."""
+    def at(f):
+        return None if f is None else int(f) + a
+    out = {p: seeds[p] if p in seeds else [[s + a, e + a] for s, e in r[p]] for p in FOOT_PARTS}
+    out["method"], out["frames"] = r["method"], int(n)
+    out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
+    out["contact"] = contact_runs(out, out["steps"], n)
     return out
 
 
