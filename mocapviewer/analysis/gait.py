@@ -12,7 +12,6 @@ first frame has no strike in the clip, one ending at its last frame no off).
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from ..core.intervals import intervals_to_mask
 from .footplants import stances
@@ -175,7 +174,8 @@ def _on_the_ground(motion, events: dict, period: float) -> dict:
     w = max(1, int(round(GROUND_NEAR * period)))
     for side, kinds in events.items():
         low = np.minimum(sig.height[f"{side}_heel"], sig.height[f"{side}_toe"])
-        near = ndimage.minimum_filter1d(low, 2 * w + 1, mode="nearest") <= sig.scaled.height
+        padded = np.concatenate([np.full(w, low[0]), low, np.full(w, low[-1])])
+        near = fp._running(padded, 2 * w + 1, np.minimum) <= sig.scaled.height  # (no scipy at start-up)
         hs = kinds["heel_strike"]
         up = sum(not near[f] for f in hs)
         if hs and 2 * up >= len(hs):
