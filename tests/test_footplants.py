@@ -126,6 +126,33 @@ def test_gait_labels(name, method):
         assert ev[k]["mean"] <= TARGET[kind], (k, ev[k])
 
 
+SECOND = GAIT / "second"
+
+
+@pytest.mark.parametrize("name", labelled(*sorted(p.stem for p in SECOND.glob("*.json")), folder=SECOND))
+def test_second_labels_are_another_labellers_and_well_formed(name):
+    """The takes labelled twice (``second/``, for the labellers' agreement): another labeller
+    than the first file's, the same take and frames, every event a bound of an interval of its
+    lane inside the segment, and the agreement table computed on them (evaluate.py)."""
+    import importlib.util
+    m, L2 = load_labelled(name, folder=SECOND)
+    L1 = gait_label(name)
+    assert L2["labeller"] != L1["labeller"] and L2["motion"] == L1["motion"] and L2["frames"] == m.n_frames
+    lo, hi = L2["segment"]
+    lanes = {"heel_strike": ("heel", 0), "heel_off": ("heel", 1), "toe_strike": ("toe", 0), "toe_off": ("toe", 1)}
+    for side in ("left", "right"):
+        for st in L2["events"][side]:
+            for k, (lane, end) in lanes.items():
+                if st[k] is not None:
+                    assert lo <= st[k] <= hi and any(iv[end] == st[k] for iv in L2[f"{side}_{lane}"]), (side, k, st)
+    spec = importlib.util.spec_from_file_location("gait_evaluate", GAIT / "evaluate.py")
+    ev = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ev)
+    r = ev.agreement(L1, L2, m)
+    assert r["labels"]["intervals"]["missed"] == r["labels"]["intervals"]["extra"] == 0  # the same steps
+    assert r["labels"]["events"]["steps"] == {"missed": 0, "extra": 0}
+
+
 def test_toe_plants_include_the_pivot_on_the_toe_tip():
     """``*_toe`` runs from toe strike to toe off: after the ball lifts (ball off) the plant goes
     on while the foot pivots on the toe tip, and the contact says "tip" there."""

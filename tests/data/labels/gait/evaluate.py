@@ -3,6 +3,10 @@
 
     python tests/data/labels/gait/evaluate.py [--json]
 
+Then the takes labelled twice (``second/``: the same take by another labeller, who saw
+neither the first labels nor the detector): each labeller against the other, and the
+threshold method against each.
+
 Per take and method: per event kind (heel strike, toe strike, heel off, ball off, toe off)
 the mean and maximum bound error in frames over the matched steps, and the events missed
 (labelled, not detected) and extra (detected, not labelled); steps are matched per foot by
@@ -82,7 +86,42 @@ def main(argv=None):
     print("\n".join(rows))
     print()
     print("(cells: mean / max bound error in frames / missed / extra)")
+    print()
+    print(agreement_table())
     return 0
+
+
+def agreement(L1: dict, L2: dict, m) -> dict:
+    """Two labellers' labels of one take, and the threshold method, each against each:
+    {"labels": second vs first, "first": detector vs first, "second": detector vs second},
+    each {"events": compare_events, "intervals": footplants.compare}, over the frames both
+    labelled."""
+    seg = [max(L1["segment"][0], L2["segment"][0]), min(L1["segment"][1], L2["segment"][1])]
+    d = fp.detect_footplants(m, "threshold")
+
+    def vs(steps, plants, L):
+        return {"events": gait.compare_events(steps, L["events"], m.n_frames, segment=seg),
+                "intervals": fp.compare(plants, L, segment=seg)}
+    return {"labels": vs(L2["events"], L2, L1), "first": vs(d["steps"], d, L1), "second": vs(d["steps"], d, L2)}
+
+
+def agreement_table() -> str:
+    """The markdown table of the takes labelled twice (``second/``)."""
+    rows = ["| take | compared | " + " | ".join(k.replace("_", " ") for k in SHOWN) + " | intervals |",
+            "|---|---|" + "---|" * (len(SHOWN) + 1)]
+    for f in sorted((HERE / "second").glob("*.json")):
+        L2 = json.loads(f.read_text())
+        L1 = json.loads((HERE / f.name).read_text())
+        try:
+            m = load(L1)
+        except FileNotFoundError:
+            continue
+        a, b = L1["labeller"], L2["labeller"]
+        r = agreement(L1, L2, m)
+        for key, what in (("labels", f"labeller {b} vs {a}"), ("first", f"threshold vs {a}"), ("second", f"threshold vs {b}")):
+            ev = r[key]["events"]
+            rows.append(f"| {f.stem} | {what} | " + " | ".join(_cell(ev[k]) for k in SHOWN) + f" | {_cell(r[key]['intervals'])} |")
+    return "\n".join(rows)
 
 
 if __name__ == "__main__":
