@@ -59,7 +59,8 @@ TAKES = [
 KNOWN = {
     "07_12.amc": "brisk walk (1.9 m/s): 7.7 % double support, under the 10 % bound; an independent "
                  "labeller (d, tests/data/labels/gait/07_12.json) reads the same 7.7 %, 2-6 frames a "
-                 "change of support: the labels break the bound too",
+                 "change of support, and a second (e, second/07_12.json) 7.2 %: the labels break the "
+                 "bound too",
     "137_16.amc": "drunk walk: both feet up at 685-701 (the labeller of 137_16 saw the same stagger, "
                   "675-701, NOTES_c.md) and at 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
