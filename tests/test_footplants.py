@@ -444,6 +444,15 @@ def test_intervals_round_trip():
         assert np.array_equal(fp.intervals_to_mask(fp.mask_to_intervals(mask), 137), mask)
 
 
+def test_a_frame_carried_through_a_retiming():
+    from mocapviewer.core.intervals import map_forward, map_frame
+    u = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0])  # slowed down, then sped up
+    assert [map_frame(f, u) for f in range(9)] == [0, 2, 4, 5, 6, 6, 7, 7, 8]
+    for f in (0, 1, 2, 3, 4, 6, 8):  # a frame some output frame shows: the last of those
+        [(a, b)] = map_forward([[f, f]], u)
+        assert map_frame(f, u) == b
+
+
 def test_compare_counts_missed_and_extra():
     L = {"frames": 100, "left_heel": [[10, 20], [50, 60]], "left_toe": [], "right_heel": [], "right_toe": []}
     D = {"left_heel": [[12, 19], [80, 90]], "left_toe": [[1, 2]], "right_heel": [], "right_toe": []}

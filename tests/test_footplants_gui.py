@@ -109,9 +109,10 @@ def test_the_track_shows_the_motions_events_and_pivots():
         ivs = e.effective_footplants()[part]
         bounds = sorted([a for a, _ in ivs if a > 0] + [b for _, b in ivs if b < n - 1])
         assert [f for f, _ in pf.lane_ticks(r, part)] == bounds, part
-        if part.endswith("toe"):
+        if part.endswith("toe"):  # one pivot ending each full toe plant (not cut by the clip's end)
             pivots = pf.lane_pivots(r, part)
-            assert len(pivots) >= 2 and all(any(t == b for _, b in ivs) for _, t in pivots), (part, pivots)
+            full = [b for _, b in ivs if b < n - 1]
+            assert [t for _, t in pivots] == full and len(full) >= 2, (part, pivots, ivs)
         else:
             assert pf.lane_pivots(r, part) == []
 

@@ -146,7 +146,7 @@ def test_a_bvh_twin_has_the_plants_of_its_amc():
             assert abs(s1 - 1 - s0) <= 1 and abs(e1 - 1 - e0) <= 1, (p, a[p], b[p])
 
 
-def test_a_pose_before_or_after_the_motion_is_left_out():
+def test_a_pose_before_or_after_the_motion_is_left_out(monkeypatch):
     """A clip's end frame that is another pose (the T-pose the cgspeed BVH conversions put
     first; here also the rest pose put after 07_01) is no part of the motion: the detector
     leaves it unplanted and reads the motion's own first and last steps."""
@@ -161,9 +161,17 @@ def test_a_pose_before_or_after_the_motion_is_left_out():
         assert b[p] == [[s + 1, e + 1] for s, e in a[p]], p
     assert b["steps"]["left"][1]["heel_strike"] == a["steps"]["left"][1]["heel_strike"] + 1
     assert b["frames"] == m.n_frames + 2 and b["contact"]["left"][0][0] == a["contact"]["left"][0][0] + 1
-    # the user's intervals are kept as given, frame 0 included
-    seeded = fp.detect_footplants(padded, seeds={"left_heel": [[0, 40]]})
-    assert seeded["left_heel"] == [[0, 40]]
+    # the user's intervals are kept as given (sorted), frame 0 included, and reach the
+    # detection of the rest in its own frames (frame 0 cut): its steps are the plain motion's
+    got = []
+    real = fp._threshold
+    monkeypatch.setattr(fp, "_threshold", lambda mo, pa, si, seeds: got.append(seeds) or real(mo, pa, si, seeds))
+    seeded = fp.detect_footplants(padded, seeds={"left_heel": [[150, 230], [0, 40]]})
+    assert got == [{"left_heel": [[149, 229], [0, 39]]}]
+    assert seeded["left_heel"] == [[0, 40], [150, 230]]
+    plain = fp.detect_footplants(m, seeds={"left_heel": [[149, 229], [0, 39]]})
+    shift = lambda st: {k: None if v is None else v + 1 for k, v in st.items()}
+    assert seeded["steps"]["left"] == [shift(st) for st in plain["steps"]["left"]]
     # the cgspeed BVH of a dance: its first plants are the AMC's one frame later (they began 21
     # frames late while its T-pose frame blurred into the first ones)
     bvh = load_take(None, "cmu-bvh-cgspeed/05/05_13.bvh")
@@ -293,6 +301,13 @@ def test_printed_footplants_say_which_point_holds():
     m = c.store.get(name).motion
     r = run_line(c, f"print_footplants {name}")["result"]
     assert r["contact"] == fp.detect_footplants(m)["contact"]
+    # ... also where a toe plant runs to the clip's end with its ball down (137_33's last:
+    # the detector reads no ball off there, so the foot stays flat to the end)
+    c2 = Context(MotionStore())
+    assert run_line(c2, f"load {shared_file('cmu/137/137.asf')} {shared_file('cmu/137/137_33.amc')}")["ok"]
+    last = run_line(c2, "print_footplants 137_33.amc")["result"]["contact"]
+    assert last == fp.detect_footplants(c2.store.get("137_33.amc").motion)["contact"]
+    assert last["left"][-1][2] == "flat", last["left"][-3:]
     # the user's toe interval around the second left step: its own ball off, then the tip
     st = fp.detect_footplants(m)["steps"]["left"][1]
     s, e = st["toe_strike"] - 2, st["toe_off"] + 1
@@ -308,12 +323,16 @@ def test_printed_footplants_say_which_point_holds():
     e0 = c.store.get(name)
     inh = c.store.replace(name, plants=replace(e0.plants, method="inherited", inherited=ev.final_plants(e0),
                                                 overrides=(), inherited_from="x"))
-    pts = fp.foot_points(m, tips=True)
+    sig = fp.signals(m)
     for side in ("left", "right"):
-        toe = inh.effective_footplants()[f"{side}_toe"]
-        piv = fp.toe_pivots(pts[f"{side}_toe"][:, 1], pts[f"{side}_tip"][:, 1], toe, m.skeleton, m.fps)
-        want = [[p.ball_off + 1, b] for (a, b), p in zip(toe, piv) if p.ball_off < b]
-        assert [x[:2] for x in ev.contact(inh)[side] if x[2] == "tip"] == want and len(want) >= 2
+        toe, heel = (inh.effective_footplants()[f"{side}_{w}"] for w in ("toe", "heel"))
+        tips = [x[:2] for x in ev.contact(inh)[side] if x[2] == "tip"]
+        # a pivot at the end of each full toe plant (not cut by the clip's end), after the heel
+        # is up, the ball lifted by then (more than lift above the floor at its end)
+        full = [(a, b) for a, b in toe if b < m.n_frames - 1]
+        assert len(tips) == len(full) >= 2 and all(t1 == b for (t0, t1), (a, b) in zip(tips, full)), (tips, toe)
+        down = fp.intervals_to_mask(heel, m.n_frames)
+        assert all(not down[t0:t1 + 1].any() and sig.height[f"{side}_toe"][t1] > 0.005 for t0, t1 in tips)
     # re-timed: every pivot lies inside a carried toe interval and each full step keeps one
     c.store.replace(name, plants=e0.plants)
     cps = run_line(c, f"root_path {name} speed")["result"]["control_points"]

@@ -623,8 +623,9 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
       while the point where they meet the floor stays put (a foot rising slowly onto its
       toes: 137_16's drunk stands on them for half a second).
 
-    When a reading still holds at ``hi`` while another has ended: the latest end found if the
-    foot lands again after ``hi``, None at the clip's last frame (``hi`` = it).  Read over half a
+    When a reading still holds at ``hi``: the latest end of the others if one has ended and
+    ``hi`` is before the clip's last frame (the foot lands again after it), else ``hi``, or
+    None at the clip's last frame (``hi`` = it: the tip still holds there).  Read over half a
     second first (pivots are shorter), over [bo, hi] only when that does not settle it."""
     near = min(hi, bo + int(sig.fps * 0.5))
     if near < hi:
@@ -663,10 +664,9 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
     ends.append(bent)
     found = [e for e in ends if e is not None]
     if len(found) < len(ends):
-        # a reading that sees the tip held up to a next landing of the foot (``hi`` before the
-        # clip's end) while another sees it leave is no evidence of a hold: a foot lifted
-        # nearly flat and set down a few cm ahead (137_33's shuffle) keeps its ball within the
-        # toes' length of where the tip lay, so the first reading cannot end there
+        # a reading still holding at a window's end before the clip's (the foot lands again
+        # after it) is no evidence of a hold while another has seen the tip leave: a foot
+        # lifted nearly flat keeps its ball within the toes' length of T without a pivot
         if found and hi < n - 1:
             return max(found), settled
         return (None if hi == n - 1 else hi), settled
@@ -1201,10 +1201,10 @@ def motion_frames(motion) -> tuple[int, int]:
 
 def _shifted(r: dict, a: int, n: int, seeds: dict) -> dict:
     """A detection on frames [a, a + r["frames"]) as frames of the whole clip of ``n`` frames
-    (the user's ``seeds`` as given)."""
+    (the user's ``seeds`` as given, sorted, as ``detect_footplants`` returns them)."""
     def at(f):
         return None if f is None else int(f) + a
-    out = {p: seeds[p] if p in seeds else [[s + a, e + a] for s, e in r[p]] for p in FOOT_PARTS}
+    out = {p: sorted(seeds[p]) if p in seeds else [[s + a, e + a] for s, e in r[p]] for p in FOOT_PARTS}
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core import filters
 from ..core.intervals import intervals_to_mask
 from .footplants import stances
 
@@ -174,8 +175,7 @@ def _on_the_ground(motion, events: dict, period: float) -> dict:
     w = max(1, int(round(GROUND_NEAR * period)))
     for side, kinds in events.items():
         low = np.minimum(sig.height[f"{side}_heel"], sig.height[f"{side}_toe"])
-        padded = np.concatenate([np.full(w, low[0]), low, np.full(w, low[-1])])
-        near = fp._running(padded, 2 * w + 1, np.minimum) <= sig.scaled.height  # (no scipy at start-up)
+        near = filters.minimum_filter1d(low, 2 * w + 1) <= sig.scaled.height
         hs = kinds["heel_strike"]
         up = sum(not near[f] for f in hs)
         if hs and 2 * up >= len(hs):

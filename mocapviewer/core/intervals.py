@@ -58,6 +58,13 @@ def map_forward(intervals, source_u) -> list[list[int]]:
     return out
 
 
+def map_frame(f: int, source_u) -> int:
+    """An input frame -> the last frame of the re-timed output (``map_forward``) that shows it
+    or one before it (0 when none does)."""
+    u = np.asarray(source_u, dtype=np.float64)
+    return max(0, int(np.searchsorted(u, f + 1e-9, side="right")) - 1)
+
+
 def map_back(intervals, source_u, n_input: int) -> list[list[int]]:
     """The inverse of ``map_forward``: output-frame intervals -> the input frames they show
     (rounded outwards, cut to ``0..n_input-1``)."""

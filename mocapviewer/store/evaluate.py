@@ -21,7 +21,7 @@ import numpy as np
 
 from ..analysis import footplants as fpm
 from ..core.cache import LRU, memo
-from ..core.intervals import map_forward
+from ..core.intervals import map_forward, map_frame
 from ..editing import path as pathm
 from ..editing import signal as sig
 from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
@@ -140,8 +140,9 @@ def contact(entry: MotionEntry) -> dict:
     """Which point of each foot holds at each planted frame of the current motion
     (``footplants.contact_runs`` over its effective plants: {side: [[s, e, point], ...]}).
     The ball offs are the detector's, read on the source and carried through the layers that
-    re-time; a toe interval holding none (the user's, an inherited one) has its own read on
-    the current motion (``footplants.toe_pivots``, what a clean-up pins)."""
+    re-time; a toe interval of the user's or inherited lane holding none has its own read on
+    the current motion (``footplants.toe_pivots``, what a clean-up pins); a detected interval
+    holding none has none (its ball does not lift off in it)."""
     return EVALUATIONS.get((entry, "contact"), lambda: _contact(entry))
 
 
@@ -149,12 +150,16 @@ def _contact(entry: MotionEntry) -> dict:
     plants = thaw_plants(final_plants(entry))
     m = entry.motion
     offs = {side: [] for side in ("left", "right")}
-    if entry.plants.inherited is None:
+    detected = entry.plants.inherited is None
+    if detected:
         maps = [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]
         for side, steps in detection(entry)["steps"].items():
-            offs[side] = [_map_frame(st["ball_off"], maps) for st in steps if st.get("ball_off") is not None]
+            offs[side] = [_carried(st["ball_off"], maps) for st in steps if st.get("ball_off") is not None]
+    user = dict(entry.plants.overrides)
     pts = None
     for side in offs:
+        if detected and f"{side}_toe" not in user:
+            continue  # the detector's own toe lane: its ball offs as it read them
         for s, e in plants[f"{side}_toe"]:
             if any(s <= b < e for b in offs[side]):
                 continue
@@ -170,10 +175,10 @@ def _contact(entry: MotionEntry) -> dict:
     return fpm.contact_runs(plants, steps, m.n_frames)
 
 
-def _map_frame(f: int, maps) -> int:
-    """A source frame -> the last frame of the re-timed motion that shows it or one before."""
+def _carried(f: int, maps) -> int:
+    """A source frame carried through the re-timing layers (``core.intervals.map_frame``)."""
     for u in maps:
-        f = max(0, int(np.searchsorted(np.asarray(u, np.float64), f + 1e-9, side="right")) - 1)
+        f = map_frame(f, u)
     return f
 
 
