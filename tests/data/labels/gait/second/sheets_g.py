@@ -1,5 +1,5 @@
 """Labeller g's contact sheets: viewer_strips_b.py (leg, ankle/ball/toe markers, heel point in
-red) plus a rigid FRONT-OF-FOOT point in green: the ball plus the foot bone's rotation applied to
+red) plus a rigid FRONT-OF-FOOT point in green (with --focus foot the camera keeps the whole foot, heel to front point, in the tile): the ball plus the foot bone's rotation applied to
 the toes bone's rest offset (``foot_points(..., tips=True)``: pure skeleton geometry), drawn
 because the toes bone's own channel (magenta end) can jitter.  Same options as viewer_strips.py.
 
@@ -24,6 +24,11 @@ class FrontStripMaker(vb.HeelStripMaker):
         s = float(self.motion.skeleton.metres_per_unit or 1.0)
         self.front = foot_points(self.motion, tips=True)[f"{self.side}_tip"] * s
         self.suffix += "_g"
+        if kw.get("focus", "foot") == "foot":
+            # keep the whole foot (heel point .. front point) in the tile, not only ankle+ball
+            self.s = np.c_[self.s, self.heel @ self.d, self.front @ self.d]
+            self.focus = list(range(self.s.shape[1]))
+            self.anchors = self._anchors()
 
     def overlays(self, f: int):
         lines, s10 = super().overlays(f)
