@@ -40,18 +40,58 @@ class HeelStripMaker(vs.StripMaker):
 
     def overlays(self, f: int):
         lines, s10 = super().overlays(f)
-        h = self.heel
-        extra = []
-        for k in range(self.trail, 0, -1):
+        return lines + marks(self.heel, f, self.trail, self.P[f, self.ankle], RED), s10
+
+
+RED = ((1.0, 0.35, 0.35), (1.0, 0.3, 0.3), (1.0, 0.15, 0.15))  # trail, line, point
+GREEN = ((0.3, 1.0, 0.3), (0.3, 1.0, 0.3), (0.2, 1.0, 0.2))
+
+
+def marks(points, f: int, trail: int, start, colours, size: float = 7.0, line: bool = True) -> list:
+    """The overlay of a foot point ((F, 3) metres) at frame ``f``: its previous ``trail``
+    positions as fading dots and a thin line from ``start`` (a joint) to it (with ``line``),
+    and the point."""
+    tc, lc, pc = colours
+    out = []
+    if line:
+        for k in range(trail, 0, -1):
             if f - k >= 0:
-                al = 0.25 + 0.5 * (self.trail - k) / self.trail
-                extra.append({"kind": "points", "points": h[f - k:f - k + 1].astype(np.float32),
-                              "color": (1.0, 0.35, 0.35, al), "size": 5.0, "depth": False})
-        extra.append({"kind": "segments", "points": vs.seg(self.P[f, self.ankle], h[f]),
-                      "color": (1.0, 0.3, 0.3, 0.8), "depth": False})
-        extra.append({"kind": "points", "points": h[f:f + 1].astype(np.float32), "color": (1.0, 0.15, 0.15, 1.0),
-                      "size": 7.0, "depth": False})
-        return lines + extra, s10
+                out.append({"kind": "points", "points": points[f - k:f - k + 1].astype(np.float32),
+                            "color": (*tc, 0.25 + 0.5 * (trail - k) / trail), "size": 5.0, "depth": False})
+        out.append({"kind": "segments", "points": vs.seg(start, points[f]), "color": (*lc, 0.8), "depth": False})
+    out.append({"kind": "points", "points": points[f:f + 1].astype(np.float32), "color": (*pc, 1.0),
+                "size": size, "depth": False})
+    return out
+
+
+class TipStripMaker(HeelStripMaker):
+    """The heel sheets plus the rigid toe tip in green (the ball plus the foot bone's rotation
+    applied to the toes bone's rest offset, ``foot_points(..., tips=True)``), for a toes
+    channel that jitters; ``mark`` = (size, with trail and line)."""
+    suffix_tag = "_tip"
+    mark = (7.0, True)
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        from mocapviewer.analysis.footplants import foot_points
+        s = float(self.motion.skeleton.metres_per_unit or 1.0)
+        self.front = foot_points(self.motion, tips=True)[f"{self.side}_tip"] * s  # (F, 3) metres
+        self.suffix += self.suffix_tag
+
+    def overlays(self, f: int):
+        lines, s10 = super().overlays(f)
+        size, line = self.mark
+        return lines + marks(self.front, f, self.trail, self.P[f, self.ball], GREEN, size, line), s10
+
+
+def run(maker, argv=None) -> int:
+    """``main`` with ``maker`` (a HeelStripMaker subclass) drawing the sheets."""
+    global HeelStripMaker
+    orig, HeelStripMaker = HeelStripMaker, maker  # main builds the maker through this name
+    try:
+        return main(argv)
+    finally:
+        HeelStripMaker = orig
 
 
 def main(argv=None) -> int:

@@ -44,16 +44,7 @@ class FrontStripMaker(vb.HeelStripMaker):
     def overlays(self, f: int):
         lines, s10 = super().overlays(f)
         q = self.front
-        extra = []
-        for k in range(self.trail, 0, -1):
-            if f - k >= 0:
-                al = 0.25 + 0.5 * (self.trail - k) / self.trail
-                extra.append({"kind": "points", "points": q[f - k:f - k + 1].astype(np.float32),
-                              "color": (0.3, 1.0, 0.3, al), "size": 5.0, "depth": False})
-        extra.append({"kind": "segments", "points": vs.seg(self.P[f, self.ball], q[f]),
-                      "color": (0.3, 1.0, 0.3, 0.8), "depth": False})
-        extra.append({"kind": "points", "points": q[f:f + 1].astype(np.float32), "color": (0.2, 1.0, 0.2, 1.0),
-                      "size": 7.0, "depth": False})
+        extra = vb.marks(q, f, self.trail, self.P[f, self.ball], vb.GREEN)
         lat = self.lat.astype(np.float32)
         d = self.d.astype(np.float32)
         held = []

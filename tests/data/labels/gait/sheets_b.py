@@ -48,13 +48,7 @@ class FrontStripMaker(vsb.HeelStripMaker):
                     q = np.array([p - 0.015 * self.d, p - 0.004 * self.d, p + 0.004 * self.d, p + 0.015 * self.d])
                     extra.append({"kind": "segments", "points": q.astype(np.float32), "color": (0.9, 0.9, 0.9, 1.0),
                                   "width": 2.0, "depth": False})
-        past = [(k, g[f - k]) for k in range(self.trail, 0, -1) if f - k >= 0]  # fading green trail
-        extra += [{"kind": "points", "points": p[None].astype(np.float32), "depth": False, "size": 5.0,
-                   "color": (0.3, 1.0, 0.3, 0.25 + 0.5 * (self.trail - k) / self.trail)} for k, p in past]
-        extra.append({"kind": "segments", "points": vs.seg(self.P[f, self.ball], g[f]),
-                      "color": (0.3, 1.0, 0.3, 0.8), "depth": False})
-        extra.append({"kind": "points", "points": g[f:f + 1].astype(np.float32), "color": (0.2, 1.0, 0.2, 1.0),
-                      "size": 7.0, "depth": False})
+        extra += vsb.marks(g, f, self.trail, self.P[f, self.ball], vsb.GREEN)  # fading green trail, line, point
         return lines + extra, s10
 
     def sheets(self, a, b, cols, rows, out_dir, name):
@@ -83,12 +77,7 @@ def main(argv=None) -> int:
     class Zoomed(FrontStripMaker):
         zoom = known.zoom
 
-    orig = vsb.HeelStripMaker
-    vsb.HeelStripMaker = Zoomed  # viewer_strips_b.main builds a HeelStripMaker: hand it ours
-    try:
-        return vsb.main(rest)
-    finally:
-        vsb.HeelStripMaker = orig
+    return vsb.run(Zoomed, rest)
 
 
 if __name__ == "__main__":

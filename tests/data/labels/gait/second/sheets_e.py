@@ -13,50 +13,17 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 LABELS = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(LABELS))
-import viewer_strips as vs  # noqa: E402
 import viewer_strips_b as vb  # noqa: E402
 
 
-class TipStripMaker(vb.HeelStripMaker):
-    def __init__(self, *args, **kw):
-        super().__init__(*args, **kw)
-        from mocapviewer.analysis.footplants import foot_points
-        s = float(self.motion.skeleton.metres_per_unit or 1.0)
-        self.tip_rigid = foot_points(self.motion, tips=True)[f"{self.side}_tip"] * s
-        self.suffix += "_e"
-
-    def overlays(self, f: int):
-        lines, s10 = super().overlays(f)
-        t = self.tip_rigid
-        for k in range(self.trail, 0, -1):
-            if f - k >= 0:
-                al = 0.25 + 0.5 * (self.trail - k) / self.trail
-                lines.append({"kind": "points", "points": t[f - k:f - k + 1].astype(np.float32),
-                              "color": (0.3, 1.0, 0.3, al), "size": 5.0, "depth": False})
-        lines.append({"kind": "segments", "points": vs.seg(self.P[f, self.ball], t[f]),
-                      "color": (0.3, 1.0, 0.3, 0.8), "depth": False})
-        lines.append({"kind": "points", "points": t[f:f + 1].astype(np.float32), "color": (0.2, 1.0, 0.2, 1.0),
-                      "size": 7.0, "depth": False})
-        return lines, s10
+class TipStripMaker(vb.TipStripMaker):
+    suffix_tag = "_e"
 
 
 def main(argv=None) -> int:
-    import argparse
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ap = argparse.ArgumentParser(add_help=False)
-    ap.add_argument("--focus", default="foot")
-    known, rest = ap.parse_known_args(argv)
-    orig = vs.StripMaker
-    focus = "ankle" if known.focus == "heel" else known.focus
-    vs.StripMaker = lambda *a, focus="foot", **kw: TipStripMaker(*a, focus=known.focus, **kw)
-    try:
-        return vs.main(rest + ["--focus", focus])
-    finally:
-        vs.StripMaker = orig
+    return vb.run(TipStripMaker, argv)
 
 
 if __name__ == "__main__":

@@ -13,38 +13,24 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-import viewer_strips as vs  # noqa: E402
 import viewer_strips_b as vb  # noqa: E402
 
 
-class FrontStripMaker(vb.HeelStripMaker):
+class FrontStripMaker(vb.TipStripMaker):
+    suffix_tag = "_g"
+    mark = (6.0, False)  # the point alone
+
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
-        from mocapviewer.analysis.footplants import foot_points
-        s = float(self.motion.skeleton.metres_per_unit or 1.0)
-        self.front = foot_points(self.motion, tips=True)[f"{self.side}_tip"] * s
-        self.suffix += "_g"
         if kw.get("focus", "foot") == "foot":
             # keep the whole foot (heel point .. front point) in the tile, not only ankle+ball
             self.s = np.c_[self.s, self.heel @ self.d, self.front @ self.d]
             self.focus = list(range(self.s.shape[1]))
             self.anchors = self._anchors()
 
-    def overlays(self, f: int):
-        lines, s10 = super().overlays(f)
-        p = self.front[f:f + 1].astype(np.float32)
-        lines.append({"kind": "points", "points": p, "color": (0.2, 1.0, 0.2, 1.0), "size": 6.0,
-                      "depth": False})
-        return lines, s10
-
 
 def main(argv=None) -> int:
-    orig = vb.HeelStripMaker
-    vb.HeelStripMaker = FrontStripMaker
-    try:
-        return vb.main(argv)
-    finally:
-        vb.HeelStripMaker = orig
+    return vb.run(FrontStripMaker, argv)
 
 
 if __name__ == "__main__":
