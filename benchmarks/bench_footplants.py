@@ -200,10 +200,10 @@ def _rise_onset(x, lo, k, step):
     return lo if last is None else last + 1
 
 
-def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n):
+def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n, rise_from=None):
     k = None
     for f in range(kl, hi + 1):
-        if h[f] > level + up_h or (moving is not None and moving[f]):
+        if h[f] > (level if rise_from is None else rise_from) + up_h or (moving is not None and moving[f]):
             k = f
             break
     if clear and k is not None:
@@ -330,7 +330,8 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None)
                     early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
                     if early is None:
-                        anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n)
+                        anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n,
+                                          max(level, 0.0) if w == "heel" else None)
                     else:
                         level, kl, up_at = early
                         anc = up_at if w == "heel" else _off_anchor(h, level, kl, up_at, R[f"up_{w}"], lift, False, None, n)

@@ -83,12 +83,13 @@ def scored(m, L, method):
 # measured, kept visible (docs/footplants.md); strict: a fix must flip them
 MISSED_TARGETS = {
     "07_01": "per event kind: toe off 2.20 frames (walk target 1.5; intervals 0.91)",
-    "35_01": "per event kind: toe strike 2.00 and heel off 2.40 frames (walk target 1.5; intervals 1.29)",
+    "35_01": "per event kind: toe strike 2.00 frames (walk target 1.5; intervals 0.96)",
     "16_11": "per event kind: toe strike 2.71 frames (walk target 1.5; intervals 1.38)",
     "137_33": "per event kind: toe off 5.47 frames (stylized target 3; intervals 2.46): the shuffle's toes "
               "drag, its first steps from standing 13 frames late",
-    "07_01_on_12": "3.45 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
-                   "landing, the ball offs come 30 frames early, the heel offs 13 late",
+    "07_01_on_12": "3.86 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
+                   "landing, the ball offs come 30 frames early; the right heel offs lie 22-27 frames after b's "
+                   "(b reads them at the toe strike) and within 4 of f's (second labels: 0.95)",
     "07_01_on_137": "2.05 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.8 frames; an extra "
                     "toe strike at a swing scuff",
     "137_16": "3.35 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
@@ -631,6 +632,28 @@ def test_a_heel_strike_does_not_wait_for_the_heel_pad_to_stop_sinking():
     slips = still.copy()
     slips[12:17] = True
     assert fp._strike(h, vy, 0.0, 0, kl, tol, 5, slips) == 17
+
+
+def test_a_heel_pressed_under_the_floor_at_the_landing_rises_from_the_floor():
+    """07_01's second right step: the heel lands at 127, creeps up, stalls at 155-160 and rises
+    into the swing from 160 (heel off 160).  With its landing pressed 7 mm deeper for 9 frames
+    (a heel pad under the floor, as 35_01's last left heel at 283-290) the heel off stays at
+    160: the clear rise counts from the floor, not from the dip, which would put it 7 mm
+    earlier, in the creep before the stall (155)."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    p = fp.foot_points(m, tips=True)
+
+    def heel_plant(pts):
+        sig = fp.signals(m, points=pts)
+        ivs = fp.mask_to_intervals(fp.detect_threshold(m, sig=sig)["right_heel"])
+        return next(iv for iv in ivs if iv[0] <= 140 <= iv[1]), sig.height["right_heel"]
+
+    assert heel_plant(p)[0][1] == 160
+    q = {k: v.copy() for k, v in p.items()}
+    q["right_heel"][127:136, 1] -= np.array([2, 5, 7, 7, 7, 7, 6, 4, 2]) * 1e-3 / m.skeleton.metres_per_unit
+    iv, h = heel_plant(q)
+    assert h[128:135].min() < -0.008  # the landing lies 8 mm under the floor
+    assert iv[1] == 160
 
 
 def test_the_rigid_tip_of_toes_bent_at_the_lifted_ball_does_not_slide():
