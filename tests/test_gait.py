@@ -84,16 +84,38 @@ def load_take(asf, amc):
     return mocapviewer.load(shared_file(asf), shared_file(amc))
 
 
+def judged(m, kind, first=0, last=None) -> np.ndarray:
+    """(F,) the frames the rules judge: the middle 90 % of [first, last] (default the take)
+    where the root moves (0.15 m/s for walks, 1 m/s for runs)."""
+    last = m.n_frames - 1 if last is None else last
+    k = int(0.05 * (last - first + 1))
+    sel = np.zeros(m.n_frames, bool)
+    sel[first + k:last + 1 - k] = True
+    return sel & (root_speed(m) >= (1.0 if kind == "run" else 0.15))
+
+
+def supported(plants, n, sel):
+    r = gait.support(plants, n, sel)
+    r["down"] = {s: fp.intervals_to_mask(st, n) for s, st in fp.stances(plants).items()}
+    return r
+
+
 def sanity(kind, asf, amc):
     m = load_take(asf, amc)
-    n = m.n_frames
-    d = fp.detect_footplants(m)
-    sel = np.zeros(n, bool)
-    sel[int(0.05 * n):n - int(0.05 * n)] = True
-    sel &= root_speed(m) >= (1.0 if kind == "run" else 0.15)
-    r = gait.support(d, n, sel)
-    r["down"] = {s: fp.intervals_to_mask(st, n) for s, st in fp.stances(d).items()}
-    return r
+    return supported(fp.detect_footplants(m), m.n_frames, judged(m, kind))
+
+
+def broken(kind, r) -> list:
+    """The rules a take's support phases ``r`` break (module doc)."""
+    if kind == "run":
+        return ([] if r["flight"] >= 0.05 else ["flight under 5 %"]) + \
+               ([] if r["double"] == 0.0 else [f"both feet down at {r['double_runs']}"])
+    out = [f"both feet up at {iv}" for iv in r["flight_runs"] if iv[1] > iv[0]]  # one frame of rounding ...
+    out += [f"a foot up and down again at {iv}" for iv in r["flight_runs"]  # ... between steps only
+            if iv[1] == iv[0] and not changes_support(r["down"], iv[0])]
+    if kind == "walk" and not 0.10 <= r["double"] <= 0.35:
+        out.append(f"double support {100 * r['double']:.1f} %")
+    return out
 
 
 def changes_support(down: dict, f: int) -> bool:
@@ -113,16 +135,51 @@ def _param(t):
 @pytest.mark.parametrize("kind,asf,amc", [_param(t) for t in TAKES])
 def test_gait_sanity(kind, asf, amc):
     r = sanity(kind, asf, amc)
-    long_up = [iv for iv in r["flight_runs"] if iv[1] > iv[0]]
-    if kind == "run":
-        assert r["flight"] >= 0.05, r
-        assert r["double"] == 0.0, r["double_runs"]
-    else:
-        assert not long_up, long_up  # a single frame of rounding between steps is allowed ...
-        odd = [iv for iv in r["flight_runs"] if not changes_support(r["down"], iv[0])]
-        assert not odd, odd  # ... and only there
-        if kind == "walk":
-            assert 0.10 <= r["double"] <= 0.35, r["double"]
+    assert not broken(kind, r), (broken(kind, r), r["flight"], r["double"])
+
+
+GAIT_LABELS = DATA / "labels" / "gait"
+LABEL_KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "07_12": "walk", "09_01": "run",
+              "35_17": "run", "137_16": "stylized", "137_33": "stylized"}
+
+
+def _label_files():
+    return sorted(GAIT_LABELS.glob("*.json")) + sorted((GAIT_LABELS / "second").glob("*.json"))
+
+
+def _labelled_motion(name):
+    """The motion a gait label file is about (the first labeller's file names it)."""
+    src = json.loads((GAIT_LABELS / f"{name}.json").read_text())
+    at = lambda p: shared_file(p[len("shared:"):]) if p.startswith("shared:") else (ROOT / p).resolve()
+    return mocapviewer.load(at(src["asf"]), at(src["file"]))
+
+
+@pytest.mark.shared
+def test_the_gait_labels_under_the_same_rules():
+    """The independent gait labels, first and second labellers, judged by the same rules over
+    the middle 90 % of their labelled segment: every labelled walk, run and stylized walk
+    passes except where both labellers of a take break a rule -- 07_12's brisk walk, double
+    support 7.7 % (d) and 7.2 % (e) under the 10 % bound, and 137_16's drunk stagger, both feet
+    up at 675-701 (c) and 668-702 (g).  So those two of the detector's gait-sanity failures are
+    the rules' against the labels too, not the detector's alone."""
+    failing = {}
+    for f in _label_files():
+        L = json.loads(f.read_text())
+        m = _labelled_motion(f.stem)
+        kind = LABEL_KIND[f.stem.split("_on_")[0]]
+        first, last = L.get("segment") or (0, m.n_frames - 1)
+        r = supported({p: L[p] for p in fp.FOOT_PARTS}, m.n_frames, judged(m, kind, first, last))
+        if broken(kind, r):
+            failing[(f.stem, L["labeller"])] = r
+    assert set(failing) == {("07_12", "d"), ("07_12", "e"), ("137_16", "c"), ("137_16", "g")}, \
+        {k: broken(LABEL_KIND[k[0]], r) for k, r in failing.items()}
+    for (take, _), r in failing.items():
+        kind = LABEL_KIND[take]
+        if take == "07_12":  # only the double-support bound, and under it
+            assert len(broken(kind, r)) == 1 and 0.07 <= r["double"] < 0.10, r["double"]
+        else:  # only the stagger: one run of both feet up, inside 660-705
+            runs = [iv for iv in r["flight_runs"] if iv[1] > iv[0]]
+            assert len(broken(kind, r)) == 1 and len(runs) == 1 and 660 <= runs[0][0] and runs[0][1] <= 705, runs
 
 
 def test_a_one_frame_gap_counts_only_between_steps():
