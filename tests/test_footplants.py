@@ -127,19 +127,27 @@ def test_gait_labels(name, method):
         assert ev[k]["mean"] <= TARGET[kind], (k, ev[k])
 
 
-SECOND = GAIT / "second"
+AGAIN = [GAIT / "second", GAIT / "third"]  # takes labelled again, each folder by other labellers
 
 
-@pytest.mark.parametrize("name", labelled(*sorted(p.stem for p in SECOND.glob("*.json")), folder=SECOND))
-def test_second_labels_are_another_labellers_and_well_formed(name):
-    """The takes labelled twice (``second/``, for the labellers' agreement): another labeller
-    than the first file's, the same take and frames, every event a bound of an interval of its
-    lane inside the segment, and the agreement table computed on them (evaluate.py).  How far
-    the two agree is measured, not required: a labeller runs this test on their own file."""
+def _again_params():
+    return [pytest.param(d, n, id=f"{d.name}-{n}", marks=[pytest.mark.shared] if uses_shared(n, d) else [])
+            for d in AGAIN for n in sorted(q.stem for q in d.glob("*.json"))]
+
+
+@pytest.mark.parametrize("folder,name", _again_params())
+def test_second_labels_are_another_labellers_and_well_formed(folder, name):
+    """The takes labelled again (``second/``, ``third/``: for the labellers' agreement): another
+    labeller than the first file's (and than the second's), the same take and frames, every
+    event a bound of an interval of its lane inside the segment, and the agreement table
+    computed on them (evaluate.py).  How far they agree is measured, not required: a labeller
+    runs this test on their own file."""
     import importlib.util
-    m, L2 = load_labelled(name, folder=SECOND)
+    m, L2 = load_labelled(name, folder=folder)
     L1 = gait_label(name)
-    assert L2["labeller"] != L1["labeller"] and L2["motion"] == L1["motion"] and L2["frames"] == m.n_frames
+    others = {L1["labeller"]} | {json.loads(q.read_text())["labeller"] for d in AGAIN if d != folder
+                                 for q in [d / f"{name}.json"] if q.exists()}
+    assert L2["labeller"] not in others and L2["motion"] == L1["motion"] and L2["frames"] == m.n_frames
     lo, hi = L2["segment"]
     lanes = {"heel_strike": ("heel", 0), "heel_off": ("heel", 1), "toe_strike": ("toe", 0), "toe_off": ("toe", 1)}
     for side in ("left", "right"):

@@ -105,11 +105,20 @@ def agreement(L1: dict, L2: dict, m) -> dict:
     return {"labels": vs(L2["events"], L2, L1), "first": vs(d["steps"], d, L1), "second": vs(d["steps"], d, L2)}
 
 
+AGAIN = ("second", "third")  # folders of takes labelled again, each by another labeller
+
+
+def again_files():
+    """(folder, label file) of every take labelled again, folder by folder."""
+    return [(d, f) for d in AGAIN for f in sorted((HERE / d).glob("*.json"))]
+
+
 def agreement_table() -> str:
-    """The markdown table of the takes labelled twice (``second/``)."""
+    """The markdown table of the takes labelled again (``second/``, ``third/``), each against
+    the first labels."""
     rows = ["| take | compared | " + " | ".join(k.replace("_", " ") for k in SHOWN) + " | intervals |",
             "|---|---|" + "---|" * (len(SHOWN) + 1)]
-    for f in sorted((HERE / "second").glob("*.json")):
+    for _, f in again_files():
         L2 = json.loads(f.read_text())
         L1 = json.loads((HERE / f.name).read_text())
         try:
