@@ -78,3 +78,37 @@ def test_evaluate_prints_the_tables_of_the_docs(capsys):
     docs = (ROOT / "docs" / "footplants.md").read_text()
     for r in rows:
         assert r in docs, r
+
+
+def test_consensus_of_three_labellers():
+    """evaluate.consensus: three labellers of 07_01 who agree on everything but the heel offs,
+    read 0, 2 and 4 frames after the first labeller's: each labeller is 2 frames from the
+    other two on average (3, 0 and 3), 0 on the other kinds, and the detector is scored
+    against their median (the middle reading) and against each pair's mean."""
+    import copy
+    import json
+    import mocapviewer
+    from mocapviewer.analysis import footplants as fp
+    ev = _module("gait/evaluate")
+    L1 = json.loads((LABELS / "gait" / "07_01.json").read_text())
+    Ls = []
+    for shift, who in ((0, "x"), (2, "y"), (4, "z")):
+        L = copy.deepcopy(L1)
+        L["labeller"] = who
+        for st in L["events"]["left"] + L["events"]["right"]:
+            if st["heel_off"] is not None:
+                st["heel_off"] += shift
+        Ls.append(L)
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    r = ev.consensus(Ls, m)
+    assert r["heel_off"]["labellers"] == pytest.approx(2.0) and r["heel_off"]["n"] >= 4
+    assert r["heel_strike"]["labellers"] == 0.0 and r["toe_off"]["labellers"] == 0.0
+    from mocapviewer.analysis import gait
+    d = fp.detect_footplants(m, "threshold")
+    want = []  # the median is the middle reading, the first labeller's + 2
+    for s in ("left", "right"):
+        for i, j in gait.match_steps(L1["events"][s], d["steps"][s], m.n_frames):
+            a, b = L1["events"][s][i]["heel_off"], d["steps"][s][j]["heel_off"]
+            if a is not None and b is not None:
+                want.append(abs(b - (a + 2)))
+    assert r["heel_off"]["detector"] == pytest.approx(np.mean(want)) and len(want) == r["heel_off"]["n"]

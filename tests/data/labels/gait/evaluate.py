@@ -19,6 +19,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 import mocapviewer
 from mocapviewer.analysis import footplants as fp
 from mocapviewer.analysis import gait
@@ -88,6 +90,13 @@ def main(argv=None):
     print("(cells: mean / max bound error in frames / missed / extra)")
     print()
     print(agreement_table())
+    table = consensus_table()
+    if table.count("\n") > 1:
+        print()
+        print(table)
+        print()
+        print("(cells: the detector's mean distance to the labellers' median (to the mean of the other labellers, "
+              "as each labeller is from the others / a labeller's mean distance to the others; events))")
     return 0
 
 
@@ -130,6 +139,74 @@ def agreement_table() -> str:
         for key, what in (("labels", f"labeller {b} vs {a}"), ("first", f"threshold vs {a}"), ("second", f"threshold vs {b}")):
             ev = r[key]["events"]
             rows.append(f"| {f.stem} | {what} | " + " | ".join(_cell(ev[k]) for k in SHOWN) + f" | {_cell(r[key]['intervals'])} |")
+    return "\n".join(rows)
+
+
+KINDS4 = ("heel_strike", "toe_strike", "heel_off", "toe_off")  # the issue's four event kinds
+
+
+def _aligned(Ls: list, steps: list, m, seg) -> list:
+    """Per side, per step of the first labels inside ``seg``: (each labeller's event dict or
+    None where that labeller has no matching step, the detector's or None)."""
+    out = []
+    for side in ("left", "right"):
+        ref = Ls[0]["events"][side]
+        maps = [dict(gait.match_steps(ref, L["events"][side], m.n_frames)) for L in Ls[1:]]
+        det = dict(gait.match_steps(ref, steps[side], m.n_frames))
+        for i, st in enumerate(ref):
+            evs = [st] + [L["events"][side][mp[i]] if i in mp else None for L, mp in zip(Ls[1:], maps)]
+            out.append((evs, steps[side][det[i]] if i in det else None))
+    return out
+
+
+def consensus(Ls: list, m) -> dict:
+    """Three or more labellers of one take and the threshold method, per event kind over the
+    frames all labelled: {"detector": mean |detector - median of the labellers|, "labellers":
+    mean over the labellers of |labeller - mean of the others| (how far one careful labeller
+    is from the rest), "detector_loo": mean |detector - mean of the same others|, "n": events}.
+    An event counts where every labeller and the detector have it (the per-labeller tables
+    count the missed ones)."""
+    seg = [max(L["segment"][0] for L in Ls), min(L["segment"][1] for L in Ls)]
+    d = fp.detect_footplants(m, "threshold")
+    out = {}
+    for k in KINDS4:
+        det, lab, loo = [], [], []
+        for evs, ds in _aligned(Ls, d["steps"], m, seg):
+            vals = [e[k] if e is not None else None for e in evs]
+            if None in vals or ds is None or ds[k] is None or not all(seg[0] <= v <= seg[1] for v in vals):
+                continue
+            det.append(abs(ds[k] - float(np.median(vals))))
+            for x in range(len(vals)):
+                rest = float(np.mean(vals[:x] + vals[x + 1:]))
+                lab.append(abs(vals[x] - rest))
+                loo.append(abs(ds[k] - rest))
+        out[k] = {"detector": float(np.mean(det)) if det else None, "labellers": float(np.mean(lab)) if lab else None,
+                  "detector_loo": float(np.mean(loo)) if loo else None, "n": len(det)}
+    return out
+
+
+def _f(v) -> str:
+    return "--" if v is None else f"{v:.2f}"
+
+
+def consensus_table() -> str:
+    """The markdown table of the takes labelled three times (first, ``second/``, ``third/``)."""
+    rows = ["| take | labellers | " + " | ".join(k.replace("_", " ") for k in KINDS4) + " |",
+            "|---|---|" + "---|" * len(KINDS4)]
+    for f in sorted((HERE / AGAIN[-1]).glob("*.json")):
+        files = [HERE / f.name] + [HERE / d / f.name for d in AGAIN]
+        if not all(p.exists() for p in files):
+            continue
+        Ls = [json.loads(p.read_text()) for p in files]
+        try:
+            m = load(Ls[0])
+        except FileNotFoundError:
+            continue
+        r = consensus(Ls, m)
+        who = ", ".join(L["labeller"] for L in Ls)
+        rows.append(f"| {f.stem} | {who} | " + " | ".join(
+            f"{_f(r[k]['detector'])} ({_f(r[k]['detector_loo'])} / {_f(r[k]['labellers'])}; {r[k]['n']})"
+            for k in KINDS4) + " |")
     return "\n".join(rows)
 
 
