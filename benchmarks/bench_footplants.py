@@ -200,10 +200,11 @@ def _rise_onset(x, lo, k, step):
     return lo if last is None else last + 1
 
 
-def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n, rise_from=None):
+def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n, rise_from=None, slides=None):
+    base = level if rise_from is None else rise_from
     k = None
     for f in range(kl, hi + 1):
-        if h[f] > (level if rise_from is None else rise_from) + up_h or (moving is not None and moving[f]):
+        if h[f] > base + up_h or (moving is not None and moving[f]):
             k = f
             break
     if clear and k is not None:
@@ -211,7 +212,7 @@ def _off_anchor(h, level, kl, hi, up_h, lift, clear, moving, n, rise_from=None):
     end = k if k is not None else hi + 1
     last = kl
     for f in range(kl, end):
-        if h[f] <= level + lift:
+        if h[f] <= base + lift and not (slides is not None and slides[f]):
             last = f
     if last + 1 <= hi:
         return last + 1
@@ -330,8 +331,10 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None)
                     early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
                     if early is None:
-                        anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, w == "heel", moving[w], n,
-                                          max(level, 0.0) if w == "heel" else None)
+                        heel = w == "heel"
+                        anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, heel, moving[w], n,
+                                          max(level, 0.0) if heel else None,
+                                          [v > R["heel_speed"] for v in HS[f"{side}_heel"]] if heel else None)
                     else:
                         level, kl, up_at = early
                         anc = up_at if w == "heel" else _off_anchor(h, level, kl, up_at, R[f"up_{w}"], lift, False, None, n)

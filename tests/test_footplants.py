@@ -664,6 +664,25 @@ def test_a_heel_pressed_under_the_floor_at_the_landing_rises_from_the_floor():
     assert iv[1] == 160
 
 
+def test_a_heel_that_never_rises_clearly_is_down_while_it_rocks_in_place():
+    """A heel that rises 7.7 mm after its landing and comes back down (137_29's last step, as
+    the walker stops) never clears 1.5 cm: it is down to the clip's end (None) while it stays
+    within lift of the floor or comes back there without sliding; where it slides faster than
+    a planted heel while up (131_04's raw heel) it has left at the slide.  Its landing pressed
+    8 mm under the floor is no level to measure the rock from (from there the rock would be
+    15 mm: off)."""
+    lift, up = 0.005, 0.015
+    h = np.concatenate([np.full(20, -0.008), np.linspace(-0.008, 0.0077, 30), np.linspace(0.0077, 0.0, 30),
+                        np.zeros(40)])
+    still = np.zeros(h.size, bool)
+    assert fp._off_anchor(h, -0.008, 0, h.size - 1, up, lift, clear=True, rise_from=0.0, slides=still) is None
+    away = still.copy()
+    away[40:] = True
+    k = fp._off_anchor(h, -0.008, 0, h.size - 1, up, lift, clear=True, rise_from=0.0, slides=away)
+    assert k == 40
+    assert fp._off_anchor(h, -0.008, 0, h.size - 1, up, lift, clear=True) < 50  # from the pressed-in landing
+
+
 def test_the_rigid_tip_of_toes_bent_at_the_lifted_ball_does_not_slide():
     """07_12's brisk push-off: after ball off the rigid toe tip sinks 2 cm under its level (the
     toes bend up at the lifted ball) while it moves forward faster than a planted toe; that is

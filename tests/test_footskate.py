@@ -682,7 +682,7 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     (2.2 mm); and the first heel plant lengthened so that the foot spins on it and it is let
     go (the plants placed from it were pinned 11 cm from the capture, 41 degrees on a second
     clean-up).  Every held plant holds and a second clean-up changes nothing.  (The gait
-    detector's intervals: toe [255, 342] cut to [297, 302], heel [200, 218] lengthened to
+    detector's intervals: toe [255, 342] cut to [297, 302], heel [200, 215] lengthened to
     [200, 232] beside the toe plant it overlaps, [216, 219] lengthened to [216, 234].)"""
     from conftest import shared_file
     from mocapviewer.core.motion import Motion
@@ -696,8 +696,8 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
         assert [255, 342] in plants["left_toe"]
         plants["left_toe"] = [iv if iv != [255, 342] else [297, 302] for iv in plants["left_toe"]]
     if case == "dropped heel":
-        assert [200, 218] in plants["left_heel"] and [216, 219] in plants["left_toe"]
-        plants["left_heel"] = [iv if iv != [200, 218] else [200, 232] for iv in plants["left_heel"]]
+        assert [200, 215] in plants["left_heel"] and [216, 219] in plants["left_toe"]
+        plants["left_heel"] = [iv if iv != [200, 215] else [200, 232] for iv in plants["left_heel"]]
         plants["left_toe"] = [iv if iv != [216, 219] else [216, 234] for iv in plants["left_toe"]]
     r, worst, second = _held_and_fixed(m, plants)
     assert worst <= 0.002, worst
@@ -708,7 +708,7 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
 
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
-    hands over heel [200, 218] -> toe [216, 219], then heel [240, 327] -> toe [255, 342] (the
+    hands over heel [200, 215] -> toe [216, 219], then heel [240, 327] -> toe [255, 342] (the
     gait detector's).  Each plant is placed from the one it overlaps, so the foot keeps its
     length at every hand-over: every plant holds (the heel and the toe slid 8 mm, each at its
     own still place with the mismatch split between them), and a second clean-up changes

@@ -577,14 +577,19 @@ def _strike(h, vy, level, lo, kl, tol, c0: int, slides=None) -> int | None:
     return min(cands) if cands else kl
 
 
-def _off_anchor(h, level, kl, hi, up_h, lift, clear: bool, moving=None, rise_from=None) -> int | None:
+def _off_anchor(h, level, kl, hi, up_h, lift, clear: bool, moving=None, rise_from=None,
+                slides=None) -> int | None:
     """The frame at which a point has left its level for good, seen from frame ``kl`` up to
     ``hi``: with ``clear``, the first frame it is more than ``up_h`` above its level (the
-    clear rise into the swing; above ``rise_from`` instead, when given) or ``moving`` (a bool
-    mask: it slides); else the first frame after its last frame within ``lift`` of the level
-    before that.  None when it stays down to the clip's last frame ``hi``."""
+    clear rise into the swing) or ``moving`` (a bool mask: it slides); else the first frame
+    after its last frame within ``lift`` of the level before that.  None when it stays down
+    to the clip's last frame ``hi``.  The heel's (``rise_from``: the level or the floor,
+    whichever is higher; ``slides``: faster than a planted heel): its clear rise counts from
+    ``rise_from``, and one that never rises clearly is down while within ``lift`` of it and
+    not sliding (it rocks in place at a stop; 131_04's raw heel slides away)."""
     n = h.size
-    gone = h[kl:hi + 1] > (level if rise_from is None else rise_from) + up_h
+    base = level if rise_from is None else rise_from
+    gone = h[kl:hi + 1] > base + up_h
     if moving is not None:
         gone = gone | moving[kl:hi + 1]
     up = _first(gone)
@@ -592,7 +597,10 @@ def _off_anchor(h, level, kl, hi, up_h, lift, clear: bool, moving=None, rise_fro
     if clear and k is not None:
         return k
     end = k if k is not None else hi + 1
-    last = kl + max(0, _last(h[kl:end] <= level + lift))
+    down = h[kl:end] <= base + lift
+    if slides is not None:
+        down &= ~slides[kl:end]
+    last = kl + max(0, _last(down))
     if last + 1 <= hi:
         return last + 1
     return None if hi == n - 1 else hi
@@ -786,11 +794,12 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.slides if what == "heel" else None)
     early = _early_lift(tr, lo if s is None else s, kl, level, rd.up[what], rd.hold)
     # a heel pad pressed under the floor at the landing is no level to rise from: the heel's
-    # clear rise counts from its contact level (the floor, height 0) where its step's level
-    # lies under it
+    # off counts from its contact level (the floor, height 0) where its step's level lies
+    # under it (_off_anchor)
     if early is None:
-        anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=what == "heel", moving=tr.moving,
-                             rise_from=max(level, 0.0) if what == "heel" else None)
+        heel = what == "heel"
+        anchor = _off_anchor(tr.h, level, kl, hi, rd.up[what], rd.lift, clear=heel, moving=tr.moving,
+                             rise_from=max(level, 0.0) if heel else None, slides=tr.slides if heel else None)
     else:  # it lifted off before the level it holds later: its contact ends there
         level, kl, up = early
         anchor = up if what == "heel" else _off_anchor(tr.h, level, kl, up, rd.up[what], rd.lift, clear=False)
