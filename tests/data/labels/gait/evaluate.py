@@ -100,6 +100,18 @@ def main(argv=None):
     return 0
 
 
+def within(events: dict, seg) -> dict:
+    """Labelled steps inside ``seg`` ([a, b]): the steps with an event in it, their events
+    outside it null (a labeller who read only part of a take says nothing beyond it)."""
+    a, b = seg
+    out = {}
+    for side, steps in events.items():
+        kept = [{k: (v if not isinstance(v, int) or a <= v <= b else None) for k, v in st.items()} for st in steps
+                if any(isinstance(st.get(k), int) and a <= st[k] <= b for k in SHOWN)]
+        out[side] = kept
+    return out
+
+
 def agreement(L1: dict, L2: dict, m) -> dict:
     """Two labellers' labels of one take, and the threshold method, each against each:
     {"labels": second vs first, "first": detector vs first, "second": detector vs second},
@@ -107,11 +119,13 @@ def agreement(L1: dict, L2: dict, m) -> dict:
     labelled."""
     seg = [max(L1["segment"][0], L2["segment"][0]), min(L1["segment"][1], L2["segment"][1])]
     d = fp.detect_footplants(m, "threshold")
+    n = seg[1] + 1  # a step the segment cuts ends there
 
     def vs(steps, plants, L):
-        return {"events": gait.compare_events(steps, L["events"], m.n_frames, segment=seg),
+        return {"events": gait.compare_events(steps, within(L["events"], seg), n, segment=seg),
                 "intervals": fp.compare(plants, L, segment=seg)}
-    return {"labels": vs(L2["events"], L2, L1), "first": vs(d["steps"], d, L1), "second": vs(d["steps"], d, L2)}
+    return {"labels": vs(within(L2["events"], seg), L2, L1), "first": vs(d["steps"], d, L1),
+            "second": vs(d["steps"], d, L2)}
 
 
 AGAIN = ("second", "third")  # folders of takes labelled again, each by another labeller
@@ -145,16 +159,18 @@ def agreement_table() -> str:
 KINDS4 = ("heel_strike", "toe_strike", "heel_off", "toe_off")  # the issue's four event kinds
 
 
-def _aligned(Ls: list, steps: list, m, seg) -> list:
+def _aligned(Ls: list, steps: list, seg) -> list:
     """Per side, per step of the first labels inside ``seg``: (each labeller's event dict or
     None where that labeller has no matching step, the detector's or None)."""
     out = []
+    n = seg[1] + 1  # a step the segment cuts ends there
+    evs_all = [within(L["events"], seg) for L in Ls]
     for side in ("left", "right"):
-        ref = Ls[0]["events"][side]
-        maps = [dict(gait.match_steps(ref, L["events"][side], m.n_frames)) for L in Ls[1:]]
-        det = dict(gait.match_steps(ref, steps[side], m.n_frames))
+        ref = evs_all[0][side]
+        maps = [dict(gait.match_steps(ref, E[side], n)) for E in evs_all[1:]]
+        det = dict(gait.match_steps(ref, steps[side], n))
         for i, st in enumerate(ref):
-            evs = [st] + [L["events"][side][mp[i]] if i in mp else None for L, mp in zip(Ls[1:], maps)]
+            evs = [st] + [E[side][mp[i]] if i in mp else None for E, mp in zip(evs_all[1:], maps)]
             out.append((evs, steps[side][det[i]] if i in det else None))
     return out
 
@@ -171,7 +187,7 @@ def consensus(Ls: list, m) -> dict:
     out = {}
     for k in KINDS4:
         det, lab, loo = [], [], []
-        for evs, ds in _aligned(Ls, d["steps"], m, seg):
+        for evs, ds in _aligned(Ls, d["steps"], seg):
             vals = [e[k] if e is not None else None for e in evs]
             if None in vals or ds is None or ds[k] is None or not all(seg[0] <= v <= seg[1] for v in vals):
                 continue
