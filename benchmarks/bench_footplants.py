@@ -142,6 +142,11 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
             p = f"{side}_tip"
             sm[p] = _smooth(pts[p].tolist(), kern, r)
             height[p] = [(q[1] - levels[f"{side}_toe"] - b * q[0] - c * q[2]) * mpu for q in sm[p]]
+        for side, end in fp.toe_ends(motion).items():  # the toes bone's ends, the same way
+            if end is not None:
+                q = f"{side}_toes"
+                sm[q] = _smooth(end.tolist(), kern, r)
+                height[q] = [(v[1] - levels[f"{side}_toe"] - b * v[0] - c * v[2]) * mpu for v in sm[q]]
         hsp = {p: _hspeed(sm[p], fps, mpu) for p in sm}
         result = naive_read(result, height, vspeed, hsp, sm, sp, params, n, fps, mpu)
     return result
@@ -254,7 +259,7 @@ def _strike(h, vy, level, lo, kl, c0, R, hs=None):
     return min(cands) if cands else kl
 
 
-def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide):
+def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide, cut=False):
     ball, tip = SM[f"{side}_toe"], SM[f"{side}_tip"]
     fwd = [tip[bo][d] - ball[bo][d] for d in range(3)]
     toe_len = math.sqrt(sum(v * v for v in fwd))
@@ -291,6 +296,17 @@ def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide):
     found = [e for e in ends if e is not None]
     if len(found) < len(ends):  # one reading held up to the foot's next landing, another ended
         return max(found) if found and hi < n - 1 else (None if hi == n - 1 else hi)
+    toes = H.get(f"{side}_toes")
+    if toes is not None and not cut:  # the toes bone's end: its final rise, between the middle and latest reading
+        low, k = math.inf, None
+        for f in range(bo, hi + 1):
+            low = min(low, toes[f])
+            if toes[f] > low + R["toes_up"]:
+                k = f - bo
+                break
+        if k is not None:
+            r = bo + _rise_onset(toes[bo:hi + 1], 0, k, R["rest"])
+            return min(max(r, sorted(ends)[len(ends) // 2]), max(ends))
     return max(ends)
 
 
@@ -301,7 +317,8 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
     rest_v = params.rest_speed * math.sqrt(scale)
     hold = max(2, int(round(fp.LEVEL_HOLD_S * fps)))
     R = {"arrive": params.arrive * scale, "lift": lift, "rest": rest_v / fps, "rest_v": rest_v,
-         "fast": params.fast_speed * math.sqrt(scale), "heel_speed": sp.heel_speed, "up_heel": sp.heel_height, "up_toe": fp.BALL_UP_LIFTS * lift}
+         "fast": params.fast_speed * math.sqrt(scale), "heel_speed": sp.heel_speed, "up_heel": sp.heel_height, "up_toe": fp.BALL_UP_LIFTS * lift,
+         "toes_up": fp.TOES_SWING_M * scale}
     reach = max(1, int(round(fp.STRIKE_REACH_S * fps)))
     land = max(hold, int(round(fp.LANDING_S * fps)))
     have = n >= hold
@@ -347,7 +364,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                         e = max(e, min(ts, anc - 1))
                     if w == "toe" and e is not None:
                         tip_level = _level_at(H[f"{side}_tip"], c0, c1, hold, fp.LEVEL_FRONT, have)[0]
-                        to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed)
+                        to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed, cut=c0 == 0)
                     if w == "toe" and first:
                         ts = st
                     first = False

@@ -643,7 +643,7 @@ def test_bridge_gaps_keeps_two_held_plants_apart():
 
 def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_path):
     """137_04 (../shared) bent 1 m: the left foot spins 114 degrees on its heel through a long
-    heel plant [919, 1153] under a toe plant [916, 1198] (the gait detector's).  Heel and toe
+    heel plant [919, 1153] under a toe plant [916, 1196] (the gait detector's).  Heel and toe
     cannot both be held; the toe, which travels round the heel, is let go (reported), on the
     first clean-up and on a second one (pinning the heel brings the toe's slide under
     max_slide, so the slide alone would not let it go there)."""
@@ -656,11 +656,11 @@ def test_foot_spinning_on_its_heel_is_let_go_and_cleanup_is_a_fixed_point(tmp_pa
     c = P.fit_path(base)
     e = P.edit_path(base, c, sideways(c, c.n_ctrl // 2, 1.0, m.skeleton.metres_per_unit))
     plants = e.map_footplants(fp)
-    assert [919, 1153] in plants["left_heel"] and [916, 1198] in plants["left_toe"]
+    assert [919, 1153] in plants["left_heel"] and [916, 1196] in plants["left_toe"]
     r = footskate_cleanup(e.motion, plants)
-    assert ["left_toe", [916, 1198]] in r.report["skipped_plants"]
+    assert ["left_toe", [916, 1196]] in r.report["skipped_plants"]
     again = footskate_cleanup(r.motion, plants, repair=False)
-    assert ["left_toe", [916, 1198]] in again.report["skipped_plants"]
+    assert ["left_toe", [916, 1196]] in again.report["skipped_plants"]
     assert np.abs(again.motion.channels - r.motion.channels).max() < 1e-6
     assert foot_slides(r.motion, {"left_heel": [[919, 1153]]})["left_heel"][0] <= 0.002
 
@@ -682,7 +682,7 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     (2.2 mm); and the first heel plant lengthened so that the foot spins on it and it is let
     go (the plants placed from it were pinned 11 cm from the capture, 41 degrees on a second
     clean-up).  Every held plant holds and a second clean-up changes nothing.  (The gait
-    detector's intervals: toe [255, 342] cut to [297, 302], heel [200, 215] lengthened to
+    detector's intervals: toe [255, 322] cut to [297, 302], heel [200, 215] lengthened to
     [200, 232] beside the toe plant it overlaps, [216, 219] lengthened to [216, 234].)"""
     from conftest import shared_file
     from mocapviewer.core.motion import Motion
@@ -693,8 +693,8 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     fp = detect_footplants(m)
     plants = {p: [list(map(int, iv)) for iv in fp[p]] for p in parts}
     if case == "held toe":
-        assert [255, 342] in plants["left_toe"]
-        plants["left_toe"] = [iv if iv != [255, 342] else [297, 302] for iv in plants["left_toe"]]
+        assert [255, 322] in plants["left_toe"]
+        plants["left_toe"] = [iv if iv != [255, 322] else [297, 302] for iv in plants["left_toe"]]
     if case == "dropped heel":
         assert [200, 215] in plants["left_heel"] and [216, 219] in plants["left_toe"]
         plants["left_heel"] = [iv if iv != [200, 215] else [200, 232] for iv in plants["left_heel"]]
@@ -708,7 +708,7 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
 
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     """131_04 (../shared), the raw capture cleaned with its detected plants: the left foot
-    hands over heel [200, 215] -> toe [216, 219], then heel [240, 327] -> toe [255, 342] (the
+    hands over heel [200, 215] -> toe [216, 219], then heel [240, 327] -> toe [255, 322] (the
     gait detector's).  Each plant is placed from the one it overlaps, so the foot keeps its
     length at every hand-over: every plant holds (the heel and the toe slid 8 mm, each at its
     own still place with the mismatch split between them), and a second clean-up changes
@@ -717,7 +717,7 @@ def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
     fp = detect_footplants(m)
     plants = {p: [list(iv) for iv in fp[p]] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
-    assert [240, 327] in plants["left_heel"] and [216, 219] in plants["left_toe"] and [255, 342] in plants["left_toe"]
+    assert [240, 327] in plants["left_heel"] and [216, 219] in plants["left_toe"] and [255, 322] in plants["left_toe"]
     r = footskate_cleanup(m, plants)
     assert not r.report["skipped_plants"]
     sl = foot_slides(r.motion, plants)

@@ -57,12 +57,11 @@ TAKES = [
 ]
 # measured failures, kept visible (docs/footplants.md, "Gait sanity"); strict: a fix must flip them
 KNOWN = {
-    "07_12.amc": "brisk walk (1.9 m/s): 7.7 % double support, under the 10 % bound; an independent "
-                 "labeller (d, tests/data/labels/gait/07_12.json) reads the same 7.7 %, 2-6 frames a "
-                 "change of support, and a second (e, second/07_12.json) 7.2 %: the labels break the "
-                 "bound too",
-    "137_16.amc": "drunk walk: both feet up at 685-701 (the labeller of 137_16 saw the same stagger, "
-                  "675-701, NOTES_c.md) and at 723-728, 735-746, 931-933 where the feet drag "
+    "07_12.amc": "brisk walk (1.9 m/s): 6.8 % double support, under the 10 % bound; its independent "
+                 "labellers read 7.7 % (d, tests/data/labels/gait/07_12.json, 2-6 frames a change of "
+                 "support) and 7.2 % (e, second/07_12.json): the labels break the bound too",
+    "137_16.amc": "drunk walk: both feet up at 674-676 and 685-701 (its labellers saw the same stagger, "
+                  "675-701 and 668-702) and at 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
     "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %): the left toe off and the right toe "
                  "strike on the same frame, in the run's first steps",
@@ -413,15 +412,17 @@ def test_printed_footplants_say_which_point_holds():
 
 # ------------------------------------------------------------------ the knee method's opinion
 def test_knee_events_agree_on_plain_walks_and_say_so_elsewhere():
-    """On walks the knee curves give the same heel strikes and toe offs within 5 frames
-    (07_01, 35_01: none disagree); on a run the walking rules of the knees do not hold and the
-    disagreements say so; a hop is no cyclic gait."""
-    for asf, amc in ((ASSETS / "07.asf", ASSETS / "07_01.amc"), (DATA / "35.asf", DATA / "35_01.amc")):
+    """On walks the knee curves give the same heel strikes within 5 frames and the toe offs
+    within 6 (35_01: none disagree; 07_01: one toe off, where the knee's comes 6 frames after
+    the detector's and 5 after the three labellers'); on a run the walking rules of the knees
+    do not hold and the disagreements say so; a hop is no cyclic gait."""
+    for asf, amc, most in ((ASSETS / "07.asf", ASSETS / "07_01.amc", 1), (DATA / "35.asf", DATA / "35_01.amc", 0)):
         m = mocapviewer.load(asf, amc)
         d = fp.detect_footplants(m)
         kn = gait.knee_events(m)
         assert all(len(kn[s]["heel_strike"]) >= 2 and len(kn[s]["toe_off"]) >= 2 for s in gait.SIDES)
-        assert gait.disagreements(gait.gait_events(d, m.n_frames), kn, m.fps, m.n_frames) == []
+        dis = gait.disagreements(gait.gait_events(d, m.n_frames), kn, m.fps, m.n_frames)
+        assert len(dis) <= most and all(x["event"] == "toe_off" and -6 <= x["difference"] < 0 for x in dis), dis
     run = mocapviewer.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
     d = fp.detect_footplants(run)
     dis = gait.disagreements(gait.gait_events(d, run.n_frames), gait.knee_events(run), run.fps, run.n_frames)

@@ -66,6 +66,7 @@ STRIKE_REACH_S = 0.1    # a strike is looked for at most this long before the co
 LANDING_S = 0.2         # ... against the level the point holds over this first part of it (s)
 BALL_UP_LIFTS = 2.5     # a ball (or tip) this many ``lift`` above its level has lifted off (a rock in mid-stance is lower)
 TOE_LENGTH_H = 0.038    # ball to toe tip / body height, where the skeleton has no toes bone
+TOES_SWING_M = 0.05     # the toes bone's end this far above its lowest since ball off is in the swing (m)
 EDGE_MIN_S = 0.025      # a plant cut by the clip's first or last frame is kept from this long (s; 2 frames at least)
 EDGE_LEVEL_S = 0.5      # ... and, when shorter than this (s), only if the point held still there (within lift/2 for LEVEL_HOLD_S) or reaches its usual level
 
@@ -266,6 +267,14 @@ def toe_tips(motion) -> dict:
     return {side: pts[f"{side}_tip"] for side in ("left", "right")}
 
 
+def toe_ends(motion) -> dict:
+    """{side: (F, 3) or None}: the end of the toes bone (file units), moved by its channel --
+    the tip the viewer draws -- where the skeleton has a toes bone (2+ foot bones)."""
+    P = motion.fk().positions
+    return {side: P[:, lj["foot"][-1]] if len(lj["foot"]) >= 2 else None
+            for side, lj in leg_joints(motion.skeleton).items()}
+
+
 def skeleton_height_m(skel) -> float:
     return float(skel.size() * skel.metres_per_unit)
 
@@ -419,9 +428,15 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     else:
         levels, (b, c) = {p: 0.0 for p in FOOT_PARTS}, (0.0, 0.0)
     height = {p: (sm[p][:, 1] - levels[p] - b * sm[p][:, 0] - c * sm[p][:, 2]) * mpu for p in FOOT_PARTS}
-    for side in ("left", "right"):  # the toe tips, against the ball's contact level
-        t = sm[f"{side}_tip"]
-        height[f"{side}_tip"] = (t[:, 1] - levels[f"{side}_toe"] - b * t[:, 0] - c * t[:, 2]) * mpu
+    ends = toe_ends(motion)
+    for side in ("left", "right"):  # the toe tips and the toes bone's ends, against the ball's contact level
+        if ends[side] is not None:
+            sm[f"{side}_toes"] = filters.gaussian_filter1d(ends[side], sp.smooth) if sp.smooth > 0 and n > 3 \
+                else ends[side]
+        for q in ("tip", "toes"):
+            t = sm.get(f"{side}_{q}")
+            if t is not None:
+                height[f"{side}_{q}"] = (t[:, 1] - levels[f"{side}_toe"] - b * t[:, 0] - c * t[:, 2]) * mpu
     ground = min(levels.values())
     return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed, smooth_points=sm)
 
@@ -613,7 +628,7 @@ def _lift_off(h, level, kl, anchor, rest) -> int:
     return max(_rise_onset(h, kl, anchor, rest), kl + max(0, _last(h[kl:anchor] <= level)))
 
 
-def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, tol) -> int | None:
+def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, tol, toes: bool = True) -> int | None:
     """Toe off after ball off ``bo``: the end of the pivot on the toe tip, the latest of three
     readings of the tip, each saying when the toes can no longer be on the floor:
 
@@ -634,16 +649,31 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
     When a reading still holds at ``hi``: the latest end of the others if one has ended and
     ``hi`` is before the clip's last frame (the foot lands again after it), else ``hi``, or
     None at the clip's last frame (``hi`` = it: the tip still holds there).  Read over half a
-    second first (pivots are shorter), over [bo, hi] only when that does not settle it."""
+    second first (pivots are shorter), over [bo, hi] only when that does not settle it.
+
+    Where every reading has ended, the toes bone's own end (``toes``: the tip the labellers
+    read, moved by the toes channel, which jitters 1-2 cm) says which: the onset of its final
+    rise into the swing (``_toes_rise``), kept between the middle and the latest reading (the
+    channel alone never decides); not for a plant the clip's first frame cuts (its push-off
+    is not seen whole)."""
     near = min(hi, bo + int(sig.fps * 0.5))
     if near < hi:
-        to, settled = _read_toe_off(sig, side, bo, near, tip_level, up_h, tol)
+        to, settled = _read_toe_off(sig, side, bo, near, tip_level, up_h, tol, toes)
         if settled:
             return to
-    return _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol)[0]
+    return _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol, toes)[0]
 
 
-def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
+def _toes_rise(h: np.ndarray, bo: int, hi: int, rest: float, size: float) -> int | None:
+    """The onset of the final rise of the toes bone's end (heights ``h``) after ball off
+    ``bo``: the last frame before its steady rise to ``TOES_SWING_M`` above the lowest it has
+    been since ``bo`` (no jitter of the toes channel reaches that), or None."""
+    seg = h[bo:hi + 1]
+    k = _first(seg > np.minimum.accumulate(seg) + TOES_SWING_M * size)
+    return None if k < 0 else bo + _rise_onset(seg, 0, k, rest)
+
+
+def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol, toes: bool = True) -> tuple:
     """(toe off over [bo, hi], whether every reading found its end there)."""
     lift, rest, slide = tol[1], tol[2], sig.scaled.speed
     n = sig.height[f"{side}_toe"].size
@@ -678,7 +708,12 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol) -> tuple:
         if found and hi < n - 1:
             return max(found), settled
         return (None if hi == n - 1 else hi), settled
-    return max(ends), settled
+    latest = max(ends)
+    if toes and f"{side}_toes" in sig.height:
+        r = _toes_rise(sig.height[f"{side}_toes"], bo, hi, rest, sig.scaled.size)
+        if r is not None:
+            return min(max(r, sorted(ends)[len(ends) // 2]), latest), settled
+    return latest, settled
 
 
 def _bent_toes_off(sig, side: str, bo: int, hi: int, tip_level: float, toe_len: float, slide: float) -> int | None:
@@ -809,7 +844,7 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     if what == "heel" or e is None:
         return s, e, None
     tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
-    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol)
+    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=c0 > 0)
 
 
 def _early_lift(tr: "_Track", a: int, kl: int, level: float, up: float, hold: int):
