@@ -800,3 +800,23 @@ def test_knee_flexion_rises_as_the_knee_bends_on_every_skeleton():
         assert k[side].max() > 60 and k[side].min() > -10, (side, k[side].min(), k[side].max())
     cmu = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     np.testing.assert_array_equal(fp.knee_angles(cmu)["left"], cmu.channels[:, cmu.skeleton.channel_index("ltibia", "rx")])
+
+
+def test_toe_off_reads_the_toes_end_between_the_readings(monkeypatch):
+    """The toes bone's end leaves at the onset of its final rise into the swing, 5 cm above
+    its lowest since ball off: 2 cm of the toes channel's jitter before it is no rise.  On
+    07_01 that reading moves toe offs earlier than the latest geometric reading, never later
+    (it is kept between the middle and the latest one); test_gait_labels scores them."""
+    rest = 0.07 / 120.0
+    h = np.concatenate([np.zeros(10), 0.02 * np.abs(np.sin(np.arange(20))), 0.004 * np.arange(1, 21)])
+    assert fp._toes_rise(h, 0, h.size - 1, rest, 1.0) == 29  # the last frame before the steady rise
+    assert fp._toes_rise(h[:30], 0, 29, rest, 1.0) is None  # the jitter alone never reaches 5 cm
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    with_toes = fp.detect_threshold(m)
+    monkeypatch.setattr(fp, "TOES_SWING_M", 10.0)  # the same detection without the toes' reading
+    without = fp.detect_threshold(m)
+    for part in ("left_toe", "right_toe"):
+        a, b = fp.mask_to_intervals(with_toes[part]), fp.mask_to_intervals(without[part])
+        assert len(a) == len(b) and all(x[0] == y[0] and x[1] <= y[1] for x, y in zip(a, b)), (a, b)
+    assert any(x[1] < y[1] for p in ("left_toe", "right_toe")
+               for x, y in zip(fp.mask_to_intervals(with_toes[p]), fp.mask_to_intervals(without[p])))
