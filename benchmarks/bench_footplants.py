@@ -306,7 +306,7 @@ def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide, cut=Fals
                 break
         if k is not None:
             r = bo + _rise_onset(toes[bo:hi + 1], 0, k, R["rest"])
-            return min(max(r, sorted(ends)[len(ends) // 2]), max(ends))
+            return min(max(r, sorted(ends)[(len(ends) - 1) // 2]), max(ends))
     return max(ends)
 
 
@@ -332,6 +332,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
         win = _runs_of([masks["heel"][f] or masks["toe"][f] for f in range(n)])
         cores = {w: _naive_cores(masks[w], win, H[f"{side}_{w}"], hold, have, lift, n, fps) for w in ("heel", "toe")}
         moving = {"heel": None, "toe": [v > sp.speed for v in HS[f"{side}_toe"]]}
+        heel_slides = [v > R["heel_speed"] for v in HS[f"{side}_heel"]]
         res = {w: [False] * n for w in ("heel", "toe")}
         for k, (a, b) in enumerate(win):
             lo = max(win[k - 1][1] + 1 if k else 0, a - reach)
@@ -351,7 +352,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                         heel = w == "heel"
                         anc = _off_anchor(h, level, kl, hi, R[f"up_{w}"], lift, heel, moving[w], n,
                                           max(level, 0.0) if heel else None,
-                                          [v > R["heel_speed"] for v in HS[f"{side}_heel"]] if heel else None)
+                                          heel_slides if heel else None)
                     else:
                         level, kl, up_at = early
                         anc = up_at if w == "heel" else _off_anchor(h, level, kl, up_at, R[f"up_{w}"], lift, False, None, n)

@@ -725,7 +725,8 @@ def test_detection_is_invariant_to_heading_and_position():
     """Rotating the whole capture about the vertical and moving it gives the same plants
     (the ground plane, heights and speeds do not depend on where the volume was)."""
     m, L = load_labelled("07_01")  # a tilted floor: the fitted slope must rotate along
-    pts = fp.foot_points(m, tips=True)  # the toe tips turn along
+    pts = fp.foot_points(m, tips=True)  # the toe tips turn along, and the toes bone's ends
+    pts.update({f"{s}_toes": e for s, e in fp.toe_ends(m).items() if e is not None})
     a = np.radians(37.0)
     R = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
     moved = {p: x @ R.T + np.array([120.0, 7.0, -300.0]) for p, x in pts.items()}
@@ -820,3 +821,6 @@ def test_toe_off_reads_the_toes_end_between_the_readings(monkeypatch):
         assert len(a) == len(b) and all(x[0] == y[0] and x[1] <= y[1] for x, y in zip(a, b)), (a, b)
     assert any(x[1] < y[1] for p in ("left_toe", "right_toe")
                for x, y in zip(fp.mask_to_intervals(with_toes[p]), fp.mask_to_intervals(without[p])))
+    # kept between the middle reading (of two, the earlier) and the latest
+    assert fp._between_readings(3, [10, 20, 30]) == 20 and fp._between_readings(25, [10, 20, 30]) == 25
+    assert fp._between_readings(40, [30, 10, 20]) == 30 and fp._between_readings(3, [20, 10]) == 10

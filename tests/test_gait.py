@@ -59,7 +59,8 @@ TAKES = [
 KNOWN = {
     "07_12.amc": "brisk walk (1.9 m/s): 6.8 % double support, under the 10 % bound; its independent "
                  "labellers read 7.7 % (d, tests/data/labels/gait/07_12.json, 2-6 frames a change of "
-                 "support) and 7.2 % (e, second/07_12.json): the labels break the bound too",
+                 "support), 7.2 % (e, second/07_12.json) and 8.6 % (i, third/07_12.json): the labels "
+                 "break the bound too",
     "137_16.amc": "drunk walk: both feet up at 674-676 and 685-701 (its labellers saw the same stagger, "
                   "675-701 and 668-702) and at 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
@@ -143,7 +144,7 @@ LABEL_KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "07_12": "walk"
 
 
 def _label_files():
-    return sorted(GAIT_LABELS.glob("*.json")) + sorted((GAIT_LABELS / "second").glob("*.json"))
+    return [f for d in (GAIT_LABELS, GAIT_LABELS / "second", GAIT_LABELS / "third") for f in sorted(d.glob("*.json"))]
 
 
 def _labelled_motion(name):
@@ -158,7 +159,7 @@ def test_the_gait_labels_under_the_same_rules():
     """The independent gait labels, first and second labellers, judged by the same rules over
     the middle 90 % of their labelled segment: every labelled walk, run and stylized walk
     passes except where both labellers of a take break a rule -- 07_12's brisk walk, double
-    support 7.7 % (d) and 7.2 % (e) under the 10 % bound, and 137_16's drunk stagger, both feet
+    support 7.7 % (d), 7.2 % (e) and 8.6 % (i) under the 10 % bound, and 137_16's drunk stagger, both feet
     up at 675-701 (c) and 668-702 (g).  So those two of the detector's gait-sanity failures are
     the rules' against the labels too, not the detector's alone."""
     failing = {}
@@ -170,7 +171,7 @@ def test_the_gait_labels_under_the_same_rules():
         r = supported({p: L[p] for p in fp.FOOT_PARTS}, m.n_frames, judged(m, kind, first, last))
         if broken(kind, r):
             failing[(f.stem, L["labeller"])] = r
-    assert set(failing) == {("07_12", "d"), ("07_12", "e"), ("137_16", "c"), ("137_16", "g")}, \
+    assert set(failing) == {("07_12", "d"), ("07_12", "e"), ("07_12", "i"), ("137_16", "c"), ("137_16", "g")}, \
         {k: broken(LABEL_KIND[k[0]], r) for k, r in failing.items()}
     for (take, _), r in failing.items():
         kind = LABEL_KIND[take]

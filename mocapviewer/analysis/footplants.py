@@ -335,7 +335,7 @@ class Signals:
     mpu: float = 1.0           # metres per file unit
     vspeed: dict = field(repr=False, default_factory=dict)  # vertical velocity (m/s), (F,) per point
     hspeed: dict = field(repr=False, default_factory=dict)  # horizontal speed (m/s), filled on first use
-    smooth_points: dict = field(repr=False, default_factory=dict)  # smoothed positions (file units), tips too
+    smooth_points: dict = field(repr=False, default_factory=dict)  # smoothed positions (file units), tips and toes ends too
 
     def positions_m(self, part: str):
         """(F, 3) positions of a point in metres (None when the points are not kept)."""
@@ -428,7 +428,8 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
     else:
         levels, (b, c) = {p: 0.0 for p in FOOT_PARTS}, (0.0, 0.0)
     height = {p: (sm[p][:, 1] - levels[p] - b * sm[p][:, 0] - c * sm[p][:, 2]) * mpu for p in FOOT_PARTS}
-    ends = toe_ends(motion)
+    # the toes bone's ends: the motion's, or those given with the points (none given: none read)
+    ends = toe_ends(motion) if points is None else {s: pts.get(f"{s}_toes") for s in ("left", "right")}
     for side in ("left", "right"):  # the toe tips and the toes bone's ends, against the ball's contact level
         if ends[side] is not None:
             sm[f"{side}_toes"] = filters.gaussian_filter1d(ends[side], sp.smooth) if sp.smooth > 0 and n > 3 \
@@ -651,11 +652,11 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
     None at the clip's last frame (``hi`` = it: the tip still holds there).  Read over half a
     second first (pivots are shorter), over [bo, hi] only when that does not settle it.
 
-    Where every reading has ended, the toes bone's own end (``toes``: the tip the labellers
-    read, moved by the toes channel, which jitters 1-2 cm) says which: the onset of its final
-    rise into the swing (``_toes_rise``), kept between the middle and the latest reading (the
-    channel alone never decides); not for a plant the clip's first frame cuts (its push-off
-    is not seen whole)."""
+    Where every reading has ended, the toes bone's own end -- the tip the labellers read,
+    moved by the toes channel, which jitters 1-2 cm -- says which: the onset of its final rise
+    into the swing (``_toes_rise``), kept between the middle reading (of two, the earlier)
+    and the latest (the channel alone never decides).  ``toes`` is False for a plant that
+    starts at the clip's first frame (its push-off is not seen whole): no such reading."""
     near = min(hi, bo + int(sig.fps * 0.5))
     if near < hi:
         to, settled = _read_toe_off(sig, side, bo, near, tip_level, up_h, tol, toes)
@@ -708,12 +709,18 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol, toes: bool = True) ->
         if found and hi < n - 1:
             return max(found), settled
         return (None if hi == n - 1 else hi), settled
-    latest = max(ends)
     if toes and f"{side}_toes" in sig.height:
         r = _toes_rise(sig.height[f"{side}_toes"], bo, hi, rest, sig.scaled.size)
+        settled &= r is not None  # a half-second read that has not seen the final rise settles nothing
         if r is not None:
-            return min(max(r, sorted(ends)[len(ends) // 2]), latest), settled
-    return latest, settled
+            return _between_readings(r, ends), settled
+    return max(ends), settled
+
+
+def _between_readings(r: int, ends: list) -> int:
+    """``r`` kept between the middle of the toe-off readings ``ends`` (of two, the earlier)
+    and the latest."""
+    return min(max(r, sorted(ends)[(len(ends) - 1) // 2]), max(ends))
 
 
 def _bent_toes_off(sig, side: str, bo: int, hi: int, tip_level: float, toe_len: float, slide: float) -> int | None:
