@@ -198,10 +198,14 @@ def test_a_real_scheduler_and_worker_started_elsewhere(db, tmp_path, monkeypatch
                      "--scheduler-file", str(sched_file)], elsewhere, env)]
     try:
         t0 = time.monotonic()
-        while not sched_file.exists() and time.monotonic() - t0 < 60:
+        address = None
+        while address is None and time.monotonic() - t0 < 60:  # the file appears before it is written
             assert procs[0].poll() is None, procs[0].stderr.read().decode()[-500:]
-            time.sleep(0.1)
-        address = json.loads(sched_file.read_text())["address"]
+            try:
+                address = json.loads(sched_file.read_text())["address"]
+            except (FileNotFoundError, ValueError, KeyError):
+                time.sleep(0.1)
+        assert address, "the dask scheduler wrote no address in 60 s"
         assert address.startswith("tcp://127.0.0.1:")
         procs.append(_start(["dask", "worker", "--scheduler-file", str(sched_file), "--host", "127.0.0.1",
                              "--nthreads", "1", "--nworkers", "1", "--no-dashboard", "--death-timeout", "60"],
