@@ -28,6 +28,7 @@ from mocapviewer.analysis import footplants as fp
 from mocapviewer.analysis import gait
 
 from conftest import ASSETS, DATA, ROOT, shared_file
+from test_footplants import AGAIN, GAIT, KIND, load_labelled  # the gait labels: one home
 
 # (kind, ASF, AMC, MANIFEST description)
 TAKES = [
@@ -138,20 +139,8 @@ def test_gait_sanity(kind, asf, amc):
     assert not broken(kind, r), (broken(kind, r), r["flight"], r["double"])
 
 
-GAIT_LABELS = DATA / "labels" / "gait"
-LABEL_KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "07_12": "walk", "09_01": "run",
-              "35_17": "run", "137_16": "stylized", "137_33": "stylized"}
-
-
 def _label_files():
-    return [f for d in (GAIT_LABELS, GAIT_LABELS / "second", GAIT_LABELS / "third") for f in sorted(d.glob("*.json"))]
-
-
-def _labelled_motion(name):
-    """The motion a gait label file is about (the first labeller's file names it)."""
-    src = json.loads((GAIT_LABELS / f"{name}.json").read_text())
-    at = lambda p: shared_file(p[len("shared:"):]) if p.startswith("shared:") else (ROOT / p).resolve()
-    return mocapviewer.load(at(src["asf"]), at(src["file"]))
+    return [f for d in [GAIT] + AGAIN for f in sorted(d.glob("*.json"))]
 
 
 @pytest.mark.shared
@@ -165,16 +154,16 @@ def test_the_gait_labels_under_the_same_rules():
     failing = {}
     for f in _label_files():
         L = json.loads(f.read_text())
-        m = _labelled_motion(f.stem)
-        kind = LABEL_KIND[f.stem.split("_on_")[0]]
+        m, _ = load_labelled(f.stem)  # the motion the first labeller's file names
+        kind = KIND[f.stem.split("_on_")[0]]
         first, last = L.get("segment") or (0, m.n_frames - 1)
         r = supported({p: L[p] for p in fp.FOOT_PARTS}, m.n_frames, judged(m, kind, first, last))
         if broken(kind, r):
             failing[(f.stem, L["labeller"])] = r
     assert set(failing) == {("07_12", "d"), ("07_12", "e"), ("07_12", "i"), ("137_16", "c"), ("137_16", "g")}, \
-        {k: broken(LABEL_KIND[k[0]], r) for k, r in failing.items()}
+        {k: broken(KIND[k[0]], r) for k, r in failing.items()}
     for (take, _), r in failing.items():
-        kind = LABEL_KIND[take]
+        kind = KIND[take]
         if take == "07_12":  # only the double-support bound, and under it
             assert len(broken(kind, r)) == 1 and 0.07 <= r["double"] < 0.10, r["double"]
         else:  # only the stagger: one run of both feet up, inside 660-705
