@@ -340,7 +340,8 @@ def test_forefoot_split_hands_over_from_the_ball_to_the_tip():
     toe tip after it.  The ball is still up to its ball off (40) and then moves (the pivot), the
     tip is still from 30 to 60 (toe off 55-57): measured, the hand-over where both travel least,
     nearest the ball off; in the clean-up (``hold``) the same hand-over, the tip on while it still
-    holds up to its end; where nothing holds, the ball off and the tip's end."""
+    holds up to its end; where nothing holds, the ball off and the tip's end; where a heel
+    plant holds after the ball off, the ball holds on with it."""
     from mocapviewer.analysis.footplants import ToePivot
     F = 80
     ball, tip = np.zeros((F, 3)), np.zeros((F, 3))
@@ -361,6 +362,11 @@ def test_forefoot_split_hands_over_from_the_ball_to_the_tip():
     assert fs.forefoot_split(ball, tip, 10, piv, free) == (34, 55)
     free[:46] = False
     assert fs.forefoot_split(ball, tip, 10, piv, free) == (40, 55)
+    # in the clean-up the ball holds with the heel past its ball off, up to its last frame a
+    # few mm up (42), or to the heel plant's end where that comes first (41)
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (42, 57)
+    free[42:] = True
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (41, 57)
 
 
 def test_a_toe_plant_the_join_check_lets_go_is_not_pinned(walk, monkeypatch):

@@ -90,19 +90,13 @@ def test_big_console_walk():
     assert max(max(v) for v in sl.values() if v) <= 0.002
 
 
-# seed 4's walk changed with the detector's toe offs (stance-aware transitions follow the plants);
-# the new walk shows a known limit, kept visible: strict, a fix must flip it
-SEED4 = ("since the toes bone's end reads toe off, seed 4's walk crosses from 35_01 (frame 161) to "
-         "07_04 (frame 91) at 3505 inside a toe plant inherited from 35_01, [3502, 3584]: in 07_04 the "
-         "ball lands only at about 3532, under a held heel, and the clean-up leaves that plant "
-         "sliding 4.1 mm (limit 2)")
-
-
 @needs_shared
-@pytest.mark.parametrize("seed", [2, pytest.param(4, marks=pytest.mark.xfail(strict=True, reason=SEED4))])
+@pytest.mark.parametrize("seed", [2, 4])
 def test_big_walk_cleanup_holds_and_is_a_fixed_point(big, seed):
     """Two walks of the big graph whose plants once defeated the clean-up: a one-frame heel
-    plant under a toe plant (seed 4: the toe slid 5.7 mm) and two heel plants pinned 7 mm
+    plant under a toe plant (seed 4: the toe slid 5.7 mm; since the toes bone's end reads toe
+    off, a toe plant carried across a transition under a held heel, its ball let go at a ball
+    off the blend made and swung round the heel) and two heel plants pinned 7 mm
     apart that a second clean-up merged and placed anew (seed 2: 3.9 degrees).  Every plant
     holds to 2 mm, and cleaning the cleaned walk changes nothing."""
     g, _ = big

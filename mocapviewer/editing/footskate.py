@@ -11,7 +11,9 @@ The point that holds (footplants.toe_pivots and :func:`forefoot_split`, read fro
 motion and the toe intervals, so edited intervals and edited motions have theirs): a heel
 plant holds the heel; a toe plant holds the ball up to its ball off (the onset of its steady
 rise off its level, as the detector reads it) and then the toe tip, the foot pivoting about
-it, up to toe off (the tip's last frame down), except where a heel plant still holds.  A tip
+it, up to toe off (the tip's last frame down), except where a heel plant still holds: there
+the ball holds with the heel, past its ball off up to its last frame a few mm up (a graph
+walk's blend can lift a flat foot's ball so; let go, the forefoot swung round the heel).  A tip
 plant after a held ball or heel goes on from the leg solved at that frame, turning about the
 tip at the hips the root placement moved (:func:`_follow_the_ball`).  :func:`foot_slides`
 measures each plant on the point that holds.
@@ -696,13 +698,31 @@ def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.nd
         return k, max(k, td)
     ok = np.flatnonzero(cost <= hold)
     if not ok.size:
-        return b, te
-    k = a + int(ok[np.argmin(near[ok])])
+        k = _with_the_heel(b, z, free)
+        return k, max(k, te)
+    k = _with_the_heel(a + int(ok[np.argmin(near[ok])]), z, free)
     if te <= k:
         return k, k
     T = np.where(free[k + 1:te + 1, None], tip[k + 1:te + 1][:, [0, 2]], np.nan)
     ext = np.nan_to_num(_diag(np.fmax.accumulate(T) - np.fmin.accumulate(T)))
     return k, max(k, td, k + _last_true(ext <= hold) + 1)
+
+
+def _with_the_heel(k: int, z: int, free: np.ndarray) -> int:
+    """A hand-over at ``k`` moved on through the heel plant holding after it, up to the last
+    ball ``z``: where the heel holds, the ball holds with it (a ball a few mm up under a held
+    heel is the foot flat on the floor, not a pivot: let go there, the forefoot swings round
+    the pinned heel)."""
+    if k >= z or free[k + 1]:
+        return k
+    run = _first_true(free[k + 1:z + 1])
+    return z if run < 0 else k + run
+
+
+def _first_true(m: np.ndarray) -> int:
+    """Index of the first True of a 1-D bool array, -1 when none."""
+    k = np.flatnonzero(m)
+    return int(k[0]) if k.size else -1
 
 
 def _last_false(m: np.ndarray) -> int:
