@@ -84,14 +84,14 @@ def scored(m, L, method):
 MISSED_TARGETS = {
     "35_01": "per event kind: toe strike 2.00 frames (walk target 1.5; intervals 0.96)",
     "16_11": "per event kind: toe strike 2.71 frames (walk target 1.5; intervals 1.38)",
-    "137_33": "per event kind: toe off 5.47 frames (stylized target 3; intervals 2.46): the shuffle's toes "
-              "drag, its first steps from standing 13 frames late",
+    "137_33": "per event kind: toe off 3.27 frames (stylized target 3; intervals 1.95): its first steps "
+              "from standing 12-13 frames late (the labellers read them as lifted flat)",
     "07_01_on_12": "3.91 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early; the right heel offs lie 22-27 frames after b's "
                    "(b reads them at the toe strike) and within 4 of f's (second labels: 1.00)",
     "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
-    "137_16": "3.18 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
+    "137_16": "3.24 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "07_12": "1.50 frames (at the walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
@@ -803,24 +803,55 @@ def test_knee_flexion_rises_as_the_knee_bends_on_every_skeleton():
     np.testing.assert_array_equal(fp.knee_angles(cmu)["left"], cmu.channels[:, cmu.skeleton.channel_index("ltibia", "rx")])
 
 
+def _pivot_travel_mm(m) -> np.ndarray:
+    """Per step, how far the rigid toe tip travels over the floor from ball off to toe off (mm)."""
+    d, pts = fp.detect_footplants(m, "threshold"), fp.foot_points(m, tips=True)
+    out = []
+    for side in ("left", "right"):
+        tip = pts[f"{side}_tip"][:, [0, 2]] * m.skeleton.metres_per_unit
+        for st in d["steps"][side]:
+            if st["ball_off"] is not None and st["toe_off"] is not None:
+                seg = tip[st["ball_off"]:st["toe_off"] + 1]
+                out.append(1000 * np.linalg.norm(seg.max(0) - seg.min(0)))
+    return np.array(out)
+
+
+def test_a_shuffles_toe_plant_ends_where_the_tip_slides_on_ahead():
+    """137_33's old man shuffles: his toes skim the floor into the swing (the toes bone's end
+    never rises 5 cm before the next landing) and the toe tip slides on ahead along the floor
+    at 0.3-0.8 m/s while the ball is still within the toes' length of where the tip lay.  That
+    slide is no pivot: over ball off to toe off the tip travels no further than in a walk's
+    pivot (07_01: median 21 mm; the shuffle's was 57 mm while reading 1 ran on)."""
+    walk = _pivot_travel_mm(mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc"))
+    shuffle = _pivot_travel_mm(mocapviewer.load(ASSETS / "137.asf", DATA / "137_33.amc"))
+    assert shuffle.size > 40 and np.median(shuffle) <= np.median(walk), (np.median(shuffle), np.median(walk))
+
+
 def test_toe_off_reads_the_toes_end_between_the_readings(monkeypatch):
     """The toes bone's end leaves at the onset of its final rise into the swing, 5 cm above
     its lowest since ball off: 2 cm of the toes channel's jitter before it is no rise.  On
-    07_01 that reading moves toe offs earlier than the latest geometric reading, never later
-    (it is kept between the middle and the latest one); test_gait_labels scores them."""
+    07_01 that reading moves toe offs earlier than the latest geometric reading (a skeleton
+    without a toes bone), never later (it is kept between the middle and the latest one);
+    test_gait_labels scores them."""
     rest = 0.07 / 120.0
     h = np.concatenate([np.zeros(10), 0.02 * np.abs(np.sin(np.arange(20))), 0.004 * np.arange(1, 21)])
     assert fp._toes_rise(h, 0, h.size - 1, rest, 1.0) == 29  # the last frame before the steady rise
     assert fp._toes_rise(h[:30], 0, 29, rest, 1.0) is None  # the jitter alone never reaches 5 cm
     m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     with_toes = fp.detect_threshold(m)
-    monkeypatch.setattr(fp, "TOES_SWING_M", 10.0)  # the same detection without the toes' reading
-    without = fp.detect_threshold(m)
+    with monkeypatch.context() as mp:  # the same detection on a skeleton without a toes bone: the latest
+        mp.setattr(fp, "toe_ends", lambda motion: {"left": None, "right": None})
+        latest = fp.detect_threshold(m)
     for part in ("left_toe", "right_toe"):
-        a, b = fp.mask_to_intervals(with_toes[part]), fp.mask_to_intervals(without[part])
+        a, b = fp.mask_to_intervals(with_toes[part]), fp.mask_to_intervals(latest[part])
         assert len(a) == len(b) and all(x[0] == y[0] and x[1] <= y[1] for x, y in zip(a, b)), (a, b)
     assert any(x[1] < y[1] for p in ("left_toe", "right_toe")
-               for x, y in zip(fp.mask_to_intervals(with_toes[p]), fp.mask_to_intervals(without[p])))
+               for x, y in zip(fp.mask_to_intervals(with_toes[p]), fp.mask_to_intervals(latest[p])))
+    # toes that never rise into the swing: on a walk the tip slides only after the ball has
+    # swung past T (reading 1), so nothing is cut short -- the latest reading
+    monkeypatch.setattr(fp, "TOES_SWING_M", 10.0)
+    assert {p: fp.mask_to_intervals(v) for p, v in fp.detect_threshold(m).items()} == \
+        {p: fp.mask_to_intervals(v) for p, v in latest.items()}
     # kept between the middle reading (of two, the earlier) and the latest
     assert fp._between_readings(3, [10, 20, 30]) == 20 and fp._between_readings(25, [10, 20, 30]) == 25
     assert fp._between_readings(40, [30, 10, 20]) == 30 and fp._between_readings(3, [20, 10]) == 10
