@@ -308,8 +308,8 @@ def _toe_off(side, bo, hi, tip_level, H, HS, SM, R, n, fps, mpu, slide, cut=Fals
             r = bo + _rise_onset(toes[bo:hi + 1], 0, k, R["rest"])
             return min(max(r, sorted(ends)[(len(ends) - 1) // 2]), max(ends))
         slid = next((f for f in range(bo, hi + 1) if mov[f]), None)
-        if hi < n - 1 and slid is not None and nf > 1e-9:  # no rise before the next landing: reading 1
-            ends[0] = min(ends[0], slid)  # ... not past the tip's first sliding frame (toes skimming the floor)
+        if slid is not None and slid > bo and nf > 1e-9:  # no rise (toes skimming the floor): reading 1
+            ends[0] = min(ends[0], slid)  # ... not past the first frame the tip, held at ball off, slides
     return max(ends)
 
 

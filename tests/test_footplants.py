@@ -91,7 +91,7 @@ MISSED_TARGETS = {
                    "(b reads them at the toe strike) and within 4 of f's (second labels: 1.00)",
     "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
-    "137_16": "3.24 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
+    "137_16": "3.18 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "07_12": "1.50 frames (at the walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
@@ -825,6 +825,18 @@ def test_a_shuffles_toe_plant_ends_where_the_tip_slides_on_ahead():
     walk = _pivot_travel_mm(mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc"))
     shuffle = _pivot_travel_mm(mocapviewer.load(ASSETS / "137.asf", DATA / "137_33.amc"))
     assert shuffle.size > 40 and np.median(shuffle) <= np.median(walk), (np.median(shuffle), np.median(walk))
+
+
+@needs_shared
+def test_a_foot_swivelling_on_its_heel_keeps_one_step():
+    """135_06's kata: the right foot turns on its planted heel (514-590) with the ball off the
+    floor and the tip already sliding at ball off (529).  That slide is no shuffle's: the toe
+    plant is not cut there, and the foot has one step over the heel plant, not two."""
+    m = mocapviewer.load(shared_file("cmu/135/135.asf"), shared_file("cmu/135/135_06.amc"))
+    d = fp.detect_footplants(m)
+    over = [st for st in d["steps"]["right"]
+            if any(st[k] is not None and 514 <= st[k] <= 590 for k in ("heel_strike", "toe_strike"))]
+    assert len(over) == 1 and over[0]["toe_off"] > over[0]["ball_off"] + 20, over
 
 
 def test_toe_off_reads_the_toes_end_between_the_readings(monkeypatch):

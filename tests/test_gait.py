@@ -63,7 +63,7 @@ KNOWN = {
                  "support), 7.2 % (e, second/07_12.json) and 8.6 % (i, third/07_12.json): the labels "
                  "break the bound too",
     "137_16.amc": "drunk walk: both feet up at 674-676 and 685-701 (its labellers saw the same stagger, "
-                  "675-701 and 668-702) and at 720-728, 735-746, 931-933 where the feet drag "
+                  "675-701 and 668-702) and at 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
     "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %): the left toe off and the right toe "
                  "strike on the same frame, in the run's first steps",

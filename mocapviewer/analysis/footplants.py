@@ -655,8 +655,9 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
     Where every reading has ended, the toes bone's own end -- the tip the labellers read,
     moved by the toes channel, which jitters 1-2 cm -- says which: the onset of its final rise
     into the swing (``_toes_rise``), kept between the middle reading (of two, the earlier)
-    and the latest (the channel alone never decides); where it makes no such rise before
-    the foot lands again (toes skimming the floor: a shuffle), the middle reading.  ``toes``
+    and the latest (the channel alone never decides); where it makes no such rise (toes
+    skimming the floor: a shuffle), reading 1 ends no later than the first frame the tip,
+    held at ball off, slides.  ``toes``
     is False for a plant that starts at the clip's first frame (its push-off is not seen
     whole): no such reading."""
     near = min(hi, bo + int(sig.fps * 0.5))
@@ -717,10 +718,11 @@ def _read_toe_off(sig, side, bo, hi, tip_level, up_h, tol, toes: bool = True) ->
         if r is not None:
             return _between_readings(r, ends), settled
         slid = _first(moving[bo:hi + 1])
-        if hi < n - 1 and slid >= 0 and nf > 1e-9:
-            # no such rise before the foot lands again: the toes skimmed the floor into the
-            # swing (a shuffle), and reading 1 -- the ball still within the toes' length of T
-            # -- holds on while the tip slides ahead: not past the tip's first sliding frame
+        if slid > 0 and nf > 1e-9:  # (ends[0] is reading 1: it exists where the foot has a heading)
+            # no such rise: the toes skim the floor into the swing (a shuffle), and reading 1 --
+            # the ball still within the toes' length of T -- holds on while the tip slides
+            # ahead: not past the first frame the tip, held at ball off, slides (one sliding
+            # at ball off already is a foot swivelling, not this)
             ends[0] = min(ends[0], bo + slid)
     return max(ends), settled
 
