@@ -362,11 +362,14 @@ def test_forefoot_split_hands_over_from_the_ball_to_the_tip():
     assert fs.forefoot_split(ball, tip, 10, piv, free) == (34, 55)
     free[:46] = False
     assert fs.forefoot_split(ball, tip, 10, piv, free) == (40, 55)
-    # in the clean-up the ball holds with the heel past its ball off, up to its last frame a
-    # few mm up (42), or to the heel plant's end where that comes first (41)
-    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (42, 57)
-    free[42:] = True
-    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (41, 57)
+    # in the clean-up (given the toe plant's end) the ball holds with the heel past its ball
+    # off, to the heel plant's end (45) or the toe plant's (43), whichever comes first
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (40, 57)
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015, 70) == (45, 57)
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015, 43) == (43, 57)
+    ball[:, 0], tip[:, 0] = 0.0, 0.1  # both still: a cleaned plant, the hand-over nearest the ball off
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015) == (40, 57)
+    assert fs.forefoot_split(ball, tip, 10, piv, free, 0.0015, 70) == (45, 57)
 
 
 def test_a_toe_plant_the_join_check_lets_go_is_not_pinned(walk, monkeypatch):

@@ -12,8 +12,9 @@ motion and the toe intervals, so edited intervals and edited motions have theirs
 plant holds the heel; a toe plant holds the ball up to its ball off (the onset of its steady
 rise off its level, as the detector reads it) and then the toe tip, the foot pivoting about
 it, up to toe off (the tip's last frame down), except where a heel plant still holds: there
-the ball holds with the heel, past its ball off up to its last frame a few mm up (a graph
-walk's blend can lift a flat foot's ball so; let go, the forefoot swung round the heel).  A tip
+the ball holds with the heel, past its ball off, to the end of the heel plant or the toe
+plant (heel and forefoot down, the foot cannot turn; let go, the forefoot swung round the
+pinned heel where a graph walk's blend lifted a flat foot's ball 6 mm).  A tip
 plant after a held ball or heel goes on from the leg solved at that frame, turning about the
 tip at the hips the root placement moved (:func:`_follow_the_ball`).  :func:`foot_slides`
 measures each plant on the point that holds.
@@ -672,7 +673,7 @@ def foot_slides(motion, plants: dict) -> dict:
 
 
 def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.ndarray,
-                   hold: float | None = None) -> tuple[int, int]:
+                   hold: float | None = None, end: int | None = None) -> tuple[int, int]:
     """(b, t): over a toe plant starting at ``s`` the ball holds [s, b] and the toe tip
     (b, t], counted at the frames ``free`` (no heel plant holds there); ``pivot`` the plant's
     footplants.ToePivot, ``ball``, ``tip`` (F, 3).  The hand-over may lie anywhere the ball or
@@ -683,7 +684,9 @@ def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.nd
     tip's after it), nearest the ball off among equals, the tip to its last frame down.  With
     ``hold`` (the clean-up): where some hand-over has both travel at most ``hold`` (the plant
     already holds: a cleaned motion), the one nearest the ball off, the tip on as long as it
-    still holds up to its end; else the ball off and the tip's end (pin what may hold)."""
+    still holds up to its end; else the ball off and the tip's end (pin what may hold).  In
+    the clean-up a hand-over under a heel plant moves on to that plant's end or the toe
+    plant's, ``end``, whichever comes first (:func:`_with_the_heel`; without ``end``, not)."""
     b, z, td, te = pivot
     a = s + max(0, _last_false(free[s + 1:b + 1]) + 1)
     cost = _extent_prefix(ball[s:z + 1])[a - s:]
@@ -698,9 +701,9 @@ def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.nd
         return k, max(k, td)
     ok = np.flatnonzero(cost <= hold)
     if not ok.size:
-        k = _with_the_heel(b, z, free)
+        k = _with_the_heel(b, end, free)
         return k, max(k, te)
-    k = _with_the_heel(a + int(ok[np.argmin(near[ok])]), z, free)
+    k = _with_the_heel(a + int(ok[np.argmin(near[ok])]), end, free)
     if te <= k:
         return k, k
     T = np.where(free[k + 1:te + 1, None], tip[k + 1:te + 1][:, [0, 2]], np.nan)
@@ -708,12 +711,13 @@ def forefoot_split(ball: np.ndarray, tip: np.ndarray, s: int, pivot, free: np.nd
     return k, max(k, td, k + _last_true(ext <= hold) + 1)
 
 
-def _with_the_heel(k: int, z: int, free: np.ndarray) -> int:
-    """A hand-over at ``k`` moved on through the heel plant holding after it, up to the last
-    ball ``z``: where the heel holds, the ball holds with it (a ball a few mm up under a held
-    heel is the foot flat on the floor, not a pivot: let go there, the forefoot swings round
-    the pinned heel)."""
-    if k >= z or free[k + 1]:
+def _with_the_heel(k: int, z: int | None, free: np.ndarray) -> int:
+    """A hand-over at ``k`` moved on through the heel plant holding after it, up to frame
+    ``z`` (the toe plant's end): where the heel and the forefoot are both down the foot cannot
+    turn, so the ball holds with the heel, lifted or not (let go there, the forefoot swings
+    round the pinned heel).  Bounded by the plants, which a clean-up does not move, so a
+    cleaned motion reads the same hand-over (its heights would not: a fixed point)."""
+    if z is None or k >= z or free[k + 1]:
         return k
     run = _first_true(free[k + 1:z + 1])
     return z if run < 0 else k + run
@@ -900,7 +904,7 @@ class _ToePlants:
         """Split each toe plant anew, the tip counting at the frames ``free``."""
         for k in self.kept:
             (s, _), piv = k[0], k[1]
-            b, t = forefoot_split(self.foot.toe, self.foot.tip, s, piv, free, self.hold)
+            b, t = forefoot_split(self.foot.toe, self.foot.tip, s, piv, free, self.hold, k[0][1])
             k[2], k[3] = (s, b), ((b + 1, t) if t > b else None)
         if bridge:
             self._bridge()
