@@ -13,7 +13,7 @@ from mocapviewer.editing.footskate import (blend_values, foot_slides, footskate_
                                            slide)
 from mocapviewer.io.amc import write_amc
 
-from conftest import ASSETS, DATA
+from conftest import ASSETS, DATA, shared_file
 
 CASES = {
     "07_01": (ASSETS / "07.asf", ASSETS / "07_01.amc"),
@@ -149,6 +149,21 @@ def test_cleanup_is_idempotent(name, tmp_path):
     e = P.edit_path(clean, c, c)
     r = footskate_cleanup(e.motion, fp)
     assert np.abs(r.motion.channels - clean.channels).max() < 1e-6
+
+
+@pytest.mark.parametrize("subj,trial", [("05", "05_13"), ("135", "135_06")])
+def test_cleanup_of_turning_feet_is_a_fixed_point(subj, trial):
+    """A dance and a kata whose feet turn on a planted heel with the ball lifted (05_13's left
+    foot at 74-116, 135_06's): the clean-up holds the ball with the heel there, and cleaning
+    the cleaned take changes nothing (the hand-over is read from the plants, not from heights
+    the clean-up moves: 05_13 was 0.8 degrees off, 135_06 3)."""
+    from mocapviewer.analysis.footplants import detect_footplants
+    m = mocapviewer.load(shared_file(f"cmu/{subj}/{subj}.asf"), shared_file(f"cmu/{subj}/{trial}.amc"))
+    d = detect_footplants(m)
+    plants = {k: [list(map(int, iv)) for iv in d[k]] for k in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    c = footskate_cleanup(m, plants)
+    again = footskate_cleanup(c.motion, plants, repair=False)
+    assert np.abs(again.motion.channels - c.motion.channels).max() < 1e-6
 
 
 def test_cleanup_of_raw_capture_pins_plants(tmp_path):
