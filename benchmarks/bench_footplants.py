@@ -368,7 +368,8 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                         e = max(e, min(ts, anc - 1))
                     if w == "toe" and e is not None:
                         tip_level = _level_at(H[f"{side}_tip"], c0, c1, hold, fp.LEVEL_FRONT, have)[0]
-                        to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed, cut=c0 == 0)
+                        to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed,
+                                    cut=c0 == 0 and e - c0 < fps * fp.EDGE_LEVEL_S)
                     if w == "toe" and first:
                         ts = st
                     first = False

@@ -84,14 +84,12 @@ def scored(m, L, method):
 MISSED_TARGETS = {
     "35_01": "per event kind: toe strike 2.00 frames (walk target 1.5; intervals 0.96)",
     "16_11": "per event kind: toe strike 2.71 frames (walk target 1.5; intervals 1.38)",
-    "137_33": "per event kind: toe off 3.27 frames (stylized target 3; intervals 1.95): its first steps "
-              "from standing 12-13 frames late (the labellers read them as lifted flat)",
     "07_01_on_12": "3.91 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early; the right heel offs lie 22-27 frames after b's "
                    "(b reads them at the toe strike) and within 4 of f's (second labels: 1.00)",
     "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
-    "137_16": "3.18 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
+    "137_16": "3.10 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "07_12": "1.50 frames (at the walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }

@@ -657,9 +657,9 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
     into the swing (``_toes_rise``), kept between the middle reading (of two, the earlier)
     and the latest (the channel alone never decides); where it makes no such rise (toes
     skimming the floor: a shuffle), reading 1 ends no later than the first frame the tip,
-    held at ball off, slides.  ``toes``
-    is False for a plant that starts at the clip's first frame (its push-off is not seen
-    whole): no such reading."""
+    held at ball off, slides.  ``toes`` is False for a plant that starts at the clip's first
+    frame with its ball off within ``EDGE_LEVEL_S`` of it (the push-off's lead-up is not seen:
+    07_01 on 12.asf's first step): no such reading."""
     near = min(hi, bo + int(sig.fps * 0.5))
     if near < hi:
         to, settled = _read_toe_off(sig, side, bo, near, tip_level, up_h, tol, toes)
@@ -861,7 +861,8 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     if what == "heel" or e is None:
         return s, e, None
     tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
-    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=c0 > 0)
+    seen = c0 > 0 or e - c0 >= sig.fps * EDGE_LEVEL_S  # the clip cuts the plant, but not its push-off's lead-up
+    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=seen)
 
 
 def _early_lift(tr: "_Track", a: int, kl: int, level: float, up: float, hold: int):
