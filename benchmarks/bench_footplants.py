@@ -341,6 +341,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
             lo = max(win[k - 1][1] + 1 if k else 0, a - reach)
             hi = win[k + 1][0] - 1 if k + 1 < len(win) else n - 1
             ts = None
+            flat = cores["heel"][k] is not None and cores["heel"][k][0] == 0  # the foot flat at the clip's start
             for w in ("toe", "heel"):
                 h, vy, c, start = H[f"{side}_{w}"], VY[f"{side}_{w}"], cores[w][k], lo
                 first = True
@@ -369,7 +370,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     if w == "toe" and e is not None:
                         tip_level = _level_at(H[f"{side}_tip"], c0, c1, hold, fp.LEVEL_FRONT, have)[0]
                         to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed,
-                                    cut=c0 == 0 and e - c0 < fps * fp.EDGE_LEVEL_S)
+                                    cut=c0 == 0 and not flat)
                     if w == "toe" and first:
                         ts = st
                     first = False

@@ -90,7 +90,7 @@ MISSED_TARGETS = {
     "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
     "137_16": "3.10 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
-    "07_12": "1.50 frames (at the walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
+    "07_12": "1.45 frames (walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
 
@@ -835,6 +835,26 @@ def test_a_foot_swivelling_on_its_heel_keeps_one_step():
     over = [st for st in d["steps"]["right"]
             if any(st[k] is not None and 514 <= st[k] <= 590 for k in ("heel_strike", "toe_strike"))]
     assert len(over) == 1 and over[0]["toe_off"] > over[0]["ball_off"] + 20, over
+
+
+@needs_shared
+def test_a_first_step_the_clip_cuts_reads_the_toes_end_where_the_foot_was_flat():
+    """A toe plant the clip's first frame cuts: where the heel is down at that frame too (the
+    foot flat: 07_12's right foot) toe off reads the toes' end as any step's does; where the
+    heel is already up (the push-off under way as the clip begins, its tip's level read on
+    push-off frames: 07_01 on 12.asf's left foot) it does not.  Both land within every
+    labeller's stated uncertainty (at least a frame) of their first toe off (07_12: 31 by all
+    three, 32 read without the toes' end, also within; 07_01 on 12.asf: 11 and 9, read with
+    it 4).  The flat side's gain shows on 137_33, whose target test_gait_labels holds."""
+    for name, side in (("07_12", "right"), ("07_01_on_12", "left")):
+        m, L = load_labelled(name)
+        labels = [json.loads((f / f"{name}.json").read_text())["events"][side][0]
+                  for f in [GAIT] + AGAIN if (f / f"{name}.json").exists()]
+        first = fp.detect_footplants(m)["steps"][side][0]
+        assert first["heel_strike"] is None and len(labels) >= 2, (name, first)
+        for ev in labels:
+            tol = max(1, ev.get("uncertainty", {}).get("toe_off") or 1)
+            assert abs(first["toe_off"] - ev["toe_off"]) <= tol, (name, first["toe_off"], ev)
 
 
 def test_toe_off_reads_the_toes_end_between_the_readings(monkeypatch):

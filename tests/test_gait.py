@@ -58,7 +58,7 @@ TAKES = [
 ]
 # measured failures, kept visible (docs/footplants.md, "Gait sanity"); strict: a fix must flip them
 KNOWN = {
-    "07_12.amc": "brisk walk (1.9 m/s): 6.8 % double support, under the 10 % bound; its independent "
+    "07_12.amc": "brisk walk (1.9 m/s): 6.3 % double support, under the 10 % bound; its independent "
                  "labellers read 7.7 % (d, tests/data/labels/gait/07_12.json, 2-6 frames a change of "
                  "support), 7.2 % (e, second/07_12.json) and 8.6 % (i, third/07_12.json): the labels "
                  "break the bound too",

@@ -658,8 +658,8 @@ def _toe_off(sig, side: str, bo: int, hi: int, tip_level: float, up_h: float, to
     and the latest (the channel alone never decides); where it makes no such rise (toes
     skimming the floor: a shuffle), reading 1 ends no later than the first frame the tip,
     held at ball off, slides.  ``toes`` is False for a plant that starts at the clip's first
-    frame with its ball off within ``EDGE_LEVEL_S`` of it (the push-off's lead-up is not seen:
-    07_01 on 12.asf's first step): no such reading."""
+    frame with the heel already up there (the foot in its push-off at the clip's start, the
+    tip's level read on push-off frames: 07_01 on 12.asf's first step): no such reading."""
     near = min(hi, bo + int(sig.fps * 0.5))
     if near < hi:
         to, settled = _read_toe_off(sig, side, bo, near, tip_level, up_h, tol, toes)
@@ -834,12 +834,15 @@ def _cores(mask: np.ndarray, windows, tr: _Track, rd: _Reading, fps: float) -> l
     return out
 
 
-def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Track, toe_strike=None) -> tuple:
+def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Track, toe_strike=None,
+             flat_start: bool = False) -> tuple:
     """One contact of a point whose coarse plant in this window runs from ``c0`` to ``c1``:
     (strike, off, toe off) -- off is heel off or ball off; toe off only for the toe (None
     where the clip cuts the event, or for the heel).  A heel that came down before the ball
     (``toe_strike``) carries the foot until the ball lands: its off is not before that
-    frame unless it has clearly lifted off by then (the definition's order of events)."""
+    frame unless it has clearly lifted off by then (the definition's order of events).
+    ``flat_start``: the foot's heel is down at the clip's first frame too (a toe plant the clip
+    cuts then shows its stance before the push-off: the toes' end is read, ``_toe_off``)."""
     level, kl = tr.level(c0, c1, rd)
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
@@ -861,8 +864,7 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     if what == "heel" or e is None:
         return s, e, None
     tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
-    seen = c0 > 0 or e - c0 >= sig.fps * EDGE_LEVEL_S  # the clip cuts the plant, but not its push-off's lead-up
-    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=seen)
+    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=c0 > 0 or flat_start)
 
 
 def _early_lift(tr: "_Track", a: int, kl: int, level: float, up: float, hold: int):
@@ -908,13 +910,14 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
             lo = max(win[k - 1][1] + 1 if k else 0, a - rd.reach)
             hi = win[k + 1][0] - 1 if k + 1 < len(win) else n - 1
             found = []
+            flat = cores["heel"][k] is not None and cores["heel"][k][0] == 0  # the foot flat at the clip's start
             for what in ("toe", "heel"):  # the toe first: the heel's off waits for the toe strike
                 mask, c = masks[f"{side}_{what}"], cores[what][k]
                 start = lo
                 ts = next((f[1] for f in found if f[0] == "toe"), None)
                 while c is not None:
                     s, e, to = _contact(sig, side, what, tracks[what], rd, start, hi, c[0], c[1], tracks["tip"],
-                                        ts if what == "heel" else None)
+                                        ts if what == "heel" else None, flat)
                     ts = None  # only the first heel contact waits for the toe strike
                     last = to if what == "toe" else e
                     end = n - 1 if last is None else last
