@@ -311,11 +311,12 @@ def test_contact_point_at_each_frame():
     c = fp.contact_runs({"left_heel": [[0, 9]], "left_toe": [[5, 20]], "right_heel": [], "right_toe": []},
                         {"left": [], "right": []}, 30)
     assert c["left"] == [[0, 4, "heel"], [5, 9, "flat"], [10, 20, "ball"]] and c["right"] == []
-    # a ball off before the heel off (a slow walk's forefoot rising first): the heel holds up to
-    # its off, then the tip -- never "tip" over a planted heel (the clean-up pins the heel there)
+    # a ball off before the heel off (a slow walk's forefoot rising first): heel and forefoot
+    # hold the foot up to the heel off (the clean-up keeps the ball's place with the heel), then
+    # the tip -- never "tip" over a planted heel
     c = fp.contact_runs({"left_heel": [[0, 30]], "left_toe": [[5, 40]], "right_heel": [], "right_toe": []},
                         {"left": [{"ball_off": 25}], "right": []}, 50)
-    assert c["left"] == [[0, 4, "heel"], [5, 25, "flat"], [26, 30, "heel"], [31, 40, "tip"]]
+    assert c["left"] == [[0, 4, "heel"], [5, 30, "flat"], [31, 40, "tip"]]
 
 
 def test_no_tip_contact_over_a_planted_heel_on_real_walks():

@@ -1344,10 +1344,10 @@ CONTACT_POINTS = ("heel", "flat", "ball", "tip")  # heel only; heel and ball; ba
 
 def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
     """{side: [[s, e, point], ...]}: which point of each foot holds still at each planted
-    frame -- "heel" (heel interval only, or a heel still planted after the ball off), "flat"
-    (heel and toe intervals: heel and ball down), "ball" (toe interval only, up to the step's
-    ball off) or "tip" (toe interval after the ball off, the heel up: the pivot on the toe
-    tip).  ``steps`` give the ball offs (the detector's); a toe
+    frame -- "heel" (heel interval only), "flat" (heel and toe intervals: heel and forefoot
+    down, the foot held at both -- after the ball off too, where the clean-up keeps the ball's
+    place with the heel), "ball" (toe interval only, up to the step's ball off) or "tip" (toe
+    interval after the ball off, the heel up: the pivot on the toe tip).  ``steps`` give the ball offs (the detector's); a toe
     interval holding none (the user's) counts as the ball throughout."""
     n = int(n_frames)
     out = {}
@@ -1360,8 +1360,8 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
             inside = [b for b in offs if s <= b < e]
             if inside:
                 tip[max(inside) + 1:e + 1] = True
-        # a heel still planted after the ball off holds the foot (the clean-up pins it there)
-        code = np.where(heel, np.where(toe & ~tip, 2, 1), np.where(tip, 4, np.where(toe, 3, 0)))
+        # heel and forefoot down hold the foot at both, before the ball off or after it
+        code = np.where(heel, np.where(toe, 2, 1), np.where(tip, 4, np.where(toe, 3, 0)))
         runs = []
         if n:
             edges = np.flatnonzero(np.diff(code)) + 1
