@@ -220,8 +220,22 @@ def test_foot_points_rigid_by_the_skeleton_or_checked_per_motion():
     assert not ik._rigid_by_construction(sk, chains)
     ch = ch.copy()
     ch[:, sk.channel_index("lfoot", "l")] = np.linspace(0.0, 0.5, 30)
-    with pytest.raises(ik.IKError, match="left toe point is not rigid"):
+    with pytest.raises(ik.IKError, match="left toe point is not rigid in the foot's frame: lfoot has l channels"):
         ik.leg_chains(Motion(sk, ch))
+
+
+def test_a_jointed_midfoot_is_refused_with_its_joint_named():
+    """The NaturalMotion rig's ball is the end of a midfoot bone with rotation channels of its
+    own: the clean-up, which holds each foot as one rigid piece, refuses it in one line that
+    names the joint (the console prints it with the motion's name)."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {DATA / 'endorphin' / 'skeleton.asf'} {DATA / 'endorphin' / 'walking.amc'}")["ok"]
+    r = run_line(c, "footskate_cleanup walking.amc")
+    assert not r["ok"] and "\n" not in r["error"], r
+    assert "walking.amc: the left toe point is not rigid in the foot's frame: LeftMidFootJoint turns against " \
+           "LeftAnkleJoint" in r["error"], r
 
 
 # --------------------------------------------------------------------------- units

@@ -187,8 +187,28 @@ def _check_rigid(motion, chains) -> bool:
         for what, rel, o in zip(("heel", "toe", "toe tip"), _foot_offsets(motion, c.side, c.tibia, c.foot),
                                 (c.heel_offset, c.toe_offset, c.tip_offset)):
             if np.max(np.linalg.norm(rel - o, axis=1)) > tol:
-                raise IKError(f"the {c.side} {what} point is not rigid in the foot's frame")
+                raise IKError(f"the {c.side} {what} point is not rigid in the foot's frame: "
+                              f"{_why_not_rigid(motion.skeleton, c, what)} (the clean-up holds each foot "
+                              "as one rigid piece)")
     return True
+
+
+def _why_not_rigid(skel, c, what: str) -> str:
+    """Which channels move a foot point in the foot's frame: the joints between the foot bone
+    and the point's joint that have channels of their own (a jointed midfoot), or the foot
+    bone's own channels other than its rotation (a length)."""
+    from ..analysis.footplants import point_joints
+    top = c.foot if c.foot is not None else c.tibia
+    j = point_joints(skel)[c.side]["tip" if what == "toe tip" else what]
+    names = []
+    while j > 0 and j != top:
+        if skel.joints[j].dofs:
+            names.append(skel.joints[j].name)
+        j = skel.joints[j].parent
+    if names:
+        return f"{', '.join(reversed(names))} {'turns' if len(names) == 1 else 'turn'} against {skel.joints[top].name}"
+    extra = [d for d in skel.joints[top].dofs if d not in ("rx", "ry", "rz")]
+    return f"{skel.joints[top].name} has {' '.join(extra) or 'moving'} channels"
 
 
 def _chain(skel, side: str, lj: dict, rest) -> LegChain:
