@@ -1347,8 +1347,9 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
     frame -- "heel" (heel interval only), "flat" (heel and toe intervals: heel and forefoot
     down, the foot held at both -- after the ball off too, where the clean-up keeps the ball's
     place with the heel), "ball" (toe interval only, up to the step's ball off) or "tip" (toe
-    interval after the ball off, the heel up: the pivot on the toe tip).  ``steps`` give the ball offs (the detector's); a toe
-    interval holding none (the user's) counts as the ball throughout."""
+    interval after the ball off, the heel up: the pivot on the toe tip).  ``steps`` give the
+    ball offs (the detector's); a toe interval holding none (the user's) counts as the ball
+    throughout."""
     n = int(n_frames)
     out = {}
     for side in ("left", "right"):
