@@ -719,14 +719,8 @@ def _with_the_heel(k: int, z: int | None, free: np.ndarray) -> int:
     cleaned motion reads the same hand-over (its heights would not: a fixed point)."""
     if z is None or k >= z or free[k + 1]:
         return k
-    run = _first_true(free[k + 1:z + 1])
-    return z if run < 0 else k + run
-
-
-def _first_true(m: np.ndarray) -> int:
-    """Index of the first True of a 1-D bool array, -1 when none."""
-    k = np.flatnonzero(m)
-    return int(k[0]) if k.size else -1
+    after = free[k + 1:z + 1]  # the heel plant ends at the first free frame after k, if any
+    return k + int(np.argmax(after)) if after.any() else z
 
 
 def _last_false(m: np.ndarray) -> int:

@@ -137,6 +137,17 @@ def leg_chains(motion) -> list[LegChain]:
     return chains
 
 
+def _joints_below(skel, j: int, top: int) -> list[int] | None:
+    """The joints from ``j`` up to ``top`` (not included), or None when ``top`` is not above it."""
+    out = []
+    while j != top:
+        if j <= 0:
+            return None
+        out.append(j)
+        j = skel.joints[j].parent
+    return out
+
+
 def _rigid_by_construction(skel, chains) -> bool:
     """Whether the heel, ball and tip points are rigid in the foot's frame for any motion of
     ``skel`` (then the per-motion check, an FK and a few thousand points a drag step, would
@@ -149,13 +160,12 @@ def _rigid_by_construction(skel, chains) -> bool:
     for c in chains:
         top = c.foot if c.foot is not None else c.tibia
         for j in {joints[c.side]["toe"], joints[c.side]["tip"]}:
-            while j != top:  # the bones below the foot bone: no dofs
-                if j <= 0 or skel.joints[j].dofs:
-                    return False
-                j = skel.joints[j].parent
-            if j != c.tibia and any(d not in ("rx", "ry", "rz") for d in skel.joints[j].dofs):
+            below = _joints_below(skel, j, top)
+            if below is None or any(skel.joints[i].dofs for i in below):  # the bones below the foot: no dofs
                 return False
-            if skel.joints[j].parent != c.tibia and j != c.tibia:
+            if top != c.tibia and any(d not in ("rx", "ry", "rz") for d in skel.joints[top].dofs):
+                return False
+            if skel.joints[top].parent != c.tibia and top != c.tibia:
                 return False
     return True
 
@@ -199,14 +209,10 @@ def _why_not_rigid(skel, c, what: str) -> str:
     bone's own channels other than its rotation (a length)."""
     from ..analysis.footplants import point_joints
     top = c.foot if c.foot is not None else c.tibia
-    j = point_joints(skel)[c.side]["tip" if what == "toe tip" else what]
-    names = []
-    while j > 0 and j != top:
-        if skel.joints[j].dofs:
-            names.append(skel.joints[j].name)
-        j = skel.joints[j].parent
+    below = _joints_below(skel, point_joints(skel)[c.side]["tip" if what == "toe tip" else what], top) or []
+    names = [skel.joints[j].name for j in reversed(below) if skel.joints[j].dofs]
     if names:
-        return f"{', '.join(reversed(names))} {'turns' if len(names) == 1 else 'turn'} against {skel.joints[top].name}"
+        return f"{', '.join(names)} {'turns' if len(names) == 1 else 'turn'} against {skel.joints[top].name}"
     extra = [d for d in skel.joints[top].dofs if d not in ("rx", "ry", "rz")]
     return f"{skel.joints[top].name} has {' '.join(extra) or 'moving'} channels"
 
