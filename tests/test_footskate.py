@@ -200,14 +200,16 @@ def test_heel_and_toe_points_match_footplants():
         assert np.allclose(A + G @ c.toe_offset, pts[f"{c.side}_toe"], atol=1e-9)
 
 
-def test_foot_points_rigid_by_the_skeleton_or_checked_per_motion():
-    """CMU feet are rigid by construction (no per-motion check); a foot bone that stretches
-    is checked on each motion: rigid while its length channel stays put, an error once it moves."""
+def test_foot_points_rigid_by_the_skeleton_or_read_per_frame():
+    """CMU feet are rigid by construction: one offset per point, read off the rest pose.  A
+    foot bone that stretches is read on each motion: the rest pose's offsets while its length
+    channel stays put, one per frame once it moves, each putting the point where
+    footplants.foot_points has it."""
     from mocapviewer.core.motion import Motion
     from mocapviewer.io.asf import parse_asf
     m = mocapviewer.load(str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"))
     assert ik._rigid_by_construction(m.skeleton, ik.leg_chains(m))
-    assert ik._check_rigid(m, ik.leg_chains(m))  # the verdict the skeleton gives
+    assert not any(c.per_frame for c in ik.leg_chains(m))
     text = (ASSETS / "07.asf").read_text().replace(
         "dof rx rz\n    limits (-45.0 90.0)\n           (-70.0 20.0)",
         "dof rx rz l\n    limits (-45.0 90.0)\n           (-70.0 20.0)\n           (-inf inf)", 1)
@@ -218,24 +220,46 @@ def test_foot_points_rigid_by_the_skeleton_or_checked_per_motion():
     still = Motion(sk, ch)
     chains = ik.leg_chains(still)
     assert not ik._rigid_by_construction(sk, chains)
+    assert not any(c.per_frame for c in chains)
     ch = ch.copy()
     ch[:, sk.channel_index("lfoot", "l")] = np.linspace(0.0, 0.5, 30)
-    with pytest.raises(ik.IKError, match="left toe point is not rigid in the foot's frame: lfoot has l channels"):
-        ik.leg_chains(Motion(sk, ch))
+    moving = Motion(sk, ch)
+    left, right = ik.leg_chains(moving)
+    assert left.per_frame and not right.per_frame and left.toe_offset.shape == (30, 3)
+    assert np.ptp(np.linalg.norm(left.toe_offset, axis=1)) > 0.1  # the ball moves on the foot
+    pts, fk = foot_points(moving, tips=True), moving.fk()
+    G, A = fk.rotations[:, left.foot], fk.positions[:, left.tibia]
+    for what, off in (("heel", left.heel_offset), ("toe", left.toe_offset), ("tip", left.tip_offset)):
+        assert np.allclose(A + np.einsum("fij,fj->fi", G, off), pts[f"left_{what}"], atol=1e-9)
 
 
-def test_a_jointed_midfoot_is_refused_with_its_joint_named():
+def test_a_jointed_midfoot_is_cleaned_holding_its_plants(tmp_path):
     """The NaturalMotion rig's ball is the end of a midfoot bone with rotation channels of its
-    own: the clean-up, which holds each foot as one rigid piece, refuses it in one line that
-    names the joint (the console prints it with the motion's name)."""
+    own (the clean-up refused it until its foot points were read per frame).  From the console,
+    as a user runs it: every plant holds within 2 mm on the saved AMC (the raw capture's slide
+    up to 42 mm), the midfoot and toes are left as they were, nothing pops (no joint turns
+    faster than 1.5 x its fastest in the input) and the cleaned walk is a fixed point."""
     from mocapviewer.console import Context, run_line
     from mocapviewer.store import MotionStore
+    asf = DATA / "endorphin" / "skeleton.asf"
     c = Context(MotionStore())
-    assert run_line(c, f"load {DATA / 'endorphin' / 'skeleton.asf'} {DATA / 'endorphin' / 'walking.amc'}")["ok"]
+    assert run_line(c, f"load {asf} {DATA / 'endorphin' / 'walking.amc'}")["ok"]
     r = run_line(c, "footskate_cleanup walking.amc")
-    assert not r["ok"] and "\n" not in r["error"], r
-    assert "walking.amc: the left toe point is not rigid in the foot's frame: LeftMidFootJoint turns against " \
-           "LeftAnkleJoint" in r["error"], r
+    assert r["ok"], r
+    e = c.store.get("walking.amc")
+    m, clean = e.original, e.motion
+    fp = detect_footplants(m)
+    assert max(max(v) for v in foot_slides(m, fp).values()) > 0.02
+    assert max(v["after_mm"] for v in r["result"]["slides"].values()) <= 2.0
+    back = saved(tmp_path, str(asf), clean)
+    assert max(max(v) for v in foot_slides(back, fp).values()) <= 0.002
+    sk = m.skeleton
+    feet = [sk.channel_index(j, d) for j in ("LeftMidFootJoint", "LeftToesJoint", "RightMidFootJoint",
+                                             "RightToesJoint") for d in ("rx", "ry", "rz")]
+    assert np.array_equal(clean.channels[:, feet], m.channels[:, feet])
+    s0, s1 = max_angle_steps(m), max_angle_steps(clean)
+    assert np.all(s1 <= 1.5 * s0 + 1e-6), [(sk.joint_names[j], s1[j], s0[j]) for j in np.flatnonzero(s1 > 1.5 * s0 + 1e-6)]
+    assert np.abs(footskate_cleanup(clean, fp).motion.channels - clean.channels).max() < 1e-6
 
 
 # --------------------------------------------------------------------------- units

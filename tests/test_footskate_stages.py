@@ -393,3 +393,31 @@ def test_a_toe_plant_the_join_check_lets_go_is_not_pinned(walk, monkeypatch):
     s, e = calls[0]
     assert not kept[s:e + 1].any() and not leg.mt[s:e + 1].any()
     assert np.isnan(leg.Tt[s:e + 1]).all()
+
+
+def test_a_jointed_midfoot_is_held_at_the_points_that_move_on_it():
+    """The NaturalMotion rig's ball and toe tip hang on a midfoot and a toes joint with
+    rotation channels of their own: over its walk they move 1-2.5 mm on the foot.  The leg
+    chains read them at every frame, and the cleaned motion has the true points (those of
+    footplants.foot_points, read off its joints) on the clean-up's targets wherever the solve
+    holds them, to a micrometre (with the rest pose's offsets they miss by up to a millimetre)."""
+    from mocapviewer.analysis.footplants import foot_points
+    from conftest import DATA
+    m = mocapviewer.load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
+    fp = detect_footplants(m)
+    chains = ik.leg_chains(m)
+    assert [c.per_frame for c in chains] == [True, True] and chains[0].toe_offset.shape == (m.n_frames, 3)
+    inp = fs._Input.of(m, fs.DEFAULT_BLEND_S, fs.DEFAULT_SMOOTH_S)
+    skipped = []
+    legs = [fs._build_leg(inp, c, fp, fs.DEFAULT_MAX_SLIDE, fs.DEFAULT_MARGIN, fs.DEFAULT_STRETCH, skipped)
+            for c in chains]
+    d = fs._place_root_and_solve(inp, legs)
+    pts = foot_points(m.with_channels(fs._write_back(inp, legs, d)), tips=True)
+    assert not skipped
+    for leg in legs:
+        side = leg.chain.side
+        held = [(leg.mh, leg.Th, "heel"), (leg.mt, leg.Tt, "toe"), (leg.mp, leg.Tp, "tip")]
+        assert all(mask.sum() > 100 for mask, _, _ in held)  # every point is held somewhere
+        for mask, T, what in held:
+            miss = np.linalg.norm(pts[f"{side}_{what}"][mask] - T[mask], axis=1).max() * m.skeleton.metres_per_unit
+            assert miss < 1e-6, (side, what, miss)

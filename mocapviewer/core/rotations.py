@@ -80,6 +80,12 @@ def axis_angle_matrices(axis: np.ndarray, ang: np.ndarray) -> np.ndarray:
     return Rotation.from_rotvec((axis * ang[..., None]).reshape(-1, 3)).as_matrix().reshape(ang.shape + (3, 3))
 
 
+def rotate(G: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(N, 3) the vectors ``v`` turned by the rotations G (N, 3, 3): one vector (3,) for all
+    of them, or one per rotation (N, 3)."""
+    return G @ v if v.ndim == 1 else np.einsum("nij,nj->ni", G, v)
+
+
 def swing_matrices(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N, 3, 3) smallest rotations taking the directions a to b (N, 3); identity for a = b."""
     a = a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-300)

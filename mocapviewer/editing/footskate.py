@@ -69,9 +69,9 @@ from ..core.bodyparts import FOOT_PARTS
 from ..core.cache import LRU
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations
-from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, swing_matrices
+from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, rotate, swing_matrices
 from ..core._jit import lazy_njit
-from .ik import HAVE_JIT, FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, reach, unit
+from .ik import HAVE_JIT, FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, length, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -136,7 +136,7 @@ PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per f
 
 
 def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = True):
-    """(N, 3) ankle targets at distance ``r1`` from the toe targets T and, as nearly as
+    """(N, 3) ankle targets at distance ``r1`` (one, or (N,)) from the toe targets T and, as nearly as
     possible, ``r2`` from the hips H, turned about the toe from the rigid places A.
 
     The ankle stays on the circle of the toe's sphere through A in the plane of T, H and A, at
@@ -151,12 +151,13 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
     (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
     library does this shape of problem vectorised over frames; compiled with ``jit``.)"""
     soft = PIVOT_SOFT if soft is None else soft
+    r1 = np.broadcast_to(np.asarray(r1, float), (len(T),))
     r2 = np.broadcast_to(np.asarray(r2, float), (len(T),))
     if jit and HAVE_JIT:
         f64 = partial(np.ascontiguousarray, dtype=np.float64)
         out = np.empty((len(T), 3))
         lim = np.broadcast_to(np.asarray(np.inf if rmax is None else rmax, float), (len(T),))
-        _pivot_ankle_kernel(f64(T), float(r1), f64(H), f64(r2), f64(A), float((soft * r1) ** 2), f64(lim),
+        _pivot_ankle_kernel(f64(T), f64(r1), f64(H), f64(r2), f64(A), f64((soft * r1) ** 2), f64(lim),
                             rmax is not None, _PIVOT_GRID, out)
         return out
     n = H - T
@@ -176,7 +177,7 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
     if rmax is not None:  # the distance grows with the angle from the toe-hip line
         rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
         t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
-    return T + r1 * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
+    return T + r1[:, None] * (np.cos(t)[:, None] * n + np.sin(t)[:, None] * u)
 
 
 _PIVOT_GRID = np.linspace(0.0, 1.0, 33)  # _pivot_ankle's samples of the bracket
@@ -185,12 +186,12 @@ _PIVOT_GRID = np.linspace(0.0, 1.0, 33)  # _pivot_ankle's samples of the bracket
 def _pivot_angles(L, r1, r2, tA, lo, hi, mu):
     """(N,) _pivot_ankle's angles: the best of 33 samples of [lo, hi] then 4 Newton steps
     kept inside, minimising (dist(t) - r2)^2 + mu (t - tA)^2 (dist: the ankle-hip distance
-    at the angle t from the toe-hip line, L that line's length, r1 the foot's)."""
+    at the angle t from the toe-hip line, L that line's length, r1 the foot's; all (N,))."""
     def dist(t):
-        return np.sqrt(np.maximum(L[:, None] ** 2 + r1 * r1 - 2.0 * L[:, None] * r1 * np.cos(t), 0.0))
+        return np.sqrt(np.maximum(L[:, None] ** 2 + r1[:, None] ** 2 - 2.0 * L[:, None] * r1[:, None] * np.cos(t), 0.0))
 
     def cost(t):
-        return (dist(t) - r2[:, None]) ** 2 + mu * (t - tA[:, None]) ** 2
+        return (dist(t) - r2[:, None]) ** 2 + mu[:, None] * (t - tA[:, None]) ** 2
 
     grid = lo[:, None] + (hi - lo)[:, None] * _PIVOT_GRID[None, :]
     t = grid[np.arange(len(L)), np.argmin(cost(grid), axis=1)]
@@ -213,8 +214,9 @@ _njit = lazy_njit(globals(), fastmath=False)
 
 
 @_njit
-def _pivot_ankle_kernel(T, r1, H, r2, A, mu, rmax, limit, grid, out):
+def _pivot_ankle_kernel(T, R1, H, r2, A, MU, rmax, limit, grid, out):
     for i in range(T.shape[0]):  # scalars only (a small array per frame costs more than its maths)
+        r1, mu = R1[i], MU[i]
         n0, n1, n2 = H[i, 0] - T[i, 0], H[i, 1] - T[i, 1], H[i, 2] - T[i, 2]
         L = max(np.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
         n0, n1, n2 = n0 / L, n1 / L, n2 / L
@@ -779,16 +781,20 @@ class _Input:
 @dataclass
 class _Foot:
     """The input heel, toe (ball) and toe-tip points (F, 3) of one foot and the heel-toe
-    distance (file units)."""
+    distance (file units; (F,) where the ball moves on the foot, ``LegChain.per_frame``)."""
     heel: np.ndarray
     toe: np.ndarray
-    ht: float
+    ht: float | np.ndarray
     mpu: float
     tip: np.ndarray | None = None
 
+    def ht_at(self, k):
+        """The heel-toe distance at the frames ``k`` (one number where the foot is rigid)."""
+        return self.ht if np.ndim(self.ht) == 0 else self.ht[k]
+
     def span(self, lo: int, hi: int, fallback) -> tuple:
         """(horizontal heel-toe distance, unit direction (x, z)) over frames [lo, hi]."""
-        return _foot_span(self.toe, self.heel, lo, hi, self.ht, self.mpu, fallback)
+        return _foot_span(self.toe, self.heel, lo, hi, self.ht_at(slice(lo, hi + 1)), self.mpu, fallback)
 
 
 @dataclass
@@ -936,7 +942,7 @@ def _spin_verdict(foot: _Foot, hv, tv, a: int, b: int, toes: "_ToePlants" = None
     the forefoot's: the ball, then the toe tip) is let go.  Judged on the input alone, before
     any target is placed from another.  ``tv`` a toe plant of ``toes`` (without: the ball)."""
     fv = (foot.toe[a:b + 1] - foot.heel[a:b + 1])[:, [0, 2]]
-    flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * foot.ht  # its heading is defined
+    flat = np.hypot(fv[:, 0], fv[:, 1]) > 0.5 * foot.ht_at(slice(a, b + 1))  # its heading is defined
     if flat.sum() >= 2 and np.ptp(np.unwrap(np.arctan2(fv[flat, 1], fv[flat, 0]))) > np.radians(PIVOT_TURN_DEG):
         fore = _extents(foot.toe, [(a, b)])[0] if toes is None else toes.forefoot(foot, tv, a, b)
         return "heel" if _extents(foot.heel, [(a, b)])[0] > fore else "toe"
@@ -950,7 +956,7 @@ def _join_verdict(foot: _Foot, Th, Tt, hv, tv, a: int, b: int):
     mpu = foot.mpu
     dt = np.hypot(Tt[a:b + 1, 0] - Th[a:b + 1, 0], Tt[a:b + 1, 2] - Th[a:b + 1, 2])
     dy = Tt[a:b + 1, 1] - Th[a:b + 1, 1]
-    lift = np.abs(_roll_heights(dt, dy, foot.ht, 0.5 * ROLL_M / mpu, np.where(dy < 0, -1.0, 1.0)) - dy).max()
+    lift = np.abs(_roll_heights(dt, dy, foot.ht_at(slice(a, b + 1)), 0.5 * ROLL_M / mpu, np.where(dy < 0, -1.0, 1.0)) - dy).max()
     hz_in = np.hypot(foot.toe[a:b + 1, 0] - foot.heel[a:b + 1, 0], foot.toe[a:b + 1, 2] - foot.heel[a:b + 1, 2])
     if max(lift, np.abs(dt - hz_in).max()) > LIFT_M / mpu:
         return "heel" if hv[1] - hv[0] <= tv[1] - tv[0] else "toe"
@@ -1071,7 +1077,7 @@ def _join_heel_and_toe(inp: _Input, foot: _Foot, Th, Tt, mh, mt) -> None:
     hzv = np.hypot(Tt[b, 0] - Th[b, 0], Tt[b, 2] - Th[b, 2])
     dy = Tt[b, 1] - Th[b, 1]
     sgn = np.where(dy < 0, -1.0, 1.0)
-    dyc = _roll_heights(hzv, dy, foot.ht, 0.5 * ROLL_M / inp.mpu, sgn)
+    dyc = _roll_heights(hzv, dy, foot.ht_at(b), 0.5 * ROLL_M / inp.mpu, sgn)
     fix = dyc != dy
     up = fix & (sgn > 0)  # the toe is the higher point
     Tt[b[up], 1] = Th[b[up], 1] + dyc[up]
@@ -1080,7 +1086,7 @@ def _join_heel_and_toe(inp: _Input, foot: _Foot, Th, Tt, mh, mt) -> None:
     dv = Tt[both] - Th[both]
     dl = _norm(dv)
     u = dv / np.maximum(dl, 1e-300)[:, None]
-    half = (0.5 * (dl - foot.ht))[:, None] * u
+    half = (0.5 * (dl - foot.ht_at(both)))[:, None] * u
     Th[both] += half
     Tt[both] -= half
     for T, T0, alone in ((Th, Th0, mh & ~mt), (Tt, Tt0, mt & ~mh)):
@@ -1140,7 +1146,8 @@ def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, of
     ramp = _pivot_ramp(inp, mh, hand_over)[k]
     want = np.minimum(Dnow[k], R[k])
     r2 = Drig + ramp * (want - Drig)
-    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset), H[k], r2, Astar[k], rmax=np.maximum(R[k], r2), jit=inp.jit)
+    Astar[k] = _pivot_ankle(Tt[k], length(offset[k] if offset.ndim == 2 else offset), H[k], r2, Astar[k],
+                            rmax=np.maximum(R[k], r2), jit=inp.jit)
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
@@ -1151,8 +1158,8 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     straight leg)."""
     Gf = inp.G[:, c.foot if c.foot is not None else c.tibia]
     A = inp.P[:, c.tibia]
-    foot = _Foot(A + Gf @ c.heel_offset, A + Gf @ c.toe_offset, np.linalg.norm(c.toe_offset - c.heel_offset), inp.mpu,
-                 A + Gf @ c.tip_offset)
+    foot = _Foot(A + rotate(Gf, c.heel_offset), A + rotate(Gf, c.toe_offset), length(c.toe_offset - c.heel_offset),
+                 inp.mpu, A + rotate(Gf, c.tip_offset))
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
     bridge = _bridger(inp)
     bridged = bridge(hiv, foot.heel)
@@ -1181,14 +1188,14 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     Tt[~mt] = np.nan
     _join_heel_and_toe(inp, foot, Th, Tt, mh, mt)
     Gdes = _wanted_foot(inp, foot, Gf, Th, Tt, mh & mt)
-    Astar = np.where(mh[:, None], Th - Gdes @ c.heel_offset, Tt - Gdes @ c.toe_offset)
+    Astar = np.where(mh[:, None], Th - rotate(Gdes, c.heel_offset), Tt - rotate(Gdes, c.toe_offset))
     H = inp.S[:, c.femur]
     Dnow = _norm(A - H)
     Dmax = reach(inp.skel, c, inp.ch[:, c.knee_col] if c.knee_kind == "hinge" else np.zeros(inp.F))
     R = np.maximum(margin * Dmax, np.minimum(Dnow, Dmax))
     _pivot_about_toe(inp, c, Astar, mh, mt, Tt, H, Dnow, R)
     Tp, follow = _tip_targets(inp, foot, piv, (mh, mt), (Th, Tt))
-    Astar[mp] = Tp[mp] - Gdes[mp] @ c.tip_offset
+    Astar[mp] = Tp[mp] - rotate(Gdes[mp], c.take(mp).tip_offset)
     alone = mp & ~intervals_to_mask(follow, inp.F)  # the tip plants that do not go on from a held point
     _pivot_about_toe(inp, c, Astar, mh, alone, Tp, H, Dnow, R, offset=c.tip_offset)
     joints = inp.skel.joints
@@ -1197,8 +1204,9 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
               max_stretch if has_l else 0.0, foot, np.minimum(Dnow, R), follow)
     if follow:  # a first placement from the ankle targets (the passes place them from the solved legs)
         k = np.array([s - 1 for s, _ in follow])
-        aim = np.where(mt[k][:, None], np.nan_to_num(Tt[k]) - Astar[k], Gdes[k] @ c.toe_offset)
-        _follow_the_ball(inp, leg, (Astar[k], np.matmul(swing_matrices(Gdes[k] @ c.toe_offset, aim), Gdes[k])), H)
+        ball = rotate(Gdes[k], c.take(k).toe_offset)
+        aim = np.where(mt[k][:, None], np.nan_to_num(Tt[k]) - Astar[k], ball)
+        _follow_the_ball(inp, leg, (Astar[k], np.matmul(swing_matrices(ball, aim), Gdes[k])), H)
     return leg
 
 
@@ -1250,15 +1258,16 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     leg.hips[fr], leg.hips[k] = H[fr], H[k]
     turn = np.matmul(G, np.transpose(leg.Gdes[k], (0, 2, 1)))  # hand-over foot = turn @ the input's
     Gt = np.matmul(turn[plant], leg.Gdes[fr])
-    tip = ank + np.einsum("nij,j->ni", G, c.tip_offset)
+    ck, cf = c.take(k), c.take(fr)
+    tip = ank + rotate(G, ck.tip_offset)
     leg.Tp[fr] = tip[plant]
-    leg.Tp[fr, 1] = foot.toe[fr, 1] + np.einsum("nij,j->ni", Gt, c.tip_offset - c.toe_offset)[:, 1]
-    rigid = leg.Tp[fr] - np.einsum("nij,j->ni", Gt, c.tip_offset)
+    leg.Tp[fr, 1] = foot.toe[fr, 1] + rotate(Gt, cf.tip_offset - cf.toe_offset)[:, 1]
+    rigid = leg.Tp[fr] - rotate(Gt, cf.tip_offset)
     ramp = _pivot_ramp(inp, leg.mh)
     left = np.minimum((1.0 - ramp[fr]) / np.maximum(1.0 - ramp[k], 1e-12)[plant], 1.0)
     left = np.maximum(left, 1.0 - _smoothstep((fr - k[plant]) / (inp.W + 1.0)))  # at least over a blend window
     r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
-    leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], float(np.linalg.norm(c.tip_offset)), H[fr], r2, rigid,
+    leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], length(cf.tip_offset), H[fr], r2, rigid,
                                  rmax=np.maximum(leg.R[fr], r2), jit=inp.jit)
 
 
@@ -1457,7 +1466,8 @@ def _solve_rows(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd) -> FixedPoint
     mt = leg.mt[f] | tip
     Tt = np.where(tip[:, None], leg.Tp[f], leg.Tt[f])
     A = leg.Astar[f].copy()
-    v = np.einsum("nij,j->ni", leg.Gdes[f], unit(c.toe_offset))
+    c = c.take(f)
+    v = rotate(leg.Gdes[f], unit(c.toe_offset))
     # the foot is aimed at the toe target wherever the toe is held (a toe held alone keeps
     # this first aim: re-aimed, the ankle wanders round the toe out of the leg's reach)
     if mt.any():

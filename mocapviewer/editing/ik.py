@@ -29,7 +29,7 @@ import numpy as np
 from ..core._jit import have_numba, lazy_njit
 from ..core.cache import memo
 from ..core.motion import Motion
-from ..core.rotations import axis_angle_matrices, euler_matrices, swing_matrices
+from ..core.rotations import axis_angle_matrices, euler_matrices, rotate, swing_matrices
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
 
@@ -62,7 +62,8 @@ def point_two_axis(order: str, d: np.ndarray, v: np.ndarray, ref_deg: np.ndarray
     """Angles (N, 2) in degrees of an extrinsic two-axis rotation R = R_q(c) R_p(a) (``order``
     = p q, p applied first) that carries the unit vector ``d`` (3,) onto the unit vectors ``v``
     (N, 3): the rotation about p keeps d's p-component, so c solves
-    (R_q(-c) v)_p = d_p, then a turns d onto R_q(-c) v about p.  Of the two solutions the one
+    (R_q(-c) v)_p = d_p, then a turns d onto R_q(-c) v about p (``d`` may be one per frame,
+    (N, 3)).  Of the two solutions the one
     nearest ``ref_deg`` (N, 2) is returned.  When v cannot be reached (|d_p| larger than
     what R_q can bring into the p-component) the nearest direction is used."""
     p, q = _AXIS[order[0]], _AXIS[order[1]]
@@ -73,14 +74,14 @@ def point_two_axis(order: str, d: np.ndarray, v: np.ndarray, ref_deg: np.ndarray
     B = -cross(eq, v)[:, p]
     r = np.hypot(A, B)
     base = np.arctan2(B, A)
-    dev = np.arccos(np.clip(d[p] / np.maximum(r, 1e-12), -1.0, 1.0))
+    dev = np.arccos(np.clip(d[..., p] / np.maximum(r, 1e-12), -1.0, 1.0))
     ref = np.radians(ref_deg)
     out = []
     for sgn in (1.0, -1.0):
         c = base + sgn * dev
         w = np.einsum("nij,nj->ni", axis_angle_matrices(eq, -c), v)
         # signed angle about e_p from d to w (components perpendicular to e_p)
-        dperp = d - d[p] * ep
+        dperp = d - d[..., p:p + 1] * ep
         wperp = w - w[:, p:p + 1] * ep
         a = np.arctan2(np.sum(cross(dperp, wperp) * ep, axis=1), np.sum(dperp * wperp, axis=1))
         out.append(np.stack([a, c], axis=1))
@@ -102,8 +103,10 @@ class LegChain:
     tibia: int
     foot: int | None
     toes: int | None
-    heel_offset: np.ndarray  # heel point - ankle, in the foot's frame (world = G_foot @ offset)
-    toe_offset: np.ndarray   # toe point - ankle, in the foot's frame
+    # the foot points - ankle, in the foot's frame (world = G_foot @ offset): (3,), or (F, 3) one
+    # per frame of the motion where they move on the foot (a jointed midfoot: leg_chains)
+    heel_offset: np.ndarray  # the heel point
+    toe_offset: np.ndarray   # the toe point (the ball)
     knee_kind: str           # "hinge" (1 rotation dof) or "ball" (3)
     knee_axis: str | None    # the hinge's dof axis letter ("x" for CMU rx)
     knee_col: int | None     # the hinge's channel index
@@ -111,7 +114,7 @@ class LegChain:
     foot_kind: str           # "two" (2 rotation dofs), "ball" (3) or "fixed"
     foot_cols: tuple         # channel indices of the foot's rotation dofs, in rotation order
     foot_order: str
-    tip_offset: np.ndarray | None = None  # toe tip - ankle, in the foot's frame (the tip rigid on the foot)
+    tip_offset: np.ndarray | None = None  # the toe tip
 
     def lengths(self, skel):
         return skel.joints[self.femur].length, skel.joints[self.tibia].length
@@ -120,21 +123,41 @@ class LegChain:
         """The chain with the toe tip as its toe point (for the frames the foot pivots on it)."""
         return replace(self, toe_offset=self.tip_offset)
 
+    @property
+    def per_frame(self) -> bool:
+        """Whether the offsets are one per frame (the foot points move on the foot)."""
+        return self.heel_offset.ndim == 2
+
+    def take(self, k) -> "LegChain":
+        """The chain at the frames ``k`` (indices or a mask) of its motion: per-frame offsets
+        taken there, constant ones as they are."""
+        if not self.per_frame:
+            return self
+        return replace(self, heel_offset=self.heel_offset[k], toe_offset=self.toe_offset[k],
+                       tip_offset=self.tip_offset[k])
+
+
+def length(offset: np.ndarray):
+    """|offset|: a number for a constant offset (3,), (N,) for per-frame ones (N, 3)."""
+    return np.linalg.norm(offset) if offset.ndim == 1 else np.linalg.norm(offset, axis=1)
+
 
 def _rot_dofs(j):
     return [d for d in j.dofs if d in ("rx", "ry", "rz")]
 
 
 def leg_chains(motion) -> list[LegChain]:
-    """The two leg chains of a motion's skeleton, with the heel and toe points of
-    :func:`mocapviewer.analysis.footplants.foot_points` expressed in the foot's frame: read
-    off the rest pose (so they are the skeleton's, whatever motion asks first), and checked
-    to be rigid in the foot's frame over this motion's frames."""
+    """The two leg chains of a motion's skeleton, with the heel, toe (ball) and toe-tip points
+    of :func:`mocapviewer.analysis.footplants.foot_points` expressed in the foot's frame:
+    read off the rest pose (so they are the skeleton's, whatever motion asks first) where
+    they are rigid on the foot, else one per frame of this motion (a jointed midfoot such as
+    NaturalMotion's, a foot bone with a length channel: the clean-up leaves those channels
+    as they are, so each frame's points stay where the input has them on the foot)."""
     skel = motion.skeleton
     chains = memo(skel, "leg_chains", lambda: _leg_chains(skel))
-    if not memo(skel, "leg_points_rigid", lambda: _rigid_by_construction(skel, chains)):
-        memo(motion, "leg_points_rigid", lambda: _check_rigid(motion, chains))
-    return chains
+    if memo(skel, "leg_points_rigid", lambda: _rigid_by_construction(skel, chains)):
+        return chains
+    return memo(motion, "leg_chains", lambda: [_on_motion(motion, c) for c in chains])
 
 
 def _joints_below(skel, j: int, top: int) -> list[int] | None:
@@ -150,8 +173,8 @@ def _joints_below(skel, j: int, top: int) -> list[int] | None:
 
 def _rigid_by_construction(skel, chains) -> bool:
     """Whether the heel, ball and tip points are rigid in the foot's frame for any motion of
-    ``skel`` (then the per-motion check, an FK and a few thousand points a drag step, would
-    always pass): the heel is the ankle plus the foot's rotation of a fixed offset; the ball
+    ``skel`` (then reading them per motion, an FK and a few thousand points a drag step, would
+    give the rest pose's): the heel is the ankle plus the foot's rotation of a fixed offset; the ball
     and the tip hang on the joint ``footplants.foot_points`` reads them from, which is rigid
     on the foot when it is the foot bone (or a bone below it with no dofs at all) and no bone
     from the foot down to it translates or stretches (``tx ty tz l``)."""
@@ -191,30 +214,15 @@ def _foot_offsets(motion, side, tib, foot) -> tuple[np.ndarray, np.ndarray, np.n
     return tuple(np.einsum("fji,fj->fi", G, pts[f"{side}_{what}"] - ankle) for what in ("heel", "toe", "tip"))
 
 
-def _check_rigid(motion, chains) -> bool:
+def _on_motion(motion, c: LegChain) -> LegChain:
+    """The chain ``c`` with the offsets its points have on the foot at each frame of
+    ``motion``; ``c`` itself where they stay at the rest pose's (to 1e-6 of the skeleton)."""
     tol = 1e-6 * max(motion.skeleton.size(), 1e-9)
-    for c in chains:
-        for what, rel, o in zip(("heel", "toe", "toe tip"), _foot_offsets(motion, c.side, c.tibia, c.foot),
-                                (c.heel_offset, c.toe_offset, c.tip_offset)):
-            if np.max(np.linalg.norm(rel - o, axis=1)) > tol:
-                raise IKError(f"the {c.side} {what} point is not rigid in the foot's frame: "
-                              f"{_why_not_rigid(motion.skeleton, c, what)} (the clean-up holds each foot "
-                              "as one rigid piece)")
-    return True
-
-
-def _why_not_rigid(skel, c, what: str) -> str:
-    """Which channels move a foot point in the foot's frame: the joints between the foot bone
-    and the point's joint that have channels of their own (a jointed midfoot), or the foot
-    bone's own channels other than its rotation (a length)."""
-    from ..analysis.footplants import point_joints
-    top = c.foot if c.foot is not None else c.tibia
-    below = _joints_below(skel, point_joints(skel)[c.side]["tip" if what == "toe tip" else what], top) or []
-    names = [skel.joints[j].name for j in reversed(below) if skel.joints[j].dofs]
-    if names:
-        return f"{', '.join(names)} {'turns' if len(names) == 1 else 'turn'} against {skel.joints[top].name}"
-    extra = [d for d in skel.joints[top].dofs if d not in ("rx", "ry", "rz")]
-    return f"{skel.joints[top].name} has {' '.join(extra) or 'moving'} channels"
+    rel = _foot_offsets(motion, c.side, c.tibia, c.foot)
+    if all(np.max(np.linalg.norm(r - o, axis=1), initial=0.0) <= tol
+           for r, o in zip(rel, (c.heel_offset, c.toe_offset, c.tip_offset))):
+        return c
+    return replace(c, heel_offset=rel[0], toe_offset=rel[1], tip_offset=rel[2])
 
 
 def _chain(skel, side: str, lj: dict, rest) -> LegChain:
@@ -346,9 +354,9 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
     if ch.foot is None or ch.foot_kind == "fixed":
         return foot_in_deg, np.matmul(G_tibia, L_foot_in)
     C, Ci = skel.C[ch.foot], skel.Cinv[ch.foot]
-    dhat = ch.toe_offset / max(np.linalg.norm(ch.toe_offset), 1e-300)
+    dhat = ch.toe_offset / np.maximum(length(ch.toe_offset), 1e-300)[..., None]
     if ch.foot_kind == "two":
-        d_loc = Ci @ dhat
+        d_loc = dhat @ Ci.T
         Gt_T = np.transpose(G_tibia, (0, 2, 1))
         v_loc = np.einsum("ij,njk,nk->ni", Ci, Gt_T, v)
         ang = point_two_axis(ch.foot_order, d_loc, v_loc, foot_in_deg)
@@ -356,7 +364,7 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
         L = np.matmul(np.matmul(C[None], M), Ci[None])
         return ang, np.matmul(G_tibia, L)
     G_in = np.matmul(G_tibia, L_foot_in)
-    cur = np.einsum("nij,j->ni", G_in, dhat)
+    cur = rotate(G_in, dhat)
     G_new = np.matmul(swing_matrices(cur, v), G_in)
     L = np.matmul(np.transpose(G_tibia, (0, 2, 1)), G_new)
     return L, G_new
@@ -745,8 +753,8 @@ def fixed_point(skel, ch: LegChain, legin: LegInput, H, A, v, mh, mt, Th, Tt, ma
     sphere and the foot is re-aimed at it.  Where the targets stay out of reach the returned
     ankle target is the place the ankle needs (the steps' sum drifts one miss further each
     step).  The toe point is the chain's (``ch.on_tip()``: the toe tip).  The compiled kernel
-    runs for a hinge knee and a 2-dof foot (``jit``)."""
-    if HAVE_JIT and ch.knee_kind == "hinge" and ch.foot_kind == "two" and jit:
+    runs for a hinge knee and a 2-dof foot whose points are rigid on it (``jit``)."""
+    if HAVE_JIT and ch.knee_kind == "hinge" and ch.foot_kind == "two" and not ch.per_frame and jit:
         return _fixed_point_jit(skel, ch, legin, H, A, v, mh, mt, Th, Tt, max_stretch, tol, iterations)
     return _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, max_stretch, tol, iterations)
 
@@ -754,22 +762,23 @@ def fixed_point(skel, ch: LegChain, legin: LegInput, H, A, v, mh, mt, Th, Tt, ma
 def _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterations) -> FixedPoint:
     """:func:`fixed_point` with solve_leg / solve_foot, each step on the frames still missing."""
     both = mh & mt
-    tl = np.linalg.norm(ch.toe_offset)
+    tl = np.broadcast_to(length(ch.toe_offset), (len(H),))[:, None]
     act = np.arange(len(H))
     sol, fo, its = None, None, 0
     errs = np.zeros(len(H))
     A_need = A.copy()
     for it in range(iterations):
         sl = solve_leg(skel, ch, legin.hipR[act], H[act], legin.L_femur[act], legin.knee[act], A[act], ms)
-        fa, Ga = solve_foot(skel, ch, sl.G_tibia, legin.L_foot[act], legin.foot[act], v[act])
+        ca = ch.take(act)
+        fa, Ga = solve_foot(skel, ca, sl.G_tibia, legin.L_foot[act], legin.foot[act], v[act])
         if sol is None:
             sol, fo = sl, fa
         else:
             for name in ("L_femur", "G_femur", "knee", "G_tibia", "ankle", "stretch"):
                 getattr(sol, name)[act] = getattr(sl, name)
             fo[act] = fa
-        heel = sl.ankle + Ga @ ch.heel_offset
-        toe = sl.ankle + Ga @ ch.toe_offset
+        heel = sl.ankle + rotate(Ga, ca.heel_offset)
+        toe = sl.ankle + rotate(Ga, ca.toe_offset)
         mha, mta, ba = mh[act], mt[act], both[act]
         eh = np.where(mha[:, None], Th[act] - heel, 0.0)
         et = np.where((mta & ~mha)[:, None], Tt[act] - toe, 0.0)
@@ -785,13 +794,13 @@ def _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterat
         A[act] = A[act] + eh + et
         if ba.any():
             k = act[ba]
-            A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
+            A[k] = Tt[k] - tl[k] * unit(Tt[k] - A[k])
             v[k] = unit(Tt[k] - A[k])
     miss = errs > tol
     if miss.any():
         A[miss] = A_need[miss]
         k = np.flatnonzero(miss & both)
-        A[k] = Tt[k] - tl * unit(Tt[k] - A[k])
+        A[k] = Tt[k] - tl[k] * unit(Tt[k] - A[k])
     return FixedPoint(sol, fo, errs, A, its)
 
 
