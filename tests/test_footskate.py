@@ -204,7 +204,9 @@ def test_foot_points_rigid_by_the_skeleton_or_read_per_frame():
     """CMU feet are rigid by construction: one offset per point, read off the rest pose.  A
     foot bone that stretches is read on each motion: the rest pose's offsets while its length
     channel stays put, one per frame once it moves, each putting the point where
-    footplants.foot_points has it."""
+    footplants.foot_points has it.  07_01 with its left foot bone breathing by 1.5 mm is
+    cleaned (a hinge knee and a 2-dof foot, whose compiled solver takes one offset: the
+    numpy one takes the leg) like the plain walk."""
     from mocapviewer.core.motion import Motion
     from mocapviewer.io.asf import parse_asf
     m = mocapviewer.load(str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"))
@@ -231,6 +233,17 @@ def test_foot_points_rigid_by_the_skeleton_or_read_per_frame():
     G, A = fk.rotations[:, left.foot], fk.positions[:, left.tibia]
     for what, off in (("heel", left.heel_offset), ("toe", left.toe_offset), ("tip", left.tip_offset)):
         assert np.allclose(A + np.einsum("fij,fj->fi", G, off), pts[f"left_{what}"], atol=1e-9)
+    ch = np.zeros((m.n_frames, sk.n_channels))
+    for j, name in enumerate(m.skeleton.channel_names):
+        ch[:, sk.channel_names.index(name)] = m.channels[:, j]
+    ch[:, sk.channel_index("lfoot", "l")] = 0.03 * np.sin(np.arange(m.n_frames) / 20.0)
+    walk = Motion(sk, ch, fps=m.fps)
+    assert ik.leg_chains(walk)[0].per_frame
+    fp = detect_footplants(walk)
+    clean = {jit: footskate_cleanup(walk, fp, jit=jit) for jit in (True, False)}
+    assert np.abs(clean[True].motion.channels - clean[False].motion.channels).max() < 1e-8
+    assert not clean[True].report["skipped_plants"]
+    assert max(max(v) for v in foot_slides(clean[True].motion, fp).values()) <= 0.002
 
 
 def test_a_jointed_midfoot_is_cleaned_holding_its_plants(tmp_path):

@@ -421,3 +421,8 @@ def test_a_jointed_midfoot_is_held_at_the_points_that_move_on_it():
         for mask, T, what in held:
             miss = np.linalg.norm(pts[f"{side}_{what}"][mask] - T[mask], axis=1).max() * m.skeleton.metres_per_unit
             assert miss < 1e-6, (side, what, miss)
+        # the pivot after ball off goes on from where the hand-over frame has the tip
+        tip = pts[f"{side}_tip"][:, [0, 2]]
+        assert leg.follow
+        jump = max(np.linalg.norm(tip[s] - tip[s - 1]) for s, _ in leg.follow) * m.skeleton.metres_per_unit
+        assert jump < 1e-6, (side, jump)
