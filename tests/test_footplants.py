@@ -23,7 +23,7 @@ from conftest import ASSETS, DATA, ROOT, needs_shared, shared_file, shared_param
 # under the old contact rule and are kept for comparison (a step-level check below)
 GAIT = DATA / "labels" / "gait"
 VIEWER = DATA / "labels" / "viewer"
-KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "09_01": "run", "35_17": "run",
+KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "09_01": "run", "35_17": "run", "49_04": "run",
         "137_16": "stylized", "137_33": "stylized", "07_12": "walk"}
 TARGET = {"walk": 1.5, "run": 3.0, "stylized": 3.0}  # issue 16: mean bound error (frames)
 
@@ -90,6 +90,9 @@ MISSED_TARGETS = {
     "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
     "137_16": "3.10 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
+    "49_04": "1.52 frames (run target 3; every event kind within 1.8), but one extra step: after the leap's "
+             "landing the detector ends the right toe at 239 and reads a one-frame toe contact at 240, where "
+             "labeller l keeps the toe down to the labelled segment's end (244)",
     "07_12": "1.45 frames (walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }

@@ -66,7 +66,9 @@ KNOWN = {
                   "675-701 and 668-702) and at 723-728, 735-746, 931-933 where the feet drag "
                   "or sink 5-10 cm below the fitted floor",
     "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %): the left toe off and the right toe "
-                 "strike on the same frame, in the run's first steps",
+                 "strike on the same frame, in the run's first steps from 0.8 m/s; its labeller reads the "
+                 "same at frame 19 (l, tests/data/labels/gait/49_04.json: the right toes land at 11 while the "
+                 "left tip still pivots until 19): the labels break the rule too",
 }
 
 
@@ -149,7 +151,8 @@ def test_the_gait_labels_under_the_same_rules():
     the middle 90 % of their labelled segment: every labelled walk, run and stylized walk
     passes except where both labellers of a take break a rule -- 07_12's brisk walk, double
     support 7.7 % (d), 7.2 % (e) and 8.6 % (i) under the 10 % bound, and 137_16's drunk stagger, both feet
-    up at 675-701 (c) and 668-702 (g).  So those two of the detector's gait-sanity failures are
+    up at 675-701 (c) and 668-702 (g) -- and 49_04's run (one labeller, l), both feet down at frame 19
+    in its first steps, from 0.8 m/s.  So those three of the detector's gait-sanity failures are
     the rules' against the labels too, not the detector's alone."""
     failing = {}
     for f in _label_files():
@@ -160,12 +163,15 @@ def test_the_gait_labels_under_the_same_rules():
         r = supported({p: L[p] for p in fp.FOOT_PARTS}, m.n_frames, judged(m, kind, first, last))
         if broken(kind, r):
             failing[(f.stem, L["labeller"])] = r
-    assert set(failing) == {("07_12", "d"), ("07_12", "e"), ("07_12", "i"), ("137_16", "c"), ("137_16", "g")}, \
+    assert set(failing) == {("07_12", "d"), ("07_12", "e"), ("07_12", "i"), ("137_16", "c"), ("137_16", "g"),
+                            ("49_04", "l")}, \
         {k: broken(KIND[k[0]], r) for k, r in failing.items()}
     for (take, _), r in failing.items():
         kind = KIND[take]
         if take == "07_12":  # only the double-support bound, and under it
             assert len(broken(kind, r)) == 1 and 0.07 <= r["double"] < 0.10, r["double"]
+        elif take == "49_04":  # only a frame of both feet down, in the run's first steps; flight otherwise
+            assert len(broken(kind, r)) == 1 and r["double_runs"] == [[19, 19]] and r["flight"] >= 0.05, r
         else:  # only the stagger: one run of both feet up, inside 660-705
             runs = [iv for iv in r["flight_runs"] if iv[1] > iv[0]]
             assert len(broken(kind, r)) == 1 and len(runs) == 1 and 660 <= runs[0][0] and runs[0][1] <= 705, runs
@@ -227,6 +233,28 @@ def test_a_pose_before_or_after_the_motion_is_left_out(monkeypatch):
     for p in fp.FOOT_PARTS:
         (s0, e0), (s1, e1) = da[p][0], db[p][0]
         assert abs(s1 - 1 - s0) <= 1 and abs(e1 - 1 - e0) <= 3, (p, da[p][:2], db[p][:2])
+
+
+def test_copies_of_a_pose_at_an_end_hold_the_plants_there():
+    """Frames that repeat their neighbour bit for bit at a clip's end are padding (49_04's
+    last six frames; no capture repeats every channel): the detector reads the frames that
+    move, and a plant at that edge holds on over the copies (the pose does not change)."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    assert fp.frozen_ends(m.channels) == (0, 0)
+    assert fp.frozen_ends(np.zeros((7, 4))) == (0, 0)  # one pose throughout: nothing to tell
+    padded = m.with_channels(np.vstack([np.repeat(m.channels[:1], 4, axis=0), m.channels,
+                                        np.repeat(m.channels[-1:], 5, axis=0)]))
+    assert fp.frozen_ends(padded.channels) == (4, 5)
+    a, b = fp.detect_footplants(m), fp.detect_footplants(padded)
+    n = m.n_frames
+    for p in fp.FOOT_PARTS:
+        want = [[0 if s == 0 else s + 4, n + 8 if e == n - 1 else e + 4] for s, e in a[p]]
+        assert b[p] == want, (p, a[p], b[p])
+    assert any(e == n - 1 for _, e in a["left_toe"] + a["right_toe"])  # a plant at the edge, held on
+    shift = lambda st: {k: None if v is None else v + 4 for k, v in st.items()}
+    assert b["steps"] == {side: [shift(st) for st in a["steps"][side]] for side in ("left", "right")}
+    assert shared_file("cmu/49/49_04.amc").exists() and \
+        fp.frozen_ends(load_take("cmu/49/49.asf", "cmu/49/49_04.amc").channels) == (0, 6)
 
 
 def test_takes_are_classified_from_the_manifest():

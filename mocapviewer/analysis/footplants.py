@@ -1215,12 +1215,13 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     if method not in METHODS:
         raise ValueError(f"unknown foot-plant method {method!r} (expected one of {', '.join(METHODS)})")
     seeds = {p: [[int(s), int(e)] for s, e in ivs] for p, ivs in (seeds or {}).items() if p in FOOT_PARTS}
-    a, b = motion_frames(motion)
-    if (a, b) != (0, motion.n_frames - 1):  # a pose that is no part of the motion at an end
-        inner = motion.with_channels(np.ascontiguousarray(motion.channels[a:b + 1]))
-        cut = {p: clip_intervals([[s - a, e - a] for s, e in ivs], b - a + 1) for p, ivs in seeds.items()}
-        return _shifted(detect_footplants(inner, method, cut, params), a, motion.n_frames, seeds)
     n = motion.n_frames
+    head, tail = frozen_ends(motion.channels)
+    if head or tail:  # copies of a pose at an end: read where it moves, the edge's plants held over them
+        return _on_frames(motion, head, n - 1 - tail, method, seeds, params, held=True)
+    a, b = motion_frames(motion)
+    if (a, b) != (0, n - 1):  # a pose that is no part of the motion at an end
+        return _on_frames(motion, a, b, method, seeds, params, held=False)
     used = method
     steps = {"left": [], "right": []}
     if n == 0:
@@ -1268,12 +1269,37 @@ def motion_frames(motion) -> tuple[int, int]:
     return (1 if other(0, 1, 2) else 0), (n - 2 if other(n - 1, n - 2, n - 3) else n - 1)
 
 
-def _shifted(r: dict, a: int, n: int, seeds: dict) -> dict:
+def frozen_ends(channels: np.ndarray) -> tuple[int, int]:
+    """(head, tail): how many frames at the clip's start repeat the next one exactly, and at
+    its end the one before (a recording padded with copies of a pose: 49_04's last six
+    frames; a capture never repeats every channel bit for bit).  (0, 0) for a clip that is one
+    pose throughout."""
+    same = np.all(channels[1:] == channels[:-1], axis=1)
+    if same.size == 0 or same.all():
+        return 0, 0
+    return int(np.argmin(same)), int(np.argmin(same[::-1]))
+
+
+def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params, held: bool) -> dict:
+    """The detection on the frames [a, b] of ``motion`` as frames of the whole clip; ``held``:
+    the frames outside are copies of the poses at a and b, so a plant at that edge holds over
+    them (else they are another pose, unplanted)."""
+    inner = motion.with_channels(np.ascontiguousarray(motion.channels[a:b + 1]))
+    cut = {p: clip_intervals([[s - a, e - a] for s, e in ivs], b - a + 1) for p, ivs in seeds.items()}
+    return _shifted(detect_footplants(inner, method, cut, params), a, motion.n_frames, seeds, held)
+
+
+def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
     """A detection on frames [a, a + r["frames"]) as frames of the whole clip of ``n`` frames
-    (the user's ``seeds`` as given, sorted, as ``detect_footplants`` returns them)."""
+    (the user's ``seeds`` as given, sorted, as ``detect_footplants`` returns them); ``held``:
+    the intervals at those frames' edges go on to the clip's."""
     def at(f):
         return None if f is None else int(f) + a
-    out = {p: sorted(seeds[p]) if p in seeds else [[s + a, e + a] for s, e in r[p]] for p in FOOT_PARTS}
+    last = r["frames"] - 1
+
+    def shift(s, e):
+        return [0 if held and s == 0 else s + a, n - 1 if held and e == last else e + a]
+    out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in FOOT_PARTS}
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)
