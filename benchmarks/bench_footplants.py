@@ -408,7 +408,8 @@ def _naive_next(mask, h, core, end, hold, have, up_h, lift, moving):
     f = next((g for g in range(end + 1, c1 + 1) if h[g] > level + up_h or (moving is not None and moving[g])), None)
     if f is None:
         return None
-    g = next((g for g in range(f, c1 + 1) if mask[g] and h[g] <= level + lift), None)
+    g = next((g for g in range(f, c1 + 1) if mask[g] and h[g] <= level + lift and not (moving is not None and moving[g])),
+             None)
     return None if g is None else (g, c1)
 
 

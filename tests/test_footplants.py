@@ -90,8 +90,8 @@ MISSED_TARGETS = {
     "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
     "137_16": "3.10 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
-    "49_04": "1.52 frames (run target 3; every event kind within 1.8), but one extra step: after the leap's "
-             "landing the detector ends the right toe at 239 and reads a one-frame toe contact at 240, where "
+    "49_04": "1.52 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
+             "landing the detector ends the right toe at 239 (its rigid tip sliding at 0.4-0.5 m/s), where "
              "labeller l keeps the toe down to the labelled segment's end (244)",
     "07_12": "1.45 frames (walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
@@ -548,6 +548,24 @@ def test_vectorised_equals_naive_per_frame_reference():
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
         assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+
+
+@needs_shared
+def test_a_ball_still_sliding_after_its_toe_off_has_not_planted_again():
+    """49_04's right foot after the leap's landing: its toe plant ends at 239 and the ball
+    slides on at 0.4 m/s, low; a frame at the ball's level while it still slides is no new
+    contact (a tap needs the point to come back down and hold): no one-frame toe plant at 240.
+    The naive per-frame reference agrees."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_footplants", ROOT / "benchmarks" / "bench_footplants.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    m = mocapviewer.load(shared_file("cmu/49/49.asf"), shared_file("cmu/49/49_04.amc"))
+    d = fp.detect_footplants(m, "threshold")
+    assert d["right_toe"][-1] == [228, 239], d["right_toe"]
+    assert [st["toe_strike"] for st in d["steps"]["right"]] == [18, 101, 228]
+    moving = m.with_channels(m.channels[:245])  # without its copies of frame 244 (the reference reads every frame)
+    assert bench.naive_threshold(moving)["right_toe"] == fp.detect_footplants(moving, "threshold")["right_toe"]
 
 
 @needs_shared

@@ -931,7 +931,7 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
 def _next_core(mask, tr: _Track, rd: _Reading, what: str, end: int, core):
     """The coarse plant left in the window after a contact that ended at ``end``: from the
     first coarse frame at its level after the point has clearly lifted off (``rd.up``) or
-    slid, and come back down (a tap), else None."""
+    slid, and come back down and no longer slides (a tap), else None."""
     c0, c1 = core
     if end + 2 > c1:
         return None
@@ -941,7 +941,10 @@ def _next_core(mask, tr: _Track, rd: _Reading, what: str, end: int, core):
     if not up.size:
         return None
     f = end + 1 + int(up[0])
-    more = np.flatnonzero(mask[f:c1 + 1] & (tr.h[f:c1 + 1] <= level + rd.lift))
+    down = mask[f:c1 + 1] & (tr.h[f:c1 + 1] <= level + rd.lift)
+    if tr.moving is not None:  # a point still sliding has not planted again
+        down &= ~tr.moving[f:c1 + 1]
+    more = np.flatnonzero(down)
     return (f + int(more[0]), c1) if more.size else None
 
 
