@@ -91,15 +91,17 @@ MISSED_TARGETS = {
                     "frames; an extra toe strike at a swing scuff",
     "137_16": "3.10 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
     "49_04": "1.52 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
-             "landing the detector ends the right toe at 239 (its rigid tip sliding at 0.4-0.5 m/s), where "
-             "labeller l keeps the toe down to the labelled segment's end (244)",
+             "landing the detector ends the right toe at 239 (its rigid tip sliding at 0.4-0.65 m/s), where "
+             "labeller l keeps the toe down to the labelled segment's end (244); the knee method also misses "
+             "the first right step (a forefoot landing, no heel strike)",
     "07_12": "1.45 frames (walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
 
 
 def _gait_param(name):
-    marks = [pytest.mark.xfail(strict=True, reason=MISSED_TARGETS[name])] if name in MISSED_TARGETS else []
+    marks = [pytest.mark.xfail(strict=True, raises=AssertionError, reason=MISSED_TARGETS[name])] \
+        if name in MISSED_TARGETS else []
     return pytest.param(name, marks=marks + ([pytest.mark.shared] if uses_shared(name) else []))
 
 
@@ -548,6 +550,28 @@ def test_vectorised_equals_naive_per_frame_reference():
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
         assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+
+
+def test_a_tap_starts_where_the_point_is_down_and_no_longer_slides():
+    """_next_core: after a contact ending at frame 9, a ball that slides on (``moving``) at its
+    level has left, and comes back where it is at its level and has stopped sliding."""
+    from types import SimpleNamespace
+    n, level = 20, 0.0
+    rd = SimpleNamespace(up={"toe": 0.0125}, lift=0.005)
+    mask = np.ones(n, bool)
+
+    def core(moving, h=np.zeros(n)):
+        tr = SimpleNamespace(h=h, moving=moving, level=lambda c0, c1, rd: (level, c0))
+        return fp._next_core(mask, tr, rd, "toe", 9, (0, n - 1))
+    slid = np.zeros(n, bool)
+    slid[10:13] = True
+    assert core(slid) == (13, n - 1)  # not at 10: it still slides there
+    slid[10:] = True
+    assert core(slid) is None  # it never stops
+    lifted = np.zeros(n)
+    lifted[10:14] = 0.03
+    assert core(np.zeros(n, bool), lifted) == (14, n - 1)  # a tap: up 3 cm and down again
+    assert core(np.zeros(n, bool)) is None  # it never left
 
 
 @needs_shared

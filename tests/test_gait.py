@@ -131,7 +131,8 @@ def changes_support(down: dict, f: int) -> bool:
 
 
 def _param(t):
-    marks = [pytest.mark.xfail(strict=True, reason=KNOWN[t[2].split("/")[-1]])] if t[2].split("/")[-1] in KNOWN else []
+    name = t[2].split("/")[-1]
+    marks = [pytest.mark.xfail(strict=True, raises=AssertionError, reason=KNOWN[name])] if name in KNOWN else []
     return pytest.param(*t[:3], id=t[2].split("/")[-1], marks=marks)
 
 
@@ -253,8 +254,19 @@ def test_copies_of_a_pose_at_an_end_hold_the_plants_there():
     assert any(e == n - 1 for _, e in a["left_toe"] + a["right_toe"])  # a plant at the edge, held on
     shift = lambda st: {k: None if v is None else v + 4 for k, v in st.items()}
     assert b["steps"] == {side: [shift(st) for st in a["steps"][side]] for side in ("left", "right")}
-    assert shared_file("cmu/49/49_04.amc").exists() and \
-        fp.frozen_ends(load_take("cmu/49/49.asf", "cmu/49/49_04.amc").channels) == (0, 6)
+    want = {p: b[p] for p in fp.FOOT_PARTS}
+    assert b["contact"] == fp.contact_runs(want, b["steps"], n + 9)  # the contact over the copies too
+    assert b["contact"]["left"][-1][1] == n + 8 or b["contact"]["right"][-1][1] == n + 8
+    # a clip in which hardly anything moves is read whole: its held pose keeps its plants
+    k = next(f for f in range(n) if all(any(s <= f <= e for s, e in a[p]) for p in ("left_heel", "left_toe")))
+    still = m.with_channels(np.vstack([np.repeat(m.channels[k:k + 1], 100, axis=0), m.channels[k + 1:k + 2]]))
+    assert fp.frozen_ends(still.channels) == (99, 0)
+    assert [0, 99] in [[s, min(e, 99)] for s, e in fp.detect_footplants(still)["left_heel"]]
+
+
+def test_49_04_ends_in_copies_of_its_last_pose():
+    """MANIFEST's 49_04: its last six frames repeat frame 244 (labeller l saw it too)."""
+    assert fp.frozen_ends(load_take("cmu/49/49.asf", "cmu/49/49_04.amc").channels) == (0, 6)
 
 
 def test_takes_are_classified_from_the_manifest():

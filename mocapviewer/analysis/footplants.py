@@ -930,8 +930,8 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
 
 def _next_core(mask, tr: _Track, rd: _Reading, what: str, end: int, core):
     """The coarse plant left in the window after a contact that ended at ``end``: from the
-    first coarse frame at its level after the point has clearly lifted off (``rd.up``) or
-    slid, and come back down and no longer slides (a tap), else None."""
+    first coarse frame at its level, and no longer sliding, after the point has clearly
+    lifted off (``rd.up``) or slid (a tap), else None."""
     c0, c1 = core
     if end + 2 > c1:
         return None
@@ -1220,7 +1220,9 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     seeds = {p: [[int(s), int(e)] for s, e in ivs] for p, ivs in (seeds or {}).items() if p in FOOT_PARTS}
     n = motion.n_frames
     head, tail = frozen_ends(motion.channels)
-    if head or tail:  # copies of a pose at an end: read where it moves, the edge's plants held over them
+    if (head or tail) and n - head - tail >= _Scaled.edge_min:
+        # copies of a pose at an end: read where it moves, the edge's plants held over them (a
+        # clip that hardly moves is read whole: a plant needs edge_min frames to be read)
         return _on_frames(motion, head, n - 1 - tail, method, seeds, params, held=True)
     a, b = motion_frames(motion)
     if (a, b) != (0, n - 1):  # a pose that is no part of the motion at an end
@@ -1278,9 +1280,9 @@ def frozen_ends(channels: np.ndarray) -> tuple[int, int]:
     frames; a capture never repeats every channel bit for bit).  (0, 0) for a clip that is one
     pose throughout."""
     same = np.all(channels[1:] == channels[:-1], axis=1)
-    if same.size == 0 or same.all():
+    if same.size == 0:
         return 0, 0
-    return int(np.argmin(same)), int(np.argmin(same[::-1]))
+    return int(np.argmin(same)), int(np.argmin(same[::-1]))  # (0, 0) when all are the same
 
 
 def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params, held: bool) -> dict:
