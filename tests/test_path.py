@@ -308,3 +308,28 @@ def test_root_path_turn_option_through_the_console():
     assert r["ok"] and r["result"]["turn"] == "auto" and r["result"]["turn_weight"] == 1.0
     bad = run_line(ctx, "root_path w spin")
     assert not bad["ok"] and "'spin'" in bad["error"] and "[auto|follow|carry]" in bad["error"]
+
+
+def test_plants_the_clean_up_lets_go_are_reported():
+    """The NaturalMotion walk walks out, stops, turns round and walks back: bent at control 7,
+    the path edit spins the feet planted at the turn-round (docs/path.md, "Known limits") and
+    the clean-up lets two toe plants go.  Their slides stay in the table; the drag step's echo,
+    path_slides and its answer say which plants were let go and why, so the table's 15 cm
+    "after" does not read as a clean-up gone wrong.  A bend that lets nothing go says nothing."""
+    from mocapviewer.store import evaluate as ev
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {DATA / 'endorphin' / 'skeleton.asf'} {DATA / 'endorphin' / 'walking.amc'}")["ok"]
+    assert run_line(ctx, "root_path walking.amc 1.5 duration auto")["ok"]
+    moved = run_line(ctx, "move_control_point walking.amc 7 0.6347 1.0518")
+    assert moved["ok"] and "2 plants let go, not held" in moved["text"], moved
+    r = run_line(ctx, "path_slides walking.amc")
+    assert r["ok"], r
+    gone = r["result"]["let_go"]
+    assert gone == [["left_toe", 848, 945], ["right_toe", 780, 873]], gone
+    assert r["text"].splitlines()[-1].strip() == ev.let_go_text(r["result"])
+    assert "left toe 848-945, right toe 780-873" in r["text"]
+    assert r["result"]["slides"]["right_toe"]["after_mm"] > 100.0  # what the line explains
+    assert run_line(ctx, "move_control_point walking.amc 7 0.35 1.0518")["ok"]  # a smaller bend
+    r = run_line(ctx, "path_slides walking.amc")
+    assert r["result"]["let_go"] == [] and "let go" not in r["text"]
+    assert max(v["after_mm"] for v in r["result"]["slides"].values()) <= 2.0

@@ -221,6 +221,56 @@ def test_gui_drag_a_handle(xdisplay, user_dirs):
     assert not seen["errors"], seen["errors"]
 
 
+def test_gui_the_clean_up_layer_shows_its_slides(xdisplay, user_dirs, monkeypatch):
+    """The panel's "footskate clean-up layer" button adds the layer; the panel then shows that
+    layer's own slide table (before any path is fitted), as the path layer's clean-up has one."""
+    pytest.importorskip("imgui_bundle")
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app.viewer import App
+    from mocapviewer.store import evaluate as evm
+
+    app = App([(A07, M1)], remote=False)
+    drawn, seen, tables = [], {}, []
+    real = pp._slide_table
+
+    class Seen:  # imgui, with the tables the slide table begins recorded
+        def __init__(self, im):
+            self.im = im
+
+        def __getattr__(self, name):
+            return getattr(self.im, name)
+
+        def begin_table(self, label, *a):
+            tables.append(label)
+            return self.im.begin_table(label, *a)
+    monkeypatch.setattr(pp, "_slide_table", lambda imgui, report, sl, during: drawn.append((report, sl, during))
+                        or real(Seen(imgui), report, sl, during))
+
+    def test(ctx):
+        app.set_panel_open(pp.TITLE, True)
+        ctx.yield_(2)
+        seen["before"] = len(drawn)
+        ctx.set_ref(pp.TITLE)
+        ctx.item_click("footskate clean-up layer")
+        ctx.yield_(3)
+        e = app.store.get("07_01.amc")
+        seen["kinds"] = [x.kind for x in e.edits]
+        seen["table"] = evm.footskate_slides(e)
+        seen["drawn"] = drawn[-1] if drawn else None
+        seen["tables"] = list(tables)
+        seen["errors"] = [t for t, k in app.console.lines if k == "err"]
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen["before"] == 0  # no layer, no table
+    assert seen["kinds"] == ["footskate"]
+    report, sl, during = seen["drawn"]
+    assert sl == seen["table"] and not during and report["let_go"] == [] and "root_offset_max_m" in report
+    assert "##slides" in seen["tables"]  # the table drawn, not "no clean-up yet"
+    assert sl["left_heel"]["before_mm"] > sl["left_heel"]["after_mm"]
+    assert not seen["errors"], seen["errors"]
+
+
 def test_gui_turn_choice_fits_a_carried_path(xdisplay, user_dirs, tmp_path):
     """The path panel's "turn" combo: choosing carry and pressing "fit path" issues
     ``root_path ... carry`` (one undoable command).  The screenshot command works with the panel open."""

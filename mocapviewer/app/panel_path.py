@@ -20,6 +20,7 @@ Coordinates: the commands take metres on the ground without the display offset (
 from __future__ import annotations
 
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -216,8 +217,8 @@ def slides_shown(entry) -> tuple[dict | None, bool]:
 
 
 def _slide_table(imgui, report, sl, during_drag: bool) -> None:
-    if not isinstance(report, dict) or sl is None:
-        imgui.text_disabled("measured when the drag ends" if during_drag and isinstance(report, dict) else
+    if not isinstance(report, Mapping) or sl is None:
+        imgui.text_disabled("measured when the drag ends" if during_drag and isinstance(report, Mapping) else
                             report if isinstance(report, str) else "no clean-up yet")
         return
     if imgui.begin_table("##slides", 3, imgui.TableFlags_.borders | imgui.TableFlags_.row_bg):
@@ -234,6 +235,27 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
         imgui.end_table()
     imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
                         + ("; the slides as last measured, again when the drag ends" if during_drag else ""))
+    if ev.let_go_text(report):
+        imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.75, 0.3, 1.0))
+        imgui.text_wrapped(ev.let_go_text(report))
+        imgui.pop_style_color()
+
+
+def _layer_table(imgui, e) -> None:
+    """The footskate layer's own result (the "footskate clean-up layer" button's), when the
+    motion has one: its slides before and after, what it let go."""
+    i = e.layer_index("footskate")
+    if i is None:
+        return
+    step = ev.evaluate(e).steps[i]
+    imgui.text(f"foot slide within plants (clean-up layer {i})")
+    imgui.push_id("footskate layer")
+    if not step.active:
+        imgui.text_disabled("the layer is off")
+    else:
+        _slide_table(imgui, step.error or step.info, ev.footskate_slides(e), False)
+    imgui.pop_id()
+    imgui.separator()
 
 
 def sync_choices(name: str, view: PathView | None) -> None:
@@ -298,6 +320,7 @@ def draw(app) -> None:
     _fit_row(imgui, app, e, view)
     _cleanup_row(imgui, app, e, view)
     imgui.separator()
+    _layer_table(imgui, e)
     if view is None:
         imgui.text_disabled(f"{e.name}: no path yet: 'fit path' (root_path)")
         return

@@ -173,9 +173,10 @@ def cmd_move_cp(ctx, args):
     new = edited.moved(i, np.array([x, z]) / _mpu(e))
     e, step = _set_path(ctx, e, params_with_curve(fitted, new, layer.params))
     info = dict(step.info)
+    gone = ev.let_go_text(info.get("footskate"))
     return Reply({"index": i, "control_points": cp_metres(e, curves(e)[1]), **info},
                  f"{e.name}: control point {i} at ({x:.3f}, {z:.3f}); path {info.get('length0_m', 0):.2f} m -> "
-                 f"{info.get('length1_m', 0):.2f} m, {info['frames']} frames")
+                 f"{info.get('length1_m', 0):.2f} m, {info['frames']} frames" + (f"; clean-up: {gone}" if gone else ""))
 
 
 @command("path_slides", "path_slides MOTION",
@@ -192,6 +193,7 @@ def cmd_path_slides(ctx, args):
                      f"{e.name}: the path edit ran no clean-up (not moved yet, or path_cleanup {e.name} off)")
     lines = [f"{e.name}: slide within plants (mm) before -> after the path edit's clean-up"]
     lines += [f"  {part}: {v['before_mm']:.1f} -> {v['after_mm']:.2f}" for part, v in table.items()]
+    lines += [f"  {ev.let_go_text(info)}"] if ev.let_go_text(info) else []
     return Reply({"slides": table, **info}, "\n".join(lines))
 
 
@@ -287,6 +289,8 @@ def cmd_footskate(ctx, args):
     worst_b = max(v["before_mm"] for v in slides.values())
     worst_a = max(v["after_mm"] for v in slides.values())
     text = f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm"
+    if ev.let_go_text(step.info):
+        text += f"; {ev.let_go_text(step.info)}"
     i = e.layer_index("footskate")
     above = [x.kind for x in e.edits[i + 1:] if x.enabled]
     info["layers_above"] = above

@@ -13,6 +13,8 @@ its new frames, and a layer that uses them (a clean-up) reads the ones of its in
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import logging
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -360,8 +362,23 @@ def slide_table(before: dict, after: dict) -> dict:
 
 
 def cleanup_summary(res) -> dict:
+    """What a clean-up layer keeps of the clean-up's report: the root's move, whether stretch
+    was stored, and the plants it let go ([part, first, last]: they slide too far to pin, the
+    foot spins on them, or heel and toe targets the foot cannot join; docs/path.md)."""
     return {"root_offset_max_m": res.report["root_offset_max_m"],
-            "stretch_stored": res.report.get("stretch_stored", False)}
+            "stretch_stored": res.report.get("stretch_stored", False),
+            "let_go": [[part, int(s), int(e)] for part, (s, e) in res.report.get("skipped_plants", [])]}
+
+
+def let_go_text(info) -> str | None:
+    """One line on the plants a clean-up let go (``cleanup_summary``), or None when it kept
+    every plant: their slides are not held, so the slide table's "after" shows them."""
+    gone = info.get("let_go") if isinstance(info, Mapping) else None
+    if not gone:
+        return None
+    plants = ", ".join(f"{part.replace('_', ' ')} {s}-{e}" for part, s, e in gone)
+    return (f"{len(gone)} plant{'s' if len(gone) > 1 else ''} let go, not held (too far to pin, or the "
+            f"foot spins on them): {plants}")
 
 
 def _run_footskate(motion, p, plants):
