@@ -335,9 +335,9 @@ def draw(app) -> None:
     w = float(view.step.info.get("turn_weight", 1.0)) if view.step is not None else 1.0
     imgui.text_wrapped(f"{e.name}, layer {view.index}: {view.curve.n_ctrl} control points ({p.mode} mode, turn {p.turn}: "
                        f"{w:.0%}) - drag a handle; shift-click the path to add one, alt-click a handle to remove it")
-    _control_table(imgui, app, e, view)
-    imgui.text("foot slide within plants (clean-up)")
+    imgui.text("foot slide within plants (clean-up)")  # first: what an edit did, then the coordinates
     _slide_table(imgui, view.step.info.get("footskate") if view.step is not None else None, *slides_shown(e))
+    _control_table(imgui, app, e, view)
 
 
 def _control_table(imgui, app, e, view) -> None:
