@@ -770,6 +770,23 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     assert second < 1e-6, second
     if case == "dropped heel":
         assert ["left_heel", [200, 232]] in r.report["skipped_plants"]
+        why = dict(zip(map(str, r.report["skipped_plants"]), r.report["skipped_why"]))
+        assert why[str(["left_heel", [200, 232]])] == "the foot spins on it"
+
+
+def test_plants_let_go_say_why():
+    """The report names why each plant it lets go was let go; the clean-up layer's summary
+    and its one line carry it (here every plant sliding more than a 1 cm max_slide)."""
+    from mocapviewer.store import evaluate as ev
+    asf, m, fp = setup("07_01")
+    r = footskate_cleanup(m, fp, max_slide=0.01)
+    gone, why = r.report["skipped_plants"], r.report["skipped_why"]
+    assert gone and len(why) == len(gone) and set(why) == {"it slides more than 1 cm"}
+    summary = ev.cleanup_summary(r)
+    assert summary["let_go"] == [[p, s, e, w] for (p, (s, e)), w in zip(gone, why)]
+    p, (s, e) = gone[0]
+    assert f"{p.replace('_', ' ')} {s}-{e} (it slides more than 1 cm)" in ev.let_go_text(summary)
+    assert ev.let_go_text(ev.cleanup_summary(footskate_cleanup(m, fp))) is None
 
 
 def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():

@@ -325,9 +325,9 @@ def test_plants_the_clean_up_lets_go_are_reported():
     r = run_line(ctx, "path_slides walking.amc")
     assert r["ok"], r
     gone = r["result"]["let_go"]
-    assert gone == [["left_toe", 848, 945], ["right_toe", 780, 873]], gone
+    assert gone == [["left_toe", 848, 945, "the foot spins on it"], ["right_toe", 780, 873, "the foot spins on it"]], gone
     assert r["text"].splitlines()[-1].strip() == ev.let_go_text(r["result"])
-    assert "left toe 848-945, right toe 780-873" in r["text"]
+    assert "left toe 848-945 (the foot spins on it), right toe 780-873 (the foot spins on it)" in r["text"]
     assert r["result"]["slides"]["right_toe"]["after_mm"] > 100.0  # what the line explains
     assert run_line(ctx, "move_control_point walking.amc 7 0.35 1.0518")["ok"]  # a smaller bend
     r = run_line(ctx, "path_slides walking.amc")

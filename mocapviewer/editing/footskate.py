@@ -340,6 +340,26 @@ def _pairs_to_drop(hiv, tiv, verdict) -> tuple:
     return drop_h, drop_t
 
 
+class _LetGo(list):
+    """The plants let go, ``[part, [first, last]]`` as the report lists them, and ``why``: per
+    plant the reason the stage that let it go gave (``_because``)."""
+
+    def __init__(self):
+        super().__init__()
+        self.why, self.reason = [], ""
+
+    def extend(self, items) -> None:
+        items = list(items)
+        super().extend(items)
+        self.why.extend([self.reason] * len(items))
+
+
+def _because(skipped: list, why: str) -> None:
+    """The reason for the plants the next stage lets go (kept by a ``_LetGo``)."""
+    if isinstance(skipped, _LetGo):
+        skipped.reason = why
+
+
 def _let_go(ivs: list, dropped: set, part: str, skipped: list, given=()) -> None:
     """Remove the plants ``dropped`` (indices into ``ivs``) and report them as not pinned:
     the caller's plants ``given`` each one bridged (itself when none)."""
@@ -1160,10 +1180,12 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     A = inp.P[:, c.tibia]
     foot = _Foot(A + rotate(Gf, c.heel_offset), A + rotate(Gf, c.toe_offset), length(c.toe_offset - c.heel_offset),
                  inp.mpu, A + rotate(Gf, c.tip_offset))
+    _because(skipped, f"it slides more than {100 * max_slide:.0f} cm")
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
     bridge = _bridger(inp)
     bridged = bridge(hiv, foot.heel)
     toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(bridged, inp.F))
+    _because(skipped, "the foot spins on it")
     given, n_given = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
     # the foot spinning on a heel plant is judged on the plants as given, then again once their
     # breaks are bridged: a plant let go does not depend on whether a neighbour is bridged to it
@@ -1177,6 +1199,7 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
         toes.resplit(~intervals_to_mask(hiv, inp.F))
     tiv, n_heels = toes.ball, len(hiv)
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
+    _because(skipped, "its heel and toe targets are too far apart for the foot")
     _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped, given=given)
     if toes.ball is not tiv or len(hiv) < n_heels:  # plants let go: the targets of those that remain
         tiv = toes.ball
@@ -1592,14 +1615,14 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     except IKError as exc:
         raise FootskateError(str(exc)) from None
     inp = _Input.of(motion, blend, smooth, jit)
-    skipped: list = []
+    skipped = _LetGo()
     legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
     d = _place_root_and_solve(inp, legs)
     out = _write_back(inp, legs, d)
     rep = {"legs": {leg.chain.side: leg.info for leg in legs},
            "root_offset_max_m": float(_norm(d).max() * inp.mpu) if inp.F else 0.0, "blend_frames": inp.W,
            "stretch_stored": any(leg.has_l for leg in legs), "stretch_limit": max_stretch,
-           "skipped_plants": skipped,
+           "skipped_plants": list(skipped), "skipped_why": list(skipped.why),
            "repaired_frames": [int(f) for f in np.flatnonzero(spikes.any(axis=1))] if spikes.size else []}
     return CleanupResult(motion.with_channels(out), rep, d)
 

@@ -363,11 +363,13 @@ def slide_table(before: dict, after: dict) -> dict:
 
 def cleanup_summary(res) -> dict:
     """What a clean-up layer keeps of the clean-up's report: the root's move, whether stretch
-    was stored, and the plants it let go ([part, first, last]: they slide too far to pin, the
-    foot spins on them, or heel and toe targets the foot cannot join; docs/path.md)."""
+    was stored, and the plants it let go ([part, first, last, why]: it slides too far to pin,
+    the foot spins on it, or its heel and toe targets are too far apart; docs/path.md)."""
+    gone = res.report.get("skipped_plants", [])
+    why = res.report.get("skipped_why", [""] * len(gone))
     return {"root_offset_max_m": res.report["root_offset_max_m"],
             "stretch_stored": res.report.get("stretch_stored", False),
-            "let_go": [[part, int(s), int(e)] for part, (s, e) in res.report.get("skipped_plants", [])]}
+            "let_go": [[part, int(s), int(e), w] for (part, (s, e)), w in zip(gone, why)]}
 
 
 def let_go_text(info) -> str | None:
@@ -376,9 +378,8 @@ def let_go_text(info) -> str | None:
     gone = info.get("let_go") if isinstance(info, Mapping) else None
     if not gone:
         return None
-    plants = ", ".join(f"{part.replace('_', ' ')} {s}-{e}" for part, s, e in gone)
-    return (f"{len(gone)} plant{'s' if len(gone) > 1 else ''} let go, not held (too far to pin, or the "
-            f"foot spins on them): {plants}")
+    plants = ", ".join(f"{part.replace('_', ' ')} {s}-{e} ({why})" for part, s, e, why in gone)
+    return f"{len(gone)} plant{'s' if len(gone) > 1 else ''} let go, not held: {plants}"
 
 
 def _run_footskate(motion, p, plants):
