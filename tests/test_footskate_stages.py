@@ -47,7 +47,7 @@ def bent(walk):
     n = np.array([d[1], -d[0]]) / np.linalg.norm(d)
     e = P.edit_path(m, c, c.moved(i, c.ctrl[i] + n * 1.0 / m.skeleton.metres_per_unit)).motion
     inp = fs._Input.of(e, fs.DEFAULT_BLEND_S, fs.DEFAULT_SMOOTH_S)
-    skipped = []
+    skipped = fs.LetGo()
     legs = [fs._build_leg(inp, c, fp, fs.DEFAULT_MAX_SLIDE, fs.DEFAULT_MARGIN, fs.DEFAULT_STRETCH, skipped)
             for c in ik.leg_chains(e)]
     before = [leg.Astar.copy() for leg in legs]
@@ -62,7 +62,7 @@ def test_pinnable_lets_go_far_sliding_plants_and_bridges_short_breaks():
     x[50:71] = np.linspace(0.0, 0.5, 21)  # the third plant slides 0.5 m
     x[71:] = 0.5
     pts = np.column_stack([x, np.zeros(F), np.zeros(F)])
-    skipped = []
+    skipped = fs.LetGo()
     ivs = fs._pinnable(inp, {"left_heel": [[0, 20], [23, 40], [50, 70], [75, 200]]}, "left_heel", pts, 0.3, skipped)
     ivs = fs._bridger(inp)(ivs, pts)  # (the clean-up bridges them once it has judged the spins)
     assert ivs == [(0, 40), (75, 79)]  # a 2-frame break with the point still: one plant; clipped to F
@@ -384,7 +384,7 @@ def test_a_toe_plant_the_join_check_lets_go_is_not_pinned(walk, monkeypatch):
         return "toe" if len(calls) == 1 else None
     monkeypatch.setattr(fs, "_join_verdict", verdict)
     inp = fs._Input.of(m, fs.DEFAULT_BLEND_S, fs.DEFAULT_SMOOTH_S)
-    skipped = []
+    skipped = fs.LetGo()
     leg = fs._build_leg(inp, ik.leg_chains(m)[0], fp, fs.DEFAULT_MAX_SLIDE, fs.DEFAULT_MARGIN,
                         fs.DEFAULT_STRETCH, skipped)
     gone = [iv for part, iv in skipped if part == "left_toe"]
@@ -408,7 +408,7 @@ def test_a_jointed_midfoot_is_held_at_the_points_that_move_on_it():
     chains = ik.leg_chains(m)
     assert [c.per_frame for c in chains] == [True, True] and chains[0].toe_offset.shape == (m.n_frames, 3)
     inp = fs._Input.of(m, fs.DEFAULT_BLEND_S, fs.DEFAULT_SMOOTH_S)
-    skipped = []
+    skipped = fs.LetGo()
     legs = [fs._build_leg(inp, c, fp, fs.DEFAULT_MAX_SLIDE, fs.DEFAULT_MARGIN, fs.DEFAULT_STRETCH, skipped)
             for c in chains]
     d = fs._place_root_and_solve(inp, legs)

@@ -56,6 +56,7 @@ import numpy as np
 from ..core import filters
 from ..core.bodyparts import FOOT_PARTS, leg_points
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
+from ..core.rotations import rotate
 
 METHODS = ("threshold", "knee", "auto")
 REFERENCE_HEIGHT_M = 1.70  # the size the metric thresholds are tuned for
@@ -204,11 +205,6 @@ def _heel_offsets(skel, legs) -> dict:
     return out
 
 
-def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(F, 3) ``R[f] @ v`` for a strided (F, 3, 3) view (three multiply-adds: faster than matmul there)."""
-    return R[:, :, 0] * v[0] + R[:, :, 1] * v[1] + R[:, :, 2] * v[2]
-
-
 def point_joints(skel, legs=None) -> dict:
     """{side: {"heel": j, "toe": j, "tip": j}}: the joint whose rotation carries the heel
     point (from the ankle), the joint whose end is the ball, the joint whose rotation carries
@@ -229,11 +225,11 @@ def foot_points(motion, tips: bool = False) -> dict:
     P, R = fk.positions, fk.rotations
     out = {}
     for side, lj in legs.items():
-        out[f"{side}_heel"] = P[:, lj["shin"]] + _rotate(R[:, joints[side]["heel"]], offs[side])
+        out[f"{side}_heel"] = P[:, lj["shin"]] + rotate(R[:, joints[side]["heel"]], offs[side])
         out[f"{side}_toe"] = P[:, joints[side]["toe"]].copy()
     if tips:
         for side, (j, off) in toe_offsets(skel, legs).items():
-            out[f"{side}_tip"] = out[f"{side}_toe"] + _rotate(R[:, j], off)
+            out[f"{side}_tip"] = out[f"{side}_toe"] + rotate(R[:, j], off)
     return out
 
 

@@ -235,9 +235,10 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
         imgui.end_table()
     imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
                         + ("; the slides as last measured, again when the drag ends" if during_drag else ""))
-    if ev.let_go_text(report):
+    gone = ev.let_go_text(report)
+    if gone:
         imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.75, 0.3, 1.0))
-        imgui.text_wrapped(ev.let_go_text(report))
+        imgui.text_wrapped(gone)
         imgui.pop_style_color()
 
 

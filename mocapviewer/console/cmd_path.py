@@ -193,7 +193,8 @@ def cmd_path_slides(ctx, args):
                      f"{e.name}: the path edit ran no clean-up (not moved yet, or path_cleanup {e.name} off)")
     lines = [f"{e.name}: slide within plants (mm) before -> after the path edit's clean-up"]
     lines += [f"  {part}: {v['before_mm']:.1f} -> {v['after_mm']:.2f}" for part, v in table.items()]
-    lines += [f"  {ev.let_go_text(info)}"] if ev.let_go_text(info) else []
+    gone = ev.let_go_text(info)
+    lines += [f"  {gone}"] if gone else []
     return Reply({"slides": table, **info}, "\n".join(lines))
 
 
@@ -289,8 +290,9 @@ def cmd_footskate(ctx, args):
     worst_b = max(v["before_mm"] for v in slides.values())
     worst_a = max(v["after_mm"] for v in slides.values())
     text = f"{e.name}: worst planted slide {worst_b:.1f} mm -> {worst_a:.1f} mm"
-    if ev.let_go_text(step.info):
-        text += f"; {ev.let_go_text(step.info)}"
+    gone = ev.let_go_text(step.info)
+    if gone:
+        text += f"; {gone}"
     i = e.layer_index("footskate")
     above = [x.kind for x in e.edits[i + 1:] if x.enabled]
     info["layers_above"] = above

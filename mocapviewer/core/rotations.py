@@ -83,7 +83,7 @@ def axis_angle_matrices(axis: np.ndarray, ang: np.ndarray) -> np.ndarray:
 def rotate(G: np.ndarray, v: np.ndarray) -> np.ndarray:
     """(N, 3) the vectors ``v`` turned by the rotations G (N, 3, 3): one vector (3,) for all
     of them, or one per rotation (N, 3).  (One vector: a single (3N, 3) product, several times
-    faster than numpy's stacked matmul of 3x3 matrices.)"""
+    faster than numpy's stacked matmul of 3x3 matrices, strided views of joints included.)"""
     if v.ndim == 1:
         return (G.reshape(-1, 3) @ v).reshape(G.shape[:-1])
     return np.einsum("nij,nj->ni", G, v)

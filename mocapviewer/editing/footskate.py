@@ -71,7 +71,7 @@ from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_interval
 from ..core.kinematics import channels_from_local_rotations
 from ..core.rotations import IDENTITY_QUAT, hemisphere_align, matrices_to_quats, quats_to_matrices, rotate, swing_matrices
 from ..core._jit import lazy_njit
-from .ik import HAVE_JIT, FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, length, reach, unit
+from .ik import HAVE_JIT, FixedPoint, IKError, LegChain, LegInput, cross, fixed_point, foot_pose, leg_chains, offset_at, reach, unit
 
 PARTS = FOOT_PARTS
 DEFAULT_STRETCH = 0.03
@@ -340,24 +340,21 @@ def _pairs_to_drop(hiv, tiv, verdict) -> tuple:
     return drop_h, drop_t
 
 
-class _LetGo(list):
+class LetGo(list):
     """The plants let go, ``[part, [first, last]]`` as the report lists them, and ``why``: per
-    plant the reason the stage that let it go gave (``_because``)."""
+    plant the reason given by the stage that let it go (``because``, before the stage)."""
 
     def __init__(self):
         super().__init__()
         self.why, self.reason = [], ""
 
+    def because(self, why: str) -> None:
+        self.reason = why
+
     def extend(self, items) -> None:
         items = list(items)
         super().extend(items)
         self.why.extend([self.reason] * len(items))
-
-
-def _because(skipped: list, why: str) -> None:
-    """The reason for the plants the next stage lets go (kept by a ``_LetGo``)."""
-    if isinstance(skipped, _LetGo):
-        skipped.reason = why
 
 
 def _let_go(ivs: list, dropped: set, part: str, skipped: list, given=()) -> None:
@@ -1166,26 +1163,26 @@ def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, of
     ramp = _pivot_ramp(inp, mh, hand_over)[k]
     want = np.minimum(Dnow[k], R[k])
     r2 = Drig + ramp * (want - Drig)
-    Astar[k] = _pivot_ankle(Tt[k], length(offset[k] if offset.ndim == 2 else offset), H[k], r2, Astar[k],
+    Astar[k] = _pivot_ankle(Tt[k], np.linalg.norm(offset_at(offset, k), axis=-1), H[k], r2, Astar[k],
                             rmax=np.maximum(R[k], r2), jit=inp.jit)
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
-               max_stretch: float, skipped: list) -> Leg:
+               max_stretch: float, skipped: LetGo) -> Leg:
     """Stages 1 and 2 for one leg: the plants it can pin, their targets, the ankle targets
     and the reach (never less than the input's own extension: a walk's stance leg is all but
     straight, and allowing less lowers the root through every stance; else ``margin`` of the
     straight leg)."""
     Gf = inp.G[:, c.foot if c.foot is not None else c.tibia]
     A = inp.P[:, c.tibia]
-    foot = _Foot(A + rotate(Gf, c.heel_offset), A + rotate(Gf, c.toe_offset), length(c.toe_offset - c.heel_offset),
+    foot = _Foot(A + rotate(Gf, c.heel_offset), A + rotate(Gf, c.toe_offset), np.linalg.norm(c.toe_offset - c.heel_offset, axis=-1),
                  inp.mpu, A + rotate(Gf, c.tip_offset))
-    _because(skipped, f"it slides more than {100 * max_slide:.0f} cm")
+    skipped.because(f"it slides more than {100 * max_slide:.0f} cm")
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
     bridge = _bridger(inp)
     bridged = bridge(hiv, foot.heel)
     toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(bridged, inp.F))
-    _because(skipped, "the foot spins on it")
+    skipped.because("the foot spins on it")
     given, n_given = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
     # the foot spinning on a heel plant is judged on the plants as given, then again once their
     # breaks are bridged: a plant let go does not depend on whether a neighbour is bridged to it
@@ -1199,7 +1196,7 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
         toes.resplit(~intervals_to_mask(hiv, inp.F))
     tiv, n_heels = toes.ball, len(hiv)
     Th, Tt = _plant_targets(inp, foot, hiv, tiv)
-    _because(skipped, "its heel and toe targets are too far apart for the foot")
+    skipped.because("its heel and toe targets are too far apart for the foot")
     _drop_pairs(hiv, toes, partial(_join_verdict, foot, Th, Tt), c.side, skipped, given=given)
     if toes.ball is not tiv or len(hiv) < n_heels:  # plants let go: the targets of those that remain
         tiv = toes.ball
@@ -1290,7 +1287,7 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     left = np.minimum((1.0 - ramp[fr]) / np.maximum(1.0 - ramp[k], 1e-12)[plant], 1.0)
     left = np.maximum(left, 1.0 - _smoothstep((fr - k[plant]) / (inp.W + 1.0)))  # at least over a blend window
     r2 = leg.want[fr] + (_norm(ank - H[k]) - leg.want[k])[plant] * left
-    leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], length(cf.tip_offset), H[fr], r2, rigid,
+    leg.Astar[fr] = _pivot_ankle(leg.Tp[fr], np.linalg.norm(cf.tip_offset, axis=-1), H[fr], r2, rigid,
                                  rmax=np.maximum(leg.R[fr], r2), jit=inp.jit)
 
 
@@ -1615,7 +1612,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
     except IKError as exc:
         raise FootskateError(str(exc)) from None
     inp = _Input.of(motion, blend, smooth, jit)
-    skipped = _LetGo()
+    skipped = LetGo()
     legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
     d = _place_root_and_solve(inp, legs)
     out = _write_back(inp, legs, d)

@@ -133,13 +133,13 @@ class LegChain:
         taken there, constant ones as they are."""
         if not self.per_frame:
             return self
-        return replace(self, heel_offset=self.heel_offset[k], toe_offset=self.toe_offset[k],
-                       tip_offset=self.tip_offset[k])
+        return replace(self, heel_offset=offset_at(self.heel_offset, k), toe_offset=offset_at(self.toe_offset, k),
+                       tip_offset=offset_at(self.tip_offset, k))
 
 
-def length(offset: np.ndarray):
-    """|offset|: a number for a constant offset (3,), (N,) for per-frame ones (N, 3)."""
-    return np.linalg.norm(offset) if offset.ndim == 1 else np.linalg.norm(offset, axis=1)
+def offset_at(offset: np.ndarray, k) -> np.ndarray:
+    """An offset at the frames ``k``: per-frame offsets (N, 3) taken there, one (3,) as it is."""
+    return offset[k] if offset.ndim == 2 else offset
 
 
 def _rot_dofs(j):
@@ -354,7 +354,7 @@ def solve_foot(skel, ch: LegChain, G_tibia, L_foot_in, foot_in_deg, v) -> tuple[
     if ch.foot is None or ch.foot_kind == "fixed":
         return foot_in_deg, np.matmul(G_tibia, L_foot_in)
     C, Ci = skel.C[ch.foot], skel.Cinv[ch.foot]
-    dhat = ch.toe_offset / np.maximum(length(ch.toe_offset), 1e-300)[..., None]
+    dhat = unit(ch.toe_offset)
     if ch.foot_kind == "two":
         d_loc = dhat @ Ci.T
         Gt_T = np.transpose(G_tibia, (0, 2, 1))
@@ -762,7 +762,7 @@ def fixed_point(skel, ch: LegChain, legin: LegInput, H, A, v, mh, mt, Th, Tt, ma
 def _fixed_point_numpy(skel, ch, legin, H, A, v, mh, mt, Th, Tt, ms, tol, iterations) -> FixedPoint:
     """:func:`fixed_point` with solve_leg / solve_foot, each step on the frames still missing."""
     both = mh & mt
-    tl = np.broadcast_to(length(ch.toe_offset), (len(H),))[:, None]
+    tl = np.broadcast_to(np.linalg.norm(ch.toe_offset, axis=-1), (len(H),))[:, None]
     act = np.arange(len(H))
     sol, fo, its = None, None, 0
     errs = np.zeros(len(H))
