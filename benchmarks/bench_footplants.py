@@ -147,6 +147,7 @@ def naive_threshold(motion, params=fp.DEFAULT_PARAMS):
                 q = f"{side}_toes"
                 sm[q] = _smooth(end.tolist(), kern, r)
                 height[q] = [(v[1] - levels[f"{side}_toe"] - b * v[0] - c * v[2]) * mpu for v in sm[q]]
+        sm["root"] = _smooth(motion.fk().positions[:, 0].tolist(), kern, r)  # the body's speed: a drag's bound
         hsp = {p: _hspeed(sm[p], fps, mpu) for p in sm}
         result = naive_read(result, height, vspeed, hsp, sm, sp, params, n, fps, mpu)
     return result
@@ -336,7 +337,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
         cores = {w: _naive_cores(masks[w], win, H[f"{side}_{w}"], hold, have, lift, n, fps) for w in ("heel", "toe")}
         moving = {"heel": None, "toe": [v > sp.speed for v in HS[f"{side}_toe"]]}
         heel_slides = [v > R["heel_speed"] for v in HS[f"{side}_heel"]]
-        res = {w: [False] * n for w in ("heel", "toe")}
+        res = {w: [False] * n for w in ("heel", "toe", "drag")}
         for k, (a, b) in enumerate(win):
             lo = max(win[k - 1][1] + 1 if k else 0, a - reach)
             hi = win[k + 1][0] - 1 if k + 1 < len(win) else n - 1
@@ -371,6 +372,13 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                         tip_level = _level_at(H[f"{side}_tip"], c0, c1, hold, fp.LEVEL_FRONT, have)[0]
                         to = _toe_off(side, e, hi, tip_level, H, HS, SM, R, n, fps, mpu, sp.speed,
                                     cut=c0 == 0 and not flat)
+                    if w == "toe" and to is not None:  # a drag: the ball on the floor, slower than the body
+                        f = to + 1
+                        while f <= hi and H[f"{side}_toe"][f] <= lift and HS[f"{side}_toe"][f] < HS["root"][f]:
+                            res["drag"][f] = True
+                            f += 1
+                        if f - 1 > to:
+                            to = None if f - 1 == n - 1 else f - 1
                     if w == "toe" and first:
                         ts = st
                     first = False
@@ -379,7 +387,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     for f in range(0 if st is None else st, end + 1):
                         res[w][f] = True
                     start, c = end + 1, _naive_next(masks[w], h, c, end, hold, have, R[f"up_{w}"], lift, moving[w])
-        for w in ("heel", "toe"):
+        for w in ("heel", "toe", "drag"):
             out[f"{side}_{w}"] = _runs_of(res[w])
     return out
 

@@ -61,15 +61,19 @@ def labelled(*names, folder=GAIT):
 
 
 def check_shape(d, n):
-    assert set(d) == set(fp.FOOT_PARTS) | {"method", "frames", "steps", "contact"}
+    assert set(d) == set(fp.FOOT_PARTS) | set(fp.DRAG_PARTS) | {"method", "frames", "steps", "contact"}
     assert d["frames"] == n
-    for p in fp.FOOT_PARTS:
+    for p in fp.FOOT_PARTS + fp.DRAG_PARTS:
         ivs = d[p]
         for s, e in ivs:
             assert isinstance(s, int) and isinstance(e, int)
             assert 0 <= s <= e < n
         for (s0, e0), (s1, e1) in zip(ivs, ivs[1:]):
             assert e0 + 1 < s1  # sorted, disjoint, not touching
+    for side in ("left", "right"):  # a drag is part of a toe interval, after its toe strike
+        toe = fp.intervals_to_mask(d[f"{side}_toe"], n)
+        for s, e in d[f"{side}_drag"]:
+            assert toe[s:e + 1].all() and s > 0 and toe[s - 1], (side, s, e)
 
 
 def scored(m, L, method):
@@ -549,7 +553,7 @@ def test_vectorised_equals_naive_per_frame_reference():
         m = mocapviewer.load(asf, amc)
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
-        assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS)
+        assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS + fp.DRAG_PARTS)
 
 
 def test_a_tap_starts_where_the_point_is_down_and_no_longer_slides():
@@ -574,20 +578,92 @@ def test_a_tap_starts_where_the_point_is_down_and_no_longer_slides():
     assert core(np.zeros(n, bool)) is None  # it never left
 
 
+def test_a_drag_is_contact_but_no_hold():
+    """137_16 (the drunk walk): the left forefoot slides on and under the floor at 735-752
+    while the right foot swings; both labellers read toe contact there (c to 748, g to 751).
+    The toe interval carries on over the drag (its toe off at the drag's end), its frames are
+    ``left_drag``, the contact point there is "drag", and every drag frame is one by the
+    definition -- the ball within ``lift`` of its level (or under it), sliding slower than the
+    root -- while the frame after a drag is not, or starts the next contact."""
+    m = mocapviewer.load(ASSETS / "137.asf", ASSETS / "137_16.amc")
+    d = fp.detect_footplants(m)
+    n = m.n_frames
+    assert any(s <= 735 and 752 <= e for s, e in d["left_drag"]), d["left_drag"]
+    step = next(st for st in d["steps"]["left"] if st["toe_strike"] is not None and st["toe_strike"] <= 740
+                and (st["toe_off"] or n) >= 740 and st["toe_strike"] >= 700)
+    assert step["toe_off"] >= 748
+    sig = fp.signals(m)
+    lift = fp._Reading.of(sig, fp.DEFAULT_PARAMS).lift
+    held = fp.holds(d)
+    for side in ("left", "right"):
+        h, v, body = sig.height[f"{side}_toe"], fp._horizontal_speed(sig, f"{side}_toe"), sig.body_speed
+        drag = fp.intervals_to_mask(d[f"{side}_drag"], n)
+        heel = fp.intervals_to_mask(d[f"{side}_heel"], n)
+        assert not (drag & fp.intervals_to_mask(held[f"{side}_toe"], n)).any()  # no drag frame is held
+        shown = np.zeros(n, bool)
+        for s, e, pt in d["contact"][side]:
+            if pt == "drag":
+                shown[s:e + 1] = True
+        assert (shown == (drag & ~heel)).all()  # "drag" where the heel does not hold the foot
+        for s, e in d[f"{side}_drag"]:
+            assert (h[s:e + 1] <= lift).all() and (v[s:e + 1] < body[s:e + 1]).all(), (side, s, e)
+            f = e + 1
+            assert f == n or h[f] > lift or v[f] >= body[f] or any(a == f for a, _ in held[f"{side}_toe"]), (side, s, e)
+    assert sum(len(v) for k, v in d.items() if k.endswith("_drag")) >= 5
+
+
+def test_the_users_toe_lane_keeps_none_of_the_detectors_drags():
+    """In the store: the detector's drags come with its toe lanes (print_footplants shows
+    them and their "drag" contact); a foot whose toe lane the user sets keeps none (they were
+    read on the detector's toe intervals), the other foot keeps its own (read again by the
+    detection the user's lane calibrates); undo brings them back."""
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")["ok"]
+    r0 = run_line(c, "print_footplants 137_16.amc")["result"]
+    assert r0["left_drag"] and r0["right_drag"]
+    assert any(pt == "drag" for _, _, pt in r0["contact"]["left"])
+    assert "left_drag" in run_line(c, "print_footplants 137_16.amc")["text"]
+    assert run_line(c, "set_footplants 137_16.amc left_toe 700 760")["ok"]
+    r1 = run_line(c, "print_footplants 137_16.amc")["result"]
+    assert r1["left_toe"] == [[700, 760]] and r1["left_drag"] == [] and r1["right_drag"]
+    assert not any(pt == "drag" for _, _, pt in r1["contact"]["left"])
+    c.store.undo()
+    assert run_line(c, "print_footplants 137_16.amc")["result"]["left_drag"] == r0["left_drag"]
+
+
+def test_a_clean_up_pins_no_drag():
+    """The clean-up given the detector's answer pins its holds (``holds``: the toe intervals
+    without their drags), exactly as given the holds themselves; given the toe intervals alone
+    it would pin the drags too."""
+    from mocapviewer.editing.footskate import footskate_cleanup
+    m = mocapviewer.load(ASSETS / "137.asf", ASSETS / "137_16.amc")
+    m = m.with_channels(np.ascontiguousarray(m.channels[600:800]))
+    d = fp.detect_footplants(m)
+    assert d["left_drag"], d["left_drag"]
+    a = footskate_cleanup(m, d).motion.channels
+    b = footskate_cleanup(m, fp.holds(d)).motion.channels
+    c = footskate_cleanup(m, {p: d[p] for p in fp.FOOT_PARTS}).motion.channels
+    assert np.array_equal(a, b)
+    assert np.abs(a - c).max() > 1.0
+
+
 @needs_shared
 def test_a_ball_still_sliding_after_its_toe_off_has_not_planted_again():
-    """49_04's right foot after the leap's landing: its toe plant ends at 239 and the ball
-    slides on at 0.4 m/s, low; a frame at the ball's level while it still slides is no new
-    contact (a tap needs the point to come back down and hold): no one-frame toe plant at 240.
-    The naive per-frame reference agrees."""
+    """49_04's right foot after the leap's landing: its toes leave at 239 by the toe-off
+    readings and the ball slides on at 0.4 m/s, low; a frame at the ball's level while it
+    still slides is no new contact (a tap needs the point to come back down and hold): no
+    one-frame toe plant at 240, no extra step.  It is a drag (on the floor, slower than the
+    body: 240-243, where the ball is 5 mm up), carried by the same contact.  The naive
+    per-frame reference agrees."""
     import importlib.util
     spec = importlib.util.spec_from_file_location("bench_footplants", ROOT / "benchmarks" / "bench_footplants.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     m = mocapviewer.load(shared_file("cmu/49/49.asf"), shared_file("cmu/49/49_04.amc"))
     d = fp.detect_footplants(m, "threshold")
-    assert d["right_toe"][-1] == [228, 239], d["right_toe"]
+    assert d["right_toe"][-1] == [228, 243] and d["right_drag"] == [[240, 243]], (d["right_toe"], d["right_drag"])
     assert [st["toe_strike"] for st in d["steps"]["right"]] == [18, 101, 228]
+    assert d["steps"]["right"][-1]["toe_off"] == 243
     moving = m.with_channels(m.channels[:245])  # without its copies of frame 244 (the reference reads every frame)
     assert bench.naive_threshold(moving)["right_toe"] == fp.detect_footplants(moving, "threshold")["right_toe"]
 
@@ -609,7 +685,7 @@ def test_a_heel_that_lifts_off_before_its_level_is_two_contacts():
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     ref = bench.naive_threshold(m)
-    assert all(ref[p] == d[p] for p in fp.FOOT_PARTS)
+    assert all(ref[p] == d[p] for p in fp.FOOT_PARTS + fp.DRAG_PARTS)
 
 
 def test_rocking_is_bridged_but_a_tap_is_not():

@@ -32,6 +32,18 @@ def test_move_edge_clamps_to_neighbours_and_length():
     assert pf.move_edge(ivs, 1, "start", 15, 100) == [[10, 20], [22, 60]]
 
 
+def test_the_view_pages_with_the_clock():
+    """The lanes' first frame stays while the clock is in view and recentres on it once it
+    leaves (or at first); clamped to the clip."""
+    assert pf.view_start(None, 100, 40, 316) == 80
+    assert pf.view_start(80, 110, 40, 316) == 80       # still in view: no scroll
+    assert pf.view_start(80, 119, 40, 316) == 80
+    assert pf.view_start(80, 120, 40, 316) == 100      # out of view: centred again
+    assert pf.view_start(80, 5, 40, 316) == 0          # clamped at the start ...
+    assert pf.view_start(None, 310, 40, 316) == 276    # ... and at the end
+    assert pf.view_start(300, 305, 40, 316) == 276     # a zoom-out shrinks what is left
+
+
 def test_add_and_delete_intervals():
     ivs = [[10, 20], [60, 70]]
     assert pf.add_interval(ivs, 40, 100, half=5) == [[10, 20], [35, 45], [60, 70]]
@@ -91,6 +103,25 @@ def test_markers_under_planted_feet_only():
                and abs(p["points"][0, 1] - x[1]) < 0.05 for p in pts)
     assert run_line(c, "show 07_01.amc off")["ok"]
     assert pf.plant_markers(app) == []
+
+
+def test_no_marker_under_a_drag_and_the_track_shows_it():
+    """137_16's dragging left forefoot: its toe lane is in contact there but holds nothing --
+    no marker (``planted_at``), a dark lower half on the lane (``lane_pivots(.., "drag")``);
+    the same lane's held frames have their marker."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")["ok"]
+    e = c.store.get("137_16.amc")
+    fp = e.effective_footplants()
+    r = run_line(c, "print_footplants 137_16.amc")["result"]
+    s, t = max(fp["left_drag"], key=lambda iv: iv[1] - iv[0])
+    mid = (s + t) // 2
+    assert any(a <= mid <= b for a, b in fp["left_toe"]) and "left_toe" not in pf.planted_at(fp, mid)
+    assert (s, t) in pf.lane_pivots(r, "left_toe", "drag") and pf.lane_pivots(r, "left_heel", "drag") == []
+    held = next(a for a, b in fp["left_toe"] if a <= s <= b)  # the plant the drag follows: held at its start
+    assert "left_toe" in pf.planted_at(fp, held + 1)
 
 
 def test_the_track_shows_the_motions_events_and_pivots():
@@ -215,6 +246,21 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         ctx.yield_(2)
         f0, f1 = pf.lane_geometry()["frames"]
         seen["zoomed_span"] = f1 - f0 + 1
+        # zoomed in, a double-click away from the view's centre adds there too (its first click
+        # moves the clock; the view must not scroll under the second)
+        rt = store.get(name).effective_footplants()["right_toe"]
+        free = [f for f in range(int(f0) + 3, int(f0 + 0.3 * (f1 - f0))) if not any(s - 2 <= f <= t + 2 for s, t in rt)]
+        seen["free"] = free
+        if free:
+            _, ry0, _, ry1 = pf.lane_geometry()["right_toe"]
+            n4 = len(store.history())
+            ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(free[0]), (ry0 + ry1) / 2))
+            ctx.yield_(1)
+            ctx.mouse_double_click(0)
+            ctx.yield_(2)
+            rt4 = store.get(name).effective_footplants()["right_toe"]
+            seen["zoomed_added"] = [iv for iv in rt4 if iv not in rt]
+            seen["zoomed_steps"] = len(store.history()) - n4
         pf._ui["zoom"] = z0
         ctx.yield_(1)
         seen["errors"] = [t for t, k in app.console.lines if k == "err"]
@@ -236,5 +282,9 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     assert seen["delete_steps"] == 1 and seen["added"][0] not in seen["after_delete"]
     assert seen["redetect_steps"] == 1
     assert 70 <= seen["zoomed_span"] <= 90  # 316 frames / 4
+    assert seen["free"], "no free frame in the zoomed view's first third"
+    assert seen["zoomed_steps"] == 1 and len(seen["zoomed_added"]) == 1, seen
+    s, t = seen["zoomed_added"][0]
+    assert s <= seen["free"][0] <= t
     assert seen["restored"] == b
     assert not seen["errors"], seen["errors"]

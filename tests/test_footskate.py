@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import mocapviewer
-from mocapviewer.analysis.footplants import detect_footplants, foot_points
+from mocapviewer.analysis.footplants import detect_footplants, foot_points, holds
 from mocapviewer.core.kinematics import local_rotations
 from mocapviewer.editing import ik
 from mocapviewer.editing import path as P
@@ -545,8 +545,7 @@ def test_bent_dance_cleanup_does_not_pop(trial, metres, tmp_path):
     assert not bad, bad
     assert max_angle_steps(e.motion)[0] <= 1.6 * max_angle_steps(m)[0]  # and the edit's turn stays moderate
     skipped = {(p, tuple(iv)) for p, iv in r.report["skipped_plants"]}
-    held = {p: [iv for iv in v if (p, tuple(iv)) not in skipped] for p, v in plants.items()
-            if p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    held = {p: [iv for iv in v if (p, tuple(iv)) not in skipped] for p, v in holds(plants).items()}
     assert sum(len(v) for v in held.values()) >= 4
     assert max(max(v) for v in foot_slides(back, held).values() if v) <= 0.002
 
@@ -757,7 +756,7 @@ def test_chain_placement_backwards_with_a_held_toe_and_after_a_drop(case):
     if case == "reversed":
         m = Motion(m.skeleton, np.ascontiguousarray(m.channels[::-1]), fps=m.fps, name="rev")
     fp = detect_footplants(m)
-    plants = {p: [list(map(int, iv)) for iv in fp[p]] for p in parts}
+    plants = {p: [list(map(int, iv)) for iv in holds(fp)[p]] for p in parts}  # what a clean-up pins
     if case == "held toe":
         assert [255, 322] in plants["left_toe"]
         plants["left_toe"] = [iv if iv != [255, 322] else [297, 302] for iv in plants["left_toe"]]
@@ -799,7 +798,7 @@ def test_chained_plants_of_a_rocking_foot_are_placed_along_the_chain():
     from conftest import shared_file
     m = mocapviewer.load(str(shared_file("cmu/131/131.asf")), str(shared_file("cmu/131/131_04.amc")))
     fp = detect_footplants(m)
-    plants = {p: [list(iv) for iv in fp[p]] for p in ("left_heel", "left_toe", "right_heel", "right_toe")}
+    plants = holds(fp)  # what a clean-up pins (without the drags)
     assert [240, 327] in plants["left_heel"] and [216, 219] in plants["left_toe"] and [255, 322] in plants["left_toe"]
     r = footskate_cleanup(m, plants)
     assert not r.report["skipped_plants"]

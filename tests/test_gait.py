@@ -63,8 +63,7 @@ KNOWN = {
                  "support), 7.2 % (e, second/07_12.json) and 8.6 % (i, third/07_12.json): the labels "
                  "break the bound too",
     "137_16.amc": "drunk walk: both feet up at 674-676 and 685-701 (its labellers saw the same stagger, "
-                  "675-701 and 668-702) and at 723-728, 735-746, 931-933 where the feet drag "
-                  "or sink 5-10 cm below the fitted floor",
+                  "675-701 and 668-702; test_the_drunks_only_flight_is_its_stagger)",
     "49_04.amc": "run, leap: both feet down at frame 18 (0.4 %): the left toe off and the right toe "
                  "strike on the same frame, in the run's first steps from 0.8 m/s; its labeller reads the "
                  "same at frame 19 (l, tests/data/labels/gait/49_04.json: the right toes land at 11 while the "
@@ -140,6 +139,14 @@ def _param(t):
 def test_gait_sanity(kind, asf, amc):
     r = sanity(kind, asf, amc)
     assert not broken(kind, r), (broken(kind, r), r["flight"], r["double"])
+
+
+def test_the_drunks_only_flight_is_its_stagger():
+    """137_16 (assets): the gait-sanity failure left is the stagger its labellers read too;
+    its feet dragging on and under the floor (723-728, 735-746, 931-933) are contact."""
+    m = mocapviewer.load(ASSETS / "137.asf", ASSETS / "137_16.amc")
+    r = supported(fp.detect_footplants(m), m.n_frames, judged(m, "stylized"))
+    assert broken("stylized", r) == ["both feet up at [674, 676]", "both feet up at [685, 701]"]
 
 
 def _label_files():

@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 from ..core import filters
-from ..core.bodyparts import FOOT_PARTS, leg_points
+from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, leg_points
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
 from ..core.rotations import rotate
 
@@ -332,6 +332,7 @@ class Signals:
     vspeed: dict = field(repr=False, default_factory=dict)  # vertical velocity (m/s), (F,) per point
     hspeed: dict = field(repr=False, default_factory=dict)  # horizontal speed (m/s), filled on first use
     smooth_points: dict = field(repr=False, default_factory=dict)  # smoothed positions (file units), tips and toes ends too
+    body_speed: np.ndarray | None = field(repr=False, default=None)  # (F,) the root's horizontal speed (m/s), smoothed
 
     def positions_m(self, part: str):
         """(F, 3) positions of a point in metres (None when the points are not kept)."""
@@ -435,7 +436,19 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
             if t is not None:
                 height[f"{side}_{q}"] = (t[:, 1] - levels[f"{side}_toe"] - b * t[:, 0] - c * t[:, 2]) * mpu
     ground = min(levels.values())
-    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed, smooth_points=sm)
+    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed, smooth_points=sm,
+                   body_speed=_body_speed(motion, sp.smooth))
+
+
+def _body_speed(motion, smooth: float) -> np.ndarray:
+    """(F,) the root's horizontal speed (m/s), smoothed like the foot points."""
+    n = motion.n_frames
+    if n < 2:
+        return np.zeros(n)
+    x = motion.fk().positions[:, 0][:, [0, 2]]
+    if smooth > 0 and n > 3:
+        x = filters.gaussian_filter1d(x, smooth)
+    return np.hypot(*np.gradient(x, axis=0).T) * (motion.fps * motion.skeleton.metres_per_unit)
 
 
 def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
@@ -893,7 +906,7 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
     window (a tap) has another contact there.  Returns (masks: ``*_heel`` = [heel strike, heel
     off], ``*_toe`` = [toe strike, toe off]; {side: [step dicts]}).  Loops over the steps."""
     n = masks[FOOT_PARTS[0]].size
-    out = {p: np.zeros(n, dtype=bool) for p in FOOT_PARTS}
+    out = {p: np.zeros(n, dtype=bool) for p in FOOT_PARTS + DRAG_PARTS}
     steps = {"left": [], "right": []}
     if n == 0 or not sig.points:
         return out, steps
@@ -915,6 +928,8 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
                     s, e, to = _contact(sig, side, what, tracks[what], rd, start, hi, c[0], c[1], tracks["tip"],
                                         ts if what == "heel" else None, flat)
                     ts = None  # only the first heel contact waits for the toe strike
+                    if what == "toe" and to is not None:
+                        to = _drag(sig, side, rd, to, hi, out[f"{side}_drag"])
                     last = to if what == "toe" else e
                     end = n - 1 if last is None else last
                     out[f"{side}_{what}"][0 if s is None else s:end + 1] = True
@@ -922,6 +937,24 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
                     start, c = end + 1, _next_core(mask, tracks[what], rd, what, end, c)
             steps[side] += _steps_of(found)
     return out, steps
+
+
+def _drag(sig, side: str, rd: _Reading, to: int, hi: int, drag: np.ndarray) -> int | None:
+    """The toe off of a contact whose toes leave at ``to`` by the toe-off readings, carried on
+    over a drag (its frames set in ``drag``): from the next frame, while the ball stays within
+    ``lift`` of its level (or under it) and slides slower than the body moves -- a swinging
+    foot overtakes the body, a foot on the floor does not -- up to ``hi``.  None where the
+    drag reaches the clip's last frame (the clip cuts it)."""
+    n = drag.size
+    if sig.body_speed is None or to + 1 > hi:
+        return to
+    a = to + 1
+    on = (sig.height[f"{side}_toe"][a:hi + 1] <= rd.lift) & \
+        (_horizontal_speed(sig, f"{side}_toe")[a:hi + 1] < sig.body_speed[a:hi + 1])
+    k = _first(~on)
+    end = hi if k < 0 else a + k - 1
+    drag[a:end + 1] = True
+    return None if end == n - 1 else end
 
 
 def _next_core(mask, tr: _Track, rd: _Reading, what: str, end: int, core):
@@ -1226,7 +1259,7 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     used = method
     steps = {"left": [], "right": []}
     if n == 0:
-        masks = {p: np.zeros(0, dtype=bool) for p in FOOT_PARTS}
+        masks = {p: np.zeros(0, dtype=bool) for p in FOOT_PARTS + DRAG_PARTS}
         used = "threshold" if method == "auto" else method
     else:
         sig = signals(motion, params)
@@ -1235,9 +1268,10 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
         else:
             masks, steps = _threshold(motion, params, sig, seeds)
             used = "threshold"
-    out = {p: mask_to_intervals(masks[p]) for p in FOOT_PARTS}
+    out = {p: mask_to_intervals(masks[p]) if p in masks else [] for p in FOOT_PARTS + DRAG_PARTS}
     for p, ivs in seeds.items():
         out[p] = sorted(ivs)
+    out.update(_seeded_drags(out, seeds))
     out["method"] = used
     out["frames"] = int(n)
     out["steps"] = steps
@@ -1290,6 +1324,12 @@ def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params,
     return _shifted(detect_footplants(inner, method, cut, params), a, motion.n_frames, seeds, held)
 
 
+def _seeded_drags(plants: dict, seeds) -> dict:
+    """The drag parts kept beside the user's toe intervals: none for a foot whose toe intervals
+    are the user's (the detector's drags were read on its own)."""
+    return {f"{p.split('_')[0]}_drag": [] for p in seeds if p.endswith("_toe")}
+
+
 def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
     """A detection on frames [a, a + r["frames"]) as frames of the whole clip of ``n`` frames
     (the user's ``seeds`` as given, sorted, as ``detect_footplants`` returns them); ``held``:
@@ -1300,7 +1340,8 @@ def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
 
     def shift(s, e):
         return [0 if held and s == 0 else s + a, n - 1 if held and e == last else e + a]
-    out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in FOOT_PARTS}
+    out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in FOOT_PARTS + DRAG_PARTS}
+    out.update(_seeded_drags(out, seeds))
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)
@@ -1366,7 +1407,7 @@ def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: floa
     return out
 
 
-CONTACT_POINTS = ("heel", "flat", "ball", "tip")  # heel only; heel and ball; ball only; the toe tip
+CONTACT_POINTS = ("heel", "flat", "ball", "tip", "drag")  # heel only; heel and ball; ball only; the toe tip; none
 
 
 def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
@@ -1374,14 +1415,16 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
     frame -- "heel" (heel interval only), "flat" (heel and toe intervals: heel and forefoot
     down, the foot held at both -- after the ball off too, where the clean-up keeps the ball's
     place with the heel), "ball" (toe interval only, up to the step's ball off) or "tip" (toe
-    interval after the ball off, the heel up: the pivot on the toe tip).  ``steps`` give the
-    ball offs (the detector's); a toe interval holding none (the user's) counts as the ball
-    throughout."""
+    interval after the ball off, the heel up: the pivot on the toe tip) or "drag" (the toe
+    interval's frames in the foot's ``*_drag`` intervals, the heel up: the forefoot slides on
+    the floor, no point holds).  ``steps`` give the ball offs (the detector's); a toe interval
+    holding none (the user's) counts as the ball throughout."""
     n = int(n_frames)
     out = {}
     for side in ("left", "right"):
         heel = intervals_to_mask(plants.get(f"{side}_heel", []), n)
         toe = intervals_to_mask(plants.get(f"{side}_toe", []), n)
+        drag = intervals_to_mask(plants.get(f"{side}_drag", []), n) & toe
         tip = np.zeros(n, bool)
         offs = [st["ball_off"] for st in steps.get(side, []) if st.get("ball_off") is not None]
         for s, e in plants.get(f"{side}_toe", []):
@@ -1389,7 +1432,7 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
             if inside:
                 tip[max(inside) + 1:e + 1] = True
         # heel and forefoot down hold the foot at both, before the ball off or after it
-        code = np.where(heel, np.where(toe, 2, 1), np.where(tip, 4, np.where(toe, 3, 0)))
+        code = np.where(heel, np.where(toe & ~drag, 2, 1), np.where(drag, 5, np.where(tip, 4, np.where(toe, 3, 0))))
         runs = []
         if n:
             edges = np.flatnonzero(np.diff(code)) + 1
@@ -1397,6 +1440,19 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
                 if code[a]:
                     runs.append([int(a), int(b) - 1, CONTACT_POINTS[code[a] - 1]])
         out[side] = runs
+    return out
+
+
+def holds(plants: dict) -> dict:
+    """The four interval lists a clean-up pins: ``plants``' own, each foot's toe intervals
+    without the frames of its ``*_drag`` intervals (contact where no point holds still)."""
+    out = {p: [list(iv) for iv in plants.get(p, [])] for p in FOOT_PARTS}
+    for side in ("left", "right"):
+        drags = plants.get(f"{side}_drag") or []
+        if drags and out[f"{side}_toe"]:
+            n = max(e for _, e in out[f"{side}_toe"] + [list(iv) for iv in drags]) + 1
+            out[f"{side}_toe"] = mask_to_intervals(intervals_to_mask(out[f"{side}_toe"], n)
+                                                   & ~intervals_to_mask(drags, n))
     return out
 
 
@@ -1428,6 +1484,9 @@ def format_table(fp: dict, name: str = "", user_parts=()) -> str:
         ivs = fp.get(p, [])
         tail = "  (user)" if p in user_parts else ""
         lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-") + tail)
+    for p in DRAG_PARTS:  # the toe intervals' drags (contact, not held), where there are any
+        if fp.get(p):
+            lines.append(f"{p:<{w}}  " + " ".join(f"{s}-{e}" for s, e in fp[p]) + "  (the forefoot slides: not held)")
     return "\n".join(lines)
 
 

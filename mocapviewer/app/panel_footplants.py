@@ -1,7 +1,8 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
 selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
 top, offs from its bottom), the pivot on the toe tip (after ball off) as a pale lower half of
-the toe lane, and a red bar where the knee method disagrees with an event by more
+the toe lane, a drag (the forefoot sliding on the floor: contact, but nothing held) as a
+dark one, and a red bar where the knee method disagrees with an event by more
 than ``gait.DISAGREE_S`` (``footplants``' "events" and "disagreements"), and a marker under each planted
 foot in the 3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
@@ -22,7 +23,7 @@ import numpy as np
 from ..analysis import footplants as fpm
 from ..analysis import gait
 from ..console import cmd_footplants as cfp
-from ..core.bodyparts import FOOT_PARTS
+from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS
 from ..core.cache import memo
 from ..store import evaluate as ev
 from . import plugins
@@ -37,13 +38,15 @@ USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outlin
 TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
 DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
 PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
-LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  pale lower half: the pivot on the toe tip  |  "
-          f"red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
+DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, not held): the toe lane's lower half
+LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
+          f"dark, a drag (not held)  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
 # UI-only state: the drag in progress, the chosen method, the zoom (no document data)
-_ui: dict = {"drag": None, "method": 2, "zoom": 1.0, "geometry": {}, "pending_delete": None, "synced": None}
+_ui: dict = {"drag": None, "method": 2, "zoom": 1.0, "geometry": {}, "pending_delete": None, "synced": None,
+             "view": None}
 
 
 # ------------------------------------------------------------------ editing rules (pure)
@@ -175,7 +178,9 @@ def foot_points_of(motion) -> dict:
 
 
 def planted_at(fp: dict, frame: int) -> list[str]:
-    return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in fp.get(p, []))]
+    """The lanes holding a point at ``frame`` (a toe lane's drag holds none: ``fpm.holds``)."""
+    held = fpm.holds(fp) if any(fp.get(p) for p in DRAG_PARTS) else fp
+    return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in held.get(p, []))]
 
 
 def marker_point(contact: dict, part: str, frame: int) -> str:
@@ -188,13 +193,24 @@ def marker_point(contact: dict, part: str, frame: int) -> str:
     return part
 
 
-def lane_pivots(result: dict, part: str) -> list[tuple[int, int]]:
-    """(first, last) frames of a toe lane's pivot on the toe tip (``result["contact"]``);
-    none for a heel lane."""
+def lane_pivots(result: dict, part: str, point: str = "tip") -> list[tuple[int, int]]:
+    """(first, last) frames of a toe lane's pivot on the toe tip (``result["contact"]``), or
+    with ``point`` "drag" of its drags; none for a heel lane."""
     side, what = part.split("_")
     if what != "toe":
         return []
-    return [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == "tip"]
+    return [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == point]
+
+
+def view_start(prev, cur: float, span: float, n: int) -> float:
+    """The first frame the lanes show: ``prev`` (the last one shown) while the clock stays in
+    view, else the clock centred -- the view pages along with the clock rather than scrolling
+    under the mouse (a click that moves the clock must not move the frame the next click of a
+    double-click lands on)."""
+    hi = max(0.0, n - span)
+    if prev is not None and prev <= cur <= prev + span - 1:
+        return min(max(0.0, prev), hi)
+    return min(max(0.0, cur - span / 2), hi)
 
 
 def _ring(center, radius, n=20):
@@ -307,7 +323,9 @@ def draw(app) -> None:
     # ---- frames shown
     cur = app.frame_of(name)
     span = max(10.0, n / max(1.0, float(_ui["zoom"])))
-    f0 = min(max(0.0, cur - span / 2), max(0.0, n - span))
+    prev = _ui["view"]
+    f0 = view_start(prev[2] if prev is not None and prev[:2] == (name, span) else None, cur, span, n)
+    _ui["view"] = (name, span, f0)
     f1 = min(n - 1.0, f0 + span - 1)
     origin = imgui.get_cursor_screen_pos()
     avail = imgui.get_content_region_avail()
@@ -335,12 +353,13 @@ def draw(app) -> None:
             a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
             dl.add_rect_filled(imgui.ImVec2(a, y0 + 2), imgui.ImVec2(b, y1 - 2),
                                imgui.get_color_u32(imgui.ImVec4(*col, .85)), 2.0)
-        if drag is None or drag["part"] != part:  # the pivot on the toe tip: the lane's lower half, lighter
-            for s, t in lane_pivots(result, part):
-                if t >= f0 - 1 and s <= f1 + 1:
-                    a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
-                    dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),
-                                       imgui.get_color_u32(imgui.ImVec4(*PIVOT, .9)), 2.0)
+        if drag is None or drag["part"] != part:  # the pivot on the toe tip, the drags: the lane's lower half
+            for point, shade in (("tip", PIVOT), ("drag", DRAG)):
+                for s, t in lane_pivots(result, part, point):
+                    if t >= f0 - 1 and s <= f1 + 1:
+                        a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
+                        dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),
+                                           imgui.get_color_u32(imgui.ImVec4(*shade, .9)), 2.0)
         if part in dict(e.plants.overrides):
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
@@ -360,8 +379,8 @@ def draw(app) -> None:
             elif not (hit and hit[1] == "body"):
                 app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
         if active and _ui["drag"] is not None and _ui["drag"]["part"] == part:
-            d = _ui["drag"]
-            d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(fr)), n)
+            d = _ui["drag"]  # (the edge stays within the frames shown: what is drawn is what is set)
+            d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(min(max(fr, f0), f1))), n)
             imgui.set_tooltip(f"{part} {d['preview'][d['index']][0]}-{d['preview'][d['index']][1]}")
         if imgui.is_item_deactivated() and _ui["drag"] is not None and _ui["drag"]["part"] == part:
             d, _ui["drag"] = _ui["drag"], None

@@ -37,6 +37,9 @@ from .skeleton import Skeleton
 
 # The four foot points whose contact with the floor is tracked (foot plants), per foot heel then toe
 FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
+# ... and per foot the frames of its toe interval where the forefoot drags (touches the floor
+# while it slides: contact, but no point holds still there, so a clean-up pins none)
+DRAG_PARTS = ("left_drag", "right_drag")
 
 BODY_PARTS = ("ALL", "LOWER", "UPPER", "LEFT_LEG", "RIGHT_LEG", "LEFT_ARM", "RIGHT_ARM", "SPINE", "HEAD")
 

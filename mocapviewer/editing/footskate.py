@@ -590,6 +590,8 @@ def repair_glitches(motion, plants: dict, blend: float = DEFAULT_BLEND_S):
     """Repair the one-frame capture glitches (:func:`spike_frames`) in and near the plants at
     the frames where the root or a leg jumps (with whatever else jumps there), repeatedly (repairing a cluster can leave a new one-frame jump).  Returns (motion, the
     (F, J) mask of repaired joints).  A pinned foot would turn such a glitch into a knee pop."""
+    from ..analysis.footplants import holds
+    plants = holds(plants)
     spikes = np.zeros((motion.n_frames, motion.skeleton.n_joints), dtype=bool)
     near = _near_plants(plants, motion.n_frames, max(1, int(round(blend * motion.fps))))
     from ..core.bodyparts import body_part_joints
@@ -671,8 +673,10 @@ def foot_slides(motion, plants: dict) -> dict:
     footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to the
     hand-over and the toe tip after it up to its last frame down (footplants.toe_pivots),
     where no heel plant holds, the worse of the two -- the hand-over being the one under which
-    the forefoot slides least where either point may hold (:func:`forefoot_split`)."""
-    from ..analysis.footplants import foot_points, toe_pivots
+    the forefoot slides least where either point may hold (:func:`forefoot_split`); a toe
+    plant's drag (footplants.holds) is no hold and is not measured."""
+    from ..analysis.footplants import foot_points, holds, toe_pivots
+    plants = holds(plants)
     pts = foot_points(motion, tips=True)
     n = motion.n_frames
     mpu = motion.skeleton.metres_per_unit
@@ -1601,9 +1605,12 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                       margin: float = DEFAULT_MARGIN, repair: bool = True, jit: bool = True,
                       max_slide: float = DEFAULT_MAX_SLIDE) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
-    motion (same skeleton, same frames) and a report."""
+    motion (same skeleton, same frames) and a report.  A foot's ``*_drag`` intervals in
+    ``plants`` (footplants.holds: its forefoot slides on the floor there) are not pinned."""
+    from ..analysis.footplants import holds
     if not 0.0 <= max_stretch <= 0.2:
         raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
+    plants = holds(plants)
     spikes = np.zeros((0, 0), dtype=bool)
     if repair:  # a pinned foot would turn a capture glitch into a knee pop
         motion, spikes = repair_glitches(motion, plants, blend)
@@ -1657,5 +1664,5 @@ def warm_up() -> bool:
     for dof in ("tx", "tz"):
         c = skel.channel_index(skel.joints[0].name, dof)
         ch[:, c] = ch[0, c] + 1.1 * (ch[:, c] - ch[0, c])
-    footskate_cleanup(m.with_channels(ch), {p: plants[p] for p in FOOT_PARTS})
+    footskate_cleanup(m.with_channels(ch), plants)
     return True

@@ -22,13 +22,14 @@ from types import MappingProxyType
 import numpy as np
 
 from ..analysis import footplants as fpm
+from ..core.bodyparts import DRAG_PARTS
 from ..core.cache import LRU, memo
 from ..core.intervals import map_forward, map_frame
 from ..editing import path as pathm
 from ..editing import signal as sig
 from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
 from .edits import Edit
-from .plants import freeze_plants, thaw_plants
+from .plants import freeze_plants, thaw_plants, with_overrides
 
 MotionEntry = "store.entry.MotionEntry"  # annotations only: entry.py imports this module
 
@@ -93,9 +94,8 @@ def base_plants(entry: MotionEntry) -> tuple:
     if notes.inherited is not None:
         d = thaw_plants(notes.inherited)
     else:
-        d = dict(detection(entry)["plants"])  # a copy: the detection is cached
-    d.update(notes.overrides_dict())
-    return freeze_plants(d)
+        d = detection(entry)["plants"]
+    return freeze_plants(with_overrides(d, notes.overrides_dict()))
 
 
 def detection(entry: MotionEntry) -> dict:
@@ -115,7 +115,8 @@ def _detect(motion, method: str, seeds: dict) -> dict:
             log.exception("foot-plant detection failed on %s", motion.name)
         return {"plants": thaw_plants(()), "method": method, "steps": {}, "error": str(exc).splitlines()[0] if str(exc)
                 else type(exc).__name__}
-    return {"plants": {p: r[p] for p in fpm.FOOT_PARTS}, "method": r["method"], "steps": r["steps"], "error": None}
+    return {"plants": {p: r[p] for p in fpm.FOOT_PARTS + DRAG_PARTS}, "method": r["method"], "steps": r["steps"],
+            "error": None}
 
 
 def plants_at(entry: MotionEntry, index: int) -> tuple:
