@@ -61,3 +61,35 @@ def test_gui_graph_panel_builds_and_walks(xdisplay, tmp_path, monkeypatch):
     assert app.store.graph is not None
     walks = [e for e in app.store.motions.values() if e.recipe is not None and e.recipe.kind == "graph_walk"]
     assert len(walks) == 1 and walks[0].motion.n_frames == 30 * 120
+
+
+def test_gui_graph_build_error_shows_in_the_panel(xdisplay, user_dirs):
+    """Build over motions whose skeletons differ: nothing is built, and the panel (not only
+    the console) says why; a Build that works clears it."""
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_graph as pg
+    from mocapviewer.app.viewer import App
+    from conftest import DATA
+    a = str(ASSETS / "07.asf")
+    bvh = DATA / "bvh" / "cgspeed_02_01_first10.bvh"  # another channel layout (96 channels, not 62)
+    app = App([(a, str(ASSETS / "07_01.amc")), (str(bvh),)], remote=False, open_panels=False)  # (a BVH: one file)
+    app.set_panel_open("Motion graph", True)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        seen["loaded"] = sorted(app.store.motions)
+        ctx.item_click("//Motion graph/Build over 2 visible motions")
+        ctx.yield_(3)
+        seen["error"], seen["graph"] = pg._ui["build_error"], app.store.graph
+        app.run(["show", bvh.name, "off"])
+        ctx.yield_(2)
+        ctx.item_click("//Motion graph/Build over 1 visible motions")
+        ctx.yield_(5)
+        seen["after"], seen["graph2"] = pg._ui["build_error"], app.store.graph
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen["loaded"] == ["07_01.amc", bvh.name]
+    assert seen["graph"] is None and seen["error"] and "channels" in seen["error"], seen["error"]
+    assert seen["graph2"] is not None and seen["after"] is None

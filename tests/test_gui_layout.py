@@ -434,9 +434,11 @@ def test_gui_motion_names_visible_marks_and_buttons_reachable(xdisplay, user_dir
         seen["rows"] = dict(app.shown["motions"])
         # the buttons under the list stay reachable with 8 motions
         ctx.item_click("//Motions/Frame it (F)")
-        ctx.item_click("//Motions/Curves of the selection")
+        seen["sel_at_click"] = app.store.selected
+        ctx.item_click("//Motions/Curves of this motion")
         ctx.yield_(2)
         seen["curves"] = len(app.curves)
+        seen["pinned"] = app.curves[-1].motion if app.curves else None
         # the last row is reached by scrolling the list (the wheel over it)
         table = [c for c in window("Motions").dc.child_windows if "motions_table" in c.name][0]
         ctx.mouse_move_to_pos((table.pos.x + table.size.x / 2, table.pos.y + table.size.y / 2))
@@ -454,6 +456,7 @@ def test_gui_motion_names_visible_marks_and_buttons_reachable(xdisplay, user_dir
             assert r["cell"][1] - r["cell"][0] >= r["name_width"], name  # the whole name shows
     assert rows["07_01.amc"]["mark"] == "*" and rows["07_02.amc"]["mark"] == ""
     assert seen["curves"] == 1 and seen["selected"] == long_name
+    assert seen["pinned"] == seen["sel_at_click"] is not None  # the window shows that motion, not the selection
     from mocapviewer.app.ui_panels import motion_tooltip
     tip = motion_tooltip(app.store, app.store.motions[long_name])
     assert tip.startswith(long_name) and "137_16.amc" in tip and "frames" in tip

@@ -19,7 +19,8 @@ from . import plugins
 TITLE = "Motion graph"
 MAX_SIDE = 320
 
-_ui: dict = {"threshold": mg.DEFAULT_THRESHOLD, "seconds": 30.0, "show_all": False}
+_ui: dict = {"threshold": mg.DEFAULT_THRESHOLD, "seconds": 30.0, "show_all": False,
+             "build_error": None}  # the last Build's error, shown until a Build works
 _cache: dict = {}  # id(graph) -> heatmap data (UI-only)
 
 
@@ -91,8 +92,14 @@ def draw(app):
     build = f"Build over {len(visible)} visible motions"
     plugins.same_line_if_fits(button=build)
     if imgui.button(build) and visible:
-        app.run(build_argv(visible, _ui["threshold"]))
+        res = app.run(build_argv(visible, _ui["threshold"]))
+        _ui["build_error"] = None if res["ok"] else res["error"]
         g = store.graph.graph if store.graph is not None else None
+    if _ui["build_error"]:  # (also in the console; here, where the button was pressed)
+        imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.75, 0.3, 1.0))
+        imgui.text_wrapped(f"Build failed: {_ui['build_error']}  (hide the motions that should not take part: "
+                           "the eye in the Motions list)")
+        imgui.pop_style_color()
     if g is None:
         imgui.text_wrapped("No graph yet: load motions and press Build (or run build_graph MOTION... [THRESHOLD]).")
         return

@@ -14,6 +14,7 @@ import itertools
 import numpy as np
 
 from ..analysis.spectrum import fundamental, spectrum, unwrap_degrees
+from ..console.cmd_signal import layer_words
 from ..core.bodyparts import BODY_PARTS
 from ..core.cache import memo
 from ..editing import signal as sig
@@ -139,7 +140,7 @@ def _layer_line(imgui, app, entry, view) -> None:
         imgui.text_wrapped("no signal layer yet: the first change adds it on top of the stack")
     else:
         state = "" if view.edit.enabled else " (switched off: a change switches it on)"
-        imgui.text_wrapped(f"signal layer {view.index} of {len(entry.edits)}{state}")
+        imgui.text_wrapped(layer_words(view.index, len(entry.edits)) + state)
     clamp_on = bool(app.store.settings.get("clamp_limits", True))
     ch, on = imgui.checkbox("clamp to limits", clamp_on)
     if ch:

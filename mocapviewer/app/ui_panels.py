@@ -244,9 +244,9 @@ def _selected_details(app, e) -> None:
     plugins.same_line_if_fits(button="Frame it (F)")
     if imgui.button("Frame it (F)"):
         app.frame_selected()
-    plugins.same_line_if_fits(button="Curves of the selection")
-    if imgui.button("Curves of the selection"):
-        app.new_curve_window()
+    plugins.same_line_if_fits(button="Curves of this motion")
+    if imgui.button("Curves of this motion"):  # a window pinned to it (the first follows the selection)
+        app.new_curve_window(e.name)
     n = len(e.edits)
     stale = stale_inputs(app.store, e)
     label = (f"{n} edit layer{'s' if n != 1 else ''}" if n else "no edit layers") + ("; stale" if stale else "")

@@ -358,8 +358,8 @@ class App:
         except Exception:
             pass
         self._install_drop()
-        for item in self._pending_pairs:  # (asf, amc) pairs or console commands
-            self.run(list(item) if isinstance(item, list) else ["load", str(item[0]), str(item[1])])
+        for item in self._pending_pairs:  # (asf, amc) pairs, (bvh,) files or console commands
+            self.run(list(item) if isinstance(item, list) else ["load", *map(str, item)])
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)

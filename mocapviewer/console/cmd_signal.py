@@ -246,6 +246,11 @@ def cmd_clamp_limits(ctx, args):
     return Reply({"clamp_limits": on}, f"clamp_limits {'on' if on else 'off'}")
 
 
+def layer_words(i: int, n: int) -> str:
+    """Where a signal layer sits, numbered from 0 as the Edits list and its commands number them."""
+    return f"signal layer #{i} in the edit stack ({n} layer{'s' if n != 1 else ''})"
+
+
 @command("signal_info", "signal_info MOTION", "Show a motion's signal edits and where clamping happened.",
          "signal_info 07_01.amc", complete=("motion",))
 def cmd_signal_info(ctx, args):
@@ -259,7 +264,7 @@ def cmd_signal_info(ctx, args):
     data = {"motion": e.name, "layer": i, "enabled": bool(step and step.active),
             "bands_count": sig.n_bands(signal_input(e).n_frames), "fft": fft, "bands": bands,
             "clamped": clamped, "clamp": p.clamp, "clamp_limits": bool(ctx.store.settings.get("clamp_limits", True))}
-    where = "no signal layer" if i is None else f"signal layer {i} of {len(e.edits)}" + (
+    where = "no signal layer" if i is None else layer_words(i, len(e.edits)) + (
         "" if step.active else " (switched off)")
     lines = [f"{e.name}: {len(fft)} FFT-edited, {len(bands)} band-edited channel(s) ({where})"]
     for k, q in sorted(fft.items()):
