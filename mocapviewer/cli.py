@@ -123,9 +123,11 @@ def cmd_positions(a) -> int:
 
 
 def cmd_convert(a) -> int:
-    from .io.amc import write_amc
+    from .io.amc import rate_note, write_amc
     from .io.asf import write_asf
     from .io.bvh import bvh_layout, skeleton_for_asf, write_bvh
+    if len(a.files) < 2:
+        raise CliError("convert: expected the motion's file(s) (ASF AMC, or BVH) and then OUT.amc or OUT.bvh")
     *files, out_path = a.files
     m = _load(files)
     out = out_path.lower()
@@ -140,13 +142,15 @@ def cmd_convert(a) -> int:
                 sk = skeleton_for_asf(sk)
             except ValueError as exc:
                 raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
-            asf_out = str(Path(out_path).with_suffix(".asf"))
-            write_asf(sk, asf_out, protect=protect)
-            write_amc(sk, m.channels, out_path, protect=protect)
-            print(f"wrote {asf_out} and {out_path}")
-        else:
-            write_amc(sk, m.channels, out_path, protect=protect)
-            print(f"wrote {out_path}")
+        # the ASF beside it, always: the AMC's skeleton may be another than the one beside the
+        # source (07_01 played on 12.asf)
+        asf_out = str(Path(out_path).with_suffix(".asf"))
+        write_asf(sk, asf_out, protect=protect)
+        write_amc(sk, m.channels, out_path, protect=protect)
+        print(f"wrote {asf_out} and {out_path}")
+        note = rate_note(m.fps)
+        if note:
+            print(f"warning: {out_path}: {note}", file=sys.stderr)
     else:
         raise CliError(f"{out_path}: expected an output ending in .amc or .bvh")
     return 0

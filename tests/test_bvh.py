@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -207,6 +208,24 @@ def test_round_trip_of_the_shared_bvh(tmp_path, trial):
     same_file(read_bvh(p), read_bvh(write_bvh(load_bvh(p), tmp_path / "o.bvh")))
 
 
+@pytest.mark.parametrize("asf,amc", [("assets/07.asf", "assets/07_01.amc"),
+                                     ("tests/data/HDM_mm.asf", "tests/data/HDM_mm_sneak2StepsLStart_011_120.amc")])
+def test_a_bvh_written_from_an_amc_reads_back_in_its_unit(tmp_path, asf, amc):
+    """A CMU or HDM05 AMC written as BVH keeps its joint names and its numbers (the CMU unit,
+    0.0564 m): read back, the unit guess takes that unit, not inches, and the rest pose is the
+    ASF's, so positions in metres and the foot plants are the AMC's."""
+    from mocapviewer.analysis.footplants import FOOT_PARTS, detect_footplants
+    root = Path(__file__).resolve().parents[1]
+    m = mv.load(root / asf, root / amc)
+    b = load_bvh(write_bvh(m, tmp_path / "o.bvh"))
+    assert b.skeleton.metres_per_unit == pytest.approx(m.skeleton.metres_per_unit)
+    np.testing.assert_allclose(b.global_positions(metres=True), m.global_positions(metres=True), atol=1e-9)
+    # its rest pose is the skeleton's (world axes), so the heel point read off it is the same
+    np.testing.assert_allclose(b.skeleton.rest_positions(), m.skeleton.rest_positions(), atol=1e-9)
+    da, db = detect_footplants(m), detect_footplants(b)
+    assert {p: db[p] for p in FOOT_PARTS} == {p: da[p] for p in FOOT_PARTS}
+
+
 def test_round_trip_of_the_hand_file(tmp_path):
     p = write(tmp_path, HAND)
     same_file(read_bvh(p), read_bvh(write_bvh(load_bvh(p), tmp_path / "o.bvh")))
@@ -380,10 +399,10 @@ def test_short_and_missing_last_frames(tmp_path):
 
 
 BAD = [
-    (lambda t: t.replace("\n-1 0.5 2e1", "\n-1 0.5") + "1 2 3 30 40 50 10 20 30 5 -60 25 15 0.5 -7.5 1.5 45 70\n", 39, "frame 2: expected 18 values (the channels of 5 joints), found 17"),
-    (lambda t: t.replace("45 70\n", "45\n"), 38, "frame 1: expected 18 values (the channels of 5 joints), found 17"),
+    (lambda t: t.replace("\n-1 0.5 2e1", "\n-1 0.5") + "1 2 3 30 40 50 10 20 30 5 -60 25 15 0.5 -7.5 1.5 45 70\n", 39, "frame 1 (0-based): expected 18 values (the channels of 5 joints), found 17"),
+    (lambda t: t.replace("45 70\n", "45\n"), 38, "frame 0 (0-based): expected 18 values (the channels of 5 joints), found 17"),
     (lambda t: t.replace("45 70\n", "45 70 1\n"), 38, "found 19"),
-    (lambda t: t.replace("30 40 50", "30 4O 50"), 38, "frame 1: expected a finite number, found '4O'"),
+    (lambda t: t.replace("30 40 50", "30 4O 50"), 38, "frame 0 (0-based): expected a finite number, found '4O'"),
     (lambda t: t.replace("30 40 50", "30 nan 50"), 38, "expected a finite number, found 'nan'"),
     (lambda t: t.replace("30 40 50", "30 1e999 50"), 38, "expected a finite number"),
     (lambda t: t.replace("Frame Time: 0.04", "Frame Time: 0"), 37, "expected a positive frame time in seconds"),
@@ -528,7 +547,7 @@ def test_units_of_scaled_files(tmp_path):
                         (1000 * WALK.skeleton.metres_per_unit, "mm"), (WALK.skeleton.metres_per_unit / 0.0254, "inch")):
         text = format_bvh(WALK.with_channels(WALK.channels[:2]), scale=scale)
         sk = load_bvh(write(tmp_path, text)).skeleton
-        assert unit_name(sk) == (unit if unit != "cmu" else "inch")  # CMU units only for CMU-BVH names
+        assert unit_name(sk) == unit  # the CMU unit too: the names are the CMU ASF's
 
 
 def test_set_units():

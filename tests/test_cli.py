@@ -75,11 +75,35 @@ def test_convert_amc_and_bvh(tmp_path):
     from mocapviewer.io.bvh import read_bvh
     rc, _, err = cli("convert", A07, M0701, str(tmp_path / "o.amc"))
     assert rc == 0, err
-    m, m2 = mv.load(A07, M0701), mv.load(A07, tmp_path / "o.amc")
+    m, m2 = mv.load(A07, M0701), mv.load(tmp_path / "o.asf", tmp_path / "o.amc")
     np.testing.assert_array_equal(m.channels, m2.channels)
     rc, _, err = cli("convert", A07, M0701, str(tmp_path / "o.bvh"))
     assert rc == 0, err
     assert read_bvh(tmp_path / "o.bvh").data.shape[0] == 316
+
+
+def test_convert_writes_the_asf_beside_and_says_what_amc_cannot_hold(tmp_path):
+    """OUT.amc gets OUT.asf beside it, as the help says, also from an ASF/AMC source (07_01
+    played on 137.asf: the skeleton is not the one beside the source), so ``info OUT.amc``
+    finds it; a motion at another rate than 120 fps gets a warning line (AMC states none);
+    too few arguments are one line."""
+    out = tmp_path / "on137.amc"
+    rc, msg, err = cli("convert", str(ASSETS / "137.asf"), M0701, str(out))
+    assert rc == 0 and (tmp_path / "on137.asf").is_file() and "on137.asf" in msg and not err, err
+    rc, msg, _ = cli("info", str(out))
+    assert rc == 0 and "316 frames" in msg
+    want = mv.load(ASSETS / "137.asf", M0701).global_positions()
+    np.testing.assert_allclose(mv.load(tmp_path / "on137.asf", out).global_positions(), want, atol=1e-9)
+    rc, _, err = cli("convert", str(DATA / "bvh" / "bandai.bvh"), str(tmp_path / "b.amc"))
+    assert rc == 0 and err.count("\n") == 1 and "warning: " in err and "30 fps" in err and "--fps 30" in err
+    rc, _, err = cli("convert", M0701)
+    assert rc == 2 and err.count("\n") == 1 and "OUT.amc or OUT.bvh" in err
+    script = f"load {DATA / 'bvh' / 'bandai.bvh'}\nsave bandai.bvh {tmp_path / 'x.bvh'}\n"
+    rc, msg, err = cli("run", "-", stdin=script)
+    assert rc == 0 and "warning" not in msg + err  # (a BVH states its rate)
+    script = f"load {A07} {M0701}\nset_fps 07_01.amc 30\nsave 07_01.amc {tmp_path / 'slow.amc'}\n"
+    rc, msg, err = cli("run", "-", stdin=script)
+    assert rc == 0 and "warning: AMC states no frame rate" in msg + err and "--fps 30" in msg + err
 
 
 def test_convert_refuses_to_overwrite_source(tmp_path):

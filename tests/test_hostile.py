@@ -83,6 +83,24 @@ def test_every_reader_counts_lines_the_same(tmp_path, nl):
     assert e.value.line == len(rows) - 4
 
 
+def test_a_byte_order_mark_is_no_text(tmp_path):
+    """A UTF-8 byte-order mark at the start (a Windows editor's save) is skipped by the ASF and
+    AMC readers as by the BVH one, with the same line numbers after it."""
+    bom = b"\xef\xbb\xbf"
+    asf = (ASSETS / "07.asf").read_bytes()
+    sk, _ = read_asf(write(tmp_path, "s.asf", bom + asf))
+    assert sk.n_joints == SKEL.n_joints
+    ch, _ = read_amc(write(tmp_path, "m.amc", bom + AMC6), SKEL)
+    assert ch.shape == (6, SKEL.n_channels)
+    lines = list(AMC_LINES)
+    lines[40] = b"lfemur 1 2"
+    with pytest.raises(ParseError) as e:
+        read_amc(write(tmp_path, "bad.amc", bom + b"\n".join(lines) + b"\n"), SKEL)
+    assert e.value.line == 41
+    m = mv.load(write(tmp_path, "b.asf", bom + asf), write(tmp_path, "b.amc", bom + (ASSETS / "07_01.amc").read_bytes()))
+    assert np.array_equal(m.channels, mv.load(A07, M0701).channels)
+
+
 def test_cr_cr_lf_and_other_separators(tmp_path):
     """CR-CR-LF is two line ends (a blank line between); \\x85, \\u2028, \\x0b, \\x0c are
     ordinary characters: in a comment they are ignored, between numbers they are not blanks

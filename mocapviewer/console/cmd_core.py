@@ -134,7 +134,7 @@ def cmd_select(ctx, args):
          "atomically; never over its source unless 'overwrite'.",
          "save 07_01.amc /tmp/07_01_edited.amc", complete=("motion", "file"))
 def cmd_save(ctx, args):
-    from ..io.amc import write_amc
+    from ..io.amc import rate_note, write_amc
     from ..io.bvh import bvh_layout, write_bvh
     if len(args) not in (2, 3) or (len(args) == 3 and args[2] != "overwrite"):
         raise CommandError("expected MOTION PATH.amc|PATH.bvh [overwrite]")
@@ -154,7 +154,8 @@ def cmd_save(ctx, args):
             write_amc(m.skeleton, m.channels, path, protect=store_sources(ctx), overwrite_source=len(args) == 3)
     except (OverwriteError, OSError) as exc:
         raise failed(str(exc)) from None
-    return f"saved {e.name} to {path}"
+    note = rate_note(m.fps) if kind == ".amc" else None
+    return f"saved {e.name} to {path}" + (f"\nwarning: {note}" if note else "")
 
 
 @command("export_bvh", "export_bvh MOTION PATH.bvh", "Export the current motion as BVH (Blender, MotionBuilder).",

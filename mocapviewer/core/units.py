@@ -4,7 +4,7 @@ An ASF states its unit (``length``, the Acclaim inch rule: ``Skeleton.metres_per
 BVH states none: its values are taken in the unit that makes the rest skeleton closest to a
 1.7 m human (on a log scale) among metres, centimetres, millimetres and inches, plus the CMU
 unit (0.45 inch: ``length 0.45`` of the CMU ASFs, which the cgspeed conversions keep) for a
-skeleton with CMU-BVH joint names.  ``set_units`` overrides the guess.
+skeleton with CMU-BVH or CMU ASF joint names.  ``set_units`` overrides the guess.
 """
 from __future__ import annotations
 
@@ -48,7 +48,9 @@ def guess_metres_per_unit(skel: Skeleton) -> float:
     size = skel.size()
     if not (size > 0 and math.isfinite(size)):
         return 1.0
-    names = ["m", "cm", "mm", "inch"] + (["cmu"] if naming_scheme(skel) == "cmu-bvh" else [])
+    # the CMU unit for CMU joint names: the cgspeed conversions' and an ASF's own (a BVH written
+    # from a CMU or HDM05 AMC keeps its names and its numbers)
+    names = ["m", "cm", "mm", "inch"] + (["cmu"] if naming_scheme(skel) in ("cmu-bvh", "cmu") else [])
     best = min(names, key=lambda u: abs(math.log(size * UNITS[u] / HUMAN_M)))
     return UNITS[best]
 

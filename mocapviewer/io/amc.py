@@ -438,5 +438,14 @@ def format_amc(skel: Skeleton, channels: np.ndarray) -> str:
     return "\n".join(parts + list(body)) + "\n"
 
 
+def rate_note(fps: float) -> str | None:
+    """What a reader of an AMC written from a motion at ``fps`` must be told, or None at
+    120 fps: an AMC states no frame rate, and readers take 120."""
+    if abs(float(fps) - 120.0) < 1e-9:
+        return None
+    return (f"AMC states no frame rate and readers take 120 fps: this motion is {float(fps):g} fps "
+            f"(read it with --fps {float(fps):g}, or set_fps MOTION {float(fps):g} after loading it)")
+
+
 def write_amc(skel: Skeleton, channels: np.ndarray, path, *, protect: tuple = (), overwrite_source: bool = False) -> Path:
     return atomic_write_text(path, format_amc(skel, channels), protect=protect, overwrite_source=overwrite_source)

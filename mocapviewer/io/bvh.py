@@ -20,9 +20,10 @@ skeleton keeps a :class:`BVHLayout` to write the file back with the numbers it r
 
 Writing: a BVH-born motion is written in its own layout when its channels fit it; anything
 else with one BVH joint per skeleton joint.  There, a bone's OFFSET is its parent bone's
-vector in the parent's axis frame (a BVH joint sits at the start of its bone, our positions
-are bone END points), each joint's local BVH rotation is C_p^-1 C M (so the global BVH
-rotation is G C) as Euler angles in ``rotation_order`` (the BVH channel order, e.g. "ZXY") or
+rest vector in world axes (a BVH joint sits at the start of its bone, our positions are bone
+END points), so the BVH rest pose is the skeleton's own (a CMU ASF's stands; the heel point a
+reader finds from it is the same), each joint's local BVH rotation is G_p^-1 G = C M C^-1
+(the global BVH rotation is G) as Euler angles in ``rotation_order`` (the BVH channel order, e.g. "ZXY") or
 by default the bone's dof order completed to three axes; joints that move relative to their
 parent (``tx ty tz`` dofs, an ``l`` dof on the parent) get position channels; End Sites close
 every leaf; ``scale`` converts the positions.
@@ -229,8 +230,7 @@ def _parse_head(path: str, data: bytes) -> _Head:
 
 
 def _parse_text(path: str, data: bytes, complete: bool) -> _Head:
-    bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0  # a UTF-8 byte-order mark (Windows editors)
-    text, codec = _decode(data[bom:])
+    text, codec = _decode(data)  # (read_text dropped a byte-order mark)
     tk = _Tokens(path, text, complete)
     tk.keyword("HIERARCHY")
     tk.keyword("ROOT")
@@ -245,7 +245,7 @@ def _parse_text(path: str, data: bytes, complete: bool) -> _Head:
     if not any(h.channels):
         raise ParseError(path, tk.no, "no channels in the hierarchy (expected CHANNELS on at least one joint)")
     _parse_motion_header(tk, h)
-    h.start = bom + len(text[:tk.pos].encode(codec))
+    h.start = len(text[:tk.pos].encode(codec))
     h.first_line = tk.no + 1
     return h
 
@@ -420,7 +420,7 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
                 warnings.append(ParseWarning(path, no, f"last frame cut: {len(toks)} of {width} values, dropped"))
                 break
             if len(toks) != width:
-                raise ParseError(path, no, f"frame {r + 1}: expected {width} values (the channels of "
+                raise ParseError(path, no, f"frame {r} (0-based): expected {width} values (the channels of "
                                            f"{len(h.names)} joints), found {len(toks)}")
             out[r] = [_value(path, no, r, t) for t in toks]
             r += 1
@@ -434,7 +434,7 @@ def _value(path: str, no: int, r: int, tok: bytes) -> float:
     v = _float(tok.decode("latin-1"))
     if v is None:
         within = f" within ±{MAX_VALUE:g}" if _float(tok.decode("latin-1"), limit=False) is not None else ""
-        raise ParseError(path, no, f"frame {r + 1}: expected a finite number{within}, found {quote(tok)}")
+        raise ParseError(path, no, f"frame {r} (0-based): expected a finite number{within}, found {quote(tok)}")
     return v
 
 
@@ -710,7 +710,7 @@ def _euler_from_matrices(order: str, R: np.ndarray) -> np.ndarray:
 def _generic_orders(sk: Skeleton, rotation_order: str | None) -> list[str]:
     """Per joint, the Euler order (lowercase, first applied first) its three rotation channels
     are written in.  Every joint gets three: fewer would be lossy, because the local BVH rotation
-    C_p^-1 C M includes the change of axis frame between parent and child (CMU's tibia -> foot)."""
+    C M C^-1 turns about the joint's own axes in world axes (CMU's knee: about its tilted x)."""
     if rotation_order is not None:
         return [rotation_order.lower()[::-1]] * sk.n_joints
     return [j.rotation_order + "".join(c for c in "xyz" if c not in j.rotation_order) for j in sk.joints]
@@ -727,9 +727,10 @@ def _generic_hierarchy(sk: Skeleton, orders, varying, scale):
         j, ind = sk.joints[i], "  " * depth
         lines.append(f"{ind}{'ROOT' if i == 0 else 'JOINT'} {j.name}")
         lines.append(f"{ind}{{")
-        # the vector from the parent's start to this joint's start = the parent's bone vector
+        # the vector from the parent's start to this joint's start = the parent's bone vector,
+        # in world axes: the BVH rest pose is the skeleton's (a standing ASF stays standing)
         p = j.parent
-        off = sk.Cinv[p] @ sk.offsets[p] if p > 0 else np.zeros(3)
+        off = sk.offsets[p] if p > 0 else np.zeros(3)
         lines.append(f"{ind}  OFFSET {vec(off)}")
         names = []
         if i == 0 or i in varying:
@@ -744,7 +745,7 @@ def _generic_hierarchy(sk: Skeleton, orders, varying, scale):
     def closing(i, depth):
         ind = "  " * depth
         if not kids[i]:
-            end = sk.Cinv[i] @ sk.offsets[i] if i > 0 else np.zeros(3)
+            end = sk.offsets[i] if i > 0 else np.zeros(3)
             lines.extend([f"{ind}  End Site", f"{ind}  {{", f"{ind}    OFFSET {vec(end)}", f"{ind}  }}"])
         lines.append(f"{ind}}}")
 
@@ -758,7 +759,7 @@ def _generic_hierarchy(sk: Skeleton, orders, varying, scale):
 def _format_generic(motion: Motion, scale: float, rotation_order: str | None) -> str:
     sk = motion.skeleton
     fk = motion.fk()
-    C, Cinv, G = sk.C, sk.Cinv, fk.rotations
+    G = fk.rotations
     orders = _generic_orders(sk, rotation_order)
     # joints whose place relative to their parent changes per frame (a translation dof, or an
     # `l` dof lengthening the parent bone) get position channels; the others a fixed OFFSET
@@ -771,13 +772,12 @@ def _format_generic(motion: Motion, scale: float, rotation_order: str | None) ->
         if kind == "pos":
             cols.append(fk.positions[:, 0] * scale)
         elif kind == "offset":
-            # where this joint sits, in its parent's BVH frame (B_p = G_p C_p), every frame
+            # where this joint sits, in its parent's BVH frame (world-aligned at rest: B_p = G_p)
             rel = fk.starts[:, i] - fk.starts[:, p]
-            cols.append(np.einsum("fji,fj->fi", G[:, p] @ C[p], rel) * scale)
+            cols.append(np.einsum("fji,fj->fi", G[:, p], rel) * scale)
         else:
-            # local BVH rotations: Cp^-1 * G_p^-1 * G * C  ==  Cp^-1 C M
-            local = G[:, 0] @ C[0] if i == 0 else np.einsum(
-                "ij,fjk->fik", Cinv[p], np.swapaxes(G[:, p], 1, 2) @ G[:, i] @ C[i])
+            # local BVH rotations: G_p^-1 * G  ==  C M C^-1 (the ASF rotation in world axes)
+            local = G[:, 0] if i == 0 else np.swapaxes(G[:, p], 1, 2) @ G[:, i]
             cols.append(_euler_from_matrices(orders[i], local)[:, ::-1])  # listed reversed, as in CHANNELS
     data = np.concatenate(cols, axis=1) if cols else np.zeros((motion.n_frames, 0))
     lines += ["MOTION", f"Frames: {motion.n_frames}", f"Frame Time: {_frame_time(motion)}"]

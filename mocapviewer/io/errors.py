@@ -173,12 +173,15 @@ def read_text(path, decode: bool = True, what: str = "ASF/AMC text",
               limit: int = MAX_TEXT_BYTES, normalize: bool = True) -> tuple[bytes, str | None]:
     """Read a file's bytes, refusing empty and binary files with a ParseError.
 
-    Returns the raw bytes with every line end as \\n (for the fast numeric path) and the text
-    decoded as latin-1 (which never fails, so an odd byte in a comment never stops the reader);
+    Returns the raw bytes (a UTF-8 byte-order mark dropped) with every line end as \\n (for the
+    fast numeric path) and the text decoded as latin-1 (which never fails, so an odd byte in a
+    comment never stops the reader);
     with ``normalize=False`` the line ends stay as they are (a reader that takes \\r\\n and
     lone \\r itself saves the copy: 6 ms on a 2.5 MB take)."""
     path = str(path)
     data = read_bytes(path, limit=limit, what=what)
+    if data.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte-order mark (Windows editors): not text
+        data = data[3:]
     if not data or data.isspace():  # (no stripped copy of a large file)
         raise ParseError(path, 1, f"empty file (expected {what})")
     if normalize:
