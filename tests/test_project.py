@@ -116,6 +116,10 @@ def test_a_stale_derived_motion_stays_stale_and_its_channels_are_kept(work):
     c2 = reopen(folder / "p.mvproj")
     same(want, snapshot(c2.store))
     assert ok(c2, "edits blended")["stale"] and ok(c2, "edits tr")["stale"]
+    # the same reasons: only the input that had changed (tr's w1 did not)
+    for n in ("blended", "tr"):
+        assert ok(c2, f"edits {n}")["stale"] == ok(c, f"edits {n}")["stale"], n
+    assert ok(c2, "edits tr")["stale"] == ["07_02.amc has changed"]
     ok(c2, "rebuild blended")
     assert ok(c2, "edits blended")["stale"] == []
 

@@ -32,6 +32,7 @@ from ..io.atomic import atomic_write_text
 from ..io.errors import ParseError
 from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
+from ..core.bodyparts import DRAG_PARTS
 from . import edits as ed
 from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, freeze_plants
 from .recipes import stale_reasons, tokens
@@ -96,8 +97,10 @@ def _plain(v):
 def _recipe_json(store, r: Recipe | None):
     if r is None:
         return None
+    stale = [k for k, (ref, tok) in enumerate(zip(r.inputs, r.tokens))
+             if stale_reasons(store, Recipe(r.kind, (ref,), r.params, (tok,)))]
     return {"kind": r.kind, "inputs": [list(x) for x in r.inputs], "params": [list(p) for p in r.params],
-            "stale": bool(stale_reasons(store, r))}
+            "stale": bool(stale), "stale_inputs": stale}
 
 
 def _channels_json(m: Motion) -> dict:
@@ -211,7 +214,13 @@ def _recipe(d, where: str) -> Recipe | None:
     try:
         inputs = tuple((str(a), int(b) if a == "averaged" else str(b)) for a, b in d["inputs"])
         params = tuple((str(k), v) for k, v in d["params"])
-        return Recipe(str(d["kind"]), inputs, params), bool(d.get("stale"))
+        # the inputs that had changed when it was saved (an older file says only whether any had)
+        marks = d.get("stale_inputs")
+        if isinstance(marks, list) and all(_whole(k, 0, len(inputs) - 1) for k in marks):
+            stale = frozenset(marks)
+        else:
+            stale = frozenset(range(len(inputs))) if d.get("stale") else frozenset()
+        return Recipe(str(d["kind"]), inputs, params), stale
     except (KeyError, TypeError, ValueError):
         raise ProjectError(f"{where}: expected a recipe {{\"kind\", \"inputs\", \"params\"}}") from None
 
@@ -243,15 +252,15 @@ def _intervals(v) -> bool:
                                        for x in v)
 
 
-def _part_intervals(v) -> bool:
+def _part_intervals(v, parts=FOOT_PARTS) -> bool:
     """{part: [[s, e], ...]} with known foot parts and frame numbers s <= e."""
-    return isinstance(v, dict) and all(p in FOOT_PARTS and _intervals(x) for p, x in v.items())
+    return isinstance(v, dict) and all(p in parts and _intervals(x) for p, x in v.items())
 
 
 def _plants(d, where: str) -> FootplantNotes:
     ov, inh = d.get("overrides") or {}, d.get("inherited")
     methods = FP_METHODS + ("inherited",)
-    if not (d.get("method", "auto") in methods and _part_intervals(ov) and (inh is None or _part_intervals(inh))
+    if not (d.get("method", "auto") in methods and _part_intervals(ov) and (inh is None or _part_intervals(inh, FOOT_PARTS + DRAG_PARTS))
             and isinstance(d.get("inherited_from", ""), str)):
         raise ProjectError(f"{where}: expected foot plants {{\"method\": one of {', '.join(methods)}, "
                            f"\"overrides\": {{part: [[s, e], ...]}}}}")
@@ -274,7 +283,7 @@ def _display(d, where: str) -> Display:
 
 
 def _motion(d: dict, folder: str, where: str, token: int):
-    """(MotionEntry, warnings, recipe stale flag) of one motion's JSON."""
+    """(MotionEntry, warnings, the indices of its recipe's inputs stale when saved) of one motion's JSON."""
     if not isinstance(d, dict) or not isinstance(d.get("name"), str) or not d["name"] \
             or not isinstance(d.get("source"), dict):
         raise ProjectError(f"{where}: expected {{\"name\", \"source\", \"edits\", ...}}")
@@ -285,13 +294,13 @@ def _motion(d: dict, folder: str, where: str, token: int):
         amc, w2 = _source_path(src.get("amc"), folder, "AMC", where)
         warns += [w for w in (w1, w2) if w]
         motion = _read(lambda: load_motion(asf, amc), where)
-        files, recipe, stale = SourceFiles(asf=asf, amc=amc), None, False
+        files, recipe, stale = SourceFiles(asf=asf, amc=amc), None, frozenset()
     elif kind == "bvh":
         from ..io.bvh import load_bvh
         bvh, w1 = _source_path(src.get("bvh"), folder, "BVH", where)
         warns += [w for w in (w1,) if w]
         motion = _read(lambda: load_bvh(bvh), where)
-        files, recipe, stale = SourceFiles(bvh=bvh), None, False
+        files, recipe, stale = SourceFiles(bvh=bvh), None, frozenset()
     elif kind == "derived":
         recipe, stale = _recipe(_field(src, "recipe", dict, where), where)
         skel, files, w1 = _skeleton_of(src, folder, where)
@@ -418,7 +427,7 @@ def _band_counts(entry: MotionEntry, i: int, nb: int) -> set:
 def _averaged(d: dict, where: str):
     try:
         data = avgm.AveragedMotion.from_text(d["data"], origin=where)
-        recipe, stale = _recipe(d.get("recipe"), where) if d.get("recipe") else (None, False)
+        recipe, stale = _recipe(d.get("recipe"), where) if d.get("recipe") else (None, frozenset())
         if not (_whole(d["id"], 1, 1 << 53) and isinstance(d["name"], str) and isinstance(d.get("source", ""), str)):
             raise ValueError
         return d["id"], d["name"], d.get("source", ""), data, recipe, stale
@@ -464,7 +473,7 @@ def _top(d: dict, key: str, kind: type, default, path: str, errors: list):
 
 def _open_motions(store, d: dict, path: str, errors: list, warnings: list):
     folder = os.path.dirname(os.path.abspath(path))
-    motions, stale_motions = {}, set()
+    motions, stale_motions = {}, {}
     for k, md in enumerate(_top(d, "motions", list, [], path, errors)):
         where = _where(path, k, md.get("name") if isinstance(md, dict) and isinstance(md.get("name"), str) else None)
         try:
@@ -478,13 +487,13 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list):
         motions[e.name] = e
         warnings += w
         if stale:
-            stale_motions.add(e.name)
+            stale_motions[e.name] = stale
     return motions, stale_motions
 
 
 def _open_averaged(store, d: dict, path: str, errors: list):
     from .entry import AveragedEntry
-    averaged, stale_avg = {}, set()
+    averaged, stale_avg = {}, {}
     for k, ad in enumerate(_top(d, "averaged", list, [], path, errors)):
         where = f"{path}: averaged motion {k}"
         try:
@@ -497,7 +506,7 @@ def _open_averaged(store, d: dict, path: str, errors: list):
             continue
         averaged[aid] = AveragedEntry(aid, name, data.with_name(name), source, recipe, store.new_token())
         if stale:
-            stale_avg.add(aid)
+            stale_avg[aid] = stale
     return averaged, stale_avg
 
 
@@ -520,9 +529,9 @@ def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list)
             "color_counter": whole("color_counter", len(motions)), "graph_walks": whole("graph_walks", 0)}
 
 
-def _with_tokens(store, doc: Document, stale_motions: set, stale_avg: set) -> Document:
-    """Derived records read their inputs as they are now (up to date), except those that were
-    stale when saved (they stay stale)."""
+def _with_tokens(store, doc: Document, stale_motions: dict, stale_avg: dict) -> Document:
+    """Derived records read their inputs as they are now (up to date), except the inputs that
+    had changed when they were saved ({name or id: input indices}: those stay stale)."""
     from dataclasses import replace
 
     class _View:  # what ``recipes.tokens`` reads: the opened document's records
@@ -532,8 +541,8 @@ def _with_tokens(store, doc: Document, stale_motions: set, stale_avg: set) -> Do
         if rec is None:
             return None
         toks = tokens(_View, rec.inputs)
-        return Recipe(rec.kind, rec.inputs, rec.params, tuple(STALE for _ in toks) if stale else toks)
+        return Recipe(rec.kind, rec.inputs, rec.params, tuple(STALE if k in stale else t for k, t in enumerate(toks)))
 
-    motions = {n: replace(e, recipe=fix(e.recipe, n in stale_motions)) for n, e in doc.motions.items()}
-    averaged = {i: replace(a, recipe=fix(a.recipe, i in stale_avg)) for i, a in doc.averaged.items()}
+    motions = {n: replace(e, recipe=fix(e.recipe, stale_motions.get(n, ()))) for n, e in doc.motions.items()}
+    averaged = {i: replace(a, recipe=fix(a.recipe, stale_avg.get(i, ()))) for i, a in doc.averaged.items()}
     return replace(doc, motions=MappingProxyType(motions), averaged=MappingProxyType(averaged))
