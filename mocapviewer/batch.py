@@ -450,7 +450,8 @@ def run_batch(root, task: str, out: str | None = None, scheduler: str | None = N
     pairs, errors = find_pairs(root)
     t0 = time.perf_counter()
     with Engine(scheduler, workers) as eng:
-        stats = {"engine": eng.kind, "workers": getattr(eng, "n_workers", 1), "files": len(pairs) + len(errors)}
+        stats = {"engine": eng.kind, "workers": getattr(eng, "n_workers", 1), "files": len(pairs) + len(errors),
+                 "read": len(pairs)}  # (the others could not be paired: the progress counts the read ones)
         if task == "graph-distances":
             rows, errs, st = graph_distances(eng, pairs, threshold, block, progress=progress)
             errors = errors + errs
@@ -487,7 +488,8 @@ def batch_cli(args) -> int:
         return 2
     st, errs = res["stats"], res["errors"]
     n = st["files"]
-    sys.stderr.write(f"{args.task}: {n} files, {len(errs)} failed, {len(res['rows'])} rows -> {args.out} "
+    unpaired = f" ({n - st['read']} not read: see below)" if n > st.get("read", n) else ""
+    sys.stderr.write(f"{args.task}: {n} files{unpaired}, {len(errs)} failed, {len(res['rows'])} rows -> {args.out} "
                      f"({st['seconds']:.1f} s on {st['engine']} with {st['workers']} workers)\n")
     for e in errs[:20]:
         sys.stderr.write(f"  {e.get('file')}: {e.get('error')}\n")

@@ -127,7 +127,7 @@ def test_strike_helpers():
     # a missed right strike makes a double-length step: dropped; a duplicate frame is an error
     st = A.valid_steps({"left": [0, 100, 300], "right": [50, 150]}, 400)
     assert [(s.side, s.start, s.end) for s in st] == [(0, 0, 50), (1, 50, 100), (0, 100, 150)]
-    with pytest.raises(A.AveragingError):
+    with pytest.raises(A.AveragingError, match="both feet strike at frame 5"):
         A.merge_strikes({"left": [5], "right": [5]})
     with pytest.raises(A.AveragingError):
         A.average_motion(mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc"), {"left": [63, 195], "right": []})

@@ -73,7 +73,8 @@ def test_cli_writes_the_table_and_a_progress_bar(db, tmp_path, capsys):
     rc = main(["batch", str(db), "--task", "info", "--out", str(out), "--scheduler", "sync"])
     assert rc == 1  # some files failed, the table is still complete
     err = capsys.readouterr().err
-    assert "[" in err and "7 files, 3 failed" in err
+    # the progress counts the 5 files read; the summary says the other 2 (no ASF beside them) were not
+    assert "[" in err and "5/5" in err and "7 files (2 not read: see below), 3 failed" in err
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 7
     assert {r["ok"] for r in rows} == {"True", "False"}

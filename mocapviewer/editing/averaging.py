@@ -175,7 +175,8 @@ def merge_strikes(strikes: dict) -> tuple[np.ndarray, np.ndarray]:
     fr, sd = fr[o], sd[o]
     if len(fr) > 1 and np.any(np.diff(fr) == 0):
         dup = fr[1:][np.diff(fr) == 0][0]
-        raise AveragingError(f"frame {dup} is given as a strike of both feet")
+        raise AveragingError(f"both feet strike at frame {dup} (a landing on both feet?): an averaged "
+                             "cycle needs alternating steps")
     return fr, sd
 
 
