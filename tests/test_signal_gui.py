@@ -31,7 +31,7 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         n0 = len(store.history())
         c = store.get(name).original.skeleton.channel_index("lowerback", "ry")
         motions = []
-        ctx.mouse_move("##band5")
+        ctx.mouse_move("**/##band5")  # (in the panel's "bands" tab)
         ctx.mouse_down(0)
         for _ in range(4):
             pos = ctx.ui_context.io.mouse_pos
@@ -47,13 +47,13 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         seen["steps"] = len(store.history()) - n0
         seen["changed"] = not np.array_equal(store.get(name).motion.channels[:, c],
                                              store.get(name).original.channels[:, c])
-        ctx.item_click("reset all (scope)")
+        ctx.item_click("**/reset all (scope)")
         ctx.yield_(2)
         seen["reset"] = store.get(name).motion is store.get(name).original
         ctx.item_click("clamp to limits")
         ctx.yield_(2)
         seen["clamp_after_click"] = store.settings["clamp_limits"]
-        ctx.item_click("period")
+        ctx.item_click("**/period")
         ctx.yield_(2)
         seen["period_log"] = [t for t, k in app.console.lines if "period" in t]
 
@@ -66,3 +66,28 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
     assert seen["reset"]
     assert seen["clamp_after_click"] is False
     assert seen["period_log"]
+
+
+def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs):
+    """In the default layout at 1600x900 (the Signal tab between Motions and the console) the
+    band sliders, their numbers and reset buttons fit in the tab: their height follows the room
+    left (60-140 px)."""
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_signal  # noqa: F401  (registers the panel)
+    from mocapviewer.app.viewer import App
+
+    app = App([(A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        app.set_panel_open("Signal", True)
+        ctx.yield_(4)
+        ctx.item_click("//Signal/**/bands")  # (the tab, selected by default)
+        ctx.yield_(2)
+        seen.update(app.shown.get("signal", {}))
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen, "the Signal panel was not drawn"
+    assert seen["bands_bottom"] <= seen["window_bottom"], seen
+    assert 60 <= seen["slider_h"] <= 140

@@ -125,26 +125,37 @@ def draw_signal_panel(app) -> None:
     params = view.edit.params if view.edit is not None else SignalParams()
     label0 = sig.channel_label(entry.source.skeleton, cols[0])
     _layer_line(imgui, app, entry, view)
-    imgui.text_wrapped(f"{entry.name}, scope {scope}: {len(cols)} DOF(s); sliders show {label0}")
-    imgui.separator()
-    _fft_controls(imgui, app, entry, ui, scope, params, label0)
-    imgui.separator()
-    _band_controls(imgui, app, entry, ui, scope, params, label0, view.input, cols[0])
-    _clamp_note(imgui, app, view)
-    _curve_and_spectrum(app, entry, view, label0, cols[0])
+    imgui.text_wrapped(f"{len(cols)} DOF(s) in scope; the sliders show {label0}")
+    # bands, FFT and the plots as tabs: in the column's short tab at 1600x900 the band sliders
+    # show without scrolling (the DOF curve windows show the curve while a slider moves)
+    if imgui.begin_tab_bar("##signal_tabs"):
+        if imgui.begin_tab_item("bands")[0]:
+            _band_controls(imgui, app, entry, ui, scope, params, label0, view.input, cols[0])
+            _clamp_note(imgui, app, view)
+            imgui.end_tab_item()
+        if imgui.begin_tab_item("FFT")[0]:
+            _fft_controls(imgui, app, entry, ui, scope, params, label0)
+            _clamp_note(imgui, app, view)
+            imgui.end_tab_item()
+        if imgui.begin_tab_item("curve and spectrum")[0]:
+            _curve_and_spectrum(app, entry, view, label0, cols[0])
+            imgui.end_tab_item()
+        imgui.end_tab_bar()
 
 
 def _layer_line(imgui, app, entry, view) -> None:
-    """Where the layer sits in the stack, and the clamping switch."""
-    if view.index is None:
-        imgui.text_wrapped("no signal layer yet: the first change adds it on top of the stack")
-    else:
-        state = "" if view.edit.enabled else " (switched off: a change switches it on)"
-        imgui.text_wrapped(layer_words(view.index, len(entry.edits)) + state)
+    """The clamping switch (beside the scope's combos when they leave room), and where the
+    layer sits in the stack."""
     clamp_on = bool(app.store.settings.get("clamp_limits", True))
+    plugins.same_line_if_fits(imgui.get_frame_height(), "clamp to limits")
     ch, on = imgui.checkbox("clamp to limits", clamp_on)
     if ch:
         app.run(["clamp_limits", "on" if on else "off"])
+    if view.index is None:
+        imgui.text_wrapped("no signal layer yet (the first change adds one)")
+    else:
+        state = "" if view.edit.enabled else " (switched off: a change switches it on)"
+        imgui.text_wrapped(layer_words(view.index, len(entry.edits)) + state)
 
 
 def _fft_controls(imgui, app, entry, ui, scope, params, label0) -> None:
@@ -174,11 +185,17 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
     tot = float(energies.sum()) or 1.0
     m = entry.name
     imgui.text_wrapped(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1}): the gains in effect")
+    # the sliders take the height the tab has left under them for their number and reset rows
+    # (140 px at most, 60 at least), so at 1600x900 they show without scrolling the tab
+    room = imgui.get_content_region_avail().y - imgui.get_text_line_height_with_spacing() \
+        - 2 * imgui.get_frame_height_with_spacing()
+    h = float(min(140.0, max(60.0, room)))
+    bottom = 0.0
     for k in range(nb):
         if k:
             plugins.same_line_if_fits(26)
         imgui.begin_group()
-        changed, v = imgui.v_slider_float(f"##band{k}", imgui.ImVec2(26, 140), float(gains[k]), 0.0, 8.0, "%.1f")
+        changed, v = imgui.v_slider_float(f"##band{k}", imgui.ImVec2(26, h), float(gains[k]), 0.0, 8.0, "%.1f")
         released = imgui.is_item_deactivated_after_edit()
         if imgui.is_item_hovered():
             imgui.set_tooltip(f"band {k}: gain {gains[k]:.3f}, energy {energies[k]:.3g} ({energies[k] / tot:.0%})")
@@ -188,6 +205,9 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
         if imgui.small_button(f"R##band{k}"):
             app.run(["band_gain", m, scope, str(k), "1"])
         imgui.end_group()
+        bottom = max(bottom, imgui.get_item_rect_max().y)
+    win = imgui.get_window_pos().y + imgui.get_window_size().y
+    app.shown["signal"] = {"bands_bottom": bottom, "window_bottom": win, "slider_h": h}  # (tests)
     if imgui.button("reset bands"):
         app.run(["band_gain", m, scope, "all", "1"])
     plugins.same_line_if_fits(button="reset all (scope)")
