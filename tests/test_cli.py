@@ -118,7 +118,7 @@ def test_writes_never_create_folders(tmp_path):
     """A typo in a folder name is an error, not a new folder (convert, save, save_project)."""
     out = tmp_path / "no" / "such" / "o.amc"
     rc, _, err = cli("convert", A07, M0701, str(out))
-    assert rc == 2 and err.count("\n") == 1 and "does not exist" in err and str(out) in err
+    assert rc == 2 and err.count("\n") == 1 and "does not exist" in err and str(out.parent) in err  # (OUT.asf is written first)
     script = f"load {A07} {M0701}\nsave 07_01.amc {out}\nsave_project {tmp_path / 'nope' / 'p.mvproj'}\n"
     rc, _, err = cli("run", "-", "--keep-going", stdin=script)
     assert rc == 2 and err.count("does not exist") == 2
