@@ -24,7 +24,7 @@ from conftest import ASSETS, DATA, ROOT, needs_shared, shared_file, shared_param
 GAIT = DATA / "labels" / "gait"
 VIEWER = DATA / "labels" / "viewer"
 KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk", "09_01": "run", "35_17": "run", "49_04": "run",
-        "137_16": "stylized", "137_33": "stylized", "07_12": "walk"}
+        "137_16": "stylized", "137_33": "stylized", "07_12": "walk", "135_06": "stylized"}  # (135_06: a kata)
 TARGET = {"walk": 1.5, "run": 3.0, "stylized": 3.0}  # issue 16: mean bound error (frames)
 
 
@@ -91,13 +91,18 @@ MISSED_TARGETS = {
     "07_01_on_12": "3.91 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early; the right heel offs lie 22-27 frames after b's "
                    "(b reads them at the toe strike) and within 4 of f's (second labels: 1.00)",
-    "07_01_on_137": "1.86 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 2.0, heel strike 1.75 "
+    "07_01_on_137": "1.82 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 1.8, heel strike 1.75 "
                     "frames; an extra toe strike at a swing scuff",
-    "137_16": "3.10 frames (target 3) and 2 extra intervals (a forefoot touch and a drag); ball off 14.5",
-    "49_04": "1.52 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
-             "landing the detector ends the right toe at 239 (its rigid tip sliding at 0.4-0.65 m/s), where "
-             "labeller l keeps the toe down to the labelled segment's end (244); the knee method also misses "
-             "the first right step (a forefoot landing, no heel strike)",
+    "137_16": "2.76 frames (target 3) but 1 extra interval: the right heel hovering 1.3-1.7 cm over the floor "
+              "at 677-684, in the stagger both labellers see with no foot down; toe strike 3.64, ball off 14.5",
+    "49_04": "1.48 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
+             "landing the right toe's drag ends at 243, where the ball is 5.0 mm up, and labeller l keeps the "
+             "toe down to the labelled segment's end (244); the knee method also misses the first right step "
+             "(a forefoot landing, no heel strike)",
+    "135_06": "4.50 frames (stylized target 3; 6.78 before drags were contact) over labeller m's frames "
+              "430-780 of a kata: heel strike 6.80 (max 32: a heel hovering 1.5 cm over its level at 540-571 "
+              "read as down, m's strike 572), toe strike 6.25, ball off 41.5; the right toe's last drag ends "
+              "at 742, m keeps the toe on the floor past 780",
     "07_12": "1.45 frames (walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
              "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
 }
@@ -121,9 +126,9 @@ def test_gait_labels(name, method):
     kind = KIND[name.split("_on_")[0]]
     try:
         d, r, ev = scored(m, L, method)
-    except fp.KneeNotApplicable:
+    except fp.KneeNotApplicable as exc:
         assert kind == "stylized", name
-        return
+        pytest.skip(f"the knee method does not apply to {name}: {exc}")
     check_shape(d, m.n_frames)
     assert r["missed"] == 0 and r["extra"] == 0, r
     assert r["mean"] <= TARGET[kind], r

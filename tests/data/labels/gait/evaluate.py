@@ -28,7 +28,8 @@ from mocapviewer.analysis import gait
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[3]
 KIND = {"07_01": "walk", "35_01": "walk", "16_11": "walk (veer left)", "09_01": "run", "35_17": "run/jog", "49_04": "run, leap",
-        "137_16": "stylized walk (drunk)", "137_33": "stylized walk (old man)", "07_12": "brisk walk"}
+        "137_16": "stylized walk (drunk)", "137_33": "stylized walk (old man)", "07_12": "brisk walk",
+        "135_06": "kata (martial-arts walk)"}
 METHODS = ("threshold", "knee")
 SHOWN = ("heel_strike", "toe_strike", "heel_off", "ball_off", "toe_off")
 
