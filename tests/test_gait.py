@@ -500,6 +500,26 @@ def test_disagreements_rule():
                    {"side": "left", "event": "toe_off", "frame": None, "knee": 420, "difference": None}]
 
 
+def test_a_knee_rule_that_does_not_fit_is_said_once():
+    """knee_fit: a line when the knee method disagrees on more than half of its own events (its
+    rule is read from walks), none otherwise; on the run 09_01 the CLI's text and JSON carry it,
+    on the walk 07_01 not."""
+    kn = {"left": {"heel_strike": [100, 200], "toe_off": [150]}, "right": {"heel_strike": [], "toe_off": []}}
+    far = [{"side": "left", "event": "heel_strike", "frame": 90, "knee": k, "difference": -10} for k in (100, 200)]
+    assert gait.knee_fit(far[:1], kn) is None  # 1 of 3
+    assert "2 of its 3 events" in gait.knee_fit(far, kn)
+    none_near = [{"side": "left", "event": "toe_off", "frame": 290, "knee": None, "difference": None}] * 3
+    assert gait.knee_fit(none_near, kn) is None  # (events the knee has none for are not its own)
+    for asf, amc, fits in ((ASSETS / "09.asf", ASSETS / "09_01.amc", False), (ASSETS / "07.asf", ASSETS / "07_01.amc", True)):
+        out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(asf), str(amc), "--json"],
+                             capture_output=True, text=True, cwd=ROOT)
+        r = json.loads(out.stdout)
+        assert (r["knee_note"] is None) == fits, r["knee_note"]
+        text = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(asf), str(amc)],
+                              capture_output=True, text=True, cwd=ROOT).stdout
+        assert ("does not fit this motion" in text) == (not fits)
+
+
 def test_footplants_json_has_events_and_disagreements():
     out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(DATA / "16.asf"),
                           str(DATA / "16_11.amc"), "--json"], capture_output=True, text=True, cwd=ROOT)

@@ -203,6 +203,18 @@ def knee_extensions(angle, fps: float, f0: float):
     return out, filt
 
 
+def knee_fit(disagreements: list, knee: dict) -> str | None:
+    """One line when the knee method disagrees on more than half of its own events: its rule
+    is the thesis' reading of walks, so on a run or a stylized gait its bars say it does not
+    fit (09_01's run: every event 14-21 frames off), not where the lanes are wrong."""
+    n = sum(len(v) for k in knee.values() for v in k.values())
+    bad = sum(1 for d in disagreements if d["knee"] is not None)
+    if not n or 2 * bad <= n:
+        return None
+    return (f"the knee method disagrees on {bad} of its {n} events: its rule (read from walks: a heel "
+            "strike as the other knee stretches most) does not fit this motion")
+
+
 def disagree_frames(fps: float) -> int:
     """``DISAGREE_S`` in frames at ``fps`` (at least one)."""
     return max(1, int(round(DISAGREE_S * fps)))

@@ -405,6 +405,8 @@ def draw(app) -> None:
     imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
                         "wheel to zoom")
     imgui.text_disabled(LEGEND)
+    if result.get("knee_note"):  # its bars everywhere: say once that its rule does not fit
+        imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), result["knee_note"])
     imgui.pop_text_wrap_pos()
     if imgui.begin_popup("##fp_interval_menu"):
         pd = _ui["pending_delete"]

@@ -59,6 +59,7 @@ def result_of(entry) -> dict:
     out["contact"] = ev.contact(entry)
     knee = knee_opinion(m)
     out["disagreements"] = gait.disagreements(out["events"], knee, m.fps, m.n_frames) if knee else []
+    out["knee_note"] = gait.knee_fit(out["disagreements"], knee) if knee else None
     if det and det["error"]:
         out["warning"] = f"foot-plant detection failed: {det['error']}"
     return out
@@ -78,6 +79,8 @@ def _table(e) -> Reply:
         fps = e.motion.fps
         text += (f"\nknee method disagrees (> {gait.disagree_frames(fps)} frames at {fps:g} fps): "
                  + ", ".join(_disagreement_words(d) for d in r["disagreements"]))
+        if r["knee_note"]:
+            text += f"\n({r['knee_note']})"
     if r.get("warning"):
         text += "\nwarning: " + r["warning"]
     return Reply(r, text)
