@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -142,12 +143,16 @@ def cmd_convert(a) -> int:
                 sk = skeleton_for_asf(sk)
             except ValueError as exc:
                 raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
-        # the ASF beside it, always: the AMC's skeleton may be another than the one beside the
-        # source (07_01 played on 12.asf)
+        # the ASF beside it, always (the AMC's skeleton may be another than the one beside the
+        # source: 07_01 played on 12.asf), after the AMC, which the user named; none where it
+        # is the source's ASF itself (the skeleton read)
         asf_out = str(Path(out_path).with_suffix(".asf"))
-        write_asf(sk, asf_out, protect=protect)
         write_amc(sk, m.channels, out_path, protect=protect)
-        print(f"wrote {asf_out} and {out_path}")
+        if os.path.exists(asf_out) and any(os.path.exists(f) and os.path.samefile(f, asf_out) for f in files):
+            print(f"wrote {out_path} (its skeleton: {asf_out}, the source's)")
+        else:
+            write_asf(sk, asf_out, protect=protect)
+            print(f"wrote {asf_out} and {out_path}")
         note = rate_note(m.fps)
         if note:
             print(f"warning: {out_path}: {note}", file=sys.stderr)

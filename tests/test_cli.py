@@ -112,13 +112,20 @@ def test_convert_refuses_to_overwrite_source(tmp_path):
     rc, _, err = cli("convert", A07, str(src), str(src))
     assert rc == 2 and "refusing to overwrite" in err
     assert src.read_bytes() == (ASSETS / "07_01.amc").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["07_01.amc"]  # and nothing written beside it
+    # OUT.asf that is the source's own ASF is the skeleton read: kept, not written over
+    asf = tmp_path / "07.asf"
+    asf.write_bytes((ASSETS / "07.asf").read_bytes())
+    rc, msg, err = cli("convert", str(asf), M0701, str(tmp_path / "07.amc"))
+    assert rc == 0 and "the source's" in msg, err
+    assert asf.read_bytes() == (ASSETS / "07.asf").read_bytes()
 
 
 def test_writes_never_create_folders(tmp_path):
     """A typo in a folder name is an error, not a new folder (convert, save, save_project)."""
     out = tmp_path / "no" / "such" / "o.amc"
     rc, _, err = cli("convert", A07, M0701, str(out))
-    assert rc == 2 and err.count("\n") == 1 and "does not exist" in err and str(out.parent) in err  # (OUT.asf is written first)
+    assert rc == 2 and err.count("\n") == 1 and "does not exist" in err and str(out) in err
     script = f"load {A07} {M0701}\nsave 07_01.amc {out}\nsave_project {tmp_path / 'nope' / 'p.mvproj'}\n"
     rc, _, err = cli("run", "-", "--keep-going", stdin=script)
     assert rc == 2 and err.count("does not exist") == 2

@@ -61,9 +61,9 @@ def labelled(*names, folder=GAIT):
 
 
 def check_shape(d, n):
-    assert set(d) == set(fp.FOOT_PARTS) | set(fp.DRAG_PARTS) | {"method", "frames", "steps", "contact"}
+    assert set(d) == set(fp.PLANT_PARTS) | {"method", "frames", "steps", "contact"}
     assert d["frames"] == n
-    for p in fp.FOOT_PARTS + fp.DRAG_PARTS:
+    for p in fp.PLANT_PARTS:
         ivs = d[p]
         for s, e in ivs:
             assert isinstance(s, int) and isinstance(e, int)
@@ -529,7 +529,7 @@ def test_a_failing_detection_is_a_warning_never_a_crash(monkeypatch):
     c = Context(MotionStore())
     assert run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
     e = c.store.get("07_01.amc")
-    assert e.effective_footplants() == {p: [] for p in fp.FOOT_PARTS}
+    assert e.effective_footplants() == {p: [] for p in fp.PLANT_PARTS}
     r = run_line(c, "print_footplants 07_01.amc")
     assert r["ok"] and "foot-plant detection failed: synthetic failure" in r["result"]["warning"]
     assert "warning: foot-plant detection failed" in r["text"]
@@ -542,7 +542,7 @@ def test_plants_are_found_on_demand_without_an_undo_step():
     e = store.add_motion(m, "w")
     eff = e.effective_footplants()
     assert eff["left_heel"] and not store.can_undo()
-    assert eff == {p: fp.detect_footplants(m)[p] for p in fp.FOOT_PARTS}
+    assert eff == {p: fp.detect_footplants(m)[p] for p in fp.PLANT_PARTS}
     hits = ev.PLANTS.hits
     assert store.get("w").effective_footplants() == eff and ev.PLANTS.hits >= hits + 1  # cached, not re-detected
 
@@ -558,7 +558,7 @@ def test_vectorised_equals_naive_per_frame_reference():
         m = mocapviewer.load(asf, amc)
         ref = bench.naive_threshold(m)
         vec = fp.detect_footplants(m, "threshold")
-        assert all(ref[p] == vec[p] for p in fp.FOOT_PARTS + fp.DRAG_PARTS)
+        assert all(ref[p] == vec[p] for p in fp.PLANT_PARTS)
 
 
 def test_a_tap_starts_where_the_point_is_down_and_no_longer_slides():
@@ -617,21 +617,47 @@ def test_a_drag_is_contact_but_no_hold():
     assert sum(len(v) for k, v in d.items() if k.endswith("_drag")) >= 5
 
 
-def test_the_users_toe_lane_keeps_none_of_the_detectors_drags():
+def test_a_drag_cut_by_the_clip_has_no_toe_off_and_slides_are_measured_on_holds():
+    """137_16 cut at frame 745, inside its dragging left forefoot: the drag runs to the clip's
+    last frame, so the step's toe off is unknown (None), not 745.  The slide table measures
+    holds only: the same as on ``holds``, and unlike the toe intervals with their drags (the
+    735-752 drag alone slides 84 mm)."""
+    from mocapviewer.editing.footskate import foot_slides
+    m = mocapviewer.load(ASSETS / "137.asf", ASSETS / "137_16.amc")
+    cut = fp.detect_footplants(m.with_channels(np.ascontiguousarray(m.channels[:746])))
+    assert cut["left_toe"][-1][1] == 745 and cut["left_drag"][-1] == [735, 745]
+    assert cut["steps"]["left"][-1]["toe_strike"] == 729 and cut["steps"]["left"][-1]["toe_off"] is None
+    d = fp.detect_footplants(m)
+    held, lanes = foot_slides(m, d), foot_slides(m, {p: d[p] for p in fp.FOOT_PARTS})
+    assert held == foot_slides(m, fp.holds(d))
+    assert max(lanes["left_toe"]) > 0.08 > max(held["left_toe"])
+
+
+def test_the_users_toe_lane_keeps_the_drags_it_still_covers():
     """In the store: the detector's drags come with its toe lanes (print_footplants shows
-    them and their "drag" contact); a foot whose toe lane the user sets keeps none (they were
-    read on the detector's toe intervals), the other foot keeps its own (read again by the
-    detection the user's lane calibrates); undo brings them back."""
+    them and their "drag" contact); a foot whose toe lane the user sets keeps the drags its new
+    lane still covers (a nudged edge does not turn every drag of the clip into a hold), those
+    it no longer covers go (both read again by the detection the user's lane calibrates); undo
+    brings them back."""
     c = Context(MotionStore())
     assert run_line(c, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")["ok"]
     r0 = run_line(c, "print_footplants 137_16.amc")["result"]
     assert r0["left_drag"] and r0["right_drag"]
     assert any(pt == "drag" for _, _, pt in r0["contact"]["left"])
     assert "left_drag" in run_line(c, "print_footplants 137_16.amc")["text"]
-    assert run_line(c, "set_footplants 137_16.amc left_toe 700 760")["ok"]
+    # the same lane with one edge nudged: every drag stays
+    lane = [list(iv) for iv in r0["left_toe"]]
+    lane[1][0] += 2
+    assert run_line(c, "set_footplants 137_16.amc left_toe " + " ".join(str(f) for iv in lane for f in iv))["ok"]
+    assert run_line(c, "print_footplants 137_16.amc")["result"]["left_drag"] == r0["left_drag"]
+    c.store.undo()
+    # a lane that covers only 700-740: the drags inside it stay, the rest go
+    assert run_line(c, "set_footplants 137_16.amc left_toe 700 740")["ok"]
     r1 = run_line(c, "print_footplants 137_16.amc")["result"]
-    assert r1["left_toe"] == [[700, 760]] and r1["left_drag"] == [] and r1["right_drag"]
-    assert not any(pt == "drag" for _, _, pt in r1["contact"]["left"])
+    assert r1["left_toe"] == [[700, 740]] and r1["right_drag"]
+    # (the detection the lane calibrates reads the drags again; those inside the lane stay)
+    inside = fp.intervals_to_mask(r1["left_drag"], 1532)
+    assert inside[735:741].all() and not inside[:700].any() and not inside[741:].any(), r1["left_drag"]
     c.store.undo()
     assert run_line(c, "print_footplants 137_16.amc")["result"]["left_drag"] == r0["left_drag"]
 
@@ -690,7 +716,7 @@ def test_a_heel_that_lifts_off_before_its_level_is_two_contacts():
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     ref = bench.naive_threshold(m)
-    assert all(ref[p] == d[p] for p in fp.FOOT_PARTS + fp.DRAG_PARTS)
+    assert all(ref[p] == d[p] for p in fp.PLANT_PARTS)
 
 
 def test_rocking_is_bridged_but_a_tap_is_not():

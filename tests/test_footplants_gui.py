@@ -107,7 +107,7 @@ def test_markers_under_planted_feet_only():
 
 def test_no_marker_under_a_drag_and_the_track_shows_it():
     """137_16's dragging left forefoot: its toe lane is in contact there but holds nothing --
-    no marker (``planted_at``), a dark lower half on the lane (``lane_pivots(.., "drag")``);
+    no marker (``planted_at``), a dark lower half on the lane (``lane_runs(.., "drag")``);
     the same lane's held frames have their marker."""
     from mocapviewer.console import Context, run_line
     from mocapviewer.store import MotionStore
@@ -119,14 +119,14 @@ def test_no_marker_under_a_drag_and_the_track_shows_it():
     s, t = max(fp["left_drag"], key=lambda iv: iv[1] - iv[0])
     mid = (s + t) // 2
     assert any(a <= mid <= b for a, b in fp["left_toe"]) and "left_toe" not in pf.planted_at(fp, mid)
-    assert (s, t) in pf.lane_pivots(r, "left_toe", "drag") and pf.lane_pivots(r, "left_heel", "drag") == []
+    assert (s, t) in pf.lane_runs(r, "left_toe", "drag") and pf.lane_runs(r, "left_heel", "drag") == []
     held = next(a for a, b in fp["left_toe"] if a <= s <= b)  # the plant the drag follows: held at its start
     assert "left_toe" in pf.planted_at(fp, held + 1)
 
 
 def test_the_track_shows_the_motions_events_and_pivots():
     """What the panel draws for a loaded motion (``result_of`` -> ``lane_ticks``,
-    ``lane_pivots``): a tick at every interval bound that is an event (not the clip's edges),
+    ``lane_runs``): a tick at every interval bound that is an event (not the clip's edges),
     and a pivot at the end of every full toe plant."""
     from mocapviewer.console import Context, run_line
     from mocapviewer.console import cmd_footplants as cfp
@@ -141,11 +141,11 @@ def test_the_track_shows_the_motions_events_and_pivots():
         bounds = sorted([a for a, _ in ivs if a > 0] + [b for _, b in ivs if b < n - 1])
         assert [f for f, _ in pf.lane_ticks(r, part)] == bounds, part
         if part.endswith("toe"):  # one pivot ending each full toe plant (not cut by the clip's end)
-            pivots = pf.lane_pivots(r, part)
+            pivots = pf.lane_runs(r, part)
             full = [b for _, b in ivs if b < n - 1]
             assert [t for _, t in pivots] == full and len(full) >= 2, (part, pivots, ivs)
         else:
-            assert pf.lane_pivots(r, part) == []
+            assert pf.lane_runs(r, part) == []
 
 
 def test_a_pivoting_toe_is_marked_under_its_tip():

@@ -564,5 +564,5 @@ def test_panel_ticks_and_marks():
     assert pf.lane_marks(r, "left_heel") == [(52, 60)] and pf.lane_marks(r, "left_toe") == [(250, 250)]
     # the pivot on the toe tip: the toe lane's "tip" runs, none on a heel lane
     r["contact"] = {"left": [[60, 68, "heel"], [69, 110, "flat"], [111, 120, "ball"], [121, 139, "tip"]], "right": []}
-    assert pf.lane_pivots(r, "left_toe") == [(121, 139)] and pf.lane_pivots(r, "left_heel") == []
-    assert pf.lane_pivots(r, "right_toe") == []
+    assert pf.lane_runs(r, "left_toe") == [(121, 139)] and pf.lane_runs(r, "left_heel") == []
+    assert pf.lane_runs(r, "right_toe") == []

@@ -324,3 +324,20 @@ def test_console_build_walk_print_undo():
     f = run_line(ctx, "graph_follow_path 07_02.amc as along")
     assert f["ok"], f
     assert f["result"]["path_covered"] > 0.9 and f["result"]["path_error_mean_m"] < 0.3
+
+
+def test_a_walk_carries_the_drags_of_its_frames():
+    """The plants a graph walk inherits come from the frames it plays, the drags with them (a
+    dragging forefoot stays a drag, not a hold its clean-up would pin): played frame for frame,
+    the carried plants are the source's, drag parts included; the stance labels read the first
+    four columns only."""
+    from mocapviewer.analysis import footplants as fp
+    m = load(ASSETS / "137.asf", ASSETS / "137_16.amc")
+    m = m.with_channels(np.ascontiguousarray(m.channels[600:1000]))
+    d = fp.detect_footplants(m)
+    assert d["left_drag"]
+    g = mg.build_graph([m], footplants=[d], threshold=0.08)
+    carried = syn._carried_plants(g, np.arange(m.n_frames))
+    assert {p: carried[p] for p in fp.PLANT_PARTS} == {p: d[p] for p in fp.PLANT_PARTS}
+    masks = mg.plant_masks(d, m.n_frames)
+    assert np.array_equal(mg.stance_labels(masks, m.n_frames), mg.stance_labels(masks[:, :4], m.n_frames))

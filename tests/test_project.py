@@ -12,6 +12,7 @@ import pytest
 from mocapviewer.console import Context, run_line
 from mocapviewer.store import MotionStore
 
+from mocapviewer.analysis import footplants as fp
 from conftest import ASSETS, ROOT, SHARED, context_in, needs_shared, ok, shared_pairs
 
 
@@ -122,6 +123,27 @@ def test_a_stale_derived_motion_stays_stale_and_its_channels_are_kept(work):
     assert ok(c2, "edits tr")["stale"] == ["07_02.amc has changed"]
     ok(c2, "rebuild blended")
     assert ok(c2, "edits blended")["stale"] == []
+
+
+def test_inherited_drags_survive_a_project_and_a_users_toe_lane(tmp_path):
+    """A blend into the drunk walk inherits its plants with their drags (the forefoot sliding:
+    contact, not held); saved and opened again they are the same, and a user's toe lane on the
+    blend keeps only the drags it covers."""
+    c = context_in(tmp_path, "07.asf", "07_02.amc", "137.asf", "137_16.amc")
+    ok(c, "load 137.asf 137_16.amc")
+    ok(c, "load 07.asf 07_02.amc")
+    ok(c, "average_motion 07_02.amc as av")
+    ok(c, "blend_motion 137_16.amc av LOWER 0.5 as b")
+    r0 = ok(c, "print_footplants b")
+    assert r0["left_drag"] and r0["source"] == "inherited from 137_16.amc"
+    ok(c, "save_project p.mvproj")
+    c2 = reopen(tmp_path / "p.mvproj")
+    r1 = ok(c2, "print_footplants b")
+    assert {p: r1[p] for p in fp.PLANT_PARTS} == {p: r0[p] for p in fp.PLANT_PARTS}
+    ok(c2, "set_footplants b left_toe 700 740")
+    r2 = ok(c2, "print_footplants b")
+    assert r2["left_drag"] and all(700 <= s <= e <= 740 for s, e in r2["left_drag"])
+    assert r2["right_drag"] == r0["right_drag"]  # (inherited: nothing is read again)
 
 
 def test_a_missing_source_is_named_and_the_rest_opens(work):

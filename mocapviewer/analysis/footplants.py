@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 from ..core import filters
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, leg_points
+from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, leg_points
 from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
 from ..core.rotations import rotate
 
@@ -906,7 +906,7 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
     window (a tap) has another contact there.  Returns (masks: ``*_heel`` = [heel strike, heel
     off], ``*_toe`` = [toe strike, toe off]; {side: [step dicts]}).  Loops over the steps."""
     n = masks[FOOT_PARTS[0]].size
-    out = {p: np.zeros(n, dtype=bool) for p in FOOT_PARTS + DRAG_PARTS}
+    out = {p: np.zeros(n, dtype=bool) for p in PLANT_PARTS}
     steps = {"left": [], "right": []}
     if n == 0 or not sig.points:
         return out, steps
@@ -1238,7 +1238,8 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     """Detect the heel and toe plant intervals of a motion.
 
     Returns ``{"left_heel": [[s, e], ...], "left_toe": ..., "right_heel": ..., "right_toe":
-    ..., "method": the method actually used, "frames": F, "steps": {side: [{"heel_strike",
+    ..., "left_drag", "right_drag": the toe intervals' frames where the forefoot drags (contact,
+    no hold: ``holds``), "method": the method actually used, "frames": F, "steps": {side: [{"heel_strike",
     "toe_strike", "heel_off", "ball_off", "toe_off"}, ...]} (the detector's reading, frames or
     None), "contact": {side: [[s, e, point], ...]}}`` (``contact_runs``): 0-based inclusive
     intervals.  ``seeds`` ({part: intervals}) are user overrides: they are returned as given
@@ -1259,7 +1260,7 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     used = method
     steps = {"left": [], "right": []}
     if n == 0:
-        masks = {p: np.zeros(0, dtype=bool) for p in FOOT_PARTS + DRAG_PARTS}
+        masks = {p: np.zeros(0, dtype=bool) for p in PLANT_PARTS}
         used = "threshold" if method == "auto" else method
     else:
         sig = signals(motion, params)
@@ -1268,10 +1269,10 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
         else:
             masks, steps = _threshold(motion, params, sig, seeds)
             used = "threshold"
-    out = {p: mask_to_intervals(masks[p]) if p in masks else [] for p in FOOT_PARTS + DRAG_PARTS}
+    out = {p: mask_to_intervals(masks[p]) if p in masks else [] for p in PLANT_PARTS}
     for p, ivs in seeds.items():
         out[p] = sorted(ivs)
-    out.update(_seeded_drags(out, seeds))
+    out.update(drags_within(out))
     out["method"] = used
     out["frames"] = int(n)
     out["steps"] = steps
@@ -1324,10 +1325,17 @@ def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params,
     return _shifted(detect_footplants(inner, method, cut, params), a, motion.n_frames, seeds, held)
 
 
-def _seeded_drags(plants: dict, seeds) -> dict:
-    """The drag parts kept beside the user's toe intervals: none for a foot whose toe intervals
-    are the user's (the detector's drags were read on its own)."""
-    return {f"{p.split('_')[0]}_drag": [] for p in seeds if p.endswith("_toe")}
+def drags_within(plants: dict) -> dict:
+    """{side_drag: intervals}: each foot's drags kept where its toe intervals still cover them
+    (the user's toe lane may have moved or dropped some; the rest stay drags, not holds)."""
+    out = {}
+    for side in ("left", "right"):
+        drags, toe = plants.get(f"{side}_drag") or [], plants.get(f"{side}_toe") or []
+        if drags:
+            n = max(e for _, e in list(drags) + list(toe)) + 1
+            drags = mask_to_intervals(intervals_to_mask(drags, n) & intervals_to_mask(toe, n))
+        out[f"{side}_drag"] = [list(iv) for iv in drags]
+    return out
 
 
 def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
@@ -1340,8 +1348,8 @@ def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
 
     def shift(s, e):
         return [0 if held and s == 0 else s + a, n - 1 if held and e == last else e + a]
-    out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in FOOT_PARTS + DRAG_PARTS}
-    out.update(_seeded_drags(out, seeds))
+    out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in PLANT_PARTS}
+    out.update(drags_within(out))
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)
@@ -1432,7 +1440,8 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
             if inside:
                 tip[max(inside) + 1:e + 1] = True
         # heel and forefoot down hold the foot at both, before the ball off or after it
-        code = np.where(heel, np.where(toe & ~drag, 2, 1), np.where(drag, 5, np.where(tip, 4, np.where(toe, 3, 0))))
+        # (CONTACT_POINTS' index + 1; the heel holds the foot wherever it is down)
+        code = np.select([heel & toe & ~drag, heel, drag, tip, toe], [2, 1, 5, 4, 3], 0)
         runs = []
         if n:
             edges = np.flatnonzero(np.diff(code)) + 1

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.bodyparts import FOOT_PARTS, leg_length
+from ..core.bodyparts import FOOT_PARTS, PLANT_PARTS, leg_length
 from ..core.motion import Motion
 
 DEFAULT_WINDOW_S = 1.0 / 3.0
@@ -382,11 +382,12 @@ def find_candidates(feat: Features, threshold: float = DEFAULT_THRESHOLD, block:
 # stance labels from foot plants
 # ------------------------------------------------------------------------------------------
 def plant_masks(footplants: dict | None, n_frames: int) -> np.ndarray | None:
-    """(F, 4) bool: is each foot part planted (heel/toe left/right) at each frame."""
+    """(F, 6) bool: is each foot part planted (heel/toe left/right, FOOT_PARTS) at each frame,
+    then is each foot's forefoot dragging (DRAG_PARTS: in contact, not held)."""
     if not footplants or not any(footplants.get(p) for p in FOOT_PARTS):
         return None
-    M = np.zeros((n_frames, 4), bool)
-    for k, p in enumerate(FOOT_PARTS):
+    M = np.zeros((n_frames, len(PLANT_PARTS)), bool)
+    for k, p in enumerate(PLANT_PARTS):
         for s, e in footplants.get(p, []) or []:
             s, e = max(0, int(s)), min(n_frames - 1, int(e))
             if e >= s:
@@ -452,7 +453,7 @@ class MotionGraph:
     x0: np.ndarray
     z0: np.ndarray
     in_component: np.ndarray  # (total frames,) bool: node in the largest SCC
-    plants: list = field(default_factory=list)  # per motion (F, 4) bool or None
+    plants: list = field(default_factory=list)  # per motion (F, 6) bool (plant_masks) or None
     n_candidates: int = 0    # before pruning to the component
     stance_used: bool = False
     samples: int = DEFAULT_SAMPLES

@@ -23,7 +23,7 @@ import numpy as np
 from ..analysis import footplants as fpm
 from ..analysis import gait
 from ..console import cmd_footplants as cfp
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS
+from ..core.bodyparts import FOOT_PARTS
 from ..core.cache import memo
 from ..store import evaluate as ev
 from . import plugins
@@ -179,8 +179,8 @@ def foot_points_of(motion) -> dict:
 
 def planted_at(fp: dict, frame: int) -> list[str]:
     """The lanes holding a point at ``frame`` (a toe lane's drag holds none: ``fpm.holds``)."""
-    held = fpm.holds(fp) if any(fp.get(p) for p in DRAG_PARTS) else fp
-    return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in held.get(p, []))]
+    held = fpm.holds(fp)
+    return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in held[p])]
 
 
 def marker_point(contact: dict, part: str, frame: int) -> str:
@@ -193,9 +193,9 @@ def marker_point(contact: dict, part: str, frame: int) -> str:
     return part
 
 
-def lane_pivots(result: dict, part: str, point: str = "tip") -> list[tuple[int, int]]:
-    """(first, last) frames of a toe lane's pivot on the toe tip (``result["contact"]``), or
-    with ``point`` "drag" of its drags; none for a heel lane."""
+def lane_runs(result: dict, part: str, point: str = "tip") -> list[tuple[int, int]]:
+    """(first, last) frames of a toe lane's runs of one contact point (``result["contact"]``):
+    "tip", the pivot on the toe tip, or "drag", the forefoot sliding; none for a heel lane."""
     side, what = part.split("_")
     if what != "toe":
         return []
@@ -355,7 +355,7 @@ def draw(app) -> None:
                                imgui.get_color_u32(imgui.ImVec4(*col, .85)), 2.0)
         if drag is None or drag["part"] != part:  # the pivot on the toe tip, the drags: the lane's lower half
             for point, shade in (("tip", PIVOT), ("drag", DRAG)):
-                for s, t in lane_pivots(result, part, point):
+                for s, t in lane_runs(result, part, point):
                     if t >= f0 - 1 and s <= f1 + 1:
                         a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
                         dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),

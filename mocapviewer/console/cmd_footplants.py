@@ -12,7 +12,7 @@ from dataclasses import replace
 
 from ..analysis import footplants as fpm
 from ..analysis import gait
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS
+from ..core.bodyparts import FOOT_PARTS, PLANT_PARTS
 from ..core.cache import memo
 from ..core.intervals import map_back
 from ..io.errors import quote
@@ -48,7 +48,7 @@ def result_of(entry) -> dict:
     with them by more than 5 frames at 120 Hz (``gait.disagreements``; empty where it does
     not apply)."""
     eff = entry.effective_footplants()
-    out = {p: [[int(s), int(e)] for s, e in eff.get(p, [])] for p in FOOT_PARTS + DRAG_PARTS}
+    out = {p: [[int(s), int(e)] for s, e in eff.get(p, [])] for p in PLANT_PARTS}
     det = ev.detection(entry) if entry.plants.inherited is None else None
     out["method"] = det["method"] if det else "inherited"
     out["source"] = plants_source(entry)

@@ -40,6 +40,7 @@ FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 # ... and per foot the frames of its toe interval where the forefoot drags (touches the floor
 # while it slides: contact, but no point holds still there, so a clean-up pins none)
 DRAG_PARTS = ("left_drag", "right_drag")
+PLANT_PARTS = FOOT_PARTS + DRAG_PARTS  # every interval list a plant dict carries
 
 BODY_PARTS = ("ALL", "LOWER", "UPPER", "LEFT_LEG", "RIGHT_LEG", "LEFT_ARM", "RIGHT_ARM", "SPINE", "HEAD")
 

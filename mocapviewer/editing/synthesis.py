@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.graph import GraphError, MotionGraph
-from ..core.bodyparts import FOOT_PARTS
+from ..core.bodyparts import PLANT_PARTS
 from ..core.intervals import mask_to_intervals
 from ..core.kinematics import channels_from_local_rotations, local_rotations
 from ..core.motion import Motion
@@ -279,13 +279,14 @@ def _blended_channels(skel, fr: _WalkFrames, chA: np.ndarray, chB: np.ndarray, W
 
 
 def _carried_plants(g: MotionGraph, main_src: np.ndarray) -> dict | None:
-    """Foot plants of the output frames, taken from the frame each mostly comes from."""
+    """Foot plants of the output frames, taken from the frame each mostly comes from (the
+    drags too: a walk made of a dragging foot keeps it a drag, not a hold)."""
     if not any(p is not None for p in g.plants):
         return None
-    allp = np.concatenate([p if p is not None else np.zeros((m.n_frames, 4), bool)
+    allp = np.concatenate([p if p is not None else np.zeros((m.n_frames, len(PLANT_PARTS)), bool)
                            for p, m in zip(g.plants, g.motions)])
     P = allp[main_src]
-    return {part: mask_to_intervals(P[:, n]) for n, part in enumerate(FOOT_PARTS)}
+    return {part: mask_to_intervals(P[:, n]) for n, part in enumerate(PLANT_PARTS)}
 
 
 def render_walk(g: MotionGraph, walk: Walk, name: str = "graph_walk", frames: int | None = None,

@@ -22,7 +22,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..analysis import footplants as fpm
-from ..core.bodyparts import DRAG_PARTS
+from ..core.bodyparts import PLANT_PARTS
 from ..core.cache import LRU, memo
 from ..core.intervals import map_forward, map_frame
 from ..editing import path as pathm
@@ -115,7 +115,7 @@ def _detect(motion, method: str, seeds: dict) -> dict:
             log.exception("foot-plant detection failed on %s", motion.name)
         return {"plants": thaw_plants(()), "method": method, "steps": {}, "error": str(exc).splitlines()[0] if str(exc)
                 else type(exc).__name__}
-    return {"plants": {p: r[p] for p in fpm.FOOT_PARTS + DRAG_PARTS}, "method": r["method"], "steps": r["steps"],
+    return {"plants": {p: r[p] for p in PLANT_PARTS}, "method": r["method"], "steps": r["steps"],
             "error": None}
 
 

@@ -1,7 +1,8 @@
 """Foot plants as hashable records: the form the document and the caches keep them in."""
 from __future__ import annotations
 
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS
+from ..analysis.footplants import drags_within
+from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS
 
 
 def freeze_plants(plants: dict | None) -> tuple:
@@ -13,18 +14,17 @@ def freeze_plants(plants: dict | None) -> tuple:
 
 
 def thaw_plants(frozen: tuple) -> dict:
-    out = {p: [] for p in FOOT_PARTS}
+    """{part: [[s, e], ...]} with every part of PLANT_PARTS (a drag part empty when not frozen)."""
+    out = {p: [] for p in PLANT_PARTS}
     for p, ivs in frozen:
         out[p] = [[s, e] for s, e in ivs]
     return out
 
 
 def with_overrides(plants: dict, overrides: dict) -> dict:
-    """``plants`` with the user's intervals winning; a foot whose toe intervals are the user's
-    keeps none of the detector's drags (read on the detector's own toe intervals)."""
+    """``plants`` with the user's intervals winning; a foot's drags stay where its toe lane
+    (the user's, if given) still covers them (``footplants.drags_within``)."""
     out = dict(plants)
     out.update(overrides)
-    for p in overrides:
-        if p.endswith("_toe"):
-            out.pop(p[:-len("toe")] + "drag", None)
+    out.update(drags_within(out))
     return out

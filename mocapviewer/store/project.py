@@ -32,7 +32,7 @@ from ..io.atomic import atomic_write_text
 from ..io.errors import ParseError
 from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
-from ..core.bodyparts import DRAG_PARTS
+from ..core.bodyparts import PLANT_PARTS
 from . import edits as ed
 from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, freeze_plants
 from .recipes import stale_reasons, tokens
@@ -260,7 +260,7 @@ def _part_intervals(v, parts=FOOT_PARTS) -> bool:
 def _plants(d, where: str) -> FootplantNotes:
     ov, inh = d.get("overrides") or {}, d.get("inherited")
     methods = FP_METHODS + ("inherited",)
-    if not (d.get("method", "auto") in methods and _part_intervals(ov) and (inh is None or _part_intervals(inh, FOOT_PARTS + DRAG_PARTS))
+    if not (d.get("method", "auto") in methods and _part_intervals(ov) and (inh is None or _part_intervals(inh, PLANT_PARTS))
             and isinstance(d.get("inherited_from", ""), str)):
         raise ProjectError(f"{where}: expected foot plants {{\"method\": one of {', '.join(methods)}, "
                            f"\"overrides\": {{part: [[s, e], ...]}}}}")
