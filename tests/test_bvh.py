@@ -557,7 +557,7 @@ def test_set_units():
     assert m.skeleton.metres_per_unit == 0.01 and unit_name(u.skeleton) == "inch"
     assert np.allclose(u.global_positions(metres=True), m.global_positions(metres=True) * 2.54)
     assert set_units(m, 0.001).skeleton.metres_per_unit == 0.001 and unit_metres("MM") == 0.001
-    for bad in ("parsec", "-1", 0, float("nan")):
+    for bad in ("parsec", "-1", 0, float("nan"), 1e300, 1e-300):  # (beyond a micrometre..a kilometre: squares overflow)
         with pytest.raises(ValueError):
             set_units(m, bad)
     # an ASF written from it reads back in the same unit

@@ -13,6 +13,7 @@ import math
 from .skeleton import INCH, Skeleton
 
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": INCH, "cmu": INCH / 0.45}
+MPU_RANGE = (1e-6, 1e3)  # metres per unit a file may mean: a micrometre to a kilometre (beyond, squares overflow)
 HUMAN_M = 1.7  # the size the guess aims for
 
 
@@ -28,8 +29,8 @@ def unit_metres(unit) -> float:
         except ValueError:
             raise ValueError(f"unknown unit {unit!r} (expected {', '.join(UNITS)} or metres per unit)") from None
     v = float(unit)
-    if not (v > 0 and math.isfinite(v)):
-        raise ValueError(f"metres per unit must be a positive number, got {unit!r}")
+    if not (MPU_RANGE[0] <= v <= MPU_RANGE[1]):
+        raise ValueError(f"metres per unit must lie in [{MPU_RANGE[0]:g}, {MPU_RANGE[1]:g}], got {unit!r}")
     return v
 
 

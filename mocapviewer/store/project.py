@@ -410,9 +410,10 @@ def _with_units(motion, mpu, where: str):
     """The motion in the unit the project says (``set_units``), when that is not the file's."""
     if mpu is None or mpu == motion.skeleton.metres_per_unit:
         return motion
-    if not (ed.is_number(mpu) and 0 < mpu < math.inf):
-        raise ProjectError(f"{where}: expected \"metres_per_unit\": a positive number, found {_short(mpu)}")
-    from ..core.units import set_units
+    from ..core.units import MPU_RANGE, set_units
+    if not (ed.is_number(mpu) and MPU_RANGE[0] <= mpu <= MPU_RANGE[1]):
+        raise ProjectError(f"{where}: expected \"metres_per_unit\": a number in [{MPU_RANGE[0]:g}, "
+                           f"{MPU_RANGE[1]:g}], found {_short(mpu)}")
     return _read(lambda: set_units(motion, float(mpu)), where)
 
 
