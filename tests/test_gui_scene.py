@@ -381,6 +381,28 @@ def test_arrange_leaves_no_moved_character_closer_than_the_spacing():
     assert run_line(ctx, "arrange")["result"]["moved"] == {}
 
 
+def test_a_derived_motion_starts_beside_the_others_not_inside_its_source():
+    """A blend (and any derived motion: transition, graph walk) starts 1 m from every visible
+    character, across its own travel (a new user's finding: it stood inside its source at the
+    same place); undo takes it away with its place; a second derived motion finds the next
+    free place."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.console.cmd_arrange import start_and_travel
+    ctx = Context(MotionStore())
+    for asf, amc in (("07", "07_02"), ("137", "137_16")):
+        assert run_line(ctx, f"load {ASSETS / (asf + '.asf')} {ASSETS / (amc + '.amc')}")["ok"]
+    assert run_line(ctx, "average_motion 137_16.amc as drunk")["ok"]
+    for name in ("b1", "b2"):
+        assert run_line(ctx, f"blend_motion 07_02.amc drunk LOWER 0.5 as {name}")["ok"]
+        s = {n: start_and_travel(e)[0] for n, e in ctx.store.motions.items()}
+        assert min(np.linalg.norm(s[name] - v) for n, v in s.items() if n != name) >= 1.0 - 1e-6, s
+        side = np.asarray(ctx.store.motions[name].display["offset"])[[0, 2]]
+        walk = start_and_travel(ctx.store.motions["07_02.amc"])[1]
+        assert abs(np.dot(side, walk)) < 0.1 * np.linalg.norm(side) * np.linalg.norm(walk)  # across its travel
+    ctx.store.undo()
+    assert "b2" not in ctx.store.motions and ctx.store.motions["b1"].display["offset"] != [0.0, 0.0, 0.0]
+
+
 def test_plant_source_in_words_and_stale_marks(walk):
     from mocapviewer.app.panel_footplants import plant_source
     from mocapviewer.app.ui_panels import stale_inputs

@@ -22,12 +22,31 @@ from .registry import CommandError, Reply, command, to_float
 def start_and_travel(entry) -> tuple[np.ndarray, np.ndarray]:
     """(x, z) of the root at the first frame (world metres, offset included) and its travel
     to the last frame."""
-    m = entry.motion
+    return _start_and_travel(entry.motion, entry.display.get("offset", (0.0, 0.0, 0.0)))
+
+
+def _start_and_travel(m, offset) -> tuple[np.ndarray, np.ndarray]:
     scale = float(m.skeleton.metres_per_unit or 1.0)
     ends = forward_kinematics(m.skeleton, m.channels[[0, -1]]).positions[:, 0] * scale
-    off = np.asarray(entry.display.get("offset", (0.0, 0.0, 0.0)), dtype=np.float64)
-    start = ends[0, [0, 2]] + off[[0, 2]]
+    start = ends[0, [0, 2]] + np.asarray(offset, dtype=np.float64)[[0, 2]]
     return start, ends[1, [0, 2]] - ends[0, [0, 2]]
+
+
+def beside(store, motion, spacing: float = 1.0) -> tuple[float, float, float]:
+    """The display offset that starts a new character ``spacing`` from every visible one's
+    start, across its own travel (the nearest free place: 0, +1, -1, +2 ... steps); none
+    where its start is already that far from all (a blend or a graph walk then does not stand
+    inside the motion it was made from)."""
+    starts = [start_and_travel(e)[0] for e in store.motions.values() if e.display.get("visible", True)]
+    if not starts or motion.n_frames == 0:
+        return (0.0, 0.0, 0.0)
+    s0, travel = _start_and_travel(motion, (0.0, 0.0, 0.0))
+    side = across(travel[None])
+    for k in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5):
+        p = s0 + k * spacing * side
+        if min(float(np.linalg.norm(p - s)) for s in starts) >= spacing * (1 - 1e-6):
+            return (float(p[0] - s0[0]), 0.0, float(p[1] - s0[1]))
+    return (0.0, 0.0, 0.0)
 
 
 def components(n: int, pairs) -> list[list[int]]:

@@ -163,11 +163,13 @@ def add_derived(ctx, recipe: Recipe, name: str, *, cleanup: bool = False, asf=No
         built = rc.build(store, recipe)
     except rc.RecipeError as exc:
         raise failed(str(exc)) from None
-    from ..store import SourceFiles
+    from ..store import Display, SourceFiles
+    from .cmd_arrange import beside
     edits = (Edit("footskate", FootskateParams()),) if cleanup else ()
     src = built.motion.with_channels(built.motion.channels, name=name)
+    display = Display(color=store.next_color(), offset=beside(store, src))  # not inside its source
     e = store.add_motion(src, name, files=SourceFiles(asf=asf), recipe=recipe, plants=built.plants,
-                         info=built.info, edits=edits)
+                         info=built.info, edits=edits, display=display)
     store.selected = e.name
     return e, built
 
