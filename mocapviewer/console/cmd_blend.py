@@ -155,8 +155,10 @@ def cmd_print_averaged(ctx, args):
     return Reply(rows, text)
 
 
-def add_derived(ctx, recipe: Recipe, name: str, *, cleanup: bool = False, asf=None):
-    """Build a derived motion from its recipe and add it (with a clean-up layer when asked)."""
+def add_derived(ctx, recipe: Recipe, name: str, *, cleanup: bool = False, asf=None, place: bool = True):
+    """Build a derived motion from its recipe and add it (with a clean-up layer when asked),
+    ``place``: beside the visible characters (``cmd_arrange.beside``), else where its root is
+    (a walk made to follow a path stays on it)."""
     store = ctx.store
     recipe = rc.with_tokens(store, recipe)
     try:
@@ -167,7 +169,7 @@ def add_derived(ctx, recipe: Recipe, name: str, *, cleanup: bool = False, asf=No
     from .cmd_arrange import beside
     edits = (Edit("footskate", FootskateParams()),) if cleanup else ()
     src = built.motion.with_channels(built.motion.channels, name=name)
-    display = Display(color=store.next_color(), offset=beside(store, src))  # not inside its source
+    display = Display(color=store.next_color(), offset=beside(store, src) if place else (0.0, 0.0, 0.0))
     e = store.add_motion(src, name, files=SourceFiles(asf=asf), recipe=recipe, plants=built.plants,
                          info=built.info, edits=edits, display=display)
     store.selected = e.name

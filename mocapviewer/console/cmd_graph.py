@@ -95,7 +95,8 @@ def _add_walk(ctx, kind: str, inputs: tuple, params: tuple, name: str):
     new_name = ctx.store.unique_name(name)
     recipe = Recipe(kind, tuple(inputs), tuple(params) + (("name", new_name),))
     cleanup = bool(ctx.store.settings.get("auto_footskate", True))
-    entry, built = add_derived(ctx, recipe, new_name, cleanup=cleanup, asf=g.source_asf)
+    entry, built = add_derived(ctx, recipe, new_name, cleanup=cleanup, asf=g.source_asf,
+                               place=kind != "graph_follow")  # (a walk along a path stays on it)
     msg = cleanup_note(entry)
     data = {"name": entry.name, "frames": entry.motion.n_frames, "seconds": entry.motion.duration,
             "transitions": len(built.info["transitions"]), **{k: v for k, v in built.info.items()
