@@ -353,7 +353,8 @@ def main(argv: list[str] | None = None) -> int:
             print(__doc__)
             return 0
         from .io.loader import start_commands
-        commands = start_commands(argv) if argv else [["load", a, m] for a, m in default_pairs()]
+        # the bundled samples spread side by side (07_01 and 07_02 start on one spot)
+        commands = start_commands(argv) if argv else [["load", a, m] for a, m in default_pairs()] + [["arrange"]]
         from .app import run_app
         return run_app(commands) or 0
     except ParseError as exc:

@@ -44,6 +44,12 @@ def test_the_view_pages_with_the_clock():
     assert pf.view_start(300, 305, 40, 316) == 276     # a zoom-out shrinks what is left
 
 
+def test_a_press_on_an_edge_becomes_a_drag_only_once_the_mouse_moves():
+    assert not pf.edge_moved(100.0, 102.9) and pf.edge_moved(100.0, 103.0) and pf.edge_moved(100.0, 96.0)
+    assert pf.in_interval([[10, 20]], 15) and pf.in_interval([[10, 20]], 20.4)
+    assert not pf.in_interval([[10, 20]], 21) and not pf.in_interval([[10, 20]], 8)
+
+
 def test_add_and_delete_intervals():
     ivs = [[10, 20], [60, 70]]
     assert pf.add_interval(ivs, 40, 100, half=5) == [[10, 20], [35, 45], [60, 70]]
@@ -195,8 +201,16 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         x0, y0, x1, y1 = g["left_heel"]
         ym = (y0 + y1) / 2
         n0 = len(store.history())
-        # 1. drag the end edge of the first left-heel interval 30 px to the right
         xe = pf.frame_to_x(before[0][1] + 0.5)
+        # 0. a click (no move) just by that edge, inside its grab zone: the clock moves, the lane does not
+        ctx.mouse_move_to_pos(imgui.ImVec2(xe + 4, ym))
+        ctx.yield_(1)
+        ctx.mouse_click(0)
+        ctx.yield_(2)
+        seen["click_lane"] = [list(iv) for iv in store.get(name).effective_footplants()["left_heel"]]
+        seen["click_steps"] = len(store.history()) - n0
+        seen["click_clock"] = app.frame_of(name)
+        # 1. drag the end edge of the first left-heel interval 30 px to the right
         ctx.mouse_move_to_pos(imgui.ImVec2(xe, ym))
         ctx.yield_(1)
         ctx.mouse_down(0)
@@ -273,6 +287,8 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
     b, a = seen["before"], seen["after_drag"]
+    assert seen["click_lane"] == b and seen["click_steps"] == 0, seen  # a click by an edge moves no edge ...
+    assert abs(seen["click_clock"] - (b[0][1] + 1)) <= 6, seen  # ... it moves the clock there
     assert a[0][0] == b[0][0] and a[0][1] > b[0][1] + 3, (b, a)
     assert a[1:] == b[1:]
     assert seen["drag_steps"] == 1 and seen["drag_cmd"].startswith("set_footplants 07_01.amc left_heel ")

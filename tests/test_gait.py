@@ -517,7 +517,7 @@ def test_a_knee_rule_that_does_not_fit_is_said_once():
         assert (r["knee_note"] is None) == fits, r["knee_note"]
         text = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(asf), str(amc)],
                               capture_output=True, text=True, cwd=ROOT).stdout
-        assert ("does not fit this motion" in text) == (not fits)
+        assert ("does not fit this take" in text) == (not fits)
 
 
 def test_footplants_json_has_events_and_disagreements():

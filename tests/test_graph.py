@@ -282,7 +282,7 @@ def test_errors(motions):
         mg.build_graph(motions, threshold=-1)
     from conftest import DATA
     other = load(DATA / "endorphin" / "skeleton.asf", DATA / "endorphin" / "walking.amc")
-    with pytest.raises(mg.GraphError, match="channels differ"):
+    with pytest.raises(mg.GraphError, match="87 channels, not 62"):
         mg.build_graph([motions[0], other], threshold=0.1)
     g = mg.build_graph(motions[:1], threshold=1e-4)
     assert g.n_transitions == 0
@@ -341,3 +341,17 @@ def test_a_walk_carries_the_drags_of_its_frames():
     assert {p: carried[p] for p in fp.PLANT_PARTS} == {p: d[p] for p in fp.PLANT_PARTS}
     masks = mg.plant_masks(d, m.n_frames)
     assert np.array_equal(mg.stance_labels(masks, m.n_frames), mg.stance_labels(masks[:, :4], m.n_frames))
+
+
+def test_a_build_names_every_motion_unlike_the_first():
+    """One error names every motion whose rate or channel layout differs from the first one's
+    (a Build press then says all there is to change, not one motion at a time)."""
+    from mocapviewer.io.bvh import load_bvh
+    from conftest import DATA
+    a = load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    slow = a.with_fps(60.0)
+    b = load_bvh(DATA / "bvh" / "lafan1.bvh")
+    with pytest.raises(mg.GraphError) as e:
+        mg.build_graph([a, slow, b], threshold=0.08)
+    msg = str(e.value)
+    assert "60 fps, not 120" in msg and f"{b.name} (" in msg and "channels, not 62" in msg and "\n" not in msg

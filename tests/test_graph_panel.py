@@ -92,4 +92,5 @@ def test_gui_graph_build_error_shows_in_the_panel(xdisplay, user_dirs):
                 run_speed=testing.TestRunSpeed.fast)
     assert seen["loaded"] == ["07_01.amc", bvh.name]
     assert seen["graph"] is None and seen["error"] and "channels" in seen["error"], seen["error"]
+    assert bvh.name in seen["error"] and "96 channels, not 62" in seen["error"]
     assert seen["graph2"] is not None and seen["after"] is None

@@ -70,8 +70,8 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
 
 def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs):
     """In the default layout at 1600x900 (the Signal tab between Motions and the console) the
-    band sliders, their numbers and reset buttons fit in the tab: their height follows the room
-    left (60-140 px)."""
+    band sliders, their numbers and reset buttons and the row of reset/period buttons fit in the
+    tab: the sliders' height follows the room left (60-140 px)."""
     from imgui_bundle.immapp import testing
     from mocapviewer.app import panel_signal  # noqa: F401  (registers the panel)
     from mocapviewer.app.viewer import App
@@ -89,5 +89,5 @@ def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
     assert seen, "the Signal panel was not drawn"
-    assert seen["bands_bottom"] <= seen["window_bottom"], seen
+    assert seen["bands_bottom"] <= seen["buttons_bottom"] <= seen["window_bottom"], seen  # the reset/period row too
     assert 60 <= seen["slider_h"] <= 140

@@ -211,8 +211,7 @@ def knee_fit(disagreements: list, knee: dict) -> str | None:
     bad = sum(1 for d in disagreements if d["knee"] is not None)
     if not n or 2 * bad <= n:
         return None
-    return (f"the knee method disagrees on {bad} of its {n} events: its rule (read from walks: a heel "
-            "strike as the other knee stretches most) does not fit this motion")
+    return f"the knee method disagrees on {bad} of its {n} events: its rule, read from walks, does not fit this take"
 
 
 def disagree_frames(fps: float) -> int:

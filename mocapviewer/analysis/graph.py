@@ -411,6 +411,25 @@ def stance_labels(masks: np.ndarray | None, n_frames: int) -> np.ndarray:
 # ------------------------------------------------------------------------------------------
 # retargeting onto one skeleton
 # ------------------------------------------------------------------------------------------
+def _check_alike(motions) -> None:
+    """Every motion at the first one's rate and channel layout, or one GraphError naming all
+    that are not (one Build press says all there is to change)."""
+    ref, fps = motions[0].skeleton, motions[0].fps
+    layout = [tuple(c) for c in ref.channel_names]
+    bad = []
+    for m in motions[1:]:
+        why = []
+        if abs(m.fps - fps) > 1e-9:
+            why.append(f"{m.fps:g} fps, not {fps:g}")
+        if m.skeleton is not ref and [tuple(c) for c in m.skeleton.channel_names] != layout:
+            why.append(f"{m.skeleton.n_channels} channels, not {ref.n_channels}")
+        if why:
+            bad.append(f"{m.name} ({', '.join(why)})")
+    if bad:
+        raise GraphError(f"{', '.join(bad)}: unlike {motions[0].name}; a graph needs one frame rate and "
+                         "one channel layout")
+
+
 def retarget_channels(motion: Motion, ref_skel) -> np.ndarray:
     """The motion's channels on ``ref_skel`` (same channel layout required); the root
     translation is scaled by the ratio of the leg lengths so the feet stay on the ground."""
@@ -573,9 +592,7 @@ def build_graph(motions: list[Motion], names: list[str] | None = None, threshold
     names = list(names or [m.name for m in motions])
     ref = motions[0].skeleton
     fps = motions[0].fps
-    for m in motions:
-        if abs(m.fps - fps) > 1e-9:
-            raise GraphError(f"{m.name}: {m.fps:g} fps differs from {fps:g} fps of {motions[0].name}")
+    _check_alike(motions)
     window = window_frames(fps, window_s)
     rt = [Motion(ref, retarget_channels(m, ref), fps=fps, name=n) for m, n in zip(motions, names)]
     jw = joint_weights(ref.joint_names, weights)

@@ -87,6 +87,19 @@ def move_edge(ivs, index: int, which: str, frame: int, n_frames: int) -> list[li
     return ivs
 
 
+DRAG_PX = 3.0  # an edge moves once the mouse has moved this far since the press (else a click)
+
+
+def edge_moved(x0: float, x: float) -> bool:
+    """Whether a press on an edge has become a drag: the mouse moved ``DRAG_PX`` or more."""
+    return abs(x - x0) >= DRAG_PX
+
+
+def in_interval(ivs, frame: float) -> bool:
+    """Whether ``frame`` lies inside one of the intervals (their edges' grab zones are not)."""
+    return any(s - 0.5 <= frame <= e + 0.5 for s, e in ivs)
+
+
 def add_interval(ivs, frame: int, n_frames: int, half: int = 10):
     """The lane with a new interval around ``frame`` (``half`` frames each side), shrunk to
     fit between the neighbours; None when ``frame`` is inside or next to an interval."""
@@ -374,20 +387,25 @@ def draw(app) -> None:
         if hovered and hit and hit[1] in ("start", "end"):
             imgui.set_mouse_cursor(imgui.MouseCursor_.resize_ew)
         if imgui.is_item_activated():
-            if hit and hit[1] in ("start", "end"):
-                _ui["drag"] = {"part": part, "index": hit[0], "which": hit[1], "orig": ivs, "preview": ivs}
+            if hit and hit[1] in ("start", "end"):  # an edge, grabbed: moved only once the mouse moves
+                _ui["drag"] = {"part": part, "index": hit[0], "which": hit[1], "orig": ivs, "preview": ivs,
+                               "x": io.mouse_pos.x, "moved": False}
             elif not (hit and hit[1] == "body"):
                 app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
         if active and _ui["drag"] is not None and _ui["drag"]["part"] == part:
             d = _ui["drag"]  # (the edge stays within the frames shown: what is drawn is what is set)
-            d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(min(max(fr, f0), f1))), n)
-            imgui.set_tooltip(f"{part} {d['preview'][d['index']][0]}-{d['preview'][d['index']][1]}")
+            d["moved"] = d["moved"] or edge_moved(d["x"], io.mouse_pos.x)
+            if d["moved"]:
+                d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(min(max(fr, f0), f1))), n)
+                imgui.set_tooltip(f"{part} {d['preview'][d['index']][0]}-{d['preview'][d['index']][1]}")
         if imgui.is_item_deactivated() and _ui["drag"] is not None and _ui["drag"]["part"] == part:
             d, _ui["drag"] = _ui["drag"], None
-            if d["preview"] != d["orig"]:
+            if d["moved"] and d["preview"] != d["orig"]:
                 commit(app, name, part, d["preview"])
+            elif not d["moved"]:  # a click by an edge (the grab zone is a few frames wide): the clock
+                app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
         if hovered and imgui.is_mouse_double_clicked(0):
-            if hit is None:
+            if not in_interval(ivs, fr):  # (also by an edge, outside the interval)
                 new = add_interval(ivs, int(round(fr)), n, half=max(3, int(round(0.08 * e.motion.fps))))
                 if new is not None:
                     commit(app, name, part, new)
@@ -404,9 +422,9 @@ def draw(app) -> None:
     imgui.push_text_wrap_pos(0.0)  # (wrapped at the panel's edge: a narrow dock column cut them off)
     imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
                         "wheel to zoom")
+    if result.get("knee_note"):  # its bars everywhere: say once that its rule does not fit (before the
+        imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), result["knee_note"])  # legend: it is news)
     imgui.text_disabled(LEGEND)
-    if result.get("knee_note"):  # its bars everywhere: say once that its rule does not fit
-        imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), result["knee_note"])
     imgui.pop_text_wrap_pos()
     if imgui.begin_popup("##fp_interval_menu"):
         pd = _ui["pending_delete"]

@@ -97,8 +97,8 @@ def draw(app):
         g = store.graph.graph if store.graph is not None else None
     if _ui["build_error"]:  # (also in the console; here, where the button was pressed)
         imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.75, 0.3, 1.0))
-        imgui.text_wrapped(f"Build failed: {_ui['build_error']}  (hide the motions that should not take part: "
-                           "the eye in the Motions list)")
+        imgui.text_wrapped(f"Build failed: {_ui['build_error']}  (untick \"show\" in the Motions list for the "
+                           "motions that should not take part)")
         imgui.pop_style_color()
     if g is None:
         imgui.text_wrapped("No graph yet: load motions and press Build (or run build_graph MOTION... [THRESHOLD]).")

@@ -184,11 +184,11 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
     energies = sig.band_energies(sig.channel_bands(base, c0))
     tot = float(energies.sum()) or 1.0
     m = entry.name
-    imgui.text_wrapped(f"bands (0 finest .. {nb - 1} = low-pass G{nb - 1}): the gains in effect")
-    # the sliders take the height the tab has left under them for their number and reset rows
-    # (140 px at most, 60 at least), so at 1600x900 they show without scrolling the tab
+    # the sliders take the height the tab has left under them for their number, reset and button
+    # rows (140 px at most, 60 at least), so at 1600x900 they show without scrolling the tab;
+    # what the bands are is in each slider's tooltip
     room = imgui.get_content_region_avail().y - imgui.get_text_line_height_with_spacing() \
-        - 2 * imgui.get_frame_height_with_spacing()
+        - 3 * imgui.get_frame_height_with_spacing()
     h = float(min(140.0, max(60.0, room)))
     bottom = 0.0
     for k in range(nb):
@@ -198,7 +198,10 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
         changed, v = imgui.v_slider_float(f"##band{k}", imgui.ImVec2(26, h), float(gains[k]), 0.0, 8.0, "%.1f")
         released = imgui.is_item_deactivated_after_edit()
         if imgui.is_item_hovered():
-            imgui.set_tooltip(f"band {k}: gain {gains[k]:.3f}, energy {energies[k]:.3g} ({energies[k] / tot:.0%})")
+            what = "the finest" if k == 0 else ("the low-pass rest" if k == nb - 1 else "")
+            imgui.set_tooltip(f"band {k} of 0..{nb - 1}{' (' + what + ')' if what else ''}: gain in effect "
+                              f"{gains[k]:.3f}, energy {energies[k]:.3g} ({energies[k] / tot:.0%})\n"
+                              "drag, or ctrl+click to type a gain")
         live_command(app, ui, f"band{k}", ["band_gain", m, scope, str(k), f"{v:.4f}"],
                      changed and abs(v - gains[k]) > 1e-9, released)
         imgui.text(f"{k}")
@@ -206,8 +209,6 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
             app.run(["band_gain", m, scope, str(k), "1"])
         imgui.end_group()
         bottom = max(bottom, imgui.get_item_rect_max().y)
-    win = imgui.get_window_pos().y + imgui.get_window_size().y
-    app.shown["signal"] = {"bands_bottom": bottom, "window_bottom": win, "slider_h": h}  # (tests)
     if imgui.button("reset bands"):
         app.run(["band_gain", m, scope, "all", "1"])
     plugins.same_line_if_fits(button="reset all (scope)")
@@ -217,7 +218,11 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
     if imgui.button("reset motion"):
         app.run(["reset_signal", m])
     plugins.same_line_if_fits(button="period")
-    if imgui.button("period"):
+    period = imgui.button("period")
+    win = imgui.get_window_pos().y + imgui.get_window_size().y
+    app.shown["signal"] = {"bands_bottom": bottom, "buttons_bottom": imgui.get_item_rect_max().y,
+                           "window_bottom": win, "slider_h": h}  # (tests)
+    if period:
         res = app.run(["period", m])
         if res.get("ok"):
             r = res["result"]

@@ -13,8 +13,8 @@ import numpy as np
 from ..core.cache import memo
 from . import plugins
 
-FOOT_COLORS = {"left_heel": (0.25, 0.55, 1.0, 0.26), "left_toe": (0.25, 0.85, 1.0, 0.22),
-               "right_heel": (1.0, 0.35, 0.3, 0.26), "right_toe": (1.0, 0.7, 0.25, 0.22)}
+FOOT_COLORS = {"left_heel": (0.25, 0.55, 1.0, 0.30), "left_toe": (0.25, 0.85, 1.0, 0.26),
+               "right_heel": (1.0, 0.35, 0.3, 0.30), "right_toe": (1.0, 0.7, 0.25, 0.26)}
 DOF_COLORS = [(1.0, 0.45, 0.35, 1.0), (0.45, 0.9, 0.4, 1.0), (0.4, 0.65, 1.0, 1.0), (0.95, 0.85, 0.3, 1.0),
               (0.85, 0.45, 0.95, 1.0), (0.4, 0.9, 0.9, 1.0), (0.9, 0.9, 0.9, 1.0)]
 
@@ -203,7 +203,7 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
     for part, ivs in (fps_ or {}).items():
         if ivs and part in FOOT_COLORS:  # the four lanes (a toe lane's drags are part of it)
             drawn["spans"][part] = len(ivs)
-            plugins.shade_spans(ivs, FOOT_COLORS[part], f"##{part}")
+            plugins.shade_spans(ivs, FOOT_COLORS[part], part.replace("_", " ") + " planted")  # (in the legend)
     cm = app.world_scale(entry) * 100.0
     for d in shown:
         k = list(sk.joints[sk.index(cw.joint)].dofs).index(d)
