@@ -113,7 +113,7 @@ def test_markers_under_planted_feet_only():
 
 def test_no_marker_under_a_drag_and_the_track_shows_it():
     """137_16's dragging left forefoot: its toe lane is in contact there but holds nothing --
-    no marker (``planted_at``), a dark lower half on the lane (``lane_runs(.., "drag")``);
+    no marker (``planted_at``), a striped lower half on the lane (``lane_runs(.., "drag")``);
     the same lane's held frames have their marker."""
     from mocapviewer.console import Context, run_line
     from mocapviewer.store import MotionStore

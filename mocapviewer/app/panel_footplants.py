@@ -2,7 +2,7 @@
 selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
 top, offs from its bottom), the pivot on the toe tip (after ball off) as a pale lower half of
 the toe lane, a drag (the forefoot sliding on the floor: contact, but nothing held) as a
-dark one, and a red bar where the knee method disagrees with an event by more
+dark striped one, and a red bar where the knee method disagrees with an event by more
 than ``gait.DISAGREE_S`` (``footplants``' "events" and "disagreements"), and a marker under each planted
 foot in the 3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
@@ -40,7 +40,7 @@ DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE
 PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
 DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, not held): the toe lane's lower half
 LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
-          f"dark, a drag (not held)  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
+          f"striped, a drag (not held)  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
@@ -226,6 +226,18 @@ def view_start(prev, cur: float, span: float, n: int) -> float:
     return min(max(0.0, cur - span / 2), hi)
 
 
+def _stripes(imgui, dl, a: float, b: float, top: float, bottom: float, step: float = 5.0) -> None:
+    """Diagonal light stripes over [a, b] x [top, bottom] (a drag's lower half), clipped to it."""
+    h = bottom - top
+    col = imgui.get_color_u32(imgui.ImVec4(0.85, 0.85, 0.9, 0.8))
+    dl.push_clip_rect(imgui.ImVec2(a, top), imgui.ImVec2(b, bottom), True)
+    x = a - h
+    while x < b:
+        dl.add_line(imgui.ImVec2(x, bottom), imgui.ImVec2(x + h, top), col, 1.0)
+        x += step
+    dl.pop_clip_rect()
+
+
 def _ring(center, radius, n=20):
     a = np.linspace(0, 2 * np.pi, n + 1)
     return np.stack([center[0] + radius * np.cos(a), np.full(n + 1, center[1]),
@@ -373,6 +385,8 @@ def draw(app) -> None:
                         a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
                         dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),
                                            imgui.get_color_u32(imgui.ImVec4(*shade, .9)), 2.0)
+                        if point == "drag":  # striped: a state of its own, not a thinner plant
+                            _stripes(imgui, dl, a, b, y0 + LANE_H / 2, y1 - 2)
         if part in dict(e.plants.overrides):
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
