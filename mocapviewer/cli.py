@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -126,6 +125,7 @@ def cmd_positions(a) -> int:
 def cmd_convert(a) -> int:
     from .io.amc import rate_note, write_amc
     from .io.asf import write_asf
+    from .io.atomic import is_protected
     from .io.bvh import bvh_layout, skeleton_for_asf, write_bvh
     if len(a.files) < 2:
         raise CliError("convert: expected the motion's file(s) (ASF AMC, or BVH) and then OUT.amc or OUT.bvh")
@@ -148,7 +148,7 @@ def cmd_convert(a) -> int:
         # is the source's ASF itself (the skeleton read)
         asf_out = str(Path(out_path).with_suffix(".asf"))
         write_amc(sk, m.channels, out_path, protect=protect)
-        if os.path.exists(asf_out) and any(os.path.exists(f) and os.path.samefile(f, asf_out) for f in files):
+        if is_protected(asf_out, protect):
             print(f"wrote {out_path} (its skeleton: {asf_out}, the source's)")
         else:
             write_asf(sk, asf_out, protect=protect)

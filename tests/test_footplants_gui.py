@@ -189,6 +189,10 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     app = App([(A07, M1)], remote=False)
     seen = {}
 
+    def at(ctx, x, y):  # the mouse over (x, y), a frame drawn
+        ctx.mouse_move_to_pos(imgui.ImVec2(x, y))
+        ctx.yield_(1)
+
     def test(ctx):
         store = app.store
         name = "07_01.amc"
@@ -203,21 +207,17 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         n0 = len(store.history())
         xe = pf.frame_to_x(before[0][1] + 0.5)
         # 0. a click (no move) just by that edge, inside its grab zone: the clock moves, the lane does not
-        ctx.mouse_move_to_pos(imgui.ImVec2(xe + 4, ym))
-        ctx.yield_(1)
+        at(ctx, xe + 4, ym)
         ctx.mouse_click(0)
         ctx.yield_(2)
         seen["click_lane"] = [list(iv) for iv in store.get(name).effective_footplants()["left_heel"]]
         seen["click_steps"] = len(store.history()) - n0
         seen["click_clock"] = app.frame_of(name)
         # 1. drag the end edge of the first left-heel interval 30 px to the right
-        ctx.mouse_move_to_pos(imgui.ImVec2(xe, ym))
-        ctx.yield_(1)
+        at(ctx, xe, ym)
         ctx.mouse_down(0)
-        ctx.mouse_move_to_pos(imgui.ImVec2(xe + 15, ym))
-        ctx.yield_(1)
-        ctx.mouse_move_to_pos(imgui.ImVec2(xe + 30, ym))
-        ctx.yield_(1)
+        at(ctx, xe + 15, ym)
+        at(ctx, xe + 30, ym)
         ctx.mouse_up(0)
         ctx.yield_(2)
         seen["after_drag"] = [list(iv) for iv in store.get(name).effective_footplants()["left_heel"]]
@@ -228,8 +228,7 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         gap = (rt[0][1] + rt[1][0]) // 2
         _, ry0, _, ry1 = pf.lane_geometry()["right_toe"]
         n1 = len(store.history())
-        ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(gap), (ry0 + ry1) / 2))
-        ctx.yield_(1)
+        at(ctx, pf.frame_to_x(gap), (ry0 + ry1) / 2)
         ctx.mouse_double_click(0)
         ctx.yield_(2)
         rt2 = store.get(name).effective_footplants()["right_toe"]
@@ -238,8 +237,7 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         seen["gap"] = gap
         # 3. right-click that interval and delete it from the menu
         n2 = len(store.history())
-        ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(gap), (ry0 + ry1) / 2))
-        ctx.yield_(1)
+        at(ctx, pf.frame_to_x(gap), (ry0 + ry1) / 2)
         ctx.mouse_click(1)
         ctx.yield_(2)
         s, t = seen["added"][0] if seen["added"] else (0, 0)
@@ -268,8 +266,7 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
         if free:
             _, ry0, _, ry1 = pf.lane_geometry()["right_toe"]
             n4 = len(store.history())
-            ctx.mouse_move_to_pos(imgui.ImVec2(pf.frame_to_x(free[0]), (ry0 + ry1) / 2))
-            ctx.yield_(1)
+            at(ctx, pf.frame_to_x(free[0]), (ry0 + ry1) / 2)
             ctx.mouse_double_click(0)
             ctx.yield_(2)
             rt4 = store.get(name).effective_footplants()["right_toe"]

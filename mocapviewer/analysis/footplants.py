@@ -55,7 +55,8 @@ from typing import NamedTuple
 import numpy as np
 from ..core import filters
 from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, leg_points
-from ..core.intervals import clip_intervals, intervals_to_mask, mask_to_intervals, runs as _runs  # noqa: F401 (re-exported)
+from ..core.intervals import (clip_intervals, intersect_intervals, intervals_to_mask, mask_to_intervals,  # noqa: F401
+                              runs as _runs, subtract_intervals)  # (re-exported)
 from ..core.rotations import rotate
 
 METHODS = ("threshold", "knee", "auto")
@@ -331,8 +332,12 @@ class Signals:
     mpu: float = 1.0           # metres per file unit
     vspeed: dict = field(repr=False, default_factory=dict)  # vertical velocity (m/s), (F,) per point
     hspeed: dict = field(repr=False, default_factory=dict)  # horizontal speed (m/s), filled on first use
-    smooth_points: dict = field(repr=False, default_factory=dict)  # smoothed positions (file units), tips and toes ends too
-    body_speed: np.ndarray | None = field(repr=False, default=None)  # (F,) the root's horizontal speed (m/s), smoothed
+    smooth_points: dict = field(repr=False, default_factory=dict)  # smoothed positions (file units), tips, toes ends, root too
+
+    @property
+    def body_speed(self) -> np.ndarray | None:
+        """(F,) the root's horizontal speed (m/s), smoothed like the foot points (None without it)."""
+        return _horizontal_speed(self, "root") if "root" in self.smooth_points else None
 
     def positions_m(self, part: str):
         """(F, 3) positions of a point in metres (None when the points are not kept)."""
@@ -435,20 +440,10 @@ def signals(motion, params: Params = DEFAULT_PARAMS, points: dict | None = None)
             t = sm.get(f"{side}_{q}")
             if t is not None:
                 height[f"{side}_{q}"] = (t[:, 1] - levels[f"{side}_toe"] - b * t[:, 0] - c * t[:, 2]) * mpu
+    root = motion.fk().positions[:, 0]  # the body's place: a drag is slower than it (_drag)
+    sm["root"] = filters.gaussian_filter1d(root, sp.smooth) if sp.smooth > 0 and n > 3 else root
     ground = min(levels.values())
-    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed, smooth_points=sm,
-                   body_speed=_body_speed(motion, sp.smooth))
-
-
-def _body_speed(motion, smooth: float) -> np.ndarray:
-    """(F,) the root's horizontal speed (m/s), smoothed like the foot points."""
-    n = motion.n_frames
-    if n < 2:
-        return np.zeros(n)
-    x = motion.fk().positions[:, 0][:, [0, 2]]
-    if smooth > 0 and n > 3:
-        x = filters.gaussian_filter1d(x, smooth)
-    return np.hypot(*np.gradient(x, axis=0).T) * (motion.fps * motion.skeleton.metres_per_unit)
+    return Signals(height, speed, ground, levels, fps, sp, pts, (b, c), mpu, vspeed, smooth_points=sm)
 
 
 def part_thresholds(sp: "_Scaled", part: str) -> tuple[float, float]:
@@ -945,12 +940,11 @@ def _drag(sig, side: str, rd: _Reading, to: int, hi: int, drag: np.ndarray) -> i
     ``lift`` of its level (or under it) and slides slower than the body moves -- a swinging
     foot overtakes the body, a foot on the floor does not -- up to ``hi``.  None where the
     drag reaches the clip's last frame (the clip cuts it)."""
-    n = drag.size
-    if sig.body_speed is None or to + 1 > hi:
+    n, body = drag.size, sig.body_speed
+    if body is None or to + 1 > hi:
         return to
     a = to + 1
-    on = (sig.height[f"{side}_toe"][a:hi + 1] <= rd.lift) & \
-        (_horizontal_speed(sig, f"{side}_toe")[a:hi + 1] < sig.body_speed[a:hi + 1])
+    on = (sig.height[f"{side}_toe"][a:hi + 1] <= rd.lift) & (_horizontal_speed(sig, f"{side}_toe")[a:hi + 1] < body[a:hi + 1])
     k = _first(~on)
     end = hi if k < 0 else a + k - 1
     drag[a:end + 1] = True
@@ -1328,14 +1322,8 @@ def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params,
 def drags_within(plants: dict) -> dict:
     """{side_drag: intervals}: each foot's drags kept where its toe intervals still cover them
     (the user's toe lane may have moved or dropped some; the rest stay drags, not holds)."""
-    out = {}
-    for side in ("left", "right"):
-        drags, toe = plants.get(f"{side}_drag") or [], plants.get(f"{side}_toe") or []
-        if drags:
-            n = max(e for _, e in list(drags) + list(toe)) + 1
-            drags = mask_to_intervals(intervals_to_mask(drags, n) & intervals_to_mask(toe, n))
-        out[f"{side}_drag"] = [list(iv) for iv in drags]
-    return out
+    return {f"{side}_drag": intersect_intervals(plants.get(f"{side}_drag") or [], plants.get(f"{side}_toe") or [])
+            for side in ("left", "right")}
 
 
 def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
@@ -1349,7 +1337,7 @@ def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
     def shift(s, e):
         return [0 if held and s == 0 else s + a, n - 1 if held and e == last else e + a]
     out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in PLANT_PARTS}
-    out.update(drags_within(out))
+    out.update(drags_within(out))  # (a drag held on over the copies, beyond a user's toe lane, is cut)
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)
@@ -1457,11 +1445,8 @@ def holds(plants: dict) -> dict:
     without the frames of its ``*_drag`` intervals (contact where no point holds still)."""
     out = {p: [list(iv) for iv in plants.get(p, [])] for p in FOOT_PARTS}
     for side in ("left", "right"):
-        drags = plants.get(f"{side}_drag") or []
-        if drags and out[f"{side}_toe"]:
-            n = max(e for _, e in out[f"{side}_toe"] + [list(iv) for iv in drags]) + 1
-            out[f"{side}_toe"] = mask_to_intervals(intervals_to_mask(out[f"{side}_toe"], n)
-                                                   & ~intervals_to_mask(drags, n))
+        if plants.get(f"{side}_drag"):
+            out[f"{side}_toe"] = subtract_intervals(out[f"{side}_toe"], plants[f"{side}_drag"])
     return out
 
 

@@ -431,14 +431,11 @@ def _check_alike(motions) -> None:
 
 
 def retarget_channels(motion: Motion, ref_skel) -> np.ndarray:
-    """The motion's channels on ``ref_skel`` (same channel layout required); the root
-    translation is scaled by the ratio of the leg lengths so the feet stay on the ground."""
+    """The motion's channels on ``ref_skel`` (of the same channel layout: ``_check_alike``); the
+    root translation is scaled by the ratio of the leg lengths so the feet stay on the ground."""
     sk = motion.skeleton
     if sk is ref_skel:
         return np.array(motion.channels)
-    if [tuple(c) for c in sk.channel_names] != [tuple(c) for c in ref_skel.channel_names]:
-        raise GraphError(f"{motion.name}: its skeleton's channels differ from the first motion's "
-                         f"({sk.n_channels} vs {ref_skel.n_channels} channels); a graph needs one channel layout")
     ch = np.array(motion.channels)
     scale = leg_length(ref_skel) / leg_length(sk)
     root = ref_skel.joints[0]

@@ -253,9 +253,8 @@ def plant_markers(app) -> list[dict]:
     for name, e in app.store.motions.items():
         if not e.display.get("visible", True):
             continue
-        fp = e.effective_footplants()
         f = app.frame_of(name)
-        parts = planted_at(fp, f)
+        parts = planted_at(ev.held_plants(e), f)  # (cached: no interval work per frame)
         if not parts:
             continue
         info = foot_points_of(e.motion)

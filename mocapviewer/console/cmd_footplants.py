@@ -48,7 +48,7 @@ def result_of(entry) -> dict:
     with them by more than 5 frames at 120 Hz (``gait.disagreements``; empty where it does
     not apply)."""
     eff = entry.effective_footplants()
-    out = {p: [[int(s), int(e)] for s, e in eff.get(p, [])] for p in PLANT_PARTS}
+    out = {p: [[int(s), int(e)] for s, e in eff[p]] for p in PLANT_PARTS}
     det = ev.detection(entry) if entry.plants.inherited is None else None
     out["method"] = det["method"] if det else "inherited"
     out["source"] = plants_source(entry)

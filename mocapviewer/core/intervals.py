@@ -44,6 +44,23 @@ def intervals_to_mask(intervals, n: int) -> np.ndarray:
     return np.cumsum(d[:-1]) > 0
 
 
+def _span(*lists) -> int:
+    """Frames enough for the masks of every interval list given (its last end + 1)."""
+    return max((int(iv[1]) + 1 for ivs in lists for iv in ivs or []), default=0)
+
+
+def intersect_intervals(a, b) -> list[list[int]]:
+    """The frames in both ``a`` and ``b``, as intervals."""
+    n = _span(a, b)
+    return mask_to_intervals(intervals_to_mask(a, n) & intervals_to_mask(b, n))
+
+
+def subtract_intervals(a, b) -> list[list[int]]:
+    """The frames of ``a`` not in ``b``, as intervals."""
+    n = _span(a, b)
+    return mask_to_intervals(intervals_to_mask(a, n) & ~intervals_to_mask(b, n))
+
+
 def map_forward(intervals, source_u) -> list[list[int]]:
     """Intervals of an input -> intervals of a re-timed output whose frame ``f`` shows input
     frame ``source_u[f]`` (fractional, increasing): the output frames inside each interval."""

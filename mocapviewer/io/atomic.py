@@ -27,11 +27,9 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     """
     path = Path(path)
     target = path.resolve()
-    if not overwrite_source:
-        for p in protect:
-            if p and Path(p).resolve() == target:
-                raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
-                                     "(save under another name, or ask to overwrite the source)")
+    if not overwrite_source and is_protected(path, protect):
+        raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
+                             "(save under another name, or ask to overwrite the source)")
     try:
         _write(path, target, text)
     except OSError as exc:
@@ -39,6 +37,12 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     except UnicodeEncodeError:
         raise WriteError(84, f"{path}: cannot write: the text holds characters that are not Unicode") from None
     return path
+
+
+def is_protected(path, protect: tuple) -> bool:
+    """Whether ``path`` is one of the files ``protect`` lists (the same file once resolved)."""
+    target = Path(path).resolve()
+    return any(p and Path(p).resolve() == target for p in protect)
 
 
 def _write(path: Path, target: Path, text: str) -> None:

@@ -149,6 +149,12 @@ def contact(entry: MotionEntry) -> dict:
     return EVALUATIONS.get((entry, "contact"), lambda: _contact(entry))
 
 
+def held_plants(entry: MotionEntry) -> dict:
+    """The current motion's plants as a clean-up pins them (``footplants.holds``: the toe
+    lanes without their drags), cached: the viewer's markers read them every frame."""
+    return EVALUATIONS.get((entry, "holds"), lambda: fpm.holds(thaw_plants(final_plants(entry))))
+
+
 def _contact(entry: MotionEntry) -> dict:
     plants = thaw_plants(final_plants(entry))
     m = entry.motion
