@@ -202,6 +202,47 @@ def test_gui_moving_the_console_keeps_the_tabs_in_front(xdisplay, user_dirs):
     assert seen == {"before": [True, True], "below": [True, True], "back": [True, True]}, seen
 
 
+def test_gui_a_second_curve_window_opens_beside_the_first_and_a_third_as_a_tab(xdisplay, user_dirs):
+    """Two joints' curves read side by side: the second curve window splits the first one's
+    dock; at 1600x900 a third would leave halves too narrow, so it opens as a tab beside the
+    second, in front.  Each names its plant lanes shortly in the legend when narrow."""
+    from mocapviewer.app.viewer import App, CURVE_MIN_W
+    app = App([(A07, M1), (A07, M2)], remote=False, settings=SIZE)
+    seen = {}
+
+    def rects():
+        out = []
+        for cw in app.curves:
+            w = window(cw.title)
+            out.append((w.pos.x, w.pos.y, w.size.x, w.size.y, w.dock_node.id_,
+                        w.dock_node.visible_window is w, tuple(cw.drawn.get("plant_labels", ()))))
+        return out
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.new_curve_window(joint="ltibia")
+        ctx.yield_(4)
+        seen["one"] = rects()
+        app.new_curve_window(joint="rtibia")
+        ctx.yield_(4)
+        seen["two"] = rects()
+        app.new_curve_window(joint="root")
+        ctx.yield_(4)
+        seen["three"] = rects()
+
+    run_app(app, test)
+    (x0, y0, w0, h0, n0, v0, labels), = seen["one"]
+    assert "left heel planted" in labels
+    a, b = seen["two"]
+    assert "L heel" in a[6] and "R toe" in b[6]
+    assert a[5] and b[5] and a[4] != b[4]  # both shown, in two dock nodes
+    assert a[1] == b[1] == y0 and abs(a[0] - x0) < 1 and abs(b[0] - (a[0] + a[2])) < 4  # the first's room, halved
+    assert abs((a[2] + b[2]) - w0) < 4 and min(a[2], b[2]) >= CURVE_MIN_W
+    a, b, c = seen["three"]
+    assert c[4] == b[4] and c[5] and not b[5] and a[5]  # a tab over the second, the first still shown
+    assert abs(c[0] - b[0]) < 1 and abs(c[2] - b[2]) < 1
+
+
 def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, user_dirs):
     """View > Scene only hides the panels, the console and the curve windows (the transport
     stays): the scene fills the window but the menu, status bar and transport strip; Ctrl+Space

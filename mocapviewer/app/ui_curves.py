@@ -15,6 +15,7 @@ from . import plugins
 
 FOOT_COLORS = {"left_heel": (0.25, 0.55, 1.0, 0.30), "left_toe": (0.25, 0.85, 1.0, 0.26),
                "right_heel": (1.0, 0.35, 0.3, 0.30), "right_toe": (1.0, 0.7, 0.25, 0.26)}
+NARROW_PX = 760  # a curve window narrower than this names its plant lanes shortly in the legend
 DOF_COLORS = [(1.0, 0.45, 0.35, 1.0), (0.45, 0.9, 0.4, 1.0), (0.4, 0.65, 1.0, 1.0), (0.95, 0.85, 0.3, 1.0),
               (0.85, 0.45, 0.95, 1.0), (0.4, 0.9, 0.9, 1.0), (0.9, 0.9, 0.9, 1.0)]
 
@@ -195,15 +196,18 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
     sk = entry.motion.skeleton
     n = entry.motion.n_frames
     xs = frames_axis(n)
-    drawn = {"motion": entry.name, "joint": cw.joint, "curves": [], "legend": [], "spans": {}, "cursor": frame}
+    drawn = {"motion": entry.name, "joint": cw.joint, "curves": [], "legend": [], "spans": {}, "cursor": frame,
+             "plant_labels": []}
     try:
         fps_ = entry.effective_footplants()
     except Exception:
         fps_ = None
+    narrow = imgui.get_content_region_avail().x < NARROW_PX
     for part, ivs in (fps_ or {}).items():
         if ivs and part in FOOT_COLORS:  # the four lanes (a toe lane's drags are part of it)
             drawn["spans"][part] = len(ivs)
-            plugins.shade_spans(ivs, FOOT_COLORS[part], part.replace("_", " ") + " planted")  # (in the legend)
+            drawn["plant_labels"].append(plant_label(part, narrow))
+            plugins.shade_spans(ivs, FOOT_COLORS[part], drawn["plant_labels"][-1])  # (in the legend)
     cm = app.world_scale(entry) * 100.0
     for d in shown:
         k = list(sk.joints[sk.index(cw.joint)].dofs).index(d)
@@ -234,6 +238,13 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
             fn._mv_disabled = True
             app.log(plugins.report_error(f"curve decorator {getattr(fn, '__name__', fn)}", exc), error=True)
     return drawn
+
+
+def plant_label(part: str, narrow: bool) -> str:
+    """A plant lane's name in the legend: "left heel planted", or "L heel" in a narrow window
+    (two curve windows side by side), where the long names would take a third of the plot."""
+    side, point = part.split("_")
+    return f"{side[0].upper()} {point}" if narrow else f"{side} {point} planted"
 
 
 def readout(entry, joint: str, dofs: list[str], frame: int, metres_per_unit: float, hovered: bool) -> str:

@@ -30,6 +30,7 @@ from . import guard
 TITLE = "mocapviewer"
 MONO_SIZE = 15.0  # the console's font size (the default font's)
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
+CURVE_MIN_W = 420  # px: a new curve window opens beside the last one while each half is this wide, else as its tab
 _a = np.linspace(0, 2 * np.pi, 49)
 _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
 
@@ -86,6 +87,7 @@ class App:
         self.recent = config.load_recent()
         self.curves: list[CurveWindow] = []
         self._next_curve = 1
+        self._unplaced: set[int] = set()  # curve windows not shown yet: they open beside the last one
         self.renderer: SceneRenderer | None = None
         self.mgl = None
         self.remote = None
@@ -565,13 +567,34 @@ class App:
             if not cw.open:
                 self.curves.remove(cw)
                 continue
-            if not self._dock_next(ui_panels.BOTTOM):
+            if not self._place_curve_window(cw):
                 continue
             expanded, cw.open = imgui.begin(cw.title, cw.open)
             self._front_tab(cw.title)
             if expanded:
                 guard.guard_of(self).draw(f"curve window {cw.title}", draw_curve_window, self, cw)
             imgui.end()
+
+    def _place_curve_window(self, cw: CurveWindow) -> bool:
+        """Dock a curve window: the first time it shows, beside the last curve window shown
+        (that one's dock node split in two, so two joints' curves read side by side) while
+        each half is at least CURVE_MIN_W wide, else as a tab in that window's dock; later (and
+        after a layout reset), as ``_dock_next`` does in the bottom dock."""
+        if cw.id not in self._unplaced or self._redock:
+            self._unplaced.discard(cw.id)
+            return self._dock_next(ui_panels.BOTTOM)
+        shown = [imgui.internal.find_window_by_name(o.title) for o in self.curves if o.open and o.id not in self._unplaced]
+        node = next((w.dock_node for w in reversed(shown) if w is not None and w.dock_node is not None), None)
+        if node is None:
+            if not self._dock_next(ui_panels.BOTTOM):
+                return False
+        elif node.size.x >= 2 * CURVE_MIN_W:
+            imgui.set_next_window_dock_id(imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5).id_at_dir,
+                                          imgui.Cond_.always)
+        else:
+            imgui.set_next_window_dock_id(node.id_, imgui.Cond_.always)
+        self._unplaced.discard(cw.id)
+        return True
 
     def _draw_panels(self) -> None:
         """The feature panels (``plugins.PANELS``), each docked as a tab of its space."""
@@ -840,6 +863,7 @@ class App:
         cw = CurveWindow(self._next_curve, motion, joint or "root")
         self._next_curve += 1
         self.curves.append(cw)
+        self._unplaced.add(cw.id)
         self._focus_next[cw.title] = FOCUS_FRAMES
         return cw
 
