@@ -91,3 +91,30 @@ def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs
     assert seen, "the Signal panel was not drawn"
     assert seen["bands_bottom"] <= seen["buttons_bottom"] <= seen["window_bottom"], seen  # the reset/period row too
     assert 60 <= seen["slider_h"] <= 140
+
+
+def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
+    """The "curve and spectrum" tab at 1600x900 with two motions loaded: both plots inside the
+    Signal tab, side by side, taller than a few lines (no scroll bar hides their axes)."""
+    from imgui_bundle import imgui
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_signal  # noqa: F401  (registers the panel)
+    from mocapviewer.app.viewer import App
+
+    app = App([(A07, M1), (A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        app.set_panel_open("Signal", True)
+        ctx.yield_(4)
+        ctx.item_click("//Signal/**/curve and spectrum")
+        ctx.yield_(3)
+        seen.update(app.shown.get("spectrum", {}))
+        seen["scroll"] = imgui.internal.find_window_by_name("Signal").scroll_max.y
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert seen.get("plot"), "the curve and spectrum tab was not drawn"
+    x0, y0, x1, y1 = seen["plot"]
+    assert seen["scroll"] == 0 and y1 <= seen["window_bottom"] and x1 <= seen["window_right"], seen
+    assert y1 - y0 >= 90, seen

@@ -243,41 +243,56 @@ def _clamp_note(imgui, app, view) -> None:
         imgui.text("no clamping" if view.edit.params.clamp else "clamping is off")
 
 
+BEFORE, EDITED = (0.45, 0.62, 0.95, 1.0), (1.0, 0.62, 0.3, 1.0)  # the curve and spectrum tab's two lines
+
+
 def _curve_and_spectrum(app, entry, view, label0, c0) -> None:
-    """The DOF's curve before and after the layer, and their spectra, side by side."""
+    """The DOF's curve before and after the layer, and their spectra, side by side in the
+    height the tab has left (in the column's short tab at 1600x900: titles that say the axes,
+    no axis labels, and the legend is the coloured words of the line above)."""
     from imgui_bundle import imgui, implot
     base = view.input
     out = view.step.motion if view.step is not None else base
     clamped = dict(view.step.info.get("clamped", {})) if view.step is not None else {}
     fu = _fundamental_of(out, c0)
+    imgui.text_colored(imgui.ImVec4(*BEFORE), "before")
+    imgui.same_line()
+    imgui.text_colored(imgui.ImVec4(*EDITED), "edited")
     if fu is not None:
-        imgui.text_wrapped(f"fundamental of {label0}: {fu['freq_hz']:.3f} Hz = {fu['cycles']:.2f} cycles per "
-                           f"motion (period {fu['period_frames']:.1f} frames)")
+        imgui.same_line()
+        imgui.text_wrapped(f"fundamental {fu['freq_hz']:.3f} Hz ({fu['period_frames']:.1f} frames, "
+                           f"{fu['cycles']:.2f} cycles)")
     f = app.frame_of(entry.name)
     n = out.n_frames
     xs = np.arange(n, dtype=np.float64)
     avail = imgui.get_content_region_avail()
-    w = max(120.0, (avail.x - 8) / 2)
-    h = max(120.0, avail.y)
-    if implot.begin_plot(f"{label0}##sigcurve", imgui.ImVec2(w, h)):
-        implot.setup_axes("frame", "value")
+    w = max(120.0, (avail.x - imgui.get_style().item_spacing.x) / 2)
+    h = max(90.0, avail.y - 1)
+    flags = implot.Flags_.no_mouse_text | implot.Flags_.no_legend
+    no_label = implot.AxisFlags_.no_label
+    before, edited = implot.Spec(line_color=imgui.ImVec4(*BEFORE)), implot.Spec(line_color=imgui.ImVec4(*EDITED), line_weight=1.5)
+    if implot.begin_plot(f"{label0} over frames##sigcurve", imgui.ImVec2(w, h), flags):
+        implot.setup_axes("frame", "value", no_label, no_label)
         spans = clamped.get(label0, [])
         if spans:
             plugins.shade_spans(spans, (1.0, 0.4, 0.1, 0.25), "clamped##sig")
         if base.n_frames == n:
-            implot.plot_line("before", xs, np.ascontiguousarray(base.channels[:, c0]))
-        implot.plot_line("edited", xs, np.ascontiguousarray(out.channels[:, c0]), implot.Spec(line_weight=1.5))
+            implot.plot_line("before", xs, np.ascontiguousarray(base.channels[:, c0]), before)
+        implot.plot_line("edited", xs, np.ascontiguousarray(out.channels[:, c0]), edited)
         implot.plot_inf_lines("##sigcursor", np.array([float(f)]))
         implot.end_plot()
     imgui.same_line()
-    if implot.begin_plot(f"spectrum {label0}##sigspec", imgui.ImVec2(w, h)):
-        implot.setup_axes("Hz", "magnitude")
+    if implot.begin_plot("spectrum over Hz##sigspec", imgui.ImVec2(w, h), flags):
+        implot.setup_axes("Hz", "magnitude", no_label, no_label)
         fo, mo = _spectrum_of(base, c0)
-        implot.plot_line("before", fo, mo)
+        implot.plot_line("before", fo, mo, before)
         if out is not base:
             fe, me = _spectrum_of(out, c0)
-            implot.plot_line("edited", fe, me, implot.Spec(line_weight=1.5))
+            implot.plot_line("edited", fe, me, edited)
         implot.end_plot()
+    r0, r1 = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+    app.shown["spectrum"] = {"plot": (r0.x, r0.y, r1.x, r1.y), "window_right": imgui.get_window_pos().x + imgui.get_window_size().x,
+                             "window_bottom": imgui.get_window_pos().y + imgui.get_window_size().y}  # (tests)
 
 
 @plugins.curve_decorator
