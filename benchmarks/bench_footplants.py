@@ -239,7 +239,7 @@ def _early(h, a, kl, level, up, hold):
     return None
 
 
-def _strike(h, vy, level, lo, kl, c0, R, hs=None):
+def _strike(h, vy, level, lo, kl, c0, R, hs=None, body=None):
     if c0 == 0 and (vy[0] >= -R["rest_v"] or h[0] <= level + R["lift"]):
         return None
     down = [f for f in range(lo, kl + 1) if vy[f] < -R["fast"]] or \
@@ -252,8 +252,8 @@ def _strike(h, vy, level, lo, kl, c0, R, hs=None):
         for f in range(down[-1] + 1, kl + 1):
             if hs is None:  # the ball: it no longer sinks
                 settled = h[f] - min(h[min(f + 1, last)], h[min(f + 2, last)]) <= 2 * R["rest"]
-            else:  # the heel: it no longer slides faster than a planted heel
-                settled = hs[f] <= R["heel_speed"]
+            else:  # the heel: it no longer slides faster than a planted heel and half the body
+                settled = hs[f] <= R["heel_speed"] or hs[f] < fp.LANDING_SKID * body[f]
             if settled and h[f] <= level + R["lift"]:
                 cands.append(f)
                 break
@@ -351,7 +351,11 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     level, kl = _level_at(h, c0, c1, hold, fp.LEVEL_FRONT, have)
                     kl = max(kl, start)
                     s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
-                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None)
+                    st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None,
+                                 HS["root"])
+                    held = st  # the heel's hold: from the strike read with the planted-heel speed alone
+                    if w == "heel" and st is not None:
+                        held = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"], [0.0] * n)
                     early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
                     if early is None:
                         heel = w == "heel"
@@ -386,6 +390,9 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     end = n - 1 if last is None else last
                     for f in range(0 if st is None else st, end + 1):
                         res[w][f] = True
+                    if w == "heel" and st is not None and held is not None:  # the landing's skid, the ball up
+                        for f in range(st, min(held, end + 1)):
+                            res["drag"][f] = res["drag"][f] or not res["toe"][f]
                     start, c = end + 1, _naive_next(masks[w], h, c, end, hold, have, R[f"up_{w}"], lift, moving[w])
         for w in ("heel", "toe", "drag"):
             out[f"{side}_{w}"] = _runs_of(res[w])

@@ -70,10 +70,14 @@ def check_shape(d, n):
             assert 0 <= s <= e < n
         for (s0, e0), (s1, e1) in zip(ivs, ivs[1:]):
             assert e0 + 1 < s1  # sorted, disjoint, not touching
-    for side in ("left", "right"):  # a drag is part of a toe interval, after its toe strike
-        toe = fp.intervals_to_mask(d[f"{side}_toe"], n)
+    for side in ("left", "right"):  # a drag is part of a toe interval, after its toe strike, or a
+        toe = fp.intervals_to_mask(d[f"{side}_toe"], n)  # heel's skid from its strike, the toe up
+        heel = fp.intervals_to_mask(d[f"{side}_heel"], n)
+        strikes = {a for a, _ in d[f"{side}_heel"]}
         for s, e in d[f"{side}_drag"]:
-            assert toe[s:e + 1].all() and s > 0 and toe[s - 1], (side, s, e)
+            forefoot = toe[s:e + 1].all() and s > 0 and toe[s - 1]
+            skid = heel[s:e + 1].all() and not toe[s:e + 1].any() and (s in strikes or toe[s - 1])
+            assert forefoot or skid, (side, s, e)
 
 
 def scored(m, L, method):
@@ -88,11 +92,13 @@ def scored(m, L, method):
 MISSED_TARGETS = {
     "35_01": "per event kind: toe strike 2.00 frames (walk target 1.5; intervals 0.96)",
     "16_11": "per event kind: toe strike 2.71 frames (walk target 1.5; intervals 1.38)",
-    "07_01_on_12": "3.91 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
+    "07_01_on_12": "3.86 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early; the right heel offs lie 22-27 frames after b's "
                    "(b reads them at the toe strike) and within 4 of f's (second labels: 1.00)",
-    "07_01_on_137": "1.82 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 1.8, heel strike 1.75 "
-                    "frames; an extra toe strike at a swing scuff",
+    "07_01_on_137": "1.64 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 1.8 frames; an extra toe "
+                    "strike at a swing scuff.  The right heel creeps up ~1 mm a frame for 20-40 frames: its three "
+                    "labellers' heel offs spread over 36-46 frames (k at the creep's start, o at its speed-up, c "
+                    "between, the detector within 9 of c)",
     "137_16": "2.76 frames (target 3) but 1 extra interval: the right heel hovering 1.3-1.7 cm over the floor "
               "at 677-684, in the stagger both labellers see with no foot down; toe strike 3.64, ball off 14.5",
     "49_04": "1.48 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
@@ -429,13 +435,15 @@ def test_seeds_win_and_calibrate():
 
 
 def test_seed_calibration_recovers_from_bad_thresholds():
-    """With thresholds far too strict, a single seeded part brings the others back."""
+    """With thresholds far too strict (speeds a third of a planted foot's: plants missed), a
+    single seeded part brings the others back."""
     m, L = load_labelled("07_01")
-    strict = fp.Params(height=0.012, heel_height=0.005, speed=0.15, heel_speed=0.15)
+    strict = fp.Params(height=0.012, heel_height=0.005, speed=0.05, heel_speed=0.05)
     r_bad = fp.compare(fp.detect_footplants(m, params=strict), L)
     d = fp.detect_footplants(m, params=strict, seeds={"left_heel": L["left_heel"]})
     r = fp.compare(d, L)
-    assert r["mean"] < r_bad["mean"] and r["missed"] + r["extra"] <= r_bad["missed"] + r_bad["extra"]
+    assert r_bad["missed"] >= 2  # (the thresholds do break the detection)
+    assert r["mean"] < r_bad["mean"] and r["missed"] + r["extra"] < r_bad["missed"] + r_bad["extra"]
 
 
 def test_stances_merge_heel_and_toe():
@@ -662,6 +670,25 @@ def test_the_users_toe_lane_keeps_the_drags_it_still_covers():
     assert run_line(c, "print_footplants 137_16.amc")["result"]["left_drag"] == r0["left_drag"]
 
 
+def test_the_users_heel_lane_keeps_the_skids_it_still_covers():
+    """A heel's skid at its strike stays a drag under the user's heel lane where the lane
+    still covers it (an edge moved elsewhere turns no skid into a hold); a lane that starts
+    after the skid leaves it out; undo brings it back."""
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '137.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    r0 = run_line(c, "print_footplants 07_01.amc")["result"]
+    assert [61, 62] in r0["left_drag"] and [192, 193] in r0["left_drag"]
+    assert run_line(c, "set_footplants 07_01.amc left_heel 61 108 192 240")["ok"]
+    r1 = run_line(c, "print_footplants 07_01.amc")["result"]
+    assert [61, 62] in r1["left_drag"] and [192, 193] in r1["left_drag"]
+    assert run_line(c, "set_footplants 07_01.amc left_heel 61 110 194 240")["ok"]
+    r2 = run_line(c, "print_footplants 07_01.amc")["result"]
+    assert [61, 62] in r2["left_drag"] and not any(a <= 193 and b >= 192 for a, b in r2["left_drag"])
+    c.store.undo()
+    c.store.undo()
+    assert run_line(c, "print_footplants 07_01.amc")["result"]["left_drag"] == r0["left_drag"]
+
+
 def test_a_clean_up_pins_no_drag():
     """The clean-up given the detector's answer pins its holds (``holds``: the toe intervals
     without their drags), exactly as given the holds themselves; given the toe intervals alone
@@ -676,6 +703,34 @@ def test_a_clean_up_pins_no_drag():
     c = footskate_cleanup(m, {p: d[p] for p in fp.FOOT_PARTS}).motion.channels
     assert np.array_equal(a, b)
     assert np.abs(a - c).max() > 1.0
+
+
+def test_a_heel_that_skids_as_it_lands_has_struck_but_holds_from_its_stop():
+    """07_01 on 137's skeleton: the left heel's fall ends at 60-61 (all three labellers: 60,
+    61, 60 and 191, 191, 191), then it skids forward 1-2 cm over two frames, faster than a
+    planted heel but slower than half the body.  The heel interval starts at the strike; the
+    skid is a drag (contact, nothing held: no marker, no pin) and the hold starts where the
+    heel's own speed (from its positions, not the detector's signals) falls under a planted
+    heel's.  A clean-up given the detector's answer pins its holds, exactly as given the holds
+    themselves; given the heel intervals alone it would pin the skids too."""
+    from mocapviewer.app import panel_footplants as pf
+    from mocapviewer.editing.footskate import footskate_cleanup
+    m = mocapviewer.load(ASSETS / "137.asf", ASSETS / "07_01.amc")
+    d = fp.detect_footplants(m)
+    strikes = [st["heel_strike"] for st in d["steps"]["left"] if st["heel_strike"] is not None]
+    assert strikes == [61, 192] and [iv[0] for iv in d["left_heel"]] == strikes
+    held = [iv[0] for iv in fp.holds(d)["left_heel"]]
+    assert all(h - s in (1, 2, 3) for s, h in zip(strikes, held)), held
+    for s, h in zip(strikes, held):
+        assert [s, h - 1] in d["left_drag"] and "left_heel" not in pf.planted_at(d, s)
+    heel = fp.foot_points(m)["left_heel"] * m.skeleton.metres_per_unit
+    v = np.linalg.norm(np.gradient(heel[:, [0, 2]], axis=0), axis=1) * m.fps
+    planted = fp.part_thresholds(fp.signals(m).scaled, "left_heel")[1]
+    for s, h in zip(strikes, held):
+        assert v[s] > planted and v[h] < planted, (v[s - 1:h + 2], planted)
+    a = footskate_cleanup(m, d).motion.channels
+    assert np.abs(a - footskate_cleanup(m, fp.holds(d)).motion.channels).max() < 1e-9  # (the IK's last bits vary)
+    assert np.abs(a - footskate_cleanup(m, {p: d[p] for p in fp.FOOT_PARTS}).motion.channels).max() > 0.5
 
 
 @needs_shared

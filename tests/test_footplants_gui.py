@@ -125,7 +125,8 @@ def test_no_marker_under_a_drag_and_the_track_shows_it():
     s, t = max(fp["left_drag"], key=lambda iv: iv[1] - iv[0])
     mid = (s + t) // 2
     assert any(a <= mid <= b for a, b in fp["left_toe"]) and "left_toe" not in pf.planted_at(fp, mid)
-    assert (s, t) in pf.lane_runs(r, "left_toe", "drag") and pf.lane_runs(r, "left_heel", "drag") == []
+    assert (s, t) in pf.lane_runs(r, "left_toe", "drag")
+    assert not any(a <= mid <= b for a, b in pf.lane_runs(r, "left_heel", "drag"))  # (not in the heel lane)
     held = next(a for a, b in fp["left_toe"] if a <= s <= b)  # the plant the drag follows: held at its start
     assert "left_toe" in pf.planted_at(fp, held + 1)
 

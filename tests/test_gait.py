@@ -261,7 +261,7 @@ def test_copies_of_a_pose_at_an_end_hold_the_plants_there():
     assert any(e == n - 1 for _, e in a["left_toe"] + a["right_toe"])  # a plant at the edge, held on
     shift = lambda st: {k: None if v is None else v + 4 for k, v in st.items()}
     assert b["steps"] == {side: [shift(st) for st in a["steps"][side]] for side in ("left", "right")}
-    want = {p: b[p] for p in fp.FOOT_PARTS}
+    want = {p: b[p] for p in fp.PLANT_PARTS}
     assert b["contact"] == fp.contact_runs(want, b["steps"], n + 9)  # the contact over the copies too
     assert b["contact"]["left"][-1][1] == n + 8 or b["contact"]["right"][-1][1] == n + 8
     # a clip in which hardly anything moves is read whole: its held pose keeps its plants
@@ -341,8 +341,8 @@ def test_detected_steps_agree_with_their_intervals():
 
 
 def test_contact_point_at_each_frame():
-    """heel -> heel and ball ("flat") -> ball -> toe tip: the order of a heel-first step, and
-    the runs cover exactly the planted frames."""
+    """(the heel's skid at its strike ->) heel -> heel and ball ("flat") -> ball -> toe tip: the
+    order of a heel-first step, and the runs cover exactly the planted frames."""
     m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     d = fp.detect_footplants(m)
     n = m.n_frames
@@ -353,7 +353,9 @@ def test_contact_point_at_each_frame():
         assert np.array_equal(covered, planted)
         st = d["steps"][side][1]
         kinds = [r[2] for r in runs if st["heel_strike"] <= r[0] <= st["toe_off"]]
-        assert kinds == ["heel", "flat", "ball", "tip"], runs
+        assert kinds in (["heel", "flat", "ball", "tip"], ["drag", "heel", "flat", "ball", "tip"]), runs
+    assert any(r[2] == "drag" and r[0] in {s for s, _ in d[f"{side}_heel"]} for side in ("left", "right")
+               for r in d["contact"][side])  # (07_01's heels skid at some strikes: 1-2 frames, no hold)
     # the user's lanes win in the contact too: a toe lane without a ball off is the ball
     c = fp.contact_runs({"left_heel": [[0, 9]], "left_toe": [[5, 20]], "right_heel": [], "right_toe": []},
                         {"left": [], "right": []}, 30)

@@ -56,7 +56,7 @@ import numpy as np
 from ..core import filters
 from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, leg_points
 from ..core.intervals import (clip_intervals, intersect_intervals, intervals_to_mask, mask_to_intervals,  # noqa: F401
-                              runs as _runs, subtract_intervals)  # (re-exported)
+                              runs as _runs, subtract_intervals, union_intervals)  # (re-exported)
 from ..core.rotations import rotate
 
 METHODS = ("threshold", "knee", "auto")
@@ -66,6 +66,7 @@ LEVEL_HOLD_S = 4 / 120.0  # a step's level: the lowest height the point holds th
 LEVEL_FRONT = 0.75      # ... over this first share of the plant (the rest is the push-off: a ball sinks as the foot rolls onto the toe tip)
 STRIKE_REACH_S = 0.1    # a strike is looked for at most this long before the coarse plant (s)
 LANDING_S = 0.2         # ... against the level the point holds over this first part of it (s)
+LANDING_SKID = 0.5      # a landing heel slower than this share of the body's speed skids on the floor: it has struck
 BALL_UP_LIFTS = 2.5     # a ball (or tip) this many ``lift`` above its level has lifted off (a rock in mid-stance is lower)
 TOE_LENGTH_H = 0.038    # ball to toe tip / body height, where the skeleton has no toes bone
 TOES_SWING_M = 0.05     # the toes bone's end this far above its lowest since ball off is in the swing (m)
@@ -563,14 +564,13 @@ def _strike(h, vy, level, lo, kl, tol, c0: int, slides=None) -> int | None:
     down: within ``lift`` of the level (the gait definition: a pause above it, fast or slow, is
     not yet the strike), and for the ball it no longer sinks (less than ``rest`` a frame over
     the next two frames: the ball's pad settles onto the floor), for the heel (``slides``, a
-    bool mask: it slides faster than a planted heel) it no longer slides (the heel pad's slow
-    sink of ~1 mm a frame after its fast descent is no longer part of the descent) -- or, if
-    earlier, the
-    first frame it is within ``arrive`` of the level after its last frame more than ``lift``
-    above it (an undershoot at impact: the strike is where it reaches the level, not the
-    bottom of the dip).  None when its coarse plant starts at the clip's first frame (``c0`` =
-    0) and there it already is at its level or does not sink faster than ``rest_v`` (m/s): the
-    clip cuts the strike."""
+    bool mask: faster than a planted heel and than half the body, ``_Track.lands_sliding``) it
+    no longer slides (the heel pad's slow sink of ~1 mm a frame after its fast descent is no
+    longer part of the descent) -- or, if earlier, the first frame it is within ``arrive`` of
+    the level after its last frame more than ``lift`` above it (an undershoot at impact: the
+    strike is where it reaches the level, not the bottom of the dip).  None when its coarse
+    plant starts at the clip's first frame (``c0`` = 0) and there it already is at its level
+    or does not sink faster than ``rest_v`` (m/s): the clip cuts the strike."""
     arrive, lift, rest, fast, rest_v = tol
     last = h.size - 1
     if c0 == 0 and (vy[0] >= -rest_v or h[0] <= level + lift):
@@ -810,6 +810,12 @@ class _Track:
         # says when it leaves)
         self.slides = _horizontal_speed(sig, part) > part_thresholds(sig.scaled, part)[1]
         self.moving = self.slides if part.endswith("_toe") else None
+        # ... and at a heel strike, only while it is also faster than half the body: a landing
+        # heel skids 1-2 cm in its first frames, already down (the labels of 07_01 on three
+        # skeletons); a swinging foot, still in the air, moves at twice the body's speed or more
+        body = sig.body_speed
+        self.lands_sliding = self.slides if body is None else \
+            self.slides & (_horizontal_speed(sig, part) >= LANDING_SKID * body)
         self.levels = {}
         self.rmax = _running(self.h, rd.hold, np.maximum) if n >= rd.hold else None
         self.rmin = _running(self.h, rd.hold, np.minimum) if n >= rd.hold else None
@@ -841,8 +847,9 @@ def _cores(mask: np.ndarray, windows, tr: _Track, rd: _Reading, fps: float) -> l
 def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Track, toe_strike=None,
              flat_start: bool = False) -> tuple:
     """One contact of a point whose coarse plant in this window runs from ``c0`` to ``c1``:
-    (strike, off, toe off) -- off is heel off or ball off; toe off only for the toe (None
-    where the clip cuts the event, or for the heel).  A heel that came down before the ball
+    (strike, off, toe off, held) -- off is heel off or ball off; toe off only for the toe (None
+    where the clip cuts the event, or for the heel); held, the first frame the point holds
+    still (a heel skids at its strike while faster than a planted heel: a drag, no hold).  A heel that came down before the ball
     (``toe_strike``) carries the foot until the ball lands: its off is not before that
     frame unless it has clearly lifted off by then (the definition's order of events).
     ``flat_start``: the foot's heel is down at the clip's first frame too (a toe plant the clip
@@ -850,7 +857,10 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     level, kl = tr.level(c0, c1, rd)
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
-    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.slides if what == "heel" else None)
+    s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.lands_sliding if what == "heel" else None)
+    held = s  # (the strike read with the planted heel's speed alone, where the heel skids at it)
+    if what == "heel" and s is not None and tr.slides[s]:
+        held = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.slides)
     early = _early_lift(tr, lo if s is None else s, kl, level, rd.up[what], rd.hold)
     # a heel pad pressed under the floor at the landing is no level to rise from: the heel's
     # off counts from its contact level (the floor, height 0) where its step's level lies
@@ -866,9 +876,9 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     if what == "heel" and e is not None and toe_strike is not None and (s is None or s <= toe_strike):
         e = max(e, min(toe_strike, anchor - 1))
     if what == "heel" or e is None:
-        return s, e, None
+        return s, e, None, held
     tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
-    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=c0 > 0 or flat_start)
+    return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=c0 > 0 or flat_start), held
 
 
 def _early_lift(tr: "_Track", a: int, kl: int, level: float, up: float, hold: int):
@@ -920,13 +930,16 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
                 start = lo
                 ts = next((f[1] for f in found if f[0] == "toe"), None)
                 while c is not None:
-                    s, e, to = _contact(sig, side, what, tracks[what], rd, start, hi, c[0], c[1], tracks["tip"],
-                                        ts if what == "heel" else None, flat)
+                    s, e, to, held = _contact(sig, side, what, tracks[what], rd, start, hi, c[0], c[1],
+                                              tracks["tip"], ts if what == "heel" else None, flat)
                     ts = None  # only the first heel contact waits for the toe strike
                     if what == "toe" and to is not None:
                         to = _drag(sig, side, rd, to, hi, out[f"{side}_drag"])
                     last = to if what == "toe" else e
                     end = n - 1 if last is None else last
+                    if what == "heel" and s is not None and held is not None and held > s:
+                        # the landing's skid, where the ball does not hold the foot already
+                        out[f"{side}_drag"][s:min(held, end + 1)] |= ~out[f"{side}_toe"][s:min(held, end + 1)]
                     out[f"{side}_{what}"][0 if s is None else s:end + 1] = True
                     found.append((what, s, e, to))
                     start, c = end + 1, _next_core(mask, tracks[what], rd, what, end, c)
@@ -1320,9 +1333,11 @@ def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params,
 
 
 def drags_within(plants: dict) -> dict:
-    """{side_drag: intervals}: each foot's drags kept where its toe intervals still cover them
-    (the user's toe lane may have moved or dropped some; the rest stay drags, not holds)."""
-    return {f"{side}_drag": intersect_intervals(plants.get(f"{side}_drag") or [], plants.get(f"{side}_toe") or [])
+    """{side_drag: intervals}: each foot's drags kept where its toe or heel intervals still
+    cover them (the user's lane may have moved or dropped some; the rest stay drags, not
+    holds)."""
+    return {f"{side}_drag": intersect_intervals(plants.get(f"{side}_drag") or [],
+                                                union_intervals(plants.get(f"{side}_toe") or [], plants.get(f"{side}_heel") or []))
             for side in ("left", "right")}
 
 
@@ -1420,7 +1435,7 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
     for side in ("left", "right"):
         heel = intervals_to_mask(plants.get(f"{side}_heel", []), n)
         toe = intervals_to_mask(plants.get(f"{side}_toe", []), n)
-        drag = intervals_to_mask(plants.get(f"{side}_drag", []), n) & toe
+        drag = intervals_to_mask(plants.get(f"{side}_drag", []), n) & (toe | heel)
         tip = np.zeros(n, bool)
         offs = [st["ball_off"] for st in steps.get(side, []) if st.get("ball_off") is not None]
         for s, e in plants.get(f"{side}_toe", []):
@@ -1428,8 +1443,9 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
             if inside:
                 tip[max(inside) + 1:e + 1] = True
         # heel and forefoot down hold the foot at both, before the ball off or after it
-        # (CONTACT_POINTS' index + 1; the heel holds the foot wherever it is down)
-        code = np.select([heel & toe & ~drag, heel, drag, tip, toe], [2, 1, 5, 4, 3], 0)
+        # (CONTACT_POINTS' index + 1; the heel holds the foot wherever it is down, but in its
+        # skid at the strike, the toe up)
+        code = np.select([heel & toe & ~drag, heel & (toe | ~drag), drag, tip, toe], [2, 1, 5, 4, 3], 0)
         runs = []
         if n:
             edges = np.flatnonzero(np.diff(code)) + 1
@@ -1441,12 +1457,16 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
 
 
 def holds(plants: dict) -> dict:
-    """The four interval lists a clean-up pins: ``plants``' own, each foot's toe intervals
-    without the frames of its ``*_drag`` intervals (contact where no point holds still)."""
+    """The four interval lists a clean-up pins: ``plants``' own without the frames of each
+    foot's ``*_drag`` intervals (contact where no point holds still): its toe intervals
+    without them, its heel intervals without those the toe intervals leave (a heel's skid at
+    its strike; where the forefoot slides with the heel down, the heel holds)."""
     out = {p: [list(iv) for iv in plants.get(p, [])] for p in FOOT_PARTS}
     for side in ("left", "right"):
-        if plants.get(f"{side}_drag"):
-            out[f"{side}_toe"] = subtract_intervals(out[f"{side}_toe"], plants[f"{side}_drag"])
+        drags = plants.get(f"{side}_drag")
+        if drags:
+            out[f"{side}_heel"] = subtract_intervals(out[f"{side}_heel"], subtract_intervals(drags, out[f"{side}_toe"]))
+            out[f"{side}_toe"] = subtract_intervals(out[f"{side}_toe"], drags)
     return out
 
 

@@ -1,8 +1,8 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
 selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
 top, offs from its bottom), the pivot on the toe tip (after ball off) as a pale lower half of
-the toe lane, a drag (the forefoot sliding on the floor: contact, but nothing held) as a
-dark striped one, and a red bar where the knee method disagrees with an event by more
+the toe lane, a drag (the forefoot sliding on the floor, or the heel skidding as it lands:
+contact, but nothing held) as a dark striped lower half, and a red bar where the knee method disagrees with an event by more
 than ``gait.DISAGREE_S`` (``footplants``' "events" and "disagreements"), and a marker under each planted
 foot in the 3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
@@ -25,6 +25,7 @@ from ..analysis import gait
 from ..console import cmd_footplants as cfp
 from ..core.bodyparts import FOOT_PARTS
 from ..core.cache import memo
+from ..core.intervals import intersect_intervals
 from ..store import evaluate as ev
 from . import plugins
 
@@ -38,7 +39,7 @@ USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outlin
 TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
 DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
 PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
-DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, not held): the toe lane's lower half
+DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, or the heel skids as it lands; not held): the lane's lower half
 LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
           f"striped, a drag (not held)  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
@@ -207,12 +208,14 @@ def marker_point(contact: dict, part: str, frame: int) -> str:
 
 
 def lane_runs(result: dict, part: str, point: str = "tip") -> list[tuple[int, int]]:
-    """(first, last) frames of a toe lane's runs of one contact point (``result["contact"]``):
-    "tip", the pivot on the toe tip, or "drag", the forefoot sliding; none for a heel lane."""
+    """(first, last) frames of a lane's runs of one contact point (``result["contact"]``):
+    "tip", the pivot on the toe tip (a toe lane's), or "drag", no point held -- the forefoot
+    sliding in a toe lane, the heel's skid at its strike in a heel lane."""
     side, what = part.split("_")
-    if what != "toe":
-        return []
-    return [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == point]
+    runs = [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == point]
+    if point != "drag":
+        return runs if what == "toe" else []
+    return [(s, e) for s, e in intersect_intervals(runs, result.get(part) or [])]
 
 
 def view_start(prev, cur: float, span: float, n: int) -> float:
