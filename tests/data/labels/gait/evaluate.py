@@ -182,10 +182,11 @@ def consensus(Ls: list, m) -> dict:
     mean over the labellers of |labeller - mean of the others| (how far one careful labeller
     is from the rest), "detector_loo": mean |detector - mean of the same others|, "n": events}.
     An event counts where every labeller and the detector have it (the per-labeller tables
-    count the missed ones)."""
+    count the missed ones); "all": the four kinds' events pooled."""
     seg = [max(L["segment"][0] for L in Ls), min(L["segment"][1] for L in Ls)]
     d = fp.detect_footplants(m, "threshold")
     out = {}
+    pooled = {"detector": [], "labellers": [], "detector_loo": []}
     for k in KINDS4:
         det, lab, loo = [], [], []
         for evs, ds in _aligned(Ls, d["steps"], seg):
@@ -197,9 +198,16 @@ def consensus(Ls: list, m) -> dict:
                 rest = float(np.mean(vals[:x] + vals[x + 1:]))
                 lab.append(abs(vals[x] - rest))
                 loo.append(abs(ds[k] - rest))
-        out[k] = {"detector": float(np.mean(det)) if det else None, "labellers": float(np.mean(lab)) if lab else None,
-                  "detector_loo": float(np.mean(loo)) if loo else None, "n": len(det)}
+        out[k] = _means(det, lab, loo)
+        for key, v in zip(pooled, (det, lab, loo)):
+            pooled[key] += v
+    out["all"] = _means(*pooled.values())
     return out
+
+
+def _means(det, lab, loo) -> dict:
+    return {"detector": float(np.mean(det)) if det else None, "labellers": float(np.mean(lab)) if lab else None,
+            "detector_loo": float(np.mean(loo)) if loo else None, "n": len(det)}
 
 
 def _f(v) -> str:
@@ -208,8 +216,8 @@ def _f(v) -> str:
 
 def consensus_table() -> str:
     """The markdown table of the takes labelled three times (first, ``second/``, ``third/``)."""
-    rows = ["| take | labellers | " + " | ".join(k.replace("_", " ") for k in KINDS4) + " |",
-            "|---|---|" + "---|" * len(KINDS4)]
+    rows = ["| take | labellers | " + " | ".join(k.replace("_", " ") for k in KINDS4) + " | the four pooled |",
+            "|---|---|" + "---|" * (len(KINDS4) + 1)]
     for f in sorted((HERE / AGAIN[-1]).glob("*.json")):
         files = [HERE / f.name] + [HERE / d / f.name for d in AGAIN]
         if not all(p.exists() for p in files):
@@ -223,7 +231,7 @@ def consensus_table() -> str:
         who = ", ".join(L["labeller"] for L in Ls)
         rows.append(f"| {f.stem} | {who} | " + " | ".join(
             f"{_f(r[k]['detector'])} ({_f(r[k]['detector_loo'])} / {_f(r[k]['labellers'])}; {r[k]['n']})"
-            for k in KINDS4) + " |")
+            for k in KINDS4 + ("all",)) + " |")
     return "\n".join(rows)
 
 
