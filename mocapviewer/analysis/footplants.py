@@ -1352,7 +1352,7 @@ def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
     def shift(s, e):
         return [0 if held and s == 0 else s + a, n - 1 if held and e == last else e + a]
     out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in PLANT_PARTS}
-    out.update(drags_within(out))  # (a drag held on over the copies, beyond a user's toe lane, is cut)
+    out.update(drags_within(out))  # (a drag held on over the copies, beyond a user's lanes, is cut)
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)

@@ -383,7 +383,8 @@ def find_candidates(feat: Features, threshold: float = DEFAULT_THRESHOLD, block:
 # ------------------------------------------------------------------------------------------
 def plant_masks(footplants: dict | None, n_frames: int) -> np.ndarray | None:
     """(F, 6) bool: is each foot part planted (heel/toe left/right, FOOT_PARTS) at each frame,
-    then is each foot's forefoot dragging (DRAG_PARTS: in contact, not held)."""
+    then is each foot dragging (DRAG_PARTS: the forefoot sliding, or the heel skidding as it
+    lands: in contact, not held)."""
     if not footplants or not any(footplants.get(p) for p in FOOT_PARTS):
         return None
     M = np.zeros((n_frames, len(PLANT_PARTS)), bool)

@@ -192,7 +192,7 @@ def foot_points_of(motion) -> dict:
 
 
 def planted_at(fp: dict, frame: int) -> list[str]:
-    """The lanes holding a point at ``frame`` (a toe lane's drag holds none: ``fpm.holds``)."""
+    """The lanes holding a point at ``frame`` (a drag holds none: ``fpm.holds``)."""
     held = fpm.holds(fp)
     return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in held[p])]
 

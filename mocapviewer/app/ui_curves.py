@@ -204,7 +204,7 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
         fps_ = None
     narrow = imgui.get_content_region_avail().x < NARROW_PX
     for part, ivs in (fps_ or {}).items():
-        if ivs and part in FOOT_COLORS:  # the four lanes (a toe lane's drags are part of it)
+        if ivs and part in FOOT_COLORS:  # the four lanes (their drags are part of them)
             drawn["spans"][part] = len(ivs)
             drawn["plant_labels"].append(plant_label(part, narrow))
             plugins.shade_spans(ivs, FOOT_COLORS[part], drawn["plant_labels"][-1])  # (in the legend)

@@ -673,8 +673,8 @@ def foot_slides(motion, plants: dict) -> dict:
     footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to the
     hand-over and the toe tip after it up to its last frame down (footplants.toe_pivots),
     where no heel plant holds, the worse of the two -- the hand-over being the one under which
-    the forefoot slides least where either point may hold (:func:`forefoot_split`); a toe
-    plant's drag (footplants.holds) is no hold and is not measured."""
+    the forefoot slides least where either point may hold (:func:`forefoot_split`); a plant's
+    drag (footplants.holds) is no hold and is not measured."""
     from ..analysis.footplants import foot_points, holds, toe_pivots
     plants = holds(plants)
     pts = foot_points(motion, tips=True)
@@ -1606,7 +1606,8 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
                       max_slide: float = DEFAULT_MAX_SLIDE) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
     motion (same skeleton, same frames) and a report.  A foot's ``*_drag`` intervals in
-    ``plants`` (footplants.holds: its forefoot slides on the floor there) are not pinned."""
+    ``plants`` (footplants.holds: its forefoot slides on the floor there, or its heel skids as
+    it lands) are not pinned."""
     from ..analysis.footplants import holds
     if not 0.0 <= max_stretch <= 0.2:
         raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")

@@ -22,8 +22,8 @@ def thaw_plants(frozen: tuple) -> dict:
 
 
 def with_overrides(plants: dict, overrides: dict) -> dict:
-    """``plants`` with the user's intervals winning; a foot's drags stay where its toe lane
-    (the user's, if given) still covers them (``footplants.drags_within``)."""
+    """``plants`` with the user's intervals winning; a foot's drags stay where its toe or heel
+    lane (the user's, if given) still covers them (``footplants.drags_within``)."""
     out = dict(plants)
     out.update(overrides)
     out.update(drags_within(out))
