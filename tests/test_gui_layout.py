@@ -229,6 +229,12 @@ def test_gui_a_second_curve_window_opens_beside_the_first_and_a_third_as_a_tab(x
         app.new_curve_window(joint="root")
         ctx.yield_(4)
         seen["three"] = rects()
+        for cw in app.curves:  # all closed, then one opened again: under the scene, as the first was
+            cw.open = False
+        ctx.yield_(4)
+        app.new_curve_window(joint="lfemur")
+        ctx.yield_(4)
+        seen["again"] = rects()
 
     run_app(app, test)
     (x0, y0, w0, h0, n0, v0, labels), = seen["one"]
@@ -241,6 +247,8 @@ def test_gui_a_second_curve_window_opens_beside_the_first_and_a_third_as_a_tab(x
     a, b, c = seen["three"]
     assert c[4] == b[4] and c[5] and not b[5] and a[5]  # a tab over the second, the first still shown
     assert abs(c[0] - b[0]) < 1 and abs(c[2] - b[2]) < 1
+    (x1, y1, w1, h1, _, v1, _), = seen["again"]
+    assert v1 and abs(x1 - x0) < 1 and abs(y1 - y0) < 1 and abs(w1 - w0) < 4 and abs(h1 - h0) < 4, (seen["one"], seen["again"])
 
 
 def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, user_dirs):

@@ -30,7 +30,7 @@ from . import guard
 TITLE = "mocapviewer"
 MONO_SIZE = 15.0  # the console's font size (the default font's)
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
-CURVE_MIN_W = 420  # px: a new curve window opens beside the last one while each half is this wide, else as its tab
+CURVE_MIN_W = 460  # px: a new curve window opens beside the last one while each half is this wide, else as its tab
 _a = np.linspace(0, 2 * np.pi, 49)
 _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
 
@@ -88,6 +88,7 @@ class App:
         self.curves: list[CurveWindow] = []
         self._next_curve = 1
         self._unplaced: set[int] = set()  # curve windows not shown yet: they open beside the last one
+        self._curve_nodes: list = []  # the dock nodes their splits made (removed once none is open)
         self.renderer: SceneRenderer | None = None
         self.mgl = None
         self.remote = None
@@ -586,15 +587,27 @@ class App:
         shown = [imgui.internal.find_window_by_name(o.title) for o in self.curves if o.open and o.id not in self._unplaced]
         node = next((w.dock_node for w in reversed(shown) if w is not None and w.dock_node is not None), None)
         if node is None:
+            if self.scene_only is None and all(o is cw or not o.open for o in self.curves):
+                self._drop_curve_splits()
             if not self._dock_next(ui_panels.BOTTOM):
                 return False
         elif node.size.x >= 2 * CURVE_MIN_W:
-            imgui.set_next_window_dock_id(imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5).id_at_dir,
-                                          imgui.Cond_.always)
+            halves = imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5)
+            self._curve_nodes += [halves.id_at_opposite_dir, halves.id_at_dir]
+            imgui.set_next_window_dock_id(halves.id_at_dir, imgui.Cond_.always)
         else:
             imgui.set_next_window_dock_id(node.id_, imgui.Cond_.always)
         self._unplaced.discard(cw.id)
         return True
+
+    def _drop_curve_splits(self) -> None:
+        """Remove the dock nodes the curve windows split off, once none is open (a split whose
+        halves were both closed stays, and the bottom dock's next window would cover the scene):
+        each removal merges its sibling back into the parent."""
+        for nid in self._curve_nodes:
+            if imgui.internal.dock_builder_get_node(nid) is not None:
+                imgui.internal.dock_builder_remove_node(nid)
+        self._curve_nodes = []
 
     def _draw_panels(self) -> None:
         """The feature panels (``plugins.PANELS``), each docked as a tab of its space."""
@@ -656,6 +669,7 @@ class App:
         ui_panels.apply_layout(self, dp, io.display_size.x, io.display_size.y)
         dp.layout_reset = True
         self._redock = 2
+        self._curve_nodes = []  # (the layout is built anew)
 
     def _front_tabs(self) -> list[str]:
         """The titles of the curve windows and feature panels whose tab is in front of its dock."""
