@@ -337,7 +337,7 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
         cores = {w: _naive_cores(masks[w], win, H[f"{side}_{w}"], hold, have, lift, n, fps) for w in ("heel", "toe")}
         moving = {"heel": None, "toe": [v > sp.speed for v in HS[f"{side}_toe"]]}
         heel_slides = [v > R["heel_speed"] for v in HS[f"{side}_heel"]]
-        res = {w: [False] * n for w in ("heel", "toe", "drag")}
+        res = {w: [False] * n for w in ("heel", "toe", "drag", "skid")}
         for k, (a, b) in enumerate(win):
             lo = max(win[k - 1][1] + 1 if k else 0, a - reach)
             hi = win[k + 1][0] - 1 if k + 1 < len(win) else n - 1
@@ -390,11 +390,11 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     end = n - 1 if last is None else last
                     for f in range(0 if st is None else st, end + 1):
                         res[w][f] = True
-                    if w == "heel" and st is not None and held is not None:  # the landing's skid, the ball up
+                    if w == "heel" and st is not None and held is not None:  # the landing's skid
                         for f in range(st, min(held, end + 1)):
-                            res["drag"][f] = res["drag"][f] or not res["toe"][f]
+                            res["skid"][f] = True
                     start, c = end + 1, _naive_next(masks[w], h, c, end, hold, have, R[f"up_{w}"], lift, moving[w])
-        for w in ("heel", "toe", "drag"):
+        for w in ("heel", "toe", "drag", "skid"):
             out[f"{side}_{w}"] = _runs_of(res[w])
     return out
 

@@ -70,14 +70,14 @@ def check_shape(d, n):
             assert 0 <= s <= e < n
         for (s0, e0), (s1, e1) in zip(ivs, ivs[1:]):
             assert e0 + 1 < s1  # sorted, disjoint, not touching
-    for side in ("left", "right"):  # a drag is part of a toe interval, after its toe strike, or a
-        toe = fp.intervals_to_mask(d[f"{side}_toe"], n)  # heel's skid from its strike, the toe up
+    for side in ("left", "right"):  # a drag is part of a toe interval, after its toe strike; a
+        toe = fp.intervals_to_mask(d[f"{side}_toe"], n)  # skid part of a heel interval, from its strike
         heel = fp.intervals_to_mask(d[f"{side}_heel"], n)
-        strikes = {a for a, _ in d[f"{side}_heel"]}
         for s, e in d[f"{side}_drag"]:
-            forefoot = toe[s:e + 1].all() and s > 0 and toe[s - 1]
-            skid = heel[s:e + 1].all() and not toe[s:e + 1].any() and (s in strikes or toe[s - 1])
-            assert forefoot or skid, (side, s, e)
+            assert toe[s:e + 1].all() and s > 0 and toe[s - 1], (side, s, e)
+        strikes = {a for a, _ in d[f"{side}_heel"]}
+        for s, e in d[f"{side}_skid"]:
+            assert heel[s:e + 1].all() and s in strikes, (side, s, e)
 
 
 def scored(m, L, method):
@@ -677,16 +677,22 @@ def test_the_users_heel_lane_keeps_the_skids_it_still_covers():
     c = Context(MotionStore())
     assert run_line(c, f"load {ASSETS / '137.asf'} {ASSETS / '07_01.amc'}")["ok"]
     r0 = run_line(c, "print_footplants 07_01.amc")["result"]
-    assert [61, 62] in r0["left_drag"] and [192, 193] in r0["left_drag"]
+    assert r0["left_skid"] == [[61, 62], [192, 193]] and "left_skid" in run_line(c, "print_footplants 07_01.amc")["text"]
     assert run_line(c, "set_footplants 07_01.amc left_heel 61 108 192 240")["ok"]
     r1 = run_line(c, "print_footplants 07_01.amc")["result"]
-    assert [61, 62] in r1["left_drag"] and [192, 193] in r1["left_drag"]
+    assert r1["left_skid"] == [[61, 62], [192, 193]]
     assert run_line(c, "set_footplants 07_01.amc left_heel 61 110 194 240")["ok"]
     r2 = run_line(c, "print_footplants 07_01.amc")["result"]
-    assert [61, 62] in r2["left_drag"] and not any(a <= 193 and b >= 192 for a, b in r2["left_drag"])
-    c.store.undo()
-    c.store.undo()
-    assert run_line(c, "print_footplants 07_01.amc")["result"]["left_drag"] == r0["left_drag"]
+    assert r2["left_skid"] == [[61, 62]]
+    # a toe lane the user widens over a skid: the ball holds there, the skidding heel does not
+    assert run_line(c, "set_footplants 07_01.amc left_toe 0 12 58 138 201 263")["ok"]
+    r3 = run_line(c, "print_footplants 07_01.amc")["result"]
+    assert [pt for a, b, pt in r3["contact"]["left"] if a <= 61 <= b] == ["ball"], r3["contact"]["left"]
+    held = fp.holds(r3)
+    assert any(a <= 61 <= b for a, b in held["left_toe"]) and not any(a <= 61 <= b for a, b in held["left_heel"])
+    for _ in range(3):
+        c.store.undo()
+    assert run_line(c, "print_footplants 07_01.amc")["result"]["left_skid"] == r0["left_skid"]
 
 
 def test_a_clean_up_pins_no_drag():
@@ -721,8 +727,9 @@ def test_a_heel_that_skids_as_it_lands_has_struck_but_holds_from_its_stop():
     assert strikes == [61, 192] and [iv[0] for iv in d["left_heel"]] == strikes
     held = [iv[0] for iv in fp.holds(d)["left_heel"]]
     assert all(h - s in (1, 2, 3) for s, h in zip(strikes, held)), held
+    assert d["left_skid"] == [[s, h - 1] for s, h in zip(strikes, held)]
     for s, h in zip(strikes, held):
-        assert [s, h - 1] in d["left_drag"] and "left_heel" not in pf.planted_at(d, s)
+        assert "left_heel" not in pf.planted_at(d, s) and (s, h - 1) in pf.lane_runs(d, "left_heel", "drag")
     heel = fp.foot_points(m)["left_heel"] * m.skeleton.metres_per_unit
     v = np.linalg.norm(np.gradient(heel[:, [0, 2]], axis=0), axis=1) * m.fps
     planted = fp.part_thresholds(fp.signals(m).scaled, "left_heel")[1]

@@ -366,6 +366,13 @@ def test_contact_point_at_each_frame():
     c = fp.contact_runs({"left_heel": [[0, 30]], "left_toe": [[5, 40]], "right_heel": [], "right_toe": []},
                         {"left": [{"ball_off": 25}], "right": []}, 50)
     assert c["left"] == [[0, 4, "heel"], [5, 30, "flat"], [31, 40, "tip"]]
+    # a heel skidding as it lands holds nothing, the ball wherever it is down; a forefoot
+    # sliding with the heel down leaves the heel holding -- and ``holds`` pins exactly those
+    plants = {"left_heel": [[0, 30]], "left_toe": [[3, 40]], "left_skid": [[0, 5]], "left_drag": [[28, 40]],
+              "right_heel": [], "right_toe": []}
+    c = fp.contact_runs(plants, {"left": [], "right": []}, 50)
+    assert c["left"] == [[0, 2, "drag"], [3, 5, "ball"], [6, 27, "flat"], [28, 30, "heel"], [31, 40, "drag"]]
+    assert fp.holds(plants)["left_heel"] == [[6, 30]] and fp.holds(plants)["left_toe"] == [[3, 27]]
 
 
 def test_no_tip_contact_over_a_planted_heel_on_real_walks():

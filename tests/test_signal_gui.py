@@ -109,7 +109,7 @@ def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
         ctx.yield_(4)
         ctx.item_click("//Signal/**/curve and spectrum")
         ctx.yield_(3)
-        seen.update(app.shown.get("spectrum", {}))
+        seen.update(app.shown.get("spectrum_sig", {}))
         seen["scroll"] = imgui.internal.find_window_by_name("Signal").scroll_max.y
 
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
@@ -118,3 +118,41 @@ def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
     x0, y0, x1, y1 = seen["plot"]
     assert seen["scroll"] == 0 and y1 <= seen["window_bottom"] and x1 <= seen["window_right"], seen
     assert y1 - y0 >= 90, seen
+
+
+def test_gui_the_curve_and_spectrum_open_larger_under_the_scene(xdisplay, user_dirs):
+    """The tab's "under the scene" button opens the same curve and spectrum in the bottom dock
+    (beside the DOF curve windows), at 1600x900 twice as tall as in the tab or more; with no
+    signal layer it draws the input's curve alone (no "edited" line over it), after a gain
+    change both."""
+    from imgui_bundle import imgui
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_signal
+    from mocapviewer.app.viewer import App
+
+    app = App([(A07, M1), (A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        app.set_panel_open("Signal", True)
+        ctx.yield_(4)
+        ctx.item_click("//Signal/**/curve and spectrum")
+        ctx.yield_(2)
+        ctx.item_click("//Signal/**/under the scene")
+        ctx.yield_(6)
+        seen["tab"], seen["dock"] = dict(app.shown["spectrum_sig"]), dict(app.shown["spectrum_dock"])
+        w = imgui.internal.find_window_by_name(panel_signal.SPECTRUM_TITLE)
+        seen["window"] = (w.pos.y, w.size.y, w.dock_node is not None)
+        seen["view"] = app.view_rect
+        app.run(["fft_gain", app.selected_entry().name, "lowerback.ry", "1.5"])
+        ctx.yield_(4)
+        seen["edited"] = app.shown["spectrum_dock"]["edited"]
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    tab, dock = seen["tab"], seen["dock"]
+    assert tab["label"] == dock["label"] and not tab["edited"] and not dock["edited"] and seen["edited"]
+    y, h, docked = seen["window"]
+    vx, vy, vw, vh = seen["view"]
+    assert docked and y >= vy + vh - 1  # under the scene, not over it
+    assert dock["plot"][3] - dock["plot"][1] >= 2 * (tab["plot"][3] - tab["plot"][1]), (tab, dock)

@@ -54,9 +54,9 @@ from typing import NamedTuple
 
 import numpy as np
 from ..core import filters
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, leg_points
+from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, SKID_PARTS, leg_points
 from ..core.intervals import (clip_intervals, intersect_intervals, intervals_to_mask, mask_to_intervals,  # noqa: F401
-                              runs as _runs, subtract_intervals, union_intervals)  # (re-exported)
+                              runs as _runs, subtract_intervals)  # (re-exported)
 from ..core.rotations import rotate
 
 METHODS = ("threshold", "knee", "auto")
@@ -938,8 +938,7 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
                     last = to if what == "toe" else e
                     end = n - 1 if last is None else last
                     if what == "heel" and s is not None and held is not None and held > s:
-                        # the landing's skid, where the ball does not hold the foot already
-                        out[f"{side}_drag"][s:min(held, end + 1)] |= ~out[f"{side}_toe"][s:min(held, end + 1)]
+                        out[f"{side}_skid"][s:min(held, end + 1)] = True  # the landing's skid
                     out[f"{side}_{what}"][0 if s is None else s:end + 1] = True
                     found.append((what, s, e, to))
                     start, c = end + 1, _next_core(mask, tracks[what], rd, what, end, c)
@@ -1245,8 +1244,9 @@ def detect_footplants(motion, method: str = "auto", seeds: dict | None = None,
     """Detect the heel and toe plant intervals of a motion.
 
     Returns ``{"left_heel": [[s, e], ...], "left_toe": ..., "right_heel": ..., "right_toe":
-    ..., "left_drag", "right_drag": the toe intervals' frames where the forefoot drags (contact,
-    no hold: ``holds``), "method": the method actually used, "frames": F, "steps": {side: [{"heel_strike",
+    ..., "left_drag", "right_drag": the toe intervals' frames where the forefoot drags, "left_skid",
+    "right_skid": the heel intervals' frames where the heel skids as it lands (contact, no hold:
+    ``holds``), "method": the method actually used, "frames": F, "steps": {side: [{"heel_strike",
     "toe_strike", "heel_off", "ball_off", "toe_off"}, ...]} (the detector's reading, frames or
     None), "contact": {side: [[s, e, point], ...]}}`` (``contact_runs``): 0-based inclusive
     intervals.  ``seeds`` ({part: intervals}) are user overrides: they are returned as given
@@ -1333,12 +1333,15 @@ def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params,
 
 
 def drags_within(plants: dict) -> dict:
-    """{side_drag: intervals}: each foot's drags kept where its toe or heel intervals still
-    cover them (the user's lane may have moved or dropped some; the rest stay drags, not
-    holds)."""
-    return {f"{side}_drag": intersect_intervals(plants.get(f"{side}_drag") or [],
-                                                union_intervals(plants.get(f"{side}_toe") or [], plants.get(f"{side}_heel") or []))
-            for side in ("left", "right")}
+    """{side_drag: intervals, side_skid: intervals}: each foot's drags kept where its toe
+    intervals, its skids where its heel intervals still cover them (the user's lane may have
+    moved or dropped some; the rest stay drags and skids, not holds)."""
+    out = {}
+    for side in ("left", "right"):
+        for unheld, lane in (("drag", "toe"), ("skid", "heel")):
+            out[f"{side}_{unheld}"] = intersect_intervals(plants.get(f"{side}_{unheld}") or [],
+                                                          plants.get(f"{side}_{lane}") or [])
+    return out
 
 
 def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
@@ -1352,7 +1355,7 @@ def _shifted(r: dict, a: int, n: int, seeds: dict, held: bool = False) -> dict:
     def shift(s, e):
         return [0 if held and s == 0 else s + a, n - 1 if held and e == last else e + a]
     out = {p: sorted(seeds[p]) if p in seeds else [shift(s, e) for s, e in r[p]] for p in PLANT_PARTS}
-    out.update(drags_within(out))  # (a drag held on over the copies, beyond a user's lanes, is cut)
+    out.update(drags_within(out))  # (a drag held on over the copies, beyond a user's lane, is cut)
     out["method"], out["frames"] = r["method"], int(n)
     out["steps"] = {side: [{k: at(v) for k, v in st.items()} for st in sts] for side, sts in r["steps"].items()}
     out["contact"] = contact_runs(out, out["steps"], n)
@@ -1423,29 +1426,30 @@ CONTACT_POINTS = ("heel", "flat", "ball", "tip", "drag")  # heel only; heel and 
 
 def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
     """{side: [[s, e, point], ...]}: which point of each foot holds still at each planted
-    frame -- "heel" (heel interval only), "flat" (heel and toe intervals: heel and forefoot
-    down, the foot held at both -- after the ball off too, where the clean-up keeps the ball's
-    place with the heel), "ball" (toe interval only, up to the step's ball off) or "tip" (toe
-    interval after the ball off, the heel up: the pivot on the toe tip) or "drag" (the toe
-    interval's frames in the foot's ``*_drag`` intervals, the heel up: the forefoot slides on
-    the floor, no point holds).  ``steps`` give the ball offs (the detector's); a toe interval
-    holding none (the user's) counts as the ball throughout."""
+    frame -- "heel" (the heel held, the forefoot not: its toe interval's off, or in a drag),
+    "flat" (heel and forefoot held: the foot held at both -- after the ball off too, where the
+    clean-up keeps the ball's place with the heel), "ball" (the forefoot held alone, up to the
+    step's ball off) or "tip" (after the ball off, the heel not held: the pivot on the toe tip)
+    or "drag" (in contact, nothing held: the forefoot sliding in the foot's ``*_drag``
+    intervals, the heel skidding as it lands in its ``*_skid`` ones).  ``steps`` give the ball
+    offs (the detector's); a toe interval holding none (the user's) counts as the ball
+    throughout."""
     n = int(n_frames)
     out = {}
     for side in ("left", "right"):
         heel = intervals_to_mask(plants.get(f"{side}_heel", []), n)
         toe = intervals_to_mask(plants.get(f"{side}_toe", []), n)
-        drag = intervals_to_mask(plants.get(f"{side}_drag", []), n) & (toe | heel)
+        heel_held = heel & ~intervals_to_mask(plants.get(f"{side}_skid", []), n)
+        toe_held = toe & ~intervals_to_mask(plants.get(f"{side}_drag", []), n)
         tip = np.zeros(n, bool)
         offs = [st["ball_off"] for st in steps.get(side, []) if st.get("ball_off") is not None]
         for s, e in plants.get(f"{side}_toe", []):
             inside = [b for b in offs if s <= b < e]
             if inside:
                 tip[max(inside) + 1:e + 1] = True
-        # heel and forefoot down hold the foot at both, before the ball off or after it
-        # (CONTACT_POINTS' index + 1; the heel holds the foot wherever it is down, but in its
-        # skid at the strike, the toe up)
-        code = np.select([heel & toe & ~drag, heel & (toe | ~drag), drag, tip, toe], [2, 1, 5, 4, 3], 0)
+        # heel and forefoot held hold the foot at both, before the ball off or after it
+        # (CONTACT_POINTS' index + 1)
+        code = np.select([heel_held & toe_held, heel_held, toe_held & tip, toe_held, heel | toe], [2, 1, 4, 3, 5], 0)
         runs = []
         if n:
             edges = np.flatnonzero(np.diff(code)) + 1
@@ -1457,16 +1461,15 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
 
 
 def holds(plants: dict) -> dict:
-    """The four interval lists a clean-up pins: ``plants``' own without the frames of each
-    foot's ``*_drag`` intervals (contact where no point holds still): its toe intervals
-    without them, its heel intervals without those the toe intervals leave (a heel's skid at
-    its strike; where the forefoot slides with the heel down, the heel holds)."""
+    """The four interval lists a clean-up pins: ``plants``' own without the frames where that
+    point holds still nowhere -- each foot's toe intervals without its ``*_drag`` frames (the
+    forefoot slides), its heel intervals without its ``*_skid`` ones (the heel skids as it
+    lands)."""
     out = {p: [list(iv) for iv in plants.get(p, [])] for p in FOOT_PARTS}
     for side in ("left", "right"):
-        drags = plants.get(f"{side}_drag")
-        if drags:
-            out[f"{side}_heel"] = subtract_intervals(out[f"{side}_heel"], subtract_intervals(drags, out[f"{side}_toe"]))
-            out[f"{side}_toe"] = subtract_intervals(out[f"{side}_toe"], drags)
+        for lane, unheld in (("toe", "drag"), ("heel", "skid")):
+            if plants.get(f"{side}_{unheld}"):
+                out[f"{side}_{lane}"] = subtract_intervals(out[f"{side}_{lane}"], plants[f"{side}_{unheld}"])
     return out
 
 
@@ -1498,9 +1501,10 @@ def format_table(fp: dict, name: str = "", user_parts=()) -> str:
         ivs = fp.get(p, [])
         tail = "  (user)" if p in user_parts else ""
         lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-") + tail)
-    for p in DRAG_PARTS:  # the toe intervals' drags (contact, not held), where there are any
-        if fp.get(p):
-            lines.append(f"{p:<{w}}  " + " ".join(f"{s}-{e}" for s, e in fp[p]) + "  (the forefoot slides: not held)")
+    for parts, what in ((DRAG_PARTS, "the forefoot slides"), (SKID_PARTS, "the heel skids as it lands")):
+        for p in parts:  # contact, not held, where there are any
+            if fp.get(p):
+                lines.append(f"{p:<{w}}  " + " ".join(f"{s}-{e}" for s, e in fp[p]) + f"  ({what}: not held)")
     return "\n".join(lines)
 
 

@@ -25,7 +25,6 @@ from ..analysis import gait
 from ..console import cmd_footplants as cfp
 from ..core.bodyparts import FOOT_PARTS
 from ..core.cache import memo
-from ..core.intervals import intersect_intervals
 from ..store import evaluate as ev
 from . import plugins
 
@@ -41,7 +40,8 @@ DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE
 PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
 DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, or the heel skids as it lands; not held): the lane's lower half
 LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
-          f"striped, a drag (not held)  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
+          f"striped, sliding: not held  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
+KNEE_MISFIT = "the knee method's rule does not fit this take"  # (the whole note in its tooltip)
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
 
@@ -208,14 +208,16 @@ def marker_point(contact: dict, part: str, frame: int) -> str:
 
 
 def lane_runs(result: dict, part: str, point: str = "tip") -> list[tuple[int, int]]:
-    """(first, last) frames of a lane's runs of one contact point (``result["contact"]``):
-    "tip", the pivot on the toe tip (a toe lane's), or "drag", no point held -- the forefoot
-    sliding in a toe lane, the heel's skid at its strike in a heel lane."""
+    """(first, last) frames of a lane's runs of one contact point: "tip", the pivot on the toe
+    tip (a toe lane's, ``result["contact"]``), or "drag", the lane in contact but not held --
+    a toe lane's ``*_drag`` (the forefoot sliding), a heel lane's ``*_skid`` (the heel
+    skidding as it lands)."""
     side, what = part.split("_")
-    runs = [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == point]
-    if point != "drag":
-        return runs if what == "toe" else []
-    return [(s, e) for s, e in intersect_intervals(runs, result.get(part) or [])]
+    if point == "drag":
+        return [(s, e) for s, e in result.get(f"{side}_{'drag' if what == 'toe' else 'skid'}") or []]
+    if what != "toe":
+        return []
+    return [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == point]
 
 
 def view_start(prev, cur: float, span: float, n: int) -> float:
@@ -438,8 +440,10 @@ def draw(app) -> None:
     imgui.push_text_wrap_pos(0.0)  # (wrapped at the panel's edge: a narrow dock column cut them off)
     imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
                         "wheel to zoom")
-    if result.get("knee_note"):  # its bars everywhere: say once that its rule does not fit (before the
-        imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), result["knee_note"])  # legend: it is news)
+    if result.get("knee_note"):  # its bars everywhere: say once, in a line, that its rule does not fit
+        imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), KNEE_MISFIT)  # (before the legend: it is news)
+        if imgui.is_item_hovered():
+            imgui.set_tooltip(result["knee_note"])
     imgui.text_disabled(LEGEND)
     imgui.pop_text_wrap_pos()
     if imgui.begin_popup("##fp_interval_menu"):

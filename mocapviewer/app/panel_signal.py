@@ -23,6 +23,7 @@ from ..store import evaluate as ev
 from . import plugins
 
 TITLE = "Signal"
+SPECTRUM_TITLE = "Signal: curve and spectrum"
 _ui: dict = {}  # motion name -> UI choices
 _drags = itertools.count(1)
 
@@ -138,6 +139,11 @@ def draw_signal_panel(app) -> None:
             _clamp_note(imgui, app, view)
             imgui.end_tab_item()
         if imgui.begin_tab_item("curve and spectrum")[0]:
+            if imgui.small_button("under the scene"):  # (larger: the bottom dock, beside the curve windows)
+                app.set_panel_open(SPECTRUM_TITLE, True)
+            if imgui.is_item_hovered():
+                imgui.set_tooltip("show this curve and spectrum under the scene, larger")
+            imgui.same_line()
             _curve_and_spectrum(app, entry, view, label0, cols[0])
             imgui.end_tab_item()
         imgui.end_tab_bar()
@@ -246,22 +252,27 @@ def _clamp_note(imgui, app, view) -> None:
 BEFORE, EDITED = (0.45, 0.62, 0.95, 1.0), (1.0, 0.62, 0.3, 1.0)  # the curve and spectrum tab's two lines
 
 
-def _curve_and_spectrum(app, entry, view, label0, c0) -> None:
+def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
     """The DOF's curve before and after the layer, and their spectra, side by side in the
-    height the tab has left (in the column's short tab at 1600x900: titles that say the axes,
-    no axis labels, and the legend is the coloured words of the line above)."""
+    height left (titles that say the axes, no axis labels; the legend is the coloured words of
+    the line above, and with no layer yet the one curve is the input's)."""
     from imgui_bundle import imgui, implot
     base = view.input
     out = view.step.motion if view.step is not None else base
     clamped = dict(view.step.info.get("clamped", {})) if view.step is not None else {}
     fu = _fundamental_of(out, c0)
-    imgui.text_colored(imgui.ImVec4(*BEFORE), "before")
-    imgui.same_line()
-    imgui.text_colored(imgui.ImVec4(*EDITED), "edited")
-    if fu is not None:
+    if out is base:
+        imgui.text_colored(imgui.ImVec4(*BEFORE), "no layer yet:")
+    else:
+        imgui.text_colored(imgui.ImVec4(*BEFORE), "before")
         imgui.same_line()
-        imgui.text_wrapped(f"fundamental {fu['freq_hz']:.3f} Hz ({fu['period_frames']:.1f} frames, "
-                           f"{fu['cycles']:.2f} cycles)")
+        imgui.text_colored(imgui.ImVec4(*EDITED), "edited")
+    imgui.same_line()  # (one line in the column's tab: the fundamental's whole story in its tooltip)
+    imgui.text(f"f0 {fu['freq_hz']:.3f} Hz" if fu is not None else "no clear f0")
+    if imgui.is_item_hovered():
+        imgui.set_tooltip(f"{label0}: fundamental {fu['freq_hz']:.3f} Hz, period {fu['period_frames']:.1f} frames, "
+                          f"{fu['cycles']:.2f} cycles in the motion" if fu is not None else
+                          f"{label0}: no clear fundamental frequency")
     f = app.frame_of(entry.name)
     n = out.n_frames
     xs = np.arange(n, dtype=np.float64)
@@ -271,18 +282,19 @@ def _curve_and_spectrum(app, entry, view, label0, c0) -> None:
     flags = implot.Flags_.no_mouse_text | implot.Flags_.no_legend
     no_label = implot.AxisFlags_.no_label
     before, edited = implot.Spec(line_color=imgui.ImVec4(*BEFORE)), implot.Spec(line_color=imgui.ImVec4(*EDITED), line_weight=1.5)
-    if implot.begin_plot(f"{label0} over frames##sigcurve", imgui.ImVec2(w, h), flags):
+    if implot.begin_plot(f"{label0} over frames##{key}curve", imgui.ImVec2(w, h), flags):
         implot.setup_axes("frame", "value", no_label, no_label)
         spans = clamped.get(label0, [])
         if spans:
-            plugins.shade_spans(spans, (1.0, 0.4, 0.1, 0.25), "clamped##sig")
+            plugins.shade_spans(spans, (1.0, 0.4, 0.1, 0.25), f"clamped##{key}")
         if base.n_frames == n:
             implot.plot_line("before", xs, np.ascontiguousarray(base.channels[:, c0]), before)
-        implot.plot_line("edited", xs, np.ascontiguousarray(out.channels[:, c0]), edited)
-        implot.plot_inf_lines("##sigcursor", np.array([float(f)]))
+        if out is not base:
+            implot.plot_line("edited", xs, np.ascontiguousarray(out.channels[:, c0]), edited)
+        implot.plot_inf_lines(f"##{key}cursor", np.array([float(f)]))
         implot.end_plot()
     imgui.same_line()
-    if implot.begin_plot("spectrum over Hz##sigspec", imgui.ImVec2(w, h), flags):
+    if implot.begin_plot(f"spectrum of {label0} (Hz)##{key}spec", imgui.ImVec2(w, h), flags):
         implot.setup_axes("Hz", "magnitude", no_label, no_label)
         fo, mo = _spectrum_of(base, c0)
         implot.plot_line("before", fo, mo, before)
@@ -291,8 +303,28 @@ def _curve_and_spectrum(app, entry, view, label0, c0) -> None:
             implot.plot_line("edited", fe, me, edited)
         implot.end_plot()
     r0, r1 = imgui.get_item_rect_min(), imgui.get_item_rect_max()
-    app.shown["spectrum"] = {"plot": (r0.x, r0.y, r1.x, r1.y), "window_right": imgui.get_window_pos().x + imgui.get_window_size().x,
-                             "window_bottom": imgui.get_window_pos().y + imgui.get_window_size().y}  # (tests)
+    app.shown[f"spectrum_{key}"] = {"plot": (r0.x, r0.y, r1.x, r1.y), "label": label0, "edited": out is not base,
+                                    "window_right": imgui.get_window_pos().x + imgui.get_window_size().x,
+                                    "window_bottom": imgui.get_window_pos().y + imgui.get_window_size().y}  # (tests)
+
+
+@plugins.panel(SPECTRUM_TITLE, menu="Edit", dock="BottomSpace")
+def draw_spectrum_panel(app) -> None:
+    """The Signal panel's curve and spectrum, under the scene (at 1600x900 the column's tab
+    leaves them 2-3 lines high): the selected motion, the DOF the Signal panel's sliders show."""
+    from imgui_bundle import imgui
+    entry = app.selected_entry()
+    if entry is None:
+        imgui.text("no motion is loaded")
+        return
+    ui = _state(entry.name)
+    try:
+        cols = sig.parse_scope(entry.source.skeleton, scope_of(ui))
+    except sig.ScopeError as exc:
+        imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), str(exc))
+        return
+    label0 = sig.channel_label(entry.source.skeleton, cols[0])
+    _curve_and_spectrum(app, entry, ev.layer_view(entry, "signal"), label0, cols[0], key="dock")
 
 
 @plugins.curve_decorator

@@ -540,8 +540,13 @@ class App:
         after "reset layout"); False while the layout does not exist yet (the first frame):
         the window waits, or it would float for good."""
         dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(space)
-        if dock_id is None or imgui.internal.dock_builder_get_node(dock_id) is None:
+        node = None if dock_id is None else imgui.internal.dock_builder_get_node(dock_id)
+        if node is None:
             return False
+        if node.is_split_node() and not self._redock:  # split by curve windows: into their last half
+            halves = [i for i in self._curve_nodes if (h := imgui.internal.dock_builder_get_node(i)) is not None
+                      and h.is_leaf_node()]
+            dock_id = halves[-1] if halves else dock_id
         imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if self._redock else imgui.Cond_.first_use_ever)
         return True
 

@@ -37,11 +37,13 @@ from .skeleton import Skeleton
 
 # The four foot points whose contact with the floor is tracked (foot plants), per foot heel then toe
 FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
-# ... and per foot the frames where it drags: its toe interval's where the forefoot slides on the
-# floor, its heel interval's where the heel skids as it lands (contact, but no point holds still
-# there, so a clean-up pins none)
+# ... and per foot the frames of its toe interval where the forefoot drags (slides on the floor)
+# and of its heel interval where the heel skids as it lands: contact, but that point holds still
+# nowhere there, so a clean-up pins it nowhere there
 DRAG_PARTS = ("left_drag", "right_drag")
-PLANT_PARTS = FOOT_PARTS + DRAG_PARTS  # every interval list a plant dict carries
+SKID_PARTS = ("left_skid", "right_skid")
+UNHELD_PARTS = DRAG_PARTS + SKID_PARTS
+PLANT_PARTS = FOOT_PARTS + UNHELD_PARTS  # every interval list a plant dict carries
 
 BODY_PARTS = ("ALL", "LOWER", "UPPER", "LEFT_LEG", "RIGHT_LEG", "LEFT_ARM", "RIGHT_ARM", "SPINE", "HEAD")
 

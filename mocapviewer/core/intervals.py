@@ -55,12 +55,6 @@ def intersect_intervals(a, b) -> list[list[int]]:
     return mask_to_intervals(intervals_to_mask(a, n) & intervals_to_mask(b, n))
 
 
-def union_intervals(a, b) -> list[list[int]]:
-    """The frames in ``a`` or ``b``, as intervals (touching ones joined)."""
-    n = _span(a, b)
-    return mask_to_intervals(intervals_to_mask(a, n) | intervals_to_mask(b, n))
-
-
 def subtract_intervals(a, b) -> list[list[int]]:
     """The frames of ``a`` not in ``b``, as intervals."""
     n = _span(a, b)

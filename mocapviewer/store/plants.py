@@ -2,15 +2,16 @@
 from __future__ import annotations
 
 from ..analysis.footplants import drags_within
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS
+from ..core.bodyparts import FOOT_PARTS, PLANT_PARTS, UNHELD_PARTS
 
 
 def freeze_plants(plants: dict | None) -> tuple:
     """{part: [[s, e], ...]} -> ((part, ((s, e), ...)), ...) in FOOT_PARTS order (hashable),
-    then the DRAG_PARTS that have intervals (a motion without drags keeps its four parts)."""
+    then the UNHELD_PARTS that have intervals (a motion without drags or skids keeps its four
+    parts)."""
     plants = plants or {}
     four = tuple((p, tuple((int(s), int(e)) for s, e in plants.get(p, []) or [])) for p in FOOT_PARTS)
-    return four + tuple((p, tuple((int(s), int(e)) for s, e in plants[p])) for p in DRAG_PARTS if plants.get(p))
+    return four + tuple((p, tuple((int(s), int(e)) for s, e in plants[p])) for p in UNHELD_PARTS if plants.get(p))
 
 
 def thaw_plants(frozen: tuple) -> dict:
@@ -22,8 +23,9 @@ def thaw_plants(frozen: tuple) -> dict:
 
 
 def with_overrides(plants: dict, overrides: dict) -> dict:
-    """``plants`` with the user's intervals winning; a foot's drags stay where its toe or heel
-    lane (the user's, if given) still covers them (``footplants.drags_within``)."""
+    """``plants`` with the user's intervals winning; a foot's drags stay where its toe lane,
+    its skids where its heel lane (the user's, if given) still covers them
+    (``footplants.drags_within``)."""
     out = dict(plants)
     out.update(overrides)
     out.update(drags_within(out))
