@@ -146,6 +146,25 @@ def test_inherited_drags_survive_a_project_and_a_users_toe_lane(tmp_path):
     assert r2["right_drag"] == r0["right_drag"]  # (inherited: nothing is read again)
 
 
+def test_the_user_pins_a_skid_and_the_project_keeps_it(tmp_path):
+    """07_01 on 137's skeleton skids its left heel at 61-62 and 192-193 (contact, not held).
+    A user who wants it pinned sets the skid part empty: the clean-up's holds then start at the
+    strikes; saved and opened again the override stays; cleared, the skids are back."""
+    c = context_in(tmp_path, "137.asf", "07_01.amc")
+    ok(c, "load 137.asf 07_01.amc")
+    r0 = ok(c, "print_footplants 07_01.amc")
+    assert r0["left_skid"] == [[61, 62], [192, 193]]
+    assert fp.holds(r0)["left_heel"][0][0] == 63
+    ok(c, "set_footplants 07_01.amc left_skid")
+    r1 = ok(c, "print_footplants 07_01.amc")
+    assert r1["left_skid"] == [] and fp.holds(r1)["left_heel"][0][0] == 61
+    ok(c, "save_project p.mvproj")
+    r2 = ok(reopen(tmp_path / "p.mvproj"), "print_footplants 07_01.amc")
+    assert r2["left_skid"] == [] and r2["left_heel"] == r0["left_heel"]
+    ok(c, "clear_strikes 07_01.amc left_skid")
+    assert ok(c, "print_footplants 07_01.amc")["left_skid"] == r0["left_skid"]
+
+
 def test_a_missing_source_is_named_and_the_rest_opens(work):
     c, folder = work
     ok(c, "save_project p.mvproj")

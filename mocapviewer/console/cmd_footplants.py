@@ -180,29 +180,33 @@ for _part in FOOT_PARTS:
 @command("set_footplants", "set_footplants MOTION PART [s1 e1 s2 e2 ...]",
          "Set one plant lane (left_heel left_toe right_heel right_toe) to the given intervals, "
          "overriding detection; with no intervals the lane is set EMPTY (unlike the strikes commands, "
-         "which print it).", "set_footplants 07_01.amc left_toe 68 134 199 262", mutates=True,
+         "which print it).  Also where a lane is in contact but not held (left_drag right_drag: the "
+         "forefoot slides, inside the toe lane; left_skid right_skid: the heel skids as it lands, "
+         "inside the heel lane): empty, the clean-up pins the whole lane.",
+         "set_footplants 07_01.amc left_toe 68 134 199 262", mutates=True,
          complete=("motion", "part"))
 def cmd_set(ctx, args):
     if len(args) < 2:
         raise CommandError("expected MOTION PART [s1 e1 ...]")
     e = ctx.entry(args[0])
     part = args[1]
-    if part not in FOOT_PARTS:
-        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {quote(part)}")
+    if part not in PLANT_PARTS:
+        raise CommandError(f"expected one of {', '.join(PLANT_PARTS)}, found {quote(part)}")
     return set_lane(ctx, e, part, parse_intervals(e, args[2:]))
 
 
 @command("clear_strikes", "clear_strikes MOTION [PART]",
-         "Drop the user's foot-plant overrides (all, or one of left_heel left_toe right_heel right_toe).",
+         "Drop the user's foot-plant overrides (all, or one of left_heel left_toe right_heel right_toe "
+         "left_drag right_drag left_skid right_skid).",
          "clear_strikes 07_01.amc left_heel", mutates=True, complete=("motion",))
 def cmd_clear_strikes(ctx, args):
     if len(args) not in (1, 2):
         raise CommandError("expected MOTION [PART]")
     e = ctx.entry(args[0])
-    if len(args) == 2 and args[1] not in FOOT_PARTS:
-        raise CommandError(f"expected one of {', '.join(FOOT_PARTS)}, found {quote(args[1])}")
+    if len(args) == 2 and args[1] not in PLANT_PARTS:
+        raise CommandError(f"expected one of {', '.join(PLANT_PARTS)}, found {quote(args[1])}")
     part = args[1] if len(args) == 2 else None
-    had = [p for p in FOOT_PARTS if p in dict(e.plants.overrides) and part in (None, p)]
+    had = [p for p in PLANT_PARTS if p in dict(e.plants.overrides) and part in (None, p)]
     if not had:
         return f"{e.name}: no overrides of {part or 'any lane'} to clear"
     ctx.store.replace(e.name, plants=e.plants.without_overrides(part))

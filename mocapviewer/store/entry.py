@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
-from ..core.bodyparts import FOOT_PARTS
+from ..core.bodyparts import PLANT_PARTS
 from ..core.motion import Motion
 from .plants import freeze_plants, thaw_plants  # noqa: F401 (re-exported)
 
@@ -52,7 +52,7 @@ class FootplantNotes:
     def with_override(self, part: str, ivs) -> "FootplantNotes":
         d = dict(self.overrides)
         d[part] = tuple((int(s), int(e)) for s, e in ivs)
-        return replace(self, overrides=tuple((p, d[p]) for p in FOOT_PARTS if p in d))
+        return replace(self, overrides=tuple((p, d[p]) for p in PLANT_PARTS if p in d))
 
     def without_overrides(self, part: str | None = None) -> "FootplantNotes":
         if part is None:

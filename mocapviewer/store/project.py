@@ -260,7 +260,8 @@ def _part_intervals(v, parts=FOOT_PARTS) -> bool:
 def _plants(d, where: str) -> FootplantNotes:
     ov, inh = d.get("overrides") or {}, d.get("inherited")
     methods = FP_METHODS + ("inherited",)
-    if not (d.get("method", "auto") in methods and _part_intervals(ov) and (inh is None or _part_intervals(inh, PLANT_PARTS))
+    if not (d.get("method", "auto") in methods and _part_intervals(ov, PLANT_PARTS)
+            and (inh is None or _part_intervals(inh, PLANT_PARTS))
             and isinstance(d.get("inherited_from", ""), str)):
         raise ProjectError(f"{where}: expected foot plants {{\"method\": one of {', '.join(methods)}, "
                            f"\"overrides\": {{part: [[s, e], ...]}}}}")
