@@ -1,10 +1,11 @@
 """The foot-plant track: four lanes (left heel, left toe, right heel, right toe) of the
 selected motion's plant intervals, with a tick at each gait event (strikes from the lane's
 top, offs from its bottom), the pivot on the toe tip (after ball off) as a pale lower half of
-the toe lane, a drag (the forefoot sliding on the floor, or the heel skidding as it lands:
-contact, but nothing held) as a dark striped lower half, and a red bar where the knee method disagrees with an event by more
-than ``gait.DISAGREE_S`` (``footplants``' "events" and "disagreements"), and a marker under each planted
-foot in the 3D view.
+the toe lane, where a lane is in contact but not held (the forefoot sliding on the floor,
+``*_drag``; the heel skidding as it lands, ``*_skid``) a dark striped lower half, and a red
+bar where the knee method disagrees with an event by more than ``gait.DISAGREE_S``
+(``footplants``' "events" and "disagreements"), and a marker under each planted foot in the
+3D view.
 (The DOF curve windows shade the plant intervals themselves: app/ui_curves.py.)
 
 Holds no document data.  Every change is a console command, so it is undoable and shows in

@@ -151,7 +151,8 @@ def contact(entry: MotionEntry) -> dict:
 
 def held_plants(entry: MotionEntry) -> dict:
     """The current motion's plants as a clean-up pins them (``footplants.holds``: the toe
-    lanes without their drags), cached: the viewer's markers read them every frame."""
+    lanes without their drags, the heel lanes without their skids), cached: the viewer's
+    markers read them every frame."""
     return EVALUATIONS.get((entry, "holds"), lambda: fpm.holds(thaw_plants(final_plants(entry))))
 
 
