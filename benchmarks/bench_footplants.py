@@ -353,9 +353,9 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
                     st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None,
                                  HS["root"])
-                    held = st  # the heel's hold: from the strike read with the planted-heel speed alone
+                    held = st  # the heel's hold: from its first frame after the strike no faster than a planted heel
                     if w == "heel" and st is not None:
-                        held = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"], [0.0] * n)
+                        held = next((f for f in range(st, n) if not heel_slides[f] and h[f] <= s_lv + R["lift"]), n)
                     early = _early(h, start if st is None else st, kl, level, R[f"up_{w}"], hold) if have else None
                     if early is None:
                         heel = w == "heel"

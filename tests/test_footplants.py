@@ -695,6 +695,39 @@ def test_the_users_heel_lane_keeps_the_skids_it_still_covers():
     assert run_line(c, "print_footplants 07_01.amc")["result"]["left_skid"] == r0["left_skid"]
 
 
+def test_every_skid_is_marked_and_survives_edits_and_the_users_corrections():
+    """07_01 on its own skeleton: both heels skid at their strikes while faster than a planted
+    heel (the right too, whose strike is where it comes within ``arrive`` of its level); the
+    holds start where the heel is down and slow.  A speed-mode path edit re-times the landing:
+    its skid of a frame or three stays a skid.  A heel lane the user starts earlier is held
+    from its new start (the skid left inside it goes); a skid set outside its lane is refused
+    in one line; the table marks the user's skid part."""
+    m = mocapviewer.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    d = fp.detect_footplants(m)
+    sig = fp.signals(m)
+    for side in ("left", "right"):
+        slides = fp._horizontal_speed(sig, f"{side}_heel") > fp.part_thresholds(sig.scaled, f"{side}_heel")[1]
+        for (s, e), hold in zip(d[f"{side}_heel"], fp.holds(d)[f"{side}_heel"]):
+            if s > 0:  # (the clip's first frame cuts a strike)
+                assert not slides[hold[0]] and (hold[0] == s or [s, hold[0] - 1] in d[f"{side}_skid"]), (side, s, hold)
+    assert d["right_skid"] and d["left_skid"]
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    assert run_line(c, "root_path 07_01.amc 1.5 speed")["ok"]
+    assert run_line(c, "move_control_point 07_01.amc 4 0.831 2.867")["ok"]
+    r = run_line(c, "print_footplants 07_01.amc")["result"]
+    assert len(r["left_skid"]) == len(d["left_skid"]) and all(s in {a for a, _ in r["left_heel"]} for s, _ in r["left_skid"])
+    c.store.undo()
+    c.store.undo()
+    assert run_line(c, "left_heel_strikes 07_01.amc 55 110 191 240")["ok"]
+    r = run_line(c, "print_footplants 07_01.amc")["result"]
+    assert r["left_skid"] == [iv for iv in d["left_skid"] if iv[0] == 191] and fp.holds(r)["left_heel"][0] == [55, 110]
+    bad = run_line(c, "set_footplants 07_01.amc left_skid 150 155")
+    assert not bad["ok"] and "heel lane" in bad["error"].splitlines()[0]
+    assert run_line(c, "set_footplants 07_01.amc right_skid")["ok"]
+    assert "right_skid  -  (the heel skids as it lands: not held)  (user)" in run_line(c, "print_footplants 07_01.amc")["text"]
+
+
 def test_a_clean_up_pins_no_drag():
     """The clean-up given the detector's answer pins its holds (``holds``: the toe intervals
     without their drags), exactly as given the holds themselves; given the toe intervals alone

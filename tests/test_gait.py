@@ -353,9 +353,9 @@ def test_contact_point_at_each_frame():
         assert np.array_equal(covered, planted)
         st = d["steps"][side][1]
         kinds = [r[2] for r in runs if st["heel_strike"] <= r[0] <= st["toe_off"]]
-        assert kinds in (["heel", "flat", "ball", "tip"], ["drag", "heel", "flat", "ball", "tip"]), runs
-    assert any(r[2] == "drag" and r[0] in {s for s, _ in d[f"{side}_heel"]} for side in ("left", "right")
-               for r in d["contact"][side])  # (07_01's heels skid at some strikes: 1-2 frames, no hold)
+        assert kinds in (["heel", "flat", "ball", "tip"], ["skid", "heel", "flat", "ball", "tip"]), runs
+    assert any(r[2] == "skid" and r[0] in {s for s, _ in d[f"{side}_heel"]} for side in ("left", "right")
+               for r in d["contact"][side])  # (07_01's heels skid at some strikes: 1-3 frames, no hold)
     # the user's lanes win in the contact too: a toe lane without a ball off is the ball
     c = fp.contact_runs({"left_heel": [[0, 9]], "left_toe": [[5, 20]], "right_heel": [], "right_toe": []},
                         {"left": [], "right": []}, 30)
@@ -371,7 +371,7 @@ def test_contact_point_at_each_frame():
     plants = {"left_heel": [[0, 30]], "left_toe": [[3, 40]], "left_skid": [[0, 5]], "left_drag": [[28, 40]],
               "right_heel": [], "right_toe": []}
     c = fp.contact_runs(plants, {"left": [], "right": []}, 50)
-    assert c["left"] == [[0, 2, "drag"], [3, 5, "ball"], [6, 27, "flat"], [28, 30, "heel"], [31, 40, "drag"]]
+    assert c["left"] == [[0, 2, "skid"], [3, 5, "ball"], [6, 27, "flat"], [28, 30, "heel"], [31, 40, "drag"]]
     assert fp.holds(plants)["left_heel"] == [[6, 30]] and fp.holds(plants)["left_toe"] == [[3, 27]]
 
 

@@ -251,6 +251,47 @@ def test_gui_a_second_curve_window_opens_beside_the_first_and_a_third_as_a_tab(x
     assert v1 and abs(x1 - x0) < 1 and abs(y1 - y0) < 1 and abs(w1 - w0) < 4 and abs(h1 - h0) < 4, (seen["one"], seen["again"])
 
 
+def test_gui_curve_windows_beside_a_bottom_panel_close_and_reopen(xdisplay, user_dirs):
+    """With a panel in the bottom dock (the Signal panel's curve and spectrum), the first curve
+    window opens beside it, the second as its tab (halves would be too narrow); closed one
+    after the other and opened again, the app goes on (a reviewer saw it abort there) and the
+    new window shows beside the panel again, under the scene."""
+    from mocapviewer.app import panel_signal
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, settings=SIZE)
+    seen = {}
+
+    def rect(title):
+        w = window(title)
+        return (w.pos.x, w.pos.y, w.size.x, w.size.y, w.dock_node.id_ if w.dock_node else None)
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.set_panel_open(panel_signal.SPECTRUM_TITLE, True)
+        ctx.yield_(4)
+        seen["panel"] = rect(panel_signal.SPECTRUM_TITLE)
+        app.new_curve_window(joint="ltibia")
+        ctx.yield_(4)
+        app.new_curve_window(joint="rtibia")
+        ctx.yield_(4)
+        seen["two"] = [rect(cw.title) for cw in app.curves] + [rect(panel_signal.SPECTRUM_TITLE)]
+        for cw in list(app.curves):  # closed one after the other
+            cw.open = False
+            ctx.yield_(3)
+        app.new_curve_window(joint="root")
+        ctx.yield_(4)
+        seen["again"] = [rect(app.curves[-1].title), rect(panel_signal.SPECTRUM_TITLE)]
+        seen["view"] = app.view_rect
+
+    run_app(app, test)
+    px, py, pw, ph, _ = seen["panel"]
+    (ax, ay, aw, ah, an), (bx, by, bw, bh, bn), (qx, qy, qw, qh, qn) = seen["two"]
+    assert abs(ay - py) < 1 and abs(qx - px) < 1 and ax > qx + 0.4 * pw and an == bn != qn
+    (cx, cy, cw_, ch, cn), (rx, ry, rw, rh, rn) = seen["again"]
+    vx, vy, vw, vh = seen["view"]
+    assert cy >= vy + vh - 1 and cn != rn and cx > rx, seen
+
+
 def test_gui_scene_only_fills_the_window_and_brings_the_panels_back(xdisplay, user_dirs):
     """View > Scene only hides the panels, the console and the curve windows (the transport
     stays): the scene fills the window but the menu, status bar and transport strip; Ctrl+Space

@@ -858,9 +858,10 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
     s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.lands_sliding if what == "heel" else None)
-    held = s  # (the strike read with the planted heel's speed alone, where the heel skids at it)
+    held = s  # the heel skids from its strike until it is down and no faster than a planted heel
     if what == "heel" and s is not None and tr.slides[s]:
-        held = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.slides)
+        stop = _first(~tr.slides[s:] & (tr.h[s:] <= s_lv + rd.lift))
+        held = s + stop if stop >= 0 else tr.h.size
     early = _early_lift(tr, lo if s is None else s, kl, level, rd.up[what], rd.hold)
     # a heel pad pressed under the floor at the landing is no level to rise from: the heel's
     # off counts from its contact level (the floor, height 0) where its step's level lies
@@ -1334,13 +1335,16 @@ def _on_frames(motion, a: int, b: int, method: str, seeds: dict, params: Params,
 
 def drags_within(plants: dict) -> dict:
     """{side_drag: intervals, side_skid: intervals}: each foot's drags kept where its toe
-    intervals, its skids where its heel intervals still cover them (the user's lane may have
-    moved or dropped some; the rest stay drags and skids, not holds)."""
+    intervals, its skids where its heel intervals still cover them, a skid only from its heel
+    interval's first frame (the strike: a lane the user starts earlier is held from there on)
+    -- the user's lane may have moved or dropped some; the rest stay drags and skids, not holds."""
     out = {}
     for side in ("left", "right"):
-        for unheld, lane in (("drag", "toe"), ("skid", "heel")):
-            out[f"{side}_{unheld}"] = intersect_intervals(plants.get(f"{side}_{unheld}") or [],
-                                                          plants.get(f"{side}_{lane}") or [])
+        heels = plants.get(f"{side}_heel") or []
+        out[f"{side}_drag"] = intersect_intervals(plants.get(f"{side}_drag") or [], plants.get(f"{side}_toe") or [])
+        starts = {int(s) for s, _ in heels}
+        out[f"{side}_skid"] = [iv for iv in intersect_intervals(plants.get(f"{side}_skid") or [], heels)
+                               if iv[0] in starts]
     return out
 
 
@@ -1421,7 +1425,7 @@ def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: floa
     return out
 
 
-CONTACT_POINTS = ("heel", "flat", "ball", "tip", "drag")  # heel only; heel and ball; ball only; the toe tip; none
+CONTACT_POINTS = ("heel", "flat", "ball", "tip", "drag", "skid")  # heel; heel and ball; ball; the toe tip; none: forefoot sliding, heel skidding
 
 
 def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
@@ -1430,8 +1434,8 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
     "flat" (heel and forefoot held: the foot held at both -- after the ball off too, where the
     clean-up keeps the ball's place with the heel), "ball" (the forefoot held alone, up to the
     step's ball off) or "tip" (after the ball off, the heel not held: the pivot on the toe tip)
-    or "drag" (in contact, nothing held: the forefoot sliding in the foot's ``*_drag``
-    intervals, the heel skidding as it lands in its ``*_skid`` ones).  ``steps`` give the ball
+    or, in contact with nothing held, "drag" (the forefoot sliding: the foot's ``*_drag``
+    intervals) or "skid" (the heel skidding as it lands: its ``*_skid`` ones).  ``steps`` give the ball
     offs (the detector's); a toe interval holding none (the user's) counts as the ball
     throughout."""
     n = int(n_frames)
@@ -1449,7 +1453,7 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
                 tip[max(inside) + 1:e + 1] = True
         # heel and forefoot held hold the foot at both, before the ball off or after it
         # (CONTACT_POINTS' index + 1)
-        code = np.select([heel_held & toe_held, heel_held, toe_held & tip, toe_held, heel | toe], [2, 1, 4, 3, 5], 0)
+        code = np.select([heel_held & toe_held, heel_held, toe_held & tip, toe_held, toe, heel], [2, 1, 4, 3, 5, 6], 0)
         runs = []
         if n:
             edges = np.flatnonzero(np.diff(code)) + 1
@@ -1502,9 +1506,10 @@ def format_table(fp: dict, name: str = "", user_parts=()) -> str:
         tail = "  (user)" if p in user_parts else ""
         lines.append(f"{p:<{w}}  " + (" ".join(f"{s}-{e}" for s, e in ivs) if ivs else "-") + tail)
     for parts, what in ((DRAG_PARTS, "the forefoot slides"), (SKID_PARTS, "the heel skids as it lands")):
-        for p in parts:  # contact, not held, where there are any
-            if fp.get(p):
-                lines.append(f"{p:<{w}}  " + " ".join(f"{s}-{e}" for s, e in fp[p]) + f"  ({what}: not held)")
+        for p in parts:  # contact, not held, where there are any (or the user set them)
+            if fp.get(p) or p in user_parts:
+                ivs = " ".join(f"{s}-{e}" for s, e in fp.get(p) or []) or "-"
+                lines.append(f"{p:<{w}}  {ivs}  ({what}: not held)" + ("  (user)" if p in user_parts else ""))
     return "\n".join(lines)
 
 

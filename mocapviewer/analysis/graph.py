@@ -382,9 +382,9 @@ def find_candidates(feat: Features, threshold: float = DEFAULT_THRESHOLD, block:
 # stance labels from foot plants
 # ------------------------------------------------------------------------------------------
 def plant_masks(footplants: dict | None, n_frames: int) -> np.ndarray | None:
-    """(F, 6) bool: is each foot part planted (heel/toe left/right, FOOT_PARTS) at each frame,
-    then is each foot dragging (DRAG_PARTS: the forefoot sliding, or the heel skidding as it
-    lands: in contact, not held)."""
+    """(F, len(PLANT_PARTS)) bool: is each foot part planted (heel/toe left/right, FOOT_PARTS)
+    at each frame, then is each foot in contact but not held there (UNHELD_PARTS: the forefoot
+    sliding, the heel skidding as it lands)."""
     if not footplants or not any(footplants.get(p) for p in FOOT_PARTS):
         return None
     M = np.zeros((n_frames, len(PLANT_PARTS)), bool)
@@ -470,7 +470,7 @@ class MotionGraph:
     x0: np.ndarray
     z0: np.ndarray
     in_component: np.ndarray  # (total frames,) bool: node in the largest SCC
-    plants: list = field(default_factory=list)  # per motion (F, 6) bool (plant_masks) or None
+    plants: list = field(default_factory=list)  # per motion (F, len(PLANT_PARTS)) bool (plant_masks) or None
     n_candidates: int = 0    # before pruning to the component
     stance_used: bool = False
     samples: int = DEFAULT_SAMPLES

@@ -140,7 +140,7 @@ def draw_signal_panel(app) -> None:
             imgui.end_tab_item()
         if imgui.begin_tab_item("curve and spectrum")[0]:
             if imgui.small_button("under the scene"):  # (larger: the bottom dock, beside the curve windows)
-                app.set_panel_open(SPECTRUM_TITLE, True)
+                app.set_panel_open(SPECTRUM_TITLE, True, front=True)
             if imgui.is_item_hovered():
                 imgui.set_tooltip("show this curve and spectrum under the scene, larger")
             imgui.same_line()
@@ -282,7 +282,8 @@ def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
     flags = implot.Flags_.no_mouse_text | implot.Flags_.no_legend
     no_label = implot.AxisFlags_.no_label
     before, edited = implot.Spec(line_color=imgui.ImVec4(*BEFORE)), implot.Spec(line_color=imgui.ImVec4(*EDITED), line_weight=1.5)
-    if implot.begin_plot(f"{label0} over frames##{key}curve", imgui.ImVec2(w, h), flags):
+    short = key == "sig"  # (in the column's tab the DOF's name is in the line above the plots)
+    if implot.begin_plot(f"{'curve' if short else label0 + ' over frames'}##{key}curve", imgui.ImVec2(w, h), flags):
         implot.setup_axes("frame", "value", no_label, no_label)
         spans = clamped.get(label0, [])
         if spans:
@@ -294,7 +295,8 @@ def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
         implot.plot_inf_lines(f"##{key}cursor", np.array([float(f)]))
         implot.end_plot()
     imgui.same_line()
-    if implot.begin_plot(f"spectrum of {label0} (Hz)##{key}spec", imgui.ImVec2(w, h), flags):
+    if implot.begin_plot(f"{'spectrum (Hz)' if short else 'spectrum of ' + label0 + ' (Hz)'}##{key}spec",
+                         imgui.ImVec2(w, h), flags):
         implot.setup_axes("Hz", "magnitude", no_label, no_label)
         fo, mo = _spectrum_of(base, c0)
         implot.plot_line("before", fo, mo, before)

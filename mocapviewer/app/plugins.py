@@ -33,8 +33,8 @@ Registering things
     ``fn(app)`` is called every frame inside its own ImGui window titled ``title`` (the app
     calls ``imgui.begin``/``imgui.end``; just emit widgets).  The window is toggled from the
     main menu ``menu`` (created if needed, e.g. "Edit", "Analysis") and from View > Panels.
-    ``app.panel_open(title)`` / ``app.set_panel_open(title, bool)`` read and set the toggle
-    (opening brings its tab to the front).  Every panel docks as a tab: by default in the
+    ``app.panel_open(title)`` / ``app.set_panel_open(title, bool, front=False)`` read and set the
+    toggle (opening, or ``front``, brings its tab to the front).  Every panel docks as a tab: by default in the
     feature column under Motions ("FeatureSpace"); ``dock="MotionsSpace"`` puts it beside
     Motions, ``dock="BottomSpace"`` beside the DOF curves under the scene (and the Console,
     when it is there).  The column is about 370 px wide and, at 1600x900, the feature tabs

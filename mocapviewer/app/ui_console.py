@@ -17,7 +17,7 @@ import textwrap
 
 from ..console.registry import ALIASES, COMMANDS
 from ..core.bodyparts import BODY_PARTS
-from ..store import FOOT_PARTS
+from ..core.bodyparts import PLANT_PARTS
 from . import config
 
 MAX_SCROLLBACK = 2000
@@ -108,7 +108,7 @@ def wrap_line(text: str, cols: int) -> list[str]:
 
 # ------------------------------------------------------------------ completion
 def _keywords_part() -> list[str]:
-    return sorted(set(BODY_PARTS) | set(FOOT_PARTS))
+    return sorted(set(BODY_PARTS) | set(PLANT_PARTS))
 
 
 def candidates(store, tokens: list[str], index: int, prefix: str) -> list[str]:

@@ -202,9 +202,11 @@ class App:
     def panel_open(self, title: str) -> bool:
         return bool(self.panel_state.get(title, False))
 
-    def set_panel_open(self, title: str, on: bool) -> None:
-        if on and not self.panel_state.get(title):
-            self._focus_next[title] = FOCUS_FRAMES  # opened: its tab comes to the front
+    def set_panel_open(self, title: str, on: bool, front: bool = False) -> None:
+        """Open or close a panel; opened (or, with ``front``, open already), its tab comes to
+        the front of its dock."""
+        if on and (front or not self.panel_state.get(title)):
+            self._focus_next[title] = FOCUS_FRAMES
         self.panel_state[title] = bool(on)
 
     # ------------------------------------------------------------------ store and time
@@ -582,36 +584,54 @@ class App:
             imgui.end()
 
     def _place_curve_window(self, cw: CurveWindow) -> bool:
-        """Dock a curve window: the first time it shows, beside the last curve window shown
-        (that one's dock node split in two, so two joints' curves read side by side) while
-        each half is at least CURVE_MIN_W wide, else as a tab in that window's dock; later (and
-        after a layout reset), as ``_dock_next`` does in the bottom dock."""
+        """Dock a curve window: the first time it shows, beside the last curve window shown (or
+        a panel of the bottom dock) -- that one's dock node split in two, so two joints' curves
+        read side by side -- while each half is at least CURVE_MIN_W wide, else as a tab in
+        that window's dock; later (and after a layout reset), as ``_dock_next`` does in the
+        bottom dock.  A docking call that fails logs and docks it as a tab."""
         if cw.id not in self._unplaced or self._redock:
             self._unplaced.discard(cw.id)
             return self._dock_next(ui_panels.BOTTOM)
-        shown = [imgui.internal.find_window_by_name(o.title) for o in self.curves if o.open and o.id not in self._unplaced]
-        node = next((w.dock_node for w in reversed(shown) if w is not None and w.dock_node is not None), None)
-        if node is None:
-            if self.scene_only is None and all(o is cw or not o.open for o in self.curves):
-                self._drop_curve_splits()
+        try:
+            node = self._bottom_neighbour(cw)
+            if node is None:
+                if self.scene_only is None and all(o is cw or not o.open for o in self.curves):
+                    self._drop_curve_splits()
+                if not self._dock_next(ui_panels.BOTTOM):
+                    return False
+            elif node.size.x >= 2 * CURVE_MIN_W:
+                halves = imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5)
+                self._curve_nodes += [halves.id_at_opposite_dir, halves.id_at_dir]
+                imgui.set_next_window_dock_id(halves.id_at_dir, imgui.Cond_.always)
+            else:
+                imgui.set_next_window_dock_id(node.id_, imgui.Cond_.always)
+        except Exception as exc:  # (the docking API is imgui's internal one)
+            self.log(f"curve window placement: {exc}", error=True)
             if not self._dock_next(ui_panels.BOTTOM):
                 return False
-        elif node.size.x >= 2 * CURVE_MIN_W:
-            halves = imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5)
-            self._curve_nodes += [halves.id_at_opposite_dir, halves.id_at_dir]
-            imgui.set_next_window_dock_id(halves.id_at_dir, imgui.Cond_.always)
-        else:
-            imgui.set_next_window_dock_id(node.id_, imgui.Cond_.always)
         self._unplaced.discard(cw.id)
         return True
 
+    def _bottom_neighbour(self, cw: CurveWindow):
+        """The dock node of the last curve window shown, else of an open panel of the bottom
+        dock, else None."""
+        titles = [t for t, spec in plugins.PANELS.items()
+                  if self.panel_state.get(t) and ui_panels.panel_space(spec.dock) == ui_panels.BOTTOM]
+        titles += [o.title for o in self.curves if o.open and o.id not in self._unplaced and o is not cw]
+        wins = [imgui.internal.find_window_by_name(t) for t in titles]
+        return next((w.dock_node for w in reversed(wins) if w is not None and w.dock_node is not None), None)
+
     def _drop_curve_splits(self) -> None:
-        """Remove the dock nodes the curve windows split off, once none is open (a split whose
-        halves were both closed stays, and the bottom dock's next window would cover the scene):
-        each removal merges its sibling back into the parent."""
-        for nid in self._curve_nodes:
-            if imgui.internal.dock_builder_get_node(nid) is not None:
-                imgui.internal.dock_builder_remove_node(nid)
+        """Remove the dock nodes the curve windows split off, once none is open and no other
+        window is docked in them (a split whose halves were both closed stays, and the bottom
+        dock's next window would cover the scene): each removal merges its sibling back into
+        the parent."""
+        nodes = [n for n in (imgui.internal.dock_builder_get_node(i) for i in self._curve_nodes) if n is not None]
+        if any(not (n.is_leaf_node() and n.is_empty()) for n in nodes):
+            return
+        for n in nodes:
+            if imgui.internal.dock_builder_get_node(n.id_) is not None:
+                imgui.internal.dock_builder_remove_node(n.id_)
         self._curve_nodes = []
 
     def _draw_panels(self) -> None:

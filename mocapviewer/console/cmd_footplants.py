@@ -192,7 +192,22 @@ def cmd_set(ctx, args):
     part = args[1]
     if part not in PLANT_PARTS:
         raise CommandError(f"expected one of {', '.join(PLANT_PARTS)}, found {quote(part)}")
-    return set_lane(ctx, e, part, parse_intervals(e, args[2:]))
+    ivs = parse_intervals(e, args[2:])
+    if part not in FOOT_PARTS:
+        _check_unheld(e, part, ivs)
+    return set_lane(ctx, e, part, ivs)
+
+
+def _check_unheld(e, part: str, ivs) -> None:
+    """A drag lies inside its foot's toe lane; a skid inside its heel lane, from a strike."""
+    side, what = part.split("_")
+    lane = e.effective_footplants()[f"{side}_{'toe' if what == 'drag' else 'heel'}"]
+    for s, t in ivs:
+        inside = any(a <= s and t <= b and (what == "drag" or s == a) for a, b in lane)
+        if not inside:
+            where = "inside its toe lane" if what == "drag" else "inside its heel lane, from one of its strikes"
+            raise CommandError(f"{part} {s} {t}: a {what} lies {where} "
+                               f"({' '.join(f'{a}-{b}' for a, b in lane) or 'no intervals'})")
 
 
 @command("clear_strikes", "clear_strikes MOTION [PART]",

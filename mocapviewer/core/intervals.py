@@ -61,15 +61,19 @@ def subtract_intervals(a, b) -> list[list[int]]:
     return mask_to_intervals(intervals_to_mask(a, n) & ~intervals_to_mask(b, n))
 
 
-def map_forward(intervals, source_u) -> list[list[int]]:
+def map_forward(intervals, source_u, keep_short: bool = False) -> list[list[int]]:
     """Intervals of an input -> intervals of a re-timed output whose frame ``f`` shows input
-    frame ``source_u[f]`` (fractional, increasing): the output frames inside each interval."""
+    frame ``source_u[f]`` (fractional, increasing): the output frames inside each interval;
+    ``keep_short``: one no output frame lies inside (a frame or two, slowed down) becomes the
+    first output frame after it, rather than nothing."""
     u = np.asarray(source_u, dtype=np.float64)
     out = []
     for s, e in intervals:
         a = int(np.searchsorted(u, s - 1e-9, side="left"))
         b = int(np.searchsorted(u, e + 1e-9, side="right")) - 1
         a, b = max(0, a), min(len(u) - 1, b)
+        if b < a and keep_short and a < len(u) and u[a] <= e + 1:
+            b = a
         if b >= a:
             out.append([a, b])
     return out

@@ -24,12 +24,12 @@ import numpy as np
 from ..analysis import footplants as fpm
 from ..core.bodyparts import PLANT_PARTS
 from ..core.cache import LRU, memo
-from ..core.intervals import map_forward, map_frame
+from ..core.intervals import map_frame
 from ..editing import path as pathm
 from ..editing import signal as sig
 from ..editing.footskate import FootskateError, foot_slides, footskate_cleanup, repair_glitches
 from .edits import Edit
-from .plants import freeze_plants, thaw_plants, with_overrides
+from .plants import freeze_plants, map_plants, thaw_plants, with_overrides
 
 MotionEntry = "store.entry.MotionEntry"  # annotations only: entry.py imports this module
 
@@ -131,7 +131,7 @@ def plants_at(entry: MotionEntry, index: int) -> tuple:
 def _mapped(frozen: tuple, maps) -> tuple:
     d = thaw_plants(frozen)
     for u in maps:
-        d = {p: map_forward(ivs, u) for p, ivs in d.items()}
+        d = map_plants(d, u)
     return freeze_plants(d)
 
 
@@ -319,7 +319,7 @@ def _turn_weight(motion, p, curve0) -> float:
 def _path_plants(plants: tuple, source_u) -> dict:
     """A path layer's input plants on its output's frames (re-timed in speed mode)."""
     d = thaw_plants(plants)
-    return d if source_u is None else {k: map_forward(v, source_u) for k, v in d.items()}
+    return d if source_u is None else map_plants(d, source_u)
 
 
 def path_slides(entry: MotionEntry) -> dict | None:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ..analysis.footplants import drags_within
 from ..core.bodyparts import FOOT_PARTS, PLANT_PARTS, UNHELD_PARTS
+from ..core.intervals import map_forward
 
 
 def freeze_plants(plants: dict | None) -> tuple:
@@ -19,6 +20,15 @@ def thaw_plants(frozen: tuple) -> dict:
     out = {p: [] for p in PLANT_PARTS}
     for p, ivs in frozen:
         out[p] = [[s, e] for s, e in ivs]
+    return out
+
+
+def map_plants(plants: dict, source_u) -> dict:
+    """Plants on the frames of a re-timed output (``map_forward``): a drag or skid of a frame
+    or two that no output frame shows lands on the next one (a re-timed landing's skid stays a
+    skid, not a hold), kept inside its lane."""
+    out = {p: map_forward(ivs, source_u, keep_short=p in UNHELD_PARTS) for p, ivs in plants.items()}
+    out.update(drags_within(out))
     return out
 
 

@@ -260,6 +260,11 @@ def _part_intervals(v, parts=FOOT_PARTS) -> bool:
 def _plants(d, where: str) -> FootplantNotes:
     ov, inh = d.get("overrides") or {}, d.get("inherited")
     methods = FP_METHODS + ("inherited",)
+    for key, v in (("overrides", ov), ("inherited", inh or {})):
+        bad = [p for p in v if p not in PLANT_PARTS] if isinstance(v, dict) else []
+        if bad:
+            raise ProjectError(f"{where}: foot plants' {key}: unknown part {bad[0]!r} "
+                               f"(expected one of {', '.join(PLANT_PARTS)})")
     if not (d.get("method", "auto") in methods and _part_intervals(ov, PLANT_PARTS)
             and (inh is None or _part_intervals(inh, PLANT_PARTS))
             and isinstance(d.get("inherited_from", ""), str)):
