@@ -42,6 +42,7 @@ PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe
 DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, or the heel skids as it lands; not held): the lane's lower half
 LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
           f"striped, sliding: not held  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
+MIN_RUN_PX = 10.0  # a drag or skid is drawn at least this wide (its stripes must show)
 KNEE_MISFIT = "the knee method's rule does not fit this take"  # (the whole note in its tooltip)
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
 METHOD_NAMES = list(fpm.METHODS)
@@ -388,11 +389,15 @@ def draw(app) -> None:
                 for s, t in lane_runs(result, part, point):
                     if t >= f0 - 1 and s <= f1 + 1:
                         a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
+                        if point == "drag" and b - a < MIN_RUN_PX:  # (a skid of two frames: ~7 px at 1x)
+                            b = min(x1, a + MIN_RUN_PX)
                         dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),
                                            imgui.get_color_u32(imgui.ImVec4(*shade, .9)), 2.0)
                         if point == "drag":  # striped: a state of its own, not a thinner plant
                             _stripes(imgui, dl, a, b, y0 + LANE_H / 2, y1 - 2)
-        if part in dict(e.plants.overrides):
+        side = part.split("_")[0]
+        unheld = f"{side}_{'drag' if part.endswith('_toe') else 'skid'}"
+        if part in dict(e.plants.overrides) or unheld in dict(e.plants.overrides):  # (its drags or skids too)
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
         # the lane's interaction surface
