@@ -165,6 +165,28 @@ def test_the_user_pins_a_skid_and_the_project_keeps_it(tmp_path):
     assert ok(c, "print_footplants 07_01.amc")["left_skid"] == r0["left_skid"]
 
 
+@pytest.mark.parametrize("lane,words", [
+    ({"left_skid": [[60, 61]], "nonsense": [[1, 2]]}, "unknown part 'nonsense'"),
+    ({"left_heel": [[10, 40], [30, 50]]}, "intervals 10 40 and 30 50 overlap"),
+    ({"left_toe": [[300, 400]]}, "runs past the motion's last frame (315)"),
+])
+def test_a_hand_edited_projects_bad_foot_plants_are_named(tmp_path, lane, words):
+    """A project whose foot-plant overrides name an unknown part, overlap or run past the
+    motion's frames: one line naming the motion's place, the part and what is wrong; the
+    motion is not opened with them."""
+    c = context_in(tmp_path, "137.asf", "07_01.amc")
+    ok(c, "load 137.asf 07_01.amc")
+    ok(c, "save_project p.mvproj")
+    d = json.loads((tmp_path / "p.mvproj").read_text())
+    d["motions"][0]["footplants"]["overrides"] = lane
+    (tmp_path / "q.mvproj").write_text(json.dumps(d))
+    c2 = Context(MotionStore())
+    r = run_line(c2, f"open_project {tmp_path / 'q.mvproj'}")
+    text = r.get("error") or " ".join(r["result"]["errors"])
+    assert words in text and "\n" not in text, r
+    assert "07_01.amc" not in c2.store.motions
+
+
 def test_a_missing_source_is_named_and_the_rest_opens(work):
     c, folder = work
     ok(c, "save_project p.mvproj")

@@ -257,7 +257,7 @@ def _part_intervals(v, parts=FOOT_PARTS) -> bool:
     return isinstance(v, dict) and all(p in parts and _intervals(x) for p, x in v.items())
 
 
-def _plants(d, where: str) -> FootplantNotes:
+def _plants(d, where: str, n_frames: int) -> FootplantNotes:
     ov, inh = d.get("overrides") or {}, d.get("inherited")
     methods = FP_METHODS + ("inherited",)
     for key, v in (("overrides", ov), ("inherited", inh or {})):
@@ -270,11 +270,24 @@ def _plants(d, where: str) -> FootplantNotes:
             and isinstance(d.get("inherited_from", ""), str)):
         raise ProjectError(f"{where}: expected foot plants {{\"method\": one of {', '.join(methods)}, "
                            f"\"overrides\": {{part: [[s, e], ...]}}}}")
+    for key, v in (("overrides", ov), ("inherited", inh or {})):
+        for p, ivs in v.items():
+            _check_lane(sorted(ivs), f"{where}: foot plants' {key} {p}", n_frames)
     notes = FootplantNotes(method=d.get("method", "auto"), inherited=None if inh is None else freeze_plants(inh),
                            inherited_from=d.get("inherited_from", ""))
     for p, v in ov.items():
         notes = notes.with_override(p, v)
     return notes
+
+
+def _check_lane(ivs, what: str, n_frames: int) -> None:
+    """A lane's intervals lie inside the motion's frames and do not overlap."""
+    for s, e in ivs:
+        if e >= n_frames:
+            raise ProjectError(f"{what}: interval {s} {e} runs past the motion's last frame ({n_frames - 1})")
+    for (s0, e0), (s1, e1) in zip(ivs, ivs[1:]):
+        if s1 <= e0:
+            raise ProjectError(f"{what}: intervals {s0} {e0} and {s1} {e1} overlap")
 
 
 def _display(d, where: str) -> Display:
@@ -323,7 +336,7 @@ def _motion(d: dict, folder: str, where: str, token: int):
     edits = _edits(d.get("edits"), motion, where)
     entry = MotionEntry(name=d["name"], source=motion, edits=edits, files=files,
                         display=_display(_field(d, "display", dict, where), where),
-                        plants=_plants(_field(d, "footplants", dict, where), where),
+                        plants=_plants(_field(d, "footplants", dict, where), where, motion.n_frames),
                         stances=_stances(_field(d, "stances", dict, where), where),
                         recipe=recipe, info=MappingProxyType(_field(d, "info", dict, where)), token=token)
     _check_stack(entry, where)
