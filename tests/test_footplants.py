@@ -94,7 +94,8 @@ MISSED_TARGETS = {
     "16_11": "per event kind: toe strike 2.71 frames (walk target 1.5; intervals 1.38)",
     "07_01_on_12": "3.86 frames (walk target 1.5): on 12's bones the stance foot floats up 1.4 cm after "
                    "landing, the ball offs come 30 frames early; the right heel offs lie 22-27 frames after b's "
-                   "(b reads them at the toe strike) and within 4 of f's (second labels: 1.00)",
+                   "(b reads them at the toe strike) and within 4 of f's (second labels: 0.95); a third labeller, n, "
+                   "reads them at the rise's later speed-up: the median of the three is 1.60 from the detector",
     "07_01_on_137": "1.64 frames (target 1.5): ball off 7.2, heel off 3.4, toe off 1.8 frames; an extra toe "
                     "strike at a swing scuff.  The right heel creeps up ~1 mm a frame for 20-40 frames: its three "
                     "labellers' heel offs spread over 36-46 frames (k at the creep's start, o at its speed-up, c "
