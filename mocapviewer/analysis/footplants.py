@@ -849,7 +849,8 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     """One contact of a point whose coarse plant in this window runs from ``c0`` to ``c1``:
     (strike, off, toe off, held) -- off is heel off or ball off; toe off only for the toe (None
     where the clip cuts the event, or for the heel); held, the first frame the point holds
-    still (a heel skids at its strike while faster than a planted heel: a drag, no hold).  A heel that came down before the ball
+    still (a heel skids from its strike while faster than a planted heel: a skid, no hold).
+    A heel that came down before the ball
     (``toe_strike``) carries the foot until the ball lands: its off is not before that
     frame unless it has clearly lifted off by then (the definition's order of events).
     ``flat_start``: the foot's heel is down at the clip's first frame too (a toe plant the clip
@@ -938,7 +939,7 @@ def read_steps(masks: dict, sig: Signals, params: Params = DEFAULT_PARAMS) -> tu
                         to = _drag(sig, side, rd, to, hi, out[f"{side}_drag"])
                     last = to if what == "toe" else e
                     end = n - 1 if last is None else last
-                    if what == "heel" and s is not None and held is not None and held > s:
+                    if what == "heel" and s is not None and held > s:
                         out[f"{side}_skid"][s:min(held, end + 1)] = True  # the landing's skid
                     out[f"{side}_{what}"][0 if s is None else s:end + 1] = True
                     found.append((what, s, e, to))
