@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 from ..core import filters
-from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, SKID_PARTS, leg_points
+from ..core.bodyparts import DRAG_PARTS, FOOT_PARTS, PLANT_PARTS, SKID_PARTS, UNHELD_OF, leg_points
 from ..core.intervals import (clip_intervals, intersect_intervals, intervals_to_mask, mask_to_intervals,  # noqa: F401
                               runs as _runs, subtract_intervals)  # (re-exported)
 from ..core.rotations import rotate
@@ -1340,12 +1340,11 @@ def drags_within(plants: dict) -> dict:
     interval's first frame (the strike: a lane the user starts earlier is held from there on)
     -- the user's lane may have moved or dropped some; the rest stay drags and skids, not holds."""
     out = {}
-    for side in ("left", "right"):
-        heels = plants.get(f"{side}_heel") or []
-        out[f"{side}_drag"] = intersect_intervals(plants.get(f"{side}_drag") or [], plants.get(f"{side}_toe") or [])
-        starts = {int(s) for s, _ in heels}
-        out[f"{side}_skid"] = [iv for iv in intersect_intervals(plants.get(f"{side}_skid") or [], heels)
-                               if iv[0] in starts]
+    for lane, unheld in UNHELD_OF.items():
+        ivs = plants.get(lane) or []
+        kept = intersect_intervals(plants.get(unheld) or [], ivs)
+        starts = {int(s) for s, _ in ivs}
+        out[unheld] = kept if unheld in DRAG_PARTS else [iv for iv in kept if iv[0] in starts]
     return out
 
 
@@ -1471,10 +1470,9 @@ def holds(plants: dict) -> dict:
     forefoot slides), its heel intervals without its ``*_skid`` ones (the heel skids as it
     lands)."""
     out = {p: [list(iv) for iv in plants.get(p, [])] for p in FOOT_PARTS}
-    for side in ("left", "right"):
-        for lane, unheld in (("toe", "drag"), ("heel", "skid")):
-            if plants.get(f"{side}_{unheld}"):
-                out[f"{side}_{lane}"] = subtract_intervals(out[f"{side}_{lane}"], plants[f"{side}_{unheld}"])
+    for lane, unheld in UNHELD_OF.items():
+        if plants.get(unheld):
+            out[lane] = subtract_intervals(out[lane], plants[unheld])
     return out
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from ..analysis import footplants as fpm
 from ..analysis import gait
 from ..console import cmd_footplants as cfp
-from ..core.bodyparts import FOOT_PARTS
+from ..core.bodyparts import FOOT_PARTS, UNHELD_OF
 from ..core.cache import memo
 from ..store import evaluate as ev
 from . import plugins
@@ -195,7 +195,11 @@ def foot_points_of(motion) -> dict:
 
 def planted_at(fp: dict, frame: int) -> list[str]:
     """The lanes holding a point at ``frame`` (a drag holds none: ``fpm.holds``)."""
-    held = fpm.holds(fp)
+    return _held_at(fpm.holds(fp), frame)
+
+
+def _held_at(held: dict, frame: int) -> list[str]:
+    """The lanes of ``held`` (``fpm.holds``' form) holding a point at ``frame``."""
     return [p for p in FOOT_PARTS if any(s <= frame <= e for s, e in held[p])]
 
 
@@ -216,7 +220,7 @@ def lane_runs(result: dict, part: str, point: str = "tip") -> list[tuple[int, in
     skidding as it lands)."""
     side, what = part.split("_")
     if point == "drag":
-        return [(s, e) for s, e in result.get(f"{side}_{'drag' if what == 'toe' else 'skid'}") or []]
+        return [(s, e) for s, e in result.get(UNHELD_OF[part]) or []]
     if what != "toe":
         return []
     return [(s, e) for s, e, pt in result.get("contact", {}).get(side, []) if pt == point]
@@ -261,7 +265,7 @@ def plant_markers(app) -> list[dict]:
         if not e.display.get("visible", True):
             continue
         f = app.frame_of(name)
-        parts = planted_at(ev.held_plants(e), f)  # (cached: no interval work per frame)
+        parts = _held_at(ev.held_plants(e), f)  # (cached holds: no interval work per frame)
         if not parts:
             continue
         info = foot_points_of(e.motion)
@@ -395,9 +399,7 @@ def draw(app) -> None:
                                            imgui.get_color_u32(imgui.ImVec4(*shade, .9)), 2.0)
                         if point == "drag":  # striped: a state of its own, not a thinner plant
                             _stripes(imgui, dl, a, b, y0 + LANE_H / 2, y1 - 2)
-        side = part.split("_")[0]
-        unheld = f"{side}_{'drag' if part.endswith('_toe') else 'skid'}"
-        if part in dict(e.plants.overrides) or unheld in dict(e.plants.overrides):  # (its drags or skids too)
+        if part in dict(e.plants.overrides) or UNHELD_OF[part] in dict(e.plants.overrides):  # (its drags or skids too)
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
         # the lane's interaction surface

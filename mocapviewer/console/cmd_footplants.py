@@ -12,7 +12,7 @@ from dataclasses import replace
 
 from ..analysis import footplants as fpm
 from ..analysis import gait
-from ..core.bodyparts import FOOT_PARTS, PLANT_PARTS
+from ..core.bodyparts import FOOT_PARTS, LANE_OF, PLANT_PARTS
 from ..core.cache import memo
 from ..core.intervals import map_back
 from ..io.errors import quote
@@ -200,8 +200,8 @@ def cmd_set(ctx, args):
 
 def _check_unheld(e, part: str, ivs) -> None:
     """A drag lies inside its foot's toe lane; a skid inside its heel lane, from a strike."""
-    side, what = part.split("_")
-    lane = e.effective_footplants()[f"{side}_{'toe' if what == 'drag' else 'heel'}"]
+    what = part.split("_")[1]
+    lane = e.effective_footplants()[LANE_OF[part]]
     for s, t in ivs:
         inside = any(a <= s and t <= b and (what == "drag" or s == a) for a, b in lane)
         if not inside:

@@ -43,6 +43,9 @@ FOOT_PARTS = ("left_heel", "left_toe", "right_heel", "right_toe")
 DRAG_PARTS = ("left_drag", "right_drag")
 SKID_PARTS = ("left_skid", "right_skid")
 UNHELD_PARTS = DRAG_PARTS + SKID_PARTS
+UNHELD_OF = {f"{side}_{lane}": f"{side}_{unheld}" for side in ("left", "right")
+             for lane, unheld in (("toe", "drag"), ("heel", "skid"))}  # a lane -> its unheld part
+LANE_OF = {unheld: lane for lane, unheld in UNHELD_OF.items()}  # an unheld part -> its lane
 PLANT_PARTS = FOOT_PARTS + UNHELD_PARTS  # every interval list a plant dict carries
 
 BODY_PARTS = ("ALL", "LOWER", "UPPER", "LEFT_LEG", "RIGHT_LEG", "LEFT_ARM", "RIGHT_ARM", "SPINE", "HEAD")
