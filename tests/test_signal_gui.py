@@ -93,12 +93,11 @@ def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs
     assert 60 <= seen["slider_h"] <= 140
 
 
-def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
-    """The "curve and spectrum" tab at 1600x900 with two motions loaded: both plots inside the
-    Signal tab, side by side, taller than a few lines (no scroll bar hides their axes)."""
-    from imgui_bundle import imgui
+def _on_the_spectrum_tab(then) -> dict:
+    """The real app at 1600x900 with two motions, the Signal panel open on its "curve and
+    spectrum" tab; ``then(ctx, app, seen)`` goes on from there.  Returns ``seen``."""
     from imgui_bundle.immapp import testing
-    from mocapviewer.app import panel_signal  # noqa: F401  (registers the panel)
+    from mocapviewer.app import panel_signal  # noqa: F401  (registers the panels)
     from mocapviewer.app.viewer import App
 
     app = App([(A07, M1), (A07, M1)], remote=False, settings={"window_size": [1600, 900]})
@@ -109,11 +108,23 @@ def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
         ctx.yield_(4)
         ctx.item_click("//Signal/**/curve and spectrum")
         ctx.yield_(3)
-        seen.update(app.shown.get("spectrum_sig", {}))
-        seen["scroll"] = imgui.internal.find_window_by_name("Signal").scroll_max.y
+        then(ctx, app, seen)
 
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
+    return seen
+
+
+def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
+    """The "curve and spectrum" tab at 1600x900 with two motions loaded: both plots inside the
+    Signal tab, side by side, taller than a few lines (no scroll bar hides their axes)."""
+    from imgui_bundle import imgui
+
+    def then(ctx, app, seen):
+        seen.update(app.shown.get("spectrum_sig", {}))
+        seen["scroll"] = imgui.internal.find_window_by_name("Signal").scroll_max.y
+
+    seen = _on_the_spectrum_tab(then)
     assert seen.get("plot"), "the curve and spectrum tab was not drawn"
     x0, y0, x1, y1 = seen["plot"]
     assert seen["scroll"] == 0 and y1 <= seen["window_bottom"] and x1 <= seen["window_right"], seen
@@ -126,18 +137,9 @@ def test_gui_the_curve_and_spectrum_open_larger_under_the_scene(xdisplay, user_d
     signal layer it draws the input's curve alone (no "edited" line over it), after a gain
     change both."""
     from imgui_bundle import imgui
-    from imgui_bundle.immapp import testing
     from mocapviewer.app import panel_signal
-    from mocapviewer.app.viewer import App
 
-    app = App([(A07, M1), (A07, M1)], remote=False, settings={"window_size": [1600, 900]})
-    seen = {}
-
-    def test(ctx):
-        app.set_panel_open("Signal", True)
-        ctx.yield_(4)
-        ctx.item_click("//Signal/**/curve and spectrum")
-        ctx.yield_(2)
+    def then(ctx, app, seen):
         ctx.item_click("//Signal/**/under the scene")
         ctx.yield_(6)
         seen["tab"], seen["dock"] = dict(app.shown["spectrum_sig"]), dict(app.shown["spectrum_dock"])
@@ -148,8 +150,7 @@ def test_gui_the_curve_and_spectrum_open_larger_under_the_scene(xdisplay, user_d
         ctx.yield_(4)
         seen["edited"] = app.shown["spectrum_dock"]["edited"]
 
-    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
-                run_speed=testing.TestRunSpeed.fast)
+    seen = _on_the_spectrum_tab(then)
     tab, dock = seen["tab"], seen["dock"]
     assert tab["label"] == dock["label"] and not tab["edited"] and not dock["edited"] and seen["edited"]
     y, h, docked = seen["window"]
