@@ -192,10 +192,10 @@ def test_gui_moving_the_console_keeps_the_tabs_in_front(xdisplay, user_dirs):
         titles = ["Blend", app.curves[1].title]
         seen["before"] = front(titles)
         ctx.menu_click("//##MainMenuBar/View/Console under the scene")
-        ctx.yield_(6)
+        ctx.yield_(12)
         seen["below"] = front(titles)
         ctx.menu_click("//##MainMenuBar/View/Console under the scene")
-        ctx.yield_(6)
+        ctx.yield_(12)
         seen["back"] = front(titles)
 
     run_app(app, test)
@@ -249,6 +249,58 @@ def test_gui_a_second_curve_window_opens_beside_the_first_and_a_third_as_a_tab(x
     assert abs(c[0] - b[0]) < 1 and abs(c[2] - b[2]) < 1
     (x1, y1, w1, h1, _, v1, _), = seen["again"]
     assert v1 and abs(x1 - x0) < 1 and abs(y1 - y0) < 1 and abs(w1 - w0) < 4 and abs(h1 - h0) < 4, (seen["one"], seen["again"])
+
+
+def test_gui_reset_layout_puts_the_curve_windows_back_side_by_side_in_order(xdisplay, user_dirs):
+    """View > Reset layout lays the curve windows out again as they opened: the first two side
+    by side, the third a tab after the second and in front, as before, one pulled out of the
+    layout too; with the console under the scene (a reset too) the halves would be too narrow,
+    so the three are tabs in the order they opened, one that was in front before in front (a
+    reviewer saw them stacked as tabs in no set order)."""
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, settings=SIZE)
+    seen = {}
+
+    def arrangement():
+        out = []
+        for cw in app.curves:
+            w = window(cw.title)
+            n = w.dock_node
+            tabs = () if n is None or n.tab_bar is None else tuple(t.window.name for t in n.tab_bar.tabs)
+            out.append((round(w.pos.x), round(w.pos.y), round(w.size.x), round(w.size.y),
+                        None if n is None else n.id_, n is not None and n.visible_window is w, tabs))
+        return out
+
+    def test(ctx):
+        ctx.yield_(3)
+        for joint in ("ltibia", "rtibia", "root"):
+            app.new_curve_window(joint=joint)
+            ctx.yield_(4)
+        seen["opened"] = arrangement()
+        ctx.undock_window(app.curves[0].title)
+        ctx.yield_(3)
+        seen["undocked"] = arrangement()[0][4]
+        ctx.menu_click("//##MainMenuBar/View/Reset layout")
+        ctx.yield_(10)
+        seen["reset"] = arrangement()
+        ctx.menu_click("//##MainMenuBar/View/Console under the scene")
+        ctx.yield_(10)
+        seen["below"] = arrangement()
+        seen["view"] = app.view_rect
+
+    run_app(app, test)
+    assert seen["undocked"] is None
+    for key in ("opened", "reset"):
+        a, b, c = seen[key]
+        assert a[5] and c[5] and not b[5], (key, seen[key])  # the first and the third shown
+        assert a[4] != b[4] == c[4] and a[1] == b[1] and b[0] > a[0] + 0.5 * a[2], (key, seen[key])
+        assert [t.split("##")[0] for t in b[6]] == ["DOF curves 2", "DOF curves 3"], (key, seen[key])
+    assert [r[:4] for r in seen["reset"]] == [r[:4] for r in seen["opened"]], seen
+    vx, vy, vw, vh = seen["view"]
+    a, b, c = seen["below"]
+    assert a[4] == b[4] == c[4] and (a[5], b[5], c[5]) in ((True, False, False), (False, False, True)), seen["below"]
+    assert [t.split("##")[0] for t in a[6]] == ["DOF curves 1", "DOF curves 2", "DOF curves 3"], seen["below"]
+    assert a[1] >= vy + vh - 1 and a[0] >= vx + 0.3 * vw - 1, seen  # right of the console, under the scene
 
 
 def test_gui_curve_windows_beside_a_bottom_panel_close_and_reopen(xdisplay, user_dirs):

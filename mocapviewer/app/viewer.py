@@ -120,6 +120,9 @@ class App:
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
         self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
         self._redock = 0  # frames left that dock every window again (after "reset layout")
+        self._replace: list[int] = []  # curve windows to place again once those frames are over
+        self._refront: list[str] = []  # ... and the tabs to bring to the front then
+        self._placed_at = -1  # the frame a curve window was last placed in
         self.scene_only: dict | None = None  # the windows "Scene only" hid, to bring back
         self.project_ui = ui_project.ProjectUI(self)
         self._unsub = self.store.subscribe(self._on_store)
@@ -571,6 +574,10 @@ class App:
         return n > 0
 
     def _draw_curve_windows(self) -> None:
+        if self._refront and not self._replace and not any(o.id in self._unplaced for o in self.curves):
+            for title in self._refront:  # placed again after a layout reset: the tabs that were in front
+                self._focus_next[title] = FOCUS_FRAMES
+            self._refront = []
         for cw in list(self.curves):
             if not cw.open:
                 self.curves.remove(cw)
@@ -587,11 +594,16 @@ class App:
         """Dock a curve window: the first time it shows, beside the last curve window shown (or
         a panel of the bottom dock) -- that one's dock node split in two, so two joints' curves
         read side by side -- while each half is at least CURVE_MIN_W wide, else as a tab in
-        that window's dock; later (and after a layout reset), as ``_dock_next`` does in the
-        bottom dock.  A docking call that fails logs and docks it as a tab."""
+        that window's dock; later, as ``_dock_next`` does in the bottom dock.  A layout reset
+        docks them all there, then places them again so, in the order they opened.  One is
+        placed a frame.  A docking call that fails logs and docks it as a tab."""
         if cw.id not in self._unplaced or self._redock:
             self._unplaced.discard(cw.id)
             return self._dock_next(ui_panels.BOTTOM)
+        if self._placed_at == imgui.get_frame_count():  # one a frame: the next splits the node this one took
+            w = imgui.internal.find_window_by_name(cw.title)
+            return w is not None and w.dock_node is not None  # (shown where it is docked meanwhile)
+        self._placed_at = imgui.get_frame_count()
         try:
             node = self._bottom_neighbour(cw)
             if node is None:
@@ -654,6 +666,9 @@ class App:
                     spec.error = guard.guard_of(self).failing.get(f"panel {title}")
             imgui.end()
         self._redock = max(0, self._redock - 1)
+        if not self._redock and self._replace:  # the layout is back: the curve windows open again as they did
+            self._unplaced.update(self._replace)
+            self._replace = []
 
     def toggle_scene_only(self) -> None:
         """View > Scene only (Ctrl+Space): hide the panels, the console and the curve windows so
@@ -687,8 +702,13 @@ class App:
         """Put every window back where the default layout has it (View > Reset layout)."""
         if self.scene_only is not None:  # and bring back those "Scene only" hid
             self.toggle_scene_only()
-        for title in self._front_tabs():  # the tabs in front stay in front
+        front = self._front_tabs()
+        for title in front:  # the tabs in front stay in front
             self._focus_next[title] = FOCUS_FRAMES
+        # the curve windows, docked as tabs of the bottom dock by the reset, are then placed
+        # again in the order they opened: side by side while the halves are wide enough
+        self._replace = [cw.id for cw in self.curves if cw.open]
+        self._refront = front if self._replace else []
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
         ui_panels.apply_layout(self, dp, io.display_size.x, io.display_size.y)
