@@ -20,6 +20,7 @@ Without ../shared/data the 01_01 clip is replaced by assets/137_16 (1532 frames)
 from __future__ import annotations
 
 import math
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -351,6 +352,11 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                     level, kl = _level_at(h, c0, c1, hold, fp.LEVEL_FRONT, have)
                     kl = max(kl, start)
                     s_lv, s_kl = _level_at(h, c0, min(c1, c0 + land), hold, 1.0, have)
+                    if w == "heel" and s_lv > level + fp.HOVER_LIFTS * lift:  # landed high: higher than the ball, it hovers
+                        down = next((f for f in range(s_kl, c1 + 1) if h[f] <= level + lift), None)
+                        if down is not None and down > s_kl and \
+                                statistics.median(h[f] - H[f"{side}_toe"][f] for f in range(s_kl, down)) > 0.0:
+                            s_lv, s_kl = level, kl
                     st = _strike(h, vy, s_lv, start, max(s_kl, start), c0, R, HS[f"{side}_heel"] if w == "heel" else None,
                                  HS["root"])
                     held = st  # the heel's hold: from its first frame after the strike no faster than a planted heel

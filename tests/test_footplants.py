@@ -106,12 +106,13 @@ MISSED_TARGETS = {
              "landing the right toe's drag ends at 243, where the ball is 5.0 mm up, and labeller l keeps the "
              "toe down to the labelled segment's end (244); the knee method also misses the first right step "
              "(a forefoot landing, no heel strike)",
-    "135_06": "4.50 frames (stylized target 3; 6.78 before drags were contact) over labeller m's frames "
-              "430-780 of a kata: heel strike 6.80 (max 32: a heel hovering 1.5 cm over its level at 540-571 "
-              "read as down, m's strike 572), toe strike 6.25, ball off 41.5; the right toe's last drag ends "
-              "at 742, m keeps the toe on the floor past 780",
+    "135_06": "2.78 frames over the intervals (stylized target 3; 4.50 before a heel landing high over its "
+              "ball waited to come down: the hover at 546-562 is no longer a strike, 571 for m's 572), but per "
+              "event kind toe strike 6.25 and heel off 3.60 over labeller m's frames 430-780 of a kata, and "
+              "one extra step and toe off: the right toe's last drag ends at 742, m keeps the toe on the floor "
+              "past 780",
     "07_12": "1.45 frames (walk target 1.5), but per event kind heel off 5.0 frames early and the last right toe off (242, "
-             "7 frames before the clip's end) missed: the detector keeps that toe down to the end",
+             "2 frames before the clip's last, 244) missed: the detector keeps that toe down to the end",
 }
 
 
@@ -793,6 +794,33 @@ def test_a_ball_still_sliding_after_its_toe_off_has_not_planted_again():
     assert d["steps"]["right"][-1]["toe_off"] == 243
     moving = m.with_channels(m.channels[:245])  # without its copies of frame 244 (the reference reads every frame)
     assert bench.naive_threshold(moving)["right_toe"] == fp.detect_footplants(moving, "threshold")["right_toe"]
+
+
+@needs_shared
+def test_a_heel_that_lands_high_above_its_ball_strikes_where_it_comes_down():
+    """A heel strike is where the heel is down (the gait definition).  A heel that lands more
+    than HOVER_LIFTS ``lift`` above its step's level and higher than the ball is off the floor
+    until it comes down: 135_06's kata heel hovers 1.5 cm up at 546-562, the foot nearly flat,
+    and drops at 567-570 (labeller m's strike 572); 01_01's heels stand on the forefoot after a
+    jump, 1-2 cm up over the ball, until 531.  A heel that lands first, lower than the ball (the
+    toes up), rolls down its rounded back as the foot comes flat and has struck at its landing:
+    the HDM05 sneak's, 2.3 cm over 75 frames.  The naive per-frame reference agrees."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_footplants", ROOT / "benchmarks" / "bench_footplants.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    kata = mocapviewer.load(shared_file("cmu/135/135.asf"), shared_file("cmu/135/135_06.amc"))
+    jump = mocapviewer.load(shared_file("cmu/01/01.asf"), shared_file("cmu/01/01_01.amc"))
+    sneak = mocapviewer.load(shared_file("hdm05/HDM_mm.asf"), shared_file("hdm05/HDM_mm_sneak2StepsLStart_011_120.amc"))
+    starts = {name: [s for s, e in fp.detect_footplants(m)["left_heel"] if a <= s <= b]
+              for name, m, a, b in (("kata", kata, 530, 580), ("jump", jump, 470, 540), ("sneak", sneak, 40, 80))}
+    assert len(starts["kata"]) == 1 and 569 <= starts["kata"][0] <= 573, starts
+    assert len(starts["jump"]) == 1 and 530 <= starts["jump"][0] <= 535, starts
+    assert starts["sneak"] == [61], starts
+    for m, a, b in ((kata, 430, 780), (jump, 380, 700)):
+        part = m.with_channels(m.channels[a:b])
+        ref, vec = bench.naive_threshold(part), fp.detect_footplants(part, "threshold")
+        assert all(ref[p] == vec[p] for p in fp.PLANT_PARTS)
 
 
 @needs_shared

@@ -67,6 +67,7 @@ LEVEL_FRONT = 0.75      # ... over this first share of the plant (the rest is th
 STRIKE_REACH_S = 0.1    # a strike is looked for at most this long before the coarse plant (s)
 LANDING_S = 0.2         # ... against the level the point holds over this first part of it (s)
 LANDING_SKID = 0.5      # a landing heel slower than this share of the body's speed skids on the floor: it has struck
+HOVER_LIFTS = 2.5       # a heel landing this many ``lift`` above its step's level may hover (``_hovers``)
 BALL_UP_LIFTS = 2.5     # a ball (or tip) this many ``lift`` above its level has lifted off (a rock in mid-stance is lower)
 TOE_LENGTH_H = 0.038    # ball to toe tip / body height, where the skeleton has no toes bone
 TOES_SWING_M = 0.05     # the toes bone's end this far above its lowest since ball off is in the swing (m)
@@ -858,6 +859,8 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
     level, kl = tr.level(c0, c1, rd)
     kl = max(kl, lo)
     s_lv, s_kl = tr.level(c0, min(c1, c0 + rd.land), rd, front=1.0)  # the level right after landing
+    if what == "heel" and _hovers(sig, side, tr.h, s_lv, s_kl, level, c1, rd.lift):
+        s_lv, s_kl = level, kl  # the heel struck where it came down to its step's level
     s = _strike(tr.h, tr.vy, s_lv, lo, max(s_kl, lo), rd.tol, c0, tr.lands_sliding if what == "heel" else None)
     held = s  # the heel skids from its strike until it is down and no faster than a planted heel
     if what == "heel" and s is not None and tr.slides[s]:
@@ -881,6 +884,23 @@ def _contact(sig, side, what, tr: _Track, rd: _Reading, lo, hi, c0, c1, tip: _Tr
         return s, e, None, held
     tip_level = tip.level(c0, c1, rd)[0]  # the tip's level over the ball's plant
     return s, e, _toe_off(sig, side, e, hi, tip_level, rd.up[what], rd.tol, toes=c0 > 0 or flat_start), held
+
+
+def _hovers(sig, side: str, h, s_lv: float, s_kl: int, level: float, c1: int, lift: float) -> bool:
+    """Whether a heel whose level right after landing (``s_lv``, from ``s_kl``) lies more than
+    HOVER_LIFTS ``lift`` above its step's ``level`` is off the floor there: up to the frame it
+    comes within ``lift`` of that level, it is higher than the ball (each over its own floor):
+    the foot stands on its forefoot or is held nearly flat above the floor (135_06's kata, a
+    landing on the toes: 01_01, 137_04).  A heel lower than the ball is the heel landing first
+    with the toes up: it rolls down its rounded back as the foot comes flat, in contact
+    (the HDM05 sneak's heel, 2 cm over 75 frames)."""
+    if s_lv <= level + HOVER_LIFTS * lift:
+        return False
+    down = _first(h[s_kl:c1 + 1] <= level + lift)
+    if down <= 0:
+        return False
+    ball = sig.height[f"{side}_toe"][s_kl:s_kl + down]
+    return bool(np.median(h[s_kl:s_kl + down] - ball) > 0.0)
 
 
 def _early_lift(tr: "_Track", a: int, kl: int, level: float, up: float, hold: int):
