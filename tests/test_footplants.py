@@ -817,9 +817,10 @@ def test_a_heel_that_lands_high_above_its_ball_strikes_where_it_comes_down():
     assert len(starts["kata"]) == 1 and 569 <= starts["kata"][0] <= 573, starts
     assert len(starts["jump"]) == 1 and 530 <= starts["jump"][0] <= 535, starts
     assert starts["sneak"] == [61], starts
-    for m, a, b in ((kata, 430, 780), (jump, 380, 700)):
-        part = m.with_channels(m.channels[a:b])
+    for m, a, b, hover in ((kata, 430, 780, starts["kata"][0]), (jump, 380, 700, starts["jump"][0])):
+        part = m.with_channels(m.channels[a:b])  # (the hover read on these frames too)
         ref, vec = bench.naive_threshold(part), fp.detect_footplants(part, "threshold")
+        assert any(abs(s + a - hover) <= 1 for s, _ in vec["left_heel"]), (vec["left_heel"], hover)
         assert all(ref[p] == vec[p] for p in fp.PLANT_PARTS)
 
 
