@@ -256,7 +256,10 @@ def test_gui_reset_layout_puts_the_curve_windows_back_side_by_side_in_order(xdis
     by side, the third a tab after the second and in front, as before, one pulled out of the
     layout too; with the console under the scene (a reset too) the halves would be too narrow,
     so the three are tabs in the order they opened, one that was in front before in front (a
-    reviewer saw them stacked as tabs in no set order)."""
+    reviewer saw them stacked as tabs in no set order).  A reset shows no arrangement on the
+    way: every frame after it has the windows where they end (a reviewer saw five in a row as
+    they were placed one a frame), and the front tabs stay, also for one the user had dragged
+    out and for a reset from Scene only."""
     from mocapviewer.app.viewer import App
     app = App([(A07, M1), (A07, M2)], remote=False, settings=SIZE)
     seen = {}
@@ -283,6 +286,16 @@ def test_gui_reset_layout_puts_the_curve_windows_back_side_by_side_in_order(xdis
         ctx.menu_click("//##MainMenuBar/View/Reset layout")
         ctx.yield_(10)
         seen["reset"] = arrangement()
+        ctx.menu_click("//##MainMenuBar/View/Reset layout")
+        seen["frames"] = []
+        for _ in range(8):
+            ctx.yield_(1)
+            seen["frames"].append(arrangement())
+        app.toggle_scene_only()
+        ctx.yield_(3)
+        ctx.menu_click("//##MainMenuBar/View/Reset layout")
+        ctx.yield_(10)
+        seen["from_scene_only"] = arrangement()
         ctx.menu_click("//##MainMenuBar/View/Console under the scene")
         ctx.yield_(10)
         seen["below"] = arrangement()
@@ -296,11 +309,42 @@ def test_gui_reset_layout_puts_the_curve_windows_back_side_by_side_in_order(xdis
         assert a[4] != b[4] == c[4] and a[1] == b[1] and b[0] > a[0] + 0.5 * a[2], (key, seen[key])
         assert [t.split("##")[0] for t in b[6]] == ["DOF curves 2", "DOF curves 3"], (key, seen[key])
     assert [r[:4] for r in seen["reset"]] == [r[:4] for r in seen["opened"]], seen
+    final = [r[:4] + r[5:] for r in seen["opened"]]  # (the node ids are new after a reset)
+    assert all([r[:4] + r[5:] for r in f] == final for f in seen["frames"][1:]), seen["frames"]
+    assert [r[:4] + r[5:] for r in seen["from_scene_only"]] == final, seen["from_scene_only"]
     vx, vy, vw, vh = seen["view"]
     a, b, c = seen["below"]
     assert a[4] == b[4] == c[4] and (a[5], b[5], c[5]) in ((True, False, False), (False, False, True)), seen["below"]
     assert [t.split("##")[0] for t in a[6]] == ["DOF curves 1", "DOF curves 2", "DOF curves 3"], seen["below"]
     assert a[1] >= vy + vh - 1 and a[0] >= vx + 0.3 * vw - 1, seen  # right of the console, under the scene
+
+
+def test_gui_a_bottom_panel_opens_under_the_scene_in_a_layout_an_earlier_session_split(xdisplay, user_dirs):
+    """A layout saved with curve windows side by side keeps its split bottom dock in the next
+    session, with none of them open: a bottom-dock panel opened then goes under the scene, as
+    wide as it (a reviewer saw it cover the scene: docked to the split node, ImGui put it in
+    the central one)."""
+    from imgui_bundle import hello_imgui, imgui
+    from mocapviewer.app import panel_signal, ui_panels
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        did = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(ui_panels.BOTTOM)
+        imgui.internal.dock_builder_split_node(did, imgui.Dir.right, 0.5)  # (as the saved layout has it)
+        ctx.yield_(2)
+        app.set_panel_open(panel_signal.SPECTRUM_TITLE, True)
+        ctx.yield_(4)
+        w = window(panel_signal.SPECTRUM_TITLE)
+        seen["panel"] = (w.pos.x, w.pos.y, w.size.x, w.size.y, w.dock_node is not None)
+        seen["view"] = app.view_rect
+
+    run_app(app, test)
+    x, y, w, h, docked = seen["panel"]
+    vx, vy, vw, vh = seen["view"]
+    assert docked and y >= vy + vh - 1 and abs(x - vx) < 1 and abs(w - vw) < 2 and vh >= 0.5 * 900, seen
 
 
 def test_gui_curve_windows_beside_a_bottom_panel_close_and_reopen(xdisplay, user_dirs):

@@ -120,8 +120,10 @@ class App:
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
         self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
         self._redock = 0  # frames left that dock every window again (after "reset layout")
-        self._replace: list[int] = []  # curve windows to place again once those frames are over
+        self._arrange = False  # after "reset layout": lay the bottom dock out again once it is rebuilt
+        self._targets: dict[str, int] = {}  # ... the dock node each of its windows goes to, this frame
         self._refront: list[str] = []  # ... and the tabs to bring to the front then
+        self._refocus: set[str] = set()  # ... and to focus
         self._placed_at = -1  # the frame a curve window was last placed in
         self.scene_only: dict | None = None  # the windows "Scene only" hid, to bring back
         self.project_ui = ui_project.ProjectUI(self)
@@ -540,28 +542,88 @@ class App:
             self._draw_joint_names()
         self.cpu_ms_gui = (time.perf_counter() - t0) * 1000
 
-    def _dock_next(self, space: str) -> bool:
+    def _dock_next(self, space: str, title: str | None = None) -> bool:
         """Dock the next window in a space of the layout the first time it shows (and again
-        after "reset layout"); False while the layout does not exist yet (the first frame):
-        the window waits, or it would float for good."""
+        after "reset layout": the bottom dock's windows where ``_arrange_bottom`` puts them);
+        False while the layout does not exist yet (the first frame): the window waits, or it
+        would float for good."""
+        target = self._targets.pop(title, None)
+        if target is not None:
+            imgui.set_next_window_dock_id(target, imgui.Cond_.always)
+            return True
+        if space == ui_panels.BOTTOM and self._arrange:
+            return True  # (laid out once the layout is built anew: _arrange_bottom)
         dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(space)
         node = None if dock_id is None else imgui.internal.dock_builder_get_node(dock_id)
         if node is None:
             return False
-        if node.is_split_node() and not self._redock:  # split by curve windows: into their last half
+        redock = self._redock and space != ui_panels.BOTTOM
+        if node.is_split_node() and not redock:  # split by curve windows: into their last half
             halves = [i for i in self._curve_nodes if (h := imgui.internal.dock_builder_get_node(i)) is not None
                       and h.is_leaf_node()]
+            if not halves:  # split in an earlier session (the saved layout): docked to the split
+                halves = self._merge_old_splits(dock_id)  # node itself, it would cover the scene
             dock_id = halves[-1] if halves else dock_id
-        imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if self._redock else imgui.Cond_.first_use_ever)
+        imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if redock else imgui.Cond_.first_use_ever)
+        return True
+
+    @staticmethod
+    def _merge_old_splits(dock_id: int) -> list:
+        """Remove the empty leaf nodes under a split dock node (each removal merges its sibling
+        back into the parent); the ids of the leaves left, which hold windows.  The bindings
+        give a node no child pointers, so the nodes are found by id: ImGui numbers the nodes it
+        creates with the smallest free integers."""
+        def under(n):
+            p = n.parent_node
+            while p is not None and p.id_ != dock_id:
+                p = p.parent_node
+            return p is not None
+        nodes = [n for n in (imgui.internal.dock_builder_get_node(i) for i in range(1, 4096)) if n is not None and under(n)]
+        for n in nodes:
+            if n.is_leaf_node() and n.is_empty() and imgui.internal.dock_builder_get_node(n.id_) is not None:
+                imgui.internal.dock_builder_remove_node(n.id_)
+        return [n.id_ for n in (imgui.internal.dock_builder_get_node(i) for i in range(1, 4096))
+                if n is not None and under(n) and n.is_leaf_node()]
+
+    def _arrange_bottom(self) -> bool:
+        """After a layout reset, once the layout is built anew: the bottom dock's windows laid out
+        in one frame as they open -- its open panels as tabs, then the curve windows in the order
+        they opened, each beside the one before (that one's node split in two) while the halves
+        are at least CURVE_MIN_W wide, else as a tab in that node (``_place_curve_window``).
+        Fills ``_targets``; False while the bottom dock does not exist yet."""
+        dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(ui_panels.BOTTOM)
+        node = None if dock_id is None else imgui.internal.dock_builder_get_node(dock_id)
+        if node is None:
+            return False
+        panels = [t for t, spec in plugins.PANELS.items()
+                  if self.panel_state.get(t) and ui_panels.panel_space(spec.dock) == ui_panels.BOTTOM]
+        targets, cur, width = dict.fromkeys(panels, dock_id), dock_id, node.size.x
+        for k, cw in enumerate(o for o in self.curves if o.open):
+            if (k or panels) and width >= 2 * CURVE_MIN_W:
+                before = cur
+                halves = imgui.internal.dock_builder_split_node(before, imgui.Dir.right, 0.5)
+                left, cur = halves.id_at_opposite_dir, halves.id_at_dir
+                self._curve_nodes += [left, cur]
+                targets = {t: (left if n == before else n) for t, n in targets.items()}  # (no split node)
+                half = imgui.internal.dock_builder_get_node(cur)
+                width = half.size.x if half is not None and half.size.x > 0 else width / 2
+            targets[cw.title] = cur
+            self._unplaced.discard(cw.id)
+        self._targets = targets
         return True
 
     def _front_tab(self, title: str) -> None:
         """Inside a window just opened: select its tab in its dock (focusing it would not do
-        when another window opens in the same frame)."""
+        when another window opens in the same frame).  After a layout reset it is focused too,
+        once: a window that had the focus (one the user dragged out) would take the front of its
+        new tab bar back."""
         if self._focus(title):
             w = imgui.internal.get_current_window()
             if w.dock_node is not None and w.dock_node.tab_bar is not None:
                 w.dock_node.tab_bar.next_selected_tab_id = w.tab_id
+            if title in self._refocus:
+                self._refocus.discard(title)
+                imgui.set_window_focus()
 
     def _focus(self, title: str) -> bool:
         """Whether to focus a window this frame: a few frames after it opens (a new window
@@ -574,10 +636,17 @@ class App:
         return n > 0
 
     def _draw_curve_windows(self) -> None:
-        if self._refront and not self._replace and not any(o.id in self._unplaced for o in self.curves):
-            for title in self._refront:  # placed again after a layout reset: the tabs that were in front
-                self._focus_next[title] = FOCUS_FRAMES
-            self._refront = []
+        if self._arrange and not hello_imgui.get_runner_params().docking_params.layout_reset:
+            try:  # (the layout is built anew: its bottom dock laid out in this frame)
+                done = self._arrange_bottom()
+            except Exception as exc:  # (the docking API is imgui's internal one)
+                self.log(f"bottom dock layout: {exc}", error=True)
+                done = True
+            if done:
+                self._arrange = False
+                for title in self._refront:  # the tabs that were in front
+                    self._focus_next[title] = FOCUS_FRAMES
+                self._refocus, self._refront = set(self._refront), []
         for cw in list(self.curves):
             if not cw.open:
                 self.curves.remove(cw)
@@ -594,12 +663,12 @@ class App:
         """Dock a curve window: the first time it shows, beside the last curve window shown (or
         a panel of the bottom dock) -- that one's dock node split in two, so two joints' curves
         read side by side -- while each half is at least CURVE_MIN_W wide, else as a tab in
-        that window's dock; later, as ``_dock_next`` does in the bottom dock.  A layout reset
-        docks them all there, then places them again so, in the order they opened.  One is
-        placed a frame.  A docking call that fails logs and docks it as a tab."""
-        if cw.id not in self._unplaced or self._redock:
+        that window's dock; later, as ``_dock_next`` does in the bottom dock (after a layout
+        reset, where ``_arrange_bottom`` puts it).  Windows opened in the same frame are placed
+        one a frame.  A docking call that fails logs and docks it as a tab."""
+        if cw.id not in self._unplaced or cw.title in self._targets:
             self._unplaced.discard(cw.id)
-            return self._dock_next(ui_panels.BOTTOM)
+            return self._dock_next(ui_panels.BOTTOM, cw.title)
         if self._placed_at == imgui.get_frame_count():  # one a frame: the next splits the node this one took
             w = imgui.internal.find_window_by_name(cw.title)
             return w is not None and w.dock_node is not None  # (shown where it is docked meanwhile)
@@ -651,7 +720,7 @@ class App:
         for title, spec in list(plugins.PANELS.items()):
             if not self.panel_state.get(title):
                 continue
-            if not self._dock_next(ui_panels.panel_space(spec.dock)):
+            if not self._dock_next(ui_panels.panel_space(spec.dock), title):
                 continue
             expanded, keep = imgui.begin(title, True)
             self._front_tab(title)
@@ -666,9 +735,7 @@ class App:
                     spec.error = guard.guard_of(self).failing.get(f"panel {title}")
             imgui.end()
         self._redock = max(0, self._redock - 1)
-        if not self._redock and self._replace:  # the layout is back: the curve windows open again as they did
-            self._unplaced.update(self._replace)
-            self._replace = []
+        self._targets = {}  # (a target not taken this frame: its window did not show)
 
     def toggle_scene_only(self) -> None:
         """View > Scene only (Ctrl+Space): hide the panels, the console and the curve windows so
@@ -679,7 +746,7 @@ class App:
             docked = [w.label for w in dp.dockable_windows if w.is_visible and w.label != "Transport"]
             panels = [t for t in plugins.PANELS if self.panel_state.get(t) is True]  # (not the widgets' state)
             curves = [cw for cw in self.curves if cw.open]
-            self.scene_only = {"docked": docked, "panels": panels, "curves": curves}
+            self.scene_only = {"docked": docked, "panels": panels, "curves": curves, "front": self._front_tabs()}
             for w in dp.dockable_windows:
                 if w.label in docked:
                     w.is_visible = False
@@ -700,15 +767,12 @@ class App:
 
     def reset_layout(self) -> None:
         """Put every window back where the default layout has it (View > Reset layout)."""
+        front = self._front_tabs() if self.scene_only is None else self.scene_only["front"]
         if self.scene_only is not None:  # and bring back those "Scene only" hid
             self.toggle_scene_only()
-        front = self._front_tabs()
         for title in front:  # the tabs in front stay in front
             self._focus_next[title] = FOCUS_FRAMES
-        # the curve windows, docked as tabs of the bottom dock by the reset, are then placed
-        # again in the order they opened: side by side while the halves are wide enough
-        self._replace = [cw.id for cw in self.curves if cw.open]
-        self._refront = front if self._replace else []
+        self._arrange, self._refront = True, front  # the bottom dock's windows: _arrange_bottom
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
         ui_panels.apply_layout(self, dp, io.display_size.x, io.display_size.y)
