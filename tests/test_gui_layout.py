@@ -192,10 +192,10 @@ def test_gui_moving_the_console_keeps_the_tabs_in_front(xdisplay, user_dirs):
         titles = ["Blend", app.curves[1].title]
         seen["before"] = front(titles)
         ctx.menu_click("//##MainMenuBar/View/Console under the scene")
-        ctx.yield_(12)
+        ctx.yield_(6)
         seen["below"] = front(titles)
         ctx.menu_click("//##MainMenuBar/View/Console under the scene")
-        ctx.yield_(12)
+        ctx.yield_(6)
         seen["back"] = front(titles)
 
     run_app(app, test)
