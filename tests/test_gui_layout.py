@@ -347,6 +347,59 @@ def test_gui_a_bottom_panel_opens_under_the_scene_in_a_layout_an_earlier_session
     assert docked and y >= vy + vh - 1 and abs(x - vx) < 1 and abs(w - vw) < 2 and vh >= 0.5 * 900, seen
 
 
+SESSION_WITH_TWO_CURVE_WINDOWS = """
+import sys
+from imgui_bundle.immapp import testing
+from mocapviewer.app.viewer import App
+app = App([(sys.argv[1], sys.argv[2])], remote=False, settings={"window_size": [1600, 900]})
+def test(ctx):
+    ctx.yield_(3)
+    for joint in ("ltibia", "rtibia"):
+        app.new_curve_window(joint=joint)
+        ctx.yield_(4)
+testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+            run_speed=testing.TestRunSpeed.fast)
+"""
+
+
+def test_gui_windows_open_under_the_scene_after_a_session_that_ended_side_by_side(xdisplay, user_dirs):
+    """The next session after one that ended with two curve windows side by side (the layout
+    saved with its split bottom dock, each window's node in it): the first curve window opened
+    goes under the scene, as wide as it, then the next beside it and the spectrum panel as a
+    tab there; none floats over the scene (a reviewer saw the first float at its old half's
+    place once the empty halves were merged, and the spectrum panel cover the scene before)."""
+    from mocapviewer.app import panel_signal
+    from mocapviewer.app.viewer import App
+    r = subprocess.run([sys.executable, "-c", SESSION_WITH_TWO_CURVE_WINDOWS, A07, M1], capture_output=True,
+                       text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    app = App([(A07, M1)], remote=False, settings=SIZE)
+    seen = {}
+
+    def rect(title):
+        w = window(title)
+        return (w.pos.x, w.pos.y, w.size.x, w.size.y, w.dock_node is not None)
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.new_curve_window(joint="ltibia")
+        ctx.yield_(6)
+        seen["one"] = rect(app.curves[0].title)
+        app.new_curve_window(joint="rtibia")
+        ctx.yield_(6)
+        app.set_panel_open(panel_signal.SPECTRUM_TITLE, True)
+        ctx.yield_(6)
+        seen["two"] = [rect(cw.title) for cw in app.curves] + [rect(panel_signal.SPECTRUM_TITLE)]
+        seen["view"] = app.view_rect
+
+    run_app(app, test)
+    vx, vy, vw, vh = seen["view"]
+    x, y, w, h, docked = seen["one"]
+    assert docked and y >= vy + vh - 1 and abs(x - vx) < 1 and abs(w - vw) < 2, seen
+    (ax, ay, aw, _, ad), (bx, by, bw, _, bd), (qx, qy, qw, _, qd) = seen["two"]
+    assert ad and bd and qd and ay == by == qy >= vy + vh - 1 and bx > ax + 0.4 * vw and (qx, qw) == (bx, bw), seen
+
+
 def test_gui_curve_windows_beside_a_bottom_panel_close_and_reopen(xdisplay, user_dirs):
     """With a panel in the bottom dock (the Signal panel's curve and spectrum), the first curve
     window opens beside it, the second as its tab (halves would be too narrow); closed one

@@ -119,7 +119,8 @@ class App:
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
         self._focus_next: dict[str, int] = {}  # window title -> frames left to bring it to the front
-        self._redock = 0  # frames left that dock every window again (after "reset layout")
+        self._redock = 0  # frames left that dock every window but the bottom dock's again (after "reset layout")
+        self._bottom_seen: set[str] = set()  # the windows docked in the bottom dock this session
         self._arrange = False  # after "reset layout": lay the bottom dock out again once it is rebuilt
         self._targets: dict[str, int] = {}  # ... the dock node each of its windows goes to, this frame
         self._refront: list[str] = []  # ... and the tabs to bring to the front then
@@ -546,7 +547,9 @@ class App:
         """Dock the next window in a space of the layout the first time it shows (and again
         after "reset layout": the bottom dock's windows where ``_arrange_bottom`` puts them);
         False while the layout does not exist yet (the first frame): the window waits, or it
-        would float for good."""
+        would float for good.  A bottom-dock window is docked there the first time it shows in
+        a session whatever the saved layout says: the node it was saved in may be gone
+        (``_merge_old_splits``), and it would float over the scene."""
         target = self._targets.pop(title, None)
         if target is not None:
             imgui.set_next_window_dock_id(target, imgui.Cond_.always)
@@ -564,7 +567,9 @@ class App:
             if not halves:  # split in an earlier session (the saved layout): docked to the split
                 halves = self._merge_old_splits(dock_id)  # node itself, it would cover the scene
             dock_id = halves[-1] if halves else dock_id
-        imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if redock else imgui.Cond_.first_use_ever)
+        first = space == ui_panels.BOTTOM and title not in self._bottom_seen
+        self._bottom_seen.add(title)
+        imgui.set_next_window_dock_id(dock_id, imgui.Cond_.always if redock or first else imgui.Cond_.first_use_ever)
         return True
 
     @staticmethod
@@ -573,17 +578,22 @@ class App:
         back into the parent); the ids of the leaves left, which hold windows.  The bindings
         give a node no child pointers, so the nodes are found by id: ImGui numbers the nodes it
         creates with the smallest free integers."""
+        get = imgui.internal.dock_builder_get_node
+
         def under(n):
             p = n.parent_node
             while p is not None and p.id_ != dock_id:
                 p = p.parent_node
             return p is not None
-        nodes = [n for n in (imgui.internal.dock_builder_get_node(i) for i in range(1, 4096)) if n is not None and under(n)]
-        for n in nodes:
-            if n.is_leaf_node() and n.is_empty() and imgui.internal.dock_builder_get_node(n.id_) is not None:
-                imgui.internal.dock_builder_remove_node(n.id_)
-        return [n.id_ for n in (imgui.internal.dock_builder_get_node(i) for i in range(1, 4096))
-                if n is not None and under(n) and n.is_leaf_node()]
+
+        def nodes_under():  # (ids, fetched anew after every removal: a merged sibling is freed)
+            return [i for i in range(1, 4096) if (n := get(i)) is not None and under(n)]
+        for _ in range(64):
+            empty = [i for i in nodes_under() if get(i).is_leaf_node() and get(i).is_empty()]
+            if not empty:
+                break
+            imgui.internal.dock_builder_remove_node(empty[0])
+        return [i for i in nodes_under() if get(i).is_leaf_node()]
 
     def _arrange_bottom(self) -> bool:
         """After a layout reset, once the layout is built anew: the bottom dock's windows laid out
@@ -678,7 +688,7 @@ class App:
             if node is None:
                 if self.scene_only is None and all(o is cw or not o.open for o in self.curves):
                     self._drop_curve_splits()
-                if not self._dock_next(ui_panels.BOTTOM):
+                if not self._dock_next(ui_panels.BOTTOM, cw.title):
                     return False
             elif node.size.x >= 2 * CURVE_MIN_W:
                 halves = imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5)
@@ -688,7 +698,7 @@ class App:
                 imgui.set_next_window_dock_id(node.id_, imgui.Cond_.always)
         except Exception as exc:  # (the docking API is imgui's internal one)
             self.log(f"curve window placement: {exc}", error=True)
-            if not self._dock_next(ui_panels.BOTTOM):
+            if not self._dock_next(ui_panels.BOTTOM, cw.title):
                 return False
         self._unplaced.discard(cw.id)
         return True
