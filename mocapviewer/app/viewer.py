@@ -566,6 +566,7 @@ class App:
                       and h.is_leaf_node()]
             if not halves:  # split in an earlier session (the saved layout): docked to the split
                 halves = self._merge_old_splits(dock_id)  # node itself, it would cover the scene
+                self._curve_nodes += halves  # (the leaves left, found once)
             dock_id = halves[-1] if halves else dock_id
         first = space == ui_panels.BOTTOM and title not in self._bottom_seen
         self._bottom_seen.add(title)
