@@ -123,8 +123,7 @@ class App:
         self._bottom_seen: set[str] = set()  # the windows docked in the bottom dock this session
         self._arrange = False  # after "reset layout": lay the bottom dock out again once it is rebuilt
         self._targets: dict[str, int] = {}  # ... the dock node each of its windows goes to, this frame
-        self._refront: list[str] = []  # ... and the tabs to bring to the front then
-        self._refocus: set[str] = set()  # ... and to focus
+        self._refront: set[str] = set()  # ... and the tabs to bring to the front and focus then
         self._placed_at = -1  # the frame a curve window was last placed in
         self.scene_only: dict | None = None  # the windows "Scene only" hid, to bring back
         self.project_ui = ui_project.ProjectUI(self)
@@ -549,7 +548,7 @@ class App:
         False while the layout does not exist yet (the first frame): the window waits, or it
         would float for good.  A bottom-dock window is docked there the first time it shows in
         a session whatever the saved layout says: the node it was saved in may be gone
-        (``_merge_old_splits``), and it would float over the scene."""
+        (``_merge_empty_splits``), and it would float over the scene."""
         target = self._targets.pop(title, None)
         if target is not None:
             imgui.set_next_window_dock_id(target, imgui.Cond_.always)
@@ -565,7 +564,7 @@ class App:
             halves = [i for i in self._curve_nodes if (h := imgui.internal.dock_builder_get_node(i)) is not None
                       and h.is_leaf_node()]
             if not halves:  # split in an earlier session (the saved layout): docked to the split
-                halves = self._merge_old_splits(dock_id)  # node itself, it would cover the scene
+                halves = self._merge_empty_splits(dock_id)  # node itself, it would cover the scene
                 self._curve_nodes += halves  # (the leaves left, found once)
             dock_id = halves[-1] if halves else dock_id
         first = space == ui_panels.BOTTOM and title not in self._bottom_seen
@@ -574,7 +573,7 @@ class App:
         return True
 
     @staticmethod
-    def _merge_old_splits(dock_id: int) -> list:
+    def _merge_empty_splits(dock_id: int) -> list:
         """Remove the empty leaf nodes under a split dock node (each removal merges its sibling
         back into the parent); the ids of the leaves left, which hold windows.  The bindings
         give a node no child pointers, so the nodes are found by id: ImGui numbers the nodes it
@@ -632,8 +631,8 @@ class App:
             w = imgui.internal.get_current_window()
             if w.dock_node is not None and w.dock_node.tab_bar is not None:
                 w.dock_node.tab_bar.next_selected_tab_id = w.tab_id
-            if title in self._refocus:
-                self._refocus.discard(title)
+            if title in self._refront and not self._arrange:
+                self._refront.discard(title)
                 imgui.set_window_focus()
 
     def _focus(self, title: str) -> bool:
@@ -657,7 +656,6 @@ class App:
                 self._arrange = False
                 for title in self._refront:  # the tabs that were in front
                     self._focus_next[title] = FOCUS_FRAMES
-                self._refocus, self._refront = set(self._refront), []
         for cw in list(self.curves):
             if not cw.open:
                 self.curves.remove(cw)
@@ -714,17 +712,13 @@ class App:
         return next((w.dock_node for w in reversed(wins) if w is not None and w.dock_node is not None), None)
 
     def _drop_curve_splits(self) -> None:
-        """Remove the dock nodes the curve windows split off, once none is open and no other
-        window is docked in them (a split whose halves were both closed stays, and the bottom
-        dock's next window would cover the scene): each removal merges its sibling back into
-        the parent."""
-        nodes = [n for n in (imgui.internal.dock_builder_get_node(i) for i in self._curve_nodes) if n is not None]
-        if any(not (n.is_leaf_node() and n.is_empty()) for n in nodes):
-            return
-        for n in nodes:
-            if imgui.internal.dock_builder_get_node(n.id_) is not None:
-                imgui.internal.dock_builder_remove_node(n.id_)
-        self._curve_nodes = []
+        """Once no curve window is open: merge back the bottom dock's empty halves (a split
+        whose halves were both closed stays, and the bottom dock's next window would cover the
+        scene); halves a panel is docked in stay."""
+        dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(ui_panels.BOTTOM)
+        node = None if dock_id is None else imgui.internal.dock_builder_get_node(dock_id)
+        if node is not None and node.is_split_node():
+            self._curve_nodes = self._merge_empty_splits(dock_id)
 
     def _draw_panels(self) -> None:
         """The feature panels (``plugins.PANELS``), each docked as a tab of its space."""
@@ -783,7 +777,7 @@ class App:
             self.toggle_scene_only()
         for title in front:  # the tabs in front stay in front
             self._focus_next[title] = FOCUS_FRAMES
-        self._arrange, self._refront = True, front  # the bottom dock's windows: _arrange_bottom
+        self._arrange, self._refront = True, set(front)  # the bottom dock's windows: _arrange_bottom
         io = imgui.get_io()
         dp = hello_imgui.get_runner_params().docking_params
         ui_panels.apply_layout(self, dp, io.display_size.x, io.display_size.y)
