@@ -118,13 +118,10 @@ def draw_signal_panel(app) -> None:
     _scope_picker(imgui, entry, ui)
     view = ev.layer_view(entry, "signal")
     scope = scope_of(ui)
-    try:
-        cols = sig.parse_scope(entry.source.skeleton, scope)
-    except sig.ScopeError as exc:
-        imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), str(exc))
+    cols, label0 = _scope_columns(imgui, entry, scope)
+    if cols is None:
         return
     params = view.edit.params if view.edit is not None else SignalParams()
-    label0 = sig.channel_label(entry.source.skeleton, cols[0])
     _layer_line(imgui, app, entry, view)
     imgui.text_wrapped(f"{len(cols)} DOF(s) in scope; the sliders show {label0}")
     # bands, FFT and the plots as tabs: in the column's short tab at 1600x900 the band sliders
@@ -319,14 +316,20 @@ def draw_spectrum_panel(app) -> None:
     if entry is None:
         imgui.text("no motion is loaded")
         return
-    ui = _state(entry.name)
+    cols, label0 = _scope_columns(imgui, entry, scope_of(_state(entry.name)))
+    if cols is not None:
+        _curve_and_spectrum(app, entry, ev.layer_view(entry, "signal"), label0, cols[0], key="dock")
+
+
+def _scope_columns(imgui, entry, scope: str) -> tuple:
+    """(the scope's channel columns, the first one's label), or (None, None) with the scope's
+    error shown in red."""
     try:
-        cols = sig.parse_scope(entry.source.skeleton, scope_of(ui))
+        cols = sig.parse_scope(entry.source.skeleton, scope)
     except sig.ScopeError as exc:
         imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), str(exc))
-        return
-    label0 = sig.channel_label(entry.source.skeleton, cols[0])
-    _curve_and_spectrum(app, entry, ev.layer_view(entry, "signal"), label0, cols[0], key="dock")
+        return None, None
+    return cols, sig.channel_label(entry.source.skeleton, cols[0])
 
 
 @plugins.curve_decorator
