@@ -33,6 +33,14 @@ def window(title):
     return imgui.internal.find_window_by_name(title)
 
 
+def curve_window_state(cw):
+    """A curve window's rectangle, its dock node's id (None: floating) and whether it is the
+    one that node shows."""
+    w = window(cw.title)
+    n = w.dock_node
+    return (w.pos.x, w.pos.y, w.size.x, w.size.y, None if n is None else n.id_, n is not None and n.visible_window is w)
+
+
 # ------------------------------------------------------------------ layout
 def docked_layout(app, seen, key):
     """Where each window is, in the last frame: its rectangle and whether it is docked."""
@@ -211,12 +219,7 @@ def test_gui_a_second_curve_window_opens_beside_the_first_and_a_third_as_a_tab(x
     seen = {}
 
     def rects():
-        out = []
-        for cw in app.curves:
-            w = window(cw.title)
-            out.append((w.pos.x, w.pos.y, w.size.x, w.size.y, w.dock_node.id_,
-                        w.dock_node.visible_window is w, tuple(cw.drawn.get("plant_labels", ()))))
-        return out
+        return [curve_window_state(cw) + (tuple(cw.drawn.get("plant_labels", ())),) for cw in app.curves]
 
     def test(ctx):
         ctx.yield_(3)
@@ -267,11 +270,9 @@ def test_gui_reset_layout_puts_the_curve_windows_back_side_by_side_in_order(xdis
     def arrangement():
         out = []
         for cw in app.curves:
-            w = window(cw.title)
-            n = w.dock_node
+            st, n = curve_window_state(cw), window(cw.title).dock_node
             tabs = () if n is None or n.tab_bar is None else tuple(t.window.name for t in n.tab_bar.tabs)
-            out.append((round(w.pos.x), round(w.pos.y), round(w.size.x), round(w.size.y),
-                        None if n is None else n.id_, n is not None and n.visible_window is w, tabs))
+            out.append(tuple(round(v) for v in st[:4]) + st[4:] + (tabs,))
         return out
 
     def test(ctx):
