@@ -598,8 +598,8 @@ class App:
     def _arrange_bottom(self) -> bool:
         """After a layout reset, once the layout is built anew: the bottom dock's windows laid out
         in one frame as they open -- its open panels as tabs, then the curve windows in the order
-        they opened, each beside the one before (that one's node split in two) while the halves
-        are at least CURVE_MIN_W wide, else as a tab in that node (``_place_curve_window``).
+        they opened, each beside the one before (``_beside``, as ``_place_curve_window`` opens
+        them).
         Fills ``_targets``; False while the bottom dock does not exist yet."""
         dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name(ui_panels.BOTTOM)
         node = None if dock_id is None else imgui.internal.dock_builder_get_node(dock_id)
@@ -609,18 +609,28 @@ class App:
                   if self.panel_state.get(t) and ui_panels.panel_space(spec.dock) == ui_panels.BOTTOM]
         targets, cur, width = dict.fromkeys(panels, dock_id), dock_id, node.size.x
         for k, cw in enumerate(o for o in self.curves if o.open):
-            if (k or panels) and width >= 2 * CURVE_MIN_W:
+            if k or panels:
                 before = cur
-                halves = imgui.internal.dock_builder_split_node(before, imgui.Dir.right, 0.5)
-                left, cur = halves.id_at_opposite_dir, halves.id_at_dir
-                self._curve_nodes += [left, cur]
-                targets = {t: (left if n == before else n) for t, n in targets.items()}  # (no split node)
-                half = imgui.internal.dock_builder_get_node(cur)
-                width = half.size.x if half is not None and half.size.x > 0 else width / 2
+                cur, left = self._beside(before, width)
+                if left is not None:
+                    targets = {t: (left if n == before else n) for t, n in targets.items()}  # (no split node)
+                    half = imgui.internal.dock_builder_get_node(cur)
+                    width = half.size.x if half is not None and half.size.x > 0 else width / 2
             targets[cw.title] = cur
             self._unplaced.discard(cw.id)
         self._targets = targets
         return True
+
+    def _beside(self, node_id: int, width: float) -> tuple:
+        """Where a curve window opening beside the windows of a dock node ``width`` px wide
+        goes: (the right half of that node, split in two while each half is at least
+        CURVE_MIN_W wide, and its left half, which keeps the node's windows), else (the node
+        itself, as a tab; None)."""
+        if width < 2 * CURVE_MIN_W:
+            return node_id, None
+        halves = imgui.internal.dock_builder_split_node(node_id, imgui.Dir.right, 0.5)
+        self._curve_nodes += [halves.id_at_opposite_dir, halves.id_at_dir]
+        return halves.id_at_dir, halves.id_at_opposite_dir
 
     def _front_tab(self, title: str) -> None:
         """Inside a window just opened: select its tab in its dock (focusing it would not do
@@ -689,12 +699,8 @@ class App:
                     self._drop_curve_splits()
                 if not self._dock_next(ui_panels.BOTTOM, cw.title):
                     return False
-            elif node.size.x >= 2 * CURVE_MIN_W:
-                halves = imgui.internal.dock_builder_split_node(node.id_, imgui.Dir.right, 0.5)
-                self._curve_nodes += [halves.id_at_opposite_dir, halves.id_at_dir]
-                imgui.set_next_window_dock_id(halves.id_at_dir, imgui.Cond_.always)
             else:
-                imgui.set_next_window_dock_id(node.id_, imgui.Cond_.always)
+                imgui.set_next_window_dock_id(self._beside(node.id_, node.size.x)[0], imgui.Cond_.always)
         except Exception as exc:  # (the docking API is imgui's internal one)
             self.log(f"curve window placement: {exc}", error=True)
             if not self._dock_next(ui_panels.BOTTOM, cw.title):
