@@ -47,6 +47,7 @@ def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
     """(pairs, errors): every AMC under ``root`` with its ASF, and every BVH file (with "" for
     its ASF), as absolute paths (workers on a cluster run in other folders); AMCs without an
     ASF are errors."""
+    from .io.loader import asf_beside
     root = Path(root).absolute()
     if not root.is_dir():
         raise BatchError(f"{root}: not a folder")
@@ -57,15 +58,10 @@ def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
             errors.append({"file": str(p), "asf": "", "ok": False, "error": f"not a regular file ({_kind(p)})"})
     amcs = [p for p in entries if p.is_file() and p.suffix.lower() == ".amc"]
     for amc in amcs:
-        subject = amc.stem.split("_")[0]
-        asfs = sorted(p for p in amc.parent.iterdir() if p.is_file() and p.suffix.lower() == ".asf")
-        named = [a for a in asfs if a.stem == subject] or [a for a in asfs if a.stem.lower() == subject.lower()]
-        if named:
-            pairs.append((str(named[0]), str(amc)))
-        elif len(asfs) == 1:
-            pairs.append((str(asfs[0]), str(amc)))
+        asf, why = asf_beside(str(amc))
+        if asf:
+            pairs.append((asf, str(amc)))
         else:
-            why = "no ASF beside it" if not asfs else f"{len(asfs)} ASFs beside it and none named {subject}.asf"
             errors.append({"file": str(amc), "asf": "", "ok": False, "error": why})
     pairs += [("", str(p)) for p in entries if p.is_file() and p.suffix.lower() == ".bvh"]
     return pairs, errors

@@ -4,7 +4,7 @@
                                                 ASF AMC pairs, an AMC beside SUBJECT.asf, BVH files, a .mvproj
     mocapviewer info MOTION [--json]             MOTION: ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh
     mocapviewer positions MOTION --frame N [--metres] --json
-    mocapviewer convert MOTION OUT.(amc|bvh)     (OUT.amc writes OUT.asf beside it)
+    mocapviewer convert MOTION OUT.(amc|bvh) [--overwrite]  (OUT.amc writes OUT.asf beside it)
     mocapviewer footplants MOTION [--method threshold|knee|auto] [--json]
     mocapviewer period MOTION [--joint J --dof D] [--method fft|autocorr] [--json]
     mocapviewer run SCRIPT|- [--json] [--keep-going]
@@ -60,13 +60,13 @@ def _json(obj) -> str:
 def _sources(files: list[str]) -> dict:
     """The files of a subcommand's MOTION (``asf``, ``amc``, ``bvh``): ``ASF AMC``, an AMC
     beside its subject's ASF, or ``FILE.bvh``."""
-    from .io.loader import subject_asf
+    from .io.loader import asf_beside
     if len(files) == 1 and files[0].lower().endswith(".bvh"):
         return {"bvh": files[0]}
     if len(files) == 1 and files[0].lower().endswith(".amc"):
-        asf = subject_asf(files[0])
+        asf, why = asf_beside(files[0])
         if asf is None:
-            raise CliError(f"{files[0]}: no ASF beside it (give ASF AMC)")
+            raise CliError(f"{files[0]}: {why} (give ASF AMC)")
         return {"asf": asf, "amc": files[0]}
     if len(files) == 2 and files[0].lower().endswith(".asf") and files[1].lower().endswith(".amc"):
         return {"asf": files[0], "amc": files[1]}
@@ -132,9 +132,9 @@ def cmd_convert(a) -> int:
     *files, out_path = a.files
     m = _load(files)
     out = out_path.lower()
-    protect = tuple(files)
+    protect, asked = tuple(files), a.overwrite
     if out.endswith(".bvh"):
-        write_bvh(m, out_path, protect=protect)
+        write_bvh(m, out_path, protect=protect, overwrite_source=asked)
         print(f"wrote {out_path}")
     elif out.endswith(".amc"):
         sk = m.skeleton
@@ -147,11 +147,14 @@ def cmd_convert(a) -> int:
         # source: 07_01 played on 12.asf), after the AMC, which the user named; none where it
         # is the source's ASF itself (the skeleton read)
         asf_out = str(Path(out_path).with_suffix(".asf"))
-        write_amc(sk, m.channels, out_path, protect=protect)
-        if is_protected(asf_out, protect):
+        own = is_protected(asf_out, protect)
+        if not own and not asked:
+            _keep_other_skeleton(asf_out, sk)  # before anything is written
+        write_amc(sk, m.channels, out_path, protect=protect, overwrite_source=asked)
+        if own:
             print(f"wrote {out_path} (its skeleton: {asf_out}, the source's)")
         else:
-            write_asf(sk, asf_out, protect=protect)
+            write_asf(sk, asf_out, protect=protect, overwrite_source=asked)
             print(f"wrote {asf_out} and {out_path}")
         note = rate_note(m.fps)
         if note:
@@ -159,6 +162,22 @@ def cmd_convert(a) -> int:
     else:
         raise CliError(f"{out_path}: expected an output ending in .amc or .bvh")
     return 0
+
+
+def _keep_other_skeleton(asf_path: str, sk) -> None:
+    """Refuse to replace an ASF that holds another skeleton than ``sk``: the other AMCs of that
+    subject, beside it, would no longer load (``--overwrite`` replaces it)."""
+    from .io.asf import format_asf
+    p = Path(asf_path)
+    if not p.is_file():
+        return
+    try:
+        same = p.read_text(encoding="utf-8", errors="replace") == format_asf(sk)
+    except OSError:
+        return  # unreadable: the write says why
+    if not same:
+        raise CliError(f"{asf_path}: exists and holds another skeleton, which the AMCs beside it "
+                       "may use: not replaced (give OUT another name, or --overwrite)")
 
 
 def _one_command(files, commands: list[list[str]]):
@@ -309,6 +328,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(fn=cmd_positions)
     s = sub.add_parser("convert", help="write AMC or BVH")
     s.add_argument("files", nargs="+", metavar="MOTION... OUT")
+    s.add_argument("--overwrite", action="store_true",
+                   help="replace OUT (and OUT.asf) even where it is a source, read-only or another skeleton")
     s.set_defaults(fn=cmd_convert)
     s = sub.add_parser("footplants", help="heel and toe plant intervals")
     s.add_argument("motion", nargs="+", metavar="MOTION")

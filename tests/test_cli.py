@@ -121,6 +121,45 @@ def test_convert_refuses_to_overwrite_source(tmp_path):
     assert asf.read_bytes() == (ASSETS / "07.asf").read_bytes()
 
 
+def test_convert_keeps_an_asf_that_holds_another_skeleton(tmp_path):
+    """``convert X OUT.amc`` writes OUT.asf: where one is there already with another skeleton
+    (the ASF other AMCs of that subject use), nothing is written unless ``--overwrite``; the
+    same skeleton again is fine.  An AMC given alone then finds OUT.asf by its own name first."""
+    other = tmp_path / "07.asf"
+    other.write_bytes((DATA / "16.asf").read_bytes())
+    out = tmp_path / "07.amc"
+    rc, _, err = cli("convert", A07, M0701, str(out))
+    assert rc == 2 and err.count("\n") == 1 and "07.asf: exists and holds another skeleton" in err, err
+    assert "--overwrite" in err and not out.exists() and other.read_bytes() == (DATA / "16.asf").read_bytes()
+    rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))
+    assert rc == 0, err
+    rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))  # the same skeleton again
+    assert rc == 0, err
+    rc, msg, err = cli("convert", A07, M0701, str(out), "--overwrite")
+    assert rc == 0 and out.exists() and other.read_bytes() != (DATA / "16.asf").read_bytes(), err
+    # 07_walk.amc alone, beside 07.asf (its subject's name, another skeleton) and 07_walk.asf
+    # (its own, which convert wrote): its own
+    (tmp_path / "07.asf").write_bytes((DATA / "16.asf").read_bytes())
+    rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "07_walk.amc"))
+    assert rc == 0, err
+    rc, msg, err = cli("positions", str(tmp_path / "07_walk.amc"), "--frame", "9", "--json")
+    rc0, ref, _ = cli("positions", A07, M0701, "--frame", "9", "--json")
+    assert rc == 0 and rc0 == 0 and json.loads(msg) == json.loads(ref), err  # on 07's skeleton, not 16's
+    (tmp_path / "mine.asf").unlink()
+    rc, _, err = cli("info", str(tmp_path / "mine.amc"))
+    assert rc == 2 and "2 ASFs beside it and none named mine.asf (give ASF AMC)" in err, err
+
+
+def test_convert_refuses_a_read_only_output(tmp_path):
+    ro = tmp_path / "ro.bvh"
+    ro.write_text("kept\n")
+    ro.chmod(0o444)
+    rc, _, err = cli("convert", A07, M0701, str(ro))
+    assert rc == 2 and "read-only" in err and ro.read_text() == "kept\n", err
+    rc, _, err = cli("convert", A07, M0701, str(ro), "--overwrite")
+    assert rc == 0 and ro.read_text().startswith("HIERARCHY"), err
+
+
 def test_writes_never_create_folders(tmp_path):
     """A typo in a folder name is an error, not a new folder (convert, save, save_project)."""
     out = tmp_path / "no" / "such" / "o.amc"

@@ -287,6 +287,25 @@ def test_writes_are_atomic_and_never_replace_sources(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
+def test_a_read_only_file_is_not_replaced_unless_asked(tmp_path):
+    """The rename of an atomic write would replace a read-only file (as root too): refused, the
+    file kept, unless asked; a writable file is replaced as before."""
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    ro = tmp_path / "ro.amc"
+    ro.write_text("kept\n")
+    ro.chmod(0o444)
+    with pytest.raises(OverwriteError, match="read-only"):
+        write_amc(m.skeleton, m.channels, ro)
+    assert ro.read_text() == "kept\n" and oct(ro.stat().st_mode & 0o777) == "0o444"
+    write_amc(m.skeleton, m.channels, ro, overwrite_source=True)  # asked: replaced, still read-only
+    assert ro.read_text() != "kept\n" and oct(ro.stat().st_mode & 0o777) == "0o444"
+    rw = tmp_path / "rw.amc"
+    rw.write_text("old\n")
+    write_amc(m.skeleton, m.channels, rw)
+    assert rw.read_text() != "old\n"
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
 def test_format_amc_prints_enough_digits():
     m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
     ch = m.channels + np.pi * 1e-7  # values with many significant digits

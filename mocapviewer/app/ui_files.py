@@ -11,7 +11,7 @@ from pathlib import Path
 
 from imgui_bundle import imgui
 
-from ..io.loader import MOTION_SUFFIXES, subject_asf
+from ..io.loader import MOTION_SUFFIXES, pick_asf, subject_asf
 
 MISSING = imgui.ImVec4(1.0, 0.5, 0.4, 1.0)
 
@@ -34,9 +34,7 @@ def loads_for(picked: list[Path]) -> list[tuple[Path, Path | None]]:
     asfs = [p for p in picked if p.suffix.lower() == ".asf"]
     out = []
     for amc in (p for p in picked if p.suffix.lower() == ".amc"):
-        subject = amc.stem.split("_")[0]
-        same = [a for a in asfs if a.stem == subject]
-        asf = same[0] if same else (asfs[0] if len(asfs) == 1 else None)
+        asf = pick_asf(amc, asfs)
         if asf is None:
             found = subject_asf(str(amc))
             asf = Path(found) if found else None

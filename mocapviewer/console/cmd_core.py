@@ -9,7 +9,7 @@ from ..io.atomic import OverwriteError
 from ..io.errors import ParseError, display, quote
 from ..io.limits import MAX_METRES
 from ..io.loader import load as load_motion
-from ..io.loader import subject_asf
+from ..io.loader import asf_beside
 from ..store import FpsParams, SourceFiles
 from .registry import (ALIASES, COMMANDS, CommandError, Context, Reply, command, failed, lookup, to_float, to_fps,
                        to_frame)
@@ -54,9 +54,9 @@ def cmd_load(ctx: Context, args):
             raise CommandError(f"{quote(args[0])} is {what}: expected ASF AMC, an AMC with its subject's ASF "
                                f"beside it, or a BVH file")
         amc = path_arg(ctx, args[0])
-        asf = subject_asf(amc)
+        asf, why = asf_beside(amc)
         if asf is None:
-            raise CommandError(f"no ASF found beside {quote(args[0])} (give ASF and AMC)")
+            raise CommandError(f"{quote(args[0])}: {why} (give ASF and AMC)")
     elif len(args) == 2:
         asf, amc = path_arg(ctx, args[0]), path_arg(ctx, args[1])
     else:

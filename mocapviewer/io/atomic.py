@@ -21,15 +21,19 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     """Write ``text`` to ``path`` atomically.
 
     ``protect`` lists source files (e.g. the ASF/AMC a motion was loaded from); writing over
-    one of them raises OverwriteError unless ``overwrite_source`` is True.  A reader never sees
-    a half-written file: the data goes to a temporary file in the same folder, is flushed and
-    fsynced, then renamed over the target.
+    one of them, or over a read-only file, raises OverwriteError unless ``overwrite_source`` is
+    True (the rename below would replace a read-only file: its permission is honoured here).
+    A reader never sees a half-written file: the data goes to a temporary file in the same
+    folder, is flushed and fsynced, then renamed over the target.
     """
     path = Path(path)
     target = path.resolve()
     if not overwrite_source and is_protected(path, protect):
         raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
                              "(save under another name, or ask to overwrite the source)")
+    if not overwrite_source and is_read_only(target):
+        raise OverwriteError(f"{path}: refusing to replace a read-only file "
+                             "(save under another name, make it writable, or ask to overwrite)")
     try:
         _write(path, target, text)
     except OSError as exc:
@@ -43,6 +47,16 @@ def is_protected(path, protect: tuple) -> bool:
     """Whether ``path`` is one of the files ``protect`` lists (the same file once resolved)."""
     target = Path(path).resolve()
     return any(p and Path(p).resolve() == target for p in protect)
+
+
+def is_read_only(path) -> bool:
+    """Whether ``path`` is an existing file its owner may not write (by its mode bits, not
+    ``os.access``: root may write anything, and would replace it unasked)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return False
+    return not os.path.isdir(path) and not st.st_mode & 0o200
 
 
 def _write(path: Path, target: Path, text: str) -> None:

@@ -27,15 +27,36 @@ def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = Non
                   warnings=w1 + w2)
 
 
-def subject_asf(amc: str) -> str | None:
-    """The ASF beside an AMC named after its subject (07_01.amc -> 07.asf), if it exists."""
+def pick_asf(amc: Path, asfs) -> Path | None:
+    """The ASF an AMC goes with among ``asfs``: the one of its own name (``convert`` writes
+    OUT.asf beside OUT.amc), else its subject's (07_01.amc -> 07.asf), each in the exact case
+    first, else the only one."""
+    asfs = list(asfs)
+    for want in (amc.stem, amc.stem.split("_")[0]):
+        named = [a for a in asfs if a.stem == want] or [a for a in asfs if a.stem.lower() == want.lower()]
+        if named:
+            return named[0]
+    return asfs[0] if len(asfs) == 1 else None
+
+
+def asf_beside(amc: str) -> tuple[str | None, str]:
+    """(the ASF in an AMC's folder that it goes with (``pick_asf``), or None; why none)."""
     amc_p = Path(amc)
-    subject = amc_p.stem.split("_")[0]
-    for cand in (amc_p.with_name(subject + ".asf"), amc_p.with_name(subject + ".ASF")):
-        if cand.exists():
-            return str(cand)
-    asfs = sorted(amc_p.parent.glob("*.asf"))
-    return str(asfs[0]) if len(asfs) == 1 else None
+    try:
+        asfs = sorted(p for p in amc_p.parent.iterdir() if p.suffix.lower() == ".asf" and p.is_file())
+    except OSError:
+        asfs = []
+    found = pick_asf(amc_p, asfs)
+    if found is not None:
+        return str(found), ""
+    names = dict.fromkeys((amc_p.stem + ".asf", amc_p.stem.split("_")[0] + ".asf"))
+    return None, ("no ASF beside it" if not asfs else
+                  f"{len(asfs)} ASFs beside it and none named {' or '.join(names)}")
+
+
+def subject_asf(amc: str) -> str | None:
+    """The ASF beside an AMC given alone (``asf_beside``), if there is one."""
+    return asf_beside(amc)[0]
 
 
 def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
@@ -49,9 +70,9 @@ def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
             pairs.append((f, files[i + 1]))
             i += 2
         elif f.lower().endswith(".amc"):
-            asf = subject_asf(f)
+            asf, why = asf_beside(f)
             if not asf:
-                raise PairError(f"{f}: no ASF beside it (give ASF AMC)")
+                raise PairError(f"{f}: {why} (give ASF AMC)")
             pairs.append((asf, f))
             i += 1
         else:
