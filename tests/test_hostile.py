@@ -83,6 +83,20 @@ def test_every_reader_counts_lines_the_same(tmp_path, nl):
     assert e.value.line == len(rows) - 4
 
 
+@pytest.mark.parametrize("nl", [b"\n", b"\r\n", b"\r"], ids=["LF", "CRLF", "CR"])
+def test_a_bvh_that_ends_inside_its_last_row_drops_it(tmp_path, nl):
+    """A last row with all its values but no line end after it may have its last number cut
+    ("0.18" of "0.1871"): dropped, with a warning naming its line; ended, it is kept."""
+    text = format_bvh(mv.load(A07, M0701)).encode()
+    rows = text.rstrip(b"\n").split(b"\n")
+    cut = b" ".join(rows[-1].split()[:-1] + [rows[-1].split()[-1][:3]])
+    data = b"\n".join(rows[:-1] + [cut]).replace(b"\n", nl)
+    b = read_bvh(write(tmp_path, "cut.bvh", data))
+    assert b.data.shape[0] == 315
+    assert any("no line end after it" in str(w) and w.line == len(rows) for w in b.warnings), b.warnings
+    assert read_bvh(write(tmp_path, "ended.bvh", data + nl)).data.shape[0] == 316
+
+
 def test_a_byte_order_mark_is_no_text(tmp_path):
     """A UTF-8 byte-order mark at the start (a Windows editor's save) is skipped by the ASF and
     AMC readers as by the BVH one, with the same line numbers after it."""
@@ -385,8 +399,20 @@ def test_amc_cut_in_its_last_line_loads_its_complete_frames(tmp_path):
         data = body[:cut] + b"\n" * (why == "unknown bone")
         ch, w = read_amc(write(tmp_path, "cut.amc", data), SKEL)
         assert ch.shape[0] == 5 and np.array_equal(ch, full[:5]), (cut, data[-20:])
-        assert any("last frame cut" in str(x) and why in str(x) and "frame 6 dropped" in str(x)
+        assert any("last frame cut" in str(x) and why in str(x) and "frame 5 (file frame 6) dropped" in str(x)
                    and "5 complete frames" in str(x) for x in w), w
+    # cut inside the last number of a bone line, with all its values there ("9" of "90.2918"):
+    # the file ends with no line end, so that number may be short; the frame is dropped (with
+    # every line end: a complete file ends its last line)
+    for nl in (b"\n", b"\r\n", b"\r"):
+        last = body.rindex(b"ltoes")
+        data = (body[:last] + b"ltoes -2").replace(b"\n", nl)
+        ch, w = read_amc(write(tmp_path, "unended.amc", data), SKEL)
+        assert ch.shape[0] == 5 and np.array_equal(ch, full[:5]), nl
+        assert any("no line end after it" in str(x) and "file frame 6" in str(x) and x.line == body.count(b"\n") + 1
+                   for x in w), w
+        ch, w = read_amc(write(tmp_path, "ended.amc", data + nl), SKEL)  # ended: kept as written
+        assert ch.shape[0] == 6 and not any("cut" in str(x) for x in w), w
     number_cut = AMC6 + b"1"  # the 7th frame's number, cut ("1" of "7" cannot be: only a prefix)
     with pytest.raises(ParseError, match="expected frame number 7"):
         read_amc(write(tmp_path, "num.amc", number_cut), SKEL)

@@ -13,7 +13,8 @@ Reading has two paths that give identical results:
   error message whenever the fast path finds anything wrong.
 
 A file cut inside its last line (a bone line short of values, a number or a bone name cut
-short) loads its complete frames, the cut frame dropped with a warning, as the BVH reader does;
+short, or any bone line with no line end after it: its last number may be short) loads its
+complete frames, the cut frame dropped with a warning, as the BVH reader does;
 the same in any other line is a ParseError.  A last frame that lacks whole bone lines keeps
 the previous values for them (with a warning), like any frame with missing bones.
 
@@ -53,11 +54,13 @@ def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     if header_end is None:
         raise ParseError(path, header_lines or 1, "no frames (expected a frame number line after the header)")
     frames = _count_lines(data, header_end) // (1 + sum(1 for j in skel.joints if j.dofs))
-    if b"\x0b" not in data and b"\x0c" not in data:  # (numpy's parser takes them for blanks; they are not)
+    # a last line with no line end after it may be cut inside its last number: the exact reader
+    unended = bool(data[max(data.rfind(b"\n"), data.rfind(b"\r")) + 1:].strip(b" \t"))
+    if b"\x0b" not in data and b"\x0c" not in data and not unended:  # (numpy takes \v \f for blanks; they are not)
         fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
         if fast is not None and (fast.size == 0 or np.abs(fast).max() <= MAX_VALUE):
             return fast, warnings
-    return _slow(path, data.decode("latin-1"), header_lines, skel, radians, warnings)
+    return _slow(path, data.decode("latin-1"), header_lines, skel, radians, warnings, unended)
 
 
 def _count_lines(data: bytes, start: int) -> int:
@@ -263,7 +266,9 @@ class _Cut(ParseError):
         self.in_frame = in_frame
 
 
-def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: list):
+def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: list, unended: bool = False):
+    """The exact reader; ``unended``: the file's last line has no line end after it (a bone line
+    there is read as cut: its last number may be short)."""
     lines = split_lines(text)
     split = word_splitter(text)
     last = _last_content_line(lines, header_lines)
@@ -273,7 +278,11 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
         for no in range(header_lines + 1, len(lines) + 1):
             line = lines[no - 1].strip(" \t")
             if line and not line.startswith("#"):
-                _slow_line(path, no, line, split(line), skel, st)
+                toks = split(line)
+                _slow_line(path, no, line, toks, skel, st)
+                if unended and no == len(lines) and not _frame_number(toks):
+                    raise _Cut(path, no, "the file ends inside this line, with no line end after it: "
+                                         "its last number may be short")
     except _Cut as exc:
         if exc.in_frame:
             dropped, st.cur = st.cur_no, None
@@ -282,8 +291,8 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
         if no != last or not (st.frames or st.cur is not None):
             raise ParseError(exc.path, exc.line, exc.message) from None
         kept = len(st.frames) + (st.cur is not None)
-        warnings.append(ParseWarning(path, no, f"last frame cut ({exc.message}): frame {dropped} dropped, "
-                                               f"the {kept} complete frames are kept"))
+        warnings.append(ParseWarning(path, no, f"last frame cut ({exc.message}): frame {kept} (file frame "
+                                               f"{dropped}) dropped, the {kept} complete frames are kept"))
     st.close()
     if not st.frames:
         raise ParseError(path, len(lines) or 1, "no frames (expected a frame number line after the header)")
@@ -323,11 +332,15 @@ class _Frames:
         self.cur_no, self.expected = n, n + 1
 
 
+def _frame_number(toks) -> bool:
+    return len(toks) == 1 and toks[0].isascii() and toks[0].isdigit()
+
+
 def _slow_line(path, no, line, toks, skel: Skeleton, st: _Frames):
     """One frame-number or bone line of the exact reader."""
     if line.startswith(":"):
         raise ParseError(path, no, f"expected a frame number or a bone line, found header keyword {quote(toks[0])}")
-    if len(toks) == 1 and toks[0].isascii() and toks[0].isdigit():
+    if _frame_number(toks):
         tok = toks[0]
         if len(tok) > 9:
             raise ParseError(path, no, f"expected a frame number below 10^9, found {quote(tok)}")

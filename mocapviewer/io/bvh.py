@@ -390,6 +390,7 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
     """(frames, width) values of the MOTION rows and the warnings (see the module doc)."""
     width = sum(len(c) for c in h.channels)
     warnings: list[ParseWarning] = []
+    data = _without_unended_row(path, data, h, width, warnings)
     out = np.empty((max(min(h.frames, len(data) // (2 * width) + 1), 1), width))  # grown when Frames: is short
     kernel = _jit.use_kernels("bvh", h.frames) if use_kernel is None else use_kernel
     buf = np.frombuffer(data, dtype=np.uint8)
@@ -428,6 +429,19 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
     if kernel and r and np.abs(out[:r]).max() > MAX_VALUE:  # the exact reader names the line
         return _read_rows(path, data, h, use_kernel=False)
     return _finish_rows(path, h, out, r, width, warnings)
+
+
+def _without_unended_row(path: str, data: bytes, h: _Head, width: int, warnings: list) -> bytes:
+    """``data`` without a last row of ``width`` values or more that has no line end after it: a
+    file that ends inside a row may have its last number cut short ("0.18" of "0.1871"), which
+    would read as a number (dropped with a warning; a shorter row is said as cut below)."""
+    nl = max(data.rfind(b"\n"), data.rfind(b"\r")) + 1
+    if nl <= h.start or len(data[nl:].split()) < width:
+        return data
+    no = h.first_line + data.count(b"\n", h.start, nl)
+    warnings.append(ParseWarning(path, no, "last frame cut: the file ends inside this row, with no line "
+                                           "end after it (its last number may be short), dropped"))
+    return data[:nl]
 
 
 def _value(path: str, no: int, r: int, tok: bytes) -> float:
