@@ -123,10 +123,9 @@ def cmd_positions(a) -> int:
 
 
 def cmd_convert(a) -> int:
-    from .io.amc import rate_note, write_amc
-    from .io.asf import write_asf
-    from .io.atomic import is_protected
+    from .io.amc import rate_note
     from .io.bvh import bvh_layout, skeleton_for_asf, write_bvh
+    from .io.loader import write_asf_amc
     if len(a.files) < 2:
         raise CliError("convert: expected the motion's file(s) (ASF AMC, or BVH) and then OUT.amc or OUT.bvh")
     *files, out_path = a.files
@@ -143,41 +142,16 @@ def cmd_convert(a) -> int:
                 sk = skeleton_for_asf(sk)
             except ValueError as exc:
                 raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
-        # the ASF beside it, always (the AMC's skeleton may be another than the one beside the
-        # source: 07_01 played on 12.asf), after the AMC, which the user named; none where it
-        # is the source's ASF itself (the skeleton read)
-        asf_out = str(Path(out_path).with_suffix(".asf"))
-        own = is_protected(asf_out, protect)
-        if not own and not asked:
-            _keep_other_skeleton(asf_out, sk)  # before anything is written
-        write_amc(sk, m.channels, out_path, protect=protect, overwrite_source=asked)
-        if own:
-            print(f"wrote {out_path} (its skeleton: {asf_out}, the source's)")
-        else:
-            write_asf(sk, asf_out, protect=protect, overwrite_source=asked)
-            print(f"wrote {asf_out} and {out_path}")
+        # its skeleton beside it where the ASF it would load with is another (07_01 played on
+        # 12.asf, units set by hand): write_asf_amc
+        asf, wrote = write_asf_amc(sk, m.channels, out_path, protect=protect, overwrite=asked)
+        print(f"wrote {asf} and {out_path}" if wrote else f"wrote {out_path} (its skeleton: {asf}, already there)")
         note = rate_note(m.fps)
         if note:
             print(f"warning: {out_path}: {note}", file=sys.stderr)
     else:
         raise CliError(f"{out_path}: expected an output ending in .amc or .bvh")
     return 0
-
-
-def _keep_other_skeleton(asf_path: str, sk) -> None:
-    """Refuse to replace an ASF that holds another skeleton than ``sk``: the other AMCs of that
-    subject, beside it, would no longer load (``--overwrite`` replaces it)."""
-    from .io.asf import format_asf
-    p = Path(asf_path)
-    if not p.is_file():
-        return
-    try:
-        same = p.read_text(encoding="utf-8", errors="replace") == format_asf(sk)
-    except OSError:
-        return  # unreadable: the write says why
-    if not same:
-        raise CliError(f"{asf_path}: exists and holds another skeleton, which the AMCs beside it "
-                       "may use: not replaced (give OUT another name, or --overwrite)")
 
 
 def _one_command(files, commands: list[list[str]]):

@@ -117,7 +117,7 @@ def test_convert_refuses_to_overwrite_source(tmp_path):
     asf = tmp_path / "07.asf"
     asf.write_bytes((ASSETS / "07.asf").read_bytes())
     rc, msg, err = cli("convert", str(asf), M0701, str(tmp_path / "07.amc"))
-    assert rc == 0 and "the source's" in msg, err
+    assert rc == 0 and "already there" in msg, err
     assert asf.read_bytes() == (ASSETS / "07.asf").read_bytes()
 
 
@@ -130,7 +130,7 @@ def test_convert_keeps_an_asf_that_holds_another_skeleton(tmp_path):
     out = tmp_path / "07.amc"
     rc, _, err = cli("convert", A07, M0701, str(out))
     assert rc == 2 and err.count("\n") == 1 and "07.asf: exists and holds another skeleton" in err, err
-    assert "--overwrite" in err and not out.exists() and other.read_bytes() == (DATA / "16.asf").read_bytes()
+    assert "ask to overwrite" in err and not out.exists() and other.read_bytes() == (DATA / "16.asf").read_bytes()
     rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))
     assert rc == 0, err
     rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))  # the same skeleton again

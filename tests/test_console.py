@@ -202,6 +202,36 @@ def test_save_never_replaces_another_motions_source(ctx, tmp_path):
     assert run_line(c, f"save 07_02.amc {tmp_path / '07_01.amc'} overwrite")["ok"]  # when asked
 
 
+def test_a_saved_amc_opens_again_alone_on_its_own_skeleton(tmp_path):
+    """``save M OUT.amc`` writes OUT.asf beside it where the ASF an AMC alone would load with is
+    not its skeleton (none there; units set by hand), and nothing more where it is; ``load
+    OUT.amc`` then reads what was saved: the units too (they were lost: the AMC paired with the
+    source's ASF)."""
+    import shutil
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M0701}")["ok"]
+    r = run_line(c, f"save 07_01.amc {tmp_path / 'walk.amc'}")
+    assert r["ok"] and "its skeleton to" in r["result"] and (tmp_path / "walk.asf").exists(), r
+    shutil.copy(A07, tmp_path / "07.asf")
+    r = run_line(c, f"save 07_01.amc {tmp_path / '07_01b.amc'}")  # 07.asf there: the same skeleton
+    assert r["ok"] and "skeleton" not in r["result"] and not (tmp_path / "07_01b.asf").exists(), r
+    assert run_line(c, "set_units 07_01.amc cm")["ok"]
+    r = run_line(c, f"save 07_01.amc {tmp_path / '07_01c.amc'}")  # 07.asf there, in other units
+    assert r["ok"] and (tmp_path / "07_01c.asf").exists(), r
+    assert (tmp_path / "07.asf").read_bytes() == A07.read_bytes()
+    r = run_line(c, f"load {tmp_path / '07_01c.amc'} as again")
+    assert r["ok"], r
+    again, orig = c.entry("again").motion, c.entry("07_01.amc").motion
+    assert again.skeleton.metres_per_unit == orig.skeleton.metres_per_unit == 0.01
+    np.testing.assert_array_equal(again.channels, orig.channels)
+    # a PATH.asf that holds another skeleton is kept, and nothing written
+    (tmp_path / "other.asf").write_bytes((ASSETS / "09.asf").read_bytes())
+    r = run_line(c, f"save 07_01.amc {tmp_path / 'other.amc'}")
+    assert not r["ok"] and "holds another skeleton" in r["error"] and not (tmp_path / "other.amc").exists()
+    assert (tmp_path / "other.asf").read_bytes() == (ASSETS / "09.asf").read_bytes()
+    assert run_line(c, f"save 07_01.amc {tmp_path / 'other.amc'} overwrite")["ok"]
+
+
 def test_script_errors_are_one_line_with_the_usage_in_it():
     out, err = io.StringIO(), io.StringIO()
     rc = run_script(["reset_signal"], out=out, err=err, source="s.txt")

@@ -130,12 +130,14 @@ def cmd_select(ctx, args):
 
 
 @command("save", "save MOTION PATH.amc|PATH.bvh [overwrite]",
-         "Write the current (edited) motion as AMC (or BVH: a motion read from a BVH keeps its own hierarchy), "
-         "atomically; never over its source unless 'overwrite'.",
+         "Write the current (edited) motion as AMC, with its skeleton as PATH.asf beside it unless the ASF "
+         "there is the same (or BVH: a motion read from a BVH keeps its own hierarchy), atomically; never over "
+         "its source or a read-only file unless 'overwrite'.",
          "save 07_01.amc /tmp/07_01_edited.amc", complete=("motion", "file"))
 def cmd_save(ctx, args):
-    from ..io.amc import rate_note, write_amc
+    from ..io.amc import rate_note
     from ..io.bvh import bvh_layout, write_bvh
+    from ..io.loader import write_asf_amc
     if len(args) not in (2, 3) or (len(args) == 3 and args[2] != "overwrite"):
         raise CommandError("expected MOTION PATH.amc|PATH.bvh [overwrite]")
     e = ctx.entry(args[0])
@@ -147,15 +149,17 @@ def cmd_save(ctx, args):
     if kind == ".amc" and bvh_layout(m.skeleton) is not None:
         raise failed(f"{e.name} was read from a BVH file: save it as .bvh (or write ASF and AMC with "
                      "mocapviewer convert)")
+    asked, wrote = len(args) == 3, False
     try:
         if kind == ".bvh":
-            write_bvh(m, path, protect=store_sources(ctx), overwrite_source=len(args) == 3)
-        else:
-            write_amc(m.skeleton, m.channels, path, protect=store_sources(ctx), overwrite_source=len(args) == 3)
+            write_bvh(m, path, protect=store_sources(ctx), overwrite_source=asked)
+        else:  # with its skeleton beside it where the ASF it would load with is another
+            asf, wrote = write_asf_amc(m.skeleton, m.channels, path, protect=store_sources(ctx), overwrite=asked)
     except (OverwriteError, OSError) as exc:
         raise failed(str(exc)) from None
     note = rate_note(m.fps) if kind == ".amc" else None
-    return f"saved {e.name} to {path}" + (f"\nwarning: {note}" if note else "")
+    return f"saved {e.name} to {path}" + (f" and its skeleton to {asf}" if wrote else "") + \
+        (f"\nwarning: {note}" if note else "")
 
 
 @command("export_bvh", "export_bvh MOTION PATH.bvh", "Export the current motion as BVH (Blender, MotionBuilder).",

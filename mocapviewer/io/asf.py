@@ -416,3 +416,13 @@ def write_asf(skel: Skeleton, path, *, protect: tuple = (), overwrite_source: bo
     """Write the skeleton as ASF atomically; never over its own source or ``protect`` unless asked."""
     protect = tuple(protect) + ((skel.source,) if skel.source else ())
     return atomic_write_text(path, format_asf(skel), protect=protect, overwrite_source=overwrite_source)
+
+
+def holds_skeleton(path, skel: Skeleton) -> bool:
+    """Whether the ASF file at ``path`` reads as ``skel`` (the same bones, axes, limits, units
+    and name, however the file lays them out); False where it is missing or does not read."""
+    try:
+        other, _ = read_asf(path)
+    except (OSError, ParseError):
+        return False
+    return format_asf(other) == format_asf(skel)

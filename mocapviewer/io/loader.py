@@ -11,8 +11,9 @@ import time
 from pathlib import Path
 
 from ..core.motion import DEFAULT_FPS, Motion
-from .amc import read_amc
-from .asf import read_asf
+from .amc import read_amc, write_amc
+from .asf import holds_skeleton, read_asf, write_asf
+from .atomic import OverwriteError
 
 
 class PairError(ValueError):
@@ -57,6 +58,25 @@ def asf_beside(amc: str) -> tuple[str | None, str]:
 def subject_asf(amc: str) -> str | None:
     """The ASF beside an AMC given alone (``asf_beside``), if there is one."""
     return asf_beside(amc)[0]
+
+
+def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool = False) -> tuple[str, bool]:
+    """Write an AMC and, unless the ASF an AMC alone finds there (``asf_beside``) holds ``skel``
+    already, ``skel`` as PATH.asf beside it: ``load PATH.amc`` then reads it on the skeleton it
+    was written from (units set by hand, another subject's skeleton).  A PATH.asf that holds
+    another skeleton (which other AMCs beside it may use) is not replaced unless ``overwrite``
+    (OverwriteError, before anything is written).  Returns (that ASF, whether it was written)."""
+    found = subject_asf(str(path))
+    if found and holds_skeleton(found, skel):
+        write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
+        return found, False
+    asf_out = str(Path(path).with_suffix(".asf"))
+    if not overwrite and Path(asf_out).exists() and not holds_skeleton(asf_out, skel):
+        raise OverwriteError(f"{asf_out}: exists and holds another skeleton, which the AMCs beside it may "
+                             "use: not replaced (give the AMC another name, or ask to overwrite)")
+    write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
+    write_asf(skel, asf_out, protect=protect, overwrite_source=overwrite)
+    return asf_out, True
 
 
 def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
