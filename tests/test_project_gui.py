@@ -113,3 +113,40 @@ def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
 
     _run(app2, test2)
     assert got == {"offered": True, "restored": True, "dirty": True, "gone": True}, got
+
+
+def test_gui_save_motion_as_from_the_file_menu(xdisplay, user_dirs, tmp_path):
+    """File > Save motion as: the selected motion with its edits, as AMC with its ASF beside it,
+    which opens again alone; a path over its source is refused with the dialog kept open."""
+    import mocapviewer as mv
+    from mocapviewer.app.viewer import App
+    src = tmp_path / "src"
+    src.mkdir()
+    for f in (A07, M1):
+        shutil.copy(f, src)
+    app = App([(str(src / "07.asf"), str(src / "07_01.amc"))], remote=False, open_panels=False)
+    out = tmp_path / "walk.amc"
+    seen = {}
+
+    def test(ctx):
+        assert app.run(["set_units", "07_01.amc", "cm"])["ok"]
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
+        ctx.yield_(2)
+        ctx.menu_click("//##MainMenuBar/File/Save motion as...")
+        ctx.yield_(2)
+        seen["offered"] = app.project_ui.motion_as
+        ctx.item_input_value("//Save motion as/##save_motion_path", str(src / "07_01.amc"))
+        ctx.yield_(2)
+        seen["refused_open"] = app.project_ui.motion_as is not None
+        ctx.item_input_value("//Save motion as/##save_motion_path", str(out))
+        ctx.yield_(2)
+        seen["closed"] = app.project_ui.motion_as is None
+        seen["channels"] = app.store.get("07_01.amc").motion.channels.copy()
+
+    _run(app, test)
+    assert seen["offered"] == ("07_01.amc", str(src / "07_01_edited.amc"))
+    assert seen["refused_open"] and seen["closed"]
+    assert (src / "07_01.amc").read_bytes() == (ASSETS / "07_01.amc").read_bytes()
+    again = mv.load(tmp_path / "walk.asf", out)
+    assert again.skeleton.metres_per_unit == 0.01
+    np.testing.assert_array_equal(again.channels, seen["channels"])

@@ -324,6 +324,8 @@ def show_menus(app) -> None:
             app.project_ui.save()
         if imgui.menu_item("Save project as...", "Ctrl+Shift+S", False, bool(app.store.motions))[0]:
             app.project_ui.open_save_as()
+        if imgui.menu_item("Save motion as...", "", False, app.selected_entry() is not None)[0]:
+            app.project_ui.open_save_motion()
         if imgui.begin_menu("Recent", bool(app.recent)):
             for asf, amc in app.recent:
                 if imgui.menu_item(display(f"{Path(amc).name}  ({Path(asf).name})"), "", False)[0]:

@@ -76,6 +76,7 @@ class ProjectUI:
         self.save_as_open = False
         self.save_as_path = ""
         self.exit_after_save = False
+        self.motion_as: tuple | None = None  # (motion name, path) while "Save motion as" is open
         self.confirm_exit = False
         self.offer: Path | None = None
         self.recovered_from: str | None = None
@@ -116,6 +117,39 @@ class ProjectUI:
             imgui.same_line()
             if imgui.button("Cancel"):
                 self.save_as_open = self.exit_after_save = False
+                imgui.close_current_popup()
+            imgui.end_popup()
+
+    def open_save_motion(self) -> None:
+        """File > Save motion as: the selected motion (edits applied) as AMC (its ASF beside it
+        where needed) or BVH, through the console's ``save``; offered beside its source, as
+        NAME_edited (a BVH-born motion as .bvh: it keeps its own hierarchy)."""
+        e = self.app.selected_entry()
+        if e is None:
+            return
+        src = e.amc_path or e.bvh_path or ""
+        folder = Path(src).parent if src else Path.cwd()
+        suffix = ".bvh" if e.bvh_path else ".amc"
+        self.motion_as = (e.name, str(folder / f"{Path(e.name).stem}_edited{suffix}"))
+
+    def _save_motion_window(self) -> None:
+        if self.motion_as is None:
+            return
+        name, path = self.motion_as
+        imgui.open_popup("Save motion as")
+        if imgui.begin_popup_modal("Save motion as", None, imgui.WindowFlags_.always_auto_resize)[0]:
+            imgui.text(f"Save {display(name)} with its edits, as .amc (its .asf beside it) or .bvh:")
+            imgui.set_next_item_width(560)
+            entered, path = imgui.input_text("##save_motion_path", path, imgui.InputTextFlags_.enter_returns_true)
+            self.motion_as = (name, path)
+            if imgui.button("Save") or entered:
+                res = self.app.run(["save", name, os.path.expanduser(path.strip())])
+                if res.get("ok"):
+                    self.motion_as = None
+                    imgui.close_current_popup()
+            imgui.same_line()
+            if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
+                self.motion_as = None
                 imgui.close_current_popup()
             imgui.end_popup()
 
@@ -228,6 +262,7 @@ class ProjectUI:
         self._recovery_window()
         self._confirm_exit_window()
         self._save_as_window()
+        self._save_motion_window()
 
     def _keep_view(self) -> None:
         cam = self.app.camera
