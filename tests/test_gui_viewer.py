@@ -433,12 +433,15 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.menu_click("//##MainMenuBar/File/Screenshot (PNG)")
         ctx.yield_(4)
         seen["shot"] = app.last_screenshot
+        seen["shot_frames"] = app.screenshot_frames
         ds = imgui.get_io().display_size
         seen["window"] = (int(ds.y), int(ds.x))
         # video export with progress, then one cancelled
         ctx.menu_click("//##MainMenuBar/File/Export video...")
         ctx.yield_(2)
         ctx.item_click("//Export video/Export")
+        seen["export_overlays"] = list(app.export.overlays) if app.export is not None else None
+        seen["live_overlays"] = len(app.collect_overlays())
         wait_export(ctx)
         app.panel_state["_export_params"].update(path=str(tmp_path / "long.mp4"), b=300, fps=0.0)
         ctx.item_click("//Export video/Export")
@@ -468,6 +471,10 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     from PIL import Image
     img = np.asarray(Image.open(seen["shot"]))
     assert img.shape[:2] == seen["window"] and img.std() > 10
+    asked, taken = seen["shot_frames"]
+    assert taken >= asked + 2  # not in the frame the File menu was still open in
+    # the video leaves out the live frame's aids (the selection ring stood still in it)
+    assert seen["export_overlays"] == [] and seen["live_overlays"] >= 1
     assert seen["shot"].startswith(str(home))
     assert seen["progress"] is not None and 0 < seen["progress"] < 1
     import imageio_ffmpeg

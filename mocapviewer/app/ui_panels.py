@@ -473,6 +473,9 @@ class ExportJob:
         self.fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4)],
                                    depth_attachment=ctx.depth_renderbuffer((w, h)))
         self.writer = VideoWriter(path, self.size, self.fps)
+        # the root paths shown; not the live frame's aids (selection ring, plant rings, handles),
+        # which would stand still while the characters move on
+        self.overlays = app.collect_overlays(aids=False)
 
     @property
     def progress(self) -> float:
@@ -494,7 +497,7 @@ class ExportJob:
                     cam = copy.copy(app.camera)
                     cam.target = np.array([p[0], cam.target[1], p[2]])
                 self.fbo.use()
-                app.renderer.render(cam, self.size, chars, app.collect_overlays())
+                app.renderer.render(cam, self.size, chars, self.overlays)
                 w, h = self.size
                 img = np.frombuffer(self.fbo.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)[::-1]
                 _ = app.mgl.error

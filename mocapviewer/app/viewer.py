@@ -106,6 +106,8 @@ class App:
         self._dialog = None
         self.export = None  # ExportJob
         self._screenshot_path: str | None = None
+        self._screenshot_at = 0
+        self.screenshot_frames = None  # (frame asked, frame taken) of the last screenshot
         self.last_screenshot: str | None = None
         self.follow = bool(self.settings.get("follow", False))
         self.show_joint_names = bool(self.settings.get("show_joint_names", False))
@@ -318,7 +320,10 @@ class App:
         return px + np.array([vx, vy]), ok
 
     # ------------------------------------------------------------------ overlays
-    def collect_overlays(self) -> list[dict]:
+    def collect_overlays(self, aids: bool = True) -> list[dict]:
+        """The lines drawn over the scene: the root paths shown, and with ``aids`` the editing
+        aids of the live frame (the selection ring, the panels' overlays: plant rings, path
+        handles), which a video of other frames leaves out."""
         out = []
         for name, e in self.store.motions.items():
             if e.display.get("show_path") and e.display.get("visible", True):
@@ -330,6 +335,8 @@ class App:
                     self._root_paths[key] = pts
                 c = e.display.get("color", (1, 1, 1))
                 out.append({"kind": "lines", "points": pts, "color": (c[0], c[1], c[2], 0.9), "width": 2.0})
+        if not aids:
+            return out
         e = self.selected_entry()
         if e is not None and e.display.get("visible", True):
             # a ring on the ground under the selected character
@@ -477,8 +484,10 @@ class App:
         self.cpu_ms = (time.perf_counter() - t0) * 1000
 
     def before_swap(self) -> None:
-        if self._screenshot_path:
+        # taken two frames after it was asked for: the menu its item was clicked in has closed
+        if self._screenshot_path and self.frames_drawn >= self._screenshot_at:
             path, self._screenshot_path = self._screenshot_path, None
+            self.screenshot_frames = (self._screenshot_at - 2, self.frames_drawn)
             try:
                 io = imgui.get_io()
                 w = int(io.display_size.x * io.display_framebuffer_scale.x)
@@ -499,7 +508,7 @@ class App:
             d = Path(os.path.expanduser("~")) / "Pictures"
             d = d if d.is_dir() else Path(os.path.expanduser("~"))
             path = str(d / time.strftime("mocapviewer_%Y%m%d_%H%M%S.png"))
-        self._screenshot_path = path
+        self._screenshot_path, self._screenshot_at = path, self.frames_drawn + 2
         return path
 
     # ------------------------------------------------------------------ per-frame GUI
