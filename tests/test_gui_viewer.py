@@ -193,6 +193,28 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
         ctx.yield_(2)
         seen["orbit"] = (yaw0, app.camera.yaw, pitch0, app.camera.pitch)
         assert store.selected == "07_01.amc"
+        # a click where the pointer has just jumped to (its move and the press in one frame) is
+        # no drag: the camera stays; dragging far upwards stops a little under the floor's level
+        cam0 = (app.camera.yaw, app.camera.pitch)
+        ctx.mouse_move_to_pos((vx + vw * 0.2, vy + vh * 0.3))
+        real = app._mouse
+
+        class Jumped:  # the io of the press frame as glfw gives it in a slow frame: the pointer's
+            def __init__(self, io):  # jump to the press in its delta (the Test Engine trickles them)
+                self.io, self.mouse_delta = io, imgui.ImVec2(400, -400)
+
+            def __getattr__(self, k):
+                return getattr(self.io, k)
+
+        app._mouse = lambda io: real(Jumped(io) if imgui.is_mouse_clicked(0) else io)
+        ctx.mouse_click(0)
+        ctx.yield_(2)
+        app._mouse = real
+        seen["jump_click"] = (cam0, (app.camera.yaw, app.camera.pitch))
+        ctx.mouse_move_to_pos((vx + vw * 0.5, vy + vh * 0.9))
+        ctx.mouse_drag_with_delta((0, -vh * 0.8))
+        ctx.yield_(2)
+        seen["low"] = app.camera.pitch
         # wheel zoom
         d0 = app.camera.distance
         ctx.mouse_wheel_y(2)
@@ -241,6 +263,9 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
     assert seen["moved_undone"] == [1.2, 0.0, 0.0]
     yaw0, yaw1, p0, p1 = seen["orbit"]
     assert abs(((yaw1 - yaw0 + 180) % 360) - 180) > 10 and p1 != p0
+    assert seen["jump_click"][0] == seen["jump_click"][1]
+    from mocapviewer.app.scene import MIN_PITCH
+    assert seen["low"] == MIN_PITCH
     assert seen["zoom"][1] < seen["zoom"][0]
     f0, f_press, f_drag = seen["curve"]
     assert f_press != f0 or f_drag != f0

@@ -67,6 +67,9 @@ def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.n
     return m
 
 
+MIN_PITCH = -5.0  # degrees: the orbit's lowest view, just under the floor's level
+
+
 @dataclass
 class Camera:
     """Orbit camera around ``target`` (metres); yaw 0 looks from +z (front), pitch > 0 from above."""
@@ -93,7 +96,9 @@ class Camera:
     # interaction -------------------------------------------------------------------------
     def orbit(self, dx: float, dy: float) -> None:
         self.yaw = (self.yaw - dx * 0.3) % 360.0
-        self.pitch = float(np.clip(self.pitch + dy * 0.3, -89.0, 89.0))
+        # from straight above down to a little under the floor's level (to see the soles on
+        # it), not below it, where the floor hides the characters
+        self.pitch = float(np.clip(self.pitch + dy * 0.3, MIN_PITCH, 89.0))
 
     def pan(self, dx: float, dy: float, height_px: float) -> None:
         v = self.view_matrix()

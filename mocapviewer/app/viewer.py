@@ -895,6 +895,8 @@ class App:
 
     def _mouse(self, io) -> None:
         over_ui = io.want_capture_mouse
+        pressed = False  # a gesture starts where the button went down: the pointer's move that
+        # reached it in the same frame (a slow frame, a jump of the pointer) is no drag
         if self._gesture is None and not over_ui:
             if imgui.is_mouse_double_clicked(0):
                 self.pick_at(io.mouse_pos.x, io.mouse_pos.y)
@@ -909,7 +911,7 @@ class App:
                             self._move = {"name": name, "g0": np.array(ev.ground_point),
                                           "off0": self.world_offset(e).copy()}
                             tool = "move"
-                    self._gesture = (b, tool)
+                    self._gesture, pressed = (b, tool), True
                     break
             if io.mouse_wheel and self._gesture is None:
                 self.camera.zoom(io.mouse_wheel)
@@ -917,7 +919,7 @@ class App:
             b, tool = self._gesture
             dx, dy = io.mouse_delta.x, io.mouse_delta.y
             if imgui.is_mouse_down(b):
-                if dx or dy:
+                if (dx or dy) and not pressed:
                     if tool == "move":
                         self._drag_character(io)
                     elif tool is not None:
