@@ -249,6 +249,12 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
         ctx.item_click("//Load error/OK")
         ctx.yield_(2)
         seen["popup_after"] = ctx.item_exists("//Load error/OK")
+        type_command(ctx, f"load {bad} {M1}", app)  # again: Escape closes it too
+        ctx.yield_(3)
+        seen["popup_again"] = ctx.item_exists("//Load error/OK")
+        ctx.key_press(imgui.Key.escape)
+        ctx.yield_(2)
+        seen["popup_escaped"] = ctx.item_exists("//Load error/OK")
         # close a motion from its panel row
         ctx.item_click("//Motions/**/07_02.amc/x")
         ctx.yield_(2)
@@ -272,6 +278,7 @@ def test_gui_pick_orbit_curves_and_broken_file(xdisplay, user_dirs, tmp_path):
     assert f_drag > f_press  # dragging to the right moves later in time
     assert seen["n_curves"] == 2
     assert seen["popup"] and not seen["popup_after"]
+    assert seen["popup_again"] and not seen["popup_escaped"]
     assert app.load_error is None
     errs = [t for t, k in app.console.lines if k == "err"]
     assert any("broken.asf" in t or "asf" in t.lower() for t in errs)

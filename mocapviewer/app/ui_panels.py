@@ -438,7 +438,10 @@ def draw_popups(app) -> None:
         imgui.text_unformatted(error_text(app.load_error))
         imgui.pop_text_wrap_pos()
         imgui.text_disabled("Everything already loaded is unchanged.")
-        if imgui.button("OK", imgui.ImVec2(120, 0)):
+        # Escape or Enter close it too (not the Enter that ran the load, in the frame it opens)
+        keys = not imgui.is_window_appearing() and (imgui.is_key_pressed(imgui.Key.escape, False)
+                                                     or imgui.is_key_pressed(imgui.Key.enter, False))
+        if imgui.button("OK", imgui.ImVec2(120, 0)) or keys:
             app.load_error = None
             imgui.close_current_popup()
         imgui.end_popup()
