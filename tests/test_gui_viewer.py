@@ -423,7 +423,12 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         if no_dialog:
             ctx.item_click("//Motions/Open...")
             ctx.yield_(2)
-            ctx.item_input_value("//Open files/##open_paths", f"{ASSETS / '09_01.amc'}")  # typed + Enter
+            ctx.item_input_value("//Open files/##open_paths", f"{tmp_path / 'nope'}/")  # no such folder
+            ctx.yield_(2)
+            seen["open_missing"] = (app.panel_open("_open"), app.console.lines[-1])
+            ctx.item_input_value("//Open files/##open_paths", str(ASSETS))  # a folder: browsed
+            ctx.yield_(2)
+            ctx.item_input_value("//Open files/##open_paths", "09_01.amc")  # a name in it, typed + Enter
             ctx.yield_(3)
             seen["open_closed"] = not app.panel_open("_open")
             seen["after_open"] = list(store.motions)
@@ -488,6 +493,8 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     assert any("notes.txt" in t for t, k in app.console.lines if k == "err")
     if no_dialog:
         assert seen["after_open"][-1] == "09_01.amc" and seen["open_closed"]
+        still_open, (line, kind) = seen["open_missing"]
+        assert still_open and kind == "err" and "no such folder" in line and "nope" in line
     assert seen["spans"].get("left_heel") == 2
     assert seen["cursor"] == 57
     assert "rx" in seen["curves_before"] and "rx original" not in seen["curves_before"]

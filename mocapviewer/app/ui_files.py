@@ -11,6 +11,7 @@ from pathlib import Path
 
 from imgui_bundle import imgui
 
+from ..io.errors import display
 from ..io.loader import MOTION_SUFFIXES, pick_asf, subject_asf
 
 MISSING = imgui.ImVec4(1.0, 0.5, 0.4, 1.0)
@@ -58,15 +59,24 @@ def _path_box(app, st: dict) -> None:
     if not entered:
         return
     text = os.path.expanduser(st["files"].strip())
-    st["files"] = st["dir"]
+    if "//" in text:  # a path typed after the folder shown starts again at its "/"
+        text = text[text.rindex("//") + 1:]
     if os.path.isdir(text):
+        st["files"] = st["dir"]
         _go(st, Path(text).resolve())
         return
-    try:
-        paths = [os.path.expanduser(p) for p in shlex.split(text)]
+    try:  # names relative to the folder shown
+        typed = [os.path.expanduser(p) for p in shlex.split(text)]
     except ValueError as exc:
         app.log(f"open: {exc}", error=True)
         return
+    paths = [str(Path(st["dir"]) / p) for p in typed]
+    missing = [(t, p) for t, p in zip(typed, paths) if not os.path.exists(p)]
+    if missing:  # said, and the box keeps the text to mend
+        t, p = missing[0]
+        app.log(f"open: no such {'folder' if t.endswith(os.sep) else 'file or folder'}: {display(p)}", error=True)
+        return
+    st["files"] = st["dir"]
     if paths:
         app.open_files(paths)
         app.set_panel_open("_open", False)
