@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -343,7 +344,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if argv and argv[0] in SUBCOMMANDS:
             a = build_parser().parse_args(argv)
-            return a.fn(a)
+            rc = a.fn(a)
+            sys.stdout.flush()  # here, where a reader gone away is caught (not at the exit)
+            return rc
         if argv and argv[0] in ("-h", "--help"):
             print(__doc__)
             return 0
@@ -356,6 +359,12 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(str(exc))
     except CliError as exc:
         return _fail(str(exc))
+    except BrokenPipeError:  # the reader went away (`| head`): as the standard tools, quietly
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # (no second error at exit)
+        except OSError:
+            pass
+        return 0
     except (OSError, ValueError, OverwriteError) as exc:
         return _fail(str(exc))
     except KeyboardInterrupt:

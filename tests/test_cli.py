@@ -250,3 +250,16 @@ def test_bvh_export_keeps_translation_and_length_dofs(tmp_path):
 
 
 M0701_TEXT = (ASSETS / "07_01.amc").read_text()
+
+
+def test_a_reader_that_goes_away_is_no_error():
+    """``mocapviewer ... | head``: the pipe closed early ends the command quietly, status 0
+    (it said ``error: [Errno 32] Broken pipe``, status 2)."""
+    p = subprocess.Popen([sys.executable, "-m", "mocapviewer.cli", "run", "-"], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdin.write(b"help\n" * 100)  # far more than a pipe holds
+    p.stdin.close()
+    p.stdout.read(10)
+    p.stdout.close()
+    err = p.stderr.read()
+    assert p.wait(timeout=120) == 0 and err == b"", err
