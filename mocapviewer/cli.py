@@ -170,8 +170,8 @@ def _one_command(files, commands: list[list[str]]):
     for argv in commands:
         try:
             result = execute_argv(ctx, [name if a is NAME else a for a in argv])
-        except CommandError as exc:
-            raise CliError(exc.message) from None
+        except CommandError as exc:  # about this file: named, as the readers name theirs
+            raise CliError(f"{files[-1]}: {exc.message}") from None
     return result
 
 

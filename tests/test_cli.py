@@ -263,3 +263,8 @@ def test_a_reader_that_goes_away_is_no_error():
     p.stdout.close()
     err = p.stderr.read()
     assert p.wait(timeout=120) == 0 and err == b"", err
+
+
+def test_a_subcommand_error_names_the_file():
+    rc, _, err = cli("period", A07, M0701, "--joint", "nosuch", "--dof", "rx")
+    assert rc == 2 and err.count("\n") == 1 and err.startswith(f"error: {M0701}: unknown joint 'nosuch'"), err

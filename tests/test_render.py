@@ -146,6 +146,21 @@ def test_render_cli_png_without_display(tmp_path):
     assert np.abs(img.astype(int) - ref.astype(int)).mean() < 1.0
 
 
+def test_render_cli_writes_its_png_as_every_save(tmp_path):
+    """Atomically, a read-only file kept, a failure said as the other saves say it."""
+    ro = tmp_path / "ro.png"
+    ro.write_bytes(b"kept")
+    ro.chmod(0o444)
+    r = run_cli("render", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--frame", "3", "--out", str(ro),
+                "--size", "64x64")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "read-only" in r.stderr and ro.read_bytes() == b"kept"
+    (tmp_path / "dir.png").mkdir()
+    r = run_cli("render", str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"), "--frame", "3", "--out",
+                str(tmp_path / "dir.png"), "--size", "64x64")
+    assert r.returncode == 2 and f"{tmp_path / 'dir.png'}: cannot write: it is a directory" in r.stderr, r.stderr
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
 def test_render_cli_clip_mp4_and_png_sequence(tmp_path):
     mp4 = tmp_path / "clip.mp4"
     r = run_cli("render", str(ASSETS / "07_01.amc"), "--frames", "0:23", "--out", str(mp4), "--size", "160x90",

@@ -115,8 +115,15 @@ def setup_camera(camera: Camera, mode: str, chars, aspect: float, whole_clip: bo
 
 
 def save_png(path, img: np.ndarray) -> None:
+    """An image as PNG, atomically (io.atomic: a failure names the file, nothing half written)."""
+    import io
+
     from PIL import Image
-    Image.fromarray(img).save(path)
+
+    from ..io.atomic import atomic_write_bytes
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG")
+    atomic_write_bytes(path, buf.getvalue())
 
 
 class VideoWriter:

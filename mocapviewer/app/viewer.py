@@ -494,10 +494,10 @@ class App:
                 h = int(io.display_size.y * io.display_framebuffer_scale.y)
                 data = self.mgl.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
                 _ = self.mgl.error
-                from PIL import Image
+                from .render import save_png
                 img = np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
                 Path(path).parent.mkdir(parents=True, exist_ok=True)
-                Image.fromarray(img).save(path)
+                save_png(path, np.ascontiguousarray(img))
                 self.last_screenshot = path
                 self.log(f"screenshot saved to {path}")
             except Exception as exc:

@@ -35,11 +35,26 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
         raise OverwriteError(f"{path}: refusing to replace a read-only file "
                              "(save under another name, make it writable, or ask to overwrite)")
     try:
-        _write(path, target, text)
+        _write(path, target, text.encode("utf-8", errors="surrogateescape"))
     except OSError as exc:
         raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
     except UnicodeEncodeError:
         raise WriteError(84, f"{path}: cannot write: the text holds characters that are not Unicode") from None
+    return path
+
+
+def atomic_write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` (an image, a video frame) to ``path`` atomically, as ``atomic_write_text``
+    does (a read-only file is not replaced; OSError as WriteError naming ``path``)."""
+    path = Path(path)
+    target = path.resolve()
+    if is_read_only(target):
+        raise OverwriteError(f"{path}: refusing to replace a read-only file (save under another name, "
+                             "or make it writable)")
+    try:
+        _write(path, target, data)
+    except OSError as exc:
+        raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
     return path
 
 
@@ -59,7 +74,7 @@ def is_read_only(path) -> bool:
     return not os.path.isdir(path) and not st.st_mode & 0o200
 
 
-def _write(path: Path, target: Path, text: str) -> None:
+def _write(path: Path, target: Path, data: bytes) -> None:
     folder = target.parent
     if not folder.is_dir():  # (a typo in a folder name must not leave new folders behind)
         raise FileNotFoundError(2, f"the folder {folder} does not exist")
@@ -76,8 +91,8 @@ def _write(path: Path, target: Path, text: str) -> None:
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode | 0o200)  # writable by the user while it is being written
-        with os.fdopen(fd, "w", encoding="utf-8", errors="surrogateescape", newline="\n") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, mode)
