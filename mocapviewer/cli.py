@@ -206,7 +206,7 @@ def cmd_run(a) -> int:
     """A script's lines by the readers' line model; bytes that are not UTF-8 stand for
     themselves in file names (os.fsdecode's rule)."""
     from .console import run_script
-    from .io.errors import read_bytes
+    from .io.errors import read_bytes, refuse_binary
     if a.script == "-":
         data = sys.stdin.buffer.read(MAX_SCRIPT_BYTES + 1)
         if len(data) > MAX_SCRIPT_BYTES:
@@ -215,6 +215,7 @@ def cmd_run(a) -> int:
     else:
         data = read_bytes(a.script, limit=MAX_SCRIPT_BYTES, what="a console script")
         src = a.script
+    refuse_binary(src, data)
     text = data.decode("utf-8", errors="surrogateescape").removeprefix("\ufeff")
     return run_script(text, json_out=a.json, keep_going=a.keep_going, source=src, cwd=None)
 

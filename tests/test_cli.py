@@ -268,3 +268,8 @@ def test_a_reader_that_goes_away_is_no_error():
 def test_a_subcommand_error_names_the_file():
     rc, _, err = cli("period", A07, M0701, "--joint", "nosuch", "--dof", "rx")
     assert rc == 2 and err.count("\n") == 1 and err.startswith(f"error: {M0701}: unknown joint 'nosuch'"), err
+
+
+def test_a_binary_file_is_no_script():
+    rc, _, err = cli("run", sys.executable)
+    assert rc == 2 and err.count("\n") == 1 and "binary data (NUL byte) where text was expected" in err, err

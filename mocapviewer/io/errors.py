@@ -186,8 +186,13 @@ def read_text(path, decode: bool = True, what: str = "ASF/AMC text",
         raise ParseError(path, 1, f"empty file (expected {what})")
     if normalize:
         data = normalize_breaks(data)
+    refuse_binary(path, data)
+    return data, (data.decode("latin-1") if decode else None)
+
+
+def refuse_binary(path: str, data: bytes) -> None:
+    """A ParseError at the line of the first NUL byte: binary data is no text of ours."""
     nul = data.find(b"\x00")
     if nul >= 0:
         raise ParseError(path, normalize_breaks(data[:nul]).count(b"\n") + 1,
                          "binary data (NUL byte) where text was expected")
-    return data, (data.decode("latin-1") if decode else None)
