@@ -88,6 +88,10 @@ def test_average_motion_from_detected_footplants(ctx):
     assert r["result"]["left"]["steps"] >= 2 and r["result"]["right"]["steps"] >= 2
     r = ok(ctx, "blend_motion 07_01.amc auto_drunk LOWER 0.7")  # 07_01's stances detected too
     assert r["result"]["strikes"] == {"left": "foot plants", "right": "foot plants"}
+    # its inputs named as a person names them (the averaged motion by its name, not its id)
+    aid = next(iter(ctx.store.averaged))
+    made = ok(ctx, f"edits {r['result']['name']}")["text"].splitlines()[0]
+    assert made.endswith(f": blend of 07_01.amc, auto_drunk (averaged {aid})"), made
 
 
 def test_save_load_and_blend_averaged(ctx, tmp_path):

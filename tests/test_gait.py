@@ -555,7 +555,7 @@ def test_footplants_json_has_events_and_disagreements():
         assert set(x) == {"side", "event", "frame", "knee", "difference"}
     text = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(DATA / "16.asf"),
                            str(DATA / "16_11.amc")], capture_output=True, text=True, cwd=ROOT).stdout
-    assert ("knee method disagrees" in text) == bool(r["disagreements"])
+    assert ("the knee curves disagree with these events" in text) == bool(r["disagreements"])
 
 
 def test_panel_ticks_and_marks():

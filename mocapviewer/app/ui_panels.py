@@ -132,7 +132,7 @@ def motion_tooltip(store, e) -> str:
     lines += [f"{k}: {p}" for k, p in (("ASF", e.asf_path), ("AMC", e.amc_path), ("BVH", e.bvh_path)) if p]
     if e.recipe is not None:
         lines.append(f"made by {e.recipe.kind} (see the Edits panel)")
-    lines.append(f"edited: {len(e.edits)} layer(s)" if e.edited else "as loaded")
+    lines.append(f"edited: {len(e.edits)} layer(s)" if e.edited else ("as made" if e.recipe else "as loaded"))
     stale = stale_inputs(store, e)
     if stale:
         lines.append(f"stale: {'; '.join(stale)} (rebuild it in the Edits panel)")

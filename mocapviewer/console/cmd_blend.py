@@ -66,9 +66,11 @@ def _build_averaged(ctx, entry, name=None):
         a = store.add_averaged(data.with_name(nm), nm, source=entry.name, recipe=recipe)
         verb = "created"
     s = a.data.summary()
+    def steps(n):
+        return f"{n} step" + ("" if n == 1 else "s")
     text = (f"averaged motion {a.id} ({a.name}) {verb} from {entry.name}: left step {s['left']['length']} "
-            f"frames from {s['left']['steps']} steps, right step {s['right']['length']} frames from "
-            f"{s['right']['steps']} steps (strikes: left {how['left']}, right {how['right']})")
+            f"frames from {steps(s['left']['steps'])}, right step {s['right']['length']} frames from "
+            f"{steps(s['right']['steps'])} (strikes: left {how['left']}, right {how['right']})")
     return Reply({"id": a.id, "name": a.name, "source": entry.name, "strikes": how,
                   "left": s["left"], "right": s["right"]}, text)
 

@@ -77,7 +77,9 @@ def _table(e) -> Reply:
     text = fpm.format_table(r, e.name, tuple(r["user"]))
     if r["disagreements"]:
         fps = e.motion.fps
-        text += (f"\nknee method disagrees (> {gait.disagree_frames(fps)} frames at {fps:g} fps): "
+        # (the knee curves' own reading, beside the events above whichever method found them)
+        text += (f"\nthe knee curves disagree with these events (> {gait.disagree_frames(fps)} frames at "
+                 f"{fps:g} fps): "
                  + ", ".join(_disagreement_words(d) for d in r["disagreements"]))
         if r["knee_note"]:
             text += f"\n({r['knee_note']})"

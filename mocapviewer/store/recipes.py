@@ -81,6 +81,15 @@ def _averaged(store, ref):
     return store.averaged[ref[1]]
 
 
+def input_label(store, ref) -> str:
+    """An input of a recipe as a person names it: a motion's name, an averaged motion's name
+    and id ("drunk (averaged 1)"; its id alone once it is gone)."""
+    if ref[0] == "averaged":
+        a = store.averaged.get(ref[1])
+        return f"{a.name} (averaged {ref[1]})" if a is not None else f"averaged motion {ref[1]} (gone)"
+    return str(ref[1])
+
+
 # ------------------------------------------------------------------ strikes (stances)
 def strikes_of(entry: MotionEntry) -> tuple[dict, dict]:
     """({"left": [...], "right": [...]}, {"left": how, "right": how}): the given stance
