@@ -300,11 +300,12 @@ def cmd_period(ctx, args):
     r = estimate_period(e.motion, joint, dof, method)
     head = ("no period found" if r["period_frames"] is None else
             f"period {r['period_frames']:.1f} frames ({r['period_seconds']:.3f} s)")
+    w = max([10] + [len(row["joint"]) for row in r["per_dof"]])  # the longest joint name sets the column
     lines = [f"{e.name}: {head}"
              + f", method {method}, confidence {r['confidence']:.2f}",
-             "joint       dof  fund.(cycles)  fft period  autocorr period"]
+             f"{'joint':{w}s}  dof  fund.(cycles)  fft period  autocorr period"]
     for row in r["per_dof"]:
         cyc = row.get("fundamental_cycles")
-        lines.append(f"{row['joint']:10s}  {row['dof']:3s}  {'-' if cyc is None else f'{cyc:.2f}':>13s}  "
+        lines.append(f"{row['joint']:{w}s}  {row['dof']:3s}  {'-' if cyc is None else f'{cyc:.2f}':>13s}  "
                      f"{_fmt(row['fft_period']):>10s}  {_fmt(row['autocorr_period']):>15s}")
     return Reply(r, "\n".join(lines))
