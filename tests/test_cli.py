@@ -273,3 +273,18 @@ def test_a_subcommand_error_names_the_file():
 def test_a_binary_file_is_no_script():
     rc, _, err = cli("run", sys.executable)
     assert rc == 2 and err.count("\n") == 1 and "binary data (NUL byte) where text was expected" in err, err
+
+
+def test_the_footplants_example_in_the_docs_is_what_it_prints():
+    """docs/footplants.md shows ``footplants assets/07.asf assets/07_01.amc``'s table: the same
+    lines as it prints today (the example had drifted from the detector)."""
+    from conftest import ROOT
+    doc = (ROOT / "docs" / "footplants.md").read_text().split("\n")
+    start = doc.index("    07_01.amc: 316 frames, method threshold")
+    shown = []
+    for line in doc[start:]:
+        if not line.startswith("    "):
+            break
+        shown.append(line[4:])
+    rc, out, err = cli("footplants", A07, M0701)
+    assert rc == 0 and out.rstrip("\n").split("\n") == shown, err
