@@ -95,15 +95,22 @@ def _check_fps(fps: float | None) -> None:
 
 
 def cmd_info(a) -> int:
+    from .core.units import unit_name
     m = _load(a.motion, a.fps)
     s = m.summary()
+    guessed = "bvh" in _sources(a.motion)  # a BVH states no unit: core.units guessed it
+    s["units"]["guessed"] = guessed
     if a.json:
         print(_json(s))
     else:
         u = s["units"]
         print(f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)")
-        print(f"  {s['bones']} bones, {s['channels']} channels; units: length {u['length']:g} "
-              f"({u['metres_per_unit']:.6g} m per unit), mass {u['mass']:g}, angle {u['angle']}")
+        if guessed:
+            unit = (f"{unit_name(m.skeleton)} ({u['metres_per_unit']:.6g} m per unit), guessed "
+                    f"(a BVH states none; set_units changes it)")
+        else:
+            unit = f"length {u['length']:g} ({u['metres_per_unit']:.6g} m per unit), mass {u['mass']:g}"
+        print(f"  {s['bones']} bones, {s['channels']} channels; units: {unit}, angle {u['angle']}")
         for w in s["warnings"]:
             print(f"  warning: {w}")
     return 0

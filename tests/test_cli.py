@@ -26,7 +26,11 @@ def test_info_json():
     assert rc == 0, err
     d = json.loads(out)
     assert d["frames"] == 316 and d["fps"] == 120 and d["bones"] == 30 and d["channels"] == 62
-    assert d["units"]["length"] == 0.45 and d["units"]["angle"] == "deg"
+    assert d["units"]["length"] == 0.45 and d["units"]["angle"] == "deg" and d["units"]["guessed"] is False
+    rc, out, err = cli("info", str(DATA / "bvh" / "mixamo.bvh"), "--json")  # a BVH states no unit
+    assert rc == 0 and json.loads(out)["units"]["guessed"] is True, err
+    rc, out, err = cli("info", str(DATA / "bvh" / "mixamo.bvh"))
+    assert rc == 0 and "units: cm (0.01 m per unit), guessed (a BVH states none" in out, out
     assert abs(d["duration"] - 316 / 120) < 1e-12
 
 
