@@ -538,7 +538,7 @@ class ExportJob:
 def draw_export_window(app) -> None:
     st = app.panel_state.setdefault("_export_params", {"path": os.path.join(os.path.expanduser("~"), "mocap.mp4"),
                                                        "a": 0, "b": -1, "fps": 0.0, "w": 1280, "h": 720})
-    imgui.set_next_window_size(imgui.ImVec2(420, 0), imgui.Cond_.first_use_ever)
+    imgui.set_next_window_size(imgui.ImVec2(560, 0), imgui.Cond_.first_use_ever)
     expanded, keep = imgui.begin("Export video", True)
     if not keep:
         app.set_panel_open("_export", False)
@@ -550,7 +550,12 @@ def draw_export_window(app) -> None:
             n = e.motion.n_frames
             if st["b"] < 0 or st["b"] >= n:
                 st["b"] = n - 1
-            _, st["path"] = imgui.input_text("file (.mp4, or .png for a sequence)", st["path"])
+            imgui.text(f"motion: {display(e.name)} (frames 0-{n - 1}; the others play along)")
+            _, st["path"] = imgui.input_text("file", st["path"])
+            imgui.same_line()
+            imgui.text_disabled("(?)")
+            if imgui.is_item_hovered():
+                imgui.set_tooltip(".mp4 (also .mkv, .mov, .avi), or .png for a sequence name_00000.png, ...")
             _, st["a"] = imgui.slider_int("from frame", int(st["a"]), 0, n - 1)
             _, st["b"] = imgui.slider_int("to frame", int(st["b"]), 0, n - 1)
             _, st["fps"] = imgui.input_float("fps (0: the motion's)", float(st["fps"]))
