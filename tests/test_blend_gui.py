@@ -58,3 +58,19 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     assert seen["store_untouched"]
     assert seen["new"] == ["07_01+drunk"]
     assert seen["src"]["part"] == "LOWER" and seen["src"]["ratio"] == pytest.approx(0.8, abs=1e-4)
+
+
+def test_the_panel_offers_a_blend_s_own_target_not_the_blend():
+    """The Blend panel first shows the selected motion as its target, but for a blend the motion
+    it was blended into (it offered to blend the blend again)."""
+    from mocapviewer.app import panel_blend
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    for line in (f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}", f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}",
+                 "average_motion 137_16.amc as drunk", "blend_motion 07_01.amc drunk UPPER 0.5 as blendA"):
+        assert run_line(c, line)["ok"], line
+    names = list(c.store.motions)
+    assert c.store.selected == "blendA" and panel_blend._default_target(c.store, names) == "07_01.amc"
+    assert run_line(c, "select 137_16.amc")["ok"]
+    assert panel_blend._default_target(c.store, names) == "137_16.amc"

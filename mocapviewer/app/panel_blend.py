@@ -107,6 +107,18 @@ def _combo(imgui, label, current, items):
 
 
 @plugins.panel(TITLE, menu="Edit")
+def _default_target(st, names: list) -> str:
+    """The selected motion, or where it is itself a blend, the motion it was blended into (the
+    panel would offer to blend the blend again)."""
+    e = st.motions.get(st.selected) if st.selected else None
+    if e is None:
+        return names[0]
+    r = e.recipe
+    if r is not None and r.kind == "blend" and r.inputs and r.inputs[0][1] in st.motions:
+        return r.inputs[0][1]
+    return e.name
+
+
 def draw_blend_panel(app) -> None:
     from imgui_bundle import imgui
     st = app.store
@@ -115,7 +127,7 @@ def draw_blend_panel(app) -> None:
         imgui.text("no motion is loaded")
         return
     if _ui["target"] not in st.motions:
-        _ui["target"] = st.selected if st.selected in st.motions else names[0]
+        _ui["target"] = _default_target(st, names)
     avg_names = [a.name for a in st.averaged.values()]
     if _ui["averaged"] not in avg_names:
         _ui["averaged"] = avg_names[0] if avg_names else None
