@@ -104,8 +104,7 @@ MISSED_TARGETS = {
               "at 677-684, in the stagger both labellers see with no foot down; toe strike 3.64, ball off 14.5",
     "49_04": "1.48 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
              "landing the right toe's drag ends at 243, where the ball is 5.0 mm up, and labeller l keeps the "
-             "toe down to the labelled segment's end (244); the knee method also misses the first right step "
-             "(a forefoot landing, no heel strike)",
+             "toe down to the labelled segment's end (244)",
     "135_06": "2.78 frames over the intervals (stylized target 3; 4.50 before a heel landing high over its "
               "ball waited to come down: the hover at 546-562 is no longer a strike, 571 for m's 572), but per "
               "event kind toe strike 6.25 and heel off 3.60 over labeller m's frames 430-780 of a kata, and "
@@ -794,6 +793,24 @@ def test_a_ball_still_sliding_after_its_toe_off_has_not_planted_again():
     assert d["steps"]["right"][-1]["toe_off"] == 243
     moving = m.with_channels(m.channels[:245])  # without its copies of frame 244 (the reference reads every frame)
     assert bench.naive_threshold(moving)["right_toe"] == fp.detect_footplants(moving, "threshold")["right_toe"]
+
+
+@needs_shared
+def test_a_knee_swing_the_clip_cuts_at_its_start_marks_no_air():
+    """49_04 starts from standing: the right knee is bent 76-81 degrees over frames 0-15 (a swing
+    peak the clip's start cuts) and still bent as the toes land at 18-19 (labeller l: 19 +- 3). The
+    knee's "in the air" of that swing ran on to frame 38 and the knee method lost the step; the
+    height and speed marks decide there now, as in the threshold method."""
+    m = mocapviewer.load(shared_file("cmu/49/49.asf"), shared_file("cmu/49/49_04.amc"))
+    k, t = fp.detect_footplants(m, "knee"), fp.detect_footplants(m, "threshold")
+    assert k["method"] == "knee" and k["right_toe"][0] == t["right_toe"][0] == [18, 49], k["right_toe"]
+    moving = m.with_channels(np.ascontiguousarray(m.channels[:245]))
+    ang = fp.knee_angles(moving)
+    f0, _ = fp.gait_frequency(ang["left"], ang["right"], m.fps)
+    swings, _ = fp.knee_swings(ang["right"], m.fps, f0)
+    air, n = fp.knee_air(ang["right"], m.fps, f0)
+    assert swings[0][0] == 0 and n == len(swings) and not air[:swings[0][2]].any()  # counted, no air
+    assert all(air[pk] for a, pk, b in swings[1:])  # the whole swings keep theirs
 
 
 @needs_shared

@@ -1212,10 +1212,17 @@ def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
 def knee_air(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10, level: float = 0.5):
     """(F,) bool: the frames where the knee says the foot is in the air -- around each
     significant swing peak, while the low-passed flexion is above ``level`` of the way from
-    the neighbouring minima to the peak.  Also returns the number of swings."""
+    the neighbouring minima to the peak (not for a swing the clip's start cuts).  Also
+    returns the number of swings."""
     swings, filt = knee_swings(angle, fps, f0, keep)
     air = np.zeros(filt.size, dtype=bool)
+    cut = max(1, int(round(0.1 * fps / f0)))  # knee_swings' reach of a swing cut by the clip
     for a, pk, b in swings:
+        if a <= cut:
+            # a swing the clip's start cuts says nothing of the foot: 49_04's run from standing
+            # lands its right toes at 19 with the knee still bent 75 degrees (the peak 81, at 10),
+            # which by the rule below is "in the air" to 38; the height and speed marks decide
+            continue
         up = filt[a] + level * (filt[pk] - filt[a])
         down = filt[b] + level * (filt[pk] - filt[b])
         i0 = a + int(np.argmax(filt[a:pk + 1] >= up))
