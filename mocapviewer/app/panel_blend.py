@@ -106,7 +106,6 @@ def _combo(imgui, label, current, items):
     return out
 
 
-@plugins.panel(TITLE, menu="Edit")
 def _default_target(st, names: list) -> str:
     """The selected motion, or where it is itself a blend, the motion it was blended into (the
     panel would offer to blend the blend again)."""
@@ -119,6 +118,7 @@ def _default_target(st, names: list) -> str:
     return e.name
 
 
+@plugins.panel(TITLE, menu="Edit")
 def draw_blend_panel(app) -> None:
     from imgui_bundle import imgui
     st = app.store
