@@ -1,10 +1,10 @@
 """The ``mocapviewer`` command line.
 
     mocapviewer [FILES...]                     open the viewer (bundled samples without arguments); FILES:
-                                                ASF AMC pairs, an AMC beside SUBJECT.asf, BVH files, a .mvproj
-    mocapviewer info MOTION [--json]             MOTION: ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh
+                                                ASF AMC pairs, an AMC beside its ASF, BVH files, a .mvproj
+    mocapviewer info MOTION [--json]             MOTION: ASF AMC, an AMC beside its ASF (NAME.asf, SUBJECT.asf), or FILE.bvh
     mocapviewer positions MOTION --frame N [--metres] --json
-    mocapviewer convert MOTION OUT.(amc|bvh) [--overwrite]  (OUT.amc writes OUT.asf beside it)
+    mocapviewer convert MOTION OUT.(amc|bvh) [--overwrite]  (OUT.amc: OUT.asf beside it where needed)
     mocapviewer footplants MOTION [--method threshold|knee|auto] [--json]
     mocapviewer period MOTION [--joint J --dof D] [--method fft|autocorr] [--json]
     mocapviewer run SCRIPT|- [--json] [--keep-going]
@@ -177,8 +177,9 @@ def _one_command(files, commands: list[list[str]]):
     for argv in commands:
         try:
             result = execute_argv(ctx, [name if a is NAME else a for a in argv])
-        except CommandError as exc:  # about this file: named, as the readers name theirs
-            raise CliError(f"{files[-1]}: {exc.message}") from None
+        except CommandError as exc:  # about this file: named (once), as the readers name theirs
+            named = Path(files[-1]).name in exc.message
+            raise CliError(exc.message if named else f"{files[-1]}: {exc.message}") from None
     return result
 
 

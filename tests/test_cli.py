@@ -137,8 +137,9 @@ def test_convert_keeps_an_asf_that_holds_another_skeleton(tmp_path):
     assert "ask to overwrite" in err and not out.exists() and other.read_bytes() == (DATA / "16.asf").read_bytes()
     rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))
     assert rc == 0, err
+    mine = (tmp_path / "mine.asf").stat().st_mtime_ns
     rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))  # the same skeleton again
-    assert rc == 0, err
+    assert rc == 0 and "already there" in msg and (tmp_path / "mine.asf").stat().st_mtime_ns == mine, err
     rc, msg, err = cli("convert", A07, M0701, str(out), "--overwrite")
     assert rc == 0 and out.exists() and other.read_bytes() != (DATA / "16.asf").read_bytes(), err
     # 07_walk.amc alone, beside 07.asf (its subject's name, another skeleton) and 07_walk.asf
@@ -292,3 +293,29 @@ def test_the_footplants_example_in_the_docs_is_what_it_prints():
         shown.append(line[4:])
     rc, out, err = cli("footplants", A07, M0701)
     assert rc == 0 and out.rstrip("\n").split("\n") == shown, err
+
+
+def test_convert_pairs_its_amc_with_its_own_asf_whatever_is_beside_it(tmp_path):
+    """OUT.ASF (another case, another skeleton) beside: OUT.asf is written and read back; a
+    folder named OUT.asf or a link to nowhere: an error, and no AMC left without its skeleton;
+    OUT.amc a symbolic link: its skeleton beside the file it points to."""
+    ref = cli("positions", A07, M0701, "--frame", "5", "--json")[1]
+    (tmp_path / "walk.ASF").write_bytes((ASSETS / "09.asf").read_bytes())
+    rc, _, err = cli("convert", A07, M0701, str(tmp_path / "walk.amc"))
+    assert rc == 0 and (tmp_path / "walk.asf").exists(), err
+    assert cli("positions", str(tmp_path / "walk.amc"), "--frame", "5", "--json")[1] == ref
+    (tmp_path / "d.asf").mkdir()
+    rc, _, err = cli("convert", A07, M0701, str(tmp_path / "d.amc"), "--overwrite")
+    assert rc == 2 and "d.asf: cannot write: it is a directory" in err and not (tmp_path / "d.amc").exists(), err
+    (tmp_path / "gone.asf").symlink_to(tmp_path / "no" / "such" / "x.asf")
+    rc, _, err = cli("convert", A07, M0701, str(tmp_path / "gone.amc"))
+    assert rc == 2 and "does not exist" in err and not (tmp_path / "gone.amc").exists(), err
+    real, link = tmp_path / "real", tmp_path / "link"
+    real.mkdir()
+    link.mkdir()
+    (real / "09.asf").write_bytes((ASSETS / "09.asf").read_bytes())
+    (real / "09_walk.amc").write_text("placeholder\n")
+    (link / "09_walk.amc").symlink_to(real / "09_walk.amc")
+    rc, _, err = cli("convert", A07, M0701, str(link / "09_walk.amc"), "--overwrite")
+    assert rc == 0 and (real / "09_walk.asf").exists() and not (link / "09_walk.asf").exists(), err
+    assert cli("positions", str(real / "09_walk.amc"), "--frame", "5", "--json")[1] == ref

@@ -12,7 +12,7 @@ from mocapviewer.console import Context, run_line, run_script
 from mocapviewer.console.registry import COMMANDS
 from mocapviewer.store import MotionStore
 
-from conftest import ASSETS
+from conftest import ASSETS, DATA
 
 A07, M0701, M0702 = ASSETS / "07.asf", ASSETS / "07_01.amc", ASSETS / "07_02.amc"
 
@@ -230,6 +230,27 @@ def test_a_saved_amc_opens_again_alone_on_its_own_skeleton(tmp_path):
     assert not r["ok"] and "holds another skeleton" in r["error"] and not (tmp_path / "other.amc").exists()
     assert (tmp_path / "other.asf").read_bytes() == (ASSETS / "09.asf").read_bytes()
     assert run_line(c, f"save 07_01.amc {tmp_path / 'other.amc'} overwrite")["ok"]
+
+
+def test_a_save_leaves_the_folder_s_other_amcs_their_asf(tmp_path):
+    """A folder with one ASF (skeleton.asf) and an AMC that finds it as the only one: a save of
+    another skeleton there writes walk07.asf beside walk07.amc, which is that AMC's own, so the
+    folder's other AMCs (its source, an edit saved before) still find skeleton.asf."""
+    import shutil
+    for f in ("skeleton.asf", "walking.amc"):
+        shutil.copy(DATA / "endorphin" / f, tmp_path / f)
+    c = Context(MotionStore())
+    assert run_line(c, f"load {tmp_path / 'walking.amc'}")["ok"]
+    r = run_line(c, f"save walking.amc {tmp_path / 'walking_edit.amc'}")
+    assert r["ok"] and not (tmp_path / "walking_edit.asf").exists(), r  # skeleton.asf holds it
+    assert run_line(c, f"load {A07} {M0701}")["ok"]
+    assert run_line(c, f"save 07_01.amc {tmp_path / 'walk07.amc'}")["ok"]
+    assert (tmp_path / "walk07.asf").exists()
+    for amc in ("walking.amc", "walking_edit.amc", "walk07.amc"):
+        r = run_line(c, f"load {tmp_path / amc} as again_{amc}")
+        assert r["ok"], r
+    assert c.entry("again_walking_edit.amc").motion.skeleton.n_joints == c.entry("walking.amc").motion.skeleton.n_joints
+    np.testing.assert_array_equal(c.entry("again_walk07.amc").motion.channels, c.entry("07_01.amc").motion.channels)
 
 
 def test_script_errors_are_one_line_with_the_usage_in_it():

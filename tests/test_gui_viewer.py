@@ -401,6 +401,9 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     monkeypatch.setenv("HOME", str(home))
     monkeypatch.setenv("PATH", "/usr/bin:/bin")  # whatever the machine has; the fallback is tested below
     no_dialog = not any(shutil.which(t) for t in ("zenity", "kdialog", "matedialog", "qarma", "yad"))
+    (tmp_path / "sub").mkdir()
+    for f in ("09.asf", "09_01.amc"):
+        shutil.copy(ASSETS / f, tmp_path / "sub" / f)
     app = App([(A07, M1)], remote=False, open_panels=False)
     app.panel_state["_export_params"] = {"path": str(tmp_path / "clip.mp4"), "a": 0, "b": 23, "fps": 30.0,
                                          "w": 320, "h": 180}
@@ -426,8 +429,11 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
             ctx.item_input_value("//Open files/##open_paths", f"{tmp_path / 'nope'}/")  # no such folder
             ctx.yield_(2)
             seen["open_missing"] = (app.panel_open("_open"), app.console.lines[-1])
-            ctx.item_input_value("//Open files/##open_paths", str(ASSETS))  # a folder: browsed
+            ctx.item_input_value("//Open files/##open_paths", str(tmp_path))  # a folder: browsed
             ctx.yield_(2)
+            ctx.item_input_value("//Open files/##open_paths", "sub")  # a folder in the one shown
+            ctx.yield_(2)
+            seen["open_dir"] = app.panel_state["_open_params"]["dir"]
             ctx.item_input_value("//Open files/##open_paths", "09_01.amc")  # a name in it, typed + Enter
             ctx.yield_(3)
             seen["open_closed"] = not app.panel_open("_open")
@@ -470,7 +476,9 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.menu_click("//##MainMenuBar/File/Screenshot (PNG)")
         ctx.yield_(4)
         seen["shot"] = app.last_screenshot
-        seen["shot_frames"] = app.screenshot_frames
+        app.screenshot(str(tmp_path / "plain.png"))  # the same view, asked with no menu open
+        ctx.yield_(4)
+        seen["plain"] = app.last_screenshot
         ds = imgui.get_io().display_size
         seen["window"] = (int(ds.y), int(ds.x))
         # video export with progress, then one cancelled
@@ -493,6 +501,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     assert any("notes.txt" in t for t, k in app.console.lines if k == "err")
     if no_dialog:
         assert seen["after_open"][-1] == "09_01.amc" and seen["open_closed"]
+        assert seen["open_dir"] == str((tmp_path / "sub").resolve())
         still_open, (line, kind) = seen["open_missing"]
         assert still_open and kind == "err" and "no such folder" in line and "nope" in line
     assert seen["spans"].get("left_heel") == 2
@@ -510,8 +519,11 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     from PIL import Image
     img = np.asarray(Image.open(seen["shot"]))
     assert img.shape[:2] == seen["window"] and img.std() > 10
-    asked, taken = seen["shot_frames"]
-    assert taken >= asked + 2  # not in the frame the File menu was still open in
+    # not in the frame the File menu was still open in: under the menu, the same as a
+    # screenshot asked with no menu (the panels there hold still)
+    plain = np.asarray(Image.open(seen["plain"])).astype(int)
+    menu_area = (slice(22, 140), slice(0, 240))  # the menu's first items (a row's tooltip comes lower)
+    assert np.abs(img.astype(int)[menu_area] - plain[menu_area]).mean() < 2.0
     # the video leaves out the live frame's aids (the selection ring stood still in it)
     assert seen["export_overlays"] == [] and seen["live_overlays"] >= 1
     assert seen["shot"].startswith(str(home))
@@ -522,7 +534,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     assert meta["size"] == (320, 180) and sum(1 for _ in rd) == 6
     assert seen["cancel_done"]
     assert any("cancelled" in t for t, _ in app.console.lines)
-    assert [p[1] for p in config.load_recent()][:2] == [str(ASSETS / "09_01.amc") if no_dialog else M2,
+    assert [p[1] for p in config.load_recent()][:2] == [str(tmp_path / "sub" / "09_01.amc") if no_dialog else M2,
                                                          M2 if no_dialog else M1]
 
 

@@ -95,6 +95,14 @@ def test_a_bvh_that_ends_inside_its_last_row_drops_it(tmp_path, nl):
     assert b.data.shape[0] == 315
     assert any("no line end after it" in str(w) and w.line == len(rows) for w in b.warnings), b.warnings
     assert read_bvh(write(tmp_path, "ended.bvh", data + nl)).data.shape[0] == 316
+    assert read_bvh(write(tmp_path, "blank.bvh", data + b" ")).data.shape[0] == 316  # a blank ends the number
+    long = b"\n".join(rows[:-1] + [rows[-1] + b" 1 2"]).replace(b"\n", nl)  # too many values: an error still
+    with pytest.raises(ParseError, match="expected .* values"):
+        read_bvh(write(tmp_path, "long.bvh", long))
+    head = text[:text.index(b"Frames:")] + b"Frames: 1\nFrame Time: 0.0083333\n"
+    with pytest.raises(ParseError, match="ends inside its only row"):  # nothing complete: an error
+        read_bvh(write(tmp_path, "one.bvh", (head + cut).replace(b"\n", nl)))
+    assert read_bvh(write(tmp_path, "one_ended.bvh", (head + cut + b"\n").replace(b"\n", nl))).data.shape[0] == 1
 
 
 def test_a_byte_order_mark_is_no_text(tmp_path):
@@ -413,6 +421,9 @@ def test_amc_cut_in_its_last_line_loads_its_complete_frames(tmp_path):
                    for x in w), w
         ch, w = read_amc(write(tmp_path, "ended.amc", data + nl), SKEL)  # ended: kept as written
         assert ch.shape[0] == 6 and not any("cut" in str(x) for x in w), w
+        for blank in (b" ", b"\t"):  # a blank after the last number ends it: whole, kept
+            ch, w = read_amc(write(tmp_path, "blank.amc", data + blank), SKEL)
+            assert ch.shape[0] == 6 and not any("cut" in str(x) for x in w), w
     number_cut = AMC6 + b"1"  # the 7th frame's number, cut ("1" of "7" cannot be: only a prefix)
     with pytest.raises(ParseError, match="expected frame number 7"):
         read_amc(write(tmp_path, "num.amc", number_cut), SKEL)

@@ -33,9 +33,10 @@ def loads_for(picked: list[Path]) -> list[tuple[Path, Path | None]]:
     """(AMC, the ASF it loads with or None) for every picked AMC: a picked ASF named after its
     subject (or the only picked ASF), else the subject's ASF beside it."""
     asfs = [p for p in picked if p.suffix.lower() == ".asf"]
+    amcs = [p.name for p in picked if p.suffix.lower() == ".amc"]
     out = []
     for amc in (p for p in picked if p.suffix.lower() == ".amc"):
-        asf = pick_asf(amc, asfs)
+        asf = pick_asf(amc, asfs, amcs)
         if asf is None:
             found = subject_asf(str(amc))
             asf = Path(found) if found else None
@@ -55,22 +56,23 @@ def _go(st: dict, folder: Path) -> None:
 def _path_box(app, st: dict) -> None:
     """The path box: a folder goes there, anything else is loaded as typed."""
     imgui.set_next_item_width(-1)
-    entered, st["files"] = imgui.input_text("##open_paths", st["files"], imgui.InputTextFlags_.enter_returns_true)
+    # a click in the box selects its text, so what is typed replaces the folder shown
+    flags = imgui.InputTextFlags_.enter_returns_true | imgui.InputTextFlags_.auto_select_all
+    entered, st["files"] = imgui.input_text("##open_paths", st["files"], flags)
     if not entered:
         return
     text = os.path.expanduser(st["files"].strip())
-    if "//" in text:  # a path typed after the folder shown starts again at its "/"
-        text = text[text.rindex("//") + 1:]
-    if os.path.isdir(text):
+    here = Path(st["dir"])
+    if text and (here / text).is_dir():  # a folder (a name in the one shown, or a whole path)
         st["files"] = st["dir"]
-        _go(st, Path(text).resolve())
+        _go(st, (here / text).resolve())
         return
     try:  # names relative to the folder shown
         typed = [os.path.expanduser(p) for p in shlex.split(text)]
     except ValueError as exc:
         app.log(f"open: {exc}", error=True)
         return
-    paths = [str(Path(st["dir"]) / p) for p in typed]
+    paths = [str(here / p) for p in typed]
     missing = [(t, p) for t, p in zip(typed, paths) if not os.path.exists(p)]
     if missing:  # said, and the box keeps the text to mend
         t, p = missing[0]

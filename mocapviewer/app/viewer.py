@@ -107,7 +107,6 @@ class App:
         self.export = None  # ExportJob
         self._screenshot_path: str | None = None
         self._screenshot_at = 0
-        self.screenshot_frames = None  # (frame asked, frame taken) of the last screenshot
         self.last_screenshot: str | None = None
         self.follow = bool(self.settings.get("follow", False))
         self.show_joint_names = bool(self.settings.get("show_joint_names", False))
@@ -487,7 +486,6 @@ class App:
         # taken two frames after it was asked for: the menu its item was clicked in has closed
         if self._screenshot_path and self.frames_drawn >= self._screenshot_at:
             path, self._screenshot_path = self._screenshot_path, None
-            self.screenshot_frames = (self._screenshot_at - 2, self.frames_drawn)
             try:
                 io = imgui.get_io()
                 w = int(io.display_size.x * io.display_framebuffer_scale.x)

@@ -54,8 +54,10 @@ def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     if header_end is None:
         raise ParseError(path, header_lines or 1, "no frames (expected a frame number line after the header)")
     frames = _count_lines(data, header_end) // (1 + sum(1 for j in skel.joints if j.dofs))
-    # a last line with no line end after it may be cut inside its last number: the exact reader
-    unended = bool(data[max(data.rfind(b"\n"), data.rfind(b"\r")) + 1:].strip(b" \t"))
+    # a last line with no line end after it, ending in a word (a blank after it ends that
+    # word), may be cut inside its last number: the exact reader
+    unended = bool(data[max(data.rfind(b"\n"), data.rfind(b"\r")) + 1:].strip(b" \t")) \
+        and data[-1:] not in (b" ", b"\t")
     if b"\x0b" not in data and b"\x0c" not in data and not unended:  # (numpy takes \v \f for blanks; they are not)
         fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
         if fast is not None and (fast.size == 0 or np.abs(fast).max() <= MAX_VALUE):

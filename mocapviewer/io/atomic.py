@@ -28,12 +28,7 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     """
     path = Path(path)
     target = path.resolve()
-    if not overwrite_source and is_protected(path, protect):
-        raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
-                             "(save under another name, or ask to overwrite the source)")
-    if not overwrite_source and is_read_only(target):
-        raise OverwriteError(f"{path}: refusing to replace a read-only file "
-                             "(save under another name, make it writable, or ask to overwrite)")
+    check_writable(path, protect=protect, overwrite_source=overwrite_source)
     try:
         _write(path, target, text.encode("utf-8", errors="surrogateescape"))
     except OSError as exc:
@@ -43,14 +38,30 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     return path
 
 
+def check_writable(path, *, protect: tuple = (), overwrite_source: bool = False) -> None:
+    """What ``atomic_write_text`` would refuse, raised before anything is written (a writer of
+    two files checks both first): a source in ``protect`` or a read-only file unless asked
+    (OverwriteError), a folder that does not exist or a directory in the way (WriteError)."""
+    path = Path(path)
+    target = path.resolve()
+    if not overwrite_source and is_protected(path, protect):
+        raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
+                             "(save under another name, or ask to overwrite the source)")
+    if not overwrite_source and is_read_only(target):
+        raise OverwriteError(f"{path}: refusing to replace a read-only file "
+                             "(save under another name, or make it writable)")
+    if not target.parent.is_dir():
+        raise WriteError(2, f"{path}: cannot write: the folder {target.parent} does not exist")
+    if target.is_dir():
+        raise WriteError(21, f"{path}: cannot write: it is a directory")
+
+
 def atomic_write_bytes(path, data: bytes) -> Path:
     """Write ``data`` (an image, a video frame) to ``path`` atomically, as ``atomic_write_text``
     does (a read-only file is not replaced; OSError as WriteError naming ``path``)."""
     path = Path(path)
     target = path.resolve()
-    if is_read_only(target):
-        raise OverwriteError(f"{path}: refusing to replace a read-only file (save under another name, "
-                             "or make it writable)")
+    check_writable(path)
     try:
         _write(path, target, data)
     except OSError as exc:

@@ -432,13 +432,17 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
 
 
 def _without_unended_row(path: str, data: bytes, h: _Head, width: int, warnings: list) -> bytes:
-    """``data`` without a last row of ``width`` values or more that has no line end after it: a
-    file that ends inside a row may have its last number cut short ("0.18" of "0.1871"), which
-    would read as a number (dropped with a warning; a shorter row is said as cut below)."""
+    """``data`` without a last row of ``width`` values that has no line end (nor a blank) after
+    it: a file that ends inside a row may have its last number cut short ("0.18" of "0.1871"),
+    which would read as a number (dropped with a warning; a shorter row is said as cut below, a
+    longer one is an error).  The only row so cut is an error: nothing complete is left."""
     nl = max(data.rfind(b"\n"), data.rfind(b"\r")) + 1
-    if nl <= h.start or len(data[nl:].split()) < width:
+    if nl < h.start or data[-1:] in (b" ", b"\t") or len(data[nl:].split()) != width:
         return data
     no = h.first_line + data.count(b"\n", h.start, nl)
+    if not data[h.start:nl].strip():
+        raise ParseError(path, no, "the file ends inside its only row, with no line end after it: its last "
+                                   "number may be short (end the file with a line end if it is whole)")
     warnings.append(ParseWarning(path, no, "last frame cut: the file ends inside this row, with no line "
                                            "end after it (its last number may be short), dropped"))
     return data[:nl]

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..core.motion import DEFAULT_FPS, Motion
 from .amc import read_amc, write_amc
 from .asf import holds_skeleton, read_asf, write_asf
-from .atomic import OverwriteError
+from .atomic import OverwriteError, check_writable
 
 
 class PairError(ValueError):
@@ -28,26 +28,38 @@ def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = Non
                   warnings=w1 + w2)
 
 
-def pick_asf(amc: Path, asfs) -> Path | None:
-    """The ASF an AMC goes with among ``asfs``: the one of its own name (``convert`` writes
-    OUT.asf beside OUT.amc), else its subject's (07_01.amc -> 07.asf), each in the exact case
-    first, else the only one."""
+def pick_asf(amc: Path, asfs, amcs=()) -> Path | None:
+    """The ASF an AMC goes with among ``asfs``: the one of its own name (``save`` and ``convert``
+    write OUT.asf beside OUT.amc), else its subject's (07_01.amc -> 07.asf) -- the exact name
+    first, then in another case -- else the only one that is not another AMC's own (named as
+    one of ``amcs``: an ASF saved beside an AMC is that AMC's, and leaves the folder's other
+    AMCs with the ASF they had)."""
     asfs = list(asfs)
     for want in (amc.stem, amc.stem.split("_")[0]):
-        named = [a for a in asfs if a.stem == want] or [a for a in asfs if a.stem.lower() == want.lower()]
+        exact = [a for a in asfs if a.name == want + ".asf"]
+        named = exact or [a for a in asfs if a.name.lower() == want.lower() + ".asf"]
         if named:
             return named[0]
-    return asfs[0] if len(asfs) == 1 else None
+    owned = {Path(m).stem.lower() for m in amcs if Path(m).name != amc.name}
+    free = [a for a in asfs if a.stem.lower() not in owned]
+    return free[0] if len(free) == 1 else None
+
+
+def _folder(amc_p: Path) -> tuple[list, list]:
+    """(the ASF files, the AMC names) in an AMC's folder."""
+    try:
+        entries = sorted(amc_p.parent.iterdir())
+    except OSError:
+        return [], []
+    return ([p for p in entries if p.suffix.lower() == ".asf" and p.is_file()],
+            [p.name for p in entries if p.suffix.lower() == ".amc"])
 
 
 def asf_beside(amc: str) -> tuple[str | None, str]:
     """(the ASF in an AMC's folder that it goes with (``pick_asf``), or None; why none)."""
     amc_p = Path(amc)
-    try:
-        asfs = sorted(p for p in amc_p.parent.iterdir() if p.suffix.lower() == ".asf" and p.is_file())
-    except OSError:
-        asfs = []
-    found = pick_asf(amc_p, asfs)
+    asfs, amcs = _folder(amc_p)
+    found = pick_asf(amc_p, asfs, amcs)
     if found is not None:
         return str(found), ""
     names = dict.fromkeys((amc_p.stem + ".asf", amc_p.stem.split("_")[0] + ".asf"))
@@ -64,18 +76,32 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
     """Write an AMC and, unless the ASF an AMC alone finds there (``asf_beside``) holds ``skel``
     already, ``skel`` as PATH.asf beside it: ``load PATH.amc`` then reads it on the skeleton it
     was written from (units set by hand, another subject's skeleton).  A PATH.asf that holds
-    another skeleton (which other AMCs beside it may use) is not replaced unless ``overwrite``
-    (OverwriteError, before anything is written).  Returns (that ASF, whether it was written)."""
-    found = subject_asf(str(path))
+    another skeleton (which other AMCs beside it may use) is not replaced unless ``overwrite``.
+    Both files are checked before either is written (``check_writable``), the ASF written first
+    and taken away again if the AMC then fails.  Beside a symbolic link, the folder is the one
+    it points into (where the AMC's text goes).  Returns (that ASF, whether it was written)."""
+    base = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
+    found = subject_asf(str(base))
     if found and holds_skeleton(found, skel):
         write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
         return found, False
-    asf_out = str(Path(path).with_suffix(".asf"))
+    asf_out = str(base.with_suffix(".asf"))
+    check_writable(path, protect=protect, overwrite_source=overwrite)
+    check_writable(asf_out, protect=protect + ((skel.source,) if skel.source else ()), overwrite_source=overwrite)
     if not overwrite and Path(asf_out).exists() and not holds_skeleton(asf_out, skel):
         raise OverwriteError(f"{asf_out}: exists and holds another skeleton, which the AMCs beside it may "
                              "use: not replaced (give the AMC another name, or ask to overwrite)")
-    write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
+    new = not os.path.lexists(asf_out)
     write_asf(skel, asf_out, protect=protect, overwrite_source=overwrite)
+    try:
+        write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
+    except BaseException:
+        if new:  # no skeleton left behind for an AMC that is not there
+            try:
+                os.unlink(asf_out)
+            except OSError:
+                pass
+        raise
     return asf_out, True
 
 
