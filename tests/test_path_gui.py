@@ -329,3 +329,37 @@ def test_fit_choices_follow_the_stored_path():
     e = c.store.get("07_01.amc")  # undo restores the entry
     pp.sync_choices(e.name, pp.path_state(e))
     assert pp.TURNS[pp._ui["turn"]] == "auto" and pp.MODES[pp._ui["mode"]] == "duration"
+
+
+def test_gui_a_plant_let_go_is_said_in_its_row(xdisplay, user_dirs, monkeypatch):
+    """A drag so far that the clean-up lets a plant go (07_02's left toe, 217-294, would slide
+    more than 30 cm): its row's "after" says "(let go)", not only the sentence under the table,
+    which is out of sight at 1600x900."""
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app import panel_path as pp
+    from mocapviewer.app.viewer import App
+    app = App([(str(ASSETS / "07.asf"), str(ASSETS / "07_02.amc"))], remote=False, open_panels=False)
+    coloured = []
+    real = pp._slide_table
+
+    class Seen:  # imgui, with the coloured texts recorded
+        def __init__(self, im):
+            self.im = im
+
+        def __getattr__(self, name):
+            return getattr(self.im, name)
+
+        def text_colored(self, col, text):
+            coloured.append(text)
+            return self.im.text_colored(col, text)
+    monkeypatch.setattr(pp, "_slide_table", lambda imgui, report, sl, during: real(Seen(imgui), report, sl, during))
+
+    def test(ctx):
+        assert app.run(["root_path", "07_02.amc"])["ok"]
+        assert app.run(["move_control_point", "07_02.amc", "3", "2.24", "0.44"])["ok"]
+        app.set_panel_open(pp.TITLE, True)
+        ctx.yield_(4)
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    assert any(t.endswith("(let go)") for t in coloured), coloured

@@ -221,6 +221,9 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
         imgui.text_disabled("measured when the drag ends" if during_drag and isinstance(report, Mapping) else
                             report if isinstance(report, str) else "no clean-up yet")
         return
+    # a part whose plant the clean-up let go says so in its row, where its slide "after" shows
+    # (the sentence below the table may be out of sight)
+    gone_parts = {g[0]: g for g in (report.get("let_go") or ())}
     if imgui.begin_table("##slides", 3, imgui.TableFlags_.borders | imgui.TableFlags_.row_bg):
         imgui.table_setup_column("foot point")
         imgui.table_setup_column("slide before (mm)")
@@ -231,7 +234,15 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
             imgui.table_next_row()
             imgui.table_next_column(); imgui.text(p.replace("_", " "))
             imgui.table_next_column(); imgui.text(f"{v.get('before_mm', 0.0):.1f}")
-            imgui.table_next_column(); imgui.text(f"{v.get('after_mm', 0.0):.2f}" if "after_mm" in v else "-")
+            imgui.table_next_column()
+            after = f"{v.get('after_mm', 0.0):.2f}" if "after_mm" in v else "-"
+            if p in gone_parts:
+                _, a, b, why = gone_parts[p]
+                imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), f"{after}  (let go)")
+                if imgui.is_item_hovered():
+                    imgui.set_tooltip(f"its plant {a}-{b} is not held: {why}")
+            else:
+                imgui.text(after)
         imgui.end_table()
     imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
                         + ("; the slides as last measured, again when the drag ends" if during_drag else ""))
