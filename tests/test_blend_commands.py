@@ -91,7 +91,7 @@ def test_average_motion_from_detected_footplants(ctx):
     # its inputs named as a person names them (the averaged motion by its name, not its id)
     aid = next(iter(ctx.store.averaged))
     made = ok(ctx, f"edits {r['result']['name']}")["text"].splitlines()[0]
-    assert made.endswith(f": blend of 07_01.amc, auto_drunk (averaged {aid})"), made
+    assert made.endswith(f": blend of 07_01.amc, auto_drunk (averaged {aid}): part LOWER, ratio 0.7"), made
 
 
 def test_save_load_and_blend_averaged(ctx, tmp_path):

@@ -25,11 +25,7 @@ def origin_text(store, entry) -> tuple[str, list[str]]:
     if r is None:
         files = [p for p in (entry.asf_path, entry.amc_path) if p]
         return "loaded from " + (", ".join(files) if files else "a file"), []
-    names = [str(ref[1]) if ref[0] == "motion" else f"averaged {store.averaged[ref[1]].name}"
-             if ref[1] in store.averaged else f"averaged #{ref[1]}" for ref in r.inputs]
-    what = {"blend": "blend", "transition": "transition", "graph_walk": "motion-graph walk",
-            "graph_follow": "motion-graph path walk"}.get(r.kind, r.kind)
-    return f"{what} of {', '.join(names)}", rc.stale_reasons(store, r)
+    return rc.recipe_text(store, r), rc.stale_reasons(store, r)
 
 
 def _origin(imgui, app, e) -> None:

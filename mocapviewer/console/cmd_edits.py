@@ -35,8 +35,7 @@ def cmd_edits(ctx, args):
     rows = layer_rows(e)
     stale = rc.stale_reasons(ctx.store, e.recipe)
     data = {"motion": e.name, "layers": rows, "derived": e.recipe.kind if e.recipe else None, "stale": stale}
-    made = ", ".join(rc.input_label(ctx.store, r) for r in e.recipe.inputs) if e.recipe else ""
-    lines = [f"{e.name}: " + (f"{e.recipe.kind} of {made}"
+    lines = [f"{e.name}: " + (rc.recipe_text(ctx.store, e.recipe)
                               if e.recipe else "loaded from a file")
              + (f" (stale: {'; '.join(stale)})" if stale else "")]
     for r in rows:

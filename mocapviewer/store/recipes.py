@@ -81,6 +81,20 @@ def _averaged(store, ref):
     return store.averaged[ref[1]]
 
 
+KIND_WORDS = {"blend": "blend", "transition": "transition", "graph_walk": "motion-graph walk",
+              "graph_follow": "motion-graph path walk", "average": "average", "blend_averaged": "blend of averaged"}
+
+
+def recipe_text(store, recipe) -> str:
+    """How a derived motion was made, in words: its kind, its inputs by name and its parameters
+    ("blend of 07_01.amc, drunk (averaged 1): part UPPER, ratio 0.6"); one home for the console's
+    ``edits`` and the Edits panel."""
+    made = ", ".join(input_label(store, r) for r in recipe.inputs)
+    params = ", ".join(f"{k.replace('_', ' ')} {v:g}" if isinstance(v, float) else f"{k.replace('_', ' ')} {v}"
+                       for k, v in recipe.params if k != "name")
+    return f"{KIND_WORDS.get(recipe.kind, recipe.kind)} of {made}" + (f": {params}" if params else "")
+
+
 def input_label(store, ref) -> str:
     """An input of a recipe as a person names it: a motion's name, an averaged motion's name
     and id ("drunk (averaged 1)"; its id alone once it is gone)."""
