@@ -157,3 +157,17 @@ def test_gui_the_curve_and_spectrum_open_larger_under_the_scene(xdisplay, user_d
     vx, vy, vw, vh = seen["view"]
     assert docked and y >= vy + vh - 1  # under the scene, not over it
     assert dock["plot"][3] - dock["plot"][1] >= 2 * (tab["plot"][3] - tab["plot"][1]), (tab, dock)
+
+
+def test_the_scope_line_says_what_a_body_part_slider_moves():
+    """With a body part as the scope, the line under the boxes says that the sliders set all its
+    DOFs, and for LOWER that the root's position is among them (its path and height change)."""
+    import mocapviewer as mv
+    from mocapviewer.app.panel_signal import scope_line
+    from mocapviewer.editing import signal as sig
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    lower, upper = sig.parse_scope(m.skeleton, "LOWER"), sig.parse_scope(m.skeleton, "UPPER")
+    assert scope_line(m.skeleton, "LOWER", lower, "root.tx").startswith(f"LOWER: the sliders set its {len(lower)} DOFs")
+    assert "the root's position too" in scope_line(m.skeleton, "LOWER", lower, "root.tx")
+    assert "root" not in scope_line(m.skeleton, "UPPER", upper, "lowerback.rx")
+    assert scope_line(m.skeleton, "", [5], "lowerback.ry") == "1 DOF(s) in scope; the sliders show lowerback.ry"

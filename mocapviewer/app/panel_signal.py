@@ -78,8 +78,9 @@ def _scope_picker(imgui, entry, ui) -> None:
     joints = [j.name for j in sk.joints if j.dofs]
     if ui["joint"] not in joints:
         ui["joint"] = joints[0] if joints else ""
+    # with a body part as the scope the joint and dof boxes do not choose (they say so)
     imgui.set_next_item_width(120)
-    if imgui.begin_combo("joint##sig", ui["joint"]):
+    if imgui.begin_combo("joint##sig", f"(in {ui['part']})" if ui["part"] else ui["joint"]):
         for jn in joints:
             if imgui.selectable(jn, jn == ui["joint"])[0]:
                 ui["joint"], ui["part"] = jn, ""
@@ -89,7 +90,7 @@ def _scope_picker(imgui, entry, ui) -> None:
     plugins.same_line_if_fits(80, "dof")
     dofs = list(sk.joints[sk.index(ui["joint"])].dofs) if ui["joint"] else []
     imgui.set_next_item_width(80)
-    if imgui.begin_combo("dof##sig", ui["dof"] or "(all)"):
+    if imgui.begin_combo("dof##sig", "-" if ui["part"] else (ui["dof"] or "(all)")):
         if imgui.selectable("(all)", not ui["dof"])[0]:
             ui["dof"], ui["part"] = "", ""
         for d in dofs:
@@ -123,7 +124,7 @@ def draw_signal_panel(app) -> None:
         return
     params = view.edit.params if view.edit is not None else SignalParams()
     _layer_line(imgui, app, entry, view)
-    imgui.text_wrapped(f"{len(cols)} DOF(s) in scope; the sliders show {label0}")
+    imgui.text_wrapped(scope_line(entry.source.skeleton, ui["part"], cols, label0))
     # bands, FFT and the plots as tabs: in the column's short tab at 1600x900 the band sliders
     # show without scrolling (the DOF curve windows show the curve while a slider moves)
     if imgui.begin_tab_bar("##signal_tabs"):
@@ -319,6 +320,16 @@ def draw_spectrum_panel(app) -> None:
     cols, label0 = _scope_columns(imgui, entry, scope_of(_state(entry.name)))
     if cols is not None:
         _curve_and_spectrum(app, entry, ev.layer_view(entry, "signal"), label0, cols[0], key="dock")
+
+
+def scope_line(skel, part: str, cols, label0: str) -> str:
+    """What the sliders act on, in a line: a body part's DOFs all take a slider's change (and
+    the root's position, where the part holds it: the path and the height change too)."""
+    if not part:
+        return f"{len(cols)} DOF(s) in scope; the sliders show {label0}"
+    root_t = [c for c in cols if sig.channel_label(skel, c).startswith(f"{skel.joints[0].name}.t")]
+    return (f"{part}: the sliders set its {len(cols)} DOFs alike"
+            + (", the root's position too (path, height)" if root_t else "") + f"; shown: {label0}")
 
 
 def _scope_columns(imgui, entry, scope: str) -> tuple:
