@@ -258,3 +258,10 @@ def test_script_errors_are_one_line_with_the_usage_in_it():
     rc = run_script(["reset_signal"], out=out, err=err, source="s.txt")
     assert rc == 2 and err.getvalue().count("\n") == 1
     assert err.getvalue().startswith("error: s.txt:1: ") and "(usage: reset_signal MOTION [SCOPE])" in err.getvalue()
+
+
+def test_band_gains_set_back_to_one_say_so(ctx):
+    run_line(ctx, f"load {A07} {M0701}")
+    assert run_line(ctx, "band_gain 07_01.amc lowerback.ry 2 3")["text"].endswith("1 channel(s) edited")
+    r = run_line(ctx, "band_gain 07_01.amc lowerback.ry all 1")  # the Signal panel's "reset bands"
+    assert r["ok"] and r["text"] == "07_01.amc: band gains set back to 1 on 1 channel(s)", r

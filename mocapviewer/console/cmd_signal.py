@@ -70,13 +70,14 @@ def set_signal(ctx, entry, params: SignalParams) -> dict:
     return dict(step.info.get("clamped", {}))
 
 
-def _summary(entry, cols, clamped, extra=None) -> Reply:
+def _summary(entry, cols, clamped, extra=None, done: str | None = None) -> Reply:
     names = labels(entry, cols)
     data = {"motion": entry.name, "channels": names, "clamped": dict(clamped)}
     if extra:
         data.update(extra)
     n = sum(len(v) for v in clamped.values())
-    text = f"{entry.name}: {len(names)} channel(s) edited"
+    text = f"{entry.name}: {done} on {len(names)} channel(s)" if done else \
+        f"{entry.name}: {len(names)} channel(s) edited"
     if clamped:
         text += f"; clamped to joint limits in {n} interval(s) on {', '.join(sorted(clamped))}"
     return Reply(data, text)
@@ -156,7 +157,8 @@ def cmd_band_gain(ctx, args):
     gain = _gain(args[3])
     _, p = signal_layer(ctx.store, e.name)
     clamped = set_signal(ctx, e, p.with_bands(labels(e, cols), ks, gain, nb))
-    return _summary(e, cols, clamped, {"bands": ks, "gain": gain})
+    done = "band gains set back to 1" if gain == 1.0 else None  # ("reset bands" in the Signal panel)
+    return _summary(e, cols, clamped, {"bands": ks, "gain": gain}, done)
 
 
 def band_rows(entry, label: str, c: int) -> tuple[list[dict], object]:
