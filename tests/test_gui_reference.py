@@ -57,8 +57,7 @@ def dof_window(app):
 
 def path_panel(app):
     four_motions(app)
-    app.run("root_path 07_01.amc")
-    app.run("display_root_path 07_01.amc")
+    app.run("root_path 07_01.amc")  # (shown)
     app.set_panel_open("Path editing", True)
 
 

@@ -49,7 +49,8 @@ def _loaded():
     c = Context(MotionStore())
     assert run_line(c, f"load {A07} {M1}")["ok"]
     assert run_line(c, "root_path 07_01.amc")["ok"]
-    assert run_line(c, "display_root_path 07_01.amc")["ok"]
+    assert c.store.get("07_01.amc").display.show_path  # a path fitted to be edited: shown ...
+    assert len(c.store.history()) == 2  # ... in the same undo step as the fit
     app = FakeApp(c.store)
     app.ctx = c
     app.logged = []
@@ -163,8 +164,7 @@ def test_gui_drag_a_handle(xdisplay, user_dirs):
         store = app.store
         name = "07_01.amc"
         app.set_panel_open(pp.TITLE, False)
-        app.run(f"root_path {name}")
-        app.run(f"display_root_path {name}")
+        app.run(f"root_path {name}")  # (shown)
         app.set_view("top") if hasattr(app, "set_view") else None
         ctx.yield_(4)
         e = store.get(name)

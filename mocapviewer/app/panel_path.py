@@ -298,8 +298,6 @@ def _fit_row(imgui, app, e, view) -> None:
     plugins.same_line_if_fits(button="fit path")
     if imgui.button("fit path"):
         app.run(["root_path", e.name, f"{_ui['density']:.2f}", MODES[_ui["mode"]], TURNS[_ui["turn"]]])
-        if not app.store.get(e.name).display.show_path:
-            app.run(["display_root_path", e.name])
     if view is not None:
         plugins.same_line_if_fits(button="hide path")
         if imgui.button("hide path" if e.display.show_path else "show path"):

@@ -100,7 +100,8 @@ def params_with_curve(fitted, edited, params: PathParams) -> PathParams:
          "as the motion's path layer (a fresh fit: earlier point moves are dropped); "
          "'duration' (default) keeps the frame count when the path is edited, 'speed' keeps the speed; "
          "'follow' turns the root with the path's tangent, 'carry' only carries the motion along it (a dance), "
-         "'auto' (default) follows when the root faces along its path (walks, runs) and carries otherwise.",
+         "'auto' (default) follows when the root faces along its path (walks, runs) and carries otherwise; "
+         "the path is shown.",
          "root_path 07_01.amc", mutates=True, complete=("motion",))
 def cmd_root_path(ctx, args):
     if not 1 <= len(args) <= 4:
@@ -119,6 +120,9 @@ def cmd_root_path(ctx, args):
     _, old = path_layer(e)
     cleanup = old.params.cleanup if old is not None else bool(ctx.store.settings.get("auto_footskate", True))
     e, step = _set_path(ctx, e, new_params(path_input(e), per, mode, turn, cleanup))
+    if not e.display.show_path:  # a path fitted to be edited: shown, with its handles
+        ctx.store.replace(e.name, display=replace(e.display, show_path=True))
+        e = ctx.store.get(e.name)
     fitted, _ = curves(e)
     cps = cp_metres(e, fitted)
     L = pathm.arc_length_table(fitted, np.linspace(0, fitted.u_max, 400), 0.0)[-1] * _mpu(e)
