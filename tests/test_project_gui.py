@@ -41,6 +41,10 @@ def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
         assert app.run(["move_control_point", "07_01.amc", "2", f"{x + 0.3}", f"{z}"])["ok"]
         ctx.yield_(2)
         seen["title_dirty"] = ui_project.window_title(app.store)
+        cw = app.new_curve_window("07_01.amc", "ltibia")  # the workspace: saved with the project
+        cw.dofs = {"rx"}
+        app.set_panel_open("Signal", True)
+        ctx.yield_(2)
         ctx.key_press(ctx_key_ctrl_s())  # Ctrl+S: to its own file
         ctx.yield_(2)
         seen["ctrl_s"] = not app.store.dirty
@@ -67,8 +71,11 @@ def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
         got["channels"] = e.motion.channels.copy()
         got["camera"] = (app2.camera.yaw, app2.camera.distance)
         got["title"] = ui_project.window_title(app2.store)
+        got["curves"] = [(c.motion, c.joint, c.dofs) for c in app2.curves if c.open]
+        got["panels"] = [t for t in ("Signal", "Foot plants", "Path editing") if app2.panel_open(t)]
 
     _run(app2, test2)
+    assert got["curves"] == [("07_01.amc", "ltibia", {"rx"})] and got["panels"] == ["Signal"], got
     assert got["kinds"] == ["signal", "path"]
     np.testing.assert_allclose(got["channels"], seen["channels"], atol=1e-9)
     assert got["camera"] == (63.0, 7.5) and got["title"] == "walk.mvproj - mocapviewer"
@@ -150,3 +157,30 @@ def test_gui_save_motion_as_from_the_file_menu(xdisplay, user_dirs, tmp_path):
     again = mv.load(tmp_path / "walk.asf", out)
     assert again.skeleton.metres_per_unit == 0.01
     np.testing.assert_array_equal(again.channels, seen["channels"])
+
+
+def test_a_project_s_workspace_is_read_with_care():
+    """A workspace from elsewhere (hand-edited, another version): what is malformed in it is
+    left out, never an error; a window of a motion the project lacks follows the selection."""
+    import types
+    from mocapviewer.app import panel_signal, plugins, ui_project  # (the Signal panel registered)
+    from mocapviewer.app.ui_curves import CurveWindow
+    assert panel_signal.TITLE in plugins.PANELS
+    opened, made = {}, []
+
+    def new_curve_window(motion, joint):
+        made.append(CurveWindow(len(made), motion, joint))
+        return made[-1]
+    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on), curves=[CurveWindow(9)],
+                                new_curve_window=new_curve_window,
+                                store=types.SimpleNamespace(motions={"a.amc": None}))
+    ui = ui_project.ProjectUI.__new__(ui_project.ProjectUI)
+    ui.app = app
+    for ws in (None, 3, {"panels": "Signal", "curves": {"x": 1}}, {"curves": [1, "x", None]}):
+        ui._apply_workspace(ws)
+    assert not made and app.curves[0].open is False  # (the last one: no windows, the old one closed)
+    ui._apply_workspace({"panels": ["Signal", 7], "curves": [{"motion": "gone.amc", "joint": 5, "dofs": "rx"},
+                                                            {"motion": "a.amc", "joint": "ltibia", "dofs": ["rx", 2]}]})
+    assert [(c.motion, c.joint, c.dofs) for c in made] == [(None, "root", set()), ("a.amc", "ltibia", {"rx"})]
+    assert opened.get("Signal") is True and all(not on for t, on in opened.items() if t != "Signal")
+    assert set(opened) == set(plugins.PANELS)

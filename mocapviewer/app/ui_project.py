@@ -20,6 +20,9 @@ from imgui_bundle import hello_imgui, imgui
 
 from ..io.errors import display
 from ..store import project as pj
+from . import plugins
+
+MAX_CURVE_WINDOWS = 16  # a project's workspace opens at most this many curve windows
 
 AUTOSAVE_S = 30.0
 TITLE = "mocapviewer"
@@ -265,12 +268,19 @@ class ProjectUI:
         self._save_motion_window()
 
     def _keep_view(self) -> None:
-        cam = self.app.camera
-        self.app.store.view["camera"] = {"target": [float(v) for v in cam.target], "distance": float(cam.distance),
-                                         "yaw": float(cam.yaw), "pitch": float(cam.pitch)}
+        app = self.app
+        cam = app.camera
+        app.store.view["camera"] = {"target": [float(v) for v in cam.target], "distance": float(cam.distance),
+                                    "yaw": float(cam.yaw), "pitch": float(cam.pitch)}
+        # the workspace too: the feature panels open, the DOF curve windows (what each shows)
+        app.store.view["workspace"] = {
+            "panels": [t for t in plugins.PANELS if app.panel_open(t)],
+            "curves": [{"motion": cw.motion, "joint": cw.joint, "dofs": sorted(cw.dofs)}
+                       for cw in app.curves if cw.open]}
 
     def apply_view(self) -> None:
-        """After a project opened: its camera."""
+        """After a project opened: its camera, and its workspace (``_apply_workspace``)."""
+        self._apply_workspace(self.app.store.view.get("workspace"))
         c = self.app.store.view.get("camera")
         if not isinstance(c, dict):
             return
@@ -282,6 +292,26 @@ class ProjectUI:
             return
         self.app._framed_once = True
         self.view_applied = True
+
+    def _apply_workspace(self, ws) -> None:
+        """The panels and DOF curve windows a project was saved with, in place of the ones open
+        (a window of a motion the project no longer holds follows the selection); anything
+        malformed in it is left out (a project from elsewhere)."""
+        if not isinstance(ws, dict):
+            return
+        app = self.app
+        panels = ws.get("panels") if isinstance(ws.get("panels"), list) else []
+        for title in plugins.PANELS:
+            app.set_panel_open(title, title in panels)
+        curves = [c for c in (ws.get("curves") or []) if isinstance(c, dict)] if isinstance(ws.get("curves"), list) else []
+        for cw in app.curves:
+            cw.open = False
+        for c in curves[:MAX_CURVE_WINDOWS]:
+            motion = c.get("motion") if c.get("motion") in app.store.motions else None
+            joint = c.get("joint") if isinstance(c.get("joint"), str) else "root"
+            cw = app.new_curve_window(motion, joint)
+            dofs = c.get("dofs")
+            cw.dofs = {d for d in dofs if isinstance(d, str)} if isinstance(dofs, list) else set()
 
     def _title(self) -> None:
         t = window_title(self.app.store)
