@@ -261,7 +261,14 @@ def test_script_errors_are_one_line_with_the_usage_in_it():
 
 
 def test_band_gains_set_back_to_one_say_so(ctx):
-    run_line(ctx, f"load {A07} {M0701}")
     assert run_line(ctx, "band_gain 07_01.amc lowerback.ry 2 3")["text"].endswith("1 channel(s) edited")
     r = run_line(ctx, "band_gain 07_01.amc lowerback.ry all 1")  # the Signal panel's "reset bands"
     assert r["ok"] and r["text"] == "07_01.amc: band gains set back to 1 on 1 channel(s)", r
+
+
+def test_list_marks_the_selected_motion_as_the_panel_does_not_mark_edits(ctx):
+    """``list`` marks the selected motion with ">" (the Motions panel's "*" means edited)."""
+    run_line(ctx, "band_gain 07_01.amc lowerback.ry 2 3")
+    lines = run_line(ctx, "list")["text"].splitlines()
+    assert lines[0].startswith("  07_01.amc") and lines[0].endswith("(edited)")
+    assert lines[1].startswith("> 07_02.amc") and "*" not in "".join(lines)

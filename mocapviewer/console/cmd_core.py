@@ -112,7 +112,8 @@ def cmd_list(ctx, args):
         rows.append({"name": e.name, "frames": m.n_frames, "fps": m.fps, "duration": round(m.duration, 4),
                      "edited": e.edited, "layers": len(e.edits), "derived": e.recipe is not None,
                      "stale": stale, "visible": e.display.visible, "selected": e.name == ctx.store.selected})
-    text = "\n".join(f"{'*' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
+    # ">" the selected one (the Motions panel's "*" marks an edited one; here "(edited)" does)
+    text = "\n".join(f"{'>' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
                      f"{'  (edited)' if r['edited'] else ''}{'  (stale: ' + '; '.join(r['stale']) + ')' if r['stale'] else ''}"
                      for r in rows) or "no motion is loaded"
     return Reply(rows, text)
