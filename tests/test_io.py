@@ -194,6 +194,7 @@ def _frame(root="root 1 2 3 4 5 6", extra=()):
     ("", 2, "no frames"),
     ("\u00b2\nroot 1 2 3 4 5 6\n", 3, "frame number"),  # a superscript two is not a frame number
     (_frame(extra=["lfemur 1 2_5 3"]), 5, "expected a number"),  # float() would take 2_5
+    (_frame(extra=["abc", "root 1 2 3 4 5 6"]), 5, "or frame number 2"),  # a garbled frame number
 ])
 def test_amc_errors_name_file_line_and_expectation(tmp_path, body, line, words):
     skel, _ = parse_asf(ASF_TEXT, "07.asf")

@@ -360,8 +360,10 @@ def _slow_line(path, no, line, toks, skel: Skeleton, st: _Frames):
         raise ParseError(path, no, f"expected a frame number (a whole number) or a bone name, found {quote(line)}")
     if not skel.has_joint(name):
         kind = _Cut if len(toks) == 1 and any(j.name.startswith(name) for j in skel.joints) else ParseError
+        # a word alone on its line may be the next frame's number, garbled
+        number = f", or frame number {st.expected}" if len(toks) == 1 and st.expected is not None else ""
         raise kind(path, no, f"unknown bone {_bone(name)} (expected a bone of the skeleton "
-                             f"{quote(skel.name or skel.source or '')})")
+                             f"{quote(skel.name or skel.source or '')}{number})")
     j = skel.index(name)
     dofs = skel.joints[j].dofs
     if len(toks) - 1 != len(dofs):
