@@ -157,3 +157,16 @@ def test_one_foot_only_estimates_the_other_at_midpoints(ctx):
     n = len(ctx.store.history())
     bad(ctx, "left_stances 07_02.amc 100", "no complete")
     assert len(ctx.store.history()) == n
+
+
+def test_a_recipe_in_words_names_its_inputs_and_parameters():
+    import types
+    from mocapviewer.store.entry import Recipe
+    from mocapviewer.store.recipes import recipe_text
+    store = types.SimpleNamespace(averaged={})
+    walk = Recipe("graph_follow", (("motion", "07_01.amc"), ("motion", "07_02.amc"), ("motion", "07_01.amc")),
+                  (("threshold", 0.06), ("name", "along")))
+    assert recipe_text(store, walk) == ("motion-graph path walk of 07_01.amc, 07_02.amc, along the path of "
+                                        "07_01.amc: threshold 0.06")
+    gone = Recipe("blend", (("motion", "07_01.amc"), ("averaged", 4)), (("part", "UPPER"), ("ratio", 0.5)))
+    assert recipe_text(store, gone) == "blend of 07_01.amc, averaged motion 4 (gone): part UPPER, ratio 0.5"

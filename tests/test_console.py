@@ -262,6 +262,9 @@ def test_script_errors_are_one_line_with_the_usage_in_it():
 
 def test_band_gains_set_back_to_one_say_so(ctx):
     assert run_line(ctx, "band_gain 07_01.amc lowerback.ry 2 3")["text"].endswith("1 channel(s) edited")
+    assert run_line(ctx, "band_gain 07_01.amc lowerback.ry 3 2")["ok"]
+    r = run_line(ctx, "band_gain 07_01.amc lowerback.ry 2 1")  # band 3 still at 2: an edit
+    assert r["ok"] and r["text"] == "07_01.amc: 1 channel(s) edited", r
     r = run_line(ctx, "band_gain 07_01.amc lowerback.ry all 1")  # the Signal panel's "reset bands"
     assert r["ok"] and r["text"] == "07_01.amc: band gains set back to 1 on 1 channel(s)", r
 

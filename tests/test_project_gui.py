@@ -171,16 +171,68 @@ def test_a_project_s_workspace_is_read_with_care():
     def new_curve_window(motion, joint):
         made.append(CurveWindow(len(made), motion, joint))
         return made[-1]
-    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on), curves=[CurveWindow(9)],
+    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on),
+                                curves=[CurveWindow(8, "gone.amc"), CurveWindow(9)], scene_only=None,
                                 new_curve_window=new_curve_window,
                                 store=types.SimpleNamespace(motions={"a.amc": None}))
     ui = ui_project.ProjectUI.__new__(ui_project.ProjectUI)
     ui.app = app
-    for ws in (None, 3, {"panels": "Signal", "curves": {"x": 1}}, {"curves": [1, "x", None]}):
+    ui._apply_workspace(None)  # saved headless: the panels stay, a window of a motion gone closes
+    assert not opened and [c.open for c in app.curves] == [False, True]
+    for ws in (3, {"panels": "Signal", "curves": {"x": 1}}, {"curves": [1, "x", None, {"motion": ["a.amc"]}]}):
         ui._apply_workspace(ws)
-    assert not made and app.curves[0].open is False  # (the last one: no windows, the old one closed)
-    ui._apply_workspace({"panels": ["Signal", 7], "curves": [{"motion": "gone.amc", "joint": 5, "dofs": "rx"},
-                                                            {"motion": "a.amc", "joint": "ltibia", "dofs": ["rx", 2]}]})
+    assert not made and app.curves[1].open is False  # (no windows made, the old ones closed)
+    ui._apply_workspace({"panels": ["Signal", 7, "Not here"],
+                         "curves": [{"motion": "gone.amc", "joint": "x"}, {"motion": None, "joint": 5, "dofs": "rx"},
+                                    {"motion": "a.amc", "joint": "ltibia", "dofs": ["rx", 2]}]})
     assert [(c.motion, c.joint, c.dofs) for c in made] == [(None, "root", set()), ("a.amc", "ltibia", {"rx"})]
     assert opened.get("Signal") is True and all(not on for t, on in opened.items() if t != "Signal")
-    assert set(opened) == set(plugins.PANELS)
+    assert set(opened) == set(plugins.PANELS) and ui.foreign_panels == ["Not here"]
+    # under Scene only the project's windows wait for it to end
+    made.clear()
+    app.scene_only = {"panels": ["Foot plants"], "curves": [CurveWindow(7)]}
+    ui._apply_workspace({"panels": ["Signal"], "curves": [{"motion": "a.amc", "joint": "lfemur"}]})
+    assert opened["Signal"] is False and app.scene_only["panels"] == ["Signal"]
+    assert app.scene_only["curves"] == made and [c.open for c in made] == [False]
+
+
+def test_gui_scene_only_keeps_the_workspace_of_a_project(xdisplay, user_dirs, tmp_path):
+    """Scene only is a passing view: a project saved under it keeps the windows it hid, and one
+    opened under it shows its own windows (not the old document's) when Scene only ends."""
+    import json
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, str(ASSETS / "07_02.amc"))], remote=False, open_panels=False)
+    p1, p2 = tmp_path / "one.mvproj", tmp_path / "two.mvproj"
+    seen = {}
+
+    def test(ctx):
+        app.set_panel_open("Signal", True)
+        app.new_curve_window("07_01.amc", "ltibia")
+        ctx.yield_(3)
+        app.toggle_scene_only()
+        ctx.yield_(2)
+        assert app.run(["save_project", str(p1)])["ok"]
+        app.toggle_scene_only()
+        app.set_panel_open("Signal", False)
+        app.set_panel_open("Foot plants", True)
+        for cw in app.curves:
+            cw.open = False
+        app.new_curve_window("07_02.amc", "lfemur")
+        ctx.yield_(3)
+        assert app.run(["save_project", str(p2)])["ok"]
+        app.set_panel_open("Foot plants", False)
+        app.set_panel_open("Signal", True)
+        ctx.yield_(2)
+        app.toggle_scene_only()
+        ctx.yield_(2)
+        assert app.run(["open_project", str(p2), "discard"])["ok"]
+        ctx.yield_(2)
+        app.toggle_scene_only()
+        ctx.yield_(3)
+        seen["panels"] = [t for t in ("Signal", "Foot plants") if app.panel_open(t)]
+        seen["curves"] = [(c.motion, c.joint) for c in app.curves if c.open]
+
+    _run(app, test)
+    ws = json.loads(p1.read_text())["view"]["workspace"]
+    assert ws["panels"] == ["Signal"] and [(c["motion"], c["joint"]) for c in ws["curves"]] == [("07_01.amc", "ltibia")]
+    assert seen["panels"] == ["Foot plants"] and seen["curves"] == [("07_02.amc", "lfemur")], seen

@@ -223,7 +223,9 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
         return
     # a part whose plant the clean-up let go says so in its row, where its slide "after" shows
     # (the sentence below the table may be out of sight)
-    gone_parts = {g[0]: g for g in (report.get("let_go") or ())}
+    gone_parts: dict = {}
+    for part, a, b, why in report.get("let_go") or ():
+        gone_parts.setdefault(part, []).append(f"{a}-{b} ({why})")
     if imgui.begin_table("##slides", 3, imgui.TableFlags_.borders | imgui.TableFlags_.row_bg):
         imgui.table_setup_column("foot point")
         imgui.table_setup_column("slide before (mm)")
@@ -237,10 +239,9 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
             imgui.table_next_column()
             after = f"{v.get('after_mm', 0.0):.2f}" if "after_mm" in v else "-"
             if p in gone_parts:
-                _, a, b, why = gone_parts[p]
                 imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), f"{after}  (let go)")
                 if imgui.is_item_hovered():
-                    imgui.set_tooltip(f"its plant {a}-{b} is not held: {why}")
+                    imgui.set_tooltip("not held: " + ", ".join(gone_parts[p]))
             else:
                 imgui.text(after)
         imgui.end_table()

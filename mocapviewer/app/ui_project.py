@@ -84,6 +84,7 @@ class ProjectUI:
         self.offer: Path | None = None
         self.recovered_from: str | None = None
         self.view_applied = False
+        self.foreign_panels: list[str] = []  # a project's panels this build lacks, kept for its next save
 
     # ------------------------------------------------------------ saving
     def save(self) -> bool:
@@ -272,15 +273,22 @@ class ProjectUI:
         cam = app.camera
         app.store.view["camera"] = {"target": [float(v) for v in cam.target], "distance": float(cam.distance),
                                     "yaw": float(cam.yaw), "pitch": float(cam.pitch)}
-        # the workspace too: the feature panels open, the DOF curve windows (what each shows)
+        # the workspace too: the feature panels open, the DOF curve windows (what each shows);
+        # under Scene only, those it hid (it is a passing view); a project's panels this build
+        # lacks (a plugin not installed here) are kept as they came
+        hidden = app.scene_only
+        panels = [t for t in plugins.PANELS if app.panel_open(t)] if hidden is None else list(hidden["panels"])
+        windows = [cw for cw in app.curves if cw.open] + (list(hidden["curves"]) if hidden is not None else [])
         app.store.view["workspace"] = {
-            "panels": [t for t in plugins.PANELS if app.panel_open(t)],
-            "curves": [{"motion": cw.motion, "joint": cw.joint, "dofs": sorted(cw.dofs)}
-                       for cw in app.curves if cw.open]}
+            "panels": panels + [t for t in self.foreign_panels if t not in panels],
+            "curves": [{"motion": cw.motion, "joint": cw.joint, "dofs": sorted(cw.dofs)} for cw in windows]}
 
     def apply_view(self) -> None:
         """After a project opened: its camera, and its workspace (``_apply_workspace``)."""
-        self._apply_workspace(self.app.store.view.get("workspace"))
+        try:
+            self._apply_workspace(self.app.store.view.get("workspace"))
+        except Exception as exc:  # (read with care; a slip here must not cost the camera)
+            self.app.log(f"the project's panels and curve windows were left as they were: {exc}", error=True)
         c = self.app.store.view.get("camera")
         if not isinstance(c, dict):
             return
@@ -294,24 +302,39 @@ class ProjectUI:
         self.view_applied = True
 
     def _apply_workspace(self, ws) -> None:
-        """The panels and DOF curve windows a project was saved with, in place of the ones open
-        (a window of a motion the project no longer holds follows the selection); anything
-        malformed in it is left out (a project from elsewhere)."""
-        if not isinstance(ws, dict):
-            return
+        """The panels and DOF curve windows a project was saved with, in place of the ones open:
+        a window of a motion the project does not hold is left out (one saved following the
+        selection follows it); under Scene only they wait for it to end.  A project with no
+        workspace (saved headless) keeps the panels, and closes the windows of motions it lacks.
+        Anything malformed is left out (a project from elsewhere)."""
         app = self.app
-        panels = ws.get("panels") if isinstance(ws.get("panels"), list) else []
+        motions = app.store.motions
+        if not isinstance(ws, dict):
+            for cw in app.curves:
+                if cw.motion is not None and cw.motion not in motions:
+                    cw.open = False
+            return
+        panels = [t for t in ws.get("panels") or () if isinstance(t, str)] if isinstance(ws.get("panels"), list) else []
+        self.foreign_panels = [t for t in panels if t not in plugins.PANELS]
+        hidden = app.scene_only
         for title in plugins.PANELS:
-            app.set_panel_open(title, title in panels)
-        curves = [c for c in (ws.get("curves") or []) if isinstance(c, dict)] if isinstance(ws.get("curves"), list) else []
+            app.set_panel_open(title, title in panels and hidden is None)
         for cw in app.curves:
             cw.open = False
-        for c in curves[:MAX_CURVE_WINDOWS]:
-            motion = c.get("motion") if c.get("motion") in app.store.motions else None
+        made = []
+        for c in (ws.get("curves") if isinstance(ws.get("curves"), list) else [])[:MAX_CURVE_WINDOWS]:
+            motion = c.get("motion") if isinstance(c, dict) else 0
+            if not (motion is None or (isinstance(motion, str) and motion in motions)):
+                continue
             joint = c.get("joint") if isinstance(c.get("joint"), str) else "root"
             cw = app.new_curve_window(motion, joint)
             dofs = c.get("dofs")
             cw.dofs = {d for d in dofs if isinstance(d, str)} if isinstance(dofs, list) else set()
+            made.append(cw)
+        if hidden is not None:  # shown when Scene only ends (it reopens what it holds)
+            for cw in made:
+                cw.open = False
+            hidden["panels"], hidden["curves"] = [t for t in plugins.PANELS if t in panels], made
 
     def _title(self) -> None:
         t = window_title(self.app.store)

@@ -131,7 +131,7 @@ def cmd_root_path(ctx, args):
                                                          else f"turns by {w:.0%} of the path's turns")
     return Reply({"control_points": cps, "count": len(cps), "length_m": float(L), "mode": mode, "turn": turn,
                   "turn_weight": round(w, 3)},
-                 f"{e.name}: path of {float(L):.2f} m with {len(cps)} control points ({mode} mode); "
+                 f"{e.name}: path of {float(L):.2f} m with {len(cps)} control points ({mode} mode), shown; "
                  f"the root {how} ({turn})")
 
 

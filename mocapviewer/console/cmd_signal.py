@@ -157,7 +157,8 @@ def cmd_band_gain(ctx, args):
     gain = _gain(args[3])
     _, p = signal_layer(ctx.store, e.name)
     clamped = set_signal(ctx, e, p.with_bands(labels(e, cols), ks, gain, nb))
-    done = "band gains set back to 1" if gain == 1.0 else None  # ("reset bands" in the Signal panel)
+    # every band back to 1 ("reset bands" in the Signal panel): said so; one band of several is an edit
+    done = "band gains set back to 1" if gain == 1.0 and sorted(ks) == list(range(nb)) else None
     return _summary(e, cols, clamped, {"bands": ks, "gain": gain}, done)
 
 

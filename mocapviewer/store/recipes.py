@@ -89,7 +89,10 @@ def recipe_text(store, recipe) -> str:
     """How a derived motion was made, in words: its kind, its inputs by name and its parameters
     ("blend of 07_01.amc, drunk (averaged 1): part UPPER, ratio 0.6"); one home for the console's
     ``edits`` and the Edits panel."""
-    made = ", ".join(input_label(store, r) for r in recipe.inputs)
+    names = [input_label(store, r) for r in recipe.inputs]
+    if recipe.kind == "graph_follow" and names:  # the graph's motions, then the motion whose path it walks
+        names[-1] = f"along the path of {names[-1]}"
+    made = ", ".join(names)
     params = ", ".join(f"{k.replace('_', ' ')} {v:g}" if isinstance(v, float) else f"{k.replace('_', ' ')} {v}"
                        for k, v in recipe.params if k != "name")
     return f"{KIND_WORDS.get(recipe.kind, recipe.kind)} of {made}" + (f": {params}" if params else "")
