@@ -57,8 +57,9 @@ def find_pairs(root) -> tuple[list[tuple[str, str]], list[dict]]:
         if not p.is_file():  # a folder, FIFO, device or broken link named like a motion: a row, never silence
             errors.append({"file": str(p), "asf": "", "ok": False, "error": f"not a regular file ({_kind(p)})"})
     amcs = [p for p in entries if p.is_file() and p.suffix.lower() == ".amc"]
+    folders: dict = {}  # each folder listed once (a flat folder of thousands of takes)
     for amc in amcs:
-        asf, why = asf_beside(str(amc))
+        asf, why = asf_beside(str(amc), folders)
         if asf:
             pairs.append((asf, str(amc)))
         else:

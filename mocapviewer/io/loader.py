@@ -55,10 +55,16 @@ def _folder(amc_p: Path) -> tuple[list, list]:
             [p.name for p in entries if p.suffix.lower() == ".amc"])
 
 
-def asf_beside(amc: str) -> tuple[str | None, str]:
-    """(the ASF in an AMC's folder that it goes with (``pick_asf``), or None; why none)."""
+def asf_beside(amc: str, folders: dict | None = None) -> tuple[str | None, str]:
+    """(the ASF in an AMC's folder that it goes with (``pick_asf``), or None; why none).
+    ``folders``: a dict kept by a caller that asks for many AMCs (batch), each folder listed once."""
     amc_p = Path(amc)
-    asfs, amcs = _folder(amc_p)
+    if folders is None:
+        asfs, amcs = _folder(amc_p)
+    else:
+        if amc_p.parent not in folders:
+            folders[amc_p.parent] = _folder(amc_p)
+        asfs, amcs = folders[amc_p.parent]
     found = pick_asf(amc_p, asfs, amcs)
     if found is not None:
         return str(found), ""
