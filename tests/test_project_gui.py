@@ -145,6 +145,7 @@ def test_gui_save_motion_as_from_the_file_menu(xdisplay, user_dirs, tmp_path):
         ctx.item_input_value("//Save motion as/##save_motion_path", str(src / "07_01.amc"))
         ctx.yield_(2)
         seen["refused_open"] = app.project_ui.motion_as is not None
+        seen["said"] = app.project_ui.motion_error
         ctx.item_input_value("//Save motion as/##save_motion_path", str(out))
         ctx.yield_(2)
         seen["closed"] = app.project_ui.motion_as is None
@@ -152,7 +153,7 @@ def test_gui_save_motion_as_from_the_file_menu(xdisplay, user_dirs, tmp_path):
 
     _run(app, test)
     assert seen["offered"] == ("07_01.amc", str(src / "07_01_edited.amc"))
-    assert seen["refused_open"] and seen["closed"]
+    assert seen["refused_open"] and seen["closed"] and "refusing to overwrite" in (seen["said"] or "")
     assert (src / "07_01.amc").read_bytes() == (ASSETS / "07_01.amc").read_bytes()
     again = mv.load(tmp_path / "walk.asf", out)
     assert again.skeleton.metres_per_unit == 0.01

@@ -78,8 +78,10 @@ class ProjectUI:
         self.autosaved_doc = None
         self.save_as_open = False
         self.save_as_path = ""
+        self.save_as_error: str | None = None  # why the last Save there was refused (shown in it)
         self.exit_after_save = False
         self.motion_as: tuple | None = None  # (motion name, path) while "Save motion as" is open
+        self.motion_error: str | None = None  # why the last Save there was refused (shown in it)
         self.confirm_exit = False
         self.offer: Path | None = None
         self.recovered_from: str | None = None
@@ -97,7 +99,7 @@ class ProjectUI:
     def open_save_as(self) -> None:
         store = self.app.store
         self.save_as_path = store.project_path or str(Path.cwd() / "untitled.mvproj")
-        self.save_as_open = True
+        self.save_as_open, self.save_as_error = True, None
 
     def _save_as_window(self) -> None:
         if not self.save_as_open:
@@ -108,11 +110,13 @@ class ProjectUI:
             imgui.set_next_item_width(520)
             entered, self.save_as_path = imgui.input_text("##save_as_path", self.save_as_path,
                                                           imgui.InputTextFlags_.enter_returns_true)
+            _refusal(self.save_as_error)
             if imgui.button("Save") or entered:
                 path = self.save_as_path.strip()
                 if path and not path.lower().endswith(pj.SUFFIX):
                     path += pj.SUFFIX
                 res = self.app.run(["save_project", os.path.expanduser(path)])
+                self.save_as_error = None if res.get("ok") else res.get("error")
                 if res.get("ok"):
                     self.save_as_open = False
                     imgui.close_current_popup()
@@ -135,6 +139,7 @@ class ProjectUI:
         folder = Path(src).parent if src else Path.cwd()
         suffix = ".bvh" if e.bvh_path else ".amc"
         self.motion_as = (e.name, str(folder / f"{Path(e.name).stem}_edited{suffix}"))
+        self.motion_error = None
 
     def _save_motion_window(self) -> None:
         if self.motion_as is None:
@@ -146,14 +151,16 @@ class ProjectUI:
             imgui.set_next_item_width(560)
             entered, path = imgui.input_text("##save_motion_path", path, imgui.InputTextFlags_.enter_returns_true)
             self.motion_as = (name, path)
+            _refusal(self.motion_error)
             if imgui.button("Save") or entered:
                 res = self.app.run(["save", name, os.path.expanduser(path.strip())])
+                self.motion_error = None if res.get("ok") else res.get("error")
                 if res.get("ok"):
                     self.motion_as = None
                     imgui.close_current_popup()
             imgui.same_line()
             if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
-                self.motion_as = None
+                self.motion_as = self.motion_error = None
                 imgui.close_current_popup()
             imgui.end_popup()
 
@@ -347,3 +354,11 @@ class ProjectUI:
             glfw.set_window_title(glfw_utils.glfw_window_hello_imgui(), t)
         except Exception:  # noqa: BLE001 - no window (tests of the logic): the text is still kept
             pass
+
+
+def _refusal(error: str | None) -> None:
+    """A save dialog's last refusal, in it (its first line: the usage line is the console's)."""
+    if error:
+        imgui.push_text_wrap_pos(imgui.get_cursor_pos_x() + 560)
+        imgui.text_colored(imgui.ImVec4(1.0, 0.45, 0.4, 1.0), display(error.split("\n")[0]))
+        imgui.pop_text_wrap_pos()
