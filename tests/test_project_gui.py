@@ -31,6 +31,9 @@ def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
         seen["title_before"] = ui_project.window_title(app.store)
         ctx.menu_click("//##MainMenuBar/File/Save project as...")
         ctx.yield_(2)
+        ctx.item_input_value("//Save project as/##save_as_path", str(path.parent / "no" / "x.mvproj"))
+        ctx.yield_(2)
+        seen["refusal"] = app.project_ui.save_as_error  # said in the dialog, which stays open
         ctx.item_input_value("//Save project as/##save_as_path", str(path))  # typed, then Enter: saved
         ctx.yield_(2)
         seen["saved"] = path.exists() and not app.store.dirty
@@ -60,6 +63,7 @@ def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
     assert seen["saved"] and seen["title_before"] == "untitled * - mocapviewer"
     assert seen["title_saved"] == "walk.mvproj - mocapviewer" and seen["title_dirty"] == "walk.mvproj * - mocapviewer"
     assert seen["ctrl_s"] and seen["asked"] and seen["still_open"]
+    assert "does not exist" in (seen["refusal"] or ""), seen["refusal"]
     # a new viewer opens the project given on its command line: the same motion, layers and view
     app2 = App([["open_project", str(path)]], remote=False, open_panels=False)
     got = {}
