@@ -177,6 +177,28 @@ def test_gui_panel_rows_wrap_in_the_column_instead_of_running_off_it(xdisplay, u
         assert inside and x_max <= right + 1, (key, x_max, right)
 
 
+def test_gui_every_feature_panel_s_tab_shows_at_1600x900(xdisplay, user_dirs):
+    """With every feature panel open, the left column's tab bar shows all their tabs (shrunk),
+    with no scroll arrows (a user found two of six pushed off its edge)."""
+    from mocapviewer.app import plugins
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        for t in plugins.PANELS:
+            app.set_panel_open(t, True)
+        ctx.yield_(8)
+        node = window("Signal").dock_node
+        bar = node.tab_bar
+        seen["scrolls"] = bar.scroll_button_enabled
+        seen["tabs"] = bar.tabs.size() if hasattr(bar.tabs, "size") else len(bar.tabs)
+
+    run_app(app, test)
+    assert seen["tabs"] >= 6 and not seen["scrolls"], seen
+
+
 def test_gui_moving_the_console_keeps_the_tabs_in_front(xdisplay, user_dirs):
     """View > Console under the scene (and back, a layout reset) keeps in front the feature
     panel and the curve window that were (a new user saw the first curve window come to the

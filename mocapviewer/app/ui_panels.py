@@ -106,10 +106,15 @@ def setup_docking(app, rp) -> None:
     apply_layout(app, rp.docking_params, *rp.app_window_params.window_geometry.size)
 
 
+TAB_MIN_SHRINK = 44.0  # px: a dock's tabs shrink this far before its tab bar scrolls (ImGui: 80)
+
+
 def opaque_windows() -> None:
     """Windows, popups and menus fully opaque (the theme's are see-through: a docked or
-    floating panel showed what lay under it)."""
+    floating panel showed what lay under it); a dock's tabs shrink further before its tab bar
+    scrolls (the left column's six feature panels at 1600x900 hid two of them off its edge)."""
     st = imgui.get_style()
+    st.tab_min_width_shrink = TAB_MIN_SHRINK
     for col in (imgui.Col_.window_bg, imgui.Col_.popup_bg, imgui.Col_.menu_bar_bg, imgui.Col_.title_bg,
                 imgui.Col_.title_bg_active, imgui.Col_.title_bg_collapsed):
         c = st.color_(col)
