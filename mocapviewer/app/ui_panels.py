@@ -109,7 +109,7 @@ def setup_docking(app, rp) -> None:
 TAB_MIN_SHRINK = 44.0  # px: a dock's tabs shrink this far before its tab bar scrolls (ImGui: 80)
 
 
-def opaque_windows() -> None:
+def adjust_theme() -> None:
     """Windows, popups and menus fully opaque (the theme's are see-through: a docked or
     floating panel showed what lay under it); a dock's tabs shrink further before its tab bar
     scrolls (the left column's six feature panels at 1600x900 hid two of them off its edge)."""

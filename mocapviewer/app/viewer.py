@@ -518,7 +518,7 @@ class App:
         self._last_t = now
         self.frame_time = dt
         if self.frames_drawn <= 1:
-            ui_panels.opaque_windows()  # after the runner's theme (set up after post_init)
+            ui_panels.adjust_theme()  # after the runner's theme (set up after post_init)
         # a double-click spans three frames (down, up, down): at a few fps ImGui's 0.3 s would miss it
         self._slow_dt = max(dt, 0.9 * self._slow_dt)  # the slow frames of late (one fast frame must not shrink it)
         io.mouse_double_click_time = min(1.0, max(0.3, 3.5 * self._slow_dt))
