@@ -60,9 +60,14 @@ def _row(imgui, app, e, i: int, edit, step) -> None:
         app.run(["edit_enable", e.name, str(i), "on" if on else "off"])
     imgui.table_next_column()
     col = DIM if not edit.enabled else (1, 1, 1, 1)
-    imgui.text_colored(imgui.ImVec4(*col), edit.describe())
+    # wrapped in its column (at 1600x900 a path layer's line ran past the panel's edge)
+    imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(*col))
+    imgui.text_wrapped(edit.describe())
+    imgui.pop_style_color()
     if step is not None and step.error:
-        imgui.text_colored(imgui.ImVec4(*RED), f"failed: {step.error}")
+        imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(*RED))
+        imgui.text_wrapped(f"failed: {step.error}")
+        imgui.pop_style_color()
     imgui.table_next_column()
     if imgui.small_button("x"):
         app.run(["edit_remove", e.name, str(i)])
