@@ -74,3 +74,14 @@ def test_the_panel_offers_a_blend_s_own_target_not_the_blend():
     assert c.store.selected == "blendA" and panel_blend._default_target(c.store, names) == "07_01.amc"
     assert run_line(c, "select 137_16.amc")["ok"]
     assert panel_blend._default_target(c.store, names) == "137_16.amc"
+
+
+def test_the_preview_is_drawn_in_a_colour_its_target_is_not():
+    """Magenta over the palette's characters, but cyan over the purple one (a user could not
+    see the magenta lines on it) or any colour near magenta."""
+    from mocapviewer.app.panel_blend import PREVIEW_ALT, PREVIEW_COLOR, preview_color
+    from mocapviewer.store.document import PALETTE
+    names = [preview_color(c)[1] for c in PALETTE]
+    assert names[4] == "cyan" and names.count("cyan") == 1, names  # (0.55, 0.38, 0.88): purple
+    assert preview_color((1.0, 0.3, 0.85)) == (PREVIEW_ALT, "cyan")
+    assert preview_color(PALETTE[0]) == (PREVIEW_COLOR, "magenta")

@@ -2,7 +2,7 @@
 preview, and "apply" (``blend_motion``).
 
 Holds no document data (the stances come from the store: ``recipes.strikes_of``).  The preview is display only: a skeleton drawn as an overlay (in the
-target's place, magenta) from a ``BlendPlan`` prepared once per (target motion, averaged
+target's place, magenta, or cyan over a target near magenta) from a ``BlendPlan`` prepared once per (target motion, averaged
 motion, part, stances) and re-evaluated at the slider's ratio with ``BlendPlan.preview``
 (FK straight from the blended rotations: ~3 ms for 1000 frames, within about a millimetre of
 the applied result, see benchmarks/bench_blend.py); the foot-skate clean-up runs only on
@@ -20,7 +20,15 @@ from ..store.recipes import strikes_of
 from . import plugins
 
 TITLE = "Blend"
-PREVIEW_COLOR = (1.0, 0.2, 0.9, 1.0)
+PREVIEW_COLOR = (1.0, 0.2, 0.9, 1.0)  # magenta ...
+PREVIEW_ALT = (0.2, 1.0, 1.0, 1.0)    # ... or cyan, over a target drawn in a colour near magenta
+
+
+def preview_color(target_rgb) -> tuple[tuple, str]:
+    """(the preview skeleton's colour, its name): magenta, unless the target it is drawn over
+    is near it (a purple or pink character hid the magenta lines)."""
+    d = float(np.linalg.norm(np.asarray(target_rgb[:3], float) - PREVIEW_COLOR[:3]))
+    return (PREVIEW_COLOR, "magenta") if d > 0.6 else (PREVIEW_ALT, "cyan")  # (the palette's purple: 0.49)
 _ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "preview": True, "as": "",
              "status": ""}
 _cache: dict = {"key": None, "plan": None, "ratio": None, "fk": None, "error": None}
@@ -93,7 +101,8 @@ def blend_preview_overlay(app):
     seg = np.empty((2 * len(kids), 3), dtype=np.float32)
     seg[0::2] = starts[f, kids] * scale + off
     seg[1::2] = pos[f, kids] * scale + off
-    return [{"kind": "segments", "points": seg, "color": PREVIEW_COLOR, "width": 3.0, "depth": False}]
+    color, _ = preview_color(e.display.get("color", (1, 1, 1)))
+    return [{"kind": "segments", "points": seg, "color": color, "width": 3.0, "depth": False}]
 
 
 def _combo(imgui, label, current, items):
@@ -155,7 +164,9 @@ def draw_blend_panel(app) -> None:
             if e is not None and "stances" in _cache["error"] and imgui.button("detect foot plants##blend"):
                 app.run(["detect_footplants", e.name])
         else:
-            imgui.text("preview: magenta skeleton (clean-up runs on apply)")
+            e = st.motions.get(_ui["target"])
+            name = preview_color(e.display.get("color", (1, 1, 1)))[1] if e is not None else "magenta"
+            imgui.text(f"preview: {name} skeleton (clean-up runs on apply)")
     imgui.set_next_item_width(200)
     _, _ui["as"] = imgui.input_text("name (optional)##blend", _ui["as"])
     if imgui.button("apply##blend") and _ui["averaged"] is not None:
