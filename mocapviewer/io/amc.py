@@ -31,7 +31,8 @@ import numpy as np
 from ..core.skeleton import ROT_DOFS, Skeleton
 from ..core import _jit
 from .atomic import atomic_write_text
-from .errors import ParseError, ParseWarning, breaks_in_place, quote, read_text, split_lines, word_splitter, words
+from .errors import (ParseError, ParseWarning, breaks_in_place, quote, read_text, split_lines, unended_start,
+                     word_splitter, words)
 from .limits import MAX_VALUE, value_problem
 
 _WS = np.zeros(256, bool)
@@ -54,10 +55,7 @@ def read_amc(path, skel: Skeleton) -> tuple[np.ndarray, list[ParseWarning]]:
     if header_end is None:
         raise ParseError(path, header_lines or 1, "no frames (expected a frame number line after the header)")
     frames = _count_lines(data, header_end) // (1 + sum(1 for j in skel.joints if j.dofs))
-    # a last line with no line end after it, ending in a word (a blank after it ends that
-    # word), may be cut inside its last number: the exact reader
-    unended = bool(data[max(data.rfind(b"\n"), data.rfind(b"\r")) + 1:].strip(b" \t")) \
-        and data[-1:] not in (b" ", b"\t")
+    unended = unended_start(data) is not None  # (its last number may be cut: the exact reader)
     if b"\x0b" not in data and b"\x0c" not in data and not unended:  # (numpy takes \v \f for blanks; they are not)
         fast = (_fast_jit if _jit.use_kernels("amc", frames) else _fast)(data, header_end, skel, radians)
         if fast is not None and (fast.size == 0 or np.abs(fast).max() <= MAX_VALUE):

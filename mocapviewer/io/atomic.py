@@ -27,10 +27,9 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     folder, is flushed and fsynced, then renamed over the target.
     """
     path = Path(path)
-    target = path.resolve()
     check_writable(path, protect=protect, overwrite_source=overwrite_source)
     try:
-        _write(path, target, text.encode("utf-8", errors="surrogateescape"))
+        _write(path, path.resolve(), text.encode("utf-8", errors="surrogateescape"))
     except OSError as exc:
         raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
     except UnicodeEncodeError:
@@ -50,7 +49,7 @@ def check_writable(path, *, protect: tuple = (), overwrite_source: bool = False)
     if not overwrite_source and is_read_only(target):
         raise OverwriteError(f"{path}: refusing to replace a read-only file "
                              "(save under another name, or make it writable)")
-    if not target.parent.is_dir():
+    if not target.parent.is_dir():  # (a typo in a folder name must not leave new folders behind)
         raise WriteError(2, f"{path}: cannot write: the folder {target.parent} does not exist")
     if target.is_dir():
         raise WriteError(21, f"{path}: cannot write: it is a directory")
@@ -60,10 +59,9 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     """Write ``data`` (an image, a video frame) to ``path`` atomically, as ``atomic_write_text``
     does (a read-only file is not replaced; OSError as WriteError naming ``path``)."""
     path = Path(path)
-    target = path.resolve()
     check_writable(path)
     try:
-        _write(path, target, data)
+        _write(path, path.resolve(), data)
     except OSError as exc:
         raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
     return path
@@ -86,11 +84,8 @@ def is_read_only(path) -> bool:
 
 
 def _write(path: Path, target: Path, data: bytes) -> None:
+    """(After ``check_writable``: the folder exists, the target is no directory.)"""
     folder = target.parent
-    if not folder.is_dir():  # (a typo in a folder name must not leave new folders behind)
-        raise FileNotFoundError(2, f"the folder {folder} does not exist")
-    if target.is_dir():
-        raise IsADirectoryError(21, "it is a directory")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
     try:
         # mkstemp makes the file 0600: give it the mode of the file it replaces, or the mode a

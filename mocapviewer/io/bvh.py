@@ -44,7 +44,7 @@ from ..core.motion import Motion
 from ..core.skeleton import Joint, Skeleton
 from ..core.units import guess_metres_per_unit
 from .atomic import atomic_write_text
-from .errors import ParseError, ParseWarning, quote, read_text
+from .errors import ParseError, ParseWarning, quote, read_text, unended_start
 from .limits import MAX_FPS, MAX_VALUE, MIN_FPS, fps_problem, value_problem
 
 def _rotation():
@@ -436,8 +436,8 @@ def _without_unended_row(path: str, data: bytes, h: _Head, width: int, warnings:
     it: a file that ends inside a row may have its last number cut short ("0.18" of "0.1871"),
     which would read as a number (dropped with a warning; a shorter row is said as cut below, a
     longer one is an error).  The only row so cut is an error: nothing complete is left."""
-    nl = max(data.rfind(b"\n"), data.rfind(b"\r")) + 1
-    if nl < h.start or data[-1:] in (b" ", b"\t") or len(data[nl:].split()) != width:
+    nl = unended_start(data)
+    if nl is None or nl < h.start or len(data[nl:].split()) != width:
         return data
     no = h.first_line + data.count(b"\n", h.start, nl)
     if not data[h.start:nl].strip():

@@ -190,6 +190,14 @@ def read_text(path, decode: bool = True, what: str = "ASF/AMC text",
     return data, (data.decode("latin-1") if decode else None)
 
 
+def unended_start(data: bytes) -> int | None:
+    """Where the last line starts when the file ends inside it: no line end (nor a blank, which
+    ends a word) after its last word, which may then be cut short ("0.18" of "0.1871"); None
+    when the file ends a line or a word.  For the AMC and BVH readers."""
+    start = max(data.rfind(b"\n"), data.rfind(b"\r")) + 1
+    return None if start == len(data) or data[-1:] in (b" ", b"\t") else start
+
+
 def refuse_binary(path: str, data: bytes) -> None:
     """A ParseError at the line of the first NUL byte: binary data is no text of ours."""
     nul = data.find(b"\x00")
