@@ -1168,6 +1168,12 @@ def _extrema(x: np.ndarray, size: int, kind: str) -> np.ndarray:
     return idx[(idx > 0) & (idx < x.size - 1)]
 
 
+def _swing_reach(fps: float, f0: float) -> int:
+    """Frames around a filtered knee extremum where its raw one is looked for (a tenth of a
+    stride); a swing whose minimum before lies this near the clip's start is cut by it."""
+    return max(1, int(round(0.1 * fps / f0)))
+
+
 def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
     """Swing phases of one leg from its knee flexion.
 
@@ -1187,7 +1193,7 @@ def knee_swings(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10):
     raw = filters.gaussian_filter1d(np.asarray(angle, float), max(1.0, 0.03 * period))
     maxs = _extrema(filt, max(3, int(round(0.9 * period))), "max")
     mins = _extrema(filt, max(3, int(round(0.3 * period))), "min")
-    r = max(1, int(round(0.1 * period)))  # the raw extremum near the filtered one
+    r = _swing_reach(fps, f0)  # the raw extremum near the filtered one
     cand = []
     for pk in maxs:
         before, after = mins[mins < pk], mins[mins > pk]
@@ -1216,7 +1222,7 @@ def knee_air(angle: np.ndarray, fps: float, f0: float, keep: float = 0.10, level
     returns the number of swings."""
     swings, filt = knee_swings(angle, fps, f0, keep)
     air = np.zeros(filt.size, dtype=bool)
-    cut = max(1, int(round(0.1 * fps / f0)))  # knee_swings' reach of a swing cut by the clip
+    cut = _swing_reach(fps, f0)  # (a swing cut by the clip's start, as knee_swings reads it)
     for a, pk, b in swings:
         if a <= cut:
             # a swing the clip's start cuts says nothing of the foot: 49_04's run from standing
