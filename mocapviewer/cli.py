@@ -96,9 +96,10 @@ def _check_fps(fps: float | None) -> None:
 
 def cmd_info(a) -> int:
     from .core.units import unit_name
+    from .io.bvh import bvh_layout
     m = _load(a.motion, a.fps)
     s = m.summary()
-    guessed = "bvh" in _sources(a.motion)  # a BVH states no unit: core.units guessed it
+    guessed = bvh_layout(m.skeleton) is not None  # a BVH states no unit: core.units guessed it
     s["units"]["guessed"] = guessed
     if a.json:
         print(_json(s))
