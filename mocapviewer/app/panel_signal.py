@@ -327,7 +327,8 @@ def scope_line(skel, part: str, cols, label0: str) -> str:
     the root's position, where the part holds it: the path and the height change too)."""
     if not part:
         return f"{len(cols)} DOF(s) in scope; the sliders show {label0}"
-    root_t = [c for c in cols if sig.channel_label(skel, c).startswith(f"{skel.joints[0].name}.t")]
+    o, dofs = skel.channel_offset[0], skel.joints[0].dofs  # (the root's channels, from the layout)
+    root_t = [c for c in cols if o <= c < o + len(dofs) and dofs[c - o].startswith("t")]
     return (f"{part}: the sliders set its {len(cols)} DOFs alike"
             + (", the root's position too (path, height)" if root_t else "") + f"; shown: {label0}")
 
