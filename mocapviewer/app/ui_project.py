@@ -104,29 +104,22 @@ class ProjectUI:
     def _save_as_window(self) -> None:
         if not self.save_as_open:
             return
-        imgui.open_popup("Save project as")
-        if imgui.begin_popup_modal("Save project as", None, imgui.WindowFlags_.always_auto_resize)[0]:
-            imgui.text("Project file (.mvproj):")
-            imgui.set_next_item_width(520)
-            entered, self.save_as_path = imgui.input_text("##save_as_path", self.save_as_path,
-                                                          imgui.InputTextFlags_.enter_returns_true)
-            _refusal(self.save_as_error)
-            if imgui.button("Save") or entered:
-                path = self.save_as_path.strip()
-                if path and not path.lower().endswith(pj.SUFFIX):
-                    path += pj.SUFFIX
-                res = self.app.run(["save_project", os.path.expanduser(path)])
-                self.save_as_error = None if res.get("ok") else res.get("error")
-                if res.get("ok"):
-                    self.save_as_open = False
-                    imgui.close_current_popup()
-                    if self.exit_after_save:
-                        self._exit()
-            imgui.same_line()
-            if imgui.button("Cancel"):
-                self.save_as_open = self.exit_after_save = False
-                imgui.close_current_popup()
-            imgui.end_popup()
+        self.save_as_path, done = _path_dialog("Save project as", "Project file (.mvproj):", "##save_as_path",
+                                               self.save_as_path, self.save_as_error, 520, self._save_project_to)
+        if done == "saved":
+            self.save_as_open = False
+            if self.exit_after_save:
+                self._exit()
+        elif done == "cancelled":
+            self.save_as_open = self.exit_after_save = False
+
+    def _save_project_to(self, path: str) -> bool:
+        path = path.strip()
+        if path and not path.lower().endswith(pj.SUFFIX):
+            path += pj.SUFFIX
+        res = self.app.run(["save_project", os.path.expanduser(path)])
+        self.save_as_error = None if res.get("ok") else res.get("error")
+        return bool(res.get("ok"))
 
     def open_save_motion(self) -> None:
         """File > Save motion as: the selected motion (edits applied) as AMC (its ASF beside it
@@ -145,24 +138,16 @@ class ProjectUI:
         if self.motion_as is None:
             return
         name, path = self.motion_as
-        imgui.open_popup("Save motion as")
-        if imgui.begin_popup_modal("Save motion as", None, imgui.WindowFlags_.always_auto_resize)[0]:
-            imgui.text(f"Save {display(name)} with its edits, as .amc (its .asf beside it) or .bvh:")
-            imgui.set_next_item_width(560)
-            entered, path = imgui.input_text("##save_motion_path", path, imgui.InputTextFlags_.enter_returns_true)
-            self.motion_as = (name, path)
-            _refusal(self.motion_error)
-            if imgui.button("Save") or entered:
-                res = self.app.run(["save", name, os.path.expanduser(path.strip())])
-                self.motion_error = None if res.get("ok") else res.get("error")
-                if res.get("ok"):
-                    self.motion_as = None
-                    imgui.close_current_popup()
-            imgui.same_line()
-            if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
-                self.motion_as = self.motion_error = None
-                imgui.close_current_popup()
-            imgui.end_popup()
+
+        def save(p: str) -> bool:
+            res = self.app.run(["save", name, os.path.expanduser(p.strip())])
+            self.motion_error = None if res.get("ok") else res.get("error")
+            return bool(res.get("ok"))
+        path, done = _path_dialog("Save motion as", f"Save {display(name)} with its edits, as .amc (its .asf "
+                                  "beside it) or .bvh:", "##save_motion_path", path, self.motion_error, 560, save)
+        self.motion_as = None if done else (name, path)
+        if done == "cancelled":
+            self.motion_error = None
 
     # ------------------------------------------------------------ closing
     def request_exit(self) -> bool:
@@ -354,6 +339,29 @@ class ProjectUI:
             glfw.set_window_title(glfw_utils.glfw_window_hello_imgui(), t)
         except Exception:  # noqa: BLE001 - no window (tests of the logic): the text is still kept
             pass
+
+
+def _path_dialog(title: str, prompt: str, field: str, path: str, error: str | None, width: float,
+                 save) -> tuple[str, str | None]:
+    """A save dialog (a modal popup): a prompt, the path box, the last refusal, Save (or Enter)
+    and Cancel (or Escape); ``save(path)`` runs the save and says whether it was done.  Returns
+    (the path as typed, "saved" / "cancelled" when the dialog closed this frame, else None)."""
+    imgui.open_popup(title)
+    done = None
+    if imgui.begin_popup_modal(title, None, imgui.WindowFlags_.always_auto_resize)[0]:
+        imgui.text(prompt)
+        imgui.set_next_item_width(width)
+        entered, path = imgui.input_text(field, path, imgui.InputTextFlags_.enter_returns_true)
+        _refusal(error)
+        if (imgui.button("Save") or entered) and save(path):
+            done = "saved"
+        imgui.same_line()
+        if (imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape)) and done is None:
+            done = "cancelled"
+        if done:
+            imgui.close_current_popup()
+        imgui.end_popup()
+    return path, done
 
 
 def _refusal(error: str | None) -> None:
