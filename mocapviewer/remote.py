@@ -176,11 +176,14 @@ class RemoteServer:
     """Listen on 127.0.0.1; requests are queued and run by ``pump`` on the owner's thread.
 
     ``handler(line) -> dict`` runs the command (the app: ``app.run``).  With ``threaded=True``
-    the handler runs directly in the server thread (for headless use and tests)."""
+    the handler runs directly in the server thread (for headless use and tests).  ``wake()``,
+    called from a server thread after a request is queued, makes the owner's loop run ``pump``
+    soon (the viewer's loop sleeps up to 0.1 s between frames while idle)."""
 
     def __init__(self, handler: Callable[[str], dict], *, path: Path | None = None, threaded: bool = False,
-                 timeout: float = 60.0):
+                 timeout: float = 60.0, wake: Callable[[], None] | None = None):
         self.handler = handler
+        self.wake = wake
         self.token = secrets.token_hex(24)
         self.threaded = threaded
         self.timeout = timeout
@@ -200,6 +203,11 @@ class RemoteServer:
         box: dict = {"lock": threading.Lock()}
         done = threading.Event()
         self._q.put((line, box, done))
+        if self.wake is not None:
+            try:
+                self.wake()
+            except Exception:  # a failed wake only costs the idle frame's wait
+                pass
         if not done.wait(self.timeout):
             with box["lock"]:
                 if not box.get("started"):

@@ -151,6 +151,34 @@ def test_a_request_that_timed_out_never_runs_later(dirs):
         srv.close()
 
 
+def test_a_queued_request_wakes_the_owner_loop(dirs):
+    """The viewer's loop sleeps between frames while idle; a request wakes it (``wake``), so
+    the answer does not wait for the idle frame.  Here the "GUI" loop sleeps 30 s unless woken."""
+    import time
+    from mocapviewer.remote import RemoteServer, send
+    woken = threading.Event()
+    srv = RemoteServer(lambda line: {"ok": True, "text": line}, wake=woken.set)
+    stop = threading.Event()
+
+    def idle_loop():
+        while not stop.is_set():
+            srv.pump()
+            woken.wait(30.0)
+            woken.clear()
+    th = threading.Thread(target=idle_loop, daemon=True)
+    th.start()
+    try:
+        t0 = time.perf_counter()
+        r = send("frame 3", path=srv.path)
+        assert r["ok"] and r["text"] == "frame 3"
+        assert time.perf_counter() - t0 < 10.0  # not the 30 s idle wait
+    finally:
+        stop.set()
+        woken.set()
+        th.join(2)
+        srv.close()
+
+
 def test_send_quotes_words_and_makes_paths_absolute(tmp_path, monkeypatch):
     from mocapviewer.cli import _send_line
     d = tmp_path / "sp ace"

@@ -69,6 +69,13 @@ def display_work_area() -> tuple[int, int, int, int] | None:
         glfw.ERROR_REPORTING = old
 
 
+def _wake_loop() -> None:
+    """Wake the runner's frame loop from another thread (glfw allows this one call from any
+    thread): a remote command is then run on the next frame, not after the idle wait."""
+    import glfw
+    glfw.post_empty_event()
+
+
 class App:
     def __init__(self, pairs=(), *, settings: dict | None = None, remote: bool | None = None,
                  open_panels: bool | None = None):
@@ -387,7 +394,7 @@ class App:
         if on and self.remote is None:
             try:
                 from ..remote import RemoteServer
-                self.remote = RemoteServer(lambda line: guard.run_remote(self, line))
+                self.remote = RemoteServer(lambda line: guard.run_remote(self, line), wake=_wake_loop)
                 self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
             except Exception as exc:
                 self.log(f"remote control is off: {exc}", error=True)
