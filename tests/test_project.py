@@ -201,6 +201,51 @@ def test_a_missing_source_is_named_and_the_rest_opens(work):
     assert rows["drunk"]["stale"] == ["137_16.amc is gone"]  # the averaged motion's input is gone
 
 
+def test_a_motion_that_cannot_open_is_kept_when_the_project_is_saved_again(work):
+    """Opening a project whose source is missing (a drive not mounted) and saving it again must
+    not drop that motion's record: it is written back as it was (also to another folder), and
+    comes back whole, edits and all, once its file is back."""
+    c, folder = work
+    ok(c, "band_gain 137_16.amc SPINE 2 2")
+    ok(c, "save_project p.mvproj")
+    before = snapshot(c.store)["137_16.amc"]
+    (folder / "137_16.amc").rename(folder / "gone.amc")
+    c2 = Context(MotionStore())
+    ok(c2, f"open_project {folder / 'p.mvproj'}")
+    rows = ok(c2, "list")
+    assert {"name": "137_16.amc", "open": False} == {k: rows[-1][k] for k in ("name", "open")}
+    assert "missing" in rows[-1]["reason"]
+    ok(c2, "band_gain 07_01.amc SPINE 1 2")  # work goes on with what opened
+    r = run_line(c2, f"save_project {folder / 'p.mvproj'}")
+    assert r["ok"] and r["result"]["kept"] == ["137_16.amc"] and "could not open" in r["text"], r
+    (folder / "sub").mkdir()
+    ok(c2, f"save_project {folder / 'sub' / 'q.mvproj'}")  # its paths are written for the new folder
+    (folder / "gone.amc").rename(folder / "137_16.amc")
+    for p in (folder / "p.mvproj", folder / "sub" / "q.mvproj"):
+        c3 = reopen(p)
+        after = snapshot(c3.store)
+        same({"137_16.amc": before}, {"137_16.amc": after["137_16.amc"]})
+        assert c3.store.doc.unopened == ()
+
+
+def test_a_kept_motion_can_be_closed_and_one_loaded_under_its_name_replaces_it(work):
+    c, folder = work
+    ok(c, "save_project p.mvproj")
+    (folder / "137_16.amc").rename(folder / "gone.amc")
+    c2 = Context(MotionStore())
+    ok(c2, f"open_project {folder / 'p.mvproj'}")
+    r = run_line(c2, "close 137_16.amc")
+    assert r["ok"] and "could not open" in r["text"], r
+    assert c2.store.doc.unopened == ()
+    ok(c2, "undo")
+    assert [u.name for u in c2.store.doc.unopened] == ["137_16.amc"]
+    ok(c2, f"load {folder / '137.asf'} {folder / 'gone.amc'} as 137_16.amc")
+    r = run_line(c2, f"save_project {folder / 'p.mvproj'}")
+    assert r["ok"] and r["result"]["replaced"] == ["137_16.amc"] and r["result"]["kept"] == [], r
+    d = json.loads((folder / "p.mvproj").read_text())
+    assert [m["name"] for m in d["motions"]].count("137_16.amc") == 1
+
+
 def test_a_changed_source_opens_with_a_warning(work):
     c, folder = work
     ok(c, "save_project p.mvproj")

@@ -95,6 +95,8 @@ def _loaded(entry, motion) -> Reply:
 def cmd_close(ctx, args):
     if len(args) != 1:
         raise CommandError("expected one motion name")
+    if args[0] not in ctx.store.motions and ctx.store.forget_unopened(args[0]):
+        return f"closed {args[0]} (it could not open: the project no longer keeps it)"
     ctx.entry(args[0])
     ctx.store.remove_motion(args[0])
     return f"closed {args[0]}"
@@ -113,10 +115,13 @@ def cmd_list(ctx, args):
                      "edited": e.edited, "layers": len(e.edits), "derived": e.recipe is not None,
                      "stale": stale, "visible": e.display.visible, "selected": e.name == ctx.store.selected})
     # ">" the selected one (the Motions panel's "*" marks an edited one; here "(edited)" does)
-    text = "\n".join(f"{'>' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
-                     f"{'  (edited)' if r['edited'] else ''}{'  (stale: ' + '; '.join(r['stale']) + ')' if r['stale'] else ''}"
-                     for r in rows) or "no motion is loaded"
-    return Reply(rows, text)
+    lines = [f"{'>' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
+             f"{'  (edited)' if r['edited'] else ''}{'  (stale: ' + '; '.join(r['stale']) + ')' if r['stale'] else ''}"
+             for r in rows]
+    for u in ctx.store.doc.unopened:  # a project's records that could not open: kept, not loaded
+        rows.append({"name": u.name, "open": False, "reason": u.reason})
+        lines.append(f"  {u.name or '(unnamed)'}  not open, kept in the project ({u.reason})")
+    return Reply(rows, "\n".join(lines) or "no motion is loaded")
 
 
 @command("select", "select MOTION", "Select a motion (the one panels and edits act on).", "select 07_01.amc",

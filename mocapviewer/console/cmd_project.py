@@ -36,7 +36,15 @@ def cmd_save_project(ctx, args):
         raise failed(str(exc)) from None
     ctx.store.mark_saved(path)
     n = len(ctx.store.motions)
-    return Reply({"path": path, "motions": n}, f"saved the project ({n} motion(s)) to {path}")
+    kept = pj.kept_unopened(ctx.store.doc)
+    gone = [u.name for u in ctx.store.doc.unopened if u not in kept]
+    text = f"saved the project ({n} motion(s)) to {path}"
+    if kept:
+        text += (f"\nkept {len(kept)} motion(s) that could not open, as they were: "
+                 + ", ".join(u.name or "(unnamed)" for u in kept))
+    if gone:
+        text += "\nreplaced by the open motion of the same name: " + ", ".join(gone)
+    return Reply({"path": path, "motions": n, "kept": [u.name for u in kept], "replaced": gone}, text)
 
 
 def open_into(store, path: str) -> pj.Opened:

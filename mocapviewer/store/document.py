@@ -254,6 +254,16 @@ class MotionStore:
         self._set(motions=MappingProxyType(d), selected=sel)
         self.notify("removed", name)
 
+    def forget_unopened(self, name: str) -> bool:
+        """Drop the kept record of a project's motion that could not open (undoable); False
+        when there is none of that name."""
+        kept = tuple(u for u in self.doc.unopened if u.name != name)
+        if len(kept) == len(self.doc.unopened):
+            return False
+        self._set(unopened=kept)
+        self.notify("removed", name)
+        return True
+
     def get(self, name: str) -> MotionEntry:
         try:
             return self.doc.motions[name]

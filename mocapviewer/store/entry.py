@@ -168,6 +168,17 @@ def readonly(d: dict | None):
 
 
 @dataclass(frozen=True)
+class Unopened:
+    """A project's motion record that could not open (its source is missing, or the record is
+    damaged): kept as it was read, so saving the project again loses nothing.  ``record`` is
+    its JSON text, ``folder`` the folder its relative paths were written against."""
+    name: str | None
+    record: str
+    reason: str
+    folder: str
+
+
+@dataclass(frozen=True)
 class Document:
     """The whole undoable document: replaced, never changed."""
     motions: Any = field(default_factory=lambda: MappingProxyType({}))
@@ -178,3 +189,4 @@ class Document:
     settings: Any = field(default_factory=lambda: MappingProxyType({"clamp_limits": True, "auto_footskate": True}))
     color_counter: int = 0
     graph_walks: int = 0
+    unopened: tuple = ()  # Unopened records of the project, written back on save

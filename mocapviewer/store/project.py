@@ -34,7 +34,7 @@ from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
 from ..core.bodyparts import PLANT_PARTS
 from . import edits as ed
-from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, freeze_plants
+from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, freeze_plants
 from .recipes import stale_reasons, tokens
 
 FORMAT = "mocapviewer-project"
@@ -147,12 +147,36 @@ def to_json(store, path: str) -> dict:
     averaged = [{"id": a.id, "name": a.name, "source": a.source, "recipe": _recipe_json(store, a.recipe),
                  "data": a.data.with_name(a.name).to_text()} for a in doc.averaged.values()]
     graph = None if doc.graph is None else {"recipe": _recipe_json(store, doc.graph.recipe)}
-    return _plain({"format": FORMAT, "schema": SCHEMA,
-                   "motions": [_motion_json(store, e, folder) for e in doc.motions.values()],
-                   "averaged": averaged, "next_averaged_id": doc.next_averaged_id, "graph": graph,
-                   "selected": doc.selected, "settings": dict(doc.settings), "color_counter": doc.color_counter,
-                   "graph_walks": doc.graph_walks,
-                   "view": {**store.view, "transport": {k: store.transport[k] for k in ("time", "speed", "loop")}}})
+    out = _plain({"format": FORMAT, "schema": SCHEMA,
+                  "motions": [_motion_json(store, e, folder) for e in doc.motions.values()],
+                  "averaged": averaged, "next_averaged_id": doc.next_averaged_id, "graph": graph,
+                  "selected": doc.selected, "settings": dict(doc.settings), "color_counter": doc.color_counter,
+                  "graph_walks": doc.graph_walks,
+                  "view": {**store.view, "transport": {k: store.transport[k] for k in ("time", "speed", "loop")}}})
+    # the records that could not open, as they were read (not through _plain: written back, not re-checked)
+    out["motions"] += [_rebased(json.loads(u.record), u.folder, folder) for u in kept_unopened(doc)]
+    return out
+
+
+def kept_unopened(doc: Document) -> list:
+    """The records that could not open which a save writes back: all but those whose name an
+    open motion now has (the user loaded one under that name: it replaces the record)."""
+    return [u for u in doc.unopened if u.name is None or u.name not in doc.motions]
+
+
+def _rebased(record, old: str, new: str):
+    """A kept record with its sources' relative paths read against ``old`` and written against
+    ``new`` (a project saved to another folder); a damaged record is written back as it was."""
+    src = record.get("source") if isinstance(record, dict) else None
+    if not isinstance(src, dict):
+        return record
+    src = dict(src)
+    for key in ("asf", "amc", "bvh"):
+        ref = src.get(key)
+        if isinstance(ref, dict) and isinstance(ref.get("path"), str):
+            p = os.path.join(old, ref["path"])  # an absolute path stays absolute
+            src[key] = {**ref, "path": os.path.relpath(p, new)}
+    return {**record, "source": src}
 
 
 def save_project(store, path: str, *, protect=()) -> str:
@@ -463,9 +487,10 @@ def open_project(store, path: str) -> Opened:
     ``errors`` (one line each); the rest opens."""
     d = read_project(path)
     errors, warnings = [], []
-    motions, stale_motions = _open_motions(store, d, path, errors, warnings)
+    kept = []
+    motions, stale_motions = _open_motions(store, d, path, errors, warnings, kept)
     averaged, stale_avg = _open_averaged(store, d, path, errors)
-    doc = Document(motions=MappingProxyType(motions), averaged=MappingProxyType(averaged),
+    doc = Document(motions=MappingProxyType(motions), averaged=MappingProxyType(averaged), unopened=tuple(kept),
                    **_doc_fields(d, path, motions, averaged, errors))
     doc = _with_tokens(store, doc, stale_motions, stale_avg)
     view = _top(d, "view", dict, {}, path, errors)
@@ -491,15 +516,22 @@ def _top(d: dict, key: str, kind: type, default, path: str, errors: list):
         return default
 
 
-def _open_motions(store, d: dict, path: str, errors: list, warnings: list):
+def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept: list):
+    """The motions that open, by name; each record that cannot open is listed in ``errors``
+    and kept (``Unopened``) so that saving the project again writes it back."""
     folder = os.path.dirname(os.path.abspath(path))
     motions, stale_motions = {}, {}
     for k, md in enumerate(_top(d, "motions", list, [], path, errors)):
-        where = _where(path, k, md.get("name") if isinstance(md, dict) and isinstance(md.get("name"), str) else None)
+        name = md.get("name") if isinstance(md, dict) and isinstance(md.get("name"), str) else None
+        where = _where(path, k, name)
         try:
             e, w, stale = _motion(md, folder, where, store.new_token())
         except ProjectError as exc:
             errors.append(str(exc))
+            try:  # (a record holding NaN cannot be written back: the error above has said it)
+                kept.append(Unopened(name, json.dumps(md, allow_nan=False), str(exc), folder))
+            except (TypeError, ValueError):
+                pass
             continue
         if e.name in motions:
             errors.append(f"{where}: a second motion named {e.name!r} (left out)")
