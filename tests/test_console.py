@@ -133,7 +133,10 @@ def test_channel_arrays_equal_after_undo(ctx):
     run_line(ctx, "undo")
     np.testing.assert_array_equal(ctx.store.get("07_01.amc").motion.channels, orig)
     run_line(ctx, "set_fps 07_01.amc 30")
-    assert not ctx.store.get("07_01.amc").edited  # a rate is not an edit of the curves
+    e = ctx.store.get("07_01.amc")
+    # a rate is an edit (a layer; what a save writes), marked as one; the curves are compared
+    # with the source at that rate (``original``), which it does not change
+    assert e.edited and e.original.fps == 30 and np.array_equal(e.original.channels, orig)
     run_line(ctx, "undo")
     assert ctx.store.get("07_01.amc").motion.fps == 120
 

@@ -109,7 +109,9 @@ class MotionEntry:
 
     @property
     def edited(self) -> bool:
-        return self.motion is not self.original
+        """The motion differs from its source: a layer changed its channels or its frame rate
+        (``original`` is the source at the stack's rate, so a rate alone is checked apart)."""
+        return self.motion is not self.original or self.motion.fps != self.source.fps
 
     @property
     def asf_path(self) -> str | None:
