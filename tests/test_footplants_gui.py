@@ -302,3 +302,46 @@ def test_gui_track_edits_are_undoable_commands(xdisplay, user_dirs):
     assert s <= seen["free"][0] <= t
     assert seen["restored"] == b
     assert not seen["errors"], seen["errors"]
+
+
+def test_gui_plants_the_clean_up_let_go_are_marked_on_their_lanes(xdisplay, user_dirs, tmp_path):
+    """A path bend whose clean-up lets plants go (they slide more than 30 cm): the lanes mark
+    those plants (not held), on the re-timed motion's frames, and the panel's picture shows
+    the amber outline there."""
+    pytest.importorskip("imgui_bundle")
+    from imgui_bundle.immapp import testing
+    from PIL import Image
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False)
+    seen = {}
+
+    def test(ctx):
+        name = "07_01.amc"
+        assert app.run(["root_path", name, "1.5", "speed"])["ok"]
+        r = app.run(["move_control_point", name, "4", "0.5", "3.5"])
+        assert r["ok"] and "let go" in r["text"], r
+        app.set_panel_open(pf.TITLE, True)
+        app.scrub_to(name, 150)
+        ctx.yield_(4)
+        seen["marked"] = {k: [v[:2] for v in vs] for k, vs in pf._ui["let_go"].items()}
+        seen["lanes"] = app.store.get(name).effective_footplants()
+        seen["geometry"] = pf.lane_geometry()
+        app.screenshot(str(tmp_path / "lanes.png"))
+        ctx.yield_(3)
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    marked, lanes = seen["marked"], seen["lanes"]
+    assert marked.get("left_toe") and marked.get("right_toe"), marked
+    for part, ivs in marked.items():
+        assert all(iv in [list(x) for x in lanes[part]] for iv in ivs), (part, ivs, lanes[part])
+    # the amber outline's pixels on the left toe lane, over a let-go plant in view
+    img = np.asarray(Image.open(tmp_path / "lanes.png").convert("RGB")).astype(int)
+    x0, y0, x1, y1 = seen["geometry"]["left_toe"]
+    f0, f1 = seen["geometry"]["frames"]
+    a, b = next((a, b) for a, b in marked["left_toe"] if b >= f0 and a <= f1)
+    xa = int(x0 + (max(a, f0) - f0 + 0.5) / (f1 - f0 + 1) * (x1 - x0)) + 4
+    xb = int(x0 + (min(b, f1) - f0 + 0.5) / (f1 - f0 + 1) * (x1 - x0)) - 4
+    row = img[int(y0) + 1, xa:xb]  # the outline's top edge
+    amber = (row[:, 0] > 200) & (row[:, 1] > 150) & (row[:, 1] < 220) & (row[:, 2] < 120)
+    assert amber.mean() > 0.5, row[:5]

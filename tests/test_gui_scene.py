@@ -236,6 +236,32 @@ def test_pair_files():
     assert pair_files(["/d/07.asf", "/d/09.asf", "/d/09_01.amc"]) == [["load", "/d/09.asf", "/d/09_01.amc"]]
 
 
+def test_the_clock_stays_on_a_timeline_that_got_shorter(user_dirs):
+    """Hiding (or closing) the longest motion shortens the timeline: the clock wraps onto it
+    (loop on) or stops at its end (loop off), also while paused, so the transport slider, the
+    status bar and the characters show one time (a reviewer saw t=4.9 s on the slider and
+    7.5 s in the status bar, the characters at 7.5 s)."""
+    pytest.importorskip("imgui_bundle")
+    from mocapviewer.app.viewer import App
+    app = App([], remote=False, open_panels=False)
+    for f in ("07_01.amc", "09_01.amc"):
+        assert app.run(["load", str(ASSETS / f[:2]) + ".asf", str(ASSETS / f)], echo=False)["ok"]
+    app.run(["frame", "300", "07_01.amc"], echo=False)
+    t = app.store.transport["time"]
+    app.run(["show", "07_01.amc", "off"], echo=False)
+    dur = app.store.duration()
+    assert t > dur  # the premise: the clock is past the new end
+    app.advance(0.0)  # a paused frame
+    assert app.store.transport["time"] == pytest.approx(t % dur)
+    assert app.store.frame_of("09_01.amc") == round(app.store.transport["time"] * 120) % 148
+    app.run(["show", "07_01.amc", "on"], echo=False)
+    app.run(["frame", "300", "07_01.amc"], echo=False)
+    app.run(["loop", "off"], echo=False)
+    app.run(["show", "07_01.amc", "off"], echo=False)
+    app.advance(0.0)
+    assert app.store.transport["time"] == pytest.approx(dur) and app.store.frame_of("09_01.amc") == 147
+
+
 def test_plugin_discovery_survives_a_broken_module(tmp_path, monkeypatch):
     import sys
     from mocapviewer.app import plugins
@@ -449,6 +475,28 @@ def test_curve_helpers_originals_only_where_edited_dashes_and_readout(walk):
     text = readout(e, "root", ["tx", "rx"], 10, sk.metres_per_unit, hovered=False)
     tx = walk.channels[10, sk.channel_index("root", "tx")] * sk.metres_per_unit * 100
     assert text.startswith("clock at frame 10:") and f"tx {tx:.1f} cm" in text and "deg" in text
+
+
+def test_the_original_under_a_retimed_curve_is_drawn_on_the_frames_that_show_it(walk):
+    """A ``speed`` path edit re-times the motion (316 -> more frames): the dashed original is
+    the source at the frame each current frame shows, so a channel the edit leaves alone lies
+    on its original (it was drawn on the source's own frames, out of phase)."""
+    from mocapviewer.app.ui_curves import _unsigned_zero, column, dashed_original
+    from mocapviewer.console import Context, run_line
+    store = MotionStore()
+    store.add_motion(walk, "w.amc")
+    c = Context(store)
+    assert run_line(c, "root_path w.amc 1.5 speed")["ok"]
+    assert run_line(c, "move_control_point w.amc 4 0.5 3.5")["ok"]
+    e = store.get("w.amc")
+    assert e.motion.n_frames > walk.n_frames + 50
+    arm = e.motion.skeleton.channel_index("lhumerus", "rx")
+    x, y = dashed_original(e, arm)
+    cur = column(e.motion, arm)
+    ok = np.isfinite(y)
+    assert len(x) == e.motion.n_frames and ok.mean() > 0.5
+    assert np.abs(y[ok] - cur[ok]).max() < 0.5  # degrees
+    assert _unsigned_zero(-0.001, 2) == "0.00" and _unsigned_zero(-0.01, 2) == "-0.01"
 
 
 def test_default_layout_leaves_the_scene_60_percent():

@@ -57,7 +57,7 @@ def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
         ctx.yield_(2)
         ctx.item_click("//Unsaved changes/Cancel")
         ctx.yield_(2)
-        seen["still_open"] = not app.project_ui.confirm_exit and app.store.dirty
+        seen["still_open"] = app.project_ui.confirm is None and app.store.dirty
 
     _run(app, test)
     assert seen["saved"] and seen["title_before"] == "untitled * - mocapviewer"
@@ -83,6 +83,65 @@ def test_gui_save_quit_question_and_reopen(xdisplay, user_dirs, tmp_path):
     assert got["kinds"] == ["signal", "path"]
     np.testing.assert_allclose(got["channels"], seen["channels"], atol=1e-9)
     assert got["camera"] == (63.0, 7.5) and got["title"] == "walk.mvproj - mocapviewer"
+
+
+def test_gui_opening_a_project_over_unsaved_changes_asks_first(xdisplay, user_dirs, tmp_path):
+    """A project opened from the Open box, File > Recent or a dropped file, with unsaved
+    changes: the Save / Don't save / Cancel question (Escape cancels); Don't save opens it,
+    and File > Recent lists it.  A project of which a motion could not open says so in the
+    Load error popup."""
+    from mocapviewer.app import config
+    from mocapviewer.app.viewer import App
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    for f in ("07.asf", "07_01.amc", "07_02.amc"):
+        shutil.copy(ASSETS / f, tmp_path)
+    other, part = tmp_path / "other.mvproj", tmp_path / "part.mvproj"
+    c = Context(MotionStore())
+    for line in (f"load {tmp_path / '07.asf'} {tmp_path / '07_02.amc'}", "loop off", f"save_project {other}",
+                 f"load {tmp_path / '07.asf'} {tmp_path / '07_01.amc'} as gone", f"save_project {part}"):
+        assert run_line(c, line)["ok"], line
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    seen = {}
+
+    def test(ctx):
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
+        app.open_files([str(other)])  # as a dropped file
+        ctx.yield_(2)
+        seen["asked"] = app.project_ui.confirm == ("open", str(other)) and "07_01.amc" in app.store.motions
+        ctx.key_press(imgui_key("escape"))
+        ctx.yield_(2)
+        seen["escape"] = app.project_ui.confirm is None and "07_01.amc" in app.store.motions and app.store.dirty
+        app.project_ui.open(str(other))  # as the Open box does
+        ctx.yield_(2)
+        ctx.item_click("//Unsaved changes/Don't save")
+        ctx.yield_(3)
+        seen["opened"] = list(app.store.motions) == ["07_02.amc"] and not app.store.dirty
+        seen["loop"] = app.store.transport["loop"]
+        seen["recent"] = config.load_recent()[0] == [str(other)]
+        (tmp_path / "07_01.amc").rename(tmp_path / "moved.amc")
+        app.project_ui.open(str(part))  # clean: no question
+        ctx.yield_(3)
+        seen["partial"] = (app.load_error or "", app.load_words[0], list(app.store.motions))
+        ctx.key_press(imgui_key("escape"))  # closes the popup
+        ctx.yield_(2)
+        assert app.run(["band_gain", "07_02.amc", "lowerback.ry", "6", "3"])["ok"]
+        seen["undo_item"] = app.store.undo_label()
+        ctx.menu_click("//##MainMenuBar/Edit/###Undo")  # "Undo band_gain 07_02.amc ..."
+        ctx.yield_(2)
+        seen["undone"] = not app.store.get("07_02.amc").edits and app.store.redo_label() == seen["undo_item"]
+
+    _run(app, test)
+    assert seen["asked"] and seen["escape"] and seen["opened"], seen
+    assert seen["loop"] is False and seen["recent"], seen  # the loop setting comes back with the project
+    error, heading, motions = seen["partial"]
+    assert "07_01.amc" in error and "missing" in error and "could not open" in heading and motions == ["07_02.amc"]
+    assert seen["undo_item"].startswith("band_gain 07_02.amc") and seen["undone"], seen
+
+
+def imgui_key(name):
+    from imgui_bundle import imgui
+    return getattr(imgui.Key, name)
 
 
 def ctx_key_ctrl_s():

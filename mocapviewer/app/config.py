@@ -1,6 +1,6 @@
 """The viewer's per-user files, all in the user's config folder ($XDG_CONFIG_HOME/mocapviewer,
 default ~/.config/mocapviewer), never in the working directory: settings.json (MSAA, remote
-control, window size...), recent.json (recent ASF/AMC pairs), history.txt (console history)
+control, window size...), recent.json (recent ASF/AMC pairs, BVH files and projects), history.txt (console history)
 and the ImGui layout (mocapviewer.ini)."""
 from __future__ import annotations
 
@@ -60,13 +60,15 @@ def save_settings(settings: dict) -> None:
 
 
 def load_recent() -> list[list[str]]:
+    """Recent files, newest first: [ASF, AMC] pairs, and [FILE] for a BVH or a project."""
     got = _read_json(config_dir() / "recent.json", [])
-    return [list(p) for p in got if isinstance(p, (list, tuple)) and len(p) == 2][:RECENT_MAX] \
-        if isinstance(got, list) else []
+    return [list(p) for p in got if isinstance(p, (list, tuple)) and len(p) in (1, 2)
+            and all(isinstance(x, str) for x in p)][:RECENT_MAX] if isinstance(got, list) else []
 
 
-def add_recent(asf: str, amc: str) -> list[list[str]]:
-    pair = [os.path.abspath(asf), os.path.abspath(amc)]
+def add_recent(*paths: str) -> list[list[str]]:
+    """Put an ASF and AMC pair, a BVH or a project first in the recent files."""
+    pair = [os.path.abspath(p) for p in paths]
     rec = [p for p in load_recent() if p != pair]
     rec.insert(0, pair)
     rec = rec[:RECENT_MAX]

@@ -40,8 +40,10 @@ TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, of
 DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
 PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
 DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, or the heel skids as it lands; not held): the lane's lower half
+LET_GO = (1.0, 0.75, 0.3)  # a plant the clean-up let go (it slides too far to pin...): dimmed, outlined amber
 LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
-          f"striped, sliding: not held  |  red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
+          f"striped, sliding: not held  |  amber outline, dimmed: let go by the clean-up, not held  |  "
+          f"red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
 MIN_RUN_PX = 10.0  # a drag or skid is drawn at least this wide (its stripes must show)
 KNEE_MISFIT = "the knee method's rule does not fit this take"  # (the whole note in its tooltip)
 MARKER = (1.0, 1.0, 1.0)  # the 3D markers: white, never a character's colour (store.PALETTE)
@@ -344,6 +346,19 @@ def _x_to_frame(x: float) -> float:
     return f0 - 0.5 + (x - x0) / max(1e-9, x1 - x0) * (f1 - f0 + 1)
 
 
+def _draw_let_go(imgui, dl, gone, box, frames) -> list:
+    """The plants a clean-up let go, over the lane: dimmed, outlined in amber; returns those shown."""
+    (x0, y0, x1, y1), (f0, f1) = box, frames
+    shown = [g for g in gone if g[1] >= f0 - 1 and g[0] <= f1 + 1]
+    for a, b, _ in shown:
+        xa, xb = max(x0, frame_to_x(a - 0.5)), min(x1, frame_to_x(b + 0.5))
+        dl.add_rect_filled(imgui.ImVec2(xa, y0 + 2), imgui.ImVec2(xb, y1 - 2),
+                           imgui.get_color_u32(imgui.ImVec4(0.1, 0.1, 0.1, 0.55)), 2.0)
+        dl.add_rect(imgui.ImVec2(xa, y0 + 1), imgui.ImVec2(xb, y1 - 1),
+                    imgui.get_color_u32(imgui.ImVec4(*LET_GO, 1.0)), 2.0, 2.0)
+    return shown
+
+
 @plugins.panel(TITLE, menu="Analysis", default_open=True, dock="PlantsSpace")
 def draw(app) -> None:
     from imgui_bundle import imgui
@@ -370,6 +385,8 @@ def draw(app) -> None:
     tol = EDGE_PX / max(1e-9, (x1 - x0) / (f1 - f0 + 1))
     io = imgui.get_io()
     drag = _ui["drag"]
+    let_go = ev.let_go_plants(e)
+    _ui["let_go"] = let_go  # (what the lanes mark: for tests and tools)
     for li, part in enumerate(FOOT_PARTS):
         y0 = origin.y + li * (LANE_H + 3)
         y1 = y0 + LANE_H
@@ -399,6 +416,7 @@ def draw(app) -> None:
                                            imgui.get_color_u32(imgui.ImVec4(*shade, .9)), 2.0)
                         if point == "drag":  # striped: a state of its own, not a thinner plant
                             _stripes(imgui, dl, a, b, y0 + LANE_H / 2, y1 - 2)
+        hover_let_go = _draw_let_go(imgui, dl, let_go.get(part, ()), (x0, y0, x1, y1), (f0, f1))
         if part in dict(e.plants.overrides) or UNHELD_OF[part] in dict(e.plants.overrides):  # (its drags or skids too)
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
@@ -406,6 +424,10 @@ def draw(app) -> None:
         imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
         imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), LANE_H))
         hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
+        if hovered and drag is None:
+            why = [f"{a}-{b}: {w}" for a, b, w in hover_let_go if a - 0.5 <= _x_to_frame(io.mouse_pos.x) <= b + 0.5]
+            if why:
+                imgui.set_tooltip("let go by the clean-up, not held: " + "; ".join(why))
         if hovered and io.mouse_wheel != 0.0:  # the wheel over the lanes zooms
             _ui["zoom"] = float(min(20.0, max(1.0, _ui["zoom"] * 1.25 ** io.mouse_wheel)))
         fr = _x_to_frame(io.mouse_pos.x)

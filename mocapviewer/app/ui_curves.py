@@ -48,15 +48,34 @@ def column(motion, idx: int, factor: float = 1.0) -> np.ndarray:
                                                                        dtype=np.float64))
 
 
+def _dash(y: np.ndarray) -> np.ndarray:
+    """NaN gaps in a copy of ``y`` (implot leaves a gap at a NaN): drawn as a dashed line."""
+    y = y.copy()
+    on = max(3, len(y) // 150)
+    period = on + max(1, on // 2)
+    y[np.arange(len(y)) % period >= on] = np.nan
+    return y
+
+
 def dashed(motion, idx: int, factor: float = 1.0) -> np.ndarray:
-    """The channel with NaN gaps (implot leaves a gap at a NaN): drawn as a dashed line."""
+    """The channel, dashed."""
+    return _cached(motion, ("dashed", idx, factor), lambda: _dash(column(motion, idx, factor)))
+
+
+def dashed_original(entry, idx: int, factor: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) of the original under the current motion's curve: on the same frames, where a
+    layer re-times the motion the original at the source frame each current frame shows
+    (``store.evaluate.source_frames``), so the two compare frame by frame."""
+    from ..store.evaluate import source_frames
+    u = source_frames(entry)
+    if u is None:
+        return frames_axis(entry.original.n_frames), dashed(entry.original, idx, factor)
+    orig = entry.original
+
     def make():
-        y = column(motion, idx, factor).copy()
-        on = max(3, len(y) // 150)
-        period = on + max(1, on // 2)
-        y[np.arange(len(y)) % period >= on] = np.nan
-        return y
-    return _cached(motion, ("dashed", idx, factor), make)
+        y = np.interp(u, np.arange(orig.n_frames, dtype=np.float64), column(orig, idx, factor))
+        return _dash(y)
+    return frames_axis(len(u)), _cached(entry.motion, ("dashed_original", idx, factor), make)
 
 
 def changed(original, motion, idx: int) -> bool:
@@ -218,8 +237,7 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
         if changed(entry.original, entry.motion, idx):
             light = imgui.ImVec4(0.55 + 0.45 * col[0], 0.55 + 0.45 * col[1], 0.55 + 0.45 * col[2], 0.85)
             drawn["curves"].append(f"{d} original")
-            implot.plot_line(f"{d}##original", frames_axis(entry.original.n_frames),
-                             dashed(entry.original, idx, factor),
+            implot.plot_line(f"{d}##original", *dashed_original(entry, idx, factor),
                              implot.Spec(line_color=light, line_weight=1.0, flags=implot.ItemFlags_.no_legend))
         drawn["curves"].append(d)
         drawn["legend"].append(d)
@@ -247,6 +265,12 @@ def plant_label(part: str, narrow: bool) -> str:
     return f"{side[0].upper()} {point}" if narrow else f"{side} {point} planted"
 
 
+def _unsigned_zero(v: float, digits: int) -> str:
+    """``v`` to ``digits`` decimals, a value that rounds to zero without a sign ("0.00", not "-0.00")."""
+    text = f"{v:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
+
+
 def readout(entry, joint: str, dofs: list[str], frame: int, metres_per_unit: float, hovered: bool) -> str:
     """The line under the plot: the values of the DOFs shown at a frame (the mouse's, or the
     clock's), with their units."""
@@ -254,6 +278,7 @@ def readout(entry, joint: str, dofs: list[str], frame: int, metres_per_unit: flo
     vals = []
     for d in dofs:
         v = float(entry.motion.channels[frame, sk.channel_index(joint, d)])
-        vals.append(f"{d} {v:.2f} deg" if unit_of(d) == "deg" else f"{d} {v * metres_per_unit * 100:.1f} cm")
+        vals.append(f"{d} {_unsigned_zero(v, 2)} deg" if unit_of(d) == "deg"
+                    else f"{d} {_unsigned_zero(v * metres_per_unit * 100, 1)} cm")
     where = "mouse at" if hovered else "clock at"
     return f"{where} frame {frame}:  " + ("   ".join(vals) or "no DOF shown")

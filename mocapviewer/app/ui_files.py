@@ -107,14 +107,32 @@ def _browser(app, st: dict) -> None:
     imgui.end_child()
 
 
+def recent_label(entry: list) -> str:
+    """A File > Recent line: "07_01.amc  (07.asf)", "02_01.bvh", "walk.mvproj  (project)"."""
+    p = Path(entry[-1])
+    if len(entry) == 2:
+        return f"{p.name}  ({Path(entry[0]).name})"
+    return f"{p.name}  (project)" if p.suffix.lower() == ".mvproj" else p.name
+
+
+def open_recent(app, entry: list) -> None:
+    """Load a recent pair or BVH, or open a recent project (asking first if there are unsaved changes)."""
+    if len(entry) == 1 and entry[0].lower().endswith(".mvproj"):
+        app.project_ui.open(entry[0])
+    else:
+        app.run(["load", *entry])
+
+
 def _load(app, st: dict) -> None:
     for amc, asf in loads_for([Path(p) for p in st["picked"]]):
         if asf is not None:
             app.run(["load", str(asf), str(amc)])
     for p in st["picked"]:
         kind = Path(p).suffix.lower()
-        if kind in (".bvh", ".mvproj"):
-            app.run(["load", p] if kind == ".bvh" else ["open_project", p])
+        if kind == ".bvh":
+            app.run(["load", p])
+        elif kind == ".mvproj":
+            app.project_ui.open(p)  # (asks first when there are unsaved changes)
     st["picked"] = []
     app.set_panel_open("_open", False)
 
@@ -153,8 +171,8 @@ def draw_open_window(app) -> None:
         if app.recent:
             imgui.separator()
             imgui.text_disabled("recent")
-            for asf, amc in app.recent[:8]:
-                if imgui.selectable(f"{Path(amc).name}   ({amc})", False)[0]:
-                    app.run(["load", asf, amc])
+            for k, entry in enumerate(app.recent[:8]):
+                if imgui.selectable(display(f"{recent_label(entry)}   ({entry[-1]})") + f"##recent{k}", False)[0]:
                     app.set_panel_open("_open", False)
+                    open_recent(app, entry)
     imgui.end()

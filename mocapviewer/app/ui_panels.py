@@ -14,7 +14,7 @@ from ..store.recipes import stale_reasons
 from . import plugins
 from .render import VideoWriter, clip_times
 from .ui_console import CONSOLE_PAD, CONSOLE_SPACING, draw_console
-from .ui_files import draw_open_window
+from .ui_files import draw_open_window, open_recent, recent_label
 
 
 # ------------------------------------------------------------------ docking layout
@@ -312,7 +312,9 @@ def draw_transport(app) -> None:
         tr["time"] = float(min(max(t, 0.0), dur))
         store.notify("time", store.selected)
     imgui.same_line()
-    _, tr["loop"] = imgui.checkbox("loop", bool(tr["loop"]))
+    ch, loop = imgui.checkbox("loop", bool(tr["loop"]))
+    if ch:
+        app.run(["loop", "on" if loop else "off"], echo=False)
     imgui.same_line()
     imgui.set_next_item_width(90)
     ch, speed = imgui.slider_float("speed", float(tr["speed"]), 0.1, 4.0, "%.2fx", imgui.SliderFlags_.logarithmic)
@@ -332,9 +334,9 @@ def show_menus(app) -> None:
         if imgui.menu_item("Save motion as...", "", False, app.selected_entry() is not None)[0]:
             app.project_ui.open_save_motion()
         if imgui.begin_menu("Recent", bool(app.recent)):
-            for asf, amc in app.recent:
-                if imgui.menu_item(display(f"{Path(amc).name}  ({Path(asf).name})"), "", False)[0]:
-                    app.run(["load", asf, amc])
+            for k, entry in enumerate(app.recent):
+                if imgui.menu_item(display(recent_label(entry)) + f"##recent{k}", "", False)[0]:
+                    open_recent(app, entry)
             imgui.end_menu()
         imgui.separator()
         if imgui.menu_item("Screenshot (PNG)", "", False)[0]:
@@ -346,9 +348,12 @@ def show_menus(app) -> None:
             hello_imgui.get_runner_params().app_shall_exit = True
         imgui.end_menu()
     if imgui.begin_menu("Edit"):
-        if imgui.menu_item("Undo", "Ctrl+Z", False, app.store.can_undo())[0]:
+        # the step each takes back or again, by its command ("###": the item's id stays "Undo")
+        if imgui.menu_item(_step_item("Undo", app.store.undo_label()) + "###Undo", "Ctrl+Z", False,
+                           app.store.can_undo())[0]:
             app.run("undo")
-        if imgui.menu_item("Redo", "Ctrl+Shift+Z", False, app.store.can_redo())[0]:
+        if imgui.menu_item(_step_item("Redo", app.store.redo_label()) + "###Redo", "Ctrl+Shift+Z", False,
+                           app.store.can_redo())[0]:
             app.run("redo")
         imgui.end_menu()
     menus = {}
@@ -422,6 +427,14 @@ def show_menus(app) -> None:
         imgui.end_menu()
 
 
+def _step_item(verb: str, label: str | None, width: int = 48) -> str:
+    """ "Undo band_gain 07_01.amc SPINE 2 2", shortened to ``width`` characters."""
+    if not label:
+        return verb
+    label = display(label)
+    return f"{verb} {label if len(label) <= width else label[:width - 3] + '...'}"
+
+
 def show_status(app) -> None:
     io = imgui.get_io()
     app.shown["status_clock"] = clock_text(app)
@@ -438,11 +451,12 @@ def draw_popups(app) -> None:
     imgui.set_next_window_size(imgui.ImVec2(520, 0), imgui.Cond_.appearing)
     opened, _ = imgui.begin_popup_modal("Load error", None, imgui.WindowFlags_.always_auto_resize)
     if opened:
-        imgui.text_colored(imgui.ImVec4(1, .45, .4, 1), "The file could not be loaded:")
+        heading, note = app.load_words
+        imgui.text_colored(imgui.ImVec4(1, .45, .4, 1), heading)
         imgui.push_text_wrap_pos(500)
         imgui.text_unformatted(error_text(app.load_error))
+        imgui.text_disabled(note)
         imgui.pop_text_wrap_pos()
-        imgui.text_disabled("Everything already loaded is unchanged.")
         # Escape or Enter close it too (not the Enter that ran the load, in the frame it opens)
         keys = not imgui.is_window_appearing() and (imgui.is_key_pressed(imgui.Key.escape, False)
                                                      or imgui.is_key_pressed(imgui.Key.enter, False))

@@ -79,10 +79,10 @@ class ProjectUI:
         self.save_as_open = False
         self.save_as_path = ""
         self.save_as_error: str | None = None  # why the last Save there was refused (shown in it)
-        self.exit_after_save = False
+        self.after_save = None  # what a Save as... started from the unsaved-changes question does once saved
         self.motion_as: tuple | None = None  # (motion name, path) while "Save motion as" is open
         self.motion_error: str | None = None  # why the last Save there was refused (shown in it)
-        self.confirm_exit = False
+        self.confirm: tuple | None = None  # ("exit", None) or ("open", PATH): waits for the unsaved-changes answer
         self.offer: Path | None = None
         self.recovered_from: str | None = None
         self.view_applied = False
@@ -108,10 +108,11 @@ class ProjectUI:
                                                self.save_as_path, self.save_as_error, 520, self._save_project_to)
         if done == "saved":
             self.save_as_open = False
-            if self.exit_after_save:
-                self._exit()
+            then, self.after_save = self.after_save, None
+            if then is not None:
+                then()
         elif done == "cancelled":
-            self.save_as_open = self.exit_after_save = False
+            self.save_as_open, self.after_save = False, None
 
     def _save_project_to(self, path: str) -> bool:
         path = path.strip()
@@ -149,39 +150,69 @@ class ProjectUI:
         if done == "cancelled":
             self.motion_error = None
 
-    # ------------------------------------------------------------ closing
+    # ------------------------------------------------------------ closing, opening another project
     def request_exit(self) -> bool:
         """hello_imgui's confirm_exit (and File > Quit): True closes now; with unsaved changes
         it asks first (a modal next frame) and says no."""
-        if not self.app.store.dirty or not self.app.store.motions:
+        if not self._unsaved():
             return True
-        self.confirm_exit = True
+        self.confirm = ("exit", None)
         return False
 
+    def open(self, path: str) -> None:
+        """Open a project in place of the document (the Open box, a dropped file, File >
+        Recent); with unsaved changes it asks first: Save, Don't save or Cancel."""
+        if self._unsaved():
+            self.confirm = ("open", path)
+        else:
+            self._open(path)
+
+    def _unsaved(self) -> bool:
+        return self.app.store.dirty and bool(self.app.store.motions)
+
+    def _open(self, path: str, discard: bool = False) -> None:
+        self.app.run(["open_project", path] + (["discard"] if discard else []))
+
     def _exit(self) -> None:
-        self.confirm_exit = False
+        self.confirm = None
         hello_imgui.get_runner_params().app_shall_exit = True
 
-    def _confirm_exit_window(self) -> None:
-        if not self.confirm_exit:
+    def _go_on(self, what: tuple) -> None:
+        """What the unsaved-changes question held back, once saved or not to be saved."""
+        self.confirm = None
+        if what[0] == "exit":
+            self._exit()
+        else:
+            self._open(what[1], discard=True)
+
+    def _confirm_window(self) -> None:
+        if self.confirm is None:
             return
+        what = self.confirm
         imgui.open_popup("Unsaved changes")
         if imgui.begin_popup_modal("Unsaved changes", None, imgui.WindowFlags_.always_auto_resize)[0]:
-            name = Path(self.app.store.project_path).name if self.app.store.project_path else "this document"
-            imgui.text(f"Save the changes to {name} before closing?")
+            store = self.app.store
+            name = Path(store.project_path).name if store.project_path else "this untitled document"
+            doing = "closing" if what[0] == "exit" else f"opening {Path(what[1]).name}"
+            imgui.text(display(f"Save the changes to {name} before {doing}?"))
+            last = store.undo_label()
+            if last:
+                imgui.text_disabled(display(f"last change: {last}"))
             if imgui.button("Save"):
                 imgui.close_current_popup()
-                self.confirm_exit = False
-                self.exit_after_save = True
-                if self.save():
-                    self._exit()
+                self.confirm = None
+                if not store.project_path:  # untitled: Save as... first, then go on once it saved
+                    self.after_save = lambda: self._go_on(what)
+                    self.open_save_as()
+                elif self.save():
+                    self._go_on(what)
             imgui.same_line()
             if imgui.button("Don't save"):
                 imgui.close_current_popup()
-                self._exit()
+                self._go_on(what)
             imgui.same_line()
-            if imgui.button("Cancel"):
-                self.confirm_exit = False
+            if imgui.button("Cancel") or imgui.is_key_pressed(imgui.Key.escape):
+                self.confirm = None
                 imgui.close_current_popup()
             imgui.end_popup()
 
@@ -256,7 +287,7 @@ class ProjectUI:
         self._title()
         self._autosave()
         self._recovery_window()
-        self._confirm_exit_window()
+        self._confirm_window()
         self._save_as_window()
         self._save_motion_window()
 

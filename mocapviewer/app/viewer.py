@@ -46,6 +46,12 @@ def pair_files(paths: list[str]) -> list[list[str]]:
     return out
 
 
+# the Load error popup's heading and closing line: a file that failed, or a project of which some failed
+LOAD_WORDS = {"load": ("The file could not be loaded:", "Everything already loaded is unchanged."),
+              "project": ("Part of the project could not open:",
+                          "The rest opened. Saving the project keeps these as they were (close one to drop it).")}
+
+
 class NoDisplayError(OSError):
     """The GUI cannot open a window (no X or Wayland display)."""
 
@@ -100,6 +106,7 @@ class App:
         self.mgl = None
         self.remote = None
         self.load_error: str | None = None
+        self.load_words = LOAD_WORDS["load"]  # the Load error popup's heading and closing line
         self._popup_pending = False
         self.frame_time = 0.0
         self.cpu_ms = 0.0  # custom_background: the whole scene draw (includes the GL driver)
@@ -165,14 +172,28 @@ class App:
         if tok == "load":
             if res["ok"]:
                 e = self.store.motions.get(res["result"]["name"]) if isinstance(res.get("result"), dict) else None
-                if e is not None and e.asf_path and e.amc_path:
-                    self.recent = config.add_recent(e.asf_path, e.amc_path)
+                if e is not None and (e.bvh_path or (e.asf_path and e.amc_path)):
+                    self.recent = config.add_recent(e.bvh_path) if e.bvh_path else \
+                        config.add_recent(e.asf_path, e.amc_path)
                 if len(self.store.motions) == 1:
                     self._framed_once = False
             else:
-                self.load_error = res["error"]
+                self.load_error, self.load_words = res["error"], LOAD_WORDS["load"]
                 self._popup_pending = True
+        elif tok == "open_project":
+            self._opened_project(res)
         return res
+
+    def _opened_project(self, res: dict) -> None:
+        """A project opened (into File > Recent), or not: its failure, and the motions of it
+        that could not open, in the Load error popup, as a load's."""
+        if res["ok"]:
+            self.recent = config.add_recent(res["result"]["path"])
+        problems = [res["error"]] if not res["ok"] else list(res["result"].get("errors") or [])
+        if problems:
+            self.load_error = "\n".join(problems)
+            self.load_words = LOAD_WORDS["project" if res["ok"] else "load"]
+            self._popup_pending = True
 
     def log(self, text: str, error: bool = False) -> None:
         self.console.add(text, "err" if error else "info")
@@ -260,18 +281,24 @@ class App:
         self.run("pause" if self.store.transport["playing"] else "play", echo=False)
 
     def advance(self, dt: float) -> None:
+        """Move the clock on by ``dt`` while playing; it stays on the timeline either way (one
+        that got shorter, the longest motion hidden or closed, wraps it as playing past the
+        end does), so the slider, the status bar and every character show the same time."""
         tr = self.store.transport
-        if not tr["playing"] or not self.store.motions:
+        if not self.store.motions:
             return
         dur = self.store.duration()
-        t = tr["time"] + dt * tr["speed"]
+        t = tr["time"] + (dt * tr["speed"] if tr["playing"] else 0.0)
         if t > dur:
             if tr["loop"] and dur > 0:
-                t = t % dur if dur > 0 else 0.0
+                t = t % dur
             else:
                 t = dur
                 tr["playing"] = False
-        tr["time"] = t
+        if t != tr["time"]:
+            tr["time"] = t
+            if not tr["playing"]:
+                self.store.notify("time", self.store.selected)
 
     # ------------------------------------------------------------------ camera helpers
     def characters(self) -> list[CharacterDraw]:
@@ -429,8 +456,12 @@ class App:
             self.log(f"drag-and-drop unavailable: {exc}", error=True)
 
     def open_files(self, paths: list[str]) -> None:
+        """Dropped or chosen files: loaded, a project opened (asking first if there are unsaved changes)."""
         for argv in pair_files(paths):
-            self.run(argv)
+            if argv[0] == "open_project":
+                self.project_ui.open(argv[1])
+            else:
+                self.run(argv)
         bad = [p for p in paths if not p.lower().endswith(MOTION_SUFFIXES)]
         for p in bad:
             self.log(f"not an ASF, AMC, BVH or project file: {p}", error=True)

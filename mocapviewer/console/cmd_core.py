@@ -265,6 +265,16 @@ def cmd_speed(ctx, args):
     return f"speed {s:g}x"
 
 
+@command("loop", "loop on|off", "Loop the timeline (on: each motion repeats at its own end; off: it holds its last "
+         "frame and playback stops at the end).", "loop off")
+def cmd_loop(ctx, args):
+    if len(args) != 1 or args[0] not in ("on", "off"):
+        raise CommandError("expected on or off")
+    ctx.store.transport["loop"] = args[0] == "on"
+    ctx.store.notify("transport", None)
+    return f"loop {args[0]}"
+
+
 @command("set_fps", "set_fps MOTION FPS",
          "Set a motion's frame rate (a layer of its edit stack; CMU and HDM05 files store none: 120).",
          "set_fps 07_01.amc 60", mutates=True, complete=("motion",))

@@ -62,6 +62,8 @@ def open_into(store, path: str) -> pj.Opened:
     for k in ("time", "speed"):
         if isinstance(tr.get(k), (int, float)) and not isinstance(tr.get(k), bool):
             store.transport[k] = float(tr[k])
+    if isinstance(tr.get("loop"), bool):  # (saved with the clock since schema 1; was not read back)
+        store.transport["loop"] = tr["loop"]
     store.transport["playing"] = False
     _rebuild_graph(store, path, opened)
     store.notify("opened", path)

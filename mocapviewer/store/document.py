@@ -154,6 +154,13 @@ class MotionStore:
     def can_redo(self) -> bool:
         return bool(self._redo)
 
+    def undo_label(self) -> str | None:
+        """The command the next undo takes back (None: nothing to undo)."""
+        return self._undo[-1].label if self._undo else None
+
+    def redo_label(self) -> str | None:
+        return self._redo[-1].label if self._redo else None
+
     def undo(self) -> str:
         if not self._undo:
             raise StoreError("nothing to undo")

@@ -128,6 +128,25 @@ def plants_at(entry: MotionEntry, index: int) -> tuple:
     return EVALUATIONS.get((entry, "plants", index), lambda: _mapped(base_plants(entry), maps))
 
 
+def source_frames(entry: MotionEntry):
+    """The frame of the source (fractional) each frame of the current motion shows, through
+    the layers that re-time it (a ``speed`` path edit); None when none does."""
+    ev = evaluate(entry)
+    maps = [s.source_u for s in ev.steps if s.active and s.source_u is not None]
+    if not maps:
+        return None
+    return EVALUATIONS.get((entry, "source_frames"), lambda: _composed(maps))
+
+
+def _composed(maps) -> np.ndarray:
+    """Output frame -> source frame through re-timing maps in stack order (each maps its
+    layer's output frames onto its input's)."""
+    u = np.asarray(maps[-1], dtype=np.float64)
+    for prev in reversed(maps[:-1]):
+        u = np.interp(u, np.arange(len(prev), dtype=np.float64), prev)
+    return u
+
+
 def _mapped(frozen: tuple, maps) -> tuple:
     d = thaw_plants(frozen)
     for u in maps:
@@ -378,6 +397,29 @@ def cleanup_summary(res) -> dict:
     return {"root_offset_max_m": res.report["root_offset_max_m"],
             "stretch_stored": res.report.get("stretch_stored", False),
             "let_go": [[part, int(s), int(e), w] for (part, (s, e)), w in zip(gone, why)]}
+
+
+def let_go_plants(entry: MotionEntry) -> dict:
+    """{part: [[first, last, why], ...]}: the plants the motion's last clean-up let go (it
+    slides too far to pin...: not held), on the current motion's frames (carried through any
+    layer above that re-times).  A clean-up below the last one pinned its input, which the
+    last one pinned again: only the last one's are left unheld."""
+    return EVALUATIONS.get((entry, "let_go"), lambda: _let_go(entry))
+
+
+def _let_go(entry: MotionEntry) -> dict:
+    ev = evaluate(entry)
+    for k in range(len(ev.steps) - 1, -1, -1):
+        st = ev.steps[k]
+        info = st.info if st.active and not st.error and isinstance(st.info, Mapping) else {}
+        rep = info.get("footskate", info)  # a path layer's clean-up, or a clean-up layer's own
+        if isinstance(rep, Mapping) and "let_go" in rep:
+            later = [s.source_u for s in ev.steps[k + 1:] if s.active and s.source_u is not None]
+            out: dict = {}
+            for part, a, b, why in rep["let_go"]:
+                out.setdefault(part, []).append([_carried(a, later), _carried(b, later), why])
+            return out
+    return {}
 
 
 def let_go_text(info) -> str | None:
