@@ -121,8 +121,11 @@ def cmd_positions(a) -> int:
     m = _load(a.motion)
     if not 0 <= a.frame < m.n_frames:
         raise CliError(f"{a.motion[-1]}: frame {a.frame} is outside the motion (0..{m.n_frames - 1})")
+    from .io.bvh import bvh_layout, joint_points
     p = m.global_positions(metres=a.metres)[a.frame]
-    out = {"frame": a.frame, "joints": {n: [float(v) for v in p[i]] for i, n in enumerate(m.joint_names)}}
+    # an ASF bone's point is its end (the CMU viewer's); a BVH joint's is its own (Blender's)
+    points = joint_points(m.skeleton) if bvh_layout(m.skeleton) is not None else list(zip(m.joint_names, range(len(p))))
+    out = {"frame": a.frame, "joints": {n: [float(v) for v in p[i]] for n, i in points}}
     if a.json:
         print(_json(out))
     else:

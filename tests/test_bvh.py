@@ -119,6 +119,21 @@ def test_hand_computed_fk(tmp_path):
         np.testing.assert_allclose(Pb[:, k], pts[n], atol=1e-12)
 
 
+def test_positions_of_a_bvh_are_keyed_by_its_joints_at_their_own_points(tmp_path, capsys):
+    """``mocapviewer positions`` on a BVH names each joint's own position (what Blender and
+    MotionBuilder call by that name) and each End Site as JOINT_end, against the HAND file's
+    explicit matrix products; it keyed a model bone's END (LeftUpLeg read as the knee)."""
+    import json
+    from mocapviewer import cli
+    path = write(tmp_path, HAND)
+    assert cli.main(["positions", str(path), "--frame", "1", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)["joints"]
+    want = hand_fk(list(read_bvh(path).data[1]))
+    assert list(got) == ["Hips", "Chest", "Leg", "Shin", "Toe", "Chest_end", "Shin_end"]
+    for n, v in got.items():
+        np.testing.assert_allclose(v, want[n], atol=1e-9, err_msg=n)
+
+
 def test_model_of_the_hand_file(tmp_path):
     sk = load_bvh(write(tmp_path, HAND)).skeleton
     j = {x.name: x for x in sk.joints}

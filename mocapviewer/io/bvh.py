@@ -489,6 +489,20 @@ def bvh_layout(skel: Skeleton) -> BVHLayout | None:
     return getattr(skel, "bvh_layout", None)
 
 
+def joint_points(skel: Skeleton) -> list[tuple[str, int]]:
+    """(name, model joint whose END point it is) of each BVH joint's own position, in the
+    file's order, then of each End Site as ``JOINT_end``: the points BVH tools (Blender,
+    MotionBuilder) call by those names (a model joint's name is its bone, whose end is the
+    next joint).  Only for a BVH-born skeleton."""
+    lay = bvh_layout(skel)
+    names = set(skel.joint_names)
+    out = [(n, lay.points[n]) for n in lay.names]
+    for j in lay.end_sites:
+        end = f"{lay.names[j]}_end"  # a connector of that name where the End Site hangs apart
+        out.append((end, skel.index(end if end in names else lay.names[j])))
+    return out
+
+
 def _folded(bvh: BVH):
     """Effective offsets, which joints move (varying position channels) and the constant columns."""
     offsets = bvh.offsets.copy()
