@@ -136,8 +136,8 @@ def cmd_positions(a) -> int:
 
 def cmd_convert(a) -> int:
     from .io.amc import rate_note
-    from .io.bvh import bvh_layout, skeleton_for_asf, write_bvh
-    from .io.loader import write_asf_amc
+    from .io.bvh import write_bvh
+    from .io.loader import write_motion_amc
     if len(a.files) < 2:
         raise CliError("convert: expected the motion's file(s) (ASF AMC, or BVH) and then OUT.amc or OUT.bvh")
     *files, out_path = a.files
@@ -148,15 +148,12 @@ def cmd_convert(a) -> int:
         write_bvh(m, out_path, protect=protect, overwrite_source=asked)
         print(f"wrote {out_path}")
     elif out.endswith(".amc"):
-        sk = m.skeleton
-        if bvh_layout(sk) is not None:  # a BVH-born motion: ASF and AMC of its skeleton
-            try:
-                sk = skeleton_for_asf(sk)
-            except ValueError as exc:
-                raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
         # its skeleton beside it where the ASF it would load with is another (07_01 played on
-        # 12.asf, units set by hand): write_asf_amc
-        asf, wrote = write_asf_amc(sk, m.channels, out_path, protect=protect, overwrite=asked)
+        # 12.asf, units set by hand; a BVH-born motion's as an ASF can state it)
+        try:
+            asf, wrote = write_motion_amc(m, out_path, protect=protect, overwrite=asked)
+        except ValueError as exc:
+            raise CliError(f"{files[0]}: cannot be written as ASF/AMC: {exc}") from None
         print(f"wrote {asf} and {out_path}" if wrote else f"wrote {out_path} (its skeleton: {asf}, already there)")
         note = rate_note(m.fps)
         if note:

@@ -25,8 +25,11 @@ def test_load_edit_save_units_and_project(tmp_path):
     back = load_bvh(tmp_path / "out.bvh")
     assert np.abs(back.channels - c.store.get("walk").motion.channels).max() < 1e-4  # printed digits
     assert back.skeleton.joint_names == e.source.skeleton.joint_names  # its own hierarchy
-    r = run_line(c, "save walk out.amc")
-    assert not r["ok"] and "read from a BVH file" in r["error"] and "usage" not in r["error"]
+    r = ok(c, "save walk out.amc")  # an edited BVH-born motion as ASF and AMC, edits and all (was refused)
+    import mocapviewer
+    amc = mocapviewer.load(tmp_path / "out.asf", tmp_path / "out.amc")
+    cur = c.store.get("walk").motion
+    assert np.abs(amc.global_positions() - cur.global_positions()).max() < 1e-3 * np.ptp(cur.global_positions())
     r = run_line(c, f"save walk {BVH}")
     assert not r["ok"] and "refusing to overwrite" in r["error"]
     mpu = e.source.skeleton.metres_per_unit

@@ -142,8 +142,8 @@ def cmd_select(ctx, args):
          "save 07_01.amc /tmp/07_01_edited.amc", complete=("motion", "file"))
 def cmd_save(ctx, args):
     from ..io.amc import rate_note
-    from ..io.bvh import bvh_layout, write_bvh
-    from ..io.loader import write_asf_amc
+    from ..io.bvh import write_bvh
+    from ..io.loader import write_motion_amc
     if len(args) not in (2, 3) or (len(args) == 3 and args[2] != "overwrite"):
         raise CommandError("expected MOTION PATH.amc|PATH.bvh [overwrite]")
     e = ctx.entry(args[0])
@@ -152,17 +152,16 @@ def cmd_save(ctx, args):
     if kind not in (".amc", ".bvh"):
         raise CommandError(f"expected a path ending in .amc or .bvh, found {quote(args[1])}")
     m = e.motion
-    if kind == ".amc" and bvh_layout(m.skeleton) is not None:
-        raise failed(f"{e.name} was read from a BVH file: save it as .bvh (or write ASF and AMC with "
-                     "mocapviewer convert)")
     asked, wrote = len(args) == 3, False
     try:
         if kind == ".bvh":
             write_bvh(m, path, protect=store_sources(ctx), overwrite_source=asked)
-        else:  # with its skeleton beside it where the ASF it would load with is another
-            asf, wrote = write_asf_amc(m.skeleton, m.channels, path, protect=store_sources(ctx), overwrite=asked)
+        else:  # with its skeleton beside it where the ASF it would load with is another (a BVH-born one's too)
+            asf, wrote = write_motion_amc(m, path, protect=store_sources(ctx), overwrite=asked)
     except (OverwriteError, OSError) as exc:
         raise failed(str(exc)) from None
+    except ValueError as exc:  # a BVH skeleton an ASF cannot state (a blank in a joint name)
+        raise failed(f"{e.name} cannot be written as ASF/AMC: {exc}") from None
     note = rate_note(m.fps) if kind == ".amc" else None
     return f"saved {e.name} to {path}" + (f" and its skeleton to {asf}" if wrote else "") + \
         (f"\nwarning: {note}" if note else "")
