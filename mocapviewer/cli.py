@@ -118,7 +118,7 @@ def cmd_info(a) -> int:
 
 
 def cmd_positions(a) -> int:
-    m = _load(a.motion)
+    m = _load(a.motion, a.fps)
     if not 0 <= a.frame < m.n_frames:
         raise CliError(f"{a.motion[-1]}: frame {a.frame} is outside the motion (0..{m.n_frames - 1})")
     from .io.bvh import bvh_layout, joint_points
@@ -141,7 +141,7 @@ def cmd_convert(a) -> int:
     if len(a.files) < 2:
         raise CliError("convert: expected the motion's file(s) (ASF AMC, or BVH) and then OUT.amc or OUT.bvh")
     *files, out_path = a.files
-    m = _load(files)
+    m = _load(files, a.fps)
     out = out_path.lower()
     protect, asked = tuple(files), a.overwrite
     if out.endswith(".bvh"):
@@ -163,14 +163,14 @@ def cmd_convert(a) -> int:
     return 0
 
 
-def _one_command(files, commands: list[list[str]]):
+def _one_command(files, commands: list[list[str]], fps=None):
     """Load a motion into a fresh store and run console commands on it (argument lists; the
     motion's name is put where ``NAME`` stands); return the last result."""
     from .console import Context, execute_argv
     from .console.registry import CommandError
     from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
-    m = _load(files)
+    m = _load(files, fps)
     for w in m.warnings:  # what the reader repaired (a truncated last frame...): said, on stderr
         print(f"warning: {w}", file=sys.stderr)
     name = ctx.store.add_motion(m, Path(files[-1]).name, files=SourceFiles(**_sources(files))).name
@@ -189,7 +189,7 @@ NAME = object()  # stands for the loaded motion's name in _one_command's argumen
 
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
-    r = _one_command(a.motion, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]])
+    r = _one_command(a.motion, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]], a.fps)
     print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
@@ -203,7 +203,7 @@ def cmd_period(a) -> int:
         argv += [a.joint, a.dof]
     if a.method:
         argv.append(a.method)
-    r = _one_command(a.motion, [argv])
+    r = _one_command(a.motion, [argv], a.fps)
     print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
@@ -300,30 +300,36 @@ class _Parser(argparse.ArgumentParser):
         raise CliError(f"{self.prog}: {message}")
 
 
+FPS_HELP = "the motion's frame rate (an AMC states none: readers take 120)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     s = sub.add_parser("info", help="summary of a motion")
     s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--json", action="store_true")
-    s.add_argument("--fps", type=_number, default=None)
+    s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_info)
     s = sub.add_parser("positions", help="joint positions of one frame")
     s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--frame", type=_whole, required=True)
     s.add_argument("--metres", action="store_true"); s.add_argument("--json", action="store_true")
+    s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_positions)
     s = sub.add_parser("convert", help="write AMC or BVH")
     s.add_argument("files", nargs="+", metavar="MOTION... OUT")
     s.add_argument("--overwrite", action="store_true",
                    help="replace OUT (and OUT.asf) even where it is a source, read-only or another skeleton")
+    s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_convert)
     s = sub.add_parser("footplants", help="heel and toe plant intervals")
     s.add_argument("motion", nargs="+", metavar="MOTION")
     s.add_argument("--method", default="auto", choices=("threshold", "knee", "auto"))
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true"); s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_footplants)
     s = sub.add_parser("period", help="period of a cyclic motion")
     s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--joint"); s.add_argument("--dof")
     s.add_argument("--method", choices=("fft", "autocorr")); s.add_argument("--json", action="store_true")
+    s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_period)
     s = sub.add_parser("run", help="run a console script headless")
     s.add_argument("script"); s.add_argument("--json", action="store_true")

@@ -319,3 +319,21 @@ def test_convert_pairs_its_amc_with_its_own_asf_whatever_is_beside_it(tmp_path):
     rc, _, err = cli("convert", A07, M0701, str(link / "09_walk.amc"), "--overwrite")
     assert rc == 0 and (real / "09_walk.asf").exists() and not (link / "09_walk.asf").exists(), err
     assert cli("positions", str(real / "09_walk.amc"), "--frame", "5", "--json")[1] == ref
+
+
+def test_every_subcommand_reading_a_motion_takes_its_frame_rate(tmp_path):
+    """An AMC states no frame rate: the warning on writing one says to read it with --fps, so
+    every subcommand that reads a motion takes it (only info did)."""
+    import json
+    rc, out, _ = cli("period", A07, M0701, "--fps", "60", "--json")
+    rc0, out0, _ = cli("period", A07, M0701, "--json")
+    p, p0 = json.loads(out), json.loads(out0)
+    assert rc == rc0 == 0 and abs(p["period_seconds"] / (p["period_frames"] / 60.0) - 1) < 1e-9
+    assert p["period_seconds"] > 1.8 * p0["period_seconds"]
+    assert cli("positions", A07, M0701, "--frame", "3", "--fps", "60", "--json")[0] == 0
+    rc, out, _ = cli("footplants", A07, M0701, "--fps", "60", "--json")
+    assert rc == 0 and "left_heel" in json.loads(out)
+    rc, _, err = cli("convert", A07, M0701, str(tmp_path / "o.amc"), "--fps", "60")
+    assert rc == 0 and "60 fps" in err  # the AMC written says it is not at 120
+    rc, _, err = cli("footplants", A07, M0701, "--fps", "0")
+    assert rc == 2 and "--fps" in err
