@@ -342,3 +342,16 @@ def test_written_files_get_ordinary_permissions(tmp_path):
     os.chmod(out, 0o640)
     write_amc(m.skeleton, m.channels, out)
     assert os.stat(out).st_mode & 0o777 == 0o640
+
+
+def test_asf_limits_that_run_high_to_low_are_read_the_right_way_round_with_a_warning():
+    """A hand-edited ``limits (20 -160)`` was taken as it stood: the clamp then fell back to
+    the captured range, silently."""
+    from mocapviewer.io.asf import parse_asf
+    text = (ASSETS / "07.asf").read_text()
+    old = "limits (-160.0 20.0)"
+    i = text.index(old)
+    sk, warns = parse_asf(text[:i] + "limits (20.0 -160.0)" + text[i + len(old):], "x.asf")
+    j = sk.joints[sk.index("lfemur")]
+    assert list(j.limits[0]) == [-160, 20]
+    assert any("x.asf:" in str(w) and "lfemur rx" in str(w) and "high to low" in str(w) for w in warns), warns

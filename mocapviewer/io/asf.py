@@ -224,7 +224,13 @@ def _parse_bonedata(path, lines, bones, warnings):
                     pairs.extend(_limit_pairs(path, lno, lline))
                 if len(pairs) != want:
                     raise ParseError(path, bno, f"expected {want} limit pairs (one per dof), found {len(pairs)}")
-                bone["limits"] = np.array(pairs, float).reshape(-1, 2)
+                lim = np.array(pairs, float).reshape(-1, 2)
+                for r in np.flatnonzero(lim[:, 0] > lim[:, 1]):  # a hand edit's typo: the range meant is clear
+                    lo, hi = lim[r]
+                    warnings.append(ParseWarning(path, bno, f"limits ({lo:g} {hi:g}) of {bone['name'] or 'this bone'} "
+                                                            f"{bone['dofs'][r]} run high to low: read as ({hi:g} {lo:g})"))
+                    lim[r] = hi, lo
+                bone["limits"] = lim
             else:
                 bone["extra"][toks[0]] = " ".join(toks[1:])
         for f in ("name", "direction", "length"):
