@@ -386,7 +386,10 @@ def test_layout_variants(tmp_path):
 
 @pytest.mark.parametrize("text,fps", [(".0083333", 120.0), ("0.0083333333", 120.0), ("0.033333", 30.0),
                                       ("0.01666667", 60.0), ("0.04", 25.0), ("4e-2", 25.0), ("0.03", 1 / 0.03),
-                                      ("0.0333667", 1 / 0.0333667), ("1", 1.0), ("0.0001", 10000.0)])
+                                      ("0.0333667", 1 / 0.0333667), ("1", 1.0), ("0.0001", 10000.0),
+                                      # a common rate's period cut short or rounded at few digits
+                                      ("0.00833", 120.0), ("0.0166", 60.0), ("0.0167", 60.0), ("0.0333", 30.0),
+                                      ("0.0042", 240.0), ("0.00834", 1 / 0.00834)])
 def test_fps_from_frame_time(tmp_path, text, fps):
     b = read_bvh(write(tmp_path, HAND.replace("Frame Time: 0.04", f"Frame Time: {text}")))
     assert b.fps == fps and b.frame_time == float(text)

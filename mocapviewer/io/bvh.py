@@ -34,7 +34,7 @@ import dataclasses
 import math
 import re
 import warnings as _warnings
-from decimal import Decimal, InvalidOperation
+from decimal import ROUND_DOWN, Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
@@ -370,9 +370,14 @@ def _float(t: str, limit: bool = True) -> float | None:
     return None if (value_problem(v) if limit else not math.isfinite(v)) else v
 
 
+CAPTURE_RATES = (24, 25, 30, 48, 50, 60, 90, 100, 120, 150, 180, 200, 240, 250, 300, 360, 480, 500, 960, 1000)
+
+
 def _fps(text: str, ft: float) -> float:
     """1 / frame time, or the whole rate whose period the printed frame time is a rounding of
-    when the printed digits pin the rate to 0.1 % (``.0083333`` -> 120; ``0.03`` stays 33.3)."""
+    when the printed digits pin the rate to 0.1 % (``.0083333`` -> 120; ``0.03`` stays 33.3),
+    or a common capture rate whose period it is a rounding or truncation of at its digits
+    (``0.00833`` -> 120, not 120.048; ``0.0166`` -> 60)."""
     r = round(1.0 / ft)
     if r >= 1:
         try:
@@ -380,6 +385,10 @@ def _fps(text: str, ft: float) -> float:
             quantum = Decimal(1).scaleb(d.as_tuple().exponent)
             if quantum <= d / 1000 and (Decimal(1) / Decimal(r)).quantize(quantum) == d:
                 return float(r)
+            for c in (c for c in CAPTURE_RATES if abs(c * ft - 1.0) < 0.02):
+                period = Decimal(1) / Decimal(c)
+                if d in (period.quantize(quantum), period.quantize(quantum, rounding=ROUND_DOWN)):
+                    return float(c)
         except (InvalidOperation, ValueError):
             pass
     return 1.0 / ft
