@@ -130,6 +130,9 @@ def test_gui_opening_a_project_over_unsaved_changes_asks_first(xdisplay, user_di
         ctx.menu_click("//##MainMenuBar/Edit/###Undo")  # "Undo band_gain 07_02.amc ..."
         ctx.yield_(2)
         seen["undone"] = not app.store.get("07_02.amc").edits and app.store.redo_label() == seen["undo_item"]
+        ctx.menu_click("//##MainMenuBar/Help/Keyboard and mouse")
+        ctx.yield_(2)
+        seen["keys_window"] = app.panel_open("_keys") and ctx.item_exists("//Keyboard and mouse")
 
     _run(app, test)
     assert seen["asked"] and seen["escape"] and seen["opened"], seen
@@ -137,6 +140,8 @@ def test_gui_opening_a_project_over_unsaved_changes_asks_first(xdisplay, user_di
     error, heading, motions = seen["partial"]
     assert "07_01.amc" in error and "missing" in error and "could not open" in heading and motions == ["07_02.amc"]
     assert seen["undo_item"].startswith("band_gain 07_02.amc") and seen["undone"], seen
+    assert seen["keys_window"], seen
+    assert config.load_recent()[0] == [str(part)]  # the project opened last comes first
 
 
 def imgui_key(name):
@@ -150,7 +155,7 @@ def ctx_key_ctrl_s():
 
 
 def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
-    from mocapviewer.app import ui_project
+    from mocapviewer.app import config, ui_project
     from mocapviewer.app.viewer import App
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
     app = App([(A07, M1)], remote=False, open_panels=False)
@@ -174,6 +179,7 @@ def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
     def test2(ctx):
         ctx.yield_(3)
         got["offered"] = app2.project_ui.offer == crashed
+        got["named"] = "untitled" in app2.project_ui.offer_of and "1 motion(s): 07_01.amc" in app2.project_ui.offer_of
         ctx.item_click("//Recover unsaved work/Restore")
         ctx.yield_(2)
         e = app2.store.motions.get("07_01.amc")
@@ -182,7 +188,8 @@ def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
         got["gone"] = not crashed.exists()
 
     _run(app2, test2)
-    assert got == {"offered": True, "restored": True, "dirty": True, "gone": True}, got
+    assert got == {"offered": True, "named": True, "restored": True, "dirty": True, "gone": True}, got
+    assert all("recovery" not in e[-1] for e in config.load_recent())  # a restored recovery file is no recent file
 
 
 def test_gui_save_motion_as_from_the_file_menu(xdisplay, user_dirs, tmp_path):

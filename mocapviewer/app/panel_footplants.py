@@ -41,8 +41,8 @@ DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE
 PIVOT = (0.80, 0.86, 0.95)  # the pivot on the toe tip (after ball off): the toe lane's lower half
 DRAG = (0.30, 0.30, 0.34)   # a drag (the forefoot slides on the floor, or the heel skids as it lands; not held): the lane's lower half
 LET_GO = (1.0, 0.75, 0.3)  # a plant the clean-up let go (it slides too far to pin...): dimmed, outlined amber
-LEGEND = ("ticks: strike (from the top), off (from the bottom)  |  lower half: pale, the pivot on the toe tip; "
-          f"striped, sliding: not held  |  amber outline, dimmed: let go by the clean-up, not held  |  "
+LEGEND = ("ticks: strikes from the top, offs from the bottom  |  lower half: pale, the pivot on the toe tip; "
+          f"striped, sliding (not held)  |  amber outline: let go by the clean-up  |  "
           f"red bar: the knee method disagrees by > {gait.DISAGREE_S:.2f} s")
 MIN_RUN_PX = 10.0  # a drag or skid is drawn at least this wide (its stripes must show)
 KNEE_MISFIT = "the knee method's rule does not fit this take"  # (the whole note in its tooltip)

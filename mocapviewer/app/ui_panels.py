@@ -165,19 +165,27 @@ def draw_motions(app) -> None:
     if details is None:
         details = 3 * imgui.get_text_line_height_with_spacing() + 3 * imgui.get_frame_height_with_spacing() + 12
     avail = imgui.get_content_region_avail().y
-    height = min((len(store.motions) + 1) * row + 6, max(3 * row, avail - details))
+    kept = store.doc.unopened  # a project's motions that could not open: listed, greyed
+    height = min((len(store.motions) + len(kept) + 1) * row + 6, max(3 * row, avail - details))
     flags = (imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h | imgui.TableFlags_.resizable
              | imgui.TableFlags_.scroll_y | imgui.TableFlags_.sizing_fixed_fit)
     if imgui.begin_table("motions_table", 6, flags, imgui.ImVec2(0, height)):
         imgui.table_setup_scroll_freeze(0, 1)
         imgui.table_setup_column("##mark", imgui.TableColumnFlags_.no_resize)
         imgui.table_setup_column("name", imgui.TableColumnFlags_.width_stretch)
-        for c in ("frames", "colour", "show", "##close"):
+        n_max = max((e.motion.n_frames for e in store.motions.values()), default=1)
+        imgui.table_setup_column("frame", imgui.TableColumnFlags_.width_fixed,  # (wide enough for any frame)
+                                 imgui.calc_text_size(f"{n_max}/{n_max}").x)
+        for c in ("colour", "show", "##close"):
             imgui.table_setup_column(c)
         imgui.table_headers_row()
         for name, e in list(store.motions.items()):
             imgui.push_id(name)
             _motion_row(app, name, e)
+            imgui.pop_id()
+        for k, u in enumerate(kept):
+            imgui.push_id(f"unopened {k}")
+            _unopened_row(app, u)
             imgui.pop_id()
         imgui.end_table()
     e = app.selected_entry()
@@ -206,7 +214,7 @@ def _motion_row(app, name: str, e) -> None:
     if imgui.is_item_hovered() and imgui.is_mouse_double_clicked(0):
         app.frame_selected()
     imgui.table_next_column()
-    imgui.text(str(e.motion.n_frames))
+    imgui.text(f"{app.frame_of(name)}/{e.motion.n_frames - 1}")  # the frame it shows now, of its last
     imgui.table_next_column()
     col = list(e.display.get("color", (1, 1, 1)))
     changed, newc = imgui.color_edit3("##color", col, imgui.ColorEditFlags_.no_inputs)
@@ -222,6 +230,22 @@ def _motion_row(app, name: str, e) -> None:
     imgui.table_next_column()
     if imgui.small_button("x"):
         app.run(["close", name])
+
+
+def _unopened_row(app, u) -> None:
+    """A project's motion that could not open (its source missing): its name greyed, why in
+    its tooltip; kept for the project's next save until closed."""
+    imgui.table_next_row()
+    imgui.table_next_column()
+    imgui.text_colored(STALE, "!")
+    imgui.table_next_column()
+    imgui.text_disabled(display(f"{u.name or '(unnamed)'}  (not open)"))
+    imgui.set_item_tooltip(display(f"{u.reason}\nKept as it was: saving the project writes it back. "
+                                   "Close it (x) to drop it."))
+    for _ in range(4):  # frame, colour, show: none; then its close button
+        imgui.table_next_column()
+    if u.name and imgui.small_button("x"):
+        app.run(["close", u.name])
 
 
 def _selected_details(app, e) -> None:
@@ -289,16 +313,21 @@ def draw_transport(app) -> None:
     visible motions, saying the clock's text), loop and speed."""
     store = app.store
     tr = store.transport
-    for label, fn in (("|<", app.go_start), ("<", lambda: app.step(-1))):
+    for label, fn, tip in (("|<", app.go_start, "to the first frame (Home)"),
+                           ("<", lambda: app.step(-1), "one frame back (Left)")):
         if imgui.button(label):
             fn()
+        imgui.set_item_tooltip(tip)
         imgui.same_line()
     if imgui.button("Pause" if tr["playing"] else "Play"):
         app.run(["pause" if tr["playing"] else "play"], echo=False)
-    for label, fn in ((">", lambda: app.step(1)), (">|", app.go_end)):
+    imgui.set_item_tooltip("play / pause (Space)")
+    for label, fn, tip in ((">", lambda: app.step(1), "one frame on (Right)"),
+                           (">|", app.go_end, "to the selected motion's last frame (End)")):
         imgui.same_line()
         if imgui.button(label):
             fn()
+        imgui.set_item_tooltip(tip)
     imgui.same_line()
     sp = imgui.get_style().item_spacing.x
     rest = imgui.calc_text_size("loop").x + imgui.get_frame_height() + 90 + imgui.calc_text_size("speed").x + 4 * sp
@@ -425,6 +454,54 @@ def show_menus(app) -> None:
                     app.set_panel_open(title, on)
             imgui.end_menu()
         imgui.end_menu()
+    if imgui.begin_menu("Help"):
+        if imgui.menu_item("Keyboard and mouse", "", app.panel_open("_keys"))[0]:
+            app.set_panel_open("_keys", not app.panel_open("_keys"))
+        if imgui.menu_item("Console commands (help)", "", False)[0]:
+            app.run("help")
+            app.focus_console()
+        imgui.end_menu()
+
+
+# The viewer's keys and mouse gestures, as the Help window lists them (viewer.App._keyboard
+# and _mouse act on them; the keys do nothing while a text field has the keyboard).
+SHORTCUTS = (
+    ("Keyboard", (("Space", "play / pause"), ("Left, Right", "one frame back, on"),
+                  ("Home, End", "the first, the last frame (of the selected motion)"),
+                  ("F, A", "frame the selected character, all of them"), ("1, 3, 7", "front, side, top view"),
+                  ("Ctrl+Z, Ctrl+Shift+Z", "undo, redo"), ("Ctrl+O", "open files"),
+                  ("Ctrl+S, Ctrl+Shift+S", "save the project, save it as"), ("Enter", "to the console"),
+                  ("Ctrl+Space", "the scene only (hide the panels)"), ("Escape", "close a dialog"))),
+    ("Mouse, in the scene", (("left drag", "orbit"), ("right or middle drag, Shift+left drag", "pan"),
+                             ("wheel", "zoom"), ("double-click a character", "select it"),
+                             ("Ctrl+left drag on a character", "move it on the ground (undoable)"))),
+    ("Mouse, in a DOF curve window", (("click or drag", "scrub"), ("middle drag", "pan"), ("wheel", "zoom"),
+                                      ("right drag", "zoom to a box"), ("double-click", "fit the curves"))),
+    ("Mouse, on the Foot plants lanes", (("drag an edge", "move it"), ("double-click", "add a plant"),
+                                         ("right-click a plant", "delete it"), ("wheel", "zoom"))),
+)
+
+
+def draw_keys_window(app) -> None:
+    """Help > Keyboard and mouse: every shortcut in one table per place."""
+    imgui.set_next_window_size(imgui.ImVec2(620, 0), imgui.Cond_.appearing)
+    opened, keep = imgui.begin("Keyboard and mouse", True, imgui.WindowFlags_.always_auto_resize)
+    if opened:
+        for where, rows in SHORTCUTS:
+            imgui.separator_text(where)
+            if imgui.begin_table(f"##keys {where}", 2, imgui.TableFlags_.row_bg):
+                for keys, what in rows:
+                    imgui.table_next_row()
+                    imgui.table_next_column()
+                    imgui.text(keys)
+                    imgui.table_next_column()
+                    imgui.text_disabled(what)
+                imgui.end_table()
+        if imgui.is_window_focused() and imgui.is_key_pressed(imgui.Key.escape, False):
+            keep = False
+    imgui.end()
+    if not keep:
+        app.set_panel_open("_keys", False)
 
 
 def _step_item(verb: str, label: str | None, width: int = 48) -> str:
@@ -468,6 +545,8 @@ def draw_popups(app) -> None:
         draw_export_window(app)
     if app.panel_open("_open"):
         draw_open_window(app)
+    if app.panel_open("_keys"):
+        draw_keys_window(app)
 
 
 def error_text(error: str | None) -> str:

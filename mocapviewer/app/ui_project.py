@@ -62,6 +62,21 @@ def orphaned_recovery() -> Path | None:
     return max(found)[1] if found else None
 
 
+def _recovered_what(path: Path) -> str | None:
+    """What a recovery file holds, in words: "walk.mvproj (in /data), 3 motions", or None
+    when it cannot be read (the prompt then says "an untitled document")."""
+    import json
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+        proj = d.get("view", {}).get("project_path")
+        names = [m.get("name") for m in d.get("motions", []) if isinstance(m, dict)]
+    except (OSError, ValueError, AttributeError):
+        return None
+    where = f"{Path(proj).name} (in {Path(proj).parent})" if isinstance(proj, str) and proj else "an untitled document"
+    shown = ", ".join(str(n) for n in names[:3]) + (", ..." if len(names) > 3 else "")
+    return f"{where}: {len(names)} motion(s){': ' + shown if names else ''}"
+
+
 def window_title(store) -> str:
     """``name.mvproj * - mocapviewer``: the project (or "untitled"), a star while unsaved."""
     name = display(Path(store.project_path).name) if store.project_path else "untitled"
@@ -226,6 +241,7 @@ class ProjectUI:
     # ------------------------------------------------------------ recovery
     def startup(self) -> None:
         self.offer = orphaned_recovery()
+        self.offer_of = None if self.offer is None else _recovered_what(self.offer)
 
     def _autosave(self) -> None:
         store = self.app.store
@@ -250,7 +266,8 @@ class ProjectUI:
         imgui.open_popup("Recover unsaved work")
         if imgui.begin_popup_modal("Recover unsaved work", None, imgui.WindowFlags_.always_auto_resize)[0]:
             when = time.strftime("%Y-%m-%d %H:%M", time.localtime(self.offer.stat().st_mtime))
-            imgui.text(f"The viewer closed with unsaved changes ({when}).")
+            imgui.text(f"The viewer closed with unsaved changes ({when}):")
+            imgui.text(display(getattr(self, "offer_of", None) or "an untitled document"))
             imgui.text("Restore them?")
             if imgui.button("Restore"):
                 self.restore(self.offer)

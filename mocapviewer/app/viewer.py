@@ -187,7 +187,7 @@ class App:
     def _opened_project(self, res: dict) -> None:
         """A project opened (into File > Recent), or not: its failure, and the motions of it
         that could not open, in the Load error popup, as a load's."""
-        if res["ok"]:
+        if res["ok"] and Path(res["result"]["path"]).parent != ui_project.state_dir():  # (not a recovery file)
             self.recent = config.add_recent(res["result"]["path"])
         problems = [res["error"]] if not res["ok"] else list(res["result"].get("errors") or [])
         if problems:
