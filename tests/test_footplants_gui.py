@@ -50,6 +50,15 @@ def test_a_press_on_an_edge_becomes_a_drag_only_once_the_mouse_moves():
     assert not pf.in_interval([[10, 20]], 21) and not pf.in_interval([[10, 20]], 8)
 
 
+def test_the_lanes_grow_with_the_panel_between_their_bounds():
+    """Short plants stay grabbable at the smallest height; a tall panel (1920x1080) gives the
+    lanes its room, up to a bound."""
+    assert pf.lane_height(150, 17) == pf.LANE_H
+    assert pf.lane_height(5000, 17) == pf.LANE_MAX_H
+    mid = pf.lane_height(6 * 17 + 4 * 28, 17)
+    assert pf.LANE_H < mid < pf.LANE_MAX_H and abs(mid - 25) < 1e-9
+
+
 def test_add_and_delete_intervals():
     ivs = [[10, 20], [60, 70]]
     assert pf.add_interval(ivs, 40, 100, half=5) == [[10, 20], [35, 45], [60, 70]]

@@ -30,7 +30,9 @@ from ..store import evaluate as ev
 from . import plugins
 
 TITLE = "Foot plants"
-LANE_H = 18.0
+LANE_H = 18.0      # px: a lane's height at least (more where the panel has room, up to LANE_MAX_H)
+LANE_MAX_H = 34.0
+BELOW_LINES = 6    # text lines under the lanes (the frames shown, the knee's note, the legend)
 LABEL_W = 78.0
 EDGE_PX = 5.0
 COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
@@ -175,7 +177,7 @@ def _draw_events(imgui, dl, result, part, box, frames) -> None:
     for f, k in lane_ticks(result, part):
         if f0 - 1 <= f <= f1 + 1:
             x = frame_to_x(f)
-            top, bottom = (y0, y0 + 0.6 * LANE_H) if k.endswith("strike") else (y1 - 0.6 * LANE_H, y1)
+            top, bottom = (y0, y0 + 0.6 * (y1 - y0)) if k.endswith("strike") else (y1 - 0.6 * (y1 - y0), y1)
             dl.add_line(imgui.ImVec2(x, top), imgui.ImVec2(x, bottom), tick, 1.5)
     for a, b in lane_marks(result, part):
         if b >= f0 - 1 and a <= f1 + 1:
@@ -346,6 +348,12 @@ def _x_to_frame(x: float) -> float:
     return f0 - 0.5 + (x - x0) / max(1e-9, x1 - x0) * (f1 - f0 + 1)
 
 
+def lane_height(avail_y: float, line_h: float) -> float:
+    """A lane's height: the panel's room under the header shared by the four lanes, after
+    the text under them, between LANE_H (short plants stay grabbable) and LANE_MAX_H."""
+    return float(min(LANE_MAX_H, max(LANE_H, (avail_y - BELOW_LINES * line_h) / 4 - 3)))
+
+
 def _draw_let_go(imgui, dl, gone, box, frames) -> list:
     """The plants a clean-up let go, over the lane: dimmed, outlined in amber; returns those shown."""
     (x0, y0, x1, y1), (f0, f1) = box, frames
@@ -380,6 +388,7 @@ def draw(app) -> None:
     origin = imgui.get_cursor_screen_pos()
     avail = imgui.get_content_region_avail()
     x0, x1 = origin.x + LABEL_W, origin.x + max(LABEL_W + 50.0, avail.x)
+    lh = lane_height(avail.y, imgui.get_text_line_height_with_spacing())
     _ui["geometry"] = {"frames": (f0, f1), "x": (x0, x1)}
     dl = imgui.get_window_draw_list()
     tol = EDGE_PX / max(1e-9, (x1 - x0) / (f1 - f0 + 1))
@@ -388,10 +397,11 @@ def draw(app) -> None:
     let_go = ev.let_go_plants(e)
     _ui["let_go"] = let_go  # (what the lanes mark: for tests and tools)
     for li, part in enumerate(FOOT_PARTS):
-        y0 = origin.y + li * (LANE_H + 3)
-        y1 = y0 + LANE_H
+        y0 = origin.y + li * (lh + 3)
+        y1 = y0 + lh
         _ui["geometry"][part] = (x0, y0, x1, y1)
-        dl.add_text(imgui.ImVec2(origin.x, y0 + 1), imgui.get_color_u32(imgui.ImVec4(.85, .85, .85, 1)),
+        dl.add_text(imgui.ImVec2(origin.x, y0 + max(1.0, (lh - imgui.get_text_line_height()) / 2)),
+                    imgui.get_color_u32(imgui.ImVec4(.85, .85, .85, 1)),
                     part.replace("_", " "))
         dl.add_rect_filled(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1),
                            imgui.get_color_u32(imgui.ImVec4(.16, .16, .18, 1)))
@@ -412,17 +422,17 @@ def draw(app) -> None:
                         a, b = max(x0, frame_to_x(s - 0.5)), min(x1, frame_to_x(t + 0.5))
                         if point == "drag" and b - a < MIN_RUN_PX:  # (a skid of two frames: ~7 px at 1x)
                             b = min(x1, a + MIN_RUN_PX)
-                        dl.add_rect_filled(imgui.ImVec2(a, y0 + LANE_H / 2), imgui.ImVec2(b, y1 - 2),
+                        dl.add_rect_filled(imgui.ImVec2(a, y0 + lh / 2), imgui.ImVec2(b, y1 - 2),
                                            imgui.get_color_u32(imgui.ImVec4(*shade, .9)), 2.0)
                         if point == "drag":  # striped: a state of its own, not a thinner plant
-                            _stripes(imgui, dl, a, b, y0 + LANE_H / 2, y1 - 2)
+                            _stripes(imgui, dl, a, b, y0 + lh / 2, y1 - 2)
         hover_let_go = _draw_let_go(imgui, dl, let_go.get(part, ()), (x0, y0, x1, y1), (f0, f1))
         if part in dict(e.plants.overrides) or UNHELD_OF[part] in dict(e.plants.overrides):  # (its drags or skids too)
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
         # the lane's interaction surface
         imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
-        imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), LANE_H))
+        imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), lh))
         hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
         if hovered and drag is None:
             why = [f"{a}-{b}: {w}" for a, b, w in hover_let_go if a - 0.5 <= _x_to_frame(io.mouse_pos.x) <= b + 0.5]
@@ -463,10 +473,10 @@ def draw(app) -> None:
     # the clock
     xc = frame_to_x(cur)
     if x0 <= xc <= x1:
-        y_top, y_bot = origin.y, origin.y + 4 * (LANE_H + 3)
+        y_top, y_bot = origin.y, origin.y + 4 * (lh + 3)
         dl.add_line(imgui.ImVec2(xc, y_top), imgui.ImVec2(xc, y_bot),
                     imgui.get_color_u32(imgui.ImVec4(1, 1, 1, .9)), 1.5)
-    imgui.set_cursor_screen_pos(imgui.ImVec2(origin.x, origin.y + 4 * (LANE_H + 3)))
+    imgui.set_cursor_screen_pos(imgui.ImVec2(origin.x, origin.y + 4 * (lh + 3)))
     imgui.push_text_wrap_pos(0.0)  # (wrapped at the panel's edge: a narrow dock column cut them off)
     imgui.text_disabled(f"frames {int(f0)}-{int(f1)}  |  drag an edge, double-click to add, right-click to delete, "
                         "wheel to zoom")
