@@ -134,6 +134,27 @@ def test_positions_of_a_bvh_are_keyed_by_its_joints_at_their_own_points(tmp_path
         np.testing.assert_allclose(v, want[n], atol=1e-9, err_msg=n)
 
 
+def test_an_end_site_keeps_its_point_when_a_joint_has_its_name(tmp_path, capsys):
+    """A joint of the file called ``Shin_end`` beside Shin's own End Site: each keeps its own
+    point (the End Site under a name of its own), none is read twice."""
+    import json
+    from mocapviewer import cli
+    toe = "\t\tJOINT Toe\n\t\t{\n\t\t\tOFFSET 0 -8 2\n\t\t\tCHANNELS 1 Yrotation\n\t\t}\n"
+    extra = ("\t\tJOINT Shin_end\n\t\t{\n\t\t\tOFFSET 1 -8 2\n\t\t\tCHANNELS 1 Yrotation\n"
+             "\t\t\tEnd Site\n\t\t\t{\n\t\t\t\tOFFSET 0 -1 0\n\t\t\t}\n\t\t}\n")
+    head, rows = HAND.split("MOTION")
+    rows = rows.replace(" 45 70\n", " 45 70 0\n").replace(" 10 0\n", " 10 0 0\n")
+    path = write(tmp_path, head.replace(toe, toe + extra) + "MOTION" + rows)
+    assert cli.main(["positions", str(path), "--frame", "1", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)["joints"]
+    want = hand_fk(list(read_bvh(path).data[1])[:18])
+    np.testing.assert_allclose(got["Shin_end_2"], want["Shin_end"], atol=1e-9)  # Shin's End Site
+    row = list(read_bvh(path).data[1])
+    Rl = rot("z", row[3]) @ rot("x", row[4]) @ rot("y", row[5]) @ rot("y", row[9]) @ rot("z", row[10]) @ rot("x", row[11])
+    np.testing.assert_allclose(got["Shin_end"], np.array(want["Leg"]) + Rl @ [1, -8, 2], atol=1e-9)  # the joint itself
+    assert "Shin_end_end" in got and len(got) == 9  # six joints, three End Sites
+
+
 def test_model_of_the_hand_file(tmp_path):
     sk = load_bvh(write(tmp_path, HAND)).skeleton
     j = {x.name: x for x in sk.joints}

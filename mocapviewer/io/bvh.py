@@ -491,6 +491,7 @@ class BVHLayout:
     extra_col: np.ndarray  # model channels no BVH column holds (the root's padding)
     extra_val: np.ndarray  # and their values
     points: dict  # BVH joint name -> model joint whose END point is that joint's position
+    end_points: dict = dataclasses.field(default_factory=dict)  # BVH joint index -> model joint ending at its End Site
 
 
 def bvh_layout(skel: Skeleton) -> BVHLayout | None:
@@ -504,11 +505,14 @@ def joint_points(skel: Skeleton) -> list[tuple[str, int]]:
     MotionBuilder) call by those names (a model joint's name is its bone, whose end is the
     next joint).  Only for a BVH-born skeleton."""
     lay = bvh_layout(skel)
-    names = set(skel.joint_names)
     out = [(n, lay.points[n]) for n in lay.names]
-    for j in lay.end_sites:
-        end = f"{lay.names[j]}_end"  # a connector of that name where the End Site hangs apart
-        out.append((end, skel.index(end if end in names else lay.names[j])))
+    used = set(lay.names)
+    for j, k in lay.end_points.items():
+        key, n = f"{lay.names[j]}_end", 2
+        while key in used:  # (a joint of the file may be called so)
+            key, n = f"{lay.names[j]}_end_{n}", n + 1
+        used.add(key)
+        out.append((key, k))
     return out
 
 
@@ -595,7 +599,7 @@ def skeleton_from_bvh(bvh: BVH) -> Skeleton:
         kids[p].append(k)
     split = [_split(bvh, j, kids, offsets, moving) for j in range(len(bvh.names))]
     b = _Builder(bvh.names)
-    bone, point = {}, {}
+    bone, point, ends = {}, {}, {}
     for j, name in enumerate(bvh.names):
         p = int(bvh.parents[j])
         attach = -1 if p < 0 else bone[p]
@@ -604,16 +608,17 @@ def skeleton_from_bvh(bvh: BVH) -> Skeleton:
         vector = np.zeros(3) if split[j] else _targets(bvh, j, kids, offsets)[0]
         bone[j] = b.add(name, attach, vector, *_bone_dofs(bvh, j, moving[j], int(col0[j]), offsets[j]))
         point[name] = bone[j] if (j == 0 or moving[j]) else attach
+        ends[j] = bone[j]  # (an End Site is the end of the joint's own bone, or of a connector)
         if split[j] and j in bvh.end_sites and np.any(bvh.end_sites[j]):
-            b.connector(f"{name}_end", bone[j], bvh.end_sites[j])
+            ends[j] = b.connector(f"{name}_end", bone[j], bvh.end_sites[j])
     root = b.joints[0]
     root.axis_order = "".join(d[1] for d in root.dofs if d[0] == "r").upper()
     skel = Skeleton(b.joints, name=Path(bvh.path).stem, source=bvh.path or None)
-    skel.bvh_layout = _layout(bvh, b, const, point)
+    skel.bvh_layout = _layout(bvh, b, const, point, {j: ends[j] for j in bvh.end_sites})
     return skel.with_metres_per_unit(guess_metres_per_unit(skel))
 
 
-def _layout(bvh: BVH, b: _Builder, const: dict, point: dict) -> BVHLayout:
+def _layout(bvh: BVH, b: _Builder, const: dict, point: dict, end_points: dict) -> BVHLayout:
     W = bvh.width
     model_col = np.full(W, -1, dtype=np.int64)
     src = np.array(b.src, dtype=np.int64)
@@ -624,7 +629,8 @@ def _layout(bvh: BVH, b: _Builder, const: dict, point: dict) -> BVHLayout:
     extra = np.flatnonzero(src < 0)
     return BVHLayout(tuple(bvh.names), tuple(int(p) for p in bvh.parents), bvh.offsets.copy(),
                      tuple(tuple(c) for c in bvh.channels), {k: np.array(v, float) for k, v in bvh.end_sites.items()},
-                     bvh.frame_time, bvh.fps, model_col, cvals, src, extra, np.array(b.val, float)[extra], point)
+                     bvh.frame_time, bvh.fps, model_col, cvals, src, extra, np.array(b.val, float)[extra], point,
+                     end_points)
 
 
 def skeleton_for_asf(skel: Skeleton) -> Skeleton:
