@@ -12,7 +12,9 @@
     mocapviewer render ASF AMC [ASF AMC ...] --frame N --out shot.png [--size WxH] [--camera C]
     mocapviewer batch DIR --task footplants|period|info|graph-distances --out RESULTS.csv [--scheduler ADDR|sync]
 
-Errors print one line ``error: FILE:LINE: message`` on stderr and exit with status 2.
+info, positions, convert, footplants and period take ``--fps F``, the motion's frame rate (an AMC
+states none: readers take 120).  Errors print one line ``error: FILE:LINE: message`` on stderr and
+exit with status 2.
 """
 from __future__ import annotations
 

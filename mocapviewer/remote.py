@@ -241,6 +241,7 @@ class RemoteServer:
         return n
 
     def close(self) -> None:
+        self.wake = None  # (its owner's loop may be gone: a late request wakes nothing)
         try:
             self._srv.shutdown()
             self._srv.server_close()

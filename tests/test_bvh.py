@@ -122,7 +122,7 @@ def test_hand_computed_fk(tmp_path):
 def test_positions_of_a_bvh_are_keyed_by_its_joints_at_their_own_points(tmp_path, capsys):
     """``mocapviewer positions`` on a BVH names each joint's own position (what Blender and
     MotionBuilder call by that name) and each End Site as JOINT_end, against the HAND file's
-    explicit matrix products; it keyed a model bone's END (LeftUpLeg read as the knee)."""
+    explicit matrix products."""
     import json
     from mocapviewer import cli
     path = write(tmp_path, HAND)
@@ -410,7 +410,8 @@ def test_layout_variants(tmp_path):
                                       ("0.0333667", 1 / 0.0333667), ("1", 1.0), ("0.0001", 10000.0),
                                       # a common rate's period cut short or rounded at few digits
                                       ("0.00833", 120.0), ("0.0166", 60.0), ("0.0167", 60.0), ("0.0333", 30.0),
-                                      ("0.0042", 240.0), ("0.00834", 1 / 0.00834)])
+                                      ("0.00417", 240.0), ("0.00834", 1 / 0.00834), ("0.0042", 1 / 0.0042),
+                                      ("0.033", 1 / 0.033)])
 def test_fps_from_frame_time(tmp_path, text, fps):
     b = read_bvh(write(tmp_path, HAND.replace("Frame Time: 0.04", f"Frame Time: {text}")))
     assert b.fps == fps and b.frame_time == float(text)

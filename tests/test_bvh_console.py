@@ -25,7 +25,7 @@ def test_load_edit_save_units_and_project(tmp_path):
     back = load_bvh(tmp_path / "out.bvh")
     assert np.abs(back.channels - c.store.get("walk").motion.channels).max() < 1e-4  # printed digits
     assert back.skeleton.joint_names == e.source.skeleton.joint_names  # its own hierarchy
-    r = ok(c, "save walk out.amc")  # an edited BVH-born motion as ASF and AMC, edits and all (was refused)
+    r = ok(c, "save walk out.amc")  # an edited BVH-born motion as ASF and AMC, edits and all
     import mocapviewer
     amc = mocapviewer.load(tmp_path / "out.asf", tmp_path / "out.amc")
     cur = c.store.get("walk").motion

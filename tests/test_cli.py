@@ -323,7 +323,7 @@ def test_convert_pairs_its_amc_with_its_own_asf_whatever_is_beside_it(tmp_path):
 
 def test_every_subcommand_reading_a_motion_takes_its_frame_rate(tmp_path):
     """An AMC states no frame rate: the warning on writing one says to read it with --fps, so
-    every subcommand that reads a motion takes it (only info did)."""
+    every subcommand that reads a motion takes it."""
     import json
     rc, out, _ = cli("period", A07, M0701, "--fps", "60", "--json")
     rc0, out0, _ = cli("period", A07, M0701, "--json")

@@ -239,13 +239,13 @@ def test_pair_files():
 def test_the_clock_stays_on_a_timeline_that_got_shorter(user_dirs):
     """Hiding (or closing) the longest motion shortens the timeline: the clock wraps onto it
     (loop on) or stops at its end (loop off), also while paused, so the transport slider, the
-    status bar and the characters show one time (a reviewer saw t=4.9 s on the slider and
-    7.5 s in the status bar, the characters at 7.5 s)."""
+    status bar and the characters show one time."""
     pytest.importorskip("imgui_bundle")
     from mocapviewer.app.viewer import App
     app = App([], remote=False, open_panels=False)
     for f in ("07_01.amc", "09_01.amc"):
         assert app.run(["load", str(ASSETS / f[:2]) + ".asf", str(ASSETS / f)], echo=False)["ok"]
+    app.advance(0.0)
     app.run(["frame", "300", "07_01.amc"], echo=False)
     t = app.store.transport["time"]
     app.run(["show", "07_01.amc", "off"], echo=False)
@@ -255,11 +255,16 @@ def test_the_clock_stays_on_a_timeline_that_got_shorter(user_dirs):
     assert app.store.transport["time"] == pytest.approx(t % dur)
     assert app.store.frame_of("09_01.amc") == round(app.store.transport["time"] * 120) % 148
     app.run(["show", "07_01.amc", "on"], echo=False)
+    app.advance(0.0)  # (a frame drawn: the timeline long again)
     app.run(["frame", "300", "07_01.amc"], echo=False)
     app.run(["loop", "off"], echo=False)
     app.run(["show", "07_01.amc", "off"], echo=False)
     app.advance(0.0)
     assert app.store.transport["time"] == pytest.approx(dur) and app.store.frame_of("09_01.amc") == 147
+    # a frame of the hidden, longer motion, asked while paused, stays (it does not shrink the timeline)
+    app.run(["frame", "300", "07_01.amc"], echo=False)
+    app.advance(0.0)
+    assert app.store.frame_of("07_01.amc") == 300
 
 
 def test_plugin_discovery_survives_a_broken_module(tmp_path, monkeypatch):
@@ -480,7 +485,7 @@ def test_curve_helpers_originals_only_where_edited_dashes_and_readout(walk):
 def test_the_original_under_a_retimed_curve_is_drawn_on_the_frames_that_show_it(walk):
     """A ``speed`` path edit re-times the motion (316 -> more frames): the dashed original is
     the source at the frame each current frame shows, so a channel the edit leaves alone lies
-    on its original (it was drawn on the source's own frames, out of phase)."""
+    on its original."""
     from mocapviewer.app.ui_curves import _unsigned_zero, column, dashed_original
     from mocapviewer.console import Context, run_line
     store = MotionStore()

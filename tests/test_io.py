@@ -345,8 +345,8 @@ def test_written_files_get_ordinary_permissions(tmp_path):
 
 
 def test_asf_limits_that_run_high_to_low_are_read_the_right_way_round_with_a_warning():
-    """A hand-edited ``limits (20 -160)`` was taken as it stood: the clamp then fell back to
-    the captured range, silently."""
+    """A hand-edited ``limits (20 -160)``: read as (-160 20), with a warning naming the line
+    of that pair."""
     from mocapviewer.io.asf import parse_asf
     text = (ASSETS / "07.asf").read_text()
     old = "limits (-160.0 20.0)"
@@ -354,4 +354,10 @@ def test_asf_limits_that_run_high_to_low_are_read_the_right_way_round_with_a_war
     sk, warns = parse_asf(text[:i] + "limits (20.0 -160.0)" + text[i + len(old):], "x.asf")
     j = sk.joints[sk.index("lfemur")]
     assert list(j.limits[0]) == [-160, 20]
-    assert any("x.asf:" in str(w) and "lfemur rx" in str(w) and "high to low" in str(w) for w in warns), warns
+    assert any("x.asf:32:" in str(w) and "lfemur rx" in str(w) and "high to low" in str(w) for w in warns), warns
+    # a pair on a continuation line is named at its own line
+    old = "(-70.0 70.0)"
+    k = text.index(old, i)  # lfemur's ry pair, on the next line
+    sk, warns = parse_asf(text[:k] + "(70.0 -70.0)" + text[k + len(old):], "x.asf")
+    line = text[:k].count("\n") + 1
+    assert any(f"x.asf:{line}:" in str(w) and "lfemur ry" in str(w) for w in warns), (line, warns)

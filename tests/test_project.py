@@ -228,22 +228,45 @@ def test_a_motion_that_cannot_open_is_kept_when_the_project_is_saved_again(work)
         assert c3.store.doc.unopened == ()
 
 
-def test_a_kept_motion_can_be_closed_and_one_loaded_under_its_name_replaces_it(work):
+def test_a_kept_motion_opens_again_with_its_edits_from_where_it_is_now(work):
+    """The file found elsewhere: loading it under the kept motion's name (as it was named)
+    or ``reopen NAME FILES`` opens the kept record with its edits, in its place in the list;
+    no other load takes its name; ``close`` drops it (undoable)."""
     c, folder = work
+    ok(c, "band_gain 137_16.amc SPINE 2 2")
     ok(c, "save_project p.mvproj")
-    (folder / "137_16.amc").rename(folder / "gone.amc")
+    order = list(c.store.motions)
+    before = snapshot(c.store)["137_16.amc"]
+    (folder / "away").mkdir()
+    (folder / "137_16.amc").rename(folder / "away" / "137_16.amc")
     c2 = Context(MotionStore())
     ok(c2, f"open_project {folder / 'p.mvproj'}")
+    r = run_line(c2, f"load {folder / '137.asf'} {folder / '07_01.amc'} as 137_16.amc")  # another take: its edits
+    assert not r["ok"] and "stays kept" in r["error"] and c2.store.unopened_named("137_16.amc") is not None, r
+    edited = folder / "away2" / "137_16.amc"
+    edited.parent.mkdir()
+    edited.write_text((folder / "away" / "137_16.amc").read_text() + "# a comment added later\n")
+    r = run_line(c2, f"load {folder / '137.asf'} {edited}")  # the same take, its file changed since: said
+    assert r["ok"] and r["result"]["reopened"] and any("changed" in w for w in r["result"]["warnings"]), r
+    ok(c2, "undo")
+    assert c2.store.unopened_named("137_16.amc") is not None
+    assert c2.store.unique_name("137_16.amc") == "137_16(2).amc"  # its name stays its own
+    r = run_line(c2, f"load {folder / '137.asf'} {folder / 'away' / '137_16.amc'}")  # found: loaded as it was named
+    assert r["ok"] and r["result"]["reopened"] and not r["result"]["warnings"], r
+    assert list(c2.store.motions) == order
+    same({"137_16.amc": before}, {"137_16.amc": snapshot(c2.store)["137_16.amc"]}, tol=1e-12)
+    ok(c2, "undo")
+    r = run_line(c2, f"reopen 137_16.amc {folder / 'away' / '137_16.amc'}")  # its subject's ASF beside it? no: 137.asf
+    assert not r["ok"] and "137_16.amc" in r["error"], r
+    ok(c2, f"reopen 137_16.amc {folder / '137.asf'} {folder / 'away' / '137_16.amc'}")
+    assert c2.store.doc.unopened == () and list(c2.store.motions) == order
+    ok(c2, "undo")
     r = run_line(c2, "close 137_16.amc")
-    assert r["ok"] and "could not open" in r["text"], r
-    assert c2.store.doc.unopened == ()
+    assert r["ok"] and "could not open" in r["text"] and c2.store.doc.unopened == (), r
     ok(c2, "undo")
     assert [u.name for u in c2.store.doc.unopened] == ["137_16.amc"]
-    ok(c2, f"load {folder / '137.asf'} {folder / 'gone.amc'} as 137_16.amc")
-    r = run_line(c2, f"save_project {folder / 'p.mvproj'}")
-    assert r["ok"] and r["result"]["replaced"] == ["137_16.amc"] and r["result"]["kept"] == [], r
-    d = json.loads((folder / "p.mvproj").read_text())
-    assert [m["name"] for m in d["motions"]].count("137_16.amc") == 1
+    rows = ok(c2, "list")
+    assert set(rows[0]) == set(rows[-1]) and rows[-1]["open"] is False  # one shape of row
 
 
 def test_a_changed_source_opens_with_a_warning(work):

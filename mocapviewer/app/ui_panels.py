@@ -240,9 +240,13 @@ def _unopened_row(app, u) -> None:
     imgui.text_colored(STALE, "!")
     imgui.table_next_column()
     imgui.text_disabled(display(f"{u.name or '(unnamed)'}  (not open)"))
-    imgui.set_item_tooltip(display(f"{u.reason}\nKept as it was: saving the project writes it back. "
-                                   "Close it (x) to drop it."))
-    for _ in range(4):  # frame, colour, show: none; then its close button
+    imgui.set_item_tooltip(display(f"{u.reason}\nKept as it was: saving the project writes it back. Open its file "
+                                   "from where it is now (File > Open) and it opens with its edits; Reopen, once it "
+                                   "is back; close it (x) to drop it."))
+    imgui.table_next_column()
+    if u.name and imgui.small_button("reopen"):
+        app.run(["reopen", u.name])
+    for _ in range(3):  # colour, show: none; then its close button
         imgui.table_next_column()
     if u.name and imgui.small_button("x"):
         app.run(["close", u.name])

@@ -62,11 +62,16 @@ def orphaned_recovery() -> Path | None:
     return max(found)[1] if found else None
 
 
+RECOVERY_PEEK_BYTES = 32 << 20  # a recovery file larger than this is offered without its contents said
+
+
 def _recovered_what(path: Path) -> str | None:
     """What a recovery file holds, in words: "walk.mvproj (in /data), 3 motions", or None
     when it cannot be read (the prompt then says "an untitled document")."""
     import json
     try:
+        if path.stat().st_size > RECOVERY_PEEK_BYTES:  # (read whole at the start: not a large one)
+            return None
         d = json.loads(path.read_text(encoding="utf-8"))
         proj = d.get("view", {}).get("project_path")
         names = [m.get("name") for m in d.get("motions", []) if isinstance(m, dict)]
@@ -99,6 +104,7 @@ class ProjectUI:
         self.motion_error: str | None = None  # why the last Save there was refused (shown in it)
         self.confirm: tuple | None = None  # ("exit", None) or ("open", PATH): waits for the unsaved-changes answer
         self.offer: Path | None = None
+        self.offer_of: str | None = None  # what the recovery file offered holds, in words
         self.recovered_from: str | None = None
         self.view_applied = False
         self.foreign_panels: list[str] = []  # a project's panels this build lacks, kept for its next save
@@ -183,7 +189,7 @@ class ProjectUI:
             self._open(path)
 
     def _unsaved(self) -> bool:
-        return self.app.store.dirty and bool(self.app.store.motions)
+        return self.app.store.has_unsaved_work()
 
     def _open(self, path: str, discard: bool = False) -> None:
         self.app.run(["open_project", path] + (["discard"] if discard else []))
@@ -267,7 +273,7 @@ class ProjectUI:
         if imgui.begin_popup_modal("Recover unsaved work", None, imgui.WindowFlags_.always_auto_resize)[0]:
             when = time.strftime("%Y-%m-%d %H:%M", time.localtime(self.offer.stat().st_mtime))
             imgui.text(f"The viewer closed with unsaved changes ({when}):")
-            imgui.text(display(getattr(self, "offer_of", None) or "an untitled document"))
+            imgui.text(display(self.offer_of or "an untitled document"))
             imgui.text("Restore them?")
             if imgui.button("Restore"):
                 self.restore(self.offer)

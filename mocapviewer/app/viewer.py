@@ -130,6 +130,7 @@ class App:
         self._framed_once = False
         self._last_t = None
         self._slow_dt = 0.0  # a decaying maximum of the frame time (double-click timing)
+        self._timeline_s = 0.0  # the timeline's length at the last frame (advance: did it shrink?)
         self.frames_drawn = 0
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
@@ -169,7 +170,7 @@ class App:
                     self.console.add(txt, "out")
             else:
                 self.console.add(res["error"], "err")
-        if tok == "load":
+        if tok in ("load", "reopen"):
             if res["ok"]:
                 e = self.store.motions.get(res["result"]["name"]) if isinstance(res.get("result"), dict) else None
                 if e is not None and (e.bvh_path or (e.asf_path and e.amc_path)):
@@ -181,15 +182,16 @@ class App:
                 self.load_error, self.load_words = res["error"], LOAD_WORDS["load"]
                 self._popup_pending = True
         elif tok == "open_project":
-            self._opened_project(res)
+            self._opened_project(res, typed=isinstance(line, str))
         return res
 
-    def _opened_project(self, res: dict) -> None:
-        """A project opened (into File > Recent), or not: its failure, and the motions of it
-        that could not open, in the Load error popup, as a load's."""
+    def _opened_project(self, res: dict, typed: bool) -> None:
+        """A project opened (into File > Recent), or not: the motions of it that could not
+        open, and its failure where a GUI action opened it (a typed command's is in the
+        console), in the Load error popup, as a load's."""
         if res["ok"] and Path(res["result"]["path"]).parent != ui_project.state_dir():  # (not a recovery file)
             self.recent = config.add_recent(res["result"]["path"])
-        problems = [res["error"]] if not res["ok"] else list(res["result"].get("errors") or [])
+        problems = ([] if typed else [res["error"]]) if not res["ok"] else list(res["result"].get("errors") or [])
         if problems:
             self.load_error = "\n".join(problems)
             self.load_words = LOAD_WORDS["project" if res["ok"] else "load"]
@@ -281,15 +283,17 @@ class App:
         self.run("pause" if self.store.transport["playing"] else "play", echo=False)
 
     def advance(self, dt: float) -> None:
-        """Move the clock on by ``dt`` while playing; it stays on the timeline either way (one
-        that got shorter, the longest motion hidden or closed, wraps it as playing past the
-        end does), so the slider, the status bar and every character show the same time."""
+        """Move the clock on by ``dt`` while playing; a timeline that got shorter (the longest
+        motion hidden or closed) takes the clock onto it as playing past the end does, so the
+        slider, the status bar and every character show the same time.  (A paused clock past
+        the end otherwise stays: ``frame N`` of a hidden, longer motion puts it there.)"""
         tr = self.store.transport
         if not self.store.motions:
             return
         dur = self.store.duration()
+        shrunk, self._timeline_s = dur < self._timeline_s - 1e-9, dur
         t = tr["time"] + (dt * tr["speed"] if tr["playing"] else 0.0)
-        if t > dur:
+        if t > dur and (tr["playing"] or shrunk):
             if tr["loop"] and dur > 0:
                 t = t % dur
             else:

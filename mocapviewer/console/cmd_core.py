@@ -46,8 +46,29 @@ def split_as(args) -> tuple[list, str | None]:
          "load 07.asf 07_01.amc", mutates=True, complete=("file", "file"))
 def cmd_load(ctx: Context, args):
     args, name = split_as(args)
+    files = source_args(ctx, args)
+    path = files.get("bvh") or files["amc"]
+    kept = ctx.store.unopened_named(name or display(Path(path).name))
+    if kept is not None:  # the project's motion of that name, found: it opens with its edits
+        return reopen_kept(ctx, kept, files)
+    try:
+        if "bvh" in files:
+            from ..io.bvh import load_bvh
+            motion = load_bvh(path)
+        else:
+            motion = load_motion(files["asf"], files["amc"])
+    except ParseError as exc:
+        raise failed(str(exc)) from None
+    entry = ctx.store.add_motion(motion, name or display(Path(path).name), files=SourceFiles(**files))
+    ctx.store.selected = entry.name
+    return _loaded(entry, motion)
+
+
+def source_args(ctx: Context, args) -> dict:
+    """The files a command names for a motion, absolute: {"asf", "amc"} from ``ASF AMC`` or an
+    AMC with its ASF beside it, or {"bvh"}; CommandError for anything else."""
     if len(args) == 1 and args[0].lower().endswith(".bvh"):
-        return _load_bvh(ctx, path_arg(ctx, args[0]), name)
+        return {"bvh": os.path.abspath(path_arg(ctx, args[0]))}
     if len(args) == 1:
         if args[0].lower().endswith((".asf", ".mvproj")):
             what = "a skeleton (ASF)" if args[0].lower().endswith(".asf") else "a project (open it with open_project)"
@@ -61,25 +82,24 @@ def cmd_load(ctx: Context, args):
         asf, amc = path_arg(ctx, args[0]), path_arg(ctx, args[1])
     else:
         raise CommandError("expected ASF AMC [as NAME]")
-    try:
-        motion = load_motion(asf, amc)
-    except ParseError as exc:
-        raise failed(str(exc)) from None
-    files = SourceFiles(asf=os.path.abspath(asf), amc=os.path.abspath(amc))
-    entry = ctx.store.add_motion(motion, name or display(Path(amc).name), files=files)
-    ctx.store.selected = entry.name
-    return _loaded(entry, motion)
+    return {"asf": os.path.abspath(asf), "amc": os.path.abspath(amc)}
 
 
-def _load_bvh(ctx: Context, path: str, name: str | None):
-    from ..io.bvh import load_bvh
+def reopen_kept(ctx: Context, u, files: dict | None = None) -> Reply:
+    """Open again a project's motion that could not open (``store.project.reopen``): from its
+    own files, or from ``files``; in its place, with its edits, plants and display."""
+    from ..store import project as pj
     try:
-        motion = load_bvh(path)
-    except ParseError as exc:
-        raise failed(str(exc)) from None
-    entry = ctx.store.add_motion(motion, name or display(Path(path).name), files=SourceFiles(bvh=os.path.abspath(path)))
+        entry, warns = pj.reopen(ctx.store, u, files)
+    except pj.ProjectError as exc:
+        raise failed(f"{exc} (it stays kept; reopen {u.name} FILES where they are now)") from None
+    ctx.store.reopen_unopened(u, entry)
     ctx.store.selected = entry.name
-    return _loaded(entry, motion)
+    n = len(entry.edits)
+    text = (f"reopened {entry.name}, the project's motion that could not open, from "
+            f"{entry.files.bvh or entry.files.amc}: {n} edit layer{'s' if n != 1 else ''}, its plants and display as saved")
+    return Reply({"name": entry.name, "frames": entry.motion.n_frames, "fps": entry.motion.fps, "reopened": True,
+                  "warnings": warns}, "\n".join([text] + [f"warning: {w}" for w in warns]))
 
 
 def _loaded(entry, motion) -> Reply:
@@ -113,14 +133,17 @@ def cmd_list(ctx, args):
         stale = stale_reasons(ctx.store, e.recipe)
         rows.append({"name": e.name, "frames": m.n_frames, "fps": m.fps, "duration": round(m.duration, 4),
                      "edited": e.edited, "layers": len(e.edits), "derived": e.recipe is not None,
-                     "stale": stale, "visible": e.display.visible, "selected": e.name == ctx.store.selected})
+                     "stale": stale, "visible": e.display.visible, "selected": e.name == ctx.store.selected,
+                     "open": True, "reason": None})
     # ">" the selected one (the Motions panel's "*" marks an edited one; here "(edited)" does)
     lines = [f"{'>' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
              f"{'  (edited)' if r['edited'] else ''}{'  (stale: ' + '; '.join(r['stale']) + ')' if r['stale'] else ''}"
              for r in rows]
     for u in ctx.store.doc.unopened:  # a project's records that could not open: kept, not loaded
-        rows.append({"name": u.name, "open": False, "reason": u.reason})
-        lines.append(f"  {u.name or '(unnamed)'}  not open, kept in the project ({u.reason})")
+        rows.append({"name": u.name, "frames": None, "fps": None, "duration": None, "edited": None, "layers": None,
+                     "derived": None, "stale": [], "visible": False, "selected": False, "open": False,
+                     "reason": u.reason})
+        lines.append(f"  {u.name or '(unnamed)'}  not open, kept in the project ({u.reason}; reopen it when found)")
     return Reply(rows, "\n".join(lines) or "no motion is loaded")
 
 

@@ -6,7 +6,7 @@ from ..io.atomic import OverwriteError
 from ..io.errors import quote
 from ..store import project as pj
 from ..store import recipes as rc
-from .cmd_core import path_arg, store_sources
+from .cmd_core import path_arg, reopen_kept, source_args, store_sources
 from .registry import CommandError, Reply, command, failed
 
 
@@ -36,15 +36,12 @@ def cmd_save_project(ctx, args):
         raise failed(str(exc)) from None
     ctx.store.mark_saved(path)
     n = len(ctx.store.motions)
-    kept = pj.kept_unopened(ctx.store.doc)
-    gone = [u.name for u in ctx.store.doc.unopened if u not in kept]
+    kept = ctx.store.doc.unopened
     text = f"saved the project ({n} motion(s)) to {path}"
     if kept:
         text += (f"\nkept {len(kept)} motion(s) that could not open, as they were: "
-                 + ", ".join(u.name or "(unnamed)" for u in kept))
-    if gone:
-        text += "\nreplaced by the open motion of the same name: " + ", ".join(gone)
-    return Reply({"path": path, "motions": n, "kept": [u.name for u in kept], "replaced": gone}, text)
+                 + ", ".join(u.name or "(unnamed)" for u in kept) + " (reopen NAME [FILES] when found)")
+    return Reply({"path": path, "motions": n, "kept": [u.name for u in kept]}, text)
 
 
 def open_into(store, path: str) -> pj.Opened:
@@ -62,7 +59,7 @@ def open_into(store, path: str) -> pj.Opened:
     for k in ("time", "speed"):
         if isinstance(tr.get(k), (int, float)) and not isinstance(tr.get(k), bool):
             store.transport[k] = float(tr[k])
-    if isinstance(tr.get("loop"), bool):  # (saved with the clock since schema 1; was not read back)
+    if isinstance(tr.get("loop"), bool):
         store.transport["loop"] = tr["loop"]
     store.transport["playing"] = False
     _rebuild_graph(store, path, opened)
@@ -91,7 +88,7 @@ def cmd_open_project(ctx, args):
     if len(args) not in (1, 2) or (len(args) == 2 and args[1] != "discard"):
         raise CommandError("expected PATH.mvproj [discard]")
     path = _project_path(ctx, args[0])
-    if ctx.store.dirty and ctx.store.motions and len(args) == 1:
+    if ctx.store.has_unsaved_work() and len(args) == 1:
         raise failed("the document has unsaved changes: save_project first, or open_project PATH discard")
     try:
         opened = open_into(ctx.store, path)
@@ -101,3 +98,18 @@ def cmd_open_project(ctx, args):
     lines += [f"warning: {w}" for w in opened.errors + opened.warnings]  # the rest opened: not a failure
     return Reply({"path": path, "motions": list(ctx.store.motions), "errors": opened.errors,
                   "warnings": opened.warnings}, "\n".join(lines))
+
+
+@command("reopen", "reopen NAME [ASF AMC | AMC | FILE.bvh]",
+         "Open again a project's motion that could not open (list shows it, 'not open'): from its own files once "
+         "they are back, or from the files given (the same take found elsewhere), with its edit layers, foot "
+         "plants and display as saved. Loading a file under that motion's name does the same.",
+         "reopen 07_01.amc /data/moved/07.asf /data/moved/07_01.amc", mutates=True, complete=("motion", "file", "file"))
+def cmd_reopen(ctx, args):
+    if not args:
+        raise CommandError("expected NAME [ASF AMC | AMC | FILE.bvh]")
+    u = ctx.store.unopened_named(args[0])
+    if u is None:
+        kept = ", ".join(x.name for x in ctx.store.doc.unopened if x.name) or "none"
+        raise CommandError(f"{quote(args[0])} is no motion of the project that could not open (those: {kept})")
+    return reopen_kept(ctx, u, source_args(ctx, args[1:]) if len(args) > 1 else None)

@@ -219,15 +219,18 @@ def _parse_bonedata(path, lines, bones, warnings):
                 # limits can run over several lines: one (lo hi) pair per dof
                 want = len(bone["dofs"])
                 pairs = _limit_pairs(path, bno, body)
+                at = [bno] * len(pairs)  # the line of each pair
                 while len(pairs) < want and lines.peek()[1] is not None and lines.peek()[1].lstrip(" \t").startswith("("):
                     lno, lline = lines.next()
-                    pairs.extend(_limit_pairs(path, lno, lline))
+                    more = _limit_pairs(path, lno, lline)
+                    pairs.extend(more)
+                    at += [lno] * len(more)
                 if len(pairs) != want:
                     raise ParseError(path, bno, f"expected {want} limit pairs (one per dof), found {len(pairs)}")
                 lim = np.array(pairs, float).reshape(-1, 2)
                 for r in np.flatnonzero(lim[:, 0] > lim[:, 1]):  # a hand edit's typo: the range meant is clear
                     lo, hi = lim[r]
-                    warnings.append(ParseWarning(path, bno, f"limits ({lo:g} {hi:g}) of {bone['name'] or 'this bone'} "
+                    warnings.append(ParseWarning(path, at[r], f"limits ({lo:g} {hi:g}) of {bone['name'] or 'this bone'} "
                                                             f"{bone['dofs'][r]} run high to low: read as ({hi:g} {lo:g})"))
                     lim[r] = hi, lo
                 bone["limits"] = lim

@@ -385,7 +385,9 @@ def _fps(text: str, ft: float) -> float:
             quantum = Decimal(1).scaleb(d.as_tuple().exponent)
             if quantum <= d / 1000 and (Decimal(1) / Decimal(r)).quantize(quantum) == d:
                 return float(r)
-            for c in (c for c in CAPTURE_RATES if abs(c * ft - 1.0) < 0.02):
+            # (three significant digits at least: "0.0041" or "0.033" could be another rate)
+            digits = len(d.normalize().as_tuple().digits)
+            for c in (c for c in CAPTURE_RATES if abs(c * ft - 1.0) < 0.02 and digits >= 3):
                 period = Decimal(1) / Decimal(c)
                 if d in (period.quantize(quantum), period.quantize(quantum, rounding=ROUND_DOWN)):
                     return float(c)

@@ -111,7 +111,6 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
     return asf_out, True
 
 
-
 def write_motion_amc(motion: Motion, path, *, protect: tuple = (), overwrite: bool = False) -> tuple[str, bool]:
     """``write_asf_amc`` of a motion: a BVH-born one as the ASF its skeleton can state
     (``io.bvh.skeleton_for_asf``: the root named ``root``); ValueError when it cannot be one."""
@@ -120,6 +119,7 @@ def write_motion_amc(motion: Motion, path, *, protect: tuple = (), overwrite: bo
         from .bvh import skeleton_for_asf
         sk = skeleton_for_asf(sk)
     return write_asf_amc(sk, motion.channels, path, protect=protect, overwrite=overwrite)
+
 
 def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
     """``ASF AMC`` pairs, or an AMC alone with its subject's ASF beside it, in the given order."""

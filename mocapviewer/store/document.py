@@ -209,7 +209,10 @@ class MotionStore:
         self._set(settings=MappingProxyType(d))
 
     def unique_name(self, name: str) -> str:
-        if name not in self.motions:
+        """``name``, or ``stem(2).ext``... where a motion has it (or a kept record that could
+        not open: its name stays its own, for when it opens again)."""
+        taken = set(self.motions) | {u.name for u in self.doc.unopened}
+        if name not in taken:
             return name
         stem, dot, ext = name.rpartition(".")
         if not dot:
@@ -217,9 +220,25 @@ class MotionStore:
         k = 2
         while True:
             cand = f"{stem}({k}).{ext}" if ext else f"{stem}({k})"
-            if cand not in self.motions:
+            if cand not in taken:
                 return cand
             k += 1
+
+    def unopened_named(self, name: str):
+        """The kept record of that name (a project's motion that could not open), or None."""
+        return next((u for u in self.doc.unopened if u.name == name), None)
+
+    def reopen_unopened(self, u, entry: MotionEntry) -> None:
+        """A kept record opened again as ``entry``: in its place among the motions."""
+        items = list(self.doc.motions.items())
+        items.insert(min(u.index, len(items)), (entry.name, entry))
+        self._set(motions=MappingProxyType(dict(items)), unopened=tuple(x for x in self.doc.unopened if x is not u))
+        self.notify("added", entry.name)
+
+    def has_unsaved_work(self) -> bool:
+        """Unsaved changes to a document that holds anything (what opening another or closing asks about)."""
+        d = self.doc
+        return self.dirty and bool(d.motions or d.averaged or d.unopened)
 
     def next_color(self) -> tuple:
         c = PALETTE[self.doc.color_counter % len(PALETTE)]

@@ -178,6 +178,7 @@ class Unopened:
     record: str
     reason: str
     folder: str
+    index: int = 0  # its place among the project's motions (saved back there)
 
 
 @dataclass(frozen=True)

@@ -404,10 +404,10 @@ def let_go_plants(entry: MotionEntry) -> dict:
     slides too far to pin...: not held), on the current motion's frames (carried through any
     layer above that re-times).  A clean-up below the last one pinned its input, which the
     last one pinned again: only the last one's are left unheld."""
-    return EVALUATIONS.get((entry, "let_go"), lambda: _let_go(entry))
+    return EVALUATIONS.get((entry, "let_go"), lambda: _last_let_go(entry))
 
 
-def _let_go(entry: MotionEntry) -> dict:
+def _last_let_go(entry: MotionEntry) -> dict:
     ev = evaluate(entry)
     for k in range(len(ev.steps) - 1, -1, -1):
         st = ev.steps[k]

@@ -154,18 +154,20 @@ def to_json(store, path: str) -> dict:
                   "graph_walks": doc.graph_walks,
                   "view": {**store.view, "transport": {k: store.transport[k] for k in ("time", "speed", "loop")}}})
     # the records that could not open, as they were read (not through _plain: written back, not re-checked)
-    out["motions"] += [_rebased(json.loads(u.record), u.folder, folder) for u in kept_unopened(doc)]
+    out["motions"] = _with_kept(out["motions"], doc, folder)
     return out
 
 
-def kept_unopened(doc: Document) -> list:
-    """The records that could not open which a save writes back: all but those whose name an
-    open motion now has (the user loaded one under that name: it replaces the record)."""
-    return [u for u in doc.unopened if u.name is None or u.name not in doc.motions]
+def _with_kept(motions: list, doc: Document, folder: str) -> list:
+    """The open motions' records with the kept ones (that could not open) back in their places."""
+    out = list(motions)
+    for u in sorted(doc.unopened, key=lambda u: u.index):
+        out.insert(min(u.index, len(out)), _rebased(json.loads(u.record), u.folder, folder))
+    return out
 
 
 def _rebased(record, old: str, new: str):
-    """A kept record with its sources' relative paths read against ``old`` and written against
+    """A kept record with its sources' paths, read against ``old``, written relative to
     ``new`` (a project saved to another folder); a damaged record is written back as it was."""
     src = record.get("source") if isinstance(record, dict) else None
     if not isinstance(src, dict):
@@ -174,9 +176,27 @@ def _rebased(record, old: str, new: str):
     for key in ("asf", "amc", "bvh"):
         ref = src.get(key)
         if isinstance(ref, dict) and isinstance(ref.get("path"), str):
-            p = os.path.join(old, ref["path"])  # an absolute path stays absolute
-            src[key] = {**ref, "path": os.path.relpath(p, new)}
+            src[key] = {**ref, "path": os.path.relpath(os.path.join(old, ref["path"]), new)}
     return {**record, "source": src}
+
+
+def reopen(store, u: Unopened, files: dict | None = None) -> tuple[MotionEntry, list]:
+    """(the entry, warnings) of a kept record opened again: from its own files (they are back)
+    or from ``files`` ({"asf", "amc"} or {"bvh"}, absolute: the same take found elsewhere),
+    with its edits, plants and display as saved; ProjectError when it still cannot open."""
+    md = json.loads(u.record)
+    where = u.name or "the motion"
+    if files:
+        src = md.get("source") if isinstance(md, dict) else None
+        if not isinstance(src, dict) or src.get("kind") not in ("file", "bvh"):
+            raise ProjectError(f"{where}: only a motion read from files can be opened from others")
+        kind = "bvh" if "bvh" in files else "file"
+        refs = {k: {**(src.get(k) if isinstance(src.get(k), dict) else {}), "path": v} for k, v in files.items()}
+        md = {**md, "source": {"kind": kind, **refs, "metres_per_unit": src.get("metres_per_unit")}}
+        if md["source"]["metres_per_unit"] is None:
+            del md["source"]["metres_per_unit"]
+    e, warns, _ = _motion(md, u.folder, where, store.new_token())
+    return e, warns
 
 
 def save_project(store, path: str, *, protect=()) -> str:
@@ -528,8 +548,9 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept:
             e, w, stale = _motion(md, folder, where, store.new_token())
         except ProjectError as exc:
             errors.append(str(exc))
+            why = str(exc).removeprefix(f"{where}: ")  # (said of the motion, not of this project file)
             try:  # (a record holding NaN cannot be written back: the error above has said it)
-                kept.append(Unopened(name, json.dumps(md, allow_nan=False), str(exc), folder))
+                kept.append(Unopened(name, json.dumps(md, allow_nan=False), why, folder, k))
             except (TypeError, ValueError):
                 pass
             continue
