@@ -42,6 +42,15 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
                          and float(np.abs(fk1[0] - fk0[0]).max()))
         seen["prims1"] = panel_blend.blend_preview_overlay(app)
         seen["store_untouched"] = len(store.motions) == n_motions and len(store.history()) == hist
+        app.set_panel_open("Signal", True, front=True)  # another tab over the Blend panel: no preview
+        ctx.yield_(4)
+        seen["hidden"] = (app.panel_open("Blend"), panel_blend.blend_preview_overlay(app))
+        ctx.set_ref("")
+        ctx.item_click("**/Blend")  # its tab, clicked
+        ctx.yield_(4)
+        seen["back"] = bool(panel_blend.blend_preview_overlay(app))
+        seen["showing"] = [t for t in ("Blend", "Signal") if app.panel_showing(t)]
+        ctx.set_ref("Blend")
         ctx.item_click("apply##blend")
         ctx.yield_(3)
         seen["new"] = [n for n in store.motions if n.startswith("07_01+drunk")]
@@ -56,6 +65,7 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     assert seen["moved"] and seen["moved"] > 0.1  # the preview skeleton changed with the slider
     assert seen["prims0"] and seen["prims1"] and seen["prims1"][0]["kind"] == "segments"
     assert seen["store_untouched"]
+    assert seen["hidden"] == (True, []) and seen["back"], (seen["hidden"], seen["showing"])
     assert seen["new"] == ["07_01+drunk"]
     assert seen["src"]["part"] == "LOWER" and seen["src"]["ratio"] == pytest.approx(0.8, abs=1e-4)
 

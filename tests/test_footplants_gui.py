@@ -53,10 +53,10 @@ def test_a_press_on_an_edge_becomes_a_drag_only_once_the_mouse_moves():
 def test_the_lanes_grow_with_the_panel_between_their_bounds():
     """Short plants stay grabbable at the smallest height; a tall panel (1920x1080) gives the
     lanes its room, up to a bound."""
-    assert pf.lane_height(150, 17) == pf.LANE_H
-    assert pf.lane_height(5000, 17) == pf.LANE_MAX_H
-    mid = pf.lane_height(6 * 17 + 4 * 28, 17)
-    assert pf.LANE_H < mid < pf.LANE_MAX_H and abs(mid - 25) < 1e-9
+    assert pf.lane_height(150, 100) == pf.LANE_H
+    assert pf.lane_height(5000, 100) == pf.LANE_MAX_H
+    assert pf.LANE_H < pf.lane_height(230, 100) < pf.LANE_MAX_H
+    assert pf.lane_height(230, 100) > pf.lane_height(230, 140)  # more text under them: lower lanes
 
 
 def test_add_and_delete_intervals():

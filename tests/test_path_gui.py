@@ -118,6 +118,23 @@ def test_tool_drag_is_live_and_one_undo_step():
     assert len(run_cps(c)) == n
 
 
+def test_grabbing_another_motions_handle_selects_that_motion():
+    """Two paths shown: a handle of the one not selected, pressed, selects its motion (the
+    Path panel then shows what the drag edits), and its handles are drawn apart."""
+    from mocapviewer.app.plugins import SceneEvent
+    from mocapviewer.console import run_line
+    c, app = _loaded()
+    assert run_line(c, f"load {A07} {ASSETS / '07_02.amc'}")["ok"] and run_line(c, "root_path 07_02.amc")["ok"]
+    assert run_line(c, "offset 07_02.amc 0 3")["ok"] and c.store.selected == "07_02.amc"
+    scr, _ = app.project(pp.handles_world(app, c.store.get("07_01.amc")))
+    ev = SceneEvent(kind="press", button=0, pos=tuple(scr[1]), ray=None, ground_point=None)
+    assert pp.path_tool(app, ev) and c.store.selected == "07_01.amc" and pp._ui["drag"]["name"] == "07_01.amc"
+    pp._ui["drag"] = None
+    app.world_offset = lambda e: np.asarray(e.display["offset"], float)
+    sizes = {o["size"] for o in pp.path_overlay(app) if o["kind"] == "points"}
+    assert sizes == {12.0, 9.0}
+
+
 def test_slide_table_is_measured_when_shown_not_at_each_drag_step():
     """The panel's slide table (ev.path_slides): measured when shown, once per result; while
     a handle of the motion is dragged the last table shown stays and no step measures one."""

@@ -85,7 +85,7 @@ def preview_fk(app):
 
 @plugins.overlay
 def blend_preview_overlay(app):
-    if not (_ui["preview"] and app.panel_open(TITLE)):
+    if not (_ui["preview"] and app.panel_showing(TITLE)):  # (its tab behind another: no preview)
         return []
     fk = preview_fk(app)
     if fk is None:

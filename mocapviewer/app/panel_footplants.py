@@ -32,7 +32,7 @@ from . import plugins
 TITLE = "Foot plants"
 LANE_H = 18.0      # px: a lane's height at least (more where the panel has room, up to LANE_MAX_H)
 LANE_MAX_H = 34.0
-BELOW_LINES = 6    # text lines under the lanes (the frames shown, the knee's note, the legend)
+BELOW_LINES = 6    # text lines under the lanes before they were first drawn (then: their height as drawn)
 LABEL_W = 78.0
 EDGE_PX = 5.0
 COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
@@ -348,10 +348,11 @@ def _x_to_frame(x: float) -> float:
     return f0 - 0.5 + (x - x0) / max(1e-9, x1 - x0) * (f1 - f0 + 1)
 
 
-def lane_height(avail_y: float, line_h: float) -> float:
+def lane_height(avail_y: float, below_h: float) -> float:
     """A lane's height: the panel's room under the header shared by the four lanes, after
-    the text under them, between LANE_H (short plants stay grabbable) and LANE_MAX_H."""
-    return float(min(LANE_MAX_H, max(LANE_H, (avail_y - BELOW_LINES * line_h) / 4 - 3)))
+    the text under them (``below_h`` px), between LANE_H (short plants stay grabbable) and
+    LANE_MAX_H."""
+    return float(min(LANE_MAX_H, max(LANE_H, (avail_y - below_h) / 4 - 3)))
 
 
 def _draw_let_go(imgui, dl, gone, box, frames) -> list:
@@ -388,7 +389,8 @@ def draw(app) -> None:
     origin = imgui.get_cursor_screen_pos()
     avail = imgui.get_content_region_avail()
     x0, x1 = origin.x + LABEL_W, origin.x + max(LABEL_W + 50.0, avail.x)
-    lh = lane_height(avail.y, imgui.get_text_line_height_with_spacing())
+    below = _ui.get("below_h") or BELOW_LINES * imgui.get_text_line_height_with_spacing()
+    lh = lane_height(avail.y, below)
     _ui["geometry"] = {"frames": (f0, f1), "x": (x0, x1)}
     dl = imgui.get_window_draw_list()
     tol = EDGE_PX / max(1e-9, (x1 - x0) / (f1 - f0 + 1))
@@ -486,6 +488,7 @@ def draw(app) -> None:
             imgui.set_tooltip(result["knee_note"])
     imgui.text_disabled(LEGEND)
     imgui.pop_text_wrap_pos()
+    _ui["below_h"] = imgui.get_cursor_screen_pos().y - (origin.y + 4 * (lh + 3))  # (it wraps: as drawn)
     if imgui.begin_popup("##fp_interval_menu"):
         pd = _ui["pending_delete"]
         if pd is not None:

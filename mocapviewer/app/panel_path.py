@@ -148,7 +148,10 @@ def path_overlay(app) -> list[dict]:
         hp = _cached(("handles",) + key, curve, lambda: handles_world(app, e, curve))
         out.append({"kind": "lines", "points": poly, "color": CURVE, "width": 3.0, "depth": False})
         out.append({"kind": "lines", "points": hp, "color": (1.0, 1.0, 1.0, 0.35), "width": 1.0, "depth": False})
-        out.append({"kind": "points", "points": hp, "color": HANDLE, "size": 12.0, "depth": False})
+        # the selected motion's handles in the handle colour, another's smaller in its character's
+        mine = name == app.store.selected
+        col = HANDLE if mine else tuple(e.display.get("color", HANDLE[:3]))[:3] + (0.9,)
+        out.append({"kind": "points", "points": hp, "color": col, "size": 12.0 if mine else 9.0, "depth": False})
         if drag is not None and drag["name"] == name:
             i = drag["index"]
             out.append({"kind": "points", "points": hp[i:i + 1], "color": HANDLE_ACTIVE, "size": 16.0,
@@ -189,6 +192,8 @@ def _press(app, event) -> bool:
         app.run(["remove_control_point", hit[0], str(hit[1])])
         return True
     if hit is not None:
+        if hit[0] != app.store.selected:  # a handle of another motion's path: that motion is the one edited
+            app.run(["select", hit[0]], echo=False)
         _ui["drag"] = {"name": hit[0], "index": hit[1], "key": f"path-drag-{next(_drags)}", "last": None,
                        "info": None}
         return True

@@ -115,6 +115,13 @@ def recent_label(entry: list) -> str:
     return f"{p.name}  (project)" if p.suffix.lower() == ".mvproj" else p.name
 
 
+def recent_labels(entries: list) -> list[str]:
+    """``recent_label`` of each, the folder added where two would read the same."""
+    labels = [recent_label(e) for e in entries]
+    return [f"{lab}  in {Path(e[-1]).parent.name or Path(e[-1]).parent}" if labels.count(lab) > 1 else lab
+            for lab, e in zip(labels, entries)]
+
+
 def open_recent(app, entry: list) -> None:
     """Load a recent pair or BVH, or open a recent project (asking first if there are unsaved changes)."""
     if len(entry) == 1 and entry[0].lower().endswith(".mvproj"):

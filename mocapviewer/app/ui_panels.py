@@ -14,7 +14,7 @@ from ..store.recipes import stale_reasons
 from . import plugins
 from .render import VideoWriter, clip_times
 from .ui_console import CONSOLE_PAD, CONSOLE_SPACING, draw_console
-from .ui_files import draw_open_window, open_recent, recent_label
+from .ui_files import draw_open_window, open_recent, recent_labels
 
 
 # ------------------------------------------------------------------ docking layout
@@ -367,9 +367,10 @@ def show_menus(app) -> None:
         if imgui.menu_item("Save motion as...", "", False, app.selected_entry() is not None)[0]:
             app.project_ui.open_save_motion()
         if imgui.begin_menu("Recent", bool(app.recent)):
-            for k, entry in enumerate(app.recent):
-                if imgui.menu_item(display(recent_label(entry)) + f"##recent{k}", "", False)[0]:
+            for k, (entry, label) in enumerate(zip(app.recent, recent_labels(app.recent))):
+                if imgui.menu_item(display(label) + f"##recent{k}", "", False)[0]:
                     open_recent(app, entry)
+                imgui.set_item_tooltip(display("\n".join(entry)))
             imgui.end_menu()
         imgui.separator()
         if imgui.menu_item("Screenshot (PNG)", "", False)[0]:
@@ -481,6 +482,9 @@ SHORTCUTS = (
                              ("Ctrl+left drag on a character", "move it on the ground (undoable)"))),
     ("Mouse, in a DOF curve window", (("click or drag", "scrub"), ("middle drag", "pan"), ("wheel", "zoom"),
                                       ("right drag", "zoom to a box"), ("double-click", "fit the curves"))),
+    ("Mouse, on a root path shown (Path editing)", (("drag a handle", "move the control point (its motion is selected)"),
+                                                    ("Shift+click the path", "add a control point there"),
+                                                    ("Alt+click a handle", "remove the control point"))),
     ("Mouse, on the Foot plants lanes", (("drag an edge", "move it"), ("double-click", "add a plant"),
                                          ("right-click a plant", "delete it"), ("wheel", "zoom"))),
 )

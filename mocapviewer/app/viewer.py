@@ -131,6 +131,7 @@ class App:
         self._last_t = None
         self._slow_dt = 0.0  # a decaying maximum of the frame time (double-click timing)
         self._timeline_s = 0.0  # the timeline's length at the last frame (advance: did it shrink?)
+        self._panel_seen: dict = {}  # panel title -> the last frame its window was drawn
         self.frames_drawn = 0
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
@@ -237,6 +238,10 @@ class App:
 
     def panel_open(self, title: str) -> bool:
         return bool(self.panel_state.get(title, False))
+
+    def panel_showing(self, title: str) -> bool:
+        """Open and in sight: its window was drawn in the last frame (not a tab behind another)."""
+        return self.panel_open(title) and self._panel_seen.get(title, -10) >= self.frames_drawn - 1
 
     def set_panel_open(self, title: str, on: bool, front: bool = False) -> None:
         """Open or close a panel; opened (or, with ``front``, open already), its tab comes to
@@ -787,6 +792,7 @@ class App:
             if not keep:
                 self.panel_state[title] = False
             if expanded:
+                self._panel_seen[title] = self.frames_drawn  # (its tab in front: panel_showing)
                 if spec.error:
                     imgui.text_colored(imgui.ImVec4(1, .4, .4, 1), spec.error)
                     if imgui.button("retry"):
