@@ -368,6 +368,55 @@ def _draw_let_go(imgui, dl, gone, box, frames) -> list:
     return shown
 
 
+def _lane_input(imgui, app, e, part: str, ivs, box, frames, tol: float, hover_let_go) -> None:
+    """A lane's mouse: its tooltips (a plant let go), the wheel's zoom, an edge's drag (one
+    ``set_footplants`` on release), a click's scrub, a double-click's new plant, a
+    right-click's delete menu."""
+    io, drag = imgui.get_io(), _ui["drag"]
+    (x0, y0, x1, lh), (f0, f1) = box, frames
+    name, n = e.name, e.motion.n_frames
+    # the lane's interaction surface
+    imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
+    imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), lh))
+    hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
+    if hovered and drag is None:
+        why = [f"{a}-{b}: {w}" for a, b, w in hover_let_go if a - 0.5 <= _x_to_frame(io.mouse_pos.x) <= b + 0.5]
+        if why:
+            imgui.set_tooltip("let go by the clean-up, not held: " + "; ".join(why))
+    if hovered and io.mouse_wheel != 0.0:  # the wheel over the lanes zooms
+        _ui["zoom"] = float(min(20.0, max(1.0, _ui["zoom"] * 1.25 ** io.mouse_wheel)))
+    fr = _x_to_frame(io.mouse_pos.x)
+    hit = hit_test(ivs, fr, tol) if hovered else None
+    if hovered and hit and hit[1] in ("start", "end"):
+        imgui.set_mouse_cursor(imgui.MouseCursor_.resize_ew)
+    if imgui.is_item_activated():
+        if hit and hit[1] in ("start", "end"):  # an edge, grabbed: moved only once the mouse moves
+            _ui["drag"] = {"part": part, "index": hit[0], "which": hit[1], "orig": ivs, "preview": ivs,
+                           "x": io.mouse_pos.x, "moved": False}
+        elif not (hit and hit[1] == "body"):
+            app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
+    if active and _ui["drag"] is not None and _ui["drag"]["part"] == part:
+        d = _ui["drag"]  # (the edge stays within the frames shown: what is drawn is what is set)
+        d["moved"] = d["moved"] or edge_moved(d["x"], io.mouse_pos.x)
+        if d["moved"]:
+            d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(min(max(fr, f0), f1))), n)
+            imgui.set_tooltip(f"{part} {d['preview'][d['index']][0]}-{d['preview'][d['index']][1]}")
+    if imgui.is_item_deactivated() and _ui["drag"] is not None and _ui["drag"]["part"] == part:
+        d, _ui["drag"] = _ui["drag"], None
+        if d["moved"] and d["preview"] != d["orig"]:
+            commit(app, name, part, d["preview"])
+        elif not d["moved"]:  # a click by an edge (the grab zone is a few frames wide): the clock
+            app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
+    if hovered and imgui.is_mouse_double_clicked(0):
+        if not in_interval(ivs, fr):  # (also by an edge, outside the interval)
+            new = add_interval(ivs, int(round(fr)), n, half=max(3, int(round(0.08 * e.motion.fps))))
+            if new is not None:
+                commit(app, name, part, new)
+    if hovered and imgui.is_mouse_clicked(1) and hit is not None:
+        _ui["pending_delete"] = (name, part, hit[0], ivs)
+        imgui.open_popup("##fp_interval_menu")
+
+
 @plugins.panel(TITLE, menu="Analysis", default_open=True, dock="PlantsSpace")
 def draw(app) -> None:
     from imgui_bundle import imgui
@@ -432,46 +481,7 @@ def draw(app) -> None:
         if part in dict(e.plants.overrides) or UNHELD_OF[part] in dict(e.plants.overrides):  # (its drags or skids too)
             dl.add_rect(imgui.ImVec2(x0, y0), imgui.ImVec2(x1, y1), imgui.get_color_u32(imgui.ImVec4(*USER_TINT, .9)))
         _draw_events(imgui, dl, result, part, (x0, y0, x1, y1), (f0, f1))
-        # the lane's interaction surface
-        imgui.set_cursor_screen_pos(imgui.ImVec2(x0, y0))
-        imgui.invisible_button(f"##lane_{part}", imgui.ImVec2(max(1.0, x1 - x0), lh))
-        hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
-        if hovered and drag is None:
-            why = [f"{a}-{b}: {w}" for a, b, w in hover_let_go if a - 0.5 <= _x_to_frame(io.mouse_pos.x) <= b + 0.5]
-            if why:
-                imgui.set_tooltip("let go by the clean-up, not held: " + "; ".join(why))
-        if hovered and io.mouse_wheel != 0.0:  # the wheel over the lanes zooms
-            _ui["zoom"] = float(min(20.0, max(1.0, _ui["zoom"] * 1.25 ** io.mouse_wheel)))
-        fr = _x_to_frame(io.mouse_pos.x)
-        hit = hit_test(ivs, fr, tol) if hovered else None
-        if hovered and hit and hit[1] in ("start", "end"):
-            imgui.set_mouse_cursor(imgui.MouseCursor_.resize_ew)
-        if imgui.is_item_activated():
-            if hit and hit[1] in ("start", "end"):  # an edge, grabbed: moved only once the mouse moves
-                _ui["drag"] = {"part": part, "index": hit[0], "which": hit[1], "orig": ivs, "preview": ivs,
-                               "x": io.mouse_pos.x, "moved": False}
-            elif not (hit and hit[1] == "body"):
-                app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
-        if active and _ui["drag"] is not None and _ui["drag"]["part"] == part:
-            d = _ui["drag"]  # (the edge stays within the frames shown: what is drawn is what is set)
-            d["moved"] = d["moved"] or edge_moved(d["x"], io.mouse_pos.x)
-            if d["moved"]:
-                d["preview"] = move_edge(d["orig"], d["index"], d["which"], int(round(min(max(fr, f0), f1))), n)
-                imgui.set_tooltip(f"{part} {d['preview'][d['index']][0]}-{d['preview'][d['index']][1]}")
-        if imgui.is_item_deactivated() and _ui["drag"] is not None and _ui["drag"]["part"] == part:
-            d, _ui["drag"] = _ui["drag"], None
-            if d["moved"] and d["preview"] != d["orig"]:
-                commit(app, name, part, d["preview"])
-            elif not d["moved"]:  # a click by an edge (the grab zone is a few frames wide): the clock
-                app.scrub_to(name, int(min(n - 1, max(0, round(fr)))))
-        if hovered and imgui.is_mouse_double_clicked(0):
-            if not in_interval(ivs, fr):  # (also by an edge, outside the interval)
-                new = add_interval(ivs, int(round(fr)), n, half=max(3, int(round(0.08 * e.motion.fps))))
-                if new is not None:
-                    commit(app, name, part, new)
-        if hovered and imgui.is_mouse_clicked(1) and hit is not None:
-            _ui["pending_delete"] = (name, part, hit[0], ivs)
-            imgui.open_popup("##fp_interval_menu")
+        _lane_input(imgui, app, e, part, ivs, (x0, y0, x1, lh), (f0, f1), tol, hover_let_go)
     # the clock
     xc = frame_to_x(cur)
     if x0 <= xc <= x1:

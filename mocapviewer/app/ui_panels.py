@@ -357,6 +357,16 @@ def draw_transport(app) -> None:
 
 # ------------------------------------------------------------------ menus and status
 def show_menus(app) -> None:
+    """The main menu bar."""
+    _file_menu(app)
+    _edit_menu(app)
+    _feature_menus(app)
+    _view_menu(app)
+    _help_menu(app)
+
+
+def _file_menu(app) -> None:
+    """File: open, save (project, motion), Recent, screenshot, video, quit."""
     if imgui.begin_menu("File"):
         if imgui.menu_item("Open...", "Ctrl+O", False)[0]:
             app.open_dialog()
@@ -381,6 +391,10 @@ def show_menus(app) -> None:
         if imgui.menu_item("Quit", "", False)[0] and app.project_ui.request_exit():
             hello_imgui.get_runner_params().app_shall_exit = True
         imgui.end_menu()
+
+
+def _edit_menu(app) -> None:
+    """Edit: undo and redo, each naming its step."""
     if imgui.begin_menu("Edit"):
         # the step each takes back or again, by its command ("###": the item's id stays "Undo")
         if imgui.menu_item(_step_item("Undo", app.store.undo_label()) + "###Undo", "Ctrl+Z", False,
@@ -390,6 +404,10 @@ def show_menus(app) -> None:
                            app.store.can_redo())[0]:
             app.run("redo")
         imgui.end_menu()
+
+
+def _feature_menus(app) -> None:
+    """The feature panels' menus (each panel under its ``menu``) and the plugins' menu items."""
     menus = {}
     for spec in plugins.PANELS.values():
         menus.setdefault(spec.menu or "Edit", []).append(spec)
@@ -408,6 +426,10 @@ def show_menus(app) -> None:
                     except Exception as exc:
                         app.log(plugins.report_error(f"menu {label}", exc), error=True)
             imgui.end_menu()
+
+
+def _view_menu(app) -> None:
+    """View: windows, views, framing, display toggles, settings, layout."""
     if imgui.begin_menu("View"):
         try:
             for w in hello_imgui.get_runner_params().docking_params.dockable_windows:
@@ -459,6 +481,10 @@ def show_menus(app) -> None:
                     app.set_panel_open(title, on)
             imgui.end_menu()
         imgui.end_menu()
+
+
+def _help_menu(app) -> None:
+    """Help: the keys and gestures window, the console's help."""
     if imgui.begin_menu("Help"):
         if imgui.menu_item("Keyboard and mouse", "", app.panel_open("_keys"))[0]:
             app.set_panel_open("_keys", not app.panel_open("_keys"))
@@ -466,7 +492,6 @@ def show_menus(app) -> None:
             app.run("help")
             app.focus_console()
         imgui.end_menu()
-
 
 # The viewer's keys and mouse gestures, as the Help window lists them (viewer.App._keyboard
 # and _mouse act on them; the keys do nothing while a text field has the keyboard).
