@@ -144,6 +144,57 @@ def test_gui_opening_a_project_over_unsaved_changes_asks_first(xdisplay, user_di
     assert config.load_recent()[0] == [str(part)]  # the project opened last comes first
 
 
+def test_gui_save_then_open_and_reopen_a_kept_motion(xdisplay, user_dirs, tmp_path):
+    """Opening a project over unsaved changes of an untitled document: Save asks for a file
+    first, then the project opens (File > Recent's way in).  A motion of it that could not
+    open: its row's reopen says why while its file is missing, and opens it with its edits
+    once the file is back."""
+    from mocapviewer.app import ui_files
+    from mocapviewer.app.viewer import App
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    for f in ("07.asf", "07_01.amc", "07_02.amc"):
+        shutil.copy(ASSETS / f, tmp_path)
+    proj = tmp_path / "two.mvproj"
+    c = Context(MotionStore())
+    for line in (f"load {tmp_path / '07.asf'} {tmp_path / '07_02.amc'}", f"load {tmp_path / '07.asf'} {tmp_path / '07_01.amc'}",
+                 "band_gain 07_01.amc lowerback.ry 6 3", f"save_project {proj}"):
+        assert run_line(c, line)["ok"], line
+    (tmp_path / "07_01.amc").rename(tmp_path / "hidden.amc")
+    app = App([(A07, M1)], remote=False, open_panels=False)
+    seen = {}
+    mine = tmp_path / "mine.mvproj"
+
+    def test(ctx):
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "5", "2"])["ok"]
+        ui_files.open_recent(app, [str(proj)])  # as File > Recent does
+        ctx.yield_(2)
+        ctx.item_click("//Unsaved changes/Save")
+        ctx.yield_(2)
+        ctx.item_input_value("//Save project as/##save_as_path", str(mine))  # typed, then Enter
+        ctx.yield_(4)
+        seen["saved_then_opened"] = mine.exists() and list(app.store.motions) == ["07_02.amc"]
+        ctx.key_press(imgui_key("escape"))  # the Load error popup (07_01.amc is missing)
+        ctx.yield_(2)
+        ctx.set_ref("//Motions")
+        ctx.item_click("**/reopen")
+        ctx.yield_(2)
+        seen["still_missing"] = (app.load_error or "", [u.name for u in app.store.doc.unopened])
+        ctx.key_press(imgui_key("escape"))
+        ctx.yield_(2)
+        (tmp_path / "hidden.amc").rename(tmp_path / "07_01.amc")
+        ctx.item_click("**/reopen")
+        ctx.yield_(2)
+        e = app.store.motions.get("07_01.amc")
+        seen["reopened"] = (list(app.store.motions), [x.kind for x in e.edits] if e else None)
+
+    _run(app, test)
+    assert seen["saved_then_opened"], seen
+    error, kept = seen["still_missing"]
+    assert "missing" in error and kept == ["07_01.amc"], seen
+    assert seen["reopened"] == (["07_02.amc", "07_01.amc"], ["signal"]), seen
+
+
 def imgui_key(name):
     from imgui_bundle import imgui
     return getattr(imgui.Key, name)
