@@ -56,6 +56,11 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         ctx.item_click("**/period")
         ctx.yield_(2)
         seen["period_log"] = [t for t, k in app.console.lines if "period" in t]
+        ctx.item_click("**/curves##sig")  # the joint's curves in a DOF curve window; again: the same one
+        ctx.yield_(3)
+        ctx.item_click("**/curves##sig")
+        ctx.yield_(3)
+        seen["curves"] = [(c.motion, c.joint, sorted(c.dofs)) for c in app.curves if c.open]
 
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
@@ -66,6 +71,7 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
     assert seen["reset"]
     assert seen["clamp_after_click"] is False
     assert seen["period_log"]
+    assert seen["curves"] == [("07_01.amc", "lowerback", ["ry"])], seen["curves"]
 
 
 def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs):

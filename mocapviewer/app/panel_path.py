@@ -370,3 +370,7 @@ def _control_table(imgui, app, e, view) -> None:
             imgui.table_next_column(); imgui.text(f"{x:.3f}")
             imgui.table_next_column(); imgui.text(f"{z:.3f}")
         imgui.end_table()
+    off = e.display.get("offset", (0.0, 0.0, 0.0))
+    if abs(off[0]) > 1e-9 or abs(off[2]) > 1e-9:  # (the commands' coordinates; the scene adds the offset)
+        imgui.text_disabled(f"the motion's own coordinates: drawn {off[0]:+.2f} m x, {off[2]:+.2f} m z away "
+                            "(its offset on the ground)")

@@ -73,7 +73,7 @@ def _fundamental_of(motion, c: int):
     return memo(motion, ("panel_fundamental", c), compute)
 
 
-def _scope_picker(imgui, entry, ui) -> None:
+def _scope_picker(imgui, app, entry, ui) -> None:
     sk = entry.source.skeleton
     joints = [j.name for j in sk.joints if j.dofs]
     if ui["joint"] not in joints:
@@ -106,6 +106,11 @@ def _scope_picker(imgui, entry, ui) -> None:
             if imgui.selectable(p, p == ui["part"])[0]:
                 ui["part"] = p
         imgui.end_combo()
+    if ui["joint"] and not ui["part"]:
+        plugins.same_line_if_fits(button="curves")
+        if imgui.button("curves##sig"):
+            app.show_curves(entry.name, ui["joint"], [ui["dof"]] if ui["dof"] else dofs)
+        imgui.set_item_tooltip("this joint's curves in a DOF curve window (the edit's original dashed under them)")
 
 
 @plugins.panel(TITLE, menu="Edit")
@@ -116,7 +121,7 @@ def draw_signal_panel(app) -> None:
         imgui.text("no motion is loaded")
         return
     ui = _state(entry.name)
-    _scope_picker(imgui, entry, ui)
+    _scope_picker(imgui, app, entry, ui)
     view = ev.layer_view(entry, "signal")
     scope = scope_of(ui)
     cols, label0 = _scope_columns(imgui, entry, scope)

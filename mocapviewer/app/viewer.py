@@ -1050,6 +1050,18 @@ class App:
         if files:
             self.open_files(list(files))
 
+    def show_curves(self, motion: str, joint: str, dofs) -> CurveWindow:
+        """A DOF curve window on ``joint`` of ``motion`` showing ``dofs``, in front: the open one
+        already on that motion's joint (or following the selection, when it is selected), else a new one."""
+        follows = motion == self.store.selected
+        cw = next((c for c in self.curves if c.open and c.joint == joint
+                   and (c.motion == motion or (c.motion is None and follows))), None)
+        if cw is None:
+            cw = self.new_curve_window(motion, joint)
+        cw.dofs = set(dofs)
+        self._focus_next[cw.title] = FOCUS_FRAMES
+        return cw
+
     def new_curve_window(self, motion: str | None = None, joint: str | None = None) -> CurveWindow:
         cw = CurveWindow(self._next_curve, motion, joint or "root")
         self._next_curve += 1
