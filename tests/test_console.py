@@ -278,3 +278,9 @@ def test_list_marks_the_selected_motion_as_the_panel_does_not_mark_edits(ctx):
     lines = run_line(ctx, "list")["text"].splitlines()
     assert lines[0].startswith("  07_01.amc") and lines[0].endswith("(edited)")
     assert lines[1].startswith("> 07_02.amc") and "*" not in "".join(lines)
+
+
+def test_loop_says_its_state_and_sets_it(ctx):
+    assert run_line(ctx, "loop")["text"] == "loop on"
+    assert run_line(ctx, "loop off")["ok"] and run_line(ctx, "loop")["result"] == {"loop": False}
+    assert not run_line(ctx, "loop maybe")["ok"]

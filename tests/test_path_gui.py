@@ -130,6 +130,11 @@ def test_grabbing_another_motions_handle_selects_that_motion():
     ev = SceneEvent(kind="press", button=0, pos=tuple(scr[1]), ray=None, ground_point=None)
     assert pp.path_tool(app, ev) and c.store.selected == "07_01.amc" and pp._ui["drag"]["name"] == "07_01.amc"
     pp._ui["drag"] = None
+    assert run_line(c, "select 07_02.amc")["ok"]  # an alt-click there removes the point: of that motion, selected
+    n = len(run_cps(c))
+    assert pp.path_tool(app, SceneEvent(kind="press", button=0, pos=tuple(scr[1]), ray=None, ground_point=None,
+                                        alt=True))
+    assert c.store.selected == "07_01.amc" and len(run_cps(c)) == n - 1
     app.world_offset = lambda e: np.asarray(e.display["offset"], float)
     sizes = {o["size"] for o in pp.path_overlay(app) if o["kind"] == "points"}
     assert sizes == {12.0, 9.0}

@@ -212,9 +212,8 @@ def test_a_motion_that_cannot_open_is_kept_when_the_project_is_saved_again(work)
     (folder / "137_16.amc").rename(folder / "gone.amc")
     c2 = Context(MotionStore())
     ok(c2, f"open_project {folder / 'p.mvproj'}")
-    rows = ok(c2, "list")
-    assert {"name": "137_16.amc", "open": False} == {k: rows[-1][k] for k in ("name", "open")}
-    assert "missing" in rows[-1]["reason"]
+    rows = {r["name"]: r for r in ok(c2, "list")}
+    assert rows["137_16.amc"]["open"] is False and "missing" in rows["137_16.amc"]["reason"]
     ok(c2, "band_gain 07_01.amc SPINE 1 2")  # work goes on with what opened
     r = run_line(c2, f"save_project {folder / 'p.mvproj'}")
     assert r["ok"] and r["result"]["kept"] == ["137_16.amc"] and "could not open" in r["text"], r
@@ -241,12 +240,18 @@ def test_a_kept_motion_opens_again_with_its_edits_from_where_it_is_now(work):
     (folder / "137_16.amc").rename(folder / "away" / "137_16.amc")
     c2 = Context(MotionStore())
     ok(c2, f"open_project {folder / 'p.mvproj'}")
-    r = run_line(c2, f"load {folder / '137.asf'} {folder / '07_01.amc'} as 137_16.amc")  # another take: its edits
-    assert not r["ok"] and "stays kept" in r["error"] and c2.store.unopened_named("137_16.amc") is not None, r
+    r = run_line(c2, f"load {folder / '07.asf'} {folder / '07_01.amc'} as 137_16.amc")  # another take: beside it
+    assert r["ok"] and r["result"]["name"] == "137_16(2).amc" and "not the project's" in r["text"], r
+    assert c2.store.unopened_named("137_16.amc") is not None
+    ok(c2, "undo")
     edited = folder / "away2" / "137_16.amc"
     edited.parent.mkdir()
     edited.write_text((folder / "away" / "137_16.amc").read_text() + "# a comment added later\n")
-    r = run_line(c2, f"load {folder / '137.asf'} {edited}")  # the same take, its file changed since: said
+    r = run_line(c2, f"reopen 137_16.amc {folder / '137.asf'} {edited}")  # other content: refused ...
+    assert not r["ok"] and "anyway" in r["error"] and c2.store.unopened_named("137_16.amc") is not None, r
+    r = run_line(c2, f"reopen 137_16.amc {folder / 'a.bvh'}")  # ... and another kind
+    assert not r["ok"] and "same kind" in r["error"], r
+    r = run_line(c2, f"reopen 137_16.amc {folder / '137.asf'} {edited} anyway")  # ... unless asked: said
     assert r["ok"] and r["result"]["reopened"] and any("changed" in w for w in r["result"]["warnings"]), r
     ok(c2, "undo")
     assert c2.store.unopened_named("137_16.amc") is not None
@@ -266,7 +271,8 @@ def test_a_kept_motion_opens_again_with_its_edits_from_where_it_is_now(work):
     ok(c2, "undo")
     assert [u.name for u in c2.store.doc.unopened] == ["137_16.amc"]
     rows = ok(c2, "list")
-    assert set(rows[0]) == set(rows[-1]) and rows[-1]["open"] is False  # one shape of row
+    assert [r["name"] for r in rows] == order and rows[order.index("137_16.amc")]["open"] is False  # in its place
+    assert all(set(r) == set(rows[0]) for r in rows)  # one shape of row
 
 
 def test_a_changed_source_opens_with_a_warning(work):

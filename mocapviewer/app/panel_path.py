@@ -188,12 +188,12 @@ def path_tool(app, event) -> bool:
 
 def _press(app, event) -> bool:
     hit = pick_handle(app, *event.pos)
+    if hit is not None and hit[0] != app.store.selected:  # another motion's path: that motion is the one edited
+        app.run(["select", hit[0]], echo=False)
     if hit is not None and event.alt:
         app.run(["remove_control_point", hit[0], str(hit[1])])
         return True
     if hit is not None:
-        if hit[0] != app.store.selected:  # a handle of another motion's path: that motion is the one edited
-            app.run(["select", hit[0]], echo=False)
         _ui["drag"] = {"name": hit[0], "index": hit[1], "key": f"path-drag-{next(_drags)}", "last": None,
                        "info": None}
         return True
@@ -202,6 +202,8 @@ def _press(app, event) -> bool:
             if shown(e):
                 u = nearest_frame_on_path(app, e, event.ground_point)
                 if u is not None:
+                    if name != app.store.selected:
+                        app.run(["select", name], echo=False)
                     app.run(["add_control_point", name, f"{u:.2f}"])
                     return True
     return False

@@ -106,11 +106,13 @@ def _scope_picker(imgui, app, entry, ui) -> None:
             if imgui.selectable(p, p == ui["part"])[0]:
                 ui["part"] = p
         imgui.end_combo()
-    if ui["joint"] and not ui["part"]:
-        plugins.same_line_if_fits(button="curves")
-        if imgui.button("curves##sig"):
-            app.show_curves(entry.name, ui["joint"], [ui["dof"]] if ui["dof"] else dofs)
-        imgui.set_item_tooltip("this joint's curves in a DOF curve window (the edit's original dashed under them)")
+    plugins.same_line_if_fits(button="curves")
+    imgui.begin_disabled(not ui["joint"] or bool(ui["part"]))  # (kept in its place: nothing moves under the mouse)
+    if imgui.button("curves##sig"):
+        app.show_curves(entry.name, ui["joint"], [ui["dof"]] if ui["dof"] else dofs)
+    imgui.end_disabled()
+    imgui.set_item_tooltip("this joint's curves in a DOF curve window (the edit's original dashed under them)"
+                           if not ui["part"] else "a joint's curves: choose a joint (the scope is a body part now)")
 
 
 @plugins.panel(TITLE, menu="Edit")

@@ -179,13 +179,9 @@ def draw_motions(app) -> None:
         for c in ("colour", "show", "##close"):
             imgui.table_setup_column(c)
         imgui.table_headers_row()
-        for name, e in list(store.motions.items()):
-            imgui.push_id(name)
-            _motion_row(app, name, e)
-            imgui.pop_id()
-        for k, u in enumerate(kept):
-            imgui.push_id(f"unopened {k}")
-            _unopened_row(app, u)
+        for k, x in enumerate(store.listing()):  # a project's record that could not open in its place
+            imgui.push_id(x.name if hasattr(x, "motion") else f"unopened {k}")
+            _motion_row(app, x.name, x) if hasattr(x, "motion") else _unopened_row(app, x)
             imgui.pop_id()
         imgui.end_table()
     e = app.selected_entry()
@@ -501,6 +497,7 @@ SHORTCUTS = (
                   ("F, A", "frame the selected character, all of them"), ("1, 3, 7", "front, side, top view"),
                   ("Ctrl+Z, Ctrl+Shift+Z", "undo, redo"), ("Ctrl+O", "open files"),
                   ("Ctrl+S, Ctrl+Shift+S", "save the project, save it as"), ("Enter", "to the console"),
+                  ("Tab, Up/Down (in the console)", "complete a command or name; the commands typed before"),
                   ("Ctrl+Space", "the scene only (hide the panels)"), ("Escape", "close a dialog"))),
     ("Mouse, in the scene", (("left drag", "orbit"), ("right or middle drag, Shift+left drag", "pan"),
                              ("wheel", "zoom"), ("double-click a character", "select it"),

@@ -405,7 +405,9 @@ def _path_dialog(title: str, prompt: str, field: str, path: str, error: str | No
     if imgui.begin_popup_modal(title, None, imgui.WindowFlags_.always_auto_resize)[0]:
         imgui.text(prompt)
         imgui.set_next_item_width(width)
-        entered, path = imgui.input_text(field, path, imgui.InputTextFlags_.enter_returns_true)
+        # (a click selects the offered path, so what is typed replaces it, as in the Open box)
+        entered, path = imgui.input_text(field, path, imgui.InputTextFlags_.enter_returns_true
+                                         | imgui.InputTextFlags_.auto_select_all)
         _refusal(error)
         if (imgui.button("Save") or entered) and save(path):
             done = "saved"

@@ -49,8 +49,12 @@ def cmd_load(ctx: Context, args):
     files = source_args(ctx, args)
     path = files.get("bvh") or files["amc"]
     kept = ctx.store.unopened_named(name or display(Path(path).name))
+    note = None
     if kept is not None:  # the project's motion of that name, found: it opens with its edits
-        return reopen_kept(ctx, kept, files)
+        try:
+            return reopen_kept(ctx, kept, files)
+        except NotItsFile as exc:  # another take of that name: loaded beside it
+            note = f"not the project's {kept.name}: {exc}"
     try:
         if "bvh" in files:
             from ..io.bvh import load_bvh
@@ -61,7 +65,7 @@ def cmd_load(ctx: Context, args):
         raise failed(str(exc)) from None
     entry = ctx.store.add_motion(motion, name or display(Path(path).name), files=SourceFiles(**files))
     ctx.store.selected = entry.name
-    return _loaded(entry, motion)
+    return _loaded(entry, motion, note)
 
 
 def source_args(ctx: Context, args) -> dict:
@@ -85,14 +89,21 @@ def source_args(ctx: Context, args) -> dict:
     return {"asf": os.path.abspath(asf), "amc": os.path.abspath(amc)}
 
 
-def reopen_kept(ctx: Context, u, files: dict | None = None) -> Reply:
+class NotItsFile(Exception):
+    """reopen_kept: the files given are not the kept motion's (``store.project.NotTheSavedFile``)."""
+
+
+def reopen_kept(ctx: Context, u, files: dict | None = None, anyway: bool = False) -> Reply:
     """Open again a project's motion that could not open (``store.project.reopen``): from its
-    own files, or from ``files``; in its place, with its edits, plants and display."""
+    own files, or from ``files``; in its place, with its edits, plants and display.  NotItsFile
+    when the files are not the ones saved with it."""
     from ..store import project as pj
     try:
-        entry, warns = pj.reopen(ctx.store, u, files)
+        entry, warns = pj.reopen(ctx.store, u, files, anyway)
+    except pj.NotTheSavedFile as exc:
+        raise NotItsFile(str(exc)) from None
     except pj.ProjectError as exc:
-        raise failed(f"{exc} (it stays kept; reopen {u.name} FILES where they are now)") from None
+        raise failed(f"{exc} (it stays kept: open its file from where it is now, or reopen {u.name} FILES)") from None
     ctx.store.reopen_unopened(u, entry)
     ctx.store.selected = entry.name
     n = len(entry.edits)
@@ -102,9 +113,11 @@ def reopen_kept(ctx: Context, u, files: dict | None = None) -> Reply:
                   "warnings": warns}, "\n".join([text] + [f"warning: {w}" for w in warns]))
 
 
-def _loaded(entry, motion) -> Reply:
+def _loaded(entry, motion, note: str | None = None) -> Reply:
     w = [str(x) for x in motion.warnings]
     text = f"loaded {entry.name}: {motion.n_frames} frames, {motion.duration:.2f} s"
+    if note:
+        w.append(note)
     if w:
         text += "\n" + "\n".join("warning: " + x for x in w)
     return Reply({"name": entry.name, "frames": motion.n_frames, "fps": motion.fps, "warnings": w}, text)
@@ -124,27 +137,31 @@ def cmd_close(ctx, args):
 
 @command("list", "list", "List the loaded motions.", "list")
 def cmd_list(ctx, args):
-    from ..store.recipes import stale_reasons
     if args:
         raise CommandError("list takes no arguments")
-    rows = []
-    for e in ctx.store.motions.values():
-        m = e.motion
-        stale = stale_reasons(ctx.store, e.recipe)
-        rows.append({"name": e.name, "frames": m.n_frames, "fps": m.fps, "duration": round(m.duration, 4),
-                     "edited": e.edited, "layers": len(e.edits), "derived": e.recipe is not None,
-                     "stale": stale, "visible": e.display.visible, "selected": e.name == ctx.store.selected,
-                     "open": True, "reason": None})
-    # ">" the selected one (the Motions panel's "*" marks an edited one; here "(edited)" does)
-    lines = [f"{'>' if r['selected'] else ' '} {r['name']}  {r['frames']} frames  {r['duration']:.2f} s"
-             f"{'  (edited)' if r['edited'] else ''}{'  (stale: ' + '; '.join(r['stale']) + ')' if r['stale'] else ''}"
-             for r in rows]
-    for u in ctx.store.doc.unopened:  # a project's records that could not open: kept, not loaded
-        rows.append({"name": u.name, "frames": None, "fps": None, "duration": None, "edited": None, "layers": None,
-                     "derived": None, "stale": [], "visible": False, "selected": False, "open": False,
-                     "reason": u.reason})
-        lines.append(f"  {u.name or '(unnamed)'}  not open, kept in the project ({u.reason}; reopen it when found)")
+    rows, lines = [], []
+    for x in ctx.store.listing():  # in the project's order, a record that could not open in its place
+        row, line = _list_row(ctx, x)
+        rows.append(row)
+        lines.append(line)
     return Reply(rows, "\n".join(lines) or "no motion is loaded")
+
+
+def _list_row(ctx, x) -> tuple[dict, str]:
+    """(``list``'s row, its line) of a motion, or of a project's record that could not open."""
+    from ..store.recipes import stale_reasons
+    if not hasattr(x, "motion"):  # kept, not loaded: the same keys, empty
+        return ({"name": x.name, "frames": None, "fps": None, "duration": None, "edited": None, "layers": None,
+                 "derived": None, "stale": [], "visible": False, "selected": False, "open": False, "reason": x.reason},
+                f"  {x.name or '(unnamed)'}  not open, kept in the project ({x.reason}; reopen it when found)")
+    m, stale = x.motion, stale_reasons(ctx.store, x.recipe)
+    row = {"name": x.name, "frames": m.n_frames, "fps": m.fps, "duration": round(m.duration, 4), "edited": x.edited,
+           "layers": len(x.edits), "derived": x.recipe is not None, "stale": stale, "visible": x.display.visible,
+           "selected": x.name == ctx.store.selected, "open": True, "reason": None}
+    # ">" the selected one (the Motions panel's "*" marks an edited one; here "(edited)" does)
+    line = (f"{'>' if row['selected'] else ' '} {x.name}  {m.n_frames} frames  {m.duration:.2f} s"
+            f"{'  (edited)' if x.edited else ''}{'  (stale: ' + '; '.join(stale) + ')' if stale else ''}")
+    return row, line
 
 
 @command("select", "select MOTION", "Select a motion (the one panels and edits act on).", "select 07_01.amc",
@@ -287,9 +304,11 @@ def cmd_speed(ctx, args):
     return f"speed {s:g}x"
 
 
-@command("loop", "loop on|off", "Loop the timeline (on: each motion repeats at its own end; off: it holds its last "
-         "frame and playback stops at the end).", "loop off")
+@command("loop", "loop [on|off]", "Loop the timeline (on: each motion repeats at its own end; off: it holds its last "
+         "frame and playback stops at the end); without an argument, say which.", "loop off")
 def cmd_loop(ctx, args):
+    if not args:
+        return Reply({"loop": bool(ctx.store.transport["loop"])}, f"loop {'on' if ctx.store.transport['loop'] else 'off'}")
     if len(args) != 1 or args[0] not in ("on", "off"):
         raise CommandError("expected on or off")
     ctx.store.transport["loop"] = args[0] == "on"

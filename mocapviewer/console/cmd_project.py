@@ -6,7 +6,7 @@ from ..io.atomic import OverwriteError
 from ..io.errors import quote
 from ..store import project as pj
 from ..store import recipes as rc
-from .cmd_core import path_arg, reopen_kept, source_args, store_sources
+from .cmd_core import NotItsFile, path_arg, reopen_kept, source_args, store_sources
 from .registry import CommandError, Reply, command, failed
 
 
@@ -100,10 +100,11 @@ def cmd_open_project(ctx, args):
                   "warnings": opened.warnings}, "\n".join(lines))
 
 
-@command("reopen", "reopen NAME [ASF AMC | AMC | FILE.bvh]",
+@command("reopen", "reopen NAME [ASF AMC | AMC | FILE.bvh [anyway]]",
          "Open again a project's motion that could not open (list shows it, 'not open'): from its own files once "
-         "they are back, or from the files given (the same take found elsewhere), with its edit layers, foot "
-         "plants and display as saved. Loading a file under that motion's name does the same.",
+         "they are back, or from the files given (the same take found elsewhere: the same content as saved, "
+         "unless 'anyway'), with its edit layers, foot plants and display as saved. Loading the same file under "
+         "that motion's name does the same.",
          "reopen 07_01.amc /data/moved/07.asf /data/moved/07_01.amc", mutates=True, complete=("motion", "file", "file"))
 def cmd_reopen(ctx, args):
     if not args:
@@ -112,4 +113,10 @@ def cmd_reopen(ctx, args):
     if u is None:
         kept = ", ".join(x.name for x in ctx.store.doc.unopened if x.name) or "none"
         raise CommandError(f"{quote(args[0])} is no motion of the project that could not open (those: {kept})")
-    return reopen_kept(ctx, u, source_args(ctx, args[1:]) if len(args) > 1 else None)
+    rest = args[1:]
+    anyway = bool(rest) and rest[-1] == "anyway"
+    rest = rest[:-1] if anyway else rest
+    try:
+        return reopen_kept(ctx, u, source_args(ctx, rest) if rest else None, anyway)
+    except NotItsFile as exc:
+        raise failed(str(exc)) from None

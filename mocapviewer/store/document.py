@@ -224,6 +224,14 @@ class MotionStore:
                 return cand
             k += 1
 
+    def listing(self) -> list:
+        """The motions (MotionEntry) and the kept records that could not open (Unopened), in
+        the project's order: each kept one in its place."""
+        out = list(self.doc.motions.values())
+        for u in sorted(self.doc.unopened, key=lambda u: u.index):
+            out.insert(min(u.index, len(out)), u)
+        return out
+
     def unopened_named(self, name: str):
         """The kept record of that name (a project's motion that could not open), or None."""
         return next((u for u in self.doc.unopened if u.name == name), None)

@@ -48,6 +48,11 @@ class ProjectError(ValueError):
     """A project file that cannot be read at all (the message names the file)."""
 
 
+class NotTheSavedFile(ProjectError):
+    """Files given for a kept motion that are not the ones saved with it (another kind, or
+    other content)."""
+
+
 @dataclass
 class Opened:
     doc: Document
@@ -180,10 +185,12 @@ def _rebased(record, old: str, new: str):
     return {**record, "source": src}
 
 
-def reopen(store, u: Unopened, files: dict | None = None) -> tuple[MotionEntry, list]:
+def reopen(store, u: Unopened, files: dict | None = None, anyway: bool = False) -> tuple[MotionEntry, list]:
     """(the entry, warnings) of a kept record opened again: from its own files (they are back)
     or from ``files`` ({"asf", "amc"} or {"bvh"}, absolute: the same take found elsewhere),
-    with its edits, plants and display as saved; ProjectError when it still cannot open."""
+    with its edits, plants and display as saved; ProjectError when it still cannot open,
+    NotTheSavedFile when ``files`` are of another kind or, unless ``anyway``, other content
+    than the files saved with it (their sha256)."""
     md = json.loads(u.record)
     where = u.name or "the motion"
     if files:
@@ -191,6 +198,14 @@ def reopen(store, u: Unopened, files: dict | None = None) -> tuple[MotionEntry, 
         if not isinstance(src, dict) or src.get("kind") not in ("file", "bvh"):
             raise ProjectError(f"{where}: only a motion read from files can be opened from others")
         kind = "bvh" if "bvh" in files else "file"
+        if kind != src["kind"]:
+            was = "a BVH file" if src["kind"] == "bvh" else "an ASF and an AMC"
+            raise NotTheSavedFile(f"{where} was read from {was}: give the same kind")
+        for key, path in files.items():
+            want = src.get(key, {}).get("sha256") if isinstance(src.get(key), dict) else None
+            if not anyway and isinstance(want, str) and sha256_of(path) != want:
+                raise NotTheSavedFile(f"{path} is not the {key.upper()} saved with {where} (its content differs): "
+                                      f"'reopen {where} FILES anyway' takes it in its place")
         refs = {k: {**(src.get(k) if isinstance(src.get(k), dict) else {}), "path": v} for k, v in files.items()}
         md = {**md, "source": {"kind": kind, **refs, "metres_per_unit": src.get("metres_per_unit")}}
         if md["source"]["metres_per_unit"] is None:
