@@ -135,3 +135,27 @@ def test_a_read_only_install_caches_the_kernels_in_the_user_folder(tmp_path):
     assert list((cache / "numba").rglob("*.nbi")), "no numba index in the user's cache folder"
     assert not list(tree.rglob("__pycache__"))
     assert runs[1][2] < 0.5 * runs[0][2]  # the second run loads, it does not compile again
+
+
+def test_the_compile_line_is_said_only_while_no_kernel_of_a_group_is_cached(tmp_path, capsys):
+    """A group's kernel that no run has called yet has no cache: the line must not come back at
+    every run for it (it did for the footskate group's pivot kernel)."""
+    from types import SimpleNamespace as NS
+    from mocapviewer.core import _jit
+    have = tmp_path / "index"
+    have.write_text("")
+
+    def disp(path):
+        return NS(_cache=NS(_cache_file=NS(_index_path=str(path))))
+    old = dict(_jit._state)
+    try:
+        _jit._state["announced"] = False
+        _jit.announce_compile(disp(have), disp(tmp_path / "never-called"))
+        assert capsys.readouterr().err == ""
+        _jit.announce_compile()
+        assert capsys.readouterr().err == ""
+        _jit.announce_compile(disp(tmp_path / "a"), disp(tmp_path / "b"))
+        assert "compiling the fast kernels" in capsys.readouterr().err
+    finally:
+        _jit._state.clear()
+        _jit._state.update(old)

@@ -129,9 +129,13 @@ def lazy_njit(namespace: dict, **options):
 
 
 def announce_compile(*dispatchers) -> None:
-    """One line on stderr when a kernel is not in numba's cache yet (it compiles now)."""
+    """One line on stderr when kernels are not in numba's cache yet (they compile now): none of
+    ``dispatchers`` is (a group's kernel that no run has called yet has no cache of its own,
+    and would make the line come back at every run)."""
+    if not dispatchers:
+        return
     try:
-        cached = all(os.path.exists(d._cache._cache_file._index_path) for d in dispatchers)
+        cached = any(os.path.exists(d._cache._cache_file._index_path) for d in dispatchers)
     except Exception:  # noqa: BLE001 - another numba: say nothing rather than guess
         return
     if not cached and not _state["announced"]:
