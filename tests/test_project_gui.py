@@ -358,3 +358,22 @@ def test_gui_scene_only_keeps_the_workspace_of_a_project(xdisplay, user_dirs, tm
     ws = json.loads(p1.read_text())["view"]["workspace"]
     assert ws["panels"] == ["Signal"] and [(c["motion"], c["joint"]) for c in ws["curves"]] == [("07_01.amc", "ltibia")]
     assert seen["panels"] == ["Foot plants"] and seen["curves"] == [("07_02.amc", "lfemur")], seen
+
+
+def test_a_signal_keeps_unsaved_work_for_the_next_start(user_dirs, tmp_path, monkeypatch):
+    """SIGTERM (a logout) or Ctrl+C closes the viewer with no one asked about unsaved work: it
+    is written to the recovery file and kept, where a normal exit removes that file."""
+    import json
+    from mocapviewer.app import ui_project
+    from mocapviewer.app.viewer import App
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    app = App([], remote=False, open_panels=False)
+    assert app.run(["load", A07, M1])["ok"] and app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
+    app.project_ui.clean_exit(signalled=True)
+    kept = json.loads(ui_project.recovery_path().read_text())
+    assert [m["name"] for m in kept["motions"]] == ["07_01.amc"] and kept["motions"][0]["edits"]
+    app.project_ui.clean_exit()  # a normal exit (the question answered, or nothing unsaved)
+    assert not ui_project.recovery_path().exists()
+    from mocapviewer.app import config
+    assert app.run(f"save_project {tmp_path / 'typed.mvproj'}")["ok"]  # typed in the console: a recent file too
+    assert config.load_recent()[0] == [str(tmp_path / "typed.mvproj")]

@@ -237,8 +237,14 @@ class ProjectUI:
                 imgui.close_current_popup()
             imgui.end_popup()
 
-    def clean_exit(self) -> None:
-        """At a normal exit: the recovery file goes (nothing is lost that the user kept)."""
+    def clean_exit(self, signalled: bool = False) -> None:
+        """At a normal exit: the recovery file goes (nothing is lost that the user kept).  At an
+        exit asked by a signal (SIGTERM at a logout, Ctrl+C: no one answered the unsaved-changes
+        question) unsaved work is written to it now and kept, for the next start to offer."""
+        if signalled and self.app.store.has_unsaved_work():
+            self.last_autosave, self.autosaved_doc = -1e18, None  # (due now)
+            self._autosave()
+            return
         try:
             recovery_path().unlink()
         except OSError:

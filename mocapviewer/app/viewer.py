@@ -132,6 +132,7 @@ class App:
         self._slow_dt = 0.0  # a decaying maximum of the frame time (double-click timing)
         self._timeline_s = 0.0  # the timeline's length at the last frame (advance: did it shrink?)
         self._panel_seen: dict = {}  # panel title -> the last frame its window was drawn
+        self.exit_signalled = False  # a signal asked the viewer to close (no one was asked about unsaved work)
         self.frames_drawn = 0
         self._root_paths = {}  # (id(motion), offset tuple) -> points
         self.view_rect = (0.0, 0.0, 1280.0, 800.0)  # the 3D view (the dockspace's central node), window pixels
@@ -184,6 +185,8 @@ class App:
                 self._popup_pending = True
         elif tok == "open_project":
             self._opened_project(res, typed=isinstance(line, str))
+        elif tok == "save_project" and res["ok"]:  # (typed too: the project just saved is a recent file)
+            self.recent = config.add_recent(res["result"]["path"])
         return res
 
     def _opened_project(self, res: dict, typed: bool) -> None:
@@ -476,7 +479,7 @@ class App:
             self.log(f"not an ASF, AMC, BVH or project file: {p}", error=True)
 
     def before_exit(self) -> None:
-        self.project_ui.clean_exit()
+        self.project_ui.clean_exit(signalled=self.exit_signalled)
         if self.scene_only is not None:  # the next start shows the windows "Scene only" hid
             self.toggle_scene_only()
         if self.remote is not None:
@@ -1138,6 +1141,7 @@ class App:
         rp = self.runner_params()
         if threading.current_thread() is threading.main_thread():
             def _quit(signum, frame):  # close cleanly (layout, settings, remote file) on Ctrl+C / SIGTERM
+                self.exit_signalled = True  # (unsaved work is kept for the next start: before_exit)
                 rp.app_shall_exit = True
             for sig in (signal.SIGINT, signal.SIGTERM):
                 try:
