@@ -522,3 +522,10 @@ def test_default_layout_leaves_the_scene_60_percent():
         assert dock_h * (1 - motions.ratio) >= 17 * 15  # Motions: 4 motions and their details
         side, _, bottom, beside_curves, strip = layout_splits(w, h, console_below=True)
         assert bottom.ratio * dock_h >= 12 * 16 + 60 and beside_curves.new_dock == "ConsoleBelowSpace"
+
+def test_undo_items_name_files_by_their_names():
+    pytest.importorskip("imgui_bundle")
+    from mocapviewer.app.ui_panels import _step_item
+    assert _step_item("Undo", 'load "/data/my takes/07.asf" /data/x/07_01.amc') == "Undo load 07.asf 07_01.amc"
+    assert _step_item("Redo", None) == "Redo"
+    assert len(_step_item("Undo", "band_gain " + "x" * 100)) == len("Undo ") + 48

@@ -535,10 +535,16 @@ def draw_keys_window(app) -> None:
 
 
 def _step_item(verb: str, label: str | None, width: int = 48) -> str:
-    """ "Undo band_gain 07_01.amc SPINE 2 2", shortened to ``width`` characters."""
+    """ "Undo band_gain 07_01.amc SPINE 2 2", files by their names ("load 07.asf 07_01.amc"),
+    shortened to ``width`` characters."""
     if not label:
         return verb
-    label = display(label)
+    from ..console.registry import split_line
+    try:
+        words = split_line(label)
+    except Exception:  # (a label that does not split as a command line: as it is)
+        words = [label]
+    label = display(" ".join(Path(w).name if os.sep in w else w for w in words))
     return f"{verb} {label if len(label) <= width else label[:width - 3] + '...'}"
 
 
