@@ -154,4 +154,6 @@ def test_problems_of_a_project_that_opened_are_warnings(saved, tmp_path):
     assert run.returncode == 0 and run.stderr == "", run
     lines = run.stdout.splitlines()
     assert lines[0].startswith("opened w.mvproj: 1 motion(s)") and lines[1].startswith("warning: w.mvproj: motion 0 (a)")
-    assert "mix" in lines[2] and not [x for x in lines if x.startswith("error")]
+    # the motion that opened, and the one that did not in its place (first), said why
+    assert any("mix" in x for x in lines[2:]) and not [x for x in lines if x.startswith("error")]
+    assert any(x.startswith("  a  not open") and "(edit 0: expected" in x for x in lines[2:]), lines

@@ -563,7 +563,7 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept:
             e, w, stale = _motion(md, folder, where, store.new_token())
         except ProjectError as exc:
             errors.append(str(exc))
-            why = str(exc).removeprefix(f"{where}: ")  # (said of the motion, not of this project file)
+            why = str(exc).removeprefix(where).lstrip(":, ")  # (said of the motion, not of this project file)
             try:  # (a record holding NaN cannot be written back: the error above has said it)
                 kept.append(Unopened(name, json.dumps(md, allow_nan=False), why, folder, k))
             except (TypeError, ValueError):
