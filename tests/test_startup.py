@@ -139,7 +139,7 @@ def test_a_read_only_install_caches_the_kernels_in_the_user_folder(tmp_path):
 
 def test_the_compile_line_is_said_only_while_no_kernel_of_a_group_is_cached(tmp_path, capsys):
     """A group's kernel that no run has called yet has no cache: the line must not come back at
-    every run for it (it did for the footskate group's pivot kernel)."""
+    every run for it."""
     from types import SimpleNamespace as NS
     from mocapviewer.core import _jit
     have = tmp_path / "index"

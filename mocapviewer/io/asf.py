@@ -168,6 +168,29 @@ def parse_asf(text: str, path: str = "<asf>") -> tuple[Skeleton, list[ParseWarni
     return skel, warnings
 
 
+def _read_limits(path, bno: int, body: str, lines, bone: dict, warnings: list) -> np.ndarray:
+    """A bone's ``limits``: one (lo hi) pair per dof, over this line and the next ones; a pair
+    that runs high to low (a hand edit's typo: the range meant is clear) read the right way
+    round, with a warning naming its line."""
+    want = len(bone["dofs"])
+    pairs = _limit_pairs(path, bno, body)
+    at = [bno] * len(pairs)  # the line of each pair
+    while len(pairs) < want and lines.peek()[1] is not None and lines.peek()[1].lstrip(" \t").startswith("("):
+        lno, lline = lines.next()
+        more = _limit_pairs(path, lno, lline)
+        pairs.extend(more)
+        at += [lno] * len(more)
+    if len(pairs) != want:
+        raise ParseError(path, bno, f"expected {want} limit pairs (one per dof), found {len(pairs)}")
+    lim = np.array(pairs, float).reshape(-1, 2)
+    for r in np.flatnonzero(lim[:, 0] > lim[:, 1]):
+        lo, hi = lim[r]
+        warnings.append(ParseWarning(path, at[r], f"limits ({lo:g} {hi:g}) of {bone['name'] or 'this bone'} "
+                                                  f"{bone['dofs'][r]} run high to low: read as ({hi:g} {lo:g})"))
+        lim[r] = hi, lo
+    return lim
+
+
 def _parse_bonedata(path, lines, bones, warnings):
     while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
         no, line = lines.next()
@@ -215,25 +238,7 @@ def _parse_bonedata(path, lines, bones, warnings):
                     raise ParseError(path, bno, "a dof is listed twice")
                 bone["dofs"] = dofs
             elif k == "limits":
-                body = bline[len(toks[0]):]
-                # limits can run over several lines: one (lo hi) pair per dof
-                want = len(bone["dofs"])
-                pairs = _limit_pairs(path, bno, body)
-                at = [bno] * len(pairs)  # the line of each pair
-                while len(pairs) < want and lines.peek()[1] is not None and lines.peek()[1].lstrip(" \t").startswith("("):
-                    lno, lline = lines.next()
-                    more = _limit_pairs(path, lno, lline)
-                    pairs.extend(more)
-                    at += [lno] * len(more)
-                if len(pairs) != want:
-                    raise ParseError(path, bno, f"expected {want} limit pairs (one per dof), found {len(pairs)}")
-                lim = np.array(pairs, float).reshape(-1, 2)
-                for r in np.flatnonzero(lim[:, 0] > lim[:, 1]):  # a hand edit's typo: the range meant is clear
-                    lo, hi = lim[r]
-                    warnings.append(ParseWarning(path, at[r], f"limits ({lo:g} {hi:g}) of {bone['name'] or 'this bone'} "
-                                                            f"{bone['dofs'][r]} run high to low: read as ({hi:g} {lo:g})"))
-                    lim[r] = hi, lo
-                bone["limits"] = lim
+                bone["limits"] = _read_limits(path, bno, bline[len(toks[0]):], lines, bone, warnings)
             else:
                 bone["extra"][toks[0]] = " ".join(toks[1:])
         for f in ("name", "direction", "length"):
