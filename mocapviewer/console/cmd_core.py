@@ -48,12 +48,13 @@ def cmd_load(ctx: Context, args):
     args, name = split_as(args)
     files = source_args(ctx, args)
     path = files.get("bvh") or files["amc"]
+    from ..store.project import NotTheSavedFile
     kept = ctx.store.unopened_named(name or display(Path(path).name))
     note = None
     if kept is not None:  # the project's motion of that name, found: it opens with its edits
         try:
             return reopen_kept(ctx, kept, files)
-        except NotItsFile as exc:  # another take of that name: loaded beside it
+        except NotTheSavedFile as exc:  # another take of that name: loaded beside it
             note = f"not the project's {kept.name}: {exc}"
     try:
         if "bvh" in files:
@@ -89,19 +90,15 @@ def source_args(ctx: Context, args) -> dict:
     return {"asf": os.path.abspath(asf), "amc": os.path.abspath(amc)}
 
 
-class NotItsFile(Exception):
-    """reopen_kept: the files given are not the kept motion's (``store.project.NotTheSavedFile``)."""
-
-
 def reopen_kept(ctx: Context, u, files: dict | None = None, anyway: bool = False) -> Reply:
     """Open again a project's motion that could not open (``store.project.reopen``): from its
-    own files, or from ``files``; in its place, with its edits, plants and display.  NotItsFile
-    when the files are not the ones saved with it."""
+    own files, or from ``files``; in its place, with its edits, plants and display.
+    ``store.project.NotTheSavedFile`` when the files are not the ones saved with it."""
     from ..store import project as pj
     try:
         entry, warns = pj.reopen(ctx.store, u, files, anyway)
-    except pj.NotTheSavedFile as exc:
-        raise NotItsFile(str(exc)) from None
+    except pj.NotTheSavedFile:
+        raise
     except pj.ProjectError as exc:
         raise failed(f"{exc} (it stays kept: open its file from where it is now, or reopen {u.name} FILES)") from None
     ctx.store.reopen_unopened(u, entry)

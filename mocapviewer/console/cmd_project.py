@@ -6,7 +6,7 @@ from ..io.atomic import OverwriteError
 from ..io.errors import quote
 from ..store import project as pj
 from ..store import recipes as rc
-from .cmd_core import NotItsFile, path_arg, reopen_kept, source_args, store_sources
+from .cmd_core import path_arg, reopen_kept, source_args, store_sources
 from .registry import CommandError, Reply, command, failed
 
 
@@ -118,5 +118,5 @@ def cmd_reopen(ctx, args):
     rest = rest[:-1] if anyway else rest
     try:
         return reopen_kept(ctx, u, source_args(ctx, rest) if rest else None, anyway)
-    except NotItsFile as exc:
+    except pj.NotTheSavedFile as exc:
         raise failed(str(exc)) from None

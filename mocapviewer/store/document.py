@@ -24,7 +24,7 @@ from typing import Any, Callable
 from ..core.motion import Motion
 from .edits import Edit
 from .entry import (AveragedEntry, Display, Document, FootplantNotes, GraphRecord, MotionEntry, Recipe,
-                    SourceFiles)
+                    SourceFiles, in_place)
 
 log = logging.getLogger(__name__)
 
@@ -227,10 +227,7 @@ class MotionStore:
     def listing(self) -> list:
         """The motions (MotionEntry) and the kept records that could not open (Unopened), in
         the project's order: each kept one in its place."""
-        out = list(self.doc.motions.values())
-        for u in sorted(self.doc.unopened, key=lambda u: u.index):
-            out.insert(min(u.index, len(out)), u)
-        return out
+        return in_place(self.doc.motions.values(), self.doc.unopened)
 
     def unopened_named(self, name: str):
         """The kept record of that name (a project's motion that could not open), or None."""

@@ -181,6 +181,15 @@ class Unopened:
     index: int = 0  # its place among the project's motions (saved back there)
 
 
+def in_place(motions, unopened) -> list:
+    """``motions`` (a list) with the kept ``unopened`` records put back in their places: the
+    project's order (what ``list`` shows and a save writes)."""
+    out = list(motions)
+    for u in sorted(unopened, key=lambda u: u.index):
+        out.insert(min(u.index, len(out)), u)
+    return out
+
+
 @dataclass(frozen=True)
 class Document:
     """The whole undoable document: replaced, never changed."""

@@ -130,17 +130,17 @@ def plants_at(entry: MotionEntry, index: int) -> tuple:
 
 def source_frames(entry: MotionEntry):
     """The frame of the source (fractional) each frame of the current motion shows, through
-    the layers that re-time it (a ``speed`` path edit); None when none does."""
-    ev = evaluate(entry)
-    maps = [s.source_u for s in ev.steps if s.active and s.source_u is not None]
+    the layers that re-time it (a ``speed`` path edit); None when none does.  Cached whole (the
+    DOF curve windows ask every frame)."""
+    return EVALUATIONS.get((entry, "source_frames"), lambda: _composed(
+        [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]))
+
+
+def _composed(maps):
+    """Output frame -> source frame through re-timing maps in stack order (each maps its
+    layer's output frames onto its input's); None for no map."""
     if not maps:
         return None
-    return EVALUATIONS.get((entry, "source_frames"), lambda: _composed(maps))
-
-
-def _composed(maps) -> np.ndarray:
-    """Output frame -> source frame through re-timing maps in stack order (each maps its
-    layer's output frames onto its input's)."""
     u = np.asarray(maps[-1], dtype=np.float64)
     for prev in reversed(maps[:-1]):
         u = np.interp(u, np.arange(len(prev), dtype=np.float64), prev)

@@ -34,7 +34,7 @@ from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
 from ..core.bodyparts import PLANT_PARTS
 from . import edits as ed
-from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, freeze_plants
+from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, freeze_plants, in_place
 from .recipes import stale_reasons, tokens
 
 FORMAT = "mocapviewer-project"
@@ -158,16 +158,10 @@ def to_json(store, path: str) -> dict:
                   "selected": doc.selected, "settings": dict(doc.settings), "color_counter": doc.color_counter,
                   "graph_walks": doc.graph_walks,
                   "view": {**store.view, "transport": {k: store.transport[k] for k in ("time", "speed", "loop")}}})
-    # the records that could not open, as they were read (not through _plain: written back, not re-checked)
-    out["motions"] = _with_kept(out["motions"], doc, folder)
-    return out
-
-
-def _with_kept(motions: list, doc: Document, folder: str) -> list:
-    """The open motions' records with the kept ones (that could not open) back in their places."""
-    out = list(motions)
-    for u in sorted(doc.unopened, key=lambda u: u.index):
-        out.insert(min(u.index, len(out)), _rebased(json.loads(u.record), u.folder, folder))
+    # the records that could not open in their places, as they were read (not through _plain:
+    # written back, not re-checked)
+    out["motions"] = [_rebased(json.loads(x.record), x.folder, folder) if isinstance(x, Unopened) else x
+                      for x in in_place(out["motions"], doc.unopened)]
     return out
 
 
