@@ -387,6 +387,9 @@ def naive_read(coarse, H, VY, HS, SM, sp, params, n, fps, mpu):
                         while f <= hi and H[f"{side}_toe"][f] <= lift and HS[f"{side}_toe"][f] < HS["root"][f]:
                             res["drag"][f] = True
                             f += 1
+                        if f == n - 1 and f <= hi:  # off at the clip's last frame only: the clip cuts it
+                            res["drag"][f] = True
+                            f += 1
                         if f - 1 > to:
                             to = None if f - 1 == n - 1 else f - 1
                     if w == "toe" and first:

@@ -102,9 +102,6 @@ MISSED_TARGETS = {
                     "between, the detector within 9 of c)",
     "137_16": "2.76 frames (target 3) but 1 extra interval: the right heel hovering 1.3-1.7 cm over the floor "
               "at 677-684, in the stagger both labellers see with no foot down; toe strike 3.64, ball off 14.5",
-    "49_04": "1.48 frames (run target 3; every event kind within 1.8), but one extra toe off: after the leap's "
-             "landing the right toe's drag ends at 243, where the ball is 5.0 mm up, and labeller l keeps the "
-             "toe down to the labelled segment's end (244)",
     "135_06": "2.78 frames over the intervals (stylized target 3; 4.50 before a heel landing high over its "
               "ball waited to come down: the hover at 546-562 is no longer a strike, 571 for m's 572), but per "
               "event kind toe strike 6.25 and heel off 3.60 over labeller m's frames 430-780 of a kata, and "
@@ -780,17 +777,19 @@ def test_a_ball_still_sliding_after_its_toe_off_has_not_planted_again():
     readings and the ball slides on at 0.4 m/s, low; a frame at the ball's level while it
     still slides is no new contact (a tap needs the point to come back down and hold): no
     one-frame toe plant at 240, no extra step.  It is a drag (on the floor, slower than the
-    body: 240-243, where the ball is 5 mm up), carried by the same contact.  The naive
-    per-frame reference agrees."""
+    body, 240 on), carried by the same contact; it is still down at 244, the last frame
+    that moves (the ball 5 mm up there only: one frame over ``lift`` at the clip's last is no
+    end seen), so the plant goes on over the copies of that pose and the step has no toe off,
+    as labeller l reads it.  The naive per-frame reference agrees."""
     import importlib.util
     spec = importlib.util.spec_from_file_location("bench_footplants", ROOT / "benchmarks" / "bench_footplants.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     m = mocapviewer.load(shared_file("cmu/49/49.asf"), shared_file("cmu/49/49_04.amc"))
     d = fp.detect_footplants(m, "threshold")
-    assert d["right_toe"][-1] == [228, 243] and d["right_drag"] == [[240, 243]], (d["right_toe"], d["right_drag"])
+    assert d["right_toe"][-1] == [228, 250] and d["right_drag"] == [[240, 250]], (d["right_toe"], d["right_drag"])
     assert [st["toe_strike"] for st in d["steps"]["right"]] == [18, 101, 228]
-    assert d["steps"]["right"][-1]["toe_off"] == 243
+    assert d["steps"]["right"][-1]["toe_off"] is None
     moving = m.with_channels(m.channels[:245])  # without its copies of frame 244 (the reference reads every frame)
     assert bench.naive_threshold(moving)["right_toe"] == fp.detect_footplants(moving, "threshold")["right_toe"]
 

@@ -980,6 +980,8 @@ def _drag(sig, side: str, rd: _Reading, to: int, hi: int, drag: np.ndarray) -> i
     a = to + 1
     on = (sig.height[f"{side}_toe"][a:hi + 1] <= rd.lift) & (_horizontal_speed(sig, f"{side}_toe")[a:hi + 1] < body[a:hi + 1])
     k = _first(~on)
+    if a + k == n - 1:  # off at the clip's last frame only: one frame is no end seen, the clip cuts it
+        k = -1
     end = hi if k < 0 else a + k - 1
     drag[a:end + 1] = True
     return None if end == n - 1 else end
