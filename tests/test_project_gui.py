@@ -318,6 +318,26 @@ def test_a_project_s_workspace_is_read_with_care():
     assert app.scene_only["curves"] == made and [c.open for c in made] == [False]
 
 
+def test_a_new_curve_window_takes_the_lowest_free_number():
+    """DOF curve windows are numbered 1, 2, ... with the lowest number no open window has (nor
+    one Scene only hid): a project opened over windows 1-3 shows its own as 1, 2, not 4, 5."""
+    import types
+    from mocapviewer.app.ui_curves import CurveWindow
+    from mocapviewer.app.viewer import App
+    app = types.SimpleNamespace(curves=[], scene_only=None, _unplaced=set(), _focus_next={})
+
+    def new():
+        return App.new_curve_window(app, None, "root").id
+    assert [new(), new(), new()] == [1, 2, 3]
+    app.curves[1].open = False
+    assert new() == 2 and app.curves[-1].title.startswith("DOF curves 2###")
+    for cw in app.curves:  # a project's workspace closes the open windows first
+        cw.open = False
+    assert [new(), new()] == [1, 2]
+    app.curves, app.scene_only = [], {"curves": [CurveWindow(1), CurveWindow(3)]}
+    assert [new(), new()] == [2, 4]
+
+
 def test_gui_scene_only_keeps_the_workspace_of_a_project(xdisplay, user_dirs, tmp_path):
     """Scene only is a passing view: a project saved under it keeps the windows it hid, and one
     opened under it shows its own windows (not the old document's) when Scene only ends."""

@@ -99,7 +99,6 @@ class App:
         self.mono_font = None  # the console's monospace font (loaded with the default one)
         self.recent = config.load_recent()
         self.curves: list[CurveWindow] = []
-        self._next_curve = 1
         self._unplaced: set[int] = set()  # curve windows not shown yet: they open beside the last one
         self._curve_nodes: list = []  # the dock nodes their splits made (removed once none is open)
         self.renderer: SceneRenderer | None = None
@@ -1066,8 +1065,11 @@ class App:
         return cw
 
     def new_curve_window(self, motion: str | None = None, joint: str | None = None) -> CurveWindow:
-        cw = CurveWindow(self._next_curve, motion, joint or "root")
-        self._next_curve += 1
+        """A new DOF curve window, numbered with the lowest number no open window (nor one that
+        Scene only hid) has: a project's windows are 1, 2, ... again, as a fresh start's."""
+        taken = {c.id for c in self.curves if c.open}
+        taken |= {c.id for c in (self.scene_only or {}).get("curves", ())}
+        cw = CurveWindow(next(k for k in range(1, len(taken) + 2) if k not in taken), motion, joint or "root")
         self.curves.append(cw)
         self._unplaced.add(cw.id)
         self._focus_next[cw.title] = FOCUS_FRAMES
