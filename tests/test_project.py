@@ -286,6 +286,34 @@ def test_a_changed_source_opens_with_a_warning(work):
     assert "07_02.amc" in c2.store.motions
 
 
+@pytest.mark.parametrize("how", ["another take copied over it", "the edited motion saved over it"])
+def test_a_source_changed_after_it_was_read_is_said_at_the_save_and_at_the_open(work, how):
+    """The project records a source as it was read, not as it is when the project is saved: a
+    file replaced on disk in between (another take copied over it; the edited motion saved over
+    its own source, whose edits would apply twice) is said at the save, and the project's open
+    says the file differs, where the project saved after the change had recorded the new file
+    and opened it silently with the edits on it."""
+    c, folder = work
+    read = (folder / "07_01.amc").read_bytes()
+    if how == "another take copied over it":
+        shutil.copyfile(folder / "07_02.amc", folder / "07_01.amc")
+    else:
+        ok(c, "save 07_01.amc 07_01.amc overwrite")
+    assert (folder / "07_01.amc").read_bytes() != read
+    r = ok(c, "save_project p.mvproj")
+    assert len(r["warnings"]) == 1 and str(folder / "07_01.amc") in r["warnings"][0], r["warnings"]
+    refs = [m["source"] for m in json.loads((folder / "p.mvproj").read_text())["motions"] if m["name"] == "07_01.amc"]
+    import hashlib
+    assert refs[0]["amc"]["sha256"] == hashlib.sha256(read).hexdigest() and refs[0]["amc"]["size"] == len(read)
+    r = ok(Context(MotionStore()), f"open_project {folder / 'p.mvproj'}")
+    assert [w for w in r["warnings"] if "07_01.amc" in w and "changed since the motion was read" in w], r["warnings"]
+    assert ok(c, "save_project p.mvproj")["warnings"]  # said at every save while the file differs
+    (folder / "again").mkdir()
+    c3 = context_in(folder / "again")
+    ok(c3, f"load {folder / '07.asf'} {folder / '07_02.amc'}")
+    assert ok(c3, "save_project q.mvproj")["warnings"] == []  # (a file unchanged since it was read: nothing)
+
+
 @pytest.mark.parametrize("edit,words", [
     (lambda d: d.update(schema=2), "newer mocapviewer"),
     (lambda d: d.update(format="something"), "not a mocapviewer project"),

@@ -30,8 +30,9 @@ def cmd_save_project(ctx, args):
         path = ctx.store.project_path
     else:
         raise CommandError("this document has no project file yet: give PATH.mvproj")
+    changed = []
     try:
-        pj.save_project(ctx.store, path, protect=store_sources(ctx))
+        pj.save_project(ctx.store, path, protect=store_sources(ctx), changed=changed)
     except (OverwriteError, OSError, pj.ProjectError) as exc:
         raise failed(str(exc)) from None
     ctx.store.mark_saved(path)
@@ -41,7 +42,11 @@ def cmd_save_project(ctx, args):
     if kept:
         text += (f"\nkept {len(kept)} motion(s) that could not open, as they were: "
                  + ", ".join(u.name or "(unnamed)" for u in kept) + " (reopen NAME [FILES] when found)")
-    return Reply({"path": path, "motions": n, "kept": [u.name for u in kept]}, text)
+    warnings = [f"{f} has changed on disk since it was read: the project records it as it was read, and opening "
+                f"the project will say it differs (its motions' edits would apply to the file as it is now)"
+                for f in dict.fromkeys(changed)]
+    text += "".join(f"\nwarning: {w}" for w in warnings)
+    return Reply({"path": path, "motions": n, "kept": [u.name for u in kept], "warnings": warnings}, text)
 
 
 def open_into(store, path: str) -> pj.Opened:

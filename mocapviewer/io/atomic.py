@@ -1,6 +1,7 @@
 """Atomic file writing: write to a temporary file beside the target, then rename over it."""
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from pathlib import Path
@@ -109,3 +110,12 @@ def _write(path: Path, target: Path, data: bytes) -> None:
         except OSError:
             pass
         raise
+
+
+def sha256_of(path) -> str:
+    """The hex sha256 of a file's bytes (read in blocks)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()

@@ -9,12 +9,14 @@ motion, the recipe that made it.  Changing any of these makes a new entry
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
 from ..core.bodyparts import PLANT_PARTS
 from ..core.motion import Motion
+from ..io.atomic import sha256_of
 from .plants import freeze_plants, thaw_plants  # noqa: F401 (re-exported)
 
 
@@ -75,11 +77,30 @@ class Recipe:
 
 @dataclass(frozen=True)
 class SourceFiles:
-    """The files a motion was read from (absolute paths) and their size and sha256 when the
-    project last checked them."""
+    """The files a motion was read from (absolute paths) and, taken when this record is made
+    (as the files are read), their size and sha256: a project records the files as they were
+    read, so a file changed on disk afterwards is told apart (``store/project.py``)."""
     asf: str | None = None
     amc: str | None = None
     bvh: str | None = None
+    digests: tuple = ()  # ((path, size, sha256), ...)
+
+    def __post_init__(self):
+        if not self.digests:
+            object.__setattr__(self, "digests", tuple(d for d in map(_digest, (self.asf, self.amc, self.bvh)) if d))
+
+    def digest(self, path: str) -> tuple | None:
+        """(size, sha256) of ``path`` as it was read, or None (not read, or unreadable then)."""
+        return next(((size, sha) for p, size, sha in self.digests if p == path), None)
+
+
+def _digest(path: str | None) -> tuple | None:
+    if not path:
+        return None
+    try:
+        return path, os.path.getsize(path), sha256_of(path)
+    except OSError:
+        return None
 
 
 @dataclass(frozen=True, eq=False)  # identity: caches key on the entry object

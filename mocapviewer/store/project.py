@@ -28,7 +28,7 @@ from ..core.motion import Motion
 from ..io.loader import load as load_motion
 from ..editing import averaging as avgm
 from ..io.asf import read_asf
-from ..io.atomic import atomic_write_text
+from ..io.atomic import atomic_write_text, sha256_of
 from ..io.errors import ParseError
 from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
@@ -63,22 +63,25 @@ class Opened:
 
 
 # ------------------------------------------------------------------ writing
-def sha256_of(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def _file_ref(path: str | None, folder: str) -> dict | None:
+def _file_ref(path: str | None, folder: str, files: SourceFiles | None = None, changed: list | None = None) -> dict | None:
+    """A source file's reference: its path relative to ``folder``, and its size and sha256
+    as it was read (``files``' record of it; as it is now where none was recorded).  A file that
+    is not what was read any more is named in ``changed``: the project describes the motion
+    as it was read, and opening it will say the file differs."""
     if not path:
         return None
     ref = {"path": os.path.relpath(path, folder)}
     try:
-        ref.update(size=os.path.getsize(path), sha256=sha256_of(path))
+        now = (os.path.getsize(path), sha256_of(path))
     except OSError:
-        pass  # gone since it was loaded: the reference still names it
+        now = None  # gone since it was loaded: the reference still names it
+    read = files.digest(path) if files is not None else None
+    if read is not None:
+        ref.update(size=read[0], sha256=read[1])
+        if now != read and changed is not None:
+            changed.append(path)
+    elif now is not None:
+        ref.update(size=now[0], sha256=now[1])
     return ref
 
 
@@ -115,13 +118,14 @@ def _channels_json(m: Motion) -> dict:
             "data": base64.b64encode(raw).decode("ascii")}
 
 
-def _motion_json(store, e: MotionEntry, folder: str) -> dict:
+def _motion_json(store, e: MotionEntry, folder: str, changed: list | None = None) -> dict:
     if e.recipe is None and e.files.bvh:
-        src = {"kind": "bvh", "bvh": _file_ref(e.files.bvh, folder)}
+        src = {"kind": "bvh", "bvh": _file_ref(e.files.bvh, folder, e.files, changed)}
     elif e.recipe is None:
-        src = {"kind": "file", "asf": _file_ref(e.files.asf, folder), "amc": _file_ref(e.files.amc, folder)}
+        src = {"kind": "file", "asf": _file_ref(e.files.asf, folder, e.files, changed),
+               "amc": _file_ref(e.files.amc, folder, e.files, changed)}
     else:
-        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), **_skeleton_json(e, folder),
+        src = {"kind": "derived", "recipe": _recipe_json(store, e.recipe), **_skeleton_json(e, folder, changed),
                "fps": e.source.fps, "channels": _channels_json(e.source)}
     src["metres_per_unit"] = e.source.skeleton.metres_per_unit
     n = e.plants
@@ -135,25 +139,27 @@ def _motion_json(store, e: MotionEntry, folder: str) -> dict:
             "info": _plain(e.info or {})}
 
 
-def _skeleton_json(e: MotionEntry, folder: str) -> dict:
+def _skeleton_json(e: MotionEntry, folder: str, changed: list | None = None) -> dict:
     """Where a derived motion's skeleton is read from: its target's ASF, or the BVH file a
     BVH-born skeleton was parsed from (derived motions record no BVH file of their own)."""
     if e.files.asf:
-        return {"asf": _file_ref(e.files.asf, folder)}
+        return {"asf": _file_ref(e.files.asf, folder, e.files, changed)}
     from ..io.bvh import bvh_layout
     sk = e.source.skeleton
     bvh = e.files.bvh or (os.path.abspath(sk.source) if sk.source and bvh_layout(sk) is not None else None)
     return {"bvh": _file_ref(bvh, folder)}
 
 
-def to_json(store, path: str) -> dict:
+def to_json(store, path: str, changed: list | None = None) -> dict:
+    """The project file's JSON for the store's document saved at ``path``; the source files
+    that are not what their motions were read from any more go into ``changed``."""
     folder = os.path.dirname(os.path.abspath(path))
     doc = store.doc
     averaged = [{"id": a.id, "name": a.name, "source": a.source, "recipe": _recipe_json(store, a.recipe),
                  "data": a.data.with_name(a.name).to_text()} for a in doc.averaged.values()]
     graph = None if doc.graph is None else {"recipe": _recipe_json(store, doc.graph.recipe)}
     out = _plain({"format": FORMAT, "schema": SCHEMA,
-                  "motions": [_motion_json(store, e, folder) for e in doc.motions.values()],
+                  "motions": [_motion_json(store, e, folder, changed) for e in doc.motions.values()],
                   "averaged": averaged, "next_averaged_id": doc.next_averaged_id, "graph": graph,
                   "selected": doc.selected, "settings": dict(doc.settings), "color_counter": doc.color_counter,
                   "graph_walks": doc.graph_walks,
@@ -208,9 +214,10 @@ def reopen(store, u: Unopened, files: dict | None = None, anyway: bool = False) 
     return e, warns
 
 
-def save_project(store, path: str, *, protect=()) -> str:
-    """Write the document to ``path`` atomically (never over a source file)."""
-    text = json.dumps(to_json(store, path), indent=1, allow_nan=False)
+def save_project(store, path: str, *, protect=(), changed: list | None = None) -> str:
+    """Write the document to ``path`` atomically (never over a source file); ``changed``: as
+    ``to_json``."""
+    text = json.dumps(to_json(store, path, changed), indent=1, allow_nan=False)
     atomic_write_text(path, text + "\n", protect=protect)
     return path
 
@@ -257,7 +264,8 @@ def _source_path(ref, folder: str, what: str, where: str) -> tuple[str, str | No
     warn = None
     want = ref.get("sha256")
     if isinstance(want, str) and sha256_of(p) != want:
-        warn = f"{where}: its {what} {p} has changed since the project was saved (sha256 differs)"
+        warn = (f"{where}: its {what} {p} has changed since the motion was read from it (sha256 differs): "
+                f"its edits apply to the file as it is now")
     return p, warn
 
 
