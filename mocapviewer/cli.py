@@ -76,7 +76,9 @@ def _sources(files: list[str]) -> dict:
     raise CliError(f"expected ASF AMC, an AMC beside SUBJECT.asf, or FILE.bvh; found {' '.join(files)[:120]!r}")
 
 
-def _load(files, fps=None):
+def _load(files, fps=None, say_warnings: bool = True):
+    """The motion of a subcommand's files; what the reader repaired (a cut last frame, bones
+    missing in a frame...) said on stderr, one line each (``info`` shows it itself)."""
     from .io.loader import load
     src = _sources(files)
     if "bvh" in src:
@@ -84,6 +86,9 @@ def _load(files, fps=None):
         m = load_bvh(src["bvh"])
     else:
         m = load(src["asf"], src["amc"])
+    if say_warnings:
+        for w in m.warnings:
+            print(f"warning: {w}", file=sys.stderr)
     if fps is None:
         return m
     _check_fps(fps)
@@ -99,7 +104,7 @@ def _check_fps(fps: float | None) -> None:
 def cmd_info(a) -> int:
     from .core.units import unit_name
     from .io.bvh import bvh_layout
-    m = _load(a.motion, a.fps)
+    m = _load(a.motion, a.fps, say_warnings=False)
     s = m.summary()
     guessed = bvh_layout(m.skeleton) is not None  # a BVH states no unit: core.units guessed it
     s["units"]["guessed"] = guessed
@@ -173,8 +178,6 @@ def _one_command(files, commands: list[list[str]], fps=None):
     from .store import MotionStore, SourceFiles
     ctx = Context(MotionStore())
     m = _load(files, fps)
-    for w in m.warnings:  # what the reader repaired (a truncated last frame...): said, on stderr
-        print(f"warning: {w}", file=sys.stderr)
     name = ctx.store.add_motion(m, Path(files[-1]).name, files=SourceFiles(**_sources(files))).name
     result = None
     for argv in commands:

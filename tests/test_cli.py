@@ -39,10 +39,13 @@ def test_info_reports_warnings():
     assert rc == 0 and any("ltoes" in w for w in json.loads(out)["warnings"])
 
 
-def test_footplants_and_period_say_what_the_reader_repaired():
-    """A truncated last frame (07_12's ``ltoes`` line is missing) is said on stderr by the
-    commands that load a motion to analyse it, as ``info`` says it; stdout stays the answer."""
-    for args in (("footplants", A07, str(DATA / "07_12.amc"), "--json"), ("period", A07, str(DATA / "07_12.amc"))):
+def test_every_subcommand_says_what_the_reader_repaired(tmp_path):
+    """A truncated last frame (07_12's ``ltoes`` line is missing) is said on stderr by every
+    command that loads a motion (convert and positions said nothing: a damaged file converted
+    silently), as ``info`` says it; stdout stays the answer."""
+    out_bvh = str(tmp_path / "o.bvh")
+    for args in (("footplants", A07, str(DATA / "07_12.amc"), "--json"), ("period", A07, str(DATA / "07_12.amc")),
+                 ("convert", A07, str(DATA / "07_12.amc"), out_bvh), ("positions", A07, str(DATA / "07_12.amc"), "--frame", "3")):
         rc, out, err = cli(*args)
         assert rc == 0, err
         assert "warning:" in err and "07_12.amc" in err and "ltoes" in err, err
