@@ -440,6 +440,24 @@ def test_amc_cut_in_its_last_line_loads_its_complete_frames(tmp_path):
     assert b.data.shape[0] == 315 and any("last frame cut" in str(x) for x in b.warnings)
 
 
+def test_amc_cut_after_a_frame_number_drops_that_empty_frame(tmp_path):
+    """A file that ends after a frame's number, before any of its bone lines (cut there), had
+    that frame made up from the one before ("bones missing, previous values kept" for every
+    bone); it holds no value, so it is dropped and said as a cut last frame, at its line."""
+    full, _ = read_amc(write(tmp_path, "full.amc", AMC6), SKEL)
+    for tail in (b"7\n", b"7", b"7\n\n# the end\n"):
+        ch, w = read_amc(write(tmp_path, "cut.amc", AMC6 + tail), SKEL)
+        assert ch.shape[0] == 6 and np.array_equal(ch, full), tail
+        cut = [x for x in w if "last frame cut" in str(x)]
+        assert len(cut) == 1 and "ends after its frame number" in str(cut[0]) and "file frame 7" in str(cut[0]), w
+        assert cut[0].line == AMC6.count(b"\n") + 1 and not any("missing" in str(x) for x in w), w
+    # a frame with no bone line inside the file is no cut: its bones keep the previous values, said
+    k = AMC_LINES.index(b"3")  # frame 3's number; its 29 bone lines follow
+    mid = b"\n".join(AMC_LINES[:k + 1] + AMC_LINES[k + 30:]) + b"\n"
+    ch, w = read_amc(write(tmp_path, "mid.amc", mid), SKEL)
+    assert ch.shape[0] == 6 and np.array_equal(ch[2], ch[1]) and any("bones missing" in str(x) for x in w), w
+
+
 # ------------------------------------------------------------------ remote
 @pytest.fixture
 def remote_server(tmp_path, monkeypatch):

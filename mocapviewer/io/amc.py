@@ -293,6 +293,7 @@ def _slow(path, text, header_lines, skel: Skeleton, radians: bool, warnings: lis
         kept = len(st.frames) + (st.cur is not None)
         warnings.append(ParseWarning(path, no, f"last frame cut ({exc.message}): frame {kept} (file frame "
                                                f"{dropped}) dropped, the {kept} complete frames are kept"))
+    st.drop_empty_last(path, warnings)
     st.close()
     if not st.frames:
         raise ParseError(path, len(lines) or 1, "no frames (expected a frame number line after the header)")
@@ -316,7 +317,7 @@ class _Frames:
 
     def __init__(self, skel: Skeleton):
         self.frames, self.filled = [], []
-        self.cur = self.cur_fill = self.cur_no = self.expected = self.first_frame = None
+        self.cur = self.cur_fill = self.cur_no = self.cur_line = self.expected = self.first_frame = None
         self.n_ch, self.n_joints = skel.n_channels, skel.n_joints
 
     def close(self):
@@ -324,12 +325,23 @@ class _Frames:
             self.frames.append(self.cur)
             self.filled.append(self.cur_fill)
 
-    def open(self, n: int):
+    def open(self, n: int, line: int):
         self.close()
         if self.first_frame is None:
             self.first_frame = n
         self.cur, self.cur_fill = np.zeros(self.n_ch), np.zeros(self.n_joints, bool)
-        self.cur_no, self.expected = n, n + 1
+        self.cur_no, self.cur_line, self.expected = n, line, n + 1
+
+    def drop_empty_last(self, path, warnings: list) -> None:
+        """A last frame with no bone line (the file ends after its frame number: cut there)
+        is dropped, said, where frames come before it; it held no value to show."""
+        if self.cur is None or self.cur_fill.any() or not self.frames:
+            return
+        warnings.append(ParseWarning(path, self.cur_line, f"last frame cut (the file ends after its frame number, "
+                                                          f"with no bone line): frame {len(self.frames)} (file frame "
+                                                          f"{self.cur_no}) dropped, the {len(self.frames)} complete "
+                                                          f"frames are kept"))
+        self.cur = None
 
 
 def _frame_number(toks) -> bool:
@@ -349,7 +361,7 @@ def _slow_line(path, no, line, toks, skel: Skeleton, st: _Frames):
             if str(st.expected).startswith(tok):
                 raise _Cut(path, no, f"expected frame number {st.expected}, found {n}", in_frame=False)
             raise ParseError(path, no, f"expected frame number {st.expected}, found {n}")
-        st.open(n)
+        st.open(n, no)
         return
     name = toks[0]
     if st.cur is None:
