@@ -44,6 +44,22 @@ def test_load_names_and_duplicate_suffix(ctx):
     assert [x["name"] for x in run_line(ctx, "list")["result"]] == ["07_01.amc", "07_02.amc", "07_01(2).amc", "walk"]
 
 
+@pytest.mark.parametrize("line", [f"load {A07} {M0702} as walk", "load {M0702} as 07_01.amc",
+                                  "blend_motion 07_01.amc drunk ALL 0.5 as walk",
+                                  "transition 07_01.amc 07_02.amc 150 40 as walk"])
+def test_a_name_given_with_as_is_kept_or_refused(ctx, line):
+    """``as NAME`` with a name a motion has already is refused, nothing made: the commands of a
+    script after it name that motion (a load quietly named walk(2) left band_gain walk editing
+    the other one); a name not given still gets its suffix."""
+    assert run_line(ctx, f"load {A07} {M0701} as walk")["ok"]
+    assert run_line(ctx, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")["ok"]
+    assert run_line(ctx, "average_motion 137_16.amc as drunk")["ok"]
+    before = state(ctx.store)
+    r = run_line(ctx, line.format(M0702=M0702))
+    assert not r["ok"] and "is the name of a motion already" in r["error"] and "\n" not in r["error"], r
+    assert state(ctx.store) == before
+
+
 def test_strikes_set_print_and_undo(ctx):
     before = state(ctx.store)
     r = run_line(ctx, "left_heel_strikes 07_01.amc 0 30 105 135")

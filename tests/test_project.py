@@ -215,6 +215,8 @@ def test_a_motion_that_cannot_open_is_kept_when_the_project_is_saved_again(work)
     rows = {r["name"]: r for r in ok(c2, "list")}
     assert rows["137_16.amc"]["open"] is False and "missing" in rows["137_16.amc"]["reason"]
     ok(c2, "band_gain 07_01.amc SPINE 1 2")  # work goes on with what opened
+    r = run_line(c2, "transition 07_01.amc 07_02.amc 150 40 as 137_16.amc")  # its name stays its own
+    assert not r["ok"] and "could not open" in r["error"] and "137_16.amc" not in c2.store.motions, r
     r = run_line(c2, f"save_project {folder / 'p.mvproj'}")
     assert r["ok"] and r["result"]["kept"] == ["137_16.amc"] and "could not open" in r["text"], r
     (folder / "sub").mkdir()

@@ -194,7 +194,7 @@ def cleanup_note(entry) -> str:
          "is untouched); returns its name.", "blend_motion 07_01.amc drunk ALL 0.5", mutates=True,
          complete=("motion", "averaged", "part"))
 def cmd_blend_motion(ctx, args):
-    args, name = split_as(args)
+    args, name = split_as(args, ctx)
     if len(args) != 4:
         raise CommandError("expected MOTION AVERAGED BODY_PART RATIO [as NAME]")
     e = ctx.entry(args[0])
@@ -301,7 +301,7 @@ MIN_TRANSITION_S = 0.15  # shorter blends jump (measured: 10 frames of 07_01 -> 
          "on the ground and in heading), then B.", "transition 07_01.amc 07_02.amc 150 40", mutates=True,
          complete=("motion", "motion"))
 def cmd_transition(ctx, args):
-    args, name = split_as(args)
+    args, name = split_as(args, ctx)
     if len(args) != 4:
         raise CommandError("expected MOTION_A MOTION_B FRAME_A LENGTH [as NAME]")
     ea, eb = ctx.entry(args[0]), ctx.entry(args[1])

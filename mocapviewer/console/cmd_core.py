@@ -32,12 +32,21 @@ def store_sources(ctx: Context) -> tuple:
     return tuple(out)
 
 
-def split_as(args) -> tuple[list, str | None]:
-    """Split a trailing ``as NAME`` off the arguments."""
+def split_as(args, ctx: Context | None = None, kept_ok: bool = False) -> tuple[list, str | None]:
+    """Split a trailing ``as NAME`` off the arguments; with ``ctx``, NAME names a new motion:
+    one a motion has already is refused (a name given is kept as given, or the commands after
+    it would work on the other motion), as is a project's motion that could not open unless
+    ``kept_ok`` (``load`` under its name opens it again)."""
     if len(args) >= 2 and args[-2] == "as":
-        if not args[-1].strip():
+        name = args[-1]
+        if not name.strip():
             raise CommandError("the name after 'as' is empty")
-        return list(args[:-2]), args[-1]
+        if ctx is not None and name in ctx.store.motions:
+            raise failed(f"{quote(name)} is the name of a motion already: close it first, or give another name")
+        if ctx is not None and not kept_ok and ctx.store.unopened_named(name) is not None:
+            raise failed(f"{quote(name)} is the name of a project's motion that could not open: "
+                               f"reopen {name} FILES, close it, or give another name")
+        return list(args[:-2]), name
     return list(args), None
 
 
@@ -45,7 +54,7 @@ def split_as(args) -> tuple[list, str | None]:
          "Load a motion; it is named after its AMC or BVH file unless 'as NAME' is given.",
          "load 07.asf 07_01.amc", mutates=True, complete=("file", "file"))
 def cmd_load(ctx: Context, args):
-    args, name = split_as(args)
+    args, name = split_as(args, ctx, kept_ok=True)
     files = source_args(ctx, args)
     path = files.get("bvh") or files["amc"]
     from ..store.project import NotTheSavedFile

@@ -32,7 +32,7 @@ def _graph(ctx):
     return g
 
 
-def _name_args(args, what):
+def _name_args(ctx, args, what):
     """Split a trailing ``as NAME`` and ``seed N`` off the arguments (in either order)."""
     name, seed = None, None
     args = list(args)
@@ -40,7 +40,7 @@ def _name_args(args, what):
     while changed:
         changed = False
         if len(args) >= 2 and args[-2] == "as":
-            args, name = split_as(args)
+            args, name = split_as(args, ctx)
             changed = True
         if len(args) >= 2 and args[-2] == "seed":
             seed, args = to_int(args[-1], "the seed"), args[:-2]
@@ -108,7 +108,7 @@ def _add_walk(ctx, kind: str, inputs: tuple, params: tuple, name: str):
 @command("graph_walk", "graph_walk SECONDS [as NAME] [seed N]",
          "Synthesize a random walk on the motion graph (a new motion).", "graph_walk 30 as walk30", mutates=True)
 def cmd_graph_walk(ctx, args):
-    args, name, seed = _name_args(args, "SECONDS [as NAME]")
+    args, name, seed = _name_args(ctx, args, "SECONDS [as NAME]")
     if len(args) != 1:
         raise CommandError("expected SECONDS [as NAME]")
     secs = to_float(args[0], "seconds")
@@ -129,7 +129,7 @@ def cmd_graph_walk(ctx, args):
          "Synthesize a walk on the motion graph whose root follows a motion's ground path.",
          "graph_follow_path 07_01.amc as along", mutates=True, complete=("motion",))
 def cmd_graph_follow(ctx, args):
-    args, name, _ = _name_args(args, "MOTION_WITH_PATH [as NAME]")
+    args, name, _ = _name_args(ctx, args, "MOTION_WITH_PATH [as NAME]")
     if len(args) != 1:
         raise CommandError("expected MOTION_WITH_PATH [as NAME]")
     e = ctx.entry(args[0])
