@@ -204,6 +204,28 @@ def test_channels_round_trip_through_local_rotations():
     np.testing.assert_allclose(back, m.channels, atol=1e-9)
 
 
+def test_channels_round_trip_on_the_other_branch_of_the_euler_angles():
+    """A root captured on the other triple of its rotation, (a + 180, 180 - b, c + 180) (HDM05's
+    sneak: 1771.9, -127.4, -360.3), comes back as it was, not flipped to the first triple with
+    360-degree jumps frame to frame (a path edit wrote those); joints of fewer dofs too."""
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    sk = m.skeleton
+    ch = np.array(m.channels)
+    cols = [sk.channel_index("root", "r" + a) for a in sk.joints[0].rotation_order]
+    ch[:, cols] = ch[:, cols] * np.array([1.0, -1.0, 1.0]) + np.array([180.0, 180.0, 180.0]) + np.array([1440.0, 0, -360])
+    other = m.with_channels(ch)
+    np.testing.assert_allclose(other.fk().positions, m.fk().positions, atol=1e-9)  # (the same poses)
+    back = channels_from_local_rotations(sk, local_rotations(sk, ch), ch)
+    np.testing.assert_allclose(back, ch, atol=1e-9)
+    yaw = np.radians(np.linspace(0.0, 40.0, m.n_frames))  # a turn, as a path edit makes
+    from mocapviewer.core.rotations import yaw_matrices
+    L = local_rotations(sk, ch)
+    L[:, 0] = np.matmul(yaw_matrices(yaw), L[:, 0])
+    turned = channels_from_local_rotations(sk, L, ch, joints=[0])
+    assert np.abs(np.diff(turned[:, cols], axis=0)).max() < 5.0  # continuous: no 180 / 360 jumps
+    assert np.abs(turned[:, cols] - ch[:, cols]).max() < 60.0
+
+
 def test_quaternions_match_matrices():
     from scipy.spatial.transform import Rotation
     m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")

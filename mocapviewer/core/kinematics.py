@@ -192,8 +192,22 @@ def channels_from_local_rotations(skel: Skeleton, L: np.ndarray, template: np.nd
         # the inputs are rotations (products of rotations, or from unit quaternions): skip the
         # orthogonalisation, which is most of the cost
         ang = Rotation.from_matrix(M.reshape(-1, 3, 3), assume_valid=True).as_euler(full, degrees=True)
-        ang = ang.reshape(F, len(ids), 3)[:, :, :len(order)]
-        ref = out[:, cols]
-        ang = ang + 360.0 * np.round((ref - ang) / 360.0)
-        out[:, cols] = ang
+        ang = ang.reshape(F, len(ids), 3)
+        out[:, cols] = _nearest_angles(ang, out[:, cols], len(order))  # (cols: (J, dofs))
     return out
+
+
+def _nearest_angles(ang: np.ndarray, ref: np.ndarray, n: int) -> np.ndarray:
+    """(F, J, n): the Euler angles ``ang`` (F, J, 3, degrees, three distinct axes) of each
+    joint's first ``n`` dofs, as the triple nearest the template ``ref`` (F, J, n): shifted by
+    multiples of 360 degrees, and for three dofs the other triple of the same rotation,
+    (a + 180, 180 - b, c + 180), where it lies nearer (a root captured on that branch, HDM05's:
+    the first triple alone flipped its angles by 180 and 360 frame to frame)."""
+    def near(x):
+        return x + 360.0 * np.round((ref - x) / 360.0)
+    one = near(ang[..., :n])
+    if n < 3:  # (the other triple moves the dropped axes: no longer the projection)
+        return one
+    other = near(ang * np.array([1.0, -1.0, 1.0]) + np.array([180.0, 180.0, 180.0]))
+    pick = np.abs(other - ref).sum(axis=-1) < np.abs(one - ref).sum(axis=-1)
+    return np.where(pick[..., None], other, one)
