@@ -99,14 +99,14 @@ def test_gui_band_sliders_show_without_scrolling_at_1600x900(xdisplay, user_dirs
     assert 60 <= seen["slider_h"] <= 140
 
 
-def _on_the_spectrum_tab(then) -> dict:
+def _on_the_spectrum_tab(then, motions=None) -> dict:
     """The real app at 1600x900 with two motions, the Signal panel open on its "curve and
     spectrum" tab; ``then(ctx, app, seen)`` goes on from there.  Returns ``seen``."""
     from imgui_bundle.immapp import testing
     from mocapviewer.app import panel_signal  # noqa: F401  (registers the panels)
     from mocapviewer.app.viewer import App
 
-    app = App([(A07, M1), (A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    app = App(motions or [(A07, M1), (A07, M1)], remote=False, settings={"window_size": [1600, 900]})
     seen = {}
 
     def test(ctx):
@@ -135,6 +135,22 @@ def test_gui_curve_and_spectrum_fit_the_tab_at_1600x900(xdisplay, user_dirs):
     x0, y0, x1, y1 = seen["plot"]
     assert seen["scroll"] == 0 and y1 <= seen["window_bottom"] and x1 <= seen["window_right"], seen
     assert y1 - y0 >= 90, seen
+
+
+def test_gui_the_curve_fits_each_motion_selected(xdisplay, user_dirs):
+    """The curve plot's frames axis fits the motion selected: 137_16's 1532 frames after 07_01's
+    316 (implot fitted a plot only once: the longer curve was cut at frame 316)."""
+    def then(ctx, app, seen):
+        for name in ("07_01.amc", "137_16.amc", "07_01.amc"):
+            app.run(["select", name])
+            ctx.yield_(4)
+            sh = app.shown.get("spectrum_sig", {})
+            seen[len(seen)] = (sh.get("motion"), sh.get("curve_x"))
+
+    seen = _on_the_spectrum_tab(then, [(A07, M1), (str(ASSETS / "137.asf"), str(ASSETS / "137_16.amc"))])
+    assert [m for m, _ in seen.values()] == ["07_01.amc", "137_16.amc", "07_01.amc"], seen
+    for (m, (x0, x1)), n in zip(seen.values(), (316, 1532, 316)):
+        assert x0 <= 0.0 and n - 1 <= x1 <= 1.2 * n, (m, x0, x1, n)
 
 
 def test_gui_the_curve_and_spectrum_open_larger_under_the_scene(xdisplay, user_dirs):

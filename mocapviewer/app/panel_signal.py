@@ -25,6 +25,7 @@ from . import plugins
 TITLE = "Signal"
 SPECTRUM_TITLE = "Signal: curve and spectrum"
 _ui: dict = {}  # motion name -> UI choices
+_FITTED: dict = {}  # plot key -> what its axes were last fitted to
 _drags = itertools.count(1)
 
 
@@ -281,6 +282,7 @@ def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
     f = app.frame_of(entry.name)
     n = out.n_frames
     xs = np.arange(n, dtype=np.float64)
+    curve_x = None
     avail = imgui.get_content_region_avail()
     w = max(120.0, (avail.x - imgui.get_style().item_spacing.x) / 2)
     h = max(90.0, avail.y - 1)
@@ -288,6 +290,13 @@ def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
     no_label = implot.AxisFlags_.no_label
     before, edited = implot.Spec(line_color=imgui.ImVec4(*BEFORE)), implot.Spec(line_color=imgui.ImVec4(*EDITED), line_weight=1.5)
     short = key == "sig"  # (in the column's tab the DOF's name is in the line above the plots)
+    # the axes fit the curves again when the motion, the DOF, the frames or the layer's
+    # presence change (implot fits a plot only the first time it is drawn)
+    fit = (entry.name, label0, n, out is base)
+    refit = _FITTED.get(key) != fit
+    _FITTED[key] = fit
+    if refit:
+        implot.set_next_axes_to_fit()
     if implot.begin_plot(f"{'curve' if short else label0 + ' over frames'}##{key}curve", imgui.ImVec2(w, h), flags):
         implot.setup_axes("frame", "value", no_label, no_label)
         spans = clamped.get(label0, [])
@@ -298,8 +307,12 @@ def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
         if out is not base:
             implot.plot_line("edited", xs, np.ascontiguousarray(out.channels[:, c0]), edited)
         implot.plot_inf_lines(f"##{key}cursor", np.array([float(f)]))
+        lim = implot.get_plot_limits()
+        curve_x = (lim.x.min, lim.x.max)
         implot.end_plot()
     imgui.same_line()
+    if refit:
+        implot.set_next_axes_to_fit()
     if implot.begin_plot(f"{'spectrum (Hz)' if short else 'spectrum of ' + label0 + ' (Hz)'}##{key}spec",
                          imgui.ImVec2(w, h), flags):
         implot.setup_axes("Hz", "magnitude", no_label, no_label)
@@ -311,6 +324,7 @@ def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
         implot.end_plot()
     r0, r1 = imgui.get_item_rect_min(), imgui.get_item_rect_max()
     app.shown[f"spectrum_{key}"] = {"plot": (r0.x, r0.y, r1.x, r1.y), "label": label0, "edited": out is not base,
+                                    "motion": entry.name, "curve_x": curve_x,
                                     "window_right": imgui.get_window_pos().x + imgui.get_window_size().x,
                                     "window_bottom": imgui.get_window_pos().y + imgui.get_window_size().y}  # (tests)
 
