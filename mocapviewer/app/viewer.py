@@ -421,6 +421,8 @@ class App:
         self._install_drop()
         for item in self._pending_pairs:  # (asf, amc) pairs, (bvh,) files or console commands
             self.run(list(item) if isinstance(item, list) else ["load", *map(str, item)])
+        if self._pending_pairs:
+            self.store.forget_history()  # what the session starts with is no undo step
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)

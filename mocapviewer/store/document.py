@@ -182,6 +182,13 @@ class MotionStore:
     def history(self) -> list[str]:
         return [s.label for s in self._undo]
 
+    def forget_history(self) -> None:
+        """No undo or redo steps before here (the files a session starts with are its start,
+        as an opened project is: no Ctrl+Z unloads them)."""
+        self._undo.clear()
+        self._redo.clear()
+        self.notify("changed", None)
+
     def reset(self, doc: Document | None = None, path: str | None = None) -> None:
         """Start over with ``doc`` (a project just opened): no undo history, clean."""
         self.doc = doc or Document()
