@@ -54,6 +54,10 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
         ctx.item_click("apply##blend")
         ctx.yield_(3)
         seen["new"] = [n for n in store.motions if n.startswith("07_01+drunk")]
+        seen["after_apply"] = panel_blend.blend_preview_overlay(app)  # the result shows it: no second copy
+        ctx.item_input_value("ratio##blend", 0.6)
+        ctx.yield_(3)
+        seen["changed"] = bool(panel_blend.blend_preview_overlay(app))
         if seen["new"]:
             e = store.get(seen["new"][0])
             seen["src"] = dict(e.recipe.params) if e.recipe else None
@@ -67,6 +71,7 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     assert seen["store_untouched"]
     assert seen["hidden"] == (True, []) and seen["back"], (seen["hidden"], seen["showing"])
     assert seen["new"] == ["07_01+drunk"]
+    assert seen["after_apply"] == [] and seen["changed"], seen
     assert seen["src"]["part"] == "LOWER" and seen["src"]["ratio"] == pytest.approx(0.8, abs=1e-4)
 
 

@@ -30,7 +30,17 @@ def preview_color(target_rgb) -> tuple[tuple, str]:
     d = float(np.linalg.norm(np.asarray(target_rgb[:3], float) - PREVIEW_COLOR[:3]))
     return (PREVIEW_COLOR, "magenta") if d > 0.6 else (PREVIEW_ALT, "cyan")  # (the palette's purple: 0.49)
 _ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "preview": True, "as": "",
-             "status": ""}
+             "status": "", "applied": None}  # applied: the settings of the last blend made (its result shows it)
+
+
+def _settings() -> tuple:
+    return _ui["target"], _ui["averaged"], _ui["part"], round(float(_ui["ratio"]), 4)
+
+
+def _applied() -> bool:
+    """Whether the settings are those of the blend just made: its result is in the scene, so
+    the preview would draw it twice (it comes back when a setting changes)."""
+    return _ui["applied"] is not None and _ui["applied"] == _settings()
 _cache: dict = {"key": None, "plan": None, "ratio": None, "fk": None, "error": None}
 
 
@@ -85,7 +95,7 @@ def preview_fk(app):
 
 @plugins.overlay
 def blend_preview_overlay(app):
-    if not (_ui["preview"] and app.panel_showing(TITLE)):  # (its tab behind another: no preview)
+    if not (_ui["preview"] and app.panel_showing(TITLE)) or _applied():  # (its tab behind another: no preview)
         return []
     fk = preview_fk(app)
     if fk is None:
@@ -166,7 +176,8 @@ def draw_blend_panel(app) -> None:
         else:
             e = st.motions.get(_ui["target"])
             name = preview_color(e.display.get("color", (1, 1, 1)))[1] if e is not None else "magenta"
-            imgui.text(f"preview: {name} skeleton (clean-up runs on apply)")
+            imgui.text("preview hidden: the result is made (change a setting to see it again)" if _applied()
+                       else f"preview: {name} skeleton (clean-up runs on apply)")
     imgui.set_next_item_width(200)
     _, _ui["as"] = imgui.input_text("name (optional)##blend", _ui["as"])
     if imgui.button("apply##blend") and _ui["averaged"] is not None:
@@ -175,6 +186,7 @@ def draw_blend_panel(app) -> None:
             argv += ["as", _ui["as"].strip()]
         res = app.run(argv)
         _ui["status"] = res["result"]["name"] if res.get("ok") else res.get("error", "").split("\n")[0]
+        _ui["applied"] = _settings() if res.get("ok") else None
     if _ui["status"]:
         imgui.same_line()
         imgui.text(_ui["status"])
