@@ -412,6 +412,27 @@ def test_arrange_leaves_no_moved_character_closer_than_the_spacing():
     assert run_line(ctx, "arrange")["result"]["moved"] == {}
 
 
+def test_arrange_spreads_characters_closer_than_the_spacing_asked():
+    """Characters 0.9 m apart (a new user's cartwheel and T-pose, arms crossing) are spread by
+    ``arrange`` to 1 m and by ``arrange 2`` to 2 m ("nothing to arrange" came back for both:
+    only starts within half the spacing were grouped); 1.5 m apart is left by ``arrange``."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.console.cmd_arrange import start_and_travel
+    for apart, spacing, moves in ((0.9, None, True), (1.5, None, False), (1.5, 2.0, True), (0.9, 2.0, True)):
+        ctx = Context(MotionStore())
+        for amc in ("07_01", "07_02"):
+            assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / (amc + '.amc')}")["ok"]
+        s = [start_and_travel(e)[0] for e in ctx.store.motions.values()]
+        side = np.array([-1.0, 0.0]) if abs(s[1][0] - s[0][0]) < 0.5 else np.array([0.0, 1.0])
+        p = s[0] + apart * side - s[1]
+        assert run_line(ctx, f"offset 07_02.amc {float(p[0])!r} {float(p[1])!r}")["ok"]
+        r = run_line(ctx, "arrange" + (f" {spacing}" if spacing else ""))
+        assert r["ok"] and bool(r["result"]["moved"]) == moves, (apart, spacing, r)
+        s = [start_and_travel(e)[0] for e in ctx.store.motions.values()]
+        d = float(np.linalg.norm(s[1] - s[0]))
+        assert d >= (spacing or 1.0) - 1e-6 if moves else abs(d - apart) < 1e-6, (apart, spacing, d)
+
+
 def test_a_derived_motion_starts_beside_the_others_not_inside_its_source():
     """A blend (and any derived motion: transition, graph walk) starts 1 m from every visible
     character, across its own travel (a new user's finding: it stood inside its source at the

@@ -1,7 +1,8 @@
 """``arrange [SPACING]``: spread the visible characters that start at the same place.
 
-Characters whose roots stand (on the ground, offsets included) within SPACING / 2 of one
-another at their first frame form a group; each group is laid out side by side, SPACING
+Characters whose roots stand (on the ground, offsets included) closer than SPACING to one
+another at their first frame form a group (characters a metre apart whose arms cross are
+spread by ``arrange 2``); each group is laid out side by side, SPACING
 metres apart (default 1), across the direction its members walk (their mean travel from the
 first to the last frame; across the x axis when they stay in place), centred on the group's
 mean start; a group that lands closer than SPACING to another character takes it in and is
@@ -84,11 +85,11 @@ def across(travels: np.ndarray) -> np.ndarray:
 
 
 def spread(starts: np.ndarray, travels: np.ndarray, spacing: float) -> np.ndarray:
-    """New start points: each group of starts closer than spacing / 2 on a line across its
+    """New start points: each group of starts closer than ``spacing`` on a line across its
     travel, ``spacing`` apart, centred on the group's mean start; a group that lands closer
     than ``spacing`` to another character takes it in and is laid out again (so no character
     it moved stands closer than that to another), and a second call changes nothing."""
-    groups = components(len(starts), close_pairs(starts, spacing / 2))
+    groups = components(len(starts), close_pairs(starts, spacing * (1 - 1e-6)))
     while True:
         placed = starts.copy()
         for g in groups:
@@ -105,8 +106,8 @@ def spread(starts: np.ndarray, travels: np.ndarray, spacing: float) -> np.ndarra
 
 
 @command("arrange", "arrange [SPACING]",
-         "Spread the visible characters that start at the same place side by side, SPACING metres "
-         "apart (default 1), across their walking direction (undoable).", "arrange 1.2", mutates=True)
+         "Spread the visible characters that start closer than SPACING metres (default 1) to one another "
+         "side by side, SPACING apart, across their walking direction (undoable).", "arrange 1.2", mutates=True)
 def cmd_arrange(ctx, args):
     if len(args) > 1:
         raise CommandError("expected at most one SPACING (metres)")
@@ -128,6 +129,7 @@ def cmd_arrange(ctx, args):
         ctx.store.replace(e.name, display=replace(e.display, offset=new))
         moved[e.name] = [new[0], new[2]]
     if not moved:
-        return Reply({"moved": {}}, f"nothing to arrange (no two visible characters start within {spacing / 2:g} m)")
+        return Reply({"moved": {}}, f"nothing to arrange (no two visible characters start closer than {spacing:g} m; "
+                                    f"arrange SPACING spreads them wider)")
     text = "\n".join(f"{n} offset ({x:.2f}, {z:.2f})" for n, (x, z) in moved.items())
     return Reply({"moved": moved}, text)
