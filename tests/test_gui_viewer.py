@@ -79,6 +79,29 @@ def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dir
     assert seen["undone"] == (["07_01.amc", "07_02.amc"], ()), seen
 
 
+def test_gui_a_curve_window_of_a_closed_motion_says_it_follows_the_selection(xdisplay, user_dirs):
+    """A window pinned to a motion that is closed showed the selection's curves under the closed
+    motion's name ("DOF curves 1: 07_01.amc" over 07_02's): it follows the selection, titled so."""
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        cw = app.show_curves("07_01.amc", "ltibia", ["rx"])
+        ctx.yield_(3)
+        seen["pinned"] = cw.title
+        app.run(["close", "07_01.amc"])
+        ctx.yield_(3)
+        seen["after"] = (cw.title, cw.drawn.get("motion"), app.store.selected)
+
+    run_app(app, test)
+    assert seen["pinned"].startswith("DOF curves 1: 07_01.amc###"), seen
+    title, drawn, selected = seen["after"]
+    assert title.startswith("DOF curves 1###") and selected == "07_02.amc", seen
+    assert drawn == "07_02.amc", seen
+
+
 def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App

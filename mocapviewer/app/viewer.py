@@ -728,6 +728,8 @@ class App:
             if not cw.open:
                 self.curves.remove(cw)
                 continue
+            if cw.motion is not None and cw.motion not in self.store.motions:
+                cw.motion = None  # its motion closed: it follows the selection, and its title says so
             if not self._place_curve_window(cw):
                 continue
             expanded, cw.open = imgui.begin(cw.title, cw.open)
