@@ -318,6 +318,26 @@ def test_a_project_s_workspace_is_read_with_care():
     assert app.scene_only["curves"] == made and [c.open for c in made] == [False]
 
 
+def test_an_untitled_project_is_offered_beside_the_last_project_or_the_motions(tmp_path, monkeypatch):
+    """Save project as offered untitled.mvproj in the folder the viewer was started from (the
+    program's own checkout): it offers the latest recent project's folder, else the first
+    motion's folder where it can be written, else home."""
+    from mocapviewer.app.ui_project import default_folder
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    store = MotionStore()
+    assert default_folder(store, []) == str(tmp_path / "home")
+    (tmp_path / "takes").mkdir()
+    shutil.copy(ASSETS / "07.asf", tmp_path / "takes")
+    shutil.copy(ASSETS / "07_01.amc", tmp_path / "takes")
+    assert run_line(Context(store), f"load {tmp_path / 'takes' / '07.asf'} {tmp_path / 'takes' / '07_01.amc'}")["ok"]
+    assert default_folder(store, [["/x/07.asf", "/x/07_01.amc"]]) == str(tmp_path / "takes")
+    (tmp_path / "projects").mkdir()
+    recent = [[str(tmp_path / "gone" / "a.mvproj")], [str(tmp_path / "projects" / "b.mvproj")]]
+    assert default_folder(store, recent) == str(tmp_path / "projects")
+
+
 def test_a_new_curve_window_takes_the_lowest_free_number():
     """DOF curve windows are numbered 1, 2, ... with the lowest number no open window has (nor
     one Scene only hid): a project opened over windows 1-3 shows its own as 1, 2, not 4, 5."""

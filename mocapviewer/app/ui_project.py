@@ -82,6 +82,20 @@ def _recovered_what(path: Path) -> str | None:
     return f"{where}: {len(names)} motion(s){': ' + shown if names else ''}"
 
 
+def default_folder(store, recent) -> str:
+    """Where an untitled project is offered to be saved: the folder of the latest project in
+    the recent files, else of the first motion's file where it can be written to, else the
+    home folder (not the folder the viewer was started from: often the program's own)."""
+    for entry in recent or ():
+        if len(entry) == 1 and entry[0].lower().endswith(pj.SUFFIX) and os.path.isdir(os.path.dirname(entry[0])):
+            return os.path.dirname(entry[0])
+    for e in store.motions.values():
+        f = e.files.amc or e.files.bvh
+        if f and os.access(os.path.dirname(f), os.W_OK):
+            return os.path.dirname(f)
+    return os.path.expanduser("~")
+
+
 def window_title(store) -> str:
     """``name.mvproj * - mocapviewer``: the project (or "untitled"), a star while unsaved."""
     name = display(Path(store.project_path).name) if store.project_path else "untitled"
@@ -119,7 +133,7 @@ class ProjectUI:
 
     def open_save_as(self) -> None:
         store = self.app.store
-        self.save_as_path = store.project_path or str(Path.cwd() / "untitled.mvproj")
+        self.save_as_path = store.project_path or str(Path(default_folder(store, self.app.recent)) / "untitled.mvproj")
         self.save_as_open, self.save_as_error = True, None
 
     def _save_as_window(self) -> None:
