@@ -176,8 +176,10 @@ def draw_blend_panel(app) -> None:
         else:
             e = st.motions.get(_ui["target"])
             name = preview_color(e.display.get("color", (1, 1, 1)))[1] if e is not None else "magenta"
-            imgui.text("preview hidden: the result is made (change a setting to see it again)" if _applied()
+            imgui.push_text_wrap_pos(0.0)
+            imgui.text("preview hidden: applied (change a setting to preview again)" if _applied()
                        else f"preview: {name} skeleton (clean-up runs on apply)")
+            imgui.pop_text_wrap_pos()
     imgui.set_next_item_width(200)
     _, _ui["as"] = imgui.input_text("name (optional)##blend", _ui["as"])
     if imgui.button("apply##blend") and _ui["averaged"] is not None:
@@ -189,4 +191,6 @@ def draw_blend_panel(app) -> None:
         _ui["applied"] = _settings() if res.get("ok") else None
     if _ui["status"]:
         imgui.same_line()
+        imgui.push_text_wrap_pos(0.0)  # (an error's explanation: wrapped, not cut at the column's edge)
         imgui.text(_ui["status"])
+        imgui.pop_text_wrap_pos()

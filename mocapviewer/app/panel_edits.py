@@ -81,15 +81,15 @@ def draw(app) -> None:
     from imgui_bundle import imgui
     e = app.selected_entry()
     if e is None:
-        imgui.text_disabled("no motion selected")
+        plugins.note("no motion selected")
         return
     imgui.text(e.name)
     _origin(imgui, app, e)
     imgui.separator()
     if not e.edits:
-        imgui.text_disabled("no edit layers: the motion is its source")
+        plugins.note("no edit layers: the motion is its source")
         return
-    imgui.text_disabled("applied from the top row down")
+    plugins.note("applied from the top row down")
     steps = ev.evaluate(e).steps
     flags = imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h | imgui.TableFlags_.sizing_stretch_prop
     if imgui.begin_table("##layers", 4, flags):

@@ -422,7 +422,7 @@ def draw(app) -> None:
     from imgui_bundle import imgui
     e = app.selected_entry()
     if e is None:
-        imgui.text_disabled("no motion selected")
+        plugins.note("no motion selected")
         return
     name, n = e.name, e.motion.n_frames
     fp = e.effective_footplants()

@@ -120,7 +120,7 @@ def draw(app):
         if imgui.button(f"Follow the path of {sel.name}"):
             app.run(["graph_follow_path", sel.name])
     used = info.get("transitions") if info is not None else None
-    imgui.text_disabled("red: transitions (A window -> B window), yellow: the selected walk's; "
+    plugins.note("red: transitions (A window -> B window), yellow: the selected walk's; "
                         "lines: motion boundaries")
     hm = heatmap_data(g)
     mk = marks(g, hm, used)

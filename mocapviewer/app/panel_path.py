@@ -225,7 +225,7 @@ def slides_shown(entry) -> tuple[dict | None, bool]:
 
 def _slide_table(imgui, report, sl, during_drag: bool) -> None:
     if not isinstance(report, Mapping) or sl is None:
-        imgui.text_disabled("measured when the drag ends" if during_drag and isinstance(report, Mapping) else
+        plugins.note("measured when the drag ends" if during_drag and isinstance(report, Mapping) else
                             report if isinstance(report, str) else "no clean-up yet")
         return
     # a part whose plant the clean-up let go says so in its row, where its slide "after" shows
@@ -252,7 +252,7 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
             else:
                 imgui.text(after)
         imgui.end_table()
-    imgui.text_disabled(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
+    plugins.note(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
                         + ("; the slides as last measured, again when the drag ends" if during_drag else ""))
     gone = ev.let_go_text(report)
     if gone:
@@ -271,7 +271,7 @@ def _layer_table(imgui, e) -> None:
     imgui.text(f"foot slide within plants (clean-up layer {i})")
     imgui.push_id("footskate layer")
     if not step.active:
-        imgui.text_disabled("the layer is off")
+        plugins.note("the layer is off")
     else:
         _slide_table(imgui, step.error or step.info, ev.footskate_slides(e), False)
     imgui.pop_id()
@@ -331,7 +331,7 @@ def draw(app) -> None:
     from imgui_bundle import imgui
     e = app.selected_entry()
     if e is None:
-        imgui.text_disabled("no motion selected")
+        plugins.note("no motion selected")
         return
     view = path_state(e)
     sync_choices(e.name, view)
@@ -340,7 +340,7 @@ def draw(app) -> None:
     imgui.separator()
     _layer_table(imgui, e)
     if view is None:
-        imgui.text_disabled(f"{e.name}: no path yet: 'fit path' (root_path)")
+        plugins.note(f"{e.name}: no path yet: 'fit path' (root_path)")
         return
     drag = _ui["drag"]
     if drag is not None and drag["name"] == e.name and drag.get("info"):
@@ -374,5 +374,5 @@ def _control_table(imgui, app, e, view) -> None:
         imgui.end_table()
     off = e.display.get("offset", (0.0, 0.0, 0.0))
     if abs(off[0]) > 1e-9 or abs(off[2]) > 1e-9:  # (the commands' coordinates; the scene adds the offset)
-        imgui.text_disabled(f"the motion's own coordinates: drawn {off[0]:+.2f} m x, {off[2]:+.2f} m z away "
+        plugins.note(f"the motion's own coordinates: drawn {off[0]:+.2f} m x, {off[2]:+.2f} m z away "
                             "(its offset on the ground)")

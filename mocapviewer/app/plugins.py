@@ -231,6 +231,15 @@ def shade_spans(spans, color=(0.2, 0.8, 0.3, 0.25), label: str = "##spans", y_ra
                            spec)
 
 
+def note(text: str) -> None:
+    """A line of greyed text wrapped at the panel's edge (``text_disabled`` runs off a narrow
+    dock column: a reviewer read "no path yet: 'fit path" and half a Path note)."""
+    from imgui_bundle import imgui
+    imgui.push_text_wrap_pos(0.0)
+    imgui.text_disabled(text)
+    imgui.pop_text_wrap_pos()
+
+
 def same_line_if_fits(width: float = 0.0, label: str = "", button: str = "") -> None:
     """Put the next widget on the current row when it fits in what is left there, else on
     the next row: a panel's row wraps in the narrow column instead of running off its edge.
