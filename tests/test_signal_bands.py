@@ -301,3 +301,20 @@ def test_band_gains_on_translations_do_not_depend_on_the_origin():
     np.testing.assert_allclose(b.channels[:, 1] - a.channels[:, 1], 40.0, atol=1e-9)
     assert abs(a.channels[:, 1].mean() - m.channels[:, 1].mean()) < 1e-9  # the root stays at its height
     assert np.ptp(a.channels[:, 1]) > 1.5 * np.ptp(m.channels[:, 1] - np.polyval(np.polyfit(np.arange(m.n_frames), m.channels[:, 1], 1), np.arange(m.n_frames)))
+
+
+@pytest.mark.parametrize("hz", [0.3, 0.7, 1.2, 2.5, 5.0, 11.0, 30.0])
+def test_band_frequencies_say_where_a_sine_goes(hz):
+    """The Hz the Signal panel gives each band (``band_frequencies``, from the pyramid's
+    response) hold the frequency of a sine whose energy that band takes most of, measured by
+    decomposing the sine itself (the middle of a long curve, away from the reflected ends)."""
+    fps, F = 120.0, 4096
+    t = np.arange(F) / fps
+    b = sig.bands(np.sin(2 * np.pi * hz * t))
+    n = b.shape[0] - 1
+    mid = slice(F // 4, 3 * F // 4)
+    energy = (b[:n, mid] ** 2).sum(axis=1)
+    k = int(np.argmax(energy))
+    lo, hi = sig.band_frequencies(n, fps)[k]
+    assert lo <= hz <= hi, (hz, k, lo, hi)
+    assert sig.band_frequencies(n, fps)[n][0] == 0.0

@@ -163,11 +163,12 @@ def _layer_line(imgui, app, entry, view) -> None:
     ch, on = imgui.checkbox("clamp to limits", clamp_on)
     if ch:
         app.run(["clamp_limits", "on" if on else "off"])
+    # (the line names the motion edited: the panel follows the selection)
     if view.index is None:
-        imgui.text_wrapped("no signal layer yet (the first change adds one)")
+        imgui.text_wrapped(f"{entry.name}: no signal layer yet (the first change adds one)")
     else:
         state = "" if view.edit.enabled else " (switched off: a change switches it on)"
-        imgui.text_wrapped(layer_words(view.index, len(entry.edits)) + state)
+        imgui.text_wrapped(f"{entry.name}: " + layer_words(view.index, len(entry.edits)) + state)
 
 
 def _fft_controls(imgui, app, entry, ui, scope, params, label0) -> None:
@@ -195,6 +196,7 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
     gains = params.gains_of(label0, nb)
     energies = sig.band_energies(sig.channel_bands(base, c0))
     tot = float(energies.sum()) or 1.0
+    hz = sig.band_frequencies(nb - 1, base.fps)
     m = entry.name
     # the sliders take the height the tab has left under them for their number, reset and button
     # rows (140 px at most, 60 at least), so at 1600x900 they show without scrolling the tab;
@@ -211,7 +213,9 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
         released = imgui.is_item_deactivated_after_edit()
         if imgui.is_item_hovered():
             what = "the finest" if k == 0 else ("the low-pass rest" if k == nb - 1 else "")
-            imgui.set_tooltip(f"band {k} of 0..{nb - 1}{' (' + what + ')' if what else ''}: gain in effect "
+            lo, hi = hz[k]
+            imgui.set_tooltip(f"band {k} of 0..{nb - 1}{' (' + what + ')' if what else ''}, about "
+                              f"{lo:.2g}-{hi:.2g} Hz: gain in effect "
                               f"{gains[k]:.3f}, energy {energies[k]:.3g} ({energies[k] / tot:.0%})\n"
                               "drag, or ctrl+click to type a gain")
         live_command(app, ui, f"band{k}", ["band_gain", m, scope, str(k), f"{v:.4f}"],

@@ -35,6 +35,8 @@ band stage, then clamping), so edits compose, and unit gains give the original b
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..analysis.spectrum import as2d, fft_edit, linear_trend, rotation_mask, unwrap_degrees
@@ -56,6 +58,24 @@ def n_levels(n_frames: int) -> int:
 def n_bands(n_frames: int) -> int:
     """Bands 0..n: n band-passes and the final low-pass."""
     return n_levels(n_frames) + 1
+
+
+@functools.lru_cache(maxsize=64)  # (drawn each frame by the Signal panel)
+def band_frequencies(n: int, fps: float) -> tuple[tuple[float, float], ...]:
+    """Per band 0..n, the frequencies (Hz) where its gain is at least half its peak: the
+    pyramid's response on an endless curve, level k's kernel at 2^k times the frequency
+    (H(w) = 3/8 + cos(w)/2 + cos(2w)/8); the low-pass band n starts at 0 Hz.  What a band
+    slider moves, said in Hz (no library gives this pyramid's responses)."""
+    w = np.linspace(0.0, np.pi, 4097)
+    low = np.ones_like(w)  # G_k's response so far
+    out = []
+    for k in range(n + 1):
+        h = 3 / 8 + np.cos(w * (1 << k)) / 2 + np.cos(w * (2 << k)) / 8
+        r = low * (1 - h) if k < n else low
+        on = w[r >= 0.5 * r.max()] * fps / (2 * np.pi)
+        out.append((0.0 if k == n else float(on.min()), float(on.max())))
+        low = low * h
+    return tuple(out)
 
 
 def reflect_index(i: np.ndarray, n: int) -> np.ndarray:
