@@ -102,6 +102,28 @@ def test_gui_a_curve_window_of_a_closed_motion_says_it_follows_the_selection(xdi
     assert drawn == "07_02.amc", seen
 
 
+def test_gui_the_motions_list_scrolls_to_the_motion_selected(xdisplay, user_dirs):
+    """Nine motions in a short Motions panel: the one selected last (loaded, or picked) is
+    scrolled into view (a new user's sixth motion sat below the list's end, selected)."""
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)] * 9, remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(4)
+        names = list(app.store.motions)
+        for name in (names[-1], names[0], names[-1]):
+            app.run(["select", name])
+            ctx.yield_(4)
+            rows = app.shown.get("motion_rows", {})
+            seen[len(seen)] = (name, rows.get(name), sum(rows.values()), len(rows))
+
+    run_app(app, test)
+    for name, visible, n_visible, n in seen.values():
+        assert visible, seen
+    assert min(v[2] for v in seen.values()) < 9, seen  # (the list is short: some rows are hidden)
+
+
 def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App

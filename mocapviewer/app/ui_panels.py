@@ -151,7 +151,7 @@ def _tooltip(store, e) -> None:
 
 def draw_motions(app) -> None:
     store = app.store
-    app.shown["motions"] = {}
+    app.shown["motions"], app.shown["motion_rows"] = {}, {}
     if imgui.button("Open..."):
         app.open_dialog()
     imgui.same_line()
@@ -203,6 +203,10 @@ def _motion_row(app, name: str, e) -> None:
     x0, cell_w = imgui.get_cursor_screen_pos().x, imgui.get_content_region_avail().x
     if imgui.selectable(f"{name}###sel", name == store.selected)[0] and name != store.selected:
         app.run(["select", name])
+    if name == store.selected and app.panel_state.get("_motions_scrolled_to") != name:
+        imgui.set_scroll_here_y()  # a motion selected elsewhere (loaded, picked in the scene) comes into view
+        app.panel_state["_motions_scrolled_to"] = name
+    app.shown["motion_rows"][name] = imgui.is_item_visible()  # (tests)
     _tooltip(store, e)
     app.shown.setdefault("motions", {})[name] = {
         "mark": ("*!" if stale else "*") if (e.edited or stale) else "", "name_width": imgui.calc_text_size(name).x,
