@@ -124,6 +124,27 @@ def test_gui_the_motions_list_scrolls_to_the_motion_selected(xdisplay, user_dirs
     assert min(v[2] for v in seen.values()) < 9, seen  # (the list is short: some rows are hidden)
 
 
+def test_gui_a_frame_typed_in_the_transport_is_gone_to(xdisplay, user_dirs):
+    """The Transport's frame field: a number typed and Enter go to that frame of the selected
+    motion (kept within it); the field then shows the frame the clock is at."""
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run(["select", "07_02.amc"])
+        ctx.yield_(2)
+        for typed in ("123", "9999"):
+            ctx.item_input_value("//Transport/##frame", typed)
+            ctx.yield_(3)
+            seen[typed] = app.store.frame_of("07_02.amc")
+
+    run_app(app, test)
+    assert seen == {"123": 123, "9999": 414}, seen
+
+
 def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App

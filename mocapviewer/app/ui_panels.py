@@ -333,6 +333,7 @@ def draw_transport(app) -> None:
             fn()
         imgui.set_item_tooltip(tip)
     imgui.same_line()
+    _frame_field(app)
     sp = imgui.get_style().item_spacing.x
     rest = imgui.calc_text_size("loop").x + imgui.get_frame_height() + 90 + imgui.calc_text_size("speed").x + 4 * sp
     imgui.set_next_item_width(max(80.0, imgui.get_content_region_avail().x - rest))
@@ -353,6 +354,21 @@ def draw_transport(app) -> None:
     ch, speed = imgui.slider_float("speed", float(tr["speed"]), 0.1, 4.0, "%.2fx", imgui.SliderFlags_.logarithmic)
     if ch:
         tr["speed"] = float(min(4.0, max(0.1, speed)))
+
+
+def _frame_field(app) -> None:
+    """The selected motion's frame, typed: Enter goes there (``frame N``, kept within the
+    motion); the field follows the clock while it is not being typed in."""
+    e = app.selected_entry()
+    if e is None:
+        return
+    last = e.motion.n_frames - 1
+    imgui.set_next_item_width(imgui.calc_text_size(f"{last}").x + 2 * imgui.get_style().frame_padding.x + 8)
+    go, f = imgui.input_int("##frame", app.store.frame_of(e.name), 0, 0, imgui.InputTextFlags_.enter_returns_true)
+    if go:
+        app.run(["frame", str(min(max(int(f), 0), last)), e.name], echo=False)
+    imgui.set_item_tooltip(f"{e.name}'s frame (0..{last}): type one, then Enter")
+    imgui.same_line()
 
 
 # ------------------------------------------------------------------ menus and status
