@@ -35,8 +35,6 @@ LANE_MAX_H = 34.0
 BELOW_LINES = 6    # text lines under the lanes before they were first drawn (then: their height as drawn)
 LABEL_W = 78.0
 EDGE_PX = 5.0
-COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
-          "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
 USER_TINT = (1.0, 0.9, 0.3)  # lanes the user has overridden get a yellow outline
 TICK = (1.0, 1.0, 1.0)       # gait-event ticks: strikes from the lane's top, offs from its bottom
 DISAGREE = (1.0, 0.25, 0.25)  # where the knee method disagrees (> gait.DISAGREE_S): a red bar over the lane
@@ -459,7 +457,7 @@ def draw(app) -> None:
         ivs = _norm(fp[part])
         if drag is not None and drag["part"] == part and drag.get("preview") is not None:
             ivs = drag["preview"]
-        col = COLORS[part]
+        col = plugins.PLANT_COLORS[part]
         for s, t in ivs:
             if t < f0 - 1 or s > f1 + 1:
                 continue

@@ -141,6 +141,10 @@ class SceneEvent:
     alt: bool = False
 
 
+# the four foot-plant lanes' colours, wherever plants are drawn (the Foot plants lanes, the
+# DOF curve windows' spans): the left foot blue, the right orange, the toe the darker
+PLANT_COLORS = {"left_heel": (0.30, 0.75, 0.95), "left_toe": (0.20, 0.55, 0.85),
+                "right_heel": (0.95, 0.60, 0.25), "right_toe": (0.85, 0.40, 0.15)}
 PANELS: dict[str, PanelSpec] = {}
 OVERLAYS: list[Callable] = []
 SCENE_TOOLS: list[Callable] = []

@@ -13,8 +13,7 @@ import numpy as np
 from ..core.cache import memo
 from . import plugins
 
-FOOT_COLORS = {"left_heel": (0.25, 0.55, 1.0, 0.30), "left_toe": (0.25, 0.85, 1.0, 0.26),
-               "right_heel": (1.0, 0.35, 0.3, 0.30), "right_toe": (1.0, 0.7, 0.25, 0.26)}
+FOOT_COLORS = {p: (*c, 0.28) for p, c in plugins.PLANT_COLORS.items()}  # the lanes' colours, see-through
 NARROW_PX = 760  # a curve window narrower than this names its plant lanes shortly in the legend
 DOF_COLORS = [(1.0, 0.45, 0.35, 1.0), (0.45, 0.9, 0.4, 1.0), (0.4, 0.65, 1.0, 1.0), (0.95, 0.85, 0.3, 1.0),
               (0.85, 0.45, 0.95, 1.0), (0.4, 0.9, 0.9, 1.0), (0.9, 0.9, 0.9, 1.0)]
