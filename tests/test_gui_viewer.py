@@ -562,6 +562,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
         ctx.menu_click("//##MainMenuBar/View/Follow selected")
         ctx.yield_(2)
         seen["names_follow"] = (app.show_joint_names, app.follow)
+        seen["names_drawn"] = app.shown.get("joint_names")
         app.run("frame 200")  # typed, it would bring the Console tab over the curves
         ctx.yield_(2)
         seen["follow_target"] = np.array(app.camera.target)
@@ -608,6 +609,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     root = app.world_positions(e)[57, 0]
     assert np.linalg.norm(seen["framed"][[0, 2]] - root[[0, 2]]) < 0.6
     assert seen["names_follow"] == (True, True)
+    assert 0 < seen["names_drawn"] <= 31, seen["names_drawn"]  # (labels that would overlap are left out)
     root200 = app.world_positions(e)[200, 0]
     assert np.allclose(seen["follow_target"][[0, 2]], root200[[0, 2]], atol=1e-6)
     from PIL import Image

@@ -888,9 +888,19 @@ class App:
         pts = self.world_position_at(e)
         px, ok = self.project(pts)
         dl = imgui.get_background_draw_list()
+        taken = []  # the labels drawn: one that would overlap them is left out (joints close on screen)
+        h = imgui.get_text_line_height()
         for (x, y), v, n in zip(px, ok, e.motion.joint_names):
-            if v:
-                dl.add_text(imgui.ImVec2(float(x) + 4, float(y) - 6), 0xFFFFFFFF, n)
+            if not v:
+                continue
+            x0, y0 = float(x) + 4, float(y) - 6
+            x1 = x0 + imgui.calc_text_size(n).x
+            if any(x0 < b1 and a0 < x1 and y0 < c1 and c0 < y0 + h for a0, c0, b1, c1 in taken):
+                continue
+            taken.append((x0, y0, x1, y0 + h))
+            dl.add_rect_filled(imgui.ImVec2(x0 - 2, y0), imgui.ImVec2(x1 + 2, y0 + h), 0x99000000, 2.0)
+            dl.add_text(imgui.ImVec2(x0, y0), 0xFFFFFFFF, n)
+        self.shown["joint_names"] = len(taken)  # (tests)
 
     def _keyboard(self, io) -> None:
         if io.want_text_input:
