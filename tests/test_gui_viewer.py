@@ -145,6 +145,33 @@ def test_gui_a_frame_typed_in_the_transport_is_gone_to(xdisplay, user_dirs):
     assert seen == {"123": 123, "9999": 414}, seen
 
 
+def test_gui_escape_closes_an_open_menu(xdisplay, user_dirs):
+    """Escape closes an open menu (Edit, View) as it closes the dialogs; it had to be clicked
+    again.  Escape with nothing open changes nothing."""
+    from imgui_bundle import imgui
+    from imgui_bundle.imgui.test_engine import TestAction
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        for menu in ("Edit", "View"):
+            ctx.menu_action(TestAction.open, f"//##MainMenuBar/{menu}")
+            ctx.yield_(2)
+            seen[menu] = [imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)]
+            ctx.key_press(imgui.Key.escape)
+            ctx.yield_(2)
+            seen[menu].append(imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id))
+        ctx.key_press(imgui.Key.escape)
+        ctx.yield_(2)
+        seen["motions"] = list(app.store.motions)
+
+    run_app(app, test)
+    assert seen["Edit"] == [True, False] and seen["View"] == [True, False], seen
+    assert seen["motions"] == ["07_01.amc"]
+
+
 def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App

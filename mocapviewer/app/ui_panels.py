@@ -518,7 +518,7 @@ SHORTCUTS = (
                   ("Ctrl+Z, Ctrl+Shift+Z", "undo, redo"), ("Ctrl+O", "open files"),
                   ("Ctrl+S, Ctrl+Shift+S", "save the project, save it as"), ("Enter", "to the console"),
                   ("Tab, Up/Down (in the console)", "complete a command or name; the commands typed before"),
-                  ("Ctrl+Space", "the scene only (hide the panels)"), ("Escape", "close a dialog"))),
+                  ("Ctrl+Space", "the scene only (hide the panels)"), ("Escape", "close a dialog or an open menu"))),
     ("Mouse, in the scene", (("left drag", "orbit"), ("right or middle drag, Shift+left drag", "pan"),
                              ("wheel", "zoom"), ("double-click a character", "select it"),
                              ("Ctrl+left drag on a character", "move it on the ground (undoable)"))),

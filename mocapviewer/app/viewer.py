@@ -903,6 +903,10 @@ class App:
         self.shown["joint_names"] = len(taken)  # (tests)
 
     def _keyboard(self, io) -> None:
+        if imgui.is_key_pressed(imgui.Key.escape, False) and imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id) \
+                and imgui.internal.get_top_most_popup_modal() is None:
+            imgui.internal.close_popups_except_modals()  # an open menu, combo or context menu (a dialog sees Escape itself)
+            return
         if io.want_text_input:
             return
         K = imgui.Key
