@@ -723,3 +723,20 @@ def test_a_style_from_another_naming_scheme_is_refused(tmp_path):
     res = run_line(c, "blend_motion cmu avg UPPER 0.5 as mix")
     assert not res["ok"] and "none of UPPER's joints" in res["error"] and "\n" not in res["error"]
     assert "mix" not in store.motions
+
+
+def test_a_unit_guess_that_makes_an_odd_sized_skeleton_is_said(tmp_path):
+    """One joint of a cgspeed BVH renamed ("Left Üp Leg") hides its CMU naming, and the unit
+    guessed became the inch: the character 0.66 m tall, said only as "guessed".  A guess that
+    makes the skeleton shorter than 1 m or taller than 2.5 m is now a warning naming the
+    height and set_units; the rigs of tests/data measure 1.15-1.66 m and get none."""
+    src = Path(__file__).parent / "data" / "bvh"
+    for f in sorted(src.glob("*.bvh")):
+        assert not any("makes the skeleton" in str(w) for w in B.load_bvh(f).warnings), f
+    text = (src / "cgspeed_02_01_first10.bvh").read_text()
+    assert "JOINT LeftUpLeg" in text
+    odd = tmp_path / "renamed.bvh"
+    odd.write_text(text.replace("JOINT LeftUpLeg", "JOINT Left Üp Leg"), encoding="utf-8")
+    m = B.load_bvh(odd)
+    said = [str(w) for w in m.warnings if "makes the skeleton" in str(w)]
+    assert len(said) == 1 and "inch" in said[0] and "0.66 m tall" in said[0] and "set_units" in said[0], m.warnings

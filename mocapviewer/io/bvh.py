@@ -42,7 +42,9 @@ import numpy as np
 from ..core import _jit
 from ..core.motion import Motion
 from ..core.skeleton import Joint, Skeleton
-from ..core.units import guess_metres_per_unit
+from ..core.units import guess_metres_per_unit, unit_name
+
+PLAUSIBLE_M = (1.0, 2.5)  # a skeleton outside this height (m) after the unit guess is said: it may be wrong
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, quote, read_text, unended_start
 from .limits import MAX_FPS, MAX_VALUE, MIN_FPS, fps_problem, value_problem
@@ -134,8 +136,13 @@ def load_bvh(path, *, name: str | None = None) -> Motion:
     """Read a BVH file into a Motion of the shared model (see the module doc)."""
     bvh = read_bvh(path)
     skel = skeleton_from_bvh(bvh)
+    warnings = list(bvh.warnings)
+    tall = skel.size() * skel.metres_per_unit
+    if not PLAUSIBLE_M[0] <= tall <= PLAUSIBLE_M[1]:  # (the rigs we know measure 1.15-1.66 m)
+        warnings.append(ParseWarning(str(path), None, f"the unit guessed ({unit_name(skel)}; a BVH states none) makes "
+                                                      f"the skeleton {tall:.2f} m tall: set_units if it is not"))
     return Motion(skel, bvh_channels(bvh, skel), fps=bvh.fps, name=name or Path(path).name, source=str(path),
-                  warnings=bvh.warnings)
+                  warnings=warnings)
 
 
 # ---------------------------------------------------------------------------- the hierarchy
