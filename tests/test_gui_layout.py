@@ -587,6 +587,39 @@ def covers(lim, y, slack=0.3):
     return lim[0] <= lo + 1e-6 and lim[1] >= hi - 1e-6 and (lim[1] - lim[0]) <= span * (1 + slack) + 1e-6
 
 
+def test_gui_normalize_draws_each_curve_over_its_own_range(xdisplay, user_dirs):
+    """HDM05's root turns sit hundreds of degrees apart (rx about 1770, rz about -360): fitted
+    together each is a flat line.  "normalize" draws each over -1..1 from its own range (the
+    axis fits -1..1), the readout keeps the values; off again, the degrees come back."""
+    from mocapviewer.app.viewer import App
+    from conftest import DATA
+    app = App([(str(DATA / "HDM_mm.asf"), str(DATA / "HDM_mm_hopBothLegs1hops_031_120.amc"))], remote=False,
+              open_panels=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        cw = app.new_curve_window(None, "root")
+        cw.dofs = {"rx", "ry", "rz"}
+        ctx.yield_(4)
+        ctx.set_ref(window(cw.title))
+        seen["raw"] = cw.drawn["ylim"]
+        ctx.item_click(f"normalize##norm{cw.id}")
+        ctx.yield_(4)
+        seen["normalized"] = (cw.drawn["ylim"], cw.normalize)
+        ctx.item_click(f"normalize##norm{cw.id}")
+        ctx.yield_(4)
+        seen["back"] = cw.drawn["ylim"]
+
+    run_app(app, test)
+    m = app.store.motions[next(iter(app.store.motions))].motion
+    root = np.concatenate([m.channels[:, m.skeleton.channel_index("root", d)] for d in ("rx", "ry", "rz")])
+    assert covers(seen["raw"], root) and seen["raw"][1] - seen["raw"][0] > 300, seen
+    (lo, hi), on = seen["normalized"]
+    assert on and -1.3 < lo <= -1.0 and 1.0 <= hi < 1.3, seen
+    assert covers(seen["back"], root), seen
+
+
 def test_gui_curves_fit_after_a_joint_change_an_edit_and_a_double_click(xdisplay, user_dirs):
     from mocapviewer.app.viewer import App
     app = App([(A07, M1)], remote=False, open_panels=False, settings=SIZE)

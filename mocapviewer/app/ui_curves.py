@@ -28,7 +28,8 @@ class CurveWindow:
     open: bool = True
     plot_rect: tuple = (0.0, 0.0, 0.0, 0.0)  # last drawn plot area (x, y, w, h), window pixels
     drawn: dict = field(default_factory=dict)  # what the last frame showed (for tests and tools)
-    fitted: tuple = ()  # what the axes were last fitted to: (motion name, frames, motion id, joint, dofs)
+    fitted: tuple = ()  # what the axes were last fitted to: (motion name, frames, motion id, joint, dofs, normalize)
+    normalize: bool = False  # each curve drawn over -1..1 (its own range): curves far apart read together
 
     @property
     def title(self) -> str:
@@ -140,6 +141,13 @@ def _choose(app, cw: CurveWindow, name: str, sk) -> list[str]:
         changed_, on = imgui.checkbox(f"{d}##dof{cw.id}", d in cw.dofs)
         if changed_:
             (cw.dofs.add if on else cw.dofs.discard)(d)
+    w = imgui.get_frame_height() + st.item_inner_spacing.x + imgui.calc_text_size("normalize").x
+    if imgui.get_item_rect_max().x + st.item_spacing.x + w <= right:
+        imgui.same_line()
+    _, cw.normalize = imgui.checkbox(f"normalize##norm{cw.id}", cw.normalize)
+    imgui.set_item_tooltip("each curve over -1..1, from its own lowest to its highest value (as Blender's "
+                           "Normalize): curves hundreds of degrees apart (a root's turns) read together; "
+                           "the line under the plot keeps their values")
     return jdofs
 
 
@@ -147,7 +155,7 @@ def _fit(cw: CurveWindow, name: str, entry) -> None:
     """Ask implot to fit the axes before the plot when what it shows changed: both axes for
     another motion (or length), the vertical ones for another joint, DOF set or edit."""
     from imgui_bundle import implot
-    key = (name, entry.motion.n_frames, id(entry.motion), cw.joint, tuple(sorted(cw.dofs)))
+    key = (name, entry.motion.n_frames, id(entry.motion), cw.joint, tuple(sorted(cw.dofs)), cw.normalize)
     if key == cw.fitted:
         return
     if key[:2] != cw.fitted[:2]:
@@ -179,9 +187,10 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
     if not opened:
         implot.pop_style_var()
     else:
-        rots = [d for d in shown if unit_of(d) == "deg"]
+        rots = [d for d in shown if unit_of(d) == "deg" or cw.normalize]  # (normalized: all on one axis)
         implot.setup_axis(implot.ImAxis_.x1, "frame")
-        implot.setup_axis(implot.ImAxis_.y1, "degrees" if rots or not shown else "##deg")
+        implot.setup_axis(implot.ImAxis_.y1, "normalized" if cw.normalize else
+                          "degrees" if rots or not shown else "##deg")
         if len(rots) < len(shown):
             implot.setup_axis(implot.ImAxis_.y2, "cm", implot.AxisFlags_.opposite)
         implot.setup_legend(implot.Location_.north_east, implot.LegendFlags_.outside)
@@ -200,6 +209,21 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         implot.pop_style_var()
         f = int(round(min(max(mx, 0), n - 1))) if hover else frame
         imgui.text_disabled(readout(entry, cw.joint, shown, f, app.world_scale(entry), hover))
+
+
+def _normalizer(y: np.ndarray) -> tuple[float, float]:
+    """(centre, half range) that map a curve onto -1..1 (a flat curve: onto 0)."""
+    lo, hi = float(np.nanmin(y)), float(np.nanmax(y))
+    return (lo + hi) / 2, max((hi - lo) / 2, 1e-9)
+
+
+def _mapped(y: np.ndarray, scale, motion=None, key=None) -> np.ndarray:
+    """``y`` normalized by ``scale`` (None: as it is); cached beside ``motion`` under ``key``."""
+    if scale is None:
+        return y
+    if motion is None:
+        return (y - scale[0]) / scale[1]
+    return _cached(motion, key, lambda: np.ascontiguousarray((y - scale[0]) / scale[1]))
 
 
 def _limits(axis) -> tuple:
@@ -232,15 +256,18 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
         idx = sk.channel_index(cw.joint, d)
         col = DOF_COLORS[k % len(DOF_COLORS)]
         factor = 1.0 if unit_of(d) == "deg" else cm
-        implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1 if factor == 1.0 else implot.ImAxis_.y2)
+        y = column(entry.motion, idx, factor)
+        scale = _normalizer(y) if cw.normalize else None  # (the original under it takes the same map)
+        implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1 if factor == 1.0 or scale else implot.ImAxis_.y2)
         if changed(entry.original, entry.motion, idx):
             light = imgui.ImVec4(0.55 + 0.45 * col[0], 0.55 + 0.45 * col[1], 0.55 + 0.45 * col[2], 0.85)
             drawn["curves"].append(f"{d} original")
-            implot.plot_line(f"{d}##original", *dashed_original(entry, idx, factor),
+            ox, oy = dashed_original(entry, idx, factor)
+            implot.plot_line(f"{d}##original", ox, _mapped(oy, scale),
                              implot.Spec(line_color=light, line_weight=1.0, flags=implot.ItemFlags_.no_legend))
         drawn["curves"].append(d)
         drawn["legend"].append(d)
-        implot.plot_line(d, xs, column(entry.motion, idx, factor),
+        implot.plot_line(d, xs, _mapped(y, scale, entry.motion, ("normalized", idx, factor)),
                          implot.Spec(line_color=imgui.ImVec4(*col), line_weight=1.6))
     implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1)
     implot.plot_inf_lines("##cursor", np.array([float(frame)]),

@@ -347,7 +347,8 @@ class ProjectUI:
         windows = [cw for cw in app.curves if cw.open] + (list(hidden["curves"]) if hidden is not None else [])
         app.store.view["workspace"] = {
             "panels": panels + [t for t in self.foreign_panels if t not in panels],
-            "curves": [{"motion": cw.motion, "joint": cw.joint, "dofs": sorted(cw.dofs)} for cw in windows]}
+            "curves": [{"motion": cw.motion, "joint": cw.joint, "dofs": sorted(cw.dofs), "normalize": cw.normalize}
+                       for cw in windows]}
 
     def apply_view(self) -> None:
         """After a project opened: its camera, and its workspace (``_apply_workspace``)."""
@@ -396,6 +397,7 @@ class ProjectUI:
             cw = app.new_curve_window(motion, joint)
             dofs = c.get("dofs")
             cw.dofs = {d for d in dofs if isinstance(d, str)} if isinstance(dofs, list) else set()
+            cw.normalize = c.get("normalize") is True
             made.append(cw)
         if hidden is not None:  # shown when Scene only ends (it reopens what it holds)
             for cw in made:
