@@ -74,6 +74,14 @@ def shared_file(rel: str) -> Path:
     return p
 
 
+@pytest.fixture(autouse=True)
+def _own_state_dir(tmp_path_factory, monkeypatch):
+    """Every test reads and writes a state folder of its own, never the user's: a recovery
+    file a killed viewer left in ~/.local/state (a reviewer's session) put its prompt over
+    the panels the GUI tests click, and tests must never offer or remove a user's recovery."""
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))
+
+
 @pytest.fixture
 def user_dirs(tmp_path, monkeypatch):
     """Config and runtime folders of a fresh user for the GUI tests (never the working directory)."""
