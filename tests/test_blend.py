@@ -343,7 +343,7 @@ def test_transition_has_no_jump(walk, walk2, frame_a, length):
     # after the window, B's joint rotations (all but the root) are played as they are
     tail0 = frame_a + length
     qo = A.local_quats(out)[tail0 + 5:tail0 + 15, 1:]
-    t = info["window_end_b"] + np.arange(6, 16)
+    t = info["window_end_b"] + np.arange(5, 15)  # (output frame frame_a + length plays B's window_end_b)
     qb = R.sample_quats(A.local_quats(walk2)[:, 1:], t)
     assert np.degrees(R.quat_angle(qo, qb)).max() < 1e-6
     # heading continues: the result faces where A faced at frame_a
@@ -370,10 +370,33 @@ def test_transition_into_another_subject_on_a_curved_path(walk, styles, frame_a,
     # the tail is the drunk walk turned by the reported angle: its heading differs by it
     _, yb = heading(drunk, 120)
     _, yo = heading(out)
-    t = int(info["window_end_b"]) + 101  # output frame frame_a + length plays B frame end + 1
+    t = int(info["window_end_b"]) + 100  # output frame frame_a + length plays B frame window_end_b
     k = frame_a + length + 100
     dyaw = (yo[k] - yb[t] - info["yaw_deg"] + 180.0) % 360.0 - 180.0
     assert abs(dyaw) < 0.01
+
+
+@pytest.mark.parametrize("frame_a,length", [(150, 40), (200, 30)])
+def test_a_transition_plays_every_frame_of_b_on_the_floor(walk, frame_a, length):
+    """Into another subject (07_01 into 16_11: the same joints, other bones): the tail plays B
+    from the frame the window ends on (one frame of B was dropped at the seam: the swinging
+    foot jumped 49 mm where it moves 28), and B's root is raised or lowered so its poses reach
+    the floor on A's bones as on B's own (the feet walked 4.3 cm up; 35_01 after 07_01, 9 cm)."""
+    b = mv.load(DATA / "16.asf", DATA / "16_11.amc")
+    out, info = B.transition(walk, b, frame_a, length, S7, _strikes(b))
+    sk = out.skeleton
+    p = out.global_positions(metres=True)
+    seam = frame_a + length - 1  # the window's last frame -> the tail's first
+    for j in ("lfoot", "rfoot", "ltoes", "rtoes"):
+        d = np.linalg.norm(np.diff(p[:, sk.index(j)], axis=0), axis=1)
+        around = np.r_[d[seam - 3:seam], d[seam + 1:seam + 4]]
+        assert d[seam] <= 1.3 * around.max() + 2e-3, (j, d[seam - 3:seam + 4])
+    feet = [sk.index(j) for j in ("ltoes", "rtoes", "lfoot", "rfoot")]
+    low = p[frame_a + length + 5:][:, feet, 1].min(axis=1)
+    f0 = int(info["window_end_b"]) + 5
+    own = b.global_positions(metres=True)[f0:f0 + len(low)][:, feet, 1].min(axis=1)
+    for q in (2, 10):  # the stances: where the feet meet the floor
+        assert abs(np.percentile(low, q) - np.percentile(own, q)) < 0.005, (q, np.percentile(low, q), np.percentile(own, q))
 
 
 def test_transition_errors(walk, walk2):

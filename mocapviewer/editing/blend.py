@@ -40,7 +40,10 @@
     rate to B's (a time warp, thesis 2.9).  B is
     aligned in space on the ground: rotated about the vertical so its heading at the aligned
     frame equals A's at FRAME_A, and moved so its root's ground position continues A's
-    (the root's horizontal velocity is blended, then integrated).
+    (the root's horizontal velocity is blended, then integrated).  Played on A's skeleton (B
+    of another subject, the same joints: CMU 35_01 after 07_01), B's root is raised or lowered
+    by how much lower its poses reach on B's own bones than on A's (the ground levels of both,
+    ``averaging.ground_height``), so its feet meet the floor as they did in B.
 
 Everything is vectorized over frames; Python loops run over joints, seams and strikes only.
 """
@@ -416,6 +419,16 @@ def blend(motion: Motion, avg: AveragedMotion, part: str, ratio: float, strikes:
 # ------------------------------------------------------------------ transitions
 
 
+def _height_on(skel, b: Motion, gb) -> np.ndarray:
+    """(F,) how much higher B's root must be for its poses on ``skel``'s bones to reach the
+    ground B's own reach (file units): 0 on B's own skeleton."""
+    if skel is b.skeleton:
+        return np.zeros(b.n_frames)
+    from .averaging import ground_height
+    on = forward_kinematics(skel, b.channels).positions
+    return gb.ground - ground_height(on, gb.cycle)
+
+
 def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict, strikes_b: dict,
                name: str | None = None) -> tuple[Motion, dict]:
     """A until ``frame_a``, a ``length``-frame blend into B, then B (see the module doc).
@@ -467,20 +480,23 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
     # so the tail plays B's own frames, exactly
     t_end = float(min(np.round(tb[-1]), Fb - 1))
     tb = np.clip(tb + (t_end - tb[-1]) * k / length, 0, Fb - 1)
-    tail = t_end + np.arange(1, int(Fb - 1 - t_end) + 1, dtype=np.float64)
+    # the tail plays B from the frame the window ends on (the window's frames sample B up to just
+    # before it): starting one later dropped a frame of B at the seam, a pop of the swinging foot
+    tail = t_end + np.arange(0, int(Fb - 1 - t_end) + 1, dtype=np.float64)
     # spatial alignment of B: heading and ground position at the aligned frames
     dyaw = float(np.interp(frame_a, np.arange(Fa), ga.heading) - np.interp(frame_b, np.arange(Fb), gb.heading))
     rq = yaw_quats(np.array(dyaw))
     Ry = yaw_matrices(dyaw)
     pa0 = sample_linear(ga.root_pos, np.array([float(frame_a)]))[0]
     pb0 = sample_linear(gb.root_pos, np.array([frame_b]))[0]
+    lift = _height_on(a.skeleton, b, gb)  # (Fb,) B's root raised so its poses stand on A's bones
 
     def b_pos(t):
         p = sample_linear(gb.root_pos, t) - pb0
         p = p @ Ry.T
         p[:, 0] += pa0[0]
         p[:, 2] += pa0[2]
-        p[:, 1] += pb0[1]
+        p[:, 1] += pb0[1] + np.interp(t, np.arange(Fb, dtype=np.float64), lift)
         return p
 
     qA = sample_quats(ga.quats, ta[:-1])
