@@ -226,6 +226,30 @@ def test_channels_round_trip_on_the_other_branch_of_the_euler_angles():
     assert np.abs(turned[:, cols] - ch[:, cols]).max() < 60.0
 
 
+def test_channels_round_trip_a_2_dof_joint_past_90_degrees():
+    """A 2-dof joint whose second angle passes 90 degrees (rfoot rx rz; 05_10's foot, 49_08's
+    hands and thumbs on eight shared takes): the write-back took the Euler triple that holds
+    180 in the dropped axis and dropped it, another rotation (51-329 mm off); now the triple
+    whose dropped angle is 0, and the identity write-back gives the channels back."""
+    m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")
+    sk = m.skeleton
+    j = sk.index("rfoot")
+    dofs = [d for d in sk.joints[j].dofs if d.startswith("r")]
+    assert len(dofs) == 2
+    ch = np.array(m.channels)
+    col = sk.channel_index("rfoot", dofs[1])
+    ch[:, col] = np.linspace(60.1, 150.1, m.n_frames)  # through 90 degrees (never at it: gimbal lock)
+    back = channels_from_local_rotations(sk, local_rotations(sk, ch), ch)
+    np.testing.assert_allclose(back, ch, atol=1e-9)
+    fingers = [k for k, jj in enumerate(sk.joints) if len([d for d in jj.dofs if d.startswith("r")]) == 1]
+    assert fingers  # (1-dof joints too: lradius, ltibia...)
+    for k in fingers[:3]:
+        c = sk.channel_offset[k] + [d for d in sk.joints[k].dofs].index([d for d in sk.joints[k].dofs if d.startswith("r")][0])
+        ch[:, c] = np.linspace(-170.0, 170.0, m.n_frames)
+    back = channels_from_local_rotations(sk, local_rotations(sk, ch), ch)
+    np.testing.assert_allclose(back, ch, atol=1e-9)
+
+
 def test_quaternions_match_matrices():
     from scipy.spatial.transform import Rotation
     m = mv.load(ASSETS / "07.asf", ASSETS / "07_01.amc")

@@ -199,15 +199,22 @@ def channels_from_local_rotations(skel: Skeleton, L: np.ndarray, template: np.nd
 
 def _nearest_angles(ang: np.ndarray, ref: np.ndarray, n: int) -> np.ndarray:
     """(F, J, n): the Euler angles ``ang`` (F, J, 3, degrees, three distinct axes) of each
-    joint's first ``n`` dofs, as the triple nearest the template ``ref`` (F, J, n): shifted by
-    multiples of 360 degrees, and for three dofs the other triple of the same rotation,
-    (a + 180, 180 - b, c + 180), where it lies nearer (a root captured on that branch, HDM05's:
-    the first triple alone flipped its angles by 180 and 360 frame to frame)."""
+    joint's first ``n`` dofs, from whichever of the rotation's two triples -- ``ang`` and
+    (a + 180, 180 - b, c + 180) -- fits: for three dofs the one nearer the template ``ref``
+    (F, J, n) (a root captured on the other branch, HDM05's: the first triple alone flipped
+    its angles by 180 and 360 frame to frame); for fewer, the one whose dropped angles are
+    nearer 0 (a 2-dof foot whose second angle passes 90 degrees: the first triple then holds
+    180 in the dropped axis, and dropping it gave another rotation).  Then each angle is
+    shifted by whole turns to lie nearest the template."""
     def near(x):
         return x + 360.0 * np.round((ref - x) / 360.0)
-    one = near(ang[..., :n])
-    if n < 3:  # (the other triple moves the dropped axes: no longer the projection)
-        return one
-    other = near(ang * np.array([1.0, -1.0, 1.0]) + np.array([180.0, 180.0, 180.0]))
-    pick = np.abs(other - ref).sum(axis=-1) < np.abs(one - ref).sum(axis=-1)
-    return np.where(pick[..., None], other, one)
+
+    def off_zero(x):  # how far the dropped angles lie from 0, mod 360
+        return np.abs((x[..., n:] + 180.0) % 360.0 - 180.0).sum(axis=-1)
+    other = ang * np.array([1.0, -1.0, 1.0]) + np.array([180.0, 180.0, 180.0])
+    if n < 3:
+        pick = off_zero(other) < off_zero(ang) - 1e-9
+        return near(np.where(pick[..., None], other, ang)[..., :n])
+    one, two = near(ang), near(other)
+    pick = np.abs(two - ref).sum(axis=-1) < np.abs(one - ref).sum(axis=-1)
+    return np.where(pick[..., None], two, one)
