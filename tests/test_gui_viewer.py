@@ -102,6 +102,10 @@ def test_gui_a_curve_window_of_a_closed_motion_says_it_follows_the_selection(xdi
     assert drawn == "07_02.amc", seen
 
 
+def names_of(app):
+    return list(app.store.motions)
+
+
 def test_gui_the_motions_list_scrolls_to_the_motion_selected(xdisplay, user_dirs):
     """Nine motions in a short Motions panel: the one selected last (loaded, or picked) is
     scrolled into view (a new user's sixth motion sat below the list's end, selected)."""
@@ -118,10 +122,26 @@ def test_gui_the_motions_list_scrolls_to_the_motion_selected(xdisplay, user_dirs
             rows = app.shown.get("motion_rows", {})
             seen[len(seen)] = (name, rows.get(name), sum(rows.values()), len(rows))
 
+        # a click on a row in view selects it and scrolls nothing: a double-click stays on it
+        app.run(["select", names[-1]])  # (the list at its end; a row near its top is clicked)
+        ctx.yield_(4)
+        target = [n for n in names if app.shown["motion_rows"].get(n)][1]
+        seen["target"] = target
+        row = app.shown["motions"][target]
+        ctx.mouse_move_to_pos((row["cell"][0] + 20, row["y"]))
+        ctx.mouse_click(0)
+        ctx.yield_(3)
+        seen["clicked"] = (app.store.selected, app.shown["motions"][target]["y"] == row["y"])
+        ctx.mouse_double_click(0)
+        ctx.yield_(3)
+        seen["double"] = app.store.selected
+
     run_app(app, test)
+    clicked, double, target = seen.pop("clicked"), seen.pop("double"), seen.pop("target")
     for name, visible, n_visible, n in seen.values():
         assert visible, seen
     assert min(v[2] for v in seen.values()) < 9, seen  # (the list is short: some rows are hidden)
+    assert clicked == (target, True) and double == target, (clicked, double, target)
 
 
 def test_gui_a_frame_typed_in_the_transport_is_gone_to(xdisplay, user_dirs):

@@ -204,13 +204,17 @@ def _motion_row(app, name: str, e) -> None:
     if imgui.selectable(f"{name}###sel", name == store.selected)[0] and name != store.selected:
         app.run(["select", name])
     if name == store.selected and app.panel_state.get("_motions_scrolled_to") != name:
-        imgui.set_scroll_here_y()  # a motion selected elsewhere (loaded, picked in the scene) comes into view
+        # a motion selected elsewhere (loaded, picked in the scene) comes into view; one in view
+        # stays where it is (a click in the list scrolled it under the mouse: a double-click
+        # then picked another row)
+        if not imgui.is_item_visible():
+            imgui.set_scroll_here_y()
         app.panel_state["_motions_scrolled_to"] = name
     app.shown["motion_rows"][name] = imgui.is_item_visible()  # (tests)
     _tooltip(store, e)
     app.shown.setdefault("motions", {})[name] = {
         "mark": ("*!" if stale else "*") if (e.edited or stale) else "", "name_width": imgui.calc_text_size(name).x,
-        "cell": (x0, x0 + cell_w)}
+        "cell": (x0, x0 + cell_w), "y": (imgui.get_item_rect_min().y + imgui.get_item_rect_max().y) / 2}
     if imgui.is_item_hovered() and imgui.is_mouse_double_clicked(0):
         app.frame_selected()
     imgui.table_next_column()
