@@ -433,6 +433,32 @@ def test_arrange_spreads_characters_closer_than_the_spacing_asked():
         assert d >= (spacing or 1.0) - 1e-6 if moves else abs(d - apart) < 1e-6, (apart, spacing, d)
 
 
+def test_arrange_keeps_characters_in_the_order_they_stand():
+    """Four characters in a row 0.9 m apart, loaded in the reverse of the order they stand:
+    arrange spreads them to 1 m keeping their order along the row, each moving a little (they
+    were laid out in load order: the first loaded walked 2.85 m through the others)."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.console.cmd_arrange import across, start_and_travel
+    ctx = Context(MotionStore())
+    for n in "abcd":
+        assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'} as {n}")["ok"]
+    s0, tr = start_and_travel(ctx.store.get("a"))
+    side = across(tr[None])
+    for k, n in enumerate("dcba"):
+        p = k * 0.9 * side
+        assert run_line(ctx, f"offset {n} {float(p[0])!r} {float(p[1])!r}")["ok"]
+
+    def along():
+        return {n: float((start_and_travel(ctx.store.get(n))[0] - s0) @ side) for n in "abcd"}
+    before = along()
+    assert run_line(ctx, "arrange")["ok"]
+    after = along()
+    assert sorted("abcd", key=after.get) == list("dcba"), after
+    assert max(abs(after[n] - before[n]) for n in "abcd") < 0.2, (before, after)
+    xs = sorted(after.values())
+    assert min(np.diff(xs)) >= 1.0 - 1e-6, xs
+
+
 def test_a_derived_motion_starts_beside_the_others_not_inside_its_source():
     """A blend (and any derived motion: transition, graph walk) starts 1 m from every visible
     character, across its own travel (a new user's finding: it stood inside its source at the
