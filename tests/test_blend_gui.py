@@ -55,9 +55,22 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
         ctx.yield_(3)
         seen["new"] = [n for n in store.motions if n.startswith("07_01+drunk")]
         seen["after_apply"] = panel_blend.blend_preview_overlay(app)  # the result shows it: no second copy
+        app.run(["undo"])  # the result gone: the preview is back
+        ctx.yield_(3)
+        seen["undone"] = bool(panel_blend.blend_preview_overlay(app))
+        app.run(["redo"])
+        ctx.yield_(3)
         ctx.item_input_value("ratio##blend", 0.6)
         ctx.yield_(3)
         seen["changed"] = bool(panel_blend.blend_preview_overlay(app))
+        # a name typed is cleared once its blend is made: the next apply is not refused it
+        ctx.item_input_value("name (optional)##blend", "mine")
+        ctx.item_click("apply##blend")
+        ctx.yield_(3)
+        ctx.item_input_value("ratio##blend", 0.7)
+        ctx.item_click("apply##blend")
+        ctx.yield_(3)
+        seen["named"] = ("mine" in store.motions, panel_blend._ui["as"], panel_blend._ui["status"])
         if seen["new"]:
             e = store.get(seen["new"][0])
             seen["src"] = dict(e.recipe.params) if e.recipe else None
@@ -71,7 +84,8 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     assert seen["store_untouched"]
     assert seen["hidden"] == (True, []) and seen["back"], (seen["hidden"], seen["showing"])
     assert seen["new"] == ["07_01+drunk"]
-    assert seen["after_apply"] == [] and seen["changed"], seen
+    assert seen["after_apply"] == [] and seen["undone"] and seen["changed"], seen
+    assert seen["named"][:2] == (True, "") and "already" not in seen["named"][2], seen["named"]
     assert seen["src"]["part"] == "LOWER" and seen["src"]["ratio"] == pytest.approx(0.8, abs=1e-4)
 
 

@@ -30,17 +30,19 @@ def preview_color(target_rgb) -> tuple[tuple, str]:
     d = float(np.linalg.norm(np.asarray(target_rgb[:3], float) - PREVIEW_COLOR[:3]))
     return (PREVIEW_COLOR, "magenta") if d > 0.6 else (PREVIEW_ALT, "cyan")  # (the palette's purple: 0.49)
 _ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "preview": True, "as": "",
-             "status": "", "applied": None}  # applied: the settings of the last blend made (its result shows it)
+             "status": "", "applied": None}  # applied: (settings, result) of the last blend made
 
 
 def _settings() -> tuple:
     return _ui["target"], _ui["averaged"], _ui["part"], round(float(_ui["ratio"]), 4)
 
 
-def _applied() -> bool:
-    """Whether the settings are those of the blend just made: its result is in the scene, so
-    the preview would draw it twice (it comes back when a setting changes)."""
-    return _ui["applied"] is not None and _ui["applied"] == _settings()
+def _applied(store) -> bool:
+    """Whether the settings are those of the blend just made and its result is still there:
+    the result is in the scene, so the preview would draw it twice (it comes back when a
+    setting changes, or the result is undone or closed)."""
+    a = _ui["applied"]
+    return a is not None and a[0] == _settings() and a[1] in store.motions
 _cache: dict = {"key": None, "plan": None, "ratio": None, "fk": None, "error": None}
 
 
@@ -95,7 +97,7 @@ def preview_fk(app):
 
 @plugins.overlay
 def blend_preview_overlay(app):
-    if not (_ui["preview"] and app.panel_showing(TITLE)) or _applied():  # (its tab behind another: no preview)
+    if not (_ui["preview"] and app.panel_showing(TITLE)) or _applied(app.store):  # (its tab behind another: no preview)
         return []
     fk = preview_fk(app)
     if fk is None:
@@ -177,7 +179,7 @@ def draw_blend_panel(app) -> None:
             e = st.motions.get(_ui["target"])
             name = preview_color(e.display.get("color", (1, 1, 1)))[1] if e is not None else "magenta"
             imgui.push_text_wrap_pos(0.0)
-            imgui.text("preview hidden: applied (change a setting to preview again)" if _applied()
+            imgui.text("preview hidden: applied (change a setting to preview again)" if _applied(app.store)
                        else f"preview: {name} skeleton (clean-up runs on apply)")
             imgui.pop_text_wrap_pos()
     imgui.set_next_item_width(200)
@@ -188,7 +190,9 @@ def draw_blend_panel(app) -> None:
             argv += ["as", _ui["as"].strip()]
         res = app.run(argv)
         _ui["status"] = res["result"]["name"] if res.get("ok") else res.get("error", "").split("\n")[0]
-        _ui["applied"] = _settings() if res.get("ok") else None
+        _ui["applied"] = (_settings(), res["result"]["name"]) if res.get("ok") else None
+        if res.get("ok"):
+            _ui["as"] = ""  # (a name is one motion's: the next apply would be refused it)
     if _ui["status"]:
         imgui.same_line()
         imgui.push_text_wrap_pos(0.0)  # (an error's explanation: wrapped, not cut at the column's edge)
