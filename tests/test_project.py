@@ -242,13 +242,17 @@ def test_a_kept_motion_opens_again_with_its_edits_from_where_it_is_now(work):
     (folder / "137_16.amc").rename(folder / "away" / "137_16.amc")
     c2 = Context(MotionStore())
     ok(c2, f"open_project {folder / 'p.mvproj'}")
-    r = run_line(c2, f"load {folder / '07.asf'} {folder / '07_01.amc'} as 137_16.amc")  # another take: beside it
-    assert r["ok"] and r["result"]["name"] == "137_16(2).amc" and "not the project's" in r["text"], r
-    assert c2.store.unopened_named("137_16.amc") is not None
-    ok(c2, "undo")
+    names = list(c2.store.motions)
+    r = run_line(c2, f"load {folder / '07.asf'} {folder / '07_01.amc'} as 137_16.amc")  # another take, named so:
+    assert not r["ok"] and "could not open" in r["error"] and "anyway" in r["error"], r  # refused (a name given)
+    assert list(c2.store.motions) == names and c2.store.unopened_named("137_16.amc") is not None
     edited = folder / "away2" / "137_16.amc"
     edited.parent.mkdir()
     edited.write_text((folder / "away" / "137_16.amc").read_text() + "# a comment added later\n")
+    r = run_line(c2, f"load {folder / '137.asf'} {edited}")  # other content under its file's name: beside it
+    assert r["ok"] and r["result"]["name"] == "137_16(2).amc" and "not the project's" in r["text"], r
+    assert c2.store.unopened_named("137_16.amc") is not None
+    ok(c2, "undo")
     r = run_line(c2, f"reopen 137_16.amc {folder / '137.asf'} {edited}")  # other content: refused ...
     assert not r["ok"] and "anyway" in r["error"] and c2.store.unopened_named("137_16.amc") is not None, r
     r = run_line(c2, f"reopen 137_16.amc {folder / 'a.bvh'}")  # ... and another kind

@@ -64,6 +64,9 @@ def cmd_load(ctx: Context, args):
         try:
             return reopen_kept(ctx, kept, files)
         except NotTheSavedFile as exc:  # another take of that name: loaded beside it
+            if name is not None:  # (a name given is kept as given, or refused)
+                raise failed(f"{quote(name)} is the name of a project's motion that could not open, and these "
+                             f"files are not its own ({exc}): reopen {name} FILES anyway, or give another name") from None
             note = f"not the project's {kept.name}: {exc}"
     try:
         if "bvh" in files:
