@@ -315,6 +315,9 @@ def test_a_source_changed_after_it_was_read_is_said_at_the_save_and_at_the_open(
     assert [w for w in r["warnings"] if "07_01.amc" in w and "changed since the motion was read" in w], r["warnings"]
     assert ok(c, "save_project p.mvproj")["warnings"]  # said at every save while the file differs
     (folder / "again").mkdir()
+    (folder / "07_01.amc").unlink()  # gone: said as missing, not as changed
+    r = ok(c, "save_project p.mvproj")
+    assert len(r["warnings"]) == 1 and "is missing since it was read" in r["warnings"][0], r["warnings"]
     c3 = context_in(folder / "again")
     ok(c3, f"load {folder / '07.asf'} {folder / '07_02.amc'}")
     assert ok(c3, "save_project q.mvproj")["warnings"] == []  # (a file unchanged since it was read: nothing)

@@ -42,9 +42,11 @@ def cmd_save_project(ctx, args):
     if kept:
         text += (f"\nkept {len(kept)} motion(s) that could not open, as they were: "
                  + ", ".join(u.name or "(unnamed)" for u in kept) + " (reopen NAME [FILES] when found)")
-    warnings = [f"{f} has changed on disk since it was read: the project records it as it was read, and opening "
+    warnings = [f"{f} is missing since it was read: the project records it as it was read (put it back, or "
+                f"reopen its motions from where it is now)" if why == "missing" else
+                f"{f} has changed on disk since it was read: the project records it as it was read, and opening "
                 f"the project will say it differs (its motions' edits would apply to the file as it is now)"
-                for f in dict.fromkeys(changed)]
+                for f, why in dict.fromkeys(changed)]
     text += "".join(f"\nwarning: {w}" for w in warnings)
     return Reply({"path": path, "motions": n, "kept": [u.name for u in kept], "warnings": warnings}, text)
 

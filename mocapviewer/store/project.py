@@ -67,7 +67,7 @@ def _file_ref(path: str | None, folder: str, files: SourceFiles | None = None, c
     """A source file's reference: its path relative to ``folder``, and its size and sha256
     as it was read (``files``' record of it; as it is now where none was recorded).  A file that
     is not what was read any more is named in ``changed``: the project describes the motion
-    as it was read, and opening it will say the file differs."""
+    as it was read, and opening it will say the file differs ((path, "changed" or "missing"))."""
     if not path:
         return None
     ref = {"path": os.path.relpath(path, folder)}
@@ -79,7 +79,7 @@ def _file_ref(path: str | None, folder: str, files: SourceFiles | None = None, c
     if read is not None:
         ref.update(size=read[0], sha256=read[1])
         if now != read and changed is not None:
-            changed.append(path)
+            changed.append((path, "missing" if now is None else "changed"))
     elif now is not None:
         ref.update(size=now[0], sha256=now[1])
     return ref
@@ -147,7 +147,7 @@ def _skeleton_json(e: MotionEntry, folder: str, changed: list | None = None) -> 
     from ..io.bvh import bvh_layout
     sk = e.source.skeleton
     bvh = e.files.bvh or (os.path.abspath(sk.source) if sk.source and bvh_layout(sk) is not None else None)
-    return {"bvh": _file_ref(bvh, folder)}
+    return {"bvh": _file_ref(bvh, folder, e.files, changed)}
 
 
 def to_json(store, path: str, changed: list | None = None) -> dict:
