@@ -160,9 +160,16 @@ def test_gui_a_frame_typed_in_the_transport_is_gone_to(xdisplay, user_dirs):
             ctx.item_input_value("//Transport/##frame", typed)
             ctx.yield_(3)
             seen[typed] = app.store.frame_of("07_02.amc")
+        seen["typing"] = imgui.get_io().want_text_input  # the field let go of the keyboard after Enter
+        app.run(["play"])
+        ctx.yield_(2)
+        ctx.key_press(imgui.Key.space)  # so Space pauses, as in the scene
+        ctx.yield_(2)
+        seen["playing"] = app.store.transport["playing"]
 
     run_app(app, test)
-    assert seen == {"123": 123, "9999": 414}, seen
+    assert {k: seen[k] for k in ("123", "9999")} == {"123": 123, "9999": 414}, seen
+    assert seen["typing"] is False and seen["playing"] is False, seen
 
 
 def test_gui_escape_closes_an_open_menu(xdisplay, user_dirs):

@@ -371,6 +371,7 @@ def _frame_field(app) -> None:
     go, f = imgui.input_int("##frame", app.store.frame_of(e.name), 0, 0, imgui.InputTextFlags_.enter_returns_true)
     if go:
         app.run(["frame", str(min(max(int(f), 0), last)), e.name], echo=False)
+        imgui.internal.clear_active_id()  # (Enter keeps a field active, for the console): the keys go back to the scene
     imgui.set_item_tooltip(f"{e.name}'s frame (0..{last}): type one, then Enter")
     imgui.same_line()
 
