@@ -160,9 +160,14 @@ def test_gui_a_frame_typed_in_the_transport_is_gone_to(xdisplay, user_dirs):
             ctx.item_input_value("//Transport/##frame", typed)
             ctx.yield_(3)
             seen[typed] = app.store.frame_of("07_02.amc")
-        seen["typing"] = imgui.get_io().want_text_input  # the field let go of the keyboard after Enter
-        app.run(["play"])
+        app.run(["play"])  # typed by hand while playing: click, the digits, Enter
         ctx.yield_(2)
+        ctx.set_ref("")
+        ctx.item_click("//Transport/##frame")
+        ctx.key_chars("100")
+        ctx.key_press(imgui.Key.enter)
+        ctx.yield_(2)
+        seen["typing"] = imgui.get_io().want_text_input  # the field let go of the keyboard after Enter
         ctx.key_press(imgui.Key.space)  # so Space pauses, as in the scene
         ctx.yield_(2)
         seen["playing"] = app.store.transport["playing"]
