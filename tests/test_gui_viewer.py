@@ -204,6 +204,45 @@ def test_gui_escape_closes_an_open_menu(xdisplay, user_dirs):
     assert seen["motions"] == ["07_01.amc"]
 
 
+def test_gui_joint_names_sit_where_the_joints_turn(xdisplay, user_dirs):
+    """A joint's name sits at its pivot, as in MotionBuilder and Blender: an ASF bone at its
+    start (lfemur at the hip, where lhipjoint ends; it sat at the knee), a BVH joint at its own
+    position (LeftUpLeg at the hip, LeftLeg at the knee), End Sites unnamed."""
+    from conftest import DATA
+    from mocapviewer.app.viewer import App
+    from mocapviewer.io.bvh import joint_points
+    bvh = str(DATA / "bvh" / "cgspeed_02_01_first10.bvh")
+    app = App([(A07, M1), (bvh,)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        for name in ("07_01.amc", "cgspeed_02_01_first10.bvh"):
+            e = app.store.motions[name]
+            seen[name] = (app._named_pivots(e), app.world_positions(e)[app.store.frame_of(name)], e)
+
+    run_app(app, test)
+    (names, pts), ends, e = seen["07_01.amc"]
+    sk = e.motion.skeleton
+    assert names == list(e.motion.joint_names)
+    np.testing.assert_allclose(pts[names.index("lfemur")], ends[sk.index("lhipjoint")], atol=1e-5)
+    np.testing.assert_allclose(pts[names.index("ltibia")], ends[sk.index("lfemur")], atol=1e-5)  # the knee
+    (names, pts), ends, e = seen["cgspeed_02_01_first10.bvh"]
+    points = dict(joint_points(e.motion.skeleton))
+    assert "LeftUpLeg" in names and not any(n.endswith("_end") for n in names), names
+    for n in ("LeftUpLeg", "LeftLeg", "Hips"):
+        np.testing.assert_allclose(pts[names.index(n)], ends[points[n]], atol=1e-5)
+
+
+def test_joint_names_that_would_overlap_are_left_out():
+    """The joint-name labels: a box overlapping one kept before it is left out, a box just
+    beside one is kept, unshown joints (None) are skipped (names of close joints piled up)."""
+    from mocapviewer.app.viewer import apart
+    boxes = [(0, 0, 40, 10), (30, 5, 70, 15), None, (40, 0, 80, 10), (0, 10, 40, 20), (35, 8, 45, 12)]
+    assert apart(boxes) == [0, 3, 4]
+    assert apart([None, None]) == [] and apart([(0, 0, 1, 1)] * 3) == [0]
+
+
 def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
     from imgui_bundle import imgui
     from mocapviewer.app.viewer import App
@@ -668,7 +707,7 @@ def test_gui_files_screenshot_export_and_curves(xdisplay, user_dirs, tmp_path, m
     root = app.world_positions(e)[57, 0]
     assert np.linalg.norm(seen["framed"][[0, 2]] - root[[0, 2]]) < 0.6
     assert seen["names_follow"] == (True, True)
-    assert 0 < seen["names_drawn"] <= 31, seen["names_drawn"]  # (labels that would overlap are left out)
+    assert seen["names_drawn"] and seen["names_drawn"][0][0] == "root", seen["names_drawn"]
     root200 = app.world_positions(e)[200, 0]
     assert np.allclose(seen["follow_target"][[0, 2]], root200[[0, 2]], atol=1e-6)
     from PIL import Image

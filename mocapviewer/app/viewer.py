@@ -52,6 +52,17 @@ LOAD_WORDS = {"load": ("The file could not be loaded:", "Everything already load
                           "The rest opened. Saving the project keeps these as they were (close one to drop it).")}
 
 
+def apart(boxes) -> list[int]:
+    """Indices of the boxes (x0, y0, x1, y1, or None: not shown) kept in order, each one left
+    out that would overlap one kept before it (joint names close on screen piled up)."""
+    kept = []
+    for k, b in enumerate(boxes):
+        if b is not None and not any(b[0] < boxes[j][2] and boxes[j][0] < b[2] and b[1] < boxes[j][3]
+                                     and boxes[j][1] < b[3] for j in kept):
+            kept.append(k)
+    return kept
+
+
 class NoDisplayError(OSError):
     """The GUI cannot open a window (no X or Wayland display)."""
 
@@ -885,22 +896,32 @@ class App:
         e = self.selected_entry()
         if e is None:
             return
-        pts = self.world_position_at(e)
+        names, pts = self._named_pivots(e)
         px, ok = self.project(pts)
         dl = imgui.get_background_draw_list()
-        taken = []  # the labels drawn: one that would overlap them is left out (joints close on screen)
         h = imgui.get_text_line_height()
-        for (x, y), v, n in zip(px, ok, e.motion.joint_names):
-            if not v:
-                continue
-            x0, y0 = float(x) + 4, float(y) - 6
-            x1 = x0 + imgui.calc_text_size(n).x
-            if any(x0 < b1 and a0 < x1 and y0 < c1 and c0 < y0 + h for a0, c0, b1, c1 in taken):
-                continue
-            taken.append((x0, y0, x1, y0 + h))
-            dl.add_rect_filled(imgui.ImVec2(x0 - 2, y0), imgui.ImVec2(x1 + 2, y0 + h), 0x99000000, 2.0)
-            dl.add_text(imgui.ImVec2(x0, y0), 0xFFFFFFFF, n)
-        self.shown["joint_names"] = len(taken)  # (tests)
+        boxes = [(float(x) + 4, float(y) - 6, float(x) + 4 + imgui.calc_text_size(n).x, float(y) - 6 + h) if v else None
+                 for (x, y), v, n in zip(px, ok, names)]
+        kept = apart(boxes)
+        for k in kept:
+            x0, y0, x1, y1 = boxes[k]
+            dl.add_rect_filled(imgui.ImVec2(x0 - 2, y0), imgui.ImVec2(x1 + 2, y1), 0x99000000, 2.0)
+            dl.add_text(imgui.ImVec2(x0, y0), 0xFFFFFFFF, names[k])
+        self.shown["joint_names"] = [(names[k], tuple(float(v) for v in pts[k])) for k in kept]  # (tests)
+
+    def _named_pivots(self, e) -> tuple[list, np.ndarray]:
+        """(names, (N, 3) world points) where each joint's rotation turns: a BVH joint at its own
+        position (``io.bvh.joint_points``, End Sites left out); an ASF bone at its start, where
+        it hangs from its parent (the hip for lfemur: its end, the knee, is the next bone's)."""
+        from ..io.bvh import bvh_layout, joint_points
+        f = self.store.frame_of(e.name)
+        arr = self.cache.get(e.motion)
+        _, _, ends, starts = arr.at(f)
+        off = self.world_offset(e)
+        if bvh_layout(e.motion.skeleton) is not None:
+            pairs = joint_points(e.motion.skeleton)[:len(bvh_layout(e.motion.skeleton).names)]
+            return [n for n, _ in pairs], np.asarray(ends, np.float64)[[k for _, k in pairs]] + off
+        return list(e.motion.joint_names), np.asarray(starts, np.float64) + off
 
     def _keyboard(self, io) -> None:
         if imgui.is_key_pressed(imgui.Key.escape, False) and imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id) \
