@@ -739,4 +739,4 @@ def test_a_unit_guess_that_makes_an_odd_sized_skeleton_is_said(tmp_path):
     odd.write_text(text.replace("JOINT LeftUpLeg", "JOINT Left Üp Leg"), encoding="utf-8")
     m = B.load_bvh(odd)
     said = [str(w) for w in m.warnings if "makes the skeleton" in str(w)]
-    assert len(said) == 1 and "inch" in said[0] and "0.66 m tall" in said[0] and "set_units" in said[0], m.warnings
+    assert len(said) == 1 and "inch" in said[0] and "0.66 m across at rest" in said[0] and "set_units" in said[0], m.warnings

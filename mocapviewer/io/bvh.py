@@ -43,11 +43,12 @@ from ..core import _jit
 from ..core.motion import Motion
 from ..core.skeleton import Joint, Skeleton
 from ..core.units import guess_metres_per_unit, unit_name
-
-PLAUSIBLE_M = (1.0, 2.5)  # a skeleton outside this height (m) after the unit guess is said: it may be wrong
 from .atomic import atomic_write_text
 from .errors import ParseError, ParseWarning, quote, read_text, unended_start
 from .limits import MAX_FPS, MAX_VALUE, MIN_FPS, fps_problem, value_problem
+
+PLAUSIBLE_M = (1.0, 2.5)  # a rest skeleton larger or smaller (m) after the unit guess is said: it may be wrong
+
 
 def _rotation():
     from scipy.spatial.transform import Rotation  # scipy loads when first used (start-up)
@@ -137,10 +138,11 @@ def load_bvh(path, *, name: str | None = None) -> Motion:
     bvh = read_bvh(path)
     skel = skeleton_from_bvh(bvh)
     warnings = list(bvh.warnings)
-    tall = skel.size() * skel.metres_per_unit
-    if not PLAUSIBLE_M[0] <= tall <= PLAUSIBLE_M[1]:  # (the rigs we know measure 1.15-1.66 m)
+    size = skel.size() * skel.metres_per_unit  # the rest pose's largest extent (not always its height: a T-pose's span)
+    if not PLAUSIBLE_M[0] <= size <= PLAUSIBLE_M[1]:  # (the rigs we know measure 1.15-1.66 m)
         warnings.append(ParseWarning(str(path), None, f"the unit guessed ({unit_name(skel)}; a BVH states none) makes "
-                                                      f"the skeleton {tall:.2f} m tall: set_units if it is not"))
+                                                      f"the skeleton {size:.2f} m across at rest: set_units if that "
+                                                      f"is not its size"))
     return Motion(skel, bvh_channels(bvh, skel), fps=bvh.fps, name=name or Path(path).name, source=str(path),
                   warnings=warnings)
 
