@@ -47,6 +47,16 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         seen["steps"] = len(store.history()) - n0
         seen["changed"] = not np.array_equal(store.get(name).motion.channels[:, c],
                                              store.get(name).original.channels[:, c])
+        # a right-click on a slider opens a box to type the gain; Enter sets it, one step
+        n1 = len(store.history())
+        ctx.mouse_move("**/##band3")
+        ctx.mouse_click(1)
+        ctx.yield_(2)
+        ctx.key_chars_replace_enter("1.3")
+        ctx.yield_(2)
+        e = store.get(name)
+        seen["typed"] = (e.edits[e.layer_index("signal")].params.gains_of("lowerback.ry", 9)[3],
+                         len(store.history()) - n1)
         ctx.item_click("**/reset all (scope)")
         ctx.yield_(2)
         seen["reset"] = store.get(name).motion is store.get(name).original
@@ -68,6 +78,7 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
     assert seen["distinct_during_drag"] >= 2  # the motion updated while the slider moved
     assert seen["steps"] == 1  # the whole drag is one undo step
     assert seen["changed"]
+    assert seen["typed"][0] == pytest.approx(1.3) and seen["typed"][1] == 1, seen["typed"]
     assert seen["reset"]
     assert seen["clamp_after_click"] is False
     assert seen["period_log"]

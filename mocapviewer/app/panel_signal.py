@@ -217,9 +217,13 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
             imgui.set_tooltip(f"band {k} of 0..{nb - 1}{' (' + what + ')' if what else ''}, about "
                               f"{lo:.2g}-{hi:.2g} Hz: gain in effect "
                               f"{gains[k]:.3f}, energy {energies[k]:.3g} ({energies[k] / tot:.0%})\n"
-                              "drag, or ctrl+click to type a gain")
+                              "drag, or right-click to type a gain")
+        if imgui.is_item_clicked(imgui.MouseButton_.right):  # (a vertical slider takes no ctrl+click typing)
+            ui["typed"] = float(gains[k])
+            imgui.open_popup(f"gain##band{k}")
         live_command(app, ui, f"band{k}", ["band_gain", m, scope, str(k), f"{v:.4f}"],
                      changed and abs(v - gains[k]) > 1e-9, released)
+        _typed_gain(imgui, app, ui, k, ["band_gain", m, scope, str(k)])
         imgui.text(f"{k}")
         if imgui.small_button(f"R##band{k}"):
             app.run(["band_gain", m, scope, str(k), "1"])
@@ -260,6 +264,23 @@ def _clamp_note(imgui, app, view) -> None:
 
 
 BEFORE, EDITED = (0.45, 0.62, 0.95, 1.0), (1.0, 0.62, 0.3, 1.0)  # the curve and spectrum tab's two lines
+
+
+def _typed_gain(imgui, app, ui, k: int, argv: list) -> None:
+    """The popup a right-click on band ``k``'s slider opens: a gain typed, Enter sets it
+    (``argv`` + the gain: one band_gain command, one undo step); Escape or a click away closes."""
+    if not imgui.begin_popup(f"gain##band{k}"):
+        return
+    imgui.text(f"band {k} gain (0-8)")
+    imgui.set_next_item_width(110)
+    if imgui.is_window_appearing():
+        imgui.set_keyboard_focus_here()
+    go, ui["typed"] = imgui.input_float(f"##typed{k}", float(ui.get("typed", 1.0)), 0.0, 0.0, "%.3f",
+                                        imgui.InputTextFlags_.enter_returns_true)
+    if go:
+        app.run(argv + [f"{min(max(float(ui['typed']), 0.0), 8.0):.4f}"])
+        imgui.close_current_popup()
+    imgui.end_popup()
 
 
 def _curve_and_spectrum(app, entry, view, label0, c0, key: str = "sig") -> None:
