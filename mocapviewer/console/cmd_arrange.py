@@ -94,7 +94,9 @@ def spread(starts: np.ndarray, travels: np.ndarray, spacing: float) -> np.ndarra
         placed = starts.copy()
         for g in groups:
             side = across(travels[g])
-            g = sorted(g, key=lambda i: float(np.dot(starts[i], side)))  # in the order they stand along the line
+            along = {i: float(np.dot(starts[i], side)) for i in g}
+            if max(along.values()) - min(along.values()) > spacing / 2:  # a row: kept in the order it stands
+                g = sorted(g, key=along.get)  # (characters at one place: in the order they were loaded)
             placed[g] = starts[g].mean(axis=0) + np.outer(np.arange(len(g)) - (len(g) - 1) / 2, side) * spacing
         grouped = {i for g in groups for i in g}
         near = [(i, j) for i, j in close_pairs(placed, spacing * (1 - 1e-6)) if i in grouped or j in grouped]
