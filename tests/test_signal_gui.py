@@ -204,3 +204,23 @@ def test_the_scope_line_says_what_a_body_part_slider_moves():
     assert "the root's position too" in scope_line(m.skeleton, "LOWER", lower, "root.tx")
     assert "root" not in scope_line(m.skeleton, "UPPER", upper, "lowerback.rx")
     assert scope_line(m.skeleton, "", [5], "lowerback.ry") == "1 DOF(s) in scope; the sliders show lowerback.ry"
+
+
+def test_the_curve_and_spectrum_of_a_bvh_read_its_own_joints():
+    """The Signal choices of a motion start at lowerback.ry, a CMU joint: the curve and
+    spectrum under the scene, drawn before the Signal panel had checked them, showed
+    "unknown joint 'lowerback'" for a BVH.  Checked where they are read: the BVH's first
+    joint with DOFs, and a DOF it has."""
+    from mocapviewer.app import panel_signal as ps
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    from conftest import DATA
+    c = Context(MotionStore())
+    assert run_line(c, f"load {DATA / 'bvh' / 'cgspeed_02_01_first10.bvh'}")["ok"]
+    e = c.store.get(c.store.selected)
+    ps._ui.pop(e.name, None)
+    ui = ps._checked_state(e)
+    sk = e.source.skeleton
+    assert ui["joint"] == next(j.name for j in sk.joints if j.dofs) and ui["dof"] in sk.joints[sk.index(ui["joint"])].dofs
+    from mocapviewer.editing import signal as sig
+    assert sig.parse_scope(sk, ps.scope_of(ui))  # (a scope the skeleton has: no error line)

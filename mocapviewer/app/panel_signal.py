@@ -34,6 +34,20 @@ def _state(name: str) -> dict:
                                  "drag": {}})
 
 
+def _checked_state(entry) -> dict:
+    """The motion's panel choices, its joint and DOF made ones its skeleton has (the default,
+    lowerback.ry, is a CMU joint: a BVH's Signal curve showed "unknown joint 'lowerback'")."""
+    ui = _state(entry.name)
+    sk = entry.source.skeleton
+    joints = [j.name for j in sk.joints if j.dofs]
+    if ui["joint"] not in joints:
+        ui["joint"] = joints[0] if joints else ""
+    dofs = list(sk.joints[sk.index(ui["joint"])].dofs) if ui["joint"] else []
+    if ui["dof"] and ui["dof"] not in dofs:
+        ui["dof"] = dofs[0] if dofs else ""
+    return ui
+
+
 def scope_of(ui: dict) -> str:
     if ui["part"]:
         return ui["part"]
@@ -77,8 +91,6 @@ def _fundamental_of(motion, c: int):
 def _scope_picker(imgui, app, entry, ui) -> None:
     sk = entry.source.skeleton
     joints = [j.name for j in sk.joints if j.dofs]
-    if ui["joint"] not in joints:
-        ui["joint"] = joints[0] if joints else ""
     # with a body part as the scope the joint and dof boxes do not choose (they say so)
     imgui.set_next_item_width(120)
     if imgui.begin_combo("joint##sig", f"(in {ui['part']})" if ui["part"] else ui["joint"]):
@@ -123,7 +135,7 @@ def draw_signal_panel(app) -> None:
     if entry is None:
         imgui.text("no motion is loaded")
         return
-    ui = _state(entry.name)
+    ui = _checked_state(entry)
     _scope_picker(imgui, app, entry, ui)
     view = ev.layer_view(entry, "signal")
     scope = scope_of(ui)
@@ -363,7 +375,7 @@ def draw_spectrum_panel(app) -> None:
     if entry is None:
         imgui.text("no motion is loaded")
         return
-    cols, label0 = _scope_columns(imgui, entry, scope_of(_state(entry.name)))
+    cols, label0 = _scope_columns(imgui, entry, scope_of(_checked_state(entry)))
     if cols is not None:
         _curve_and_spectrum(app, entry, ev.layer_view(entry, "signal"), label0, cols[0], key="dock")
 
