@@ -496,7 +496,7 @@ def ctx():
 
 def test_print_runs_detection_and_matches_cli(ctx):
     r = run_line(ctx, "print_footplants 07_01.amc")
-    assert r["ok"] and r["result"]["method"] == "threshold" and r["result"]["source"] == "detected (threshold)"
+    assert r["ok"] and r["result"]["method"] == "threshold" and r["result"]["source"] == "detected (auto: threshold)"
     out = subprocess.run([sys.executable, "-m", "mocapviewer.cli", "footplants", str(ASSETS / "07.asf"),
                           str(ASSETS / "07_01.amc"), "--json"], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr

@@ -489,7 +489,7 @@ def test_plant_source_in_words_and_stale_marks(walk):
     store = MotionStore()
     ctx = Context(store)
     store.add_motion(walk, "w.amc")
-    assert plant_source(store.get("w.amc")) == "detected (threshold)"
+    assert plant_source(store.get("w.amc")) == "detected (auto: threshold)"  # (auto says what it chose)
     assert run_line(ctx, "detect_footplants w.amc knee")["ok"]
     assert plant_source(store.get("w.amc")) == "detected (knee)"
     assert run_line(ctx, "right_toe_strikes w.amc 3 4")["ok"]

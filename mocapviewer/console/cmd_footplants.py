@@ -27,7 +27,8 @@ def plants_source(entry) -> str:
     n = entry.plants
     if n.inherited is not None:
         return f"inherited from {n.inherited_from}"
-    return f"detected ({ev.detection(entry)['method']})"
+    used, asked = ev.detection(entry)["method"], n.method
+    return f"detected ({asked}: {used})" if asked != used else f"detected ({used})"  # (auto says what it chose)
 
 
 def knee_opinion(motion) -> dict | None:
