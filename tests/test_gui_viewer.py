@@ -94,12 +94,16 @@ def test_gui_a_curve_window_of_a_closed_motion_says_it_follows_the_selection(xdi
         app.run(["close", "07_01.amc"])
         ctx.yield_(3)
         seen["after"] = (cw.title, cw.drawn.get("motion"), app.store.selected)
+        app.run(["undo"])  # the close undone: pinned to it again
+        ctx.yield_(3)
+        seen["undone"] = (cw.motion, cw.title)
 
     run_app(app, test)
     assert seen["pinned"].startswith("DOF curves 1: 07_01.amc###"), seen
     title, drawn, selected = seen["after"]
     assert title.startswith("DOF curves 1###") and selected == "07_02.amc", seen
     assert drawn == "07_02.amc", seen
+    assert seen["undone"][0] == "07_01.amc" and seen["undone"][1].startswith("DOF curves 1: 07_01.amc###"), seen
 
 
 def names_of(app):

@@ -30,6 +30,7 @@ class CurveWindow:
     drawn: dict = field(default_factory=dict)  # what the last frame showed (for tests and tools)
     fitted: tuple = ()  # what the axes were last fitted to: (motion name, frames, motion id, joint, dofs, normalize)
     normalize: bool = False  # each curve drawn over -1..1 (its own range): curves far apart read together
+    gone: str | None = None  # the motion it was pinned to, closed (pinned again if it comes back)
 
     @property
     def title(self) -> str:
@@ -112,10 +113,10 @@ def _choose(app, cw: CurveWindow, name: str, sk) -> list[str]:
     label = cw.motion if cw.motion in store.motions else f"(selected) {name}"
     if imgui.begin_combo("motion", label):
         if imgui.selectable("(selected)", cw.motion is None)[0]:
-            cw.motion = None
+            cw.motion, cw.gone = None, None
         for n in store.motions:
             if imgui.selectable(n, cw.motion == n)[0]:
-                cw.motion = n
+                cw.motion, cw.gone = n, None
         imgui.end_combo()
     imgui.same_line()
     imgui.set_next_item_width(140)

@@ -740,7 +740,9 @@ class App:
                 self.curves.remove(cw)
                 continue
             if cw.motion is not None and cw.motion not in self.store.motions:
-                cw.motion = None  # its motion closed: it follows the selection, and its title says so
+                cw.motion, cw.gone = None, cw.motion  # its motion closed: it follows the selection, titled so
+            elif cw.motion is None and cw.gone is not None and cw.gone in self.store.motions:
+                cw.motion, cw.gone = cw.gone, None  # ... and is pinned again when the close is undone
             if not self._place_curve_window(cw):
                 continue
             expanded, cw.open = imgui.begin(cw.title, cw.open)
