@@ -172,7 +172,8 @@ def add_derived(ctx, recipe: Recipe, name: str, *, cleanup: bool = False, asf=No
     edits = (Edit("footskate", FootskateParams()),) if cleanup else ()
     src = built.motion.with_channels(built.motion.channels, name=name)
     display = Display(color=store.next_color(), offset=beside(store, src) if place else (0.0, 0.0, 0.0))
-    e = store.add_motion(src, name, files=SourceFiles(asf=asf), recipe=recipe, plants=built.plants,
+    files = SourceFiles.read([x.files for x in store.motions.values()], asf=asf)  # (the ASF as its inputs read it)
+    e = store.add_motion(src, name, files=files, recipe=recipe, plants=built.plants,
                          info=built.info, edits=edits, display=display)
     store.selected = e.name
     return e, built

@@ -76,7 +76,7 @@ def cmd_load(ctx: Context, args):
             motion = load_motion(files["asf"], files["amc"])
     except ParseError as exc:
         raise failed(str(exc)) from None
-    entry = ctx.store.add_motion(motion, name or display(Path(path).name), files=SourceFiles(**files))
+    entry = ctx.store.add_motion(motion, name or display(Path(path).name), files=SourceFiles.read(**files))
     ctx.store.selected = entry.name
     return _loaded(entry, motion, note)
 

@@ -77,24 +77,35 @@ class Recipe:
 
 @dataclass(frozen=True)
 class SourceFiles:
-    """The files a motion was read from (absolute paths) and, taken when this record is made
-    (as the files are read), their size and sha256: a project records the files as they were
-    read, so a file changed on disk afterwards is told apart (``store/project.py``)."""
+    """The files a motion was read from (absolute paths) and, where ``read`` made the record
+    (as the files were read: a motion a project may save), their size and sha256: a project
+    records the files as they were read, so a file changed on disk afterwards is told apart
+    (``store/project.py``).  One-shot commands that never save a project record no digest."""
     asf: str | None = None
     amc: str | None = None
     bvh: str | None = None
     digests: tuple = ()  # ((path, size, sha256), ...)
 
-    def __post_init__(self):
-        if not self.digests:
-            object.__setattr__(self, "digests", tuple(d for d in map(_digest, (self.asf, self.amc, self.bvh)) if d))
+    @classmethod
+    def read(cls, known=(), **paths) -> "SourceFiles":
+        """The record of ``paths`` (asf, amc, bvh) with their digests now, a digest another
+        record in ``known`` holds for the same path taken from it (a blend's ASF: as its
+        target read it)."""
+        digests = []
+        for path in (paths.get("asf"), paths.get("amc"), paths.get("bvh")):
+            held = next((f.digest(path) for f in known if f.digest(path) is not None), None) if path else None
+            d = (path, *held) if held is not None else file_digest(path)
+            if d is not None:
+                digests.append(d)
+        return cls(**paths, digests=tuple(digests))
 
     def digest(self, path: str) -> tuple | None:
         """(size, sha256) of ``path`` as it was read, or None (not read, or unreadable then)."""
         return next(((size, sha) for p, size, sha in self.digests if p == path), None)
 
 
-def _digest(path: str | None) -> tuple | None:
+def file_digest(path: str | None) -> tuple | None:
+    """(path, size, sha256) of a file as it is now, or None (no path, unreadable)."""
     if not path:
         return None
     try:

@@ -34,7 +34,8 @@ from ..io.limits import MAX_FRAMES
 from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
 from ..core.bodyparts import PLANT_PARTS
 from . import edits as ed
-from .entry import Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, freeze_plants, in_place
+from .entry import (Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, file_digest,
+                    freeze_plants, in_place)
 from .recipes import stale_reasons, tokens
 
 FORMAT = "mocapviewer-project"
@@ -254,8 +255,9 @@ def _where(path, k, name=None) -> str:
     return f"{path}: motion {k}" + (f" ({name})" if name else "")
 
 
-def _source_path(ref, folder: str, what: str, where: str) -> tuple[str, str | None]:
-    """(absolute path, warning or None) of a file reference; ProjectError when it is missing."""
+def _source_path(ref, folder: str, what: str, where: str) -> tuple[str, str | None, tuple | None]:
+    """(absolute path, warning or None, its digest as read now: ``entry.file_digest``) of a file
+    reference; ProjectError when it is missing."""
     if not isinstance(ref, dict) or not isinstance(ref.get("path"), str):
         raise ProjectError(f"{where}: expected a {what} file reference {{\"path\": ...}}")
     p = os.path.normpath(os.path.join(folder, ref["path"]))
@@ -263,10 +265,11 @@ def _source_path(ref, folder: str, what: str, where: str) -> tuple[str, str | No
         raise ProjectError(f"{where}: its {what} {p} is missing")
     warn = None
     want = ref.get("sha256")
-    if isinstance(want, str) and sha256_of(p) != want:
+    d = file_digest(p)  # (hashed once: the check here and the record of the motion opened)
+    if isinstance(want, str) and (d is None or d[2] != want):
         warn = (f"{where}: its {what} {p} has changed since the motion was read from it (sha256 differs): "
                 f"its edits apply to the file as it is now")
-    return p, warn
+    return p, warn, d
 
 
 def _recipe(d, where: str) -> Recipe | None:
@@ -370,17 +373,17 @@ def _motion(d: dict, folder: str, where: str, token: int):
     src, warns = d["source"], []
     kind = src.get("kind")
     if kind == "file":
-        asf, w1 = _source_path(src.get("asf"), folder, "ASF", where)
-        amc, w2 = _source_path(src.get("amc"), folder, "AMC", where)
+        asf, w1, d1 = _source_path(src.get("asf"), folder, "ASF", where)
+        amc, w2, d2 = _source_path(src.get("amc"), folder, "AMC", where)
         warns += [w for w in (w1, w2) if w]
         motion = _read(lambda: load_motion(asf, amc), where)
-        files, recipe, stale = SourceFiles(asf=asf, amc=amc), None, frozenset()
+        files, recipe, stale = SourceFiles(asf=asf, amc=amc, digests=_digests(d1, d2)), None, frozenset()
     elif kind == "bvh":
         from ..io.bvh import load_bvh
-        bvh, w1 = _source_path(src.get("bvh"), folder, "BVH", where)
+        bvh, w1, d1 = _source_path(src.get("bvh"), folder, "BVH", where)
         warns += [w for w in (w1,) if w]
         motion = _read(lambda: load_bvh(bvh), where)
-        files, recipe, stale = SourceFiles(bvh=bvh), None, frozenset()
+        files, recipe, stale = SourceFiles(bvh=bvh, digests=_digests(d1)), None, frozenset()
     elif kind == "derived":
         recipe, stale = _recipe(_field(src, "recipe", dict, where), where)
         skel, files, w1 = _skeleton_of(src, folder, where)
@@ -479,11 +482,15 @@ def _read(make, where: str):
 def _skeleton_of(src: dict, folder: str, where: str):
     """(skeleton, SourceFiles, warning) of a derived motion: its target's ASF or BVH file."""
     if src.get("asf") is not None:
-        asf, w = _source_path(src.get("asf"), folder, "ASF", where)
-        return _read(lambda: read_asf(asf)[0], where), SourceFiles(asf=asf), w
+        asf, w, d = _source_path(src.get("asf"), folder, "ASF", where)
+        return _read(lambda: read_asf(asf)[0], where), SourceFiles(asf=asf, digests=_digests(d)), w
     from ..io.bvh import load_bvh
-    bvh, w = _source_path(src.get("bvh"), folder, "BVH", where)
-    return _read(lambda: load_bvh(bvh).skeleton, where), SourceFiles(bvh=bvh), w
+    bvh, w, d = _source_path(src.get("bvh"), folder, "BVH", where)
+    return _read(lambda: load_bvh(bvh).skeleton, where), SourceFiles(bvh=bvh, digests=_digests(d)), w
+
+
+def _digests(*ds) -> tuple:
+    return tuple(d for d in ds if d is not None)
 
 
 def _with_units(motion, mpu, where: str):
