@@ -212,19 +212,22 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         imgui.text_disabled(readout(entry, cw.joint, shown, f, app.world_scale(entry), hover))
 
 
-def _normalizer(y: np.ndarray) -> tuple[float, float]:
-    """(centre, half range) that map a curve onto -1..1 (a flat curve: onto 0)."""
-    lo, hi = float(np.nanmin(y)), float(np.nanmax(y))
-    return (lo + hi) / 2, max((hi - lo) / 2, 1e-9)
+def normalized(entry, idx: int, factor: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """(the channel, the original drawn under it or None where it is unchanged), both mapped
+    onto -1..1 by the channel's own range (a flat curve: onto 0), with x of the original as
+    ``dashed_original`` gives it; cached beside the (immutable) motion, not read per frame."""
+    m = entry.motion
 
-
-def _mapped(y: np.ndarray, scale, motion=None, key=None) -> np.ndarray:
-    """``y`` normalized by ``scale`` (None: as it is); cached beside ``motion`` under ``key``."""
-    if scale is None:
-        return y
-    if motion is None:
-        return (y - scale[0]) / scale[1]
-    return _cached(motion, key, lambda: np.ascontiguousarray((y - scale[0]) / scale[1]))
+    def make():
+        y = column(m, idx, factor)
+        lo, hi = float(np.nanmin(y)), float(np.nanmax(y))
+        c, r = (lo + hi) / 2, max((hi - lo) / 2, 1e-9)
+        orig = None
+        if changed(entry.original, m, idx):
+            ox, oy = dashed_original(entry, idx, factor)
+            orig = (ox, np.ascontiguousarray((oy - c) / r))
+        return np.ascontiguousarray((y - c) / r), orig
+    return _cached(m, ("normalized", idx, factor), make)
 
 
 def _limits(axis) -> tuple:
@@ -257,19 +260,20 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
         idx = sk.channel_index(cw.joint, d)
         col = DOF_COLORS[k % len(DOF_COLORS)]
         factor = 1.0 if unit_of(d) == "deg" else cm
-        y = column(entry.motion, idx, factor)
-        scale = _normalizer(y) if cw.normalize else None  # (the original under it takes the same map)
-        implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1 if factor == 1.0 or scale else implot.ImAxis_.y2)
-        if changed(entry.original, entry.motion, idx):
+        if cw.normalize:  # (the original under it takes the same map)
+            y, orig = normalized(entry, idx, factor)
+        else:
+            y = column(entry.motion, idx, factor)
+            orig = dashed_original(entry, idx, factor) if changed(entry.original, entry.motion, idx) else None
+        implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1 if factor == 1.0 or cw.normalize else implot.ImAxis_.y2)
+        if orig is not None:
             light = imgui.ImVec4(0.55 + 0.45 * col[0], 0.55 + 0.45 * col[1], 0.55 + 0.45 * col[2], 0.85)
             drawn["curves"].append(f"{d} original")
-            ox, oy = dashed_original(entry, idx, factor)
-            implot.plot_line(f"{d}##original", ox, _mapped(oy, scale),
+            implot.plot_line(f"{d}##original", *orig,
                              implot.Spec(line_color=light, line_weight=1.0, flags=implot.ItemFlags_.no_legend))
         drawn["curves"].append(d)
         drawn["legend"].append(d)
-        implot.plot_line(d, xs, _mapped(y, scale, entry.motion, ("normalized", idx, factor)),
-                         implot.Spec(line_color=imgui.ImVec4(*col), line_weight=1.6))
+        implot.plot_line(d, xs, y, implot.Spec(line_color=imgui.ImVec4(*col), line_weight=1.6))
     implot.set_axes(implot.ImAxis_.x1, implot.ImAxis_.y1)
     implot.plot_inf_lines("##cursor", np.array([float(frame)]),
                           implot.Spec(line_color=imgui.ImVec4(1, 1, 1, 0.9), line_weight=1.5,
