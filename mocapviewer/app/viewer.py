@@ -920,8 +920,9 @@ class App:
         arr = self.cache.get(e.motion)
         _, _, ends, starts = arr.at(f)
         off = self.world_offset(e)
-        if bvh_layout(e.motion.skeleton) is not None:
-            pairs = joint_points(e.motion.skeleton)[:len(bvh_layout(e.motion.skeleton).names)]
+        lay = bvh_layout(e.motion.skeleton)
+        if lay is not None:
+            pairs = joint_points(e.motion.skeleton)[:len(lay.names)]  # (the joints; the End Sites follow)
             return [n for n, _ in pairs], np.asarray(ends, np.float64)[[k for _, k in pairs]] + off
         return list(e.motion.joint_names), np.asarray(starts, np.float64) + off
 
