@@ -421,8 +421,11 @@ def blend(motion: Motion, avg: AveragedMotion, part: str, ratio: float, strikes:
 
 def _height_on(skel, b: Motion, gb) -> np.ndarray:
     """(F,) how much higher B's root must be for its poses on ``skel``'s bones to reach the
-    ground B's own reach (file units): 0 on B's own skeleton."""
-    if skel is b.skeleton:
+    ground B's own reach (file units): 0 on B's own bones (another file of B's subject too)."""
+    def bones(sk):  # what the poses' forward kinematics reads of a skeleton
+        return [np.array([j.direction for j in sk.joints]) * np.array([j.length for j in sk.joints])[:, None],
+                sk.C, sk.root_position, sk.root_orientation]
+    if skel is b.skeleton or all(np.array_equal(x, y) for x, y in zip(bones(skel), bones(b.skeleton))):
         return np.zeros(b.n_frames)
     from .averaging import ground_height
     on = forward_kinematics(skel, b.channels).positions
