@@ -7,6 +7,7 @@ import pytest
 import mocapviewer
 from mocapviewer.analysis.footplants import detect_footplants, foot_points, holds
 from mocapviewer.core.kinematics import local_rotations
+from mocapviewer.core.intervals import intervals_to_mask
 from mocapviewer.editing import ik
 from mocapviewer.editing import path as P
 from mocapviewer.editing.footskate import (blend_values, foot_slides, footskate_cleanup, min_norm_in_balls,
@@ -631,7 +632,7 @@ def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():
     # away from the straight leg: the exact point of the two spheres' circle nearest A
     r2 = np.array([0.80])
     P = _pivot_ankle(T, r1, H, r2, A)
-    P0 = _pivot_ankle(T, r1, H, r2, A, soft=0.0)
+    P0 = _pivot_ankle(T, r1, H, r2, A, soft=0.0, floor=0.0)
     assert abs(np.linalg.norm(P0 - T) - r1) < 1e-12 and abs(np.linalg.norm(P0 - H) - 0.80) < 1e-12
     assert np.linalg.norm(P - P0) < 5e-4 and abs(np.linalg.norm(P - T) - r1) < 1e-12
     # where A already is at the hip distance it stays where it is
@@ -642,7 +643,7 @@ def test_pivot_about_the_toe_is_smooth_near_a_straight_leg():
     r2s = np.linspace(0.9 - r1 - 0.004, 0.9 - r1 + 0.004, 161)
     n = r2s.size
     Ts, Hs, As = np.repeat(T, n, 0), np.repeat(H, n, 0), np.repeat(A, n, 0)
-    exact = _pivot_ankle(Ts, r1, Hs, r2s, As, soft=0.0)
+    exact = _pivot_ankle(Ts, r1, Hs, r2s, As, soft=0.0, floor=0.0)
     soft = _pivot_ankle(Ts, r1, Hs, r2s, As)
     step_exact = np.linalg.norm(np.diff(exact, axis=0), axis=1).max()
     step_soft = np.linalg.norm(np.diff(soft, axis=0), axis=1).max()
@@ -863,3 +864,32 @@ def test_lru_shared_by_threads_keeps_its_accounting():
         sys.setswitchinterval(old)
     assert not errors, errors
     assert lru.bytes == 800 * len(lru) and len(lru) <= 10
+
+
+def test_a_long_plant_on_a_bent_path_hands_over_without_a_jump(tmp_path):
+    """HDM05's sneak (a 2-dof foot, one plant 1 s long) bent 0.5 m: the ankle jumped 10 mm in
+    the frame its heel was let go under the held ball (with both held, the solve rolls a
+    2-dof foot about the heel-ball line as it can, not as wanted; the ball alone now goes on
+    from that foot), and on the toe tip the foot turned into the line of the leg as the hip
+    drew away, 11.4 degrees in one frame against 2.7 at most in the capture (it is now held
+    10 degrees off that line and the knee extends).  Measured on the saved AMC."""
+    asf = str(DATA / "HDM_mm.asf")
+    m = mocapviewer.load(asf, str(DATA / "HDM_mm_sneak2StepsLStart_011_120.amc"))
+    fp = detect_footplants(m)
+    c = P.fit_path(m)
+    e = P.edit_path(m, c, sideways(c, c.n_ctrl // 2, 0.5, m.skeleton.metres_per_unit))
+    plants = e.map_footplants(fp)
+    r = footskate_cleanup(e.motion, plants)
+    back = saved(tmp_path, asf, r.motion)
+    assert max(max(v) for v in foot_slides(back, plants).values()) <= 0.002
+    sk, mpu = m.skeleton, m.skeleton.metres_per_unit
+    for side in ("left", "right"):
+        A = back.global_positions()[:, sk.index(f"{side[0]}tibia")] * mpu
+        acc = np.linalg.norm(np.diff(A, 2, axis=0), axis=1)  # acc[k]: the velocity change at frame k + 1
+        toe = intervals_to_mask(plants[f"{side}_toe"], m.n_frames)
+        for s, end in plants[f"{side}_heel"]:
+            if end + 1 < m.n_frames and toe[end + 1]:  # the ball holds on after the heel is let go
+                assert acc[end - 1:end + 2].max() < 0.003, (side, end, acc[end - 1:end + 2])
+    s0, s1 = max_angle_steps(e.motion), max_angle_steps(back)
+    foot = [sk.index("lfoot"), sk.index("rfoot")]
+    assert (s1[foot] <= 3.0 * s0[foot]).all(), (s1[foot], s0[foot])

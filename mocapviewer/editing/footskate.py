@@ -46,7 +46,9 @@ The stages (:func:`footskate_cleanup` runs them; each leg is a :class:`Leg` reco
    the law of cosines, hip by the smallest rotation (swivel kept), foot pointed at the toe
    target (2-dof CMU foot: exactly; the ankle target absorbs the twist a 2-dof foot cannot
    make, a few fixed-point steps); the heel and ball frames first, then the tip frames
-   (the chain's toe point the tip, ``LegChain.on_tip``), placed from the solved hand-overs.  Bones stretch by at most ``max_stretch`` only when the
+   (the chain's toe point the tip, ``LegChain.on_tip``), placed from the solved hand-overs;
+   a ball held alone next to a heel plant goes on from the foot solved there
+   (:func:`_ball_beside_heel`).  Bones stretch by at most ``max_stretch`` only when the
    skeleton has ``l`` dofs on the thigh and shin (CMU skeletons have none: the needed stretch
    is reported instead).  Stages 3 and 4 alternate until the targets are met and in reach.
 5. **Blending in and out** (:func:`_blend_leg`): the joint-angle adjustments (femur as a
@@ -133,9 +135,14 @@ def bridge_gaps(ivs, pts: np.ndarray, max_gap: int, max_move: float, hold: float
 
 
 PIVOT_SOFT = 0.04  # _pivot_ankle: weight of staying near the rigid place (per foot length of arc)
+# _pivot_ankle: the foot turns no nearer than this to the toe-hip line while the reach allows (a
+# hip drawn far from a pinned toe tip: the knee extends instead, then the root moves); raw
+# captures, a dancer on the ball included, keep 11 degrees and more
+PIVOT_FLOOR = np.radians(10.0)
+PIVOT_WALL = 1.0  # ... by a cost of (PIVOT_WALL foot lengths of hip distance) per radian under it
 
 
-def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = True):
+def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = True, floor: float = None):
     """(N, 3) ankle targets at distance ``r1`` (one, or (N,)) from the toe targets T and, as nearly as
     possible, ``r2`` from the hips H, turned about the toe from the rigid places A.
 
@@ -147,18 +154,20 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
     term keeps the answer smooth, close to A where the distance hardly depends on the angle.
     Where A already is at ``r2`` (and on the toe's sphere, as the caller's are) it is A
     itself.  With ``rmax`` the ankle is at most that far from the hip (the pull towards A
-    must not put the target out of the reach).
+    must not put the target out of the reach).  The foot turns no nearer than ``floor``
+    (default PIVOT_FLOOR) to the toe-hip line while the reach allows (a third term holds it).
     (A 1-D minimisation per frame, bracketed between the exact angle and tA, written out: no
     library does this shape of problem vectorised over frames; compiled with ``jit``.)"""
     soft = PIVOT_SOFT if soft is None else soft
+    floor = PIVOT_FLOOR if floor is None else floor
     r1 = np.broadcast_to(np.asarray(r1, float), (len(T),))
     r2 = np.broadcast_to(np.asarray(r2, float), (len(T),))
     if jit and HAVE_JIT:
         f64 = partial(np.ascontiguousarray, dtype=np.float64)
         out = np.empty((len(T), 3))
         lim = np.broadcast_to(np.asarray(np.inf if rmax is None else rmax, float), (len(T),))
-        _pivot_ankle_kernel(f64(T), f64(r1), f64(H), f64(r2), f64(A), f64((soft * r1) ** 2), f64(lim),
-                            rmax is not None, _PIVOT_GRID, out)
+        _pivot_ankle_kernel(f64(T), f64(r1), f64(H), f64(r2), f64(A), f64((soft * r1) ** 2),
+                            f64((PIVOT_WALL * r1) ** 2), f64(lim), rmax is not None, _PIVOT_GRID, floor, out)
         return out
     n = H - T
     L = np.maximum(_norm(n), 1e-300)
@@ -173,7 +182,8 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
     tA = np.arctan2(wl, along)  # in [0, pi]
     cos_exact = np.clip((L * L + r1 * r1 - r2 * r2) / (2.0 * L * r1), -1.0, 1.0)
     t_exact = np.arccos(cos_exact)
-    t = _pivot_angles(L, r1, r2, tA, np.minimum(t_exact, tA), np.maximum(t_exact, tA), (soft * r1) ** 2)
+    t = _pivot_angles(L, r1, r2, tA, np.minimum(t_exact, tA), np.maximum(t_exact, tA), (soft * r1) ** 2,
+                      (PIVOT_WALL * r1) ** 2, floor)
     if rmax is not None:  # the distance grows with the angle from the toe-hip line
         rmax = np.broadcast_to(np.asarray(rmax, float), (len(T),))
         t = np.minimum(t, np.arccos(np.clip((L * L + r1 * r1 - rmax * rmax) / (2.0 * L * r1), -1.0, 1.0)))
@@ -183,15 +193,19 @@ def _pivot_ankle(T, r1, H, r2, A, soft: float = None, rmax=None, jit: bool = Tru
 _PIVOT_GRID = np.linspace(0.0, 1.0, 33)  # _pivot_ankle's samples of the bracket
 
 
-def _pivot_angles(L, r1, r2, tA, lo, hi, mu):
+def _pivot_angles(L, r1, r2, tA, lo, hi, mu, kappa, floor):
     """(N,) _pivot_ankle's angles: the best of 33 samples of [lo, hi] then 4 Newton steps
-    kept inside, minimising (dist(t) - r2)^2 + mu (t - tA)^2 (dist: the ankle-hip distance
-    at the angle t from the toe-hip line, L that line's length, r1 the foot's; all (N,))."""
+    kept inside, minimising (dist(t) - r2)^2 + mu (t - tA)^2 + kappa (floor - t)+^2
+    (dist: the ankle-hip distance at the angle t from the toe-hip line, L that line's length,
+    r1 the foot's; all (N,))."""
     def dist(t):
         return np.sqrt(np.maximum(L[:, None] ** 2 + r1[:, None] ** 2 - 2.0 * L[:, None] * r1[:, None] * np.cos(t), 0.0))
 
+    floor = np.minimum(floor, tA)  # (a rigid place nearer the line is left as it is)
+
     def cost(t):
-        return (dist(t) - r2[:, None]) ** 2 + mu[:, None] * (t - tA[:, None]) ** 2
+        past = np.maximum(floor[:, None] - t, 0.0)
+        return (dist(t) - r2[:, None]) ** 2 + mu[:, None] * (t - tA[:, None]) ** 2 + kappa[:, None] * past ** 2
 
     grid = lo[:, None] + (hi - lo)[:, None] * _PIVOT_GRID[None, :]
     t = grid[np.arange(len(L)), np.argmin(cost(grid), axis=1)]
@@ -199,8 +213,9 @@ def _pivot_angles(L, r1, r2, tA, lo, hi, mu):
         D = dist(t[:, None])[:, 0]
         Dp = L * r1 * np.sin(t) / np.maximum(D, 1e-300)
         Dpp = (L * r1 * np.cos(t) - Dp * Dp) / np.maximum(D, 1e-300)
-        g = 2.0 * (D - r2) * Dp + 2.0 * mu * (t - tA)
-        hss = 2.0 * Dp * Dp + 2.0 * (D - r2) * Dpp + 2.0 * mu
+        past = np.maximum(floor - t, 0.0)
+        g = 2.0 * (D - r2) * Dp + 2.0 * mu * (t - tA) - 2.0 * kappa * past
+        hss = 2.0 * Dp * Dp + 2.0 * (D - r2) * Dpp + 2.0 * mu + 2.0 * kappa * (past > 0)
         step = np.where(hss > 0, g / np.maximum(hss, 1e-300), 0.0)
         t = np.clip(t - step, lo, hi)
     return t
@@ -214,9 +229,9 @@ _njit = lazy_njit(globals(), fastmath=False)
 
 
 @_njit
-def _pivot_ankle_kernel(T, R1, H, r2, A, MU, rmax, limit, grid, out):
+def _pivot_ankle_kernel(T, R1, H, r2, A, MU, KAPPA, rmax, limit, grid, floor, out):
     for i in range(T.shape[0]):  # scalars only (a small array per frame costs more than its maths)
-        r1, mu = R1[i], MU[i]
+        r1, mu, kappa = R1[i], MU[i], KAPPA[i]
         n0, n1, n2 = H[i, 0] - T[i, 0], H[i, 1] - T[i, 1], H[i, 2] - T[i, 2]
         L = max(np.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
         n0, n1, n2 = n0 / L, n1 / L, n2 / L
@@ -237,7 +252,8 @@ def _pivot_ankle_kernel(T, R1, H, r2, A, MU, rmax, limit, grid, out):
         best, t = np.inf, lo
         for k in range(grid.size):
             tk = lo + (hi - lo) * grid[k]
-            d = (np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(tk), 0.0)) - r2[i]) ** 2 + mu * (tk - tA) ** 2
+            past = max(min(floor, tA) - tk, 0.0)
+            d = (np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(tk), 0.0)) - r2[i]) ** 2 + mu * (tk - tA) ** 2 + kappa * past * past
             if np.isnan(d) or d < best:  # the first minimum (numpy's argmin: the first NaN)
                 best, t = d, tk
                 if np.isnan(d):
@@ -246,8 +262,9 @@ def _pivot_ankle_kernel(T, R1, H, r2, A, MU, rmax, limit, grid, out):
             D = np.sqrt(max(c0 - 2.0 * L * r1 * np.cos(t), 0.0))
             Dp = L * r1 * np.sin(t) / max(D, 1e-300)
             Dpp = (L * r1 * np.cos(t) - Dp * Dp) / max(D, 1e-300)
-            g = 2.0 * (D - r2[i]) * Dp + 2.0 * mu * (t - tA)
-            hss = 2.0 * Dp * Dp + 2.0 * (D - r2[i]) * Dpp + 2.0 * mu
+            past = max(min(floor, tA) - t, 0.0)
+            g = 2.0 * (D - r2[i]) * Dp + 2.0 * mu * (t - tA) - 2.0 * kappa * past
+            hss = 2.0 * Dp * Dp + 2.0 * (D - r2[i]) * Dpp + 2.0 * mu + (2.0 * kappa if past > 0 else 0.0)
             x = t - (g / max(hss, 1e-300) if hss > 0 else 0.0)
             t = lo if x < lo else (hi if x > hi else x)
         if limit:
@@ -854,6 +871,7 @@ class Leg:
     follow: list        # the tip plants that go on from the ball's last frame (_follow_the_ball)
     handover: tuple | None = None  # the leg's (ankles, foot rotations) they were placed from
     hips: np.ndarray | None = None  # (F, 3) the hips the ankle targets of those plants were placed from
+    ball_base: np.ndarray | None = None  # (F, 3) the ball-alone frames' ankle targets as built (_ball_beside_heel)
     info: dict = field(default_factory=dict)  # report of the last solve
     solve: LegSolve | None = None
 
@@ -1226,6 +1244,8 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     has_l = "l" in joints[c.femur].dofs and "l" in joints[c.tibia].dofs
     leg = Leg(c, Gf, hiv, tiv, piv, mh, mt, mp, Th, Tt, Tp, Gdes, Astar, H, R, Dmax, has_l,
               max_stretch if has_l else 0.0, foot, np.minimum(Dnow, R), follow)
+    if _heel_ends(leg).size:
+        leg.ball_base = Astar.copy()
     if follow:  # a first placement from the ankle targets (the passes place them from the solved legs)
         k = np.array([s - 1 for s, _ in follow])
         ball = rotate(Gdes[k], c.take(k).toe_offset)
@@ -1439,12 +1459,20 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, strict) -> bool:
         leg.solve = LegSolve(idx, LegInput.at(c, inp.G, inp.ch, idx))
     Hd = leg.H + d
     tip = leg.mp[idx]
-    parts = [_solve_group(inp, leg, c, idx, np.flatnonzero(~tip), Hd)]
+    rows = np.flatnonzero(~tip)
+    ends = _heel_ends(leg)
+    if ends.size:  # the heel frames first, the ball alone going on from them
+        heel = leg.mh[idx[rows]]
+        parts = [_solve_group(inp, leg, c, idx, rows[heel], Hd)]
+        _ball_beside_heel(inp, leg, idx, parts[0], Hd, ends)
+        parts.append(_solve_group(inp, leg, c, idx, rows[~heel], Hd))
+    else:
+        parts = [_solve_group(inp, leg, c, idx, rows, Hd)]
     if tip.any():
         if leg.follow:
-            rows = np.flatnonzero(~tip)
-            at = np.searchsorted(idx[rows], [s - 1 for s, _ in leg.follow])
-            ank, G = foot_pose(inp.skel, c, leg.solve.joints.take(rows[at]), Hd[idx[rows[at]]], _take(parts[0][1], at))
+            at = rows[np.searchsorted(idx[rows], [s - 1 for s, _ in leg.follow])]
+            held = FixedPoint.combine(parts, idx.size)  # (its tip rows are not filled: not read)
+            ank, G = foot_pose(inp.skel, c, leg.solve.joints.take(at), Hd[idx[at]], _take(held, at))
             moved = (_norm(ank - leg.handover[0]) > inp.tol) | (np.abs(G - leg.handover[1]).max(axis=(1, 2)) > 1e-12)
             moved |= [bool(np.any(Hd[s - 1:e + 1] != leg.hips[s - 1:e + 1])) for s, e in leg.follow]
             if moved.any():  # the hand-overs the solve moved, the plants whose hips moved (a later pass: near the root's change)
@@ -1462,6 +1490,34 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, strict) -> bool:
         strict[idx[res.err > 1e3 * inp.tol]] = True
         return False
     return True
+
+
+def _heel_ends(leg: Leg) -> np.ndarray:
+    """The frames where the heel is held next to a frame where the ball is held alone."""
+    alone = leg.mt & ~leg.mh & ~leg.mp
+    near = np.zeros_like(alone)
+    near[:-1] |= alone[1:]
+    near[1:] |= alone[:-1]
+    return np.flatnonzero(leg.mh & near)
+
+
+def _ball_beside_heel(inp: _Input, leg: Leg, idx, heel: tuple, Hd, ends) -> None:
+    """The ball held alone next to a heel plant goes on from the foot solved at the heel's
+    last (or first) frame, the difference to the wanted foot eased out over a blend window:
+    with heel and ball both held, a 2-dof foot (no twist) rolls about the heel-ball line as the
+    solve can make it, not as wanted, and the ankle would jump where one of them is let go.
+    ``heel``: (rows, FixedPoint) of the heel frames' solve."""
+    rows, fp = heel
+    at = np.searchsorted(idx[rows], ends)
+    _, G = foot_pose(inp.skel, leg.chain, leg.solve.joints.take(rows[at]), Hd[ends], _take(fp, at))
+    met = fp.err[at] <= 1e3 * inp.tol  # a missed solve (out of reach: a later pass) is no foot to go on from
+    q = np.tile(IDENTITY_QUAT, (inp.F, 1))
+    q[ends[met]] = matrices_to_quats(np.matmul(G[met], np.transpose(leg.Gdes[ends[met]], (0, 2, 1))))
+    mask = np.zeros(inp.F, dtype=bool)
+    mask[ends] = True
+    b = np.flatnonzero(leg.mt & ~leg.mh & ~leg.mp)
+    turn = quats_to_matrices(blend_quats(q, mask, inp.W)[b])
+    leg.Astar[b] = leg.Tt[b] + rotate(turn, leg.ball_base[b] - leg.Tt[b])
 
 
 def _solve_group(inp: _Input, leg: Leg, c: LegChain, idx, rows, Hd) -> tuple:
