@@ -293,6 +293,16 @@ def test_bvh_to_asf_amc_gives_the_same_fk(tmp_path, path):
     assert a.joint_names == ["root"] + m.joint_names[1:] and a.channels.tobytes() == m.channels.tobytes()
     assert a.skeleton.metres_per_unit == pytest.approx(m.skeleton.metres_per_unit)
     np.testing.assert_allclose(a.global_positions(), m.global_positions(), atol=1e-9 * m.skeleton.size())
+    # as other ASF readers take it (direction x length, no normalising): unit directions, and
+    # their product is the BVH offset (the raw offset was written as the direction: 5.6 m off)
+    lines = [ln.split() for ln in (tmp_path / "x.asf").read_text().split(":bonedata")[1].splitlines()]
+    dirs = [np.array(ln[1:4], float) for ln in lines if ln[:1] == ["direction"]]
+    lengths = [float(ln[1]) for ln in lines if ln[:1] == ["length"]]
+    offsets = [j.direction * j.length for j in m.skeleton.joints[1:]]
+    assert len(dirs) == len(lengths) == len(offsets)
+    for d, n, off in zip(dirs, lengths, offsets):
+        assert np.linalg.norm(d) == pytest.approx(1.0, abs=1e-6) or n == 0.0
+        np.testing.assert_allclose(d * n, off, atol=1e-6 * m.skeleton.size())
     with pytest.raises(ValueError, match="cannot contain blanks"):
         skeleton_for_asf(load_bvh(write(tmp_path, HAND.replace("Leg", "Left Leg"))).skeleton)
 

@@ -587,8 +587,9 @@ class _Builder:
         length = float(np.linalg.norm(vector))
         d = np.asarray(vector, float) / length if length > 0 else np.zeros(3)
         self.joints.append(Joint(name=name, parent=parent, dofs=tuple(dofs), direction=d, length=length,
-                                 axis=np.zeros(3), axis_order="XYZ", limits=np.zeros((0, 2)),
-                                 direction_file=np.array(vector, float) if length > 0 else None))
+                                 axis=np.zeros(3), axis_order="XYZ", limits=np.zeros((0, 2))))
+        # (no direction_file: an ASF written from it gets unit directions, as ASF readers
+        # that take direction x length expect; a BVH offset is no ASF direction)
         self.src += list(cols)
         self.val += list(vals)
         return len(self.joints) - 1
