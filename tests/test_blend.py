@@ -399,6 +399,21 @@ def test_a_transition_plays_every_frame_of_b_on_the_floor(walk, frame_a, length)
         assert abs(np.percentile(low, q) - np.percentile(own, q)) < 0.005, (q, np.percentile(low, q), np.percentile(own, q))
 
 
+def test_a_transition_plays_b_at_its_own_speed_whatever_its_frame_rate(walk, walk2):
+    """B at 60 fps (07_02, every second frame) after A at 120: the result, at A's rate, lasts
+    as long and moves as the same transition into B at 120 fps (taken frame for frame, the 60
+    fps B played at twice its speed, 2.14 s for a 2.87 s take)."""
+    sb = _strikes(walk2)
+    half = walk2.with_channels(walk2.channels[::2]).with_fps(60.0)
+    ref, ri = B.transition(walk, walk2, 150, 40, S7, sb)
+    out, oi = B.transition(walk, half, 150, 40, S7, {k: [f / 2.0 for f in v] for k, v in sb.items()})
+    assert out.fps == 120.0 and abs(out.n_frames - ref.n_frames) <= 2, (out.n_frames, ref.n_frames)
+    assert oi["frame_b"] == pytest.approx(ri["frame_b"] / 2.0, abs=0.5)  # in B's own (60 fps) frames
+    n = min(out.n_frames, ref.n_frames)
+    d = np.linalg.norm(out.global_positions(metres=True)[:n] - ref.global_positions(metres=True)[:n], axis=2)
+    assert d.max() < 0.03, d.max()  # 3 cm: the 60 fps B is interpolated between its frames
+
+
 def test_transition_errors(walk, walk2):
     with pytest.raises(B.BlendError):
         B.transition(walk, walk2, 400, 20, S7, S7)

@@ -61,6 +61,7 @@ from ..core.motion import Motion
 from ..core.rotations import (quat_conj, quat_exp, quat_log, quat_mul, quat_slerp, quats_to_matrices,
                               sample_quats, yaw_angle, yaw_matrices, yaw_quats)
 from .averaging import AveragedMotion, gait_frames, merge_strikes, sample_linear, smooth, smoothed_heading
+from .path import resample_motion
 
 SEAM_FRAMES = 6
 
@@ -432,6 +433,15 @@ def _height_on(skel, b: Motion, gb) -> np.ndarray:
     return gb.ground - ground_height(on, gb.cycle)
 
 
+def _at_rate(b: Motion, strikes: dict, fps: float) -> tuple[Motion, dict]:
+    """B sampled at ``fps`` over its own duration (a transition plays it at A's rate: taken
+    frame for frame, a 60 fps B played at twice its speed), its strike frames with it."""
+    r = b.fps / fps
+    n = int(np.floor((b.n_frames - 1) / r + 1e-9)) + 1
+    out = resample_motion(b, np.arange(n) * r).with_fps(fps)
+    return out, {side: [f / r for f in frames] for side, frames in strikes.items()}
+
+
 def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict, strikes_b: dict,
                name: str | None = None) -> tuple[Motion, dict]:
     """A until ``frame_a``, a ``length``-frame blend into B, then B (see the module doc).
@@ -443,6 +453,10 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
         raise BlendError(f"frame {frame_a} is outside the first motion (frames 0..{Fa - 1})")
     if length < 1:
         raise BlendError("the transition needs at least one frame")
+    back = b.fps / a.fps  # B's own frames per frame of the result (B resampled to A's rate)
+    if abs(back - 1.0) > 1e-9:
+        b, strikes_b = _at_rate(b, strikes_b, a.fps)
+        Fb = b.n_frames
     pa = step_phase(strikes_a, Fa)
     pb = step_phase(strikes_b, Fb)
     side = int(pa.side[frame_a])
@@ -542,7 +556,8 @@ def transition(a: Motion, b: Motion, frame_a: int, length: int, strikes_a: dict,
         un = np.degrees(np.unwrap(np.radians(out[frame_a - 1:, rot_cols]), axis=0))
         out[frame_a - 1:, rot_cols] = un
         out[:frame_a] = a.channels[:frame_a]
-    info = {"side": ("left", "right")[side], "phase": round(u0, 4), "frame_b": round(frame_b, 3),
-            "b_step": [float(pb.strikes[jb]), float(pb.strikes[jb + 1])], "yaw_deg": round(math.degrees(dyaw), 3),
-            "frames": int(len(out)), "window_end_b": round(float(t_end), 3)}
+    info = {"side": ("left", "right")[side], "phase": round(u0, 4), "frame_b": round(frame_b * back, 3),
+            "b_step": [float(pb.strikes[jb]) * back, float(pb.strikes[jb + 1]) * back],
+            "yaw_deg": round(math.degrees(dyaw), 3), "frames": int(len(out)),
+            "window_end_b": round(float(t_end) * back, 3)}  # (B's frames: its own rate)
     return Motion(skel, out, fps=a.fps, name=name or f"{a.name}>{b.name}", source=None), info

@@ -168,7 +168,8 @@ def _transition(store, r: Recipe) -> Built:
     length = int(r.param("length"))
     m, info = blendm.transition(ea.motion, eb.motion, int(r.param("frame_a")), length, sa, sb,
                                 name=r.param("name"))
-    left_b = eb.motion.n_frames - 1 - float(info["frame_b"])
+    rate = ea.motion.fps / eb.motion.fps  # (frames of B at the result's rate, A's)
+    left_b = (eb.motion.n_frames - 1 - float(info["frame_b"])) * rate
     if left_b < length:
         raise RecipeError(f"{eb.name} has only {left_b:.0f} frames after the step it is aligned at "
                           f"(frame {info['frame_b']:.0f}); LENGTH {length} is longer")
