@@ -32,7 +32,19 @@ import time
 import traceback
 from pathlib import Path
 
+from .core.bodyparts import FOOT_PARTS
+
 TASKS = ("footplants", "period", "info", "graph-distances")
+_FILE = ["file", "asf", "ok", "error"]
+# each task's columns, in order, whatever the rows hold (every file failed: the same header)
+COLUMNS = {
+    "info": _FILE + ["frames", "fps", "duration", "bones", "channels", "metres_per_unit", "warnings",
+                     "warning_text", "seconds"],
+    "footplants": _FILE + ["frames", "method"] + [c for p in FOOT_PARTS for c in (p, p + "_frames")] + ["result", "seconds"],
+    "period": _FILE + ["frames", "period_frames", "period_seconds", "method", "confidence", "result", "seconds"],
+    "graph-distances": ["file_a", "file_b", "frames_a", "frames_b", "min_distance_m", "frame_a", "frame_b",
+                        "candidates", "threshold_m", "ok", "error", "file", "asf"],
+}
 ONE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -392,21 +404,41 @@ def graph_distances(engine: Engine, pairs, threshold: float | None = None, block
     return rows, errors, stats
 
 
-def write_table(rows: list[dict], out: str) -> None:
-    cols: list[str] = []
+def check_output(out: str) -> None:
+    """Before any work: RESULTS a .csv or .parquet file (with pyarrow for the latter) that can
+    be written in a folder that exists (a batch's results are not lost at its end)."""
+    out_p = Path(out)
+    kind = out_p.suffix.lower()
+    if kind not in (".csv", ".parquet"):
+        raise BatchError(f"{out}: RESULTS must end in .csv or .parquet")
+    if kind == ".parquet":
+        try:
+            import pyarrow.parquet  # noqa: F401
+        except ImportError:
+            raise BatchError("writing Parquet needs pyarrow (pip install pyarrow), or give a .csv output") from None
+    folder = out_p.parent if str(out_p.parent) else Path(".")
+    if not folder.is_dir():
+        raise BatchError(f"{out}: the folder {folder} does not exist")
+    if out_p.is_dir():
+        raise BatchError(f"{out}: is a folder, not a file")
+    tmp = out_p.with_name(out_p.name + ".tmp")  # where the table is written first (write_table)
+    try:
+        tmp.open("w").close()
+        tmp.unlink()
+    except OSError as exc:
+        raise BatchError(f"{out}: cannot be written ({exc.strerror or exc})") from None
+
+
+def write_table(rows: list[dict], out: str, task: str | None = None) -> None:
+    cols: list[str] = list(COLUMNS.get(task, []))
     for r in rows:
         for k in r:
             if k not in cols:
                 cols.append(k)
     out_p = Path(out)
-    if out_p.parent and not out_p.parent.exists():
-        out_p.parent.mkdir(parents=True, exist_ok=True)
     if out.lower().endswith(".parquet"):
-        try:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
-        except ImportError:
-            raise BatchError("writing Parquet needs pyarrow (pip install pyarrow), or give a .csv output") from None
+        import pyarrow as pa
+        import pyarrow.parquet as pq
         from .io.errors import display
         table = pa.table({c: [display(v) if isinstance(v, str) else v for v in (_cell(r.get(c)) for r in rows)]
                           for c in cols})
@@ -444,6 +476,8 @@ def run_batch(root, task: str, out: str | None = None, scheduler: str | None = N
     if task not in TASKS:
         raise BatchError(f"unknown task {task!r} (expected one of {', '.join(TASKS)})")
     _check_numbers(workers, threshold)
+    if out:
+        check_output(out)
     pairs, errors = find_pairs(root)
     t0 = time.perf_counter()
     with Engine(scheduler, workers) as eng:
@@ -464,7 +498,7 @@ def run_batch(root, task: str, out: str | None = None, scheduler: str | None = N
                 r[k] = _rel(r[k], root)
     stats["seconds"] = round(time.perf_counter() - t0, 3)
     if out:
-        write_table(table, out)
+        write_table(table, out, task)
     return {"rows": table, "errors": errors, "stats": stats}
 
 

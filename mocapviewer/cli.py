@@ -63,13 +63,13 @@ def _json(obj) -> str:
 def _sources(files: list[str]) -> dict:
     """The files of a subcommand's MOTION (``asf``, ``amc``, ``bvh``): ``ASF AMC``, an AMC
     beside its subject's ASF, or ``FILE.bvh``."""
-    from .io.loader import asf_beside
+    from .io.loader import asf_beside, hint_of
     if len(files) == 1 and files[0].lower().endswith(".bvh"):
         return {"bvh": files[0]}
     if len(files) == 1 and files[0].lower().endswith(".amc"):
         asf, why = asf_beside(files[0])
         if asf is None:
-            raise CliError(f"{files[0]}: {why} (give ASF AMC)")
+            raise CliError(f"{files[0]}: {why}{hint_of(why)}")
         return {"asf": asf, "amc": files[0]}
     if len(files) == 2 and files[0].lower().endswith(".asf") and files[1].lower().endswith(".amc"):
         return {"asf": files[0], "amc": files[1]}

@@ -69,7 +69,7 @@ def test_info_collects_errors_and_never_aborts(db):
 
 def test_cli_writes_the_table_and_a_progress_bar(db, tmp_path, capsys):
     from mocapviewer.cli import main
-    out = tmp_path / "r" / "info.csv"
+    out = tmp_path / "info.csv"
     rc = main(["batch", str(db), "--task", "info", "--out", str(out), "--scheduler", "sync"])
     assert rc == 1  # some files failed, the table is still complete
     err = capsys.readouterr().err
@@ -229,3 +229,37 @@ def test_a_real_scheduler_and_worker_started_elsewhere(db, tmp_path, monkeypatch
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+
+
+def test_results_are_checked_before_any_work(db, tmp_path, monkeypatch):
+    """A RESULTS the batch cannot write is said before the first file is read (the whole run
+    was done and then lost: no pyarrow, a folder, an unknown suffix; a missing folder was made)."""
+    monkeypatch.setattr(batch, "find_pairs", lambda root: pytest.fail("the batch ran"))
+    (tmp_path / "d.csv").mkdir()
+    for out, why in ((tmp_path / "r.xlsx", "must end in .csv or .parquet"), (tmp_path / "nope" / "r.csv", "does not exist"),
+                     (tmp_path / "d.csv", "is a folder")):
+        with pytest.raises(batch.BatchError, match=why):
+            batch.run_batch(db, "info", out=str(out), scheduler="sync", progress=False)
+    assert not (tmp_path / "nope").exists()
+
+
+def test_a_task_writes_the_same_columns_when_every_file_fails(tmp_path):
+    (tmp_path / "07.asf").write_text((ASSETS / "07.asf").read_text())
+    (tmp_path / "07_51.amc").write_text((ASSETS / "07_01.amc").read_text().replace("lfemur", "lfemur nan", 1))
+    for task in ("info", "footplants", "period"):
+        out = tmp_path / f"{task}.csv"
+        res = batch.run_batch(tmp_path, task, out=str(out), scheduler="sync", progress=False)
+        assert len(res["errors"]) == 1
+        with open(out, newline="") as fh:
+            assert next(csv.reader(fh)) == batch.COLUMNS[task]
+
+
+def test_hdm05_takes_find_their_asf_among_others(tmp_path):
+    """HDM05 names its takes after the subject HDM_mm (HDM_mm_sneak..._011_120.amc): beside
+    another ASF the take once found none (only NAME.asf and the part before the first
+    underscore, HDM.asf, were tried)."""
+    for f in ("HDM_mm.asf", "HDM_mm_sneak2StepsLStart_011_120.amc"):
+        shutil.copy(DATA / f, tmp_path / f)
+    shutil.copy(ASSETS / "07.asf", tmp_path / "07.asf")
+    pairs, errors = batch.find_pairs(tmp_path)
+    assert not errors and [p[0].split("/")[-1] for p in pairs] == ["HDM_mm.asf"]

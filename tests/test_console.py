@@ -44,6 +44,33 @@ def test_load_names_and_duplicate_suffix(ctx):
     assert [x["name"] for x in run_line(ctx, "list")["result"]] == ["07_01.amc", "07_02.amc", "07_01(2).amc", "walk"]
 
 
+def test_an_averaged_motion_named_with_as_is_another_or_refused(ctx):
+    """``average_motion M as NEW`` makes another averaged motion (it renamed M's first one,
+    and a script's next lines naming that one failed); the name of one made from another
+    motion is refused; without ``as`` the motion's own is made again."""
+    assert run_line(ctx, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")["ok"]
+    assert run_line(ctx, "average_motion 137_16.amc as drunk")["ok"]
+    assert run_line(ctx, "average_motion 137_16.amc as drunk60")["ok"]
+    assert sorted(a.name for a in ctx.store.averaged.values()) == ["drunk", "drunk60"]
+    assert run_line(ctx, "average_motion 137_16.amc as drunk")["result"]["id"] == ctx.store.get_averaged("drunk").id
+    assert len(ctx.store.averaged) == 2
+    before = state(ctx.store)
+    r = run_line(ctx, "average_motion 07_01.amc as drunk")
+    assert not r["ok"] and "already named 'drunk' (made from 137_16.amc)" in r["error"], r
+    assert state(ctx.store) == before
+
+
+@pytest.mark.parametrize("line,why", [("load {tmp}/nope.amc", "nope.amc': no such file"),
+                                      ("load {tmp}", "is a folder, not an AMC file"),
+                                      (f"load {A07} {{tmp}}/x.bvh", "x.bvh' is a BVH file: load it alone"),
+                                      (f"load {M0701} {A07}", "expected ASF AMC, the skeleton first")])
+def test_load_says_what_is_wrong_with_its_files(ctx, tmp_path, line, why):
+    """A missing AMC was "no ASF beside it", a folder the same, a BVH given as the AMC got the
+    AMC reader's "expected a frame number ... found 'HIERARCHY'"."""
+    r = run_line(ctx, line.format(tmp=tmp_path))
+    assert not r["ok"] and why in r["error"] and "ASF beside" not in r["error"], r
+
+
 @pytest.mark.parametrize("line", [f"load {A07} {M0702} as walk", "load {M0702} as 07_01.amc",
                                   "blend_motion 07_01.amc drunk ALL 0.5 as walk",
                                   "transition 07_01.amc 07_02.amc 150 40 as walk"])

@@ -13,6 +13,7 @@ afterwards (same id, same name).
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 from ..core.bodyparts import BODY_PARTS
@@ -40,12 +41,22 @@ def _unique_avg_name(store, name: str, keep_id=None) -> str:
     return f"{name}_{k}"
 
 
-def averaged_of(store, motion_name: str):
-    """The averaged motion made from a motion, or None."""
-    for a in store.averaged.values():
+def averaged_of(store, motion_name: str, among=None):
+    """The averaged motion made from a motion (of ``among``, default all), or None."""
+    for a in store.averaged.values() if among is None else among:
         if a.recipe is not None and a.recipe.kind == "average" and a.recipe.inputs == (("motion", motion_name),):
             return a
     return None
+
+
+def _named_avg(store, name: str, motion_name: str):
+    """The averaged motion named ``name`` when it was made from ``motion_name`` (None when no
+    averaged motion has that name); CommandError when another motion's has it."""
+    a = next((o for o in store.averaged.values() if o.name == name), None)
+    if a is not None and averaged_of(store, motion_name, among=[a]) is None:
+        raise CommandError(f"an averaged motion is already named {quote(name)} (made from {a.source or 'elsewhere'}): "
+                           "choose another name")
+    return a
 
 
 def _build_averaged(ctx, entry, name=None):
@@ -56,9 +67,15 @@ def _build_averaged(ctx, entry, name=None):
     except rc.RecipeError as exc:
         raise failed(str(exc)) from None
     recipe = rc.with_tokens(store, recipe)
-    a = averaged_of(store, entry.name)
+    # without a name: the motion's averaged motion made again; ``as NAME``: the one of that
+    # name, else the one left_stances made under the motion's own name (named now), else a new
+    # one (one named with ``as`` before keeps its name and data)
+    a = averaged_of(store, entry.name) if name is None else _named_avg(store, name, entry.name)
+    if a is None and name is not None:
+        a = averaged_of(store, entry.name)
+        a = a if a is not None and re.fullmatch(re.escape(_stem(entry.name)) + r"(_\d+)?", a.name) else None
     if a is not None:
-        nm = _unique_avg_name(store, name, keep_id=a.id) if name else a.name
+        nm = name or a.name
         a = store.replace_averaged(a.id, name=nm, data=data.with_name(nm), source=entry.name, recipe=recipe)
         verb = "updated"
     else:

@@ -9,7 +9,7 @@ from ..io.atomic import OverwriteError
 from ..io.errors import ParseError, display, quote
 from ..io.limits import MAX_METRES
 from ..io.loader import load as load_motion
-from ..io.loader import asf_beside
+from ..io.loader import asf_beside, hint_of
 from ..store import FpsParams, SourceFiles
 from .registry import (ALIASES, COMMANDS, CommandError, Context, Reply, command, failed, lookup, to_float, to_fps,
                        to_frame)
@@ -94,8 +94,13 @@ def source_args(ctx: Context, args) -> dict:
         amc = path_arg(ctx, args[0])
         asf, why = asf_beside(amc)
         if asf is None:
-            raise CommandError(f"{quote(args[0])}: {why} (give ASF and AMC)")
+            raise CommandError(f"{quote(args[0])}: {why}{hint_of(why)}")
     elif len(args) == 2:
+        kinds = [os.path.splitext(a)[1].lower() for a in args]
+        if kinds == [".amc", ".asf"]:
+            raise CommandError(f"{quote(args[0])} {quote(args[1])}: expected ASF AMC, the skeleton first")
+        if ".bvh" in kinds:
+            raise CommandError(f"{quote(args[kinds.index('.bvh')])} is a BVH file: load it alone (it holds its skeleton)")
         asf, amc = path_arg(ctx, args[0]), path_arg(ctx, args[1])
     else:
         raise CommandError("expected ASF AMC [as NAME]")

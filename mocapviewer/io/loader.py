@@ -28,14 +28,22 @@ def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = Non
                   warnings=w1 + w2)
 
 
+def asf_names(stem: str) -> list[str]:
+    """The names an AMC's ASF may have, in order: its own, then the parts before each
+    underscore, longest first."""
+    parts = stem.split("_")
+    return [stem] + ["_".join(parts[:k]) for k in range(len(parts) - 1, 0, -1)]
+
+
 def pick_asf(amc: Path, asfs, amcs=()) -> Path | None:
     """The ASF an AMC goes with among ``asfs``: the one of its own name (``save`` and ``convert``
-    write OUT.asf beside OUT.amc), else its subject's (07_01.amc -> 07.asf) -- the exact name
-    first, then in another case -- else the only one that is not another AMC's own (named as
-    one of ``amcs``: an ASF saved beside an AMC is that AMC's, and leaves the folder's other
-    AMCs with the ASF they had)."""
+    write OUT.asf beside OUT.amc), else its subject's, the longest part of its name before an
+    underscore that names one (07_01.amc -> 07.asf, HDM05's HDM_mm_sneak_011_120.amc ->
+    HDM_mm.asf) -- the exact name first, then in another case -- else the only one that is not
+    another AMC's own (named as one of ``amcs``: an ASF saved beside an AMC is that AMC's, and
+    leaves the folder's other AMCs with the ASF they had)."""
     asfs = list(asfs)
-    for want in (amc.stem, amc.stem.split("_")[0]):
+    for want in asf_names(amc.stem):
         exact = [a for a in asfs if a.name == want + ".asf"]
         named = exact or [a for a in asfs if a.name.lower() == want.lower() + ".asf"]
         if named:
@@ -55,6 +63,14 @@ def _folder(amc_p: Path) -> tuple[list, list]:
             [p.name for p in entries if p.suffix.lower() == ".amc"])
 
 
+MISSING, FOLDER = "no such file", "is a folder, not an AMC file"  # asf_beside's reasons that need no hint
+
+
+def hint_of(why: str) -> str:
+    """What to add to ``asf_beside``'s reason: how to name the ASF, where that is the answer."""
+    return "" if why in (MISSING, FOLDER) else " (give ASF AMC)"
+
+
 def asf_beside(amc: str, folders: dict | None = None) -> tuple[str | None, str]:
     """(the ASF in an AMC's folder that it goes with (``pick_asf``), or None; why none).
     ``folders``: a dict kept by a caller that asks for many AMCs (batch), each folder listed once."""
@@ -67,10 +83,12 @@ def asf_beside(amc: str, folders: dict | None = None) -> tuple[str | None, str]:
         asfs, amcs = folders[amc_p.parent]
     found = pick_asf(amc_p, asfs, amcs)
     if found is not None:
-        return str(found), ""
-    names = dict.fromkeys((amc_p.stem + ".asf", amc_p.stem.split("_")[0] + ".asf"))
+        return str(found), ""  # (an AMC not written yet finds the ASF it will go with)
+    if not amc_p.exists() or amc_p.is_dir():
+        return None, FOLDER if amc_p.is_dir() else MISSING
+    names = [n + ".asf" for n in asf_names(amc_p.stem)]
     return None, ("no ASF beside it" if not asfs else
-                  f"{len(asfs)} ASFs beside it and none named {' or '.join(names)}")
+                  f"{len(asfs)} ASFs beside it and none named {', '.join(names[:-1])}{' or ' if len(names) > 1 else ''}{names[-1]}")
 
 
 def subject_asf(amc: str) -> str | None:
@@ -134,7 +152,7 @@ def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
         elif f.lower().endswith(".amc"):
             asf, why = asf_beside(f)
             if not asf:
-                raise PairError(f"{f}: {why} (give ASF AMC)")
+                raise PairError(f"{f}: {why}{hint_of(why)}")
             pairs.append((asf, f))
             i += 1
         else:
