@@ -292,19 +292,42 @@ def test_a_changed_source_opens_with_a_warning(work):
     assert "07_02.amc" in c2.store.motions
 
 
-@pytest.mark.parametrize("how", ["another take copied over it", "the edited motion saved over it"])
+def test_a_motion_saved_over_its_own_source_starts_from_it(work):
+    """``save M SOURCE overwrite``: M then starts from the file written, its layers folded in
+    (kept on the old source, the next project applied them again to the file holding them: a
+    gain of 1.5 became 2.25).  Another motion read from that file is said as changed; undo
+    gives M its layers back."""
+    c, folder = work
+    before = c.store.get("07_01.amc").motion.channels.copy()
+    assert c.store.get("07_01.amc").edits
+    r = ok(c, "save 07_01.amc 07_01.amc overwrite")
+    e = c.store.get("07_01.amc")
+    assert e.edits == () and "its edit layers folded in" in r
+    assert np.abs(e.motion.channels - before).max() < 1e-5  # (the AMC's six decimals)
+    w = ok(c, "save_project p.mvproj")["warnings"]
+    assert len(w) == 1 and "07_01.amc has changed on disk" in w[0], w  # w1 was read from the old file
+    import hashlib
+    digest = {m["name"]: m["source"]["amc"]["sha256"] for m in json.loads((folder / "p.mvproj").read_text())["motions"]
+              if m["name"] in ("07_01.amc", "w1")}
+    assert digest["07_01.amc"] == hashlib.sha256((folder / "07_01.amc").read_bytes()).hexdigest() != digest["w1"]
+    c2 = reopen(folder / "p.mvproj")
+    assert np.abs(c2.store.get("07_01.amc").motion.channels - e.motion.channels).max() < 1e-9
+    c.store.undo()
+    assert c.store.get("07_01.amc").edits and np.abs(c.store.get("07_01.amc").motion.channels - before).max() == 0
+
+
+@pytest.mark.parametrize("how", ["another take copied over it", "another motion saved over it"])
 def test_a_source_changed_after_it_was_read_is_said_at_the_save_and_at_the_open(work, how):
     """The project records a source as it was read, not as it is when the project is saved: a
-    file replaced on disk in between (another take copied over it; the edited motion saved over
-    its own source, whose edits would apply twice) is said at the save, and the project's open
-    says the file differs, where the project saved after the change had recorded the new file
-    and opened it silently with the edits on it."""
+    file replaced on disk in between (another take copied over it; another motion saved over
+    it) is said at the save, and the project's open says the file differs, where the project
+    saved after the change had recorded the new file and opened it silently with the edits on it."""
     c, folder = work
     read = (folder / "07_01.amc").read_bytes()
     if how == "another take copied over it":
         shutil.copyfile(folder / "07_02.amc", folder / "07_01.amc")
     else:
-        ok(c, "save 07_01.amc 07_01.amc overwrite")
+        ok(c, "save 07_02.amc 07_01.amc overwrite")
     assert (folder / "07_01.amc").read_bytes() != read
     r = ok(c, "save_project p.mvproj")
     assert len(r["warnings"]) == 1 and str(folder / "07_01.amc") in r["warnings"][0], r["warnings"]

@@ -192,8 +192,10 @@ def cmd_select(ctx, args):
 @command("save", "save MOTION PATH.amc|PATH.bvh [overwrite]",
          "Write the current (edited) motion as AMC, with its skeleton as PATH.asf beside it unless the ASF "
          "there is the same (or BVH: a motion read from a BVH keeps its own hierarchy), atomically; never over "
-         "its source or a read-only file unless 'overwrite'.",
-         "save 07_01.amc /tmp/07_01_edited.amc", complete=("motion", "file"))
+         "its source or a read-only file unless 'overwrite'.  Over its own source, the motion then starts from "
+         "the file written, its edit layers folded in (undoable).",
+         "save 07_01.amc /tmp/07_01_edited.amc", complete=("motion", "file"),
+         mutates=lambda args: len(args) == 3 and args[2] == "overwrite")
 def cmd_save(ctx, args):
     from ..io.amc import rate_note
     from ..io.bvh import write_bvh
@@ -217,8 +219,32 @@ def cmd_save(ctx, args):
     except ValueError as exc:  # a BVH skeleton an ASF cannot state (a blank in a joint name)
         raise failed(f"{e.name} cannot be written as ASF/AMC: {exc}") from None
     note = rate_note(m.fps) if kind == ".amc" else None
+    own = e.bvh_path if kind == ".bvh" else e.amc_path
+    rebased = asked and own is not None and os.path.realpath(own) == os.path.realpath(path)
+    if rebased:
+        _rebase_on(ctx, e, {"bvh": path} if kind == ".bvh" else {"asf": asf, "amc": path})
     return f"saved {e.name} to {path}" + (f" and its skeleton to {asf}" if wrote else "") + \
+        (f"; {e.name} now starts from it, its edit layers folded in" if rebased and e.edits else "") + \
         (f"\nwarning: {note}" if note else "")
+
+
+def _rebase_on(ctx: Context, e, files: dict) -> None:
+    """A motion saved over its own source starts from the file as written, its stack empty
+    (kept on the old source, a project saved next would apply the layers again to the file
+    that holds them).  The user's or inherited plants go with it, as the edited motion has
+    them; the token stays (derived motions read the same motion, to the file's rounding)."""
+    from ..io.bvh import load_bvh
+    from ..store.entry import FootplantNotes
+    from ..store.evaluate import final_plants
+    try:
+        src = load_bvh(files["bvh"]) if "bvh" in files else load_motion(files["asf"], files["amc"])
+    except ParseError as exc:
+        raise failed(f"saved, but not read back: {exc}") from None
+    src = src.with_fps(e.motion.fps)
+    plants = e.plants
+    if plants.overrides or plants.inherited is not None:
+        plants = FootplantNotes(method="inherited", inherited=final_plants(e), inherited_from=e.name)
+    ctx.store.replace(e.name, source=src, edits=(), files=SourceFiles.read(**files), plants=plants, token=e.token)
 
 
 @command("export_bvh", "export_bvh MOTION PATH.bvh", "Export the current motion as BVH (Blender, MotionBuilder).",
