@@ -204,6 +204,19 @@ def _drunk_blend():
     return ctx
 
 
+def test_a_root_path_as_fitted_leaves_derived_motions_up_to_date():
+    """``root_path M`` alone adds a layer that leaves M as it is: a motion made from M is not
+    stale for it (it was flagged "M has changed" through a save and an open); moving a point is
+    a change."""
+    ctx = _drunk_blend()
+    before = ctx.store.get(NAME).motion.channels.copy()
+    cps = ok(ctx, f"root_path {NAME}")["control_points"]
+    assert np.array_equal(ctx.store.get(NAME).motion.channels, before)
+    assert ok(ctx, "edits b")["stale"] == []
+    ok(ctx, f"move_control_point {NAME} 2 {cps[2][0] + 0.3!r} {cps[2][1]!r}")
+    assert ok(ctx, "edits b")["stale"] == [f"{NAME} has changed"]
+
+
 def test_derived_motion_is_stale_when_an_input_changes_and_rebuilds():
     ctx = _drunk_blend()
     assert [x.kind for x in ctx.store.get("b").edits] == ["footskate"]  # auto_footskate: a layer

@@ -169,6 +169,12 @@ class Edit:
         """What the layer's result depends on besides its input (cache key)."""
         return (self.kind, self.params)
 
+    @property
+    def leaves_as_is(self) -> bool:
+        """The layer is known to leave its input as it is (a root path as fitted, no point
+        moved): a motion derived from the stack is not stale for it."""
+        return self.kind == "path" and not self.params.moved
+
     def describe(self) -> str:
         return f"{LABELS[self.kind]}: {self.params.summary()}"
 

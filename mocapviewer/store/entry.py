@@ -177,7 +177,7 @@ class MotionEntry:
     def stack_key(self) -> tuple:
         """What the current motion depends on: derived motions record it to know when they
         are stale (equal keys give equal motions)."""
-        return (self.token, tuple(e.key for e in self.edits if e.enabled))
+        return (self.token, tuple(e.key for e in self.edits if e.enabled and not e.leaves_as_is))
 
 
 @dataclass(frozen=True, eq=False)
