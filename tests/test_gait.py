@@ -558,6 +558,40 @@ def test_footplants_json_has_events_and_disagreements():
     assert ("the knee curves disagree with these events" in text) == bool(r["disagreements"])
 
 
+def test_the_knee_opinion_is_read_on_the_source_as_the_plants_are():
+    """A path edit with its clean-up bends the stance knees; the plants, read on the source,
+    stay, and so does the knee method's opinion (read on the edited motion, 07_01's one
+    disagreement became four, and the panel said the rule did not fit the take).  A layer
+    that re-times (``speed``) carries the knee's frames as it carries the plants."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    ctx = Context(MotionStore(), cwd=str(ROOT))
+
+    def result(line):
+        r = run_line(ctx, line)
+        assert r["ok"], r
+        return r["result"]
+    result("load assets/07.asf assets/07_01.amc")
+    before = result("print_footplants 07_01.amc")["disagreements"]
+    cps = result("root_path 07_01.amc")["control_points"]
+    result(f"move_control_point 07_01.amc 3 {cps[3][0] + 1.0!r} {cps[3][1]!r}")
+    assert result("print_footplants 07_01.amc")["disagreements"] == before
+    result("load assets/07.asf assets/07_01.amc as fast")
+    cps = result("root_path fast 1.5 speed")["control_points"]
+    result(f"move_control_point fast 3 {cps[3][0] + 1.0!r} {cps[3][1]!r}")
+    e = ctx.store.get("fast")
+    from mocapviewer.store import evaluate as ev
+    src = gait.knee_events(ev.source_at_fps(e))
+    now = ev.knee_opinion(e)
+    u = ev.source_frames(e)
+    assert u is not None and len(u) != e.source.n_frames
+    for side in gait.SIDES:
+        for k, frames in src[side].items():
+            assert len(now[side][k]) == len(frames)
+            for f, g in zip(frames, now[side][k]):
+                assert abs(np.interp(g, np.arange(len(u)), u) - f) <= 1.0  # the output frame showing f
+
+
 def test_panel_ticks_and_marks():
     """The Foot plants panel's ticks: a heel lane shows heel strikes and heel offs, a toe lane
     toe strikes and toe offs; a disagreement is a bar from the event to the knee's frame."""

@@ -13,7 +13,6 @@ from dataclasses import replace
 from ..analysis import footplants as fpm
 from ..analysis import gait
 from ..core.bodyparts import FOOT_PARTS, LANE_OF, PLANT_PARTS
-from ..core.cache import memo
 from ..core.intervals import map_back
 from ..io.errors import quote
 from ..store import evaluate as ev
@@ -29,17 +28,6 @@ def plants_source(entry) -> str:
         return f"inherited from {n.inherited_from}"
     used, asked = ev.detection(entry)["method"], n.method
     return f"detected ({asked}: {used})" if asked != used else f"detected ({used})"  # (auto says what it chose)
-
-
-def knee_opinion(motion) -> dict | None:
-    """The knee method's events of a motion (``gait.knee_events``), cached beside it; None
-    where it does not apply (no cyclic gait, no legs)."""
-    def compute():
-        try:
-            return gait.knee_events(motion)
-        except fpm.FootplantError:
-            return None
-    return memo(motion, "knee_events", compute)
 
 
 def result_of(entry) -> dict:
@@ -58,7 +46,7 @@ def result_of(entry) -> dict:
     out["frames"] = int(m.n_frames)
     out["events"] = gait.gait_events(out, m.n_frames)
     out["contact"] = ev.contact(entry)
-    knee = knee_opinion(m)
+    knee = ev.knee_opinion(entry)
     out["disagreements"] = gait.disagreements(out["events"], knee, m.fps, m.n_frames) if knee else []
     out["knee_note"] = gait.knee_fit(out["disagreements"], knee) if knee else None
     if det and det["error"]:

@@ -22,6 +22,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..analysis import footplants as fpm
+from ..analysis import gait
 from ..core.bodyparts import PLANT_PARTS
 from ..core.cache import LRU, memo
 from ..core.intervals import map_frame
@@ -202,6 +203,25 @@ def _contact(entry: MotionEntry) -> dict:
                 offs[side].append(piv[0].ball_off)
     steps = {side: [{"ball_off": b} for b in sorted(v)] for side, v in offs.items()}
     return fpm.contact_runs(plants, steps, m.n_frames)
+
+
+def knee_opinion(entry: MotionEntry) -> dict | None:
+    """The knee method's events (``gait.knee_events``) read on the source, as the plants
+    are, and carried through the layers that re-time it; None where it does not apply (no
+    cyclic gait, no legs).  (Read on the current motion, a clean-up that bends the stance
+    knees made it disagree with plants no layer had changed.)"""
+    src = source_at_fps(entry)
+
+    def read():
+        try:
+            return gait.knee_events(src)
+        except fpm.FootplantError:
+            return None
+    knee = memo(src, "knee_events", read)
+    maps = [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]
+    if knee is None or not maps:
+        return knee
+    return {side: {k: [_carried(f, maps) for f in v] for k, v in d.items()} for side, d in knee.items()}
 
 
 def _carried(f: int, maps) -> int:
