@@ -576,3 +576,21 @@ def test_undo_items_name_files_by_their_names():
     assert _step_item("Undo", 'load "/data/my takes/07.asf" /data/x/07_01.amc') == "Undo load 07.asf 07_01.amc"
     assert _step_item("Redo", None) == "Redo"
     assert len(_step_item("Undo", "band_gain " + "x" * 100)) == len("Undo ") + 48
+
+
+def test_a_curve_window_keeps_its_joint_through_a_motion_without_it():
+    """A window following the selection on 07_01's ltibia, the selection passing through a
+    BVH (Hips, LeftLeg, ...) and back: it shows ltibia again with the DOFs chosen (it came back
+    on root, the BVH's first joint having replaced the choice)."""
+    from mocapviewer.app.ui_curves import CurveWindow, shown_joint
+    cw = CurveWindow(1, joint="ltibia", dofs={"rx"})
+    asf = ["root", "lfemur", "ltibia", "rtibia"]
+    bvh = ["Hips", "LeftUpLeg", "LeftLeg"]
+    shown_joint(cw, asf)
+    assert (cw.joint, cw.dofs, cw.wanted) == ("ltibia", {"rx"}, None)
+    shown_joint(cw, bvh)
+    assert cw.joint == "Hips" and cw.wanted == ("ltibia", frozenset({"rx"}))
+    shown_joint(cw, bvh)  # (drawn again: the choice stays kept)
+    assert cw.wanted == ("ltibia", frozenset({"rx"}))
+    shown_joint(cw, asf)
+    assert (cw.joint, cw.dofs, cw.wanted) == ("ltibia", {"rx"}, None)

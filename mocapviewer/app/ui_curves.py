@@ -31,6 +31,7 @@ class CurveWindow:
     fitted: tuple = ()  # what the axes were last fitted to: (motion name, frames, motion id, joint, dofs, normalize)
     normalize: bool = False  # each curve drawn over -1..1 (its own range): curves far apart read together
     gone: str | None = None  # the motion it was pinned to, closed (pinned again if it comes back)
+    wanted: tuple | None = None  # (joint, dofs) chosen, while a motion without that joint is shown
 
     @property
     def title(self) -> str:
@@ -104,6 +105,20 @@ def unit_of(dof: str) -> str:
     return "deg" if dof.startswith("r") else "cm"
 
 
+def shown_joint(cw: CurveWindow, joints: list[str]) -> None:
+    """The joint a window shows of a motion with ``joints``: the one chosen, or while this
+    motion lacks it (a BVH's names after an ASF's, the selection passing through) the first,
+    the choice kept for the next motion that has it."""
+    if cw.wanted is not None and cw.wanted[0] in joints:
+        (cw.joint, dofs), cw.wanted = cw.wanted, None
+        cw.dofs = set(dofs)
+    elif cw.joint not in joints:
+        if cw.wanted is None:
+            cw.wanted = (cw.joint, frozenset(cw.dofs))
+        cw.joint = joints[0] if joints else ""
+        cw.dofs = set()
+
+
 def _choose(app, cw: CurveWindow, name: str, sk) -> list[str]:
     """The motion, joint and DOF widgets (the toggles wrap to the window's width); returns the
     joint's DOFs."""
@@ -121,13 +136,11 @@ def _choose(app, cw: CurveWindow, name: str, sk) -> list[str]:
     imgui.same_line()
     imgui.set_next_item_width(140)
     joints = [j.name for j in sk.joints if j.dofs]
-    if cw.joint not in joints:
-        cw.joint = joints[0] if joints else ""
-        cw.dofs = set()
+    shown_joint(cw, joints)
     if imgui.begin_combo("joint", cw.joint):
         for jn in joints:
             if imgui.selectable(jn, jn == cw.joint)[0]:
-                cw.joint = jn
+                cw.joint, cw.wanted = jn, None
                 cw.dofs = set()
         imgui.end_combo()
     jdofs = list(sk.joints[sk.index(cw.joint)].dofs) if cw.joint else []

@@ -347,7 +347,8 @@ class ProjectUI:
         windows = [cw for cw in app.curves if cw.open] + (list(hidden["curves"]) if hidden is not None else [])
         app.store.view["workspace"] = {
             "panels": panels + [t for t in self.foreign_panels if t not in panels],
-            "curves": [{"motion": cw.motion, "joint": cw.joint, "dofs": sorted(cw.dofs), "normalize": cw.normalize}
+            "curves": [{"motion": cw.motion, "joint": (cw.wanted or (cw.joint,))[0],  # (the joint chosen)
+                        "dofs": sorted(cw.wanted[1] if cw.wanted else cw.dofs), "normalize": cw.normalize}
                        for cw in windows]}
 
     def apply_view(self) -> None:
