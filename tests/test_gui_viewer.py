@@ -106,6 +106,43 @@ def test_gui_a_curve_window_of_a_closed_motion_says_it_follows_the_selection(xdi
     assert seen["undone"][0] == "07_01.amc" and seen["undone"][1].startswith("DOF curves 1: 07_01.amc###"), seen
 
 
+def test_gui_f_in_the_top_view_frames_the_path_being_edited(xdisplay, user_dirs):
+    """F with the selected motion's path shown (root_path: being edited) frames its whole
+    root track, so every control point is in view from the top (a pose alone left all but one
+    handle off view); without the path, the pose as before."""
+    from mocapviewer.app.viewer import App
+    from mocapviewer.app import panel_path
+    from imgui_bundle import imgui
+    app = App([(A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def in_view(pts):
+        px, ok = app.project(pts)
+        x, y, w, h = app.view_rect
+        return int(np.sum(ok & (px[:, 0] >= x) & (px[:, 0] <= x + w) & (px[:, 1] >= y) & (px[:, 1] <= y + h)))
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run(["root_path", "07_01.amc"])
+        app.set_view("top")
+        ctx.yield_(2)
+        ctx.mouse_move_to_pos(imgui.ImVec2(app.view_rect[0] + app.view_rect[2] / 2, app.view_rect[1] + app.view_rect[3] / 2))
+        ctx.key_press(imgui.Key.f)
+        ctx.yield_(3)
+        hp = panel_path.handles_world(app, app.store.get("07_01.amc"))
+        seen["path"] = (in_view(hp), len(hp))
+        app.run(["display_root_path", "07_01.amc"])  # hidden: F frames the pose
+        ctx.yield_(2)
+        ctx.key_press(imgui.Key.f)
+        ctx.yield_(3)
+        seen["pose"] = in_view(hp)
+
+    run_app(app, test)
+    n_in, n = seen["path"]
+    assert n >= 4 and n_in == n, seen
+    assert seen["pose"] < n, seen
+
+
 def names_of(app):
     return list(app.store.motions)
 

@@ -335,10 +335,17 @@ class App:
         e = self.selected_entry()
         if e is None or not e.display.get("visible", True):
             return self.frame_all()
+        self.camera.fit_box(*self.selected_extent(e), self._aspect())
+
+    def selected_extent(self, e) -> tuple[np.ndarray, np.ndarray]:
+        """What F frames: the motion's pose now, from the floor up; with its path shown (being
+        edited), its root's whole track too (a pose alone left most control points off view)."""
         p = self.world_position_at(e)
+        if e.display.get("show_path", False):
+            p = np.concatenate([p, self.world_positions(e)[:, 0]])
         lo, hi = p.min(0), p.max(0)
         lo[1] = 0.0
-        self.camera.fit_box(lo, hi, self._aspect())
+        return lo, hi
 
     def arrange(self) -> None:
         """Spread the characters that start at the same place (one undoable command), then
