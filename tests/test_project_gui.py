@@ -281,6 +281,39 @@ def test_gui_save_motion_as_from_the_file_menu(xdisplay, user_dirs, tmp_path):
     np.testing.assert_array_equal(again.channels, seen["channels"])
 
 
+def test_gui_a_project_reopens_with_its_feature_tabs_in_front(xdisplay, user_dirs, tmp_path):
+    """Saved with four feature panels open and the first in front of their dock, a project
+    reopens with that tab in front (it came back on whichever opened last)."""
+    from mocapviewer.app import plugins
+    from mocapviewer.app.viewer import App
+    path = tmp_path / "w.mvproj"
+    app = App([(A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(4)
+        seen["default"] = app.front_tabs()
+        seen["open"] = [t for t in plugins.PANELS if app.panel_open(t)]
+        for t in ("Signal", "Edits", "Path editing"):
+            app.set_panel_open(t, True)
+            ctx.yield_(5)
+        app.set_panel_open("Foot plants", True, front=True)  # (the first opened, in front again)
+        ctx.yield_(6)
+        seen["chosen"] = app.front_tabs()
+        assert app.run(["save_project", str(path)])["ok"]
+
+    _run(app, test)
+    assert seen["chosen"] == ["Foot plants"], seen
+    app2 = App([["open_project", str(path)]], remote=False, settings={"window_size": [1600, 900]})
+
+    def test2(ctx):
+        ctx.yield_(8)
+        seen["reopened"] = app2.front_tabs()
+
+    _run(app2, test2)
+    assert sorted(seen["reopened"]) == sorted(seen["chosen"]), seen
+
+
 def test_a_project_s_workspace_is_read_with_care():
     """A workspace from elsewhere (hand-edited, another version): what is malformed in it is
     left out, never an error; a window of a motion the project lacks follows the selection."""
@@ -293,7 +326,7 @@ def test_a_project_s_workspace_is_read_with_care():
     def new_curve_window(motion, joint):
         made.append(CurveWindow(len(made), motion, joint))
         return made[-1]
-    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on),
+    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on), bring_to_front=lambda t: None,
                                 curves=[CurveWindow(8, "gone.amc"), CurveWindow(9)], scene_only=None,
                                 new_curve_window=new_curve_window,
                                 store=types.SimpleNamespace(motions={"a.amc": None}))

@@ -345,8 +345,10 @@ class ProjectUI:
         hidden = app.scene_only
         panels = [t for t in plugins.PANELS if app.panel_open(t)] if hidden is None else list(hidden["panels"])
         windows = [cw for cw in app.curves if cw.open] + (list(hidden["curves"]) if hidden is not None else [])
+        front = app.front_tabs() if hidden is None else hidden.get("front", [])
         app.store.view["workspace"] = {
             "panels": panels + [t for t in self.foreign_panels if t not in panels],
+            "front": [t for t in front if t in plugins.PANELS],  # the feature tabs in front of their docks
             "curves": [{"motion": cw.motion, "joint": (cw.wanted or (cw.joint,))[0],  # (the joint chosen)
                         "dofs": sorted(cw.wanted[1] if cw.wanted else cw.dofs), "normalize": cw.normalize}
                        for cw in windows]}
@@ -387,6 +389,9 @@ class ProjectUI:
         hidden = app.scene_only
         for title in plugins.PANELS:
             app.set_panel_open(title, title in panels and hidden is None)
+        front = ws.get("front") if isinstance(ws.get("front"), list) else []
+        if hidden is None:
+            app.bring_to_front([t for t in front if isinstance(t, str) and t in panels])
         for cw in app.curves:
             cw.open = False
         made = []

@@ -712,13 +712,17 @@ class App:
         """Inside a window just opened: select its tab in its dock (focusing it would not do
         when another window opens in the same frame).  After a layout reset it is focused too,
         once: a window that had the focus (one the user dragged out) would take the front of its
-        new tab bar back."""
+        new tab bar back.  On its last frame it is focused: selected only, the window of its dock
+        that has the focus took the front back two frames later."""
+        last = self._focus_next.get(title, 0) == 1
         if self._focus(title):
             w = imgui.internal.get_current_window()
             if w.dock_node is not None and w.dock_node.tab_bar is not None:
                 w.dock_node.tab_bar.next_selected_tab_id = w.tab_id
             if title in self._refront and not self._arrange:
                 self._refront.discard(title)
+                imgui.set_window_focus()
+            elif last and w.dock_node is not None:
                 imgui.set_window_focus()
 
     def _focus(self, title: str) -> bool:
@@ -838,7 +842,7 @@ class App:
             docked = [w.label for w in dp.dockable_windows if w.is_visible and w.label != "Transport"]
             panels = [t for t in plugins.PANELS if self.panel_state.get(t) is True]  # (not the widgets' state)
             curves = [cw for cw in self.curves if cw.open]
-            self.scene_only = {"docked": docked, "panels": panels, "curves": curves, "front": self._front_tabs()}
+            self.scene_only = {"docked": docked, "panels": panels, "curves": curves, "front": self.front_tabs()}
             for w in dp.dockable_windows:
                 if w.label in docked:
                     w.is_visible = False
@@ -859,7 +863,7 @@ class App:
 
     def reset_layout(self) -> None:
         """Put every window back where the default layout has it (View > Reset layout)."""
-        front = self._front_tabs() if self.scene_only is None else self.scene_only["front"]
+        front = self.front_tabs() if self.scene_only is None else self.scene_only["front"]
         if self.scene_only is not None:  # and bring back those "Scene only" hid
             self.toggle_scene_only()
         for title in front:  # the tabs in front stay in front
@@ -872,7 +876,16 @@ class App:
         self._redock = 2
         self._curve_nodes = []  # (the layout is built anew)
 
-    def _front_tabs(self) -> list[str]:
+    def bring_to_front(self, titles) -> None:
+        """These feature panels' tabs to the front of their docks (a project's, as saved); the
+        others opened with them do not take it."""
+        for t in plugins.PANELS:
+            if t in titles:
+                self._focus_next[t] = FOCUS_FRAMES
+            else:
+                self._focus_next.pop(t, None)
+
+    def front_tabs(self) -> list[str]:
         """The titles of the curve windows and feature panels whose tab is in front of its dock."""
         out = []
         for title in [cw.title for cw in self.curves if cw.open] + [t for t in plugins.PANELS if self.panel_open(t)]:
