@@ -893,3 +893,21 @@ def test_a_long_plant_on_a_bent_path_hands_over_without_a_jump(tmp_path):
     s0, s1 = max_angle_steps(e.motion), max_angle_steps(back)
     foot = [sk.index("lfoot"), sk.index("rfoot")]
     assert (s1[foot] <= 3.0 * s0[foot]).all(), (s1[foot], s0[foot])
+
+
+@pytest.mark.parametrize("trial,joint", [("137_33", "rfoot")])
+def test_the_pivot_after_heel_and_ball_turns_as_the_input(trial, joint, tmp_path):
+    """137_33 (an old man's walk, ../shared) bent 0.5 m: its right toe tip pivots on after its
+    heel and ball were held together.  The pivot went on from the foot solved there turning
+    as the wanted foot did, which eases the heel-to-ball swing out over the blend window: the
+    foot turned 5.5 degrees a frame (the capture 1.5).  It turns as the input's foot now."""
+    asf = str(shared_file("cmu/137/137.asf"))
+    m = mocapviewer.load(asf, str(shared_file(f"cmu/137/{trial}.amc")))
+    m = m.with_channels(m.channels[:2500])
+    fp = detect_footplants(m)
+    c = P.fit_path(m)
+    e = P.edit_path(m, c, sideways(c, c.n_ctrl // 2, 0.5, m.skeleton.metres_per_unit))
+    plants = e.map_footplants(fp)
+    back = saved(tmp_path, asf, footskate_cleanup(e.motion, plants).motion)
+    j = m.skeleton.index(joint)
+    assert max_angle_steps(back)[j] <= 1.5 * max(max_angle_steps(m)[j], max_angle_steps(e.motion)[j])

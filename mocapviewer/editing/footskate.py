@@ -1300,8 +1300,8 @@ def _follow_the_ball(inp: _Input, leg: "Leg", poses: tuple, H, which=None) -> No
     fr = np.concatenate([np.arange(s, e + 1) for s, e in plants])
     k = np.array([s - 1 for s, _ in plants])
     leg.hips[fr], leg.hips[k] = H[fr], H[k]
-    turn = np.matmul(G, np.transpose(leg.Gdes[k], (0, 2, 1)))  # hand-over foot = turn @ the input's
-    Gt = np.matmul(turn[plant], leg.Gdes[fr])
+    turn = np.matmul(G, np.transpose(leg.Gf[k], (0, 2, 1)))  # hand-over foot = turn @ the input's
+    Gt = np.matmul(turn[plant], leg.Gf[fr])
     ck, cf = c.take(k), c.take(fr)
     tip = ank + rotate(G, ck.tip_offset)
     leg.Tp[fr] = tip[plant]
