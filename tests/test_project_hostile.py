@@ -157,3 +157,72 @@ def test_problems_of_a_project_that_opened_are_warnings(saved, tmp_path):
     # the motion that opened, and the one that did not in its place (first), said why
     assert any("mix" in x for x in lines[2:]) and not [x for x in lines if x.startswith("error")]
     assert any(x.startswith("  a  not open") and "(edit 0: expected" in x for x in lines[2:]), lines
+
+
+def _names_saved(path):
+    d = json.loads(path.read_text())
+    return [m.get("name") for m in d["motions"]], [a.get("name") for a in d["averaged"]]
+
+
+@pytest.mark.parametrize("how", ["nan in a motion", "second motion of a name", "bad averaged data",
+                                 "second averaged id"])
+def test_a_record_that_cannot_open_is_kept_by_the_next_save(saved, how):
+    """What could not open is written back by the next save (four ways it was dropped, with its
+    edits or its data: a NaN in a motion's display, which the kept copy could not write; a
+    second motion of a name; an averaged motion whose data or id is bad)."""
+    folder, d = saved
+    bad = json.loads(json.dumps(d))
+    if how == "nan in a motion":
+        bad["motions"][0]["display"]["offset"][0] = float("nan")
+    elif how == "second motion of a name":
+        bad["motions"].append(json.loads(json.dumps(bad["motions"][0])))
+    elif how == "bad averaged data":
+        import re
+        bad["averaged"][0]["data"] = re.sub(r"(?m)^fps \S+", "fps 12O", bad["averaged"][0]["data"], count=1)
+        assert "fps 12O" in bad["averaged"][0]["data"]
+    else:
+        bad["averaged"].append(json.loads(json.dumps(bad["averaged"][0])))
+    (folder / "k.mvproj").write_text(json.dumps(bad))  # (Python's writer puts NaN as NaN)
+    c = Context(MotionStore(), cwd=str(folder))
+    r = run_line(c, "open_project k.mvproj")
+    assert r["ok"] and r["result"]["errors"], r
+    ok(c, "save_project k2.mvproj")
+    motions, averaged = _names_saved(folder / "k2.mvproj")
+    want_m, want_a = [m["name"] for m in bad["motions"]], [a["name"] for a in bad["averaged"]]
+    assert motions == want_m and averaged == want_a, (motions, averaged)
+    if how == "second averaged id":  # a new averaged motion takes no id a kept one has
+        ids = [a["id"] for a in json.loads((folder / "k2.mvproj").read_text())["averaged"]]
+        assert c.store.doc.next_averaged_id > max(ids)
+    c3 = Context(MotionStore(), cwd=str(folder))  # and again: nothing lost on the second round either
+    assert run_line(c3, "open_project k2.mvproj")["ok"]
+    ok(c3, "save_project k3.mvproj")
+    assert _names_saved(folder / "k3.mvproj") == (want_m, want_a)
+
+
+@pytest.mark.parametrize("value", [float("inf"), "deep"])
+def test_a_view_no_save_could_write_is_left_out_and_saves_work(saved, value):
+    """A non-finite number or a 600-deep nesting in the view opened silently and then made
+    every save fail ("a value is not a finite number", an internal RecursionError)."""
+    folder, d = saved
+    bad = json.loads(json.dumps(d))
+    v = {}
+    for _ in range(600):
+        v = {"a": v}
+    bad["view"]["x"] = value if value != "deep" else v
+    (folder / "v.mvproj").write_text(json.dumps(bad))
+    c = Context(MotionStore(), cwd=str(folder))
+    r = run_line(c, "open_project v.mvproj")
+    assert r["ok"] and any('expected "view"' in e for e in r["result"]["errors"]), r
+    ok(c, "save_project v2.mvproj")
+    assert set(c.store.motions) == {"a", "mix"}
+
+
+def test_a_project_nested_too_deeply_or_of_schema_0_is_one_line(tmp_path):
+    p = tmp_path / "deep.mvproj"
+    p.write_text('{"format": "mocapviewer-project", "x": ' + "[" * 100000 + "]" * 100000 + "}")
+    c = Context(MotionStore(), cwd=str(tmp_path))
+    r = run_line(c, "open_project deep.mvproj")
+    assert not r["ok"] and "nested too deeply" in r["error"] and "\n" not in r["error"], r
+    p.write_text('{"format": "mocapviewer-project", "schema": -1}')
+    r = run_line(c, "open_project deep.mvproj")
+    assert not r["ok"] and "schema" in r["error"], r

@@ -169,7 +169,28 @@ def to_json(store, path: str, changed: list | None = None) -> dict:
     # written back, not re-checked)
     out["motions"] = [_rebased(json.loads(x.record), x.folder, folder) if isinstance(x, Unopened) else x
                       for x in in_place(out["motions"], doc.unopened)]
+    out["averaged"] += [json.loads(x) for x in doc.unopened_averaged]
     return out
+
+
+MAX_DEPTH = 64  # JSON nesting a project's values may have (deeper: not this program's, left out)
+
+
+def kept_text(v) -> str:
+    """The JSON text a record that cannot open is kept as: its non-finite numbers (JSON has
+    none; Python's reader takes NaN and Infinity) as strings, so the next save can write it
+    and it stays a record that cannot open; ValueError when nested deeper than MAX_DEPTH."""
+    def fin(x, depth):
+        if depth > MAX_DEPTH:
+            raise ValueError(f"nested deeper than {MAX_DEPTH}")
+        if isinstance(x, float) and not math.isfinite(x):
+            return repr(x)
+        if isinstance(x, dict):
+            return {k: fin(y, depth + 1) for k, y in x.items()}
+        if isinstance(x, list):
+            return [fin(y, depth + 1) for y in x]
+        return x
+    return json.dumps(fin(v, 0), allow_nan=False)
 
 
 def _rebased(record, old: str, new: str):
@@ -241,11 +262,15 @@ def read_project(path: str) -> dict:
         raise ProjectError(f"{path}: not a text file (expected a mocapviewer project, JSON)") from None
     except json.JSONDecodeError as exc:
         raise ProjectError(f"{path}:{exc.lineno}: not valid JSON ({exc.msg})") from None
+    except RecursionError:
+        raise ProjectError(f"{path}: not a mocapviewer project (its JSON is nested too deeply to read)") from None
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise ProjectError(f"{path}: not a mocapviewer project (expected \"format\": \"{FORMAT}\")")
     schema = d.get("schema")
     if not isinstance(schema, int) or isinstance(schema, bool):
         raise ProjectError(f"{path}: expected a whole-number \"schema\", found {schema!r}")
+    if schema < 1:
+        raise ProjectError(f"{path}: expected a \"schema\" of 1 or more, found {schema}")
     if schema > SCHEMA:
         raise ProjectError(f"{path}: written by a newer mocapviewer (schema {schema}; this one reads up to {SCHEMA})")
     return d
@@ -533,11 +558,12 @@ def open_project(store, path: str) -> Opened:
     errors, warnings = [], []
     kept = []
     motions, stale_motions = _open_motions(store, d, path, errors, warnings, kept)
-    averaged, stale_avg = _open_averaged(store, d, path, errors)
+    kept_avg = []
+    averaged, stale_avg = _open_averaged(store, d, path, errors, kept_avg)
     doc = Document(motions=MappingProxyType(motions), averaged=MappingProxyType(averaged), unopened=tuple(kept),
-                   **_doc_fields(d, path, motions, averaged, errors))
+                   unopened_averaged=tuple(kept_avg), **_doc_fields(d, path, motions, averaged, errors, kept_avg))
     doc = _with_tokens(store, doc, stale_motions, stale_avg)
-    view = _top(d, "view", dict, {}, path, errors)
+    view = _view(d, path, errors)
     graph = _top(d, "graph", dict, None, path, errors)
     if graph is not None:
         try:
@@ -546,6 +572,20 @@ def open_project(store, path: str) -> Opened:
             errors.append(str(exc))
             graph = None
     return Opened(doc, view, errors, warnings, graph)
+
+
+def _view(d: dict, path: str, errors: list) -> dict:
+    """The project's view (camera, workspace, transport: the GUI reads each with care): left
+    out where it holds what no save could write again (a non-finite number, nesting deeper than
+    MAX_DEPTH), which would make every later save fail."""
+    view = _top(d, "view", dict, {}, path, errors)
+    try:
+        kept_text(view)
+        json.dumps(view, allow_nan=False)
+    except (TypeError, ValueError, RecursionError):
+        errors.append(f"{path}: expected \"view\": finite numbers, nested at most {MAX_DEPTH} deep (left out)")
+        return {}
+    return view
 
 
 def _top(d: dict, key: str, kind: type, default, path: str, errors: list):
@@ -573,13 +613,11 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept:
         except ProjectError as exc:
             errors.append(str(exc))
             why = str(exc).removeprefix(where).lstrip(":, ")  # (said of the motion, not of this project file)
-            try:  # (a record holding NaN cannot be written back: the error above has said it)
-                kept.append(Unopened(name, json.dumps(md, allow_nan=False), why, folder, k))
-            except (TypeError, ValueError):
-                pass
+            _keep(kept, name, md, why, folder, k, errors, where)
             continue
-        if e.name in motions:
-            errors.append(f"{where}: a second motion named {e.name!r} (left out)")
+        if e.name in motions:  # (kept, nameless: saved back in its place, for a hand to mend)
+            errors.append(f"{where}: a second motion named {e.name!r} (left out, kept for the next save)")
+            _keep(kept, None, md, f"a second motion named {e.name!r}", folder, k, errors, where)
             continue
         motions[e.name] = e
         warnings += w
@@ -588,18 +626,36 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept:
     return motions, stale_motions
 
 
-def _open_averaged(store, d: dict, path: str, errors: list):
+def _keep(kept: list, name, md, why: str, folder: str, k: int, errors: list, where: str) -> None:
+    """A motion record that cannot open, kept (``Unopened``) for the next save."""
+    try:
+        kept.append(Unopened(name, kept_text(md), why, folder, k))
+    except (TypeError, ValueError, RecursionError) as exc:
+        errors.append(f"{where}: not kept either ({exc}): the next save leaves it out")
+
+
+def _open_averaged(store, d: dict, path: str, errors: list, kept: list):
+    """The averaged motions that open, by id; the JSON text of each that cannot open goes
+    into ``kept`` (saved back as it was read)."""
     from .entry import AveragedEntry
     averaged, stale_avg = {}, {}
+
+    def keep(ad, where):
+        try:
+            kept.append(kept_text(ad))
+        except (TypeError, ValueError, RecursionError) as exc:
+            errors.append(f"{where}: not kept either ({exc}): the next save leaves it out")
     for k, ad in enumerate(_top(d, "averaged", list, [], path, errors)):
         where = f"{path}: averaged motion {k}"
         try:
             aid, name, source, data, recipe, stale = _averaged(ad, where)
         except ProjectError as exc:
-            errors.append(str(exc))
+            errors.append(f"{exc} (kept for the next save)")
+            keep(ad, where)
             continue
         if aid in averaged:
-            errors.append(f"{where}: a second averaged motion numbered {aid} (left out)")
+            errors.append(f"{where}: a second averaged motion numbered {aid} (left out, kept for the next save)")
+            keep(ad, where)
             continue
         averaged[aid] = AveragedEntry(aid, name, data.with_name(name), source, recipe, store.new_token())
         if stale:
@@ -607,7 +663,7 @@ def _open_averaged(store, d: dict, path: str, errors: list):
     return averaged, stale_avg
 
 
-def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list) -> dict:
+def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list, kept_avg=()) -> dict:
     """The document's own values (a malformed one is an error and its default is used)."""
     def whole(key, default):
         v = d.get(key, default)
@@ -620,7 +676,9 @@ def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list)
         errors.append(f"{path}: expected \"settings\": {{name: true or false, ...}} (left out)")
         settings = {}
     selected = d.get("selected")
-    return {"next_averaged_id": max([whole("next_averaged_id", 1)] + [a + 1 for a in averaged]),
+    held = [json.loads(t).get("id") for t in kept_avg if isinstance(json.loads(t), dict)]  # (ids the kept ones hold)
+    held = [i + 1 for i in held if _whole(i, 0, 1 << 53)]
+    return {"next_averaged_id": max([whole("next_averaged_id", 1)] + [a + 1 for a in averaged] + held),
             "selected": selected if isinstance(selected, str) and selected in motions else next(iter(motions), None),
             "settings": MappingProxyType({"clamp_limits": True, "auto_footskate": True, **settings}),
             "color_counter": whole("color_counter", len(motions)), "graph_walks": whole("graph_walks", 0)}
