@@ -13,6 +13,7 @@ Figures:
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import sys
 import time
 from pathlib import Path
@@ -44,7 +45,7 @@ def main() -> int:
         for k in range(n):
             m = load(ROOT / "assets" / "07.asf", ROOT / "assets" / "07_01.amc")  # n distinct Motion objects
             e = store.add_motion(m, f"07_01_{k}.amc")
-            e.display["offset"] = [1.2 * (k % 5), 0.0, -1.5 * (k // 5)]
+            store.replace(e.name, display=replace(e.display, offset=(1.2 * (k % 5), 0.0, -1.5 * (k // 5))))
         cache = ArrayCache()
         t0 = time.perf_counter()
         for e in store.motions.values():

@@ -594,3 +594,21 @@ def test_a_curve_window_keeps_its_joint_through_a_motion_without_it():
     assert cw.wanted == ("ltibia", frozenset({"rx"}))
     shown_joint(cw, asf)
     assert (cw.joint, cw.dofs, cw.wanted) == ("ltibia", {"rx"}, None)
+
+
+def test_a_played_motion_is_drawn_from_its_whole_clip(walk):
+    """``MotionArrays.at``: one look (a drag's new motion) computes that frame alone; a few
+    different frames (playback) build the whole clip once, each frame after a look-up (FK of
+    one frame per character per drawn frame cost 0.6 ms), with the same arrays."""
+    from mocapviewer.app.scene import FULL_AFTER, MotionArrays
+    a = MotionArrays(walk)
+    one = [x.copy() for x in a.at(10)]
+    assert a._full is None
+    for f in range(11, 11 + FULL_AFTER):
+        a.at(f)
+    assert a._full is not None
+    for x, y in zip(one, a.at(10)):
+        np.testing.assert_allclose(x, y, atol=1e-6)
+    ref = MotionArrays(walk)
+    for x, y in zip(ref.at(200), a.at(200)):
+        np.testing.assert_allclose(x, y, atol=1e-6)
