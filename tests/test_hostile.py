@@ -554,3 +554,17 @@ def test_undecodable_paths_are_shown_readably():
     s.project_path = "/tmp/caf\udce9.mvproj"  # os.fsdecode of b"caf\xe9"
     assert window_title(s) == "caf\u00e9.mvproj - mocapviewer"
     window_title(s).encode("utf-8")
+
+
+def test_a_save_into_a_symlink_loop_or_under_a_file_is_one_line(tmp_path):
+    """A symbolic-link loop as the path (Python 3.11's resolve raises RuntimeError: it was an
+    internal error) and a path under a file ("the folder does not exist") are said as they are."""
+    from mocapviewer.io.atomic import WriteError, atomic_write_text
+    (tmp_path / "a.amc").symlink_to(tmp_path / "b.amc")
+    (tmp_path / "b.amc").symlink_to(tmp_path / "a.amc")
+    with pytest.raises(WriteError, match="a loop of symbolic links"):
+        atomic_write_text(tmp_path / "a.amc", "x", protect=(str(tmp_path / "b.amc"),))
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(WriteError, match="is a file, not a folder"):
+        atomic_write_text(tmp_path / "f" / "x.amc", "x")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.amc", "b.amc", "f"]

@@ -30,7 +30,7 @@ def atomic_write_text(path, text: str, *, protect: tuple = (), overwrite_source:
     path = Path(path)
     check_writable(path, protect=protect, overwrite_source=overwrite_source)
     try:
-        _write(path, path.resolve(), text.encode("utf-8", errors="surrogateescape"))
+        _write(path, resolved(path), text.encode("utf-8", errors="surrogateescape"))
     except OSError as exc:
         raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
     except UnicodeEncodeError:
@@ -43,7 +43,7 @@ def check_writable(path, *, protect: tuple = (), overwrite_source: bool = False)
     two files checks both first): a source in ``protect`` or a read-only file unless asked
     (OverwriteError), a folder that does not exist or a directory in the way (WriteError)."""
     path = Path(path)
-    target = path.resolve()
+    target = resolved(path)
     if not overwrite_source and is_protected(path, protect):
         raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
                              "(save under another name, or ask to overwrite the source)")
@@ -51,6 +51,8 @@ def check_writable(path, *, protect: tuple = (), overwrite_source: bool = False)
         raise OverwriteError(f"{path}: refusing to replace a read-only file "
                              "(save under another name, or make it writable)")
     if not target.parent.is_dir():  # (a typo in a folder name must not leave new folders behind)
+        if target.parent.exists():
+            raise WriteError(20, f"{path}: cannot write: {target.parent} is a file, not a folder")
         raise WriteError(2, f"{path}: cannot write: the folder {target.parent} does not exist")
     if target.is_dir():
         raise WriteError(21, f"{path}: cannot write: it is a directory")
@@ -62,16 +64,31 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     path = Path(path)
     check_writable(path)
     try:
-        _write(path, path.resolve(), data)
+        _write(path, resolved(path), data)
     except OSError as exc:
         raise WriteError(exc.errno, f"{path}: cannot write: {exc.strerror or exc}") from None
     return path
 
 
+def resolved(path) -> Path:
+    """``path`` with its symbolic links followed; WriteError for a loop of them (Python 3.11's
+    ``Path.resolve`` raises RuntimeError there)."""
+    try:
+        return Path(path).resolve()
+    except RuntimeError:
+        raise WriteError(40, f"{path}: cannot write: a loop of symbolic links") from None
+
+
 def is_protected(path, protect: tuple) -> bool:
     """Whether ``path`` is one of the files ``protect`` lists (the same file once resolved)."""
-    target = Path(path).resolve()
-    return any(p and Path(p).resolve() == target for p in protect)
+    target = resolved(path)
+
+    def same(p):
+        try:
+            return Path(p).resolve() == target
+        except RuntimeError:  # (a source that is a loop now cannot be this file)
+            return False
+    return any(p and same(p) for p in protect)
 
 
 def is_read_only(path) -> bool:
