@@ -305,6 +305,10 @@ def test_bvh_to_asf_amc_gives_the_same_fk(tmp_path, path):
         np.testing.assert_allclose(d * n, off, atol=1e-6 * m.skeleton.size())
     with pytest.raises(ValueError, match="cannot contain blanks"):
         skeleton_for_asf(load_bvh(write(tmp_path, HAND.replace("Leg", "Left Leg"))).skeleton)
+    # names the ASF and AMC readers take for something else (written, then unreadable or renamed)
+    for name, why in (("He#ad", "comment"), ("1Leg", "frame number"), ("Lëg", "Latin-1")):
+        with pytest.raises(ValueError, match=why):
+            skeleton_for_asf(load_bvh(write(tmp_path, HAND.replace("JOINT Leg", f"JOINT {name}"))).skeleton)
 
 
 def _fk_equal(m, back, tol):

@@ -652,6 +652,13 @@ def skeleton_for_asf(skel: Skeleton) -> Skeleton:
     bad = next((j.name for j in skel.joints if not j.name or any(c.isspace() for c in j.name)), None)
     if bad is not None:
         raise ValueError(f"joint {quote(bad)}: an ASF bone name cannot contain blanks")
+    for j in skel.joints[1:]:  # what the ASF and AMC readers would take for something else
+        why = ("'#' starts a comment in an ASF" if "#" in j.name else
+               "an AMC line starting with a digit is a frame number" if j.name[0].isdigit() else
+               "ASF and AMC files are read as Latin-1: only ASCII names read back the same" if not j.name.isascii()
+               else None)
+        if why:
+            raise ValueError(f"joint {quote(j.name)}: not an ASF bone name ({why}); rename it, or save as BVH")
     if any(j.name == "root" for j in skel.joints[1:]):
         raise ValueError("a joint other than the root is named 'root', the ASF root's name")
     joints = [dataclasses.replace(skel.joints[0], name="root")] + list(skel.joints[1:])
