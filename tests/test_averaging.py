@@ -155,6 +155,20 @@ def test_text_roundtrip_and_errors(drunk, tmp_path):
     bad[i] = bad[i].replace(bad[i].split()[3], "abc", 1)
     with pytest.raises(A.AveragingError, match="number"):
         A.AveragedMotion.from_text("\n".join(bad))
+    # values no averaged motion has (they were taken, and later commands failed inside:
+    # a division by fps 0 or leg_length 0; a negative rate blended)
+    import re
+    for key, value, words in (("fps", "0", "fps must be more than 0"), ("fps", "-120", "more than 0"),
+                              ("leg_length", "0", "more than 0"), ("metres_per_unit", "0", "more than 0"),
+                              ("duration", "-5", "duration must be more than 0"), ("steps", "-3", "more than 0"),
+                              ("steps", "2.5", "whole number"), ("lateral", "0 0 0", "not 0 0 0"),
+                              ("name", "5", "plain number")):
+        t = re.sub(rf"(?m)^{key} .*$", f"{key} {value}", text, count=1)
+        assert t != text or key == "name", key
+        if key == "name" and t == text:
+            t = text.replace("\nname drunk", "\nname 5", 1)
+        with pytest.raises(A.AveragingError, match=words):
+            A.AveragedMotion.from_text(t, "x.avg")
 
 
 def test_blend_averaged_endpoints(drunk):

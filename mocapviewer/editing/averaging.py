@@ -335,13 +335,19 @@ class AveragedMotion:
                 break
             if key in ("name", "source"):
                 meta[key] = "" if rest.strip() == "-" else rest.strip()
+                if key == "name" and meta[key].isdigit():
+                    raise err(pos, f"a name must not be a plain number (numbers are ids), found {meta[key]!r}")
             elif key in ("fps", "metres_per_unit", "leg_length"):
                 meta[key] = number(pos, rest.strip())
+                if meta[key] <= 0:
+                    raise err(pos, f"{key} must be more than 0, found {rest.strip()!r}")
             elif key == "lateral":
                 vals = rest.split()
                 if len(vals) != 3:
                     raise err(pos, "lateral needs 3 numbers")
                 meta[key] = [number(pos, v) for v in vals]
+                if not any(meta[key]):
+                    raise err(pos, "lateral must be a direction, not 0 0 0")
             elif key == "joints":
                 toks = rest.split()
                 if not toks or not toks[0].isdigit() or int(toks[0]) != len(toks) - 1:
@@ -360,6 +366,10 @@ class AveragedMotion:
                     if k2 != want:
                         raise err(pos, f"expected '{want}', found {lines[pos][1]!r}")
                     vals[want] = number(pos, v2.strip())
+                    if want in ("steps", "samples") and vals[want] != int(vals[want]):
+                        raise err(pos, f"{want} must be a whole number, found {v2.strip()!r}")
+                    if want in ("steps", "duration") and vals[want] <= 0:
+                        raise err(pos, f"{want} must be more than 0, found {v2.strip()!r}")
                     pos += 1
                 n = int(vals["samples"])
                 J = len(meta["joints"])
