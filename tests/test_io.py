@@ -232,6 +232,12 @@ def _asf_with(old, new):
     (_asf_with("dof rx ry rz", "dof rx ry qq"), "expected dofs"),
     (_asf_with("limits (-160.0 20.0)", "limits (-160.0 20.0 3)"), "limit pair"),
     (_asf_with("direction 0.34202 -0.939693 0", "direction 0.34202 -0.939693"), "expected 3 numbers"),
+    # a field twice (the last one took the first's place silently; a second dof line left
+    # three limits on one dof, and band_gain failed inside), a limit pair past the dofs
+    (_asf_with("           (-60.0 70.0)\n  end", "           (-60.0 70.0)\n    dof rz\n  end"), "a second 'dof' line"),
+    (_asf_with("length 6.92462", "length 6.92462\n     length 7"), "a second 'length' line"),
+    (_asf_with("           (-60.0 70.0)\n  end", "           (-60.0 70.0)\n           (-1 1)\n  end"),
+     "more limits than dofs"),
 ])
 def test_asf_errors(text, words):
     with pytest.raises(mv.ParseError) as ei:

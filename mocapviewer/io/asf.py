@@ -191,6 +191,9 @@ def _read_limits(path, bno: int, body: str, lines, bone: dict, warnings: list) -
     return lim
 
 
+ONCE = ("id", "name", "direction", "length", "axis", "dof", "limits")  # a bone's lines that come once
+
+
 def _parse_bonedata(path, lines, bones, warnings):
     while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
         no, line = lines.next()
@@ -198,6 +201,7 @@ def _parse_bonedata(path, lines, bones, warnings):
             raise ParseError(path, no, f"expected 'begin' of a bone in :bonedata, found {quote(line)}")
         bone = {"line": no, "dofs": (), "limits": None, "axis": np.zeros(3), "axis_order": "XYZ",
                 "direction": None, "length": None, "name": None, "id": None, "extra": {}}
+        seen = {}
         while True:
             bno, bline = lines.next()
             if bno is None:
@@ -210,6 +214,13 @@ def _parse_bonedata(path, lines, bones, warnings):
                 break
             if k == "begin":
                 raise ParseError(path, bno, f"expected 'end' of the bone begun at line {no}, found 'begin'")
+            if k in ONCE:  # (a second one took the first's place silently; a second dof broke its limits)
+                if k in seen:
+                    raise ParseError(path, bno, f"a second '{k}' line in the bone begun at line {no} "
+                                                f"(the first at line {seen[k]})")
+                seen[k] = bno
+            elif k.startswith("("):
+                raise ParseError(path, bno, f"more limits than dofs in the bone begun at line {no}")
             if k == "id":
                 bone["id"] = toks[1] if len(toks) > 1 else None
             elif k == "name":
