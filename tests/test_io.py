@@ -123,6 +123,18 @@ def test_compiled_numpy_and_exact_readers_agree(asf, amc, split, monkeypatch):
         "07_12.amc", "07_02_missing_bones.amc", "walking.amc")
 
 
+@pytest.mark.parametrize("jit", ["0", "1"])
+def test_a_frame_number_is_whole_digits_whichever_reader_runs(tmp_path, jit, monkeypatch):
+    """'1.0' as a frame number loaded with the numpy reader (it parsed the line as a number)
+    and failed with the compiled and exact ones: refused by all, the same line named."""
+    monkeypatch.setenv("MOCAPVIEWER_JIT", jit)
+    p = tmp_path / "f.amc"
+    p.write_text((ASSETS / "07_01.amc").read_text().replace("\n1\n", "\n1.0\n", 1))
+    with pytest.raises(mv.ParseError, match="found '1.0'") as ei:
+        mv.load(ASSETS / "07.asf", p)
+    assert ei.value.line == 4
+
+
 @pytest.mark.parametrize("split", [False, True], ids=["whole", "pieces"])
 def test_crlf_bytes_are_read_as_they_are(tmp_path, split, monkeypatch):
     """A \\r\\n take is parsed without a normalised copy (6 ms on 135_06) by every reader, with

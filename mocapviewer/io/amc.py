@@ -167,6 +167,12 @@ def _fast(data: bytes, start: int, skel: Skeleton, radians: bool):
     per = (len(starts)) // n_frames
     if per * n_frames != len(starts) or np.any(frame_lines != np.arange(n_frames) * per):
         return None
+    # a frame number is whole digits ('1.0' would parse as a number below: the readers must agree)
+    fs, fl = starts[frame_lines], (ends - starts)[frame_lines]
+    at = fs[:, None] + np.arange(int(fl.max()))[None, :]
+    ch = buf[np.minimum(at, len(buf) - 1)]
+    if np.any((at < (fs + fl)[:, None]) & ~(((ch >= 48) & (ch <= 57)) | _WS[ch])):
+        return None
     k = per - 1  # bone lines per frame
     if k == 0:
         return None
