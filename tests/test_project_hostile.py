@@ -226,3 +226,14 @@ def test_a_project_nested_too_deeply_or_of_schema_0_is_one_line(tmp_path):
     p.write_text('{"format": "mocapviewer-project", "schema": -1}')
     r = run_line(c, "open_project deep.mvproj")
     assert not r["ok"] and "schema" in r["error"], r
+
+
+@pytest.mark.parametrize("at,value,words", [(("motions", 0, "display", "visible"), "false", "expected a display"),
+                                            (("motions", 0, "stances", "left"), [10, 9999999], "within 0..")])
+def test_a_value_of_the_wrong_kind_is_not_read_as_another(saved, at, value, words):
+    """"visible": "false" (a string) was read as shown; stance frames past the motion's end
+    were taken (left_stances refuses them): each is now a record that cannot open, kept."""
+    folder, d = saved
+    c, res = check_open(folder, replaced(d, at, value))
+    assert res is not None and any(words in e for e in res["errors"]), res
+    assert "a" not in c.store.motions and [u.name for u in c.store.doc.unopened] == ["a"]

@@ -385,7 +385,9 @@ def _display(d, where: str) -> Display:
         offset = tuple(float(c) for c in d["offset"])
         if len(color) != 3 or len(offset) != 3 or not all(map(math.isfinite, color + offset)):
             raise ValueError
-        return Display(visible=bool(d["visible"]), color=color, offset=offset, show_path=bool(d["show_path"]))
+        if not isinstance(d["visible"], bool) or not isinstance(d["show_path"], bool):
+            raise TypeError  # ("false", a string, was read as shown)
+        return Display(visible=d["visible"], color=color, offset=offset, show_path=d["show_path"])
     except (KeyError, TypeError, ValueError):
         raise ProjectError(f"{where}: expected a display {{\"visible\", \"color\", \"offset\", \"show_path\"}}") from None
 
@@ -426,7 +428,7 @@ def _motion(d: dict, folder: str, where: str, token: int):
     entry = MotionEntry(name=d["name"], source=motion, edits=edits, files=files,
                         display=_display(_field(d, "display", dict, where), where),
                         plants=_plants(_field(d, "footplants", dict, where), where, motion.n_frames),
-                        stances=_stances(_field(d, "stances", dict, where), where),
+                        stances=_stances(_field(d, "stances", dict, where), where, motion.n_frames),
                         recipe=recipe, info=MappingProxyType(_field(d, "info", dict, where)), token=token)
     _check_stack(entry, where)
     return entry, warns, stale
@@ -447,10 +449,13 @@ def _short(v) -> str:
     return r if len(r) <= 40 else r[:37] + "..."
 
 
-def _stances(st: dict, where: str) -> tuple:
+def _stances(st: dict, where: str, n_frames: int) -> tuple:
+    """The strike frames given, each inside the motion and increasing (as left_stances takes them)."""
     left, right = st.get("left", []), st.get("right", [])
-    if not all(isinstance(x, list) and all(map(_whole, x)) for x in (left, right)):
-        raise ProjectError(f"{where}: expected stances {{\"left\": [frame, ...], \"right\": [frame, ...]}}")
+    if not all(isinstance(x, list) and all(_whole(f, 0, n_frames - 1) for f in x) and x == sorted(set(x))
+               for x in (left, right)):
+        raise ProjectError(f"{where}: expected stances {{\"left\": [frame, ...], \"right\": [frame, ...]}}, "
+                           f"increasing frames within 0..{n_frames - 1}")
     return tuple(left), tuple(right)
 
 
