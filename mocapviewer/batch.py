@@ -28,6 +28,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -421,10 +422,8 @@ def check_output(out: str) -> None:
         raise BatchError(f"{out}: the folder {folder} does not exist")
     if out_p.is_dir():
         raise BatchError(f"{out}: is a folder, not a file")
-    tmp = out_p.with_name(out_p.name + ".tmp")  # where the table is written first (write_table)
-    try:
-        tmp.open("w").close()
-        tmp.unlink()
+    try:  # (a file of our own beside it: nothing of the user's is touched)
+        tempfile.NamedTemporaryFile(dir=folder, prefix=f".{out_p.name}.", suffix=".probe").close()
     except OSError as exc:
         raise BatchError(f"{out}: cannot be written ({exc.strerror or exc})") from None
 

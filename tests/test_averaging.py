@@ -161,12 +161,9 @@ def test_text_roundtrip_and_errors(drunk, tmp_path):
     for key, value, words in (("fps", "0", "fps must be more than 0"), ("fps", "-120", "more than 0"),
                               ("leg_length", "0", "more than 0"), ("metres_per_unit", "0", "more than 0"),
                               ("duration", "-5", "duration must be more than 0"), ("steps", "-3", "more than 0"),
-                              ("steps", "2.5", "whole number"), ("lateral", "0 0 0", "not 0 0 0"),
-                              ("name", "5", "plain number")):
+                              ("steps", "2.5", "whole number"), ("lateral", "0 0 0", "not 0 0 0")):
         t = re.sub(rf"(?m)^{key} .*$", f"{key} {value}", text, count=1)
-        assert t != text or key == "name", key
-        if key == "name" and t == text:
-            t = text.replace("\nname drunk", "\nname 5", 1)
+        assert t != text, key
         with pytest.raises(A.AveragingError, match=words):
             A.AveragedMotion.from_text(t, "x.avg")
 

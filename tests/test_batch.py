@@ -263,3 +263,16 @@ def test_hdm05_takes_find_their_asf_among_others(tmp_path):
     shutil.copy(ASSETS / "07.asf", tmp_path / "07.asf")
     pairs, errors = batch.find_pairs(tmp_path)
     assert not errors and [p[0].split("/")[-1] for p in pairs] == ["HDM_mm.asf"]
+
+
+def test_a_take_does_not_take_another_amc_s_own_asf(tmp_path):
+    """07_01_edited.amc beside 07.asf, 07_01.asf and 07_01.amc: its ASF is the subject's, not
+    07_01.asf, which is 07_01.amc's own (what ``save 07_01.amc`` writes beside it after
+    set_units); the longest part of a name before an underscore skips such an ASF."""
+    from mocapviewer.io.loader import asf_beside
+    for f in ("07.asf", "07_01.amc"):
+        shutil.copy(ASSETS / f, tmp_path / f)
+    shutil.copy(ASSETS / "07.asf", tmp_path / "07_01.asf")
+    shutil.copy(ASSETS / "07_01.amc", tmp_path / "07_01_edited.amc")
+    assert asf_beside(str(tmp_path / "07_01_edited.amc"))[0] == str(tmp_path / "07.asf")
+    assert asf_beside(str(tmp_path / "07_01.amc"))[0] == str(tmp_path / "07_01.asf")  # (its own)

@@ -597,14 +597,16 @@ def test_a_curve_window_keeps_its_joint_through_a_motion_without_it():
 
 
 def test_a_played_motion_is_drawn_from_its_whole_clip(walk):
-    """``MotionArrays.at``: one look (a drag's new motion) computes that frame alone; a few
-    different frames (playback) build the whole clip once, each frame after a look-up (FK of
-    one frame per character per drawn frame cost 0.6 ms), with the same arrays."""
+    """``MotionArrays.at``: a few looks (a drag's new motion, while it plays) compute each frame
+    alone; FULL_AFTER frame changes (playback) build the whole clip once, each frame after a
+    look-up (FK of one frame per character per drawn frame cost 0.6 ms), with the same arrays."""
     from mocapviewer.app.scene import FULL_AFTER, MotionArrays
     a = MotionArrays(walk)
     one = [x.copy() for x in a.at(10)]
+    for f in range(11, 11 + FULL_AFTER - 2):
+        a.at(f)
     assert a._full is None
-    for f in range(11, 11 + FULL_AFTER):
+    for f in range(11 + FULL_AFTER - 2, 11 + FULL_AFTER):
         a.at(f)
     assert a._full is not None
     for x, y in zip(one, a.at(10)):

@@ -298,12 +298,17 @@ def test_a_motion_saved_over_its_own_source_starts_from_it(work):
     gain of 1.5 became 2.25).  Another motion read from that file is said as changed; undo
     gives M its layers back."""
     c, folder = work
-    before = c.store.get("07_01.amc").motion.channels.copy()
-    assert c.store.get("07_01.amc").edits
+    ok(c, "transition 07_01.amc 07_02.amc 100 20 as t1")
+    ok(c, "band_gain 07_01.amc SPINE 5-6 3")  # t1 is made from 07_01 before this: stale
+    assert ok(c, "edits t1")["stale"]
+    old = c.store.get("07_01.amc")
+    before, fps = old.motion.channels.copy(), old.motion.fps
+    assert old.edits and fps == 100.0  # (set_fps 100 in every_kind: an AMC states no rate)
     r = ok(c, "save 07_01.amc 07_01.amc overwrite")
     e = c.store.get("07_01.amc")
-    assert e.edits == () and "its edit layers folded in" in r
+    assert [x.kind for x in e.edits] == ["fps"] and e.motion.fps == fps and "its edit layers folded in" in r
     assert np.abs(e.motion.channels - before).max() < 1e-5  # (the AMC's six decimals)
+    assert ok(c, "edits t1")["stale"]  # still made from another 07_01
     w = ok(c, "save_project p.mvproj")["warnings"]
     assert len(w) == 1 and "07_01.amc has changed on disk" in w[0], w  # w1 was read from the old file
     import hashlib
@@ -311,9 +316,25 @@ def test_a_motion_saved_over_its_own_source_starts_from_it(work):
               if m["name"] in ("07_01.amc", "w1")}
     assert digest["07_01.amc"] == hashlib.sha256((folder / "07_01.amc").read_bytes()).hexdigest() != digest["w1"]
     c2 = reopen(folder / "p.mvproj")
-    assert np.abs(c2.store.get("07_01.amc").motion.channels - e.motion.channels).max() < 1e-9
+    again = c2.store.get("07_01.amc")
+    assert np.abs(again.motion.channels - e.motion.channels).max() < 1e-9 and again.motion.fps == fps
+    assert ok(c2, "edits t1")["stale"]
     c.store.undo()
     assert c.store.get("07_01.amc").edits and np.abs(c.store.get("07_01.amc").motion.channels - before).max() == 0
+
+
+def test_a_bvh_saved_over_itself_keeps_the_unit_it_was_set_to(tmp_path):
+    """set_units then save over the source: the motion read back is in the unit set (it went
+    back to the guessed one, the character ten times its size)."""
+    src = ROOT / "tests" / "data" / "bvh" / "cgspeed_02_01_first10.bvh"
+    shutil.copy(src, tmp_path / "x.bvh")
+    (tmp_path / "x.bvh").chmod(0o644)
+    c = context_in(tmp_path)
+    ok(c, "load x.bvh")
+    ok(c, "set_units x.bvh mm")
+    mpu = c.store.get("x.bvh").motion.skeleton.metres_per_unit
+    ok(c, "save x.bvh x.bvh overwrite")
+    assert c.store.get("x.bvh").motion.skeleton.metres_per_unit == mpu == 0.001
 
 
 @pytest.mark.parametrize("how", ["another take copied over it", "another motion saved over it"])
@@ -469,3 +490,20 @@ def test_derived_motions_of_a_bvh_born_motion_reopen_exactly(tmp_path):
         assert c2.store.motions[n].source.skeleton.channel_names == c.store.motions[n].source.skeleton.channel_names
     ok(c2, f"save_project {tmp_path / 'q.mvproj'}")  # and again: the same file
     assert json.loads((tmp_path / "q.mvproj").read_text())["motions"] == d["motions"]
+
+
+def test_stances_past_the_source_s_end_on_a_lengthened_motion_reopen(tmp_path):
+    """Stance frames are frames of the current motion: a speed path edit that lengthens it
+    gives frames past the source's end, which a project must open (checked against the
+    source, that motion did not open)."""
+    c = context_in(tmp_path, "07.asf", "07_02.amc")
+    ok(c, "load 07.asf 07_02.amc")
+    cps = ok(c, "root_path 07_02.amc 1.5 speed")["control_points"]
+    ok(c, f"move_control_point 07_02.amc {len(cps) - 1} {cps[-1][0] + 1.5!r} {cps[-1][1]!r}")
+    n = c.store.get("07_02.amc").motion.n_frames
+    src = c.store.get("07_02.amc").source.n_frames
+    assert n > src + 10
+    ok(c, f"left_stances 07_02.amc 100 200 {n - 3}")
+    ok(c, "save_project p.mvproj")
+    c2 = reopen(tmp_path / "p.mvproj")
+    assert c2.store.get("07_02.amc").stances[0] == (100, 200, n - 3)

@@ -123,8 +123,8 @@ def test_a_bad_document_value_is_one_line_and_the_rest_opens(saved, key, value):
     folder, d = saved
     c, res = check_open(folder, {**d, key: value})
     words = f"expected \"{key}\""
-    if key == "motions":  # nothing else to open but the averaged motion
-        assert res is not None and not c.store.motions and len(c.store.averaged) == 1
+    if key == "motions":  # nothing else to open but the averaged motions (left_stances', avg)
+        assert res is not None and not c.store.motions and len(c.store.averaged) == 2
     else:
         assert res is not None and set(c.store.motions) == {"a", "mix"}
     assert [e for e in res["errors"] if words in e], res
@@ -186,10 +186,24 @@ def test_a_record_that_cannot_open_is_kept_by_the_next_save(saved, how):
     c = Context(MotionStore(), cwd=str(folder))
     r = run_line(c, "open_project k.mvproj")
     assert r["ok"] and r["result"]["errors"], r
+    if "averaged" in how:  # listed, as a kept motion is
+        assert "not open, kept in the project" in run_line(c, "print_averaged_motions")["text"]
+    if how == "second motion of a name":  # under a name of its own, so close can drop it
+        assert [u.name for u in c.store.doc.unopened] == [f"a (record {len(bad['motions']) - 1})"]
     ok(c, "save_project k2.mvproj")
     motions, averaged = _names_saved(folder / "k2.mvproj")
     want_m, want_a = [m["name"] for m in bad["motions"]], [a["name"] for a in bad["averaged"]]
     assert motions == want_m and averaged == want_a, (motions, averaged)
+    back = json.loads((folder / "k2.mvproj").read_text())  # the record kept is written back whole
+    if how == "nan in a motion":
+        assert back["motions"][0]["display"]["offset"][0] == "nan"  # (JSON has no NaN: kept as text)
+        back["motions"][0]["display"]["offset"][0] = bad["motions"][0]["display"]["offset"][0] = 0
+        assert back["motions"][0] == bad["motions"][0]
+    elif how == "second motion of a name":
+        assert back["motions"][-1] == bad["motions"][-1]
+    else:
+        kept = 0 if how == "bad averaged data" else -1
+        assert back["averaged"][kept] == bad["averaged"][kept]
     if how == "second averaged id":  # a new averaged motion takes no id a kept one has
         ids = [a["id"] for a in json.loads((folder / "k2.mvproj").read_text())["averaged"]]
         assert c.store.doc.next_averaged_id > max(ids)

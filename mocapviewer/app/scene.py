@@ -24,7 +24,7 @@ from ..core.kinematics import forward_kinematics
 
 BONE_RADIUS = 0.022  # metres
 JOINT_RADIUS = 0.03
-FULL_AFTER = 3  # MotionArrays.at: distinct frames of one motion after which its whole clip is built
+FULL_AFTER = 24  # MotionArrays.at: frame changes of one motion after which its whole clip is built
 SELECT_COLOR = (1.0, 1.0, 0.5)  # the selected character's rim (never a character colour: store.PALETTE)
 OUTLINE_SCALE = 1.7  # the rim: the selected bones and joints drawn this much thicker behind them
 
@@ -193,9 +193,9 @@ class MotionArrays:
     The whole-clip arrays (``bone_mats``, ``joint_centres``, ``positions``, ``starts``,
     ``bounds``) are built on first use; ``at(frame)`` gives one frame's arrays and, until the
     whole clip is needed, computes just that frame (FK of one frame takes microseconds), so a
-    slider that re-derives a long motion on every step stays at display rate; asked for
-    FULL_AFTER different frames (the motion plays, or is scrubbed), it builds the whole clip,
-    and each frame after is a look-up (a frame's FK per character per frame cost 0.6 ms)."""
+    slider that re-derives a long motion on every step stays at display rate (a drag while it
+    plays too); after FULL_AFTER frame changes (it plays, or is scrubbed) it builds the whole
+    clip, and each frame after is a look-up."""
 
     def __init__(self, motion):
         sk = motion.skeleton
@@ -212,7 +212,7 @@ class MotionArrays:
         self.n_frames = int(motion.n_frames)
         self._full = None
         self._one = (-1, None)
-        self._frames_asked = 0  # distinct frames asked one at a time (FULL_AFTER: the whole clip)
+        self._frames_asked = 0  # frame changes asked one at a time (FULL_AFTER: the whole clip)
 
     def _build(self, G, starts, ends):
         """Arrays for the frames of (G, starts, ends) (already in metres)."""
@@ -246,7 +246,7 @@ class MotionArrays:
             return tuple(x[f] for x in self._full)
         if self._one[0] != f:
             self._frames_asked += 1
-            if self._frames_asked >= FULL_AFTER:  # played or scrubbed, not a drag's one look: the clip
+            if self._frames_asked >= FULL_AFTER:  # played or scrubbed a while: the clip
                 return tuple(x[f] for x in self._ensure_full())
             fk = forward_kinematics(self._skel, self._channels[f:f + 1])
             s = self.scale

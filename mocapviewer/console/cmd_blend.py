@@ -13,7 +13,6 @@ afterwards (same id, same name).
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 
 from ..core.bodyparts import BODY_PARTS
@@ -68,14 +67,10 @@ def _build_averaged(ctx, entry, name=None):
         raise failed(str(exc)) from None
     recipe = rc.with_tokens(store, recipe)
     # without a name: the motion's averaged motion made again; ``as NAME``: the one of that
-    # name, else the one left_stances made under the motion's own name (named now), else a new
-    # one (one named with ``as`` before keeps its name and data)
+    # name made again, else a new one (the motion's others keep their names: scripts name them)
     a = averaged_of(store, entry.name) if name is None else _named_avg(store, name, entry.name)
-    if a is None and name is not None:
-        a = averaged_of(store, entry.name)
-        a = a if a is not None and re.fullmatch(re.escape(_stem(entry.name)) + r"(_\d+)?", a.name) else None
     if a is not None:
-        nm = name or a.name
+        nm = a.name
         a = store.replace_averaged(a.id, name=nm, data=data.with_name(nm), source=entry.name, recipe=recipe)
         verb = "updated"
     else:
@@ -125,6 +120,8 @@ def cmd_average_motion(ctx, args):
     args, name = split_as(args)
     if len(args) != 1:
         raise CommandError("expected MOTION [as NAME]")
+    if name is not None:
+        _check_avg_name(ctx, name, keep_id=_own(ctx, name))
     return _build_averaged(ctx, ctx.entry(args[0]), name)
 
 
@@ -135,6 +132,11 @@ def _averaged(ctx, key):
         return ctx.store.get_averaged(key)
     except Exception as exc:  # StoreError
         raise CommandError(str(exc)) from None
+
+
+def _own(ctx, name: str):
+    """The id of the averaged motion named ``name``, or None (``as NAME`` may name it again)."""
+    return next((o.id for o in ctx.store.averaged.values() if o.name == name), None)
 
 
 def _check_avg_name(ctx, name: str, keep_id=None) -> None:
@@ -171,6 +173,9 @@ def cmd_print_averaged(ctx, args):
         f"({r['left']['steps']} steps)  right {r['right']['length']} frames ({r['right']['steps']} steps)"
         + (f"  (stale: {'; '.join(r['stale'])})" if r["stale"] else "")
         for r in rows) or "no averaged motions"
+    kept = [why for _, _, why in ctx.store.doc.unopened_averaged]  # (a project's, kept for its next save)
+    if kept:
+        text += "\n" + "\n".join(f"-  not open, kept in the project ({why})" for why in kept)
     return Reply(rows, text)
 
 
@@ -284,7 +289,11 @@ def cmd_load_averaged(ctx, args):
         raise CommandError("expected PATH [as NAME]")
     path = path_arg(ctx, args[0])
     data = _read_averaged(path)
-    nm = _unique_avg_name(ctx.store, name or data.name or Path(path).stem)
+    if name is not None and name.isdigit():
+        raise CommandError("a name must not be a plain number (numbers are ids)")
+    own = data.name if data.name and not data.name.isdigit() else None  # (a file's plain number: no name)
+    stem = Path(path).stem
+    nm = _unique_avg_name(ctx.store, name or own or (f"averaged_{stem}" if stem.isdigit() else stem))
     a = ctx.store.add_averaged(data.with_name(nm), nm, source=data.source)
     return Reply({"id": a.id, "name": a.name, "source": a.source},
                  f"loaded averaged motion {a.id} ({a.name}) from {path}")

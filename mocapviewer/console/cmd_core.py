@@ -221,30 +221,38 @@ def cmd_save(ctx, args):
     note = rate_note(m.fps) if kind == ".amc" else None
     own = e.bvh_path if kind == ".bvh" else e.amc_path
     rebased = asked and own is not None and os.path.realpath(own) == os.path.realpath(path)
-    if rebased:
-        _rebase_on(ctx, e, {"bvh": path} if kind == ".bvh" else {"asf": asf, "amc": path})
+    off = _rebase_on(ctx, e, {"bvh": path} if kind == ".bvh" else {"asf": asf, "amc": path}) if rebased else 0
     return f"saved {e.name} to {path}" + (f" and its skeleton to {asf}" if wrote else "") + \
         (f"; {e.name} now starts from it, its edit layers folded in" if rebased and e.edits else "") + \
+        (f" ({off} layer(s) switched off left out: undo brings them back)" if off else "") + \
         (f"\nwarning: {note}" if note else "")
 
 
-def _rebase_on(ctx: Context, e, files: dict) -> None:
-    """A motion saved over its own source starts from the file as written, its stack empty
-    (kept on the old source, a project saved next would apply the layers again to the file
-    that holds them).  The user's or inherited plants go with it, as the edited motion has
-    them; the token stays (derived motions read the same motion, to the file's rounding)."""
+def _rebase_on(ctx: Context, e, files: dict) -> int:
+    """A motion saved over its own source starts from the file as written (kept on the old
+    source, a project saved next would apply the layers again to the file that holds them):
+    in the unit it was shown in, its stack only a frame-rate layer where its rate is not the
+    file's (an AMC states none).  The user's or inherited plants go with it, as the edited
+    motion has them.  Returns how many layers switched off were left out."""
+    from ..core.units import set_units
     from ..io.bvh import load_bvh
+    from ..store.edits import Edit
     from ..store.entry import FootplantNotes
     from ..store.evaluate import final_plants
     try:
         src = load_bvh(files["bvh"]) if "bvh" in files else load_motion(files["asf"], files["amc"])
     except ParseError as exc:
         raise failed(f"saved, but not read back: {exc}") from None
-    src = src.with_fps(e.motion.fps)
+    mpu = e.source.skeleton.metres_per_unit
+    if src.skeleton.metres_per_unit != mpu:
+        src = set_units(src, mpu)
+    fps = e.motion.fps
+    edits = (Edit("fps", FpsParams(fps)),) if abs(fps - src.fps) > 1e-9 else ()
     plants = e.plants
     if plants.overrides or plants.inherited is not None:
         plants = FootplantNotes(method="inherited", inherited=final_plants(e), inherited_from=e.name)
-    ctx.store.replace(e.name, source=src, edits=(), files=SourceFiles.read(**files), plants=plants, token=e.token)
+    ctx.store.replace(e.name, source=src, edits=edits, files=SourceFiles.read(**files), plants=plants)
+    return sum(1 for x in e.edits if not x.enabled)
 
 
 @command("export_bvh", "export_bvh MOTION PATH.bvh", "Export the current motion as BVH (Blender, MotionBuilder).",

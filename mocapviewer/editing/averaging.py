@@ -335,8 +335,6 @@ class AveragedMotion:
                 break
             if key in ("name", "source"):
                 meta[key] = "" if rest.strip() == "-" else rest.strip()
-                if key == "name" and meta[key].isdigit():
-                    raise err(pos, f"a name must not be a plain number (numbers are ids), found {meta[key]!r}")
             elif key in ("fps", "metres_per_unit", "leg_length"):
                 meta[key] = number(pos, rest.strip())
                 if meta[key] <= 0:

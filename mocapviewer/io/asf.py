@@ -214,7 +214,7 @@ def _parse_bonedata(path, lines, bones, warnings):
                 break
             if k == "begin":
                 raise ParseError(path, bno, f"expected 'end' of the bone begun at line {no}, found 'begin'")
-            if k in ONCE:  # (a second one took the first's place silently; a second dof broke its limits)
+            if k in ONCE:
                 if k in seen:
                     raise ParseError(path, bno, f"a second '{k}' line in the bone begun at line {no} "
                                                 f"(the first at line {seen[k]})")

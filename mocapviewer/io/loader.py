@@ -43,12 +43,14 @@ def pick_asf(amc: Path, asfs, amcs=()) -> Path | None:
     another AMC's own (named as one of ``amcs``: an ASF saved beside an AMC is that AMC's, and
     leaves the folder's other AMCs with the ASF they had)."""
     asfs = list(asfs)
-    for want in asf_names(amc.stem):
+    owned = {Path(m).stem.lower() for m in amcs if Path(m).name != amc.name}
+    for k, want in enumerate(asf_names(amc.stem)):
+        if k and want.lower() in owned:  # (07_01_edited.amc: not 07_01.asf, which is 07_01.amc's own)
+            continue
         exact = [a for a in asfs if a.name == want + ".asf"]
         named = exact or [a for a in asfs if a.name.lower() == want.lower() + ".asf"]
         if named:
             return named[0]
-    owned = {Path(m).stem.lower() for m in amcs if Path(m).name != amc.name}
     free = [a for a in asfs if a.stem.lower() not in owned]
     return free[0] if len(free) == 1 else None
 

@@ -250,7 +250,7 @@ class MotionStore:
     def has_unsaved_work(self) -> bool:
         """Unsaved changes to a document that holds anything (what opening another or closing asks about)."""
         d = self.doc
-        return self.dirty and bool(d.motions or d.averaged or d.unopened)
+        return self.dirty and bool(d.motions or d.averaged or d.unopened or d.unopened_averaged)
 
     def next_color(self) -> tuple:
         c = PALETTE[self.doc.color_counter % len(PALETTE)]

@@ -234,4 +234,4 @@ class Document:
     color_counter: int = 0
     graph_walks: int = 0
     unopened: tuple = ()  # Unopened records of the project, written back on save
-    unopened_averaged: tuple = ()  # the JSON text of its averaged motions that could not open, likewise
+    unopened_averaged: tuple = ()  # (place, JSON text, why) of its averaged motions that could not open, likewise

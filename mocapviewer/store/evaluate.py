@@ -208,8 +208,8 @@ def _contact(entry: MotionEntry) -> dict:
 def knee_opinion(entry: MotionEntry) -> dict | None:
     """The knee method's events (``gait.knee_events``) read on the source, as the plants
     are, and carried through the layers that re-time it; None where it does not apply (no
-    cyclic gait, no legs).  (Read on the current motion, a clean-up that bends the stance
-    knees made it disagree with plants no layer had changed.)"""
+    cyclic gait, no legs): a layer that bends the knees (a clean-up) changes no plant, so it
+    changes no opinion of them."""
     src = source_at_fps(entry)
 
     def read():

@@ -169,7 +169,8 @@ def to_json(store, path: str, changed: list | None = None) -> dict:
     # written back, not re-checked)
     out["motions"] = [_rebased(json.loads(x.record), x.folder, folder) if isinstance(x, Unopened) else x
                       for x in in_place(out["motions"], doc.unopened)]
-    out["averaged"] += [json.loads(x) for x in doc.unopened_averaged]
+    for k, x, _ in sorted(doc.unopened_averaged):  # (in their places, as the motions')
+        out["averaged"].insert(min(k, len(out["averaged"])), json.loads(x))
     return out
 
 
@@ -386,7 +387,7 @@ def _display(d, where: str) -> Display:
         if len(color) != 3 or len(offset) != 3 or not all(map(math.isfinite, color + offset)):
             raise ValueError
         if not isinstance(d["visible"], bool) or not isinstance(d["show_path"], bool):
-            raise TypeError  # ("false", a string, was read as shown)
+            raise TypeError
         return Display(visible=d["visible"], color=color, offset=offset, show_path=d["show_path"])
     except (KeyError, TypeError, ValueError):
         raise ProjectError(f"{where}: expected a display {{\"visible\", \"color\", \"offset\", \"show_path\"}}") from None
@@ -428,9 +429,12 @@ def _motion(d: dict, folder: str, where: str, token: int):
     entry = MotionEntry(name=d["name"], source=motion, edits=edits, files=files,
                         display=_display(_field(d, "display", dict, where), where),
                         plants=_plants(_field(d, "footplants", dict, where), where, motion.n_frames),
-                        stances=_stances(_field(d, "stances", dict, where), where, motion.n_frames),
+                        stances=_stances(_field(d, "stances", dict, where), where),
                         recipe=recipe, info=MappingProxyType(_field(d, "info", dict, where)), token=token)
     _check_stack(entry, where)
+    n = entry.motion.n_frames  # (stances are frames of the current motion: a re-timing layer lengthens it)
+    if any(f > n - 1 for side in entry.stances for f in side):
+        raise ProjectError(f"{where}: expected stance frames within 0..{n - 1}")
     return entry, warns, stale
 
 
@@ -449,13 +453,13 @@ def _short(v) -> str:
     return r if len(r) <= 40 else r[:37] + "..."
 
 
-def _stances(st: dict, where: str, n_frames: int) -> tuple:
-    """The strike frames given, each inside the motion and increasing (as left_stances takes them)."""
+def _stances(st: dict, where: str) -> tuple:
+    """The strike frames given, increasing (as left_stances takes them; within the current
+    motion: checked by ``_motion`` once its stack is evaluated)."""
     left, right = st.get("left", []), st.get("right", [])
-    if not all(isinstance(x, list) and all(_whole(f, 0, n_frames - 1) for f in x) and x == sorted(set(x))
-               for x in (left, right)):
+    if not all(isinstance(x, list) and all(map(_whole, x)) and x == sorted(set(x)) for x in (left, right)):
         raise ProjectError(f"{where}: expected stances {{\"left\": [frame, ...], \"right\": [frame, ...]}}, "
-                           f"increasing frames within 0..{n_frames - 1}")
+                           "increasing frames")
     return tuple(left), tuple(right)
 
 
@@ -620,9 +624,9 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept:
             why = str(exc).removeprefix(where).lstrip(":, ")  # (said of the motion, not of this project file)
             _keep(kept, name, md, why, folder, k, errors, where)
             continue
-        if e.name in motions:  # (kept, nameless: saved back in its place, for a hand to mend)
+        if e.name in motions:  # (kept under a name of its own, so that close can drop it)
             errors.append(f"{where}: a second motion named {e.name!r} (left out, kept for the next save)")
-            _keep(kept, None, md, f"a second motion named {e.name!r}", folder, k, errors, where)
+            _keep(kept, f"{e.name} (record {k})", md, f"a second motion named {e.name!r}", folder, k, errors, where)
             continue
         motions[e.name] = e
         warnings += w
@@ -645,9 +649,9 @@ def _open_averaged(store, d: dict, path: str, errors: list, kept: list):
     from .entry import AveragedEntry
     averaged, stale_avg = {}, {}
 
-    def keep(ad, where):
+    def keep(ad, where, why):
         try:
-            kept.append(kept_text(ad))
+            kept.append((k, kept_text(ad), why))
         except (TypeError, ValueError, RecursionError) as exc:
             errors.append(f"{where}: not kept either ({exc}): the next save leaves it out")
     for k, ad in enumerate(_top(d, "averaged", list, [], path, errors)):
@@ -656,11 +660,11 @@ def _open_averaged(store, d: dict, path: str, errors: list, kept: list):
             aid, name, source, data, recipe, stale = _averaged(ad, where)
         except ProjectError as exc:
             errors.append(f"{exc} (kept for the next save)")
-            keep(ad, where)
+            keep(ad, where, str(exc).removeprefix(where).lstrip(":, "))
             continue
         if aid in averaged:
             errors.append(f"{where}: a second averaged motion numbered {aid} (left out, kept for the next save)")
-            keep(ad, where)
+            keep(ad, where, f"a second averaged motion numbered {aid}")
             continue
         averaged[aid] = AveragedEntry(aid, name, data.with_name(name), source, recipe, store.new_token())
         if stale:
@@ -681,7 +685,7 @@ def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list,
         errors.append(f"{path}: expected \"settings\": {{name: true or false, ...}} (left out)")
         settings = {}
     selected = d.get("selected")
-    held = [json.loads(t).get("id") for t in kept_avg if isinstance(json.loads(t), dict)]  # (ids the kept ones hold)
+    held = [json.loads(t).get("id") for _, t, _ in kept_avg if isinstance(json.loads(t), dict)]  # (ids the kept ones hold)
     held = [i + 1 for i in held if _whole(i, 0, 1 << 53)]
     return {"next_averaged_id": max([whole("next_averaged_id", 1)] + [a + 1 for a in averaged] + held),
             "selected": selected if isinstance(selected, str) and selected in motions else next(iter(motions), None),
