@@ -57,7 +57,13 @@ def test_an_averaged_motion_named_with_as_is_another_or_refused(ctx):
     before = state(ctx.store)
     r = run_line(ctx, "average_motion 07_01.amc as drunk")
     assert not r["ok"] and "already named 'drunk' (made from 137_16.amc)" in r["error"], r
+    r = run_line(ctx, "average_motion 07_01.amc as 2")  # (numbers are ids: get_averaged 2 is another)
+    assert not r["ok"] and "plain number" in r["error"], r
     assert state(ctx.store) == before
+    # one made without a name keeps its name too (a script's next line names it)
+    assert run_line(ctx, "average_motion 07_01.amc")["ok"]
+    assert run_line(ctx, "average_motion 07_01.amc as walk_avg")["ok"]
+    assert sorted(a.name for a in ctx.store.averaged.values()) == ["07_01", "drunk", "drunk60", "walk_avg"]
 
 
 @pytest.mark.parametrize("line,why", [("load {tmp}/nope.amc", "nope.amc': no such file"),
