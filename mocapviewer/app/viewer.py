@@ -712,8 +712,9 @@ class App:
         """Inside a window just opened: select its tab in its dock (focusing it would not do
         when another window opens in the same frame).  After a layout reset it is focused too,
         once: a window that had the focus (one the user dragged out) would take the front of its
-        new tab bar back.  On its last frame it is focused: selected only, the window of its dock
-        that has the focus took the front back two frames later."""
+        new tab bar back.  A feature panel is focused on its last frame: selected only, the window
+        of its dock that has the focus took the front back (a curve window a command opens leaves
+        the keyboard to the console)."""
         last = self._focus_next.get(title, 0) == 1
         if self._focus(title):
             w = imgui.internal.get_current_window()
@@ -722,7 +723,7 @@ class App:
             if title in self._refront and not self._arrange:
                 self._refront.discard(title)
                 imgui.set_window_focus()
-            elif last and w.dock_node is not None:
+            elif last and w.dock_node is not None and title in plugins.PANELS:  # (a panel the user opened)
                 imgui.set_window_focus()
 
     def _focus(self, title: str) -> bool:
