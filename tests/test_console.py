@@ -333,3 +333,14 @@ def test_loop_says_its_state_and_sets_it(ctx):
     assert run_line(ctx, "loop")["text"] == "loop on"
     assert run_line(ctx, "loop off")["ok"] and run_line(ctx, "loop")["result"] == {"loop": False}
     assert not run_line(ctx, "loop maybe")["ok"]
+
+
+def test_load_of_a_link_loop_and_a_project_source_that_is_a_folder_say_so(ctx, tmp_path):
+    (tmp_path / "a.amc").symlink_to(tmp_path / "b.amc")
+    (tmp_path / "b.amc").symlink_to(tmp_path / "a.amc")
+    r = run_line(ctx, f"load {tmp_path / 'a.amc'}")
+    assert not r["ok"] and "a broken link or a loop of links" in r["error"], r
+    from mocapviewer.store.project import ProjectError, _source_path
+    (tmp_path / "d.amc").mkdir()
+    with pytest.raises(ProjectError, match="is a folder"):
+        _source_path({"path": "d.amc"}, str(tmp_path), "AMC", "p.mvproj: motion 0")

@@ -65,12 +65,12 @@ def _folder(amc_p: Path) -> tuple[list, list]:
             [p.name for p in entries if p.suffix.lower() == ".amc"])
 
 
-MISSING, FOLDER = "no such file", "is a folder, not an AMC file"  # asf_beside's reasons that need no hint
+MISSING, FOLDER, LINK = "no such file", "is a folder, not an AMC file", "a broken link or a loop of links"
 
 
 def hint_of(why: str) -> str:
     """What to add to ``asf_beside``'s reason: how to name the ASF, where that is the answer."""
-    return "" if why in (MISSING, FOLDER) else " (give ASF AMC)"
+    return "" if why in (MISSING, FOLDER, LINK) else " (give ASF AMC)"
 
 
 def asf_beside(amc: str, folders: dict | None = None) -> tuple[str | None, str]:
@@ -87,6 +87,8 @@ def asf_beside(amc: str, folders: dict | None = None) -> tuple[str | None, str]:
     if found is not None:
         return str(found), ""  # (an AMC not written yet finds the ASF it will go with)
     if not amc_p.exists() or amc_p.is_dir():
+        if amc_p.is_symlink() and not amc_p.exists():
+            return None, LINK
         return None, FOLDER if amc_p.is_dir() else MISSING
     names = [n + ".asf" for n in asf_names(amc_p.stem)]
     return None, ("no ASF beside it" if not asfs else

@@ -288,7 +288,10 @@ def _source_path(ref, folder: str, what: str, where: str) -> tuple[str, str | No
         raise ProjectError(f"{where}: expected a {what} file reference {{\"path\": ...}}")
     p = os.path.normpath(os.path.join(folder, ref["path"]))
     if not os.path.isfile(p):
-        raise ProjectError(f"{where}: its {what} {p} is missing")
+        how = ("is missing" if not os.path.lexists(p) else "is a folder" if os.path.isdir(p) else
+               "is a broken link or a loop of links" if os.path.islink(p) and not os.path.exists(p) else
+               "is not a regular file")
+        raise ProjectError(f"{where}: its {what} {p} {how}")
     warn = None
     want = ref.get("sha256")
     d = file_digest(p)  # (hashed once: the check here and the record of the motion opened)
