@@ -120,10 +120,16 @@ def _detect(motion, method: str, seeds: dict) -> dict:
             "error": None}
 
 
+def retimings(steps) -> list:
+    """The re-timing maps of the active layers among ``steps`` (each maps its output frames
+    onto its input's), in stack order."""
+    return [s.source_u for s in steps if s.active and s.source_u is not None]
+
+
 def plants_at(entry: MotionEntry, index: int) -> tuple:
     """The plants of the input of layer ``index`` (len(edits): of the current motion)."""
     ev = evaluate(entry)
-    maps = [s.source_u for s in ev.steps[:index] if s.active and s.source_u is not None]
+    maps = retimings(ev.steps[:index])
     if not maps:
         return base_plants(entry)
     return EVALUATIONS.get((entry, "plants", index), lambda: _mapped(base_plants(entry), maps))
@@ -134,7 +140,7 @@ def source_frames(entry: MotionEntry):
     the layers that re-time it (a ``speed`` path edit); None when none does.  Cached whole (the
     DOF curve windows ask every frame)."""
     return EVALUATIONS.get((entry, "source_frames"), lambda: _composed(
-        [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]))
+        retimings(evaluate(entry).steps)))
 
 
 def _composed(maps):
@@ -182,7 +188,7 @@ def _contact(entry: MotionEntry) -> dict:
     offs = {side: [] for side in ("left", "right")}
     detected = entry.plants.inherited is None
     if detected:
-        maps = [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]
+        maps = retimings(evaluate(entry).steps)
         for side, steps in detection(entry)["steps"].items():
             offs[side] = [_carried(st["ball_off"], maps) for st in steps if st.get("ball_off") is not None]
     user = dict(entry.plants.overrides)
@@ -218,7 +224,7 @@ def knee_opinion(entry: MotionEntry) -> dict | None:
         except fpm.FootplantError:
             return None
     knee = memo(src, "knee_events", read)
-    maps = [s.source_u for s in evaluate(entry).steps if s.active and s.source_u is not None]
+    maps = retimings(evaluate(entry).steps)
     if knee is None or not maps:
         return knee
     return {side: {k: [_carried(f, maps) for f in v] for k, v in d.items()} for side, d in knee.items()}
@@ -279,7 +285,7 @@ def _evaluate(entry: MotionEntry) -> Evaluation:
 
 
 def _plants_before(entry: MotionEntry, steps: list) -> tuple:
-    maps = [s.source_u for s in steps if s.active and s.source_u is not None]
+    maps = retimings(steps)
     return _mapped(base_plants(entry), maps) if maps else base_plants(entry)
 
 
@@ -434,7 +440,7 @@ def _last_let_go(entry: MotionEntry) -> dict:
         info = st.info if st.active and not st.error and isinstance(st.info, Mapping) else {}
         rep = info.get("footskate", info)  # a path layer's clean-up, or a clean-up layer's own
         if isinstance(rep, Mapping) and "let_go" in rep:
-            later = [s.source_u for s in ev.steps[k + 1:] if s.active and s.source_u is not None]
+            later = retimings(ev.steps[k + 1:])
             out: dict = {}
             for part, a, b, why in rep["let_go"]:
                 out.setdefault(part, []).append([_carried(a, later), _carried(b, later), why])
