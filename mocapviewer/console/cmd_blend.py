@@ -121,7 +121,7 @@ def cmd_average_motion(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION [as NAME]")
     if name is not None:
-        _check_avg_name(ctx, name, keep_id=_own(ctx, name))
+        _check_name_form(name)  # (a name another motion's averaged motion has: _named_avg)
     return _build_averaged(ctx, ctx.entry(args[0]), name)
 
 
@@ -134,16 +134,16 @@ def _averaged(ctx, key):
         raise CommandError(str(exc)) from None
 
 
-def _own(ctx, name: str):
-    """The id of the averaged motion named ``name``, or None (``as NAME`` may name it again)."""
-    return next((o.id for o in ctx.store.averaged.values() if o.name == name), None)
-
-
-def _check_avg_name(ctx, name: str, keep_id=None) -> None:
+def _check_name_form(name: str) -> None:
+    """An averaged motion's name: not empty, not a plain number (numbers are ids)."""
     if name.isdigit():
         raise CommandError("a name must not be a plain number (numbers are ids)")
     if not name.strip():
         raise CommandError("the new name is empty")
+
+
+def _check_avg_name(ctx, name: str, keep_id=None) -> None:
+    _check_name_form(name)
     if any(o.name == name and o.id != keep_id for o in ctx.store.averaged.values()):
         raise CommandError(f"an averaged motion is already named {quote(name)}")
 
@@ -289,8 +289,8 @@ def cmd_load_averaged(ctx, args):
         raise CommandError("expected PATH [as NAME]")
     path = path_arg(ctx, args[0])
     data = _read_averaged(path)
-    if name is not None and name.isdigit():
-        raise CommandError("a name must not be a plain number (numbers are ids)")
+    if name is not None:
+        _check_name_form(name)
     own = data.name if data.name and not data.name.isdigit() else None  # (a file's plain number: no name)
     stem = Path(path).stem
     nm = _unique_avg_name(ctx.store, name or own or (f"averaged_{stem}" if stem.isdigit() else stem))

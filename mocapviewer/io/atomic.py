@@ -85,8 +85,8 @@ def is_protected(path, protect: tuple) -> bool:
 
     def same(p):
         try:
-            return Path(p).resolve() == target
-        except RuntimeError:  # (a source that is a loop now cannot be this file)
+            return resolved(p) == target
+        except WriteError:  # (a source that is a loop now cannot be this file)
             return False
     return any(p and same(p) for p in protect)
 
