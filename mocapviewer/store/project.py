@@ -638,12 +638,20 @@ def _open_motions(store, d: dict, path: str, errors: list, warnings: list, kept:
     return motions, stale_motions
 
 
-def _keep(kept: list, name, md, why: str, folder: str, k: int, errors: list, where: str) -> None:
-    """A motion record that cannot open, kept (``Unopened``) for the next save."""
+def _kept_or_said(v, where: str, errors: list) -> str | None:
+    """``kept_text`` of a record that cannot open, or None with the reason in ``errors``."""
     try:
-        kept.append(Unopened(name, kept_text(md), why, folder, k))
+        return kept_text(v)
     except (TypeError, ValueError, RecursionError) as exc:
         errors.append(f"{where}: not kept either ({exc}): the next save leaves it out")
+        return None
+
+
+def _keep(kept: list, name, md, why: str, folder: str, k: int, errors: list, where: str) -> None:
+    """A motion record that cannot open, kept (``Unopened``) for the next save."""
+    text = _kept_or_said(md, where, errors)
+    if text is not None:
+        kept.append(Unopened(name, text, why, folder, k))
 
 
 def _open_averaged(store, d: dict, path: str, errors: list, kept: list):
@@ -653,10 +661,9 @@ def _open_averaged(store, d: dict, path: str, errors: list, kept: list):
     averaged, stale_avg = {}, {}
 
     def keep(ad, where, why):
-        try:
-            kept.append((k, kept_text(ad), why))
-        except (TypeError, ValueError, RecursionError) as exc:
-            errors.append(f"{where}: not kept either ({exc}): the next save leaves it out")
+        text = _kept_or_said(ad, where, errors)
+        if text is not None:
+            kept.append((k, text, why))
     for k, ad in enumerate(_top(d, "averaged", list, [], path, errors)):
         where = f"{path}: averaged motion {k}"
         try:
@@ -688,8 +695,8 @@ def _doc_fields(d: dict, path: str, motions: dict, averaged: dict, errors: list,
         errors.append(f"{path}: expected \"settings\": {{name: true or false, ...}} (left out)")
         settings = {}
     selected = d.get("selected")
-    held = [json.loads(t).get("id") for _, t, _ in kept_avg if isinstance(json.loads(t), dict)]  # (ids the kept ones hold)
-    held = [i + 1 for i in held if _whole(i, 0, 1 << 53)]
+    held = [x.get("id") if isinstance(x, dict) else None for x in (json.loads(t) for _, t, _ in kept_avg)]
+    held = [i + 1 for i in held if _whole(i, 0, 1 << 53)]  # (ids the kept ones hold: no new one takes them)
     return {"next_averaged_id": max([whole("next_averaged_id", 1)] + [a + 1 for a in averaged] + held),
             "selected": selected if isinstance(selected, str) and selected in motions else next(iter(motions), None),
             "settings": MappingProxyType({"clamp_limits": True, "auto_footskate": True, **settings}),
