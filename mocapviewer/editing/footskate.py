@@ -1492,9 +1492,14 @@ def _solve_leg(inp: _Input, leg: Leg, d, passes: int, strict) -> bool:
     return True
 
 
+def _ball_alone(leg: Leg) -> np.ndarray:
+    """(F,) the frames where the ball is held and neither the heel nor the toe tip is."""
+    return leg.mt & ~leg.mh & ~leg.mp
+
+
 def _heel_ends(leg: Leg) -> np.ndarray:
     """The frames where the heel is held next to a frame where the ball is held alone."""
-    alone = leg.mt & ~leg.mh & ~leg.mp
+    alone = _ball_alone(leg)
     near = np.zeros_like(alone)
     near[:-1] |= alone[1:]
     near[1:] |= alone[:-1]
@@ -1515,7 +1520,7 @@ def _ball_beside_heel(inp: _Input, leg: Leg, idx, heel: tuple, Hd, ends) -> None
     q[ends[met]] = matrices_to_quats(np.matmul(G[met], np.transpose(leg.Gdes[ends[met]], (0, 2, 1))))
     mask = np.zeros(inp.F, dtype=bool)
     mask[ends] = True
-    b = np.flatnonzero(leg.mt & ~leg.mh & ~leg.mp)
+    b = np.flatnonzero(_ball_alone(leg))
     turn = quats_to_matrices(blend_quats(q, mask, inp.W)[b])
     leg.Astar[b] = leg.Tt[b] + rotate(turn, leg.ball_base[b] - leg.Tt[b])
 
