@@ -226,8 +226,6 @@ def cmd_blend_motion(ctx, args):
     if part not in BODY_PARTS:
         raise CommandError(f"expected a body part among {', '.join(BODY_PARTS)}, found {quote(args[2])}")
     ratio = to_ratio(args[3])
-    if name and name in ctx.store.motions:
-        raise CommandError(f"a motion named {quote(name)} already exists")
     new_name = ctx.store.unique_name(name or f"{_stem(e.name)}+{a.name}")
     recipe = Recipe("blend", (("motion", e.name), ("averaged", a.id)),
                     (("part", part), ("ratio", ratio), ("name", new_name)))
@@ -341,8 +339,6 @@ def cmd_transition(ctx, args):
     if fa + length > ea.motion.n_frames - 1:
         raise CommandError(f"{ea.name} has only {ea.motion.n_frames - 1 - fa} frames after frame {fa} "
                            f"(LENGTH {length} is longer)")
-    if name and name in ctx.store.motions:
-        raise CommandError(f"a motion named {quote(name)} already exists")
     new_name = ctx.store.unique_name(name or f"{_stem(ea.name)}>{_stem(eb.name)}")
     recipe = Recipe("transition", (("motion", ea.name), ("motion", eb.name)),
                     (("frame_a", fa), ("length", length), ("name", new_name)))

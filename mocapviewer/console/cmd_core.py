@@ -235,12 +235,12 @@ def _rebase_on(ctx: Context, e, files: dict) -> int:
     file's (an AMC states none).  The user's or inherited plants go with it, as the edited
     motion has them.  Returns how many layers switched off were left out."""
     from ..core.units import set_units
-    from ..io.bvh import load_bvh
+    from ..io.loader import load_file
     from ..store.edits import Edit
     from ..store.entry import FootplantNotes
     from ..store.evaluate import final_plants
     try:
-        src = load_bvh(files["bvh"]) if "bvh" in files else load_motion(files["asf"], files["amc"])
+        src = load_file(files.get("asf"), files.get("bvh") or files["amc"])
     except ParseError as exc:
         raise failed(f"saved, but not read back: {exc}") from None
     mpu = e.source.skeleton.metres_per_unit
