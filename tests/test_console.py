@@ -344,3 +344,16 @@ def test_load_of_a_link_loop_and_a_project_source_that_is_a_folder_say_so(ctx, t
     (tmp_path / "d.amc").mkdir()
     with pytest.raises(ProjectError, match="is a folder"):
         _source_path({"path": "d.amc"}, str(tmp_path), "AMC", "p.mvproj: motion 0")
+
+
+def test_plants_that_could_not_be_detected_are_said_so_by_the_console_as_by_the_panel(ctx, tmp_path):
+    """A motion without legs: print_footplants said "detected (auto)", the panel "not detected"."""
+    p = tmp_path / "nolegs.bvh"
+    p.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation "
+                 "Xrotation Yrotation\n JOINT Chest\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+                 "  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\nMOTION\nFrames: 3\nFrame Time: 0.01\n"
+                 + "0 0 0 0 0 0 0 0 0\n" * 3)
+    assert run_line(ctx, f"load {p}")["ok"]
+    r = run_line(ctx, "print_footplants nolegs.bvh")
+    from mocapviewer.app import panel_footplants as pf
+    assert r["ok"] and r["result"]["source"] == "not detected" == pf.plant_source(ctx.store.get("nolegs.bvh"))

@@ -292,7 +292,7 @@ def plant_source(entry) -> str:
     """Where the plants shown come from, in words: detected (and how), inherited from what the
     motion was made from, or set by the user, lane by lane."""
     n = entry.plants
-    how = "not detected" if n.inherited is None and ev.detection(entry)["error"] else cfp.plants_source(entry)
+    how = cfp.plants_source(entry)
     user = [p.replace("_", " ") for p in FOOT_PARTS if p in dict(n.overrides)]
     if len(user) == len(FOOT_PARTS):
         return "user (every lane)"

@@ -26,7 +26,10 @@ def plants_source(entry) -> str:
     n = entry.plants
     if n.inherited is not None:
         return f"inherited from {n.inherited_from}"
-    used, asked = ev.detection(entry)["method"], n.method
+    det = ev.detection(entry)
+    if det["error"]:
+        return "not detected"
+    used, asked = det["method"], n.method
     return f"detected ({asked}: {used})" if asked != used else f"detected ({used})"  # (auto says what it chose)
 
 
