@@ -178,10 +178,8 @@ def draw_blend_panel(app) -> None:
         else:
             e = st.motions.get(_ui["target"])
             name = preview_color(e.display.get("color", (1, 1, 1)))[1] if e is not None else "magenta"
-            imgui.push_text_wrap_pos(0.0)
-            imgui.text("preview hidden: applied (change a setting to preview again)" if _applied(app.store)
-                       else f"preview: {name} skeleton (clean-up runs on apply)")
-            imgui.pop_text_wrap_pos()
+            imgui.text_wrapped("preview hidden: applied (change a setting to preview again)" if _applied(app.store)
+                               else f"preview: {name} skeleton (clean-up runs on apply)")
     imgui.set_next_item_width(200)
     _, _ui["as"] = imgui.input_text("name (optional)##blend", _ui["as"])
     if imgui.button("apply##blend") and _ui["averaged"] is not None:
@@ -195,6 +193,4 @@ def draw_blend_panel(app) -> None:
             _ui["as"] = ""  # (a name is one motion's: the next apply would be refused it)
     if _ui["status"]:
         imgui.same_line()
-        imgui.push_text_wrap_pos(0.0)  # (an error's explanation: wrapped, not cut at the column's edge)
-        imgui.text(_ui["status"])
-        imgui.pop_text_wrap_pos()
+        imgui.text_wrapped(_ui["status"])  # (an error's explanation: wrapped, not cut at the column's edge)

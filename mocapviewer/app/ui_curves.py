@@ -146,18 +146,12 @@ def _choose(app, cw: CurveWindow, name: str, sk) -> list[str]:
     jdofs = list(sk.joints[sk.index(cw.joint)].dofs) if cw.joint else []
     if not cw.dofs and jdofs:
         cw.dofs = {d for d in jdofs if d.startswith("r")} or {jdofs[0]}
-    right = imgui.get_cursor_screen_pos().x + imgui.get_content_region_avail().x  # a new line starts here
-    st = imgui.get_style()
-    for d in jdofs:
-        w = imgui.get_frame_height() + st.item_inner_spacing.x + imgui.calc_text_size(d).x
-        if imgui.get_item_rect_max().x + st.item_spacing.x + w <= right:
-            imgui.same_line()
+    for d in jdofs:  # (the toggles wrap to the window's width)
+        plugins.same_line_if_fits(imgui.get_frame_height(), d)
         changed_, on = imgui.checkbox(f"{d}##dof{cw.id}", d in cw.dofs)
         if changed_:
             (cw.dofs.add if on else cw.dofs.discard)(d)
-    w = imgui.get_frame_height() + st.item_inner_spacing.x + imgui.calc_text_size("normalize").x
-    if imgui.get_item_rect_max().x + st.item_spacing.x + w <= right:
-        imgui.same_line()
+    plugins.same_line_if_fits(imgui.get_frame_height(), "normalize")
     _, cw.normalize = imgui.checkbox(f"normalize##norm{cw.id}", cw.normalize)
     imgui.set_item_tooltip("each curve over -1..1, from its own lowest to its highest value (as Blender's "
                            "Normalize): curves hundreds of degrees apart (a root's turns) read together; "

@@ -936,15 +936,12 @@ class App:
         """(names, (N, 3) world points) where each joint's rotation turns: a BVH joint at its own
         position (``io.bvh.joint_points``, End Sites left out); an ASF bone at its start, where
         it hangs from its parent (the hip for lfemur: its end, the knee, is the next bone's)."""
-        from ..io.bvh import bvh_layout, joint_points
-        f = self.store.frame_of(e.name)
-        arr = self.cache.get(e.motion)
-        _, _, ends, starts = arr.at(f)
+        from ..io.bvh import bvh_layout
+        _, _, ends, starts = self.cache.get(e.motion).at(self.store.frame_of(e.name))
         off = self.world_offset(e)
         lay = bvh_layout(e.motion.skeleton)
-        if lay is not None:
-            pairs = joint_points(e.motion.skeleton)[:len(lay.names)]  # (the joints; the End Sites follow)
-            return [n for n, _ in pairs], np.asarray(ends, np.float64)[[k for _, k in pairs]] + off
+        if lay is not None:  # (its joints' own points: io.bvh.joint_points without the End Sites)
+            return list(lay.names), np.asarray(ends, np.float64)[[lay.points[n] for n in lay.names]] + off
         return list(e.motion.joint_names), np.asarray(starts, np.float64) + off
 
     def _keyboard(self, io) -> None:
