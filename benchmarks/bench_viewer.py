@@ -49,7 +49,7 @@ def main() -> int:
         cache = ArrayCache()
         t0 = time.perf_counter()
         for e in store.motions.values():
-            cache.get(e.motion)
+            cache.get(e.motion).bone_mats  # (the whole clip: what precompute names)
         pre = (time.perf_counter() - t0) * 1000 / n
         fps = base.fps
         cam = Camera()

@@ -326,7 +326,8 @@ def test_a_project_s_workspace_is_read_with_care():
     def new_curve_window(motion, joint):
         made.append(CurveWindow(len(made), motion, joint))
         return made[-1]
-    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on), bring_to_front=lambda t: None,
+    fronts = []
+    app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on), bring_to_front=fronts.append,
                                 curves=[CurveWindow(8, "gone.amc"), CurveWindow(9)], scene_only=None,
                                 new_curve_window=new_curve_window,
                                 store=types.SimpleNamespace(motions={"a.amc": None}))
@@ -343,6 +344,11 @@ def test_a_project_s_workspace_is_read_with_care():
     assert [(c.motion, c.joint, c.dofs) for c in made] == [(None, "root", set()), ("a.amc", "ltibia", {"rx"})]
     assert opened.get("Signal") is True and all(not on for t, on in opened.items() if t != "Signal")
     assert set(opened) == set(plugins.PANELS) and ui.foreign_panels == ["Not here"]
+    # the tabs in front: only names of panels the workspace opens (here: Signal)
+    fronts.clear()
+    ui._apply_workspace({"panels": ["Signal"], "front": ["Signal", 3, "Edits", "Nope"]})
+    ui._apply_workspace({"panels": ["Signal"], "front": "Signal"})
+    assert fronts == [["Signal"], []], fronts
     # under Scene only the project's windows wait for it to end
     made.clear()
     app.scene_only = {"panels": ["Foot plants"], "curves": [CurveWindow(7)]}
