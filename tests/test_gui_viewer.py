@@ -212,10 +212,19 @@ def test_gui_a_frame_typed_in_the_transport_is_gone_to(xdisplay, user_dirs):
         ctx.key_press(imgui.Key.space)  # so Space pauses, as in the scene
         ctx.yield_(2)
         seen["playing"] = app.store.transport["playing"]
+        type_command(ctx, "frame 7", app)  # the console keeps its line active after Enter ...
+        seen["console"] = (imgui.get_io().want_text_input, app.store.frame_of("07_02.amc"))
+        ctx.set_ref("")
+        ctx.item_click("//Transport/##frame")  # ... and the frame field still lets go after it
+        ctx.key_chars("50")
+        ctx.key_press(imgui.Key.enter)
+        ctx.yield_(2)
+        seen["again"] = (imgui.get_io().want_text_input, app.store.frame_of("07_02.amc"))
 
     run_app(app, test)
     assert {k: seen[k] for k in ("123", "9999")} == {"123": 123, "9999": 414}, seen
     assert seen["typing"] is False and seen["playing"] is False, seen
+    assert seen["console"] == (True, 7) and seen["again"] == (False, 50), seen
 
 
 def test_gui_escape_closes_an_open_menu(xdisplay, user_dirs):

@@ -271,7 +271,10 @@ def _draw_console(app) -> None:
     if st.focus_input:
         imgui.set_keyboard_focus_here()
         st.focus_input = False
+    io = imgui.get_io()
+    io.config_input_text_enter_keep_active = True  # Enter keeps the console's line active (only this field's)
     entered, text = imgui.input_text("##console_input", st.input, flags, callback)
+    io.config_input_text_enter_keep_active = False
     st.input = text
     if entered:
         line = text.strip()

@@ -368,10 +368,8 @@ def _frame_field(app) -> None:
         return
     last = e.motion.n_frames - 1
     imgui.set_next_item_width(imgui.calc_text_size(f"{last}").x + 2 * imgui.get_style().frame_padding.x + 8)
-    io = imgui.get_io()
-    io.config_input_text_enter_keep_active = False  # (Enter keeps the console's line active, not this field's:
+    # Enter lets go of the field: the keys go back to the scene (Space pauses)
     go, f = imgui.input_int("##frame", app.store.frame_of(e.name), 0, 0, imgui.InputTextFlags_.enter_returns_true)
-    io.config_input_text_enter_keep_active = True   # the keys go back to the scene, Space pauses)
     if go:
         app.run(["frame", str(min(max(int(f), 0), last)), e.name], echo=False)
     imgui.set_item_tooltip(f"{e.name}'s frame (0..{last}): type one, then Enter")

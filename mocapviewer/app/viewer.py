@@ -425,7 +425,6 @@ class App:
         self.renderer.show_shadows = bool(self.settings.get("show_shadows", True))
         io = imgui.get_io()
         io.config_flags &= ~imgui.ConfigFlags_.nav_enable_keyboard
-        io.config_input_text_enter_keep_active = True  # the console keeps the keys typed after Enter
         if io.display_size.x > 100 and io.display_size.y > 100:  # the real size, and the font's metrics
             ui_panels.apply_layout(self, hello_imgui.get_runner_params().docking_params,
                                    io.display_size.x, io.display_size.y)
