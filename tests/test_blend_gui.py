@@ -63,6 +63,9 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
         ctx.item_input_value("ratio##blend", 0.6)
         ctx.yield_(3)
         seen["changed"] = bool(panel_blend.blend_preview_overlay(app))
+        app.run(["blend_motion", "07_01.amc", "drunk", "LOWER", "0.6", "as", "typed"])  # the same blend, typed
+        ctx.yield_(3)
+        seen["typed"] = panel_blend.blend_preview_overlay(app)  # ... is in the scene too: no second copy
         # a name typed is cleared once its blend is made: the next apply is not refused it
         ctx.item_input_value("name (optional)##blend", "mine")
         ctx.item_click("apply##blend")
@@ -84,7 +87,7 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     assert seen["store_untouched"]
     assert seen["hidden"] == (True, []) and seen["back"], (seen["hidden"], seen["showing"])
     assert seen["new"] == ["07_01+drunk"]
-    assert seen["after_apply"] == [] and seen["undone"] and seen["changed"], seen
+    assert seen["after_apply"] == [] and seen["undone"] and seen["changed"] and seen["typed"] == [], seen
     assert seen["named"][:2] == (True, "") and "already" not in seen["named"][2], seen["named"]
     assert seen["src"]["part"] == "LOWER" and seen["src"]["ratio"] == pytest.approx(0.8, abs=1e-4)
 

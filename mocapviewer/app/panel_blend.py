@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core.bodyparts import BODY_PARTS
 from ..editing import blend as blendm
-from ..store.recipes import strikes_of
+from ..store.recipes import stale_reasons, strikes_of
 from . import plugins
 
 TITLE = "Blend"
@@ -30,7 +30,7 @@ def preview_color(target_rgb) -> tuple[tuple, str]:
     d = float(np.linalg.norm(np.asarray(target_rgb[:3], float) - PREVIEW_COLOR[:3]))
     return (PREVIEW_COLOR, "magenta") if d > 0.6 else (PREVIEW_ALT, "cyan")  # (the palette's purple: 0.49)
 _ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "preview": True, "as": "",
-             "status": "", "applied": None}  # applied: (settings, result) of the last blend made
+             "status": ""}
 
 
 def _settings() -> tuple:
@@ -38,11 +38,20 @@ def _settings() -> tuple:
 
 
 def _applied(store) -> bool:
-    """Whether the settings are those of the blend just made and its result is still there:
-    the result is in the scene, so the preview would draw it twice (it comes back when a
-    setting changes, or the result is undone or closed)."""
-    a = _ui["applied"]
-    return a is not None and a[0] == _settings() and a[1] in store.motions
+    """Whether a motion of the store is the blend these settings make, up to date (its
+    recipe says so, whoever made it: this panel, the console, a project): it is in the scene,
+    so the preview would draw it twice (it comes back when a setting changes, or the result
+    is undone, closed or out of date)."""
+    target, averaged, part, ratio = _settings()
+    try:
+        a = store.get_averaged(averaged) if averaged is not None else None
+    except Exception:  # noqa: BLE001 - an averaged motion just undone: nothing applied
+        return False
+    want = (("motion", target), ("averaged", a.id)) if a is not None else None
+    return want is not None and any(
+        r is not None and r.kind == "blend" and tuple(r.inputs) == want and r.param("part") == part
+        and round(float(r.param("ratio")), 4) == ratio and not stale_reasons(store, r)
+        for r in (e.recipe for e in store.motions.values()))
 _cache: dict = {"key": None, "plan": None, "ratio": None, "fk": None, "error": None}
 
 
@@ -188,7 +197,6 @@ def draw_blend_panel(app) -> None:
             argv += ["as", _ui["as"].strip()]
         res = app.run(argv)
         _ui["status"] = res["result"]["name"] if res.get("ok") else res.get("error", "").split("\n")[0]
-        _ui["applied"] = (_settings(), res["result"]["name"]) if res.get("ok") else None
         if res.get("ok"):
             _ui["as"] = ""  # (a name is one motion's: the next apply would be refused it)
     if _ui["status"]:
