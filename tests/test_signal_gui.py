@@ -219,7 +219,7 @@ def test_the_curve_and_spectrum_of_a_bvh_read_its_own_joints():
     assert run_line(c, f"load {DATA / 'bvh' / 'cgspeed_02_01_first10.bvh'}")["ok"]
     e = c.store.get(c.store.selected)
     ps._ui.pop(e.name, None)
-    ui = ps._checked_state(e)
+    ui = ps._state(e)
     sk = e.source.skeleton
     assert ui["joint"] == next(j.name for j in sk.joints if j.dofs) and ui["dof"] in sk.joints[sk.index(ui["joint"])].dofs
     from mocapviewer.editing import signal as sig

@@ -25,19 +25,15 @@ from . import plugins
 TITLE = "Signal"
 SPECTRUM_TITLE = "Signal: curve and spectrum"
 _ui: dict = {}  # motion name -> UI choices
-_FITTED: dict = {}  # plot key -> what its axes were last fitted to
+_FITTED: dict = {}  # plot key (the column's tab, the window) -> what its axes were last fitted to
 _drags = itertools.count(1)
 
 
-def _state(name: str) -> dict:
-    return _ui.setdefault(name, {"joint": "lowerback", "dof": "ry", "part": "", "ratio": 0.1, "period": "",
-                                 "drag": {}})
-
-
-def _checked_state(entry) -> dict:
+def _state(entry) -> dict:
     """The motion's panel choices, its joint and DOF made ones its skeleton has (the default,
     lowerback.ry, is a CMU joint: a BVH's Signal curve showed "unknown joint 'lowerback'")."""
-    ui = _state(entry.name)
+    ui = _ui.setdefault(entry.name, {"joint": "lowerback", "dof": "ry", "part": "", "ratio": 0.1, "period": "",
+                                     "drag": {}})
     sk = entry.source.skeleton
     joints = [j.name for j in sk.joints if j.dofs]
     if ui["joint"] not in joints:
@@ -135,7 +131,7 @@ def draw_signal_panel(app) -> None:
     if entry is None:
         imgui.text("no motion is loaded")
         return
-    ui = _checked_state(entry)
+    ui = _state(entry)
     _scope_picker(imgui, app, entry, ui)
     view = ev.layer_view(entry, "signal")
     scope = scope_of(ui)
@@ -375,7 +371,7 @@ def draw_spectrum_panel(app) -> None:
     if entry is None:
         imgui.text("no motion is loaded")
         return
-    cols, label0 = _scope_columns(imgui, entry, scope_of(_checked_state(entry)))
+    cols, label0 = _scope_columns(imgui, entry, scope_of(_state(entry)))
     if cols is not None:
         _curve_and_spectrum(app, entry, ev.layer_view(entry, "signal"), label0, cols[0], key="dock")
 
