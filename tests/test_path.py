@@ -333,3 +333,35 @@ def test_plants_the_clean_up_lets_go_are_reported():
     r = run_line(ctx, "path_slides walking.amc")
     assert r["result"]["let_go"] == [] and "let go" not in r["text"]
     assert max(v["after_mm"] for v in r["result"]["slides"].values()) <= 2.0
+
+
+@pytest.mark.parametrize("move", [(2, 1.5, 0.0), (3, -1.0, 1.0)])
+def test_the_clean_up_of_a_path_edit_holds_the_point_contact_names(move):
+    """Over each run of ``contact`` the cleaned path edit holds the point it names: the ball
+    where it says "ball", the toe tip where it says "tip" (07_01's right ball held to frame 181
+    by the detector, read as lifting at 160 by the clean-up, slid 12 mm while the clean-up
+    pinned the tip there).  A run's point stays within 3 mm horizontally (a plant the clean-up
+    let go excepted; the rigid toe tip while it is down: the toes' bent end holds after it)."""
+    from mocapviewer.analysis.footplants import foot_points
+    from mocapviewer.store import evaluate as ev
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    assert run_line(ctx, "root_path 07_01.amc")["ok"]
+    assert run_line(ctx, "move_control_point 07_01.amc {} {} {}".format(*move))["ok"]
+    e = ctx.store.get("07_01.amc")
+    let_go = {(p, tuple(iv)) for p, iv in ev.layer_view(e, "path").step.info["footskate"].get("skipped_plants", [])}
+    pts = foot_points(e.motion, tips=True)
+    mpu = e.motion.skeleton.metres_per_unit
+    worst = {}
+    for side, runs in ev.contact(e).items():
+        toe = ev.thaw_plants(ev.final_plants(e))[f"{side}_toe"]
+        for s, t, point in runs:
+            if point not in ("ball", "tip") or any(("%s_toe" % side, tuple(iv)) in let_go for iv in toe
+                                                    if iv[0] <= s and t <= iv[1]):
+                continue
+            p = pts[f"{side}_{'toe' if point == 'ball' else 'tip'}"][s:t + 1]
+            if point == "tip":  # the rigid tip while down (within 5 mm of its lowest): the bent toes' end holds after
+                p = p[p[:, 1] <= p[:, 1].min() + 0.005 / mpu]
+            p = p[:, [0, 2]]
+            worst[(side, s, t, point)] = float(np.linalg.norm(p.max(0) - p.min(0)) * mpu * 1000)
+    assert worst and max(worst.values()) <= 3.0, {k: round(v, 1) for k, v in worst.items() if v > 3.0}

@@ -1410,7 +1410,7 @@ class ToePivot(NamedTuple):
 
 
 def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: float,
-               params: Params = DEFAULT_PARAMS) -> list[ToePivot]:
+               params: Params = DEFAULT_PARAMS, ball_offs=None) -> list[ToePivot]:
     """Per toe interval [s, e] (inclusive, inside the clip), from the heights (file units) of
     the ball and the toe tip over the clip, which of the forefoot's points can hold in it --
     what a clean-up pins and measures (editing/footskate.py):
@@ -1435,7 +1435,9 @@ def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: floa
 
     Read from the heights alone, so a clean-up that keeps the heights of the points it pins
     reads the same, up to the points' last frames that are a few mm up; those are only
-    points that may hold."""
+    points that may hold.  ``ball_offs`` (frames, the detector's own reading carried to these
+    frames: ``store.evaluate``): an interval holding some has the last of them as its ball
+    off (the contact the detector reports is the one pinned), the other frames at least it."""
     hold = max(2, int(round(LEVEL_HOLD_S * fps)))
     size = skel.size() * skel.metres_per_unit / REFERENCE_HEIGHT_M
     lift = params.lift * size / skel.metres_per_unit
@@ -1455,9 +1457,16 @@ def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: floa
         ht = tip_y[s:e + 1]
         floor = min(level, _step_level(ht, 0, ht.size - 1, hold))
         down = max(b, _last(ht <= floor + lift))
-        out.append(ToePivot(s + b, s + max(b, _last(h <= level + up)), s + down,
-                            s + max(down, _last(ht <= floor + up))))
+        piv = ToePivot(s + b, s + max(b, _last(h <= level + up)), s + down, s + max(down, _last(ht <= floor + up)))
+        given = [int(f) for f in (ball_offs or ()) if s <= f < e]
+        out.append(piv if not given else _at_ball_off(piv, max(given)))
     return out
+
+
+def _at_ball_off(piv: ToePivot, b: int) -> ToePivot:
+    """``piv`` with its ball off at ``b``, its later frames not before it."""
+    tip_down = max(piv.tip_down, b)
+    return ToePivot(b, max(piv.last_ball, b), tip_down, max(piv.tip_end, tip_down))
 
 
 CONTACT_POINTS = ("heel", "flat", "ball", "tip", "drag", "skid")  # heel; heel and ball; ball; the toe tip; none: forefoot sliding, heel skidding

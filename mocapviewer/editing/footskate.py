@@ -9,8 +9,8 @@ foot bone's rotation applied to the toes' rest offset (``tips=True``).
 
 The point that holds (footplants.toe_pivots and :func:`forefoot_split`, read from the
 motion and the toe intervals, so edited intervals and edited motions have theirs): a heel
-plant holds the heel; a toe plant holds the ball up to its ball off (the onset of its steady
-rise off its level, as the detector reads it) and then the toe tip, the foot pivoting about
+plant holds the heel; a toe plant holds the ball up to its ball off (the detector's, given
+as ``ball_offs``; else the onset of its steady rise off its level) and then the toe tip, the foot pivoting about
 it, up to toe off (the tip's last frame down), except where a heel plant still holds: there
 the ball holds with the heel, past its ball off, to the end of the heel plant or the toe
 plant (heel and forefoot down, the foot cannot turn; let go, the forefoot swung round the
@@ -685,13 +685,14 @@ def slide(points: np.ndarray, intervals, metres_per_unit: float = 1.0) -> list:
     return out
 
 
-def foot_slides(motion, plants: dict) -> dict:
+def foot_slides(motion, plants: dict, ball_offs: dict | None = None) -> dict:
     """{part: [slide in metres per plant]} of a motion, on the point that holds (the points of
     footplants.foot_points): the heel over a heel plant; over a toe plant the ball up to the
     hand-over and the toe tip after it up to its last frame down (footplants.toe_pivots),
     where no heel plant holds, the worse of the two -- the hand-over being the one under which
     the forefoot slides least where either point may hold (:func:`forefoot_split`); a plant's
-    drag (footplants.holds) is no hold and is not measured."""
+    drag (footplants.holds) is no hold and is not measured.  ``ball_offs`` ({side: frames}, as
+    :func:`footskate_cleanup` takes them): the ball offs of the toe plants that hold one."""
     from ..analysis.footplants import foot_points, holds, toe_pivots
     plants = holds(plants)
     pts = foot_points(motion, tips=True)
@@ -705,7 +706,9 @@ def foot_slides(motion, plants: dict) -> dict:
         out[f"{side}_heel"] = slide(pts[f"{side}_heel"], heel, mpu)
         free = ~intervals_to_mask(heel, n)
         out[f"{side}_toe"] = []
-        for (s, e), piv in zip(toe, toe_pivots(ball[:, 1], tip[:, 1], toe, motion.skeleton, motion.fps)):
+        pivots = toe_pivots(ball[:, 1], tip[:, 1], toe, motion.skeleton, motion.fps,
+                            ball_offs=(ball_offs or {}).get(side))
+        for (s, e), piv in zip(toe, pivots):
             b, t = forefoot_split(ball, tip, s, piv, free)
             runs = _tip_runs((b + 1, t) if t > b else None, free)
             out[f"{side}_toe"].append(max(slide(ball, [(s, b)], mpu) + slide(tip, runs, mpu)))
@@ -919,15 +922,17 @@ class _ToePlants:
     tip: list = field(default_factory=list)
 
     @classmethod
-    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list, free):
+    def of(cls, inp: _Input, side: str, plants: dict, foot: _Foot, max_slide: float, skipped: list, free,
+           ball_offs=None):
         """The toe plants of ``side``, the tip counting at the frames ``free`` (no heel plant
-        pinned).  A toe plant whose ball (over the whole plant) or tip slides further than
-        ``max_slide`` is let go."""
+        pinned), the ball offs ``ball_offs`` where given (footplants.toe_pivots).  A toe plant
+        whose ball (over the whole plant) or tip slides further than ``max_slide`` is let go."""
         from ..analysis.footplants import toe_pivots
         toe = clip_intervals(plants.get(f"{side}_toe", []), inp.F)
         bridge = _bridger(inp)
         out = cls(side, [[tuple(w), piv, None, None] for w, piv in
-                         zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps))],
+                         zip(toe, toe_pivots(foot.toe[:, 1], foot.tip[:, 1], toe, inp.skel, inp.fps,
+                                             ball_offs=ball_offs))],
                   bridge, foot, HOLD_M / inp.mpu)
         out.resplit(free, bridge=False)  # bridged below, once the plants that slide too far are gone
         far_b = _too_far(foot.toe, toe, max_slide, inp.mpu)  # the ball over the whole plant: robust to where ball off falls
@@ -1190,7 +1195,7 @@ def _pivot_about_toe(inp: _Input, c: LegChain, Astar, mh, mt, Tt, H, Dnow, R, of
 
 
 def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin: float,
-               max_stretch: float, skipped: LetGo) -> Leg:
+               max_stretch: float, skipped: LetGo, ball_offs: dict | None = None) -> Leg:
     """Stages 1 and 2 for one leg: the plants it can pin, their targets, the ankle targets
     and the reach (never less than the input's own extension: a walk's stance leg is all but
     straight, and allowing less lowers the root through every stance; else ``margin`` of the
@@ -1203,7 +1208,8 @@ def _build_leg(inp: _Input, c: LegChain, plants: dict, max_slide: float, margin:
     hiv = _pinnable(inp, plants, f"{c.side}_heel", foot.heel, max_slide, skipped)
     bridge = _bridger(inp)
     bridged = bridge(hiv, foot.heel)
-    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(bridged, inp.F))
+    toes = _ToePlants.of(inp, c.side, plants, foot, max_slide, skipped, ~intervals_to_mask(bridged, inp.F),
+                         (ball_offs or {}).get(c.side))
     skipped.because("the foot spins on it")
     given, n_given = [tuple(iv) for iv in clip_intervals(plants.get(f"{c.side}_heel", []), inp.F)], len(hiv)
     # the foot spinning on a heel plant is judged on the plants as given, then again once their
@@ -1664,11 +1670,13 @@ def _write_back(inp: _Input, legs: list, d) -> np.ndarray:
 def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRETCH,
                       blend: float = DEFAULT_BLEND_S, smooth: float = DEFAULT_SMOOTH_S,
                       margin: float = DEFAULT_MARGIN, repair: bool = True, jit: bool = True,
-                      max_slide: float = DEFAULT_MAX_SLIDE) -> CleanupResult:
+                      max_slide: float = DEFAULT_MAX_SLIDE, ball_offs: dict | None = None) -> CleanupResult:
     """Pin the planted heels and toes of ``motion`` (see the module doc).  Returns a new
     motion (same skeleton, same frames) and a report.  A foot's ``*_drag`` intervals in
     ``plants`` (footplants.holds: its forefoot slides on the floor there, or its heel skids as
-    it lands) are not pinned."""
+    it lands) are not pinned.  ``ball_offs`` ({side: frames}: the detector's ball offs, on
+    these frames): a toe plant holding some hands over from the ball to the toe tip at the
+    last of them, where the detector's contact says (without, read from the heights)."""
     from ..analysis.footplants import holds
     if not 0.0 <= max_stretch <= 0.2:
         raise FootskateError(f"the stretch must lie in [0, 0.2], got {max_stretch}")
@@ -1682,7 +1690,7 @@ def footskate_cleanup(motion, plants: dict, *, max_stretch: float = DEFAULT_STRE
         raise FootskateError(str(exc)) from None
     inp = _Input.of(motion, blend, smooth, jit)
     skipped = LetGo()
-    legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped) for c in chains]
+    legs = [_build_leg(inp, c, plants, max_slide, margin, max_stretch, skipped, ball_offs) for c in chains]
     d = _place_root_and_solve(inp, legs)
     out = _write_back(inp, legs, d)
     rep = {"legs": {leg.chain.side: leg.info for leg in legs},

@@ -185,12 +185,9 @@ def held_plants(entry: MotionEntry) -> dict:
 def _contact(entry: MotionEntry) -> dict:
     plants = thaw_plants(final_plants(entry))
     m = entry.motion
-    offs = {side: [] for side in ("left", "right")}
     detected = entry.plants.inherited is None
-    if detected:
-        maps = retimings(evaluate(entry).steps)
-        for side, steps in detection(entry)["steps"].items():
-            offs[side] = [_carried(st["ball_off"], maps) for st in steps if st.get("ball_off") is not None]
+    offs = {side: list(v) for side, v in (ball_offs(entry, retimings(evaluate(entry).steps)) or ())}
+    offs = {side: offs.get(side, []) for side in ("left", "right")}
     user = dict(entry.plants.overrides)
     pts = None
     for side in offs:
@@ -276,9 +273,10 @@ def _evaluate(entry: MotionEntry) -> Evaluation:
             continue
         needs = _needs_plants(edit)
         plants = _plants_before(entry, steps) if needs else None
-        key = (key, edit.key, plants)
+        offs = ball_offs(entry, retimings(steps)) if needs else None
+        key = (key, edit.key, plants, offs)
         inp = motion
-        step = STEPS.get(key, lambda: _run(edit, inp, plants))
+        step = STEPS.get(key, lambda: _run(edit, inp, plants, offs))
         steps.append(step)
         motion = step.motion
     return Evaluation(src, tuple(steps), motion)
@@ -289,13 +287,24 @@ def _plants_before(entry: MotionEntry, steps: list) -> tuple:
     return _mapped(base_plants(entry), maps) if maps else base_plants(entry)
 
 
+def ball_offs(entry: MotionEntry, maps) -> tuple | None:
+    """The detector's ball offs read on the source, carried through the re-timing ``maps``,
+    as ((side, frames), ...): where a clean-up hands a toe plant over from the ball to the toe
+    tip, as ``contact`` reports it; None for inherited plants (a clean-up reads its own)."""
+    if entry.plants.inherited is not None:
+        return None
+    steps = detection(entry)["steps"]
+    return tuple((side, tuple(_carried(st["ball_off"], maps) for st in steps.get(side, [])
+                              if st.get("ball_off") is not None)) for side in ("left", "right"))
+
+
 def _needs_plants(edit: Edit) -> bool:
     return edit.kind == "footskate" or (edit.kind == "path" and edit.params.cleanup and edit.params.moved)
 
 
-def _run(edit: Edit, motion, plants) -> Step:
+def _run(edit: Edit, motion, plants, offs) -> Step:
     try:
-        out, info, source_u = RUN[edit.kind](motion, edit.params, plants)
+        out, info, source_u = RUN[edit.kind](motion, edit.params, plants, offs)
     except LayerFailed as exc:
         return Step(edit, motion, error=str(exc))
     except (ValueError, pathm.PathError, FootskateError, sig.ScopeError) as exc:
@@ -304,13 +313,13 @@ def _run(edit: Edit, motion, plants) -> Step:
 
 
 # ------------------------------------------------------------------ the layers
-def _run_signal(motion, p, plants):
+def _run_signal(motion, p, plants, offs):
     nb = sig.n_bands(motion.n_frames)
     out, clamped = sig.apply_signal(motion, p.state(nb), clamp=p.clamp)
     return out, {"clamped": clamped, "bands": nb}, None
 
 
-def _run_fps(motion, p, plants):
+def _run_fps(motion, p, plants, offs):
     return motion, {"fps": p.fps}, None  # the frame rate is the stack's (applied to its source)
 
 
@@ -324,7 +333,7 @@ def path_curves(motion, p):
     return curve0, curve0.with_ctrl(curve0.ctrl + delta)
 
 
-def _run_path(motion, p, plants):
+def _run_path(motion, p, plants, offs):
     curve0, curve = path_curves(motion, p)
     info = {"mode": p.mode, "turn": p.turn, "frames": motion.n_frames}
     if not p.moved:  # the fitted path itself: the motion as it is
@@ -337,7 +346,8 @@ def _run_path(motion, p, plants):
     source_u = ed.source_u if p.mode == "speed" else None
     if p.cleanup:
         try:
-            res = footskate_cleanup(out, _path_plants(plants, source_u), repair=False, max_stretch=p.stretch)
+            res = footskate_cleanup(out, _path_plants(plants, source_u), repair=False, max_stretch=p.stretch,
+                                    ball_offs=_path_offs(offs, source_u))
         except FootskateError as exc:
             info["footskate"] = f"skipped: {exc}"
         else:
@@ -367,6 +377,13 @@ def _path_plants(plants: tuple, source_u) -> dict:
     return d if source_u is None else map_plants(d, source_u)
 
 
+def _path_offs(offs: tuple | None, source_u) -> dict | None:
+    """A path layer's input ball offs (``ball_offs``) on its output's frames, as a dict."""
+    if offs is None:
+        return None
+    return {side: [f if source_u is None else map_frame(f, source_u) for f in v] for side, v in offs}
+
+
 def path_slides(entry: MotionEntry) -> dict | None:
     """{part: {"before_mm", "after_mm"}}: the worst slide of each foot point within its plants
     in the path layer's edited motion before its clean-up and after it; None without a path
@@ -387,21 +404,22 @@ def _layer_slides(entry: MotionEntry, kind: str, measure) -> dict | None:
     v = layer_view(entry, kind)
     if v.index is None or not v.step.active or v.step.error:
         return None
-    return memo(v.step, "slides", lambda: measure(v, _plants_before(entry, list(evaluate(entry).steps[:v.index]))))
+    steps = list(evaluate(entry).steps[:v.index])
+    return memo(v.step, "slides", lambda: measure(v, _plants_before(entry, steps), ball_offs(entry, retimings(steps))))
 
 
-def _measure_path_slides(v: LayerView, plants: tuple) -> dict | None:
+def _measure_path_slides(v: LayerView, plants: tuple, offs) -> dict | None:
     if not isinstance(v.step.info.get("footskate"), dict):  # no clean-up ran (not moved, off, skipped)
         return None
     p = v.edit.params
     before = _path_edit(v.input, p, plants, *path_curves(v.input, p)).motion
-    mapped = _path_plants(plants, v.step.source_u)
-    return slide_table(foot_slides(before, mapped), foot_slides(v.step.motion, mapped))
+    mapped, at = _path_plants(plants, v.step.source_u), _path_offs(offs, v.step.source_u)
+    return slide_table(foot_slides(before, mapped, at), foot_slides(v.step.motion, mapped, at))
 
 
-def _measure_footskate_slides(v: LayerView, plants: tuple) -> dict:
-    d = thaw_plants(plants)
-    return slide_table(foot_slides(v.input, d), foot_slides(v.step.motion, d))
+def _measure_footskate_slides(v: LayerView, plants: tuple, offs) -> dict:
+    d, at = thaw_plants(plants), _path_offs(offs, None)
+    return slide_table(foot_slides(v.input, d, at), foot_slides(v.step.motion, d, at))
 
 
 def slide_table(before: dict, after: dict) -> dict:
@@ -458,11 +476,11 @@ def let_go_text(info) -> str | None:
     return f"{len(gone)} plant{'s' if len(gone) > 1 else ''} let go, not held: {plants}"
 
 
-def _run_footskate(motion, p, plants):
+def _run_footskate(motion, p, plants, offs):
     d = thaw_plants(plants)
     if not any(d.values()):
         raise LayerFailed("no foot plants (detect them or give *_strikes)")
-    res = footskate_cleanup(motion, d, max_stretch=p.stretch)
+    res = footskate_cleanup(motion, d, max_stretch=p.stretch, ball_offs=_path_offs(offs, None))
     return res.motion, cleanup_summary(res), None  # the slides: footskate_slides, when asked
 
 
