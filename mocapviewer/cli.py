@@ -236,9 +236,8 @@ def cmd_run(a) -> int:
 
 def _send_line(words: list[str]) -> str:
     """The command line to send: one argument is the whole line, several are its words
-    (quoted again); relative paths that exist here are made absolute, since the viewer runs in
-    another folder."""
-    import os
+    (quoted again).  Its relative paths are read in this folder (``cmd_send`` sends it): a
+    word is never rewritten (a motion's name, 07_01.amc, is also a file here)."""
     import shlex
     from .io.cmdline import LineError, split_words
     if len(words) == 1:
@@ -246,15 +245,13 @@ def _send_line(words: list[str]) -> str:
             words = split_words(words[0])
         except LineError as exc:
             raise CliError(str(exc)) from None
-    words = [os.path.abspath(w) if not os.path.isabs(w) and os.path.exists(w) and w not in (".", "..") else w
-             for w in words]
     return shlex.join(words)
 
 
 def cmd_send(a) -> int:
     from . import remote
     try:
-        res = remote.send(_send_line(a.command))
+        res = remote.send(_send_line(a.command), cwd=os.getcwd())
     except remote.RemoteError as exc:
         raise CliError(str(exc)) from None
     if res.get("ok"):

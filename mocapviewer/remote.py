@@ -109,10 +109,12 @@ class _Handler(socketserver.StreamRequestHandler):
                                                               srv.token.encode("utf-8")):
             srv.refused += 1
             return _error("refused: missing or wrong token")
-        line = req.get("line")
+        line, cwd = req.get("line"), req.get("cwd")
         if not isinstance(line, str):
             return _error("expected a command line (string)")
-        return srv.submit(line)
+        if cwd is not None and not (isinstance(cwd, str) and os.path.isabs(cwd)):
+            return _error("expected the sender's folder as an absolute path (cwd)")
+        return srv.submit(line, cwd)
 
     def _reply(self, obj) -> None:
         try:
@@ -175,12 +177,14 @@ class _TCP(socketserver.TCPServer):
 class RemoteServer:
     """Listen on 127.0.0.1; requests are queued and run by ``pump`` on the owner's thread.
 
-    ``handler(line) -> dict`` runs the command (the app: ``app.run``).  With ``threaded=True``
+    ``handler(line, cwd=None) -> dict`` runs the command (the app: ``app.run``); ``cwd``, the
+    sender's folder where a request names it (``mocapviewer send``'s): its relative paths are
+    the sender's.  With ``threaded=True``
     the handler runs directly in the server thread (for headless use and tests).  ``wake()``,
     called from a server thread after a request is queued, makes the owner's loop run ``pump``
     soon (the viewer's loop sleeps up to 0.1 s between frames while idle)."""
 
-    def __init__(self, handler: Callable[[str], dict], *, path: Path | None = None, threaded: bool = False,
+    def __init__(self, handler: Callable[..., dict], *, path: Path | None = None, threaded: bool = False,
                  timeout: float = 60.0, wake: Callable[[], None] | None = None):
         self.handler = handler
         self.wake = wake
@@ -197,12 +201,12 @@ class RemoteServer:
         self._thread = threading.Thread(target=self._srv.serve_forever, name="mocapviewer-remote", daemon=True)
         self._thread.start()
 
-    def submit(self, line: str) -> dict:
+    def submit(self, line: str, cwd: str | None = None) -> dict:
         if self.threaded:
-            return self._call(line)
+            return self._call(line, cwd)
         box: dict = {"lock": threading.Lock()}
         done = threading.Event()
-        self._q.put((line, box, done))
+        self._q.put((line, cwd, box, done))
         if self.wake is not None:
             try:
                 self.wake()
@@ -217,9 +221,9 @@ class RemoteServer:
             done.wait()  # it is running right now: wait for its answer
         return box["reply"]
 
-    def _call(self, line: str) -> dict:
+    def _call(self, line: str, cwd: str | None = None) -> dict:
         try:
-            return self.handler(line)
+            return self.handler(line) if cwd is None else self.handler(line, cwd=cwd)
         except Exception as exc:  # never let a bug kill the listener
             return {"command": line, "ok": False, "error": f"internal error: {type(exc).__name__}: {exc}"}
 
@@ -228,14 +232,14 @@ class RemoteServer:
         n = 0
         while n < max_items:
             try:
-                line, box, done = self._q.get_nowait()
+                line, cwd, box, done = self._q.get_nowait()
             except queue.Empty:
                 break
             with box["lock"]:
                 if box.get("abandoned"):
                     continue
                 box["started"] = True
-            box["reply"] = self._call(line)
+            box["reply"] = self._call(line, cwd)
             done.set()
             n += 1
         return n
@@ -265,13 +269,16 @@ def read_endpoint(path: Path | None = None) -> dict:
         raise RemoteError(f"cannot read {p}: {exc}") from None
 
 
-def send(line: str, *, timeout: float = 60.0, path: Path | None = None, token: str | None = None) -> dict:
-    """Run one console command in the running viewer; returns its result dict."""
+def send(line: str, *, timeout: float = 60.0, path: Path | None = None, token: str | None = None,
+         cwd: str | None = None) -> dict:
+    """Run one console command in the running viewer; returns its result dict.  ``cwd``: the
+    folder its relative paths are in (the viewer runs in another)."""
     info = read_endpoint(path)
     tok = info["token"] if token is None else token
     try:
         with socket.create_connection(("127.0.0.1", info["port"]), timeout=timeout) as s:
-            s.sendall((json.dumps({"token": tok, "line": line}) + "\n").encode("utf-8"))
+            req = {"token": tok, "line": line} if cwd is None else {"token": tok, "line": line, "cwd": cwd}
+            s.sendall((json.dumps(req) + "\n").encode("utf-8"))
             buf = b""
             while not buf.endswith(b"\n"):
                 chunk = s.recv(65536)

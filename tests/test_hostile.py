@@ -386,7 +386,7 @@ def test_errors_are_one_line_and_send_prints_one(ctx, tmp_path, monkeypatch, cap
     assert "expected a whole number" in first and run_line(ctx, "frame x")["error"].endswith("usage: frame N [MOTION]")
     from mocapviewer.remote import RemoteServer
     monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
-    srv = RemoteServer(lambda line: run_line(ctx, line), threaded=True)
+    srv = RemoteServer(lambda line, cwd=None: run_line(ctx, line), threaded=True)
     try:
         assert cli.main(["send", "frame", "x"]) == 2
         err = capsys.readouterr().err
@@ -464,7 +464,7 @@ def remote_server(tmp_path, monkeypatch):
     from mocapviewer import remote
     monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
     c = Context(MotionStore())
-    srv = remote.RemoteServer(lambda line: run_line(c, line), threaded=True)
+    srv = remote.RemoteServer(lambda line, cwd=None: run_line(c, line), threaded=True)
     yield srv
     srv.close()
 

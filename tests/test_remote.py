@@ -30,7 +30,7 @@ def server(dirs):
     from mocapviewer.store import MotionStore
     store = MotionStore()
     ctx = Context(store)
-    srv = RemoteServer(lambda line: run_line(ctx, line))  # queued: pumped by a "GUI" thread below
+    srv = RemoteServer(lambda line, cwd=None: run_line(ctx, line))  # queued: pumped by a "GUI" thread below
     stop = threading.Event()
 
     def gui_loop():
@@ -118,8 +118,8 @@ def test_cli_send(server):
 
 def test_close_removes_only_its_own_file(dirs):
     from mocapviewer.remote import RemoteServer, endpoint_file
-    a = RemoteServer(lambda line: {"ok": True}, threaded=True)
-    b = RemoteServer(lambda line: {"ok": True}, threaded=True)  # a second viewer took over the file
+    a = RemoteServer(lambda line, cwd=None: {"ok": True}, threaded=True)
+    b = RemoteServer(lambda line, cwd=None: {"ok": True}, threaded=True)  # a second viewer took over the file
     a.close()
     assert endpoint_file().exists()
     b.close()
@@ -140,7 +140,7 @@ def test_remote_setting_off(dirs, monkeypatch):
 def test_a_request_that_timed_out_never_runs_later(dirs):
     from mocapviewer.remote import RemoteServer, send
     ran = []
-    srv = RemoteServer(lambda line: ran.append(line) or {"ok": True, "text": "ran"}, timeout=0.3)  # nobody pumps
+    srv = RemoteServer(lambda line, cwd=None: ran.append(line) or {"ok": True, "text": "ran"}, timeout=0.3)  # nobody pumps
     try:
         r = send("load x", path=srv.path)
         assert not r["ok"] and "not run" in r["error"]
@@ -157,7 +157,7 @@ def test_a_queued_request_wakes_the_owner_loop(dirs):
     import time
     from mocapviewer.remote import RemoteServer, send
     woken = threading.Event()
-    srv = RemoteServer(lambda line: {"ok": True, "text": line}, wake=woken.set)
+    srv = RemoteServer(lambda line, cwd=None: {"ok": True, "text": line}, wake=woken.set)
     stop = threading.Event()
 
     def idle_loop():
@@ -179,13 +179,50 @@ def test_a_queued_request_wakes_the_owner_loop(dirs):
         srv.close()
 
 
-def test_send_quotes_words_and_makes_paths_absolute(tmp_path, monkeypatch):
-    from mocapviewer.cli import _send_line
-    d = tmp_path / "sp ace"
-    d.mkdir()
-    (d / "07_01.amc").write_text("")
+def test_send_quotes_words_and_keeps_them_as_typed(tmp_path, monkeypatch):
+    """The words are sent as typed (quoted again), never rewritten: a motion's name that is
+    also a file in this folder (07_01.amc) stays the name; the folder goes with the line."""
+    from mocapviewer import cli, remote
+    (tmp_path / "sp ace").mkdir()
+    (tmp_path / "sp ace" / "07_01.amc").write_text("")
+    (tmp_path / "07_01.amc").write_text("")
     monkeypatch.chdir(tmp_path)
-    line = _send_line(["load", "sp ace/07_01.amc", "as", "take#2"])
     from mocapviewer.console.registry import split_line
-    assert split_line(line) == ["load", str(d / "07_01.amc"), "as", "take#2"]
-    assert split_line(_send_line(["frame 120"])) == ["frame", "120"]
+    assert split_line(cli._send_line(["load", "sp ace/07_01.amc", "as", "take#2"])) == \
+        ["load", "sp ace/07_01.amc", "as", "take#2"]
+    assert split_line(cli._send_line(["frame 120 07_01.amc"])) == ["frame", "120", "07_01.amc"]
+    sent = []
+    monkeypatch.setattr(remote, "send", lambda line, **kw: sent.append((line, kw)) or {"ok": True, "text": ""})
+    assert cli.main(["send", "select 07_01.amc"]) == 0
+    assert sent == [("select 07_01.amc", {"cwd": str(tmp_path)})]
+
+
+def test_a_sent_line_reads_its_paths_in_the_sender_s_folder(dirs, tmp_path, monkeypatch):
+    """A sent line's relative paths are the sender's (the viewer runs it ``in_folder``, as
+    ``guard.run_remote`` does): ``load`` reads the files there, ``save_project`` writes there,
+    and motion names that are files there stay names (they came back as absolute paths:
+    "unknown motion")."""
+    import shutil
+    from mocapviewer import remote
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    here = tmp_path / "here"
+    here.mkdir()
+    for f in ("07.asf", "07_01.amc", "07_02.amc"):
+        shutil.copy(ASSETS / f, here / f)
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+
+    def handler(line, cwd=None):
+        with ctx.in_folder(cwd):
+            return run_line(ctx, line)
+    srv = remote.RemoteServer(handler, threaded=True)
+    monkeypatch.chdir(tmp_path)  # the viewer's own folder: not the sender's
+    try:
+        said = [remote.send(line, cwd=str(here)) for line in
+                ("select 07_01.amc", "load 07.asf 07_02.amc", "save_project p.mvproj")]
+    finally:
+        srv.close()
+    assert all(r["ok"] for r in said), said
+    assert ctx.store.get("07_02.amc").amc_path == str(here / "07_02.amc")
+    assert (here / "p.mvproj").exists() and ctx.cwd is None

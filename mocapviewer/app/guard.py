@@ -219,10 +219,12 @@ def guard_of(app) -> Guard:
     return g
 
 
-def run_remote(app, line) -> dict:
+def run_remote(app, line, cwd: str | None = None) -> dict:
     """A command from ``mocapviewer send``, run like a typed one but through the guard: a
-    failure anywhere (the console's echo, the load popup) is an error answer, never the end."""
-    res = guard_of(app).call("remote command", app.run, line)
+    failure anywhere (the console's echo, the load popup) is an error answer, never the end.
+    Its relative paths are in the sender's folder ``cwd``."""
+    with app.ctx.in_folder(cwd):
+        res = guard_of(app).call("remote command", app.run, line)
     if res is None:
         where = guard_of(app).failing.get("remote command", "remote command: failed")
         return {"command": one_line(str(line))[:200], "ok": False, "error": f"internal error in {where}"}

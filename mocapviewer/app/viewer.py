@@ -451,7 +451,7 @@ class App:
         if on and self.remote is None:
             try:
                 from ..remote import RemoteServer
-                self.remote = RemoteServer(lambda line: guard.run_remote(self, line), wake=_wake_loop)
+                self.remote = RemoteServer(lambda line, cwd=None: guard.run_remote(self, line, cwd), wake=_wake_loop)
                 self.log(f"remote control on 127.0.0.1:{self.remote.port} (mocapviewer send ...)")
             except Exception as exc:
                 self.log(f"remote control is off: {exc}", error=True)

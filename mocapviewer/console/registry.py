@@ -14,6 +14,7 @@ import json
 import math
 import re
 import shlex
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -101,6 +102,17 @@ class Context:
     """What a command sees: the store and the folder relative paths start from."""
     store: MotionStore
     cwd: str | None = None
+
+    @contextmanager
+    def in_folder(self, cwd: str | None):
+        """Relative paths start from ``cwd`` meanwhile (None: as they did): a line sent from
+        another folder (``mocapviewer send``)."""
+        before = self.cwd
+        self.cwd = before if cwd is None else cwd
+        try:
+            yield self
+        finally:
+            self.cwd = before
 
     # argument helpers shared by all commands -------------------------------------------
     def entry(self, name: str) -> MotionEntry:
