@@ -53,8 +53,9 @@ def bone_screen_point(app, name, joint="lfemur"):
 
 def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dirs):
     """Ctrl+Z right after start unloaded the files given on the command line, one a press
-    ("Undo load ..."): they are the session's start, as an opened project is; what is done
-    after them is undoable as before."""
+    ("Undo load ..."): they are the session's start, as an opened project is (nothing unsaved:
+    the title had a '*' and Quit asked to save an untouched session); what is done after them
+    is undoable as before."""
     from mocapviewer.app.viewer import App
     from imgui_bundle import imgui
     app = App([(A07, M1), (A07, M2)], remote=False, settings={"window_size": [1600, 900]})
@@ -63,6 +64,7 @@ def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dir
     def test(ctx):
         ctx.yield_(3)
         seen["start"] = (list(app.store.motions), app.store.history())
+        seen["unsaved"] = app.store.has_unsaved_work()  # nothing done yet: nothing to ask about at quit
         ctx.mouse_move("//##MainMenuBar")  # (the keys go to the app, not a text box)
         ctx.key_press(imgui.Key.mod_ctrl | imgui.Key.z)
         ctx.yield_(2)
@@ -74,7 +76,7 @@ def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dir
         seen["undone"] = (list(app.store.motions), app.store.get("07_01.amc").edits)
 
     run_app(app, test)
-    assert seen["start"] == (["07_01.amc", "07_02.amc"], []), seen
+    assert seen["start"] == (["07_01.amc", "07_02.amc"], []) and seen["unsaved"] is False, seen
     assert seen["after_ctrl_z"] == ["07_01.amc", "07_02.amc"], seen
     assert seen["undone"] == (["07_01.amc", "07_02.amc"], ()), seen
 

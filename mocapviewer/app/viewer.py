@@ -438,13 +438,16 @@ class App:
         self._install_drop()
         for item in self._pending_pairs:  # (asf, amc) pairs, (bvh,) files or console commands
             self.run(list(item) if isinstance(item, list) else ["load", *map(str, item)])
-        if self._pending_pairs:
-            self.store.forget_history()  # what the session starts with is no undo step
+        started = bool(self._pending_pairs)
+        if started:
+            self.store.forget_history()  # what the session starts with is no undo step ...
         self._pending_pairs = []
         if self.want_remote:
             self.set_remote(True, save=False)
         if self.store.motions and not self.project_ui.view_applied:  # a project brings its own view
             self.frame_all()
+        if started:
+            self.store.mark_saved()  # ... and nothing to save yet (its files are where they were)
 
     def set_remote(self, on: bool, save: bool = True) -> None:
         """Start or stop listening for ``mocapviewer send`` (the ``remote`` setting)."""
