@@ -837,3 +837,46 @@ def test_gui_with_nothing_loaded(xdisplay, user_dirs):
     run_app(app, test)
     assert seen["empty_ok"] and seen["loaded"] == ["07_01.amc"] and seen["closed"] == []
     assert not [t for t, k in app.console.lines if k == "err" and "internal" in t]
+
+
+def test_gui_a_character_dragged_by_its_torso_moves_under_the_pointer(xdisplay, user_dirs):
+    """Ctrl+drag by the torso: the character's floor point under its root follows the pointer
+    on screen (it was moved by the floor under the pointer, which for a torso lies far behind
+    the character: a 40 px drag flung it 4.7 m)."""
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, open_panels=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def root_floor_px(name):
+        e = app.store.motions[name]
+        arr = app.cache.get(e.motion)
+        root = arr.positions[app.store.frame_of(name), 0] * app.world_scale(e) + app.world_offset(e)
+        px, ok = app.project(np.array([[root[0], 0.0, root[2]]]))
+        return np.array(px[0]), bool(ok[0])
+
+    def test(ctx):
+        ctx.yield_(3)
+        type_command(ctx, "offset 07_02.amc 1.2 0", app)
+        ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
+        ctx.mouse_click(0)
+        ctx.key_press(imgui.Key._1)  # the front view: the floor seen at a low angle
+        ctx.key_press(imgui.Key.a)
+        ctx.yield_(40)  # (the camera eases to the framing)
+        for delta in ((0, 40), (35, 0)):
+            before, _ = root_floor_px("07_02.amc")
+            x, y = bone_screen_point(app, "07_02.amc", "upperback")
+            ctx.mouse_move_to_pos((x, y))
+            seen[("picks", delta)] = app.pick_at(x, y, select=False)
+            ctx.key_down(imgui.Key.left_ctrl)
+            ctx.mouse_drag_with_delta(delta)
+            ctx.key_up(imgui.Key.left_ctrl)
+            ctx.yield_(2)
+            after, ok = root_floor_px("07_02.amc")
+            seen[delta] = (after - before, ok, list(app.store.motions["07_02.amc"].display["offset"]))
+
+    run_app(app, test)
+    assert seen[("picks", (0, 40))] == seen[("picks", (35, 0))] == "07_02.amc", seen
+    for delta in ((0, 40), (35, 0)):
+        moved, ok, off = seen[delta]
+        assert ok and np.abs(moved - np.array(delta)).max() <= 4.0, seen

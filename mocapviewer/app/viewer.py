@@ -124,7 +124,7 @@ class App:
         self.cpu_ms_gui = 0.0  # show_gui: panels, input, clock
         self.overlay_ms = 0.0
         self._gesture = None  # (button, tool fn | "move" | None)
-        self._move = None  # ctrl-drag of a character on the ground: {name, start ground point, start offset}
+        self._move = None  # ctrl-drag of a character on the ground: {name, its root's floor point, grip, start offset}
         self.offset_preview: dict = {}  # name -> offset shown while dragging (committed on release)
         self._pending_pairs = list(pairs)
         self._dialog = None
@@ -1014,13 +1014,11 @@ class App:
                 if imgui.is_mouse_clicked(b):
                     ev = self.scene_event("press", b, io)
                     tool = self._dispatch_tools(ev)
-                    if tool is None and b == 0 and io.key_ctrl and ev.ground_point is not None:
+                    if tool is None and b == 0 and io.key_ctrl:  # (a torso may be above the horizon)
                         name = self.pick_at(io.mouse_pos.x, io.mouse_pos.y, select=False)
                         if name is not None:
-                            e = self.store.motions[name]
-                            self._move = {"name": name, "g0": np.array(ev.ground_point),
-                                          "off0": self.world_offset(e).copy()}
-                            tool = "move"
+                            self._move = self._grab_character(name, io)
+                            tool = "move" if self._move is not None else None
                     self._gesture, pressed = (b, tool), True
                     break
             if io.mouse_wheel and self._gesture is None:
@@ -1045,11 +1043,28 @@ class App:
                     self._dispatch_tools(self.scene_event("release", b, io), only=tool)
                 self._gesture = None
 
+    def _grab_character(self, name: str, io) -> dict | None:
+        """A ctrl-drag's start: the character is moved by the floor under its root, where the
+        pointer was that far from it on screen (the floor under a torso grabbed near the
+        horizon lies metres behind the character: a few pixels flung it 5-9 m)."""
+        e = self.store.motions[name]
+        arr = self.cache.get(e.motion)
+        root = arr.positions[self.store.frame_of(name), 0] * self.world_scale(e) + self.world_offset(e)
+        px, ok = self.project(np.array([[root[0], 0.0, root[2]]]))
+        if not ok[0]:
+            return None
+        grip = (io.mouse_pos.x - float(px[0, 0]), io.mouse_pos.y - float(px[0, 1]))
+        g0 = ground_point(*self.view_ray(float(px[0, 0]), float(px[0, 1])))
+        if g0 is None:
+            return None
+        return {"name": name, "g0": np.array(g0), "grip": grip, "off0": self.world_offset(e).copy()}
+
     def _drag_character(self, io) -> None:
         mv = self._move
         if mv is None or mv["name"] not in self.store.motions:
             return
-        g = ground_point(*self.view_ray(io.mouse_pos.x, io.mouse_pos.y))
+        gx, gy = mv["grip"]
+        g = ground_point(*self.view_ray(io.mouse_pos.x - gx, io.mouse_pos.y - gy))
         if g is None:
             return
         d = np.array(g) - mv["g0"]
