@@ -379,3 +379,24 @@ def test_asf_limits_that_run_high_to_low_are_read_the_right_way_round_with_a_war
     sk, warns = parse_asf(text[:k] + "(70.0 -70.0)" + text[k + len(old):], "x.asf")
     line = text[:k].count("\n") + 1
     assert any(f"x.asf:{line}:" in str(w) and "lfemur ry" in str(w) for w in warns), (line, warns)
+
+
+@pytest.mark.parametrize("asf_there", [True, False])
+def test_a_failed_amc_write_leaves_the_asf_beside_it_as_it_was(tmp_path, monkeypatch, asf_there):
+    """A pair write whose AMC fails (a full disk) puts back the ASF it replaced, or takes away
+    the one it made: the old AMC loaded silently on the new skeleton (07_01 on 09.asf)."""
+    import shutil
+    from mocapviewer.io import loader
+    out_amc = tmp_path / "out.amc"
+    if asf_there:
+        shutil.copy(ASSETS / "07.asf", tmp_path / "out.asf")
+        shutil.copy(ASSETS / "07_01.amc", out_amc)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    m = mv.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(loader, "write_amc", full)
+    with pytest.raises(OSError):
+        loader.write_asf_amc(m.skeleton, m.channels, str(out_amc), overwrite=True)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..core.motion import DEFAULT_FPS, Motion
 from .amc import read_amc, write_amc
 from .asf import holds_skeleton, read_asf, write_asf
-from .atomic import OverwriteError, check_writable
+from .atomic import OverwriteError, atomic_write_bytes, check_writable
 
 
 class PairError(ValueError):
@@ -106,7 +106,7 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
     was written from (units set by hand, another subject's skeleton).  A PATH.asf that holds
     another skeleton (which other AMCs beside it may use) is not replaced unless ``overwrite``.
     Both files are checked before either is written (``check_writable``), the ASF written first
-    and taken away again if the AMC then fails.  Beside a symbolic link, the folder is the one
+    and taken away again, or put back as it was, if the AMC then fails.  Beside a symbolic link, the folder is the one
     it points into (where the AMC's text goes).  Returns (that ASF, whether it was written)."""
     base = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
     found = subject_asf(str(base))
@@ -120,15 +120,16 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
         raise OverwriteError(f"{asf_out}: exists and holds another skeleton, which the AMCs beside it may "
                              "use: not replaced (give the AMC another name, or ask to overwrite)")
     new = not os.path.lexists(asf_out)
+    old = None if new else Path(asf_out).read_bytes()  # (an ASF is small: kept to be put back)
     write_asf(skel, asf_out, protect=protect, overwrite_source=overwrite)
     try:
         write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
     except BaseException:
-        if new:  # no skeleton left behind for an AMC that is not there
-            try:
-                os.unlink(asf_out)
-            except OSError:
-                pass
+        # no new skeleton left beside an AMC that is not new (it would load on it silently)
+        try:
+            os.unlink(asf_out) if new else atomic_write_bytes(asf_out, old)
+        except OSError:
+            pass
         raise
     return asf_out, True
 
