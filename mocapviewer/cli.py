@@ -151,6 +151,11 @@ def cmd_convert(a) -> int:
     m = _load(files, a.fps)
     out = out_path.lower()
     protect, asked = tuple(files), a.overwrite
+    if not asked and os.path.lexists(out_path) and out.endswith((".amc", ".bvh")):
+        from .io.atomic import check_writable
+        check_writable(out_path, protect=protect)  # (a source, a read-only file: said so first)
+        # a file of that name is most often another take (07_01.bvh converted back to 07_01.amc)
+        raise CliError(f"{out_path}: exists: not replaced (give --overwrite to replace it)")
     if out.endswith(".bvh"):
         write_bvh(m, out_path, protect=protect, overwrite_source=asked)
         print(f"wrote {out_path}")
@@ -320,7 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("convert", help="write AMC or BVH")
     s.add_argument("files", nargs="+", metavar="MOTION... OUT")
     s.add_argument("--overwrite", action="store_true",
-                   help="replace OUT (and OUT.asf) even where it is a source, read-only or another skeleton")
+                   help="replace OUT where it exists (and OUT.asf), even a source, read-only or another skeleton")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_convert)
     s = sub.add_parser("footplants", help="heel and toe plant intervals")

@@ -141,7 +141,7 @@ def test_convert_keeps_an_asf_that_holds_another_skeleton(tmp_path):
     rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))
     assert rc == 0, err
     mine = (tmp_path / "mine.asf").stat().st_mtime_ns
-    rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"))  # the same skeleton again
+    rc, msg, err = cli("convert", A07, M0701, str(tmp_path / "mine.amc"), "--overwrite")  # the same skeleton again
     assert rc == 0 and "already there" in msg and (tmp_path / "mine.asf").stat().st_mtime_ns == mine, err
     rc, msg, err = cli("convert", A07, M0701, str(out), "--overwrite")
     assert rc == 0 and out.exists() and other.read_bytes() != (DATA / "16.asf").read_bytes(), err
@@ -340,3 +340,21 @@ def test_every_subcommand_reading_a_motion_takes_its_frame_rate(tmp_path):
     assert rc == 0 and "60 fps" in err  # the AMC written says it is not at 120
     rc, _, err = cli("footplants", A07, M0701, "--fps", "0")
     assert rc == 2 and "--fps" in err
+
+
+def test_convert_never_replaces_an_existing_out_unless_asked(tmp_path):
+    """An OUT that exists is another file (07_01.bvh converted back to 07_01.amc replaced the
+    capture it came from): refused in one line naming --overwrite, which replaces it."""
+    import shutil
+    shutil.copy(ASSETS / "07.asf", tmp_path / "07.asf")
+    shutil.copy(M0701, tmp_path / "07_01.amc")
+    rc, _, err = cli("convert", str(tmp_path / "07.asf"), str(tmp_path / "07_01.amc"), str(tmp_path / "07_01.bvh"))
+    assert rc == 0, err
+    (tmp_path / "other.bvh").write_text("precious")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for out in ("07_01.amc", "other.bvh"):
+        rc, _, err = cli("convert", str(tmp_path / "07_01.bvh"), str(tmp_path / out))
+        assert rc == 2 and err.count("\n") == 1 and "exists" in err and "--overwrite" in err, err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    rc, _, err = cli("convert", str(tmp_path / "07_01.bvh"), str(tmp_path / "other.bvh"), "--overwrite")
+    assert rc == 0 and (tmp_path / "other.bvh").read_bytes() != b"precious", err
