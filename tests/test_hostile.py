@@ -86,22 +86,31 @@ def test_every_reader_counts_lines_the_same(tmp_path, nl):
 @pytest.mark.parametrize("nl", [b"\n", b"\r\n", b"\r"], ids=["LF", "CRLF", "CR"])
 def test_a_bvh_that_ends_inside_its_last_row_drops_it(tmp_path, nl):
     """A last row with all its values but no line end after it may have its last number cut
-    ("0.18" of "0.1871"): dropped, with a warning naming its line; ended, it is kept."""
+    ("0.18" of "0.1871"): dropped, with a warning naming its line, where ``Frames:`` counts more
+    rows (the file was cut); ended, it is kept.  Where ``Frames:`` counts it, it is the last
+    row of a file a writer ended with no line end: kept, with a warning (it lost that frame)."""
     text = format_bvh(mv.load(A07, M0701)).encode()
     rows = text.rstrip(b"\n").split(b"\n")
+    whole = b"\n".join(rows).replace(b"\n", nl)
+    b = read_bvh(write(tmp_path, "unended.bvh", whole))
+    assert b.data.shape[0] == 316 and np.array_equal(b.data, read_bvh(write(tmp_path, "e.bvh", whole + nl)).data)
+    assert any("no line end after the last row: kept" in str(w) and w.line == len(rows) for w in b.warnings)
+    rows = rows[:-10]  # the file cut inside the last number of a row, Frames: 316
     cut = b" ".join(rows[-1].split()[:-1] + [rows[-1].split()[-1][:3]])
     data = b"\n".join(rows[:-1] + [cut]).replace(b"\n", nl)
     b = read_bvh(write(tmp_path, "cut.bvh", data))
-    assert b.data.shape[0] == 315
+    assert b.data.shape[0] == 305
     assert any("no line end after it" in str(w) and w.line == len(rows) for w in b.warnings), b.warnings
-    assert read_bvh(write(tmp_path, "ended.bvh", data + nl)).data.shape[0] == 316
-    assert read_bvh(write(tmp_path, "blank.bvh", data + b" ")).data.shape[0] == 316  # a blank ends the number
+    assert read_bvh(write(tmp_path, "ended.bvh", data + nl)).data.shape[0] == 306
+    assert read_bvh(write(tmp_path, "blank.bvh", data + b" ")).data.shape[0] == 306  # a blank ends the number
     long = b"\n".join(rows[:-1] + [rows[-1] + b" 1 2"]).replace(b"\n", nl)  # too many values: an error still
     with pytest.raises(ParseError, match="expected .* values"):
         read_bvh(write(tmp_path, "long.bvh", long))
-    head = text[:text.index(b"Frames:")] + b"Frames: 1\nFrame Time: 0.0083333\n"
+    head = text[:text.index(b"Frames:")] + b"Frames: 2\nFrame Time: 0.0083333\n"
     with pytest.raises(ParseError, match="ends inside its only row"):  # nothing complete: an error
         read_bvh(write(tmp_path, "one.bvh", (head + cut).replace(b"\n", nl)))
+    head = head.replace(b"Frames: 2", b"Frames: 1")  # ... unless Frames: counts it
+    assert read_bvh(write(tmp_path, "one_counted.bvh", (head + cut).replace(b"\n", nl))).data.shape[0] == 1
     assert read_bvh(write(tmp_path, "one_ended.bvh", (head + cut + b"\n").replace(b"\n", nl))).data.shape[0] == 1
 
 

@@ -455,17 +455,27 @@ def _without_unended_row(path: str, data: bytes, h: _Head, width: int, warnings:
     """``data`` without a last row of ``width`` values that has no line end (nor a blank) after
     it: a file that ends inside a row may have its last number cut short ("0.18" of "0.1871"),
     which would read as a number (dropped with a warning; a shorter row is said as cut below, a
-    longer one is an error).  The only row so cut is an error: nothing complete is left."""
+    longer one is an error) -- unless ``Frames:`` counts that row (kept, with a warning: many
+    writers end the file with no line end).  The only row so cut is an error: nothing complete is left."""
     nl = unended_start(data)
     if nl is None or nl < h.start or len(data[nl:].split()) != width:
         return data
     no = h.first_line + data.count(b"\n", h.start, nl)
+    if _rows_before(data, h.start, nl) + 1 == h.frames:  # Frames: counts it: a writer that ends with no line end
+        warnings.append(ParseWarning(path, no, "no line end after the last row: kept, as Frames: counts it "
+                                               "(were the file cut there, its last number would be short)"))
+        return data
     if not data[h.start:nl].strip():
         raise ParseError(path, no, "the file ends inside its only row, with no line end after it: its last "
                                    "number may be short (end the file with a line end if it is whole)")
     warnings.append(ParseWarning(path, no, "last frame cut: the file ends inside this row, with no line "
                                            "end after it (its last number may be short), dropped"))
     return data[:nl]
+
+
+def _rows_before(data: bytes, start: int, nl: int) -> int:
+    """The rows (lines that are not blank) of ``data[start:nl]``."""
+    return sum(1 for line in data[start:nl].split(b"\n") if line.strip())
 
 
 def _value(path: str, no: int, r: int, tok: bytes) -> float:
