@@ -614,3 +614,20 @@ def test_a_played_motion_is_drawn_from_its_whole_clip(walk):
     ref = MotionArrays(walk)
     for x, y in zip(ref.at(200), a.at(200)):
         np.testing.assert_allclose(x, y, atol=1e-6)
+
+
+def test_a_curve_window_scrubs_to_where_the_drag_is_let_go():
+    """A press in the plot scrubs while held and to where it is let go, also when the
+    pointer's last move and the release come in one frame (the drag ended 50 frames short at
+    5 fps); a press outside the plot that comes into it does not scrub."""
+    from mocapviewer.app.ui_curves import CurveWindow, scrub_frame
+    cw = CurveWindow(1)
+    frames = [scrub_frame(cw, True, True, True, 100.2, 316),   # pressed at frame 100
+              scrub_frame(cw, True, False, True, 250.0, 316),  # dragged
+              scrub_frame(cw, True, False, False, 300.0, 316),  # moved and let go in one frame
+              scrub_frame(cw, True, False, False, 310.0, 316)]  # the pointer over it afterwards
+    assert frames == [100, 250, 300, None]
+    other = CurveWindow(2)  # pressed elsewhere (a slider), dragged over the plot
+    assert [scrub_frame(other, True, False, True, 50.0, 316), scrub_frame(other, True, False, False, 60.0, 316)] \
+        == [None, None]
+    assert scrub_frame(CurveWindow(3), True, True, True, 999.0, 316) == 315  # kept within the motion

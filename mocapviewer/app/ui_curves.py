@@ -32,6 +32,7 @@ class CurveWindow:
     normalize: bool = False  # each curve drawn over -1..1 (its own range): curves far apart read together
     gone: str | None = None  # the motion it was pinned to, closed (pinned again if it comes back)
     wanted: tuple | None = None  # (joint, dofs) chosen, while a motion without that joint is shown
+    scrubbing: bool = False  # the left button went down in the plot and is held (or let go this frame)
 
     @property
     def title(self) -> str:
@@ -210,13 +211,24 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
         cw.plot_rect = (pp.x, pp.y, ps.x, ps.y)
         hover = implot.is_plot_hovered()
         mx = implot.get_plot_mouse_pos(implot.ImAxis_.x1, implot.ImAxis_.y1).x
-        # click or drag with the left button scrubs the clock
-        if hover and imgui.is_mouse_down(0):
-            app.scrub_to(name, int(round(min(max(mx, 0), n - 1))))
+        to = scrub_frame(cw, hover, imgui.is_mouse_clicked(0), imgui.is_mouse_down(0), mx, n)
+        if to is not None:
+            app.scrub_to(name, to)
         implot.end_plot()
         implot.pop_style_var()
         f = int(round(min(max(mx, 0), n - 1))) if hover else frame
         imgui.text_disabled(readout(entry, cw.joint, shown, f, app.world_scale(entry), hover))
+
+
+def scrub_frame(cw: CurveWindow, hover: bool, clicked: bool, down: bool, mx: float, n: int) -> int | None:
+    """The frame a left click or drag in the plot scrubs to (None: none), to where it is let go
+    too: the pointer's last move and the release can come in one frame (the drag ended short of
+    it, by 50 frames at 5 fps).  A press outside the plot that comes into it does not scrub."""
+    if hover and clicked:
+        cw.scrubbing = True
+    to = int(round(min(max(mx, 0), n - 1))) if cw.scrubbing else None
+    cw.scrubbing = cw.scrubbing and down
+    return to
 
 
 def normalized(entry, idx: int, factor: float) -> tuple[np.ndarray, np.ndarray | None]:
