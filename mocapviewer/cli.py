@@ -310,37 +310,68 @@ class _Parser(argparse.ArgumentParser):
 FPS_HELP = "the motion's frame rate (an AMC states none: readers take 120)"
 
 
+def _not_a_subcommand(word: str) -> None:
+    """A first word that is no file and reads as a mistyped subcommand (``inf``) is said so
+    (it was taken as a file: "expected .asf, .amc, .bvh or .mvproj files")."""
+    import difflib
+    if os.path.lexists(word) or "." in os.path.basename(word) or os.sep in word or word.startswith("-"):
+        return
+    near = difflib.get_close_matches(word, SUBCOMMANDS, n=1, cutoff=0.6)
+    hint = f" (did you mean {near[0]!r}?)" if near else f" (the commands: {', '.join(SUBCOMMANDS)}; or files to view)"
+    raise CliError(f"unknown command {word!r}{hint}")
+
+
+MOTION_ARG = "MOTION: ASF AMC, an AMC beside its ASF (NAME.asf, SUBJECT.asf), or FILE.bvh"
+
+
+def _motion_parser(sub, name: str, usage: str, help: str) -> argparse.ArgumentParser:
+    """A subcommand reading one motion (one or two files: ``MOTION``)."""
+    s = sub.add_parser(name, help=help, usage=f"mocapviewer {name} {usage}", description=f"{help}. {MOTION_ARG}.")
+    s.add_argument("motion", nargs="+", metavar="FILE", help="the motion's file(s): ASF AMC, AMC, or BVH")
+    return s
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
-    s = sub.add_parser("info", help="summary of a motion")
-    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--json", action="store_true")
+    s = _motion_parser(sub, "info", "MOTION [--json] [--fps F]", "summary of a motion")
+    s.add_argument("--json", action="store_true", help="print JSON")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_info)
-    s = sub.add_parser("positions", help="joint positions of one frame")
-    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--frame", type=_whole, required=True)
-    s.add_argument("--metres", action="store_true"); s.add_argument("--json", action="store_true")
+    s = _motion_parser(sub, "positions", "MOTION --frame N [--metres] [--json] [--fps F]",
+                       "joint positions of one frame (ASF bones at their end points, BVH joints at their own)")
+    s.add_argument("--frame", type=_whole, required=True, help="the frame, 0-based")
+    s.add_argument("--metres", action="store_true", help="in metres (default: the file's units)")
+    s.add_argument("--json", action="store_true", help="print JSON")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_positions)
-    s = sub.add_parser("convert", help="write AMC or BVH")
-    s.add_argument("files", nargs="+", metavar="MOTION... OUT")
+    s = sub.add_parser("convert", help="write AMC or BVH", usage="mocapviewer convert MOTION OUT.amc|OUT.bvh "
+                       "[--overwrite] [--fps F]", description=f"Write a motion as AMC (OUT.asf beside it where "
+                       f"needed) or BVH. {MOTION_ARG}.")
+    s.add_argument("files", nargs="+", metavar="FILE", help="the motion's file(s), then OUT.amc or OUT.bvh")
     s.add_argument("--overwrite", action="store_true",
                    help="replace OUT where it exists (and OUT.asf), even a source, read-only or another skeleton")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_convert)
-    s = sub.add_parser("footplants", help="heel and toe plant intervals")
-    s.add_argument("motion", nargs="+", metavar="MOTION")
-    s.add_argument("--method", default="auto", choices=("threshold", "knee", "auto"))
-    s.add_argument("--json", action="store_true"); s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
+    s = _motion_parser(sub, "footplants", "MOTION [--method threshold|knee|auto] [--json] [--fps F]",
+                       "heel and toe plant intervals, gait events, contact points (docs/footplants.md)")
+    s.add_argument("--method", default="auto", choices=("threshold", "knee", "auto"),
+                   help="threshold: heights and speeds; knee: the knee curves too; auto (default): threshold")
+    s.add_argument("--json", action="store_true", help="print JSON (events, contact, disagreements)")
+    s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_footplants)
-    s = sub.add_parser("period", help="period of a cyclic motion")
-    s.add_argument("motion", nargs="+", metavar="MOTION"); s.add_argument("--joint"); s.add_argument("--dof")
-    s.add_argument("--method", choices=("fft", "autocorr")); s.add_argument("--json", action="store_true")
+    s = _motion_parser(sub, "period", "MOTION [--joint J --dof D] [--method fft|autocorr] [--json] [--fps F]",
+                       "period of a cyclic motion")
+    s.add_argument("--joint", help="one joint's curve, with --dof (default: every DOF's, pooled)")
+    s.add_argument("--dof", help="its DOF (rx, ry, rz, tx, ...)")
+    s.add_argument("--method", choices=("fft", "autocorr"), help="default: autocorr")
+    s.add_argument("--json", action="store_true", help="print JSON")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_period)
     s = sub.add_parser("run", help="run a console script headless")
-    s.add_argument("script"); s.add_argument("--json", action="store_true")
-    s.add_argument("--keep-going", action="store_true")
+    s.add_argument("script", help="the script, or - for standard input")
+    s.add_argument("--json", action="store_true", help="one JSON answer per command")
+    s.add_argument("--keep-going", action="store_true", help="run the lines after a failed one too (exit 2 at the end)")
     s.set_defaults(fn=cmd_run)
     s = sub.add_parser("send", help="send a command to a running viewer")
     s.add_argument("command", nargs="+")
@@ -370,9 +401,18 @@ def main(argv: list[str] | None = None) -> int:
             rc = a.fn(a)
             sys.stdout.flush()  # here, where a reader gone away is caught (not at the exit)
             return rc
-        if argv and argv[0] in ("-h", "--help"):
+        if argv and argv[0] in ("-h", "--help", "help"):
             print(__doc__)
             return 0
+        if argv and argv[0] in ("-V", "--version"):
+            from importlib.metadata import PackageNotFoundError, version
+            try:
+                print(f"mocapviewer {version('mocapviewer')}")
+            except PackageNotFoundError:
+                print("mocapviewer (not installed)")
+            return 0
+        if argv:
+            _not_a_subcommand(argv[0])
         from .io.loader import start_commands
         # the bundled samples spread side by side (07_01 and 07_02 start on one spot)
         commands = start_commands(argv) if argv else [["load", a, m] for a, m in default_pairs()] + [["arrange"]]

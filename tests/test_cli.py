@@ -358,3 +358,19 @@ def test_convert_never_replaces_an_existing_out_unless_asked(tmp_path):
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
     rc, _, err = cli("convert", str(tmp_path / "07_01.bvh"), str(tmp_path / "other.bvh"), "--overwrite")
     assert rc == 0 and (tmp_path / "other.bvh").read_bytes() != b"precious", err
+
+
+def test_a_mistyped_subcommand_is_said_so_and_usage_lines_say_one_motion():
+    """``inf FILE`` was taken as a file to view ("expected .asf, .amc, .bvh or .mvproj
+    files"): an unknown command, with the nearest; ``help`` and ``--version`` answer; the
+    usage lines promised several motions (``MOTION [MOTION ...]``), where one is read."""
+    rc, _, err = cli("inf", M0701)
+    assert rc == 2 and err == "error: unknown command 'inf' (did you mean 'info'?)\n", err
+    rc, out, _ = cli("help")
+    assert rc == 0 and "mocapviewer info MOTION" in out
+    rc, out, _ = cli("--version")
+    assert rc == 0 and out.startswith("mocapviewer ")
+    for sub in ("info", "positions", "footplants", "period", "convert"):
+        rc, out, _ = cli(sub, "--help")
+        first = out.splitlines()[0]
+        assert rc == 0 and first.startswith(f"usage: mocapviewer {sub} MOTION ") and "[MOTION" not in out, out
