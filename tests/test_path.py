@@ -244,7 +244,10 @@ def test_commands_undo_units_and_errors():
     assert ok("auto_footskate off")["ok"] and ctx.store.settings["auto_footskate"] is False
     assert not ok("auto_footskate maybe")["ok"]
     assert "footskate" in ok(f"move_control_point 07_01.amc 2 {x + 0.5} {z}")["result"]  # the layer's own switch
+    assert ok("path_cleanup 07_01.amc")["text"].endswith("clean-up after the path edit on")  # said, as its siblings
     assert ok("path_cleanup 07_01.amc off")["ok"]
+    assert ok("path_cleanup 07_01.amc")["text"].endswith("clean-up after the path edit off")
+    assert not ok("path_cleanup 07_01.amc maybe")["ok"]
     assert "footskate" not in ok(f"move_control_point 07_01.amc 2 {x + 0.6} {z}")["result"]
     assert ok("root_path 07_01.amc")["ok"]  # a new fit keeps the layer's switch
     assert "footskate" not in ok(f"move_control_point 07_01.amc 2 {x + 0.6} {z}")["result"]

@@ -242,7 +242,7 @@ def cmd_blend_motion(ctx, args):
 
 @command("save_averaged", "save_averaged ID PATH",
          "Write an averaged motion to a text file (format: docs/blending.md).",
-         "save_averaged drunk styles/drunk.avg", complete=("averaged", "file"))
+         "save_averaged drunk drunk.avg", complete=("averaged", "file"))
 def cmd_save_averaged(ctx, args):
     if len(args) != 2:
         raise CommandError("expected ID PATH")
@@ -280,7 +280,7 @@ def _read_averaged(path: str):
 
 @command("load_averaged", "load_averaged PATH [as NAME]",
          "Read an averaged motion written by save_averaged; prints its id.",
-         "load_averaged styles/drunk.avg", mutates=True, complete=("file",))
+         "load_averaged drunk.avg", mutates=True, complete=("file",))
 def cmd_load_averaged(ctx, args):
     args, name = split_as(args)
     if len(args) != 1:

@@ -261,13 +261,15 @@ def cmd_reset_path(ctx, args):
     return Reply({"removed": i}, f"{e.name}: path edit removed")
 
 
-@command("path_cleanup", "path_cleanup MOTION on|off",
-         "Whether the motion's path edit runs the footskate clean-up on its result.",
+@command("path_cleanup", "path_cleanup MOTION [on|off]",
+         "Whether the motion's path edit runs the footskate clean-up on its result (without on|off: says it).",
          "path_cleanup 07_01.amc off", mutates=True, complete=("motion",))
 def cmd_path_cleanup(ctx, args):
-    if len(args) != 2 or args[1] not in ("on", "off"):
-        raise CommandError("expected MOTION on|off")
+    if len(args) not in (1, 2) or args[1:] not in ([], ["on"], ["off"]):
+        raise CommandError("expected MOTION [on|off]")
     e, _, layer = edited_path_layer(ctx, args[0])
+    if len(args) == 1:
+        return f"{e.name}: clean-up after the path edit {'on' if layer.params.cleanup else 'off'}"
     _set_path(ctx, e, replace(layer.params, cleanup=args[1] == "on"))
     return f"{e.name}: clean-up after the path edit {args[1]}"
 

@@ -46,7 +46,8 @@ def check_writable(path, *, protect: tuple = (), overwrite_source: bool = False)
     target = resolved(path)
     if not overwrite_source and is_protected(path, protect):
         raise OverwriteError(f"{path}: refusing to overwrite the source file it was loaded from "
-                             "(save under another name, or ask to overwrite the source)")
+                             "(save under another name, or ask to overwrite the source: the word overwrite in the "
+                             "console, --overwrite on the command line)")
     if not overwrite_source and is_read_only(target):
         raise OverwriteError(f"{path}: refusing to replace a read-only file "
                              "(save under another name, or make it writable)")
