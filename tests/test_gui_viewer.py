@@ -349,6 +349,23 @@ def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
         # a typed command changes the store; a bad one is red and changes nothing
         type_command(ctx, "frame 42", app)
         assert app.frame_of("07_02.amc") == 42
+        # the pointer moved over the scene after a command: its keys act there (Space played
+        # nothing, F typed an "f" into the console's line) ...
+        ctx.mouse_move_to_pos((app.view_rect[0] + 60, app.view_rect[1] + 60))
+        ctx.yield_(2)
+        ctx.key_press(imgui.Key.space)
+        ctx.yield_(2)
+        assert store.transport["playing"] and app.console.input == "", app.console.input
+        ctx.key_press(imgui.Key.space)
+        ctx.yield_(1)
+        # ... but a line being typed keeps them, wherever the pointer goes
+        ctx.item_click("//Console/##console_input")
+        ctx.key_chars("fra")
+        ctx.mouse_move_to_pos((app.view_rect[0] + 90, app.view_rect[1] + 70))
+        ctx.key_chars("me 41")
+        ctx.key_press(imgui.Key.enter)
+        ctx.yield_(2)
+        assert app.frame_of("07_02.amc") == 41 and not store.transport["playing"]
         type_command(ctx, "offset 07_01.amc 1.5 -0.5", app)
         assert store.motions["07_01.amc"].display["offset"] == [1.5, 0.0, -0.5]
         before = list(store.motions)

@@ -275,6 +275,10 @@ def _draw_console(app) -> None:
     io.config_input_text_enter_keep_active = True  # Enter keeps the console's line active (only this field's)
     entered, text = imgui.input_text("##console_input", st.input, flags, callback)
     io.config_input_text_enter_keep_active = False
+    if imgui.is_item_active() and not text and (io.mouse_delta.x or io.mouse_delta.y) and not io.want_capture_mouse:
+        # an empty line lets go of the keys when the pointer moves over the scene: its keys
+        # (Space, F, ctrl+Z) act there, not in the line (a line being typed keeps them)
+        imgui.internal.clear_active_id()
     st.input = text
     if entered:
         line = text.strip()
