@@ -357,3 +357,15 @@ def test_plants_that_could_not_be_detected_are_said_so_by_the_console_as_by_the_
     r = run_line(ctx, "print_footplants nolegs.bvh")
     from mocapviewer.app import panel_footplants as pf
     assert r["ok"] and r["result"]["source"] == "not detected" == pf.plant_source(ctx.store.get("nolegs.bvh"))
+
+
+def test_frame_without_a_number_says_the_selected_motion_s_frame():
+    """``frame`` alone said "expected N [MOTION]": it says where the clock is, on the selected motion."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    ctx = Context(MotionStore())
+    assert not run_line(ctx, "frame")["ok"]  # nothing loaded
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    assert run_line(ctx, "frame 120")["ok"]
+    r = run_line(ctx, "frame")
+    assert r["ok"] and r["result"]["frame"] == 120 and r["text"] == "07_01.amc: frame 120 of 0..315 (1.000 s)", r

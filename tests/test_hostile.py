@@ -392,14 +392,14 @@ def test_load_averaged_never_quotes_the_file(ctx, tmp_path):
 def test_errors_are_one_line_and_send_prints_one(ctx, tmp_path, monkeypatch, capsys):
     """The usage comes on its own line in answers and scripts; ``send`` prints one line."""
     first = one_line_error(run_line(ctx, "frame x"))
-    assert "expected a whole number" in first and run_line(ctx, "frame x")["error"].endswith("usage: frame N [MOTION]")
+    assert "expected a whole number" in first and run_line(ctx, "frame x")["error"].endswith("usage: frame [N [MOTION]]")
     from mocapviewer.remote import RemoteServer
     monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
     srv = RemoteServer(lambda line, cwd=None: run_line(ctx, line), threaded=True)
     try:
         assert cli.main(["send", "frame", "x"]) == 2
         err = capsys.readouterr().err
-        assert err.count("\n") == 1 and err.startswith("error: ") and "(usage: frame N [MOTION])" in err
+        assert err.count("\n") == 1 and err.startswith("error: ") and "(usage: frame [N [MOTION]])" in err
     finally:
         srv.close()
 

@@ -307,15 +307,19 @@ def cmd_help(ctx, args):
     return Reply({"name": c.name, "usage": c.usage, "help": c.help, "example": c.example}, text)
 
 
-@command("frame", "frame N [MOTION]", "Go to frame N (0-based) of the selected motion (or of MOTION).", "frame 120",
-         complete=("", "motion"))
+@command("frame", "frame [N [MOTION]]", "Go to frame N (0-based) of the selected motion (or of MOTION); "
+         "without N, say the selected motion's frame.", "frame 120", complete=("", "motion"))
 def cmd_frame(ctx, args):
-    if len(args) not in (1, 2):
-        raise CommandError("expected N [MOTION]")
+    if len(args) > 2:
+        raise CommandError("expected [N [MOTION]]")
     name = args[1] if len(args) == 2 else ctx.store.selected
     if name is None:
         raise CommandError("no motion is loaded")
     e = ctx.entry(name)
+    if not args:
+        f, t = ctx.store.frame_of(name), ctx.store.transport["time"]
+        return Reply({"frame": f, "time": t, "motion": name},
+                     f"{name}: frame {f} of 0..{e.motion.n_frames - 1} ({t:.3f} s)")
     f = to_frame(e, args[0])
     ctx.store.transport["time"] = f / e.motion.fps
     ctx.store.notify("time", name)
