@@ -369,3 +369,15 @@ def test_frame_without_a_number_says_the_selected_motion_s_frame():
     assert run_line(ctx, "frame 120")["ok"]
     r = run_line(ctx, "frame")
     assert r["ok"] and r["result"]["frame"] == 120 and r["text"] == "07_01.amc: frame 120 of 0..315 (1.000 s)", r
+
+
+def test_the_thesis_spelling_left_stance_is_the_stances_command():
+    """The thesis writes ``left_stance 137_16.amc 378 517 623`` (section 4.1): refused as unknown."""
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")["ok"]
+    for side, frames in (("left", "378 517 623"), ("right", "446 570 680")):
+        r = run_line(ctx, f"{side}_stance 137_16.amc {frames}")
+        assert r["ok"], r
+    assert ctx.store.get("137_16.amc").stances == ((378, 517, 623), (446, 570, 680))

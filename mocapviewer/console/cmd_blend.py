@@ -110,7 +110,7 @@ for _side in ("left", "right"):
     command(f"{_side}_stances", f"{_side}_stances MOTION f1 f2 ...",
             f"First frames of the {_side} stances (foot strikes): creates or updates MOTION's averaged motion "
             f"and prints its id.", f"{_side}_stances 137_16.amc 376 512 621", mutates=True,
-            complete=("motion",))(_stances(_side))
+            aliases=(f"{_side}_stance",), complete=("motion",))(_stances(_side))  # (the thesis' spelling)
 
 
 @command("average_motion", "average_motion MOTION [as NAME]",
