@@ -5,7 +5,7 @@
     mocapviewer info MOTION [--json]             MOTION: ASF AMC, an AMC beside its ASF (NAME.asf, SUBJECT.asf), or FILE.bvh
     mocapviewer positions MOTION --frame N [--metres] --json
     mocapviewer convert MOTION OUT.(amc|bvh) [--overwrite]  (OUT.amc: OUT.asf beside it where needed)
-    mocapviewer footplants MOTION [--method threshold|knee|auto] [--json]
+    mocapviewer footplants MOTION [--method threshold|knee|auto] [--json] [--height M ...]
     mocapviewer period MOTION [--joint J --dof D] [--method fft|autocorr] [--json]
     mocapviewer run SCRIPT|- [--json] [--keep-going]
     mocapviewer send "COMMAND ..."
@@ -199,7 +199,8 @@ NAME = object()  # stands for the loaded motion's name in _one_command's argumen
 
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
-    r = _one_command(a.motion, [["detect_footplants", NAME, a.method], ["print_footplants", NAME]], a.fps)
+    pairs = [w for k in THRESHOLDS if getattr(a, k) is not None for w in (k, repr(getattr(a, k)))]
+    r = _one_command(a.motion, [["detect_footplants", NAME, a.method, *pairs], ["print_footplants", NAME]], a.fps)
     print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
 
@@ -308,6 +309,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 FPS_HELP = "the motion's frame rate (an AMC states none: readers take 120)"
+# the detector's thresholds a user may set (analysis.footplants.TUNABLE; defaults in docs/footplants.md),
+# named here without importing it: the dispatch imports no numpy
+THRESHOLDS = {"height": "toe: highest above its contact level, m (0.035)", "speed": "toe: fastest, m/s (0.40)",
+              "heel_height": "heel: highest, m (0.015)", "heel_speed": "heel: fastest, m/s (0.50)",
+              "window": "clean-up window, frames at 120 Hz (30)", "window_ratio": "share of it marked to fill a gap (0.30)"}
 
 
 def _not_a_subcommand(word: str) -> None:
@@ -353,12 +359,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replace OUT where it exists (and OUT.asf), even a source, read-only or another skeleton")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
     s.set_defaults(fn=cmd_convert)
-    s = _motion_parser(sub, "footplants", "MOTION [--method threshold|knee|auto] [--json] [--fps F]",
+    s = _motion_parser(sub, "footplants", "MOTION [--method threshold|knee|auto] [--json] [--fps F] [--height M ...]",
                        "heel and toe plant intervals, gait events, contact points (docs/footplants.md)")
     s.add_argument("--method", default="auto", choices=("threshold", "knee", "auto"),
                    help="threshold: heights and speeds; knee: the knee curves too; auto (default): threshold")
     s.add_argument("--json", action="store_true", help="print JSON (events, contact, disagreements)")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
+    for k, what in THRESHOLDS.items():
+        s.add_argument(f"--{k.replace('_', '-')}", dest=k, type=_number, default=None, help=what)
     s.set_defaults(fn=cmd_footplants)
     s = _motion_parser(sub, "period", "MOTION [--joint J --dof D] [--method fft|autocorr] [--json] [--fps F]",
                        "period of a cyclic motion")

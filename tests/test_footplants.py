@@ -1178,3 +1178,37 @@ def test_toe_off_reads_the_toes_end_between_the_readings(monkeypatch):
     # kept between the middle reading (of two, the earlier) and the latest
     assert fp._between_readings(3, [10, 20, 30]) == 20 and fp._between_readings(25, [10, 20, 30]) == 25
     assert fp._between_readings(40, [30, 10, 20]) == 30 and fp._between_readings(3, [20, 10]) == 10
+
+
+def test_the_detectors_thresholds_are_set_from_the_console_the_cli_and_kept_in_a_project(tmp_path):
+    """The thesis tunes the height, speed and window thresholds per take (section 4.1.1):
+    ``detect_footplants MOTION METHOD THRESHOLD VALUE ...`` detects with them (a lower and
+    slower toe threshold drops 07_01's clip-start toe plant), says them, keeps them in a project
+    and as one undo step; a detection without them is the defaults again; a wrong name or value
+    is one line; ``footplants --height M`` is the same from the shell."""
+    c = Context(MotionStore())
+    assert run_line(c, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    default = run_line(c, "print_footplants 07_01.amc")["result"]
+    r = run_line(c, "detect_footplants 07_01.amc threshold height 0.012 speed 0.2")
+    assert r["ok"] and r["text"].splitlines()[0].endswith("method threshold (height 0.012, speed 0.2)"), r
+    tuned = r["result"]
+    assert tuned["thresholds"] == {"height": 0.012, "speed": 0.2} and "height 0.012" in tuned["source"]
+    want = fp.detect_footplants(c.store.get("07_01.amc").source, "threshold", params=fp.params_of(
+        [("height", 0.012), ("speed", 0.2)]))
+    assert tuned["left_toe"] == want["left_toe"] != default["left_toe"], (tuned["left_toe"], default["left_toe"])
+    assert run_line(c, f"save_project {tmp_path / 'p.mvproj'}")["ok"]
+    c2 = Context(MotionStore())
+    assert run_line(c2, f"open_project {tmp_path / 'p.mvproj'}")["ok"]
+    assert run_line(c2, "print_footplants 07_01.amc")["result"]["left_toe"] == tuned["left_toe"]
+    assert run_line(c, "undo")["ok"] and run_line(c, "print_footplants 07_01.amc")["result"]["left_toe"] == default["left_toe"]
+    assert run_line(c, "redo")["ok"] and run_line(c, "detect_footplants 07_01.amc threshold")["ok"]
+    assert run_line(c, "print_footplants 07_01.amc")["result"]["left_toe"] == default["left_toe"]
+    for bad, said in (("heigth 0.01", "unknown detection threshold 'heigth'"), ("height 9", "height: expected a number in"),
+                      ("window 30.5", "whole number of frames"), ("height", "THRESHOLD VALUE pairs"),
+                      ("height x", "expected a number for height")):
+        r = run_line(c, f"detect_footplants 07_01.amc threshold {bad}")
+        assert not r["ok"] and said in r["error"] and r["error"].count("\n") == 1, (bad, r["error"])
+    out = subprocess.run([sys.executable, "-m", "mocapviewer", "footplants", str(ASSETS / "07.asf"),
+                          str(ASSETS / "07_01.amc"), "--height", "0.012", "--speed", "0.2", "--json"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and json.loads(out.stdout)["left_toe"] == tuned["left_toe"], out.stderr

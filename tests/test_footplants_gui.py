@@ -354,3 +354,38 @@ def test_gui_plants_the_clean_up_let_go_are_marked_on_their_lanes(xdisplay, user
     row = img[int(y0) + 1, xa:xb]  # the outline's top edge
     amber = (row[:, 0] > 200) & (row[:, 1] > 150) & (row[:, 1] < 220) & (row[:, 2] < 120)
     assert amber.mean() > 0.5, row[:5]
+
+
+def test_gui_the_panel_sets_the_detectors_thresholds(xdisplay, user_dirs):
+    """The Foot plants panel's thresholds: a value typed detects again with it (one undo
+    step, said in the panel's source line), re-detect keeps it, "defaults" takes it away."""
+    pytest.importorskip("imgui_bundle")
+    from imgui_bundle.immapp import testing
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def test(ctx):
+        store = app.store
+        app.set_panel_open(pf.TITLE, True, front=True)
+        ctx.yield_(4)
+        ctx.set_ref(pf.TITLE)
+        ctx.item_open("thresholds##fp")
+        ctx.yield_(2)
+        n0 = len(store.history())
+        ctx.item_input_value("thresholds##fp/height##fp", 0.012)
+        ctx.yield_(3)
+        e = store.get("07_01.amc")
+        seen["typed"] = (dict(e.plants.params), len(store.history()) - n0, pf.plant_source(e))
+        ctx.item_click("re-detect")
+        ctx.yield_(3)
+        seen["redetected"] = dict(store.get("07_01.amc").plants.params)
+        ctx.item_click("thresholds##fp/defaults##fp")
+        ctx.yield_(3)
+        seen["defaults"] = dict(store.get("07_01.amc").plants.params)
+
+    testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
+                run_speed=testing.TestRunSpeed.fast)
+    params, steps, source = seen["typed"]
+    assert params == {"height": 0.012} and steps == 1 and "height 0.012" in source, seen
+    assert seen["redetected"] == {"height": 0.012} and seen["defaults"] == {}, seen

@@ -140,6 +140,26 @@ class _Scaled:
 
 
 DEFAULT_PARAMS = Params()
+# the thresholds a user may set (the thesis' section 4.1.1 tunes the first four and the window):
+# name -> (lowest, highest) accepted, in Params' units (for a 1.70 m skeleton at 120 Hz)
+TUNABLE = {"height": (1e-4, 0.5), "speed": (1e-3, 5.0), "heel_height": (1e-4, 0.5), "heel_speed": (1e-3, 5.0),
+           "window": (3, 600), "window_ratio": (0.01, 1.0)}
+
+
+def params_of(pairs) -> Params:
+    """Params with the thresholds ``pairs`` ((name, value), ...) set; FootplantError naming
+    an unknown one or a value out of its range."""
+    out = {}
+    for name, value in pairs:
+        if name not in TUNABLE:
+            raise FootplantError(f"unknown detection threshold {name!r} (expected one of {', '.join(TUNABLE)})")
+        lo, hi = TUNABLE[name]
+        v = float(value)
+        if not lo <= v <= hi or (name == "window" and v != int(v)):
+            what = "a whole number of frames (at 120 Hz)" if name == "window" else "a number"
+            raise FootplantError(f"{name}: expected {what} in [{lo:g}, {hi:g}], found {value!r}")
+        out[name] = int(v) if name == "window" else v
+    return replace(DEFAULT_PARAMS, **out)
 
 
 # ------------------------------------------------------------------ geometry
@@ -1542,7 +1562,8 @@ def format_table(fp: dict, name: str = "", user_parts=()) -> str:
     are marked "(user)": set by the user, not detected)."""
     lines = []
     head = f"{name}: " if name else ""
-    lines.append(f"{head}{fp.get('frames', 0)} frames, method {fp.get('method', '?')}")
+    set_ = ", ".join(f"{k} {v:g}" for k, v in (fp.get("thresholds") or {}).items())
+    lines.append(f"{head}{fp.get('frames', 0)} frames, method {fp.get('method', '?')}" + (f" ({set_})" if set_ else ""))
     w = max(len(p) for p in FOOT_PARTS)
     for p in FOOT_PARTS:
         ivs = fp.get(p, [])

@@ -306,7 +306,7 @@ def _header(imgui, app, e) -> None:
         _ui["synced"] = (e.name, e.plants.method)
         _ui["method"] = METHOD_NAMES.index(e.plants.method)
     if imgui.button("re-detect"):
-        app.run(["detect_footplants", e.name, METHOD_NAMES[_ui["method"]]])
+        app.run(detect_argv(e, METHOD_NAMES[_ui["method"]], dict(e.plants.params)))
     plugins.same_line_if_fits(100, "method")
     imgui.set_next_item_width(100)
     _, _ui["method"] = imgui.combo("method", _ui["method"], METHOD_NAMES)
@@ -321,6 +321,41 @@ def _header(imgui, app, e) -> None:
     det = ev.detection(e) if e.plants.inherited is None else None
     if det and det["error"]:
         imgui.text_colored(imgui.ImVec4(1, .5, .3, 1), f"foot-plant detection failed: {det['error']}")
+    if e.plants.inherited is None and imgui.tree_node("thresholds##fp"):
+        _thresholds(imgui, app, e)
+        imgui.tree_pop()
+
+
+def detect_argv(e, method: str, thresholds: dict) -> list:
+    """The ``detect_footplants`` command of a method and the thresholds set (by name)."""
+    return ["detect_footplants", e.name, method, *[w for k, v in thresholds.items() for w in (k, repr(v))]]
+
+
+def _thresholds(imgui, app, e) -> None:
+    """The detector's thresholds (the thesis tunes them per take): one field each, at the
+    motion's value; a value typed detects again with it (one undo step), "defaults" with none."""
+    now = dict(e.plants.params)
+    for i, k in enumerate(fpm.TUNABLE):
+        v = now.get(k, getattr(fpm.DEFAULT_PARAMS, k))
+        if i % 2:  # two a row where the column is wide enough
+            plugins.same_line_if_fits(80, k)
+        imgui.set_next_item_width(80)
+        if k == "window":
+            _, new = imgui.input_int(f"{k}##fp", int(v), 0, 0)
+        else:
+            _, new = imgui.input_float(f"{k}##fp", float(v), 0.0, 0.0, "%.4g")
+        imgui.set_item_tooltip(THRESHOLD_HELP[k])
+        new = new if k == "window" else float(f"{new:.6g}")  # (the field's float32 digits)
+        if imgui.is_item_deactivated_after_edit() and new != v:
+            app.run(detect_argv(e, e.plants.method, {**now, k: new}))
+    if now and imgui.button("defaults##fp"):
+        app.run(detect_argv(e, e.plants.method, {}))
+
+
+THRESHOLD_HELP = {"height": "toe: highest above its contact level (m, for a 1.70 m skeleton)",
+                  "speed": "toe: fastest a planted ball moves (m/s)", "heel_height": "heel: highest above its level (m)",
+                  "heel_speed": "heel: fastest (m/s)", "window": "clean-up window (frames at 120 Hz)",
+                  "window_ratio": "share of the window marked that fills a gap in it"}
 
 
 

@@ -16,7 +16,7 @@ from ..core.bodyparts import FOOT_PARTS, LANE_OF, PLANT_PARTS
 from ..core.intervals import map_back
 from ..io.errors import quote
 from ..store import evaluate as ev
-from .registry import CommandError, Reply, command, failed, to_frame
+from .registry import CommandError, Reply, command, failed, to_float, to_frame
 
 METHODS = fpm.METHODS
 
@@ -30,7 +30,8 @@ def plants_source(entry) -> str:
     if det["error"]:
         return "not detected"
     used, asked = det["method"], n.method
-    return f"detected ({asked}: {used})" if asked != used else f"detected ({used})"  # (auto says what it chose)
+    how = f"{asked}: {used}" if asked != used else used  # (auto says what it chose)
+    return f"detected ({how}; " + ", ".join(f"{k} {v:g}" for k, v in n.params) + ")" if n.params else f"detected ({how})"
 
 
 def result_of(entry) -> dict:
@@ -45,6 +46,7 @@ def result_of(entry) -> dict:
     out["method"] = det["method"] if det else "inherited"
     out["source"] = plants_source(entry)
     out["user"] = [p for p, _ in entry.plants.overrides]
+    out["thresholds"] = dict(entry.plants.params) if det else {}  # the ones the user set
     m = entry.motion
     out["frames"] = int(m.n_frames)
     out["events"] = gait.gait_events(out, m.n_frames)
@@ -80,24 +82,36 @@ def _table(e) -> Reply:
     return Reply(r, text)
 
 
-@command("detect_footplants", "detect_footplants MOTION [threshold|knee|auto]",
-         "Detect heel and toe plant intervals (user overrides still win).", "detect_footplants 07_01.amc auto",
+@command("detect_footplants", "detect_footplants MOTION [threshold|knee|auto] [THRESHOLD VALUE ...]",
+         "Detect heel and toe plant intervals (user overrides still win); THRESHOLD VALUE pairs set the "
+         f"detector's thresholds ({', '.join(fpm.TUNABLE)}: metres, m/s, frames at 120 Hz, a share, for a "
+         "1.70 m skeleton; the rest keep their defaults).", "detect_footplants 07_01.amc threshold height 0.0155",
          mutates=True, complete=("motion",))
 def cmd_detect(ctx, args):
-    if len(args) not in (1, 2):
-        raise CommandError("expected MOTION [METHOD]")
+    if not args:
+        raise CommandError("expected MOTION [METHOD] [THRESHOLD VALUE ...]")
     e = ctx.entry(args[0])
-    method = args[1] if len(args) == 2 else "auto"
-    if method not in METHODS:
-        raise CommandError(f"expected a method among {', '.join(METHODS)}, found {quote(method)}")
+    rest = list(args[1:])
+    method = rest.pop(0) if rest and rest[0] in METHODS else "auto"
+    if len(rest) == 1 and len(args) == 2 and rest[0] not in fpm.TUNABLE:
+        raise CommandError(f"expected a method among {', '.join(METHODS)}, found {quote(args[1])}")
+    if len(rest) % 2:
+        raise CommandError("expected THRESHOLD VALUE pairs after the method, found " + quote(" ".join(rest)))
+    try:
+        fpm.params_of((k, 1.0) for k in rest[0::2] if k not in fpm.TUNABLE)  # (an unknown name said first)
+        params = fpm.params_of((k, to_float(v, k)) for k, v in zip(rest[0::2], rest[1::2]))
+    except fpm.FootplantError as exc:
+        raise CommandError(str(exc)) from None
+    pairs = tuple((k, getattr(params, k)) for k in fpm.TUNABLE if k in rest[0::2])
     src = ev.source_at_fps(e)
     try:
-        fpm.detect_footplants(src, method, seeds=e.plants.overrides_dict() or None)
+        fpm.detect_footplants(src, method, seeds=e.plants.overrides_dict() or None, params=params)
     except fpm.KneeNotApplicable as exc:
         raise failed(f"the knee method does not apply to {e.name}: {exc} (try threshold)") from None
     except fpm.FootplantError as exc:
         raise failed(f"{e.name}: {exc}") from None
-    e = ctx.store.replace(e.name, plants=replace(e.plants, method=method, inherited=None, inherited_from=""))
+    e = ctx.store.replace(e.name, plants=replace(e.plants, method=method, params=pairs, inherited=None,
+                                                  inherited_from=""))
     return _table(e)
 
 

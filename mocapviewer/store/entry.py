@@ -45,6 +45,7 @@ class FootplantNotes:
     it inherited and from where."""
     method: str = "auto"
     overrides: tuple = ()  # ((part, ((s, e), ...)), ...) for the parts the user set
+    params: tuple = ()  # ((threshold, value), ...): the detection thresholds the user set (footplants.TUNABLE)
     inherited: tuple | None = None  # frozen plants on the source's frames
     inherited_from: str = ""
 

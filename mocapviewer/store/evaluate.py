@@ -104,13 +104,13 @@ def detection(entry: MotionEntry) -> dict:
     per step, ``footplants.detect_footplants``), "error" or None}."""
     src = source_at_fps(entry)
     notes = entry.plants
-    key = (src, notes.method, notes.overrides)
-    return PLANTS.get(key, lambda: _detect(src, notes.method, notes.overrides_dict()))
+    key = (src, notes.method, notes.overrides, notes.params)
+    return PLANTS.get(key, lambda: _detect(src, notes.method, notes.overrides_dict(), notes.params))
 
 
-def _detect(motion, method: str, seeds: dict) -> dict:
+def _detect(motion, method: str, seeds: dict, params: tuple = ()) -> dict:
     try:
-        r = fpm.detect_footplants(motion, method, seeds=seeds or None)
+        r = fpm.detect_footplants(motion, method, seeds=seeds or None, params=fpm.params_of(params))
     except Exception as exc:  # noqa: BLE001 - a motion without plants is still a motion
         if not isinstance(exc, fpm.FootplantError):
             log.exception("foot-plant detection failed on %s", motion.name)

@@ -31,7 +31,7 @@ from ..io.asf import read_asf
 from ..io.atomic import atomic_write_text, sha256_of
 from ..io.errors import ParseError
 from ..io.limits import MAX_FRAMES
-from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS
+from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS, TUNABLE, params_of as fpm_params_of
 from ..core.bodyparts import PLANT_PARTS
 from . import edits as ed
 from .entry import (Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, file_digest,
@@ -133,7 +133,7 @@ def _motion_json(store, e: MotionEntry, folder: str, changed: list | None = None
     return {"name": e.name, "source": src, "edits": [ed.to_json(x) for x in e.edits],
             "footplants": {"method": n.method, "overrides": n.overrides_dict(),
                            "inherited": None if n.inherited is None else dict(n.inherited),
-                           "inherited_from": n.inherited_from},
+                           "inherited_from": n.inherited_from, **({"thresholds": dict(n.params)} if n.params else {})},
             "stances": {"left": list(e.stances[0]), "right": list(e.stances[1])},
             "display": {"visible": e.display.visible, "color": list(e.display.color),
                         "offset": list(e.display.offset), "show_path": e.display.show_path},
@@ -350,6 +350,17 @@ def _part_intervals(v, parts=FOOT_PARTS) -> bool:
     return isinstance(v, dict) and all(p in parts and _intervals(x) for p, x in v.items())
 
 
+def _thresholds(d, where: str) -> tuple:
+    """The detection thresholds a project's motion was detected with ((name, value), ...)."""
+    if not isinstance(d, dict) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in d.values()):
+        raise ProjectError(f"{where}: expected foot plants' thresholds {{name: number}}")
+    try:
+        params = fpm_params_of(d.items())
+    except ValueError as exc:  # (FootplantError is one)
+        raise ProjectError(f"{where}: foot plants' thresholds: {exc}") from None
+    return tuple((k, getattr(params, k)) for k in TUNABLE if k in d)
+
+
 def _plants(d, where: str, n_frames: int) -> FootplantNotes:
     ov, inh = d.get("overrides") or {}, d.get("inherited")
     methods = FP_METHODS + ("inherited",)
@@ -367,7 +378,7 @@ def _plants(d, where: str, n_frames: int) -> FootplantNotes:
         for p, ivs in v.items():
             _check_lane(sorted(ivs), f"{where}: foot plants' {key} {p}", n_frames)
     notes = FootplantNotes(method=d.get("method", "auto"), inherited=None if inh is None else freeze_plants(inh),
-                           inherited_from=d.get("inherited_from", ""))
+                           inherited_from=d.get("inherited_from", ""), params=_thresholds(d.get("thresholds", {}), where))
     for p, v in ov.items():
         notes = notes.with_override(p, v)
     return notes
