@@ -7,10 +7,21 @@ extension API for ``panel_*.py`` feature modules), ``config`` (per-user files).
 """
 from __future__ import annotations
 
+import os
+import sys
+
+NO_DISPLAY = "no display (set DISPLAY, or render offscreen with mocapviewer render)"
+
+
+class NoDisplayError(OSError):
+    """The GUI cannot open a window (no X or Wayland display)."""
+
 
 def run_app(pairs) -> int:
     """Open the viewer with the given (asf, amc) pairs or console commands (``["load", FILE]``,
     ``["open_project", PATH]``...); returns the exit status."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise NoDisplayError(NO_DISPLAY)  # said at once (the GUI's imports and the files took 2-5 s first)
     from ..editing import footskate
     from ..io.loader import warm_in_background
     from .viewer import App  # imports imgui_bundle (before glfw)

@@ -19,7 +19,7 @@ from imgui_bundle import hello_imgui, imgui, immapp, implot  # noqa: E402
 from ..console.registry import Context, run_argv, run_line
 from ..io.loader import MOTION_SUFFIXES
 from ..store import MotionStore
-from . import config, plugins
+from . import NO_DISPLAY, NoDisplayError, config, plugins
 from .scene import (SELECT_COLOR, ArrayCache, Camera, CharacterDraw, SceneRenderer, characters_from_store,
                     ground_point, pick, root_path_points, scene_bounds)
 from . import ui_panels, ui_project
@@ -62,12 +62,6 @@ def apart(boxes) -> list[int]:
             kept.append(k)
     return kept
 
-
-class NoDisplayError(OSError):
-    """The GUI cannot open a window (no X or Wayland display)."""
-
-
-NO_DISPLAY = "no display (set DISPLAY, or render offscreen with mocapviewer render)"
 
 
 def display_work_area() -> tuple[int, int, int, int] | None:
