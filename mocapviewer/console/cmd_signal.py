@@ -146,7 +146,7 @@ def cmd_fft_gain(ctx, args):
 
 @command("band_gain", "band_gain MOTION SCOPE BAND GAIN",
          "Set the gain of multiresolution band(s) BAND (a number, a range 6-8, a list 6,7,8 or all; "
-         "band 0 is the finest, the last is the low-pass).",
+         "band 0 is the finest, the last is the low-pass, which holds the mean pose: its gain scales that too).",
          "band_gain 07_01.amc lowerback.ry 6-8 7.58", mutates=True, complete=("motion", "scope"))
 def cmd_band_gain(ctx, args):
     _need(args, 4, "MOTION SCOPE BAND GAIN")
