@@ -754,3 +754,16 @@ def test_a_unit_guess_that_makes_an_odd_sized_skeleton_is_said(tmp_path):
     m = B.load_bvh(odd)
     said = [str(w) for w in m.warnings if "makes the skeleton" in str(w)]
     assert len(said) == 1 and "inch" in said[0] and "0.66 m across at rest" in said[0] and "set_units" in said[0], m.warnings
+
+
+def test_frames_and_frame_time_with_no_blank_after_the_colon():
+    """``Frames:11`` and ``Frame Time:.0083333`` were refused ("expected Frames:, found
+    'Frames:11'"): the same header as with a blank."""
+    import tempfile
+    text = (DATA / "bvh" / "cgspeed_02_01_first10.bvh").read_text()
+    want = read_bvh(str(DATA / "bvh" / "cgspeed_02_01_first10.bvh"))
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "tight.bvh"
+        p.write_text(text.replace("Frames: ", "Frames:").replace("Frame Time: ", "Frame Time:"))
+        got = read_bvh(str(p))
+    assert np.array_equal(got.data, want.data) and got.frame_time == want.frame_time

@@ -342,11 +342,15 @@ def _end_site(tk: _Tokens, name: str) -> np.ndarray:
 
 
 def _colon_word(tk: _Tokens, word: str, what: str):
-    """``WORD:`` or ``WORD :``."""
+    """``WORD:``, ``WORD :`` or ``WORD:VALUE`` (no blank after the colon: the value is the
+    next token)."""
     t = tk.next(what)
+    head = word.upper() + ":"
     if t.upper() == word.upper():
         tk.keyword(":", f"':' after {what[:-1]}")
-    elif t.upper() != word.upper() + ":":
+    elif t.upper().startswith(head) and len(t) > len(head):
+        tk.toks.append(t[len(head):])
+    elif t.upper() != head:
         tk.fail(what, t)
 
 
