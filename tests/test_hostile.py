@@ -577,3 +577,13 @@ def test_a_save_into_a_symlink_loop_or_under_a_file_is_one_line(tmp_path):
     with pytest.raises(WriteError, match="is a file, not a folder"):
         atomic_write_text(tmp_path / "f" / "x.amc", "x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.amc", "b.amc", "f"]
+
+
+def test_text_after_a_bvh_s_last_frame_is_said_as_text_not_a_cut_frame(tmp_path):
+    """A word after the rows (``END``, a comment) was "last frame cut: 1 of 96 values"."""
+    text = format_bvh(mv.load(A07, M0701)).encode()
+    for extra, said in ((b"END\n", "text after the last frame, ignored: 'END'"),
+                        (b"# made by hand\n", "text after the last frame, ignored: '# made by hand'"),
+                        (b"1 2 3\n", "last frame cut: 3 of")):
+        b = read_bvh(write(tmp_path, "t.bvh", text + extra))
+        assert b.data.shape[0] == 316 and any(said in str(w) for w in b.warnings), (extra, b.warnings)

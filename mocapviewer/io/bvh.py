@@ -442,7 +442,9 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
         toks = split(data[pos:end])
         if toks:
             if len(toks) < width and not data[end + 1:].strip(b" \t\n"):
-                warnings.append(ParseWarning(path, no, f"last frame cut: {len(toks)} of {width} values, dropped"))
+                words = [t for t in toks if _float(t.decode("latin-1")) is None]
+                warnings.append(ParseWarning(path, no, f"text after the last frame, ignored: {quote(b' '.join(toks))}"
+                                             if words else f"last frame cut: {len(toks)} of {width} values, dropped"))
                 break
             if len(toks) != width:
                 raise ParseError(path, no, f"frame {r} (0-based): expected {width} values (the channels of "
