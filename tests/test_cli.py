@@ -374,3 +374,22 @@ def test_a_mistyped_subcommand_is_said_so_and_usage_lines_say_one_motion():
         rc, out, _ = cli(sub, "--help")
         first = out.splitlines()[0]
         assert rc == 0 and first.startswith(f"usage: mocapviewer {sub} MOTION ") and "[MOTION" not in out, out
+
+
+def test_an_amc_written_at_another_rate_says_it_and_is_read_back_at_it(tmp_path):
+    """BVH at 30 fps -> AMC -> BVH played 4x fast (an AMC states no rate; the second step said
+    nothing): the AMC says its rate in a comment other readers skip, read back; --fps wins;
+    a CMU AMC (no such comment) stays 120."""
+    bvh = DATA / "bvh" / "lafan1.bvh"
+    rc, _, err = cli("convert", str(bvh), str(tmp_path / "l.amc"))
+    assert rc == 0 and "30 fps" in err, err
+    text = (tmp_path / "l.amc").read_text().splitlines()
+    assert text[1] == "# frame rate: 30 fps (other readers take 120)", text[:3]
+    rc, out, err = cli("info", str(tmp_path / "l.amc"), "--json")
+    assert rc == 0 and json.loads(out)["fps"] == 30, err
+    rc, _, err = cli("convert", str(tmp_path / "l.amc"), str(tmp_path / "l.bvh"))
+    assert rc == 0 and "Frame Time: 0.0333333333" in (tmp_path / "l.bvh").read_text() and not err, err
+    rc, out, _ = cli("info", str(tmp_path / "l.amc"), "--fps", "120", "--json")
+    assert json.loads(out)["fps"] == 120
+    rc, out, _ = cli("info", A07, M0701, "--json")
+    assert json.loads(out)["fps"] == 120

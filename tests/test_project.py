@@ -306,7 +306,8 @@ def test_a_motion_saved_over_its_own_source_starts_from_it(work):
     assert old.edits and fps == 100.0  # (set_fps 100 in every_kind: an AMC states no rate)
     r = ok(c, "save 07_01.amc 07_01.amc overwrite")
     e = c.store.get("07_01.amc")
-    assert [x.kind for x in e.edits] == ["fps"] and e.motion.fps == fps and "its edit layers folded in" in r
+    assert e.edits == () and e.motion.fps == fps and "its edit layers folded in" in r  # (the AMC states its rate)
+    assert e.source.fps == fps
     assert np.abs(e.motion.channels - before).max() < 1e-5  # (the AMC's six decimals)
     assert ok(c, "edits t1")["stale"]  # still made from another 07_01
     w = ok(c, "save_project p.mvproj")["warnings"]

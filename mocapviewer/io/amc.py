@@ -23,6 +23,7 @@ channel order.
 """
 from __future__ import annotations
 
+import re
 import warnings as _pywarnings
 from pathlib import Path
 
@@ -33,7 +34,7 @@ from ..core import _jit
 from .atomic import atomic_write_text
 from .errors import (ParseError, ParseWarning, breaks_in_place, quote, read_text, split_lines, unended_start,
                      word_splitter, words)
-from .limits import MAX_VALUE, value_problem
+from .limits import DECIMAL, MAX_VALUE, fps_problem, value_problem
 
 _WS = np.zeros(256, bool)
 _WS[[9, 10, 13, 32]] = True  # blanks and the line end (the \r of \r\n: _fast refuses a lone \r)
@@ -448,14 +449,23 @@ def _fmt_block(values: np.ndarray) -> np.ndarray:
     return np.array([repr(float(v)) for v in values.ravel()], dtype=object).reshape(values.shape)
 
 
-def format_amc(skel: Skeleton, channels: np.ndarray) -> str:
-    """AMC text (:FULLY-SPECIFIED, :DEGREES) for channels in the skeleton's layout.
+# an AMC states no frame rate: one written at another rate than 120 says it in a comment, which
+# mocapviewer reads back (``stated_fps``; other readers skip it and take 120)
+RATE_COMMENT = "# frame rate: {fps} fps (other readers take 120)"
+_RATE = re.compile(r"#\s*frame rate:\s*(" + DECIMAL + r")\s*fps\b")
+
+
+def format_amc(skel: Skeleton, channels: np.ndarray, fps: float | None = None) -> str:
+    """AMC text (:FULLY-SPECIFIED, :DEGREES) for channels in the skeleton's layout, with
+    ``fps`` in a comment where it is not 120 (``RATE_COMMENT``).
 
     Values are printed with Python's shortest round-trip representation, so reading the file
     back gives the same float64 values bit for bit."""
     channels = np.asarray(channels, dtype=np.float64)
     F = channels.shape[0]
     parts = ["#!OML:ASF written by mocapviewer", ":FULLY-SPECIFIED", ":DEGREES"]
+    if fps is not None and rate_note(fps):
+        parts.insert(1, RATE_COMMENT.format(fps=f"{float(fps):.12g}"))
     cols = []  # one column of strings per line position within a frame
     cols.append(np.arange(1, F + 1).astype(str).astype(object))  # the frame numbers
     strs = _fmt_block(channels) if F else np.zeros((0, skel.n_channels), dtype=object)
@@ -476,9 +486,27 @@ def rate_note(fps: float) -> str | None:
     120 fps: an AMC states no frame rate, and readers take 120."""
     if abs(float(fps) - 120.0) < 1e-9:
         return None
-    return (f"AMC states no frame rate and readers take 120 fps: this motion is {float(fps):g} fps "
-            f"(read it with --fps {float(fps):g}, or set_fps MOTION {float(fps):g} after loading it)")
+    return (f"AMC states no frame rate and other readers take 120 fps: this motion is {float(fps):g} fps, "
+            f"written in a comment mocapviewer reads back (elsewhere: --fps {float(fps):g}, or set the rate by hand)")
 
 
-def write_amc(skel: Skeleton, channels: np.ndarray, path, *, protect: tuple = (), overwrite_source: bool = False) -> Path:
-    return atomic_write_text(path, format_amc(skel, channels), protect=protect, overwrite_source=overwrite_source)
+def stated_fps(path) -> float | None:
+    """The frame rate an AMC's header states in a comment (``RATE_COMMENT``), or None."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096).decode("latin-1")
+    except OSError:
+        return None  # (the reader says why it cannot read the file)
+    for line in head.splitlines():
+        line = line.strip()
+        if line and not line.startswith(("#", ":")):
+            return None  # the first frame: the header is over
+        m = _RATE.match(line)
+        if m and fps_problem(float(m.group(1))) is None:
+            return float(m.group(1))
+    return None
+
+
+def write_amc(skel: Skeleton, channels: np.ndarray, path, *, protect: tuple = (), overwrite_source: bool = False,
+              fps: float | None = None) -> Path:
+    return atomic_write_text(path, format_amc(skel, channels, fps), protect=protect, overwrite_source=overwrite_source)

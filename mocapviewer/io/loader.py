@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from ..core.motion import DEFAULT_FPS, Motion
-from .amc import read_amc, write_amc
+from .amc import read_amc, stated_fps, write_amc
 from .asf import holds_skeleton, read_asf, write_asf
 from .atomic import OverwriteError, atomic_write_bytes, check_writable
 
@@ -20,10 +20,13 @@ class PairError(ValueError):
     """File names on a command line that do not make ASF/AMC pairs (one line, no traceback)."""
 
 
-def load(asf_path, amc_path, *, fps: float = DEFAULT_FPS, name: str | None = None) -> Motion:
-    """Read an ASF skeleton and an AMC motion.  Raises ParseError on bad input."""
+def load(asf_path, amc_path, *, fps: float | None = None, name: str | None = None) -> Motion:
+    """Read an ASF skeleton and an AMC motion, at ``fps`` (None: the rate the AMC states in a
+    comment, as mocapviewer writes one, else 120).  Raises ParseError on bad input."""
     skel, w1 = read_asf(asf_path)
     channels, w2 = read_amc(amc_path, skel)
+    if fps is None:
+        fps = stated_fps(amc_path) or DEFAULT_FPS
     return Motion(skel, channels, fps=fps, name=name or Path(amc_path).name, source=str(amc_path),
                   warnings=w1 + w2)
 
@@ -100,7 +103,8 @@ def subject_asf(amc: str) -> str | None:
     return asf_beside(amc)[0]
 
 
-def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool = False) -> tuple[str, bool]:
+def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool = False,
+                  fps: float | None = None) -> tuple[str, bool]:
     """Write an AMC and, unless the ASF an AMC alone finds there (``asf_beside``) holds ``skel``
     already, ``skel`` as PATH.asf beside it: ``load PATH.amc`` then reads it on the skeleton it
     was written from (units set by hand, another subject's skeleton).  A PATH.asf that holds
@@ -111,7 +115,7 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
     base = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
     found = subject_asf(str(base))
     if found and holds_skeleton(found, skel):
-        write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
+        write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite, fps=fps)
         return found, False
     asf_out = str(base.with_suffix(".asf"))
     check_writable(path, protect=protect, overwrite_source=overwrite)
@@ -123,7 +127,7 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
     old = None if new else Path(asf_out).read_bytes()  # (an ASF is small: kept to be put back)
     write_asf(skel, asf_out, protect=protect, overwrite_source=overwrite)
     try:
-        write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite)
+        write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite, fps=fps)
     except BaseException:
         # no new skeleton left beside an AMC that is not new (it would load on it silently)
         try:
@@ -141,7 +145,7 @@ def write_motion_amc(motion: Motion, path, *, protect: tuple = (), overwrite: bo
     if getattr(sk, "bvh_layout", None) is not None:
         from .bvh import skeleton_for_asf
         sk = skeleton_for_asf(sk)
-    return write_asf_amc(sk, motion.channels, path, protect=protect, overwrite=overwrite)
+    return write_asf_amc(sk, motion.channels, path, protect=protect, overwrite=overwrite, fps=motion.fps)
 
 
 def pairs_from_args(files: list[str]) -> list[tuple[str, str]]:
