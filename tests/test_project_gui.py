@@ -456,3 +456,55 @@ def test_a_signal_keeps_unsaved_work_for_the_next_start(user_dirs, tmp_path, mon
     from mocapviewer.app import config
     assert app.run(f"save_project {tmp_path / 'typed.mvproj'}")["ok"]  # typed in the console: a recent file too
     assert config.load_recent()[0] == [str(tmp_path / "typed.mvproj")]
+
+
+def test_gui_a_project_keeps_the_signal_and_blend_panels_choices(xdisplay, user_dirs, tmp_path):
+    """The Signal panel came back on lowerback.ry and its bands tab (the edits were there, but
+    looked lost), the Blend panel on the selection: each panel's choices are kept with the
+    workspace (``plugins.panel(state=...)``) and given back, a malformed value left out."""
+    import json
+    from mocapviewer.app import panel_blend, panel_signal
+    from mocapviewer.app.viewer import App
+    path = tmp_path / "choices.mvproj"
+    app = App([(A07, M1), (str(ASSETS / "137.asf"), str(ASSETS / "137_16.amc"))], remote=False, open_panels=False)
+
+    def test(ctx):
+        ctx.yield_(2)
+        assert app.run(["average_motion", "137_16.amc", "as", "drunk"])["ok"]
+        assert app.run(["select", "07_01.amc"])["ok"]
+        app.set_panel_open("Signal", True, front=True)
+        ctx.yield_(2)
+        panel_signal._ui["07_01.amc"].update(joint="ltibia", dof="rx")
+        ctx.item_click("**/Signal/##signal_tabs/FFT")
+        ctx.yield_(2)
+        panel_blend._ui.update(target="07_01.amc", averaged="drunk", part="LOWER", ratio=0.7)
+        ctx.yield_(2)
+        assert app.run(["select", "137_16.amc"])["ok"]
+        assert app.run(["save_project", str(path)])["ok"]
+
+    _run(app, test)
+    saved = json.loads(path.read_text())["view"]["workspace"]["panel_state"]
+    assert saved["Signal"]["tab"] == "FFT" and saved["Signal"]["motions"]["07_01.amc"]["joint"] == "ltibia", saved
+    panel_signal._ui.clear()
+    panel_signal._tab.update(shown="bands", want=None)
+    panel_blend._ui.update(target=None, averaged=None, part="ALL", ratio=0.5)
+    app2 = App([["open_project", str(path)]], remote=False, open_panels=False)
+    got = {}
+
+    def test2(ctx):
+        ctx.yield_(3)
+        assert app2.run(["select", "07_01.amc"])["ok"]
+        app2.set_panel_open("Signal", True, front=True)
+        ctx.yield_(3)
+        ui = panel_signal._ui.get("07_01.amc", {})
+        got["signal"] = (ui.get("joint"), ui.get("dof"), panel_signal._tab["shown"])
+        got["blend"] = tuple(panel_blend._ui[k] for k in ("target", "averaged", "part", "ratio"))
+
+    try:
+        _run(app2, test2)
+    finally:  # (the panels' choices live in their modules: the next test's viewer starts afresh)
+        panel_signal._ui.clear()
+        panel_signal._tab.update(shown="bands", want=None)
+        panel_blend._ui.update(target=None, averaged=None, part="ALL", ratio=0.5)
+    assert got["signal"] == ("ltibia", "rx", "FFT"), got
+    assert got["blend"] == ("07_01.amc", "drunk", "LOWER", 0.7), got

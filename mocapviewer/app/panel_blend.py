@@ -33,6 +33,27 @@ _ui: dict = {"target": None, "averaged": None, "part": "ALL", "ratio": 0.5, "pre
              "status": ""}
 
 
+def keep_state(app) -> dict:
+    """The panel's choices (a project keeps them)."""
+    return {k: _ui[k] for k in ("target", "averaged", "part", "ratio", "preview")}
+
+
+def restore_state(app, d: dict) -> None:
+    """``keep_state``'s dict, from a project: what checks out."""
+    st = app.store
+    if d.get("target") in st.motions:
+        _ui["target"] = d["target"]
+    if d.get("averaged") in [a.name for a in st.averaged.values()]:
+        _ui["averaged"] = d["averaged"]
+    if d.get("part") in BODY_PARTS:
+        _ui["part"] = d["part"]
+    r = d.get("ratio")
+    if isinstance(r, (int, float)) and not isinstance(r, bool) and 0.0 <= r <= 1.0:
+        _ui["ratio"] = float(r)
+    if isinstance(d.get("preview"), bool):
+        _ui["preview"] = d["preview"]
+
+
 def _settings() -> tuple:
     return _ui["target"], _ui["averaged"], _ui["part"], round(float(_ui["ratio"]), 4)
 
@@ -148,7 +169,7 @@ def _default_target(st, names: list) -> str:
     return e.name
 
 
-@plugins.panel(TITLE, menu="Edit")
+@plugins.panel(TITLE, menu="Edit", state=(keep_state, restore_state))
 def draw_blend_panel(app) -> None:
     from imgui_bundle import imgui
     st = app.store

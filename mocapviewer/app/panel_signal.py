@@ -29,6 +29,43 @@ _FITTED: dict = {}  # plot key (the column's tab, the window) -> what its axes w
 _drags = itertools.count(1)
 
 
+_TABS = ("bands", "FFT", "curve and spectrum")
+_tab: dict = {"shown": "bands", "want": None}  # the tab in front, and one a project asks for
+_KEPT = {"joint": str, "dof": str, "part": str, "ratio": float, "period": str}  # a motion's choices a project keeps
+
+
+def keep_state(app) -> dict:
+    """The panel's choices per motion of the store, and its tab in front (a project keeps them)."""
+    return {"tab": _tab["shown"], "motions": {name: {k: ui[k] for k in _KEPT} for name, ui in _ui.items()
+                                              if name in app.store.motions}}
+
+
+def restore_state(app, d: dict) -> None:
+    """``keep_state``'s dict, from a project: what checks out, for motions it holds."""
+    if d.get("tab") in _TABS:
+        _tab["want"] = d["tab"]
+    motions = d.get("motions") if isinstance(d.get("motions"), dict) else {}
+    for name, c in motions.items():
+        e = app.store.motions.get(name)
+        if e is None or not isinstance(c, dict):
+            continue
+        ui = _state(e)
+        ui.update({k: t(c[k]) for k, t in _KEPT.items() if isinstance(c.get(k), (int, float) if t is float else t)
+                   and not isinstance(c.get(k), bool)})
+        _state(e)  # (a joint or DOF the skeleton lacks gives way)
+
+
+def _tab_item(imgui, label: str) -> bool:
+    """A tab of the panel, brought to the front once where a project asks for it."""
+    flags = imgui.TabItemFlags_.set_selected if _tab["want"] == label else 0
+    shown = imgui.begin_tab_item(label, None, flags)[0]
+    if flags:
+        _tab["want"] = None
+    if shown:
+        _tab["shown"] = label
+    return shown
+
+
 def _state(entry) -> dict:
     """The motion's panel choices, its joint and DOF made ones its skeleton has (the default,
     lowerback.ry, is a CMU joint: a BVH's Signal curve showed "unknown joint 'lowerback'")."""
@@ -124,7 +161,7 @@ def _scope_picker(imgui, app, entry, ui) -> None:
                            if not ui["part"] else "a joint's curves: choose a joint (the scope is a body part now)")
 
 
-@plugins.panel(TITLE, menu="Edit")
+@plugins.panel(TITLE, menu="Edit", state=(keep_state, restore_state))
 def draw_signal_panel(app) -> None:
     from imgui_bundle import imgui
     entry = app.selected_entry()
@@ -144,15 +181,15 @@ def draw_signal_panel(app) -> None:
     # bands, FFT and the plots as tabs: in the column's short tab at 1600x900 the band sliders
     # show without scrolling (the DOF curve windows show the curve while a slider moves)
     if imgui.begin_tab_bar("##signal_tabs"):
-        if imgui.begin_tab_item("bands")[0]:
+        if _tab_item(imgui, "bands"):
             _band_controls(imgui, app, entry, ui, scope, params, label0, view.input, cols[0])
             _clamp_note(imgui, app, view)
             imgui.end_tab_item()
-        if imgui.begin_tab_item("FFT")[0]:
+        if _tab_item(imgui, "FFT"):
             _fft_controls(imgui, app, entry, ui, scope, params, label0)
             _clamp_note(imgui, app, view)
             imgui.end_tab_item()
-        if imgui.begin_tab_item("curve and spectrum")[0]:
+        if _tab_item(imgui, "curve and spectrum"):
             if imgui.small_button("under the scene"):  # (larger: the bottom dock, beside the curve windows)
                 app.set_panel_open(SPECTRUM_TITLE, True, front=True)
             if imgui.is_item_hovered():

@@ -116,6 +116,7 @@ class PanelSpec:
     dock: str | None = None  # None: the feature column; "MotionsSpace" or "BottomSpace" (see panel())
     module: str = ""
     error: str | None = None  # last drawing error (shown in the panel window)
+    state: tuple | None = None  # (keep(app) -> dict, restore(app, dict)): its choices, kept in a project
 
 
 @dataclass
@@ -153,14 +154,19 @@ MENU_ITEMS: list[tuple[str, str, Callable]] = []
 LOAD_ERRORS: dict[str, str] = {}  # module name -> traceback text
 
 
-def panel(title: str, menu: str = "Edit", default_open: bool = False, dock: str | None = None):
+def panel(title: str, menu: str = "Edit", default_open: bool = False, dock: str | None = None,
+          state: tuple | None = None):
     """Register ``fn(app)`` as the body of an ImGui window ``title`` (toggle in menu ``menu``).
 
     ``dock`` names the dock space where its tab first appears: None (or the old "PlantsSpace",
     "LeftSpace") the feature column under Motions, "MotionsSpace" beside Motions,
-    "BottomSpace" beside the Console and the DOF curves."""
+    "BottomSpace" beside the Console and the DOF curves.  ``state``: (``keep(app) -> dict``,
+    ``restore(app, dict)``), the panel's own choices (plain JSON) a project keeps with its
+    workspace and gives back when opened (``restore`` gets what ``keep`` made, or a project's
+    from elsewhere: check every value)."""
     def deco(fn):
-        PANELS[title] = PanelSpec(title, fn, menu, default_open, dock=dock, module=getattr(fn, "__module__", ""))
+        PANELS[title] = PanelSpec(title, fn, menu, default_open, dock=dock, module=getattr(fn, "__module__", ""),
+                                  state=state)
         return fn
     return deco
 

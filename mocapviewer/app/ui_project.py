@@ -351,7 +351,19 @@ class ProjectUI:
             "front": [t for t in front if t in plugins.PANELS],  # the feature tabs in front of their docks
             "curves": [{"motion": cw.motion, "joint": (cw.wanted or (cw.joint,))[0],  # (the joint chosen)
                         "dofs": sorted(cw.wanted[1] if cw.wanted else cw.dofs), "normalize": cw.normalize}
-                       for cw in windows]}
+                       for cw in windows],
+            "panel_state": self._panel_states()}
+
+    def _panel_states(self) -> dict:
+        """Each feature panel's own choices (``plugins.panel(state=...)``); one that fails is left out."""
+        out = {}
+        for title, spec in plugins.PANELS.items():
+            if spec.state is not None:
+                try:
+                    out[title] = spec.state[0](self.app)
+                except Exception as exc:  # noqa: BLE001 - a panel's slip costs its own choices only
+                    self.app.log(f"{title}: its choices were not kept: {exc}", error=True)
+        return out
 
     def apply_view(self) -> None:
         """After a project opened: its camera, and its workspace (``_apply_workspace``)."""
@@ -409,6 +421,14 @@ class ProjectUI:
             for cw in made:
                 cw.open = False
             hidden["panels"], hidden["curves"] = [t for t in plugins.PANELS if t in panels], made
+        states = ws.get("panel_state") if isinstance(ws.get("panel_state"), dict) else {}
+        for title, d in states.items():
+            spec = plugins.PANELS.get(title)
+            if spec is not None and spec.state is not None and isinstance(d, dict):
+                try:
+                    spec.state[1](app, d)
+                except Exception as exc:  # noqa: BLE001 - as keeping
+                    app.log(f"{title}: its choices in the project were left out: {exc}", error=True)
 
     def _title(self) -> None:
         t = window_title(self.app.store)
