@@ -865,16 +865,16 @@ def test_gui_a_character_dragged_by_its_torso_moves_under_the_pointer(xdisplay, 
     app = App([(A07, M1), (A07, M2)], remote=False, open_panels=False, settings={"window_size": [1600, 900]})
     seen = {}
 
-    def root_floor_px(name):
+    def root_floor_px(name):  # (from the motion's own FK, in file units)
         e = app.store.motions[name]
-        arr = app.cache.get(e.motion)
-        root = arr.positions[app.store.frame_of(name), 0] * app.world_scale(e) + app.world_offset(e)
+        root = e.motion.global_positions()[app.store.frame_of(name), 0] * app.world_scale(e) + app.world_offset(e)
         px, ok = app.project(np.array([[root[0], 0.0, root[2]]]))
         return np.array(px[0]), bool(ok[0])
 
     def test(ctx):
         ctx.yield_(3)
         type_command(ctx, "offset 07_02.amc 1.2 0", app)
+        type_command(ctx, "frame 300 07_02.amc", app)  # (its root far from its start)
         ctx.mouse_move_to_pos((app.view_rect[0] + 30, app.view_rect[1] + 30))
         ctx.mouse_click(0)
         ctx.key_press(imgui.Key._1)  # the front view: the floor seen at a low angle

@@ -1038,12 +1038,11 @@ class App:
                 self._gesture = None
 
     def _grab_character(self, name: str, io) -> dict | None:
-        """A ctrl-drag's start: the character is moved by the floor under its root, where the
-        pointer was that far from it on screen (the floor under a torso grabbed near the
-        horizon lies metres behind the character: a few pixels flung it 5-9 m)."""
+        """A ctrl-drag's start: the character is moved by the floor point under its root, gripped
+        where the pointer is (the floor under the pointer on a torso lies far behind the
+        character, where a pixel is metres)."""
         e = self.store.motions[name]
-        arr = self.cache.get(e.motion)
-        root = arr.positions[self.store.frame_of(name), 0] * self.world_scale(e) + self.world_offset(e)
+        root = self.world_position_at(e)[0]
         px, ok = self.project(np.array([[root[0], 0.0, root[2]]]))
         if not ok[0]:
             return None
