@@ -366,6 +366,16 @@ def test_gui_transport_scrub_keys_console(xdisplay, user_dirs):
         ctx.key_press(imgui.Key.enter)
         ctx.yield_(2)
         assert app.frame_of("07_02.amc") == 41 and not store.transport["playing"]
+        # Enter in the scene gives the console the keys, and they stay there as the pointer moves
+        ctx.mouse_move_to_pos((app.view_rect[0] + 60, app.view_rect[1] + 60))
+        ctx.mouse_click(0)
+        ctx.key_press(imgui.Key.enter)
+        ctx.yield_(2)
+        ctx.mouse_move_to_pos((app.view_rect[0] + 75, app.view_rect[1] + 60))
+        ctx.key_chars("frame 5")
+        ctx.key_press(imgui.Key.enter)
+        ctx.yield_(2)
+        assert app.frame_of("07_02.amc") == 5, app.console.input
         type_command(ctx, "offset 07_01.amc 1.5 -0.5", app)
         assert store.motions["07_01.amc"].display["offset"] == [1.5, 0.0, -0.5]
         before = list(store.motions)

@@ -34,6 +34,7 @@ class ConsoleState:
         self.anchor: int | None = None  # a command's echo line, to show at the top if its answer is long
         self.at_bottom = True  # the view was at the newest line when last drawn
         self.submitted = False  # Enter ran the input's line: clear it unless new keys replaced it
+        self.ran = False  # a line ran from the input and nothing was typed since (the pointer may take the keys back)
         self.focus_input = False
         self.visible_lines = 0  # lines the scrollback shows at once (last drawn)
         self.drawn = 0  # rows there were when last drawn
@@ -270,15 +271,17 @@ def _draw_console(app) -> None:
     imgui.set_next_item_width(-1)
     if st.focus_input:
         imgui.set_keyboard_focus_here()
-        st.focus_input = False
+        st.focus_input = st.ran = False
     io = imgui.get_io()
     io.config_input_text_enter_keep_active = True  # Enter keeps the console's line active (only this field's)
     entered, text = imgui.input_text("##console_input", st.input, flags, callback)
     io.config_input_text_enter_keep_active = False
-    if imgui.is_item_active() and not text and (io.mouse_delta.x or io.mouse_delta.y) and not io.want_capture_mouse:
-        # an empty line lets go of the keys when the pointer moves over the scene: its keys
-        # (Space, F, ctrl+Z) act there, not in the line (a line being typed keeps them)
+    st.ran = st.ran and not text
+    if st.ran and imgui.is_item_active() and (io.mouse_delta.x or io.mouse_delta.y) and not io.want_capture_mouse:
+        # after a command, the line (empty) lets go of the keys when the pointer moves over the
+        # scene: its keys act there; a line being typed, or one just asked for, keeps them
         imgui.internal.clear_active_id()
+        st.ran = False
     st.input = text
     if entered:
         line = text.strip()
@@ -288,3 +291,4 @@ def _draw_console(app) -> None:
         if line:
             st.remember(line)
             app.run(line)
+            st.ran = True
