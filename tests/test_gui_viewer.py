@@ -51,7 +51,7 @@ def bone_screen_point(app, name, joint="lfemur"):
     return float(px[0, 0]), float(px[0, 1])
 
 
-def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dirs):
+def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dirs, tmp_path):
     """Ctrl+Z right after start unloaded the files given on the command line, one a press
     ("Undo load ..."): they are the session's start, as an opened project is (nothing unsaved:
     the title had a '*' and Quit asked to save an untouched session); what is done after them
@@ -77,6 +77,18 @@ def test_gui_the_files_a_session_starts_with_are_no_undo_step(xdisplay, user_dir
 
     run_app(app, test)
     assert seen["start"] == (["07_01.amc", "07_02.amc"], []) and seen["unsaved"] is False, seen
+    # a project opened with a file beside it is not the project as saved: unsaved
+    assert app.run(["save_project", str(tmp_path / "p.mvproj")])["ok"]
+    app2 = App([["open_project", str(tmp_path / "p.mvproj")], (str(ASSETS / "09.asf"), str(ASSETS / "09_01.amc"))], remote=False,
+               settings={"window_size": [1600, 900]})
+    got = {}
+
+    def test2(ctx):
+        ctx.yield_(3)
+        got["motions"], got["unsaved"] = list(app2.store.motions), app2.store.has_unsaved_work()
+
+    run_app(app2, test2)
+    assert got == {"motions": ["07_01.amc", "07_02.amc", "09_01.amc"], "unsaved": True}, got
     assert seen["after_ctrl_z"] == ["07_01.amc", "07_02.amc"], seen
     assert seen["undone"] == (["07_01.amc", "07_02.amc"], ()), seen
 

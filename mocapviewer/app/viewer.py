@@ -433,6 +433,8 @@ class App:
         for item in self._pending_pairs:  # (asf, amc) pairs, (bvh,) files or console commands
             self.run(list(item) if isinstance(item, list) else ["load", *map(str, item)])
         started = bool(self._pending_pairs)
+        # (a project opened with more files beside it is not the project as saved)
+        from_files = started and not any(isinstance(it, list) and it[:1] == ["open_project"] for it in self._pending_pairs)
         if started:
             self.store.forget_history()  # what the session starts with is no undo step ...
         self._pending_pairs = []
@@ -440,8 +442,8 @@ class App:
             self.set_remote(True, save=False)
         if self.store.motions and not self.project_ui.view_applied:  # a project brings its own view
             self.frame_all()
-        if started:
-            self.store.mark_saved()  # ... and nothing to save yet (its files are where they were)
+        if from_files:
+            self.store.mark_saved()  # ... and files alone are nothing to save yet (they are where they were)
 
     def set_remote(self, on: bool, save: bool = True) -> None:
         """Start or stop listening for ``mocapviewer send`` (the ``remote`` setting)."""
