@@ -317,14 +317,14 @@ THRESHOLDS = {"height": "toe: highest above its contact level, m (0.035)", "spee
 
 
 def _not_a_subcommand(word: str) -> None:
-    """A first word that is no file and reads as a mistyped subcommand (``inf``) is said so
-    (it was taken as a file: "expected .asf, .amc, .bvh or .mvproj files")."""
+    """A first word that is no file, has no file suffix and lies near a subcommand (``inf``)
+    is a mistyped subcommand: said so, with the nearest (anything else is a file to view)."""
     import difflib
     if os.path.lexists(word) or "." in os.path.basename(word) or os.sep in word or word.startswith("-"):
         return
     near = difflib.get_close_matches(word, SUBCOMMANDS, n=1, cutoff=0.6)
-    hint = f" (did you mean {near[0]!r}?)" if near else f" (the commands: {', '.join(SUBCOMMANDS)}; or files to view)"
-    raise CliError(f"unknown command {word!r}{hint}")
+    if near:
+        raise CliError(f"unknown command {word!r} (did you mean {near[0]!r}?)")
 
 
 MOTION_ARG = "MOTION: ASF AMC, an AMC beside its ASF (NAME.asf, SUBJECT.asf), or FILE.bvh"

@@ -112,8 +112,9 @@ class _Handler(socketserver.StreamRequestHandler):
         line, cwd = req.get("line"), req.get("cwd")
         if not isinstance(line, str):
             return _error("expected a command line (string)")
-        if cwd is not None and not (isinstance(cwd, str) and os.path.isabs(cwd)):
-            return _error("expected the sender's folder as an absolute path (cwd)")
+        if cwd is not None and not (isinstance(cwd, str) and "\0" not in cwd and os.path.isabs(cwd)
+                                    and os.path.isdir(cwd)):
+            return _error("expected the sender's folder as the absolute path of a folder (cwd)")
         return srv.submit(line, cwd)
 
     def _reply(self, obj) -> None:

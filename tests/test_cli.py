@@ -366,6 +366,8 @@ def test_a_mistyped_subcommand_is_said_so_and_usage_lines_say_one_motion():
     usage lines promised several motions (``MOTION [MOTION ...]``), where one is read."""
     rc, _, err = cli("inf", M0701)
     assert rc == 2 and err == "error: unknown command 'inf' (did you mean 'info'?)\n", err
+    rc, _, err = cli("07_01")  # a file typed without its suffix: the files' message
+    assert rc == 2 and "unknown command" not in err and "07_01" in err, err
     rc, out, _ = cli("help")
     assert rc == 0 and "mocapviewer info MOTION" in out
     rc, out, _ = cli("--version")

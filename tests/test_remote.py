@@ -223,6 +223,12 @@ def test_a_sent_line_reads_its_paths_in_the_sender_s_folder(dirs, tmp_path, monk
                 ("select 07_01.amc", "load 07.asf 07_02.amc", "save_project p.mvproj")]
     finally:
         srv.close()
+    srv = remote.RemoteServer(handler, threaded=True)
+    try:
+        bad = [remote.send("list", cwd=c) for c in (str(here) + "\0x", str(here / "07.asf"), str(here / "none"))]
+    finally:
+        srv.close()
+    assert all(not r["ok"] and "absolute path of a folder" in r["error"] for r in bad), bad
     assert all(r["ok"] for r in said), said
     assert ctx.store.get("07_02.amc").amc_path == str(here / "07_02.amc")
     assert (here / "p.mvproj").exists() and ctx.cwd is None

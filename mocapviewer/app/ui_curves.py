@@ -222,8 +222,8 @@ def draw_curve_window(app, cw: CurveWindow) -> None:
 
 def scrub_frame(cw: CurveWindow, hover: bool, clicked: bool, down: bool, mx: float, n: int) -> int | None:
     """The frame a left click or drag in the plot scrubs to (None: none), to where it is let go
-    too: the pointer's last move and the release can come in one frame (the drag ended short of
-    it, by 50 frames at 5 fps).  A press outside the plot that comes into it does not scrub."""
+    too: the pointer's last move and the release can come in one frame.  A press outside the
+    plot that comes into it does not scrub."""
     if hover and clicked:
         cw.scrubbing = True
     to = int(round(min(max(mx, 0), n - 1))) if cw.scrubbing else None
