@@ -381,22 +381,31 @@ def test_asf_limits_that_run_high_to_low_are_read_the_right_way_round_with_a_war
     assert any(f"x.asf:{line}:" in str(w) and "lfemur ry" in str(w) for w in warns), (line, warns)
 
 
-@pytest.mark.parametrize("asf_there", [True, False])
+@pytest.mark.parametrize("asf_there", ["no", "yes", "read-only", "a link to nothing"])
 def test_a_failed_amc_write_leaves_the_asf_beside_it_as_it_was(tmp_path, monkeypatch, asf_there):
-    """A pair write whose AMC fails (a full disk) puts back the ASF it replaced, or takes away
-    the one it made: the old AMC loaded silently on the new skeleton (07_01 on 09.asf)."""
+    """A pair write whose AMC fails (a full disk) puts back the ASF it replaced (a read-only
+    one too, replaced as asked), or takes away the one it made (through a link to nothing, the
+    link stays): the old AMC loaded silently on the new skeleton (07_01 on 09.asf)."""
+    import os
     import shutil
+    import stat
     from mocapviewer.io import loader
     out_amc = tmp_path / "out.amc"
-    if asf_there:
+    if asf_there in ("yes", "read-only"):
         shutil.copy(ASSETS / "07.asf", tmp_path / "out.asf")
         shutil.copy(ASSETS / "07_01.amc", out_amc)
-    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+        if asf_there == "read-only":
+            (tmp_path / "out.asf").chmod(0o444)
+    elif asf_there == "a link to nothing":
+        os.symlink(tmp_path / "elsewhere.asf", tmp_path / "out.asf")
+    before = {p.name: (p.read_bytes() if p.exists() else os.readlink(p), stat.S_IMODE(os.lstat(p).st_mode))
+              for p in tmp_path.iterdir()}
     m = mv.load(ASSETS / "09.asf", ASSETS / "09_01.amc")
 
     def full(*a, **k):
         raise OSError(28, "No space left on device")
     monkeypatch.setattr(loader, "write_amc", full)
-    with pytest.raises(OSError):
+    with pytest.raises(OSError, match="No space left"):
         loader.write_asf_amc(m.skeleton, m.channels, str(out_amc), overwrite=True)
-    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert {p.name: (p.read_bytes() if p.exists() else os.readlink(p), stat.S_IMODE(os.lstat(p).st_mode))
+            for p in tmp_path.iterdir()} == before

@@ -71,6 +71,13 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     return path
 
 
+def put_back(path, data: bytes) -> None:
+    """Put a file a write just replaced (asked to) back as it was, atomically and with its
+    mode, when the write of a pair's other file failed: no refusal (a read-only file was
+    replaced as asked)."""
+    _write(Path(path), resolved(path), data)
+
+
 def resolved(path) -> Path:
     """``path`` with its symbolic links followed; WriteError for a loop of them (Python 3.11's
     ``Path.resolve`` raises RuntimeError there)."""

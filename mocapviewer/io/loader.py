@@ -13,7 +13,7 @@ from pathlib import Path
 from ..core.motion import DEFAULT_FPS, Motion
 from .amc import read_amc, stated_fps, write_amc
 from .asf import holds_skeleton, read_asf, write_asf
-from .atomic import OverwriteError, atomic_write_bytes, check_writable
+from .atomic import OverwriteError, check_writable, put_back, resolved
 
 
 class PairError(ValueError):
@@ -123,15 +123,16 @@ def write_asf_amc(skel, channels, path, *, protect: tuple = (), overwrite: bool 
     if not overwrite and Path(asf_out).exists() and not holds_skeleton(asf_out, skel):
         raise OverwriteError(f"{asf_out}: exists and holds another skeleton, which the AMCs beside it may "
                              "use: not replaced (give the AMC another name, or ask to overwrite)")
-    new = not os.path.lexists(asf_out)
-    old = None if new else Path(asf_out).read_bytes()  # (an ASF is small: kept to be put back)
+    target = resolved(asf_out)  # (a link's file: written through it)
+    new = not target.exists()
+    old = None if new else target.read_bytes()  # (an ASF is small: kept to be put back)
     write_asf(skel, asf_out, protect=protect, overwrite_source=overwrite)
     try:
         write_amc(skel, channels, path, protect=protect, overwrite_source=overwrite, fps=fps)
     except BaseException:
         # no new skeleton left beside an AMC that is not new (it would load on it silently)
         try:
-            os.unlink(asf_out) if new else atomic_write_bytes(asf_out, old)
+            os.unlink(target) if new else put_back(asf_out, old)
         except OSError:
             pass
         raise
