@@ -584,6 +584,8 @@ def test_text_after_a_bvh_s_last_frame_is_said_as_text_not_a_cut_frame(tmp_path)
     text = format_bvh(mv.load(A07, M0701)).encode()
     for extra, said in ((b"END\n", "text after the last frame, ignored: 'END'"),
                         (b"# made by hand\n", "text after the last frame, ignored: '# made by hand'"),
-                        (b"1 2 3\n", "last frame cut: 3 of")):
+                        (b"END\n# by hand\n", "ignored: 'END' and the lines after it"),
+                        (b"# " + b"w " * 120 + b"\n", "text after the last frame, ignored: '# w w"),
+                        (b"1 2 3\n", "last frame cut: 3 of"), (b"1.5 2 -\n", "last frame cut: 3 of")):
         b = read_bvh(write(tmp_path, "t.bvh", text + extra))
         assert b.data.shape[0] == 316 and any(said in str(w) for w in b.warnings), (extra, b.warnings)

@@ -441,10 +441,14 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
         end = len(data) if end < 0 else end
         toks = split(data[pos:end])
         if toks:
-            if len(toks) < width and not data[end + 1:].strip(b" \t\n"):
-                words = [t for t in toks if _float(t.decode("latin-1")) is None]
-                warnings.append(ParseWarning(path, no, f"text after the last frame, ignored: {quote(b' '.join(toks))}"
-                                             if words else f"last frame cut: {len(toks)} of {width} values, dropped"))
+            text = _float(toks[0].decode("latin-1")) is None  # a line of words, not of numbers
+            rest_blank = not data[end + 1:].strip(b" \t\n")
+            if text and (r >= h.frames or rest_blank):  # after the frames Frames: counts, or at the end
+                warnings.append(ParseWarning(path, no, f"text after the last frame, ignored: "
+                                             f"{quote(b' '.join(toks))}" + (" and the lines after it" if not rest_blank else "")))
+                break
+            if len(toks) < width and rest_blank:
+                warnings.append(ParseWarning(path, no, f"last frame cut: {len(toks)} of {width} values, dropped"))
                 break
             if len(toks) != width:
                 raise ParseError(path, no, f"frame {r} (0-based): expected {width} values (the channels of "
