@@ -338,33 +338,64 @@ def test_plants_the_clean_up_lets_go_are_reported():
     assert max(v["after_mm"] for v in r["result"]["slides"].values()) <= 2.0
 
 
-@pytest.mark.parametrize("move", [(2, 1.5, 0.0), (3, -1.0, 1.0)])
-def test_the_clean_up_of_a_path_edit_holds_the_point_contact_names(move):
-    """Over each run of ``contact`` the cleaned path edit holds the point it names: the ball
-    where it says "ball", the toe tip where it says "tip" (07_01's right ball held to frame 181
-    by the detector, read as lifting at 160 by the clean-up, slid 12 mm while the clean-up
-    pinned the tip there).  A run's point stays within 3 mm horizontally (a plant the clean-up
-    let go excepted; the rigid toe tip while it is down: the toes' bent end holds after it)."""
+def _held_as_contact_says(e, layer: str) -> dict:
+    """{(side, s, t, point): how far (mm) the point ``contact`` names travels over its run} in
+    a motion whose layer ``layer`` cleaned up: the ball over "ball" runs, the rigid toe tip over
+    "tip" runs while it is down (within 5 mm of its lowest; the toes' bent end holds after it),
+    the plants the clean-up let go left out."""
     from mocapviewer.analysis.footplants import foot_points
     from mocapviewer.store import evaluate as ev
-    ctx = Context(MotionStore())
-    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
-    assert run_line(ctx, "root_path 07_01.amc")["ok"]
-    assert run_line(ctx, "move_control_point 07_01.amc {} {} {}".format(*move))["ok"]
-    e = ctx.store.get("07_01.amc")
-    let_go = {(p, tuple(iv)) for p, iv in ev.layer_view(e, "path").step.info["footskate"].get("skipped_plants", [])}
+    info = ev.layer_view(e, layer).step.info
+    rep = info["footskate"] if layer == "path" else info
+    let_go = {(p, tuple(iv)) for p, iv in rep.get("skipped_plants", [])}
     pts = foot_points(e.motion, tips=True)
     mpu = e.motion.skeleton.metres_per_unit
     worst = {}
     for side, runs in ev.contact(e).items():
         toe = ev.thaw_plants(ev.final_plants(e))[f"{side}_toe"]
         for s, t, point in runs:
-            if point not in ("ball", "tip") or any(("%s_toe" % side, tuple(iv)) in let_go for iv in toe
-                                                    if iv[0] <= s and t <= iv[1]):
+            if point not in ("ball", "tip") or any((f"{side}_toe", tuple(iv)) in let_go for iv in toe
+                                                   if iv[0] <= s and t <= iv[1]):
                 continue
             p = pts[f"{side}_{'toe' if point == 'ball' else 'tip'}"][s:t + 1]
-            if point == "tip":  # the rigid tip while down (within 5 mm of its lowest): the bent toes' end holds after
+            if point == "tip":
                 p = p[p[:, 1] <= p[:, 1].min() + 0.005 / mpu]
             p = p[:, [0, 2]]
             worst[(side, s, t, point)] = float(np.linalg.norm(p.max(0) - p.min(0)) * mpu * 1000)
+    return worst
+
+
+@pytest.mark.parametrize("move", [(2, 1.5, 0.0), (3, -1.0, 1.0)])
+def test_the_clean_up_of_a_path_edit_holds_the_point_contact_names(move):
+    """Over each run of ``contact`` the cleaned path edit holds the point it names (07_01's
+    right ball held to frame 181 by the detector, read as lifting at 160 by the clean-up, slid
+    12 mm while the clean-up pinned the tip there): within 3 mm horizontally."""
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    assert run_line(ctx, "root_path 07_01.amc")["ok"]
+    assert run_line(ctx, "move_control_point 07_01.amc {} {} {}".format(*move))["ok"]
+    worst = _held_as_contact_says(ctx.store.get("07_01.amc"), "path")
     assert worst and max(worst.values()) <= 3.0, {k: round(v, 1) for k, v in worst.items() if v > 3.0}
+
+
+@pytest.mark.parametrize("take", ["137_16", "05_10"])
+def test_a_clean_up_layer_holds_the_point_contact_names(take):
+    """The same over a footskate clean-up layer, where a drag splits a toe interval (137_16's
+    left toe 710-752: its held part hands over at its own ball off, 719, where ``contact`` took
+    the lane's last, 733) and where a detected toe interval holds no ball off (05_10's right
+    toe 771-782: ``contact`` says the ball throughout, the clean-up handed over to the tip)."""
+    if take == "137_16":
+        asf, amc = ASSETS / "137.asf", ASSETS / "137_16.amc"
+    else:
+        from conftest import shared_file
+        asf, amc = shared_file("cmu/05/05.asf"), shared_file("cmu/05/05_10.amc")
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {asf} {amc}")["ok"]
+    assert run_line(ctx, f"footskate_cleanup {take}.amc")["ok"]
+    e = ctx.store.get(f"{take}.amc")
+    worst = _held_as_contact_says(e, "footskate")
+    assert worst and max(worst.values()) <= 3.0, {k: round(v, 1) for k, v in worst.items() if v > 3.0}
+    if take == "137_16":  # each held part of the split interval hands over at its own ball off
+        from mocapviewer.store import evaluate as ev
+        runs = [r for r in ev.contact(e)["left"] if 710 <= r[0] <= 752]
+        assert [720, 722, "tip"] in runs and [734, 734, "tip"] in runs, runs

@@ -1456,8 +1456,9 @@ def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: floa
     Read from the heights alone, so a clean-up that keeps the heights of the points it pins
     reads the same, up to the points' last frames that are a few mm up; those are only
     points that may hold.  ``ball_offs`` (frames, the detector's own reading carried to these
-    frames: ``store.evaluate``): an interval holding some has the last of them as its ball
-    off (the contact the detector reports is the one pinned), the other frames at least it."""
+    frames: ``store.evaluate``): an interval holding some (its last frame among them: no
+    hand-over, the ball holds to its end) has the last of them as its ball off (the contact the
+    detector reports is the one pinned), the other frames at least it."""
     hold = max(2, int(round(LEVEL_HOLD_S * fps)))
     size = skel.size() * skel.metres_per_unit / REFERENCE_HEIGHT_M
     lift = params.lift * size / skel.metres_per_unit
@@ -1478,7 +1479,7 @@ def toe_pivots(ball_y: np.ndarray, tip_y: np.ndarray, intervals, skel, fps: floa
         floor = min(level, _step_level(ht, 0, ht.size - 1, hold))
         down = max(b, _last(ht <= floor + lift))
         piv = ToePivot(s + b, s + max(b, _last(h <= level + up)), s + down, s + max(down, _last(ht <= floor + up)))
-        given = [int(f) for f in (ball_offs or ()) if s <= f < e]
+        given = [int(f) for f in (ball_offs or ()) if s <= f <= e]  # (e: the ball holds to the end)
         out.append(piv if not given else _at_ball_off(piv, max(given)))
     return out
 
@@ -1511,7 +1512,8 @@ def contact_runs(plants: dict, steps: dict, n_frames: int) -> dict:
         toe_held = toe & ~intervals_to_mask(plants.get(f"{side}_drag", []), n)
         tip = np.zeros(n, bool)
         offs = [st["ball_off"] for st in steps.get(side, []) if st.get("ball_off") is not None]
-        for s, e in plants.get(f"{side}_toe", []):
+        # per held part of a toe interval (its drags split it), as the clean-up pins it
+        for s, e in subtract_intervals(plants.get(f"{side}_toe", []), plants.get(f"{side}_drag", [])):
             inside = [b for b in offs if s <= b < e]
             if inside:
                 tip[max(inside) + 1:e + 1] = True

@@ -186,14 +186,15 @@ def _contact(entry: MotionEntry) -> dict:
     plants = thaw_plants(final_plants(entry))
     m = entry.motion
     detected = entry.plants.inherited is None
-    offs = {side: list(v) for side, v in (ball_offs(entry, retimings(evaluate(entry).steps)) or ())}
+    offs = {side: list(v) for side, v in (ball_offs(entry, retimings(evaluate(entry).steps), final_plants(entry)) or ())}
     offs = {side: offs.get(side, []) for side in ("left", "right")}
     user = dict(entry.plants.overrides)
+    held = fpm.holds(plants)
     pts = None
     for side in offs:
         if detected and f"{side}_toe" not in user:
             continue  # the detector's own toe lane: its ball offs as it read them
-        for s, e in plants[f"{side}_toe"]:
+        for s, e in held[f"{side}_toe"]:  # (each held part, as the clean-up reads it)
             if any(s <= b < e for b in offs[side]):
                 continue
             if pts is None:
@@ -273,7 +274,7 @@ def _evaluate(entry: MotionEntry) -> Evaluation:
             continue
         needs = _needs_plants(edit)
         plants = _plants_before(entry, steps) if needs else None
-        offs = ball_offs(entry, retimings(steps)) if needs else None
+        offs = ball_offs(entry, retimings(steps), plants) if needs else None
         key = (key, edit.key, plants, offs)
         inp = motion
         step = STEPS.get(key, lambda: _run(edit, inp, plants, offs))
@@ -287,15 +288,24 @@ def _plants_before(entry: MotionEntry, steps: list) -> tuple:
     return _mapped(base_plants(entry), maps) if maps else base_plants(entry)
 
 
-def ball_offs(entry: MotionEntry, maps) -> tuple | None:
+def ball_offs(entry: MotionEntry, maps, plants: tuple) -> tuple | None:
     """The detector's ball offs read on the source, carried through the re-timing ``maps``,
     as ((side, frames), ...): where a clean-up hands a toe plant over from the ball to the toe
-    tip, as ``contact`` reports it; None for inherited plants (a clean-up reads its own)."""
+    tip, as ``contact`` reports it -- and, on a detected toe lane, the last frame of each held
+    part of ``plants``' toe intervals (the frozen plants on those frames) holding none: the ball
+    holds to its end, as ``contact`` says.  None for inherited plants (a clean-up reads its own)."""
     if entry.plants.inherited is not None:
         return None
     steps = detection(entry)["steps"]
-    return tuple((side, tuple(_carried(st["ball_off"], maps) for st in steps.get(side, [])
-                              if st.get("ball_off") is not None)) for side in ("left", "right"))
+    held = fpm.holds(thaw_plants(plants))
+    user = dict(entry.plants.overrides)
+    out = []
+    for side in ("left", "right"):
+        offs = [_carried(st["ball_off"], maps) for st in steps.get(side, []) if st.get("ball_off") is not None]
+        if f"{side}_toe" not in user:  # (the user's intervals holding none: read from the heights)
+            offs += [e for s, e in held[f"{side}_toe"] if not any(s <= b < e for b in offs)]
+        out.append((side, tuple(sorted(offs))))
+    return tuple(out)
 
 
 def _needs_plants(edit: Edit) -> bool:
@@ -405,7 +415,8 @@ def _layer_slides(entry: MotionEntry, kind: str, measure) -> dict | None:
     if v.index is None or not v.step.active or v.step.error:
         return None
     steps = list(evaluate(entry).steps[:v.index])
-    return memo(v.step, "slides", lambda: measure(v, _plants_before(entry, steps), ball_offs(entry, retimings(steps))))
+    plants = _plants_before(entry, steps)
+    return memo(v.step, "slides", lambda: measure(v, plants, ball_offs(entry, retimings(steps), plants)))
 
 
 def _measure_path_slides(v: LayerView, plants: tuple, offs) -> dict | None:
