@@ -199,7 +199,8 @@ NAME = object()  # stands for the loaded motion's name in _one_command's argumen
 
 def cmd_footplants(a) -> int:
     from .console.registry import as_text, jsonable
-    pairs = [w for k in THRESHOLDS if getattr(a, k) is not None for w in (k, repr(getattr(a, k)))]
+    from .analysis.footplants import TUNABLE
+    pairs = [w for k in TUNABLE if getattr(a, k, None) is not None for w in (k, repr(getattr(a, k)))]
     r = _one_command(a.motion, [["detect_footplants", NAME, a.method, *pairs], ["print_footplants", NAME]], a.fps)
     print(_json(jsonable(r)) if a.json else as_text(r))
     return 0
@@ -309,12 +310,6 @@ class _Parser(argparse.ArgumentParser):
 
 
 FPS_HELP = "the motion's frame rate (an AMC states none: readers take 120)"
-# the detector's thresholds a user may set (analysis.footplants.TUNABLE; defaults in docs/footplants.md),
-# named here without importing it: the dispatch imports no numpy
-THRESHOLDS = {"height": "toe: highest above its contact level, m (0.035)", "speed": "toe: fastest, m/s (0.40)",
-              "heel_height": "heel: highest, m (0.015)", "heel_speed": "heel: fastest, m/s (0.50)",
-              "window": "clean-up window, frames at 120 Hz (30)", "window_ratio": "share of it marked to fill a gap (0.30)"}
-
 
 def _not_a_subcommand(word: str) -> None:
     """A first word that is no file, has no file suffix and lies near a subcommand (``inf``)
@@ -337,7 +332,8 @@ def _motion_parser(sub, name: str, usage: str, help: str) -> argparse.ArgumentPa
     return s
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(cmd: str | None = None) -> argparse.ArgumentParser:
+    """The subcommands' parser (``cmd``: the one to parse, whose options may need more)."""
     p = _Parser(prog="mocapviewer", description="View, analyse and edit ASF/AMC motion capture.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     s = _motion_parser(sub, "info", "MOTION [--json] [--fps F]", "summary of a motion")
@@ -365,8 +361,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="threshold: heights and speeds; knee: the knee curves too; auto (default): threshold")
     s.add_argument("--json", action="store_true", help="print JSON (events, contact, disagreements)")
     s.add_argument("--fps", type=_number, default=None, help=FPS_HELP)
-    for k, what in THRESHOLDS.items():
-        s.add_argument(f"--{k.replace('_', '-')}", dest=k, type=_number, default=None, help=what)
+    if cmd == "footplants":  # (the detector's own names and words: numpy is imported for it anyway)
+        from .analysis.footplants import DEFAULT_PARAMS, TUNABLE_HELP
+        for k, what in TUNABLE_HELP.items():
+            s.add_argument(f"--{k.replace('_', '-')}", dest=k, type=_number, default=None,
+                           help=f"{what} (default {getattr(DEFAULT_PARAMS, k):g})")
     s.set_defaults(fn=cmd_footplants)
     s = _motion_parser(sub, "period", "MOTION [--joint J --dof D] [--method fft|autocorr] [--json] [--fps F]",
                        "period of a cyclic motion")
@@ -405,7 +404,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         if argv and argv[0] in SUBCOMMANDS:
-            a = build_parser().parse_args(argv)
+            a = build_parser(argv[0]).parse_args(argv)
             rc = a.fn(a)
             sys.stdout.flush()  # here, where a reader gone away is caught (not at the exit)
             return rc

@@ -144,6 +144,10 @@ DEFAULT_PARAMS = Params()
 # name -> (lowest, highest) accepted, in Params' units (for a 1.70 m skeleton at 120 Hz)
 TUNABLE = {"height": (1e-4, 0.5), "speed": (1e-3, 5.0), "heel_height": (1e-4, 0.5), "heel_speed": (1e-3, 5.0),
            "window": (3, 600), "window_ratio": (0.01, 1.0)}
+TUNABLE_HELP = {"height": "toe: highest above its contact level (m, for a 1.70 m skeleton)",
+                "speed": "toe: fastest a planted ball moves (m/s)", "heel_height": "heel: highest above its level (m)",
+                "heel_speed": "heel: fastest (m/s)", "window": "clean-up window (frames at 120 Hz)",
+                "window_ratio": "share of the window marked that fills a gap in it"}
 
 
 def params_of(pairs) -> Params:

@@ -344,7 +344,7 @@ def _thresholds(imgui, app, e) -> None:
             _, new = imgui.input_int(f"{k}##fp", int(v), 0, 0)
         else:
             _, new = imgui.input_float(f"{k}##fp", float(v), 0.0, 0.0, "%.4g")
-        imgui.set_item_tooltip(THRESHOLD_HELP[k])
+        imgui.set_item_tooltip(fpm.TUNABLE_HELP[k])
         new = new if k == "window" else float(f"{new:.6g}")  # (the field's float32 digits)
         if imgui.is_item_deactivated_after_edit() and new != v:
             app.run(detect_argv(e, e.plants.method, {**now, k: new}))
@@ -352,10 +352,6 @@ def _thresholds(imgui, app, e) -> None:
         app.run(detect_argv(e, e.plants.method, {}))
 
 
-THRESHOLD_HELP = {"height": "toe: highest above its contact level (m, for a 1.70 m skeleton)",
-                  "speed": "toe: fastest a planted ball moves (m/s)", "heel_height": "heel: highest above its level (m)",
-                  "heel_speed": "heel: fastest (m/s)", "window": "clean-up window (frames at 120 Hz)",
-                  "window_ratio": "share of the window marked that fills a gap in it"}
 
 
 

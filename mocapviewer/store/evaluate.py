@@ -357,7 +357,7 @@ def _run_path(motion, p, plants, offs):
     if p.cleanup:
         try:
             res = footskate_cleanup(out, _path_plants(plants, source_u), repair=False, max_stretch=p.stretch,
-                                    ball_offs=_path_offs(offs, source_u))
+                                    ball_offs=_offs_dict(offs, source_u))
         except FootskateError as exc:
             info["footskate"] = f"skipped: {exc}"
         else:
@@ -387,8 +387,9 @@ def _path_plants(plants: tuple, source_u) -> dict:
     return d if source_u is None else map_plants(d, source_u)
 
 
-def _path_offs(offs: tuple | None, source_u) -> dict | None:
-    """A path layer's input ball offs (``ball_offs``) on its output's frames, as a dict."""
+def _offs_dict(offs: tuple | None, source_u=None) -> dict | None:
+    """``ball_offs``' tuple as the clean-up takes it ({side: frames}), on the frames of a
+    re-timed output where ``source_u`` maps them (a path layer's in speed mode)."""
     if offs is None:
         return None
     return {side: [f if source_u is None else map_frame(f, source_u) for f in v] for side, v in offs}
@@ -424,12 +425,12 @@ def _measure_path_slides(v: LayerView, plants: tuple, offs) -> dict | None:
         return None
     p = v.edit.params
     before = _path_edit(v.input, p, plants, *path_curves(v.input, p)).motion
-    mapped, at = _path_plants(plants, v.step.source_u), _path_offs(offs, v.step.source_u)
+    mapped, at = _path_plants(plants, v.step.source_u), _offs_dict(offs, v.step.source_u)
     return slide_table(foot_slides(before, mapped, at), foot_slides(v.step.motion, mapped, at))
 
 
 def _measure_footskate_slides(v: LayerView, plants: tuple, offs) -> dict:
-    d, at = thaw_plants(plants), _path_offs(offs, None)
+    d, at = thaw_plants(plants), _offs_dict(offs)
     return slide_table(foot_slides(v.input, d, at), foot_slides(v.step.motion, d, at))
 
 
@@ -491,7 +492,7 @@ def _run_footskate(motion, p, plants, offs):
     d = thaw_plants(plants)
     if not any(d.values()):
         raise LayerFailed("no foot plants (detect them or give *_strikes)")
-    res = footskate_cleanup(motion, d, max_stretch=p.stretch, ball_offs=_path_offs(offs, None))
+    res = footskate_cleanup(motion, d, max_stretch=p.stretch, ball_offs=_offs_dict(offs))
     return res.motion, cleanup_summary(res), None  # the slides: footskate_slides, when asked
 
 
