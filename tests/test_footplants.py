@@ -1197,6 +1197,8 @@ def test_the_detectors_thresholds_are_set_from_the_console_the_cli_and_kept_in_a
         [("height", 0.012), ("speed", 0.2)]))
     assert tuned["left_toe"] == want["left_toe"] != default["left_toe"], (tuned["left_toe"], default["left_toe"])
     assert run_line(c, f"save_project {tmp_path / 'p.mvproj'}")["ok"]
+    d = json.loads((tmp_path / "p.mvproj").read_text())  # schema 2: a reader of 1 would take other plants
+    assert d["schema"] == 2 and d["motions"][0]["footplants"]["thresholds"] == {"height": 0.012, "speed": 0.2}
     c2 = Context(MotionStore())
     assert run_line(c2, f"open_project {tmp_path / 'p.mvproj'}")["ok"]
     assert run_line(c2, "print_footplants 07_01.amc")["result"]["left_toe"] == tuned["left_toe"]

@@ -369,7 +369,7 @@ def test_a_source_changed_after_it_was_read_is_said_at_the_save_and_at_the_open(
 
 
 @pytest.mark.parametrize("edit,words", [
-    (lambda d: d.update(schema=2), "newer mocapviewer"),
+    (lambda d: d.update(schema=3), "newer mocapviewer"),
     (lambda d: d.update(format="something"), "not a mocapviewer project"),
     (lambda d: d.update(schema="1"), "whole-number"),
 ])

@@ -39,7 +39,8 @@ from .entry import (Display, Document, FootplantNotes, MotionEntry, Recipe, Sour
 from .recipes import stale_reasons, tokens
 
 FORMAT = "mocapviewer-project"
-SCHEMA = 1
+SCHEMA = 2  # the newest this version reads; 2: a motion's detection thresholds (written as 1 when none is set,
+# so a version that reads only 1 still opens it, and refuses one it would read with other plants)
 SUFFIX = ".mvproj"
 STALE = "stale when saved"  # the token of an input that had changed when the project was saved
 MAX_PROJECT_BYTES = 512 << 20
@@ -159,7 +160,8 @@ def to_json(store, path: str, changed: list | None = None) -> dict:
     averaged = [{"id": a.id, "name": a.name, "source": a.source, "recipe": _recipe_json(store, a.recipe),
                  "data": a.data.with_name(a.name).to_text()} for a in doc.averaged.values()]
     graph = None if doc.graph is None else {"recipe": _recipe_json(store, doc.graph.recipe)}
-    out = _plain({"format": FORMAT, "schema": SCHEMA,
+    schema = 2 if any(e.plants.params for e in doc.motions.values()) else 1
+    out = _plain({"format": FORMAT, "schema": schema,
                   "motions": [_motion_json(store, e, folder, changed) for e in doc.motions.values()],
                   "averaged": averaged, "next_averaged_id": doc.next_averaged_id, "graph": graph,
                   "selected": doc.selected, "settings": dict(doc.settings), "color_counter": doc.color_counter,
