@@ -399,3 +399,27 @@ def test_a_clean_up_layer_holds_the_point_contact_names(take):
         from mocapviewer.store import evaluate as ev
         runs = [r for r in ev.contact(e)["left"] if 710 <= r[0] <= 752]
         assert [720, 722, "tip"] in runs and [734, 734, "tip"] in runs, runs
+
+
+def test_a_plant_the_path_layer_let_go_and_a_clean_up_layer_above_holds_is_said_held():
+    """The path layer's "1 plant let go: right toe 135-199" stayed amber under a clean-up layer
+    that held that toe (an animator read the two tables as contradicting each other): the
+    Path panel reads which parts the layer above lets go itself (``_held_above``)."""
+    from mocapviewer.app.panel_path import _held_above
+    from mocapviewer.store import evaluate as ev
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {ASSETS / '07.asf'} {ASSETS / '07_01.amc'}")["ok"]
+    assert run_line(ctx, "root_path 07_01.amc")["ok"]
+    x, z = run_line(ctx, "path_control_points 07_01.amc")["result"][1]
+    assert run_line(ctx, f"move_control_point 07_01.amc 1 {x} {z - 1.0}")["ok"]
+    e = ctx.store.get("07_01.amc")
+    v = ev.layer_view(e, "path")
+    assert [p for p, *_ in v.step.info["footskate"]["let_go"]] == ["right_toe"]
+    assert _held_above(e, v.index) is None  # no layer above
+    assert run_line(ctx, "footskate_cleanup 07_01.amc")["ok"]
+    e = ctx.store.get("07_01.amc")
+    assert _held_above(e, v.index) == set()  # it lets none go: the right toe is held there
+    slides = ev.footskate_slides(e)
+    assert slides["right_toe"]["before_mm"] > 50 and slides["right_toe"]["after_mm"] < 10, slides  # pinned there
+    assert run_line(ctx, f"edit_enable 07_01.amc {e.layer_index('footskate')} off")["ok"]
+    assert _held_above(ctx.store.get("07_01.amc"), v.index) is None  # switched off: nothing holds it

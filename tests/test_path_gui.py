@@ -374,7 +374,7 @@ def test_gui_a_plant_let_go_is_said_in_its_row(xdisplay, user_dirs, monkeypatch)
         def text_colored(self, col, text):
             coloured.append(text)
             return self.im.text_colored(col, text)
-    monkeypatch.setattr(pp, "_slide_table", lambda imgui, report, sl, during: real(Seen(imgui), report, sl, during))
+    monkeypatch.setattr(pp, "_slide_table", lambda imgui, report, sl, during, **kw: real(Seen(imgui), report, sl, during, **kw))
 
     def test(ctx):
         assert app.run(["root_path", "07_02.amc"])["ok"]

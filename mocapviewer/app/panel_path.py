@@ -223,7 +223,21 @@ def slides_shown(entry) -> tuple[dict | None, bool]:
     return table, False
 
 
-def _slide_table(imgui, report, sl, during_drag: bool) -> None:
+def _held_above(e, index: int) -> set | None:
+    """The foot parts a working clean-up layer above layer ``index`` lets go itself (None: no
+    such layer); the others it holds, whatever this layer let go."""
+    i = e.layer_index("footskate")
+    if i is None or i <= index:
+        return None
+    step = ev.evaluate(e).steps[i]
+    if not step.active or step.error:
+        return None
+    return {part for part, *_ in step.info.get("let_go") or ()}
+
+
+def _slide_table(imgui, report, sl, during_drag: bool, above: set | None = None) -> None:
+    """A clean-up's slides before and after per foot point, and what it let go; ``above``: the
+    parts a clean-up layer above lets go too (``_held_above``): the others it holds."""
     if not isinstance(report, Mapping) or sl is None:
         plugins.note("measured when the drag ends" if during_drag and isinstance(report, Mapping) else
                             report if isinstance(report, str) else "no clean-up yet")
@@ -245,7 +259,11 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
             imgui.table_next_column(); imgui.text(f"{v.get('before_mm', 0.0):.1f}")
             imgui.table_next_column()
             after = f"{v.get('after_mm', 0.0):.2f}" if "after_mm" in v else "-"
-            if p in gone_parts:
+            if p in gone_parts and above is not None and p not in above:
+                imgui.text_disabled(f"{after} (above)")  # (the column is narrow: the tooltip says it whole)
+                imgui.set_item_tooltip("let go here: " + ", ".join(gone_parts[p]) + "; the clean-up layer above pins "
+                                       "it (its table shows the slide left)")
+            elif p in gone_parts:
                 imgui.text_colored(imgui.ImVec4(1.0, 0.75, 0.3, 1.0), f"{after}  (let go)")
                 if imgui.is_item_hovered():
                     imgui.set_tooltip("not held: " + ", ".join(gone_parts[p]))
@@ -255,9 +273,11 @@ def _slide_table(imgui, report, sl, during_drag: bool) -> None:
     plugins.note(f"root moved at most {100 * report.get('root_offset_max_m', 0.0):.1f} cm"
                         + ("; the slides as last measured, again when the drag ends" if during_drag else ""))
     gone = ev.let_go_text(report)
-    if gone:
+    if gone and above is not None and not set(gone_parts) & above:
+        plugins.note(gone + "; the clean-up layer above pins them")
+    elif gone:
         imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.75, 0.3, 1.0))
-        imgui.text_wrapped(gone)
+        imgui.text_wrapped(gone + ("; the clean-up layer above pins those it does not list" if above is not None else ""))
         imgui.pop_style_color()
 
 
@@ -354,7 +374,8 @@ def draw(app) -> None:
     imgui.text_wrapped(f"{e.name}, layer {view.index}: {view.curve.n_ctrl} control points ({p.mode} mode, turn {p.turn}: "
                        f"{w:.0%}) - drag a handle; shift-click the path to add one, alt-click a handle to remove it")
     imgui.text("foot slide within plants (clean-up)")  # first: what an edit did, then the coordinates
-    _slide_table(imgui, view.step.info.get("footskate") if view.step is not None else None, *slides_shown(e))
+    _slide_table(imgui, view.step.info.get("footskate") if view.step is not None else None, *slides_shown(e),
+                 above=_held_above(e, view.index))
     _control_table(imgui, app, e, view)
 
 
