@@ -102,25 +102,9 @@ def _check_fps(fps: float | None) -> None:
 
 
 def cmd_info(a) -> int:
-    from .core.units import unit_name
-    from .io.bvh import bvh_layout
-    m = _load(a.motion, a.fps, say_warnings=False)
-    s = m.summary()
-    guessed = bvh_layout(m.skeleton) is not None  # a BVH states no unit: core.units guessed it
-    s["units"]["guessed"] = guessed
-    if a.json:
-        print(_json(s))
-    else:
-        u = s["units"]
-        print(f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)")
-        if guessed:
-            unit = (f"{unit_name(m.skeleton)} ({u['metres_per_unit']:.6g} m per unit), guessed "
-                    f"(a BVH states none; set_units changes it)")
-        else:
-            unit = f"length {u['length']:g} ({u['metres_per_unit']:.6g} m per unit), mass {u['mass']:g}"
-        print(f"  {s['bones']} bones, {s['channels']} channels; units: {unit}, angle {u['angle']}")
-        for w in s["warnings"]:
-            print(f"  warning: {w}")
+    from .console.cmd_core import summary
+    r = summary(_load(a.motion, a.fps, say_warnings=False))
+    print(_json(r.data) if a.json else r.text)
     return 0
 
 

@@ -381,3 +381,21 @@ def test_the_thesis_spelling_left_stance_is_the_stances_command():
         r = run_line(ctx, f"{side}_stance 137_16.amc {frames}")
         assert r["ok"], r
     assert ctx.store.get("137_16.amc").stances == ((378, 517, 623), (446, 570, 680))
+
+
+def test_info_in_a_script_says_the_current_motion_as_the_command_line_does():
+    """``info`` was a command-line subcommand only (a script got "unknown command 'info'"): the
+    console's says the current motion (its frame-rate layer applied), as ``mocapviewer info``."""
+    import subprocess
+    import sys
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    ctx = Context(MotionStore())
+    assert run_line(ctx, f"load {A07} {M0701}")["ok"]
+    r = run_line(ctx, "info 07_01.amc")
+    cli = subprocess.run([sys.executable, "-m", "mocapviewer", "info", str(A07), str(M0701)], capture_output=True,
+                         text=True, timeout=120)
+    assert r["ok"] and r["text"] == cli.stdout.rstrip("\n"), (r["text"], cli.stdout)
+    assert run_line(ctx, "set_fps 07_01.amc 60")["ok"]
+    r = run_line(ctx, "info 07_01.amc")
+    assert r["result"]["fps"] == 60 and r["result"]["edit_layers"] == 1 and "at 60 fps" in r["text"]

@@ -149,6 +149,36 @@ def cmd_close(ctx, args):
     return f"closed {args[0]}"
 
 
+def summary(m) -> Reply:
+    """A motion's summary (``Motion.summary``, its unit said as guessed for a BVH): the
+    console's ``info`` and the command line's."""
+    from ..core.units import unit_name
+    from ..io.bvh import bvh_layout
+    s = m.summary()
+    guessed = bvh_layout(m.skeleton) is not None  # a BVH states no unit: core.units guessed it
+    s["units"]["guessed"] = guessed
+    u = s["units"]
+    if guessed:
+        unit = (f"{unit_name(m.skeleton)} ({u['metres_per_unit']:.6g} m per unit), guessed "
+                f"(a BVH states none; set_units changes it)")
+    else:
+        unit = f"length {u['length']:g} ({u['metres_per_unit']:.6g} m per unit), mass {u['mass']:g}"
+    lines = [f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)",
+             f"  {s['bones']} bones, {s['channels']} channels; units: {unit}, angle {u['angle']}"]
+    return Reply(s, "\n".join(lines + [f"  warning: {w}" for w in s["warnings"]]))
+
+
+@command("info", "info MOTION", "A motion's frames, rate, duration, bones, channels and units (the current "
+         "motion, its edit layers applied), and what the reader repaired in its file.", "info 07_01.amc",
+         complete=("motion",))
+def cmd_info(ctx, args):
+    if len(args) != 1:
+        raise CommandError("expected MOTION")
+    e = ctx.entry(args[0])
+    r = summary(e.motion)
+    return Reply({**r.data, "name": e.name, "edit_layers": len(e.edits)}, r.text)
+
+
 @command("list", "list", "List the loaded motions.", "list")
 def cmd_list(ctx, args):
     if args:
