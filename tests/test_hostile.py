@@ -589,3 +589,17 @@ def test_text_after_a_bvh_s_last_frame_is_said_as_text_not_a_cut_frame(tmp_path)
                         (b"1 2 3\n", "last frame cut: 3 of"), (b"1.5 2 -\n", "last frame cut: 3 of")):
         b = read_bvh(write(tmp_path, "t.bvh", text + extra))
         assert b.data.shape[0] == 316 and any(said in str(w) for w in b.warnings), (extra, b.warnings)
+
+
+def test_an_asf_bone_name_past_ascii_is_said_when_read(tmp_path):
+    """A UTF-8 bone name (``ltibia_ü``) loaded silently as Latin-1 ('ltibia_Ã¼'), written so to
+    a BVH whose ASF was then refused: said at the read, with the name as UTF-8; the motion
+    loads (its AMC's lines match the same bytes)."""
+    import re
+    text = re.sub(r"\bltibia\b", "ltibia_ü", (ASSETS / "07.asf").read_text(encoding="latin-1"))
+    amc = re.sub(r"^ltibia ", "ltibia_ü ", (ASSETS / "07_01.amc").read_text(encoding="latin-1"), flags=re.M)
+    (tmp_path / "u.asf").write_bytes(text.encode("utf-8"))
+    (tmp_path / "u.amc").write_bytes(amc.encode("utf-8"))
+    m = mv.load(tmp_path / "u.asf", tmp_path / "u.amc")
+    said = [str(w) for w in m.warnings if "not ASCII" in str(w)]
+    assert m.n_frames == 316 and len(said) == 1 and "(as UTF-8: 'ltibia_ü')" in said[0], said

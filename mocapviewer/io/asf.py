@@ -194,6 +194,18 @@ def _read_limits(path, bno: int, body: str, lines, bone: dict, warnings: list) -
 ONCE = ("id", "name", "direction", "length", "axis", "dof", "limits")  # a bone's lines that come once
 
 
+def _not_ascii(name: str) -> str:
+    """What a bone name with bytes past ASCII is read as, and what it costs (the file's bytes
+    are read one character each: the AMC's lines match them byte for byte)."""
+    try:
+        utf8 = name.encode("latin-1").decode("utf-8")
+    except (UnicodeEncodeError, UnicodeDecodeError):
+        utf8 = None
+    as_utf8 = f" (as UTF-8: {quote(utf8)})" if utf8 and utf8 != name else ""
+    return (f"bone name {quote(name)} is not ASCII: read byte by byte{as_utf8}, as the AMC's lines are; "
+            "other tools may read it otherwise (rename it)")
+
+
 def _parse_bonedata(path, lines, bones, warnings):
     while lines.peek()[0] is not None and not lines.peek()[1].startswith(":"):
         no, line = lines.next()
@@ -227,6 +239,8 @@ def _parse_bonedata(path, lines, bones, warnings):
                 if len(toks) != 2:
                     raise ParseError(path, bno, "expected 'name NAME' (one word)")
                 bone["name"] = toks[1]
+                if not toks[1].isascii():
+                    warnings.append(ParseWarning(path, bno, _not_ascii(toks[1])))
             elif k == "direction":
                 d = _floats(path, bno, toks[1:], 3, "direction")
                 bone["direction"] = d
