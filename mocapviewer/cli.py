@@ -102,9 +102,9 @@ def _check_fps(fps: float | None) -> None:
 
 
 def cmd_info(a) -> int:
-    from .console.cmd_core import summary
-    r = summary(_load(a.motion, a.fps, say_warnings=False))
-    print(_json(r.data) if a.json else r.text)
+    from .io.loader import describe
+    data, text = describe(_load(a.motion, a.fps, say_warnings=False))
+    print(_json(data) if a.json else text)
     return 0
 
 

@@ -9,7 +9,7 @@ from ..io.atomic import OverwriteError
 from ..io.errors import ParseError, display, quote
 from ..io.limits import MAX_METRES
 from ..io.loader import load as load_motion
-from ..io.loader import asf_beside, hint_of
+from ..io.loader import asf_beside, describe, hint_of
 from ..store import FpsParams, SourceFiles
 from .registry import (ALIASES, COMMANDS, CommandError, Context, Reply, command, failed, lookup, to_float, to_fps,
                        to_frame)
@@ -149,25 +149,6 @@ def cmd_close(ctx, args):
     return f"closed {args[0]}"
 
 
-def summary(m) -> Reply:
-    """A motion's summary (``Motion.summary``, its unit said as guessed for a BVH): the
-    console's ``info`` and the command line's."""
-    from ..core.units import unit_name
-    from ..io.bvh import bvh_layout
-    s = m.summary()
-    guessed = bvh_layout(m.skeleton) is not None  # a BVH states no unit: core.units guessed it
-    s["units"]["guessed"] = guessed
-    u = s["units"]
-    if guessed:
-        unit = (f"{unit_name(m.skeleton)} ({u['metres_per_unit']:.6g} m per unit), guessed "
-                f"(a BVH states none; set_units changes it)")
-    else:
-        unit = f"length {u['length']:g} ({u['metres_per_unit']:.6g} m per unit), mass {u['mass']:g}"
-    lines = [f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)",
-             f"  {s['bones']} bones, {s['channels']} channels; units: {unit}, angle {u['angle']}"]
-    return Reply(s, "\n".join(lines + [f"  warning: {w}" for w in s["warnings"]]))
-
-
 @command("info", "info MOTION", "A motion's frames, rate, duration, bones, channels and units (the current "
          "motion, its edit layers applied), and what the reader repaired in its file.", "info 07_01.amc",
          complete=("motion",))
@@ -175,8 +156,8 @@ def cmd_info(ctx, args):
     if len(args) != 1:
         raise CommandError("expected MOTION")
     e = ctx.entry(args[0])
-    r = summary(e.motion)
-    return Reply({**r.data, "name": e.name, "edit_layers": len(e.edits)}, r.text)
+    data, text = describe(e.motion)
+    return Reply({**data, "name": e.name, "edit_layers": len(e.edits)}, text)
 
 
 @command("list", "list", "List the loaded motions.", "list")

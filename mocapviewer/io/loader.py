@@ -31,6 +31,25 @@ def load(asf_path, amc_path, *, fps: float | None = None, name: str | None = Non
                   warnings=w1 + w2)
 
 
+def describe(m: Motion) -> tuple[dict, str]:
+    """A motion's summary (``Motion.summary``, its unit said as guessed for a BVH) and its text:
+    the console's ``info`` and the command line's."""
+    from ..core.units import unit_name
+    from .bvh import bvh_layout
+    s = m.summary()
+    guessed = bvh_layout(m.skeleton) is not None  # a BVH states no unit: core.units guessed it
+    s["units"]["guessed"] = guessed
+    u = s["units"]
+    if guessed:
+        unit = (f"{unit_name(m.skeleton)} ({u['metres_per_unit']:.6g} m per unit), guessed "
+                f"(a BVH states none; set_units changes it)")
+    else:
+        unit = f"length {u['length']:g} ({u['metres_per_unit']:.6g} m per unit), mass {u['mass']:g}"
+    lines = [f"{s['name']}: {s['frames']} frames at {s['fps']:g} fps ({s['duration']:.3f} s)",
+             f"  {s['bones']} bones, {s['channels']} channels; units: {unit}, angle {u['angle']}"]
+    return s, "\n".join(lines + [f"  warning: {w}" for w in s["warnings"]])
+
+
 def asf_names(stem: str) -> list[str]:
     """The names an AMC's ASF may have, in order: its own, then the parts before each
     underscore, longest first."""
