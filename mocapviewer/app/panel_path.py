@@ -224,15 +224,11 @@ def slides_shown(entry) -> tuple[dict | None, bool]:
 
 
 def _held_above(e, index: int) -> set | None:
-    """The foot parts a working clean-up layer above layer ``index`` lets go itself (None: no
-    such layer); the others it holds, whatever this layer let go."""
-    i = e.layer_index("footskate")
-    if i is None or i <= index:
-        return None
-    step = ev.evaluate(e).steps[i]
-    if not step.active or step.error:
-        return None
-    return {part for part, *_ in step.info.get("let_go") or ()}
+    """Where the motion's last clean-up lies above layer ``index``: the foot parts it lets go
+    itself (``evaluate.let_go_plants``; the others it pins, whatever this layer let go); None
+    where none does."""
+    k = ev.last_cleanup(e)
+    return None if k is None or k <= index else set(ev.let_go_plants(e))
 
 
 def _slide_table(imgui, report, sl, during_drag: bool, above: set | None = None) -> None:

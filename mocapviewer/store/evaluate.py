@@ -463,19 +463,32 @@ def let_go_plants(entry: MotionEntry) -> dict:
     return EVALUATIONS.get((entry, "let_go"), lambda: _last_let_go(entry))
 
 
-def _last_let_go(entry: MotionEntry) -> dict:
+def last_cleanup(entry: MotionEntry) -> int | None:
+    """The index of the motion's last layer whose clean-up ran (a path layer's, a clean-up
+    layer's), or None: its plants let go are the ones left unheld (``let_go_plants``)."""
     ev = evaluate(entry)
     for k in range(len(ev.steps) - 1, -1, -1):
-        st = ev.steps[k]
-        info = st.info if st.active and not st.error and isinstance(st.info, Mapping) else {}
-        rep = info.get("footskate", info)  # a path layer's clean-up, or a clean-up layer's own
-        if isinstance(rep, Mapping) and "let_go" in rep:
-            later = retimings(ev.steps[k + 1:])
-            out: dict = {}
-            for part, a, b, why in rep["let_go"]:
-                out.setdefault(part, []).append([_carried(a, later), _carried(b, later), why])
-            return out
-    return {}
+        if _cleanup_report(ev.steps[k]) is not None:
+            return k
+    return None
+
+
+def _cleanup_report(st) -> Mapping | None:
+    info = st.info if st.active and not st.error and isinstance(st.info, Mapping) else {}
+    rep = info.get("footskate", info)  # a path layer's clean-up, or a clean-up layer's own
+    return rep if isinstance(rep, Mapping) and "let_go" in rep else None
+
+
+def _last_let_go(entry: MotionEntry) -> dict:
+    k = last_cleanup(entry)
+    if k is None:
+        return {}
+    ev = evaluate(entry)
+    later = retimings(ev.steps[k + 1:])
+    out: dict = {}
+    for part, a, b, why in _cleanup_report(ev.steps[k])["let_go"]:
+        out.setdefault(part, []).append([_carried(a, later), _carried(b, later), why])
+    return out
 
 
 def let_go_text(info) -> str | None:
