@@ -150,6 +150,11 @@ TUNABLE_HELP = {"height": "toe: highest above its contact level (m, for a 1.70 m
                 "window_ratio": "share of the window marked that fills a gap in it"}
 
 
+def thresholds_text(pairs) -> str:
+    """The thresholds set ((name, value), ...) in words: "height 0.0155, speed 0.5"."""
+    return ", ".join(f"{k} {v:g}" for k, v in pairs)
+
+
 def params_of(pairs) -> Params:
     """Params with the thresholds ``pairs`` ((name, value), ...) set; FootplantError naming
     an unknown one or a value out of its range."""
@@ -1568,7 +1573,7 @@ def format_table(fp: dict, name: str = "", user_parts=()) -> str:
     are marked "(user)": set by the user, not detected)."""
     lines = []
     head = f"{name}: " if name else ""
-    set_ = ", ".join(f"{k} {v:g}" for k, v in (fp.get("thresholds") or {}).items())
+    set_ = thresholds_text((fp.get("thresholds") or {}).items())
     lines.append(f"{head}{fp.get('frames', 0)} frames, method {fp.get('method', '?')}" + (f" ({set_})" if set_ else ""))
     w = max(len(p) for p in FOOT_PARTS)
     for p in FOOT_PARTS:

@@ -31,7 +31,7 @@ def plants_source(entry) -> str:
         return "not detected"
     used, asked = det["method"], n.method
     how = f"{asked}: {used}" if asked != used else used  # (auto says what it chose)
-    return f"detected ({how}; " + ", ".join(f"{k} {v:g}" for k, v in n.params) + ")" if n.params else f"detected ({how})"
+    return f"detected ({how}; {fpm.thresholds_text(n.params)})" if n.params else f"detected ({how})"
 
 
 def result_of(entry) -> dict:
@@ -97,8 +97,10 @@ def cmd_detect(ctx, args):
         raise CommandError(f"expected a method among {', '.join(METHODS)}, found {quote(args[1])}")
     if len(rest) % 2:
         raise CommandError("expected THRESHOLD VALUE pairs after the method, found " + quote(" ".join(rest)))
+    unknown = [k for k in rest[0::2] if k not in fpm.TUNABLE]
+    if unknown:  # (said before a value of it that is no number)
+        raise CommandError(f"unknown detection threshold {quote(unknown[0])} (expected one of {', '.join(fpm.TUNABLE)})")
     try:
-        fpm.params_of((k, 1.0) for k in rest[0::2] if k not in fpm.TUNABLE)  # (an unknown name said first)
         params = fpm.params_of((k, to_float(v, k)) for k, v in zip(rest[0::2], rest[1::2]))
     except fpm.FootplantError as exc:
         raise CommandError(str(exc)) from None
