@@ -483,9 +483,13 @@ def _without_unended_row(path: str, data: bytes, h: _Head, width: int, warnings:
     return data[:nl]
 
 
+_BLANK_LINE = re.compile(rb"^[ \t\r]*\n", re.M)
+
+
 def _rows_before(data: bytes, start: int, nl: int) -> int:
-    """The rows (lines that are not blank) of ``data[start:nl]``."""
-    return sum(1 for line in data[start:nl].split(b"\n") if line.strip())
+    """The rows (lines that are not blank) of ``data[start:nl]``, counted in C (no Python loop
+    over the rows of a long file)."""
+    return data.count(b"\n", start, nl) - len(_BLANK_LINE.findall(data, start, nl))
 
 
 def _value(path: str, no: int, r: int, tok: bytes) -> float:
