@@ -224,7 +224,7 @@ class RemoteServer:
 
     def _call(self, line: str, cwd: str | None = None) -> dict:
         try:
-            return self.handler(line) if cwd is None else self.handler(line, cwd=cwd)
+            return self.handler(line, cwd=cwd)
         except Exception as exc:  # never let a bug kill the listener
             return {"command": line, "ok": False, "error": f"internal error: {type(exc).__name__}: {exc}"}
 

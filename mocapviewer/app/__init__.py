@@ -21,7 +21,7 @@ def run_app(pairs) -> int:
     """Open the viewer with the given (asf, amc) pairs or console commands (``["load", FILE]``,
     ``["open_project", PATH]``...); returns the exit status."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise NoDisplayError(NO_DISPLAY)  # said at once (the GUI's imports and the files took 2-5 s first)
+        raise NoDisplayError(NO_DISPLAY)  # said before the GUI's imports and the files, not after them
     from ..editing import footskate
     from ..io.loader import warm_in_background
     from .viewer import App  # imports imgui_bundle (before glfw)

@@ -122,6 +122,7 @@ class ProjectUI:
         self.recovered_from: str | None = None
         self.view_applied = False
         self.foreign_panels: list[str] = []  # a project's panels this build lacks, kept for its next save
+        self._state_failed: set[str] = set()  # panels whose choices could not be kept (said once)
 
     # ------------------------------------------------------------ saving
     def save(self) -> bool:
@@ -355,14 +356,17 @@ class ProjectUI:
             "panel_state": self._panel_states()}
 
     def _panel_states(self) -> dict:
-        """Each feature panel's own choices (``plugins.panel(state=...)``); one that fails is left out."""
+        """Each feature panel's own choices (``plugins.panel(state=...)``); one that fails is left
+        out, said once (this runs every frame with ``_keep_view``)."""
         out = {}
         for title, spec in plugins.PANELS.items():
             if spec.state is not None:
                 try:
                     out[title] = spec.state[0](self.app)
                 except Exception as exc:  # noqa: BLE001 - a panel's slip costs its own choices only
-                    self.app.log(f"{title}: its choices were not kept: {exc}", error=True)
+                    if title not in self._state_failed:
+                        self._state_failed.add(title)
+                        self.app.log(f"{title}: its choices were not kept: {exc}", error=True)
         return out
 
     def apply_view(self) -> None:
