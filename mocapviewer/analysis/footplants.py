@@ -150,6 +150,14 @@ TUNABLE_HELP = {"height": "toe: highest above its contact level (m, for a 1.70 m
                 "window_ratio": "share of the window marked that fills a gap in it"}
 
 
+def thresholds_of(pairs) -> tuple:
+    """The thresholds ``pairs`` set, checked (``params_of``) and in one form: ((name, value),
+    ...) in TUNABLE's order, the value as Params holds it (a record's, a project's)."""
+    pairs = list(pairs)
+    params, names = params_of(pairs), {k for k, _ in pairs}
+    return tuple((k, getattr(params, k)) for k in TUNABLE if k in names)
+
+
 def thresholds_text(pairs) -> str:
     """The thresholds set ((name, value), ...) in words: "height 0.0155, speed 0.5"."""
     return ", ".join(f"{k} {v:g}" for k, v in pairs)

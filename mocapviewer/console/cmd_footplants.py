@@ -101,10 +101,10 @@ def cmd_detect(ctx, args):
     if unknown:  # (said before a value of it that is no number)
         raise CommandError(f"unknown detection threshold {quote(unknown[0])} (expected one of {', '.join(fpm.TUNABLE)})")
     try:
-        params = fpm.params_of((k, to_float(v, k)) for k, v in zip(rest[0::2], rest[1::2]))
+        pairs = fpm.thresholds_of((k, to_float(v, k)) for k, v in zip(rest[0::2], rest[1::2]))
     except fpm.FootplantError as exc:
         raise CommandError(str(exc)) from None
-    pairs = tuple((k, getattr(params, k)) for k in fpm.TUNABLE if k in rest[0::2])
+    params = fpm.params_of(pairs)
     src = ev.source_at_fps(e)
     try:
         fpm.detect_footplants(src, method, seeds=e.plants.overrides_dict() or None, params=params)

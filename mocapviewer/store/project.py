@@ -31,7 +31,7 @@ from ..io.asf import read_asf
 from ..io.atomic import atomic_write_text, sha256_of
 from ..io.errors import ParseError
 from ..io.limits import MAX_FRAMES
-from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS, TUNABLE, params_of as fpm_params_of
+from ..analysis.footplants import FOOT_PARTS, METHODS as FP_METHODS, thresholds_of
 from ..core.bodyparts import PLANT_PARTS
 from . import edits as ed
 from .entry import (Display, Document, FootplantNotes, MotionEntry, Recipe, SourceFiles, Unopened, file_digest,
@@ -357,10 +357,9 @@ def _thresholds(d, where: str) -> tuple:
     if not isinstance(d, dict) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in d.values()):
         raise ProjectError(f"{where}: expected foot plants' thresholds {{name: number}}")
     try:
-        params = fpm_params_of(d.items())
+        return thresholds_of(d.items())
     except ValueError as exc:  # (FootplantError is one)
         raise ProjectError(f"{where}: foot plants' thresholds: {exc}") from None
-    return tuple((k, getattr(params, k)) for k in TUNABLE if k in d)
 
 
 def _plants(d, where: str, n_frames: int) -> FootplantNotes:
