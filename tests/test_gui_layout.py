@@ -149,6 +149,31 @@ def test_gui_default_layout_docks_everything_and_resets(xdisplay, user_dirs):
 
 
 
+def test_gui_seven_motions_show_in_the_list_at_1920x1080(xdisplay, user_dirs):
+    """At 1920x1080 the Motions list shows seven motions without scrolling (it showed five, with
+    room left under the Foot plants panel), the Foot plants panel still shows whole, and at
+    1600x900 the list keeps its 20 lines."""
+    from mocapviewer.app.viewer import App
+    pairs = [(A07, M1), (A07, M2), (A09, M9), (A137, M137)] * 2
+    seen = {}
+    for size in ([1920, 1080], [1600, 900]):
+        app = App(pairs[:7], remote=False, settings={"window_size": size})
+
+        def test(ctx, size=size):
+            ctx.yield_(3)
+            app.run(["select", next(iter(app.store.motions))])
+            ctx.yield_(6)
+            w = window("Foot plants")
+            seen[size[1]] = {"rows": dict(app.shown["motion_rows"]), "plants_scroll": w.scroll_max.y,
+                             "motions_h": window("Motions").size.y}
+
+        run_app(app, test)
+    big, small = seen[1080], seen[900]
+    assert len(big["rows"]) == 7 and all(big["rows"].values()), big
+    assert big["plants_scroll"] == 0, big  # the Foot plants panel shows whole
+    assert not all(small["rows"].values()) and big["motions_h"] > small["motions_h"] + 60, (big, small)
+
+
 def test_gui_panel_rows_wrap_in_the_column_instead_of_running_off_it(xdisplay, user_dirs):
     """At 1600x900 the feature panels' widest rows go on to a second row rather than past the
     column's edge (a new user found Signal's part box and Motion graph's Build button cut)."""

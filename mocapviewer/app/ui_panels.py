@@ -18,7 +18,7 @@ from .ui_files import draw_open_window, open_recent, recent_labels
 
 
 # ------------------------------------------------------------------ docking layout
-LAYOUT_VERSION = 3  # bump when the default layout changes: a layout saved from an older one gives way
+LAYOUT_VERSION = 4  # bump when the default layout changes: a layout saved from an older one gives way
 MOTIONS, FEATURES, TIMELINE, BOTTOM = "MotionsSpace", "FeatureSpace", "TimelineSpace", "BottomSpace"
 CONSOLE_SIDE = "ConsoleSideSpace"  # the console under the column's feature tabs (the default)
 CONSOLE_BELOW = "ConsoleBelowSpace"  # or under the scene, left of the curve windows
@@ -56,8 +56,10 @@ def layout_splits(width: float, height: float, console_below: bool = False) -> l
     splits = [D("MainDockSpace", MOTIONS, imgui.Dir.left, side / max(width, 1.0))]
     if console_below:
         splits.append(D(MOTIONS, FEATURES, imgui.Dir.down, 0.58))
-    else:  # Motions takes 52 % of what the console leaves (up to 20 lines), the feature tabs the rest
-        feats = dock_h - console - min(0.52 * (dock_h - console), 20 * line)
+    else:  # Motions takes 52 % of what the console leaves up to 20 lines, and half of it in a taller
+        # window (at 1920x1080 eight motions show, the feature tabs keep more than their panels fill)
+        rest = dock_h - console
+        feats = rest - max(min(0.52 * rest, 20 * line), 0.5 * rest)
         splits += [D(MOTIONS, FEATURES, imgui.Dir.down, (feats + console) / dock_h),
                    D(FEATURES, CONSOLE_SIDE, imgui.Dir.down, console / (feats + console))]
     splits.append(D("MainDockSpace", BOTTOM, imgui.Dir.down, bottom / dock_h))
