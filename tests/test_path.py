@@ -6,7 +6,7 @@ import pytest
 
 import mocapviewer
 from mocapviewer.console import cmd_core, cmd_footplants, cmd_path  # noqa: F401 (register commands)
-from mocapviewer.console.registry import Context, run_line
+from mocapviewer.console.registry import Context, run_argv, run_line
 from mocapviewer.core.rotations import yaw_matrices
 from mocapviewer.editing import path as P
 from mocapviewer.store import MotionStore
@@ -268,6 +268,33 @@ def test_commands_undo_units_and_errors():
     assert ok("remove_control_point 07_01.amc 1")["result"]["count"] == 5
     r = ok("footskate_cleanup 07_01.amc")
     assert r["ok"] and "slides" in r["result"]
+
+
+def test_adding_a_control_point_to_a_moved_path_changes_no_frame():
+    """Knot insertion keeps the path's shape, the fitted one's too: after a point was moved, a
+    point added leaves every channel as it was (the fit made again on the new knots turned the
+    root by 3.9 degrees), survives a project's round trip, and removing it refits as before."""
+    from mocapviewer.store import edits as E
+    ctx = Context(MotionStore())
+    asf, amc = map(str, CASES["07_01"])
+    assert run_argv(ctx, ["load", asf, amc])["ok"]
+    assert run_argv(ctx, ["root_path", "07_01.amc"])["ok"]
+    assert run_argv(ctx, ["move_control_point", "07_01.amc", "3", "0.0", "1.2"])["ok"]
+    before = ctx.store.get("07_01.amc").motion.channels
+    assert run_argv(ctx, ["add_control_point", "07_01.amc", "150"])["result"]["count"] == 6
+    e = ctx.store.get("07_01.amc")
+    assert np.abs(e.motion.channels - before).max() < 1e-9
+    layer = e.edits[e.layer_index("path")]
+    assert len(layer.params.inserted) == 1
+    again = E.from_json(E.to_json(layer))
+    assert again == layer
+    assert "inserted" not in E.to_json(E.Edit("path", E.PathParams(knots=layer.params.knots, delta=layer.params.delta)))["params"]
+    near = int(np.argmin(np.abs(cmd_path.curves(e)[1].control_frames() - 150)))  # (the point added)
+    assert run_argv(ctx, ["remove_control_point", "07_01.amc", str(near)])["result"]["count"] == 5
+    assert ctx.store.get("07_01.amc").edits[0].params.inserted == ()  # (the knot removed was the one added)
+    bad = dict(E.to_json(layer), params=dict(E.to_json(layer)["params"], inserted=[0.123]))
+    with pytest.raises(E.EditError, match="inserted"):
+        E.from_json(bad)
 
 
 def test_resample_motion_interpolates_rotations():

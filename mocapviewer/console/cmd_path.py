@@ -202,33 +202,37 @@ def cmd_path_slides(ctx, args):
     return Reply({"slides": table, **info}, "\n".join(lines))
 
 
-def _knot_change(ctx, e, change):
+def _knot_change(ctx, e, change, inserted=None):
     """The path layer after the same knot change made to its fitted and edited curve: the
-    edited path keeps its shape; the fit is made again on the new knots."""
+    edited path keeps its shape; the fit is made on the new knots but those ``inserted``
+    (normalised 0..1: knot insertion, which keeps the fit's shape too, so the motion does not
+    change); a knot removed leaves the inserted ones it was among."""
     fitted, edited = curves(e)
     _, layer = path_layer(e)
     try:
         new_edited = change(edited)
         knots = tuple(float(k) / fitted.u_max for k in new_edited.knots)
-        p = replace(layer.params, knots=knots, delta=((0.0, 0.0),) * new_edited.n_ctrl)
+        kept = tuple(u for u in layer.params.inserted if u in knots) + ((inserted,) if inserted is not None else ())
+        p = replace(layer.params, knots=knots, delta=((0.0, 0.0),) * new_edited.n_ctrl, inserted=kept)
         new_fitted, _ = ev.path_curves(path_input(e) if e.layer_index("path") is None else
                                        ev.input_of(e, e.layer_index("path")), p)
     except (pathm.PathError, ev.LayerFailed) as exc:
         raise CommandError(str(exc)) from None
     if layer.params.moved:
-        p = params_with_curve(new_fitted, new_edited, layer.params)
+        p = params_with_curve(new_fitted, new_edited, p)
     return _set_path(ctx, e, p)
 
 
 @command("add_control_point", "add_control_point MOTION FRAME",
-         "Add a path control point near FRAME (knot insertion: the path keeps its shape).",
+         "Add a path control point near FRAME (knot insertion: the path and the motion keep their shape).",
          "add_control_point 07_01.amc 150", mutates=True, complete=("motion",))
 def cmd_add_cp(ctx, args):
     if len(args) != 2:
         raise CommandError("expected MOTION FRAME")
     e = ctx.entry(args[0])
     f = to_float(args[1], "the frame")
-    e, _ = _knot_change(ctx, e, lambda c: c.inserted(f))
+    fitted = curves(e)[0]
+    e, _ = _knot_change(ctx, e, lambda c: c.inserted(f), inserted=float(f) / fitted.u_max)
     cps = cp_metres(e, curves(e)[1])
     return Reply({"control_points": cps, "count": len(cps)}, f"{e.name}: {len(cps)} control points")
 

@@ -108,7 +108,9 @@ def _clean_bands(d: dict) -> tuple:
 @dataclass(frozen=True)
 class PathParams:
     """``knots``: the path's full clamped knot vector divided by the frame range (0..1), so
-    the layer refits on any input; ``delta``: (dx, dz) per control point, file units."""
+    the layer refits on any input; ``delta``: (dx, dz) per control point, file units;
+    ``inserted``: the knots of ``knots`` added after the fit (``add_control_point``): the fit is
+    made without them and they are inserted into it, so that adding a point changes no curve."""
     knots: tuple
     delta: tuple
     per_second: float = 1.5
@@ -117,6 +119,14 @@ class PathParams:
     cleanup: bool = True
     stretch: float = 0.03
     touched: bool = False  # a point was moved (maybe back): the edit and its clean-up run
+    inserted: tuple = ()
+
+    def fit_knots(self) -> tuple:
+        """``knots`` without the ``inserted`` ones: the knots the path is fitted on."""
+        rest = list(self.knots)
+        for k in self.inserted:
+            rest.remove(k)
+        return tuple(rest)
 
     @property
     def n_ctrl(self) -> int:
@@ -180,8 +190,12 @@ class Edit:
 
 
 # ------------------------------------------------------------------ JSON (project files)
+OMITTED_EMPTY = ("inserted",)  # parameters a file leaves out while empty (readers before them read it)
+
+
 def to_json(e: Edit) -> dict:
-    p = {f.name: _plain(getattr(e.params, f.name)) for f in fields(e.params)}
+    p = {f.name: _plain(getattr(e.params, f.name)) for f in fields(e.params)
+         if not (f.name in OMITTED_EMPTY and getattr(e.params, f.name) == ())}
     return {"kind": e.kind, "enabled": bool(e.enabled), "params": p}
 
 
@@ -278,6 +292,10 @@ def _check_path(p: PathParams) -> str | None:
             and all(isinstance(x, tuple) and len(x) == 2 and all(abs(v) <= MAX_VALUE for v in x if is_number(v))
                     and all(map(is_number, x)) for x in d)):
         return f"\"delta\": {len(k) - 4} [dx, dz] pairs within ±{MAX_VALUE:g} (one per control point of the knots)"
+    ins, inner = p.inserted, k[4:-4]
+    if not (isinstance(ins, tuple) and all(map(is_number, ins)) and len(set(ins)) == len(ins)
+            and all(x in inner for x in ins) and len(k) - len(ins) >= 8):
+        return "\"inserted\": distinct interior numbers of \"knots\", at least 8 of them left"
     if not (is_number(p.per_second) and 0 < p.per_second <= MAX_VALUE):
         return "\"per_second\": a positive number"
     if p.mode not in MODES or p.turn not in TURNS:

@@ -335,12 +335,21 @@ def _run_fps(motion, p, plants, offs):
 
 def path_curves(motion, p):
     """(fitted curve, edited curve) of a path layer on its input ``motion``."""
-    knots = np.asarray(p.knots, dtype=np.float64) * (motion.n_frames - 1)
-    curve0 = memo(motion, ("path_fit", p.knots), lambda: pathm.fit_path(motion, knots=knots))
+    T = motion.n_frames - 1
+    curve0 = memo(motion, ("path_fit", p.knots, p.inserted),
+                  lambda: _fit_inserted(pathm.fit_path(motion, knots=np.asarray(p.fit_knots(), np.float64) * T),
+                                        p.inserted, T))
     delta = np.asarray(p.delta, dtype=np.float64).reshape(-1, 2)
     if delta.shape != curve0.ctrl.shape:
         raise LayerFailed(f"the path layer has {len(delta)} control points, its fit {curve0.n_ctrl}")
     return curve0, curve0.with_ctrl(curve0.ctrl + delta)
+
+
+def _fit_inserted(curve, inserted, T: float):
+    """The fitted path with the knots added after the fit inserted (its shape unchanged)."""
+    for u in inserted:
+        curve = curve.inserted(u * T)
+    return curve
 
 
 def _run_path(motion, p, plants, offs):
