@@ -4,6 +4,7 @@ from the command line (edits, camera), and restoring the recovery file after a c
 from __future__ import annotations
 
 import shutil
+import time
 
 import numpy as np
 
@@ -213,17 +214,23 @@ def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
     seen = {}
 
     def test(ctx):
-        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
-        app.project_ui.last_autosave = -1e9  # the 30 s are up
         ctx.yield_(2)
-        seen["written"] = ui_project.recovery_path().exists()
+        seen["clean"] = not ui_project.recovery_path().exists()  # nothing unsaved: no file
+        assert app.run(["band_gain", "07_01.amc", "lowerback.ry", "6", "3"])["ok"]
+        ctx.yield_(2)
+        seen["at_once"] = ui_project.recovery_path().exists()  # not in the middle of a change
+        t0 = time.monotonic()
+        while not ui_project.recovery_path().exists() and time.monotonic() - t0 < ui_project.AUTOSAVE_S:
+            ctx.yield_(1)
+        seen["written"] = time.monotonic() - t0 < ui_project.AUTOSAVE_S / 2  # a second later, not 30
         seen["channels"] = app.store.get("07_01.amc").motion.channels.copy()
         # the viewer "crashes" here: its recovery file stays, under a process no longer running
         shutil.copy(ui_project.recovery_path(), crashed)
 
     crashed = ui_project.state_dir() / "recovery-999999.mvproj"
     _run(app, test)
-    assert seen["written"] and not ui_project.recovery_path().exists()  # a clean exit removes its own
+    assert seen["clean"] and not seen["at_once"] and seen["written"], seen
+    assert not ui_project.recovery_path().exists()  # a clean exit removes its own
     app2 = App([], remote=False, open_panels=False)
     got = {}
 

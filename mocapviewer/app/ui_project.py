@@ -24,7 +24,8 @@ from . import plugins
 
 MAX_CURVE_WINDOWS = 16  # a project's workspace opens at most this many curve windows
 
-AUTOSAVE_S = 30.0
+AUTOSAVE_QUIET_S = 1.0  # the recovery file is written once the document has not changed for this long
+AUTOSAVE_S = 30.0  # ... and at least this often while it keeps changing (a long drag)
 TITLE = "mocapviewer"
 
 
@@ -110,6 +111,7 @@ class ProjectUI:
         self.title = None
         self.last_autosave = time.monotonic()
         self.autosaved_doc = None
+        self.seen_doc, self.changed_at = None, self.last_autosave  # the document last seen, and since when
         self.save_as_open = False
         self.save_as_path = ""
         self.save_as_error: str | None = None  # why the last Save there was refused (shown in it)
@@ -277,7 +279,10 @@ class ProjectUI:
             self.clean_exit()
             self.autosaved_doc = None
             return
-        if now - self.last_autosave < AUTOSAVE_S or store.doc is self.autosaved_doc:
+        if store.doc is not self.seen_doc:
+            self.seen_doc, self.changed_at = store.doc, now
+        if store.doc is self.autosaved_doc or (now - self.changed_at < AUTOSAVE_QUIET_S
+                                               and now - self.last_autosave < AUTOSAVE_S):
             return
         self.last_autosave = now
         store.view["project_path"] = store.project_path
