@@ -336,7 +336,7 @@ def test_a_project_s_workspace_is_read_with_care():
     fronts = []
     app = types.SimpleNamespace(set_panel_open=lambda t, on: opened.__setitem__(t, on), bring_to_front=fronts.append,
                                 curves=[CurveWindow(8, "gone.amc"), CurveWindow(9)], scene_only=None,
-                                new_curve_window=new_curve_window,
+                                new_curve_window=new_curve_window, replace_curve_windows=lambda: None,
                                 store=types.SimpleNamespace(motions={"a.amc": None}))
     ui = ui_project.ProjectUI.__new__(ui_project.ProjectUI)
     ui.app = app
@@ -390,7 +390,7 @@ def test_a_new_curve_window_takes_the_lowest_free_number():
     import types
     from mocapviewer.app.ui_curves import CurveWindow
     from mocapviewer.app.viewer import App
-    app = types.SimpleNamespace(curves=[], scene_only=None, _unplaced=set(), _focus_next={})
+    app = types.SimpleNamespace(curves=[], scene_only=None, _unplaced=set(), _focus_next={}, _bottom_seen=set())
 
     def new():
         return App.new_curve_window(app, None, "root").id
@@ -515,3 +515,41 @@ def test_gui_a_project_keeps_the_signal_and_blend_panels_choices(xdisplay, user_
         panel_blend._ui.update(target=None, averaged=None, part="ALL", ratio=0.5)
     assert got["signal"] == ("ltibia", "rx", "FFT"), got
     assert got["blend"] == ("07_01.amc", "drunk", "LOWER", 0.7), got
+
+
+def test_gui_a_project_opened_over_itself_lays_its_curve_windows_side_by_side(xdisplay, user_dirs, tmp_path):
+    """Opening a project while its curve windows are open (or restoring a recovery file over
+    one) lays the new windows out as a fresh start does, one beside the other: the second
+    floated over the first, which spanned the bottom dock with its legend cut off."""
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    M2 = str(ASSETS / "07_02.amc")
+    path = tmp_path / "two.mvproj"
+    app = App([(A07, M1), (A07, M2)], remote=False, settings={"window_size": [1600, 900]})
+    seen = {}
+
+    def rects(a):
+        out = []
+        for cw in a.curves:
+            w = imgui.internal.find_window_by_name(cw.title)
+            n = w.dock_node
+            out.append((w.pos.x, w.size.x, None if n is None else n.id_, n is not None and n.visible_window is w))
+        return out
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.new_curve_window("07_01.amc", "ltibia")
+        ctx.yield_(4)
+        app.new_curve_window("07_02.amc", "rtibia")
+        ctx.yield_(6)
+        seen["made"] = rects(app)
+        assert app.run(["save_project", str(path)])["ok"]
+        assert app.run(["open_project", str(path), "discard"])["ok"]
+        ctx.yield_(10)
+        seen["again"] = rects(app)
+
+    _run(app, test)
+    for key in ("made", "again"):
+        (x1, w1, n1, front1), (x2, w2, n2, front2) = seen[key]
+        assert n1 and n2 and n1 != n2 and front1 and front2, seen  # docked apart, each showing
+        assert x1 + w1 <= x2 + 1 and abs(w1 - w2) < 4, seen  # side by side, halves of the dock

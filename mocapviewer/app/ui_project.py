@@ -413,6 +413,7 @@ class ProjectUI:
         front = ws.get("front") if isinstance(ws.get("front"), list) else []
         if hidden is None:
             app.bring_to_front([t for t in front if isinstance(t, str) and t in panels])
+        app.replace_curve_windows()
         for cw in app.curves:
             cw.open = False
         made = []

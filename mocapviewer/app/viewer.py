@@ -30,6 +30,7 @@ from . import guard
 TITLE = "mocapviewer"
 MONO_SIZE = 15.0  # the console's font size (the default font's)
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
+CLEAR_FRAMES = 4  # frames at most that new curve windows wait for the dock nodes closed ones held
 CURVE_MIN_W = 460  # px: a new curve window opens beside the last one while each half is this wide, else as its tab
 _a = np.linspace(0, 2 * np.pi, 49)
 _RING = np.stack([np.cos(_a), np.zeros_like(_a), np.sin(_a)], 1).astype(np.float32)
@@ -106,6 +107,7 @@ class App:
         self.curves: list[CurveWindow] = []
         self._unplaced: set[int] = set()  # curve windows not shown yet: they open beside the last one
         self._curve_nodes: list = []  # the dock nodes their splits made (removed once none is open)
+        self._clearing = 0  # frames left that new curve windows wait for the nodes of those they replaced
         self.renderer: SceneRenderer | None = None
         self.mgl = None
         self.remote = None
@@ -745,6 +747,9 @@ class App:
                 self._arrange = False
                 for title in self._refront:  # the tabs that were in front
                     self._focus_next[title] = FOCUS_FRAMES
+        if self._clearing and self._still_clearing():
+            self.curves = [cw for cw in self.curves if cw.open]
+            return
         for cw in list(self.curves):
             if not cw.open:
                 self.curves.remove(cw)
@@ -799,6 +804,26 @@ class App:
         titles += [o.title for o in self.curves if o.open and o.id not in self._unplaced and o is not cw]
         wins = [imgui.internal.find_window_by_name(t) for t in titles]
         return next((w.dock_node for w in reversed(wins) if w is not None and w.dock_node is not None), None)
+
+    def replace_curve_windows(self) -> None:
+        """The open curve windows are about to be closed for others (a project's workspace): the
+        new ones open once the dock nodes the old ones held are empty (ImGui lets go of a window
+        a frame or two after it was last drawn) and merged back, one beside the other as when
+        opened by hand; docked into those nodes they covered each other."""
+        if any(cw.open for cw in self.curves) and self.scene_only is None:
+            self._clearing = CLEAR_FRAMES
+
+    def _still_clearing(self) -> bool:
+        """Whether new curve windows still wait (``replace_curve_windows``); once they do not,
+        the bottom dock's empty halves are merged back."""
+        self._clearing -= 1
+        get = imgui.internal.dock_builder_get_node
+        held = [i for i in self._curve_nodes if (n := get(i)) is not None and n.is_leaf_node() and not n.is_empty()]
+        if held and self._clearing > 0:
+            return True
+        self._clearing = 0
+        self._drop_curve_splits()
+        return False
 
     def _drop_curve_splits(self) -> None:
         """Once no curve window is open: merge back the bottom dock's empty halves (a split
@@ -1144,6 +1169,7 @@ class App:
         cw = CurveWindow(next(k for k in range(1, len(taken) + 2) if k not in taken), motion, joint or "root")
         self.curves.append(cw)
         self._unplaced.add(cw.id)
+        self._bottom_seen.discard(cw.title)  # (a new window under a closed one's title: docked anew)
         self._focus_next[cw.title] = FOCUS_FRAMES
         return cw
 
