@@ -33,6 +33,10 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
         motions = []
         ctx.mouse_move("**/##band5")  # (in the panel's "bands" tab)
         ctx.mouse_down(0)
+        ctx.yield_(2)
+        e = store.get(name)
+        i = e.layer_index("signal")  # a press mid-way sets about the neutral gain (logarithmic travel)
+        seen["at_centre"] = 1.0 if i is None else e.edits[i].params.gains_of("lowerback.ry", 9)[5]
         for _ in range(4):
             pos = ctx.ui_context.io.mouse_pos
             ctx.mouse_move_to_pos((pos.x, pos.y - 12))  # drag the slider up: a higher gain
@@ -75,6 +79,7 @@ def test_gui_band_slider_drag_is_live_and_one_undo_step(xdisplay, user_dirs):
     testing.run(test_function=test, runner_params=app.runner_params(), add_ons_params=app.addons(),
                 run_speed=testing.TestRunSpeed.fast)
     assert seen["gain"] is not None and seen["gain"] > 1.0
+    assert 0.6 < seen["at_centre"] < 1.6, seen["at_centre"]  # (a linear 0..8 set 4 there)
     assert seen["distinct_during_drag"] >= 2  # the motion updated while the slider moved
     assert seen["steps"] == 1  # the whole drag is one undo step
     assert seen["changed"]
