@@ -254,6 +254,29 @@ def test_derived_motion_is_stale_when_an_input_changes_and_rebuilds():
     assert not r["ok"] and "loaded from a file" in r["error"]
 
 
+def test_rebuild_brings_the_averaged_motion_it_reads_up_to_date_first():
+    """A blend whose averaged motion is stale through that one's own source: ``rebuild`` of the
+    blend rebuilds the averaged motion first (it said "rebuilt" and stayed stale through it);
+    the whole rebuild is one undo step."""
+    ctx = _drunk_blend()
+    ok(ctx, "band_gain 137_16.amc lfemur.rx 6 3")  # the averaged motion's source changes
+    assert ok(ctx, "edits b")["stale"] == ["averaged motion 1: 137_16.amc has changed"]
+    n0 = len(ctx.store.history())
+    r = ok(ctx, "rebuild b")
+    assert r["rebuilt_first"] == ["averaged motion 1"]
+    assert ok(ctx, "edits b")["stale"] == [] and ok(ctx, "print_averaged_motions")[0]["stale"] == []
+    assert len(ctx.store.history()) == n0 + 1
+    fresh = new_ctx()
+    ok(fresh, f"load {ASSETS / '137.asf'} {ASSETS / '137_16.amc'}")
+    ok(fresh, "band_gain 137_16.amc lfemur.rx 6 3")
+    ok(fresh, "average_motion 137_16.amc as drunk")
+    ok(fresh, f"blend_motion {NAME} drunk LOWER 0.5 as b")
+    _same(ctx.store.get("b").motion, fresh.store.get("b").motion)  # as if made from the edited source
+    ok(ctx, "undo")
+    assert ok(ctx, "print_averaged_motions")[0]["stale"] == ["137_16.amc has changed"]  # both undone
+    assert ok(ctx, "rebuild drunk")["rebuilt_first"] == []
+
+
 def test_slider_ticks_merge_into_one_undo_step():
     from mocapviewer.console import run_argv
     ctx = new_ctx()

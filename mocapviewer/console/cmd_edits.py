@@ -79,9 +79,14 @@ def cmd_edit_move(ctx, args):
     return f"{e.name}: layer {i} ({e.edits[i].describe()}) moved to {to}"
 
 
+def _first_text(first) -> str:
+    return f" (its stale inputs first: {', '.join(first)})" if first else ""
+
+
 @command("rebuild", "rebuild NAME",
          "Make a derived motion (blend, transition, graph walk) or an averaged motion (its id or name) again "
-         "from its recipe and its inputs as they are now; its own edit layers stay.",
+         "from its recipe and its inputs as they are now, the inputs that are stale themselves rebuilt first; "
+         "its own edit layers stay.",
          "rebuild 07_01+drunk", mutates=True, complete=("motion",))
 def cmd_rebuild(ctx, args):
     if len(args) != 1:
@@ -89,13 +94,15 @@ def cmd_rebuild(ctx, args):
     name = args[0]
     try:
         if name in ctx.store.motions:
-            e = rc.rebuild_motion(ctx.store, name)
-            return Reply({"name": e.name, "frames": e.motion.n_frames}, f"rebuilt {e.name}: {e.motion.n_frames} frames")
+            e, first = rc.rebuild_motion(ctx.store, name)
+            return Reply({"name": e.name, "frames": e.motion.n_frames, "rebuilt_first": first},
+                         f"rebuilt {e.name}: {e.motion.n_frames} frames" + _first_text(first))
         try:
             a = ctx.store.get_averaged(name)
         except Exception:  # noqa: BLE001 - neither: the message names both kinds
             raise CommandError(f"no motion or averaged motion named {quote(name)}") from None
-        a = rc.rebuild_averaged(ctx.store, a.id)
-        return Reply({"id": a.id, "name": a.name}, f"rebuilt averaged motion {a.id} ({a.name})")
+        a, first = rc.rebuild_averaged(ctx.store, a.id)
+        return Reply({"id": a.id, "name": a.name, "rebuilt_first": first},
+                     f"rebuilt averaged motion {a.id} ({a.name})" + _first_text(first))
     except rc.RecipeError as exc:
         raise failed(str(exc)) from None

@@ -256,11 +256,44 @@ def build_averaged(store, recipe: Recipe):
     raise RecipeError(f"an averaged motion from {recipe.kind!r} cannot be made again")
 
 
-def rebuild_motion(store, name: str) -> MotionEntry:
-    """Make a derived motion's source again from its recipe and the inputs as they are now."""
+def rebuild_stale_inputs(store, recipe: Recipe, _seen: frozenset = frozenset()) -> list[str]:
+    """Rebuild, deepest first, the inputs of a recipe that are stale themselves (a derived
+    motion or averaged motion whose own inputs changed): rebuilding what is made from them
+    alone would leave it stale through them.  Returns what was rebuilt, in words."""
+    done = []
+    for ref in recipe.inputs:
+        if ref in _seen:
+            continue
+        if ref[0] == "averaged" and ref[1] in store.averaged:
+            inner = store.averaged[ref[1]].recipe
+        elif ref[0] == "motion" and ref[1] in store.motions:
+            inner = store.motions[ref[1]].recipe
+        else:
+            continue
+        if inner is None or inner.kind == "file" or not stale_reasons(store, inner):
+            continue
+        done += rebuild_stale_inputs(store, inner, _seen | {ref})
+        if ref[0] == "averaged":
+            _rebuild_averaged(store, ref[1])
+            done.append(f"averaged motion {ref[1]}")
+        else:
+            _rebuild_motion(store, ref[1])
+            done.append(ref[1])
+    return done
+
+
+def rebuild_motion(store, name: str) -> tuple[MotionEntry, list[str]]:
+    """Make a derived motion's source again from its recipe and the inputs as they are now,
+    its stale inputs rebuilt first; (the entry, what else was rebuilt)."""
     e = store.get(name)
     if e.recipe is None or e.recipe.kind == "file":
         raise RecipeError(f"{name} was loaded from a file: there is nothing to rebuild")
+    first = rebuild_stale_inputs(store, e.recipe, frozenset({("motion", name)}))
+    return _rebuild_motion(store, name), first
+
+
+def _rebuild_motion(store, name: str) -> MotionEntry:
+    e = store.get(name)
     built = build(store, e.recipe)
     src = built.motion.with_channels(built.motion.channels, name=name)
     notes = FootplantNotes(method=e.plants.method if built.plants.method != "inherited" else "inherited",
@@ -270,10 +303,17 @@ def rebuild_motion(store, name: str) -> MotionEntry:
                          info=MappingProxyType(built.info))
 
 
-def rebuild_averaged(store, aid: int):
+def rebuild_averaged(store, aid: int) -> tuple:
+    """``rebuild_motion`` for an averaged motion: (it, what else was rebuilt first)."""
     a = store.averaged[aid]
     if a.recipe is None:
         raise RecipeError(f"averaged motion {a.id} ({a.name}) was loaded from a file: nothing to rebuild")
+    first = rebuild_stale_inputs(store, a.recipe, frozenset({("averaged", aid)}))
+    return _rebuild_averaged(store, aid), first
+
+
+def _rebuild_averaged(store, aid: int):
+    a = store.averaged[aid]
     data, _ = build_averaged(store, a.recipe)
     return store.replace_averaged(aid, data=data.with_name(a.name), recipe=with_tokens(store, a.recipe))
 
@@ -284,5 +324,5 @@ def graph_record(store, names, threshold) -> GraphRecord:
     return GraphRecord(g, rec, store.motions[names[0]].asf_path)
 
 
-__all__ = ["RecipeError", "Built", "build", "rebuild_motion", "rebuild_averaged", "stale_reasons", "strikes_of",
+__all__ = ["RecipeError", "Built", "build", "rebuild_motion", "rebuild_averaged", "rebuild_stale_inputs", "stale_reasons", "strikes_of",
            "tokens", "with_tokens", "graph_record", "build_averaged", "thaw_plants"]
