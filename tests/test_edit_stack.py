@@ -292,6 +292,37 @@ def test_slider_ticks_merge_into_one_undo_step():
     assert len(ctx.store.history()) == n0 + 2  # two drags, two steps
 
 
+def test_a_drag_lets_go_of_its_replaced_steps():
+    """A 40-step drag (a path handle, then a band slider) keeps the caches' results of its last
+    step and of its start, not of every step: a 100-step path drag on a 3261-frame take grew
+    the viewer by 2 GB.  Undo and redo still give the start and the end."""
+    import weakref
+    from mocapviewer.console import run_argv
+    from mocapviewer.store import evaluate as ev
+    ctx = new_ctx()
+    cps = ok(ctx, f"root_path {NAME}")["control_points"]
+    start = ctx.store.get(NAME).motion.channels.copy()
+    n0, kept = len(ev.STEPS), []
+    for k in range(40):
+        assert run_argv(ctx, ["move_control_point", NAME, "2", f"{cps[2][0] + 0.01 * k:.4f}", f"{cps[2][1]:.4f}"],
+                        merge="drag-path")["ok"]
+        kept.append(weakref.ref(ctx.store.get(NAME)))
+        ev.evaluate(ctx.store.get(NAME))  # (as the next frame draws it)
+    gc.collect()
+    assert len(ev.STEPS) <= n0 + 3, (n0, len(ev.STEPS))
+    assert sum(r() is not None for r in kept) <= 2  # the drag's documents went, with their evaluations
+    end = ctx.store.get(NAME).motion.channels.copy()
+    for k in range(40):
+        assert run_argv(ctx, ["band_gain", NAME, "ALL", "6", f"{1.5 + 0.01 * k:.4f}"], merge="drag-band")["ok"]
+    assert len(ev.STEPS) <= n0 + 4, (n0, len(ev.STEPS))
+    ok(ctx, "undo")
+    assert np.array_equal(ctx.store.get(NAME).motion.channels, end)
+    ok(ctx, "undo")
+    assert np.array_equal(ctx.store.get(NAME).motion.channels, start)
+    ok(ctx, "redo")
+    assert np.array_equal(ctx.store.get(NAME).motion.channels, end)
+
+
 def test_undo_keeps_records_not_copies():
     """1,000 slider ticks (each an undo step) hold their records only: well under 50 MB once
     the evaluation caches (bounded, separate) are dropped; one step shares every unchanged

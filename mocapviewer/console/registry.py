@@ -24,6 +24,7 @@ from ..io.cmdline import LineError, split_words
 from ..io.errors import display, one_line, quote
 from ..io.limits import DECIMAL, WHOLE, fps_problem
 from ..store import MotionEntry, MotionStore, StoreError
+from ..store.evaluate import drag_step
 
 
 MAX_MESSAGE = 600  # characters of an error message (what it quotes is cut to ~80 already)
@@ -246,7 +247,7 @@ def execute_argv(ctx: Context, argv: list[str], *, label: str | None = None, mer
         label = label_of(shlex.join([str(a) for a in argv]))
     try:
         if cmd.mutates(args) if callable(cmd.mutates) else cmd.mutates:
-            with ctx.store.transaction(label, merge=merge):
+            with drag_step(merge), ctx.store.transaction(label, merge=merge):
                 return cmd.fn(ctx, args)
         return cmd.fn(ctx, args)
     except CommandError as exc:

@@ -49,15 +49,18 @@ class LRU:
         self.max_bytes = int(max_bytes)
         self.max_items = max_items
         self._data: "OrderedDict[Hashable, tuple[Any, int]]" = OrderedDict()
+        self._used: dict[Hashable, int] = {}  # the epoch each key was last computed or used in
+        self.epoch = 0
         self.bytes = 0
         self.hits = self.misses = 0
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # (re-entered by WeakLRU's drop, run by a collection inside get)
 
     def get(self, key: Hashable, compute: Callable[[], Any]):
         with self._lock:  # (the viewer's background warm-up runs a clean-up beside the UI thread)
             hit = self._data.get(key)
             if hit is not None:
                 self._data.move_to_end(key)
+                self._used[key] = self.epoch
                 self.hits += 1
                 return hit[0]
             self.misses += 1
@@ -66,17 +69,64 @@ class LRU:
         with self._lock:
             old = self._data.pop(key, None)  # another thread computed it meanwhile
             self.bytes += size - (old[1] if old is not None else 0)
-            self._data[key] = (value, size)
+            self._data[key], self._used[key] = (value, size), self.epoch
             while len(self._data) > 1 and (self.bytes > self.max_bytes or
                                            (self.max_items is not None and len(self._data) > self.max_items)):
-                _, (_, s) = self._data.popitem(last=False)
+                k, (_, s) = self._data.popitem(last=False)
+                self._used.pop(k, None)
                 self.bytes -= s
         return value
+
+    def new_epoch(self) -> int:
+        """Start counting uses in a new epoch; returns the one that ended."""
+        with self._lock:
+            self.epoch += 1
+            return self.epoch - 1
+
+    def forget_epoch(self, epoch: int) -> None:
+        """Drop what was last computed or used in ``epoch`` (a drag's step that the next step
+        replaced: nothing will ask for it again)."""
+        with self._lock:
+            for k in [k for k, e in self._used.items() if e == epoch]:
+                self._used.pop(k)
+                self.bytes -= self._data.pop(k)[1]
 
     def clear(self) -> None:
         with self._lock:
             self._data.clear()
+            self._used.clear()
             self.bytes = 0
 
     def __len__(self) -> int:
         return len(self._data)
+
+
+class WeakLRU(LRU):
+    """An ``LRU`` whose keys -- an object, or a tuple starting with one -- hold that object
+    weakly, by identity: once nothing else holds it its results go at once (a drag's
+    intermediate documents, which the undo history does not keep), while the bounds keep
+    those of the objects still alive (the undo history's) from keeping all their data."""
+
+    def __init__(self, max_bytes: int, max_items: int | None = None):
+        super().__init__(max_bytes, max_items)
+        self._refs: dict[int, weakref.ref] = {}
+
+    def get(self, key: Hashable, compute: Callable[[], Any]):
+        owner, rest = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
+        oid = id(owner)
+        with self._lock:
+            if oid not in self._refs:
+                self._refs[oid] = weakref.ref(owner, lambda _, oid=oid: self._drop(oid))
+        return super().get((oid, rest), compute)
+
+    def _drop(self, oid: int) -> None:
+        with self._lock:
+            self._refs.pop(oid, None)
+            for k in [k for k in self._data if k[0] == oid]:
+                self._used.pop(k, None)
+                self.bytes -= self._data.pop(k)[1]
+
+    def clear(self) -> None:
+        with self._lock:
+            super().clear()
+            self._refs.clear()

@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import logging
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -24,7 +25,7 @@ import numpy as np
 from ..analysis import footplants as fpm
 from ..analysis import gait
 from ..core.bodyparts import PLANT_PARTS
-from ..core.cache import LRU, memo
+from ..core.cache import LRU, WeakLRU, memo
 from ..core.intervals import map_frame
 from ..editing import path as pathm
 from ..editing import signal as sig
@@ -39,9 +40,29 @@ log = logging.getLogger(__name__)
 STEPS = LRU(384 << 20)  # per-layer results
 PLANTS = LRU(16 << 20)  # detections
 REPAIRED = LRU(96 << 20)  # a path layer's input with its capture glitches repaired (drags reuse it)
-# whole stacks by entry (its steps are STEPS' results): bounded by count, so the old entries
-# that undo steps keep do not keep their motions alive
-EVALUATIONS = LRU(1 << 40, max_items=256)
+# whole stacks by entry (its steps are STEPS' results), the entry held weakly: a drag's
+# intermediate documents take theirs along at once; bounded, so the old entries that undo
+# steps keep do not keep all their motions alive
+EVALUATIONS = WeakLRU(768 << 20, max_items=256)
+
+
+_DRAG = {"merge": None, "epoch": None}  # the drag under way: its merge key, the epoch of its last step
+
+
+@contextmanager
+def drag_step(merge):
+    """Around a command: one step of a drag (``merge``: the key joining its undo steps) lets
+    go of the per-layer results the drag's previous step computed or used and this one did
+    not (each step's result is replaced by the next's: a 100-step drag on a long take kept
+    hundreds of MB); results used before the drag stay (its start, for undo)."""
+    prev = _DRAG["epoch"] if merge is not None and merge == _DRAG["merge"] else None
+    epoch = STEPS.new_epoch() + 1
+    try:
+        yield
+    finally:
+        if prev is not None:
+            STEPS.forget_epoch(prev)
+        _DRAG.update(merge=merge, epoch=epoch if merge is not None else None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +84,10 @@ class Evaluation:
     source: object  # the source at the stack's frame rate
     steps: tuple
     motion: object
+
+    def cache_nbytes(self) -> int:
+        seen = {id(m): m for m in (self.source, self.motion, *(s.motion for s in self.steps))}
+        return sum(m.cache_nbytes() for m in seen.values())
 
 
 class LayerFailed(Exception):
