@@ -120,6 +120,31 @@ def test_markers_under_planted_feet_only():
     assert pf.plant_markers(app) == []
 
 
+def test_markers_follow_an_edited_motion_s_feet_on_the_source_floor():
+    """After a path edit the rings sit under the edited motion's feet (its frame's points,
+    read on that frame alone) and on the floor read on the source, as before the edit."""
+    import numpy as np
+    from mocapviewer.console import Context, run_line
+    from mocapviewer.store import MotionStore
+    c = Context(MotionStore())
+    assert run_line(c, f"load {A07} {M1}")["ok"]
+    e = c.store.get("07_01.amc")
+    fp = e.effective_footplants()
+    f = fp["left_heel"][0][0] + 5
+    c.store.transport["time"] = f / e.motion.fps
+    app = FakeApp(c.store)
+    before = [p["points"][0] for p in pf.plant_markers(app) if p["kind"] == "points"]
+    cps = run_line(c, "root_path 07_01.amc")["result"]["control_points"]
+    assert run_line(c, f"move_control_point 07_01.amc 1 {cps[1][0] + 0.4!r} {cps[1][1] - 0.3!r}")["ok"]
+    e = c.store.get("07_01.amc")
+    after = [p["points"][0] for p in pf.plant_markers(app) if p["kind"] == "points"]
+    mpu = e.motion.skeleton.metres_per_unit
+    x = pf.foot_points_of(e.motion)["points"]["left_heel"][f] * mpu  # (the whole take's, to compare)
+    ring = min(after, key=lambda w: np.hypot(w[0] - x[0], w[2] - x[2]))
+    assert np.hypot(ring[0] - x[0], ring[2] - x[2]) < 1e-6  # under the moved heel
+    assert abs(ring[1] - min(before, key=lambda w: abs(w[1] - ring[1]))[1]) < 0.01  # on the same floor
+
+
 def test_no_marker_under_a_drag_and_the_track_shows_it():
     """137_16's dragging left forefoot: its toe lane is in contact there but holds nothing --
     no marker (``planted_at``), a striped lower half on the lane (``lane_runs(.., "drag")``);

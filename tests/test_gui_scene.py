@@ -631,3 +631,16 @@ def test_a_curve_window_scrubs_to_where_the_drag_is_let_go():
     assert [scrub_frame(other, True, False, True, 50.0, 316), scrub_frame(other, True, False, False, 60.0, 316)] \
         == [None, None]
     assert scrub_frame(CurveWindow(3), True, True, True, 999.0, 316) == 315  # kept within the motion
+
+
+def test_the_root_track_is_drawn_without_building_every_frame_s_bones(walk):
+    """The root path line reads the root's forward kinematics while the whole clip's draw
+    arrays are not built (a drag re-derives the motion each step), and equals theirs."""
+    from mocapviewer.app.scene import MotionArrays, root_path_points
+    a = MotionArrays(walk)
+    pts = root_path_points(a, (1.0, 0.0, 2.0))
+    assert a._full is None  # not built for the line
+    full = MotionArrays(walk)
+    full.positions  # noqa: B018 (builds the whole clip)
+    assert np.allclose(pts, root_path_points(full, (1.0, 0.0, 2.0)), atol=1e-5)
+    assert pts.shape == (walk.n_frames, 3) and np.all(pts[:, 1] == np.float32(0.005))

@@ -184,6 +184,16 @@ def _draw_events(imgui, dl, result, part, box, frames) -> None:
 
 
 # ------------------------------------------------------------------ helpers
+def foot_points_at(motion, frame: int) -> dict:
+    """{part: (3,)}: the foot points (file units) of one frame of a Motion (the forward
+    kinematics of that frame alone: a drag makes a new motion at every step)."""
+    try:
+        pts = fpm.foot_points(motion.with_channels(motion.channels[frame:frame + 1]), tips=True)
+    except fpm.FootplantError:
+        return {}
+    return {p: x[0] for p, x in pts.items()}
+
+
 def foot_points_of(motion) -> dict:
     """Foot points (file units) of a Motion, cached beside it."""
     def compute():
@@ -270,14 +280,16 @@ def plant_markers(app) -> list[dict]:
         parts = _held_at(ev.held_plants(e), f)  # (cached holds: no interval work per frame)
         if not parts:
             continue
-        info = foot_points_of(e.motion)
-        if not info:
+        # the floor read on the source (an edit moves the feet, not the floor; the whole take's
+        # signals of every new motion a drag makes cost 25 ms a frame on a long take)
+        info, now = foot_points_of(e.original), foot_points_at(e.motion, f)
+        if not info or not now:
             continue
         k, off = app.world_scale(e), app.world_offset(e)
         b, c = info["slope"]
         contact = ev.contact(e)
         for p in parts:
-            x = info["points"][marker_point(contact, p, f)][f]  # the tip's level is the ball's
+            x = now[marker_point(contact, p, f)]  # the tip's level is the ball's
             ground_y = info["levels"][p] + b * x[0] + c * x[2]
             w = np.array([x[0], ground_y, x[2]]) * k + off + np.array([0.0, 0.003, 0.0])
             out.append({"kind": "lines", "points": _ring(w, 0.07 if p.endswith("heel") else 0.055),
