@@ -297,6 +297,22 @@ def test_adding_a_control_point_to_a_moved_path_changes_no_frame():
         E.from_json(bad)
 
 
+def test_the_path_curves_of_a_layer_are_the_same_objects_each_time():
+    """The viewer's path overlays are cached by the curve object: the edited curve of an
+    unchanged layer is the same object at every frame (it was made anew, and every frame
+    rebuilt each shown path's lines and GPU buffers)."""
+    from mocapviewer.store import evaluate as ev
+    ctx = Context(MotionStore())
+    asf, amc = map(str, CASES["07_01"])
+    assert run_argv(ctx, ["load", asf, amc])["ok"]
+    cps = run_argv(ctx, ["root_path", "07_01.amc"])["result"]["control_points"]
+    assert run_argv(ctx, ["move_control_point", "07_01.amc", "1", str(cps[1][0] + 0.3), str(cps[1][1])])["ok"]
+    e = ctx.store.get("07_01.amc")
+    i = e.layer_index("path")
+    a, b = (ev.path_curves(ev.input_of(e, i), e.edits[i].params) for _ in range(2))
+    assert a[0] is b[0] and a[1] is b[1]
+
+
 def test_resample_motion_interpolates_rotations():
     from mocapviewer.core.kinematics import local_rotations
     m = load("35_01")

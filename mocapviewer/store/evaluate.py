@@ -367,7 +367,9 @@ def path_curves(motion, p):
     delta = np.asarray(p.delta, dtype=np.float64).reshape(-1, 2)
     if delta.shape != curve0.ctrl.shape:
         raise LayerFailed(f"the path layer has {len(delta)} control points, its fit {curve0.n_ctrl}")
-    return curve0, curve0.with_ctrl(curve0.ctrl + delta)
+    # the same object for the same layer (the viewer's path overlays are cached by it)
+    return curve0, memo(motion, ("path_edited", p.knots, p.inserted, p.delta),
+                        lambda: curve0.with_ctrl(curve0.ctrl + delta))
 
 
 def _fit_inserted(curve, inserted, T: float):
