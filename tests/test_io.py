@@ -409,3 +409,26 @@ def test_a_failed_amc_write_leaves_the_asf_beside_it_as_it_was(tmp_path, monkeyp
         loader.write_asf_amc(m.skeleton, m.channels, str(out_amc), overwrite=True)
     assert {p.name: (p.read_bytes() if p.exists() else os.readlink(p), stat.S_IMODE(os.lstat(p).st_mode))
             for p in tmp_path.iterdir()} == before
+
+
+def test_an_amc_read_on_another_subject_s_asf_found_beside_it_says_so(tmp_path):
+    """02_01.amc with only 12.asf beside it loads (the folder's one ASF) but says that the
+    skeleton is another subject's by its name (its joints 12 cm off, silently); its own
+    subject's ASF, an ASF named otherwise (a user's folder) or one given among several say
+    nothing."""
+    import shutil
+    from mocapviewer.io.loader import asf_beside, load
+    one = tmp_path / "one"
+    one.mkdir()
+    shutil.copy(ASSETS / "07.asf", one / "12.asf")
+    shutil.copy(ASSETS / "07_01.amc", one / "02_01.amc")
+    m = load(asf_beside(str(one / "02_01.amc"))[0], one / "02_01.amc")
+    said = [str(w) for w in m.warnings if "another subject" in str(w)]
+    assert len(said) == 1 and "12.asf" in said[0] and "02.asf" in said[0], m.warnings
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    shutil.copy(ASSETS / "07.asf", mine / "actor.asf")
+    shutil.copy(ASSETS / "07_01.amc", mine / "walk_01.amc")
+    assert not load(asf_beside(str(mine / "walk_01.amc"))[0], mine / "walk_01.amc").warnings
+    assert not load(ASSETS / "07.asf", ASSETS / "07_01.amc").warnings
+    assert not [w for w in load(ASSETS / "137.asf", ASSETS / "07_01.amc").warnings if "another subject" in str(w)]

@@ -14,6 +14,7 @@ from ..core.motion import DEFAULT_FPS, Motion
 from .amc import read_amc, stated_fps, write_amc
 from .asf import holds_skeleton, read_asf, write_asf
 from .atomic import OverwriteError, check_writable, put_back, resolved
+from .errors import ParseWarning
 
 
 class PairError(ValueError):
@@ -27,8 +28,9 @@ def load(asf_path, amc_path, *, fps: float | None = None, name: str | None = Non
     channels, w2 = read_amc(amc_path, skel)
     if fps is None:
         fps = stated_fps(amc_path) or DEFAULT_FPS
+    note = foreign_asf_note(asf_path, amc_path)
     return Motion(skel, channels, fps=fps, name=name or Path(amc_path).name, source=str(amc_path),
-                  warnings=w1 + w2)
+                  warnings=w1 + w2 + ([note] if note else []))
 
 
 def describe(m: Motion) -> tuple[dict, str]:
@@ -115,6 +117,28 @@ def asf_beside(amc: str, folders: dict | None = None) -> tuple[str | None, str]:
     names = [n + ".asf" for n in asf_names(amc_p.stem)]
     return None, ("no ASF beside it" if not asfs else
                   f"{len(asfs)} ASFs beside it and none named {', '.join(names[:-1])}{' or ' if len(names) > 1 else ''}{names[-1]}")
+
+
+def _shape(name: str) -> str:
+    return "".join("9" if c.isdigit() else "a" if c.isalpha() else c for c in name.lower())
+
+
+def foreign_asf_note(asf: str, amc: str) -> ParseWarning | None:
+    """A warning when an AMC is read on the one ASF in its folder (``asf_beside``'s last rule)
+    whose name is another subject's in the form of its own (02_01.amc on 12.asf, HDM05's
+    HDM_mm_... on HDM_bk.asf): another subject's skeleton moves the joints by centimetres."""
+    a, m = Path(asf), Path(amc)
+    names = asf_names(m.stem)[1:]
+    if a.stem.lower() in {n.lower() for n in names} or _shape(a.stem) not in {_shape(n) for n in names}:
+        return None
+    try:
+        if Path(asf_beside(amc)[0] or "").resolve() != a.resolve():
+            return None
+    except OSError:
+        return None
+    own = next(n for n in names if _shape(n) == _shape(a.stem))
+    return ParseWarning(str(amc), None, f"read on {a.name}, the only ASF beside it: another subject's by its "
+                                        f"name (its own would be {own}.asf); check that it is its skeleton")
 
 
 def subject_asf(amc: str) -> str | None:
