@@ -661,9 +661,11 @@ def test_gui_curves_fit_after_a_joint_change_an_edit_and_a_double_click(xdisplay
         cw = app.curves[0]
         ctx.set_ref(window(cw.title))
         seen["root"] = (cw.drawn["ylim"], [ch("root", d) for d in ("rx", "ry", "rz")], list(cw.drawn["legend"]))
+        seen["root_colors"] = dict(cw.drawn["colors"])
         # the joint combo: root -> ltibia; the range follows the knee's 0..72 degrees
         ctx.combo_click("joint/ltibia")
         ctx.yield_(3)
+        seen["ltibia_colors"] = dict(cw.drawn["colors"])
         seen["ltibia"] = (cw.drawn["ylim"], ch("ltibia", "rx"), list(cw.drawn["curves"]))
         # an edit of that joint: the range follows; the original shows, lighter, once in the legend
         app.run("band_gain 07_01.amc ltibia 2-3 2.5")
@@ -687,6 +689,9 @@ def test_gui_curves_fit_after_a_joint_change_an_edit_and_a_double_click(xdisplay
         seen["tx"] = (cw.drawn.get("y2lim"), ch("root", "tx") * app.world_scale(app.store.motions["07_01.amc"]) * 100)
 
     run_app(app, test)
+    # an axis keeps its colour whatever the joint (root's rx was yellow, the knee's red)
+    assert seen["ltibia_colors"]["rx"] == seen["root_colors"]["rx"], seen
+    assert len({seen["root_colors"][d] for d in ("rx", "ry", "rz")}) == 3
     lim, ys, legend = seen["root"]
     assert covers(lim, np.concatenate(ys), 0.35) and legend == ["rx", "ry", "rz"]
     lim, y, curves = seen["ltibia"]
@@ -1041,3 +1046,24 @@ def test_no_display_says_so_and_exits_2(tmp_path):
                        env=env, timeout=120)
     assert r.returncode == 2
     assert r.stderr == "error: no display (set DISPLAY, or render offscreen with mocapviewer render)\n"
+
+
+def test_gui_the_selected_motion_row_stands_out_more_than_the_hovered_one(xdisplay, user_dirs):
+    """The Motions list's selected row in the accent colour, the row under the mouse a faint
+    grey: the theme had the hover bright blue and the selection faint grey, and a user took
+    the hovered motion for the selected one."""
+    from imgui_bundle import imgui
+    from mocapviewer.app.viewer import App
+    app = App([(A07, M1), (A07, M2)], remote=False, open_panels=False, settings=SIZE)
+    seen = {}
+
+    def test(ctx):
+        ctx.yield_(3)
+        st = imgui.get_style()
+        sel, hov = st.color_(imgui.Col_.header), st.color_(imgui.Col_.header_hovered)
+        seen["sel"], seen["hov"] = (sel.x, sel.y, sel.z, sel.w), (hov.x, hov.y, hov.z, hov.w)
+        seen["accent"] = tuple(getattr(st.color_(imgui.Col_.tab_selected), k) for k in "xyz")
+
+    run_app(app, test)
+    assert seen["sel"][:3] == pytest.approx(seen["accent"]) and seen["sel"][3] > 2 * seen["hov"][3], seen
+    assert max(seen["hov"][:3]) - min(seen["hov"][:3]) < 0.05, seen  # a grey

@@ -15,8 +15,11 @@ from . import plugins
 
 FOOT_COLORS = {p: (*c, 0.28) for p, c in plugins.PLANT_COLORS.items()}  # the lanes' colours, see-through
 NARROW_PX = 760  # a curve window narrower than this names its plant lanes shortly in the legend
-DOF_COLORS = [(1.0, 0.45, 0.35, 1.0), (0.45, 0.9, 0.4, 1.0), (0.4, 0.65, 1.0, 1.0), (0.95, 0.85, 0.3, 1.0),
-              (0.85, 0.45, 0.95, 1.0), (0.4, 0.9, 0.9, 1.0), (0.9, 0.9, 0.9, 1.0)]
+# one colour per axis whatever the joint, as the scene's axes (x red, y green, z blue);
+# translations lighter, a bone's length white
+DOF_COLORS = {"rx": (1.0, 0.4, 0.35, 1.0), "ry": (0.45, 0.9, 0.4, 1.0), "rz": (0.4, 0.62, 1.0, 1.0),
+              "tx": (1.0, 0.72, 0.45, 1.0), "ty": (0.8, 1.0, 0.55, 1.0), "tz": (0.55, 0.9, 1.0, 1.0),
+              "l": (0.9, 0.9, 0.9, 1.0)}
 
 
 @dataclass
@@ -262,7 +265,7 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
     n = entry.motion.n_frames
     xs = frames_axis(n)
     drawn = {"motion": entry.name, "joint": cw.joint, "curves": [], "legend": [], "spans": {}, "cursor": frame,
-             "plant_labels": []}
+             "plant_labels": [], "colors": {}}
     try:
         fps_ = entry.effective_footplants()
     except Exception:
@@ -275,9 +278,8 @@ def _draw_plot(app, cw: CurveWindow, entry, shown: list[str], frame: int) -> dic
             plugins.shade_spans(ivs, FOOT_COLORS[part], drawn["plant_labels"][-1])  # (in the legend)
     cm = app.world_scale(entry) * 100.0
     for d in shown:
-        k = list(sk.joints[sk.index(cw.joint)].dofs).index(d)
         idx = sk.channel_index(cw.joint, d)
-        col = DOF_COLORS[k % len(DOF_COLORS)]
+        col = drawn["colors"][d] = DOF_COLORS.get(d.lower(), DOF_COLORS["l"])
         factor = 1.0 if unit_of(d) == "deg" else cm
         if cw.normalize:  # (the original under it takes the same map)
             y, orig = normalized(entry, idx, factor)

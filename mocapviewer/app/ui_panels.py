@@ -121,6 +121,11 @@ def adjust_theme() -> None:
                 imgui.Col_.title_bg_active, imgui.Col_.title_bg_collapsed):
         c = st.color_(col)
         st.set_color_(col, imgui.ImVec4(c.x, c.y, c.z, 1.0))
+    # a selected row (the Motions list) stronger than the one under the mouse: the theme's
+    # hover was the brighter, and a user took the hovered motion for the selected one
+    a, g = st.color_(imgui.Col_.tab_selected), st.color_(imgui.Col_.header_active)  # (the accent, a grey)
+    st.set_color_(imgui.Col_.header, imgui.ImVec4(a.x, a.y, a.z, 0.9))
+    st.set_color_(imgui.Col_.header_hovered, imgui.ImVec4(g.x, g.y, g.z, 0.35))
 
 
 # ------------------------------------------------------------------ Motions
