@@ -127,7 +127,7 @@ def cmd_positions(a) -> int:
 
 def cmd_convert(a) -> int:
     from .io.amc import rate_note
-    from .io.bvh import write_bvh
+    from .io.bvh import unit_note, write_bvh
     from .io.loader import write_motion_amc
     if len(a.files) < 2:
         raise CliError("convert: expected the motion's file(s) (ASF AMC, or BVH) and then OUT.amc or OUT.bvh")
@@ -143,6 +143,9 @@ def cmd_convert(a) -> int:
     if out.endswith(".bvh"):
         write_bvh(m, out_path, protect=protect, overwrite_source=asked)
         print(f"wrote {out_path}")
+        note = unit_note(m)
+        if note:
+            print(f"warning: {out_path}: {note}", file=sys.stderr)
     elif out.endswith(".amc"):
         # its skeleton beside it where the ASF it would load with is another (07_01 played on
         # 12.asf, units set by hand; a BVH-born motion's as an ASF can state it)

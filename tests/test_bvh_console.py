@@ -103,3 +103,22 @@ def test_start_commands_open_every_kind_of_file(tmp_path):
         ["load", a, m], ["load", str(BVH)], ["open_project", "p.mvproj"], ["load", a, m]]
     with pytest.raises(PairError):
         start_commands(["notes.txt"])
+
+
+def test_a_unit_a_bvh_will_not_read_back_in_is_said_at_the_save(tmp_path):
+    """A BVH states no unit: a motion whose unit was set by hand to one its reader will not
+    guess is saved with a warning naming the unit it will read back in and the command that
+    sets it again (it was lost without a word); one in the unit guessed is saved quietly."""
+    from mocapviewer.console import run_argv
+    c = Context(MotionStore(), cwd=str(tmp_path))
+    ok(c, f"load {BVH} as walk")
+    guessed = c.store.get("walk").source.skeleton.metres_per_unit
+    r = run_argv(c, ["save", "walk", "same.bvh"])
+    assert r["ok"] and "warning" not in r["text"], r
+    ok(c, "set_units walk 0.02")
+    r = run_argv(c, ["save", "walk", "other.bvh"])
+    assert r["ok"] and "states no unit" in r["text"] and "set_units NAME 0.02" in r["text"], r
+    back = load_bvh(tmp_path / "other.bvh")
+    assert back.skeleton.metres_per_unit == pytest.approx(guessed)  # as the warning says
+    r = run_argv(c, ["export_bvh", "walk", str(tmp_path / "x.bvh")])
+    assert r["ok"] and "states no unit" in r["text"], r

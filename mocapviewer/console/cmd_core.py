@@ -209,7 +209,7 @@ def cmd_select(ctx, args):
          mutates=lambda args: len(args) == 3 and args[2] == "overwrite")
 def cmd_save(ctx, args):
     from ..io.amc import rate_note
-    from ..io.bvh import write_bvh
+    from ..io.bvh import unit_note, write_bvh
     from ..io.loader import write_motion_amc
     if len(args) not in (2, 3) or (len(args) == 3 and args[2] != "overwrite"):
         raise CommandError("expected MOTION PATH.amc|PATH.bvh [overwrite]")
@@ -229,7 +229,7 @@ def cmd_save(ctx, args):
         raise failed(str(exc)) from None
     except ValueError as exc:  # a BVH skeleton an ASF cannot state (a blank in a joint name)
         raise failed(f"{e.name} cannot be written as ASF/AMC: {exc}") from None
-    note = rate_note(m.fps) if kind == ".amc" else None
+    note = rate_note(m.fps) if kind == ".amc" else unit_note(m)
     own = e.bvh_path if kind == ".bvh" else e.amc_path
     rebased = asked and own is not None and os.path.realpath(own) == os.path.realpath(path)
     off = _rebase_on(ctx, e, {"bvh": path} if kind == ".bvh" else {"asf": asf, "amc": path}) if rebased else 0
@@ -269,7 +269,7 @@ def _rebase_on(ctx: Context, e, files: dict) -> int:
 @command("export_bvh", "export_bvh MOTION PATH.bvh", "Export the current motion as BVH (Blender, MotionBuilder).",
          "export_bvh 07_01.amc /tmp/07_01.bvh", complete=("motion", "file"))
 def cmd_export_bvh(ctx, args):
-    from ..io.bvh import write_bvh
+    from ..io.bvh import unit_note, write_bvh
     if len(args) != 2:
         raise CommandError("expected MOTION PATH.bvh")
     e = ctx.entry(args[0])
@@ -280,7 +280,8 @@ def cmd_export_bvh(ctx, args):
         write_bvh(e.motion, path, protect=store_sources(ctx))
     except (OverwriteError, OSError) as exc:
         raise failed(str(exc)) from None
-    return f"exported {e.name} to {path}"
+    note = unit_note(e.motion)
+    return f"exported {e.name} to {path}" + (f"\nwarning: {note}" if note else "")
 
 
 @command("undo", "undo", "Undo the last change.", "undo")

@@ -712,6 +712,19 @@ def format_bvh(motion: Motion, scale: float = 1.0, rotation_order: str | None = 
     return _format_generic(motion, scale, rotation_order)
 
 
+def unit_note(motion: Motion) -> str | None:
+    """What to say where a motion written as BVH will not read back in its unit (a BVH states
+    none: its reader guesses it, and ``set_units`` made this one another), or None."""
+    from ..core.units import UNITS, guess_metres_per_unit, unit_name
+    mpu = float(motion.skeleton.metres_per_unit or 1.0)
+    guess = guess_metres_per_unit(motion.skeleton)
+    if abs(guess - mpu) <= 1e-9 * max(mpu, guess):
+        return None
+    now, then = unit_name(motion.skeleton), unit_name(motion.skeleton.with_metres_per_unit(guess))
+    return (f"a BVH states no unit: read back, this one will be taken in {then} (guessed), not {now}: "
+            f"set_units NAME {now if now in UNITS else f'{mpu:g}'} after loading it")
+
+
 def write_bvh(motion: Motion, path, *, scale: float = 1.0, rotation_order: str | None = None,
               protect: tuple = (), overwrite_source: bool = False) -> Path:
     return atomic_write_text(path, format_bvh(motion, scale, rotation_order), protect=protect,
