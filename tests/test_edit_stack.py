@@ -274,6 +274,12 @@ def test_rebuild_brings_the_averaged_motion_it_reads_up_to_date_first():
     _same(ctx.store.get("b").motion, fresh.store.get("b").motion)  # as if made from the edited source
     ok(ctx, "undo")
     assert ok(ctx, "print_averaged_motions")[0]["stale"] == ["137_16.amc has changed"]  # both undone
+    # an input that cannot be rebuilt (its own source closed) is used as it is, and said
+    ok(ctx, "close 137_16.amc")
+    r = ok(ctx, "rebuild b")
+    assert r["frames"] > 0 and len(r["rebuilt_first"]) == 1 and "used as it is" in r["rebuilt_first"][0], r
+    ok(ctx, "undo")
+    ok(ctx, "undo")
     assert ok(ctx, "rebuild drunk")["rebuilt_first"] == []
 
 

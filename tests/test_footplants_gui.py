@@ -138,6 +138,8 @@ def test_markers_follow_an_edited_motion_s_feet_on_the_source_floor():
     assert run_line(c, f"move_control_point 07_01.amc 1 {cps[1][0] + 0.4!r} {cps[1][1] - 0.3!r}")["ok"]
     e = c.store.get("07_01.amc")
     after = [p["points"][0] for p in pf.plant_markers(app) if p["kind"] == "points"]
+    from mocapviewer.core import cache
+    assert "panel_foot_points" not in cache._MEMO.get(e.motion, {})  # not the whole take's signals
     mpu = e.motion.skeleton.metres_per_unit
     x = pf.foot_points_of(e.motion)["points"]["left_heel"][f] * mpu  # (the whole take's, to compare)
     ring = min(after, key=lambda w: np.hypot(w[0] - x[0], w[2] - x[2]))

@@ -297,6 +297,40 @@ def test_adding_a_control_point_to_a_moved_path_changes_no_frame():
         E.from_json(bad)
 
 
+def test_what_is_kept_from_a_path_s_fit_is_kept_per_fit(monkeypatch):
+    """Two path layers with the same knots, one of them added after the fit (``inserted``), fit
+    different paths: the turn weight read from the fit is kept for each (it was kept by the
+    knots alone, and a project reopened as another motion)."""
+    from mocapviewer.store import evaluate as ev
+    from mocapviewer.store.edits import PathParams
+    monkeypatch.setattr(P, "turn_weight", lambda motion, curve, turn: float(np.asarray(curve.ctrl).sum()))
+    m = load("07_01")
+    fitted = P.fit_path(m)
+    knots = tuple(float(k) / (m.n_frames - 1) for k in fitted.inserted(150.0).knots)
+    plain = PathParams(knots=knots, delta=((0.0, 0.0),) * (len(knots) - 4))
+    added = PathParams(knots=knots, delta=plain.delta, inserted=(150.0 / (m.n_frames - 1),))
+    weights = []
+    for p in (plain, added):
+        curve0 = ev.path_curves(m, p)[0]
+        weights.append((ev._turn_weight(m, p, curve0), float(np.asarray(curve0.ctrl).sum())))
+    assert weights[0][0] == weights[0][1] and weights[1][0] == weights[1][1] and weights[0][1] != weights[1][1]
+
+
+def test_a_drag_keeps_one_edited_curve_beside_its_input():
+    """The edited curve kept for the overlays is one a fit: a 50-step drag leaves one beside
+    the layer's input (every step's was kept for as long as the input lived)."""
+    from mocapviewer.core import cache
+    ctx = Context(MotionStore())
+    asf, amc = map(str, CASES["07_01"])
+    assert run_argv(ctx, ["load", asf, amc])["ok"]
+    cps = run_argv(ctx, ["root_path", "07_01.amc"])["result"]["control_points"]
+    for k in range(50):
+        assert run_argv(ctx, ["move_control_point", "07_01.amc", "1", str(cps[1][0] + 0.01 * k), str(cps[1][1])])["ok"]
+    e = ctx.store.get("07_01.amc")
+    kept = [k for k in cache._MEMO.get(e.source, {}) if isinstance(k, tuple) and k[0] == "path_edited"]
+    assert len(kept) == 1, kept
+
+
 def test_the_path_curves_of_a_layer_are_the_same_objects_each_time():
     """The viewer's path overlays are cached by the curve object: the edited curve of an
     unchanged layer is the same object at every frame (it was made anew, and every frame

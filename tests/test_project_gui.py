@@ -210,6 +210,7 @@ def test_gui_recovery_after_a_crash(xdisplay, user_dirs, tmp_path, monkeypatch):
     from mocapviewer.app import config, ui_project
     from mocapviewer.app.viewer import App
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    monkeypatch.setattr(ui_project, "AUTOSAVE_QUIET_S", 4.0)  # (two frames of a loaded machine stay under it)
     app = App([(A07, M1)], remote=False, open_panels=False)
     seen = {}
 

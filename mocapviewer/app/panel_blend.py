@@ -146,7 +146,7 @@ def blend_preview_overlay(app):
     seg[1::2] = pos[f, kids] * scale + off
     color, _ = preview_color(e.display.get("color", (1, 1, 1)))
     # the bones also as round points along them: a core-profile GL (Mesa's software one among
-    # them) draws no line wider than a pixel, and the thin lines hid in the target's bones
+    # them) draws no line wider than a pixel
     t = np.linspace(0.0, 1.0, PREVIEW_DOTS, dtype=np.float32)[None, :, None]
     dots = (seg[0::2, None] + t * (seg[1::2, None] - seg[0::2, None])).reshape(-1, 3)
     return [{"kind": "segments", "points": seg, "color": color, "width": 3.0, "depth": False},

@@ -280,8 +280,8 @@ def plant_markers(app) -> list[dict]:
         parts = _held_at(ev.held_plants(e), f)  # (cached holds: no interval work per frame)
         if not parts:
             continue
-        # the floor read on the source (an edit moves the feet, not the floor; the whole take's
-        # signals of every new motion a drag makes cost 25 ms a frame on a long take)
+        # the floor read on the source (an edit moves the feet, not the floor), the feet on this
+        # frame alone (a drag makes a new motion at every step)
         info, now = foot_points_of(e.original), foot_points_at(e.motion, f)
         if not info or not now:
             continue

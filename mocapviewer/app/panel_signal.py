@@ -255,7 +255,7 @@ def _band_controls(imgui, app, entry, ui, scope, params, label0, base, c0) -> No
             plugins.same_line_if_fits(26)
         imgui.begin_group()
         # logarithmic: the neutral 1 near the middle of the travel (0 at the bottom, 8 at the top),
-        # finer about it; on a linear 0..8 it sat at an eighth and a click mid-way set 4.3
+        # finer about it
         changed, v = imgui.v_slider_float(f"##band{k}", imgui.ImVec2(26, h), float(gains[k]), 0.0, 8.0, "%.1f",
                                           imgui.SliderFlags_.logarithmic)
         released = imgui.is_item_deactivated_after_edit()

@@ -559,8 +559,7 @@ class SceneRenderer:
 def root_path_points(arrays: MotionArrays, offset) -> np.ndarray:
     """(F, 3) root trajectory on the ground (y = 0.005) in world metres: the whole-clip arrays'
     when built, else the root's forward kinematics alone (a path drag re-derives the motion at
-    every step, and building its bones for every frame to draw one line cost 80 ms a frame on a
-    long take)."""
+    every step: its bones are not built for every frame to draw one line)."""
     m = arrays._motion() if arrays._full is None else None
     p = (arrays.positions[:, 0, :] if m is None else m.fk().positions[:, 0, :] * arrays.scale).astype(np.float32)
     p += np.asarray(offset, dtype=np.float32)

@@ -57,7 +57,7 @@ def layout_splits(width: float, height: float, console_below: bool = False) -> l
     if console_below:
         splits.append(D(MOTIONS, FEATURES, imgui.Dir.down, 0.58))
     else:  # Motions takes 52 % of what the console leaves up to 20 lines, and half of it in a taller
-        # window (at 1920x1080 eight motions show, the feature tabs keep more than their panels fill)
+        # window (at 1920x1080 seven motions show, the feature tabs keep more than their panels fill)
         rest = dock_h - console
         feats = rest - max(min(0.52 * rest, 20 * line), 0.5 * rest)
         splits += [D(MOTIONS, FEATURES, imgui.Dir.down, (feats + console) / dock_h),
@@ -121,8 +121,8 @@ def adjust_theme() -> None:
                 imgui.Col_.title_bg_active, imgui.Col_.title_bg_collapsed):
         c = st.color_(col)
         st.set_color_(col, imgui.ImVec4(c.x, c.y, c.z, 1.0))
-    # a selected row (the Motions list) stronger than the one under the mouse: the theme's
-    # hover was the brighter, and a user took the hovered motion for the selected one
+    # a selected row (the Motions list) in the accent colour, the one under the mouse a faint
+    # grey: the selection must read as the stronger
     a, g = st.color_(imgui.Col_.tab_selected), st.color_(imgui.Col_.header_active)  # (the accent, a grey)
     st.set_color_(imgui.Col_.header, imgui.ImVec4(a.x, a.y, a.z, 0.9))
     st.set_color_(imgui.Col_.header_hovered, imgui.ImVec4(g.x, g.y, g.z, 0.35))

@@ -80,7 +80,7 @@ def cmd_edit_move(ctx, args):
 
 
 def _first_text(first) -> str:
-    return f" (its stale inputs first: {', '.join(first)})" if first else ""
+    return f" (its stale inputs first: {'; '.join(first)})" if first else ""
 
 
 @command("rebuild", "rebuild NAME",

@@ -72,10 +72,13 @@ class LRU:
             self._data[key], self._used[key] = (value, size), self.epoch
             while len(self._data) > 1 and (self.bytes > self.max_bytes or
                                            (self.max_items is not None and len(self._data) > self.max_items)):
-                k, (_, s) = self._data.popitem(last=False)
-                self._used.pop(k, None)
-                self.bytes -= s
+                self._remove(next(iter(self._data)))
         return value
+
+    def _remove(self, key: Hashable) -> None:
+        """(under the lock)"""
+        self._used.pop(key, None)
+        self.bytes -= self._data.pop(key)[1]
 
     def new_epoch(self) -> int:
         """Start counting uses in a new epoch; returns the one that ended."""
@@ -88,8 +91,7 @@ class LRU:
         replaced: nothing will ask for it again)."""
         with self._lock:
             for k in [k for k, e in self._used.items() if e == epoch]:
-                self._used.pop(k)
-                self.bytes -= self._data.pop(k)[1]
+                self._remove(k)
 
     def clear(self) -> None:
         with self._lock:
@@ -123,8 +125,7 @@ class WeakLRU(LRU):
         with self._lock:
             self._refs.pop(oid, None)
             for k in [k for k in self._data if k[0] == oid]:
-                self._used.pop(k, None)
-                self.bytes -= self._data.pop(k)[1]
+                self._remove(k)
 
     def clear(self) -> None:
         with self._lock:

@@ -121,6 +121,11 @@ class PathParams:
     touched: bool = False  # a point was moved (maybe back): the edit and its clean-up run
     inserted: tuple = ()
 
+    @property
+    def fit_key(self) -> tuple:
+        """What the fitted path depends on (besides its input): a key for what is derived from it."""
+        return self.knots, self.inserted
+
     def fit_knots(self) -> tuple:
         """``knots`` without the ``inserted`` ones: the knots the path is fitted on."""
         rest = list(self.knots)

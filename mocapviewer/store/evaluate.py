@@ -53,8 +53,8 @@ _DRAG = {"merge": None, "epoch": None}  # the drag under way: its merge key, the
 def drag_step(merge):
     """Around a command: one step of a drag (``merge``: the key joining its undo steps) lets
     go of the per-layer results the drag's previous step computed or used and this one did
-    not (each step's result is replaced by the next's: a 100-step drag on a long take kept
-    hundreds of MB); results used before the drag stay (its start, for undo)."""
+    not (each step's result is replaced by the next's, and none is asked for again); results
+    used before the drag stay (its start, for undo)."""
     prev = _DRAG["epoch"] if merge is not None and merge == _DRAG["merge"] else None
     epoch = STEPS.new_epoch() + 1
     try:
@@ -361,15 +361,18 @@ def _run_fps(motion, p, plants, offs):
 def path_curves(motion, p):
     """(fitted curve, edited curve) of a path layer on its input ``motion``."""
     T = motion.n_frames - 1
-    curve0 = memo(motion, ("path_fit", p.knots, p.inserted),
+    curve0 = memo(motion, ("path_fit", p.fit_key),
                   lambda: _fit_inserted(pathm.fit_path(motion, knots=np.asarray(p.fit_knots(), np.float64) * T),
                                         p.inserted, T))
     delta = np.asarray(p.delta, dtype=np.float64).reshape(-1, 2)
     if delta.shape != curve0.ctrl.shape:
         raise LayerFailed(f"the path layer has {len(delta)} control points, its fit {curve0.n_ctrl}")
-    # the same object for the same layer (the viewer's path overlays are cached by it)
-    return curve0, memo(motion, ("path_edited", p.knots, p.inserted, p.delta),
-                        lambda: curve0.with_ctrl(curve0.ctrl + delta))
+    # the same object for the same layer (the viewer's path overlays are cached by it); one slot
+    # a fit, so that a drag's steps do not pile up beside its input
+    slot = memo(motion, ("path_edited", p.fit_key), dict)
+    if slot.get("delta") != p.delta:
+        slot.update(delta=p.delta, curve=curve0.with_ctrl(curve0.ctrl + delta))
+    return curve0, slot["curve"]
 
 
 def _fit_inserted(curve, inserted, T: float):
@@ -414,7 +417,7 @@ def _path_edit(motion, p, plants, curve0, curve):
 def _turn_weight(motion, p, curve0) -> float:
     """How much the root follows the path's turns (``pathm.turn_weight``), kept with the motion
     for the layer's fit: a drag step moves the path, not its fit."""
-    return memo(motion, ("turn_weight", p.knots, p.turn), lambda: pathm.turn_weight(motion, curve0, p.turn))
+    return memo(motion, ("turn_weight", p.fit_key, p.turn), lambda: pathm.turn_weight(motion, curve0, p.turn))
 
 
 def _path_plants(plants: tuple, source_u) -> dict:

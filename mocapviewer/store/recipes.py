@@ -259,7 +259,8 @@ def build_averaged(store, recipe: Recipe):
 def rebuild_stale_inputs(store, recipe: Recipe, _seen: frozenset = frozenset()) -> list[str]:
     """Rebuild, deepest first, the inputs of a recipe that are stale themselves (a derived
     motion or averaged motion whose own inputs changed): rebuilding what is made from them
-    alone would leave it stale through them.  Returns what was rebuilt, in words."""
+    alone would leave it stale through them.  One that cannot be rebuilt (its own input
+    closed) is used as it is.  Returns what was done, in words."""
     done = []
     for ref in recipe.inputs:
         if ref in _seen:
@@ -273,12 +274,13 @@ def rebuild_stale_inputs(store, recipe: Recipe, _seen: frozenset = frozenset()) 
         if inner is None or inner.kind == "file" or not stale_reasons(store, inner):
             continue
         done += rebuild_stale_inputs(store, inner, _seen | {ref})
-        if ref[0] == "averaged":
-            _rebuild_averaged(store, ref[1])
-            done.append(f"averaged motion {ref[1]}")
+        what = f"averaged motion {ref[1]}" if ref[0] == "averaged" else ref[1]
+        try:
+            (_rebuild_averaged if ref[0] == "averaged" else _rebuild_motion)(store, ref[1])
+        except RecipeError as exc:
+            done.append(f"{what} used as it is ({exc})")
         else:
-            _rebuild_motion(store, ref[1])
-            done.append(ref[1])
+            done.append(what)
     return done
 
 
