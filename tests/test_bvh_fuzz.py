@@ -69,3 +69,34 @@ def test_random_text(tmp_path, text):
         load_bvh(p)
     except mv.ParseError as e:
         _check_error(e, p)
+
+
+def _read_both(p):
+    """(channels, warnings) or the error's text, by the reader as it is and with its plain-rows
+    path switched off (the exact reader alone)."""
+    from mocapviewer.io import bvh
+    out = []
+    for plain in (bvh._plain_rows, lambda rows, width: None):
+        keep, bvh._plain_rows = bvh._plain_rows, plain
+        try:
+            m = load_bvh(p)
+            out.append((m.channels, [str(w) for w in m.warnings]))
+        except mv.ParseError as e:
+            out.append(str(e))
+        finally:
+            bvh._plain_rows = keep
+    return out
+
+
+@settings(max_examples=200, **SETTINGS)
+@given(data=mutated(HAND.encode()))
+def test_the_plain_rows_read_as_the_exact_reader_reads_them(tmp_path, data):
+    """Mutated MOTION rows: the plain-rows path (whole lines, one float() a value) gives the
+    exact reader's values and warnings, or leaves the file to it (its errors unchanged)."""
+    p = tmp_path / "m.bvh"
+    p.write_bytes(HEAD + b"Frame Time: 0.0333333\n" + data)
+    fast, exact = _read_both(p)
+    if isinstance(exact, str) or isinstance(fast, str):
+        assert fast == exact
+    else:
+        assert np.array_equal(fast[0], exact[0]) and fast[1] == exact[1]

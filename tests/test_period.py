@@ -8,6 +8,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import mocapviewer as mv
 from mocapviewer.analysis import period as P
@@ -226,3 +228,17 @@ def test_period_after_edit_uses_the_edited_motion():
     after = execute(ctx, "period w lowerback ry").data["per_dof"][0]
     assert before["fft_period"] is not None and after["fft_period"] is not None
     assert after != before
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(-3, 3, allow_nan=False).map(lambda v: round(v, 1)), min_size=0, max_size=120),
+       st.floats(0, 2))
+def test_prominent_peaks_are_scipy_s(values, prominence):
+    """The period's peak finder (by hand: importing scipy.signal took most of ``mocapviewer
+    period`` from the shell) finds the peaks ``scipy.signal.find_peaks(x, prominence=p)``
+    finds, flat tops (the rounding makes many) included."""
+    from scipy.signal import find_peaks
+    from mocapviewer.analysis.period import prominent_peaks
+    x = np.asarray(values, float)
+    want = find_peaks(x, prominence=prominence)[0] if len(x) else np.zeros(0, int)
+    assert np.array_equal(prominent_peaks(x, prominence), want)

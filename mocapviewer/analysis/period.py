@@ -101,14 +101,40 @@ def _parabolic(y, i):
     return float(i)
 
 
+def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
+    """The local maxima of ``x`` (a flat top: its middle sample) whose prominence -- the height
+    above the higher of the lowest points between it and the nearest higher sample on either
+    side (or the end) -- is at least ``min_prominence``: ``scipy.signal.find_peaks(x,
+    prominence=...)``'s peaks, by hand because importing scipy.signal (and scipy.stats with it)
+    took most of ``mocapviewer period``'s time from the shell."""
+    x = np.asarray(x, float)
+    n = len(x)
+    if n < 3:
+        return np.zeros(0, int)
+    # runs of equal samples: a maximum is a run higher than the samples on both sides of it
+    starts = np.flatnonzero(np.concatenate(([True], np.diff(x) != 0)))
+    ends = np.concatenate((starts[1:] - 1, [n - 1]))
+    inner = (starts > 0) & (ends < n - 1)
+    s, e = starts[inner], ends[inner]
+    top = (x[s - 1] < x[s]) & (x[e + 1] < x[e])
+    out = []
+    for a, b in zip(s[top], e[top]):
+        h = x[a]
+        left, right = np.flatnonzero(x[:a] > h), np.flatnonzero(x[b + 1:] > h)
+        lo = x[left[-1] + 1 if left.size else 0:a].min()
+        hi = x[b + 1:b + 1 + right[0] if right.size else n].min()
+        if h - max(lo, hi) >= min_prominence:
+            out.append((a + b) // 2)
+    return np.asarray(out, int)
+
+
 def autocorr_peak(r: np.ndarray, *, min_lag: int = 8, key_fraction: float = KEY_FRACTION,
                   min_prominence: float = MIN_PROMINENCE, min_peak: float = MIN_PEAK):
     """The period lag of one normalised autocorrelation curve, or None (see module doc)."""
-    from scipy.signal import find_peaks
     r = np.asarray(r, float)
     if len(r) < min_lag + 3:
         return None
-    peaks, props = find_peaks(r, prominence=min_prominence)
+    peaks = prominent_peaks(r, min_prominence)
     peaks = peaks[(peaks >= min_lag) & (r[peaks] >= min_peak)]
     if len(peaks) == 0:
         return None

@@ -4,8 +4,10 @@ Reading: ``read_bvh`` gives the file as it is (:class:`BVH`), ``load_bvh`` a Mot
 shared model.  The hierarchy is read token by token (any layout, one ROOT per file); the
 MOTION rows, one frame per line, by a compiled kernel built on the AMC reader's exact decimal
 kernel (core/_jit.py), a line it does not take going to the exact ``float()`` reader, which
-names every problem, after which the kernel resumes: the same float64 values bit for bit.  A
-cut last row is dropped with a warning, a bad row elsewhere is a ParseError.
+names every problem, after which the kernel resumes: the same float64 values bit for bit.
+Where the kernel is not worth loading (a short job in a fresh process), a file of plain rows
+is read a line at a time with one ``float()`` a value (``_plain_rows``), anything else by the
+exact reader.  A cut last row is dropped with a warning, a bad row elsewhere is a ParseError.
 
 The model (``skeleton_from_bvh``): a BVH joint J sits at ``x_P + B_P o_J`` -- its OFFSET turns
 with the PARENT -- while a model bone turns with its own rotation (``G = G_parent C M C^-1``,
@@ -415,8 +417,11 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
     width = sum(len(c) for c in h.channels)
     warnings: list[ParseWarning] = []
     data = _without_unended_row(path, data, h, width, warnings)
-    out = np.empty((max(min(h.frames, len(data) // (2 * width) + 1), 1), width))  # grown when Frames: is short
     kernel = _jit.use_kernels("bvh", h.frames) if use_kernel is None else use_kernel
+    plain = None if kernel else _plain_rows(data[h.start:], width)
+    if plain is not None:
+        return _finish_rows(path, h, plain, len(plain), width, warnings)
+    out = np.empty((max(min(h.frames, len(data) // (2 * width) + 1), 1), width))  # grown when Frames: is short
     buf = np.frombuffer(data, dtype=np.uint8)
     split = bytes.split if b"\x0b" not in data and b"\x0c" not in data else _BLANKS.findall  # (not blanks here)
     r, pos, no = 0, h.start, h.first_line
@@ -459,6 +464,29 @@ def _read_rows(path: str, data: bytes, h: _Head, use_kernel: bool | None = None)
     if kernel and r and np.abs(out[:r]).max() > MAX_VALUE:  # the exact reader names the line
         return _read_rows(path, data, h, use_kernel=False)
     return _finish_rows(path, h, out, r, width, warnings)
+
+
+_PLAIN = np.zeros(256, bool)
+_PLAIN[list(b"0123456789.eE+- \t\r\n")] = True  # the bytes of rows of decimal numbers
+
+
+def _plain_rows(rows: bytes, width: int) -> np.ndarray | None:
+    """The MOTION rows of a plain file -- lines of ``width`` decimal numbers within the limits,
+    and blank lines -- read a line at a time with one float() a value (the exact reader's
+    conversion: of these bytes float() takes what it does), or None for anything else, which
+    the exact reader then reads and says what is wrong.  A per-value loop of the exact
+    reader's checks took most of a long BVH's load where the compiled reader is not worth
+    loading (a one-off command)."""
+    if not _PLAIN[np.frombuffer(rows, np.uint8)].all():
+        return None
+    lines = [t for t in (line.split() for line in rows.split(b"\n")) if t]
+    if not lines or any(len(t) != width for t in lines):
+        return None
+    try:
+        out = np.array([float(v) for t in lines for v in t], dtype=np.float64).reshape(len(lines), width)
+    except ValueError:
+        return None
+    return out if np.isfinite(out).all() and np.abs(out).max() <= MAX_VALUE else None
 
 
 def _without_unended_row(path: str, data: bytes, h: _Head, width: int, warnings: list) -> bytes:
