@@ -30,6 +30,7 @@ from . import guard
 TITLE = "mocapviewer"
 MONO_SIZE = 15.0  # the console's font size (the default font's)
 FOCUS_FRAMES = 3  # frames a just opened window is focused (its tab brought to the front)
+IDLE_FPS = 4.0
 CLEAR_FRAMES = 4  # frames at most that new curve windows wait for the dock nodes closed ones held
 CURVE_MIN_W = 460  # px: a new curve window opens beside the last one while each half is this wide, else as its tab
 _a = np.linspace(0, 2 * np.pi, 49)
@@ -1195,7 +1196,9 @@ class App:
         if int(self.settings.get("layout", 0)) < ui_panels.LAYOUT_VERSION:
             rp.docking_params.layout_condition = hello_imgui.DockingLayoutCondition.application_start
             self.settings["layout"] = ui_panels.LAYOUT_VERSION  # an older saved layout gives way once
-        rp.fps_idling.fps_idle = 10.0
+        # frames a second while nothing moves (input, a remote command and playing wake it): at 10
+        # an idle viewer took half a core under a software renderer (4: a fifth)
+        rp.fps_idling.fps_idle = IDLE_FPS
         try:
             rp.renderer_backend_options.open_gl_options = hello_imgui.OpenGlOptions()
             rp.renderer_backend_options.open_gl_options.anti_aliasing_samples = int(self.settings.get("msaa", 0))
