@@ -84,10 +84,6 @@ def test_gui_blend_slider_preview_and_apply(xdisplay, user_dirs):
     assert seen["ratio"] == pytest.approx(0.8, abs=1e-6) and seen["preview_ratio"] == pytest.approx(0.8, abs=1e-6)
     assert seen["moved"] and seen["moved"] > 0.1  # the preview skeleton changed with the slider
     assert seen["prims0"] and seen["prims1"] and seen["prims1"][0]["kind"] == "segments"
-    seg, dots = seen["prims1"][0]["points"], seen["prims1"][1]["points"]  # round points along the bones too
-    assert seen["prims1"][1]["kind"] == "points" and seen["prims1"][1]["size"] >= 4
-    assert np.allclose(dots[0::panel_blend.PREVIEW_DOTS], seg[0::2]) and np.allclose(
-        dots[panel_blend.PREVIEW_DOTS - 1::panel_blend.PREVIEW_DOTS], seg[1::2])
     assert seen["store_untouched"]
     assert seen["hidden"] == (True, []) and seen["back"], (seen["hidden"], seen["showing"])
     assert seen["new"] == ["07_01+drunk"]

@@ -919,3 +919,45 @@ def test_gui_a_character_dragged_by_its_torso_moves_under_the_pointer(xdisplay, 
     for delta in ((0, 40), (35, 0)):
         moved, ok, off = seen[delta]
         assert ok and np.abs(moved - np.array(delta)).max() <= 4.0, seen
+
+
+def test_gui_overlay_lines_are_drawn_as_wide_as_asked(xdisplay, user_dirs, tmp_path):
+    """An overlay line 8 px wide covers about 8 px across in the real app's scene (a
+    core-profile GL draws no line wider than one: the blend preview's and the path's lines
+    showed one pixel wide); one 1 px wide stays thin."""
+    from imgui_bundle.immapp import testing
+    from PIL import Image
+    from mocapviewer.app import plugins
+    from mocapviewer.app.viewer import App
+    app = App([(str(ASSETS / "07.asf"), str(ASSETS / "07_01.amc"))], remote=False, open_panels=False,
+              settings={"window_size": [1280, 800]})
+    seen, shots = {"width": 8.0}, {}
+
+    def lines(app_):
+        t = app_.camera.target
+        a, b = np.array([t[0] - 1.0, 0.02, t[2]]), np.array([t[0] + 1.0, 0.02, t[2]])
+        return [{"kind": "segments", "points": np.array([a, b], np.float32), "color": (0.0, 1.0, 0.0, 1.0),
+                 "width": seen["width"], "depth": False}]
+
+    def test(ctx):
+        ctx.yield_(3)
+        app.run(["show", "07_01.amc", "off"])
+        for w in (8.0, 1.0):
+            seen["width"] = w
+            ctx.yield_(4)
+            shots[w] = str(tmp_path / f"w{w:g}.png")
+            testing.capture(ctx, shots[w])
+
+    plugins.overlay(lines)
+    try:
+        run_app(app, test)
+    finally:
+        plugins.OVERLAYS.remove(lines)
+
+    def thickness(path):
+        img = np.asarray(Image.open(path).convert("RGB")).astype(int)
+        green = (img[..., 1] > 200) & (img[..., 0] < 80) & (img[..., 2] < 80)
+        cols = green.any(axis=0)
+        return green.sum() / max(1, cols.sum())
+    assert thickness(shots[8.0]) >= 6.0, thickness(shots[8.0])
+    assert thickness(shots[1.0]) <= 2.0, thickness(shots[1.0])

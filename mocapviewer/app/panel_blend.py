@@ -22,7 +22,6 @@ from . import plugins
 TITLE = "Blend"
 PREVIEW_COLOR = (1.0, 0.2, 0.9, 1.0)  # magenta ...
 PREVIEW_ALT = (0.2, 1.0, 1.0, 1.0)    # ... or cyan, over a target drawn in a colour near magenta
-PREVIEW_DOTS = 24  # round points drawn along each of the preview's bones
 
 
 def preview_color(target_rgb) -> tuple[tuple, str]:
@@ -145,12 +144,7 @@ def blend_preview_overlay(app):
     seg[0::2] = starts[f, kids] * scale + off
     seg[1::2] = pos[f, kids] * scale + off
     color, _ = preview_color(e.display.get("color", (1, 1, 1)))
-    # the bones also as round points along them: a core-profile GL (Mesa's software one among
-    # them) draws no line wider than a pixel
-    t = np.linspace(0.0, 1.0, PREVIEW_DOTS, dtype=np.float32)[None, :, None]
-    dots = (seg[0::2, None] + t * (seg[1::2, None] - seg[0::2, None])).reshape(-1, 3)
-    return [{"kind": "segments", "points": seg, "color": color, "width": 3.0, "depth": False},
-            {"kind": "points", "points": dots, "color": color, "size": 5.0, "depth": False}]
+    return [{"kind": "segments", "points": seg, "color": color, "width": 4.0, "depth": False}]
 
 
 def _combo(imgui, label, current, items):

@@ -387,6 +387,11 @@ class SceneRenderer:
         self.ground_prog = ctx.program(vertex_shader=load_shader("ground.vert"),
                                        fragment_shader=load_shader("ground.frag"))
         self.line_prog = ctx.program(vertex_shader=load_shader("line.vert"), fragment_shader=load_shader("line.frag"))
+        try:  # lines wider than a pixel as quads (a GL without geometry shaders: one-pixel lines)
+            self.wide_prog = ctx.program(vertex_shader=load_shader("line.vert"), fragment_shader=load_shader("line.frag"),
+                                         geometry_shader=load_shader("line_wide.geom"))
+        except Exception:  # noqa: BLE001 - (moderngl raises its own Error kinds)
+            self.wide_prog = None
         self.joint_prog = ctx.program(vertex_shader=load_shader("joint.vert"),
                                       fragment_shader=load_shader("joint.frag"))
         self._meshes = {}
@@ -425,22 +430,25 @@ class SceneRenderer:
         m["inst"].write(data.tobytes())
         return n
 
-    def _overlay_vao(self, pts: np.ndarray):
+    def _overlay_vao(self, pts: np.ndarray, prog=None):
+        """(the vertex array of ``pts`` for ``prog`` (the line program by default), its vertices)."""
+        prog = prog or self.line_prog
         key = id(pts)
         hit = self._line_cache.get(key)
-        if hit is not None and hit[0] is pts:
-            hit[3] = True
-            return hit[2], hit[4]
-        data = np.ascontiguousarray(pts, dtype=np.float32).reshape(-1, 3)
-        vbo = self.ctx.buffer(data.tobytes())
-        vao = self.ctx.vertex_array(self.line_prog, [(vbo, "3f", "in_pos")])
-        self._line_cache[key] = [pts, vbo, vao, True, len(data)]
-        return vao, len(data)
+        if hit is None or hit[0] is not pts:
+            data = np.ascontiguousarray(pts, dtype=np.float32).reshape(-1, 3)
+            hit = self._line_cache[key] = [pts, self.ctx.buffer(data.tobytes()), {}, True, len(data)]
+        hit[3] = True
+        vao = hit[2].get(id(prog))
+        if vao is None:
+            vao = hit[2][id(prog)] = self.ctx.vertex_array(prog, [(hit[1], "3f", "in_pos")])
+        return vao, hit[4]
 
     def _sweep_overlays(self) -> None:
         for key in [k for k, v in self._line_cache.items() if not v[3]]:
-            _, vbo, vao, _, _ = self._line_cache.pop(key)
-            vao.release()
+            _, vbo, vaos, _, _ = self._line_cache.pop(key)
+            for vao in vaos.values():
+                vao.release()
             vbo.release()
         for v in self._line_cache.values():
             v[3] = False
@@ -493,7 +501,7 @@ class SceneRenderer:
             self._meshes["bone"]["vao"].render(instances=nb)
         self._draw_points("joint", nj)
         if overlays:
-            self._draw_overlays(vp_bytes, overlays, errors)
+            self._draw_overlays(vp_bytes, overlays, errors, (w, h))
         self._sweep_overlays()
 
     def _joint_uniforms(self, camera: Camera, w: int, h: int) -> None:
@@ -511,9 +519,12 @@ class SceneRenderer:
             self._meshes[name]["vao"].render(self.mgl.POINTS, vertices=n)
             self.ctx.disable(self.mgl.PROGRAM_POINT_SIZE)
 
-    def _draw_overlays(self, vp_bytes, overlays, errors) -> None:
+    def _draw_overlays(self, vp_bytes, overlays, errors, viewport=(1.0, 1.0)) -> None:
         ctx, mgl = self.ctx, self.mgl
-        self.line_prog["u_view_proj"].write(vp_bytes)
+        for p in (self.line_prog, self.wide_prog):
+            if p is not None:
+                p["u_view_proj"].write(vp_bytes)
+        viewport = (float(viewport[0]), float(viewport[1]))
         ctx.enable(mgl.BLEND | mgl.PROGRAM_POINT_SIZE)
         ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
         for prim in overlays:
@@ -522,35 +533,34 @@ class SceneRenderer:
                 pts = prim["points"]
                 if pts is None or len(pts) == 0:
                     continue
-                vao, n = self._overlay_vao(pts)
+                width = float(prim.get("width", 2.0))
+                prog = self.wide_prog if kind != "points" and width > 1.0 and self.wide_prog is not None \
+                    else self.line_prog
+                vao, n = self._overlay_vao(pts, prog)
                 col = tuple(float(c) for c in prim.get("color", (1, 1, 0, 1)))
                 if len(col) == 3:
                     col = col + (1.0,)
-                self.line_prog["u_color"].value = col
+                prog["u_color"].value = col
                 if prim.get("depth", True):
                     ctx.enable(mgl.DEPTH_TEST)
                 else:
                     ctx.disable(mgl.DEPTH_TEST)
                 if kind == "points":
-                    self.line_prog["u_point_size"].value = float(prim.get("size", 6.0))
-                    self.line_prog["u_round"].value = 1.0
+                    prog["u_point_size"].value = float(prim.get("size", 6.0))
+                    prog["u_round"].value = 1.0
                     vao.render(mgl.POINTS, vertices=n)
+                    continue
+                prog["u_round"].value = 0.0
+                if prog is self.wide_prog:
+                    prog["u_viewport"].value = viewport
+                    prog["u_width"].value = width
                 else:
-                    self.line_prog["u_point_size"].value = 1.0
-                    self.line_prog["u_round"].value = 0.0
-                    try:
-                        ctx.line_width = float(prim.get("width", 2.0))
-                    except Exception:
-                        pass
-                    mode = mgl.LINES if kind == "segments" else mgl.LINE_STRIP
-                    vao.render(mode, vertices=n - (n % 2) if kind == "segments" else n)
+                    prog["u_point_size"].value = 1.0
+                mode = mgl.LINES if kind == "segments" else mgl.LINE_STRIP
+                vao.render(mode, vertices=n - (n % 2) if kind == "segments" else n)
             except Exception as exc:  # a bad primitive from a plugin never breaks the frame
                 if errors is not None:
                     errors.append(f"overlay primitive: {type(exc).__name__}: {exc}")
-        try:
-            ctx.line_width = 1.0
-        except Exception:
-            pass
         ctx.enable(mgl.DEPTH_TEST)
         ctx.disable(mgl.BLEND | mgl.PROGRAM_POINT_SIZE)
 
