@@ -644,3 +644,36 @@ def test_the_root_track_is_drawn_without_building_every_frame_s_bones(walk):
     full.positions  # noqa: B018 (builds the whole clip)
     assert np.allclose(pts, root_path_points(full, (1.0, 0.0, 2.0)), atol=1e-5)
     assert pts.shape == (walk.n_frames, 3) and np.all(pts[:, 1] == np.float32(0.005))
+
+
+def test_the_whole_clip_s_bounds_are_read_without_building_its_bones(walk):
+    """Framing the whole clip (and ``render`` of one frame) reads the joints' forward
+    kinematics, not every frame's bone matrices, and finds the box those give."""
+    from mocapviewer.app.scene import MotionArrays
+    a = MotionArrays(walk)
+    lo, hi = a.bounds
+    assert a._full is None
+    full = MotionArrays(walk)
+    full.positions  # noqa: B018 (builds the whole clip)
+    flo, fhi = full.bounds
+    assert np.allclose(lo, flo, atol=1e-5) and np.allclose(hi, fhi, atol=1e-5)
+
+
+@pytest.mark.parametrize("mode", ["follow", "front"])
+def test_render_frames_one_frame_without_the_clip_s_arrays(walk, mode):
+    """``render``'s camera (its default "follow" included) places itself from the frame drawn
+    and the clip's box without building every frame's bones (a 3261-frame take took 50 MiB
+    more), as it did with them."""
+    from mocapviewer.app.render import setup_camera
+    from mocapviewer.app.scene import Camera, CharacterDraw, MotionArrays
+    cams = []
+    for build in (False, True):
+        a = MotionArrays(walk)
+        if build:
+            a.positions  # noqa: B018 (the clip's arrays, as before)
+        c = CharacterDraw(a, 60, np.zeros(3, np.float32), (1.0, 0.5, 0.2), 0.0)
+        cam = Camera()
+        setup_camera(cam, mode, [c], 16 / 9, whole_clip=True)
+        cams.append((np.asarray(cam.target, float), cam.distance, a._full is None))
+    assert cams[0][2]  # not built
+    assert np.allclose(cams[0][0], cams[1][0], atol=1e-5) and abs(cams[0][1] - cams[1][1]) < 1e-5

@@ -103,7 +103,7 @@ def setup_camera(camera: Camera, mode: str, chars, aspect: float, whole_clip: bo
         camera.yaw, camera.pitch = 25.0, 12.0
         if chars:
             c = chars[0]
-            p = c.arrays.positions[min(c.frame, c.arrays.n_frames - 1)] + c.offset
+            p = c.arrays.at(c.frame)[2] + c.offset  # (that frame's joints alone: not the clip's arrays)
             lo, hi = p.min(0), p.max(0)
             lo[1] = 0.0
             camera.frame_box(lo, hi, aspect)

@@ -272,7 +272,14 @@ class MotionArrays:
 
     @property
     def bounds(self):
-        ends = self.positions
+        """(lo, hi) of the joints over the whole clip, metres: the forward kinematics alone while
+        the clip's draw arrays are not built (framing a long take, or ``render`` of one frame)."""
+        if self._full is None:
+            m = self._motion()
+            fk = m.fk() if m is not None else forward_kinematics(self._skel, self._channels)
+            ends = fk.positions * self.scale
+        else:
+            ends = self.positions
         return ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
 
 
