@@ -416,3 +416,20 @@ def test_gui_the_panel_sets_the_detectors_thresholds(xdisplay, user_dirs):
     params, steps, source = seen["typed"]
     assert params == {"height": 0.012} and steps == 1 and "height 0.012" in source, seen
     assert seen["redetected"] == {"height": 0.012} and seen["defaults"] == {}, seen
+
+
+def test_a_frame_s_foot_points_are_read_from_the_whole_take_once_it_was_played():
+    """The plant rings' foot points: a frame's own forward kinematics for a motion whose whole
+    take has none yet (a drag's), the whole take's kept beside it once it has (playing: a
+    look-up a frame, not a forward kinematics a frame per motion); the same points."""
+    import numpy as np
+    import mocapviewer
+    from mocapviewer.core import cache
+    fresh = mocapviewer.load(A07, M1)
+    one = pf.foot_points_at(fresh, 120)
+    assert not fresh.fk_cached and "panel_foot_at" not in cache._MEMO.get(fresh, {})
+    played = mocapviewer.load(A07, M1)
+    played.fk()
+    kept = pf.foot_points_at(played, 120)
+    assert "panel_foot_at" in cache._MEMO.get(played, {})
+    assert one.keys() == kept.keys() and all(np.allclose(one[k], kept[k], atol=1e-9) for k in one)

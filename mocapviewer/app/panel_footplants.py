@@ -185,9 +185,14 @@ def _draw_events(imgui, dl, result, part, box, frames) -> None:
 
 # ------------------------------------------------------------------ helpers
 def foot_points_at(motion, frame: int) -> dict:
-    """{part: (3,)}: the foot points (file units) of one frame of a Motion (the forward
-    kinematics of that frame alone: a drag makes a new motion at every step)."""
+    """{part: (3,)}: the foot points (file units) of one frame of a Motion: read from the whole
+    take's, kept beside it, once its forward kinematics exists (a motion played); else of that
+    frame alone (a drag makes a new motion at every step, and the whole take's would cost its
+    forward kinematics each time)."""
     try:
+        if motion.fk_cached:
+            pts = memo(motion, "panel_foot_at", lambda: fpm.foot_points(motion, tips=True))
+            return {p: x[frame] for p, x in pts.items()}
         pts = fpm.foot_points(motion.with_channels(motion.channels[frame:frame + 1]), tips=True)
     except fpm.FootplantError:
         return {}

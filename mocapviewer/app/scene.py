@@ -231,13 +231,23 @@ class MotionArrays:
         mats = np.ascontiguousarray(M.transpose(0, 1, 3, 2).reshape(F, len(bones), 16), dtype=np.float32)
         return mats, np.ascontiguousarray(ends, dtype=np.float32), ends, starts
 
+    def _clip_fk(self):
+        """The whole clip's forward kinematics: the motion's own (cached on it), or from the
+        channels kept once the motion is gone."""
+        m = self._motion()
+        return m.fk() if m is not None else forward_kinematics(self._skel, self._channels)
+
     def _ensure_full(self):
         if self._full is None:
-            m = self._motion()
-            fk = m.fk() if m is not None else forward_kinematics(self._skel, self._channels)
-            s = self.scale
+            fk, s = self._clip_fk(), self.scale
             self._full = self._build(fk.rotations, fk.starts * s, fk.positions * s)
         return self._full
+
+    def clip_ends(self) -> np.ndarray:
+        """(F, J, 3) every frame's joint end points, metres: the clip's arrays' once built, else
+        the forward kinematics alone (no bone matrices: a drag re-derives the motion at every
+        step, and framing or a root path needs only these)."""
+        return self._full[2] if self._full is not None else self._clip_fk().positions * self.scale
 
     def at(self, frame: int):
         """(bone matrices (B, 16), joint centres (J, 3) float32, end points (J, 3), starts (J, 3)) of one frame."""
@@ -272,14 +282,8 @@ class MotionArrays:
 
     @property
     def bounds(self):
-        """(lo, hi) of the joints over the whole clip, metres: the forward kinematics alone while
-        the clip's draw arrays are not built (framing a long take, or ``render`` of one frame)."""
-        if self._full is None:
-            m = self._motion()
-            fk = m.fk() if m is not None else forward_kinematics(self._skel, self._channels)
-            ends = fk.positions * self.scale
-        else:
-            ends = self.positions
+        """(lo, hi) of the joints over the whole clip, metres (``clip_ends``)."""
+        ends = self.clip_ends()
         return ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
 
 
@@ -574,11 +578,8 @@ class SceneRenderer:
 
 # ---------------------------------------------------------------------------------- store -> draw list
 def root_path_points(arrays: MotionArrays, offset) -> np.ndarray:
-    """(F, 3) root trajectory on the ground (y = 0.005) in world metres: the whole-clip arrays'
-    when built, else the root's forward kinematics alone (a path drag re-derives the motion at
-    every step: its bones are not built for every frame to draw one line)."""
-    m = arrays._motion() if arrays._full is None else None
-    p = (arrays.positions[:, 0, :] if m is None else m.fk().positions[:, 0, :] * arrays.scale).astype(np.float32)
+    """(F, 3) root trajectory on the ground (y = 0.005) in world metres (``clip_ends``)."""
+    p = arrays.clip_ends()[:, 0, :].astype(np.float32)
     p += np.asarray(offset, dtype=np.float32)
     p[:, 1] = 0.005
     return p

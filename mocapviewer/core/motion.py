@@ -69,6 +69,11 @@ class Motion:
         return int(self.channels.nbytes + 15 * 8 * F * J)
 
     # ------------------------------------------------------------------ kinematics
+    @property
+    def fk_cached(self) -> bool:
+        """Whether ``fk()`` has been computed (reading it costs nothing then)."""
+        return self._fk is not None
+
     def fk(self) -> "FKResult":
         if self._fk is None:
             from .kinematics import forward_kinematics
