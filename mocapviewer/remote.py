@@ -183,7 +183,7 @@ class RemoteServer:
     the sender's.  With ``threaded=True``
     the handler runs directly in the server thread (for headless use and tests).  ``wake()``,
     called from a server thread after a request is queued, makes the owner's loop run ``pump``
-    soon (the viewer's loop sleeps up to 0.1 s between frames while idle)."""
+    soon (the viewer's loop sleeps a quarter of a second between frames while idle)."""
 
     def __init__(self, handler: Callable[..., dict], *, path: Path | None = None, threaded: bool = False,
                  timeout: float = 60.0, wake: Callable[[], None] | None = None):

@@ -3,8 +3,9 @@ an unsaved-changes mark, asking before closing with unsaved changes, the view (c
 kept in the project, and crash recovery.
 
 Recovery: while the document has unsaved changes the viewer writes it ``AUTOSAVE_QUIET_S``
-after each change (at least every ``AUTOSAVE_S`` while it keeps changing) to ``$XDG_STATE_HOME/mocapviewer/recovery-PID.mvproj`` (an ordinary project file);
-a clean exit deletes it.  At start, the newest recovery file of a viewer that is no longer
+after each change (at least every ``AUTOSAVE_S`` while it keeps changing) to
+``$XDG_STATE_HOME/mocapviewer/recovery-PID.mvproj`` (an ordinary project file); a clean exit
+deletes it.  At start, the newest recovery file of a viewer that is no longer
 running is offered: restore it (the document comes back with unsaved changes, under its own
 project's name) or discard it.  Everything that changes the document still goes through
 console commands (``save_project``, ``open_project``).

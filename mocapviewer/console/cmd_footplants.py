@@ -93,9 +93,9 @@ def cmd_detect(ctx, args):
     e = ctx.entry(args[0])
     rest = list(args[1:])
     method = rest.pop(0) if rest and rest[0] in METHODS else "auto"
-    if len(rest) == 1 and len(args) == 2 and rest[0] not in fpm.TUNABLE:
-        raise CommandError(f"expected a method among {', '.join(METHODS)}, found {quote(args[1])}")
-    if len(rest) % 2:
+    if len(rest) % 2:  # an odd word out: the method mistyped, or a threshold without its value
+        if rest[0] not in fpm.TUNABLE:
+            raise CommandError(f"expected a method among {', '.join(METHODS)}, found {quote(rest[0])}")
         raise CommandError("expected THRESHOLD VALUE pairs after the method, found " + quote(" ".join(rest)))
     unknown = [k for k in rest[0::2] if k not in fpm.TUNABLE]
     if unknown:  # (said before a value of it that is no number)

@@ -81,10 +81,10 @@ class LRU:
         self.bytes -= self._data.pop(key)[1]
 
     def new_epoch(self) -> int:
-        """Start counting uses in a new epoch; returns the one that ended."""
+        """Start counting uses in a new epoch; returns it."""
         with self._lock:
             self.epoch += 1
-            return self.epoch - 1
+            return self.epoch
 
     def forget_epoch(self, epoch: int) -> None:
         """Drop what was last computed or used in ``epoch`` (a drag's step that the next step

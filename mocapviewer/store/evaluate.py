@@ -56,7 +56,7 @@ def drag_step(merge):
     not (each step's result is replaced by the next's, and none is asked for again); results
     used before the drag stay (its start, for undo)."""
     prev = _DRAG["epoch"] if merge is not None and merge == _DRAG["merge"] else None
-    epoch = STEPS.new_epoch() + 1
+    epoch = STEPS.new_epoch()
     try:
         yield
     finally:
@@ -211,8 +211,8 @@ def _contact(entry: MotionEntry) -> dict:
     plants = thaw_plants(final_plants(entry))
     m = entry.motion
     detected = entry.plants.inherited is None
-    offs = {side: list(v) for side, v in (ball_offs(entry, retimings(evaluate(entry).steps), final_plants(entry)) or ())}
-    offs = {side: offs.get(side, []) for side in ("left", "right")}
+    given = dict(ball_offs(entry, retimings(evaluate(entry).steps), final_plants(entry)) or ())
+    offs = {side: list(given.get(side, ())) for side in ("left", "right")}
     user = dict(entry.plants.overrides)
     held = fpm.holds(plants)
     pts = None
